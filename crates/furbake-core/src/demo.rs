@@ -1,0 +1,1 @@
+//! Procedural demo meshes made by the project.

@@ -1,0 +1,1 @@
+//! Read a baked file back and check it against FORMAT.md.

@@ -1,0 +1,1 @@
+//! Loaders: GLB/glTF and OBJ into a Mesh.

@@ -1,0 +1,37 @@
+//! The in-memory triangle mesh every loader produces and every later stage consumes.
+
+use glam::{Vec2, Vec3};
+
+/// An indexed triangle list in mesh space (node transforms already applied by the loader).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Mesh {
+    pub name: String,
+    pub positions: Vec<Vec3>,
+    /// Shading normals as authored; `None` when the input has none.
+    pub normals: Option<Vec<Vec3>>,
+    pub uvs: Option<Vec<Vec2>>,
+    /// Skinning data, carried to every shell vertex when present.
+    pub joints: Option<Vec<[u16; 4]>>,
+    pub weights: Option<Vec<[f32; 4]>>,
+    /// Three indices per triangle.
+    pub indices: Vec<u32>,
+}
+
+impl Mesh {
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+    /// Axis-aligned bounds of the positions; `(ZERO, ZERO)` for an empty mesh.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let mut it = self.positions.iter();
+        let Some(&first) = it.next() else { return (Vec3::ZERO, Vec3::ZERO) };
+        it.fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+    }
+    pub fn diagonal(&self) -> f32 {
+        let (lo, hi) = self.bounds();
+        (hi - lo).length()
+    }
+}

@@ -1,0 +1,131 @@
+//! Bake parameters and the `extras.furbake` object written into every baked file (FORMAT.md).
+
+use serde::{Deserialize, Serialize};
+
+use crate::noise::NoiseKind;
+
+pub const FORMAT_VERSION: u32 = 1;
+pub const MAX_SHELLS: u32 = 256;
+
+/// Total fur length: absolute (mesh units) or relative to the bounding-box diagonal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Length {
+    Absolute(f32),
+    Relative(f32),
+}
+
+impl Default for Length {
+    fn default() -> Self {
+        Length::Relative(0.03)
+    }
+}
+
+/// How to get UVs when the input has none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UvMode {
+    /// Use the input's UVs; error when there are none.
+    #[default]
+    Input,
+    Box,
+    Sphere,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct BakeParams {
+    pub shells: u32,
+    pub length: Length,
+    pub density: f32,
+    pub seed: u32,
+    pub noise_kind: NoiseKind,
+    pub noise_size: u32,
+    /// Noise features (strands, or noise cells) across the texture: more means thinner strands.
+    pub noise_frequency: f32,
+    pub uv: UvMode,
+    pub shader: ShaderDefaults,
+    /// Where the mesh came from, recorded in extras so the viewer can re-bake.
+    pub source: String,
+}
+
+impl Default for BakeParams {
+    fn default() -> Self {
+        BakeParams {
+            shells: 32,
+            length: Length::default(),
+            density: 1.0,
+            seed: 1,
+            noise_kind: NoiseKind::Classic,
+            noise_size: 512,
+            noise_frequency: 96.0,
+            uv: UvMode::Input,
+            shader: ShaderDefaults::default(),
+            source: String::new(),
+        }
+    }
+}
+
+/// Every runtime parameter of the technique, under its uniform name (FORMAT.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShaderDefaults {
+    pub density: f32,
+    pub gravity_force: f32,
+    pub movement_scale: f32,
+    pub movement_flip: [f32; 3],
+    pub sss_distortion: f32,
+    pub sss_intensity: f32,
+    pub shadow_colour: [f32; 3],
+    pub shadow_range: f32,
+    pub base_colour: [f32; 3],
+    pub specular_strength: f32,
+    pub specular_shift: f32,
+    pub roughness: f32,
+}
+
+impl Default for ShaderDefaults {
+    fn default() -> Self {
+        ShaderDefaults {
+            density: 1.0,
+            gravity_force: 0.0,
+            movement_scale: 0.0,
+            movement_flip: [1.0, 1.0, 1.0],
+            sss_distortion: 0.5,
+            sss_intensity: 0.6,
+            shadow_colour: [0.2, 0.12, 0.08],
+            shadow_range: 1.0,
+            base_colour: [0.8, 0.5, 0.3],
+            specular_strength: 0.3,
+            specular_shift: 0.1,
+            roughness: 0.6,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PrimitiveIndices {
+    pub skin: u32,
+    pub fur: u32,
+}
+
+/// The `extras.furbake` object of a baked mesh and its fur material.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FurExtras {
+    pub format_version: u32,
+    pub primitives: PrimitiveIndices,
+    pub shells: u32,
+    pub length: f32,
+    pub shell_spacing: f32,
+    pub noise_kind: String,
+    pub noise_size: u32,
+    pub noise_frequency: f32,
+    pub noise_density: f32,
+    pub seed: u32,
+    pub base_vertex_count: u32,
+    pub vertex_count: u32,
+    pub source: String,
+    pub shader_defaults: ShaderDefaults,
+}
+
+/// Wrapper so the JSON reads `{"furbake": {...}}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExtrasRoot {
+    pub furbake: FurExtras,
+}

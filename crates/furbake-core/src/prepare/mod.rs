@@ -1,0 +1,1 @@
+//! Preparation of the base mesh before extrusion.
