@@ -1,1 +1,126 @@
-fn main(){}
+//! `furbake`: a thin command line over the bake core and the viewer.
+
+mod bake_cmd;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "furbake",
+    version,
+    about = "Bake shell fur into one merged glTF vertex buffer, and preview it",
+    after_help = "Examples:\n  \
+        furbake bake                                   bake the built-in demo sphere into baked/\n  \
+        furbake bake fox.glb -o fox_fur.glb --shells 24 --length-rel 0.02\n  \
+        furbake bake scan.obj --uv sphere --noise strands -o scan_fur.gltf\n  \
+        furbake noise -o noise.png --size 512 --kind strands --seed 7\n  \
+        furbake inspect fox_fur.glb --json"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Bake a mesh (GLB, glTF or OBJ) into a fur GLB; with no input, the built-in demo sphere.
+    Bake(bake_cmd::BakeArgs),
+    /// Write a fur noise texture on its own.
+    Noise(NoiseArgs),
+    /// Summarise a baked file and check it against FORMAT.md (exit code 1 on a breach).
+    Inspect(InspectArgs),
+}
+
+#[derive(clap::Args)]
+#[command(after_help = "Example:\n  furbake noise -o noise.png --size 512 --kind strands --seed 7")]
+struct NoiseArgs {
+    /// Output PNG.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Width and height in pixels (64..=4096).
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+    /// `classic` (the technique's noise map) or `strands` (cellular, round strands).
+    #[arg(long, default_value = "classic", value_parser = ["classic", "strands"])]
+    kind: String,
+    #[arg(long, default_value_t = 1)]
+    seed: u32,
+    /// Noise features (strands or cells) across the texture.
+    #[arg(long, default_value_t = 96.0)]
+    frequency: f32,
+}
+
+#[derive(clap::Args)]
+struct InspectArgs {
+    file: PathBuf,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Bake(args) => bake_cmd::run(&args),
+        Command::Noise(args) => noise(&args),
+        Command::Inspect(args) => inspect(&args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn noise(args: &NoiseArgs) -> anyhow::Result<ExitCode> {
+    let kind =
+        furbake_core::noise::NoiseKind::from_name(&args.kind).expect("clap checked the kind");
+    let texture = furbake_core::noise::generate(kind, args.size, args.frequency, args.seed)?;
+    furbake_core::write::write_atomically(&args.output, &texture.to_png())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn inspect(args: &InspectArgs) -> anyhow::Result<ExitCode> {
+    let report = furbake_core::inspect::check(&args.file)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("{}", report.file);
+        println!("  format version  {}", report.format_version);
+        println!(
+            "  shells          {} (length {}, noise {} {} px)",
+            report.shells, report.length, report.noise_kind, report.noise_size
+        );
+        println!(
+            "  vertices        {} ({} per shell)",
+            report.vertices, report.base_vertices
+        );
+        println!(
+            "  triangles       {} ({} fur)",
+            report.triangles, report.fur_triangles
+        );
+        println!("  bytes           {}", report.bytes);
+        println!(
+            "  layer range     {} ..= {}",
+            report.layer_min, report.layer_max
+        );
+        println!("  attributes      {}", report.attributes.join(", "));
+        if report.problems.is_empty() {
+            println!("  format contract ok");
+        } else {
+            for p in &report.problems {
+                println!("  PROBLEM: {p}");
+            }
+        }
+    }
+    Ok(if report.problems.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}

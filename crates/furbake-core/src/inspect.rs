@@ -1,1 +1,365 @@
-//! Read a baked file back and check it against FORMAT.md.
+//! Reading a baked file back ([`read_baked`]) and checking it against the format contract in
+//! FORMAT.md ([`check`]). The viewer renders what `read_baked` returns; tests and
+//! `furbake inspect` report what `check` finds.
+
+use std::path::Path;
+
+use gltf::mesh::Semantic;
+use serde::Serialize;
+
+use crate::{
+    error::{Error, Result},
+    load::gltf::{check_accessor, load_buffers},
+    noise::NoiseTexture,
+    params::{ExtrasRoot, FurExtras, FORMAT_VERSION},
+};
+
+/// The merged buffer of a baked file, decoded.
+#[derive(Debug, Clone)]
+pub struct BakedFile {
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Vec<[f32; 3]>,
+    pub uvs: Vec<[f32; 2]>,
+    pub texcoord1: Vec<[f32; 2]>,
+    pub layers: Vec<f32>,
+    pub directions: Vec<[f32; 3]>,
+    pub colors: Vec<[f32; 4]>,
+    pub joints: Option<Vec<[u16; 4]>>,
+    pub weights: Option<Vec<[f32; 4]>>,
+    pub skin_indices: Vec<u32>,
+    pub fur_indices: Vec<u32>,
+    /// POSITION accessor's declared min and max.
+    pub position_min_max: Option<([f32; 3], [f32; 3])>,
+    pub extras: FurExtras,
+    pub noise: NoiseTexture,
+    /// Attribute names as stored, in file order.
+    pub attribute_names: Vec<String>,
+    pub file_bytes: u64,
+}
+
+fn read_attr<T: gltf::accessor::Item>(
+    primitive: &gltf::Primitive,
+    semantic: Semantic,
+    buffers: &[Vec<u8>],
+) -> std::result::Result<Option<Vec<T>>, String> {
+    let Some(accessor) = primitive.get(&semantic) else {
+        return Ok(None);
+    };
+    check_accessor(&accessor, buffers, "fur primitive")?;
+    let iter =
+        gltf::accessor::Iter::<T>::new(accessor, |b| buffers.get(b.index()).map(Vec::as_slice))
+            .ok_or_else(|| format!("cannot read {semantic:?}"))?;
+    Ok(Some(iter.collect()))
+}
+
+pub fn read_baked(path: &Path) -> Result<BakedFile> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.into(),
+        source,
+    })?;
+    let bad = |message: String| Error::Gltf {
+        path: path.into(),
+        message,
+    };
+    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| bad(e.to_string()))?;
+    let base_dir = path.parent().unwrap_or(Path::new("."));
+    let buffers = load_buffers(&gltf, base_dir, false).map_err(bad)?;
+    let mesh = gltf.meshes().next().ok_or_else(|| bad("no mesh".into()))?;
+    let extras: FurExtras = mesh
+        .extras()
+        .as_ref()
+        .and_then(|raw| serde_json::from_str::<ExtrasRoot>(raw.get()).ok())
+        .map(|r| r.furbake)
+        .ok_or_else(|| bad("not a furbake file: the mesh has no extras.furbake".into()))?;
+    if extras.format_version != FORMAT_VERSION {
+        return Err(bad(format!(
+            "furbake format version {} (this build reads {FORMAT_VERSION})",
+            extras.format_version
+        )));
+    }
+    let prims: Vec<_> = mesh.primitives().collect();
+    let (skin, fur) = (
+        prims
+            .get(extras.primitives.skin as usize)
+            .ok_or_else(|| bad("skin primitive missing".into()))?,
+        prims
+            .get(extras.primitives.fur as usize)
+            .ok_or_else(|| bad("fur primitive missing".into()))?,
+    );
+    fn need<T>(v: Option<T>, name: &str, path: &Path) -> Result<T> {
+        v.ok_or_else(|| Error::Gltf {
+            path: path.into(),
+            message: format!("fur primitive has no {name}"),
+        })
+    }
+    let positions = need(
+        read_attr::<[f32; 3]>(fur, Semantic::Positions, &buffers).map_err(bad)?,
+        "POSITION",
+        path,
+    )?;
+    let normals = need(
+        read_attr::<[f32; 3]>(fur, Semantic::Normals, &buffers).map_err(bad)?,
+        "NORMAL",
+        path,
+    )?;
+    let uvs = need(
+        read_attr::<[f32; 2]>(fur, Semantic::TexCoords(0), &buffers).map_err(bad)?,
+        "TEXCOORD_0",
+        path,
+    )?;
+    let texcoord1 = need(
+        read_attr::<[f32; 2]>(fur, Semantic::TexCoords(1), &buffers).map_err(bad)?,
+        "TEXCOORD_1",
+        path,
+    )?;
+    let layers = need(
+        read_attr::<f32>(fur, Semantic::Extras("LAYER".into()), &buffers).map_err(bad)?,
+        "_LAYER",
+        path,
+    )?;
+    let directions = need(
+        read_attr::<[f32; 3]>(fur, Semantic::Extras("FUR_DIRECTION".into()), &buffers)
+            .map_err(bad)?,
+        "_FUR_DIRECTION",
+        path,
+    )?;
+    let colors: Vec<[f32; 4]> = need(
+        read_attr::<[u16; 4]>(fur, Semantic::Colors(0), &buffers).map_err(bad)?,
+        "COLOR_0",
+        path,
+    )?
+    .into_iter()
+    .map(|c| c.map(|v| v as f32 / 65535.0))
+    .collect();
+    let joints = read_attr::<[u16; 4]>(fur, Semantic::Joints(0), &buffers).map_err(bad)?;
+    let weights = read_attr::<[f32; 4]>(fur, Semantic::Weights(0), &buffers).map_err(bad)?;
+    let indices = |p: &gltf::Primitive, what: &str| -> std::result::Result<Vec<u32>, String> {
+        let accessor = p
+            .indices()
+            .ok_or(format!("{what} primitive has no indices"))?;
+        check_accessor(&accessor, &buffers, what)?;
+        let reader = p.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+        Ok(reader
+            .read_indices()
+            .ok_or(format!("cannot read {what} indices"))?
+            .into_u32()
+            .collect())
+    };
+    let skin_indices = indices(skin, "skin").map_err(bad)?;
+    let fur_indices = indices(fur, "fur").map_err(bad)?;
+    let position_min_max = fur.get(&Semantic::Positions).and_then(|a| {
+        let parse =
+            |v: Option<gltf::json::Value>| -> Option<[f32; 3]> { serde_json::from_value(v?).ok() };
+        Some((parse(a.min())?, parse(a.max())?))
+    });
+    let attribute_names = fur.attributes().map(|(s, _)| s.to_string()).collect();
+
+    let texture = fur
+        .material()
+        .pbr_metallic_roughness()
+        .base_color_texture()
+        .ok_or_else(|| bad("fur material has no baseColorTexture (the noise)".into()))?;
+    let png: Vec<u8> = match texture.texture().source().source() {
+        gltf::image::Source::View { view, .. } => {
+            let data = buffers
+                .get(view.buffer().index())
+                .ok_or_else(|| bad("noise image buffer missing".into()))?;
+            data.get(view.offset()..view.offset() + view.length())
+                .ok_or_else(|| bad("noise image view out of range".into()))?
+                .to_vec()
+        }
+        gltf::image::Source::Uri { uri, .. } => {
+            match crate::load::uri::resolve(uri, base_dir, false).map_err(bad)? {
+                crate::load::uri::Resolved::Data(d) => d,
+                crate::load::uri::Resolved::File(p) => {
+                    std::fs::read(&p).map_err(|source| Error::Io {
+                        path: p.clone(),
+                        source,
+                    })?
+                }
+            }
+        }
+    };
+    let img = image::load_from_memory_with_format(&png, image::ImageFormat::Png)
+        .map_err(|e| bad(format!("noise image: {e}")))?
+        .to_rgba8();
+    if img.width() != img.height() {
+        return Err(bad(format!(
+            "noise image is {}x{}, not square",
+            img.width(),
+            img.height()
+        )));
+    }
+    let noise = NoiseTexture {
+        size: img.width(),
+        rgba: img.into_raw(),
+    };
+    Ok(BakedFile {
+        positions,
+        normals,
+        uvs,
+        texcoord1,
+        layers,
+        directions,
+        colors,
+        joints,
+        weights,
+        skin_indices,
+        fur_indices,
+        position_min_max,
+        extras,
+        noise,
+        attribute_names,
+        file_bytes: bytes.len() as u64,
+    })
+}
+
+/// What `furbake inspect` prints.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub file: String,
+    pub format_version: u32,
+    pub shells: u32,
+    pub base_vertices: usize,
+    pub vertices: usize,
+    pub triangles: usize,
+    pub fur_triangles: usize,
+    pub bytes: u64,
+    pub layer_min: f32,
+    pub layer_max: f32,
+    pub length: f32,
+    pub noise_kind: String,
+    pub noise_size: u32,
+    pub attributes: Vec<String>,
+    /// Breaches of the format contract; empty for a good file.
+    pub problems: Vec<String>,
+}
+
+/// Read `path` and check every rule of FORMAT.md that can be checked from the file alone.
+pub fn check(path: &Path) -> Result<Report> {
+    let f = read_baked(path)?;
+    let mut problems = Vec::new();
+    let e = &f.extras;
+    let n = e.shells as usize;
+    let count = f.positions.len();
+    let v = e.base_vertex_count as usize;
+    if v == 0 || count != v * (n + 1) || e.vertex_count as usize != count {
+        problems.push(format!(
+            "{count} vertices, expected (shells + 1) × base = {} × {v}",
+            n + 1
+        ));
+    }
+    for name in [
+        "POSITION",
+        "NORMAL",
+        "TEXCOORD_0",
+        "TEXCOORD_1",
+        "_LAYER",
+        "_FUR_DIRECTION",
+        "COLOR_0",
+    ] {
+        if !f.attribute_names.iter().any(|a| a == name) {
+            problems.push(format!("attribute {name} missing"));
+        }
+    }
+    let mut worst_root = 0f32;
+    let tolerance = 1e-4 * e.length.max(f32::MIN_POSITIVE)
+        + 1e-5
+            * f.position_min_max.map_or(1.0, |(lo, hi)| {
+                (0..3)
+                    .map(|i| hi[i].abs().max(lo[i].abs()))
+                    .fold(0.0, f32::max)
+            });
+    if v > 0 && count == v * (n + 1) {
+        for (i, (&l, t1)) in f.layers.iter().zip(&f.texcoord1).enumerate() {
+            let k = i / v;
+            let expected = k as f32 / n as f32;
+            if l != expected || t1[0] != l {
+                problems.push(format!(
+                    "vertex {i}: layer {l} / TEXCOORD_1.x {}, expected {expected}",
+                    t1[0]
+                ));
+                break;
+            }
+            // Every shell vertex sits on its base vertex's extrusion line.
+            let d = glam::Vec3::from(f.directions[i]);
+            let root = glam::Vec3::from(f.positions[i]) - d * e.length * l;
+            worst_root = worst_root.max(root.distance(glam::Vec3::from(f.positions[i % v])));
+            if f.directions[i] != f.directions[i % v] || (d.length() - 1.0).abs() > 1e-4 {
+                problems.push(format!(
+                    "vertex {i}: _FUR_DIRECTION differs from its base vertex or is not unit"
+                ));
+                break;
+            }
+        }
+        if worst_root > tolerance {
+            problems.push(format!(
+                "shell vertices leave their extrusion line by up to {worst_root}"
+            ));
+        }
+        if let Some(&bad) = f.skin_indices.iter().find(|&&i| i as usize >= v) {
+            problems.push(format!("skin index {bad} is outside shell 0"));
+        }
+        let shell_of = |i: u32| i as usize / v;
+        if f.fur_indices
+            .iter()
+            .any(|&i| i as usize >= count || shell_of(i) == 0)
+        {
+            problems.push("a fur index is outside shells 1..=N".into());
+        }
+        let mut last = 0;
+        for t in f.fur_indices.chunks(3) {
+            let k = shell_of(t[0]);
+            if t.iter().any(|&i| shell_of(i) != k) {
+                problems.push("a fur triangle spans two shells".into());
+                break;
+            }
+            if k < last {
+                problems.push("fur triangles are not ordered innermost shell first".into());
+                break;
+            }
+            last = k;
+        }
+    }
+    match f.position_min_max {
+        Some((lo, hi)) => {
+            let mut alo = [f32::INFINITY; 3];
+            let mut ahi = [f32::NEG_INFINITY; 3];
+            for p in &f.positions {
+                for i in 0..3 {
+                    alo[i] = alo[i].min(p[i]);
+                    ahi[i] = ahi[i].max(p[i]);
+                }
+            }
+            if alo != lo || ahi != hi {
+                problems.push(format!(
+                    "POSITION min/max {lo:?}/{hi:?} differ from the data {alo:?}/{ahi:?}"
+                ));
+            }
+        }
+        None => problems.push("POSITION has no min/max".into()),
+    }
+    let (layer_min, layer_max) = f
+        .layers
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &l| {
+            (a.min(l), b.max(l))
+        });
+    Ok(Report {
+        file: path.display().to_string(),
+        format_version: e.format_version,
+        shells: e.shells,
+        base_vertices: v,
+        vertices: count,
+        triangles: (f.skin_indices.len() + f.fur_indices.len()) / 3,
+        fur_triangles: f.fur_indices.len() / 3,
+        bytes: f.file_bytes,
+        layer_min,
+        layer_max,
+        length: e.length,
+        noise_kind: e.noise_kind.clone(),
+        noise_size: e.noise_size,
+        attributes: f.attribute_names,
+        problems,
+    })
+}

@@ -27,7 +27,9 @@ impl Mesh {
     /// Axis-aligned bounds of the positions; `(ZERO, ZERO)` for an empty mesh.
     pub fn bounds(&self) -> (Vec3, Vec3) {
         let mut it = self.positions.iter();
-        let Some(&first) = it.next() else { return (Vec3::ZERO, Vec3::ZERO) };
+        let Some(&first) = it.next() else {
+            return (Vec3::ZERO, Vec3::ZERO);
+        };
         it.fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)))
     }
     pub fn diagonal(&self) -> f32 {

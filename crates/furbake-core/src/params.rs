@@ -41,10 +41,21 @@ pub struct BakeParams {
     /// Noise features (strands, or noise cells) across the texture: more means thinner strands.
     pub noise_frequency: f32,
     pub uv: UvMode,
+    /// Runtime defaults written to extras. `density` is overwritten by [`BakeParams::density`];
+    /// `gravity_force` and `movement_scale` by the fields below, or scaled from the fur length.
     pub shader: ShaderDefaults,
+    /// Gravity at the tips in mesh units; `None`: 0.3 × fur length.
+    pub gravity_force: Option<f32>,
+    /// Movement offset per unit of velocity; `None`: 0.5 × fur length.
+    pub movement_scale: Option<f32>,
     /// Where the mesh came from, recorded in extras so the viewer can re-bake.
     pub source: String,
+    /// Refuse a bake whose output would be larger than this many bytes.
+    pub max_output_bytes: u64,
 }
+
+/// Default `--max-output`: 2 GiB, well inside GLB's 4 GiB limit.
+pub const DEFAULT_MAX_OUTPUT_BYTES: u64 = 2 << 30;
 
 impl Default for BakeParams {
     fn default() -> Self {
@@ -58,7 +69,10 @@ impl Default for BakeParams {
             noise_frequency: 96.0,
             uv: UvMode::Input,
             shader: ShaderDefaults::default(),
+            gravity_force: None,
+            movement_scale: None,
             source: String::new(),
+            max_output_bytes: DEFAULT_MAX_OUTPUT_BYTES,
         }
     }
 }

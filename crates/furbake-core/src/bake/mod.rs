@@ -1,9 +1,244 @@
-//! The merged shell buffer: N + 1 copies of the prepared base mesh (FORMAT.md).
-use crate::{mesh::Mesh, params::BakeParams, Result};
+//! The bake: prepare the base mesh, generate the noise, lay out and fill the merged shell
+//! buffer (FORMAT.md). Entry point: [`bake`].
 
+pub mod layout;
+mod shells;
+
+use glam::Vec3;
+
+use crate::{
+    error::{Error, Result},
+    mesh::Mesh,
+    noise::{self, NoiseKind, NoiseTexture},
+    params::{
+        BakeParams, ExtrasRoot, FurExtras, Length, PrimitiveIndices, FORMAT_VERSION, MAX_SHELLS,
+    },
+    prepare::{self, PreparedMesh},
+    technique,
+};
+use layout::{Attribute, Layout};
+use shells::ShellConstants;
+
+/// The fur material's alpha cutoff (FORMAT.md, stock-viewer fallback).
+pub const ALPHA_CUTOFF: f32 = 0.02;
+/// The technique alpha at which a stock viewer's mask cuts `classic` noise.
+pub const STOCK_ALPHA_THRESHOLD: f32 = 0.25;
+
+/// A baked asset: the merged buffer and everything the writer needs to describe it.
 #[derive(Debug, Clone)]
-pub struct BakedAsset;
+pub struct BakedAsset {
+    pub name: String,
+    pub layout: Layout,
+    /// The buffer, stored as `u32` so every 4-aligned range can be viewed as any 4-byte type.
+    words: Vec<u32>,
+    pub position_bounds: (Vec3, Vec3),
+    pub extras: FurExtras,
+    pub noise: NoiseTexture,
+    pub base_colour: [f32; 3],
+}
 
-pub fn bake(_mesh: &Mesh, _params: &BakeParams) -> Result<BakedAsset> {
-    unimplemented!("in progress")
+impl BakedAsset {
+    pub fn bin(&self) -> &[u8] {
+        &bytemuck::cast_slice(&self.words)[..self.layout.total]
+    }
+    pub fn extras_json(&self) -> String {
+        serde_json::to_string(&ExtrasRoot {
+            furbake: self.extras.clone(),
+        })
+        .expect("extras serialise")
+    }
+    pub fn triangle_count(&self) -> usize {
+        (self.layout.skin_index_count + self.layout.fur_index_count) / 3
+    }
+}
+
+/// Resolve the fur length in mesh units.
+pub fn resolve_length(length: Length, mesh: &Mesh) -> Result<f32> {
+    let value = match length {
+        Length::Absolute(l) => l,
+        Length::Relative(r) => r * mesh.diagonal(),
+    };
+    if !(value.is_finite() && value > 0.0) {
+        return Err(Error::Param(format!(
+            "fur length must be positive and finite, got {value} ({length:?})"
+        )));
+    }
+    Ok(value)
+}
+
+fn check_params(params: &BakeParams) -> Result<()> {
+    if !(1..=MAX_SHELLS).contains(&params.shells) {
+        return Err(Error::Param(format!(
+            "--shells must be in 1..={MAX_SHELLS}, got {}",
+            params.shells
+        )));
+    }
+    if !(params.density.is_finite() && params.density > 0.0) {
+        return Err(Error::Param(format!(
+            "--density must be positive, got {}",
+            params.density
+        )));
+    }
+    Ok(())
+}
+
+/// Bake `mesh` into shells. `params.source` names the input in error messages.
+pub fn bake(mesh: &Mesh, params: &BakeParams) -> Result<BakedAsset> {
+    check_params(params)?;
+    let source = if params.source.is_empty() {
+        "input"
+    } else {
+        params.source.as_str()
+    };
+    let prepared = prepare::prepare(mesh.clone(), params.uv, source)?;
+    let length = resolve_length(params.length, &prepared.mesh)?;
+    let noise = noise::generate(
+        params.noise_kind,
+        params.noise_size,
+        params.noise_frequency,
+        params.seed,
+    )?;
+    bake_prepared(&prepared, length, noise, params)
+}
+
+/// The attributes a prepared mesh gets, in buffer order.
+pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
+    let mut a = vec![
+        Attribute::Position,
+        Attribute::Normal,
+        Attribute::Texcoord0,
+        Attribute::Texcoord1,
+        Attribute::Layer,
+        Attribute::FurDirection,
+        Attribute::Color0,
+    ];
+    // JOINTS_0/WEIGHTS_0 are only valid beside the skin that they index; until the writer
+    // carries skins (and animations) over, skinned inputs bake in their bind pose.
+    let _ = mesh;
+    a
+}
+
+/// The bake once the base mesh is prepared and the noise generated.
+pub fn bake_prepared(
+    prepared: &PreparedMesh,
+    length: f32,
+    noise: NoiseTexture,
+    params: &BakeParams,
+) -> Result<BakedAsset> {
+    let base = &prepared.mesh;
+    let shells = params.shells as usize;
+    let png = noise.to_png();
+    let refuse = |message: String| Error::Refused {
+        path: source_path(params),
+        message,
+    };
+    let layout = Layout::new(
+        &attributes_for(base),
+        base.vertex_count(),
+        base.indices.len(),
+        shells,
+        png.len(),
+    )
+    .ok_or_else(|| {
+        refuse(format!(
+            "{} shells of {} vertices need {} vertices, more than 32-bit indices address",
+            shells,
+            base.vertex_count(),
+            (shells as u64 + 1) * base.vertex_count() as u64
+        ))
+    })?;
+    let estimate = layout.total as u64 + 4096;
+    if estimate > params.max_output_bytes {
+        return Err(refuse(format!(
+            "the output would be about {} MiB ({} bytes), over the limit of {} MiB (--max-output)",
+            estimate >> 20,
+            estimate,
+            params.max_output_bytes >> 20
+        )));
+    }
+
+    let constants: Vec<ShellConstants> = (0..=shells)
+        .map(|k| shell_constants(k, shells, params))
+        .collect();
+    let mut words = vec![0u32; layout.total / 4];
+    let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut words);
+    bytes[layout.image.offset..layout.image.offset + png.len()].copy_from_slice(&png);
+    let position_bounds = shells::fill(
+        &layout,
+        bytes,
+        &shells::Fill {
+            base: prepared,
+            length,
+            shells: &constants,
+        },
+    );
+
+    let mut shader = params.shader.clone();
+    shader.density = params.density;
+    shader.gravity_force = params.gravity_force.unwrap_or(0.3 * length);
+    shader.movement_scale = params.movement_scale.unwrap_or(0.5 * length);
+    let extras = FurExtras {
+        format_version: FORMAT_VERSION,
+        primitives: PrimitiveIndices { skin: 0, fur: 1 },
+        shells: params.shells,
+        length,
+        shell_spacing: length / params.shells as f32,
+        noise_kind: params.noise_kind.name().to_string(),
+        noise_size: params.noise_size,
+        noise_frequency: params.noise_frequency,
+        noise_density: params.density,
+        seed: params.seed,
+        base_vertex_count: layout.base_vertices as u32,
+        vertex_count: layout.vertex_count as u32,
+        source: params.source.clone(),
+        shader_defaults: shader.clone(),
+    };
+    Ok(BakedAsset {
+        name: if base.name.is_empty() {
+            "fur".into()
+        } else {
+            base.name.clone()
+        },
+        layout,
+        words,
+        position_bounds,
+        extras,
+        noise,
+        base_colour: shader.base_colour,
+    })
+}
+
+fn source_path(params: &BakeParams) -> std::path::PathBuf {
+    if params.source.is_empty() {
+        "output".into()
+    } else {
+        params.source.clone().into()
+    }
+}
+
+/// Layer and stock-viewer colour of shell `k` of `n` (FORMAT.md).
+fn shell_constants(k: usize, n: usize, params: &BakeParams) -> ShellConstants {
+    let layer = k as f32 / n as f32;
+    if k == 0 {
+        return ShellConstants {
+            layer,
+            color: [u16::MAX; 4],
+        };
+    }
+    let s = &params.shader;
+    let t = (layer * s.shadow_range).clamp(0.0, 1.0);
+    let rgb = s.shadow_colour.map(|c| c + (1.0 - c) * t);
+    // The texel value a stock viewer must reach at this layer; alpha = cutoff / threshold.
+    let threshold = match params.noise_kind {
+        NoiseKind::Classic => {
+            technique::min_visible_noise(layer, params.density, STOCK_ALPHA_THRESHOLD)
+        }
+        NoiseKind::Strands => Some(layer),
+    };
+    let alpha = threshold.map_or(0.0, |t| (ALPHA_CUTOFF / t.max(ALPHA_CUTOFF)).min(1.0));
+    let unorm = |v: f32| (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
+    ShellConstants {
+        layer,
+        color: [unorm(rgb[0]), unorm(rgb[1]), unorm(rgb[2]), unorm(alpha)],
+    }
 }

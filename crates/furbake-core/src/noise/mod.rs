@@ -41,7 +41,12 @@ pub struct NoiseTexture {
 impl NoiseTexture {
     pub fn texel(&self, x: u32, y: u32) -> [u8; 4] {
         let i = ((y * self.size + x) * 4) as usize;
-        [self.rgba[i], self.rgba[i + 1], self.rgba[i + 2], self.rgba[i + 3]]
+        [
+            self.rgba[i],
+            self.rgba[i + 1],
+            self.rgba[i + 2],
+            self.rgba[i + 3],
+        ]
     }
 
     /// PNG bytes of the texture.

@@ -1,1 +1,83 @@
-//! glTF/GLB writer.
+//! Writing a [`BakedAsset`]: GLB (default) or `.gltf` + `.bin` + `.png`, each file written to a
+//! temporary file beside its destination and renamed into place, so a reader never sees half a
+//! file and a failed bake leaves nothing behind.
+
+mod atomic;
+pub mod document;
+
+use std::path::{Path, PathBuf};
+
+use crate::{
+    bake::BakedAsset,
+    error::{Error, Result},
+};
+pub use atomic::write_atomically;
+use document::Storage;
+
+/// The GLB bytes of an asset.
+pub fn glb_bytes(asset: &BakedAsset) -> Vec<u8> {
+    let json = document::document(asset, Storage::Glb)
+        .to_vec()
+        .expect("glTF JSON serialises");
+    let json_len = json.len().div_ceil(4) * 4;
+    let bin = asset.bin();
+    let bin_len = bin.len().div_ceil(4) * 4;
+    let total = 12 + 8 + json_len + 8 + bin_len;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json_len as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    out.resize(20 + json_len, b' ');
+    out.extend_from_slice(&(bin_len as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(bin);
+    out.resize(total, 0);
+    out
+}
+
+/// Largest GLB: its header stores the length as `u32`.
+pub const GLB_MAX_BYTES: u64 = u32::MAX as u64;
+
+pub fn write_glb(asset: &BakedAsset, path: &Path) -> Result<()> {
+    let estimate = asset.layout.total as u64 + 64 * 1024;
+    if estimate > GLB_MAX_BYTES {
+        return Err(Error::Refused {
+            path: path.into(),
+            message: format!(
+                "a GLB holds at most 4 GiB; this bake is about {} MiB",
+                estimate >> 20
+            ),
+        });
+    }
+    write_atomically(path, &glb_bytes(asset))
+}
+
+/// `.gltf` with `NAME.bin` and `NAME.png` beside it. Returns the three paths written.
+pub fn write_gltf(asset: &BakedAsset, path: &Path) -> Result<Vec<PathBuf>> {
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .ok_or_else(|| Error::Refused {
+            path: path.into(),
+            message: "output needs a UTF-8 file name".into(),
+        })?;
+    let (bin_name, png_name) = (format!("{stem}.bin"), format!("{stem}.png"));
+    let doc = document::document(
+        asset,
+        Storage::External {
+            bin_uri: &bin_name,
+            png_uri: &png_name,
+        },
+    );
+    let json = doc.to_vec_pretty().expect("glTF JSON serialises");
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let (bin_path, png_path) = (dir.join(&bin_name), dir.join(&png_name));
+    // The image lives in its own file, so the .bin stops before the image range.
+    write_atomically(&bin_path, &asset.bin()[..asset.layout.image.offset])?;
+    write_atomically(&png_path, &asset.noise.to_png())?;
+    write_atomically(path, &json)?;
+    Ok(vec![path.into(), bin_path, png_path])
+}

@@ -1,0 +1,152 @@
+//! The byte layout of the merged buffer: one tightly packed buffer view per vertex attribute
+//! (each holding shell 0, shell 1, … shell N back to back), then the two index views, then the
+//! PNG. Computed before anything is allocated, so the size is known (and refused) up front.
+
+/// Attribute storage, as glTF names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Component {
+    F32,
+    U16,
+    U32,
+}
+
+impl Component {
+    pub fn size(self) -> usize {
+        match self {
+            Component::F32 | Component::U32 => 4,
+            Component::U16 => 2,
+        }
+    }
+}
+
+/// One vertex attribute of the format (FORMAT.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Attribute {
+    Position,
+    Normal,
+    Texcoord0,
+    Texcoord1,
+    Layer,
+    FurDirection,
+    Color0,
+    Joints0,
+    Weights0,
+}
+
+impl Attribute {
+    /// The glTF attribute name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Attribute::Position => "POSITION",
+            Attribute::Normal => "NORMAL",
+            Attribute::Texcoord0 => "TEXCOORD_0",
+            Attribute::Texcoord1 => "TEXCOORD_1",
+            Attribute::Layer => "_LAYER",
+            Attribute::FurDirection => "_FUR_DIRECTION",
+            Attribute::Color0 => "COLOR_0",
+            Attribute::Joints0 => "JOINTS_0",
+            Attribute::Weights0 => "WEIGHTS_0",
+        }
+    }
+    /// (component type, component count, normalized)
+    pub fn storage(self) -> (Component, usize, bool) {
+        match self {
+            Attribute::Position | Attribute::Normal | Attribute::FurDirection => {
+                (Component::F32, 3, false)
+            }
+            Attribute::Texcoord0 | Attribute::Texcoord1 => (Component::F32, 2, false),
+            Attribute::Layer => (Component::F32, 1, false),
+            Attribute::Color0 => (Component::U16, 4, true),
+            Attribute::Joints0 => (Component::U16, 4, false),
+            Attribute::Weights0 => (Component::F32, 4, false),
+        }
+    }
+    pub fn element_size(self) -> usize {
+        let (c, n, _) = self.storage();
+        c.size() * n
+    }
+}
+
+/// A contiguous range of the buffer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Range {
+    pub offset: usize,
+    pub len: usize,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    pub base_vertices: usize,
+    pub shells: usize,
+    pub vertex_count: usize,
+    pub attributes: Vec<(Attribute, Range)>,
+    pub index_component: Component,
+    pub skin_index_count: usize,
+    pub fur_index_count: usize,
+    pub skin_indices: Range,
+    pub fur_indices: Range,
+    pub image: Range,
+    /// Total buffer length, a multiple of 4.
+    pub total: usize,
+}
+
+fn align4(n: usize) -> usize {
+    n.div_ceil(4) * 4
+}
+
+impl Layout {
+    /// `None` when the vertex count does not fit `u32` indices.
+    pub fn new(
+        attributes: &[Attribute],
+        base_vertices: usize,
+        base_indices: usize,
+        shells: usize,
+        image_len: usize,
+    ) -> Option<Layout> {
+        let vertex_count = base_vertices.checked_mul(shells + 1)?;
+        if vertex_count > u32::MAX as usize {
+            return None;
+        }
+        // u16 while every index is below 65535 (kept free: it is the strip restart value).
+        let index_component = if vertex_count <= 65535 {
+            Component::U16
+        } else {
+            Component::U32
+        };
+        let mut offset = 0usize;
+        let mut take = |len: usize| {
+            let r = Range { offset, len };
+            offset += align4(len);
+            r
+        };
+        let attributes = attributes
+            .iter()
+            .map(|&a| (a, take(a.element_size() * vertex_count)))
+            .collect();
+        let skin_index_count = base_indices;
+        let fur_index_count = base_indices * shells;
+        let skin_indices = take(skin_index_count * index_component.size());
+        let fur_indices = take(fur_index_count * index_component.size());
+        let image = take(image_len);
+        Some(Layout {
+            base_vertices,
+            shells,
+            vertex_count,
+            attributes,
+            index_component,
+            skin_index_count,
+            fur_index_count,
+            skin_indices,
+            fur_indices,
+            image,
+            total: offset,
+        })
+    }
+
+    pub fn range(&self, attribute: Attribute) -> Option<Range> {
+        self.attributes
+            .iter()
+            .find(|(a, _)| *a == attribute)
+            .map(|(_, r)| *r)
+    }
+}

@@ -1,0 +1,100 @@
+//! OBJ loading through tobj: triangulated, single-indexed, every object merged. OBJ's V axis
+//! points up, glTF's down: V is flipped so textures land where the artist painted them.
+
+use std::path::Path;
+
+use glam::{Vec2, Vec3};
+
+use super::{LoadOptions, Loaded};
+use crate::{error::Error, error::Result, mesh::Mesh};
+
+pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
+    let bad = |message: String| Error::Obj {
+        path: path.into(),
+        message,
+    };
+    if !path.is_file() {
+        let source = std::fs::metadata(path)
+            .err()
+            .unwrap_or_else(|| std::io::Error::other("not a file"));
+        return Err(Error::Io {
+            path: path.into(),
+            source,
+        });
+    }
+    let load_options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, _materials) =
+        tobj::load_obj(path, &load_options).map_err(|e| bad(e.to_string()))?;
+    let mut warnings = Vec::new();
+    let models: Vec<_> = match &options.mesh_name {
+        Some(n) => {
+            let picked: Vec<_> = models.iter().filter(|m| &m.name == n).collect();
+            if picked.is_empty() {
+                let names: Vec<_> = models.iter().map(|m| m.name.as_str()).collect();
+                return Err(bad(format!(
+                    "no object named '{n}' (objects: {})",
+                    names.join(", ")
+                )));
+            }
+            picked
+        }
+        None => models.iter().collect(),
+    };
+    let has_normals = models.iter().all(|m| !m.mesh.normals.is_empty());
+    let has_uvs = models.iter().all(|m| !m.mesh.texcoords.is_empty());
+    if !has_uvs && models.iter().any(|m| !m.mesh.texcoords.is_empty()) {
+        warnings.push("some objects have no UVs: UVs are dropped for all".into());
+    }
+    let mut mesh = Mesh {
+        name: models.first().map(|m| m.name.clone()).unwrap_or_default(),
+        normals: has_normals.then(Vec::new),
+        uvs: has_uvs.then(Vec::new),
+        ..Mesh::default()
+    };
+    for model in models {
+        let m = &model.mesh;
+        let count = m.positions.len() / 3;
+        if has_normals && m.normals.len() != count * 3 || has_uvs && m.texcoords.len() != count * 2
+        {
+            return Err(bad(format!(
+                "object '{}': attribute counts do not match its positions",
+                model.name
+            )));
+        }
+        let offset = mesh.positions.len() as u32;
+        if let Some(&i) = m.indices.iter().find(|&&i| i as usize >= count) {
+            return Err(bad(format!(
+                "object '{}': index {i} is out of range ({count} vertices)",
+                model.name
+            )));
+        }
+        mesh.indices.extend(m.indices.iter().map(|i| i + offset));
+        mesh.positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|p| Vec3::new(p[0], p[1], p[2])),
+        );
+        if let Some(n) = &mut mesh.normals {
+            n.extend(
+                m.normals
+                    .chunks_exact(3)
+                    .map(|p| Vec3::new(p[0], p[1], p[2]).normalize_or_zero()),
+            );
+        }
+        if let Some(uv) = &mut mesh.uvs {
+            uv.extend(
+                m.texcoords
+                    .chunks_exact(2)
+                    .map(|t| Vec2::new(t[0], 1.0 - t[1])),
+            );
+        }
+    }
+    if mesh.positions.is_empty() {
+        return Err(bad("no faces".into()));
+    }
+    Ok(Loaded { mesh, warnings })
+}

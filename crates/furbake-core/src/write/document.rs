@@ -1,0 +1,269 @@
+//! The glTF JSON that describes a [`BakedAsset`]'s buffer (FORMAT.md): accessors per
+//! attribute shared by the skin and fur primitives, the two materials, the noise texture.
+
+use gltf_json as json;
+use json::validation::{Checked::Valid, USize64};
+use json::{accessor, buffer, material, mesh, texture, Index};
+
+use crate::bake::{
+    layout::{Attribute, Component, Range},
+    BakedAsset, ALPHA_CUTOFF,
+};
+
+/// Where the buffer and the image live.
+pub enum Storage<'a> {
+    /// GLB: the buffer is the BIN chunk, the image a buffer view.
+    Glb,
+    /// `.gltf`: external `.bin` and `.png` files, by relative URI.
+    External { bin_uri: &'a str, png_uri: &'a str },
+}
+
+fn raw(json: String) -> json::Extras {
+    Some(json::extras::RawValue::from_string(json).expect("serde_json output is valid JSON"))
+}
+
+fn view(
+    root: &mut json::Root,
+    range: Range,
+    target: Option<buffer::Target>,
+    name: &str,
+) -> Index<buffer::View> {
+    root.push(buffer::View {
+        buffer: Index::new(0),
+        byte_length: USize64(range.len as u64),
+        byte_offset: Some(USize64(range.offset as u64)),
+        byte_stride: None,
+        name: Some(name.to_string()),
+        target: target.map(Valid),
+        extensions: None,
+        extras: None,
+    })
+}
+
+fn component(c: Component) -> accessor::ComponentType {
+    match c {
+        Component::F32 => accessor::ComponentType::F32,
+        Component::U16 => accessor::ComponentType::U16,
+        Component::U32 => accessor::ComponentType::U32,
+    }
+}
+
+fn dimensions(n: usize) -> accessor::Type {
+    match n {
+        1 => accessor::Type::Scalar,
+        2 => accessor::Type::Vec2,
+        3 => accessor::Type::Vec3,
+        _ => accessor::Type::Vec4,
+    }
+}
+
+fn semantic(a: Attribute) -> mesh::Semantic {
+    match a {
+        Attribute::Position => mesh::Semantic::Positions,
+        Attribute::Normal => mesh::Semantic::Normals,
+        Attribute::Texcoord0 => mesh::Semantic::TexCoords(0),
+        Attribute::Texcoord1 => mesh::Semantic::TexCoords(1),
+        Attribute::Color0 => mesh::Semantic::Colors(0),
+        Attribute::Joints0 => mesh::Semantic::Joints(0),
+        Attribute::Weights0 => mesh::Semantic::Weights(0),
+        Attribute::Layer | Attribute::FurDirection => {
+            mesh::Semantic::Extras(a.name().trim_start_matches('_').to_string())
+        }
+    }
+}
+
+pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
+    let layout = &asset.layout;
+    let mut root = json::Root {
+        asset: json::Asset {
+            generator: Some(format!("furbake {}", env!("CARGO_PKG_VERSION"))),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    root.push(json::Buffer {
+        byte_length: USize64(match storage {
+            Storage::Glb => layout.total as u64,
+            // The image is its own file; the .bin stops where the image range would start.
+            Storage::External { .. } => layout.image.offset as u64,
+        }),
+        name: None,
+        uri: match storage {
+            Storage::Glb => None,
+            Storage::External { bin_uri, .. } => Some(bin_uri.to_string()),
+        },
+        extensions: None,
+        extras: None,
+    });
+
+    let mut attributes = std::collections::BTreeMap::new();
+    for &(attribute, range) in &layout.attributes {
+        let v = view(
+            &mut root,
+            range,
+            Some(buffer::Target::ArrayBuffer),
+            attribute.name(),
+        );
+        let (c, n, normalized) = attribute.storage();
+        let (min, max) = if attribute == Attribute::Position {
+            let (lo, hi) = asset.position_bounds;
+            (
+                Some(serde_json::json!(lo.to_array())),
+                Some(serde_json::json!(hi.to_array())),
+            )
+        } else {
+            (None, None)
+        };
+        let a = root.push(json::Accessor {
+            buffer_view: Some(v),
+            byte_offset: None,
+            count: USize64(layout.vertex_count as u64),
+            component_type: Valid(accessor::GenericComponentType(component(c))),
+            extensions: None,
+            extras: None,
+            type_: Valid(dimensions(n)),
+            min,
+            max,
+            name: Some(attribute.name().to_string()),
+            normalized,
+            sparse: None,
+        });
+        attributes.insert(Valid(semantic(attribute)), a);
+    }
+
+    let indices = |root: &mut json::Root, range: Range, count: usize, name: &str| {
+        let v = view(root, range, Some(buffer::Target::ElementArrayBuffer), name);
+        root.push(json::Accessor {
+            buffer_view: Some(v),
+            byte_offset: None,
+            count: USize64(count as u64),
+            component_type: Valid(accessor::GenericComponentType(component(
+                layout.index_component,
+            ))),
+            extensions: None,
+            extras: None,
+            type_: Valid(accessor::Type::Scalar),
+            min: None,
+            max: None,
+            name: Some(name.to_string()),
+            normalized: false,
+            sparse: None,
+        })
+    };
+    let skin_indices = indices(
+        &mut root,
+        layout.skin_indices,
+        layout.skin_index_count,
+        "skin_indices",
+    );
+    let fur_indices = indices(
+        &mut root,
+        layout.fur_indices,
+        layout.fur_index_count,
+        "fur_indices",
+    );
+
+    let image = match storage {
+        Storage::Glb => {
+            let v = view(&mut root, layout.image, None, "fur_noise.png");
+            root.push(json::Image {
+                buffer_view: Some(v),
+                mime_type: Some(json::image::MimeType("image/png".into())),
+                name: Some("fur_noise".into()),
+                uri: None,
+                extensions: None,
+                extras: None,
+            })
+        }
+        Storage::External { png_uri, .. } => root.push(json::Image {
+            buffer_view: None,
+            mime_type: None,
+            name: Some("fur_noise".into()),
+            uri: Some(png_uri.to_string()),
+            extensions: None,
+            extras: None,
+        }),
+    };
+    let sampler = root.push(texture::Sampler {
+        mag_filter: Some(Valid(texture::MagFilter::Linear)),
+        min_filter: Some(Valid(texture::MinFilter::LinearMipmapLinear)),
+        name: None,
+        wrap_s: Valid(texture::WrappingMode::Repeat),
+        wrap_t: Valid(texture::WrappingMode::Repeat),
+        extensions: None,
+        extras: None,
+    });
+    let texture = root.push(json::Texture {
+        name: Some("fur_noise".into()),
+        sampler: Some(sampler),
+        source: image,
+        extensions: None,
+        extras: None,
+    });
+
+    let colour = asset.base_colour;
+    let base_color_factor = material::PbrBaseColorFactor([colour[0], colour[1], colour[2], 1.0]);
+    let skin_material = root.push(json::Material {
+        name: Some("furbake_skin".into()),
+        alpha_mode: Valid(material::AlphaMode::Opaque),
+        pbr_metallic_roughness: material::PbrMetallicRoughness {
+            base_color_factor,
+            metallic_factor: material::StrengthFactor(0.0),
+            roughness_factor: material::StrengthFactor(0.8),
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    let fur_material = root.push(json::Material {
+        name: Some("furbake_fur".into()),
+        alpha_mode: Valid(material::AlphaMode::Mask),
+        alpha_cutoff: Some(material::AlphaCutoff(ALPHA_CUTOFF)),
+        pbr_metallic_roughness: material::PbrMetallicRoughness {
+            base_color_factor,
+            base_color_texture: Some(texture::Info {
+                index: texture,
+                tex_coord: 0,
+                extensions: None,
+                extras: None,
+            }),
+            metallic_factor: material::StrengthFactor(0.0),
+            roughness_factor: material::StrengthFactor(0.8),
+            ..Default::default()
+        },
+        extras: raw(asset.extras_json()),
+        ..Default::default()
+    });
+
+    let primitive = |indices, material| mesh::Primitive {
+        attributes: attributes.clone(),
+        extensions: None,
+        extras: None,
+        indices: Some(indices),
+        material: Some(material),
+        mode: Valid(mesh::Mode::Triangles),
+        targets: None,
+    };
+    let mesh = root.push(json::Mesh {
+        extensions: None,
+        extras: raw(asset.extras_json()),
+        name: Some(asset.name.clone()),
+        primitives: vec![
+            primitive(skin_indices, skin_material),
+            primitive(fur_indices, fur_material),
+        ],
+        weights: None,
+    });
+    let node = root.push(json::Node {
+        mesh: Some(mesh),
+        name: Some(asset.name.clone()),
+        ..Default::default()
+    });
+    let scene = root.push(json::Scene {
+        extensions: None,
+        extras: None,
+        name: None,
+        nodes: vec![node],
+    });
+    root.scene = Some(scene);
+    root
+}

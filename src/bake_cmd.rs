@@ -1,0 +1,241 @@
+//! `furbake bake`: load → prepare → noise → shells → write, with a progress bar.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use furbake_core::{bake, demo, load, noise, params::UvMode, prepare, write, BakeParams, Length};
+use indicatif::{ProgressBar, ProgressStyle};
+
+#[derive(clap::Args, Debug)]
+#[command(after_help = "Examples:\n  \
+    furbake bake                                 demo sphere into baked/demo_sphere.glb\n  \
+    furbake bake fox.glb -o fox_fur.glb --length-rel 0.02 --shells 24\n  \
+    furbake bake cube.obj --uv box -o cube_fur.gltf  (.gltf + .bin + .png)\n\n\
+    An existing output file is replaced (atomically); the input is never written.")]
+pub struct BakeArgs {
+    /// Input mesh (.glb, .gltf or .obj). Omitted: the built-in demo sphere.
+    pub input: Option<PathBuf>,
+    /// Output file: .glb (default) or .gltf (+ .bin + .png beside it).
+    /// Default: baked/<name>.glb for the demo, <input stem>_fur.glb in the current folder otherwise.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Number of fur shells above the skin (1..=256).
+    #[arg(long, default_value_t = 32)]
+    pub shells: u32,
+    /// Total fur length in mesh units.
+    #[arg(long, conflicts_with = "length_rel")]
+    pub length: Option<f32>,
+    /// Total fur length as a fraction of the bounding-box diagonal (default 0.03).
+    #[arg(long)]
+    pub length_rel: Option<f32>,
+    /// Fur density: scales the alpha fit.
+    #[arg(long, default_value_t = 1.0)]
+    pub density: f32,
+    /// Noise seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u32,
+    /// Noise kind: classic (the technique's) or strands (round, tapering strands).
+    #[arg(long, default_value = "classic", value_parser = ["classic", "strands"])]
+    pub noise: String,
+    /// Noise texture size in pixels (64..=4096).
+    #[arg(long, default_value_t = 512)]
+    pub noise_size: u32,
+    /// Noise features across the texture (more: thinner strands).
+    #[arg(long, default_value_t = 96.0)]
+    pub noise_frequency: f32,
+    /// Generate UVs when the input has none (or replace them): box or sphere projection.
+    #[arg(long, value_parser = ["box", "sphere"])]
+    pub uv: Option<String>,
+    /// Bake only the mesh (glTF) or object (OBJ) with this name.
+    #[arg(long)]
+    pub mesh: Option<String>,
+    /// Let external buffer/image URIs point outside the input's folder.
+    #[arg(long)]
+    pub allow_outside: bool,
+    /// Refuse a bake whose output would exceed this many MiB.
+    #[arg(long, default_value_t = 2048)]
+    pub max_output: u64,
+    /// No progress bar, no summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// Print a machine-readable summary as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl BakeArgs {
+    fn params(&self, source: String) -> anyhow::Result<BakeParams> {
+        let length = match (self.length, self.length_rel) {
+            (Some(l), _) => Length::Absolute(l),
+            (None, Some(r)) => Length::Relative(r),
+            (None, None) => Length::default(),
+        };
+        let uv = match self.uv.as_deref() {
+            Some("box") => UvMode::Box,
+            Some("sphere") => UvMode::Sphere,
+            _ => UvMode::Input,
+        };
+        Ok(BakeParams {
+            shells: self.shells,
+            length,
+            density: self.density,
+            seed: self.seed,
+            noise_kind: noise::NoiseKind::from_name(&self.noise).expect("clap checked the kind"),
+            noise_size: self.noise_size,
+            noise_frequency: self.noise_frequency,
+            uv,
+            source,
+            max_output_bytes: self.max_output.saturating_mul(1 << 20),
+            ..BakeParams::default()
+        })
+    }
+}
+
+fn default_output(input: Option<&Path>, name: &str) -> PathBuf {
+    match input {
+        None => PathBuf::from("baked").join(format!("{name}.glb")),
+        Some(p) => {
+            let stem = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "out".into());
+            PathBuf::from(format!("{stem}_fur.glb"))
+        }
+    }
+}
+
+/// Refuse to write over the input, whichever way the two paths are spelled.
+fn refuse_overwriting_input(input: &Path, output: &Path) -> anyhow::Result<()> {
+    let same = match (input.canonicalize(), output.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => input == output,
+    };
+    if same {
+        bail!(
+            "{}: the output path is the input; furbake never overwrites its input",
+            output.display()
+        );
+    }
+    Ok(())
+}
+
+pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
+    let started = Instant::now();
+    let bar = if args.quiet || args.json {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(5)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{pos}/{len}] {msg} ({elapsed})")
+            .expect("valid template"),
+    );
+    bar.enable_steady_tick(Duration::from_millis(120));
+
+    bar.set_message("loading");
+    let (mesh, warnings, source) = match &args.input {
+        None => (demo::default_demo(), Vec::new(), "demo:sphere".to_string()),
+        Some(path) => {
+            let loaded = load::load(
+                path,
+                &load::LoadOptions {
+                    mesh_name: args.mesh.clone(),
+                    allow_outside: args.allow_outside,
+                },
+            )?;
+            (loaded.mesh, loaded.warnings, path.display().to_string())
+        }
+    };
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| default_output(args.input.as_deref(), &mesh.name));
+    if let Some(input) = &args.input {
+        refuse_overwriting_input(input, &output)?;
+    }
+    for w in &warnings {
+        bar.suspend(|| eprintln!("warning: {source}: {w}"));
+    }
+    let params = self_params(args, source.clone())?;
+    bar.inc(1);
+
+    bar.set_message("preparing the base mesh (normals, UVs, meshopt, weld)");
+    let prepared = prepare::prepare(mesh, params.uv, &source)?;
+    let length = bake::resolve_length(params.length, &prepared.mesh)?;
+    bar.inc(1);
+
+    bar.set_message("generating the noise texture");
+    let texture = noise::generate(
+        params.noise_kind,
+        params.noise_size,
+        params.noise_frequency,
+        params.seed,
+    )?;
+    bar.inc(1);
+
+    bar.set_message(format!("baking {} shells", params.shells));
+    let asset = bake::bake_prepared(&prepared, length, texture, &params)?;
+    bar.inc(1);
+
+    bar.set_message(format!("writing {}", output.display()));
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
+    }
+    let ext = output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let written = match ext.as_deref() {
+        Some("gltf") => write::write_gltf(&asset, &output)?,
+        Some("glb") | None => {
+            write::write_glb(&asset, &output)?;
+            vec![output.clone()]
+        }
+        Some(other) => bail!(
+            "{}: unknown output type '.{other}' (use .glb or .gltf)",
+            output.display()
+        ),
+    };
+    bar.inc(1);
+    bar.finish_and_clear();
+
+    let bytes: u64 = written
+        .iter()
+        .filter_map(|p| std::fs::metadata(p).ok())
+        .map(|m| m.len())
+        .sum();
+    let summary = serde_json::json!({
+        "output": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        "source": source,
+        "shells": params.shells,
+        "length": length,
+        "base_vertices": asset.layout.base_vertices,
+        "vertices": asset.layout.vertex_count,
+        "triangles": asset.triangle_count(),
+        "bytes": bytes,
+        "warnings": warnings,
+        "seconds": started.elapsed().as_secs_f64(),
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else if !args.quiet {
+        eprintln!(
+            "baked {} shells × {} vertices = {} vertices, {} triangles, {} bytes → {} ({:.2} s)",
+            params.shells,
+            asset.layout.base_vertices,
+            asset.layout.vertex_count,
+            asset.triangle_count(),
+            bytes,
+            output.display(),
+            started.elapsed().as_secs_f64()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn self_params(args: &BakeArgs, source: String) -> anyhow::Result<BakeParams> {
+    args.params(source)
+}
