@@ -84,7 +84,7 @@ fn check_params(params: &BakeParams) -> Result<()> {
 
 /// Bake `mesh` into shells. `params.source` names the input in error messages.
 pub fn bake(mesh: &Mesh, params: &BakeParams) -> Result<BakedAsset> {
-    check_params(params)?;
+    check_params(params)?; // before the expensive stages, too
     let source = if params.source.is_empty() {
         "input"
     } else {
@@ -103,7 +103,7 @@ pub fn bake(mesh: &Mesh, params: &BakeParams) -> Result<BakedAsset> {
 
 /// The attributes a prepared mesh gets, in buffer order.
 pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
-    let mut a = vec![
+    let a = vec![
         Attribute::Position,
         Attribute::Normal,
         Attribute::Texcoord0,
@@ -125,6 +125,7 @@ pub fn bake_prepared(
     noise: NoiseTexture,
     params: &BakeParams,
 ) -> Result<BakedAsset> {
+    check_params(params)?;
     let base = &prepared.mesh;
     let shells = params.shells as usize;
     let png = noise.to_png();

@@ -83,3 +83,78 @@ pub fn generate(kind: NoiseKind, size: u32, frequency: f32, seed: u32) -> Result
         NoiseKind::Strands => strands::generate(size, frequency, seed),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Mean absolute difference of channel `c` between columns `a` and `b`.
+    fn column_gap(t: &NoiseTexture, a: u32, b: u32, c: usize) -> f64 {
+        (0..t.size).map(|y| (t.texel(a, y)[c] as f64 - t.texel(b, y)[c] as f64).abs()).sum::<f64>() / t.size as f64
+    }
+    fn row_gap(t: &NoiseTexture, a: u32, b: u32, c: usize) -> f64 {
+        (0..t.size).map(|x| (t.texel(x, a)[c] as f64 - t.texel(x, b)[c] as f64).abs()).sum::<f64>() / t.size as f64
+    }
+
+    /// Across the border the texture changes no more than between neighbouring texels inside;
+    /// between unrelated columns it changes far more (so the test can fail).
+    fn assert_tiles(t: &NoiseTexture, c: usize, check_far: bool) {
+        let s = t.size;
+        let inside: f64 = (1..s).map(|x| column_gap(t, x - 1, x, c)).sum::<f64>() / (s - 1) as f64;
+        let wrap = column_gap(t, s - 1, 0, c);
+        let far = column_gap(t, 0, s / 2, c);
+        assert!(wrap < inside * 1.6 + 1.0, "wrap gap {wrap} vs neighbour gap {inside}");
+        if check_far {
+            assert!(far > wrap * 2.0, "unrelated columns ({far}) look like neighbours ({wrap})");
+        }
+        let inside_rows: f64 = (1..s).map(|y| row_gap(t, y - 1, y, c)).sum::<f64>() / (s - 1) as f64;
+        assert!(row_gap(t, s - 1, 0, c) < inside_rows * 1.6 + 1.0);
+    }
+
+    #[test]
+    fn both_kinds_tile_across_the_border() {
+        assert_tiles(&generate(NoiseKind::Classic, 128, 16.0, 3).unwrap(), 0, true);
+        // Strand heights jump between neighbouring strands anyway; the distance channel is
+        // continuous, so it also tells a wrap from an unrelated column.
+        let strands = generate(NoiseKind::Strands, 128, 16.0, 3).unwrap();
+        for c in 0..4 {
+            assert_tiles(&strands, c, c == 1);
+        }
+    }
+
+    #[test]
+    fn deterministic_per_seed() {
+        for kind in [NoiseKind::Classic, NoiseKind::Strands] {
+            let a = generate(kind, 64, 16.0, 5).unwrap();
+            assert_eq!(a, generate(kind, 64, 16.0, 5).unwrap());
+            assert_ne!(a, generate(kind, 64, 16.0, 6).unwrap());
+        }
+    }
+
+    #[test]
+    fn classic_noise_is_uniform() {
+        let t = generate(NoiseKind::Classic, 128, 32.0, 1).unwrap();
+        let above = t.rgba.chunks(4).filter(|p| p[0] >= 192).count() as f64 / (128.0 * 128.0);
+        assert!((above - 0.25).abs() < 0.01, "{above} of texels have n >= 0.75");
+    }
+
+    #[test]
+    fn strands_are_round_and_tapered() {
+        let t = generate(NoiseKind::Strands, 256, 16.0, 2).unwrap();
+        // 16x16 strands of radius 0.45 cells: about pi * 0.45^2 = 64% of texels lie in a strand.
+        let inside = t.rgba.chunks(4).filter(|p| p[1] < 255).count() as f64 / (256.0 * 256.0);
+        assert!((inside - 0.636).abs() < 0.03, "strand coverage {inside}");
+        for p in t.rgba.chunks(4) {
+            let (h, dist) = (p[0] as f32 / 255.0, p[1] as f32 / 255.0);
+            assert_eq!(h == 0.0, dist >= 1.0, "height without a strand or vice versa: {p:?}");
+            assert!((p[3] as f32 / 255.0 - h * (1.0 - dist)).abs() <= 1.5 / 255.0, "mask {p:?}");
+        }
+    }
+
+    #[test]
+    fn sizes_outside_the_range_are_refused() {
+        assert!(generate(NoiseKind::Classic, 32, 8.0, 1).is_err());
+        assert!(generate(NoiseKind::Classic, 8192, 8.0, 1).is_err());
+        assert!(generate(NoiseKind::Strands, 64, f32::NAN, 1).is_err());
+    }
+}

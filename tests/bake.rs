@@ -1,0 +1,287 @@
+//! End-to-end tests of `furbake bake` / `inspect` / `noise` through the binary, checked against
+//! FORMAT.md, the gltf reader and the Khronos validator.
+
+mod common;
+
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+
+use common::*;
+use furbake_core::inspect::{self, BakedFile};
+
+fn bake_to(dir: &Path, name: &str, args: &[&str]) -> std::path::PathBuf {
+    let out = dir.join(name);
+    let mut all = vec!["bake", "--quiet", "-o", out.to_str().unwrap()];
+    all.extend_from_slice(args);
+    furbake_ok(&all);
+    out
+}
+
+/// Positions as exact bit patterns, for set arithmetic.
+fn key(p: [f32; 3]) -> [u32; 3] {
+    p.map(f32::to_bits)
+}
+
+/// Distinct positions per shell must equal distinct base positions: a shell that tore apart at
+/// a hard edge would have more.
+fn assert_crack_free(f: &BakedFile) {
+    let v = f.extras.base_vertex_count as usize;
+    let n = f.extras.shells as usize;
+    let base: HashSet<_> = f.positions[..v].iter().map(|&p| key(p)).collect();
+    for k in 1..=n {
+        let shell: HashSet<_> = f.positions[k * v..(k + 1) * v].iter().map(|&p| key(p)).collect();
+        assert_eq!(shell.len(), base.len(), "shell {k} has {} distinct positions, base {}", shell.len(), base.len());
+    }
+    // And the largest gap between shell vertices whose base vertices coincide is exactly zero.
+    let mut by_base: HashMap<[u32; 3], Vec<usize>> = HashMap::new();
+    for i in 0..v {
+        by_base.entry(key(f.positions[i])).or_default().push(i);
+    }
+    for k in 1..=n {
+        for group in by_base.values() {
+            let first = f.positions[k * v + group[0]];
+            for &i in &group[1..] {
+                assert_eq!(f.positions[k * v + i], first, "shell {k}: vertices sharing a base position split");
+            }
+        }
+    }
+}
+
+fn assert_contract(path: &Path) {
+    let report = inspect::check(path).expect("inspect");
+    assert!(report.problems.is_empty(), "{}: {:?}", path.display(), report.problems);
+}
+
+#[test]
+fn demo_bake_meets_the_contract_and_validates() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bake_to(dir.path(), "demo.glb", &["--shells", "16"]);
+    assert_contract(&out);
+    let f = inspect::read_baked(&out).unwrap();
+    assert_eq!(f.extras.shells, 16);
+    assert_eq!(f.positions.len(), f.extras.base_vertex_count as usize * 17);
+    assert_valid(&[&out]);
+}
+
+#[test]
+fn fur_triangles_are_ordered_shell_by_shell_innermost_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bake_to(dir.path(), "order.glb", &["--shells", "8"]);
+    let f = inspect::read_baked(&out).unwrap();
+    let v = f.extras.base_vertex_count as usize;
+    let shells: Vec<usize> = f.fur_indices.chunks(3).map(|t| t[0] as usize / v).collect();
+    let per_shell = f.skin_indices.len() / 3;
+    for (t, &k) in shells.iter().enumerate() {
+        assert_eq!(k, 1 + t / per_shell, "triangle {t} is on shell {k}");
+    }
+    // Every shell repeats the skin's (meshopt-optimised) triangle order exactly.
+    for k in 1..=8 {
+        let shell = &f.fur_indices[(k - 1) * f.skin_indices.len()..k * f.skin_indices.len()];
+        for (a, b) in shell.iter().zip(&f.skin_indices) {
+            assert_eq!(*a as usize, *b as usize + k * v);
+        }
+    }
+    // Layers rise with the shell, and every index is in range.
+    for &i in f.fur_indices.iter().chain(&f.skin_indices) {
+        assert!((i as usize) < f.positions.len());
+    }
+    assert!(f.layers.windows(2).all(|w| w[0] <= w[1]));
+}
+
+#[test]
+fn hard_edged_cube_shells_do_not_crack() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = repo_root().join("assets/cube.obj");
+    let out = bake_to(dir.path(), "cube.glb", &[cube.to_str().unwrap(), "--shells", "8", "--length", "0.2"]);
+    let f = inspect::read_baked(&out).unwrap();
+    assert_eq!(f.extras.base_vertex_count, 24, "the cube keeps its split vertices");
+    assert_crack_free(&f);
+    // Corners extrude diagonally: the outer shell's corner is at 0.5 + 0.2/sqrt(3) per axis.
+    let (_, hi) = f.position_min_max.unwrap();
+    let expected = 0.5 + 0.2 / 3f32.sqrt();
+    assert!((hi[0] - expected).abs() < 1e-5, "outer corner at {} (expected {expected})", hi[0]);
+    // Shading normals stay as authored (axis-aligned), only the extrusion is averaged.
+    for n in &f.normals {
+        assert_eq!(n.iter().filter(|c| c.abs() == 1.0).count(), 1, "normal {n:?} is not a face normal");
+    }
+    assert_contract(&out);
+    assert_valid(&[&out]);
+}
+
+#[test]
+fn shared_fox_soup_bakes_crack_free_and_valid() {
+    let fox = shared_fox();
+    assert!(fox.exists(), "{} missing: the shared assets are beside the checkout", fox.display());
+    let dir = tempfile::tempdir().unwrap();
+    let out = bake_to(dir.path(), "fox.glb", &[fox.to_str().unwrap(), "--shells", "8", "--length-rel", "0.02"]);
+    let f = inspect::read_baked(&out).unwrap();
+    assert_crack_free(&f);
+    // The Fox has no normals: they are computed, unit length.
+    for n in &f.normals {
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        assert!((len - 1.0).abs() < 1e-4);
+    }
+    let diag = {
+        let (lo, hi) = f.position_min_max.unwrap();
+        ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt()
+    };
+    assert!(f.extras.length > 0.01 * diag && f.extras.length < 0.03 * diag, "relative length");
+    assert_contract(&out);
+    assert_valid(&[&out]);
+}
+
+#[test]
+fn accessor_bounds_are_exact_and_the_gltf_reader_round_trips() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bake_to(dir.path(), "rt.glb", &["--shells", "4"]);
+    let (doc, buffers, images) = gltf::import(&out).expect("the gltf crate reads our output");
+    assert_eq!(images.len(), 1);
+    let mesh = doc.meshes().next().unwrap();
+    let prims: Vec<_> = mesh.primitives().collect();
+    assert_eq!(prims.len(), 2);
+    let reader = prims[1].reader(|b| Some(&buffers[b.index()]));
+    let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+    let bounds = prims[1].bounding_box();
+    for axis in 0..3 {
+        let lo = positions.iter().map(|p| p[axis]).fold(f32::INFINITY, f32::min);
+        let hi = positions.iter().map(|p| p[axis]).fold(f32::NEG_INFINITY, f32::max);
+        assert_eq!((bounds.min[axis], bounds.max[axis]), (lo, hi), "axis {axis}");
+    }
+    let ours = inspect::read_baked(&out).unwrap();
+    assert_eq!(ours.positions, positions);
+    // Both primitives share the merged vertex accessors.
+    let attr = |p: &gltf::Primitive| p.attributes().map(|(s, a)| (s.to_string(), a.index())).collect::<Vec<_>>();
+    assert_eq!(attr(&prims[0]), attr(&prims[1]));
+    assert_eq!(prims[0].material().alpha_mode(), gltf::material::AlphaMode::Opaque);
+    assert_eq!(prims[1].material().alpha_mode(), gltf::material::AlphaMode::Mask);
+}
+
+#[test]
+fn identical_input_and_seed_give_identical_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = bake_to(dir.path(), "a.glb", &["--seed", "7", "--shells", "6"]);
+    let b = bake_to(dir.path(), "b.glb", &["--seed", "7", "--shells", "6"]);
+    let c = bake_to(dir.path(), "c.glb", &["--seed", "8", "--shells", "6"]);
+    let (a, b, c) = (std::fs::read(a).unwrap(), std::fs::read(b).unwrap(), std::fs::read(c).unwrap());
+    assert!(a == b, "same seed, different bytes");
+    assert!(a != c, "the seed changes nothing");
+}
+
+#[test]
+fn gltf_output_writes_three_valid_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bake_to(dir.path(), "split.gltf", &["--shells", "4", "--noise", "strands"]);
+    assert!(dir.path().join("split.bin").exists() && dir.path().join("split.png").exists());
+    assert_contract(&out);
+    assert_valid(&[&out]);
+}
+
+#[test]
+fn strands_noise_stock_mask_tracks_the_taper() {
+    // COLOR_0.a = cutoff / layer for strands: a stock viewer keeps a texel while A >= layer.
+    let dir = tempfile::tempdir().unwrap();
+    let out = bake_to(dir.path(), "strands.glb", &["--shells", "10", "--noise", "strands"]);
+    let f = inspect::read_baked(&out).unwrap();
+    let v = f.extras.base_vertex_count as usize;
+    for k in 1..=10 {
+        let l = k as f32 / 10.0;
+        let a = f.colors[k * v][3];
+        assert!((a - 0.02 / l.max(0.02)).abs() < 1e-4, "shell {k}: alpha {a}");
+    }
+    assert_eq!(f.colors[0], [1.0; 4], "the skin is not tinted");
+}
+
+#[test]
+fn missing_uvs_need_a_projection() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("nouv.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let out = furbake(&["bake", obj.to_str().unwrap(), "-o", dir.path().join("x.glb").to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("nouv.obj") && err.contains("--uv"), "{err}");
+    assert!(!dir.path().join("x.glb").exists());
+    let fixed = bake_to(dir.path(), "y.glb", &[obj.to_str().unwrap(), "--uv", "box", "--shells", "2"]);
+    assert_contract(&fixed);
+    assert_valid(&[&fixed]);
+}
+
+#[test]
+fn output_equal_to_input_is_refused_and_the_input_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = bake_to(dir.path(), "in.glb", &["--shells", "2"]);
+    let before = std::fs::read(&src).unwrap();
+    let spelled = dir.path().join(".").join("in.glb");
+    let out = furbake(&["bake", src.to_str().unwrap(), "-o", spelled.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("never overwrites its input"));
+    assert_eq!(std::fs::read(&src).unwrap(), before);
+}
+
+#[test]
+fn json_summary_and_inspect_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("j.glb");
+    let summary = furbake_ok(&["bake", "--json", "--shells", "5", "-o", out.to_str().unwrap()]);
+    let s: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let report: serde_json::Value = serde_json::from_str(&furbake_ok(&["inspect", "--json", out.to_str().unwrap()])).unwrap();
+    assert_eq!(s["shells"], 5);
+    assert_eq!(s["vertices"], report["vertices"]);
+    assert_eq!(s["triangles"], report["triangles"]);
+    assert_eq!(s["bytes"], report["bytes"]);
+    assert_eq!(report["problems"].as_array().unwrap().len(), 0);
+}
+
+#[test]
+fn bad_parameters_fail_with_a_clear_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let target = dir.path().join("never.glb");
+    for (mut args, fragment) in [
+        (vec!["bake", "--shells", "0"], "--shells must be in 1..=256"),
+        (vec!["bake", "--shells", "257"], "--shells must be in 1..=256"),
+        (vec!["bake", "--length=-1"], "fur length must be positive"),
+        (vec!["bake", "--length=0"], "fur length must be positive"),
+        (vec!["bake", "--density=nan"], "--density must be positive"),
+        (vec!["bake", "--noise-size", "32"], "noise size 32"),
+        (vec!["bake", "/nonexistent/fox.glb"], "/nonexistent/fox.glb"),
+        (vec!["bake", "mesh.fbx"], "unsupported file type"),
+    ] {
+        args.extend(["-o", target.to_str().unwrap()]);
+        let out = furbake(&args);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(!target.exists(), "{args:?} wrote an output");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(fragment), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    }
+}
+
+#[test]
+fn noise_command_tiles_and_is_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |n: &str| dir.path().join(n);
+    for (name, kind, seed) in [("a.png", "strands", "7"), ("b.png", "strands", "7"), ("c.png", "strands", "8"), ("d.png", "classic", "7")] {
+        furbake_ok(&["noise", "-o", path(name).to_str().unwrap(), "--size", "256", "--kind", kind, "--seed", seed]);
+    }
+    let read = |n: &str| std::fs::read(path(n)).unwrap();
+    assert_eq!(read("a.png"), read("b.png"));
+    assert_ne!(read("a.png"), read("c.png"));
+    let img = image::open(path("d.png")).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (256, 256));
+}
+
+#[test]
+fn every_file_in_baked_validates() {
+    let dir = repo_root().join("baked");
+    let files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("glb" | "gltf")))
+        .collect();
+    assert!(!files.is_empty(), "baked/ holds no example output");
+    let refs: Vec<&Path> = files.iter().map(|p| p.as_path()).collect();
+    assert_valid(&refs);
+    for f in &files {
+        assert_contract(f);
+    }
+}

@@ -1,0 +1,74 @@
+//! Helpers shared by the integration tests: run the binary, validate with Khronos' validator.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The shared Fox, beside the checkout (never copied into the repository).
+pub fn shared_fox() -> PathBuf {
+    repo_root().join("../shared/assets/Fox.glb")
+}
+
+pub fn furbake(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_furbake")).args(args).output().expect("run furbake")
+}
+
+/// Run furbake and require success; returns stdout.
+pub fn furbake_ok(args: &[&str]) -> String {
+    let out = furbake(args);
+    assert!(
+        out.status.success(),
+        "furbake {args:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("utf-8 stdout")
+}
+
+#[derive(Debug, serde::Deserialize)]
+pub struct ValidatorReport {
+    pub file: String,
+    pub errors: u32,
+    pub warnings: u32,
+    pub messages: Vec<serde_json::Value>,
+}
+
+/// Validate files with the Khronos glTF validator (`tests/validator`, installed by
+/// `tests/setup.sh`). Panics when the validator is not installed: the tests need it.
+pub fn validate(files: &[&Path]) -> Vec<ValidatorReport> {
+    let script = repo_root().join("tests/validator/validate.mjs");
+    let module = repo_root().join("tests/validator/node_modules/gltf-validator");
+    assert!(
+        module.exists(),
+        "the Khronos glTF validator is not installed: run `bash tests/setup.sh` (npm ci in tests/validator)"
+    );
+    let out = Command::new("node")
+        .arg(&script)
+        .args(files)
+        .output()
+        .expect("node is needed for the glTF validator: run `bash tests/setup.sh`");
+    assert!(out.status.success(), "validator failed: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("validator JSON line"))
+        .collect()
+}
+
+/// Assert 0 errors and 0 warnings for every file.
+pub fn assert_valid(files: &[&Path]) {
+    let reports = validate(files);
+    assert_eq!(reports.len(), files.len());
+    for r in reports {
+        assert!(
+            r.errors == 0 && r.warnings == 0,
+            "{}: {} errors, {} warnings: {:#?}",
+            r.file,
+            r.errors,
+            r.warnings,
+            r.messages
+        );
+    }
+}
