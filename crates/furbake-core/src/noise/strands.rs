@@ -9,7 +9,7 @@ use noise::{NoiseFn, Perlin};
 
 use super::NoiseTexture;
 
-/// A strand's radius as a fraction of its cell: neighbours almost touch at the root.
+/// A strand's radius as a fraction of its cell.
 const STRAND_RADIUS: f32 = 0.45;
 
 /// SplitMix64: a well-mixed, seedable hash for the per-cell random values.
@@ -35,11 +35,9 @@ pub fn generate(size: u32, frequency: f32, seed: u32) -> NoiseTexture {
     let strands: Vec<Strand> = (0..cells * cells)
         .map(|c| {
             let (cx, cy) = (c % cells, c / cells);
-            let jitter = 1.0 - 2.0 * STRAND_RADIUS;
-            let centre = (
-                cx as f32 + STRAND_RADIUS + jitter * hash(seed, c, 1),
-                cy as f32 + STRAND_RADIUS + jitter * hash(seed, c, 2),
-            );
+            // Anywhere in its cell: strands may crowd or leave gaps, as real fur does; each
+            // texel belongs to the nearest centre.
+            let centre = (cx as f32 + hash(seed, c, 1), cy as f32 + hash(seed, c, 2));
             let (u, v) = (
                 centre.0 as f64 / cells as f64 * TAU,
                 centre.1 as f64 / cells as f64 * TAU,
