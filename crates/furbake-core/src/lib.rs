@@ -15,6 +15,7 @@ pub mod mesh;
 pub mod noise;
 pub mod params;
 pub mod prepare;
+pub mod rig;
 pub mod technique;
 pub mod write;
 

@@ -15,6 +15,8 @@ pub struct Mesh {
     pub weights: Option<Vec<[f32; 4]>>,
     /// Three indices per triangle.
     pub indices: Vec<u32>,
+    /// The input's skin, nodes and animations, when `joints`/`weights` index a skin.
+    pub rig: Option<crate::rig::Rig>,
 }
 
 impl Mesh {

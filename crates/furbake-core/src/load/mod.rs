@@ -2,6 +2,7 @@
 
 pub(crate) mod gltf;
 mod obj;
+pub mod rig;
 pub mod uri;
 
 use std::path::Path;
