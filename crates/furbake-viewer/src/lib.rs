@@ -1,1 +1,112 @@
+//! furbake's viewer: previews a baked fur file with the technique's runtime shader
+//! (shared/docs/technique.md), headless (`--screenshot`) or in a window.
+//!
+//! The fur primitive is drawn in one plain draw call after the opaque skin; the shader
+//! (fur_functions.wgsl + fur.wgsl) reproduces the technique's alpha fit, motion and lighting,
+//! and the tests check it against the CPU reference to 1e-5.
 
+pub mod args;
+pub mod camera;
+pub mod error;
+pub mod gpu;
+pub mod headless;
+pub mod mesh;
+pub mod motion;
+pub mod params;
+pub mod reference;
+pub mod renderer;
+pub mod shader;
+pub mod source;
+pub mod window;
+
+pub use args::ViewArgs;
+pub use error::{Result, ViewerError};
+pub use gpu::Gpu;
+pub use headless::Offscreen;
+pub use mesh::ViewMesh;
+pub use motion::{MotionMode, MotionState, SpringDamper};
+pub use params::FurParams;
+pub use renderer::{BlendMode, FrameMotion, FrameStats, FurDraw, ViewSettings};
+
+use anyhow::Context;
+
+/// Settings for a mesh from the command line: file defaults, then `--set`, camera, light.
+pub fn settings_from_args(mesh: &ViewMesh, args: &ViewArgs) -> Result<ViewSettings> {
+    let mut s = ViewSettings::for_mesh(mesh);
+    for a in &args.set {
+        s.params.apply_assignment(a)?;
+    }
+    if let Some((az, el, dist)) = args.camera {
+        s.camera.azimuth_deg = az;
+        s.camera.elevation_deg = el;
+        if let Some(d) = dist {
+            s.camera.distance = d;
+        }
+    }
+    if let Some((az, el)) = args.light {
+        s.light.azimuth_deg = az;
+        s.light.elevation_deg = el;
+    }
+    s.length_preserving = !args.stretch;
+    s.exposure = args.exposure;
+    Ok(s)
+}
+
+/// Motion scale: paths are sized to the model's bounding radius.
+pub fn motion_for(mesh: &ViewMesh, args: &ViewArgs) -> MotionState {
+    let (lo, hi) = mesh.bounds();
+    MotionState::new(args.motion, (hi - lo).length() * 0.5, args.velocity)
+}
+
+/// Renders `--screenshot` (and `--turntable`) offscreen. Returns the files written.
+pub fn screenshot(args: &ViewArgs, mesh: &ViewMesh, out: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
+    let settings = settings_from_args(mesh, args)?;
+    let mut motion = motion_for(mesh, args);
+    motion.advance_to(args.time.max(0.0));
+    let gpu = Gpu::headless()?;
+    let (w, h) = args.size;
+    let mut off = Offscreen::new(gpu, mesh, w, h, args.blend)?;
+    let mut written = Vec::new();
+    match args.turntable {
+        None => {
+            let (img, _) = off.render(&settings, &headless::frame_motion(&motion), FurDraw::Merged)?;
+            headless::save_png(&img, out)?;
+            written.push(out.to_path_buf());
+        }
+        Some(0) => {
+            return Err(ViewerError::BadValue { name: "turntable".into(), message: "needs at least 1 frame".into() })
+        }
+        Some(k) => {
+            for i in 0..k {
+                let mut s = settings.clone();
+                s.camera.azimuth_deg += 360.0 * i as f32 / k as f32;
+                let (img, _) = off.render(&s, &headless::frame_motion(&motion), FurDraw::Merged)?;
+                let path = headless::numbered_path(out, i, k);
+                headless::save_png(&img, &path)?;
+                written.push(path);
+            }
+        }
+    }
+    Ok(written)
+}
+
+/// `furbake view`: a screenshot when `--screenshot` is given, otherwise a window.
+pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
+    let mesh = source::load_source(&args.file)?;
+    match &args.screenshot {
+        Some(out) => {
+            let written = screenshot(args, &mesh, out).with_context(|| format!("rendering {}", args.file.display()))?;
+            for p in written {
+                println!("wrote {}", p.display());
+            }
+            Ok(())
+        }
+        None => {
+            if args.turntable.is_some() {
+                anyhow::bail!("--turntable writes images: give it --screenshot NAME.png");
+            }
+            window::run_window(args, mesh)?;
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,139 @@
+// furbake's fur shader, part 2 of 2: bindings and entry points. Compiled after
+// fur_functions.wgsl (see furbake_viewer::shader::render_source).
+
+// Per-frame state set by the viewer (not a technique parameter). Rust mirror:
+// furbake_viewer::renderer::FrameUniform.
+struct Frame {
+    view_proj: mat4x4<f32>,
+    // Mesh to world. Translation only (the object's motion), so mesh-space directions are
+    // world-space directions: gravity's `down` and the movement offset need no transform.
+    model: mat4x4<f32>,
+    camera_pos: vec3<f32>,
+    time: f32,
+    // Unit direction towards the light.
+    light_dir: vec3<f32>,
+    // Total fur length in mesh units (extras.furbake.length).
+    fur_length: f32,
+    light_colour: vec3<f32>,
+    exposure: f32,
+    // Spring-filtered object velocity (world units / s).
+    velocity: vec3<f32>,
+    // Alpha-test cutoff (alpha_mode 1).
+    alpha_cutoff: f32,
+    down: vec3<f32>,
+    // 0 classic (alpha fit), 1 strands.
+    noise_kind: u32,
+    sh: array<vec4<f32>, 9>,
+    // 0 blend, 1 alpha test, 2 alpha to coverage.
+    alpha_mode: u32,
+    // 1: bend strands about their roots (length preserving); 0: add the offset (stretch).
+    length_preserving: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<uniform> fur: FurParams;
+@group(0) @binding(2) var noise_tex: texture_2d<f32>;
+@group(0) @binding(3) var noise_sampler: sampler;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world_pos: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) layer: f32,
+    @location(4) tangent: vec3<f32>,
+}
+
+fn shell_vertex(position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, layer: f32,
+                direction: vec3<f32>) -> VsOut {
+    let m = movement_offset(frame.velocity, fur.movement_scale, fur.movement_flip);
+    let offset = gravity(layer, frame.down, fur.gravity_force) + movement(layer, m);
+    let tip_offset = gravity(1.0, frame.down, fur.gravity_force) + movement(1.0, m);
+    let p = displace(position, direction, frame.fur_length, layer, offset,
+                     frame.length_preserving != 0u);
+    let world = frame.model * vec4<f32>(p, 1.0);
+    var out: VsOut;
+    out.clip = frame.view_proj * world;
+    out.world_pos = world.xyz;
+    out.normal = normal;
+    out.uv = uv;
+    out.layer = layer;
+    out.tangent = strand_tangent(direction, frame.fur_length, layer, tip_offset);
+    return out;
+}
+
+// The merged buffer: every vertex carries its layer (furbake's way, one plain draw).
+@vertex
+fn vs_main(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) layer: f32,
+    @location(4) direction: vec3<f32>,
+) -> VsOut {
+    return shell_vertex(position, normal, uv, layer, direction);
+}
+
+// The technique's original way, kept for the benchmark: the skin vertices drawn once per
+// shell with the layer as a per-instance attribute, extruded here.
+@vertex
+fn vs_instanced(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(4) direction: vec3<f32>,
+    @location(5) instance_layer: f32,
+) -> VsOut {
+    let extruded = position + direction * frame.fur_length * instance_layer;
+    return shell_vertex(extruded, normal, uv, instance_layer, direction);
+}
+
+fn view_dir(world_pos: vec3<f32>) -> vec3<f32> {
+    return normalize(frame.camera_pos - world_pos);
+}
+
+fn output(linear: vec3<f32>, alpha: f32) -> vec4<f32> {
+    // The render target is an *Srgb format: the hardware applies the sRGB transfer.
+    return vec4<f32>(tonemap_aces(linear * frame.exposure), alpha);
+}
+
+@fragment
+fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
+    // Sampled before any branch: implicit-derivative sampling needs uniform control flow.
+    let texel = textureSample(noise_tex, noise_sampler, in.uv);
+    var alpha: f32;
+    var tint = 1.0;
+    if (frame.noise_kind == 0u) {
+        alpha = alpha_fit(texel.r, in.layer, fur.density);
+    } else {
+        alpha = strand_alpha(texel.r, texel.g, in.layer, fur.density);
+        // Per-strand albedo variation from the strand's random value (channel B).
+        tint = 0.8 + 0.4 * texel.b;
+    }
+    if (frame.alpha_mode == 1u) {
+        if (alpha < frame.alpha_cutoff) {
+            discard;
+        }
+        alpha = 1.0;
+    } else if (alpha < 1.0 / 255.0) {
+        // Depth writes are on: an invisible fragment must not occlude the outer shells.
+        discard;
+    }
+    let n = normalize(in.normal);
+    let v = view_dir(in.world_pos);
+    let sh = sh_eval(frame.sh, n);
+    let c = shade_fur(fur, n, v, frame.light_dir, normalize(in.tangent), in.layer,
+                      frame.light_colour, sh, tint);
+    return output(c, alpha);
+}
+
+@fragment
+fn fs_skin(in: VsOut) -> @location(0) vec4<f32> {
+    let n = normalize(in.normal);
+    let v = view_dir(in.world_pos);
+    let sh = sh_eval(frame.sh, n);
+    let c = shade_skin(fur, n, v, frame.light_dir, frame.light_colour, sh);
+    return output(c, 1.0);
+}

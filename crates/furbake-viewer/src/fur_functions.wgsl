@@ -1,0 +1,241 @@
+// furbake's fur shader, part 1 of 2: the pure functions of the technique
+// (shared/docs/technique.md). Nothing in this file touches a binding, so the same text is
+// prepended both to the render shader (fur.wgsl) and to the compute shader the tests use to
+// compare every function here against the CPU reference (furbake_core::technique and
+// furbake_viewer::reference) to 1e-5.
+
+const PI: f32 = 3.14159265358979;
+
+// The displaced point keeps at least this fraction of its height above the root's tangent
+// plane, so a large offset bends a strand flat but never pushes it through the skin.
+const MIN_HEIGHT_FRACTION: f32 = 0.1;
+// The displacement of a shell vertex is capped at this multiple of its height above the root.
+const BEND_CAP: f32 = 2.0;
+// Soft edge of a `strands` cross-section, in strand radii (anti-aliases the round strands).
+const STRAND_EDGE: f32 = 0.15;
+
+// Every runtime parameter of the technique, under its FORMAT.md `shader_defaults` name.
+// Field order is chosen so every vec3 is followed by an f32 (no hidden padding); the Rust
+// mirror is `furbake_viewer::params::FurParamsGpu`.
+struct FurParams {
+    movement_flip: vec3<f32>,
+    density: f32,
+    shadow_colour: vec3<f32>,
+    gravity_force: f32,
+    base_colour: vec3<f32>,
+    movement_scale: f32,
+    sss_distortion: f32,
+    sss_intensity: f32,
+    shadow_range: f32,
+    specular_strength: f32,
+    specular_shift: f32,
+    roughness: f32,
+    _pad0: f32,
+    _pad1: f32,
+}
+
+// ---- alpha -------------------------------------------------------------------------------
+
+// The technique's alpha fit for `classic` noise: n noise, l layer, d density.
+fn alpha_fit(n: f32, l: f32, d: f32) -> f32 {
+    return saturate((n * 2.0 - (l * l + l * n * 5.0)) * d) * n;
+}
+
+// Coverage of a `strands` texel (h strand height, dist distance to the strand centre in strand
+// radii) at layer l. The cross-section radius shrinks as 1 - l/h (round, tapering strands,
+// FORMAT.md); density scales the strand radius. Positive exactly where
+// furbake_core::technique::strand_covers(h, dist / d, l) holds.
+fn strand_alpha(h: f32, dist: f32, l: f32, d: f32) -> f32 {
+    if (h <= 0.0 || l >= h) {
+        return 0.0;
+    }
+    let reach = 1.0 - l / h;
+    return saturate((reach - dist / max(d, 1e-4)) / STRAND_EDGE);
+}
+
+// ---- motion ------------------------------------------------------------------------------
+
+// gravity(l) = l^3 * down * g
+fn gravity(l: f32, down: vec3<f32>, g: f32) -> vec3<f32> {
+    return l * l * l * down * g;
+}
+
+// movement(l) = l^3 * m
+fn movement(l: f32, m: vec3<f32>) -> vec3<f32> {
+    return l * l * l * m;
+}
+
+// The movement offset m from the (spring-filtered) object velocity: opposite to the motion,
+// scaled, with the per-axis flips.
+fn movement_offset(velocity: vec3<f32>, scale: f32, flip: vec3<f32>) -> vec3<f32> {
+    return -velocity * scale * flip;
+}
+
+// Bounds a displacement so the tip never crosses the skin: the component along -dir is
+// clamped so the point stays MIN_HEIGHT_FRACTION of its height above the root's tangent
+// plane, then the length is capped at BEND_CAP * height (scaling down keeps the first bound).
+fn bound_offset(offset: vec3<f32>, dir: vec3<f32>, height: f32) -> vec3<f32> {
+    var o = offset;
+    let along = dot(o, dir);
+    let min_along = -(1.0 - MIN_HEIGHT_FRACTION) * height;
+    if (along < min_along) {
+        o = o + dir * (min_along - along);
+    }
+    let len = length(o);
+    let cap = BEND_CAP * height;
+    if (len > cap) {
+        o = o * (cap / len);
+    }
+    return o;
+}
+
+// The displaced shell vertex. `position` is the baked (extruded) position, `dir` the unit
+// extrusion direction (_FUR_DIRECTION), `fur_length` the total length, `l` the layer. With
+// `preserve`, the strand is bent about its root (the point keeps its distance
+// fur_length * l from the root) instead of being stretched by the offset.
+fn displace(position: vec3<f32>, dir: vec3<f32>, fur_length: f32, l: f32, offset: vec3<f32>,
+            preserve: bool) -> vec3<f32> {
+    let height = fur_length * l;
+    if (height <= 0.0) {
+        return position;
+    }
+    let o = bound_offset(offset, dir, height);
+    if (!preserve) {
+        return position + o;
+    }
+    let root = position - dir * height;
+    let s = dir * height + o;
+    return root + normalize(s) * height;
+}
+
+// Strand tangent at layer l: the derivative along the strand of
+// root + dir * fur_length * l + l^3 * tip_offset, normalised. tip_offset is the unbounded
+// gravity + movement at l = 1.
+fn strand_tangent(dir: vec3<f32>, fur_length: f32, l: f32, tip_offset: vec3<f32>) -> vec3<f32> {
+    return normalize(dir * fur_length + 3.0 * l * l * tip_offset);
+}
+
+// ---- lighting ----------------------------------------------------------------------------
+
+// Back-light translucency (a Fresnel-like subsurface term).
+fn back_sss(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, distortion: f32, intensity: f32) -> f32 {
+    let back_dir = n * distortion + l;
+    let back = clamp(1.0 - dot(v, back_dir), 0.0, 1.0);
+    return saturate(back * intensity);
+}
+
+// Root shadow on the albedo: lerp(shadow * base, base, l * range).
+fn root_shadow(base: vec3<f32>, shadow: vec3<f32>, l: f32, range: f32) -> vec3<f32> {
+    let a = shadow * base;
+    return a + (base - a) * (l * range);
+}
+
+// Layer occlusion of the ambient: l^2.2 + 0.04 (pow(0, y) is guarded: it is exp2(y*log2(0))).
+fn occlusion(l: f32) -> f32 {
+    if (l <= 0.0) {
+        return 0.04;
+    }
+    return pow(l, 2.2) + 0.04;
+}
+
+// lerp(shadow * sh, sh, occlusion(l) * range)
+fn occluded_ambient(sh: vec3<f32>, shadow: vec3<f32>, l: f32, range: f32) -> vec3<f32> {
+    let a = shadow * sh;
+    return a + (sh - a) * (occlusion(l) * range);
+}
+
+// max(0, 0.03 * base + ambient_sh)
+fn ibl_diffuse(base: vec3<f32>, ambient_sh: vec3<f32>) -> vec3<f32> {
+    return max(vec3<f32>(0.0), 0.03 * base + ambient_sh);
+}
+
+// Order-2 real spherical harmonics (9 coefficients) at unit direction n. The coefficients are
+// pre-convolved with the cosine lobe and divided by pi on the CPU
+// (furbake_viewer::reference::Sh9), so this returns the diffuse ambient colour directly.
+fn sh_eval(sh: array<vec4<f32>, 9>, n: vec3<f32>) -> vec3<f32> {
+    var r = sh[0].xyz * 0.282095;
+    r += sh[1].xyz * (0.488603 * n.y);
+    r += sh[2].xyz * (0.488603 * n.z);
+    r += sh[3].xyz * (0.488603 * n.x);
+    r += sh[4].xyz * (1.092548 * n.x * n.y);
+    r += sh[5].xyz * (1.092548 * n.y * n.z);
+    r += sh[6].xyz * (0.315392 * (3.0 * n.z * n.z - 1.0));
+    r += sh[7].xyz * (1.092548 * n.x * n.z);
+    r += sh[8].xyz * (0.546274 * (n.x * n.x - n.y * n.y));
+    return r;
+}
+
+// Blinn-Phong-equivalent exponent of a roughness (alpha = roughness^2).
+fn spec_exponent(roughness: f32) -> f32 {
+    let a = max(roughness * roughness, 0.03);
+    return 2.0 / (a * a) - 2.0;
+}
+
+// Normalised Kajiya-Kay strand specular (without the N.L factor). The tangent is shifted along
+// the normal by `shift` (the primary highlight sits off the strand's mirror cone). The lobe
+// sin(t,h)^p is one-dimensional (an angle off the highlight cone), and its integral over that
+// angle is about sqrt(2 pi / p): the factor sqrt((p + 2) / (2 pi)) keeps the integral near 1
+// at every roughness, so sharpening the highlight does not add energy.
+fn hair_specular(t: vec3<f32>, n: vec3<f32>, v: vec3<f32>, l: vec3<f32>, shift: f32,
+                 roughness: f32) -> f32 {
+    let ts = normalize(t + n * shift);
+    let h = normalize(l + v);
+    let th = dot(ts, h);
+    let sin_th = sqrt(max(1.0 - th * th, 0.0));
+    let p = spec_exponent(roughness);
+    return sqrt((p + 2.0) / (2.0 * PI)) * pow(max(sin_th, 1e-6), p);
+}
+
+// GGX / Smith (Schlick-GGX, k = (r+1)^2/8) / Schlick-Fresnel specular BRDF for the skin,
+// without the N.L factor, for a dielectric with reflectance f0.
+fn ggx_specular(n: vec3<f32>, v: vec3<f32>, l: vec3<f32>, roughness: f32, f0: f32) -> f32 {
+    let h = normalize(l + v);
+    let nol = max(dot(n, l), 1e-4);
+    let nov = max(dot(n, v), 1e-4);
+    let noh = max(dot(n, h), 0.0);
+    let voh = max(dot(v, h), 0.0);
+    let a = max(roughness * roughness, 1e-3);
+    let a2 = a * a;
+    let dd = noh * noh * (a2 - 1.0) + 1.0;
+    let d = a2 / (PI * dd * dd);
+    let k = (roughness + 1.0) * (roughness + 1.0) / 8.0;
+    let g = (nol / (nol * (1.0 - k) + k)) * (nov / (nov * (1.0 - k) + k));
+    let f = f0 + (1.0 - f0) * pow(1.0 - voh, 5.0);
+    return d * g * f / (4.0 * nol * nov);
+}
+
+// Narkowicz's fit of the ACES filmic curve, on linear colour.
+fn tonemap_aces(x: vec3<f32>) -> vec3<f32> {
+    return saturate((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14));
+}
+
+// The fur's linear colour before tone mapping. n normal, v to viewer, l to light, t strand
+// tangent, layer in [0, 1], ambient_sh = SH(n), tint the per-strand albedo variation.
+// Every term of the technique; the direct terms (diffuse, back SSS, specular) are multiplied
+// by N.L as the technique says. The SH ambient is not: it is the environment's own
+// cosine-convolved irradiance, and multiplying it by the sun's N.L would black out the
+// unlit side.
+fn shade_fur(p: FurParams, n: vec3<f32>, v: vec3<f32>, l: vec3<f32>, t: vec3<f32>, layer: f32,
+             light_colour: vec3<f32>, ambient_sh: vec3<f32>, tint: f32) -> vec3<f32> {
+    let base = root_shadow(p.base_colour * tint, p.shadow_colour, layer, p.shadow_range);
+    let ndl = saturate(dot(n, l));
+    let sss = back_sss(n, l, v, p.sss_distortion, p.sss_intensity);
+    let spec = p.specular_strength * hair_specular(t, n, v, l, p.specular_shift, p.roughness);
+    // The specular weight is taken from the diffuse so reflectance stays <= 1.
+    let direct = base * (1.0 - p.specular_strength) + base * sss + vec3<f32>(spec);
+    let sh_result = occluded_ambient(ambient_sh, p.shadow_colour, layer, p.shadow_range);
+    let ambient = ibl_diffuse(base, sh_result) * base;
+    return direct * light_colour * ndl + ambient;
+}
+
+// The skin's linear colour: Lambert + GGX under the sun, the technique's root-shadowed albedo
+// (layer 0) and occluded SH ambient.
+fn shade_skin(p: FurParams, n: vec3<f32>, v: vec3<f32>, l: vec3<f32>, light_colour: vec3<f32>,
+              ambient_sh: vec3<f32>) -> vec3<f32> {
+    let base = root_shadow(p.base_colour, p.shadow_colour, 0.0, p.shadow_range);
+    let ndl = saturate(dot(n, l));
+    let spec = ggx_specular(n, v, l, p.roughness, 0.04);
+    let sh_result = occluded_ambient(ambient_sh, p.shadow_colour, 0.0, p.shadow_range);
+    let ambient = ibl_diffuse(base, sh_result) * base;
+    return (base * 0.96 + vec3<f32>(spec)) * light_colour * ndl + ambient;
+}

@@ -1,0 +1,312 @@
+//! The viewer's input: the merged shell buffer of one baked mesh, field for field what
+//! `furbake_core::inspect::read_baked` returns, plus synthetic test meshes.
+
+use std::path::Path;
+
+use furbake_core::params::{FurExtras, PrimitiveIndices, ShaderDefaults, FORMAT_VERSION};
+use glam::Vec3;
+
+use crate::error::{Result, ViewerError};
+
+/// The square RGBA8 noise texture (FORMAT.md channel layout by `noise_kind`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseImage {
+    pub size: u32,
+    pub rgba: Vec<u8>,
+}
+
+/// Which alpha the fur shader uses, from `extras.furbake.noise_kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoiseKind {
+    Classic,
+    Strands,
+}
+
+impl NoiseKind {
+    pub fn parse(name: &str) -> Result<NoiseKind> {
+        match name {
+            "classic" => Ok(NoiseKind::Classic),
+            "strands" => Ok(NoiseKind::Strands),
+            other => Err(ViewerError::BadMesh(format!(
+                "unknown noise_kind `{other}` (expected classic or strands)"
+            ))),
+        }
+    }
+}
+
+/// One baked mesh as the renderer consumes it. All vertex arrays have the same length.
+#[derive(Debug, Clone)]
+pub struct ViewMesh {
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Vec<[f32; 3]>,
+    pub uvs: Vec<[f32; 2]>,
+    pub layers: Vec<f32>,
+    /// `_FUR_DIRECTION`: unit extrusion direction.
+    pub directions: Vec<[f32; 3]>,
+    pub skin_indices: Vec<u32>,
+    pub fur_indices: Vec<u32>,
+    pub extras: FurExtras,
+    pub noise: NoiseImage,
+}
+
+impl ViewMesh {
+    /// Checks the invariants the renderer relies on, so a malformed file is an error, not a
+    /// GPU validation panic.
+    pub fn validate(&self) -> Result<()> {
+        let n = self.positions.len();
+        let bad = |m: String| Err(ViewerError::BadMesh(m));
+        if n == 0 {
+            return bad("no vertices".into());
+        }
+        for (name, len) in [
+            ("NORMAL", self.normals.len()),
+            ("TEXCOORD_0", self.uvs.len()),
+            ("_LAYER", self.layers.len()),
+            ("_FUR_DIRECTION", self.directions.len()),
+        ] {
+            if len != n {
+                return bad(format!("{name} has {len} entries, POSITION has {n}"));
+            }
+        }
+        if self.skin_indices.len() % 3 != 0 || self.fur_indices.len() % 3 != 0 {
+            return bad("index count is not a multiple of 3".into());
+        }
+        if self.fur_indices.is_empty() {
+            return bad("the fur primitive has no triangles".into());
+        }
+        if let Some(&i) = self.skin_indices.iter().chain(&self.fur_indices).find(|&&i| i as usize >= n) {
+            return bad(format!("index {i} out of range for {n} vertices"));
+        }
+        let s = self.noise.size as usize;
+        if s == 0 || self.noise.rgba.len() != s * s * 4 {
+            return bad(format!(
+                "noise texture is {} bytes, expected {s}x{s} RGBA",
+                self.noise.rgba.len()
+            ));
+        }
+        if !(self.extras.length.is_finite() && self.extras.length >= 0.0) {
+            return bad(format!("fur length {} is not a finite length", self.extras.length));
+        }
+        NoiseKind::parse(&self.extras.noise_kind)?;
+        Ok(())
+    }
+
+    pub fn noise_kind(&self) -> NoiseKind {
+        NoiseKind::parse(&self.extras.noise_kind).unwrap_or(NoiseKind::Classic)
+    }
+
+    /// Axis-aligned bounds of the positions.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.positions.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| {
+            (lo.min(Vec3::from(*p)), hi.max(Vec3::from(*p)))
+        })
+    }
+}
+
+/// Reads a baked file through the core's reader.
+pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
+    Err(ViewerError::File {
+        path: path.to_path_buf(),
+        message: "reading baked files needs furbake-core's inspect::read_baked, which is not \
+                  merged into the viewer yet"
+            .into(),
+    })
+}
+
+/// Parameters of [`synthetic_sphere`].
+#[derive(Debug, Clone)]
+pub struct SyntheticSphere {
+    pub radius: f32,
+    pub rings: u32,
+    pub segments: u32,
+    pub shells: u32,
+    pub length: f32,
+    pub noise_kind: NoiseKind,
+    pub noise_size: u32,
+    /// Strand cells across the texture.
+    pub cells: u32,
+    pub seed: u32,
+    pub density: f32,
+}
+
+impl Default for SyntheticSphere {
+    fn default() -> Self {
+        SyntheticSphere {
+            radius: 1.0,
+            rings: 24,
+            segments: 48,
+            shells: 16,
+            length: 0.25,
+            noise_kind: NoiseKind::Classic,
+            noise_size: 256,
+            cells: 64,
+            seed: 1,
+            density: 1.0,
+        }
+    }
+}
+
+fn hash(mut x: u32) -> u32 {
+    // lowbias32 (Chris Wellons): a cheap well-mixed integer hash for reproducible noise.
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846ca68b);
+    x ^= x >> 16;
+    x
+}
+
+fn rand01(a: u32, b: u32, seed: u32, salt: u32) -> f32 {
+    let h = hash(a.wrapping_mul(73856093) ^ b.wrapping_mul(19349663) ^ seed.wrapping_mul(83492791) ^ salt);
+    (h >> 8) as f32 / (1u32 << 24) as f32
+}
+
+/// A tileable noise image in FORMAT.md's layout. `classic`: one random value per cell
+/// (nearest, so each cell is a strand). `strands`: one round strand per cell, jittered, with
+/// its own height. Test input only; real files carry the core's noise.
+pub fn synthetic_noise(kind: NoiseKind, size: u32, cells: u32, seed: u32) -> NoiseImage {
+    let cells = cells.clamp(1, size);
+    let cell_px = size as f32 / cells as f32;
+    let mut rgba = vec![0u8; (size * size * 4) as usize];
+    for y in 0..size {
+        for x in 0..size {
+            let (fx, fy) = ((x as f32 + 0.5) / cell_px, (y as f32 + 0.5) / cell_px);
+            let (cx, cy) = (fx.floor() as u32 % cells, fy.floor() as u32 % cells);
+            let px = match kind {
+                NoiseKind::Classic => {
+                    let n = (rand01(cx, cy, seed, 1) * 255.0) as u8;
+                    [n, n, n, n]
+                }
+                NoiseKind::Strands => {
+                    // Centre jittered inside the cell, radius <= 0.45 cell so strands never
+                    // cross cell borders (keeps the texture tileable).
+                    let jx = 0.5 + (rand01(cx, cy, seed, 2) - 0.5) * 0.2;
+                    let jy = 0.5 + (rand01(cx, cy, seed, 3) - 0.5) * 0.2;
+                    let radius = 0.3 + 0.1 * rand01(cx, cy, seed, 4);
+                    let d = ((fx.fract() - jx).powi(2) + (fy.fract() - jy).powi(2)).sqrt() / radius;
+                    let h = 0.5 + 0.5 * rand01(cx, cy, seed, 5);
+                    let r = rand01(cx, cy, seed, 6);
+                    if d < 1.0 {
+                        let a = h * (1.0 - d);
+                        [(h * 255.0) as u8, (d * 255.0) as u8, (r * 255.0) as u8, (a * 255.0) as u8]
+                    } else {
+                        [0, 255, (r * 255.0) as u8, 0]
+                    }
+                }
+            };
+            let i = ((y * size + x) * 4) as usize;
+            rgba[i..i + 4].copy_from_slice(&px);
+        }
+    }
+    NoiseImage { size, rgba }
+}
+
+/// A UV sphere baked the furbake way (FORMAT.md): `shells + 1` copies of the base mesh, skin
+/// indices into shell 0, fur indices shell by shell inner to outer. Lets the renderer and its
+/// tests run without the core's baker.
+pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
+    let (rings, segs) = (p.rings.max(3), p.segments.max(3));
+    let mut base_pos = Vec::new();
+    let mut base_uv = Vec::new();
+    for r in 0..=rings {
+        let v = r as f32 / rings as f32;
+        let theta = v * std::f32::consts::PI;
+        for s in 0..=segs {
+            let u = s as f32 / segs as f32;
+            let phi = u * 2.0 * std::f32::consts::PI;
+            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            base_pos.push(n);
+            // UVs repeat the noise 4x around so the strands are not stretched.
+            base_uv.push([u * 4.0, v * 2.0]);
+        }
+    }
+    let row = segs + 1;
+    let mut base_idx = Vec::new();
+    for r in 0..rings {
+        for s in 0..segs {
+            let a = r * row + s;
+            let b = a + row;
+            // Counter-clockwise seen from outside.
+            base_idx.extend_from_slice(&[a, a + 1, b, a + 1, b + 1, b]);
+        }
+    }
+    let v = base_pos.len() as u32;
+    let mut m = ViewMesh {
+        positions: Vec::new(),
+        normals: Vec::new(),
+        uvs: Vec::new(),
+        layers: Vec::new(),
+        directions: Vec::new(),
+        skin_indices: base_idx.clone(),
+        fur_indices: Vec::new(),
+        extras: FurExtras {
+            format_version: FORMAT_VERSION,
+            primitives: PrimitiveIndices { skin: 0, fur: 1 },
+            shells: p.shells,
+            length: p.length,
+            shell_spacing: p.length / p.shells.max(1) as f32,
+            noise_kind: match p.noise_kind {
+                NoiseKind::Classic => "classic".into(),
+                NoiseKind::Strands => "strands".into(),
+            },
+            noise_size: p.noise_size,
+            noise_frequency: p.cells as f32,
+            noise_density: p.density,
+            seed: p.seed,
+            base_vertex_count: v,
+            vertex_count: v * (p.shells + 1),
+            source: "synthetic:sphere".into(),
+            shader_defaults: ShaderDefaults {
+                density: p.density,
+                gravity_force: 0.3 * p.length,
+                movement_scale: 0.5 * p.length,
+                ..ShaderDefaults::default()
+            },
+        },
+        noise: synthetic_noise(p.noise_kind, p.noise_size, p.cells, p.seed),
+    };
+    for k in 0..=p.shells {
+        let l = k as f32 / p.shells.max(1) as f32;
+        for (i, n) in base_pos.iter().enumerate() {
+            m.positions.push((*n * p.radius + *n * p.length * l).into());
+            m.normals.push((*n).into());
+            m.directions.push((*n).into());
+            m.uvs.push(base_uv[i]);
+            m.layers.push(l);
+        }
+        if k > 0 {
+            m.fur_indices.extend(base_idx.iter().map(|i| i + k * v));
+        }
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn synthetic_sphere_follows_the_format_layout() {
+        let m = synthetic_sphere(&SyntheticSphere { shells: 4, ..Default::default() });
+        m.validate().unwrap();
+        let v = m.extras.base_vertex_count as usize;
+        assert_eq!(m.positions.len(), 5 * v);
+        assert!(m.skin_indices.iter().all(|&i| (i as usize) < v));
+        assert!(m.fur_indices.iter().all(|&i| (i as usize) >= v));
+        // Inner shells first.
+        let first = m.fur_indices[0] as usize / v;
+        let last = *m.fur_indices.last().unwrap() as usize / v;
+        assert!(first == 1 && last == 4);
+    }
+
+    #[test]
+    fn malformed_meshes_are_errors() {
+        let mut m = synthetic_sphere(&SyntheticSphere { shells: 2, ..Default::default() });
+        m.fur_indices.push(u32::MAX);
+        m.fur_indices.extend([0, 0]);
+        assert!(m.validate().unwrap_err().to_string().contains("out of range"));
+        let mut m = synthetic_sphere(&SyntheticSphere { shells: 2, ..Default::default() });
+        m.layers.pop();
+        assert!(m.validate().unwrap_err().to_string().contains("_LAYER"));
+    }
+}

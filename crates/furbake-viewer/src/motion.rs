@@ -1,0 +1,214 @@
+//! The object's motion and the fur's lagging velocity.
+//!
+//! The shader turns a velocity into the technique's movement offset
+//! (`m = -velocity * movement_scale * movement_flip`). Feeding it the raw velocity would make
+//! the fur snap with every change of motion; instead the velocity the shader sees follows the
+//! object's velocity through a spring-damper, so the fur overshoots and settles.
+
+use glam::Vec3;
+
+/// How the object moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum MotionMode {
+    /// Still.
+    #[default]
+    None,
+    /// The technique's demo path: velocity (0.5 sin(pi t / 2), 0.5 sin(pi t / 2), 0).
+    Demo,
+    /// A horizontal circle of radius 0.5 (mesh units scaled by the model radius), one turn
+    /// every 4 s.
+    Orbit,
+}
+
+/// Position and velocity of the object at time `t` (s). `scale` sizes the path to the model.
+pub fn object_state(mode: MotionMode, t: f32, scale: f32) -> (Vec3, Vec3) {
+    use std::f32::consts::PI;
+    match mode {
+        MotionMode::None => (Vec3::ZERO, Vec3::ZERO),
+        MotionMode::Demo => {
+            // The integral of demo_velocity from 0: -(1/pi) cos(pi t / 2) + 1/pi per axis.
+            let v = furbake_core::technique::demo_velocity(t) * scale;
+            let s = (1.0 - (0.5 * PI * t).cos()) / PI * scale;
+            (Vec3::new(s, s, 0.0), v)
+        }
+        MotionMode::Orbit => {
+            let w = 2.0 * PI / 4.0;
+            let r = 0.5 * scale;
+            let (s, c) = (w * t).sin_cos();
+            (Vec3::new(r * c - r, 0.0, r * s), Vec3::new(-r * w * s, 0.0, r * w * c))
+        }
+    }
+}
+
+/// A damped spring that makes `value` follow a moving target. Each step is a backward-Euler
+/// update, which is unconditionally stable: a long frame converges towards the target instead
+/// of overshooting without bound. Steps are split into sub-steps of at most
+/// [`SpringDamper::MAX_SUBSTEP`] so normal frame rates get accurate dynamics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpringDamper {
+    /// Spring stiffness (1/s^2).
+    pub stiffness: f32,
+    /// Damping (1/s).
+    pub damping: f32,
+    pub value: Vec3,
+    pub rate: Vec3,
+}
+
+impl Default for SpringDamper {
+    fn default() -> Self {
+        // 1.5 Hz natural frequency, damping ratio 0.35: a visible overshoot that settles in
+        // about a second.
+        let w = 2.0 * std::f32::consts::PI * 1.5;
+        SpringDamper { stiffness: w * w, damping: 2.0 * 0.35 * w, value: Vec3::ZERO, rate: Vec3::ZERO }
+    }
+}
+
+impl SpringDamper {
+    pub const MAX_SUBSTEP: f32 = 1.0 / 240.0;
+    /// Beyond this many sub-steps the remainder is taken as one (still stable) implicit step,
+    /// so a huge frame time costs bounded work.
+    pub const MAX_SUBSTEPS: u32 = 480;
+
+    fn implicit_step(&mut self, target: Vec3, h: f32) {
+        // Backward Euler on x'' = k (target - x) - c x':
+        // v1 (1 + h c + h^2 k) = v0 + h k (target - x0); x1 = x0 + h v1.
+        let k = self.stiffness;
+        let c = self.damping;
+        self.rate = (self.rate + h * k * (target - self.value)) / (1.0 + h * c + h * h * k);
+        self.value += h * self.rate;
+    }
+
+    /// Advances by `dt` seconds towards `target`. Non-finite or negative `dt` is ignored.
+    pub fn step(&mut self, target: Vec3, dt: f32) {
+        if !(dt.is_finite() && dt > 0.0) || !target.is_finite() {
+            return;
+        }
+        let n = ((dt / Self::MAX_SUBSTEP).ceil() as u32).clamp(1, Self::MAX_SUBSTEPS);
+        let h = (dt / n as f32).min(Self::MAX_SUBSTEP);
+        for _ in 0..n {
+            self.implicit_step(target, h);
+        }
+        let rest = dt - h * n as f32;
+        if rest > 0.0 {
+            self.implicit_step(target, rest);
+        }
+    }
+}
+
+/// The motion the renderer needs each frame: where the object is and the lagged velocity.
+#[derive(Debug, Clone)]
+pub struct MotionState {
+    pub mode: MotionMode,
+    /// Scales the path to the model (its bounding radius).
+    pub scale: f32,
+    /// A fixed velocity that replaces the mode's, for tests and stills (`--velocity`).
+    pub fixed_velocity: Option<Vec3>,
+    pub spring: SpringDamper,
+    pub time: f32,
+}
+
+impl MotionState {
+    pub fn new(mode: MotionMode, scale: f32, fixed_velocity: Option<Vec3>) -> Self {
+        let mut s = MotionState { mode, scale, fixed_velocity, spring: SpringDamper::default(), time: 0.0 };
+        s.spring.value = s.target_velocity(0.0);
+        s
+    }
+
+    fn target_velocity(&self, t: f32) -> Vec3 {
+        self.fixed_velocity.unwrap_or_else(|| object_state(self.mode, t, self.scale).1)
+    }
+
+    /// Advances the spring to absolute time `t`, deterministically in steps of 1/60 s (so a
+    /// screenshot at `--time T` is the same however it is reached).
+    pub fn advance_to(&mut self, t: f32) {
+        const FRAME: f32 = 1.0 / 60.0;
+        while self.time + FRAME <= t {
+            self.time += FRAME;
+            let target = self.target_velocity(self.time);
+            self.spring.step(target, FRAME);
+        }
+        if t > self.time {
+            let target = self.target_velocity(t);
+            self.spring.step(target, t - self.time);
+            self.time = t;
+        }
+    }
+
+    /// Advances by a real frame time (the window).
+    pub fn advance_by(&mut self, dt: f32) {
+        self.time += dt.max(0.0);
+        let target = self.target_velocity(self.time);
+        self.spring.step(target, dt);
+    }
+
+    /// Object translation at the current time.
+    pub fn position(&self) -> Vec3 {
+        if self.fixed_velocity.is_some() {
+            // A fixed velocity is shown as if the camera travelled with the object.
+            return Vec3::ZERO;
+        }
+        object_state(self.mode, self.time, self.scale).0
+    }
+
+    /// The velocity the shader receives.
+    pub fn fur_velocity(&self) -> Vec3 {
+        self.spring.value
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spring_converges_and_survives_a_ten_second_frame() {
+        let target = Vec3::new(1.0, -2.0, 0.5);
+        for dt in [1e-4, 1.0 / 60.0, 0.5, 10.0, 1e6] {
+            let mut s = SpringDamper::default();
+            let mut t = 0.0;
+            while t < 20.0 {
+                s.step(target, dt);
+                t += dt;
+                assert!(s.value.is_finite() && s.value.length() < 10.0, "dt {dt}: {}", s.value);
+            }
+            assert!((s.value - target).length() < 1e-2, "dt {dt}: {}", s.value);
+        }
+    }
+
+    #[test]
+    fn spring_overshoots_at_normal_frame_rate() {
+        let mut s = SpringDamper::default();
+        let mut peak: f32 = 0.0;
+        for _ in 0..120 {
+            s.step(Vec3::X, 1.0 / 60.0);
+            peak = peak.max(s.value.x);
+        }
+        assert!(peak > 1.05, "underdamped spring overshoots: {peak}");
+    }
+
+    #[test]
+    fn demo_path_position_is_the_integral_of_the_velocity() {
+        let (mut p, dt) = (Vec3::ZERO, 1e-4);
+        for i in 0..30000 {
+            p += object_state(MotionMode::Demo, (i as f32 + 0.5) * dt, 1.0).1 * dt;
+        }
+        let (q, _) = object_state(MotionMode::Demo, 3.0, 1.0);
+        assert!((p - q).length() < 1e-3, "{p} vs {q}");
+        let (mut p, dt) = (Vec3::ZERO, 1e-4);
+        for i in 0..30000 {
+            p += object_state(MotionMode::Orbit, (i as f32 + 0.5) * dt, 1.0).1 * dt;
+        }
+        let (q, _) = object_state(MotionMode::Orbit, 3.0, 1.0);
+        assert!((p - q).length() < 1e-3, "{p} vs {q}");
+    }
+
+    #[test]
+    fn screenshot_time_is_reproducible() {
+        let mut a = MotionState::new(MotionMode::Demo, 1.0, None);
+        a.advance_to(2.3);
+        let mut b = MotionState::new(MotionMode::Demo, 1.0, None);
+        b.advance_to(1.0);
+        b.advance_to(2.3);
+        assert!((a.fur_velocity() - b.fur_velocity()).length() < 1e-5);
+    }
+}
