@@ -1,0 +1,82 @@
+//! Shared helpers of the GPU tests: adapter-or-skip, image statistics, a compute runner.
+#![allow(dead_code)]
+
+use furbake_viewer::mesh::{synthetic_sphere, NoiseKind, SyntheticSphere};
+use furbake_viewer::{BlendMode, FrameMotion, FrameStats, FurDraw, Gpu, Offscreen, ViewMesh, ViewSettings};
+
+/// A device, or `None` (with a printed reason) when there is no adapter. With
+/// `FURBAKE_REQUIRE_GPU=1` a missing adapter fails the test instead, so CI with a GPU (or
+/// lavapipe) cannot silently skip.
+pub fn gpu_or_skip(test: &str) -> Option<Gpu> {
+    match Gpu::headless() {
+        Ok(g) => Some(g),
+        Err(e) => {
+            if std::env::var("FURBAKE_REQUIRE_GPU").as_deref() == Ok("1") {
+                panic!("{test}: FURBAKE_REQUIRE_GPU=1 but {e}");
+            }
+            eprintln!("SKIPPED {test}: {e} (set FURBAKE_REQUIRE_GPU=1 to make this a failure)");
+            None
+        }
+    }
+}
+
+pub const SIZE: u32 = 128;
+
+/// A small furry sphere; `strands` gives long visible strands (their layers reach up to the
+/// strand height), `classic` the technique's alpha fit (visible only below layer 0.4).
+pub fn sphere(kind: NoiseKind, shells: u32) -> ViewMesh {
+    synthetic_sphere(&SyntheticSphere {
+        rings: 16,
+        segments: 32,
+        shells,
+        length: 0.3,
+        noise_kind: kind,
+        noise_size: 128,
+        cells: 32,
+        ..Default::default()
+    })
+}
+
+/// Side view from +Z (image x = world x, image y = world -y), light from the camera side.
+pub fn side_view(mesh: &ViewMesh) -> ViewSettings {
+    let mut s = ViewSettings::for_mesh(mesh);
+    s.camera.azimuth_deg = 0.0;
+    s.camera.elevation_deg = 0.0;
+    s.camera.distance = 4.5;
+    s.light.azimuth_deg = 20.0;
+    s.light.elevation_deg = 20.0;
+    s.params.gravity_force = 0.0;
+    s
+}
+
+pub fn render(
+    gpu: Gpu,
+    mesh: &ViewMesh,
+    blend: BlendMode,
+    runs: &[(ViewSettings, FrameMotion)],
+    draw: FurDraw,
+) -> Vec<(image::RgbaImage, FrameStats)> {
+    let mut off = Offscreen::new(gpu, mesh, SIZE, SIZE, blend).expect("offscreen target");
+    runs.iter().map(|(s, m)| off.render(s, m, draw).expect("render")).collect()
+}
+
+/// Linear-ish luminance in [0, 1] of an sRGB pixel (the tests compare relative changes).
+pub fn luma(p: &image::Rgba<u8>) -> f32 {
+    (0.2126 * p[0] as f32 + 0.7152 * p[1] as f32 + 0.0722 * p[2] as f32) / 255.0
+}
+
+/// Pixels that differ from the clear colour (the top-left pixel is background in every test
+/// view) by more than 6/255 summed over RGB.
+pub fn covered(img: &image::RgbaImage) -> Vec<(u32, u32)> {
+    let bg = *img.get_pixel(0, 0);
+    img.enumerate_pixels()
+        .filter(|(_, _, p)| (0..3).map(|c| (p[c] as i32 - bg[c] as i32).abs()).sum::<i32>() > 6)
+        .map(|(x, y, _)| (x, y))
+        .collect()
+}
+
+pub fn centroid(px: &[(u32, u32)]) -> (f32, f32) {
+    let n = px.len().max(1) as f32;
+    let (sx, sy) = px.iter().fold((0.0, 0.0), |(a, b), &(x, y)| (a + x as f32, b + y as f32));
+    (sx / n, sy / n)
+}
