@@ -21,7 +21,7 @@ pub struct OrbitCamera {
 impl OrbitCamera {
     /// A camera that frames a bounding sphere.
     pub fn framing(centre: Vec3, radius: f32) -> Self {
-        OrbitCamera { azimuth_deg: 30.0, elevation_deg: 15.0, distance: 2.2 * radius.max(1e-3), target: centre, fov_y_deg: 40.0 }
+        OrbitCamera { azimuth_deg: 30.0, elevation_deg: 15.0, distance: 2.8 * radius.max(1e-3), target: centre, fov_y_deg: 40.0 }
     }
 
     pub fn eye(&self) -> Vec3 {

@@ -103,14 +103,26 @@ impl ViewMesh {
     }
 }
 
-/// Reads a baked file through the core's reader.
+/// Reads a baked file through the core's reader (`furbake_core::inspect::read_baked`).
 pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
-    Err(ViewerError::File {
-        path: path.to_path_buf(),
-        message: "reading baked files needs furbake-core's inspect::read_baked, which is not \
-                  merged into the viewer yet"
-            .into(),
-    })
+    let baked = furbake_core::inspect::read_baked(path)
+        .map_err(|e| ViewerError::File { path: path.to_path_buf(), message: e.to_string() })?;
+    Ok(from_baked(baked))
+}
+
+/// The core's reader output as the renderer's input (field for field).
+pub fn from_baked(b: furbake_core::inspect::BakedFile) -> ViewMesh {
+    ViewMesh {
+        positions: b.positions,
+        normals: b.normals,
+        uvs: b.uvs,
+        layers: b.layers,
+        directions: b.directions,
+        skin_indices: b.skin_indices,
+        fur_indices: b.fur_indices,
+        extras: b.extras,
+        noise: NoiseImage { size: b.noise.size, rgba: b.noise.rgba },
+    }
 }
 
 /// Parameters of [`synthetic_sphere`].

@@ -1,17 +1,18 @@
 //! Where a mesh comes from: a baked file, or a `demo:` spec baked on the spot.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use furbake_core::{demo, load, noise::NoiseKind, params::UvMode, BakeParams, FurExtras, Length};
 
 use crate::error::{Result, ViewerError};
 use crate::mesh::{self, ViewMesh};
 
-/// Loads what `furbake view FILE` names. `FILE` is a baked .glb/.gltf, or `demo:sphere` /
-/// `demo:cube` (baked with default parameters; before the core's demo meshes land, a
-/// synthetic sphere).
+/// Loads what `furbake view FILE` names: a baked .glb/.gltf, or `demo:sphere` /
+/// `demo:cube` / `demo:torus`, baked with the core's default parameters.
 pub fn load_source(path: &Path) -> Result<ViewMesh> {
     let text = path.to_string_lossy();
-    if let Some(which) = text.strip_prefix("demo:") {
-        return demo(which).map_err(|e| ViewerError::File { path: path.to_path_buf(), message: e.to_string() });
+    if text.starts_with("demo:") {
+        return bake_source(&text, &BakeParams { source: text.to_string(), ..BakeParams::default() });
     }
     if !path.exists() {
         return Err(ViewerError::File { path: path.to_path_buf(), message: "no such file".into() });
@@ -21,22 +22,70 @@ pub fn load_source(path: &Path) -> Result<ViewMesh> {
     Ok(m)
 }
 
-fn demo(which: &str) -> Result<ViewMesh> {
-    match which {
-        "sphere" | "cube" => Ok(mesh::synthetic_sphere(&mesh::SyntheticSphere::default())),
-        other => Err(ViewerError::BadValue {
-            name: "demo".into(),
-            message: format!("unknown demo mesh `{other}` (expected demo:sphere or demo:cube)"),
-        }),
+fn file_err(source: &str, message: impl std::fmt::Display) -> ViewerError {
+    ViewerError::File { path: PathBuf::from(source), message: message.to_string() }
+}
+
+/// Loads (or generates) the source mesh and bakes it with `params`, in memory: the asset is
+/// written to a temporary GLB and read back through the core's reader, so the viewer sees
+/// exactly what a baked file holds.
+pub fn bake_source(source: &str, params: &BakeParams) -> Result<ViewMesh> {
+    let mesh = match source {
+        "demo:sphere" => demo::default_demo(),
+        "demo:cube" => demo::cube(1.0),
+        "demo:torus" => demo::torus(1.0, 0.4, 64, 32),
+        s if s.starts_with("demo:") => {
+            return Err(file_err(s, "unknown demo mesh (expected demo:sphere, demo:cube or demo:torus)"))
+        }
+        path => load::load(Path::new(path), &load::LoadOptions::default()).map_err(|e| file_err(path, e))?.mesh,
+    };
+    let mut params = params.clone();
+    let asset = match furbake_core::bake(&mesh, &params) {
+        Ok(a) => a,
+        // A mesh without UVs needs a generated projection; the file does not record which
+        // one it was baked with, so fall back to the box projection.
+        Err(_) if mesh.uvs.is_none() && params.uv == UvMode::Input => {
+            params.uv = UvMode::Box;
+            furbake_core::bake(&mesh, &params).map_err(|e| file_err(source, e))?
+        }
+        Err(e) => return Err(file_err(source, e)),
+    };
+    let tmp = std::env::temp_dir().join(format!(
+        "furbake-view-{}-{}.glb",
+        std::process::id(),
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0)
+    ));
+    furbake_core::write::write_glb(&asset, &tmp).map_err(|e| file_err(source, e))?;
+    let read = mesh::load_view_mesh(&tmp);
+    let _ = std::fs::remove_file(&tmp);
+    let m = read?;
+    m.validate().map_err(|e| file_err(source, e))?;
+    Ok(m)
+}
+
+/// The bake parameters a file was made with, from its extras (for re-baking).
+pub fn params_from_extras(x: &FurExtras) -> BakeParams {
+    BakeParams {
+        shells: x.shells,
+        length: Length::Absolute(x.length),
+        density: x.noise_density,
+        seed: x.seed,
+        noise_kind: NoiseKind::from_name(&x.noise_kind).unwrap_or(NoiseKind::Classic),
+        noise_size: x.noise_size,
+        noise_frequency: x.noise_frequency,
+        shader: x.shader_defaults.clone(),
+        source: x.source.clone(),
+        ..BakeParams::default()
     }
 }
 
-/// Re-bakes or re-reads for the window's reload key: `extras.source` when it is a `demo:`
-/// spec or an existing path, otherwise the file the viewer was opened with.
+/// The window's reload key: re-bakes from `extras.source` when it is a `demo:` spec or an
+/// existing mesh path (with the file's own bake parameters), otherwise re-reads the file the
+/// viewer was opened with (which picks up a bake done outside the viewer).
 pub fn reload(opened: &Path, current: &ViewMesh) -> Result<ViewMesh> {
-    let src = &current.extras.source;
-    if src.starts_with("demo:") || (!src.is_empty() && Path::new(src).exists() && opened.to_string_lossy().starts_with("demo:")) {
-        return load_source(Path::new(src));
+    let src = current.extras.source.as_str();
+    if src.starts_with("demo:") || (!src.is_empty() && Path::new(src).is_file()) {
+        return bake_source(src, &params_from_extras(&current.extras));
     }
     load_source(opened)
 }
