@@ -52,10 +52,10 @@ pub struct ViewArgs {
     #[arg(long, value_enum, default_value_t = BlendMode::Blend)]
     pub blend: BlendMode,
 
-    /// Add the motion offset to the shells (stretching strands) instead of bending them about
-    /// their roots.
+    /// Bend strands about their roots so they keep their length, instead of adding the
+    /// technique's gravity / movement offset to the shells (which stretches them).
     #[arg(long)]
-    pub stretch: bool,
+    pub preserve_length: bool,
 
     /// Exposure multiplier before tone mapping.
     #[arg(long, default_value_t = 1.0)]

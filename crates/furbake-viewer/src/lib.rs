@@ -47,7 +47,7 @@ pub fn settings_from_args(mesh: &ViewMesh, args: &ViewArgs) -> Result<ViewSettin
         s.light.azimuth_deg = az;
         s.light.elevation_deg = el;
     }
-    s.length_preserving = !args.stretch;
+    s.length_preserving = args.preserve_length;
     s.exposure = args.exposure;
     Ok(s)
 }

@@ -43,11 +43,13 @@ impl BlendMode {
 
 /// How the fur is submitted. `Merged` is furbake's; `Instanced` is the technique's original
 /// (the base mesh drawn N times with a per-instance layer), kept for the benchmark.
+/// `SkinOnly` leaves the fur out (the window's fur toggle; the tests' reference mask).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FurDraw {
     #[default]
     Merged,
     Instanced,
+    SkinOnly,
 }
 
 /// Draw calls recorded for one frame.
@@ -65,7 +67,9 @@ pub struct ViewSettings {
     pub params: FurParams,
     pub sky: SkyGradient,
     pub exposure: f32,
-    /// Bend strands about their roots (true) or add the offset and stretch them (false).
+    /// Bend strands about their roots, keeping their length (true), or add the technique's
+    /// offset to the shell vertices and let strands stretch (false, the technique's way).
+    /// Both bound the offset so tips stay outside the skin.
     pub length_preserving: bool,
     /// Cutoff of [`BlendMode::AlphaTest`]: the alpha the baker's stock-viewer mask is fitted
     /// to (FORMAT.md, `n*(l)` at 0.25).
@@ -82,7 +86,7 @@ impl ViewSettings {
             params: FurParams::from(&mesh.extras.shader_defaults),
             sky: SkyGradient::default(),
             exposure: 1.0,
-            length_preserving: true,
+            length_preserving: false,
             alpha_cutoff: 0.25,
             clear_colour: [0.02, 0.02, 0.025],
         }
@@ -510,6 +514,7 @@ impl Renderer {
                 pass.set_vertex_buffer(1, mesh.instance_layers.slice(..));
                 pass.draw_indexed(mesh.skin_range.clone(), 0, 0..mesh.shells);
             }
+            FurDraw::SkinOnly => return stats,
         }
         stats.draw_calls_fur += 1;
         stats.draw_calls_total += 1;

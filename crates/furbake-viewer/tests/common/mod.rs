@@ -80,3 +80,28 @@ pub fn centroid(px: &[(u32, u32)]) -> (f32, f32) {
     let (sx, sy) = px.iter().fold((0.0, 0.0), |(a, b), &(x, y)| (a + x as f32, b + y as f32));
     (sx / n, sy / n)
 }
+
+/// Renders each settings with the fur and once skin-only, and returns per run the image and
+/// the fur-only pixels (covered with fur, not covered by the skin alone).
+pub fn render_fur(
+    gpu: Gpu,
+    mesh: &ViewMesh,
+    blend: BlendMode,
+    runs: &[(ViewSettings, FrameMotion)],
+) -> Vec<(image::RgbaImage, Vec<(u32, u32)>)> {
+    let mut off = Offscreen::new(gpu, mesh, SIZE, SIZE, blend).expect("offscreen target");
+    runs.iter()
+        .map(|(s, m)| {
+            let (img, stats) = off.render(s, m, FurDraw::Merged).expect("render");
+            assert_eq!(stats.draw_calls_fur, 1);
+            let (skin, _) = off.render(s, m, FurDraw::SkinOnly).expect("render");
+            let skin: std::collections::HashSet<(u32, u32)> = covered(&skin).into_iter().collect();
+            let fur = covered(&img).into_iter().filter(|p| !skin.contains(p)).collect();
+            (img, fur)
+        })
+        .collect()
+}
+
+pub fn mean_luma(img: &image::RgbaImage, px: &[(u32, u32)]) -> f32 {
+    px.iter().map(|&(x, y)| luma(img.get_pixel(x, y))).sum::<f32>() / px.len().max(1) as f32
+}
