@@ -10,6 +10,7 @@
 //! | M | cycle motion none → demo → orbit |
 //! | B | cycle blend → alpha-test → a2c |
 //! | P | toggle length-preserving bend / stretch |
+//! | F | toggle the fur (skin only) |
 //! | R | re-bake / reload (extras.source or the file) |
 //! | Esc, Q | quit |
 
@@ -50,6 +51,7 @@ struct App {
     motion: MotionState,
     blend: BlendMode,
     paused: bool,
+    show_fur: bool,
     selected: usize,
     modifiers: ModifiersState,
     dragging: bool,
@@ -88,6 +90,7 @@ pub fn run_window(args: &ViewArgs, mesh: ViewMesh) -> Result<()> {
         motion,
         blend: args.blend,
         paused: false,
+        show_fur: true,
         selected: 1,
         modifiers: ModifiersState::empty(),
         dragging: false,
@@ -153,7 +156,7 @@ impl App {
         let name = SCALARS[self.selected];
         let value = self.settings.params.get(name).map(|v| v.to_string()).unwrap_or_default();
         format!(
-            "furbake view {} | [Tab] {name}={value} [Up/Down] | [Space] {} | [M] motion {:?} | [B] {:?} | [P] {} | [R] rebake | {:.0} fps{}",
+            "furbake view {} | [Tab] {name}={value} [Up/Down] | [Space] {} | [M] motion {:?} | [B] {:?} | [P] {} | [F] fur | [R] rebake | {:.0} fps{}",
             self.file.display(),
             if self.paused { "paused" } else { "playing" },
             self.motion.mode,
@@ -229,6 +232,7 @@ impl App {
                     }
                 }
                 "p" => self.settings.length_preserving = !self.settings.length_preserving,
+                "f" => self.show_fur = !self.show_fur,
                 "r" => self.reload(),
                 _ => {}
             },
@@ -262,7 +266,8 @@ impl App {
         let uniform = live.renderer.frame_uniform(&live.gpu_mesh, &self.settings, &frame_motion(&self.motion), aspect);
         live.renderer.write_uniforms(&live.gpu, &uniform, &self.settings.params);
         let mut enc = live.gpu.device.create_command_encoder(&Default::default());
-        live.renderer.encode(&mut enc, &live.gpu_mesh, &live.aux.targets(&view), self.settings.clear_colour, FurDraw::Merged);
+        let draw = if self.show_fur { FurDraw::Merged } else { FurDraw::SkinOnly };
+        live.renderer.encode(&mut enc, &live.gpu_mesh, &live.aux.targets(&view), self.settings.clear_colour, draw);
         live.gpu.queue.submit([enc.finish()]);
         live.gpu.queue.present(frame);
         live.gpu.check_errors()

@@ -1,0 +1,39 @@
+//! Without an adapter the viewer returns a clear error instead of panicking. Its own test
+//! binary: WGPU_BACKEND is process-wide and would hide the adapter from other tests.
+
+use furbake_viewer::{Gpu, ViewerError};
+
+#[test]
+fn no_adapter_is_a_clear_error_not_a_panic() {
+    // DX12 is not compiled in on Linux (and Metal not off macOS): no adapter can be found.
+    let backend = if cfg!(target_os = "windows") { "metal" } else { "dx12" };
+    std::env::set_var("WGPU_BACKEND", backend);
+    let err = match Gpu::headless() {
+        Ok(g) => panic!("expected no adapter with WGPU_BACKEND={backend}, got {}", g.describe()),
+        Err(e) => e,
+    };
+    assert!(matches!(err, ViewerError::NoAdapter(_)), "{err:?}");
+    assert!(err.to_string().contains("no GPU adapter found"), "{err}");
+
+    // The whole `furbake view --screenshot` path reports it the same way.
+    let dir = tempfile::tempdir().unwrap();
+    let args = furbake_viewer::ViewArgs {
+        file: "demo:sphere".into(),
+        screenshot: Some(dir.path().join("out.png")),
+        size: (64, 64),
+        time: 0.0,
+        camera: None,
+        light: None,
+        set: vec![],
+        motion: furbake_viewer::MotionMode::None,
+        velocity: None,
+        blend: furbake_viewer::BlendMode::Blend,
+        preserve_length: false,
+        exposure: 1.0,
+        turntable: None,
+        quit_after: None,
+    };
+    let e = furbake_viewer::run(&args).unwrap_err();
+    assert!(format!("{e:#}").contains("no GPU adapter found"), "{e:#}");
+    assert!(!dir.path().join("out.png").exists());
+}
