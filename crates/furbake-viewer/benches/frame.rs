@@ -13,7 +13,10 @@ use furbake_viewer::mesh::{synthetic_sphere, NoiseKind, SyntheticSphere};
 use furbake_viewer::{BlendMode, FrameMotion, FurDraw, Gpu, Offscreen, ViewSettings};
 
 fn env_u32(name: &str, default: u32) -> u32 {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
 }
 
 fn ms(d: Duration) -> f64 {
@@ -34,8 +37,14 @@ fn main() {
     println!("device: {device}; {size}x{size}, {frames} frames per figure, blend mode");
     drop(gpu);
 
-    let motion = FrameMotion { fur_velocity: glam::Vec3::new(0.3, 0.1, 0.0), ..Default::default() };
-    println!("{:>7} {:>9} {:>11} {:>14} {:>16}", "shells", "vertices", "merged ms", "instanced ms", "merged/instanced");
+    let motion = FrameMotion {
+        fur_velocity: glam::Vec3::new(0.3, 0.1, 0.0),
+        ..Default::default()
+    };
+    println!(
+        "{:>7} {:>9} {:>11} {:>14} {:>16}",
+        "shells", "vertices", "merged ms", "instanced ms", "merged/instanced"
+    );
     let mut merged_by_shells = Vec::new();
     for shells in [8u32, 16, 32, 64, 128] {
         let mesh = synthetic_sphere(&SyntheticSphere {
@@ -55,8 +64,12 @@ fn main() {
         // Interleave A/B/A/B so drift (thermal, other load) hits both sides equally.
         let (mut merged, mut instanced) = (Duration::ZERO, Duration::ZERO);
         for _ in 0..2 {
-            merged += off.time_frames(&s, &motion, FurDraw::Merged, frames / 2).expect("frame");
-            instanced += off.time_frames(&s, &motion, FurDraw::Instanced, frames / 2).expect("frame");
+            merged += off
+                .time_frames(&s, &motion, FurDraw::Merged, frames / 2)
+                .expect("frame");
+            instanced += off
+                .time_frames(&s, &motion, FurDraw::Instanced, frames / 2)
+                .expect("frame");
         }
         let (m, i) = (merged / 2, instanced / 2);
         merged_by_shells.push((shells, m));
@@ -72,6 +85,10 @@ fn main() {
     let (s0, t0) = merged_by_shells[0];
     println!("\nmerged frame time relative to {s0} shells:");
     for (s, t) in &merged_by_shells {
-        println!("  {s:>4} shells: {:.2}x time for {:.0}x shells", t.as_secs_f64() / t0.as_secs_f64(), *s as f64 / s0 as f64);
+        println!(
+            "  {s:>4} shells: {:.2}x time for {:.0}x shells",
+            t.as_secs_f64() / t0.as_secs_f64(),
+            *s as f64 / s0 as f64
+        );
     }
 }

@@ -73,10 +73,17 @@ pub struct ViewArgs {
 fn floats(s: &str, min: usize, max: usize) -> Result<Vec<f32>, String> {
     let v: Vec<f32> = s
         .split(',')
-        .map(|p| p.trim().parse::<f32>().map_err(|_| format!("`{p}` is not a number")))
+        .map(|p| {
+            p.trim()
+                .parse::<f32>()
+                .map_err(|_| format!("`{p}` is not a number"))
+        })
         .collect::<Result<_, _>>()?;
     if v.len() < min || v.len() > max {
-        return Err(format!("expected {min}..={max} comma-separated numbers, got {}", v.len()));
+        return Err(format!(
+            "expected {min}..={max} comma-separated numbers, got {}",
+            v.len()
+        ));
     }
     if v.iter().any(|x| !x.is_finite()) {
         return Err("numbers must be finite".into());
@@ -85,7 +92,9 @@ fn floats(s: &str, min: usize, max: usize) -> Result<Vec<f32>, String> {
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT"))?;
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT"))?;
     let w: u32 = w.trim().parse().map_err(|_| format!("bad width `{w}`"))?;
     let h: u32 = h.trim().parse().map_err(|_| format!("bad height `{h}`"))?;
     if w == 0 || h == 0 || w > 16384 || h > 16384 {
@@ -128,9 +137,26 @@ mod tests {
     #[test]
     fn parses_the_documented_command_line() {
         let c = Cli::try_parse_from([
-            "view", "fur.glb", "--screenshot", "out.png", "--size", "256x128", "--time", "1.5", "--camera",
-            "-30,10,4", "--set", "gravity_force=0.1", "--set", "base_colour=1,0.5,0.2", "--motion", "demo",
-            "--blend", "a2c", "--turntable", "8",
+            "view",
+            "fur.glb",
+            "--screenshot",
+            "out.png",
+            "--size",
+            "256x128",
+            "--time",
+            "1.5",
+            "--camera",
+            "-30,10,4",
+            "--set",
+            "gravity_force=0.1",
+            "--set",
+            "base_colour=1,0.5,0.2",
+            "--motion",
+            "demo",
+            "--blend",
+            "a2c",
+            "--turntable",
+            "8",
         ])
         .unwrap();
         let v = c.view;

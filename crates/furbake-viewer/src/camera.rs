@@ -21,7 +21,13 @@ pub struct OrbitCamera {
 impl OrbitCamera {
     /// A camera that frames a bounding sphere.
     pub fn framing(centre: Vec3, radius: f32) -> Self {
-        OrbitCamera { azimuth_deg: 30.0, elevation_deg: 15.0, distance: 2.8 * radius.max(1e-3), target: centre, fov_y_deg: 40.0 }
+        OrbitCamera {
+            azimuth_deg: 30.0,
+            elevation_deg: 15.0,
+            distance: 2.8 * radius.max(1e-3),
+            target: centre,
+            fov_y_deg: 40.0,
+        }
     }
 
     pub fn eye(&self) -> Vec3 {
@@ -31,7 +37,11 @@ impl OrbitCamera {
     pub fn view_proj(&self, aspect: f32) -> Mat4 {
         let eye = self.eye();
         // Avoid a degenerate look-at straight up or down.
-        let up = if self.elevation_deg.abs() > 89.0 { Vec3::Z } else { Vec3::Y };
+        let up = if self.elevation_deg.abs() > 89.0 {
+            Vec3::Z
+        } else {
+            Vec3::Y
+        };
         let view = Mat4::look_at_rh(eye, self.target, up);
         let near = (self.distance * 0.01).max(1e-4);
         let far = self.distance * 10.0 + 1.0;
@@ -60,7 +70,11 @@ pub struct Light {
 
 impl Default for Light {
     fn default() -> Self {
-        Light { azimuth_deg: 40.0, elevation_deg: 35.0, colour: Vec3::new(2.6, 2.5, 2.3) }
+        Light {
+            azimuth_deg: 40.0,
+            elevation_deg: 35.0,
+            colour: Vec3::new(2.6, 2.5, 2.3),
+        }
     }
 }
 

@@ -31,7 +31,10 @@ impl Gpu {
 
     /// A device on `instance`, able to present to `surface` when given. Tries a hardware
     /// adapter first, then a software fallback (lavapipe, WARP).
-    pub fn with_instance(instance: wgpu::Instance, surface: Option<&wgpu::Surface<'_>>) -> Result<Gpu> {
+    pub fn with_instance(
+        instance: wgpu::Instance,
+        surface: Option<&wgpu::Surface<'_>>,
+    ) -> Result<Gpu> {
         let mut last_err = String::from("no adapters");
         let mut found = None;
         for force_fallback_adapter in [false, true] {
@@ -64,12 +67,21 @@ impl Gpu {
                 v.push(e.to_string());
             }
         }));
-        Ok(Gpu { instance, adapter, device, queue, errors })
+        Ok(Gpu {
+            instance,
+            adapter,
+            device,
+            queue,
+            errors,
+        })
     }
 
     /// Returns the first validation error raised since the last call, as an error.
     pub fn check_errors(&self) -> Result<()> {
-        let mut v = self.errors.lock().map_err(|_| ViewerError::Gpu("error sink poisoned".into()))?;
+        let mut v = self
+            .errors
+            .lock()
+            .map_err(|_| ViewerError::Gpu("error sink poisoned".into()))?;
         if v.is_empty() {
             return Ok(());
         }
@@ -86,6 +98,11 @@ impl Gpu {
 
     /// Whether `format` supports `samples`-x multisampling as a render target here.
     pub fn supports_samples(&self, format: wgpu::TextureFormat, samples: u32) -> bool {
-        samples == 1 || self.adapter.get_texture_format_features(format).flags.sample_count_supported(samples)
+        samples == 1
+            || self
+                .adapter
+                .get_texture_format_features(format)
+                .flags
+                .sample_count_supported(samples)
     }
 }

@@ -59,7 +59,11 @@ pub fn motion_for(mesh: &ViewMesh, args: &ViewArgs) -> MotionState {
 }
 
 /// Renders `--screenshot` (and `--turntable`) offscreen. Returns the files written.
-pub fn screenshot(args: &ViewArgs, mesh: &ViewMesh, out: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
+pub fn screenshot(
+    args: &ViewArgs,
+    mesh: &ViewMesh,
+    out: &std::path::Path,
+) -> Result<Vec<std::path::PathBuf>> {
     let settings = settings_from_args(mesh, args)?;
     let mut motion = motion_for(mesh, args);
     motion.advance_to(args.time.max(0.0));
@@ -69,12 +73,16 @@ pub fn screenshot(args: &ViewArgs, mesh: &ViewMesh, out: &std::path::Path) -> Re
     let mut written = Vec::new();
     match args.turntable {
         None => {
-            let (img, _) = off.render(&settings, &headless::frame_motion(&motion), FurDraw::Merged)?;
+            let (img, _) =
+                off.render(&settings, &headless::frame_motion(&motion), FurDraw::Merged)?;
             headless::save_png(&img, out)?;
             written.push(out.to_path_buf());
         }
         Some(0) => {
-            return Err(ViewerError::BadValue { name: "turntable".into(), message: "needs at least 1 frame".into() })
+            return Err(ViewerError::BadValue {
+                name: "turntable".into(),
+                message: "needs at least 1 frame".into(),
+            })
         }
         Some(k) => {
             for i in 0..k {
@@ -95,7 +103,8 @@ pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
     let mesh = source::load_source(&args.file)?;
     match &args.screenshot {
         Some(out) => {
-            let written = screenshot(args, &mesh, out).with_context(|| format!("rendering {}", args.file.display()))?;
+            let written = screenshot(args, &mesh, out)
+                .with_context(|| format!("rendering {}", args.file.display()))?;
             for p in written {
                 println!("wrote {}", p.display());
             }

@@ -74,7 +74,12 @@ impl ViewMesh {
         if self.fur_indices.is_empty() {
             return bad("the fur primitive has no triangles".into());
         }
-        if let Some(&i) = self.skin_indices.iter().chain(&self.fur_indices).find(|&&i| i as usize >= n) {
+        if let Some(&i) = self
+            .skin_indices
+            .iter()
+            .chain(&self.fur_indices)
+            .find(|&&i| i as usize >= n)
+        {
             return bad(format!("index {i} out of range for {n} vertices"));
         }
         let s = self.noise.size as usize;
@@ -85,7 +90,10 @@ impl ViewMesh {
             ));
         }
         if !(self.extras.length.is_finite() && self.extras.length >= 0.0) {
-            return bad(format!("fur length {} is not a finite length", self.extras.length));
+            return bad(format!(
+                "fur length {} is not a finite length",
+                self.extras.length
+            ));
         }
         NoiseKind::parse(&self.extras.noise_kind)?;
         Ok(())
@@ -97,16 +105,19 @@ impl ViewMesh {
 
     /// Axis-aligned bounds of the positions.
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.positions.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| {
-            (lo.min(Vec3::from(*p)), hi.max(Vec3::from(*p)))
-        })
+        self.positions.iter().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(lo, hi), p| (lo.min(Vec3::from(*p)), hi.max(Vec3::from(*p))),
+        )
     }
 }
 
 /// Reads a baked file through the core's reader (`furbake_core::inspect::read_baked`).
 pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
-    let baked = furbake_core::inspect::read_baked(path)
-        .map_err(|e| ViewerError::File { path: path.to_path_buf(), message: e.to_string() })?;
+    let baked = furbake_core::inspect::read_baked(path).map_err(|e| ViewerError::File {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
     Ok(from_baked(baked))
 }
 
@@ -121,7 +132,10 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile) -> ViewMesh {
         skin_indices: b.skin_indices,
         fur_indices: b.fur_indices,
         extras: b.extras,
-        noise: NoiseImage { size: b.noise.size, rgba: b.noise.rgba },
+        noise: NoiseImage {
+            size: b.noise.size,
+            rgba: b.noise.rgba,
+        },
     }
 }
 
@@ -169,7 +183,9 @@ fn hash(mut x: u32) -> u32 {
 }
 
 fn rand01(a: u32, b: u32, seed: u32, salt: u32) -> f32 {
-    let h = hash(a.wrapping_mul(73856093) ^ b.wrapping_mul(19349663) ^ seed.wrapping_mul(83492791) ^ salt);
+    let h = hash(
+        a.wrapping_mul(73856093) ^ b.wrapping_mul(19349663) ^ seed.wrapping_mul(83492791) ^ salt,
+    );
     (h >> 8) as f32 / (1u32 << 24) as f32
 }
 
@@ -200,7 +216,12 @@ pub fn synthetic_noise(kind: NoiseKind, size: u32, cells: u32, seed: u32) -> Noi
                     let r = rand01(cx, cy, seed, 6);
                     if d < 1.0 {
                         let a = h * (1.0 - d);
-                        [(h * 255.0) as u8, (d * 255.0) as u8, (r * 255.0) as u8, (a * 255.0) as u8]
+                        [
+                            (h * 255.0) as u8,
+                            (d * 255.0) as u8,
+                            (r * 255.0) as u8,
+                            (a * 255.0) as u8,
+                        ]
                     } else {
                         [0, 255, (r * 255.0) as u8, 0]
                     }
@@ -226,7 +247,11 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
         for s in 0..=segs {
             let u = s as f32 / segs as f32;
             let phi = u * 2.0 * std::f32::consts::PI;
-            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            let n = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            );
             base_pos.push(n);
             // UVs repeat the noise 4x around so the strands are not stretched.
             base_uv.push([u * 4.0, v * 2.0]);
@@ -299,7 +324,10 @@ mod tests {
 
     #[test]
     fn synthetic_sphere_follows_the_format_layout() {
-        let m = synthetic_sphere(&SyntheticSphere { shells: 4, ..Default::default() });
+        let m = synthetic_sphere(&SyntheticSphere {
+            shells: 4,
+            ..Default::default()
+        });
         m.validate().unwrap();
         let v = m.extras.base_vertex_count as usize;
         assert_eq!(m.positions.len(), 5 * v);
@@ -313,11 +341,21 @@ mod tests {
 
     #[test]
     fn malformed_meshes_are_errors() {
-        let mut m = synthetic_sphere(&SyntheticSphere { shells: 2, ..Default::default() });
+        let mut m = synthetic_sphere(&SyntheticSphere {
+            shells: 2,
+            ..Default::default()
+        });
         m.fur_indices.push(u32::MAX);
         m.fur_indices.extend([0, 0]);
-        assert!(m.validate().unwrap_err().to_string().contains("out of range"));
-        let mut m = synthetic_sphere(&SyntheticSphere { shells: 2, ..Default::default() });
+        assert!(m
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("out of range"));
+        let mut m = synthetic_sphere(&SyntheticSphere {
+            shells: 2,
+            ..Default::default()
+        });
         m.layers.pop();
         assert!(m.validate().unwrap_err().to_string().contains("_LAYER"));
     }

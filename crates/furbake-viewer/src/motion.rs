@@ -35,7 +35,10 @@ pub fn object_state(mode: MotionMode, t: f32, scale: f32) -> (Vec3, Vec3) {
             let w = 2.0 * PI / 4.0;
             let r = 0.5 * scale;
             let (s, c) = (w * t).sin_cos();
-            (Vec3::new(r * c - r, 0.0, r * s), Vec3::new(-r * w * s, 0.0, r * w * c))
+            (
+                Vec3::new(r * c - r, 0.0, r * s),
+                Vec3::new(-r * w * s, 0.0, r * w * c),
+            )
         }
     }
 }
@@ -59,7 +62,12 @@ impl Default for SpringDamper {
         // 1.5 Hz natural frequency, damping ratio 0.35: a visible overshoot that settles in
         // about a second.
         let w = 2.0 * std::f32::consts::PI * 1.5;
-        SpringDamper { stiffness: w * w, damping: 2.0 * 0.35 * w, value: Vec3::ZERO, rate: Vec3::ZERO }
+        SpringDamper {
+            stiffness: w * w,
+            damping: 2.0 * 0.35 * w,
+            value: Vec3::ZERO,
+            rate: Vec3::ZERO,
+        }
     }
 }
 
@@ -109,13 +117,20 @@ pub struct MotionState {
 
 impl MotionState {
     pub fn new(mode: MotionMode, scale: f32, fixed_velocity: Option<Vec3>) -> Self {
-        let mut s = MotionState { mode, scale, fixed_velocity, spring: SpringDamper::default(), time: 0.0 };
+        let mut s = MotionState {
+            mode,
+            scale,
+            fixed_velocity,
+            spring: SpringDamper::default(),
+            time: 0.0,
+        };
         s.spring.value = s.target_velocity(0.0);
         s
     }
 
     fn target_velocity(&self, t: f32) -> Vec3 {
-        self.fixed_velocity.unwrap_or_else(|| object_state(self.mode, t, self.scale).1)
+        self.fixed_velocity
+            .unwrap_or_else(|| object_state(self.mode, t, self.scale).1)
     }
 
     /// Advances the spring to absolute time `t`, deterministically in steps of 1/60 s (so a
@@ -169,7 +184,11 @@ mod tests {
             while t < 20.0 {
                 s.step(target, dt);
                 t += dt;
-                assert!(s.value.is_finite() && s.value.length() < 10.0, "dt {dt}: {}", s.value);
+                assert!(
+                    s.value.is_finite() && s.value.length() < 10.0,
+                    "dt {dt}: {}",
+                    s.value
+                );
             }
             assert!((s.value - target).length() < 1e-2, "dt {dt}: {}", s.value);
         }

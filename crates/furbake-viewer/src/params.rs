@@ -82,11 +82,18 @@ impl std::fmt::Display for ParamValue {
 }
 
 fn known_names() -> String {
-    PARAM_NAMES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+    PARAM_NAMES
+        .iter()
+        .map(|(n, _)| *n)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn unknown(name: &str) -> ViewerError {
-    ViewerError::UnknownParam { name: name.to_string(), known: known_names() }
+    ViewerError::UnknownParam {
+        name: name.to_string(),
+        known: known_names(),
+    }
 }
 
 impl FurParams {
@@ -128,7 +135,10 @@ impl FurParams {
 
     /// Sets a parameter by name from text: `0.5` for a scalar, `x,y,z` for a vec3.
     pub fn set_str(&mut self, name: &str, value: &str) -> Result<()> {
-        let bad = |message: String| ViewerError::BadValue { name: name.to_string(), message };
+        let bad = |message: String| ViewerError::BadValue {
+            name: name.to_string(),
+            message,
+        };
         let parse = |s: &str| -> Result<f32> {
             let x: f32 = s
                 .trim()
@@ -238,7 +248,10 @@ mod tests {
         let e = p.apply_assignment("gravity=1").unwrap_err().to_string();
         assert!(e.contains("unknown shader parameter `gravity`"), "{e}");
         assert!(e.contains("gravity_force"), "lists the known names: {e}");
-        let e = p.apply_assignment("base_colour=1,2").unwrap_err().to_string();
+        let e = p
+            .apply_assignment("base_colour=1,2")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("x,y,z"), "{e}");
         let e = p.apply_assignment("density=abc").unwrap_err().to_string();
         assert!(e.contains("not a number"), "{e}");

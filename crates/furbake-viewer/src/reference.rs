@@ -49,7 +49,14 @@ pub fn bound_offset(offset: Vec3, dir: Vec3, height: f32) -> Vec3 {
 }
 
 /// See fur_functions.wgsl `displace`.
-pub fn displace(position: Vec3, dir: Vec3, fur_length: f32, l: f32, offset: Vec3, preserve: bool) -> Vec3 {
+pub fn displace(
+    position: Vec3,
+    dir: Vec3,
+    fur_length: f32,
+    l: f32,
+    offset: Vec3,
+    preserve: bool,
+) -> Vec3 {
     let height = fur_length * l;
     if height <= 0.0 {
         return position;
@@ -154,7 +161,10 @@ impl Sh9 {
     /// See fur_functions.wgsl `sh_eval`.
     pub fn eval(&self, n: Vec3) -> Vec3 {
         let y = sh_basis(n);
-        self.0.iter().zip(y).fold(Vec3::ZERO, |acc, (c, y)| acc + *c * y)
+        self.0
+            .iter()
+            .zip(y)
+            .fold(Vec3::ZERO, |acc, (c, y)| acc + *c * y)
     }
 
     /// As the WGSL `array<vec4<f32>, 9>`.
@@ -215,7 +225,12 @@ pub fn shade_fur(
     tint: f32,
 ) -> Vec3 {
     let shadow = Vec3::from(p.shadow_colour);
-    let base = technique::root_shadow(Vec3::from(p.base_colour) * tint, shadow, layer, p.shadow_range);
+    let base = technique::root_shadow(
+        Vec3::from(p.base_colour) * tint,
+        shadow,
+        layer,
+        p.shadow_range,
+    );
     let ndl = saturate(n.dot(l));
     let sss = technique::back_sss(n, l, v, p.sss_distortion, p.sss_intensity);
     let spec = p.specular_strength * hair_specular(t, n, v, l, p.specular_shift, p.roughness);
@@ -226,7 +241,14 @@ pub fn shade_fur(
 }
 
 /// See fur_functions.wgsl `shade_skin`.
-pub fn shade_skin(p: &FurParams, n: Vec3, v: Vec3, l: Vec3, light_colour: Vec3, ambient_sh: Vec3) -> Vec3 {
+pub fn shade_skin(
+    p: &FurParams,
+    n: Vec3,
+    v: Vec3,
+    l: Vec3,
+    light_colour: Vec3,
+    ambient_sh: Vec3,
+) -> Vec3 {
     let shadow = Vec3::from(p.shadow_colour);
     let base = technique::root_shadow(Vec3::from(p.base_colour), shadow, 0.0, p.shadow_range);
     let ndl = saturate(n.dot(l));
@@ -243,9 +265,18 @@ mod tests {
     #[test]
     fn constant_environment_gives_its_colour_for_every_normal() {
         let c = Vec3::new(0.3, 0.5, 0.7);
-        let sky = SkyGradient { zenith: c, horizon: c, ground: c };
+        let sky = SkyGradient {
+            zenith: c,
+            horizon: c,
+            ground: c,
+        };
         let sh = sky.project_sh9();
-        for n in [Vec3::X, Vec3::Y, -Vec3::Y, Vec3::new(1.0, 1.0, -1.0).normalize()] {
+        for n in [
+            Vec3::X,
+            Vec3::Y,
+            -Vec3::Y,
+            Vec3::new(1.0, 1.0, -1.0).normalize(),
+        ] {
             let e = sh.eval(n);
             assert!((e - c).abs().max_element() < 2e-3, "{n}: {e} vs {c}");
         }
@@ -281,11 +312,18 @@ mod tests {
         let root = Vec3::ZERO;
         for l in [0.1, 0.5, 1.0] {
             let pos = root + dir * 0.1 * l;
-            for o in [Vec3::new(0.0, -5.0, 0.0), Vec3::new(3.0, -3.0, 0.0), Vec3::new(0.01, 0.0, 0.0)] {
+            for o in [
+                Vec3::new(0.0, -5.0, 0.0),
+                Vec3::new(3.0, -3.0, 0.0),
+                Vec3::new(0.01, 0.0, 0.0),
+            ] {
                 for preserve in [false, true] {
                     let p = displace(pos, dir, 0.1, l, o, preserve);
                     let h = 0.1 * l;
-                    assert!((p - root).dot(dir) >= MIN_HEIGHT_FRACTION * h * 0.999, "{l} {o} {preserve}: {p}");
+                    assert!(
+                        (p - root).dot(dir) >= MIN_HEIGHT_FRACTION * h * 0.999,
+                        "{l} {o} {preserve}: {p}"
+                    );
                     assert!((p - pos).length() <= (BEND_CAP + 1.0) * h + 1e-6);
                     if preserve {
                         assert!(((p - root).length() - h).abs() < 1e-5, "length kept");

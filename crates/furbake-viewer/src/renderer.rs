@@ -132,10 +132,26 @@ const MERGED_ATTRS: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
 ];
 // The instanced path reads the same buffer but takes its layer per instance (location 5).
 const BASE_ATTRS: [wgpu::VertexAttribute; 4] = [
-    wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 0, shader_location: 0 },
-    wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 12, shader_location: 1 },
-    wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x2, offset: 24, shader_location: 2 },
-    wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 36, shader_location: 4 },
+    wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Float32x3,
+        offset: 0,
+        shader_location: 0,
+    },
+    wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Float32x3,
+        offset: 12,
+        shader_location: 1,
+    },
+    wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Float32x2,
+        offset: 24,
+        shader_location: 2,
+    },
+    wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Float32x3,
+        offset: 36,
+        shader_location: 4,
+    },
 ];
 const INSTANCE_ATTRS: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![5 => Float32];
 
@@ -253,7 +269,8 @@ impl Renderer {
                     buffers: &[Option<wgpu::VertexBufferLayout>],
                     fs: &str,
                     is_fur: bool| {
-            let blend_state = (is_fur && blend == BlendMode::Blend).then_some(wgpu::BlendState::ALPHA_BLENDING);
+            let blend_state =
+                (is_fur && blend == BlendMode::Blend).then_some(wgpu::BlendState::ALPHA_BLENDING);
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout),
@@ -300,7 +317,13 @@ impl Renderer {
         };
         let skin = make("skin", "vs_main", &merged_layout, "fs_skin", false);
         let fur = make("fur", "vs_main", &merged_layout, "fs_fur", true);
-        let fur_instanced = make("fur instanced", "vs_instanced", &instanced_layout, "fs_fur", true);
+        let fur_instanced = make(
+            "fur instanced",
+            "vs_instanced",
+            &instanced_layout,
+            "fs_fur",
+            true,
+        );
         let frame_buf = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniform"),
             size: std::mem::size_of::<FrameUniform>() as u64,
@@ -372,9 +395,15 @@ impl Renderer {
         let size = mesh.noise.size;
         let max = device.limits().max_texture_dimension_2d;
         if size > max {
-            return Err(ViewerError::BadMesh(format!("noise texture {size} px exceeds this GPU's {max} px")));
+            return Err(ViewerError::BadMesh(format!(
+                "noise texture {size} px exceeds this GPU's {max} px"
+            )));
         }
-        let extent = wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 1 };
+        let extent = wgpu::Extent3d {
+            width: size,
+            height: size,
+            depth_or_array_layers: 1,
+        };
         let noise = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("noise"),
             size: extent,
@@ -394,7 +423,11 @@ impl Renderer {
                 aspect: wgpu::TextureAspect::All,
             },
             &mesh.noise.rgba,
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * size), rows_per_image: Some(size) },
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(4 * size),
+                rows_per_image: Some(size),
+            },
             extent,
         );
         let noise_view = noise.create_view(&Default::default());
@@ -402,10 +435,22 @@ impl Renderer {
             label: Some("fur bind group"),
             layout: &self.bind_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: self.frame_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: self.params_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&noise_view) },
-                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&self.sampler) },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.frame_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.params_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&noise_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(&self.sampler),
+                },
             ],
         });
         gpu.check_errors()?;
@@ -424,7 +469,13 @@ impl Renderer {
     }
 
     /// The frame uniform for these settings.
-    pub fn frame_uniform(&mut self, mesh: &GpuMesh, s: &ViewSettings, motion: &FrameMotion, aspect: f32) -> FrameUniform {
+    pub fn frame_uniform(
+        &mut self,
+        mesh: &GpuMesh,
+        s: &ViewSettings,
+        motion: &FrameMotion,
+        aspect: f32,
+    ) -> FrameUniform {
         let sh = match &self.sh_cache {
             Some((sky, sh)) if *sky == s.sky => *sh,
             _ => {
@@ -460,8 +511,10 @@ impl Renderer {
     }
 
     pub fn write_uniforms(&self, gpu: &Gpu, frame: &FrameUniform, params: &FurParams) {
-        gpu.queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(frame));
-        gpu.queue.write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&params.to_gpu()));
+        gpu.queue
+            .write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(frame));
+        gpu.queue
+            .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&params.to_gpu()));
     }
 
     /// Records the frame: skin (opaque) first, then the fur in one draw call.
@@ -481,13 +534,21 @@ impl Renderer {
                 depth_slice: None,
                 resolve_target: targets.resolve,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color { r: clear[0], g: clear[1], b: clear[2], a: 1.0 }),
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: clear[0],
+                        g: clear[1],
+                        b: clear[2],
+                        a: 1.0,
+                    }),
                     store: wgpu::StoreOp::Store,
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: targets.depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
                 stencil_ops: None,
             }),
             timestamp_writes: None,
@@ -540,8 +601,18 @@ pub struct AuxTargets {
 }
 
 impl AuxTargets {
-    pub fn new(gpu: &Gpu, width: u32, height: u32, format: wgpu::TextureFormat, samples: u32) -> AuxTargets {
-        let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+    pub fn new(
+        gpu: &Gpu,
+        width: u32,
+        height: u32,
+        format: wgpu::TextureFormat,
+        samples: u32,
+    ) -> AuxTargets {
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
         let tex = |label, format, samples| {
             gpu.device
                 .create_texture(&wgpu::TextureDescriptor {
@@ -567,8 +638,16 @@ impl AuxTargets {
     /// The targets for a final single-sample view `out`.
     pub fn targets<'a>(&'a self, out: &'a wgpu::TextureView) -> FrameTargets<'a> {
         match &self.msaa {
-            Some(m) => FrameTargets { color: m, resolve: Some(out), depth: &self.depth },
-            None => FrameTargets { color: out, resolve: None, depth: &self.depth },
+            Some(m) => FrameTargets {
+                color: m,
+                resolve: Some(out),
+                depth: &self.depth,
+            },
+            None => FrameTargets {
+                color: out,
+                resolve: None,
+                depth: &self.depth,
+            },
         }
     }
 }

@@ -12,18 +12,33 @@ use crate::mesh::{self, ViewMesh};
 pub fn load_source(path: &Path) -> Result<ViewMesh> {
     let text = path.to_string_lossy();
     if text.starts_with("demo:") {
-        return bake_source(&text, &BakeParams { source: text.to_string(), ..BakeParams::default() });
+        return bake_source(
+            &text,
+            &BakeParams {
+                source: text.to_string(),
+                ..BakeParams::default()
+            },
+        );
     }
     if !path.exists() {
-        return Err(ViewerError::File { path: path.to_path_buf(), message: "no such file".into() });
+        return Err(ViewerError::File {
+            path: path.to_path_buf(),
+            message: "no such file".into(),
+        });
     }
     let m = mesh::load_view_mesh(path)?;
-    m.validate().map_err(|e| ViewerError::File { path: path.to_path_buf(), message: e.to_string() })?;
+    m.validate().map_err(|e| ViewerError::File {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
     Ok(m)
 }
 
 fn file_err(source: &str, message: impl std::fmt::Display) -> ViewerError {
-    ViewerError::File { path: PathBuf::from(source), message: message.to_string() }
+    ViewerError::File {
+        path: PathBuf::from(source),
+        message: message.to_string(),
+    }
 }
 
 /// Loads (or generates) the source mesh and bakes it with `params`, in memory: the asset is
@@ -35,9 +50,16 @@ pub fn bake_source(source: &str, params: &BakeParams) -> Result<ViewMesh> {
         "demo:cube" => demo::cube(1.0),
         "demo:torus" => demo::torus(1.0, 0.4, 64, 32),
         s if s.starts_with("demo:") => {
-            return Err(file_err(s, "unknown demo mesh (expected demo:sphere, demo:cube or demo:torus)"))
+            return Err(file_err(
+                s,
+                "unknown demo mesh (expected demo:sphere, demo:cube or demo:torus)",
+            ))
         }
-        path => load::load(Path::new(path), &load::LoadOptions::default()).map_err(|e| file_err(path, e))?.mesh,
+        path => {
+            load::load(Path::new(path), &load::LoadOptions::default())
+                .map_err(|e| file_err(path, e))?
+                .mesh
+        }
     };
     let mut params = params.clone();
     let asset = match furbake_core::bake(&mesh, &params) {
@@ -53,7 +75,10 @@ pub fn bake_source(source: &str, params: &BakeParams) -> Result<ViewMesh> {
     let tmp = std::env::temp_dir().join(format!(
         "furbake-view-{}-{}.glb",
         std::process::id(),
-        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0)
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or(0)
     ));
     furbake_core::write::write_glb(&asset, &tmp).map_err(|e| file_err(source, e))?;
     let read = mesh::load_view_mesh(&tmp);

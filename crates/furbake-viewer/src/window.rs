@@ -78,10 +78,13 @@ const SCALARS: [&str; 9] = [
 
 /// Opens the window and runs until it is closed (or `--quit-after` elapses).
 pub fn run_window(args: &ViewArgs, mesh: ViewMesh) -> Result<()> {
-    debug_assert!(SCALARS.iter().all(|s| PARAM_NAMES.iter().any(|(n, v)| n == s && !v)));
+    debug_assert!(SCALARS
+        .iter()
+        .all(|s| PARAM_NAMES.iter().any(|(n, v)| n == s && !v)));
     let settings = crate::settings_from_args(&mesh, args)?;
     let motion = crate::motion_for(&mesh, args);
-    let event_loop = EventLoop::new().map_err(|e| ViewerError::Window(format!("no display? {e}")))?;
+    let event_loop =
+        EventLoop::new().map_err(|e| ViewerError::Window(format!("no display? {e}")))?;
     let mut app = App {
         args: args.clone(),
         file: args.file.clone(),
@@ -102,7 +105,9 @@ pub fn run_window(args: &ViewArgs, mesh: ViewMesh) -> Result<()> {
         live: None,
         error: None,
     };
-    event_loop.run_app(&mut app).map_err(|e| ViewerError::Window(e.to_string()))?;
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| ViewerError::Window(e.to_string()))?;
     match app.error {
         Some(e) => Err(e),
         None => Ok(()),
@@ -115,9 +120,15 @@ impl App {
         let attrs = Window::default_attributes()
             .with_title("furbake view")
             .with_inner_size(winit::dpi::PhysicalSize::new(w, h));
-        let window = Arc::new(event_loop.create_window(attrs).map_err(|e| ViewerError::Window(e.to_string()))?);
+        let window = Arc::new(
+            event_loop
+                .create_window(attrs)
+                .map_err(|e| ViewerError::Window(e.to_string()))?,
+        );
         let instance = make_instance();
-        let surface = instance.create_surface(window.clone()).map_err(|e| ViewerError::Window(e.to_string()))?;
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(|e| ViewerError::Window(e.to_string()))?;
         let gpu = Gpu::with_instance(instance, Some(&surface))?;
         let caps = surface.get_capabilities(&gpu.adapter);
         // The shader writes linear colour and relies on an sRGB target for the transfer curve.
@@ -137,14 +148,32 @@ impl App {
             height: size.height.max(1),
             present_mode: wgpu::PresentMode::AutoVsync,
             desired_maximum_frame_latency: 2,
-            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            alpha_mode: caps
+                .alpha_modes
+                .first()
+                .copied()
+                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
             view_formats: vec![],
         };
         surface.configure(&gpu.device, &config);
         let renderer = Renderer::new(&gpu, format, self.blend)?;
         let gpu_mesh = renderer.upload(&gpu, &self.mesh)?;
-        let aux = AuxTargets::new(&gpu, config.width, config.height, format, self.blend.sample_count());
-        Ok(Live { window, surface, config, gpu, renderer, gpu_mesh, aux })
+        let aux = AuxTargets::new(
+            &gpu,
+            config.width,
+            config.height,
+            format,
+            self.blend.sample_count(),
+        );
+        Ok(Live {
+            window,
+            surface,
+            config,
+            gpu,
+            renderer,
+            gpu_mesh,
+            aux,
+        })
     }
 
     fn fail(&mut self, event_loop: &ActiveEventLoop, e: ViewerError) {
@@ -154,7 +183,12 @@ impl App {
 
     fn title(&self) -> String {
         let name = SCALARS[self.selected];
-        let value = self.settings.params.get(name).map(|v| v.to_string()).unwrap_or_default();
+        let value = self
+            .settings
+            .params
+            .get(name)
+            .map(|v| v.to_string())
+            .unwrap_or_default();
         format!(
             "furbake view {} | [Tab] {name}={value} [Up/Down] | [Space] {} | [M] motion {:?} | [B] {:?} | [P] {} | [F] fur | [R] rebake | {:.0} fps{}",
             self.file.display(),
@@ -171,17 +205,27 @@ impl App {
         let name = SCALARS[self.selected];
         let default = crate::params::FurParams::from(&self.mesh.extras.shader_defaults);
         let scale = match (self.settings.params.get(name), default.get(name)) {
-            (Ok(ParamValue::Scalar(v)), Ok(ParamValue::Scalar(d))) => v.abs().max(d.abs()).max(0.01),
+            (Ok(ParamValue::Scalar(v)), Ok(ParamValue::Scalar(d))) => {
+                v.abs().max(d.abs()).max(0.01)
+            }
             _ => 0.1,
         };
         let _ = self.settings.params.nudge(name, sign * 0.1 * scale);
     }
 
     fn rebuild_pipelines(&mut self) -> Result<()> {
-        let Some(live) = self.live.as_mut() else { return Ok(()) };
+        let Some(live) = self.live.as_mut() else {
+            return Ok(());
+        };
         live.renderer = Renderer::new(&live.gpu, live.config.format, self.blend)?;
         live.gpu_mesh = live.renderer.upload(&live.gpu, &self.mesh)?;
-        live.aux = AuxTargets::new(&live.gpu, live.config.width, live.config.height, live.config.format, self.blend.sample_count());
+        live.aux = AuxTargets::new(
+            &live.gpu,
+            live.config.width,
+            live.config.height,
+            live.config.format,
+            self.blend.sample_count(),
+        );
         Ok(())
     }
 
@@ -205,7 +249,11 @@ impl App {
             Key::Named(NamedKey::Space) => self.paused = !self.paused,
             Key::Named(NamedKey::Tab) => {
                 let n = SCALARS.len();
-                self.selected = if self.modifiers.shift_key() { (self.selected + n - 1) % n } else { (self.selected + 1) % n };
+                self.selected = if self.modifiers.shift_key() {
+                    (self.selected + n - 1) % n
+                } else {
+                    (self.selected + 1) % n
+                };
             }
             Key::Named(NamedKey::ArrowUp) => self.nudge(1.0),
             Key::Named(NamedKey::ArrowDown) => self.nudge(-1.0),
@@ -251,10 +299,13 @@ impl App {
             self.motion.advance_by(dt);
         }
         let title = self.title();
-        let Some(live) = self.live.as_mut() else { return Ok(()) };
+        let Some(live) = self.live.as_mut() else {
+            return Ok(());
+        };
         live.window.set_title(&title);
         let frame = match live.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 live.surface.configure(&live.gpu.device, &live.config);
                 return Ok(());
@@ -263,11 +314,27 @@ impl App {
         };
         let view = frame.texture.create_view(&Default::default());
         let aspect = live.config.width as f32 / live.config.height as f32;
-        let uniform = live.renderer.frame_uniform(&live.gpu_mesh, &self.settings, &frame_motion(&self.motion), aspect);
-        live.renderer.write_uniforms(&live.gpu, &uniform, &self.settings.params);
+        let uniform = live.renderer.frame_uniform(
+            &live.gpu_mesh,
+            &self.settings,
+            &frame_motion(&self.motion),
+            aspect,
+        );
+        live.renderer
+            .write_uniforms(&live.gpu, &uniform, &self.settings.params);
         let mut enc = live.gpu.device.create_command_encoder(&Default::default());
-        let draw = if self.show_fur { FurDraw::Merged } else { FurDraw::SkinOnly };
-        live.renderer.encode(&mut enc, &live.gpu_mesh, &live.aux.targets(&view), self.settings.clear_colour, draw);
+        let draw = if self.show_fur {
+            FurDraw::Merged
+        } else {
+            FurDraw::SkinOnly
+        };
+        live.renderer.encode(
+            &mut enc,
+            &live.gpu_mesh,
+            &live.aux.targets(&view),
+            self.settings.clear_colour,
+            draw,
+        );
         live.gpu.queue.submit([enc.finish()]);
         live.gpu.queue.present(frame);
         live.gpu.check_errors()
@@ -298,19 +365,31 @@ impl ApplicationHandler for App {
                     live.config.width = size.width.max(1);
                     live.config.height = size.height.max(1);
                     live.surface.configure(&live.gpu.device, &live.config);
-                    live.aux = AuxTargets::new(&live.gpu, live.config.width, live.config.height, live.config.format, blend.sample_count());
+                    live.aux = AuxTargets::new(
+                        &live.gpu,
+                        live.config.width,
+                        live.config.height,
+                        live.config.format,
+                        blend.sample_count(),
+                    );
                 }
             }
             WindowEvent::ModifiersChanged(m) => self.modifiers = m.state(),
             WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
                 self.key(event_loop, &event.logical_key)
             }
-            WindowEvent::MouseInput { state, button: MouseButton::Left, .. } => {
+            WindowEvent::MouseInput {
+                state,
+                button: MouseButton::Left,
+                ..
+            } => {
                 self.dragging = state == ElementState::Pressed;
             }
             WindowEvent::CursorMoved { position, .. } => {
                 if let (true, Some((x, y))) = (self.dragging, self.cursor) {
-                    self.settings.camera.orbit((position.x - x) as f32, (position.y - y) as f32);
+                    self.settings
+                        .camera
+                        .orbit((position.x - x) as f32, (position.y - y) as f32);
                 }
                 self.cursor = Some((position.x, position.y));
             }

@@ -13,7 +13,10 @@ fn args(file: &str, out: &std::path::Path) -> ViewArgs {
         time: 1.0,
         camera: Some((20.0, 10.0, None)),
         light: None,
-        set: vec!["gravity_force=0.01".into(), "base_colour=0.3,0.3,0.9".into()],
+        set: vec![
+            "gravity_force=0.01".into(),
+            "base_colour=0.3,0.3,0.9".into(),
+        ],
         motion: MotionMode::Demo,
         velocity: None,
         blend: BlendMode::A2c,
@@ -39,12 +42,17 @@ fn screenshot_and_turntable_write_pngs_of_the_requested_size() {
     a.turntable = Some(3);
     a.blend = BlendMode::AlphaTest;
     furbake_viewer::run(&a).unwrap();
-    let frames: Vec<_> = (0..3).map(|i| dir.path().join(format!("turn_{i:03}.png"))).collect();
+    let frames: Vec<_> = (0..3)
+        .map(|i| dir.path().join(format!("turn_{i:03}.png")))
+        .collect();
     for f in &frames {
         assert!(f.exists(), "{}", f.display());
     }
     // The camera moved: frames differ.
-    assert_ne!(std::fs::read(&frames[0]).unwrap(), std::fs::read(&frames[1]).unwrap());
+    assert_ne!(
+        std::fs::read(&frames[0]).unwrap(),
+        std::fs::read(&frames[1]).unwrap()
+    );
 }
 
 #[test]
@@ -55,7 +63,11 @@ fn a_baked_file_round_trips_through_the_core() {
     let dir = tempfile::tempdir().unwrap();
     let glb = dir.path().join("cube.glb");
     let mesh = furbake_core::demo::cube(1.0);
-    let params = furbake_core::BakeParams { shells: 8, source: "demo:cube".into(), ..Default::default() };
+    let params = furbake_core::BakeParams {
+        shells: 8,
+        source: "demo:cube".into(),
+        ..Default::default()
+    };
     let asset = furbake_core::bake(&mesh, &params).unwrap();
     furbake_core::write::write_glb(&asset, &glb).unwrap();
     let out = dir.path().join("cube.png");
@@ -83,5 +95,8 @@ fn bad_input_is_an_error_naming_the_problem() {
     let mut a = args("demo:sphere", &out);
     a.set = vec!["gravity=1".into()];
     let e = furbake_viewer::run(&a).unwrap_err();
-    assert!(format!("{e:#}").contains("unknown shader parameter `gravity`"), "{e:#}");
+    assert!(
+        format!("{e:#}").contains("unknown shader parameter `gravity`"),
+        "{e:#}"
+    );
 }

@@ -6,10 +6,17 @@ use furbake_viewer::{Gpu, ViewerError};
 #[test]
 fn no_adapter_is_a_clear_error_not_a_panic() {
     // DX12 is not compiled in on Linux (and Metal not off macOS): no adapter can be found.
-    let backend = if cfg!(target_os = "windows") { "metal" } else { "dx12" };
+    let backend = if cfg!(target_os = "windows") {
+        "metal"
+    } else {
+        "dx12"
+    };
     std::env::set_var("WGPU_BACKEND", backend);
     let err = match Gpu::headless() {
-        Ok(g) => panic!("expected no adapter with WGPU_BACKEND={backend}, got {}", g.describe()),
+        Ok(g) => panic!(
+            "expected no adapter with WGPU_BACKEND={backend}, got {}",
+            g.describe()
+        ),
         Err(e) => e,
     };
     assert!(matches!(err, ViewerError::NoAdapter(_)), "{err:?}");

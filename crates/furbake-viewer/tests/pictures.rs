@@ -32,7 +32,10 @@ fn mask_view(s: &ViewSettings) -> ViewSettings {
 fn band_luma(img: &image::RgbaImage, frame: &image::RgbaImage, band: (f32, f32)) -> f32 {
     let px = covered(frame);
     let (cx, cy) = centroid(&px);
-    let r_max = px.iter().map(|&(x, y)| ((x as f32 - cx).powi(2) + (y as f32 - cy).powi(2)).sqrt()).fold(0.0, f32::max);
+    let r_max = px
+        .iter()
+        .map(|&(x, y)| ((x as f32 - cx).powi(2) + (y as f32 - cy).powi(2)).sqrt())
+        .fold(0.0, f32::max);
     let sel: Vec<f32> = px
         .iter()
         .filter(|&&(x, y)| {
@@ -47,42 +50,80 @@ fn band_luma(img: &image::RgbaImage, frame: &image::RgbaImage, band: (f32, f32))
 
 #[test]
 fn gravity_moves_the_fur_down() {
-    let Some(gpu) = gpu_or_skip("gravity_moves_the_fur_down") else { return };
+    let Some(gpu) = gpu_or_skip("gravity_moves_the_fur_down") else {
+        return;
+    };
     let mesh = sphere(NoiseKind::Strands, 24);
     let off = side_view(&mesh);
     let mut on = off.clone();
     on.params.gravity_force = 0.4;
-    let out = render_fur(gpu, &mesh, BlendMode::AlphaTest, &[(mask_view(&off), still()), (mask_view(&on), still())]);
+    let out = render_fur(
+        gpu,
+        &mesh,
+        BlendMode::AlphaTest,
+        &[(mask_view(&off), still()), (mask_view(&on), still())],
+    );
     let (a, b) = (centroid(&out[0].1), centroid(&out[1].1));
-    println!("fur-pixel centroid without gravity {a:?} ({} px), with {b:?} ({} px)", out[0].1.len(), out[1].1.len());
+    println!(
+        "fur-pixel centroid without gravity {a:?} ({} px), with {b:?} ({} px)",
+        out[0].1.len(),
+        out[1].1.len()
+    );
     // The fur past the skin's silhouette (the technique's additive offset): the top fur
     // shortens, the side fur droops, the bottom fur hangs longer, so its centroid drops.
     // Tolerance: > 1 px (measured ~2 px; still renders are deterministic).
     assert!(b.1 > a.1 + 1.0, "centroid y {} -> {}", a.1, b.1);
-    assert!((b.0 - a.0).abs() < 1.0, "no sideways drift: x {} -> {}", a.0, b.0);
+    assert!(
+        (b.0 - a.0).abs() < 1.0,
+        "no sideways drift: x {} -> {}",
+        a.0,
+        b.0
+    );
 }
 
 #[test]
 fn velocity_to_plus_x_moves_the_tips_to_minus_x() {
-    let Some(gpu) = gpu_or_skip("velocity_to_plus_x_moves_the_tips_to_minus_x") else { return };
+    let Some(gpu) = gpu_or_skip("velocity_to_plus_x_moves_the_tips_to_minus_x") else {
+        return;
+    };
     let mesh = sphere(NoiseKind::Strands, 24);
     let mut s = side_view(&mesh);
     s.params.movement_scale = 0.15;
-    let moving = FrameMotion { fur_velocity: Vec3::new(2.0, 0.0, 0.0), ..Default::default() };
+    let moving = FrameMotion {
+        fur_velocity: Vec3::new(2.0, 0.0, 0.0),
+        ..Default::default()
+    };
     let mut flipped = s.clone();
     flipped.params.movement_flip = [-1.0, 1.0, 1.0];
     let (s, flipped) = (mask_view(&s), mask_view(&flipped));
-    let out = render_fur(gpu, &mesh, BlendMode::AlphaTest, &[(s.clone(), still()), (s, moving), (flipped, moving)]);
+    let out = render_fur(
+        gpu,
+        &mesh,
+        BlendMode::AlphaTest,
+        &[(s.clone(), still()), (s, moving), (flipped, moving)],
+    );
     let c: Vec<(f32, f32)> = out.iter().map(|(_, fur)| centroid(fur)).collect();
     println!("fur-pixel centroids still / +x / +x flipped: {c:?}");
     // Tolerance > 1 px each way (measured ~2 px).
-    assert!(c[1].0 < c[0].0 - 1.0, "tips lag opposite to the motion: x {} -> {}", c[0].0, c[1].0);
-    assert!(c[2].0 > c[0].0 + 1.0, "movement_flip x reverses it: x {} -> {}", c[0].0, c[2].0);
+    assert!(
+        c[1].0 < c[0].0 - 1.0,
+        "tips lag opposite to the motion: x {} -> {}",
+        c[0].0,
+        c[1].0
+    );
+    assert!(
+        c[2].0 > c[0].0 + 1.0,
+        "movement_flip x reverses it: x {} -> {}",
+        c[0].0,
+        c[2].0
+    );
 }
 
 #[test]
 fn back_sss_brightens_a_back_lit_rim() {
-    let Some(gpu) = gpu_or_skip("back_sss_brightens_a_back_lit_rim") else { return };
+    let Some(gpu) = gpu_or_skip("back_sss_brightens_a_back_lit_rim") else {
+        return;
+    };
     let mesh = sphere(NoiseKind::Strands, 24);
     let mut s = side_view(&mesh);
     // Light from behind the sphere, a little to the right and above.
@@ -91,13 +132,23 @@ fn back_sss_brightens_a_back_lit_rim() {
     s.params.sss_intensity = 0.0;
     let mut sss = s.clone();
     sss.params.sss_intensity = 1.0;
-    let out = render_fur(gpu, &mesh, BlendMode::Blend, &[(s, still()), (sss, still())]);
+    let out = render_fur(
+        gpu,
+        &mesh,
+        BlendMode::Blend,
+        &[(s, still()), (sss, still())],
+    );
     // The rim: fur past the skin's silhouette (the same pixels in both renders).
     let rim = &out[0].1;
     let (a, b) = (mean_luma(&out[0].0, rim), mean_luma(&out[1].0, rim));
-    let centre: Vec<(u32, u32)> = (54..74).flat_map(|y| (54..74).map(move |x| (x, y))).collect();
+    let centre: Vec<(u32, u32)> = (54..74)
+        .flat_map(|y| (54..74).map(move |x| (x, y)))
+        .collect();
     let (ca, cb) = (mean_luma(&out[0].0, &centre), mean_luma(&out[1].0, &centre));
-    println!("rim luma {a} -> {b} ({} px); centre {ca} -> {cb}", rim.len());
+    println!(
+        "rim luma {a} -> {b} ({} px); centre {ca} -> {cb}",
+        rim.len()
+    );
     // The rim gains at least 10 % (measured: see the printout); the centre, whose fur faces
     // away from the light (N.L = 0 there, and the technique multiplies SSS by N.L), changes
     // by less than 1/255.
@@ -107,39 +158,60 @@ fn back_sss_brightens_a_back_lit_rim() {
 
 #[test]
 fn shadow_darkens_the_roots_more_than_the_tips() {
-    let Some(gpu) = gpu_or_skip("shadow_darkens_the_roots_more_than_the_tips") else { return };
+    let Some(gpu) = gpu_or_skip("shadow_darkens_the_roots_more_than_the_tips") else {
+        return;
+    };
     let mesh = sphere(NoiseKind::Strands, 24);
     let mut plain = side_view(&mesh);
     plain.params.shadow_colour = [1.0, 1.0, 1.0];
     let shadowed = side_view(&mesh); // default shadow colour, shadow_range 1
     let mut short = side_view(&mesh);
     short.params.shadow_range = 0.3;
-    let runs: Vec<(ViewSettings, FrameMotion)> = vec![(plain, still()), (shadowed, still()), (short, still())];
+    let runs: Vec<(ViewSettings, FrameMotion)> =
+        vec![(plain, still()), (shadowed, still()), (short, still())];
     let out = render_fur(gpu, &mesh, BlendMode::AlphaTest, &runs);
     // Inside the skin's disk the view sees down to the roots; past its silhouette only the
     // outer part of the strands (layer > ~0.3) shows.
     let tips = out[0].1.clone();
-    let roots: Vec<(u32, u32)> = (50..78).flat_map(|y| (50..78).map(move |x| (x, y))).collect();
+    let roots: Vec<(u32, u32)> = (50..78)
+        .flat_map(|y| (50..78).map(move |x| (x, y)))
+        .collect();
     let l = |i: usize, px: &[(u32, u32)]| mean_luma(&out[i].0, px);
     let (ri, ro) = (l(1, &roots) / l(0, &roots), l(1, &tips) / l(0, &tips));
-    println!("shadowed / plain: roots {ri}, tips {ro}; tips at range 1 {} vs 0.3 {}", l(1, &tips), l(2, &tips));
+    println!(
+        "shadowed / plain: roots {ri}, tips {ro}; tips at range 1 {} vs 0.3 {}",
+        l(1, &tips),
+        l(2, &tips)
+    );
     // Tolerances: 10 % darkening of the roots, 0.1 separation, 10 % for the range.
     assert!(ri < 0.9, "roots darken: ratio {ri}");
     assert!(ri < ro - 0.1, "roots darken more than tips: {ri} vs {ro}");
     // A shorter shadow range keeps the darkening further up the strands.
-    assert!(l(2, &tips) < l(1, &tips) * 0.9, "range 0.3 tips {} vs range 1 {}", l(2, &tips), l(1, &tips));
+    assert!(
+        l(2, &tips) < l(1, &tips) * 0.9,
+        "range 0.3 tips {} vs range 1 {}",
+        l(2, &tips),
+        l(1, &tips)
+    );
 }
 
 #[test]
 fn more_density_covers_more_pixels() {
-    let Some(gpu) = gpu_or_skip("more_density_covers_more_pixels") else { return };
+    let Some(gpu) = gpu_or_skip("more_density_covers_more_pixels") else {
+        return;
+    };
     let mesh = sphere(NoiseKind::Classic, 24);
     let mut thin = side_view(&mesh);
     thin.params.density = 0.3;
     let mut thick = side_view(&mesh);
     thick.params.density = 3.0;
     // Alpha test makes coverage a yes/no per pixel, so the count is the coverage.
-    let out = render_fur(gpu, &mesh, BlendMode::AlphaTest, &[(mask_view(&thin), still()), (mask_view(&thick), still())]);
+    let out = render_fur(
+        gpu,
+        &mesh,
+        BlendMode::AlphaTest,
+        &[(mask_view(&thin), still()), (mask_view(&thick), still())],
+    );
     let (a, b) = (out[0].1.len(), out[1].1.len());
     println!("fur pixels past the skin: density 0.3 -> {a}, 3.0 -> {b}");
     // Tolerance: at least 20 % more fur pixels.
@@ -148,27 +220,51 @@ fn more_density_covers_more_pixels() {
 
 #[test]
 fn length_preserving_bend_keeps_strands_from_stretching() {
-    let Some(gpu) = gpu_or_skip("length_preserving_bend_keeps_strands_from_stretching") else { return };
+    let Some(gpu) = gpu_or_skip("length_preserving_bend_keeps_strands_from_stretching") else {
+        return;
+    };
     let mesh = sphere(NoiseKind::Strands, 24);
     let off = mask_view(&side_view(&mesh));
     let mut stretch = off.clone();
     stretch.params.gravity_force = 1.0;
     let mut bend = stretch.clone();
     bend.length_preserving = true;
-    let out = render_fur(gpu, &mesh, BlendMode::AlphaTest, &[(off, still()), (stretch, still()), (bend, still())]);
+    let out = render_fur(
+        gpu,
+        &mesh,
+        BlendMode::AlphaTest,
+        &[(off, still()), (stretch, still()), (bend, still())],
+    );
     let lowest = |i: usize| covered(&out[i].0).iter().map(|p| p.1).max().unwrap_or(0) as i32;
-    println!("lowest covered row: no gravity {}, stretch {}, bend {}", lowest(0), lowest(1), lowest(2));
+    println!(
+        "lowest covered row: no gravity {}, stretch {}, bend {}",
+        lowest(0),
+        lowest(1),
+        lowest(2)
+    );
     // Gravity 1.0 is >3x the fur length: stretched bottom fur hangs far lower (bounded at
     // BEND_CAP x its height), bent fur only reaches as far as its own length allows.
     // Tolerances: stretch >= 4 px lower; bend within 1 px of no gravity.
-    assert!(lowest(1) >= lowest(0) + 4, "stretch {} vs {}", lowest(1), lowest(0));
-    assert!(lowest(2) <= lowest(0) + 1, "bend {} vs {}", lowest(2), lowest(0));
+    assert!(
+        lowest(1) >= lowest(0) + 4,
+        "stretch {} vs {}",
+        lowest(1),
+        lowest(0)
+    );
+    assert!(
+        lowest(2) <= lowest(0) + 1,
+        "bend {} vs {}",
+        lowest(2),
+        lowest(0)
+    );
 }
 
 #[test]
 #[ignore = "debug: prints centroids for several motion settings"]
 fn debug_dump() {
-    let Some(gpu) = gpu_or_skip("debug_dump") else { return };
+    let Some(gpu) = gpu_or_skip("debug_dump") else {
+        return;
+    };
     let mesh = sphere(NoiseKind::Strands, 24);
     let off = side_view(&mesh);
     let mut runs = vec![(mask_view(&off), still())];
@@ -180,7 +276,12 @@ fn debug_dump() {
     }
     let out = render_fur(gpu, &mesh, BlendMode::AlphaTest, &runs);
     for (i, (img, fur)) in out.iter().enumerate() {
-        println!("run {i}: fur centroid {:?} ({} px), all {:?}", centroid(fur), fur.len(), centroid(&covered(img)));
+        println!(
+            "run {i}: fur centroid {:?} ({} px), all {:?}",
+            centroid(fur),
+            fur.len(),
+            centroid(&covered(img))
+        );
         img.save(format!("/tmp/furbake-debug-{i}.png")).unwrap();
     }
 }

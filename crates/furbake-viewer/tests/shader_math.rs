@@ -87,7 +87,11 @@ impl Rng {
     }
     fn unit(&mut self) -> Vec3 {
         loop {
-            let v = Vec3::new(self.range(-1.0, 1.0), self.range(-1.0, 1.0), self.range(-1.0, 1.0));
+            let v = Vec3::new(
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+            );
             if v.length() > 0.2 && v.length() < 1.0 {
                 return v.normalize();
             }
@@ -124,7 +128,12 @@ fn make_cases(count: usize) -> Vec<[Vec4; SLOTS]> {
             );
             let mut c = [Vec4::ZERO; SLOTS];
             c[0] = Vec4::new(r.f(), l, r.range(0.2, 3.0), r.f());
-            c[1] = Vec4::new(r.f(), r.range(0.0, 0.5), r.range(0.0, 0.5), r.range(-0.3, 0.3));
+            c[1] = Vec4::new(
+                r.f(),
+                r.range(0.0, 0.5),
+                r.range(0.0, 0.5),
+                r.range(-0.3, 0.3),
+            );
             c[2] = nrm.extend(r.range(0.3, 1.0));
             c[3] = ldir.extend(r.range(0.0, 1.0));
             c[4] = v.extend(r.range(0.0, 1.0));
@@ -191,7 +200,10 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
         e(reference::strand_tangent(dir, fur_length, l, offset)),
         e(technique::root_shadow(colour, shadow, l, range)),
         e(technique::occluded_ambient(colour, shadow, l, range)),
-        e(technique::ibl_diffuse(colour, light_colour - Vec3::splat(0.5))),
+        e(technique::ibl_diffuse(
+            colour,
+            light_colour - Vec3::splat(0.5),
+        )),
         e(ambient),
         Vec4::new(
             reference::hair_specular(t, nrm, v, ldir, shift, rough),
@@ -200,8 +212,25 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
             0.0,
         ),
         e(reference::tonemap_aces(colour * 4.0 * light_colour)),
-        e(reference::shade_fur(&p, nrm, v, ldir, t, l, light_colour, ambient, tint)),
-        e(reference::shade_skin(&p, nrm, v, ldir, light_colour, ambient)),
+        e(reference::shade_fur(
+            &p,
+            nrm,
+            v,
+            ldir,
+            t,
+            l,
+            light_colour,
+            ambient,
+            tint,
+        )),
+        e(reference::shade_skin(
+            &p,
+            nrm,
+            v,
+            ldir,
+            light_colour,
+            ambient,
+        )),
         e(reference::bound_offset(offset, dir, fur_length * l)),
     ]
 }
@@ -227,7 +256,9 @@ const NAMES: [&str; OUTS] = [
 
 #[test]
 fn shader_functions_equal_the_cpu_reference() {
-    let Some(gpu) = common::gpu_or_skip("shader_functions_equal_the_cpu_reference") else { return };
+    let Some(gpu) = common::gpu_or_skip("shader_functions_equal_the_cpu_reference") else {
+        return;
+    };
     let cases = make_cases(4096);
     let sh = SkyGradient::default().project_sh9();
     let source = format!("{}\n{}", furbake_viewer::shader::FUNCTIONS_WGSL, ENTRY);
@@ -271,9 +302,18 @@ fn shader_functions_equal_the_cpu_reference() {
         label: None,
         layout: &pipeline.get_bind_group_layout(0),
         entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: input.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: output.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 2, resource: shbuf.as_entire_binding() },
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: input.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: output.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: shbuf.as_entire_binding(),
+            },
         ],
     });
     let mut enc = dev.create_command_encoder(&Default::default());
@@ -302,7 +342,13 @@ fn shader_functions_equal_the_cpu_reference() {
                     // Rescale to the conditioning-limited bound (see the module comment).
                     err *= 1e-5 / (2e-7 * want[k][2]).max(1e-5);
                 }
-                assert!(err.is_finite(), "{}: case {i} component {j}: gpu {} cpu {}", NAMES[k], g[j], want[k][j]);
+                assert!(
+                    err.is_finite(),
+                    "{}: case {i} component {j}: gpu {} cpu {}",
+                    NAMES[k],
+                    g[j],
+                    want[k][j]
+                );
                 if err > worst[k].0 {
                     worst[k] = (err, i);
                 }
@@ -310,7 +356,10 @@ fn shader_functions_equal_the_cpu_reference() {
         }
     }
     for k in 0..OUTS {
-        println!("{:<48} worst error {:.2e} (case {})", NAMES[k], worst[k].0, worst[k].1);
+        println!(
+            "{:<48} worst error {:.2e} (case {})",
+            NAMES[k], worst[k].0, worst[k].1
+        );
     }
     for k in 0..OUTS {
         let (err, i) = worst[k];

@@ -2,7 +2,9 @@
 #![allow(dead_code)]
 
 use furbake_viewer::mesh::{synthetic_sphere, NoiseKind, SyntheticSphere};
-use furbake_viewer::{BlendMode, FrameMotion, FrameStats, FurDraw, Gpu, Offscreen, ViewMesh, ViewSettings};
+use furbake_viewer::{
+    BlendMode, FrameMotion, FrameStats, FurDraw, Gpu, Offscreen, ViewMesh, ViewSettings,
+};
 
 /// A device, or `None` (with a printed reason) when there is no adapter. With
 /// `FURBAKE_REQUIRE_GPU=1` a missing adapter fails the test instead, so CI with a GPU (or
@@ -57,7 +59,9 @@ pub fn render(
     draw: FurDraw,
 ) -> Vec<(image::RgbaImage, FrameStats)> {
     let mut off = Offscreen::new(gpu, mesh, SIZE, SIZE, blend).expect("offscreen target");
-    runs.iter().map(|(s, m)| off.render(s, m, draw).expect("render")).collect()
+    runs.iter()
+        .map(|(s, m)| off.render(s, m, draw).expect("render"))
+        .collect()
 }
 
 /// Linear-ish luminance in [0, 1] of an sRGB pixel (the tests compare relative changes).
@@ -70,14 +74,21 @@ pub fn luma(p: &image::Rgba<u8>) -> f32 {
 pub fn covered(img: &image::RgbaImage) -> Vec<(u32, u32)> {
     let bg = *img.get_pixel(0, 0);
     img.enumerate_pixels()
-        .filter(|(_, _, p)| (0..3).map(|c| (p[c] as i32 - bg[c] as i32).abs()).sum::<i32>() > 6)
+        .filter(|(_, _, p)| {
+            (0..3)
+                .map(|c| (p[c] as i32 - bg[c] as i32).abs())
+                .sum::<i32>()
+                > 6
+        })
         .map(|(x, y, _)| (x, y))
         .collect()
 }
 
 pub fn centroid(px: &[(u32, u32)]) -> (f32, f32) {
     let n = px.len().max(1) as f32;
-    let (sx, sy) = px.iter().fold((0.0, 0.0), |(a, b), &(x, y)| (a + x as f32, b + y as f32));
+    let (sx, sy) = px
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x as f32, b + y as f32));
     (sx / n, sy / n)
 }
 
@@ -96,12 +107,18 @@ pub fn render_fur(
             assert_eq!(stats.draw_calls_fur, 1);
             let (skin, _) = off.render(s, m, FurDraw::SkinOnly).expect("render");
             let skin: std::collections::HashSet<(u32, u32)> = covered(&skin).into_iter().collect();
-            let fur = covered(&img).into_iter().filter(|p| !skin.contains(p)).collect();
+            let fur = covered(&img)
+                .into_iter()
+                .filter(|p| !skin.contains(p))
+                .collect();
             (img, fur)
         })
         .collect()
 }
 
 pub fn mean_luma(img: &image::RgbaImage, px: &[(u32, u32)]) -> f32 {
-    px.iter().map(|&(x, y)| luma(img.get_pixel(x, y))).sum::<f32>() / px.len().max(1) as f32
+    px.iter()
+        .map(|&(x, y)| luma(img.get_pixel(x, y)))
+        .sum::<f32>()
+        / px.len().max(1) as f32
 }
