@@ -68,7 +68,7 @@ impl ViewMesh {
                 return bad(format!("{name} has {len} entries, POSITION has {n}"));
             }
         }
-        if self.skin_indices.len() % 3 != 0 || self.fur_indices.len() % 3 != 0 {
+        if !self.skin_indices.len().is_multiple_of(3) || !self.fur_indices.len().is_multiple_of(3) {
             return bad("index count is not a multiple of 3".into());
         }
         if self.fur_indices.is_empty() {

@@ -88,7 +88,7 @@ impl SpringDamper {
 
     /// Advances by `dt` seconds towards `target`. Non-finite or negative `dt` is ignored.
     pub fn step(&mut self, target: Vec3, dt: f32) {
-        if !(dt.is_finite() && dt > 0.0) || !target.is_finite() {
+        if !(dt.is_finite() && dt > 0.0 && target.is_finite()) {
             return;
         }
         let n = ((dt / Self::MAX_SUBSTEP).ceil() as u32).clamp(1, Self::MAX_SUBSTEPS);

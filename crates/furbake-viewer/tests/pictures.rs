@@ -258,30 +258,3 @@ fn length_preserving_bend_keeps_strands_from_stretching() {
         lowest(0)
     );
 }
-
-#[test]
-#[ignore = "debug: prints centroids for several motion settings"]
-fn debug_dump() {
-    let Some(gpu) = gpu_or_skip("debug_dump") else {
-        return;
-    };
-    let mesh = sphere(NoiseKind::Strands, 24);
-    let off = side_view(&mesh);
-    let mut runs = vec![(mask_view(&off), still())];
-    for (g, preserve) in [(0.25, true), (0.25, false), (1.0, true), (1.0, false)] {
-        let mut on = mask_view(&off);
-        on.params.gravity_force = g;
-        on.length_preserving = preserve;
-        runs.push((on, still()));
-    }
-    let out = render_fur(gpu, &mesh, BlendMode::AlphaTest, &runs);
-    for (i, (img, fur)) in out.iter().enumerate() {
-        println!(
-            "run {i}: fur centroid {:?} ({} px), all {:?}",
-            centroid(fur),
-            fur.len(),
-            centroid(&covered(img))
-        );
-        img.save(format!("/tmp/furbake-debug-{i}.png")).unwrap();
-    }
-}
