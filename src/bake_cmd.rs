@@ -43,7 +43,7 @@ pub struct BakeArgs {
     #[arg(long, default_value_t = 512)]
     pub noise_size: u32,
     /// Noise features across the texture (more: thinner strands).
-    #[arg(long, default_value_t = 96.0)]
+    #[arg(long, default_value_t = 128.0)]
     pub noise_frequency: f32,
     /// Generate UVs when the input has none (or replace them): box or sphere projection.
     #[arg(long, value_parser = ["box", "sphere"])]
@@ -66,6 +66,16 @@ pub struct BakeArgs {
 }
 
 impl BakeArgs {
+    /// Parse bake arguments from words, as `furbake bake WORDS...` would.
+    pub fn parse_from<'a>(words: impl IntoIterator<Item = &'a str>) -> BakeArgs {
+        #[derive(clap::Parser)]
+        struct Wrapper {
+            #[command(flatten)]
+            bake: BakeArgs,
+        }
+        <Wrapper as clap::Parser>::parse_from(words).bake
+    }
+
     fn params(&self, source: String) -> anyhow::Result<BakeParams> {
         let length = match (self.length, self.length_rel) {
             (Some(l), _) => Length::Absolute(l),

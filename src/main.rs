@@ -32,6 +32,20 @@ enum Command {
     Noise(NoiseArgs),
     /// Summarise a baked file and check it against FORMAT.md (exit code 1 on a breach).
     Inspect(InspectArgs),
+    /// Preview a baked file with the fur shader: in a window, or offscreen with --screenshot.
+    View(furbake_viewer::ViewArgs),
+    /// Bake the built-in demo into baked/ and write a preview PNG beside it.
+    Demo(DemoArgs),
+}
+
+#[derive(clap::Args)]
+struct DemoArgs {
+    /// Folder for the baked demo and its preview.
+    #[arg(long, default_value = "baked")]
+    out_dir: PathBuf,
+    /// Preview size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "800x600")]
+    size: String,
 }
 
 #[derive(clap::Args)]
@@ -49,7 +63,7 @@ struct NoiseArgs {
     #[arg(long, default_value_t = 1)]
     seed: u32,
     /// Noise features (strands or cells) across the texture.
-    #[arg(long, default_value_t = 96.0)]
+    #[arg(long, default_value_t = 128.0)]
     frequency: f32,
 }
 
@@ -67,6 +81,8 @@ fn main() -> ExitCode {
         Command::Bake(args) => bake_cmd::run(&args),
         Command::Noise(args) => noise(&args),
         Command::Inspect(args) => inspect(&args),
+        Command::View(args) => furbake_viewer::run(&args).map(|()| ExitCode::SUCCESS),
+        Command::Demo(args) => demo(&args),
     };
     match result {
         Ok(code) => code,
@@ -123,4 +139,36 @@ fn inspect(args: &InspectArgs) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::FAILURE
     })
+}
+
+/// The main job on its built-in default: bake the demo sphere, then render it offscreen.
+fn demo(args: &DemoArgs) -> anyhow::Result<ExitCode> {
+    let glb = args.out_dir.join("demo_sphere.glb");
+    let png = args.out_dir.join("demo_sphere.png");
+    let bake = bake_cmd::BakeArgs::parse_from([
+        "bake",
+        "--noise",
+        "strands",
+        "-o",
+        &glb.to_string_lossy(),
+    ]);
+    bake_cmd::run(&bake)?;
+    #[derive(Parser)]
+    struct ViewCli {
+        #[command(flatten)]
+        view: furbake_viewer::ViewArgs,
+    }
+    let view = ViewCli::parse_from([
+        "view",
+        &glb.to_string_lossy(),
+        "--screenshot",
+        &png.to_string_lossy(),
+        "--size",
+        &args.size,
+        "--camera",
+        "30,15",
+    ]);
+    furbake_viewer::run(&view.view)?;
+    eprintln!("preview → {}", png.display());
+    Ok(ExitCode::SUCCESS)
 }

@@ -29,7 +29,8 @@ pub fn sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
             );
             mesh.positions.push(n * radius);
             normals.push(n);
-            uvs.push(Vec2::new(u, v));
+            // u runs twice around (the noise tiles) so texels are square at the equator.
+            uvs.push(Vec2::new(2.0 * u, v));
         }
     }
     let row = segments + 1;

@@ -66,7 +66,7 @@ impl Default for BakeParams {
             seed: 1,
             noise_kind: NoiseKind::Classic,
             noise_size: 512,
-            noise_frequency: 96.0,
+            noise_frequency: 128.0,
             uv: UvMode::Input,
             shader: ShaderDefaults::default(),
             gravity_force: None,

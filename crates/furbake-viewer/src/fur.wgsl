@@ -108,9 +108,12 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     if (frame.noise_kind == 0u) {
         alpha = alpha_fit(texel.r, in.layer, fur.density);
     } else {
-        alpha = strand_alpha(texel.r, texel.g, in.layer, fur.density);
-        // Per-strand albedo variation from the strand's random value (channel B).
-        tint = 0.8 + 0.4 * texel.b;
+        // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
+        let h = texel.r;
+        let dist = select(1.0, saturate(1.0 - texel.a / max(h, 1e-4)), h > 0.0);
+        alpha = strand_alpha(h, dist, in.layer, fur.density);
+        // Per-strand albedo variation: taller strands catch more light.
+        tint = 0.8 + 0.4 * h;
     }
     if (frame.alpha_mode == 1u) {
         if (alpha < frame.alpha_cutoff) {

@@ -131,11 +131,11 @@ mod tests {
             0,
             true,
         );
-        // Strand heights jump between neighbouring strands anyway; the distance channel is
-        // continuous, so it also tells a wrap from an unrelated column.
+        // Strand heights jump between neighbouring strands anyway; the mask falls off smoothly
+        // inside strands, so it also tells a wrap from an unrelated column.
         let strands = generate(NoiseKind::Strands, 128, 16.0, 3).unwrap();
-        for c in 0..4 {
-            assert_tiles(&strands, c, c == 1);
+        for c in [0, 3] {
+            assert_tiles(&strands, c, c == 3);
         }
     }
 
@@ -163,20 +163,33 @@ mod tests {
         let t = generate(NoiseKind::Strands, 256, 16.0, 2).unwrap();
         // 16x16 strands of radius 0.45 cells, jittered, overlapping where they crowd: a bit
         // under pi * 0.45^2 = 64% of texels lie in a strand.
-        let inside = t.rgba.chunks(4).filter(|p| p[1] < 255).count() as f64 / (256.0 * 256.0);
+        let inside = t.rgba.chunks(4).filter(|p| p[0] > 0).count() as f64 / (256.0 * 256.0);
         assert!(inside > 0.4 && inside < 0.64, "strand coverage {inside}");
         for p in t.rgba.chunks(4) {
-            let (h, dist) = (p[0] as f32 / 255.0, p[1] as f32 / 255.0);
-            assert_eq!(
-                h == 0.0,
-                dist >= 1.0,
-                "height without a strand or vice versa: {p:?}"
+            assert!(
+                p[0] == p[1] && p[1] == p[2],
+                "RGB is the grey strand height: {p:?}"
             );
             assert!(
-                (p[3] as f32 / 255.0 - h * (1.0 - dist)).abs() <= 1.5 / 255.0,
-                "mask {p:?}"
+                p[3] <= p[0],
+                "the mask h * (1 - dist) never exceeds h: {p:?}"
             );
         }
+        // Round strands: the mask peaks at the centre (dist 0, mask = h) and falls off.
+        let centre = t
+            .rgba
+            .chunks(4)
+            .filter(|p| p[0] > 0 && p[3] as i32 >= p[0] as i32 - 8)
+            .count();
+        let outer = t
+            .rgba
+            .chunks(4)
+            .filter(|p| p[0] > 0 && (p[3] as f32) < p[0] as f32 * 0.5)
+            .count();
+        assert!(
+            centre > 0 && outer > centre,
+            "centres {centre}, outer halves {outer}"
+        );
     }
 
     #[test]

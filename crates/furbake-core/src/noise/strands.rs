@@ -1,6 +1,5 @@
 //! `strands`: cellular noise of round strands. The texture is divided into `cells × cells`
-//! (wrapping) cells, each holding one strand at a jittered centre with its own height and random
-//! value; strand heights are also modulated by low-frequency Perlin noise (tileable, 4D torus)
+//! (wrapping) cells, each holding one strand at a jittered centre with its own height; strand heights are also modulated by low-frequency Perlin noise (tileable, 4D torus)
 //! so that fur grows in clumps of similar length. Channel layout in FORMAT.md.
 
 use std::f64::consts::TAU;
@@ -25,7 +24,6 @@ fn hash(seed: u32, cell: u32, salt: u32) -> f32 {
 struct Strand {
     centre: (f32, f32),
     height: f32,
-    random: f32,
 }
 
 pub fn generate(size: u32, frequency: f32, seed: u32) -> NoiseTexture {
@@ -50,11 +48,7 @@ pub fn generate(size: u32, frequency: f32, seed: u32) -> NoiseTexture {
             ];
             let clump = (clumps.get(p) as f32 * 0.5 + 0.5).clamp(0.0, 1.0);
             let height = (0.35 + 0.4 * hash(seed, c, 3) + 0.25 * clump).clamp(0.05, 1.0);
-            Strand {
-                centre,
-                height,
-                random: hash(seed, c, 4),
-            }
+            Strand { centre, height }
         })
         .collect();
 
@@ -84,20 +78,12 @@ pub fn generate(size: u32, frequency: f32, seed: u32) -> NoiseTexture {
             }
             let (d, s) = best.expect("3x3 neighbourhood is never empty");
             let dist = (d / STRAND_RADIUS).min(1.0);
-            let (h, r) = if dist < 1.0 {
-                (s.height, s.random)
-            } else {
-                (0.0, 0.0)
-            };
+            let h = if dist < 1.0 { s.height } else { 0.0 };
             let mask = h * (1.0 - dist);
             let i = ((y * size + x) * 4) as usize;
-            // Inside a strand G stays below 255, so "G == 255" alone means "between strands".
-            let g = if dist < 1.0 {
-                unorm(dist).min(254)
-            } else {
-                255
-            };
-            rgba[i..i + 4].copy_from_slice(&[unorm(h), g, unorm(r), unorm(mask)]);
+            // Grey RGB (the height) so a stock viewer's base colour is only shaded, not tinted.
+            let h8 = unorm(h);
+            rgba[i..i + 4].copy_from_slice(&[h8, h8, h8, unorm(mask)]);
         }
     }
     NoiseTexture { size, rgba }
