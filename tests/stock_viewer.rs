@@ -1,0 +1,521 @@
+//! Stock-viewer test: a glTF renderer that is not ours (three.js's stock `GLTFLoader` and
+//! `MeshStandardMaterial`, no custom shader, in headless Chromium on SwiftShader) must show
+//! strands, not stacked opaque sheets (FORMAT.md, "Stock-viewer fallback").
+//!
+//! Each case bakes with the binary into a temp dir, renders three images with
+//! `tests/stock/render.mjs` (orthographic camera, pure blue background, no antialiasing):
+//!
+//! - `stock`: the file as any three.js app shows it;
+//! - `skin`: the fur primitive hidden: gives the skin silhouette;
+//! - `opaque`: the fur material forced to alphaMode OPAQUE: every shell a solid sheet (the control).
+//!
+//! The **band** is the ring of pixels outside the skin silhouette within the fur length
+//! (`length * px_per_unit`, from `render.json`) of it, measured with an exact Euclidean distance
+//! transform of the skin mask, so it works for the sphere and for the Fox alike. Only fur can
+//! cover a band pixel. The band is cut into three equal bins by distance from the skin (root,
+//! middle, tip). "Shows strands" ([`shows_strands`]) means: the band is partially covered (neither
+//! ~0 % nor ~100 %), the coverage falls from bin to bin (strands taper and thin out), and the tip
+//! bin is sparse. The OPAQUE control must cover the whole band and must fail that predicate, so
+//! the predicate can fail.
+//!
+//! Needs Chromium and node + three (`bash tests/stock/setup.sh`). Without them each test prints
+//! why and passes (skips), unless `FURBAKE_REQUIRE_STOCK=1`, where it fails. Set
+//! `FURBAKE_STOCK_OUT=DIR` to keep the renders (DIR/<case>/{stock,skin,opaque}.png, render.json).
+//! Run: `FURBAKE_REQUIRE_STOCK=1 cargo test --test stock_viewer -- --nocapture`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Mutex;
+
+/// One Chromium at a time: SwiftShader is CPU-bound and the CI machine has 2 cores.
+static CHROMIUM: Mutex<()> = Mutex::new(());
+
+/// A band pixel counts as covered when a channel differs from the background by more than this
+/// (the background is exact: no antialiasing, nothing blends over it but fur).
+const COVER_TOLERANCE: i32 = 24;
+
+/// Band pixels closer than this (px) to the fur's outer radius are left out: the outer shell's
+/// rasterised silhouette is within ~1 px of `length * px_per_unit`, and the skin and shell
+/// tessellations are polygons, not circles.
+const OUTER_SLACK_PX: f64 = 1.5;
+
+/// Colour tolerance (8-bit) of the base-hue test.
+const HUE_TOLERANCE: i32 = 8;
+
+/// Coverage that still counts as "fur visible here" for the reach statistic.
+const REACH_COVERAGE: f64 = 0.05;
+
+/// Tolerances of the strands predicate (measured values are printed by every test; see the
+/// report in `tests/stock/README.md`).
+struct Tolerances {
+    /// Band coverage must lie in this range: above it the band is "filled" (sheets), below it
+    /// the fur is invisible.
+    overall: (f64, f64),
+    /// Root-bin coverage minus tip-bin coverage must be at least this (taper).
+    min_taper: f64,
+    /// Each bin's coverage must not exceed the previous bin's by more than this (noise).
+    monotone_slack: f64,
+    /// Tip-bin coverage must stay below this.
+    max_tip: f64,
+    /// The OPAQUE control must cover at least this fraction of the band.
+    control_min: f64,
+    /// The stock render's visible reach (fraction of the fur length) must be at least this.
+    min_reach: f64,
+}
+
+/// The per-pixel coverage profile may rise by this much from one pixel to the next (noise).
+const PROFILE_SLACK: f64 = 0.05;
+
+const SPHERE: Tolerances = Tolerances {
+    overall: (0.05, 0.85),
+    min_taper: 0.15,
+    monotone_slack: 0.0,
+    max_tip: 0.6,
+    control_min: 0.97,
+    min_reach: 0.15,
+};
+
+/// The Fox: thin legs, ears and tail, concave regions whose band is partly covered by nearby fur,
+/// and shells that do not cover the whole ring at sharp features: looser bounds.
+const FOX: Tolerances = Tolerances {
+    overall: (0.05, 0.85),
+    min_taper: 0.10,
+    monotone_slack: 0.02,
+    max_tip: 0.7,
+    control_min: 0.85,
+    min_reach: 0.15,
+};
+
+fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Skip (print and return `None`) or, with `FURBAKE_REQUIRE_STOCK=1`, fail.
+fn unavailable(why: &str) -> Option<Tools> {
+    if std::env::var("FURBAKE_REQUIRE_STOCK").as_deref() == Ok("1") {
+        panic!("stock-viewer test cannot run: {why} (FURBAKE_REQUIRE_STOCK=1; run `bash tests/stock/setup.sh`)");
+    }
+    eprintln!("SKIPPED stock-viewer test: {why} (run `bash tests/stock/setup.sh`; FURBAKE_REQUIRE_STOCK=1 makes this a failure)");
+    None
+}
+
+fn on_path(name: &str) -> Option<PathBuf> {
+    std::env::split_paths(&std::env::var_os("PATH")?).map(|d| d.join(name)).find(|p| p.is_file())
+}
+
+struct Tools {
+    node: PathBuf,
+    chromium: PathBuf,
+    script: PathBuf,
+}
+
+fn tools() -> Option<Tools> {
+    let chromium = match std::env::var_os("FURBAKE_CHROMIUM") {
+        Some(p) => PathBuf::from(p),
+        None => match ["/usr/bin/chromium"].iter().map(PathBuf::from).find(|p| p.is_file()).or_else(|| on_path("chromium")) {
+            Some(p) => p,
+            None => return unavailable("Chromium is not installed (apt-get install chromium)"),
+        },
+    };
+    if !chromium.is_file() {
+        return unavailable(&format!("no Chromium at {}", chromium.display()));
+    }
+    let node = match std::env::var_os("FURBAKE_NODE").map(PathBuf::from).or_else(|| on_path("node")) {
+        Some(p) => p,
+        None => return unavailable("node is not installed"),
+    };
+    let stock = repo_root().join("tests/stock");
+    if !stock.join("node_modules/three/build/three.module.js").is_file() {
+        return unavailable("three.js is not installed in tests/stock (npm ci there)");
+    }
+    Some(Tools { node, chromium, script: stock.join("render.mjs") })
+}
+
+fn bake(out: &Path, args: &[&str]) {
+    let o = Command::new(env!("CARGO_BIN_EXE_furbake"))
+        .arg("bake")
+        .args(args)
+        .arg("-o")
+        .arg(out)
+        .arg("-q")
+        .output()
+        .expect("run furbake");
+    assert!(o.status.success(), "furbake bake {args:?} failed:\n{}", String::from_utf8_lossy(&o.stderr));
+}
+
+struct Render {
+    info: serde_json::Value,
+    stock: image::RgbaImage,
+    skin: image::RgbaImage,
+    opaque: image::RgbaImage,
+}
+
+/// Render size in pixels: 512, or `FURBAKE_STOCK_SIZE` (the tolerances are set at 512).
+fn render_size() -> u32 {
+    std::env::var("FURBAKE_STOCK_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(512)
+}
+
+fn render(tools: &Tools, glb: &Path, dir: &Path, view: &str, size: u32) -> Render {
+    let _one = CHROMIUM.lock().unwrap_or_else(|e| e.into_inner());
+    let o = Command::new(&tools.node)
+        .arg(&tools.script)
+        .arg(glb)
+        .args(["--out".as_ref(), dir.as_os_str()])
+        .args(["--size", &size.to_string(), "--modes", "stock,skin,opaque", "--view", view])
+        .arg("--chromium")
+        .arg(&tools.chromium)
+        .output()
+        .expect("run node tests/stock/render.mjs");
+    assert!(
+        o.status.success(),
+        "render.mjs failed ({}):\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let info: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("render.json")).expect("render.json")).expect("render.json is JSON");
+    let load = |m: &str| image::open(dir.join(format!("{m}.png"))).expect("render PNG").to_rgba8();
+    Render { stock: load("stock"), skin: load("skin"), opaque: load("opaque"), info }
+}
+
+/// Exact squared Euclidean distance transform (Felzenszwalb & Huttenlocher) of `seed` pixels.
+fn distance_sq(w: usize, h: usize, seed: &[bool]) -> Vec<f64> {
+    const INF: f64 = 1e20;
+    fn pass(f: &[f64], d: &mut [f64]) {
+        let n = f.len();
+        let mut v = vec![0usize; n];
+        let mut z = vec![0f64; n + 1];
+        let mut k = 0usize;
+        z[0] = f64::NEG_INFINITY;
+        z[1] = f64::INFINITY;
+        let sep = |p: usize, q: usize| ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
+        for q in 1..n {
+            let mut s = sep(v[k], q);
+            while s <= z[k] {
+                k -= 1; // z[0] = -inf stops this at k = 0
+                s = sep(v[k], q);
+            }
+            k += 1;
+            v[k] = q;
+            z[k] = s;
+            z[k + 1] = f64::INFINITY;
+        }
+        k = 0;
+        for (q, dq) in d.iter_mut().enumerate() {
+            while z[k + 1] < q as f64 {
+                k += 1;
+            }
+            let p = v[k];
+            *dq = (q as f64 - p as f64).powi(2) + f[p];
+        }
+    }
+    let mut g: Vec<f64> = seed.iter().map(|&s| if s { 0.0 } else { INF }).collect();
+    let mut col = vec![0f64; h];
+    let mut out = vec![0f64; h];
+    for x in 0..w {
+        for y in 0..h {
+            col[y] = g[y * w + x];
+        }
+        pass(&col, &mut out);
+        for y in 0..h {
+            g[y * w + x] = out[y];
+        }
+    }
+    let mut row = vec![0f64; w];
+    let mut res = vec![0f64; w];
+    for y in 0..h {
+        row.copy_from_slice(&g[y * w..(y + 1) * w]);
+        pass(&row, &mut res);
+        g[y * w..(y + 1) * w].copy_from_slice(&res);
+    }
+    g
+}
+
+#[derive(Debug)]
+struct BandStats {
+    /// Fur length in pixels (`length * world scale * px_per_unit`).
+    length_px: f64,
+    /// Band pixels (outside the skin, within `length_px - OUTER_SLACK_PX` of it).
+    band_pixels: usize,
+    /// Covered fraction of the band, stock render.
+    stock: f64,
+    /// Covered fraction per bin (root, middle, tip), stock render.
+    stock_bins: [f64; 3],
+    /// The same for the OPAQUE control.
+    opaque: f64,
+    opaque_bins: [f64; 3],
+    /// Farthest covered pixel from the skin in the control (px): should be ~`length_px`.
+    opaque_reach_px: f64,
+    /// Fraction of pixels farther than `length_px + 3` from the skin that the stock render covers
+    /// (must be ~0: nothing outside the outer shell).
+    stock_outside: f64,
+    /// Of the covered stock band pixels, the fraction that is fur-coloured: red above blue (not
+    /// the blue background).
+    fur_coloured: f64,
+    /// Of the covered stock band pixels, the fraction whose hue is the base colour's
+    /// (`[0.8, 0.5, 0.3]`, orange-brown): `r >= g >= b` within `HUE_TOLERANCE`.
+    base_hue: f64,
+    /// Visible fur reach: the largest whole-pixel distance from the skin whose stock coverage is
+    /// at least `REACH_COVERAGE`, as a fraction of `length_px`.
+    stock_reach: f64,
+    /// Coverage per whole pixel of distance from the skin, stock and control (for the report).
+    stock_profile: Vec<f64>,
+    opaque_profile: Vec<f64>,
+}
+
+fn band_stats(r: &Render) -> BandStats {
+    let length_px = r.info["fur_length_px"].as_f64().expect("render.json fur_length_px");
+    let bg: Vec<i32> = r.info["background"].as_array().expect("background").iter().map(|v| v.as_i64().unwrap() as i32).collect();
+    let (w, h) = (r.skin.width() as usize, r.skin.height() as usize);
+    let covered = |img: &image::RgbaImage| -> Vec<bool> {
+        img.pixels().map(|p| (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE)).collect()
+    };
+    let skin = covered(&r.skin);
+    let stock = covered(&r.stock);
+    let opaque = covered(&r.opaque);
+    assert!(skin.iter().any(|&s| s), "the skin render is empty");
+    assert!(!skin[0] && !skin[w - 1] && !skin[(h - 1) * w], "the skin touches the image corners: framing is wrong");
+    let d2 = distance_sq(w, h, &skin);
+    let limit = length_px - OUTER_SLACK_PX;
+    let nprof = length_px.ceil() as usize + 4;
+    let (mut band, mut s_cov, mut o_cov) = (0usize, 0usize, 0usize);
+    let (mut bins_n, mut bins_s, mut bins_o) = ([0usize; 3], [0usize; 3], [0usize; 3]);
+    let (mut prof_n, mut prof_s, mut prof_o) = (vec![0usize; nprof], vec![0usize; nprof], vec![0usize; nprof]);
+    let (mut far_n, mut far_s) = (0usize, 0usize);
+    let mut reach: f64 = 0.0;
+    let mut fur_coloured = 0usize;
+    let mut base_hue = 0usize;
+    for i in 0..w * h {
+        if skin[i] {
+            continue;
+        }
+        let d = d2[i].sqrt();
+        if opaque[i] {
+            reach = reach.max(d);
+        }
+        let p = (d.floor() as usize).min(nprof - 1);
+        prof_n[p] += 1;
+        prof_s[p] += stock[i] as usize;
+        prof_o[p] += opaque[i] as usize;
+        if d > length_px + 3.0 {
+            far_n += 1;
+            far_s += stock[i] as usize;
+        }
+        if d > limit {
+            continue;
+        }
+        let b = ((d / limit * 3.0) as usize).min(2);
+        band += 1;
+        bins_n[b] += 1;
+        if stock[i] {
+            s_cov += 1;
+            bins_s[b] += 1;
+            let px = r.stock.as_raw();
+            let (r_, g_, b_) = (px[i * 4] as i32, px[i * 4 + 1] as i32, px[i * 4 + 2] as i32);
+            if r_ > b_ {
+                fur_coloured += 1;
+            }
+            if r_ + HUE_TOLERANCE >= g_ && g_ + HUE_TOLERANCE >= b_ {
+                base_hue += 1;
+            }
+        }
+        if opaque[i] {
+            o_cov += 1;
+            bins_o[b] += 1;
+        }
+    }
+    assert!(band > 100, "the fur band has only {band} pixels: framing or fur length is wrong");
+    let frac = |a: usize, n: usize| if n == 0 { 0.0 } else { a as f64 / n as f64 };
+    BandStats {
+        length_px,
+        band_pixels: band,
+        stock: frac(s_cov, band),
+        stock_bins: [0, 1, 2].map(|b| frac(bins_s[b], bins_n[b])),
+        opaque: frac(o_cov, band),
+        opaque_bins: [0, 1, 2].map(|b| frac(bins_o[b], bins_n[b])),
+        opaque_reach_px: reach,
+        stock_outside: frac(far_s, far_n),
+        fur_coloured: frac(fur_coloured, s_cov),
+        base_hue: frac(base_hue, s_cov),
+        stock_reach: (1..nprof).filter(|&p| frac(prof_s[p], prof_n[p]) >= REACH_COVERAGE).max().unwrap_or(0) as f64
+            / length_px,
+        stock_profile: (0..nprof).map(|p| frac(prof_s[p], prof_n[p])).collect(),
+        opaque_profile: (0..nprof).map(|p| frac(prof_o[p], prof_n[p])).collect(),
+    }
+}
+
+/// The strands predicate on one render's band coverage: overall coverage and its three bins.
+fn shows_strands(overall: f64, bins: [f64; 3], t: &Tolerances) -> Result<(), String> {
+    if !(overall >= t.overall.0 && overall <= t.overall.1) {
+        return Err(format!("band coverage {overall:.3} outside {:?} (0: no fur; ~1: solid sheets)", t.overall));
+    }
+    if bins[1] > bins[0] + t.monotone_slack || bins[2] > bins[1] + t.monotone_slack {
+        return Err(format!("coverage does not fall with distance from the skin: {bins:.3?}"));
+    }
+    if bins[0] - bins[2] < t.min_taper {
+        return Err(format!("no taper: root {:.3} - tip {:.3} < {}", bins[0], bins[2], t.min_taper));
+    }
+    if bins[2] > t.max_tip {
+        return Err(format!("tip bin {:.3} > {} (tips should be sparse)", bins[2], t.max_tip));
+    }
+    Ok(())
+}
+
+fn keep(case: &str, dir: &Path) {
+    if let Some(out) = std::env::var_os("FURBAKE_STOCK_OUT") {
+        let dst = PathBuf::from(out).join(case);
+        std::fs::create_dir_all(&dst).expect("create FURBAKE_STOCK_OUT");
+        for f in ["stock.png", "skin.png", "opaque.png", "render.json"] {
+            std::fs::copy(dir.join(f), dst.join(f)).expect("copy render");
+        }
+    }
+}
+
+fn check(case: &str, tools: &Tools, input: Option<&Path>, bake_args: &[&str], view: &str, t: &Tolerances) -> BandStats {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let glb = tmp.path().join(format!("{case}.glb"));
+    let mut args: Vec<&str> = Vec::new();
+    let input_s;
+    if let Some(p) = input {
+        input_s = p.to_string_lossy().into_owned();
+        args.push(&input_s);
+    }
+    args.extend_from_slice(bake_args);
+    bake(&glb, &args);
+    let dir = tmp.path().join("render");
+    let size = render_size();
+    let r = render(tools, &glb, &dir, view, size);
+    keep(case, &dir);
+
+    // The renderer is stock: the loader's own materials, MASK as alphaTest, COLOR_0 as vertex colours.
+    for m in r.info["fur_materials"].as_array().expect("fur_materials") {
+        assert_eq!(m["type"], "MeshStandardMaterial", "{case}: fur material is not stock: {m}");
+        assert_eq!(m["isShaderMaterial"], false, "{case}: {m}");
+        assert_eq!(m["vertexColors"], true, "{case}: COLOR_0 not used as vertex colours: {m}");
+        assert_eq!(m["hasMap"], true, "{case}: noise texture not used as baseColor map: {m}");
+        assert!(m["alphaTest"].as_f64().unwrap() > 0.0, "{case}: fur not alpha-tested (MASK): {m}");
+        assert_eq!(m["transparent"], false, "{case}: {m}");
+    }
+    assert_eq!(r.info["gl"]["webgl2"], true, "{case}: {}", r.info["gl"]);
+
+    let s = band_stats(&r);
+    println!(
+        "stock_viewer {case}: {size} px, fur length {:.1} px, band {} px; stock coverage {:.3}, bins [root, mid, tip] \
+         {:.3?}, visible reach {:.2} of the length; OPAQUE control {:.3}, bins {:.3?}, reach {:.1} px; stock outside \
+         the fur {:.4}; fur-coloured {:.3}; base hue {:.3}; render {} ms",
+        s.length_px,
+        s.band_pixels,
+        s.stock,
+        s.stock_bins,
+        s.stock_reach,
+        s.opaque,
+        s.opaque_bins,
+        s.opaque_reach_px,
+        s.stock_outside,
+        s.fur_coloured,
+        s.base_hue,
+        r.info["wall_ms"]
+    );
+    println!("stock_viewer {case}: stock coverage per px from the skin (1, 2, ...) {:.2?}", &s.stock_profile[1..]);
+    println!("stock_viewer {case}: OPAQUE coverage per px from the skin (1, 2, ...) {:.2?}", &s.opaque_profile[1..]);
+
+    // The control covers the whole band (stacked sheets) and reaches the outer shell...
+    assert!(s.opaque >= t.control_min, "{case}: OPAQUE control covers only {:.3} of the band: {s:?}", s.opaque);
+    assert!(
+        (s.opaque_reach_px - s.length_px).abs() <= 3.0,
+        "{case}: OPAQUE control reaches {:.1} px, fur length is {:.1} px",
+        s.opaque_reach_px,
+        s.length_px
+    );
+    // ...and is not mistaken for strands: the predicate can fail.
+    assert!(
+        shows_strands(s.opaque, s.opaque_bins, t).is_err(),
+        "{case}: the strands predicate accepts the OPAQUE control: {s:?}"
+    );
+    // The stock render shows strands: partial, tapering coverage...
+    if let Err(e) = shows_strands(s.stock, s.stock_bins, t) {
+        panic!("{case}: the stock render does not show strands: {e}\n{s:?}");
+    }
+    // ...falling pixel by pixel from the skin out to where the fur stops being visible...
+    let reach_px = (s.stock_reach * s.length_px).round() as usize;
+    for p in 1..reach_px {
+        assert!(
+            s.stock_profile[p + 1] <= s.stock_profile[p] + PROFILE_SLACK,
+            "{case}: stock coverage rises from {p} px to {} px from the skin: {:.2?}",
+            p + 1,
+            s.stock_profile
+        );
+    }
+    // ...visible over a fair part of the fur length, nowhere outside the outer shell, in fur colours.
+    assert!(
+        s.stock_reach >= t.min_reach,
+        "{case}: fur visible only to {:.2} of its length (< {}): {s:?}",
+        s.stock_reach,
+        t.min_reach
+    );
+    assert!(s.stock_outside < 0.001, "{case}: the stock render covers pixels outside the fur: {s:?}");
+    assert!(s.fur_coloured > 0.95, "{case}: covered band pixels are not fur-coloured: {s:?}");
+    s
+}
+
+#[test]
+fn stock_threejs_demo_sphere_classic_shows_strands() {
+    let Some(tools) = tools() else { return };
+    check("demo_classic", &tools, None, &["--noise", "classic"], "front", &SPHERE);
+}
+
+#[test]
+fn stock_threejs_demo_sphere_strands_shows_strands() {
+    let Some(tools) = tools() else { return };
+    check("demo_strands", &tools, None, &["--noise", "strands"], "front", &SPHERE);
+}
+
+#[test]
+fn stock_threejs_fox_shows_strands() {
+    let fox = repo_root().join("../shared/assets/Fox.glb");
+    if !fox.is_file() {
+        eprintln!("SKIPPED stock-viewer Fox test: no {}", fox.display());
+        return;
+    }
+    let Some(tools) = tools() else { return };
+    check("fox", &tools, Some(&fox), &["--length-rel", "0.02"], "side", &FOX);
+}
+
+/// Known failure (hence ignored): with `--noise strands` the noise texture's RGB is data (R
+/// height, G distance to the strand centre, B per-strand random), and a stock viewer multiplies it
+/// into the base colour, so the fur shows purple, red and green instead of the base colour's
+/// orange-brown. Run with `cargo test --test stock_viewer -- --ignored`.
+#[test]
+#[ignore = "strands noise RGB is data, a stock viewer shows it as colour (see the doc comment)"]
+fn stock_threejs_fur_has_the_base_colour_hue() {
+    let Some(tools) = tools() else { return };
+    for (case, kind) in [("hue_classic", "classic"), ("hue_strands", "strands")] {
+        let s = check(case, &tools, None, &["--noise", kind], "front", &SPHERE);
+        assert!(s.base_hue > 0.95, "{case}: only {:.3} of the fur has the base colour's hue", s.base_hue);
+    }
+}
+
+#[test]
+fn distance_transform_is_exact() {
+    // A single seed: every distance is the Euclidean one.
+    let (w, h) = (9, 7);
+    let mut seed = vec![false; w * h];
+    seed[3 * w + 4] = true;
+    seed[0] = true;
+    let d = distance_sq(w, h, &seed);
+    for y in 0..h {
+        for x in 0..w {
+            let a = ((x as f64 - 4.0).powi(2) + (y as f64 - 3.0).powi(2)).min((x * x + y * y) as f64);
+            assert_eq!(d[y * w + x], a, "({x}, {y})");
+        }
+    }
+}
+
+#[test]
+fn strands_predicate_rejects_sheets_and_nothing() {
+    assert!(shows_strands(0.4, [0.7, 0.4, 0.1], &SPHERE).is_ok());
+    assert!(shows_strands(1.0, [1.0, 1.0, 1.0], &SPHERE).is_err(), "solid sheets");
+    assert!(shows_strands(0.0, [0.0, 0.0, 0.0], &SPHERE).is_err(), "no fur");
+    assert!(shows_strands(0.4, [0.4, 0.4, 0.4], &SPHERE).is_err(), "no taper");
+    assert!(shows_strands(0.4, [0.3, 0.4, 0.1], &SPHERE).is_err(), "not monotone");
+}
