@@ -2,12 +2,13 @@
 //! `MeshStandardMaterial`, no custom shader, in headless Chromium on SwiftShader) must show
 //! strands, not stacked opaque sheets (FORMAT.md, "Stock-viewer fallback").
 //!
-//! Each case bakes with the binary into a temp dir, renders three images with
-//! `tests/stock/render.mjs` (orthographic camera, pure blue background, no antialiasing):
+//! Each case bakes with the binary into a temp dir and renders four images with
+//! `tests/stock/render.mjs` (512 px, orthographic camera, pure blue background, no antialiasing):
 //!
 //! - `stock`: the file as any three.js app shows it;
 //! - `skin`: the fur primitive hidden: gives the skin silhouette;
-//! - `opaque`: the fur material forced to alphaMode OPAQUE: every shell a solid sheet (the control).
+//! - `opaque`: control: the fur material forced to alphaMode OPAQUE, every shell a solid sheet;
+//! - `nofade`: control: COLOR_0 ignored, as if the bake had no per-shell alpha fade.
 //!
 //! The **band** is the ring of pixels outside the skin silhouette within the fur length
 //! (`length * px_per_unit`, from `render.json`) of it, measured with an exact Euclidean distance
@@ -15,12 +16,15 @@
 //! cover a band pixel. The band is cut into three equal bins by distance from the skin (root,
 //! middle, tip). "Shows strands" ([`shows_strands`]) means: the band is partially covered (neither
 //! ~0 % nor ~100 %), the coverage falls from bin to bin (strands taper and thin out), and the tip
-//! bin is sparse. The OPAQUE control must cover the whole band and must fail that predicate, so
-//! the predicate can fail.
+//! bin is sparse. On top, the stock render's coverage falls pixel by pixel from the skin, reaches a
+//! minimum fraction of the fur length, is fur-coloured and stays inside the outer shell. The
+//! OPAQUE control must cover the whole band out to the outer shell, and both controls must fail
+//! the predicate, so the test can fail. Every tolerance is a named constant below, with its reason;
+//! each test prints its measured statistics (`-- --nocapture`).
 //!
 //! Needs Chromium and node + three (`bash tests/stock/setup.sh`). Without them each test prints
 //! why and passes (skips), unless `FURBAKE_REQUIRE_STOCK=1`, where it fails. Set
-//! `FURBAKE_STOCK_OUT=DIR` to keep the renders (DIR/<case>/{stock,skin,opaque}.png, render.json).
+//! `FURBAKE_STOCK_OUT=DIR` to keep the renders (DIR/<case>/<mode>.png, render.json).
 //! Run: `FURBAKE_REQUIRE_STOCK=1 cargo test --test stock_viewer -- --nocapture`.
 
 use std::path::{Path, PathBuf};
@@ -45,8 +49,8 @@ const HUE_TOLERANCE: i32 = 8;
 /// Coverage that still counts as "fur visible here" for the reach statistic.
 const REACH_COVERAGE: f64 = 0.05;
 
-/// Tolerances of the strands predicate (measured values are printed by every test; see the
-/// report in `tests/stock/README.md`).
+/// Tolerances of the strands predicate (measured values are printed by every test and recorded
+/// in `tests/stock/README.md`).
 struct Tolerances {
     /// Band coverage must lie in this range: above it the band is "filled" (sheets), below it
     /// the fur is invisible.
@@ -143,11 +147,19 @@ fn bake(out: &Path, args: &[&str]) {
     assert!(o.status.success(), "furbake bake {args:?} failed:\n{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// The render modes the test asks for (see `tests/stock/viewer.js`).
+const MODES: [&str; 4] = ["stock", "skin", "opaque", "nofade"];
+
 struct Render {
     info: serde_json::Value,
-    stock: image::RgbaImage,
-    skin: image::RgbaImage,
-    opaque: image::RgbaImage,
+    /// `MODES`' images, in order.
+    images: Vec<image::RgbaImage>,
+}
+
+impl Render {
+    fn image(&self, mode: &str) -> &image::RgbaImage {
+        &self.images[MODES.iter().position(|m| *m == mode).expect("known mode")]
+    }
 }
 
 /// Render size in pixels: 512, or `FURBAKE_STOCK_SIZE` (the tolerances are set at 512).
@@ -161,7 +173,7 @@ fn render(tools: &Tools, glb: &Path, dir: &Path, view: &str, size: u32) -> Rende
         .arg(&tools.script)
         .arg(glb)
         .args(["--out".as_ref(), dir.as_os_str()])
-        .args(["--size", &size.to_string(), "--modes", "stock,skin,opaque", "--view", view])
+        .args(["--size", &size.to_string(), "--modes", &MODES.join(","), "--view", view])
         .arg("--chromium")
         .arg(&tools.chromium)
         .output()
@@ -174,8 +186,11 @@ fn render(tools: &Tools, glb: &Path, dir: &Path, view: &str, size: u32) -> Rende
     );
     let info: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("render.json")).expect("render.json")).expect("render.json is JSON");
-    let load = |m: &str| image::open(dir.join(format!("{m}.png"))).expect("render PNG").to_rgba8();
-    Render { stock: load("stock"), skin: load("skin"), opaque: load("opaque"), info }
+    let images = MODES
+        .iter()
+        .map(|m| image::open(dir.join(format!("{m}.png"))).expect("render PNG").to_rgba8())
+        .collect();
+    Render { info, images }
 }
 
 /// Exact squared Euclidean distance transform (Felzenszwalb & Huttenlocher) of `seed` pixels.
@@ -231,121 +246,119 @@ fn distance_sq(w: usize, h: usize, seed: &[bool]) -> Vec<f64> {
     g
 }
 
+/// How one render covers the fur band.
+#[derive(Debug)]
+struct Coverage {
+    /// Covered fraction of the band.
+    overall: f64,
+    /// Covered fraction per bin: root, middle, tip third of the band.
+    bins: [f64; 3],
+    /// Covered fraction per whole pixel of distance from the skin (index = floor(distance);
+    /// index 0 is empty: a pixel outside the skin is at least 1 px from it).
+    profile: Vec<f64>,
+    /// Visible reach: the largest profile distance with coverage >= `REACH_COVERAGE`, as a
+    /// fraction of the fur length.
+    reach: f64,
+    /// Farthest covered pixel from the skin (px).
+    farthest_px: f64,
+    /// Fraction of the pixels farther than `length + 3 px` from the skin that are covered
+    /// (must be ~0: nothing outside the outer shell).
+    outside: f64,
+    /// Of the covered band pixels, the fraction that is fur-coloured: red above blue (not the
+    /// blue background, not a blue-dominated colour).
+    fur_coloured: f64,
+    /// Of the covered band pixels, the fraction with the base colour's hue (`[0.8, 0.5, 0.3]`,
+    /// orange-brown): `r >= g >= b` within `HUE_TOLERANCE`.
+    base_hue: f64,
+}
+
 #[derive(Debug)]
 struct BandStats {
     /// Fur length in pixels (`length * world scale * px_per_unit`).
     length_px: f64,
     /// Band pixels (outside the skin, within `length_px - OUTER_SLACK_PX` of it).
     band_pixels: usize,
-    /// Covered fraction of the band, stock render.
-    stock: f64,
-    /// Covered fraction per bin (root, middle, tip), stock render.
-    stock_bins: [f64; 3],
-    /// The same for the OPAQUE control.
-    opaque: f64,
-    opaque_bins: [f64; 3],
-    /// Farthest covered pixel from the skin in the control (px): should be ~`length_px`.
-    opaque_reach_px: f64,
-    /// Fraction of pixels farther than `length_px + 3` from the skin that the stock render covers
-    /// (must be ~0: nothing outside the outer shell).
-    stock_outside: f64,
-    /// Of the covered stock band pixels, the fraction that is fur-coloured: red above blue (not
-    /// the blue background).
-    fur_coloured: f64,
-    /// Of the covered stock band pixels, the fraction whose hue is the base colour's
-    /// (`[0.8, 0.5, 0.3]`, orange-brown): `r >= g >= b` within `HUE_TOLERANCE`.
-    base_hue: f64,
-    /// Visible fur reach: the largest whole-pixel distance from the skin whose stock coverage is
-    /// at least `REACH_COVERAGE`, as a fraction of `length_px`.
-    stock_reach: f64,
-    /// Coverage per whole pixel of distance from the skin, stock and control (for the report).
-    stock_profile: Vec<f64>,
-    opaque_profile: Vec<f64>,
+    /// The file as three.js shows it.
+    stock: Coverage,
+    /// Control: fur alphaMode forced OPAQUE (stacked sheets).
+    opaque: Coverage,
+    /// Control: COLOR_0 ignored (no per-shell alpha fade).
+    nofade: Coverage,
 }
 
 fn band_stats(r: &Render) -> BandStats {
     let length_px = r.info["fur_length_px"].as_f64().expect("render.json fur_length_px");
-    let bg: Vec<i32> = r.info["background"].as_array().expect("background").iter().map(|v| v.as_i64().unwrap() as i32).collect();
-    let (w, h) = (r.skin.width() as usize, r.skin.height() as usize);
+    let bg: Vec<i32> =
+        r.info["background"].as_array().expect("background").iter().map(|v| v.as_i64().unwrap() as i32).collect();
+    let skin_img = r.image("skin");
+    let (w, h) = (skin_img.width() as usize, skin_img.height() as usize);
     let covered = |img: &image::RgbaImage| -> Vec<bool> {
         img.pixels().map(|p| (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE)).collect()
     };
-    let skin = covered(&r.skin);
-    let stock = covered(&r.stock);
-    let opaque = covered(&r.opaque);
+    let skin = covered(skin_img);
     assert!(skin.iter().any(|&s| s), "the skin render is empty");
     assert!(!skin[0] && !skin[w - 1] && !skin[(h - 1) * w], "the skin touches the image corners: framing is wrong");
-    let d2 = distance_sq(w, h, &skin);
+    let dist: Vec<f64> = distance_sq(w, h, &skin).into_iter().map(f64::sqrt).collect();
     let limit = length_px - OUTER_SLACK_PX;
     let nprof = length_px.ceil() as usize + 4;
-    let (mut band, mut s_cov, mut o_cov) = (0usize, 0usize, 0usize);
-    let (mut bins_n, mut bins_s, mut bins_o) = ([0usize; 3], [0usize; 3], [0usize; 3]);
-    let (mut prof_n, mut prof_s, mut prof_o) = (vec![0usize; nprof], vec![0usize; nprof], vec![0usize; nprof]);
-    let (mut far_n, mut far_s) = (0usize, 0usize);
-    let mut reach: f64 = 0.0;
-    let mut fur_coloured = 0usize;
-    let mut base_hue = 0usize;
+    let bin_of = |d: f64| ((d / limit * 3.0) as usize).min(2);
+    let (mut band, mut bins_n, mut prof_n, mut far_n) = (0usize, [0usize; 3], vec![0usize; nprof], 0usize);
     for i in 0..w * h {
         if skin[i] {
             continue;
         }
-        let d = d2[i].sqrt();
-        if opaque[i] {
-            reach = reach.max(d);
-        }
-        let p = (d.floor() as usize).min(nprof - 1);
-        prof_n[p] += 1;
-        prof_s[p] += stock[i] as usize;
-        prof_o[p] += opaque[i] as usize;
-        if d > length_px + 3.0 {
+        prof_n[(dist[i] as usize).min(nprof - 1)] += 1;
+        if dist[i] > length_px + 3.0 {
             far_n += 1;
-            far_s += stock[i] as usize;
-        }
-        if d > limit {
-            continue;
-        }
-        let b = ((d / limit * 3.0) as usize).min(2);
-        band += 1;
-        bins_n[b] += 1;
-        if stock[i] {
-            s_cov += 1;
-            bins_s[b] += 1;
-            let px = r.stock.as_raw();
-            let (r_, g_, b_) = (px[i * 4] as i32, px[i * 4 + 1] as i32, px[i * 4 + 2] as i32);
-            if r_ > b_ {
-                fur_coloured += 1;
-            }
-            if r_ + HUE_TOLERANCE >= g_ && g_ + HUE_TOLERANCE >= b_ {
-                base_hue += 1;
-            }
-        }
-        if opaque[i] {
-            o_cov += 1;
-            bins_o[b] += 1;
+        } else if dist[i] <= limit {
+            band += 1;
+            bins_n[bin_of(dist[i])] += 1;
         }
     }
     assert!(band > 100, "the fur band has only {band} pixels: framing or fur length is wrong");
     let frac = |a: usize, n: usize| if n == 0 { 0.0 } else { a as f64 / n as f64 };
-    BandStats {
-        length_px,
-        band_pixels: band,
-        stock: frac(s_cov, band),
-        stock_bins: [0, 1, 2].map(|b| frac(bins_s[b], bins_n[b])),
-        opaque: frac(o_cov, band),
-        opaque_bins: [0, 1, 2].map(|b| frac(bins_o[b], bins_n[b])),
-        opaque_reach_px: reach,
-        stock_outside: frac(far_s, far_n),
-        fur_coloured: frac(fur_coloured, s_cov),
-        base_hue: frac(base_hue, s_cov),
-        stock_reach: (1..nprof).filter(|&p| frac(prof_s[p], prof_n[p]) >= REACH_COVERAGE).max().unwrap_or(0) as f64
-            / length_px,
-        stock_profile: (0..nprof).map(|p| frac(prof_s[p], prof_n[p])).collect(),
-        opaque_profile: (0..nprof).map(|p| frac(prof_o[p], prof_n[p])).collect(),
-    }
+    let coverage = |mode: &str| -> Coverage {
+        let img = r.image(mode);
+        let cov = covered(img);
+        let px = img.as_raw();
+        let (mut c, mut bins, mut prof, mut far, mut farthest, mut fur, mut hue) =
+            (0usize, [0usize; 3], vec![0usize; nprof], 0usize, 0f64, 0usize, 0usize);
+        for i in 0..w * h {
+            if skin[i] || !cov[i] {
+                continue;
+            }
+            let d = dist[i];
+            farthest = farthest.max(d);
+            prof[(d as usize).min(nprof - 1)] += 1;
+            if d > length_px + 3.0 {
+                far += 1;
+            } else if d <= limit {
+                c += 1;
+                bins[bin_of(d)] += 1;
+                let (r_, g_, b_) = (px[i * 4] as i32, px[i * 4 + 1] as i32, px[i * 4 + 2] as i32);
+                fur += (r_ > b_) as usize;
+                hue += (r_ + HUE_TOLERANCE >= g_ && g_ + HUE_TOLERANCE >= b_) as usize;
+            }
+        }
+        let profile: Vec<f64> = (0..nprof).map(|p| frac(prof[p], prof_n[p])).collect();
+        let reach = (1..nprof).filter(|&p| profile[p] >= REACH_COVERAGE).max().unwrap_or(0) as f64 / length_px;
+        Coverage {
+            overall: frac(c, band),
+            bins: [0, 1, 2].map(|b| frac(bins[b], bins_n[b])),
+            profile,
+            reach,
+            farthest_px: farthest,
+            outside: frac(far, far_n),
+            fur_coloured: frac(fur, c),
+            base_hue: frac(hue, c),
+        }
+    };
+    BandStats { length_px, band_pixels: band, stock: coverage("stock"), opaque: coverage("opaque"), nofade: coverage("nofade") }
 }
 
 /// The strands predicate on one render's band coverage: overall coverage and its three bins.
-fn shows_strands(overall: f64, bins: [f64; 3], t: &Tolerances) -> Result<(), String> {
+fn shows_strands(c: &Coverage, t: &Tolerances) -> Result<(), String> {
+    let (overall, bins) = (c.overall, c.bins);
     if !(overall >= t.overall.0 && overall <= t.overall.1) {
         return Err(format!("band coverage {overall:.3} outside {:?} (0: no fur; ~1: solid sheets)", t.overall));
     }
@@ -365,9 +378,10 @@ fn keep(case: &str, dir: &Path) {
     if let Some(out) = std::env::var_os("FURBAKE_STOCK_OUT") {
         let dst = PathBuf::from(out).join(case);
         std::fs::create_dir_all(&dst).expect("create FURBAKE_STOCK_OUT");
-        for f in ["stock.png", "skin.png", "opaque.png", "render.json"] {
-            std::fs::copy(dir.join(f), dst.join(f)).expect("copy render");
+        for m in MODES {
+            std::fs::copy(dir.join(format!("{m}.png")), dst.join(format!("{m}.png"))).expect("copy render");
         }
+        std::fs::copy(dir.join("render.json"), dst.join("render.json")).expect("copy render.json");
     }
 }
 
@@ -399,62 +413,57 @@ fn check(case: &str, tools: &Tools, input: Option<&Path>, bake_args: &[&str], vi
     assert_eq!(r.info["gl"]["webgl2"], true, "{case}: {}", r.info["gl"]);
 
     let s = band_stats(&r);
+    let line = |name: &str, c: &Coverage| {
+        println!(
+            "stock_viewer {case} {name:>6}: band coverage {:.3}, bins [root, mid, tip] {:.3?}, visible reach {:.2} of \
+             the length, farthest {:.1} px, outside {:.4}, fur-coloured {:.3}, base hue {:.3}",
+            c.overall, c.bins, c.reach, c.farthest_px, c.outside, c.fur_coloured, c.base_hue
+        );
+        println!("stock_viewer {case} {name:>6}: coverage per px from the skin (1, 2, ...) {:.2?}", &c.profile[1..]);
+    };
     println!(
-        "stock_viewer {case}: {size} px, fur length {:.1} px, band {} px; stock coverage {:.3}, bins [root, mid, tip] \
-         {:.3?}, visible reach {:.2} of the length; OPAQUE control {:.3}, bins {:.3?}, reach {:.1} px; stock outside \
-         the fur {:.4}; fur-coloured {:.3}; base hue {:.3}; render {} ms",
-        s.length_px,
-        s.band_pixels,
-        s.stock,
-        s.stock_bins,
-        s.stock_reach,
-        s.opaque,
-        s.opaque_bins,
-        s.opaque_reach_px,
-        s.stock_outside,
-        s.fur_coloured,
-        s.base_hue,
-        r.info["wall_ms"]
+        "stock_viewer {case}: {size} px, view {view}, fur length {:.1} px, band {} px, render {} ms",
+        s.length_px, s.band_pixels, r.info["wall_ms"]
     );
-    println!("stock_viewer {case}: stock coverage per px from the skin (1, 2, ...) {:.2?}", &s.stock_profile[1..]);
-    println!("stock_viewer {case}: OPAQUE coverage per px from the skin (1, 2, ...) {:.2?}", &s.opaque_profile[1..]);
+    line("stock", &s.stock);
+    line("opaque", &s.opaque);
+    line("nofade", &s.nofade);
 
-    // The control covers the whole band (stacked sheets) and reaches the outer shell...
-    assert!(s.opaque >= t.control_min, "{case}: OPAQUE control covers only {:.3} of the band: {s:?}", s.opaque);
+    // The OPAQUE control covers the whole band (stacked sheets) out to the outer shell...
+    assert!(s.opaque.overall >= t.control_min, "{case}: OPAQUE control covers only {:.3} of the band: {s:?}", s.opaque.overall);
     assert!(
-        (s.opaque_reach_px - s.length_px).abs() <= 3.0,
-        "{case}: OPAQUE control reaches {:.1} px, fur length is {:.1} px",
-        s.opaque_reach_px,
+        (s.opaque.farthest_px - s.length_px).abs() <= 3.0,
+        "{case}: OPAQUE control reaches {:.1} px, the fur length is {:.1} px",
+        s.opaque.farthest_px,
         s.length_px
     );
-    // ...and is not mistaken for strands: the predicate can fail.
-    assert!(
-        shows_strands(s.opaque, s.opaque_bins, t).is_err(),
-        "{case}: the strands predicate accepts the OPAQUE control: {s:?}"
-    );
-    // The stock render shows strands: partial, tapering coverage...
-    if let Err(e) = shows_strands(s.stock, s.stock_bins, t) {
+    // ...and, like the control without the COLOR_0 fade, is not mistaken for strands: the
+    // predicate can fail.
+    for (name, c) in [("OPAQUE", &s.opaque), ("no-fade", &s.nofade)] {
+        assert!(shows_strands(c, t).is_err(), "{case}: the strands predicate accepts the {name} control: {s:?}");
+    }
+    // The stock render shows strands: partial coverage, falling with the distance from the skin,
+    // visible over a fair part of the length, nowhere outside the outer shell, in fur colours.
+    if let Err(e) = shows_strands(&s.stock, t) {
         panic!("{case}: the stock render does not show strands: {e}\n{s:?}");
     }
-    // ...falling pixel by pixel from the skin out to where the fur stops being visible...
-    let reach_px = (s.stock_reach * s.length_px).round() as usize;
+    let reach_px = (s.stock.reach * s.length_px).round() as usize;
     for p in 1..reach_px {
         assert!(
-            s.stock_profile[p + 1] <= s.stock_profile[p] + PROFILE_SLACK,
+            s.stock.profile[p + 1] <= s.stock.profile[p] + PROFILE_SLACK,
             "{case}: stock coverage rises from {p} px to {} px from the skin: {:.2?}",
             p + 1,
-            s.stock_profile
+            s.stock.profile
         );
     }
-    // ...visible over a fair part of the fur length, nowhere outside the outer shell, in fur colours.
     assert!(
-        s.stock_reach >= t.min_reach,
+        s.stock.reach >= t.min_reach,
         "{case}: fur visible only to {:.2} of its length (< {}): {s:?}",
-        s.stock_reach,
+        s.stock.reach,
         t.min_reach
     );
-    assert!(s.stock_outside < 0.001, "{case}: the stock render covers pixels outside the fur: {s:?}");
-    assert!(s.fur_coloured > 0.95, "{case}: covered band pixels are not fur-coloured: {s:?}");
+    assert!(s.stock.outside < 0.001, "{case}: the stock render covers pixels outside the fur: {s:?}");
+    assert!(s.stock.fur_coloured > 0.95, "{case}: covered band pixels are not fur-coloured: {s:?}");
     s
 }
 
@@ -491,7 +500,7 @@ fn stock_threejs_fur_has_the_base_colour_hue() {
     let Some(tools) = tools() else { return };
     for (case, kind) in [("hue_classic", "classic"), ("hue_strands", "strands")] {
         let s = check(case, &tools, None, &["--noise", kind], "front", &SPHERE);
-        assert!(s.base_hue > 0.95, "{case}: only {:.3} of the fur has the base colour's hue", s.base_hue);
+        assert!(s.stock.base_hue > 0.95, "{case}: only {:.3} of the fur has the base colour's hue", s.stock.base_hue);
     }
 }
 
@@ -513,9 +522,19 @@ fn distance_transform_is_exact() {
 
 #[test]
 fn strands_predicate_rejects_sheets_and_nothing() {
-    assert!(shows_strands(0.4, [0.7, 0.4, 0.1], &SPHERE).is_ok());
-    assert!(shows_strands(1.0, [1.0, 1.0, 1.0], &SPHERE).is_err(), "solid sheets");
-    assert!(shows_strands(0.0, [0.0, 0.0, 0.0], &SPHERE).is_err(), "no fur");
-    assert!(shows_strands(0.4, [0.4, 0.4, 0.4], &SPHERE).is_err(), "no taper");
-    assert!(shows_strands(0.4, [0.3, 0.4, 0.1], &SPHERE).is_err(), "not monotone");
+    let c = |overall: f64, bins: [f64; 3]| Coverage {
+        overall,
+        bins,
+        profile: vec![],
+        reach: 0.0,
+        farthest_px: 0.0,
+        outside: 0.0,
+        fur_coloured: 1.0,
+        base_hue: 1.0,
+    };
+    assert!(shows_strands(&c(0.4, [0.7, 0.4, 0.1]), &SPHERE).is_ok());
+    assert!(shows_strands(&c(1.0, [1.0, 1.0, 1.0]), &SPHERE).is_err(), "solid sheets");
+    assert!(shows_strands(&c(0.0, [0.0, 0.0, 0.0]), &SPHERE).is_err(), "no fur");
+    assert!(shows_strands(&c(0.4, [0.4, 0.4, 0.4]), &SPHERE).is_err(), "no taper");
+    assert!(shows_strands(&c(0.4, [0.3, 0.4, 0.1]), &SPHERE).is_err(), "not monotone");
 }

@@ -4,6 +4,7 @@
 //   stock   the file as any three.js app would show it
 //   skin    the fur primitive hidden (the skin silhouette)
 //   opaque  the fur material forced to alphaMode OPAQUE (every shell a solid sheet: the control)
+//   nofade  control: COLOR_0 ignored (vertexColors off), i.e. a bake without the per-shell alpha fade
 //   nomip   diagnostic, not stock: the fur's noise texture sampled without mipmaps (LINEAR)
 // The camera is orthographic, so distances in pixels are mesh distances times px_per_unit.
 import * as THREE from 'three';
@@ -105,17 +106,20 @@ async function main() {
   scene.add(sun, sun.target);
 
   const saved = furMaterials.map((m) => ({
-    m, alphaTest: m.alphaTest, transparent: m.transparent, map: m.map,
+    m, alphaTest: m.alphaTest, transparent: m.transparent, map: m.map, vertexColors: m.vertexColors,
     minFilter: m.map && m.map.minFilter, generateMipmaps: m.map && m.map.generateMipmaps,
   }));
   let noMip = null;
   const apply = (mode) => {
     for (const s of saved) {
-      Object.assign(s.m, { alphaTest: s.alphaTest, transparent: s.transparent, map: s.map, needsUpdate: true });
+      Object.assign(s.m, {
+        alphaTest: s.alphaTest, transparent: s.transparent, map: s.map, vertexColors: s.vertexColors, needsUpdate: true,
+      });
     }
     for (const m of fur) m.visible = true;
     if (mode === 'skin') for (const m of fur) m.visible = false;
     else if (mode === 'opaque') for (const s of saved) Object.assign(s.m, { alphaTest: 0, transparent: false, needsUpdate: true });
+    else if (mode === 'nofade') for (const s of saved) Object.assign(s.m, { vertexColors: false, needsUpdate: true });
     else if (mode === 'nomip') {
       for (const s of saved) {
         if (!s.map) continue;
