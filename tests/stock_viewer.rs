@@ -99,12 +99,23 @@ fn unavailable(why: &str) -> Option<Tools> {
     if std::env::var("FURBAKE_REQUIRE_STOCK").as_deref() == Ok("1") {
         panic!("stock-viewer test cannot run: {why} (FURBAKE_REQUIRE_STOCK=1; run `bash tests/stock/setup.sh`)");
     }
-    eprintln!("SKIPPED stock-viewer test: {why} (run `bash tests/stock/setup.sh`; FURBAKE_REQUIRE_STOCK=1 makes this a failure)");
+    skip_note(&format!(
+        "SKIPPED stock-viewer test: {why} (run `bash tests/stock/setup.sh`; FURBAKE_REQUIRE_STOCK=1 makes this a failure)"
+    ));
     None
 }
 
+/// Print past the test harness's output capture (a direct write to stderr is not captured), so a
+/// skip shows in a plain `cargo test`.
+fn skip_note(msg: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{msg}");
+}
+
 fn on_path(name: &str) -> Option<PathBuf> {
-    std::env::split_paths(&std::env::var_os("PATH")?).map(|d| d.join(name)).find(|p| p.is_file())
+    std::env::split_paths(&std::env::var_os("PATH")?)
+        .map(|d| d.join(name))
+        .find(|p| p.is_file())
 }
 
 struct Tools {
@@ -116,7 +127,12 @@ struct Tools {
 fn tools() -> Option<Tools> {
     let chromium = match std::env::var_os("FURBAKE_CHROMIUM") {
         Some(p) => PathBuf::from(p),
-        None => match ["/usr/bin/chromium"].iter().map(PathBuf::from).find(|p| p.is_file()).or_else(|| on_path("chromium")) {
+        None => match ["/usr/bin/chromium"]
+            .iter()
+            .map(PathBuf::from)
+            .find(|p| p.is_file())
+            .or_else(|| on_path("chromium"))
+        {
             Some(p) => p,
             None => return unavailable("Chromium is not installed (apt-get install chromium)"),
         },
@@ -124,15 +140,25 @@ fn tools() -> Option<Tools> {
     if !chromium.is_file() {
         return unavailable(&format!("no Chromium at {}", chromium.display()));
     }
-    let node = match std::env::var_os("FURBAKE_NODE").map(PathBuf::from).or_else(|| on_path("node")) {
+    let node = match std::env::var_os("FURBAKE_NODE")
+        .map(PathBuf::from)
+        .or_else(|| on_path("node"))
+    {
         Some(p) => p,
         None => return unavailable("node is not installed"),
     };
     let stock = repo_root().join("tests/stock");
-    if !stock.join("node_modules/three/build/three.module.js").is_file() {
+    if !stock
+        .join("node_modules/three/build/three.module.js")
+        .is_file()
+    {
         return unavailable("three.js is not installed in tests/stock (npm ci there)");
     }
-    Some(Tools { node, chromium, script: stock.join("render.mjs") })
+    Some(Tools {
+        node,
+        chromium,
+        script: stock.join("render.mjs"),
+    })
 }
 
 fn bake(out: &Path, args: &[&str]) {
@@ -144,7 +170,11 @@ fn bake(out: &Path, args: &[&str]) {
         .arg("-q")
         .output()
         .expect("run furbake");
-    assert!(o.status.success(), "furbake bake {args:?} failed:\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "furbake bake {args:?} failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 /// The render modes the test asks for (see `tests/stock/viewer.js`).
@@ -164,7 +194,10 @@ impl Render {
 
 /// Render size in pixels: 512, or `FURBAKE_STOCK_SIZE` (the tolerances are set at 512).
 fn render_size() -> u32 {
-    std::env::var("FURBAKE_STOCK_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(512)
+    std::env::var("FURBAKE_STOCK_SIZE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(512)
 }
 
 fn render(tools: &Tools, glb: &Path, dir: &Path, view: &str, size: u32) -> Render {
@@ -173,7 +206,14 @@ fn render(tools: &Tools, glb: &Path, dir: &Path, view: &str, size: u32) -> Rende
         .arg(&tools.script)
         .arg(glb)
         .args(["--out".as_ref(), dir.as_os_str()])
-        .args(["--size", &size.to_string(), "--modes", &MODES.join(","), "--view", view])
+        .args([
+            "--size",
+            &size.to_string(),
+            "--modes",
+            &MODES.join(","),
+            "--view",
+            view,
+        ])
         .arg("--chromium")
         .arg(&tools.chromium)
         .output()
@@ -185,10 +225,15 @@ fn render(tools: &Tools, glb: &Path, dir: &Path, view: &str, size: u32) -> Rende
         String::from_utf8_lossy(&o.stderr)
     );
     let info: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("render.json")).expect("render.json")).expect("render.json is JSON");
+        serde_json::from_slice(&std::fs::read(dir.join("render.json")).expect("render.json"))
+            .expect("render.json is JSON");
     let images = MODES
         .iter()
-        .map(|m| image::open(dir.join(format!("{m}.png"))).expect("render PNG").to_rgba8())
+        .map(|m| {
+            image::open(dir.join(format!("{m}.png")))
+                .expect("render PNG")
+                .to_rgba8()
+        })
         .collect();
     Render { info, images }
 }
@@ -203,7 +248,9 @@ fn distance_sq(w: usize, h: usize, seed: &[bool]) -> Vec<f64> {
         let mut k = 0usize;
         z[0] = f64::NEG_INFINITY;
         z[1] = f64::INFINITY;
-        let sep = |p: usize, q: usize| ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
+        let sep = |p: usize, q: usize| {
+            ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64))
+        };
         for q in 1..n {
             let mut s = sep(v[k], q);
             while s <= z[k] {
@@ -287,22 +334,37 @@ struct BandStats {
 }
 
 fn band_stats(r: &Render) -> BandStats {
-    let length_px = r.info["fur_length_px"].as_f64().expect("render.json fur_length_px");
-    let bg: Vec<i32> =
-        r.info["background"].as_array().expect("background").iter().map(|v| v.as_i64().unwrap() as i32).collect();
+    let length_px = r.info["fur_length_px"]
+        .as_f64()
+        .expect("render.json fur_length_px");
+    let bg: Vec<i32> = r.info["background"]
+        .as_array()
+        .expect("background")
+        .iter()
+        .map(|v| v.as_i64().unwrap() as i32)
+        .collect();
     let skin_img = r.image("skin");
     let (w, h) = (skin_img.width() as usize, skin_img.height() as usize);
     let covered = |img: &image::RgbaImage| -> Vec<bool> {
-        img.pixels().map(|p| (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE)).collect()
+        img.pixels()
+            .map(|p| (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE))
+            .collect()
     };
     let skin = covered(skin_img);
     assert!(skin.iter().any(|&s| s), "the skin render is empty");
-    assert!(!skin[0] && !skin[w - 1] && !skin[(h - 1) * w], "the skin touches the image corners: framing is wrong");
-    let dist: Vec<f64> = distance_sq(w, h, &skin).into_iter().map(f64::sqrt).collect();
+    assert!(
+        !skin[0] && !skin[w - 1] && !skin[(h - 1) * w],
+        "the skin touches the image corners: framing is wrong"
+    );
+    let dist: Vec<f64> = distance_sq(w, h, &skin)
+        .into_iter()
+        .map(f64::sqrt)
+        .collect();
     let limit = length_px - OUTER_SLACK_PX;
     let nprof = length_px.ceil() as usize + 4;
     let bin_of = |d: f64| ((d / limit * 3.0) as usize).min(2);
-    let (mut band, mut bins_n, mut prof_n, mut far_n) = (0usize, [0usize; 3], vec![0usize; nprof], 0usize);
+    let (mut band, mut bins_n, mut prof_n, mut far_n) =
+        (0usize, [0usize; 3], vec![0usize; nprof], 0usize);
     for i in 0..w * h {
         if skin[i] {
             continue;
@@ -315,14 +377,24 @@ fn band_stats(r: &Render) -> BandStats {
             bins_n[bin_of(dist[i])] += 1;
         }
     }
-    assert!(band > 100, "the fur band has only {band} pixels: framing or fur length is wrong");
+    assert!(
+        band > 100,
+        "the fur band has only {band} pixels: framing or fur length is wrong"
+    );
     let frac = |a: usize, n: usize| if n == 0 { 0.0 } else { a as f64 / n as f64 };
     let coverage = |mode: &str| -> Coverage {
         let img = r.image(mode);
         let cov = covered(img);
         let px = img.as_raw();
-        let (mut c, mut bins, mut prof, mut far, mut farthest, mut fur, mut hue) =
-            (0usize, [0usize; 3], vec![0usize; nprof], 0usize, 0f64, 0usize, 0usize);
+        let (mut c, mut bins, mut prof, mut far, mut farthest, mut fur, mut hue) = (
+            0usize,
+            [0usize; 3],
+            vec![0usize; nprof],
+            0usize,
+            0f64,
+            0usize,
+            0usize,
+        );
         for i in 0..w * h {
             if skin[i] || !cov[i] {
                 continue;
@@ -341,7 +413,11 @@ fn band_stats(r: &Render) -> BandStats {
             }
         }
         let profile: Vec<f64> = (0..nprof).map(|p| frac(prof[p], prof_n[p])).collect();
-        let reach = (1..nprof).filter(|&p| profile[p] >= REACH_COVERAGE).max().unwrap_or(0) as f64 / length_px;
+        let reach = (1..nprof)
+            .filter(|&p| profile[p] >= REACH_COVERAGE)
+            .max()
+            .unwrap_or(0) as f64
+            / length_px;
         Coverage {
             overall: frac(c, band),
             bins: [0, 1, 2].map(|b| frac(bins[b], bins_n[b])),
@@ -353,23 +429,40 @@ fn band_stats(r: &Render) -> BandStats {
             base_hue: frac(hue, c),
         }
     };
-    BandStats { length_px, band_pixels: band, stock: coverage("stock"), opaque: coverage("opaque"), nofade: coverage("nofade") }
+    BandStats {
+        length_px,
+        band_pixels: band,
+        stock: coverage("stock"),
+        opaque: coverage("opaque"),
+        nofade: coverage("nofade"),
+    }
 }
 
 /// The strands predicate on one render's band coverage: overall coverage and its three bins.
 fn shows_strands(c: &Coverage, t: &Tolerances) -> Result<(), String> {
     let (overall, bins) = (c.overall, c.bins);
     if !(overall >= t.overall.0 && overall <= t.overall.1) {
-        return Err(format!("band coverage {overall:.3} outside {:?} (0: no fur; ~1: solid sheets)", t.overall));
+        return Err(format!(
+            "band coverage {overall:.3} outside {:?} (0: no fur; ~1: solid sheets)",
+            t.overall
+        ));
     }
     if bins[1] > bins[0] + t.monotone_slack || bins[2] > bins[1] + t.monotone_slack {
-        return Err(format!("coverage does not fall with distance from the skin: {bins:.3?}"));
+        return Err(format!(
+            "coverage does not fall with distance from the skin: {bins:.3?}"
+        ));
     }
     if bins[0] - bins[2] < t.min_taper {
-        return Err(format!("no taper: root {:.3} - tip {:.3} < {}", bins[0], bins[2], t.min_taper));
+        return Err(format!(
+            "no taper: root {:.3} - tip {:.3} < {}",
+            bins[0], bins[2], t.min_taper
+        ));
     }
     if bins[2] > t.max_tip {
-        return Err(format!("tip bin {:.3} > {} (tips should be sparse)", bins[2], t.max_tip));
+        return Err(format!(
+            "tip bin {:.3} > {} (tips should be sparse)",
+            bins[2], t.max_tip
+        ));
     }
     Ok(())
 }
@@ -379,13 +472,21 @@ fn keep(case: &str, dir: &Path) {
         let dst = PathBuf::from(out).join(case);
         std::fs::create_dir_all(&dst).expect("create FURBAKE_STOCK_OUT");
         for m in MODES {
-            std::fs::copy(dir.join(format!("{m}.png")), dst.join(format!("{m}.png"))).expect("copy render");
+            std::fs::copy(dir.join(format!("{m}.png")), dst.join(format!("{m}.png")))
+                .expect("copy render");
         }
         std::fs::copy(dir.join("render.json"), dst.join("render.json")).expect("copy render.json");
     }
 }
 
-fn check(case: &str, tools: &Tools, input: Option<&Path>, bake_args: &[&str], view: &str, t: &Tolerances) -> BandStats {
+fn check(
+    case: &str,
+    tools: &Tools,
+    input: Option<&Path>,
+    bake_args: &[&str],
+    view: &str,
+    t: &Tolerances,
+) -> BandStats {
     let tmp = tempfile::tempdir().expect("temp dir");
     let glb = tmp.path().join(format!("{case}.glb"));
     let mut args: Vec<&str> = Vec::new();
@@ -403,11 +504,23 @@ fn check(case: &str, tools: &Tools, input: Option<&Path>, bake_args: &[&str], vi
 
     // The renderer is stock: the loader's own materials, MASK as alphaTest, COLOR_0 as vertex colours.
     for m in r.info["fur_materials"].as_array().expect("fur_materials") {
-        assert_eq!(m["type"], "MeshStandardMaterial", "{case}: fur material is not stock: {m}");
+        assert_eq!(
+            m["type"], "MeshStandardMaterial",
+            "{case}: fur material is not stock: {m}"
+        );
         assert_eq!(m["isShaderMaterial"], false, "{case}: {m}");
-        assert_eq!(m["vertexColors"], true, "{case}: COLOR_0 not used as vertex colours: {m}");
-        assert_eq!(m["hasMap"], true, "{case}: noise texture not used as baseColor map: {m}");
-        assert!(m["alphaTest"].as_f64().unwrap() > 0.0, "{case}: fur not alpha-tested (MASK): {m}");
+        assert_eq!(
+            m["vertexColors"], true,
+            "{case}: COLOR_0 not used as vertex colours: {m}"
+        );
+        assert_eq!(
+            m["hasMap"], true,
+            "{case}: noise texture not used as baseColor map: {m}"
+        );
+        assert!(
+            m["alphaTest"].as_f64().unwrap() > 0.0,
+            "{case}: fur not alpha-tested (MASK): {m}"
+        );
         assert_eq!(m["transparent"], false, "{case}: {m}");
     }
     assert_eq!(r.info["gl"]["webgl2"], true, "{case}: {}", r.info["gl"]);
@@ -419,7 +532,10 @@ fn check(case: &str, tools: &Tools, input: Option<&Path>, bake_args: &[&str], vi
              the length, farthest {:.1} px, outside {:.4}, fur-coloured {:.3}, base hue {:.3}",
             c.overall, c.bins, c.reach, c.farthest_px, c.outside, c.fur_coloured, c.base_hue
         );
-        println!("stock_viewer {case} {name:>6}: coverage per px from the skin (1, 2, ...) {:.2?}", &c.profile[1..]);
+        println!(
+            "stock_viewer {case} {name:>6}: coverage per px from the skin (1, 2, ...) {:.2?}",
+            &c.profile[1..]
+        );
     };
     println!(
         "stock_viewer {case}: {size} px, view {view}, fur length {:.1} px, band {} px, render {} ms",
@@ -430,7 +546,11 @@ fn check(case: &str, tools: &Tools, input: Option<&Path>, bake_args: &[&str], vi
     line("nofade", &s.nofade);
 
     // The OPAQUE control covers the whole band (stacked sheets) out to the outer shell...
-    assert!(s.opaque.overall >= t.control_min, "{case}: OPAQUE control covers only {:.3} of the band: {s:?}", s.opaque.overall);
+    assert!(
+        s.opaque.overall >= t.control_min,
+        "{case}: OPAQUE control covers only {:.3} of the band: {s:?}",
+        s.opaque.overall
+    );
     assert!(
         (s.opaque.farthest_px - s.length_px).abs() <= 3.0,
         "{case}: OPAQUE control reaches {:.1} px, the fur length is {:.1} px",
@@ -440,7 +560,10 @@ fn check(case: &str, tools: &Tools, input: Option<&Path>, bake_args: &[&str], vi
     // ...and, like the control without the COLOR_0 fade, is not mistaken for strands: the
     // predicate can fail.
     for (name, c) in [("OPAQUE", &s.opaque), ("no-fade", &s.nofade)] {
-        assert!(shows_strands(c, t).is_err(), "{case}: the strands predicate accepts the {name} control: {s:?}");
+        assert!(
+            shows_strands(c, t).is_err(),
+            "{case}: the strands predicate accepts the {name} control: {s:?}"
+        );
     }
     // The stock render shows strands: partial coverage, falling with the distance from the skin,
     // visible over a fair part of the length, nowhere outside the outer shell, in fur colours.
@@ -462,32 +585,62 @@ fn check(case: &str, tools: &Tools, input: Option<&Path>, bake_args: &[&str], vi
         s.stock.reach,
         t.min_reach
     );
-    assert!(s.stock.outside < 0.001, "{case}: the stock render covers pixels outside the fur: {s:?}");
-    assert!(s.stock.fur_coloured > 0.95, "{case}: covered band pixels are not fur-coloured: {s:?}");
+    assert!(
+        s.stock.outside < 0.001,
+        "{case}: the stock render covers pixels outside the fur: {s:?}"
+    );
+    assert!(
+        s.stock.fur_coloured > 0.95,
+        "{case}: covered band pixels are not fur-coloured: {s:?}"
+    );
     s
 }
 
 #[test]
 fn stock_threejs_demo_sphere_classic_shows_strands() {
     let Some(tools) = tools() else { return };
-    check("demo_classic", &tools, None, &["--noise", "classic"], "front", &SPHERE);
+    check(
+        "demo_classic",
+        &tools,
+        None,
+        &["--noise", "classic"],
+        "front",
+        &SPHERE,
+    );
 }
 
 #[test]
 fn stock_threejs_demo_sphere_strands_shows_strands() {
     let Some(tools) = tools() else { return };
-    check("demo_strands", &tools, None, &["--noise", "strands"], "front", &SPHERE);
+    check(
+        "demo_strands",
+        &tools,
+        None,
+        &["--noise", "strands"],
+        "front",
+        &SPHERE,
+    );
 }
 
 #[test]
 fn stock_threejs_fox_shows_strands() {
     let fox = repo_root().join("../shared/assets/Fox.glb");
     if !fox.is_file() {
-        eprintln!("SKIPPED stock-viewer Fox test: no {}", fox.display());
+        skip_note(&format!(
+            "SKIPPED stock-viewer Fox test: no {}",
+            fox.display()
+        ));
         return;
     }
     let Some(tools) = tools() else { return };
-    check("fox", &tools, Some(&fox), &["--length-rel", "0.02"], "side", &FOX);
+    check(
+        "fox",
+        &tools,
+        Some(&fox),
+        &["--length-rel", "0.02"],
+        "side",
+        &FOX,
+    );
 }
 
 /// Known failure (hence ignored): with `--noise strands` the noise texture's RGB is data (R
@@ -500,7 +653,11 @@ fn stock_threejs_fur_has_the_base_colour_hue() {
     let Some(tools) = tools() else { return };
     for (case, kind) in [("hue_classic", "classic"), ("hue_strands", "strands")] {
         let s = check(case, &tools, None, &["--noise", kind], "front", &SPHERE);
-        assert!(s.stock.base_hue > 0.95, "{case}: only {:.3} of the fur has the base colour's hue", s.stock.base_hue);
+        assert!(
+            s.stock.base_hue > 0.95,
+            "{case}: only {:.3} of the fur has the base colour's hue",
+            s.stock.base_hue
+        );
     }
 }
 
@@ -514,7 +671,8 @@ fn distance_transform_is_exact() {
     let d = distance_sq(w, h, &seed);
     for y in 0..h {
         for x in 0..w {
-            let a = ((x as f64 - 4.0).powi(2) + (y as f64 - 3.0).powi(2)).min((x * x + y * y) as f64);
+            let a =
+                ((x as f64 - 4.0).powi(2) + (y as f64 - 3.0).powi(2)).min((x * x + y * y) as f64);
             assert_eq!(d[y * w + x], a, "({x}, {y})");
         }
     }
@@ -533,8 +691,20 @@ fn strands_predicate_rejects_sheets_and_nothing() {
         base_hue: 1.0,
     };
     assert!(shows_strands(&c(0.4, [0.7, 0.4, 0.1]), &SPHERE).is_ok());
-    assert!(shows_strands(&c(1.0, [1.0, 1.0, 1.0]), &SPHERE).is_err(), "solid sheets");
-    assert!(shows_strands(&c(0.0, [0.0, 0.0, 0.0]), &SPHERE).is_err(), "no fur");
-    assert!(shows_strands(&c(0.4, [0.4, 0.4, 0.4]), &SPHERE).is_err(), "no taper");
-    assert!(shows_strands(&c(0.4, [0.3, 0.4, 0.1]), &SPHERE).is_err(), "not monotone");
+    assert!(
+        shows_strands(&c(1.0, [1.0, 1.0, 1.0]), &SPHERE).is_err(),
+        "solid sheets"
+    );
+    assert!(
+        shows_strands(&c(0.0, [0.0, 0.0, 0.0]), &SPHERE).is_err(),
+        "no fur"
+    );
+    assert!(
+        shows_strands(&c(0.4, [0.4, 0.4, 0.4]), &SPHERE).is_err(),
+        "no taper"
+    );
+    assert!(
+        shows_strands(&c(0.4, [0.3, 0.4, 0.1]), &SPHERE).is_err(),
+        "not monotone"
+    );
 }
