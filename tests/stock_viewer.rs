@@ -643,12 +643,9 @@ fn stock_threejs_fox_shows_strands() {
     );
 }
 
-/// Known failure (hence ignored): with `--noise strands` the noise texture's RGB is data (R
-/// height, G distance to the strand centre, B per-strand random), and a stock viewer multiplies it
-/// into the base colour, so the fur shows purple, red and green instead of the base colour's
-/// orange-brown. Run with `cargo test --test stock_viewer -- --ignored`.
+/// A stock viewer multiplies the noise texture's RGB into the base colour, so the texture must
+/// be grey (FORMAT.md) or the fur changes hue. This failed while strands noise stored data in RGB.
 #[test]
-#[ignore = "strands noise RGB is data, a stock viewer shows it as colour (see the doc comment)"]
 fn stock_threejs_fur_has_the_base_colour_hue() {
     let Some(tools) = tools() else { return };
     for (case, kind) in [("hue_classic", "classic"), ("hue_strands", "strands")] {

@@ -186,7 +186,9 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
     };
     let sampler = root.push(texture::Sampler {
         mag_filter: Some(Valid(texture::MagFilter::Linear)),
-        min_filter: Some(Valid(texture::MinFilter::LinearMipmapLinear)),
+        // No mipmaps: averaging sparse strands lowers alpha below the cutoff at silhouettes,
+        // the classic alpha-test-and-mipmaps failure, and stock viewers would lose the tips.
+        min_filter: Some(Valid(texture::MinFilter::Linear)),
         name: None,
         wrap_s: Valid(texture::WrappingMode::Repeat),
         wrap_t: Valid(texture::WrappingMode::Repeat),
