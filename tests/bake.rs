@@ -410,3 +410,52 @@ fn every_file_in_baked_validates() {
         assert_contract(f);
     }
 }
+
+#[test]
+fn fox_keeps_its_skin_and_animations() {
+    let dir = tempfile::tempdir().unwrap();
+    let fox = shared_fox();
+    let out = bake_to(
+        dir.path(),
+        "fox_rig.glb",
+        &[
+            fox.to_str().unwrap(),
+            "--shells",
+            "4",
+            "--length-rel",
+            "0.02",
+        ],
+    );
+    let (doc, _, _) = gltf::import(&out).unwrap();
+    let (src, _, _) = gltf::import(&fox).unwrap();
+    assert_eq!(doc.skins().count(), 1);
+    assert_eq!(
+        doc.skins().next().unwrap().joints().count(),
+        src.skins().next().unwrap().joints().count()
+    );
+    let names: Vec<_> = doc
+        .animations()
+        .map(|a| a.name().unwrap_or("").to_string())
+        .collect();
+    assert_eq!(names, ["Survey", "Walk", "Run"]);
+    assert_eq!(doc.nodes().count(), src.nodes().count());
+    let skinned: Vec<_> = doc.nodes().filter(|n| n.skin().is_some()).collect();
+    assert_eq!(skinned.len(), 1);
+    assert!(
+        skinned[0].mesh().is_some(),
+        "the fur mesh hangs on the skinned node"
+    );
+    // Every shell vertex has the joints and weights of its base vertex.
+    let f = inspect::read_baked(&out).unwrap();
+    let (joints, weights) = (f.joints.unwrap(), f.weights.unwrap());
+    let v = f.extras.base_vertex_count as usize;
+    for i in 0..f.positions.len() {
+        assert_eq!(joints[i], joints[i % v]);
+        assert_eq!(weights[i], weights[i % v]);
+    }
+    assert!(
+        joints.iter().any(|j| j.iter().any(|&x| x > 0)),
+        "joints are not all zero"
+    );
+    assert_valid(&[&out]);
+}

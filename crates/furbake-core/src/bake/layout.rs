@@ -86,6 +86,8 @@ pub struct Layout {
     pub skin_indices: Range,
     pub fur_indices: Range,
     pub image: Range,
+    /// The carried rig's arrays (inverse bind matrices, animation keys), f32 throughout.
+    pub rig: Range,
     /// Total buffer length, a multiple of 4.
     pub total: usize,
 }
@@ -102,6 +104,7 @@ impl Layout {
         base_indices: usize,
         shells: usize,
         image_len: usize,
+        rig_len: usize,
     ) -> Option<Layout> {
         let vertex_count = base_vertices.checked_mul(shells + 1)?;
         if vertex_count > u32::MAX as usize {
@@ -128,6 +131,7 @@ impl Layout {
         let skin_indices = take(skin_index_count * index_component.size());
         let fur_indices = take(fur_index_count * index_component.size());
         let image = take(image_len);
+        let rig = take(rig_len);
         Some(Layout {
             base_vertices,
             shells,
@@ -139,6 +143,7 @@ impl Layout {
             skin_indices,
             fur_indices,
             image,
+            rig,
             total: offset,
         })
     }

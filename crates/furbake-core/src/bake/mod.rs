@@ -35,6 +35,8 @@ pub struct BakedAsset {
     pub extras: FurExtras,
     pub noise: NoiseTexture,
     pub base_colour: [f32; 3],
+    /// The input's skin, nodes and animations, written beside the fur mesh.
+    pub rig: Option<crate::rig::Rig>,
 }
 
 impl BakedAsset {
@@ -103,7 +105,7 @@ pub fn bake(mesh: &Mesh, params: &BakeParams) -> Result<BakedAsset> {
 
 /// The attributes a prepared mesh gets, in buffer order.
 pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
-    let a = vec![
+    let mut a = vec![
         Attribute::Position,
         Attribute::Normal,
         Attribute::Texcoord0,
@@ -112,9 +114,10 @@ pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
         Attribute::FurDirection,
         Attribute::Color0,
     ];
-    // JOINTS_0/WEIGHTS_0 are only valid beside the skin that they index; until the writer
-    // carries skins (and animations) over, skinned inputs bake in their bind pose.
-    let _ = mesh;
+    // JOINTS_0/WEIGHTS_0 are only valid beside the skin that they index.
+    if mesh.rig.is_some() && mesh.joints.is_some() && mesh.weights.is_some() {
+        a.extend([Attribute::Joints0, Attribute::Weights0]);
+    }
     a
 }
 
@@ -139,6 +142,7 @@ pub fn bake_prepared(
         base.indices.len(),
         shells,
         png.len(),
+        base.rig.as_ref().map_or(0, |r| r.byte_len()),
     )
     .ok_or_else(|| {
         refuse(format!(
@@ -164,6 +168,14 @@ pub fn bake_prepared(
     let mut words = vec![0u32; layout.total / 4];
     let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut words);
     bytes[layout.image.offset..layout.image.offset + png.len()].copy_from_slice(&png);
+    if let Some(rig) = &base.rig {
+        let mut at = layout.rig.offset;
+        for array in rig.arrays() {
+            let b: &[u8] = bytemuck::cast_slice(array);
+            bytes[at..at + b.len()].copy_from_slice(b);
+            at += b.len();
+        }
+    }
     let position_bounds = shells::fill(
         &layout,
         bytes,
@@ -206,6 +218,7 @@ pub fn bake_prepared(
         extras,
         noise,
         base_colour: shader.base_colour,
+        rig: base.rig.clone(),
     })
 }
 

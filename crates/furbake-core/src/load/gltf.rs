@@ -52,6 +52,9 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
                 .collect()
         }
     };
+    let root_indices: Vec<usize> = roots.iter().map(|n| n.index()).collect();
+    // (node, skin) of every part read from a skinned node, to decide whether the rig carries.
+    let mut part_skins: Vec<Option<(usize, usize)>> = Vec::new();
     let mut visited = HashSet::new();
     let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots
         .into_iter()
@@ -102,6 +105,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
                             .map_err(bad)?
                     {
                         parts.push(part);
+                        part_skins.push(node.skin().map(|s| (node.index(), s.index())));
                     }
                 }
             }
@@ -126,10 +130,48 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
         .clone()
         .or_else(|| names.first().cloned())
         .unwrap_or_default();
-    Ok(Loaded {
-        mesh: merge(parts, name, &mut warnings),
-        warnings,
-    })
+    let mut mesh = merge(parts, name, &mut warnings);
+    if mesh.joints.is_some() {
+        // The rig carries only when every part is skinned by one and the same skin.
+        let first = part_skins[0];
+        match first.filter(|_| {
+            part_skins
+                .iter()
+                .all(|p| p.map(|s| s.1) == first.map(|s| s.1))
+        }) {
+            Some((node, skin)) => {
+                let skin = gltf
+                    .skins()
+                    .nth(skin)
+                    .expect("skin index from the document");
+                mesh.rig = Some(
+                    super::rig::read(&gltf, &buffers, node, &skin, &root_indices, &mut warnings)
+                        .map_err(bad)?,
+                );
+                let joints = mesh.rig.as_ref().map_or(0, |r| r.joints.len());
+                let out_of_range = mesh
+                    .joints
+                    .iter()
+                    .flatten()
+                    .flatten()
+                    .any(|&j| j as usize >= joints);
+                if out_of_range {
+                    return Err(bad(format!(
+                        "JOINTS_0 indexes past the skin's {joints} joints"
+                    )));
+                }
+            }
+            None => {
+                warnings
+                    .push("the parts are not skinned by one skin: skinning data is dropped".into());
+                mesh.joints = None;
+                mesh.weights = None;
+            }
+        }
+    } else {
+        mesh.weights = None;
+    }
+    Ok(Loaded { mesh, warnings })
 }
 
 pub(crate) fn load_buffers(

@@ -255,17 +255,172 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
         ],
         weights: None,
     });
-    let node = root.push(json::Node {
-        mesh: Some(mesh),
-        name: Some(asset.name.clone()),
-        ..Default::default()
+    match &asset.rig {
+        None => {
+            let node = root.push(json::Node {
+                mesh: Some(mesh),
+                name: Some(asset.name.clone()),
+                ..Default::default()
+            });
+            let scene = root.push(json::Scene {
+                extensions: None,
+                extras: None,
+                name: None,
+                nodes: vec![node],
+            });
+            root.scene = Some(scene);
+        }
+        Some(rig) => write_rig(&mut root, rig, asset.layout.rig, mesh),
+    }
+    root
+}
+
+/// A float accessor over `count` elements of `n` components at `offset` in the buffer.
+fn float_accessor(
+    root: &mut json::Root,
+    offset: usize,
+    count: usize,
+    type_: accessor::Type,
+    components: usize,
+    min_max: Option<(f32, f32)>,
+) -> Index<json::Accessor> {
+    let v = view(
+        root,
+        Range {
+            offset,
+            len: count * components * 4,
+        },
+        None,
+        "rig",
+    );
+    root.push(json::Accessor {
+        buffer_view: Some(v),
+        byte_offset: None,
+        count: USize64(count as u64),
+        component_type: Valid(accessor::GenericComponentType(accessor::ComponentType::F32)),
+        extensions: None,
+        extras: None,
+        type_: Valid(type_),
+        min: min_max.map(|(lo, _)| serde_json::json!([lo])),
+        max: min_max.map(|(_, hi)| serde_json::json!([hi])),
+        name: None,
+        normalized: false,
+        sparse: None,
+    })
+}
+
+/// The input's node hierarchy, skin and animations, with the fur mesh on the skinned node.
+fn write_rig(root: &mut json::Root, rig: &crate::rig::Rig, range: Range, mesh: Index<json::Mesh>) {
+    use json::animation;
+    let mut at = range.offset;
+    let ibm = float_accessor(
+        root,
+        at,
+        rig.inverse_bind_matrices.len(),
+        accessor::Type::Mat4,
+        16,
+        None,
+    );
+    at += 64 * rig.inverse_bind_matrices.len();
+    let skin = root.push(json::Skin {
+        extensions: None,
+        extras: None,
+        inverse_bind_matrices: Some(ibm),
+        joints: rig.joints.iter().map(|&j| Index::new(j)).collect(),
+        name: rig.skin_name.clone(),
+        skeleton: rig.skeleton.map(Index::new),
     });
+    for (i, n) in rig.nodes.iter().enumerate() {
+        let carries = i as u32 == rig.mesh_node;
+        root.push(json::Node {
+            name: n.name.clone(),
+            children: (!n.children.is_empty())
+                .then(|| n.children.iter().map(|&c| Index::new(c)).collect()),
+            translation: (n.translation != [0.0; 3]).then_some(n.translation),
+            rotation: (n.rotation != [0.0, 0.0, 0.0, 1.0])
+                .then_some(json::scene::UnitQuaternion(n.rotation)),
+            scale: (n.scale != [1.0; 3]).then_some(n.scale),
+            mesh: carries.then_some(mesh),
+            skin: carries.then_some(skin),
+            ..Default::default()
+        });
+    }
+    for a in &rig.animations {
+        let mut samplers = Vec::new();
+        for s in &a.samplers {
+            let (lo, hi) = s
+                .input
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), &t| {
+                    (l.min(t), h.max(t))
+                });
+            let input = float_accessor(
+                root,
+                at,
+                s.input.len(),
+                accessor::Type::Scalar,
+                1,
+                Some((lo, hi)),
+            );
+            at += 4 * s.input.len();
+            let type_ = if s.components == 4 {
+                accessor::Type::Vec4
+            } else {
+                accessor::Type::Vec3
+            };
+            let output = float_accessor(
+                root,
+                at,
+                s.output.len() / s.components,
+                type_,
+                s.components,
+                None,
+            );
+            at += 4 * s.output.len();
+            samplers.push(animation::Sampler {
+                extensions: None,
+                extras: None,
+                input,
+                interpolation: Valid(match s.interpolation.as_str() {
+                    "STEP" => animation::Interpolation::Step,
+                    "CUBICSPLINE" => animation::Interpolation::CubicSpline,
+                    _ => animation::Interpolation::Linear,
+                }),
+                output,
+            });
+        }
+        let channels = a
+            .channels
+            .iter()
+            .map(|c| animation::Channel {
+                sampler: Index::new(c.sampler),
+                target: animation::Target {
+                    extensions: None,
+                    extras: None,
+                    node: Index::new(c.node),
+                    path: Valid(match c.path.as_str() {
+                        "translation" => animation::Property::Translation,
+                        "rotation" => animation::Property::Rotation,
+                        _ => animation::Property::Scale,
+                    }),
+                },
+                extensions: None,
+                extras: None,
+            })
+            .collect();
+        root.push(json::Animation {
+            extensions: None,
+            extras: None,
+            channels,
+            name: a.name.clone(),
+            samplers,
+        });
+    }
     let scene = root.push(json::Scene {
         extensions: None,
         extras: None,
         name: None,
-        nodes: vec![node],
+        nodes: rig.roots.iter().map(|&r| Index::new(r)).collect(),
     });
     root.scene = Some(scene);
-    root
 }
