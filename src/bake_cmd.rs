@@ -21,9 +21,26 @@ pub struct BakeArgs {
     /// Default: baked/<name>.glb for the demo, <input stem>_fur.glb in the current folder otherwise.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    /// Number of fur shells above the skin (1..=256).
-    #[arg(long, default_value_t = 32)]
-    pub shells: u32,
+    /// Number of fur shells above the skin (1..=256), or `auto` (needs --target-px or --view):
+    /// the fewest shells whose on-screen spacing stays under --max-gap-px.
+    #[arg(long, default_value = "32")]
+    pub shells: String,
+    /// For --shells auto: the fur's on-screen length in pixels.
+    #[arg(long, conflicts_with = "view")]
+    pub target_px: Option<f32>,
+    /// For --shells auto: the view to assume, DISTANCE,FOV_DEG,HEIGHT_PX (camera distance in mesh
+    /// units, vertical field of view, image height); the fur is seen side-on.
+    #[arg(long, value_parser = parse_view)]
+    pub view: Option<furbake_core::bake::auto::ViewAssumption>,
+    /// For --shells auto: largest on-screen gap between shells that still reads as fur.
+    #[arg(long, default_value_t = furbake_core::bake::auto::DEFAULT_MAX_GAP_PX)]
+    pub max_gap_px: f32,
+    /// Add fins along the mesh edges, shown near silhouettes (FORMAT.md, "Fins").
+    #[arg(long)]
+    pub fins: bool,
+    /// Add levels of detail: index lists over every 2nd, 4th, … shell (FORMAT.md).
+    #[arg(long)]
+    pub lods: bool,
     /// Total fur length in mesh units.
     #[arg(long, conflicts_with = "length_rel")]
     pub length: Option<f32>,
@@ -88,7 +105,9 @@ impl BakeArgs {
             _ => UvMode::Input,
         };
         Ok(BakeParams {
-            shells: self.shells,
+            shells: 0, // resolved once the mesh is known (--shells auto)
+            fins: self.fins,
+            lods: self.lods,
             length,
             density: self.density,
             seed: self.seed,
@@ -101,6 +120,57 @@ impl BakeArgs {
             ..BakeParams::default()
         })
     }
+}
+
+fn parse_view(s: &str) -> Result<furbake_core::bake::auto::ViewAssumption, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| e.to_string())?;
+    match v[..] {
+        [distance, fov, height] if distance > 0.0 && fov > 0.0 && fov < 180.0 && height >= 1.0 => {
+            Ok(furbake_core::bake::auto::ViewAssumption {
+                distance,
+                vertical_fov_deg: fov,
+                resolution_px: height as u32,
+            })
+        }
+        _ => Err("expected DISTANCE,FOV_DEG,HEIGHT_PX with positive values, e.g. 3,45,1080".into()),
+    }
+}
+
+/// Resolve `--shells`: a number, or `auto` from the fur's on-screen length.
+fn resolve_shells(args: &BakeArgs, length: f32) -> anyhow::Result<(u32, Option<String>)> {
+    if args.shells != "auto" {
+        let n = args.shells.parse::<u32>().map_err(|_| {
+            anyhow::anyhow!(
+                "--shells must be a number in 1..=256 or `auto`, got '{}'",
+                args.shells
+            )
+        })?;
+        return Ok((n, None));
+    }
+    let (fur_px, assumed) = match (args.target_px, args.view) {
+        (Some(px), _) if px.is_finite() && px > 0.0 => (px, format!("--target-px {px}")),
+        (Some(px), _) => bail!("--target-px must be positive, got {px}"),
+        (None, Some(v)) => (
+            v.pixels(length),
+            format!(
+                "fur {length:.4} units seen side-on from {} units, {}° vertical fov, {} px high",
+                v.distance, v.vertical_fov_deg, v.resolution_px
+            ),
+        ),
+        (None, None) => bail!("--shells auto needs --target-px P (the fur's on-screen length) or --view DISTANCE,FOV_DEG,HEIGHT_PX"),
+    };
+    let choice = furbake_core::bake::auto::auto_shells(fur_px, args.max_gap_px);
+    Ok((
+        choice.shells,
+        Some(format!(
+            "--shells auto chose {} ({}; assuming {assumed})",
+            choice.shells, choice.reason
+        )),
+    ))
 }
 
 fn default_output(input: Option<&Path>, name: &str) -> PathBuf {
@@ -168,12 +238,19 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     for w in &warnings {
         bar.suspend(|| eprintln!("warning: {source}: {w}"));
     }
-    let params = self_params(args, source.clone())?;
+    let mut params = args.params(source.clone())?;
     bar.inc(1);
 
     bar.set_message("preparing the base mesh (normals, UVs, meshopt, weld)");
     let prepared = prepare::prepare(mesh, params.uv, &source)?;
     let length = bake::resolve_length(params.length, &prepared.mesh)?;
+    let (shells, auto_note) = resolve_shells(args, length)?;
+    params.shells = shells;
+    if let Some(note) = &auto_note {
+        if !args.quiet {
+            bar.suspend(|| eprintln!("{note}"));
+        }
+    }
     bar.inc(1);
 
     bar.set_message("generating the noise texture");
@@ -227,6 +304,9 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
         "triangles": asset.triangle_count(),
         "bytes": bytes,
         "warnings": warnings,
+        "shells_auto": auto_note,
+        "fins": asset.layout.fins,
+        "lods": asset.extras.lods.len(),
         "seconds": started.elapsed().as_secs_f64(),
     });
     if args.json {
@@ -244,8 +324,4 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
-}
-
-fn self_params(args: &BakeArgs, source: String) -> anyhow::Result<BakeParams> {
-    args.params(source)
 }

@@ -28,6 +28,8 @@ pub struct BakedFile {
     pub weights: Option<Vec<[f32; 4]>>,
     pub skin_indices: Vec<u32>,
     pub fur_indices: Vec<u32>,
+    /// Index lists of the levels of detail beyond 0 (`extras.lods[1..]`), in level order.
+    pub lod_indices: Vec<Vec<u32>>,
     /// POSITION accessor's declared min and max.
     pub position_min_max: Option<([f32; 3], [f32; 3])>,
     pub extras: FurExtras,
@@ -147,6 +149,31 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
     };
     let skin_indices = indices(skin, "skin").map_err(bad)?;
     let fur_indices = indices(fur, "fur").map_err(bad)?;
+    let mut lod_indices = Vec::new();
+    for lod in extras.lods.iter().filter(|l| l.level > 0) {
+        let accessor = gltf.accessors().nth(lod.accessor as usize).ok_or_else(|| {
+            bad(format!(
+                "LOD {} names accessor {}, which does not exist",
+                lod.level, lod.accessor
+            ))
+        })?;
+        check_accessor(&accessor, &buffers, "LOD").map_err(bad)?;
+        let list: Vec<u32> = match accessor.data_type() {
+            gltf::accessor::DataType::U16 => gltf::accessor::Iter::<u16>::new(accessor, |b| {
+                buffers.get(b.index()).map(Vec::as_slice)
+            })
+            .ok_or_else(|| bad("cannot read a LOD index list".into()))?
+            .map(u32::from)
+            .collect(),
+            gltf::accessor::DataType::U32 => gltf::accessor::Iter::<u32>::new(accessor, |b| {
+                buffers.get(b.index()).map(Vec::as_slice)
+            })
+            .ok_or_else(|| bad("cannot read a LOD index list".into()))?
+            .collect(),
+            other => return Err(bad(format!("LOD {} indices are {other:?}", lod.level))),
+        };
+        lod_indices.push(list);
+    }
     let position_min_max = fur.get(&Semantic::Positions).and_then(|a| {
         let parse =
             |v: Option<gltf::json::Value>| -> Option<[f32; 3]> { serde_json::from_value(v?).ok() };
@@ -206,6 +233,7 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         weights,
         skin_indices,
         fur_indices,
+        lod_indices,
         position_min_max,
         extras,
         noise,
@@ -243,9 +271,11 @@ pub fn check(path: &Path) -> Result<Report> {
     let n = e.shells as usize;
     let count = f.positions.len();
     let v = e.base_vertex_count as usize;
-    if v == 0 || count != v * (n + 1) || e.vertex_count as usize != count {
+    let fin_count = e.fins.as_ref().map_or(0, |fi| fi.edges as usize);
+    let shell_vertices = v * (n + 1);
+    if v == 0 || count != shell_vertices + 4 * fin_count || e.vertex_count as usize != count {
         problems.push(format!(
-            "{count} vertices, expected (shells + 1) × base = {} × {v}",
+            "{count} vertices, expected (shells + 1) × base + 4 × fins = {} × {v} + 4 × {fin_count}",
             n + 1
         ));
     }
@@ -270,11 +300,33 @@ pub fn check(path: &Path) -> Result<Report> {
                     .map(|i| hi[i].abs().max(lo[i].abs()))
                     .fold(0.0, f32::max)
             });
-    if v > 0 && count == v * (n + 1) {
-        for (i, (&l, t1)) in f.layers.iter().zip(&f.texcoord1).enumerate() {
+    if v > 0 && count == shell_vertices + 4 * fin_count {
+        for (i, (&l, t1)) in f
+            .layers
+            .iter()
+            .zip(&f.texcoord1)
+            .enumerate()
+            .skip(shell_vertices)
+        {
+            let corner = (i - shell_vertices) % 4;
+            let expected = if corner < 2 { 0.0 } else { 1.0 };
+            if t1[1] != 1.0 || l != expected || t1[0] != l {
+                problems.push(format!(
+                    "fin vertex {i}: layer {l} / TEXCOORD_1 {t1:?}, expected ({expected}, 1)"
+                ));
+                break;
+            }
+        }
+        for (i, (&l, t1)) in f
+            .layers
+            .iter()
+            .zip(&f.texcoord1)
+            .enumerate()
+            .take(shell_vertices)
+        {
             let k = i / v;
             let expected = k as f32 / n as f32;
-            if l != expected || t1[0] != l {
+            if l != expected || t1[0] != l || t1[1] != 0.0 {
                 problems.push(format!(
                     "vertex {i}: layer {l} / TEXCOORD_1.x {}, expected {expected}",
                     t1[0]
@@ -301,14 +353,47 @@ pub fn check(path: &Path) -> Result<Report> {
             problems.push(format!("skin index {bad} is outside shell 0"));
         }
         let shell_of = |i: u32| i as usize / v;
-        if f.fur_indices
+        let fin_indices = fin_count * crate::bake::layout::FIN_INDICES;
+        let (shell_part, fin_part) = f
+            .fur_indices
+            .split_at(f.fur_indices.len().saturating_sub(fin_indices));
+        if shell_part
             .iter()
-            .any(|&i| i as usize >= count || shell_of(i) == 0)
+            .any(|&i| i as usize >= shell_vertices || shell_of(i) == 0)
         {
             problems.push("a fur index is outside shells 1..=N".into());
         }
+        if fin_part
+            .iter()
+            .any(|&i| (i as usize) < shell_vertices || i as usize >= count)
+        {
+            problems.push("a fin index is outside the fin vertices".into());
+        }
+        if shell_part.len() != f.skin_indices.len() * n {
+            problems.push(format!(
+                "{} shell indices, expected {} × {n}",
+                shell_part.len(),
+                f.skin_indices.len()
+            ));
+        }
+        for (lod, list) in e.lods.iter().filter(|l| l.level > 0).zip(&f.lod_indices) {
+            let expected = crate::bake::lod::level_shells(n, lod.level);
+            let drawn: Vec<usize> = list[..list.len().saturating_sub(fin_indices)]
+                .chunks(f.skin_indices.len().max(1))
+                .map(|c| shell_of(c[0]))
+                .collect();
+            if drawn != expected
+                || lod.shells as usize != expected.len()
+                || list[list.len() - fin_indices..] != *fin_part
+            {
+                problems.push(format!(
+                    "LOD {} draws shells {drawn:?}, expected {expected:?} and the fins",
+                    lod.level
+                ));
+            }
+        }
         let mut last = 0;
-        for t in f.fur_indices.chunks(3) {
+        for t in shell_part.chunks(3) {
             let k = shell_of(t[0]);
             if t.iter().any(|&i| shell_of(i) != k) {
                 problems.push("a fur triangle spans two shells".into());

@@ -52,6 +52,10 @@ pub struct BakeParams {
     pub source: String,
     /// Refuse a bake whose output would be larger than this many bytes.
     pub max_output_bytes: u64,
+    /// Add fins along the mesh edges (FORMAT.md, "Fins").
+    pub fins: bool,
+    /// Add levels of detail: index lists over every 2nd, 4th, … shell (FORMAT.md).
+    pub lods: bool,
 }
 
 /// Default `--max-output`: 2 GiB, well inside GLB's 4 GiB limit.
@@ -73,6 +77,8 @@ impl Default for BakeParams {
             movement_scale: None,
             source: String::new(),
             max_output_bytes: DEFAULT_MAX_OUTPUT_BYTES,
+            fins: false,
+            lods: false,
         }
     }
 }
@@ -136,6 +142,29 @@ pub struct FurExtras {
     pub vertex_count: u32,
     pub source: String,
     pub shader_defaults: ShaderDefaults,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fins: Option<FinInfo>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lods: Vec<LodLevel>,
+}
+
+/// Where the fins are (FORMAT.md, "Fins").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FinInfo {
+    pub edges: u32,
+    pub first_vertex: u32,
+    /// First fin index in the fur primitive's index accessor.
+    pub first_index: u32,
+}
+
+/// One level of detail (FORMAT.md, "Levels of detail").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LodLevel {
+    pub level: u32,
+    pub shells: u32,
+    /// Index accessor (glTF accessor index) that draws this level.
+    pub accessor: u32,
+    pub density: f32,
 }
 
 /// Wrapper so the JSON reads `{"furbake": {...}}`.

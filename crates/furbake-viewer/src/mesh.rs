@@ -293,6 +293,8 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             base_vertex_count: v,
             vertex_count: v * (p.shells + 1),
             source: "synthetic:sphere".into(),
+            fins: None,
+            lods: Vec::new(),
             shader_defaults: ShaderDefaults {
                 density: p.density,
                 gravity_force: 0.3 * p.length,

@@ -74,10 +74,25 @@ pub struct Range {
     pub len: usize,
 }
 
+/// The counts a layout is computed from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Counts {
+    pub base_vertices: usize,
+    pub base_indices: usize,
+    pub shells: usize,
+    pub fins: usize,
+    /// Shells drawn by each level of detail beyond 0.
+    pub lod_shells: Vec<usize>,
+    pub image_len: usize,
+    pub rig_len: usize,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
     pub base_vertices: usize,
     pub shells: usize,
+    pub fins: usize,
+    /// Shell vertices (`(shells + 1) * base_vertices`) plus 4 per fin.
     pub vertex_count: usize,
     pub attributes: Vec<(Attribute, Range)>,
     pub index_component: Component,
@@ -85,6 +100,8 @@ pub struct Layout {
     pub fur_index_count: usize,
     pub skin_indices: Range,
     pub fur_indices: Range,
+    /// Index lists of the levels of detail beyond 0: (shells drawn, count, range).
+    pub lod_indices: Vec<(usize, usize, Range)>,
     pub image: Range,
     /// The carried rig's arrays (inverse bind matrices, animation keys), f32 throughout.
     pub rig: Range,
@@ -96,17 +113,16 @@ fn align4(n: usize) -> usize {
     n.div_ceil(4) * 4
 }
 
+/// Indices per fin: two triangles, both windings.
+pub const FIN_INDICES: usize = 12;
+
 impl Layout {
     /// `None` when the vertex count does not fit `u32` indices.
-    pub fn new(
-        attributes: &[Attribute],
-        base_vertices: usize,
-        base_indices: usize,
-        shells: usize,
-        image_len: usize,
-        rig_len: usize,
-    ) -> Option<Layout> {
-        let vertex_count = base_vertices.checked_mul(shells + 1)?;
+    pub fn new(attributes: &[Attribute], c: &Counts) -> Option<Layout> {
+        let vertex_count = c
+            .base_vertices
+            .checked_mul(c.shells + 1)?
+            .checked_add(c.fins.checked_mul(4)?)?;
         if vertex_count > u32::MAX as usize {
             return None;
         }
@@ -126,15 +142,25 @@ impl Layout {
             .iter()
             .map(|&a| (a, take(a.element_size() * vertex_count)))
             .collect();
-        let skin_index_count = base_indices;
-        let fur_index_count = base_indices * shells;
+        let fin_indices = c.fins * FIN_INDICES;
+        let skin_index_count = c.base_indices;
+        let fur_index_count = c.base_indices.checked_mul(c.shells)? + fin_indices;
         let skin_indices = take(skin_index_count * index_component.size());
         let fur_indices = take(fur_index_count * index_component.size());
-        let image = take(image_len);
-        let rig = take(rig_len);
+        let lod_indices = c
+            .lod_shells
+            .iter()
+            .map(|&shells| {
+                let count = c.base_indices * shells + fin_indices;
+                (shells, count, take(count * index_component.size()))
+            })
+            .collect();
+        let image = take(c.image_len);
+        let rig = take(c.rig_len);
         Some(Layout {
-            base_vertices,
-            shells,
+            base_vertices: c.base_vertices,
+            shells: c.shells,
+            fins: c.fins,
             vertex_count,
             attributes,
             index_component,
@@ -142,6 +168,7 @@ impl Layout {
             fur_index_count,
             skin_indices,
             fur_indices,
+            lod_indices,
             image,
             rig,
             total: offset,
@@ -153,5 +180,10 @@ impl Layout {
             .iter()
             .find(|(a, _)| *a == attribute)
             .map(|(_, r)| *r)
+    }
+
+    /// First fin vertex.
+    pub fn first_fin_vertex(&self) -> usize {
+        self.base_vertices * (self.shells + 1)
     }
 }

@@ -1,7 +1,10 @@
 //! The bake: prepare the base mesh, generate the noise, lay out and fill the merged shell
 //! buffer (FORMAT.md). Entry point: [`bake`].
 
+pub mod auto;
+pub mod fins;
 pub mod layout;
+pub mod lod;
 mod shells;
 
 use glam::Vec3;
@@ -11,7 +14,8 @@ use crate::{
     mesh::Mesh,
     noise::{self, NoiseKind, NoiseTexture},
     params::{
-        BakeParams, ExtrasRoot, FurExtras, Length, PrimitiveIndices, FORMAT_VERSION, MAX_SHELLS,
+        BakeParams, ExtrasRoot, FinInfo, FurExtras, Length, LodLevel, PrimitiveIndices,
+        FORMAT_VERSION, MAX_SHELLS,
     },
     prepare::{self, PreparedMesh},
     technique,
@@ -136,15 +140,28 @@ pub fn bake_prepared(
         path: source_path(params),
         message,
     };
-    let layout = Layout::new(
-        &attributes_for(base),
-        base.vertex_count(),
-        base.indices.len(),
+    let fins = if params.fins {
+        fins::fin_edges(prepared)
+    } else {
+        Vec::new()
+    };
+    let lod_levels: Vec<Vec<usize>> = if params.lods {
+        (1..lod::level_count(shells))
+            .map(|k| lod::level_shells(shells, k))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let counts = layout::Counts {
+        base_vertices: base.vertex_count(),
+        base_indices: base.indices.len(),
         shells,
-        png.len(),
-        base.rig.as_ref().map_or(0, |r| r.byte_len()),
-    )
-    .ok_or_else(|| {
+        fins: fins.len(),
+        lod_shells: lod_levels.iter().map(Vec::len).collect(),
+        image_len: png.len(),
+        rig_len: base.rig.as_ref().map_or(0, |r| r.byte_len()),
+    };
+    let layout = Layout::new(&attributes_for(base), &counts).ok_or_else(|| {
         refuse(format!(
             "{} shells of {} vertices need {} vertices, more than 32-bit indices address",
             shells,
@@ -183,8 +200,30 @@ pub fn bake_prepared(
             base: prepared,
             length,
             shells: &constants,
+            fins: &fins,
+            fin_colors: [fur_color(0.0, params), fur_color(1.0, params)],
+            index_lists: &std::iter::once((1..=shells).collect())
+                .chain(lod_levels.iter().cloned())
+                .collect::<Vec<_>>(),
         },
     );
+    let lods = std::iter::once((0, shells, params.density))
+        .chain(lod_levels.iter().enumerate().map(|(i, l)| {
+            (
+                i as u32 + 1,
+                l.len(),
+                lod::matched_density(params.noise_kind, &noise, shells, l, params.density),
+            )
+        }))
+        .filter(|_| params.lods)
+        // Accessor indices are the writer's to assign (write/document.rs fills them in).
+        .map(|(level, shells, density)| LodLevel {
+            level,
+            shells: shells as u32,
+            accessor: 0,
+            density,
+        })
+        .collect();
 
     let mut shader = params.shader.clone();
     shader.density = params.density;
@@ -205,6 +244,12 @@ pub fn bake_prepared(
         vertex_count: layout.vertex_count as u32,
         source: params.source.clone(),
         shader_defaults: shader.clone(),
+        fins: params.fins.then(|| FinInfo {
+            edges: fins.len() as u32,
+            first_vertex: layout.first_fin_vertex() as u32,
+            first_index: (layout.fur_index_count - fins.len() * layout::FIN_INDICES) as u32,
+        }),
+        lods,
     };
     Ok(BakedAsset {
         name: if base.name.is_empty() {
@@ -233,12 +278,17 @@ fn source_path(params: &BakeParams) -> std::path::PathBuf {
 /// Layer and stock-viewer colour of shell `k` of `n` (FORMAT.md).
 fn shell_constants(k: usize, n: usize, params: &BakeParams) -> ShellConstants {
     let layer = k as f32 / n as f32;
-    if k == 0 {
-        return ShellConstants {
-            layer,
-            color: [u16::MAX; 4],
-        };
-    }
+    // The skin (shell 0) is not tinted.
+    let color = if k == 0 {
+        [u16::MAX; 4]
+    } else {
+        fur_color(layer, params)
+    };
+    ShellConstants { layer, color }
+}
+
+/// Stock-viewer colour of fur at `layer`: root shadow in RGB, the mask's fade in alpha.
+fn fur_color(layer: f32, params: &BakeParams) -> [u16; 4] {
     let s = &params.shader;
     let t = (layer * s.shadow_range).clamp(0.0, 1.0);
     let rgb = s.shadow_colour.map(|c| c + (1.0 - c) * t);
@@ -251,8 +301,5 @@ fn shell_constants(k: usize, n: usize, params: &BakeParams) -> ShellConstants {
     };
     let alpha = threshold.map_or(0.0, |t| (ALPHA_CUTOFF / t.max(ALPHA_CUTOFF)).min(1.0));
     let unorm = |v: f32| (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
-    ShellConstants {
-        layer,
-        color: [unorm(rgb[0]), unorm(rgb[1]), unorm(rgb[2]), unorm(alpha)],
-    }
+    [unorm(rgb[0]), unorm(rgb[1]), unorm(rgb[2]), unorm(alpha)]
 }

@@ -1,9 +1,11 @@
-//! Filling the merged buffer, shell by shell, in parallel: every shell `k` of every attribute is
-//! an independent, disjoint slice, written exactly once.
+//! Filling the merged buffer in parallel: every shell `k` of every attribute is an independent,
+//! disjoint slice, written exactly once; fins follow the shells in every attribute; the index
+//! lists (skin, fur, each level of detail) repeat the base triangle order per shell.
 
 use glam::Vec3;
 use rayon::prelude::*;
 
+use super::fins::FinEdge;
 use super::layout::{Attribute, Component, Layout};
 use crate::prepare::PreparedMesh;
 
@@ -17,7 +19,13 @@ pub struct ShellConstants {
 pub struct Fill<'a> {
     pub base: &'a PreparedMesh,
     pub length: f32,
+    /// Shells 0..=N.
     pub shells: &'a [ShellConstants],
+    pub fins: &'a [FinEdge],
+    /// Stock-viewer colours of a fin's root and tip vertices.
+    pub fin_colors: [[u16; 4]; 2],
+    /// The fur primitive's and each level's shells (1-based), innermost first.
+    pub index_lists: &'a [Vec<usize>],
 }
 
 /// Split `bytes` into the given ascending, non-overlapping ranges.
@@ -34,7 +42,16 @@ fn carve<'b>(mut bytes: &'b mut [u8], ranges: &[(usize, usize)]) -> Vec<&'b mut 
     out
 }
 
-/// Write every attribute and both index lists. Returns the exact POSITION bounds.
+type Bounds = Option<(Vec3, Vec3)>;
+
+fn union(a: Bounds, b: Bounds) -> Bounds {
+    match (a, b) {
+        (Some((lo1, hi1)), Some((lo2, hi2))) => Some((lo1.min(lo2), hi1.max(hi2))),
+        (a, b) => a.or(b),
+    }
+}
+
+/// Write every attribute and every index list. Returns the exact POSITION bounds.
 pub fn fill(layout: &Layout, bytes: &mut [u8], f: &Fill<'_>) -> (Vec3, Vec3) {
     let mut ranges: Vec<(usize, usize)> = layout
         .attributes
@@ -43,70 +60,84 @@ pub fn fill(layout: &Layout, bytes: &mut [u8], f: &Fill<'_>) -> (Vec3, Vec3) {
         .collect();
     ranges.push((layout.skin_indices.offset, layout.skin_indices.len));
     ranges.push((layout.fur_indices.offset, layout.fur_indices.len));
-    let mut pieces = carve(bytes, &ranges);
-    let fur = pieces.pop().expect("fur index range");
-    let skin = pieces.pop().expect("skin index range");
+    ranges.extend(layout.lod_indices.iter().map(|(_, _, r)| (r.offset, r.len)));
+    let mut pieces = carve(bytes, &ranges).into_iter();
+    let attribute_pieces: Vec<_> = pieces.by_ref().take(layout.attributes.len()).collect();
+    let skin = pieces.next().expect("skin index range");
+    let index_pieces: Vec<_> = pieces.collect();
 
     let v = layout.base_vertices;
-    let mut bounds = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for ((attribute, _), piece) in layout.attributes.iter().zip(pieces) {
-        let shell_bytes = attribute.element_size() * v;
-        let result = piece
-            .par_chunks_mut(shell_bytes)
+    let shell_vertices = v * (layout.shells + 1);
+    let mut bounds = None;
+    for ((attribute, _), piece) in layout.attributes.iter().zip(attribute_pieces) {
+        let element = attribute.element_size();
+        let (shell_part, fin_part) = piece.split_at_mut(shell_vertices * element);
+        let shells = shell_part
+            .par_chunks_mut(element * v)
             .enumerate()
             .map(|(k, chunk)| fill_attribute(*attribute, k, chunk, f))
-            .reduce(
-                || None,
-                |a, b| match (a, b) {
-                    (Some((lo1, hi1)), Some((lo2, hi2))) => Some((lo1.min(lo2), hi1.max(hi2))),
-                    (a, b) => a.or(b),
-                },
-            );
-        if let Some(b) = result {
-            bounds = b;
-        }
+            .reduce(|| None, union);
+        bounds = union(bounds, union(shells, fill_fins(*attribute, fin_part, f)));
     }
 
     let base = &f.base.mesh.indices;
-    match layout.index_component {
-        Component::U16 => {
-            write_indices::<u16>(bytemuck::cast_slice_mut(skin), base, 0, |i| i as u16);
-            let per_shell = base.len() * 2;
-            fur.par_chunks_mut(per_shell)
-                .enumerate()
-                .for_each(|(k, chunk)| {
-                    write_indices::<u16>(bytemuck::cast_slice_mut(chunk), base, (k + 1) * v, |i| {
-                        i as u16
-                    })
-                });
-        }
-        _ => {
-            write_indices::<u32>(bytemuck::cast_slice_mut(skin), base, 0, |i| i);
-            let per_shell = base.len() * 4;
-            fur.par_chunks_mut(per_shell)
-                .enumerate()
-                .for_each(|(k, chunk)| {
-                    write_indices::<u32>(bytemuck::cast_slice_mut(chunk), base, (k + 1) * v, |i| i)
-                });
+    let fin_indices = super::fins::fin_indices(f.fins.len(), shell_vertices as u32);
+    // The skin is shell 0 alone; the fur and every level add the fins after their shells.
+    let lists = std::iter::once((skin, &[0usize][..], &[][..])).chain(
+        index_pieces
+            .into_iter()
+            .zip(f.index_lists)
+            .map(|(p, l)| (p, l.as_slice(), fin_indices.as_slice())),
+    );
+    for (piece, shells, fins) in lists {
+        match layout.index_component {
+            Component::U16 => write_list::<u16>(
+                bytemuck::cast_slice_mut(piece),
+                base,
+                v,
+                shells,
+                fins,
+                |i| i as u16,
+            ),
+            _ => write_list::<u32>(
+                bytemuck::cast_slice_mut(piece),
+                base,
+                v,
+                shells,
+                fins,
+                |i| i,
+            ),
         }
     }
-    bounds
+    bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO))
 }
 
-fn write_indices<T>(out: &mut [T], base: &[u32], offset: usize, convert: impl Fn(u32) -> T) {
-    let offset = offset as u32;
-    for (o, &i) in out.iter_mut().zip(base) {
-        *o = convert(i + offset);
+/// One index list: the base triangles once per listed shell, then the fins.
+fn write_list<T: Send>(
+    out: &mut [T],
+    base: &[u32],
+    v: usize,
+    shells: &[usize],
+    fins: &[u32],
+    convert: impl Fn(u32) -> T + Sync,
+) {
+    let (shell_part, fin_part) = out.split_at_mut(base.len() * shells.len());
+    shell_part
+        .par_chunks_mut(base.len().max(1))
+        .zip(shells)
+        .for_each(|(chunk, &k)| {
+            let offset = (k * v) as u32;
+            for (o, &i) in chunk.iter_mut().zip(base) {
+                *o = convert(i + offset);
+            }
+        });
+    for (o, &i) in fin_part.iter_mut().zip(fins) {
+        *o = convert(i);
     }
 }
 
 /// Fill shell `k` of one attribute. Returns the bounds for POSITION, `None` otherwise.
-fn fill_attribute(
-    attribute: Attribute,
-    k: usize,
-    chunk: &mut [u8],
-    f: &Fill<'_>,
-) -> Option<(Vec3, Vec3)> {
+fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill<'_>) -> Bounds {
     let mesh = &f.base.mesh;
     let shell = f.shells[k];
     match attribute {
@@ -138,19 +169,50 @@ fn fill_attribute(
             mesh.weights.as_deref().expect("skinned mesh has weights"),
         ),
         Attribute::Texcoord1 => {
-            let out: &mut [[f32; 2]] = bytemuck::cast_slice_mut(chunk);
-            out.fill([shell.layer, 0.0]);
+            bytemuck::cast_slice_mut::<u8, [f32; 2]>(chunk).fill([shell.layer, 0.0])
         }
-        Attribute::Layer => {
-            let out: &mut [f32] = bytemuck::cast_slice_mut(chunk);
-            out.fill(shell.layer);
-        }
-        Attribute::Color0 => {
-            let out: &mut [[u16; 4]] = bytemuck::cast_slice_mut(chunk);
-            out.fill(shell.color);
-        }
+        Attribute::Layer => bytemuck::cast_slice_mut::<u8, f32>(chunk).fill(shell.layer),
+        Attribute::Color0 => bytemuck::cast_slice_mut::<u8, [u16; 4]>(chunk).fill(shell.color),
     }
     None
+}
+
+/// Fin vertices of one attribute: per fin root a, root b, tip b, tip a (FORMAT.md).
+fn fill_fins(attribute: Attribute, chunk: &mut [u8], f: &Fill<'_>) -> Bounds {
+    const CORNERS: [(bool, f32); 4] = [(false, 0.0), (true, 0.0), (true, 1.0), (false, 1.0)];
+    let mesh = &f.base.mesh;
+    let element = attribute.element_size();
+    let mut bounds = None;
+    for (fin, out) in f.fins.iter().zip(chunk.chunks_exact_mut(element * 4)) {
+        for ((is_b, layer), o) in CORNERS.iter().zip(out.chunks_exact_mut(element)) {
+            let i = if *is_b { fin.b } else { fin.a } as usize;
+            let d = f.base.directions[i];
+            match attribute {
+                Attribute::Position => {
+                    let q = mesh.positions[i] + d * (f.length * layer);
+                    o.copy_from_slice(bytemuck::bytes_of(&q.to_array()));
+                    bounds = union(bounds, Some((q, q)));
+                }
+                Attribute::Normal => o.copy_from_slice(bytemuck::bytes_of(&fin.normal.to_array())),
+                Attribute::Texcoord0 => {
+                    o.copy_from_slice(bytemuck::bytes_of(&mesh.uvs.as_ref().expect("UVs")[i]))
+                }
+                Attribute::Texcoord1 => o.copy_from_slice(bytemuck::bytes_of(&[*layer, 1.0f32])),
+                Attribute::Layer => o.copy_from_slice(bytemuck::bytes_of(layer)),
+                Attribute::FurDirection => o.copy_from_slice(bytemuck::bytes_of(&d.to_array())),
+                Attribute::Color0 => {
+                    o.copy_from_slice(bytemuck::bytes_of(&f.fin_colors[(*layer > 0.5) as usize]))
+                }
+                Attribute::Joints0 => o.copy_from_slice(bytemuck::bytes_of(
+                    &mesh.joints.as_ref().expect("joints")[i],
+                )),
+                Attribute::Weights0 => o.copy_from_slice(bytemuck::bytes_of(
+                    &mesh.weights.as_ref().expect("weights")[i],
+                )),
+            }
+        }
+    }
+    bounds
 }
 
 fn copy<T: bytemuck::Pod>(chunk: &mut [u8], values: &[T]) {

@@ -162,6 +162,30 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
         layout.fur_index_count,
         "fur_indices",
     );
+    // Level 0 is the fur primitive's own index list; deeper levels get their own accessors.
+    let mut extras = asset.extras.clone();
+    let lod_accessors: Vec<u32> = layout
+        .lod_indices
+        .iter()
+        .enumerate()
+        .map(|(i, &(_, count, range))| {
+            indices(
+                &mut root,
+                range,
+                count,
+                &format!("fur_indices_lod{}", i + 1),
+            )
+            .value() as u32
+        })
+        .collect();
+    for lod in &mut extras.lods {
+        lod.accessor = match lod.level {
+            0 => fur_indices.value() as u32,
+            k => lod_accessors[k as usize - 1],
+        };
+    }
+    let extras_json = serde_json::to_string(&crate::params::ExtrasRoot { furbake: extras })
+        .expect("extras serialise");
 
     let image = match storage {
         Storage::Glb => {
@@ -232,7 +256,7 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
             roughness_factor: material::StrengthFactor(0.8),
             ..Default::default()
         },
-        extras: raw(asset.extras_json()),
+        extras: raw(extras_json.clone()),
         ..Default::default()
     });
 
@@ -247,7 +271,7 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
     };
     let mesh = root.push(json::Mesh {
         extensions: None,
-        extras: raw(asset.extras_json()),
+        extras: raw(extras_json.clone()),
         name: Some(asset.name.clone()),
         primitives: vec![
             primitive(skin_indices, skin_material),

@@ -1,0 +1,86 @@
+//! `--shells auto`: the smallest shell count whose spacing on screen stays within the visible
+//! limit. Shells separate into visible lines once the gap between neighbouring shells, seen at a
+//! grazing angle, exceeds about a pixel; the fur's on-screen length over that limit is the count.
+
+use crate::params::MAX_SHELLS;
+
+/// Gap between neighbouring shells on screen above which they read as separate sheets (px).
+pub const DEFAULT_MAX_GAP_PX: f32 = 1.0;
+/// Below this count shells do not read as fur at all.
+pub const MIN_AUTO_SHELLS: u32 = 4;
+
+/// The camera a `--target-px` is derived from when the user gives a view instead.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewAssumption {
+    pub distance: f32,
+    pub vertical_fov_deg: f32,
+    pub resolution_px: u32,
+}
+
+impl ViewAssumption {
+    /// On-screen length in pixels of `length` mesh units seen side-on at this view.
+    pub fn pixels(&self, length: f32) -> f32 {
+        let half = (self.vertical_fov_deg.to_radians() * 0.5).tan();
+        length / (2.0 * self.distance * half) * self.resolution_px as f32
+    }
+}
+
+/// The chosen count and the reason, for the user.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AutoShells {
+    pub shells: u32,
+    pub fur_px: f32,
+    pub max_gap_px: f32,
+    pub reason: String,
+}
+
+pub fn auto_shells(fur_px: f32, max_gap_px: f32) -> AutoShells {
+    let wanted = (fur_px / max_gap_px.max(1e-3)).ceil();
+    let shells = (wanted.clamp(MIN_AUTO_SHELLS as f32, MAX_SHELLS as f32)) as u32;
+    let reason = if wanted > MAX_SHELLS as f32 {
+        format!("fur spans {fur_px:.1} px; {wanted} shells would keep gaps under {max_gap_px} px, capped at {MAX_SHELLS}")
+    } else if wanted < MIN_AUTO_SHELLS as f32 {
+        format!("fur spans {fur_px:.1} px; {MIN_AUTO_SHELLS} shells is the fewest that read as fur")
+    } else {
+        format!("fur spans {fur_px:.1} px on screen; {shells} shells keep the gap between shells under {max_gap_px} px")
+    };
+    AutoShells {
+        shells,
+        fur_px,
+        max_gap_px,
+        reason,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spacing_stays_within_the_limit() {
+        for px in [3.0, 10.0, 31.5, 100.0, 1000.0] {
+            let a = auto_shells(px, 1.0);
+            if a.shells < MAX_SHELLS && a.shells > MIN_AUTO_SHELLS {
+                assert!(px / a.shells as f32 <= 1.0, "{px}: {}", a.shells);
+                assert!(
+                    px / (a.shells - 1) as f32 > 1.0,
+                    "{px}: {} is not the smallest",
+                    a.shells
+                );
+            }
+        }
+        assert_eq!(auto_shells(1000.0, 1.0).shells, MAX_SHELLS);
+        assert_eq!(auto_shells(0.5, 1.0).shells, MIN_AUTO_SHELLS);
+    }
+
+    #[test]
+    fn view_assumption_projects_lengths() {
+        // 90° fov at distance 1 spans 2 units over the resolution.
+        let v = ViewAssumption {
+            distance: 1.0,
+            vertical_fov_deg: 90.0,
+            resolution_px: 1000,
+        };
+        assert!((v.pixels(0.1) - 50.0).abs() < 1e-3);
+    }
+}

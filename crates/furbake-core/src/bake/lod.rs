@@ -1,0 +1,120 @@
+//! Levels of detail without other vertices: level `k` draws every `2^k`-th shell through its own
+//! index list, with the density raised so the fur's average coverage matches level 0
+//! (FORMAT.md, "Levels of detail").
+
+use crate::{noise::NoiseKind, noise::NoiseTexture, technique};
+
+/// The shells (1-based) that level `k` of `n` draws.
+pub fn level_shells(n: usize, k: u32) -> Vec<usize> {
+    let stride = 1usize << k;
+    (1..=n).filter(|s| s % stride == 0).collect()
+}
+
+/// Levels beyond 0 while they keep at least 4 shells.
+pub fn level_count(n: usize) -> u32 {
+    let mut k = 0;
+    while n >> (k + 1) >= 4 {
+        k += 1;
+    }
+    k + 1
+}
+
+/// Noise samples the coverage model averages over: (value, strand height, distance).
+fn samples(noise: &NoiseTexture) -> Vec<(f32, f32, f32)> {
+    let step = ((noise.size * noise.size) as usize / 4096).max(1);
+    noise
+        .rgba
+        .chunks_exact(4)
+        .step_by(step)
+        .map(|p| {
+            let (n, a) = (p[0] as f32 / 255.0, p[3] as f32 / 255.0);
+            let dist = if n > 0.0 {
+                (1.0 - a / n).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            (n, n, dist)
+        })
+        .collect()
+}
+
+/// Average coverage of a pixel looking down through the given layers: 1 - Π(1 - α).
+fn coverage(kind: NoiseKind, samples: &[(f32, f32, f32)], layers: &[f32], density: f32) -> f64 {
+    let total: f64 = samples
+        .iter()
+        .map(|&(n, h, dist)| {
+            let through: f64 = layers
+                .iter()
+                .map(|&l| {
+                    let a = match kind {
+                        NoiseKind::Classic => technique::alpha_fit(n, l, density),
+                        NoiseKind::Strands => {
+                            technique::strand_covers(h, dist / density, l) as u8 as f32
+                        }
+                    };
+                    1.0 - a as f64
+                })
+                .product();
+            1.0 - through
+        })
+        .sum();
+    total / samples.len().max(1) as f64
+}
+
+/// The density at which `shells` (1-based, of `n`) cover as much as all `n` shells at `density`.
+pub fn matched_density(
+    kind: NoiseKind,
+    noise: &NoiseTexture,
+    n: usize,
+    shells: &[usize],
+    density: f32,
+) -> f32 {
+    let s = samples(noise);
+    let layer = |k: &usize| *k as f32 / n as f32;
+    let all: Vec<f32> = (1..=n).map(|k| layer(&k)).collect();
+    let some: Vec<f32> = shells.iter().map(layer).collect();
+    let target = coverage(kind, &s, &all, density);
+    let (mut lo, mut hi) = (density, density * 8.0);
+    if coverage(kind, &s, &some, hi) < target {
+        return hi;
+    }
+    for _ in 0..30 {
+        let mid = 0.5 * (lo + hi);
+        if coverage(kind, &s, &some, mid) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::noise;
+
+    #[test]
+    fn levels_halve_the_shells() {
+        assert_eq!(level_shells(8, 1), vec![2, 4, 6, 8]);
+        assert_eq!(level_shells(8, 0).len(), 8);
+        assert_eq!(level_count(32), 4); // 32, 16, 8, 4
+        assert_eq!(level_count(4), 1);
+    }
+
+    #[test]
+    fn fewer_shells_need_more_density_for_the_same_coverage() {
+        let t = noise::generate(NoiseKind::Classic, 64, 32.0, 1).unwrap();
+        let shells = level_shells(32, 1);
+        let d = matched_density(NoiseKind::Classic, &t, 32, &shells, 1.0);
+        assert!(d > 1.0 && d < 8.0, "{d}");
+        let s = samples(&t);
+        let all: Vec<f32> = (1..=32).map(|k| k as f32 / 32.0).collect();
+        let half: Vec<f32> = shells.iter().map(|&k| k as f32 / 32.0).collect();
+        let (a, b) = (
+            coverage(NoiseKind::Classic, &s, &all, 1.0),
+            coverage(NoiseKind::Classic, &s, &half, d),
+        );
+        assert!((a - b).abs() < 1e-3, "{a} vs {b}");
+    }
+}
