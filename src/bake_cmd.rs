@@ -13,7 +13,10 @@ use indicatif::{ProgressBar, ProgressStyle};
     furbake bake                                 demo sphere into baked/demo_sphere.glb\n  \
     furbake bake fox.glb -o fox_fur.glb --length-rel 0.02 --shells 24\n  \
     furbake bake cube.obj --uv box -o cube_fur.gltf  (.gltf + .bin + .png)\n\n\
-    An existing output file is replaced (atomically); the input is never written.")]
+    An existing output file is replaced (atomically); the input (and any buffer file it uses)\n\
+    is never written. An interrupted bake (Ctrl-C, SIGTERM, SIGHUP) leaves no partial or\n\
+    temporary file; after a SIGKILL, a later bake into that folder removes the orphaned\n\
+    .furbake-<pid>-*.tmp file once it is a minute old (Linux).")]
 pub struct BakeArgs {
     /// Input mesh (.glb, .gltf or .obj). Omitted: the built-in demo sphere.
     pub input: Option<PathBuf>,
@@ -54,7 +57,8 @@ pub struct BakeArgs {
     /// Let external buffer/image URIs point outside the input's folder.
     #[arg(long)]
     pub allow_outside: bool,
-    /// Refuse a bake whose output would exceed this many MiB.
+    /// Refuse a bake whose output (or input file, or loaded mesh) would exceed this many MiB;
+    /// the refusal states the estimate.
     #[arg(long, default_value_t = 2048)]
     pub max_output: u64,
     /// No progress bar, no summary.
@@ -106,6 +110,20 @@ fn default_output(input: Option<&Path>, name: &str) -> PathBuf {
     }
 }
 
+/// Every file a bake to `output` writes: the file itself, and for `.gltf` its `.bin` and `.png`.
+fn output_files(output: &Path) -> Vec<PathBuf> {
+    let mut files = vec![output.to_path_buf()];
+    let is_gltf = output
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
+    if is_gltf {
+        files.push(output.with_extension("bin"));
+        files.push(output.with_extension("png"));
+    }
+    files
+}
+
 /// Refuse to write over the input, whichever way the two paths are spelled.
 fn refuse_overwriting_input(input: &Path, output: &Path) -> anyhow::Result<()> {
     let same = match (input.canonicalize(), output.canonicalize()) {
@@ -114,8 +132,9 @@ fn refuse_overwriting_input(input: &Path, output: &Path) -> anyhow::Result<()> {
     };
     if same {
         bail!(
-            "{}: the output path is the input; furbake never overwrites its input",
-            output.display()
+            "{}: the output path is the input {}; furbake never overwrites its input",
+            output.display(),
+            input.display()
         );
     }
     Ok(())
@@ -135,6 +154,8 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     bar.enable_steady_tick(Duration::from_millis(120));
 
     bar.set_message("loading");
+    // The input and every file it pulled in (external buffers): none may be written.
+    let mut inputs: Vec<PathBuf> = Vec::new();
     let (mesh, warnings, source) = match &args.input {
         None => (demo::default_demo(), Vec::new(), "demo:sphere".to_string()),
         Some(path) => {
@@ -143,8 +164,11 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
                 &load::LoadOptions {
                     mesh_name: args.mesh.clone(),
                     allow_outside: args.allow_outside,
+                    max_bytes: args.max_output.saturating_mul(1 << 20),
                 },
             )?;
+            inputs.push(path.clone());
+            inputs.extend(loaded.external_files);
             (loaded.mesh, loaded.warnings, path.display().to_string())
         }
     };
@@ -152,8 +176,10 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
         .output
         .clone()
         .unwrap_or_else(|| default_output(args.input.as_deref(), &mesh.name));
-    if let Some(input) = &args.input {
-        refuse_overwriting_input(input, &output)?;
+    for input in &inputs {
+        for out in output_files(&output) {
+            refuse_overwriting_input(input, &out)?;
+        }
     }
     for w in &warnings {
         bar.suspend(|| eprintln!("warning: {source}: {w}"));

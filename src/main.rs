@@ -63,6 +63,9 @@ struct InspectArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C, SIGTERM, SIGHUP: remove the temporary file being written, if any, and exit 130.
+    // A handler that cannot be installed only loses that cleanup.
+    let _ = ctrlc::set_handler(|| furbake_core::write::cleanup_and_exit(130));
     let result = match cli.command {
         Command::Bake(args) => bake_cmd::run(&args),
         Command::Noise(args) => noise(&args),

@@ -2,10 +2,11 @@
 //! with node transforms applied (skinned primitives stay in mesh space, as the skin expects).
 
 use std::collections::HashSet;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
-use gltf::mesh::Mode;
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::{Mode, Semantic};
 
 use super::{uri, LoadOptions, Loaded};
 use crate::{error::Error, error::Result, mesh::Mesh};
@@ -23,21 +24,25 @@ struct Part {
     indices: Vec<u32>,
 }
 
-pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.into(),
-        source,
-    })?;
+pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Loaded> {
     let bad = |message: String| Error::Gltf {
         path: path.into(),
         message,
     };
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| bad(e.to_string()))?;
+    let mut gltf = gltf::Gltf::from_slice(bytes).map_err(|e| bad(e.to_string()))?;
     let base_dir = path.parent().unwrap_or(Path::new("."));
-    let buffers = load_buffers(&gltf, base_dir, options.allow_outside).map_err(bad)?;
+    let blob = gltf.blob.take();
+    let (buffers, external_files) = read_buffers(
+        &gltf,
+        blob,
+        base_dir,
+        options.allow_outside,
+        options.max_bytes,
+    )
+    .map_err(bad)?;
 
     let mut warnings = Vec::new();
-    let mut parts = Vec::new();
+    let mut jobs = Vec::new();
     let mut names = Vec::new();
     let roots: Vec<gltf::Node> = match gltf.default_scene().or_else(|| gltf.scenes().next()) {
         Some(scene) => scene.nodes().collect(),
@@ -79,30 +84,25 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
         }
         if let Some(mesh) = node.mesh() {
             let name = mesh.name().unwrap_or("").to_string();
-            names.push(if name.is_empty() {
+            let shown = if name.is_empty() {
                 format!("#{}", mesh.index())
             } else {
                 name.clone()
-            });
+            };
+            names.push(shown.clone());
             let wanted = options
                 .mesh_name
                 .as_deref()
                 .is_none_or(|n| n == name || n == format!("#{}", mesh.index()));
             if wanted {
+                let skinned = node.skin().is_some();
                 for primitive in mesh.primitives() {
-                    let label = format!(
-                        "mesh '{}' primitive {}",
-                        names.last().unwrap(),
-                        primitive.index()
-                    );
-                    let skinned = node.skin().is_some();
-                    let transform = if skinned { Mat4::IDENTITY } else { world };
-                    if let Some(part) =
-                        read_primitive(&primitive, &buffers, transform, &label, &mut warnings)
-                            .map_err(bad)?
-                    {
-                        parts.push(part);
-                    }
+                    let label = format!("mesh '{shown}' primitive {}", primitive.index());
+                    jobs.push(Job {
+                        primitive,
+                        transform: if skinned { Mat4::IDENTITY } else { world },
+                        label,
+                    });
                 }
             }
         }
@@ -118,6 +118,41 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
             )));
         }
     }
+
+    // Check every accessor that will be read, and what reading them all will cost, before
+    // reading anything: one small accessor shared by many primitives or nodes multiplies.
+    let mut estimate = Estimate::default();
+    for job in &jobs {
+        if is_triangles(job.primitive.mode()) {
+            let cost = check_primitive(&job.primitive, &buffers, &job.label).map_err(bad)?;
+            estimate.add(cost).map_err(bad)?;
+        }
+    }
+    if estimate.bytes > options.max_bytes {
+        return Err(bad(format!(
+            "the meshes would take about {} MiB in memory once loaded ({} vertices, {} indices), \
+             over the limit of {} MiB (--max-output); the baked output would be larger still",
+            super::mib(estimate.bytes),
+            estimate.vertices,
+            estimate.indices,
+            options.max_bytes >> 20
+        )));
+    }
+
+    let mut parts = Vec::new();
+    for job in &jobs {
+        if let Some(part) = read_primitive(
+            &job.primitive,
+            &buffers,
+            job.transform,
+            &job.label,
+            &mut warnings,
+        )
+        .map_err(bad)?
+        {
+            parts.push(part);
+        }
+    }
     if parts.is_empty() {
         return Err(bad("no triangle primitives in the default scene".into()));
     }
@@ -129,37 +164,196 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     Ok(Loaded {
         mesh: merge(parts, name, &mut warnings),
         warnings,
+        external_files,
     })
 }
 
-pub(crate) fn load_buffers(
+/// A primitive to read, with the transform it is read with.
+struct Job<'a> {
+    primitive: gltf::Primitive<'a>,
+    transform: Mat4,
+    label: String,
+}
+
+/// What the load will hold in memory, summed over the primitives.
+#[derive(Default)]
+struct Estimate {
+    vertices: u64,
+    indices: u64,
+    bytes: u64,
+}
+
+impl Estimate {
+    fn add(&mut self, other: Estimate) -> std::result::Result<(), String> {
+        self.vertices = self.vertices.saturating_add(other.vertices);
+        self.indices = self.indices.saturating_add(other.indices);
+        self.bytes = self.bytes.saturating_add(other.bytes);
+        if self.vertices > u32::MAX as u64 {
+            return Err(format!(
+                "the meshes have {} vertices in all, more than 32-bit indices address",
+                self.vertices
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn is_triangles(mode: Mode) -> bool {
+    matches!(
+        mode,
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+    )
+}
+
+/// The attributes furbake reads, and the storage each may have (glTF 2.0, 3.7.2.1).
+fn allowed_storage(semantic: &Semantic) -> Option<(&'static [DataType], Dimensions)> {
+    use DataType::*;
+    match semantic {
+        Semantic::Positions | Semantic::Normals => Some((&[F32], Dimensions::Vec3)),
+        Semantic::TexCoords(0) => Some((&[F32, U8, U16], Dimensions::Vec2)),
+        Semantic::Joints(0) => Some((&[U8, U16], Dimensions::Vec4)),
+        Semantic::Weights(0) => Some((&[F32, U8, U16], Dimensions::Vec4)),
+        _ => None,
+    }
+}
+
+/// Check a read accessor's component type and element type.
+fn check_storage(
+    accessor: &gltf::Accessor,
+    allowed: &[DataType],
+    dimensions: Dimensions,
+    what: &str,
+) -> std::result::Result<(), String> {
+    let (data_type, dims) = (accessor.data_type(), accessor.dimensions());
+    if !allowed.contains(&data_type) || dims != dimensions {
+        return Err(format!(
+            "{what}: accessor {} is {dims:?} of {data_type:?}; furbake reads {dimensions:?} of {}",
+            accessor.index(),
+            allowed
+                .iter()
+                .map(|t| format!("{t:?}"))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        ));
+    }
+    Ok(())
+}
+
+/// Check every accessor of a triangle primitive that [`read_primitive`] reads; return what
+/// reading it will take.
+fn check_primitive(
+    primitive: &gltf::Primitive,
+    buffers: &[Vec<u8>],
+    label: &str,
+) -> std::result::Result<Estimate, String> {
+    let Some(position) = primitive.get(&Semantic::Positions) else {
+        return Err(format!("{label} has no POSITION"));
+    };
+    let count = position.count() as u64;
+    let mut vertex_bytes = 0u64;
+    for (semantic, accessor) in primitive.attributes() {
+        let Some((types, dims)) = allowed_storage(&semantic) else {
+            continue;
+        };
+        let what = format!("{label} {semantic:?}");
+        check_storage(&accessor, types, dims, &what)?;
+        check_accessor(&accessor, buffers, &what)?;
+        if accessor.count() as u64 != count {
+            return Err(format!(
+                "{label}: {semantic:?} has {} entries, POSITION has {count}",
+                accessor.count()
+            ));
+        }
+        // Read into f32 (u16 for joints) components.
+        vertex_bytes += match semantic {
+            Semantic::Joints(_) => 8,
+            _ => dims.multiplicity() as u64 * 4,
+        };
+    }
+    let index_count = match primitive.indices() {
+        Some(accessor) => {
+            let what = format!("{label} indices");
+            check_storage(
+                &accessor,
+                &[DataType::U8, DataType::U16, DataType::U32],
+                Dimensions::Scalar,
+                &what,
+            )?;
+            check_accessor(&accessor, buffers, &what)?;
+            accessor.count() as u64
+        }
+        None => count,
+    };
+    // The raw u32 indices, then the triangle list (three per index for strips and fans).
+    let triangle_factor = if primitive.mode() == Mode::Triangles {
+        1
+    } else {
+        3
+    };
+    let indices = index_count.saturating_mul(triangle_factor);
+    Ok(Estimate {
+        vertices: count,
+        indices,
+        bytes: count
+            .saturating_mul(vertex_bytes)
+            .saturating_add(index_count.saturating_add(indices).saturating_mul(4)),
+    })
+}
+
+/// Resolve every buffer: the GLB BIN chunk (moved, not copied) or an external file or data URI,
+/// each checked against its declared length. Returns the buffers and the external files read.
+fn read_buffers(
     gltf: &gltf::Gltf,
+    mut blob: Option<Vec<u8>>,
     base_dir: &Path,
     allow_outside: bool,
-) -> std::result::Result<Vec<Vec<u8>>, String> {
+    max_bytes: u64,
+) -> std::result::Result<(Vec<Vec<u8>>, Vec<PathBuf>), String> {
     let mut out = Vec::new();
+    let mut files = Vec::new();
+    let mut total = 0u64;
     for buffer in gltf.buffers() {
+        let declared = buffer.length() as u64;
+        total = total.saturating_add(declared);
+        if total > max_bytes {
+            return Err(format!(
+                "the buffers declare {} MiB in all, over the limit of {} MiB (--max-output)",
+                super::mib(total),
+                max_bytes >> 20
+            ));
+        }
         let data = match buffer.source() {
-            gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| {
-                format!(
-                    "buffer {} refers to the GLB BIN chunk, which is missing",
-                    buffer.index()
-                )
+            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+                if buffer.index() == 0 {
+                    format!(
+                        "buffer {} refers to the GLB BIN chunk, which is missing",
+                        buffer.index()
+                    )
+                } else {
+                    format!(
+                        "buffer {} refers to the GLB BIN chunk, which only buffer 0 may use",
+                        buffer.index()
+                    )
+                }
             })?,
             gltf::buffer::Source::Uri(u) => match uri::resolve(u, base_dir, allow_outside)
                 .map_err(|e| format!("buffer {}: {e}", buffer.index()))?
             {
                 uri::Resolved::Data(d) => d,
-                uri::Resolved::File(p) => std::fs::read(&p).map_err(|e| {
-                    format!(
-                        "buffer {}: cannot read {}: {e}",
-                        buffer.index(),
-                        p.display()
-                    )
-                })?,
+                uri::Resolved::File(p) => {
+                    if !allow_outside {
+                        uri::check_confined(&p, base_dir)
+                            .map_err(|e| format!("buffer {}: {e}", buffer.index()))?;
+                    }
+                    // Only the declared bytes are needed; a longer file is read no further.
+                    let data = read_external(&p, declared)
+                        .map_err(|e| format!("buffer {}: {e}", buffer.index()))?;
+                    files.push(p);
+                    data
+                }
             },
         };
-        if data.len() < buffer.length() {
+        if (data.len() as u64) < declared {
             return Err(format!(
                 "buffer {} declares {} bytes but holds {}",
                 buffer.index(),
@@ -169,11 +363,48 @@ pub(crate) fn load_buffers(
         }
         out.push(data);
     }
-    Ok(out)
+    Ok((out, files))
+}
+
+/// The first `len` bytes of a regular file (fewer if it is shorter).
+fn read_external(path: &Path, len: u64) -> std::result::Result<Vec<u8>, String> {
+    use std::io::Read;
+    let meta =
+        std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if !meta.is_file() {
+        return Err(format!(
+            "{} is not a regular file (a folder, FIFO or device is never read)",
+            path.display()
+        ));
+    }
+    let file =
+        std::fs::File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut data = Vec::with_capacity(len.min(meta.len()) as usize);
+    file.take(len)
+        .read_to_end(&mut data)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    Ok(data)
+}
+
+/// Every buffer of a glTF (used by `inspect`, which reads baked files back).
+pub(crate) fn load_buffers(
+    gltf: &gltf::Gltf,
+    base_dir: &Path,
+    allow_outside: bool,
+) -> std::result::Result<Vec<Vec<u8>>, String> {
+    read_buffers(
+        gltf,
+        gltf.blob.clone(),
+        base_dir,
+        allow_outside,
+        crate::write::GLB_MAX_BYTES,
+    )
+    .map(|(buffers, _)| buffers)
 }
 
 /// Check that an accessor's bytes lie inside its view and the view inside its buffer, so the
-/// reader never reads out of bounds.
+/// reader never reads out of bounds, and that its elements do not overlap (a stride shorter
+/// than an element makes the reader panic).
 pub(crate) fn check_accessor(
     accessor: &gltf::Accessor,
     buffers: &[Vec<u8>],
@@ -190,12 +421,20 @@ pub(crate) fn check_accessor(
     let view_end = view.offset().checked_add(view.length());
     if view_end.is_none_or(|end| end > buffer_len) {
         return Err(format!(
-            "{what}: buffer view {} runs past the end of its buffer",
-            view.index()
+            "{what}: buffer view {} ({} bytes at offset {}) runs past the end of its buffer ({buffer_len} bytes)",
+            view.index(),
+            view.length(),
+            view.offset()
         ));
     }
     let element = accessor.size();
     let stride = view.stride().unwrap_or(element);
+    if stride < element {
+        return Err(format!(
+            "{what}: buffer view {} has a byte stride of {stride}, shorter than the {element}-byte elements",
+            view.index()
+        ));
+    }
     let count = accessor.count();
     if count == 0 {
         return Err(format!("{what} is empty"));
@@ -222,55 +461,70 @@ fn read_primitive(
     warnings: &mut Vec<String>,
 ) -> std::result::Result<Option<Part>, String> {
     let mode = primitive.mode();
-    if matches!(
-        mode,
-        Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip
-    ) {
+    if !is_triangles(mode) {
         warnings.push(format!(
             "{label}: skipped ({mode:?} have no surface to grow fur on)"
         ));
         return Ok(None);
     }
-    for (semantic, accessor) in primitive.attributes() {
-        check_accessor(&accessor, buffers, &format!("{label} {semantic:?}"))?;
-    }
-    if let Some(accessor) = primitive.indices() {
-        check_accessor(&accessor, buffers, &format!("{label} indices"))?;
-    }
+    // check_primitive has checked every accessor read below, so a reader that returns None
+    // here is a bug, reported rather than panicked on.
+    let cannot = |what: &str| format!("{label}: cannot read {what}");
     let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
     let positions: Vec<Vec3> = reader
         .read_positions()
-        .ok_or_else(|| format!("{label} has no POSITION"))?
+        .ok_or_else(|| cannot("POSITION"))?
         .map(|p| transform.transform_point3(Vec3::from(p)))
         .collect();
     let count = positions.len();
     let normal_matrix = Mat3::from_mat4(transform).inverse().transpose();
-    let normals: Option<Vec<Vec3>> = reader.read_normals().map(|it| {
-        it.map(|n| (normal_matrix * Vec3::from(n)).normalize_or_zero())
-            .collect()
-    });
+    let mut normals: Option<Vec<Vec3>> = primitive
+        .get(&Semantic::Normals)
+        .map(|_| {
+            reader.read_normals().map(|it| {
+                it.map(|n| (normal_matrix * Vec3::from(n)).normalize_or_zero())
+                    .collect()
+            })
+        })
+        .map(|n| n.ok_or_else(|| cannot("NORMAL")))
+        .transpose()?;
+    if let Some(n) = &normals {
+        let broken = n.iter().filter(|v| *v == &Vec3::ZERO).count();
+        if broken > 0 {
+            warnings.push(format!(
+                "{label}: {broken} of {count} normals are zero, non-finite or degenerate; \
+                 normals are computed instead"
+            ));
+            normals = None;
+        }
+    }
     let uvs: Option<Vec<Vec2>> = reader
         .read_tex_coords(0)
         .map(|it| it.into_f32().map(Vec2::from).collect());
     let joints: Option<Vec<[u16; 4]>> = reader.read_joints(0).map(|it| it.into_u16().collect());
     let weights: Option<Vec<[f32; 4]>> = reader.read_weights(0).map(|it| it.into_f32().collect());
-    for (name, len) in [
-        ("NORMAL", normals.as_ref().map(Vec::len)),
-        ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
-        ("JOINTS_0", joints.as_ref().map(Vec::len)),
-        ("WEIGHTS_0", weights.as_ref().map(Vec::len)),
+    for (semantic, len) in [
+        (Semantic::TexCoords(0), uvs.as_ref().map(Vec::len)),
+        (Semantic::Joints(0), joints.as_ref().map(Vec::len)),
+        (Semantic::Weights(0), weights.as_ref().map(Vec::len)),
     ] {
-        if let Some(len) = len.filter(|&l| l != count) {
+        let declared = primitive.get(&semantic).is_some();
+        if declared && len != Some(count) {
             return Err(format!(
-                "{label}: {name} has {len} entries, POSITION has {count}"
+                "{label}: {semantic:?} has {} entries, POSITION has {count}",
+                len.unwrap_or(0)
             ));
         }
     }
     if primitive.morph_targets().len() > 0 {
         warnings.push(format!("{label}: morph targets are dropped"));
     }
-    let raw: Vec<u32> = match reader.read_indices() {
-        Some(it) => it.into_u32().collect(),
+    let raw: Vec<u32> = match primitive.indices() {
+        Some(_) => reader
+            .read_indices()
+            .ok_or_else(|| cannot("indices"))?
+            .into_u32()
+            .collect(),
         None => (0..count as u32).collect(),
     };
     if let Some(&bad) = raw.iter().find(|&&i| i as usize >= count) {

@@ -1,19 +1,40 @@
 //! Loaders: GLB/glTF and OBJ into one [`Mesh`], chosen by file extension.
+//!
+//! Every loader treats its input as hostile: the input and every external buffer must be a
+//! regular file (a FIFO or device would hang or never end), declared sizes are checked against
+//! the real data before anything is allocated, the memory a load will take is estimated up front
+//! and refused over [`LoadOptions::max_bytes`], and external URIs stay inside the input's folder
+//! (see [`uri`]).
 
 pub(crate) mod gltf;
 mod obj;
 pub mod uri;
 
-use std::path::Path;
+use std::io::Read;
+use std::path::{Path, PathBuf};
 
-use crate::{error::Error, error::Result, mesh::Mesh};
+use crate::{error::Error, error::Result, mesh::Mesh, params::DEFAULT_MAX_OUTPUT_BYTES};
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct LoadOptions {
     /// Load only the mesh with this name.
     pub mesh_name: Option<String>,
     /// Let external buffer and image URIs point outside the input's folder.
     pub allow_outside: bool,
+    /// Refuse an input whose file, or whose loaded mesh, would take more than this many bytes.
+    /// The bake's output is larger than its loaded base mesh (every vertex is stored once per
+    /// shell, plus the skin), so the output limit (`--max-output`) is the natural bound.
+    pub max_bytes: u64,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            mesh_name: None,
+            allow_outside: false,
+            max_bytes: DEFAULT_MAX_OUTPUT_BYTES,
+        }
+    }
 }
 
 /// A loaded mesh and the warnings met on the way (skipped primitives, dropped data).
@@ -21,16 +42,95 @@ pub struct LoadOptions {
 pub struct Loaded {
     pub mesh: Mesh,
     pub warnings: Vec<String>,
+    /// Every file the load read besides the input itself (external buffers), so a caller can
+    /// refuse to write over any of them.
+    pub external_files: Vec<PathBuf>,
 }
 
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("glb") | Some("gltf") => gltf::load(path, options),
-        Some("obj") => obj::load(path, options),
-        _ => Err(Error::UnknownFormat { path: path.into() }),
+    let kind = Kind::of(path)?;
+    let bytes = read_regular_file(path, options.max_bytes, "the input")?;
+    load_kind(kind, path, &bytes, options)
+}
+
+/// Load from bytes already in memory. `path` decides the format (by extension), names the input
+/// in messages and anchors relative URIs (its folder). Used by the fuzz targets.
+pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Loaded> {
+    load_kind(Kind::of(path)?, path, bytes, options)
+}
+
+#[derive(Clone, Copy)]
+enum Kind {
+    Gltf,
+    Obj,
+}
+
+impl Kind {
+    fn of(path: &Path) -> Result<Kind> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("glb") | Some("gltf") => Ok(Kind::Gltf),
+            Some("obj") => Ok(Kind::Obj),
+            _ => Err(Error::UnknownFormat { path: path.into() }),
+        }
     }
+}
+
+fn load_kind(kind: Kind, path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Loaded> {
+    match kind {
+        Kind::Gltf => gltf::load_bytes(path, bytes, options),
+        Kind::Obj => obj::load_bytes(path, bytes, options),
+    }
+}
+
+/// MiB, rounded up, for messages.
+pub(crate) fn mib(bytes: u64) -> u64 {
+    bytes.div_ceil(1 << 20)
+}
+
+/// Read a whole file that must be a regular file of at most `max_bytes` bytes. `what` says
+/// what the file is in messages ("the input", "buffer 0").
+pub(crate) fn read_regular_file(path: &Path, max_bytes: u64, what: &str) -> Result<Vec<u8>> {
+    let io = |source: std::io::Error| Error::Io {
+        path: path.into(),
+        source,
+    };
+    // stat, not open: opening a FIFO blocks until someone writes to it.
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(Error::input(
+            path,
+            format!("{what} is not a regular file (a folder, FIFO or device is never read)"),
+        ));
+    }
+    if meta.len() > max_bytes {
+        return Err(Error::input(
+            path,
+            format!(
+                "{what} is {} MiB ({} bytes), over the limit of {} MiB (--max-output)",
+                mib(meta.len()),
+                meta.len(),
+                max_bytes >> 20
+            ),
+        ));
+    }
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    // The file may grow between stat and read: never read past the limit.
+    file.take(max_bytes.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(Error::input(
+            path,
+            format!(
+                "{what} grew past the limit of {} MiB while it was read",
+                max_bytes >> 20
+            ),
+        ));
+    }
+    Ok(bytes)
 }

@@ -1,5 +1,6 @@
 //! OBJ loading through tobj: triangulated, single-indexed, every object merged. OBJ's V axis
 //! points up, glTF's down: V is flipped so textures land where the artist painted them.
+//! Materials (`mtllib`) are never opened.
 
 use std::path::Path;
 
@@ -8,27 +9,23 @@ use glam::{Vec2, Vec3};
 use super::{LoadOptions, Loaded};
 use crate::{error::Error, error::Result, mesh::Mesh};
 
-pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
+pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Loaded> {
     let bad = |message: String| Error::Obj {
         path: path.into(),
         message,
     };
-    if !path.is_file() {
-        let source = std::fs::metadata(path)
-            .err()
-            .unwrap_or_else(|| std::io::Error::other("not a file"));
-        return Err(Error::Io {
-            path: path.into(),
-            source,
-        });
-    }
     let load_options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let (models, _materials) =
-        tobj::load_obj(path, &load_options).map_err(|e| bad(e.to_string()))?;
+    // Materials are never read: furbake does not use them, and `mtllib` may name any path
+    // (`../../etc/passwd`, a FIFO) that tobj's own loader would open.
+    let mut reader = std::io::Cursor::new(bytes);
+    let (models, _materials) = tobj::load_obj_buf(&mut reader, &load_options, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })
+    .map_err(|e| bad(e.to_string()))?;
     let mut warnings = Vec::new();
     let models: Vec<_> = match &options.mesh_name {
         Some(n) => {
@@ -65,6 +62,12 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
                 model.name
             )));
         }
+        if mesh.positions.len() + count > u32::MAX as usize {
+            return Err(bad(format!(
+                "more than {} vertices, more than 32-bit indices address",
+                u32::MAX
+            )));
+        }
         let offset = mesh.positions.len() as u32;
         if let Some(&i) = m.indices.iter().find(|&&i| i as usize >= count) {
             return Err(bad(format!(
@@ -96,5 +99,19 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     if mesh.positions.is_empty() {
         return Err(bad("no faces".into()));
     }
-    Ok(Loaded { mesh, warnings })
+    if let Some(n) = &mesh.normals {
+        let broken = n.iter().filter(|v| **v == Vec3::ZERO).count();
+        if broken > 0 {
+            warnings.push(format!(
+                "{broken} of {} normals are zero or non-finite; normals are computed instead",
+                n.len()
+            ));
+            mesh.normals = None;
+        }
+    }
+    Ok(Loaded {
+        mesh,
+        warnings,
+        external_files: Vec::new(),
+    })
 }

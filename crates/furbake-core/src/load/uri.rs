@@ -64,6 +64,33 @@ pub fn resolve(uri: &str, base_dir: &Path, allow_outside: bool) -> Result<Resolv
     }))
 }
 
+/// Check that `path` (a [`Resolved::File`] from [`resolve`]) really lies inside `base_dir` once
+/// symbolic links are followed: a link inside the folder may point anywhere. Only called when
+/// outside files are not allowed. A file that does not exist passes (reading it fails later,
+/// with its own message).
+pub fn check_confined(path: &Path, base_dir: &Path) -> Result<(), String> {
+    let Ok(real) = path.canonicalize() else {
+        return Ok(());
+    };
+    let base = if base_dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        base_dir
+    };
+    let base = base
+        .canonicalize()
+        .map_err(|e| format!("cannot resolve the asset's folder {}: {e}", base.display()))?;
+    if real.starts_with(&base) {
+        Ok(())
+    } else {
+        Err(format!(
+            "'{}' is a link to {}, outside the asset's folder; pass --allow-outside to permit it",
+            path.display(),
+            real.display()
+        ))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,6 +119,24 @@ mod tests {
         }
         assert!(resolve("../ok.bin", base, true).is_ok());
         assert!(resolve("http://x/y.bin", base, true).is_err());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_link_out_of_the_folder_is_refused() {
+        let outside = tempfile::tempdir().unwrap();
+        std::fs::write(outside.path().join("secret.bin"), b"x").unwrap();
+        let base = tempfile::tempdir().unwrap();
+        std::os::unix::fs::symlink(
+            outside.path().join("secret.bin"),
+            base.path().join("link.bin"),
+        )
+        .unwrap();
+        std::fs::write(base.path().join("real.bin"), b"x").unwrap();
+        let e = check_confined(&base.path().join("link.bin"), base.path()).unwrap_err();
+        assert!(e.contains("outside the asset's folder"), "{e}");
+        assert!(check_confined(&base.path().join("real.bin"), base.path()).is_ok());
+        assert!(check_confined(&base.path().join("missing.bin"), base.path()).is_ok());
     }
 
     #[test]

@@ -32,6 +32,23 @@ pub fn validate(mesh: &Mesh, source: &str) -> Result<()> {
             mesh.name, mesh.positions[i]
         ));
     }
+    let (lo, hi) = mesh.bounds();
+    if !(hi - lo).is_finite() {
+        return fail(format!(
+            "mesh '{}': the positions span {lo} ..= {hi}, wider than 32-bit floats measure",
+            mesh.name
+        ));
+    }
+    let has_area = mesh.indices.chunks_exact(3).any(|t| {
+        let p = [0, 1, 2].map(|i| mesh.positions[t[i] as usize]);
+        (p[1] - p[0]).cross(p[2] - p[0]).length_squared() > 0.0
+    });
+    if !has_area {
+        return fail(format!(
+            "mesh '{}': every triangle has zero area; there is no surface to grow fur on",
+            mesh.name
+        ));
+    }
     let lengths = [
         ("NORMAL", mesh.normals.as_ref().map(Vec::len)),
         ("TEXCOORD_0", mesh.uvs.as_ref().map(Vec::len)),
@@ -42,6 +59,14 @@ pub fn validate(mesh: &Mesh, source: &str) -> Result<()> {
         if let Some(len) = len.filter(|&len| len != v) {
             return fail(format!(
                 "mesh '{}': {name} has {len} entries for {v} vertices",
+                mesh.name
+            ));
+        }
+    }
+    if let Some(normals) = &mesh.normals {
+        if let Some(i) = normals.iter().position(|n| !n.is_finite()) {
+            return fail(format!(
+                "mesh '{}': vertex {i} has a non-finite normal",
                 mesh.name
             ));
         }

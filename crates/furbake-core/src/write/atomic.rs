@@ -1,9 +1,43 @@
 //! Atomic file replacement: temporary file in the destination's folder, fsync, rename.
+//!
+//! Nothing is lost and nothing is left behind:
+//! - a reader never sees half a file: the destination changes only by `rename`;
+//! - a failed write removes its temporary file (tempfile deletes it on drop);
+//! - an interrupted one (SIGINT, SIGTERM, SIGHUP) removes it too, if the program installs
+//!   [`cleanup_and_exit`] as its signal handler (the `furbake` binary does): every temporary file
+//!   in flight is registered here, and once the handler runs no new one is created or renamed;
+//! - SIGKILL (or a power cut) runs no code at all. Temporary files are therefore named
+//!   `.furbake-<pid>-<random>.tmp`, and every write first removes the ones in its folder whose
+//!   process is gone (on Linux, where `/proc` tells; elsewhere they stay until removed by hand).
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, MutexGuard};
+use std::time::{Duration, SystemTime};
 
 use crate::error::{Error, Result};
+
+/// Temporary files being written now.
+static IN_FLIGHT: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// Set once [`cleanup_and_exit`] runs: no temporary file is created or renamed after that.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// A stale temporary file is removed only when it is at least this old, as well as orphaned:
+/// a live writer whose process id this one cannot see (another PID namespace on a shared
+/// folder) keeps touching its file.
+const STALE_AGE: Duration = Duration::from_secs(60);
+
+const PREFIX: &str = ".furbake-";
+const SUFFIX: &str = ".tmp";
+
+fn in_flight() -> MutexGuard<'static, Vec<PathBuf>> {
+    IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn interrupted() -> std::io::Error {
+    std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted")
+}
 
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     let err = |source| Error::Write {
@@ -14,13 +48,170 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".furbake-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(err)?;
-    tmp.write_all(bytes).map_err(err)?;
-    tmp.as_file().sync_all().map_err(err)?;
-    tmp.persist(path).map_err(|e| err(e.error))?;
-    Ok(())
+    remove_stale_temp_files(dir);
+    let mut tmp = {
+        let mut registry = in_flight();
+        if INTERRUPTED.load(Ordering::SeqCst) {
+            return Err(err(interrupted()));
+        }
+        let tmp = tempfile::Builder::new()
+            .prefix(&format!("{PREFIX}{}-", std::process::id()))
+            .suffix(SUFFIX)
+            .tempfile_in(dir)
+            .map_err(err)?;
+        registry.push(tmp.path().to_path_buf());
+        tmp
+    };
+    let tmp_path = tmp.path().to_path_buf();
+    let result = (|| {
+        tmp.write_all(bytes).map_err(err)?;
+        tmp.as_file().sync_all().map_err(err)?;
+        let registry = in_flight();
+        if INTERRUPTED.load(Ordering::SeqCst) {
+            return Err(err(interrupted()));
+        }
+        tmp.persist(path).map_err(|e| err(e.error))?;
+        drop(registry);
+        sync_dir(dir);
+        Ok(())
+    })();
+    in_flight().retain(|p| p != &tmp_path);
+    result
+}
+
+/// Make the rename durable (best effort: not every platform can open a folder).
+fn sync_dir(dir: &Path) {
+    #[cfg(unix)]
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    #[cfg(not(unix))]
+    let _ = dir;
+}
+
+/// Remove every temporary file in flight and exit with `code`, holding the registry so that no
+/// other thread creates or renames one meanwhile. For a signal handler (it runs on a normal
+/// thread with `ctrlc`, so locking is allowed).
+pub fn cleanup_and_exit(code: i32) -> ! {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+    let registry = in_flight();
+    for p in registry.iter() {
+        let _ = std::fs::remove_file(p);
+    }
+    std::process::exit(code)
+}
+
+/// The process id in a temporary file name of ours, `.furbake-<pid>-<random>.tmp`.
+fn owner_pid(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix(PREFIX)?.strip_suffix(SUFFIX)?;
+    let (pid, random) = rest.split_once('-')?;
+    if random.is_empty() {
+        return None;
+    }
+    pid.parse().ok()
+}
+
+/// Remove temporary files left in `dir` by furbake processes that no longer exist (killed with
+/// SIGKILL mid-write). Best effort, Linux only (`/proc` says whether a process exists).
+pub fn remove_stale_temp_files(dir: &Path) {
+    let proc_root = Path::new("/proc");
+    if !proc_root.join("self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let me = std::process::id();
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name.to_str().and_then(owner_pid) else {
+            continue;
+        };
+        if pid == me || proc_root.join(pid.to_string()).exists() {
+            continue;
+        }
+        let Ok(meta) = entry.metadata() else {
+            continue;
+        };
+        let old = meta
+            .modified()
+            .ok()
+            .and_then(|m| SystemTime::now().duration_since(m).ok())
+            .is_some_and(|age| age >= STALE_AGE);
+        if meta.is_file() && old {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_only_our_temp_names() {
+        assert_eq!(owner_pid(".furbake-123-abc.tmp"), Some(123));
+        assert_eq!(owner_pid(".furbake-abc.tmp"), None);
+        assert_eq!(owner_pid(".furbake-123-.tmp"), None);
+        assert_eq!(owner_pid("furbake-123-abc.tmp"), None);
+        assert_eq!(owner_pid(".furbake-123-abc.glb"), None);
+    }
+
+    #[test]
+    fn writes_replace_and_leave_no_temp_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("a.glb");
+        write_atomically(&out, b"first").unwrap();
+        write_atomically(&out, b"second").unwrap();
+        assert_eq!(std::fs::read(&out).unwrap(), b"second");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("a.glb")]);
+        assert!(in_flight().is_empty());
+    }
+
+    #[test]
+    fn a_failed_write_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        // The destination is a non-empty folder: the rename fails.
+        let out = dir.path().join("busy");
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("x"), b"x").unwrap();
+        assert!(write_atomically(&out, b"data").is_err());
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("busy")]);
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn removes_old_orphans_only() {
+        let dir = tempfile::tempdir().unwrap();
+        // pid_max is at most 2^22 on Linux: this process cannot exist.
+        let orphan = dir.path().join(".furbake-4294967-x1.tmp");
+        let fresh_orphan = dir.path().join(".furbake-4294967-x2.tmp");
+        let live = dir
+            .path()
+            .join(format!(".furbake-{}-x3.tmp", std::process::id()));
+        let other = dir.path().join(".furbake-x4.tmp");
+        for p in [&orphan, &fresh_orphan, &live, &other] {
+            std::fs::write(p, b"x").unwrap();
+        }
+        let past = SystemTime::now() - Duration::from_secs(3600);
+        for p in [&orphan, &live, &other] {
+            std::fs::File::options()
+                .write(true)
+                .open(p)
+                .unwrap()
+                .set_modified(past)
+                .unwrap();
+        }
+        remove_stale_temp_files(dir.path());
+        assert!(!orphan.exists());
+        assert!(fresh_orphan.exists() && live.exists() && other.exists());
+    }
 }

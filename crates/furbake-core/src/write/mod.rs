@@ -11,7 +11,7 @@ use crate::{
     bake::BakedAsset,
     error::{Error, Result},
 };
-pub use atomic::write_atomically;
+pub use atomic::{cleanup_and_exit, remove_stale_temp_files, write_atomically};
 use document::Storage;
 
 /// The GLB bytes of an asset.
