@@ -149,10 +149,13 @@ pub fn bake_prepared(
     })?;
     let estimate = layout.total as u64 + 4096;
     if estimate > params.max_output_bytes {
+        // Peak memory: the merged buffer, plus the GLB's copy of it while it is written.
+        let peak = 2 * layout.total as u64 + (base.vertex_count() as u64) * 64;
         return Err(refuse(format!(
-            "the output would be about {} MiB ({} bytes), over the limit of {} MiB (--max-output)",
+            "the output would be about {} MiB ({} bytes; the bake would peak at about {} MiB of memory), over the limit of {} MiB (--max-output)",
             estimate >> 20,
             estimate,
+            peak >> 20,
             params.max_output_bytes >> 20
         )));
     }

@@ -29,7 +29,22 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         path: path.into(),
         message,
     };
-    let mut gltf = gltf::Gltf::from_slice(bytes).map_err(|e| bad(e.to_string()))?;
+    let is_glb = bytes.starts_with(b"glTF");
+    let mut gltf = gltf::Gltf::from_slice(bytes).map_err(|e| {
+        bad(match e {
+            gltf::Error::Binary(e) => format!("broken GLB container: {e}"),
+            _ if !is_glb && path.extension().is_some_and(|x| x.eq_ignore_ascii_case("glb")) => {
+                format!("no GLB header (the file does not start with 'glTF') and not glTF JSON either: {e}")
+            }
+            e => e.to_string(),
+        })
+    })?;
+    let version = gltf.document.as_json().asset.version.clone();
+    if version.split('.').next() != Some("2") {
+        return Err(bad(format!(
+            "glTF version {version}; furbake reads glTF 2.x"
+        )));
+    }
     let base_dir = path.parent().unwrap_or(Path::new("."));
     let blob = gltf.blob.take();
     let (buffers, external_files) = read_buffers(
@@ -217,6 +232,31 @@ fn allowed_storage(semantic: &Semantic) -> Option<(&'static [DataType], Dimensio
     }
 }
 
+/// glTF's name for a component type.
+fn type_name(t: DataType) -> &'static str {
+    match t {
+        DataType::I8 => "BYTE",
+        DataType::U8 => "UNSIGNED_BYTE",
+        DataType::I16 => "SHORT",
+        DataType::U16 => "UNSIGNED_SHORT",
+        DataType::U32 => "UNSIGNED_INT",
+        DataType::F32 => "FLOAT",
+    }
+}
+
+/// glTF's name for an element type.
+fn dims_name(d: Dimensions) -> &'static str {
+    match d {
+        Dimensions::Scalar => "SCALAR",
+        Dimensions::Vec2 => "VEC2",
+        Dimensions::Vec3 => "VEC3",
+        Dimensions::Vec4 => "VEC4",
+        Dimensions::Mat2 => "MAT2",
+        Dimensions::Mat3 => "MAT3",
+        Dimensions::Mat4 => "MAT4",
+    }
+}
+
 /// Check a read accessor's component type and element type.
 fn check_storage(
     accessor: &gltf::Accessor,
@@ -227,11 +267,14 @@ fn check_storage(
     let (data_type, dims) = (accessor.data_type(), accessor.dimensions());
     if !allowed.contains(&data_type) || dims != dimensions {
         return Err(format!(
-            "{what}: accessor {} is {dims:?} of {data_type:?}; furbake reads {dimensions:?} of {}",
+            "{what}: accessor {} is {} of {}; furbake reads {} of {}",
             accessor.index(),
+            dims_name(dims),
+            type_name(data_type),
+            dims_name(dimensions),
             allowed
                 .iter()
-                .map(|t| format!("{t:?}"))
+                .map(|&t| type_name(t))
                 .collect::<Vec<_>>()
                 .join(" or ")
         ));
@@ -255,12 +298,13 @@ fn check_primitive(
         let Some((types, dims)) = allowed_storage(&semantic) else {
             continue;
         };
-        let what = format!("{label} {semantic:?}");
+        let what = format!("{label} {}", semantic.to_string());
         check_storage(&accessor, types, dims, &what)?;
         check_accessor(&accessor, buffers, &what)?;
         if accessor.count() as u64 != count {
             return Err(format!(
-                "{label}: {semantic:?} has {} entries, POSITION has {count}",
+                "{label}: {} has {} entries, POSITION has {count}",
+                semantic.to_string(),
                 accessor.count()
             ));
         }
@@ -511,7 +555,8 @@ fn read_primitive(
         let declared = primitive.get(&semantic).is_some();
         if declared && len != Some(count) {
             return Err(format!(
-                "{label}: {semantic:?} has {} entries, POSITION has {count}",
+                "{label}: {} has {} entries, POSITION has {count}",
+                semantic.to_string(),
                 len.unwrap_or(0)
             ));
         }

@@ -91,6 +91,15 @@ pub(crate) fn mib(bytes: u64) -> u64 {
     bytes.div_ceil(1 << 20)
 }
 
+/// A size for messages: bytes below 1 MiB, MiB above.
+pub(crate) fn size(bytes: u64) -> String {
+    if bytes < 1 << 20 {
+        format!("{bytes} bytes")
+    } else {
+        format!("{} MiB ({bytes} bytes)", mib(bytes))
+    }
+}
+
 /// Read a whole file that must be a regular file of at most `max_bytes` bytes. `what` says
 /// what the file is in messages ("the input", "buffer 0").
 pub(crate) fn read_regular_file(path: &Path, max_bytes: u64, what: &str) -> Result<Vec<u8>> {
@@ -110,9 +119,8 @@ pub(crate) fn read_regular_file(path: &Path, max_bytes: u64, what: &str) -> Resu
         return Err(Error::input(
             path,
             format!(
-                "{what} is {} MiB ({} bytes), over the limit of {} MiB (--max-output)",
-                mib(meta.len()),
-                meta.len(),
+                "{what} is {}, over the limit of {} MiB (--max-output)",
+                size(meta.len()),
                 max_bytes >> 20
             ),
         ));

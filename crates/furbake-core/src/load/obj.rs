@@ -25,7 +25,12 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
     let (models, _materials) = tobj::load_obj_buf(&mut reader, &load_options, |_| {
         Err(tobj::LoadError::OpenFileFailed)
     })
-    .map_err(|e| bad(e.to_string()))?;
+    .map_err(|e| {
+        bad(match e {
+            tobj::LoadError::ReadError => "cannot read it as text (not UTF-8?)".into(),
+            e => e.to_string(),
+        })
+    })?;
     let mut warnings = Vec::new();
     let models: Vec<_> = match &options.mesh_name {
         Some(n) => {

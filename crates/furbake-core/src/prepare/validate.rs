@@ -33,7 +33,7 @@ pub fn validate(mesh: &Mesh, source: &str) -> Result<()> {
         ));
     }
     let (lo, hi) = mesh.bounds();
-    if !(hi - lo).is_finite() {
+    if !mesh.diagonal().is_finite() {
         return fail(format!(
             "mesh '{}': the positions span {lo} ..= {hi}, wider than 32-bit floats measure",
             mesh.name
