@@ -256,3 +256,327 @@ fn every_case_through_the_library() {
         }
     }
 }
+
+/// A folder holding the valid quad as `name.gltf` + `name.bin` (external buffer).
+fn quad_with_external_buffer(dir: &Path, name: &str) -> PathBuf {
+    let bin = format!("{name}.bin");
+    std::fs::write(dir.join(&bin), gen::quad_bin()).unwrap();
+    let gltf = dir.join(format!("{name}.gltf"));
+    std::fs::write(
+        &gltf,
+        serde_json::to_vec(&gen::quad_json(Some(&bin))).unwrap(),
+    )
+    .unwrap();
+    gltf
+}
+
+fn bake(input: &Path, output: &Path, extra: &[&str]) -> std::process::Output {
+    furbake()
+        .arg("bake")
+        .arg(input)
+        .arg("-o")
+        .arg(output)
+        .args(SMALL)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_files_in(dir: &Path) -> Vec<String> {
+    names_in(dir)
+        .into_iter()
+        .filter(|n| n.starts_with(".furbake-"))
+        .collect()
+}
+
+#[cfg(unix)]
+#[test]
+fn a_link_out_of_the_folder_is_refused_unless_allowed() {
+    let outside = tempfile::tempdir().unwrap();
+    std::fs::write(outside.path().join("secret.bin"), gen::quad_bin()).unwrap();
+    let assets = tempfile::tempdir().unwrap();
+    std::os::unix::fs::symlink(
+        outside.path().join("secret.bin"),
+        assets.path().join("link.bin"),
+    )
+    .unwrap();
+    let input = assets.path().join("linked.gltf");
+    std::fs::write(
+        &input,
+        serde_json::to_vec(&gen::quad_json(Some("link.bin"))).unwrap(),
+    )
+    .unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let refused = bake(&input, &out.path().join("o.glb"), &[]);
+    assert!(!refused.status.success());
+    let e = stderr(&refused);
+    assert!(
+        e.contains("linked.gltf") && e.contains("outside the asset's folder"),
+        "{e}"
+    );
+    assert!(names_in(out.path()).is_empty());
+    let allowed = bake(&input, &out.path().join("o.glb"), &["--allow-outside"]);
+    assert!(allowed.status.success(), "{}", stderr(&allowed));
+}
+
+/// Run `cmd`, killing it if it has not finished in 20 s (a FIFO read would block forever).
+fn run_bounded(cmd: &mut std::process::Command) -> std::process::Output {
+    let child = cmd
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let id = child.id();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || tx.send(child.wait_with_output().unwrap()));
+    match rx.recv_timeout(std::time::Duration::from_secs(20)) {
+        Ok(o) => o,
+        Err(_) => {
+            let _ = std::process::Command::new("kill")
+                .args(["-KILL", &id.to_string()])
+                .status();
+            panic!("furbake hung");
+        }
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn fifos_and_folders_are_never_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let mkfifo = |p: &Path| {
+        let ok = std::process::Command::new("mkfifo")
+            .arg(p)
+            .status()
+            .unwrap()
+            .success();
+        assert!(ok, "mkfifo {}", p.display());
+    };
+    let fifo_input = dir.path().join("pipe.glb");
+    mkfifo(&fifo_input);
+    mkfifo(&dir.path().join("pipe.bin"));
+    let fifo_buffer = dir.path().join("fifo_buffer.gltf");
+    std::fs::write(
+        &fifo_buffer,
+        serde_json::to_vec(&gen::quad_json(Some("pipe.bin"))).unwrap(),
+    )
+    .unwrap();
+    let folder_input = dir.path().join("folder.obj");
+    std::fs::create_dir(&folder_input).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    for (input, name) in [
+        (&fifo_input, "pipe.glb"),
+        (&fifo_buffer, "pipe.bin"),
+        (&folder_input, "folder.obj"),
+    ] {
+        let o = run_bounded(
+            furbake()
+                .arg("bake")
+                .arg(input)
+                .arg("-o")
+                .arg(out.path().join("o.glb"))
+                .args(SMALL),
+        );
+        let e = stderr(&o);
+        assert!(!o.status.success() && !e.contains("panicked"), "{e}");
+        assert!(
+            e.contains(name) && e.contains("is not a regular file"),
+            "{e}"
+        );
+    }
+    assert!(names_in(out.path()).is_empty());
+}
+
+#[test]
+fn never_writes_over_an_input_or_its_buffers() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = quad_with_external_buffer(dir.path(), "a");
+    // b.gltf would write b.bin and b.png: make the input's buffer b.bin.
+    std::fs::rename(dir.path().join("a.bin"), dir.path().join("b.bin")).unwrap();
+    std::fs::write(
+        &input,
+        serde_json::to_vec(&gen::quad_json(Some("b.bin"))).unwrap(),
+    )
+    .unwrap();
+    let before = snapshot(dir.path());
+    for output in [
+        dir.path().join("b.gltf"),
+        dir.path().join("a.gltf"),
+        dir.path().join(".").join("a.gltf"),
+    ] {
+        let o = bake(&input, &output, &[]);
+        let e = stderr(&o);
+        assert!(!o.status.success(), "{}", output.display());
+        assert!(e.contains("furbake never overwrites its input"), "{e}");
+    }
+    assert!(snapshot(dir.path()) == before, "an input changed");
+}
+
+#[test]
+fn an_existing_output_is_replaced_atomically_by_default() {
+    let out = tempfile::tempdir().unwrap();
+    let output = out.path().join("o.glb");
+    std::fs::write(&output, b"an older bake").unwrap();
+    let o = bake(&corpus_dir().join("ok_quad.glb"), &output, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read(&output).unwrap().starts_with(b"glTF"));
+    assert_eq!(names_in(out.path()), ["o.glb"]);
+    // A failed bake leaves the old output as it was.
+    let o = bake(&corpus_dir().join("truncated.glb"), &output, &[]);
+    assert!(!o.status.success());
+    assert!(std::fs::read(&output).unwrap().starts_with(b"glTF"));
+    assert_eq!(names_in(out.path()), ["o.glb"]);
+}
+
+#[test]
+fn output_is_byte_identical_across_runs_and_thread_counts() {
+    let out = tempfile::tempdir().unwrap();
+    let inputs: [(&str, Option<PathBuf>, &[&str]); 3] = [
+        ("demo", None, &["--shells", "24"]),
+        (
+            "obj",
+            Some(corpus_dir().join("ok_quad.obj")),
+            &["--uv", "box"],
+        ),
+        (
+            "glb",
+            Some(corpus_dir().join("ok_quad.glb")),
+            &["--noise", "strands"],
+        ),
+    ];
+    for (label, input, extra) in inputs {
+        let mut outputs = Vec::new();
+        for (run, threads) in ["1", "2", "4", "2"].iter().enumerate() {
+            let path = out.path().join(format!("{label}-{run}.glb"));
+            let mut cmd = furbake();
+            cmd.arg("bake");
+            if let Some(i) = &input {
+                cmd.arg(i);
+            }
+            let o = cmd
+                .arg("-o")
+                .arg(&path)
+                .args(["--quiet", "--noise-size", "128"])
+                .args(extra)
+                .env("RAYON_NUM_THREADS", threads)
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{}", stderr(&o));
+            outputs.push(std::fs::read(&path).unwrap());
+        }
+        for (i, o) in outputs.iter().enumerate() {
+            assert!(o == &outputs[0], "{label}: run {i} differs from run 0");
+        }
+    }
+}
+
+/// Start a bake big enough that its write takes a while; return it once its temporary file
+/// exists (or `None` if it finished before one was seen).
+#[cfg(unix)]
+fn bake_caught_writing(out: &Path) -> Option<std::process::Child> {
+    let mut child = furbake()
+        .args(["bake", "-o"])
+        .arg(out.join("big.glb"))
+        .args(["--quiet", "--shells", "256"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    loop {
+        if !temp_files_in(out).is_empty() {
+            return Some(child);
+        }
+        if child.try_wait().unwrap().is_some() {
+            return None;
+        }
+        assert!(started.elapsed().as_secs() < 60, "the bake never wrote");
+        std::thread::sleep(std::time::Duration::from_micros(200));
+    }
+}
+
+#[cfg(unix)]
+fn signal(child: &std::process::Child, sig: &str) {
+    let ok = std::process::Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok);
+}
+
+#[cfg(unix)]
+#[test]
+fn an_interrupted_bake_leaves_no_file_behind() {
+    for sig in ["-INT", "-TERM"] {
+        let mut caught = false;
+        for _ in 0..5 {
+            let out = tempfile::tempdir().unwrap();
+            let Some(child) = bake_caught_writing(out.path()) else {
+                continue;
+            };
+            signal(&child, sig);
+            let o = child.wait_with_output().unwrap();
+            let names = names_in(out.path());
+            assert!(
+                o.status.code() == Some(130) || o.status.success(),
+                "{sig}: {:?} {}",
+                o.status,
+                stderr(&o)
+            );
+            if names.is_empty() {
+                caught = true;
+                assert_eq!(o.status.code(), Some(130));
+            } else {
+                // The rename won the race: then the output is whole, and nothing else is left.
+                assert_eq!(names, ["big.glb"], "{sig}");
+                let inspect = furbake()
+                    .arg("inspect")
+                    .arg(out.path().join("big.glb"))
+                    .output()
+                    .unwrap();
+                assert!(inspect.status.success(), "{sig}: a partial output");
+            }
+        }
+        assert!(caught, "{sig} never arrived during a write");
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_killed_bakes_temp_file_is_removed_by_the_next_bake() {
+    let out = tempfile::tempdir().unwrap();
+    let mut orphan = None;
+    for _ in 0..5 {
+        let Some(mut child) = bake_caught_writing(out.path()) else {
+            continue;
+        };
+        signal(&child, "-KILL");
+        child.wait().unwrap();
+        if let Some(t) = temp_files_in(out.path()).pop() {
+            orphan = Some(t);
+            break;
+        }
+    }
+    // SIGKILL runs no code: the temporary file stays (documented), never the output.
+    let orphan = orphan.expect("SIGKILL never arrived during a write");
+    assert!(!out.path().join("big.glb").exists());
+    // Orphans are removed once a minute old; age this one.
+    let old = std::time::SystemTime::now() - std::time::Duration::from_secs(120);
+    std::fs::File::options()
+        .write(true)
+        .open(out.path().join(&orphan))
+        .unwrap()
+        .set_modified(old)
+        .unwrap();
+    let o = bake(
+        &corpus_dir().join("ok_quad.glb"),
+        &out.path().join("next.glb"),
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(names_in(out.path()), ["next.glb"]);
+}

@@ -54,16 +54,29 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
         if INTERRUPTED.load(Ordering::SeqCst) {
             return Err(err(interrupted()));
         }
-        let tmp = tempfile::Builder::new()
-            .prefix(&format!("{PREFIX}{}-", std::process::id()))
-            .suffix(SUFFIX)
-            .tempfile_in(dir)
-            .map_err(err)?;
+        let prefix = format!("{PREFIX}{}-", std::process::id());
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix).suffix(SUFFIX);
+        // tempfile's default is 0600; an output is an ordinary file: 0666 less the umask.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let tmp = builder.tempfile_in(dir).map_err(err)?;
         registry.push(tmp.path().to_path_buf());
         tmp
     };
     let tmp_path = tmp.path().to_path_buf();
     let result = (|| {
+        // A replaced file keeps its permissions.
+        if let Ok(meta) = std::fs::metadata(path) {
+            if meta.is_file() {
+                tmp.as_file()
+                    .set_permissions(meta.permissions())
+                    .map_err(err)?;
+            }
+        }
         tmp.write_all(bytes).map_err(err)?;
         tmp.as_file().sync_all().map_err(err)?;
         let registry = in_flight();
@@ -164,6 +177,20 @@ mod tests {
         write_atomically(&out, b"first").unwrap();
         write_atomically(&out, b"second").unwrap();
         assert_eq!(std::fs::read(&out).unwrap(), b"second");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = std::fs::metadata(&out).unwrap().permissions().mode();
+            assert_ne!(
+                mode & 0o044,
+                0,
+                "an output must not be private to its owner: {mode:o}"
+            );
+            std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o640)).unwrap();
+            write_atomically(&out, b"third").unwrap();
+            let mode = std::fs::metadata(&out).unwrap().permissions().mode();
+            assert_eq!(mode & 0o777, 0o640, "a replaced file keeps its permissions");
+        }
         let names: Vec<_> = std::fs::read_dir(dir.path())
             .unwrap()
             .map(|e| e.unwrap().file_name())
