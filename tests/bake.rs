@@ -29,8 +29,17 @@ fn assert_crack_free(f: &BakedFile) {
     let n = f.extras.shells as usize;
     let base: HashSet<_> = f.positions[..v].iter().map(|&p| key(p)).collect();
     for k in 1..=n {
-        let shell: HashSet<_> = f.positions[k * v..(k + 1) * v].iter().map(|&p| key(p)).collect();
-        assert_eq!(shell.len(), base.len(), "shell {k} has {} distinct positions, base {}", shell.len(), base.len());
+        let shell: HashSet<_> = f.positions[k * v..(k + 1) * v]
+            .iter()
+            .map(|&p| key(p))
+            .collect();
+        assert_eq!(
+            shell.len(),
+            base.len(),
+            "shell {k} has {} distinct positions, base {}",
+            shell.len(),
+            base.len()
+        );
     }
     // And the largest gap between shell vertices whose base vertices coincide is exactly zero.
     let mut by_base: HashMap<[u32; 3], Vec<usize>> = HashMap::new();
@@ -41,7 +50,11 @@ fn assert_crack_free(f: &BakedFile) {
         for group in by_base.values() {
             let first = f.positions[k * v + group[0]];
             for &i in &group[1..] {
-                assert_eq!(f.positions[k * v + i], first, "shell {k}: vertices sharing a base position split");
+                assert_eq!(
+                    f.positions[k * v + i],
+                    first,
+                    "shell {k}: vertices sharing a base position split"
+                );
             }
         }
     }
@@ -49,7 +62,12 @@ fn assert_crack_free(f: &BakedFile) {
 
 fn assert_contract(path: &Path) {
     let report = inspect::check(path).expect("inspect");
-    assert!(report.problems.is_empty(), "{}: {:?}", path.display(), report.problems);
+    assert!(
+        report.problems.is_empty(),
+        "{}: {:?}",
+        path.display(),
+        report.problems
+    );
 }
 
 #[test]
@@ -92,17 +110,32 @@ fn fur_triangles_are_ordered_shell_by_shell_innermost_first() {
 fn hard_edged_cube_shells_do_not_crack() {
     let dir = tempfile::tempdir().unwrap();
     let cube = repo_root().join("assets/cube.obj");
-    let out = bake_to(dir.path(), "cube.glb", &[cube.to_str().unwrap(), "--shells", "8", "--length", "0.2"]);
+    let out = bake_to(
+        dir.path(),
+        "cube.glb",
+        &[cube.to_str().unwrap(), "--shells", "8", "--length", "0.2"],
+    );
     let f = inspect::read_baked(&out).unwrap();
-    assert_eq!(f.extras.base_vertex_count, 24, "the cube keeps its split vertices");
+    assert_eq!(
+        f.extras.base_vertex_count, 24,
+        "the cube keeps its split vertices"
+    );
     assert_crack_free(&f);
     // Corners extrude diagonally: the outer shell's corner is at 0.5 + 0.2/sqrt(3) per axis.
     let (_, hi) = f.position_min_max.unwrap();
     let expected = 0.5 + 0.2 / 3f32.sqrt();
-    assert!((hi[0] - expected).abs() < 1e-5, "outer corner at {} (expected {expected})", hi[0]);
+    assert!(
+        (hi[0] - expected).abs() < 1e-5,
+        "outer corner at {} (expected {expected})",
+        hi[0]
+    );
     // Shading normals stay as authored (axis-aligned), only the extrusion is averaged.
     for n in &f.normals {
-        assert_eq!(n.iter().filter(|c| c.abs() == 1.0).count(), 1, "normal {n:?} is not a face normal");
+        assert_eq!(
+            n.iter().filter(|c| c.abs() == 1.0).count(),
+            1,
+            "normal {n:?} is not a face normal"
+        );
     }
     assert_contract(&out);
     assert_valid(&[&out]);
@@ -111,9 +144,23 @@ fn hard_edged_cube_shells_do_not_crack() {
 #[test]
 fn shared_fox_soup_bakes_crack_free_and_valid() {
     let fox = shared_fox();
-    assert!(fox.exists(), "{} missing: the shared assets are beside the checkout", fox.display());
+    assert!(
+        fox.exists(),
+        "{} missing: the shared assets are beside the checkout",
+        fox.display()
+    );
     let dir = tempfile::tempdir().unwrap();
-    let out = bake_to(dir.path(), "fox.glb", &[fox.to_str().unwrap(), "--shells", "8", "--length-rel", "0.02"]);
+    let out = bake_to(
+        dir.path(),
+        "fox.glb",
+        &[
+            fox.to_str().unwrap(),
+            "--shells",
+            "8",
+            "--length-rel",
+            "0.02",
+        ],
+    );
     let f = inspect::read_baked(&out).unwrap();
     assert_crack_free(&f);
     // The Fox has no normals: they are computed, unit length.
@@ -125,7 +172,10 @@ fn shared_fox_soup_bakes_crack_free_and_valid() {
         let (lo, hi) = f.position_min_max.unwrap();
         ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt()
     };
-    assert!(f.extras.length > 0.01 * diag && f.extras.length < 0.03 * diag, "relative length");
+    assert!(
+        f.extras.length > 0.01 * diag && f.extras.length < 0.03 * diag,
+        "relative length"
+    );
     assert_contract(&out);
     assert_valid(&[&out]);
 }
@@ -143,17 +193,37 @@ fn accessor_bounds_are_exact_and_the_gltf_reader_round_trips() {
     let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
     let bounds = prims[1].bounding_box();
     for axis in 0..3 {
-        let lo = positions.iter().map(|p| p[axis]).fold(f32::INFINITY, f32::min);
-        let hi = positions.iter().map(|p| p[axis]).fold(f32::NEG_INFINITY, f32::max);
-        assert_eq!((bounds.min[axis], bounds.max[axis]), (lo, hi), "axis {axis}");
+        let lo = positions
+            .iter()
+            .map(|p| p[axis])
+            .fold(f32::INFINITY, f32::min);
+        let hi = positions
+            .iter()
+            .map(|p| p[axis])
+            .fold(f32::NEG_INFINITY, f32::max);
+        assert_eq!(
+            (bounds.min[axis], bounds.max[axis]),
+            (lo, hi),
+            "axis {axis}"
+        );
     }
     let ours = inspect::read_baked(&out).unwrap();
     assert_eq!(ours.positions, positions);
     // Both primitives share the merged vertex accessors.
-    let attr = |p: &gltf::Primitive| p.attributes().map(|(s, a)| (s.to_string(), a.index())).collect::<Vec<_>>();
+    let attr = |p: &gltf::Primitive| {
+        p.attributes()
+            .map(|(s, a)| (s.to_string(), a.index()))
+            .collect::<Vec<_>>()
+    };
     assert_eq!(attr(&prims[0]), attr(&prims[1]));
-    assert_eq!(prims[0].material().alpha_mode(), gltf::material::AlphaMode::Opaque);
-    assert_eq!(prims[1].material().alpha_mode(), gltf::material::AlphaMode::Mask);
+    assert_eq!(
+        prims[0].material().alpha_mode(),
+        gltf::material::AlphaMode::Opaque
+    );
+    assert_eq!(
+        prims[1].material().alpha_mode(),
+        gltf::material::AlphaMode::Mask
+    );
 }
 
 #[test]
@@ -162,7 +232,11 @@ fn identical_input_and_seed_give_identical_bytes() {
     let a = bake_to(dir.path(), "a.glb", &["--seed", "7", "--shells", "6"]);
     let b = bake_to(dir.path(), "b.glb", &["--seed", "7", "--shells", "6"]);
     let c = bake_to(dir.path(), "c.glb", &["--seed", "8", "--shells", "6"]);
-    let (a, b, c) = (std::fs::read(a).unwrap(), std::fs::read(b).unwrap(), std::fs::read(c).unwrap());
+    let (a, b, c) = (
+        std::fs::read(a).unwrap(),
+        std::fs::read(b).unwrap(),
+        std::fs::read(c).unwrap(),
+    );
     assert!(a == b, "same seed, different bytes");
     assert!(a != c, "the seed changes nothing");
 }
@@ -170,7 +244,11 @@ fn identical_input_and_seed_give_identical_bytes() {
 #[test]
 fn gltf_output_writes_three_valid_files() {
     let dir = tempfile::tempdir().unwrap();
-    let out = bake_to(dir.path(), "split.gltf", &["--shells", "4", "--noise", "strands"]);
+    let out = bake_to(
+        dir.path(),
+        "split.gltf",
+        &["--shells", "4", "--noise", "strands"],
+    );
     assert!(dir.path().join("split.bin").exists() && dir.path().join("split.png").exists());
     assert_contract(&out);
     assert_valid(&[&out]);
@@ -180,13 +258,20 @@ fn gltf_output_writes_three_valid_files() {
 fn strands_noise_stock_mask_tracks_the_taper() {
     // COLOR_0.a = cutoff / layer for strands: a stock viewer keeps a texel while A >= layer.
     let dir = tempfile::tempdir().unwrap();
-    let out = bake_to(dir.path(), "strands.glb", &["--shells", "10", "--noise", "strands"]);
+    let out = bake_to(
+        dir.path(),
+        "strands.glb",
+        &["--shells", "10", "--noise", "strands"],
+    );
     let f = inspect::read_baked(&out).unwrap();
     let v = f.extras.base_vertex_count as usize;
     for k in 1..=10 {
         let l = k as f32 / 10.0;
         let a = f.colors[k * v][3];
-        assert!((a - 0.02 / l.max(0.02)).abs() < 1e-4, "shell {k}: alpha {a}");
+        assert!(
+            (a - 0.02 / l.max(0.02)).abs() < 1e-4,
+            "shell {k}: alpha {a}"
+        );
     }
     assert_eq!(f.colors[0], [1.0; 4], "the skin is not tinted");
 }
@@ -196,12 +281,21 @@ fn missing_uvs_need_a_projection() {
     let dir = tempfile::tempdir().unwrap();
     let obj = dir.path().join("nouv.obj");
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-    let out = furbake(&["bake", obj.to_str().unwrap(), "-o", dir.path().join("x.glb").to_str().unwrap()]);
+    let out = furbake(&[
+        "bake",
+        obj.to_str().unwrap(),
+        "-o",
+        dir.path().join("x.glb").to_str().unwrap(),
+    ]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("nouv.obj") && err.contains("--uv"), "{err}");
     assert!(!dir.path().join("x.glb").exists());
-    let fixed = bake_to(dir.path(), "y.glb", &[obj.to_str().unwrap(), "--uv", "box", "--shells", "2"]);
+    let fixed = bake_to(
+        dir.path(),
+        "y.glb",
+        &[obj.to_str().unwrap(), "--uv", "box", "--shells", "2"],
+    );
     assert_contract(&fixed);
     assert_valid(&[&fixed]);
 }
@@ -212,7 +306,12 @@ fn output_equal_to_input_is_refused_and_the_input_kept() {
     let src = bake_to(dir.path(), "in.glb", &["--shells", "2"]);
     let before = std::fs::read(&src).unwrap();
     let spelled = dir.path().join(".").join("in.glb");
-    let out = furbake(&["bake", src.to_str().unwrap(), "-o", spelled.to_str().unwrap()]);
+    let out = furbake(&[
+        "bake",
+        src.to_str().unwrap(),
+        "-o",
+        spelled.to_str().unwrap(),
+    ]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("never overwrites its input"));
     assert_eq!(std::fs::read(&src).unwrap(), before);
@@ -222,9 +321,17 @@ fn output_equal_to_input_is_refused_and_the_input_kept() {
 fn json_summary_and_inspect_agree() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("j.glb");
-    let summary = furbake_ok(&["bake", "--json", "--shells", "5", "-o", out.to_str().unwrap()]);
+    let summary = furbake_ok(&[
+        "bake",
+        "--json",
+        "--shells",
+        "5",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     let s: serde_json::Value = serde_json::from_str(&summary).unwrap();
-    let report: serde_json::Value = serde_json::from_str(&furbake_ok(&["inspect", "--json", out.to_str().unwrap()])).unwrap();
+    let report: serde_json::Value =
+        serde_json::from_str(&furbake_ok(&["inspect", "--json", out.to_str().unwrap()])).unwrap();
     assert_eq!(s["shells"], 5);
     assert_eq!(s["vertices"], report["vertices"]);
     assert_eq!(s["triangles"], report["triangles"]);
@@ -238,7 +345,10 @@ fn bad_parameters_fail_with_a_clear_message() {
     let target = dir.path().join("never.glb");
     for (mut args, fragment) in [
         (vec!["bake", "--shells", "0"], "--shells must be in 1..=256"),
-        (vec!["bake", "--shells", "257"], "--shells must be in 1..=256"),
+        (
+            vec!["bake", "--shells", "257"],
+            "--shells must be in 1..=256",
+        ),
         (vec!["bake", "--length=-1"], "fur length must be positive"),
         (vec!["bake", "--length=0"], "fur length must be positive"),
         (vec!["bake", "--density=nan"], "--density must be positive"),
@@ -260,8 +370,23 @@ fn bad_parameters_fail_with_a_clear_message() {
 fn noise_command_tiles_and_is_deterministic() {
     let dir = tempfile::tempdir().unwrap();
     let path = |n: &str| dir.path().join(n);
-    for (name, kind, seed) in [("a.png", "strands", "7"), ("b.png", "strands", "7"), ("c.png", "strands", "8"), ("d.png", "classic", "7")] {
-        furbake_ok(&["noise", "-o", path(name).to_str().unwrap(), "--size", "256", "--kind", kind, "--seed", seed]);
+    for (name, kind, seed) in [
+        ("a.png", "strands", "7"),
+        ("b.png", "strands", "7"),
+        ("c.png", "strands", "8"),
+        ("d.png", "classic", "7"),
+    ] {
+        furbake_ok(&[
+            "noise",
+            "-o",
+            path(name).to_str().unwrap(),
+            "--size",
+            "256",
+            "--kind",
+            kind,
+            "--seed",
+            seed,
+        ]);
     }
     let read = |n: &str| std::fs::read(path(n)).unwrap();
     assert_eq!(read("a.png"), read("b.png"));

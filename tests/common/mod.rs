@@ -14,7 +14,10 @@ pub fn shared_fox() -> PathBuf {
 }
 
 pub fn furbake(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_furbake")).args(args).output().expect("run furbake")
+    Command::new(env!("CARGO_BIN_EXE_furbake"))
+        .args(args)
+        .output()
+        .expect("run furbake")
 }
 
 /// Run furbake and require success; returns stdout.
@@ -50,7 +53,11 @@ pub fn validate(files: &[&Path]) -> Vec<ValidatorReport> {
         .args(files)
         .output()
         .expect("node is needed for the glTF validator: run `bash tests/setup.sh`");
-    assert!(out.status.success(), "validator failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "validator failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8_lossy(&out.stdout)
         .lines()
         .map(|l| serde_json::from_str(l).expect("validator JSON line"))

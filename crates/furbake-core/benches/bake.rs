@@ -12,10 +12,23 @@ use furbake_core::{bake, demo, noise, params::UvMode, prepare, BakeParams};
 fn bench(c: &mut Criterion) {
     let mesh = demo::sphere(1.0, 1414, 707); // 1415 × 708 ≈ 1.0 M vertices
     let prepared = prepare::prepare(mesh, UvMode::Input, "bench").unwrap();
-    let params = BakeParams { shells: 32, max_output_bytes: u64::MAX, ..BakeParams::default() };
+    let params = BakeParams {
+        shells: 32,
+        max_output_bytes: u64::MAX,
+        ..BakeParams::default()
+    };
     let length = bake::resolve_length(params.length, &prepared.mesh).unwrap();
-    let texture = noise::generate(params.noise_kind, params.noise_size, params.noise_frequency, params.seed).unwrap();
-    let bytes = bake::bake_prepared(&prepared, length, texture.clone(), &params).unwrap().layout.total;
+    let texture = noise::generate(
+        params.noise_kind,
+        params.noise_size,
+        params.noise_frequency,
+        params.seed,
+    )
+    .unwrap();
+    let bytes = bake::bake_prepared(&prepared, length, texture.clone(), &params)
+        .unwrap()
+        .layout
+        .total;
     eprintln!(
         "input: {} vertices, {} triangles; output: {} bytes ({} vertices)",
         prepared.mesh.vertex_count(),
@@ -28,7 +41,9 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10);
     group.throughput(Throughput::Bytes(bytes as u64));
     group.bench_function("bake", |b| {
-        b.iter(|| black_box(bake::bake_prepared(&prepared, length, texture.clone(), &params).unwrap()))
+        b.iter(|| {
+            black_box(bake::bake_prepared(&prepared, length, texture.clone(), &params).unwrap())
+        })
     });
     let source = vec![0x5Au8; bytes];
     group.bench_function("memcpy_baseline", |b| {

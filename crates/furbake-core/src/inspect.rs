@@ -46,6 +46,14 @@ fn read_attr<T: gltf::accessor::Item>(
         return Ok(None);
     };
     check_accessor(&accessor, buffers, "fur primitive")?;
+    // The reader slices elements by T's size: another size would make it panic.
+    if accessor.size() != std::mem::size_of::<T>() {
+        return Err(format!(
+            "{semantic:?}: {}-byte elements, expected {}",
+            accessor.size(),
+            std::mem::size_of::<T>()
+        ));
+    }
     let iter =
         gltf::accessor::Iter::<T>::new(accessor, |b| buffers.get(b.index()).map(Vec::as_slice))
             .ok_or_else(|| format!("cannot read {semantic:?}"))?;
@@ -61,7 +69,7 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         path: path.into(),
         message,
     };
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| bad(e.to_string()))?;
+    let gltf = crate::load::gltf::parse(&bytes, path).map_err(bad)?;
     let base_dir = path.parent().unwrap_or(Path::new("."));
     let buffers = load_buffers(&gltf, base_dir, false).map_err(bad)?;
     let mesh = gltf.meshes().next().ok_or_else(|| bad("no mesh".into()))?;
@@ -138,6 +146,13 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
             .indices()
             .ok_or(format!("{what} primitive has no indices"))?;
         check_accessor(&accessor, &buffers, what)?;
+        use gltf::accessor::DataType;
+        if !matches!(
+            accessor.data_type(),
+            DataType::U8 | DataType::U16 | DataType::U32
+        ) {
+            return Err(format!("{what} indices are not unsigned integers"));
+        }
         let reader = p.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
         Ok(reader
             .read_indices()

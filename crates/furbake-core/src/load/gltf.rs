@@ -29,16 +29,7 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         path: path.into(),
         message,
     };
-    let is_glb = bytes.starts_with(b"glTF");
-    let mut gltf = gltf::Gltf::from_slice(bytes).map_err(|e| {
-        bad(match e {
-            gltf::Error::Binary(e) => format!("broken GLB container: {e}"),
-            _ if !is_glb && path.extension().is_some_and(|x| x.eq_ignore_ascii_case("glb")) => {
-                format!("no GLB header (the file does not start with 'glTF') and not glTF JSON either: {e}")
-            }
-            e => e.to_string(),
-        })
-    })?;
+    let mut gltf = parse(bytes, path).map_err(bad)?;
     let version = gltf.document.as_json().asset.version.clone();
     if version.split('.').next() != Some("2") {
         return Err(bad(format!(
@@ -181,6 +172,72 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         warnings,
         external_files,
     })
+}
+
+/// Parse and validate a glTF or GLB, guarding the gltf crate against the inputs it panics on
+/// (both found by fuzzing). `path` only picks the message for a file that is neither.
+pub(crate) fn parse(bytes: &[u8], path: &Path) -> std::result::Result<gltf::Gltf, String> {
+    let is_glb = bytes.starts_with(b"glTF");
+    if is_glb {
+        check_glb_header(bytes)?;
+    }
+    let describe = |e: gltf::Error| match e {
+        gltf::Error::Binary(e) => format!("broken GLB container: {e}"),
+        _ if !is_glb
+            && path
+                .extension()
+                .is_some_and(|x| x.eq_ignore_ascii_case("glb")) =>
+        {
+            format!(
+                "no GLB header (the file does not start with 'glTF') and not glTF JSON either: {e}"
+            )
+        }
+        e => e.to_string(),
+    };
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(describe)?;
+    let root = document.into_json();
+    check_position_indices(&root)?;
+    let document = gltf::Document::from_json(root).map_err(describe)?;
+    Ok(gltf::Gltf { document, blob })
+}
+
+/// gltf-json's validation indexes `accessors` with every POSITION index before checking it.
+fn check_position_indices(root: &gltf::json::Root) -> std::result::Result<(), String> {
+    use gltf::json::validation::Checked;
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = primitive
+                .attributes
+                .get(&Checked::Valid(gltf::json::mesh::Semantic::Positions));
+            if let Some(index) = position.filter(|i| i.value() >= root.accessors.len()) {
+                return Err(format!(
+                    "invalid glTF: meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: accessor {} does not exist ({} accessors)",
+                    index.value(),
+                    root.accessors.len()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What the gltf crate's GLB reader assumes without checking: a declared length below the
+/// 12-byte header underflows its arithmetic (a panic in debug builds; found by fuzzing).
+fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
+    let Some(length) = bytes.get(8..12) else {
+        return Err(format!(
+            "broken GLB container: {} bytes, shorter than the 12-byte header",
+            bytes.len()
+        ));
+    };
+    let length = u32::from_le_bytes([length[0], length[1], length[2], length[3]]);
+    if length < 12 {
+        return Err(format!(
+            "broken GLB container: the header declares {length} bytes, less than the header itself"
+        ));
+    }
+    Ok(())
 }
 
 /// A primitive to read, with the transform it is read with.

@@ -19,6 +19,7 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         single_index: true,
         ..Default::default()
     };
+    check_face_indices(bytes).map_err(bad)?;
     // Materials are never read: furbake does not use them, and `mtllib` may name any path
     // (`../../etc/passwd`, a FIFO) that tobj's own loader would open.
     let mut reader = std::io::Cursor::new(bytes);
@@ -119,4 +120,64 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         warnings,
         external_files: Vec::new(),
     })
+}
+
+/// tobj turns a face index of 0, or a relative one that reaches before the first element, into
+/// a wrapped `usize`, then multiplies it unchecked (a panic in debug builds, a wrong element in
+/// release; found by fuzzing). Every `f`/`l` index is checked here first, as tobj reads it:
+/// relative indices against the elements read so far, absolute ones against the file's total.
+fn check_face_indices(bytes: &[u8]) -> std::result::Result<(), String> {
+    const KINDS: [&str; 3] = ["vertices", "texture coordinates", "normals"];
+    let text = String::from_utf8_lossy(bytes);
+    let kind_of = |word: Option<&str>| match word {
+        Some("v") => Some(0),
+        Some("vt") => Some(1),
+        Some("vn") => Some(2),
+        _ => None,
+    };
+    let mut total = [0usize; 3];
+    for line in text.lines() {
+        if let Some(k) = kind_of(line.split_whitespace().next()) {
+            total[k] += 1;
+        }
+    }
+    let mut seen = [0usize; 3];
+    for (n, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let first = words.next();
+        if let Some(k) = kind_of(first) {
+            seen[k] += 1;
+            continue;
+        }
+        if !matches!(first, Some("f") | Some("l")) {
+            continue;
+        }
+        for word in words {
+            for (k, part) in word.split('/').enumerate().take(3) {
+                // Anything that is not a number is tobj's own parse error.
+                let Ok(x) = part.parse::<i64>() else {
+                    continue;
+                };
+                let line = n + 1;
+                if x == 0 {
+                    return Err(format!(
+                        "line {line}: face index 0 (OBJ indices start at 1)"
+                    ));
+                }
+                if x < 0 && x.unsigned_abs() > seen[k] as u64 {
+                    return Err(format!(
+                        "line {line}: relative face index {x} reaches before the first of the {} {} read so far",
+                        seen[k], KINDS[k]
+                    ));
+                }
+                if x > 0 && x as u64 > total[k] as u64 {
+                    return Err(format!(
+                        "line {line}: face index {x} is out of range (the file has {} {})",
+                        total[k], KINDS[k]
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }

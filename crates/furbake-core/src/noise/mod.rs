@@ -90,10 +90,16 @@ mod tests {
 
     /// Mean absolute difference of channel `c` between columns `a` and `b`.
     fn column_gap(t: &NoiseTexture, a: u32, b: u32, c: usize) -> f64 {
-        (0..t.size).map(|y| (t.texel(a, y)[c] as f64 - t.texel(b, y)[c] as f64).abs()).sum::<f64>() / t.size as f64
+        (0..t.size)
+            .map(|y| (t.texel(a, y)[c] as f64 - t.texel(b, y)[c] as f64).abs())
+            .sum::<f64>()
+            / t.size as f64
     }
     fn row_gap(t: &NoiseTexture, a: u32, b: u32, c: usize) -> f64 {
-        (0..t.size).map(|x| (t.texel(x, a)[c] as f64 - t.texel(x, b)[c] as f64).abs()).sum::<f64>() / t.size as f64
+        (0..t.size)
+            .map(|x| (t.texel(x, a)[c] as f64 - t.texel(x, b)[c] as f64).abs())
+            .sum::<f64>()
+            / t.size as f64
     }
 
     /// Across the border the texture changes no more than between neighbouring texels inside;
@@ -103,17 +109,28 @@ mod tests {
         let inside: f64 = (1..s).map(|x| column_gap(t, x - 1, x, c)).sum::<f64>() / (s - 1) as f64;
         let wrap = column_gap(t, s - 1, 0, c);
         let far = column_gap(t, 0, s / 2, c);
-        assert!(wrap < inside * 1.6 + 1.0, "wrap gap {wrap} vs neighbour gap {inside}");
+        assert!(
+            wrap < inside * 1.6 + 1.0,
+            "wrap gap {wrap} vs neighbour gap {inside}"
+        );
         if check_far {
-            assert!(far > wrap * 2.0, "unrelated columns ({far}) look like neighbours ({wrap})");
+            assert!(
+                far > wrap * 2.0,
+                "unrelated columns ({far}) look like neighbours ({wrap})"
+            );
         }
-        let inside_rows: f64 = (1..s).map(|y| row_gap(t, y - 1, y, c)).sum::<f64>() / (s - 1) as f64;
+        let inside_rows: f64 =
+            (1..s).map(|y| row_gap(t, y - 1, y, c)).sum::<f64>() / (s - 1) as f64;
         assert!(row_gap(t, s - 1, 0, c) < inside_rows * 1.6 + 1.0);
     }
 
     #[test]
     fn both_kinds_tile_across_the_border() {
-        assert_tiles(&generate(NoiseKind::Classic, 128, 16.0, 3).unwrap(), 0, true);
+        assert_tiles(
+            &generate(NoiseKind::Classic, 128, 16.0, 3).unwrap(),
+            0,
+            true,
+        );
         // Strand heights jump between neighbouring strands anyway; the distance channel is
         // continuous, so it also tells a wrap from an unrelated column.
         let strands = generate(NoiseKind::Strands, 128, 16.0, 3).unwrap();
@@ -135,7 +152,10 @@ mod tests {
     fn classic_noise_is_uniform() {
         let t = generate(NoiseKind::Classic, 128, 32.0, 1).unwrap();
         let above = t.rgba.chunks(4).filter(|p| p[0] >= 192).count() as f64 / (128.0 * 128.0);
-        assert!((above - 0.25).abs() < 0.01, "{above} of texels have n >= 0.75");
+        assert!(
+            (above - 0.25).abs() < 0.01,
+            "{above} of texels have n >= 0.75"
+        );
     }
 
     #[test]
@@ -147,8 +167,15 @@ mod tests {
         assert!(inside > 0.4 && inside < 0.64, "strand coverage {inside}");
         for p in t.rgba.chunks(4) {
             let (h, dist) = (p[0] as f32 / 255.0, p[1] as f32 / 255.0);
-            assert_eq!(h == 0.0, dist >= 1.0, "height without a strand or vice versa: {p:?}");
-            assert!((p[3] as f32 / 255.0 - h * (1.0 - dist)).abs() <= 1.5 / 255.0, "mask {p:?}");
+            assert_eq!(
+                h == 0.0,
+                dist >= 1.0,
+                "height without a strand or vice versa: {p:?}"
+            );
+            assert!(
+                (p[3] as f32 / 255.0 - h * (1.0 - dist)).abs() <= 1.5 / 255.0,
+                "mask {p:?}"
+            );
         }
     }
 

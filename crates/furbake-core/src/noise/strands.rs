@@ -92,7 +92,11 @@ pub fn generate(size: u32, frequency: f32, seed: u32) -> NoiseTexture {
             let mask = h * (1.0 - dist);
             let i = ((y * size + x) * 4) as usize;
             // Inside a strand G stays below 255, so "G == 255" alone means "between strands".
-            let g = if dist < 1.0 { unorm(dist).min(254) } else { 255 };
+            let g = if dist < 1.0 {
+                unorm(dist).min(254)
+            } else {
+                255
+            };
             rgba[i..i + 4].copy_from_slice(&[unorm(h), g, unorm(r), unorm(mask)]);
         }
     }
