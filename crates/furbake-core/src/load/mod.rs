@@ -8,6 +8,7 @@
 
 pub(crate) mod gltf;
 mod obj;
+pub mod rig;
 pub mod uri;
 
 use std::io::Read;
