@@ -106,29 +106,13 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
             if wanted {
                 let skinned = node.skin().is_some();
                 for primitive in mesh.primitives() {
-<<<<<<< HEAD
                     let label = format!("mesh '{shown}' primitive {}", primitive.index());
                     jobs.push(Job {
                         primitive,
                         transform: if skinned { Mat4::IDENTITY } else { world },
                         label,
+                        skin: node.skin().map(|s| (node.index(), s.index())),
                     });
-=======
-                    let label = format!(
-                        "mesh '{}' primitive {}",
-                        names.last().unwrap(),
-                        primitive.index()
-                    );
-                    let skinned = node.skin().is_some();
-                    let transform = if skinned { Mat4::IDENTITY } else { world };
-                    if let Some(part) =
-                        read_primitive(&primitive, &buffers, transform, &label, &mut warnings)
-                            .map_err(bad)?
-                    {
-                        parts.push(part);
-                        part_skins.push(node.skin().map(|s| (node.index(), s.index())));
-                    }
->>>>>>> main
                 }
             }
         }
@@ -177,6 +161,7 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         .map_err(bad)?
         {
             parts.push(part);
+            part_skins.push(job.skin);
         }
     }
     if parts.is_empty() {
@@ -187,13 +172,6 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         .clone()
         .or_else(|| names.first().cloned())
         .unwrap_or_default();
-<<<<<<< HEAD
-    Ok(Loaded {
-        mesh: merge(parts, name, &mut warnings),
-        warnings,
-        external_files,
-    })
-=======
     let mut mesh = merge(parts, name, &mut warnings);
     if mesh.joints.is_some() {
         // The rig carries only when every part is skinned by one and the same skin.
@@ -235,8 +213,11 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
     } else {
         mesh.weights = None;
     }
-    Ok(Loaded { mesh, warnings })
->>>>>>> main
+    Ok(Loaded {
+        mesh,
+        warnings,
+        external_files,
+    })
 }
 
 /// Parse and validate a glTF or GLB, guarding the gltf crate against the inputs it panics on
@@ -310,6 +291,8 @@ struct Job<'a> {
     primitive: gltf::Primitive<'a>,
     transform: Mat4,
     label: String,
+    /// (node, skin) when the node is skinned.
+    skin: Option<(usize, usize)>,
 }
 
 /// What the load will hold in memory, summed over the primitives.

@@ -131,13 +131,8 @@ mod tests {
             0,
             true,
         );
-<<<<<<< HEAD
-        // Strand heights jump between neighbouring strands anyway; the distance channel is
-        // continuous, so it also tells a wrap from an unrelated column.
-=======
         // Strand heights jump between neighbouring strands anyway; the mask falls off smoothly
         // inside strands, so it also tells a wrap from an unrelated column.
->>>>>>> main
         let strands = generate(NoiseKind::Strands, 128, 16.0, 3).unwrap();
         for c in [0, 3] {
             assert_tiles(&strands, c, c == 3);
@@ -171,17 +166,6 @@ mod tests {
         let inside = t.rgba.chunks(4).filter(|p| p[0] > 0).count() as f64 / (256.0 * 256.0);
         assert!(inside > 0.4 && inside < 0.64, "strand coverage {inside}");
         for p in t.rgba.chunks(4) {
-<<<<<<< HEAD
-            let (h, dist) = (p[0] as f32 / 255.0, p[1] as f32 / 255.0);
-            assert_eq!(
-                h == 0.0,
-                dist >= 1.0,
-                "height without a strand or vice versa: {p:?}"
-            );
-            assert!(
-                (p[3] as f32 / 255.0 - h * (1.0 - dist)).abs() <= 1.5 / 255.0,
-                "mask {p:?}"
-=======
             assert!(
                 p[0] == p[1] && p[1] == p[2],
                 "RGB is the grey strand height: {p:?}"
@@ -189,7 +173,6 @@ mod tests {
             assert!(
                 p[3] <= p[0],
                 "the mask h * (1 - dist) never exceeds h: {p:?}"
->>>>>>> main
             );
         }
         // Round strands: the mask peaks at the centre (dist 0, mask = h) and falls off.

@@ -81,19 +81,9 @@ pub fn generate(size: u32, frequency: f32, seed: u32) -> NoiseTexture {
             let h = if dist < 1.0 { s.height } else { 0.0 };
             let mask = h * (1.0 - dist);
             let i = ((y * size + x) * 4) as usize;
-<<<<<<< HEAD
-            // Inside a strand G stays below 255, so "G == 255" alone means "between strands".
-            let g = if dist < 1.0 {
-                unorm(dist).min(254)
-            } else {
-                255
-            };
-            rgba[i..i + 4].copy_from_slice(&[unorm(h), g, unorm(r), unorm(mask)]);
-=======
             // Grey RGB (the height) so a stock viewer's base colour is only shaded, not tinted.
             let h8 = unorm(h);
             rgba[i..i + 4].copy_from_slice(&[h8, h8, h8, unorm(mask)]);
->>>>>>> main
         }
     }
     NoiseTexture { size, rgba }
