@@ -362,8 +362,9 @@ fn dims_name(d: Dimensions) -> &'static str {
     }
 }
 
-/// Check a read accessor's component type and element type.
-fn check_storage(
+/// Check a read accessor's component type and element type: the gltf crate's readers slice
+/// elements by the type they expect and panic on any other.
+pub(crate) fn check_storage(
     accessor: &gltf::Accessor,
     allowed: &[DataType],
     dimensions: Dimensions,

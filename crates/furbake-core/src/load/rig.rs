@@ -2,8 +2,9 @@
 
 use gltf::animation::util::ReadOutputs;
 
-use super::gltf::check_accessor;
+use super::gltf::{check_accessor, check_storage};
 use crate::rig::{Rig, RigAnimation, RigChannel, RigNode, RigSampler};
+use gltf::accessor::{DataType, Dimensions};
 
 pub fn read(
     gltf: &gltf::Gltf,
@@ -30,7 +31,9 @@ pub fn read(
     let joints: Vec<u32> = skin.joints().map(|j| j.index() as u32).collect();
     let inverse_bind_matrices: Vec<[f32; 16]> = match skin.inverse_bind_matrices() {
         Some(accessor) => {
-            check_accessor(&accessor, buffers, &format!("skin {}", skin.index()))?;
+            let what = format!("skin {} inverse bind matrices", skin.index());
+            check_storage(&accessor, &[DataType::F32], Dimensions::Mat4, &what)?;
+            check_accessor(&accessor, buffers, &what)?;
             let m: Vec<[f32; 16]> = skin
                 .reader(get)
                 .read_inverse_bind_matrices()
@@ -60,7 +63,34 @@ pub fn read(
                 channel.index()
             );
             let sampler = channel.sampler();
+            check_storage(
+                &sampler.input(),
+                &[DataType::F32],
+                Dimensions::Scalar,
+                &format!("{label} key times"),
+            )?;
             check_accessor(&sampler.input(), buffers, &label)?;
+            {
+                use gltf::animation::Property;
+                let normalized = [
+                    DataType::F32,
+                    DataType::I8,
+                    DataType::U8,
+                    DataType::I16,
+                    DataType::U16,
+                ];
+                let (types, dims): (&[DataType], Dimensions) = match channel.target().property() {
+                    Property::Translation | Property::Scale => (&[DataType::F32], Dimensions::Vec3),
+                    Property::Rotation => (&normalized, Dimensions::Vec4),
+                    Property::MorphTargetWeights => (&normalized, Dimensions::Scalar),
+                };
+                check_storage(
+                    &sampler.output(),
+                    types,
+                    dims,
+                    &format!("{label} key values"),
+                )?;
+            }
             check_accessor(&sampler.output(), buffers, &label)?;
             let reader = channel.reader(get);
             let input: Vec<f32> = reader
