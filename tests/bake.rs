@@ -459,3 +459,57 @@ fn fox_keeps_its_skin_and_animations() {
     );
     assert_valid(&[&out]);
 }
+
+#[test]
+fn fins_and_lods_meet_the_contract_and_validate() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = repo_root().join("assets/cube.obj");
+    let out = bake_to(
+        dir.path(),
+        "cube_fins.glb",
+        &[cube.to_str().unwrap(), "--shells", "16", "--fins", "--lods"],
+    );
+    assert_contract(&out);
+    assert_valid(&[&out]);
+    let f = inspect::read_baked(&out).unwrap();
+    let fins = f.extras.fins.clone().expect("fins in extras");
+    // The cube's 12 edges and 6 face diagonals, welded across the split vertices.
+    assert_eq!(fins.edges, 18);
+    assert_eq!(fins.first_vertex as usize, 24 * 17);
+    for i in fins.first_vertex as usize..f.positions.len() {
+        assert_eq!(f.texcoord1[i][1], 1.0, "fin vertex {i} untagged");
+    }
+    // Levels: 16, 8, 4 shells; deeper levels need more density for the same coverage.
+    let shells: Vec<u32> = f.extras.lods.iter().map(|l| l.shells).collect();
+    assert_eq!(shells, [16, 8, 4]);
+    assert!(f
+        .extras
+        .lods
+        .windows(2)
+        .all(|w| w[1].density > w[0].density));
+    assert_eq!(f.lod_indices.len(), 2);
+    // Fins and levels add no vertices beyond the 4 per fin.
+    assert_eq!(f.positions.len(), 24 * 17 + 4 * 18);
+}
+
+#[test]
+fn shells_auto_picks_the_fewest_shells_under_a_pixel_and_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("auto.glb");
+    let o = furbake(&[
+        "bake",
+        "--shells",
+        "auto",
+        "--target-px",
+        "20.5",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--shells auto chose 21"), "{err}");
+    assert_eq!(inspect::read_baked(&out).unwrap().extras.shells, 21);
+    let o = furbake(&["bake", "--shells", "auto", "-o", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--target-px"));
+}
