@@ -44,6 +44,9 @@ pub struct BakeArgs {
     /// Add levels of detail: index lists over every 2nd, 4th, … shell (FORMAT.md).
     #[arg(long)]
     pub lods: bool,
+    /// KHR_mesh_quantization: 16/8-bit positions, normals, UVs (about half the bytes per vertex).
+    #[arg(long)]
+    pub quantize: bool,
     /// Total fur length in mesh units.
     #[arg(long, conflicts_with = "length_rel")]
     pub length: Option<f32>,
@@ -289,7 +292,17 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     bar.inc(1);
 
     bar.set_message(format!("baking {} shells", params.shells));
-    let asset = bake::bake_prepared(&prepared, length, texture, &params)?;
+    let mut asset = bake::bake_prepared(&prepared, length, texture, &params)?;
+    let float_bytes_per_vertex = bake::quantize::bytes_per_vertex(&asset.layout);
+    if args.quantize {
+        asset = bake::quantize::quantize(&asset);
+        if !args.quiet && !args.json {
+            let q = bake::quantize::bytes_per_vertex(&asset.layout);
+            bar.suspend(|| {
+                eprintln!("quantized: {q} bytes per shell vertex (float: {float_bytes_per_vertex})")
+            });
+        }
+    }
     bar.inc(1);
 
     bar.set_message(format!("writing {}", output.display()));
@@ -332,6 +345,8 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
         "warnings": warnings,
         "shells_auto": auto_note,
         "fins": asset.layout.fins,
+        "bytes_per_vertex": bake::quantize::bytes_per_vertex(&asset.layout),
+        "float_bytes_per_vertex": float_bytes_per_vertex,
         "lods": asset.extras.lods.len(),
         "seconds": started.elapsed().as_secs_f64(),
     });

@@ -513,3 +513,93 @@ fn shells_auto_picks_the_fewest_shells_under_a_pixel_and_says_why() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--target-px"));
 }
+
+#[test]
+fn quantized_output_validates_and_halves_the_vertex_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = repo_root().join("assets/cube.obj");
+    let float = bake_to(
+        dir.path(),
+        "f.glb",
+        &[cube.to_str().unwrap(), "--shells", "8"],
+    );
+    let summary = furbake_ok(&[
+        "bake",
+        "--json",
+        cube.to_str().unwrap(),
+        "--shells",
+        "8",
+        "--quantize",
+        "-o",
+        dir.path().join("q.glb").to_str().unwrap(),
+    ]);
+    let s: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let (q, f) = (
+        s["bytes_per_vertex"].as_u64().unwrap(),
+        s["float_bytes_per_vertex"].as_u64().unwrap(),
+    );
+    assert!(2 * q <= f, "{q} bytes per vertex quantised, {f} float");
+    let quant = dir.path().join("q.glb");
+    assert_contract(&quant);
+    assert_valid(&[&quant]);
+    // Every attribute the format promises is still there, _LAYER still FLOAT and exact.
+    let (a, b) = (
+        inspect::read_baked(&float).unwrap(),
+        inspect::read_baked(&quant).unwrap(),
+    );
+    assert_eq!(a.attribute_names, b.attribute_names);
+    assert_eq!(a.layers, b.layers);
+    for (p, r) in a.positions.iter().zip(&b.positions) {
+        let err = (0..3).map(|i| (p[i] - r[i]).abs()).fold(0.0, f32::max);
+        assert!(err < 1e-4, "quantisation error {err}");
+    }
+}
+
+/// Renders through `furbake view`; on a machine without a GPU adapter this skips, unless
+/// FURBAKE_REQUIRE_GPU=1 (CI), where it must run.
+#[test]
+fn quantized_output_renders_like_the_float_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let float = bake_to(dir.path(), "f.glb", &["--shells", "16"]);
+    let quant = bake_to(dir.path(), "q.glb", &["--shells", "16", "--quantize"]);
+    let render = |glb: &Path, png: &str| {
+        let png = dir.path().join(png);
+        let o = furbake(&[
+            "view",
+            glb.to_str().unwrap(),
+            "--screenshot",
+            png.to_str().unwrap(),
+            "--size",
+            "160x160",
+        ]);
+        (o, png)
+    };
+    let (o, fp) = render(&float, "f.png");
+    if !o.status.success() {
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            std::env::var("FURBAKE_REQUIRE_GPU").as_deref() != Ok("1"),
+            "no render with FURBAKE_REQUIRE_GPU=1: {err}"
+        );
+        eprintln!("SKIPPED quantized_output_renders_like_the_float_output: {err}");
+        return;
+    }
+    let (o, qp) = render(&quant, "q.png");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (a, b) = (
+        image::open(fp).unwrap().to_rgba8(),
+        image::open(qp).unwrap().to_rgba8(),
+    );
+    let diff: f64 = a
+        .pixels()
+        .zip(b.pixels())
+        .map(|(p, q)| {
+            (0..3)
+                .map(|c| (p[c] as f64 - q[c] as f64).powi(2))
+                .sum::<f64>()
+        })
+        .sum();
+    let rmse = (diff / (3.0 * a.pixels().len() as f64)).sqrt() / 255.0;
+    // Measured 0.0009 at 300 px; 16-bit positions move edges by well under a pixel.
+    assert!(rmse < 0.01, "quantised render differs: RMSE {rmse}");
+}

@@ -37,6 +37,56 @@ pub struct BakedFile {
     /// Attribute names as stored, in file order.
     pub attribute_names: Vec<String>,
     pub file_bytes: u64,
+    /// Whether the file uses KHR_mesh_quantization (values above are dequantised).
+    pub quantized: bool,
+}
+
+/// Read a float-valued attribute whatever its storage: FLOAT, or (KHR_mesh_quantization)
+/// normalised or plain 8/16-bit integers, decoded to f32 by the glTF rules.
+fn read_float_attr<const N: usize>(
+    primitive: &gltf::Primitive,
+    semantic: Semantic,
+    buffers: &[Vec<u8>],
+) -> std::result::Result<Option<(Vec<[f32; N]>, bool)>, String> {
+    use gltf::accessor::DataType;
+    let Some(accessor) = primitive.get(&semantic) else {
+        return Ok(None);
+    };
+    check_accessor(&accessor, buffers, "fur primitive")?;
+    if accessor.dimensions().multiplicity() != N {
+        return Err(format!(
+            "{semantic:?}: {:?} elements, expected {N} components",
+            accessor.dimensions()
+        ));
+    }
+    let view = accessor
+        .view()
+        .ok_or_else(|| format!("{semantic:?} has no buffer view"))?;
+    let data = &buffers[view.buffer().index()][view.offset()..view.offset() + view.length()];
+    let size = accessor.data_type().size();
+    let stride = view.stride().unwrap_or(accessor.size());
+    let normalized = accessor.normalized();
+    let decode = |b: &[u8]| -> f32 {
+        match (accessor.data_type(), normalized) {
+            (DataType::F32, _) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+            (DataType::I8, true) => (b[0] as i8 as f32 / 127.0).max(-1.0),
+            (DataType::U8, true) => b[0] as f32 / 255.0,
+            (DataType::I16, true) => (i16::from_le_bytes([b[0], b[1]]) as f32 / 32767.0).max(-1.0),
+            (DataType::U16, true) => u16::from_le_bytes([b[0], b[1]]) as f32 / 65535.0,
+            (DataType::I8, false) => b[0] as i8 as f32,
+            (DataType::U8, false) => b[0] as f32,
+            (DataType::I16, false) => i16::from_le_bytes([b[0], b[1]]) as f32,
+            (DataType::U16, false) => u16::from_le_bytes([b[0], b[1]]) as f32,
+            (DataType::U32, _) => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
+        }
+    };
+    let out = (0..accessor.count())
+        .map(|i| {
+            let e = accessor.offset() + i * stride;
+            std::array::from_fn(|c| decode(&data[e + c * size..e + (c + 1) * size]))
+        })
+        .collect();
+    Ok(Some((out, accessor.data_type() != DataType::F32)))
 }
 
 fn read_attr<T: gltf::accessor::Item>(
@@ -102,45 +152,42 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
             message: format!("fur primitive has no {name}"),
         })
     }
-    let positions = need(
-        read_attr::<[f32; 3]>(fur, Semantic::Positions, &buffers).map_err(bad)?,
-        "POSITION",
-        path,
-    )?;
-    let normals = need(
-        read_attr::<[f32; 3]>(fur, Semantic::Normals, &buffers).map_err(bad)?,
-        "NORMAL",
-        path,
-    )?;
-    let uvs = need(
-        read_attr::<[f32; 2]>(fur, Semantic::TexCoords(0), &buffers).map_err(bad)?,
-        "TEXCOORD_0",
-        path,
-    )?;
-    let texcoord1 = need(
-        read_attr::<[f32; 2]>(fur, Semantic::TexCoords(1), &buffers).map_err(bad)?,
-        "TEXCOORD_1",
-        path,
-    )?;
-    let layers = need(
-        read_attr::<f32>(fur, Semantic::Extras("LAYER".into()), &buffers).map_err(bad)?,
-        "_LAYER",
-        path,
-    )?;
-    let directions = need(
-        read_attr::<[f32; 3]>(fur, Semantic::Extras("FUR_DIRECTION".into()), &buffers)
-            .map_err(bad)?,
-        "_FUR_DIRECTION",
-        path,
-    )?;
-    let colors: Vec<[f32; 4]> = need(
-        read_attr::<[u16; 4]>(fur, Semantic::Colors(0), &buffers).map_err(bad)?,
-        "COLOR_0",
-        path,
-    )?
-    .into_iter()
-    .map(|c| c.map(|v| v as f32 / 65535.0))
-    .collect();
+    macro_rules! floats {
+        ($n:literal, $semantic:expr, $name:literal) => {
+            need(
+                read_float_attr::<$n>(fur, $semantic, &buffers).map_err(bad)?,
+                $name,
+                path,
+            )?
+        };
+    }
+    let (mut positions, quantized_positions) = floats!(3, Semantic::Positions, "POSITION");
+    let (normals, _) = floats!(3, Semantic::Normals, "NORMAL");
+    let (uvs, _) = floats!(2, Semantic::TexCoords(0), "TEXCOORD_0");
+    let (texcoord1, quantized_layers) = floats!(2, Semantic::TexCoords(1), "TEXCOORD_1");
+    let (layers, _) = floats!(1, Semantic::Extras("LAYER".into()), "_LAYER");
+    let layers: Vec<f32> = layers.into_iter().map(|[l]| l).collect();
+    let (directions, _) = floats!(
+        3,
+        Semantic::Extras("FUR_DIRECTION".into()),
+        "_FUR_DIRECTION"
+    );
+    let (colors, _) = floats!(4, Semantic::Colors(0), "COLOR_0");
+    let quantized = quantized_positions || quantized_layers;
+    // KHR_mesh_quantization: the mesh's node transform dequantises the positions.
+    let node = gltf
+        .nodes()
+        .find(|n| n.mesh().is_some_and(|m| m.index() == mesh.index()));
+    let dequantise = glam::Mat4::from_cols_array_2d(
+        &node.map_or(glam::Mat4::IDENTITY.to_cols_array_2d(), |n| {
+            n.transform().matrix()
+        }),
+    );
+    if quantized_positions {
+        for p in &mut positions {
+            *p = dequantise.transform_point3(glam::Vec3::from(*p)).to_array();
+        }
+    }
     let joints = read_attr::<[u16; 4]>(fur, Semantic::Joints(0), &buffers).map_err(bad)?;
     let weights = read_attr::<[f32; 4]>(fur, Semantic::Weights(0), &buffers).map_err(bad)?;
     let indices = |p: &gltf::Primitive, what: &str| -> std::result::Result<Vec<u32>, String> {
@@ -193,6 +240,18 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         let parse =
             |v: Option<gltf::json::Value>| -> Option<[f32; 3]> { serde_json::from_value(v?).ok() };
         Some((parse(a.min())?, parse(a.max())?))
+    });
+    // Declared bounds of normalised positions are integers: decode them the way the data is.
+    let position_min_max = position_min_max.map(|(lo, hi)| {
+        if !quantized_positions {
+            return (lo, hi);
+        }
+        let d = |q: [f32; 3]| {
+            dequantise
+                .transform_point3(glam::Vec3::from(q.map(|c| (c / 32767.0).max(-1.0))))
+                .to_array()
+        };
+        (d(lo), d(hi))
     });
     let attribute_names = fur.attributes().map(|(s, _)| s.to_string()).collect();
 
@@ -254,6 +313,7 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         noise,
         attribute_names,
         file_bytes: bytes.len() as u64,
+        quantized,
     })
 }
 
@@ -308,13 +368,17 @@ pub fn check(path: &Path) -> Result<Report> {
         }
     }
     let mut worst_root = 0f32;
-    let tolerance = 1e-4 * e.length.max(f32::MIN_POSITIVE)
-        + 1e-5
-            * f.position_min_max.map_or(1.0, |(lo, hi)| {
-                (0..3)
-                    .map(|i| hi[i].abs().max(lo[i].abs()))
-                    .fold(0.0, f32::max)
-            });
+    let extent = f.position_min_max.map_or(1.0, |(lo, hi)| {
+        (0..3)
+            .map(|i| hi[i].abs().max(lo[i].abs()))
+            .fold(0.0, f32::max)
+    });
+    // Quantised files: 16-bit positions and 8-bit directions move the extrusion line a little.
+    let (tolerance, unit_tolerance) = if f.quantized {
+        (0.02 * e.length + 4.0 * extent / 32767.0, 0.02)
+    } else {
+        (1e-4 * e.length.max(f32::MIN_POSITIVE) + 1e-5 * extent, 1e-4)
+    };
     if v > 0 && count == shell_vertices + 4 * fin_count {
         for (i, (&l, t1)) in f
             .layers
@@ -325,7 +389,7 @@ pub fn check(path: &Path) -> Result<Report> {
         {
             let corner = (i - shell_vertices) % 4;
             let expected = if corner < 2 { 0.0 } else { 1.0 };
-            if t1[1] != 1.0 || l != expected || t1[0] != l {
+            if t1[1] != 1.0 || l != expected || (t1[0] - l).abs() > 1.0 / 65535.0 {
                 problems.push(format!(
                     "fin vertex {i}: layer {l} / TEXCOORD_1 {t1:?}, expected ({expected}, 1)"
                 ));
@@ -341,7 +405,12 @@ pub fn check(path: &Path) -> Result<Report> {
         {
             let k = i / v;
             let expected = k as f32 / n as f32;
-            if l != expected || t1[0] != l || t1[1] != 0.0 {
+            let layer_copy_ok = if f.quantized {
+                (t1[0] - l).abs() <= 1.0 / 65535.0
+            } else {
+                t1[0] == l
+            };
+            if l != expected || !layer_copy_ok || t1[1] != 0.0 {
                 problems.push(format!(
                     "vertex {i}: layer {l} / TEXCOORD_1.x {}, expected {expected}",
                     t1[0]
@@ -352,7 +421,7 @@ pub fn check(path: &Path) -> Result<Report> {
             let d = glam::Vec3::from(f.directions[i]);
             let root = glam::Vec3::from(f.positions[i]) - d * e.length * l;
             worst_root = worst_root.max(root.distance(glam::Vec3::from(f.positions[i % v])));
-            if f.directions[i] != f.directions[i % v] || (d.length() - 1.0).abs() > 1e-4 {
+            if f.directions[i] != f.directions[i % v] || (d.length() - 1.0).abs() > unit_tolerance {
                 problems.push(format!(
                     "vertex {i}: _FUR_DIRECTION differs from its base vertex or is not unit"
                 ));

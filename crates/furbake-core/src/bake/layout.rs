@@ -8,14 +8,44 @@ pub enum Component {
     F32,
     U16,
     U32,
+    I8,
+    U8,
+    I16,
 }
 
 impl Component {
     pub fn size(self) -> usize {
         match self {
             Component::F32 | Component::U32 => 4,
-            Component::U16 => 2,
+            Component::U16 | Component::I16 => 2,
+            Component::I8 | Component::U8 => 1,
         }
+    }
+}
+
+/// How an attribute is stored: component type and count, normalisation, and the element
+/// stride (elements stay 4-byte aligned, as glTF requires of vertex attributes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Format {
+    pub component: Component,
+    pub count: usize,
+    pub normalized: bool,
+    pub stride: usize,
+}
+
+impl Format {
+    pub fn new(component: Component, count: usize, normalized: bool) -> Format {
+        let stride = (component.size() * count).div_ceil(4) * 4;
+        Format {
+            component,
+            count,
+            normalized,
+            stride,
+        }
+    }
+    /// Whether elements are padded (then the buffer view needs a byteStride).
+    pub fn padded(&self) -> bool {
+        self.stride != self.component.size() * self.count
     }
 }
 
@@ -65,6 +95,11 @@ impl Attribute {
         let (c, n, _) = self.storage();
         c.size() * n
     }
+    /// The bake's own (float) format; `--quantize` replaces it (bake/quantize.rs).
+    pub fn format(self) -> Format {
+        let (c, n, normalized) = self.storage();
+        Format::new(c, n, normalized)
+    }
 }
 
 /// A contiguous range of the buffer.
@@ -95,6 +130,8 @@ pub struct Layout {
     /// Shell vertices (`(shells + 1) * base_vertices`) plus 4 per fin.
     pub vertex_count: usize,
     pub attributes: Vec<(Attribute, Range)>,
+    /// Storage of each attribute, parallel to `attributes`.
+    pub formats: Vec<Format>,
     pub index_component: Component,
     pub skin_index_count: usize,
     pub fur_index_count: usize,
@@ -138,7 +175,7 @@ impl Layout {
             offset += align4(len);
             r
         };
-        let attributes = attributes
+        let attributes: Vec<(Attribute, Range)> = attributes
             .iter()
             .map(|&a| (a, take(a.element_size() * vertex_count)))
             .collect();
@@ -162,6 +199,10 @@ impl Layout {
             shells: c.shells,
             fins: c.fins,
             vertex_count,
+            formats: attributes
+                .iter()
+                .map(|(a, _): &(Attribute, Range)| a.format())
+                .collect(),
             attributes,
             index_component,
             skin_index_count,

@@ -5,6 +5,7 @@ pub mod auto;
 pub mod fins;
 pub mod layout;
 pub mod lod;
+pub mod quantize;
 mod shells;
 
 use glam::Vec3;
@@ -41,9 +42,37 @@ pub struct BakedAsset {
     pub base_colour: [f32; 3],
     /// The input's skin, nodes and animations, written beside the fur mesh.
     pub rig: Option<crate::rig::Rig>,
+    /// Set by `--quantize` (bake/quantize.rs).
+    pub quantization: Option<quantize::Quantization>,
 }
 
 impl BakedAsset {
+    pub fn from_parts(
+        template: &BakedAsset,
+        layout: Layout,
+        words: Vec<u32>,
+        quantization: quantize::Quantization,
+    ) -> BakedAsset {
+        BakedAsset {
+            layout,
+            words,
+            quantization: Some(quantization),
+            ..template.clone_without_buffer()
+        }
+    }
+    fn clone_without_buffer(&self) -> BakedAsset {
+        BakedAsset {
+            name: self.name.clone(),
+            layout: self.layout.clone(),
+            words: Vec::new(),
+            position_bounds: self.position_bounds,
+            extras: self.extras.clone(),
+            noise: self.noise.clone(),
+            base_colour: self.base_colour,
+            rig: self.rig.clone(),
+            quantization: self.quantization.clone(),
+        }
+    }
     pub fn bin(&self) -> &[u8] {
         &bytemuck::cast_slice(&self.words)[..self.layout.total]
     }
@@ -267,6 +296,7 @@ pub fn bake_prepared(
         noise,
         base_colour: shader.base_colour,
         rig: base.rig.clone(),
+        quantization: None,
     })
 }
 

@@ -242,8 +242,12 @@ pub(crate) fn parse(bytes: &[u8], path: &Path) -> std::result::Result<gltf::Gltf
     };
     let gltf::Gltf { document, blob } =
         gltf::Gltf::from_slice_without_validation(bytes).map_err(describe)?;
-    let root = document.into_json();
+    let mut root = document.into_json();
     check_position_indices(&root)?;
+    // The gltf crate refuses required extensions it does not know. furbake decodes
+    // KHR_mesh_quantization itself (inspect.rs; the loader's type checks name what it refuses).
+    root.extensions_required
+        .retain(|e| e != "KHR_mesh_quantization");
     let document = gltf::Document::from_json(root).map_err(describe)?;
     Ok(gltf::Gltf { document, blob })
 }

@@ -45,6 +45,9 @@ fn component(c: Component) -> accessor::ComponentType {
         Component::F32 => accessor::ComponentType::F32,
         Component::U16 => accessor::ComponentType::U16,
         Component::U32 => accessor::ComponentType::U32,
+        Component::I8 => accessor::ComponentType::I8,
+        Component::U8 => accessor::ComponentType::U8,
+        Component::I16 => accessor::ComponentType::I16,
     }
 }
 
@@ -97,22 +100,30 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
     });
 
     let mut attributes = std::collections::BTreeMap::new();
-    for &(attribute, range) in &layout.attributes {
+    for (&(attribute, range), format) in layout.attributes.iter().zip(&layout.formats) {
         let v = view(
             &mut root,
             range,
             Some(buffer::Target::ArrayBuffer),
             attribute.name(),
         );
-        let (c, n, normalized) = attribute.storage();
-        let (min, max) = if attribute == Attribute::Position {
-            let (lo, hi) = asset.position_bounds;
-            (
-                Some(serde_json::json!(lo.to_array())),
-                Some(serde_json::json!(hi.to_array())),
-            )
-        } else {
-            (None, None)
+        if format.padded() {
+            root.buffer_views[v.value()].byte_stride = Some(buffer::Stride(format.stride));
+        }
+        let (c, n, normalized) = (format.component, format.count, format.normalized);
+        let (min, max) = match (attribute, &asset.quantization) {
+            (Attribute::Position, Some(q)) if q.positions => (
+                Some(serde_json::json!(q.position_min)),
+                Some(serde_json::json!(q.position_max)),
+            ),
+            (Attribute::Position, _) => {
+                let (lo, hi) = asset.position_bounds;
+                (
+                    Some(serde_json::json!(lo.to_array())),
+                    Some(serde_json::json!(hi.to_array())),
+                )
+            }
+            _ => (None, None),
         };
         let a = root.push(json::Accessor {
             buffer_view: Some(v),
@@ -281,9 +292,13 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
     });
     match &asset.rig {
         None => {
+            // Quantised positions are dequantised by the node's transform (KHR_mesh_quantization).
+            let q = asset.quantization.as_ref().filter(|q| q.positions);
             let node = root.push(json::Node {
                 mesh: Some(mesh),
                 name: Some(asset.name.clone()),
+                translation: q.map(|q| q.translation),
+                scale: q.map(|q| [q.scale; 3]),
                 ..Default::default()
             });
             let scene = root.push(json::Scene {
@@ -295,6 +310,11 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
             root.scene = Some(scene);
         }
         Some(rig) => write_rig(&mut root, rig, asset.layout.rig, mesh),
+    }
+    if asset.quantization.is_some() {
+        root.extensions_used.push("KHR_mesh_quantization".into());
+        root.extensions_required
+            .push("KHR_mesh_quantization".into());
     }
     root
 }
