@@ -44,6 +44,13 @@ pub struct BakeArgs {
     /// Add levels of detail: index lists over every 2nd, 4th, … shell (FORMAT.md).
     #[arg(long)]
     pub lods: bool,
+    /// Fur length mask: a greyscale image sampled at the mesh UVs (black: bald), or `color` for
+    /// the input's COLOR_0. Zero length grows no fur: those triangles get no shells.
+    #[arg(long)]
+    pub length_mask: Option<String>,
+    /// Fur density mask: an image sampled at the UVs, or `color` for COLOR_0 (in `_FUR_MASK`).
+    #[arg(long)]
+    pub density_mask: Option<String>,
     /// KHR_mesh_quantization: 16/8-bit positions, normals, UVs (about half the bytes per vertex).
     #[arg(long)]
     pub quantize: bool,
@@ -111,7 +118,19 @@ impl BakeArgs {
             Some("sphere") => UvMode::Sphere,
             _ => UvMode::Input,
         };
+        let mask =
+            |m: &Option<String>| -> anyhow::Result<Option<furbake_core::bake::masks::MaskSource>> {
+                Ok(match m.as_deref() {
+                    None => None,
+                    Some("color") => Some(furbake_core::bake::masks::MaskSource::VertexColor),
+                    Some(path) => Some(furbake_core::bake::masks::MaskSource::from_image(
+                        Path::new(path),
+                    )?),
+                })
+            };
         Ok(BakeParams {
+            length_mask: mask(&self.length_mask)?,
+            density_mask: mask(&self.density_mask)?,
             shells: 0, // resolved once the mesh is known (--shells auto)
             fins: self.fins,
             lods: self.lods,

@@ -603,3 +603,76 @@ fn quantized_output_renders_like_the_float_output() {
     // Measured 0.0009 at 300 px; 16-bit positions move edges by well under a pixel.
     assert!(rmse < 0.01, "quantised render differs: RMSE {rmse}");
 }
+
+/// A 64×64 greyscale PNG whose right half is white, left half black.
+fn half_mask_png(path: &Path) {
+    let img =
+        image::GrayImage::from_fn(64, 64, |x, _| image::Luma([if x >= 32 { 255 } else { 0 }]));
+    img.save(path).unwrap();
+}
+
+#[test]
+fn masked_bake_has_no_fur_where_the_mask_is_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let mask = dir.path().join("half.png");
+    half_mask_png(&mask);
+    // The demo sphere: its UVs run twice around, so the mask makes four bald and furry bands.
+    let full = bake_to(dir.path(), "full.glb", &["--shells", "8", "--fins"]);
+    let out = bake_to(
+        dir.path(),
+        "masked.glb",
+        &[
+            "--shells",
+            "8",
+            "--fins",
+            "--length-mask",
+            mask.to_str().unwrap(),
+        ],
+    );
+    assert_contract(&out);
+    assert_valid(&[&out]);
+    let (a, b) = (
+        inspect::read_baked(&full).unwrap(),
+        inspect::read_baked(&out).unwrap(),
+    );
+    let m = b.masks.as_ref().expect("_FUR_MASK present");
+    // No fur triangle whose corners are all bald; fewer fur triangles than unmasked.
+    for t in b.fur_indices.chunks(3) {
+        assert!(
+            t.iter().any(|&i| m[i as usize][0] > 0.0),
+            "fur triangle {t:?} is bald"
+        );
+    }
+    let (fa, fb) = (a.fur_indices.len() as f64, b.fur_indices.len() as f64);
+    assert!(
+        fb < 0.7 * fa && fb > 0.4 * fa,
+        "half the sphere is bald: {fb} of {fa} fur indices"
+    );
+    // The skin is complete, and bald vertices do not move.
+    assert_eq!(a.skin_indices.len(), b.skin_indices.len());
+    let v = b.extras.base_vertex_count as usize;
+    for i in 0..v {
+        if m[i][0] == 0.0 {
+            assert_eq!(
+                b.positions[8 * v + i],
+                b.positions[i],
+                "bald vertex {i} extruded"
+            );
+        }
+    }
+    assert_crack_free(&b);
+}
+
+#[test]
+fn a_colour_mask_needs_colour() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = furbake(&[
+        "bake",
+        "--length-mask",
+        "color",
+        "-o",
+        dir.path().join("x.glb").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("has no COLOR_0"));
+}

@@ -39,6 +39,8 @@ pub struct BakedFile {
     pub file_bytes: u64,
     /// Whether the file uses KHR_mesh_quantization (values above are dequantised).
     pub quantized: bool,
+    /// `_FUR_MASK` (length, density factors), present with masks.
+    pub masks: Option<Vec<[f32; 2]>>,
 }
 
 /// Read a float-valued attribute whatever its storage: FLOAT, or (KHR_mesh_quantization)
@@ -173,6 +175,9 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         "_FUR_DIRECTION"
     );
     let (colors, _) = floats!(4, Semantic::Colors(0), "COLOR_0");
+    let masks = read_float_attr::<2>(fur, Semantic::Extras("FUR_MASK".into()), &buffers)
+        .map_err(bad)?
+        .map(|(m, _)| m);
     let quantized = quantized_positions || quantized_layers;
     // KHR_mesh_quantization: the mesh's node transform dequantises the positions.
     let node = gltf
@@ -314,6 +319,7 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         attribute_names,
         file_bytes: bytes.len() as u64,
         quantized,
+        masks,
     })
 }
 
@@ -419,7 +425,8 @@ pub fn check(path: &Path) -> Result<Report> {
             }
             // Every shell vertex sits on its base vertex's extrusion line.
             let d = glam::Vec3::from(f.directions[i]);
-            let root = glam::Vec3::from(f.positions[i]) - d * e.length * l;
+            let mask = f.masks.as_ref().map_or(1.0, |m| m[i][0]);
+            let root = glam::Vec3::from(f.positions[i]) - d * e.length * l * mask;
             worst_root = worst_root.max(root.distance(glam::Vec3::from(f.positions[i % v])));
             if f.directions[i] != f.directions[i % v] || (d.length() - 1.0).abs() > unit_tolerance {
                 problems.push(format!(
@@ -453,17 +460,29 @@ pub fn check(path: &Path) -> Result<Report> {
         {
             problems.push("a fin index is outside the fin vertices".into());
         }
-        if shell_part.len() != f.skin_indices.len() * n {
+        let per_shell = e
+            .fur_base_triangles
+            .map_or(f.skin_indices.len(), |t| 3 * t as usize);
+        if shell_part.len() != per_shell * n {
             problems.push(format!(
-                "{} shell indices, expected {} × {n}",
-                shell_part.len(),
-                f.skin_indices.len()
+                "{} shell indices, expected {per_shell} × {n}",
+                shell_part.len()
             ));
+        }
+        if let Some(m) = &f.masks {
+            if shell_part
+                .chunks(3)
+                .any(|t| t.iter().all(|&i| m[i as usize][0] == 0.0))
+            {
+                problems.push(
+                    "a fur triangle has zero length at every corner (it should not exist)".into(),
+                );
+            }
         }
         for (lod, list) in e.lods.iter().filter(|l| l.level > 0).zip(&f.lod_indices) {
             let expected = crate::bake::lod::level_shells(n, lod.level);
             let drawn: Vec<usize> = list[..list.len().saturating_sub(fin_indices)]
-                .chunks(f.skin_indices.len().max(1))
+                .chunks(per_shell.max(1))
                 .map(|c| shell_of(c[0]))
                 .collect();
             if drawn != expected

@@ -13,6 +13,8 @@ pub struct Mesh {
     /// Skinning data, carried to every shell vertex when present.
     pub joints: Option<Vec<[u16; 4]>>,
     pub weights: Option<Vec<[f32; 4]>>,
+    /// The input's COLOR_0 (linear RGBA), a possible source of fur masks.
+    pub colors: Option<Vec<[f32; 4]>>,
     /// Three indices per triangle.
     pub indices: Vec<u32>,
     /// The input's skin, nodes and animations, when `joints`/`weights` index a skin.

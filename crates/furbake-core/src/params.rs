@@ -56,6 +56,10 @@ pub struct BakeParams {
     pub fins: bool,
     /// Add levels of detail: index lists over every 2nd, 4th, … shell (FORMAT.md).
     pub lods: bool,
+    /// Fur length mask (FORMAT.md, "Masks"); zero length grows no fur.
+    pub length_mask: Option<crate::bake::masks::MaskSource>,
+    /// Fur density mask.
+    pub density_mask: Option<crate::bake::masks::MaskSource>,
 }
 
 /// Default `--max-output`: 2 GiB, well inside GLB's 4 GiB limit.
@@ -79,6 +83,8 @@ impl Default for BakeParams {
             max_output_bytes: DEFAULT_MAX_OUTPUT_BYTES,
             fins: false,
             lods: false,
+            length_mask: None,
+            density_mask: None,
         }
     }
 }
@@ -146,6 +152,9 @@ pub struct FurExtras {
     pub fins: Option<FinInfo>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub lods: Vec<LodLevel>,
+    /// With masks: how many base triangles grow fur (each shell repeats only those).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fur_base_triangles: Option<u32>,
 }
 
 /// Where the fins are (FORMAT.md, "Fins").

@@ -295,6 +295,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             source: "synthetic:sphere".into(),
             fins: None,
             lods: Vec::new(),
+            fur_base_triangles: None,
             shader_defaults: ShaderDefaults {
                 density: p.density,
                 gravity_force: 0.3 * p.length,

@@ -61,6 +61,7 @@ pub enum Attribute {
     Color0,
     Joints0,
     Weights0,
+    FurMask,
 }
 
 impl Attribute {
@@ -76,6 +77,7 @@ impl Attribute {
             Attribute::Color0 => "COLOR_0",
             Attribute::Joints0 => "JOINTS_0",
             Attribute::Weights0 => "WEIGHTS_0",
+            Attribute::FurMask => "_FUR_MASK",
         }
     }
     /// (component type, component count, normalized)
@@ -89,6 +91,7 @@ impl Attribute {
             Attribute::Color0 => (Component::U16, 4, true),
             Attribute::Joints0 => (Component::U16, 4, false),
             Attribute::Weights0 => (Component::F32, 4, false),
+            Attribute::FurMask => (Component::F32, 2, false),
         }
     }
     pub fn element_size(self) -> usize {
@@ -114,6 +117,8 @@ pub struct Range {
 pub struct Counts {
     pub base_vertices: usize,
     pub base_indices: usize,
+    /// Indices of the base triangles that grow fur (all of them without masks).
+    pub fur_base_indices: usize,
     pub shells: usize,
     pub fins: usize,
     /// Shells drawn by each level of detail beyond 0.
@@ -181,14 +186,14 @@ impl Layout {
             .collect();
         let fin_indices = c.fins * FIN_INDICES;
         let skin_index_count = c.base_indices;
-        let fur_index_count = c.base_indices.checked_mul(c.shells)? + fin_indices;
+        let fur_index_count = c.fur_base_indices.checked_mul(c.shells)? + fin_indices;
         let skin_indices = take(skin_index_count * index_component.size());
         let fur_indices = take(fur_index_count * index_component.size());
         let lod_indices = c
             .lod_shells
             .iter()
             .map(|&shells| {
-                let count = c.base_indices * shells + fin_indices;
+                let count = c.fur_base_indices * shells + fin_indices;
                 (shells, count, take(count * index_component.size()))
             })
             .collect();

@@ -5,6 +5,7 @@ pub mod auto;
 pub mod fins;
 pub mod layout;
 pub mod lod;
+pub mod masks;
 pub mod quantize;
 mod shells;
 
@@ -169,11 +170,40 @@ pub fn bake_prepared(
         path: source_path(params),
         message,
     };
+    let source = if params.source.is_empty() {
+        "input"
+    } else {
+        params.source.as_str()
+    };
+    let masks = masks::vertex_masks(
+        prepared,
+        params.length_mask.as_ref(),
+        params.density_mask.as_ref(),
+        source,
+    )?;
+    let fur_base = masks::furry_indices(&base.indices, masks.as_ref());
     let fins = if params.fins {
-        fins::fin_edges(prepared)
+        // Fins only along edges of triangles that grow fur.
+        let furry = PreparedMesh {
+            mesh: crate::mesh::Mesh {
+                indices: fur_base.clone(),
+                ..base.clone()
+            },
+            directions: prepared.directions.clone(),
+        };
+        let mut edges = fins::fin_edges(&furry);
+        // A fin between two bald corners would have no height.
+        if let Some(m) = &masks {
+            edges.retain(|e| m.length[e.a as usize] > 0.0 || m.length[e.b as usize] > 0.0);
+        }
+        edges
     } else {
         Vec::new()
     };
+    let mut attributes = attributes_for(base);
+    if masks.is_some() {
+        attributes.push(Attribute::FurMask);
+    }
     let lod_levels: Vec<Vec<usize>> = if params.lods {
         (1..lod::level_count(shells))
             .map(|k| lod::level_shells(shells, k))
@@ -184,13 +214,14 @@ pub fn bake_prepared(
     let counts = layout::Counts {
         base_vertices: base.vertex_count(),
         base_indices: base.indices.len(),
+        fur_base_indices: fur_base.len(),
         shells,
         fins: fins.len(),
         lod_shells: lod_levels.iter().map(Vec::len).collect(),
         image_len: png.len(),
         rig_len: base.rig.as_ref().map_or(0, |r| r.byte_len()),
     };
-    let layout = Layout::new(&attributes_for(base), &counts).ok_or_else(|| {
+    let layout = Layout::new(&attributes, &counts).ok_or_else(|| {
         refuse(format!(
             "{} shells of {} vertices need {} vertices, more than 32-bit indices address",
             shells,
@@ -233,6 +264,8 @@ pub fn bake_prepared(
             length,
             shells: &constants,
             fins: &fins,
+            fur_base: &fur_base,
+            masks: masks.as_ref(),
             fin_colors: [fur_color(0.0, params), fur_color(1.0, params)],
             index_lists: &std::iter::once((1..=shells).collect())
                 .chain(lod_levels.iter().cloned())
@@ -282,6 +315,7 @@ pub fn bake_prepared(
             first_index: (layout.fur_index_count - fins.len() * layout::FIN_INDICES) as u32,
         }),
         lods,
+        fur_base_triangles: masks.as_ref().map(|_| (fur_base.len() / 3) as u32),
     };
     Ok(BakedAsset {
         name: if base.name.is_empty() {

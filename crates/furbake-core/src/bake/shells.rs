@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use super::fins::FinEdge;
 use super::layout::{Attribute, Component, Layout};
+use super::masks::Masks;
 use crate::prepare::PreparedMesh;
 
 /// What one shell's vertices share: the layer and the stock-viewer colour.
@@ -22,6 +23,9 @@ pub struct Fill<'a> {
     /// Shells 0..=N.
     pub shells: &'a [ShellConstants],
     pub fins: &'a [FinEdge],
+    /// The base triangles every fur shell repeats (all, or the furry ones with masks).
+    pub fur_base: &'a [u32],
+    pub masks: Option<&'a super::masks::Masks>,
     /// Stock-viewer colours of a fin's root and tip vertices.
     pub fin_colors: [[u16; 4]; 2],
     /// The fur primitive's and each level's shells (1-based), innermost first.
@@ -80,20 +84,20 @@ pub fn fill(layout: &Layout, bytes: &mut [u8], f: &Fill<'_>) -> (Vec3, Vec3) {
         bounds = union(bounds, union(shells, fill_fins(*attribute, fin_part, f)));
     }
 
-    let base = &f.base.mesh.indices;
+    let (base, fur_base) = (&f.base.mesh.indices, f.fur_base);
     let fin_indices = super::fins::fin_indices(f.fins.len(), shell_vertices as u32);
     // The skin is shell 0 alone; the fur and every level add the fins after their shells.
-    let lists = std::iter::once((skin, &[0usize][..], &[][..])).chain(
+    let lists = std::iter::once((skin, &[0usize][..], &[][..], base.as_slice())).chain(
         index_pieces
             .into_iter()
             .zip(f.index_lists)
-            .map(|(p, l)| (p, l.as_slice(), fin_indices.as_slice())),
+            .map(|(p, l)| (p, l.as_slice(), fin_indices.as_slice(), fur_base)),
     );
-    for (piece, shells, fins) in lists {
+    for (piece, shells, fins, triangles) in lists {
         match layout.index_component {
             Component::U16 => write_list::<u16>(
                 bytemuck::cast_slice_mut(piece),
-                base,
+                triangles,
                 v,
                 shells,
                 fins,
@@ -101,7 +105,7 @@ pub fn fill(layout: &Layout, bytes: &mut [u8], f: &Fill<'_>) -> (Vec3, Vec3) {
             ),
             _ => write_list::<u32>(
                 bytemuck::cast_slice_mut(piece),
-                base,
+                triangles,
                 v,
                 shells,
                 fins,
@@ -146,8 +150,13 @@ fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill<'_>
             let offset = f.length * shell.layer;
             let mut lo = Vec3::splat(f32::INFINITY);
             let mut hi = Vec3::splat(f32::NEG_INFINITY);
-            for ((o, &p), &d) in out.iter_mut().zip(&mesh.positions).zip(&f.base.directions) {
-                let q = p + d * offset;
+            for (i, ((o, &p), &d)) in out
+                .iter_mut()
+                .zip(&mesh.positions)
+                .zip(&f.base.directions)
+                .enumerate()
+            {
+                let q = p + d * (offset * length_factor(f.masks, i));
                 lo = lo.min(q);
                 hi = hi.max(q);
                 *o = q.to_array();
@@ -173,8 +182,22 @@ fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill<'_>
         }
         Attribute::Layer => bytemuck::cast_slice_mut::<u8, f32>(chunk).fill(shell.layer),
         Attribute::Color0 => bytemuck::cast_slice_mut::<u8, [u16; 4]>(chunk).fill(shell.color),
+        Attribute::FurMask => {
+            let m = f.masks.expect("_FUR_MASK is only laid out with masks");
+            for ((o, &l), &d) in bytemuck::cast_slice_mut::<u8, [f32; 2]>(chunk)
+                .iter_mut()
+                .zip(&m.length)
+                .zip(&m.density)
+            {
+                *o = [l, d];
+            }
+        }
     }
     None
+}
+
+fn length_factor(masks: Option<&Masks>, i: usize) -> f32 {
+    masks.map_or(1.0, |m| m.length[i])
 }
 
 /// Fin vertices of one attribute: per fin root a, root b, tip b, tip a (FORMAT.md).
@@ -188,8 +211,12 @@ fn fill_fins(attribute: Attribute, chunk: &mut [u8], f: &Fill<'_>) -> Bounds {
             let i = if *is_b { fin.b } else { fin.a } as usize;
             let d = f.base.directions[i];
             match attribute {
+                Attribute::FurMask => {
+                    let m = f.masks.expect("_FUR_MASK is only laid out with masks");
+                    o.copy_from_slice(bytemuck::bytes_of(&[m.length[i], m.density[i]]));
+                }
                 Attribute::Position => {
-                    let q = mesh.positions[i] + d * (f.length * layer);
+                    let q = mesh.positions[i] + d * (f.length * layer * length_factor(f.masks, i));
                     o.copy_from_slice(bytemuck::bytes_of(&q.to_array()));
                     bounds = union(bounds, Some((q, q)));
                 }

@@ -16,6 +16,7 @@ const MAX_NODE_DEPTH: usize = 256;
 
 /// One primitive's data, before merging.
 struct Part {
+    colors: Option<Vec<[f32; 4]>>,
     positions: Vec<Vec3>,
     normals: Option<Vec<Vec3>>,
     uvs: Option<Vec<Vec2>>,
@@ -337,6 +338,8 @@ fn allowed_storage(semantic: &Semantic) -> Option<(&'static [DataType], Dimensio
         Semantic::TexCoords(0) => Some((&[F32, U8, U16], Dimensions::Vec2)),
         Semantic::Joints(0) => Some((&[U8, U16], Dimensions::Vec4)),
         Semantic::Weights(0) => Some((&[F32, U8, U16], Dimensions::Vec4)),
+        // VEC3 colours are allowed too (see the caller).
+        Semantic::Colors(0) => Some((&[F32, U8, U16], Dimensions::Vec4)),
         _ => None,
     }
 }
@@ -405,9 +408,12 @@ fn check_primitive(
     let count = position.count() as u64;
     let mut vertex_bytes = 0u64;
     for (semantic, accessor) in primitive.attributes() {
-        let Some((types, dims)) = allowed_storage(&semantic) else {
+        let Some((types, mut dims)) = allowed_storage(&semantic) else {
             continue;
         };
+        if semantic == Semantic::Colors(0) && accessor.dimensions() == Dimensions::Vec3 {
+            dims = Dimensions::Vec3;
+        }
         let what = format!("{label} {}", semantic.to_string());
         check_storage(&accessor, types, dims, &what)?;
         check_accessor(&accessor, buffers, &what)?;
@@ -657,7 +663,10 @@ fn read_primitive(
         .map(|it| it.into_f32().map(Vec2::from).collect());
     let joints: Option<Vec<[u16; 4]>> = reader.read_joints(0).map(|it| it.into_u16().collect());
     let weights: Option<Vec<[f32; 4]>> = reader.read_weights(0).map(|it| it.into_f32().collect());
+    let colors: Option<Vec<[f32; 4]>> =
+        reader.read_colors(0).map(|it| it.into_rgba_f32().collect());
     for (semantic, len) in [
+        (Semantic::Colors(0), colors.as_ref().map(Vec::len)),
         (Semantic::TexCoords(0), uvs.as_ref().map(Vec::len)),
         (Semantic::Joints(0), joints.as_ref().map(Vec::len)),
         (Semantic::Weights(0), weights.as_ref().map(Vec::len)),
@@ -695,6 +704,7 @@ fn read_primitive(
         }
     }
     Ok(Some(Part {
+        colors,
         positions,
         normals,
         uvs,
@@ -728,6 +738,7 @@ fn merge(parts: Vec<Part>, name: String, warnings: &mut Vec<String>) -> Mesh {
     let all = |f: fn(&Part) -> bool| parts.iter().all(f);
     let (has_normals, has_uvs) = (all(|p| p.normals.is_some()), all(|p| p.uvs.is_some()));
     let has_skin = all(|p| p.joints.is_some() && p.weights.is_some());
+    let has_colors = all(|p| p.colors.is_some());
     if !has_normals && parts.iter().any(|p| p.normals.is_some()) {
         warnings.push("some primitives have no NORMAL: normals are computed for all".into());
     }
@@ -740,9 +751,13 @@ fn merge(parts: Vec<Part>, name: String, warnings: &mut Vec<String>) -> Mesh {
         uvs: has_uvs.then(Vec::new),
         joints: has_skin.then(Vec::new),
         weights: has_skin.then(Vec::new),
+        colors: has_colors.then(Vec::new),
         ..Mesh::default()
     };
     for part in parts {
+        if let (Some(all), Some(p)) = (&mut mesh.colors, part.colors) {
+            all.extend(p);
+        }
         let offset = mesh.positions.len() as u32;
         mesh.indices.extend(part.indices.iter().map(|i| i + offset));
         mesh.positions.extend(part.positions);

@@ -37,6 +37,9 @@ pub fn optimize(mesh: &mut Mesh) {
     if let Some(v) = &mut mesh.weights {
         apply(v, &remap, used);
     }
+    if let Some(v) = &mut mesh.colors {
+        apply(v, &remap, used);
+    }
 }
 
 /// Vertex fetch order: vertices renumbered in order of first use, unused ones dropped

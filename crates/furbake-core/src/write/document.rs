@@ -69,7 +69,7 @@ fn semantic(a: Attribute) -> mesh::Semantic {
         Attribute::Color0 => mesh::Semantic::Colors(0),
         Attribute::Joints0 => mesh::Semantic::Joints(0),
         Attribute::Weights0 => mesh::Semantic::Weights(0),
-        Attribute::Layer | Attribute::FurDirection => {
+        Attribute::Layer | Attribute::FurDirection | Attribute::FurMask => {
             mesh::Semantic::Extras(a.name().trim_start_matches('_').to_string())
         }
     }

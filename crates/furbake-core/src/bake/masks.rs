@@ -1,0 +1,163 @@
+//! Length and density masks: per-vertex factors in [0, 1] from a greyscale texture sampled at
+//! the mesh UVs, or from the input's COLOR_0. Averaged over welded positions (like the fur
+//! direction), so a seam never gets two different lengths and the shells stay crack-free.
+//! Triangles whose three corners have zero length grow no fur at all.
+
+use std::path::Path;
+
+use crate::{
+    error::{Error, Result},
+    prepare::{weld, PreparedMesh},
+};
+
+/// Largest mask texture accepted (each side), checked before decoding.
+pub const MAX_MASK_SIZE: u32 = 8192;
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum MaskSource {
+    /// Luminance of a texture, sampled bilinearly at TEXCOORD_0 (wrapping, like the noise).
+    Texture {
+        width: u32,
+        height: u32,
+        values: Vec<f32>,
+    },
+    /// Luminance of the input's COLOR_0 (times its alpha).
+    VertexColor,
+}
+
+impl MaskSource {
+    /// Read a PNG (or any format the image crate reads) as a greyscale mask.
+    pub fn from_image(path: &Path) -> Result<MaskSource> {
+        let bad = |m: String| Error::input(path, m);
+        let reader = image::ImageReader::open(path)
+            .map_err(|source| Error::Io {
+                path: path.into(),
+                source,
+            })?
+            .with_guessed_format()
+            .map_err(|source| Error::Io {
+                path: path.into(),
+                source,
+            })?;
+        let (w, h) = reader
+            .into_dimensions()
+            .map_err(|e| bad(format!("not a readable image: {e}")))?;
+        if w == 0 || h == 0 || w > MAX_MASK_SIZE || h > MAX_MASK_SIZE {
+            return Err(bad(format!(
+                "mask is {w}x{h}; masks must be 1..={MAX_MASK_SIZE} px per side"
+            )));
+        }
+        let img = image::open(path)
+            .map_err(|e| bad(format!("not a readable image: {e}")))?
+            .to_luma32f();
+        Ok(MaskSource::Texture {
+            width: w,
+            height: h,
+            values: img.into_raw(),
+        })
+    }
+}
+
+/// Per-vertex mask factors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Masks {
+    pub length: Vec<f32>,
+    pub density: Vec<f32>,
+}
+
+fn sample(width: u32, height: u32, values: &[f32], uv: [f32; 2]) -> f32 {
+    let (w, h) = (width as i64, height as i64);
+    let x = uv[0] * width as f32 - 0.5;
+    let y = uv[1] * height as f32 - 0.5;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let at = |xi: i64, yi: i64| values[(yi.rem_euclid(h) * w + xi.rem_euclid(w)) as usize];
+    let (x0, y0) = (x0 as i64, y0 as i64);
+    let top = at(x0, y0) * (1.0 - fx) + at(x0 + 1, y0) * fx;
+    let bottom = at(x0, y0 + 1) * (1.0 - fx) + at(x0 + 1, y0 + 1) * fx;
+    (top * (1.0 - fy) + bottom * fy).clamp(0.0, 1.0)
+}
+
+fn factors(
+    prepared: &PreparedMesh,
+    source: &MaskSource,
+    what: &str,
+    input: &str,
+) -> Result<Vec<f32>> {
+    let mesh = &prepared.mesh;
+    let raw: Vec<f32> = match source {
+        MaskSource::Texture {
+            width,
+            height,
+            values,
+        } => {
+            let uvs = mesh.uvs.as_ref().expect("prepared meshes have UVs");
+            uvs.iter()
+                .map(|uv| sample(*width, *height, values, uv.to_array()))
+                .collect()
+        }
+        MaskSource::VertexColor => {
+            let colors = mesh.colors.as_ref().ok_or_else(|| {
+                Error::input(
+                    input,
+                    format!(
+                        "the {what} mask comes from COLOR_0, but mesh '{}' has no COLOR_0",
+                        mesh.name
+                    ),
+                )
+            })?;
+            colors
+                .iter()
+                .map(|c| ((0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]) * c[3]).clamp(0.0, 1.0))
+                .collect()
+        }
+    };
+    // Equal on every vertex that shares a position.
+    let (groups, count) = weld::position_groups(&mesh.positions, mesh.diagonal());
+    let mut sum = vec![(0.0f32, 0u32); count];
+    for (&g, &m) in groups.iter().zip(&raw) {
+        sum[g as usize].0 += m;
+        sum[g as usize].1 += 1;
+    }
+    Ok(groups
+        .iter()
+        .map(|&g| {
+            let (s, n) = sum[g as usize];
+            s / n as f32
+        })
+        .collect())
+}
+
+pub fn vertex_masks(
+    prepared: &PreparedMesh,
+    length: Option<&MaskSource>,
+    density: Option<&MaskSource>,
+    input: &str,
+) -> Result<Option<Masks>> {
+    if length.is_none() && density.is_none() {
+        return Ok(None);
+    }
+    let n = prepared.mesh.vertex_count();
+    let length = match length {
+        Some(s) => factors(prepared, s, "length", input)?,
+        None => vec![1.0; n],
+    };
+    let density = match density {
+        Some(s) => factors(prepared, s, "density", input)?,
+        None => vec![1.0; n],
+    };
+    Ok(Some(Masks { length, density }))
+}
+
+/// The base triangles that grow fur: at least one corner with a non-zero length.
+pub fn furry_indices(indices: &[u32], masks: Option<&Masks>) -> Vec<u32> {
+    match masks {
+        None => indices.to_vec(),
+        Some(m) => indices
+            .chunks_exact(3)
+            .filter(|t| t.iter().any(|&i| m.length[i as usize] > 0.0))
+            .flatten()
+            .copied()
+            .collect(),
+    }
+}
