@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use glam::Vec3;
 
 use crate::motion::MotionMode;
-use crate::renderer::BlendMode;
+use crate::renderer::{BlendMode, FinMode};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct ViewArgs {
@@ -64,6 +64,24 @@ pub struct ViewArgs {
     /// With --screenshot: write K numbered PNGs (NAME_000.png ...) around the model.
     #[arg(long, value_name = "K")]
     pub turntable: Option<u32>,
+
+    /// Play this animation of a skinned file (its name, or its index); `none` shows the rest
+    /// pose. Default: the file's first animation. --time is the time into it (it loops).
+    #[arg(long, value_name = "NAME")]
+    pub animation: Option<String>,
+
+    /// Always draw this level of detail (FORMAT.md "Levels of detail") instead of choosing
+    /// by on-screen size.
+    #[arg(long, value_name = "N")]
+    pub lod: Option<u32>,
+
+    /// Fins: on (near silhouettes), off, or only (a debug view of the fins alone).
+    #[arg(long, value_enum, default_value_t = FinMode::On)]
+    pub fins: FinMode,
+
+    /// Exponent k of the fin weight (1 - |V.N|)^k: larger keeps fins nearer the silhouette.
+    #[arg(long, default_value_t = 4.0)]
+    pub fin_power: f32,
 
     /// Windowed mode: close after this many seconds (smoke tests).
     #[arg(long, value_name = "SECONDS")]
@@ -157,6 +175,12 @@ mod tests {
             "a2c",
             "--turntable",
             "8",
+            "--animation",
+            "Walk",
+            "--lod",
+            "1",
+            "--fins",
+            "only",
         ])
         .unwrap();
         let v = c.view;
@@ -166,6 +190,9 @@ mod tests {
         assert_eq!(v.motion, MotionMode::Demo);
         assert_eq!(v.blend, BlendMode::A2c);
         assert_eq!(v.turntable, Some(8));
+        assert_eq!(v.animation.as_deref(), Some("Walk"));
+        assert_eq!(v.lod, Some(1));
+        assert_eq!(v.fins, FinMode::Only);
         assert!(Cli::try_parse_from(["view", "f", "--blend", "alpha-test"]).is_ok());
         assert!(Cli::try_parse_from(["view", "f", "--motion", "orbit"]).is_ok());
     }

@@ -28,14 +28,25 @@ struct Frame {
     alpha_mode: u32,
     // 1: bend strands about their roots (length preserving); 0: add the offset (stretch).
     length_preserving: u32,
-    _pad0: u32,
-    _pad1: u32,
+    // 0 shells only, 1 shells and fins, 2 fins only (debug).
+    fin_mode: u32,
+    // Exponent of the fin weight (fin_weight).
+    fin_power: f32,
+}
+
+// One skin joint: its skinning matrix (bind space to world) and the spring-filtered rate of
+// change of that matrix (furbake_viewer::skeleton::JointGpu). An unskinned mesh has one
+// identity joint that every vertex uses.
+struct Joint {
+    skin: mat4x4<f32>,
+    lag: mat4x4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<uniform> fur: FurParams;
 @group(0) @binding(2) var noise_tex: texture_2d<f32>;
 @group(0) @binding(3) var noise_sampler: sampler;
+@group(0) @binding(4) var<storage, read> joints: array<Joint>;
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -44,23 +55,47 @@ struct VsOut {
     @location(2) uv: vec2<f32>,
     @location(3) layer: f32,
     @location(4) tangent: vec3<f32>,
+    // TEXCOORD_1.y: 0 shell, 1 fin.
+    @location(5) kind: f32,
 }
 
+// Outside the clip volume: every vertex of a hidden element goes here, so its triangles have
+// no area and cost no fragments.
+const HIDDEN = vec4<f32>(2.0, 2.0, 2.0, 1.0);
+
 fn shell_vertex(position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, layer: f32,
-                direction: vec3<f32>) -> VsOut {
-    let m = movement_offset(frame.velocity, fur.movement_scale, fur.movement_flip);
+                direction: vec3<f32>, kind: f32, weights: vec4<f32>,
+                joint: vec4<u32>) -> VsOut {
+    var out: VsOut;
+    let is_fin = kind > 0.5;
+    // Fins off: hide fins. Fins only: hide the shells (layer > 0; the skin stays).
+    if ((frame.fin_mode == 0u && is_fin) || (frame.fin_mode == 2u && !is_fin && layer > 0.0)) {
+        out.clip = HIDDEN;
+        return out;
+    }
+    let j0 = joints[joint.x];
+    let j1 = joints[joint.y];
+    let j2 = joints[joint.z];
+    let j3 = joints[joint.w];
+    let skin = blend_joints(j0.skin, j1.skin, j2.skin, j3.skin, weights);
+    let lag = blend_joints(j0.lag, j1.lag, j2.lag, j3.lag, weights);
+    let sk = skin_shell(position, normal, direction, frame.fur_length, layer, skin, lag);
+    let fur_length = frame.fur_length * sk.stretch;
+    // The object's spring-filtered velocity plus this vertex's own (skinned) lagging one.
+    let m = movement_offset(frame.velocity + sk.velocity, fur.movement_scale,
+                            fur.movement_flip);
     let offset = gravity(layer, frame.down, fur.gravity_force) + movement(layer, m);
     let tip_offset = gravity(1.0, frame.down, fur.gravity_force) + movement(1.0, m);
-    let p = displace(position, direction, frame.fur_length, layer, offset,
+    let p = displace(sk.position, sk.direction, fur_length, layer, offset,
                      frame.length_preserving != 0u);
     let world = frame.model * vec4<f32>(p, 1.0);
-    var out: VsOut;
     out.clip = frame.view_proj * world;
     out.world_pos = world.xyz;
-    out.normal = normal;
+    out.normal = sk.normal;
     out.uv = uv;
     out.layer = layer;
-    out.tangent = strand_tangent(direction, frame.fur_length, layer, tip_offset);
+    out.tangent = strand_tangent(sk.direction, fur_length, layer, tip_offset);
+    out.kind = kind;
     return out;
 }
 
@@ -72,8 +107,11 @@ fn vs_main(
     @location(2) uv: vec2<f32>,
     @location(3) layer: f32,
     @location(4) direction: vec3<f32>,
+    @location(6) kind: f32,
+    @location(7) weights: vec4<f32>,
+    @location(8) joint: vec4<u32>,
 ) -> VsOut {
-    return shell_vertex(position, normal, uv, layer, direction);
+    return shell_vertex(position, normal, uv, layer, direction, kind, weights, joint);
 }
 
 // The technique's original way, kept for the benchmark: the skin vertices drawn once per
@@ -85,9 +123,11 @@ fn vs_instanced(
     @location(2) uv: vec2<f32>,
     @location(4) direction: vec3<f32>,
     @location(5) instance_layer: f32,
+    @location(7) weights: vec4<f32>,
+    @location(8) joint: vec4<u32>,
 ) -> VsOut {
     let extruded = position + direction * frame.fur_length * instance_layer;
-    return shell_vertex(extruded, normal, uv, instance_layer, direction);
+    return shell_vertex(extruded, normal, uv, instance_layer, direction, 0.0, weights, joint);
 }
 
 fn view_dir(world_pos: vec3<f32>) -> vec3<f32> {
@@ -115,6 +155,12 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
         // Per-strand albedo variation: taller strands catch more light.
         tint = 0.8 + 0.4 * h;
     }
+    let v = view_dir(in.world_pos);
+    if (in.kind > 0.5) {
+        // A fin: the strands standing on its edge (the noise at its edge UV, the layer as
+        // the height), shown only near silhouettes, where the shells thin out to lines.
+        alpha = alpha * fin_weight(v, normalize(in.normal), frame.fin_power);
+    }
     if (frame.alpha_mode == 1u) {
         if (alpha < frame.alpha_cutoff) {
             discard;
@@ -125,7 +171,6 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
         discard;
     }
     let n = normalize(in.normal);
-    let v = view_dir(in.world_pos);
     let sh = sh_eval(frame.sh, n);
     let c = shade_fur(fur, n, v, frame.light_dir, normalize(in.tangent), in.layer,
                       frame.light_colour, sh, tint);

@@ -115,6 +115,58 @@ fn strand_tangent(dir: vec3<f32>, fur_length: f32, l: f32, tip_offset: vec3<f32>
     return normalize(dir * fur_length + 3.0 * l * l * tip_offset);
 }
 
+// ---- skinning ----------------------------------------------------------------------------
+
+// Linear blend skinning: the weighted sum of four joints' matrices.
+fn blend_joints(m0: mat4x4<f32>, m1: mat4x4<f32>, m2: mat4x4<f32>, m3: mat4x4<f32>,
+                w: vec4<f32>) -> mat4x4<f32> {
+    return m0 * w.x + m1 * w.y + m2 * w.z + m3 * w.w;
+}
+
+// A shell vertex carried by a skinning matrix `skin` (bind space to world).
+struct Skinned {
+    // skin * POSITION: the skinned root plus the skinned extrusion (skinning is linear, so
+    // the shell stays on its strand).
+    position: vec3<f32>,
+    // Unit skinned extrusion direction, and how much the skin scales it: the fur's
+    // world-space length is fur_length * stretch.
+    direction: vec3<f32>,
+    stretch: f32,
+    // Unit shading normal, transformed by the cofactor matrix (exact for any invertible
+    // linear part, no inverse needed).
+    normal: vec3<f32>,
+    // Velocity of the strand's root from the blended lag matrix (the spring-filtered rate of
+    // change of the skinning matrix).
+    velocity: vec3<f32>,
+}
+
+fn skin_shell(position: vec3<f32>, normal: vec3<f32>, direction: vec3<f32>, fur_length: f32,
+              layer: f32, skin: mat4x4<f32>, lag: mat4x4<f32>) -> Skinned {
+    var out: Skinned;
+    out.position = (skin * vec4<f32>(position, 1.0)).xyz;
+    let d = (skin * vec4<f32>(direction, 0.0)).xyz;
+    out.stretch = length(d);
+    out.direction = d / max(out.stretch, 1e-20);
+    let c0 = skin[0].xyz;
+    let c1 = skin[1].xyz;
+    let c2 = skin[2].xyz;
+    let cof = mat3x3<f32>(cross(c1, c2), cross(c2, c0), cross(c0, c1));
+    // A mirroring skin (negative determinant) flips the cofactor: flip it back.
+    let det_sign = select(1.0, -1.0, dot(c0, cross(c1, c2)) < 0.0);
+    out.normal = normalize(cof * normal * det_sign);
+    let root = position - direction * fur_length * layer;
+    out.velocity = (lag * vec4<f32>(root, 1.0)).xyz;
+    return out;
+}
+
+// ---- fins --------------------------------------------------------------------------------
+
+// A fin's opacity weight: 1 where the fin's edge normal is perpendicular to the view (the
+// silhouette), falling to 0 where the edge faces the viewer: (1 - |V.N|)^power.
+fn fin_weight(v: vec3<f32>, edge_normal: vec3<f32>, power: f32) -> f32 {
+    return pow(saturate(1.0 - abs(dot(v, edge_normal))), power);
+}
+
 // ---- lighting ----------------------------------------------------------------------------
 
 // Back-light translucency (a Fresnel-like subsurface term).

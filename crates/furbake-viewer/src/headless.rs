@@ -10,6 +10,7 @@ use crate::motion::MotionState;
 use crate::renderer::{
     AuxTargets, BlendMode, FrameMotion, FrameStats, FurDraw, GpuMesh, Renderer, ViewSettings,
 };
+use crate::skeleton::JointGpu;
 
 /// sRGB so the hardware applies the transfer curve the PNG expects.
 pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -87,6 +88,11 @@ impl Offscreen {
         (self.aux.width, self.aux.height)
     }
 
+    /// Sets the pose the next renders use (one [`JointGpu`] per skin joint).
+    pub fn set_joints(&mut self, joints: &[JointGpu]) -> Result<()> {
+        self.renderer.write_joints(&self.gpu, &self.mesh, joints)
+    }
+
     fn submit(
         &mut self,
         s: &ViewSettings,
@@ -95,10 +101,12 @@ impl Offscreen {
         copy: bool,
     ) -> FrameStats {
         let (w, h) = self.size();
+        let lod = self.renderer.choose_lod(&self.mesh, s, motion, h, None);
         let frame = self
             .renderer
             .frame_uniform(&self.mesh, s, motion, w as f32 / h as f32);
-        self.renderer.write_uniforms(&self.gpu, &frame, &s.params);
+        self.renderer
+            .write_uniforms(&self.gpu, &self.mesh, &frame, &s.params, lod);
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
         let stats = self.renderer.encode(
             &mut enc,
@@ -106,6 +114,7 @@ impl Offscreen {
             &self.aux.targets(&self.color_view),
             s.clear_colour,
             draw,
+            lod,
         );
         if copy {
             enc.copy_texture_to_buffer(

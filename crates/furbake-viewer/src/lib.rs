@@ -16,6 +16,7 @@ pub mod params;
 pub mod reference;
 pub mod renderer;
 pub mod shader;
+pub mod skeleton;
 pub mod source;
 pub mod window;
 
@@ -26,7 +27,8 @@ pub use headless::Offscreen;
 pub use mesh::ViewMesh;
 pub use motion::{MotionMode, MotionState, SpringDamper};
 pub use params::FurParams;
-pub use renderer::{BlendMode, FrameMotion, FrameStats, FurDraw, ViewSettings};
+pub use renderer::{BlendMode, FinMode, FrameMotion, FrameStats, FurDraw, ViewSettings};
+pub use skeleton::{JointGpu, Skeleton, SkinMotion};
 
 use anyhow::Context;
 
@@ -49,7 +51,99 @@ pub fn settings_from_args(mesh: &ViewMesh, args: &ViewArgs) -> Result<ViewSettin
     }
     s.length_preserving = args.preserve_length;
     s.exposure = args.exposure;
+    s.lod = args.lod;
+    s.fins = args.fins;
+    if !(args.fin_power.is_finite() && args.fin_power > 0.0) {
+        return Err(ViewerError::BadValue {
+            name: "fin-power".into(),
+            message: format!("{} must be a positive number", args.fin_power),
+        });
+    }
+    s.fin_power = args.fin_power;
+    if let Some(k) = args.lod {
+        if !mesh.lods.iter().any(|l| l.level == k) {
+            return Err(ViewerError::BadValue {
+                name: "lod".into(),
+                message: format!(
+                    "{}: no level {k}; the file has levels {}",
+                    args.file.display(),
+                    mesh.lods
+                        .iter()
+                        .map(|l| l.level.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            });
+        }
+    }
     Ok(s)
+}
+
+/// The skinned motion `--animation` asks for: None for an unskinned file (where
+/// `--animation NAME` is an error naming the file), the rest pose for `--animation none`,
+/// otherwise the named (or the first) animation.
+pub fn skin_motion_for(mesh: &ViewMesh, args: &ViewArgs) -> Result<Option<SkinMotion>> {
+    let wanted = args.animation.as_deref();
+    let Some(skeleton) = mesh.skeleton.clone() else {
+        return match wanted {
+            None | Some("none") => Ok(None),
+            Some(name) => Err(ViewerError::File {
+                path: args.file.clone(),
+                message: format!("no animation `{name}`: the file is not skinned"),
+            }),
+        };
+    };
+    let animation = match wanted {
+        Some("none") => None,
+        Some(name) => Some(
+            skeleton
+                .find_animation(name)
+                .map_err(|e| ViewerError::File {
+                    path: args.file.clone(),
+                    message: e.to_string(),
+                })?,
+        ),
+        None => skeleton.animations().into_iter().next(),
+    };
+    Ok(Some(SkinMotion::new(skeleton, animation)))
+}
+
+/// One line about what a frame drew: level of detail and animation.
+pub fn describe_frame(
+    off: &Offscreen,
+    settings: &ViewSettings,
+    stats: &FrameStats,
+    skin: Option<&SkinMotion>,
+) -> String {
+    let lods = off.mesh.lods();
+    let lod = &lods[stats.lod as usize];
+    let (_, h) = off.size();
+    let px = renderer::projected_sphere_px(&settings.camera, off.mesh.centre, off.mesh.radius, h);
+    let thresholds: Vec<String> = off
+        .mesh
+        .lod_thresholds_px()
+        .iter()
+        .map(|t| format!("{t:.0}"))
+        .collect();
+    let mut line = format!(
+        "LOD {} ({} shells, {} fur indices; {}; sphere {px:.0} px, level thresholds {} px)",
+        lod.level,
+        lod.shells,
+        stats.fur_indices,
+        if settings.lod.is_some() {
+            "forced"
+        } else {
+            "auto"
+        },
+        thresholds.join(" / ")
+    );
+    if let Some(m) = skin {
+        match &m.animation {
+            Some(a) => line += &format!("; animation {} at {:.3} s", a.name, m.time),
+            None => line += "; rest pose",
+        }
+    }
+    line
 }
 
 /// Motion scale: paths are sized to the model's bounding radius.
@@ -67,14 +161,20 @@ pub fn screenshot(
     let settings = settings_from_args(mesh, args)?;
     let mut motion = motion_for(mesh, args);
     motion.advance_to(args.time.max(0.0));
+    let mut skin = skin_motion_for(mesh, args)?;
     let gpu = Gpu::headless()?;
     let (w, h) = args.size;
     let mut off = Offscreen::new(gpu, mesh, w, h, args.blend)?;
+    if let Some(skin) = skin.as_mut() {
+        skin.advance_to(args.time.max(0.0));
+        off.set_joints(&skin.joints())?;
+    }
     let mut written = Vec::new();
     match args.turntable {
         None => {
-            let (img, _) =
+            let (img, stats) =
                 off.render(&settings, &headless::frame_motion(&motion), FurDraw::Merged)?;
+            println!("{}", describe_frame(&off, &settings, &stats, skin.as_ref()));
             headless::save_png(&img, out)?;
             written.push(out.to_path_buf());
         }

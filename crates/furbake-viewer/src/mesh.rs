@@ -7,6 +7,7 @@ use furbake_core::params::{FurExtras, PrimitiveIndices, ShaderDefaults, FORMAT_V
 use glam::Vec3;
 
 use crate::error::{Result, ViewerError};
+use crate::skeleton::Skeleton;
 
 /// The square RGBA8 noise texture (FORMAT.md channel layout by `noise_kind`).
 #[derive(Debug, Clone, PartialEq)]
@@ -43,10 +44,42 @@ pub struct ViewMesh {
     pub layers: Vec<f32>,
     /// `_FUR_DIRECTION`: unit extrusion direction.
     pub directions: Vec<[f32; 3]>,
+    /// `TEXCOORD_1.y`: 0 shell vertex, 1 fin vertex (FORMAT.md "Fins").
+    pub kinds: Vec<f32>,
+    /// `JOINTS_0` / `WEIGHTS_0`, indices into the skeleton's joint list.
+    pub joints: Option<Vec<[u16; 4]>>,
+    pub weights: Option<Vec<[f32; 4]>>,
     pub skin_indices: Vec<u32>,
+    /// Level 0's fur indices (the fur primitive's own accessor).
     pub fur_indices: Vec<u32>,
     pub extras: FurExtras,
     pub noise: NoiseImage,
+    /// The node hierarchy, skin and animations of a skinned file.
+    pub skeleton: Option<Skeleton>,
+    /// Every level of detail, level 0 first (FORMAT.md "Levels of detail"). A file without
+    /// `extras.furbake.lods` has level 0 only.
+    pub lods: Vec<Lod>,
+    /// `extras.furbake.fins`, when the file has fins.
+    pub fins: Option<FinSpan>,
+}
+
+/// One level of detail: its own index list into the same vertices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lod {
+    pub level: u32,
+    pub shells: u32,
+    /// Replaces the shader's `density` at this level (relative to level 0's, see
+    /// [`Lod::density_factor`]).
+    pub density: f32,
+    pub indices: Vec<u32>,
+}
+
+/// Where the fins are (FORMAT.md `extras.furbake.fins`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FinSpan {
+    pub edges: u32,
+    pub first_vertex: u32,
+    pub first_index: u32,
 }
 
 impl ViewMesh {
@@ -61,11 +94,57 @@ impl ViewMesh {
         for (name, len) in [
             ("NORMAL", self.normals.len()),
             ("TEXCOORD_0", self.uvs.len()),
+            ("TEXCOORD_1", self.kinds.len()),
             ("_LAYER", self.layers.len()),
             ("_FUR_DIRECTION", self.directions.len()),
+            ("JOINTS_0", self.joints.as_ref().map_or(n, Vec::len)),
+            ("WEIGHTS_0", self.weights.as_ref().map_or(n, Vec::len)),
         ] {
             if len != n {
                 return bad(format!("{name} has {len} entries, POSITION has {n}"));
+            }
+        }
+        if self.joints.is_some() != self.weights.is_some() {
+            return bad("JOINTS_0 and WEIGHTS_0 come together".into());
+        }
+        if let Some(joints) = &self.joints {
+            let count = self.skeleton.as_ref().map_or(0, |s| s.joint_count());
+            if count == 0 {
+                return bad("JOINTS_0 without a skin on the mesh's node".into());
+            }
+            if let Some(j) = joints.iter().flatten().find(|&&j| j as usize >= count) {
+                return bad(format!("JOINTS_0 names joint {j}; the skin has {count}"));
+            }
+        }
+        if self.lods.first().map(|l| l.level) != Some(0) {
+            return bad("level of detail 0 is missing".into());
+        }
+        for l in &self.lods {
+            if l.indices.is_empty() || !l.indices.len().is_multiple_of(3) {
+                return bad(format!(
+                    "level of detail {} has {} indices",
+                    l.level,
+                    l.indices.len()
+                ));
+            }
+            if let Some(&i) = l.indices.iter().find(|&&i| i as usize >= n) {
+                return bad(format!(
+                    "level of detail {}: index {i} out of range for {n} vertices",
+                    l.level
+                ));
+            }
+            if !(l.density.is_finite() && l.density > 0.0) {
+                return bad(format!(
+                    "level of detail {}: density {}",
+                    l.level, l.density
+                ));
+            }
+        }
+        if let Some(f) = self.fins {
+            if f.first_vertex as usize + 4 * f.edges as usize > n
+                || f.first_index as usize > self.fur_indices.len()
+            {
+                return bad(format!("extras.furbake.fins {f:?} exceeds the buffers"));
             }
         }
         if !self.skin_indices.len().is_multiple_of(3) || !self.fur_indices.len().is_multiple_of(3) {
@@ -112,23 +191,146 @@ impl ViewMesh {
     }
 }
 
-/// Reads a baked file through the core's reader (`furbake_core::inspect::read_baked`).
+/// What the viewer reads from a baked file beyond the core's `read_baked`: the rig, the
+/// levels of detail and the fins' place (FORMAT.md), read from the raw extras JSON so a core
+/// whose `FurExtras` does not know these fields yet still gives them.
+#[derive(Debug, Clone, Default)]
+pub struct FileExtras {
+    pub skeleton: Option<Skeleton>,
+    /// Levels >= 1 (level 0 is the fur primitive) as (level, shells, density, indices).
+    pub lods: Vec<Lod>,
+    /// Level 0's density as the file lists it (None without `lods`).
+    pub lod0_density: Option<f32>,
+    pub fins: Option<FinSpan>,
+}
+
+fn read_index_accessor(
+    gltf: &gltf::Gltf,
+    buffers: &[Vec<u8>],
+    index: usize,
+) -> std::result::Result<Vec<u32>, String> {
+    use gltf::accessor::DataType;
+    let a = gltf
+        .accessors()
+        .nth(index)
+        .ok_or(format!("accessor {index} does not exist"))?;
+    let view = a
+        .view()
+        .ok_or(format!("accessor {index} has no buffer view"))?;
+    let size = a.size();
+    let stride = view.stride().unwrap_or(size);
+    let end = view.offset() + a.offset() + stride * a.count().saturating_sub(1) + size;
+    let len = buffers.get(view.buffer().index()).map_or(0, Vec::len);
+    if a.count() == 0 || end > view.offset() + view.length() || end > len {
+        return Err(format!("accessor {index} lies outside its buffer"));
+    }
+    let get = |b: gltf::Buffer| buffers.get(b.index()).map(Vec::as_slice);
+    let out = match a.data_type() {
+        DataType::U8 => gltf::accessor::Iter::<u8>::new(a, get).map(|i| i.map(u32::from).collect()),
+        DataType::U16 => {
+            gltf::accessor::Iter::<u16>::new(a, get).map(|i| i.map(u32::from).collect())
+        }
+        DataType::U32 => gltf::accessor::Iter::<u32>::new(a, get).map(|i| i.collect()),
+        other => return Err(format!("accessor {index} holds {other:?}, not indices")),
+    };
+    out.ok_or(format!("cannot read accessor {index}"))
+}
+
+/// Reads the rig, `extras.furbake.lods` and `extras.furbake.fins` of a baked file.
+pub fn read_file_extras(path: &Path) -> Result<FileExtras> {
+    let file_err = |message: String| ViewerError::File {
+        path: path.to_path_buf(),
+        message,
+    };
+    let bytes = std::fs::read(path).map_err(|e| file_err(e.to_string()))?;
+    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| file_err(e.to_string()))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers: Vec<Vec<u8>> = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
+        .map_err(|e| file_err(format!("buffers: {e}")))?
+        .into_iter()
+        .map(|d| d.0)
+        .collect();
+    let skeleton = crate::skeleton::skeleton_from_gltf(&gltf, &buffers).map_err(file_err)?;
+    let raw: serde_json::Value = gltf
+        .meshes()
+        .next()
+        .and_then(|m| m.extras().as_ref().map(|r| r.get().to_string()))
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    let fb = &raw["furbake"];
+    let num = |v: &serde_json::Value, key: &str, what: &str| -> Result<f64> {
+        v[key]
+            .as_f64()
+            .ok_or_else(|| file_err(format!("extras.furbake.{what} has no number `{key}`")))
+    };
+    let mut out = FileExtras {
+        skeleton,
+        ..Default::default()
+    };
+    if let Some(levels) = fb["lods"].as_array() {
+        for (k, l) in levels.iter().enumerate() {
+            let what = format!("lods[{k}]");
+            let level = num(l, "level", &what)? as u32;
+            let density = num(l, "density", &what)? as f32;
+            if level == 0 {
+                out.lod0_density = Some(density);
+                continue;
+            }
+            let accessor = num(l, "accessor", &what)? as usize;
+            let indices = read_index_accessor(&gltf, &buffers, accessor)
+                .map_err(|e| file_err(format!("{what}: {e}")))?;
+            out.lods.push(Lod {
+                level,
+                shells: num(l, "shells", &what)? as u32,
+                density,
+                indices,
+            });
+        }
+        out.lods.sort_by_key(|l| l.level);
+    }
+    let f = &fb["fins"];
+    if f.is_object() {
+        out.fins = Some(FinSpan {
+            edges: num(f, "edges", "fins")? as u32,
+            first_vertex: num(f, "first_vertex", "fins")? as u32,
+            first_index: num(f, "first_index", "fins")? as u32,
+        });
+    }
+    Ok(out)
+}
+
+/// Reads a baked file through the core's reader (`furbake_core::inspect::read_baked`), plus
+/// the rig, levels of detail and fins ([`read_file_extras`]).
 pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
     let baked = furbake_core::inspect::read_baked(path).map_err(|e| ViewerError::File {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
-    Ok(from_baked(baked))
+    let extra = read_file_extras(path)?;
+    Ok(from_baked(baked, extra))
 }
 
-/// The core's reader output as the renderer's input (field for field).
-pub fn from_baked(b: furbake_core::inspect::BakedFile) -> ViewMesh {
+/// The core's reader output (field for field) and the viewer's extras as the renderer's
+/// input.
+pub fn from_baked(b: furbake_core::inspect::BakedFile, extra: FileExtras) -> ViewMesh {
+    let mut lods = vec![Lod {
+        level: 0,
+        shells: b.extras.shells,
+        density: extra
+            .lod0_density
+            .unwrap_or(b.extras.shader_defaults.density),
+        indices: b.fur_indices.clone(),
+    }];
+    lods.extend(extra.lods);
     ViewMesh {
         positions: b.positions,
         normals: b.normals,
         uvs: b.uvs,
         layers: b.layers,
         directions: b.directions,
+        kinds: b.texcoord1.iter().map(|t| t[1]).collect(),
+        joints: b.joints,
+        weights: b.weights,
         skin_indices: b.skin_indices,
         fur_indices: b.fur_indices,
         extras: b.extras,
@@ -136,6 +338,17 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile) -> ViewMesh {
             size: b.noise.size,
             rgba: b.noise.rgba,
         },
+        skeleton: extra.skeleton,
+        lods,
+        fins: extra.fins,
+    }
+}
+
+impl Lod {
+    /// The factor on the shader's `density` at this level: `density / level 0's density`,
+    /// so a `--set density=...` override keeps the file's per-level ratio.
+    pub fn density_factor(&self, level0: &Lod) -> f32 {
+        self.density / level0.density.max(1e-6)
     }
 }
 
@@ -301,6 +514,12 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             },
         },
         noise: synthetic_noise(p.noise_kind, p.noise_size, p.cells, p.seed),
+        kinds: Vec::new(),
+        joints: None,
+        weights: None,
+        skeleton: None,
+        lods: Vec::new(),
+        fins: None,
     };
     for k in 0..=p.shells {
         let l = k as f32 / p.shells.max(1) as f32;
@@ -310,12 +529,112 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             m.directions.push((*n).into());
             m.uvs.push(base_uv[i]);
             m.layers.push(l);
+            m.kinds.push(0.0);
         }
         if k > 0 {
             m.fur_indices.extend(base_idx.iter().map(|i| i + k * v));
         }
     }
+    m.lods = vec![Lod {
+        level: 0,
+        shells: p.shells,
+        density: p.density,
+        indices: m.fur_indices.clone(),
+    }];
     m
+}
+
+/// Adds fins and levels of detail to a mesh laid out like [`synthetic_sphere`] (shells only),
+/// the way FORMAT.md lays them out: one quad per distinct edge (welded by position), 4
+/// vertices each after the shells, fin triangles after the outermost shell; level `k` draws
+/// shells `2^k, 2·2^k, …, N` plus the fins. The level densities here are a plain guess
+/// (`d · 2^(k/2)`), not the core's coverage fit: test input for the shader and the LOD
+/// selection.
+pub fn add_synthetic_fins_and_lods(m: &mut ViewMesh, levels: u32) {
+    use std::collections::HashMap;
+    let v = m.extras.base_vertex_count as usize;
+    let n = m.extras.shells as usize;
+    let key = |p: [f32; 3]| p.map(|x| (x * 1e4).round() as i64);
+    // Weld base vertices by position.
+    let mut weld: HashMap<[i64; 3], u32> = HashMap::new();
+    let welded: Vec<u32> = (0..v)
+        .map(|i| *weld.entry(key(m.positions[i])).or_insert(i as u32))
+        .collect();
+    let base_tris: Vec<[u32; 3]> = m
+        .skin_indices
+        .chunks(3)
+        .map(|t| [t[0], t[1], t[2]])
+        .collect();
+    // Edge -> (first base-vertex pair seen, sum of adjacent face normals).
+    let mut edges: HashMap<(u32, u32), ((u32, u32), Vec3)> = HashMap::new();
+    let mut order = Vec::new();
+    for t in &base_tris {
+        let p = t.map(|i| Vec3::from(m.positions[i as usize]));
+        let fnrm = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+        if fnrm == Vec3::ZERO {
+            continue; // degenerate (the sphere's poles): no face, no fin
+        }
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let (wa, wb) = (welded[a as usize], welded[b as usize]);
+            if wa == wb {
+                continue;
+            }
+            let k = (wa.min(wb), wa.max(wb));
+            let e = edges.entry(k).or_insert_with(|| {
+                order.push(k);
+                ((a, b), Vec3::ZERO)
+            });
+            e.1 += fnrm;
+        }
+    }
+    let first_vertex = m.positions.len() as u32;
+    let first_index = m.fur_indices.len() as u32;
+    let mut fin_indices = Vec::new();
+    for k in &order {
+        let ((a, b), nsum) = edges[k];
+        let en = nsum.normalize_or_zero();
+        let base = m.positions.len() as u32;
+        for (i, layer) in [(a, 0.0), (b, 0.0), (b, 1.0), (a, 1.0)] {
+            let i = i as usize;
+            let d = Vec3::from(m.directions[i]);
+            m.positions
+                .push((Vec3::from(m.positions[i]) + d * m.extras.length * layer).into());
+            m.normals.push(en.into());
+            m.uvs.push(m.uvs[i]);
+            m.layers.push(layer);
+            m.directions.push(m.directions[i]);
+            m.kinds.push(1.0);
+        }
+        fin_indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    m.fur_indices.extend(&fin_indices);
+    m.fins = Some(FinSpan {
+        edges: order.len() as u32,
+        first_vertex,
+        first_index,
+    });
+    let d0 = m.extras.shader_defaults.density;
+    let per_shell = m.skin_indices.len();
+    m.lods = (0..=levels)
+        .map(|k| {
+            let step = 1usize << k;
+            let mut indices = Vec::new();
+            let mut shells = 0;
+            for s in (step..=n).step_by(step) {
+                let start = (s - 1) * per_shell;
+                indices.extend_from_slice(&m.fur_indices[start..start + per_shell]);
+                shells += 1;
+            }
+            indices.extend(&fin_indices);
+            Lod {
+                level: k,
+                shells,
+                density: d0 * 2f32.powf(k as f32 * 0.5),
+                indices,
+            }
+        })
+        .collect();
+    m.extras.vertex_count = m.positions.len() as u32;
 }
 
 #[cfg(test)]

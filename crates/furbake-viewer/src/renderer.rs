@@ -57,7 +57,41 @@ pub enum FurDraw {
 pub struct FrameStats {
     pub draw_calls_fur: u32,
     pub draw_calls_total: u32,
+    /// The level of detail drawn (its position in [`ViewMesh::lods`]) and its index count.
+    pub lod: u32,
+    pub fur_indices: u32,
 }
+
+/// Which fur elements the fur draw shows (the window's N key, `--fins`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum FinMode {
+    /// Shells and fins (fins weighted towards silhouettes).
+    #[default]
+    On,
+    /// Shells only.
+    Off,
+    /// Fins only (a debug view; the skin is still drawn).
+    Only,
+}
+
+impl FinMode {
+    fn shader_id(self) -> u32 {
+        match self {
+            FinMode::Off => 0,
+            FinMode::On => 1,
+            FinMode::Only => 2,
+        }
+    }
+}
+
+/// The largest on-screen distance between neighbouring shells (pixels, measured along the
+/// surface normal) automatic LOD selection accepts: at half a pixel the shell stack still
+/// reads as solid strands in a frontal view; wider spacing shows the layers as lines.
+pub const MAX_SHELL_SPACING_PX: f32 = 0.5;
+
+/// The window's LOD selection holds the current level until the wanted one is this much
+/// (relative) past a threshold, so a level does not flicker at the boundary.
+pub const LOD_HYSTERESIS: f32 = 0.1;
 
 /// Everything about a frame that is not the mesh.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,6 +109,12 @@ pub struct ViewSettings {
     /// to (FORMAT.md, `n*(l)` at 0.25).
     pub alpha_cutoff: f32,
     pub clear_colour: [f64; 3],
+    /// `Some(k)`: always draw level `k` (`--lod`); `None`: choose by on-screen size.
+    pub lod: Option<u32>,
+    pub fins: FinMode,
+    /// The fin weight's exponent `k` in `pow(1 - |dot(V, N)|, k)`: larger keeps fins
+    /// closer to the silhouette.
+    pub fin_power: f32,
 }
 
 impl ViewSettings {
@@ -89,6 +129,9 @@ impl ViewSettings {
             length_preserving: false,
             alpha_cutoff: 0.25,
             clear_colour: [0.02, 0.02, 0.025],
+            lod: None,
+            fins: FinMode::On,
+            fin_power: 4.0,
         }
     }
 }
@@ -112,7 +155,8 @@ pub struct FrameUniform {
     pub sh: [[f32; 4]; 9],
     pub alpha_mode: u32,
     pub length_preserving: u32,
-    pub _pad: [u32; 2],
+    pub fin_mode: u32,
+    pub fin_power: f32,
 }
 
 /// The per-frame motion inputs.
@@ -125,13 +169,15 @@ pub struct FrameMotion {
     pub fur_velocity: Vec3,
 }
 
-const VERTEX_FLOATS: usize = 12;
-const VERTEX_STRIDE: u64 = (VERTEX_FLOATS * 4) as u64;
-const MERGED_ATTRS: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
-    0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32, 4 => Float32x3
+// position 3, normal 3, uv 2, layer 1, direction 3, kind 1, weights 4, joints 4 (u32 bits).
+const VERTEX_WORDS: usize = 21;
+const VERTEX_STRIDE: u64 = (VERTEX_WORDS * 4) as u64;
+const MERGED_ATTRS: [wgpu::VertexAttribute; 8] = wgpu::vertex_attr_array![
+    0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32, 4 => Float32x3,
+    6 => Float32, 7 => Float32x4, 8 => Uint32x4
 ];
 // The instanced path reads the same buffer but takes its layer per instance (location 5).
-const BASE_ATTRS: [wgpu::VertexAttribute; 4] = [
+const BASE_ATTRS: [wgpu::VertexAttribute; 6] = [
     wgpu::VertexAttribute {
         format: wgpu::VertexFormat::Float32x3,
         offset: 0,
@@ -152,6 +198,16 @@ const BASE_ATTRS: [wgpu::VertexAttribute; 4] = [
         offset: 36,
         shader_location: 4,
     },
+    wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Float32x4,
+        offset: 52,
+        shader_location: 7,
+    },
+    wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Uint32x4,
+        offset: 68,
+        shader_location: 8,
+    },
 ];
 const INSTANCE_ATTRS: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![5 => Float32];
 
@@ -162,18 +218,105 @@ pub struct GpuMesh {
     vertex_buf: wgpu::Buffer,
     index_buf: wgpu::Buffer,
     instance_layers: wgpu::Buffer,
+    joint_buf: wgpu::Buffer,
+    joint_count: usize,
     skin_range: Range<u32>,
-    fur_range: Range<u32>,
+    /// Per level of detail: its index range, shell count and density factor.
+    lods: Vec<GpuLod>,
     shells: u32,
+    /// Bounding sphere of the rest pose (mesh units), for LOD selection.
+    pub centre: Vec3,
+    pub radius: f32,
     bind_group: wgpu::BindGroup,
     pub noise_kind: NoiseKind,
     pub fur_length: f32,
     pub vertex_count: u32,
 }
 
+#[derive(Debug, Clone, PartialEq)]
+pub struct GpuLod {
+    pub level: u32,
+    pub shells: u32,
+    pub range: Range<u32>,
+    pub density_factor: f32,
+}
+
 impl GpuMesh {
     pub fn shells(&self) -> u32 {
         self.shells
+    }
+
+    pub fn lods(&self) -> &[GpuLod] {
+        &self.lods
+    }
+
+    pub fn joint_count(&self) -> usize {
+        self.joint_count
+    }
+
+    /// The sphere height (pixels) below which each level is fine, by
+    /// [`MAX_SHELL_SPACING_PX`]: level `k` needs `fur_px / shells_k <= MAX_SHELL_SPACING_PX`
+    /// with `fur_px = sphere_px * length / (2 * radius)`.
+    pub fn lod_thresholds_px(&self) -> Vec<f32> {
+        self.lods
+            .iter()
+            .map(|l| {
+                2.0 * self.radius * l.shells as f32 * MAX_SHELL_SPACING_PX
+                    / self.fur_length.max(1e-9)
+            })
+            .collect()
+    }
+}
+
+/// Height in pixels of a bounding sphere (`centre`, `radius`, world) seen by `camera` in a
+/// viewport `viewport_h` pixels high.
+pub fn projected_sphere_px(
+    camera: &OrbitCamera,
+    centre: Vec3,
+    radius: f32,
+    viewport_h: u32,
+) -> f32 {
+    let d = camera.eye().distance(centre).max(radius * 1.0001).max(1e-6);
+    let half = (camera.fov_y_deg.to_radians() * 0.5).tan();
+    // The sphere's angular radius is asin(r / d); its half height on the image plane is
+    // tan(asin(r/d)) / tan(fov/2) of the half viewport.
+    let s = (radius / d).clamp(0.0, 0.9999);
+    let t = s / (1.0 - s * s).sqrt();
+    viewport_h as f32 * t / half
+}
+
+/// The level to draw: the forced one (clamped to what the file has), or the cheapest
+/// whose threshold the sphere's size is below. `current`: the level drawn last frame, held
+/// until the size leaves its band by [`LOD_HYSTERESIS`].
+pub fn select_lod(
+    mesh: &GpuMesh,
+    s: &ViewSettings,
+    sphere_px: f32,
+    current: Option<usize>,
+) -> usize {
+    let n = mesh.lods.len();
+    if let Some(k) = s.lod {
+        return mesh
+            .lods
+            .iter()
+            .position(|l| l.level == k)
+            .unwrap_or_else(|| (k as usize).min(n - 1));
+    }
+    let thresholds = mesh.lod_thresholds_px();
+    let want = |px: f32| (0..n).rev().find(|&k| px <= thresholds[k]).unwrap_or(0);
+    let wanted = want(sphere_px);
+    match current {
+        Some(c) if c < n && c != wanted => {
+            // Stay unless the size is clearly past the boundary.
+            let grown = want(sphere_px * (1.0 - LOD_HYSTERESIS));
+            let shrunk = want(sphere_px * (1.0 + LOD_HYSTERESIS));
+            if (wanted < c && grown >= c) || (wanted > c && shrunk <= c) {
+                c
+            } else {
+                wanted
+            }
+        }
+        _ => wanted,
     }
 }
 
@@ -237,6 +380,18 @@ impl Renderer {
                     binding: 3,
                     visibility: wgpu::ShaderStages::FRAGMENT,
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+                // The joints: a storage buffer, so a rig of any size fits (a uniform array
+                // would cap it at 16 KiB / 128 B = 128 joints on downlevel limits).
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
             ],
@@ -364,13 +519,29 @@ impl Renderer {
     pub fn upload(&self, gpu: &Gpu, mesh: &ViewMesh) -> Result<GpuMesh> {
         mesh.validate()?;
         let device = &gpu.device;
-        let mut verts = Vec::with_capacity(mesh.positions.len() * VERTEX_FLOATS);
+        let mut verts: Vec<u32> = Vec::with_capacity(mesh.positions.len() * VERTEX_WORDS);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
         for i in 0..mesh.positions.len() {
-            verts.extend_from_slice(&mesh.positions[i]);
-            verts.extend_from_slice(&mesh.normals[i]);
-            verts.extend_from_slice(&mesh.uvs[i]);
-            verts.push(mesh.layers[i]);
-            verts.extend_from_slice(&mesh.directions[i]);
+            verts.extend(bits(&mesh.positions[i]));
+            verts.extend(bits(&mesh.normals[i]));
+            verts.extend(bits(&mesh.uvs[i]));
+            verts.push(mesh.layers[i].to_bits());
+            verts.extend(bits(&mesh.directions[i]));
+            verts.push(mesh.kinds[i].to_bits());
+            // An unskinned mesh is skinned by joint 0 = identity with weight 1; weights are
+            // renormalised (glTF wants a sum of 1; exporters round), an all-zero row too.
+            let (w, j) = match (&mesh.weights, &mesh.joints) {
+                (Some(w), Some(j)) => (w[i], j[i]),
+                _ => ([1.0, 0.0, 0.0, 0.0], [0; 4]),
+            };
+            let sum: f32 = w.iter().sum();
+            let w = if sum > 1e-6 {
+                w.map(|x| x / sum)
+            } else {
+                [1.0, 0.0, 0.0, 0.0]
+            };
+            verts.extend(bits(&w));
+            verts.extend(j.map(u32::from));
         }
         let vertex_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("merged shells"),
@@ -378,7 +549,35 @@ impl Renderer {
             usage: wgpu::BufferUsages::VERTEX,
         });
         let mut indices = mesh.skin_indices.clone();
-        indices.extend_from_slice(&mesh.fur_indices);
+        let level0 = &mesh.lods[0];
+        let mut lods = Vec::new();
+        for l in &mesh.lods {
+            let start = indices.len() as u32;
+            indices.extend_from_slice(&l.indices);
+            lods.push(GpuLod {
+                level: l.level,
+                shells: l.shells,
+                range: start..indices.len() as u32,
+                density_factor: l.density_factor(level0),
+            });
+        }
+        // The rest pose until the first set_joints (identity for an unskinned mesh).
+        let joints: Vec<crate::skeleton::JointGpu> = match &mesh.skeleton {
+            Some(sk) => sk
+                .skin_matrices(None, 0.0)
+                .iter()
+                .map(|m| crate::skeleton::JointGpu {
+                    skin: m.to_cols_array_2d(),
+                    ..crate::skeleton::JointGpu::IDENTITY
+                })
+                .collect(),
+            None => vec![crate::skeleton::JointGpu::IDENTITY],
+        };
+        let joint_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("joints"),
+            contents: bytemuck::cast_slice(&joints),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        });
         let index_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("skin + fur indices"),
             contents: bytemuck::cast_slice(&indices),
@@ -451,16 +650,25 @@ impl Renderer {
                     binding: 3,
                     resource: wgpu::BindingResource::Sampler(&self.sampler),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: joint_buf.as_entire_binding(),
+                },
             ],
         });
         gpu.check_errors()?;
+        let (lo, hi) = mesh.bounds();
         Ok(GpuMesh {
             vertex_buf,
             index_buf,
             instance_layers,
+            joint_count: joints.len(),
+            joint_buf,
             skin_range: 0..skin_len,
-            fur_range: skin_len..skin_len + mesh.fur_indices.len() as u32,
+            lods,
             shells,
+            centre: (lo + hi) * 0.5,
+            radius: (hi - lo).length() * 0.5,
             bind_group,
             noise_kind: mesh.noise_kind(),
             fur_length: mesh.extras.length,
@@ -506,15 +714,69 @@ impl Renderer {
             sh: sh.to_gpu(),
             alpha_mode: self.blend.shader_id(),
             length_preserving: s.length_preserving as u32,
-            _pad: [0; 2],
+            fin_mode: s.fins.shader_id(),
+            fin_power: s.fin_power,
         }
     }
 
-    pub fn write_uniforms(&self, gpu: &Gpu, frame: &FrameUniform, params: &FurParams) {
+    /// Writes the frame and parameter uniforms for drawing level `lod` (its density factor
+    /// scales `density`, FORMAT.md "Levels of detail").
+    pub fn write_uniforms(
+        &self,
+        gpu: &Gpu,
+        mesh: &GpuMesh,
+        frame: &FrameUniform,
+        params: &FurParams,
+        lod: usize,
+    ) {
         gpu.queue
             .write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(frame));
+        let mut p = params.to_gpu();
+        p.density *= mesh.lods.get(lod).map_or(1.0, |l| l.density_factor);
         gpu.queue
-            .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&params.to_gpu()));
+            .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&p));
+    }
+
+    /// Uploads this frame's joints (skinning matrices and their lag, one per skin joint).
+    pub fn write_joints(
+        &self,
+        gpu: &Gpu,
+        mesh: &GpuMesh,
+        joints: &[crate::skeleton::JointGpu],
+    ) -> Result<()> {
+        if joints.len() != mesh.joint_count {
+            return Err(ViewerError::BadValue {
+                name: "joints".into(),
+                message: format!(
+                    "{} joint matrices for a mesh with {} joints",
+                    joints.len(),
+                    mesh.joint_count
+                ),
+            });
+        }
+        gpu.queue
+            .write_buffer(&mesh.joint_buf, 0, bytemuck::cast_slice(joints));
+        Ok(())
+    }
+
+    /// The level to draw for this frame (see [`select_lod`]).
+    pub fn choose_lod(
+        &self,
+        mesh: &GpuMesh,
+        s: &ViewSettings,
+        motion: &FrameMotion,
+        viewport_h: u32,
+        current: Option<usize>,
+    ) -> usize {
+        let mut cam = s.camera;
+        cam.target += motion.object_position;
+        let px = projected_sphere_px(
+            &cam,
+            mesh.centre + motion.object_position,
+            mesh.radius,
+            viewport_h,
+        );
+        select_lod(mesh, s, px, current)
     }
 
     /// Records the frame: skin (opaque) first, then the fur in one draw call.
@@ -525,8 +787,13 @@ impl Renderer {
         targets: &FrameTargets<'_>,
         clear: [f64; 3],
         draw: FurDraw,
+        lod: usize,
     ) -> FrameStats {
-        let mut stats = FrameStats::default();
+        let lod = lod.min(mesh.lods.len() - 1);
+        let mut stats = FrameStats {
+            lod: lod as u32,
+            ..Default::default()
+        };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("furbake frame"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -566,14 +833,18 @@ impl Renderer {
         match draw {
             FurDraw::Merged => {
                 // furbake's point: every shell, inner to outer, in one plain draw.
+                // One level of detail's index range (level 0: the whole fur primitive).
+                let range = mesh.lods[lod].range.clone();
+                stats.fur_indices = range.len() as u32;
                 pass.set_pipeline(&self.fur);
-                pass.draw_indexed(mesh.fur_range.clone(), 0, 0..1);
+                pass.draw_indexed(range, 0, 0..1);
             }
             FurDraw::Instanced => {
                 // The technique's way: the skin triangles once per shell, layer per instance.
                 pass.set_pipeline(&self.fur_instanced);
                 pass.set_vertex_buffer(1, mesh.instance_layers.slice(..));
                 pass.draw_indexed(mesh.skin_range.clone(), 0, 0..mesh.shells);
+                stats.fur_indices = mesh.skin_range.len() as u32 * mesh.shells;
             }
             FurDraw::SkinOnly => return stats,
         }

@@ -11,6 +11,9 @@
 //! | B | cycle blend → alpha-test → a2c |
 //! | P | toggle length-preserving bend / stretch |
 //! | F | toggle the fur (skin only) |
+//! | N | cycle fins on → off → only |
+//! | L | cycle level of detail auto → 0 → 1 → … |
+//! | A | cycle the animation (skinned files): each clip, then the rest pose |
 //! | R | re-bake / reload (extras.source or the file) |
 //! | Esc, Q | quit |
 
@@ -31,7 +34,8 @@ use crate::headless::frame_motion;
 use crate::mesh::ViewMesh;
 use crate::motion::{MotionMode, MotionState};
 use crate::params::{ParamValue, PARAM_NAMES};
-use crate::renderer::{AuxTargets, BlendMode, FurDraw, GpuMesh, Renderer, ViewSettings};
+use crate::renderer::{AuxTargets, BlendMode, FinMode, FurDraw, GpuMesh, Renderer, ViewSettings};
+use crate::skeleton::SkinMotion;
 
 struct Live {
     window: Arc<Window>,
@@ -49,6 +53,10 @@ struct App {
     mesh: ViewMesh,
     settings: ViewSettings,
     motion: MotionState,
+    /// The skinned file's animation and per-joint lag (None: unskinned).
+    skin: Option<SkinMotion>,
+    /// The level drawn last frame (for the LOD selection's hysteresis).
+    lod_current: Option<usize>,
     blend: BlendMode,
     paused: bool,
     show_fur: bool,
@@ -83,6 +91,10 @@ pub fn run_window(args: &ViewArgs, mesh: ViewMesh) -> Result<()> {
         .all(|s| PARAM_NAMES.iter().any(|(n, v)| n == s && !v)));
     let settings = crate::settings_from_args(&mesh, args)?;
     let motion = crate::motion_for(&mesh, args);
+    let mut skin = crate::skin_motion_for(&mesh, args)?;
+    if let Some(s) = skin.as_mut() {
+        s.advance_to(args.time.max(0.0));
+    }
     let event_loop =
         EventLoop::new().map_err(|e| ViewerError::Window(format!("no display? {e}")))?;
     let mut app = App {
@@ -91,6 +103,8 @@ pub fn run_window(args: &ViewArgs, mesh: ViewMesh) -> Result<()> {
         mesh,
         settings,
         motion,
+        skin,
+        lod_current: None,
         blend: args.blend,
         paused: false,
         show_fur: true,
@@ -189,13 +203,37 @@ impl App {
             .get(name)
             .map(|v| v.to_string())
             .unwrap_or_default();
+        let lod = match (self.lod_current, &self.live) {
+            (Some(k), Some(live)) => {
+                let l = &live.gpu_mesh.lods()[k];
+                format!(
+                    "LOD {} ({} shells, {})",
+                    l.level,
+                    l.shells,
+                    if self.settings.lod.is_some() {
+                        "forced"
+                    } else {
+                        "auto"
+                    }
+                )
+            }
+            _ => "LOD -".into(),
+        };
+        let anim = match &self.skin {
+            Some(s) => match &s.animation {
+                Some(a) => format!(" | [A] {}", a.name),
+                None => " | [A] rest pose".into(),
+            },
+            None => String::new(),
+        };
         format!(
-            "furbake view {} | [Tab] {name}={value} [Up/Down] | [Space] {} | [M] motion {:?} | [B] {:?} | [P] {} | [F] fur | [R] rebake | {:.0} fps{}",
+            "furbake view {} | [Tab] {name}={value} [Up/Down] | [Space] {} | [M] motion {:?} | [B] {:?} | [P] {} | [F] fur | [N] fins {:?} | [L] {lod}{anim} | [R] rebake | {:.0} fps{}",
             self.file.display(),
             if self.paused { "paused" } else { "playing" },
             self.motion.mode,
             self.blend,
             if self.settings.length_preserving { "bend" } else { "stretch" },
+            self.settings.fins,
             self.fps,
             if self.status.is_empty() { String::new() } else { format!(" | {}", self.status) },
         )
@@ -233,6 +271,24 @@ impl App {
         match crate::source::reload(&self.file, &self.mesh) {
             Ok(mesh) => {
                 self.mesh = mesh;
+                // The rig may have changed with the file: restart its motion on the same clip.
+                let wanted = self.skin.as_ref().map(|s| s.animation.clone());
+                self.skin = self.mesh.skeleton.clone().map(|sk| {
+                    let anim = match wanted {
+                        Some(Some(a)) => sk.find_animation(&a.name).ok(),
+                        Some(None) => None,
+                        None => sk.animations().into_iter().next(),
+                    };
+                    SkinMotion::new(sk, anim)
+                });
+                self.lod_current = None;
+                if self
+                    .settings
+                    .lod
+                    .is_some_and(|k| !self.mesh.lods.iter().any(|l| l.level == k))
+                {
+                    self.settings.lod = None;
+                }
                 // Keep live edits; pick up the new file's geometry and noise.
                 match self.rebuild_pipelines() {
                     Ok(()) => self.status = "reloaded".into(),
@@ -281,6 +337,33 @@ impl App {
                 }
                 "p" => self.settings.length_preserving = !self.settings.length_preserving,
                 "f" => self.show_fur = !self.show_fur,
+                "n" => {
+                    self.settings.fins = match self.settings.fins {
+                        FinMode::On => FinMode::Off,
+                        FinMode::Off => FinMode::Only,
+                        FinMode::Only => FinMode::On,
+                    }
+                }
+                "l" => {
+                    let levels: Vec<u32> = self.mesh.lods.iter().map(|l| l.level).collect();
+                    self.settings.lod = match self.settings.lod {
+                        None => levels.first().copied(),
+                        Some(k) => levels
+                            .iter()
+                            .position(|&l| l == k)
+                            .and_then(|i| levels.get(i + 1).copied()),
+                    };
+                }
+                "a" => {
+                    if let Some(s) = &self.skin {
+                        let all = s.skeleton.animations();
+                        let next = match &s.animation {
+                            None => all.first().cloned(),
+                            Some(a) => all.get(a.index + 1).cloned(),
+                        };
+                        self.skin = Some(SkinMotion::new(s.skeleton.clone(), next));
+                    }
+                }
                 "r" => self.reload(),
                 _ => {}
             },
@@ -297,6 +380,9 @@ impl App {
         }
         if !self.paused {
             self.motion.advance_by(dt);
+            if let Some(s) = self.skin.as_mut() {
+                s.advance_by(dt);
+            }
         }
         let title = self.title();
         let Some(live) = self.live.as_mut() else {
@@ -314,14 +400,29 @@ impl App {
         };
         let view = frame.texture.create_view(&Default::default());
         let aspect = live.config.width as f32 / live.config.height as f32;
-        let uniform = live.renderer.frame_uniform(
+        let motion = frame_motion(&self.motion);
+        let lod = live.renderer.choose_lod(
             &live.gpu_mesh,
             &self.settings,
-            &frame_motion(&self.motion),
-            aspect,
+            &motion,
+            live.config.height,
+            self.lod_current,
         );
-        live.renderer
-            .write_uniforms(&live.gpu, &uniform, &self.settings.params);
+        self.lod_current = Some(lod);
+        if let Some(s) = &self.skin {
+            live.renderer
+                .write_joints(&live.gpu, &live.gpu_mesh, &s.joints())?;
+        }
+        let uniform = live
+            .renderer
+            .frame_uniform(&live.gpu_mesh, &self.settings, &motion, aspect);
+        live.renderer.write_uniforms(
+            &live.gpu,
+            &live.gpu_mesh,
+            &uniform,
+            &self.settings.params,
+            lod,
+        );
         let mut enc = live.gpu.device.create_command_encoder(&Default::default());
         let draw = if self.show_fur {
             FurDraw::Merged
@@ -334,6 +435,7 @@ impl App {
             &live.aux.targets(&view),
             self.settings.clear_colour,
             draw,
+            lod,
         );
         live.gpu.queue.submit([enc.finish()]);
         live.gpu.queue.present(frame);

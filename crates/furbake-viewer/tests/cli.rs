@@ -23,6 +23,10 @@ fn args(file: &str, out: &std::path::Path) -> ViewArgs {
         preserve_length: true,
         exposure: 1.0,
         turntable: None,
+        animation: None,
+        lod: None,
+        fins: furbake_viewer::FinMode::On,
+        fin_power: 4.0,
         quit_after: None,
     }
 }

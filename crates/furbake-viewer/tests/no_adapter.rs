@@ -38,6 +38,10 @@ fn no_adapter_is_a_clear_error_not_a_panic() {
         preserve_length: false,
         exposure: 1.0,
         turntable: None,
+        animation: None,
+        lod: None,
+        fins: furbake_viewer::FinMode::On,
+        fin_power: 4.0,
         quit_after: None,
     };
     let e = furbake_viewer::run(&args).unwrap_err();
