@@ -1,19 +1,15 @@
-//! Stand-alone `furbake view` for developing the viewer without the main binary:
-//! `cargo run -p furbake-viewer --example view -- demo:sphere --screenshot out.png`.
+//! `furbake view` without the rest of the CLI, for working on the viewer alone:
+//! `cargo run -p furbake-viewer --example view -- FILE [--screenshot out.png] ...`
+//! (same arguments as `furbake view`).
 
 use clap::Parser;
 
 #[derive(Parser)]
-#[command(name = "view", about = "Preview a furbake file")]
 struct Cli {
     #[command(flatten)]
     view: furbake_viewer::ViewArgs,
 }
 
-fn main() {
-    let cli = Cli::parse();
-    if let Err(e) = furbake_viewer::run(&cli.view) {
-        eprintln!("error: {e:#}");
-        std::process::exit(1);
-    }
+fn main() -> anyhow::Result<()> {
+    furbake_viewer::run(&Cli::parse().view)
 }

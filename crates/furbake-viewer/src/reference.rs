@@ -74,6 +74,55 @@ pub fn strand_tangent(dir: Vec3, fur_length: f32, l: f32, tip_offset: Vec3) -> V
     (dir * fur_length + 3.0 * l * l * tip_offset).normalize()
 }
 
+/// See fur_functions.wgsl `blend_joints`.
+pub fn blend_joints(m: [glam::Mat4; 4], w: glam::Vec4) -> glam::Mat4 {
+    m[0] * w.x + m[1] * w.y + m[2] * w.z + m[3] * w.w
+}
+
+/// See fur_functions.wgsl `Skinned`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Skinned {
+    pub position: Vec3,
+    pub direction: Vec3,
+    pub stretch: f32,
+    pub normal: Vec3,
+    pub velocity: Vec3,
+}
+
+/// See fur_functions.wgsl `skin_shell`.
+pub fn skin_shell(
+    position: Vec3,
+    normal: Vec3,
+    direction: Vec3,
+    fur_length: f32,
+    layer: f32,
+    skin: glam::Mat4,
+    lag: glam::Mat4,
+) -> Skinned {
+    let p = skin.transform_point3(position);
+    let d = skin.transform_vector3(direction);
+    let stretch = d.length();
+    let (c0, c1, c2) = (
+        skin.x_axis.truncate(),
+        skin.y_axis.truncate(),
+        skin.z_axis.truncate(),
+    );
+    let cof = glam::Mat3::from_cols(c1.cross(c2), c2.cross(c0), c0.cross(c1));
+    let det_sign = if c0.dot(c1.cross(c2)) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    let root = position - direction * fur_length * layer;
+    Skinned {
+        position: p,
+        direction: d / stretch.max(1e-20),
+        stretch,
+        normal: (cof * normal * det_sign).normalize(),
+        velocity: (lag * root.extend(1.0)).truncate(),
+    }
+}
+
 /// Nine SH coefficients (RGB), already convolved with the cosine lobe and divided by pi, so
 /// [`Sh9::eval`] is the diffuse ambient colour for a normal.
 #[derive(Debug, Clone, Copy, PartialEq)]

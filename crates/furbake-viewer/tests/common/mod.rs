@@ -122,3 +122,53 @@ pub fn mean_luma(img: &image::RgbaImage, px: &[(u32, u32)]) -> f32 {
         .sum::<f32>()
         / px.len().max(1) as f32
 }
+
+/// The shared Fox (`../shared/assets/Fox.glb` from the repository root), baked through the
+/// core library (`source::bake_source`, in a temporary file) with fur 2 % of its size; None
+/// (with a printed reason) when the asset is not there, a failure with
+/// `FURBAKE_REQUIRE_ASSETS=1`.
+pub fn fox_or_skip(test: &str) -> Option<ViewMesh> {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/Fox.glb");
+    if !path.is_file() {
+        if std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() == Ok("1") {
+            panic!(
+                "{test}: FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
+                path.display()
+            );
+        }
+        eprintln!("SKIPPED {test}: {} is missing", path.display());
+        return None;
+    }
+    let params = furbake_core::BakeParams {
+        length: furbake_core::Length::Relative(0.02),
+        source: path.display().to_string(),
+        ..Default::default()
+    };
+    Some(
+        furbake_viewer::source::bake_source(path.to_str().expect("utf-8 path"), &params)
+            .expect("baking the Fox"),
+    )
+}
+
+/// Bounding box (x0, y0, x1, y1) of pixels.
+pub fn bbox(px: &[(u32, u32)]) -> (u32, u32, u32, u32) {
+    px.iter()
+        .fold((u32::MAX, u32::MAX, 0, 0), |(a, b, c, d), &(x, y)| {
+            (a.min(x), b.min(y), c.max(x), d.max(y))
+        })
+}
+
+/// Pixels whose RGB differs by more than `threshold` (summed over channels).
+pub fn diff_pixels(a: &image::RgbaImage, b: &image::RgbaImage, threshold: i32) -> Vec<(u32, u32)> {
+    a.enumerate_pixels()
+        .filter(|(x, y, p)| {
+            let q = b.get_pixel(*x, *y);
+            (0..3)
+                .map(|c| (p[c] as i32 - q[c] as i32).abs())
+                .sum::<i32>()
+                > threshold
+        })
+        .map(|(x, y, _)| (x, y))
+        .collect()
+}
