@@ -1,5 +1,6 @@
 //! OBJ loading through tobj: triangulated, single-indexed, every object merged. OBJ's V axis
 //! points up, glTF's down: V is flipped so textures land where the artist painted them.
+//! Materials (`mtllib`) are never opened.
 
 use std::path::Path;
 
@@ -8,27 +9,29 @@ use glam::{Vec2, Vec3};
 use super::{LoadOptions, Loaded};
 use crate::{error::Error, error::Result, mesh::Mesh};
 
-pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
+pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Loaded> {
     let bad = |message: String| Error::Obj {
         path: path.into(),
         message,
     };
-    if !path.is_file() {
-        let source = std::fs::metadata(path)
-            .err()
-            .unwrap_or_else(|| std::io::Error::other("not a file"));
-        return Err(Error::Io {
-            path: path.into(),
-            source,
-        });
-    }
     let load_options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let (models, _materials) =
-        tobj::load_obj(path, &load_options).map_err(|e| bad(e.to_string()))?;
+    check_face_indices(bytes).map_err(bad)?;
+    // Materials are never read: furbake does not use them, and `mtllib` may name any path
+    // (`../../etc/passwd`, a FIFO) that tobj's own loader would open.
+    let mut reader = std::io::Cursor::new(bytes);
+    let (models, _materials) = tobj::load_obj_buf(&mut reader, &load_options, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })
+    .map_err(|e| {
+        bad(match e {
+            tobj::LoadError::ReadError => "cannot read it as text (not UTF-8?)".into(),
+            e => e.to_string(),
+        })
+    })?;
     let mut warnings = Vec::new();
     let models: Vec<_> = match &options.mesh_name {
         Some(n) => {
@@ -65,6 +68,12 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
                 model.name
             )));
         }
+        if mesh.positions.len() + count > u32::MAX as usize {
+            return Err(bad(format!(
+                "more than {} vertices, more than 32-bit indices address",
+                u32::MAX
+            )));
+        }
         let offset = mesh.positions.len() as u32;
         if let Some(&i) = m.indices.iter().find(|&&i| i as usize >= count) {
             return Err(bad(format!(
@@ -96,5 +105,79 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     if mesh.positions.is_empty() {
         return Err(bad("no faces".into()));
     }
-    Ok(Loaded { mesh, warnings })
+    if let Some(n) = &mesh.normals {
+        let broken = n.iter().filter(|v| **v == Vec3::ZERO).count();
+        if broken > 0 {
+            warnings.push(format!(
+                "{broken} of {} normals are zero or non-finite; normals are computed instead",
+                n.len()
+            ));
+            mesh.normals = None;
+        }
+    }
+    Ok(Loaded {
+        mesh,
+        warnings,
+        external_files: Vec::new(),
+    })
+}
+
+/// tobj turns a face index of 0, or a relative one that reaches before the first element, into
+/// a wrapped `usize`, then multiplies it unchecked (a panic in debug builds, a wrong element in
+/// release; found by fuzzing). Every `f`/`l` index is checked here first, as tobj reads it:
+/// relative indices against the elements read so far, absolute ones against the file's total.
+fn check_face_indices(bytes: &[u8]) -> std::result::Result<(), String> {
+    const KINDS: [&str; 3] = ["vertices", "texture coordinates", "normals"];
+    let text = String::from_utf8_lossy(bytes);
+    let kind_of = |word: Option<&str>| match word {
+        Some("v") => Some(0),
+        Some("vt") => Some(1),
+        Some("vn") => Some(2),
+        _ => None,
+    };
+    let mut total = [0usize; 3];
+    for line in text.lines() {
+        if let Some(k) = kind_of(line.split_whitespace().next()) {
+            total[k] += 1;
+        }
+    }
+    let mut seen = [0usize; 3];
+    for (n, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let first = words.next();
+        if let Some(k) = kind_of(first) {
+            seen[k] += 1;
+            continue;
+        }
+        if !matches!(first, Some("f") | Some("l")) {
+            continue;
+        }
+        for word in words {
+            for (k, part) in word.split('/').enumerate().take(3) {
+                // Anything that is not a number is tobj's own parse error.
+                let Ok(x) = part.parse::<i64>() else {
+                    continue;
+                };
+                let line = n + 1;
+                if x == 0 {
+                    return Err(format!(
+                        "line {line}: face index 0 (OBJ indices start at 1)"
+                    ));
+                }
+                if x < 0 && x.unsigned_abs() > seen[k] as u64 {
+                    return Err(format!(
+                        "line {line}: relative face index {x} reaches before the first of the {} {} read so far",
+                        seen[k], KINDS[k]
+                    ));
+                }
+                if x > 0 && x as u64 > total[k] as u64 {
+                    return Err(format!(
+                        "line {line}: face index {x} is out of range (the file has {} {})",
+                        total[k], KINDS[k]
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
