@@ -59,7 +59,8 @@ pub struct ViewMesh {
     /// Every level of detail, level 0 first (FORMAT.md "Levels of detail"). A file without
     /// `extras.furbake.lods` has level 0 only.
     pub lods: Vec<Lod>,
-    /// `extras.furbake.fins`, when the file has fins.
+    /// `extras.furbake.fins`, when the file has fins (a copy of `extras.fins`, kept here so
+    /// synthetic meshes can carry fins too).
     pub fins: Option<FinSpan>,
 }
 
@@ -191,52 +192,14 @@ impl ViewMesh {
     }
 }
 
-/// What the viewer reads from a baked file beyond the core's `read_baked`: the rig, the
-/// levels of detail and the fins' place (FORMAT.md), read from the raw extras JSON so a core
-/// whose `FurExtras` does not know these fields yet still gives them.
+/// What the viewer reads from a baked file beyond the core's `read_baked`: the node
+/// hierarchy, skin and animations (the core's `load::rig::read` on the baked file).
 #[derive(Debug, Clone, Default)]
 pub struct FileExtras {
     pub skeleton: Option<Skeleton>,
-    /// Levels >= 1 (level 0 is the fur primitive) as (level, shells, density, indices).
-    pub lods: Vec<Lod>,
-    /// Level 0's density as the file lists it (None without `lods`).
-    pub lod0_density: Option<f32>,
-    pub fins: Option<FinSpan>,
 }
 
-fn read_index_accessor(
-    gltf: &gltf::Gltf,
-    buffers: &[Vec<u8>],
-    index: usize,
-) -> std::result::Result<Vec<u32>, String> {
-    use gltf::accessor::DataType;
-    let a = gltf
-        .accessors()
-        .nth(index)
-        .ok_or(format!("accessor {index} does not exist"))?;
-    let view = a
-        .view()
-        .ok_or(format!("accessor {index} has no buffer view"))?;
-    let size = a.size();
-    let stride = view.stride().unwrap_or(size);
-    let end = view.offset() + a.offset() + stride * a.count().saturating_sub(1) + size;
-    let len = buffers.get(view.buffer().index()).map_or(0, Vec::len);
-    if a.count() == 0 || end > view.offset() + view.length() || end > len {
-        return Err(format!("accessor {index} lies outside its buffer"));
-    }
-    let get = |b: gltf::Buffer| buffers.get(b.index()).map(Vec::as_slice);
-    let out = match a.data_type() {
-        DataType::U8 => gltf::accessor::Iter::<u8>::new(a, get).map(|i| i.map(u32::from).collect()),
-        DataType::U16 => {
-            gltf::accessor::Iter::<u16>::new(a, get).map(|i| i.map(u32::from).collect())
-        }
-        DataType::U32 => gltf::accessor::Iter::<u32>::new(a, get).map(|i| i.collect()),
-        other => return Err(format!("accessor {index} holds {other:?}, not indices")),
-    };
-    out.ok_or(format!("cannot read accessor {index}"))
-}
-
-/// Reads the rig, `extras.furbake.lods` and `extras.furbake.fins` of a baked file.
+/// Reads the rig of a baked file (None inside when it is not skinned).
 pub fn read_file_extras(path: &Path) -> Result<FileExtras> {
     let file_err = |message: String| ViewerError::File {
         path: path.to_path_buf(),
@@ -251,56 +214,11 @@ pub fn read_file_extras(path: &Path) -> Result<FileExtras> {
         .map(|d| d.0)
         .collect();
     let skeleton = crate::skeleton::skeleton_from_gltf(&gltf, &buffers).map_err(file_err)?;
-    let raw: serde_json::Value = gltf
-        .meshes()
-        .next()
-        .and_then(|m| m.extras().as_ref().map(|r| r.get().to_string()))
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
-    let fb = &raw["furbake"];
-    let num = |v: &serde_json::Value, key: &str, what: &str| -> Result<f64> {
-        v[key]
-            .as_f64()
-            .ok_or_else(|| file_err(format!("extras.furbake.{what} has no number `{key}`")))
-    };
-    let mut out = FileExtras {
-        skeleton,
-        ..Default::default()
-    };
-    if let Some(levels) = fb["lods"].as_array() {
-        for (k, l) in levels.iter().enumerate() {
-            let what = format!("lods[{k}]");
-            let level = num(l, "level", &what)? as u32;
-            let density = num(l, "density", &what)? as f32;
-            if level == 0 {
-                out.lod0_density = Some(density);
-                continue;
-            }
-            let accessor = num(l, "accessor", &what)? as usize;
-            let indices = read_index_accessor(&gltf, &buffers, accessor)
-                .map_err(|e| file_err(format!("{what}: {e}")))?;
-            out.lods.push(Lod {
-                level,
-                shells: num(l, "shells", &what)? as u32,
-                density,
-                indices,
-            });
-        }
-        out.lods.sort_by_key(|l| l.level);
-    }
-    let f = &fb["fins"];
-    if f.is_object() {
-        out.fins = Some(FinSpan {
-            edges: num(f, "edges", "fins")? as u32,
-            first_vertex: num(f, "first_vertex", "fins")? as u32,
-            first_index: num(f, "first_index", "fins")? as u32,
-        });
-    }
-    Ok(out)
+    Ok(FileExtras { skeleton })
 }
 
 /// Reads a baked file through the core's reader (`furbake_core::inspect::read_baked`), plus
-/// the rig, levels of detail and fins ([`read_file_extras`]).
+/// the rig ([`read_file_extras`]).
 pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
     let baked = furbake_core::inspect::read_baked(path).map_err(|e| ViewerError::File {
         path: path.to_path_buf(),
@@ -310,18 +228,35 @@ pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
     Ok(from_baked(baked, extra))
 }
 
-/// The core's reader output (field for field) and the viewer's extras as the renderer's
-/// input.
+/// The core's reader output (field for field) and the rig as the renderer's input. Levels
+/// of detail: level 0 is the fur primitive; `extras.lods`' other levels pair, in order, with
+/// `lod_indices`.
 pub fn from_baked(b: furbake_core::inspect::BakedFile, extra: FileExtras) -> ViewMesh {
+    let x = &b.extras;
     let mut lods = vec![Lod {
         level: 0,
-        shells: b.extras.shells,
-        density: extra
-            .lod0_density
-            .unwrap_or(b.extras.shader_defaults.density),
+        shells: x.shells,
+        density: x
+            .lods
+            .iter()
+            .find(|l| l.level == 0)
+            .map_or(x.shader_defaults.density, |l| l.density),
         indices: b.fur_indices.clone(),
     }];
-    lods.extend(extra.lods);
+    for (l, indices) in x.lods.iter().filter(|l| l.level > 0).zip(&b.lod_indices) {
+        lods.push(Lod {
+            level: l.level,
+            shells: l.shells,
+            density: l.density,
+            indices: indices.clone(),
+        });
+    }
+    lods.sort_by_key(|l| l.level);
+    let fins = x.fins.as_ref().map(|f| FinSpan {
+        edges: f.edges,
+        first_vertex: f.first_vertex,
+        first_index: f.first_index,
+    });
     ViewMesh {
         positions: b.positions,
         normals: b.normals,
@@ -340,7 +275,7 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile, extra: FileExtras) -> Vie
         },
         skeleton: extra.skeleton,
         lods,
-        fins: extra.fins,
+        fins,
     }
 }
 

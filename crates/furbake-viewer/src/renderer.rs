@@ -84,10 +84,11 @@ impl FinMode {
     }
 }
 
-/// The largest on-screen distance between neighbouring shells (pixels, measured along the
-/// surface normal) automatic LOD selection accepts: at half a pixel the shell stack still
-/// reads as solid strands in a frontal view; wider spacing shows the layers as lines.
-pub const MAX_SHELL_SPACING_PX: f32 = 0.5;
+/// The largest on-screen distance between neighbouring shells (pixels, the fur seen
+/// side-on) automatic LOD selection accepts: the core's `--shells auto` default
+/// (`--max-gap-px 1`), the gap below which the shell stack still reads as strands; wider
+/// spacing shows the layers as lines.
+pub const MAX_SHELL_SPACING_PX: f32 = 1.0;
 
 /// The window's LOD selection holds the current level until the wanted one is this much
 /// (relative) past a threshold, so a level does not flicker at the boundary.
