@@ -161,6 +161,11 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
         // the height), shown only near silhouettes, where the shells thin out to lines.
         alpha = alpha * fin_weight(v, normalize(in.normal), frame.fin_power);
     }
+    if (frame.fin_mode == 2u && alpha >= 1.0 / 255.0) {
+        // The fins-only debug view: flat magenta, weighted like the real thing, so fins
+        // stand out against any skin (and tests can count them).
+        return vec4<f32>(1.0, 0.0, 1.0, select(alpha, 1.0, frame.alpha_mode == 1u));
+    }
     if (frame.alpha_mode == 1u) {
         if (alpha < frame.alpha_cutoff) {
             discard;

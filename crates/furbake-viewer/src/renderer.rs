@@ -70,7 +70,7 @@ pub enum FinMode {
     On,
     /// Shells only.
     Off,
-    /// Fins only (a debug view; the skin is still drawn).
+    /// Fins only, in flat magenta (a debug view; the skin is still drawn and occludes).
     Only,
 }
 
@@ -234,6 +234,61 @@ pub struct GpuMesh {
     pub vertex_count: u32,
 }
 
+#[cfg(test)]
+mod lod_tests {
+    use super::*;
+
+    #[test]
+    fn levels_follow_the_on_screen_size_with_hysteresis() {
+        // 32 / 16 / 8 shells of a fur 1/50 of the sphere's diameter: 1600 / 800 / 400 px.
+        let t = [1600.0, 800.0, 400.0];
+        assert_eq!(
+            select_level(&t, 2000.0, None),
+            0,
+            "bigger than every threshold"
+        );
+        assert_eq!(select_level(&t, 1000.0, None), 0);
+        assert_eq!(select_level(&t, 700.0, None), 1);
+        assert_eq!(select_level(&t, 100.0, None), 2);
+        // Just past a boundary the current level holds; clearly past it, it switches.
+        assert_eq!(
+            select_level(&t, 780.0, Some(0)),
+            0,
+            "shrank 2.5 %: keep 32 shells"
+        );
+        assert_eq!(select_level(&t, 700.0, Some(0)), 1, "shrank 12 %: switch");
+        assert_eq!(
+            select_level(&t, 820.0, Some(1)),
+            1,
+            "grew 2.5 %: keep 16 shells"
+        );
+        assert_eq!(select_level(&t, 900.0, Some(1)), 0, "grew 12 %: switch");
+        assert_eq!(select_level(&[1600.0], 10.0, Some(0)), 0, "one level");
+    }
+
+    #[test]
+    fn a_sphere_filling_the_view_projects_to_the_viewport_height() {
+        let cam = OrbitCamera {
+            azimuth_deg: 0.0,
+            elevation_deg: 0.0,
+            distance: 10.0,
+            target: Vec3::ZERO,
+            fov_y_deg: 40.0,
+        };
+        // tan(asin(r / d)) = tan(20 deg): the sphere spans the view exactly.
+        let r = 10.0 * (20f32).to_radians().sin();
+        let px = projected_sphere_px(&cam, Vec3::ZERO, r, 600);
+        assert!((px - 600.0).abs() < 0.5, "{px}");
+        // Twice as far: about half the height.
+        let far = OrbitCamera {
+            distance: 20.0,
+            ..cam
+        };
+        let half = projected_sphere_px(&far, Vec3::ZERO, r, 600);
+        assert!((half / px - 0.5).abs() < 0.03, "{half}");
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct GpuLod {
     pub level: u32,
@@ -286,9 +341,8 @@ pub fn projected_sphere_px(
     viewport_h as f32 * t / half
 }
 
-/// The level to draw: the forced one (clamped to what the file has), or the cheapest
-/// whose threshold the sphere's size is below. `current`: the level drawn last frame, held
-/// until the size leaves its band by [`LOD_HYSTERESIS`].
+/// The level to draw: the forced one (the position of level `k`; past the last, the last),
+/// or by size (see [`select_level`]).
 pub fn select_lod(
     mesh: &GpuMesh,
     s: &ViewSettings,
@@ -297,21 +351,29 @@ pub fn select_lod(
 ) -> usize {
     let n = mesh.lods.len();
     if let Some(k) = s.lod {
-        return mesh
-            .lods
-            .iter()
-            .position(|l| l.level == k)
-            .unwrap_or_else(|| (k as usize).min(n - 1));
+        return mesh.lods.iter().position(|l| l.level == k).unwrap_or(n - 1);
     }
-    let thresholds = mesh.lod_thresholds_px();
+    select_level(&mesh.lod_thresholds_px(), sphere_px, current)
+}
+
+/// The cheapest level (highest position) whose threshold the sphere's pixel height is at or
+/// below (`thresholds` fall with the level: fewer shells suit a smaller image); level 0
+/// when the sphere is larger than every threshold. `current`: the level drawn last frame,
+/// kept until the size is [`LOD_HYSTERESIS`] past the boundary, so it does not flicker.
+pub fn select_level(thresholds: &[f32], sphere_px: f32, current: Option<usize>) -> usize {
+    let n = thresholds.len();
     let want = |px: f32| (0..n).rev().find(|&k| px <= thresholds[k]).unwrap_or(0);
     let wanted = want(sphere_px);
     match current {
         Some(c) if c < n && c != wanted => {
-            // Stay unless the size is clearly past the boundary.
-            let grown = want(sphere_px * (1.0 - LOD_HYSTERESIS));
-            let shrunk = want(sphere_px * (1.0 + LOD_HYSTERESIS));
-            if (wanted < c && grown >= c) || (wanted > c && shrunk <= c) {
+            // Finer wanted (the sphere grew): stay while 10 % less would still allow c.
+            // Coarser wanted (it shrank): stay while 10 % more would still need c.
+            let stay = if wanted < c {
+                want(sphere_px * (1.0 - LOD_HYSTERESIS)) >= c
+            } else {
+                want(sphere_px * (1.0 + LOD_HYSTERESIS)) <= c
+            };
+            if stay {
                 c
             } else {
                 wanted

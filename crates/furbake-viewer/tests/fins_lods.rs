@@ -1,0 +1,197 @@
+//! Fins and levels of detail on real bakes (the core's `--fins --lods`, baked in a temporary
+//! file and read back): fins show only near silhouettes, each level draws the shells it
+//! claims, and a coarser level keeps the fur's coverage. Renders are 128x128 on lavapipe.
+
+mod common;
+
+use common::*;
+use furbake_viewer::{BlendMode, FinMode, FrameMotion, FurDraw, Offscreen, ViewMesh, ViewSettings};
+
+fn bake(mesh: &furbake_core::mesh::Mesh, shells: u32) -> ViewMesh {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("fur.glb");
+    let params = furbake_core::BakeParams {
+        shells,
+        fins: true,
+        lods: true,
+        length: furbake_core::Length::Relative(0.05),
+        source: "test".into(),
+        ..Default::default()
+    };
+    let asset = furbake_core::bake(mesh, &params).unwrap();
+    furbake_core::write::write_glb(&asset, &path).unwrap();
+    furbake_viewer::source::load_source(&path).unwrap()
+}
+
+/// Camera on +Z looking at the origin.
+fn front(mesh: &ViewMesh, azimuth: f32) -> ViewSettings {
+    let mut s = ViewSettings::for_mesh(mesh);
+    s.camera.azimuth_deg = azimuth;
+    s.camera.elevation_deg = 0.0;
+    s.camera.target = glam::Vec3::ZERO;
+    s.params.gravity_force = 0.0;
+    s
+}
+
+/// Pixels the fins cover: the fins-only debug view draws them magenta over the skin.
+fn fin_pixels(off: &mut Offscreen, s: &ViewSettings) -> Vec<(u32, u32)> {
+    let mut fins = s.clone();
+    fins.fins = FinMode::Only;
+    let (img, _) = off
+        .render(&fins, &FrameMotion::default(), FurDraw::Merged)
+        .unwrap();
+    img.enumerate_pixels()
+        .filter(|(_, _, p)| {
+            let (r, g, b) = (p[0] as i32, p[1] as i32, p[2] as i32);
+            r - g > 60 && b - g > 60
+        })
+        .map(|(x, y, _)| (x, y))
+        .collect()
+}
+
+#[test]
+fn fins_show_at_the_silhouette_not_in_the_middle() {
+    let Some(gpu) = gpu_or_skip("fins_show_at_the_silhouette_not_in_the_middle") else {
+        return;
+    };
+    let sphere = bake(&furbake_core::demo::sphere(1.0, 32, 16), 16);
+    let fins = sphere.fins.expect("a --fins bake has extras.fins");
+    assert!(fins.edges > 0);
+    assert!(
+        sphere.kinds[fins.first_vertex as usize..]
+            .iter()
+            .all(|&k| k == 1.0),
+        "every vertex after first_vertex is a fin"
+    );
+    assert!(sphere.kinds[..fins.first_vertex as usize]
+        .iter()
+        .all(|&k| k == 0.0));
+    let s = front(&sphere, 0.0);
+    let mut off = Offscreen::new(gpu, &sphere, SIZE, SIZE, BlendMode::Blend).unwrap();
+    let px = fin_pixels(&mut off, &s);
+    let (skin, _) = off
+        .render(&s, &FrameMotion::default(), FurDraw::SkinOnly)
+        .unwrap();
+    let disk = covered(&skin);
+    let (cx, cy) = centroid(&disk);
+    let radius = (disk.len() as f32 / std::f32::consts::PI).sqrt();
+    let r =
+        |p: &(u32, u32)| ((p.0 as f32 - cx).powi(2) + (p.1 as f32 - cy).powi(2)).sqrt() / radius;
+    let centre = px.iter().filter(|p| r(p) < 0.6).count();
+    let rim = px.iter().filter(|p| r(p) > 0.85).count();
+    println!(
+        "sphere radius {radius:.1} px: {} fin pixels, {centre} inside 0.6 r, {rim} beyond 0.85 r",
+        px.len()
+    );
+    // Tolerances: fins do show (> 100 px at the rim, measured ~700); inside 0.6 r (where
+    // |V.N| > 0.8, so the weight is below 0.2^4 = 0.0016) not one fin pixel.
+    assert!(rim > 100, "fins at the silhouette: {rim}");
+    assert_eq!(centre, 0, "no fins facing the viewer");
+}
+
+#[test]
+fn cube_fins_show_at_grazing_views_only() {
+    let Some(gpu) = gpu_or_skip("cube_fins_show_at_grazing_views_only") else {
+        return;
+    };
+    // Each face's diagonal is an edge between two coplanar triangles: its fin's normal is
+    // the face normal. Seen face-on the fin faces the viewer (weight 0), so fins show only
+    // along the outline (the side faces' diagonals, seen edge-on); with the front face 70
+    // degrees away its diagonal's fin stands across the line of sight (weight
+    // (1 - cos 70)^4 = 0.19) inside the cube's outline.
+    let cube = bake(&furbake_core::demo::cube(1.0), 16);
+    let mut off = Offscreen::new(gpu, &cube, SIZE, SIZE, BlendMode::Blend).unwrap();
+    let mut counts = Vec::new();
+    for az in [0.0, 70.0] {
+        let s = front(&cube, az);
+        let fins = fin_pixels(&mut off, &s);
+        let (skin, _) = off
+            .render(&s, &FrameMotion::default(), FurDraw::SkinOnly)
+            .unwrap();
+        let skin: std::collections::HashSet<(i32, i32)> = covered(&skin)
+            .into_iter()
+            .map(|(x, y)| (x as i32, y as i32))
+            .collect();
+        // Interior: the skin covers the whole 7x7 neighbourhood (3 px from the outline).
+        let interior = fins
+            .iter()
+            .filter(|&&(x, y)| {
+                (-3..=3).all(|dy| (-3..=3).all(|dx| skin.contains(&(x as i32 + dx, y as i32 + dy))))
+            })
+            .count();
+        println!(
+            "cube at azimuth {az}: {} fin pixels, {interior} inside the outline",
+            fins.len()
+        );
+        counts.push((fins.len(), interior));
+    }
+    // Tolerances (measured: face-on 8 pixels, all on the outline; at 70 degrees 290, 37
+    // inside): none inside face-on, > 20 inside and 4x as many in all at the grazing view.
+    assert!(counts[1].0 > 4 * counts[0].0.max(1), "{counts:?}");
+    assert_eq!(counts[0].1, 0, "face-on: no fin inside the outline");
+    assert!(
+        counts[1].1 > 20,
+        "grazing: the front diagonal's fin shows inside"
+    );
+}
+
+#[test]
+fn each_level_draws_its_shells_and_keeps_the_coverage() {
+    let Some(gpu) = gpu_or_skip("each_level_draws_its_shells_and_keeps_the_coverage") else {
+        return;
+    };
+    let sphere = bake(&furbake_core::demo::sphere(1.0, 32, 16), 32);
+    let v = sphere.extras.base_vertex_count as usize;
+    let n = sphere.extras.shells as usize;
+    let fins = sphere.fins.unwrap();
+    assert!(sphere.lods.len() >= 3, "{} levels", sphere.lods.len());
+    for l in &sphere.lods {
+        // The shells a level's indices reach, and its fins.
+        let mut shells: Vec<usize> = l
+            .indices
+            .iter()
+            .filter(|&&i| i < fins.first_vertex)
+            .map(|&i| i as usize / v)
+            .collect();
+        shells.dedup();
+        let step = 1 << l.level;
+        let claimed: Vec<usize> = (step..=n).step_by(step).collect();
+        assert_eq!(
+            shells, claimed,
+            "level {} draws shells 2^k, 2*2^k, ...",
+            l.level
+        );
+        assert_eq!(shells.len() as u32, l.shells);
+        assert!(
+            l.indices.iter().any(|&i| i >= fins.first_vertex),
+            "level {} keeps the fins",
+            l.level
+        );
+    }
+    let mut off = Offscreen::new(gpu, &sphere, SIZE, SIZE, BlendMode::AlphaTest).unwrap();
+    let mut coverage = Vec::new();
+    for l in &sphere.lods {
+        let mut s = front(&sphere, 0.0);
+        s.lod = Some(l.level);
+        s.fins = FinMode::Off;
+        let m = FrameMotion::default();
+        let (img, stats) = off.render(&s, &m, FurDraw::Merged).unwrap();
+        assert_eq!(stats.draw_calls_fur, 1, "one fur draw at every level");
+        assert_eq!(
+            stats.fur_indices as usize,
+            l.indices.len(),
+            "level {}",
+            l.level
+        );
+        let (skin, _) = off.render(&s, &m, FurDraw::SkinOnly).unwrap();
+        let skin: std::collections::HashSet<_> = covered(&skin).into_iter().collect();
+        let fur = covered(&img).iter().filter(|p| !skin.contains(p)).count();
+        coverage.push(fur);
+    }
+    println!("fur pixels past the skin by level: {coverage:?}");
+    // Tolerance: level 1 within 15 % of level 0's fur pixels (the core fits the density so
+    // the average coverage matches; measured +9 %, levels 2 and 3 -2 % and -5 %).
+    let (c0, c1) = (coverage[0] as f32, coverage[1] as f32);
+    assert!(c0 > 100.0);
+    assert!((c1 - c0).abs() <= 0.15 * c0, "level 1 {c1} vs level 0 {c0}");
+}
