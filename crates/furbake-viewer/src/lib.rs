@@ -105,7 +105,7 @@ pub fn skin_motion_for(mesh: &ViewMesh, args: &ViewArgs) -> Result<Option<SkinMo
         ),
         None => skeleton.animations().into_iter().next(),
     };
-    Ok(Some(SkinMotion::new(skeleton, animation)))
+    Ok(Some(SkinMotion::for_mesh(mesh, skeleton, animation)))
 }
 
 /// One line about what a frame drew: level of detail and animation.

@@ -279,10 +279,18 @@ impl JointGpu {
 /// spring-filtered velocity, at the cost of one spring per joint matrix column: legs and
 /// tail lag on their own. `dS_i/dt` is the finite difference of this and the previous
 /// frame's matrices.
+///
+/// Units: the lag reaches the shader as a velocity in *bounding radii* per second
+/// ([`SkinMotion::lag_unit`], set from the mesh by [`SkinMotion::for_mesh`]), so the file's
+/// `movement_scale` (0.5 × fur length by default) bends the fur of a 180-unit fox's running
+/// legs (~1.7 radii/s) by about its length, as it does for a unit sphere moving at ~1 unit/s,
+/// instead of pinning every moving strand at the displacement bound.
 #[derive(Debug, Clone)]
 pub struct SkinMotion {
     pub skeleton: Skeleton,
     pub animation: Option<AnimationInfo>,
+    /// Mesh units per unit of lag velocity (the bounding radius; 1 in [`SkinMotion::new`]).
+    pub lag_unit: f32,
     /// Four springs (the xyz of the four matrix columns) per joint.
     springs: Vec<[SpringDamper; 4]>,
     pub time: f32,
@@ -306,6 +314,7 @@ impl SkinMotion {
         let mut s = SkinMotion {
             skeleton,
             animation,
+            lag_unit: 1.0,
             springs: vec![[SpringDamper::default(); 4]; n],
             time: 0.0,
         };
@@ -317,6 +326,18 @@ impl SkinMotion {
                 c.value = v;
             }
         }
+        s
+    }
+
+    /// As [`SkinMotion::new`], with the lag measured in `mesh`'s bounding radii per second.
+    pub fn for_mesh(
+        mesh: &crate::mesh::ViewMesh,
+        skeleton: Skeleton,
+        animation: Option<AnimationInfo>,
+    ) -> SkinMotion {
+        let (lo, hi) = mesh.bounds();
+        let mut s = SkinMotion::new(skeleton, animation);
+        s.lag_unit = ((hi - lo).length() * 0.5).max(1e-6);
         s
     }
 
@@ -384,7 +405,7 @@ impl SkinMotion {
             .zip(&self.springs)
             .map(|(m, sp)| {
                 let col = |i: usize| {
-                    let v = sp[i].value;
+                    let v = sp[i].value / self.lag_unit;
                     [v.x, v.y, v.z, 0.0]
                 };
                 JointGpu {

@@ -279,7 +279,7 @@ impl App {
                         Some(None) => None,
                         None => sk.animations().into_iter().next(),
                     };
-                    SkinMotion::new(sk, anim)
+                    SkinMotion::for_mesh(&self.mesh, sk, anim)
                 });
                 self.lod_current = None;
                 if self
@@ -361,7 +361,8 @@ impl App {
                             None => all.first().cloned(),
                             Some(a) => all.get(a.index + 1).cloned(),
                         };
-                        self.skin = Some(SkinMotion::new(s.skeleton.clone(), next));
+                        self.skin =
+                            Some(SkinMotion::for_mesh(&self.mesh, s.skeleton.clone(), next));
                     }
                 }
                 "r" => self.reload(),
