@@ -501,8 +501,9 @@ impl Renderer {
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
                     front_face: wgpu::FrontFace::Ccw,
-                    // Shells are double-sided (FORMAT.md: the fur material is double-sided):
-                    // the far side's shells show past the silhouette.
+                    // No culling for the fur draw: fins (in the same draw) are seen from
+                    // either side, and the far side's shells show past the silhouette. (The
+                    // file's material is single-sided for stock viewers, FORMAT.md.)
                     cull_mode: if is_fur { None } else { Some(wgpu::Face::Back) },
                     ..Default::default()
                 },
