@@ -7,6 +7,7 @@ use furbake_core::params::{FurExtras, PrimitiveIndices, ShaderDefaults, FORMAT_V
 use glam::Vec3;
 
 use crate::error::{Result, ViewerError};
+use crate::skeleton::Skeleton;
 
 /// The square RGBA8 noise texture (FORMAT.md channel layout by `noise_kind`).
 #[derive(Debug, Clone, PartialEq)]
@@ -43,10 +44,43 @@ pub struct ViewMesh {
     pub layers: Vec<f32>,
     /// `_FUR_DIRECTION`: unit extrusion direction.
     pub directions: Vec<[f32; 3]>,
+    /// `TEXCOORD_1.y`: 0 shell vertex, 1 fin vertex (FORMAT.md "Fins").
+    pub kinds: Vec<f32>,
+    /// `JOINTS_0` / `WEIGHTS_0`, indices into the skeleton's joint list.
+    pub joints: Option<Vec<[u16; 4]>>,
+    pub weights: Option<Vec<[f32; 4]>>,
     pub skin_indices: Vec<u32>,
+    /// Level 0's fur indices (the fur primitive's own accessor).
     pub fur_indices: Vec<u32>,
     pub extras: FurExtras,
     pub noise: NoiseImage,
+    /// The node hierarchy, skin and animations of a skinned file.
+    pub skeleton: Option<Skeleton>,
+    /// Every level of detail, level 0 first (FORMAT.md "Levels of detail"). A file without
+    /// `extras.furbake.lods` has level 0 only.
+    pub lods: Vec<Lod>,
+    /// `extras.furbake.fins`, when the file has fins (a copy of `extras.fins`, kept here so
+    /// synthetic meshes can carry fins too).
+    pub fins: Option<FinSpan>,
+}
+
+/// One level of detail: its own index list into the same vertices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lod {
+    pub level: u32,
+    pub shells: u32,
+    /// Replaces the shader's `density` at this level (relative to level 0's, see
+    /// [`Lod::density_factor`]).
+    pub density: f32,
+    pub indices: Vec<u32>,
+}
+
+/// Where the fins are (FORMAT.md `extras.furbake.fins`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FinSpan {
+    pub edges: u32,
+    pub first_vertex: u32,
+    pub first_index: u32,
 }
 
 impl ViewMesh {
@@ -61,11 +95,57 @@ impl ViewMesh {
         for (name, len) in [
             ("NORMAL", self.normals.len()),
             ("TEXCOORD_0", self.uvs.len()),
+            ("TEXCOORD_1", self.kinds.len()),
             ("_LAYER", self.layers.len()),
             ("_FUR_DIRECTION", self.directions.len()),
+            ("JOINTS_0", self.joints.as_ref().map_or(n, Vec::len)),
+            ("WEIGHTS_0", self.weights.as_ref().map_or(n, Vec::len)),
         ] {
             if len != n {
                 return bad(format!("{name} has {len} entries, POSITION has {n}"));
+            }
+        }
+        if self.joints.is_some() != self.weights.is_some() {
+            return bad("JOINTS_0 and WEIGHTS_0 come together".into());
+        }
+        if let Some(joints) = &self.joints {
+            let count = self.skeleton.as_ref().map_or(0, |s| s.joint_count());
+            if count == 0 {
+                return bad("JOINTS_0 without a skin on the mesh's node".into());
+            }
+            if let Some(j) = joints.iter().flatten().find(|&&j| j as usize >= count) {
+                return bad(format!("JOINTS_0 names joint {j}; the skin has {count}"));
+            }
+        }
+        if self.lods.first().map(|l| l.level) != Some(0) {
+            return bad("level of detail 0 is missing".into());
+        }
+        for l in &self.lods {
+            if l.indices.is_empty() || !l.indices.len().is_multiple_of(3) {
+                return bad(format!(
+                    "level of detail {} has {} indices",
+                    l.level,
+                    l.indices.len()
+                ));
+            }
+            if let Some(&i) = l.indices.iter().find(|&&i| i as usize >= n) {
+                return bad(format!(
+                    "level of detail {}: index {i} out of range for {n} vertices",
+                    l.level
+                ));
+            }
+            if !(l.density.is_finite() && l.density > 0.0) {
+                return bad(format!(
+                    "level of detail {}: density {}",
+                    l.level, l.density
+                ));
+            }
+        }
+        if let Some(f) = self.fins {
+            if f.first_vertex as usize + 4 * f.edges as usize > n
+                || f.first_index as usize > self.fur_indices.len()
+            {
+                return bad(format!("extras.furbake.fins {f:?} exceeds the buffers"));
             }
         }
         if !self.skin_indices.len().is_multiple_of(3) || !self.fur_indices.len().is_multiple_of(3) {
@@ -112,23 +192,80 @@ impl ViewMesh {
     }
 }
 
-/// Reads a baked file through the core's reader (`furbake_core::inspect::read_baked`).
+/// What the viewer reads from a baked file beyond the core's `read_baked`: the node
+/// hierarchy, skin and animations (the core's `load::rig::read` on the baked file).
+#[derive(Debug, Clone, Default)]
+pub struct FileExtras {
+    pub skeleton: Option<Skeleton>,
+}
+
+/// Reads the rig of a baked file (None inside when it is not skinned).
+pub fn read_file_extras(path: &Path) -> Result<FileExtras> {
+    let file_err = |message: String| ViewerError::File {
+        path: path.to_path_buf(),
+        message,
+    };
+    let bytes = std::fs::read(path).map_err(|e| file_err(e.to_string()))?;
+    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| file_err(e.to_string()))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers: Vec<Vec<u8>> = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
+        .map_err(|e| file_err(format!("buffers: {e}")))?
+        .into_iter()
+        .map(|d| d.0)
+        .collect();
+    let skeleton = crate::skeleton::skeleton_from_gltf(&gltf, &buffers).map_err(file_err)?;
+    Ok(FileExtras { skeleton })
+}
+
+/// Reads a baked file through the core's reader (`furbake_core::inspect::read_baked`), plus
+/// the rig ([`read_file_extras`]).
 pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
     let baked = furbake_core::inspect::read_baked(path).map_err(|e| ViewerError::File {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
-    Ok(from_baked(baked))
+    let extra = read_file_extras(path)?;
+    Ok(from_baked(baked, extra))
 }
 
-/// The core's reader output as the renderer's input (field for field).
-pub fn from_baked(b: furbake_core::inspect::BakedFile) -> ViewMesh {
+/// The core's reader output (field for field) and the rig as the renderer's input. Levels
+/// of detail: level 0 is the fur primitive; `extras.lods`' other levels pair, in order, with
+/// `lod_indices`.
+pub fn from_baked(b: furbake_core::inspect::BakedFile, extra: FileExtras) -> ViewMesh {
+    let x = &b.extras;
+    let mut lods = vec![Lod {
+        level: 0,
+        shells: x.shells,
+        density: x
+            .lods
+            .iter()
+            .find(|l| l.level == 0)
+            .map_or(x.shader_defaults.density, |l| l.density),
+        indices: b.fur_indices.clone(),
+    }];
+    for (l, indices) in x.lods.iter().filter(|l| l.level > 0).zip(&b.lod_indices) {
+        lods.push(Lod {
+            level: l.level,
+            shells: l.shells,
+            density: l.density,
+            indices: indices.clone(),
+        });
+    }
+    lods.sort_by_key(|l| l.level);
+    let fins = x.fins.as_ref().map(|f| FinSpan {
+        edges: f.edges,
+        first_vertex: f.first_vertex,
+        first_index: f.first_index,
+    });
     ViewMesh {
         positions: b.positions,
         normals: b.normals,
         uvs: b.uvs,
         layers: b.layers,
         directions: b.directions,
+        kinds: b.texcoord1.iter().map(|t| t[1]).collect(),
+        joints: b.joints,
+        weights: b.weights,
         skin_indices: b.skin_indices,
         fur_indices: b.fur_indices,
         extras: b.extras,
@@ -136,6 +273,17 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile) -> ViewMesh {
             size: b.noise.size,
             rgba: b.noise.rgba,
         },
+        skeleton: extra.skeleton,
+        lods,
+        fins,
+    }
+}
+
+impl Lod {
+    /// The factor on the shader's `density` at this level: `density / level 0's density`,
+    /// so a `--set density=...` override keeps the file's per-level ratio.
+    pub fn density_factor(&self, level0: &Lod) -> f32 {
+        self.density / level0.density.max(1e-6)
     }
 }
 
@@ -304,6 +452,12 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             },
         },
         noise: synthetic_noise(p.noise_kind, p.noise_size, p.cells, p.seed),
+        kinds: Vec::new(),
+        joints: None,
+        weights: None,
+        skeleton: None,
+        lods: Vec::new(),
+        fins: None,
     };
     for k in 0..=p.shells {
         let l = k as f32 / p.shells.max(1) as f32;
@@ -313,11 +467,18 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             m.directions.push((*n).into());
             m.uvs.push(base_uv[i]);
             m.layers.push(l);
+            m.kinds.push(0.0);
         }
         if k > 0 {
             m.fur_indices.extend(base_idx.iter().map(|i| i + k * v));
         }
     }
+    m.lods = vec![Lod {
+        level: 0,
+        shells: p.shells,
+        density: p.density,
+        indices: m.fur_indices.clone(),
+    }];
     m
 }
 
