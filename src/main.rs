@@ -129,6 +129,21 @@ fn inspect(args: &InspectArgs) -> anyhow::Result<ExitCode> {
             report.layer_min, report.layer_max
         );
         println!("  attributes      {}", report.attributes.join(", "));
+        println!(
+            "  size budget     {:.1} bytes per vertex{}",
+            report.bytes_per_vertex,
+            if report.quantized {
+                " (KHR_mesh_quantization)"
+            } else {
+                ""
+            }
+        );
+        for (name, bytes) in &report.size_budget {
+            println!(
+                "    {name:<16} {bytes:>12} bytes ({:.1} %)",
+                100.0 * *bytes as f64 / report.bytes.max(1) as f64
+            );
+        }
         if report.problems.is_empty() {
             println!("  format contract ok");
         } else {

@@ -41,6 +41,8 @@ pub struct BakedFile {
     pub quantized: bool,
     /// `_FUR_MASK` (length, density factors), present with masks.
     pub masks: Option<Vec<[f32; 2]>>,
+    /// Bytes per attribute / index list in the buffer, in file order.
+    pub size_budget: Vec<(String, u64)>,
 }
 
 /// Read a float-valued attribute whatever its storage: FLOAT, or (KHR_mesh_quantization)
@@ -259,6 +261,24 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         (d(lo), d(hi))
     });
     let attribute_names = fur.attributes().map(|(s, _)| s.to_string()).collect();
+    // The size budget: bytes each attribute, index list and the image take in the buffer.
+    let stored = |a: &gltf::Accessor| {
+        a.count() as u64 * a.view().and_then(|v| v.stride()).unwrap_or(a.size()) as u64
+    };
+    let mut size_budget: Vec<(String, u64)> = fur
+        .attributes()
+        .map(|(s, a)| (s.to_string(), stored(&a)))
+        .collect();
+    for (name, p) in [("indices (skin)", skin), ("indices (fur)", fur)] {
+        if let Some(a) = p.indices() {
+            size_budget.push((name.to_string(), stored(&a)));
+        }
+    }
+    for lod in extras.lods.iter().filter(|l| l.level > 0) {
+        if let Some(a) = gltf.accessors().nth(lod.accessor as usize) {
+            size_budget.push((format!("indices (LOD {})", lod.level), stored(&a)));
+        }
+    }
 
     let texture = fur
         .material()
@@ -320,6 +340,7 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         file_bytes: bytes.len() as u64,
         quantized,
         masks,
+        size_budget,
     })
 }
 
@@ -340,6 +361,10 @@ pub struct Report {
     pub noise_kind: String,
     pub noise_size: u32,
     pub attributes: Vec<String>,
+    /// Bytes per attribute and index list, and bytes per vertex over all attributes.
+    pub size_budget: Vec<(String, u64)>,
+    pub bytes_per_vertex: f64,
+    pub quantized: bool,
     /// Breaches of the format contract; empty for a good file.
     pub problems: Vec<String>,
 }
@@ -547,6 +572,15 @@ pub fn check(path: &Path) -> Result<Report> {
         length: e.length,
         noise_kind: e.noise_kind.clone(),
         noise_size: e.noise_size,
+        bytes_per_vertex: f
+            .size_budget
+            .iter()
+            .filter(|(n, _)| !n.starts_with("indices"))
+            .map(|(_, b)| *b as f64)
+            .sum::<f64>()
+            / count.max(1) as f64,
+        size_budget: f.size_budget,
+        quantized: f.quantized,
         attributes: f.attribute_names,
         problems,
     })
