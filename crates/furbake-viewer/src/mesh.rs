@@ -205,14 +205,9 @@ pub fn read_file_extras(path: &Path) -> Result<FileExtras> {
         path: path.to_path_buf(),
         message,
     };
-    let bytes = std::fs::read(path).map_err(|e| file_err(e.to_string()))?;
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| file_err(e.to_string()))?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    let buffers: Vec<Vec<u8>> = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
-        .map_err(|e| file_err(format!("buffers: {e}")))?
-        .into_iter()
-        .map(|d| d.0)
-        .collect();
+    // The core's guarded parser: fuzzed, buffers confined to the file's folder.
+    let (gltf, buffers) =
+        furbake_core::load::read_document(path).map_err(|e| file_err(e.to_string()))?;
     let skeleton = crate::skeleton::skeleton_from_gltf(&gltf, &buffers).map_err(file_err)?;
     Ok(FileExtras { skeleton })
 }

@@ -143,3 +143,20 @@ pub(crate) fn read_regular_file(path: &Path, max_bytes: u64, what: &str) -> Resu
     }
     Ok(bytes)
 }
+
+/// Parse a glTF/GLB and its buffers the guarded way the loader does (fuzzed parser, URIs
+/// confined to the file's folder), for readers of baked files beside `inspect`.
+pub fn read_document(path: &Path) -> Result<(::gltf::Gltf, Vec<Vec<u8>>)> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.into(),
+        source,
+    })?;
+    let bad = |message: String| Error::Gltf {
+        path: path.into(),
+        message,
+    };
+    let document = gltf::parse(&bytes, path).map_err(bad)?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers = gltf::load_buffers(&document, base, false).map_err(bad)?;
+    Ok((document, buffers))
+}
