@@ -36,6 +36,8 @@ enum Command {
     View(furbake_viewer::ViewArgs),
     /// Bake the built-in demo into baked/ and write a preview PNG beside it.
     Demo(DemoArgs),
+    /// Shell count against image error, frame time and file size; the sweeps where shells fail.
+    Study(furbake_study::StudyArgs),
 }
 
 #[derive(clap::Args)]
@@ -83,6 +85,7 @@ fn main() -> ExitCode {
         Command::Inspect(args) => inspect(&args),
         Command::View(args) => furbake_viewer::run(&args).map(|()| ExitCode::SUCCESS),
         Command::Demo(args) => demo(&args),
+        Command::Study(args) => furbake_study::run(&args).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

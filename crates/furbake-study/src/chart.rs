@@ -1,0 +1,306 @@
+//! The speed-against-accuracy chart: for each scene, view, shell count (and with/without fins
+//! where the core bakes them), the image error against the reference, the frame time and the
+//! file size.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use furbake_viewer::{BlendMode, FrameMotion, FurDraw, Gpu, Offscreen};
+
+use crate::metrics::{self, ImageError};
+use crate::plot::{self, Marker, Panel, Series};
+use crate::scene::{self, Scene};
+
+/// What one chart run measures.
+#[derive(Debug, Clone)]
+pub struct ChartConfig {
+    pub shells: Vec<u32>,
+    pub reference_shells: u32,
+    pub size: u32,
+    /// Frames averaged per timing.
+    pub frames: u32,
+    pub fins: Vec<bool>,
+}
+
+/// One measured point.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub scene: String,
+    pub view: String,
+    pub fins: bool,
+    pub shells: u32,
+    pub error: ImageError,
+    pub frame_ms: f64,
+    pub file_bytes: usize,
+    pub vertices: usize,
+    pub fur_triangles: usize,
+}
+
+/// Per scene and view: the reference against the merged path at the largest charted count
+/// drawn instanced (sanity: the reference path draws the same field).
+#[derive(Debug, Clone)]
+pub struct PathCheck {
+    pub scene: String,
+    pub view: String,
+    pub shells: u32,
+    pub error: ImageError,
+}
+
+pub struct ChartResult {
+    pub rows: Vec<Row>,
+    pub checks: Vec<PathCheck>,
+    pub reference_ms: Vec<(String, String, f64)>,
+    pub reference_shells: u32,
+    pub device: String,
+}
+
+fn swap_mesh(off: &mut Offscreen, m: &furbake_viewer::ViewMesh) -> anyhow::Result<()> {
+    off.mesh = off.renderer.upload(&off.gpu, m)?;
+    Ok(())
+}
+
+/// Renders every scene at every count and compares with the reference. `images`: where to
+/// save the renders (a few, for the write-up), or `None`.
+pub fn measure(
+    gpu: Gpu,
+    scenes: &[Scene],
+    cfg: &ChartConfig,
+    images: Option<&Path>,
+    log: &mut dyn FnMut(&str),
+) -> anyhow::Result<ChartResult> {
+    let device = gpu.describe();
+    let still = FrameMotion::default();
+    let mut rows = Vec::new();
+    let mut checks = Vec::new();
+    let mut reference_ms = Vec::new();
+    // One offscreen target for everything; meshes are swapped in.
+    let first = scene::bake_scene(&scenes[0], 1, false)?;
+    let mut off = Offscreen::new(gpu, &first.view, cfg.size, cfg.size, BlendMode::Blend)?;
+    for sc in scenes {
+        let largest = *cfg.shells.iter().max().unwrap_or(&1);
+        let base = scene::bake_scene(sc, largest, false)?;
+        let views = scene::views(&base.view);
+        let reference = scene::reference_mesh(&base.view, cfg.reference_shells);
+        swap_mesh(&mut off, &reference)?;
+        let mut refs = Vec::new();
+        for v in &views {
+            let s = scene::settings(&reference, v.camera);
+            let t = std::time::Instant::now();
+            let (img, _) = off.render(&s, &still, FurDraw::Instanced)?;
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            reference_ms.push((sc.name.clone(), v.name.to_string(), ms));
+            log(&format!("{} {}: reference ({} shells, instanced) {:.0} ms", sc.name, v.name, cfg.reference_shells, ms));
+            if let Some(dir) = images {
+                img.save(dir.join(format!("{}_{}_reference.png", sc.name, v.name)))?;
+            }
+            refs.push(img);
+        }
+        // Sanity: the instanced path at the largest count equals the merged bake.
+        let same = scene::reference_mesh(&base.view, largest);
+        swap_mesh(&mut off, &same)?;
+        let mut instanced = Vec::new();
+        for v in &views {
+            let s = scene::settings(&same, v.camera);
+            instanced.push(off.render(&s, &still, FurDraw::Instanced)?.0);
+        }
+        for &fins in &cfg.fins {
+            for &n in &cfg.shells {
+                let b = scene::bake_scene(sc, n, fins)?;
+                swap_mesh(&mut off, &b.view)?;
+                for (vi, v) in views.iter().enumerate() {
+                    let s = scene::settings(&b.view, v.camera);
+                    let bg = metrics::background_srgb(s.clear_colour);
+                    let (img, _) = off.render(&s, &still, FurDraw::Merged)?;
+                    let frame = off.time_frames(&s, &still, FurDraw::Merged, cfg.frames)?;
+                    let error = metrics::compare(&img, &refs[vi], bg);
+                    if n == largest && !fins {
+                        checks.push(PathCheck {
+                            scene: sc.name.clone(),
+                            view: v.name.to_string(),
+                            shells: n,
+                            error: metrics::compare(&img, &instanced[vi], bg),
+                        });
+                    }
+                    if let Some(dir) = images {
+                        if [2, 8, 32, 128].contains(&n) {
+                            let tag = if fins { "_fins" } else { "" };
+                            img.save(dir.join(format!("{}_{}_{n}{tag}.png", sc.name, v.name)))?;
+                        }
+                    }
+                    log(&format!(
+                        "{} {} fins={} N={n}: 1-SSIM {:.4} RMSE {:.4} frame {:.1} ms, {} bytes",
+                        sc.name, v.name, fins, error.dssim, error.rmse, frame.as_secs_f64() * 1e3, b.file_bytes
+                    ));
+                    rows.push(Row {
+                        scene: sc.name.clone(),
+                        view: v.name.to_string(),
+                        fins,
+                        shells: n,
+                        error,
+                        frame_ms: frame.as_secs_f64() * 1e3,
+                        file_bytes: b.file_bytes,
+                        vertices: b.view.positions.len(),
+                        fur_triangles: b.view.fur_indices.len() / 3,
+                    });
+                }
+            }
+        }
+    }
+    Ok(ChartResult { rows, checks, reference_ms, reference_shells: cfg.reference_shells, device })
+}
+
+/// Kneedle (Satopaa et al. 2011) on a decreasing curve: the point furthest above the chord
+/// from the first to the last point, with x = log2(shells) and y = error both normalised to
+/// [0, 1]. Returns the index of the knee.
+pub fn knee(points: &[(f64, f64)]) -> Option<usize> {
+    if points.len() < 3 {
+        return None;
+    }
+    let (x0, x1) = (points[0].0, points[points.len() - 1].0);
+    let ymax = points.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+    let ymin = points.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+    if x1 <= x0 || ymax <= ymin {
+        return None;
+    }
+    (0..points.len()).max_by(|&a, &b| {
+        let d = |i: usize| {
+            let xn = (points[i].0 - x0) / (x1 - x0);
+            let yn = (ymax - points[i].1) / (ymax - ymin);
+            yn - xn
+        };
+        d(a).total_cmp(&d(b))
+    })
+}
+
+/// The mean error over views per shell count, for one scene without fins.
+pub fn mean_curve(rows: &[Row], scene: &str, fins: bool) -> Vec<(u32, f64)> {
+    let mut counts: Vec<u32> = rows.iter().filter(|r| r.scene == scene && r.fins == fins).map(|r| r.shells).collect();
+    counts.sort();
+    counts.dedup();
+    counts
+        .into_iter()
+        .map(|n| {
+            let e: Vec<f64> = rows
+                .iter()
+                .filter(|r| r.scene == scene && r.fins == fins && r.shells == n)
+                .map(|r| r.error.dssim as f64)
+                .collect();
+            (n, e.iter().sum::<f64>() / e.len().max(1) as f64)
+        })
+        .collect()
+}
+
+pub fn csv(result: &ChartResult) -> String {
+    let mut s = String::from(
+        "scene,view,fins,shells,dssim,rmse,frame_ms,file_bytes,vertices,fur_triangles\n",
+    );
+    for r in &result.rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{:.6},{:.6},{:.3},{},{},{}",
+            r.scene, r.view, r.fins, r.shells, r.error.dssim, r.error.rmse, r.frame_ms, r.file_bytes, r.vertices, r.fur_triangles
+        );
+    }
+    s
+}
+
+/// The knee per scene, and `--shells auto` where the core has it.
+pub struct Knees {
+    pub per_scene: Vec<(String, u32, Option<u32>)>,
+}
+
+pub fn knees(result: &ChartResult, scenes: &[Scene]) -> Knees {
+    let per_scene = scenes
+        .iter()
+        .filter_map(|sc| {
+            let curve = mean_curve(&result.rows, &sc.name, false);
+            let pts: Vec<(f64, f64)> = curve.iter().map(|&(n, e)| ((n as f64).log2(), e)).collect();
+            let k = knee(&pts)?;
+            Some((sc.name.clone(), curve[k].0, crate::auto::auto_shells(sc)))
+        })
+        .collect();
+    Knees { per_scene }
+}
+
+/// Writes the CSV and the three figures under `out`.
+pub fn write_outputs(result: &ChartResult, scenes: &[Scene], out: &Path) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    let mut written = Vec::new();
+    let csv_path = out.join("study_chart.csv");
+    std::fs::write(&csv_path, csv(result))?;
+    written.push(csv_path);
+    let knees = knees(result, scenes);
+    let views: Vec<String> = {
+        let mut v: Vec<String> = result.rows.iter().map(|r| r.view.clone()).collect();
+        v.dedup();
+        let mut seen = Vec::new();
+        for x in v {
+            if !seen.contains(&x) {
+                seen.push(x);
+            }
+        }
+        seen
+    };
+    type Axis = (&'static str, &'static str, fn(&Row) -> f64);
+    let axes: [Axis; 3] = [
+        ("error_vs_shells", "shells N", |r| r.shells as f64),
+        ("error_vs_frame_time", "frame time (ms, lavapipe: CPU)", |r| r.frame_ms),
+        ("error_vs_file_size", "GLB size (MiB)", |r| r.file_bytes as f64 / (1 << 20) as f64),
+    ];
+    for (stem, xlabel, xf) in axes {
+        let mut panels = Vec::new();
+        for sc in scenes {
+            let mut p = Panel {
+                title: format!("{} (1 − SSIM vs the {}-shell reference)", sc.name, result.reference_shells),
+                x_label: xlabel.into(),
+                y_label: "1 − SSIM (luminance)".into(),
+                log_x: true,
+                log_y: true,
+                ..Panel::default()
+            };
+            for (vi, v) in views.iter().enumerate() {
+                for fins in [false, true] {
+                    let mut pts: Vec<(f64, f64)> = result
+                        .rows
+                        .iter()
+                        .filter(|r| r.scene == sc.name && &r.view == v && r.fins == fins)
+                        .map(|r| (xf(r), (r.error.dssim as f64).max(1e-5)))
+                        .collect();
+                    if pts.is_empty() {
+                        continue;
+                    }
+                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    p.series.push(Series {
+                        label: format!("{v}{}", if fins { " + fins" } else { "" }),
+                        points: pts,
+                        colour: vi,
+                        dashed: fins,
+                    });
+                }
+            }
+            if let Some((_, kn, auto)) = knees.per_scene.iter().find(|(s, _, _)| *s == sc.name) {
+                let at = |n: u32| -> Option<(f64, f64)> {
+                    let rs: Vec<&Row> = result.rows.iter().filter(|r| r.scene == sc.name && !r.fins && r.shells == n).collect();
+                    if rs.is_empty() {
+                        return None;
+                    }
+                    let x = rs.iter().map(|r| xf(r)).sum::<f64>() / rs.len() as f64;
+                    let y = rs.iter().map(|r| r.error.dssim as f64).sum::<f64>() / rs.len() as f64;
+                    Some((x, y))
+                };
+                if let Some((x, y)) = at(*kn) {
+                    p.markers.push(Marker { x, y, label: format!("  knee N={kn} (view mean)"), triangle: false });
+                }
+                if let Some(a) = auto {
+                    if let Some((x, y)) = at(*a) {
+                        p.markers.push(Marker { x, y, label: format!("  --shells auto = {a}"), triangle: true });
+                    }
+                }
+            }
+            panels.push(p);
+        }
+        let title = format!("furbake: shell count against image error — {}", result.device);
+        written.extend(plot::write_figure(&out.join(stem), &title, &panels, 2)?);
+    }
+    Ok(written)
+}
+
