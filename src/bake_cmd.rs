@@ -145,7 +145,7 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     bar.enable_steady_tick(Duration::from_millis(120));
 
     bar.set_message("loading");
-    let (mesh, warnings, source) = match &args.input {
+    let (mesh, mut warnings, source) = match &args.input {
         None => (demo::default_demo(), Vec::new(), "demo:sphere".to_string()),
         Some(path) => {
             let loaded = load::load(
@@ -174,6 +174,11 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     bar.set_message("preparing the base mesh (normals, UVs, meshopt, weld)");
     let prepared = prepare::prepare(mesh, params.uv, &source)?;
     let length = bake::resolve_length(params.length, &prepared.mesh)?;
+    // Fur longer than a concave radius folds the shells: say where and how much.
+    if let Some(w) = bake::curvature::fold_report(&prepared, length, params.shells).warning() {
+        bar.suspend(|| eprintln!("warning: {source}: {w}"));
+        warnings.push(w);
+    }
     bar.inc(1);
 
     bar.set_message("generating the noise texture");

@@ -1,60 +1,154 @@
-//! Bake throughput: a ~1 M-vertex sphere into 32 shells, against a memcpy of the same number
-//! of bytes into a fresh buffer, measured in the same run.
+//! Bake throughput: demo spheres of ~10 k, ~100 k and ~1 M input vertices into 8, 32 and 128
+//! shells, each against a memcpy of the same number of bytes into a fresh buffer, measured in
+//! the same run, with the peak heap the bake allocates (a counting global allocator) and the
+//! time of the bake's fixed part (the noise PNG encode).
 //!
-//! `cargo bench -p furbake-core --bench bake`; both report throughput in bytes/s, and the
-//! ratio of the two times is the figure to quote (the machine is noisy; the ratio less so).
+//! `cargo bench -p furbake-core --bench bake` prints a table; with `FURBAKE_BENCH_CSV=path`
+//! it also writes it as CSV (docs/bench_bake.csv). 1 M × 128 shells (about 11 GiB of output,
+//! over the default 2 GiB `--max-output`) runs only with `FURBAKE_BENCH_HUGE=1`.
+//! `FURBAKE_BENCH_ONLY=VERTS,SHELLS` runs one case (for profiling under perf).
 
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use furbake_core::{bake, demo, noise, params::UvMode, prepare, BakeParams};
 
-fn bench(c: &mut Criterion) {
-    let mesh = demo::sphere(1.0, 1414, 707); // 1415 × 708 ≈ 1.0 M vertices
-    let prepared = prepare::prepare(mesh, UvMode::Input, "bench").unwrap();
-    let params = BakeParams {
-        shells: 32,
-        max_output_bytes: u64::MAX,
-        ..BakeParams::default()
-    };
-    let length = bake::resolve_length(params.length, &prepared.mesh).unwrap();
-    let texture = noise::generate(
-        params.noise_kind,
-        params.noise_size,
-        params.noise_frequency,
-        params.seed,
-    )
-    .unwrap();
-    let bytes = bake::bake_prepared(&prepared, length, texture.clone(), &params)
-        .unwrap()
-        .layout
-        .total;
-    eprintln!(
-        "input: {} vertices, {} triangles; output: {} bytes ({} vertices)",
-        prepared.mesh.vertex_count(),
-        prepared.mesh.triangle_count(),
-        bytes,
-        prepared.mesh.vertex_count() * 33
-    );
+struct Counting;
+static CURRENT: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
 
-    let mut group = c.benchmark_group("bake_1M_vertices_32_shells");
-    group.sample_size(10);
-    group.throughput(Throughput::Bytes(bytes as u64));
-    group.bench_function("bake", |b| {
-        b.iter(|| {
-            black_box(bake::bake_prepared(&prepared, length, texture.clone(), &params).unwrap())
-        })
-    });
-    let source = vec![0x5Au8; bytes];
-    group.bench_function("memcpy_baseline", |b| {
-        b.iter(|| {
-            let mut dest = vec![0u8; bytes];
-            dest.copy_from_slice(black_box(&source));
-            black_box(dest)
-        })
-    });
-    group.finish();
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        let p = unsafe { System.alloc(l) };
+        if !p.is_null() {
+            let now = CURRENT.fetch_add(l.size(), Ordering::Relaxed) + l.size();
+            PEAK.fetch_max(now, Ordering::Relaxed);
+        }
+        p
+    }
+    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
+        let p = unsafe { System.alloc_zeroed(l) };
+        if !p.is_null() {
+            let now = CURRENT.fetch_add(l.size(), Ordering::Relaxed) + l.size();
+            PEAK.fetch_max(now, Ordering::Relaxed);
+        }
+        p
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) };
+        CURRENT.fetch_sub(l.size(), Ordering::Relaxed);
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, new: usize) -> *mut u8 {
+        let q = unsafe { System.realloc(p, l, new) };
+        if !q.is_null() {
+            if new >= l.size() {
+                let now = CURRENT.fetch_add(new - l.size(), Ordering::Relaxed) + new - l.size();
+                PEAK.fetch_max(now, Ordering::Relaxed);
+            } else {
+                CURRENT.fetch_sub(l.size() - new, Ordering::Relaxed);
+            }
+        }
+        q
+    }
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+#[global_allocator]
+static ALLOC: Counting = Counting;
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+struct Case {
+    label: &'static str,
+    segments: u32,
+    rings: u32,
+}
+
+const CASES: [Case; 3] = [
+    Case { label: "10k", segments: 140, rings: 70 },
+    Case { label: "100k", segments: 446, rings: 223 },
+    Case { label: "1M", segments: 1414, rings: 707 },
+];
+
+fn main() {
+    // `cargo bench` passes `--bench`; `cargo test --benches` passes nothing useful: run small.
+    let quick = std::env::args().any(|a| a == "--test") || std::env::var_os("FURBAKE_BENCH_QUICK").is_some();
+    let huge = std::env::var_os("FURBAKE_BENCH_HUGE").is_some();
+    let only: Option<(String, u32)> = std::env::var("FURBAKE_BENCH_ONLY").ok().and_then(|s| {
+        let (v, n) = s.split_once(',')?;
+        Some((v.to_string(), n.parse().ok()?))
+    });
+    let threads = rayon::current_num_threads();
+    let mut csv = String::from(
+        "input_vertices,shells,output_bytes,bake_ms,memcpy_ms,ratio,bake_gb_s,memcpy_gb_s,peak_heap_bytes,peak_over_output,png_ms,threads\n",
+    );
+    println!(
+        "{:>9} {:>6} {:>12} {:>9} {:>9} {:>6} {:>8} {:>8} {:>12} {:>6} {:>7}",
+        "vertices", "shells", "out bytes", "bake ms", "memcpy ms", "ratio", "bake GB/s", "copy GB/s", "peak heap", "peak/out", "png ms"
+    );
+    for case in CASES.iter().take(if quick { 1 } else { 3 }) {
+        let mesh = demo::sphere(1.0, case.segments, case.rings);
+        let prepared = prepare::prepare(mesh, UvMode::Input, "bench").unwrap();
+        let base = BakeParams { max_output_bytes: u64::MAX, ..BakeParams::default() };
+        let length = bake::resolve_length(base.length, &prepared.mesh).unwrap();
+        let texture = noise::generate(base.noise_kind, base.noise_size, base.noise_frequency, base.seed).unwrap();
+        let t = Instant::now();
+        black_box(texture.to_png());
+        let png_ms = t.elapsed().as_secs_f64() * 1e3;
+        for shells in [8u32, 32, 128] {
+            if let Some((v, n)) = &only {
+                if v != case.label || *n != shells {
+                    continue;
+                }
+            }
+            if case.label == "1M" && shells == 128 && !huge {
+                println!("{:>9} {:>6} skipped: ~11 GiB of output (FURBAKE_BENCH_HUGE=1 runs it)", prepared.mesh.vertex_count(), shells);
+                continue;
+            }
+            let params = BakeParams { shells, ..base.clone() };
+            // Peak heap of one bake, above what is live before it.
+            let before = CURRENT.load(Ordering::Relaxed);
+            PEAK.store(before, Ordering::Relaxed);
+            let asset = bake::bake_prepared(&prepared, length, texture.clone(), &params).unwrap();
+            let peak = PEAK.load(Ordering::Relaxed) - before;
+            let bytes = asset.layout.total;
+            drop(asset);
+            let runs = if quick { 1 } else if bytes > 1 << 30 { 3 } else if bytes > 100 << 20 { 5 } else { 15 };
+            let mut bake_t = Vec::new();
+            let mut copy_t = Vec::new();
+            let source = vec![0x5Au8; bytes];
+            for _ in 0..runs {
+                let t = Instant::now();
+                let a = bake::bake_prepared(&prepared, length, texture.clone(), &params).unwrap();
+                black_box(&a);
+                bake_t.push(t.elapsed());
+                drop(a);
+                let t = Instant::now();
+                let mut dest = vec![0u8; bytes];
+                dest.copy_from_slice(black_box(&source));
+                black_box(&dest);
+                copy_t.push(t.elapsed());
+                drop(dest);
+            }
+            drop(source);
+            let (b, c) = (median(bake_t).as_secs_f64(), median(copy_t).as_secs_f64());
+            let gbs = |s: f64| bytes as f64 / s / 1e9;
+            println!(
+                "{:>9} {:>6} {:>12} {:>9.2} {:>9.2} {:>6.2} {:>8.2} {:>8.2} {:>12} {:>6.2} {:>7.2}",
+                prepared.mesh.vertex_count(), shells, bytes, b * 1e3, c * 1e3, b / c, gbs(b), gbs(c), peak, peak as f64 / bytes as f64, png_ms
+            );
+            csv.push_str(&format!(
+                "{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.3},{:.3},{}\n",
+                prepared.mesh.vertex_count(), shells, bytes, b * 1e3, c * 1e3, b / c, gbs(b), gbs(c), peak, peak as f64 / bytes as f64, png_ms, threads
+            ));
+        }
+    }
+    if let Ok(path) = std::env::var("FURBAKE_BENCH_CSV") {
+        std::fs::write(&path, csv).unwrap();
+        println!("wrote {path}");
+    }
+}

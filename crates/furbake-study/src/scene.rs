@@ -205,3 +205,15 @@ pub fn settings(m: &ViewMesh, camera: OrbitCamera) -> ViewSettings {
     s.params.gravity_force = 0.0;
     s
 }
+
+/// Bakes any mesh with the given parameters and reads it back (as [`bake_scene`]).
+pub fn bake_mesh(mesh: &Mesh, params: &BakeParams, name: &str) -> anyhow::Result<ViewMesh> {
+    let asset = bake::bake(mesh, params)?;
+    let bytes = write::glb_bytes(&asset);
+    let dir = tempfile_dir()?;
+    let path = dir.join(format!("{name}_{}.glb", params.shells));
+    std::fs::write(&path, &bytes)?;
+    let baked = furbake_core::inspect::read_baked(&path)?;
+    let _ = std::fs::remove_file(&path);
+    Ok(furbake_viewer::mesh::from_baked(baked))
+}

@@ -1,6 +1,7 @@
 //! The bake: prepare the base mesh, generate the noise, lay out and fill the merged shell
 //! buffer (FORMAT.md). Entry point: [`bake`].
 
+pub mod curvature;
 pub mod layout;
 mod shells;
 
