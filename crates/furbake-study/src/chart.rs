@@ -89,7 +89,10 @@ pub fn measure(
             let (img, _) = off.render(&s, &still, FurDraw::Instanced)?;
             let ms = t.elapsed().as_secs_f64() * 1e3;
             reference_ms.push((sc.name.clone(), v.name.to_string(), ms));
-            log(&format!("{} {}: reference ({} shells, instanced) {:.0} ms", sc.name, v.name, cfg.reference_shells, ms));
+            log(&format!(
+                "{} {}: reference ({} shells, instanced) {:.0} ms",
+                sc.name, v.name, cfg.reference_shells, ms
+            ));
             if let Some(dir) = images {
                 img.save(dir.join(format!("{}_{}_reference.png", sc.name, v.name)))?;
             }
@@ -129,7 +132,13 @@ pub fn measure(
                     }
                     log(&format!(
                         "{} {} fins={} N={n}: 1-SSIM {:.4} RMSE {:.4} frame {:.1} ms, {} bytes",
-                        sc.name, v.name, fins, error.dssim, error.rmse, frame.as_secs_f64() * 1e3, b.file_bytes
+                        sc.name,
+                        v.name,
+                        fins,
+                        error.dssim,
+                        error.rmse,
+                        frame.as_secs_f64() * 1e3,
+                        b.file_bytes
                     ));
                     rows.push(Row {
                         scene: sc.name.clone(),
@@ -146,7 +155,13 @@ pub fn measure(
             }
         }
     }
-    Ok(ChartResult { rows, checks, reference_ms, reference_shells: cfg.reference_shells, device })
+    Ok(ChartResult {
+        rows,
+        checks,
+        reference_ms,
+        reference_shells: cfg.reference_shells,
+        device,
+    })
 }
 
 /// Kneedle (Satopaa et al. 2011) on a decreasing curve: the point furthest above the chord
@@ -174,7 +189,11 @@ pub fn knee(points: &[(f64, f64)]) -> Option<usize> {
 
 /// The mean error over views per shell count, for one scene without fins.
 pub fn mean_curve(rows: &[Row], scene: &str, fins: bool) -> Vec<(u32, f64)> {
-    let mut counts: Vec<u32> = rows.iter().filter(|r| r.scene == scene && r.fins == fins).map(|r| r.shells).collect();
+    let mut counts: Vec<u32> = rows
+        .iter()
+        .filter(|r| r.scene == scene && r.fins == fins)
+        .map(|r| r.shells)
+        .collect();
     counts.sort();
     counts.dedup();
     counts
@@ -198,7 +217,16 @@ pub fn csv(result: &ChartResult) -> String {
         let _ = writeln!(
             s,
             "{},{},{},{},{:.6},{:.6},{:.3},{},{},{}",
-            r.scene, r.view, r.fins, r.shells, r.error.dssim, r.error.rmse, r.frame_ms, r.file_bytes, r.vertices, r.fur_triangles
+            r.scene,
+            r.view,
+            r.fins,
+            r.shells,
+            r.error.dssim,
+            r.error.rmse,
+            r.frame_ms,
+            r.file_bytes,
+            r.vertices,
+            r.fur_triangles
         );
     }
     s
@@ -223,7 +251,11 @@ pub fn knees(result: &ChartResult, scenes: &[Scene]) -> Knees {
 }
 
 /// Writes the CSV and the three figures under `out`.
-pub fn write_outputs(result: &ChartResult, scenes: &[Scene], out: &Path) -> anyhow::Result<Vec<std::path::PathBuf>> {
+pub fn write_outputs(
+    result: &ChartResult,
+    scenes: &[Scene],
+    out: &Path,
+) -> anyhow::Result<Vec<std::path::PathBuf>> {
     let mut written = Vec::new();
     let csv_path = out.join("study_chart.csv");
     std::fs::write(&csv_path, csv(result))?;
@@ -243,14 +275,23 @@ pub fn write_outputs(result: &ChartResult, scenes: &[Scene], out: &Path) -> anyh
     type Axis = (&'static str, &'static str, fn(&Row) -> f64);
     let axes: [Axis; 3] = [
         ("error_vs_shells", "shells N", |r| r.shells as f64),
-        ("error_vs_frame_time", "frame time (ms, lavapipe: CPU)", |r| r.frame_ms),
-        ("error_vs_file_size", "GLB size (MiB)", |r| r.file_bytes as f64 / (1 << 20) as f64),
+        (
+            "error_vs_frame_time",
+            "frame time (ms, lavapipe: CPU)",
+            |r| r.frame_ms,
+        ),
+        ("error_vs_file_size", "GLB size (MiB)", |r| {
+            r.file_bytes as f64 / (1 << 20) as f64
+        }),
     ];
     for (stem, xlabel, xf) in axes {
         let mut panels = Vec::new();
         for sc in scenes {
             let mut p = Panel {
-                title: format!("{} (1 − SSIM vs the {}-shell reference)", sc.name, result.reference_shells),
+                title: format!(
+                    "{} (1 − SSIM vs the {}-shell reference)",
+                    sc.name, result.reference_shells
+                ),
                 x_label: xlabel.into(),
                 y_label: "1 − SSIM (luminance)".into(),
                 log_x: true,
@@ -279,7 +320,11 @@ pub fn write_outputs(result: &ChartResult, scenes: &[Scene], out: &Path) -> anyh
             }
             if let Some((_, kn, auto)) = knees.per_scene.iter().find(|(s, _, _)| *s == sc.name) {
                 let at = |n: u32| -> Option<(f64, f64)> {
-                    let rs: Vec<&Row> = result.rows.iter().filter(|r| r.scene == sc.name && !r.fins && r.shells == n).collect();
+                    let rs: Vec<&Row> = result
+                        .rows
+                        .iter()
+                        .filter(|r| r.scene == sc.name && !r.fins && r.shells == n)
+                        .collect();
                     if rs.is_empty() {
                         return None;
                     }
@@ -288,19 +333,31 @@ pub fn write_outputs(result: &ChartResult, scenes: &[Scene], out: &Path) -> anyh
                     Some((x, y))
                 };
                 if let Some((x, y)) = at(*kn) {
-                    p.markers.push(Marker { x, y, label: format!("  knee N={kn} (view mean)"), triangle: false });
+                    p.markers.push(Marker {
+                        x,
+                        y,
+                        label: format!("  knee N={kn} (view mean)"),
+                        triangle: false,
+                    });
                 }
                 if let Some(a) = auto {
                     if let Some((x, y)) = at(*a) {
-                        p.markers.push(Marker { x, y, label: format!("  --shells auto = {a}"), triangle: true });
+                        p.markers.push(Marker {
+                            x,
+                            y,
+                            label: format!("  --shells auto = {a}"),
+                            triangle: true,
+                        });
                     }
                 }
             }
             panels.push(p);
         }
-        let title = format!("furbake: shell count against image error — {}", result.device);
+        let title = format!(
+            "furbake: shell count against image error — {}",
+            result.device
+        );
         written.extend(plot::write_figure(&out.join(stem), &title, &panels, 2)?);
     }
     Ok(written)
 }
-

@@ -48,13 +48,18 @@ pub struct StudyArgs {
     pub save_renders: bool,
 }
 
-pub fn load_scenes(names: &[String], fox: Option<&std::path::Path>) -> anyhow::Result<Vec<scene::Scene>> {
+pub fn load_scenes(
+    names: &[String],
+    fox: Option<&std::path::Path>,
+) -> anyhow::Result<Vec<scene::Scene>> {
     names
         .iter()
         .map(|n| match n.as_str() {
             "sphere" => Ok(scene::sphere_scene()),
             "fox" => {
-                let path = fox.map(PathBuf::from).unwrap_or_else(|| scene::fox_path(std::path::Path::new(".")));
+                let path = fox
+                    .map(PathBuf::from)
+                    .unwrap_or_else(|| scene::fox_path(std::path::Path::new(".")));
                 scene::fox_scene(&path)
             }
             other => anyhow::bail!("unknown scene `{other}` (expected sphere or fox)"),
@@ -64,13 +69,18 @@ pub fn load_scenes(names: &[String], fox: Option<&std::path::Path>) -> anyhow::R
 
 /// Runs the study and writes its outputs under `args.out`.
 pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let started = std::time::Instant::now();
     let mut log = |m: &str| eprintln!("[{:6.1} s] {m}", started.elapsed().as_secs_f64());
     if args.part == "all" || args.part == "chart" {
         let scenes = load_scenes(&args.scenes, args.fox.as_deref())?;
         let gpu = furbake_viewer::Gpu::headless()?;
-        let fins = if scene::FINS_IN_CORE { vec![false, true] } else { vec![false] };
+        let fins = if scene::FINS_IN_CORE {
+            vec![false, true]
+        } else {
+            vec![false]
+        };
         let cfg = chart::ChartConfig {
             shells: args.shells.clone(),
             reference_shells: args.reference_shells,
@@ -82,7 +92,13 @@ pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
         if args.save_renders {
             std::fs::create_dir_all(&renders)?;
         }
-        let result = chart::measure(gpu, &scenes, &cfg, args.save_renders.then_some(renders.as_path()), &mut log)?;
+        let result = chart::measure(
+            gpu,
+            &scenes,
+            &cfg,
+            args.save_renders.then_some(renders.as_path()),
+            &mut log,
+        )?;
         for c in &result.checks {
             log(&format!(
                 "check {} {}: merged vs instanced at N={}: 1-SSIM {:.5} RMSE {:.5}",
@@ -90,7 +106,10 @@ pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
             ));
         }
         for (s, k, a) in &chart::knees(&result, &scenes).per_scene {
-            log(&format!("knee {s}: N={k}; --shells auto: {}", a.map_or("not in this core".to_string(), |a| a.to_string())));
+            log(&format!(
+                "knee {s}: N={k}; --shells auto: {}",
+                a.map_or("not in this core".to_string(), |a| a.to_string())
+            ));
         }
         for f in chart::write_outputs(&result, &scenes, &args.out)? {
             log(&format!("wrote {}", f.display()));

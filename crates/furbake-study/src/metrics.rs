@@ -52,7 +52,12 @@ pub fn content_region(a: &RgbaImage, b: &RgbaImage, background: [u8; 3]) -> Opti
             };
             if differs(a) || differs(b) {
                 r = Some(match r {
-                    None => Region { x0: x, y0: y, x1: x + 1, y1: y + 1 },
+                    None => Region {
+                        x0: x,
+                        y0: y,
+                        x1: x + 1,
+                        y1: y + 1,
+                    },
                     Some(r) => Region {
                         x0: r.x0.min(x),
                         y0: r.y0.min(y),
@@ -138,9 +143,17 @@ fn plane(img: &RgbaImage, r: Region) -> Vec<f32> {
 
 /// `1 - SSIM` and RMSE of `img` against `reference` over their content region.
 pub fn compare(img: &RgbaImage, reference: &RgbaImage, background: [u8; 3]) -> ImageError {
-    assert_eq!(img.dimensions(), reference.dimensions(), "image sizes differ");
+    assert_eq!(
+        img.dimensions(),
+        reference.dimensions(),
+        "image sizes differ"
+    );
     let Some(r) = content_region(img, reference, background) else {
-        return ImageError { dssim: 0.0, rmse: 0.0, pixels: 0 };
+        return ImageError {
+            dssim: 0.0,
+            rmse: 0.0,
+            pixels: 0,
+        };
     };
     compare_in(img, reference, r)
 }
@@ -183,9 +196,15 @@ mod tests {
     #[test]
     fn identical_planes_have_ssim_one_and_noise_lowers_it() {
         let (w, h) = (32, 32);
-        let a: Vec<f32> = (0..w * h).map(|i| ((i * 7919) % 101) as f32 / 100.0).collect();
+        let a: Vec<f32> = (0..w * h)
+            .map(|i| ((i * 7919) % 101) as f32 / 100.0)
+            .collect();
         assert!((ssim(&a, &a, w, h) - 1.0).abs() < 1e-5);
-        let b: Vec<f32> = a.iter().enumerate().map(|(i, x)| if i % 3 == 0 { 1.0 - x } else { *x }).collect();
+        let b: Vec<f32> = a
+            .iter()
+            .enumerate()
+            .map(|(i, x)| if i % 3 == 0 { 1.0 - x } else { *x })
+            .collect();
         let s = ssim(&a, &b, w, h);
         assert!(s < 0.9, "{s}");
         let flat = vec![0.5; w * h];

@@ -73,10 +73,35 @@ fn font_ready() -> bool {
             .chain(FONT_PATHS.iter().map(|s| s.to_string()))
             .find(|p| Path::new(p).is_file());
         let Some(path) = path else { return false };
-        let Ok(bytes) = std::fs::read(&path) else { return false };
+        let Ok(bytes) = std::fs::read(&path) else {
+            return false;
+        };
         let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
         plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
     })
+}
+
+/// Axis numbers: plain for 0.01..10000, `1e6` style outside, at most 4 significant digits.
+pub fn fmt_num(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(0.01..10000.0).contains(&a) {
+        let s = format!("{v:.0e}");
+        return s;
+    }
+    let s = format!(
+        "{:.*}",
+        (3 - a.log10().floor() as i32).clamp(0, 4) as usize,
+        v
+    );
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    s
 }
 
 fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
@@ -85,7 +110,9 @@ fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
         .iter()
         .flat_map(|s| s.points.iter().copied())
         .chain(p.markers.iter().map(|m| (m.x, m.y)))
-        .filter(|(x, y)| x.is_finite() && y.is_finite() && (!p.log_x || *x > 0.0) && (!p.log_y || *y > 0.0));
+        .filter(|(x, y)| {
+            x.is_finite() && y.is_finite() && (!p.log_x || *x > 0.0) && (!p.log_y || *y > 0.0)
+        });
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for (x, y) in pts {
         x0 = x0.min(x);
@@ -102,7 +129,7 @@ fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
             let m = ((b - a) * 0.06).max(0.05);
             (10f64.powf(a - m), 10f64.powf(b + m))
         } else {
-            let m = ((hi - lo) * 0.06).max(1e-6);
+            let m = ((hi - lo) * 0.06).max(0.02 * hi.abs().max(lo.abs()).max(1e-3));
             (lo - m, hi + m)
         }
     };
@@ -124,6 +151,8 @@ where
                 .label_style(("sans-serif", 13))
                 .axis_desc_style(("sans-serif", 14))
                 .light_line_style(RGBColor(235, 235, 235))
+                .x_label_formatter(&|x| fmt_num(*x))
+                .y_label_formatter(&|y| fmt_num(*y))
                 .draw()
                 .map_err(|e| anyhow::anyhow!("{e:?}"))?;
             for s in &p.series {
@@ -134,16 +163,23 @@ where
                         .draw_series(DashedLineSeries::new(pts.clone(), 6, 4, c.stroke_width(2)))
                         .map_err(|e| anyhow::anyhow!("{e:?}"))?
                         .label(s.label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                        });
                     chart
-                        .draw_series(pts.iter().map(|&(x, y)| Cross::new((x, y), 3, c.stroke_width(1))))
+                        .draw_series(
+                            pts.iter()
+                                .map(|&(x, y)| Cross::new((x, y), 3, c.stroke_width(1))),
+                        )
                         .map_err(|e| anyhow::anyhow!("{e:?}"))?;
                 } else {
                     chart
                         .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
                         .map_err(|e| anyhow::anyhow!("{e:?}"))?
                         .label(s.label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                        });
                     chart
                         .draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 3, c.filled())))
                         .map_err(|e| anyhow::anyhow!("{e:?}"))?;
@@ -186,15 +222,26 @@ where
         .y_label_area_size(60);
     let err = |e| anyhow::anyhow!("{e:?}");
     match (p.log_x, p.log_y) {
-        (true, true) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()).map_err(err)?),
-        (true, false) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1).map_err(err)?),
-        (false, true) => body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(err)?),
+        (true, true) => body!(builder
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(err)?),
+        (true, false) => body!(builder
+            .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+            .map_err(err)?),
+        (false, true) => body!(builder
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(err)?),
         (false, false) => body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?),
     }
     Ok(())
 }
 
-fn draw_all<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, panels: &[Panel], cols: usize) -> anyhow::Result<()>
+fn draw_all<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    panels: &[Panel],
+    cols: usize,
+) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -213,7 +260,12 @@ where
 
 /// Writes `stem.svg` and (with a font) `stem.png`, panels laid out in `cols` columns of
 /// 520x400 px each. Returns the files written.
-pub fn write_figure(stem: &Path, title: &str, panels: &[Panel], cols: usize) -> anyhow::Result<Vec<PathBuf>> {
+pub fn write_figure(
+    stem: &Path,
+    title: &str,
+    panels: &[Panel],
+    cols: usize,
+) -> anyhow::Result<Vec<PathBuf>> {
     let cols = cols.max(1).min(panels.len().max(1));
     let rows = panels.len().div_ceil(cols) as u32;
     let (w, h) = (520 * cols as u32, 400 * rows + 30);
@@ -221,12 +273,15 @@ pub fn write_figure(stem: &Path, title: &str, panels: &[Panel], cols: usize) -> 
     // Both backends lay text out with the registered font.
     let fonts = font_ready();
     if !fonts {
-        anyhow::bail!("no TrueType font found for the chart text: set FURBAKE_STUDY_FONT to a .ttf");
+        anyhow::bail!(
+            "no TrueType font found for the chart text: set FURBAKE_STUDY_FONT to a .ttf"
+        );
     }
     let svg = stem.with_extension("svg");
     {
         let root = SVGBackend::new(&svg, (w, h)).into_drawing_area();
-        draw_all(root, title, panels, cols).with_context(|| format!("drawing {}", svg.display()))?;
+        draw_all(root, title, panels, cols)
+            .with_context(|| format!("drawing {}", svg.display()))?;
     }
     written.push(svg);
     if fonts {
@@ -234,14 +289,18 @@ pub fn write_figure(stem: &Path, title: &str, panels: &[Panel], cols: usize) -> 
         let mut buf = vec![0u8; (w * h * 3) as usize];
         {
             let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-            draw_all(root, title, panels, cols).with_context(|| format!("drawing {}", png.display()))?;
+            draw_all(root, title, panels, cols)
+                .with_context(|| format!("drawing {}", png.display()))?;
         }
         let img = image::RgbImage::from_raw(w, h, buf).expect("buffer size");
         img.save_with_format(&png, image::ImageFormat::Png)
             .with_context(|| format!("writing {}", png.display()))?;
         written.push(png);
     } else {
-        eprintln!("warning: no TrueType font found (set FURBAKE_STUDY_FONT); wrote only {}", written[0].display());
+        eprintln!(
+            "warning: no TrueType font found (set FURBAKE_STUDY_FONT); wrote only {}",
+            written[0].display()
+        );
     }
     Ok(written)
 }

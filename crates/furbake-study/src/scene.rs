@@ -132,7 +132,10 @@ pub struct View {
 
 fn angles_of(w: Vec3) -> (f32, f32) {
     let w = w.normalize();
-    (w.x.atan2(w.z).to_degrees(), w.y.clamp(-1.0, 1.0).asin().to_degrees())
+    (
+        w.x.atan2(w.z).to_degrees(),
+        w.y.clamp(-1.0, 1.0).asin().to_degrees(),
+    )
 }
 
 /// A camera looking at `target` from direction `towards_eye` (unit), at `distance`.
@@ -149,7 +152,13 @@ pub fn camera_at(target: Vec3, towards_eye: Vec3, distance: f32, fov: f32) -> Or
 
 /// A camera that sees the surface at `point` (normal `normal`) at `angle_deg` from the normal,
 /// tilting towards `tilt` (a direction not parallel to the normal), `distance` away.
-pub fn grazing_camera(point: Vec3, normal: Vec3, tilt: Vec3, angle_deg: f32, distance: f32) -> OrbitCamera {
+pub fn grazing_camera(
+    point: Vec3,
+    normal: Vec3,
+    tilt: Vec3,
+    angle_deg: f32,
+    distance: f32,
+) -> OrbitCamera {
     let n = normal.normalize();
     let t = (tilt - n * tilt.dot(n)).normalize();
     let a = angle_deg.to_radians();
@@ -167,7 +176,10 @@ pub fn views(m: &ViewMesh) -> Vec<View> {
     let s = ViewSettings::for_mesh(m);
     let cam = s.camera;
     let (pos, dirs) = base_vertices(m);
-    let (lo, hi) = pos.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let (lo, hi) = pos.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
     let radius = (hi - lo).length() * 0.5;
     let w = (cam.eye() - cam.target).normalize();
     let right = Vec3::Y.cross(w).normalize();
@@ -191,9 +203,18 @@ pub fn views(m: &ViewMesh) -> Vec<View> {
     silhouette.target = rim_target;
     silhouette.distance = (cam.distance * 0.15).max(len * 6.0);
     vec![
-        View { name: "front", camera: cam },
-        View { name: "grazing", camera: grazing },
-        View { name: "silhouette", camera: silhouette },
+        View {
+            name: "front",
+            camera: cam,
+        },
+        View {
+            name: "grazing",
+            camera: grazing,
+        },
+        View {
+            name: "silhouette",
+            camera: silhouette,
+        },
     ]
 }
 

@@ -45,10 +45,15 @@ pub fn grazing_sweep(
     let largest = *shells.iter().max().unwrap_or(&1);
     let base = scene::bake_scene(scene, largest, false)?;
     let (pos, dirs) = scene::base_vertices(&base.view);
-    let s0 = scene::settings(&base.view, furbake_viewer::ViewSettings::for_mesh(&base.view).camera);
+    let s0 = scene::settings(
+        &base.view,
+        furbake_viewer::ViewSettings::for_mesh(&base.view).camera,
+    );
     // The surface point most facing the default camera, as in the chart's grazing view.
     let w = (s0.camera.eye() - s0.camera.target).normalize();
-    let i = (0..pos.len()).max_by(|&a, &b| dirs[a].dot(w).total_cmp(&dirs[b].dot(w))).unwrap_or(0);
+    let i = (0..pos.len())
+        .max_by(|&a, &b| dirs[a].dot(w).total_cmp(&dirs[b].dot(w)))
+        .unwrap_or(0);
     let (lo, hi) = base.view.bounds();
     let radius = (hi - lo).length() * 0.5;
     let cams: Vec<_> = angles
@@ -60,10 +65,17 @@ pub fn grazing_sweep(
     let mut off = Offscreen::new(gpu, &reference, size, size, BlendMode::Blend)?;
     let refs: Vec<_> = cams
         .iter()
-        .map(|c| off.render(&scene::settings(&reference, *c), &still, FurDraw::Instanced).map(|r| r.0))
+        .map(|c| {
+            off.render(&scene::settings(&reference, *c), &still, FurDraw::Instanced)
+                .map(|r| r.0)
+        })
         .collect::<Result<_, _>>()?;
     let mut rows = Vec::new();
-    let fins_list = if scene::FINS_IN_CORE { vec![false, true] } else { vec![false] };
+    let fins_list = if scene::FINS_IN_CORE {
+        vec![false, true]
+    } else {
+        vec![false]
+    };
     for fins in fins_list {
         for &n in shells {
             let b = scene::bake_scene(scene, n, fins)?;
@@ -75,7 +87,11 @@ pub fn grazing_sweep(
                     angle_deg: angles[ci],
                     shells: n,
                     fins,
-                    error: metrics::compare(&img, &refs[ci], metrics::background_srgb(s.clear_colour)),
+                    error: metrics::compare(
+                        &img,
+                        &refs[ci],
+                        metrics::background_srgb(s.clear_colour),
+                    ),
                 });
             }
         }
@@ -104,9 +120,12 @@ pub struct CurvatureRow {
 /// another mesh, over a sweep of fur lengths.
 pub fn curvature_sweep(extra: Option<&Scene>, shells: u32) -> anyhow::Result<Vec<CurvatureRow>> {
     let mut rows = Vec::new();
-    let torus = furbake_core::prepare::prepare(demo::torus(1.0, 0.3, 96, 32), Default::default(), "torus")?;
+    let torus =
+        furbake_core::prepare::prepare(demo::torus(1.0, 0.3, 96, 32), Default::default(), "torus")?;
     let gap = 0.7f32;
-    for ratio in [0.1f32, 0.25, 0.5, 0.75, 0.9, 0.95, 1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0] {
+    for ratio in [
+        0.1f32, 0.25, 0.5, 0.75, 0.9, 0.95, 1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0,
+    ] {
         let length = gap * ratio;
         let r = bake::curvature::fold_report(&torus, length, shells);
         rows.push(row("torus", ratio, length, shells, &r));
@@ -122,7 +141,13 @@ pub fn curvature_sweep(extra: Option<&Scene>, shells: u32) -> anyhow::Result<Vec
     Ok(rows)
 }
 
-fn row(mesh: &str, ratio: f32, length: f32, shells: u32, r: &bake::curvature::FoldReport) -> CurvatureRow {
+fn row(
+    mesh: &str,
+    ratio: f32,
+    length: f32,
+    shells: u32,
+    r: &bake::curvature::FoldReport,
+) -> CurvatureRow {
     CurvatureRow {
         mesh: mesh.into(),
         length_ratio: ratio,
@@ -154,7 +179,11 @@ pub struct MotionRow {
 
 /// Fur directions of a unit sphere, and the layers of 32 shells.
 fn motion_probe() -> (Vec<Vec3>, Vec<f32>) {
-    let dirs: Vec<Vec3> = demo::sphere(1.0, 24, 12).positions.iter().map(|p| p.normalize()).collect();
+    let dirs: Vec<Vec3> = demo::sphere(1.0, 24, 12)
+        .positions
+        .iter()
+        .map(|p| p.normalize())
+        .collect();
     let layers: Vec<f32> = (1..=32).map(|k| k as f32 / 32.0).collect();
     (dirs, layers)
 }
@@ -162,7 +191,13 @@ fn motion_probe() -> (Vec<Vec3>, Vec<f32>) {
 /// One point of the motion sweep: the object moves at `speed` (mesh units / s, along a fixed
 /// oblique axis) after rest; the spring-damper takes one frame of `dt` (and then two more);
 /// the shader's offset (gravity + movement, bounded) is applied to every probe vertex.
-pub fn motion_point(length: f32, speed: f32, gravity_over_length: f32, dt: f32, preserve: bool) -> MotionRow {
+pub fn motion_point(
+    length: f32,
+    speed: f32,
+    gravity_over_length: f32,
+    dt: f32,
+    preserve: bool,
+) -> MotionRow {
     let (dirs, layers) = motion_probe();
     let mut spring = SpringDamper::default();
     let target = Vec3::new(1.0, -0.6, 0.3).normalize() * speed;
@@ -177,7 +212,8 @@ pub fn motion_point(length: f32, speed: f32, gravity_over_length: f32, dt: f32, 
     let mut finite = spring.value.is_finite();
     for &d in &dirs {
         for &l in &layers {
-            let offset = furbake_core::technique::gravity(l, -Vec3::Y, g) + furbake_core::technique::movement(l, m);
+            let offset = furbake_core::technique::gravity(l, -Vec3::Y, g)
+                + furbake_core::technique::movement(l, m);
             let root = d; // unit sphere
             let h = length * l;
             let pos = root + d * h;
@@ -220,7 +256,12 @@ pub fn motion_sweep(length: f32) -> Vec<MotionRow> {
 /// returns the largest distance of a covered pixel from the image centre over the bound's
 /// radius in pixels (`<= 1`: no fur outside `radius + (1 + BEND_CAP) * length`), and whether
 /// any fur pixel shows at all.
-pub fn motion_render_check(gpu: Gpu, size: u32, speed: f32, gravity_over_length: f32) -> anyhow::Result<(f32, usize)> {
+pub fn motion_render_check(
+    gpu: Gpu,
+    size: u32,
+    speed: f32,
+    gravity_over_length: f32,
+) -> anyhow::Result<(f32, usize)> {
     let sc = scene::sphere_scene();
     let b = scene::bake_scene(&sc, 16, false)?;
     let mut s = furbake_viewer::ViewSettings::for_mesh(&b.view);
@@ -274,7 +315,10 @@ pub struct SeamRow {
 
 /// A triangle soup: every triangle its own three vertices, faceted normals.
 pub fn soup(mesh: &Mesh) -> Mesh {
-    let mut out = Mesh { name: format!("{}_soup", mesh.name), ..Mesh::default() };
+    let mut out = Mesh {
+        name: format!("{}_soup", mesh.name),
+        ..Mesh::default()
+    };
     let (mut normals, mut uvs) = (Vec::new(), Vec::new());
     let src_uvs = mesh.uvs.as_ref();
     for t in mesh.indices.chunks_exact(3) {
@@ -309,7 +353,10 @@ pub fn seam_sweep(meshes: &[(String, Mesh)], shells: u32) -> anyhow::Result<Vec<
         let len = b.extras.length;
         let mut groups: std::collections::HashMap<[u32; 3], Vec<usize>> = Default::default();
         for i in 0..v {
-            groups.entry(b.positions[i].map(f32::to_bits)).or_default().push(i);
+            groups
+                .entry(b.positions[i].map(f32::to_bits))
+                .or_default()
+                .push(i);
         }
         let split: Vec<Vec<usize>> = groups.into_values().filter(|g| g.len() > 1).collect();
         for k in 0..=shells as usize {
@@ -372,7 +419,11 @@ pub fn degenerate_cases() -> Vec<DegenerateRow> {
     m.normals.as_mut().unwrap().extend([Vec3::Y; 3]);
     m.uvs.as_mut().unwrap().extend([glam::Vec2::ZERO; 3]);
     m.indices.extend([n - 3, n - 2, n - 1]);
-    cases.push(("zero-area triangle (collinear, distinct vertices)".into(), m, 16));
+    cases.push((
+        "zero-area triangle (collinear, distinct vertices)".into(),
+        m,
+        16,
+    ));
     let mut m = sphere.clone();
     m.indices.extend([0, 0, 1]);
     cases.push(("triangle repeating a vertex".into(), m, 16));
@@ -402,11 +453,21 @@ pub fn degenerate_cases() -> Vec<DegenerateRow> {
     cases
         .into_iter()
         .map(|(case, mesh, shells)| {
-            let params = BakeParams { shells, ..BakeParams::default() };
+            let params = BakeParams {
+                shells,
+                ..BakeParams::default()
+            };
             match scene::bake_mesh(&mesh, &params, "degenerate") {
-                Err(e) => DegenerateRow { case, outcome: Err(format!("{e:#}")), output_sound: true },
+                Err(e) => DegenerateRow {
+                    case,
+                    outcome: Err(format!("{e:#}")),
+                    output_sound: true,
+                },
                 Ok(b) => {
-                    let floats = b.positions.iter().flatten()
+                    let floats = b
+                        .positions
+                        .iter()
+                        .flatten()
                         .chain(b.normals.iter().flatten())
                         .chain(b.directions.iter().flatten())
                         .chain(b.uvs.iter().flatten())
@@ -446,10 +507,21 @@ pub fn run_all(out: &Path, size: u32, log: &mut dyn FnMut(&str)) -> anyhow::Resu
     // 1. grazing
     let angles = [0.0f32, 30.0, 50.0, 60.0, 70.0, 75.0, 80.0, 84.0, 87.0, 89.0];
     let shells = [8u32, 32, 128];
-    let rows = grazing_sweep(Gpu::headless()?, &scene::sphere_scene(), &angles, &shells, 1024, size.min(160))?;
+    let rows = grazing_sweep(
+        Gpu::headless()?,
+        &scene::sphere_scene(),
+        &angles,
+        &shells,
+        1024,
+        size.min(160),
+    )?;
     let mut csv = String::from("angle_deg,shells,fins,dssim,rmse\n");
     for r in &rows {
-        let _ = writeln!(csv, "{},{},{},{:.6},{:.6}", r.angle_deg, r.shells, r.fins, r.error.dssim, r.error.rmse);
+        let _ = writeln!(
+            csv,
+            "{},{},{},{:.6},{:.6}",
+            r.angle_deg, r.shells, r.fins, r.error.dssim, r.error.rmse
+        );
     }
     write(&out.join("stability_grazing.csv"), &csv, &mut written)?;
     let mut panel = Panel {
@@ -460,13 +532,27 @@ pub fn run_all(out: &Path, size: u32, log: &mut dyn FnMut(&str)) -> anyhow::Resu
     };
     for (i, &n) in shells.iter().enumerate() {
         for fins in [false, true] {
-            let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.shells == n && r.fins == fins).map(|r| (r.angle_deg as f64, r.error.dssim as f64)).collect();
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.shells == n && r.fins == fins)
+                .map(|r| (r.angle_deg as f64, r.error.dssim as f64))
+                .collect();
             if !pts.is_empty() {
-                panel.series.push(Series { label: format!("{n} shells{}", if fins { " + fins" } else { "" }), points: pts, colour: i, dashed: fins });
+                panel.series.push(Series {
+                    label: format!("{n} shells{}", if fins { " + fins" } else { "" }),
+                    points: pts,
+                    colour: i,
+                    dashed: fins,
+                });
             }
         }
     }
-    written.extend(plot::write_figure(&out.join("stability_grazing"), "1. Grazing views (shells only: fins not in this core)", &[panel], 1)?);
+    written.extend(plot::write_figure(
+        &out.join("stability_grazing"),
+        "1. Grazing views (shells only: fins not in this core)",
+        &[panel],
+        1,
+    )?);
     log("grazing sweep done");
 
     // 2. curvature
@@ -476,14 +562,23 @@ pub fn run_all(out: &Path, size: u32, log: &mut dyn FnMut(&str)) -> anyhow::Resu
         let _ = writeln!(
             csv,
             "{},{},{:.6},{},{:.6},{},{},{}",
-            r.mesh, r.length_ratio, r.length, r.shells, r.tip_flipped_fraction, r.shells_with_flips,
+            r.mesh,
+            r.length_ratio,
+            r.length,
+            r.shells,
+            r.tip_flipped_fraction,
+            r.shells_with_flips,
             r.first_shell.map_or(String::new(), |s| s.to_string()),
-            r.inversion_length.map_or(String::new(), |s| format!("{s:.6}"))
+            r.inversion_length
+                .map_or(String::new(), |s| format!("{s:.6}"))
         );
     }
     write(&out.join("stability_curvature.csv"), &csv, &mut written)?;
     let mut panels = Vec::new();
-    for (mesh, xl) in [("torus", "fur length / concave radius (major − minor = 0.7)"), ("fox", "fur length / bounding-box diagonal")] {
+    for (mesh, xl) in [
+        ("torus", "fur length / concave radius (major − minor = 0.7)"),
+        ("fox", "fur length / bounding-box diagonal"),
+    ] {
         let pts: Vec<&CurvatureRow> = rows.iter().filter(|r| r.mesh == mesh).collect();
         if pts.is_empty() {
             continue;
@@ -493,13 +588,34 @@ pub fn run_all(out: &Path, size: u32, log: &mut dyn FnMut(&str)) -> anyhow::Resu
             x_label: xl.into(),
             y_label: "fraction of triangles".into(),
             series: vec![
-                Series { label: "flipped in the outermost shell".into(), points: pts.iter().map(|r| (r.length_ratio as f64, r.tip_flipped_fraction as f64)).collect(), colour: 1, dashed: false },
-                Series { label: "shells with a flip / 32".into(), points: pts.iter().map(|r| (r.length_ratio as f64, r.shells_with_flips as f64 / 32.0)).collect(), colour: 0, dashed: true },
+                Series {
+                    label: "flipped in the outermost shell".into(),
+                    points: pts
+                        .iter()
+                        .map(|r| (r.length_ratio as f64, r.tip_flipped_fraction as f64))
+                        .collect(),
+                    colour: 1,
+                    dashed: false,
+                },
+                Series {
+                    label: "shells with a flip / 32".into(),
+                    points: pts
+                        .iter()
+                        .map(|r| (r.length_ratio as f64, r.shells_with_flips as f64 / 32.0))
+                        .collect(),
+                    colour: 0,
+                    dashed: true,
+                },
             ],
             ..Panel::default()
         });
     }
-    written.extend(plot::write_figure(&out.join("stability_curvature"), "2. Fur longer than the concave radius", &panels, 2)?);
+    written.extend(plot::write_figure(
+        &out.join("stability_curvature"),
+        "2. Fur longer than the concave radius",
+        &panels,
+        2,
+    )?);
     log("curvature sweep done");
 
     // 3. motion
@@ -507,12 +623,25 @@ pub fn run_all(out: &Path, size: u32, log: &mut dyn FnMut(&str)) -> anyhow::Resu
     let rows = motion_sweep(length);
     let mut csv = String::from("speed,gravity_over_length,frame_dt,preserve_length,min_height_fraction,max_stretch,all_finite\n");
     for r in &rows {
-        let _ = writeln!(csv, "{},{},{},{},{:.6},{:.6},{}", r.speed, r.gravity_over_length, r.frame_dt, r.preserve, r.min_height_fraction, r.max_stretch, r.all_finite);
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{:.6},{:.6},{}",
+            r.speed,
+            r.gravity_over_length,
+            r.frame_dt,
+            r.preserve,
+            r.min_height_fraction,
+            r.max_stretch,
+            r.all_finite
+        );
     }
     write(&out.join("stability_motion.csv"), &csv, &mut written)?;
     let mut panels = Vec::new();
     for (preserve, mode) in [(false, "stretch (technique)"), (true, "length-preserving")] {
-        for (what, yl) in [("height", "min tip height / rest height"), ("stretch", "max strand length / rest length")] {
+        for (what, yl) in [
+            ("height", "min tip height / rest height"),
+            ("stretch", "max strand length / rest length"),
+        ] {
             let mut p = Panel {
                 title: format!("{mode}: {what}, every frame time"),
                 x_label: "object speed + 1 (mesh units / s)".into(),
@@ -525,16 +654,24 @@ pub fn run_all(out: &Path, size: u32, log: &mut dyn FnMut(&str)) -> anyhow::Resu
                 let pts: Vec<(f64, f64)> = SPEEDS
                     .iter()
                     .map(|&v| {
-                        let sel = rows.iter().filter(|r| r.preserve == preserve && r.gravity_over_length == g && r.speed == v);
+                        let sel = rows.iter().filter(|r| {
+                            r.preserve == preserve && r.gravity_over_length == g && r.speed == v
+                        });
                         let y = if what == "height" {
-                            sel.map(|r| r.min_height_fraction as f64).fold(f64::INFINITY, f64::min)
+                            sel.map(|r| r.min_height_fraction as f64)
+                                .fold(f64::INFINITY, f64::min)
                         } else {
                             sel.map(|r| r.max_stretch as f64).fold(0.0, f64::max)
                         };
                         (v as f64 + 1.0, y)
                     })
                     .collect();
-                p.series.push(Series { label: format!("gravity {g} × length"), points: pts, colour: gi, dashed: false });
+                p.series.push(Series {
+                    label: format!("gravity {g} × length"),
+                    points: pts,
+                    colour: gi,
+                    dashed: false,
+                });
             }
             panels.push(p);
         }
@@ -554,9 +691,14 @@ pub fn run_all(out: &Path, size: u32, log: &mut dyn FnMut(&str)) -> anyhow::Resu
         meshes.push(("fox".into(), f.mesh.clone()));
     }
     let rows = seam_sweep(&meshes, 16)?;
-    let mut csv = String::from("mesh,layer,gap_furbake_over_length,gap_naive_over_length,split_groups\n");
+    let mut csv =
+        String::from("mesh,layer,gap_furbake_over_length,gap_naive_over_length,split_groups\n");
     for r in &rows {
-        let _ = writeln!(csv, "{},{},{:e},{:.6},{}", r.mesh, r.layer, r.gap_furbake, r.gap_naive, r.split_groups);
+        let _ = writeln!(
+            csv,
+            "{},{},{:e},{:.6},{}",
+            r.mesh, r.layer, r.gap_furbake, r.gap_naive, r.split_groups
+        );
     }
     write(&out.join("stability_seams.csv"), &csv, &mut written)?;
     let mut p = Panel {
@@ -567,10 +709,31 @@ pub fn run_all(out: &Path, size: u32, log: &mut dyn FnMut(&str)) -> anyhow::Resu
     };
     for (i, (name, _)) in meshes.iter().enumerate() {
         let sel: Vec<&SeamRow> = rows.iter().filter(|r| &r.mesh == name).collect();
-        p.series.push(Series { label: format!("{name}: along NORMAL (naive)"), points: sel.iter().map(|r| (r.layer as f64, r.gap_naive as f64)).collect(), colour: i, dashed: true });
-        p.series.push(Series { label: format!("{name}: furbake (_FUR_DIRECTION)"), points: sel.iter().map(|r| (r.layer as f64, r.gap_furbake as f64)).collect(), colour: i, dashed: false });
+        p.series.push(Series {
+            label: format!("{name}: along NORMAL (naive)"),
+            points: sel
+                .iter()
+                .map(|r| (r.layer as f64, r.gap_naive as f64))
+                .collect(),
+            colour: i,
+            dashed: true,
+        });
+        p.series.push(Series {
+            label: format!("{name}: furbake (_FUR_DIRECTION)"),
+            points: sel
+                .iter()
+                .map(|r| (r.layer as f64, r.gap_furbake as f64))
+                .collect(),
+            colour: i,
+            dashed: false,
+        });
     }
-    written.extend(plot::write_figure(&out.join("stability_seams"), "4. Hard edges, UV seams, soups (16 shells, fur 5 % of the diagonal)", &[p], 1)?);
+    written.extend(plot::write_figure(
+        &out.join("stability_seams"),
+        "4. Hard edges, UV seams, soups (16 shells, fur 5 % of the diagonal)",
+        &[p],
+        1,
+    )?);
     log("seam sweep done");
 
     // 5. degenerate input
@@ -582,8 +745,22 @@ pub fn run_all(out: &Path, size: u32, log: &mut dyn FnMut(&str)) -> anyhow::Resu
             Ok(m) => ("bake", m.clone()),
             Err(m) => ("error", m.clone()),
         };
-        let _ = writeln!(md, "| {} | {}: {} | {} |", r.case, kind, msg.replace('|', "/"), if r.output_sound { "yes" } else { "NO" });
-        let _ = writeln!(csv, "\"{}\",{},\"{}\",{}", r.case, kind, msg.replace('"', "'"), r.output_sound);
+        let _ = writeln!(
+            md,
+            "| {} | {}: {} | {} |",
+            r.case,
+            kind,
+            msg.replace('|', "/"),
+            if r.output_sound { "yes" } else { "NO" }
+        );
+        let _ = writeln!(
+            csv,
+            "\"{}\",{},\"{}\",{}",
+            r.case,
+            kind,
+            msg.replace('"', "'"),
+            r.output_sound
+        );
     }
     write(&out.join("stability_degenerate.csv"), &csv, &mut written)?;
     write(&out.join("stability_degenerate.md"), &md, &mut written)?;

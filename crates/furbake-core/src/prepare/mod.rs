@@ -28,6 +28,19 @@ pub fn prepare(mut mesh: Mesh, uv: UvMode, source: &str) -> Result<PreparedMesh>
     uv::ensure_uvs(&mut mesh, uv, source)?;
     if mesh.normals.is_none() {
         mesh.normals = Some(normals::angle_weighted(&mesh));
+    } else if mesh
+        .normals
+        .as_ref()
+        .is_some_and(|n| n.iter().any(|v| v.try_normalize().is_none()))
+    {
+        // NORMAL must be unit length: zero or non-finite authored normals take the computed
+        // angle-weighted normal; the others stay as authored.
+        let computed = normals::angle_weighted(&mesh);
+        for (v, c) in mesh.normals.as_mut().expect("checked").iter_mut().zip(computed) {
+            if v.try_normalize().is_none() {
+                *v = c;
+            }
+        }
     }
     optimize::optimize(&mut mesh);
     let directions = weld::fur_directions(&mesh);
