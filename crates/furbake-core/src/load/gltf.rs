@@ -2,10 +2,11 @@
 //! with node transforms applied (skinned primitives stay in mesh space, as the skin expects).
 
 use std::collections::HashSet;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
-use gltf::mesh::Mode;
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::{Mode, Semantic};
 
 use super::{uri, LoadOptions, Loaded};
 use crate::{error::Error, error::Result, mesh::Mesh};
@@ -23,21 +24,31 @@ struct Part {
     indices: Vec<u32>,
 }
 
-pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.into(),
-        source,
-    })?;
+pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Loaded> {
     let bad = |message: String| Error::Gltf {
         path: path.into(),
         message,
     };
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| bad(e.to_string()))?;
+    let mut gltf = parse(bytes, path).map_err(bad)?;
+    let version = gltf.document.as_json().asset.version.clone();
+    if version.split('.').next() != Some("2") {
+        return Err(bad(format!(
+            "glTF version {version}; furbake reads glTF 2.x"
+        )));
+    }
     let base_dir = path.parent().unwrap_or(Path::new("."));
-    let buffers = load_buffers(&gltf, base_dir, options.allow_outside).map_err(bad)?;
+    let blob = gltf.blob.take();
+    let (buffers, external_files) = read_buffers(
+        &gltf,
+        blob,
+        base_dir,
+        options.allow_outside,
+        options.max_bytes,
+    )
+    .map_err(bad)?;
 
     let mut warnings = Vec::new();
-    let mut parts = Vec::new();
+    let mut jobs = Vec::new();
     let mut names = Vec::new();
     let roots: Vec<gltf::Node> = match gltf.default_scene().or_else(|| gltf.scenes().next()) {
         Some(scene) => scene.nodes().collect(),
@@ -82,31 +93,26 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
         }
         if let Some(mesh) = node.mesh() {
             let name = mesh.name().unwrap_or("").to_string();
-            names.push(if name.is_empty() {
+            let shown = if name.is_empty() {
                 format!("#{}", mesh.index())
             } else {
                 name.clone()
-            });
+            };
+            names.push(shown.clone());
             let wanted = options
                 .mesh_name
                 .as_deref()
                 .is_none_or(|n| n == name || n == format!("#{}", mesh.index()));
             if wanted {
+                let skinned = node.skin().is_some();
                 for primitive in mesh.primitives() {
-                    let label = format!(
-                        "mesh '{}' primitive {}",
-                        names.last().unwrap(),
-                        primitive.index()
-                    );
-                    let skinned = node.skin().is_some();
-                    let transform = if skinned { Mat4::IDENTITY } else { world };
-                    if let Some(part) =
-                        read_primitive(&primitive, &buffers, transform, &label, &mut warnings)
-                            .map_err(bad)?
-                    {
-                        parts.push(part);
-                        part_skins.push(node.skin().map(|s| (node.index(), s.index())));
-                    }
+                    let label = format!("mesh '{shown}' primitive {}", primitive.index());
+                    jobs.push(Job {
+                        primitive,
+                        transform: if skinned { Mat4::IDENTITY } else { world },
+                        label,
+                        skin: node.skin().map(|s| (node.index(), s.index())),
+                    });
                 }
             }
         }
@@ -120,6 +126,42 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
                 "no mesh named '{wanted}' in the default scene (meshes: {})",
                 names.join(", ")
             )));
+        }
+    }
+
+    // Check every accessor that will be read, and what reading them all will cost, before
+    // reading anything: one small accessor shared by many primitives or nodes multiplies.
+    let mut estimate = Estimate::default();
+    for job in &jobs {
+        if is_triangles(job.primitive.mode()) {
+            let cost = check_primitive(&job.primitive, &buffers, &job.label).map_err(bad)?;
+            estimate.add(cost).map_err(bad)?;
+        }
+    }
+    if estimate.bytes > options.max_bytes {
+        return Err(bad(format!(
+            "the meshes would take about {} MiB in memory once loaded ({} vertices, {} indices), \
+             over the limit of {} MiB (--max-output); the baked output would be larger still",
+            super::mib(estimate.bytes),
+            estimate.vertices,
+            estimate.indices,
+            options.max_bytes >> 20
+        )));
+    }
+
+    let mut parts = Vec::new();
+    for job in &jobs {
+        if let Some(part) = read_primitive(
+            &job.primitive,
+            &buffers,
+            job.transform,
+            &job.label,
+            &mut warnings,
+        )
+        .map_err(bad)?
+        {
+            parts.push(part);
+            part_skins.push(job.skin);
         }
     }
     if parts.is_empty() {
@@ -171,37 +213,297 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     } else {
         mesh.weights = None;
     }
-    Ok(Loaded { mesh, warnings })
+    Ok(Loaded {
+        mesh,
+        warnings,
+        external_files,
+    })
 }
 
-pub(crate) fn load_buffers(
+/// Parse and validate a glTF or GLB, guarding the gltf crate against the inputs it panics on
+/// (both found by fuzzing). `path` only picks the message for a file that is neither.
+pub(crate) fn parse(bytes: &[u8], path: &Path) -> std::result::Result<gltf::Gltf, String> {
+    let is_glb = bytes.starts_with(b"glTF");
+    if is_glb {
+        check_glb_header(bytes)?;
+    }
+    let describe = |e: gltf::Error| match e {
+        gltf::Error::Binary(e) => format!("broken GLB container: {e}"),
+        _ if !is_glb
+            && path
+                .extension()
+                .is_some_and(|x| x.eq_ignore_ascii_case("glb")) =>
+        {
+            format!(
+                "no GLB header (the file does not start with 'glTF') and not glTF JSON either: {e}"
+            )
+        }
+        e => e.to_string(),
+    };
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(describe)?;
+    let root = document.into_json();
+    check_position_indices(&root)?;
+    let document = gltf::Document::from_json(root).map_err(describe)?;
+    Ok(gltf::Gltf { document, blob })
+}
+
+/// gltf-json's validation indexes `accessors` with every POSITION index before checking it.
+fn check_position_indices(root: &gltf::json::Root) -> std::result::Result<(), String> {
+    use gltf::json::validation::Checked;
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = primitive
+                .attributes
+                .get(&Checked::Valid(gltf::json::mesh::Semantic::Positions));
+            if let Some(index) = position.filter(|i| i.value() >= root.accessors.len()) {
+                return Err(format!(
+                    "invalid glTF: meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: accessor {} does not exist ({} accessors)",
+                    index.value(),
+                    root.accessors.len()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What the gltf crate's GLB reader assumes without checking: a declared length below the
+/// 12-byte header underflows its arithmetic (a panic in debug builds; found by fuzzing).
+fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
+    let Some(length) = bytes.get(8..12) else {
+        return Err(format!(
+            "broken GLB container: {} bytes, shorter than the 12-byte header",
+            bytes.len()
+        ));
+    };
+    let length = u32::from_le_bytes([length[0], length[1], length[2], length[3]]);
+    if length < 12 {
+        return Err(format!(
+            "broken GLB container: the header declares {length} bytes, less than the header itself"
+        ));
+    }
+    Ok(())
+}
+
+/// A primitive to read, with the transform it is read with.
+struct Job<'a> {
+    primitive: gltf::Primitive<'a>,
+    transform: Mat4,
+    label: String,
+    /// (node, skin) when the node is skinned.
+    skin: Option<(usize, usize)>,
+}
+
+/// What the load will hold in memory, summed over the primitives.
+#[derive(Default)]
+struct Estimate {
+    vertices: u64,
+    indices: u64,
+    bytes: u64,
+}
+
+impl Estimate {
+    fn add(&mut self, other: Estimate) -> std::result::Result<(), String> {
+        self.vertices = self.vertices.saturating_add(other.vertices);
+        self.indices = self.indices.saturating_add(other.indices);
+        self.bytes = self.bytes.saturating_add(other.bytes);
+        if self.vertices > u32::MAX as u64 {
+            return Err(format!(
+                "the meshes have {} vertices in all, more than 32-bit indices address",
+                self.vertices
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn is_triangles(mode: Mode) -> bool {
+    matches!(
+        mode,
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+    )
+}
+
+/// The attributes furbake reads, and the storage each may have (glTF 2.0, 3.7.2.1).
+fn allowed_storage(semantic: &Semantic) -> Option<(&'static [DataType], Dimensions)> {
+    use DataType::*;
+    match semantic {
+        Semantic::Positions | Semantic::Normals => Some((&[F32], Dimensions::Vec3)),
+        Semantic::TexCoords(0) => Some((&[F32, U8, U16], Dimensions::Vec2)),
+        Semantic::Joints(0) => Some((&[U8, U16], Dimensions::Vec4)),
+        Semantic::Weights(0) => Some((&[F32, U8, U16], Dimensions::Vec4)),
+        _ => None,
+    }
+}
+
+/// glTF's name for a component type.
+fn type_name(t: DataType) -> &'static str {
+    match t {
+        DataType::I8 => "BYTE",
+        DataType::U8 => "UNSIGNED_BYTE",
+        DataType::I16 => "SHORT",
+        DataType::U16 => "UNSIGNED_SHORT",
+        DataType::U32 => "UNSIGNED_INT",
+        DataType::F32 => "FLOAT",
+    }
+}
+
+/// glTF's name for an element type.
+fn dims_name(d: Dimensions) -> &'static str {
+    match d {
+        Dimensions::Scalar => "SCALAR",
+        Dimensions::Vec2 => "VEC2",
+        Dimensions::Vec3 => "VEC3",
+        Dimensions::Vec4 => "VEC4",
+        Dimensions::Mat2 => "MAT2",
+        Dimensions::Mat3 => "MAT3",
+        Dimensions::Mat4 => "MAT4",
+    }
+}
+
+/// Check a read accessor's component type and element type: the gltf crate's readers slice
+/// elements by the type they expect and panic on any other.
+pub(crate) fn check_storage(
+    accessor: &gltf::Accessor,
+    allowed: &[DataType],
+    dimensions: Dimensions,
+    what: &str,
+) -> std::result::Result<(), String> {
+    let (data_type, dims) = (accessor.data_type(), accessor.dimensions());
+    if !allowed.contains(&data_type) || dims != dimensions {
+        return Err(format!(
+            "{what}: accessor {} is {} of {}; furbake reads {} of {}",
+            accessor.index(),
+            dims_name(dims),
+            type_name(data_type),
+            dims_name(dimensions),
+            allowed
+                .iter()
+                .map(|&t| type_name(t))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        ));
+    }
+    Ok(())
+}
+
+/// Check every accessor of a triangle primitive that [`read_primitive`] reads; return what
+/// reading it will take.
+fn check_primitive(
+    primitive: &gltf::Primitive,
+    buffers: &[Vec<u8>],
+    label: &str,
+) -> std::result::Result<Estimate, String> {
+    let Some(position) = primitive.get(&Semantic::Positions) else {
+        return Err(format!("{label} has no POSITION"));
+    };
+    let count = position.count() as u64;
+    let mut vertex_bytes = 0u64;
+    for (semantic, accessor) in primitive.attributes() {
+        let Some((types, dims)) = allowed_storage(&semantic) else {
+            continue;
+        };
+        let what = format!("{label} {}", semantic.to_string());
+        check_storage(&accessor, types, dims, &what)?;
+        check_accessor(&accessor, buffers, &what)?;
+        if accessor.count() as u64 != count {
+            return Err(format!(
+                "{label}: {} has {} entries, POSITION has {count}",
+                semantic.to_string(),
+                accessor.count()
+            ));
+        }
+        // Read into f32 (u16 for joints) components.
+        vertex_bytes += match semantic {
+            Semantic::Joints(_) => 8,
+            _ => dims.multiplicity() as u64 * 4,
+        };
+    }
+    let index_count = match primitive.indices() {
+        Some(accessor) => {
+            let what = format!("{label} indices");
+            check_storage(
+                &accessor,
+                &[DataType::U8, DataType::U16, DataType::U32],
+                Dimensions::Scalar,
+                &what,
+            )?;
+            check_accessor(&accessor, buffers, &what)?;
+            accessor.count() as u64
+        }
+        None => count,
+    };
+    // The raw u32 indices, then the triangle list (three per index for strips and fans).
+    let triangle_factor = if primitive.mode() == Mode::Triangles {
+        1
+    } else {
+        3
+    };
+    let indices = index_count.saturating_mul(triangle_factor);
+    Ok(Estimate {
+        vertices: count,
+        indices,
+        bytes: count
+            .saturating_mul(vertex_bytes)
+            .saturating_add(index_count.saturating_add(indices).saturating_mul(4)),
+    })
+}
+
+/// Resolve every buffer: the GLB BIN chunk (moved, not copied) or an external file or data URI,
+/// each checked against its declared length. Returns the buffers and the external files read.
+fn read_buffers(
     gltf: &gltf::Gltf,
+    mut blob: Option<Vec<u8>>,
     base_dir: &Path,
     allow_outside: bool,
-) -> std::result::Result<Vec<Vec<u8>>, String> {
+    max_bytes: u64,
+) -> std::result::Result<(Vec<Vec<u8>>, Vec<PathBuf>), String> {
     let mut out = Vec::new();
+    let mut files = Vec::new();
+    let mut total = 0u64;
     for buffer in gltf.buffers() {
+        let declared = buffer.length() as u64;
+        total = total.saturating_add(declared);
+        if total > max_bytes {
+            return Err(format!(
+                "the buffers declare {} MiB in all, over the limit of {} MiB (--max-output)",
+                super::mib(total),
+                max_bytes >> 20
+            ));
+        }
         let data = match buffer.source() {
-            gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| {
-                format!(
-                    "buffer {} refers to the GLB BIN chunk, which is missing",
-                    buffer.index()
-                )
+            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+                if buffer.index() == 0 {
+                    format!(
+                        "buffer {} refers to the GLB BIN chunk, which is missing",
+                        buffer.index()
+                    )
+                } else {
+                    format!(
+                        "buffer {} refers to the GLB BIN chunk, which only buffer 0 may use",
+                        buffer.index()
+                    )
+                }
             })?,
             gltf::buffer::Source::Uri(u) => match uri::resolve(u, base_dir, allow_outside)
                 .map_err(|e| format!("buffer {}: {e}", buffer.index()))?
             {
                 uri::Resolved::Data(d) => d,
-                uri::Resolved::File(p) => std::fs::read(&p).map_err(|e| {
-                    format!(
-                        "buffer {}: cannot read {}: {e}",
-                        buffer.index(),
-                        p.display()
-                    )
-                })?,
+                uri::Resolved::File(p) => {
+                    if !allow_outside {
+                        uri::check_confined(&p, base_dir)
+                            .map_err(|e| format!("buffer {}: {e}", buffer.index()))?;
+                    }
+                    // Only the declared bytes are needed; a longer file is read no further.
+                    let data = read_external(&p, declared)
+                        .map_err(|e| format!("buffer {}: {e}", buffer.index()))?;
+                    files.push(p);
+                    data
+                }
             },
         };
-        if data.len() < buffer.length() {
+        if (data.len() as u64) < declared {
             return Err(format!(
                 "buffer {} declares {} bytes but holds {}",
                 buffer.index(),
@@ -211,11 +513,48 @@ pub(crate) fn load_buffers(
         }
         out.push(data);
     }
-    Ok(out)
+    Ok((out, files))
+}
+
+/// The first `len` bytes of a regular file (fewer if it is shorter).
+fn read_external(path: &Path, len: u64) -> std::result::Result<Vec<u8>, String> {
+    use std::io::Read;
+    let meta =
+        std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if !meta.is_file() {
+        return Err(format!(
+            "{} is not a regular file (a folder, FIFO or device is never read)",
+            path.display()
+        ));
+    }
+    let file =
+        std::fs::File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut data = Vec::with_capacity(len.min(meta.len()) as usize);
+    file.take(len)
+        .read_to_end(&mut data)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    Ok(data)
+}
+
+/// Every buffer of a glTF (used by `inspect`, which reads baked files back).
+pub(crate) fn load_buffers(
+    gltf: &gltf::Gltf,
+    base_dir: &Path,
+    allow_outside: bool,
+) -> std::result::Result<Vec<Vec<u8>>, String> {
+    read_buffers(
+        gltf,
+        gltf.blob.clone(),
+        base_dir,
+        allow_outside,
+        crate::write::GLB_MAX_BYTES,
+    )
+    .map(|(buffers, _)| buffers)
 }
 
 /// Check that an accessor's bytes lie inside its view and the view inside its buffer, so the
-/// reader never reads out of bounds.
+/// reader never reads out of bounds, and that its elements do not overlap (a stride shorter
+/// than an element makes the reader panic).
 pub(crate) fn check_accessor(
     accessor: &gltf::Accessor,
     buffers: &[Vec<u8>],
@@ -232,12 +571,20 @@ pub(crate) fn check_accessor(
     let view_end = view.offset().checked_add(view.length());
     if view_end.is_none_or(|end| end > buffer_len) {
         return Err(format!(
-            "{what}: buffer view {} runs past the end of its buffer",
-            view.index()
+            "{what}: buffer view {} ({} bytes at offset {}) runs past the end of its buffer ({buffer_len} bytes)",
+            view.index(),
+            view.length(),
+            view.offset()
         ));
     }
     let element = accessor.size();
     let stride = view.stride().unwrap_or(element);
+    if stride < element {
+        return Err(format!(
+            "{what}: buffer view {} has a byte stride of {stride}, shorter than the {element}-byte elements",
+            view.index()
+        ));
+    }
     let count = accessor.count();
     if count == 0 {
         return Err(format!("{what} is empty"));
@@ -264,55 +611,71 @@ fn read_primitive(
     warnings: &mut Vec<String>,
 ) -> std::result::Result<Option<Part>, String> {
     let mode = primitive.mode();
-    if matches!(
-        mode,
-        Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip
-    ) {
+    if !is_triangles(mode) {
         warnings.push(format!(
             "{label}: skipped ({mode:?} have no surface to grow fur on)"
         ));
         return Ok(None);
     }
-    for (semantic, accessor) in primitive.attributes() {
-        check_accessor(&accessor, buffers, &format!("{label} {semantic:?}"))?;
-    }
-    if let Some(accessor) = primitive.indices() {
-        check_accessor(&accessor, buffers, &format!("{label} indices"))?;
-    }
+    // check_primitive has checked every accessor read below, so a reader that returns None
+    // here is a bug, reported rather than panicked on.
+    let cannot = |what: &str| format!("{label}: cannot read {what}");
     let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
     let positions: Vec<Vec3> = reader
         .read_positions()
-        .ok_or_else(|| format!("{label} has no POSITION"))?
+        .ok_or_else(|| cannot("POSITION"))?
         .map(|p| transform.transform_point3(Vec3::from(p)))
         .collect();
     let count = positions.len();
     let normal_matrix = Mat3::from_mat4(transform).inverse().transpose();
-    let normals: Option<Vec<Vec3>> = reader.read_normals().map(|it| {
-        it.map(|n| (normal_matrix * Vec3::from(n)).normalize_or_zero())
-            .collect()
-    });
+    let mut normals: Option<Vec<Vec3>> = primitive
+        .get(&Semantic::Normals)
+        .map(|_| {
+            reader.read_normals().map(|it| {
+                it.map(|n| (normal_matrix * Vec3::from(n)).normalize_or_zero())
+                    .collect()
+            })
+        })
+        .map(|n| n.ok_or_else(|| cannot("NORMAL")))
+        .transpose()?;
+    if let Some(n) = &normals {
+        let broken = n.iter().filter(|v| *v == &Vec3::ZERO).count();
+        if broken > 0 {
+            warnings.push(format!(
+                "{label}: {broken} of {count} normals are zero, non-finite or degenerate; \
+                 normals are computed instead"
+            ));
+            normals = None;
+        }
+    }
     let uvs: Option<Vec<Vec2>> = reader
         .read_tex_coords(0)
         .map(|it| it.into_f32().map(Vec2::from).collect());
     let joints: Option<Vec<[u16; 4]>> = reader.read_joints(0).map(|it| it.into_u16().collect());
     let weights: Option<Vec<[f32; 4]>> = reader.read_weights(0).map(|it| it.into_f32().collect());
-    for (name, len) in [
-        ("NORMAL", normals.as_ref().map(Vec::len)),
-        ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
-        ("JOINTS_0", joints.as_ref().map(Vec::len)),
-        ("WEIGHTS_0", weights.as_ref().map(Vec::len)),
+    for (semantic, len) in [
+        (Semantic::TexCoords(0), uvs.as_ref().map(Vec::len)),
+        (Semantic::Joints(0), joints.as_ref().map(Vec::len)),
+        (Semantic::Weights(0), weights.as_ref().map(Vec::len)),
     ] {
-        if let Some(len) = len.filter(|&l| l != count) {
+        let declared = primitive.get(&semantic).is_some();
+        if declared && len != Some(count) {
             return Err(format!(
-                "{label}: {name} has {len} entries, POSITION has {count}"
+                "{label}: {} has {} entries, POSITION has {count}",
+                semantic.to_string(),
+                len.unwrap_or(0)
             ));
         }
     }
     if primitive.morph_targets().len() > 0 {
         warnings.push(format!("{label}: morph targets are dropped"));
     }
-    let raw: Vec<u32> = match reader.read_indices() {
-        Some(it) => it.into_u32().collect(),
+    let raw: Vec<u32> = match primitive.indices() {
+        Some(_) => reader
+            .read_indices()
+            .ok_or_else(|| cannot("indices"))?
+            .into_u32()
+            .collect(),
         None => (0..count as u32).collect(),
     };
     if let Some(&bad) = raw.iter().find(|&&i| i as usize >= count) {
