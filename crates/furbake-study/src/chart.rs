@@ -34,6 +34,8 @@ pub struct Row {
     pub file_bytes: usize,
     pub vertices: usize,
     pub fur_triangles: usize,
+    /// `--shells auto` for this view's camera and render height.
+    pub auto_shells: u32,
 }
 
 /// Per scene and view: the reference against the merged path at the largest charted count
@@ -150,6 +152,11 @@ pub fn measure(
                         file_bytes: b.file_bytes,
                         vertices: b.view.positions.len(),
                         fur_triangles: b.view.fur_indices.len() / 3,
+                        auto_shells: crate::auto::auto_for_view(
+                            b.view.extras.length,
+                            &v.camera,
+                            cfg.size,
+                        ),
                     });
                 }
             }
@@ -211,7 +218,7 @@ pub fn mean_curve(rows: &[Row], scene: &str, fins: bool) -> Vec<(u32, f64)> {
 
 pub fn csv(result: &ChartResult) -> String {
     let mut s = String::from(
-        "scene,view,fins,shells,dssim,rmse,frame_ms,file_bytes,vertices,fur_triangles\n",
+        "scene,view,fins,shells,dssim,rmse,frame_ms,file_bytes,vertices,fur_triangles,auto_shells\n",
     );
     for r in &result.rows {
         let _ = writeln!(
@@ -232,22 +239,38 @@ pub fn csv(result: &ChartResult) -> String {
     s
 }
 
-/// The knee per scene, and `--shells auto` where the core has it.
+/// The knee of each (scene, view) curve without fins, and `--shells auto` for that view.
 pub struct Knees {
-    pub per_scene: Vec<(String, u32, Option<u32>)>,
+    /// (scene, view, knee N, auto N)
+    pub per_view: Vec<(String, String, u32, u32)>,
 }
 
-pub fn knees(result: &ChartResult, scenes: &[Scene]) -> Knees {
-    let per_scene = scenes
-        .iter()
-        .filter_map(|sc| {
-            let curve = mean_curve(&result.rows, &sc.name, false);
-            let pts: Vec<(f64, f64)> = curve.iter().map(|&(n, e)| ((n as f64).log2(), e)).collect();
+pub fn knees(result: &ChartResult, _scenes: &[Scene]) -> Knees {
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for r in &result.rows {
+        let k = (r.scene.clone(), r.view.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let per_view = keys
+        .into_iter()
+        .filter_map(|(sc, v)| {
+            let mut rs: Vec<&Row> = result
+                .rows
+                .iter()
+                .filter(|r| r.scene == sc && r.view == v && !r.fins)
+                .collect();
+            rs.sort_by_key(|r| r.shells);
+            let pts: Vec<(f64, f64)> = rs
+                .iter()
+                .map(|r| ((r.shells as f64).log2(), r.error.dssim as f64))
+                .collect();
             let k = knee(&pts)?;
-            Some((sc.name.clone(), curve[k].0, crate::auto::auto_shells(sc)))
+            Some((sc, v, rs[k].shells, rs[0].auto_shells))
         })
         .collect();
-    Knees { per_scene }
+    Knees { per_view }
 }
 
 /// Writes the CSV and the three figures under `out`.
@@ -318,37 +341,53 @@ pub fn write_outputs(
                     });
                 }
             }
-            if let Some((_, kn, auto)) = knees.per_scene.iter().find(|(s, _, _)| *s == sc.name) {
+            for (_, v, kn, auto) in knees.per_view.iter().filter(|k| k.0 == sc.name) {
                 let at = |n: u32| -> Option<(f64, f64)> {
-                    let rs: Vec<&Row> = result
+                    let r = result
                         .rows
                         .iter()
-                        .filter(|r| r.scene == sc.name && !r.fins && r.shells == n)
-                        .collect();
-                    if rs.is_empty() {
-                        return None;
-                    }
-                    let x = rs.iter().map(|r| xf(r)).sum::<f64>() / rs.len() as f64;
-                    let y = rs.iter().map(|r| r.error.dssim as f64).sum::<f64>() / rs.len() as f64;
-                    Some((x, y))
+                        .find(|r| r.scene == sc.name && &r.view == v && !r.fins && r.shells == n)?;
+                    Some((xf(r), (r.error.dssim as f64).max(1e-5)))
                 };
                 if let Some((x, y)) = at(*kn) {
                     p.markers.push(Marker {
                         x,
                         y,
-                        label: format!("  knee N={kn} (view mean)"),
+                        label: format!(" knee {kn}"),
                         triangle: false,
                     });
                 }
-                if let Some(a) = auto {
-                    if let Some((x, y)) = at(*a) {
-                        p.markers.push(Marker {
-                            x,
-                            y,
-                            label: format!("  --shells auto = {a}"),
-                            triangle: true,
-                        });
-                    }
+                // auto may fall between charted counts: interpolate on log2(N).
+                let mut rs: Vec<&Row> = result
+                    .rows
+                    .iter()
+                    .filter(|r| r.scene == sc.name && &r.view == v && !r.fins)
+                    .collect();
+                rs.sort_by_key(|r| r.shells);
+                let a = (*auto as f64).log2();
+                if let Some(w) = rs
+                    .windows(2)
+                    .find(|w| (w[0].shells as f64).log2() <= a && a <= (w[1].shells as f64).log2())
+                {
+                    let (a0, a1) = ((w[0].shells as f64).log2(), (w[1].shells as f64).log2());
+                    let t = if a1 > a0 { (a - a0) / (a1 - a0) } else { 0.0 };
+                    let lerp = |u: f64, v: f64| u + (v - u) * t;
+                    let (x0, x1) = (xf(w[0]), xf(w[1]));
+                    let x = if p.log_x {
+                        10f64.powf(lerp(x0.log10(), x1.log10()))
+                    } else {
+                        lerp(x0, x1)
+                    };
+                    let y = 10f64.powf(lerp(
+                        (w[0].error.dssim as f64).max(1e-5).log10(),
+                        (w[1].error.dssim as f64).max(1e-5).log10(),
+                    ));
+                    p.markers.push(Marker {
+                        x,
+                        y,
+                        label: format!(" auto {auto}"),
+                        triangle: true,
+                    });
                 }
             }
             panels.push(p);

@@ -105,11 +105,8 @@ pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
                 c.scene, c.view, c.shells, c.error.dssim, c.error.rmse
             ));
         }
-        for (s, k, a) in &chart::knees(&result, &scenes).per_scene {
-            log(&format!(
-                "knee {s}: N={k}; --shells auto: {}",
-                a.map_or("not in this core".to_string(), |a| a.to_string())
-            ));
+        for (s, v, k, a) in &chart::knees(&result, &scenes).per_view {
+            log(&format!("knee {s} {v}: N={k}; --shells auto for this view: {a}"));
         }
         for f in chart::write_outputs(&result, &scenes, &args.out)? {
             log(&format!("wrote {}", f.display()));

@@ -59,7 +59,7 @@ pub fn fox_scene(path: &Path) -> anyhow::Result<Scene> {
 }
 
 /// Whether the core bakes fins (`BakeParams::fins`, FORMAT.md "Fins").
-pub const FINS_IN_CORE: bool = false;
+pub const FINS_IN_CORE: bool = true;
 
 /// One bake of a scene at a shell count.
 pub struct Baked {
@@ -74,6 +74,7 @@ pub struct Baked {
 pub fn bake_scene(scene: &Scene, shells: u32, fins: bool) -> anyhow::Result<Baked> {
     let params = BakeParams {
         shells,
+        fins,
         ..scene.params.clone()
     };
     if fins && !FINS_IN_CORE {

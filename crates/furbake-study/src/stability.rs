@@ -549,7 +549,7 @@ pub fn run_all(out: &Path, size: u32, log: &mut dyn FnMut(&str)) -> anyhow::Resu
     }
     written.extend(plot::write_figure(
         &out.join("stability_grazing"),
-        "1. Grazing views (shells only: fins not in this core)",
+        "1. Grazing views (fins as the current viewer draws them: no silhouette weight)",
         &[panel],
         1,
     )?);
