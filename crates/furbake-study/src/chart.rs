@@ -172,26 +172,33 @@ pub fn measure(
 }
 
 /// Kneedle (Satopaa et al. 2011) on a decreasing curve: the point furthest above the chord
-/// from the first to the last point, with x = log2(shells) and y = error both normalised to
-/// [0, 1]. Returns the index of the knee.
+/// from the first to the last point, x and y both normalised to [0, 1]. The chart uses
+/// x = shells (linear: frame time and file size are linear in N, so this is the point of
+/// diminishing returns per unit of cost). Returns the index of the knee.
 pub fn knee(points: &[(f64, f64)]) -> Option<usize> {
-    if points.len() < 3 {
+    // Only the falling part counts: start at the largest error (sparse shells can be so
+    // transparent that the first counts err less than the next).
+    let start = (0..points.len()).max_by(|&a, &b| points[a].1.total_cmp(&points[b].1))?;
+    let pts = &points[start..];
+    if pts.len() < 3 {
         return None;
     }
-    let (x0, x1) = (points[0].0, points[points.len() - 1].0);
-    let ymax = points.iter().map(|p| p.1).fold(f64::MIN, f64::max);
-    let ymin = points.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+    let (x0, x1) = (pts[0].0, pts[pts.len() - 1].0);
+    let ymax = pts[0].1;
+    let ymin = pts.iter().map(|p| p.1).fold(f64::MAX, f64::min);
     if x1 <= x0 || ymax <= ymin {
         return None;
     }
-    (0..points.len()).max_by(|&a, &b| {
-        let d = |i: usize| {
-            let xn = (points[i].0 - x0) / (x1 - x0);
-            let yn = (ymax - points[i].1) / (ymax - ymin);
-            yn - xn
-        };
-        d(a).total_cmp(&d(b))
-    })
+    (0..pts.len())
+        .max_by(|&a, &b| {
+            let d = |i: usize| {
+                let xn = (pts[i].0 - x0) / (x1 - x0);
+                let yn = (ymax - pts[i].1) / (ymax - ymin);
+                yn - xn
+            };
+            d(a).total_cmp(&d(b))
+        })
+        .map(|i| i + start)
 }
 
 /// The mean error over views per shell count, for one scene without fins.
@@ -264,7 +271,7 @@ pub fn knees(result: &ChartResult, _scenes: &[Scene]) -> Knees {
             rs.sort_by_key(|r| r.shells);
             let pts: Vec<(f64, f64)> = rs
                 .iter()
-                .map(|r| ((r.shells as f64).log2(), r.error.dssim as f64))
+                .map(|r| (r.shells as f64, r.error.dssim as f64))
                 .collect();
             let k = knee(&pts)?;
             Some((sc, v, rs[k].shells, rs[0].auto_shells))

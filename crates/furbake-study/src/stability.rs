@@ -304,8 +304,9 @@ pub fn motion_render_check(
 pub struct SeamRow {
     pub mesh: String,
     pub layer: f32,
-    /// Largest distance between shell vertices whose skin vertices share a position,
-    /// over the fur length.
+    /// Largest change, from the skin to this shell, of the separation of two vertices whose
+    /// skin positions coincide (to 1e-5 of the diagonal), over the fur length: 0 when the
+    /// shells do not tear.
     pub gap_furbake: f32,
     /// The same if the shells were extruded along the shading normal (the naive way).
     pub gap_naive: f32,
@@ -351,24 +352,29 @@ pub fn seam_sweep(meshes: &[(String, Mesh)], shells: u32) -> anyhow::Result<Vec<
         let b = scene::bake_mesh(mesh, &params, name)?;
         let v = b.extras.base_vertex_count as usize;
         let len = b.extras.length;
-        let mut groups: std::collections::HashMap<[u32; 3], Vec<usize>> = Default::default();
+        // Skin vertices that share a position, up to 1e-5 of the diagonal (seams of
+        // procedural meshes differ in the last bits).
+        let (lo, hi) = b.bounds();
+        let q = (hi - lo).length() * 1e-5;
+        let mut groups: std::collections::HashMap<[i64; 3], Vec<usize>> = Default::default();
         for i in 0..v {
-            groups
-                .entry(b.positions[i].map(f32::to_bits))
-                .or_default()
-                .push(i);
+            let key = b.positions[i].map(|c| (c / q).round() as i64);
+            groups.entry(key).or_default().push(i);
         }
         let split: Vec<Vec<usize>> = groups.into_values().filter(|g| g.len() > 1).collect();
         for k in 0..=shells as usize {
             let layer = k as f32 / shells as f32;
             let (mut gap, mut naive) = (0.0f32, 0.0f32);
+            let p = |k: usize, i: usize| Vec3::from(b.positions[k * v + i]);
+            let nrm = |i: usize| Vec3::from(b.normals[i]);
             for g in &split {
-                let a = Vec3::from(b.positions[k * v + g[0]]);
-                let na = Vec3::from(b.positions[g[0]]) + Vec3::from(b.normals[g[0]]) * len * layer;
+                let i = g[0];
                 for &j in &g[1..] {
-                    gap = gap.max((Vec3::from(b.positions[k * v + j]) - a).length());
-                    let nj = Vec3::from(b.positions[j]) + Vec3::from(b.normals[j]) * len * layer;
-                    naive = naive.max((nj - na).length());
+                    // How far the pair drifts apart from its skin separation.
+                    let skin = p(0, j) - p(0, i);
+                    gap = gap.max((p(k, j) - p(k, i) - skin).length());
+                    let (ni, nj) = (p(0, i) + nrm(i) * len * layer, p(0, j) + nrm(j) * len * layer);
+                    naive = naive.max((nj - ni - skin).length());
                 }
             }
             rows.push(SeamRow {

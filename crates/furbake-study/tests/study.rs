@@ -157,7 +157,7 @@ fn shells_never_tear_at_hard_edges_seams_or_soups() {
     ];
     let rows = stability::seam_sweep(&meshes, 4).unwrap();
     for r in &rows {
-        assert_eq!(r.gap_furbake, 0.0, "{r:?}");
+        assert!(r.gap_furbake <= 1e-6, "{r:?}");
         assert!(r.split_groups > 0, "{r:?}");
     }
     let naive_cube = rows
