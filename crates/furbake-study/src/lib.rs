@@ -106,7 +106,9 @@ pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
             ));
         }
         for (s, v, k, a) in &chart::knees(&result, &scenes).per_view {
-            log(&format!("knee {s} {v}: N={k}; --shells auto for this view: {a}"));
+            log(&format!(
+                "knee {s} {v}: N={k}; --shells auto for this view: {a}"
+            ));
         }
         for f in chart::write_outputs(&result, &scenes, &args.out)? {
             log(&format!("wrote {}", f.display()));

@@ -373,7 +373,10 @@ pub fn seam_sweep(meshes: &[(String, Mesh)], shells: u32) -> anyhow::Result<Vec<
                     // How far the pair drifts apart from its skin separation.
                     let skin = p(0, j) - p(0, i);
                     gap = gap.max((p(k, j) - p(k, i) - skin).length());
-                    let (ni, nj) = (p(0, i) + nrm(i) * len * layer, p(0, j) + nrm(j) * len * layer);
+                    let (ni, nj) = (
+                        p(0, i) + nrm(i) * len * layer,
+                        p(0, j) + nrm(j) * len * layer,
+                    );
                     naive = naive.max((nj - ni - skin).length());
                 }
             }

@@ -183,13 +183,14 @@ fn degenerate_input_is_a_clear_error_or_a_finite_bake() {
         let expect_err = r.case.contains("NaN position")
             || r.case.contains("Inf position")
             || r.case.contains("NaN UV")
+            || r.case.contains("NaN normal")
             || r.case.contains("one point")
             || r.case == "N = 0"
             || r.case == "N = 257";
         assert_eq!(is_err, expect_err, "{r:?}");
         if let Err(m) = &r.outcome {
             assert!(
-                m.contains("vertex") || m.contains("shells") || m.contains("length"),
+                m.contains("vertex") || m.contains("shells") || m.contains("area"),
                 "clear message: {m}"
             );
         }
