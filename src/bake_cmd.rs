@@ -258,7 +258,7 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     bar.set_message("loading");
     // The input and every file it pulled in (external buffers): none may be written.
     let mut inputs: Vec<PathBuf> = Vec::new();
-    let (mesh, warnings, source) = match &args.input {
+    let (mesh, mut warnings, source) = match &args.input {
         None => (demo::default_demo(), Vec::new(), "demo:sphere".to_string()),
         Some(path) => {
             let loaded = load::load(
@@ -298,6 +298,11 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
         if !args.quiet {
             bar.suspend(|| eprintln!("{note}"));
         }
+    }
+    // Fur longer than a concave radius folds the shells: say where and how much.
+    if let Some(w) = bake::curvature::fold_report(&prepared, length, params.shells).warning() {
+        bar.suspend(|| eprintln!("warning: {source}: {w}"));
+        warnings.push(w);
     }
     bar.inc(1);
 

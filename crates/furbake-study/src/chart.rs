@@ -1,0 +1,409 @@
+//! The speed-against-accuracy chart: for each scene, view, shell count (and with/without fins
+//! where the core bakes them), the image error against the reference, the frame time and the
+//! file size.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use furbake_viewer::{BlendMode, FrameMotion, FurDraw, Gpu, Offscreen};
+
+use crate::metrics::{self, ImageError};
+use crate::plot::{self, Marker, Panel, Series};
+use crate::scene::{self, Scene};
+
+/// What one chart run measures.
+#[derive(Debug, Clone)]
+pub struct ChartConfig {
+    pub shells: Vec<u32>,
+    pub reference_shells: u32,
+    pub size: u32,
+    /// Frames averaged per timing.
+    pub frames: u32,
+    pub fins: Vec<bool>,
+}
+
+/// One measured point.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub scene: String,
+    pub view: String,
+    pub fins: bool,
+    pub shells: u32,
+    pub error: ImageError,
+    pub frame_ms: f64,
+    pub file_bytes: usize,
+    pub vertices: usize,
+    pub fur_triangles: usize,
+    /// `--shells auto` for this view's camera and render height.
+    pub auto_shells: u32,
+}
+
+/// Per scene and view: the reference against the merged path at the largest charted count
+/// drawn instanced (sanity: the reference path draws the same field).
+#[derive(Debug, Clone)]
+pub struct PathCheck {
+    pub scene: String,
+    pub view: String,
+    pub shells: u32,
+    pub error: ImageError,
+}
+
+pub struct ChartResult {
+    pub rows: Vec<Row>,
+    pub checks: Vec<PathCheck>,
+    pub reference_ms: Vec<(String, String, f64)>,
+    pub reference_shells: u32,
+    pub device: String,
+}
+
+fn swap_mesh(off: &mut Offscreen, m: &furbake_viewer::ViewMesh) -> anyhow::Result<()> {
+    off.mesh = off.renderer.upload(&off.gpu, m)?;
+    Ok(())
+}
+
+/// Renders every scene at every count and compares with the reference. `images`: where to
+/// save the renders (a few, for the write-up), or `None`.
+pub fn measure(
+    gpu: Gpu,
+    scenes: &[Scene],
+    cfg: &ChartConfig,
+    images: Option<&Path>,
+    log: &mut dyn FnMut(&str),
+) -> anyhow::Result<ChartResult> {
+    let device = gpu.describe();
+    let still = FrameMotion::default();
+    let mut rows = Vec::new();
+    let mut checks = Vec::new();
+    let mut reference_ms = Vec::new();
+    // One offscreen target for everything; meshes are swapped in.
+    let first = scene::bake_scene(&scenes[0], 1, false)?;
+    let mut off = Offscreen::new(gpu, &first.view, cfg.size, cfg.size, BlendMode::Blend)?;
+    for sc in scenes {
+        let largest = *cfg.shells.iter().max().unwrap_or(&1);
+        let base = scene::bake_scene(sc, largest, false)?;
+        let views = scene::views(&base.view);
+        let reference = scene::reference_mesh(&base.view, cfg.reference_shells);
+        swap_mesh(&mut off, &reference)?;
+        let mut refs = Vec::new();
+        for v in &views {
+            let s = scene::settings(&reference, v.camera);
+            let t = std::time::Instant::now();
+            let (img, _) = off.render(&s, &still, FurDraw::Instanced)?;
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            reference_ms.push((sc.name.clone(), v.name.to_string(), ms));
+            log(&format!(
+                "{} {}: reference ({} shells, instanced) {:.0} ms",
+                sc.name, v.name, cfg.reference_shells, ms
+            ));
+            if let Some(dir) = images {
+                img.save(dir.join(format!("{}_{}_reference.png", sc.name, v.name)))?;
+            }
+            refs.push(img);
+        }
+        // Sanity: the instanced path at the largest count equals the merged bake.
+        let same = scene::reference_mesh(&base.view, largest);
+        swap_mesh(&mut off, &same)?;
+        let mut instanced = Vec::new();
+        for v in &views {
+            let s = scene::settings(&same, v.camera);
+            instanced.push(off.render(&s, &still, FurDraw::Instanced)?.0);
+        }
+        for &fins in &cfg.fins {
+            for &n in &cfg.shells {
+                let b = scene::bake_scene(sc, n, fins)?;
+                swap_mesh(&mut off, &b.view)?;
+                for (vi, v) in views.iter().enumerate() {
+                    let s = scene::settings(&b.view, v.camera);
+                    let bg = metrics::background_srgb(s.clear_colour);
+                    let (img, _) = off.render(&s, &still, FurDraw::Merged)?;
+                    let frame = off.time_frames(&s, &still, FurDraw::Merged, cfg.frames)?;
+                    let error = metrics::compare(&img, &refs[vi], bg);
+                    if n == largest && !fins {
+                        checks.push(PathCheck {
+                            scene: sc.name.clone(),
+                            view: v.name.to_string(),
+                            shells: n,
+                            error: metrics::compare(&img, &instanced[vi], bg),
+                        });
+                    }
+                    if let Some(dir) = images {
+                        if [2, 8, 32, 128].contains(&n) {
+                            let tag = if fins { "_fins" } else { "" };
+                            img.save(dir.join(format!("{}_{}_{n}{tag}.png", sc.name, v.name)))?;
+                        }
+                    }
+                    log(&format!(
+                        "{} {} fins={} N={n}: 1-SSIM {:.4} RMSE {:.4} frame {:.1} ms, {} bytes",
+                        sc.name,
+                        v.name,
+                        fins,
+                        error.dssim,
+                        error.rmse,
+                        frame.as_secs_f64() * 1e3,
+                        b.file_bytes
+                    ));
+                    rows.push(Row {
+                        scene: sc.name.clone(),
+                        view: v.name.to_string(),
+                        fins,
+                        shells: n,
+                        error,
+                        frame_ms: frame.as_secs_f64() * 1e3,
+                        file_bytes: b.file_bytes,
+                        vertices: b.view.positions.len(),
+                        fur_triangles: b.view.fur_indices.len() / 3,
+                        auto_shells: crate::auto::auto_for_view(
+                            b.view.extras.length,
+                            &v.camera,
+                            cfg.size,
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    Ok(ChartResult {
+        rows,
+        checks,
+        reference_ms,
+        reference_shells: cfg.reference_shells,
+        device,
+    })
+}
+
+/// Kneedle (Satopaa et al. 2011) on a decreasing curve: the point furthest above the chord
+/// from the first to the last point, x and y both normalised to [0, 1]. The chart uses
+/// x = shells (linear: frame time and file size are linear in N, so this is the point of
+/// diminishing returns per unit of cost). Returns the index of the knee.
+pub fn knee(points: &[(f64, f64)]) -> Option<usize> {
+    // Only the falling part counts: start at the largest error (sparse shells can be so
+    // transparent that the first counts err less than the next).
+    let start = (0..points.len()).max_by(|&a, &b| points[a].1.total_cmp(&points[b].1))?;
+    let pts = &points[start..];
+    if pts.len() < 3 {
+        return None;
+    }
+    let (x0, x1) = (pts[0].0, pts[pts.len() - 1].0);
+    let ymax = pts[0].1;
+    let ymin = pts.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+    if x1 <= x0 || ymax <= ymin {
+        return None;
+    }
+    (0..pts.len())
+        .max_by(|&a, &b| {
+            let d = |i: usize| {
+                let xn = (pts[i].0 - x0) / (x1 - x0);
+                let yn = (ymax - pts[i].1) / (ymax - ymin);
+                yn - xn
+            };
+            d(a).total_cmp(&d(b))
+        })
+        .map(|i| i + start)
+}
+
+/// The mean error over views per shell count, for one scene without fins.
+pub fn mean_curve(rows: &[Row], scene: &str, fins: bool) -> Vec<(u32, f64)> {
+    let mut counts: Vec<u32> = rows
+        .iter()
+        .filter(|r| r.scene == scene && r.fins == fins)
+        .map(|r| r.shells)
+        .collect();
+    counts.sort();
+    counts.dedup();
+    counts
+        .into_iter()
+        .map(|n| {
+            let e: Vec<f64> = rows
+                .iter()
+                .filter(|r| r.scene == scene && r.fins == fins && r.shells == n)
+                .map(|r| r.error.dssim as f64)
+                .collect();
+            (n, e.iter().sum::<f64>() / e.len().max(1) as f64)
+        })
+        .collect()
+}
+
+pub fn csv(result: &ChartResult) -> String {
+    let mut s = String::from(
+        "scene,view,fins,shells,dssim,rmse,frame_ms,file_bytes,vertices,fur_triangles,auto_shells\n",
+    );
+    for r in &result.rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{:.6},{:.6},{:.3},{},{},{}",
+            r.scene,
+            r.view,
+            r.fins,
+            r.shells,
+            r.error.dssim,
+            r.error.rmse,
+            r.frame_ms,
+            r.file_bytes,
+            r.vertices,
+            r.fur_triangles
+        );
+    }
+    s
+}
+
+/// The knee of each (scene, view) curve without fins, and `--shells auto` for that view.
+pub struct Knees {
+    /// (scene, view, knee N, auto N)
+    pub per_view: Vec<(String, String, u32, u32)>,
+}
+
+pub fn knees(result: &ChartResult, _scenes: &[Scene]) -> Knees {
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for r in &result.rows {
+        let k = (r.scene.clone(), r.view.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let per_view = keys
+        .into_iter()
+        .filter_map(|(sc, v)| {
+            let mut rs: Vec<&Row> = result
+                .rows
+                .iter()
+                .filter(|r| r.scene == sc && r.view == v && !r.fins)
+                .collect();
+            rs.sort_by_key(|r| r.shells);
+            let pts: Vec<(f64, f64)> = rs
+                .iter()
+                .map(|r| (r.shells as f64, r.error.dssim as f64))
+                .collect();
+            let k = knee(&pts)?;
+            Some((sc, v, rs[k].shells, rs[0].auto_shells))
+        })
+        .collect();
+    Knees { per_view }
+}
+
+/// Writes the CSV and the three figures under `out`.
+pub fn write_outputs(
+    result: &ChartResult,
+    scenes: &[Scene],
+    out: &Path,
+) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    let mut written = Vec::new();
+    let csv_path = out.join("study_chart.csv");
+    std::fs::write(&csv_path, csv(result))?;
+    written.push(csv_path);
+    let knees = knees(result, scenes);
+    let views: Vec<String> = {
+        let mut v: Vec<String> = result.rows.iter().map(|r| r.view.clone()).collect();
+        v.dedup();
+        let mut seen = Vec::new();
+        for x in v {
+            if !seen.contains(&x) {
+                seen.push(x);
+            }
+        }
+        seen
+    };
+    type Axis = (&'static str, &'static str, fn(&Row) -> f64);
+    let axes: [Axis; 3] = [
+        ("error_vs_shells", "shells N", |r| r.shells as f64),
+        (
+            "error_vs_frame_time",
+            "frame time (ms, lavapipe: CPU)",
+            |r| r.frame_ms,
+        ),
+        ("error_vs_file_size", "GLB size (MiB)", |r| {
+            r.file_bytes as f64 / (1 << 20) as f64
+        }),
+    ];
+    for (stem, xlabel, xf) in axes {
+        let mut panels = Vec::new();
+        for sc in scenes {
+            let mut p = Panel {
+                title: format!(
+                    "{} (1 − SSIM vs the {}-shell reference)",
+                    sc.name, result.reference_shells
+                ),
+                x_label: xlabel.into(),
+                y_label: "1 − SSIM (luminance)".into(),
+                log_x: true,
+                log_y: true,
+                ..Panel::default()
+            };
+            for (vi, v) in views.iter().enumerate() {
+                for fins in [false, true] {
+                    let mut pts: Vec<(f64, f64)> = result
+                        .rows
+                        .iter()
+                        .filter(|r| r.scene == sc.name && &r.view == v && r.fins == fins)
+                        .map(|r| (xf(r), (r.error.dssim as f64).max(1e-5)))
+                        .collect();
+                    if pts.is_empty() {
+                        continue;
+                    }
+                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    p.series.push(Series {
+                        label: format!("{v}{}", if fins { " + fins" } else { "" }),
+                        points: pts,
+                        colour: vi,
+                        dashed: fins,
+                    });
+                }
+            }
+            for (_, v, kn, auto) in knees.per_view.iter().filter(|k| k.0 == sc.name) {
+                let at = |n: u32| -> Option<(f64, f64)> {
+                    let r = result
+                        .rows
+                        .iter()
+                        .find(|r| r.scene == sc.name && &r.view == v && !r.fins && r.shells == n)?;
+                    Some((xf(r), (r.error.dssim as f64).max(1e-5)))
+                };
+                if let Some((x, y)) = at(*kn) {
+                    p.markers.push(Marker {
+                        x,
+                        y,
+                        label: format!(" knee {kn}"),
+                        triangle: false,
+                    });
+                }
+                // auto may fall between charted counts: interpolate on log2(N).
+                let mut rs: Vec<&Row> = result
+                    .rows
+                    .iter()
+                    .filter(|r| r.scene == sc.name && &r.view == v && !r.fins)
+                    .collect();
+                rs.sort_by_key(|r| r.shells);
+                let a = (*auto as f64).log2();
+                if let Some(w) = rs
+                    .windows(2)
+                    .find(|w| (w[0].shells as f64).log2() <= a && a <= (w[1].shells as f64).log2())
+                {
+                    let (a0, a1) = ((w[0].shells as f64).log2(), (w[1].shells as f64).log2());
+                    let t = if a1 > a0 { (a - a0) / (a1 - a0) } else { 0.0 };
+                    let lerp = |u: f64, v: f64| u + (v - u) * t;
+                    let (x0, x1) = (xf(w[0]), xf(w[1]));
+                    let x = if p.log_x {
+                        10f64.powf(lerp(x0.log10(), x1.log10()))
+                    } else {
+                        lerp(x0, x1)
+                    };
+                    let y = 10f64.powf(lerp(
+                        (w[0].error.dssim as f64).max(1e-5).log10(),
+                        (w[1].error.dssim as f64).max(1e-5).log10(),
+                    ));
+                    p.markers.push(Marker {
+                        x,
+                        y,
+                        label: format!(" auto {auto}"),
+                        triangle: true,
+                    });
+                }
+            }
+            panels.push(p);
+        }
+        let title = format!(
+            "furbake: shell count against image error — {}",
+            result.device
+        );
+        written.extend(plot::write_figure(&out.join(stem), &title, &panels, 2)?);
+    }
+    Ok(written)
+}
