@@ -69,14 +69,27 @@ struct Case {
 }
 
 const CASES: [Case; 3] = [
-    Case { label: "10k", segments: 140, rings: 70 },
-    Case { label: "100k", segments: 446, rings: 223 },
-    Case { label: "1M", segments: 1414, rings: 707 },
+    Case {
+        label: "10k",
+        segments: 140,
+        rings: 70,
+    },
+    Case {
+        label: "100k",
+        segments: 446,
+        rings: 223,
+    },
+    Case {
+        label: "1M",
+        segments: 1414,
+        rings: 707,
+    },
 ];
 
 fn main() {
     // `cargo bench` passes `--bench`; `cargo test --benches` passes nothing useful: run small.
-    let quick = std::env::args().any(|a| a == "--test") || std::env::var_os("FURBAKE_BENCH_QUICK").is_some();
+    let quick = std::env::args().any(|a| a == "--test")
+        || std::env::var_os("FURBAKE_BENCH_QUICK").is_some();
     let huge = std::env::var_os("FURBAKE_BENCH_HUGE").is_some();
     let only: Option<(String, u32)> = std::env::var("FURBAKE_BENCH_ONLY").ok().and_then(|s| {
         let (v, n) = s.split_once(',')?;
@@ -88,14 +101,33 @@ fn main() {
     );
     println!(
         "{:>9} {:>6} {:>12} {:>9} {:>9} {:>6} {:>8} {:>8} {:>12} {:>6} {:>7}",
-        "vertices", "shells", "out bytes", "bake ms", "memcpy ms", "ratio", "bake GB/s", "copy GB/s", "peak heap", "peak/out", "png ms"
+        "vertices",
+        "shells",
+        "out bytes",
+        "bake ms",
+        "memcpy ms",
+        "ratio",
+        "bake GB/s",
+        "copy GB/s",
+        "peak heap",
+        "peak/out",
+        "png ms"
     );
     for case in CASES.iter().take(if quick { 1 } else { 3 }) {
         let mesh = demo::sphere(1.0, case.segments, case.rings);
         let prepared = prepare::prepare(mesh, UvMode::Input, "bench").unwrap();
-        let base = BakeParams { max_output_bytes: u64::MAX, ..BakeParams::default() };
+        let base = BakeParams {
+            max_output_bytes: u64::MAX,
+            ..BakeParams::default()
+        };
         let length = bake::resolve_length(base.length, &prepared.mesh).unwrap();
-        let texture = noise::generate(base.noise_kind, base.noise_size, base.noise_frequency, base.seed).unwrap();
+        let texture = noise::generate(
+            base.noise_kind,
+            base.noise_size,
+            base.noise_frequency,
+            base.seed,
+        )
+        .unwrap();
         let t = Instant::now();
         black_box(texture.to_png());
         let png_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -106,10 +138,17 @@ fn main() {
                 }
             }
             if case.label == "1M" && shells == 128 && !huge {
-                println!("{:>9} {:>6} skipped: ~11 GiB of output (FURBAKE_BENCH_HUGE=1 runs it)", prepared.mesh.vertex_count(), shells);
+                println!(
+                    "{:>9} {:>6} skipped: ~11 GiB of output (FURBAKE_BENCH_HUGE=1 runs it)",
+                    prepared.mesh.vertex_count(),
+                    shells
+                );
                 continue;
             }
-            let params = BakeParams { shells, ..base.clone() };
+            let params = BakeParams {
+                shells,
+                ..base.clone()
+            };
             // Peak heap of one bake, above what is live before it.
             let before = CURRENT.load(Ordering::Relaxed);
             PEAK.store(before, Ordering::Relaxed);
@@ -117,7 +156,15 @@ fn main() {
             let peak = PEAK.load(Ordering::Relaxed) - before;
             let bytes = asset.layout.total;
             drop(asset);
-            let runs = if quick { 1 } else if bytes > 1 << 30 { 3 } else if bytes > 100 << 20 { 5 } else { 15 };
+            let runs = if quick {
+                1
+            } else if bytes > 1 << 30 {
+                3
+            } else if bytes > 100 << 20 {
+                5
+            } else {
+                15
+            };
             let mut bake_t = Vec::new();
             let mut copy_t = Vec::new();
             let source = vec![0x5Au8; bytes];
@@ -139,11 +186,32 @@ fn main() {
             let gbs = |s: f64| bytes as f64 / s / 1e9;
             println!(
                 "{:>9} {:>6} {:>12} {:>9.2} {:>9.2} {:>6.2} {:>8.2} {:>8.2} {:>12} {:>6.2} {:>7.2}",
-                prepared.mesh.vertex_count(), shells, bytes, b * 1e3, c * 1e3, b / c, gbs(b), gbs(c), peak, peak as f64 / bytes as f64, png_ms
+                prepared.mesh.vertex_count(),
+                shells,
+                bytes,
+                b * 1e3,
+                c * 1e3,
+                b / c,
+                gbs(b),
+                gbs(c),
+                peak,
+                peak as f64 / bytes as f64,
+                png_ms
             );
             csv.push_str(&format!(
                 "{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.3},{:.3},{}\n",
-                prepared.mesh.vertex_count(), shells, bytes, b * 1e3, c * 1e3, b / c, gbs(b), gbs(c), peak, peak as f64 / bytes as f64, png_ms, threads
+                prepared.mesh.vertex_count(),
+                shells,
+                bytes,
+                b * 1e3,
+                c * 1e3,
+                b / c,
+                gbs(b),
+                gbs(c),
+                peak,
+                peak as f64 / bytes as f64,
+                png_ms,
+                threads
             ));
         }
     }

@@ -90,7 +90,7 @@ pub fn bake_scene(scene: &Scene, shells: u32, fins: bool) -> anyhow::Result<Bake
     let baked = furbake_core::inspect::read_baked(&path)?;
     let _ = std::fs::remove_file(&path);
     Ok(Baked {
-        view: furbake_viewer::mesh::from_baked(baked),
+        view: furbake_viewer::mesh::from_baked(baked, Default::default()),
         file_bytes: bytes.len(),
         bake_seconds,
     })
@@ -237,5 +237,5 @@ pub fn bake_mesh(mesh: &Mesh, params: &BakeParams, name: &str) -> anyhow::Result
     std::fs::write(&path, &bytes)?;
     let baked = furbake_core::inspect::read_baked(&path)?;
     let _ = std::fs::remove_file(&path);
-    Ok(furbake_viewer::mesh::from_baked(baked))
+    Ok(furbake_viewer::mesh::from_baked(baked, Default::default()))
 }

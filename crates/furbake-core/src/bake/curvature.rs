@@ -96,7 +96,11 @@ fn flipped_interval(a: f64, b: f64, c: f64, max: f64) -> Option<(f64, f64)> {
         let s = disc.sqrt();
         // Numerically stable roots.
         let qq = -0.5 * (b + b.signum() * s);
-        let (r1, r2) = if qq == 0.0 { (0.0, 0.0) } else { (qq / c, a / qq) };
+        let (r1, r2) = if qq == 0.0 {
+            (0.0, 0.0)
+        } else {
+            (qq / c, a / qq)
+        };
         let (r1, r2) = (r1.min(r2), r1.max(r2));
         if c < 0.0 {
             (r2, f64::INFINITY) // roots straddle 0; negative beyond the positive one.

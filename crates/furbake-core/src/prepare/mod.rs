@@ -36,7 +36,13 @@ pub fn prepare(mut mesh: Mesh, uv: UvMode, source: &str) -> Result<PreparedMesh>
         // NORMAL must be unit length: zero or non-finite authored normals take the computed
         // angle-weighted normal; the others stay as authored.
         let computed = normals::angle_weighted(&mesh);
-        for (v, c) in mesh.normals.as_mut().expect("checked").iter_mut().zip(computed) {
+        for (v, c) in mesh
+            .normals
+            .as_mut()
+            .expect("checked")
+            .iter_mut()
+            .zip(computed)
+        {
             if v.try_normalize().is_none() {
                 *v = c;
             }
