@@ -84,22 +84,16 @@ pub fn bake_scene(scene: &Scene, shells: u32, fins: bool) -> anyhow::Result<Bake
     let asset = bake::bake(&scene.mesh, &params)?;
     let bake_seconds = t.elapsed().as_secs_f64();
     let bytes = write::glb_bytes(&asset);
-    let dir = tempfile_dir()?;
-    let path = dir.join(format!("{}_{shells}.glb", scene.name));
+    // A fresh folder per bake: tests bake the same scene at the same count in parallel.
+    let dir = tempfile::tempdir()?;
+    let path = dir.path().join(format!("{}_{shells}.glb", scene.name));
     std::fs::write(&path, &bytes)?;
     let baked = furbake_core::inspect::read_baked(&path)?;
-    let _ = std::fs::remove_file(&path);
     Ok(Baked {
         view: furbake_viewer::mesh::from_baked(baked, Default::default()),
         file_bytes: bytes.len(),
         bake_seconds,
     })
-}
-
-fn tempfile_dir() -> anyhow::Result<PathBuf> {
-    let dir = std::env::temp_dir().join(format!("furbake-study-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
-    Ok(dir)
 }
 
 /// The reference: the same bake drawn with `shells` shells through the viewer's instanced path
@@ -232,10 +226,9 @@ pub fn settings(m: &ViewMesh, camera: OrbitCamera) -> ViewSettings {
 pub fn bake_mesh(mesh: &Mesh, params: &BakeParams, name: &str) -> anyhow::Result<ViewMesh> {
     let asset = bake::bake(mesh, params)?;
     let bytes = write::glb_bytes(&asset);
-    let dir = tempfile_dir()?;
-    let path = dir.join(format!("{name}_{}.glb", params.shells));
+    let dir = tempfile::tempdir()?;
+    let path = dir.path().join(format!("{name}_{}.glb", params.shells));
     std::fs::write(&path, &bytes)?;
     let baked = furbake_core::inspect::read_baked(&path)?;
-    let _ = std::fs::remove_file(&path);
     Ok(furbake_viewer::mesh::from_baked(baked, Default::default()))
 }

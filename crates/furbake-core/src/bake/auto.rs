@@ -6,8 +6,11 @@ use crate::params::MAX_SHELLS;
 
 /// Gap between neighbouring shells on screen above which they read as separate sheets (px).
 pub const DEFAULT_MAX_GAP_PX: f32 = 1.0;
-/// Below this count shells do not read as fur at all.
-pub const MIN_AUTO_SHELLS: u32 = 4;
+/// The fewest shells `auto` picks. Below 16, the technique's blending (each shell's alpha does
+/// not depend on N) leaves the fur visibly thinner than the reference even where the gaps are
+/// invisible: `furbake study` measured the knee of error against cost at 16–32 shells for
+/// whole-object views whose fur spans only 5–7 px (docs/study.md).
+pub const MIN_AUTO_SHELLS: u32 = 16;
 
 /// The camera a `--target-px` is derived from when the user gives a view instead.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,7 +43,7 @@ pub fn auto_shells(fur_px: f32, max_gap_px: f32) -> AutoShells {
     let reason = if wanted > MAX_SHELLS as f32 {
         format!("fur spans {fur_px:.1} px; {wanted} shells would keep gaps under {max_gap_px} px, capped at {MAX_SHELLS}")
     } else if wanted < MIN_AUTO_SHELLS as f32 {
-        format!("fur spans {fur_px:.1} px; {MIN_AUTO_SHELLS} shells is the fewest that read as fur")
+        format!("fur spans {fur_px:.1} px; {MIN_AUTO_SHELLS} shells is the fewest that keep its opacity (docs/study.md)")
     } else {
         format!("fur spans {fur_px:.1} px on screen; {shells} shells keep the gap between shells under {max_gap_px} px")
     };
@@ -58,7 +61,7 @@ mod tests {
 
     #[test]
     fn spacing_stays_within_the_limit() {
-        for px in [3.0, 10.0, 31.5, 100.0, 1000.0] {
+        for px in [3.0, 10.0, 31.5, 46.0, 100.0, 1000.0] {
             let a = auto_shells(px, 1.0);
             if a.shells < MAX_SHELLS && a.shells > MIN_AUTO_SHELLS {
                 assert!(px / a.shells as f32 <= 1.0, "{px}: {}", a.shells);
