@@ -676,3 +676,68 @@ fn a_colour_mask_needs_colour() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("has no COLOR_0"));
 }
+
+/// The viewer honours `_FUR_MASK.y`: a black density mask leaves the skin and removes the fur
+/// halo around it. Skips without a GPU adapter unless FURBAKE_REQUIRE_GPU=1.
+#[test]
+fn the_viewer_applies_the_density_mask() {
+    let dir = tempfile::tempdir().unwrap();
+    let black = dir.path().join("black.png");
+    image::GrayImage::from_pixel(8, 8, image::Luma([0]))
+        .save(&black)
+        .unwrap();
+    let plain = bake_to(
+        dir.path(),
+        "plain.glb",
+        &["--shells", "16", "--length-rel", "0.1"],
+    );
+    let masked = bake_to(
+        dir.path(),
+        "masked.glb",
+        &[
+            "--shells",
+            "16",
+            "--length-rel",
+            "0.1",
+            "--density-mask",
+            black.to_str().unwrap(),
+        ],
+    );
+    let covered = |glb: &Path, name: &str| -> Option<usize> {
+        let png = dir.path().join(name);
+        let o = furbake(&[
+            "view",
+            glb.to_str().unwrap(),
+            "--screenshot",
+            png.to_str().unwrap(),
+            "--size",
+            "128x128",
+        ]);
+        if !o.status.success() {
+            assert!(
+                std::env::var("FURBAKE_REQUIRE_GPU").as_deref() != Ok("1"),
+                "{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            return None;
+        }
+        let img = image::open(&png).unwrap().to_rgba8();
+        let bg = *img.get_pixel(0, 0);
+        Some(
+            img.pixels()
+                .filter(|p| (0..3).any(|c| (p[c] as i32 - bg[c] as i32).abs() > 8))
+                .count(),
+        )
+    };
+    let Some(a) = covered(&plain, "plain.png") else {
+        eprintln!("SKIPPED the_viewer_applies_the_density_mask: no GPU adapter");
+        return;
+    };
+    let b = covered(&masked, "masked.png").unwrap();
+    // The fur halo (10 % of the diagonal) adds a ring of covered pixels around the skin.
+    assert!(
+        b < a,
+        "density 0 still draws fur: {b} vs {a} covered pixels"
+    );
+    assert!(b > a / 3, "the skin itself vanished: {b} vs {a}");
+}

@@ -57,6 +57,8 @@ struct VsOut {
     @location(4) tangent: vec3<f32>,
     // TEXCOORD_1.y: 0 shell, 1 fin.
     @location(5) kind: f32,
+    // _FUR_MASK.y: the density mask's factor on `density` (1 without masks).
+    @location(6) density_scale: f32,
 }
 
 // Outside the clip volume: every vertex of a hidden element goes here, so its triangles have
@@ -65,7 +67,7 @@ const HIDDEN = vec4<f32>(2.0, 2.0, 2.0, 1.0);
 
 fn shell_vertex(position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, layer: f32,
                 direction: vec3<f32>, kind: f32, weights: vec4<f32>,
-                joint: vec4<u32>) -> VsOut {
+                joint: vec4<u32>, density_scale: f32) -> VsOut {
     var out: VsOut;
     let is_fin = kind > 0.5;
     // Fins off: hide fins. Fins only: hide the shells (layer > 0; the skin stays).
@@ -96,6 +98,7 @@ fn shell_vertex(position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, layer: f3
     out.layer = layer;
     out.tangent = strand_tangent(sk.direction, fur_length, layer, tip_offset);
     out.kind = kind;
+    out.density_scale = density_scale;
     return out;
 }
 
@@ -110,8 +113,9 @@ fn vs_main(
     @location(6) kind: f32,
     @location(7) weights: vec4<f32>,
     @location(8) joint: vec4<u32>,
+    @location(9) density_scale: f32,
 ) -> VsOut {
-    return shell_vertex(position, normal, uv, layer, direction, kind, weights, joint);
+    return shell_vertex(position, normal, uv, layer, direction, kind, weights, joint, density_scale);
 }
 
 // The technique's original way, kept for the benchmark: the skin vertices drawn once per
@@ -127,7 +131,7 @@ fn vs_instanced(
     @location(8) joint: vec4<u32>,
 ) -> VsOut {
     let extruded = position + direction * frame.fur_length * instance_layer;
-    return shell_vertex(extruded, normal, uv, instance_layer, direction, 0.0, weights, joint);
+    return shell_vertex(extruded, normal, uv, instance_layer, direction, 0.0, weights, joint, 1.0);
 }
 
 fn view_dir(world_pos: vec3<f32>) -> vec3<f32> {
@@ -146,12 +150,12 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     var alpha: f32;
     var tint = 1.0;
     if (frame.noise_kind == 0u) {
-        alpha = alpha_fit(texel.r, in.layer, fur.density);
+        alpha = alpha_fit(texel.r, in.layer, fur.density * in.density_scale);
     } else {
         // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
         let h = texel.r;
         let dist = select(1.0, saturate(1.0 - texel.a / max(h, 1e-4)), h > 0.0);
-        alpha = strand_alpha(h, dist, in.layer, fur.density);
+        alpha = strand_alpha(h, dist, in.layer, fur.density * in.density_scale);
         // Per-strand albedo variation: taller strands catch more light.
         tint = 0.8 + 0.4 * h;
     }

@@ -46,6 +46,9 @@ pub struct ViewMesh {
     pub directions: Vec<[f32; 3]>,
     /// `TEXCOORD_1.y`: 0 shell vertex, 1 fin vertex (FORMAT.md "Fins").
     pub kinds: Vec<f32>,
+    /// `_FUR_MASK.y` (FORMAT.md "Masks"): per-vertex factor on the shader's density; `None`
+    /// without masks (factor 1).
+    pub density_scale: Option<Vec<f32>>,
     /// `JOINTS_0` / `WEIGHTS_0`, indices into the skeleton's joint list.
     pub joints: Option<Vec<[u16; 4]>>,
     pub weights: Option<Vec<[f32; 4]>>,
@@ -259,6 +262,7 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile, extra: FileExtras) -> Vie
         layers: b.layers,
         directions: b.directions,
         kinds: b.texcoord1.iter().map(|t| t[1]).collect(),
+        density_scale: b.masks.as_ref().map(|m| m.iter().map(|v| v[1]).collect()),
         joints: b.joints,
         weights: b.weights,
         skin_indices: b.skin_indices,
@@ -448,6 +452,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
         },
         noise: synthetic_noise(p.noise_kind, p.noise_size, p.cells, p.seed),
         kinds: Vec::new(),
+        density_scale: None,
         joints: None,
         weights: None,
         skeleton: None,

@@ -170,12 +170,13 @@ pub struct FrameMotion {
     pub fur_velocity: Vec3,
 }
 
-// position 3, normal 3, uv 2, layer 1, direction 3, kind 1, weights 4, joints 4 (u32 bits).
-const VERTEX_WORDS: usize = 21;
+// position 3, normal 3, uv 2, layer 1, direction 3, kind 1, weights 4, joints 4 (u32 bits),
+// density factor 1 (the mask's `_FUR_MASK.y`).
+const VERTEX_WORDS: usize = 22;
 const VERTEX_STRIDE: u64 = (VERTEX_WORDS * 4) as u64;
-const MERGED_ATTRS: [wgpu::VertexAttribute; 8] = wgpu::vertex_attr_array![
+const MERGED_ATTRS: [wgpu::VertexAttribute; 9] = wgpu::vertex_attr_array![
     0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32, 4 => Float32x3,
-    6 => Float32, 7 => Float32x4, 8 => Uint32x4
+    6 => Float32, 7 => Float32x4, 8 => Uint32x4, 9 => Float32
 ];
 // The instanced path reads the same buffer but takes its layer per instance (location 5).
 const BASE_ATTRS: [wgpu::VertexAttribute; 6] = [
@@ -606,6 +607,12 @@ impl Renderer {
             };
             verts.extend(bits(&w));
             verts.extend(j.map(u32::from));
+            verts.push(
+                mesh.density_scale
+                    .as_ref()
+                    .map_or(1.0f32, |d| d[i])
+                    .to_bits(),
+            );
         }
         let vertex_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("merged shells"),
