@@ -562,34 +562,11 @@ fn quantized_output_renders_like_the_float_output() {
     let dir = tempfile::tempdir().unwrap();
     let float = bake_to(dir.path(), "f.glb", &["--shells", "16"]);
     let quant = bake_to(dir.path(), "q.glb", &["--shells", "16", "--quantize"]);
-    let render = |glb: &Path, png: &str| {
-        let png = dir.path().join(png);
-        let o = furbake(&[
-            "view",
-            glb.to_str().unwrap(),
-            "--screenshot",
-            png.to_str().unwrap(),
-            "--size",
-            "160x160",
-        ]);
-        (o, png)
-    };
-    let (o, fp) = render(&float, "f.png");
-    if !o.status.success() {
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            std::env::var("FURBAKE_REQUIRE_GPU").as_deref() != Ok("1"),
-            "no render with FURBAKE_REQUIRE_GPU=1: {err}"
-        );
-        eprintln!("SKIPPED quantized_output_renders_like_the_float_output: {err}");
+    let Some(a) = render_or_skip(&float, &dir.path().join("f.png"), "160x160") else {
         return;
-    }
-    let (o, qp) = render(&quant, "q.png");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (a, b) = (
-        image::open(fp).unwrap().to_rgba8(),
-        image::open(qp).unwrap().to_rgba8(),
-    );
+    };
+    let b = render_or_skip(&quant, &dir.path().join("q.png"), "160x160")
+        .expect("the float file rendered");
     let diff: f64 = a
         .pixels()
         .zip(b.pixels())
@@ -703,37 +680,20 @@ fn the_viewer_applies_the_density_mask() {
             black.to_str().unwrap(),
         ],
     );
-    let covered = |glb: &Path, name: &str| -> Option<usize> {
-        let png = dir.path().join(name);
-        let o = furbake(&[
-            "view",
-            glb.to_str().unwrap(),
-            "--screenshot",
-            png.to_str().unwrap(),
-            "--size",
-            "128x128",
-        ]);
-        if !o.status.success() {
-            assert!(
-                std::env::var("FURBAKE_REQUIRE_GPU").as_deref() != Ok("1"),
-                "{}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-            return None;
-        }
-        let img = image::open(&png).unwrap().to_rgba8();
+    let covered = |img: image::RgbaImage| -> usize {
         let bg = *img.get_pixel(0, 0);
-        Some(
-            img.pixels()
-                .filter(|p| (0..3).any(|c| (p[c] as i32 - bg[c] as i32).abs() > 8))
-                .count(),
-        )
+        img.pixels()
+            .filter(|p| (0..3).any(|c| (p[c] as i32 - bg[c] as i32).abs() > 8))
+            .count()
     };
-    let Some(a) = covered(&plain, "plain.png") else {
-        eprintln!("SKIPPED the_viewer_applies_the_density_mask: no GPU adapter");
+    let Some(a) = render_or_skip(&plain, &dir.path().join("plain.png"), "128x128") else {
         return;
     };
-    let b = covered(&masked, "masked.png").unwrap();
+    let a = covered(a);
+    let b = covered(
+        render_or_skip(&masked, &dir.path().join("masked.png"), "128x128")
+            .expect("the plain file rendered"),
+    );
     // The fur halo (10 % of the diagonal) adds a ring of covered pixels around the skin.
     assert!(
         b < a,

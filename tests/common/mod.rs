@@ -79,3 +79,30 @@ pub fn assert_valid(files: &[&Path]) {
         );
     }
 }
+
+/// Render `glb` with `furbake view --screenshot` at `size` into `png`. `None` when there is no
+/// GPU adapter (the caller skips), which is a failure when FURBAKE_REQUIRE_GPU=1.
+pub fn render_or_skip(glb: &Path, png: &Path, size: &str) -> Option<image::RgbaImage> {
+    let o = furbake(&[
+        "view",
+        glb.to_str().unwrap(),
+        "--screenshot",
+        png.to_str().unwrap(),
+        "--size",
+        size,
+    ]);
+    if !o.status.success() {
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            std::env::var("FURBAKE_REQUIRE_GPU").as_deref() != Ok("1"),
+            "no render with FURBAKE_REQUIRE_GPU=1: {err}"
+        );
+        eprintln!("SKIPPED a GPU render: {err}");
+        return None;
+    }
+    Some(
+        image::open(png)
+            .expect("the screenshot is a PNG")
+            .to_rgba8(),
+    )
+}

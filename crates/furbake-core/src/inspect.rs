@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use crate::{
     error::{Error, Result},
-    load::gltf::{check_accessor, load_buffers},
+    load::gltf::check_accessor,
     noise::NoiseTexture,
     params::{ExtrasRoot, FurExtras, FORMAT_VERSION},
 };
@@ -117,17 +117,18 @@ fn read_attr<T: gltf::accessor::Item>(
 }
 
 pub fn read_baked(path: &Path) -> Result<BakedFile> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.into(),
-        source,
-    })?;
+    let (gltf, buffers) = crate::load::read_document(path)?;
+    let file_bytes = std::fs::metadata(path)
+        .map_err(|source| Error::Io {
+            path: path.into(),
+            source,
+        })?
+        .len();
     let bad = |message: String| Error::Gltf {
         path: path.into(),
         message,
     };
-    let gltf = crate::load::gltf::parse(&bytes, path).map_err(bad)?;
     let base_dir = path.parent().unwrap_or(Path::new("."));
-    let buffers = load_buffers(&gltf, base_dir, false).map_err(bad)?;
     let mesh = gltf.meshes().next().ok_or_else(|| bad("no mesh".into()))?;
     let extras: FurExtras = mesh
         .extras()
@@ -337,7 +338,7 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         extras,
         noise,
         attribute_names,
-        file_bytes: bytes.len() as u64,
+        file_bytes,
         quantized,
         masks,
         size_budget,
