@@ -9,11 +9,14 @@ use std::path::Path;
 use common::*;
 use furbake_core::inspect::{self, BakedFile};
 
+/// Bake through the binary into `dir/name`. Every file baked here also passes the Khronos
+/// validator with no errors and no warnings.
 fn bake_to(dir: &Path, name: &str, args: &[&str]) -> std::path::PathBuf {
     let out = dir.join(name);
     let mut all = vec!["bake", "--quiet", "-o", out.to_str().unwrap()];
     all.extend_from_slice(args);
     furbake_ok(&all);
+    assert_valid(&[&out]);
     out
 }
 
@@ -329,6 +332,7 @@ fn json_summary_and_inspect_agree() {
         "-o",
         out.to_str().unwrap(),
     ]);
+    assert_valid(&[&out]);
     let s: serde_json::Value = serde_json::from_str(&summary).unwrap();
     let report: serde_json::Value =
         serde_json::from_str(&furbake_ok(&["inspect", "--json", out.to_str().unwrap()])).unwrap();
@@ -509,6 +513,7 @@ fn shells_auto_picks_the_fewest_shells_under_a_pixel_and_says_why() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--shells auto chose 21"), "{err}");
     assert_eq!(inspect::read_baked(&out).unwrap().extras.shells, 21);
+    assert_valid(&[&out]);
     let o = furbake(&["bake", "--shells", "auto", "-o", out.to_str().unwrap()]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--target-px"));

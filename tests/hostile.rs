@@ -7,6 +7,8 @@
 #[path = "hostile/gen.rs"]
 mod gen;
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 fn corpus_dir() -> PathBuf {
@@ -195,6 +197,15 @@ fn every_case_through_the_binary() {
                         "the output breaks the format: {}",
                         String::from_utf8_lossy(&inspect.stdout)
                     ));
+                }
+                // What survives hostile input must still be a valid glTF.
+                for r in common::validate(&[output.as_path()]) {
+                    if r.errors > 0 || r.warnings > 0 {
+                        problems.push(format!(
+                            "validator: {} errors, {} warnings: {:?}",
+                            r.errors, r.warnings, r.messages
+                        ));
+                    }
                 }
             }
             Expect::Data => unreachable!(),
