@@ -307,6 +307,8 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
             }
         }
     };
+    let mut size_budget = size_budget;
+    size_budget.push(("noise image (PNG)".to_string(), png.len() as u64));
     let img = image::load_from_memory_with_format(&png, image::ImageFormat::Png)
         .map_err(|e| bad(format!("noise image: {e}")))?
         .to_rgba8();
@@ -576,7 +578,7 @@ pub fn check(path: &Path) -> Result<Report> {
         bytes_per_vertex: f
             .size_budget
             .iter()
-            .filter(|(n, _)| !n.starts_with("indices"))
+            .filter(|(n, _)| !n.starts_with("indices") && !n.starts_with("noise"))
             .map(|(_, b)| *b as f64)
             .sum::<f64>()
             / count.max(1) as f64,
