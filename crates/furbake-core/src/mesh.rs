@@ -19,6 +19,18 @@ pub struct Mesh {
     pub indices: Vec<u32>,
     /// The input's skin, nodes and animations, when `joints`/`weights` index a skin.
     pub rig: Option<crate::rig::Rig>,
+    /// The input material's base colour texture, carried to the skin material.
+    pub base_colour_texture: Option<Texture>,
+}
+
+/// An encoded image (PNG or JPEG) carried from the input unchanged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Texture {
+    pub bytes: Vec<u8>,
+    /// `image/png` or `image/jpeg`.
+    pub mime_type: String,
+    pub width: u32,
+    pub height: u32,
 }
 
 impl Mesh {

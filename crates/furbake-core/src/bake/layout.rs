@@ -124,6 +124,8 @@ pub struct Counts {
     /// Shells drawn by each level of detail beyond 0.
     pub lod_shells: Vec<usize>,
     pub image_len: usize,
+    /// The carried base colour texture's bytes (0 without one).
+    pub albedo_len: usize,
     pub rig_len: usize,
 }
 
@@ -145,6 +147,8 @@ pub struct Layout {
     /// Index lists of the levels of detail beyond 0: (shells drawn, count, range).
     pub lod_indices: Vec<(usize, usize, Range)>,
     pub image: Range,
+    /// The input's base colour texture, carried for the skin (empty without one).
+    pub albedo: Range,
     /// The carried rig's arrays (inverse bind matrices, animation keys), f32 throughout.
     pub rig: Range,
     /// Total buffer length, a multiple of 4.
@@ -197,8 +201,10 @@ impl Layout {
                 (shells, count, take(count * index_component.size()))
             })
             .collect();
-        let image = take(c.image_len);
+        // Images last: a .gltf's .bin stops where they start (they become files of their own).
         let rig = take(c.rig_len);
+        let image = take(c.image_len);
+        let albedo = take(c.albedo_len);
         Some(Layout {
             base_vertices: c.base_vertices,
             shells: c.shells,
@@ -216,6 +222,7 @@ impl Layout {
             fur_indices,
             lod_indices,
             image,
+            albedo,
             rig,
             total: offset,
         })

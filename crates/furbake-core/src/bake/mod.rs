@@ -46,6 +46,8 @@ pub struct BakedAsset {
     pub rig: Option<crate::rig::Rig>,
     /// Set by `--quantize` (bake/quantize.rs).
     pub quantization: Option<quantize::Quantization>,
+    /// The input's base colour texture, on the skin material (its bytes are in `layout.albedo`).
+    pub base_colour_texture: Option<crate::mesh::Texture>,
 }
 
 impl BakedAsset {
@@ -73,6 +75,7 @@ impl BakedAsset {
             base_colour: self.base_colour,
             rig: self.rig.clone(),
             quantization: self.quantization.clone(),
+            base_colour_texture: self.base_colour_texture.clone(),
         }
     }
     pub fn bin(&self) -> &[u8] {
@@ -220,6 +223,10 @@ pub fn bake_prepared(
         fins: fins.len(),
         lod_shells: lod_levels.iter().map(Vec::len).collect(),
         image_len: png.len(),
+        albedo_len: base
+            .base_colour_texture
+            .as_ref()
+            .map_or(0, |t| t.bytes.len()),
         rig_len: base.rig.as_ref().map_or(0, |r| r.byte_len()),
     };
     let layout = Layout::new(&attributes, &counts).ok_or_else(|| {
@@ -249,6 +256,9 @@ pub fn bake_prepared(
     let mut words = vec![0u32; layout.total / 4];
     let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut words);
     bytes[layout.image.offset..layout.image.offset + png.len()].copy_from_slice(&png);
+    if let Some(t) = &base.base_colour_texture {
+        bytes[layout.albedo.offset..layout.albedo.offset + t.bytes.len()].copy_from_slice(&t.bytes);
+    }
     if let Some(rig) = &base.rig {
         let mut at = layout.rig.offset;
         for array in rig.arrays() {
@@ -332,6 +342,7 @@ pub fn bake_prepared(
         base_colour: shader.base_colour,
         rig: base.rig.clone(),
         quantization: None,
+        base_colour_texture: base.base_colour_texture.clone(),
     })
 }
 

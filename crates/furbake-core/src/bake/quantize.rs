@@ -76,8 +76,9 @@ pub fn quantize(asset: &BakedAsset) -> BakedAsset {
     for (_, _, r) in &mut layout.lod_indices {
         *r = take(r.len);
     }
-    layout.image = take(old.image.len);
     layout.rig = take(old.rig.len);
+    layout.image = take(old.image.len);
+    layout.albedo = take(old.albedo.len);
     layout.total = offset;
     layout.formats = formats.clone();
 

@@ -174,6 +174,15 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         .or_else(|| names.first().cloned())
         .unwrap_or_default();
     let mut mesh = merge(parts, name, &mut warnings);
+    if let Some(job) = jobs.first() {
+        mesh.base_colour_texture = base_colour_texture(
+            &job.primitive,
+            &buffers,
+            base_dir,
+            options.allow_outside,
+            &mut warnings,
+        );
+    }
     if mesh.joints.is_some() {
         // The rig carries only when every part is skinned by one and the same skin.
         let first = part_skins[0];
@@ -524,6 +533,91 @@ fn read_buffers(
         out.push(data);
     }
     Ok((out, files))
+}
+
+/// Largest carried texture side; a larger (or unreadable) one is dropped with a warning.
+pub const MAX_TEXTURE_SIZE: u32 = 8192;
+/// Largest carried texture file.
+const MAX_TEXTURE_BYTES: u64 = 256 << 20;
+
+/// The first primitive's base colour texture, carried to the skin as it is (PNG or JPEG). The
+/// bytes are never decoded: only the header is read, to check the declared size. Anything odd
+/// is a warning, not an error: the fur does not need the texture.
+fn base_colour_texture(
+    primitive: &gltf::Primitive,
+    buffers: &[Vec<u8>],
+    base_dir: &Path,
+    allow_outside: bool,
+    warnings: &mut Vec<String>,
+) -> Option<crate::mesh::Texture> {
+    let info = primitive
+        .material()
+        .pbr_metallic_roughness()
+        .base_color_texture()?;
+    let image = info.texture().source();
+    let label = format!("base colour image {}", image.index());
+    let bytes = match image.source() {
+        gltf::image::Source::View { view, .. } => {
+            let data = buffers.get(view.buffer().index())?;
+            data.get(view.offset()..view.offset().checked_add(view.length())?)?
+                .to_vec()
+        }
+        gltf::image::Source::Uri { uri, .. } => match uri::resolve(uri, base_dir, allow_outside) {
+            Ok(uri::Resolved::Data(d)) => d,
+            Ok(uri::Resolved::File(p)) => {
+                let read = if allow_outside {
+                    Ok(())
+                } else {
+                    uri::check_confined(&p, base_dir)
+                }
+                .and_then(|()| read_external(&p, MAX_TEXTURE_BYTES));
+                match read {
+                    Ok(d) => d,
+                    Err(e) => {
+                        warnings.push(format!("{label}: {e}; the skin is baked without it"));
+                        return None;
+                    }
+                }
+            }
+            Err(e) => {
+                warnings.push(format!("{label}: {e}; the skin is baked without it"));
+                return None;
+            }
+        },
+    };
+    let format = image::guess_format(&bytes).ok();
+    let mime_type = match format {
+        Some(image::ImageFormat::Png) => "image/png",
+        Some(image::ImageFormat::Jpeg) => "image/jpeg",
+        _ => {
+            warnings.push(format!(
+                "{label} is not a PNG or JPEG; the skin is baked without it"
+            ));
+            return None;
+        }
+    };
+    let size =
+        image::ImageReader::with_format(std::io::Cursor::new(&bytes), format?).into_dimensions();
+    match size {
+        Ok((w, h)) if w > 0 && h > 0 && w <= MAX_TEXTURE_SIZE && h <= MAX_TEXTURE_SIZE => {
+            Some(crate::mesh::Texture {
+                bytes,
+                mime_type: mime_type.into(),
+                width: w,
+                height: h,
+            })
+        }
+        Ok((w, h)) => {
+            warnings.push(format!("{label} is {w}x{h}, over {MAX_TEXTURE_SIZE} px a side; the skin is baked without it"));
+            None
+        }
+        Err(e) => {
+            warnings.push(format!(
+                "{label}: unreadable header ({e}); the skin is baked without it"
+            ));
+            None
+        }
+    }
 }
 
 /// The first `len` bytes of a regular file (fewer if it is shorter).

@@ -15,7 +15,11 @@ pub enum Storage<'a> {
     /// GLB: the buffer is the BIN chunk, the image a buffer view.
     Glb,
     /// `.gltf`: external `.bin` and `.png` files, by relative URI.
-    External { bin_uri: &'a str, png_uri: &'a str },
+    External {
+        bin_uri: &'a str,
+        png_uri: &'a str,
+        albedo_uri: &'a str,
+    },
 }
 
 fn raw(json: String) -> json::Extras {
@@ -238,13 +242,63 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
         extras: None,
     });
 
+    // The input's own base colour texture, on the skin (which then is not tinted).
+    let albedo = asset.base_colour_texture.as_ref().map(|t| {
+        let image = match storage {
+            Storage::Glb => {
+                let v = view(&mut root, layout.albedo, None, "base_colour");
+                root.push(json::Image {
+                    buffer_view: Some(v),
+                    mime_type: Some(json::image::MimeType(t.mime_type.clone())),
+                    name: Some("base_colour".into()),
+                    uri: None,
+                    extensions: None,
+                    extras: None,
+                })
+            }
+            Storage::External { albedo_uri, .. } => root.push(json::Image {
+                buffer_view: None,
+                mime_type: None,
+                name: Some("base_colour".into()),
+                uri: Some(albedo_uri.to_string()),
+                extensions: None,
+                extras: None,
+            }),
+        };
+        let sampler = root.push(texture::Sampler {
+            mag_filter: Some(Valid(texture::MagFilter::Linear)),
+            min_filter: Some(Valid(texture::MinFilter::LinearMipmapLinear)),
+            name: None,
+            wrap_s: Valid(texture::WrappingMode::Repeat),
+            wrap_t: Valid(texture::WrappingMode::Repeat),
+            extensions: None,
+            extras: None,
+        });
+        root.push(json::Texture {
+            name: Some("base_colour".into()),
+            sampler: Some(sampler),
+            source: image,
+            extensions: None,
+            extras: None,
+        })
+    });
     let colour = asset.base_colour;
     let base_color_factor = material::PbrBaseColorFactor([colour[0], colour[1], colour[2], 1.0]);
     let skin_material = root.push(json::Material {
         name: Some("furbake_skin".into()),
         alpha_mode: Valid(material::AlphaMode::Opaque),
         pbr_metallic_roughness: material::PbrMetallicRoughness {
-            base_color_factor,
+            base_color_factor: if albedo.is_some() {
+                material::PbrBaseColorFactor([1.0; 4])
+            } else {
+                base_color_factor
+            },
+            base_color_texture: albedo.map(|index| texture::Info {
+                index,
+                tex_coord: 0,
+                extensions: None,
+                extras: None,
+            }),
             metallic_factor: material::StrengthFactor(0.0),
             roughness_factor: material::StrengthFactor(0.8),
             ..Default::default()

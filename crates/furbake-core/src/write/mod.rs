@@ -55,7 +55,8 @@ pub fn write_glb(asset: &BakedAsset, path: &Path) -> Result<()> {
     write_atomically(path, &glb_bytes(asset))
 }
 
-/// `.gltf` with `NAME.bin` and `NAME.png` beside it. Returns the three paths written.
+/// `.gltf` with `NAME.bin`, `NAME.png` (and `NAME_base_colour.*`) beside it. Returns the
+/// paths written.
 pub fn write_gltf(asset: &BakedAsset, path: &Path) -> Result<Vec<PathBuf>> {
     let stem = path
         .file_stem()
@@ -65,11 +66,20 @@ pub fn write_gltf(asset: &BakedAsset, path: &Path) -> Result<Vec<PathBuf>> {
             message: "output needs a UTF-8 file name".into(),
         })?;
     let (bin_name, png_name) = (format!("{stem}.bin"), format!("{stem}.png"));
+    let albedo_name = match asset
+        .base_colour_texture
+        .as_ref()
+        .map(|t| t.mime_type.as_str())
+    {
+        Some("image/jpeg") => format!("{stem}_base_colour.jpg"),
+        _ => format!("{stem}_base_colour.png"),
+    };
     let doc = document::document(
         asset,
         Storage::External {
             bin_uri: &bin_name,
             png_uri: &png_name,
+            albedo_uri: &albedo_name,
         },
     );
     let json = doc.to_vec_pretty().expect("glTF JSON serialises");
@@ -78,6 +88,12 @@ pub fn write_gltf(asset: &BakedAsset, path: &Path) -> Result<Vec<PathBuf>> {
     // The image lives in its own file, so the .bin stops before the image range.
     write_atomically(&bin_path, &asset.bin()[..asset.layout.image.offset])?;
     write_atomically(&png_path, &asset.noise.to_png())?;
+    let mut written = vec![path.to_path_buf(), bin_path, png_path];
+    if let Some(t) = &asset.base_colour_texture {
+        let albedo_path = dir.join(&albedo_name);
+        write_atomically(&albedo_path, &t.bytes)?;
+        written.push(albedo_path);
+    }
     write_atomically(path, &json)?;
-    Ok(vec![path.into(), bin_path, png_path])
+    Ok(written)
 }
