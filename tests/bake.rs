@@ -706,3 +706,89 @@ fn the_viewer_applies_the_density_mask() {
     );
     assert!(b > a / 3, "the skin itself vanished: {b} vs {a}");
 }
+
+/// The viewer scales droop and lag by `_FUR_MASK.x`: fur of length 0.2 masked to a half, under
+/// gravity g, must look like unmasked fur of length 0.1 under g / 2 (same strands, the same
+/// droop at the tips), not like it under g. Skips without a GPU adapter unless
+/// FURBAKE_REQUIRE_GPU=1.
+#[test]
+fn the_viewer_scales_motion_by_the_length_mask() {
+    let dir = tempfile::tempdir().unwrap();
+    let grey = dir.path().join("grey.png");
+    // 128/255 is not exactly a half; the droop differs from the control by far more.
+    image::GrayImage::from_pixel(8, 8, image::Luma([128]))
+        .save(&grey)
+        .unwrap();
+    let short = bake_to(
+        dir.path(),
+        "short.glb",
+        &["--shells", "16", "--length-rel", "0.1"],
+    );
+    let masked = bake_to(
+        dir.path(),
+        "masked.glb",
+        &[
+            "--shells",
+            "16",
+            "--length-rel",
+            "0.2",
+            "--length-mask",
+            grey.to_str().unwrap(),
+        ],
+    );
+    let render = |glb: &Path, name: &str, gravity: &str| {
+        let png = dir.path().join(name);
+        let set = format!("gravity_force={gravity}");
+        let o = furbake(&[
+            "view",
+            glb.to_str().unwrap(),
+            "--screenshot",
+            png.to_str().unwrap(),
+            "--size",
+            "128x128",
+            "--set",
+            &set,
+        ]);
+        if !o.status.success() {
+            assert!(
+                std::env::var("FURBAKE_REQUIRE_GPU").as_deref() != Ok("1"),
+                "{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            return None;
+        }
+        Some(image::open(&png).unwrap().to_rgba8())
+    };
+    let rmse = |a: &image::RgbaImage, b: &image::RgbaImage| {
+        let d: f64 = a
+            .pixels()
+            .zip(b.pixels())
+            .map(|(p, q)| {
+                (0..3)
+                    .map(|c| (p[c] as f64 - q[c] as f64).powi(2))
+                    .sum::<f64>()
+            })
+            .sum();
+        (d / (3.0 * a.pixels().len() as f64)).sqrt() / 255.0
+    };
+    // Compare how much gravity changes each picture, so whatever else differs between the two
+    // bakes (their extras' lengths) cancels out.
+    let Some(short_still) = render(&short, "short0.png", "0") else {
+        eprintln!("SKIPPED the_viewer_scales_motion_by_the_length_mask: no GPU adapter");
+        return;
+    };
+    let short_half = render(&short, "short3.png", "0.3").unwrap();
+    let short_full = render(&short, "short6.png", "0.6").unwrap();
+    let masked_still = render(&masked, "masked0.png", "0").unwrap();
+    let masked_full = render(&masked, "masked6.png", "0.6").unwrap();
+    let (masked_droop, half_droop, full_droop) = (
+        rmse(&masked_full, &masked_still),
+        rmse(&short_half, &short_still),
+        rmse(&short_full, &short_still),
+    );
+    // Measured: 0.0221 masked, 0.0216 short at g / 2, 0.0319 short at g.
+    assert!(
+        (masked_droop - half_droop).abs() < 0.5 * (full_droop - half_droop),
+        "masked fur droops {masked_droop}, short fur {half_droop} at g/2 and {full_droop} at g"
+    );
+}

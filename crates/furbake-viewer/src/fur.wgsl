@@ -67,7 +67,7 @@ const HIDDEN = vec4<f32>(2.0, 2.0, 2.0, 1.0);
 
 fn shell_vertex(position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, layer: f32,
                 direction: vec3<f32>, kind: f32, weights: vec4<f32>,
-                joint: vec4<u32>, density_scale: f32) -> VsOut {
+                joint: vec4<u32>, density_scale: f32, length_scale: f32) -> VsOut {
     var out: VsOut;
     let is_fin = kind > 0.5;
     // Fins off: hide fins. Fins only: hide the shells (layer > 0; the skin stays).
@@ -81,13 +81,14 @@ fn shell_vertex(position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, layer: f3
     let j3 = joints[joint.w];
     let skin = blend_joints(j0.skin, j1.skin, j2.skin, j3.skin, weights);
     let lag = blend_joints(j0.lag, j1.lag, j2.lag, j3.lag, weights);
-    let sk = skin_shell(position, normal, direction, frame.fur_length, layer, skin, lag);
-    let fur_length = frame.fur_length * sk.stretch;
+    let sk = skin_shell(position, normal, direction, frame.fur_length * length_scale, layer, skin, lag);
+    // A length-masked strand is shorter: it droops and lags in proportion (FORMAT.md "Masks").
+    let fur_length = frame.fur_length * sk.stretch * length_scale;
     // The object's spring-filtered velocity plus this vertex's own (skinned) lagging one.
     let m = movement_offset(frame.velocity + sk.velocity, fur.movement_scale,
                             fur.movement_flip);
-    let offset = gravity(layer, frame.down, fur.gravity_force) + movement(layer, m);
-    let tip_offset = gravity(1.0, frame.down, fur.gravity_force) + movement(1.0, m);
+    let offset = (gravity(layer, frame.down, fur.gravity_force) + movement(layer, m)) * length_scale;
+    let tip_offset = (gravity(1.0, frame.down, fur.gravity_force) + movement(1.0, m)) * length_scale;
     let p = displace(sk.position, sk.direction, fur_length, layer, offset,
                      frame.length_preserving != 0u);
     let world = frame.model * vec4<f32>(p, 1.0);
@@ -114,8 +115,10 @@ fn vs_main(
     @location(7) weights: vec4<f32>,
     @location(8) joint: vec4<u32>,
     @location(9) density_scale: f32,
+    @location(10) length_scale: f32,
 ) -> VsOut {
-    return shell_vertex(position, normal, uv, layer, direction, kind, weights, joint, density_scale);
+    return shell_vertex(position, normal, uv, layer, direction, kind, weights, joint, density_scale,
+                        length_scale);
 }
 
 // The technique's original way, kept for the benchmark: the skin vertices drawn once per
@@ -131,7 +134,7 @@ fn vs_instanced(
     @location(8) joint: vec4<u32>,
 ) -> VsOut {
     let extruded = position + direction * frame.fur_length * instance_layer;
-    return shell_vertex(extruded, normal, uv, instance_layer, direction, 0.0, weights, joint, 1.0);
+    return shell_vertex(extruded, normal, uv, instance_layer, direction, 0.0, weights, joint, 1.0, 1.0);
 }
 
 fn view_dir(world_pos: vec3<f32>) -> vec3<f32> {

@@ -49,6 +49,9 @@ pub struct ViewMesh {
     /// `_FUR_MASK.y` (FORMAT.md "Masks"): per-vertex factor on the shader's density; `None`
     /// without masks (factor 1).
     pub density_scale: Option<Vec<f32>>,
+    /// `_FUR_MASK.x`: the length mask's factor (the strand's share of the fur length); `None`
+    /// without masks (factor 1).
+    pub length_scale: Option<Vec<f32>>,
     /// `JOINTS_0` / `WEIGHTS_0`, indices into the skeleton's joint list.
     pub joints: Option<Vec<[u16; 4]>>,
     pub weights: Option<Vec<[f32; 4]>>,
@@ -263,6 +266,7 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile, extra: FileExtras) -> Vie
         directions: b.directions,
         kinds: b.texcoord1.iter().map(|t| t[1]).collect(),
         density_scale: b.masks.as_ref().map(|m| m.iter().map(|v| v[1]).collect()),
+        length_scale: b.masks.as_ref().map(|m| m.iter().map(|v| v[0]).collect()),
         joints: b.joints,
         weights: b.weights,
         skin_indices: b.skin_indices,
@@ -453,6 +457,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
         noise: synthetic_noise(p.noise_kind, p.noise_size, p.cells, p.seed),
         kinds: Vec::new(),
         density_scale: None,
+        length_scale: None,
         joints: None,
         weights: None,
         skeleton: None,

@@ -171,12 +171,12 @@ pub struct FrameMotion {
 }
 
 // position 3, normal 3, uv 2, layer 1, direction 3, kind 1, weights 4, joints 4 (u32 bits),
-// density factor 1 (the mask's `_FUR_MASK.y`).
-const VERTEX_WORDS: usize = 22;
+// density factor 1 and length factor 1 (the masks' `_FUR_MASK.y` and `.x`).
+const VERTEX_WORDS: usize = 23;
 const VERTEX_STRIDE: u64 = (VERTEX_WORDS * 4) as u64;
-const MERGED_ATTRS: [wgpu::VertexAttribute; 9] = wgpu::vertex_attr_array![
+const MERGED_ATTRS: [wgpu::VertexAttribute; 10] = wgpu::vertex_attr_array![
     0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32, 4 => Float32x3,
-    6 => Float32, 7 => Float32x4, 8 => Uint32x4, 9 => Float32
+    6 => Float32, 7 => Float32x4, 8 => Uint32x4, 9 => Float32, 10 => Float32
 ];
 // The instanced path reads the same buffer but takes its layer per instance (location 5).
 const BASE_ATTRS: [wgpu::VertexAttribute; 6] = [
@@ -613,7 +613,14 @@ impl Renderer {
                     .map_or(1.0f32, |d| d[i])
                     .to_bits(),
             );
+            verts.push(
+                mesh.length_scale
+                    .as_ref()
+                    .map_or(1.0f32, |d| d[i])
+                    .to_bits(),
+            );
         }
+        debug_assert_eq!(verts.len(), mesh.positions.len() * VERTEX_WORDS);
         let vertex_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("merged shells"),
             contents: bytemuck::cast_slice(&verts),
