@@ -792,3 +792,23 @@ fn the_viewer_scales_motion_by_the_length_mask() {
         "masked fur droops {masked_droop}, short fur {half_droop} at g/2 and {full_droop} at g"
     );
 }
+
+#[test]
+fn an_all_black_length_mask_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let black = dir.path().join("black.png");
+    image::GrayImage::from_pixel(4, 4, image::Luma([0]))
+        .save(&black)
+        .unwrap();
+    let out = dir.path().join("bald.glb");
+    let o = furbake(&[
+        "bake",
+        "--length-mask",
+        black.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no fur to bake"));
+    assert!(!out.exists());
+}

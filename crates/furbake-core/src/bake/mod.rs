@@ -186,6 +186,11 @@ pub fn bake_prepared(
         source,
     )?;
     let fur_base = masks::furry_indices(&base.indices, masks.as_ref());
+    if fur_base.is_empty() {
+        return Err(Error::Param(
+            "the length mask is zero on every triangle: there is no fur to bake".into(),
+        ));
+    }
     let fins = if params.fins {
         // Fins only along edges of triangles that grow fur.
         let furry = PreparedMesh {
