@@ -572,16 +572,7 @@ fn quantized_output_renders_like_the_float_output() {
     };
     let b = render_or_skip(&quant, &dir.path().join("q.png"), "160x160")
         .expect("the float file rendered");
-    let diff: f64 = a
-        .pixels()
-        .zip(b.pixels())
-        .map(|(p, q)| {
-            (0..3)
-                .map(|c| (p[c] as f64 - q[c] as f64).powi(2))
-                .sum::<f64>()
-        })
-        .sum();
-    let rmse = (diff / (3.0 * a.pixels().len() as f64)).sqrt() / 255.0;
+    let rmse = rmse(&a, &b);
     // Measured 0.0009 at 300 px; 16-bit positions move edges by well under a pixel.
     assert!(rmse < 0.01, "quantised render differs: RMSE {rmse}");
 }
@@ -737,39 +728,8 @@ fn the_viewer_scales_motion_by_the_length_mask() {
         ],
     );
     let render = |glb: &Path, name: &str, gravity: &str| {
-        let png = dir.path().join(name);
         let set = format!("gravity_force={gravity}");
-        let o = furbake(&[
-            "view",
-            glb.to_str().unwrap(),
-            "--screenshot",
-            png.to_str().unwrap(),
-            "--size",
-            "128x128",
-            "--set",
-            &set,
-        ]);
-        if !o.status.success() {
-            assert!(
-                std::env::var("FURBAKE_REQUIRE_GPU").as_deref() != Ok("1"),
-                "{}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-            return None;
-        }
-        Some(image::open(&png).unwrap().to_rgba8())
-    };
-    let rmse = |a: &image::RgbaImage, b: &image::RgbaImage| {
-        let d: f64 = a
-            .pixels()
-            .zip(b.pixels())
-            .map(|(p, q)| {
-                (0..3)
-                    .map(|c| (p[c] as f64 - q[c] as f64).powi(2))
-                    .sum::<f64>()
-            })
-            .sum();
-        (d / (3.0 * a.pixels().len() as f64)).sqrt() / 255.0
+        render_with(glb, &dir.path().join(name), "128x128", &["--set", &set])
     };
     // Compare how much gravity changes each picture, so whatever else differs between the two
     // bakes (their extras' lengths) cancels out.

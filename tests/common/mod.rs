@@ -83,14 +83,21 @@ pub fn assert_valid(files: &[&Path]) {
 /// Render `glb` with `furbake view --screenshot` at `size` into `png`. `None` when there is no
 /// GPU adapter (the caller skips), which is a failure when FURBAKE_REQUIRE_GPU=1.
 pub fn render_or_skip(glb: &Path, png: &Path, size: &str) -> Option<image::RgbaImage> {
-    let o = furbake(&[
+    render_with(glb, png, size, &[])
+}
+
+/// [`render_or_skip`] with more `furbake view` arguments (`--set name=value`, …).
+pub fn render_with(glb: &Path, png: &Path, size: &str, extra: &[&str]) -> Option<image::RgbaImage> {
+    let mut args = vec![
         "view",
         glb.to_str().unwrap(),
         "--screenshot",
         png.to_str().unwrap(),
         "--size",
         size,
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let o = furbake(&args);
     if !o.status.success() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(
@@ -105,4 +112,19 @@ pub fn render_or_skip(glb: &Path, png: &Path, size: &str) -> Option<image::RgbaI
             .expect("the screenshot is a PNG")
             .to_rgba8(),
     )
+}
+
+/// Root-mean-square difference of two same-size images' RGB, in [0, 1].
+pub fn rmse(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let d: f64 = a
+        .pixels()
+        .zip(b.pixels())
+        .map(|(p, q)| {
+            (0..3)
+                .map(|c| (p[c] as f64 - q[c] as f64).powi(2))
+                .sum::<f64>()
+        })
+        .sum();
+    (d / (3.0 * a.pixels().len() as f64)).sqrt() / 255.0
 }

@@ -79,6 +79,44 @@ fn semantic(a: Attribute) -> mesh::Semantic {
     }
 }
 
+/// An image (a buffer view of `range`, or an external `uri`), its REPEAT sampler and texture.
+fn push_texture(
+    root: &mut json::Root,
+    name: &str,
+    range: Range,
+    mime_type: &str,
+    uri: Option<&str>,
+    min_filter: texture::MinFilter,
+) -> Index<json::Texture> {
+    let image = json::Image {
+        buffer_view: uri.is_none().then(|| view(root, range, None, name)),
+        mime_type: uri
+            .is_none()
+            .then(|| json::image::MimeType(mime_type.into())),
+        name: Some(name.into()),
+        uri: uri.map(String::from),
+        extensions: None,
+        extras: None,
+    };
+    let image = root.push(image);
+    let sampler = root.push(texture::Sampler {
+        mag_filter: Some(Valid(texture::MagFilter::Linear)),
+        min_filter: Some(Valid(min_filter)),
+        name: None,
+        wrap_s: Valid(texture::WrappingMode::Repeat),
+        wrap_t: Valid(texture::WrappingMode::Repeat),
+        extensions: None,
+        extras: None,
+    });
+    root.push(json::Texture {
+        name: Some(name.into()),
+        sampler: Some(sampler),
+        source: image,
+        extensions: None,
+        extras: None,
+    })
+}
+
 pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
     let layout = &asset.layout;
     let mut root = json::Root {
@@ -202,85 +240,34 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
     let extras_json = serde_json::to_string(&crate::params::ExtrasRoot { furbake: extras })
         .expect("extras serialise");
 
-    let image = match storage {
-        Storage::Glb => {
-            let v = view(&mut root, layout.image, None, "fur_noise.png");
-            root.push(json::Image {
-                buffer_view: Some(v),
-                mime_type: Some(json::image::MimeType("image/png".into())),
-                name: Some("fur_noise".into()),
-                uri: None,
-                extensions: None,
-                extras: None,
-            })
-        }
-        Storage::External { png_uri, .. } => root.push(json::Image {
-            buffer_view: None,
-            mime_type: None,
-            name: Some("fur_noise".into()),
-            uri: Some(png_uri.to_string()),
-            extensions: None,
-            extras: None,
-        }),
+    // No mipmaps on the noise: averaging sparse strands lowers alpha below the cutoff at
+    // silhouettes, the classic alpha-test-and-mipmaps failure; stock viewers would lose the tips.
+    let noise_uri = match storage {
+        Storage::Glb => None,
+        Storage::External { png_uri, .. } => Some(png_uri),
     };
-    let sampler = root.push(texture::Sampler {
-        mag_filter: Some(Valid(texture::MagFilter::Linear)),
-        // No mipmaps: averaging sparse strands lowers alpha below the cutoff at silhouettes,
-        // the classic alpha-test-and-mipmaps failure, and stock viewers would lose the tips.
-        min_filter: Some(Valid(texture::MinFilter::Linear)),
-        name: None,
-        wrap_s: Valid(texture::WrappingMode::Repeat),
-        wrap_t: Valid(texture::WrappingMode::Repeat),
-        extensions: None,
-        extras: None,
-    });
-    let texture = root.push(json::Texture {
-        name: Some("fur_noise".into()),
-        sampler: Some(sampler),
-        source: image,
-        extensions: None,
-        extras: None,
-    });
-
+    let texture = push_texture(
+        &mut root,
+        "fur_noise",
+        layout.image,
+        "image/png",
+        noise_uri,
+        texture::MinFilter::Linear,
+    );
     // The input's own base colour texture, on the skin (which then is not tinted).
     let albedo = asset.base_colour_texture.as_ref().map(|t| {
-        let image = match storage {
-            Storage::Glb => {
-                let v = view(&mut root, layout.albedo, None, "base_colour");
-                root.push(json::Image {
-                    buffer_view: Some(v),
-                    mime_type: Some(json::image::MimeType(t.mime_type.clone())),
-                    name: Some("base_colour".into()),
-                    uri: None,
-                    extensions: None,
-                    extras: None,
-                })
-            }
-            Storage::External { albedo_uri, .. } => root.push(json::Image {
-                buffer_view: None,
-                mime_type: None,
-                name: Some("base_colour".into()),
-                uri: Some(albedo_uri.to_string()),
-                extensions: None,
-                extras: None,
-            }),
+        let uri = match storage {
+            Storage::Glb => None,
+            Storage::External { albedo_uri, .. } => Some(albedo_uri),
         };
-        let sampler = root.push(texture::Sampler {
-            mag_filter: Some(Valid(texture::MagFilter::Linear)),
-            min_filter: Some(Valid(texture::MinFilter::LinearMipmapLinear)),
-            name: None,
-            wrap_s: Valid(texture::WrappingMode::Repeat),
-            wrap_t: Valid(texture::WrappingMode::Repeat),
-            extensions: None,
-            extras: None,
-        });
-        root.push(json::Texture {
-            name: Some("base_colour".into()),
-            sampler: Some(sampler),
-            source: image,
-            extensions: None,
-            extras: None,
-        })
+        push_texture(
+            &mut root,
+            "base_colour",
+            layout.albedo,
+            &t.mime_type,
+            uri,
+            texture::MinFilter::LinearMipmapLinear,
+        )
     });
     let colour = asset.base_colour;
     let base_color_factor = material::PbrBaseColorFactor([colour[0], colour[1], colour[2], 1.0]);
