@@ -6,22 +6,23 @@ use furbake_core::ShaderDefaults;
 
 use crate::error::{Result, ViewerError};
 
-/// The parameters, under their FORMAT.md names. Defaults come from a file's
-/// `extras.furbake.shader_defaults`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FurParams {
-    pub density: f32,
-    pub gravity_force: f32,
-    pub movement_scale: f32,
-    pub movement_flip: [f32; 3],
-    pub sss_distortion: f32,
-    pub sss_intensity: f32,
-    pub shadow_colour: [f32; 3],
-    pub shadow_range: f32,
-    pub base_colour: [f32; 3],
-    pub specular_strength: f32,
-    pub specular_shift: f32,
-    pub roughness: f32,
+/// The parameters, under their FORMAT.md names: the core's `ShaderDefaults` (the one
+/// definition of the contract's fields), with name-based access for `--set` and the window.
+/// Defaults come from a file's `extras.furbake.shader_defaults`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FurParams(pub ShaderDefaults);
+
+impl std::ops::Deref for FurParams {
+    type Target = ShaderDefaults;
+    fn deref(&self) -> &ShaderDefaults {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for FurParams {
+    fn deref_mut(&mut self) -> &mut ShaderDefaults {
+        &mut self.0
+    }
 }
 
 /// Every parameter name, in FORMAT.md's order, with whether it is a vec3.
@@ -42,26 +43,7 @@ pub const PARAM_NAMES: [(&str, bool); 12] = [
 
 impl From<&ShaderDefaults> for FurParams {
     fn from(d: &ShaderDefaults) -> Self {
-        FurParams {
-            density: d.density,
-            gravity_force: d.gravity_force,
-            movement_scale: d.movement_scale,
-            movement_flip: d.movement_flip,
-            sss_distortion: d.sss_distortion,
-            sss_intensity: d.sss_intensity,
-            shadow_colour: d.shadow_colour,
-            shadow_range: d.shadow_range,
-            base_colour: d.base_colour,
-            specular_strength: d.specular_strength,
-            specular_shift: d.specular_shift,
-            roughness: d.roughness,
-        }
-    }
-}
-
-impl Default for FurParams {
-    fn default() -> Self {
-        FurParams::from(&ShaderDefaults::default())
+        FurParams(d.clone())
     }
 }
 

@@ -169,7 +169,7 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
     let flip = c[12].truncate();
     let down = c[13].truncate();
     let light_colour = c[14].truncate();
-    let p = FurParams {
+    let p = FurParams(furbake_core::ShaderDefaults {
         density: d,
         gravity_force: g,
         movement_scale: scale,
@@ -182,7 +182,7 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
         specular_strength: spec_strength,
         specular_shift: shift,
         roughness: rough,
-    };
+    });
     let ambient = sh.eval(nrm);
     let e = |v: Vec3| v.extend(0.0);
     [
