@@ -1,16 +1,19 @@
-//! `furbake bake`: load → prepare → noise → shells → write, with a progress bar.
+//! `furbake bake`: arguments → [`BakeParams`], then `pipeline::run` with a progress bar, then
+//! `write::write` and the summary.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use anyhow::{bail, Context};
-use furbake_core::{bake, demo, load, noise, params::UvMode, prepare, write, BakeParams, Length};
+use furbake_core::bake::{auto::DEFAULT_MAX_GAP_PX, quantize::bytes_per_vertex};
+use furbake_core::params::{AutoTarget, FurOnScreen, MaskSource, Shells, UvMode, ViewAssumption};
+use furbake_core::pipeline::{self, Input, Progress, Stage};
+use furbake_core::{demo, write, BakeParams, Length, NoiseKind};
 use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Examples:\n  \
-    furbake bake                                 demo sphere into baked/demo_sphere.glb\n  \
+    furbake bake                                 demo sphere into baked/demo_sphere.glb (as furbake demo)\n  \
     furbake bake fox.glb -o fox_fur.glb --length-rel 0.02 --shells 24\n  \
     furbake bake cube.obj --uv box -o cube_fur.gltf  (.gltf + .bin + .png)\n\n\
     An existing output file is replaced (atomically); the input (and any buffer file it uses)\n\
@@ -26,17 +29,17 @@ pub struct BakeArgs {
     pub output: Option<PathBuf>,
     /// Number of fur shells above the skin (1..=256), or `auto` (needs --target-px or --view):
     /// the fewest shells whose on-screen spacing stays under --max-gap-px.
-    #[arg(long, default_value = "32")]
-    pub shells: String,
+    #[arg(long, default_value = "32", value_parser = parse_shells)]
+    pub shells: ShellsArg,
     /// For --shells auto: the fur's on-screen length in pixels.
     #[arg(long, conflicts_with = "view")]
     pub target_px: Option<f32>,
     /// For --shells auto: the view to assume, DISTANCE,FOV_DEG,HEIGHT_PX (camera distance in mesh
     /// units, vertical field of view, image height); the fur is seen side-on.
     #[arg(long, value_parser = parse_view)]
-    pub view: Option<furbake_core::bake::auto::ViewAssumption>,
+    pub view: Option<ViewAssumption>,
     /// For --shells auto: largest on-screen gap between shells that still reads as fur.
-    #[arg(long, default_value_t = furbake_core::bake::auto::DEFAULT_MAX_GAP_PX)]
+    #[arg(long, default_value_t = DEFAULT_MAX_GAP_PX)]
     pub max_gap_px: f32,
     /// Add fins along the mesh edges, shown near silhouettes (FORMAT.md, "Fins").
     #[arg(long)]
@@ -66,9 +69,10 @@ pub struct BakeArgs {
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u32,
-    /// Noise kind: classic (the technique's) or strands (round, tapering strands).
-    #[arg(long, default_value = "classic", value_parser = ["classic", "strands"])]
-    pub noise: String,
+    /// Noise kind: classic (the technique's) or strands (round, tapering strands). Default:
+    /// classic, or strands for the demo sphere (the same file as `furbake demo`).
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(NoiseKind::names()))]
+    pub noise: Option<String>,
     /// Noise texture size in pixels (64..=4096).
     #[arg(long, default_value_t = 512)]
     pub noise_size: u32,
@@ -96,6 +100,41 @@ pub struct BakeArgs {
     pub json: bool,
 }
 
+/// `--shells`: a count, or `auto`.
+#[derive(Debug, Clone, Copy)]
+pub enum ShellsArg {
+    Fixed(u32),
+    Auto,
+}
+
+fn parse_shells(s: &str) -> Result<ShellsArg, String> {
+    match s {
+        "auto" => Ok(ShellsArg::Auto),
+        n => n
+            .parse()
+            .map(ShellsArg::Fixed)
+            .map_err(|_| format!("--shells must be a number in 1..=256 or `auto`, got '{s}'")),
+    }
+}
+
+fn parse_view(s: &str) -> Result<ViewAssumption, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| e.to_string())?;
+    match v[..] {
+        [distance, fov, height] if distance > 0.0 && fov > 0.0 && fov < 180.0 && height >= 1.0 => {
+            Ok(ViewAssumption {
+                distance,
+                vertical_fov_deg: fov,
+                resolution_px: height as u32,
+            })
+        }
+        _ => Err("expected DISTANCE,FOV_DEG,HEIGHT_PX with positive values, e.g. 3,45,1080".into()),
+    }
+}
+
 impl BakeArgs {
     /// Parse bake arguments from words, as `furbake bake WORDS...` would.
     pub fn parse_from<'a>(words: impl IntoIterator<Item = &'a str>) -> BakeArgs {
@@ -107,285 +146,155 @@ impl BakeArgs {
         <Wrapper as clap::Parser>::parse_from(words).bake
     }
 
-    fn params(&self, source: String) -> anyhow::Result<BakeParams> {
-        let length = match (self.length, self.length_rel) {
-            (Some(l), _) => Length::Absolute(l),
-            (None, Some(r)) => Length::Relative(r),
-            (None, None) => Length::default(),
+    /// The bake's parameters, checked before anything is loaded (masks are read last).
+    fn params(&self, output: &Path) -> anyhow::Result<BakeParams> {
+        let fur = match (self.target_px, self.view) {
+            (Some(px), _) => Some(FurOnScreen::Pixels(px)),
+            (None, Some(v)) => Some(FurOnScreen::View(v)),
+            (None, None) => None,
         };
-        let uv = match self.uv.as_deref() {
-            Some("box") => UvMode::Box,
-            Some("sphere") => UvMode::Sphere,
-            _ => UvMode::Input,
+        let shells = match (self.shells, fur) {
+            (ShellsArg::Fixed(n), _) => Shells::Fixed(n),
+            (ShellsArg::Auto, Some(fur)) => Shells::Auto(AutoTarget { fur, max_gap_px: self.max_gap_px }),
+            (ShellsArg::Auto, None) => anyhow::bail!("--shells auto needs --target-px P (the fur's on-screen length) or --view DISTANCE,FOV_DEG,HEIGHT_PX"),
         };
-        let mask =
-            |m: &Option<String>| -> anyhow::Result<Option<furbake_core::bake::masks::MaskSource>> {
-                Ok(match m.as_deref() {
-                    None => None,
-                    Some("color") => Some(furbake_core::bake::masks::MaskSource::VertexColor),
-                    Some(path) => Some(furbake_core::bake::masks::MaskSource::from_image(
-                        Path::new(path),
-                    )?),
-                })
-            };
-        Ok(BakeParams {
-            length_mask: mask(&self.length_mask)?,
-            density_mask: mask(&self.density_mask)?,
-            shells: 0, // resolved once the mesh is known (--shells auto)
+        let noise_kind = match (&self.noise, &self.input) {
+            (Some(name), _) => NoiseKind::from_name(name).expect("clap checked the kind"),
+            (None, None) => demo::DEMO_NOISE,
+            (None, Some(_)) => NoiseKind::default(),
+        };
+        let mut params = BakeParams {
+            shells,
+            noise_kind,
             fins: self.fins,
             lods: self.lods,
-            length,
+            quantize: self.quantize,
+            length: match (self.length, self.length_rel) {
+                (Some(l), _) => Length::Absolute(l),
+                (None, Some(r)) => Length::Relative(r),
+                (None, None) => Length::default(),
+            },
             density: self.density,
             seed: self.seed,
-            noise_kind: noise::NoiseKind::from_name(&self.noise).expect("clap checked the kind"),
             noise_size: self.noise_size,
             noise_frequency: self.noise_frequency,
-            uv,
-            source,
+            uv: match self.uv.as_deref() {
+                Some("box") => UvMode::Box,
+                Some("sphere") => UvMode::Sphere,
+                _ => UvMode::Input,
+            },
+            mesh_name: self.mesh.clone(),
+            allow_outside: self.allow_outside,
             max_output_bytes: self.max_output.saturating_mul(1 << 20),
+            output: Some(output.to_path_buf()),
             ..BakeParams::default()
-        })
-    }
-}
-
-fn parse_view(s: &str) -> Result<furbake_core::bake::auto::ViewAssumption, String> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|p| p.trim().parse::<f32>())
-        .collect::<Result<_, _>>()
-        .map_err(|e| e.to_string())?;
-    match v[..] {
-        [distance, fov, height] if distance > 0.0 && fov > 0.0 && fov < 180.0 && height >= 1.0 => {
-            Ok(furbake_core::bake::auto::ViewAssumption {
-                distance,
-                vertical_fov_deg: fov,
-                resolution_px: height as u32,
+        };
+        params.check()?;
+        write::output_files(output)?; // an unknown extension is refused before the load
+        let mask = |m: &Option<String>| -> anyhow::Result<Option<MaskSource>> {
+            Ok(match m.as_deref() {
+                None => None,
+                Some("color") => Some(MaskSource::VertexColor),
+                Some(path) => Some(MaskSource::from_image(Path::new(path))?),
             })
+        };
+        params.length_mask = mask(&self.length_mask)?;
+        params.density_mask = mask(&self.density_mask)?;
+        Ok(params)
+    }
+}
+
+/// The progress bar: a step per stage, warnings and notes printed above it.
+struct Bar {
+    bar: ProgressBar,
+    source: String,
+    quiet: bool,
+    started: bool,
+}
+
+impl Bar {
+    fn step(&mut self, message: String) {
+        if std::mem::replace(&mut self.started, true) {
+            self.bar.inc(1)
         }
-        _ => Err("expected DISTANCE,FOV_DEG,HEIGHT_PX with positive values, e.g. 3,45,1080".into()),
+        self.bar.set_message(message);
     }
 }
 
-/// Resolve `--shells`: a number, or `auto` from the fur's on-screen length.
-fn resolve_shells(args: &BakeArgs, length: f32) -> anyhow::Result<(u32, Option<String>)> {
-    if args.shells != "auto" {
-        let n = args.shells.parse::<u32>().map_err(|_| {
-            anyhow::anyhow!(
-                "--shells must be a number in 1..=256 or `auto`, got '{}'",
-                args.shells
-            )
-        })?;
-        return Ok((n, None));
+impl Progress for Bar {
+    fn stage(&mut self, stage: Stage) {
+        self.step(stage.describe());
     }
-    let (fur_px, assumed) = match (args.target_px, args.view) {
-        (Some(px), _) if px.is_finite() && px > 0.0 => (px, format!("--target-px {px}")),
-        (Some(px), _) => bail!("--target-px must be positive, got {px}"),
-        (None, Some(v)) => (
-            v.pixels(length),
-            format!(
-                "fur {length:.4} units seen side-on from {} units, {}° vertical fov, {} px high",
-                v.distance, v.vertical_fov_deg, v.resolution_px
-            ),
-        ),
-        (None, None) => bail!("--shells auto needs --target-px P (the fur's on-screen length) or --view DISTANCE,FOV_DEG,HEIGHT_PX"),
-    };
-    let choice = furbake_core::bake::auto::auto_shells(fur_px, args.max_gap_px);
-    Ok((
-        choice.shells,
-        Some(format!(
-            "--shells auto chose {} ({}; assuming {assumed})",
-            choice.shells, choice.reason
-        )),
-    ))
-}
-
-fn default_output(input: Option<&Path>, name: &str) -> PathBuf {
-    match input {
-        None => PathBuf::from("baked").join(format!("{name}.glb")),
-        Some(p) => {
-            let stem = p
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "out".into());
-            PathBuf::from(format!("{stem}_fur.glb"))
+    fn warning(&mut self, message: &str) {
+        self.bar
+            .suspend(|| eprintln!("warning: {}: {message}", self.source));
+    }
+    fn note(&mut self, message: &str) {
+        if !self.quiet {
+            self.bar.suspend(|| eprintln!("{message}"))
         }
     }
-}
-
-/// Every file a bake to `output` writes: the file itself, and for `.gltf` its `.bin` and `.png`.
-fn output_files(output: &Path) -> Vec<PathBuf> {
-    let mut files = vec![output.to_path_buf()];
-    let is_gltf = output
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
-    if is_gltf {
-        files.push(output.with_extension("bin"));
-        files.push(output.with_extension("png"));
-    }
-    files
-}
-
-/// Refuse to write over the input, whichever way the two paths are spelled.
-fn refuse_overwriting_input(input: &Path, output: &Path) -> anyhow::Result<()> {
-    let same = match (input.canonicalize(), output.canonicalize()) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => input == output,
-    };
-    if same {
-        bail!(
-            "{}: the output path is the input {}; furbake never overwrites its input",
-            output.display(),
-            input.display()
-        );
-    }
-    Ok(())
 }
 
 pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
+    let output = args.output.clone().unwrap_or_else(|| match &args.input {
+        None => PathBuf::from("baked").join(format!("{}.glb", demo::DEMO_NAME)),
+        Some(p) => PathBuf::from(format!(
+            "{}_fur.glb",
+            p.file_stem().map_or("out".into(), |s| s.to_string_lossy())
+        )),
+    });
+    let params = args.params(&output)?;
+    let input = args.input.clone().map_or(Input::Demo, Input::File);
     let bar = if args.quiet || args.json {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(5)
+        ProgressBar::new(Stage::COUNT + 1)
     };
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{pos}/{len}] {msg} ({elapsed})")
             .expect("valid template"),
     );
     bar.enable_steady_tick(Duration::from_millis(120));
-
-    bar.set_message("loading");
-    // The input and every file it pulled in (external buffers): none may be written.
-    let mut inputs: Vec<PathBuf> = Vec::new();
-    let (mesh, mut warnings, source) = match &args.input {
-        None => (demo::default_demo(), Vec::new(), "demo:sphere".to_string()),
-        Some(path) => {
-            let loaded = load::load(
-                path,
-                &load::LoadOptions {
-                    mesh_name: args.mesh.clone(),
-                    allow_outside: args.allow_outside,
-                    max_bytes: args.max_output.saturating_mul(1 << 20),
-                },
-            )?;
-            inputs.push(path.clone());
-            inputs.extend(loaded.external_files);
-            (loaded.mesh, loaded.warnings, path.display().to_string())
-        }
+    let source = args
+        .input
+        .as_ref()
+        .map_or(demo::DEMO_SOURCE.into(), |p| p.display().to_string());
+    let mut progress = Bar {
+        bar,
+        source,
+        quiet: args.quiet,
+        started: false,
     };
-    let output = args
-        .output
-        .clone()
-        .unwrap_or_else(|| default_output(args.input.as_deref(), &mesh.name));
-    for input in &inputs {
-        for out in output_files(&output) {
-            refuse_overwriting_input(input, &out)?;
-        }
-    }
-    for w in &warnings {
-        bar.suspend(|| eprintln!("warning: {source}: {w}"));
-    }
-    let mut params = args.params(source.clone())?;
-    bar.inc(1);
+    let baked = pipeline::run(input, &params, &mut progress)?;
+    progress.step(format!("writing {}", output.display()));
+    let written = write::write(&output, &baked.asset)?;
+    progress.bar.finish_and_clear();
 
-    bar.set_message("preparing the base mesh (normals, UVs, meshopt, weld)");
-    let prepared = prepare::prepare(mesh, params.uv, &source)?;
-    let length = bake::resolve_length(params.length, &prepared.mesh)?;
-    let (shells, auto_note) = resolve_shells(args, length)?;
-    params.shells = shells;
-    if let Some(note) = &auto_note {
-        if !args.quiet {
-            bar.suspend(|| eprintln!("{note}"));
-        }
-    }
-    // Fur longer than a concave radius folds the shells: say where and how much.
-    if let Some(w) = bake::curvature::fold_report(&prepared, length, params.shells).warning() {
-        bar.suspend(|| eprintln!("warning: {source}: {w}"));
-        warnings.push(w);
-    }
-    bar.inc(1);
-
-    bar.set_message("generating the noise texture");
-    let texture = noise::generate(
-        params.noise_kind,
-        params.noise_size,
-        params.noise_frequency,
-        params.seed,
-    )?;
-    bar.inc(1);
-
-    bar.set_message(format!("baking {} shells", params.shells));
-    let mut asset = bake::bake_prepared(&prepared, length, texture, &params)?;
-    let float_bytes_per_vertex = bake::quantize::bytes_per_vertex(&asset.layout);
-    if args.quantize {
-        asset = bake::quantize::quantize(&asset);
-        if !args.quiet && !args.json {
-            let q = bake::quantize::bytes_per_vertex(&asset.layout);
-            bar.suspend(|| {
-                eprintln!("quantized: {q} bytes per shell vertex (float: {float_bytes_per_vertex})")
-            });
-        }
-    }
-    bar.inc(1);
-
-    bar.set_message(format!("writing {}", output.display()));
-    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
-    }
-    let ext = output
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    let written = match ext.as_deref() {
-        Some("gltf") => write::write_gltf(&asset, &output)?,
-        Some("glb") | None => {
-            write::write_glb(&asset, &output)?;
-            vec![output.clone()]
-        }
-        Some(other) => bail!(
-            "{}: unknown output type '.{other}' (use .glb or .gltf)",
-            output.display()
-        ),
-    };
-    bar.inc(1);
-    bar.finish_and_clear();
-
+    let asset = &baked.asset;
     let bytes: u64 = written
         .iter()
         .filter_map(|p| std::fs::metadata(p).ok())
         .map(|m| m.len())
         .sum();
-    let summary = serde_json::json!({
-        "output": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-        "source": source,
-        "shells": params.shells,
-        "length": length,
-        "base_vertices": asset.layout.base_vertices,
-        "vertices": asset.layout.vertex_count,
-        "triangles": asset.triangle_count(),
-        "bytes": bytes,
-        "warnings": warnings,
-        "shells_auto": auto_note,
-        "fins": asset.layout.fins,
-        "bytes_per_vertex": bake::quantize::bytes_per_vertex(&asset.layout),
-        "float_bytes_per_vertex": float_bytes_per_vertex,
-        "lods": asset.extras.lods.len(),
-        "seconds": started.elapsed().as_secs_f64(),
-    });
+    let (shells, seconds) = (asset.extras.shells, started.elapsed().as_secs_f64());
     if args.json {
+        let summary = serde_json::json!({
+            "output": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+            "source": asset.extras.source, "shells": shells, "length": asset.extras.length,
+            "base_vertices": asset.layout.base_vertices, "vertices": asset.layout.vertex_count,
+            "triangles": asset.triangle_count(), "bytes": bytes, "warnings": baked.warnings,
+            "shells_auto": baked.shells_auto, "fins": asset.layout.fins,
+            "bytes_per_vertex": bytes_per_vertex(&asset.layout),
+            "float_bytes_per_vertex": baked.float_bytes_per_vertex,
+            "lods": asset.extras.lods.len(), "seconds": seconds,
+        });
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else if !args.quiet {
         eprintln!(
-            "baked {} shells × {} vertices = {} vertices, {} triangles, {} bytes → {} ({:.2} s)",
-            params.shells,
-            asset.layout.base_vertices,
-            asset.layout.vertex_count,
-            asset.triangle_count(),
-            bytes,
-            output.display(),
-            started.elapsed().as_secs_f64()
+            "baked {shells} shells × {} vertices = {} vertices, {} triangles, {bytes} bytes → {} ({seconds:.2} s)",
+            asset.layout.base_vertices, asset.layout.vertex_count, asset.triangle_count(), output.display(),
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -1,6 +1,8 @@
 //! `furbake`: a thin command line over the bake core and the viewer.
 
 mod bake_cmd;
+mod study_cmd;
+mod view_cmd;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,11 +35,11 @@ enum Command {
     /// Summarise a baked file and check it against FORMAT.md (exit code 1 on a breach).
     Inspect(InspectArgs),
     /// Preview a baked file with the fur shader: in a window, or offscreen with --screenshot.
-    View(furbake_viewer::ViewArgs),
+    View(view_cmd::ViewArgs),
     /// Bake the built-in demo into baked/ and write a preview PNG beside it.
     Demo(DemoArgs),
     /// Shell count against image error, frame time and file size; the sweeps where shells fail.
-    Study(furbake_study::StudyArgs),
+    Study(study_cmd::StudyArgs),
 }
 
 #[derive(clap::Args)]
@@ -60,7 +62,8 @@ struct NoiseArgs {
     #[arg(long, default_value_t = 512)]
     size: u32,
     /// `classic` (the technique's noise map) or `strands` (cellular, round strands).
-    #[arg(long, default_value = "classic", value_parser = ["classic", "strands"])]
+    #[arg(long, default_value = "classic",
+          value_parser = clap::builder::PossibleValuesParser::new(furbake_core::NoiseKind::names()))]
     kind: String,
     #[arg(long, default_value_t = 1)]
     seed: u32,
@@ -86,22 +89,34 @@ fn main() -> ExitCode {
         Command::Bake(args) => bake_cmd::run(&args),
         Command::Noise(args) => noise(&args),
         Command::Inspect(args) => inspect(&args),
-        Command::View(args) => furbake_viewer::run(&args).map(|()| ExitCode::SUCCESS),
+        Command::View(args) => view_cmd::run(&args),
         Command::Demo(args) => demo(&args),
-        Command::Study(args) => furbake_study::run(&args).map(|()| ExitCode::SUCCESS),
+        Command::Study(args) => study_cmd::run(&args),
     };
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", report(&e));
             ExitCode::FAILURE
         }
     }
 }
 
+/// The error and its causes, each cause once: the core's messages already end with their
+/// cause ("x.glb: cannot read: No such file or directory"), which the chain would repeat.
+fn report(e: &anyhow::Error) -> String {
+    let mut out = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !out.contains(&cause) {
+            out = format!("{out}: {cause}");
+        }
+    }
+    out
+}
+
 fn noise(args: &NoiseArgs) -> anyhow::Result<ExitCode> {
-    let kind =
-        furbake_core::noise::NoiseKind::from_name(&args.kind).expect("clap checked the kind");
+    let kind = furbake_core::NoiseKind::from_name(&args.kind).expect("clap checked the kind");
     let texture = furbake_core::noise::generate(kind, args.size, args.frequency, args.seed)?;
     furbake_core::write::write_atomically(&args.output, &texture.to_png())?;
     Ok(ExitCode::SUCCESS)
@@ -162,22 +177,18 @@ fn inspect(args: &InspectArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
-/// The main job on its built-in default: bake the demo sphere, then render it offscreen.
+/// The main job on its built-in default: bake the demo sphere as a bare `furbake bake` does
+/// (the same file), then render it offscreen.
 fn demo(args: &DemoArgs) -> anyhow::Result<ExitCode> {
-    let glb = args.out_dir.join("demo_sphere.glb");
-    let png = args.out_dir.join("demo_sphere.png");
-    let bake = bake_cmd::BakeArgs::parse_from([
-        "bake",
-        "--noise",
-        "strands",
-        "-o",
-        &glb.to_string_lossy(),
-    ]);
+    let name = furbake_core::demo::DEMO_NAME;
+    let glb = args.out_dir.join(format!("{name}.glb"));
+    let png = args.out_dir.join(format!("{name}.png"));
+    let bake = bake_cmd::BakeArgs::parse_from(["bake", "-o", &glb.to_string_lossy()]);
     bake_cmd::run(&bake)?;
     #[derive(Parser)]
     struct ViewCli {
         #[command(flatten)]
-        view: furbake_viewer::ViewArgs,
+        view: view_cmd::ViewArgs,
     }
     let view = ViewCli::parse_from([
         "view",
@@ -189,7 +200,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<ExitCode> {
         "--camera",
         "30,15",
     ]);
-    furbake_viewer::run(&view.view)?;
+    view_cmd::run(&view.view)?;
     eprintln!("preview → {}", png.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -229,26 +229,21 @@ fn every_case_through_the_binary() {
 /// same error as the binary (cases whose error comes from an argument are skipped).
 #[test]
 fn every_case_through_the_library() {
-    use furbake_core::{bake, load, params::UvMode, BakeParams};
+    use furbake_core::pipeline::{run, Input, Silent};
+    use furbake_core::{params::UvMode, BakeParams, Shells};
     for case in cases().iter().filter(|c| c.expect != Expect::Data) {
         let path = corpus_dir().join(&case.file);
         let result = std::panic::catch_unwind(|| -> Result<(), String> {
-            let loaded =
-                load::load(&path, &load::LoadOptions::default()).map_err(|e| e.to_string())?;
             let params = BakeParams {
-                shells: 2,
+                shells: Shells::Fixed(2),
                 noise_size: 64,
                 noise_frequency: 8.0,
-                uv: if loaded.mesh.uvs.is_some() {
-                    UvMode::Input
-                } else {
-                    UvMode::Box
-                },
-                source: path.display().to_string(),
+                uv: UvMode::InputOrBox,
                 ..BakeParams::default()
             };
-            let asset = bake(&loaded.mesh, &params).map_err(|e| e.to_string())?;
-            let glb = furbake_core::write::glb_bytes(&asset);
+            let baked =
+                run(Input::File(path.clone()), &params, &mut Silent).map_err(|e| e.to_string())?;
+            let glb = furbake_core::write::glb_bytes(&baked.asset);
             assert!(glb.starts_with(b"glTF"));
             Ok(())
         });

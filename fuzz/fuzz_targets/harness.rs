@@ -1,11 +1,15 @@
-//! Shared by every target: load the bytes as `name`, then run the whole bake on what loads
-//! (prepare, shells, GLB bytes), with small limits so a run stays fast. Any panic, abort,
-//! timeout or oversized allocation is a finding.
+//! Shared by every target: bake the bytes as `name` through the whole pipeline
+//! (`furbake_core::pipeline::run`: load, prepare, noise, shells, quantise) and encode the GLB,
+//! with small limits so a run stays fast. Any panic, abort, timeout or oversized allocation is
+//! a finding.
 
 use std::path::Path;
-use std::sync::OnceLock;
 
-use furbake_core::{bake, load, noise, params::UvMode, prepare, write, BakeParams};
+use furbake_core::{
+    params::UvMode,
+    pipeline::{self, Input, Silent},
+    write, BakeParams, Shells,
+};
 
 /// A folder that does not exist: external URIs resolve, but read nothing.
 const BASE: &str = "/nonexistent-furbake-fuzz";
@@ -15,41 +19,22 @@ const LIMIT: u64 = 64 << 20;
 
 pub fn run(name: &str, data: &[u8]) {
     let path = Path::new(BASE).join(name);
-    let options = load::LoadOptions {
-        max_bytes: LIMIT,
-        ..load::LoadOptions::default()
-    };
-    let Ok(loaded) = load::load_bytes(&path, data, &options) else {
-        return;
-    };
-    let uv = if loaded.mesh.uvs.is_some() {
-        UvMode::Input
-    } else {
-        UvMode::Box
-    };
     let params = BakeParams {
-        shells: 2,
+        shells: Shells::Fixed(2),
         noise_size: 64,
         noise_frequency: 8.0,
-        uv,
+        uv: UvMode::InputOrBox,
         max_output_bytes: LIMIT,
-        source: path.display().to_string(),
+        // Every other input also goes through the quantiser.
+        quantize: data.len() % 2 == 0,
         ..BakeParams::default()
     };
-    let Ok(prepared) = prepare::prepare(loaded.mesh, params.uv, &params.source) else {
-        return;
+    let input = Input::Bytes {
+        path,
+        bytes: data.to_vec(),
     };
-    let Ok(length) = bake::resolve_length(params.length, &prepared.mesh) else {
-        return;
-    };
-    static NOISE: OnceLock<noise::NoiseTexture> = OnceLock::new();
-    let texture = NOISE
-        .get_or_init(|| {
-            noise::generate(params.noise_kind, 64, 8.0, 1).expect("valid noise parameters")
-        })
-        .clone();
-    if let Ok(asset) = bake::bake_prepared(&prepared, length, texture, &params) {
-        let glb = write::glb_bytes(&asset);
-        assert!(glb.len() >= asset.layout.total);
+    if let Ok(baked) = pipeline::run(input, &params, &mut Silent) {
+        let glb = write::glb_bytes(&baked.asset);
+        assert!(glb.len() >= baked.asset.layout.total);
     }
 }

@@ -1,7 +1,9 @@
 //! Bake throughput: demo spheres of ~10 k, ~100 k and ~1 M input vertices into 8, 32 and 128
 //! shells, each against a memcpy of the same number of bytes into a fresh buffer, measured in
 //! the same run, with the peak heap the bake allocates (a counting global allocator) and the
-//! time of the bake's fixed part (the noise PNG encode).
+//! time of the bake's fixed part (the noise PNG encode). Every bake is `pipeline::run`, the
+//! call a user waits for (`pipeline_ms`); its progress callbacks time the shell stage
+//! (`bake_ms`, the one compared with memcpy) and bound the peak heap to it.
 //!
 //! `cargo bench -p furbake-core --bench bake` prints a table; with `FURBAKE_BENCH_CSV=path`
 //! it also writes it as CSV (docs/bench_bake.csv). 1 M × 128 shells (about 11 GiB of output,
@@ -13,7 +15,8 @@ use std::hint::black_box;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use furbake_core::{bake, demo, noise, params::UvMode, prepare, BakeParams};
+use furbake_core::pipeline::{self, Input, Progress, Stage};
+use furbake_core::{demo, noise, BakeParams, Shells};
 
 struct Counting;
 static CURRENT: AtomicUsize = AtomicUsize::new(0);
@@ -62,6 +65,43 @@ fn median(mut v: Vec<Duration>) -> Duration {
     v[v.len() / 2]
 }
 
+/// Times the shell stage of a run and resets the peak heap when it starts.
+struct StageClock {
+    shells_started: Option<Instant>,
+    heap_before: usize,
+}
+
+impl Progress for StageClock {
+    fn stage(&mut self, stage: Stage) {
+        if let Stage::Shells(_) = stage {
+            self.heap_before = CURRENT.load(Ordering::Relaxed);
+            PEAK.store(self.heap_before, Ordering::Relaxed);
+            self.shells_started = Some(Instant::now());
+        }
+    }
+}
+
+/// One bake: (shell stage time, whole pipeline time, peak heap of the shell stage, bytes,
+/// prepared base vertices).
+fn bake_once(
+    mesh: &furbake_core::mesh::Mesh,
+    params: &BakeParams,
+) -> (Duration, Duration, usize, usize, usize) {
+    let mut clock = StageClock {
+        shells_started: None,
+        heap_before: 0,
+    };
+    let t = Instant::now();
+    let baked = pipeline::run(Input::Mesh(mesh.clone()), params, &mut clock).unwrap();
+    let (total, shells) = (
+        t.elapsed(),
+        clock.shells_started.expect("a shell stage").elapsed(),
+    );
+    let peak = PEAK.load(Ordering::Relaxed) - clock.heap_before;
+    let layout = &black_box(&baked).asset.layout;
+    (shells, total, peak, layout.total, layout.base_vertices)
+}
+
 struct Case {
     label: &'static str,
     segments: u32,
@@ -97,10 +137,10 @@ fn main() {
     });
     let threads = rayon::current_num_threads();
     let mut csv = String::from(
-        "input_vertices,shells,output_bytes,bake_ms,memcpy_ms,ratio,bake_gb_s,memcpy_gb_s,peak_heap_bytes,peak_over_output,png_ms,threads\n",
+        "input_vertices,shells,output_bytes,bake_ms,memcpy_ms,ratio,bake_gb_s,memcpy_gb_s,peak_heap_bytes,peak_over_output,png_ms,threads,pipeline_ms\n",
     );
     println!(
-        "{:>9} {:>6} {:>12} {:>9} {:>9} {:>6} {:>8} {:>8} {:>12} {:>6} {:>7}",
+        "{:>9} {:>6} {:>12} {:>9} {:>9} {:>6} {:>8} {:>8} {:>12} {:>6} {:>7} {:>9}",
         "vertices",
         "shells",
         "out bytes",
@@ -111,16 +151,15 @@ fn main() {
         "copy GB/s",
         "peak heap",
         "peak/out",
-        "png ms"
+        "png ms",
+        "total ms"
     );
     for case in CASES.iter().take(if quick { 1 } else { 3 }) {
         let mesh = demo::sphere(1.0, case.segments, case.rings);
-        let prepared = prepare::prepare(mesh, UvMode::Input, "bench").unwrap();
         let base = BakeParams {
             max_output_bytes: u64::MAX,
             ..BakeParams::default()
         };
-        let length = bake::resolve_length(base.length, &prepared.mesh).unwrap();
         let texture = noise::generate(
             base.noise_kind,
             base.noise_size,
@@ -140,22 +179,16 @@ fn main() {
             if case.label == "1M" && shells == 128 && !huge {
                 println!(
                     "{:>9} {:>6} skipped: ~11 GiB of output (FURBAKE_BENCH_HUGE=1 runs it)",
-                    prepared.mesh.vertex_count(),
+                    mesh.vertex_count(),
                     shells
                 );
                 continue;
             }
             let params = BakeParams {
-                shells,
+                shells: Shells::Fixed(shells),
                 ..base.clone()
             };
-            // Peak heap of one bake, above what is live before it.
-            let before = CURRENT.load(Ordering::Relaxed);
-            PEAK.store(before, Ordering::Relaxed);
-            let asset = bake::bake_prepared(&prepared, length, texture.clone(), &params).unwrap();
-            let peak = PEAK.load(Ordering::Relaxed) - before;
-            let bytes = asset.layout.total;
-            drop(asset);
+            let (_, _, peak, bytes, base_vertices) = bake_once(&mesh, &params);
             let runs = if quick {
                 1
             } else if bytes > 1 << 30 {
@@ -166,14 +199,13 @@ fn main() {
                 15
             };
             let mut bake_t = Vec::new();
+            let mut total_t = Vec::new();
             let mut copy_t = Vec::new();
             let source = vec![0x5Au8; bytes];
             for _ in 0..runs {
-                let t = Instant::now();
-                let a = bake::bake_prepared(&prepared, length, texture.clone(), &params).unwrap();
-                black_box(&a);
-                bake_t.push(t.elapsed());
-                drop(a);
+                let (shells_time, total, ..) = bake_once(&mesh, &params);
+                bake_t.push(shells_time);
+                total_t.push(total);
                 let t = Instant::now();
                 let mut dest = vec![0u8; bytes];
                 dest.copy_from_slice(black_box(&source));
@@ -183,24 +215,11 @@ fn main() {
             }
             drop(source);
             let (b, c) = (median(bake_t).as_secs_f64(), median(copy_t).as_secs_f64());
+            let total = median(total_t).as_secs_f64();
             let gbs = |s: f64| bytes as f64 / s / 1e9;
             println!(
-                "{:>9} {:>6} {:>12} {:>9.2} {:>9.2} {:>6.2} {:>8.2} {:>8.2} {:>12} {:>6.2} {:>7.2}",
-                prepared.mesh.vertex_count(),
-                shells,
-                bytes,
-                b * 1e3,
-                c * 1e3,
-                b / c,
-                gbs(b),
-                gbs(c),
-                peak,
-                peak as f64 / bytes as f64,
-                png_ms
-            );
-            csv.push_str(&format!(
-                "{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.3},{:.3},{}\n",
-                prepared.mesh.vertex_count(),
+                "{:>9} {:>6} {:>12} {:>9.2} {:>9.2} {:>6.2} {:>8.2} {:>8.2} {:>12} {:>6.2} {:>7.2} {:>9.2}",
+                base_vertices,
                 shells,
                 bytes,
                 b * 1e3,
@@ -211,7 +230,23 @@ fn main() {
                 peak,
                 peak as f64 / bytes as f64,
                 png_ms,
-                threads
+                total * 1e3
+            );
+            csv.push_str(&format!(
+                "{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.3},{:.3},{},{:.3}\n",
+                base_vertices,
+                shells,
+                bytes,
+                b * 1e3,
+                c * 1e3,
+                b / c,
+                gbs(b),
+                gbs(c),
+                peak,
+                peak as f64 / bytes as f64,
+                png_ms,
+                threads,
+                total * 1e3
             ));
         }
     }

@@ -118,10 +118,17 @@ pub fn torus(major: f32, minor: f32, segments: u32, sides: u32) -> Mesh {
     mesh
 }
 
+/// The demo's mesh name: `furbake bake` and `furbake demo` write `baked/demo_sphere.glb`.
+pub const DEMO_NAME: &str = "demo_sphere";
+/// How baked files name the demo as their source (`extras.furbake.source`).
+pub const DEMO_SOURCE: &str = "demo:sphere";
+/// The demo's noise: `furbake bake` with no input and `furbake demo` bake the same file.
+pub const DEMO_NOISE: crate::format::NoiseKind = crate::format::NoiseKind::Strands;
+
 /// The built-in demo: what `furbake bake` with no input bakes.
 pub fn default_demo() -> Mesh {
     let mut m = sphere(1.0, 64, 32);
-    m.name = "demo_sphere".into();
+    m.name = DEMO_NAME.into();
     m
 }
 

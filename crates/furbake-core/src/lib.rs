@@ -1,24 +1,29 @@
-//! furbake's bake core: mesh in, fur GLB out. No GPU dependency.
+//! furbake's bake core: mesh in, fur GLB out. No GPU dependency, no command line.
 //!
-//! The pipeline reads off the module tree, in order:
-//! [`load`] (GLB/glTF/OBJ into a [`mesh::Mesh`]) → [`prepare`] (normals, UVs, welded fur
-//! directions, meshopt) → [`noise`] (the fur noise texture) → [`bake`] (the merged shell
-//! buffer) → [`write`] (glTF/GLB, atomically). [`inspect`] reads a baked file back and checks it
-//! against FORMAT.md. [`technique`] is the CPU reference of the technique's formulas.
+//! [`pipeline::run`] is the bake, stage by stage: [`load`] (GLB/glTF/OBJ into a
+//! [`mesh::Mesh`]) → [`prepare`] (normals, UVs, welded fur directions, meshopt) → [`noise`] (the
+//! fur noise texture) → [`bake`] (the merged shell buffer, then `--quantize`); [`write::write`]
+//! writes the result (glTF/GLB, atomically). [`inspect`] reads a baked file back and checks it
+//! against FORMAT.md, whose names, records and limits live in [`format`]. [`params`] holds what
+//! a bake is asked to do; [`technique`] is the CPU reference of the technique's formulas.
 
 pub mod bake;
 pub mod demo;
 pub mod error;
+pub mod format;
 pub mod inspect;
 pub mod load;
 pub mod mesh;
 pub mod noise;
 pub mod params;
+pub mod pipeline;
 pub mod prepare;
 pub mod rig;
 pub mod technique;
 pub mod write;
 
-pub use bake::{bake, BakedAsset};
+pub use bake::BakedAsset;
 pub use error::{Error, Result};
-pub use params::{BakeParams, FurExtras, Length, ShaderDefaults, FORMAT_VERSION};
+pub use format::{FurExtras, NoiseKind, ShaderDefaults, FORMAT_VERSION};
+pub use params::{BakeParams, Length, Shells};
+pub use pipeline::{bake, Baked, Input};

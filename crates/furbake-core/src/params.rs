@@ -1,11 +1,16 @@
-//! Bake parameters and the `extras.furbake` object written into every baked file (FORMAT.md).
+//! Everything a bake needs to know, in [`BakeParams`], and its check ([`BakeParams::check`]),
+//! which runs before any expensive work. The format's records (`extras.furbake`) are in
+//! [`crate::format`].
 
-use serde::{Deserialize, Serialize};
+use std::path::Path;
 
-use crate::noise::NoiseKind;
+use crate::error::{Error, Result};
+use crate::format::{NoiseKind, MAX_SHELLS, MAX_TEXTURE_SIZE, NOISE_MAX_SIZE, NOISE_MIN_SIZE};
 
-pub const FORMAT_VERSION: u32 = 1;
-pub const MAX_SHELLS: u32 = 256;
+// The format's records, where older code imports them from.
+pub use crate::format::{
+    ExtrasRoot, FinInfo, FurExtras, LodLevel, PrimitiveIndices, ShaderDefaults, FORMAT_VERSION,
+};
 
 /// Total fur length: absolute (mesh units) or relative to the bounding-box diagonal.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,11 +33,116 @@ pub enum UvMode {
     Input,
     Box,
     Sphere,
+    /// The input's UVs; a box projection when it has none (embedding pipelines, fuzzing).
+    InputOrBox,
+}
+
+/// How many shells: a number, or `auto` from the fur's size on screen (bake/auto.rs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shells {
+    Fixed(u32),
+    Auto(AutoTarget),
+}
+
+impl Default for Shells {
+    fn default() -> Self {
+        Shells::Fixed(32)
+    }
+}
+
+impl std::fmt::Display for Shells {
+    /// As `--shells` spells it: a number, or `auto`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Shells::Fixed(n) => write!(f, "{n}"),
+            Shells::Auto(_) => f.write_str("auto"),
+        }
+    }
+}
+
+/// `--shells auto`: the fewest shells whose on-screen gap stays under `max_gap_px`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutoTarget {
+    pub fur: FurOnScreen,
+    /// Largest gap between shells on screen that still reads as fur.
+    pub max_gap_px: f32,
+}
+
+/// How large the fur is on screen, for `--shells auto`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FurOnScreen {
+    /// `--target-px`: the fur's on-screen length in pixels.
+    Pixels(f32),
+    /// `--view`: the camera the fur is seen from, side-on.
+    View(ViewAssumption),
+}
+
+/// The camera a `--target-px` is derived from when the user gives a view instead.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewAssumption {
+    pub distance: f32,
+    pub vertical_fov_deg: f32,
+    pub resolution_px: u32,
+}
+
+impl ViewAssumption {
+    /// On-screen length in pixels of `length` mesh units seen side-on at this view.
+    pub fn pixels(&self, length: f32) -> f32 {
+        let half = (self.vertical_fov_deg.to_radians() * 0.5).tan();
+        length / (2.0 * self.distance * half) * self.resolution_px as f32
+    }
+}
+
+/// Where a fur mask comes from (FORMAT.md, "Masks").
+#[derive(Debug, Clone, PartialEq)]
+pub enum MaskSource {
+    /// Luminance of a texture, sampled bilinearly at TEXCOORD_0 (wrapping, like the noise).
+    Texture {
+        width: u32,
+        height: u32,
+        values: Vec<f32>,
+    },
+    /// Luminance of the input's COLOR_0 (times its alpha).
+    VertexColor,
+}
+
+/// Largest mask texture accepted (each side), checked before decoding.
+pub const MAX_MASK_SIZE: u32 = MAX_TEXTURE_SIZE;
+
+impl MaskSource {
+    /// Read a PNG (or any format the image crate reads) as a greyscale mask.
+    pub fn from_image(path: &Path) -> Result<MaskSource> {
+        let bad = |m: String| Error::input(path, m);
+        let io = |source| Error::Io {
+            path: path.into(),
+            source,
+        };
+        let reader = image::ImageReader::open(path)
+            .map_err(io)?
+            .with_guessed_format()
+            .map_err(io)?;
+        let (w, h) = reader
+            .into_dimensions()
+            .map_err(|e| bad(format!("not a readable image: {e}")))?;
+        if w == 0 || h == 0 || w > MAX_MASK_SIZE || h > MAX_MASK_SIZE {
+            return Err(bad(format!(
+                "mask is {w}x{h}; masks must be 1..={MAX_MASK_SIZE} px per side"
+            )));
+        }
+        let img = image::open(path)
+            .map_err(|e| bad(format!("not a readable image: {e}")))?
+            .to_luma32f();
+        Ok(MaskSource::Texture {
+            width: w,
+            height: h,
+            values: img.into_raw(),
+        })
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct BakeParams {
-    pub shells: u32,
+    pub shells: Shells,
     pub length: Length,
     pub density: f32,
     pub seed: u32,
@@ -48,8 +158,11 @@ pub struct BakeParams {
     pub gravity_force: Option<f32>,
     /// Movement offset per unit of velocity; `None`: 0.5 × fur length.
     pub movement_scale: Option<f32>,
-    /// Where the mesh came from, recorded in extras so the viewer can re-bake.
+    /// Where the mesh came from, recorded in extras so the viewer can re-bake. Empty: the
+    /// pipeline names a file input by its path and the demo `demo:sphere`.
     pub source: String,
+    /// The file the bake will be written to, when known: named in refusals (`--max-output`).
+    pub output: Option<std::path::PathBuf>,
     /// Refuse a bake whose output would be larger than this many bytes.
     pub max_output_bytes: u64,
     /// Add fins along the mesh edges (FORMAT.md, "Fins").
@@ -57,9 +170,15 @@ pub struct BakeParams {
     /// Add levels of detail: index lists over every 2nd, 4th, … shell (FORMAT.md).
     pub lods: bool,
     /// Fur length mask (FORMAT.md, "Masks"); zero length grows no fur.
-    pub length_mask: Option<crate::bake::masks::MaskSource>,
+    pub length_mask: Option<MaskSource>,
     /// Fur density mask.
-    pub density_mask: Option<crate::bake::masks::MaskSource>,
+    pub density_mask: Option<MaskSource>,
+    /// KHR_mesh_quantization: 16/8-bit positions, normals, UVs (bake/quantize.rs).
+    pub quantize: bool,
+    /// Bake only the mesh (glTF) or object (OBJ) with this name.
+    pub mesh_name: Option<String>,
+    /// Let external buffer and image URIs point outside the input's folder.
+    pub allow_outside: bool,
 }
 
 /// Default `--max-output`: 2 GiB, well inside GLB's 4 GiB limit.
@@ -68,7 +187,7 @@ pub const DEFAULT_MAX_OUTPUT_BYTES: u64 = 2 << 30;
 impl Default for BakeParams {
     fn default() -> Self {
         BakeParams {
-            shells: 32,
+            shells: Shells::default(),
             length: Length::default(),
             density: 1.0,
             seed: 1,
@@ -80,104 +199,155 @@ impl Default for BakeParams {
             gravity_force: None,
             movement_scale: None,
             source: String::new(),
+            output: None,
             max_output_bytes: DEFAULT_MAX_OUTPUT_BYTES,
             fins: false,
             lods: false,
             length_mask: None,
             density_mask: None,
+            quantize: false,
+            mesh_name: None,
+            allow_outside: false,
         }
     }
 }
 
-/// Every runtime parameter of the technique, under its uniform name (FORMAT.md).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ShaderDefaults {
-    pub density: f32,
-    pub gravity_force: f32,
-    pub movement_scale: f32,
-    pub movement_flip: [f32; 3],
-    pub sss_distortion: f32,
-    pub sss_intensity: f32,
-    pub shadow_colour: [f32; 3],
-    pub shadow_range: f32,
-    pub base_colour: [f32; 3],
-    pub specular_strength: f32,
-    pub specular_shift: f32,
-    pub roughness: f32,
-}
-
-impl Default for ShaderDefaults {
-    fn default() -> Self {
-        ShaderDefaults {
-            density: 1.0,
-            gravity_force: 0.0,
-            movement_scale: 0.0,
-            movement_flip: [1.0, 1.0, 1.0],
-            sss_distortion: 0.5,
-            sss_intensity: 0.6,
-            shadow_colour: [0.2, 0.12, 0.08],
-            shadow_range: 1.0,
-            base_colour: [0.8, 0.5, 0.3],
-            specular_strength: 0.3,
-            specular_shift: 0.1,
-            roughness: 0.6,
+impl BakeParams {
+    /// Check every parameter that can be checked without the mesh: run before any expensive
+    /// work (the load, the preparation), so a typo costs nothing.
+    pub fn check(&self) -> Result<()> {
+        let param = |m: String| Err(Error::Param(m));
+        match self.shells {
+            Shells::Fixed(n) => check_shells(n)?,
+            Shells::Auto(a) => {
+                if !(a.max_gap_px.is_finite() && a.max_gap_px > 0.0) {
+                    return param(format!(
+                        "--max-gap-px must be positive, got {}",
+                        a.max_gap_px
+                    ));
+                }
+                match a.fur {
+                    FurOnScreen::Pixels(px) if !(px.is_finite() && px > 0.0) => {
+                        return param(format!("--target-px must be positive, got {px}"));
+                    }
+                    FurOnScreen::View(v)
+                        if !(v.distance.is_finite()
+                            && v.distance > 0.0
+                            && v.vertical_fov_deg > 0.0
+                            && v.vertical_fov_deg < 180.0
+                            && v.resolution_px >= 1) =>
+                    {
+                        return param(format!(
+                            "--view needs a positive distance, a field of view in (0, 180) and a height of at least 1 px, got {v:?}"
+                        ));
+                    }
+                    _ => {}
+                }
+            }
         }
+        if !(self.density.is_finite() && self.density > 0.0) {
+            return param(format!("--density must be positive, got {}", self.density));
+        }
+        let length_ok = |l: f32| l.is_finite() && l > 0.0;
+        match self.length {
+            Length::Absolute(l) if !length_ok(l) => {
+                return param(format!("--length must be positive and finite, got {l}"));
+            }
+            Length::Relative(r) if !length_ok(r) => {
+                return param(format!("--length-rel must be positive and finite, got {r}"));
+            }
+            _ => {}
+        }
+        check_noise(self.noise_size, self.noise_frequency)
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PrimitiveIndices {
-    pub skin: u32,
-    pub fur: u32,
+/// `n` shells are in 1..=[`MAX_SHELLS`].
+pub fn check_shells(n: u32) -> Result<()> {
+    if !(1..=MAX_SHELLS).contains(&n) {
+        return Err(Error::Param(format!(
+            "--shells must be in 1..={MAX_SHELLS}, got {n}"
+        )));
+    }
+    Ok(())
 }
 
-/// The `extras.furbake` object of a baked mesh and its fur material.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FurExtras {
-    pub format_version: u32,
-    pub primitives: PrimitiveIndices,
-    pub shells: u32,
-    pub length: f32,
-    pub shell_spacing: f32,
-    pub noise_kind: String,
-    pub noise_size: u32,
-    pub noise_frequency: f32,
-    pub noise_density: f32,
-    pub seed: u32,
-    pub base_vertex_count: u32,
-    pub vertex_count: u32,
-    pub source: String,
-    pub shader_defaults: ShaderDefaults,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fins: Option<FinInfo>,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub lods: Vec<LodLevel>,
-    /// With masks: how many base triangles grow fur (each shell repeats only those).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fur_base_triangles: Option<u32>,
+/// A noise texture of `size` px with `frequency` features across is one the generator makes.
+pub fn check_noise(size: u32, frequency: f32) -> Result<()> {
+    if !(NOISE_MIN_SIZE..=NOISE_MAX_SIZE).contains(&size) {
+        return Err(Error::Param(format!(
+            "noise size {size} is outside {NOISE_MIN_SIZE}..={NOISE_MAX_SIZE} px"
+        )));
+    }
+    if !(frequency.is_finite() && frequency >= 1.0 && frequency <= size as f32) {
+        return Err(Error::Param(format!(
+            "noise frequency {frequency} must be between 1 and the texture size ({size})"
+        )));
+    }
+    Ok(())
 }
 
-/// Where the fins are (FORMAT.md, "Fins").
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FinInfo {
-    pub edges: u32,
-    pub first_vertex: u32,
-    /// First fin index in the fur primitive's index accessor.
-    pub first_index: u32,
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// One level of detail (FORMAT.md, "Levels of detail").
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LodLevel {
-    pub level: u32,
-    pub shells: u32,
-    /// Index accessor (glTF accessor index) that draws this level.
-    pub accessor: u32,
-    pub density: f32,
-}
+    #[test]
+    fn defaults_pass_and_each_bad_value_is_named() {
+        assert!(BakeParams::default().check().is_ok());
+        let bad = |p: BakeParams, needle: &str| {
+            let e = p.check().unwrap_err().to_string();
+            assert!(e.contains(needle), "{e:?} does not name {needle}");
+        };
+        for n in [0, MAX_SHELLS + 1] {
+            bad(
+                BakeParams {
+                    shells: Shells::Fixed(n),
+                    ..BakeParams::default()
+                },
+                "--shells",
+            );
+        }
+        bad(
+            BakeParams {
+                density: f32::NAN,
+                ..BakeParams::default()
+            },
+            "--density",
+        );
+        bad(
+            BakeParams {
+                length: Length::Absolute(-1.0),
+                ..BakeParams::default()
+            },
+            "--length",
+        );
+        bad(
+            BakeParams {
+                noise_size: 32,
+                ..BakeParams::default()
+            },
+            "noise size",
+        );
+        bad(
+            BakeParams {
+                shells: Shells::Auto(AutoTarget {
+                    fur: FurOnScreen::Pixels(0.0),
+                    max_gap_px: 1.0,
+                }),
+                ..BakeParams::default()
+            },
+            "--target-px",
+        );
+    }
 
-/// Wrapper so the JSON reads `{"furbake": {...}}`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ExtrasRoot {
-    pub furbake: FurExtras,
+    #[test]
+    fn view_assumption_projects_lengths() {
+        // 90° fov at distance 1 spans 2 units over the resolution.
+        let v = ViewAssumption {
+            distance: 1.0,
+            vertical_fov_deg: 90.0,
+            resolution_px: 1000,
+        };
+        assert!((v.pixels(0.1) - 50.0).abs() < 1e-3);
+    }
 }

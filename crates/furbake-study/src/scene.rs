@@ -4,9 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use furbake_core::{
-    bake, demo, load, mesh::Mesh, noise::NoiseKind, params::Length, write, BakeParams,
-};
+use furbake_core::{demo, load, mesh::Mesh, noise::NoiseKind, params::Length, write, BakeParams};
 use furbake_viewer::{camera::OrbitCamera, ViewMesh, ViewSettings};
 use glam::Vec3;
 
@@ -73,7 +71,7 @@ pub struct Baked {
 /// temporary file and reads it back through the core's reader, as the viewer does.
 pub fn bake_scene(scene: &Scene, shells: u32, fins: bool) -> anyhow::Result<Baked> {
     let params = BakeParams {
-        shells,
+        shells: furbake_core::Shells::Fixed(shells),
         fins,
         ..scene.params.clone()
     };
@@ -81,7 +79,7 @@ pub fn bake_scene(scene: &Scene, shells: u32, fins: bool) -> anyhow::Result<Bake
         anyhow::bail!("this furbake-core has no fins yet (BakeParams::fins)");
     }
     let t = std::time::Instant::now();
-    let asset = bake::bake(&scene.mesh, &params)?;
+    let asset = furbake_core::pipeline::bake(&scene.mesh, &params)?;
     let bake_seconds = t.elapsed().as_secs_f64();
     let bytes = write::glb_bytes(&asset);
     // A fresh folder per bake: tests bake the same scene at the same count in parallel.
@@ -224,7 +222,7 @@ pub fn settings(m: &ViewMesh, camera: OrbitCamera) -> ViewSettings {
 
 /// Bakes any mesh with the given parameters and reads it back (as [`bake_scene`]).
 pub fn bake_mesh(mesh: &Mesh, params: &BakeParams, name: &str) -> anyhow::Result<ViewMesh> {
-    let asset = bake::bake(mesh, params)?;
+    let asset = furbake_core::pipeline::bake(mesh, params)?;
     let bytes = write::glb_bytes(&asset);
     let dir = tempfile::tempdir()?;
     let path = dir.path().join(format!("{name}_{}.glb", params.shells));

@@ -344,7 +344,7 @@ pub fn seam_sweep(meshes: &[(String, Mesh)], shells: u32) -> anyhow::Result<Vec<
     let mut rows = Vec::new();
     for (name, mesh) in meshes {
         let params = BakeParams {
-            shells,
+            shells: furbake_core::Shells::Fixed(shells),
             length: Length::Relative(0.05),
             max_output_bytes: u64::MAX,
             ..BakeParams::default()
@@ -463,7 +463,7 @@ pub fn degenerate_cases() -> Vec<DegenerateRow> {
         .into_iter()
         .map(|(case, mesh, shells)| {
             let params = BakeParams {
-                shells,
+                shells: furbake_core::Shells::Fixed(shells),
                 ..BakeParams::default()
             };
             match scene::bake_mesh(&mesh, &params, "degenerate") {

@@ -91,7 +91,7 @@ pub fn bake_source(source: &str, params: &BakeParams) -> Result<ViewMesh> {
 /// The bake parameters a file was made with, from its extras (for re-baking).
 pub fn params_from_extras(x: &FurExtras) -> BakeParams {
     BakeParams {
-        shells: x.shells,
+        shells: furbake_core::Shells::Fixed(x.shells),
         length: Length::Absolute(x.length),
         density: x.noise_density,
         seed: x.seed,

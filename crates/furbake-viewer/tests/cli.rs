@@ -68,7 +68,7 @@ fn a_baked_file_round_trips_through_the_core() {
     let glb = dir.path().join("cube.glb");
     let mesh = furbake_core::demo::cube(1.0);
     let params = furbake_core::BakeParams {
-        shells: 8,
+        shells: furbake_core::Shells::Fixed(8),
         source: "demo:cube".into(),
         ..Default::default()
     };

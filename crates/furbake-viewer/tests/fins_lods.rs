@@ -11,7 +11,7 @@ fn bake(mesh: &furbake_core::mesh::Mesh, shells: u32) -> ViewMesh {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("fur.glb");
     let params = furbake_core::BakeParams {
-        shells,
+        shells: furbake_core::Shells::Fixed(shells),
         fins: true,
         lods: true,
         length: furbake_core::Length::Relative(0.05),

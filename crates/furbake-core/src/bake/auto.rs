@@ -2,7 +2,8 @@
 //! limit. Shells separate into visible lines once the gap between neighbouring shells, seen at a
 //! grazing angle, exceeds about a pixel; the fur's on-screen length over that limit is the count.
 
-use crate::params::MAX_SHELLS;
+use crate::format::MAX_SHELLS;
+use crate::params::{AutoTarget, FurOnScreen, Shells};
 
 /// Gap between neighbouring shells on screen above which they read as separate sheets (px).
 pub const DEFAULT_MAX_GAP_PX: f32 = 1.0;
@@ -12,21 +13,7 @@ pub const DEFAULT_MAX_GAP_PX: f32 = 1.0;
 /// whole-object views whose fur spans only 5–7 px (docs/study.md).
 pub const MIN_AUTO_SHELLS: u32 = 16;
 
-/// The camera a `--target-px` is derived from when the user gives a view instead.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ViewAssumption {
-    pub distance: f32,
-    pub vertical_fov_deg: f32,
-    pub resolution_px: u32,
-}
-
-impl ViewAssumption {
-    /// On-screen length in pixels of `length` mesh units seen side-on at this view.
-    pub fn pixels(&self, length: f32) -> f32 {
-        let half = (self.vertical_fov_deg.to_radians() * 0.5).tan();
-        length / (2.0 * self.distance * half) * self.resolution_px as f32
-    }
-}
+pub use crate::params::ViewAssumption;
 
 /// The chosen count and the reason, for the user.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,6 +42,31 @@ pub fn auto_shells(fur_px: f32, max_gap_px: f32) -> AutoShells {
     }
 }
 
+/// Resolve [`Shells`] for fur `length` mesh units long: the count, and for `auto` the note
+/// that says what it chose and what it assumed.
+pub fn resolve(shells: Shells, length: f32) -> (u32, Option<String>) {
+    let AutoTarget { fur, max_gap_px } = match shells {
+        Shells::Fixed(n) => return (n, None),
+        Shells::Auto(a) => a,
+    };
+    let (fur_px, assumed) = match fur {
+        FurOnScreen::Pixels(px) => (px, format!("--target-px {px}")),
+        FurOnScreen::View(v) => (
+            v.pixels(length),
+            format!(
+                "fur {length:.4} units seen side-on from {} units, {}° vertical fov, {} px high",
+                v.distance, v.vertical_fov_deg, v.resolution_px
+            ),
+        ),
+    };
+    let choice = auto_shells(fur_px, max_gap_px);
+    let note = format!(
+        "--shells auto chose {} ({}; assuming {assumed})",
+        choice.shells, choice.reason
+    );
+    (choice.shells, Some(note))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -74,16 +86,5 @@ mod tests {
         }
         assert_eq!(auto_shells(1000.0, 1.0).shells, MAX_SHELLS);
         assert_eq!(auto_shells(0.5, 1.0).shells, MIN_AUTO_SHELLS);
-    }
-
-    #[test]
-    fn view_assumption_projects_lengths() {
-        // 90° fov at distance 1 spans 2 units over the resolution.
-        let v = ViewAssumption {
-            distance: 1.0,
-            vertical_fov_deg: 90.0,
-            resolution_px: 1000,
-        };
-        assert!((v.pixels(0.1) - 50.0).abs() < 1e-3);
     }
 }

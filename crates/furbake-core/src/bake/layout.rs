@@ -2,108 +2,8 @@
 //! (each holding shell 0, shell 1, … shell N back to back), then the two index views, then the
 //! PNG. Computed before anything is allocated, so the size is known (and refused) up front.
 
-/// Attribute storage, as glTF names it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Component {
-    F32,
-    U16,
-    U32,
-    I8,
-    U8,
-    I16,
-}
-
-impl Component {
-    pub fn size(self) -> usize {
-        match self {
-            Component::F32 | Component::U32 => 4,
-            Component::U16 | Component::I16 => 2,
-            Component::I8 | Component::U8 => 1,
-        }
-    }
-}
-
-/// How an attribute is stored: component type and count, normalisation, and the element
-/// stride (elements stay 4-byte aligned, as glTF requires of vertex attributes).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Format {
-    pub component: Component,
-    pub count: usize,
-    pub normalized: bool,
-    pub stride: usize,
-}
-
-impl Format {
-    pub fn new(component: Component, count: usize, normalized: bool) -> Format {
-        let stride = (component.size() * count).div_ceil(4) * 4;
-        Format {
-            component,
-            count,
-            normalized,
-            stride,
-        }
-    }
-    /// Whether elements are padded (then the buffer view needs a byteStride).
-    pub fn padded(&self) -> bool {
-        self.stride != self.component.size() * self.count
-    }
-}
-
-/// One vertex attribute of the format (FORMAT.md).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Attribute {
-    Position,
-    Normal,
-    Texcoord0,
-    Texcoord1,
-    Layer,
-    FurDirection,
-    Color0,
-    Joints0,
-    Weights0,
-    FurMask,
-}
-
-impl Attribute {
-    /// The glTF attribute name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Attribute::Position => "POSITION",
-            Attribute::Normal => "NORMAL",
-            Attribute::Texcoord0 => "TEXCOORD_0",
-            Attribute::Texcoord1 => "TEXCOORD_1",
-            Attribute::Layer => "_LAYER",
-            Attribute::FurDirection => "_FUR_DIRECTION",
-            Attribute::Color0 => "COLOR_0",
-            Attribute::Joints0 => "JOINTS_0",
-            Attribute::Weights0 => "WEIGHTS_0",
-            Attribute::FurMask => "_FUR_MASK",
-        }
-    }
-    /// (component type, component count, normalized)
-    pub fn storage(self) -> (Component, usize, bool) {
-        match self {
-            Attribute::Position | Attribute::Normal | Attribute::FurDirection => {
-                (Component::F32, 3, false)
-            }
-            Attribute::Texcoord0 | Attribute::Texcoord1 => (Component::F32, 2, false),
-            Attribute::Layer => (Component::F32, 1, false),
-            Attribute::Color0 => (Component::U16, 4, true),
-            Attribute::Joints0 => (Component::U16, 4, false),
-            Attribute::Weights0 => (Component::F32, 4, false),
-            Attribute::FurMask => (Component::F32, 2, false),
-        }
-    }
-    pub fn element_size(self) -> usize {
-        let (c, n, _) = self.storage();
-        c.size() * n
-    }
-    /// The bake's own (float) format; `--quantize` replaces it (bake/quantize.rs).
-    pub fn format(self) -> Format {
-        let (c, n, normalized) = self.storage();
-        Format::new(c, n, normalized)
-    }
-}
+pub use crate::format::{Attribute, Component, Format, FIN_INDICES};
+use crate::format::{FIN_VERTICES, MAX_U16_INDEXED_VERTICES, MAX_VERTICES};
 
 /// A contiguous range of the buffer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -159,21 +59,18 @@ fn align4(n: usize) -> usize {
     n.div_ceil(4) * 4
 }
 
-/// Indices per fin: two triangles, both windings.
-pub const FIN_INDICES: usize = 12;
-
 impl Layout {
     /// `None` when the vertex count does not fit `u32` indices.
     pub fn new(attributes: &[Attribute], c: &Counts) -> Option<Layout> {
         let vertex_count = c
             .base_vertices
             .checked_mul(c.shells + 1)?
-            .checked_add(c.fins.checked_mul(4)?)?;
-        if vertex_count > u32::MAX as usize {
+            .checked_add(c.fins.checked_mul(FIN_VERTICES)?)?;
+        if vertex_count > MAX_VERTICES {
             return None;
         }
         // u16 while every index is below 65535 (kept free: it is the strip restart value).
-        let index_component = if vertex_count <= 65535 {
+        let index_component = if vertex_count <= MAX_U16_INDEXED_VERTICES {
             Component::U16
         } else {
             Component::U32

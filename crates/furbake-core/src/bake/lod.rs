@@ -2,22 +2,10 @@
 //! index list, with the density raised so the fur's average coverage matches level 0
 //! (FORMAT.md, "Levels of detail").
 
-use crate::{noise::NoiseKind, noise::NoiseTexture, technique};
+use crate::{format::NoiseKind, noise::NoiseTexture, technique};
 
-/// The shells (1-based) that level `k` of `n` draws.
-pub fn level_shells(n: usize, k: u32) -> Vec<usize> {
-    let stride = 1usize << k;
-    (1..=n).filter(|s| s % stride == 0).collect()
-}
-
-/// Levels beyond 0 while they keep at least 4 shells.
-pub fn level_count(n: usize) -> u32 {
-    let mut k = 0;
-    while n >> (k + 1) >= 4 {
-        k += 1;
-    }
-    k + 1
-}
+/// Which shells each level draws is the format's rule (FORMAT.md, "Levels of detail").
+pub use crate::format::{lod_level_count as level_count, lod_level_shells as level_shells};
 
 /// Noise samples the coverage model averages over: (value, strand height, distance).
 fn samples(noise: &NoiseTexture) -> Vec<(f32, f32, f32)> {

@@ -3,60 +3,12 @@
 //! direction), so a seam never gets two different lengths and the shells stay crack-free.
 //! Triangles whose three corners have zero length grow no fur at all.
 
-use std::path::Path;
-
 use crate::{
     error::{Error, Result},
     prepare::{weld, PreparedMesh},
 };
 
-/// Largest mask texture accepted (each side), checked before decoding.
-pub const MAX_MASK_SIZE: u32 = 8192;
-
-#[derive(Debug, Clone, PartialEq)]
-pub enum MaskSource {
-    /// Luminance of a texture, sampled bilinearly at TEXCOORD_0 (wrapping, like the noise).
-    Texture {
-        width: u32,
-        height: u32,
-        values: Vec<f32>,
-    },
-    /// Luminance of the input's COLOR_0 (times its alpha).
-    VertexColor,
-}
-
-impl MaskSource {
-    /// Read a PNG (or any format the image crate reads) as a greyscale mask.
-    pub fn from_image(path: &Path) -> Result<MaskSource> {
-        let bad = |m: String| Error::input(path, m);
-        let reader = image::ImageReader::open(path)
-            .map_err(|source| Error::Io {
-                path: path.into(),
-                source,
-            })?
-            .with_guessed_format()
-            .map_err(|source| Error::Io {
-                path: path.into(),
-                source,
-            })?;
-        let (w, h) = reader
-            .into_dimensions()
-            .map_err(|e| bad(format!("not a readable image: {e}")))?;
-        if w == 0 || h == 0 || w > MAX_MASK_SIZE || h > MAX_MASK_SIZE {
-            return Err(bad(format!(
-                "mask is {w}x{h}; masks must be 1..={MAX_MASK_SIZE} px per side"
-            )));
-        }
-        let img = image::open(path)
-            .map_err(|e| bad(format!("not a readable image: {e}")))?
-            .to_luma32f();
-        Ok(MaskSource::Texture {
-            width: w,
-            height: h,
-            values: img.into_raw(),
-        })
-    }
-}
+pub use crate::params::{MaskSource, MAX_MASK_SIZE};
 
 /// Per-vertex mask factors.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,5 +1,6 @@
-//! The bake: prepare the base mesh, generate the noise, lay out and fill the merged shell
-//! buffer (FORMAT.md). Entry point: [`bake`].
+//! The shell stage: lay out and fill the merged shell buffer of a prepared mesh (FORMAT.md).
+//! Entry point: [`bake_prepared`]; `crate::pipeline::run` runs it after the load, the
+//! preparation and the noise.
 
 pub mod auto;
 pub mod curvature;
@@ -14,22 +15,19 @@ use glam::Vec3;
 
 use crate::{
     error::{Error, Result},
-    mesh::Mesh,
-    noise::{self, NoiseKind, NoiseTexture},
-    params::{
-        BakeParams, ExtrasRoot, FinInfo, FurExtras, Length, LodLevel, PrimitiveIndices,
-        FORMAT_VERSION, MAX_SHELLS,
+    format::{
+        FinInfo, FurExtras, LodLevel, NoiseKind, PrimitiveIndices, FIN_INDICES, FORMAT_VERSION,
     },
-    prepare::{self, PreparedMesh},
+    mesh::Mesh,
+    noise::NoiseTexture,
+    params::{check_shells, BakeParams, Length},
+    prepare::PreparedMesh,
     technique,
 };
 use layout::{Attribute, Layout};
 use shells::ShellConstants;
 
-/// The fur material's alpha cutoff (FORMAT.md, stock-viewer fallback).
-pub const ALPHA_CUTOFF: f32 = 0.02;
-/// The technique alpha at which a stock viewer's mask cuts `classic` noise.
-pub const STOCK_ALPHA_THRESHOLD: f32 = 0.25;
+pub use crate::format::{ALPHA_CUTOFF, STOCK_ALPHA_THRESHOLD};
 
 /// A baked asset: the merged buffer and everything the writer needs to describe it.
 #[derive(Debug, Clone)]
@@ -48,6 +46,9 @@ pub struct BakedAsset {
     pub quantization: Option<quantize::Quantization>,
     /// The input's base colour texture, on the skin material (its bytes are in `layout.albedo`).
     pub base_colour_texture: Option<crate::mesh::Texture>,
+    /// Every file the bake read (the input, its external buffers): the writer never writes
+    /// over one of them.
+    pub inputs: Vec<std::path::PathBuf>,
 }
 
 impl BakedAsset {
@@ -76,16 +77,14 @@ impl BakedAsset {
             rig: self.rig.clone(),
             quantization: self.quantization.clone(),
             base_colour_texture: self.base_colour_texture.clone(),
+            inputs: self.inputs.clone(),
         }
     }
     pub fn bin(&self) -> &[u8] {
         &bytemuck::cast_slice(&self.words)[..self.layout.total]
     }
     pub fn extras_json(&self) -> String {
-        serde_json::to_string(&ExtrasRoot {
-            furbake: self.extras.clone(),
-        })
-        .expect("extras serialise")
+        self.extras.to_extras_json()
     }
     pub fn triangle_count(&self) -> usize {
         (self.layout.skin_index_count + self.layout.fur_index_count) / 3
@@ -106,52 +105,9 @@ pub fn resolve_length(length: Length, mesh: &Mesh) -> Result<f32> {
     Ok(value)
 }
 
-fn check_params(params: &BakeParams) -> Result<()> {
-    if !(1..=MAX_SHELLS).contains(&params.shells) {
-        return Err(Error::Param(format!(
-            "--shells must be in 1..={MAX_SHELLS}, got {}",
-            params.shells
-        )));
-    }
-    if !(params.density.is_finite() && params.density > 0.0) {
-        return Err(Error::Param(format!(
-            "--density must be positive, got {}",
-            params.density
-        )));
-    }
-    Ok(())
-}
-
-/// Bake `mesh` into shells. `params.source` names the input in error messages.
-pub fn bake(mesh: &Mesh, params: &BakeParams) -> Result<BakedAsset> {
-    check_params(params)?; // before the expensive stages, too
-    let source = if params.source.is_empty() {
-        "input"
-    } else {
-        params.source.as_str()
-    };
-    let prepared = prepare::prepare(mesh.clone(), params.uv, source)?;
-    let length = resolve_length(params.length, &prepared.mesh)?;
-    let noise = noise::generate(
-        params.noise_kind,
-        params.noise_size,
-        params.noise_frequency,
-        params.seed,
-    )?;
-    bake_prepared(&prepared, length, noise, params)
-}
-
 /// The attributes a prepared mesh gets, in buffer order.
 pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
-    let mut a = vec![
-        Attribute::Position,
-        Attribute::Normal,
-        Attribute::Texcoord0,
-        Attribute::Texcoord1,
-        Attribute::Layer,
-        Attribute::FurDirection,
-        Attribute::Color0,
-    ];
+    let mut a = Attribute::REQUIRED.to_vec();
     // JOINTS_0/WEIGHTS_0 are only valid beside the skin that they index.
     if mesh.rig.is_some() && mesh.joints.is_some() && mesh.weights.is_some() {
         a.extend([Attribute::Joints0, Attribute::Weights0]);
@@ -159,19 +115,24 @@ pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
     a
 }
 
-/// The bake once the base mesh is prepared and the noise generated.
+/// The bake once the base mesh is prepared, the fur `length` and the number of `shells`
+/// resolved and the noise generated (the pipeline's shell stage, `crate::pipeline::run`).
 pub fn bake_prepared(
     prepared: &PreparedMesh,
     length: f32,
+    shells: u32,
     noise: NoiseTexture,
     params: &BakeParams,
 ) -> Result<BakedAsset> {
-    check_params(params)?;
+    params.check()?;
+    check_shells(shells)?;
+    let shell_count = shells;
     let base = &prepared.mesh;
-    let shells = params.shells as usize;
+    let shells = shells as usize;
     let png = noise.to_png();
+    // The refusal names the file that would have been written.
     let refuse = |message: String| Error::Refused {
-        path: source_path(params),
+        path: params.output.clone().unwrap_or_else(|| "output".into()),
         message,
     };
     let source = if params.source.is_empty() {
@@ -214,8 +175,8 @@ pub fn bake_prepared(
         attributes.push(Attribute::FurMask);
     }
     let lod_levels: Vec<Vec<usize>> = if params.lods {
-        (1..lod::level_count(shells))
-            .map(|k| lod::level_shells(shells, k))
+        (1..crate::format::lod_level_count(shells))
+            .map(|k| crate::format::lod_level_shells(shells, k))
             .collect()
     } else {
         Vec::new()
@@ -312,10 +273,10 @@ pub fn bake_prepared(
     shader.movement_scale = params.movement_scale.unwrap_or(0.5 * length);
     let extras = FurExtras {
         format_version: FORMAT_VERSION,
-        primitives: PrimitiveIndices { skin: 0, fur: 1 },
-        shells: params.shells,
+        primitives: PrimitiveIndices::default(),
+        shells: shell_count,
         length,
-        shell_spacing: length / params.shells as f32,
+        shell_spacing: length / shell_count as f32,
         noise_kind: params.noise_kind.name().to_string(),
         noise_size: params.noise_size,
         noise_frequency: params.noise_frequency,
@@ -328,7 +289,7 @@ pub fn bake_prepared(
         fins: params.fins.then(|| FinInfo {
             edges: fins.len() as u32,
             first_vertex: layout.first_fin_vertex() as u32,
-            first_index: (layout.fur_index_count - fins.len() * layout::FIN_INDICES) as u32,
+            first_index: (layout.fur_index_count - fins.len() * FIN_INDICES) as u32,
         }),
         lods,
         fur_base_triangles: masks.as_ref().map(|_| (fur_base.len() / 3) as u32),
@@ -348,15 +309,8 @@ pub fn bake_prepared(
         rig: base.rig.clone(),
         quantization: None,
         base_colour_texture: base.base_colour_texture.clone(),
+        inputs: Vec::new(),
     })
-}
-
-fn source_path(params: &BakeParams) -> std::path::PathBuf {
-    if params.source.is_empty() {
-        "output".into()
-    } else {
-        params.source.clone().into()
-    }
 }
 
 /// Layer and stock-viewer colour of shell `k` of `n` (FORMAT.md).

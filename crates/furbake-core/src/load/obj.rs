@@ -6,7 +6,7 @@ use std::path::Path;
 
 use glam::{Vec2, Vec3};
 
-use super::{LoadOptions, Loaded};
+use super::options::{LoadOptions, Loaded};
 use crate::{error::Error, error::Result, mesh::Mesh};
 
 pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Loaded> {

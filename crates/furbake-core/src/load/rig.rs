@@ -2,7 +2,7 @@
 
 use gltf::animation::util::ReadOutputs;
 
-use super::gltf::{check_accessor, check_storage};
+use super::document::{check_accessor, check_storage};
 use crate::rig::{Rig, RigAnimation, RigChannel, RigNode, RigSampler};
 use gltf::accessor::{DataType, Dimensions};
 

@@ -6,7 +6,7 @@ use std::f64::consts::TAU;
 
 use noise::{NoiseFn, Value};
 
-use super::NoiseTexture;
+use super::texture::NoiseTexture;
 
 pub fn generate(size: u32, frequency: f32, seed: u32) -> NoiseTexture {
     let field = Value::new(seed);

@@ -6,7 +6,7 @@ use std::f64::consts::TAU;
 
 use noise::{NoiseFn, Perlin};
 
-use super::NoiseTexture;
+use super::texture::NoiseTexture;
 
 /// A strand's radius as a fraction of its cell.
 const STRAND_RADIUS: f32 = 0.45;

@@ -14,7 +14,7 @@ use crate::{
 
 pub fn ensure_uvs(mesh: &mut Mesh, mode: UvMode, source: &str) -> Result<()> {
     match mode {
-        UvMode::Input if mesh.uvs.is_some() => Ok(()),
+        UvMode::Input | UvMode::InputOrBox if mesh.uvs.is_some() => Ok(()),
         UvMode::Input => Err(Error::input(
             source,
             format!(
@@ -23,7 +23,7 @@ pub fn ensure_uvs(mesh: &mut Mesh, mode: UvMode, source: &str) -> Result<()> {
                 mesh.name
             ),
         )),
-        UvMode::Box => {
+        UvMode::Box | UvMode::InputOrBox => {
             project(mesh, box_corner_uvs);
             Ok(())
         }

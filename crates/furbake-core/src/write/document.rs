@@ -5,9 +5,10 @@ use gltf_json as json;
 use json::validation::{Checked::Valid, USize64};
 use json::{accessor, buffer, material, mesh, texture, Index};
 
-use crate::bake::{
-    layout::{Attribute, Component, Range},
-    BakedAsset, ALPHA_CUTOFF,
+use crate::bake::{layout::Range, BakedAsset};
+use crate::format::{
+    Attribute, Component, ALPHA_CUTOFF, BASE_COLOUR_TEXTURE, FUR_MATERIAL, KHR_MESH_QUANTIZATION,
+    NOISE_TEXTURE, SKIN_MATERIAL,
 };
 
 /// Where the buffer and the image live.
@@ -61,21 +62,6 @@ fn dimensions(n: usize) -> accessor::Type {
         2 => accessor::Type::Vec2,
         3 => accessor::Type::Vec3,
         _ => accessor::Type::Vec4,
-    }
-}
-
-fn semantic(a: Attribute) -> mesh::Semantic {
-    match a {
-        Attribute::Position => mesh::Semantic::Positions,
-        Attribute::Normal => mesh::Semantic::Normals,
-        Attribute::Texcoord0 => mesh::Semantic::TexCoords(0),
-        Attribute::Texcoord1 => mesh::Semantic::TexCoords(1),
-        Attribute::Color0 => mesh::Semantic::Colors(0),
-        Attribute::Joints0 => mesh::Semantic::Joints(0),
-        Attribute::Weights0 => mesh::Semantic::Weights(0),
-        Attribute::Layer | Attribute::FurDirection | Attribute::FurMask => {
-            mesh::Semantic::Extras(a.name().trim_start_matches('_').to_string())
-        }
     }
 }
 
@@ -181,7 +167,7 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
             normalized,
             sparse: None,
         });
-        attributes.insert(Valid(semantic(attribute)), a);
+        attributes.insert(Valid(attribute.semantic()), a);
     }
 
     let indices = |root: &mut json::Root, range: Range, count: usize, name: &str| {
@@ -237,8 +223,7 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
             k => lod_accessors[k as usize - 1],
         };
     }
-    let extras_json = serde_json::to_string(&crate::params::ExtrasRoot { furbake: extras })
-        .expect("extras serialise");
+    let extras_json = extras.to_extras_json();
 
     // No mipmaps on the noise: averaging sparse strands lowers alpha below the cutoff at
     // silhouettes, the classic alpha-test-and-mipmaps failure; stock viewers would lose the tips.
@@ -248,7 +233,7 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
     };
     let texture = push_texture(
         &mut root,
-        "fur_noise",
+        NOISE_TEXTURE,
         layout.image,
         "image/png",
         noise_uri,
@@ -262,7 +247,7 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
         };
         push_texture(
             &mut root,
-            "base_colour",
+            BASE_COLOUR_TEXTURE,
             layout.albedo,
             &t.mime_type,
             uri,
@@ -270,47 +255,26 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
         )
     });
     let colour = asset.base_colour;
-    let base_color_factor = material::PbrBaseColorFactor([colour[0], colour[1], colour[2], 1.0]);
-    let skin_material = root.push(json::Material {
-        name: Some("furbake_skin".into()),
-        alpha_mode: Valid(material::AlphaMode::Opaque),
-        pbr_metallic_roughness: material::PbrMetallicRoughness {
-            base_color_factor: if albedo.is_some() {
-                material::PbrBaseColorFactor([1.0; 4])
-            } else {
-                base_color_factor
-            },
-            base_color_texture: albedo.map(|index| texture::Info {
-                index,
-                tex_coord: 0,
-                extensions: None,
-                extras: None,
-            }),
-            metallic_factor: material::StrengthFactor(0.0),
-            roughness_factor: material::StrengthFactor(0.8),
-            ..Default::default()
+    let base_color_factor = [colour[0], colour[1], colour[2], 1.0];
+    // The skin is not tinted when it carries the input's own texture.
+    let skin_material = root.push(material(
+        SKIN_MATERIAL,
+        material::AlphaMode::Opaque,
+        if albedo.is_some() {
+            [1.0; 4]
+        } else {
+            base_color_factor
         },
-        ..Default::default()
-    });
-    let fur_material = root.push(json::Material {
-        name: Some("furbake_fur".into()),
-        alpha_mode: Valid(material::AlphaMode::Mask),
-        alpha_cutoff: Some(material::AlphaCutoff(ALPHA_CUTOFF)),
-        pbr_metallic_roughness: material::PbrMetallicRoughness {
-            base_color_factor,
-            base_color_texture: Some(texture::Info {
-                index: texture,
-                tex_coord: 0,
-                extensions: None,
-                extras: None,
-            }),
-            metallic_factor: material::StrengthFactor(0.0),
-            roughness_factor: material::StrengthFactor(0.8),
-            ..Default::default()
-        },
-        extras: raw(extras_json.clone()),
-        ..Default::default()
-    });
+        albedo,
+        None,
+    ));
+    let fur_material = root.push(material(
+        FUR_MATERIAL,
+        material::AlphaMode::Mask,
+        base_color_factor,
+        Some(texture),
+        Some(extras_json.clone()),
+    ));
 
     let primitive = |indices, material| mesh::Primitive {
         attributes: attributes.clone(),
@@ -353,11 +317,41 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
         Some(rig) => write_rig(&mut root, rig, asset.layout.rig, mesh),
     }
     if asset.quantization.is_some() {
-        root.extensions_used.push("KHR_mesh_quantization".into());
-        root.extensions_required
-            .push("KHR_mesh_quantization".into());
+        root.extensions_used.push(KHR_MESH_QUANTIZATION.into());
+        root.extensions_required.push(KHR_MESH_QUANTIZATION.into());
     }
     root
+}
+
+/// One of the two materials (FORMAT.md, "Materials"): unlit-looking PBR (metallic 0,
+/// roughness 0.8), `MASK` ones with the format's alpha cutoff.
+fn material(
+    name: &str,
+    alpha_mode: material::AlphaMode,
+    base_color_factor: [f32; 4],
+    colour_texture: Option<Index<json::Texture>>,
+    extras: Option<String>,
+) -> json::Material {
+    json::Material {
+        name: Some(name.into()),
+        alpha_mode: Valid(alpha_mode),
+        alpha_cutoff: (alpha_mode == material::AlphaMode::Mask)
+            .then_some(material::AlphaCutoff(ALPHA_CUTOFF)),
+        pbr_metallic_roughness: material::PbrMetallicRoughness {
+            base_color_factor: material::PbrBaseColorFactor(base_color_factor),
+            base_color_texture: colour_texture.map(|index| texture::Info {
+                index,
+                tex_coord: 0,
+                extensions: None,
+                extras: None,
+            }),
+            metallic_factor: material::StrengthFactor(0.0),
+            roughness_factor: material::StrengthFactor(0.8),
+            ..Default::default()
+        },
+        extras: extras.and_then(raw),
+        ..Default::default()
+    }
 }
 
 /// A float accessor over `count` elements of `n` components at `offset` in the buffer.

@@ -1,17 +1,16 @@
-//! Reading a baked file back ([`read_baked`]) and checking it against the format contract in
-//! FORMAT.md ([`check`]). The viewer renders what `read_baked` returns; tests and
-//! `furbake inspect` report what `check` finds.
+//! Reading a baked file back: [`read_baked`] decodes the merged buffer (dequantising a
+//! `--quantize` file), the extras, the noise image and the rig.
 
 use std::path::Path;
 
 use gltf::mesh::Semantic;
-use serde::Serialize;
 
 use crate::{
     error::{Error, Result},
-    load::gltf::check_accessor,
+    format::{Attribute, FurExtras, FORMAT_VERSION},
+    load::document::check_accessor,
     noise::NoiseTexture,
-    params::{ExtrasRoot, FurExtras, FORMAT_VERSION},
+    rig::Rig,
 };
 
 /// The merged buffer of a baked file, decoded.
@@ -43,6 +42,28 @@ pub struct BakedFile {
     pub masks: Option<Vec<[f32; 2]>>,
     /// Bytes per attribute / index list in the buffer, in file order.
     pub size_budget: Vec<(String, u64)>,
+    /// The skin, node hierarchy and animations, when the file is skinned.
+    pub rig: Option<Rig>,
+}
+
+/// The rig of a parsed baked file: the skin of the node that carries the mesh.
+fn read_rig(gltf: &gltf::Gltf, buffers: &[Vec<u8>]) -> std::result::Result<Option<Rig>, String> {
+    let Some((node, skin)) = gltf
+        .nodes()
+        .find_map(|n| Some((n.index(), n.skin()?)).filter(|_| n.mesh().is_some()))
+    else {
+        return Ok(None);
+    };
+    let roots: Vec<usize> = gltf
+        .default_scene()
+        .or_else(|| gltf.scenes().next())
+        .map(|s| s.nodes().map(|n| n.index()).collect())
+        .unwrap_or_default();
+    // A baked file holds no morph targets: a warning here has nothing to say.
+    let mut warnings = Vec::new();
+    crate::load::rig::read(gltf, buffers, node, &skin, &roots, &mut warnings)
+        .map(Some)
+        .map_err(|e| format!("skin: {e}"))
 }
 
 /// Read a float-valued attribute whatever its storage: FLOAT, or (KHR_mesh_quantization)
@@ -133,8 +154,10 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
     let extras: FurExtras = mesh
         .extras()
         .as_ref()
-        .and_then(|raw| serde_json::from_str::<ExtrasRoot>(raw.get()).ok())
-        .map(|r| r.furbake)
+        .map(|raw| FurExtras::from_extras_json(raw.get()))
+        .transpose()
+        .map_err(bad)?
+        .flatten()
         .ok_or_else(|| bad("not a furbake file: the mesh has no extras.furbake".into()))?;
     if extras.format_version != FORMAT_VERSION {
         return Err(bad(format!(
@@ -158,27 +181,23 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         })
     }
     macro_rules! floats {
-        ($n:literal, $semantic:expr, $name:literal) => {
+        ($n:literal, $attribute:expr) => {
             need(
-                read_float_attr::<$n>(fur, $semantic, &buffers).map_err(bad)?,
-                $name,
+                read_float_attr::<$n>(fur, $attribute.semantic(), &buffers).map_err(bad)?,
+                $attribute.name(),
                 path,
             )?
         };
     }
-    let (mut positions, quantized_positions) = floats!(3, Semantic::Positions, "POSITION");
-    let (normals, _) = floats!(3, Semantic::Normals, "NORMAL");
-    let (uvs, _) = floats!(2, Semantic::TexCoords(0), "TEXCOORD_0");
-    let (texcoord1, quantized_layers) = floats!(2, Semantic::TexCoords(1), "TEXCOORD_1");
-    let (layers, _) = floats!(1, Semantic::Extras("LAYER".into()), "_LAYER");
+    let (mut positions, quantized_positions) = floats!(3, Attribute::Position);
+    let (normals, _) = floats!(3, Attribute::Normal);
+    let (uvs, _) = floats!(2, Attribute::Texcoord0);
+    let (texcoord1, quantized_layers) = floats!(2, Attribute::Texcoord1);
+    let (layers, _) = floats!(1, Attribute::Layer);
     let layers: Vec<f32> = layers.into_iter().map(|[l]| l).collect();
-    let (directions, _) = floats!(
-        3,
-        Semantic::Extras("FUR_DIRECTION".into()),
-        "_FUR_DIRECTION"
-    );
-    let (colors, _) = floats!(4, Semantic::Colors(0), "COLOR_0");
-    let masks = read_float_attr::<2>(fur, Semantic::Extras("FUR_MASK".into()), &buffers)
+    let (directions, _) = floats!(3, Attribute::FurDirection);
+    let (colors, _) = floats!(4, Attribute::Color0);
+    let masks = read_float_attr::<2>(fur, Attribute::FurMask.semantic(), &buffers)
         .map_err(bad)?
         .map(|(m, _)| m);
     let quantized = quantized_positions || quantized_layers;
@@ -196,8 +215,11 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
             *p = dequantise.transform_point3(glam::Vec3::from(*p)).to_array();
         }
     }
-    let joints = read_attr::<[u16; 4]>(fur, Semantic::Joints(0), &buffers).map_err(bad)?;
-    let weights = read_attr::<[f32; 4]>(fur, Semantic::Weights(0), &buffers).map_err(bad)?;
+    let joints =
+        read_attr::<[u16; 4]>(fur, Attribute::Joints0.semantic(), &buffers).map_err(bad)?;
+    let weights =
+        read_attr::<[f32; 4]>(fur, Attribute::Weights0.semantic(), &buffers).map_err(bad)?;
+    let rig = read_rig(&gltf, &buffers).map_err(bad)?;
     let indices = |p: &gltf::Primitive, what: &str| -> std::result::Result<Vec<u32>, String> {
         let accessor = p
             .indices()
@@ -344,247 +366,6 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         quantized,
         masks,
         size_budget,
-    })
-}
-
-/// What `furbake inspect` prints.
-#[derive(Debug, Clone, Serialize)]
-pub struct Report {
-    pub file: String,
-    pub format_version: u32,
-    pub shells: u32,
-    pub base_vertices: usize,
-    pub vertices: usize,
-    pub triangles: usize,
-    pub fur_triangles: usize,
-    pub bytes: u64,
-    pub layer_min: f32,
-    pub layer_max: f32,
-    pub length: f32,
-    pub noise_kind: String,
-    pub noise_size: u32,
-    pub attributes: Vec<String>,
-    /// Bytes per attribute and index list, and bytes per vertex over all attributes.
-    pub size_budget: Vec<(String, u64)>,
-    pub bytes_per_vertex: f64,
-    pub quantized: bool,
-    /// Breaches of the format contract; empty for a good file.
-    pub problems: Vec<String>,
-}
-
-/// Read `path` and check every rule of FORMAT.md that can be checked from the file alone.
-pub fn check(path: &Path) -> Result<Report> {
-    let f = read_baked(path)?;
-    let mut problems = Vec::new();
-    let e = &f.extras;
-    let n = e.shells as usize;
-    let count = f.positions.len();
-    let v = e.base_vertex_count as usize;
-    let fin_count = e.fins.as_ref().map_or(0, |fi| fi.edges as usize);
-    let shell_vertices = v * (n + 1);
-    if v == 0 || count != shell_vertices + 4 * fin_count || e.vertex_count as usize != count {
-        problems.push(format!(
-            "{count} vertices, expected (shells + 1) × base + 4 × fins = {} × {v} + 4 × {fin_count}",
-            n + 1
-        ));
-    }
-    for name in [
-        "POSITION",
-        "NORMAL",
-        "TEXCOORD_0",
-        "TEXCOORD_1",
-        "_LAYER",
-        "_FUR_DIRECTION",
-        "COLOR_0",
-    ] {
-        if !f.attribute_names.iter().any(|a| a == name) {
-            problems.push(format!("attribute {name} missing"));
-        }
-    }
-    let mut worst_root = 0f32;
-    let extent = f.position_min_max.map_or(1.0, |(lo, hi)| {
-        (0..3)
-            .map(|i| hi[i].abs().max(lo[i].abs()))
-            .fold(0.0, f32::max)
-    });
-    // Quantised files: 16-bit positions and 8-bit directions move the extrusion line a little.
-    let (tolerance, unit_tolerance) = if f.quantized {
-        (0.02 * e.length + 4.0 * extent / 32767.0, 0.02)
-    } else {
-        (1e-4 * e.length.max(f32::MIN_POSITIVE) + 1e-5 * extent, 1e-4)
-    };
-    if v > 0 && count == shell_vertices + 4 * fin_count {
-        for (i, (&l, t1)) in f
-            .layers
-            .iter()
-            .zip(&f.texcoord1)
-            .enumerate()
-            .skip(shell_vertices)
-        {
-            let corner = (i - shell_vertices) % 4;
-            let expected = if corner < 2 { 0.0 } else { 1.0 };
-            if t1[1] != 1.0 || l != expected || (t1[0] - l).abs() > 1.0 / 65535.0 {
-                problems.push(format!(
-                    "fin vertex {i}: layer {l} / TEXCOORD_1 {t1:?}, expected ({expected}, 1)"
-                ));
-                break;
-            }
-        }
-        for (i, (&l, t1)) in f
-            .layers
-            .iter()
-            .zip(&f.texcoord1)
-            .enumerate()
-            .take(shell_vertices)
-        {
-            let k = i / v;
-            let expected = k as f32 / n as f32;
-            let layer_copy_ok = if f.quantized {
-                (t1[0] - l).abs() <= 1.0 / 65535.0
-            } else {
-                t1[0] == l
-            };
-            if l != expected || !layer_copy_ok || t1[1] != 0.0 {
-                problems.push(format!(
-                    "vertex {i}: layer {l} / TEXCOORD_1.x {}, expected {expected}",
-                    t1[0]
-                ));
-                break;
-            }
-            // Every shell vertex sits on its base vertex's extrusion line.
-            let d = glam::Vec3::from(f.directions[i]);
-            let mask = f.masks.as_ref().map_or(1.0, |m| m[i][0]);
-            let root = glam::Vec3::from(f.positions[i]) - d * e.length * l * mask;
-            worst_root = worst_root.max(root.distance(glam::Vec3::from(f.positions[i % v])));
-            if f.directions[i] != f.directions[i % v] || (d.length() - 1.0).abs() > unit_tolerance {
-                problems.push(format!(
-                    "vertex {i}: _FUR_DIRECTION differs from its base vertex or is not unit"
-                ));
-                break;
-            }
-        }
-        if worst_root > tolerance {
-            problems.push(format!(
-                "shell vertices leave their extrusion line by up to {worst_root}"
-            ));
-        }
-        if let Some(&bad) = f.skin_indices.iter().find(|&&i| i as usize >= v) {
-            problems.push(format!("skin index {bad} is outside shell 0"));
-        }
-        let shell_of = |i: u32| i as usize / v;
-        let fin_indices = fin_count * crate::bake::layout::FIN_INDICES;
-        let (shell_part, fin_part) = f
-            .fur_indices
-            .split_at(f.fur_indices.len().saturating_sub(fin_indices));
-        if shell_part
-            .iter()
-            .any(|&i| i as usize >= shell_vertices || shell_of(i) == 0)
-        {
-            problems.push("a fur index is outside shells 1..=N".into());
-        }
-        if fin_part
-            .iter()
-            .any(|&i| (i as usize) < shell_vertices || i as usize >= count)
-        {
-            problems.push("a fin index is outside the fin vertices".into());
-        }
-        let per_shell = e
-            .fur_base_triangles
-            .map_or(f.skin_indices.len(), |t| 3 * t as usize);
-        if shell_part.len() != per_shell * n {
-            problems.push(format!(
-                "{} shell indices, expected {per_shell} × {n}",
-                shell_part.len()
-            ));
-        }
-        if let Some(m) = &f.masks {
-            if shell_part
-                .chunks(3)
-                .any(|t| t.iter().all(|&i| m[i as usize][0] == 0.0))
-            {
-                problems.push(
-                    "a fur triangle has zero length at every corner (it should not exist)".into(),
-                );
-            }
-        }
-        for (lod, list) in e.lods.iter().filter(|l| l.level > 0).zip(&f.lod_indices) {
-            let expected = crate::bake::lod::level_shells(n, lod.level);
-            let drawn: Vec<usize> = list[..list.len().saturating_sub(fin_indices)]
-                .chunks(per_shell.max(1))
-                .map(|c| shell_of(c[0]))
-                .collect();
-            if drawn != expected
-                || lod.shells as usize != expected.len()
-                || list[list.len() - fin_indices..] != *fin_part
-            {
-                problems.push(format!(
-                    "LOD {} draws shells {drawn:?}, expected {expected:?} and the fins",
-                    lod.level
-                ));
-            }
-        }
-        let mut last = 0;
-        for t in shell_part.chunks(3) {
-            let k = shell_of(t[0]);
-            if t.iter().any(|&i| shell_of(i) != k) {
-                problems.push("a fur triangle spans two shells".into());
-                break;
-            }
-            if k < last {
-                problems.push("fur triangles are not ordered innermost shell first".into());
-                break;
-            }
-            last = k;
-        }
-    }
-    match f.position_min_max {
-        Some((lo, hi)) => {
-            let mut alo = [f32::INFINITY; 3];
-            let mut ahi = [f32::NEG_INFINITY; 3];
-            for p in &f.positions {
-                for i in 0..3 {
-                    alo[i] = alo[i].min(p[i]);
-                    ahi[i] = ahi[i].max(p[i]);
-                }
-            }
-            if alo != lo || ahi != hi {
-                problems.push(format!(
-                    "POSITION min/max {lo:?}/{hi:?} differ from the data {alo:?}/{ahi:?}"
-                ));
-            }
-        }
-        None => problems.push("POSITION has no min/max".into()),
-    }
-    let (layer_min, layer_max) = f
-        .layers
-        .iter()
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &l| {
-            (a.min(l), b.max(l))
-        });
-    Ok(Report {
-        file: path.display().to_string(),
-        format_version: e.format_version,
-        shells: e.shells,
-        base_vertices: v,
-        vertices: count,
-        triangles: (f.skin_indices.len() + f.fur_indices.len()) / 3,
-        fur_triangles: f.fur_indices.len() / 3,
-        bytes: f.file_bytes,
-        layer_min,
-        layer_max,
-        length: e.length,
-        noise_kind: e.noise_kind.clone(),
-        noise_size: e.noise_size,
-        bytes_per_vertex: f
-            .size_budget
-            .iter()
-            .filter(|(n, _)| !n.starts_with("indices") && !n.starts_with("noise"))
-            .map(|(_, b)| *b as f64)
-            .sum::<f64>()
-            / count.max(1) as f64,
-        size_budget: f.size_budget,
-        quantized: f.quantized,
-        attributes: f.attribute_names,
-        problems,
+        rig,
     })
 }

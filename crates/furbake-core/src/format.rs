@@ -1,0 +1,521 @@
+//! The furbake format (FORMAT.md) in code: the one place its names, types, records and limits
+//! are written. The writer, `inspect`, the viewer and the study read them from here; nothing
+//! else types `"_LAYER"` or `0.02`. This module imports nothing from the rest of the crate.
+//!
+//! Sections follow FORMAT.md: [meshes and primitives](PrimitiveIndices), [fins](FinInfo),
+//! [levels of detail](LodLevel), [vertex attributes](Attribute), [materials](SKIN_MATERIAL),
+//! [the noise texture](NoiseKind), [extras](FurExtras) and [shader defaults](ShaderDefaults).
+
+use serde::{Deserialize, Serialize};
+
+/// `extras.furbake.format_version` of files this build writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+/// The key under `extras` that holds a [`FurExtras`].
+pub const EXTRAS_KEY: &str = "furbake";
+
+// ---- Meshes and primitives ----
+
+/// Most fur shells above the skin.
+pub const MAX_SHELLS: u32 = 256;
+/// Largest vertex count with `UNSIGNED_SHORT` indices (65535 itself, the strip restart value,
+/// is never used as an index).
+pub const MAX_U16_INDEXED_VERTICES: usize = 65535;
+/// Largest vertex count at all: every index must fit `UNSIGNED_INT`.
+pub const MAX_VERTICES: usize = u32::MAX as usize;
+/// Largest GLB: its header stores the total length as `u32`.
+pub const GLB_MAX_BYTES: u64 = u32::MAX as u64;
+/// Largest carried base colour texture (and mask image), each side.
+pub const MAX_TEXTURE_SIZE: u32 = 8192;
+/// The extension a `--quantize` file lists in `extensionsUsed` and `extensionsRequired`.
+pub const KHR_MESH_QUANTIZATION: &str = "KHR_mesh_quantization";
+
+/// Which of the mesh's primitives draws the skin and which the fur.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PrimitiveIndices {
+    pub skin: u32,
+    pub fur: u32,
+}
+
+impl Default for PrimitiveIndices {
+    fn default() -> Self {
+        PrimitiveIndices { skin: 0, fur: 1 }
+    }
+}
+
+// ---- Fins ----
+
+/// Vertices per fin: root a, root b, tip b, tip a.
+pub const FIN_VERTICES: usize = 4;
+/// Indices per fin: two triangles, both windings.
+pub const FIN_INDICES: usize = 12;
+
+/// `extras.furbake.fins`: where the fins are.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FinInfo {
+    pub edges: u32,
+    pub first_vertex: u32,
+    /// First fin index in the fur primitive's index accessor.
+    pub first_index: u32,
+}
+
+// ---- Levels of detail ----
+
+/// One entry of `extras.furbake.lods`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LodLevel {
+    pub level: u32,
+    pub shells: u32,
+    /// Index accessor (glTF accessor index) that draws this level.
+    pub accessor: u32,
+    pub density: f32,
+}
+
+/// The shells (1-based) that level `k` of `n` shells draws: every `2^k`-th.
+pub fn lod_level_shells(n: usize, k: u32) -> Vec<usize> {
+    let stride = 1usize << k;
+    (1..=n).filter(|s| s % stride == 0).collect()
+}
+
+/// How many levels (0 included) `n` shells get: deeper levels while they keep at least 4.
+pub fn lod_level_count(n: usize) -> u32 {
+    let mut k = 0;
+    while n >> (k + 1) >= 4 {
+        k += 1;
+    }
+    k + 1
+}
+
+// ---- Vertex attributes ----
+
+/// Component types, as glTF names them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Component {
+    F32,
+    U16,
+    U32,
+    I8,
+    U8,
+    I16,
+}
+
+impl Component {
+    pub fn size(self) -> usize {
+        match self {
+            Component::F32 | Component::U32 => 4,
+            Component::U16 | Component::I16 => 2,
+            Component::I8 | Component::U8 => 1,
+        }
+    }
+    /// glTF's name: `FLOAT`, `UNSIGNED_SHORT`, …
+    pub fn gltf_name(self) -> &'static str {
+        match self {
+            Component::F32 => "FLOAT",
+            Component::U16 => "UNSIGNED_SHORT",
+            Component::U32 => "UNSIGNED_INT",
+            Component::I8 => "BYTE",
+            Component::U8 => "UNSIGNED_BYTE",
+            Component::I16 => "SHORT",
+        }
+    }
+}
+
+/// How an attribute is stored: component type and count, normalisation, and the element
+/// stride (elements stay 4-byte aligned, as glTF requires of vertex attributes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Format {
+    pub component: Component,
+    pub count: usize,
+    pub normalized: bool,
+    pub stride: usize,
+}
+
+impl Format {
+    pub fn new(component: Component, count: usize, normalized: bool) -> Format {
+        let stride = (component.size() * count).div_ceil(4) * 4;
+        Format {
+            component,
+            count,
+            normalized,
+            stride,
+        }
+    }
+    /// Whether elements are padded (then the buffer view needs a byteStride).
+    pub fn padded(&self) -> bool {
+        self.stride != self.component.size() * self.count
+    }
+}
+
+/// One vertex attribute of the format. The table of FORMAT.md, "Vertex attributes", is
+/// [`Attribute::ALL`] with [`Attribute::name`], [`Attribute::storage`] and
+/// [`Attribute::meaning`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Attribute {
+    Position,
+    Normal,
+    Texcoord0,
+    Texcoord1,
+    Layer,
+    FurDirection,
+    Color0,
+    Joints0,
+    Weights0,
+    FurMask,
+}
+
+impl Attribute {
+    /// Every attribute, in buffer order.
+    pub const ALL: [Attribute; 10] = [
+        Attribute::Position,
+        Attribute::Normal,
+        Attribute::Texcoord0,
+        Attribute::Texcoord1,
+        Attribute::Layer,
+        Attribute::FurDirection,
+        Attribute::Color0,
+        Attribute::Joints0,
+        Attribute::Weights0,
+        Attribute::FurMask,
+    ];
+    /// The attributes every baked file has.
+    pub const REQUIRED: [Attribute; 7] = [
+        Attribute::Position,
+        Attribute::Normal,
+        Attribute::Texcoord0,
+        Attribute::Texcoord1,
+        Attribute::Layer,
+        Attribute::FurDirection,
+        Attribute::Color0,
+    ];
+
+    /// The glTF attribute name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Attribute::Position => "POSITION",
+            Attribute::Normal => "NORMAL",
+            Attribute::Texcoord0 => "TEXCOORD_0",
+            Attribute::Texcoord1 => "TEXCOORD_1",
+            Attribute::Layer => "_LAYER",
+            Attribute::FurDirection => "_FUR_DIRECTION",
+            Attribute::Color0 => "COLOR_0",
+            Attribute::Joints0 => "JOINTS_0",
+            Attribute::Weights0 => "WEIGHTS_0",
+            Attribute::FurMask => "_FUR_MASK",
+        }
+    }
+    pub fn from_name(name: &str) -> Option<Attribute> {
+        Attribute::ALL.into_iter().find(|a| a.name() == name)
+    }
+    /// The glTF semantic (custom attributes keep their `_` in the file).
+    pub fn semantic(self) -> gltf_json::mesh::Semantic {
+        use gltf_json::mesh::Semantic;
+        match self {
+            Attribute::Position => Semantic::Positions,
+            Attribute::Normal => Semantic::Normals,
+            Attribute::Texcoord0 => Semantic::TexCoords(0),
+            Attribute::Texcoord1 => Semantic::TexCoords(1),
+            Attribute::Color0 => Semantic::Colors(0),
+            Attribute::Joints0 => Semantic::Joints(0),
+            Attribute::Weights0 => Semantic::Weights(0),
+            Attribute::Layer | Attribute::FurDirection | Attribute::FurMask => {
+                Semantic::Extras(self.name().trim_start_matches('_').to_string())
+            }
+        }
+    }
+    /// Whether the name is an application-specific (`_`-prefixed) attribute.
+    pub fn is_custom(self) -> bool {
+        self.name().starts_with('_')
+    }
+    /// (component type, component count, normalized) in a float (unquantised) file.
+    pub fn storage(self) -> (Component, usize, bool) {
+        match self {
+            Attribute::Position | Attribute::Normal | Attribute::FurDirection => {
+                (Component::F32, 3, false)
+            }
+            Attribute::Texcoord0 | Attribute::Texcoord1 => (Component::F32, 2, false),
+            Attribute::Layer => (Component::F32, 1, false),
+            Attribute::Color0 => (Component::U16, 4, true),
+            Attribute::Joints0 => (Component::U16, 4, false),
+            Attribute::Weights0 => (Component::F32, 4, false),
+            Attribute::FurMask => (Component::F32, 2, false),
+        }
+    }
+    pub fn element_size(self) -> usize {
+        let (c, n, _) = self.storage();
+        c.size() * n
+    }
+    /// The bake's own (float) format; `--quantize` replaces it (bake/quantize.rs).
+    pub fn format(self) -> Format {
+        let (c, n, normalized) = self.storage();
+        Format::new(c, n, normalized)
+    }
+    /// FORMAT.md's "type" column, e.g. `VEC3 FLOAT`.
+    pub fn type_name(self) -> String {
+        let (c, n, normalized) = self.storage();
+        let dims = match n {
+            1 => "SCALAR",
+            2 => "VEC2",
+            3 => "VEC3",
+            _ => "VEC4",
+        };
+        let norm = if normalized { " normalized" } else { "" };
+        format!("{dims} {}{norm}", c.gltf_name())
+    }
+    /// FORMAT.md's "meaning" column, in short.
+    pub fn meaning(self) -> &'static str {
+        match self {
+            Attribute::Position => "extruded position: base + _FUR_DIRECTION * length * layer",
+            Attribute::Normal => "authored shading normal (computed when the input has none)",
+            Attribute::Texcoord0 => "the input's UVs, or the generated projection",
+            Attribute::Texcoord1 => "x = layer (copy of _LAYER); y = 0 shell vertex, 1 fin vertex",
+            Attribute::Layer => "layer k / N in [0, 1]: 0 = skin, 1 = tips",
+            Attribute::FurDirection => "unit extrusion direction, welded, identical on every shell",
+            Attribute::Color0 => "stock-viewer fallback: root shadow in RGB, the mask's fade in A",
+            Attribute::Joints0 => "the input's joints, on every shell vertex",
+            Attribute::Weights0 => "the input's weights, on every shell vertex",
+            Attribute::FurMask => "(length factor, density factor), with masks",
+        }
+    }
+}
+
+// ---- Materials ----
+
+/// The skin's material (OPAQUE).
+pub const SKIN_MATERIAL: &str = "furbake_skin";
+/// The fur's material (MASK, [`ALPHA_CUTOFF`]).
+pub const FUR_MATERIAL: &str = "furbake_fur";
+/// The fur material's alpha cutoff (the stock-viewer fallback).
+pub const ALPHA_CUTOFF: f32 = 0.02;
+/// The technique alpha at which a stock viewer's mask cuts `classic` noise.
+pub const STOCK_ALPHA_THRESHOLD: f32 = 0.25;
+/// Names of the noise texture and the carried base colour texture.
+pub const NOISE_TEXTURE: &str = "fur_noise";
+pub const BASE_COLOUR_TEXTURE: &str = "base_colour";
+
+// ---- The noise texture ----
+
+/// Smallest and largest noise texture side.
+pub const NOISE_MIN_SIZE: u32 = 64;
+pub const NOISE_MAX_SIZE: u32 = 4096;
+
+/// The noise kinds: `extras.furbake.noise_kind` holds [`NoiseKind::name`]. Adding one means
+/// `noise/<kind>.rs`, its entry in `technique.rs` and one WGSL branch (ARCHITECTURE.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NoiseKind {
+    /// The technique's per-texel noise map: RGBA = n.
+    #[default]
+    Classic,
+    /// Cellular, round tapering strands: RGB = strand height h, A = h * (1 - dist).
+    Strands,
+}
+
+impl NoiseKind {
+    pub const ALL: [NoiseKind; 2] = [NoiseKind::Classic, NoiseKind::Strands];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            NoiseKind::Classic => "classic",
+            NoiseKind::Strands => "strands",
+        }
+    }
+    pub fn from_name(name: &str) -> Option<Self> {
+        NoiseKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+    /// Every name, for help texts and argument parsers.
+    pub fn names() -> [&'static str; 2] {
+        NoiseKind::ALL.map(NoiseKind::name)
+    }
+}
+
+// ---- Extras ----
+
+/// Every runtime parameter of the technique, under its uniform name (FORMAT.md,
+/// `shader_defaults`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShaderDefaults {
+    pub density: f32,
+    pub gravity_force: f32,
+    pub movement_scale: f32,
+    pub movement_flip: [f32; 3],
+    pub sss_distortion: f32,
+    pub sss_intensity: f32,
+    pub shadow_colour: [f32; 3],
+    pub shadow_range: f32,
+    pub base_colour: [f32; 3],
+    pub specular_strength: f32,
+    pub specular_shift: f32,
+    pub roughness: f32,
+}
+
+impl Default for ShaderDefaults {
+    fn default() -> Self {
+        ShaderDefaults {
+            density: 1.0,
+            gravity_force: 0.0,
+            movement_scale: 0.0,
+            movement_flip: [1.0, 1.0, 1.0],
+            sss_distortion: 0.5,
+            sss_intensity: 0.6,
+            shadow_colour: [0.2, 0.12, 0.08],
+            shadow_range: 1.0,
+            base_colour: [0.8, 0.5, 0.3],
+            specular_strength: 0.3,
+            specular_shift: 0.1,
+            roughness: 0.6,
+        }
+    }
+}
+
+/// The `extras.furbake` object of a baked mesh and its fur material.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FurExtras {
+    pub format_version: u32,
+    pub primitives: PrimitiveIndices,
+    pub shells: u32,
+    pub length: f32,
+    pub shell_spacing: f32,
+    /// A [`NoiseKind::name`].
+    pub noise_kind: String,
+    pub noise_size: u32,
+    pub noise_frequency: f32,
+    pub noise_density: f32,
+    pub seed: u32,
+    pub base_vertex_count: u32,
+    pub vertex_count: u32,
+    pub source: String,
+    pub shader_defaults: ShaderDefaults,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fins: Option<FinInfo>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lods: Vec<LodLevel>,
+    /// With masks: how many base triangles grow fur (each shell repeats only those).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fur_base_triangles: Option<u32>,
+}
+
+impl FurExtras {
+    /// The noise kind, when the name is one this build knows.
+    pub fn noise(&self) -> Option<NoiseKind> {
+        NoiseKind::from_name(&self.noise_kind)
+    }
+    /// The JSON written as mesh and material `extras`: `{"furbake": {...}}`.
+    pub fn to_extras_json(&self) -> String {
+        serde_json::to_string(&ExtrasRoot {
+            furbake: self.clone(),
+        })
+        .expect("extras serialise")
+    }
+    /// Parse an `extras` object; `Ok(None)` when it has no `furbake` key.
+    pub fn from_extras_json(json: &str) -> Result<Option<FurExtras>, String> {
+        let value: serde_json::Value = serde_json::from_str(json).map_err(|e| e.to_string())?;
+        match value.get(EXTRAS_KEY) {
+            None => Ok(None),
+            Some(v) => FurExtras::deserialize(v)
+                .map(Some)
+                .map_err(|e| format!("extras.{EXTRAS_KEY}: {e}")),
+        }
+    }
+}
+
+/// Wrapper so the JSON reads `{"furbake": {...}}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExtrasRoot {
+    pub furbake: FurExtras,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn attribute_names_round_trip_and_custom_ones_start_with_underscore() {
+        for a in Attribute::ALL {
+            assert_eq!(Attribute::from_name(a.name()), Some(a));
+        }
+        let custom: Vec<_> = Attribute::ALL
+            .into_iter()
+            .filter(|a| a.is_custom())
+            .collect();
+        assert_eq!(
+            custom,
+            [
+                Attribute::Layer,
+                Attribute::FurDirection,
+                Attribute::FurMask
+            ]
+        );
+        assert_eq!(Attribute::from_name("_layer"), None);
+        // The semantic prints as the name in the file.
+        for a in Attribute::ALL {
+            assert_eq!(a.semantic().to_string(), a.name());
+        }
+    }
+
+    #[test]
+    fn attribute_types_match_format_md() {
+        let format_md = include_str!("../../../FORMAT.md");
+        for a in Attribute::REQUIRED
+            .into_iter()
+            .filter(|a| *a != Attribute::Color0)
+        {
+            let row = format!("| `{}` | {} |", a.name(), a.type_name());
+            assert!(format_md.contains(&row), "FORMAT.md lacks the row {row}");
+        }
+        assert_eq!(
+            Attribute::Color0.type_name(),
+            "VEC4 UNSIGNED_SHORT normalized"
+        );
+        assert_eq!(Attribute::Layer.format().stride, 4);
+        assert!(Format::new(Component::I16, 3, true).padded());
+    }
+
+    #[test]
+    fn noise_kind_names_round_trip_and_serialise_as_their_names() {
+        for k in NoiseKind::ALL {
+            assert_eq!(NoiseKind::from_name(k.name()), Some(k));
+            assert_eq!(
+                serde_json::to_string(&k).unwrap(),
+                format!("\"{}\"", k.name())
+            );
+        }
+        assert_eq!(NoiseKind::from_name("perlin"), None);
+    }
+
+    #[test]
+    fn lod_levels_halve_the_shells() {
+        assert_eq!(lod_level_shells(8, 1), vec![2, 4, 6, 8]);
+        assert_eq!(lod_level_shells(8, 0), (1..=8).collect::<Vec<_>>());
+        // 32 shells: 32, 16, 8, 4.
+        assert_eq!(lod_level_count(32), 4);
+        assert_eq!(lod_level_count(7), 1);
+    }
+
+    #[test]
+    fn extras_parse_back_and_a_missing_key_is_none() {
+        let x = FurExtras {
+            format_version: FORMAT_VERSION,
+            primitives: PrimitiveIndices::default(),
+            shells: 4,
+            length: 0.1,
+            shell_spacing: 0.025,
+            noise_kind: "strands".into(),
+            noise_size: 64,
+            noise_frequency: 8.0,
+            noise_density: 1.0,
+            seed: 1,
+            base_vertex_count: 3,
+            vertex_count: 15,
+            source: "demo:sphere".into(),
+            shader_defaults: ShaderDefaults::default(),
+            fins: None,
+            lods: Vec::new(),
+            fur_base_triangles: None,
+        };
+        let json = x.to_extras_json();
+        assert!(json.starts_with("{\"furbake\":{\"format_version\":1,"));
+        assert_eq!(FurExtras::from_extras_json(&json).unwrap(), Some(x.clone()));
+        assert_eq!(x.noise(), Some(NoiseKind::Strands));
+        assert_eq!(FurExtras::from_extras_json("{\"other\":1}").unwrap(), None);
+        assert!(FurExtras::from_extras_json("{\"furbake\":{\"shells\":1}}").is_err());
+    }
+}

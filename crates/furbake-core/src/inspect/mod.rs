@@ -1,0 +1,9 @@
+//! Reading a baked file back ([`read`]) and checking it against the format contract in
+//! FORMAT.md ([`check`], one function per rule). The viewer renders what [`read_baked`]
+//! returns; tests and `furbake inspect` report what [`check()`] finds.
+
+pub mod check;
+pub mod read;
+
+pub use check::{check, check_baked, Report};
+pub use read::{read_baked, BakedFile};

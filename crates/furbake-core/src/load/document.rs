@@ -1,0 +1,421 @@
+//! A glTF document and its buffers, read the guarded way: the GLB container checked before the
+//! gltf crate sees it, every buffer resolved and checked against its declared length, every
+//! accessor checked before a reader touches it (the gltf crate's readers panic on what these
+//! refuse; all found by fuzzing). Shared by the mesh loader ([`super::gltf`]), the rig reader
+//! ([`super::rig`]) and the readers of baked files ([`read_document`], `inspect`).
+
+use std::path::{Path, PathBuf};
+
+use gltf::accessor::{DataType, Dimensions};
+
+use super::options::mib;
+use super::uri;
+use crate::error::{Error, Result};
+use crate::format::GLB_MAX_BYTES;
+
+/// Parse a glTF/GLB and its buffers the guarded way the loader does (fuzzed parser, URIs
+/// confined to the file's folder), for readers of baked files.
+pub fn read_document(path: &Path) -> Result<(gltf::Gltf, Vec<Vec<u8>>)> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.into(),
+        source,
+    })?;
+    let bad = |message: String| Error::Gltf {
+        path: path.into(),
+        message,
+    };
+    let document = parse(&bytes, path).map_err(bad)?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers = load_buffers(&document, base, false).map_err(bad)?;
+    Ok((document, buffers))
+}
+
+/// Parse and validate a glTF or GLB, guarding the gltf crate against the inputs it panics on
+/// (both found by fuzzing). `path` only picks the message for a file that is neither.
+pub fn parse(bytes: &[u8], path: &Path) -> std::result::Result<gltf::Gltf, String> {
+    let is_glb = bytes.starts_with(b"glTF");
+    if is_glb {
+        check_glb_header(bytes)?;
+    }
+    let describe = |e: gltf::Error| match e {
+        gltf::Error::Binary(e) => format!("broken GLB container: {e}"),
+        _ if !is_glb
+            && path
+                .extension()
+                .is_some_and(|x| x.eq_ignore_ascii_case("glb")) =>
+        {
+            format!(
+                "no GLB header (the file does not start with 'glTF') and not glTF JSON either: {e}"
+            )
+        }
+        e => e.to_string(),
+    };
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(describe)?;
+    let mut root = document.into_json();
+    check_position_indices(&root)?;
+    // The gltf crate refuses required extensions it does not know. furbake decodes
+    // KHR_mesh_quantization itself (inspect.rs; the loader's type checks name what it refuses).
+    root.extensions_required
+        .retain(|e| e != "KHR_mesh_quantization");
+    let document = gltf::Document::from_json(root).map_err(describe)?;
+    Ok(gltf::Gltf { document, blob })
+}
+
+/// furbake reads glTF 2.x.
+pub fn check_version(gltf: &gltf::Gltf) -> std::result::Result<(), String> {
+    let version = &gltf.document.as_json().asset.version;
+    if version.split('.').next() != Some("2") {
+        return Err(format!("glTF version {version}; furbake reads glTF 2.x"));
+    }
+    Ok(())
+}
+
+/// gltf-json's validation indexes `accessors` with every POSITION index before checking it.
+fn check_position_indices(root: &gltf::json::Root) -> std::result::Result<(), String> {
+    use gltf::json::validation::Checked;
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = primitive
+                .attributes
+                .get(&Checked::Valid(gltf::json::mesh::Semantic::Positions));
+            if let Some(index) = position.filter(|i| i.value() >= root.accessors.len()) {
+                return Err(format!(
+                    "invalid glTF: meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: accessor {} does not exist ({} accessors)",
+                    index.value(),
+                    root.accessors.len()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What the gltf crate's GLB reader assumes without checking: a declared length below the
+/// 12-byte header underflows its arithmetic (a panic in debug builds; found by fuzzing).
+fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
+    let Some(length) = bytes.get(8..12) else {
+        return Err(format!(
+            "broken GLB container: {} bytes, shorter than the 12-byte header",
+            bytes.len()
+        ));
+    };
+    let length = u32::from_le_bytes([length[0], length[1], length[2], length[3]]);
+    if length < 12 {
+        return Err(format!(
+            "broken GLB container: the header declares {length} bytes, less than the header itself"
+        ));
+    }
+    Ok(())
+}
+
+/// glTF's name for a component type.
+fn type_name(t: DataType) -> &'static str {
+    match t {
+        DataType::I8 => "BYTE",
+        DataType::U8 => "UNSIGNED_BYTE",
+        DataType::I16 => "SHORT",
+        DataType::U16 => "UNSIGNED_SHORT",
+        DataType::U32 => "UNSIGNED_INT",
+        DataType::F32 => "FLOAT",
+    }
+}
+
+/// glTF's name for an element type.
+fn dims_name(d: Dimensions) -> &'static str {
+    match d {
+        Dimensions::Scalar => "SCALAR",
+        Dimensions::Vec2 => "VEC2",
+        Dimensions::Vec3 => "VEC3",
+        Dimensions::Vec4 => "VEC4",
+        Dimensions::Mat2 => "MAT2",
+        Dimensions::Mat3 => "MAT3",
+        Dimensions::Mat4 => "MAT4",
+    }
+}
+
+/// Check a read accessor's component type and element type: the gltf crate's readers slice
+/// elements by the type they expect and panic on any other.
+pub fn check_storage(
+    accessor: &gltf::Accessor,
+    allowed: &[DataType],
+    dimensions: Dimensions,
+    what: &str,
+) -> std::result::Result<(), String> {
+    let (data_type, dims) = (accessor.data_type(), accessor.dimensions());
+    if !allowed.contains(&data_type) || dims != dimensions {
+        return Err(format!(
+            "{what}: accessor {} is {} of {}; furbake reads {} of {}",
+            accessor.index(),
+            dims_name(dims),
+            type_name(data_type),
+            dims_name(dimensions),
+            allowed
+                .iter()
+                .map(|&t| type_name(t))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        ));
+    }
+    Ok(())
+}
+
+/// Check that an accessor's bytes lie inside its view and the view inside its buffer, so the
+/// reader never reads out of bounds, and that its elements do not overlap (a stride shorter
+/// than an element makes the reader panic).
+pub fn check_accessor(
+    accessor: &gltf::Accessor,
+    buffers: &[Vec<u8>],
+    label: &str,
+) -> std::result::Result<(), String> {
+    let what = format!("{label}: accessor {}", accessor.index());
+    if accessor.sparse().is_some() {
+        return Err(format!("{what} is sparse, which furbake does not read"));
+    }
+    let Some(view) = accessor.view() else {
+        return Err(format!("{what} has no buffer view"));
+    };
+    let buffer_len = buffers.get(view.buffer().index()).map_or(0, Vec::len);
+    let view_end = view.offset().checked_add(view.length());
+    if view_end.is_none_or(|end| end > buffer_len) {
+        return Err(format!(
+            "{what}: buffer view {} ({} bytes at offset {}) runs past the end of its buffer ({buffer_len} bytes)",
+            view.index(),
+            view.length(),
+            view.offset()
+        ));
+    }
+    let element = accessor.size();
+    let stride = view.stride().unwrap_or(element);
+    if stride < element {
+        return Err(format!(
+            "{what}: buffer view {} has a byte stride of {stride}, shorter than the {element}-byte elements",
+            view.index()
+        ));
+    }
+    let count = accessor.count();
+    if count == 0 {
+        return Err(format!("{what} is empty"));
+    }
+    let needed = (count - 1)
+        .checked_mul(stride)
+        .and_then(|n| n.checked_add(element))
+        .and_then(|n| n.checked_add(accessor.offset()));
+    if needed.is_none_or(|n| n > view.length()) {
+        return Err(format!(
+            "{what}: {count} elements of {element} bytes (stride {stride}) do not fit buffer view {} of {} bytes",
+            view.index(),
+            view.length()
+        ));
+    }
+    Ok(())
+}
+
+/// Resolve every buffer: the GLB BIN chunk (moved, not copied) or an external file or data URI,
+/// each checked against its declared length. Returns the buffers and the external files read.
+pub fn read_buffers(
+    gltf: &gltf::Gltf,
+    mut blob: Option<Vec<u8>>,
+    base_dir: &Path,
+    allow_outside: bool,
+    max_bytes: u64,
+) -> std::result::Result<(Vec<Vec<u8>>, Vec<PathBuf>), String> {
+    let mut out = Vec::new();
+    let mut files = Vec::new();
+    let mut total = 0u64;
+    for buffer in gltf.buffers() {
+        let declared = buffer.length() as u64;
+        total = total.saturating_add(declared);
+        if total > max_bytes {
+            return Err(format!(
+                "the buffers declare {} MiB in all, over the limit of {} MiB (--max-output)",
+                mib(total),
+                max_bytes >> 20
+            ));
+        }
+        let data = match buffer.source() {
+            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+                if buffer.index() == 0 {
+                    format!(
+                        "buffer {} refers to the GLB BIN chunk, which is missing",
+                        buffer.index()
+                    )
+                } else {
+                    format!(
+                        "buffer {} refers to the GLB BIN chunk, which only buffer 0 may use",
+                        buffer.index()
+                    )
+                }
+            })?,
+            gltf::buffer::Source::Uri(u) => match uri::resolve(u, base_dir, allow_outside)
+                .map_err(|e| format!("buffer {}: {e}", buffer.index()))?
+            {
+                uri::Resolved::Data(d) => d,
+                uri::Resolved::File(p) => {
+                    if !allow_outside {
+                        uri::check_confined(&p, base_dir)
+                            .map_err(|e| format!("buffer {}: {e}", buffer.index()))?;
+                    }
+                    // Only the declared bytes are needed; a longer file is read no further.
+                    let data = read_external(&p, declared)
+                        .map_err(|e| format!("buffer {}: {e}", buffer.index()))?;
+                    files.push(p);
+                    data
+                }
+            },
+        };
+        if (data.len() as u64) < declared {
+            return Err(format!(
+                "buffer {} declares {} bytes but holds {}",
+                buffer.index(),
+                buffer.length(),
+                data.len()
+            ));
+        }
+        out.push(data);
+    }
+    Ok((out, files))
+}
+
+/// The first `len` bytes of a regular file (fewer if it is shorter).
+pub fn read_external(path: &Path, len: u64) -> std::result::Result<Vec<u8>, String> {
+    use std::io::Read;
+    let meta =
+        std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if !meta.is_file() {
+        return Err(format!(
+            "{} is not a regular file (a folder, FIFO or device is never read)",
+            path.display()
+        ));
+    }
+    let file =
+        std::fs::File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut data = Vec::with_capacity(len.min(meta.len()) as usize);
+    file.take(len)
+        .read_to_end(&mut data)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    Ok(data)
+}
+
+/// Every buffer of a glTF (used by `inspect`, which reads baked files back).
+pub fn load_buffers(
+    gltf: &gltf::Gltf,
+    base_dir: &Path,
+    allow_outside: bool,
+) -> std::result::Result<Vec<Vec<u8>>, String> {
+    read_buffers(
+        gltf,
+        gltf.blob.clone(),
+        base_dir,
+        allow_outside,
+        GLB_MAX_BYTES,
+    )
+    .map(|(buffers, _)| buffers)
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A one-triangle glTF JSON around `body` (which may override any top-level key that
+    /// comes after it), its buffer as a data URI: three VEC3 FLOAT positions, then three u16
+    /// indices.
+    pub(crate) fn triangle_json(extra: &str) -> String {
+        let mut bin = Vec::new();
+        for p in [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+            for c in p {
+                bin.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        for i in [0u16, 1, 2, 0] {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+        format!(
+            r#"{{"asset": {{"version": "2.0"}}, {extra}
+            "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{b64}"}}],
+            "bufferViews": [{{"buffer": 0, "byteLength": 36}}, {{"buffer": 0, "byteOffset": 36, "byteLength": 6}}],
+            "accessors": [
+                {{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}},
+                {{"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}}]}}"#,
+            len = bin.len(),
+            b64 = base64::encode(&bin)
+        )
+    }
+
+    /// The triangle as a scene: one node, one mesh, one primitive.
+    pub(crate) fn triangle_scene(node: &str) -> String {
+        triangle_json(&format!(
+            r#""scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0 {node}}}],
+            "meshes": [{{"name": "tri", "primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],"#
+        ))
+    }
+
+    pub(crate) fn parsed(json: &str) -> (gltf::Gltf, Vec<Vec<u8>>) {
+        let gltf = parse(json.as_bytes(), Path::new("t.gltf")).expect("parses");
+        let (buffers, files) =
+            read_buffers(&gltf, None, Path::new("/nonexistent"), false, 1 << 20).expect("buffers");
+        assert!(files.is_empty(), "a data URI is no file");
+        (gltf, buffers)
+    }
+
+    #[test]
+    fn a_glb_header_shorter_than_itself_is_refused() {
+        let mut glb = b"glTF".to_vec();
+        glb.extend_from_slice(&2u32.to_le_bytes());
+        glb.extend_from_slice(&4u32.to_le_bytes());
+        let e = parse(&glb, Path::new("t.glb")).unwrap_err();
+        assert!(e.contains("less than the header itself"), "{e}");
+        assert!(parse(b"glTF\x02", Path::new("t.glb"))
+            .unwrap_err()
+            .contains("shorter than the 12-byte header"));
+    }
+
+    #[test]
+    fn a_position_accessor_that_does_not_exist_is_refused_before_validation() {
+        let json =
+            triangle_json(r#""meshes": [{"primitives": [{"attributes": {"POSITION": 9}}]}],"#);
+        let e = parse(json.as_bytes(), Path::new("t.gltf")).unwrap_err();
+        assert!(e.contains("accessor 9 does not exist"), "{e}");
+    }
+
+    #[test]
+    fn buffers_are_checked_against_their_declared_length() {
+        let json = triangle_json("").replace("\"byteLength\": 44", "\"byteLength\": 4400");
+        let gltf = parse(json.as_bytes(), Path::new("t.gltf")).unwrap();
+        let e = read_buffers(&gltf, None, Path::new("/nonexistent"), false, 1 << 20).unwrap_err();
+        assert!(e.contains("declares 4400 bytes but holds 44"), "{e}");
+        // And against the limit, before anything is read.
+        let e = read_buffers(&gltf, None, Path::new("/nonexistent"), false, 100).unwrap_err();
+        assert!(e.contains("over the limit"), "{e}");
+    }
+
+    #[test]
+    fn accessors_are_checked_against_their_view_and_type() {
+        let (gltf, buffers) = parsed(&triangle_json(""));
+        let positions = gltf.accessors().next().unwrap();
+        assert!(check_accessor(&positions, &buffers, "p").is_ok());
+        assert!(check_storage(&positions, &[DataType::F32], Dimensions::Vec3, "p").is_ok());
+        let e = check_storage(&positions, &[DataType::U16], Dimensions::Vec2, "p").unwrap_err();
+        assert!(
+            e.contains("VEC3 of FLOAT; furbake reads VEC2 of UNSIGNED_SHORT"),
+            "{e}"
+        );
+        // Four positions do not fit a 36-byte view.
+        let json = triangle_json("").replace(
+            "\"count\": 3, \"type\": \"VEC3\"",
+            "\"count\": 4, \"type\": \"VEC3\"",
+        );
+        let (gltf, buffers) = parsed(&json);
+        let e = check_accessor(&gltf.accessors().next().unwrap(), &buffers, "p").unwrap_err();
+        assert!(e.contains("do not fit buffer view 0"), "{e}");
+    }
+
+    #[test]
+    fn only_gltf_2_is_read() {
+        let json = triangle_json("").replace("\"version\": \"2.0\"", "\"version\": \"3.0\"");
+        let gltf = parse(json.as_bytes(), Path::new("t.gltf")).unwrap();
+        assert!(check_version(&gltf)
+            .unwrap_err()
+            .contains("glTF version 3.0"));
+    }
+}

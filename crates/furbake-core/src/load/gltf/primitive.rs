@@ -1,0 +1,385 @@
+//! Reading one primitive: check every accessor it will read (and what reading them all will
+//! cost) before reading any, then read it into a [`Part`] with the node transform applied,
+//! triangulated from lists, strips or fans; [`merge`] concatenates the parts into one mesh.
+
+use glam::{Mat3, Mat4, Vec2, Vec3};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::{Mode, Semantic};
+
+use crate::load::document::{check_accessor, check_storage};
+use crate::mesh::Mesh;
+
+/// One primitive's data, before merging.
+pub struct Part {
+    colors: Option<Vec<[f32; 4]>>,
+    positions: Vec<Vec3>,
+    normals: Option<Vec<Vec3>>,
+    uvs: Option<Vec<Vec2>>,
+    joints: Option<Vec<[u16; 4]>>,
+    weights: Option<Vec<[f32; 4]>>,
+    indices: Vec<u32>,
+}
+
+/// What the load will hold in memory, summed over the primitives.
+#[derive(Default)]
+pub struct Estimate {
+    pub vertices: u64,
+    pub indices: u64,
+    pub bytes: u64,
+}
+
+impl Estimate {
+    pub fn add(&mut self, other: Estimate) -> std::result::Result<(), String> {
+        self.vertices = self.vertices.saturating_add(other.vertices);
+        self.indices = self.indices.saturating_add(other.indices);
+        self.bytes = self.bytes.saturating_add(other.bytes);
+        if self.vertices > u32::MAX as u64 {
+            return Err(format!(
+                "the meshes have {} vertices in all, more than 32-bit indices address",
+                self.vertices
+            ));
+        }
+        Ok(())
+    }
+}
+
+pub fn is_triangles(mode: Mode) -> bool {
+    matches!(
+        mode,
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+    )
+}
+
+/// The attributes furbake reads, and the storage each may have (glTF 2.0, 3.7.2.1).
+fn allowed_storage(semantic: &Semantic) -> Option<(&'static [DataType], Dimensions)> {
+    use DataType::*;
+    match semantic {
+        Semantic::Positions | Semantic::Normals => Some((&[F32], Dimensions::Vec3)),
+        Semantic::TexCoords(0) => Some((&[F32, U8, U16], Dimensions::Vec2)),
+        Semantic::Joints(0) => Some((&[U8, U16], Dimensions::Vec4)),
+        Semantic::Weights(0) => Some((&[F32, U8, U16], Dimensions::Vec4)),
+        // VEC3 colours are allowed too (see the caller).
+        Semantic::Colors(0) => Some((&[F32, U8, U16], Dimensions::Vec4)),
+        _ => None,
+    }
+}
+
+/// Check every accessor of a triangle primitive that [`read_primitive`] reads; return what
+/// reading it will take.
+pub fn check_primitive(
+    primitive: &gltf::Primitive,
+    buffers: &[Vec<u8>],
+    label: &str,
+) -> std::result::Result<Estimate, String> {
+    let Some(position) = primitive.get(&Semantic::Positions) else {
+        return Err(format!("{label} has no POSITION"));
+    };
+    let count = position.count() as u64;
+    let mut vertex_bytes = 0u64;
+    for (semantic, accessor) in primitive.attributes() {
+        let Some((types, mut dims)) = allowed_storage(&semantic) else {
+            continue;
+        };
+        if semantic == Semantic::Colors(0) && accessor.dimensions() == Dimensions::Vec3 {
+            dims = Dimensions::Vec3;
+        }
+        let what = format!("{label} {}", semantic.to_string());
+        check_storage(&accessor, types, dims, &what)?;
+        check_accessor(&accessor, buffers, &what)?;
+        if accessor.count() as u64 != count {
+            return Err(format!(
+                "{label}: {} has {} entries, POSITION has {count}",
+                semantic.to_string(),
+                accessor.count()
+            ));
+        }
+        // Read into f32 (u16 for joints) components.
+        vertex_bytes += match semantic {
+            Semantic::Joints(_) => 8,
+            _ => dims.multiplicity() as u64 * 4,
+        };
+    }
+    let index_count = match primitive.indices() {
+        Some(accessor) => {
+            let what = format!("{label} indices");
+            check_storage(
+                &accessor,
+                &[DataType::U8, DataType::U16, DataType::U32],
+                Dimensions::Scalar,
+                &what,
+            )?;
+            check_accessor(&accessor, buffers, &what)?;
+            accessor.count() as u64
+        }
+        None => count,
+    };
+    // The raw u32 indices, then the triangle list (three per index for strips and fans).
+    let triangle_factor = if primitive.mode() == Mode::Triangles {
+        1
+    } else {
+        3
+    };
+    let indices = index_count.saturating_mul(triangle_factor);
+    Ok(Estimate {
+        vertices: count,
+        indices,
+        bytes: count
+            .saturating_mul(vertex_bytes)
+            .saturating_add(index_count.saturating_add(indices).saturating_mul(4)),
+    })
+}
+
+pub fn read_primitive(
+    primitive: &gltf::Primitive,
+    buffers: &[Vec<u8>],
+    transform: Mat4,
+    label: &str,
+    warnings: &mut Vec<String>,
+) -> std::result::Result<Option<Part>, String> {
+    let mode = primitive.mode();
+    if !is_triangles(mode) {
+        warnings.push(format!(
+            "{label}: skipped ({mode:?} have no surface to grow fur on)"
+        ));
+        return Ok(None);
+    }
+    // check_primitive has checked every accessor read below, so a reader that returns None
+    // here is a bug, reported rather than panicked on.
+    let cannot = |what: &str| format!("{label}: cannot read {what}");
+    let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+    let positions: Vec<Vec3> = reader
+        .read_positions()
+        .ok_or_else(|| cannot("POSITION"))?
+        .map(|p| transform.transform_point3(Vec3::from(p)))
+        .collect();
+    let count = positions.len();
+    let normal_matrix = Mat3::from_mat4(transform).inverse().transpose();
+    let mut normals: Option<Vec<Vec3>> = primitive
+        .get(&Semantic::Normals)
+        .map(|_| {
+            reader.read_normals().map(|it| {
+                it.map(|n| (normal_matrix * Vec3::from(n)).normalize_or_zero())
+                    .collect()
+            })
+        })
+        .map(|n| n.ok_or_else(|| cannot("NORMAL")))
+        .transpose()?;
+    if let Some(n) = &normals {
+        let broken = n.iter().filter(|v| *v == &Vec3::ZERO).count();
+        if broken > 0 {
+            warnings.push(format!(
+                "{label}: {broken} of {count} normals are zero, non-finite or degenerate; \
+                 normals are computed instead"
+            ));
+            normals = None;
+        }
+    }
+    let uvs: Option<Vec<Vec2>> = reader
+        .read_tex_coords(0)
+        .map(|it| it.into_f32().map(Vec2::from).collect());
+    let joints: Option<Vec<[u16; 4]>> = reader.read_joints(0).map(|it| it.into_u16().collect());
+    let weights: Option<Vec<[f32; 4]>> = reader.read_weights(0).map(|it| it.into_f32().collect());
+    let colors: Option<Vec<[f32; 4]>> =
+        reader.read_colors(0).map(|it| it.into_rgba_f32().collect());
+    for (semantic, len) in [
+        (Semantic::Colors(0), colors.as_ref().map(Vec::len)),
+        (Semantic::TexCoords(0), uvs.as_ref().map(Vec::len)),
+        (Semantic::Joints(0), joints.as_ref().map(Vec::len)),
+        (Semantic::Weights(0), weights.as_ref().map(Vec::len)),
+    ] {
+        let declared = primitive.get(&semantic).is_some();
+        if declared && len != Some(count) {
+            return Err(format!(
+                "{label}: {} has {} entries, POSITION has {count}",
+                semantic.to_string(),
+                len.unwrap_or(0)
+            ));
+        }
+    }
+    if primitive.morph_targets().len() > 0 {
+        warnings.push(format!("{label}: morph targets are dropped"));
+    }
+    let raw: Vec<u32> = match primitive.indices() {
+        Some(_) => reader
+            .read_indices()
+            .ok_or_else(|| cannot("indices"))?
+            .into_u32()
+            .collect(),
+        None => (0..count as u32).collect(),
+    };
+    if let Some(&bad) = raw.iter().find(|&&i| i as usize >= count) {
+        return Err(format!(
+            "{label}: index {bad} is out of range ({count} vertices)"
+        ));
+    }
+    let mut indices = triangulate(mode, &raw);
+    if transform.determinant() < 0.0 {
+        // A mirroring transform flips the winding; restore counter-clockwise fronts.
+        for t in indices.chunks_exact_mut(3) {
+            t.swap(1, 2);
+        }
+    }
+    Ok(Some(Part {
+        colors,
+        positions,
+        normals,
+        uvs,
+        joints,
+        weights,
+        indices,
+    }))
+}
+
+/// Triangle lists from lists, strips and fans (glTF winding rules).
+pub fn triangulate(mode: Mode, raw: &[u32]) -> Vec<u32> {
+    match mode {
+        Mode::TriangleStrip => (0..raw.len().saturating_sub(2))
+            .flat_map(|i| {
+                if i % 2 == 0 {
+                    [raw[i], raw[i + 1], raw[i + 2]]
+                } else {
+                    [raw[i + 1], raw[i], raw[i + 2]]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (1..raw.len().saturating_sub(1))
+            .flat_map(|i| [raw[0], raw[i], raw[i + 1]])
+            .collect(),
+        _ => raw[..raw.len() / 3 * 3].to_vec(),
+    }
+}
+
+/// Concatenate primitives into one mesh. An attribute survives only if every part has it.
+pub fn merge(parts: Vec<Part>, name: String, warnings: &mut Vec<String>) -> Mesh {
+    let all = |f: fn(&Part) -> bool| parts.iter().all(f);
+    let (has_normals, has_uvs) = (all(|p| p.normals.is_some()), all(|p| p.uvs.is_some()));
+    let has_skin = all(|p| p.joints.is_some() && p.weights.is_some());
+    let has_colors = all(|p| p.colors.is_some());
+    if !has_normals && parts.iter().any(|p| p.normals.is_some()) {
+        warnings.push("some primitives have no NORMAL: normals are computed for all".into());
+    }
+    if !has_skin && parts.iter().any(|p| p.joints.is_some()) {
+        warnings.push("some primitives are not skinned: skinning data is dropped".into());
+    }
+    let mut mesh = Mesh {
+        name,
+        normals: has_normals.then(Vec::new),
+        uvs: has_uvs.then(Vec::new),
+        joints: has_skin.then(Vec::new),
+        weights: has_skin.then(Vec::new),
+        colors: has_colors.then(Vec::new),
+        ..Mesh::default()
+    };
+    for part in parts {
+        if let (Some(all), Some(p)) = (&mut mesh.colors, part.colors) {
+            all.extend(p);
+        }
+        let offset = mesh.positions.len() as u32;
+        mesh.indices.extend(part.indices.iter().map(|i| i + offset));
+        mesh.positions.extend(part.positions);
+        if let (Some(all), Some(p)) = (&mut mesh.normals, part.normals) {
+            all.extend(p);
+        }
+        if let (Some(all), Some(p)) = (&mut mesh.uvs, part.uvs) {
+            all.extend(p);
+        }
+        if let (Some(all), Some(p)) = (&mut mesh.joints, part.joints) {
+            all.extend(p);
+        }
+        if let (Some(all), Some(p)) = (&mut mesh.weights, part.weights) {
+            all.extend(p);
+        }
+    }
+    mesh
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::load::document::tests::{parsed, triangle_scene};
+
+    fn first_primitive(gltf: &gltf::Gltf) -> gltf::Primitive<'_> {
+        gltf.meshes().next().unwrap().primitives().next().unwrap()
+    }
+
+    #[test]
+    fn strips_and_fans_become_counter_clockwise_lists() {
+        assert_eq!(
+            triangulate(Mode::TriangleStrip, &[0, 1, 2, 3]),
+            [0, 1, 2, 2, 1, 3]
+        );
+        assert_eq!(
+            triangulate(Mode::TriangleFan, &[0, 1, 2, 3]),
+            [0, 1, 2, 0, 2, 3]
+        );
+        // A list keeps whole triangles only.
+        assert_eq!(triangulate(Mode::Triangles, &[0, 1, 2, 3]), [0, 1, 2]);
+    }
+
+    #[test]
+    fn a_mirroring_transform_flips_the_winding_back() {
+        let (gltf, buffers) = parsed(&triangle_scene(""));
+        let p = first_primitive(&gltf);
+        let est = check_primitive(&p, &buffers, "tri").unwrap();
+        assert_eq!((est.vertices, est.indices), (3, 3));
+        let mut warnings = Vec::new();
+        let mirror = Mat4::from_scale(glam::Vec3::new(-1.0, 1.0, 1.0));
+        let part = read_primitive(&p, &buffers, mirror, "tri", &mut warnings)
+            .unwrap()
+            .unwrap();
+        assert_eq!(part.positions[1], Vec3::new(-1.0, 0.0, 0.0));
+        assert_eq!(part.indices, [0, 2, 1]);
+        assert!(warnings.is_empty());
+    }
+
+    #[test]
+    fn an_index_past_the_vertices_is_refused() {
+        // Two positions for indices 0, 1, 2.
+        let json = triangle_scene("").replacen("\"count\": 3", "\"count\": 2", 1);
+        let (gltf, buffers) = parsed(&json);
+        let p = first_primitive(&gltf);
+        let mut warnings = Vec::new();
+        let e = read_primitive(&p, &buffers, Mat4::IDENTITY, "tri", &mut warnings)
+            .err()
+            .unwrap();
+        assert!(e.contains("index 2 is out of range (2 vertices)"), "{e}");
+    }
+
+    #[test]
+    fn points_are_skipped_with_a_warning_and_a_missing_position_is_refused() {
+        let json = triangle_scene("").replace("\"indices\": 1", "\"indices\": 1, \"mode\": 0");
+        let (gltf, buffers) = parsed(&json);
+        let mut warnings = Vec::new();
+        let p = first_primitive(&gltf);
+        assert!(
+            read_primitive(&p, &buffers, Mat4::IDENTITY, "tri", &mut warnings)
+                .unwrap()
+                .is_none()
+        );
+        assert!(warnings[0].contains("skipped"), "{warnings:?}");
+        // A primitive without POSITION is refused by the parser already.
+        let json = triangle_scene("").replace("\"POSITION\": 0", "\"NORMAL\": 0");
+        let e = crate::load::document::parse(json.as_bytes(), std::path::Path::new("t.gltf"))
+            .unwrap_err();
+        assert!(e.contains("POSITION"), "{e}");
+    }
+
+    #[test]
+    fn merging_keeps_an_attribute_only_when_every_part_has_it() {
+        let part = |uvs: bool| Part {
+            colors: None,
+            positions: vec![Vec3::ZERO; 3],
+            normals: None,
+            uvs: uvs.then(|| vec![Vec2::ZERO; 3]),
+            joints: None,
+            weights: None,
+            indices: vec![0, 1, 2],
+        };
+        let mut warnings = Vec::new();
+        let m = merge(vec![part(true), part(false)], "m".into(), &mut warnings);
+        assert!(m.uvs.is_none());
+        assert_eq!(m.indices, [0, 1, 2, 3, 4, 5]);
+        let m = merge(vec![part(true), part(true)], "m".into(), &mut warnings);
+        assert_eq!(m.uvs.map(|u| u.len()), Some(6));
+    }
+}
