@@ -1,5 +1,6 @@
 //! `furbake`: a thin command line over the bake core and the viewer.
 
+mod bake_args;
 mod bake_cmd;
 mod study_cmd;
 mod view_cmd;

@@ -4,7 +4,7 @@
 mod common;
 
 use std::collections::{HashMap, HashSet};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use common::*;
 use furbake_core::inspect::{self, BakedFile};
@@ -650,32 +650,32 @@ fn a_colour_mask_needs_colour() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("has no COLOR_0"));
 }
 
+/// The demo sphere baked twice with 16 shells into `dir`: `plain.glb` with fur 10 % of the
+/// diagonal, and `masked.glb` with fur `masked_length_rel` long under `mask_flag` set to a
+/// uniform greyscale mask of `value`.
+fn plain_and_masked(
+    dir: &Path,
+    masked_length_rel: &str,
+    mask_flag: &str,
+    value: u8,
+) -> (PathBuf, PathBuf) {
+    let mask = dir.join("mask.png");
+    image::GrayImage::from_pixel(8, 8, image::Luma([value]))
+        .save(&mask)
+        .unwrap();
+    let shells = ["--shells", "16", "--length-rel"];
+    let plain = bake_to(dir, "plain.glb", &[&shells[..], &["0.1"]].concat());
+    let mask = mask.to_str().unwrap();
+    let masked_args = [&shells[..], &[masked_length_rel, mask_flag, mask]].concat();
+    (plain, bake_to(dir, "masked.glb", &masked_args))
+}
+
 /// The viewer honours `_FUR_MASK.y`: a black density mask leaves the skin and removes the fur
 /// halo around it. Skips without a GPU adapter unless FURBAKE_REQUIRE_GPU=1.
 #[test]
 fn the_viewer_applies_the_density_mask() {
     let dir = tempfile::tempdir().unwrap();
-    let black = dir.path().join("black.png");
-    image::GrayImage::from_pixel(8, 8, image::Luma([0]))
-        .save(&black)
-        .unwrap();
-    let plain = bake_to(
-        dir.path(),
-        "plain.glb",
-        &["--shells", "16", "--length-rel", "0.1"],
-    );
-    let masked = bake_to(
-        dir.path(),
-        "masked.glb",
-        &[
-            "--shells",
-            "16",
-            "--length-rel",
-            "0.1",
-            "--density-mask",
-            black.to_str().unwrap(),
-        ],
-    );
+    let (plain, masked) = plain_and_masked(dir.path(), "0.1", "--density-mask", 0);
     let covered = |img: image::RgbaImage| -> usize {
         let bg = *img.get_pixel(0, 0);
         img.pixels()
@@ -705,28 +705,8 @@ fn the_viewer_applies_the_density_mask() {
 #[test]
 fn the_viewer_scales_motion_by_the_length_mask() {
     let dir = tempfile::tempdir().unwrap();
-    let grey = dir.path().join("grey.png");
     // 128/255 is not exactly a half; the droop differs from the control by far more.
-    image::GrayImage::from_pixel(8, 8, image::Luma([128]))
-        .save(&grey)
-        .unwrap();
-    let short = bake_to(
-        dir.path(),
-        "short.glb",
-        &["--shells", "16", "--length-rel", "0.1"],
-    );
-    let masked = bake_to(
-        dir.path(),
-        "masked.glb",
-        &[
-            "--shells",
-            "16",
-            "--length-rel",
-            "0.2",
-            "--length-mask",
-            grey.to_str().unwrap(),
-        ],
-    );
+    let (short, masked) = plain_and_masked(dir.path(), "0.2", "--length-mask", 128);
     let render = |glb: &Path, name: &str, gravity: &str| {
         let set = format!("gravity_force={gravity}");
         render_with(glb, &dir.path().join(name), "128x128", &["--set", &set])

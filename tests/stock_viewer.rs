@@ -27,6 +27,8 @@
 //! `FURBAKE_STOCK_OUT=DIR` to keep the renders (DIR/<case>/<mode>.png, render.json).
 //! Run: `FURBAKE_REQUIRE_STOCK=1 cargo test --test stock_viewer -- --nocapture`.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
@@ -624,14 +626,9 @@ fn stock_threejs_demo_sphere_strands_shows_strands() {
 
 #[test]
 fn stock_threejs_fox_shows_strands() {
-    let fox = repo_root().join("../shared/assets/Fox.glb");
-    if !fox.is_file() {
-        skip_note(&format!(
-            "SKIPPED stock-viewer Fox test: no {}",
-            fox.display()
-        ));
+    let Some(fox) = common::fox_or_skip("stock_threejs_fox_shows_strands") else {
         return;
-    }
+    };
     let Some(tools) = tools() else { return };
     check(
         "fox",

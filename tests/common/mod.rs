@@ -13,6 +13,22 @@ pub fn shared_fox() -> PathBuf {
     repo_root().join("../shared/assets/Fox.glb")
 }
 
+/// The shared Fox, or `None` (with a note) when it is missing; a missing Fox fails the test
+/// when `FURBAKE_REQUIRE_ASSETS=1` (CI sets it).
+pub fn fox_or_skip(test: &str) -> Option<PathBuf> {
+    let fox = shared_fox();
+    if fox.is_file() {
+        return Some(fox);
+    }
+    assert!(
+        std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
+        "{test}: FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
+        fox.display()
+    );
+    eprintln!("SKIPPED {test}: no {}", fox.display());
+    None
+}
+
 pub fn furbake(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_furbake"))
         .args(args)

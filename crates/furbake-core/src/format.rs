@@ -176,16 +176,8 @@ impl Attribute {
         Attribute::Weights0,
         Attribute::FurMask,
     ];
-    /// The attributes every baked file has.
-    pub const REQUIRED: [Attribute; 7] = [
-        Attribute::Position,
-        Attribute::Normal,
-        Attribute::Texcoord0,
-        Attribute::Texcoord1,
-        Attribute::Layer,
-        Attribute::FurDirection,
-        Attribute::Color0,
-    ];
+    /// The attributes every baked file has: the first seven.
+    pub const REQUIRED: &'static [Attribute] = Attribute::ALL.split_at(7).0;
 
     /// The glTF attribute name.
     pub fn name(self) -> &'static str {
@@ -456,7 +448,7 @@ mod tests {
         let format_md = include_str!("../../../FORMAT.md");
         for a in Attribute::REQUIRED
             .into_iter()
-            .filter(|a| *a != Attribute::Color0)
+            .filter(|a| **a != Attribute::Color0)
         {
             let row = format!("| `{}` | {} |", a.name(), a.type_name());
             assert!(format_md.contains(&row), "FORMAT.md lacks the row {row}");

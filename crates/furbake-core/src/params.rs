@@ -251,10 +251,14 @@ impl BakeParams {
         let length_ok = |l: f32| l.is_finite() && l > 0.0;
         match self.length {
             Length::Absolute(l) if !length_ok(l) => {
-                return param(format!("--length must be positive and finite, got {l}"));
+                return param(format!(
+                    "fur length must be positive and finite, got {l} (--length)"
+                ));
             }
             Length::Relative(r) if !length_ok(r) => {
-                return param(format!("--length-rel must be positive and finite, got {r}"));
+                return param(format!(
+                    "fur length must be positive and finite, got {r} (--length-rel)"
+                ));
             }
             _ => {}
         }

@@ -130,10 +130,14 @@ pub fn bake_prepared(
     let base = &prepared.mesh;
     let shells = shells as usize;
     let png = noise.to_png();
-    // The refusal names the file that would have been written.
+    // The refusal names the file that would have been written, and the input.
     let refuse = |message: String| Error::Refused {
         path: params.output.clone().unwrap_or_else(|| "output".into()),
-        message,
+        message: if params.source.is_empty() {
+            message
+        } else {
+            format!("baking {}: {message}", params.source)
+        },
     };
     let source = if params.source.is_empty() {
         "input"

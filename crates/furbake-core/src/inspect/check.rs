@@ -118,8 +118,8 @@ fn vertex_count(f: &BakedFile, s: &Shape) -> Vec<String> {
 /// "Vertex attributes": every attribute but the optional ones is present.
 fn required_attributes(f: &BakedFile, _: &Shape) -> Vec<String> {
     Attribute::REQUIRED
-        .map(Attribute::name)
-        .into_iter()
+        .iter()
+        .map(|a| a.name())
         .filter(|name| !f.attribute_names.iter().any(|a| a == name))
         .map(|name| format!("attribute {name} missing"))
         .collect()

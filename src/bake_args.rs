@@ -1,0 +1,157 @@
+//! `furbake bake`'s command line: the arguments and their parsers.
+
+use std::path::PathBuf;
+
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use furbake_core::bake::auto::DEFAULT_MAX_GAP_PX;
+use furbake_core::params::{UvMode, ViewAssumption};
+use furbake_core::NoiseKind;
+
+#[derive(clap::Args, Debug)]
+#[command(after_help = "Examples:\n  \
+    furbake bake                                 demo sphere into baked/demo_sphere.glb (as furbake demo)\n  \
+    furbake bake fox.glb -o fox_fur.glb --length-rel 0.02 --shells 24\n  \
+    furbake bake cube.obj --uv box -o cube_fur.gltf  (.gltf + .bin + .png)\n\n\
+    An existing output file is replaced (atomically); the input (and any buffer file it uses)\n\
+    is never written. An interrupted bake (Ctrl-C, SIGTERM, SIGHUP) leaves no partial or\n\
+    temporary file; after a SIGKILL, a later bake into that folder removes the orphaned\n\
+    .furbake-<pid>-*.tmp file once it is a minute old (Linux).")]
+pub struct BakeArgs {
+    /// Input mesh (.glb, .gltf or .obj). Omitted: the built-in demo sphere.
+    pub input: Option<PathBuf>,
+    /// Output file: .glb (default) or .gltf (+ .bin + .png beside it).
+    /// Default: baked/<name>.glb for the demo, <input stem>_fur.glb in the current folder otherwise.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Number of fur shells above the skin (1..=256), or `auto` (needs --target-px or --view):
+    /// the fewest shells whose on-screen spacing stays under --max-gap-px.
+    #[arg(long, default_value = "32", value_parser = parse_shells)]
+    pub shells: ShellsArg,
+    /// For --shells auto: the fur's on-screen length in pixels.
+    #[arg(long, conflicts_with = "view")]
+    pub target_px: Option<f32>,
+    /// For --shells auto: the view to assume, DISTANCE,FOV_DEG,HEIGHT_PX (camera distance in mesh
+    /// units, vertical field of view, image height); the fur is seen side-on.
+    #[arg(long, value_parser = parse_view)]
+    pub view: Option<ViewAssumption>,
+    /// For --shells auto: largest on-screen gap between shells that still reads as fur.
+    #[arg(long, default_value_t = DEFAULT_MAX_GAP_PX)]
+    pub max_gap_px: f32,
+    /// Add fins along the mesh edges, shown near silhouettes (FORMAT.md, "Fins").
+    #[arg(long)]
+    pub fins: bool,
+    /// Add levels of detail: index lists over every 2nd, 4th, … shell (FORMAT.md).
+    #[arg(long)]
+    pub lods: bool,
+    /// Fur length mask: a greyscale image sampled at the mesh UVs (black: bald), or `color` for
+    /// the input's COLOR_0. Zero length grows no fur: those triangles get no shells.
+    #[arg(long)]
+    pub length_mask: Option<String>,
+    /// Fur density mask: an image sampled at the UVs, or `color` for COLOR_0 (in `_FUR_MASK`).
+    #[arg(long)]
+    pub density_mask: Option<String>,
+    /// KHR_mesh_quantization: 16/8-bit positions, normals, UVs (about half the bytes per vertex).
+    #[arg(long)]
+    pub quantize: bool,
+    /// Total fur length in mesh units.
+    #[arg(long, conflicts_with = "length_rel")]
+    pub length: Option<f32>,
+    /// Total fur length as a fraction of the bounding-box diagonal (default 0.03).
+    #[arg(long)]
+    pub length_rel: Option<f32>,
+    /// Fur density: scales the alpha fit.
+    #[arg(long, default_value_t = 1.0)]
+    pub density: f32,
+    /// Noise seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u32,
+    /// Noise kind: classic (the technique's) or strands (round, tapering strands). Default:
+    /// classic, or strands for the demo sphere (the same file as `furbake demo`).
+    #[arg(long, value_parser = PossibleValuesParser::new(NoiseKind::names())
+        .map(|s| NoiseKind::from_name(&s).expect("a possible value")))]
+    pub noise: Option<NoiseKind>,
+    /// Noise texture size in pixels (64..=4096).
+    #[arg(long, default_value_t = 512)]
+    pub noise_size: u32,
+    /// Noise features across the texture (more: thinner strands).
+    #[arg(long, default_value_t = 128.0)]
+    pub noise_frequency: f32,
+    /// Generate UVs when the input has none (or replace them): box or sphere projection.
+    #[arg(long, value_parser = PossibleValuesParser::new(["box", "sphere"])
+        .map(|s| if s == "box" { UvMode::Box } else { UvMode::Sphere }))]
+    pub uv: Option<UvMode>,
+    /// Bake only the mesh (glTF) or object (OBJ) with this name.
+    #[arg(long)]
+    pub mesh: Option<String>,
+    /// Let external buffer/image URIs point outside the input's folder.
+    #[arg(long)]
+    pub allow_outside: bool,
+    /// Refuse a bake whose output (or input file, or loaded mesh) would exceed this many MiB;
+    /// the refusal states the estimate.
+    #[arg(long, default_value_t = 2048)]
+    pub max_output: u64,
+    /// No progress bar, no summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// Print a machine-readable summary as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `--shells`: a count, or `auto`.
+#[derive(Debug, Clone, Copy)]
+pub enum ShellsArg {
+    Fixed(u32),
+    Auto,
+}
+
+fn parse_shells(s: &str) -> Result<ShellsArg, String> {
+    match s {
+        "auto" => Ok(ShellsArg::Auto),
+        n => n
+            .parse()
+            .map(ShellsArg::Fixed)
+            .map_err(|_| format!("--shells must be a number in 1..=256 or `auto`, got '{s}'")),
+    }
+}
+
+fn parse_view(s: &str) -> Result<ViewAssumption, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| e.to_string())?;
+    match v[..] {
+        [distance, fov, height] if distance > 0.0 && fov > 0.0 && fov < 180.0 && height >= 1.0 => {
+            Ok(ViewAssumption {
+                distance,
+                vertical_fov_deg: fov,
+                resolution_px: height as u32,
+            })
+        }
+        _ => Err("expected DISTANCE,FOV_DEG,HEIGHT_PX with positive values, e.g. 3,45,1080".into()),
+    }
+}
+
+impl BakeArgs {
+    /// Parse bake arguments from words, as `furbake bake WORDS...` would.
+    pub fn parse_from<'a>(words: impl IntoIterator<Item = &'a str>) -> BakeArgs {
+        #[derive(clap::Parser)]
+        struct Wrapper {
+            #[command(flatten)]
+            bake: BakeArgs,
+        }
+        <Wrapper as clap::Parser>::parse_from(words).bake
+    }
+
+    /// `--output`, or its default: `baked/demo_sphere.glb` for the demo, `<stem>_fur.glb`.
+    pub fn output_path(&self) -> PathBuf {
+        self.output.clone().unwrap_or_else(|| match &self.input {
+            None => PathBuf::from("baked").join(format!("{}.glb", furbake_core::demo::DEMO_NAME)),
+            Some(p) => PathBuf::from(format!(
+                "{}_fur.glb",
+                p.file_stem().map_or("out".into(), |s| s.to_string_lossy())
+            )),
+        })
+    }
+}
