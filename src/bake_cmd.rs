@@ -104,7 +104,7 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     let bar = if args.quiet || args.json {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(Stage::COUNT + 1)
+        ProgressBar::new(Stage::COUNT + 1 - u64::from(!args.quantize)) // the stages and the write
     };
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{pos}/{len}] {msg} ({elapsed})")
