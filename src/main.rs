@@ -1,6 +1,7 @@
 //! `furbake`: a thin command line over the bake core and the viewer.
 
 mod bake_cmd;
+mod view_cmd;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,7 +34,7 @@ enum Command {
     /// Summarise a baked file and check it against FORMAT.md (exit code 1 on a breach).
     Inspect(InspectArgs),
     /// Preview a baked file with the fur shader: in a window, or offscreen with --screenshot.
-    View(furbake_viewer::ViewArgs),
+    View(view_cmd::ViewArgs),
     /// Bake the built-in demo into baked/ and write a preview PNG beside it.
     Demo(DemoArgs),
     /// Shell count against image error, frame time and file size; the sweeps where shells fail.
@@ -86,7 +87,7 @@ fn main() -> ExitCode {
         Command::Bake(args) => bake_cmd::run(&args),
         Command::Noise(args) => noise(&args),
         Command::Inspect(args) => inspect(&args),
-        Command::View(args) => furbake_viewer::run(&args).map(|()| ExitCode::SUCCESS),
+        Command::View(args) => furbake_viewer::run(&args.into()).map(|()| ExitCode::SUCCESS),
         Command::Demo(args) => demo(&args),
         Command::Study(args) => furbake_study::run(&args).map(|()| ExitCode::SUCCESS),
     };
@@ -177,7 +178,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<ExitCode> {
     #[derive(Parser)]
     struct ViewCli {
         #[command(flatten)]
-        view: furbake_viewer::ViewArgs,
+        view: view_cmd::ViewArgs,
     }
     let view = ViewCli::parse_from([
         "view",
@@ -189,7 +190,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<ExitCode> {
         "--camera",
         "30,15",
     ]);
-    furbake_viewer::run(&view.view)?;
+    furbake_viewer::run(&view.view.into())?;
     eprintln!("preview → {}", png.display());
     Ok(ExitCode::SUCCESS)
 }

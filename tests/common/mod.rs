@@ -80,8 +80,9 @@ pub fn assert_valid(files: &[&Path]) {
     }
 }
 
-/// Render `glb` with `furbake view --screenshot` at `size` into `png`. `None` when there is no
-/// GPU adapter (the caller skips), which is a failure when FURBAKE_REQUIRE_GPU=1.
+/// Render `glb` with `furbake view --screenshot` at `size` into `png`. `None` only when there
+/// is no GPU adapter (the caller skips), which is a failure when FURBAKE_REQUIRE_GPU=1; any
+/// other failed render panics with the viewer's error.
 pub fn render_or_skip(glb: &Path, png: &Path, size: &str) -> Option<image::RgbaImage> {
     render_with(glb, png, size, &[])
 }
@@ -100,6 +101,12 @@ pub fn render_with(glb: &Path, png: &Path, size: &str, extra: &[&str]) -> Option
     let o = furbake(&args);
     if !o.status.success() {
         let err = String::from_utf8_lossy(&o.stderr);
+        // Only a missing adapter skips (the viewer's ViewerError::NoAdapter message); any
+        // other failure of `furbake view` is a failure of the test.
+        assert!(
+            err.contains("no GPU adapter found"),
+            "furbake {args:?} failed: {err}"
+        );
         assert!(
             std::env::var("FURBAKE_REQUIRE_GPU").as_deref() != Ok("1"),
             "no render with FURBAKE_REQUIRE_GPU=1: {err}"

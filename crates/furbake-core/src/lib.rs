@@ -17,6 +17,7 @@ pub mod params;
 pub mod prepare;
 pub mod rig;
 pub mod technique;
+pub mod wgsl_prelude;
 pub mod write;
 
 pub use bake::{bake, BakedAsset};

@@ -1,22 +1,17 @@
 // furbake's fur shader, part 1 of 2: the pure functions of the technique
-// (shared/docs/technique.md). Nothing in this file touches a binding, so the same text is
+// (docs/technique.md). Nothing in this file touches a binding, so the same text is
 // prepended both to the render shader (fur.wgsl) and to the compute shader the tests use to
 // compare every function here against the CPU reference (furbake_core::technique and
 // furbake_viewer::reference) to 1e-5.
 
-const PI: f32 = 3.14159265358979;
+// Needs furbake_core::wgsl_prelude::source() in front: MIN_HEIGHT_FRACTION, BEND_CAP and
+// STRAND_EDGE (and the mode codes) are written once, in Rust, and come from there.
 
-// The displaced point keeps at least this fraction of its height above the root's tangent
-// plane, so a large offset bends a strand flat but never pushes it through the skin.
-const MIN_HEIGHT_FRACTION: f32 = 0.1;
-// The displacement of a shell vertex is capped at this multiple of its height above the root.
-const BEND_CAP: f32 = 2.0;
-// Soft edge of a `strands` cross-section, in strand radii (anti-aliases the round strands).
-const STRAND_EDGE: f32 = 0.15;
+const PI: f32 = 3.14159265358979;
 
 // Every runtime parameter of the technique, under its FORMAT.md `shader_defaults` name.
 // Field order is chosen so every vec3 is followed by an f32 (no hidden padding); the Rust
-// mirror is `furbake_viewer::params::FurParamsGpu`.
+// mirror is `furbake_viewer::render::uniforms::FurParamsGpu`.
 struct FurParams {
     movement_flip: vec3<f32>,
     density: f32,

@@ -16,11 +16,33 @@ pub struct Gpu {
 
 /// The instance the viewer uses: Vulkan/Metal/DX12 unless `WGPU_BACKEND` says otherwise.
 pub fn make_instance() -> wgpu::Instance {
+    quiet_device_select();
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
     if std::env::var_os("WGPU_BACKEND").is_none() {
         desc.backends = wgpu::Backends::PRIMARY;
     }
     wgpu::Instance::new(desc)
+}
+
+/// Mesa's Vulkan device-select layer (an implicit layer, on by default) asks the Wayland
+/// compositor which GPU drives the display, and libwayland prints `error: XDG_RUNTIME_DIR is
+/// invalid or not set in the environment.` on every instance of a machine without a session
+/// (CI, ssh), which a user reads as a failure. Without `XDG_RUNTIME_DIR` there is no
+/// compositor to ask, so the layer has nothing to add (wgpu orders the adapters by the power
+/// preference itself): switch it off with its own `NODEVICE_SELECT=1`, unless the user set
+/// that variable. Done once, before the first instance.
+fn quiet_device_select() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let has_runtime_dir =
+            std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
+        if cfg!(target_os = "linux")
+            && !has_runtime_dir
+            && std::env::var_os("NODEVICE_SELECT").is_none()
+        {
+            std::env::set_var("NODEVICE_SELECT", "1");
+        }
+    });
 }
 
 impl Gpu {

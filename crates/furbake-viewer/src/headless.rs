@@ -7,10 +7,11 @@ use crate::error::{Result, ViewerError};
 use crate::gpu::Gpu;
 use crate::mesh::ViewMesh;
 use crate::motion::MotionState;
-use crate::renderer::{
-    AuxTargets, BlendMode, FrameMotion, FrameStats, FurDraw, GpuMesh, Renderer, ViewSettings,
+use crate::render::{
+    AuxTargets, BlendMode, FrameMotion, FrameStats, FurDraw, GpuMesh, JointGpu, Renderer,
+    ViewSettings,
 };
-use crate::skeleton::JointGpu;
+use crate::skeleton::JointPose;
 
 /// sRGB so the hardware applies the transfer curve the PNG expects.
 pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -88,9 +89,10 @@ impl Offscreen {
         (self.aux.width, self.aux.height)
     }
 
-    /// Sets the pose the next renders use (one [`JointGpu`] per skin joint).
-    pub fn set_joints(&mut self, joints: &[JointGpu]) -> Result<()> {
-        self.renderer.write_joints(&self.gpu, &self.mesh, joints)
+    /// Sets the pose the next renders use (one [`JointPose`] per skin joint).
+    pub fn set_joints(&mut self, joints: &[JointPose]) -> Result<()> {
+        let gpu: Vec<JointGpu> = joints.iter().map(JointGpu::from).collect();
+        self.renderer.write_joints(&self.gpu, &self.mesh, &gpu)
     }
 
     fn submit(

@@ -9,31 +9,7 @@ use glam::Vec3;
 use crate::error::{Result, ViewerError};
 use crate::skeleton::Skeleton;
 
-/// The square RGBA8 noise texture (FORMAT.md channel layout by `noise_kind`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct NoiseImage {
-    pub size: u32,
-    pub rgba: Vec<u8>,
-}
-
-/// Which alpha the fur shader uses, from `extras.furbake.noise_kind`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum NoiseKind {
-    Classic,
-    Strands,
-}
-
-impl NoiseKind {
-    pub fn parse(name: &str) -> Result<NoiseKind> {
-        match name {
-            "classic" => Ok(NoiseKind::Classic),
-            "strands" => Ok(NoiseKind::Strands),
-            other => Err(ViewerError::BadMesh(format!(
-                "unknown noise_kind `{other}` (expected classic or strands)"
-            ))),
-        }
-    }
-}
+pub use furbake_core::noise::{NoiseKind, NoiseTexture};
 
 /// One baked mesh as the renderer consumes it. All vertex arrays have the same length.
 #[derive(Debug, Clone)]
@@ -59,7 +35,8 @@ pub struct ViewMesh {
     /// Level 0's fur indices (the fur primitive's own accessor).
     pub fur_indices: Vec<u32>,
     pub extras: FurExtras,
-    pub noise: NoiseImage,
+    /// The square RGBA8 noise texture (FORMAT.md channel layout by `noise_kind`).
+    pub noise: NoiseTexture,
     /// The node hierarchy, skin and animations of a skinned file.
     pub skeleton: Option<Skeleton>,
     /// Every level of detail, level 0 first (FORMAT.md "Levels of detail"). A file without
@@ -181,12 +158,23 @@ impl ViewMesh {
                 self.extras.length
             ));
         }
-        NoiseKind::parse(&self.extras.noise_kind)?;
+        if NoiseKind::from_name(&self.extras.noise_kind).is_none() {
+            return bad(format!(
+                "unknown noise_kind `{}` (expected classic or strands)",
+                self.extras.noise_kind
+            ));
+        }
         Ok(())
     }
 
     pub fn noise_kind(&self) -> NoiseKind {
-        NoiseKind::parse(&self.extras.noise_kind).unwrap_or(NoiseKind::Classic)
+        NoiseKind::from_name(&self.extras.noise_kind).unwrap_or(NoiseKind::Classic)
+    }
+
+    /// Half the diagonal of [`ViewMesh::bounds`]: the bounding radius motion is scaled by.
+    pub fn bounding_radius(&self) -> f32 {
+        let (lo, hi) = self.bounds();
+        (hi - lo).length() * 0.5
     }
 
     /// Axis-aligned bounds of the positions.
@@ -272,10 +260,7 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile, extra: FileExtras) -> Vie
         skin_indices: b.skin_indices,
         fur_indices: b.fur_indices,
         extras: b.extras,
-        noise: NoiseImage {
-            size: b.noise.size,
-            rgba: b.noise.rgba,
-        },
+        noise: b.noise,
         skeleton: extra.skeleton,
         lods,
         fins,
@@ -343,7 +328,7 @@ fn rand01(a: u32, b: u32, seed: u32, salt: u32) -> f32 {
 /// A tileable noise image in FORMAT.md's layout. `classic`: one random value per cell
 /// (nearest, so each cell is a strand). `strands`: one round strand per cell, jittered, with
 /// its own height. Test input only; real files carry the core's noise.
-pub fn synthetic_noise(kind: NoiseKind, size: u32, cells: u32, seed: u32) -> NoiseImage {
+pub fn synthetic_noise(kind: NoiseKind, size: u32, cells: u32, seed: u32) -> NoiseTexture {
     let cells = cells.clamp(1, size);
     let cell_px = size as f32 / cells as f32;
     let mut rgba = vec![0u8; (size * size * 4) as usize];
@@ -382,7 +367,7 @@ pub fn synthetic_noise(kind: NoiseKind, size: u32, cells: u32, seed: u32) -> Noi
             rgba[i..i + 4].copy_from_slice(&px);
         }
     }
-    NoiseImage { size, rgba }
+    NoiseTexture { size, rgba }
 }
 
 /// A UV sphere baked the furbake way (FORMAT.md): `shells + 1` copies of the base mesh, skin
@@ -433,10 +418,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             shells: p.shells,
             length: p.length,
             shell_spacing: p.length / p.shells.max(1) as f32,
-            noise_kind: match p.noise_kind {
-                NoiseKind::Classic => "classic".into(),
-                NoiseKind::Strands => "strands".into(),
-            },
+            noise_kind: p.noise_kind.name().into(),
             noise_size: p.noise_size,
             noise_frequency: p.cells as f32,
             noise_density: p.density,

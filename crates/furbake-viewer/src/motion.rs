@@ -8,16 +8,31 @@
 use glam::Vec3;
 
 /// How the object moves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum MotionMode {
-    /// Still.
+    /// See [`MotionMode::CHOICES`].
     #[default]
     None,
-    /// The technique's demo path: velocity (0.5 sin(pi t / 2), 0.5 sin(pi t / 2), 0).
     Demo,
-    /// A horizontal circle of radius 0.5 (mesh units scaled by the model radius), one turn
-    /// every 4 s.
     Orbit,
+}
+
+impl MotionMode {
+    /// Every mode with its command-line name and what it does.
+    pub const CHOICES: [(MotionMode, &'static str, &'static str); 3] = [
+        (MotionMode::None, "none", "Still"),
+        (
+            MotionMode::Demo,
+            "demo",
+            "The technique's demo path: velocity (0.5 sin(pi t / 2), 0.5 sin(pi t / 2), 0)",
+        ),
+        (
+            MotionMode::Orbit,
+            "orbit",
+            "A horizontal circle of radius 0.5 (mesh units scaled by the model radius), one \
+             turn every 4 s",
+        ),
+    ];
 }
 
 /// Position and velocity of the object at time `t` (s). `scale` sizes the path to the model.

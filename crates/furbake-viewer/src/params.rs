@@ -164,45 +164,6 @@ impl FurParams {
         *slot += delta;
         Ok(*slot)
     }
-
-    pub fn to_gpu(&self) -> FurParamsGpu {
-        FurParamsGpu {
-            movement_flip: self.movement_flip,
-            density: self.density,
-            shadow_colour: self.shadow_colour,
-            gravity_force: self.gravity_force,
-            base_colour: self.base_colour,
-            movement_scale: self.movement_scale,
-            sss_distortion: self.sss_distortion,
-            sss_intensity: self.sss_intensity,
-            shadow_range: self.shadow_range,
-            specular_strength: self.specular_strength,
-            specular_shift: self.specular_shift,
-            roughness: self.roughness,
-            _pad0: 0.0,
-            _pad1: 0.0,
-        }
-    }
-}
-
-/// Byte-for-byte mirror of the WGSL `FurParams` struct (fur_functions.wgsl).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct FurParamsGpu {
-    pub movement_flip: [f32; 3],
-    pub density: f32,
-    pub shadow_colour: [f32; 3],
-    pub gravity_force: f32,
-    pub base_colour: [f32; 3],
-    pub movement_scale: f32,
-    pub sss_distortion: f32,
-    pub sss_intensity: f32,
-    pub shadow_range: f32,
-    pub specular_strength: f32,
-    pub specular_shift: f32,
-    pub roughness: f32,
-    pub _pad0: f32,
-    pub _pad1: f32,
 }
 
 #[cfg(test)]
@@ -240,11 +201,5 @@ mod tests {
         assert!(p.apply_assignment("density").is_err());
         p.apply_assignment(" density = 2.5").unwrap();
         assert_eq!(p.density, 2.5);
-    }
-
-    #[test]
-    fn gpu_mirror_has_the_wgsl_size() {
-        // WGSL: 6 scalars after three vec3+f32 rows = 72 bytes, rounded up to align 16 = 80.
-        assert_eq!(std::mem::size_of::<FurParamsGpu>(), 80);
     }
 }

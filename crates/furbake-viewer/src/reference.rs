@@ -9,9 +9,7 @@ use glam::Vec3;
 
 use crate::params::FurParams;
 
-pub const MIN_HEIGHT_FRACTION: f32 = 0.1;
-pub const BEND_CAP: f32 = 2.0;
-pub const STRAND_EDGE: f32 = 0.15;
+pub use furbake_core::wgsl_prelude::{BEND_CAP, MIN_HEIGHT_FRACTION, STRAND_EDGE};
 
 fn saturate(x: f32) -> f32 {
     x.clamp(0.0, 1.0)

@@ -248,26 +248,14 @@ pub fn sample(s: &RigSampler, t: f32) -> Vec<f32> {
     out
 }
 
-/// Byte-for-byte mirror of the WGSL `Joint` struct (fur.wgsl): the skinning matrix and the
+/// One joint's pose for the shader: its skinning matrix (bind space to world) and the
 /// spring-filtered rate of change of that matrix (columns' xyz; the bottom row of a rate is
-/// zero because the bottom row of an affine matrix is constant).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct JointGpu {
-    pub skin: [[f32; 4]; 4],
-    pub lag: [[f32; 4]; 4],
-}
-
-impl JointGpu {
-    pub const IDENTITY: JointGpu = JointGpu {
-        skin: [
-            [1.0, 0.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0, 0.0],
-            [0.0, 0.0, 1.0, 0.0],
-            [0.0, 0.0, 0.0, 1.0],
-        ],
-        lag: [[0.0; 4]; 4],
-    };
+/// zero because the bottom row of an affine matrix is constant). The GPU layout is
+/// `render::uniforms::JointGpu`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointPose {
+    pub skin: Mat4,
+    pub lag: Mat4,
 }
 
 /// Skinning matrices over time and their movement lag.
@@ -281,7 +269,7 @@ impl JointGpu {
 /// frame's matrices.
 ///
 /// Units: the lag reaches the shader as a velocity in *bounding radii* per second
-/// ([`SkinMotion::lag_unit`], set from the mesh by [`SkinMotion::for_mesh`]), so the file's
+/// ([`SkinMotion::lag_unit`], the mesh's bounding radius by [`SkinMotion::with_lag_unit`]), so the file's
 /// `movement_scale` (0.5 × fur length by default) bends the fur of a 180-unit fox's running
 /// legs (~1.7 radii/s) by about its length, as it does for a unit sphere moving at ~1 unit/s,
 /// instead of pinning every moving strand at the displacement bound.
@@ -329,15 +317,15 @@ impl SkinMotion {
         s
     }
 
-    /// As [`SkinMotion::new`], with the lag measured in `mesh`'s bounding radii per second.
-    pub fn for_mesh(
-        mesh: &crate::mesh::ViewMesh,
+    /// As [`SkinMotion::new`], with the lag measured in units of `lag_unit` (the mesh's
+    /// bounding radius) per second.
+    pub fn with_lag_unit(
         skeleton: Skeleton,
         animation: Option<AnimationInfo>,
+        lag_unit: f32,
     ) -> SkinMotion {
-        let (lo, hi) = mesh.bounds();
         let mut s = SkinMotion::new(skeleton, animation);
-        s.lag_unit = ((hi - lo).length() * 0.5).max(1e-6);
+        s.lag_unit = lag_unit.max(1e-6);
         s
     }
 
@@ -399,18 +387,15 @@ impl SkinMotion {
     }
 
     /// What the shader's joint buffer holds now.
-    pub fn joints(&self) -> Vec<JointGpu> {
+    pub fn joints(&self) -> Vec<JointPose> {
         self.matrices(self.time)
             .iter()
             .zip(&self.springs)
             .map(|(m, sp)| {
-                let col = |i: usize| {
-                    let v = sp[i].value / self.lag_unit;
-                    [v.x, v.y, v.z, 0.0]
-                };
-                JointGpu {
-                    skin: m.to_cols_array_2d(),
-                    lag: [col(0), col(1), col(2), col(3)],
+                let col = |i: usize| (sp[i].value / self.lag_unit).extend(0.0);
+                JointPose {
+                    skin: *m,
+                    lag: Mat4::from_cols(col(0), col(1), col(2), col(3)),
                 }
             })
             .collect()
@@ -539,11 +524,11 @@ mod tests {
         m.advance_to(0.5);
         let j = m.joints();
         // Joint 1 moves at 2 units/s along +X: its lag velocity of any point is ~ +2 x.
-        let lag = Mat4::from_cols_array_2d(&j[1].lag);
+        let lag = j[1].lag;
         let v = lag * Vec4::new(0.3, 1.0, 0.0, 1.0);
         assert!((v.x - 2.0).abs() < 0.05 && v.y.abs() < 1e-3, "{v}");
         // Joint 0 does not move.
-        let lag0 = Mat4::from_cols_array_2d(&j[0].lag);
+        let lag0 = j[0].lag;
         assert!(lag0.abs_diff_eq(Mat4::ZERO, 1e-6));
     }
 

@@ -27,14 +27,16 @@ use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::keyboard::{Key, ModifiersState, NamedKey};
 use winit::window::{Window, WindowId};
 
-use crate::args::ViewArgs;
 use crate::error::{Result, ViewerError};
 use crate::gpu::{make_instance, Gpu};
 use crate::headless::frame_motion;
 use crate::mesh::ViewMesh;
 use crate::motion::{MotionMode, MotionState};
+use crate::options::ViewOptions;
 use crate::params::{ParamValue, PARAM_NAMES};
-use crate::renderer::{AuxTargets, BlendMode, FinMode, FurDraw, GpuMesh, Renderer, ViewSettings};
+use crate::render::{
+    AuxTargets, BlendMode, FinMode, FurDraw, GpuMesh, JointGpu, Renderer, ViewSettings,
+};
 use crate::skeleton::SkinMotion;
 
 struct Live {
@@ -48,7 +50,7 @@ struct Live {
 }
 
 struct App {
-    args: ViewArgs,
+    opts: ViewOptions,
     file: PathBuf,
     mesh: ViewMesh,
     settings: ViewSettings,
@@ -85,27 +87,27 @@ const SCALARS: [&str; 9] = [
 ];
 
 /// Opens the window and runs until it is closed (or `--quit-after` elapses).
-pub fn run_window(args: &ViewArgs, mesh: ViewMesh) -> Result<()> {
+pub fn run_window(opts: &ViewOptions, mesh: ViewMesh) -> Result<()> {
     debug_assert!(SCALARS
         .iter()
         .all(|s| PARAM_NAMES.iter().any(|(n, v)| n == s && !v)));
-    let settings = crate::settings_from_args(&mesh, args)?;
-    let motion = crate::motion_for(&mesh, args);
-    let mut skin = crate::skin_motion_for(&mesh, args)?;
+    let settings = crate::settings_from_options(&mesh, opts)?;
+    let motion = crate::motion_for(&mesh, opts);
+    let mut skin = crate::skin_motion_for(&mesh, opts)?;
     if let Some(s) = skin.as_mut() {
-        s.advance_to(args.time.max(0.0));
+        s.advance_to(opts.time.max(0.0));
     }
     let event_loop =
         EventLoop::new().map_err(|e| ViewerError::Window(format!("no display? {e}")))?;
     let mut app = App {
-        args: args.clone(),
-        file: args.file.clone(),
+        opts: opts.clone(),
+        file: opts.file.clone(),
         mesh,
         settings,
         motion,
         skin,
         lod_current: None,
-        blend: args.blend,
+        blend: opts.blend,
         paused: false,
         show_fur: true,
         selected: 1,
@@ -130,7 +132,7 @@ pub fn run_window(args: &ViewArgs, mesh: ViewMesh) -> Result<()> {
 
 impl App {
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<Live> {
-        let (w, h) = self.args.size;
+        let (w, h) = self.opts.size;
         let attrs = Window::default_attributes()
             .with_title("furbake view")
             .with_inner_size(winit::dpi::PhysicalSize::new(w, h));
@@ -279,7 +281,7 @@ impl App {
                         Some(None) => None,
                         None => sk.animations().into_iter().next(),
                     };
-                    SkinMotion::for_mesh(&self.mesh, sk, anim)
+                    SkinMotion::with_lag_unit(sk, anim, self.mesh.bounding_radius())
                 });
                 self.lod_current = None;
                 if self
@@ -361,8 +363,11 @@ impl App {
                             None => all.first().cloned(),
                             Some(a) => all.get(a.index + 1).cloned(),
                         };
-                        self.skin =
-                            Some(SkinMotion::for_mesh(&self.mesh, s.skeleton.clone(), next));
+                        self.skin = Some(SkinMotion::with_lag_unit(
+                            s.skeleton.clone(),
+                            next,
+                            self.mesh.bounding_radius(),
+                        ));
                     }
                 }
                 "r" => self.reload(),
@@ -411,8 +416,9 @@ impl App {
         );
         self.lod_current = Some(lod);
         if let Some(s) = &self.skin {
+            let joints: Vec<JointGpu> = s.joints().iter().map(JointGpu::from).collect();
             live.renderer
-                .write_joints(&live.gpu, &live.gpu_mesh, &s.joints())?;
+                .write_joints(&live.gpu, &live.gpu_mesh, &joints)?;
         }
         let uniform = live
             .renderer
@@ -513,7 +519,7 @@ impl ApplicationHandler for App {
     }
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
-        if let Some(limit) = self.args.quit_after {
+        if let Some(limit) = self.opts.quit_after {
             if self.started.elapsed().as_secs_f32() >= limit {
                 event_loop.exit();
                 return;

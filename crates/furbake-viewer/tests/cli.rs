@@ -3,31 +3,21 @@
 
 mod common;
 
-use furbake_viewer::{BlendMode, MotionMode, ViewArgs};
+use furbake_viewer::{BlendMode, MotionMode, ViewOptions};
 
-fn args(file: &str, out: &std::path::Path) -> ViewArgs {
-    ViewArgs {
-        file: file.into(),
-        screenshot: Some(out.to_path_buf()),
-        size: (96, 64),
+/// A small screenshot with most options away from their defaults.
+fn args(file: &str, out: &std::path::Path) -> ViewOptions {
+    ViewOptions {
         time: 1.0,
         camera: Some((20.0, 10.0, None)),
-        light: None,
         set: vec![
             "gravity_force=0.01".into(),
             "base_colour=0.3,0.3,0.9".into(),
         ],
         motion: MotionMode::Demo,
-        velocity: None,
         blend: BlendMode::A2c,
         preserve_length: true,
-        exposure: 1.0,
-        turntable: None,
-        animation: None,
-        lod: None,
-        fins: furbake_viewer::FinMode::On,
-        fin_power: 4.0,
-        quit_after: None,
+        ..ViewOptions::screenshot(file, out, (96, 64))
     }
 }
 

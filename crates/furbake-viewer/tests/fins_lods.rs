@@ -168,30 +168,63 @@ fn each_level_draws_its_shells_and_keeps_the_coverage() {
             l.level
         );
     }
+    // Coverage counted in the rendered image (fur pixels past the skin), not with the core's
+    // coverage model that chose the densities.
     let mut off = Offscreen::new(gpu, &sphere, SIZE, SIZE, BlendMode::AlphaTest).unwrap();
-    let mut coverage = Vec::new();
-    for l in &sphere.lods {
+    let fur_pixels = |off: &mut Offscreen, level: u32, density_scale: f32| {
         let mut s = front(&sphere, 0.0);
-        s.lod = Some(l.level);
+        s.lod = Some(level);
         s.fins = FinMode::Off;
+        s.params.density *= density_scale;
         let m = FrameMotion::default();
         let (img, stats) = off.render(&s, &m, FurDraw::Merged).unwrap();
-        assert_eq!(stats.draw_calls_fur, 1, "one fur draw at every level");
+        let (skin, _) = off.render(&s, &m, FurDraw::SkinOnly).unwrap();
+        let skin: std::collections::HashSet<_> = covered(&skin).into_iter().collect();
+        let fur = covered(&img).iter().filter(|p| !skin.contains(p)).count();
+        (fur, stats)
+    };
+    let mut coverage = Vec::new();
+    for l in &sphere.lods {
+        let (fur, stats) = fur_pixels(&mut off, l.level, 1.0);
+        assert_eq!(stats.draw_calls_fur(), 1, "one fur draw at every level");
+        let range = &stats.draws[1].indices;
         assert_eq!(
-            stats.fur_indices as usize,
+            range.len(),
+            l.indices.len(),
+            "level {} draws its own indices",
+            l.level
+        );
+        assert_eq!(
+            stats.fur_indices() as usize,
             l.indices.len(),
             "level {}",
             l.level
         );
-        let (skin, _) = off.render(&s, &m, FurDraw::SkinOnly).unwrap();
-        let skin: std::collections::HashSet<_> = covered(&skin).into_iter().collect();
-        let fur = covered(&img).iter().filter(|p| !skin.contains(p)).count();
         coverage.push(fur);
     }
-    println!("fur pixels past the skin by level: {coverage:?}");
-    // Tolerance: level 1 within 15 % of level 0's fur pixels (the core fits the density so
-    // the average coverage matches; measured +9 %, levels 2 and 3 -2 % and -5 %).
-    let (c0, c1) = (coverage[0] as f32, coverage[1] as f32);
-    assert!(c0 > 100.0);
-    assert!((c1 - c0).abs() <= 0.15 * c0, "level 1 {c1} vs level 0 {c0}");
+    // Control: level 1 at level 0's density (its own density factor undone).
+    let factor = sphere.lods[1].density_factor(&sphere.lods[0]);
+    let (unmatched, _) = fur_pixels(&mut off, sphere.lods[1].level, 1.0 / factor);
+    println!(
+        "fur pixels past the skin by level: {coverage:?}; level 1 at level 0's density \
+         (factor {factor:.3} undone): {unmatched}"
+    );
+    // Tolerances: every level within 15 % of level 0's fur pixels (the core fits the density
+    // so the average coverage matches); without its density factor level 1 covers clearly
+    // less, so the factor is what keeps the coverage.
+    let c0 = coverage[0] as f32;
+    assert!(c0 > 100.0, "{coverage:?}");
+    for (k, &c) in coverage.iter().enumerate() {
+        assert!(
+            (c as f32 - c0).abs() <= 0.15 * c0,
+            "level {k}: {c} fur pixels vs level 0's {c0}"
+        );
+    }
+    assert!(factor > 1.0, "fewer shells need more density: {factor}");
+    // (Measured on lavapipe: 295 / 323 / 288 / 281 by level, level 1 unmatched 262.)
+    assert!(
+        (unmatched as f32) < 0.92 * coverage[1] as f32,
+        "level 1: {unmatched} unmatched vs {} matched",
+        coverage[1]
+    );
 }

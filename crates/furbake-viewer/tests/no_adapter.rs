@@ -24,26 +24,11 @@ fn no_adapter_is_a_clear_error_not_a_panic() {
 
     // The whole `furbake view --screenshot` path reports it the same way.
     let dir = tempfile::tempdir().unwrap();
-    let args = furbake_viewer::ViewArgs {
-        file: "demo:sphere".into(),
-        screenshot: Some(dir.path().join("out.png")),
-        size: (64, 64),
-        time: 0.0,
-        camera: None,
-        light: None,
-        set: vec![],
-        motion: furbake_viewer::MotionMode::None,
-        velocity: None,
-        blend: furbake_viewer::BlendMode::Blend,
-        preserve_length: false,
-        exposure: 1.0,
-        turntable: None,
-        animation: None,
-        lod: None,
-        fins: furbake_viewer::FinMode::On,
-        fin_power: 4.0,
-        quit_after: None,
-    };
+    let args = furbake_viewer::ViewOptions::screenshot(
+        "demo:sphere",
+        dir.path().join("out.png"),
+        (64, 64),
+    );
     let e = furbake_viewer::run(&args).unwrap_err();
     assert!(format!("{e:#}").contains("no GPU adapter found"), "{e:#}");
     assert!(!dir.path().join("out.png").exists());

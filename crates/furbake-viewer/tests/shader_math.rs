@@ -261,7 +261,7 @@ fn shader_functions_equal_the_cpu_reference() {
     };
     let cases = make_cases(4096);
     let sh = SkyGradient::default().project_sh9();
-    let source = format!("{}\n{}", furbake_viewer::shader::FUNCTIONS_WGSL, ENTRY);
+    let source = format!("{}\n{}", furbake_viewer::shader::functions_source(), ENTRY);
     let dev = &gpu.device;
     let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("fur_functions test"),

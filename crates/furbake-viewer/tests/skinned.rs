@@ -25,7 +25,7 @@ fn side(mesh: &ViewMesh) -> ViewSettings {
 fn walk(mesh: &ViewMesh, t: f32) -> SkinMotion {
     let sk = mesh.skeleton.clone().expect("the baked Fox keeps its skin");
     let walk = sk.find_animation("Walk").expect("the Fox has Walk");
-    let mut m = SkinMotion::for_mesh(mesh, sk, Some(walk));
+    let mut m = SkinMotion::with_lag_unit(sk, Some(walk), mesh.bounding_radius());
     m.advance_to(t);
     m
 }
@@ -98,11 +98,8 @@ fn walk_moves_the_legs_more_than_the_back() {
 
 /// Every vertex skinned on the CPU (reference::skin_shell, the mirror of the WGSL function)
 /// into a plain, unskinned mesh.
-fn cpu_skinned(mesh: &ViewMesh, joints: &[furbake_viewer::JointGpu]) -> ViewMesh {
-    let skins: Vec<Mat4> = joints
-        .iter()
-        .map(|j| Mat4::from_cols_array_2d(&j.skin))
-        .collect();
+fn cpu_skinned(mesh: &ViewMesh, joints: &[furbake_viewer::JointPose]) -> ViewMesh {
+    let skins: Vec<Mat4> = joints.iter().map(|j| j.skin).collect();
     let mut out = mesh.clone();
     let mut max_stretch: f32 = 0.0;
     let (jv, wv) = (
@@ -227,7 +224,7 @@ fn legs_and_tail_lag_on_their_own() {
             .position(|&j| sk.rig.nodes[j as usize].name.as_deref() == Some(name))
             .unwrap_or_else(|| panic!("joint {name}"));
         let bind = Mat4::from_cols_array(&sk.rig.inverse_bind_matrices[k]).inverse();
-        let lag = Mat4::from_cols_array_2d(&pose.joints()[k].lag);
+        let lag = pose.joints()[k].lag;
         (lag * bind.w_axis).truncate().length()
     };
     let (hip, foot, tail) = (

@@ -6,21 +6,7 @@ use furbake_viewer::{
     BlendMode, FrameMotion, FrameStats, FurDraw, Gpu, Offscreen, ViewMesh, ViewSettings,
 };
 
-/// A device, or `None` (with a printed reason) when there is no adapter. With
-/// `FURBAKE_REQUIRE_GPU=1` a missing adapter fails the test instead, so CI with a GPU (or
-/// lavapipe) cannot silently skip.
-pub fn gpu_or_skip(test: &str) -> Option<Gpu> {
-    match Gpu::headless() {
-        Ok(g) => Some(g),
-        Err(e) => {
-            if std::env::var("FURBAKE_REQUIRE_GPU").as_deref() == Ok("1") {
-                panic!("{test}: FURBAKE_REQUIRE_GPU=1 but {e}");
-            }
-            eprintln!("SKIPPED {test}: {e} (set FURBAKE_REQUIRE_GPU=1 to make this a failure)");
-            None
-        }
-    }
-}
+pub use furbake_viewer::testing::gpu_or_skip;
 
 pub const SIZE: u32 = 128;
 
@@ -104,7 +90,7 @@ pub fn render_fur(
     runs.iter()
         .map(|(s, m)| {
             let (img, stats) = off.render(s, m, FurDraw::Merged).expect("render");
-            assert_eq!(stats.draw_calls_fur, 1);
+            assert_eq!(stats.draw_calls_fur(), 1);
             let (skin, _) = off.render(s, m, FurDraw::SkinOnly).expect("render");
             let skin: std::collections::HashSet<(u32, u32)> = covered(&skin).into_iter().collect();
             let fur = covered(&img)

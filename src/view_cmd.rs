@@ -1,12 +1,10 @@
-//! `furbake view` arguments. The binary flattens [`ViewArgs`] into its `view` subcommand and
-//! calls [`crate::run`].
+//! `furbake view` arguments: the command line of the viewer, converted into the library's
+//! plain [`ViewOptions`].
 
 use std::path::PathBuf;
 
-use glam::Vec3;
-
-use crate::motion::MotionMode;
-use crate::renderer::{BlendMode, FinMode};
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+use furbake_viewer::{BlendMode, FinMode, MotionMode, ViewOptions};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct ViewArgs {
@@ -41,15 +39,15 @@ pub struct ViewArgs {
     pub set: Vec<String>,
 
     /// How the object moves; the fur lags behind through a spring-damper.
-    #[arg(long, value_enum, default_value_t = MotionMode::None)]
+    #[arg(long, default_value = "none", value_parser = choice(&MotionMode::CHOICES))]
     pub motion: MotionMode,
 
     /// A fixed object velocity x,y,z (mesh units / s) instead of --motion's.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub velocity: Option<Vec3>,
+    pub velocity: Option<[f32; 3]>,
 
     /// Fur transparency: blend (the technique's), alpha-test, or a2c (alpha to coverage, 4x MSAA).
-    #[arg(long, value_enum, default_value_t = BlendMode::Blend)]
+    #[arg(long, default_value = "blend", value_parser = choice(&BlendMode::CHOICES))]
     pub blend: BlendMode,
 
     /// Bend strands about their roots so they keep their length, instead of adding the
@@ -76,16 +74,59 @@ pub struct ViewArgs {
     pub lod: Option<u32>,
 
     /// Fins: on (near silhouettes), off, or only (a debug view of the fins alone).
-    #[arg(long, value_enum, default_value_t = FinMode::On)]
+    #[arg(long, default_value = "on", value_parser = choice(&FinMode::CHOICES))]
     pub fins: FinMode,
 
     /// Exponent k of the fin weight (1 - |V.N|)^k: larger keeps fins nearer the silhouette.
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = ViewOptions::DEFAULT_FIN_POWER)]
     pub fin_power: f32,
 
     /// Windowed mode: close after this many seconds (smoke tests).
     #[arg(long, value_name = "SECONDS")]
     pub quit_after: Option<f32>,
+}
+
+impl From<ViewArgs> for ViewOptions {
+    fn from(a: ViewArgs) -> ViewOptions {
+        ViewOptions {
+            file: a.file,
+            screenshot: a.screenshot,
+            size: a.size,
+            time: a.time,
+            camera: a.camera,
+            light: a.light,
+            set: a.set,
+            motion: a.motion,
+            velocity: a.velocity.map(Into::into),
+            blend: a.blend,
+            preserve_length: a.preserve_length,
+            exposure: a.exposure,
+            turntable: a.turntable,
+            animation: a.animation,
+            lod: a.lod,
+            fins: a.fins,
+            fin_power: a.fin_power,
+            quit_after: a.quit_after,
+        }
+    }
+}
+
+/// A value parser for one of a library enum's `CHOICES` (value, name, help).
+fn choice<T: Copy + Send + Sync + 'static>(
+    table: &'static [(T, &'static str, &'static str)],
+) -> impl TypedValueParser<Value = T> {
+    PossibleValuesParser::new(
+        table
+            .iter()
+            .map(|&(_, name, help)| PossibleValue::new(name).help(help)),
+    )
+    .map(move |name| {
+        table
+            .iter()
+            .find(|(_, n, _)| *n == name)
+            .expect("clap accepted one of the names")
+            .0
+    })
 }
 
 fn floats(s: &str, min: usize, max: usize) -> Result<Vec<f32>, String> {
@@ -136,9 +177,9 @@ pub fn parse_pair(s: &str) -> Result<(f32, f32), String> {
     Ok((v[0], v[1]))
 }
 
-pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
+pub fn parse_vec3(s: &str) -> Result<[f32; 3], String> {
     let v = floats(s, 3, 3)?;
-    Ok(Vec3::new(v[0], v[1], v[2]))
+    Ok([v[0], v[1], v[2]])
 }
 
 #[cfg(test)]
@@ -152,9 +193,13 @@ mod tests {
         view: ViewArgs,
     }
 
+    fn parse(args: &[&str]) -> ViewOptions {
+        Cli::try_parse_from(args).unwrap().view.into()
+    }
+
     #[test]
     fn parses_the_documented_command_line() {
-        let c = Cli::try_parse_from([
+        let v = parse(&[
             "view",
             "fur.glb",
             "--screenshot",
@@ -181,9 +226,7 @@ mod tests {
             "1",
             "--fins",
             "only",
-        ])
-        .unwrap();
-        let v = c.view;
+        ]);
         assert_eq!(v.size, (256, 128));
         assert_eq!(v.camera, Some((-30.0, 10.0, Some(4.0))));
         assert_eq!(v.set.len(), 2);
@@ -193,8 +236,21 @@ mod tests {
         assert_eq!(v.animation.as_deref(), Some("Walk"));
         assert_eq!(v.lod, Some(1));
         assert_eq!(v.fins, FinMode::Only);
-        assert!(Cli::try_parse_from(["view", "f", "--blend", "alpha-test"]).is_ok());
-        assert!(Cli::try_parse_from(["view", "f", "--motion", "orbit"]).is_ok());
+        assert_eq!(
+            parse(&["view", "f", "--blend", "alpha-test"]).blend,
+            BlendMode::AlphaTest
+        );
+        assert_eq!(
+            parse(&["view", "f", "--motion", "orbit"]).motion,
+            MotionMode::Orbit
+        );
+        assert_eq!(parse(&["view", "f", "--fins", "off"]).fins, FinMode::Off);
+        assert!(Cli::try_parse_from(["view", "f", "--blend", "additive"]).is_err());
+    }
+
+    #[test]
+    fn the_defaults_are_the_librarys() {
+        assert_eq!(parse(&["view", "f.glb"]), ViewOptions::new("f.glb"));
     }
 
     #[test]

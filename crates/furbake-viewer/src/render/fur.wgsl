@@ -1,8 +1,8 @@
-// furbake's fur shader, part 2 of 2: bindings and entry points. Compiled after
-// fur_functions.wgsl (see furbake_viewer::shader::render_source).
+// furbake's fur shader, part 2 of 2: bindings and entry points. Compiled after the prelude
+// and fur_functions.wgsl (furbake_viewer::render::pipelines::render_source).
 
 // Per-frame state set by the viewer (not a technique parameter). Rust mirror:
-// furbake_viewer::renderer::FrameUniform.
+// furbake_viewer::render::uniforms::FrameUniform.
 struct Frame {
     view_proj: mat4x4<f32>,
     // Mesh to world. Translation only (the object's motion), so mesh-space directions are
@@ -18,24 +18,24 @@ struct Frame {
     exposure: f32,
     // Spring-filtered object velocity (world units / s).
     velocity: vec3<f32>,
-    // Alpha-test cutoff (alpha_mode 1).
+    // Alpha-test cutoff (ALPHA_TEST).
     alpha_cutoff: f32,
     down: vec3<f32>,
-    // 0 classic (alpha fit), 1 strands.
+    // NOISE_CLASSIC (alpha fit) or NOISE_STRANDS.
     noise_kind: u32,
     sh: array<vec4<f32>, 9>,
-    // 0 blend, 1 alpha test, 2 alpha to coverage.
+    // ALPHA_BLEND, ALPHA_TEST or ALPHA_TO_COVERAGE.
     alpha_mode: u32,
     // 1: bend strands about their roots (length preserving); 0: add the offset (stretch).
     length_preserving: u32,
-    // 0 shells only, 1 shells and fins, 2 fins only (debug).
+    // FINS_OFF (shells only), FINS_ON (shells and fins) or FINS_ONLY (debug).
     fin_mode: u32,
     // Exponent of the fin weight (fin_weight).
     fin_power: f32,
 }
 
 // One skin joint: its skinning matrix (bind space to world) and the spring-filtered rate of
-// change of that matrix (furbake_viewer::skeleton::JointGpu). An unskinned mesh has one
+// change of that matrix (furbake_viewer::render::uniforms::JointGpu). An unskinned mesh has one
 // identity joint that every vertex uses.
 struct Joint {
     skin: mat4x4<f32>,
@@ -65,76 +65,81 @@ struct VsOut {
 // no area and cost no fragments.
 const HIDDEN = vec4<f32>(2.0, 2.0, 2.0, 1.0);
 
-fn shell_vertex(position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, layer: f32,
-                direction: vec3<f32>, kind: f32, weights: vec4<f32>,
-                joint: vec4<u32>, density_scale: f32, length_scale: f32) -> VsOut {
+// One vertex of the merged buffer (Rust mirror: furbake_viewer::render::vertex::FurVertex,
+// whose attribute table the tests check against this struct).
+struct FurVertex {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    // _LAYER.
+    @location(3) layer: f32,
+    // _FUR_DIRECTION.
+    @location(4) direction: vec3<f32>,
+    // TEXCOORD_1.y: 0 shell, 1 fin.
+    @location(6) kind: f32,
+    @location(7) weights: vec4<f32>,
+    @location(8) joints: vec4<u32>,
+    // _FUR_MASK.y and .x: the masks' factors on density and length (1 without masks).
+    @location(9) density_scale: f32,
+    @location(10) length_scale: f32,
+}
+
+fn shell_vertex(v: FurVertex) -> VsOut {
     var out: VsOut;
-    let is_fin = kind > 0.5;
+    let is_fin = v.kind > 0.5;
     // Fins off: hide fins. Fins only: hide the shells (layer > 0; the skin stays).
-    if ((frame.fin_mode == 0u && is_fin) || (frame.fin_mode == 2u && !is_fin && layer > 0.0)) {
+    if ((frame.fin_mode == FINS_OFF && is_fin) || (frame.fin_mode == FINS_ONLY && !is_fin && v.layer > 0.0)) {
         out.clip = HIDDEN;
         return out;
     }
-    let j0 = joints[joint.x];
-    let j1 = joints[joint.y];
-    let j2 = joints[joint.z];
-    let j3 = joints[joint.w];
-    let skin = blend_joints(j0.skin, j1.skin, j2.skin, j3.skin, weights);
-    let lag = blend_joints(j0.lag, j1.lag, j2.lag, j3.lag, weights);
-    let sk = skin_shell(position, normal, direction, frame.fur_length * length_scale, layer, skin, lag);
+    let j0 = joints[v.joints.x];
+    let j1 = joints[v.joints.y];
+    let j2 = joints[v.joints.z];
+    let j3 = joints[v.joints.w];
+    let skin = blend_joints(j0.skin, j1.skin, j2.skin, j3.skin, v.weights);
+    let lag = blend_joints(j0.lag, j1.lag, j2.lag, j3.lag, v.weights);
+    let sk = skin_shell(v.position, v.normal, v.direction, frame.fur_length * v.length_scale,
+                         v.layer, skin, lag);
     // A length-masked strand is shorter: it droops and lags in proportion (FORMAT.md "Masks").
-    let fur_length = frame.fur_length * sk.stretch * length_scale;
+    let fur_length = frame.fur_length * sk.stretch * v.length_scale;
     // The object's spring-filtered velocity plus this vertex's own (skinned) lagging one.
     let m = movement_offset(frame.velocity + sk.velocity, fur.movement_scale,
                             fur.movement_flip);
-    let offset = (gravity(layer, frame.down, fur.gravity_force) + movement(layer, m)) * length_scale;
-    let tip_offset = (gravity(1.0, frame.down, fur.gravity_force) + movement(1.0, m)) * length_scale;
-    let p = displace(sk.position, sk.direction, fur_length, layer, offset,
+    let offset = (gravity(v.layer, frame.down, fur.gravity_force) + movement(v.layer, m))
+        * v.length_scale;
+    let tip_offset = (gravity(1.0, frame.down, fur.gravity_force) + movement(1.0, m))
+        * v.length_scale;
+    let p = displace(sk.position, sk.direction, fur_length, v.layer, offset,
                      frame.length_preserving != 0u);
     let world = frame.model * vec4<f32>(p, 1.0);
     out.clip = frame.view_proj * world;
     out.world_pos = world.xyz;
     out.normal = sk.normal;
-    out.uv = uv;
-    out.layer = layer;
-    out.tangent = strand_tangent(sk.direction, fur_length, layer, tip_offset);
-    out.kind = kind;
-    out.density_scale = density_scale;
+    out.uv = v.uv;
+    out.layer = v.layer;
+    out.tangent = strand_tangent(sk.direction, fur_length, v.layer, tip_offset);
+    out.kind = v.kind;
+    out.density_scale = v.density_scale;
     return out;
 }
 
 // The merged buffer: every vertex carries its layer (furbake's way, one plain draw).
 @vertex
-fn vs_main(
-    @location(0) position: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-    @location(3) layer: f32,
-    @location(4) direction: vec3<f32>,
-    @location(6) kind: f32,
-    @location(7) weights: vec4<f32>,
-    @location(8) joint: vec4<u32>,
-    @location(9) density_scale: f32,
-    @location(10) length_scale: f32,
-) -> VsOut {
-    return shell_vertex(position, normal, uv, layer, direction, kind, weights, joint, density_scale,
-                        length_scale);
+fn vs_main(v: FurVertex) -> VsOut {
+    return shell_vertex(v);
 }
 
 // The technique's original way, kept for the benchmark: the skin vertices drawn once per
-// shell with the layer as a per-instance attribute, extruded here.
+// shell with the layer as a per-instance attribute, extruded here (no fins, no masks).
 @vertex
-fn vs_instanced(
-    @location(0) position: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-    @location(4) direction: vec3<f32>,
-    @location(5) instance_layer: f32,
-    @location(7) weights: vec4<f32>,
-    @location(8) joint: vec4<u32>,
-) -> VsOut {
-    let extruded = position + direction * frame.fur_length * instance_layer;
-    return shell_vertex(extruded, normal, uv, instance_layer, direction, 0.0, weights, joint, 1.0, 1.0);
+fn vs_instanced(base: FurVertex, @location(5) instance_layer: f32) -> VsOut {
+    var v = base;
+    v.position = base.position + base.direction * frame.fur_length * instance_layer;
+    v.layer = instance_layer;
+    v.kind = 0.0;
+    v.density_scale = 1.0;
+    v.length_scale = 1.0;
+    return shell_vertex(v);
 }
 
 fn view_dir(world_pos: vec3<f32>) -> vec3<f32> {
@@ -152,7 +157,7 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     let texel = textureSample(noise_tex, noise_sampler, in.uv);
     var alpha: f32;
     var tint = 1.0;
-    if (frame.noise_kind == 0u) {
+    if (frame.noise_kind == NOISE_CLASSIC) {
         alpha = alpha_fit(texel.r, in.layer, fur.density * in.density_scale);
     } else {
         // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
@@ -168,12 +173,12 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
         // the height), shown only near silhouettes, where the shells thin out to lines.
         alpha = alpha * fin_weight(v, normalize(in.normal), frame.fin_power);
     }
-    if (frame.fin_mode == 2u && alpha >= 1.0 / 255.0) {
+    if (frame.fin_mode == FINS_ONLY && alpha >= 1.0 / 255.0) {
         // The fins-only debug view: flat magenta, weighted like the real thing, so fins
         // stand out against any skin (and tests can count them).
-        return vec4<f32>(1.0, 0.0, 1.0, select(alpha, 1.0, frame.alpha_mode == 1u));
+        return vec4<f32>(1.0, 0.0, 1.0, select(alpha, 1.0, frame.alpha_mode == ALPHA_TEST));
     }
-    if (frame.alpha_mode == 1u) {
+    if (frame.alpha_mode == ALPHA_TEST) {
         if (alpha < frame.alpha_cutoff) {
             discard;
         }

@@ -1,0 +1,33 @@
+//! The wgpu render path, laid out like a wgpu example:
+//!
+//! - [`settings`]: what a frame shows (camera, light, parameters, blend and fin modes);
+//! - [`vertex`]: the merged buffer's `#[repr(C)]` vertex and its attribute table;
+//! - [`uniforms`]: the GPU structs the shader binds, with per-field layout tests;
+//! - [`pipelines`]: the shader module (fur.wgsl, beside it), bind layout and pipelines;
+//! - [`gpu_mesh`]: a mesh uploaded (buffers, noise texture, bind group);
+//! - [`lod`]: which level of detail to draw;
+//! - [`encode`]: recording a frame's draws;
+//! - [`targets`]: depth and MSAA targets.
+//!
+//! One vertex buffer (the merged shells), the skin drawn opaque first, then the whole fur
+//! primitive in one draw call.
+
+pub mod encode;
+pub mod gpu_mesh;
+pub mod lod;
+pub mod pipelines;
+pub mod settings;
+pub mod targets;
+pub mod uniforms;
+pub mod vertex;
+#[cfg(test)]
+pub(crate) mod wgsl_reflect;
+
+pub use encode::{DrawKind, EncodedDraw, FrameStats, FurDraw};
+pub use gpu_mesh::{GpuLod, GpuMesh};
+pub use lod::projected_sphere_px;
+pub use pipelines::Renderer;
+pub use settings::{BlendMode, FinMode, FrameMotion, ViewSettings};
+pub use targets::{AuxTargets, FrameTargets, DEPTH_FORMAT};
+pub use uniforms::{FrameUniform, FurParamsGpu, JointGpu};
+pub use vertex::FurVertex;

@@ -1,0 +1,204 @@
+//! The shader module, its bind group layout and the three pipelines (skin, merged fur,
+//! instanced fur) for one colour format and blend mode.
+
+use crate::error::{Result, ViewerError};
+use crate::gpu::Gpu;
+use crate::reference::{Sh9, SkyGradient};
+use crate::render::settings::BlendMode;
+use crate::render::targets::DEPTH_FORMAT;
+use crate::render::uniforms::{FrameUniform, FurParamsGpu};
+use crate::render::vertex;
+
+/// Bindings and entry points of the render shader (beside this file).
+pub const ENTRY_WGSL: &str = include_str!("fur.wgsl");
+
+/// The full render shader: the prelude's constants, the technique's functions, then the
+/// bindings and entry points.
+pub fn render_source() -> String {
+    format!("{}\n{ENTRY_WGSL}", crate::shader::functions_source())
+}
+
+/// Pipelines and uniforms for one colour format and blend mode.
+pub struct Renderer {
+    pub color_format: wgpu::TextureFormat,
+    pub blend: BlendMode,
+    pub(super) bind_layout: wgpu::BindGroupLayout,
+    pub(super) skin: wgpu::RenderPipeline,
+    pub(super) fur: wgpu::RenderPipeline,
+    pub(super) fur_instanced: wgpu::RenderPipeline,
+    pub(super) frame_buf: wgpu::Buffer,
+    pub(super) params_buf: wgpu::Buffer,
+    pub(super) sampler: wgpu::Sampler,
+    /// The last SH projection, keyed by its environment (projection costs ~20k samples).
+    pub(super) sh_cache: Option<(SkyGradient, Sh9)>,
+}
+
+fn bind_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let uniform_entry = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("fur bindings"),
+        entries: &[
+            uniform_entry(0),
+            uniform_entry(1),
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 3,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+            // The joints: a storage buffer, so a rig of any size fits (a uniform array
+            // would cap it at 16 KiB / 128 B = 128 joints on downlevel limits).
+            wgpu::BindGroupLayoutEntry {
+                binding: 4,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: true },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
+        ],
+    })
+}
+
+impl Renderer {
+    pub fn new(gpu: &Gpu, color_format: wgpu::TextureFormat, blend: BlendMode) -> Result<Renderer> {
+        if !gpu.supports_samples(color_format, blend.sample_count())
+            || !gpu.supports_samples(DEPTH_FORMAT, blend.sample_count())
+        {
+            return Err(ViewerError::Gpu(format!(
+                "{} does not support {}x MSAA needed by --blend a2c",
+                gpu.describe(),
+                blend.sample_count()
+            )));
+        }
+        let device = &gpu.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("fur.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(render_source().into()),
+        });
+        let bind_layout = bind_layout(device);
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("fur layout"),
+            bind_group_layouts: &[Some(&bind_layout)],
+            immediate_size: 0,
+        });
+        let merged_layout = [Some(vertex::layout())];
+        // The instanced draw reads the same vertices and takes its layer per instance.
+        let instanced_layout = [Some(vertex::layout()), Some(vertex::instance_layout())];
+        let samples = blend.sample_count();
+        let make = |label: &str,
+                    vs: &str,
+                    buffers: &[Option<wgpu::VertexBufferLayout>],
+                    fs: &str,
+                    is_fur: bool| {
+            let blend_state =
+                (is_fur && blend == BlendMode::Blend).then_some(wgpu::BlendState::ALPHA_BLENDING);
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    // No culling for the fur draw: fins (in the same draw) are seen from
+                    // either side, and the far side's shells show past the silhouette. (The
+                    // file's material is single-sided for stock viewers, FORMAT.md.)
+                    cull_mode: if is_fur { None } else { Some(wgpu::Face::Back) },
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    // The technique keeps depth writes on for the fur too.
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    mask: !0,
+                    alpha_to_coverage_enabled: is_fur && blend == BlendMode::A2c,
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: color_format,
+                        blend: blend_state,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let skin = make("skin", "vs_main", &merged_layout, "fs_skin", false);
+        let fur = make("fur", "vs_main", &merged_layout, "fs_fur", true);
+        let fur_instanced = make(
+            "fur instanced",
+            "vs_instanced",
+            &instanced_layout,
+            "fs_fur",
+            true,
+        );
+        let uniform = |label, size: usize| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let frame_buf = uniform("frame uniform", std::mem::size_of::<FrameUniform>());
+        let params_buf = uniform("fur params uniform", std::mem::size_of::<FurParamsGpu>());
+        // The noise tiles (FORMAT.md): REPEAT, linear.
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("noise sampler"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        gpu.check_errors()?;
+        Ok(Renderer {
+            color_format,
+            blend,
+            bind_layout,
+            skin,
+            fur,
+            fur_instanced,
+            frame_buf,
+            params_buf,
+            sampler,
+            sh_cache: None,
+        })
+    }
+}

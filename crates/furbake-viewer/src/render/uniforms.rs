@@ -1,0 +1,195 @@
+//! The GPU-side structs the shader binds, together: the per-frame `Frame` (binding 0), the
+//! technique's `FurParams` (binding 1) and the skin's `Joint` array (binding 4). Each is a
+//! byte-for-byte mirror of its WGSL struct; the tests compare every field's offset with the
+//! offsets naga gives the WGSL (not only the total size).
+
+use crate::params::FurParams;
+
+/// Mirror of the WGSL `Frame` struct (fur.wgsl).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameUniform {
+    pub view_proj: [[f32; 4]; 4],
+    pub model: [[f32; 4]; 4],
+    pub camera_pos: [f32; 3],
+    pub time: f32,
+    pub light_dir: [f32; 3],
+    pub fur_length: f32,
+    pub light_colour: [f32; 3],
+    pub exposure: f32,
+    pub velocity: [f32; 3],
+    pub alpha_cutoff: f32,
+    pub down: [f32; 3],
+    pub noise_kind: u32,
+    pub sh: [[f32; 4]; 9],
+    pub alpha_mode: u32,
+    pub length_preserving: u32,
+    pub fin_mode: u32,
+    pub fin_power: f32,
+}
+
+/// Mirror of the WGSL `FurParams` struct (fur_functions.wgsl): the file's
+/// `shader_defaults`, ordered so every vec3 is followed by an f32 (no hidden padding).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FurParamsGpu {
+    pub movement_flip: [f32; 3],
+    pub density: f32,
+    pub shadow_colour: [f32; 3],
+    pub gravity_force: f32,
+    pub base_colour: [f32; 3],
+    pub movement_scale: f32,
+    pub sss_distortion: f32,
+    pub sss_intensity: f32,
+    pub shadow_range: f32,
+    pub specular_strength: f32,
+    pub specular_shift: f32,
+    pub roughness: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+}
+
+impl From<&FurParams> for FurParamsGpu {
+    fn from(p: &FurParams) -> Self {
+        FurParamsGpu {
+            movement_flip: p.movement_flip,
+            density: p.density,
+            shadow_colour: p.shadow_colour,
+            gravity_force: p.gravity_force,
+            base_colour: p.base_colour,
+            movement_scale: p.movement_scale,
+            sss_distortion: p.sss_distortion,
+            sss_intensity: p.sss_intensity,
+            shadow_range: p.shadow_range,
+            specular_strength: p.specular_strength,
+            specular_shift: p.specular_shift,
+            roughness: p.roughness,
+            _pad0: 0.0,
+            _pad1: 0.0,
+        }
+    }
+}
+
+/// Mirror of the WGSL `Joint` struct (fur.wgsl): the skinning matrix and the spring-filtered
+/// rate of change of that matrix (columns' xyz; the bottom row of a rate is zero because the
+/// bottom row of an affine matrix is constant).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct JointGpu {
+    pub skin: [[f32; 4]; 4],
+    pub lag: [[f32; 4]; 4],
+}
+
+impl JointGpu {
+    pub const IDENTITY: JointGpu = JointGpu {
+        skin: [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ],
+        lag: [[0.0; 4]; 4],
+    };
+}
+
+impl From<&crate::skeleton::JointPose> for JointGpu {
+    fn from(p: &crate::skeleton::JointPose) -> Self {
+        JointGpu {
+            skin: p.skin.to_cols_array_2d(),
+            lag: p.lag.to_cols_array_2d(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::wgsl_reflect;
+    use std::mem::{offset_of, size_of};
+
+    /// `(field name, Rust byte offset)` of each named field.
+    macro_rules! offsets {
+        ($t:ty: $($f:ident),+ $(,)?) => {
+            vec![$((stringify!($f), offset_of!($t, $f) as u32)),+]
+        };
+    }
+
+    /// Every WGSL member of `wgsl` has a Rust field of the same name at the same offset, in
+    /// the same order, and the sizes agree.
+    fn check(wgsl: &str, rust: Vec<(&str, u32)>, rust_size: usize) {
+        let module = wgsl_reflect::render_module();
+        let (members, span) = wgsl_reflect::struct_layout(&module, wgsl);
+        let names: Vec<&str> = members.iter().map(|(n, _)| n.as_str()).collect();
+        let rust_names: Vec<&str> = rust.iter().map(|(n, _)| *n).collect();
+        assert_eq!(
+            names, rust_names,
+            "{wgsl}: the same fields in the same order"
+        );
+        for ((name, wgsl_offset), (_, rust_offset)) in members.iter().zip(&rust) {
+            assert_eq!(
+                wgsl_offset, rust_offset,
+                "{wgsl}.{name}: WGSL offset vs Rust offset"
+            );
+        }
+        assert_eq!(span as usize, rust_size, "{wgsl}: size");
+    }
+
+    #[test]
+    fn frame_fields_sit_where_the_wgsl_reads_them() {
+        check(
+            "Frame",
+            offsets!(FrameUniform: view_proj, model, camera_pos, time, light_dir, fur_length,
+                light_colour, exposure, velocity, alpha_cutoff, down, noise_kind, sh,
+                alpha_mode, length_preserving, fin_mode, fin_power),
+            size_of::<FrameUniform>(),
+        );
+    }
+
+    #[test]
+    fn fur_params_fields_sit_where_the_wgsl_reads_them() {
+        check(
+            "FurParams",
+            offsets!(FurParamsGpu: movement_flip, density, shadow_colour, gravity_force,
+                base_colour, movement_scale, sss_distortion, sss_intensity, shadow_range,
+                specular_strength, specular_shift, roughness, _pad0, _pad1),
+            size_of::<FurParamsGpu>(),
+        );
+    }
+
+    #[test]
+    fn joint_fields_sit_where_the_wgsl_reads_them() {
+        check(
+            "Joint",
+            offsets!(JointGpu: skin, lag),
+            size_of::<JointGpu>(),
+        );
+    }
+
+    #[test]
+    fn every_parameter_reaches_its_gpu_field() {
+        // Distinct values per parameter, so a swapped pair of fields shows.
+        let mut p = FurParams::default();
+        for (i, (name, is_vec3)) in crate::params::PARAM_NAMES.iter().enumerate() {
+            let x = i as f32 + 1.0;
+            let text = if *is_vec3 {
+                format!("{x},{},{}", x + 0.25, x + 0.5)
+            } else {
+                format!("{x}")
+            };
+            p.set_str(name, &text).unwrap();
+        }
+        let g = FurParamsGpu::from(&p);
+        assert_eq!(g.density, p.density);
+        assert_eq!(g.gravity_force, p.gravity_force);
+        assert_eq!(g.movement_scale, p.movement_scale);
+        assert_eq!(g.movement_flip, p.movement_flip);
+        assert_eq!(g.sss_distortion, p.sss_distortion);
+        assert_eq!(g.sss_intensity, p.sss_intensity);
+        assert_eq!(g.shadow_colour, p.shadow_colour);
+        assert_eq!(g.shadow_range, p.shadow_range);
+        assert_eq!(g.base_colour, p.base_colour);
+        assert_eq!(g.specular_strength, p.specular_strength);
+        assert_eq!(g.specular_shift, p.specular_shift);
+        assert_eq!(g.roughness, p.roughness);
+    }
+}

@@ -1,0 +1,229 @@
+//! The vertex the merged shell buffer holds, as one `#[repr(C)]` struct: its field names are
+//! the WGSL `FurVertex` members (fur.wgsl), and the attribute table below is built from the
+//! struct's own field offsets, so nothing is hand-counted. The tests check every attribute
+//! against the WGSL struct (location and type) through naga.
+
+use std::mem::{offset_of, size_of};
+
+use wgpu::{VertexAttribute, VertexBufferLayout, VertexFormat, VertexStepMode};
+
+use crate::mesh::ViewMesh;
+
+/// One vertex of the merged buffer, field for field the WGSL `FurVertex`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FurVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub uv: [f32; 2],
+    /// `_LAYER`.
+    pub layer: f32,
+    /// `_FUR_DIRECTION`: unit extrusion direction.
+    pub direction: [f32; 3],
+    /// `TEXCOORD_1.y`: 0 shell, 1 fin.
+    pub kind: f32,
+    /// `WEIGHTS_0`, renormalised; `[1, 0, 0, 0]` on an unskinned mesh.
+    pub weights: [f32; 4],
+    /// `JOINTS_0`; joint 0 (the identity) on an unskinned mesh.
+    pub joints: [u32; 4],
+    /// `_FUR_MASK.y`: the density mask's factor (1 without masks).
+    pub density_scale: f32,
+    /// `_FUR_MASK.x`: the length mask's factor (1 without masks).
+    pub length_scale: f32,
+}
+
+const fn attr(format: VertexFormat, offset: usize, shader_location: u32) -> VertexAttribute {
+    VertexAttribute {
+        format,
+        offset: offset as u64,
+        shader_location,
+    }
+}
+
+/// Every attribute under its field (and WGSL member) name.
+pub const FIELDS: [(&str, VertexAttribute); 10] = [
+    (
+        "position",
+        attr(VertexFormat::Float32x3, offset_of!(FurVertex, position), 0),
+    ),
+    (
+        "normal",
+        attr(VertexFormat::Float32x3, offset_of!(FurVertex, normal), 1),
+    ),
+    (
+        "uv",
+        attr(VertexFormat::Float32x2, offset_of!(FurVertex, uv), 2),
+    ),
+    (
+        "layer",
+        attr(VertexFormat::Float32, offset_of!(FurVertex, layer), 3),
+    ),
+    (
+        "direction",
+        attr(VertexFormat::Float32x3, offset_of!(FurVertex, direction), 4),
+    ),
+    (
+        "kind",
+        attr(VertexFormat::Float32, offset_of!(FurVertex, kind), 6),
+    ),
+    (
+        "weights",
+        attr(VertexFormat::Float32x4, offset_of!(FurVertex, weights), 7),
+    ),
+    (
+        "joints",
+        attr(VertexFormat::Uint32x4, offset_of!(FurVertex, joints), 8),
+    ),
+    (
+        "density_scale",
+        attr(
+            VertexFormat::Float32,
+            offset_of!(FurVertex, density_scale),
+            9,
+        ),
+    ),
+    (
+        "length_scale",
+        attr(
+            VertexFormat::Float32,
+            offset_of!(FurVertex, length_scale),
+            10,
+        ),
+    ),
+];
+
+const fn attributes() -> [VertexAttribute; 10] {
+    let mut out = [FIELDS[0].1; 10];
+    let mut i = 0;
+    while i < out.len() {
+        out[i] = FIELDS[i].1;
+        i += 1;
+    }
+    out
+}
+
+const ATTRIBUTES: [VertexAttribute; 10] = attributes();
+
+/// The instanced draw's per-instance layer (`vs_instanced`'s `instance_layer`).
+pub const INSTANCE_LAYER: VertexAttribute = attr(VertexFormat::Float32, 0, 5);
+const INSTANCE_ATTRIBUTES: [VertexAttribute; 1] = [INSTANCE_LAYER];
+
+/// The merged buffer's layout (buffer 0 of every pipeline).
+pub fn layout() -> VertexBufferLayout<'static> {
+    VertexBufferLayout {
+        array_stride: size_of::<FurVertex>() as u64,
+        step_mode: VertexStepMode::Vertex,
+        attributes: &ATTRIBUTES,
+    }
+}
+
+/// The instanced draw's buffer 1: one `f32` layer per instance.
+pub fn instance_layout() -> VertexBufferLayout<'static> {
+    VertexBufferLayout {
+        array_stride: size_of::<f32>() as u64,
+        step_mode: VertexStepMode::Instance,
+        attributes: &INSTANCE_ATTRIBUTES,
+    }
+}
+
+impl FurVertex {
+    /// The mesh's vertices in buffer order. An unskinned mesh is skinned by joint 0 (the
+    /// identity) with weight 1; weights are renormalised (glTF wants a sum of 1; exporters
+    /// round), an all-zero row too.
+    pub fn from_mesh(mesh: &ViewMesh) -> Vec<FurVertex> {
+        (0..mesh.positions.len())
+            .map(|i| {
+                let (w, j) = match (&mesh.weights, &mesh.joints) {
+                    (Some(w), Some(j)) => (w[i], j[i]),
+                    _ => ([1.0, 0.0, 0.0, 0.0], [0; 4]),
+                };
+                let sum: f32 = w.iter().sum();
+                let weights = if sum > 1e-6 {
+                    w.map(|x| x / sum)
+                } else {
+                    [1.0, 0.0, 0.0, 0.0]
+                };
+                FurVertex {
+                    position: mesh.positions[i],
+                    normal: mesh.normals[i],
+                    uv: mesh.uvs[i],
+                    layer: mesh.layers[i],
+                    direction: mesh.directions[i],
+                    kind: mesh.kinds[i],
+                    weights,
+                    joints: j.map(u32::from),
+                    density_scale: mesh.density_scale.as_ref().map_or(1.0, |d| d[i]),
+                    length_scale: mesh.length_scale.as_ref().map_or(1.0, |d| d[i]),
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::wgsl_reflect::{self, Ty};
+
+    #[test]
+    fn every_attribute_matches_the_wgsl_vertex_struct() {
+        let module = wgsl_reflect::render_module();
+        let members = wgsl_reflect::vertex_inputs(&module, "FurVertex");
+        assert_eq!(members.len(), FIELDS.len(), "{members:?}");
+        for (name, location, ty) in &members {
+            let (_, a) = FIELDS
+                .iter()
+                .find(|(n, _)| *n == name.as_str())
+                .unwrap_or_else(|| panic!("WGSL member `{name}` has no Rust field"));
+            assert_eq!(a.shader_location, *location, "{name}");
+            let format = match ty {
+                Ty::F32(1) => VertexFormat::Float32,
+                Ty::F32(2) => VertexFormat::Float32x2,
+                Ty::F32(3) => VertexFormat::Float32x3,
+                Ty::F32(4) => VertexFormat::Float32x4,
+                Ty::U32(4) => VertexFormat::Uint32x4,
+                other => panic!("{name}: no vertex format for {other:?}"),
+            };
+            assert_eq!(a.format, format, "{name}");
+        }
+        // The attributes tile the struct: each starts where the previous ends, the last ends
+        // at the stride (no gap, no overlap).
+        let mut end = 0;
+        let mut sorted = ATTRIBUTES.to_vec();
+        sorted.sort_by_key(|a| a.offset);
+        for a in sorted {
+            assert_eq!(a.offset, end, "{a:?}");
+            end += a.format.size();
+        }
+        assert_eq!(end, size_of::<FurVertex>() as u64);
+        assert_eq!(
+            size_of::<FurVertex>(),
+            23 * 4,
+            "the buffer keeps its 92-byte stride"
+        );
+        // The instance layer's location is free in the vertex struct.
+        assert!(ATTRIBUTES
+            .iter()
+            .all(|a| a.shader_location != INSTANCE_LAYER.shader_location));
+    }
+
+    #[test]
+    fn an_unskinned_mesh_gets_the_identity_joint_and_renormalised_weights() {
+        let mut m = crate::mesh::synthetic_sphere(&crate::mesh::SyntheticSphere {
+            shells: 2,
+            ..Default::default()
+        });
+        let v = FurVertex::from_mesh(&m);
+        assert_eq!(v.len(), m.positions.len());
+        assert_eq!((v[5].weights, v[5].joints), ([1.0, 0.0, 0.0, 0.0], [0; 4]));
+        assert_eq!((v[5].position, v[5].layer), (m.positions[5], m.layers[5]));
+        let n = m.positions.len();
+        m.weights = Some(vec![[2.0, 2.0, 0.0, 0.0]; n]);
+        m.joints = Some(vec![[0, 1, 0, 0]; n]);
+        let v = FurVertex::from_mesh(&m);
+        assert_eq!(
+            (v[0].weights, v[0].joints),
+            ([0.5, 0.5, 0.0, 0.0], [0, 1, 0, 0])
+        );
+    }
+}
