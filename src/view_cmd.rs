@@ -1,7 +1,8 @@
-//! `furbake view` arguments: the command line of the viewer, converted into the library's
-//! plain [`ViewOptions`].
+//! `furbake view`: the viewer's command line, converted into the library's plain
+//! [`ViewOptions`] (no library depends on clap), and its run.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use furbake_viewer::{BlendMode, FinMode, MotionMode, ViewOptions};
@@ -84,6 +85,11 @@ pub struct ViewArgs {
     /// Windowed mode: close after this many seconds (smoke tests).
     #[arg(long, value_name = "SECONDS")]
     pub quit_after: Option<f32>,
+}
+
+pub fn run(args: &ViewArgs) -> anyhow::Result<ExitCode> {
+    furbake_viewer::run(&args.clone().into())?;
+    Ok(ExitCode::SUCCESS)
 }
 
 impl From<ViewArgs> for ViewOptions {

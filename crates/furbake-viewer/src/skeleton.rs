@@ -402,30 +402,6 @@ impl SkinMotion {
     }
 }
 
-/// The skin, nodes and animations of a parsed baked file (None when it is not skinned).
-pub fn skeleton_from_gltf(
-    gltf: &gltf::Gltf,
-    buffers: &[Vec<u8>],
-) -> std::result::Result<Option<Skeleton>, String> {
-    let Some((node, skin)) = gltf
-        .nodes()
-        .find_map(|n| Some((n.index(), n.skin()?)).filter(|_| n.mesh().is_some()))
-    else {
-        return Ok(None);
-    };
-    let roots: Vec<usize> = gltf
-        .default_scene()
-        .or_else(|| gltf.scenes().next())
-        .map(|s| s.nodes().map(|n| n.index()).collect())
-        .unwrap_or_default();
-    let mut warnings = Vec::new();
-    let rig = furbake_core::load::rig::read(gltf, buffers, node, &skin, &roots, &mut warnings)
-        .map_err(|e| format!("skin: {e}"))?;
-    Skeleton::new(rig)
-        .map(Some)
-        .map_err(|e| format!("skin: {e}"))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -11,7 +11,7 @@ fn bake(mesh: &furbake_core::mesh::Mesh, shells: u32) -> ViewMesh {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("fur.glb");
     let params = furbake_core::BakeParams {
-        shells,
+        shells: furbake_core::Shells::Fixed(shells),
         fins: true,
         lods: true,
         length: furbake_core::Length::Relative(0.05),
@@ -55,7 +55,11 @@ fn fins_show_at_the_silhouette_not_in_the_middle() {
         return;
     };
     let sphere = bake(&furbake_core::demo::sphere(1.0, 32, 16), 16);
-    let fins = sphere.fins.expect("a --fins bake has extras.fins");
+    let fins = sphere
+        .extras
+        .fins
+        .clone()
+        .expect("a --fins bake has extras.fins");
     assert!(fins.edges > 0);
     assert!(
         sphere.kinds[fins.first_vertex as usize..]
@@ -143,7 +147,7 @@ fn each_level_draws_its_shells_and_keeps_the_coverage() {
     let sphere = bake(&furbake_core::demo::sphere(1.0, 32, 16), 32);
     let v = sphere.extras.base_vertex_count as usize;
     let n = sphere.extras.shells as usize;
-    let fins = sphere.fins.unwrap();
+    let fins = sphere.extras.fins.clone().unwrap();
     assert!(sphere.lods.len() >= 3, "{} levels", sphere.lods.len());
     for l in &sphere.lods {
         // The shells a level's indices reach, and its fins.
