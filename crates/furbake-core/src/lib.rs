@@ -20,6 +20,7 @@ pub mod pipeline;
 pub mod prepare;
 pub mod rig;
 pub mod technique;
+pub mod wgsl_prelude;
 pub mod write;
 
 pub use bake::BakedAsset;

@@ -88,7 +88,7 @@ pub fn bake_scene(scene: &Scene, shells: u32, fins: bool) -> anyhow::Result<Bake
     std::fs::write(&path, &bytes)?;
     let baked = furbake_core::inspect::read_baked(&path)?;
     Ok(Baked {
-        view: furbake_viewer::mesh::from_baked(baked, Default::default()),
+        view: furbake_viewer::mesh::from_baked(baked)?,
         file_bytes: bytes.len(),
         bake_seconds,
     })
@@ -228,5 +228,5 @@ pub fn bake_mesh(mesh: &Mesh, params: &BakeParams, name: &str) -> anyhow::Result
     let path = dir.path().join(format!("{name}_{}.glb", params.shells));
     std::fs::write(&path, &bytes)?;
     let baked = furbake_core::inspect::read_baked(&path)?;
-    Ok(furbake_viewer::mesh::from_baked(baked, Default::default()))
+    Ok(furbake_viewer::mesh::from_baked(baked)?)
 }

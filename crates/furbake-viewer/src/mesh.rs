@@ -3,37 +3,16 @@
 
 use std::path::Path;
 
-use furbake_core::params::{FurExtras, PrimitiveIndices, ShaderDefaults, FORMAT_VERSION};
+use furbake_core::format::{
+    Attribute, FurExtras, PrimitiveIndices, ShaderDefaults, FORMAT_VERSION,
+};
 use glam::Vec3;
 
 use crate::error::{Result, ViewerError};
 use crate::skeleton::Skeleton;
 
-/// The square RGBA8 noise texture (FORMAT.md channel layout by `noise_kind`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct NoiseImage {
-    pub size: u32,
-    pub rgba: Vec<u8>,
-}
-
-/// Which alpha the fur shader uses, from `extras.furbake.noise_kind`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum NoiseKind {
-    Classic,
-    Strands,
-}
-
-impl NoiseKind {
-    pub fn parse(name: &str) -> Result<NoiseKind> {
-        match name {
-            "classic" => Ok(NoiseKind::Classic),
-            "strands" => Ok(NoiseKind::Strands),
-            other => Err(ViewerError::BadMesh(format!(
-                "unknown noise_kind `{other}` (expected classic or strands)"
-            ))),
-        }
-    }
-}
+pub use furbake_core::format::NoiseKind;
+pub use furbake_core::noise::NoiseTexture;
 
 /// One baked mesh as the renderer consumes it. All vertex arrays have the same length.
 #[derive(Debug, Clone)]
@@ -59,15 +38,13 @@ pub struct ViewMesh {
     /// Level 0's fur indices (the fur primitive's own accessor).
     pub fur_indices: Vec<u32>,
     pub extras: FurExtras,
-    pub noise: NoiseImage,
+    /// The square RGBA8 noise texture (FORMAT.md channel layout by `noise_kind`).
+    pub noise: NoiseTexture,
     /// The node hierarchy, skin and animations of a skinned file.
     pub skeleton: Option<Skeleton>,
     /// Every level of detail, level 0 first (FORMAT.md "Levels of detail"). A file without
     /// `extras.furbake.lods` has level 0 only.
     pub lods: Vec<Lod>,
-    /// `extras.furbake.fins`, when the file has fins (a copy of `extras.fins`, kept here so
-    /// synthetic meshes can carry fins too).
-    pub fins: Option<FinSpan>,
 }
 
 /// One level of detail: its own index list into the same vertices.
@@ -81,14 +58,6 @@ pub struct Lod {
     pub indices: Vec<u32>,
 }
 
-/// Where the fins are (FORMAT.md `extras.furbake.fins`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct FinSpan {
-    pub edges: u32,
-    pub first_vertex: u32,
-    pub first_index: u32,
-}
-
 impl ViewMesh {
     /// Checks the invariants the renderer relies on, so a malformed file is an error, not a
     /// GPU validation panic.
@@ -98,29 +67,45 @@ impl ViewMesh {
         if n == 0 {
             return bad("no vertices".into());
         }
-        for (name, len) in [
-            ("NORMAL", self.normals.len()),
-            ("TEXCOORD_0", self.uvs.len()),
-            ("TEXCOORD_1", self.kinds.len()),
-            ("_LAYER", self.layers.len()),
-            ("_FUR_DIRECTION", self.directions.len()),
-            ("JOINTS_0", self.joints.as_ref().map_or(n, Vec::len)),
-            ("WEIGHTS_0", self.weights.as_ref().map_or(n, Vec::len)),
+        let (joints_0, weights_0) = (Attribute::Joints0.name(), Attribute::Weights0.name());
+        for (attribute, len) in [
+            (Attribute::Normal, self.normals.len()),
+            (Attribute::Texcoord0, self.uvs.len()),
+            (Attribute::Texcoord1, self.kinds.len()),
+            (Attribute::Layer, self.layers.len()),
+            (Attribute::FurDirection, self.directions.len()),
+            (Attribute::Joints0, self.joints.as_ref().map_or(n, Vec::len)),
+            (
+                Attribute::Weights0,
+                self.weights.as_ref().map_or(n, Vec::len),
+            ),
+            (
+                Attribute::FurMask,
+                self.density_scale.as_ref().map_or(n, Vec::len),
+            ),
+            (
+                Attribute::FurMask,
+                self.length_scale.as_ref().map_or(n, Vec::len),
+            ),
         ] {
             if len != n {
-                return bad(format!("{name} has {len} entries, POSITION has {n}"));
+                return bad(format!(
+                    "{} has {len} entries, {} has {n}",
+                    attribute.name(),
+                    Attribute::Position.name()
+                ));
             }
         }
         if self.joints.is_some() != self.weights.is_some() {
-            return bad("JOINTS_0 and WEIGHTS_0 come together".into());
+            return bad(format!("{joints_0} and {weights_0} come together"));
         }
         if let Some(joints) = &self.joints {
             let count = self.skeleton.as_ref().map_or(0, |s| s.joint_count());
             if count == 0 {
-                return bad("JOINTS_0 without a skin on the mesh's node".into());
+                return bad(format!("{joints_0} without a skin on the mesh's node"));
             }
             if let Some(j) = joints.iter().flatten().find(|&&j| j as usize >= count) {
-                return bad(format!("JOINTS_0 names joint {j}; the skin has {count}"));
+                return bad(format!("{joints_0} names joint {j}; the skin has {count}"));
             }
         }
         if self.lods.first().map(|l| l.level) != Some(0) {
@@ -147,7 +132,7 @@ impl ViewMesh {
                 ));
             }
         }
-        if let Some(f) = self.fins {
+        if let Some(f) = &self.extras.fins {
             if f.first_vertex as usize + 4 * f.edges as usize > n
                 || f.first_index as usize > self.fur_indices.len()
             {
@@ -181,12 +166,23 @@ impl ViewMesh {
                 self.extras.length
             ));
         }
-        NoiseKind::parse(&self.extras.noise_kind)?;
+        if NoiseKind::from_name(&self.extras.noise_kind).is_none() {
+            return bad(format!(
+                "unknown noise_kind `{}` (expected classic or strands)",
+                self.extras.noise_kind
+            ));
+        }
         Ok(())
     }
 
     pub fn noise_kind(&self) -> NoiseKind {
-        NoiseKind::parse(&self.extras.noise_kind).unwrap_or(NoiseKind::Classic)
+        NoiseKind::from_name(&self.extras.noise_kind).unwrap_or(NoiseKind::Classic)
+    }
+
+    /// Half the diagonal of [`ViewMesh::bounds`]: the bounding radius motion is scaled by.
+    pub fn bounding_radius(&self) -> f32 {
+        let (lo, hi) = self.bounds();
+        (hi - lo).length() * 0.5
     }
 
     /// Axis-aligned bounds of the positions.
@@ -198,41 +194,21 @@ impl ViewMesh {
     }
 }
 
-/// What the viewer reads from a baked file beyond the core's `read_baked`: the node
-/// hierarchy, skin and animations (the core's `load::rig::read` on the baked file).
-#[derive(Debug, Clone, Default)]
-pub struct FileExtras {
-    pub skeleton: Option<Skeleton>,
-}
-
-/// Reads the rig of a baked file (None inside when it is not skinned).
-pub fn read_file_extras(path: &Path) -> Result<FileExtras> {
+/// Reads a baked file through the core's reader (`furbake_core::inspect::read_baked`, which
+/// also reads the rig): the file is parsed once.
+pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
     let file_err = |message: String| ViewerError::File {
         path: path.to_path_buf(),
         message,
     };
-    // The core's guarded parser: fuzzed, buffers confined to the file's folder.
-    let (gltf, buffers) =
-        furbake_core::load::read_document(path).map_err(|e| file_err(e.to_string()))?;
-    let skeleton = crate::skeleton::skeleton_from_gltf(&gltf, &buffers).map_err(file_err)?;
-    Ok(FileExtras { skeleton })
+    let baked = furbake_core::inspect::read_baked(path).map_err(|e| file_err(e.to_string()))?;
+    from_baked(baked).map_err(|e| file_err(e.to_string()))
 }
 
-/// Reads a baked file through the core's reader (`furbake_core::inspect::read_baked`), plus
-/// the rig ([`read_file_extras`]).
-pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
-    let baked = furbake_core::inspect::read_baked(path).map_err(|e| ViewerError::File {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    let extra = read_file_extras(path)?;
-    Ok(from_baked(baked, extra))
-}
-
-/// The core's reader output (field for field) and the rig as the renderer's input. Levels
-/// of detail: level 0 is the fur primitive; `extras.lods`' other levels pair, in order, with
-/// `lod_indices`.
-pub fn from_baked(b: furbake_core::inspect::BakedFile, extra: FileExtras) -> ViewMesh {
+/// The core's reader output (field for field) as the renderer's input, with the rig made a
+/// [`Skeleton`] (an error when its hierarchy is malformed). Levels of detail: level 0 is the
+/// fur primitive; `extras.lods`' other levels pair, in order, with `lod_indices`.
+pub fn from_baked(b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
     let x = &b.extras;
     let mut lods = vec![Lod {
         level: 0,
@@ -253,12 +229,8 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile, extra: FileExtras) -> Vie
         });
     }
     lods.sort_by_key(|l| l.level);
-    let fins = x.fins.as_ref().map(|f| FinSpan {
-        edges: f.edges,
-        first_vertex: f.first_vertex,
-        first_index: f.first_index,
-    });
-    ViewMesh {
+    let skeleton = b.rig.map(Skeleton::new).transpose()?;
+    Ok(ViewMesh {
         positions: b.positions,
         normals: b.normals,
         uvs: b.uvs,
@@ -272,14 +244,10 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile, extra: FileExtras) -> Vie
         skin_indices: b.skin_indices,
         fur_indices: b.fur_indices,
         extras: b.extras,
-        noise: NoiseImage {
-            size: b.noise.size,
-            rgba: b.noise.rgba,
-        },
-        skeleton: extra.skeleton,
+        noise: b.noise,
+        skeleton,
         lods,
-        fins,
-    }
+    })
 }
 
 impl Lod {
@@ -343,7 +311,7 @@ fn rand01(a: u32, b: u32, seed: u32, salt: u32) -> f32 {
 /// A tileable noise image in FORMAT.md's layout. `classic`: one random value per cell
 /// (nearest, so each cell is a strand). `strands`: one round strand per cell, jittered, with
 /// its own height. Test input only; real files carry the core's noise.
-pub fn synthetic_noise(kind: NoiseKind, size: u32, cells: u32, seed: u32) -> NoiseImage {
+pub fn synthetic_noise(kind: NoiseKind, size: u32, cells: u32, seed: u32) -> NoiseTexture {
     let cells = cells.clamp(1, size);
     let cell_px = size as f32 / cells as f32;
     let mut rgba = vec![0u8; (size * size * 4) as usize];
@@ -382,7 +350,7 @@ pub fn synthetic_noise(kind: NoiseKind, size: u32, cells: u32, seed: u32) -> Noi
             rgba[i..i + 4].copy_from_slice(&px);
         }
     }
-    NoiseImage { size, rgba }
+    NoiseTexture { size, rgba }
 }
 
 /// A UV sphere baked the furbake way (FORMAT.md): `shells + 1` copies of the base mesh, skin
@@ -433,10 +401,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             shells: p.shells,
             length: p.length,
             shell_spacing: p.length / p.shells.max(1) as f32,
-            noise_kind: match p.noise_kind {
-                NoiseKind::Classic => "classic".into(),
-                NoiseKind::Strands => "strands".into(),
-            },
+            noise_kind: p.noise_kind.name().into(),
             noise_size: p.noise_size,
             noise_frequency: p.cells as f32,
             noise_density: p.density,
@@ -462,7 +427,6 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
         weights: None,
         skeleton: None,
         lods: Vec::new(),
-        fins: None,
     };
     for k in 0..=p.shells {
         let l = k as f32 / p.shells.max(1) as f32;
@@ -526,6 +490,10 @@ mod tests {
             ..Default::default()
         });
         m.layers.pop();
-        assert!(m.validate().unwrap_err().to_string().contains("_LAYER"));
+        assert!(m
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains(Attribute::Layer.name()));
     }
 }
