@@ -1,4 +1,4 @@
-//! CPU reference of the technique's formulas (../shared/docs/technique.md). The viewer's WGSL
+//! CPU reference of the technique's formulas (docs/technique.md). The viewer's WGSL
 //! must agree with these to 1e-5; the baker uses [`alpha_fit`] for the stock-viewer fallback.
 
 use glam::Vec3;

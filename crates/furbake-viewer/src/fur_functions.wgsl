@@ -1,5 +1,5 @@
 // furbake's fur shader, part 1 of 2: the pure functions of the technique
-// (shared/docs/technique.md). Nothing in this file touches a binding, so the same text is
+// (docs/technique.md). Nothing in this file touches a binding, so the same text is
 // prepended both to the render shader (fur.wgsl) and to the compute shader the tests use to
 // compare every function here against the CPU reference (furbake_core::technique and
 // furbake_viewer::reference) to 1e-5.

@@ -1,5 +1,5 @@
 //! furbake's viewer: previews a baked fur file with the technique's runtime shader
-//! (shared/docs/technique.md), headless (`--screenshot`) or in a window.
+//! (docs/technique.md), headless (`--screenshot`) or in a window.
 //!
 //! The fur primitive is drawn in one plain draw call after the opaque skin; the shader
 //! (fur_functions.wgsl + fur.wgsl) reproduces the technique's alpha fit, motion and lighting,

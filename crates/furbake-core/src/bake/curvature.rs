@@ -1,5 +1,5 @@
 //! Fur longer than the local radius of curvature: in concave regions the extruded shells
-//! shrink, fold and finally invert (technique.md, "Known limits"). This finds, for every
+//! shrink, fold and finally invert (docs/technique.md, "Where shells fail"). This finds, for every
 //! shell, the triangles whose extruded copy faces the other way from the base triangle, and
 //! the place where that starts first.
 //!
