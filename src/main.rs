@@ -1,6 +1,7 @@
 //! `furbake`: a thin command line over the bake core and the viewer.
 
 mod bake_cmd;
+mod study_cmd;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -37,7 +38,7 @@ enum Command {
     /// Bake the built-in demo into baked/ and write a preview PNG beside it.
     Demo(DemoArgs),
     /// Shell count against image error, frame time and file size; the sweeps where shells fail.
-    Study(furbake_study::StudyArgs),
+    Study(study_cmd::StudyArgs),
 }
 
 #[derive(clap::Args)]
@@ -88,7 +89,7 @@ fn main() -> ExitCode {
         Command::Inspect(args) => inspect(&args),
         Command::View(args) => furbake_viewer::run(&args).map(|()| ExitCode::SUCCESS),
         Command::Demo(args) => demo(&args),
-        Command::Study(args) => furbake_study::run(&args).map(|()| ExitCode::SUCCESS),
+        Command::Study(args) => study_cmd::run(&args).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

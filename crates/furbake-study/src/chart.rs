@@ -2,11 +2,11 @@
 //! where the core bakes them), the image error against the reference, the frame time and the
 //! file size.
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use furbake_viewer::{BlendMode, FrameMotion, FurDraw, Gpu, Offscreen};
 
+use crate::csv::{Record, Table};
 use crate::metrics::{self, ImageError};
 use crate::plot::{self, Marker, Panel, Series};
 use crate::scene::{self, Scene};
@@ -36,6 +36,69 @@ pub struct Row {
     pub fur_triangles: usize,
     /// `--shells auto` for this view's camera and render height.
     pub auto_shells: u32,
+    /// The fur's on-screen length in this view that `auto` went by (pixels).
+    pub fur_px: f32,
+}
+
+impl Record for Row {
+    const COLUMNS: &'static [&'static str] = &[
+        "scene",
+        "view",
+        "fins",
+        "shells",
+        "dssim",
+        "rmse",
+        "frame_ms",
+        "file_bytes",
+        "vertices",
+        "fur_triangles",
+        "auto_shells",
+        "fur_px",
+    ];
+    fn fields(&self) -> Vec<String> {
+        vec![
+            self.scene.clone(),
+            self.view.clone(),
+            self.fins.to_string(),
+            self.shells.to_string(),
+            format!("{:.6}", self.error.dssim),
+            format!("{:.6}", self.error.rmse),
+            format!("{:.3}", self.frame_ms),
+            self.file_bytes.to_string(),
+            self.vertices.to_string(),
+            self.fur_triangles.to_string(),
+            self.auto_shells.to_string(),
+            format!("{:.2}", self.fur_px),
+        ]
+    }
+}
+
+impl Row {
+    /// The rows of a chart CSV (as [`table`] writes it), read back. The compared region's
+    /// size is not in the file (`error.pixels` is 0).
+    pub fn from_table(t: &Table) -> anyhow::Result<Vec<Row>> {
+        (0..t.rows.len())
+            .map(|r| {
+                Ok(Row {
+                    scene: t.get(r, "scene")?,
+                    view: t.get(r, "view")?,
+                    fins: t.get(r, "fins")?,
+                    shells: t.get(r, "shells")?,
+                    error: ImageError {
+                        dssim: t.get(r, "dssim")?,
+                        rmse: t.get(r, "rmse")?,
+                        pixels: 0,
+                    },
+                    frame_ms: t.get(r, "frame_ms")?,
+                    file_bytes: t.get(r, "file_bytes")?,
+                    vertices: t.get(r, "vertices")?,
+                    fur_triangles: t.get(r, "fur_triangles")?,
+                    auto_shells: t.get(r, "auto_shells")?,
+                    fur_px: t.get(r, "fur_px")?,
+                })
+            })
+            .collect()
+    }
 }
 
 /// Per scene and view: the reference against the merged path at the largest charted count
@@ -142,6 +205,8 @@ pub fn measure(
                         frame.as_secs_f64() * 1e3,
                         b.file_bytes
                     ));
+                    let auto =
+                        crate::auto::auto_for_view(b.view.extras.length, &v.camera, cfg.size);
                     rows.push(Row {
                         scene: sc.name.clone(),
                         view: v.name.to_string(),
@@ -152,11 +217,8 @@ pub fn measure(
                         file_bytes: b.file_bytes,
                         vertices: b.view.positions.len(),
                         fur_triangles: b.view.fur_indices.len() / 3,
-                        auto_shells: crate::auto::auto_for_view(
-                            b.view.extras.length,
-                            &v.camera,
-                            cfg.size,
-                        ),
+                        auto_shells: auto.shells,
+                        fur_px: auto.fur_px,
                     });
                 }
             }
@@ -223,27 +285,9 @@ pub fn mean_curve(rows: &[Row], scene: &str, fins: bool) -> Vec<(u32, f64)> {
         .collect()
 }
 
-pub fn csv(result: &ChartResult) -> String {
-    let mut s = String::from(
-        "scene,view,fins,shells,dssim,rmse,frame_ms,file_bytes,vertices,fur_triangles,auto_shells\n",
-    );
-    for r in &result.rows {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{:.6},{:.6},{:.3},{},{},{}",
-            r.scene,
-            r.view,
-            r.fins,
-            r.shells,
-            r.error.dssim,
-            r.error.rmse,
-            r.frame_ms,
-            r.file_bytes,
-            r.vertices,
-            r.fur_triangles
-        );
-    }
-    s
+/// The chart's CSV (`study_chart.csv`).
+pub fn table(result: &ChartResult) -> Table {
+    Table::of(&result.rows)
 }
 
 /// The knee of each (scene, view) curve without fins, and `--shells auto` for that view.
@@ -252,9 +296,9 @@ pub struct Knees {
     pub per_view: Vec<(String, String, u32, u32)>,
 }
 
-pub fn knees(result: &ChartResult, _scenes: &[Scene]) -> Knees {
+pub fn knees(rows: &[Row]) -> Knees {
     let mut keys: Vec<(String, String)> = Vec::new();
-    for r in &result.rows {
+    for r in rows {
         let k = (r.scene.clone(), r.view.clone());
         if !keys.contains(&k) {
             keys.push(k);
@@ -263,8 +307,7 @@ pub fn knees(result: &ChartResult, _scenes: &[Scene]) -> Knees {
     let per_view = keys
         .into_iter()
         .filter_map(|(sc, v)| {
-            let mut rs: Vec<&Row> = result
-                .rows
+            let mut rs: Vec<&Row> = rows
                 .iter()
                 .filter(|r| r.scene == sc && r.view == v && !r.fins)
                 .collect();
@@ -287,10 +330,8 @@ pub fn write_outputs(
     out: &Path,
 ) -> anyhow::Result<Vec<std::path::PathBuf>> {
     let mut written = Vec::new();
-    let csv_path = out.join("study_chart.csv");
-    std::fs::write(&csv_path, csv(result))?;
-    written.push(csv_path);
-    let knees = knees(result, scenes);
+    crate::csv::write(&out.join("study_chart.csv"), &table(result), &mut written)?;
+    let knees = knees(&result.rows);
     let views: Vec<String> = {
         let mut v: Vec<String> = result.rows.iter().map(|r| r.view.clone()).collect();
         v.dedup();

@@ -1,121 +1,201 @@
 //! furbake's speed-against-accuracy study (`furbake study`): shell count against image error,
 //! frame time and file size on fixed scenes, and the sweeps where shells fail. See
 //! docs/study.md for the method and the results.
+//!
+//! The library takes a plain [`StudyOptions`]; the command line that fills it is the binary's
+//! (`src/study_cmd.rs`).
 
 pub mod auto;
 pub mod chart;
+pub mod csv;
 pub mod metrics;
 pub mod plot;
+pub mod quoted;
 pub mod scene;
 pub mod stability;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
 
 use anyhow::Context;
 
-/// `furbake study`.
-#[derive(clap::Args, Debug, Clone)]
-#[command(after_help = "Examples:\n  \
-    furbake study                          the chart and every sweep into docs/\n  \
-    furbake study --part chart --size 128  the chart only, smaller renders")]
-pub struct StudyArgs {
-    /// Folder for the CSVs and figures.
-    #[arg(long, default_value = "docs")]
+/// Which part of the study to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    All,
+    Chart,
+    Stability,
+}
+
+impl Part {
+    fn chart(self) -> bool {
+        matches!(self, Part::All | Part::Chart)
+    }
+
+    fn stability(self) -> bool {
+        matches!(self, Part::All | Part::Stability)
+    }
+}
+
+impl std::fmt::Display for Part {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Part::All => "all",
+            Part::Chart => "chart",
+            Part::Stability => "stability",
+        })
+    }
+}
+
+impl FromStr for Part {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Part, String> {
+        match s {
+            "all" => Ok(Part::All),
+            "chart" => Ok(Part::Chart),
+            "stability" => Ok(Part::Stability),
+            other => Err(format!(
+                "unknown part `{other}` (expected all, chart or stability)"
+            )),
+        }
+    }
+}
+
+/// A scene of the chart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SceneName {
+    /// The demo sphere (`furbake demo`).
+    Sphere,
+    /// The shared Fox (read from `../shared/assets`, never copied into the repository).
+    Fox,
+}
+
+impl std::fmt::Display for SceneName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SceneName::Sphere => "sphere",
+            SceneName::Fox => "fox",
+        })
+    }
+}
+
+impl FromStr for SceneName {
+    type Err = String;
+    fn from_str(s: &str) -> Result<SceneName, String> {
+        match s {
+            "sphere" => Ok(SceneName::Sphere),
+            "fox" => Ok(SceneName::Fox),
+            other => Err(format!("unknown scene `{other}` (expected sphere or fox)")),
+        }
+    }
+}
+
+/// Everything one study run needs.
+#[derive(Debug, Clone)]
+pub struct StudyOptions {
+    /// Folder for the CSVs, figures and tables.
     pub out: PathBuf,
-    /// What to run: chart, stability or all.
-    #[arg(long, default_value = "all", value_parser = ["all", "chart", "stability"])]
-    pub part: String,
+    pub part: Part,
     /// Render size (square), pixels.
-    #[arg(long, default_value_t = 256)]
     pub size: u32,
     /// Shell counts charted.
-    #[arg(long, value_delimiter = ',', default_value = "2,4,8,16,32,64,128")]
     pub shells: Vec<u32>,
     /// Shells of the reference render (drawn instanced, see docs/study.md).
-    #[arg(long, default_value_t = 1024)]
     pub reference_shells: u32,
     /// Frames averaged per frame-time figure.
-    #[arg(long, default_value_t = 3)]
     pub frames: u32,
-    /// Scenes: sphere, fox.
-    #[arg(long, value_delimiter = ',', default_value = "sphere,fox")]
-    pub scenes: Vec<String>,
-    /// The Fox (default: ../shared/assets/Fox.glb beside the current folder).
-    #[arg(long)]
+    pub scenes: Vec<SceneName>,
+    /// The Fox; `None`: `../shared/assets/Fox.glb` beside the current folder.
     pub fox: Option<PathBuf>,
-    /// Also save the renders of a few counts under OUT/renders.
-    #[arg(long)]
+    /// Also save the renders of a few counts under `out/renders`.
     pub save_renders: bool,
 }
 
-pub fn load_scenes(
-    names: &[String],
-    fox: Option<&std::path::Path>,
-) -> anyhow::Result<Vec<scene::Scene>> {
+impl Default for StudyOptions {
+    fn default() -> Self {
+        StudyOptions {
+            out: PathBuf::from("docs"),
+            part: Part::All,
+            size: 256,
+            shells: vec![2, 4, 8, 16, 32, 64, 128],
+            reference_shells: 1024,
+            frames: 3,
+            scenes: vec![SceneName::Sphere, SceneName::Fox],
+            fox: None,
+            save_renders: false,
+        }
+    }
+}
+
+impl StudyOptions {
+    fn fox_path(&self) -> PathBuf {
+        self.fox
+            .clone()
+            .unwrap_or_else(|| scene::fox_path(Path::new(".")))
+    }
+}
+
+pub fn load_scenes(names: &[SceneName], fox: &Path) -> anyhow::Result<Vec<scene::Scene>> {
     names
         .iter()
-        .map(|n| match n.as_str() {
-            "sphere" => Ok(scene::sphere_scene()),
-            "fox" => {
-                let path = fox
-                    .map(PathBuf::from)
-                    .unwrap_or_else(|| scene::fox_path(std::path::Path::new(".")));
-                scene::fox_scene(&path)
-            }
-            other => anyhow::bail!("unknown scene `{other}` (expected sphere or fox)"),
+        .map(|n| match n {
+            SceneName::Sphere => Ok(scene::sphere_scene()),
+            SceneName::Fox => scene::fox_scene(fox),
         })
         .collect()
 }
 
-/// Runs the study and writes its outputs under `args.out`.
-pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+/// Runs the study and writes its outputs under `options.out`.
+pub fn run(options: &StudyOptions) -> anyhow::Result<()> {
+    let out = &options.out;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let started = std::time::Instant::now();
     let mut log = |m: &str| eprintln!("[{:6.1} s] {m}", started.elapsed().as_secs_f64());
-    if args.part == "all" || args.part == "chart" {
-        let scenes = load_scenes(&args.scenes, args.fox.as_deref())?;
+    if options.part.chart() {
+        let scenes = load_scenes(&options.scenes, &options.fox_path())?;
         let gpu = furbake_viewer::Gpu::headless()?;
-        let fins = if scene::FINS_IN_CORE {
-            vec![false, true]
-        } else {
-            vec![false]
-        };
         let cfg = chart::ChartConfig {
-            shells: args.shells.clone(),
-            reference_shells: args.reference_shells,
-            size: args.size,
-            frames: args.frames,
-            fins,
+            shells: options.shells.clone(),
+            reference_shells: options.reference_shells,
+            size: options.size,
+            frames: options.frames,
+            fins: vec![false, true],
         };
-        let renders = args.out.join("renders");
-        if args.save_renders {
+        let renders = out.join("renders");
+        if options.save_renders {
             std::fs::create_dir_all(&renders)?;
         }
         let result = chart::measure(
             gpu,
             &scenes,
             &cfg,
-            args.save_renders.then_some(renders.as_path()),
+            options.save_renders.then_some(renders.as_path()),
             &mut log,
         )?;
+        log(&format!("device {}", result.device));
         for c in &result.checks {
             log(&format!(
                 "check {} {}: merged vs instanced at N={}: 1-SSIM {:.5} RMSE {:.5}",
                 c.scene, c.view, c.shells, c.error.dssim, c.error.rmse
             ));
         }
-        for (s, v, k, a) in &chart::knees(&result, &scenes).per_view {
+        for (s, v, k, a) in &chart::knees(&result.rows).per_view {
             log(&format!(
                 "knee {s} {v}: N={k}; --shells auto for this view: {a}"
             ));
         }
-        for f in chart::write_outputs(&result, &scenes, &args.out)? {
+        for f in chart::write_outputs(&result, &scenes, out)? {
             log(&format!("wrote {}", f.display()));
         }
     }
-    if args.part == "all" || args.part == "stability" {
-        for f in stability::run_all(&args.out, args.size.min(256), &mut log)? {
+    if options.part.stability() {
+        // The sweeps that can use the Fox do so when it is there, and skip it otherwise.
+        let fox = scene::fox_scene(&options.fox_path()).ok();
+        let ctx = stability::Context {
+            size: options.size.min(256),
+            fox,
+        };
+        for f in stability::run_all(out, &ctx, &mut log)? {
             log(&format!("wrote {}", f.display()));
         }
     }

@@ -1,7 +1,7 @@
 //! Charts with plotters: every figure is written as SVG and PNG from the same drawing code.
-//! The PNG needs a TrueType font for its text (plotters' `ab_glyph` backend, no system font
-//! library); one is looked up among the usual system paths, and without one only the SVG is
-//! written.
+//! Both need a TrueType font for their text (plotters' `ab_glyph` backend, no system font
+//! library); one is looked up among the usual system paths (or `FURBAKE_STUDY_FONT`), and
+//! without one the figure is an error.
 
 use std::path::{Path, PathBuf};
 
@@ -39,6 +39,22 @@ pub struct Panel {
     pub log_y: bool,
     pub series: Vec<Series>,
     pub markers: Vec<Marker>,
+}
+
+/// A titled grid of panels, written as one SVG and one PNG.
+#[derive(Debug, Clone, Default)]
+pub struct Figure {
+    pub title: String,
+    pub panels: Vec<Panel>,
+    /// Panels per row.
+    pub cols: usize,
+}
+
+impl Figure {
+    /// Writes `stem.svg` and `stem.png` (see [`write_figure`]).
+    pub fn write(&self, stem: &Path) -> anyhow::Result<Vec<PathBuf>> {
+        write_figure(stem, &self.title, &self.panels, self.cols)
+    }
 }
 
 const PALETTE: [RGBColor; 8] = [
@@ -258,7 +274,7 @@ where
     Ok(())
 }
 
-/// Writes `stem.svg` and (with a font) `stem.png`, panels laid out in `cols` columns of
+/// Writes `stem.svg` and `stem.png`, panels laid out in `cols` columns of
 /// 520x400 px each. Returns the files written.
 pub fn write_figure(
     stem: &Path,
@@ -271,8 +287,7 @@ pub fn write_figure(
     let (w, h) = (520 * cols as u32, 400 * rows + 30);
     let mut written = Vec::new();
     // Both backends lay text out with the registered font.
-    let fonts = font_ready();
-    if !fonts {
+    if !font_ready() {
         anyhow::bail!(
             "no TrueType font found for the chart text: set FURBAKE_STUDY_FONT to a .ttf"
         );
@@ -284,23 +299,16 @@ pub fn write_figure(
             .with_context(|| format!("drawing {}", svg.display()))?;
     }
     written.push(svg);
-    if fonts {
-        let png = stem.with_extension("png");
-        let mut buf = vec![0u8; (w * h * 3) as usize];
-        {
-            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-            draw_all(root, title, panels, cols)
-                .with_context(|| format!("drawing {}", png.display()))?;
-        }
-        let img = image::RgbImage::from_raw(w, h, buf).expect("buffer size");
-        img.save_with_format(&png, image::ImageFormat::Png)
-            .with_context(|| format!("writing {}", png.display()))?;
-        written.push(png);
-    } else {
-        eprintln!(
-            "warning: no TrueType font found (set FURBAKE_STUDY_FONT); wrote only {}",
-            written[0].display()
-        );
+    let png = stem.with_extension("png");
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        draw_all(root, title, panels, cols)
+            .with_context(|| format!("drawing {}", png.display()))?;
     }
+    let img = image::RgbImage::from_raw(w, h, buf).expect("buffer size");
+    img.save_with_format(&png, image::ImageFormat::Png)
+        .with_context(|| format!("writing {}", png.display()))?;
+    written.push(png);
     Ok(written)
 }

@@ -58,9 +58,6 @@ pub fn fox_scene(path: &Path) -> anyhow::Result<Scene> {
     })
 }
 
-/// Whether the core bakes fins (`BakeParams::fins`, FORMAT.md "Fins").
-pub const FINS_IN_CORE: bool = true;
-
 /// One bake of a scene at a shell count.
 pub struct Baked {
     pub view: ViewMesh,
@@ -69,7 +66,7 @@ pub struct Baked {
     pub bake_seconds: f64,
 }
 
-/// Bakes `scene` with `shells` shells (and fins, where the core has them), writes the GLB to a
+/// Bakes `scene` with `shells` shells (and fins, when asked), writes the GLB to a
 /// temporary file and reads it back through the core's reader, as the viewer does.
 pub fn bake_scene(scene: &Scene, shells: u32, fins: bool) -> anyhow::Result<Baked> {
     let params = BakeParams {
@@ -77,9 +74,6 @@ pub fn bake_scene(scene: &Scene, shells: u32, fins: bool) -> anyhow::Result<Bake
         fins,
         ..scene.params.clone()
     };
-    if fins && !FINS_IN_CORE {
-        anyhow::bail!("this furbake-core has no fins yet (BakeParams::fins)");
-    }
     let t = std::time::Instant::now();
     let asset = bake::bake(&scene.mesh, &params)?;
     let bake_seconds = t.elapsed().as_secs_f64();

@@ -2,21 +2,9 @@
 //! (docs/study.md). GPU tests skip without an adapter unless `FURBAKE_REQUIRE_GPU=1`.
 
 use furbake_core::demo;
+use furbake_study::csv::Table;
 use furbake_study::{chart, scene, stability};
-use furbake_viewer::Gpu;
-
-fn gpu_or_skip(test: &str) -> Option<Gpu> {
-    match Gpu::headless() {
-        Ok(g) => Some(g),
-        Err(e) => {
-            if std::env::var("FURBAKE_REQUIRE_GPU").as_deref() == Ok("1") {
-                panic!("{test}: FURBAKE_REQUIRE_GPU=1 but {e}");
-            }
-            eprintln!("SKIPPED {test}: {e} (set FURBAKE_REQUIRE_GPU=1 to make this a failure)");
-            None
-        }
-    }
-}
+use furbake_viewer::gpu::headless_or_skip as gpu_or_skip;
 
 #[test]
 fn shell_renders_converge_to_the_reference_and_the_reference_path_is_the_bake() {
@@ -57,7 +45,27 @@ fn shell_renders_converge_to_the_reference_and_the_reference_path_is_the_bake() 
     // File size grows with N.
     let size = |n: u32| r.rows.iter().find(|x| x.shells == n).unwrap().file_bytes;
     assert!(size(2) < size(8) && size(8) < size(32));
-    assert!(chart::csv(&r).lines().count() == 10);
+    // The CSV reads back: one row per measurement, every column filled, the same figures.
+    let csv = Table::parse(&chart::table(&r).to_csv()).unwrap();
+    assert_eq!(csv.rows.len(), r.rows.len());
+    let back = chart::Row::from_table(&csv).unwrap();
+    for (a, b) in r.rows.iter().zip(&back) {
+        assert_eq!(
+            (&a.scene, &a.view, a.fins, a.shells),
+            (&b.scene, &b.view, b.fins, b.shells)
+        );
+        assert!(
+            (a.error.dssim - b.error.dssim).abs() < 1e-6,
+            "{a:?} vs {b:?}"
+        );
+        assert_eq!(a.file_bytes, b.file_bytes);
+        assert_eq!(a.auto_shells, b.auto_shells);
+        assert!(
+            b.auto_shells >= furbake_core::bake::auto::MIN_AUTO_SHELLS,
+            "{b:?}"
+        );
+        assert!(b.fur_px > 0.0, "{b:?}");
+    }
 }
 
 #[test]

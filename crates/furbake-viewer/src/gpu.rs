@@ -106,3 +106,19 @@ impl Gpu {
                 .sample_count_supported(samples)
     }
 }
+
+/// For test suites: a headless device, or `None` (with a printed reason) when there is no
+/// adapter. With `FURBAKE_REQUIRE_GPU=1` (CI) a missing adapter panics instead, so a suite
+/// cannot skip its GPU tests silently.
+pub fn headless_or_skip(test: &str) -> Option<Gpu> {
+    match Gpu::headless() {
+        Ok(g) => Some(g),
+        Err(e) => {
+            if std::env::var("FURBAKE_REQUIRE_GPU").as_deref() == Ok("1") {
+                panic!("{test}: FURBAKE_REQUIRE_GPU=1 but {e}");
+            }
+            eprintln!("SKIPPED {test}: {e} (set FURBAKE_REQUIRE_GPU=1 to make this a failure)");
+            None
+        }
+    }
+}

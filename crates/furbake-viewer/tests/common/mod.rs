@@ -6,21 +6,8 @@ use furbake_viewer::{
     BlendMode, FrameMotion, FrameStats, FurDraw, Gpu, Offscreen, ViewMesh, ViewSettings,
 };
 
-/// A device, or `None` (with a printed reason) when there is no adapter. With
-/// `FURBAKE_REQUIRE_GPU=1` a missing adapter fails the test instead, so CI with a GPU (or
-/// lavapipe) cannot silently skip.
-pub fn gpu_or_skip(test: &str) -> Option<Gpu> {
-    match Gpu::headless() {
-        Ok(g) => Some(g),
-        Err(e) => {
-            if std::env::var("FURBAKE_REQUIRE_GPU").as_deref() == Ok("1") {
-                panic!("{test}: FURBAKE_REQUIRE_GPU=1 but {e}");
-            }
-            eprintln!("SKIPPED {test}: {e} (set FURBAKE_REQUIRE_GPU=1 to make this a failure)");
-            None
-        }
-    }
-}
+/// A device, or `None` when there is no adapter (a failure with `FURBAKE_REQUIRE_GPU=1`).
+pub use furbake_viewer::gpu::headless_or_skip as gpu_or_skip;
 
 pub const SIZE: u32 = 128;
 

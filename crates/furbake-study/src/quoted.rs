@@ -1,0 +1,1109 @@
+//! The figures README.md and docs/study.md quote, written from the study's own files (the CSVs
+//! and the run log in `docs/`), so that the prose cannot drift from the data.
+//!
+//! A quoted block in a Markdown file sits between two comments:
+//!
+//! ```text
+//! <!-- quoted:grazing -->
+//! ...generated text...
+//! <!-- /quoted:grazing -->
+//! ```
+//!
+//! [`rewrite`] replaces every block's text with what [`blocks`] makes of the files. The test
+//! `tests/docs.rs` fails when a committed block differs; `FURBAKE_UPDATE_QUOTED=1 cargo test
+//! -p furbake-study --test docs` rewrites them after `furbake study` or the bench.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use anyhow::Context;
+
+use crate::chart::{self, Row};
+use crate::csv::Table;
+use crate::stability::grazing;
+
+/// Everything the quoted figures come from.
+pub struct Sources {
+    pub chart: Vec<Row>,
+    pub log: String,
+    pub grazing: Table,
+    pub curvature: Table,
+    pub motion: Table,
+    pub seams: Table,
+    pub bench: Table,
+}
+
+impl Sources {
+    /// The files `furbake study --out DOCS` and the bake bench write.
+    pub fn read(docs: &Path) -> anyhow::Result<Sources> {
+        let t = |name: &str| Table::read(&docs.join(name));
+        let log_path = docs.join("study_run.log");
+        Ok(Sources {
+            chart: Row::from_table(&t("study_chart.csv")?).context("study_chart.csv")?,
+            log: std::fs::read_to_string(&log_path)
+                .with_context(|| format!("reading {}", log_path.display()))?,
+            grazing: t("stability_grazing.csv")?,
+            curvature: t("stability_curvature.csv")?,
+            motion: t("stability_motion.csv")?,
+            seams: t("stability_seams.csv")?,
+            bench: t("bench_bake.csv")?,
+        })
+    }
+}
+
+/// Every quoted block, by name.
+pub fn blocks(s: &Sources) -> anyhow::Result<BTreeMap<&'static str, String>> {
+    let mut b = BTreeMap::new();
+    b.insert("device", device(s)?);
+    b.insert("reference-check", reference_check(s)?);
+    b.insert("chart-table", chart_table(s)?);
+    b.insert("chart-findings", chart_findings(s)?);
+    b.insert("readme-chart", readme_chart(s)?);
+    b.insert("grazing", grazing_text(s, false)?);
+    b.insert("readme-grazing", grazing_text(s, true)?);
+    b.insert("curvature", curvature_text(s)?);
+    b.insert("motion", motion_text(s, false)?);
+    b.insert("readme-motion", motion_text(s, true)?);
+    b.insert("seams", seams_text(s, false)?);
+    b.insert("readme-seams", seams_text(s, true)?);
+    b.insert("bench-table", bench_table(s)?);
+    b.insert("bench-findings", bench_findings(s, false)?);
+    b.insert("readme-bench", bench_findings(s, true)?);
+    Ok(b.into_iter().map(|(k, v)| (k, wrap(&v, 100))).collect())
+}
+
+/// Wraps prose lines at `width` columns (a bullet's continuation indented by two spaces);
+/// table rows stay whole.
+pub fn wrap(text: &str, width: usize) -> String {
+    let mut out = String::new();
+    for line in text.lines() {
+        if line.starts_with('|') || line.chars().count() <= width {
+            out += line;
+            out.push('\n');
+            continue;
+        }
+        let indent = if line.starts_with("- ") { "  " } else { "" };
+        let mut current = String::new();
+        for word in line.split(' ') {
+            let len = current.chars().count();
+            if len > 0 && len + 1 + word.chars().count() > width {
+                out += &current;
+                out.push('\n');
+                current = format!("{indent}{word}");
+            } else {
+                if len > 0 {
+                    current.push(' ');
+                }
+                current += word;
+            }
+        }
+        out += &current;
+        out.push('\n');
+    }
+    out
+}
+
+/// "a", "a and b", "a, b and c".
+fn and_list(items: &[String]) -> String {
+    match items {
+        [] => String::new(),
+        [a] => a.clone(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+/// The names of the quoted blocks in `text`, in order.
+pub fn names_in(text: &str) -> Vec<String> {
+    text.match_indices("<!-- quoted:")
+        .filter_map(|(i, _)| {
+            let rest = &text[i + "<!-- quoted:".len()..];
+            rest.find(" -->").map(|e| rest[..e].to_string())
+        })
+        .collect()
+}
+
+/// `text` with every quoted block's content replaced by `blocks[name]`. An unknown name or an
+/// unclosed block is an error.
+pub fn rewrite(text: &str, blocks: &BTreeMap<&str, String>) -> anyhow::Result<String> {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find("<!-- quoted:") {
+        let after = &rest[i + "<!-- quoted:".len()..];
+        let e = after
+            .find(" -->")
+            .context("an unclosed `<!-- quoted:` comment")?;
+        let name = &after[..e];
+        let open_end = i + "<!-- quoted:".len() + e + " -->".len();
+        let close = format!("<!-- /quoted:{name} -->");
+        let c = rest[open_end..]
+            .find(&close)
+            .with_context(|| format!("quoted block `{name}` has no {close}"))?;
+        let body = blocks
+            .get(name)
+            .with_context(|| format!("no quoted block is called `{name}`"))?;
+        out += &rest[..open_end];
+        out.push('\n');
+        out += body.trim_end();
+        out.push('\n');
+        out += &close;
+        rest = &rest[open_end + c + close.len()..];
+    }
+    out += rest;
+    Ok(out)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Formatting
+
+/// Two significant digits (0.28, 0.068, 1.4, 37).
+pub fn sig2(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (1 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.decimals$}")
+}
+
+/// Three significant digits.
+fn sig3(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.decimals$}")
+}
+
+fn pct(x: f64) -> String {
+    format!("{} %", sig2(100.0 * x))
+}
+
+fn count_word(n: usize) -> String {
+    const W: [&str; 13] = [
+        "none", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
+        "eleven", "twelve",
+    ];
+    W.get(n).map_or(n.to_string(), |w| w.to_string())
+}
+
+fn mb(bytes: f64) -> String {
+    let m = bytes / 1e6;
+    if m >= 1000.0 {
+        format!("{:.1} GB", m / 1000.0)
+    } else if m >= 10.0 {
+        format!("{m:.0} MB")
+    } else {
+        format!("{m:.1} MB")
+    }
+}
+
+fn thousands(n: u64) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+fn range(values: impl IntoIterator<Item = f64>, f: impl Fn(f64) -> String) -> String {
+    let (lo, hi) = values
+        .into_iter()
+        .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (a, b) = (f(lo), f(hi));
+    if a == b {
+        a
+    } else {
+        format!("{a}–{b}")
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The chart
+
+fn device(s: &Sources) -> anyhow::Result<String> {
+    let d = s
+        .log
+        .lines()
+        .find_map(|l| l.split_once("] device ").map(|(_, d)| d.trim().to_string()))
+        .context("no `device` line in study_run.log")?;
+    let seconds = s
+        .log
+        .lines()
+        .filter_map(|l| {
+            l.strip_prefix('[')?
+                .split_once(" s]")?
+                .0
+                .trim()
+                .parse::<f64>()
+                .ok()
+        })
+        .fold(0.0, f64::max);
+    Ok(format!(
+        "Device of this run (from `docs/study_run.log`): **{d}**. The run took {seconds:.0} s \
+         (about 100 s on a quiet machine; more means other jobs shared the cores, which inflates \
+         and scatters the frame times)."
+    ))
+}
+
+/// The "check" lines of the log: merged bake against the instanced path at the same N.
+fn reference_check(s: &Sources) -> anyhow::Result<String> {
+    let mut n = 0;
+    let (mut dssim, mut rmse, mut shells) = (0.0f64, 0.0f64, String::new());
+    for l in s.log.lines().filter(|l| l.contains("] check ")) {
+        let num = |key: &str| -> anyhow::Result<f64> {
+            let at = l.find(key).with_context(|| format!("`{key}` in `{l}`"))? + key.len();
+            let v = l[at..].split_whitespace().next().unwrap_or("");
+            v.trim_end_matches(':')
+                .parse()
+                .with_context(|| format!("`{key}` in `{l}`"))
+        };
+        dssim = dssim.max(num("1-SSIM ")?);
+        rmse = rmse.max(num("RMSE ")?);
+        shells = format!("{}", num("N=")?);
+        n += 1;
+    }
+    anyhow::ensure!(n > 0, "no `check` lines in study_run.log");
+    Ok(format!(
+        "at N = {shells} the merged bake and the instanced path give 1 − SSIM ≤ {dssim:.5} and \
+         RMSE ≤ {rmse:.5} in all {} scene/views (`docs/study_run.log`, \"check\" lines).",
+        count_word(n)
+    ))
+}
+
+/// (scene, view) pairs in file order.
+fn views(rows: &[Row]) -> Vec<(String, String)> {
+    let mut v: Vec<(String, String)> = Vec::new();
+    for r in rows {
+        let k = (r.scene.clone(), r.view.clone());
+        if !v.contains(&k) {
+            v.push(k);
+        }
+    }
+    v
+}
+
+/// One curve without fins, sorted by N.
+fn curve<'a>(rows: &'a [Row], scene: &str, view: &str, fins: bool) -> Vec<&'a Row> {
+    let mut c: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.scene == scene && r.view == view && r.fins == fins)
+        .collect();
+    c.sort_by_key(|r| r.shells);
+    c
+}
+
+fn counts(rows: &[Row]) -> Vec<u32> {
+    let mut n: Vec<u32> = rows.iter().map(|r| r.shells).collect();
+    n.sort();
+    n.dedup();
+    n
+}
+
+fn knee_of(rows: &[Row], scene: &str, view: &str) -> Option<u32> {
+    chart::knees(rows)
+        .per_view
+        .into_iter()
+        .find(|k| k.0 == scene && k.1 == view)
+        .map(|k| k.2)
+}
+
+fn chart_table(s: &Sources) -> anyhow::Result<String> {
+    let ns = counts(&s.chart);
+    let mut t = String::from("| scene / view |");
+    for (i, n) in ns.iter().enumerate() {
+        t += &if i == 0 {
+            format!(" N={n} |")
+        } else {
+            format!(" {n} |")
+        };
+    }
+    t += " knee | auto |\n|---|";
+    t += &"---|".repeat(ns.len() + 2);
+    t.push('\n');
+    for (sc, v) in views(&s.chart) {
+        let c = curve(&s.chart, &sc, &v, false);
+        t += &format!("| {sc} {v} |");
+        for n in &ns {
+            let e = c.iter().find(|r| r.shells == *n);
+            t += &format!(
+                " {} |",
+                e.map_or("–".into(), |r| sig2(r.error.dssim as f64))
+            );
+        }
+        let knee = knee_of(&s.chart, &sc, &v).map_or("–".into(), |k| k.to_string());
+        t += &format!(" {knee} | {} |\n", c[0].auto_shells);
+    }
+    Ok(t)
+}
+
+/// Least-squares slope of log(error) against log(N) over the rows with N >= from.
+fn power(c: &[&Row], from: u32) -> f64 {
+    let pts: Vec<(f64, f64)> = c
+        .iter()
+        .filter(|r| r.shells >= from && r.error.dssim > 0.0)
+        .map(|r| ((r.shells as f64).ln(), (r.error.dssim as f64).ln()))
+        .collect();
+    let n = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+/// knee / auto per view, and how auto compares.
+struct AutoVsKnee {
+    list: String,
+    at: usize,
+    within2: usize,
+    above: Vec<String>,
+    below: Vec<String>,
+}
+
+fn auto_vs_knee(rows: &[Row]) -> AutoVsKnee {
+    let mut r = AutoVsKnee {
+        list: String::new(),
+        at: 0,
+        within2: 0,
+        above: Vec::new(),
+        below: Vec::new(),
+    };
+    let mut parts = Vec::new();
+    for (sc, v, knee, auto) in chart::knees(rows).per_view {
+        parts.push(format!("{sc} {v} {knee} / {auto}"));
+        let ratio = auto as f64 / knee as f64;
+        if auto == knee {
+            r.at += 1;
+        } else if (0.5..=2.0).contains(&ratio) {
+            r.within2 += 1;
+        } else if ratio > 2.0 {
+            r.above
+                .push(format!("the {sc} {v} view ({auto} against {knee})"));
+        } else {
+            r.below
+                .push(format!("the {sc} {v} view ({auto} against {knee})"));
+        }
+    }
+    r.list = parts.join(", ");
+    r
+}
+
+fn knee_summary(rows: &[Row]) -> String {
+    let knees = chart::knees(rows).per_view;
+    let mut by: BTreeMap<u32, Vec<String>> = BTreeMap::new();
+    for (sc, v, k, _) in &knees {
+        by.entry(*k).or_default().push(format!("{sc} {v}"));
+    }
+    let (common, views) = by
+        .iter()
+        .max_by_key(|(_, v)| v.len())
+        .map(|(k, v)| (*k, v.len()))
+        .unwrap_or((0, 0));
+    let others: Vec<String> = by
+        .iter()
+        .filter(|(k, _)| **k != common)
+        .map(|(k, v)| format!("{k} for {}", v.join(" and ")))
+        .collect();
+    if others.is_empty() {
+        format!("**N = {common}** in every view")
+    } else {
+        format!(
+            "**N = {common}** in {} of the {} views, {}",
+            count_word(views),
+            count_word(knees.len()),
+            others.join(", ")
+        )
+    }
+}
+
+fn chart_findings(s: &Sources) -> anyhow::Result<String> {
+    let rows = &s.chart;
+    let ns = counts(rows);
+    let (first, last) = (ns[0], *ns.last().context("empty chart")?);
+    let vs = views(rows);
+    // The smallest N from which every curve falls.
+    let from = ns
+        .iter()
+        .copied()
+        .find(|&n0| {
+            vs.iter().all(|(sc, v)| {
+                let c = curve(rows, sc, v, false);
+                c.windows(2)
+                    .filter(|w| w[0].shells >= n0)
+                    .all(|w| w[1].error.dssim < w[0].error.dssim)
+            })
+        })
+        .unwrap_or(last);
+    let slopes: Vec<f64> = vs
+        .iter()
+        .map(|(sc, v)| power(&curve(rows, sc, v, false), from))
+        .collect();
+    let mut out = String::new();
+    let fronts: Vec<String> = vs
+        .iter()
+        .filter(|(_, v)| v == "front")
+        .map(|(sc, v)| {
+            let c = curve(rows, sc, v, false);
+            format!("{} ({sc})", sig2(c.last().unwrap().error.dssim as f64))
+        })
+        .collect();
+    out += &format!(
+        "- **The shell renders converge to the reference**: from N = {from} on every curve falls \
+         monotonically, roughly as a power of N (1 − SSIM ∝ N^{} to N^{}, a least-squares fit on \
+         log axes from N = {from}); at N = {last} the front views are within {} of the reference.",
+        sig2(slopes.iter().cloned().fold(f64::MIN, f64::max)),
+        sig2(slopes.iter().cloned().fold(f64::MAX, f64::min)),
+        fronts.join(" and ")
+    );
+    let rising: Vec<String> = vs
+        .iter()
+        .filter(|(sc, v)| {
+            curve(rows, sc, v, false)
+                .windows(2)
+                .any(|w| w[1].shells <= from && w[1].error.dssim > w[0].error.dssim)
+        })
+        .map(|(sc, v)| format!("{sc} {v}"))
+        .collect();
+    if !rising.is_empty() {
+        out += &format!(
+            " Below {from} shells some curves *rise* with N ({}): a few shells are so \
+             transparent that the image is mostly skin, which resembles the reference's \
+             structure more than half-formed sheets do.",
+            rising.join(", ")
+        );
+    }
+    out.push('\n');
+    if let Some((sc, v)) = vs.first() {
+        let c = curve(rows, sc, v, false);
+        let (a, b) = (c[0], *c.last().unwrap());
+        out += &format!(
+            "- **Frame time and file size grow with N** ({sc} {v}: {:.0} ms at {first} shells, \
+             {:.0} ms at {last}; GLB {} → {}), so the error-vs-cost curves have the same shape \
+             as error-vs-N on log axes.\n",
+            a.frame_ms,
+            b.frame_ms,
+            mb(a.file_bytes as f64),
+            mb(b.file_bytes as f64)
+        );
+    }
+    out += &format!(
+        "- **The knee** (diminishing returns per unit of cost) is at {}.\n",
+        knee_summary(rows)
+    );
+    let avk = auto_vs_knee(rows);
+    let floor = furbake_core::bake::auto::MIN_AUTO_SHELLS;
+    let lifted: Vec<String> = vs
+        .iter()
+        .filter_map(|(sc, v)| {
+            let r = curve(rows, sc, v, false)[0];
+            (r.auto_shells == floor && r.fur_px.ceil() < floor as f32)
+                .then(|| format!("{sc} {v} {} px", sig2(r.fur_px as f64)))
+        })
+        .collect();
+    out += &format!(
+        "- **`--shells auto` against the knee** (knee / auto): {}. `auto` sits at the knee in \
+         {} views and within a factor of 2 in {}",
+        avk.list,
+        count_word(avk.at),
+        count_word(avk.within2)
+    );
+    if !avk.above.is_empty() {
+        out += &format!("; it over-provisions {}", avk.above.join(" and "));
+    }
+    if !avk.below.is_empty() {
+        out += &format!("; it under-provisions {}", avk.below.join(" and "));
+    }
+    out += ".";
+    if !lifted.is_empty() {
+        out += &format!(
+            " Where the fur is short on screen ({}), the 1-px gap rule alone would pick fewer \
+             than {floor} shells; `MIN_AUTO_SHELLS = {floor}` lifts it, because each shell's \
+             alpha does not depend on N, so more shells also make the fur more opaque, not only \
+             finer.",
+            lifted.join(", ")
+        );
+    }
+    out.push('\n');
+    let few = ns.iter().copied().find(|&n| n >= 4).unwrap_or(first);
+    let with_fins: Vec<String> = vs
+        .iter()
+        .filter(|(_, v)| v == "front")
+        .filter_map(|(sc, v)| {
+            let a = curve(rows, sc, v, false)
+                .into_iter()
+                .find(|r| r.shells == few)?;
+            let b = curve(rows, sc, v, true)
+                .into_iter()
+                .find(|r| r.shells == few)?;
+            Some(format!(
+                "{sc} {} vs {}",
+                sig2(b.error.dssim as f64),
+                sig2(a.error.dssim as f64)
+            ))
+        })
+        .collect();
+    if let Some((sc, v)) = vs.first() {
+        let a = curve(rows, sc, v, false)
+            .into_iter()
+            .find(|r| r.shells == few);
+        let b = curve(rows, sc, v, true)
+            .into_iter()
+            .find(|r| r.shells == few);
+        if let (Some(a), Some(b)) = (a, b) {
+            let extra = b.fur_triangles - a.fur_triangles;
+            let per_shell = a.fur_triangles / few as usize;
+            out += &format!(
+                "- **Fins** lower the error at few shells in the front views (N = {few}, with \
+                 fins vs without: {}) and at grazing angles (below). They are not free: on the \
+                 {sc} they add {} triangles (about {} shells' worth), which at N = {few} takes \
+                 the {v} frame from {:.1} to {:.1} ms on this device.\n",
+                with_fins.join(", "),
+                thousands(extra as u64),
+                (extra as f64 / per_shell as f64).round(),
+                a.frame_ms,
+                b.frame_ms
+            );
+        }
+    }
+    Ok(out)
+}
+
+fn readme_chart(s: &Sources) -> anyhow::Result<String> {
+    let avk = auto_vs_knee(&s.chart);
+    let mut t = format!(
+        "The error falls with N; frame time and file size grow with it; the knee is at {}. \
+         `--shells auto` (marked ▲, never below {} shells) sits at the knee in {} of the {} views \
+         and within a factor of 2 in {}",
+        knee_summary(&s.chart),
+        furbake_core::bake::auto::MIN_AUTO_SHELLS,
+        count_word(avk.at),
+        count_word(views(&s.chart).len()),
+        count_word(avk.within2)
+    );
+    if !avk.above.is_empty() {
+        t += &format!(", and over-provisions {}", avk.above.join(" and "));
+    }
+    if !avk.below.is_empty() {
+        t += &format!(", and under-provisions {}", avk.below.join(" and "));
+    }
+    t += ".";
+    Ok(t)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Stability
+
+struct GrazingPoint {
+    angle: f32,
+    shells: u32,
+    fins: bool,
+    dssim: f64,
+    rmse: f64,
+}
+
+fn grazing_points(t: &Table) -> anyhow::Result<Vec<GrazingPoint>> {
+    (0..t.rows.len())
+        .map(|r| {
+            Ok(GrazingPoint {
+                angle: t.get(r, "angle_deg")?,
+                shells: t.get(r, "shells")?,
+                fins: t.get(r, "fins")?,
+                dssim: t.get(r, "dssim")?,
+                rmse: t.get(r, "rmse")?,
+            })
+        })
+        .collect()
+}
+
+fn grazing_text(s: &Sources, readme: bool) -> anyhow::Result<String> {
+    let pts = grazing_points(&s.grazing)?;
+    let mut shells: Vec<u32> = pts.iter().map(|p| p.shells).collect();
+    shells.sort();
+    shells.dedup();
+    let mut angles: Vec<f32> = pts.iter().map(|p| p.angle).collect();
+    angles.sort_by(f32::total_cmp);
+    angles.dedup();
+    let (a0, a1) = (angles[0], *angles.last().context("no angles")?);
+    let at = |n: u32, a: f32, fins: bool| {
+        pts.iter()
+            .find(|p| p.shells == n && p.angle == a && p.fins == fins)
+    };
+    let e = |n: u32, a: f32, fins: bool| at(n, a, fins).map_or(f64::NAN, |p| p.dssim);
+    // Where the error falls as the angle grows.
+    let mut falls = Vec::new();
+    for &n in &shells {
+        for w in angles.windows(2) {
+            let (x, y) = (e(n, w[0], false), e(n, w[1], false));
+            if y < x {
+                falls.push(format!(
+                    "{n} shells {}°→{}° ({} → {})",
+                    w[0],
+                    w[1],
+                    sig3(x),
+                    sig3(y)
+                ));
+            }
+        }
+    }
+    let mid = shells[shells.len() / 2];
+    // The smallest angle from which fins lower the error at every larger angle, at `mid`.
+    let fins_from = angles
+        .iter()
+        .copied()
+        .find(|&a| {
+            angles
+                .iter()
+                .filter(|&&b| b >= a)
+                .all(|&b| e(mid, b, true) < e(mid, b, false))
+        })
+        .unwrap_or(a1);
+    let rmse = |n: u32, a: f32, fins: bool| at(n, a, fins).map_or(f64::NAN, |p| p.rmse);
+    if readme {
+        let mut t = format!(
+            "- **Grazing views**: error against the reference grows with the view angle \
+             ({mid} shells: 1 − SSIM {} head-on, {} at {a1}°",
+            sig2(e(mid, a0, false)),
+            sig2(e(mid, a1, false))
+        );
+        if !falls.is_empty() {
+            t += &format!(
+                "; it dips in {} of the {} steps, listed in docs/study.md",
+                count_word(falls.len()),
+                shells.len() * (angles.len() - 1)
+            );
+        }
+        t += &format!(
+            "); fins, shown at silhouettes, lower it at every angle from {fins_from}° on ({} at \
+             {a1}°, RMSE {:.3} vs {:.3}). Figure: `docs/stability_grazing.png`.",
+            sig2(e(mid, a1, true)),
+            rmse(mid, a1, true),
+            rmse(mid, a1, false)
+        );
+        return Ok(t);
+    }
+    let per_n: Vec<String> = shells
+        .iter()
+        .map(|&n| {
+            format!(
+                "{n} shells: {} at {a0}°, {} at {a1}°",
+                sig2(e(n, a0, false)),
+                sig2(e(n, a1, false))
+            )
+        })
+        .collect();
+    let mut t = format!(
+        "The sphere's grazing close-up at angles {a0}°…{a1}° from the normal, {} shells, against \
+         the {}-shell reference at the same angle (160 px). The error grows with the angle \
+         ({}): the shells separate into visible sheets as the view goes grazing.",
+        shells
+            .iter()
+            .map(u32::to_string)
+            .collect::<Vec<_>>()
+            .join(" / "),
+        grazing::REFERENCE_SHELLS,
+        per_n.join("; ")
+    );
+    if falls.is_empty() {
+        t += " It rises at every step, at every N.";
+    } else {
+        t += &format!(
+            " Not at every step: it falls in {} of the {} steps ({}).",
+            count_word(falls.len()),
+            shells.len() * (angles.len() - 1),
+            falls.join(", ")
+        );
+    }
+    let head_on = shells
+        .iter()
+        .map(|&n| (e(n, a0, true) - e(n, a0, false)).abs())
+        .fold(0.0, f64::max);
+    let fin_pairs: Vec<String> = shells
+        .iter()
+        .take(2)
+        .map(|&n| {
+            format!(
+                "{n} shells at {a1}°: {} with fins against {} without",
+                sig2(e(n, a1, true)),
+                sig2(e(n, a1, false))
+            )
+        })
+        .collect();
+    t += &format!(
+        " More shells close the gaps ({} shells at {a1}°: {}). Fins lower the error at {mid} \
+         shells at every angle from {fins_from}° on ({}), and {} head-on.",
+        shells.last().unwrap(),
+        sig2(e(*shells.last().unwrap(), a1, false)),
+        fin_pairs.join("; "),
+        if head_on < 1e-5 {
+            "change nothing".to_string()
+        } else {
+            format!("change it by at most {head_on:.0e}")
+        }
+    );
+    Ok(t)
+}
+
+fn curvature_text(s: &Sources) -> anyhow::Result<String> {
+    let t = &s.curvature;
+    let rows: Vec<(String, f64, f64, Option<f64>)> = (0..t.rows.len())
+        .map(|r| {
+            let inv: String = t.get(r, "inversion_length")?;
+            Ok((
+                t.get(r, "mesh")?,
+                t.get(r, "length_ratio")?,
+                t.get(r, "tip_flipped_fraction")?,
+                inv.parse().ok(),
+            ))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let shells: u32 = t.get(0, "shells")?;
+    let of = |mesh: &str| -> Vec<&(String, f64, f64, Option<f64>)> {
+        rows.iter().filter(|r| r.0 == mesh).collect()
+    };
+    let at = |m: &[&(String, f64, f64, Option<f64>)], ratio: f64| {
+        m.iter().find(|r| r.1 == ratio).map(|r| pct(r.2))
+    };
+    let torus = of("torus");
+    let first = torus
+        .iter()
+        .find(|r| r.2 > 0.0)
+        .context("the torus never folds")?;
+    let last_clean = torus
+        .iter()
+        .filter(|r| r.1 < first.1)
+        .last()
+        .context("the torus folds at once")?;
+    let mut out = format!(
+        "Torus (major 1, minor 0.3: concave radius 0.7 at the inner equator), {shells} shells: no \
+         flipped triangle up to length / radius = {}; the first flip is at {} (inversion length \
+         {:.3}, at the inner equator), and the flipped fraction of the outermost shell grows to \
+         {} at 1.5 and {} at 3.",
+        last_clean.1,
+        first.1,
+        first.3.unwrap_or(f64::NAN),
+        at(&torus, 1.5).unwrap_or_default(),
+        at(&torus, 3.0).unwrap_or_default()
+    );
+    let fox = of("fox");
+    if let Some(f) = fox.iter().find(|r| r.2 > 0.0) {
+        out += &format!(
+            " The Fox folds from a fur length of {} of its diagonal (inversion length {:.2} \
+             units: its tightest concave crease), {} of the tip shell there, {} at 10 %.",
+            pct(f.1),
+            f.3.unwrap_or(f64::NAN),
+            pct(f.2),
+            at(&fox, 0.1).unwrap_or_default()
+        );
+    }
+    Ok(out)
+}
+
+fn motion_text(s: &Sources, readme: bool) -> anyhow::Result<String> {
+    let t = &s.motion;
+    struct M {
+        gravity: f64,
+        dt: f64,
+        preserve: bool,
+        height: f64,
+        stretch: f64,
+        finite: bool,
+    }
+    let rows: Vec<M> = (0..t.rows.len())
+        .map(|r| {
+            Ok(M {
+                gravity: t.get(r, "gravity_over_length")?,
+                dt: t.get(r, "frame_dt")?,
+                preserve: t.get(r, "preserve_length")?,
+                height: t.get(r, "min_height_fraction")?,
+                stretch: t.get(r, "max_stretch")?,
+                finite: t.get(r, "all_finite")?,
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let floor = furbake_viewer::reference::MIN_HEIGHT_FRACTION as f64;
+    let min_h = |preserve: bool| {
+        rows.iter()
+            .filter(|r| r.preserve == preserve)
+            .map(|r| r.height)
+            .fold(f64::MAX, f64::min)
+    };
+    let mut gravities: Vec<f64> = rows.iter().map(|r| r.gravity).collect();
+    gravities.sort_by(f64::total_cmp);
+    gravities.dedup();
+    // The largest gravity up to which the stretch mode keeps the floor (to 1e-3).
+    let holds_to = gravities
+        .iter()
+        .copied()
+        .take_while(|&g| {
+            rows.iter()
+                .filter(|r| !r.preserve && r.gravity <= g)
+                .all(|r| r.height >= floor - 1e-3)
+        })
+        .last();
+    let g_max = *gravities.last().context("no rows")?;
+    let at_g_max = rows
+        .iter()
+        .filter(|r| !r.preserve && r.gravity == g_max)
+        .map(|r| r.height)
+        .fold(f64::MAX, f64::min);
+    let all_finite = rows.iter().all(|r| r.finite);
+    let overall = min_h(false).min(min_h(true));
+    let holds = holds_to.map_or("at no gravity".to_string(), |g| {
+        format!("up to gravity {g} × length")
+    });
+    let gpu = s
+        .log
+        .lines()
+        .find_map(|l| {
+            let i = l.find("fur reaches ")? + "fur reaches ".len();
+            l[i..].split_whitespace().next().map(str::to_string)
+        })
+        .context("no `fur reaches` line in study_run.log")?;
+    if readme {
+        return Ok(format!(
+            "- **Extreme motion**: at speeds up to 1e8, gravity up to {g_max:e} × length and frame \
+             times up to 1e7 s {} and no tip goes through the skin (tips stay ≥ {} of their \
+             height; the {} floor holds {holds}, f32 cancellation lowers it beyond). Figure: \
+             `docs/stability_motion.png`.",
+            if all_finite {
+                "everything stays finite"
+            } else {
+                "NOT everything stays finite (see docs/stability_motion.csv)"
+            },
+            pct(overall),
+            pct(floor)
+        ));
+    }
+    let max_dt = rows.iter().map(|r| r.dt).fold(0.0, f64::max);
+    let max_stretch = rows
+        .iter()
+        .filter(|r| !r.preserve)
+        .map(|r| r.stretch)
+        .fold(0.0, f64::max);
+    let preserve_dev = rows
+        .iter()
+        .filter(|r| r.preserve)
+        .map(|r| (r.stretch - 1.0).abs())
+        .fold(0.0, f64::max);
+    Ok(format!(
+        "- {};\n\
+         - **no tip goes through the skin anywhere**: the smallest tip height is {} of its rest \
+         height (stretch mode) and {} (length-preserving mode){};\n\
+         - stretch mode: strands stretch to at most {:.1} × (the cap, 1 + `BEND_CAP`); the floor \
+         of {} of the height holds (to 1e-3) {holds}; at gravity {g_max:e} × length it degrades \
+         to {} through float cancellation in `bound_offset` (an offset of 1e5 units minus its \
+         own component along the direction in f32);\n\
+         - length-preserving mode: strand length stays 1.0 (to {:.0e}); by design its floor is \
+         lower (the bounded offset is renormalised to the strand length, which can tilt the tip \
+         below the stretch mode's height).\n\
+         - GPU: the demo sphere rendered at speed 1e8 and gravity 1e6 × length keeps all fur \
+         inside the bound's projected radius (fur reaches {gpu} of it).",
+        if all_finite {
+            format!("every value is finite at every setting, including a {max_dt:e}-s frame")
+        } else {
+            "**some values are not finite** (docs/stability_motion.csv)".to_string()
+        },
+        pct(min_h(false)),
+        pct(min_h(true)),
+        if overall > 0.0 {
+            ", always positive"
+        } else {
+            ""
+        },
+        max_stretch,
+        pct(floor),
+        pct(at_g_max),
+        preserve_dev.max(1e-6)
+    ))
+}
+
+fn seams_text(s: &Sources, readme: bool) -> anyhow::Result<String> {
+    let t = &s.seams;
+    let mut meshes: Vec<String> = Vec::new();
+    let mut gap: BTreeMap<String, f64> = BTreeMap::new();
+    let mut naive_tip: BTreeMap<String, f64> = BTreeMap::new();
+    for r in 0..t.rows.len() {
+        let m: String = t.get(r, "mesh")?;
+        if !meshes.contains(&m) {
+            meshes.push(m.clone());
+        }
+        let g: f64 = t.get(r, "gap_furbake_over_length")?;
+        let e = gap.entry(m.clone()).or_insert(0.0);
+        *e = e.max(g);
+        if t.get::<f64>(r, "layer")? == 1.0 {
+            naive_tip.insert(m, t.get(r, "gap_naive_over_length")?);
+        }
+    }
+    let exact: Vec<String> = meshes.iter().filter(|m| gap[*m] == 0.0).cloned().collect();
+    let rounding: Vec<String> = meshes
+        .iter()
+        .filter(|m| gap[*m] > 0.0)
+        .map(|m| format!("{m} ≤ {:.0e}", gap[m]))
+        .collect();
+    let worst = meshes.iter().map(|m| gap[m]).fold(0.0, f64::max);
+    let opened: Vec<String> = meshes
+        .iter()
+        .filter(|m| naive_tip.get(*m).is_some_and(|g| *g > 0.01))
+        .map(|m| format!("the {m} by {} ×", sig2(naive_tip[m])))
+        .collect();
+    if readme {
+        return Ok(format!(
+            "- **Hard edges, seams, soups**: the largest gap between coincident shell vertices is \
+             {} × the fur length (float rounding; exactly 0 for the {}); extruding along `NORMAL` \
+             would open {} at the tips. Figure: `docs/stability_seams.png`.",
+            if worst == 0.0 {
+                "0".to_string()
+            } else {
+                format!("≤ {worst:.0e}")
+            },
+            and_list(&exact),
+            and_list(&opened)
+        ));
+    }
+    Ok(format!(
+        "furbake's bake: **0 exactly** for the {}{}, in units of the fur length. The naive \
+         extrusion along `NORMAL` would open {} the fur length at the tips.",
+        and_list(&exact),
+        if rounding.is_empty() {
+            String::new()
+        } else {
+            format!("; float rounding for the rest ({})", rounding.join(", "))
+        },
+        and_list(&opened)
+    ))
+}
+
+// ---------------------------------------------------------------------------------------------
+// The bake bench
+
+struct Bench {
+    vertices: u64,
+    shells: u32,
+    bytes: f64,
+    bake_ms: f64,
+    memcpy_ms: f64,
+    ratio: f64,
+    gb_s: f64,
+    peak: f64,
+    png_ms: f64,
+}
+
+fn bench_rows(t: &Table) -> anyhow::Result<Vec<Bench>> {
+    (0..t.rows.len())
+        .map(|r| {
+            Ok(Bench {
+                vertices: t.get(r, "input_vertices")?,
+                shells: t.get(r, "shells")?,
+                bytes: t.get(r, "output_bytes")?,
+                bake_ms: t.get(r, "bake_ms")?,
+                memcpy_ms: t.get(r, "memcpy_ms")?,
+                ratio: t.get(r, "ratio")?,
+                gb_s: t.get(r, "bake_gb_s")?,
+                peak: t.get(r, "peak_over_output")?,
+                png_ms: t.get(r, "png_ms")?,
+            })
+        })
+        .collect()
+}
+
+fn bench_table(s: &Sources) -> anyhow::Result<String> {
+    let mut t = String::from(
+        "| input vertices | shells | output | bake ms | memcpy ms | bake / memcpy | bake GB/s | peak heap / output |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for b in bench_rows(&s.bench)? {
+        t += &format!(
+            "| {} | {} | {} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} |\n",
+            thousands(b.vertices),
+            b.shells,
+            mb(b.bytes),
+            b.bake_ms,
+            b.memcpy_ms,
+            b.ratio,
+            b.gb_s,
+            b.peak
+        );
+    }
+    Ok(t)
+}
+
+fn bench_findings(s: &Sources, readme: bool) -> anyhow::Result<String> {
+    let rows = bench_rows(&s.bench)?;
+    anyhow::ensure!(!rows.is_empty(), "bench_bake.csv has no rows");
+    let gbs = range(rows.iter().map(|b| b.gb_s), |x| format!("{x:.2}"));
+    // "Large": past the fixed costs (the noise PNG, the allocator's first pages).
+    let big: Vec<&Bench> = rows.iter().filter(|b| b.bytes >= 50e6).collect();
+    anyhow::ensure!(!big.is_empty(), "bench_bake.csv has no output over 50 MB");
+    let big_from = mb(big.iter().map(|b| b.bytes).fold(f64::MAX, f64::min));
+    let ratio = range(big.iter().map(|b| b.ratio), |x| format!("{x:.2}"));
+    let peak_big = range(big.iter().map(|b| b.peak), |x| format!("{x:.2}"));
+    let small = rows
+        .iter()
+        .min_by(|a, b| a.bytes.total_cmp(&b.bytes))
+        .unwrap();
+    let large = rows
+        .iter()
+        .max_by(|a, b| a.bytes.total_cmp(&b.bytes))
+        .unwrap();
+    let vert = range(rows.iter().map(|b| b.vertices as f64), |x| {
+        if x >= 1e6 {
+            format!("{:.0} M", x / 1e6)
+        } else {
+            format!("{:.0} k", x / 1e3)
+        }
+    });
+    let shells = range(rows.iter().map(|b| b.shells as f64), |x| format!("{x:.0}"));
+    if readme {
+        return Ok(format!(
+            "Bake speed (`cargo bench -p furbake-core --bench bake`, `docs/bench_bake.csv`): \
+             {gbs} GB/s of output from {vert} input vertices and {shells} shells, \
+             {ratio} × a single-threaded memcpy of the same bytes for outputs from {big_from} \
+             up, peak heap = the output ({peak_big} ×). {} vertices × {} shells ({}): {:.1} s.",
+            thousands(large.vertices),
+            large.shells,
+            mb(large.bytes),
+            large.bake_ms / 1e3
+        ));
+    }
+    // Time per output byte, against the smallest case's.
+    let per_byte = |b: &Bench| b.bake_ms / b.bytes;
+    let dearest = rows
+        .iter()
+        .max_by(|a, b| per_byte(a).total_cmp(&per_byte(b)))
+        .unwrap();
+    let linear = if std::ptr::eq(dearest, small) {
+        format!(
+            "- **Cost is at most linear in the output size**: throughput is {gbs} GB/s, lowest \
+             for the smallest output ({} GB/s at {}), {} GB/s at the largest ({}): {:.0}× the \
+             output took {:.0}× the time, and no case costs more per byte than the smallest.",
+            sig3(small.gb_s),
+            mb(small.bytes),
+            sig3(large.gb_s),
+            mb(large.bytes),
+            large.bytes / small.bytes,
+            large.bake_ms / small.bake_ms
+        )
+    } else {
+        format!(
+            "- **Cost per byte is not flat**: throughput is {gbs} GB/s; the dearest case per \
+             byte is {} vertices × {} shells ({} GB/s).",
+            thousands(dearest.vertices),
+            dearest.shells,
+            sig3(dearest.gb_s)
+        )
+    };
+    Ok(format!(
+        "{linear} The only fixed cost is the noise PNG encode ({} ms), which is what makes the \
+         smallest case slower than memcpy.\n\
+         - **Ratio to memcpy** is {ratio} for outputs from {big_from} up (the bake fills in \
+         parallel, the baseline copies on one thread): the bake runs at memory speed.\n\
+         - **Peak memory is the output itself**: peak heap / output = {peak_big} from {big_from} \
+         up ({:.2} for the smallest case, where the noise texture and PNG weigh in).",
+        range(rows.iter().map(|b| b.png_ms), |x| format!("{x:.1}")),
+        small.peak
+    ))
+}

@@ -1,0 +1,167 @@
+//! The documents against the files they describe: the figures README.md and docs/study.md
+//! quote are the ones in the study's CSVs and log (`furbake_study::quoted`), the committed CSVs
+//! parse with every column filled, and docs/technique.md links to code that exists.
+//!
+//! After re-running `furbake study` or the bench, rewrite the quoted blocks with
+//! `FURBAKE_UPDATE_QUOTED=1 cargo test -p furbake-study --test docs`.
+
+use std::path::{Path, PathBuf};
+
+use furbake_study::{chart, csv::Table, quoted};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The files with quoted blocks.
+const QUOTING: [&str; 2] = ["README.md", "docs/study.md"];
+
+#[test]
+fn the_committed_study_files_parse_with_every_column() {
+    let docs = repo().join("docs");
+    // Every CSV: a header and rows of its width.
+    for entry in std::fs::read_dir(&docs).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "csv") {
+            let t = Table::read(&path).unwrap_or_else(|e| panic!("{e:#}"));
+            assert!(!t.rows.is_empty(), "{}: no rows", path.display());
+        }
+    }
+    let t = Table::read(&docs.join("study_chart.csv")).unwrap();
+    let rows = chart::Row::from_table(&t).unwrap();
+    let min = furbake_core::bake::auto::MIN_AUTO_SHELLS;
+    for r in &rows {
+        assert!(r.auto_shells >= min, "auto below its floor: {r:?}");
+        assert!(
+            r.fur_px > 0.0 && r.file_bytes > 0 && r.frame_ms > 0.0,
+            "{r:?}"
+        );
+        assert!((0.0..=1.0).contains(&r.error.dssim), "{r:?}");
+    }
+    // Every scene and view has both fin settings at every count.
+    let n = |f: bool| rows.iter().filter(|r| r.fins == f).count();
+    assert_eq!(n(false), n(true));
+}
+
+#[test]
+fn quoted_figures_are_the_files_figures() {
+    let root = repo();
+    let sources = quoted::Sources::read(&root.join("docs")).unwrap_or_else(|e| panic!("{e:#}"));
+    let blocks = quoted::blocks(&sources).unwrap_or_else(|e| panic!("{e:#}"));
+    let update = std::env::var("FURBAKE_UPDATE_QUOTED").as_deref() == Ok("1");
+    let mut stale = Vec::new();
+    let mut used = Vec::new();
+    for file in QUOTING {
+        let path = root.join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        used.extend(quoted::names_in(&text));
+        let fresh = quoted::rewrite(&text, &blocks).unwrap_or_else(|e| panic!("{file}: {e:#}"));
+        if fresh != text {
+            if update {
+                std::fs::write(&path, &fresh).unwrap();
+            } else {
+                let old = text.lines().collect::<Vec<_>>();
+                let first = fresh
+                    .lines()
+                    .zip(&old)
+                    .find(|(a, b)| a != *b)
+                    .map(|(a, b)| format!("\n  committed: {b}\n  from data: {a}"))
+                    .unwrap_or_default();
+                stale.push(format!("{file}{first}"));
+            }
+        }
+    }
+    assert!(
+        stale.is_empty(),
+        "quoted figures differ from docs/*.csv and docs/study_run.log (rewrite them with \
+         FURBAKE_UPDATE_QUOTED=1 cargo test -p furbake-study --test docs):\n{}",
+        stale.join("\n")
+    );
+    for name in blocks.keys() {
+        assert!(
+            used.iter().any(|u| u == name),
+            "the quoted block `{name}` is in no document"
+        );
+    }
+}
+
+#[test]
+fn rewrite_replaces_only_the_marked_text() {
+    let blocks = [("a", "new\ntext".to_string())].into_iter().collect();
+    let doc = "before\n<!-- quoted:a -->\nold\n<!-- /quoted:a -->\nafter\n";
+    assert_eq!(
+        quoted::rewrite(doc, &blocks).unwrap(),
+        "before\n<!-- quoted:a -->\nnew\ntext\n<!-- /quoted:a -->\nafter\n"
+    );
+    assert!(quoted::rewrite("<!-- quoted:b -->x<!-- /quoted:b -->", &blocks).is_err());
+    assert!(quoted::rewrite("<!-- quoted:a -->x", &blocks).is_err());
+    assert_eq!(quoted::sig2(0.0684), "0.068");
+    assert_eq!(quoted::sig2(0.28), "0.28");
+    assert_eq!(quoted::sig2(1.414), "1.4");
+    assert_eq!(quoted::sig2(37.2), "37");
+}
+
+/// Every `[`name`](../path)` link of docs/technique.md: the file exists, and a name that looks
+/// like a function is defined in it.
+#[test]
+fn technique_md_links_to_code_that_exists() {
+    let root = repo();
+    let text = std::fs::read_to_string(root.join("docs/technique.md")).unwrap();
+    let mut checked = 0;
+    let mut rest = text.as_str();
+    while let Some(i) = rest.find("](../") {
+        let label_start = rest[..i].rfind('[').unwrap();
+        let label = &rest[label_start + 1..i];
+        let after = &rest[i + "](../".len()..];
+        let end = after.find(')').unwrap();
+        let rel = &after[..end];
+        rest = &after[end..];
+        let path = root.join(rel);
+        let code = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("docs/technique.md links to {rel}: {e}"));
+        let name = label.trim_matches('`');
+        let is_ident = label.starts_with('`')
+            && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            && !name.contains('.');
+        if is_ident {
+            let defined = ["fn ", "struct ", "const ", "enum "]
+                .iter()
+                .any(|k| code.contains(&format!("{k}{name}")));
+            assert!(
+                defined,
+                "docs/technique.md: `{name}` is not defined in {rel}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 30, "only {checked} code links checked");
+}
+
+/// A clone from a code host has no `../shared/docs`: nothing may point there.
+#[test]
+fn nothing_cites_the_shared_docs_folder() {
+    let needle = ["shared", "docs"].join("/");
+    let mut hits = Vec::new();
+    let mut stack = vec![repo()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().to_string();
+            if path.is_dir() {
+                if !(matches!(name.as_str(), "target" | "node_modules" | "shared")
+                    || name.starts_with('.'))
+                {
+                    stack.push(path);
+                }
+            } else if path.metadata().is_ok_and(|m| m.len() < 4 << 20) {
+                let Ok(text) = std::fs::read_to_string(&path) else {
+                    continue;
+                };
+                if text.contains(&needle) && !path.ends_with("tests/docs.rs") {
+                    hits.push(path.display().to_string());
+                }
+            }
+        }
+    }
+    assert!(hits.is_empty(), "these files cite {needle}: {hits:?}");
+}
