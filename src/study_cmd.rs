@@ -2,6 +2,7 @@
 //! the study itself is the library's.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use furbake_study::{Part, SceneName, StudyOptions};
 
@@ -61,6 +62,7 @@ impl StudyArgs {
     }
 }
 
-pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
-    furbake_study::run(&args.options())
+pub fn run(args: &StudyArgs) -> anyhow::Result<ExitCode> {
+    furbake_study::run(&args.options())?;
+    Ok(ExitCode::SUCCESS)
 }

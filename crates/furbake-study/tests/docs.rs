@@ -165,3 +165,27 @@ fn nothing_cites_the_shared_docs_folder() {
     }
     assert!(hits.is_empty(), "these files cite {needle}: {hits:?}");
 }
+
+/// The chart's file sizes are what the current baker writes for the sphere scene: a change to
+/// the bake that the committed study does not reflect fails here (re-run `furbake study`).
+#[test]
+fn the_charted_file_sizes_are_the_current_bakes() {
+    let t = Table::read(&repo().join("docs/study_chart.csv")).unwrap();
+    let rows = chart::Row::from_table(&t).unwrap();
+    let sphere = furbake_study::scene::sphere_scene();
+    let mut checked = 0;
+    for r in rows
+        .iter()
+        .filter(|r| r.scene == "sphere" && r.view == "front")
+    {
+        let b = furbake_study::scene::bake_scene(&sphere, r.shells, r.fins).unwrap();
+        assert_eq!(
+            b.file_bytes, r.file_bytes,
+            "sphere, {} shells, fins {}: the bake writes {} bytes, docs/study_chart.csv says {}",
+            r.shells, r.fins, b.file_bytes, r.file_bytes
+        );
+        assert_eq!(b.view.positions.len(), r.vertices, "{r:?}");
+        checked += 1;
+    }
+    assert!(checked >= 2, "no sphere rows in docs/study_chart.csv");
+}

@@ -103,10 +103,10 @@ pub fn degenerate_cases() -> Vec<DegenerateRow> {
         .into_iter()
         .map(|(case, mesh, shells)| {
             let params = BakeParams {
-                shells,
+                shells: furbake_core::Shells::Fixed(shells),
                 ..BakeParams::default()
             };
-            match scene::bake_mesh(&mesh, &params, "degenerate") {
+            match scene::bake_mesh(&mesh, &params, "degenerate").map(|b| b.view) {
                 Err(e) => DegenerateRow {
                     case,
                     outcome: Err(format!("{e:#}")),

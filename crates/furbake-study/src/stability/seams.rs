@@ -75,12 +75,12 @@ pub fn seam_sweep(meshes: &[(String, Mesh)], shells: u32) -> anyhow::Result<Vec<
     let mut rows = Vec::new();
     for (name, mesh) in meshes {
         let params = BakeParams {
-            shells,
+            shells: furbake_core::Shells::Fixed(shells),
             length: Length::Relative(LENGTH_REL),
             max_output_bytes: u64::MAX,
             ..BakeParams::default()
         };
-        let b = scene::bake_mesh(mesh, &params, name)?;
+        let b = scene::bake_mesh(mesh, &params, name)?.view;
         let v = b.extras.base_vertex_count as usize;
         let len = b.extras.length;
         // Skin vertices that share a position, up to 1e-5 of the diagonal (seams of
