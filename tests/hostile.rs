@@ -175,9 +175,14 @@ fn every_case_through_the_binary() {
                 if run.status.success() {
                     problems.push("succeeded".into());
                 }
-                if !stderr.contains(&format!("{}:", case.file))
-                    && !stderr.contains(&format!("{} ", case.file))
-                {
+                // A refusal of the output's size names the output (issue 9), any other the input.
+                let named = if case.fragment.starts_with("the output would be") {
+                    stderr.contains(&format!("{}:", output.display()))
+                } else {
+                    stderr.contains(&format!("{}:", case.file))
+                        || stderr.contains(&format!("{} ", case.file))
+                };
+                if !named {
                     problems.push("the message does not name the file".into());
                 }
                 if !names_in(out_dir.path()).is_empty() {
