@@ -200,7 +200,7 @@ fn thousands(n: u64) -> String {
     let s = n.to_string();
     let mut out = String::new();
     for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i) % 3 == 0 {
+        if i > 0 && (s.len() - i).is_multiple_of(3) {
             out.push(',');
         }
         out.push(c);
@@ -775,8 +775,7 @@ fn curvature_text(s: &Sources) -> anyhow::Result<String> {
         .context("the torus never folds")?;
     let last_clean = torus
         .iter()
-        .filter(|r| r.1 < first.1)
-        .last()
+        .rfind(|r| r.1 < first.1)
         .context("the torus folds at once")?;
     let mut out = format!(
         "Torus (major 1, minor 0.3: concave radius 0.7 at the inner equator), {shells} shells: no \
