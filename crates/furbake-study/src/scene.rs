@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use furbake_core::{demo, load, mesh::Mesh, noise::NoiseKind, params::Length, write, BakeParams};
+use furbake_core::pipeline::{self, Input};
+use furbake_core::{demo, load, mesh::Mesh, write, BakeParams, Length, NoiseKind};
 use furbake_viewer::{camera::OrbitCamera, ViewMesh, ViewSettings};
 use glam::Vec3;
 
@@ -23,8 +24,8 @@ pub fn sphere_scene() -> Scene {
         name: "sphere".into(),
         mesh: demo::default_demo(),
         params: BakeParams {
-            noise_kind: NoiseKind::Strands,
-            source: "demo:sphere".into(),
+            noise_kind: demo::DEMO_NOISE,
+            source: demo::DEMO_SOURCE.into(),
             ..BakeParams::default()
         },
     }
@@ -56,9 +57,6 @@ pub fn fox_scene(path: &Path) -> anyhow::Result<Scene> {
     })
 }
 
-/// Whether the core bakes fins (`BakeParams::fins`, FORMAT.md "Fins").
-pub const FINS_IN_CORE: bool = true;
-
 /// One bake of a scene at a shell count.
 pub struct Baked {
     pub view: ViewMesh,
@@ -67,31 +65,14 @@ pub struct Baked {
     pub bake_seconds: f64,
 }
 
-/// Bakes `scene` with `shells` shells (and fins, where the core has them), writes the GLB to a
-/// temporary file and reads it back through the core's reader, as the viewer does.
+/// Bakes `scene` with `shells` shells (and fins, when asked); see [`bake_mesh`].
 pub fn bake_scene(scene: &Scene, shells: u32, fins: bool) -> anyhow::Result<Baked> {
     let params = BakeParams {
         shells: furbake_core::Shells::Fixed(shells),
         fins,
         ..scene.params.clone()
     };
-    if fins && !FINS_IN_CORE {
-        anyhow::bail!("this furbake-core has no fins yet (BakeParams::fins)");
-    }
-    let t = std::time::Instant::now();
-    let asset = furbake_core::pipeline::bake(&scene.mesh, &params)?;
-    let bake_seconds = t.elapsed().as_secs_f64();
-    let bytes = write::glb_bytes(&asset);
-    // A fresh folder per bake: tests bake the same scene at the same count in parallel.
-    let dir = tempfile::tempdir()?;
-    let path = dir.path().join(format!("{}_{shells}.glb", scene.name));
-    std::fs::write(&path, &bytes)?;
-    let baked = furbake_core::inspect::read_baked(&path)?;
-    Ok(Baked {
-        view: furbake_viewer::mesh::from_baked(baked)?,
-        file_bytes: bytes.len(),
-        bake_seconds,
-    })
+    bake_mesh(&scene.mesh, &params, &scene.name)
 }
 
 /// The reference: the same bake drawn with `shells` shells through the viewer's instanced path
@@ -220,13 +201,22 @@ pub fn settings(m: &ViewMesh, camera: OrbitCamera) -> ViewSettings {
     s
 }
 
-/// Bakes any mesh with the given parameters and reads it back (as [`bake_scene`]).
-pub fn bake_mesh(mesh: &Mesh, params: &BakeParams, name: &str) -> anyhow::Result<ViewMesh> {
-    let asset = furbake_core::pipeline::bake(mesh, params)?;
-    let bytes = write::glb_bytes(&asset);
+/// Bakes `mesh` through the core's one pipeline (`pipeline::run`, as `furbake bake` does),
+/// writes the GLB with the core's writer to a temporary folder and reads it back through the
+/// core's reader, as the viewer does.
+pub fn bake_mesh(mesh: &Mesh, params: &BakeParams, name: &str) -> anyhow::Result<Baked> {
+    let t = std::time::Instant::now();
+    let baked = pipeline::run(Input::Mesh(mesh.clone()), params, &mut pipeline::Silent)?;
+    let bake_seconds = t.elapsed().as_secs_f64();
+    // A fresh folder per bake: tests bake the same scene at the same count in parallel.
     let dir = tempfile::tempdir()?;
     let path = dir.path().join(format!("{name}_{}.glb", params.shells));
-    std::fs::write(&path, &bytes)?;
-    let baked = furbake_core::inspect::read_baked(&path)?;
-    Ok(furbake_viewer::mesh::from_baked(baked)?)
+    write::write(&path, &baked.asset)?;
+    let file_bytes = std::fs::metadata(&path)?.len() as usize;
+    let file = furbake_core::inspect::read_baked(&path)?;
+    Ok(Baked {
+        view: furbake_viewer::mesh::from_baked(file)?,
+        file_bytes,
+        bake_seconds,
+    })
 }
