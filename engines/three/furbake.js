@@ -1,0 +1,969 @@
+// furbake for three.js: the runtime half of furbake's shell fur (motion and lighting) as a
+// material that extends MeshStandardMaterial.
+//
+//   import { applyFur } from 'furbake-three';
+//   const gltf = await new GLTFLoader().loadAsync('fox_fur.glb');
+//   scene.add(gltf.scene);
+//   const fur = applyFur(gltf.scene, { gltf });      // every fur primitive under the root
+//   // each frame: mixer.update(dt); fur.update(dt); renderer.render(scene, camera);
+//
+// It ports furbake's viewer shader (crates/furbake-viewer/src/fur_functions.wgsl and fur.wgsl)
+// function for function; the formulas are the technique's (crates/furbake-core/src/
+// technique.rs, shared/docs/technique.md) and every name in the file is FORMAT.md's. A fur
+// primitive is found by its material's extras (`userData.furbake`), never by a mesh or node
+// name, so files with several fur primitives (one per material) work the same way.
+
+import {
+  Color, DataTexture, FloatType, LightProbe, LinearFilter, MeshStandardMaterial, NoColorSpace,
+  NormalBlending, DoubleSide, FrontSide, RepeatWrapping, RGBAFormat, ShaderChunk, CustomToneMapping,
+  Matrix4, Vector3, Sphere, Box3,
+} from 'three';
+
+/** The newest FORMAT.md version this module was written against. */
+export const FORMAT_VERSION = 1;
+
+/**
+ * Every runtime parameter of the technique under its FORMAT.md `shader_defaults` name, with its
+ * type, the value used when a file lacks it, and the range the viewer's panel offers.
+ */
+export const PARAMS = {
+  density: { type: 'f', fallback: 1.0, range: [0.05, 4] },
+  gravity_force: { type: 'f', fallback: 0.0, range: [-0.2, 0.2], scale: 'length' },
+  movement_scale: { type: 'f', fallback: 0.0, range: [0, 0.5], scale: 'length' },
+  movement_flip: { type: 'v', fallback: [1, 1, 1], range: [-1, 1] },
+  sss_distortion: { type: 'f', fallback: 0.5, range: [0, 2] },
+  sss_intensity: { type: 'f', fallback: 0.6, range: [0, 2] },
+  shadow_colour: { type: 'c', fallback: [0.2, 0.12, 0.08] },
+  shadow_range: { type: 'f', fallback: 1.0, range: [0, 2] },
+  base_colour: { type: 'c', fallback: [0.8, 0.5, 0.3] },
+  specular_strength: { type: 'f', fallback: 0.3, range: [0, 1] },
+  specular_shift: { type: 'f', fallback: 0.1, range: [-1, 1] },
+  roughness: { type: 'f', fallback: 0.6, range: [0.05, 1] },
+};
+
+// Mirrors of the viewer's constants (crates/furbake-viewer/src/renderer.rs, motion.rs,
+// camera.rs, reference.rs); tests/three_port.rs checks the pictures agree.
+/** Largest on-screen gap between shells (px) a level of detail may show (renderer.rs). */
+export const MAX_SHELL_SPACING_PX = 1.0;
+/** Relative margin before the level changes (renderer.rs LOD_HYSTERESIS). */
+export const LOD_HYSTERESIS = 0.1;
+const SPRING_HZ = 1.5;
+const SPRING_DAMPING_RATIO = 0.35;
+const SPRING_MAX_SUBSTEP = 1 / 240;
+const SPRING_MAX_SUBSTEPS = 480;
+
+const FIN_MODES = { off: 0, on: 1, only: 2 };
+const BLEND_MODES = ['blend', 'alpha-test', 'a2c'];
+
+// ---- GLSL: fur_functions.wgsl, function for function ---------------------------------------
+
+const GLSL_FUNCTIONS = /* glsl */`
+#define FB_MIN_HEIGHT_FRACTION 0.1
+#define FB_BEND_CAP 2.0
+#define FB_STRAND_EDGE 0.15
+uniform float fb_density;
+uniform float fb_gravity_force;
+uniform float fb_movement_scale;
+uniform vec3 fb_movement_flip;
+uniform float fb_sss_distortion;
+uniform float fb_sss_intensity;
+uniform vec3 fb_shadow_colour;
+uniform float fb_shadow_range;
+uniform vec3 fb_base_colour;
+uniform float fb_specular_strength;
+uniform float fb_specular_shift;
+uniform float fb_roughness;
+
+float fb_alpha_fit(float n, float l, float d) {
+  return saturate((n * 2.0 - (l * l + l * n * 5.0)) * d) * n;
+}
+float fb_strand_alpha(float h, float dist, float l, float d) {
+  if (h <= 0.0 || l >= h) return 0.0;
+  float reach = 1.0 - l / h;
+  return saturate((reach - dist / max(d, 1e-4)) / FB_STRAND_EDGE);
+}
+vec3 fb_gravity(float l, vec3 down, float g) { return l * l * l * down * g; }
+vec3 fb_movement(float l, vec3 m) { return l * l * l * m; }
+vec3 fb_movement_offset(vec3 velocity, float scale, vec3 flip) { return -velocity * scale * flip; }
+vec3 fb_bound_offset(vec3 offset, vec3 dir, float height) {
+  vec3 o = offset;
+  float along = dot(o, dir);
+  float min_along = -(1.0 - FB_MIN_HEIGHT_FRACTION) * height;
+  if (along < min_along) o = o + dir * (min_along - along);
+  float len = length(o);
+  float cap = FB_BEND_CAP * height;
+  if (len > cap) o = o * (cap / len);
+  return o;
+}
+vec3 fb_displace(vec3 position, vec3 dir, float fur_length, float l, vec3 offset, bool preserve) {
+  float height = fur_length * l;
+  if (height <= 0.0) return position;
+  vec3 o = fb_bound_offset(offset, dir, height);
+  if (!preserve) return position + o;
+  vec3 root = position - dir * height;
+  vec3 s = dir * height + o;
+  return root + normalize(s) * height;
+}
+vec3 fb_strand_tangent(vec3 dir, float fur_length, float l, vec3 tip_offset) {
+  return normalize(dir * fur_length + 3.0 * l * l * tip_offset);
+}
+float fb_fin_weight(vec3 v, vec3 edge_normal, float power) {
+  return pow(saturate(1.0 - abs(dot(v, edge_normal))), power);
+}
+float fb_back_sss(vec3 n, vec3 l, vec3 v, float distortion, float intensity) {
+  vec3 back_dir = n * distortion + l;
+  float back = clamp(1.0 - dot(v, back_dir), 0.0, 1.0);
+  return saturate(back * intensity);
+}
+vec3 fb_root_shadow(vec3 base, vec3 shadow, float l, float range) {
+  vec3 a = shadow * base;
+  return a + (base - a) * (l * range);
+}
+float fb_occlusion(float l) {
+  if (l <= 0.0) return 0.04;
+  return pow(l, 2.2) + 0.04;
+}
+vec3 fb_occluded_ambient(vec3 sh, vec3 shadow, float l, float range) {
+  vec3 a = shadow * sh;
+  return a + (sh - a) * (fb_occlusion(l) * range);
+}
+vec3 fb_ibl_diffuse(vec3 base, vec3 ambient_sh) { return max(vec3(0.0), 0.03 * base + ambient_sh); }
+float fb_spec_exponent(float roughness) {
+  float a = max(roughness * roughness, 0.03);
+  return 2.0 / (a * a) - 2.0;
+}
+float fb_hair_specular(vec3 t, vec3 n, vec3 v, vec3 l, float shift, float roughness) {
+  vec3 ts = normalize(t + n * shift);
+  vec3 h = normalize(l + v);
+  float th = dot(ts, h);
+  float sin_th = sqrt(max(1.0 - th * th, 0.0));
+  float p = fb_spec_exponent(roughness);
+  return sqrt((p + 2.0) / (2.0 * PI)) * pow(max(sin_th, 1e-6), p);
+}
+float fb_ggx_specular(vec3 n, vec3 v, vec3 l, float roughness, float f0) {
+  vec3 h = normalize(l + v);
+  float nol = max(dot(n, l), 1e-4);
+  float nov = max(dot(n, v), 1e-4);
+  float noh = max(dot(n, h), 0.0);
+  float voh = max(dot(v, h), 0.0);
+  float a = max(roughness * roughness, 1e-3);
+  float a2 = a * a;
+  float dd = noh * noh * (a2 - 1.0) + 1.0;
+  float d = a2 / (PI * dd * dd);
+  float k = (roughness + 1.0) * (roughness + 1.0) / 8.0;
+  float g = (nol / (nol * (1.0 - k) + k)) * (nov / (nov * (1.0 - k) + k));
+  float f = f0 + (1.0 - f0) * pow(1.0 - voh, 5.0);
+  return d * g * f / (4.0 * nol * nov);
+}
+// shade_fur / shade_skin split into the per-light (direct) term and the ambient, so any number
+// of three.js lights can be summed. base: the root-shadowed albedo.
+vec3 fb_direct(vec3 base, vec3 n, vec3 v, vec3 l, vec3 t, vec3 light_colour) {
+  float ndl = saturate(dot(n, l));
+#ifdef FB_SKIN
+  float spec = fb_ggx_specular(n, v, l, fb_roughness, 0.04);
+  return (base * 0.96 + vec3(spec)) * light_colour * ndl;
+#else
+  float sss = fb_back_sss(n, l, v, fb_sss_distortion, fb_sss_intensity);
+  float spec = fb_specular_strength * fb_hair_specular(t, n, v, l, fb_specular_shift, fb_roughness);
+  vec3 direct = base * (1.0 - fb_specular_strength) + base * sss + vec3(spec);
+  return direct * light_colour * ndl;
+#endif
+}
+vec3 fb_ambient(vec3 base, vec3 ambient_sh, float layer) {
+  vec3 sh_result = fb_occluded_ambient(ambient_sh, fb_shadow_colour, layer, fb_shadow_range);
+  return fb_ibl_diffuse(base, sh_result) * base;
+}
+`;
+
+const GLSL_VERTEX_PARS = /* glsl */`
+uniform float fb_fur_length;
+uniform float fb_world_scale;
+uniform vec3 fb_down;
+uniform vec3 fb_object_velocity;
+uniform mat4 fb_world_to_local;
+uniform int fb_fin_mode;
+attribute vec3 _fur_direction;
+#ifdef FB_LAYER_ATTRIBUTE
+attribute float _layer;
+#endif
+#ifdef FB_MASK
+attribute vec2 _fur_mask;
+#endif
+#ifndef USE_UV1
+attribute vec2 uv1;
+#endif
+#if defined(USE_SKINNING) && defined(FB_LAG)
+uniform highp sampler2D fb_lag_texture;
+mat4 fb_lag_matrix(const in float i) {
+  int size = textureSize(fb_lag_texture, 0).x;
+  int j = int(i) * 4;
+  int x = j % size;
+  int y = j / size;
+  return mat4(texelFetch(fb_lag_texture, ivec2(x, y), 0), texelFetch(fb_lag_texture, ivec2(x + 1, y), 0),
+              texelFetch(fb_lag_texture, ivec2(x + 2, y), 0), texelFetch(fb_lag_texture, ivec2(x + 3, y), 0));
+}
+#endif
+varying vec2 vFbUv;
+varying float vFbLayer;
+varying float vFbKind;
+varying float vFbDensity;
+varying vec3 vFbTangent;
+`;
+
+// After three's skinning: `transformed` is the skinned shell vertex in the mesh's space. The
+// technique's motion is applied in world space (gravity's `down` is a world direction), then
+// brought back, so everything after (projection, shadows, fog) is three's own.
+const GLSL_VERTEX_MAIN = /* glsl */`
+bool fbHidden = false;
+{
+#ifdef FB_LAYER_ATTRIBUTE
+  float fbL = _layer;
+#else
+  float fbL = uv1.x;
+#endif
+  bool fbFin = uv1.y > 0.5;
+  float fbLengthScale = 1.0;
+  float fbDensityScale = 1.0;
+#ifdef FB_MASK
+  fbLengthScale = _fur_mask.x;
+  fbDensityScale = _fur_mask.y;
+#endif
+  vec3 fbDir = _fur_direction;
+  vec3 fbVelocity = fb_object_velocity;
+#ifdef USE_SKINNING
+  mat4 fbSkin = bindMatrixInverse * (boneMatX * skinWeight.x + boneMatY * skinWeight.y
+      + boneMatZ * skinWeight.z + boneMatW * skinWeight.w) * bindMatrix;
+  fbDir = (fbSkin * vec4(fbDir, 0.0)).xyz;
+#ifdef FB_LAG
+  // The strand root's own velocity: the blended, spring-filtered rate of the bone matrices.
+  mat4 fbLag = fb_lag_matrix(skinIndex.x) * skinWeight.x + fb_lag_matrix(skinIndex.y) * skinWeight.y
+      + fb_lag_matrix(skinIndex.z) * skinWeight.z + fb_lag_matrix(skinIndex.w) * skinWeight.w;
+  vec3 fbRoot = position - _fur_direction * fb_fur_length * fbLengthScale * fbL;
+  vec3 fbRootRate = (fbLag * (bindMatrix * vec4(fbRoot, 1.0))).xyz;
+  fbVelocity += (modelMatrix * bindMatrixInverse * vec4(fbRootRate, 0.0)).xyz;
+#endif
+#endif
+  vec4 fbWorld = modelMatrix * vec4(transformed, 1.0);
+  vec3 fbWorldDir = mat3(modelMatrix) * fbDir;
+  float fbStretch = length(fbWorldDir);
+  fbWorldDir = fbWorldDir / max(fbStretch, 1e-20);
+  float fbLength = fb_fur_length * fbStretch * fbLengthScale;
+  vec3 fbM = fb_movement_offset(fbVelocity, fb_movement_scale, fb_movement_flip);
+  float fbUnits = fbLengthScale * fb_world_scale;
+  vec3 fbOffset = (fb_gravity(fbL, fb_down, fb_gravity_force) + fb_movement(fbL, fbM)) * fbUnits;
+  vec3 fbTipOffset = (fb_gravity(1.0, fb_down, fb_gravity_force) + fb_movement(1.0, fbM)) * fbUnits;
+#ifdef FB_PRESERVE_LENGTH
+  vec3 fbP = fb_displace(fbWorld.xyz, fbWorldDir, fbLength, fbL, fbOffset, true);
+#else
+  vec3 fbP = fb_displace(fbWorld.xyz, fbWorldDir, fbLength, fbL, fbOffset, false);
+#endif
+  transformed = (fb_world_to_local * vec4(fbP, 1.0)).xyz;
+  vFbTangent = normalize((viewMatrix * vec4(fb_strand_tangent(fbWorldDir, fbLength, fbL, fbTipOffset), 0.0)).xyz);
+  vFbUv = uv;
+  vFbLayer = fbL;
+  vFbKind = uv1.y;
+  vFbDensity = fbDensityScale;
+  // Fins off: hide the fins. Fins only: hide the shells (the skin, layer 0, stays).
+  fbHidden = (fb_fin_mode == 0 && fbFin) || (fb_fin_mode == 2 && !fbFin && fbL > 0.0);
+}
+`;
+
+const GLSL_FRAGMENT_PARS = /* glsl */`
+uniform sampler2D fb_noise;
+uniform float fb_lod_density;
+uniform float fb_alpha_cutoff;
+uniform float fb_fin_power;
+uniform int fb_fin_mode;
+varying vec2 vFbUv;
+varying float vFbLayer;
+varying float vFbKind;
+varying float vFbDensity;
+varying vec3 vFbTangent;
+`;
+
+// fs_fur's coverage, before any lighting (in place of three's map/alpha chunks).
+const GLSL_FRAGMENT_ALPHA = /* glsl */`
+float fbAlpha = 1.0;
+float fbTint = 1.0;
+#ifndef FB_SKIN
+{
+  // Sampled before any branch (implicit derivatives need uniform control flow).
+  vec4 fbTexel = texture2D(fb_noise, vFbUv);
+  float fbD = fb_density * fb_lod_density * vFbDensity;
+#ifdef FB_STRANDS
+  // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
+  float fbH = fbTexel.r;
+  float fbDist = fbH > 0.0 ? saturate(1.0 - fbTexel.a / max(fbH, 1e-4)) : 1.0;
+  fbAlpha = fb_strand_alpha(fbH, fbDist, vFbLayer, fbD);
+  fbTint = 0.8 + 0.4 * fbH;
+#else
+  fbAlpha = fb_alpha_fit(fbTexel.r, vFbLayer, fbD);
+#endif
+  vec3 fbV = isOrthographic ? vec3(0.0, 0.0, 1.0) : normalize(vViewPosition);
+  if (vFbKind > 0.5) fbAlpha *= fb_fin_weight(fbV, normalize(vNormal), fb_fin_power);
+  if (fb_fin_mode == 2 && fbAlpha >= 1.0 / 255.0) {
+#ifdef FB_ALPHA_TEST
+    gl_FragColor = vec4(1.0, 0.0, 1.0, 1.0);
+#else
+    gl_FragColor = vec4(1.0, 0.0, 1.0, fbAlpha);
+#endif
+    return;
+  }
+#ifdef FB_ALPHA_TEST
+  if (fbAlpha < fb_alpha_cutoff) discard;
+  fbAlpha = 1.0;
+#else
+  // Depth writes are on: an invisible fragment must not occlude the outer shells.
+  if (fbAlpha < 1.0 / 255.0) discard;
+#endif
+}
+#endif
+`;
+
+// In place of lights_fragment_begin: the technique's terms for every direct light three has,
+// and three's ambient (ambient light, light probe, hemisphere lights; lights_fragment_maps adds
+// the environment map). Lights are in view space, like the normal and the tangent: every term
+// is a dot product, so the space does not matter. three's light colours carry a factor pi
+// against furbake's (its Lambert is albedo / pi), so both are divided by pi: under the same
+// lights a stock MeshStandardMaterial and this one agree on a matte surface.
+const GLSL_LIGHTS = /* glsl */`
+vec3 geometryPosition = - vViewPosition;
+vec3 geometryViewDir = ( isOrthographic ) ? vec3( 0, 0, 1 ) : normalize( vViewPosition );
+vec3 geometryClearcoatNormal = vec3( 0.0 );
+// The interpolated normal, not flipped on back faces (the viewer draws the fur unculled and
+// shades the far side's shells with their own normal).
+vec3 geometryNormal = normalize( vNormal );
+#ifdef FB_SKIN
+float fbLayer = 0.0;
+vec3 fbTangent = geometryNormal;
+#else
+float fbLayer = vFbLayer;
+vec3 fbTangent = normalize( vFbTangent );
+#endif
+vec3 fbBase = fb_root_shadow( fb_base_colour * fbTint, fb_shadow_colour, fbLayer, fb_shadow_range );
+vec3 fbDirect = vec3( 0.0 );
+IncidentLight directLight;
+#if ( NUM_DIR_LIGHTS > 0 )
+	DirectionalLight directionalLight;
+	#pragma unroll_loop_start
+	for ( int i = 0; i < NUM_DIR_LIGHTS; i ++ ) {
+		directionalLight = directionalLights[ i ];
+		getDirectionalLightInfo( directionalLight, directLight );
+		fbDirect += fb_direct( fbBase, geometryNormal, geometryViewDir, directLight.direction, fbTangent, directLight.color * RECIPROCAL_PI );
+	}
+	#pragma unroll_loop_end
+#endif
+#if ( NUM_POINT_LIGHTS > 0 )
+	PointLight pointLight;
+	#pragma unroll_loop_start
+	for ( int i = 0; i < NUM_POINT_LIGHTS; i ++ ) {
+		pointLight = pointLights[ i ];
+		getPointLightInfo( pointLight, geometryPosition, directLight );
+		fbDirect += fb_direct( fbBase, geometryNormal, geometryViewDir, directLight.direction, fbTangent, directLight.color * RECIPROCAL_PI );
+	}
+	#pragma unroll_loop_end
+#endif
+#if ( NUM_SPOT_LIGHTS > 0 )
+	SpotLight spotLight;
+	#pragma unroll_loop_start
+	for ( int i = 0; i < NUM_SPOT_LIGHTS; i ++ ) {
+		spotLight = spotLights[ i ];
+		getSpotLightInfo( spotLight, geometryPosition, directLight );
+		fbDirect += fb_direct( fbBase, geometryNormal, geometryViewDir, directLight.direction, fbTangent, directLight.color * RECIPROCAL_PI );
+	}
+	#pragma unroll_loop_end
+#endif
+vec3 iblIrradiance = vec3( 0.0 );
+vec3 irradiance = getAmbientLightIrradiance( ambientLightColor );
+#if defined( USE_LIGHT_PROBES )
+	irradiance += getLightProbeIrradiance( lightProbe, geometryNormal );
+#endif
+#if ( NUM_HEMI_LIGHTS > 0 )
+	#pragma unroll_loop_start
+	for ( int i = 0; i < NUM_HEMI_LIGHTS; i ++ ) {
+		irradiance += getHemisphereLightIrradiance( hemisphereLights[ i ], geometryNormal );
+	}
+	#pragma unroll_loop_end
+#endif
+vec3 radiance = vec3( 0.0 );
+vec3 clearcoatRadiance = vec3( 0.0 );
+`;
+
+// In place of lights_fragment_end: the ambient (SH(N) in furbake's terms is irradiance / pi).
+const GLSL_LIGHTS_END = /* glsl */`
+vec3 fbColour = fbDirect + fb_ambient( fbBase, ( irradiance + iblIrradiance ) * RECIPROCAL_PI, fbLayer );
+`;
+
+function patch(source, chunk, replacement) {
+  const needle = `#include <${chunk}>`;
+  if (!source.includes(needle)) throw new Error(`furbake: three.js shader has no ${needle} (unsupported three version)`);
+  return source.replace(needle, replacement);
+}
+
+/**
+ * The technique's material: a MeshStandardMaterial whose shader is furbake's (onBeforeCompile).
+ * `kind` 'fur' for a fur primitive, 'skin' for the technique's skin shading (`skin: 'furbake'`).
+ * Parameters are set by FORMAT.md name with setParam / getParam.
+ */
+export class FurbakeMaterial extends MeshStandardMaterial {
+  constructor({ kind = 'fur', furbake = {}, noise = null, strands = false, mask = false, layerAttribute = true,
+    skinned = false, blend = 'blend', preserveLength = false, alphaCutoff = 0.25, fins = 'on', finPower = 4 } = {}) {
+    super({ roughness: 1, metalness: 0 });
+    // type stays MeshStandardMaterial: three picks the shader by it.
+    this.name = kind === 'fur' ? 'furbake_fur' : 'furbake_skin';
+    this.isFurbakeMaterial = true;
+    this.furbakeKind = kind;
+    this.userData.furbake = furbake;
+    this.defines = this.defines || {};
+    if (kind === 'skin') this.defines.FB_SKIN = '';
+    if (strands) this.defines.FB_STRANDS = '';
+    if (mask) this.defines.FB_MASK = '';
+    if (layerAttribute) this.defines.FB_LAYER_ATTRIBUTE = '';
+    if (skinned) this.defines.FB_LAG = '';
+    if (preserveLength) this.defines.FB_PRESERVE_LENGTH = '';
+    if (!BLEND_MODES.includes(blend)) throw new Error(`furbake: blend must be one of ${BLEND_MODES.join(', ')}, not ${blend}`);
+    if (!(fins in FIN_MODES)) throw new Error(`furbake: fins must be one of ${Object.keys(FIN_MODES).join(', ')}, not ${fins}`);
+    if (kind === 'fur') {
+      // FORMAT.md "Draw order": after the opaque skin, SrcAlpha / OneMinusSrcAlpha, depth test
+      // and write on, inner shells first (the index order). Unculled like the viewer's fur
+      // draw (fins are seen from both sides) but in one pass, so one draw call.
+      this.side = DoubleSide;
+      this.forceSinglePass = true;
+      this.depthWrite = true;
+      this.depthTest = true;
+      if (blend === 'blend') {
+        this.transparent = true;
+        this.blending = NormalBlending;
+      } else {
+        this.defines.FB_ALPHA_TEST = '';
+        this.alphaToCoverage = blend === 'a2c';
+      }
+    } else {
+      this.side = FrontSide;
+    }
+    this.furbakeBlend = blend;
+    this.uniforms = {
+      fb_noise: { value: noise },
+      fb_fur_length: { value: furbake.length ?? 0 },
+      fb_world_scale: { value: 1 },
+      fb_down: { value: new Vector3(0, -1, 0) },
+      fb_object_velocity: { value: new Vector3() },
+      fb_world_to_local: { value: new Matrix4() },
+      fb_lag_texture: { value: null },
+      fb_lod_density: { value: 1 },
+      fb_alpha_cutoff: { value: alphaCutoff },
+      fb_fin_mode: { value: FIN_MODES[fins] },
+      fb_fin_power: { value: finPower },
+    };
+    for (const [name, p] of Object.entries(PARAMS)) {
+      this.uniforms[`fb_${name}`] = { value: p.type === 'f' ? p.fallback : new Vector3(...p.fallback) };
+    }
+    const defaults = furbake.shader_defaults || {};
+    for (const name of Object.keys(PARAMS)) if (name in defaults) this.setParam(name, defaults[name]);
+  }
+
+  /** Sets a technique parameter by its FORMAT.md name (a number, or [x, y, z] for a vec3). */
+  setParam(name, value) {
+    const p = PARAMS[name];
+    if (!p) throw new Error(`furbake: unknown shader parameter \`${name}\` (known: ${Object.keys(PARAMS).join(', ')})`);
+    const u = this.uniforms[`fb_${name}`];
+    if (p.type === 'f') {
+      const x = Number(value);
+      if (!Number.isFinite(x)) throw new Error(`furbake: ${name} = ${value} is not a finite number`);
+      u.value = x;
+    } else {
+      const v = value && value.isColor ? [value.r, value.g, value.b] : value && value.isVector3 ? value.toArray() : value;
+      if (!Array.isArray(v) || v.length !== 3 || !v.every((x) => Number.isFinite(Number(x))))
+        throw new Error(`furbake: ${name} must be [x, y, z], not ${JSON.stringify(value)}`);
+      u.value.set(Number(v[0]), Number(v[1]), Number(v[2]));
+    }
+    return this;
+  }
+
+  /** The current value of a parameter: a number, or [x, y, z]. */
+  getParam(name) {
+    const p = PARAMS[name];
+    if (!p) throw new Error(`furbake: unknown shader parameter \`${name}\``);
+    const u = this.uniforms[`fb_${name}`].value;
+    return p.type === 'f' ? u : u.toArray();
+  }
+
+  onBeforeCompile(shader) {
+    Object.assign(shader.uniforms, this.uniforms);
+    let vs = shader.vertexShader;
+    vs = patch(vs, 'common', `#include <common>\n${GLSL_FUNCTIONS}\n${GLSL_VERTEX_PARS}`);
+    if (!this.defines.FB_SKIN) {
+      vs = patch(vs, 'skinning_vertex', `#include <skinning_vertex>\n${GLSL_VERTEX_MAIN}`);
+      vs = patch(vs, 'project_vertex', `#include <project_vertex>\nif (fbHidden) gl_Position = vec4(2.0, 2.0, 2.0, 1.0);`);
+    }
+    shader.vertexShader = vs;
+    let fs = shader.fragmentShader;
+    fs = patch(fs, 'common', `#include <common>\n${GLSL_FUNCTIONS}\n${GLSL_FRAGMENT_PARS}`);
+    fs = patch(fs, 'map_fragment', GLSL_FRAGMENT_ALPHA);
+    fs = patch(fs, 'lights_fragment_begin', GLSL_LIGHTS);
+    fs = patch(fs, 'lights_fragment_end', GLSL_LIGHTS_END);
+    fs = patch(fs, 'opaque_fragment', 'gl_FragColor = vec4( fbColour, fbAlpha );');
+    shader.fragmentShader = fs;
+  }
+
+  customProgramCacheKey() {
+    return 'furbake-1';
+  }
+}
+
+// ---- motion --------------------------------------------------------------------------------
+
+/**
+ * The viewer's spring-damper (crates/furbake-viewer/src/motion.rs): backward-Euler steps of at
+ * most 1/240 s, stable at any frame time. One spring per value in `value` (a Float32Array).
+ */
+export class SpringDamper {
+  constructor(size, hz = SPRING_HZ, ratio = SPRING_DAMPING_RATIO) {
+    const w = 2 * Math.PI * hz;
+    this.stiffness = w * w;
+    this.damping = 2 * ratio * w;
+    this.value = new Float64Array(size);
+    this.rate = new Float64Array(size);
+  }
+
+  implicitStep(target, h) {
+    const k = this.stiffness;
+    const c = this.damping;
+    const den = 1 + h * c + h * h * k;
+    for (let i = 0; i < this.value.length; i++) {
+      this.rate[i] = (this.rate[i] + h * k * (target[i] - this.value[i])) / den;
+      this.value[i] += h * this.rate[i];
+    }
+  }
+
+  step(target, dt) {
+    if (!(Number.isFinite(dt) && dt > 0) || !target.every(Number.isFinite)) return;
+    const n = Math.min(Math.max(Math.ceil(dt / SPRING_MAX_SUBSTEP), 1), SPRING_MAX_SUBSTEPS);
+    const h = Math.min(dt / n, SPRING_MAX_SUBSTEP);
+    for (let i = 0; i < n; i++) this.implicitStep(target, h);
+    const rest = dt - h * n;
+    if (rest > 0) this.implicitStep(target, rest);
+  }
+}
+
+// The joints' lag (crates/furbake-viewer/src/skeleton.rs SkinMotion): the spring-filtered rate of
+// change of every bone matrix, in rest bounding radii per second, packed like three's
+// boneTexture (4 texels a bone) so the shader blends it with the skin weights.
+class SkeletonLag {
+  constructor(skeleton, lagUnit) {
+    this.skeleton = skeleton;
+    this.lagUnit = lagUnit;
+    const n = skeleton.bones.length;
+    let size = Math.sqrt(n * 4);
+    size = Math.max(4, Math.ceil(size / 4) * 4);
+    this.data = new Float32Array(size * size * 4);
+    this.texture = new DataTexture(this.data, size, size, RGBAFormat, FloatType);
+    this.texture.needsUpdate = true;
+    this.spring = new SpringDamper(n * 12);
+    this.previous = null;
+    this.target = new Array(n * 12).fill(0);
+    this.m = new Matrix4();
+  }
+
+  current() {
+    const { bones, boneInverses } = this.skeleton;
+    const out = new Float64Array(bones.length * 12);
+    for (let i = 0; i < bones.length; i++) {
+      this.m.multiplyMatrices(bones[i].matrixWorld, boneInverses[i]);
+      const e = this.m.elements;
+      // Columns 0..3, xyz each (the bottom row of an affine matrix does not change).
+      for (let c = 0; c < 4; c++) for (let r = 0; r < 3; r++) out[i * 12 + c * 3 + r] = e[c * 4 + r];
+    }
+    return out;
+  }
+
+  update(dt) {
+    const now = this.current();
+    if (this.previous && dt > 0) {
+      for (let i = 0; i < now.length; i++) this.target[i] = (now[i] - this.previous[i]) / dt;
+      this.spring.step(this.target, dt);
+    }
+    this.previous = now;
+    const v = this.spring.value;
+    for (let b = 0; b < v.length / 12; b++) {
+      for (let c = 0; c < 4; c++) {
+        for (let r = 0; r < 3; r++) this.data[b * 16 + c * 4 + r] = v[b * 12 + c * 3 + r] / this.lagUnit;
+        this.data[b * 16 + c * 4 + 3] = 0;
+      }
+    }
+    this.texture.needsUpdate = true;
+  }
+
+  dispose() {
+    this.texture.dispose();
+  }
+}
+
+// ---- level of detail -----------------------------------------------------------------------
+
+/**
+ * The cheapest level (highest position) whose threshold the sphere's pixel height is at or
+ * below, holding `current` until the size is LOD_HYSTERESIS past the boundary (renderer.rs
+ * select_level).
+ */
+export function selectLevel(thresholds, spherePx, current) {
+  const n = thresholds.length;
+  const want = (px) => {
+    for (let k = n - 1; k >= 0; k--) if (px <= thresholds[k]) return k;
+    return 0;
+  };
+  const wanted = want(spherePx);
+  if (current === undefined || current === null || current >= n || current === wanted) return wanted;
+  const stay = wanted < current
+    ? want(spherePx * (1 - LOD_HYSTERESIS)) >= current
+    : want(spherePx * (1 + LOD_HYSTERESIS)) <= current;
+  return stay ? current : wanted;
+}
+
+/** Height in pixels of a world bounding sphere seen by a perspective camera (renderer.rs). */
+export function projectedSpherePx(camera, centre, radius, viewportHeight) {
+  const eye = new Vector3().setFromMatrixPosition(camera.matrixWorld);
+  if (camera.isOrthographicCamera) {
+    return viewportHeight * (2 * radius * camera.zoom) / (camera.top - camera.bottom);
+  }
+  const d = Math.max(eye.distanceTo(centre), radius * 1.0001, 1e-6);
+  const half = Math.tan((camera.fov * Math.PI) / 360);
+  const s = Math.min(Math.max(radius / d, 0), 0.9999);
+  return (viewportHeight * (s / Math.sqrt(1 - s * s))) / half;
+}
+
+// ---- finding the fur -----------------------------------------------------------------------
+
+function furbakeOf(material) {
+  const f = material && material.userData && material.userData.furbake;
+  return f && typeof f === 'object' ? f : null;
+}
+
+function primitiveIndices(v) {
+  if (v === undefined || v === null) return [];
+  return Array.isArray(v) ? v : [v];
+}
+
+/** Whether a three.js mesh is a furbake fur primitive (its material carries `extras.furbake`). */
+export function isFurPrimitive(object, parser = null) {
+  if (!object.isMesh || Array.isArray(object.material)) return false;
+  const f = furbakeOf(object.material);
+  if (!f) return false;
+  // Where the loader tells which primitive this is, the extras' `primitives.fur` must list it.
+  const a = parser && parser.associations && parser.associations.get(object);
+  if (a && a.primitives !== undefined && f.primitives && f.primitives.fur !== undefined) {
+    return primitiveIndices(f.primitives.fur).includes(a.primitives);
+  }
+  return true;
+}
+
+/** The skin primitives that go with a fur primitive: the other primitives of its glTF mesh. */
+function skinPrimitivesOf(furMesh, parser) {
+  const parent = furMesh.parent;
+  if (!parent) return [];
+  const f = furbakeOf(furMesh.material);
+  const skinIds = primitiveIndices(f.primitives && f.primitives.skin);
+  const mine = parser && parser.associations ? parser.associations.get(furMesh) : null;
+  return parent.children.filter((o) => {
+    if (o === furMesh || !o.isMesh || furbakeOf(o.material)) return false;
+    if (!o.userData || !o.userData.furbake) return false;
+    if (mine && parser.associations.get(o)) {
+      const a = parser.associations.get(o);
+      return a.meshes === mine.meshes && (skinIds.length === 0 || skinIds.includes(a.primitives));
+    }
+    return o.geometry.attributes.position === furMesh.geometry.attributes.position;
+  });
+}
+
+function noiseTextureFor(stock) {
+  const map = stock && stock.map;
+  if (!map) return null;
+  // The noise is data, not colour: no sRGB decode; LINEAR, no mipmaps, REPEAT (FORMAT.md).
+  const t = map.clone();
+  t.colorSpace = NoColorSpace;
+  t.generateMipmaps = false;
+  t.minFilter = LinearFilter;
+  t.magFilter = LinearFilter;
+  t.wrapS = RepeatWrapping;
+  t.wrapT = RepeatWrapping;
+  t.needsUpdate = true;
+  return t;
+}
+
+// ---- applyFur ------------------------------------------------------------------------------
+
+/**
+ * Gives every fur primitive under `root` furbake's material.
+ *
+ * options:
+ *   params         { name: value } overriding the file's shader_defaults (FORMAT.md names)
+ *   gltf           the GLTFLoader result: enables the levels of detail (extras.furbake.lods)
+ *   lod            'auto' (by on-screen size, default) or a level number to force
+ *   blend          'blend' (the technique's, default), 'alpha-test' or 'a2c'
+ *   alphaCutoff    cutoff for 'alpha-test' (0.25)
+ *   fins           'on' (near silhouettes, default), 'off', 'only' (debug: fins in magenta)
+ *   finPower       exponent of the fin weight (1 - |V.N|)^k (4)
+ *   preserveLength bend strands about their roots instead of stretching them (false)
+ *   skin           'keep' (the skin keeps its material, default) or 'furbake' (the
+ *                  technique's root-shadowed skin shading, as furbake's viewer draws it)
+ *   down           world down for gravity (Vector3(0, -1, 0))
+ *   motion         follow the objects' motion and the skeleton's (true)
+ *
+ * Returns { materials, meshes, ready, update(dt), dispose(), setParam(name, value) }.
+ */
+export function applyFur(root, options = {}) {
+  const parser = options.gltf ? options.gltf.parser : options.parser || null;
+  const lodMode = options.lod === undefined ? 'auto' : options.lod;
+  const skinMode = options.skin || 'keep';
+  if (!['keep', 'furbake'].includes(skinMode)) throw new Error(`furbake: skin must be 'keep' or 'furbake', not ${skinMode}`);
+  const down = (options.down ? options.down.clone() : new Vector3(0, -1, 0)).normalize();
+  const motion = options.motion !== false;
+  const found = [];
+  root.traverse((o) => { if (isFurPrimitive(o, parser)) found.push(o); });
+  const entries = [];
+  const newer = new Set();
+
+  for (const mesh of found) {
+    const stock = mesh.material;
+    const furbake = stock.userData.furbake;
+    if ((furbake.format_version ?? 1) > FORMAT_VERSION) newer.add(furbake.format_version);
+    const geo = mesh.geometry;
+    for (const a of ['position', 'normal', 'uv']) {
+      if (!geo.attributes[a]) throw new Error(`furbake: fur primitive ${mesh.name || mesh.uuid} has no ${a} attribute`);
+    }
+    if (!geo.attributes._fur_direction) throw new Error(`furbake: fur primitive ${mesh.name || mesh.uuid} has no _FUR_DIRECTION`);
+    if (!geo.attributes._layer && !geo.attributes.uv1) throw new Error(`furbake: fur primitive ${mesh.name || mesh.uuid} has neither _LAYER nor TEXCOORD_1`);
+    const noise = noiseTextureFor(stock);
+    if (!noise) throw new Error(`furbake: fur material of ${mesh.name || mesh.uuid} has no noise texture (baseColorTexture)`);
+    const strands = furbake.noise_kind === 'strands';
+    if (furbake.noise_kind && !['classic', 'strands'].includes(furbake.noise_kind))
+      throw new Error(`furbake: unknown noise_kind \`${furbake.noise_kind}\` (expected classic or strands)`);
+    const skinned = !!mesh.isSkinnedMesh;
+    // KHR_mesh_quantization: POSITION is normalised and the node's uniform scale dequantises
+    // it; the file's lengths are in dequantised units.
+    const quantized = !!geo.attributes.position.normalized;
+    const meshUnit = quantized ? 1 / (mesh.scale.x || 1) : 1;
+    const common = {
+      furbake, strands, mask: !!geo.attributes._fur_mask, layerAttribute: !!geo.attributes._layer,
+      skinned: skinned && motion, blend: options.blend || 'blend', preserveLength: !!options.preserveLength,
+      alphaCutoff: options.alphaCutoff ?? 0.25, fins: options.fins || 'on', finPower: options.finPower ?? 4,
+    };
+    const material = new FurbakeMaterial({ kind: 'fur', noise, ...common });
+    material.uniforms.fb_fur_length.value = (furbake.length ?? 0) * meshUnit;
+    material.uniforms.fb_down.value.copy(down);
+    const skins = [];
+    if (skinMode === 'furbake') {
+      for (const s of skinPrimitivesOf(mesh, parser)) {
+        const sm = new FurbakeMaterial({ kind: 'skin', noise, ...common, skinned: false });
+        skins.push({ mesh: s, stock: s.material, material: sm });
+        s.material = sm;
+      }
+    }
+    geo.computeBoundingBox();
+    const box = geo.boundingBox.clone();
+    const centre = box.getCenter(new Vector3());
+    const radius = box.getSize(new Vector3()).length() * 0.5;
+    const lods = [{ level: 0, shells: furbake.shells || 1, density: 1, start: 0, count: geo.index ? geo.index.count : geo.attributes.position.count }];
+    const entry = {
+      mesh, stock, material, skins, furbake, centre, radius, lods, levelPos: null, meshUnit,
+      index0: geo.index, drawRange: { ...geo.drawRange },
+      lag: skinned && motion && mesh.skeleton ? new SkeletonLag(mesh.skeleton, Math.max(radius / meshUnit, 1e-6)) : null,
+      objectSpring: new SpringDamper(3), previousPosition: null, overrides: {},
+      previousOnBeforeRender: mesh.onBeforeRender,
+    };
+    if (entry.lag) material.uniforms.fb_lag_texture.value = entry.lag.texture;
+    for (const [k, v] of Object.entries(options.params || {})) { material.setParam(k, v); for (const s of skins) s.material.setParam(k, v); }
+    mesh.material = material;
+    mesh.onBeforeRender = (renderer, scene, camera, geometry, mat, group) => {
+      beforeRender(entry, renderer, camera);
+      if (entry.previousOnBeforeRender) entry.previousOnBeforeRender.call(mesh, renderer, scene, camera, geometry, mat, group);
+    };
+    entries.push(entry);
+  }
+  for (const v of newer) {
+    console.info(`furbake: format_version ${v} is newer than this module's ${FORMAT_VERSION}; using version ${FORMAT_VERSION}'s rules for what it knows`);
+  }
+
+  function beforeRender(e, renderer, camera) {
+    const u = e.material.uniforms;
+    const m = e.mesh.matrixWorld;
+    u.fb_world_to_local.value.copy(m).invert();
+    u.fb_world_scale.value = m.getMaxScaleOnAxis() * e.meshUnit;
+    // Level of detail by on-screen size (renderer.rs choose_lod), drawn as a range of one
+    // index buffer: still one draw call.
+    if (e.lods.length > 1) {
+      let pos;
+      if (lodMode === 'auto') {
+        const target = renderer.getRenderTarget();
+        const h = target ? target.height : renderer.getDrawingBufferSize(new Vector3()).y;
+        const centre = e.centre.clone().applyMatrix4(m);
+        const px = projectedSpherePx(camera, centre, e.radius * m.getMaxScaleOnAxis(), h);
+        const len = Math.max(u.fb_fur_length.value, 1e-9);
+        const thresholds = e.lods.map((l) => (2 * e.radius * l.shells * MAX_SHELL_SPACING_PX) / len);
+        pos = selectLevel(thresholds, px, e.levelPos);
+      } else {
+        pos = e.lods.findIndex((l) => l.level === Number(lodMode));
+        if (pos < 0) pos = e.lods.length - 1;
+      }
+      e.levelPos = pos;
+      const l = e.lods[pos];
+      e.mesh.geometry.setDrawRange(l.start, l.count);
+      u.fb_lod_density.value = l.density;
+    } else {
+      e.levelPos = 0;
+    }
+  }
+
+  // Levels of detail: their index accessors appended after level 0 in one index buffer.
+  const ready = (async () => {
+    if (!parser) return;
+    for (const e of entries) {
+      const list = e.furbake.lods;
+      if (!Array.isArray(list) || list.length < 2 || !e.index0) continue;
+      const level0 = list.find((l) => l.level === 0) || { density: 1 };
+      const parts = [{ level: 0, shells: e.furbake.shells || 1, density: 1, array: e.index0.array }];
+      for (const l of list) {
+        if (l.level === 0) continue;
+        const acc = await parser.getDependency('accessor', l.accessor);
+        parts.push({ level: l.level, shells: l.shells, density: (l.density || 1) / (level0.density || 1), array: acc.array });
+      }
+      const total = parts.reduce((n, p) => n + p.array.length, 0);
+      const vertexCount = e.mesh.geometry.attributes.position.count;
+      const Type = vertexCount > 65535 ? Uint32Array : Uint16Array;
+      const all = new Type(total);
+      const lods = [];
+      let at = 0;
+      for (const p of parts) {
+        all.set(p.array, at);
+        lods.push({ level: p.level, shells: p.shells, density: p.density, start: at, count: p.array.length });
+        at += p.array.length;
+      }
+      e.mesh.geometry.setIndex(new e.index0.constructor(all, 1));
+      e.lods = lods;
+    }
+  })();
+
+  const tmp = new Vector3();
+  function update(dt) {
+    if (!motion || !(Number.isFinite(dt) && dt > 0)) return;
+    root.updateWorldMatrix(true, true);
+    for (const e of entries) {
+      if (e.lag) {
+        // The bones carry the object's own motion too: the shader's velocity is theirs alone.
+        e.lag.update(dt);
+        continue;
+      }
+      tmp.setFromMatrixPosition(e.mesh.matrixWorld);
+      const target = [0, 0, 0];
+      if (e.previousPosition) {
+        target[0] = (tmp.x - e.previousPosition.x) / dt;
+        target[1] = (tmp.y - e.previousPosition.y) / dt;
+        target[2] = (tmp.z - e.previousPosition.z) / dt;
+        e.objectSpring.step(target, dt);
+      } else {
+        e.previousPosition = new Vector3();
+      }
+      e.previousPosition.copy(tmp);
+      const v = e.objectSpring.value;
+      e.material.uniforms.fb_object_velocity.value.set(v[0], v[1], v[2]);
+    }
+  }
+
+  function setParam(name, value) {
+    for (const e of entries) {
+      e.material.setParam(name, value);
+      for (const s of e.skins) s.material.setParam(name, value);
+    }
+  }
+
+  function dispose() {
+    for (const e of entries) {
+      e.mesh.material = e.stock;
+      e.mesh.onBeforeRender = e.previousOnBeforeRender;
+      if (e.index0 && e.mesh.geometry.index !== e.index0) e.mesh.geometry.setIndex(e.index0);
+      e.mesh.geometry.setDrawRange(e.drawRange.start, e.drawRange.count);
+      for (const s of e.skins) { s.mesh.material = s.stock; s.material.dispose(); }
+      e.material.uniforms.fb_noise.value?.dispose();
+      e.material.dispose();
+      e.lag?.dispose();
+    }
+    entries.length = 0;
+  }
+
+  return {
+    materials: entries.map((e) => e.material),
+    meshes: entries.map((e) => e.mesh),
+    /** Which level of detail each fur primitive drew last (its position in its lods list). */
+    levels: () => entries.map((e) => (e.lods[e.levelPos ?? 0] || e.lods[0]).level),
+    ready,
+    update,
+    setParam,
+    dispose,
+  };
+}
+
+// ---- the viewer's environment --------------------------------------------------------------
+
+/**
+ * furbake's viewer sky (crates/furbake-viewer/src/reference.rs SkyGradient) as a three.js
+ * LightProbe: the radiance projected on order-2 SH by the same midpoint quadrature. three's
+ * probe evaluation applies the cosine convolution itself.
+ */
+export function skyGradientProbe({ zenith = [0.25, 0.35, 0.55], horizon = [0.45, 0.45, 0.45], ground = [0.12, 0.10, 0.08] } = {}) {
+  const NT = 96;
+  const NP = 192;
+  const c = Array.from({ length: 9 }, () => new Vector3());
+  const dt = Math.PI / NT;
+  const dp = (2 * Math.PI) / NP;
+  const lerp = (a, b, t) => a.map((x, i) => x + (b[i] - x) * t);
+  const radiance = (w) => (w[1] >= 0 ? lerp(horizon, zenith, Math.sqrt(w[1])) : lerp(horizon, ground, Math.min(-w[1] * 4, 1)));
+  for (let i = 0; i < NT; i++) {
+    const theta = (i + 0.5) * dt;
+    const st = Math.sin(theta);
+    const ct = Math.cos(theta);
+    for (let j = 0; j < NP; j++) {
+      const phi = (j + 0.5) * dp;
+      const [x, y, z] = [st * Math.cos(phi), ct, st * Math.sin(phi)];
+      const l = radiance([x, y, z]);
+      const basis = [0.282095, 0.488603 * y, 0.488603 * z, 0.488603 * x, 1.092548 * x * y, 1.092548 * y * z,
+        0.315392 * (3 * z * z - 1), 1.092548 * x * z, 0.546274 * (x * x - y * y)];
+      const dw = st * dt * dp;
+      for (let k = 0; k < 9; k++) c[k].x += l[0] * basis[k] * dw, c[k].y += l[1] * basis[k] * dw, c[k].z += l[2] * basis[k] * dw;
+    }
+  }
+  const probe = new LightProbe();
+  probe.sh.coefficients.forEach((v, k) => v.copy(c[k]));
+  return probe;
+}
+
+/** furbake's viewer light (camera.rs Light::default): radiance (2.6, 2.5, 2.3), 40° / 35°. */
+export const VIEWER_LIGHT = { azimuth: 40, elevation: 35, colour: [2.6, 2.5, 2.3] };
+
+/** Unit direction from azimuth / elevation in degrees (camera.rs direction_from_angles). */
+export function directionFromAngles(azimuthDeg, elevationDeg) {
+  const az = (azimuthDeg * Math.PI) / 180;
+  const el = (elevationDeg * Math.PI) / 180;
+  return new Vector3(Math.cos(el) * Math.sin(az), Math.sin(el), Math.cos(el) * Math.cos(az));
+}
+
+let toneMappingPatched = false;
+/**
+ * The viewer's tone curve (Narkowicz's ACES fit on linear colour, times the exposure) as
+ * three.js's CustomToneMapping, for every material the renderer draws.
+ */
+export function useFurbakeToneMapping(renderer, exposure = 1) {
+  if (!toneMappingPatched) {
+    const chunk = ShaderChunk.tonemapping_pars_fragment;
+    const custom = 'vec3 CustomToneMapping( vec3 color ) { return color; }';
+    if (!chunk.includes(custom)) throw new Error('furbake: this three.js version has no plain CustomToneMapping to replace');
+    ShaderChunk.tonemapping_pars_fragment = chunk.replace(custom,
+      'vec3 CustomToneMapping( vec3 color ) { vec3 x = color * toneMappingExposure; ' +
+      'return saturate( ( x * ( 2.51 * x + 0.03 ) ) / ( x * ( 2.43 * x + 0.59 ) + 0.14 ) ); }');
+    toneMappingPatched = true;
+  }
+  renderer.toneMapping = CustomToneMapping;
+  renderer.toneMappingExposure = exposure;
+}
+
+// Exported for the viewer page and the tests.
+export const _internal = { Sphere, Box3, Color };

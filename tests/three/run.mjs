@@ -1,0 +1,130 @@
+#!/usr/bin/env node
+// Renders shots of engines/three/viewer.html (furbake.js's applyFur) in headless Chromium
+// (Debian's, WebGL 2 on SwiftShader) with puppeteer-core, for tests/three_port.rs.
+//
+//   node tests/three/run.mjs PLAN.json --out DIR [--chromium PATH] [--timeout SECONDS]
+//
+// PLAN.json: { "shots": [ { "name": "demo", "model": "/abs/file.glb", "query": { "size": "512x384",
+//   "camera": "30,15", "set": ["density=1"], ... }, "script": "JS run in the page after load" } ] }
+// Every shot loads viewer.html?test=1&file=<model>&<query> afresh, runs its script (an async
+// function body; `v` is window.furbakeViewer; its return value is kept), renders and writes
+// DIR/<name>.png. DIR/result.json holds per shot: the script's value, the draw calls of the
+// frame, gl.getError() after it, and every console message and page error. Exit 0 when all ran.
+import http from 'node:http';
+import fs from 'node:fs';
+import fsp from 'node:fs/promises';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import puppeteer from 'puppeteer-core';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const engine = path.resolve(here, '..', '..', 'engines', 'three');
+
+function parseArgs(argv) {
+  const o = { plan: null, out: null, timeout: 300, chromium: process.env.FURBAKE_CHROMIUM || '/usr/bin/chromium' };
+  for (let i = 0; i < argv.length; i++) {
+    const a = argv[i];
+    const next = () => { if (i + 1 >= argv.length) throw new Error(`${a} needs a value`); return argv[++i]; };
+    if (a === '--out') o.out = next();
+    else if (a === '--chromium') o.chromium = next();
+    else if (a === '--timeout') o.timeout = Number(next());
+    else if (a.startsWith('--')) throw new Error(`unknown option ${a}`);
+    else o.plan = a;
+  }
+  if (!o.plan || !o.out) throw new Error('usage: run.mjs PLAN.json --out DIR');
+  return o;
+}
+
+const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.glb': 'model/gltf-binary', '.css': 'text/css' };
+
+// Serves engines/three (the page, furbake.js, its node_modules) and the plan's models only.
+function serve(models) {
+  const server = http.createServer((req, res) => {
+    const url = new URL(req.url, 'http://127.0.0.1');
+    let file = null;
+    const m = url.pathname.match(/^\/models\/(\d+)\.glb$/);
+    if (m) file = models[Number(m[1])];
+    else {
+      const p = path.resolve(engine, '.' + decodeURIComponent(url.pathname));
+      if (p.startsWith(engine + path.sep)) file = p;
+    }
+    if (!file || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
+      res.writeHead(404, { 'content-type': 'text/plain' });
+      res.end('not found');
+      return;
+    }
+    res.writeHead(200, { 'content-type': TYPES[path.extname(file)] || 'application/octet-stream', 'cache-control': 'no-store' });
+    fs.createReadStream(file).pipe(res);
+  });
+  return new Promise((resolve, reject) => {
+    server.once('error', reject);
+    server.listen(0, '127.0.0.1', () => resolve(server));
+  });
+}
+
+async function main() {
+  const opt = parseArgs(process.argv.slice(2));
+  const plan = JSON.parse(await fsp.readFile(opt.plan, 'utf8'));
+  if (!fs.existsSync(path.join(engine, 'node_modules', 'three', 'build', 'three.module.js')))
+    throw new Error(`three.js not installed for ${engine}: run \`npm ci\` there (tests/three/setup.sh)`);
+  if (!fs.existsSync(opt.chromium)) throw new Error(`no Chromium at ${opt.chromium} (set FURBAKE_CHROMIUM)`);
+  await fsp.mkdir(opt.out, { recursive: true });
+  const models = [...new Set(plan.shots.map((s) => path.resolve(s.model)))];
+  const server = await serve(models);
+  const port = server.address().port;
+  const profile = await fsp.mkdtemp(path.join(os.tmpdir(), 'furbake-three-'));
+  const browser = await puppeteer.launch({
+    executablePath: opt.chromium,
+    headless: true,
+    userDataDir: profile,
+    args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-gpu-sandbox',
+      '--disable-background-networking', '--disable-component-update', '--no-first-run', '--disable-dev-shm-usage',
+      '--disable-extensions', '--mute-audio', '--hide-scrollbars',
+      // Every host but 127.0.0.1 resolves to nothing: the page reaches nothing else.
+      '--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1'],
+  });
+  const timer = setTimeout(() => { process.stderr.write(`run.mjs: timed out after ${opt.timeout} s\n`); process.exit(2); }, opt.timeout * 1000);
+  const results = { chromium: await browser.version(), shots: {} };
+  try {
+    for (const shot of plan.shots) {
+      const started = Date.now();
+      const page = await browser.newPage();
+      const consoleLines = [];
+      page.on('console', (m) => consoleLines.push({ type: m.type(), text: m.text() }));
+      page.on('pageerror', (e) => consoleLines.push({ type: 'pageerror', text: String(e && e.message ? e.message : e) }));
+      const query = new URLSearchParams({ test: '1', file: `/models/${models.indexOf(path.resolve(shot.model))}.glb` });
+      for (const [k, v] of Object.entries(shot.query || {})) {
+        for (const x of Array.isArray(v) ? v : [v]) query.append(k, String(x));
+      }
+      await page.goto(`http://127.0.0.1:${port}/viewer.html?${query}`);
+      await page.waitForFunction('window.furbakeReady !== undefined', { timeout: opt.timeout * 1000 });
+      const ready = await page.evaluate('window.furbakeReady');
+      if (ready !== true) throw new Error(`${shot.name}: page failed: ${ready}\n${consoleLines.map((l) => l.text).join('\n')}`);
+      const out = await page.evaluate(async (script) => { try {
+        const v = window.furbakeViewer;
+        const value = script ? await (new Function('v', `return (async () => { ${script} })();`))(v) : null;
+        const frame = v.render();
+        const gl = v.renderer.getContext();
+        const glError = gl.getError();
+        return { value, frame, glError, image: v.renderer.domElement.toDataURL("image/png"), describe: v.describe() }; } catch (e) { throw new Error(e.stack); }
+      }, shot.script || '');
+      const file = path.join(opt.out, `${shot.name}.png`);
+      await fsp.writeFile(file, Buffer.from(out.image.slice(out.image.indexOf(',') + 1), 'base64'));
+      delete out.image;
+      results.shots[shot.name] = { ...out, console: consoleLines, file, ms: Date.now() - started };
+      await page.close();
+    }
+  } finally {
+    clearTimeout(timer);
+    await browser.close().catch(() => {});
+    server.close();
+    server.closeAllConnections?.();
+    await fsp.rm(profile, { recursive: true, force: true }).catch(() => {});
+  }
+  const json = path.join(opt.out, 'result.json');
+  await fsp.writeFile(json, JSON.stringify(results, null, 2) + '\n');
+  process.stdout.write(json + '\n');
+}
+
+main().catch((e) => { process.stderr.write(`run.mjs: ${e.stack || e.message}\n`); process.exit(1); });
