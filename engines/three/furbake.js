@@ -492,7 +492,7 @@ export class FurbakeMaterial extends MeshStandardMaterial {
     Object.assign(shader.uniforms, this.uniforms);
     let vs = shader.vertexShader;
     vs = patch(vs, 'common', `#include <common>\n${GLSL_FUNCTIONS}\n${GLSL_VERTEX_PARS}`);
-    if (!this.defines.FB_SKIN) {
+    if (this.furbakeKind === 'fur') {
       vs = patch(vs, 'skinning_vertex', `#include <skinning_vertex>\n${GLSL_VERTEX_MAIN}`);
       vs = patch(vs, 'project_vertex', `#include <project_vertex>\nif (fbHidden) gl_Position = vec4(2.0, 2.0, 2.0, 1.0);`);
     }

@@ -95,6 +95,7 @@ async function main() {
       page.on('pageerror', (e) => consoleLines.push({ type: 'pageerror', text: String(e && e.message ? e.message : e) }));
       const query = new URLSearchParams({ test: '1', file: `/models/${models.indexOf(path.resolve(shot.model))}.glb` });
       for (const [k, v] of Object.entries(shot.query || {})) {
+        query.delete(k); // a shot's own value replaces the default (test=0: the interactive page)
         for (const x of Array.isArray(v) ? v : [v]) query.append(k, String(x));
       }
       await page.goto(`http://127.0.0.1:${port}/viewer.html?${query}`);

@@ -1,0 +1,778 @@
+//! The three.js port (`engines/three/furbake.js`, shown by `engines/three/viewer.html`) in headless
+//! Chromium (Debian's, WebGL 2 on SwiftShader), against furbake's own viewer (`furbake view
+//! --screenshot`, wgpu on lavapipe) at the same camera, size and parameters.
+//!
+//! - **Agreement** ([`agreement`]): luminance (Rec. 709 luma of the sRGB bytes, in [0, 1]) RMSE
+//!   over the object's box (the union of both images' non-background pixels, 4 px margin),
+//!   per pixel and over 4 × 4 blocks (the block figure ignores where exactly a strand's pixels
+//!   fall, which two rasterisers never agree on). Both must stay under [`MAX_PIXEL_RMSE`] /
+//!   [`MAX_BLOCK_RMSE`]; a control (the port with a different parameter) must exceed them, so
+//!   the comparison can fail.
+//! - **Gravity** moves the fur down and **motion** makes it lag opposite the motion: the centroid
+//!   of the fringe (pixels the fur covers outside the skin-only render's silhouette) moves.
+//! - **The Fox's Walk** changes the picture, the fur follows the legs (the fringe stays within
+//!   the fur's reach of the posed skin, and the walking frame agrees with `furbake view
+//!   --animation Walk` at the same time).
+//! - **One draw call per fur primitive** (`renderer.info.render.calls`, with and without the
+//!   fur), and **no console message** at all (WebGL errors and warnings, shader logs, page
+//!   errors) and `gl.getError() == NO_ERROR` after every frame.
+//!
+//! Needs node, Chromium, `npm ci` in engines/three and tests/three (`bash tests/three/setup.sh`).
+//! Without them each test prints why and passes, unless `FURBAKE_REQUIRE_STOCK=1` (CI), where it
+//! fails. The Fox tests need `../shared/assets/Fox.glb` (required by `FURBAKE_REQUIRE_ASSETS=1`).
+//! `FURBAKE_THREE_OUT=DIR` keeps every picture (DIR/<case>/...). Run:
+//! `FURBAKE_REQUIRE_STOCK=1 cargo test --test three_port -- --nocapture`.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Mutex;
+
+use common::{furbake_ok, render_with, repo_root, shared_fox};
+
+/// One Chromium at a time: SwiftShader is CPU-bound and CI has 2 cores.
+static CHROMIUM: Mutex<()> = Mutex::new(());
+
+/// Per-pixel luminance RMSE over the object's box the port may differ from `furbake view` by.
+const MAX_PIXEL_RMSE: f64 = 0.05;
+/// The same over 4 × 4 blocks.
+const MAX_BLOCK_RMSE: f64 = 0.025;
+/// A pixel is the object's when a channel differs from the clear colour by more than this.
+const BACKGROUND_TOLERANCE: i32 = 6;
+
+const SIZE: (u32, u32) = (512, 384);
+
+// ---- tools -------------------------------------------------------------------------------
+
+struct Tools {
+    node: PathBuf,
+    chromium: PathBuf,
+}
+
+fn note(msg: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{msg}");
+}
+
+fn tools() -> Option<Tools> {
+    let missing = |why: String| -> Option<Tools> {
+        if std::env::var("FURBAKE_REQUIRE_STOCK").as_deref() == Ok("1") {
+            panic!("three.js port test cannot run: {why} (FURBAKE_REQUIRE_STOCK=1; run `bash tests/three/setup.sh`)");
+        }
+        note(&format!("SKIPPED three.js port test: {why} (run `bash tests/three/setup.sh`; FURBAKE_REQUIRE_STOCK=1 makes this a failure)"));
+        None
+    };
+    let chromium = std::env::var_os("FURBAKE_CHROMIUM")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
+    if !chromium.is_file() {
+        return missing(format!("no Chromium at {}", chromium.display()));
+    }
+    let node = std::env::var_os("FURBAKE_NODE")
+        .map(PathBuf::from)
+        .or_else(|| {
+            std::env::split_paths(&std::env::var_os("PATH")?)
+                .map(|d| d.join("node"))
+                .find(|p| p.is_file())
+        });
+    let Some(node) = node else {
+        return missing("no node on PATH".into());
+    };
+    let root = repo_root();
+    for (what, p) in [
+        (
+            "three.js",
+            "engines/three/node_modules/three/build/three.module.js",
+        ),
+        (
+            "lil-gui",
+            "engines/three/node_modules/lil-gui/dist/lil-gui.esm.js",
+        ),
+        (
+            "puppeteer-core",
+            "tests/three/node_modules/puppeteer-core/package.json",
+        ),
+    ] {
+        if !root.join(p).is_file() {
+            return missing(format!("{what} is not installed ({p})"));
+        }
+    }
+    Some(Tools { node, chromium })
+}
+
+fn fox_or_skip() -> Option<PathBuf> {
+    let fox = shared_fox();
+    if fox.is_file() {
+        return Some(fox);
+    }
+    assert!(
+        std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
+        "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
+        fox.display()
+    );
+    note(&format!("SKIPPED three.js Fox test: no {}", fox.display()));
+    None
+}
+
+// ---- running the port --------------------------------------------------------------------
+
+/// One picture of the port: viewer.html's query and a script run in the page before the frame
+/// (`v` is `window.furbakeViewer`).
+struct Shot {
+    name: &'static str,
+    query: Vec<(&'static str, String)>,
+    script: String,
+}
+
+fn shot(name: &'static str, query: &[(&'static str, &str)], script: &str) -> Shot {
+    Shot {
+        name,
+        query: query.iter().map(|(k, v)| (*k, v.to_string())).collect(),
+        script: script.to_string(),
+    }
+}
+
+struct Port {
+    dir: PathBuf,
+    result: serde_json::Value,
+}
+
+impl Port {
+    fn image(&self, name: &str) -> image::RgbaImage {
+        image::open(self.dir.join(format!("{name}.png")))
+            .unwrap_or_else(|e| panic!("{name}.png: {e}"))
+            .to_rgba8()
+    }
+    fn shot(&self, name: &str) -> &serde_json::Value {
+        &self.result["shots"][name]
+    }
+    fn calls(&self, name: &str) -> u64 {
+        self.shot(name)["frame"]["calls"]
+            .as_u64()
+            .expect("draw calls")
+    }
+}
+
+fn run_port(tools: &Tools, model: &Path, shots: &[Shot], dir: &Path) -> Port {
+    let plan = serde_json::json!({
+        "shots": shots.iter().map(|s| {
+            let mut q = serde_json::Map::new();
+            for (k, v) in &s.query {
+                let e = q.entry(k.to_string()).or_insert_with(|| serde_json::json!([]));
+                e.as_array_mut().unwrap().push(serde_json::json!(v));
+            }
+            serde_json::json!({ "name": s.name, "model": model, "query": q, "script": s.script })
+        }).collect::<Vec<_>>()
+    });
+    let plan_path = dir.join("plan.json");
+    std::fs::write(&plan_path, serde_json::to_string_pretty(&plan).unwrap()).unwrap();
+    let _one = CHROMIUM.lock().unwrap_or_else(|e| e.into_inner());
+    let out = Command::new(&tools.node)
+        .arg(repo_root().join("tests/three/run.mjs"))
+        .arg(&plan_path)
+        .arg("--out")
+        .arg(dir)
+        .arg("--chromium")
+        .arg(&tools.chromium)
+        .output()
+        .expect("run node");
+    assert!(
+        out.status.success(),
+        "tests/three/run.mjs failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let result: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("result.json")).unwrap()).unwrap();
+    let port = Port {
+        dir: dir.to_path_buf(),
+        result,
+    };
+    // No WebGL error or warning, no shader log, no page error, in any shot.
+    for s in shots {
+        let r = port.shot(s.name);
+        assert_eq!(r["glError"], 0, "{}: gl.getError() after the frame", s.name);
+        let console = r["console"].as_array().expect("console list");
+        assert!(
+            console.is_empty(),
+            "{}: the console is not clean: {console:#?}",
+            s.name
+        );
+    }
+    port
+}
+
+fn keep(case: &str, dir: &Path) {
+    let Some(out) = std::env::var_os("FURBAKE_THREE_OUT") else {
+        return;
+    };
+    let dest = PathBuf::from(out).join(case);
+    std::fs::create_dir_all(&dest).unwrap();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        if e.path().is_dir() {
+            keep(
+                &format!("{case}/{}", e.file_name().to_string_lossy()),
+                &e.path(),
+            );
+        } else {
+            std::fs::copy(e.path(), dest.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+fn size_arg() -> String {
+    format!("{}x{}", SIZE.0, SIZE.1)
+}
+
+/// `furbake view --screenshot` of `model` with extra arguments; None without a GPU (skip).
+fn view(model: &Path, dir: &Path, name: &str, extra: &[&str]) -> Option<image::RgbaImage> {
+    render_with(
+        model,
+        &dir.join(format!("view_{name}.png")),
+        &size_arg(),
+        extra,
+    )
+}
+
+/// The level of detail `furbake view` chooses for a frame (its "LOD k (...)" line).
+fn view_level(model: &Path, dir: &Path, extra: &[&str]) -> u64 {
+    let png = dir.join("view_level.png");
+    let mut args = vec![
+        "view",
+        model.to_str().unwrap(),
+        "--screenshot",
+        png.to_str().unwrap(),
+    ];
+    let size = size_arg();
+    args.extend_from_slice(&["--size", &size]);
+    args.extend_from_slice(extra);
+    let out = furbake_ok(&args);
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("LOD "))
+        .unwrap_or_else(|| panic!("no LOD line in {out}"));
+    line[4..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .expect("LOD number")
+}
+
+// ---- measures ----------------------------------------------------------------------------
+
+fn luma(p: &image::Rgba<u8>) -> f64 {
+    (0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64) / 255.0
+}
+
+/// The clear colour: both renderers clear to (0.02, 0.02, 0.025) linear; read it off a corner.
+fn is_object(img: &image::RgbaImage, x: u32, y: u32) -> bool {
+    let bg = img.get_pixel(0, 0);
+    let p = img.get_pixel(x, y);
+    (0..3).any(|c| (p[c] as i32 - bg[c] as i32).abs() > BACKGROUND_TOLERANCE)
+}
+
+fn mask(img: &image::RgbaImage) -> Vec<bool> {
+    let (w, h) = img.dimensions();
+    (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| is_object(img, x, y))
+        .collect()
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Agreement {
+    pixel: f64,
+    block: f64,
+    /// The box compared: x0, y0, x1, y1 (exclusive).
+    bbox: (u32, u32, u32, u32),
+}
+
+/// Luminance RMSE of `a` against `b` over the union of their objects' boxes (4 px margin), per
+/// pixel and over 4 × 4 block means.
+fn agreement(a: &image::RgbaImage, b: &image::RgbaImage) -> Agreement {
+    assert_eq!(a.dimensions(), b.dimensions(), "same size");
+    let (w, h) = a.dimensions();
+    let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            if is_object(a, x, y) || is_object(b, x, y) {
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x + 1);
+                y1 = y1.max(y + 1);
+            }
+        }
+    }
+    assert!(x1 > x0 && y1 > y0, "both pictures are empty");
+    let (x0, y0) = (x0.saturating_sub(4), y0.saturating_sub(4));
+    let (x1, y1) = ((x1 + 4).min(w), (y1 + 4).min(h));
+    let mut sum = 0.0;
+    let mut n = 0.0;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let d = luma(a.get_pixel(x, y)) - luma(b.get_pixel(x, y));
+            sum += d * d;
+            n += 1.0;
+        }
+    }
+    let pixel = (sum / n).sqrt();
+    let (mut bsum, mut bn) = (0.0, 0.0);
+    for by in (y0..y1.saturating_sub(3)).step_by(4) {
+        for bx in (x0..x1.saturating_sub(3)).step_by(4) {
+            let mean = |img: &image::RgbaImage| {
+                let mut s = 0.0;
+                for y in by..by + 4 {
+                    for x in bx..bx + 4 {
+                        s += luma(img.get_pixel(x, y));
+                    }
+                }
+                s / 16.0
+            };
+            let d = mean(a) - mean(b);
+            bsum += d * d;
+            bn += 1.0;
+        }
+    }
+    Agreement {
+        pixel,
+        block: (bsum / bn).sqrt(),
+        bbox: (x0, y0, x1, y1),
+    }
+}
+
+fn assert_agrees(case: &str, port: &image::RgbaImage, view: &image::RgbaImage) -> Agreement {
+    let a = agreement(port, view);
+    println!(
+        "{case}: luminance RMSE {:.4} per pixel, {:.4} per 4x4 block (box {:?})",
+        a.pixel, a.block, a.bbox
+    );
+    assert!(
+        a.pixel <= MAX_PIXEL_RMSE && a.block <= MAX_BLOCK_RMSE,
+        "{case}: the three.js port and furbake view differ: {a:?} (max {MAX_PIXEL_RMSE} / {MAX_BLOCK_RMSE})"
+    );
+    a
+}
+
+fn assert_differs(case: &str, port: &image::RgbaImage, view: &image::RgbaImage) {
+    let a = agreement(port, view);
+    println!(
+        "{case} (control): luminance RMSE {:.4} per pixel, {:.4} per block",
+        a.pixel, a.block
+    );
+    assert!(
+        a.pixel > MAX_PIXEL_RMSE || a.block > MAX_BLOCK_RMSE,
+        "{case}: the control is within the agreement thresholds ({a:?}): the comparison cannot fail"
+    );
+}
+
+/// Centroid (x, y in pixels, y down) and count of the fringe: pixels the fur render covers that
+/// the skin-only render does not.
+fn fringe(fur: &image::RgbaImage, skin: &image::RgbaImage) -> (f64, f64, usize) {
+    let (w, _) = fur.dimensions();
+    let (mf, ms) = (mask(fur), mask(skin));
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0usize);
+    for (i, (&f, &s)) in mf.iter().zip(&ms).enumerate() {
+        if f && !s {
+            sx += (i as u32 % w) as f64;
+            sy += (i as u32 / w) as f64;
+            n += 1;
+        }
+    }
+    assert!(n > 0, "no fringe: the fur covers nothing outside the skin");
+    (sx / n as f64, sy / n as f64, n)
+}
+
+/// Fraction of fringe pixels within `reach` px of the skin-only silhouette.
+fn fringe_within(fur: &image::RgbaImage, skin: &image::RgbaImage, reach: i32) -> f64 {
+    let (w, h) = fur.dimensions();
+    let (mf, ms) = (mask(fur), mask(skin));
+    // Chessboard distance transform by dilation, `reach` rounds.
+    let mut near = ms.clone();
+    for _ in 0..reach {
+        let prev = near.clone();
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                if prev[(y * w as i32 + x) as usize] {
+                    continue;
+                }
+                let hit = (-1..=1).any(|dy| {
+                    (-1..=1).any(|dx| {
+                        let (nx, ny) = (x + dx, y + dy);
+                        nx >= 0
+                            && ny >= 0
+                            && nx < w as i32
+                            && ny < h as i32
+                            && prev[(ny * w as i32 + nx) as usize]
+                    })
+                });
+                if hit {
+                    near[(y * w as i32 + x) as usize] = true;
+                }
+            }
+        }
+    }
+    let (mut inside, mut all) = (0usize, 0usize);
+    for i in 0..mf.len() {
+        if mf[i] && !ms[i] {
+            all += 1;
+            if near[i] {
+                inside += 1;
+            }
+        }
+    }
+    inside as f64 / all.max(1) as f64
+}
+
+/// `extras.furbake` of the file's first mesh.
+fn extras(model: &Path) -> serde_json::Value {
+    let gltf = gltf::Gltf::open(model).expect("a baked glTF");
+    let mesh = gltf.meshes().next().expect("a mesh");
+    let raw = mesh.extras().as_ref().expect("mesh extras");
+    let v: serde_json::Value = serde_json::from_str(raw.get()).expect("extras JSON");
+    v["furbake"].clone()
+}
+
+// ---- the demo sphere ---------------------------------------------------------------------
+
+const SKIN_ONLY: &str = "v.showFur(false);";
+
+#[test]
+fn three_port_demo_sphere_matches_the_viewer_and_moves() {
+    let Some(tools) = tools() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let model = dir.join("demo_strands.glb");
+    furbake_ok(&[
+        "bake",
+        "--noise",
+        "strands",
+        "--fins",
+        "--lods",
+        "--quiet",
+        "-o",
+        model.to_str().unwrap(),
+    ]);
+    let classic = dir.join("demo_classic.glb");
+    furbake_ok(&["bake", "--quiet", "-o", classic.to_str().unwrap()]);
+    let length = extras(&model)["length"]
+        .as_f64()
+        .expect("extras.furbake.length");
+    // Strong gravity: twice the fur length at the tips.
+    let g = format!("{}", 2.0 * length);
+    let gravity_script = format!("v.setParam('gravity_force', {g});");
+
+    let base = |cam: &'static str| -> Vec<(&'static str, &str)> {
+        vec![("camera", cam), ("skin", "furbake"), ("animation", "none")]
+    };
+    let mut shots = vec![
+        shot("match", &base("30,15"), ""),
+        shot("match_keep", &[("camera", "30,15")], ""),
+        shot("skin_only", &base("0,0"), SKIN_ONLY),
+        shot("front", &base("0,0"), ""),
+        shot("nogravity", &base("0,0"), "v.setParam('gravity_force', 0);"),
+        shot("gravity", &base("0,0"), &gravity_script),
+        shot(
+            "control_density",
+            &base("30,15"),
+            "v.setParam('density', 0.5);",
+        ),
+        shot(
+            "moving",
+            &[
+                ("camera", "0,0"),
+                ("skin", "furbake"),
+                ("motion", "demo"),
+                ("time", "1"),
+            ],
+            "",
+        ),
+        shot(
+            "moving_skin",
+            &[
+                ("camera", "0,0"),
+                ("skin", "furbake"),
+                ("motion", "demo"),
+                ("time", "1"),
+            ],
+            SKIN_ONLY,
+        ),
+        shot(
+            "lod0",
+            &[("camera", "30,15"), ("skin", "furbake"), ("lod", "0")],
+            "",
+        ),
+        shot(
+            "lod2",
+            &[("camera", "30,15"), ("skin", "furbake"), ("lod", "2")],
+            "",
+        ),
+    ];
+    for s in &mut shots {
+        s.query.push(("size", size_arg()));
+    }
+    let port = run_port(&tools, &model, &shots, dir);
+    let mut cshots = vec![shot("classic", &base("30,15"), "")];
+    cshots[0].query.push(("size", size_arg()));
+    let cdir = dir.join("classic");
+    std::fs::create_dir_all(&cdir).unwrap();
+    let cport = run_port(&tools, &classic, &cshots, &cdir);
+
+    // One draw call per fur primitive: skin + fur = 2, skin alone = 1, at every level.
+    assert_eq!(port.calls("match"), 2, "skin + one fur draw");
+    assert_eq!(
+        port.calls("skin_only"),
+        1,
+        "the fur primitive is exactly one draw call"
+    );
+    assert_eq!(
+        port.calls("lod2"),
+        2,
+        "a level of detail is still one draw call"
+    );
+    let tris = |n: &str| port.shot(n)["frame"]["triangles"].as_u64().unwrap();
+    assert!(
+        tris("lod2") < tris("lod0") / 2,
+        "level 2 draws fewer triangles: {} vs {}",
+        tris("lod2"),
+        tris("lod0")
+    );
+    // Chosen by on-screen size, the same level as furbake view's.
+    let level = port.shot("match")["describe"]["levels"][0]
+        .as_u64()
+        .unwrap();
+    println!(
+        "level of detail at {}: three.js {level}, triangles {} (level 0: {})",
+        size_arg(),
+        tris("match"),
+        tris("lod0")
+    );
+    assert_eq!(
+        level,
+        view_level(&model, dir, &["--camera", "30,15"]),
+        "the port picks the viewer's level of detail"
+    );
+
+    let Some(v_match) = view(&model, dir, "match", &["--camera", "30,15"]) else {
+        return;
+    };
+    assert_agrees("demo strands, camera 30,15", &port.image("match"), &v_match);
+    let keep_skin = agreement(&port.image("match_keep"), &v_match);
+    println!(
+        "demo strands with skin 'keep' (three's own skin material): RMSE {:.4} / {:.4}",
+        keep_skin.pixel, keep_skin.block
+    );
+    assert_differs(
+        "density 0.5 vs the viewer's 1",
+        &port.image("control_density"),
+        &v_match,
+    );
+    let v_classic = view(&classic, dir, "classic", &["--camera", "30,15"]).unwrap();
+    assert_agrees(
+        "demo classic, camera 30,15",
+        &cport.image("classic"),
+        &v_classic,
+    );
+    let v_lod0 = view(&model, dir, "lod0", &["--camera", "30,15", "--lod", "0"]).unwrap();
+    assert_agrees("demo strands, level 0", &port.image("lod0"), &v_lod0);
+    let v_lod2 = view(&model, dir, "lod2", &["--camera", "30,15", "--lod", "2"]).unwrap();
+    assert_agrees("demo strands, level 2", &port.image("lod2"), &v_lod2);
+    let v_front = view(&model, dir, "front", &["--camera", "0,0"]).unwrap();
+    assert_agrees("demo strands, camera 0,0", &port.image("front"), &v_front);
+    let set_g = format!("gravity_force={g}");
+    let v_gravity = view(
+        &model,
+        dir,
+        "gravity",
+        &["--camera", "0,0", "--set", &set_g],
+    )
+    .unwrap();
+    assert_agrees(
+        "demo strands, gravity_force 2 x length",
+        &port.image("gravity"),
+        &v_gravity,
+    );
+    let v_moving = view(
+        &model,
+        dir,
+        "moving",
+        &["--camera", "0,0", "--motion", "demo", "--time", "1"],
+    )
+    .unwrap();
+    assert_agrees(
+        "demo strands, demo motion at 1 s",
+        &port.image("moving"),
+        &v_moving,
+    );
+
+    // Gravity moves the fur down (screen y grows downwards).
+    let skin = port.image("skin_only");
+    let (nx, ny, nn) = fringe(&port.image("nogravity"), &skin);
+    let (fx, fy, n) = fringe(&port.image("front"), &skin);
+    let (gx, gy, gn) = fringe(&port.image("gravity"), &skin);
+    println!("fringe centroid: no gravity ({nx:.1}, {ny:.1}) n={nn}; file's gravity ({fx:.1}, {fy:.1}) n={n}; 2 x length ({gx:.1}, {gy:.1}) n={gn}");
+    assert!(
+        fy >= ny,
+        "the file's gravity does not lift the fur: y {ny:.1} -> {fy:.1}"
+    );
+    assert!(
+        gy > ny + 3.0,
+        "gravity moves the fur down: fringe centroid y {ny:.1} -> {gy:.1}"
+    );
+    assert!(
+        (gx - nx).abs() < 2.0,
+        "gravity does not move the fur sideways: x {nx:.1} -> {gx:.1}"
+    );
+    // The demo path at t = 1 s moves up and to the right (+x, +y): the fur lags left and down.
+    let (mx, my, mn) = fringe(&port.image("moving"), &port.image("moving_skin"));
+    println!("fringe centroid moving ({mx:.1}, {my:.1}) n={mn}");
+    assert!(
+        mx < fx - 3.0,
+        "the fur lags opposite the motion (left): x {fx:.1} -> {mx:.1}"
+    );
+    assert!(
+        my > fy + 3.0,
+        "the fur lags opposite the motion (down): y {fy:.1} -> {my:.1}"
+    );
+    keep("demo_sphere", dir);
+}
+
+// ---- the Fox -----------------------------------------------------------------------------
+
+#[test]
+fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
+    let Some(tools) = tools() else { return };
+    let Some(fox) = fox_or_skip() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let model = dir.join("fox_fur.glb");
+    furbake_ok(&[
+        "bake",
+        fox.to_str().unwrap(),
+        "--length-rel",
+        "0.02",
+        "--shells",
+        "24",
+        "--quiet",
+        "-o",
+        model.to_str().unwrap(),
+    ]);
+    let cam = "90,10";
+    let q = |anim: &'static str, time: &'static str| -> Vec<(&'static str, &'static str)> {
+        vec![
+            ("camera", cam),
+            ("skin", "furbake"),
+            ("animation", anim),
+            ("time", time),
+        ]
+    };
+    const NO_LAG: &str = "v.setParam('movement_scale', 0);";
+    let mut shots = vec![
+        shot("rest", &q("none", "0"), ""),
+        shot("rest_skin", &q("none", "0"), SKIN_ONLY),
+        shot("walk", &q("Walk", "0.35"), NO_LAG),
+        shot("walk_skin", &q("Walk", "0.35"), SKIN_ONLY),
+        shot("walk_late", &q("Walk", "0.7"), NO_LAG),
+        shot("walk_lag", &q("Walk", "0.35"), ""),
+    ];
+    for s in &mut shots {
+        s.query.push(("size", size_arg()));
+    }
+    let port = run_port(&tools, &model, &shots, dir);
+    let meshes = port.shot("rest")["describe"]["meshes"]
+        .as_array()
+        .unwrap()
+        .clone();
+    assert!(
+        meshes.iter().all(|m| m["skinned"] == true),
+        "the Fox's fur is a SkinnedMesh: {meshes:?}"
+    );
+    assert_eq!(port.calls("rest"), 2, "skin + one fur draw");
+    assert_eq!(
+        port.calls("rest_skin"),
+        1,
+        "the fur primitive is exactly one draw call"
+    );
+    assert_eq!(
+        port.calls("walk"),
+        2,
+        "skinned and walking: still one fur draw"
+    );
+
+    let Some(v_rest) = view(
+        &model,
+        dir,
+        "rest",
+        &["--camera", cam, "--animation", "none"],
+    ) else {
+        return;
+    };
+    assert_agrees("Fox rest pose", &port.image("rest"), &v_rest);
+    let v_walk = view(
+        &model,
+        dir,
+        "walk",
+        &[
+            "--camera",
+            cam,
+            "--animation",
+            "Walk",
+            "--time",
+            "0.35",
+            "--set",
+            "movement_scale=0",
+        ],
+    )
+    .unwrap();
+    assert_agrees("Fox Walk at 0.35 s (no lag)", &port.image("walk"), &v_walk);
+    let v_lag = view(
+        &model,
+        dir,
+        "walk_lag",
+        &["--camera", cam, "--animation", "Walk", "--time", "0.35"],
+    )
+    .unwrap();
+    assert_agrees(
+        "Fox Walk at 0.35 s with the joints' lag",
+        &port.image("walk_lag"),
+        &v_lag,
+    );
+
+    // The Walk changes the picture.
+    let (rest, walk, late) = (
+        port.image("rest"),
+        port.image("walk"),
+        port.image("walk_late"),
+    );
+    let change = agreement(&walk, &rest);
+    let change_late = agreement(&walk, &late);
+    println!(
+        "Walk 0.35 s vs rest: {:.4} / {:.4}; vs Walk 0.7 s: {:.4} / {:.4}",
+        change.pixel, change.block, change_late.pixel, change_late.block
+    );
+    assert!(
+        change.block > MAX_BLOCK_RMSE && change_late.block > MAX_BLOCK_RMSE,
+        "the Walk changes the picture"
+    );
+    // The fur follows the legs: nearly all of it stays within its reach of the posed skin,
+    // and clearly less of it near the rest pose's skin.
+    let length = extras(&model)["length"].as_f64().unwrap();
+    let radius = port.shot("rest")["describe"]["frame"]["radius"]
+        .as_f64()
+        .unwrap();
+    let px_per_unit = SIZE.1 as f64 / (2.0 * 2.8 * radius * (20f64).to_radians().tan());
+    let reach = (length * px_per_unit).ceil() as i32 + 3;
+    let posed = fringe_within(&walk, &port.image("walk_skin"), reach);
+    let unposed = fringe_within(&walk, &port.image("rest_skin"), reach);
+    println!("Fox fur length {:.2} px; fringe within {reach} px of the walking skin {posed:.3}, of the rest skin {unposed:.3}", length * px_per_unit);
+    assert!(
+        posed >= 0.97,
+        "the fur follows the walking skin: {posed:.3} of the fringe within {reach} px"
+    );
+    assert!(
+        unposed < posed - 0.05,
+        "the control (rest skin) must not explain the walking fur: {unposed:.3}"
+    );
+    keep("fox", dir);
+}
