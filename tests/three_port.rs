@@ -438,6 +438,56 @@ fn extras(model: &Path) -> serde_json::Value {
 
 const SKIN_ONLY: &str = "v.showFur(false);";
 
+/// The interactive page (test=0): after a few frames, the names of the panel's controls.
+const PANEL: &str = "await new Promise((r) => setTimeout(r, 1500));
+    return [...document.querySelectorAll('.lil-controller .lil-name')].map((e) => e.textContent);";
+
+/// Drops the model on the page as a file (drag and drop) and waits for it to replace the first.
+const DROP: &str = "const first = v.state.gltf;
+    const blob = await (await fetch(new URLSearchParams(location.search).get('file'))).blob();
+    const data = new DataTransfer();
+    data.items.add(new File([blob], 'dropped.glb'));
+    window.dispatchEvent(new DragEvent('drop', { dataTransfer: data }));
+    for (let i = 0; i < 200 && (v.state.gltf === first || !v.state.fur || v.state.fur.meshes[0].parent === null); i++)
+      await new Promise((r) => setTimeout(r, 50));
+    return { replaced: v.state.gltf !== first, furPrimitives: v.state.fur.materials.length };";
+
+/// The panel has a control for every FORMAT.md shader parameter and the view options.
+fn assert_panel(port: &Port, more: &[&str]) {
+    let names: Vec<String> = port.shot("interactive")["value"]
+        .as_array()
+        .expect("panel names")
+        .iter()
+        .map(|v| v.as_str().unwrap_or_default().to_string())
+        .collect();
+    println!("panel: {names:?}");
+    let params = [
+        "density",
+        "gravity_force",
+        "movement_scale",
+        "x",
+        "sss_distortion",
+        "sss_intensity",
+        "shadow_colour",
+        "shadow_range",
+        "base_colour",
+        "specular_strength",
+        "specular_shift",
+        "roughness",
+        "blend",
+        "fins",
+        "lod",
+        "motion path",
+        "exposure",
+    ];
+    for p in params.iter().chain(more) {
+        assert!(
+            names.iter().any(|n| n == p),
+            "the panel has no `{p}` control: {names:?}"
+        );
+    }
+}
+
 #[test]
 fn three_port_demo_sphere_matches_the_viewer_and_moves() {
     let Some(tools) = tools() else { return };
@@ -509,10 +559,22 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
             "",
         ),
     ];
+    shots.push(shot("interactive", &[("test", "0")], PANEL));
+    shots.push(shot("dropped", &base("30,15"), DROP));
     for s in &mut shots {
         s.query.push(("size", size_arg()));
     }
     let port = run_port(&tools, &model, &shots, dir);
+    assert_panel(&port, &[]);
+    let dropped = &port.shot("dropped")["value"];
+    assert_eq!(
+        dropped["replaced"], true,
+        "a dropped file replaces the model: {dropped}"
+    );
+    assert_eq!(
+        dropped["furPrimitives"], 1,
+        "the dropped file gets its fur: {dropped}"
+    );
     let mut cshots = vec![shot("classic", &base("30,15"), "")];
     cshots[0].query.push(("size", size_arg()));
     let cdir = dir.join("classic");
@@ -676,10 +738,12 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
         shot("walk_late", &q("Walk", "0.7"), NO_LAG),
         shot("walk_lag", &q("Walk", "0.35"), ""),
     ];
+    shots.push(shot("interactive", &[("test", "0")], PANEL));
     for s in &mut shots {
         s.query.push(("size", size_arg()));
     }
     let port = run_port(&tools, &model, &shots, dir);
+    assert_panel(&port, &["animation"]);
     let meshes = port.shot("rest")["describe"]["meshes"]
         .as_array()
         .unwrap()

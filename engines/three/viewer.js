@@ -275,10 +275,12 @@ loaded.then(() => {
 }).catch((e) => { showError(e); window.furbakeReady = `error: ${e.message}`; });
 
 if (!TEST) {
-  const clock = new THREE.Clock();
+  const timer = new THREE.Timer();
+  timer.connect(document);
   controls.addEventListener('start', () => { state.userCamera = true; });
   renderer.setAnimationLoop(() => {
-    const dt = Math.min(clock.getDelta(), 0.1);
+    timer.update();
+    const dt = Math.min(timer.getDelta(), 0.1);
     if (state.root && !(state.motionUi && state.motionUi.paused)) {
       const before = objectPosition(state.motion, state.time, state.frame.radius);
       step(dt);
