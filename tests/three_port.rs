@@ -203,6 +203,15 @@ fn run_port(tools: &Tools, model: &Path, shots: &[Shot], dir: &Path) -> Port {
     port
 }
 
+/// Copies a case's pictures to `FURBAKE_THREE_OUT` when dropped, passed or failed.
+struct KeepOnDrop(&'static str, PathBuf);
+
+impl Drop for KeepOnDrop {
+    fn drop(&mut self) {
+        keep(self.0, &self.1);
+    }
+}
+
 fn keep(case: &str, dir: &Path) {
     let Some(out) = std::env::var_os("FURBAKE_THREE_OUT") else {
         return;
@@ -493,6 +502,7 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
     let Some(tools) = tools() else { return };
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
+    let _keep = KeepOnDrop("demo_sphere", dir.to_path_buf());
     let model = dir.join("demo_strands.glb");
     furbake_ok(&[
         "bake",
@@ -547,6 +557,11 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
                 ("time", "1"),
             ],
             SKIN_ONLY,
+        ),
+        shot(
+            "fins_only",
+            &[("camera", "30,15"), ("skin", "furbake"), ("fins", "only")],
+            "",
         ),
         shot(
             "lod0",
@@ -636,6 +651,41 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         &cport.image("classic"),
         &v_classic,
     );
+    let v_fins = view(
+        &model,
+        dir,
+        "fins_only",
+        &["--camera", "30,15", "--fins", "only"],
+    )
+    .unwrap();
+    assert_agrees("demo strands, fins only", &port.image("fins_only"), &v_fins);
+    // The fins stand at the silhouette: most magenta is in the outer ring, in both.
+    let ring = |img: &image::RgbaImage| {
+        let (w, h) = img.dimensions();
+        let (mut outer, mut all) = (0usize, 0usize);
+        for (x, y, p) in img.enumerate_pixels() {
+            if p[0] > 150 && p[2] > 150 && p[1] < 100 {
+                all += 1;
+                let (dx, dy) = (x as f64 - w as f64 / 2.0, y as f64 - h as f64 / 2.0);
+                if (dx * dx + dy * dy).sqrt() > 90.0 {
+                    outer += 1;
+                }
+            }
+        }
+        (outer, all)
+    };
+    let ((po, pa), (vo, va)) = (ring(&port.image("fins_only")), ring(&v_fins));
+    println!("fins only: magenta pixels (outside r = 90 px / all): three.js {po} / {pa}, furbake view {vo} / {va}");
+    assert!(
+        pa > 500 && po as f64 > 0.7 * pa as f64,
+        "the port's fins show at the silhouette: {po} / {pa}"
+    );
+    // three.js blends in the canvas's sRGB bytes, the viewer in linear light (an sRGB target),
+    // so faint fin edges come out dimmer and fewer pass the magenta test (measured: 34 % fewer).
+    assert!(
+        (po as f64 - vo as f64).abs() < 0.45 * vo as f64,
+        "as many silhouette fins as the viewer: {po} vs {vo}"
+    );
     let v_lod0 = view(&model, dir, "lod0", &["--camera", "30,15", "--lod", "0"]).unwrap();
     assert_agrees("demo strands, level 0", &port.image("lod0"), &v_lod0);
     let v_lod2 = view(&model, dir, "lod2", &["--camera", "30,15", "--lod", "2"]).unwrap();
@@ -697,7 +747,6 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         my > fy + 3.0,
         "the fur lags opposite the motion (down): y {fy:.1} -> {my:.1}"
     );
-    keep("demo_sphere", dir);
 }
 
 // ---- the Fox -----------------------------------------------------------------------------
@@ -708,6 +757,7 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
     let Some(fox) = fox_or_skip() else { return };
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
+    let _keep = KeepOnDrop("fox", dir.to_path_buf());
     let model = dir.join("fox_fur.glb");
     furbake_ok(&[
         "bake",
@@ -803,6 +853,17 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
         &v_lag,
     );
 
+    // The joints' lag bends the walking fur, in the port as in the viewer.
+    let lag_port = agreement(&port.image("walk_lag"), &port.image("walk"));
+    let lag_view = agreement(&v_lag, &v_walk);
+    println!(
+        "Walk with lag vs without: three.js {:.4} / {:.4}, furbake view {:.4} / {:.4}",
+        lag_port.pixel, lag_port.block, lag_view.pixel, lag_view.block
+    );
+    assert!(
+        lag_port.pixel > 0.002,
+        "the joints' lag changes nothing in the port"
+    );
     // The Walk changes the picture.
     let (rest, walk, late) = (
         port.image("rest"),
@@ -838,5 +899,4 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
         unposed < posed - 0.05,
         "the control (rest skin) must not explain the walking fur: {unposed:.3}"
     );
-    keep("fox", dir);
 }
