@@ -590,6 +590,40 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         dropped["furPrimitives"], 1,
         "the dropped file gets its fur: {dropped}"
     );
+    // Masks (_FUR_MASK) and KHR_mesh_quantization (normalised attributes, the node's scale).
+    let mask = dir.join("mask.png");
+    furbake_ok(&[
+        "noise",
+        "-o",
+        mask.to_str().unwrap(),
+        "--size",
+        "64",
+        "--kind",
+        "classic",
+        "--seed",
+        "3",
+        "--frequency",
+        "4",
+    ]);
+    let masked = dir.join("demo_masked_quantized.glb");
+    furbake_ok(&[
+        "bake",
+        "--noise",
+        "strands",
+        "--quantize",
+        "--length-mask",
+        mask.to_str().unwrap(),
+        "--density-mask",
+        mask.to_str().unwrap(),
+        "--quiet",
+        "-o",
+        masked.to_str().unwrap(),
+    ]);
+    let mut mshots = vec![shot("masked", &base("30,15"), "")];
+    mshots[0].query.push(("size", size_arg()));
+    let mdir = dir.join("masked");
+    std::fs::create_dir_all(&mdir).unwrap();
+    let mport = run_port(&tools, &masked, &mshots, &mdir);
     let mut cshots = vec![shot("classic", &base("30,15"), "")];
     cshots[0].query.push(("size", size_arg()));
     let cdir = dir.join("classic");
@@ -650,6 +684,12 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         "demo classic, camera 30,15",
         &cport.image("classic"),
         &v_classic,
+    );
+    let v_masked = view(&masked, dir, "masked", &["--camera", "30,15"]).unwrap();
+    assert_agrees(
+        "demo strands, masks, quantised",
+        &mport.image("masked"),
+        &v_masked,
     );
     let v_fins = view(
         &model,
