@@ -155,6 +155,17 @@ impl Port {
 }
 
 fn run_port(tools: &Tools, model: &Path, shots: &[Shot], dir: &Path) -> Port {
+    run_port_allowing(tools, model, shots, dir, |_| false)
+}
+
+/// [`run_port`], letting through the console lines `allowed` accepts.
+fn run_port_allowing(
+    tools: &Tools,
+    model: &Path,
+    shots: &[Shot],
+    dir: &Path,
+    allowed: impl Fn(&serde_json::Value) -> bool,
+) -> Port {
     let plan = serde_json::json!({
         "shots": shots.iter().map(|s| {
             let mut q = serde_json::Map::new();
@@ -193,7 +204,12 @@ fn run_port(tools: &Tools, model: &Path, shots: &[Shot], dir: &Path) -> Port {
     for s in shots {
         let r = port.shot(s.name);
         assert_eq!(r["glError"], 0, "{}: gl.getError() after the frame", s.name);
-        let console = r["console"].as_array().expect("console list");
+        let console: Vec<_> = r["console"]
+            .as_array()
+            .expect("console list")
+            .iter()
+            .filter(|l| !allowed(l))
+            .collect();
         assert!(
             console.is_empty(),
             "{}: the console is not clean: {console:#?}",
@@ -938,5 +954,131 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
     assert!(
         unposed < posed - 0.05,
         "the control (rest skin) must not explain the walking fur: {unposed:.3}"
+    );
+}
+
+// ---- a later format ----------------------------------------------------------------------
+
+/// Rewrites a GLB's JSON chunk (the binary chunk unchanged).
+fn rewrite_glb(src: &Path, dst: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let b = std::fs::read(src).unwrap();
+    let u32_at = |o: usize| u32::from_le_bytes(b[o..o + 4].try_into().unwrap()) as usize;
+    let json_len = u32_at(12);
+    let mut json: serde_json::Value = serde_json::from_slice(&b[20..20 + json_len]).unwrap();
+    edit(&mut json);
+    let mut text = serde_json::to_vec(&json).unwrap();
+    while text.len() % 4 != 0 {
+        text.push(b' ');
+    }
+    let bin = &b[20 + json_len..];
+    let total = 12 + 8 + text.len() + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(bin);
+    std::fs::write(dst, out).unwrap();
+}
+
+/// A file shaped like the format's planned version 2 (several fur primitives, one per material,
+/// each with its own extras and colour; keys this module does not know): the port draws every
+/// fur primitive with its own parameters, one draw call each, and says the version is newer.
+#[test]
+fn three_port_draws_a_later_format_with_several_fur_primitives() {
+    let Some(tools) = tools() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let _keep = KeepOnDrop("format_v2", dir.to_path_buf());
+    let v1 = dir.join("v1.glb");
+    furbake_ok(&[
+        "bake",
+        "--noise",
+        "strands",
+        "--quiet",
+        "-o",
+        v1.to_str().unwrap(),
+    ]);
+    let v2 = dir.join("v2.glb");
+    rewrite_glb(&v1, &v2, |j| {
+        let fur_material = j["meshes"][0]["primitives"][1]["material"]
+            .as_u64()
+            .unwrap() as usize;
+        let mut second = j["materials"][fur_material].clone();
+        second["name"] = serde_json::json!("furbake_fur_blue");
+        let mut extras = second["extras"]["furbake"].clone();
+        extras["format_version"] = serde_json::json!(2);
+        extras["shader_defaults"]["base_colour"] = serde_json::json!([0.1, 0.2, 0.9]);
+        extras["fur_uv"] = serde_json::json!("TEXCOORD_0");
+        second["extras"]["furbake"] = extras;
+        j["materials"][fur_material]["extras"]["furbake"]["format_version"] = serde_json::json!(2);
+        let materials = j["materials"].as_array_mut().unwrap();
+        materials.push(second);
+        let blue = materials.len() - 1;
+        let mut prim = j["meshes"][0]["primitives"][1].clone();
+        prim["material"] = serde_json::json!(blue);
+        j["meshes"][0]["primitives"]
+            .as_array_mut()
+            .unwrap()
+            .push(prim);
+        let e = &mut j["meshes"][0]["extras"]["furbake"];
+        e["format_version"] = serde_json::json!(2);
+        e["primitives"] = serde_json::json!({ "skin": 0, "fur": [1, 2] });
+    });
+    let mut shots = vec![
+        shot("v2", &[("camera", "30,15"), ("skin", "furbake")], ""),
+        shot(
+            "v2_first_only",
+            &[("camera", "30,15"), ("skin", "furbake")],
+            "v.state.fur.meshes[1].visible = false;",
+        ),
+    ];
+    shots.push(shot(
+        "disposed",
+        &[("camera", "30,15"), ("skin", "furbake")],
+        "v.state.fur.dispose();
+         const kinds = [];
+         v.state.root.traverse((o) => { if (o.isMesh) kinds.push([o.material.name, !!o.material.isFurbakeMaterial]); });
+         return kinds;",
+    ));
+    for s in &mut shots {
+        s.query.push(("size", size_arg()));
+    }
+    let port = run_port_allowing(&tools, &v2, &shots, dir, |line| {
+        line["type"] == "info"
+            && line["text"]
+                .as_str()
+                .unwrap_or("")
+                .contains("format_version 2")
+    });
+    let d = &port.shot("v2")["describe"];
+    assert_eq!(d["furPrimitives"], 2, "both fur primitives found: {d}");
+    assert_eq!(
+        port.calls("v2"),
+        3,
+        "skin + one draw call per fur primitive"
+    );
+    assert_eq!(port.calls("v2_first_only"), 2);
+    // dispose() gives every primitive its own material back.
+    let kinds = &port.shot("disposed")["value"];
+    println!("after dispose: {kinds}");
+    let kinds = kinds.as_array().unwrap();
+    assert_eq!(kinds.len(), 3, "{kinds:?}");
+    assert!(
+        kinds.iter().all(|k| k[1] == false),
+        "a furbake material is left after dispose: {kinds:?}"
+    );
+    // The second primitive's own base colour (blue) shows: the picture is bluer than with the
+    // first primitive alone.
+    let blue = |img: &image::RgbaImage| {
+        img.pixels().map(|p| p[2] as f64 - p[0] as f64).sum::<f64>() / img.pixels().len() as f64
+    };
+    let (both, first) = (blue(&port.image("v2")), blue(&port.image("v2_first_only")));
+    println!("blue minus red per pixel: both fur primitives {both:.2}, the first alone {first:.2}");
+    assert!(
+        both > first + 2.0,
+        "the second fur primitive draws with its own colour"
     );
 }

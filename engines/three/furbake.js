@@ -14,9 +14,9 @@
 // name, so files with several fur primitives (one per material) work the same way.
 
 import {
-  Color, DataTexture, FloatType, LightProbe, LinearFilter, MeshStandardMaterial, NoColorSpace,
+  DataTexture, FloatType, LightProbe, LinearFilter, MeshStandardMaterial, NoColorSpace,
   NormalBlending, DoubleSide, FrontSide, RepeatWrapping, RGBAFormat, ShaderChunk, CustomToneMapping,
-  Matrix4, Vector3, Sphere, Box3,
+  Matrix4, Vector3,
 } from 'three';
 
 /** The newest FORMAT.md version this module was written against. */
@@ -649,10 +649,11 @@ export function isFurPrimitive(object, parser = null) {
   if (!object.isMesh || Array.isArray(object.material)) return false;
   const f = furbakeOf(object.material);
   if (!f) return false;
-  // Where the loader tells which primitive this is, the extras' `primitives.fur` must list it.
+  // Where the loader tells which primitive this is, it must not be one the extras call skin
+  // (lenient on purpose: a later format may list several fur primitives, one per material).
   const a = parser && parser.associations && parser.associations.get(object);
-  if (a && a.primitives !== undefined && f.primitives && f.primitives.fur !== undefined) {
-    return primitiveIndices(f.primitives.fur).includes(a.primitives);
+  if (a && a.primitives !== undefined && f.primitives && f.primitives.skin !== undefined) {
+    return !primitiveIndices(f.primitives.skin).includes(a.primitives);
   }
   return true;
 }
@@ -665,7 +666,8 @@ function skinPrimitivesOf(furMesh, parser) {
   const skinIds = primitiveIndices(f.primitives && f.primitives.skin);
   const mine = parser && parser.associations ? parser.associations.get(furMesh) : null;
   return parent.children.filter((o) => {
-    if (o === furMesh || !o.isMesh || furbakeOf(o.material)) return false;
+    // A skin shared by several fur primitives (one per material) is given one skin material.
+    if (o === furMesh || !o.isMesh || furbakeOf(o.material) || o.material.isFurbakeMaterial) return false;
     if (!o.userData || !o.userData.furbake) return false;
     if (mine && parser.associations.get(o)) {
       const a = parser.associations.get(o);
@@ -877,7 +879,7 @@ export function applyFur(root, options = {}) {
   }
 
   function dispose() {
-    for (const e of entries) {
+    for (const e of [...entries].reverse()) {
       e.mesh.material = e.stock;
       e.mesh.onBeforeRender = e.previousOnBeforeRender;
       if (e.index0 && e.mesh.geometry.index !== e.index0) e.mesh.geometry.setIndex(e.index0);
@@ -964,6 +966,3 @@ export function useFurbakeToneMapping(renderer, exposure = 1) {
   renderer.toneMapping = CustomToneMapping;
   renderer.toneMappingExposure = exposure;
 }
-
-// Exported for the viewer page and the tests.
-export const _internal = { Sphere, Box3, Color };
