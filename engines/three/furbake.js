@@ -434,9 +434,11 @@ export class FurbakeMaterial extends MeshStandardMaterial {
       if (blend === 'blend') {
         this.transparent = true;
         this.blending = NormalBlending;
-      } else {
+      } else if (blend === 'alpha-test') {
         this.defines.FB_ALPHA_TEST = '';
-        this.alphaToCoverage = blend === 'a2c';
+      } else {
+        // Alpha to coverage: the alpha goes to the multisample mask (needs antialias: true).
+        this.alphaToCoverage = true;
       }
     } else {
       this.side = FrontSide;
