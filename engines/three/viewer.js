@@ -26,7 +26,8 @@ function floats(text, name, min, max) {
 }
 
 const fixedSize = q.get('size') ? floats(q.get('size').replace(/x/i, ','), 'size', 2, 2) : null;
-const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true, alpha: false });
+// Alpha to coverage needs a multisampled canvas (blend=a2c at load).
+const renderer = new THREE.WebGLRenderer({ antialias: q.get('blend') === 'a2c', preserveDrawingBuffer: true, alpha: false });
 renderer.setPixelRatio(fixedSize ? 1 : window.devicePixelRatio);
 renderer.info.autoReset = false;
 document.body.appendChild(renderer.domElement);
