@@ -206,8 +206,13 @@ function buildGui() {
       hi = Math.max(hi, v);
       params.add(values, name, lo, hi).onChange((x) => { state.params[name] = x; state.fur.setParam(name, x); });
     } else if (p.type === 'c') {
-      values[name] = new THREE.Color(...v);
-      params.addColor(values, name).onChange((c) => { state.params[name] = [c.r, c.g, c.b]; state.fur.setParam(name, [c.r, c.g, c.b]); });
+      // The parameter is linear; the swatch shows (and takes) it as an sRGB hex colour.
+      values[name] = `#${new THREE.Color().setRGB(...v, THREE.LinearSRGBColorSpace).getHexString()}`;
+      params.addColor(values, name).onChange((hex) => {
+        const c = new THREE.Color(hex);
+        state.params[name] = [c.r, c.g, c.b];
+        state.fur.setParam(name, state.params[name]);
+      });
     } else {
       const folder = params.addFolder(name).close();
       values[name] = { x: v[0], y: v[1], z: v[2] };
