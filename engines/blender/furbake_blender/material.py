@@ -1,0 +1,242 @@
+"""The fur's node material: FORMAT.md's technique in Cycles and EEVEE.
+
+`furbake fur` (a shader node group, shared by every fur material) computes, per shading
+point, the same terms as crates/furbake-viewer/src/fur_functions.wgsl:
+- alpha: `alpha_fit(n, l, d)` for `classic` noise, `strand_alpha(h, dist, l, d)` for `strands`
+  (dist = 1 - A / h); fins weighted by `fin_weight`; back faces are transparent (the viewer
+  culls them);
+- albedo: `root_shadow(base * tint, shadow_colour, l, shadow_range)` times the layer occlusion
+  `lerp(shadow_colour, 1, occlusion(l) * shadow_range)` (weighted by the group's Occlusion
+  input), tint = 0.8 + 0.4 h for strands.
+Blender lights the result itself: a Principled BSDF (roughness, specular) plus a Translucent
+BSDF weighted by `sss_intensity` for the back-light, mixed with a Transparent BSDF by alpha.
+"""
+
+import bpy
+
+from . import format as fmt
+from .nodes import NodeBuilder, group_socket
+
+GROUP_NAME = "furbake fur"
+# fur_functions.wgsl: soft edge of a strand's cross-section, in strand radii.
+STRAND_EDGE = 0.15
+# fur.wgsl / the viewer's default fin weight exponent.
+FIN_POWER = 4.0
+
+
+def technique_group():
+    """The shared node group (created once per blend file)."""
+    group = bpy.data.node_groups.get(GROUP_NAME)
+    if group is not None and group.bl_idname == "ShaderNodeTree":
+        return group
+    group = bpy.data.node_groups.new(GROUP_NAME, "ShaderNodeTree")
+    f, c = "NodeSocketFloat", "NodeSocketColor"
+    group_socket(group, "Layer", "INPUT", f, 0.0, description="_LAYER: 0 skin, 1 tips")
+    group_socket(group, "Noise", "INPUT", c, (0.0, 0.0, 0.0), description="noise texture RGB (non-colour)")
+    group_socket(group, "Noise Alpha", "INPUT", f, 0.0, description="noise texture A")
+    group_socket(group, "Strands", "INPUT", f, 0.0, 0.0, 1.0,
+                 description="noise_kind: 0 classic (alpha fit), 1 strands")
+    group_socket(group, "Density", "INPUT", f, 1.0, 0.0, description="shader_defaults.density")
+    group_socket(group, "Fin", "INPUT", f, 0.0, 0.0, 1.0, description="TEXCOORD_1.y: 1 on fin vertices")
+    group_socket(group, "Fin Power", "INPUT", f, FIN_POWER, 0.0)
+    group_socket(group, "Base Colour", "INPUT", c, (0.8, 0.5, 0.3))
+    group_socket(group, "Shadow Colour", "INPUT", c, (0.2, 0.12, 0.08))
+    group_socket(group, "Shadow Range", "INPUT", f, 1.0, 0.0)
+    group_socket(group, "Occlusion", "INPUT", f, 1.0, 0.0, 1.0,
+                 description="weight of the technique's layer occlusion on the albedo")
+    group_socket(group, "Alpha", "OUTPUT", f)
+    group_socket(group, "Albedo", "OUTPUT", c)
+
+    b = NodeBuilder(group)
+    gi = b.node("NodeGroupInput")
+    go = b.node("NodeGroupOutput")
+    l = gi.outputs["Layer"]
+    d = gi.outputs["Density"]
+    n = b.node("ShaderNodeSeparateColor", {0: gi.outputs["Noise"]}).outputs[0]  # R: n or h
+    a = gi.outputs["Noise Alpha"]
+
+    # classic: saturate((n * 2 - (l * l + l * n * 5)) * d) * n
+    inner = b.add(b.mul(l, l), b.mul(b.mul(l, n), 5.0))
+    classic = b.mul(b.saturate(b.mul(b.sub(b.mul(n, 2.0), inner), d)), n)
+
+    # strands: dist = saturate(1 - A / h); saturate((1 - l / h - dist / d) / STRAND_EDGE).
+    # Where h = 0 (between strands) or l >= h this is <= 0, as strand_alpha's early return.
+    h = b.maximum(n, 1e-4)
+    dist = b.saturate(b.sub(1.0, b.div(a, h)))
+    reach = b.sub(1.0, b.div(l, h))
+    strands = b.saturate(b.div(b.sub(reach, b.div(dist, b.maximum(d, 1e-4))), STRAND_EDGE))
+
+    kind = gi.outputs["Strands"]
+    alpha = b.add(b.mul(classic, b.sub(1.0, kind)), b.mul(strands, kind))
+
+    # Fins show only near silhouettes: (1 - |V.N|)^power, on fin vertices only.
+    geo = b.node("ShaderNodeNewGeometry")
+    facing = b.math("ABSOLUTE", b.vmath("DOT_PRODUCT", geo.outputs["Incoming"], geo.outputs["Normal"]))
+    fin_weight = b.power(b.saturate(b.sub(1.0, facing)), gi.outputs["Fin Power"])
+    fin = gi.outputs["Fin"]
+    alpha = b.mul(alpha, b.add(b.sub(1.0, fin), b.mul(fin, fin_weight)))
+    # Single-sided like the viewer: a shell's inside would add a second layer of coverage.
+    alpha = b.mul(alpha, b.sub(1.0, geo.outputs["Backfacing"]))
+    b.link(alpha, go.inputs["Alpha"])
+
+    # Albedo: per-strand tint, root shadow, layer occlusion.
+    tint = b.add(b.sub(1.0, kind), b.mul(kind, b.add(0.8, b.mul(0.4, n))))
+    base = b.mix_colour(tint, (0.0, 0.0, 0.0), gi.outputs["Base Colour"])
+    shadow = gi.outputs["Shadow Colour"]
+    rng = gi.outputs["Shadow Range"]
+    root = b.mix_colour(b.mul(l, rng), shadow, (1.0, 1.0, 1.0))
+    occlusion = b.add(b.power(b.maximum(l, 0.0), 2.2), 0.04)
+    occluded = b.mix_colour(b.mul(occlusion, rng), shadow, (1.0, 1.0, 1.0))
+    occluded = b.mix_colour(gi.outputs["Occlusion"], (1.0, 1.0, 1.0), occluded)
+    albedo = b.multiply_colour(b.multiply_colour(base, root), occluded)
+    b.link(albedo, go.inputs["Albedo"])
+    return group
+
+
+def base_colour_source(material):
+    """(image or None, linear RGB factor) of a material's base colour, as Blender's glTF
+    importer builds it: a Principled BSDF whose Base Color is a factor, a texture, or the
+    texture multiplied by the factor (a Mix node, MULTIPLY)."""
+    if material is None or not material.use_nodes:
+        return None, (0.8, 0.8, 0.8)
+    bsdf = next((n for n in material.node_tree.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled"), None)
+    if bsdf is None:
+        return None, (0.8, 0.8, 0.8)
+    socket = bsdf.inputs["Base Color"]
+    if not socket.is_linked:
+        return None, tuple(socket.default_value[:3])
+    image, factor = None, (1.0, 1.0, 1.0)
+    stack, seen = [socket.links[0].from_node], set()
+    while stack:
+        node = stack.pop()
+        if node.name in seen:
+            continue
+        seen.add(node.name)
+        if node.bl_idname == "ShaderNodeTexImage" and node.image is not None and image is None:
+            image = node.image
+            continue
+        if node.bl_idname == "ShaderNodeMix" and node.data_type == "RGBA" and node.blend_type == "MULTIPLY":
+            for s in (node.inputs[6], node.inputs[7]):
+                if not s.is_linked:
+                    factor = tuple(s.default_value[:3])
+        if node.bl_idname == "ShaderNodeVertexColor":
+            continue
+        for s in node.inputs:
+            if s.is_linked:
+                stack.append(s.links[0].from_node)
+    return image, factor
+
+
+def shade_skin(material, info):
+    """The skin is the technique's layer 0: its base colour takes the root shadow
+    `root_shadow(base, shadow_colour, 0, range) = shadow_colour * base`, as the viewer's
+    `shade_skin` does. A multiply node is put in front of the Principled BSDF's Base Color
+    (once: the material is marked)."""
+    if material is None or not material.use_nodes or material.get("furbake_skin_shaded"):
+        return False
+    nt = material.node_tree
+    bsdf = next((n for n in nt.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled"), None)
+    if bsdf is None:
+        return False
+    b = NodeBuilder(nt)
+    socket = bsdf.inputs["Base Color"]
+    source = socket.links[0].from_socket if socket.is_linked else tuple(socket.default_value[:3])
+    shadow = b.mix_colour(0.0, info["shadow_colour"], (1.0, 1.0, 1.0))
+    shaded = b.multiply_colour(source, shadow)
+    shaded.node.label = "furbake root shadow (layer 0)"
+    b.link(shaded, socket)
+    material["furbake_skin_shaded"] = 1
+    return True
+
+
+def noise_image(material):
+    """The noise texture of an imported furbake_fur material (its base colour texture)."""
+    image, _ = base_colour_source(material)
+    if image is None and material is not None and material.use_nodes:
+        image = next((n.image for n in material.node_tree.nodes
+                      if n.bl_idname == "ShaderNodeTexImage" and n.image is not None), None)
+    return image
+
+
+def build_fur_material(material, info, mesh, skin_material):
+    """Rebuilds an imported `furbake_fur` material's nodes into the technique.
+
+    `info` is the file's FurInfo, `skin_material` the material whose base colour the fur
+    takes (the skin's own texture and factor); the noise image stays the material's own."""
+    noise = noise_image(material)
+    if noise is None:
+        raise ValueError("material %r has no noise texture" % material.name)
+    # The noise is data, not colour; RGB and A are separate channels (FORMAT.md).
+    noise.colorspace_settings.name = "Non-Color"
+    noise.alpha_mode = "CHANNEL_PACKED"
+    skin_image, skin_factor = base_colour_source(skin_material)
+    if skin_material is None:
+        skin_factor = info["base_colour"]
+
+    tree = material.node_tree
+    tree.nodes.clear()
+    b = NodeBuilder(tree)
+    group = b.node("ShaderNodeGroup", node_tree=technique_group())
+    group.label = "furbake fur"
+    gin = group.inputs
+
+    uv = b.node("ShaderNodeUVMap", uv_map=fmt.UV_MAIN)
+    tex = b.node("ShaderNodeTexImage", image=noise, interpolation="Linear", extension="REPEAT")
+    b.link(uv.outputs["UV"], tex.inputs["Vector"])
+    b.link(tex.outputs["Color"], gin["Noise"])
+    b.link(tex.outputs["Alpha"], gin["Noise Alpha"])
+
+    names = {a.name for a in mesh.attributes}
+    if fmt.LAYER in names:
+        layer = b.node("ShaderNodeAttribute", attribute_type="GEOMETRY", attribute_name=fmt.LAYER)
+        b.link(layer.outputs["Fac"], gin["Layer"])
+    if fmt.UV_LAYER_COPY in mesh.uv_layers:
+        copy = b.node("ShaderNodeUVMap", uv_map=fmt.UV_LAYER_COPY)
+        xyz = b.node("ShaderNodeSeparateXYZ", {0: copy.outputs["UV"]})
+        if fmt.LAYER not in names:
+            b.link(xyz.outputs["X"], gin["Layer"])
+        b.link(xyz.outputs["Y"], gin["Fin"])
+    if fmt.FUR_MASK in names:
+        mask = b.node("ShaderNodeAttribute", attribute_type="GEOMETRY", attribute_name=fmt.FUR_MASK)
+        mxyz = b.node("ShaderNodeSeparateXYZ", {0: mask.outputs["Vector"]})
+        b.link(b.mul(mxyz.outputs["Y"], info["density"]), gin["Density"])
+    else:
+        gin["Density"].default_value = info["density"]
+    gin["Strands"].default_value = 1.0 if info.noise_kind == fmt.NOISE_STRANDS else 0.0
+    gin["Shadow Colour"].default_value = tuple(info["shadow_colour"]) + (1.0,)
+    gin["Shadow Range"].default_value = info["shadow_range"]
+
+    # The fur's colour is the skin's: its texture (at the skin's UVs) times its factor.
+    if skin_image is not None:
+        skin_tex = b.node("ShaderNodeTexImage", image=skin_image, interpolation="Linear")
+        b.link(uv.outputs["UV"], skin_tex.inputs["Vector"])
+        b.link(b.multiply_colour(skin_tex.outputs["Color"], tuple(skin_factor)), gin["Base Colour"])
+    else:
+        gin["Base Colour"].default_value = tuple(skin_factor) + (1.0,)
+
+    bsdf = b.node("ShaderNodeBsdfPrincipled")
+    b.link(group.outputs["Albedo"], bsdf.inputs["Base Color"])
+    bsdf.inputs["Roughness"].default_value = info["roughness"]
+    bsdf.inputs["Specular IOR Level"].default_value = info["specular_strength"]
+    translucent = b.node("ShaderNodeBsdfTranslucent")
+    b.link(b.mix_colour(info["sss_intensity"], (0.0, 0.0, 0.0), group.outputs["Albedo"]),
+           translucent.inputs["Color"])
+    lit = b.node("ShaderNodeAddShader")
+    b.link(bsdf.outputs[0], lit.inputs[0])
+    b.link(translucent.outputs[0], lit.inputs[1])
+    transparent = b.node("ShaderNodeBsdfTransparent")
+    mix = b.node("ShaderNodeMixShader")
+    b.link(group.outputs["Alpha"], mix.inputs["Fac"])
+    b.link(transparent.outputs[0], mix.inputs[1])
+    b.link(lit.outputs[0], mix.inputs[2])
+    out = b.node("ShaderNodeOutputMaterial")
+    b.link(mix.outputs[0], out.inputs["Surface"])
+
+    # EEVEE: blend in the file's index order (inner shells first, FORMAT.md "Draw order"),
+    # back faces culled as in the viewer; shadows see the strands, not the whole shell.
+    material.surface_render_method = "BLENDED"
+    material.use_backface_culling = True
+    material.use_transparency_overlap = True
+    material.use_transparent_shadow = True
+    material["furbake_material"] = 1
+    return material

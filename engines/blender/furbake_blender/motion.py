@@ -1,0 +1,223 @@
+"""The motion terms as a Geometry Nodes modifier, and the lag's velocity from the animation.
+
+`furbake motion` displaces every shell vertex, in the object's own (mesh) space, by the
+technique's offset (fur_functions.wgsl):
+    offset = l^3 * (down * gravity_force + m),  m = -velocity * movement_scale * movement_flip
+scaled by the length mask (_FUR_MASK.x) when the file has one, then bounded like the viewer's
+`bound_offset`: the point stays 10 % of its height above the root's tangent plane and moves at
+most 2 x its height. `down` is the scene's down (world -Z) brought into the object's space, so
+gravity stays "down" however the object is turned. `velocity` is the object's world velocity
+(per second), keyframed by `bake_velocity` from the object's animated motion frame to frame and
+filtered by the viewer's spring-damper, so the fur overshoots and settles as in the viewer.
+"""
+
+import math
+
+import bpy
+from mathutils import Vector
+
+from . import format as fmt
+from .nodes import NodeBuilder, group_socket
+
+GROUP_NAME = "furbake motion"
+MODIFIER_NAME = "furbake motion"
+# fur_functions.wgsl: MIN_HEIGHT_FRACTION and BEND_CAP.
+MIN_HEIGHT_FRACTION = 0.1
+BEND_CAP = 2.0
+# crates/furbake-viewer/src/motion.rs, SpringDamper::default(): 1.5 Hz, damping ratio 0.35,
+# backward-Euler sub-steps of at most 1/240 s.
+SPRING_HZ = 1.5
+SPRING_DAMPING_RATIO = 0.35
+SPRING_MAX_SUBSTEP = 1.0 / 240.0
+
+# Modifier panel inputs: (name, socket type, description).
+INPUTS = (
+    ("Gravity", "NodeSocketFloat", "gravity_force: droop at the tips, in mesh units"),
+    ("Down", "NodeSocketVector", "the scene's down direction (world space)"),
+    ("Movement Scale", "NodeSocketFloat", "movement_scale: lag offset per unit of velocity"),
+    ("Movement Flip", "NodeSocketVector", "movement_flip: per-axis sign of the lag (x, y, z)"),
+    ("Velocity", "NodeSocketVector", "object velocity (world units / s); keyframed by "
+                                     "'Update fur lag from animation'"),
+    ("Fur Length", "NodeSocketFloat", "total fur length in mesh units (bounds the bend)"),
+)
+
+
+def motion_group():
+    group = bpy.data.node_groups.get(GROUP_NAME)
+    if group is not None and group.bl_idname == "GeometryNodeTree":
+        return group
+    group = bpy.data.node_groups.new(GROUP_NAME, "GeometryNodeTree")
+    group.is_modifier = True
+    group_socket(group, "Geometry", "INPUT", "NodeSocketGeometry")
+    group_socket(group, "Geometry", "OUTPUT", "NodeSocketGeometry")
+    defaults = {"Down": (0.0, 0.0, -1.0), "Movement Flip": (1.0, 1.0, 1.0)}
+    for name, kind, description in INPUTS:
+        group_socket(group, name, "INPUT", kind, defaults.get(name), description=description)
+
+    b = NodeBuilder(group)
+    gi = b.node("NodeGroupInput")
+    go = b.node("NodeGroupOutput")
+
+    layer = b.node("GeometryNodeInputNamedAttribute", data_type="FLOAT")
+    layer.inputs["Name"].default_value = fmt.LAYER
+    l = layer.outputs["Attribute"]
+    mask = b.node("GeometryNodeInputNamedAttribute", data_type="FLOAT_VECTOR")
+    mask.inputs["Name"].default_value = fmt.FUR_MASK
+    mask_x = b.node("ShaderNodeSeparateXYZ", {0: mask.outputs["Attribute"]}).outputs["X"]
+    length_scale = b.node("GeometryNodeSwitch", input_type="FLOAT")
+    b.link(mask.outputs["Exists"], length_scale.inputs["Switch"])
+    length_scale.inputs["False"].default_value = 1.0
+    b.link(mask_x, length_scale.inputs["True"])
+    length_scale = length_scale.outputs[0]
+
+    # World to object space, for directions.
+    self_object = b.node("GeometryNodeSelfObject")
+    info = b.node("GeometryNodeObjectInfo", transform_space="ORIGINAL")
+    b.link(self_object.outputs[0], info.inputs["Object"])
+    inverse = b.node("FunctionNodeInvertMatrix", {0: info.outputs["Transform"]}).outputs["Matrix"]
+
+    def to_object(direction):
+        n = b.node("FunctionNodeTransformDirection")
+        b.link(direction, n.inputs["Direction"])
+        b.link(inverse, n.inputs["Transform"])
+        return n.outputs[0]
+
+    down = b.vmath("NORMALIZE", to_object(gi.outputs["Down"]))
+    velocity = to_object(gi.outputs["Velocity"])
+    m = b.vmath("MULTIPLY", b.scale(velocity, b.mul(gi.outputs["Movement Scale"], -1.0)),
+                gi.outputs["Movement Flip"])
+    l3 = b.mul(b.mul(l, l), l)
+    offset = b.vmath("ADD", b.scale(down, gi.outputs["Gravity"]), m)
+    offset = b.scale(offset, b.mul(l3, length_scale))
+
+    # bound_offset: keep MIN_HEIGHT_FRACTION of the height above the root's tangent plane,
+    # then cap the length at BEND_CAP * height. The strand's direction is the deformed
+    # surface's normal (it follows an armature; _FUR_DIRECTION does not).
+    direction = b.node("GeometryNodeInputNormal").outputs["Normal"]
+    height = b.mul(b.mul(gi.outputs["Fur Length"], l), length_scale)
+    along = b.vmath("DOT_PRODUCT", offset, direction)
+    min_along = b.mul(height, -(1.0 - MIN_HEIGHT_FRACTION))
+    push = b.maximum(b.sub(min_along, along), 0.0)
+    offset = b.vmath("ADD", offset, b.scale(direction, push))
+    length = b.vmath("LENGTH", offset)
+    cap = b.mul(height, BEND_CAP)
+    offset = b.scale(offset, b.minimum(1.0, b.div(cap, b.maximum(length, 1e-20))))
+
+    setpos = b.node("GeometryNodeSetPosition")
+    b.link(gi.outputs["Geometry"], setpos.inputs["Geometry"])
+    b.link(offset, setpos.inputs["Offset"])
+    b.link(setpos.outputs[0], go.inputs["Geometry"])
+    return group
+
+
+def socket_id(group, name):
+    for item in group.interface.items_tree:
+        if item.item_type == "SOCKET" and item.in_out == "INPUT" and item.name == name:
+            return item.identifier
+    raise KeyError(name)
+
+
+def add_modifier(obj, info):
+    """Adds (or finds) the motion modifier, last in the stack (after an Armature), with the
+    file's shader_defaults."""
+    mod = obj.modifiers.get(MODIFIER_NAME)
+    if mod is None:
+        mod = obj.modifiers.new(MODIFIER_NAME, "NODES")
+    group = motion_group()
+    mod.node_group = group
+    values = {
+        "Gravity": info["gravity_force"],
+        "Movement Scale": info["movement_scale"],
+        "Movement Flip": tuple(info["movement_flip"]),
+        "Fur Length": info.length,
+    }
+    for name, value in values.items():
+        mod[socket_id(group, name)] = value
+    return mod
+
+
+def set_input(obj, name, value):
+    mod = obj.modifiers[MODIFIER_NAME]
+    mod[socket_id(mod.node_group, name)] = value
+    obj.update_tag()
+
+
+def get_input(obj, name):
+    mod = obj.modifiers[MODIFIER_NAME]
+    return mod[socket_id(mod.node_group, name)]
+
+
+class Spring:
+    """crates/furbake-viewer/src/motion.rs SpringDamper: value follows a target velocity."""
+
+    def __init__(self, value):
+        w = 2.0 * math.pi * SPRING_HZ
+        self.k = w * w
+        self.c = 2.0 * SPRING_DAMPING_RATIO * w
+        self.value = Vector(value)
+        self.rate = Vector((0.0, 0.0, 0.0))
+
+    def step(self, target, dt):
+        n = max(1, math.ceil(dt / SPRING_MAX_SUBSTEP))
+        h = dt / n
+        for _ in range(n):
+            self.rate = (self.rate + h * self.k * (target - self.value)) / (1.0 + h * self.c + h * h * self.k)
+            self.value = self.value + h * self.rate
+
+
+def bake_velocity(scene, obj):
+    """Keyframes the modifier's Velocity from the object's world motion, frame to frame, over
+    the scene's frame range. Returns the largest speed (0: the object does not move, and any
+    earlier keyframes are removed)."""
+    mod = obj.modifiers[MODIFIER_NAME]
+    ident = socket_id(mod.node_group, "Velocity")
+    path = 'modifiers["%s"]["%s"]' % (mod.name, ident)
+    fps = scene.render.fps / scene.render.fps_base
+    dt = 1.0 / fps
+    start, end = scene.frame_start, scene.frame_end
+    keep = scene.frame_current
+    positions = []
+    for f in range(start - 1, end + 1):
+        scene.frame_set(f)
+        positions.append(obj.matrix_world.translation.copy())
+    scene.frame_set(keep)
+    raw = [(positions[i + 1] - positions[i]) * fps for i in range(len(positions) - 1)]
+    if obj.animation_data and obj.animation_data.action:
+        _remove_fcurves(obj, path)
+    top = max((v.length for v in raw), default=0.0)
+    if top == 0.0:
+        mod[ident] = (0.0, 0.0, 0.0)
+        return 0.0
+    spring = Spring(raw[0])
+    for i, v in enumerate(raw):
+        if i > 0:
+            spring.step(v, dt)
+        mod[ident] = tuple(spring.value)
+        obj.keyframe_insert(data_path=path, frame=start + i)
+    for fcurve in _fcurves(obj, path):
+        for k in fcurve.keyframe_points:
+            k.interpolation = "LINEAR"
+    return top
+
+
+def _fcurves(obj, path):
+    ad = obj.animation_data
+    if ad is None or ad.action is None:
+        return []
+    action = ad.action
+    curves = []
+    # Blender 5 keeps F-curves in the action's channelbags (layered actions).
+    for layer in getattr(action, "layers", []):
+        for strip in layer.strips:
+            for bag in strip.channelbags:
+                curves.extend(fc for fc in bag.fcurves if fc.data_path == path)
+    return curves
+
+
+def _remove_fcurves(obj, path):
+    action = obj.animation_data.action
+    for layer in getattr(action, "layers", []):
+        for strip in layer.strips:
+            for bag in strip.channelbags:
+                for fc in [fc for fc in bag.fcurves if fc.data_path == path]:
+                    bag.fcurves.remove(fc)
