@@ -217,3 +217,16 @@ def fcurves_of(obj, data_path):
             for bag in strip.channelbags:
                 out.extend(fc for fc in bag.fcurves if fc.data_path == data_path)
     return out
+
+
+def upstream(node):
+    """Every node feeding `node` (and itself)."""
+    seen, stack, out = set(), [node], []
+    while stack:
+        n = stack.pop()
+        if n.name in seen:
+            continue
+        seen.add(n.name)
+        out.append(n)
+        stack.extend(s.links[0].from_node for s in n.inputs if s.is_linked)
+    return out

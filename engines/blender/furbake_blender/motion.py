@@ -172,6 +172,11 @@ def bake_velocity(scene, obj):
     mod = obj.modifiers[MODIFIER_NAME]
     ident = socket_id(mod.node_group, "Velocity")
     path = 'modifiers["%s"]["%s"]' % (mod.name, ident)
+    if not transform_may_move(obj):
+        # Nothing moves the object: skip the (slow) walk over every frame.
+        _remove_fcurves(obj, path)
+        mod[ident] = (0.0, 0.0, 0.0)
+        return 0.0
     fps = scene.render.fps / scene.render.fps_base
     dt = 1.0 / fps
     start, end = scene.frame_start, scene.frame_end
@@ -182,8 +187,7 @@ def bake_velocity(scene, obj):
         positions.append(obj.matrix_world.translation.copy())
     scene.frame_set(keep)
     raw = [(positions[i + 1] - positions[i]) * fps for i in range(len(positions) - 1)]
-    if obj.animation_data and obj.animation_data.action:
-        _remove_fcurves(obj, path)
+    _remove_fcurves(obj, path)
     top = max((v.length for v in raw), default=0.0)
     if top == 0.0:
         mod[ident] = (0.0, 0.0, 0.0)
@@ -198,6 +202,34 @@ def bake_velocity(scene, obj):
         for k in fcurve.keyframe_points:
             k.interpolation = "LINEAR"
     return top
+
+
+TRANSFORM_PATHS = ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle",
+                   "scale", "delta_location", "delta_rotation_euler", "delta_rotation_quaternion",
+                   "delta_scale")
+
+
+def transform_may_move(obj):
+    """Whether anything can move the object's world transform over time: an animated or
+    driven transform, a constraint, or a parent bone / vertex, on it or any parent."""
+    while obj is not None:
+        if obj.constraints or obj.parent_type not in ("OBJECT",):
+            return True
+        ad = obj.animation_data
+        if ad is not None:
+            if any(d.data_path.startswith(TRANSFORM_PATHS) for d in ad.drivers):
+                return True
+            actions = [ad.action] + [s.action for t in ad.nla_tracks for s in t.strips]
+            for action in actions:
+                if action is None:
+                    continue
+                for layer in getattr(action, "layers", []):
+                    for strip in layer.strips:
+                        for bag in strip.channelbags:
+                            if any(fc.data_path.startswith(TRANSFORM_PATHS) for fc in bag.fcurves):
+                                return True
+        obj = obj.parent
+    return False
 
 
 def _fcurves(obj, path):
@@ -215,6 +247,8 @@ def _fcurves(obj, path):
 
 
 def _remove_fcurves(obj, path):
+    if obj.animation_data is None or obj.animation_data.action is None:
+        return
     action = obj.animation_data.action
     for layer in getattr(action, "layers", []):
         for strip in layer.strips:

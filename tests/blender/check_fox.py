@@ -1,0 +1,98 @@
+"""The shared Fox (baked by the test) through the add-on: its colours, its Walk with the fur on.
+
+usage: check_fox.py FOX_FUR_GLB OUT_DIR. Renders stay outside the repository."""
+
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scene  # noqa: E402
+from scene import bpy, np  # noqa: E402
+
+glb, out = sys.argv[1], sys.argv[2]
+SIZE, SAMPLES = 200, 8
+facts = {}
+started = time.time()
+
+scene.fresh()
+obj = scene.import_fur(glb)[0]
+scene.viewer_camera_and_light([obj])
+scene.cycles(SIZE, SAMPLES)
+sc = bpy.context.scene
+
+# The fur takes the model's colours: its base colour is the skin's own texture, at the skin's UVs.
+inputs = scene.technique_inputs(obj)
+link = inputs["Base Colour"].links[0]
+texture = next(n for n in scene.upstream(link.from_node) if n.bl_idname == "ShaderNodeTexImage")
+skin = next(s.material for s in obj.material_slots if not s.material.get("furbake_material"))
+skin_images = {n.image.name for n in skin.node_tree.nodes if n.bl_idname == "ShaderNodeTexImage"}
+facts["fur_colour_image"] = texture.image.name
+assert texture.image.name in skin_images, (texture.image.name, skin_images)
+uv = texture.inputs["Vector"].links[0].from_node
+assert uv.bl_idname == "ShaderNodeUVMap" and uv.uv_map == "UVMap", uv
+
+# The Walk plays: the armature deforms skin and fur; the motion modifier comes after it.
+kinds = [m.type for m in obj.modifiers]
+facts["modifiers"] = kinds
+assert kinds.index("NODES") > kinds.index("ARMATURE"), kinds
+arm = obj.parent
+walk = bpy.data.actions["Walk"]
+arm.animation_data.action = walk
+for track in arm.animation_data.nla_tracks:
+    track.mute = True
+f0, f1 = 0, int(walk.frame_range[1] / 2)
+extras = obj.data.materials[1]["furbake"]
+length, vertex_count = float(extras["length"]), int(extras["vertex_count"])
+shells = int(extras["shells"])
+assert len(obj.data.vertices) == vertex_count, (len(obj.data.vertices), vertex_count)
+base = vertex_count // (shells + 1)
+
+
+def strand_lengths():
+    p, layer = scene.evaluated_points(obj)
+    roots = p[np.arange(len(p)) % base]
+    return p, layer, np.linalg.norm(p - roots, axis=1)
+
+
+sc.frame_set(f0)
+p0, layer, d0 = strand_lengths()
+sc.frame_set(f1)
+p1, _, d1 = strand_lengths()
+tips = layer > 0.999
+moved = np.linalg.norm(p1[:base] - p0[:base], axis=1).max()
+size = float(np.linalg.norm(p0.max(axis=0) - p0.min(axis=0)))
+facts["walk_root_motion_max_over_size"] = float(moved / size)
+facts["tip_distance_mean_over_length"] = [float(d0[tips].mean() / length), float(d1[tips].mean() / length)]
+assert moved > 0.01 * size, facts
+# The fur stays on the skin while walking: every tip within its (bent) length of its root.
+assert d1[tips].max() < 3.0 * length and abs(d1[tips].mean() / d0[tips].mean() - 1.0) < 0.1, facts
+
+renders = {}
+for frame in (f0, f1):
+    sc.frame_set(frame)
+    renders[frame] = scene.render(os.path.join(out, "fox_walk_%02d.png" % frame))
+scene.hide_fur(obj)
+sc.frame_set(f0)
+skin_only = scene.render(os.path.join(out, "fox_skin_%02d.png" % f0))
+fur = renders[f0]
+only = scene.fur_only(fur, skin_only)
+facts["coverage_fur_px"] = int(scene.coverage(fur).sum())
+facts["coverage_skin_px"] = int(scene.coverage(skin_only).sum())
+facts["fur_only_luminance"] = float(scene.luminance(fur[only][:, :3]).mean())
+assert facts["coverage_fur_px"] > 1.02 * facts["coverage_skin_px"], facts
+assert facts["fur_only_luminance"] > 0.05, facts
+changed = np.abs(renders[f1][..., :3] - renders[f0][..., :3]).max(axis=2) > 0.1
+facts["walk_changed_px"] = int(changed.sum())
+assert changed.sum() > 100, facts
+# The fur's rendered colour is the skin's: same chromaticity, not the bake's default orange.
+def chroma(rgb):
+    m = rgb.mean(axis=0)
+    return m / m.sum()
+fur_chroma = chroma(fur[only][:, :3])
+skin_chroma = chroma(skin_only[scene.coverage(skin_only)][:, :3])
+facts["chroma_fur_only"] = [float(c) for c in fur_chroma]
+facts["chroma_skin"] = [float(c) for c in skin_chroma]
+assert np.abs(fur_chroma - skin_chroma).max() < 0.08, facts
+facts["seconds"] = time.time() - started
+scene.report(**facts)

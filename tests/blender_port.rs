@@ -1,0 +1,208 @@
+//! The Blender port (engines/blender): the add-on imports baked files through its operator in
+//! pip's `bpy` (Blender 5 as a Python module, installed by tests/blender/setup.sh) and renders
+//! them in Cycles on the CPU. The checks themselves are Python scripts in tests/blender/; each
+//! asserts, prints one `FURBAKE_RESULT {json}` line, and exits non-zero on failure.
+//!
+//! Without `bpy` these tests say why and pass, unless `FURBAKE_REQUIRE_BLENDER=1` (or
+//! `FURBAKE_REQUIRE_STOCK=1`, which CI sets), where they fail. `FURBAKE_PYTHON` picks the
+//! interpreter (default `python3`). The Fox part needs ../shared/assets/Fox.glb (required with
+//! `FURBAKE_REQUIRE_ASSETS=1`). Renders go to a temporary folder (the Fox never into the
+//! repository); `FURBAKE_BLENDER_OUT=DIR` keeps them.
+//!
+//! Run: `FURBAKE_REQUIRE_BLENDER=1 cargo test --test blender_port -- --nocapture`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Mutex;
+
+/// Blender runs one check at a time: each one uses every core for Cycles.
+static BLENDER: Mutex<()> = Mutex::new(());
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn python() -> String {
+    std::env::var("FURBAKE_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+fn flag(name: &str) -> bool {
+    std::env::var(name).as_deref() == Ok("1")
+}
+
+/// True when `bpy` imports; otherwise skips (prints why) or, when required, fails.
+fn bpy_available() -> bool {
+    let out = Command::new(python())
+        .args(["-c", "import bpy; print(bpy.app.version_string)"])
+        .output();
+    let why = match out {
+        Ok(o) if o.status.success() => return true,
+        Ok(o) => format!(
+            "`{} -c 'import bpy'` failed: {}",
+            python(),
+            String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("")
+        ),
+        Err(e) => format!("cannot run {}: {e}", python()),
+    };
+    if flag("FURBAKE_REQUIRE_BLENDER") || flag("FURBAKE_REQUIRE_STOCK") {
+        panic!("Blender test cannot run: {why} (FURBAKE_REQUIRE_BLENDER/STOCK=1; run `bash tests/blender/setup.sh`)");
+    }
+    eprintln!("SKIPPED Blender test: {why} (run `bash tests/blender/setup.sh`; FURBAKE_REQUIRE_BLENDER=1 makes this a failure)");
+    false
+}
+
+fn fox_or_skip() -> Option<PathBuf> {
+    let fox = root().join("../shared/assets/Fox.glb");
+    if fox.is_file() {
+        return Some(fox);
+    }
+    assert!(!flag("FURBAKE_REQUIRE_ASSETS"), "FURBAKE_REQUIRE_ASSETS=1 but {} is missing", fox.display());
+    eprintln!("SKIPPED the Fox: {} is missing", fox.display());
+    None
+}
+
+fn out_dir(name: &str) -> (PathBuf, Option<tempfile::TempDir>) {
+    if let Ok(dir) = std::env::var("FURBAKE_BLENDER_OUT") {
+        let d = PathBuf::from(dir).join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        return (d, None);
+    }
+    let t = tempfile::tempdir().unwrap();
+    (t.path().to_path_buf(), Some(t))
+}
+
+fn bake(args: &[&str], output: &Path) {
+    let out = Command::new(env!("CARGO_BIN_EXE_furbake"))
+        .arg("bake")
+        .args(args)
+        .arg("-o")
+        .arg(output)
+        .arg("--quiet")
+        .output()
+        .expect("run furbake");
+    assert!(out.status.success(), "furbake bake {args:?} failed:\n{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// Runs a check script with `bpy`; returns its FURBAKE_RESULT object, or the failure.
+fn run_check(script: &str, args: &[&Path], envs: &[(&str, &str)]) -> Result<serde_json::Value, String> {
+    let started = std::time::Instant::now();
+    let out = Command::new(python())
+        .arg(root().join("tests/blender").join(script))
+        .args(args)
+        .envs(envs.iter().copied())
+        .output()
+        .expect("run python");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let result = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("FURBAKE_RESULT "))
+        .map(|j| serde_json::from_str(j).expect("FURBAKE_RESULT is JSON"));
+    eprintln!("{script} {envs:?}: {:.1} s", started.elapsed().as_secs_f64());
+    match (out.status.success(), result) {
+        (true, Some(r)) => Ok(r),
+        (ok, r) => {
+            let tail: Vec<&str> = stderr.lines().chain(stdout.lines()).filter(|l| !l.starts_with("Fra:")).collect();
+            let tail = tail[tail.len().saturating_sub(25)..].join("\n");
+            Err(format!("{script} failed (exit ok: {ok}, result: {r:?}):\n{tail}"))
+        }
+    }
+}
+
+fn check(script: &str, args: &[&Path]) -> serde_json::Value {
+    let r = run_check(script, args, &[]).unwrap_or_else(|e| panic!("{e}"));
+    eprintln!("{script}: {r}");
+    r
+}
+
+/// Format-version-1 files import on every hash seed through the operator, while Blender 5.0's
+/// own importer fails on some (its custom-attribute set-order bug, which the operator works
+/// around): `_LAYER` lands on k / N and `_FUR_DIRECTION` stays unit length on every seed.
+#[test]
+fn imports_on_every_hash_seed() {
+    let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
+    if !bpy_available() {
+        return;
+    }
+    let (dir, _keep) = out_dir("seeds");
+    let sphere = dir.join("sphere.glb");
+    bake(&["--noise", "strands"], &sphere);
+    let mut files = vec![sphere];
+    if let Some(fox) = fox_or_skip() {
+        let fox_fur = dir.join("fox_fur.glb");
+        bake(&[fox.to_str().unwrap()], &fox_fur);
+        files.push(fox_fur);
+    }
+    let args: Vec<&Path> = files.iter().map(|p| p.as_path()).collect();
+    let mut stock_failures = 0;
+    for seed in 0..10 {
+        let s = seed.to_string();
+        let r = run_check("check_import.py", &args, &[("PYTHONHASHSEED", &s)])
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        for (name, entry) in r["files"].as_object().unwrap() {
+            assert_eq!(entry["furbake"], true, "seed {seed}, {name}: {entry}");
+            assert_eq!(entry["layer_min"], 0.0, "seed {seed}, {name}: {entry}");
+            assert_eq!(entry["layer_max"], 1.0, "seed {seed}, {name}: {entry}");
+            if entry["stock"] == false {
+                stock_failures += 1;
+            }
+        }
+    }
+    eprintln!("operator: {} of {} imports; Blender's own importer failed {stock_failures}", 10 * files.len(), 10 * files.len());
+    // The pinned bpy (5.0.1) has the bug: without a failing control the work-around is untested.
+    assert!(stock_failures > 0, "the stock importer never failed: is the set-order bug fixed in this bpy?");
+}
+
+/// The demo sphere, strands and classic noise: Cycles shows the fur (not black, beyond the
+/// skin's silhouette, in the skin's colour), gravity pulls it down, the lag trails the motion,
+/// and Cycles' default 8 transparent bounces (kept on request) render it black, with a warning.
+#[test]
+fn demo_sphere_renders_in_cycles() {
+    let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
+    if !bpy_available() {
+        return;
+    }
+    let (dir, _keep) = out_dir("sphere");
+    let strands = dir.join("sphere_strands.glb");
+    let classic = dir.join("sphere_classic.glb");
+    bake(&["--noise", "strands"], &strands);
+    bake(&["--noise", "classic"], &classic);
+    check("check_sphere.py", &[&strands, &classic, &dir]);
+}
+
+/// The shared Fox: the fur takes the skin's texture, the Walk deforms skin and fur together,
+/// and the Cycles render shows fur in the Fox's colours at two times of the Walk.
+#[test]
+fn fox_walks_with_fur_in_cycles() {
+    let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
+    if !bpy_available() {
+        return;
+    }
+    let Some(fox) = fox_or_skip() else { return };
+    let (dir, _keep) = out_dir("fox");
+    let fox_fur = dir.join("fox_fur.glb");
+    bake(&[fox.to_str().unwrap()], &fox_fur);
+    check("check_fox.py", &[&fox_fur, &dir]);
+}
+
+/// The zip that engines/blender/build_zip.py writes installs as a Blender extension and
+/// registers the operator.
+#[test]
+fn addon_zip_installs_as_an_extension() {
+    let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
+    if !bpy_available() {
+        return;
+    }
+    let (dir, _keep) = out_dir("install");
+    let zip = dir.join("furbake_blender.zip");
+    let built = Command::new(python())
+        .arg(root().join("engines/blender/build_zip.py"))
+        .arg(&zip)
+        .output()
+        .expect("run build_zip.py");
+    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+    let user = dir.join("blender-user");
+    std::fs::create_dir_all(&user).unwrap();
+    let r = check("check_install.py", &[&zip, &user]);
+    assert_eq!(r["enabled"], true, "{r}");
+}
