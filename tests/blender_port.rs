@@ -154,8 +154,10 @@ fn imports_on_every_hash_seed() {
 }
 
 /// The demo sphere, strands and classic noise: Cycles shows the fur (not black, beyond the
-/// skin's silhouette, in the skin's colour), gravity pulls it down, the lag trails the motion,
-/// and Cycles' default 8 transparent bounces (kept on request) render it black, with a warning.
+/// skin's silhouette, in the skin's colour), with our viewer's silhouette (IoU > 0.9 of the
+/// object masks, fur included) and hue (mean chromaticity within 0.04) at the same camera;
+/// gravity pulls it down, the lag trails the motion, and Cycles' default 8 transparent bounces
+/// (kept on request) render it black, with a warning.
 #[test]
 fn demo_sphere_renders_in_cycles() {
     let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
@@ -167,7 +169,24 @@ fn demo_sphere_renders_in_cycles() {
     let classic = dir.join("sphere_classic.glb");
     bake(&["--noise", "strands"], &strands);
     bake(&["--noise", "classic"], &classic);
-    check("check_sphere.py", &[&strands, &classic, &dir]);
+    // Our viewer's picture at the same size and camera, for the side-by-side comparison.
+    let viewer = dir.join("viewer.png");
+    let shot = Command::new(env!("CARGO_BIN_EXE_furbake"))
+        .arg("view")
+        .arg(&strands)
+        .arg("--screenshot")
+        .arg(&viewer)
+        .args(["--size", "200x200", "--camera", "30,15"])
+        .output()
+        .expect("run furbake view");
+    if shot.status.success() {
+        check("check_sphere.py", &[&strands, &classic, &dir, &viewer]);
+    } else {
+        let err = String::from_utf8_lossy(&shot.stderr);
+        assert!(!flag("FURBAKE_REQUIRE_GPU"), "no viewer screenshot with FURBAKE_REQUIRE_GPU=1: {err}");
+        eprintln!("SKIPPED the comparison with our viewer (no GPU adapter): {err}");
+        check("check_sphere.py", &[&strands, &classic, &dir]);
+    }
 }
 
 /// The shared Fox: the fur takes the skin's texture, the Walk deforms skin and fur together,

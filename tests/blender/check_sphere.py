@@ -12,6 +12,9 @@ import scene  # noqa: E402
 from scene import bpy, motion, np  # noqa: E402
 
 strands_glb, classic_glb, out = sys.argv[1], sys.argv[2], sys.argv[3]
+# Optional: our viewer's screenshot of STRANDS_GLB at the same size and camera
+# (`furbake view --screenshot --size 200x200 --camera 30,15`).
+viewer_png = sys.argv[4] if len(sys.argv) > 4 else None
 SIZE, SAMPLES = 200, 8
 facts = {}
 started = time.time()
@@ -56,6 +59,21 @@ skin_material = next(s.material for s in obj.material_slots if not s.material.ge
 facts["fur_base_colour"] = [round(c, 4) for c in base]
 assert np.allclose(base, (0.8, 0.5, 0.3), atol=1e-4), base
 assert mean_rgb[0] > mean_rgb[1] > mean_rgb[2], mean_rgb
+
+# 1b. Against our viewer at the same camera: the same silhouette (fur included) and hue.
+if viewer_png:
+    viewer = scene.load_rgba(viewer_png)
+    v_mask = np.abs(viewer[..., :3] - viewer[0:1, 0:1, :3]).max(axis=2) > 0.05
+    c_mask = scene.coverage(fur)
+    facts["viewer_iou"] = float((v_mask & c_mask).sum() / (v_mask | c_mask).sum())
+    both = v_mask & c_mask
+    chroma = lambda rgb: rgb.mean(axis=0) / rgb.mean(axis=0).sum()  # noqa: E731
+    facts["viewer_chroma"] = [float(c) for c in chroma(viewer[both][:, :3])]
+    facts["cycles_chroma"] = [float(c) for c in chroma(fur[both][:, :3])]
+    facts["viewer_mean_srgb"] = [float(c) for c in viewer[both][:, :3].mean(axis=0)]
+    facts["cycles_mean_srgb"] = [float(c) for c in fur[both][:, :3].mean(axis=0)]
+    assert facts["viewer_iou"] > 0.9, facts
+    assert np.abs(np.array(facts["viewer_chroma"]) - facts["cycles_chroma"]).max() < 0.04, facts
 
 # 2. Gravity moves the fur down: tips by exactly gravity_force along world -Z, and the picture's
 # lowest fur row drops.

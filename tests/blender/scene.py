@@ -26,7 +26,8 @@ LIGHT_AZIMUTH, LIGHT_ELEVATION = 40.0, 35.0
 LIGHT_RADIANCE = (2.6, 2.5, 2.3)
 CLEAR = (0.02, 0.02, 0.025)
 SKY = (0.33, 0.36, 0.42)
-VIEW_TRANSFORM = "ACES 1.3"
+# Blender 5's default view transform (the user's default scene).
+VIEW_TRANSFORM = "AgX"
 
 
 def fresh():
