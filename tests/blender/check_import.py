@@ -21,15 +21,17 @@ for path in sys.argv[1:]:
     entry = {"stock": stock}
     try:
         furs = scene.import_fur(path)
-        layer = np.empty(len(furs[0].data.vertices), dtype=np.float32)
-        furs[0].data.attributes["_LAYER"].data.foreach_get("value", layer)
-        direction = np.empty(len(furs[0].data.vertices) * 3, dtype=np.float32)
-        furs[0].data.attributes["_FUR_DIRECTION"].data.foreach_get("vector", direction)
-        lengths = np.linalg.norm(direction.reshape(-1, 3), axis=1)
+        mesh = furs[0].data
+        layer = scene.layer_values(mesh)
+        lengths = np.ones(1)
+        if "_FUR_DIRECTION" in mesh.attributes:
+            direction = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+            mesh.attributes["_FUR_DIRECTION"].data.foreach_get("vector", direction)
+            lengths = np.linalg.norm(direction.reshape(-1, 3), axis=1)
         entry.update(furbake=True, fur_objects=len(furs), layer_min=float(layer.min()),
                      layer_max=float(layer.max()), direction_length_min=float(lengths.min()),
                      direction_length_max=float(lengths.max()))
-        # The arrays line up: _LAYER holds k / N, _FUR_DIRECTION unit vectors.
+        # The arrays line up: the layer holds k / N, _FUR_DIRECTION (if any) unit vectors.
         shells = furs[0]["furbake_shells"]
         on_grid = np.abs(layer * shells - np.round(layer * shells)).max()
         entry["layer_off_grid"] = float(on_grid)

@@ -173,12 +173,26 @@ def evaluated_points(obj):
     n = len(mesh.vertices)
     co = np.empty(n * 3, dtype=np.float64)
     mesh.vertices.foreach_get("co", co)
-    layer = np.empty(n, dtype=np.float32)
-    mesh.attributes["_LAYER"].data.foreach_get("value", layer)
+    layer = layer_values(mesh)
     m = np.array(ev.matrix_world)
     co = co.reshape(n, 3) @ m[:3, :3].T + m[:3, 3]
     ev.to_mesh_clear()
     return co, layer
+
+
+def layer_values(mesh):
+    """Each vertex's layer: `_LAYER`, or TEXCOORD_1.x (UVMap.001, per corner) without it."""
+    n = len(mesh.vertices)
+    layer = np.empty(n, dtype=np.float32)
+    if "_LAYER" in mesh.attributes:
+        mesh.attributes["_LAYER"].data.foreach_get("value", layer)
+        return layer
+    uv = np.empty(len(mesh.loops) * 2, dtype=np.float32)
+    mesh.uv_layers["UVMap.001"].data.foreach_get("uv", uv)
+    corner_vert = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", corner_vert)
+    layer[corner_vert] = uv.reshape(-1, 2)[:, 0]
+    return layer
 
 
 def fur_only(fur_rgba, skin_rgba, threshold=0.5):

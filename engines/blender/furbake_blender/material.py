@@ -169,9 +169,10 @@ def build_fur_material(material, info, mesh, skin_material):
     # The noise is data, not colour; RGB and A are separate channels (FORMAT.md).
     noise.colorspace_settings.name = "Non-Color"
     noise.alpha_mode = "CHANNEL_PACKED"
-    skin_image, skin_factor = base_colour_source(skin_material)
+    # Without one skin to take the colour from, the fur keeps its own material's factor.
+    skin_image, skin_factor = base_colour_source(skin_material if skin_material else None)
     if skin_material is None:
-        skin_factor = info["base_colour"]
+        skin_image, skin_factor = None, base_colour_source(material)[1]
 
     tree = material.node_tree
     tree.nodes.clear()

@@ -58,9 +58,17 @@ def motion_group():
     gi = b.node("NodeGroupInput")
     go = b.node("NodeGroupOutput")
 
+    # The layer: _LAYER, or TEXCOORD_1.x (its copy, FORMAT.md) in a file without it.
     layer = b.node("GeometryNodeInputNamedAttribute", data_type="FLOAT")
     layer.inputs["Name"].default_value = fmt.LAYER
-    l = layer.outputs["Attribute"]
+    copy = b.node("GeometryNodeInputNamedAttribute", data_type="FLOAT_VECTOR")
+    copy.inputs["Name"].default_value = fmt.UV_LAYER_COPY
+    copy_x = b.node("ShaderNodeSeparateXYZ", {0: copy.outputs["Attribute"]}).outputs["X"]
+    pick = b.node("GeometryNodeSwitch", input_type="FLOAT")
+    b.link(layer.outputs["Exists"], pick.inputs["Switch"])
+    b.link(copy_x, pick.inputs["False"])
+    b.link(layer.outputs["Attribute"], pick.inputs["True"])
+    l = pick.outputs[0]
     mask = b.node("GeometryNodeInputNamedAttribute", data_type="FLOAT_VECTOR")
     mask.inputs["Name"].default_value = fmt.FUR_MASK
     mask_x = b.node("ShaderNodeSeparateXYZ", {0: mask.outputs["Attribute"]}).outputs["X"]
