@@ -13,12 +13,16 @@ pub const BEND_CAP: f32 = 2.0;
 /// Soft edge of a `strands` cross-section, in strand radii (anti-aliases the round strands).
 pub const STRAND_EDGE: f32 = 0.15;
 
-/// `noise_kind`: which alpha the fur shader evaluates (FORMAT.md `extras.furbake.noise_kind`).
-pub mod noise_kind {
-    /// `classic`: the technique's alpha fit.
-    pub const CLASSIC: u32 = 0;
-    /// `strands`: round tapering strands.
-    pub const STRANDS: u32 = 1;
+use crate::format::NoiseKind;
+
+/// The shader's `noise_kind` code of a kind: its position in [`NoiseKind::ALL`]. The WGSL
+/// names it `NOISE_<NAME>` (`NOISE_CLASSIC`, `NOISE_STRANDS`), so a new kind needs no code
+/// here.
+pub fn noise_kind_code(kind: NoiseKind) -> u32 {
+    NoiseKind::ALL
+        .iter()
+        .position(|&k| k == kind)
+        .expect("ALL lists every kind") as u32
 }
 
 /// `alpha_mode`: how the fur's alpha reaches the framebuffer.
@@ -48,10 +52,9 @@ pub const F32_CONSTS: [(&str, f32); 3] = [
     ("STRAND_EDGE", STRAND_EDGE),
 ];
 
-/// Every `u32` constant under its WGSL name.
-pub const U32_CONSTS: [(&str, u32); 8] = [
-    ("NOISE_CLASSIC", noise_kind::CLASSIC),
-    ("NOISE_STRANDS", noise_kind::STRANDS),
+/// Every `u32` mode code under its WGSL name (the noise kinds' come from
+/// [`noise_kind_code`]).
+pub const U32_CONSTS: [(&str, u32); 6] = [
     ("ALPHA_BLEND", alpha_mode::BLEND),
     ("ALPHA_TEST", alpha_mode::TEST),
     ("ALPHA_TO_COVERAGE", alpha_mode::TO_COVERAGE),
@@ -69,10 +72,23 @@ pub fn source() -> String {
         // decimal point (`2.0`), which WGSL parses as the same value.
         s += &format!("const {name}: f32 = {value:?};\n");
     }
-    for (name, value) in U32_CONSTS {
+    for (name, value) in u32_consts() {
         s += &format!("const {name}: u32 = {value}u;\n");
     }
     s
+}
+
+/// Every `u32` constant of [`source`]: `NOISE_<NAME>` per noise kind, then [`U32_CONSTS`].
+pub fn u32_consts() -> Vec<(String, u32)> {
+    let noise = NoiseKind::ALL.iter().map(|&k| {
+        (
+            format!("NOISE_{}", k.name().to_uppercase()),
+            noise_kind_code(k),
+        )
+    });
+    noise
+        .chain(U32_CONSTS.iter().map(|&(n, v)| (n.to_string(), v)))
+        .collect()
 }
 
 #[cfg(test)]
@@ -104,8 +120,8 @@ mod tests {
                 "{name}"
             );
         }
-        for (name, value) in U32_CONSTS {
-            let text = value_of(&src, name, "u32");
+        for (name, value) in u32_consts() {
+            let text = value_of(&src, &name, "u32");
             assert_eq!(
                 text.strip_suffix('u').unwrap().parse::<u32>().unwrap(),
                 value,
@@ -113,8 +129,12 @@ mod tests {
             );
         }
         // One line per constant, no name twice.
-        let mut names: Vec<&str> = F32_CONSTS.iter().map(|c| c.0).collect();
-        names.extend(U32_CONSTS.iter().map(|c| c.0));
+        let mut names: Vec<String> = F32_CONSTS.iter().map(|c| c.0.to_string()).collect();
+        names.extend(u32_consts().into_iter().map(|c| c.0));
+        assert!(
+            names.iter().any(|n| n == "NOISE_CLASSIC")
+                && names.iter().any(|n| n == "NOISE_STRANDS")
+        );
         let n = names.len();
         names.sort_unstable();
         names.dedup();
@@ -130,7 +150,7 @@ mod tests {
             s.dedup();
             s.len() == v.len()
         };
-        assert!(distinct(&[noise_kind::CLASSIC, noise_kind::STRANDS]));
+        assert!(distinct(&NoiseKind::ALL.map(noise_kind_code)));
         assert!(distinct(&[
             alpha_mode::BLEND,
             alpha_mode::TEST,

@@ -34,86 +34,6 @@ pub use skeleton::{JointPose, Skeleton, SkinMotion};
 
 use anyhow::Context;
 
-/// Settings for a mesh from the options: file defaults, then `--set`, camera, light.
-pub fn settings_from_options(mesh: &ViewMesh, opts: &ViewOptions) -> Result<ViewSettings> {
-    let mut s = ViewSettings::for_mesh(mesh);
-    for a in &opts.set {
-        s.params.apply_assignment(a)?;
-    }
-    if let Some((az, el, dist)) = opts.camera {
-        s.camera.azimuth_deg = az;
-        s.camera.elevation_deg = el;
-        if let Some(d) = dist {
-            s.camera.distance = d;
-        }
-    }
-    if let Some((az, el)) = opts.light {
-        s.light.azimuth_deg = az;
-        s.light.elevation_deg = el;
-    }
-    s.length_preserving = opts.preserve_length;
-    s.exposure = opts.exposure;
-    s.lod = opts.lod;
-    s.fins = opts.fins;
-    if !(opts.fin_power.is_finite() && opts.fin_power > 0.0) {
-        return Err(ViewerError::BadValue {
-            name: "fin-power".into(),
-            message: format!("{} must be a positive number", opts.fin_power),
-        });
-    }
-    s.fin_power = opts.fin_power;
-    if let Some(k) = opts.lod {
-        if !mesh.lods.iter().any(|l| l.level == k) {
-            return Err(ViewerError::BadValue {
-                name: "lod".into(),
-                message: format!(
-                    "{}: no level {k}; the file has levels {}",
-                    opts.file.display(),
-                    mesh.lods
-                        .iter()
-                        .map(|l| l.level.to_string())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            });
-        }
-    }
-    Ok(s)
-}
-
-/// The skinned motion `--animation` asks for: None for an unskinned file (where
-/// `--animation NAME` is an error naming the file), the rest pose for `--animation none`,
-/// otherwise the named (or the first) animation.
-pub fn skin_motion_for(mesh: &ViewMesh, opts: &ViewOptions) -> Result<Option<SkinMotion>> {
-    let wanted = opts.animation.as_deref();
-    let Some(skeleton) = mesh.skeleton.clone() else {
-        return match wanted {
-            None | Some("none") => Ok(None),
-            Some(name) => Err(ViewerError::File {
-                path: opts.file.clone(),
-                message: format!("no animation `{name}`: the file is not skinned"),
-            }),
-        };
-    };
-    let animation = match wanted {
-        Some("none") => None,
-        Some(name) => Some(
-            skeleton
-                .find_animation(name)
-                .map_err(|e| ViewerError::File {
-                    path: opts.file.clone(),
-                    message: e.to_string(),
-                })?,
-        ),
-        None => skeleton.animations().into_iter().next(),
-    };
-    Ok(Some(SkinMotion::with_lag_unit(
-        skeleton,
-        animation,
-        mesh.bounding_radius(),
-    )))
-}
-
 /// One line about what a frame drew: level of detail and animation.
 pub fn describe_frame(
     off: &Offscreen,
@@ -152,21 +72,16 @@ pub fn describe_frame(
     line
 }
 
-/// Motion scale: paths are sized to the model's bounding radius.
-pub fn motion_for(mesh: &ViewMesh, opts: &ViewOptions) -> MotionState {
-    MotionState::new(opts.motion, mesh.bounding_radius(), opts.velocity)
-}
-
 /// Renders `--screenshot` (and `--turntable`) offscreen. Returns the files written.
 pub fn screenshot(
     opts: &ViewOptions,
     mesh: &ViewMesh,
     out: &std::path::Path,
 ) -> Result<Vec<std::path::PathBuf>> {
-    let settings = settings_from_options(mesh, opts)?;
-    let mut motion = motion_for(mesh, opts);
+    let settings = opts.settings(mesh)?;
+    let mut motion = opts.motion_state(mesh);
     motion.advance_to(opts.time.max(0.0));
-    let mut skin = skin_motion_for(mesh, opts)?;
+    let mut skin = opts.skin_motion(mesh)?;
     let gpu = Gpu::headless()?;
     let (w, h) = opts.size;
     let mut off = Offscreen::new(gpu, mesh, w, h, opts.blend)?;

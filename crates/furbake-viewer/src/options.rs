@@ -6,8 +6,11 @@ use std::path::PathBuf;
 
 use glam::Vec3;
 
-use crate::motion::MotionMode;
-use crate::render::{BlendMode, FinMode};
+use crate::error::{Result, ViewerError};
+use crate::mesh::ViewMesh;
+use crate::motion::{MotionMode, MotionState};
+use crate::render::{BlendMode, FinMode, ViewSettings};
+use crate::skeleton::SkinMotion;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViewOptions {
@@ -87,5 +90,90 @@ impl ViewOptions {
             size,
             ..ViewOptions::new(file)
         }
+    }
+
+    /// Settings for a mesh from the options: file defaults, then `--set`, camera, light.
+    pub fn settings(&self, mesh: &ViewMesh) -> Result<ViewSettings> {
+        let mut s = ViewSettings::for_mesh(mesh);
+        for a in &self.set {
+            s.params.apply_assignment(a)?;
+        }
+        if let Some((az, el, dist)) = self.camera {
+            s.camera.azimuth_deg = az;
+            s.camera.elevation_deg = el;
+            if let Some(d) = dist {
+                s.camera.distance = d;
+            }
+        }
+        if let Some((az, el)) = self.light {
+            s.light.azimuth_deg = az;
+            s.light.elevation_deg = el;
+        }
+        s.length_preserving = self.preserve_length;
+        s.exposure = self.exposure;
+        s.lod = self.lod;
+        s.fins = self.fins;
+        if !(self.fin_power.is_finite() && self.fin_power > 0.0) {
+            return Err(ViewerError::BadValue {
+                name: "fin-power".into(),
+                message: format!("{} must be a positive number", self.fin_power),
+            });
+        }
+        s.fin_power = self.fin_power;
+        if let Some(k) = self.lod {
+            if !mesh.lods.iter().any(|l| l.level == k) {
+                return Err(ViewerError::BadValue {
+                    name: "lod".into(),
+                    message: format!(
+                        "{}: no level {k}; the file has levels {}",
+                        self.file.display(),
+                        mesh.lods
+                            .iter()
+                            .map(|l| l.level.to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                });
+            }
+        }
+        Ok(s)
+    }
+
+    /// The skinned motion `--animation` asks for: None for an unskinned file (where
+    /// `--animation NAME` is an error naming the file), the rest pose for `--animation none`,
+    /// otherwise the named (or the first) animation.
+    pub fn skin_motion(&self, mesh: &ViewMesh) -> Result<Option<SkinMotion>> {
+        let wanted = self.animation.as_deref();
+        let Some(skeleton) = mesh.skeleton.clone() else {
+            return match wanted {
+                None | Some("none") => Ok(None),
+                Some(name) => Err(ViewerError::File {
+                    path: self.file.clone(),
+                    message: format!("no animation `{name}`: the file is not skinned"),
+                }),
+            };
+        };
+        let animation = match wanted {
+            Some("none") => None,
+            Some(name) => Some(
+                skeleton
+                    .find_animation(name)
+                    .map_err(|e| ViewerError::File {
+                        path: self.file.clone(),
+                        message: e.to_string(),
+                    })?,
+            ),
+            None => skeleton.animations().into_iter().next(),
+        };
+        Ok(Some(SkinMotion::with_lag_unit(
+            skeleton,
+            animation,
+            mesh.bounding_radius(),
+        )))
+    }
+
+    /// Motion scale: paths are sized to the model's bounding radius.
+    pub fn motion_state(&self, mesh: &ViewMesh) -> MotionState {
+        MotionState::new(self.motion, mesh.bounding_radius(), self.velocity)
     }
 }

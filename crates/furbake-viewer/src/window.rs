@@ -91,9 +91,9 @@ pub fn run_window(opts: &ViewOptions, mesh: ViewMesh) -> Result<()> {
     debug_assert!(SCALARS
         .iter()
         .all(|s| PARAM_NAMES.iter().any(|(n, v)| n == s && !v)));
-    let settings = crate::settings_from_options(&mesh, opts)?;
-    let motion = crate::motion_for(&mesh, opts);
-    let mut skin = crate::skin_motion_for(&mesh, opts)?;
+    let settings = opts.settings(&mesh)?;
+    let motion = opts.motion_state(&mesh);
+    let mut skin = opts.skin_motion(&mesh)?;
     if let Some(s) = skin.as_mut() {
         s.advance_to(opts.time.max(0.0));
     }

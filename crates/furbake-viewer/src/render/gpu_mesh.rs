@@ -3,13 +3,12 @@
 
 use std::ops::Range;
 
-use furbake_core::wgsl_prelude::noise_kind;
 use glam::Vec3;
 use wgpu::util::DeviceExt;
 
 use crate::error::{Result, ViewerError};
 use crate::gpu::Gpu;
-use crate::mesh::{NoiseKind, ViewMesh};
+use crate::mesh::ViewMesh;
 use crate::render::lod;
 use crate::render::pipelines::Renderer;
 use crate::render::uniforms::JointGpu;
@@ -69,14 +68,6 @@ impl GpuMesh {
             self.radius,
             self.fur_length,
         )
-    }
-}
-
-/// The shader's code for a noise kind.
-pub fn noise_code(kind: NoiseKind) -> u32 {
-    match kind {
-        NoiseKind::Classic => noise_kind::CLASSIC,
-        NoiseKind::Strands => noise_kind::STRANDS,
     }
 }
 
@@ -212,7 +203,7 @@ impl Renderer {
             centre: (lo + hi) * 0.5,
             radius: (hi - lo).length() * 0.5,
             bind_group,
-            noise_code: noise_code(mesh.noise_kind()),
+            noise_code: furbake_core::wgsl_prelude::noise_kind_code(mesh.noise_kind()),
             fur_length: mesh.extras.length,
             vertex_count: mesh.positions.len() as u32,
         })
