@@ -89,6 +89,7 @@ fn run_check(script: &str, args: &[&Path], envs: &[(&str, &str)]) -> Result<serd
     let out = Command::new(python())
         .arg(root().join("tests/blender").join(script))
         .args(args)
+        .env("PYTHONDONTWRITEBYTECODE", "1")
         .envs(envs.iter().copied())
         .output()
         .expect("run python");

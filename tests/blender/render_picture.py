@@ -1,5 +1,6 @@
 """Renders a furbake file in Cycles through the add-on, at our viewer's camera and light (the
-README's picture). usage: render_picture.py GLB OUT.png [SIZE [SAMPLES]]"""
+README's picture). usage: render_picture.py GLB OUT.png [SIZE [SAMPLES [DISTANCE]]]
+(DISTANCE as `furbake view --camera 30,15,DISTANCE`)"""
 
 import os
 import sys
@@ -13,7 +14,8 @@ size = int(sys.argv[3]) if len(sys.argv) > 3 else 400
 samples = int(sys.argv[4]) if len(sys.argv) > 4 else 64
 scene.fresh()
 furs = scene.import_fur(glb)
-scene.viewer_camera_and_light(furs)
+distance = float(sys.argv[5]) if len(sys.argv) > 5 else None
+scene.viewer_camera_and_light(furs, distance=distance)
 scene.cycles(size, samples, transparent=False)
 bpy.context.scene.cycles.use_denoising = False
 scene.render(os.path.abspath(png))

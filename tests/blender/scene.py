@@ -63,19 +63,21 @@ def world_bounds(objects):
     return lo, hi
 
 
-def viewer_camera_and_light(objects, azimuth=CAMERA_AZIMUTH, elevation=CAMERA_ELEVATION):
-    """A camera and sun placed as `furbake view` places its own for these objects."""
+def viewer_camera_and_light(objects, azimuth=CAMERA_AZIMUTH, elevation=CAMERA_ELEVATION, distance=None):
+    """A camera and sun placed as `furbake view` places its own for these objects
+    (`--camera AZ,EL[,DIST]`: DIST in mesh units, default 2.8 x the bounding radius)."""
     scene = bpy.context.scene
     lo, hi = world_bounds(objects)
     centre, radius = (lo + hi) * 0.5, (hi - lo).length * 0.5
+    distance = distance if distance is not None else CAMERA_DISTANCE * radius
     cam_data = bpy.data.cameras.new("viewer camera")
     cam_data.sensor_fit = "VERTICAL"
     cam_data.angle_y = math.radians(CAMERA_FOV_Y)
-    cam_data.clip_start = radius * 2.8 * 0.01
+    cam_data.clip_start = distance * 0.01
     cam_data.clip_end = radius * 40.0
     cam = bpy.data.objects.new("viewer camera", cam_data)
     scene.collection.objects.link(cam)
-    cam.location = centre + viewer_direction(azimuth, elevation) * CAMERA_DISTANCE * radius
+    cam.location = centre + viewer_direction(azimuth, elevation) * distance
     cam.rotation_euler = (centre - cam.location).to_track_quat("-Z", "Y").to_euler()
     scene.camera = cam
     sun_data = bpy.data.lights.new("viewer sun", "SUN")

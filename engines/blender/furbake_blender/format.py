@@ -9,7 +9,8 @@ COLOR_0 "Color", and stores glTF `extras` as custom properties of the mesh and m
 LAYER = "_LAYER"
 FUR_DIRECTION = "_FUR_DIRECTION"
 FUR_MASK = "_FUR_MASK"
-# TEXCOORD_0 (the input's UVs) and TEXCOORD_1 (x = layer copy, y = element kind).
+# TEXCOORD_0 (the input's UVs) and TEXCOORD_1 (x = layer copy, y = element kind). The importer
+# stores V flipped (1 - v), so TEXCOORD_1.y reads as 1 - Y in Blender; x is unchanged.
 UV_MAIN = "UVMap"
 UV_LAYER_COPY = "UVMap.001"
 

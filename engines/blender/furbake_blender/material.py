@@ -196,7 +196,8 @@ def build_fur_material(material, info, mesh, skin_material):
         xyz = b.node("ShaderNodeSeparateXYZ", {0: copy.outputs["UV"]})
         if fmt.LAYER not in names:
             b.link(xyz.outputs["X"], gin["Layer"])
-        b.link(xyz.outputs["Y"], gin["Fin"])
+        # Blender's importer flips V (v -> 1 - v): the fin tag TEXCOORD_1.y is 1 - Y here.
+        b.link(b.sub(1.0, xyz.outputs["Y"]), gin["Fin"])
     if fmt.FUR_MASK in names:
         mask = b.node("ShaderNodeAttribute", attribute_type="GEOMETRY", attribute_name=fmt.FUR_MASK)
         mxyz = b.node("ShaderNodeSeparateXYZ", {0: mask.outputs["Vector"]})
