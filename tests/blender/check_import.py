@@ -32,6 +32,12 @@ for path in sys.argv[1:]:
                      layer_max=float(layer.max()), direction_length_min=float(lengths.min()),
                      direction_length_max=float(lengths.max()))
         # The arrays line up: the layer holds k / N, _FUR_DIRECTION (if any) unit vectors.
+        # EEVEE: blended in index order, back faces culled, transparent shadows.
+        fur_materials = [sl.material for sl in furs[0].material_slots if sl.material.get("furbake_material")]
+        entry["eevee"] = [(m.surface_render_method, m.use_backface_culling, m.use_transparent_shadow)
+                          for m in fur_materials]
+        if not fur_materials or any(e != ("BLENDED", True, True) for e in entry["eevee"]):
+            failed = True
         shells = furs[0]["furbake_shells"]
         on_grid = np.abs(layer * shells - np.round(layer * shells)).max()
         entry["layer_off_grid"] = float(on_grid)
