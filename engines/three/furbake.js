@@ -7,9 +7,9 @@
 //   const fur = applyFur(gltf.scene, { gltf });      // every fur primitive under the root
 //   // each frame: mixer.update(dt); fur.update(dt); renderer.render(scene, camera);
 //
-// It ports furbake's viewer shader (crates/furbake-viewer/src/fur_functions.wgsl and fur.wgsl)
+// It ports furbake's viewer shader (crates/furbake-viewer/src/fur_functions.wgsl and render/fur.wgsl)
 // function for function; the formulas are the technique's (crates/furbake-core/src/
-// technique.rs, shared/docs/technique.md) and every name in the file is FORMAT.md's. A fur
+// technique.rs, docs/technique.md) and every name in the file is FORMAT.md's. A fur
 // primitive is found by its material's extras (`userData.furbake`), never by a mesh or node
 // name, so files with several fur primitives (one per material) work the same way.
 
