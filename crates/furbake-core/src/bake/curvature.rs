@@ -39,7 +39,17 @@ pub struct FoldReport {
     pub flipped: Vec<u32>,
     /// The triangle that inverts at the smallest extrusion, when any does within the fur.
     pub worst: Option<FoldSite>,
+    /// The longest fur at which at most [`ADVICE_AREA`] of the surface area (by base triangle)
+    /// has started to invert: the length the warning advises. `None` when nothing folds.
+    pub usable_length: Option<f32>,
 }
+
+/// The fold warning advises the length at which at most this fraction of the area folds.
+pub const ADVICE_AREA: f64 = 0.005;
+/// Below this fraction of the requested length, shortening is no advice a user can take: the
+/// folds are in the geometry (faces whose fur direction points into the surface, overlapping
+/// sheets), and the warning says so instead.
+pub const MIN_ADVICE: f32 = 0.1;
 
 impl FoldReport {
     /// Whether any shell has a flipped triangle.
@@ -58,10 +68,30 @@ impl FoldReport {
         let w = self.worst?;
         let total: u64 = self.flipped.iter().map(|&f| f as u64).sum();
         let shells_hit = self.flipped.iter().filter(|&&f| f > 0).count();
+        let usable = self.usable_length.unwrap_or(0.0);
+        let advice = if usable >= MIN_ADVICE * self.length {
+            format!(
+                "For under {:.1} % of the surface folded, shorten the fur to {:.4} \
+                 ({:.0} % of this length), or paint a --length-mask",
+                100.0 * ADVICE_AREA,
+                usable,
+                100.0 * usable / self.length
+            )
+        } else {
+            format!(
+                "More than {:.1} % of the surface folds at under {:.0} % of this length (from ~{:.2e}): \
+                 the folds come from the geometry there (tight creases, slivers, overlapping \
+                 surfaces, fur directions along the surface), not from the fur length; keep the \
+                 concave shortening on or paint a --length-mask",
+                100.0 * ADVICE_AREA,
+                100.0 * MIN_ADVICE,
+                usable
+            )
+        };
         Some(format!(
             "fur length {:.4} is longer than the local concave radius (~{:.4}) near ({:.3}, {:.3}, {:.3}), \
              triangle {}: shells {}..={} invert there; {} flipped triangles over {} of {} shells \
-             ({:.1} % of the outermost shell). Shorten the fur below ~{:.4} or expect folds",
+             ({:.1} % of the outermost shell). {advice}",
             self.length,
             w.inversion_length,
             w.position.x,
@@ -74,7 +104,6 @@ impl FoldReport {
             shells_hit,
             self.shells,
             100.0 * self.tip_fraction(),
-            w.inversion_length
         ))
     }
 }
@@ -115,6 +144,23 @@ fn flipped_interval(a: f64, b: f64, c: f64, max: f64) -> Option<(f64, f64)> {
     (lo <= hi && lo > 0.0).then_some((lo, hi))
 }
 
+/// The extrusion interval within `(0, max]` over which the triangle with corners `p`, each moving
+/// along `d` (`p + t d`), faces the other way from its base. `None` for a triangle with no area;
+/// `Some(None)` when it never flips.
+pub fn triangle_flip(p: [DVec3; 3], d: [DVec3; 3], max: f64) -> Option<Option<(f64, f64)>> {
+    let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
+    let (f1, f2) = (d[1] - d[0], d[2] - d[0]);
+    let n0 = e1.cross(e2);
+    let a = n0.length_squared();
+    if a <= 0.0 || !a.is_finite() {
+        return None;
+    }
+    let n1: DVec3 = e1.cross(f2) + f1.cross(e2);
+    let n2: DVec3 = f1.cross(f2);
+    let (b, c) = (n0.dot(n1), n0.dot(n2));
+    Some(flipped_interval(a, b, c, max))
+}
+
 /// Counts flipped triangles per shell for raw arrays (shell `k` at `length * k / shells`).
 pub fn fold_report_raw(
     positions: &[Vec3],
@@ -126,6 +172,9 @@ pub fn fold_report_raw(
     let n = shells.max(1) as usize;
     let mut diff = vec![0i64; n + 2];
     let mut triangles = 0usize;
+    // (extrusion where it starts to flip, area) of every flipping triangle, and the total area.
+    let mut starts: Vec<(f64, f64)> = Vec::new();
+    let mut total_area = 0.0f64;
     let mut worst: Option<FoldSite> = None;
     let len = length as f64;
     for (ti, t) in indices.chunks_exact(3).enumerate() {
@@ -135,20 +184,16 @@ pub fn fold_report_raw(
         if !(p.iter().all(|v| v.is_finite()) && d.iter().all(|v| v.is_finite())) {
             continue;
         }
-        let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
-        let (f1, f2) = (d[1] - d[0], d[2] - d[0]);
-        let n0 = e1.cross(e2);
-        let a = n0.length_squared();
-        if a <= 0.0 || !a.is_finite() {
-            continue;
-        }
-        triangles += 1;
-        let n1: DVec3 = e1.cross(f2) + f1.cross(e2);
-        let n2: DVec3 = f1.cross(f2);
-        let (b, c) = (n0.dot(n1), n0.dot(n2));
-        let Some((lo, hi)) = flipped_interval(a, b, c, len) else {
+        let Some(flip) = triangle_flip(p, d, len) else {
             continue;
         };
+        triangles += 1;
+        let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
+        total_area += area;
+        let Some((lo, hi)) = flip else {
+            continue;
+        };
+        starts.push((lo, area));
         // Shells k with lo <= len * k / n <= hi.
         let k0 = ((lo / len * n as f64).ceil() as i64).max(1);
         let k1 = ((hi / len * n as f64 + 1e-9).floor() as i64).min(n as i64);
@@ -178,7 +223,27 @@ pub fn fold_report_raw(
         triangles,
         flipped,
         worst,
+        usable_length: usable_length(starts, total_area, len),
     }
+}
+
+/// The largest extrusion at which the triangles that have started to flip cover at most
+/// [`ADVICE_AREA`] of `total_area` (a weighted quantile of the flip starts).
+fn usable_length(mut starts: Vec<(f64, f64)>, total_area: f64, length: f64) -> Option<f32> {
+    if starts.is_empty() {
+        return None;
+    }
+    starts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let budget = ADVICE_AREA * total_area;
+    let mut folded = 0.0;
+    for &(lo, area) in &starts {
+        folded += area;
+        if folded > budget {
+            // Just short of the start, so this triangle does not flip at the advised length.
+            return Some((lo * (1.0 - 1e-4)) as f32);
+        }
+    }
+    Some(length as f32)
 }
 
 /// Counts flipped triangles per shell of a prepared mesh extruded along its fur directions.
@@ -225,6 +290,51 @@ mod tests {
         assert!(r.flipped[r.shells as usize] > 0);
         assert!(r.flipped[1] == 0);
         assert!(r.warning().unwrap().contains("concave radius"));
+    }
+
+    #[test]
+    fn the_advice_is_a_length_that_folds_under_half_a_percent() {
+        let r = torus_report(1.5, 32);
+        let usable = r.usable_length.expect("folds");
+        // Just under the inner radius, and a usable fraction of the request.
+        assert!(usable > 0.6 && usable < 0.7 * 1.5, "{usable}");
+        assert!(r.warning().unwrap().contains(&format!("{usable:.4}")));
+        let p = prepare::prepare(demo::torus(1.0, 0.3, 64, 24), UvMode::Input, "t").unwrap();
+        let m = &p.mesh;
+        let folded = super::super::concave::inverted_area(
+            &m.positions,
+            &p.directions,
+            &m.indices,
+            None,
+            usable,
+        );
+        assert!(folded <= ADVICE_AREA as f32, "{folded}");
+    }
+
+    #[test]
+    fn folds_at_any_length_get_advice_about_the_geometry_not_a_tiny_length() {
+        // Two triangles: one flat and calm, one sliver whose first corner's fur direction runs
+        // along the surface, across the triangle: it flips at ~0.1 whatever the fur.
+        let positions = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(2.1, 0.0, 0.0),
+            Vec3::new(2.0, 0.1, 0.0),
+        ];
+        let along = Vec3::new(1.0, 1.0, 0.2).normalize();
+        let directions = [Vec3::Z, Vec3::Z, Vec3::Z, along, Vec3::Z, Vec3::Z];
+        let r = fold_report_raw(&positions, &directions, &[0, 1, 2, 3, 4, 5], 10.0, 16);
+        let w = r.warning().expect("folds");
+        assert!(
+            w.contains("come from the geometry") && !w.contains("shorten the fur to"),
+            "{w}"
+        );
+        // With a length near the fold, the advice is a length again.
+        let r = fold_report_raw(&positions, &directions, &[0, 1, 2, 3, 4, 5], 0.2, 16);
+        let w = r.warning().expect("folds");
+        assert!(w.contains("shorten the fur to"), "{w}");
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! buffer (FORMAT.md). Entry point: [`bake`].
 
 pub mod auto;
+pub mod concave;
 pub mod curvature;
 pub mod fins;
 pub mod layout;

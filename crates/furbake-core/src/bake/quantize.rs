@@ -132,6 +132,7 @@ pub fn quantize(asset: &BakedAsset) -> BakedAsset {
         (old.skin_indices, layout.skin_indices),
         (old.fur_indices, layout.fur_indices),
         (old.image, layout.image),
+        (old.albedo, layout.albedo),
         (old.rig, layout.rig),
     ]
     .into_iter()
@@ -158,4 +159,54 @@ pub fn quantize(asset: &BakedAsset) -> BakedAsset {
 /// Bytes per shell vertex of a layout (all vertex attributes).
 pub fn bytes_per_vertex(layout: &Layout) -> usize {
     layout.formats.iter().map(|f| f.stride).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{demo, mesh::Texture, params::BakeParams};
+
+    fn png(width: u32, height: u32) -> Vec<u8> {
+        let img = image::RgbaImage::from_fn(width, height, |x, y| {
+            image::Rgba([(x * 7) as u8, (y * 13) as u8, 200, 255])
+        });
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, image::ImageFormat::Png).unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn every_carried_range_keeps_its_bytes() {
+        let bytes = png(16, 8);
+        let mut mesh = demo::sphere(1.0, 16, 8);
+        mesh.base_colour_texture = Some(Texture {
+            bytes: bytes.clone(),
+            mime_type: "image/png".into(),
+            width: 16,
+            height: 8,
+        });
+        let params = BakeParams {
+            shells: 4,
+            noise_size: 64,
+            noise_frequency: 16.0,
+            ..BakeParams::default()
+        };
+        let asset = crate::bake::bake(&mesh, &params).unwrap();
+        let q = quantize(&asset);
+        let range = |a: &BakedAsset, r: Range| a.bin()[r.offset..r.offset + r.len].to_vec();
+        // The carried base colour texture, byte for byte (it was zeros once), and it decodes.
+        assert_eq!(range(&q, q.layout.albedo), bytes);
+        let decoded = image::load_from_memory(&range(&q, q.layout.albedo)).unwrap();
+        assert_eq!((decoded.width(), decoded.height()), (16, 8));
+        // The noise image and the index lists too.
+        assert_eq!(range(&q, q.layout.image), range(&asset, asset.layout.image));
+        assert_eq!(
+            range(&q, q.layout.skin_indices),
+            range(&asset, asset.layout.skin_indices)
+        );
+        assert_eq!(
+            range(&q, q.layout.fur_indices),
+            range(&asset, asset.layout.fur_indices)
+        );
+    }
 }

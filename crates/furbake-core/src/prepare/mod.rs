@@ -3,6 +3,7 @@
 //! generate [`uv`]s when asked, compute missing [`normals`], [`optimize`] with meshopt, and
 //! [`weld`] positions to get one fur direction per shared position.
 
+pub mod fur_uv;
 pub mod normals;
 pub mod optimize;
 pub mod uv;

@@ -1,0 +1,345 @@
+//! Concave shortening: a per-vertex length factor that shortens the fur where the surface is
+//! concave, so the shells do not fold (bake/curvature.rs says where they would). It goes through
+//! the same path as a length mask (`_FUR_MASK.x`, bake/masks.rs), multiplied into it.
+//!
+//! Shell `k` moves vertex `i` by `t * f_i * d_i` (`t = length * k / N`, `d` the fur direction,
+//! `f` the factor). A triangle that flips at `t = lo < length` (the quadratic of
+//! bake/curvature.rs, with the directions scaled by the factors) has its three corners' factors
+//! scaled by `MARGIN * lo / length`: scaling all of a triangle's offsets by `s` moves its flip to
+//! `lo / s`, past the tips. The factors then get a bounded slope (a length change of at most
+//! [`MAX_SLOPE`] per unit of surface distance, by a shortest-path pass over the mesh edges) so
+//! the fur shortens gradually into the crease rather than in a pit, and the two steps repeat
+//! until no triangle flips. Factors are equal on every vertex that shares a position (welded),
+//! like the fur direction, so the shells stay crack-free.
+
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
+
+use glam::{DVec3, Vec3};
+
+use super::curvature::triangle_flip;
+use crate::prepare::weld;
+
+/// The bound: at most this fraction of the outermost shell's area inverted by default.
+pub const MAX_INVERTED_AREA: f32 = 0.005;
+/// A flipping triangle's factors are scaled so it would flip at `length / MARGIN`.
+const MARGIN: f64 = 0.85;
+/// Largest change of the length factor times the fur length per unit of surface distance.
+pub const MAX_SLOPE: f32 = 0.5;
+/// Rounds of (shorten flipping triangles, limit the slope).
+const MAX_ROUNDS: usize = 64;
+
+/// The factors and what they achieved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shortening {
+    /// Length factor per vertex, in [0, 1] (already multiplied by the input factors).
+    pub factors: Vec<f32>,
+    /// Inverted fraction of the outermost shell's area, before and after.
+    pub inverted_before: f32,
+    pub inverted_after: f32,
+    /// Area-weighted mean length factor over the surface that grows fur (1 = as requested).
+    pub mean_length: f32,
+    /// Vertices shortened below their input factor.
+    pub shortened_vertices: usize,
+}
+
+/// Fraction of the surface area (base triangles, weighted by area) whose outermost shell
+/// (`t = length`) faces the other way from the base triangle. `factors` scale each vertex's
+/// extrusion (`None`: all 1).
+pub fn inverted_area(
+    positions: &[Vec3],
+    directions: &[Vec3],
+    indices: &[u32],
+    factors: Option<&[f32]>,
+    length: f32,
+) -> f32 {
+    let f = |i: usize| factors.map_or(1.0, |f| f[i]) as f64;
+    let (mut total, mut inverted) = (0.0f64, 0.0f64);
+    for t in indices.chunks_exact(3) {
+        let i = [t[0] as usize, t[1] as usize, t[2] as usize];
+        let p = i.map(|i| positions[i].as_dvec3());
+        let n0 = (p[1] - p[0]).cross(p[2] - p[0]);
+        let area = 0.5 * n0.length();
+        if !(area > 0.0 && area.is_finite()) {
+            continue;
+        }
+        total += area;
+        let q = [0, 1, 2].map(|k| p[k] + directions[i[k]].as_dvec3() * (length as f64 * f(i[k])));
+        let n = (q[1] - q[0]).cross(q[2] - q[0]);
+        if n.dot(n0) <= 0.0 {
+            inverted += area;
+        }
+    }
+    if total > 0.0 {
+        (inverted / total) as f32
+    } else {
+        0.0
+    }
+}
+
+/// Area-weighted mean of the corner factors over the triangles that grow fur (a corner with a
+/// non-zero `input` factor), relative to the input factors.
+fn mean_length(positions: &[Vec3], indices: &[u32], factors: &[f32], input: &[f32]) -> f32 {
+    let (mut w, mut s) = (0.0f64, 0.0f64);
+    for t in indices.chunks_exact(3) {
+        let i = [t[0] as usize, t[1] as usize, t[2] as usize];
+        let requested: f64 = i.iter().map(|&i| input[i] as f64).sum();
+        if requested <= 0.0 {
+            continue;
+        }
+        let p = i.map(|i| positions[i]);
+        let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() as f64;
+        if !(area > 0.0 && area.is_finite()) {
+            continue;
+        }
+        let got: f64 = i.iter().map(|&i| factors[i] as f64).sum();
+        w += area;
+        s += area * got / requested;
+    }
+    if w > 0.0 {
+        (s / w) as f32
+    } else {
+        1.0
+    }
+}
+
+/// Per-vertex length factors that keep the shells of fur `length` long from folding.
+/// `input`: the length mask's factors, when there is one (the result never exceeds them).
+pub fn shorten(
+    positions: &[Vec3],
+    directions: &[Vec3],
+    indices: &[u32],
+    length: f32,
+    input: Option<&[f32]>,
+) -> Shortening {
+    let n = positions.len();
+    let ones = vec![1.0f32; n];
+    let input = input.unwrap_or(&ones);
+    let diagonal = {
+        let (lo, hi) = positions.iter().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        );
+        if n == 0 {
+            0.0
+        } else {
+            (hi - lo).length()
+        }
+    };
+    let (groups, count) = weld::position_groups(positions, diagonal);
+    // Work per welded position: the smallest input factor of the group.
+    let mut f = vec![1.0f32; count];
+    let mut cap = vec![1.0f32; count];
+    for (v, &g) in groups.iter().enumerate() {
+        cap[g as usize] = cap[g as usize].min(input[v].clamp(0.0, 1.0));
+    }
+    f.copy_from_slice(&cap);
+    let tri_groups: Vec<[usize; 3]> = indices
+        .chunks_exact(3)
+        .map(|t| [0, 1, 2].map(|k| groups[t[k] as usize] as usize))
+        .collect();
+    let edges = group_edges(positions, &groups, count, indices);
+    let before = inverted_area(positions, directions, indices, Some(input), length);
+    let len = length as f64;
+
+    for _ in 0..MAX_ROUNDS {
+        let mut next = f.clone();
+        let mut changed = false;
+        for (t, g) in indices.chunks_exact(3).zip(&tri_groups) {
+            let i = [t[0] as usize, t[1] as usize, t[2] as usize];
+            let p = i.map(|i| positions[i].as_dvec3());
+            let d: [DVec3; 3] = [0, 1, 2].map(|k| directions[i[k]].as_dvec3() * f[g[k]] as f64);
+            let Some(Some((lo, _))) = triangle_flip(p, d, len) else {
+                continue;
+            };
+            let s = (MARGIN * lo / len).clamp(0.0, 1.0) as f32;
+            for &g in g {
+                let scaled = f[g] * s;
+                if scaled < next[g] {
+                    next[g] = scaled;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+        limit_slope(&mut next, &edges, length);
+        f = next;
+    }
+    let factors: Vec<f32> = groups.iter().map(|&g| f[g as usize]).collect();
+    let shortened_vertices = factors
+        .iter()
+        .zip(input)
+        .filter(|(a, b)| **a < **b - 1e-6)
+        .count();
+    Shortening {
+        inverted_before: before,
+        inverted_after: inverted_area(positions, directions, indices, Some(&factors), length),
+        mean_length: mean_length(positions, indices, &factors, input),
+        shortened_vertices,
+        factors,
+    }
+}
+
+/// Edges between welded positions, with their lengths.
+fn group_edges(
+    positions: &[Vec3],
+    groups: &[u32],
+    count: usize,
+    indices: &[u32],
+) -> Vec<Vec<(usize, f32)>> {
+    let mut seen: HashMap<(u32, u32), f32> = HashMap::new();
+    for t in indices.chunks_exact(3) {
+        for k in 0..3 {
+            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            let (ga, gb) = (groups[a], groups[b]);
+            if ga != gb {
+                let d = positions[a].distance(positions[b]);
+                seen.entry((ga.min(gb), ga.max(gb))).or_insert(d);
+            }
+        }
+    }
+    let mut keys: Vec<_> = seen.into_iter().collect();
+    keys.sort_unstable_by_key(|&((a, b), _)| (a, b)); // deterministic
+    let mut edges = vec![Vec::new(); count];
+    for ((a, b), d) in keys {
+        edges[a as usize].push((b as usize, d));
+        edges[b as usize].push((a as usize, d));
+    }
+    edges
+}
+
+/// Lower every factor to at most `f[a] + MAX_SLOPE * distance(a, b) / length` over every
+/// neighbour `a` (shortest paths from every vertex at once, Dijkstra): the length grows back
+/// gradually away from a shortened vertex.
+fn limit_slope(f: &mut [f32], edges: &[Vec<(usize, f32)>], length: f32) {
+    let per_unit = MAX_SLOPE / length.max(f32::MIN_POSITIVE);
+    // Non-negative floats order like their bits.
+    let mut heap: BinaryHeap<Reverse<(u32, usize)>> = f
+        .iter()
+        .enumerate()
+        .filter(|&(_, &v)| v < 1.0)
+        .map(|(i, &v)| Reverse((v.max(0.0).to_bits(), i)))
+        .collect();
+    while let Some(Reverse((bits, a))) = heap.pop() {
+        let v = f32::from_bits(bits);
+        if v > f[a] {
+            continue; // stale
+        }
+        for &(b, d) in &edges[a] {
+            let reach = v + per_unit * d;
+            if reach < f[b] {
+                f[b] = reach;
+                heap.push(Reverse((reach.to_bits(), b)));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{demo, params::UvMode, prepare};
+
+    fn torus() -> prepare::PreparedMesh {
+        prepare::prepare(demo::torus(1.0, 0.3, 96, 32), UvMode::Input, "t").unwrap()
+    }
+
+    #[test]
+    fn a_convex_sphere_keeps_its_full_length() {
+        let p = prepare::prepare(demo::sphere(1.0, 32, 16), UvMode::Input, "s").unwrap();
+        let s = shorten(&p.mesh.positions, &p.directions, &p.mesh.indices, 0.5, None);
+        assert_eq!(s.shortened_vertices, 0);
+        assert!(s.factors.iter().all(|&f| f == 1.0));
+        assert_eq!(
+            (s.inverted_before, s.inverted_after, s.mean_length),
+            (0.0, 0.0, 1.0)
+        );
+    }
+
+    #[test]
+    fn fur_longer_than_the_torus_hole_is_shortened_only_inside() {
+        // Inner concave radius 0.7: fur 0.9 long folds there.
+        let p = torus();
+        let m = &p.mesh;
+        let s = shorten(&m.positions, &p.directions, &m.indices, 0.9, None);
+        assert!(s.inverted_before > 0.05, "{s:?}");
+        assert!(s.inverted_after < MAX_INVERTED_AREA, "{}", s.inverted_after);
+        assert!(s.mean_length >= 0.8, "mean {}", s.mean_length);
+        // The outer equator (convex) keeps the full length; the inner one is shortened.
+        for (pos, &f) in m.positions.iter().zip(&s.factors) {
+            let radial = (pos.x * pos.x + pos.z * pos.z).sqrt();
+            if radial > 1.25 {
+                assert_eq!(f, 1.0, "outer {pos}");
+            }
+            if radial < 0.72 {
+                assert!(f < 0.9, "inner {pos}: {f}");
+            }
+        }
+        // Nothing flips in any shell now (the fold report sees scaled directions).
+        let scaled: Vec<Vec3> = p
+            .directions
+            .iter()
+            .zip(&s.factors)
+            .map(|(d, f)| *d * *f)
+            .collect();
+        let r =
+            super::super::curvature::fold_report_raw(&m.positions, &scaled, &m.indices, 0.9, 32);
+        assert!(r.tip_fraction() < MAX_INVERTED_AREA, "{:?}", r.flipped);
+    }
+
+    #[test]
+    fn factors_agree_on_welded_positions_and_respect_the_input_mask() {
+        let p = torus();
+        let m = &p.mesh;
+        let half: Vec<f32> = (0..m.positions.len())
+            .map(|i| if i % 2 == 0 { 0.5 } else { 1.0 })
+            .collect();
+        // Welded groups get the group's smallest input factor, so make the input weld-consistent.
+        let (groups, count) = weld::position_groups(&m.positions, m.diagonal());
+        let mut g_in = vec![1.0f32; count];
+        for (v, &g) in groups.iter().enumerate() {
+            g_in[g as usize] = g_in[g as usize].min(half[v]);
+        }
+        let input: Vec<f32> = groups.iter().map(|&g| g_in[g as usize]).collect();
+        let s = shorten(&m.positions, &p.directions, &m.indices, 0.9, Some(&input));
+        for (v, &g) in groups.iter().enumerate() {
+            assert_eq!(
+                s.factors[v],
+                s.factors[groups.iter().position(|&h| h == g).unwrap()]
+            );
+            assert!(s.factors[v] <= input[v]);
+        }
+    }
+
+    #[test]
+    fn the_slope_of_the_length_is_bounded() {
+        let p = torus();
+        let m = &p.mesh;
+        let length = 0.9;
+        let s = shorten(&m.positions, &p.directions, &m.indices, length, None);
+        for t in m.indices.chunks_exact(3) {
+            for k in 0..3 {
+                let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+                let d = m.positions[a].distance(m.positions[b]);
+                let change = (s.factors[a] - s.factors[b]).abs() * length;
+                assert!(change <= MAX_SLOPE * d * 1.001 + 1e-6, "{change} over {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn inverted_area_matches_the_fold_report_on_the_tips() {
+        let p = torus();
+        let m = &p.mesh;
+        let r = super::super::curvature::fold_report(&p, 0.9, 16);
+        let a = inverted_area(&m.positions, &p.directions, &m.indices, None, 0.9);
+        // Equal-area triangles per ring: the two fractions agree closely.
+        assert!(
+            a > 0.0 && (a - r.tip_fraction()).abs() < 0.05,
+            "{a} vs {}",
+            r.tip_fraction()
+        );
+    }
+}
