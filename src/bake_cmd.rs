@@ -44,6 +44,10 @@ pub struct BakeArgs {
     /// Add levels of detail: index lists over every 2nd, 4th, … shell (FORMAT.md).
     #[arg(long)]
     pub lods: bool,
+    /// Keep the full length where the surface is concave (by default the fur is shortened
+    /// there so the shells do not fold).
+    #[arg(long)]
+    pub no_shortening: bool,
     /// Fur length mask: a greyscale image sampled at the mesh UVs (black: bald), or `color` for
     /// the input's COLOR_0. Zero length grows no fur: those triangles get no shells.
     #[arg(long)]
@@ -134,6 +138,7 @@ impl BakeArgs {
             shells: 0, // resolved once the mesh is known (--shells auto)
             fins: self.fins,
             lods: self.lods,
+            concave_shortening: !self.no_shortening,
             length,
             density: self.density,
             seed: self.seed,
@@ -300,7 +305,7 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
         }
     }
     // Fur longer than a concave radius folds the shells: say where and how much.
-    if let Some(w) = bake::curvature::fold_report(&prepared, length, params.shells).warning() {
+    if let Some(w) = bake::fold_warning(&prepared, length, &params)? {
         bar.suspend(|| eprintln!("warning: {source}: {w}"));
         warnings.push(w);
     }

@@ -60,6 +60,8 @@ pub struct BakeParams {
     pub length_mask: Option<crate::bake::masks::MaskSource>,
     /// Fur density mask.
     pub density_mask: Option<crate::bake::masks::MaskSource>,
+    /// Shorten the fur where the surface is concave so the shells do not fold (bake/concave.rs).
+    pub concave_shortening: bool,
 }
 
 /// Default `--max-output`: 2 GiB, well inside GLB's 4 GiB limit.
@@ -85,6 +87,7 @@ impl Default for BakeParams {
             lods: false,
             length_mask: None,
             density_mask: None,
+            concave_shortening: true,
         }
     }
 }

@@ -17,8 +17,9 @@ use std::collections::{BinaryHeap, HashMap};
 
 use glam::{DVec3, Vec3};
 
-use super::curvature::triangle_flip;
-use crate::prepare::weld;
+use super::curvature::{fold_report_raw, triangle_flip, FoldReport};
+use super::masks::Masks;
+use crate::prepare::{weld, PreparedMesh};
 
 /// The bound: at most this fraction of the outermost shell's area inverted by default.
 pub const MAX_INVERTED_AREA: f32 = 0.005;
@@ -182,6 +183,61 @@ pub fn shorten(
     }
 }
 
+/// The bake's length factors: the masks' (when any) times the concave shortening of a prepared
+/// mesh. Masks are made (density 1) only when the shortening shortens something, so a bake with
+/// nothing concave is byte-identical to one without shortening.
+pub fn apply(
+    prepared: &PreparedMesh,
+    length: f32,
+    masks: Option<Masks>,
+) -> (Option<Masks>, Shortening) {
+    let mesh = &prepared.mesh;
+    let s = shorten(
+        &mesh.positions,
+        &prepared.directions,
+        &mesh.indices,
+        length,
+        masks.as_ref().map(|m| m.length.as_slice()),
+    );
+    let masks = match masks {
+        Some(m) => Some(Masks {
+            length: s.factors.clone(),
+            ..m
+        }),
+        None if s.shortened_vertices > 0 => Some(Masks {
+            length: s.factors.clone(),
+            density: vec![1.0; mesh.vertex_count()],
+        }),
+        None => None,
+    };
+    (masks, s)
+}
+
+/// The fold report of the fur as it will be baked: directions scaled by the length factors.
+pub fn fold_report_with(
+    prepared: &PreparedMesh,
+    factors: Option<&[f32]>,
+    length: f32,
+    shells: u32,
+) -> FoldReport {
+    let scaled: Vec<Vec3> = match factors {
+        Some(f) => prepared
+            .directions
+            .iter()
+            .zip(f)
+            .map(|(d, f)| *d * *f)
+            .collect(),
+        None => prepared.directions.clone(),
+    };
+    fold_report_raw(
+        &prepared.mesh.positions,
+        &scaled,
+        &prepared.mesh.indices,
+        length,
+        shells,
+    )
+}
+
 /// Edges between welded positions, with their lengths.
 fn group_edges(
     positions: &[Vec3],
@@ -327,6 +383,42 @@ mod tests {
                 assert!(change <= MAX_SLOPE * d * 1.001 + 1e-6, "{change} over {d}");
             }
         }
+    }
+
+    #[test]
+    fn the_bake_shortens_and_warns_only_when_told_not_to() {
+        let p = torus();
+        let params = crate::BakeParams {
+            shells: 16,
+            ..crate::BakeParams::default()
+        };
+        assert_eq!(crate::bake::fold_warning(&p, 0.9, &params).unwrap(), None);
+        let off = crate::BakeParams {
+            concave_shortening: false,
+            ..params.clone()
+        };
+        let w = crate::bake::fold_warning(&p, 0.9, &off)
+            .unwrap()
+            .expect("folds");
+        assert!(w.contains("shorten the fur to"), "{w}");
+        // The shortening goes through the length-mask path: the bake carries _FUR_MASK.
+        let noise = crate::noise::generate(crate::noise::NoiseKind::Strands, 64, 16.0, 1).unwrap();
+        let on = crate::bake::bake_prepared(&p, 0.9, noise.clone(), &params).unwrap();
+        assert!(on
+            .layout
+            .range(super::super::layout::Attribute::FurMask)
+            .is_some());
+        let plain = crate::bake::bake_prepared(&p, 0.9, noise, &off).unwrap();
+        assert!(plain
+            .layout
+            .range(super::super::layout::Attribute::FurMask)
+            .is_none());
+        // A convex sphere is baked exactly as without shortening.
+        let s = prepare::prepare(demo::sphere(1.0, 16, 8), UvMode::Input, "s").unwrap();
+        let noise = crate::noise::generate(crate::noise::NoiseKind::Strands, 64, 16.0, 1).unwrap();
+        let a = crate::bake::bake_prepared(&s, 0.3, noise.clone(), &params).unwrap();
+        let b = crate::bake::bake_prepared(&s, 0.3, noise, &off).unwrap();
+        assert_eq!(a.bin(), b.bin());
     }
 
     #[test]

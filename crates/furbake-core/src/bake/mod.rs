@@ -93,6 +93,48 @@ impl BakedAsset {
     }
 }
 
+/// The fold warning for the fur as [`bake_prepared`] will bake it (with the masks and the
+/// concave shortening), or `None` when nothing folds.
+pub fn fold_warning(
+    prepared: &PreparedMesh,
+    length: f32,
+    params: &BakeParams,
+) -> Result<Option<String>> {
+    let source = if params.source.is_empty() {
+        "input"
+    } else {
+        params.source.as_str()
+    };
+    let masks = masks::vertex_masks(
+        prepared,
+        params.length_mask.as_ref(),
+        params.density_mask.as_ref(),
+        source,
+    )?;
+    let masks = if params.concave_shortening {
+        concave::apply(prepared, length, masks).0
+    } else {
+        masks
+    };
+    let factors = masks.as_ref().map(|m| m.length.as_slice());
+    let report = concave::fold_report_with(prepared, factors, length, params.shells);
+    // Concave shortening leaves at most a trace of folds: only more is worth a warning.
+    let area = concave::inverted_area(
+        &prepared.mesh.positions,
+        &prepared.directions,
+        &prepared.mesh.indices,
+        factors,
+        length,
+    );
+    if params.concave_shortening
+        && area < concave::MAX_INVERTED_AREA
+        && report.tip_fraction() < concave::MAX_INVERTED_AREA
+    {
+        return Ok(None);
+    }
+    Ok(report.warning())
+}
+
 /// Resolve the fur length in mesh units.
 pub fn resolve_length(length: Length, mesh: &Mesh) -> Result<f32> {
     let value = match length {
@@ -186,6 +228,11 @@ pub fn bake_prepared(
         params.density_mask.as_ref(),
         source,
     )?;
+    let masks = if params.concave_shortening {
+        concave::apply(prepared, length, masks).0
+    } else {
+        masks
+    };
     let fur_base = masks::furry_indices(&base.indices, masks.as_ref());
     if fur_base.is_empty() {
         return Err(Error::Param(
