@@ -388,27 +388,27 @@ mod tests {
     #[test]
     fn the_bake_shortens_and_warns_only_when_told_not_to() {
         let p = torus();
-        let params = crate::BakeParams {
-            shells: 16,
-            ..crate::BakeParams::default()
-        };
-        assert_eq!(crate::bake::fold_warning(&p, 0.9, &params).unwrap(), None);
+        let params = crate::BakeParams::default();
+        assert_eq!(
+            crate::bake::fold_warning(&p, 0.9, 16, &params).unwrap(),
+            None
+        );
         let off = crate::BakeParams {
             concave_shortening: false,
             ..params.clone()
         };
-        let w = crate::bake::fold_warning(&p, 0.9, &off)
+        let w = crate::bake::fold_warning(&p, 0.9, 16, &off)
             .unwrap()
             .expect("folds");
         assert!(w.contains("shorten the fur to"), "{w}");
         // The shortening goes through the length-mask path: the bake carries _FUR_MASK.
         let noise = crate::noise::generate(crate::noise::NoiseKind::Strands, 64, 16.0, 1).unwrap();
-        let on = crate::bake::bake_prepared(&p, 0.9, noise.clone(), &params).unwrap();
+        let on = crate::bake::bake_prepared(&p, 0.9, 16, noise.clone(), &params).unwrap();
         assert!(on
             .layout
             .range(super::super::layout::Attribute::FurMask)
             .is_some());
-        let plain = crate::bake::bake_prepared(&p, 0.9, noise, &off).unwrap();
+        let plain = crate::bake::bake_prepared(&p, 0.9, 16, noise, &off).unwrap();
         assert!(plain
             .layout
             .range(super::super::layout::Attribute::FurMask)
@@ -416,8 +416,8 @@ mod tests {
         // A convex sphere is baked exactly as without shortening.
         let s = prepare::prepare(demo::sphere(1.0, 16, 8), UvMode::Input, "s").unwrap();
         let noise = crate::noise::generate(crate::noise::NoiseKind::Strands, 64, 16.0, 1).unwrap();
-        let a = crate::bake::bake_prepared(&s, 0.3, noise.clone(), &params).unwrap();
-        let b = crate::bake::bake_prepared(&s, 0.3, noise, &off).unwrap();
+        let a = crate::bake::bake_prepared(&s, 0.3, 16, noise.clone(), &params).unwrap();
+        let b = crate::bake::bake_prepared(&s, 0.3, 16, noise, &off).unwrap();
         assert_eq!(a.bin(), b.bin());
     }
 

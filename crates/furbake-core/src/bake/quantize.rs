@@ -186,12 +186,12 @@ mod tests {
             height: 8,
         });
         let params = BakeParams {
-            shells: 4,
+            shells: crate::params::Shells::Fixed(4),
             noise_size: 64,
             noise_frequency: 16.0,
             ..BakeParams::default()
         };
-        let asset = crate::bake::bake(&mesh, &params).unwrap();
+        let asset = crate::bake(&mesh, &params).unwrap();
         let q = quantize(&asset);
         let range = |a: &BakedAsset, r: Range| a.bin()[r.offset..r.offset + r.len].to_vec();
         // The carried base colour texture, byte for byte (it was zeros once), and it decodes.
