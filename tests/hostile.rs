@@ -398,6 +398,32 @@ fn fifos_and_folders_are_never_read() {
 }
 
 #[test]
+fn never_writes_over_an_input_image() {
+    // The case: a .gltf whose base colour is an external out.png, baked to out.gltf
+    // (whose noise texture would be out.png).
+    let dir = tempfile::tempdir().unwrap();
+    let input = quad_with_external_buffer(dir.path(), "fox");
+    let mut json = gen::quad_json(Some("fox.bin"));
+    json["images"] = serde_json::json!([{ "uri": "out.png" }]);
+    json["textures"] = serde_json::json!([{ "source": 0 }]);
+    json["materials"] =
+        serde_json::json!([{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }]);
+    json["meshes"][0]["primitives"][0]["material"] = serde_json::json!(0);
+    std::fs::write(&input, serde_json::to_vec(&json).unwrap()).unwrap();
+    let img = image::RgbaImage::from_pixel(4, 4, image::Rgba([10, 200, 30, 255]));
+    img.save(dir.path().join("out.png")).unwrap();
+    let before = snapshot(dir.path());
+    let o = bake(&input, &dir.path().join("out.gltf"), &[]);
+    let e = stderr(&o);
+    assert!(
+        !o.status.success() && e.contains("furbake never overwrites its input"),
+        "{e}"
+    );
+    assert!(e.contains("out.png"), "{e}");
+    assert!(snapshot(dir.path()) == before, "an input changed");
+}
+
+#[test]
 fn never_writes_over_an_input_or_its_buffers() {
     let dir = tempfile::tempdir().unwrap();
     let input = quad_with_external_buffer(dir.path(), "a");

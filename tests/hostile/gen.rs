@@ -153,6 +153,14 @@ fn png_header(w: u32, h: u32) -> Vec<u8> {
     p
 }
 
+/// A real 2x2 PNG of one colour.
+fn solid_png(rgba: [u8; 4]) -> Vec<u8> {
+    let img = image::RgbaImage::from_pixel(2, 2, image::Rgba(rgba));
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png).unwrap();
+    out.into_inner()
+}
+
 /// Every generated corpus file, by name.
 pub fn files() -> Vec<(&'static str, Vec<u8>)> {
     let quad_glb = quad_glb();
@@ -452,6 +460,59 @@ pub fn files() -> Vec<(&'static str, Vec<u8>)> {
                 j["textures"] = json!([{ "source": 0 }, { "source": 1 }, { "source": 2 }]);
                 j["materials"] = json!([{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }]);
                 j["meshes"][0]["primitives"][0]["material"] = json!(0);
+            }),
+        ),
+        // Found by fuzzing gltf_json: an image with no data, used by a material (the gltf crate's
+        // Image::source panicked: exit 101).
+        (
+            "image_without_data.gltf",
+            gltf_edit(|j| {
+                j["images"] = json!([{ "name": "nothing" }]);
+                j["textures"] = json!([{ "source": 0 }]);
+                j["materials"] = json!([{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }]);
+                j["meshes"][0]["primitives"][0]["material"] = json!(0);
+            }),
+        ),
+        (
+            "image_view_without_mime_type.gltf",
+            gltf_edit(|j| {
+                j["images"] = json!([{ "bufferView": 3 }]);
+                j["textures"] = json!([{ "source": 0 }]);
+                j["materials"] = json!([{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }]);
+                j["meshes"][0]["primitives"][0]["material"] = json!(0);
+            }),
+        ),
+        // Several meshes, primitives and materials, each material with its own real image.
+        (
+            "multi_mesh_multi_material.gltf",
+            gltf_edit(|j| {
+                j["nodes"] = json!([
+                    { "mesh": 0, "children": [1] },
+                    { "mesh": 1, "translation": [2, 0, 0] }
+                ]);
+                let primitive = j["meshes"][0]["primitives"][0].clone();
+                let mut second = primitive.clone();
+                second["material"] = json!(1);
+                let mut first = primitive.clone();
+                first["material"] = json!(0);
+                let mut third = primitive;
+                third["material"] = json!(2);
+                j["meshes"] = json!([
+                    { "name": "a", "primitives": [first, second] },
+                    { "name": "b", "primitives": [third] }
+                ]);
+                j["images"] = json!([
+                    { "uri": data_uri(&solid_png([255, 0, 0, 255])), "mimeType": "image/png" },
+                    { "uri": data_uri(&solid_png([0, 255, 0, 255])) }
+                ]);
+                j["samplers"] = json!([{ "magFilter": 9728, "wrapS": 33071 }]);
+                j["textures"] = json!([{ "source": 0, "sampler": 0 }, { "source": 1 }]);
+                j["materials"] = json!([
+                    { "name": "red", "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } },
+                    { "name": "green", "doubleSided": true, "alphaMode": "BLEND",
+                      "pbrMetallicRoughness": { "baseColorTexture": { "index": 1 }, "baseColorFactor": [1, 1, 1, 0.5] } },
+                    { "name": "blue", "pbrMetallicRoughness": { "baseColorFactor": [0, 0, 1, 1] } }
+                ]);
             }),
         ),
         // Memory amplification: 256 nodes x 171 primitives share one 4096-vertex accessor.

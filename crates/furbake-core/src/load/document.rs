@@ -54,6 +54,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> std::result::Result<gltf::Gltf, Strin
         gltf::Gltf::from_slice_without_validation(bytes).map_err(describe)?;
     let mut root = document.into_json();
     check_position_indices(&root)?;
+    check_images_and_cameras(&root)?;
     // The gltf crate refuses required extensions it does not know. furbake decodes
     // KHR_mesh_quantization itself (inspect.rs; the loader's type checks name what it refuses).
     root.extensions_required
@@ -86,6 +87,48 @@ fn check_position_indices(root: &gltf::json::Root) -> std::result::Result<(), St
                     root.accessors.len()
                 ));
             }
+        }
+    }
+    Ok(())
+}
+
+/// What the gltf crate's `Image::source` and `Camera::projection` unwrap without its validation
+/// checking it (a panic, found by fuzzing `gltf_json`): an image has exactly one of `uri` and
+/// `bufferView`, a `bufferView` image has a `mimeType`, and a camera has the projection its
+/// `type` names.
+fn check_images_and_cameras(root: &gltf::json::Root) -> std::result::Result<(), String> {
+    use gltf::json::camera::Type;
+    use gltf::json::validation::Checked;
+    for (i, image) in root.images.iter().enumerate() {
+        match (&image.uri, &image.buffer_view) {
+            (Some(_), Some(_)) => {
+                return Err(format!(
+                    "invalid glTF: images[{i}] has both a uri and a bufferView"
+                ))
+            }
+            (None, None) => {
+                return Err(format!(
+                    "invalid glTF: images[{i}] has neither a uri nor a bufferView: there is no image data"
+                ))
+            }
+            (None, Some(_)) if image.mime_type.is_none() => {
+                return Err(format!(
+                    "invalid glTF: images[{i}] is stored in a bufferView but has no mimeType"
+                ))
+            }
+            _ => {}
+        }
+    }
+    for (i, camera) in root.cameras.iter().enumerate() {
+        let ok = match camera.type_ {
+            Checked::Valid(Type::Perspective) => camera.perspective.is_some(),
+            Checked::Valid(Type::Orthographic) => camera.orthographic.is_some(),
+            Checked::Invalid => true, // the validation names it
+        };
+        if !ok {
+            return Err(format!(
+                "invalid glTF: cameras[{i}] has no projection of the type it names"
+            ));
         }
     }
     Ok(())
@@ -408,6 +451,26 @@ pub(crate) mod tests {
         let (gltf, buffers) = parsed(&json);
         let e = check_accessor(&gltf.accessors().next().unwrap(), &buffers, "p").unwrap_err();
         assert!(e.contains("do not fit buffer view 0"), "{e}");
+    }
+
+    #[test]
+    fn an_image_without_data_is_refused_not_a_panic() {
+        // Found by fuzzing gltf_json: the gltf crate's Image::source unwraps the missing uri.
+        let json = triangle_json(
+            r#""images":[{}],"textures":[{"source":0}],
+               "materials":[{"pbrMetallicRoughness":{"baseColorTexture":{"index":0}}}],"#,
+        );
+        let e = parse(json.as_bytes(), Path::new("in.gltf")).err().unwrap();
+        assert!(
+            e.contains("images[0] has neither a uri nor a bufferView"),
+            "{e}"
+        );
+        let json = triangle_json(r#""images":[{"bufferView":0}],"#);
+        let e = parse(json.as_bytes(), Path::new("in.gltf")).err().unwrap();
+        assert!(e.contains("no mimeType"), "{e}");
+        let json = triangle_json(r#""cameras":[{"type":"perspective"}],"#);
+        let e = parse(json.as_bytes(), Path::new("in.gltf")).err().unwrap();
+        assert!(e.contains("cameras[0]"), "{e}");
     }
 
     #[test]

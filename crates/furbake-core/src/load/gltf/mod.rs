@@ -4,6 +4,7 @@
 //! ([`super::rig`]). Every triangle primitive of every wanted mesh reachable from the default
 //! scene is merged into one mesh, node transforms applied.
 
+mod dropped;
 mod primitive;
 mod scene;
 mod texture;
@@ -133,6 +134,9 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
     } else {
         mesh.weights = None;
     }
+    let mut external_files = external_files;
+    external_files.extend(texture::image_files(&gltf, base_dir));
+    warnings.extend(dropped::dropped(&gltf, &jobs));
     Ok(Loaded {
         mesh,
         warnings,

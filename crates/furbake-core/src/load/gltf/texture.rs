@@ -10,6 +10,23 @@ use crate::mesh::Texture;
 /// Largest carried texture file.
 const MAX_TEXTURE_BYTES: u64 = 256 << 20;
 
+/// Every file an image of the document names (resolved against `base_dir`, read or not), so a
+/// bake never writes over one of the input's images (a `.gltf` output's noise `.png` beside an
+/// input texture of the same name).
+pub fn image_files(gltf: &gltf::Gltf, base_dir: &Path) -> Vec<std::path::PathBuf> {
+    gltf.document
+        .as_json()
+        .images
+        .iter()
+        .filter_map(|image| image.uri.as_deref())
+        .filter(|u| !u.starts_with("data:"))
+        .filter_map(|u| match uri::resolve(u, base_dir, true) {
+            Ok(uri::Resolved::File(p)) => Some(p),
+            _ => None,
+        })
+        .collect()
+}
+
 /// The first primitive's base colour texture, carried to the skin as it is (PNG or JPEG). The
 /// bytes are never decoded: only the header is read, to check the declared size. Anything odd
 /// is a warning, not an error: the fur does not need the texture.
