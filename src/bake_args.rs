@@ -57,6 +57,17 @@ pub struct BakeArgs {
     /// KHR_mesh_quantization: 16/8-bit positions, normals, UVs (about half the bytes per vertex).
     #[arg(long)]
     pub quantize: bool,
+    /// Strand width in mesh units: the fur gets UVs of its own so a strand is this wide
+    /// everywhere, whatever the input's UV layout (default 0.003 of the bounding-box diagonal).
+    #[arg(long, conflicts_with_all = ["strand_width_rel", "input_uvs_for_fur"])]
+    pub strand_width: Option<f32>,
+    /// Strand width as a fraction of the bounding-box diagonal.
+    #[arg(long, conflicts_with = "input_uvs_for_fur")]
+    pub strand_width_rel: Option<f32>,
+    /// Lay the fur noise on the input's own UVs (TEXCOORD_0), as format version 1 did:
+    /// strand size then follows the UV layout.
+    #[arg(long)]
+    pub input_uvs_for_fur: bool,
     /// Total fur length in mesh units.
     #[arg(long, conflicts_with = "length_rel")]
     pub length: Option<f32>,

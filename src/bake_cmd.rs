@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use furbake_core::bake::quantize::bytes_per_vertex;
+use furbake_core::params::StrandWidth;
 use furbake_core::params::{AutoTarget, FurOnScreen, MaskSource, Shells, UvMode};
 use furbake_core::pipeline::{self, Input, Progress, Stage};
 use furbake_core::{demo, write, BakeParams, Length, NoiseKind};
@@ -40,6 +41,16 @@ impl BakeArgs {
             lods: self.lods,
             quantize: self.quantize,
             concave_shortening: !self.no_shortening,
+            strand_width: match (
+                self.input_uvs_for_fur,
+                self.strand_width,
+                self.strand_width_rel,
+            ) {
+                (true, _, _) => None,
+                (false, Some(w), _) => Some(StrandWidth::Absolute(w)),
+                (false, None, Some(r)) => Some(StrandWidth::Relative(r)),
+                (false, None, None) => Some(StrandWidth::default()),
+            },
             length: match (self.length, self.length_rel) {
                 (Some(l), _) => Length::Absolute(l),
                 (None, Some(r)) => Length::Relative(r),

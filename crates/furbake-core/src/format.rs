@@ -160,11 +160,12 @@ pub enum Attribute {
     Joints0,
     Weights0,
     FurMask,
+    Texcoord2,
 }
 
 impl Attribute {
     /// Every attribute, in buffer order.
-    pub const ALL: [Attribute; 10] = [
+    pub const ALL: [Attribute; 11] = [
         Attribute::Position,
         Attribute::Normal,
         Attribute::Texcoord0,
@@ -175,6 +176,7 @@ impl Attribute {
         Attribute::Joints0,
         Attribute::Weights0,
         Attribute::FurMask,
+        Attribute::Texcoord2,
     ];
     /// The attributes every baked file has: the first seven.
     pub const REQUIRED: &'static [Attribute] = Attribute::ALL.split_at(7).0;
@@ -186,6 +188,7 @@ impl Attribute {
             Attribute::Normal => "NORMAL",
             Attribute::Texcoord0 => "TEXCOORD_0",
             Attribute::Texcoord1 => "TEXCOORD_1",
+            Attribute::Texcoord2 => "TEXCOORD_2",
             Attribute::Layer => "_LAYER",
             Attribute::FurDirection => "_FUR_DIRECTION",
             Attribute::Color0 => "COLOR_0",
@@ -205,6 +208,7 @@ impl Attribute {
             Attribute::Normal => Semantic::Normals,
             Attribute::Texcoord0 => Semantic::TexCoords(0),
             Attribute::Texcoord1 => Semantic::TexCoords(1),
+            Attribute::Texcoord2 => Semantic::TexCoords(2),
             Attribute::Color0 => Semantic::Colors(0),
             Attribute::Joints0 => Semantic::Joints(0),
             Attribute::Weights0 => Semantic::Weights(0),
@@ -223,7 +227,9 @@ impl Attribute {
             Attribute::Position | Attribute::Normal | Attribute::FurDirection => {
                 (Component::F32, 3, false)
             }
-            Attribute::Texcoord0 | Attribute::Texcoord1 => (Component::F32, 2, false),
+            Attribute::Texcoord0 | Attribute::Texcoord1 | Attribute::Texcoord2 => {
+                (Component::F32, 2, false)
+            }
             Attribute::Layer => (Component::F32, 1, false),
             Attribute::Color0 => (Component::U16, 4, true),
             Attribute::Joints0 => (Component::U16, 4, false),
@@ -257,7 +263,9 @@ impl Attribute {
         match self {
             Attribute::Position => "extruded position: base + _FUR_DIRECTION * length * layer",
             Attribute::Normal => "authored shading normal (computed when the input has none)",
-            Attribute::Texcoord0 => "the input's UVs, or the generated projection",
+            Attribute::Texcoord0 => {
+                "fur UVs: generated, one strand width everywhere (--strand-width)"
+            }
             Attribute::Texcoord1 => "x = layer (copy of _LAYER); y = 0 shell vertex, 1 fin vertex",
             Attribute::Layer => "layer k / N in [0, 1]: 0 = skin, 1 = tips",
             Attribute::FurDirection => "unit extrusion direction, welded, identical on every shell",
@@ -265,6 +273,7 @@ impl Attribute {
             Attribute::Joints0 => "the input's joints, on every shell vertex",
             Attribute::Weights0 => "the input's weights, on every shell vertex",
             Attribute::FurMask => "(length factor, density factor), with masks",
+            Attribute::Texcoord2 => "the input's own UVs, for the skin's base colour texture",
         }
     }
 }
@@ -383,6 +392,9 @@ pub struct FurExtras {
     /// With masks: how many base triangles grow fur (each shell repeats only those).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fur_base_triangles: Option<u32>,
+    /// With fur UVs of its own (`TEXCOORD_0`): the strand width in mesh units.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strand_width: Option<f32>,
 }
 
 impl FurExtras {
@@ -502,6 +514,7 @@ mod tests {
             fins: None,
             lods: Vec::new(),
             fur_base_triangles: None,
+            strand_width: None,
         };
         let json = x.to_extras_json();
         assert!(json.starts_with("{\"furbake\":{\"format_version\":1,"));

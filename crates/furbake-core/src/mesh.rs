@@ -10,6 +10,8 @@ pub struct Mesh {
     /// Shading normals as authored; `None` when the input has none.
     pub normals: Option<Vec<Vec3>>,
     pub uvs: Option<Vec<Vec2>>,
+    /// The fur's own UVs (noise coordinates, prepare/fur_uv.rs); `None`: the fur uses `uvs`.
+    pub fur_uvs: Option<Vec<Vec2>>,
     /// Skinning data, carried to every shell vertex when present.
     pub joints: Option<Vec<[u16; 4]>>,
     pub weights: Option<Vec<[f32; 4]>>,

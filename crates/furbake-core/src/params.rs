@@ -175,12 +175,42 @@ pub struct BakeParams {
     pub density_mask: Option<MaskSource>,
     /// Shorten the fur where the surface is concave so the shells do not fold (bake/concave.rs).
     pub concave_shortening: bool,
+    /// Fur UVs of its own with strands this wide (prepare/fur_uv.rs); `None`: the fur uses
+    /// the input's UVs (format version 1's layout).
+    pub strand_width: Option<StrandWidth>,
     /// KHR_mesh_quantization: 16/8-bit positions, normals, UVs (bake/quantize.rs).
     pub quantize: bool,
     /// Bake only the mesh (glTF) or object (OBJ) with this name.
     pub mesh_name: Option<String>,
     /// Let external buffer and image URIs point outside the input's folder.
     pub allow_outside: bool,
+}
+
+// ---- Fur UVs (prepare/fur_uv.rs) ----
+
+/// Default strand width relative to the bounding-box diagonal (`--strand-width`).
+pub const DEFAULT_STRAND_WIDTH: f32 = 0.003;
+/// Strand width in mesh units: absolute, or relative to the bounding-box diagonal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StrandWidth {
+    Absolute(f32),
+    Relative(f32),
+}
+
+impl Default for StrandWidth {
+    fn default() -> Self {
+        StrandWidth::Relative(DEFAULT_STRAND_WIDTH)
+    }
+}
+
+impl StrandWidth {
+    /// Mesh units per strand for a mesh with this bounding-box diagonal.
+    pub fn resolve(self, diagonal: f32) -> f32 {
+        match self {
+            StrandWidth::Absolute(w) => w,
+            StrandWidth::Relative(r) => r * diagonal,
+        }
+    }
 }
 
 /// Default `--max-output`: 2 GiB, well inside GLB's 4 GiB limit.
@@ -208,6 +238,7 @@ impl Default for BakeParams {
             length_mask: None,
             density_mask: None,
             concave_shortening: true,
+            strand_width: Some(StrandWidth::default()),
             quantize: false,
             mesh_name: None,
             allow_outside: false,
@@ -261,6 +292,19 @@ impl BakeParams {
             Length::Relative(r) if !length_ok(r) => {
                 return param(format!(
                     "fur length must be positive and finite, got {r} (--length-rel)"
+                ));
+            }
+            _ => {}
+        }
+        match self.strand_width {
+            Some(StrandWidth::Absolute(w)) if !length_ok(w) => {
+                return param(format!(
+                    "strand width must be positive and finite, got {w} (--strand-width)"
+                ));
+            }
+            Some(StrandWidth::Relative(r)) if !length_ok(r) => {
+                return param(format!(
+                    "strand width must be positive and finite, got {r} (--strand-width-rel)"
                 ));
             }
             _ => {}

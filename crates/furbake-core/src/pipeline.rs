@@ -148,7 +148,16 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     }
 
     progress.stage(Stage::Prepare);
-    let prepared = prepare::prepare(mesh, params.uv, named)?;
+    // One repeat of the noise texture spans `noise_frequency` strands.
+    let tile = params
+        .strand_width
+        .map(|w| move |diagonal: f32| w.resolve(diagonal) * params.noise_frequency);
+    let prepared = prepare::prepare_with(
+        mesh,
+        params.uv,
+        tile.as_ref().map(|t| t as &dyn Fn(f32) -> f32),
+        named,
+    )?;
     let length = bake::resolve_length(params.length, &prepared.mesh)?;
     let (shells, shells_auto) = bake::auto::resolve(params.shells, length);
     let mut notes = Vec::new();

@@ -447,6 +447,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             fins: None,
             lods: Vec::new(),
             fur_base_triangles: None,
+            strand_width: None,
             shader_defaults: ShaderDefaults {
                 density: p.density,
                 gravity_force: 0.3 * p.length,

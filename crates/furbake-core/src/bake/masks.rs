@@ -43,7 +43,17 @@ fn factors(
             height,
             values,
         } => {
-            let uvs = mesh.uvs.as_ref().expect("prepared meshes have UVs");
+            // A mask is painted in the input's UV layout, not on the fur's own UVs.
+            let uvs = mesh.uvs.as_ref().ok_or_else(|| {
+                Error::input(
+                    input,
+                    format!(
+                        "the {what} mask image is sampled at the mesh's UVs, but mesh '{}' has none \
+                         (pass --uv box or --uv sphere, or use `color`)",
+                        mesh.name
+                    ),
+                )
+            })?;
             uvs.iter()
                 .map(|uv| sample(*width, *height, values, uv.to_array()))
                 .collect()

@@ -156,6 +156,10 @@ pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
     if mesh.rig.is_some() && mesh.joints.is_some() && mesh.weights.is_some() {
         a.extend([Attribute::Joints0, Attribute::Weights0]);
     }
+    // With fur UVs of its own in TEXCOORD_0, the skin's texture reads the input's UVs here.
+    if mesh.fur_uvs.is_some() && mesh.uvs.is_some() && mesh.base_colour_texture.is_some() {
+        a.push(Attribute::Texcoord2);
+    }
     a
 }
 
@@ -346,6 +350,11 @@ pub fn bake_prepared(
         }),
         lods,
         fur_base_triangles: masks.as_ref().map(|_| (fur_base.len() / 3) as u32),
+        strand_width: base
+            .fur_uvs
+            .as_ref()
+            .and(params.strand_width)
+            .map(|w| w.resolve(base.diagonal())),
     };
     Ok(BakedAsset {
         name: if base.name.is_empty() {

@@ -167,7 +167,8 @@ fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill<'_>
             chunk,
             mesh.normals.as_deref().expect("prepared mesh has normals"),
         ),
-        Attribute::Texcoord0 => copy(chunk, mesh.uvs.as_deref().expect("prepared mesh has UVs")),
+        Attribute::Texcoord0 => copy(chunk, fur_uvs(mesh)),
+        Attribute::Texcoord2 => copy(chunk, mesh.uvs.as_deref().expect("TEXCOORD_2 needs UVs")),
         Attribute::FurDirection => copy(chunk, &f.base.directions),
         Attribute::Joints0 => copy(
             chunk,
@@ -196,6 +197,14 @@ fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill<'_>
     None
 }
 
+/// The noise coordinates: the fur's own UVs, or (format version 1) the mesh's.
+fn fur_uvs(mesh: &crate::mesh::Mesh) -> &[glam::Vec2] {
+    mesh.fur_uvs
+        .as_deref()
+        .or(mesh.uvs.as_deref())
+        .expect("prepared mesh has fur UVs or UVs")
+}
+
 fn length_factor(masks: Option<&Masks>, i: usize) -> f32 {
     masks.map_or(1.0, |m| m.length[i])
 }
@@ -221,7 +230,8 @@ fn fill_fins(attribute: Attribute, chunk: &mut [u8], f: &Fill<'_>) -> Bounds {
                     bounds = union(bounds, Some((q, q)));
                 }
                 Attribute::Normal => o.copy_from_slice(bytemuck::bytes_of(&fin.normal.to_array())),
-                Attribute::Texcoord0 => {
+                Attribute::Texcoord0 => o.copy_from_slice(bytemuck::bytes_of(&fur_uvs(mesh)[i])),
+                Attribute::Texcoord2 => {
                     o.copy_from_slice(bytemuck::bytes_of(&mesh.uvs.as_ref().expect("UVs")[i]))
                 }
                 Attribute::Texcoord1 => o.copy_from_slice(bytemuck::bytes_of(&[*layer, 1.0f32])),

@@ -24,35 +24,12 @@ use glam::{Vec2, Vec3};
 use super::weld;
 use crate::mesh::Mesh;
 
-/// Default strand width relative to the bounding-box diagonal (`--strand-width`).
-pub const DEFAULT_STRAND_WIDTH: f32 = 0.003;
 /// An island whose own texel-size spread is above this is re-parameterised with charts.
 pub const ISLAND_MAX_SPREAD: f32 = 0.15;
 /// Largest angle between a chart triangle's normal and the chart's mean normal.
 pub const CHART_MAX_ANGLE_DEG: f32 = 35.0;
 
-/// Strand width in mesh units: absolute, or relative to the bounding-box diagonal.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum StrandWidth {
-    Absolute(f32),
-    Relative(f32),
-}
-
-impl Default for StrandWidth {
-    fn default() -> Self {
-        StrandWidth::Relative(DEFAULT_STRAND_WIDTH)
-    }
-}
-
-impl StrandWidth {
-    /// Mesh units per strand for a mesh with this bounding-box diagonal.
-    pub fn resolve(self, diagonal: f32) -> f32 {
-        match self {
-            StrandWidth::Absolute(w) => w,
-            StrandWidth::Relative(r) => r * diagonal,
-        }
-    }
-}
+pub use crate::params::{StrandWidth, DEFAULT_STRAND_WIDTH};
 
 /// Generated fur UVs, with the vertex split they need.
 #[derive(Debug, Clone, PartialEq)]
@@ -138,6 +115,7 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
                     corner_uvs[3 * t + i] = uvs[corner(t, i)] * scale;
                 }
             }
+            recentre(&mut corner_uvs, island);
         }
     }
 
@@ -159,6 +137,7 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
                 corner_uvs[3 * t + i] = Vec2::new(p.dot(u_axis), p.dot(v_axis)) / tile + offset;
             }
         }
+        recentre(&mut corner_uvs, members);
     }
 
     // Split vertices whose corners need different fur UVs.
@@ -186,6 +165,25 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
     }
 }
 
+/// Move a chart or island by whole noise tiles (the noise repeats, so the fur looks the same)
+/// so its UVs start in [0, 1): small numbers keep their precision in a float, and a file's UVs
+/// stay near the origin.
+fn recentre(corner_uvs: &mut [Vec2], triangles: &[usize]) {
+    let lo = triangles
+        .iter()
+        .flat_map(|&t| &corner_uvs[3 * t..3 * t + 3])
+        .fold(Vec2::splat(f32::INFINITY), |lo, &uv| lo.min(uv));
+    if !lo.is_finite() {
+        return;
+    }
+    let shift = lo.floor();
+    for &t in triangles {
+        for uv in &mut corner_uvs[3 * t..3 * t + 3] {
+            *uv -= shift;
+        }
+    }
+}
+
 /// Generate fur UVs for `mesh`, splitting its vertices where they need it (every per-vertex
 /// attribute is copied). Returns the fur UV of every vertex of the updated mesh.
 pub fn apply(mesh: &mut Mesh, tile: f32) -> FurUvs {
@@ -201,6 +199,7 @@ pub fn apply(mesh: &mut Mesh, tile: f32) -> FurUvs {
     mesh.weights = mesh.weights.as_deref().map(|v| gather(v, o));
     mesh.colors = mesh.colors.as_deref().map(|v| gather(v, o));
     mesh.indices = fur.indices.clone();
+    mesh.fur_uvs = Some(fur.uvs.clone());
     fur
 }
 

@@ -22,11 +22,27 @@ pub struct PreparedMesh {
     pub directions: Vec<Vec3>,
 }
 
-/// Run every preparation stage. `source` names the input in error messages.
-pub fn prepare(mut mesh: Mesh, uv: UvMode, source: &str) -> Result<PreparedMesh> {
+/// Run every preparation stage. `source` names the input in error messages. The fur uses the
+/// mesh's UVs (format version 1's layout); see [`prepare_with`] for fur UVs of its own.
+pub fn prepare(mesh: Mesh, uv: UvMode, source: &str) -> Result<PreparedMesh> {
+    prepare_with(mesh, uv, None, source)
+}
+
+/// [`prepare`], and with `fur_tile` (the size in mesh units of one repeat of the noise texture:
+/// strand width × noise frequency, or a function of the bounding-box diagonal giving it) the
+/// fur's own UVs ([`fur_uv`]), so strands have one width everywhere and a mesh without UVs
+/// needs none.
+pub fn prepare_with(
+    mut mesh: Mesh,
+    uv: UvMode,
+    fur_tile: Option<&dyn Fn(f32) -> f32>,
+    source: &str,
+) -> Result<PreparedMesh> {
     validate::drop_degenerate_triangles(&mut mesh);
     validate::validate(&mesh, source)?;
-    uv::ensure_uvs(&mut mesh, uv, source)?;
+    if !(fur_tile.is_some() && uv == UvMode::Input && mesh.uvs.is_none()) {
+        uv::ensure_uvs(&mut mesh, uv, source)?;
+    }
     if mesh.normals.is_none() {
         mesh.normals = Some(normals::angle_weighted(&mesh));
     } else if mesh
@@ -48,6 +64,11 @@ pub fn prepare(mut mesh: Mesh, uv: UvMode, source: &str) -> Result<PreparedMesh>
                 *v = c;
             }
         }
+    }
+    if let Some(tile) = fur_tile {
+        // After the normals (a split vertex keeps its smooth normal), before meshopt.
+        let tile = tile(mesh.diagonal());
+        fur_uv::apply(&mut mesh, tile);
     }
     optimize::optimize(&mut mesh);
     let directions = weld::fur_directions(&mesh);

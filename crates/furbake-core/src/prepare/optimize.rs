@@ -31,6 +31,9 @@ pub fn optimize(mesh: &mut Mesh) {
     if let Some(v) = &mut mesh.uvs {
         apply(v, &remap, used);
     }
+    if let Some(v) = &mut mesh.fur_uvs {
+        apply(v, &remap, used);
+    }
     if let Some(v) = &mut mesh.joints {
         apply(v, &remap, used);
     }

@@ -266,6 +266,12 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
             base_color_factor
         },
         albedo,
+        // With fur UVs of its own in TEXCOORD_0, the input's UVs are TEXCOORD_2.
+        if layout.range(Attribute::Texcoord2).is_some() {
+            2
+        } else {
+            0
+        },
         None,
     ));
     let fur_material = root.push(material(
@@ -273,6 +279,7 @@ pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
         material::AlphaMode::Mask,
         base_color_factor,
         Some(texture),
+        0,
         Some(extras_json.clone()),
     ));
 
@@ -330,6 +337,7 @@ fn material(
     alpha_mode: material::AlphaMode,
     base_color_factor: [f32; 4],
     colour_texture: Option<Index<json::Texture>>,
+    tex_coord: u32,
     extras: Option<String>,
 ) -> json::Material {
     json::Material {
@@ -341,7 +349,7 @@ fn material(
             base_color_factor: material::PbrBaseColorFactor(base_color_factor),
             base_color_texture: colour_texture.map(|index| texture::Info {
                 index,
-                tex_coord: 0,
+                tex_coord,
                 extensions: None,
                 extras: None,
             }),
