@@ -80,8 +80,8 @@ pub struct BakeArgs {
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u32,
-    /// Noise kind: classic (the technique's) or strands (round, tapering strands). Default:
-    /// classic, or strands for the demo sphere (the same file as `furbake demo`).
+    /// Noise kind: strands (round, tapering strands; the default: it reads as fur on real
+    /// models) or classic (the technique's per-texel noise).
     #[arg(long, value_parser = PossibleValuesParser::new(NoiseKind::names())
         .map(|s| NoiseKind::from_name(&s).expect("a possible value")))]
     pub noise: Option<NoiseKind>,

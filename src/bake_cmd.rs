@@ -9,7 +9,7 @@ use furbake_core::bake::quantize::bytes_per_vertex;
 use furbake_core::params::StrandWidth;
 use furbake_core::params::{AutoTarget, FurOnScreen, MaskSource, Shells, UvMode};
 use furbake_core::pipeline::{self, Input, Progress, Stage};
-use furbake_core::{demo, write, BakeParams, Length, NoiseKind};
+use furbake_core::{demo, write, BakeParams, Length};
 use indicatif::{ProgressBar, ProgressStyle};
 
 pub use crate::bake_args::BakeArgs;
@@ -28,12 +28,9 @@ impl BakeArgs {
             (ShellsArg::Auto, Some(fur)) => Shells::Auto(AutoTarget { fur, max_gap_px: self.max_gap_px }),
             (ShellsArg::Auto, None) => anyhow::bail!("--shells auto needs --target-px P (the fur's on-screen length) or --view DISTANCE,FOV_DEG,HEIGHT_PX"),
         };
-        // The demo's own noise unless asked: `furbake bake` and `furbake demo` bake one file.
-        let default_noise = if self.input.is_none() {
-            demo::DEMO_NOISE
-        } else {
-            NoiseKind::default()
-        };
+        // Strands unless asked, for every input: on real models `classic` reads as blotches, and
+        // `furbake bake` and `furbake demo` bake one file (the demo's noise).
+        let default_noise = demo::DEMO_NOISE;
         let mut params = BakeParams {
             shells,
             noise_kind: self.noise.unwrap_or(default_noise),

@@ -24,6 +24,8 @@ pub fn sphere_scene() -> Scene {
         mesh: demo::default_demo(),
         params: BakeParams {
             noise_kind: NoiseKind::Strands,
+            // The study was calibrated with the noise on the input's UVs (its figures in docs/).
+            strand_width: None,
             source: "demo:sphere".into(),
             ..BakeParams::default()
         },
@@ -50,6 +52,7 @@ pub fn fox_scene(path: &Path) -> anyhow::Result<Scene> {
         params: BakeParams {
             noise_kind: NoiseKind::Strands,
             length: Length::Relative(0.02),
+            strand_width: None,
             source: path.display().to_string(),
             ..BakeParams::default()
         },

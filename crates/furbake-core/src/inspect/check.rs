@@ -85,7 +85,7 @@ impl Shape {
 type Rule = fn(&BakedFile, &Shape) -> Vec<String>;
 
 /// Every rule, in the order FORMAT.md states them.
-const RULES: [Rule; 13] = [
+const RULES: [Rule; 14] = [
     vertex_count,
     required_attributes,
     fin_vertices,
@@ -99,7 +99,21 @@ const RULES: [Rule; 13] = [
     lod_levels,
     draw_order,
     position_bounds,
+    images_decode,
 ];
+
+/// "Images are carried byte for byte": every image's header reads as a PNG or JPEG.
+fn images_decode(f: &BakedFile, _: &Shape) -> Vec<String> {
+    f.images
+        .iter()
+        .filter_map(|(label, header)| {
+            header
+                .as_ref()
+                .err()
+                .map(|e| format!("{label} does not decode: {e}"))
+        })
+        .collect()
+}
 
 /// "The vertex buffer holds N + 1 copies of the base mesh", plus 4 vertices per fin.
 fn vertex_count(f: &BakedFile, s: &Shape) -> Vec<String> {
@@ -566,5 +580,14 @@ mod tests {
         assert!(e.contains("differ from the data"), "{e}");
         let e = breaks(super::position_bounds, |f| f.position_min_max = None);
         assert_eq!(e, "POSITION has no min/max");
+    }
+
+    #[test]
+    fn images_decode() {
+        assert!(!good().images.is_empty(), "the noise image is read too");
+        let e = breaks(super::images_decode, |f| {
+            f.images[0].1 = Err("not a PNG or JPEG (unrecognised header)".into())
+        });
+        assert!(e.contains("does not decode: not a PNG"), "{e}");
     }
 }

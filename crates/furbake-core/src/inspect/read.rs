@@ -44,6 +44,9 @@ pub struct BakedFile {
     pub size_budget: Vec<(String, u64)>,
     /// The skin, node hierarchy and animations, when the file is skinned.
     pub rig: Option<Rig>,
+    /// Every image of the file with what its header says: `Ok((width, height))`, or why it
+    /// does not read as a PNG or JPEG (e.g. zeros where the bytes should be).
+    pub images: Vec<(String, std::result::Result<(u32, u32), String>)>,
 }
 
 /// The rig of a parsed baked file: the skin of the node that carries the mesh.
@@ -345,6 +348,17 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         size: img.width(),
         rgba: img.into_raw(),
     };
+    let images = gltf
+        .images()
+        .map(|image| {
+            let label = format!(
+                "image {} ({})",
+                image.index(),
+                image.name().unwrap_or("unnamed")
+            );
+            (label, image_header(&image, &buffers, base_dir))
+        })
+        .collect();
     Ok(BakedFile {
         positions,
         normals,
@@ -367,5 +381,36 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         masks,
         size_budget,
         rig,
+        images,
     })
+}
+
+/// The size an image's header declares, read without decoding the pixels.
+fn image_header(
+    image: &gltf::Image,
+    buffers: &[Vec<u8>],
+    base_dir: &Path,
+) -> std::result::Result<(u32, u32), String> {
+    let bytes = match image.source() {
+        gltf::image::Source::View { view, .. } => buffers
+            .get(view.buffer().index())
+            .and_then(|d| d.get(view.offset()..view.offset().checked_add(view.length())?))
+            .ok_or("its buffer view is out of range")?
+            .to_vec(),
+        gltf::image::Source::Uri { uri, .. } => {
+            match crate::load::uri::resolve(uri, base_dir, false)? {
+                crate::load::uri::Resolved::Data(d) => d,
+                crate::load::uri::Resolved::File(p) => {
+                    std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?
+                }
+            }
+        }
+    };
+    let format = match image::guess_format(&bytes) {
+        Ok(f @ (image::ImageFormat::Png | image::ImageFormat::Jpeg)) => f,
+        _ => return Err("not a PNG or JPEG (unrecognised header)".into()),
+    };
+    image::ImageReader::with_format(std::io::Cursor::new(&bytes), format)
+        .into_dimensions()
+        .map_err(|e| format!("unreadable header: {e}"))
 }
