@@ -43,6 +43,10 @@ pub struct BakeArgs {
     /// Add levels of detail: index lists over every 2nd, 4th, … shell (FORMAT.md).
     #[arg(long)]
     pub lods: bool,
+    /// Keep the full length where the surface is concave (by default the fur is shortened
+    /// there so the shells do not fold).
+    #[arg(long)]
+    pub no_shortening: bool,
     /// Fur length mask: a greyscale image sampled at the mesh UVs (black: bald), or `color` for
     /// the input's COLOR_0. Zero length grows no fur: those triangles get no shells.
     #[arg(long)]
@@ -53,6 +57,17 @@ pub struct BakeArgs {
     /// KHR_mesh_quantization: 16/8-bit positions, normals, UVs (about half the bytes per vertex).
     #[arg(long)]
     pub quantize: bool,
+    /// Strand width in mesh units: the fur gets UVs of its own so a strand is this wide
+    /// everywhere, whatever the input's UV layout (default 0.003 of the bounding-box diagonal).
+    #[arg(long, conflicts_with_all = ["strand_width_rel", "input_uvs_for_fur"])]
+    pub strand_width: Option<f32>,
+    /// Strand width as a fraction of the bounding-box diagonal.
+    #[arg(long, conflicts_with = "input_uvs_for_fur")]
+    pub strand_width_rel: Option<f32>,
+    /// Lay the fur noise on the input's own UVs (TEXCOORD_0), as format version 1 did:
+    /// strand size then follows the UV layout.
+    #[arg(long)]
+    pub input_uvs_for_fur: bool,
     /// Total fur length in mesh units.
     #[arg(long, conflicts_with = "length_rel")]
     pub length: Option<f32>,
@@ -65,8 +80,8 @@ pub struct BakeArgs {
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u32,
-    /// Noise kind: classic (the technique's) or strands (round, tapering strands). Default:
-    /// classic, or strands for the demo sphere (the same file as `furbake demo`).
+    /// Noise kind: strands (round, tapering strands; the default: it reads as fur on real
+    /// models) or classic (the technique's per-texel noise).
     #[arg(long, value_parser = PossibleValuesParser::new(NoiseKind::names())
         .map(|s| NoiseKind::from_name(&s).expect("a possible value")))]
     pub noise: Option<NoiseKind>,

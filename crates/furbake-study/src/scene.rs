@@ -25,6 +25,8 @@ pub fn sphere_scene() -> Scene {
         mesh: demo::default_demo(),
         params: BakeParams {
             noise_kind: demo::DEMO_NOISE,
+            // The study was calibrated with the noise on the input's UVs (its figures in docs/).
+            strand_width: None,
             source: demo::DEMO_SOURCE.into(),
             ..BakeParams::default()
         },
@@ -51,6 +53,7 @@ pub fn fox_scene(path: &Path) -> anyhow::Result<Scene> {
         params: BakeParams {
             noise_kind: NoiseKind::Strands,
             length: Length::Relative(0.02),
+            strand_width: None,
             source: path.display().to_string(),
             ..BakeParams::default()
         },

@@ -3,6 +3,7 @@
 //! preparation and the noise.
 
 pub mod auto;
+pub mod concave;
 pub mod curvature;
 pub mod fins;
 pub mod layout;
@@ -91,6 +92,49 @@ impl BakedAsset {
     }
 }
 
+/// The fold warning for the fur as [`bake_prepared`] will bake it (with the masks and the
+/// concave shortening), or `None` when nothing folds.
+pub fn fold_warning(
+    prepared: &PreparedMesh,
+    length: f32,
+    shells: u32,
+    params: &BakeParams,
+) -> Result<Option<String>> {
+    let source = if params.source.is_empty() {
+        "input"
+    } else {
+        params.source.as_str()
+    };
+    let masks = masks::vertex_masks(
+        prepared,
+        params.length_mask.as_ref(),
+        params.density_mask.as_ref(),
+        source,
+    )?;
+    let masks = if params.concave_shortening {
+        concave::apply(prepared, length, masks).0
+    } else {
+        masks
+    };
+    let factors = masks.as_ref().map(|m| m.length.as_slice());
+    let report = concave::fold_report_with(prepared, factors, length, shells);
+    // Concave shortening leaves at most a trace of folds: only more is worth a warning.
+    let area = concave::inverted_area(
+        &prepared.mesh.positions,
+        &prepared.directions,
+        &prepared.mesh.indices,
+        factors,
+        length,
+    );
+    if params.concave_shortening
+        && area < concave::MAX_INVERTED_AREA
+        && report.tip_fraction() < concave::MAX_INVERTED_AREA
+    {
+        return Ok(None);
+    }
+    Ok(report.warning())
+}
+
 /// Resolve the fur length in mesh units.
 pub fn resolve_length(length: Length, mesh: &Mesh) -> Result<f32> {
     let value = match length {
@@ -111,6 +155,10 @@ pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
     // JOINTS_0/WEIGHTS_0 are only valid beside the skin that they index.
     if mesh.rig.is_some() && mesh.joints.is_some() && mesh.weights.is_some() {
         a.extend([Attribute::Joints0, Attribute::Weights0]);
+    }
+    // With fur UVs of its own in TEXCOORD_0, the skin's texture reads the input's UVs here.
+    if mesh.fur_uvs.is_some() && mesh.uvs.is_some() && mesh.base_colour_texture.is_some() {
+        a.push(Attribute::Texcoord2);
     }
     a
 }
@@ -150,6 +198,11 @@ pub fn bake_prepared(
         params.density_mask.as_ref(),
         source,
     )?;
+    let masks = if params.concave_shortening {
+        concave::apply(prepared, length, masks).0
+    } else {
+        masks
+    };
     let fur_base = masks::furry_indices(&base.indices, masks.as_ref());
     if fur_base.is_empty() {
         return Err(Error::Param(
@@ -297,6 +350,11 @@ pub fn bake_prepared(
         }),
         lods,
         fur_base_triangles: masks.as_ref().map(|_| (fur_base.len() / 3) as u32),
+        strand_width: base
+            .fur_uvs
+            .as_ref()
+            .and(params.strand_width)
+            .map(|w| w.resolve(base.diagonal())),
     };
     Ok(BakedAsset {
         name: if base.name.is_empty() {
