@@ -1,0 +1,140 @@
+//! The scene `furbake view` renders, rebuilt in Bevy for the examples and the tests: its orbit
+//! camera convention (crates/furbake-viewer/src/camera.rs), its sun, and an ambient light and
+//! exposure chosen so Bevy's PBR lands near the viewer's pictures.
+
+use bevy::camera::{Exposure, PerspectiveProjection, Projection};
+use bevy::core_pipeline::tonemapping::Tonemapping;
+use bevy::prelude::*;
+
+/// Unit direction for azimuth / elevation in degrees (azimuth 0 looks from +Z, 90 from +X;
+/// elevation 90 from straight above): the viewer's `direction_from_angles`.
+pub fn direction_from_angles(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
+    let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
+    Vec3::new(el.cos() * az.sin(), el.sin(), el.cos() * az.cos())
+}
+
+/// The viewer's orbit camera.
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub struct Orbit {
+    pub azimuth_deg: f32,
+    pub elevation_deg: f32,
+    pub distance: f32,
+    pub target: Vec3,
+    pub fov_y_deg: f32,
+}
+
+impl Orbit {
+    /// Frames a bounding sphere as the viewer does (`OrbitCamera::framing`).
+    pub fn framing(centre: Vec3, radius: f32) -> Self {
+        Orbit {
+            azimuth_deg: 30.0,
+            elevation_deg: 15.0,
+            distance: 2.8 * radius.max(1e-3),
+            target: centre,
+            fov_y_deg: 40.0,
+        }
+    }
+
+    pub fn eye(&self) -> Vec3 {
+        self.target + direction_from_angles(self.azimuth_deg, self.elevation_deg) * self.distance
+    }
+
+    pub fn transform(&self) -> Transform {
+        let up = if self.elevation_deg.abs() > 89.0 { Vec3::Z } else { Vec3::Y };
+        Transform::from_translation(self.eye()).looking_at(self.target, up)
+    }
+
+    pub fn projection(&self) -> Projection {
+        Projection::Perspective(PerspectiveProjection {
+            fov: self.fov_y_deg.to_radians(),
+            near: (self.distance * 0.01).max(1e-4),
+            far: self.distance * 10.0 + 1.0,
+            ..default()
+        })
+    }
+
+    /// Drag to orbit (degrees per pixel, as the viewer).
+    pub fn orbit(&mut self, dx: f32, dy: f32) {
+        self.azimuth_deg -= dx * 0.4;
+        self.elevation_deg = (self.elevation_deg + dy * 0.4).clamp(-89.5, 89.5);
+    }
+
+    pub fn zoom(&mut self, steps: f32) {
+        self.distance = (self.distance * 0.9f32.powf(steps)).max(1e-3);
+    }
+}
+
+/// The viewer's sun: azimuth 40, elevation 35, radiance scale (2.6, 2.5, 2.3).
+pub const SUN_AZIMUTH_DEG: f32 = 40.0;
+pub const SUN_ELEVATION_DEG: f32 = 35.0;
+pub const SUN_RADIANCE: Vec3 = Vec3::new(2.6, 2.5, 2.3);
+/// The viewer's background (linear).
+pub const CLEAR_COLOUR: Vec3 = Vec3::new(0.02, 0.02, 0.025);
+/// Bevy's ACES (Hill's fit) at this exposure is within a few percent of the viewer's ACES
+/// (Narkowicz's fit) at exposure 1 over [0.02, 1]: Narkowicz(x) ~ Hill(2.2 x).
+pub const ACES_EXPOSURE: f32 = 2.2;
+/// The mean radiance of the viewer's sky gradient over the sphere (its SH constant term): Bevy's ambient
+/// light is one colour, the viewer's varies with the normal between about 0.6x and 1.3x this.
+pub const AMBIENT: Vec3 = Vec3::new(0.239, 0.264, 0.321);
+
+/// A camera like the viewer's: no MSAA, ACES tone mapping, the matching exposure.
+pub fn camera_bundle(orbit: Orbit) -> impl Bundle {
+    (
+        Camera3d::default(),
+        orbit.projection(),
+        orbit.transform(),
+        orbit,
+        Msaa::Off,
+        Tonemapping::AcesFitted,
+        Exposure {
+            ev100: -(ACES_EXPOSURE * 1.2).log2(),
+        },
+        AmbientLight {
+            color: Color::linear_rgb(AMBIENT.x, AMBIENT.y, AMBIENT.z),
+            brightness: 1.0,
+            ..default()
+        },
+    )
+}
+
+/// The viewer's sun as a Bevy directional light. Bevy's Lambert lobe is albedo / pi times the
+/// illuminance, the viewer's albedo times its radiance scale: illuminance = pi * radiance.
+pub fn sun_bundle(shadows: bool) -> impl Bundle {
+    let dir = direction_from_angles(SUN_AZIMUTH_DEG, SUN_ELEVATION_DEG);
+    let peak = SUN_RADIANCE.max_element();
+    let c = SUN_RADIANCE / peak;
+    (
+        DirectionalLight {
+            color: Color::linear_rgb(c.x, c.y, c.z),
+            illuminance: std::f32::consts::PI * peak,
+            shadow_maps_enabled: shadows,
+            ..default()
+        },
+        Transform::from_translation(dir).looking_at(Vec3::ZERO, Vec3::Y),
+    )
+}
+
+pub fn clear_colour() -> ClearColor {
+    ClearColor(Color::linear_rgb(CLEAR_COLOUR.x, CLEAR_COLOUR.y, CLEAR_COLOUR.z))
+}
+
+/// Bounds (centre, radius) of the fur meshes' positions in mesh space (every shell of the
+/// merged buffer, bind pose), as the viewer frames a file.
+pub fn fur_bounds<'a>(meshes: impl Iterator<Item = &'a Mesh>) -> Option<(Vec3, f32)> {
+    let mut lo = Vec3::splat(f32::MAX);
+    let mut hi = Vec3::splat(f32::MIN);
+    let mut any = false;
+    for mesh in meshes {
+        let Some(bevy::mesh::VertexAttributeValues::Float32x3(positions)) =
+            mesh.attribute(Mesh::ATTRIBUTE_POSITION)
+        else {
+            continue;
+        };
+        for p in positions {
+            lo = lo.min(Vec3::from(*p));
+            hi = hi.max(Vec3::from(*p));
+            any = true;
+        }
+    }
+    any.then(|| ((lo + hi) * 0.5, (hi - lo).length() * 0.5))
+}

@@ -1,0 +1,397 @@
+//! FurPlugin's pictures against `furbake view`'s, headless on lavapipe.
+//!
+//! Every test renders with this crate's `screenshot` example (built by `cargo test`) and, for
+//! the reference, with the root workspace's `furbake` binary (`target/debug/furbake`, built by
+//! the root `cargo test`; built here when missing; `FURBAKE_BIN` overrides).
+//!
+//! Metrics (both images the same size, same camera convention and parameters):
+//! - the object mask: pixels further than 12/255 from the background colour; `IoU` of two
+//!   masks is |A and B| / |A or B|;
+//! - colour: the mean sRGB colour of each image's object pixels, and the RMSE of RGB over the
+//!   pixels both masks cover.
+//! Thresholds are stated where they are used. Bevy's PBR is not the viewer's lighting model
+//! (Burley diffuse, one-colour ambient light instead of the sky's SH, Hill's ACES fit), so
+//! colours agree loosely; silhouettes, which carry the shells' displacement, agree tightly.
+//!
+//! Without a GPU adapter the tests skip with a note, except under FURBAKE_REQUIRE_GPU=1,
+//! where they fail. Without the shared Fox the Fox tests skip, except under
+//! FURBAKE_REQUIRE_ASSETS=1.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use image::RgbaImage;
+
+const SIZE: &str = "320x240";
+
+fn crate_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn repo_root() -> PathBuf {
+    crate_dir().join("../..")
+}
+
+fn required(var: &str) -> bool {
+    std::env::var(var).as_deref() == Ok("1")
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = crate_dir().join("target/test-renders").join(name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// This crate's `screenshot` example, beside the test binary (target/debug/examples).
+fn screenshot_bin() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let debug = exe.parent().and_then(|d| d.parent()).unwrap();
+    let bin = debug.join("examples/screenshot");
+    assert!(
+        bin.is_file(),
+        "{} is missing: run the tests with `cargo test --manifest-path engines/bevy/Cargo.toml` (it builds the examples)",
+        bin.display()
+    );
+    bin
+}
+
+/// The root workspace's furbake binary.
+fn furbake_bin() -> PathBuf {
+    if let Ok(p) = std::env::var("FURBAKE_BIN") {
+        return PathBuf::from(p);
+    }
+    let bin = repo_root().join("target/debug/furbake");
+    if !bin.is_file() {
+        let status = Command::new(env!("CARGO"))
+            .args(["build", "--bin", "furbake", "--manifest-path"])
+            .arg(repo_root().join("Cargo.toml"))
+            .status()
+            .expect("run cargo to build furbake");
+        assert!(status.success(), "building the furbake binary failed");
+    }
+    bin
+}
+
+fn gpu_missing(stderr: &str) -> bool {
+    let s = stderr.to_ascii_lowercase();
+    s.contains("unable to find a gpu") || s.contains("no suitable adapter") || s.contains("no gpu adapter")
+        || s.contains("adapter") && s.contains("not found")
+}
+
+/// Runs a renderer; None (a noted skip) when there is no GPU adapter, unless
+/// FURBAKE_REQUIRE_GPU=1.
+fn render(what: &str, mut cmd: Command, png: &Path) -> Option<RgbaImage> {
+    let _ = std::fs::remove_file(png);
+    let out = cmd.output().unwrap_or_else(|e| panic!("run {what}: {e}"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() {
+        if gpu_missing(&stderr) && !required("FURBAKE_REQUIRE_GPU") {
+            eprintln!("SKIPPED {what}: no GPU adapter: {stderr}");
+            return None;
+        }
+        panic!("{what} failed ({}):\n{stderr}", out.status);
+    }
+    Some(image::open(png).unwrap_or_else(|e| panic!("{what}: {}: {e}\n{stderr}", png.display())).to_rgba8())
+}
+
+fn bevy(glb: &Path, png: &Path, extra: &[&str]) -> Option<RgbaImage> {
+    let mut c = Command::new(screenshot_bin());
+    c.arg(glb).arg(png).args(["--size", SIZE]).args(extra);
+    render("furbake-bevy screenshot", c, png)
+}
+
+fn viewer(glb: &Path, png: &Path, extra: &[&str]) -> Option<RgbaImage> {
+    let mut c = Command::new(furbake_bin());
+    c.arg("view").arg(glb).arg("--screenshot").arg(png).args(["--size", SIZE]).args(extra);
+    render("furbake view --screenshot", c, png)
+}
+
+/// The viewer's clear colour (linear 0.02, 0.02, 0.025) in sRGB bytes.
+const BACKGROUND: [f64; 3] = [39.0, 39.0, 44.0];
+
+fn mask(img: &RgbaImage) -> Vec<bool> {
+    img.pixels()
+        .map(|p| (0..3).any(|c| (p[c] as f64 - BACKGROUND[c]).abs() > 12.0))
+        .collect()
+}
+
+fn iou(a: &[bool], b: &[bool]) -> f64 {
+    let both = a.iter().zip(b).filter(|(x, y)| **x && **y).count();
+    let any = a.iter().zip(b).filter(|(x, y)| **x || **y).count();
+    both as f64 / any.max(1) as f64
+}
+
+fn mean_colour(img: &RgbaImage, m: &[bool]) -> [f64; 3] {
+    let mut s = [0.0f64; 3];
+    let mut n = 0.0f64;
+    for (p, &inside) in img.pixels().zip(m) {
+        if inside {
+            for c in 0..3 {
+                s[c] += p[c] as f64;
+            }
+            n += 1.0;
+        }
+    }
+    s.map(|x| x / n.max(1.0))
+}
+
+/// RMSE of RGB (0..1) over the pixels both masks cover.
+fn overlap_rmse(a: &RgbaImage, b: &RgbaImage, ma: &[bool], mb: &[bool]) -> f64 {
+    let (mut s, mut n) = (0.0f64, 0.0f64);
+    for ((p, q), (x, y)) in a.pixels().zip(b.pixels()).zip(ma.iter().zip(mb)) {
+        if *x && *y {
+            for c in 0..3 {
+                s += ((p[c] as f64 - q[c] as f64) / 255.0).powi(2);
+            }
+            n += 3.0;
+        }
+    }
+    (s / n.max(1.0)).sqrt()
+}
+
+/// Mean image row (0 = top) of a mask's pixels.
+fn centroid_row(m: &[bool], width: usize) -> f64 {
+    let (mut s, mut n) = (0.0f64, 0.0f64);
+    for (i, &x) in m.iter().enumerate() {
+        if x {
+            s += (i / width) as f64;
+            n += 1.0;
+        }
+    }
+    s / n.max(1.0)
+}
+
+#[derive(Debug)]
+struct Agreement {
+    iou: f64,
+    overlap_rmse: f64,
+    bevy_mean: [f64; 3],
+    viewer_mean: [f64; 3],
+}
+
+impl Agreement {
+    fn of(b: &RgbaImage, v: &RgbaImage) -> Self {
+        assert_eq!(b.dimensions(), v.dimensions());
+        let (mb, mv) = (mask(b), mask(v));
+        Agreement {
+            iou: iou(&mb, &mv),
+            overlap_rmse: overlap_rmse(b, v, &mb, &mv),
+            bevy_mean: mean_colour(b, &mb),
+            viewer_mean: mean_colour(v, &mv),
+        }
+    }
+
+    /// Largest difference of the object's mean colour, per channel, relative to the viewer's.
+    fn mean_colour_error(&self) -> f64 {
+        (0..3)
+            .map(|c| (self.bevy_mean[c] - self.viewer_mean[c]).abs() / self.viewer_mean[c].max(1.0))
+            .fold(0.0, f64::max)
+    }
+
+    /// The stated thresholds: silhouettes (IoU >= 0.9), colour (mean within 25 %, RMSE over
+    /// the shared pixels <= 0.12).
+    fn assert_agrees(&self, case: &str) {
+        eprintln!("{case}: {self:?}, mean colour error {:.3}", self.mean_colour_error());
+        assert!(self.iou >= 0.9, "{case}: silhouettes differ: IoU {:.3} < 0.9 ({self:?})", self.iou);
+        assert!(
+            self.mean_colour_error() <= 0.25,
+            "{case}: mean colours differ by {:.3} > 0.25 ({self:?})",
+            self.mean_colour_error()
+        );
+        assert!(
+            self.overlap_rmse <= 0.12,
+            "{case}: colours differ: RMSE {:.3} > 0.12 ({self:?})",
+            self.overlap_rmse
+        );
+    }
+}
+
+fn demo_sphere() -> PathBuf {
+    repo_root().join("baked/demo_sphere.glb")
+}
+
+fn compare(case: &str, glb: &Path, extra: &[&str]) -> Option<(RgbaImage, RgbaImage, Agreement)> {
+    let dir = out_dir(case);
+    let b = bevy(glb, &dir.join("bevy.png"), extra)?;
+    let v = viewer(glb, &dir.join("viewer.png"), extra)?;
+    let a = Agreement::of(&b, &v);
+    Some((b, v, a))
+}
+
+#[test]
+fn demo_sphere_matches_the_viewer() {
+    for (case, camera) in [("sphere_front", "30,15"), ("sphere_backlit", "220,10")] {
+        let Some((.., a)) = compare(case, &demo_sphere(), &["--camera", camera]) else {
+            return;
+        };
+        a.assert_agrees(case);
+    }
+}
+
+/// The file's extras.furbake.length (the fur length in mesh units).
+fn fur_length(glb: &Path) -> f64 {
+    let doc = glb_json(glb);
+    doc["meshes"][0]["extras"]["furbake"]["length"].as_f64().expect("extras.furbake.length")
+}
+
+fn glb_json(glb: &Path) -> serde_json::Value {
+    let bytes = std::fs::read(glb).unwrap();
+    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    serde_json::from_slice(&bytes[20..20 + len]).unwrap()
+}
+
+#[test]
+fn gravity_moves_the_fur_down() {
+    let glb = demo_sphere();
+    let g = format!("gravity_force={}", 1.5 * fur_length(&glb));
+    let camera = ["--camera", "0,0"];
+    let dir = out_dir("gravity");
+    let Some(still) = bevy(&glb, &dir.join("bevy_g0.png"), &[&camera[..], &["--set", "gravity_force=0"]].concat())
+    else {
+        return;
+    };
+    let heavy = bevy(&glb, &dir.join("bevy_g.png"), &[&camera[..], &["--set", &g]].concat()).unwrap();
+    let w = still.width() as usize;
+    let (m0, m1) = (mask(&still), mask(&heavy));
+    let (c0, c1) = (centroid_row(&m0, w), centroid_row(&m1, w));
+    // Rows grow downwards: the fur's mass moves down by more than half a pixel on a
+    // ~130 px sphere whose fur is ~6 px long.
+    assert!(c1 > c0 + 0.5, "gravity did not move the fur down: centroid row {c0:.2} -> {c1:.2}");
+    // The top of the silhouette recedes, the bottom extends.
+    let rows = |m: &[bool]| {
+        let r: Vec<usize> = m.iter().enumerate().filter(|(_, x)| **x).map(|(i, _)| i / w).collect();
+        (*r.iter().min().unwrap(), *r.iter().max().unwrap())
+    };
+    let ((top0, bottom0), (top1, bottom1)) = (rows(&m0), rows(&m1));
+    assert!(top1 >= top0 && bottom1 >= bottom0, "top {top0} -> {top1}, bottom {bottom0} -> {bottom1}");
+    assert!(top1 > top0 || bottom1 > bottom0, "silhouette unchanged");
+    // And the viewer, with the same gravity, agrees with this picture.
+    let v = viewer(&glb, &dir.join("viewer_g.png"), &[&camera[..], &["--set", &g]].concat()).unwrap();
+    Agreement::of(&heavy, &v).assert_agrees("gravity");
+}
+
+/// The shared Fox baked with furbake (once per test run), or None (skip) without the asset.
+fn baked_fox() -> Option<PathBuf> {
+    let fox = repo_root().join("../shared/assets/Fox.glb");
+    if !fox.is_file() {
+        assert!(!required("FURBAKE_REQUIRE_ASSETS"), "FURBAKE_REQUIRE_ASSETS=1 but {} is missing", fox.display());
+        eprintln!("SKIPPED a Fox test: no {}", fox.display());
+        return None;
+    }
+    let dir = out_dir("fox");
+    let out = dir.join("fox_fur.glb");
+    static BAKE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _guard = BAKE.lock().unwrap();
+    if !out.is_file() {
+        let tmp = dir.join("fox_fur.tmp.glb");
+        let o = Command::new(furbake_bin())
+            .arg("bake")
+            .arg(&fox)
+            .arg("-o")
+            .arg(&tmp)
+            .args(["--length-rel", "0.02", "--quiet"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "baking the Fox failed: {}", String::from_utf8_lossy(&o.stderr));
+        std::fs::rename(&tmp, &out).unwrap();
+    }
+    Some(out)
+}
+
+#[test]
+fn fox_walk_matches_the_viewer_and_its_fur_follows_the_legs() {
+    let Some(fox) = baked_fox() else { return };
+    // From the side, where the legs swing across the picture.
+    let at = |t: &str| ["--camera", "90,5", "--animation", "Walk", "--time", t].map(String::from);
+    let args = |t: &str| at(t).to_vec();
+    let mut renders = Vec::new();
+    for t in ["0.0", "0.35"] {
+        let a = args(t);
+        let a: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
+        let Some((b, v, agreement)) = compare(&format!("fox_walk_{t}"), &fox, &a) else {
+            return;
+        };
+        agreement.assert_agrees(&format!("fox Walk at {t} s"));
+        renders.push((mask(&b), mask(&v)));
+    }
+    // The legs moved between the two times (the viewer's own pictures differ), and Bevy's fur
+    // moved with them: at each time it matches the viewer at that time better than the other
+    // time's pose does.
+    let (b0, v0) = &renders[0];
+    let (b1, v1) = &renders[1];
+    let moved = iou(v0, v1);
+    assert!(moved < 0.97, "the Walk poses barely differ (IoU {moved:.3}): pick other times");
+    let same_time = iou(b1, v1);
+    let other_time = iou(b0, v1);
+    assert!(
+        same_time > other_time + 0.5 * (1.0 - moved),
+        "the fur does not follow the legs: IoU with the viewer at 0.35 s {same_time:.3}, \
+         with the 0 s pose {other_time:.3}"
+    );
+    assert!(iou(b0, v0) > iou(b1, v0), "at 0 s the pose matches the viewer's 0 s pose best");
+}
+
+/// The fur primitive's index count in the file (glTF accessor of meshes[*].primitives[fur]).
+fn fur_index_counts(glb: &Path) -> Vec<u64> {
+    let doc = glb_json(glb);
+    let mut counts = Vec::new();
+    for mesh in doc["meshes"].as_array().unwrap() {
+        let Some(fur) = mesh["extras"]["furbake"]["primitives"]["fur"].as_u64() else {
+            continue;
+        };
+        let acc = mesh["primitives"][fur as usize]["indices"].as_u64().unwrap();
+        counts.push(doc["accessors"][acc as usize]["count"].as_u64().unwrap());
+    }
+    counts
+}
+
+fn assert_one_draw_per_fur_primitive(case: &str, glb: &Path, extra: &[&str]) {
+    let dir = out_dir(case);
+    let report = dir.join("report.json");
+    let _ = std::fs::remove_file(&report);
+    let args = [extra, &["--report", report.to_str().unwrap()]].concat();
+    if bevy(glb, &dir.join("bevy.png"), &args).is_none() {
+        return;
+    }
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let prims = r["fur_primitives"].as_array().unwrap();
+    let expected = fur_index_counts(glb);
+    assert_eq!(prims.len(), expected.len(), "{case}: one fur entity per fur primitive: {r}");
+    for p in prims {
+        assert_eq!(p["draw_calls"], 1, "{case}: {p}");
+        assert_eq!(p["instances"], 1, "{case}: {p}");
+        let n = p["indices"].as_u64().unwrap();
+        assert!(expected.contains(&n), "{case}: the draw covers {n} indices, the file's fur has {expected:?}");
+    }
+}
+
+#[test]
+fn one_draw_call_per_fur_primitive() {
+    assert_one_draw_per_fur_primitive("draws_sphere", &demo_sphere(), &[]);
+    if let Some(fox) = baked_fox() {
+        assert_one_draw_per_fur_primitive("draws_fox", &fox, &["--animation", "Walk", "--time", "0.2"]);
+    }
+}
+
+#[test]
+fn screenshot_refuses_bad_input_clearly() {
+    let dir = out_dir("bad");
+    let run = |args: &[&str]| {
+        let o = Command::new(screenshot_bin()).args(args).output().unwrap();
+        assert!(!o.status.success(), "{args:?} succeeded");
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    let png = dir.join("x.png");
+    let png = png.to_str().unwrap();
+    let e = run(&["/no/such.glb", png]);
+    assert!(e.contains("/no/such.glb") && e.contains("no such file"), "{e}");
+    let glb = demo_sphere();
+    let glb = glb.to_str().unwrap();
+    let e = run(&[glb, png, "--set", "gravity=1"]);
+    assert!(e.contains("unknown shader parameter `gravity`") && e.contains("gravity_force"), "{e}");
+    let e = run(&[glb, png, "--size", "0x10"]);
+    assert!(e.contains("--size"), "{e}");
+    let e = run(&[glb, &dir.join("x.jpg").to_string_lossy()]);
+    assert!(e.contains(".png"), "{e}");
+    assert!(!Path::new(png).exists(), "nothing written on bad input");
+}
