@@ -52,9 +52,9 @@ struct FurUniform {
     is_skin: u32,
     // 1: bend strands about their roots (length preserving); 0: add the offset.
     length_preserving: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
+    pad_a: u32,
+    pad_b: u32,
+    pad_c: u32,
 }
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(100) var<uniform> fur: FurUniform;

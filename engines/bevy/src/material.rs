@@ -30,9 +30,12 @@ pub const FUNCTIONS_WGSL: &str = include_str!("../../../crates/furbake-viewer/sr
 /// Bevy's bindings and entry points.
 pub const FUR_WGSL: &str = include_str!("fur.wgsl");
 
-/// `fur_functions.wgsl` made an importable module.
+/// `fur_functions.wgsl` made an importable module. naga_oil refuses identifiers with a leading
+/// underscore or a trailing digit in a module, so `FurParams`' padding fields `_pad0`, `_pad1`
+/// become `pad_a`, `pad_b` (layout unchanged).
 pub fn functions_module_source() -> String {
-    format!("#define_import_path furbake::fur_functions\n{FUNCTIONS_WGSL}")
+    let body = FUNCTIONS_WGSL.replace("    _pad0:", "    pad_a:").replace("    _pad1:", "    pad_b:");
+    format!("#define_import_path furbake::fur_functions\n{body}")
 }
 
 /// Byte-for-byte mirror of the WGSL `FurParams` (fur_functions.wgsl), from the format's
