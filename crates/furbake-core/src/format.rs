@@ -427,6 +427,20 @@ pub struct ExtrasRoot {
     pub furbake: FurExtras,
 }
 
+
+/// How `--quantize` stored positions (KHR_mesh_quantization): the node transform that
+/// dequantises them, and the accessor bounds the writer declares.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quantization {
+    /// Whether POSITION is quantised (false for skinned files).
+    pub positions: bool,
+    pub translation: [f32; 3],
+    pub scale: f32,
+    pub position_min: [i16; 3],
+    pub position_max: [i16; 3],
+}
+
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -277,10 +277,7 @@ fn files_have_no_import_circle_but_the_known_one() {
         .into_iter()
         .map(|c| c.iter().map(name).collect())
         .collect();
-    // `Quantization` lives in bake/quantize.rs and `BakedAsset` carries it; it is to move to
-    // format.rs (ARCHITECTURE.md).
-    let known = vec![vec!["bake".to_string(), "bake::quantize".to_string()]];
-    assert_eq!(found, known, "import circles between files");
+    assert!(found.is_empty(), "import circles between files: {found:?}");
 }
 
 #[test]

@@ -44,7 +44,7 @@ pub struct BakedAsset {
     /// The input's skin, nodes and animations, written beside the fur mesh.
     pub rig: Option<crate::rig::Rig>,
     /// Set by `--quantize` (bake/quantize.rs).
-    pub quantization: Option<quantize::Quantization>,
+    pub quantization: Option<crate::format::Quantization>,
     /// The input's base colour texture, on the skin material (its bytes are in `layout.albedo`).
     pub base_colour_texture: Option<crate::mesh::Texture>,
     /// Every file the bake read (the input, its external buffers): the writer never writes
@@ -57,7 +57,7 @@ impl BakedAsset {
         template: &BakedAsset,
         layout: Layout,
         words: Vec<u32>,
-        quantization: quantize::Quantization,
+        quantization: crate::format::Quantization,
     ) -> BakedAsset {
         BakedAsset {
             layout,

@@ -10,17 +10,7 @@ use rayon::prelude::*;
 
 use super::layout::{Attribute, Component, Format, Layout, Range};
 use super::BakedAsset;
-
-/// How positions were quantised, for the writer.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Quantization {
-    /// Whether POSITION is quantised (false for skinned files).
-    pub positions: bool,
-    pub translation: [f32; 3],
-    pub scale: f32,
-    pub position_min: [i16; 3],
-    pub position_max: [i16; 3],
-}
+use crate::format::Quantization;
 
 fn quantized_format(a: Attribute, positions: bool, unit_uvs: bool) -> Format {
     match a {
