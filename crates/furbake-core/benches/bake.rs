@@ -153,6 +153,7 @@ fn main() {
             let before = CURRENT.load(Ordering::Relaxed);
             PEAK.store(before, Ordering::Relaxed);
             let asset = bake::bake_prepared(&prepared, length, texture.clone(), &params).unwrap();
+            black_box(asset.bin());
             let peak = PEAK.load(Ordering::Relaxed) - before;
             let bytes = asset.layout.total;
             drop(asset);
@@ -171,7 +172,7 @@ fn main() {
             for _ in 0..runs {
                 let t = Instant::now();
                 let a = bake::bake_prepared(&prepared, length, texture.clone(), &params).unwrap();
-                black_box(&a);
+                black_box(a.bin());
                 bake_t.push(t.elapsed());
                 drop(a);
                 let t = Instant::now();

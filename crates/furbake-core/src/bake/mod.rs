@@ -10,6 +10,8 @@ pub mod masks;
 pub mod quantize;
 mod shells;
 
+use std::sync::{Arc, OnceLock};
+
 use glam::Vec3;
 
 use crate::{
@@ -32,12 +34,19 @@ pub const ALPHA_CUTOFF: f32 = 0.02;
 pub const STOCK_ALPHA_THRESHOLD: f32 = 0.25;
 
 /// A baked asset: the merged buffer and everything the writer needs to describe it.
+///
+/// The buffer is filled once, where it lives: the writer fills it straight into the output
+/// file ([`BakedAsset::write_bin`]); [`BakedAsset::bin`] fills it in memory on first use, for
+/// callers that want the bytes themselves.
 #[derive(Debug, Clone)]
 pub struct BakedAsset {
     pub name: String,
     pub layout: Layout,
-    /// The buffer, stored as `u32` so every 4-aligned range can be viewed as any 4-byte type.
-    words: Vec<u32>,
+    /// How to fill the buffer (`None` when it was built filled, e.g. by `--quantize`).
+    plan: Option<Arc<shells::Fill>>,
+    /// The buffer in memory once filled, as `u32` so every 4-aligned range can be viewed as any
+    /// 4-byte type.
+    words: OnceLock<Vec<u32>>,
     pub position_bounds: (Vec3, Vec3),
     pub extras: FurExtras,
     pub noise: NoiseTexture,
@@ -59,7 +68,7 @@ impl BakedAsset {
     ) -> BakedAsset {
         BakedAsset {
             layout,
-            words,
+            words: OnceLock::from(words),
             quantization: Some(quantization),
             ..template.clone_without_buffer()
         }
@@ -68,7 +77,8 @@ impl BakedAsset {
         BakedAsset {
             name: self.name.clone(),
             layout: self.layout.clone(),
-            words: Vec::new(),
+            plan: None,
+            words: OnceLock::new(),
             position_bounds: self.position_bounds,
             extras: self.extras.clone(),
             noise: self.noise.clone(),
@@ -78,8 +88,55 @@ impl BakedAsset {
             base_colour_texture: self.base_colour_texture.clone(),
         }
     }
+    /// The merged buffer, `layout.total` bytes (filled in memory on the first call).
     pub fn bin(&self) -> &[u8] {
-        &bytemuck::cast_slice(&self.words)[..self.layout.total]
+        let words = self.words.get_or_init(|| {
+            let mut words = vec![0u32; self.layout.total.div_ceil(4)];
+            self.fill_plan(bytemuck::cast_slice_mut(&mut words));
+            words
+        });
+        &bytemuck::cast_slice(words)[..self.layout.total]
+    }
+
+    /// Write the merged buffer into `out`: all of it (`layout.total` bytes), or the part before
+    /// the images (`layout.image.offset` bytes, a `.gltf`'s `.bin`). `out` must be 4-aligned and
+    /// zero (a fresh file or allocation): the padding between ranges is not written.
+    pub fn write_bin(&self, out: &mut [u8]) {
+        assert!(
+            out.len() == self.layout.total || out.len() == self.layout.image.offset,
+            "write_bin: {} bytes is neither the buffer nor its part before the images",
+            out.len()
+        );
+        match self.words.get() {
+            Some(_) => out.copy_from_slice(&self.bin()[..out.len()]),
+            None => self.fill_plan(out),
+        }
+    }
+
+    fn fill_plan(&self, out: &mut [u8]) {
+        let plan = self
+            .plan
+            .as_ref()
+            .expect("an asset without a fill plan is built filled");
+        let layout = &self.layout;
+        shells::fill(layout, out, plan);
+        if let Some(rig) = &plan.base.mesh.rig {
+            let mut at = layout.rig.offset;
+            for array in rig.arrays() {
+                let b: &[u8] = bytemuck::cast_slice(array);
+                out[at..at + b.len()].copy_from_slice(b);
+                at += b.len();
+            }
+        }
+        if out.len() < layout.total {
+            return; // the images are files of their own
+        }
+        let png = &plan.png;
+        out[layout.image.offset..layout.image.offset + png.len()].copy_from_slice(png);
+        if let Some(t) = &plan.base.mesh.base_colour_texture {
+            out[layout.albedo.offset..layout.albedo.offset + t.bytes.len()]
+                .copy_from_slice(&t.bytes);
+        }
     }
     pub fn extras_json(&self) -> String {
         serde_json::to_string(&ExtrasRoot {
@@ -244,8 +301,8 @@ pub fn bake_prepared(
     })?;
     let estimate = layout.total as u64 + 4096;
     if estimate > params.max_output_bytes {
-        // Peak memory: the merged buffer, plus the GLB's copy of it while it is written.
-        let peak = 2 * layout.total as u64 + (base.vertex_count() as u64) * 64;
+        // Peak memory: the output's pages while they are filled, plus the base mesh.
+        let peak = layout.total as u64 + (base.vertex_count() as u64) * 64;
         return Err(refuse(format!(
             "the output would be about {} MiB ({} bytes; the bake would peak at about {} MiB of memory), over the limit of {} MiB (--max-output)",
             estimate >> 20,
@@ -258,36 +315,21 @@ pub fn bake_prepared(
     let constants: Vec<ShellConstants> = (0..=shells)
         .map(|k| shell_constants(k, shells, params))
         .collect();
-    let mut words = vec![0u32; layout.total / 4];
-    let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut words);
-    bytes[layout.image.offset..layout.image.offset + png.len()].copy_from_slice(&png);
-    if let Some(t) = &base.base_colour_texture {
-        bytes[layout.albedo.offset..layout.albedo.offset + t.bytes.len()].copy_from_slice(&t.bytes);
-    }
-    if let Some(rig) = &base.rig {
-        let mut at = layout.rig.offset;
-        for array in rig.arrays() {
-            let b: &[u8] = bytemuck::cast_slice(array);
-            bytes[at..at + b.len()].copy_from_slice(b);
-            at += b.len();
-        }
-    }
-    let position_bounds = shells::fill(
-        &layout,
-        bytes,
-        &shells::Fill {
-            base: prepared,
-            length,
-            shells: &constants,
-            fins: &fins,
-            fur_base: &fur_base,
-            masks: masks.as_ref(),
-            fin_colors: [fur_color(0.0, params), fur_color(1.0, params)],
-            index_lists: &std::iter::once((1..=shells).collect())
-                .chain(lod_levels.iter().cloned())
-                .collect::<Vec<_>>(),
-        },
-    );
+    // Nothing is filled here: the writer fills the buffer where it will live (BakedAsset).
+    let plan = shells::Fill {
+        base: prepared.clone(),
+        length,
+        shells: constants,
+        fins: fins.clone(),
+        fur_base: fur_base.clone(),
+        masks: masks.clone(),
+        fin_colors: [fur_color(0.0, params), fur_color(1.0, params)],
+        index_lists: std::iter::once((1..=shells).collect())
+            .chain(lod_levels.iter().cloned())
+            .collect(),
+        png,
+    };
+    let position_bounds = shells::position_bounds(&plan);
     let lods = std::iter::once((0, shells, params.density))
         .chain(lod_levels.iter().enumerate().map(|(i, l)| {
             (
@@ -340,7 +382,8 @@ pub fn bake_prepared(
             base.name.clone()
         },
         layout,
-        words,
+        plan: Some(Arc::new(plan)),
+        words: OnceLock::new(),
         position_bounds,
         extras,
         noise,
@@ -386,4 +429,75 @@ fn fur_color(layer: f32, params: &BakeParams) -> [u16; 4] {
     let alpha = threshold.map_or(0.0, |t| (ALPHA_CUTOFF / t.max(ALPHA_CUTOFF)).min(1.0));
     let unorm = |v: f32| (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
     [unorm(rgb[0]), unorm(rgb[1]), unorm(rgb[2]), unorm(alpha)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{demo, write};
+
+    /// The exact bounds of the POSITION values in the filled buffer.
+    fn filled_bounds(asset: &BakedAsset) -> (Vec3, Vec3) {
+        let r = asset.layout.range(Attribute::Position).unwrap();
+        let p: &[[f32; 3]] = bytemuck::cast_slice(&asset.bin()[r.offset..r.offset + r.len]);
+        p.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &q| (lo.min(q.into()), hi.max(q.into())),
+        )
+    }
+
+    fn cases() -> Vec<(&'static str, Mesh, BakeParams)> {
+        let masked = BakeParams {
+            shells: 7,
+            fins: true,
+            length_mask: Some(masks::MaskSource::Texture {
+                width: 3,
+                height: 2,
+                values: vec![0.0, 0.3, 1.0, 0.77, 0.5, 0.1],
+            }),
+            ..BakeParams::default()
+        };
+        vec![
+            ("sphere", demo::sphere(1.3, 24, 12), BakeParams::default()),
+            (
+                "cube with fins",
+                demo::cube(0.7),
+                BakeParams {
+                    shells: 13,
+                    fins: true,
+                    ..BakeParams::default()
+                },
+            ),
+            ("masked torus", demo::torus(1.0, 0.3, 20, 9), masked),
+        ]
+    }
+
+    #[test]
+    fn bounds_computed_before_the_fill_are_the_filled_bounds() {
+        for (label, mesh, params) in cases() {
+            let asset = bake(&mesh, &params).unwrap();
+            assert_eq!(asset.position_bounds, filled_bounds(&asset), "{label}");
+        }
+    }
+
+    #[test]
+    fn the_file_filled_in_place_is_the_in_memory_glb() {
+        let dir = tempfile::tempdir().unwrap();
+        for (label, mesh, params) in cases() {
+            let path = dir.path().join("a.glb");
+            // Filled straight into the file, before any in-memory fill.
+            let asset = bake(&mesh, &params).unwrap();
+            write::write_glb(&asset, &path).unwrap();
+            let in_place = std::fs::read(&path).unwrap();
+            // The in-memory buffer, then the file again from it.
+            assert!(in_place == write::glb_bytes(&asset), "{label}");
+            write::write_glb(&asset, &path).unwrap();
+            assert!(in_place == std::fs::read(&path).unwrap(), "{label}");
+            // .gltf: its .bin is the buffer before the images.
+            let fresh = bake(&mesh, &params).unwrap();
+            write::write_gltf(&fresh, &dir.path().join("b.gltf")).unwrap();
+            let bin = std::fs::read(dir.path().join("b.bin")).unwrap();
+            assert!(bin == asset.bin()[..asset.layout.image.offset], "{label}");
+        }
+    }
 }

@@ -1,6 +1,10 @@
 //! Filling the merged buffer in parallel: every shell `k` of every attribute is an independent,
 //! disjoint slice, written exactly once; fins follow the shells in every attribute; the index
 //! lists (skin, fur, each level of detail) repeat the base triangle order per shell.
+//!
+//! The fill is a [`Fill`] plan kept by the asset and run once, straight into the bytes where
+//! the buffer will live (the output file's mapping, write/mod.rs), so the position bounds the
+//! glTF JSON needs are computed before it, without filling ([`position_bounds`]).
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -17,19 +21,63 @@ pub struct ShellConstants {
     pub color: [u16; 4],
 }
 
-pub struct Fill<'a> {
-    pub base: &'a PreparedMesh,
+/// Everything the fill needs, owned so that the asset can keep it until the buffer is written.
+#[derive(Debug, Clone)]
+pub struct Fill {
+    pub base: PreparedMesh,
     pub length: f32,
     /// Shells 0..=N.
-    pub shells: &'a [ShellConstants],
-    pub fins: &'a [FinEdge],
+    pub shells: Vec<ShellConstants>,
+    pub fins: Vec<FinEdge>,
     /// The base triangles every fur shell repeats (all, or the furry ones with masks).
-    pub fur_base: &'a [u32],
-    pub masks: Option<&'a super::masks::Masks>,
+    pub fur_base: Vec<u32>,
+    pub masks: Option<Masks>,
     /// Stock-viewer colours of a fin's root and tip vertices.
     pub fin_colors: [[u16; 4]; 2],
     /// The fur primitive's and each level's shells (1-based), innermost first.
-    pub index_lists: &'a [Vec<usize>],
+    pub index_lists: Vec<Vec<usize>>,
+    /// The noise texture's PNG bytes (the buffer's image range).
+    pub png: Vec<u8>,
+}
+
+impl Fill {
+    /// Position of base vertex `i` at `layer` (shells and fins alike: one formula).
+    fn position(&self, i: usize, layer: f32) -> Vec3 {
+        let offset = self.length * layer;
+        self.base.mesh.positions[i]
+            + self.base.directions[i] * (offset * length_factor(self.masks.as_ref(), i))
+    }
+}
+
+/// The exact bounds of every POSITION the fill writes, without filling. Each coordinate of
+/// [`Fill::position`] is monotonic in the layer (every step, `k / n`, `length * layer`,
+/// `* factor`, `d *`, `p +`, is a correctly rounded, hence monotonic, operation of a monotonic
+/// input), and the layers run from 0 to exactly 1, so each vertex's extremes are on shell 0 and
+/// shell N. Fins are corners of those same positions (layer 0 or 1); they are included anyway.
+pub fn position_bounds(f: &Fill) -> (Vec3, Vec3) {
+    let last = f.shells.last().map_or(0.0, |s| s.layer);
+    let first = f.shells.first().map_or(0.0, |s| s.layer);
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    let mut add = |q: Vec3| {
+        lo = lo.min(q);
+        hi = hi.max(q);
+    };
+    for layer in [first, last] {
+        for i in 0..f.base.mesh.positions.len() {
+            add(f.position(i, layer));
+        }
+    }
+    for fin in &f.fins {
+        for i in [fin.a, fin.b] {
+            add(f.position(i as usize, 0.0));
+            add(f.position(i as usize, 1.0));
+        }
+    }
+    if f.base.mesh.positions.is_empty() {
+        return (Vec3::ZERO, Vec3::ZERO);
+    }
+    (lo, hi)
 }
 
 /// Split `bytes` into the given ascending, non-overlapping ranges.
@@ -46,17 +94,9 @@ fn carve<'b>(mut bytes: &'b mut [u8], ranges: &[(usize, usize)]) -> Vec<&'b mut 
     out
 }
 
-type Bounds = Option<(Vec3, Vec3)>;
-
-fn union(a: Bounds, b: Bounds) -> Bounds {
-    match (a, b) {
-        (Some((lo1, hi1)), Some((lo2, hi2))) => Some((lo1.min(lo2), hi1.max(hi2))),
-        (a, b) => a.or(b),
-    }
-}
-
-/// Write every attribute and every index list. Returns the exact POSITION bounds.
-pub fn fill(layout: &Layout, bytes: &mut [u8], f: &Fill<'_>) -> (Vec3, Vec3) {
+/// Write every attribute and every index list into `bytes` (which holds at least every vertex
+/// and index range of `layout`; the padding between ranges is left as it is, zero).
+pub fn fill(layout: &Layout, bytes: &mut [u8], f: &Fill) {
     let mut ranges: Vec<(usize, usize)> = layout
         .attributes
         .iter()
@@ -72,25 +112,23 @@ pub fn fill(layout: &Layout, bytes: &mut [u8], f: &Fill<'_>) -> (Vec3, Vec3) {
 
     let v = layout.base_vertices;
     let shell_vertices = v * (layout.shells + 1);
-    let mut bounds = None;
     for ((attribute, _), piece) in layout.attributes.iter().zip(attribute_pieces) {
         let element = attribute.element_size();
         let (shell_part, fin_part) = piece.split_at_mut(shell_vertices * element);
-        let shells = shell_part
-            .par_chunks_mut(element * v)
+        shell_part
+            .par_chunks_mut((element * v).max(1))
             .enumerate()
-            .map(|(k, chunk)| fill_attribute(*attribute, k, chunk, f))
-            .reduce(|| None, union);
-        bounds = union(bounds, union(shells, fill_fins(*attribute, fin_part, f)));
+            .for_each(|(k, chunk)| fill_attribute(*attribute, k, chunk, f));
+        fill_fins(*attribute, fin_part, f);
     }
 
-    let (base, fur_base) = (&f.base.mesh.indices, f.fur_base);
+    let (base, fur_base) = (&f.base.mesh.indices, f.fur_base.as_slice());
     let fin_indices = super::fins::fin_indices(f.fins.len(), shell_vertices as u32);
     // The skin is shell 0 alone; the fur and every level add the fins after their shells.
     let lists = std::iter::once((skin, &[0usize][..], &[][..], base.as_slice())).chain(
         index_pieces
             .into_iter()
-            .zip(f.index_lists)
+            .zip(&f.index_lists)
             .map(|(p, l)| (p, l.as_slice(), fin_indices.as_slice(), fur_base)),
     );
     for (piece, shells, fins, triangles) in lists {
@@ -113,7 +151,6 @@ pub fn fill(layout: &Layout, bytes: &mut [u8], f: &Fill<'_>) -> (Vec3, Vec3) {
             ),
         }
     }
-    bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO))
 }
 
 /// One index list: the base triangles once per listed shell, then the fins.
@@ -140,28 +177,16 @@ fn write_list<T: Send>(
     }
 }
 
-/// Fill shell `k` of one attribute. Returns the bounds for POSITION, `None` otherwise.
-fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill<'_>) -> Bounds {
+/// Fill shell `k` of one attribute.
+fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill) {
     let mesh = &f.base.mesh;
     let shell = f.shells[k];
     match attribute {
         Attribute::Position => {
             let out: &mut [[f32; 3]] = bytemuck::cast_slice_mut(chunk);
-            let offset = f.length * shell.layer;
-            let mut lo = Vec3::splat(f32::INFINITY);
-            let mut hi = Vec3::splat(f32::NEG_INFINITY);
-            for (i, ((o, &p), &d)) in out
-                .iter_mut()
-                .zip(&mesh.positions)
-                .zip(&f.base.directions)
-                .enumerate()
-            {
-                let q = p + d * (offset * length_factor(f.masks, i));
-                lo = lo.min(q);
-                hi = hi.max(q);
-                *o = q.to_array();
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = f.position(i, shell.layer).to_array();
             }
-            return Some((lo, hi));
         }
         Attribute::Normal => copy(
             chunk,
@@ -183,7 +208,7 @@ fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill<'_>
         Attribute::Layer => bytemuck::cast_slice_mut::<u8, f32>(chunk).fill(shell.layer),
         Attribute::Color0 => bytemuck::cast_slice_mut::<u8, [u16; 4]>(chunk).fill(shell.color),
         Attribute::FurMask => {
-            let m = f.masks.expect("_FUR_MASK is only laid out with masks");
+            let m = f.masks.as_ref().expect("_FUR_MASK is only laid out with masks");
             for ((o, &l), &d) in bytemuck::cast_slice_mut::<u8, [f32; 2]>(chunk)
                 .iter_mut()
                 .zip(&m.length)
@@ -193,7 +218,6 @@ fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill<'_>
             }
         }
     }
-    None
 }
 
 fn length_factor(masks: Option<&Masks>, i: usize) -> f32 {
@@ -201,24 +225,21 @@ fn length_factor(masks: Option<&Masks>, i: usize) -> f32 {
 }
 
 /// Fin vertices of one attribute: per fin root a, root b, tip b, tip a (FORMAT.md).
-fn fill_fins(attribute: Attribute, chunk: &mut [u8], f: &Fill<'_>) -> Bounds {
+fn fill_fins(attribute: Attribute, chunk: &mut [u8], f: &Fill) {
     const CORNERS: [(bool, f32); 4] = [(false, 0.0), (true, 0.0), (true, 1.0), (false, 1.0)];
     let mesh = &f.base.mesh;
     let element = attribute.element_size();
-    let mut bounds = None;
     for (fin, out) in f.fins.iter().zip(chunk.chunks_exact_mut(element * 4)) {
         for ((is_b, layer), o) in CORNERS.iter().zip(out.chunks_exact_mut(element)) {
             let i = if *is_b { fin.b } else { fin.a } as usize;
             let d = f.base.directions[i];
             match attribute {
                 Attribute::FurMask => {
-                    let m = f.masks.expect("_FUR_MASK is only laid out with masks");
+                    let m = f.masks.as_ref().expect("_FUR_MASK is only laid out with masks");
                     o.copy_from_slice(bytemuck::bytes_of(&[m.length[i], m.density[i]]));
                 }
                 Attribute::Position => {
-                    let q = mesh.positions[i] + d * (f.length * layer * length_factor(f.masks, i));
-                    o.copy_from_slice(bytemuck::bytes_of(&q.to_array()));
-                    bounds = union(bounds, Some((q, q)));
+                    o.copy_from_slice(bytemuck::bytes_of(&f.position(i, *layer).to_array()))
                 }
                 Attribute::Normal => o.copy_from_slice(bytemuck::bytes_of(&fin.normal.to_array())),
                 Attribute::Texcoord0 => {
@@ -239,7 +260,6 @@ fn fill_fins(attribute: Attribute, chunk: &mut [u8], f: &Fill<'_>) -> Bounds {
             }
         }
     }
-    bounds
 }
 
 fn copy<T: bytemuck::Pod>(chunk: &mut [u8], values: &[T]) {

@@ -4,6 +4,8 @@
 
 use std::collections::HashMap;
 
+use foldhash::fast::FixedState;
+
 use glam::Vec3;
 
 use crate::mesh::Mesh;
@@ -14,9 +16,15 @@ pub const WELD_TOLERANCE: f32 = 1e-5;
 /// A group id per vertex: vertices with the same id share a position. Ids are dense,
 /// `0..group_count`, numbered in order of first appearance (so the result is deterministic).
 pub fn position_groups(positions: &[Vec3], diagonal: f32) -> (Vec<u32>, usize) {
+    const END: u32 = u32::MAX;
     let eps = (diagonal * WELD_TOLERANCE).max(f32::MIN_POSITIVE);
     let cell = |p: Vec3| -> [i64; 3] { (p / eps).floor().to_array().map(|c| c as i64) };
-    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    // Each grid cell holds its groups as a list threaded through `next` (first and last
+    // group), in order of creation: no allocation per cell, and the same search order as a
+    // list per cell. The hasher only speeds the lookups; it cannot change the result.
+    let mut grid: HashMap<[i64; 3], (u32, u32), FixedState> =
+        HashMap::with_capacity_and_hasher(positions.len() / 2, FixedState::default());
+    let mut next: Vec<u32> = Vec::new();
     let mut representative: Vec<Vec3> = Vec::new();
     let mut groups = Vec::with_capacity(positions.len());
     for &p in positions {
@@ -25,13 +33,14 @@ pub fn position_groups(positions: &[Vec3], diagonal: f32) -> (Vec<u32>, usize) {
         'search: for dz in -1..=1 {
             for dy in -1..=1 {
                 for dx in -1..=1 {
-                    if let Some(ids) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
-                        if let Some(&g) = ids
-                            .iter()
-                            .find(|&&g| representative[g as usize].distance(p) <= eps)
-                        {
-                            found = Some(g);
-                            break 'search;
+                    if let Some(&(first, _)) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
+                        let mut g = first;
+                        while g != END {
+                            if representative[g as usize].distance(p) <= eps {
+                                found = Some(g);
+                                break 'search;
+                            }
+                            g = next[g as usize];
                         }
                     }
                 }
@@ -40,7 +49,13 @@ pub fn position_groups(positions: &[Vec3], diagonal: f32) -> (Vec<u32>, usize) {
         let g = found.unwrap_or_else(|| {
             let g = representative.len() as u32;
             representative.push(p);
-            grid.entry(c).or_default().push(g);
+            next.push(END);
+            grid.entry(c)
+                .and_modify(|(_, last)| {
+                    next[*last as usize] = g;
+                    *last = g;
+                })
+                .or_insert((g, g));
             g
         });
         groups.push(g);

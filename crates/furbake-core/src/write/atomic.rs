@@ -1,4 +1,6 @@
 //! Atomic file replacement: temporary file in the destination's folder, fsync, rename.
+//! [`write_atomically_filled`] fills the temporary file in place through a mapping, so a large
+//! output's bytes are written once, into the page cache, with no buffer of their own.
 //!
 //! Nothing is lost and nothing is left behind:
 //! - a reader never sees half a file: the destination changes only by `rename`;
@@ -10,6 +12,7 @@
 //!   `.furbake-<pid>-<random>.tmp`, and every write first removes the ones in its folder whose
 //!   process is gone (on Linux, where `/proc` tells; elsewhere they stay until removed by hand).
 
+use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -40,6 +43,64 @@ fn interrupted() -> std::io::Error {
 }
 
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    replace_atomically(path, |mut file| file.write_all(bytes))
+}
+
+/// Write a file of `len` bytes that `fill` writes in place, then replace `path` with it like
+/// [`write_atomically`]. `fill` gets the file's bytes, 4-aligned and zero. The temporary file is
+/// sized and its blocks reserved first, so a full disk is an error here, never a SIGBUS in the
+/// middle of the fill; where blocks cannot be reserved, `fill` runs on a buffer in memory that
+/// is then written.
+pub fn write_atomically_filled(path: &Path, len: usize, fill: impl FnOnce(&mut [u8])) -> Result<()> {
+    replace_atomically(path, |file| fill_in_place(file, len, fill))
+}
+
+fn fill_in_place(file: &File, len: usize, fill: impl FnOnce(&mut [u8])) -> std::io::Result<()> {
+    if len == 0 {
+        return Ok(());
+    }
+    file.set_len(len as u64)?;
+    if !reserve_blocks(file, len)? {
+        let mut words = vec![0u32; len.div_ceil(4)];
+        let bytes = &mut bytemuck::cast_slice_mut(&mut words)[..len];
+        fill(bytes);
+        let mut file = file;
+        return file.write_all(bytes);
+    }
+    // SAFETY: the file is our own temporary file, just created under a random name and sized
+    // to `len`; nothing else truncates it while it is mapped (the one way to make an access to
+    // the mapping fault).
+    let mut map = unsafe { memmap2::MmapOptions::new().len(len).map_mut(file)? };
+    fill(&mut map);
+    map.flush()
+}
+
+/// Reserve the file's blocks. `Ok(false)` where the platform or filesystem cannot.
+fn reserve_blocks(file: &File, len: usize) -> std::io::Result<bool> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: a plain system call on an open file descriptor.
+        let rc = unsafe { libc::posix_fallocate(file.as_raw_fd(), 0, len as libc::off_t) };
+        match rc {
+            0 => Ok(true),
+            libc::EOPNOTSUPP | libc::EINVAL => Ok(false),
+            e => Err(std::io::Error::from_raw_os_error(e)),
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = (file, len);
+        Ok(false)
+    }
+}
+
+/// The temporary file, its registration for the signal handler, its permissions, fsync, rename
+/// and cleanup around `write`, which writes the temporary file's contents.
+fn replace_atomically(
+    path: &Path,
+    write: impl FnOnce(&File) -> std::io::Result<()>,
+) -> Result<()> {
     let err = |source| Error::Write {
         path: path.into(),
         source,
@@ -49,7 +110,7 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
         _ => Path::new("."),
     };
     remove_stale_temp_files(dir);
-    let mut tmp = {
+    let tmp = {
         let mut registry = in_flight();
         if INTERRUPTED.load(Ordering::SeqCst) {
             return Err(err(interrupted()));
@@ -77,7 +138,7 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
                     .map_err(err)?;
             }
         }
-        tmp.write_all(bytes).map_err(err)?;
+        write(tmp.as_file()).map_err(err)?;
         tmp.as_file().sync_all().map_err(err)?;
         let registry = in_flight();
         if INTERRUPTED.load(Ordering::SeqCst) {
@@ -197,6 +258,30 @@ mod tests {
             .collect();
         assert_eq!(names, vec![std::ffi::OsString::from("a.glb")]);
         assert!(in_flight().is_empty());
+    }
+
+    #[test]
+    fn a_filled_write_replaces_and_leaves_no_temp_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("a.glb");
+        write_atomically(&out, b"an older file").unwrap();
+        let len = (1 << 20) + 12;
+        write_atomically_filled(&out, len, |bytes| {
+            assert!(bytes.iter().all(|&b| b == 0), "a fill starts from zero");
+            assert_eq!(bytes.as_ptr() as usize % 4, 0);
+            for (i, b) in bytes.iter_mut().enumerate() {
+                *b = (i % 251) as u8;
+            }
+        })
+        .unwrap();
+        let back = std::fs::read(&out).unwrap();
+        assert_eq!(back.len(), len);
+        assert!(back.iter().enumerate().all(|(i, &b)| b == (i % 251) as u8));
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("a.glb")]);
     }
 
     #[test]

@@ -11,19 +11,21 @@ use crate::{
     bake::BakedAsset,
     error::{Error, Result},
 };
-pub use atomic::{cleanup_and_exit, remove_stale_temp_files, write_atomically};
+pub use atomic::{
+    cleanup_and_exit, remove_stale_temp_files, write_atomically, write_atomically_filled,
+};
 use document::Storage;
 
-/// The GLB bytes of an asset.
-pub fn glb_bytes(asset: &BakedAsset) -> Vec<u8> {
+/// A GLB's bytes before the buffer (header, JSON chunk, BIN chunk header), and the GLB's
+/// length; the buffer follows, zero-padded to that length.
+fn glb_prefix(asset: &BakedAsset) -> (Vec<u8>, usize) {
     let json = document::document(asset, Storage::Glb)
         .to_vec()
         .expect("glTF JSON serialises");
     let json_len = json.len().div_ceil(4) * 4;
-    let bin = asset.bin();
-    let bin_len = bin.len().div_ceil(4) * 4;
+    let bin_len = asset.layout.total.div_ceil(4) * 4;
     let total = 12 + 8 + json_len + 8 + bin_len;
-    let mut out = Vec::with_capacity(total);
+    let mut out = Vec::with_capacity(20 + json_len + 8);
     out.extend_from_slice(b"glTF");
     out.extend_from_slice(&2u32.to_le_bytes());
     out.extend_from_slice(&(total as u32).to_le_bytes());
@@ -33,7 +35,14 @@ pub fn glb_bytes(asset: &BakedAsset) -> Vec<u8> {
     out.resize(20 + json_len, b' ');
     out.extend_from_slice(&(bin_len as u32).to_le_bytes());
     out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(bin);
+    (out, total)
+}
+
+/// The GLB bytes of an asset (in memory; [`write_glb`] writes the same bytes to a file without
+/// building them here).
+pub fn glb_bytes(asset: &BakedAsset) -> Vec<u8> {
+    let (mut out, total) = glb_prefix(asset);
+    out.extend_from_slice(asset.bin());
     out.resize(total, 0);
     out
 }
@@ -52,7 +61,13 @@ pub fn write_glb(asset: &BakedAsset, path: &Path) -> Result<()> {
             ),
         });
     }
-    write_atomically(path, &glb_bytes(asset))
+    let (prefix, total) = glb_prefix(asset);
+    // The buffer is filled straight into the output file, behind the prefix.
+    write_atomically_filled(path, total, |bytes| {
+        let (head, bin) = bytes.split_at_mut(prefix.len());
+        head.copy_from_slice(&prefix);
+        asset.write_bin(&mut bin[..asset.layout.total]);
+    })
 }
 
 /// `.gltf` with `NAME.bin`, `NAME.png` (and `NAME_base_colour.*`) beside it. Returns the
@@ -86,7 +101,9 @@ pub fn write_gltf(asset: &BakedAsset, path: &Path) -> Result<Vec<PathBuf>> {
     let dir = path.parent().unwrap_or(Path::new(""));
     let (bin_path, png_path) = (dir.join(&bin_name), dir.join(&png_name));
     // The image lives in its own file, so the .bin stops before the image range.
-    write_atomically(&bin_path, &asset.bin()[..asset.layout.image.offset])?;
+    write_atomically_filled(&bin_path, asset.layout.image.offset, |bytes| {
+        asset.write_bin(bytes)
+    })?;
     write_atomically(&png_path, &asset.noise.to_png())?;
     let mut written = vec![path.to_path_buf(), bin_path, png_path];
     if let Some(t) = &asset.base_colour_texture {

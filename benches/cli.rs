@@ -1,0 +1,310 @@
+//! What a user waits for: the whole `furbake bake` process (this build's binary), beside a copy
+//! of the same output file with fsync, timed in the same run, with the bake's peak RSS.
+//!
+//! Inputs are the core's demo sphere at ~10 k, ~100 k, ~250 k and ~1 M vertices, written as GLB
+//! first; each is baked into 8, 32 and 128 shells (250 k into 32 only: the issue-14 case).
+//! Every case runs several times, alternating bake and copy; the table gives medians.
+//!
+//! `cargo bench --bench cli` prints the table; `FURBAKE_BENCH_CSV=docs/bench_cli.csv` also writes
+//! it as CSV. `FURBAKE_BENCH_BASELINE=/path/to/furbake` times another binary (an older build)
+//! in the same runs. 1 M × 128 shells (~11 GiB, twice on disk with its copy) runs only with
+//! `FURBAKE_BENCH_HUGE=1`. `FURBAKE_BENCH_DIR` picks the folder (default `target/bench-cli`;
+//! it must be on a real disk, like a user's output). `FURBAKE_BENCH_ONLY=VERTS,SHELLS` runs one
+//! case, `FURBAKE_BENCH_RUNS=N` sets the repeats.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use furbake_core::{demo, mesh::Mesh};
+
+struct Case {
+    label: &'static str,
+    segments: u32,
+    rings: u32,
+    shells: &'static [u32],
+}
+
+const CASES: [Case; 4] = [
+    Case {
+        label: "10k",
+        segments: 140,
+        rings: 70,
+        shells: &[8, 32, 128],
+    },
+    Case {
+        label: "100k",
+        segments: 446,
+        rings: 223,
+        shells: &[8, 32, 128],
+    },
+    Case {
+        label: "250k",
+        segments: 707,
+        rings: 353,
+        shells: &[32],
+    },
+    Case {
+        label: "1M",
+        segments: 1414,
+        rings: 707,
+        shells: &[8, 32, 128],
+    },
+];
+
+/// A plain GLB of `mesh`: POSITION, NORMAL, TEXCOORD_0, u32 indices.
+fn write_glb(mesh: &Mesh, path: &Path) {
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut push = |bytes: &[u8], target: u32| {
+        views.push(format!(
+            r#"{{"buffer":0,"byteOffset":{},"byteLength":{},"target":{target}}}"#,
+            bin.len(),
+            bytes.len()
+        ));
+        bin.extend_from_slice(bytes);
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+    };
+    let n = mesh.positions.len();
+    let normals = mesh.normals.as_ref().expect("demo meshes have normals");
+    let uvs = mesh.uvs.as_ref().expect("demo meshes have UVs");
+    push(bytemuck::cast_slice(&mesh.positions), 34962);
+    push(bytemuck::cast_slice(normals), 34962);
+    push(bytemuck::cast_slice(uvs), 34962);
+    push(bytemuck::cast_slice(&mesh.indices), 34963);
+    let (lo, hi) = mesh.positions.iter().fold(
+        ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
+        |(lo, hi), p| {
+            (
+                [lo[0].min(p.x), lo[1].min(p.y), lo[2].min(p.z)],
+                [hi[0].max(p.x), hi[1].max(p.y), hi[2].max(p.z)],
+            )
+        },
+    );
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2}},"indices":3}}]}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":{n},"type":"VEC3","min":{lo:?},"max":{hi:?}}},
+{{"bufferView":1,"componentType":5126,"count":{n},"type":"VEC3"}},
+{{"bufferView":2,"componentType":5126,"count":{n},"type":"VEC2"}},
+{{"bufferView":3,"componentType":5125,"count":{},"type":"SCALAR"}}],
+"bufferViews":[{}],"buffers":[{{"byteLength":{}}}]}}"#,
+        mesh.indices.len(),
+        views.join(","),
+        bin.len()
+    );
+    let mut json = json.into_bytes();
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    std::fs::write(path, out).unwrap();
+}
+
+/// Wall time and peak RSS (bytes) of a child process, from `wait4`.
+fn run_timed(cmd: &mut Command) -> (Duration, u64) {
+    let t = Instant::now();
+    let child = cmd.spawn().expect("furbake starts");
+    let mut status = 0;
+    // SAFETY: zeroed rusage is a valid out-parameter; the pid is our child's.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
+    let elapsed = t.elapsed();
+    assert_eq!(pid, child.id() as i32, "wait4");
+    assert!(
+        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
+        "the bake failed: {cmd:?}"
+    );
+    (elapsed, usage.ru_maxrss as u64 * 1024)
+}
+
+/// A user-space copy (1 MiB reads and writes) and fsync: the cost of writing the bytes once.
+fn copy_synced(from: &Path, to: &Path) -> Duration {
+    let t = Instant::now();
+    let mut src = std::fs::File::open(from).unwrap();
+    let mut dst = std::fs::File::create(to).unwrap();
+    let mut buf = vec![0u8; 1 << 20];
+    loop {
+        let n = src.read(&mut buf).unwrap();
+        if n == 0 {
+            break;
+        }
+        dst.write_all(&buf[..n]).unwrap();
+    }
+    dst.sync_all().unwrap();
+    t.elapsed()
+}
+
+fn median<T: PartialOrd + Copy>(mut v: Vec<T>) -> T {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[v.len() / 2]
+}
+
+fn bake_command(exe: &Path, input: &Path, output: &Path, shells: u32) -> Command {
+    let mut cmd = Command::new(exe);
+    cmd.arg("bake")
+        .arg(input)
+        .arg("-o")
+        .arg(output)
+        .args(["--quiet", "--shells", &shells.to_string()])
+        .args(["--max-output", "1000000"]);
+    cmd
+}
+
+fn main() {
+    let exe = PathBuf::from(env!("CARGO_BIN_EXE_furbake"));
+    let baseline = std::env::var_os("FURBAKE_BENCH_BASELINE").map(PathBuf::from);
+    let huge = std::env::var_os("FURBAKE_BENCH_HUGE").is_some();
+    let only: Option<(String, u32)> = std::env::var("FURBAKE_BENCH_ONLY").ok().and_then(|s| {
+        let (v, n) = s.split_once(',')?;
+        Some((v.to_string(), n.parse().ok()?))
+    });
+    let runs_override: Option<usize> = std::env::var("FURBAKE_BENCH_RUNS")
+        .ok()
+        .and_then(|s| s.parse().ok());
+    let dir = std::env::var_os("FURBAKE_BENCH_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-cli"));
+    std::fs::create_dir_all(&dir).unwrap();
+
+    let mut csv = String::from(
+        "input_vertices,shells,output_bytes,runs,bake_ms,copy_ms,ratio,bake_gb_s,copy_gb_s,peak_rss_bytes,rss_over_output",
+    );
+    if baseline.is_some() {
+        csv.push_str(",baseline_ms,baseline_ratio,baseline_rss_bytes,baseline_rss_over_output");
+    }
+    csv.push('\n');
+    println!(
+        "{:>9} {:>6} {:>12} {:>4} {:>9} {:>9} {:>6} {:>9} {:>8} {}",
+        "vertices",
+        "shells",
+        "out bytes",
+        "runs",
+        "bake ms",
+        "copy ms",
+        "ratio",
+        "bake GB/s",
+        "rss/out",
+        if baseline.is_some() {
+            "| baseline ms, ratio, rss/out"
+        } else {
+            ""
+        }
+    );
+    for case in &CASES {
+        let wanted: Vec<u32> = case
+            .shells
+            .iter()
+            .copied()
+            .filter(|&n| {
+                only.as_ref()
+                    .is_none_or(|(v, s)| v == case.label && *s == n)
+            })
+            .collect();
+        if wanted.is_empty() {
+            continue;
+        }
+        let mesh = demo::sphere(1.0, case.segments, case.rings);
+        let input = dir.join(format!("sphere_{}.glb", case.label));
+        write_glb(&mesh, &input);
+        for shells in wanted {
+            if case.label == "1M" && shells == 128 && !huge {
+                println!(
+                    "{:>9} {:>6} skipped: ~11 GiB of output, twice (FURBAKE_BENCH_HUGE=1 runs it)",
+                    mesh.positions.len(),
+                    shells
+                );
+                continue;
+            }
+            let out = dir.join("bake.glb");
+            let copy = dir.join("copy.glb");
+            let old = dir.join("baseline.glb");
+            let clean = || {
+                for p in [&out, &copy, &old] {
+                    let _ = std::fs::remove_file(p);
+                }
+            };
+            // One untimed bake: the output size, and a warm page cache for the input.
+            clean();
+            run_timed(&mut bake_command(&exe, &input, &out, shells));
+            let bytes = std::fs::metadata(&out).unwrap().len();
+            let runs = runs_override.unwrap_or(if bytes > 1 << 30 {
+                3
+            } else if bytes > 100 << 20 {
+                5
+            } else {
+                9
+            });
+            let (mut bake_t, mut copy_t, mut rss) = (Vec::new(), Vec::new(), Vec::new());
+            let (mut old_t, mut old_rss) = (Vec::new(), Vec::new());
+            for _ in 0..runs {
+                clean();
+                let (t, r) = run_timed(&mut bake_command(&exe, &input, &out, shells));
+                bake_t.push(t.as_secs_f64());
+                rss.push(r);
+                copy_t.push(copy_synced(&out, &copy).as_secs_f64());
+                if let Some(b) = &baseline {
+                    let _ = std::fs::remove_file(&copy);
+                    let (t, r) = run_timed(&mut bake_command(b, &input, &old, shells));
+                    old_t.push(t.as_secs_f64());
+                    old_rss.push(r);
+                }
+            }
+            clean();
+            let (b, c, r) = (median(bake_t), median(copy_t), median(rss));
+            let over = |r: u64| r as f64 / bytes as f64;
+            let mut line = format!(
+                "{},{},{},{},{:.1},{:.1},{:.3},{:.3},{:.3},{},{:.3}",
+                mesh.positions.len(),
+                shells,
+                bytes,
+                runs,
+                b * 1e3,
+                c * 1e3,
+                b / c,
+                bytes as f64 / b / 1e9,
+                bytes as f64 / c / 1e9,
+                r,
+                over(r)
+            );
+            let mut extra = String::new();
+            if baseline.is_some() {
+                let (ob, or) = (median(old_t), median(old_rss));
+                line.push_str(&format!(",{:.1},{:.3},{},{:.3}", ob * 1e3, ob / c, or, over(or)));
+                extra = format!("| {:>9.1} {:>6.2} {:>6.2}", ob * 1e3, ob / c, over(or));
+            }
+            csv.push_str(&line);
+            csv.push('\n');
+            println!(
+                "{:>9} {:>6} {:>12} {:>4} {:>9.1} {:>9.1} {:>6.2} {:>9.2} {:>8.2} {extra}",
+                mesh.positions.len(),
+                shells,
+                bytes,
+                runs,
+                b * 1e3,
+                c * 1e3,
+                b / c,
+                bytes as f64 / b / 1e9,
+                over(r)
+            );
+        }
+        let _ = std::fs::remove_file(&input);
+    }
+    if let Some(path) = std::env::var_os("FURBAKE_BENCH_CSV") {
+        std::fs::write(&path, csv).unwrap();
+        println!("wrote {}", PathBuf::from(path).display());
+    }
+}
