@@ -2,7 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
-use furbake_core::{demo, load, noise::NoiseKind, params::UvMode, BakeParams, FurExtras, Length};
+use furbake_core::format::NoiseKind;
+use furbake_core::pipeline::{self, Input};
+use furbake_core::{demo, params::UvMode, BakeParams, FurExtras, Length};
 
 use crate::error::{Result, ViewerError};
 use crate::mesh::{self, ViewMesh};
@@ -41,37 +43,31 @@ fn file_err(source: &str, message: impl std::fmt::Display) -> ViewerError {
     }
 }
 
-/// Loads (or generates) the source mesh and bakes it with `params`, in memory: the asset is
-/// written to a temporary GLB and read back through the core's reader, so the viewer sees
-/// exactly what a baked file holds.
+/// Bakes the source (a `demo:` spec or a mesh file) with `params` through the core's one
+/// pipeline, in memory: the asset is written to a temporary GLB and read back through the
+/// core's reader, so the viewer sees exactly what a baked file holds.
 pub fn bake_source(source: &str, params: &BakeParams) -> Result<ViewMesh> {
-    let mesh = match source {
-        "demo:sphere" => demo::default_demo(),
-        "demo:cube" => demo::cube(1.0),
-        "demo:torus" => demo::torus(1.0, 0.4, 64, 32),
+    let input = match source {
+        "demo:sphere" => Input::Demo,
+        "demo:cube" => Input::Mesh(demo::cube(1.0)),
+        "demo:torus" => Input::Mesh(demo::torus(1.0, 0.4, 64, 32)),
         s if s.starts_with("demo:") => {
             return Err(file_err(
                 s,
                 "unknown demo mesh (expected demo:sphere, demo:cube or demo:torus)",
             ))
         }
-        path => {
-            load::load(Path::new(path), &load::LoadOptions::default())
-                .map_err(|e| file_err(path, e))?
-                .mesh
-        }
+        path => Input::File(PathBuf::from(path)),
     };
+    // A mesh without UVs needs a generated projection; the file does not record which one
+    // it was baked with, so the box projection stands in.
     let mut params = params.clone();
-    let asset = match furbake_core::bake(&mesh, &params) {
-        Ok(a) => a,
-        // A mesh without UVs needs a generated projection; the file does not record which
-        // one it was baked with, so fall back to the box projection.
-        Err(_) if mesh.uvs.is_none() && params.uv == UvMode::Input => {
-            params.uv = UvMode::Box;
-            furbake_core::bake(&mesh, &params).map_err(|e| file_err(source, e))?
-        }
-        Err(e) => return Err(file_err(source, e)),
-    };
+    if params.uv == UvMode::Input {
+        params.uv = UvMode::InputOrBox;
+    }
+    let asset = pipeline::run(input, &params, &mut pipeline::Silent)
+        .map_err(|e| file_err(source, e))?
+        .asset;
     let tmp = std::env::temp_dir().join(format!(
         "furbake-view-{}-{}.glb",
         std::process::id(),
@@ -91,7 +87,7 @@ pub fn bake_source(source: &str, params: &BakeParams) -> Result<ViewMesh> {
 /// The bake parameters a file was made with, from its extras (for re-baking).
 pub fn params_from_extras(x: &FurExtras) -> BakeParams {
     BakeParams {
-        shells: x.shells,
+        shells: furbake_core::Shells::Fixed(x.shells),
         length: Length::Absolute(x.length),
         density: x.noise_density,
         seed: x.seed,
