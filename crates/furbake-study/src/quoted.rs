@@ -31,6 +31,8 @@ pub struct Sources {
     pub motion: Table,
     pub seams: Table,
     pub bench: Table,
+    /// The whole-process bench (`cargo bench --bench cli`).
+    pub bench_cli: Table,
 }
 
 impl Sources {
@@ -47,6 +49,7 @@ impl Sources {
             motion: t("stability_motion.csv")?,
             seams: t("stability_seams.csv")?,
             bench: t("bench_bake.csv")?,
+            bench_cli: t("bench_cli.csv")?,
         })
     }
 }
@@ -69,6 +72,7 @@ pub fn blocks(s: &Sources) -> anyhow::Result<BTreeMap<&'static str, String>> {
     b.insert("bench-table", bench_table(s)?);
     b.insert("bench-findings", bench_findings(s, false)?);
     b.insert("readme-bench", bench_findings(s, true)?);
+    b.insert("readme-bench-cli", bench_cli_findings(s)?);
     Ok(b.into_iter().map(|(k, v)| (k, wrap(&v, 100))).collect())
 }
 
@@ -1008,6 +1012,61 @@ fn bench_rows(t: &Table) -> anyhow::Result<Vec<Bench>> {
             })
         })
         .collect()
+}
+
+/// The whole `furbake bake` process against a synced copy of its output (benches/cli.rs).
+fn bench_cli_findings(s: &Sources) -> anyhow::Result<String> {
+    let t = &s.bench_cli;
+    anyhow::ensure!(!t.rows.is_empty(), "bench_cli.csv has no rows");
+    let f = |r: usize, c: &str| t.get::<f64>(r, c);
+    let rows = 0..t.rows.len();
+    let ratio = range(rows.clone().map(|r| f(r, "ratio")).collect::<anyhow::Result<Vec<_>>>()?, |x| {
+        format!("{x:.2}")
+    });
+    // Peak RSS over the output, past the fixed cost of a process (the binary, the allocator).
+    let big: Vec<usize> = rows
+        .clone()
+        .filter(|&r| f(r, "output_bytes").is_ok_and(|b| b >= 50e6))
+        .collect();
+    anyhow::ensure!(!big.is_empty(), "bench_cli.csv has no output over 50 MB");
+    let rss = range(big.iter().map(|&r| f(r, "rss_over_output")).collect::<anyhow::Result<Vec<_>>>()?, |x| {
+        format!("{x:.2}")
+    });
+    let runs = range(rows.clone().map(|r| f(r, "runs")).collect::<anyhow::Result<Vec<_>>>()?, |x| {
+        format!("{x:.0}")
+    });
+    let mut text = format!(
+        "The whole `furbake bake` process (`cargo bench --bench cli`, `docs/bench_cli.csv`, release \
+         build, medians of {runs} runs on 2 shared, noisy cores) takes {ratio} × the time of a copy \
+         of its output with fsync, measured in the same run; peak RSS is {rss} × the output from \
+         50 MB up."
+    );
+    // The issue-14 case, 250 k vertices × 32 shells, when it ran.
+    if let Some(r) = rows.clone().find(|&r| {
+        f(r, "shells").is_ok_and(|n| n == 32.0)
+            && f(r, "input_vertices").is_ok_and(|v| (200e3..300e3).contains(&v))
+    }) {
+        text += &format!(
+            " {} vertices × 32 shells ({}): {:.2} s against the copy's {:.2} s ({:.2} ×), peak RSS \
+             {:.2} × the output",
+            thousands(f(r, "input_vertices")? as u64),
+            mb(f(r, "output_bytes")?),
+            f(r, "bake_ms")? / 1e3,
+            f(r, "copy_ms")? / 1e3,
+            f(r, "ratio")?,
+            f(r, "rss_over_output")?
+        );
+        if t.column("baseline_ms").is_ok() {
+            text += &format!(
+                "; the build before the in-place fill: {:.2} s ({:.2} ×), peak RSS {:.2} ×",
+                f(r, "baseline_ms")? / 1e3,
+                f(r, "baseline_ratio")?,
+                f(r, "baseline_rss_over_output")?
+            );
+        }
+        text += ".";
+    }
+    Ok(text)
 }
 
 fn bench_table(s: &Sources) -> anyhow::Result<String> {
