@@ -93,6 +93,8 @@ fn bake_once(
     };
     let t = Instant::now();
     let baked = pipeline::run(Input::Mesh(mesh.clone()), params, &mut clock).unwrap();
+    // The writer fills the buffer straight into the output file; here, in memory.
+    black_box(baked.asset.bin());
     let (total, shells) = (
         t.elapsed(),
         clock.shells_started.expect("a shell stage").elapsed(),
