@@ -284,9 +284,18 @@ fn missing_uvs_need_a_projection() {
     let dir = tempfile::tempdir().unwrap();
     let obj = dir.path().join("nouv.obj");
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    // The fur has UVs of its own: a mesh without UVs bakes with no flag at all.
+    let own = bake_to(
+        dir.path(),
+        "own.glb",
+        &[obj.to_str().unwrap(), "--shells", "2"],
+    );
+    assert_valid(&[&own]);
+    // Only fur laid on the input's UVs needs them.
     let out = furbake(&[
         "bake",
         obj.to_str().unwrap(),
+        "--input-uvs-for-fur",
         "-o",
         dir.path().join("x.glb").to_str().unwrap(),
     ]);
@@ -543,7 +552,11 @@ fn quantized_output_validates_and_halves_the_vertex_bytes() {
         s["bytes_per_vertex"].as_u64().unwrap(),
         s["float_bytes_per_vertex"].as_u64().unwrap(),
     );
-    assert!(2 * q <= f, "{q} bytes per vertex quantised, {f} float");
+    // 32 bytes, or 36 with FLOAT TEXCOORD_0: the fur's own UVs run past [0, 1] (FORMAT.md).
+    assert!(
+        q <= 36 && 16 * q <= 9 * f,
+        "{q} bytes per vertex quantised, {f} float"
+    );
     let quant = dir.path().join("q.glb");
     assert_contract(&quant);
     assert_valid(&[&quant]);

@@ -149,14 +149,13 @@ impl BakedAsset {
     }
 }
 
-/// The fold warning for the fur as [`bake_prepared`] will bake it (with the masks and the
-/// concave shortening), or `None` when nothing folds.
-pub fn fold_warning(
+/// The per-vertex masks the bake applies: the user's length and density masks, then the
+/// concave shortening (through the length factor) when it is on.
+fn baked_masks(
     prepared: &PreparedMesh,
     length: f32,
-    shells: u32,
     params: &BakeParams,
-) -> Result<Option<String>> {
+) -> Result<Option<masks::Masks>> {
     let source = if params.source.is_empty() {
         "input"
     } else {
@@ -168,11 +167,22 @@ pub fn fold_warning(
         params.density_mask.as_ref(),
         source,
     )?;
-    let masks = if params.concave_shortening {
+    Ok(if params.concave_shortening {
         concave::apply(prepared, length, masks).0
     } else {
         masks
-    };
+    })
+}
+
+/// The fold warning for the fur as [`bake_prepared`] will bake it (with the masks and the
+/// concave shortening), or `None` when nothing folds.
+pub fn fold_warning(
+    prepared: &PreparedMesh,
+    length: f32,
+    shells: u32,
+    params: &BakeParams,
+) -> Result<Option<String>> {
+    let masks = baked_masks(prepared, length, params)?;
     let factors = masks.as_ref().map(|m| m.length.as_slice());
     let report = concave::fold_report_with(prepared, factors, length, shells);
     // Concave shortening leaves at most a trace of folds: only more is worth a warning.
@@ -244,22 +254,7 @@ pub fn bake_prepared(
             format!("baking {}: {message}", params.source)
         },
     };
-    let source = if params.source.is_empty() {
-        "input"
-    } else {
-        params.source.as_str()
-    };
-    let masks = masks::vertex_masks(
-        prepared,
-        params.length_mask.as_ref(),
-        params.density_mask.as_ref(),
-        source,
-    )?;
-    let masks = if params.concave_shortening {
-        concave::apply(prepared, length, masks).0
-    } else {
-        masks
-    };
+    let masks = baked_masks(prepared, length, params)?;
     let fur_base = masks::furry_indices(&base.indices, masks.as_ref());
     if fur_base.is_empty() {
         return Err(Error::Param(
