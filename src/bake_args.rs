@@ -62,6 +62,10 @@ pub struct BakeArgs {
     /// Fur density: scales the alpha fit.
     #[arg(long, default_value_t = 1.0)]
     pub density: f32,
+    /// The shell count the look is authored at: each shell gets its slab's opacity of that
+    /// look, so another --shells changes the sampling, not the look.
+    #[arg(long, default_value_t = furbake_core::format::DEFAULT_REFERENCE_SHELLS)]
+    pub reference_shells: u32,
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u32,

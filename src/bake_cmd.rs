@@ -45,6 +45,7 @@ impl BakeArgs {
                 (None, None) => Length::default(),
             },
             density: self.density,
+            reference_shells: self.reference_shells,
             seed: self.seed,
             noise_size: self.noise_size,
             noise_frequency: self.noise_frequency,

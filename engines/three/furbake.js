@@ -77,6 +77,18 @@ uniform float fb_roughness;
 float fb_alpha_fit(float n, float l, float d) {
   return saturate((n * 2.0 - (l * l + l * n * 5.0)) * d) * n;
 }
+// A shell's opacity as its slab of the fur volume authored at reference_shells (FORMAT.md
+// reference_shells; furbake_core::technique::slab_alpha).
+float fb_slab_alpha(float alpha, float referenceShells, float shells) {
+  if (referenceShells == shells) return alpha;
+  float through = 1.0 - saturate(alpha);
+  if (through <= 0.0) return 1.0;
+  return 1.0 - pow(through, referenceShells / max(shells, 1e-6));
+}
+// The centre and the floor of a shell's slab in a stack of `shells` (technique::slab_centre,
+// technique::slab_floor).
+float fb_slab_centre(float layer, float shells) { return max(layer - 0.5 / max(shells, 1e-6), 0.0); }
+float fb_slab_floor(float layer, float shells) { return max(layer - 1.0 / max(shells, 1e-6), 0.0); }
 float fb_strand_alpha(float h, float dist, float l, float d) {
   if (h <= 0.0 || l >= h) return 0.0;
   float reach = 1.0 - l / h;
@@ -271,6 +283,8 @@ bool fbHidden = false;
 const GLSL_FRAGMENT_PARS = /* glsl */`
 uniform sampler2D fb_noise;
 uniform float fb_lod_density;
+uniform float fb_shells;
+uniform float fb_reference_shells;
 uniform float fb_alpha_cutoff;
 uniform float fb_fin_power;
 uniform int fb_fin_mode;
@@ -285,6 +299,11 @@ varying vec3 vFbTangent;
 const GLSL_FRAGMENT_ALPHA = /* glsl */`
 float fbAlpha = 1.0;
 float fbTint = 1.0;
+#ifdef FB_SKIN
+float fbLayer = 0.0;
+#else
+float fbLayer = vFbLayer;
+#endif
 #ifndef FB_SKIN
 {
   // Sampled before any branch (implicit derivatives need uniform control flow).
@@ -294,11 +313,15 @@ float fbTint = 1.0;
   // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
   float fbH = fbTexel.r;
   float fbDist = fbH > 0.0 ? saturate(1.0 - fbTexel.a / max(fbH, 1e-4)) : 1.0;
-  fbAlpha = fb_strand_alpha(fbH, fbDist, vFbLayer, fbD);
+  // A shell stands for its slab: tested at the slab's floor, shaded at its centre.
+  bool fbShell = vFbKind <= 0.5;
+  fbLayer = fbShell ? fb_slab_centre(vFbLayer, fb_shells) : vFbLayer;
+  fbAlpha = fb_strand_alpha(fbH, fbDist, fbShell ? fb_slab_floor(vFbLayer, fb_shells) : vFbLayer, fbD);
   fbTint = 0.8 + 0.4 * fbH;
 #else
   fbAlpha = fb_alpha_fit(fbTexel.r, vFbLayer, fbD);
 #endif
+  if (vFbKind <= 0.5) fbAlpha = fb_slab_alpha(fbAlpha, fb_reference_shells, fb_shells);
   vec3 fbV = isOrthographic ? vec3(0.0, 0.0, 1.0) : normalize(vViewPosition);
   if (vFbKind > 0.5) fbAlpha *= fb_fin_weight(fbV, normalize(vNormal), fb_fin_power);
   if (fb_fin_mode == 2 && fbAlpha >= 1.0 / 255.0) {
@@ -333,11 +356,10 @@ vec3 geometryClearcoatNormal = vec3( 0.0 );
 // The interpolated normal, not flipped on back faces (the viewer draws the fur unculled and
 // shades the far side's shells with their own normal).
 vec3 geometryNormal = normalize( vNormal );
+// fbLayer: set by the alpha chunk (a strands shell shades at its slab's centre).
 #ifdef FB_SKIN
-float fbLayer = 0.0;
 vec3 fbTangent = geometryNormal;
 #else
-float fbLayer = vFbLayer;
 vec3 fbTangent = normalize( vFbTangent );
 #endif
 vec3 fbBase = fb_root_shadow( fb_base_colour * fbTint, fb_shadow_colour, fbLayer, fb_shadow_range );
@@ -453,6 +475,8 @@ export class FurbakeMaterial extends MeshStandardMaterial {
       fb_world_to_local: { value: new Matrix4() },
       fb_lag_texture: { value: null },
       fb_lod_density: { value: 1 },
+      fb_shells: { value: furbake.shells || 1 },
+      fb_reference_shells: { value: furbake.reference_shells || 32 },
       fb_alpha_cutoff: { value: alphaCutoff },
       fb_fin_mode: { value: FIN_MODES[fins] },
       fb_fin_power: { value: finPower },
@@ -813,6 +837,7 @@ export function applyFur(root, options = {}) {
       const l = e.lods[pos];
       e.mesh.geometry.setDrawRange(l.start, l.count);
       u.fb_lod_density.value = l.density;
+      u.fb_shells.value = l.shells;
     } else {
       e.levelPos = 0;
     }

@@ -17,6 +17,9 @@ pub const EXTRAS_KEY: &str = "furbake";
 
 /// Most fur shells above the skin.
 pub const MAX_SHELLS: u32 = 256;
+/// Default `extras.furbake.reference_shells`: the shell count the fur's look is authored at
+/// (each shell's opacity is its slab's of that look, technique::slab_alpha).
+pub const DEFAULT_REFERENCE_SHELLS: u32 = 32;
 /// Largest vertex count with `UNSIGNED_SHORT` indices (65535 itself, the strip restart value,
 /// is never used as an index).
 pub const MAX_U16_INDEXED_VERTICES: usize = 65535;
@@ -364,6 +367,11 @@ pub struct FurExtras {
     pub format_version: u32,
     pub primitives: PrimitiveIndices,
     pub shells: u32,
+    /// The shell count the look is authored at: each shell's opacity is its slab's,
+    /// `1 - (1 - alpha)^(reference_shells / shells)` (FORMAT.md "Extras"). Files from
+    /// before it read as [`DEFAULT_REFERENCE_SHELLS`].
+    #[serde(default = "default_reference_shells")]
+    pub reference_shells: u32,
     pub length: f32,
     pub shell_spacing: f32,
     /// A [`NoiseKind::name`].
@@ -407,6 +415,10 @@ impl FurExtras {
                 .map_err(|e| format!("extras.{EXTRAS_KEY}: {e}")),
         }
     }
+}
+
+fn default_reference_shells() -> u32 {
+    DEFAULT_REFERENCE_SHELLS
 }
 
 /// Wrapper so the JSON reads `{"furbake": {...}}`.
@@ -488,6 +500,7 @@ mod tests {
             format_version: FORMAT_VERSION,
             primitives: PrimitiveIndices::default(),
             shells: 4,
+            reference_shells: DEFAULT_REFERENCE_SHELLS,
             length: 0.1,
             shell_spacing: 0.025,
             noise_kind: "strands".into(),

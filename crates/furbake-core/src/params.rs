@@ -145,6 +145,8 @@ pub struct BakeParams {
     pub shells: Shells,
     pub length: Length,
     pub density: f32,
+    /// The shell count the look is authored at (FORMAT.md `reference_shells`).
+    pub reference_shells: u32,
     pub seed: u32,
     pub noise_kind: NoiseKind,
     pub noise_size: u32,
@@ -190,6 +192,7 @@ impl Default for BakeParams {
             shells: Shells::default(),
             length: Length::default(),
             density: 1.0,
+            reference_shells: crate::format::DEFAULT_REFERENCE_SHELLS,
             seed: 1,
             noise_kind: NoiseKind::Classic,
             noise_size: 512,
@@ -244,6 +247,12 @@ impl BakeParams {
                     _ => {}
                 }
             }
+        }
+        if !(1..=MAX_SHELLS).contains(&self.reference_shells) {
+            return param(format!(
+                "--reference-shells must be in 1..={MAX_SHELLS}, got {}",
+                self.reference_shells
+            ));
         }
         if !(self.density.is_finite() && self.density > 0.0) {
             return param(format!("--density must be positive, got {}", self.density));

@@ -12,6 +12,38 @@ pub fn alpha_fit(n: f32, l: f32, d: f32) -> f32 {
     saturate((n * 2.0 - (l * l + l * n * 5.0)) * d) * n
 }
 
+/// The opacity of one shell of `shells` as the slab of a continuous fur volume whose look is
+/// authored at `reference_shells` (FORMAT.md `reference_shells`): `1 - (1 - alpha)^(N_ref / N)`.
+/// Stacking `N` shells of it gives the same transmittance as `N_ref` shells of `alpha`, so the
+/// shell count is a sampling choice, not a change of look. Exactly `alpha` at `N = N_ref`.
+pub fn slab_alpha(alpha: f32, reference_shells: f32, shells: f32) -> f32 {
+    if reference_shells == shells {
+        return alpha;
+    }
+    let a = saturate(alpha);
+    1.0 - (1.0 - a).powf(reference_shells / shells.max(1e-6))
+}
+
+/// The layer `strands` shells shade at: the centre of shell `layer`'s slab of a stack of
+/// `shells`, `layer - 0.5 / shells`.
+pub fn slab_centre(layer: f32, shells: f32) -> f32 {
+    (layer - 0.5 / shells.max(1e-6)).max(0.0)
+}
+
+/// The layer `strands` shells test coverage at: the bottom of shell `layer`'s slab,
+/// `layer - 1 / shells`. A strand tapers, so its widest part in the slab is there: the shell
+/// shows whatever strand the slab holds (its projection), and the top visible shell of a strand
+/// is no longer below its tip.
+pub fn slab_floor(layer: f32, shells: f32) -> f32 {
+    (layer - 1.0 / shells.max(1e-6)).max(0.0)
+}
+
+/// The technique alpha a stock viewer's mask must reach on one of `shells` shells, so that the
+/// slab's opacity ([`slab_alpha`]) reaches `threshold`: `1 - (1 - threshold)^(N / N_ref)`.
+pub fn stock_threshold(threshold: f32, reference_shells: f32, shells: f32) -> f32 {
+    1.0 - (1.0 - threshold).powf(shells / reference_shells.max(1e-6))
+}
+
 /// Whether a `strands` texel (height `h`, distance-to-centre `dist` in strand radii) is inside
 /// its round, tapering strand at layer `l`.
 pub fn strand_covers(h: f32, dist: f32, l: f32) -> bool {
@@ -92,6 +124,27 @@ mod tests {
             assert_eq!(alpha_fit(n, 0.4, 3.0), 0.0);
         }
         assert!(alpha_fit(1.0, 0.1, 1.0) > 0.5);
+    }
+
+    #[test]
+    fn slab_alpha_keeps_the_transmittance_of_the_reference_stack() {
+        for a in [0.0, 0.1, 0.5, 0.9, 1.0] {
+            assert_eq!(slab_alpha(a, 32.0, 32.0), a);
+            for n in [8.0f32, 16.0, 64.0, 128.0] {
+                let through_n = (1.0 - slab_alpha(a, 32.0, n)).powf(n);
+                let through_ref = (1.0f32 - a).powf(32.0);
+                assert!((through_n - through_ref).abs() < 1e-4, "{a} {n}");
+            }
+        }
+        // More shells: each one thinner.
+        assert!(slab_alpha(0.5, 32.0, 64.0) < 0.5 && slab_alpha(0.5, 32.0, 16.0) > 0.5);
+        // The stock threshold is the inverse: the slab of a texel at it reaches the threshold.
+        for n in [8.0f32, 32.0, 128.0] {
+            let t = stock_threshold(0.25, 32.0, n);
+            assert!((slab_alpha(t, 32.0, n) - 0.25).abs() < 1e-5, "{n}");
+        }
+        assert_eq!(slab_centre(1.0, 4.0), 0.875);
+        assert_eq!(slab_floor(1.0, 4.0), 0.75);
     }
 
     #[test]

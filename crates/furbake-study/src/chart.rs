@@ -119,7 +119,8 @@ pub struct ChartResult {
     pub device: String,
 }
 
-fn swap_mesh(off: &mut Offscreen, m: &furbake_viewer::ViewMesh) -> anyhow::Result<()> {
+/// Puts another mesh in the offscreen target (pipelines and targets are kept).
+pub fn swap_mesh(off: &mut Offscreen, m: &furbake_viewer::ViewMesh) -> anyhow::Result<()> {
     off.mesh = off.renderer.upload(&off.gpu, m)?;
     Ok(())
 }

@@ -85,6 +85,10 @@ pub fn reference_mesh(baked: &ViewMesh, shells: u32) -> ViewMesh {
     let mut m = baked.clone();
     m.extras.shells = shells;
     m.extras.shell_spacing = m.extras.length / shells as f32;
+    // The shader's slab opacity follows the drawn level's shell count (level 0 here).
+    for l in m.lods.iter_mut().filter(|l| l.level == 0) {
+        l.shells = shells;
+    }
     m
 }
 

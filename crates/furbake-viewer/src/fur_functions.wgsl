@@ -48,6 +48,33 @@ fn strand_alpha(h: f32, dist: f32, l: f32, d: f32) -> f32 {
     return saturate((reach - dist / max(d, 1e-4)) / STRAND_EDGE);
 }
 
+// A shell's opacity as its slab of the continuous fur volume whose look is authored at
+// reference_shells: 1 - (1 - alpha)^(reference_shells / shells). Exactly alpha at
+// shells == reference_shells (furbake_core::technique::slab_alpha).
+fn slab_alpha(alpha: f32, reference_shells: f32, shells: f32) -> f32 {
+    if (reference_shells == shells) {
+        return alpha;
+    }
+    // pow(0, y) is exp2(y * log2(0)), undefined: an opaque texel stays opaque.
+    let through = 1.0 - saturate(alpha);
+    if (through <= 0.0) {
+        return 1.0;
+    }
+    return 1.0 - pow(through, reference_shells / max(shells, 1e-6));
+}
+
+// The centre of a shell's slab in a stack of `shells`: layer - 0.5 / shells
+// (furbake_core::technique::slab_centre).
+fn slab_centre(layer: f32, shells: f32) -> f32 {
+    return max(layer - 0.5 / max(shells, 1e-6), 0.0);
+}
+
+// The bottom of a shell's slab, where a `strands` shell tests coverage: layer - 1 / shells
+// (furbake_core::technique::slab_floor).
+fn slab_floor(layer: f32, shells: f32) -> f32 {
+    return max(layer - 1.0 / max(shells, 1e-6), 0.0);
+}
+
 // ---- motion ------------------------------------------------------------------------------
 
 // gravity(l) = l^3 * down * g

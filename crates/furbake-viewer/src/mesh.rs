@@ -399,6 +399,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             format_version: FORMAT_VERSION,
             primitives: PrimitiveIndices { skin: 0, fur: 1 },
             shells: p.shells,
+            reference_shells: furbake_core::format::DEFAULT_REFERENCE_SHELLS,
             length: p.length,
             shell_spacing: p.length / p.shells.max(1) as f32,
             noise_kind: p.noise_kind.name().into(),

@@ -53,9 +53,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let o = i * 16u;
     outs[o + 0u] = vec4<f32>(alpha_fit(n_noise, l, d), strand_alpha(h, dist, l, d), occlusion(l),
                              back_sss(nrm, ldir, v, distortion, intensity));
-    outs[o + 1u] = vec4<f32>(gravity(l, down, g), 0.0);
-    outs[o + 2u] = vec4<f32>(movement(l, offset), 0.0);
-    outs[o + 3u] = vec4<f32>(movement_offset(vel, scale, flip), 0.0);
+    // A shell count in 1..=128 from an input both sides see (the reference count is 32).
+    let shells = 1.0 + floor(dist * 127.0);
+    outs[o + 1u] = vec4<f32>(gravity(l, down, g), slab_alpha(n_noise, 32.0, shells));
+    outs[o + 2u] = vec4<f32>(movement(l, offset), slab_centre(l, shells));
+    outs[o + 3u] = vec4<f32>(movement_offset(vel, scale, flip), slab_floor(l, shells));
     outs[o + 4u] = vec4<f32>(displace(pos, dir, fur_length, l, offset, false), 0.0);
     outs[o + 5u] = vec4<f32>(displace(pos, dir, fur_length, l, offset, true), 0.0);
     outs[o + 6u] = vec4<f32>(strand_tangent(dir, fur_length, l, offset), 0.0);
@@ -184,6 +186,7 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
         roughness: rough,
     });
     let ambient = sh.eval(nrm);
+    let shells = 1.0 + (dist * 127.0).floor();
     let e = |v: Vec3| v.extend(0.0);
     [
         Vec4::new(
@@ -192,9 +195,9 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
             technique::occlusion(l),
             technique::back_sss(nrm, ldir, v, distortion, intensity),
         ),
-        e(technique::gravity(l, down, g)),
-        e(technique::movement(l, offset)),
-        e(reference::movement_offset(vel, scale, flip)),
+        technique::gravity(l, down, g).extend(technique::slab_alpha(n_noise, 32.0, shells)),
+        technique::movement(l, offset).extend(technique::slab_centre(l, shells)),
+        reference::movement_offset(vel, scale, flip).extend(technique::slab_floor(l, shells)),
         e(reference::displace(pos, dir, fur_length, l, offset, false)),
         e(reference::displace(pos, dir, fur_length, l, offset, true)),
         e(reference::strand_tangent(dir, fur_length, l, offset)),
@@ -237,9 +240,9 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
 
 const NAMES: [&str; OUTS] = [
     "alpha_fit | strand_alpha | occlusion | back_sss",
-    "gravity",
-    "movement",
-    "movement_offset",
+    "gravity | slab_alpha",
+    "movement | slab_centre",
+    "movement_offset | slab_floor",
     "displace (stretch)",
     "displace (length preserving)",
     "strand_tangent",

@@ -1,6 +1,7 @@
 //! Levels of detail without other vertices: level `k` draws every `2^k`-th shell through its own
-//! index list, with the density raised so the fur's average coverage matches level 0
-//! (FORMAT.md, "Levels of detail").
+//! index list (FORMAT.md, "Levels of detail"). Each shell's opacity is its slab's
+//! ([`technique::slab_alpha`] with the level's own shell count), which already keeps the look;
+//! the coverage model here measures what sampling error is left and trims the density by it.
 
 use crate::{format::NoiseKind, noise::NoiseTexture, technique};
 
@@ -26,8 +27,17 @@ fn samples(noise: &NoiseTexture) -> Vec<(f32, f32, f32)> {
         .collect()
 }
 
-/// Average coverage of a pixel looking down through the given layers: 1 - Π(1 - α).
-fn coverage(kind: NoiseKind, samples: &[(f32, f32, f32)], layers: &[f32], density: f32) -> f64 {
+/// Average coverage of a pixel looking down through the given layers (a stack of
+/// `layers.len()` shells, each with its slab's opacity of a look authored at
+/// `reference_shells`, as the viewer draws them): 1 - Π(1 - α).
+fn coverage(
+    kind: NoiseKind,
+    samples: &[(f32, f32, f32)],
+    layers: &[f32],
+    density: f32,
+    reference_shells: f32,
+) -> f64 {
+    let count = layers.len() as f32;
     let total: f64 = samples
         .iter()
         .map(|&(n, h, dist)| {
@@ -37,9 +47,11 @@ fn coverage(kind: NoiseKind, samples: &[(f32, f32, f32)], layers: &[f32], densit
                     let a = match kind {
                         NoiseKind::Classic => technique::alpha_fit(n, l, density),
                         NoiseKind::Strands => {
+                            let l = technique::slab_floor(l, count);
                             technique::strand_covers(h, dist / density, l) as u8 as f32
                         }
                     };
+                    let a = technique::slab_alpha(a, reference_shells, count);
                     1.0 - a as f64
                 })
                 .product();
@@ -56,19 +68,22 @@ pub fn matched_density(
     n: usize,
     shells: &[usize],
     density: f32,
+    reference_shells: u32,
 ) -> f32 {
+    let r = reference_shells as f32;
     let s = samples(noise);
     let layer = |k: &usize| *k as f32 / n as f32;
     let all: Vec<f32> = (1..=n).map(|k| layer(&k)).collect();
     let some: Vec<f32> = shells.iter().map(layer).collect();
-    let target = coverage(kind, &s, &all, density);
-    let (mut lo, mut hi) = (density, density * 8.0);
-    if coverage(kind, &s, &some, hi) < target {
+    let target = coverage(kind, &s, &all, density, r);
+    // The slab opacities leave a small error either way: search below and above.
+    let (mut lo, mut hi) = (density / 8.0, density * 8.0);
+    if coverage(kind, &s, &some, hi, r) < target {
         return hi;
     }
     for _ in 0..30 {
         let mid = 0.5 * (lo + hi);
-        if coverage(kind, &s, &some, mid) < target {
+        if coverage(kind, &s, &some, mid, r) < target {
             lo = mid;
         } else {
             hi = mid;
@@ -91,18 +106,21 @@ mod tests {
     }
 
     #[test]
-    fn fewer_shells_need_more_density_for_the_same_coverage() {
-        let t = noise::generate(NoiseKind::Classic, 64, 32.0, 1).unwrap();
-        let shells = level_shells(32, 1);
-        let d = matched_density(NoiseKind::Classic, &t, 32, &shells, 1.0);
-        assert!(d > 1.0 && d < 8.0, "{d}");
-        let s = samples(&t);
-        let all: Vec<f32> = (1..=32).map(|k| k as f32 / 32.0).collect();
-        let half: Vec<f32> = shells.iter().map(|&k| k as f32 / 32.0).collect();
-        let (a, b) = (
-            coverage(NoiseKind::Classic, &s, &all, 1.0),
-            coverage(NoiseKind::Classic, &s, &half, d),
-        );
-        assert!((a - b).abs() < 1e-3, "{a} vs {b}");
+    fn slab_opacity_leaves_only_a_small_density_trim() {
+        for kind in NoiseKind::ALL {
+            let t = noise::generate(kind, 64, 32.0, 1).unwrap();
+            let s = samples(&t);
+            let all: Vec<f32> = (1..=32).map(|k| k as f32 / 32.0).collect();
+            let half: Vec<f32> = level_shells(32, 1).iter().map(|&k| k as f32 / 32.0).collect();
+            let (a, b) = (
+                coverage(kind, &s, &all, 1.0, 32.0),
+                coverage(kind, &s, &half, 1.0, 32.0),
+            );
+            // Without the trim, half the shells already cover within 5 % of all of them.
+            assert!((a - b).abs() < 0.05 * a, "{kind:?}: {a} vs {b}");
+            let d = matched_density(kind, &t, 32, &level_shells(32, 1), 1.0, 32);
+            let b = coverage(kind, &s, &half, d, 32.0);
+            assert!((a - b).abs() < 2e-3, "{kind:?}: {a} vs {b} at {d}");
+        }
     }
 }

@@ -247,7 +247,7 @@ pub fn bake_prepared(
             fins: &fins,
             fur_base: &fur_base,
             masks: masks.as_ref(),
-            fin_colors: [fur_color(0.0, params), fur_color(1.0, params)],
+            fin_colors: [fur_color(0.0, None, params), fur_color(1.0, None, params)],
             index_lists: &std::iter::once((1..=shells).collect())
                 .chain(lod_levels.iter().cloned())
                 .collect::<Vec<_>>(),
@@ -258,7 +258,14 @@ pub fn bake_prepared(
             (
                 i as u32 + 1,
                 l.len(),
-                lod::matched_density(params.noise_kind, &noise, shells, l, params.density),
+                lod::matched_density(
+                    params.noise_kind,
+                    &noise,
+                    shells,
+                    l,
+                    params.density,
+                    params.reference_shells,
+                ),
             )
         }))
         .filter(|_| params.lods)
@@ -279,6 +286,7 @@ pub fn bake_prepared(
         format_version: FORMAT_VERSION,
         primitives: PrimitiveIndices::default(),
         shells: shell_count,
+        reference_shells: params.reference_shells,
         length,
         shell_spacing: length / shell_count as f32,
         noise_kind: params.noise_kind.name().to_string(),
@@ -324,22 +332,32 @@ fn shell_constants(k: usize, n: usize, params: &BakeParams) -> ShellConstants {
     let color = if k == 0 {
         [u16::MAX; 4]
     } else {
-        fur_color(layer, params)
+        fur_color(layer, Some(n), params)
     };
     ShellConstants { layer, color }
 }
 
 /// Stock-viewer colour of fur at `layer`: root shadow in RGB, the mask's fade in alpha.
-fn fur_color(layer: f32, params: &BakeParams) -> [u16; 4] {
+/// `shells`: the shell count of a shell's stack (its threshold is its slab's, so a stock
+/// viewer's coverage holds as the count changes); `None` for a fin.
+fn fur_color(layer: f32, shells: Option<usize>, params: &BakeParams) -> [u16; 4] {
     let s = &params.shader;
     let t = (layer * s.shadow_range).clamp(0.0, 1.0);
     let rgb = s.shadow_colour.map(|c| c + (1.0 - c) * t);
+    let reference = params.reference_shells as f32;
+    let count = shells.map_or(reference, |n| n as f32);
     // The texel value a stock viewer must reach at this layer; alpha = cutoff / threshold.
     let threshold = match params.noise_kind {
-        NoiseKind::Classic => {
-            technique::min_visible_noise(layer, params.density, STOCK_ALPHA_THRESHOLD)
-        }
-        NoiseKind::Strands => Some(layer),
+        NoiseKind::Classic => technique::min_visible_noise(
+            layer,
+            params.density,
+            technique::stock_threshold(STOCK_ALPHA_THRESHOLD, reference, count),
+        ),
+        // Strands are tested at the slab's floor, as the viewer does.
+        NoiseKind::Strands => Some(match shells {
+            Some(_) => technique::slab_floor(layer, count),
+            None => layer,
+        }),
     };
     let alpha = threshold.map_or(0.0, |t| (ALPHA_CUTOFF / t.max(ALPHA_CUTOFF)).min(1.0));
     let unorm = |v: f32| (v.clamp(0.0, 1.0) * 65535.0).round() as u16;

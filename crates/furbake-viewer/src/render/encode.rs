@@ -141,6 +141,10 @@ impl Renderer {
             length_preserving: s.length_preserving as u32,
             fin_mode: s.fins.shader_code(),
             fin_power: s.fin_power,
+            shells: mesh.shells.max(1) as f32,
+            reference_shells: mesh.reference_shells,
+            _pad0: 0.0,
+            _pad1: 0.0,
         }
     }
 
@@ -154,8 +158,11 @@ impl Renderer {
         params: &FurParams,
         lod: usize,
     ) {
+        // The level's own shell count sets each shell's slab (FORMAT.md `reference_shells`).
+        let mut frame = *frame;
+        frame.shells = mesh.lods.get(lod).map_or(mesh.shells, |l| l.shells).max(1) as f32;
         gpu.queue
-            .write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(frame));
+            .write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&frame));
         let mut p = FurParamsGpu::from(params);
         p.density *= mesh.lods.get(lod).map_or(1.0, |l| l.density_factor);
         gpu.queue

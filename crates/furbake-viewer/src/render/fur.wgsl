@@ -32,6 +32,12 @@ struct Frame {
     fin_mode: u32,
     // Exponent of the fin weight (fin_weight).
     fin_power: f32,
+    // The shells of the level being drawn, and extras.furbake.reference_shells: each shell
+    // has its slab's opacity (slab_alpha), and strands shade at the slab's centre.
+    shells: f32,
+    reference_shells: f32,
+    _pad0: f32,
+    _pad1: f32,
 }
 
 // One skin joint: its skinning matrix (bind space to world) and the spring-filtered rate of
@@ -157,18 +163,31 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     let texel = textureSample(noise_tex, noise_sampler, in.uv);
     var alpha: f32;
     var tint = 1.0;
+    let is_fin = in.kind > 0.5;
+    // A shell stands for its slab of the fur volume; a fin for the strands on its edge.
+    var layer = in.layer;
     if (frame.noise_kind == NOISE_CLASSIC) {
-        alpha = alpha_fit(texel.r, in.layer, fur.density * in.density_scale);
+        alpha = alpha_fit(texel.r, layer, fur.density * in.density_scale);
     } else {
         // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
         let h = texel.r;
         let dist = select(1.0, saturate(1.0 - texel.a / max(h, 1e-4)), h > 0.0);
-        alpha = strand_alpha(h, dist, in.layer, fur.density * in.density_scale);
+        // A shell shows the strand its slab holds (tested at the slab's floor, where the
+        // tapering strand is widest) and shades it at the slab's centre.
+        var test_layer = layer;
+        if (!is_fin) {
+            test_layer = slab_floor(layer, frame.shells);
+            layer = slab_centre(layer, frame.shells);
+        }
+        alpha = strand_alpha(h, dist, test_layer, fur.density * in.density_scale);
         // Per-strand albedo variation: taller strands catch more light.
         tint = 0.8 + 0.4 * h;
     }
+    if (!is_fin) {
+        alpha = slab_alpha(alpha, frame.reference_shells, frame.shells);
+    }
     let v = view_dir(in.world_pos);
-    if (in.kind > 0.5) {
+    if (is_fin) {
         // A fin: the strands standing on its edge (the noise at its edge UV, the layer as
         // the height), shown only near silhouettes, where the shells thin out to lines.
         alpha = alpha * fin_weight(v, normalize(in.normal), frame.fin_power);
@@ -189,7 +208,7 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     }
     let n = normalize(in.normal);
     let sh = sh_eval(frame.sh, n);
-    let c = shade_fur(fur, n, v, frame.light_dir, normalize(in.tangent), in.layer,
+    let c = shade_fur(fur, n, v, frame.light_dir, normalize(in.tangent), layer,
                       frame.light_colour, sh, tint);
     return output(c, alpha);
 }

@@ -26,6 +26,8 @@ pub struct GpuMesh {
     /// Per level of detail: its index range, shell count and density factor.
     pub(super) lods: Vec<GpuLod>,
     pub(super) shells: u32,
+    /// `extras.furbake.reference_shells`, as the shader's `Frame.reference_shells`.
+    pub(super) reference_shells: f32,
     /// Bounding sphere of the rest pose (mesh units), for LOD selection.
     pub centre: Vec3,
     pub radius: f32,
@@ -209,6 +211,7 @@ impl Renderer {
             skin_range: 0..skin_len,
             lods,
             shells,
+            reference_shells: mesh.extras.reference_shells.max(1) as f32,
             centre: (lo + hi) * 0.5,
             radius: (hi - lo).length() * 0.5,
             bind_group,

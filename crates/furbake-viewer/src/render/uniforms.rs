@@ -26,6 +26,10 @@ pub struct FrameUniform {
     pub length_preserving: u32,
     pub fin_mode: u32,
     pub fin_power: f32,
+    pub shells: f32,
+    pub reference_shells: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
 }
 
 /// Mirror of the WGSL `FurParams` struct (fur_functions.wgsl): the file's
@@ -140,7 +144,8 @@ mod tests {
             "Frame",
             offsets!(FrameUniform: view_proj, model, camera_pos, time, light_dir, fur_length,
                 light_colour, exposure, velocity, alpha_cutoff, down, noise_kind, sh,
-                alpha_mode, length_preserving, fin_mode, fin_power),
+                alpha_mode, length_preserving, fin_mode, fin_power, shells,
+                reference_shells, _pad0, _pad1),
             size_of::<FrameUniform>(),
         );
     }
