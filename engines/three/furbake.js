@@ -85,7 +85,7 @@ float fb_slab_alpha(float alpha, float referenceShells, float shells) {
   if (through <= 0.0) return 1.0;
   return 1.0 - pow(through, referenceShells / max(shells, 1e-6));
 }
-// The centre and the floor of a shell's slab in a stack of `shells` (technique::slab_centre,
+// The centre and the floor of a shell's slab in a stack of shells (technique::slab_centre,
 // technique::slab_floor).
 float fb_slab_centre(float layer, float shells) { return max(layer - 0.5 / max(shells, 1e-6), 0.0); }
 float fb_slab_floor(float layer, float shells) { return max(layer - 1.0 / max(shells, 1e-6), 0.0); }
