@@ -259,7 +259,8 @@ fn gltf_output_writes_three_valid_files() {
 
 #[test]
 fn strands_noise_stock_mask_tracks_the_taper() {
-    // COLOR_0.a = cutoff / layer for strands: a stock viewer keeps a texel while A >= layer.
+    // COLOR_0.a = cutoff / slab floor for strands (FORMAT.md: the shell at layer k/N tests at
+    // (k-1)/N, as the viewer does): a stock viewer keeps a texel while A >= that floor.
     let dir = tempfile::tempdir().unwrap();
     let out = bake_to(
         dir.path(),
@@ -269,7 +270,7 @@ fn strands_noise_stock_mask_tracks_the_taper() {
     let f = inspect::read_baked(&out).unwrap();
     let v = f.extras.base_vertex_count as usize;
     for k in 1..=10 {
-        let l = k as f32 / 10.0;
+        let l = (k - 1) as f32 / 10.0;
         let a = f.colors[k * v][3];
         assert!(
             (a - 0.02 / l.max(0.02)).abs() < 1e-4,
