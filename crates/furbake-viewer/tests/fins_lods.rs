@@ -213,9 +213,7 @@ fn each_level_draws_its_shells_and_keeps_the_coverage() {
         "fur pixels past the skin by level: {coverage:?}; level 1 at level 0's density \
          (factor {factor:.3} undone): {unmatched}"
     );
-    // Tolerances: every level within 15 % of level 0's fur pixels (the core fits the density
-    // so the average coverage matches); without its density factor level 1 covers clearly
-    // less, so the factor is what keeps the coverage.
+    // Tolerances: every level within 15 % of level 0's fur pixels.
     let c0 = coverage[0] as f32;
     assert!(c0 > 100.0, "{coverage:?}");
     for (k, &c) in coverage.iter().enumerate() {
@@ -224,11 +222,13 @@ fn each_level_draws_its_shells_and_keeps_the_coverage() {
             "level {k}: {c} fur pixels vs level 0's {c0}"
         );
     }
-    assert!(factor > 1.0, "fewer shells need more density: {factor}");
-    // (Measured on lavapipe: 295 / 323 / 288 / 281 by level, level 1 unmatched 262.)
+    // Each level's shells have the slab opacity of its own shell count (FORMAT.md "Shell
+    // opacity"), which keeps the look by itself: the density factor is only a small trim, and
+    // level 1 without it still covers like level 0.
+    assert!(factor > 0.8 && factor < 1.25, "the density trim should be small: {factor}");
+    // (Measured on lavapipe: level 1 matched 320, unmatched 313.)
     assert!(
-        (unmatched as f32) < 0.92 * coverage[1] as f32,
-        "level 1: {unmatched} unmatched vs {} matched",
-        coverage[1]
+        (unmatched as f32 - c0).abs() <= 0.15 * c0,
+        "level 1 at level 0's density: {unmatched} vs level 0's {c0}"
     );
 }
