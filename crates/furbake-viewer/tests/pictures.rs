@@ -73,8 +73,10 @@ fn gravity_moves_the_fur_down() {
     // shortens, the side fur droops, the bottom fur hangs longer, so its centroid drops.
     // Tolerance: > 1 px (measured ~2 px; still renders are deterministic).
     assert!(b.1 > a.1 + 1.0, "centroid y {} -> {}", a.1, b.1);
+    // Sideways: the noise is not mirror-symmetric, so the centroid moves a little either way
+    // (1.08 px measured since strands shells test at their slab's floor, issue 12).
     assert!(
-        (b.0 - a.0).abs() < 1.0,
+        (b.0 - a.0).abs() < 1.5,
         "no sideways drift: x {} -> {}",
         a.0,
         b.0
