@@ -6,17 +6,8 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 engine="$here/../../engines/three"
 
-pkgs=()
-[ -x /usr/bin/chromium ] || command -v chromium >/dev/null 2>&1 || pkgs+=(chromium)
-command -v node >/dev/null 2>&1 || pkgs+=(nodejs)
-command -v npm >/dev/null 2>&1 || pkgs+=(npm)
-if [ ${#pkgs[@]} -gt 0 ]; then
-  sudo=""
-  [ "$(id -u)" -eq 0 ] || sudo="sudo"
-  export DEBIAN_FRONTEND=noninteractive
-  $sudo apt-get update -qq
-  $sudo apt-get install -y -qq "${pkgs[@]}" >/dev/null
-fi
+# Chromium, node and npm come from the stock-viewer test's set-up (one apt step for both).
+bash "$here/../stock/setup.sh"
 
 # npm ci only when node_modules is missing or older than the lock file.
 install() {
