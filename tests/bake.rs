@@ -493,14 +493,15 @@ fn fins_and_lods_meet_the_contract_and_validate() {
     for i in fins.first_vertex as usize..f.positions.len() {
         assert_eq!(f.texcoord1[i][1], 1.0, "fin vertex {i} untagged");
     }
-    // Levels: 16, 8, 4 shells; deeper levels need more density for the same coverage.
+    // Levels: 16, 8, 4 shells. Each shell has its slab's opacity (FORMAT.md, "Shell opacity"),
+    // so a level keeps the look by itself: its density is only a small trim of the base one.
     let shells: Vec<u32> = f.extras.lods.iter().map(|l| l.shells).collect();
     assert_eq!(shells, [16, 8, 4]);
-    assert!(f
-        .extras
-        .lods
-        .windows(2)
-        .all(|w| w[1].density > w[0].density));
+    let base = f.extras.shader_defaults.density;
+    for l in &f.extras.lods {
+        let trim = l.density / base;
+        assert!(trim > 0.8 && trim < 1.25, "level of {} shells: density trim {trim}", l.shells);
+    }
     assert_eq!(f.lod_indices.len(), 2);
     // Fins and levels add no vertices beyond the 4 per fin.
     assert_eq!(f.positions.len(), 24 * 17 + 4 * 18);
