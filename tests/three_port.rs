@@ -35,7 +35,11 @@ use common::{furbake_ok, render_with, repo_root, shared_fox};
 static CHROMIUM: Mutex<()> = Mutex::new(());
 
 /// Per-pixel luminance RMSE over the object's box the port may differ from `furbake view` by.
-const MAX_PIXEL_RMSE: f64 = 0.05;
+/// Strands are about a pixel wide at these sizes since the fur has UVs of its own (one strand
+/// width in mesh units), so SwiftShader's and lavapipe's rasterisation differ pixel by pixel:
+/// measured 0.035–0.052; the block RMSE below is the tighter check, and the density control
+/// stays at 0.19 / 0.16.
+const MAX_PIXEL_RMSE: f64 = 0.06;
 /// The same over 4 × 4 blocks.
 const MAX_BLOCK_RMSE: f64 = 0.025;
 /// A pixel is the object's when a channel differs from the clear colour by more than this.
