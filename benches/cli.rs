@@ -283,7 +283,13 @@ fn main() {
             let mut extra = String::new();
             if baseline.is_some() {
                 let (ob, or) = (median(old_t), median(old_rss));
-                line.push_str(&format!(",{:.1},{:.3},{},{:.3}", ob * 1e3, ob / c, or, over(or)));
+                line.push_str(&format!(
+                    ",{:.1},{:.3},{},{:.3}",
+                    ob * 1e3,
+                    ob / c,
+                    or,
+                    over(or)
+                ));
                 extra = format!("| {:>9.1} {:>6.2} {:>6.2}", ob * 1e3, ob / c, over(or));
             }
             csv.push_str(&line);

@@ -363,8 +363,14 @@ fn bad_parameters_fail_with_a_clear_message() {
             vec!["bake", "--shells", "257"],
             "--shells must be in 1..=256",
         ),
-        (vec!["bake", "--length=-1"], "fur length must be positive and finite, got -1 (--length)"),
-        (vec!["bake", "--length=0"], "fur length must be positive and finite, got 0 (--length)"),
+        (
+            vec!["bake", "--length=-1"],
+            "fur length must be positive and finite, got -1 (--length)",
+        ),
+        (
+            vec!["bake", "--length=0"],
+            "fur length must be positive and finite, got 0 (--length)",
+        ),
         (vec!["bake", "--density=nan"], "--density must be positive"),
         (vec!["bake", "--noise-size", "32"], "noise size 32"),
         (vec!["bake", "/nonexistent/fox.glb"], "/nonexistent/fox.glb"),
@@ -500,7 +506,11 @@ fn fins_and_lods_meet_the_contract_and_validate() {
     let base = f.extras.shader_defaults.density;
     for l in &f.extras.lods {
         let trim = l.density / base;
-        assert!(trim > 0.8 && trim < 1.25, "level of {} shells: density trim {trim}", l.shells);
+        assert!(
+            trim > 0.8 && trim < 1.25,
+            "level of {} shells: density trim {trim}",
+            l.shells
+        );
     }
     assert_eq!(f.lod_indices.len(), 2);
     // Fins and levels add no vertices beyond the 4 per fin.

@@ -40,7 +40,10 @@ fn bpy_available() -> bool {
         Ok(o) => format!(
             "`{} -c 'import bpy'` failed: {}",
             python(),
-            String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("")
+            String::from_utf8_lossy(&o.stderr)
+                .lines()
+                .last()
+                .unwrap_or("")
         ),
         Err(e) => format!("cannot run {}: {e}", python()),
     };
@@ -56,7 +59,11 @@ fn fox_or_skip() -> Option<PathBuf> {
     if fox.is_file() {
         return Some(fox);
     }
-    assert!(!flag("FURBAKE_REQUIRE_ASSETS"), "FURBAKE_REQUIRE_ASSETS=1 but {} is missing", fox.display());
+    assert!(
+        !flag("FURBAKE_REQUIRE_ASSETS"),
+        "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
+        fox.display()
+    );
     eprintln!("SKIPPED the Fox: {} is missing", fox.display());
     None
 }
@@ -80,11 +87,19 @@ fn bake(args: &[&str], output: &Path) {
         .arg("--quiet")
         .output()
         .expect("run furbake");
-    assert!(out.status.success(), "furbake bake {args:?} failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "furbake bake {args:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// Runs a check script with `bpy`; returns its FURBAKE_RESULT object, or the failure.
-fn run_check(script: &str, args: &[&Path], envs: &[(&str, &str)]) -> Result<serde_json::Value, String> {
+fn run_check(
+    script: &str,
+    args: &[&Path],
+    envs: &[(&str, &str)],
+) -> Result<serde_json::Value, String> {
     let started = std::time::Instant::now();
     let out = Command::new(python())
         .arg(root().join("tests/blender").join(script))
@@ -99,13 +114,22 @@ fn run_check(script: &str, args: &[&Path], envs: &[(&str, &str)]) -> Result<serd
         .lines()
         .find_map(|l| l.strip_prefix("FURBAKE_RESULT "))
         .map(|j| serde_json::from_str(j).expect("FURBAKE_RESULT is JSON"));
-    eprintln!("{script} {envs:?}: {:.1} s", started.elapsed().as_secs_f64());
+    eprintln!(
+        "{script} {envs:?}: {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
     match (out.status.success(), result) {
         (true, Some(r)) => Ok(r),
         (ok, r) => {
-            let tail: Vec<&str> = stderr.lines().chain(stdout.lines()).filter(|l| !l.starts_with("Fra:")).collect();
+            let tail: Vec<&str> = stderr
+                .lines()
+                .chain(stdout.lines())
+                .filter(|l| !l.starts_with("Fra:"))
+                .collect();
             let tail = tail[tail.len().saturating_sub(25)..].join("\n");
-            Err(format!("{script} failed (exit ok: {ok}, result: {r:?}):\n{tail}"))
+            Err(format!(
+                "{script} failed (exit ok: {ok}, result: {r:?}):\n{tail}"
+            ))
         }
     }
 }
@@ -149,9 +173,16 @@ fn imports_on_every_hash_seed() {
             }
         }
     }
-    eprintln!("operator: {} of {} imports; Blender's own importer failed {stock_failures}", 10 * files.len(), 10 * files.len());
+    eprintln!(
+        "operator: {} of {} imports; Blender's own importer failed {stock_failures}",
+        10 * files.len(),
+        10 * files.len()
+    );
     // The pinned bpy (5.0.1) has the bug: without a failing control the work-around is untested.
-    assert!(stock_failures > 0, "the stock importer never failed: is the set-order bug fixed in this bpy?");
+    assert!(
+        stock_failures > 0,
+        "the stock importer never failed: is the set-order bug fixed in this bpy?"
+    );
 }
 
 /// The demo sphere, strands and classic noise: Cycles shows the fur (not black, beyond the
@@ -184,7 +215,10 @@ fn demo_sphere_renders_in_cycles() {
         check("check_sphere.py", &[&strands, &classic, &dir, &viewer]);
     } else {
         let err = String::from_utf8_lossy(&shot.stderr);
-        assert!(!flag("FURBAKE_REQUIRE_GPU"), "no viewer screenshot with FURBAKE_REQUIRE_GPU=1: {err}");
+        assert!(
+            !flag("FURBAKE_REQUIRE_GPU"),
+            "no viewer screenshot with FURBAKE_REQUIRE_GPU=1: {err}"
+        );
         eprintln!("SKIPPED the comparison with our viewer (no GPU adapter): {err}");
         check("check_sphere.py", &[&strands, &classic, &dir]);
     }
@@ -220,7 +254,11 @@ fn addon_zip_installs_as_an_extension() {
         .arg(&zip)
         .output()
         .expect("run build_zip.py");
-    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+    assert!(
+        built.status.success(),
+        "{}",
+        String::from_utf8_lossy(&built.stderr)
+    );
     let user = dir.join("blender-user");
     std::fs::create_dir_all(&user).unwrap();
     let r = check("check_install.py", &[&zip, &user]);

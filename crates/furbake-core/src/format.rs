@@ -439,7 +439,6 @@ pub struct ExtrasRoot {
     pub furbake: FurExtras,
 }
 
-
 /// How `--quantize` stored positions (KHR_mesh_quantization): the node transform that
 /// dequantises them, and the accessor bounds the writer declares.
 #[derive(Debug, Clone, PartialEq)]
@@ -451,7 +450,6 @@ pub struct Quantization {
     pub position_min: [i16; 3],
     pub position_max: [i16; 3],
 }
-
 
 #[cfg(test)]
 mod tests {

@@ -1020,21 +1020,30 @@ fn bench_cli_findings(s: &Sources) -> anyhow::Result<String> {
     anyhow::ensure!(!t.rows.is_empty(), "bench_cli.csv has no rows");
     let f = |r: usize, c: &str| t.get::<f64>(r, c);
     let rows = 0..t.rows.len();
-    let ratio = range(rows.clone().map(|r| f(r, "ratio")).collect::<anyhow::Result<Vec<_>>>()?, |x| {
-        format!("{x:.2}")
-    });
+    let ratio = range(
+        rows.clone()
+            .map(|r| f(r, "ratio"))
+            .collect::<anyhow::Result<Vec<_>>>()?,
+        |x| format!("{x:.2}"),
+    );
     // Peak RSS over the output, past the fixed cost of a process (the binary, the allocator).
     let big: Vec<usize> = rows
         .clone()
         .filter(|&r| f(r, "output_bytes").is_ok_and(|b| b >= 50e6))
         .collect();
     anyhow::ensure!(!big.is_empty(), "bench_cli.csv has no output over 50 MB");
-    let rss = range(big.iter().map(|&r| f(r, "rss_over_output")).collect::<anyhow::Result<Vec<_>>>()?, |x| {
-        format!("{x:.2}")
-    });
-    let runs = range(rows.clone().map(|r| f(r, "runs")).collect::<anyhow::Result<Vec<_>>>()?, |x| {
-        format!("{x:.0}")
-    });
+    let rss = range(
+        big.iter()
+            .map(|&r| f(r, "rss_over_output"))
+            .collect::<anyhow::Result<Vec<_>>>()?,
+        |x| format!("{x:.2}"),
+    );
+    let runs = range(
+        rows.clone()
+            .map(|r| f(r, "runs"))
+            .collect::<anyhow::Result<Vec<_>>>()?,
+        |x| format!("{x:.0}"),
+    );
     let mut text = format!(
         "The whole `furbake bake` process (`cargo bench --bench cli`, `docs/bench_cli.csv`, release \
          build, medians of {runs} runs on 2 shared, noisy cores) takes {ratio} × the time of a copy \

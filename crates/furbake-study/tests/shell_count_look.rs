@@ -80,7 +80,11 @@ fn check_scene(sc: &scene::Scene, gpu: furbake_viewer::Gpu) {
         looks.push(look(img, &skin, &mask));
     }
     let (cov_ref, col_ref) = *looks.last().unwrap();
-    assert!(cov_ref > 0.2, "{}: the fur must cover the object ({cov_ref})", sc.name);
+    assert!(
+        cov_ref > 0.2,
+        "{}: the fur must cover the object ({cov_ref})",
+        sc.name
+    );
     let kind = sc.params.noise_kind.name();
     let mut failures = Vec::new();
     for (&n, &(cov, col)) in COUNTS.iter().zip(&looks) {
@@ -125,12 +129,16 @@ fn the_sphere_looks_the_same_at_every_shell_count() {
 
 #[test]
 fn the_fox_looks_the_same_at_every_shell_count() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/Fox.glb");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/Fox.glb");
     if !path.is_file() {
         if std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() == Ok("1") {
             panic!("FURBAKE_REQUIRE_ASSETS=1 but {} is missing", path.display());
         }
-        eprintln!("SKIPPED the_fox_looks_the_same_at_every_shell_count: no {}", path.display());
+        eprintln!(
+            "SKIPPED the_fox_looks_the_same_at_every_shell_count: no {}",
+            path.display()
+        );
         return;
     }
     for kind in NoiseKind::ALL {

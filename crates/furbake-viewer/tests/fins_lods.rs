@@ -225,7 +225,10 @@ fn each_level_draws_its_shells_and_keeps_the_coverage() {
     // Each level's shells have the slab opacity of its own shell count (FORMAT.md "Shell
     // opacity"), which keeps the look by itself: the density factor is only a small trim, and
     // level 1 without it still covers like level 0.
-    assert!(factor > 0.8 && factor < 1.25, "the density trim should be small: {factor}");
+    assert!(
+        factor > 0.8 && factor < 1.25,
+        "the density trim should be small: {factor}"
+    );
     // (Measured on lavapipe: level 1 matched 320, unmatched 313.)
     assert!(
         (unmatched as f32 - c0).abs() <= 0.15 * c0,

@@ -111,7 +111,10 @@ mod tests {
             let t = noise::generate(kind, 64, 32.0, 1).unwrap();
             let s = samples(&t);
             let all: Vec<f32> = (1..=32).map(|k| k as f32 / 32.0).collect();
-            let half: Vec<f32> = level_shells(32, 1).iter().map(|&k| k as f32 / 32.0).collect();
+            let half: Vec<f32> = level_shells(32, 1)
+                .iter()
+                .map(|&k| k as f32 / 32.0)
+                .collect();
             let (a, b) = (
                 coverage(kind, &s, &all, 1.0, 32.0),
                 coverage(kind, &s, &half, 1.0, 32.0),

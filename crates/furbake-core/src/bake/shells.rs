@@ -209,7 +209,10 @@ fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill) {
         Attribute::Layer => bytemuck::cast_slice_mut::<u8, f32>(chunk).fill(shell.layer),
         Attribute::Color0 => bytemuck::cast_slice_mut::<u8, [u16; 4]>(chunk).fill(shell.color),
         Attribute::FurMask => {
-            let m = f.masks.as_ref().expect("_FUR_MASK is only laid out with masks");
+            let m = f
+                .masks
+                .as_ref()
+                .expect("_FUR_MASK is only laid out with masks");
             for ((o, &l), &d) in bytemuck::cast_slice_mut::<u8, [f32; 2]>(chunk)
                 .iter_mut()
                 .zip(&m.length)
@@ -244,7 +247,10 @@ fn fill_fins(attribute: Attribute, chunk: &mut [u8], f: &Fill) {
             let d = f.base.directions[i];
             match attribute {
                 Attribute::FurMask => {
-                    let m = f.masks.as_ref().expect("_FUR_MASK is only laid out with masks");
+                    let m = f
+                        .masks
+                        .as_ref()
+                        .expect("_FUR_MASK is only laid out with masks");
                     o.copy_from_slice(bytemuck::bytes_of(&[m.length[i], m.density[i]]));
                 }
                 Attribute::Position => {

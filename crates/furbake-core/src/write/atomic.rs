@@ -51,7 +51,11 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
 /// sized and its blocks reserved first, so a full disk is an error here, never a SIGBUS in the
 /// middle of the fill; where blocks cannot be reserved, `fill` runs on a buffer in memory that
 /// is then written.
-pub fn write_atomically_filled(path: &Path, len: usize, fill: impl FnOnce(&mut [u8])) -> Result<()> {
+pub fn write_atomically_filled(
+    path: &Path,
+    len: usize,
+    fill: impl FnOnce(&mut [u8]),
+) -> Result<()> {
     replace_atomically(path, |file| fill_in_place(file, len, fill))
 }
 
@@ -97,10 +101,7 @@ fn reserve_blocks(file: &File, len: usize) -> std::io::Result<bool> {
 
 /// The temporary file, its registration for the signal handler, its permissions, fsync, rename
 /// and cleanup around `write`, which writes the temporary file's contents.
-fn replace_atomically(
-    path: &Path,
-    write: impl FnOnce(&File) -> std::io::Result<()>,
-) -> Result<()> {
+fn replace_atomically(path: &Path, write: impl FnOnce(&File) -> std::io::Result<()>) -> Result<()> {
     let err = |source| Error::Write {
         path: path.into(),
         source,
