@@ -75,14 +75,21 @@ fn parse_args() -> Result<Args, String> {
         report: None,
     };
     while let Some(arg) = it.next() {
-        let mut value = |name: &str| it.next().ok_or_else(|| format!("{name} needs a value\n{}", usage()));
+        let mut value = |name: &str| {
+            it.next()
+                .ok_or_else(|| format!("{name} needs a value\n{}", usage()))
+        };
         match arg.as_str() {
             "--size" => {
                 let v = value("--size")?;
-                let (w, h) = v.split_once('x').ok_or_else(|| format!("--size: `{v}` is not WxH"))?;
+                let (w, h) = v
+                    .split_once('x')
+                    .ok_or_else(|| format!("--size: `{v}` is not WxH"))?;
                 let (w, h) = (w.parse::<u32>(), h.parse::<u32>());
                 match (w, h) {
-                    (Ok(w), Ok(h)) if (1..=8192).contains(&w) && (1..=8192).contains(&h) => a.size = (w, h),
+                    (Ok(w), Ok(h)) if (1..=8192).contains(&w) && (1..=8192).contains(&h) => {
+                        a.size = (w, h)
+                    }
                     _ => return Err(format!("--size: `{v}` is not WxH within 1..=8192")),
                 }
             }
@@ -104,7 +111,9 @@ fn parse_args() -> Result<Args, String> {
             "--animation" => a.animation = Some(value("--animation")?),
             "--set" => {
                 let v = value("--set")?;
-                let (n, x) = v.split_once('=').ok_or_else(|| format!("--set: `{v}` is not NAME=VALUE"))?;
+                let (n, x) = v
+                    .split_once('=')
+                    .ok_or_else(|| format!("--set: `{v}` is not NAME=VALUE"))?;
                 a.set.push((n.trim().to_string(), x.to_string()));
             }
             "--velocity" => {
@@ -125,7 +134,12 @@ fn parse_args() -> Result<Args, String> {
     if !file.is_file() {
         return Err(format!("{}: no such file", file.display()));
     }
-    if out.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()) != Some("png".into()) {
+    if out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        != Some("png".into())
+    {
         return Err(format!("{}: the output must be a .png", out.display()));
     }
     // Refuse bad parameter names before starting the renderer.
@@ -148,7 +162,11 @@ fn main() -> AppExit {
     };
     let file = std::fs::canonicalize(&args.file).expect("checked above");
     let dir = file.parent().expect("a file has a folder").to_path_buf();
-    let name = file.file_name().expect("a file has a name").to_string_lossy().to_string();
+    let name = file
+        .file_name()
+        .expect("a file has a name")
+        .to_string_lossy()
+        .to_string();
 
     let draws = DrawLog::default();
     let ready = PipelinesReady::default();
@@ -172,7 +190,9 @@ fn main() -> AppExit {
     .add_plugins(ScheduleRunnerPlugin::run_loop(Duration::from_millis(1)))
     .add_plugins(FurPlugin)
     // Fixed 1/60 s frames: the spring and the animation advance the same on every machine.
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / 60.0)))
+    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+        1.0 / 60.0,
+    )))
     .insert_resource(preview::clear_colour())
     .insert_resource(args.clone())
     .insert_resource(SceneFile(name))
@@ -184,7 +204,10 @@ fn main() -> AppExit {
     app.sub_app_mut(RenderApp)
         .insert_resource(draws)
         .insert_resource(ready)
-        .add_systems(Render, (log_draws, check_pipelines).in_set(RenderSystems::Cleanup));
+        .add_systems(
+            Render,
+            (log_draws, check_pipelines).in_set(RenderSystems::Cleanup),
+        );
     app.run()
 }
 
@@ -256,7 +279,9 @@ fn drive(
 ) {
     progress.frames += 1;
     if progress.frames > 3000 {
-        eprintln!("screenshot: gave up after 3000 frames (file not loaded or pipelines not compiled)");
+        eprintln!(
+            "screenshot: gave up after 3000 frames (file not loaded or pipelines not compiled)"
+        );
         exit.write(AppExit::from_code(1));
         return;
     }
@@ -269,7 +294,11 @@ fn drive(
         return;
     };
     if progress.scene.is_none() {
-        let Some(scene) = gltf.default_scene.clone().or_else(|| gltf.scenes.first().cloned()) else {
+        let Some(scene) = gltf
+            .default_scene
+            .clone()
+            .or_else(|| gltf.scenes.first().cloned())
+        else {
             eprintln!("screenshot: {}: no scene", args.file.display());
             exit.write(AppExit::from_code(1));
             return;
@@ -302,12 +331,20 @@ fn drive(
             Some(name) => match gltf.named_animations.get(name) {
                 Some(c) => Some(c.clone()),
                 None => {
-                    let mut names: Vec<_> = gltf.named_animations.keys().map(|k| k.to_string()).collect();
+                    let mut names: Vec<_> = gltf
+                        .named_animations
+                        .keys()
+                        .map(|k| k.to_string())
+                        .collect();
                     names.sort();
                     eprintln!(
                         "screenshot: {}: no animation `{name}` (it has: {})",
                         args.file.display(),
-                        if names.is_empty() { "none".to_string() } else { names.join(", ") }
+                        if names.is_empty() {
+                            "none".to_string()
+                        } else {
+                            names.join(", ")
+                        }
                     );
                     exit.write(AppExit::from_code(1));
                     return;
@@ -322,7 +359,9 @@ fn drive(
                 // Paused at --time (looping, as the viewer's --time into the animation).
                 player.play(node).repeat().seek_to(args.time);
                 player.pause_all();
-                commands.entity(entity).insert(AnimationGraphHandle(graph.clone()));
+                commands
+                    .entity(entity)
+                    .insert(AnimationGraphHandle(graph.clone()));
             }
         }
         if let Some(v) = args.velocity {
@@ -377,8 +416,16 @@ fn drive(
             .filter(|(_, p, ..)| !p.is_skin)
             .map(|(entity, _, mesh)| {
                 let draw_calls = log.iter().filter(|(e, _)| *e == entity).count();
-                let instances: u32 = log.iter().filter(|(e, _)| *e == entity).map(|(_, n)| n).sum();
-                let indices = meshes.get(&mesh.0).and_then(|m| m.indices()).map(|i| i.len()).unwrap_or(0);
+                let instances: u32 = log
+                    .iter()
+                    .filter(|(e, _)| *e == entity)
+                    .map(|(_, n)| n)
+                    .sum();
+                let indices = meshes
+                    .get(&mesh.0)
+                    .and_then(|m| m.indices())
+                    .map(|i| i.len())
+                    .unwrap_or(0);
                 serde_json::json!({
                     "entity": format!("{entity}"),
                     "draw_calls": draw_calls,
@@ -391,23 +438,25 @@ fn drive(
     });
     commands
         .spawn(Screenshot::image(progress.target.clone()))
-        .observe(move |captured: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
-            let code = match save(&captured.image, &out) {
-                Ok(()) => {
-                    if let Some((path, json)) = &report {
-                        if let Err(e) = std::fs::write(path, json.to_string()) {
-                            eprintln!("screenshot: {}: {e}", path.display());
+        .observe(
+            move |captured: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
+                let code = match save(&captured.image, &out) {
+                    Ok(()) => {
+                        if let Some((path, json)) = &report {
+                            if let Err(e) = std::fs::write(path, json.to_string()) {
+                                eprintln!("screenshot: {}: {e}", path.display());
+                            }
                         }
+                        0
                     }
-                    0
-                }
-                Err(e) => {
-                    eprintln!("screenshot: {}: {e}", out.display());
-                    1
-                }
-            };
-            exit.write(AppExit::from_code(code));
-        });
+                    Err(e) => {
+                        eprintln!("screenshot: {}: {e}", out.display());
+                        1
+                    }
+                };
+                exit.write(AppExit::from_code(code));
+            },
+        );
 }
 
 fn save(image: &Image, out: &Path) -> Result<(), String> {

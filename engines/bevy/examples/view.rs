@@ -120,17 +120,27 @@ fn load(
         return;
     };
     if viewing.root.is_none() {
-        let Some(scene) = gltf.default_scene.clone().or_else(|| gltf.scenes.first().cloned()) else {
+        let Some(scene) = gltf
+            .default_scene
+            .clone()
+            .or_else(|| gltf.scenes.first().cloned())
+        else {
             error!("{}: no scene", viewing.file);
             return;
         };
         let o = overrides(&viewing);
-        viewing.root = Some(commands.spawn((WorldAssetRoot(scene), Transform::default(), o)).id());
+        viewing.root = Some(
+            commands
+                .spawn((WorldAssetRoot(scene), Transform::default(), o))
+                .id(),
+        );
         return;
     }
     if !viewing.framed {
         if let Some((centre, radius)) = preview::fur_bounds(
-            fur.iter().filter(|(p, _)| !p.is_skin).filter_map(|(_, m)| meshes.get(&m.0)),
+            fur.iter()
+                .filter(|(p, _)| !p.is_skin)
+                .filter_map(|(_, m)| meshes.get(&m.0)),
         ) {
             for mut o in &mut cameras {
                 *o = Orbit::framing(centre, radius);
@@ -151,7 +161,9 @@ fn load(
                 let graph = graphs.add(graph);
                 for (entity, mut player) in &mut players {
                     player.play(node).repeat();
-                    commands.entity(entity).insert(AnimationGraphHandle(graph.clone()));
+                    commands
+                        .entity(entity)
+                        .insert(AnimationGraphHandle(graph.clone()));
                 }
             }
             None => warn!("{}: no animation {:?}", viewing.file, viewing.animation),

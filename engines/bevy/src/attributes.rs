@@ -7,8 +7,11 @@ use bevy::mesh::{MeshVertexAttribute, VertexFormat};
 pub const ATTRIBUTE_FUR_LAYER: MeshVertexAttribute =
     MeshVertexAttribute::new("_LAYER", 0x6675_7262_616b_0001, VertexFormat::Float32);
 /// `_FUR_DIRECTION`: the unit extrusion direction (the strand's root tangent).
-pub const ATTRIBUTE_FUR_DIRECTION: MeshVertexAttribute =
-    MeshVertexAttribute::new("_FUR_DIRECTION", 0x6675_7262_616b_0002, VertexFormat::Float32x3);
+pub const ATTRIBUTE_FUR_DIRECTION: MeshVertexAttribute = MeshVertexAttribute::new(
+    "_FUR_DIRECTION",
+    0x6675_7262_616b_0002,
+    VertexFormat::Float32x3,
+);
 /// `_FUR_MASK`: (length factor, density factor), present with masks only.
 pub const ATTRIBUTE_FUR_MASK: MeshVertexAttribute =
     MeshVertexAttribute::new("_FUR_MASK", 0x6675_7262_616b_0003, VertexFormat::Float32x2);

@@ -84,7 +84,12 @@ impl Plugin for FurPlugin {
             Shader::from_wgsl(material::FUR_WGSL, "furbake/fur.wgsl"),
         );
         app.add_plugins(MaterialPlugin::<FurMaterial>::default())
-            .add_systems(PostUpdate, (attach_fur, update_fur).chain().after(TransformSystems::Propagate));
+            .add_systems(
+                PostUpdate,
+                (attach_fur, update_fur)
+                    .chain()
+                    .after(TransformSystems::Propagate),
+            );
     }
 }
 
@@ -179,7 +184,10 @@ fn attach_fur(
             FUR_MATERIAL => false,
             _ => continue,
         };
-        let describe = || name.map(|n| n.to_string()).unwrap_or_else(|| format!("{entity}"));
+        let describe = || {
+            name.map(|n| n.to_string())
+                .unwrap_or_else(|| format!("{entity}"))
+        };
         let parsed = match extras {
             Some(extras) => parse_extras(&extras.value),
             None => Err("its mesh has no extras".to_string()),
@@ -211,7 +219,11 @@ fn attach_fur(
         commands
             .entity(entity)
             .remove::<MeshMaterial3d<StandardMaterial>>()
-            .insert((MeshMaterial3d(handle), FurPrimitive { extras, is_skin }, FurMotion::default()));
+            .insert((
+                MeshMaterial3d(handle),
+                FurPrimitive { extras, is_skin },
+                FurMotion::default(),
+            ));
     }
 }
 
@@ -251,7 +263,12 @@ fn update_fur(
     let dt = time.delta_secs();
     for (entity, primitive, mut motion, transform, handle) in &mut fur {
         motion.advance(transform.translation(), dt);
-        let s = settings_for(entity, &primitive.extras.shader_defaults, &parents, &overrides);
+        let s = settings_for(
+            entity,
+            &primitive.extras.shader_defaults,
+            &parents,
+            &overrides,
+        );
         let mut uniform = FurUniform::new(
             &s.params,
             primitive.extras.length,
@@ -265,7 +282,10 @@ fn update_fur(
         uniform.length_preserving = s.length_preserving as u32;
         uniform.shadow_cutoff = s.shadow_cutoff;
         // Only a real change touches the asset (a touched material is re-uploaded).
-        if materials.get(&handle.0).is_some_and(|m| m.extension.fur != uniform) {
+        if materials
+            .get(&handle.0)
+            .is_some_and(|m| m.extension.fur != uniform)
+        {
             if let Some(mut m) = materials.get_mut(&handle.0) {
                 m.extension.fur = uniform;
             }
@@ -277,13 +297,19 @@ fn update_fur(
 /// `x,y,z` for a vec3): the names are ShaderDefaults' own fields, so there is no second list.
 pub fn set_param(params: &mut ShaderDefaults, name: &str, value: &str) -> Result<(), String> {
     let mut json = serde_json::to_value(&*params).map_err(|e| e.to_string())?;
-    let fields = json.as_object_mut().expect("ShaderDefaults serialises to an object");
+    let fields = json
+        .as_object_mut()
+        .expect("ShaderDefaults serialises to an object");
     let known = || fields_list(params);
     let Some(slot) = fields.get_mut(name) else {
-        return Err(format!("unknown shader parameter `{name}` (known: {})", known()));
+        return Err(format!(
+            "unknown shader parameter `{name}` (known: {})",
+            known()
+        ));
     };
     let numbers: Result<Vec<f64>, _> = value.split(',').map(|s| s.trim().parse::<f64>()).collect();
-    let numbers = numbers.map_err(|_| format!("`{value}` for `{name}` is not a number (vec3 as x,y,z)"))?;
+    let numbers =
+        numbers.map_err(|_| format!("`{value}` for `{name}` is not a number (vec3 as x,y,z)"))?;
     if numbers.iter().any(|x| !x.is_finite()) {
         return Err(format!("`{value}` for `{name}` is not finite"));
     }
@@ -317,21 +343,29 @@ mod tests {
         assert_eq!(p.base_colour, [0.1, 0.2, 0.3]);
         let e = set_param(&mut p, "gravity", "1").unwrap_err();
         assert!(e.contains("unknown") && e.contains("gravity_force"), "{e}");
-        assert!(set_param(&mut p, "base_colour", "1").unwrap_err().contains("x,y,z"));
+        assert!(set_param(&mut p, "base_colour", "1")
+            .unwrap_err()
+            .contains("x,y,z"));
         assert!(set_param(&mut p, "density", "abc").is_err());
         assert!(set_param(&mut p, "density", "inf").is_err());
     }
 
     #[test]
     fn extras_parse_from_a_baked_file() {
-        let glb = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../baked/demo_sphere.glb")).unwrap();
+        let glb = std::fs::read(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../baked/demo_sphere.glb"
+        ))
+        .unwrap();
         let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
         let doc: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
         let extras = doc["meshes"][0]["extras"].to_string();
         let e = parse_extras(&extras).unwrap();
         assert!(e.shells > 0 && e.length > 0.0);
         assert!(parse_extras("{}").unwrap_err().contains("no `furbake`"));
-        assert!(parse_extras("{\"furbake\": {\"shells\": 1}}").unwrap_err().contains("FORMAT.md"));
+        assert!(parse_extras("{\"furbake\": {\"shells\": 1}}")
+            .unwrap_err()
+            .contains("FORMAT.md"));
     }
 
     #[test]

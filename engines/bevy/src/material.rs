@@ -26,7 +26,8 @@ pub const FUR_SHADER: Handle<Shader> = uuid_handle!("5d0a3f4e-9a31-4a55-8d0c-6f7
 pub const FUNCTIONS_SHADER: Handle<Shader> = uuid_handle!("5d0a3f4e-9a31-4a55-8d0c-6f75726b6532");
 
 /// The technique's pure WGSL functions: the viewer's file itself (one source).
-pub const FUNCTIONS_WGSL: &str = include_str!("../../../crates/furbake-viewer/src/fur_functions.wgsl");
+pub const FUNCTIONS_WGSL: &str =
+    include_str!("../../../crates/furbake-viewer/src/fur_functions.wgsl");
 /// Bevy's bindings and entry points.
 pub const FUR_WGSL: &str = include_str!("fur.wgsl");
 
@@ -34,7 +35,9 @@ pub const FUR_WGSL: &str = include_str!("fur.wgsl");
 /// underscore or a trailing digit in a module, so `FurParams`' padding fields `_pad0`, `_pad1`
 /// become `pad_a`, `pad_b` (layout unchanged).
 pub fn functions_module_source() -> String {
-    let body = FUNCTIONS_WGSL.replace("    _pad0:", "    pad_a:").replace("    _pad1:", "    pad_b:");
+    let body = FUNCTIONS_WGSL
+        .replace("    _pad0:", "    pad_a:")
+        .replace("    _pad1:", "    pad_b:");
     format!("#define_import_path furbake::fur_functions\n{body}")
 }
 

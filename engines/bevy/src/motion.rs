@@ -116,7 +116,10 @@ mod tests {
             m.advance(Vec3::new(i as f32 * dt * 2.0, 0.0, 0.0), dt);
             peak = peak.max(m.velocity().x);
         }
-        assert!(peak > 2.05, "underdamped: overshoots the 2 u/s motion, {peak}");
+        assert!(
+            peak > 2.05,
+            "underdamped: overshoots the 2 u/s motion, {peak}"
+        );
         assert!((m.velocity().x - 2.0).abs() < 0.05, "{}", m.velocity());
     }
 }

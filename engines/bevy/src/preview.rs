@@ -40,7 +40,11 @@ impl Orbit {
     }
 
     pub fn transform(&self) -> Transform {
-        let up = if self.elevation_deg.abs() > 89.0 { Vec3::Z } else { Vec3::Y };
+        let up = if self.elevation_deg.abs() > 89.0 {
+            Vec3::Z
+        } else {
+            Vec3::Y
+        };
         Transform::from_translation(self.eye()).looking_at(self.target, up)
     }
 
@@ -115,7 +119,11 @@ pub fn sun_bundle(shadows: bool) -> impl Bundle {
 }
 
 pub fn clear_colour() -> ClearColor {
-    ClearColor(Color::linear_rgb(CLEAR_COLOUR.x, CLEAR_COLOUR.y, CLEAR_COLOUR.z))
+    ClearColor(Color::linear_rgb(
+        CLEAR_COLOUR.x,
+        CLEAR_COLOUR.y,
+        CLEAR_COLOUR.z,
+    ))
 }
 
 /// Bounds (centre, radius) of the fur meshes' positions in mesh space (every shell of the

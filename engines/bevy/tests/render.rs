@@ -74,7 +74,9 @@ fn furbake_bin() -> PathBuf {
 
 fn gpu_missing(stderr: &str) -> bool {
     let s = stderr.to_ascii_lowercase();
-    s.contains("unable to find a gpu") || s.contains("no suitable adapter") || s.contains("no gpu adapter")
+    s.contains("unable to find a gpu")
+        || s.contains("no suitable adapter")
+        || s.contains("no gpu adapter")
         || s.contains("adapter") && s.contains("not found")
 }
 
@@ -91,7 +93,11 @@ fn render(what: &str, mut cmd: Command, png: &Path) -> Option<RgbaImage> {
         }
         panic!("{what} failed ({}):\n{stderr}", out.status);
     }
-    Some(image::open(png).unwrap_or_else(|e| panic!("{what}: {}: {e}\n{stderr}", png.display())).to_rgba8())
+    Some(
+        image::open(png)
+            .unwrap_or_else(|e| panic!("{what}: {}: {e}\n{stderr}", png.display()))
+            .to_rgba8(),
+    )
 }
 
 fn bevy(glb: &Path, png: &Path, extra: &[&str]) -> Option<RgbaImage> {
@@ -102,7 +108,12 @@ fn bevy(glb: &Path, png: &Path, extra: &[&str]) -> Option<RgbaImage> {
 
 fn viewer(glb: &Path, png: &Path, extra: &[&str]) -> Option<RgbaImage> {
     let mut c = Command::new(furbake_bin());
-    c.arg("view").arg(glb).arg("--screenshot").arg(png).args(["--size", SIZE]).args(extra);
+    c.arg("view")
+        .arg(glb)
+        .arg("--screenshot")
+        .arg(png)
+        .args(["--size", SIZE])
+        .args(extra);
     render("furbake view --screenshot", c, png)
 }
 
@@ -191,8 +202,15 @@ impl Agreement {
     /// The stated thresholds: silhouettes (IoU >= 0.9), colour (mean within 25 %, RMSE over
     /// the shared pixels <= 0.12).
     fn assert_agrees(&self, case: &str) {
-        eprintln!("{case}: {self:?}, mean colour error {:.3}", self.mean_colour_error());
-        assert!(self.iou >= 0.9, "{case}: silhouettes differ: IoU {:.3} < 0.9 ({self:?})", self.iou);
+        eprintln!(
+            "{case}: {self:?}, mean colour error {:.3}",
+            self.mean_colour_error()
+        );
+        assert!(
+            self.iou >= 0.9,
+            "{case}: silhouettes differ: IoU {:.3} < 0.9 ({self:?})",
+            self.iou
+        );
         assert!(
             self.mean_colour_error() <= 0.25,
             "{case}: mean colours differ by {:.3} > 0.25 ({self:?})",
@@ -231,7 +249,9 @@ fn demo_sphere_matches_the_viewer() {
 /// The file's extras.furbake.length (the fur length in mesh units).
 fn fur_length(glb: &Path) -> f64 {
     let doc = glb_json(glb);
-    doc["meshes"][0]["extras"]["furbake"]["length"].as_f64().expect("extras.furbake.length")
+    doc["meshes"][0]["extras"]["furbake"]["length"]
+        .as_f64()
+        .expect("extras.furbake.length")
 }
 
 fn glb_json(glb: &Path) -> serde_json::Value {
@@ -246,27 +266,51 @@ fn gravity_moves_the_fur_down() {
     let g = format!("gravity_force={}", 1.5 * fur_length(&glb));
     let camera = ["--camera", "0,0"];
     let dir = out_dir("gravity");
-    let Some(still) = bevy(&glb, &dir.join("bevy_g0.png"), &[&camera[..], &["--set", "gravity_force=0"]].concat())
-    else {
+    let Some(still) = bevy(
+        &glb,
+        &dir.join("bevy_g0.png"),
+        &[&camera[..], &["--set", "gravity_force=0"]].concat(),
+    ) else {
         return;
     };
-    let heavy = bevy(&glb, &dir.join("bevy_g.png"), &[&camera[..], &["--set", &g]].concat()).unwrap();
+    let heavy = bevy(
+        &glb,
+        &dir.join("bevy_g.png"),
+        &[&camera[..], &["--set", &g]].concat(),
+    )
+    .unwrap();
     let w = still.width() as usize;
     let (m0, m1) = (mask(&still), mask(&heavy));
     let (c0, c1) = (centroid_row(&m0, w), centroid_row(&m1, w));
     // Rows grow downwards: the fur's mass moves down by more than half a pixel on a
     // ~130 px sphere whose fur is ~6 px long.
-    assert!(c1 > c0 + 0.5, "gravity did not move the fur down: centroid row {c0:.2} -> {c1:.2}");
+    assert!(
+        c1 > c0 + 0.5,
+        "gravity did not move the fur down: centroid row {c0:.2} -> {c1:.2}"
+    );
     // The top of the silhouette recedes, the bottom extends.
     let rows = |m: &[bool]| {
-        let r: Vec<usize> = m.iter().enumerate().filter(|(_, x)| **x).map(|(i, _)| i / w).collect();
+        let r: Vec<usize> = m
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| **x)
+            .map(|(i, _)| i / w)
+            .collect();
         (*r.iter().min().unwrap(), *r.iter().max().unwrap())
     };
     let ((top0, bottom0), (top1, bottom1)) = (rows(&m0), rows(&m1));
-    assert!(top1 >= top0 && bottom1 >= bottom0, "top {top0} -> {top1}, bottom {bottom0} -> {bottom1}");
+    assert!(
+        top1 >= top0 && bottom1 >= bottom0,
+        "top {top0} -> {top1}, bottom {bottom0} -> {bottom1}"
+    );
     assert!(top1 > top0 || bottom1 > bottom0, "silhouette unchanged");
     // And the viewer, with the same gravity, agrees with this picture.
-    let v = viewer(&glb, &dir.join("viewer_g.png"), &[&camera[..], &["--set", &g]].concat()).unwrap();
+    let v = viewer(
+        &glb,
+        &dir.join("viewer_g.png"),
+        &[&camera[..], &["--set", &g]].concat(),
+    )
+    .unwrap();
     Agreement::of(&heavy, &v).assert_agrees("gravity");
 }
 
@@ -274,7 +318,11 @@ fn gravity_moves_the_fur_down() {
 fn baked_fox() -> Option<PathBuf> {
     let fox = repo_root().join("../shared/assets/Fox.glb");
     if !fox.is_file() {
-        assert!(!required("FURBAKE_REQUIRE_ASSETS"), "FURBAKE_REQUIRE_ASSETS=1 but {} is missing", fox.display());
+        assert!(
+            !required("FURBAKE_REQUIRE_ASSETS"),
+            "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
+            fox.display()
+        );
         eprintln!("SKIPPED a Fox test: no {}", fox.display());
         return None;
     }
@@ -292,7 +340,11 @@ fn baked_fox() -> Option<PathBuf> {
             .args(["--length-rel", "0.02", "--quiet"])
             .output()
             .unwrap();
-        assert!(o.status.success(), "baking the Fox failed: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "baking the Fox failed: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         std::fs::rename(&tmp, &out).unwrap();
     }
     Some(out)
@@ -320,7 +372,10 @@ fn fox_walk_matches_the_viewer_and_its_fur_follows_the_legs() {
     let (b0, v0) = &renders[0];
     let (b1, v1) = &renders[1];
     let moved = iou(v0, v1);
-    assert!(moved < 0.97, "the Walk poses barely differ (IoU {moved:.3}): pick other times");
+    assert!(
+        moved < 0.97,
+        "the Walk poses barely differ (IoU {moved:.3}): pick other times"
+    );
     let same_time = iou(b1, v1);
     let other_time = iou(b0, v1);
     assert!(
@@ -328,7 +383,10 @@ fn fox_walk_matches_the_viewer_and_its_fur_follows_the_legs() {
         "the fur does not follow the legs: IoU with the viewer at 0.35 s {same_time:.3}, \
          with the 0 s pose {other_time:.3}"
     );
-    assert!(iou(b0, v0) > iou(b1, v0), "at 0 s the pose matches the viewer's 0 s pose best");
+    assert!(
+        iou(b0, v0) > iou(b1, v0),
+        "at 0 s the pose matches the viewer's 0 s pose best"
+    );
 }
 
 /// The fur primitive's index count in the file (glTF accessor of meshes[*].primitives[fur]).
@@ -339,7 +397,9 @@ fn fur_index_counts(glb: &Path) -> Vec<u64> {
         let Some(fur) = mesh["extras"]["furbake"]["primitives"]["fur"].as_u64() else {
             continue;
         };
-        let acc = mesh["primitives"][fur as usize]["indices"].as_u64().unwrap();
+        let acc = mesh["primitives"][fur as usize]["indices"]
+            .as_u64()
+            .unwrap();
         counts.push(doc["accessors"][acc as usize]["count"].as_u64().unwrap());
     }
     counts
@@ -356,12 +416,19 @@ fn assert_one_draw_per_fur_primitive(case: &str, glb: &Path, extra: &[&str]) {
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     let prims = r["fur_primitives"].as_array().unwrap();
     let expected = fur_index_counts(glb);
-    assert_eq!(prims.len(), expected.len(), "{case}: one fur entity per fur primitive: {r}");
+    assert_eq!(
+        prims.len(),
+        expected.len(),
+        "{case}: one fur entity per fur primitive: {r}"
+    );
     for p in prims {
         assert_eq!(p["draw_calls"], 1, "{case}: {p}");
         assert_eq!(p["instances"], 1, "{case}: {p}");
         let n = p["indices"].as_u64().unwrap();
-        assert!(expected.contains(&n), "{case}: the draw covers {n} indices, the file's fur has {expected:?}");
+        assert!(
+            expected.contains(&n),
+            "{case}: the draw covers {n} indices, the file's fur has {expected:?}"
+        );
     }
 }
 
@@ -369,7 +436,11 @@ fn assert_one_draw_per_fur_primitive(case: &str, glb: &Path, extra: &[&str]) {
 fn one_draw_call_per_fur_primitive() {
     assert_one_draw_per_fur_primitive("draws_sphere", &demo_sphere(), &[]);
     if let Some(fox) = baked_fox() {
-        assert_one_draw_per_fur_primitive("draws_fox", &fox, &["--animation", "Walk", "--time", "0.2"]);
+        assert_one_draw_per_fur_primitive(
+            "draws_fox",
+            &fox,
+            &["--animation", "Walk", "--time", "0.2"],
+        );
     }
 }
 
@@ -384,11 +455,17 @@ fn screenshot_refuses_bad_input_clearly() {
     let png = dir.join("x.png");
     let png = png.to_str().unwrap();
     let e = run(&["/no/such.glb", png]);
-    assert!(e.contains("/no/such.glb") && e.contains("no such file"), "{e}");
+    assert!(
+        e.contains("/no/such.glb") && e.contains("no such file"),
+        "{e}"
+    );
     let glb = demo_sphere();
     let glb = glb.to_str().unwrap();
     let e = run(&[glb, png, "--set", "gravity=1"]);
-    assert!(e.contains("unknown shader parameter `gravity`") && e.contains("gravity_force"), "{e}");
+    assert!(
+        e.contains("unknown shader parameter `gravity`") && e.contains("gravity_force"),
+        "{e}"
+    );
     let e = run(&[glb, png, "--size", "0x10"]);
     assert!(e.contains("--size"), "{e}");
     let e = run(&[glb, &dir.join("x.jpg").to_string_lossy()]);
