@@ -99,9 +99,21 @@ pub struct BakeArgs {
     #[arg(long, value_parser = PossibleValuesParser::new(["box", "sphere"])
         .map(|s| if s == "box" { UvMode::Box } else { UvMode::Sphere }))]
     pub uv: Option<UvMode>,
-    /// Bake only the mesh (glTF) or object (OBJ) with this name.
+    /// Grow fur only on this mesh (by name or #INDEX; repeatable). glTF: the others are
+    /// carried without fur. OBJ: bake only this object.
     #[arg(long)]
-    pub mesh: Option<String>,
+    pub mesh: Vec<String>,
+    /// Grow fur only on primitives with this material (by name or #INDEX; repeatable).
+    #[arg(long)]
+    pub material: Vec<String>,
+    /// Grow no fur on this mesh or material (by name or #INDEX; repeatable); it is carried
+    /// unchanged.
+    #[arg(long)]
+    pub exclude: Vec<String>,
+    /// The fur's colour for every part, instead of each skin material's: `#RRGGBB` (sRGB) or
+    /// `R,G,B` (linear, each in [0, 1]).
+    #[arg(long, value_parser = parse_colour)]
+    pub fur_colour: Option<[f32; 3]>,
     /// Let external buffer/image URIs point outside the input's folder.
     #[arg(long)]
     pub allow_outside: bool,
@@ -131,6 +143,33 @@ fn parse_shells(s: &str) -> Result<ShellsArg, String> {
             .parse()
             .map(ShellsArg::Fixed)
             .map_err(|_| format!("--shells must be a number in 1..=256 or `auto`, got '{s}'")),
+    }
+}
+
+fn parse_colour(s: &str) -> Result<[f32; 3], String> {
+    let bad = || format!("--fur-colour takes #RRGGBB or R,G,B (linear, in [0, 1]), got '{s}'");
+    if let Some(hex) = s.strip_prefix('#') {
+        if hex.len() != 6 {
+            return Err(bad());
+        }
+        let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).map_err(|_| bad());
+        let srgb = |c: u8| {
+            let c = c as f32 / 255.0;
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        };
+        return Ok([srgb(byte(0)?), srgb(byte(2)?), srgb(byte(4)?)]);
+    }
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>().map_err(|_| bad()))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [r, g, b] if [r, g, b].iter().all(|c| (0.0..=1.0).contains(c)) => Ok([r, g, b]),
+        _ => Err(bad()),
     }
 }
 

@@ -59,7 +59,17 @@ impl BakeArgs {
             noise_size: self.noise_size,
             noise_frequency: self.noise_frequency,
             uv: self.uv.unwrap_or(UvMode::Input),
-            mesh_name: self.mesh.clone(),
+            // OBJ: one object, by name.
+            mesh_name: match self.mesh.as_slice() {
+                [one] => Some(one.clone()),
+                _ => None,
+            },
+            selection: furbake_core::params::Selection {
+                meshes: self.mesh.clone(),
+                materials: self.material.clone(),
+                exclude: self.exclude.clone(),
+            },
+            fur_colour: self.fur_colour,
             allow_outside: self.allow_outside,
             max_output_bytes: self.max_output.saturating_mul(1 << 20),
             output: Some(output.to_path_buf()),
@@ -130,32 +140,41 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     progress
         .bar
         .set_message(format!("writing {}", output.display()));
-    let written = write::write(&output, &baked.asset)?;
+    let written = write::write(&output, &baked.scene)?;
     progress.bar.finish_and_clear();
 
-    let asset = &baked.asset;
+    let scene = &baked.scene;
+    let first = &scene.furs[0].asset;
     let bytes: u64 = written
         .iter()
         .filter_map(|p| std::fs::metadata(p).ok())
         .map(|m| m.len())
         .sum();
-    let (shells, seconds) = (asset.extras.shells, started.elapsed().as_secs_f64());
+    let (shells, seconds) = (scene.extras.shells, started.elapsed().as_secs_f64());
     if args.json {
+        let spreads: Vec<_> = baked
+            .spreads
+            .iter()
+            .map(|(label, s)| serde_json::json!({"surface": label, "cv": s.cv, "no_uv_area": s.degenerate_area}))
+            .collect();
         let summary = serde_json::json!({
             "output": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-            "source": asset.extras.source, "shells": shells, "length": asset.extras.length,
-            "base_vertices": asset.layout.base_vertices, "vertices": asset.layout.vertex_count,
-            "triangles": asset.triangle_count(), "bytes": bytes, "warnings": baked.warnings,
-            "shells_auto": baked.shells_auto, "fins": asset.layout.fins,
-            "bytes_per_vertex": bytes_per_vertex(&asset.layout),
+            "source": scene.extras.source, "shells": shells, "length": scene.extras.length,
+            "fur_primitives": scene.furs.len(),
+            "base_vertices": scene.base_vertex_count(), "vertices": scene.fur_vertex_count(),
+            "triangles": scene.fur_triangle_count(), "bytes": bytes, "warnings": baked.warnings,
+            "shells_auto": baked.shells_auto, "fins": first.layout.fins,
+            "bytes_per_vertex": bytes_per_vertex(&first.layout),
             "float_bytes_per_vertex": baked.float_bytes_per_vertex,
-            "lods": asset.extras.lods.len(), "seconds": seconds,
+            "lods": first.extras.lods.len(), "seconds": seconds,
+            "strand_width": scene.extras.strand_width, "fur_uv_spread": spreads,
         });
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else if !args.quiet {
         eprintln!(
-            "baked {shells} shells × {} vertices = {} vertices, {} triangles, {bytes} bytes → {} ({seconds:.2} s)",
-            asset.layout.base_vertices, asset.layout.vertex_count, asset.triangle_count(), output.display(),
+            "baked {shells} shells on {} surface{} × {} vertices = {} fur vertices, {} fur triangles, {bytes} bytes → {} ({seconds:.2} s)",
+            scene.furs.len(), if scene.furs.len() == 1 { "" } else { "s" },
+            scene.base_vertex_count(), scene.fur_vertex_count(), scene.fur_triangle_count(), output.display(),
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -248,7 +248,7 @@ fn every_case_through_the_library() {
             };
             let baked =
                 run(Input::File(path.clone()), &params, &mut Silent).map_err(|e| e.to_string())?;
-            let glb = furbake_core::write::glb_bytes(&baked.asset);
+            let glb = furbake_core::write::glb_bytes(&baked.scene);
             assert!(glb.starts_with(b"glTF"));
             Ok(())
         });

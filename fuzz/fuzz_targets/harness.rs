@@ -34,7 +34,7 @@ pub fn run(name: &str, data: &[u8]) {
         bytes: data.to_vec(),
     };
     if let Ok(baked) = pipeline::run(input, &params, &mut Silent) {
-        let glb = write::glb_bytes(&baked.asset);
-        assert!(glb.len() >= baked.asset.layout.total);
+        let glb = write::glb_bytes(&baked.scene);
+        assert!(glb.len() >= baked.scene.fur_bytes());
     }
 }

@@ -94,13 +94,13 @@ fn bake_once(
     let t = Instant::now();
     let baked = pipeline::run(Input::Mesh(mesh.clone()), params, &mut clock).unwrap();
     // The writer fills the buffer straight into the output file; here, in memory.
-    black_box(baked.asset.bin());
+    black_box(baked.scene.furs[0].asset.bin());
     let (total, shells) = (
         t.elapsed(),
         clock.shells_started.expect("a shell stage").elapsed(),
     );
     let peak = PEAK.load(Ordering::Relaxed) - clock.heap_before;
-    let layout = &black_box(&baked).asset.layout;
+    let layout = &black_box(&baked).scene.furs[0].asset.layout;
     (shells, total, peak, layout.total, layout.base_vertices)
 }
 

@@ -9,7 +9,9 @@
 use serde::{Deserialize, Serialize};
 
 /// `extras.furbake.format_version` of files this build writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest `format_version` readers accept.
+pub const OLDEST_FORMAT_VERSION: u32 = 1;
 /// The key under `extras` that holds a [`FurExtras`].
 pub const EXTRAS_KEY: &str = "furbake";
 
@@ -32,7 +34,7 @@ pub const MAX_TEXTURE_SIZE: u32 = 8192;
 /// The extension a `--quantize` file lists in `extensionsUsed` and `extensionsRequired`.
 pub const KHR_MESH_QUANTIZATION: &str = "KHR_mesh_quantization";
 
-/// Which of the mesh's primitives draws the skin and which the fur.
+/// Version 1: which of the mesh's two primitives draws the skin and which the fur.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PrimitiveIndices {
     pub skin: u32,
@@ -42,6 +44,43 @@ pub struct PrimitiveIndices {
 impl Default for PrimitiveIndices {
     fn default() -> Self {
         PrimitiveIndices { skin: 0, fur: 1 }
+    }
+}
+
+/// Version 2: one entry of a mesh's `extras.furbake.primitives`, a skin primitive and the fur
+/// primitive that grows on it (both indices into the mesh's `primitives`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FurPrimitive {
+    pub skin: u32,
+    pub fur: u32,
+    /// The skin's material (glTF index); absent when the skin has none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<u32>,
+    /// Vertices of one shell of the fur primitive.
+    pub base_vertex_count: u32,
+    /// Every vertex of the fur primitive: `shells * base_vertex_count` plus 4 per fin.
+    pub vertex_count: u32,
+    /// The fur length in this mesh's units (the file's `length` is in scene units).
+    pub length: f32,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fins: Option<FinInfo>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lods: Vec<LodLevel>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fur_base_triangles: Option<u32>,
+}
+
+/// `extras.furbake.primitives`: version 1's pair, or version 2's list.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Primitives {
+    Pair(PrimitiveIndices),
+    List(Vec<FurPrimitive>),
+}
+
+impl Default for Primitives {
+    fn default() -> Self {
+        Primitives::List(Vec::new())
     }
 }
 
@@ -148,40 +187,44 @@ impl Format {
     }
 }
 
-/// One vertex attribute of the format. The table of FORMAT.md, "Vertex attributes", is
-/// [`Attribute::ALL`] with [`Attribute::name`], [`Attribute::storage`] and
-/// [`Attribute::meaning`].
+/// One vertex attribute of a fur primitive (format version 2). The table of FORMAT.md, "Fur
+/// vertex attributes", is [`Attribute::ALL`] with [`Attribute::name`], [`Attribute::storage`] and
+/// [`Attribute::meaning`]. Version 1's custom attributes, which readers still accept, are in
+/// [`v1`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Attribute {
     Position,
     Normal,
+    /// The fur UV (noise coordinates).
     Texcoord0,
+    /// (layer copy, element kind).
     Texcoord1,
-    Layer,
-    FurDirection,
+    /// (length factor, density factor): masks times the concave shortening.
+    FurFactors,
     Color0,
+    /// The one custom attribute: unit fur direction in xyz, layer in w.
+    Fur,
     Joints0,
     Weights0,
-    FurMask,
-    Texcoord2,
+    /// The skin's UV for its base colour texture.
+    ColourUv,
 }
 
 impl Attribute {
     /// Every attribute, in buffer order.
-    pub const ALL: [Attribute; 11] = [
+    pub const ALL: [Attribute; 10] = [
         Attribute::Position,
         Attribute::Normal,
         Attribute::Texcoord0,
         Attribute::Texcoord1,
-        Attribute::Layer,
-        Attribute::FurDirection,
+        Attribute::FurFactors,
         Attribute::Color0,
+        Attribute::Fur,
         Attribute::Joints0,
         Attribute::Weights0,
-        Attribute::FurMask,
-        Attribute::Texcoord2,
+        Attribute::ColourUv,
     ];
-    /// The attributes every baked file has: the first seven.
+    /// The attributes every fur primitive has: the first seven.
     pub const REQUIRED: &'static [Attribute] = Attribute::ALL.split_at(7).0;
 
     /// The glTF attribute name.
@@ -191,13 +234,12 @@ impl Attribute {
             Attribute::Normal => "NORMAL",
             Attribute::Texcoord0 => "TEXCOORD_0",
             Attribute::Texcoord1 => "TEXCOORD_1",
-            Attribute::Texcoord2 => "TEXCOORD_2",
-            Attribute::Layer => "_LAYER",
-            Attribute::FurDirection => "_FUR_DIRECTION",
+            Attribute::FurFactors => "TEXCOORD_2",
+            Attribute::ColourUv => "TEXCOORD_3",
+            Attribute::Fur => "_FUR",
             Attribute::Color0 => "COLOR_0",
             Attribute::Joints0 => "JOINTS_0",
             Attribute::Weights0 => "WEIGHTS_0",
-            Attribute::FurMask => "_FUR_MASK",
         }
     }
     pub fn from_name(name: &str) -> Option<Attribute> {
@@ -211,13 +253,12 @@ impl Attribute {
             Attribute::Normal => Semantic::Normals,
             Attribute::Texcoord0 => Semantic::TexCoords(0),
             Attribute::Texcoord1 => Semantic::TexCoords(1),
-            Attribute::Texcoord2 => Semantic::TexCoords(2),
+            Attribute::FurFactors => Semantic::TexCoords(2),
+            Attribute::ColourUv => Semantic::TexCoords(3),
             Attribute::Color0 => Semantic::Colors(0),
             Attribute::Joints0 => Semantic::Joints(0),
             Attribute::Weights0 => Semantic::Weights(0),
-            Attribute::Layer | Attribute::FurDirection | Attribute::FurMask => {
-                Semantic::Extras(self.name().trim_start_matches('_').to_string())
-            }
+            Attribute::Fur => Semantic::Extras(self.name().trim_start_matches('_').to_string()),
         }
     }
     /// Whether the name is an application-specific (`_`-prefixed) attribute.
@@ -227,17 +268,15 @@ impl Attribute {
     /// (component type, component count, normalized) in a float (unquantised) file.
     pub fn storage(self) -> (Component, usize, bool) {
         match self {
-            Attribute::Position | Attribute::Normal | Attribute::FurDirection => {
-                (Component::F32, 3, false)
-            }
-            Attribute::Texcoord0 | Attribute::Texcoord1 | Attribute::Texcoord2 => {
-                (Component::F32, 2, false)
-            }
-            Attribute::Layer => (Component::F32, 1, false),
+            Attribute::Position | Attribute::Normal => (Component::F32, 3, false),
+            Attribute::Texcoord0
+            | Attribute::Texcoord1
+            | Attribute::FurFactors
+            | Attribute::ColourUv => (Component::F32, 2, false),
+            Attribute::Fur => (Component::F32, 4, false),
             Attribute::Color0 => (Component::U16, 4, true),
             Attribute::Joints0 => (Component::U16, 4, false),
             Attribute::Weights0 => (Component::F32, 4, false),
-            Attribute::FurMask => (Component::F32, 2, false),
         }
     }
     pub fn element_size(self) -> usize {
@@ -264,21 +303,34 @@ impl Attribute {
     /// FORMAT.md's "meaning" column, in short.
     pub fn meaning(self) -> &'static str {
         match self {
-            Attribute::Position => "extruded position: base + _FUR_DIRECTION * length * layer",
-            Attribute::Normal => "authored shading normal (computed when the input has none)",
+            Attribute::Position => {
+                "extruded position: base + direction * length * layer * length factor"
+            }
+            Attribute::Normal => "the skin's shading normal (computed when the input has none)",
             Attribute::Texcoord0 => {
                 "fur UVs: generated, one strand width everywhere (--strand-width)"
             }
-            Attribute::Texcoord1 => "x = layer (copy of _LAYER); y = 0 shell vertex, 1 fin vertex",
-            Attribute::Layer => "layer k / N in [0, 1]: 0 = skin, 1 = tips",
-            Attribute::FurDirection => "unit extrusion direction, welded, identical on every shell",
-            Attribute::Color0 => "stock-viewer fallback: root shadow in RGB, the mask's fade in A",
-            Attribute::Joints0 => "the input's joints, on every shell vertex",
-            Attribute::Weights0 => "the input's weights, on every shell vertex",
-            Attribute::FurMask => "(length factor, density factor), with masks",
-            Attribute::Texcoord2 => "the input's own UVs, for the skin's base colour texture",
+            Attribute::Texcoord1 => "x = layer (copy of _FUR.w); y = 0 shell vertex, 1 fin vertex",
+            Attribute::FurFactors => "(length factor, density factor): masks × concave shortening",
+            Attribute::ColourUv => "the skin's UV for its base colour texture",
+            Attribute::Fur => "xyz = unit fur direction (welded), w = layer k / N",
+            Attribute::Color0 => "stock viewers: fur colour × root shadow in RGB, the fade in A",
+            Attribute::Joints0 => "the skin's joints, on every shell vertex",
+            Attribute::Weights0 => "the skin's weights, on every shell vertex",
         }
     }
+}
+
+/// Format version 1 (read, never written): its custom attributes and primitive pair.
+pub mod v1 {
+    /// The layer, `SCALAR FLOAT`.
+    pub const LAYER: &str = "_LAYER";
+    /// The unit fur direction, `VEC3 FLOAT`.
+    pub const FUR_DIRECTION: &str = "_FUR_DIRECTION";
+    /// (length factor, density factor), `VEC2 FLOAT`, with masks.
+    pub const FUR_MASK: &str = "_FUR_MASK";
+    /// The skin's UV for the carried base colour texture, when the fur has UVs of its own.
+    pub const SKIN_UV: &str = "TEXCOORD_2";
 }
 
 // ---- Materials ----
@@ -374,7 +426,9 @@ impl Default for ShaderDefaults {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FurExtras {
     pub format_version: u32,
-    pub primitives: PrimitiveIndices,
+    /// Version 1: the pair; version 2: this mesh's fur primitives (empty on a material).
+    #[serde(default)]
+    pub primitives: Primitives,
     pub shells: u32,
     /// The shell count the look is authored at: each shell's opacity is its slab's,
     /// `1 - (1 - alpha)^(reference_shells / shells)` (FORMAT.md "Extras"). Files from
@@ -389,7 +443,12 @@ pub struct FurExtras {
     pub noise_frequency: f32,
     pub noise_density: f32,
     pub seed: u32,
+    /// Version 1: the mesh's base and total vertex counts. Version 2 files give the totals
+    /// over their fur primitives; `inspect::read_baked`'s merged view gives its own (see
+    /// there).
+    #[serde(default)]
     pub base_vertex_count: u32,
+    #[serde(default)]
     pub vertex_count: u32,
     pub source: String,
     pub shader_defaults: ShaderDefaults,
@@ -403,6 +462,10 @@ pub struct FurExtras {
     /// With fur UVs of its own (`TEXCOORD_0`): the strand width in mesh units.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub strand_width: Option<f32>,
+    /// `--fur-colour` was given: the fur is `shader_defaults.base_colour`, not its skin
+    /// material's colour.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub fur_colour_override: bool,
 }
 
 impl FurExtras {
@@ -439,16 +502,11 @@ pub struct ExtrasRoot {
     pub furbake: FurExtras,
 }
 
-/// How `--quantize` stored positions (KHR_mesh_quantization): the node transform that
-/// dequantises them, and the accessor bounds the writer declares.
+/// How `--quantize` stored a fur primitive (KHR_mesh_quantization). Version 2 keeps POSITION
+/// FLOAT (the fur shares its node with the skin), so `positions` is false in files it writes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Quantization {
-    /// Whether POSITION is quantised (false for skinned files).
     pub positions: bool,
-    pub translation: [f32; 3],
-    pub scale: f32,
-    pub position_min: [i16; 3],
-    pub position_max: [i16; 3],
 }
 
 #[cfg(test)]
@@ -466,11 +524,7 @@ mod tests {
             .collect();
         assert_eq!(
             custom,
-            [
-                Attribute::Layer,
-                Attribute::FurDirection,
-                Attribute::FurMask
-            ]
+            [Attribute::Fur]
         );
         assert_eq!(Attribute::from_name("_layer"), None);
         // The semantic prints as the name in the file.
@@ -493,7 +547,7 @@ mod tests {
             Attribute::Color0.type_name(),
             "VEC4 UNSIGNED_SHORT normalized"
         );
-        assert_eq!(Attribute::Layer.format().stride, 4);
+        assert_eq!(Attribute::Fur.format().stride, 16);
         assert!(Format::new(Component::I16, 3, true).padded());
     }
 
@@ -522,7 +576,7 @@ mod tests {
     fn extras_parse_back_and_a_missing_key_is_none() {
         let x = FurExtras {
             format_version: FORMAT_VERSION,
-            primitives: PrimitiveIndices::default(),
+            primitives: Primitives::Pair(PrimitiveIndices::default()),
             shells: 4,
             reference_shells: DEFAULT_REFERENCE_SHELLS,
             length: 0.1,
@@ -540,9 +594,10 @@ mod tests {
             lods: Vec::new(),
             fur_base_triangles: None,
             strand_width: None,
+            fur_colour_override: false,
         };
         let json = x.to_extras_json();
-        assert!(json.starts_with("{\"furbake\":{\"format_version\":1,"));
+        assert!(json.starts_with("{\"furbake\":{\"format_version\":2,"));
         assert_eq!(FurExtras::from_extras_json(&json).unwrap(), Some(x.clone()));
         assert_eq!(x.noise(), Some(NoiseKind::Strands));
         assert_eq!(FurExtras::from_extras_json("{\"other\":1}").unwrap(), None);

@@ -21,8 +21,19 @@ pub struct Mesh {
     pub indices: Vec<u32>,
     /// The input's skin, nodes and animations, when `joints`/`weights` index a skin.
     pub rig: Option<crate::rig::Rig>,
-    /// The input material's base colour texture, carried to the skin material.
+    /// The skin material's base colour texture: the fur's colour is sampled from it.
     pub base_colour_texture: Option<Texture>,
+    /// The skin material's `baseColorFactor` (linear RGBA); `None`: the mesh has no material.
+    pub base_colour_factor: Option<[f32; 4]>,
+    /// The skin's morph targets (displacements per vertex), which the fur follows.
+    pub morph_targets: Vec<MorphTarget>,
+}
+
+/// One morph target of a primitive: per-vertex displacements.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MorphTarget {
+    pub positions: Vec<Vec3>,
+    pub normals: Option<Vec<Vec3>>,
 }
 
 /// An encoded image (PNG or JPEG) carried from the input unchanged.

@@ -140,6 +140,15 @@ impl MaskSource {
     }
 }
 
+/// Which primitives grow fur (`--mesh`, `--material`, `--exclude`, each by name or
+/// `#INDEX`); the others are carried without fur. Empty lists: every triangle primitive.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Selection {
+    pub meshes: Vec<String>,
+    pub materials: Vec<String>,
+    pub exclude: Vec<String>,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct BakeParams {
     pub shells: Shells,
@@ -182,8 +191,14 @@ pub struct BakeParams {
     pub strand_width: Option<StrandWidth>,
     /// KHR_mesh_quantization: 16/8-bit positions, normals, UVs (bake/quantize.rs).
     pub quantize: bool,
-    /// Bake only the mesh (glTF) or object (OBJ) with this name.
+    /// OBJ: bake only the object with this name.
     pub mesh_name: Option<String>,
+    /// glTF: which primitives grow fur (`--mesh`, `--material`, `--exclude`); the others
+    /// are carried without fur.
+    pub selection: Selection,
+    /// `--fur-colour` (linear RGB): every fur primitive takes it instead of its skin
+    /// material's colour.
+    pub fur_colour: Option<[f32; 3]>,
     /// Let external buffer and image URIs point outside the input's folder.
     pub allow_outside: bool,
 }
@@ -244,6 +259,8 @@ impl Default for BakeParams {
             strand_width: Some(StrandWidth::default()),
             quantize: false,
             mesh_name: None,
+            selection: Default::default(),
+            fur_colour: None,
             allow_outside: false,
         }
     }
@@ -317,6 +334,13 @@ impl BakeParams {
                 ));
             }
             _ => {}
+        }
+        if let Some(c) = self.fur_colour {
+            if !c.iter().all(|v| (0.0..=1.0).contains(v)) {
+                return param(format!(
+                    "--fur-colour must be three values in [0, 1], got {c:?}"
+                ));
+            }
         }
         check_noise(self.noise_size, self.noise_frequency)
     }

@@ -1,15 +1,17 @@
-//! The whole bake, in one function: [`run`] checks the parameters, then loads, prepares,
-//! generates the noise, bakes the shells and (with `quantize`) quantises. Every caller (the
-//! CLI, the viewer's re-bake, the study, the benches, the fuzz targets) goes through it; none
-//! chains the stages itself. Writing is [`crate::write::write`].
+//! The whole bake, in one function: [`run`] checks the parameters, then loads, prepares each
+//! surface that grows fur, generates the noise, bakes each surface's shells and (with
+//! `quantize`) quantises them. Every caller (the CLI, the viewer's re-bake, the study, the
+//! benches, the fuzz targets) goes through it; none chains the stages itself. Writing is
+//! [`crate::write::write`].
 
 use std::path::PathBuf;
 
 use crate::{
-    bake::{self, BakedAsset},
+    bake::{self, BakedScene, SurfaceFur},
     demo,
     error::Result,
-    load,
+    format::{FurExtras, Primitives, FORMAT_VERSION},
+    load::{self, carry, Surface},
     mesh::Mesh,
     noise,
     params::BakeParams,
@@ -48,7 +50,7 @@ impl Stage {
     pub fn describe(self) -> String {
         match self {
             Stage::Load => "loading".into(),
-            Stage::Prepare => "preparing the base mesh (normals, UVs, meshopt, weld)".into(),
+            Stage::Prepare => "preparing the surfaces (normals, fur UVs, meshopt, weld)".into(),
             Stage::Noise => "generating the noise texture".into(),
             Stage::Shells(n) => format!("baking {n} shells"),
             Stage::Quantize => "quantizing (KHR_mesh_quantization)".into(),
@@ -73,18 +75,20 @@ impl Progress for Silent {}
 /// What [`run`] returns.
 #[derive(Debug, Clone)]
 pub struct Baked {
-    /// The baked asset; `asset.inputs` lists every file the bake read.
-    pub asset: BakedAsset,
+    /// The baked scene; `scene.inputs` lists every file the bake read.
+    pub scene: BakedScene,
     /// Dropped or questionable input, and folding fur (each already told to the progress).
     pub warnings: Vec<String>,
     /// What the pipeline chose: `--shells auto`'s count, quantisation's bytes per vertex.
     pub notes: Vec<String>,
-    /// The input and every file it pulled in (external buffers): never to be written.
+    /// The input and every file it pulled in (external buffers, images): never to be written.
     pub files: Vec<PathBuf>,
     /// `--shells auto`'s note, when the count was chosen.
     pub shells_auto: Option<String>,
-    /// Bytes per shell vertex before quantisation (equal to the asset's without it).
+    /// Bytes per fur vertex before quantisation (equal to the scene's without it).
     pub float_bytes_per_vertex: usize,
+    /// Per surface: its label and the spread of its fur texel size (prepare/fur_uv.rs).
+    pub spreads: Vec<(String, prepare::fur_uv::Spread)>,
 }
 
 /// The source name recorded in extras and used in messages.
@@ -115,50 +119,84 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     let named = if source.is_empty() { "input" } else { &source };
 
     progress.stage(Stage::Load);
-    let mut warnings = Vec::new();
-    let mut files = Vec::new();
     let options = load::LoadOptions {
         mesh_name: params.mesh_name.clone(),
+        selection: params.selection.clone(),
         allow_outside: params.allow_outside,
         max_bytes: params.max_output_bytes,
     };
-    let loaded = |l: load::Loaded, files: &mut Vec<PathBuf>, warnings: &mut Vec<String>| {
-        files.extend(l.external_files);
-        warnings.extend(l.warnings);
-        l.mesh
-    };
-    let mesh = match input {
-        Input::Demo => demo::default_demo(),
-        Input::Mesh(mesh) => mesh,
+    let mut files = Vec::new();
+    let loaded = match input {
+        Input::Demo => in_memory(demo::default_demo()),
+        Input::Mesh(mesh) => in_memory(mesh),
         Input::File(path) => {
             let l = load::load(&path, &options)?;
             files.push(path);
-            loaded(l, &mut files, &mut warnings)
+            l
         }
-        Input::Bytes { path, bytes } => {
-            let l = load::load_bytes(&path, &bytes, &options)?;
-            loaded(l, &mut files, &mut warnings)
-        }
+        Input::Bytes { path, bytes } => load::load_bytes(&path, &bytes, &options)?,
     };
+    files.extend(loaded.external_files.iter().cloned());
     if let Some(output) = &params.output {
         crate::write::refuse_overwriting_inputs(&files, output)?;
     }
+    let mut warnings = loaded.warnings.clone();
     for w in &warnings {
         progress.warning(w);
     }
+    // A mesh without a document is carried in one of its own, made from its prepared form.
+    let synthesized = loaded.carried.is_none();
+    let mut surfaces = if synthesized {
+        let mut mesh = loaded.mesh;
+        if mesh.joints.is_some() && mesh.rig.is_none() {
+            mesh.joints = None;
+            mesh.weights = None;
+        }
+        if mesh.base_colour_factor.is_none() {
+            // No material: the skin and the fur take the technique's base colour.
+            let c = params.shader.base_colour;
+            mesh.base_colour_factor = Some([c[0], c[1], c[2], 1.0]);
+        }
+        vec![Surface {
+            mesh_index: 0,
+            primitive_index: 0,
+            material: Some(0),
+            transform: glam::Mat4::IDENTITY,
+            label: format!("mesh '{}'", if mesh.name.is_empty() { named } else { &mesh.name }),
+            mesh,
+        }]
+    } else {
+        loaded.surfaces
+    };
 
     progress.stage(Stage::Prepare);
+    // Sizes are in scene units (the bounds of every surface where the scene puts it), and
+    // each surface takes them in its own mesh's units.
+    let diagonal = scene_diagonal(&surfaces);
+    let length = bake::resolve_length_in(params.length, diagonal)?;
     // One repeat of the noise texture spans `noise_frequency` strands.
     let tile = params
         .strand_width
-        .map(|w| move |diagonal: f32| w.resolve(diagonal) * params.noise_frequency);
-    let prepared = prepare::prepare_with(
-        mesh,
-        params.uv,
-        tile.as_ref().map(|t| t as &dyn Fn(f32) -> f32),
-        named,
-    )?;
-    let length = bake::resolve_length(params.length, &prepared.mesh)?;
+        .map(|w| w.resolve(diagonal) * params.noise_frequency);
+    let mut prepared = Vec::with_capacity(surfaces.len());
+    let mut spreads = Vec::new();
+    for s in surfaces.iter_mut() {
+        let scale = s.scale();
+        let local_tile = tile.map(|t| move |_: f32| t / scale);
+        let p = prepare::prepare_with(
+            std::mem::take(&mut s.mesh),
+            params.uv,
+            local_tile.as_ref().map(|t| t as &dyn Fn(f32) -> f32),
+            &format!("{named}: {}", s.label),
+        )?;
+        if let Some(uvs) = &p.mesh.fur_uvs {
+            spreads.push((
+                s.label.clone(),
+                prepare::fur_uv::spread(&p.mesh.positions, &p.mesh.indices, uvs),
+            ));
+        }
+        prepared.push(p);
+    }
     let (shells, shells_auto) = bake::auto::resolve(params.shells, length);
     let mut notes = Vec::new();
     if let Some(note) = &shells_auto {
@@ -166,9 +204,16 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         notes.push(note.clone());
     }
     // Fur longer than a concave radius folds the shells: say where and how much.
-    if let Some(w) = bake::fold_warning(&prepared, length, shells, params)? {
-        progress.warning(&w);
-        warnings.push(w);
+    for (s, p) in surfaces.iter().zip(&prepared) {
+        if let Some(w) = bake::fold_warning(p, length / s.scale(), shells, params)? {
+            let w = if surfaces.len() > 1 {
+                format!("{}: {w}", s.label)
+            } else {
+                w
+            };
+            progress.warning(&w);
+            warnings.push(w);
+        }
     }
 
     progress.stage(Stage::Noise);
@@ -180,32 +225,113 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     )?;
 
     progress.stage(Stage::Shells(shells));
-    let mut asset = bake::bake_prepared(&prepared, length, shells, texture, params)?;
-    asset.inputs = files.clone();
-    let float_bytes_per_vertex = bake::quantize::bytes_per_vertex(&asset.layout);
+    let mut furs = Vec::with_capacity(surfaces.len());
+    let mut total_bytes = 0u64;
+    for (s, p) in surfaces.iter().zip(&prepared) {
+        let local = BakeParams {
+            // The budget is the whole file's.
+            max_output_bytes: params.max_output_bytes.saturating_sub(total_bytes),
+            ..params.clone()
+        };
+        let asset = bake::bake_prepared(p, length / s.scale(), shells, &texture, &local)?;
+        total_bytes += asset.layout.total as u64;
+        furs.push(SurfaceFur {
+            mesh: s.mesh_index,
+            skin_primitive: s.primitive_index,
+            material: s.material,
+            label: s.label.clone(),
+            asset,
+        });
+    }
+    let float_bytes_per_vertex = bake::quantize::bytes_per_vertex(&furs[0].asset.layout);
     if params.quantize {
         progress.stage(Stage::Quantize);
-        asset = bake::quantize::quantize(&asset);
+        for f in &mut furs {
+            f.asset = bake::quantize::quantize(&f.asset);
+        }
         let note = format!(
-            "quantized: {} bytes per shell vertex (float: {float_bytes_per_vertex})",
-            bake::quantize::bytes_per_vertex(&asset.layout)
+            "quantized: {} bytes per fur vertex (float: {float_bytes_per_vertex})",
+            bake::quantize::bytes_per_vertex(&furs[0].asset.layout)
         );
         progress.note(&note);
         notes.push(note);
     }
+    let carried = match loaded.carried {
+        Some(c) => c,
+        None => {
+            let c = prepared[0]
+                .mesh
+                .base_colour_factor
+                .map(|f| [f[0], f[1], f[2]])
+                .unwrap_or(params.shader.base_colour);
+            carry::of_mesh(&prepared[0].mesh, c)
+        }
+    };
+    let extras = FurExtras {
+        format_version: FORMAT_VERSION,
+        primitives: Primitives::default(),
+        length,
+        shell_spacing: length / shells as f32,
+        shader_defaults: bake::shader_defaults(length, params),
+        base_vertex_count: furs.iter().map(|f| f.asset.layout.base_vertices as u32).sum(),
+        vertex_count: furs.iter().map(|f| f.asset.layout.vertex_count as u32).sum(),
+        fins: None,
+        lods: Vec::new(),
+        fur_base_triangles: None,
+        strand_width: params
+            .strand_width
+            .map(|w| w.resolve(diagonal))
+            .filter(|_| !spreads.is_empty()),
+        ..furs[0].asset.extras.clone()
+    };
     Ok(Baked {
-        asset,
+        scene: BakedScene {
+            carried,
+            furs,
+            noise: texture,
+            extras,
+            inputs: files.clone(),
+        },
         warnings,
         notes,
         files,
         shells_auto,
         float_bytes_per_vertex,
+        spreads,
     })
 }
 
-/// Bake a mesh in memory, quietly: [`run`] on [`Input::Mesh`], the asset only.
-pub fn bake(mesh: &Mesh, params: &BakeParams) -> Result<BakedAsset> {
-    run(Input::Mesh(mesh.clone()), params, &mut Silent).map(|b| b.asset)
+/// A mesh in memory, loaded: no document, no warnings.
+fn in_memory(mesh: Mesh) -> load::Loaded {
+    load::Loaded {
+        mesh,
+        carried: None,
+        surfaces: Vec::new(),
+        warnings: Vec::new(),
+        external_files: Vec::new(),
+    }
+}
+
+/// The bounding-box diagonal of every surface where the scene puts it.
+fn scene_diagonal(surfaces: &[Surface]) -> f32 {
+    let mut lo = glam::Vec3::splat(f32::INFINITY);
+    let mut hi = glam::Vec3::splat(f32::NEG_INFINITY);
+    for s in surfaces {
+        for &p in &s.mesh.positions {
+            let q = s.transform.transform_point3(p);
+            lo = lo.min(q);
+            hi = hi.max(q);
+        }
+    }
+    if lo.x > hi.x {
+        return 0.0;
+    }
+    (hi - lo).length()
+}
+
+/// Bake a mesh in memory, quietly: [`run`] on [`Input::Mesh`], the scene only.
+pub fn bake(mesh: &Mesh, params: &BakeParams) -> Result<BakedScene> {
+    run(Input::Mesh(mesh.clone()), params, &mut Silent).map(|b| b.scene)
 }
 
 #[cfg(test)]
@@ -252,12 +378,12 @@ mod tests {
                 Stage::Quantize
             ]
         );
-        assert_eq!(baked.asset.extras.source, demo::DEMO_SOURCE);
-        assert!(baked.asset.quantization.is_some());
+        assert_eq!(baked.scene.extras.source, demo::DEMO_SOURCE);
+        assert!(baked.scene.furs[0].asset.quantization.is_some());
         assert_eq!(log.1, baked.notes);
         assert!(
             baked.float_bytes_per_vertex
-                > crate::bake::quantize::bytes_per_vertex(&baked.asset.layout)
+                > crate::bake::quantize::bytes_per_vertex(&baked.scene.furs[0].asset.layout)
         );
     }
 
@@ -300,7 +426,7 @@ mod tests {
             ..small()
         };
         let baked = run(Input::Demo, &params, &mut Silent).unwrap();
-        assert_eq!(baked.asset.extras.shells, 40);
+        assert_eq!(baked.scene.extras.shells, 40);
         assert!(baked.shells_auto.unwrap().contains("chose 40"));
     }
 }

@@ -218,7 +218,7 @@ pub fn bake_mesh(mesh: &Mesh, params: &BakeParams, name: &str) -> anyhow::Result
     // A fresh folder per bake: tests bake the same scene at the same count in parallel.
     let dir = tempfile::tempdir()?;
     let path = dir.path().join(format!("{name}_{}.glb", params.shells));
-    write::write(&path, &baked.asset)?;
+    write::write(&path, &baked.scene)?;
     let file_bytes = std::fs::metadata(&path)?.len() as usize;
     let file = furbake_core::inspect::read_baked(&path)?;
     Ok(Baked {

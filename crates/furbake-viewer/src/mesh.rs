@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use furbake_core::format::{
-    Attribute, FurExtras, PrimitiveIndices, ShaderDefaults, FORMAT_VERSION,
+    Attribute, FurExtras, PrimitiveIndices, Primitives, ShaderDefaults, FORMAT_VERSION,
 };
 use glam::Vec3;
 
@@ -72,19 +72,19 @@ impl ViewMesh {
             (Attribute::Normal, self.normals.len()),
             (Attribute::Texcoord0, self.uvs.len()),
             (Attribute::Texcoord1, self.kinds.len()),
-            (Attribute::Layer, self.layers.len()),
-            (Attribute::FurDirection, self.directions.len()),
+            (Attribute::Fur, self.layers.len()),
+            (Attribute::Fur, self.directions.len()),
             (Attribute::Joints0, self.joints.as_ref().map_or(n, Vec::len)),
             (
                 Attribute::Weights0,
                 self.weights.as_ref().map_or(n, Vec::len),
             ),
             (
-                Attribute::FurMask,
+                Attribute::FurFactors,
                 self.density_scale.as_ref().map_or(n, Vec::len),
             ),
             (
-                Attribute::FurMask,
+                Attribute::FurFactors,
                 self.length_scale.as_ref().map_or(n, Vec::len),
             ),
         ] {
@@ -397,7 +397,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
         fur_indices: Vec::new(),
         extras: FurExtras {
             format_version: FORMAT_VERSION,
-            primitives: PrimitiveIndices { skin: 0, fur: 1 },
+            primitives: Primitives::Pair(PrimitiveIndices { skin: 0, fur: 1 }),
             shells: p.shells,
             reference_shells: furbake_core::format::DEFAULT_REFERENCE_SHELLS,
             length: p.length,
@@ -414,6 +414,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             lods: Vec::new(),
             fur_base_triangles: None,
             strand_width: None,
+            fur_colour_override: false,
             shader_defaults: ShaderDefaults {
                 density: p.density,
                 gravity_force: 0.3 * p.length,
@@ -496,6 +497,6 @@ mod tests {
             .validate()
             .unwrap_err()
             .to_string()
-            .contains(Attribute::Layer.name()));
+            .contains(Attribute::Fur.name()));
     }
 }

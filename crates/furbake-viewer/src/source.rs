@@ -67,7 +67,7 @@ pub fn bake_source(source: &str, params: &BakeParams) -> Result<ViewMesh> {
     }
     let asset = pipeline::run(input, &params, &mut pipeline::Silent)
         .map_err(|e| file_err(source, e))?
-        .asset;
+        .scene;
     let tmp = std::env::temp_dir().join(format!(
         "furbake-view-{}-{}.glb",
         std::process::id(),

@@ -401,23 +401,24 @@ mod tests {
             .unwrap()
             .expect("folds");
         assert!(w.contains("shorten the fur to"), "{w}");
-        // The shortening goes through the length-mask path: the bake carries _FUR_MASK.
+        // The shortening goes through the length factor (TEXCOORD_2.x).
         let noise = crate::noise::generate(crate::noise::NoiseKind::Strands, 64, 16.0, 1).unwrap();
-        let on = crate::bake::bake_prepared(&p, 0.9, 16, noise.clone(), &params).unwrap();
-        assert!(on
-            .layout
-            .range(super::super::layout::Attribute::FurMask)
-            .is_some());
-        let plain = crate::bake::bake_prepared(&p, 0.9, 16, noise, &off).unwrap();
-        assert!(plain
-            .layout
-            .range(super::super::layout::Attribute::FurMask)
-            .is_none());
+        let factors = |a: &crate::bake::BakedAsset| -> Vec<[f32; 2]> {
+            let r = a
+                .layout
+                .range(super::super::layout::Attribute::FurFactors)
+                .unwrap();
+            bytemuck::cast_slice(&a.bin()[r.offset..r.offset + r.len]).to_vec()
+        };
+        let on = crate::bake::bake_prepared(&p, 0.9, 16, &noise, &params).unwrap();
+        assert!(factors(&on).iter().any(|f| f[0] < 1.0));
+        let plain = crate::bake::bake_prepared(&p, 0.9, 16, &noise, &off).unwrap();
+        assert!(factors(&plain).iter().all(|f| *f == [1.0, 1.0]));
         // A convex sphere is baked exactly as without shortening.
         let s = prepare::prepare(demo::sphere(1.0, 16, 8), UvMode::Input, "s").unwrap();
         let noise = crate::noise::generate(crate::noise::NoiseKind::Strands, 64, 16.0, 1).unwrap();
-        let a = crate::bake::bake_prepared(&s, 0.3, 16, noise.clone(), &params).unwrap();
-        let b = crate::bake::bake_prepared(&s, 0.3, 16, noise, &off).unwrap();
+        let a = crate::bake::bake_prepared(&s, 0.3, 16, &noise, &params).unwrap();
+        let b = crate::bake::bake_prepared(&s, 0.3, 16, &noise, &off).unwrap();
         assert_eq!(a.bin(), b.bin());
     }
 

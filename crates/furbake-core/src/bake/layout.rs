@@ -1,6 +1,7 @@
-//! The byte layout of the merged buffer: one tightly packed buffer view per vertex attribute
-//! (each holding shell 0, shell 1, … shell N back to back), then the two index views, then the
-//! PNG. Computed before anything is allocated, so the size is known (and refused) up front.
+//! The byte layout of one fur primitive's data: one tightly packed buffer view per vertex
+//! attribute (each holding shell 1, shell 2, … shell N back to back, then the fins), then the
+//! index views (the fur's, then each level of detail's). Computed before anything is
+//! allocated, so the size is known (and refused) up front.
 
 pub use crate::format::{Attribute, Component, Format, FIN_INDICES};
 use crate::format::{FIN_VERTICES, MAX_U16_INDEXED_VERTICES, MAX_VERTICES};
@@ -16,17 +17,12 @@ pub struct Range {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Counts {
     pub base_vertices: usize,
-    pub base_indices: usize,
     /// Indices of the base triangles that grow fur (all of them without masks).
     pub fur_base_indices: usize,
     pub shells: usize,
     pub fins: usize,
     /// Shells drawn by each level of detail beyond 0.
     pub lod_shells: Vec<usize>,
-    pub image_len: usize,
-    /// The carried base colour texture's bytes (0 without one).
-    pub albedo_len: usize,
-    pub rig_len: usize,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -34,24 +30,17 @@ pub struct Layout {
     pub base_vertices: usize,
     pub shells: usize,
     pub fins: usize,
-    /// Shell vertices (`(shells + 1) * base_vertices`) plus 4 per fin.
+    /// Shell vertices (`shells * base_vertices`) plus 4 per fin.
     pub vertex_count: usize,
     pub attributes: Vec<(Attribute, Range)>,
     /// Storage of each attribute, parallel to `attributes`.
     pub formats: Vec<Format>,
     pub index_component: Component,
-    pub skin_index_count: usize,
     pub fur_index_count: usize,
-    pub skin_indices: Range,
     pub fur_indices: Range,
     /// Index lists of the levels of detail beyond 0: (shells drawn, count, range).
     pub lod_indices: Vec<(usize, usize, Range)>,
-    pub image: Range,
-    /// The input's base colour texture, carried for the skin (empty without one).
-    pub albedo: Range,
-    /// The carried rig's arrays (inverse bind matrices, animation keys), f32 throughout.
-    pub rig: Range,
-    /// Total buffer length, a multiple of 4.
+    /// Total length, a multiple of 4.
     pub total: usize,
 }
 
@@ -64,7 +53,7 @@ impl Layout {
     pub fn new(attributes: &[Attribute], c: &Counts) -> Option<Layout> {
         let vertex_count = c
             .base_vertices
-            .checked_mul(c.shells + 1)?
+            .checked_mul(c.shells)?
             .checked_add(c.fins.checked_mul(FIN_VERTICES)?)?;
         if vertex_count > MAX_VERTICES {
             return None;
@@ -86,9 +75,7 @@ impl Layout {
             .map(|&a| (a, take(a.element_size() * vertex_count)))
             .collect();
         let fin_indices = c.fins * FIN_INDICES;
-        let skin_index_count = c.base_indices;
         let fur_index_count = c.fur_base_indices.checked_mul(c.shells)? + fin_indices;
-        let skin_indices = take(skin_index_count * index_component.size());
         let fur_indices = take(fur_index_count * index_component.size());
         let lod_indices = c
             .lod_shells
@@ -98,10 +85,6 @@ impl Layout {
                 (shells, count, take(count * index_component.size()))
             })
             .collect();
-        // Images last: a .gltf's .bin stops where they start (they become files of their own).
-        let rig = take(c.rig_len);
-        let image = take(c.image_len);
-        let albedo = take(c.albedo_len);
         Some(Layout {
             base_vertices: c.base_vertices,
             shells: c.shells,
@@ -113,14 +96,9 @@ impl Layout {
                 .collect(),
             attributes,
             index_component,
-            skin_index_count,
             fur_index_count,
-            skin_indices,
             fur_indices,
             lod_indices,
-            image,
-            albedo,
-            rig,
             total: offset,
         })
     }
@@ -134,6 +112,10 @@ impl Layout {
 
     /// First fin vertex.
     pub fn first_fin_vertex(&self) -> usize {
-        self.base_vertices * (self.shells + 1)
+        self.base_vertices * self.shells
+    }
+    /// First vertex of shell `k` (1-based).
+    pub fn first_shell_vertex(&self, k: usize) -> usize {
+        (k - 1) * self.base_vertices
     }
 }

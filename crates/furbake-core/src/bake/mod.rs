@@ -3,6 +3,7 @@
 //! preparation and the noise.
 
 pub mod auto;
+pub mod colour;
 pub mod concave;
 pub mod curvature;
 pub mod fins;
@@ -10,6 +11,7 @@ pub mod layout;
 pub mod lod;
 pub mod masks;
 pub mod quantize;
+pub mod scene;
 mod shells;
 
 use std::sync::{Arc, OnceLock};
@@ -19,7 +21,7 @@ use glam::Vec3;
 use crate::{
     error::{Error, Result},
     format::{
-        FinInfo, FurExtras, LodLevel, NoiseKind, PrimitiveIndices, FIN_INDICES, FORMAT_VERSION,
+        FinInfo, FurExtras, LodLevel, NoiseKind, Primitives, FIN_INDICES, FORMAT_VERSION,
     },
     mesh::Mesh,
     noise::NoiseTexture,
@@ -28,37 +30,63 @@ use crate::{
     technique,
 };
 use layout::{Attribute, Layout};
+pub use scene::{BakedScene, SurfaceFur};
 use shells::ShellConstants;
 
 pub use crate::format::{ALPHA_CUTOFF, STOCK_ALPHA_THRESHOLD};
 
-/// A baked asset: the merged buffer and everything the writer needs to describe it.
+/// One baked fur primitive: its data's layout and everything the writer needs to describe it.
 ///
-/// The buffer is filled once, where it lives: the writer fills it straight into the output
+/// The data is filled once, where it lives: the writer fills it straight into the output
 /// file ([`BakedAsset::write_bin`]); [`BakedAsset::bin`] fills it in memory on first use, for
 /// callers that want the bytes themselves.
 #[derive(Debug, Clone)]
 pub struct BakedAsset {
     pub name: String,
     pub layout: Layout,
-    /// How to fill the buffer (`None` when it was built filled, e.g. by `--quantize`).
+    /// How to fill the data (`None` when it was built filled, e.g. by `--quantize`).
     plan: Option<Arc<shells::Fill>>,
-    /// The buffer in memory once filled, as `u32` so every 4-aligned range can be viewed as any
+    /// The data in memory once filled, as `u32` so every 4-aligned range can be viewed as any
     /// 4-byte type.
     words: OnceLock<Vec<u32>>,
     pub position_bounds: (Vec3, Vec3),
+    /// The file's record with this primitive's counts, fins, LODs and length (mesh units).
     pub extras: FurExtras,
-    pub noise: NoiseTexture,
-    pub base_colour: [f32; 3],
-    /// The input's skin, nodes and animations, written beside the fur mesh.
-    pub rig: Option<crate::rig::Rig>,
     /// Set by `--quantize` (bake/quantize.rs).
     pub quantization: Option<crate::format::Quantization>,
-    /// The input's base colour texture, on the skin material (its bytes are in `layout.albedo`).
-    pub base_colour_texture: Option<crate::mesh::Texture>,
-    /// Every file the bake read (the input, its external buffers): the writer never writes
-    /// over one of them.
-    pub inputs: Vec<std::path::PathBuf>,
+    /// One per morph target of the skin: the displacement of every fur vertex (its base
+    /// vertex's, on every shell and fin), so the fur follows the blend shapes.
+    pub morph_targets: Vec<FurMorphTarget>,
+}
+
+/// A morph target of a fur primitive.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FurMorphTarget {
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Option<Vec<[f32; 3]>>,
+}
+
+/// Every fur vertex's displacement in each of the base mesh's morph targets: shell after
+/// shell, then the fins' corners (root a, root b, tip b, tip a).
+fn fur_morph_targets(base: &Mesh, shells: usize, fins: &[fins::FinEdge]) -> Vec<FurMorphTarget> {
+    fn spread(values: &[Vec3], shells: usize, fins: &[fins::FinEdge]) -> Vec<[f32; 3]> {
+        let mut out = Vec::with_capacity(values.len() * shells + fins.len() * 4);
+        for _ in 0..shells {
+            out.extend(values.iter().map(|v| v.to_array()));
+        }
+        for f in fins {
+            let (a, b) = (values[f.a as usize].to_array(), values[f.b as usize].to_array());
+            out.extend([a, b, b, a]);
+        }
+        out
+    }
+    base.morph_targets
+        .iter()
+        .map(|t| FurMorphTarget {
+            positions: spread(&t.positions, shells, fins),
+            normals: t.normals.as_deref().map(|n| spread(n, shells, fins)),
+        })
+        .collect()
 }
 
 impl BakedAsset {
@@ -69,29 +97,17 @@ impl BakedAsset {
         quantization: crate::format::Quantization,
     ) -> BakedAsset {
         BakedAsset {
+            name: template.name.clone(),
             layout,
-            words: OnceLock::from(words),
-            quantization: Some(quantization),
-            ..template.clone_without_buffer()
-        }
-    }
-    fn clone_without_buffer(&self) -> BakedAsset {
-        BakedAsset {
-            name: self.name.clone(),
-            layout: self.layout.clone(),
             plan: None,
-            words: OnceLock::new(),
-            position_bounds: self.position_bounds,
-            extras: self.extras.clone(),
-            noise: self.noise.clone(),
-            base_colour: self.base_colour,
-            rig: self.rig.clone(),
-            quantization: self.quantization.clone(),
-            base_colour_texture: self.base_colour_texture.clone(),
-            inputs: self.inputs.clone(),
+            words: OnceLock::from(words),
+            position_bounds: template.position_bounds,
+            extras: template.extras.clone(),
+            quantization: Some(quantization),
+            morph_targets: template.morph_targets.clone(),
         }
     }
-    /// The merged buffer, `layout.total` bytes (filled in memory on the first call).
+    /// The fur primitive's data, `layout.total` bytes (filled in memory on the first call).
     pub fn bin(&self) -> &[u8] {
         let words = self.words.get_or_init(|| {
             let mut words = vec![0u32; self.layout.total.div_ceil(4)];
@@ -101,17 +117,12 @@ impl BakedAsset {
         &bytemuck::cast_slice(words)[..self.layout.total]
     }
 
-    /// Write the merged buffer into `out`: all of it (`layout.total` bytes), or the part before
-    /// the images (`layout.image.offset` bytes, a `.gltf`'s `.bin`). `out` must be 4-aligned and
-    /// zero (a fresh file or allocation): the padding between ranges is not written.
+    /// Write the data into `out` (`layout.total` bytes). `out` must be 4-aligned and zero (a
+    /// fresh file or allocation): the padding between ranges is not written.
     pub fn write_bin(&self, out: &mut [u8]) {
-        assert!(
-            out.len() == self.layout.total || out.len() == self.layout.image.offset,
-            "write_bin: {} bytes is neither the buffer nor its part before the images",
-            out.len()
-        );
+        assert_eq!(out.len(), self.layout.total, "write_bin: wrong length");
         match self.words.get() {
-            Some(_) => out.copy_from_slice(&self.bin()[..out.len()]),
+            Some(_) => out.copy_from_slice(self.bin()),
             None => self.fill_plan(out),
         }
     }
@@ -121,31 +132,10 @@ impl BakedAsset {
             .plan
             .as_ref()
             .expect("an asset without a fill plan is built filled");
-        let layout = &self.layout;
-        shells::fill(layout, out, plan);
-        if let Some(rig) = &plan.base.mesh.rig {
-            let mut at = layout.rig.offset;
-            for array in rig.arrays() {
-                let b: &[u8] = bytemuck::cast_slice(array);
-                out[at..at + b.len()].copy_from_slice(b);
-                at += b.len();
-            }
-        }
-        if out.len() < layout.total {
-            return; // the images are files of their own
-        }
-        let png = &plan.png;
-        out[layout.image.offset..layout.image.offset + png.len()].copy_from_slice(png);
-        if let Some(t) = &plan.base.mesh.base_colour_texture {
-            out[layout.albedo.offset..layout.albedo.offset + t.bytes.len()]
-                .copy_from_slice(&t.bytes);
-        }
-    }
-    pub fn extras_json(&self) -> String {
-        self.extras.to_extras_json()
+        shells::fill(&self.layout, out, plan);
     }
     pub fn triangle_count(&self) -> usize {
-        (self.layout.skin_index_count + self.layout.fur_index_count) / 3
+        self.layout.fur_index_count / 3
     }
 }
 
@@ -204,9 +194,14 @@ pub fn fold_warning(
 
 /// Resolve the fur length in mesh units.
 pub fn resolve_length(length: Length, mesh: &Mesh) -> Result<f32> {
+    resolve_length_in(length, mesh.diagonal())
+}
+
+/// Resolve the fur length for a scene whose bounding box has this diagonal.
+pub fn resolve_length_in(length: Length, diagonal: f32) -> Result<f32> {
     let value = match length {
         Length::Absolute(l) => l,
-        Length::Relative(r) => r * mesh.diagonal(),
+        Length::Relative(r) => r * diagonal,
     };
     if !(value.is_finite() && value > 0.0) {
         return Err(Error::Param(format!(
@@ -219,13 +214,13 @@ pub fn resolve_length(length: Length, mesh: &Mesh) -> Result<f32> {
 /// The attributes a prepared mesh gets, in buffer order.
 pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
     let mut a = Attribute::REQUIRED.to_vec();
-    // JOINTS_0/WEIGHTS_0 are only valid beside the skin that they index.
-    if mesh.rig.is_some() && mesh.joints.is_some() && mesh.weights.is_some() {
+    // The loader keeps JOINTS_0/WEIGHTS_0 only on a primitive its node skins.
+    if mesh.joints.is_some() && mesh.weights.is_some() {
         a.extend([Attribute::Joints0, Attribute::Weights0]);
     }
-    // With fur UVs of its own in TEXCOORD_0, the skin's texture reads the input's UVs here.
-    if mesh.fur_uvs.is_some() && mesh.uvs.is_some() && mesh.base_colour_texture.is_some() {
-        a.push(Attribute::Texcoord2);
+    // The skin's base colour texture is sampled at the skin's own UVs.
+    if mesh.uvs.is_some() && mesh.base_colour_texture.is_some() {
+        a.push(Attribute::ColourUv);
     }
     a
 }
@@ -236,7 +231,7 @@ pub fn bake_prepared(
     prepared: &PreparedMesh,
     length: f32,
     shells: u32,
-    noise: NoiseTexture,
+    noise: &NoiseTexture,
     params: &BakeParams,
 ) -> Result<BakedAsset> {
     params.check()?;
@@ -244,7 +239,6 @@ pub fn bake_prepared(
     let shell_count = shells;
     let base = &prepared.mesh;
     let shells = shells as usize;
-    let png = noise.to_png();
     // The refusal names the file that would have been written, and the input.
     let refuse = |message: String| Error::Refused {
         path: params.output.clone().unwrap_or_else(|| "output".into()),
@@ -279,10 +273,7 @@ pub fn bake_prepared(
     } else {
         Vec::new()
     };
-    let mut attributes = attributes_for(base);
-    if masks.is_some() {
-        attributes.push(Attribute::FurMask);
-    }
+    let attributes = attributes_for(base);
     let lod_levels: Vec<Vec<usize>> = if params.lods {
         (1..crate::format::lod_level_count(shells))
             .map(|k| crate::format::lod_level_shells(shells, k))
@@ -292,24 +283,17 @@ pub fn bake_prepared(
     };
     let counts = layout::Counts {
         base_vertices: base.vertex_count(),
-        base_indices: base.indices.len(),
         fur_base_indices: fur_base.len(),
         shells,
         fins: fins.len(),
         lod_shells: lod_levels.iter().map(Vec::len).collect(),
-        image_len: png.len(),
-        albedo_len: base
-            .base_colour_texture
-            .as_ref()
-            .map_or(0, |t| t.bytes.len()),
-        rig_len: base.rig.as_ref().map_or(0, |r| r.byte_len()),
     };
     let layout = Layout::new(&attributes, &counts).ok_or_else(|| {
         refuse(format!(
             "{} shells of {} vertices need {} vertices, more than 32-bit indices address",
             shells,
             base.vertex_count(),
-            (shells as u64 + 1) * base.vertex_count() as u64
+            shells as u64 * base.vertex_count() as u64
         ))
     })?;
     let estimate = layout.total as u64 + 4096;
@@ -325,10 +309,10 @@ pub fn bake_prepared(
         )));
     }
 
-    let constants: Vec<ShellConstants> = (0..=shells)
+    let constants: Vec<ShellConstants> = (1..=shells)
         .map(|k| shell_constants(k, shells, params))
         .collect();
-    // Nothing is filled here: the writer fills the buffer where it will live (BakedAsset).
+    // Nothing is filled here: the writer fills the data where it will live (BakedAsset).
     let plan = shells::Fill {
         base: prepared.clone(),
         length,
@@ -336,11 +320,11 @@ pub fn bake_prepared(
         fins: fins.clone(),
         fur_base: fur_base.clone(),
         masks: masks.clone(),
-        fin_colors: [fur_color(0.0, None, params), fur_color(1.0, None, params)],
+        fin_shades: [fur_shade(0.0, None, params), fur_shade(1.0, None, params)],
+        colours: colour::fur_colours(base, params.fur_colour, params.shader.base_colour),
         index_lists: std::iter::once((1..=shells).collect())
             .chain(lod_levels.iter().cloned())
             .collect(),
-        png,
     };
     let position_bounds = shells::position_bounds(&plan);
     let lods = std::iter::once((0, shells, params.density))
@@ -350,7 +334,7 @@ pub fn bake_prepared(
                 l.len(),
                 lod::matched_density(
                     params.noise_kind,
-                    &noise,
+                    noise,
                     shells,
                     l,
                     params.density,
@@ -368,13 +352,9 @@ pub fn bake_prepared(
         })
         .collect();
 
-    let mut shader = params.shader.clone();
-    shader.density = params.density;
-    shader.gravity_force = params.gravity_force.unwrap_or(0.3 * length);
-    shader.movement_scale = params.movement_scale.unwrap_or(0.5 * length);
     let extras = FurExtras {
         format_version: FORMAT_VERSION,
-        primitives: PrimitiveIndices::default(),
+        primitives: Primitives::default(),
         shells: shell_count,
         reference_shells: params.reference_shells,
         length,
@@ -387,7 +367,7 @@ pub fn bake_prepared(
         base_vertex_count: layout.base_vertices as u32,
         vertex_count: layout.vertex_count as u32,
         source: params.source.clone(),
-        shader_defaults: shader.clone(),
+        shader_defaults: shader_defaults(length, params),
         fins: params.fins.then(|| FinInfo {
             edges: fins.len() as u32,
             first_vertex: layout.first_fin_vertex() as u32,
@@ -395,11 +375,8 @@ pub fn bake_prepared(
         }),
         lods,
         fur_base_triangles: masks.as_ref().map(|_| (fur_base.len() / 3) as u32),
-        strand_width: base
-            .fur_uvs
-            .as_ref()
-            .and(params.strand_width)
-            .map(|w| w.resolve(base.diagonal())),
+        strand_width: None,
+        fur_colour_override: params.fur_colour.is_some(),
     };
     Ok(BakedAsset {
         name: if base.name.is_empty() {
@@ -412,31 +389,36 @@ pub fn bake_prepared(
         words: OnceLock::new(),
         position_bounds,
         extras,
-        noise,
-        base_colour: shader.base_colour,
-        rig: base.rig.clone(),
         quantization: None,
-        base_colour_texture: base.base_colour_texture.clone(),
-        inputs: Vec::new(),
+        morph_targets: fur_morph_targets(base, shells, &fins),
     })
 }
 
-/// Layer and stock-viewer colour of shell `k` of `n` (FORMAT.md).
-fn shell_constants(k: usize, n: usize, params: &BakeParams) -> ShellConstants {
-    let layer = k as f32 / n as f32;
-    // The skin (shell 0) is not tinted.
-    let color = if k == 0 {
-        [u16::MAX; 4]
-    } else {
-        fur_color(layer, Some(n), params)
-    };
-    ShellConstants { layer, color }
+/// The runtime parameters a file records for fur of `length` (scene units).
+pub fn shader_defaults(length: f32, params: &BakeParams) -> crate::format::ShaderDefaults {
+    let mut shader = params.shader.clone();
+    shader.density = params.density;
+    shader.gravity_force = params.gravity_force.unwrap_or(0.3 * length);
+    shader.movement_scale = params.movement_scale.unwrap_or(0.5 * length);
+    if let Some(c) = params.fur_colour {
+        shader.base_colour = c;
+    }
+    shader
 }
 
-/// Stock-viewer colour of fur at `layer`: root shadow in RGB, the mask's fade in alpha.
-/// `shells`: the shell count of a shell's stack (its threshold is its slab's, so a stock
-/// viewer's coverage holds as the count changes); `None` for a fin.
-fn fur_color(layer: f32, shells: Option<usize>, params: &BakeParams) -> [u16; 4] {
+/// Layer and stock-viewer shade of shell `k` of `n` (FORMAT.md).
+fn shell_constants(k: usize, n: usize, params: &BakeParams) -> ShellConstants {
+    let layer = k as f32 / n as f32;
+    ShellConstants {
+        layer,
+        shade: fur_shade(layer, Some(n), params),
+    }
+}
+
+/// Stock-viewer shade of fur at `layer`: the root shadow's tint in RGB (it multiplies the fur
+/// colour), the fade in alpha. `shells`: the shell count of a shell's stack (its threshold is
+/// its slab's, so a stock viewer's coverage holds as the count changes); `None` for a fin.
+fn fur_shade(layer: f32, shells: Option<usize>, params: &BakeParams) -> [f32; 4] {
     let s = &params.shader;
     let t = (layer * s.shadow_range).clamp(0.0, 1.0);
     let rgb = s.shadow_colour.map(|c| c + (1.0 - c) * t);
@@ -456,8 +438,7 @@ fn fur_color(layer: f32, shells: Option<usize>, params: &BakeParams) -> [u16; 4]
         }),
     };
     let alpha = threshold.map_or(0.0, |t| (ALPHA_CUTOFF / t.max(ALPHA_CUTOFF)).min(1.0));
-    let unorm = |v: f32| (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
-    [unorm(rgb[0]), unorm(rgb[1]), unorm(rgb[2]), unorm(alpha)]
+    [rgb[0], rgb[1], rgb[2], alpha]
 }
 
 #[cfg(test)]
@@ -465,7 +446,7 @@ mod tests {
     use super::*;
     use crate::{demo, params::Shells, pipeline::bake, write};
 
-    /// The exact bounds of the POSITION values in the filled buffer.
+    /// The exact bounds of the POSITION values in the filled data.
     fn filled_bounds(asset: &BakedAsset) -> (Vec3, Vec3) {
         let r = asset.layout.range(Attribute::Position).unwrap();
         let p: &[[f32; 3]] = bytemuck::cast_slice(&asset.bin()[r.offset..r.offset + r.len]);
@@ -504,8 +485,9 @@ mod tests {
     #[test]
     fn bounds_computed_before_the_fill_are_the_filled_bounds() {
         for (label, mesh, params) in cases() {
-            let asset = bake(&mesh, &params).unwrap();
-            assert_eq!(asset.position_bounds, filled_bounds(&asset), "{label}");
+            let scene = bake(&mesh, &params).unwrap();
+            let asset = &scene.furs[0].asset;
+            assert_eq!(asset.position_bounds, filled_bounds(asset), "{label}");
         }
     }
 
@@ -515,18 +497,34 @@ mod tests {
         for (label, mesh, params) in cases() {
             let path = dir.path().join("a.glb");
             // Filled straight into the file, before any in-memory fill.
-            let asset = bake(&mesh, &params).unwrap();
-            write::write_glb(&asset, &path).unwrap();
+            let scene = bake(&mesh, &params).unwrap();
+            write::write_glb(&scene, &path).unwrap();
             let in_place = std::fs::read(&path).unwrap();
             // The in-memory buffer, then the file again from it.
-            assert!(in_place == write::glb_bytes(&asset), "{label}");
-            write::write_glb(&asset, &path).unwrap();
+            assert!(in_place == write::glb_bytes(&scene), "{label}");
+            write::write_glb(&scene, &path).unwrap();
             assert!(in_place == std::fs::read(&path).unwrap(), "{label}");
-            // .gltf: its .bin is the buffer before the images.
-            let fresh = bake(&mesh, &params).unwrap();
-            write::write_gltf(&fresh, &dir.path().join("b.gltf")).unwrap();
-            let bin = std::fs::read(dir.path().join("b.bin")).unwrap();
-            assert!(bin == asset.bin()[..asset.layout.image.offset], "{label}");
         }
+    }
+
+    #[test]
+    fn morph_targets_are_repeated_on_every_shell_and_fin() {
+        let mut mesh = demo::cube(1.0);
+        let up = vec![glam::Vec3::Y; mesh.vertex_count()];
+        mesh.morph_targets = vec![crate::mesh::MorphTarget {
+            positions: up,
+            normals: None,
+        }];
+        let params = BakeParams {
+            shells: Shells::Fixed(3),
+            fins: true,
+            ..BakeParams::default()
+        };
+        let scene = bake(&mesh, &params).unwrap();
+        let asset = &scene.furs[0].asset;
+        assert_eq!(asset.morph_targets.len(), 1);
+        let t = &asset.morph_targets[0];
+        assert_eq!(t.positions.len(), asset.layout.vertex_count);
+        assert!(t.positions.iter().all(|p| *p == [0.0, 1.0, 0.0]));
     }
 }

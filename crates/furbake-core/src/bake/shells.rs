@@ -1,6 +1,7 @@
-//! Filling the merged buffer in parallel: every shell `k` of every attribute is an independent,
-//! disjoint slice, written exactly once; fins follow the shells in every attribute; the index
-//! lists (skin, fur, each level of detail) repeat the base triangle order per shell.
+//! Filling one fur primitive's data in parallel: every shell `k` of every attribute is an
+//! independent, disjoint slice, written exactly once; fins follow the shells in every
+//! attribute; the index lists (the fur's, each level of detail's) repeat the base triangle
+//! order per shell.
 //!
 //! The fill is a [`Fill`] plan kept by the asset and run once, straight into the bytes where
 //! the buffer will live (the output file's mapping, write/mod.rs), so the position bounds the
@@ -14,11 +15,12 @@ use super::layout::{Attribute, Component, Layout};
 use super::masks::Masks;
 use crate::prepare::PreparedMesh;
 
-/// What one shell's vertices share: the layer and the stock-viewer colour.
+/// What one shell's vertices share: the layer and the stock-viewer root shadow and fade.
 #[derive(Debug, Clone, Copy)]
 pub struct ShellConstants {
     pub layer: f32,
-    pub color: [u16; 4],
+    /// The root shadow's tint (multiplies the fur colour) in RGB, the fade in A.
+    pub shade: [f32; 4],
 }
 
 /// Everything the fill needs, owned so that the asset can keep it until the buffer is written.
@@ -26,18 +28,18 @@ pub struct ShellConstants {
 pub struct Fill {
     pub base: PreparedMesh,
     pub length: f32,
-    /// Shells 0..=N.
+    /// Shells 1..=N.
     pub shells: Vec<ShellConstants>,
     pub fins: Vec<FinEdge>,
     /// The base triangles every fur shell repeats (all, or the furry ones with masks).
     pub fur_base: Vec<u32>,
     pub masks: Option<Masks>,
-    /// Stock-viewer colours of a fin's root and tip vertices.
-    pub fin_colors: [[u16; 4]; 2],
+    /// Stock-viewer shades of a fin's root and tip vertices.
+    pub fin_shades: [[f32; 4]; 2],
+    /// The fur colour per base vertex (linear RGB): the skin material's, or `--fur-colour`.
+    pub colours: Vec<[f32; 3]>,
     /// The fur primitive's and each level's shells (1-based), innermost first.
     pub index_lists: Vec<Vec<usize>>,
-    /// The noise texture's PNG bytes (the buffer's image range).
-    pub png: Vec<u8>,
 }
 
 impl Fill {
@@ -102,58 +104,50 @@ pub fn fill(layout: &Layout, bytes: &mut [u8], f: &Fill) {
         .iter()
         .map(|(_, r)| (r.offset, r.len))
         .collect();
-    ranges.push((layout.skin_indices.offset, layout.skin_indices.len));
     ranges.push((layout.fur_indices.offset, layout.fur_indices.len));
     ranges.extend(layout.lod_indices.iter().map(|(_, _, r)| (r.offset, r.len)));
     let mut pieces = carve(bytes, &ranges).into_iter();
     let attribute_pieces: Vec<_> = pieces.by_ref().take(layout.attributes.len()).collect();
-    let skin = pieces.next().expect("skin index range");
     let index_pieces: Vec<_> = pieces.collect();
 
     let v = layout.base_vertices;
-    let shell_vertices = v * (layout.shells + 1);
+    let shell_vertices = v * layout.shells;
     for ((attribute, _), piece) in layout.attributes.iter().zip(attribute_pieces) {
         let element = attribute.element_size();
         let (shell_part, fin_part) = piece.split_at_mut(shell_vertices * element);
         shell_part
             .par_chunks_mut((element * v).max(1))
             .enumerate()
-            .for_each(|(k, chunk)| fill_attribute(*attribute, k, chunk, f));
+            .for_each(|(j, chunk)| fill_attribute(*attribute, j, chunk, f));
         fill_fins(*attribute, fin_part, f);
     }
 
-    let (base, fur_base) = (&f.base.mesh.indices, f.fur_base.as_slice());
+    let fur_base = f.fur_base.as_slice();
     let fin_indices = super::fins::fin_indices(f.fins.len(), shell_vertices as u32);
-    // The skin is shell 0 alone; the fur and every level add the fins after their shells.
-    let lists = std::iter::once((skin, &[0usize][..], &[][..], base.as_slice())).chain(
-        index_pieces
-            .into_iter()
-            .zip(&f.index_lists)
-            .map(|(p, l)| (p, l.as_slice(), fin_indices.as_slice(), fur_base)),
-    );
-    for (piece, shells, fins, triangles) in lists {
+    // The fur and every level add the fins after their shells.
+    for (piece, shells) in index_pieces.into_iter().zip(&f.index_lists) {
         match layout.index_component {
             Component::U16 => write_list::<u16>(
                 bytemuck::cast_slice_mut(piece),
-                triangles,
+                fur_base,
                 v,
                 shells,
-                fins,
+                &fin_indices,
                 |i| i as u16,
             ),
             _ => write_list::<u32>(
                 bytemuck::cast_slice_mut(piece),
-                triangles,
+                fur_base,
                 v,
                 shells,
-                fins,
+                &fin_indices,
                 |i| i,
             ),
         }
     }
 }
 
-/// One index list: the base triangles once per listed shell, then the fins.
+/// One index list: the base triangles once per listed shell (1-based), then the fins.
 fn write_list<T: Send>(
     out: &mut [T],
     base: &[u32],
@@ -167,7 +161,7 @@ fn write_list<T: Send>(
         .par_chunks_mut(base.len().max(1))
         .zip(shells)
         .for_each(|(chunk, &k)| {
-            let offset = (k * v) as u32;
+            let offset = ((k - 1) * v) as u32;
             for (o, &i) in chunk.iter_mut().zip(base) {
                 *o = convert(i + offset);
             }
@@ -177,10 +171,10 @@ fn write_list<T: Send>(
     }
 }
 
-/// Fill shell `k` of one attribute.
-fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill) {
+/// Fill shell `j + 1` of one attribute.
+fn fill_attribute(attribute: Attribute, j: usize, chunk: &mut [u8], f: &Fill) {
     let mesh = &f.base.mesh;
-    let shell = f.shells[k];
+    let shell = f.shells[j];
     match attribute {
         Attribute::Position => {
             let out: &mut [[f32; 3]] = bytemuck::cast_slice_mut(chunk);
@@ -193,8 +187,13 @@ fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill) {
             mesh.normals.as_deref().expect("prepared mesh has normals"),
         ),
         Attribute::Texcoord0 => copy(chunk, fur_uvs(mesh)),
-        Attribute::Texcoord2 => copy(chunk, mesh.uvs.as_deref().expect("TEXCOORD_2 needs UVs")),
-        Attribute::FurDirection => copy(chunk, &f.base.directions),
+        Attribute::ColourUv => copy(chunk, mesh.uvs.as_deref().expect("TEXCOORD_3 needs UVs")),
+        Attribute::Fur => {
+            let out: &mut [[f32; 4]] = bytemuck::cast_slice_mut(chunk);
+            for (o, d) in out.iter_mut().zip(&f.base.directions) {
+                *o = [d.x, d.y, d.z, shell.layer];
+            }
+        }
         Attribute::Joints0 => copy(
             chunk,
             mesh.joints.as_deref().expect("skinned mesh has joints"),
@@ -206,22 +205,35 @@ fn fill_attribute(attribute: Attribute, k: usize, chunk: &mut [u8], f: &Fill) {
         Attribute::Texcoord1 => {
             bytemuck::cast_slice_mut::<u8, [f32; 2]>(chunk).fill([shell.layer, 0.0])
         }
-        Attribute::Layer => bytemuck::cast_slice_mut::<u8, f32>(chunk).fill(shell.layer),
-        Attribute::Color0 => bytemuck::cast_slice_mut::<u8, [u16; 4]>(chunk).fill(shell.color),
-        Attribute::FurMask => {
-            let m = f
-                .masks
-                .as_ref()
-                .expect("_FUR_MASK is only laid out with masks");
-            for ((o, &l), &d) in bytemuck::cast_slice_mut::<u8, [f32; 2]>(chunk)
-                .iter_mut()
-                .zip(&m.length)
-                .zip(&m.density)
-            {
-                *o = [l, d];
+        Attribute::Color0 => {
+            let out: &mut [[u16; 4]] = bytemuck::cast_slice_mut(chunk);
+            for (o, c) in out.iter_mut().zip(&f.colours) {
+                *o = stock_colour(*c, shell.shade);
+            }
+        }
+        Attribute::FurFactors => {
+            let out: &mut [[f32; 2]] = bytemuck::cast_slice_mut(chunk);
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = factors(f.masks.as_ref(), i);
             }
         }
     }
+}
+
+/// COLOR_0 of a vertex of fur colour `colour` (linear) under a shell's shade.
+fn stock_colour(colour: [f32; 3], shade: [f32; 4]) -> [u16; 4] {
+    let unorm = |v: f32| (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
+    [
+        unorm(colour[0] * shade[0]),
+        unorm(colour[1] * shade[1]),
+        unorm(colour[2] * shade[2]),
+        unorm(shade[3]),
+    ]
+}
+
+/// `TEXCOORD_2`: (length factor, density factor), `(1, 1)` without masks.
+fn factors(masks: Option<&Masks>, i: usize) -> [f32; 2] {
+    masks.map_or([1.0, 1.0], |m| [m.length[i], m.density[i]])
 }
 
 /// The noise coordinates: the fur's own UVs, or (format version 1) the mesh's.
@@ -246,27 +258,23 @@ fn fill_fins(attribute: Attribute, chunk: &mut [u8], f: &Fill) {
             let i = if *is_b { fin.b } else { fin.a } as usize;
             let d = f.base.directions[i];
             match attribute {
-                Attribute::FurMask => {
-                    let m = f
-                        .masks
-                        .as_ref()
-                        .expect("_FUR_MASK is only laid out with masks");
-                    o.copy_from_slice(bytemuck::bytes_of(&[m.length[i], m.density[i]]));
+                Attribute::FurFactors => {
+                    o.copy_from_slice(bytemuck::bytes_of(&factors(f.masks.as_ref(), i)))
                 }
                 Attribute::Position => {
                     o.copy_from_slice(bytemuck::bytes_of(&f.position(i, *layer).to_array()))
                 }
                 Attribute::Normal => o.copy_from_slice(bytemuck::bytes_of(&fin.normal.to_array())),
                 Attribute::Texcoord0 => o.copy_from_slice(bytemuck::bytes_of(&fur_uvs(mesh)[i])),
-                Attribute::Texcoord2 => {
+                Attribute::ColourUv => {
                     o.copy_from_slice(bytemuck::bytes_of(&mesh.uvs.as_ref().expect("UVs")[i]))
                 }
                 Attribute::Texcoord1 => o.copy_from_slice(bytemuck::bytes_of(&[*layer, 1.0f32])),
-                Attribute::Layer => o.copy_from_slice(bytemuck::bytes_of(layer)),
-                Attribute::FurDirection => o.copy_from_slice(bytemuck::bytes_of(&d.to_array())),
-                Attribute::Color0 => {
-                    o.copy_from_slice(bytemuck::bytes_of(&f.fin_colors[(*layer > 0.5) as usize]))
-                }
+                Attribute::Fur => o.copy_from_slice(bytemuck::bytes_of(&[d.x, d.y, d.z, *layer])),
+                Attribute::Color0 => o.copy_from_slice(bytemuck::bytes_of(&stock_colour(
+                    f.colours[i],
+                    f.fin_shades[(*layer > 0.5) as usize],
+                ))),
                 Attribute::Joints0 => o.copy_from_slice(bytemuck::bytes_of(
                     &mesh.joints.as_ref().expect("joints")[i],
                 )),

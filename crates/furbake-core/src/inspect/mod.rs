@@ -4,6 +4,9 @@
 
 pub mod check;
 pub mod read;
+mod read_v2;
 
 pub use check::{check, check_baked, Report};
-pub use read::{read_baked, BakedFile};
+pub use read::{
+    read_baked, AlphaMode, BakedFile, ColourImage, DrawPart, FurView, MaterialLook, PartKind,
+};

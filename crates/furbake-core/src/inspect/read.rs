@@ -1,5 +1,6 @@
-//! Reading a baked file back: [`read_baked`] decodes the merged buffer (dequantising a
-//! `--quantize` file), the extras, the noise image and the rig.
+//! Reading a baked file back: [`read_baked`] decodes it into one merged view (dequantising a
+//! `--quantize` file), with the extras, the noise image and the rig: version 1 here, version 2
+//! in [`super::read_v2`].
 
 use std::path::Path;
 
@@ -7,7 +8,7 @@ use gltf::mesh::Semantic;
 
 use crate::{
     error::{Error, Result},
-    format::{Attribute, FurExtras, FORMAT_VERSION},
+    format::{v1, Attribute, FurExtras, FurPrimitive, Primitives, FORMAT_VERSION},
     load::document::check_accessor,
     noise::NoiseTexture,
     rig::Rig,
@@ -44,13 +45,160 @@ pub struct BakedFile {
     pub size_budget: Vec<(String, u64)>,
     /// The skin, node hierarchy and animations, when the file is skinned.
     pub rig: Option<Rig>,
+    /// Each fur primitive of the merged view, for the rules of FORMAT.md (one in a version-1
+    /// file).
+    pub furs: Vec<FurView>,
+    /// The UV each vertex samples its part's base colour texture at ([0,0] where the part has none).
+    pub colour_uvs: Vec<[f32; 2]>,
+    /// What to draw, in draw order: every skin part first, then every fur part.
+    pub parts: Vec<DrawPart>,
+    /// The materials the parts use.
+    pub materials: Vec<MaterialLook>,
+    /// `--fur-colour` was given: the fur takes `extras.shader_defaults.base_colour`, not its material's.
+    pub fur_colour_override: bool,
     /// Every image of the file with what its header says: `Ok((width, height))`, or why it
     /// does not read as a PNG or JPEG (e.g. zeros where the bytes should be).
     pub images: Vec<(String, std::result::Result<(u32, u32), String>)>,
 }
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PartKind {
+    Skin,
+    Fur,
+}
+#[derive(Debug, Clone)]
+pub struct DrawPart {
+    pub kind: PartKind,
+    /// Range into `skin_indices` (Skin) or `fur_indices` (Fur).
+    pub indices: std::ops::Range<usize>,
+    /// Fur only: the part's range in each of `lod_indices` (parallel to it).
+    pub lod_ranges: Vec<std::ops::Range<usize>>,
+    /// Index into `materials`.
+    pub material: usize,
+}
+#[derive(Debug, Clone)]
+pub enum AlphaMode {
+    Opaque,
+    Mask(f32),
+    Blend,
+}
+#[derive(Debug, Clone)]
+pub struct MaterialLook {
+    pub name: String,
+    /// Linear RGBA.
+    pub base_colour_factor: [f32; 4],
+    /// Decoded RGBA8 (sRGB-encoded) base colour texture, when the material has one.
+    pub base_colour_texture: Option<ColourImage>,
+    pub double_sided: bool,
+    pub alpha_mode: AlphaMode,
+}
+#[derive(Debug, Clone)]
+pub struct ColourImage {
+    pub width: u32,
+    pub height: u32,
+    pub rgba8: Vec<u8>,
+}
+
+/// What a glTF material looks like to a viewer: its factor, its decoded base colour texture
+/// (`None`, with the reason in `warnings`, when it does not decode), its sidedness and alpha.
+pub(super) fn material_look(
+    material: &gltf::Material,
+    buffers: &[Vec<u8>],
+    base_dir: &Path,
+    warnings: &mut Vec<String>,
+) -> MaterialLook {
+    let pbr = material.pbr_metallic_roughness();
+    let texture = pbr.base_color_texture().and_then(|info| {
+        let image = info.texture().source();
+        let decoded = image_bytes(&image, buffers, base_dir).and_then(|b| {
+            image::load_from_memory(&b)
+                .map_err(|e| format!("does not decode: {e}"))
+                .map(|i| i.to_rgba8())
+        });
+        match decoded {
+            Ok(i) => Some(ColourImage {
+                width: i.width(),
+                height: i.height(),
+                rgba8: i.into_raw(),
+            }),
+            Err(e) => {
+                warnings.push(format!("image {}: {e}", image.index()));
+                None
+            }
+        }
+    });
+    MaterialLook {
+        name: material.name().unwrap_or("").to_string(),
+        base_colour_factor: pbr.base_color_factor(),
+        base_colour_texture: texture,
+        double_sided: material.double_sided(),
+        alpha_mode: match material.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+            gltf::material::AlphaMode::Mask => AlphaMode::Mask(material.alpha_cutoff().unwrap_or(0.5)),
+            gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+        },
+    }
+}
+
+/// An image's encoded bytes.
+pub(super) fn image_bytes(
+    image: &gltf::Image,
+    buffers: &[Vec<u8>],
+    base_dir: &Path,
+) -> std::result::Result<Vec<u8>, String> {
+    Ok(match image.source() {
+        gltf::image::Source::View { view, .. } => buffers
+            .get(view.buffer().index())
+            .and_then(|d| d.get(view.offset()..view.offset().checked_add(view.length())?))
+            .ok_or("its buffer view is out of range")?
+            .to_vec(),
+        gltf::image::Source::Uri { uri, .. } => {
+            match crate::load::uri::resolve(uri, base_dir, false)? {
+                crate::load::uri::Resolved::Data(d) => d,
+                crate::load::uri::Resolved::File(p) => {
+                    std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?
+                }
+            }
+        }
+    })
+}
+
+/// Where one fur primitive lies in the merged view: its vertices from `first_vertex`
+/// (shell `k` of its `N` at `first_vertex + (k - 1) * base_vertex_count`, then its fins), its
+/// range of `fur_indices` and of each of `lod_indices`. `record` is its `extras` entry, with
+/// its fins counted from its own first vertex and its `length` in the merged view's units.
+#[derive(Debug, Clone)]
+pub struct FurView {
+    pub record: FurPrimitive,
+    pub first_vertex: usize,
+    pub indices: std::ops::Range<usize>,
+    pub lod_ranges: Vec<std::ops::Range<usize>>,
+    /// Its POSITION accessor's declared min and max, and the bounds of its data, in its
+    /// mesh's space (dequantised).
+    pub declared_bounds: Option<([f32; 3], [f32; 3])>,
+    pub data_bounds: ([f32; 3], [f32; 3]),
+}
+
+/// The bounds of some positions.
+pub(super) fn bounds_of(positions: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for p in positions {
+        for i in 0..3 {
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    }
+    (lo, hi)
+}
+
+/// A version-1 custom attribute's semantic.
+fn custom(name: &str) -> Semantic {
+    Semantic::Extras(name.trim_start_matches('_').to_string())
+}
+
 /// The rig of a parsed baked file: the skin of the node that carries the mesh.
-fn read_rig(gltf: &gltf::Gltf, buffers: &[Vec<u8>]) -> std::result::Result<Option<Rig>, String> {
+pub(super) fn read_rig(gltf: &gltf::Gltf, buffers: &[Vec<u8>]) -> std::result::Result<Option<Rig>, String> {
     let Some((node, skin)) = gltf
         .nodes()
         .find_map(|n| Some((n.index(), n.skin()?)).filter(|_| n.mesh().is_some()))
@@ -71,7 +219,7 @@ fn read_rig(gltf: &gltf::Gltf, buffers: &[Vec<u8>]) -> std::result::Result<Optio
 
 /// Read a float-valued attribute whatever its storage: FLOAT, or (KHR_mesh_quantization)
 /// normalised or plain 8/16-bit integers, decoded to f32 by the glTF rules.
-fn read_float_attr<const N: usize>(
+pub(super) fn read_float_attr<const N: usize>(
     primitive: &gltf::Primitive,
     semantic: Semantic,
     buffers: &[Vec<u8>],
@@ -117,7 +265,7 @@ fn read_float_attr<const N: usize>(
     Ok(Some((out, accessor.data_type() != DataType::F32)))
 }
 
-fn read_attr<T: gltf::accessor::Item>(
+pub(super) fn read_attr<T: gltf::accessor::Item>(
     primitive: &gltf::Primitive,
     semantic: Semantic,
     buffers: &[Vec<u8>],
@@ -140,6 +288,106 @@ fn read_attr<T: gltf::accessor::Item>(
     Ok(Some(iter.collect()))
 }
 
+/// The `extras.furbake` of a mesh, if it has one.
+pub(super) fn mesh_extras(mesh: &gltf::Mesh) -> std::result::Result<Option<FurExtras>, String> {
+    mesh.extras()
+        .as_ref()
+        .map(|raw| FurExtras::from_extras_json(raw.get()))
+        .transpose()
+        .map(Option::flatten)
+}
+
+/// An index list, as `u32`.
+pub(super) fn index_list(
+    accessor: gltf::Accessor,
+    buffers: &[Vec<u8>],
+    what: &str,
+) -> std::result::Result<Vec<u32>, String> {
+    check_accessor(&accessor, buffers, what)?;
+    let get = |b: gltf::Buffer| buffers.get(b.index()).map(Vec::as_slice);
+    let cannot = || format!("cannot read {what}");
+    Ok(match accessor.data_type() {
+        gltf::accessor::DataType::U8 => gltf::accessor::Iter::<u8>::new(accessor, get)
+            .ok_or_else(cannot)?
+            .map(u32::from)
+            .collect(),
+        gltf::accessor::DataType::U16 => gltf::accessor::Iter::<u16>::new(accessor, get)
+            .ok_or_else(cannot)?
+            .map(u32::from)
+            .collect(),
+        gltf::accessor::DataType::U32 => gltf::accessor::Iter::<u32>::new(accessor, get)
+            .ok_or_else(cannot)?
+            .collect(),
+        other => return Err(format!("{what} are {other:?}, not unsigned integers")),
+    })
+}
+
+/// The noise texture of a fur material (its base colour texture), decoded.
+pub(super) fn read_noise(
+    material: gltf::Material,
+    buffers: &[Vec<u8>],
+    base_dir: &Path,
+) -> std::result::Result<(NoiseTexture, u64), String> {
+    let texture = material
+        .pbr_metallic_roughness()
+        .base_color_texture()
+        .ok_or("fur material has no baseColorTexture (the noise)")?;
+    let png: Vec<u8> = match texture.texture().source().source() {
+        gltf::image::Source::View { view, .. } => {
+            let data = buffers
+                .get(view.buffer().index())
+                .ok_or("noise image buffer missing")?;
+            data.get(view.offset()..view.offset() + view.length())
+                .ok_or("noise image view out of range")?
+                .to_vec()
+        }
+        gltf::image::Source::Uri { uri, .. } => {
+            match crate::load::uri::resolve(uri, base_dir, false)? {
+                crate::load::uri::Resolved::Data(d) => d,
+                crate::load::uri::Resolved::File(p) => {
+                    std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?
+                }
+            }
+        }
+    };
+    let img = image::load_from_memory_with_format(&png, image::ImageFormat::Png)
+        .map_err(|e| format!("noise image: {e}"))?
+        .to_rgba8();
+    if img.width() != img.height() {
+        return Err(format!(
+            "noise image is {}x{}, not square",
+            img.width(),
+            img.height()
+        ));
+    }
+    Ok((
+        NoiseTexture {
+            size: img.width(),
+            rgba: img.into_raw(),
+        },
+        png.len() as u64,
+    ))
+}
+
+/// Every image of the file with what its header says.
+pub(super) fn image_headers(
+    gltf: &gltf::Gltf,
+    buffers: &[Vec<u8>],
+    base_dir: &Path,
+) -> Vec<(String, std::result::Result<(u32, u32), String>)> {
+    gltf.images()
+        .map(|image| {
+            let label = format!(
+                "image {} ({})",
+                image.index(),
+                image.name().unwrap_or("unnamed")
+            );
+            (label, image_header(&image, buffers, base_dir))
+        })
+        .collect()
+}
+
+/// Read a baked file of format version 1 or 2 into one merged view.
 pub fn read_baked(path: &Path) -> Result<BakedFile> {
     let (gltf, buffers) = crate::load::read_document(path)?;
     let file_bytes = std::fs::metadata(path)
@@ -152,29 +400,53 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         path: path.into(),
         message,
     };
-    let base_dir = path.parent().unwrap_or(Path::new("."));
-    let mesh = gltf.meshes().next().ok_or_else(|| bad("no mesh".into()))?;
-    let extras: FurExtras = mesh
-        .extras()
-        .as_ref()
-        .map(|raw| FurExtras::from_extras_json(raw.get()))
-        .transpose()
-        .map_err(bad)?
-        .flatten()
-        .ok_or_else(|| bad("not a furbake file: the mesh has no extras.furbake".into()))?;
-    if extras.format_version != FORMAT_VERSION {
-        return Err(bad(format!(
-            "furbake format version {} (this build reads {FORMAT_VERSION})",
-            extras.format_version
-        )));
+    let mut furry = None;
+    for mesh in gltf.meshes() {
+        if let Some(extras) = mesh_extras(&mesh).map_err(bad)? {
+            furry = Some((mesh, extras));
+            break;
+        }
     }
+    let (mesh, extras) = furry
+        .ok_or_else(|| bad("not a furbake file: no mesh has extras.furbake".into()))?;
+    match extras.format_version {
+        1 => read_v1(path, &gltf, &buffers, mesh, extras, file_bytes),
+        FORMAT_VERSION => super::read_v2::read(path, &gltf, &buffers, file_bytes),
+        v => Err(bad(format!(
+            "furbake format version {v} (this build reads 1 and {FORMAT_VERSION})"
+        ))),
+    }
+}
+
+/// A version-1 file: one mesh of two primitives sharing the merged buffer.
+fn read_v1(
+    path: &Path,
+    gltf: &gltf::Gltf,
+    buffers: &[Vec<u8>],
+    mesh: gltf::Mesh,
+    extras: FurExtras,
+    file_bytes: u64,
+) -> Result<BakedFile> {
+    let bad = |message: String| Error::Gltf {
+        path: path.into(),
+        message,
+    };
+    let base_dir = path.parent().unwrap_or(Path::new("."));
+    let pair = match &extras.primitives {
+        Primitives::Pair(p) => p.clone(),
+        Primitives::List(_) => {
+            return Err(bad(
+                "format version 1 with a version-2 primitives list".into(),
+            ))
+        }
+    };
     let prims: Vec<_> = mesh.primitives().collect();
     let (skin, fur) = (
         prims
-            .get(extras.primitives.skin as usize)
+            .get(pair.skin as usize)
             .ok_or_else(|| bad("skin primitive missing".into()))?,
         prims
-            .get(extras.primitives.fur as usize)
+            .get(pair.fur as usize)
             .ok_or_else(|| bad("fur primitive missing".into()))?,
     );
     fn need<T>(v: Option<T>, name: &str, path: &Path) -> Result<T> {
@@ -192,15 +464,24 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
             )?
         };
     }
+    macro_rules! custom_floats {
+        ($n:literal, $name:expr) => {
+            need(
+                read_float_attr::<$n>(fur, custom($name), &buffers).map_err(bad)?,
+                $name,
+                path,
+            )?
+        };
+    }
     let (mut positions, quantized_positions) = floats!(3, Attribute::Position);
     let (normals, _) = floats!(3, Attribute::Normal);
     let (uvs, _) = floats!(2, Attribute::Texcoord0);
     let (texcoord1, quantized_layers) = floats!(2, Attribute::Texcoord1);
-    let (layers, _) = floats!(1, Attribute::Layer);
+    let (layers, _) = custom_floats!(1, v1::LAYER);
     let layers: Vec<f32> = layers.into_iter().map(|[l]| l).collect();
-    let (directions, _) = floats!(3, Attribute::FurDirection);
+    let (directions, _) = custom_floats!(3, v1::FUR_DIRECTION);
     let (colors, _) = floats!(4, Attribute::Color0);
-    let masks = read_float_attr::<2>(fur, Attribute::FurMask.semantic(), &buffers)
+    let masks = read_float_attr::<2>(fur, custom(v1::FUR_MASK), &buffers)
         .map_err(bad)?
         .map(|(m, _)| m);
     let quantized = quantized_positions || quantized_layers;
@@ -222,7 +503,7 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         read_attr::<[u16; 4]>(fur, Attribute::Joints0.semantic(), &buffers).map_err(bad)?;
     let weights =
         read_attr::<[f32; 4]>(fur, Attribute::Weights0.semantic(), &buffers).map_err(bad)?;
-    let rig = read_rig(&gltf, &buffers).map_err(bad)?;
+    let rig = read_rig(gltf, buffers).map_err(bad)?;
     let indices = |p: &gltf::Primitive, what: &str| -> std::result::Result<Vec<u32>, String> {
         let accessor = p
             .indices()
@@ -235,12 +516,7 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         ) {
             return Err(format!("{what} indices are not unsigned integers"));
         }
-        let reader = p.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
-        Ok(reader
-            .read_indices()
-            .ok_or(format!("cannot read {what} indices"))?
-            .into_u32()
-            .collect())
+        index_list(accessor, buffers, what)
     };
     let skin_indices = indices(skin, "skin").map_err(bad)?;
     let fur_indices = indices(fur, "fur").map_err(bad)?;
@@ -306,59 +582,33 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         }
     }
 
-    let texture = fur
-        .material()
-        .pbr_metallic_roughness()
-        .base_color_texture()
-        .ok_or_else(|| bad("fur material has no baseColorTexture (the noise)".into()))?;
-    let png: Vec<u8> = match texture.texture().source().source() {
-        gltf::image::Source::View { view, .. } => {
-            let data = buffers
-                .get(view.buffer().index())
-                .ok_or_else(|| bad("noise image buffer missing".into()))?;
-            data.get(view.offset()..view.offset() + view.length())
-                .ok_or_else(|| bad("noise image view out of range".into()))?
-                .to_vec()
-        }
-        gltf::image::Source::Uri { uri, .. } => {
-            match crate::load::uri::resolve(uri, base_dir, false).map_err(bad)? {
-                crate::load::uri::Resolved::Data(d) => d,
-                crate::load::uri::Resolved::File(p) => {
-                    std::fs::read(&p).map_err(|source| Error::Io {
-                        path: p.clone(),
-                        source,
-                    })?
-                }
-            }
-        }
-    };
+    let (noise, png_len) = read_noise(fur.material(), &buffers, base_dir).map_err(bad)?;
     let mut size_budget = size_budget;
-    size_budget.push(("noise image (PNG)".to_string(), png.len() as u64));
-    let img = image::load_from_memory_with_format(&png, image::ImageFormat::Png)
-        .map_err(|e| bad(format!("noise image: {e}")))?
-        .to_rgba8();
-    if img.width() != img.height() {
-        return Err(bad(format!(
-            "noise image is {}x{}, not square",
-            img.width(),
-            img.height()
-        )));
-    }
-    let noise = NoiseTexture {
-        size: img.width(),
-        rgba: img.into_raw(),
-    };
-    let images = gltf
-        .images()
-        .map(|image| {
-            let label = format!(
-                "image {} ({})",
-                image.index(),
-                image.name().unwrap_or("unnamed")
-            );
-            (label, image_header(&image, &buffers, base_dir))
-        })
-        .collect();
+    size_budget.push(("noise image (PNG)".to_string(), png_len));
+    let images = image_headers(gltf, &buffers, base_dir);
+    // The one fur primitive: shells 1..=N after shell 0 (the skin's vertices).
+    let v = extras.base_vertex_count as usize;
+    let furs = vec![FurView {
+        record: FurPrimitive {
+            skin: pair.skin,
+            fur: pair.fur,
+            material: None,
+            base_vertex_count: extras.base_vertex_count,
+            vertex_count: extras.vertex_count.saturating_sub(extras.base_vertex_count),
+            length: extras.length,
+            fins: extras.fins.clone().map(|f| crate::format::FinInfo {
+                first_vertex: f.first_vertex.saturating_sub(v as u32),
+                ..f
+            }),
+            lods: extras.lods.clone(),
+            fur_base_triangles: extras.fur_base_triangles,
+        },
+        first_vertex: v,
+        indices: 0..fur_indices.len(),
+        lod_ranges: lod_indices.iter().map(|l| 0..l.len()).collect(),
+        declared_bounds: position_min_max,
+        data_bounds: bounds_of(&positions),
+    }];
     Ok(BakedFile {
         positions,
         normals,
@@ -381,31 +631,22 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         masks,
         size_budget,
         rig,
+        furs,
         images,
+        colour_uvs: Vec::new(),
+        parts: Vec::new(),
+        materials: Vec::new(),
+        fur_colour_override: false,
     })
 }
 
 /// The size an image's header declares, read without decoding the pixels.
-fn image_header(
+pub(super) fn image_header(
     image: &gltf::Image,
     buffers: &[Vec<u8>],
     base_dir: &Path,
 ) -> std::result::Result<(u32, u32), String> {
-    let bytes = match image.source() {
-        gltf::image::Source::View { view, .. } => buffers
-            .get(view.buffer().index())
-            .and_then(|d| d.get(view.offset()..view.offset().checked_add(view.length())?))
-            .ok_or("its buffer view is out of range")?
-            .to_vec(),
-        gltf::image::Source::Uri { uri, .. } => {
-            match crate::load::uri::resolve(uri, base_dir, false)? {
-                crate::load::uri::Resolved::Data(d) => d,
-                crate::load::uri::Resolved::File(p) => {
-                    std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?
-                }
-            }
-        }
-    };
+    let bytes = image_bytes(image, buffers, base_dir)?;
     let format = match image::guess_format(&bytes) {
         Ok(f @ (image::ImageFormat::Png | image::ImageFormat::Jpeg)) => f,
         _ => return Err("not a PNG or JPEG (unrecognised header)".into()),

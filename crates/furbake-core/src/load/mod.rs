@@ -6,6 +6,7 @@
 //! and refused over [`LoadOptions::max_bytes`], and external URIs stay inside the input's folder
 //! (see [`uri`]).
 
+pub mod carry;
 pub mod document;
 mod gltf;
 mod obj;
@@ -19,7 +20,7 @@ use crate::error::{Error, Result};
 
 pub use document::read_document;
 use options::read_regular_file;
-pub use options::{LoadOptions, Loaded};
+pub use options::{LoadOptions, Loaded, Selection, Surface};
 
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     let kind = Kind::of(path)?;

@@ -117,6 +117,8 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
     }
     Ok(Loaded {
         mesh,
+        carried: None,
+        surfaces: Vec::new(),
         warnings,
         external_files: Vec::new(),
     })

@@ -4,12 +4,15 @@
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+pub use crate::params::Selection;
 use crate::{error::Error, error::Result, mesh::Mesh, params::DEFAULT_MAX_OUTPUT_BYTES};
 
 #[derive(Debug, Clone)]
 pub struct LoadOptions {
-    /// Load only the mesh with this name.
+    /// OBJ: load only the object with this name.
     pub mesh_name: Option<String>,
+    /// glTF: which primitives grow fur.
+    pub selection: Selection,
     /// Let external buffer and image URIs point outside the input's folder.
     pub allow_outside: bool,
     /// Refuse an input whose file, or whose loaded mesh, would take more than this many bytes.
@@ -22,16 +25,54 @@ impl Default for LoadOptions {
     fn default() -> Self {
         LoadOptions {
             mesh_name: None,
+            selection: Selection::default(),
             allow_outside: false,
             max_bytes: DEFAULT_MAX_OUTPUT_BYTES,
         }
     }
 }
 
-/// A loaded mesh and the warnings met on the way (skipped primitives, dropped data).
+/// A primitive of the input that grows fur (format version 2), read in its mesh's space.
+#[derive(Debug, Clone)]
+pub struct Surface {
+    /// glTF mesh and primitive indices.
+    pub mesh_index: usize,
+    pub primitive_index: usize,
+    /// The skin's material (glTF index).
+    pub material: Option<usize>,
+    /// The world transform of the first node that shows the mesh (identity when skinned):
+    /// scene-unit lengths become this mesh's units through its scale.
+    pub transform: glam::Mat4,
+    /// "mesh 'NAME' primitive K", for messages.
+    pub label: String,
+    pub mesh: Mesh,
+}
+
+impl Surface {
+    /// The transform's uniform scale (the cube root of its volume change).
+    pub fn scale(&self) -> f32 {
+        let s = glam::Mat3::from_mat4(self.transform)
+            .determinant()
+            .abs()
+            .cbrt();
+        if s.is_finite() && s > 0.0 {
+            s
+        } else {
+            1.0
+        }
+    }
+}
+
+/// A load: the mesh (OBJ) or the carried document and its furry primitives (glTF), and the
+/// warnings met on the way (skipped primitives, dropped data).
 #[derive(Debug, Clone)]
 pub struct Loaded {
+    /// The whole input as one mesh (OBJ), or the first surface's mesh (glTF).
     pub mesh: Mesh,
+    /// glTF: the input document, carried whole.
+    pub carried: Option<super::carry::Carried>,
+    /// glTF: the primitives that grow fur.
+    pub surfaces: Vec<Surface>,
     pub warnings: Vec<String>,
     /// Every file the load read besides the input itself (external buffers), so a caller can
     /// refuse to write over any of them.

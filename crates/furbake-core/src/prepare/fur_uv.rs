@@ -198,6 +198,10 @@ pub fn apply(mesh: &mut Mesh, tile: f32) -> FurUvs {
     mesh.joints = mesh.joints.as_deref().map(|v| gather(v, o));
     mesh.weights = mesh.weights.as_deref().map(|v| gather(v, o));
     mesh.colors = mesh.colors.as_deref().map(|v| gather(v, o));
+    for t in &mut mesh.morph_targets {
+        t.positions = gather(&t.positions, o);
+        t.normals = t.normals.as_deref().map(|v| gather(v, o));
+    }
     mesh.indices = fur.indices.clone();
     mesh.fur_uvs = Some(fur.uvs.clone());
     fur

@@ -43,6 +43,12 @@ pub fn optimize(mesh: &mut Mesh) {
     if let Some(v) = &mut mesh.colors {
         apply(v, &remap, used);
     }
+    for t in &mut mesh.morph_targets {
+        apply(&mut t.positions, &remap, used);
+        if let Some(v) = &mut t.normals {
+            apply(v, &remap, used);
+        }
+    }
 }
 
 /// Vertex fetch order: vertices renumbered in order of first use, unused ones dropped

@@ -99,58 +99,126 @@ fn reserve_blocks(file: &File, len: usize) -> std::io::Result<bool> {
     }
 }
 
+/// A new temporary file beside `path`, registered for the signal handler.
+fn create_temp(path: &Path) -> std::io::Result<(tempfile::NamedTempFile, PathBuf)> {
+    let dir = folder_of(path);
+    remove_stale_temp_files(dir);
+    let mut registry = in_flight();
+    if INTERRUPTED.load(Ordering::SeqCst) {
+        return Err(interrupted());
+    }
+    let prefix = format!("{PREFIX}{}-", std::process::id());
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(SUFFIX);
+    // tempfile's default is 0600; an output is an ordinary file: 0666 less the umask.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let tmp = builder.tempfile_in(dir)?;
+    registry.push(tmp.path().to_path_buf());
+    // A replaced file keeps its permissions.
+    if let Ok(meta) = std::fs::metadata(path) {
+        if meta.is_file() {
+            tmp.as_file().set_permissions(meta.permissions())?;
+        }
+    }
+    let tmp_path = tmp.path().to_path_buf();
+    Ok((tmp, tmp_path))
+}
+
+fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
+}
+
 /// The temporary file, its registration for the signal handler, its permissions, fsync, rename
 /// and cleanup around `write`, which writes the temporary file's contents.
 fn replace_atomically(path: &Path, write: impl FnOnce(&File) -> std::io::Result<()>) -> Result<()> {
-    let err = |source| Error::Write {
-        path: path.into(),
-        source,
+    write_group_atomically(vec![(path.to_path_buf(), Box::new(write) as GroupWrite<'_>)])
+}
+
+/// How one file of a group is written into its temporary file.
+pub type GroupWrite<'a> = Box<dyn FnOnce(&File) -> std::io::Result<()> + 'a>;
+
+/// Write a file of `len` bytes that `fill` fills in place (see [`write_atomically_filled`]),
+/// as one file of a group.
+pub fn filled<'a>(len: usize, fill: impl FnOnce(&mut [u8]) + 'a) -> GroupWrite<'a> {
+    Box::new(move |file| fill_in_place(file, len, fill))
+}
+
+/// Bytes as one file of a group.
+pub fn bytes<'a>(bytes: &'a [u8]) -> GroupWrite<'a> {
+    Box::new(move |mut file| file.write_all(bytes))
+}
+
+/// Write several files as one group: each into its own temporary file beside its destination,
+/// synced, and only once all are complete, all renamed into place under the registry's lock
+/// (which the signal handler takes too), so an interrupt or a failure leaves either the whole
+/// group or none of it. A `.gltf` with its `.bin` and images is one group.
+pub fn write_group_atomically(files: Vec<(PathBuf, GroupWrite<'_>)>) -> Result<()> {
+    // (destination, temporary file, its path as registered)
+    let mut temps: Vec<(PathBuf, tempfile::NamedTempFile, PathBuf)> = Vec::new();
+    let unregister = |temps: &[(PathBuf, tempfile::NamedTempFile, PathBuf)]| {
+        in_flight().retain(|p| !temps.iter().any(|(_, _, t)| t == p));
     };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    remove_stale_temp_files(dir);
-    let tmp = {
-        let mut registry = in_flight();
-        if INTERRUPTED.load(Ordering::SeqCst) {
-            return Err(err(interrupted()));
+    for (path, write) in files {
+        let err = |source| Error::Write {
+            path: path.clone(),
+            source,
+        };
+        let step = create_temp(&path).map_err(err).and_then(|(tmp, tmp_path)| {
+            let written = write(tmp.as_file()).and_then(|()| tmp.as_file().sync_all());
+            temps.push((path.clone(), tmp, tmp_path));
+            written.map_err(err)
+        });
+        if let Err(e) = step {
+            // Dropping the temporary files deletes them.
+            unregister(&temps);
+            return Err(e);
         }
-        let prefix = format!("{PREFIX}{}-", std::process::id());
-        let mut builder = tempfile::Builder::new();
-        builder.prefix(&prefix).suffix(SUFFIX);
-        // tempfile's default is 0600; an output is an ordinary file: 0666 less the umask.
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let registry = in_flight();
+    if INTERRUPTED.load(Ordering::SeqCst) {
+        drop(registry);
+        let path = temps.first().map(|t| t.0.clone()).unwrap_or_default();
+        unregister(&temps);
+        return Err(Error::Write {
+            path,
+            source: interrupted(),
+        });
+    }
+    let mut folders = Vec::new();
+    let mut result = Ok(());
+    let mut registered = Vec::new();
+    for (path, tmp, tmp_path) in temps {
+        registered.push(tmp_path);
+        if result.is_err() {
+            continue; // dropped: deleted
         }
-        let tmp = builder.tempfile_in(dir).map_err(err)?;
-        registry.push(tmp.path().to_path_buf());
-        tmp
-    };
-    let tmp_path = tmp.path().to_path_buf();
-    let result = (|| {
-        // A replaced file keeps its permissions.
-        if let Ok(meta) = std::fs::metadata(path) {
-            if meta.is_file() {
-                tmp.as_file()
-                    .set_permissions(meta.permissions())
-                    .map_err(err)?;
+        match tmp.persist(&path) {
+            Ok(_) => {
+                let dir = folder_of(&path).to_path_buf();
+                if !folders.contains(&dir) {
+                    folders.push(dir);
+                }
+            }
+            Err(e) => {
+                result = Err(Error::Write {
+                    path: path.clone(),
+                    source: e.error,
+                })
             }
         }
-        write(tmp.as_file()).map_err(err)?;
-        tmp.as_file().sync_all().map_err(err)?;
-        let registry = in_flight();
-        if INTERRUPTED.load(Ordering::SeqCst) {
-            return Err(err(interrupted()));
-        }
-        tmp.persist(path).map_err(|e| err(e.error))?;
-        drop(registry);
-        sync_dir(dir);
-        Ok(())
-    })();
-    in_flight().retain(|p| p != &tmp_path);
+    }
+    drop(registry);
+    in_flight().retain(|p| !registered.contains(p));
+    for dir in folders {
+        sync_dir(&dir);
+    }
     result
 }
 

@@ -1,513 +1,504 @@
-//! The glTF JSON that describes a [`BakedAsset`]'s buffer (FORMAT.md): accessors per
-//! attribute shared by the skin and fur primitives, the two materials, the noise texture.
+//! The output document (FORMAT.md, version 2): the carried input document, unchanged but for
+//! where its bytes live, with one fur primitive appended to its mesh per surface that grows
+//! fur, one fur material per skin material, the noise texture and the records in `extras`.
+//!
+//! Everything binary goes into one buffer, laid out here before anything is filled: the input's
+//! buffers (each 8-aligned, so every accessor keeps its alignment), then (GLB) the images that
+//! were files, then each fur primitive's data, then (GLB) the noise PNG. [`Plan::pieces`] says
+//! what goes where; `write/mod.rs` fills it straight into the output file.
 
-use gltf_json as json;
-use json::validation::{Checked::Valid, USize64};
-use json::{accessor, buffer, material, mesh, texture, Index};
+use serde_json::{json, Map, Value};
 
-use crate::bake::{layout::Range, BakedAsset};
+use crate::bake::{BakedScene, SurfaceFur};
 use crate::format::{
-    Attribute, Component, ALPHA_CUTOFF, BASE_COLOUR_TEXTURE, FUR_MATERIAL, KHR_MESH_QUANTIZATION,
-    NOISE_TEXTURE, SKIN_MATERIAL,
+    Attribute, Component, FurPrimitive, LodLevel, Primitives, ALPHA_CUTOFF, EXTRAS_KEY,
+    FUR_MATERIAL, KHR_MESH_QUANTIZATION, NOISE_TEXTURE,
 };
 
-/// Where the buffer and the image live.
-pub enum Storage<'a> {
-    /// GLB: the buffer is the BIN chunk, the image a buffer view.
+const ARRAY_BUFFER: u32 = 34962;
+const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+const LINEAR: u32 = 9729;
+const REPEAT: u32 = 10497;
+
+/// Where the buffer and the images live.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Storage {
+    /// GLB: the buffer is the BIN chunk; every image is a buffer view (or a data URI).
     Glb,
-    /// `.gltf`: external `.bin` and `.png` files, by relative URI.
-    External {
-        bin_uri: &'a str,
-        png_uri: &'a str,
-        albedo_uri: &'a str,
-    },
+    /// `.gltf`: the buffer is `STEM.bin`, the noise `STEM_noise.png`, and every image that was
+    /// a file is copied beside it as `STEM_<image index>_<its name>`.
+    Gltf { stem: String },
 }
 
-fn raw(json: String) -> json::Extras {
-    Some(json::extras::RawValue::from_string(json).expect("serde_json output is valid JSON"))
+/// What one range of the buffer holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Piece {
+    /// Input buffer `i`.
+    Buffer(usize),
+    /// Carried image `i` (a file of the input, embedded in a GLB).
+    Image(usize),
+    /// The data of fur primitive `i` (`scene.furs[i]`).
+    Fur(usize),
+    /// Morph target `t` of fur primitive `i`: POSITION, then NORMAL when present.
+    Morph(usize, usize),
+    /// The noise PNG (GLB).
+    Noise,
 }
 
-fn view(
-    root: &mut json::Root,
-    range: Range,
-    target: Option<buffer::Target>,
-    name: &str,
-) -> Index<buffer::View> {
-    root.push(buffer::View {
-        buffer: Index::new(0),
-        byte_length: USize64(range.len as u64),
-        byte_offset: Some(USize64(range.offset as u64)),
-        byte_stride: None,
-        name: Some(name.to_string()),
-        target: target.map(Valid),
-        extensions: None,
-        extras: None,
-    })
+/// A file a `.gltf` output writes beside the document.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SideFile {
+    /// Carried image `i`, byte for byte.
+    Image(usize),
+    Noise,
 }
 
-fn component(c: Component) -> accessor::ComponentType {
-    match c {
-        Component::F32 => accessor::ComponentType::F32,
-        Component::U16 => accessor::ComponentType::U16,
-        Component::U32 => accessor::ComponentType::U32,
-        Component::I8 => accessor::ComponentType::I8,
-        Component::U8 => accessor::ComponentType::U8,
-        Component::I16 => accessor::ComponentType::I16,
-    }
+/// The output: its JSON and where every byte of its buffer comes from.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub json: Value,
+    /// `(offset, piece)`, ascending and non-overlapping.
+    pub pieces: Vec<(usize, Piece)>,
+    /// The buffer's length, a multiple of 4.
+    pub buffer_len: usize,
+    /// `.gltf`: the files beside the document, by name.
+    pub side_files: Vec<(String, SideFile)>,
+    /// `.gltf`: the buffer's file name.
+    pub bin_name: Option<String>,
+    pub noise_png: Vec<u8>,
 }
 
-fn dimensions(n: usize) -> accessor::Type {
-    match n {
-        1 => accessor::Type::Scalar,
-        2 => accessor::Type::Vec2,
-        3 => accessor::Type::Vec3,
-        _ => accessor::Type::Vec4,
-    }
+fn align8(n: usize) -> usize {
+    n.div_ceil(8) * 8
 }
 
-/// An image (a buffer view of `range`, or an external `uri`), its REPEAT sampler and texture.
-fn push_texture(
-    root: &mut json::Root,
-    name: &str,
-    range: Range,
-    mime_type: &str,
-    uri: Option<&str>,
-    min_filter: texture::MinFilter,
-) -> Index<json::Texture> {
-    let image = json::Image {
-        buffer_view: uri.is_none().then(|| view(root, range, None, name)),
-        mime_type: uri
-            .is_none()
-            .then(|| json::image::MimeType(mime_type.into())),
-        name: Some(name.into()),
-        uri: uri.map(String::from),
-        extensions: None,
-        extras: None,
-    };
-    let image = root.push(image);
-    let sampler = root.push(texture::Sampler {
-        mag_filter: Some(Valid(texture::MagFilter::Linear)),
-        min_filter: Some(Valid(min_filter)),
-        name: None,
-        wrap_s: Valid(texture::WrappingMode::Repeat),
-        wrap_t: Valid(texture::WrappingMode::Repeat),
-        extensions: None,
-        extras: None,
-    });
-    root.push(json::Texture {
-        name: Some(name.into()),
-        sampler: Some(sampler),
-        source: image,
-        extensions: None,
-        extras: None,
-    })
-}
-
-pub fn document(asset: &BakedAsset, storage: Storage<'_>) -> json::Root {
-    let layout = &asset.layout;
-    let mut root = json::Root {
-        asset: json::Asset {
-            generator: Some(format!("furbake {}", env!("CARGO_PKG_VERSION"))),
-            ..Default::default()
-        },
-        ..Default::default()
-    };
-    root.push(json::Buffer {
-        byte_length: USize64(match storage {
-            Storage::Glb => layout.total as u64,
-            // The image is its own file; the .bin stops where the image range would start.
-            Storage::External { .. } => layout.image.offset as u64,
-        }),
-        name: None,
-        uri: match storage {
-            Storage::Glb => None,
-            Storage::External { bin_uri, .. } => Some(bin_uri.to_string()),
-        },
-        extensions: None,
-        extras: None,
-    });
-
-    let mut attributes = std::collections::BTreeMap::new();
-    for (&(attribute, range), format) in layout.attributes.iter().zip(&layout.formats) {
-        let v = view(
-            &mut root,
-            range,
-            Some(buffer::Target::ArrayBuffer),
-            attribute.name(),
-        );
-        if format.padded() {
-            root.buffer_views[v.value()].byte_stride = Some(buffer::Stride(format.stride));
-        }
-        let (c, n, normalized) = (format.component, format.count, format.normalized);
-        let (min, max) = match (attribute, &asset.quantization) {
-            (Attribute::Position, Some(q)) if q.positions => (
-                Some(serde_json::json!(q.position_min)),
-                Some(serde_json::json!(q.position_max)),
-            ),
-            (Attribute::Position, _) => {
-                let (lo, hi) = asset.position_bounds;
-                (
-                    Some(serde_json::json!(lo.to_array())),
-                    Some(serde_json::json!(hi.to_array())),
-                )
+/// A file name safe in a URI and on every filesystem.
+fn safe_name(name: &str) -> String {
+    let cleaned: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
+                c
+            } else {
+                '_'
             }
-            _ => (None, None),
-        };
-        let a = root.push(json::Accessor {
-            buffer_view: Some(v),
-            byte_offset: None,
-            count: USize64(layout.vertex_count as u64),
-            component_type: Valid(accessor::GenericComponentType(component(c))),
-            extensions: None,
-            extras: None,
-            type_: Valid(dimensions(n)),
-            min,
-            max,
-            name: Some(attribute.name().to_string()),
-            normalized,
-            sparse: None,
-        });
-        attributes.insert(Valid(attribute.semantic()), a);
-    }
-
-    let indices = |root: &mut json::Root, range: Range, count: usize, name: &str| {
-        let v = view(root, range, Some(buffer::Target::ElementArrayBuffer), name);
-        root.push(json::Accessor {
-            buffer_view: Some(v),
-            byte_offset: None,
-            count: USize64(count as u64),
-            component_type: Valid(accessor::GenericComponentType(component(
-                layout.index_component,
-            ))),
-            extensions: None,
-            extras: None,
-            type_: Valid(accessor::Type::Scalar),
-            min: None,
-            max: None,
-            name: Some(name.to_string()),
-            normalized: false,
-            sparse: None,
-        })
-    };
-    let skin_indices = indices(
-        &mut root,
-        layout.skin_indices,
-        layout.skin_index_count,
-        "skin_indices",
-    );
-    let fur_indices = indices(
-        &mut root,
-        layout.fur_indices,
-        layout.fur_index_count,
-        "fur_indices",
-    );
-    // Level 0 is the fur primitive's own index list; deeper levels get their own accessors.
-    let mut extras = asset.extras.clone();
-    let lod_accessors: Vec<u32> = layout
-        .lod_indices
-        .iter()
-        .enumerate()
-        .map(|(i, &(_, count, range))| {
-            indices(
-                &mut root,
-                range,
-                count,
-                &format!("fur_indices_lod{}", i + 1),
-            )
-            .value() as u32
         })
         .collect();
-    for lod in &mut extras.lods {
-        lod.accessor = match lod.level {
-            0 => fur_indices.value() as u32,
-            k => lod_accessors[k as usize - 1],
-        };
+    if cleaned.trim_matches('.').is_empty() {
+        "image".into()
+    } else {
+        cleaned
     }
-    let extras_json = extras.to_extras_json();
+}
 
-    // No mipmaps on the noise: averaging sparse strands lowers alpha below the cutoff at
-    // silhouettes, the classic alpha-test-and-mipmaps failure; stock viewers would lose the tips.
-    let noise_uri = match storage {
-        Storage::Glb => None,
-        Storage::External { png_uri, .. } => Some(png_uri),
-    };
-    let texture = push_texture(
-        &mut root,
-        NOISE_TEXTURE,
-        layout.image,
-        "image/png",
-        noise_uri,
-        texture::MinFilter::Linear,
-    );
-    // The input's own base colour texture, on the skin (which then is not tinted).
-    let albedo = asset.base_colour_texture.as_ref().map(|t| {
-        let uri = match storage {
-            Storage::Glb => None,
-            Storage::External { albedo_uri, .. } => Some(albedo_uri),
-        };
-        push_texture(
-            &mut root,
-            BASE_COLOUR_TEXTURE,
-            layout.albedo,
-            &t.mime_type,
-            uri,
-            texture::MinFilter::LinearMipmapLinear,
-        )
-    });
-    let colour = asset.base_colour;
-    let base_color_factor = [colour[0], colour[1], colour[2], 1.0];
-    // The skin is not tinted when it carries the input's own texture.
-    let skin_material = root.push(material(
-        SKIN_MATERIAL,
-        material::AlphaMode::Opaque,
-        if albedo.is_some() {
-            [1.0; 4]
-        } else {
-            base_color_factor
-        },
-        albedo,
-        // With fur UVs of its own in TEXCOORD_0, the input's UVs are TEXCOORD_2.
-        if layout.range(Attribute::Texcoord2).is_some() {
-            2
-        } else {
-            0
-        },
-        None,
-    ));
-    let fur_material = root.push(material(
-        FUR_MATERIAL,
-        material::AlphaMode::Mask,
-        base_color_factor,
-        Some(texture),
-        0,
-        Some(extras_json.clone()),
-    ));
+fn array<'a>(json: &'a mut Value, key: &str) -> &'a mut Vec<Value> {
+    let object = json.as_object_mut().expect("glTF JSON is an object");
+    let entry = object
+        .entry(key.to_string())
+        .or_insert_with(|| Value::Array(Vec::new()));
+    if !entry.is_array() {
+        *entry = Value::Array(Vec::new());
+    }
+    entry.as_array_mut().expect("just made an array")
+}
 
-    let primitive = |indices, material| mesh::Primitive {
-        attributes: attributes.clone(),
-        extensions: None,
-        extras: None,
-        indices: Some(indices),
-        material: Some(material),
-        mode: Valid(mesh::Mode::Triangles),
-        targets: None,
-    };
-    let mesh = root.push(json::Mesh {
-        extensions: None,
-        extras: raw(extras_json.clone()),
-        name: Some(asset.name.clone()),
-        primitives: vec![
-            primitive(skin_indices, skin_material),
-            primitive(fur_indices, fur_material),
-        ],
-        weights: None,
-    });
-    match &asset.rig {
-        None => {
-            // Quantised positions are dequantised by the node's transform (KHR_mesh_quantization).
-            let q = asset.quantization.as_ref().filter(|q| q.positions);
-            let node = root.push(json::Node {
-                mesh: Some(mesh),
-                name: Some(asset.name.clone()),
-                translation: q.map(|q| q.translation),
-                scale: q.map(|q| [q.scale; 3]),
-                ..Default::default()
-            });
-            let scene = root.push(json::Scene {
-                extensions: None,
-                extras: None,
-                name: None,
-                nodes: vec![node],
-            });
-            root.scene = Some(scene);
+fn push(json: &mut Value, key: &str, value: Value) -> usize {
+    let a = array(json, key);
+    a.push(value);
+    a.len() - 1
+}
+
+fn component(c: Component) -> u32 {
+    match c {
+        Component::I8 => 5120,
+        Component::U8 => 5121,
+        Component::I16 => 5122,
+        Component::U16 => 5123,
+        Component::U32 => 5125,
+        Component::F32 => 5126,
+    }
+}
+
+fn type_name(count: usize) -> &'static str {
+    match count {
+        1 => "SCALAR",
+        2 => "VEC2",
+        3 => "VEC3",
+        _ => "VEC4",
+    }
+}
+
+/// Add `name` to `extensionsUsed` (and `extensionsRequired`), once.
+fn use_extension(json: &mut Value, name: &str, required: bool) {
+    for key in ["extensionsUsed", "extensionsRequired"]
+        .into_iter()
+        .take(if required { 2 } else { 1 })
+    {
+        let list = array(json, key);
+        if !list.iter().any(|v| v.as_str() == Some(name)) {
+            list.push(json!(name));
         }
-        Some(rig) => write_rig(&mut root, rig, asset.layout.rig, mesh),
-    }
-    if asset.quantization.is_some() {
-        root.extensions_used.push(KHR_MESH_QUANTIZATION.into());
-        root.extensions_required.push(KHR_MESH_QUANTIZATION.into());
-    }
-    root
-}
-
-/// One of the two materials (FORMAT.md, "Materials"): unlit-looking PBR (metallic 0,
-/// roughness 0.8), `MASK` ones with the format's alpha cutoff.
-fn material(
-    name: &str,
-    alpha_mode: material::AlphaMode,
-    base_color_factor: [f32; 4],
-    colour_texture: Option<Index<json::Texture>>,
-    tex_coord: u32,
-    extras: Option<String>,
-) -> json::Material {
-    json::Material {
-        name: Some(name.into()),
-        alpha_mode: Valid(alpha_mode),
-        alpha_cutoff: (alpha_mode == material::AlphaMode::Mask)
-            .then_some(material::AlphaCutoff(ALPHA_CUTOFF)),
-        pbr_metallic_roughness: material::PbrMetallicRoughness {
-            base_color_factor: material::PbrBaseColorFactor(base_color_factor),
-            base_color_texture: colour_texture.map(|index| texture::Info {
-                index,
-                tex_coord,
-                extensions: None,
-                extras: None,
-            }),
-            metallic_factor: material::StrengthFactor(0.0),
-            roughness_factor: material::StrengthFactor(0.8),
-            ..Default::default()
-        },
-        extras: extras.and_then(raw),
-        ..Default::default()
     }
 }
 
-/// A float accessor over `count` elements of `n` components at `offset` in the buffer.
-fn float_accessor(
-    root: &mut json::Root,
-    offset: usize,
-    count: usize,
-    type_: accessor::Type,
-    components: usize,
-    min_max: Option<(f32, f32)>,
-) -> Index<json::Accessor> {
-    let v = view(
-        root,
-        Range {
-            offset,
-            len: count * components * 4,
-        },
-        None,
-        "rig",
+/// The fur material of a skin material: its name in the file.
+fn fur_material_name(json: &Value, skin: Option<usize>) -> String {
+    let name = skin.map(|i| {
+        json["materials"][i]["name"]
+            .as_str()
+            .map_or_else(|| format!("{i}"), String::from)
+    });
+    match name {
+        Some(n) => format!("{FUR_MATERIAL}_{n}"),
+        None => format!("{FUR_MATERIAL}_default"),
+    }
+}
+
+/// Lay out and describe the output of `scene`.
+pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
+    let carried = &scene.carried;
+    let mut json = carried.json.clone();
+    let mut pieces = Vec::new();
+    let mut offset = 0usize;
+    let mut take = |len: usize, piece: Piece, pieces: &mut Vec<(usize, Piece)>| {
+        let at = offset;
+        pieces.push((at, piece));
+        offset = align8(offset + len);
+        at
+    };
+
+    // The input's buffers, merged into buffer 0; every view moves with its buffer.
+    let bases: Vec<usize> = (0..carried.buffers.len())
+        .map(|i| take(carried.buffers[i].len(), Piece::Buffer(i), &mut pieces))
+        .collect();
+    for view in array(&mut json, "bufferViews").iter_mut() {
+        let buffer = view["buffer"].as_u64().unwrap_or(0) as usize;
+        let base = *bases
+            .get(buffer)
+            .ok_or_else(|| format!("a buffer view names buffer {buffer}, which does not exist"))?;
+        let at = view["byteOffset"].as_u64().unwrap_or(0) as usize + base;
+        view["buffer"] = json!(0);
+        view["byteOffset"] = json!(at);
+    }
+
+    // Images that were files: a buffer view of a GLB, or a copy beside a .gltf.
+    let mut side_files = Vec::new();
+    for (i, image) in carried.images.iter().enumerate() {
+        let Some(image) = image else { continue };
+        if image.file_name.is_empty() {
+            continue; // a data URI: carried as it is
+        }
+        match storage {
+            Storage::Glb => {
+                let at = take(image.bytes.len(), Piece::Image(i), &mut pieces);
+                let view = push(
+                    &mut json,
+                    "bufferViews",
+                    json!({"buffer": 0, "byteOffset": at, "byteLength": image.bytes.len()}),
+                );
+                let entry = &mut array(&mut json, "images")[i];
+                let object = entry.as_object_mut().ok_or("an image is not an object")?;
+                object.remove("uri");
+                object.insert("bufferView".into(), json!(view));
+                object.insert("mimeType".into(), json!(image.mime_type));
+            }
+            Storage::Gltf { stem } => {
+                let name = format!("{stem}_{i}_{}", safe_name(&image.file_name));
+                array(&mut json, "images")[i]["uri"] = json!(name);
+                side_files.push((name, SideFile::Image(i)));
+            }
+        }
+    }
+
+    // The noise texture, its sampler (REPEAT, LINEAR, no mipmaps: FORMAT.md) and texture.
+    let noise_png = scene.noise.to_png();
+    let noise_image = match storage {
+        // Its bytes follow the fur (below), where its view is added.
+        Storage::Glb => push(
+                &mut json,
+                "images",
+                json!({"name": NOISE_TEXTURE, "mimeType": "image/png"}),
+            ),
+        Storage::Gltf { stem } => {
+            let name = format!("{stem}_noise.png");
+            side_files.push((name.clone(), SideFile::Noise));
+            push(&mut json, "images", json!({"name": NOISE_TEXTURE, "uri": name}))
+        }
+    };
+    let sampler = push(
+        &mut json,
+        "samplers",
+        json!({"magFilter": LINEAR, "minFilter": LINEAR, "wrapS": REPEAT, "wrapT": REPEAT}),
     );
-    root.push(json::Accessor {
-        buffer_view: Some(v),
-        byte_offset: None,
-        count: USize64(count as u64),
-        component_type: Valid(accessor::GenericComponentType(accessor::ComponentType::F32)),
-        extensions: None,
-        extras: None,
-        type_: Valid(type_),
-        min: min_max.map(|(lo, _)| serde_json::json!([lo])),
-        max: min_max.map(|(_, hi)| serde_json::json!([hi])),
-        name: None,
-        normalized: false,
-        sparse: None,
+    let noise_texture = push(
+        &mut json,
+        "textures",
+        json!({"name": NOISE_TEXTURE, "source": noise_image, "sampler": sampler}),
+    );
+
+    // One fur material per skin material.
+    let record = |scene: &BakedScene| -> Value {
+        serde_json::to_value(&scene.extras).expect("extras serialise")
+    };
+    let mut fur_materials: Vec<(Option<usize>, usize)> = Vec::new();
+    for fur in &scene.furs {
+        if fur_materials.iter().any(|(m, _)| *m == fur.material) {
+            continue;
+        }
+        let mut extras = record(scene);
+        if let Some(m) = fur.material {
+            extras["skin_material"] = json!(m);
+        }
+        let material = push(
+            &mut json,
+            "materials",
+            json!({
+                "name": fur_material_name(&carried.json, fur.material),
+                "alphaMode": "MASK",
+                "alphaCutoff": ALPHA_CUTOFF,
+                "doubleSided": false,
+                "pbrMetallicRoughness": {
+                    "baseColorTexture": {"index": noise_texture},
+                    "baseColorFactor": [1.0, 1.0, 1.0, 1.0],
+                    "metallicFactor": 0.0,
+                    "roughnessFactor": scene.extras.shader_defaults.roughness,
+                },
+                "extras": {EXTRAS_KEY: extras},
+            }),
+        );
+        fur_materials.push((fur.material, material));
+    }
+
+    // Each fur primitive: its data, its accessors, its primitive and its record.
+    let mut records: Vec<(usize, FurPrimitive)> = Vec::new();
+    let mut quantized = false;
+    for (i, fur) in scene.furs.iter().enumerate() {
+        let base = take(fur.asset.layout.total, Piece::Fur(i), &mut pieces);
+        let material = fur_materials
+            .iter()
+            .find(|(m, _)| *m == fur.material)
+            .expect("every skin material has its fur material")
+            .1;
+        quantized |= fur.asset.quantization.is_some();
+        let (primitive, record) = fur_primitive(&mut json, fur, base, material);
+        // Its morph targets, one per skin target.
+        let mut targets = Vec::new();
+        for (t, target) in fur.asset.morph_targets.iter().enumerate() {
+            let bytes = 12 * target.positions.len() * (1 + target.normals.is_some() as usize);
+            let at = take(bytes, Piece::Morph(i, t), &mut pieces);
+            let (lo, hi) = bounds(&target.positions);
+            let mut entry = Map::new();
+            let view = push(
+                &mut json,
+                "bufferViews",
+                json!({"buffer": 0, "byteOffset": at, "byteLength": 12 * target.positions.len()}),
+            );
+            let accessor = push(
+                &mut json,
+                "accessors",
+                json!({"bufferView": view, "componentType": 5126, "count": target.positions.len(),
+                       "type": "VEC3", "min": lo, "max": hi}),
+            );
+            entry.insert("POSITION".into(), json!(accessor));
+            if let Some(n) = &target.normals {
+                let view = push(
+                    &mut json,
+                    "bufferViews",
+                    json!({"buffer": 0, "byteOffset": at + 12 * target.positions.len(),
+                           "byteLength": 12 * n.len()}),
+                );
+                let accessor = push(
+                    &mut json,
+                    "accessors",
+                    json!({"bufferView": view, "componentType": 5126, "count": n.len(), "type": "VEC3"}),
+                );
+                entry.insert("NORMAL".into(), json!(accessor));
+            }
+            targets.push(Value::Object(entry));
+        }
+        let mut primitive = primitive;
+        if !targets.is_empty() {
+            primitive["targets"] = Value::Array(targets);
+        }
+        let mesh = &mut array(&mut json, "meshes")[fur.mesh];
+        let primitives = mesh["primitives"]
+            .as_array_mut()
+            .ok_or_else(|| format!("mesh {} has no primitives array", fur.mesh))?;
+        primitives.push(primitive);
+        let record = FurPrimitive {
+            fur: primitives.len() as u32 - 1,
+            ..record
+        };
+        records.push((fur.mesh, record));
+    }
+    if let Storage::Glb = storage {
+        let at = take(noise_png.len(), Piece::Noise, &mut pieces);
+        let view = push(
+            &mut json,
+            "bufferViews",
+            json!({"buffer": 0, "byteOffset": at, "byteLength": noise_png.len()}),
+        );
+        array(&mut json, "images")[noise_image]["bufferView"] = json!(view);
+    }
+
+    // Each furry mesh's record lists its pairs.
+    let mut meshes: Vec<usize> = records.iter().map(|(m, _)| *m).collect();
+    meshes.dedup();
+    for m in meshes {
+        let mut extras = scene.extras.clone();
+        extras.primitives = Primitives::List(
+            records
+                .iter()
+                .filter(|(mesh, _)| *mesh == m)
+                .map(|(_, r)| r.clone())
+                .collect(),
+        );
+        let value = serde_json::to_value(&extras).expect("extras serialise");
+        let mesh = &mut array(&mut json, "meshes")[m];
+        let object = mesh.as_object_mut().ok_or("a mesh is not an object")?;
+        let slot = object
+            .entry("extras".to_string())
+            .or_insert_with(|| json!({}));
+        let slot = slot.as_object_mut().ok_or_else(|| {
+            format!("mesh {m} has extras that are not an object; furbake cannot add its record")
+        })?;
+        slot.insert(EXTRAS_KEY.into(), value);
+    }
+    if quantized {
+        use_extension(&mut json, KHR_MESH_QUANTIZATION, true);
+    }
+    json["asset"]["generator"] = json!(format!("furbake {}", env!("CARGO_PKG_VERSION")));
+
+    let buffer_len = offset.div_ceil(4) * 4;
+    let bin_name = match storage {
+        Storage::Glb => {
+            array(&mut json, "buffers").clear();
+            push(&mut json, "buffers", json!({"byteLength": buffer_len}));
+            None
+        }
+        Storage::Gltf { stem } => {
+            let name = format!("{stem}.bin");
+            array(&mut json, "buffers").clear();
+            push(
+                &mut json,
+                "buffers",
+                json!({"byteLength": buffer_len, "uri": name}),
+            );
+            Some(name)
+        }
+    };
+    Ok(Plan {
+        json,
+        pieces,
+        buffer_len,
+        side_files,
+        bin_name,
+        noise_png,
     })
 }
 
-/// The input's node hierarchy, skin and animations, with the fur mesh on the skinned node.
-fn write_rig(root: &mut json::Root, rig: &crate::rig::Rig, range: Range, mesh: Index<json::Mesh>) {
-    use json::animation;
-    let mut at = range.offset;
-    let ibm = float_accessor(
-        root,
-        at,
-        rig.inverse_bind_matrices.len(),
-        accessor::Type::Mat4,
-        16,
-        None,
-    );
-    at += 64 * rig.inverse_bind_matrices.len();
-    let skin = root.push(json::Skin {
-        extensions: None,
-        extras: None,
-        inverse_bind_matrices: Some(ibm),
-        joints: rig.joints.iter().map(|&j| Index::new(j)).collect(),
-        name: rig.skin_name.clone(),
-        skeleton: rig.skeleton.map(Index::new),
-    });
-    for (i, n) in rig.nodes.iter().enumerate() {
-        let carries = i as u32 == rig.mesh_node;
-        root.push(json::Node {
-            name: n.name.clone(),
-            children: (!n.children.is_empty())
-                .then(|| n.children.iter().map(|&c| Index::new(c)).collect()),
-            translation: (n.translation != [0.0; 3]).then_some(n.translation),
-            rotation: (n.rotation != [0.0, 0.0, 0.0, 1.0])
-                .then_some(json::scene::UnitQuaternion(n.rotation)),
-            scale: (n.scale != [1.0; 3]).then_some(n.scale),
-            mesh: carries.then_some(mesh),
-            skin: carries.then_some(skin),
-            ..Default::default()
-        });
-    }
-    for a in &rig.animations {
-        let mut samplers = Vec::new();
-        for s in &a.samplers {
-            let (lo, hi) = s
-                .input
-                .iter()
-                .fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), &t| {
-                    (l.min(t), h.max(t))
-                });
-            let input = float_accessor(
-                root,
-                at,
-                s.input.len(),
-                accessor::Type::Scalar,
-                1,
-                Some((lo, hi)),
-            );
-            at += 4 * s.input.len();
-            let type_ = if s.components == 4 {
-                accessor::Type::Vec4
-            } else {
-                accessor::Type::Vec3
-            };
-            let output = float_accessor(
-                root,
-                at,
-                s.output.len() / s.components,
-                type_,
-                s.components,
-                None,
-            );
-            at += 4 * s.output.len();
-            samplers.push(animation::Sampler {
-                extensions: None,
-                extras: None,
-                input,
-                interpolation: Valid(match s.interpolation.as_str() {
-                    "STEP" => animation::Interpolation::Step,
-                    "CUBICSPLINE" => animation::Interpolation::CubicSpline,
-                    _ => animation::Interpolation::Linear,
-                }),
-                output,
-            });
+fn bounds(values: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for v in values {
+        for k in 0..3 {
+            lo[k] = lo[k].min(v[k]);
+            hi[k] = hi[k].max(v[k]);
         }
-        let channels = a
-            .channels
-            .iter()
-            .map(|c| animation::Channel {
-                sampler: Index::new(c.sampler),
-                target: animation::Target {
-                    extensions: None,
-                    extras: None,
-                    node: Index::new(c.node),
-                    path: Valid(match c.path.as_str() {
-                        "translation" => animation::Property::Translation,
-                        "rotation" => animation::Property::Rotation,
-                        _ => animation::Property::Scale,
-                    }),
-                },
-                extensions: None,
-                extras: None,
-            })
-            .collect();
-        root.push(json::Animation {
-            extensions: None,
-            extras: None,
-            channels,
-            name: a.name.clone(),
-            samplers,
-        });
     }
-    let scene = root.push(json::Scene {
-        extensions: None,
-        extras: None,
-        name: None,
-        nodes: rig.roots.iter().map(|&r| Index::new(r)).collect(),
-    });
-    root.scene = Some(scene);
+    if values.is_empty() {
+        return ([0.0; 3], [0.0; 3]);
+    }
+    (lo, hi)
+}
+
+/// The accessors and primitive of one fur primitive whose data starts at `base`, and its
+/// record (its `fur` index is the caller's to fill in).
+fn fur_primitive(
+    json: &mut Value,
+    fur: &SurfaceFur,
+    base: usize,
+    material: usize,
+) -> (Value, FurPrimitive) {
+    let asset = &fur.asset;
+    let layout = &asset.layout;
+    let mut attributes = Map::new();
+    for (&(attribute, range), format) in layout.attributes.iter().zip(&layout.formats) {
+        let mut view = json!({"buffer": 0, "byteOffset": base + range.offset,
+                              "byteLength": range.len, "target": ARRAY_BUFFER});
+        if format.padded() {
+            view["byteStride"] = json!(format.stride);
+        }
+        let view = push(json, "bufferViews", view);
+        let mut accessor = json!({"bufferView": view, "componentType": component(format.component),
+                                  "count": layout.vertex_count, "type": type_name(format.count)});
+        if format.normalized {
+            accessor["normalized"] = json!(true);
+        }
+        if attribute == Attribute::Position {
+            let (lo, hi) = asset.position_bounds;
+            accessor["min"] = json!(lo.to_array());
+            accessor["max"] = json!(hi.to_array());
+        }
+        let accessor = push(json, "accessors", accessor);
+        attributes.insert(attribute.name().into(), json!(accessor));
+    }
+    let mut index_accessor = |range: crate::bake::layout::Range, count: usize, name: &str| {
+        let view = push(
+            json,
+            "bufferViews",
+            json!({"buffer": 0, "byteOffset": base + range.offset, "byteLength": range.len,
+                   "target": ELEMENT_ARRAY_BUFFER, "name": name}),
+        );
+        push(
+            json,
+            "accessors",
+            json!({"bufferView": view, "componentType": component(layout.index_component),
+                   "count": count, "type": "SCALAR"}),
+        )
+    };
+    let indices = index_accessor(layout.fur_indices, layout.fur_index_count, "fur");
+    let lods: Vec<LodLevel> = asset
+        .extras
+        .lods
+        .iter()
+        .map(|l| {
+            let accessor = if l.level == 0 {
+                indices
+            } else {
+                let (_, count, range) = layout.lod_indices[l.level as usize - 1];
+                index_accessor(range, count, &format!("fur_lod{}", l.level))
+            };
+            LodLevel {
+                accessor: accessor as u32,
+                ..l.clone()
+            }
+        })
+        .collect();
+    let primitive = json!({"attributes": attributes, "indices": indices,
+                           "material": material, "mode": 4});
+    let record = FurPrimitive {
+        skin: fur.skin_primitive as u32,
+        fur: 0,
+        material: fur.material.map(|m| m as u32),
+        base_vertex_count: layout.base_vertices as u32,
+        vertex_count: layout.vertex_count as u32,
+        length: asset.extras.length,
+        fins: asset.extras.fins.clone(),
+        lods,
+        fur_base_triangles: asset.extras.fur_base_triangles,
+    };
+    (primitive, record)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_made_safe() {
+        assert_eq!(safe_name("fox skin.png"), "fox_skin.png");
+        assert_eq!(safe_name("../x.png"), ".._x.png");
+        assert_eq!(safe_name(".."), "image");
+    }
 }

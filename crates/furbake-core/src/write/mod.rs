@@ -1,7 +1,8 @@
-//! Writing a [`BakedAsset`]: GLB (default) or `.gltf` + `.bin` + `.png`, each file written to a
-//! temporary file beside its destination and renamed into place, so a reader never sees half a
-//! file and a failed bake leaves nothing behind. Entry point: [`write`], which picks the kind by
-//! extension and never writes over a file the bake read.
+//! Writing a [`BakedScene`]: GLB (default) or `.gltf` with its `.bin`, its noise `.png` and
+//! the input's image files beside it, every file written to a temporary file beside its
+//! destination and renamed into place (a `.gltf` and its files as one group), so a reader
+//! never sees half a file and a failed bake leaves nothing behind. Entry point: [`write`],
+//! which picks the kind by extension and never writes over a file the bake read.
 
 mod atomic;
 pub mod document;
@@ -9,22 +10,21 @@ pub mod document;
 use std::path::{Path, PathBuf};
 
 use crate::{
-    bake::BakedAsset,
+    bake::BakedScene,
     error::{Error, Result},
 };
 pub use atomic::{
     cleanup_and_exit, remove_stale_temp_files, write_atomically, write_atomically_filled,
+    write_group_atomically,
 };
-use document::Storage;
+use document::{Piece, Plan, SideFile, Storage};
 
 /// A GLB's bytes before the buffer (header, JSON chunk, BIN chunk header), and the GLB's
 /// length; the buffer follows, zero-padded to that length.
-fn glb_prefix(asset: &BakedAsset) -> (Vec<u8>, usize) {
-    let json = document::document(asset, Storage::Glb)
-        .to_vec()
-        .expect("glTF JSON serialises");
+fn glb_prefix(plan: &Plan) -> (Vec<u8>, usize) {
+    let json = serde_json::to_vec(&plan.json).expect("glTF JSON serialises");
     let json_len = json.len().div_ceil(4) * 4;
-    let bin_len = asset.layout.total.div_ceil(4) * 4;
+    let bin_len = plan.buffer_len;
     let total = 12 + 8 + json_len + 8 + bin_len;
     let mut out = Vec::with_capacity(20 + json_len + 8);
     out.extend_from_slice(b"glTF");
@@ -39,12 +39,53 @@ fn glb_prefix(asset: &BakedAsset) -> (Vec<u8>, usize) {
     (out, total)
 }
 
-/// The GLB bytes of an asset (in memory; [`write_glb`] writes the same bytes to a file without
+/// Fill the buffer of `plan` into `out` (zero, `plan.buffer_len` bytes): every piece where the
+/// plan puts it, the fur filled in place.
+fn fill(plan: &Plan, scene: &BakedScene, out: &mut [u8]) {
+    for &(at, piece) in &plan.pieces {
+        let copy = |out: &mut [u8], bytes: &[u8]| out[at..at + bytes.len()].copy_from_slice(bytes);
+        match piece {
+            Piece::Buffer(i) => copy(out, &scene.carried.buffers[i]),
+            Piece::Image(i) => copy(
+                out,
+                &scene.carried.images[i]
+                    .as_ref()
+                    .expect("the plan places only carried images")
+                    .bytes,
+            ),
+            Piece::Fur(i) => {
+                let asset = &scene.furs[i].asset;
+                asset.write_bin(&mut out[at..at + asset.layout.total]);
+            }
+            Piece::Morph(i, t) => {
+                let target = &scene.furs[i].asset.morph_targets[t];
+                let p: &[u8] = bytemuck::cast_slice(&target.positions);
+                copy(out, p);
+                if let Some(n) = &target.normals {
+                    let n: &[u8] = bytemuck::cast_slice(n);
+                    out[at + p.len()..at + p.len() + n.len()].copy_from_slice(n);
+                }
+            }
+            Piece::Noise => copy(out, &plan.noise_png),
+        }
+    }
+}
+
+fn planned(scene: &BakedScene, storage: &Storage, path: &Path) -> Result<Plan> {
+    document::plan(scene, storage).map_err(|message| Error::Refused {
+        path: path.into(),
+        message,
+    })
+}
+
+/// The GLB bytes of a scene (in memory; [`write`] writes the same bytes to a file without
 /// building them here).
-pub fn glb_bytes(asset: &BakedAsset) -> Vec<u8> {
-    let (mut out, total) = glb_prefix(asset);
-    out.extend_from_slice(asset.bin());
+pub fn glb_bytes(scene: &BakedScene) -> Vec<u8> {
+    let plan = document::plan(scene, &Storage::Glb).expect("a baked scene lays out");
+    let (mut out, total) = glb_prefix(&plan);
+    let head = out.len();
     out.resize(total, 0);
+    fill(&plan, scene, &mut out[head..head + plan.buffer_len]);
     out
 }
 
@@ -76,50 +117,27 @@ impl OutputKind {
     }
 }
 
-/// The files beside a `.gltf`, by the names its JSON gives them.
-struct GltfFiles {
-    bin: String,
-    png: String,
-    albedo_png: String,
-    albedo_jpg: String,
-}
-
-impl GltfFiles {
-    fn of(path: &Path) -> Result<GltfFiles> {
-        let stem = path
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .ok_or_else(|| Error::Refused {
-                path: path.into(),
-                message: "output needs a UTF-8 file name".into(),
-            })?;
-        Ok(GltfFiles {
-            bin: format!("{stem}.bin"),
-            png: format!("{stem}.png"),
-            albedo_png: format!("{stem}_base_colour.png"),
-            albedo_jpg: format!("{stem}_base_colour.jpg"),
+/// A `.gltf` output's file stem (its name without the extension).
+fn stem_of(path: &Path) -> Result<String> {
+    path.file_stem()
+        .and_then(|s| s.to_str())
+        .map(String::from)
+        .ok_or_else(|| Error::Refused {
+            path: path.into(),
+            message: "output needs a UTF-8 file name".into(),
         })
-    }
-    fn albedo(&self, asset: &BakedAsset) -> &str {
-        match asset
-            .base_colour_texture
-            .as_ref()
-            .map(|t| t.mime_type.as_str())
-        {
-            Some("image/jpeg") => &self.albedo_jpg,
-            _ => &self.albedo_png,
-        }
-    }
 }
 
-/// Every file a bake to `path` may write: the file itself and, for `.gltf`, its `.bin`,
-/// `.png` and base colour texture. Refuses an unknown extension.
+/// The files a bake to `path` writes whatever the input: the file itself and, for `.gltf`,
+/// its `.bin` and noise `.png` (the input's image files are copied beside them too, as
+/// `STEM_<index>_<name>`; [`write`] checks those once it knows them). Refuses an unknown
+/// extension.
 pub fn output_files(path: &Path) -> Result<Vec<PathBuf>> {
     let mut files = vec![path.to_path_buf()];
     if OutputKind::of(path)? == OutputKind::Gltf {
         let dir = path.parent().unwrap_or(Path::new(""));
-        let names = GltfFiles::of(path)?;
-        for name in [names.bin, names.png, names.albedo_png, names.albedo_jpg] {
+        let stem = stem_of(path)?;
+        for name in [format!("{stem}.bin"), format!("{stem}_noise.png")] {
             files.push(dir.join(name));
         }
     }
@@ -129,7 +147,11 @@ pub fn output_files(path: &Path) -> Result<Vec<PathBuf>> {
 /// Refuse a bake to `output` that would write over one of `inputs`, whichever way the paths
 /// are spelled.
 pub fn refuse_overwriting_inputs(inputs: &[PathBuf], output: &Path) -> Result<()> {
-    for out in output_files(output)? {
+    refuse_overwriting(inputs, &output_files(output)?)
+}
+
+fn refuse_overwriting(inputs: &[PathBuf], outputs: &[PathBuf]) -> Result<()> {
+    for out in outputs.iter().cloned() {
         for input in inputs {
             let same = match (input.canonicalize(), out.canonicalize()) {
                 (Ok(a), Ok(b)) => a == b,
@@ -149,11 +171,11 @@ pub fn refuse_overwriting_inputs(inputs: &[PathBuf], output: &Path) -> Result<()
     Ok(())
 }
 
-/// Write `asset` to `path`: GLB or `.gltf` by the extension, creating the folder, never over a
-/// file the bake read ([`BakedAsset::inputs`]). Returns every path written.
-pub fn write(path: &Path, asset: &BakedAsset) -> Result<Vec<PathBuf>> {
+/// Write `scene` to `path`: GLB or `.gltf` by the extension, creating the folder, never over a
+/// file the bake read ([`BakedScene::inputs`]). Returns every path written.
+pub fn write(path: &Path, scene: &BakedScene) -> Result<Vec<PathBuf>> {
     let kind = OutputKind::of(path)?;
-    refuse_overwriting_inputs(&asset.inputs, path)?;
+    refuse_overwriting_inputs(&scene.inputs, path)?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| Error::Write {
             path: dir.into(),
@@ -161,58 +183,69 @@ pub fn write(path: &Path, asset: &BakedAsset) -> Result<Vec<PathBuf>> {
         })?;
     }
     match kind {
-        OutputKind::Glb => write_glb(asset, path).map(|()| vec![path.to_path_buf()]),
-        OutputKind::Gltf => write_gltf(asset, path),
+        OutputKind::Glb => write_glb(scene, path).map(|()| vec![path.to_path_buf()]),
+        OutputKind::Gltf => write_gltf(scene, path),
     }
 }
 
-pub fn write_glb(asset: &BakedAsset, path: &Path) -> Result<()> {
-    let estimate = asset.layout.total as u64 + 64 * 1024;
-    if estimate > GLB_MAX_BYTES {
+pub fn write_glb(scene: &BakedScene, path: &Path) -> Result<()> {
+    let plan = planned(scene, &Storage::Glb, path)?;
+    let (prefix, total) = glb_prefix(&plan);
+    if total as u64 > GLB_MAX_BYTES {
         return Err(Error::Refused {
             path: path.into(),
             message: format!(
                 "a GLB holds at most 4 GiB; this bake is about {} MiB",
-                estimate >> 20
+                total >> 20
             ),
         });
     }
-    let (prefix, total) = glb_prefix(asset);
     // The buffer is filled straight into the output file, behind the prefix.
     write_atomically_filled(path, total, |bytes| {
         let (head, bin) = bytes.split_at_mut(prefix.len());
         head.copy_from_slice(&prefix);
-        asset.write_bin(&mut bin[..asset.layout.total]);
+        fill(&plan, scene, &mut bin[..plan.buffer_len]);
     })
 }
 
-/// `.gltf` with `NAME.bin`, `NAME.png` (and `NAME_base_colour.*`) beside it. Returns the
-/// paths written.
-pub fn write_gltf(asset: &BakedAsset, path: &Path) -> Result<Vec<PathBuf>> {
-    let names = GltfFiles::of(path)?;
-    let (bin_name, png_name, albedo_name) = (&names.bin, &names.png, names.albedo(asset));
-    let doc = document::document(
-        asset,
-        Storage::External {
-            bin_uri: bin_name,
-            png_uri: png_name,
-            albedo_uri: albedo_name,
-        },
-    );
-    let json = doc.to_vec_pretty().expect("glTF JSON serialises");
+/// `.gltf` with `STEM.bin`, `STEM_noise.png` and the input's image files beside it, written as
+/// one group. Returns the paths written.
+pub fn write_gltf(scene: &BakedScene, path: &Path) -> Result<Vec<PathBuf>> {
+    let storage = Storage::Gltf {
+        stem: stem_of(path)?,
+    };
+    let plan = planned(scene, &storage, path)?;
     let dir = path.parent().unwrap_or(Path::new(""));
-    let (bin_path, png_path) = (dir.join(bin_name), dir.join(png_name));
-    // The image lives in its own file, so the .bin stops before the image range.
-    write_atomically_filled(&bin_path, asset.layout.image.offset, |bytes| {
-        asset.write_bin(bytes)
-    })?;
-    write_atomically(&png_path, &asset.noise.to_png())?;
-    let mut written = vec![path.to_path_buf(), bin_path, png_path];
-    if let Some(t) = &asset.base_colour_texture {
-        let albedo_path = dir.join(albedo_name);
-        write_atomically(&albedo_path, &t.bytes)?;
-        written.push(albedo_path);
+    let bin_path = dir.join(plan.bin_name.as_deref().expect("a .gltf plan names its .bin"));
+    let side: Vec<(PathBuf, &[u8])> = plan
+        .side_files
+        .iter()
+        .map(|(name, what)| {
+            let bytes: &[u8] = match what {
+                SideFile::Noise => &plan.noise_png,
+                SideFile::Image(i) => {
+                    &scene.carried.images[*i]
+                        .as_ref()
+                        .expect("the plan copies only carried images")
+                        .bytes
+                }
+            };
+            (dir.join(name), bytes)
+        })
+        .collect();
+    let mut written = vec![path.to_path_buf(), bin_path.clone()];
+    written.extend(side.iter().map(|(p, _)| p.clone()));
+    // Now that every name is known: none may be a file the bake read.
+    refuse_overwriting(&scene.inputs, &written)?;
+    let json = serde_json::to_vec_pretty(&plan.json).expect("glTF JSON serialises");
+    let mut group: Vec<(PathBuf, atomic::GroupWrite<'_>)> = vec![(
+        bin_path,
+        atomic::filled(plan.buffer_len, |bytes| fill(&plan, scene, bytes)),
+    )];
+    for (p, bytes) in &side {
+        group.push((p.clone(), atomic::bytes(bytes)));
     }
-    write_atomically(path, &json)?;
+    group.push((path.to_path_buf(), atomic::bytes(&json)));
+    write_group_atomically(group)?;
     Ok(written)
 }

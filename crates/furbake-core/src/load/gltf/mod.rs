@@ -1,18 +1,19 @@
 //! GLB / glTF loading, stage by stage: the document and its buffers ([`super::document`]), the
-//! scene walk and mesh selection ([`scene`]), every primitive checked, then read and
-//! triangulated ([`primitive`]), the base colour texture ([`texture`]) and the rig
-//! ([`super::rig`]). Every triangle primitive of every wanted mesh reachable from the default
-//! scene is merged into one mesh, node transforms applied.
+//! carried document ([`super::carry`]: its JSON, buffers and images, written back whole), the
+//! scene walk and the selection of the primitives that grow fur ([`scene`]), every one checked,
+//! then read in its mesh's space ([`primitive`]), with its material's base colour
+//! ([`texture`]) and, when skinned, its skin checked ([`super::rig`]).
 
-mod dropped;
 mod primitive;
 mod scene;
 mod texture;
 
+use std::collections::HashMap;
 use std::path::Path;
 
+use super::carry;
 use super::document::{check_version, parse, read_buffers};
-use super::options::{mib, LoadOptions, Loaded};
+use super::options::{mib, LoadOptions, Loaded, Surface};
 use crate::error::{Error, Result};
 
 pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Loaded> {
@@ -22,9 +23,11 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
     };
     let mut gltf = parse(bytes, path).map_err(bad)?;
     check_version(&gltf).map_err(bad)?;
+    let json = carry::json_of(bytes).map_err(bad)?;
+    carry::refuse_uncarried_extensions(&json).map_err(bad)?;
     let base_dir = path.parent().unwrap_or(Path::new("."));
     let blob = gltf.blob.take();
-    let (buffers, external_files) = read_buffers(
+    let (buffers, mut external_files) = read_buffers(
         &gltf,
         blob,
         base_dir,
@@ -32,16 +35,20 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         options.max_bytes,
     )
     .map_err(bad)?;
+    let (images, image_files) =
+        carry::read_images(&json, base_dir, options.allow_outside).map_err(bad)?;
+    external_files.extend(image_files);
 
     let scene::Walk {
         jobs,
-        names,
         roots,
         mut warnings,
-    } = scene::walk(&gltf, options.mesh_name.as_deref()).map_err(bad)?;
+        ..
+    } = scene::walk(&gltf).map_err(bad)?;
+    let jobs = scene::select(jobs, &options.selection).map_err(bad)?;
 
     // Check every accessor that will be read, and what reading them all will cost, before
-    // reading anything: one small accessor shared by many primitives or nodes multiplies.
+    // reading anything: one small accessor shared by many primitives multiplies.
     let mut estimate = primitive::Estimate::default();
     for job in &jobs {
         if primitive::is_triangles(job.primitive.mode()) {
@@ -61,33 +68,27 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         )));
     }
 
-    let mut parts = Vec::new();
-    // (node, skin) of every part read from a skinned node, to decide whether the rig carries.
-    let mut part_skins: Vec<Option<(usize, usize)>> = Vec::new();
+    // Each skin's joint count, checked once.
+    let mut skins: HashMap<usize, usize> = HashMap::new();
+    let mut surfaces = Vec::new();
     for job in &jobs {
-        let part = primitive::read_primitive(
+        // Read in the mesh's own space: the fur primitive joins the same mesh.
+        let Some(part) = primitive::read_primitive(
             &job.primitive,
             &buffers,
-            job.transform,
+            glam::Mat4::IDENTITY,
             &job.label,
             &mut warnings,
         )
-        .map_err(bad)?;
-        if let Some(part) = part {
-            parts.push(part);
-            part_skins.push(job.skin);
+        .map_err(bad)?
+        else {
+            continue;
+        };
+        let mut mesh = part.into_mesh(job.mesh_name.clone());
+        let material = job.primitive.material();
+        if material.index().is_some() {
+            mesh.base_colour_factor = Some(material.pbr_metallic_roughness().base_color_factor());
         }
-    }
-    if parts.is_empty() {
-        return Err(bad("no triangle primitives in the default scene".into()));
-    }
-    let name = options
-        .mesh_name
-        .clone()
-        .or_else(|| names.first().cloned())
-        .unwrap_or_default();
-    let mut mesh = primitive::merge(parts, name, &mut warnings);
-    if let Some(job) = jobs.first() {
         mesh.base_colour_texture = texture::base_colour_texture(
             &job.primitive,
             &buffers,
@@ -95,22 +96,20 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
             options.allow_outside,
             &mut warnings,
         );
-    }
-    if mesh.joints.is_some() {
-        // The rig carries only when every part is skinned by one and the same skin.
-        let first = part_skins[0];
-        let one_skin = part_skins
-            .iter()
-            .all(|p| p.map(|s| s.1) == first.map(|s| s.1));
-        match first.filter(|_| one_skin) {
-            Some((node, skin)) => {
-                let skin = gltf
-                    .skins()
-                    .nth(skin)
-                    .expect("skin index from the document");
-                let rig = super::rig::read(&gltf, &buffers, node, &skin, &roots, &mut warnings)
-                    .map_err(bad)?;
-                let joints = rig.joints.len();
+        match job.skin {
+            Some((node, skin)) if mesh.joints.is_some() && mesh.weights.is_some() => {
+                let joints = match skins.get(&skin) {
+                    Some(&n) => n,
+                    None => {
+                        let s = gltf.skins().nth(skin).expect("skin index from the document");
+                        let rig =
+                            super::rig::read(&gltf, &buffers, node, &s, &roots, &mut warnings)
+                                .map_err(bad)?;
+                        skins.insert(skin, rig.joints.len());
+                        mesh.rig = Some(rig);
+                        skins[&skin]
+                    }
+                };
                 let out_of_range = mesh
                     .joints
                     .iter()
@@ -119,26 +118,41 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
                     .any(|&j| j as usize >= joints);
                 if out_of_range {
                     return Err(bad(format!(
-                        "JOINTS_0 indexes past the skin's {joints} joints"
+                        "{}: JOINTS_0 indexes past the skin's {joints} joints",
+                        job.label
                     )));
                 }
-                mesh.rig = Some(rig);
             }
-            None => {
-                warnings
-                    .push("the parts are not skinned by one skin: skinning data is dropped".into());
+            _ => {
+                // Joints mean nothing without the node's skin: the fur does not need them.
                 mesh.joints = None;
                 mesh.weights = None;
             }
         }
-    } else {
-        mesh.weights = None;
+        surfaces.push(Surface {
+            mesh_index: job.mesh_index,
+            primitive_index: job.primitive.index(),
+            material: material.index(),
+            transform: job.transform,
+            label: job.label.clone(),
+            mesh,
+        });
     }
-    let mut external_files = external_files;
-    external_files.extend(texture::image_files(&gltf, base_dir));
-    warnings.extend(dropped::dropped(&gltf, &jobs));
+    if surfaces.is_empty() {
+        return Err(bad(if options.selection == Default::default() {
+            "no triangle primitives in the default scene: nothing to grow fur on".into()
+        } else {
+            "the selection (--mesh, --material, --exclude) leaves no triangle primitive to grow fur on".into()
+        }));
+    }
     Ok(Loaded {
-        mesh,
+        mesh: surfaces[0].mesh.clone(),
+        carried: Some(carry::Carried {
+            json,
+            buffers,
+            images,
+        }),
+        surfaces,
         warnings,
         external_files,
     })
@@ -160,6 +174,8 @@ mod tests {
         .unwrap();
         assert_eq!(l.mesh.name, "tri");
         assert_eq!(l.mesh.indices, [0, 1, 2]);
+        assert_eq!(l.surfaces.len(), 1);
+        assert!(l.carried.is_some());
         assert!(l.mesh.uvs.is_none() && l.mesh.normals.is_none() && l.mesh.rig.is_none());
         assert!(l.warnings.is_empty() && l.external_files.is_empty());
     }

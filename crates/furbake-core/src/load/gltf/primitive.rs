@@ -1,13 +1,13 @@
 //! Reading one primitive: check every accessor it will read (and what reading them all will
 //! cost) before reading any, then read it into a [`Part`] with the node transform applied,
-//! triangulated from lists, strips or fans; [`merge`] concatenates the parts into one mesh.
+//! triangulated from lists, strips or fans.
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::{Mode, Semantic};
 
 use crate::load::document::{check_accessor, check_storage};
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, MorphTarget};
 
 /// One primitive's data, before merging.
 pub struct Part {
@@ -17,6 +17,7 @@ pub struct Part {
     uvs: Option<Vec<Vec2>>,
     joints: Option<Vec<[u16; 4]>>,
     weights: Option<Vec<[f32; 4]>>,
+    targets: Vec<MorphTarget>,
     indices: Vec<u32>,
 }
 
@@ -98,6 +99,21 @@ pub fn check_primitive(
             Semantic::Joints(_) => 8,
             _ => dims.multiplicity() as u64 * 4,
         };
+    }
+    for (t, target) in primitive.morph_targets().enumerate() {
+        for (name, accessor) in [("POSITION", target.positions()), ("NORMAL", target.normals())] {
+            let Some(accessor) = accessor else { continue };
+            let what = format!("{label} morph target {t} {name}");
+            check_storage(&accessor, &[DataType::F32], Dimensions::Vec3, &what)?;
+            check_accessor(&accessor, buffers, &what)?;
+            if accessor.count() as u64 != count {
+                return Err(format!(
+                    "{what} has {} entries, POSITION has {count}",
+                    accessor.count()
+                ));
+            }
+            vertex_bytes += 12;
+        }
     }
     let index_count = match primitive.indices() {
         Some(accessor) => {
@@ -196,9 +212,18 @@ pub fn read_primitive(
             ));
         }
     }
-    if primitive.morph_targets().len() > 0 {
-        warnings.push(format!("{label}: morph targets are dropped"));
-    }
+    // Displacements are vectors: the linear part of the transform, no translation.
+    let linear = Mat3::from_mat4(transform);
+    let targets: Vec<MorphTarget> = reader
+        .read_morph_targets()
+        .map(|(p, n, _)| MorphTarget {
+            positions: match p {
+                Some(p) => p.map(|d| linear * Vec3::from(d)).collect(),
+                None => vec![Vec3::ZERO; count],
+            },
+            normals: n.map(|n| n.map(|d| normal_matrix * Vec3::from(d)).collect()),
+        })
+        .collect();
     let raw: Vec<u32> = match primitive.indices() {
         Some(_) => reader
             .read_indices()
@@ -226,8 +251,27 @@ pub fn read_primitive(
         uvs,
         joints,
         weights,
+        targets,
         indices,
     }))
+}
+
+impl Part {
+    /// This primitive alone as a mesh.
+    pub fn into_mesh(self, name: String) -> Mesh {
+        Mesh {
+            name,
+            positions: self.positions,
+            normals: self.normals,
+            uvs: self.uvs,
+            joints: self.joints,
+            weights: self.weights,
+            colors: self.colors,
+            indices: self.indices,
+            morph_targets: self.targets,
+            ..Mesh::default()
+        }
+    }
 }
 
 /// Triangle lists from lists, strips and fans (glTF winding rules).
@@ -247,50 +291,6 @@ pub fn triangulate(mode: Mode, raw: &[u32]) -> Vec<u32> {
             .collect(),
         _ => raw[..raw.len() / 3 * 3].to_vec(),
     }
-}
-
-/// Concatenate primitives into one mesh. An attribute survives only if every part has it.
-pub fn merge(parts: Vec<Part>, name: String, warnings: &mut Vec<String>) -> Mesh {
-    let all = |f: fn(&Part) -> bool| parts.iter().all(f);
-    let (has_normals, has_uvs) = (all(|p| p.normals.is_some()), all(|p| p.uvs.is_some()));
-    let has_skin = all(|p| p.joints.is_some() && p.weights.is_some());
-    let has_colors = all(|p| p.colors.is_some());
-    if !has_normals && parts.iter().any(|p| p.normals.is_some()) {
-        warnings.push("some primitives have no NORMAL: normals are computed for all".into());
-    }
-    if !has_skin && parts.iter().any(|p| p.joints.is_some()) {
-        warnings.push("some primitives are not skinned: skinning data is dropped".into());
-    }
-    let mut mesh = Mesh {
-        name,
-        normals: has_normals.then(Vec::new),
-        uvs: has_uvs.then(Vec::new),
-        joints: has_skin.then(Vec::new),
-        weights: has_skin.then(Vec::new),
-        colors: has_colors.then(Vec::new),
-        ..Mesh::default()
-    };
-    for part in parts {
-        if let (Some(all), Some(p)) = (&mut mesh.colors, part.colors) {
-            all.extend(p);
-        }
-        let offset = mesh.positions.len() as u32;
-        mesh.indices.extend(part.indices.iter().map(|i| i + offset));
-        mesh.positions.extend(part.positions);
-        if let (Some(all), Some(p)) = (&mut mesh.normals, part.normals) {
-            all.extend(p);
-        }
-        if let (Some(all), Some(p)) = (&mut mesh.uvs, part.uvs) {
-            all.extend(p);
-        }
-        if let (Some(all), Some(p)) = (&mut mesh.joints, part.joints) {
-            all.extend(p);
-        }
-        if let (Some(all), Some(p)) = (&mut mesh.weights, part.weights) {
-            all.extend(p);
-        }
-    }
-    mesh
 }
 
 #[cfg(test)]
@@ -362,24 +362,5 @@ mod tests {
         let e = crate::load::document::parse(json.as_bytes(), std::path::Path::new("t.gltf"))
             .unwrap_err();
         assert!(e.contains("POSITION"), "{e}");
-    }
-
-    #[test]
-    fn merging_keeps_an_attribute_only_when_every_part_has_it() {
-        let part = |uvs: bool| Part {
-            colors: None,
-            positions: vec![Vec3::ZERO; 3],
-            normals: None,
-            uvs: uvs.then(|| vec![Vec2::ZERO; 3]),
-            joints: None,
-            weights: None,
-            indices: vec![0, 1, 2],
-        };
-        let mut warnings = Vec::new();
-        let m = merge(vec![part(true), part(false)], "m".into(), &mut warnings);
-        assert!(m.uvs.is_none());
-        assert_eq!(m.indices, [0, 1, 2, 3, 4, 5]);
-        let m = merge(vec![part(true), part(true)], "m".into(), &mut warnings);
-        assert_eq!(m.uvs.map(|u| u.len()), Some(6));
     }
 }

@@ -1,6 +1,7 @@
 //! The scene walk: every node reachable from the default scene (or, without one, from every
 //! root node), depth first in document order, with its world transform; every primitive of
-//! every wanted mesh becomes a [`Job`]. Mesh selection (`--mesh NAME` or `#INDEX`) happens here.
+//! every mesh becomes a [`Job`], once (a mesh shown by several nodes is read with the first).
+//! [`select`] keeps the ones that grow fur (`--mesh`, `--material`, `--exclude`).
 
 use std::collections::HashSet;
 
@@ -12,6 +13,10 @@ const MAX_NODE_DEPTH: usize = 256;
 /// A primitive to read, with the transform it is read with.
 pub struct Job<'a> {
     pub primitive: gltf::Primitive<'a>,
+    pub mesh_index: usize,
+    /// The mesh's name, or `#INDEX`.
+    pub mesh_name: String,
+    /// What the primitive is read with: the world transform, or identity when skinned.
     pub transform: Mat4,
     pub label: String,
     /// (node, skin) when the node is skinned.
@@ -22,22 +27,19 @@ pub struct Job<'a> {
 pub struct Walk<'a> {
     pub jobs: Vec<Job<'a>>,
     /// Every mesh met, as shown to the user (its name, or `#INDEX`), in walk order.
+    #[cfg_attr(not(test), allow(dead_code))]
     pub names: Vec<String>,
     /// The root nodes the walk started from.
     pub roots: Vec<usize>,
     pub warnings: Vec<String>,
 }
 
-/// Walk the scene, keeping the primitives of the mesh named `mesh_name` (all without one).
-/// Skinned primitives stay in mesh space, as the skin expects.
-pub fn walk<'a>(
-    gltf: &'a gltf::Gltf,
-    mesh_name: Option<&str>,
-) -> std::result::Result<Walk<'a>, String> {
+/// Walk the scene: every primitive of every mesh it shows, once.
+pub fn walk(gltf: &gltf::Gltf) -> std::result::Result<Walk<'_>, String> {
     let mut warnings = Vec::new();
     let mut jobs = Vec::new();
     let mut names = Vec::new();
-    let mut matched = false;
+    let mut meshes_seen = HashSet::new();
     let roots: Vec<gltf::Node> = match gltf.default_scene().or_else(|| gltf.scenes().next()) {
         Some(scene) => scene.nodes().collect(),
         None => {
@@ -81,15 +83,15 @@ pub fn walk<'a>(
             } else {
                 name.clone()
             };
-            names.push(shown.clone());
-            let wanted = mesh_name.is_none_or(|n| n == name || n == format!("#{}", mesh.index()));
-            if wanted {
-                matched = true;
+            if meshes_seen.insert(mesh.index()) {
+                names.push(shown.clone());
                 let skinned = node.skin().is_some();
                 for primitive in mesh.primitives() {
                     let label = format!("mesh '{shown}' primitive {}", primitive.index());
                     jobs.push(Job {
                         primitive,
+                        mesh_index: mesh.index(),
+                        mesh_name: shown.clone(),
                         transform: if skinned { Mat4::IDENTITY } else { world },
                         label,
                         skin: node.skin().map(|s| (node.index(), s.index())),
@@ -101,20 +103,83 @@ pub fn walk<'a>(
             stack.push((child, world, depth + 1));
         }
     }
-    if let Some(wanted) = mesh_name {
-        if !matched {
-            return Err(format!(
-                "no mesh named '{wanted}' in the default scene (meshes: {})",
-                names.join(", ")
-            ));
-        }
-    }
     Ok(Walk {
         jobs,
         names,
         roots: root_indices,
         warnings,
     })
+}
+
+/// A material's name as shown and matched: its name, or `#INDEX`.
+fn material_name(m: &gltf::Material) -> Option<String> {
+    let i = m.index()?;
+    Some(m.name().map_or_else(|| format!("#{i}"), String::from))
+}
+
+/// The jobs that grow fur: those of the named meshes (all when none is named), with the named
+/// materials (all when none is named), and not excluded by mesh or material name. A name that
+/// matches nothing is refused, listing the names there are.
+pub fn select<'a>(
+    jobs: Vec<Job<'a>>,
+    selection: &crate::load::Selection,
+) -> std::result::Result<Vec<Job<'a>>, String> {
+    let meshes: Vec<String> = dedup(jobs.iter().map(|j| j.mesh_name.clone()));
+    let materials: Vec<String> =
+        dedup(jobs.iter().filter_map(|j| material_name(&j.primitive.material())));
+    let mesh_named = |j: &Job, n: &str| j.mesh_name == n || format!("#{}", j.mesh_index) == n;
+    let material_named =
+        |j: &Job, n: &str| material_name(&j.primitive.material()).is_some_and(|m| m == n);
+    for (flag, names) in [
+        ("--mesh", &selection.meshes),
+        ("--material", &selection.materials),
+        ("--exclude", &selection.exclude),
+    ] {
+        for n in names {
+            let known = jobs.iter().any(|j| {
+                (flag != "--material" && mesh_named(j, n))
+                    || (flag != "--mesh" && material_named(j, n))
+            });
+            if !known {
+                return Err(format!(
+                    "{flag} {n}: no such {} in the default scene (meshes: {}; materials: {})",
+                    match flag {
+                        "--mesh" => "mesh",
+                        "--material" => "material",
+                        _ => "mesh or material",
+                    },
+                    meshes.join(", "),
+                    if materials.is_empty() {
+                        "none".to_string()
+                    } else {
+                        materials.join(", ")
+                    }
+                ));
+            }
+        }
+    }
+    Ok(jobs
+        .into_iter()
+        .filter(|j| {
+            (selection.meshes.is_empty() || selection.meshes.iter().any(|n| mesh_named(j, n)))
+                && (selection.materials.is_empty()
+                    || selection.materials.iter().any(|n| material_named(j, n)))
+                && !selection
+                    .exclude
+                    .iter()
+                    .any(|n| mesh_named(j, n) || material_named(j, n))
+        })
+        .collect())
+}
+
+fn dedup(names: impl Iterator<Item = String>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for n in names {
+        if !out.contains(&n) {
+            out.push(n);
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -130,7 +195,7 @@ mod tests {
             "meshes": [{"name": "tri", "primitives": [{"attributes": {"POSITION": 0}}]}],"#,
         );
         let (gltf, _) = parsed(&json);
-        let w = walk(&gltf, None).unwrap();
+        let w = walk(&gltf).unwrap();
         assert_eq!(w.names, ["tri"]);
         assert_eq!(w.roots, [0]);
         let p = w.jobs[0].transform.transform_point3(glam::Vec3::X);
@@ -146,18 +211,27 @@ mod tests {
             "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],"#,
         );
         let (gltf, _) = parsed(&json);
-        let e = walk(&gltf, None).err().unwrap();
+        let e = walk(&gltf).err().unwrap();
         assert!(e.contains("node 2 is reached twice"), "{e}");
     }
 
     #[test]
     fn meshes_are_selected_by_name_or_index_and_an_unknown_name_lists_them() {
         let (gltf, _) = parsed(&triangle_scene(""));
-        assert_eq!(walk(&gltf, Some("tri")).unwrap().jobs.len(), 1);
-        assert_eq!(walk(&gltf, Some("#0")).unwrap().jobs.len(), 1);
-        let e = walk(&gltf, Some("fox")).err().unwrap();
+        let pick = |meshes: &[&str], exclude: &[&str]| {
+            let selection = crate::load::Selection {
+                meshes: meshes.iter().map(|s| s.to_string()).collect(),
+                exclude: exclude.iter().map(|s| s.to_string()).collect(),
+                ..Default::default()
+            };
+            select(walk(&gltf).unwrap().jobs, &selection).map(|j| j.len())
+        };
+        assert_eq!(pick(&["tri"], &[]), Ok(1));
+        assert_eq!(pick(&["#0"], &[]), Ok(1));
+        assert_eq!(pick(&[], &["tri"]), Ok(0));
+        let e = pick(&["fox"], &[]).unwrap_err();
         assert!(
-            e.contains("no mesh named 'fox'") && e.contains("(meshes: tri)"),
+            e.contains("--mesh fox: no such mesh") && e.contains("(meshes: tri; materials: none)"),
             "{e}"
         );
     }
@@ -169,7 +243,7 @@ mod tests {
             "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],"#,
         );
         let (gltf, _) = parsed(&json);
-        let w = walk(&gltf, None).unwrap();
+        let w = walk(&gltf).unwrap();
         assert_eq!(w.jobs.len(), 1);
         assert!(w.warnings[0].contains("no scene"));
     }

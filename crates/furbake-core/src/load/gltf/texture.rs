@@ -1,4 +1,5 @@
-//! The input's base colour texture, carried to the skin as it is.
+//! The skin material's base colour texture, which the fur's colour is sampled from (the image
+//! itself is carried with the document).
 
 use std::path::Path;
 
@@ -10,26 +11,9 @@ use crate::mesh::Texture;
 /// Largest carried texture file.
 const MAX_TEXTURE_BYTES: u64 = 256 << 20;
 
-/// Every file an image of the document names (resolved against `base_dir`, read or not), so a
-/// bake never writes over one of the input's images (a `.gltf` output's noise `.png` beside an
-/// input texture of the same name).
-pub fn image_files(gltf: &gltf::Gltf, base_dir: &Path) -> Vec<std::path::PathBuf> {
-    gltf.document
-        .as_json()
-        .images
-        .iter()
-        .filter_map(|image| image.uri.as_deref())
-        .filter(|u| !u.starts_with("data:"))
-        .filter_map(|u| match uri::resolve(u, base_dir, true) {
-            Ok(uri::Resolved::File(p)) => Some(p),
-            _ => None,
-        })
-        .collect()
-}
-
-/// The first primitive's base colour texture, carried to the skin as it is (PNG or JPEG). The
-/// bytes are never decoded: only the header is read, to check the declared size. Anything odd
-/// is a warning, not an error: the fur does not need the texture.
+/// A primitive's base colour texture (PNG or JPEG), for the fur's colour. Only the header is
+/// read here, to check the declared size. Anything odd is a warning, not an error: the fur
+/// then takes the factor alone.
 pub fn base_colour_texture(
     primitive: &gltf::Primitive,
     buffers: &[Vec<u8>],
@@ -43,6 +27,14 @@ pub fn base_colour_texture(
         .base_color_texture()?;
     let image = info.texture().source();
     let label = format!("base colour image {}", image.index());
+    if info.tex_coord() != 0 {
+        warnings.push(format!(
+            "{label} is read at TEXCOORD_{}: the fur takes the material's baseColorFactor only \
+             (the skin keeps the texture)",
+            info.tex_coord()
+        ));
+        return None;
+    }
     let bytes = match image.source() {
         gltf::image::Source::View { view, .. } => {
             let data = buffers.get(view.buffer().index())?;
@@ -61,13 +53,13 @@ pub fn base_colour_texture(
                 match read {
                     Ok(d) => d,
                     Err(e) => {
-                        warnings.push(format!("{label}: {e}; the skin is baked without it"));
+                        warnings.push(format!("{label}: {e}; the fur takes the material's baseColorFactor only (the skin keeps the image)"));
                         return None;
                     }
                 }
             }
             Err(e) => {
-                warnings.push(format!("{label}: {e}; the skin is baked without it"));
+                warnings.push(format!("{label}: {e}; the fur takes the material's baseColorFactor only (the skin keeps the image)"));
                 return None;
             }
         },
@@ -78,7 +70,7 @@ pub fn base_colour_texture(
         Some(image::ImageFormat::Jpeg) => "image/jpeg",
         _ => {
             warnings.push(format!(
-                "{label} is not a PNG or JPEG; the skin is baked without it"
+                "{label} is not a PNG or JPEG; the fur takes the material's baseColorFactor only (the skin keeps the image)"
             ));
             return None;
         }
@@ -95,12 +87,12 @@ pub fn base_colour_texture(
             })
         }
         Ok((w, h)) => {
-            warnings.push(format!("{label} is {w}x{h}, over {MAX_TEXTURE_SIZE} px a side; the skin is baked without it"));
+            warnings.push(format!("{label} is {w}x{h}, over {MAX_TEXTURE_SIZE} px a side; the fur takes the material's baseColorFactor only (the skin keeps the image)"));
             None
         }
         Err(e) => {
             warnings.push(format!(
-                "{label}: unreadable header ({e}); the skin is baked without it"
+                "{label}: unreadable header ({e}); the fur takes the material's baseColorFactor only (the skin keeps the image)"
             ));
             None
         }
@@ -165,7 +157,7 @@ mod tests {
         // A file outside the folder is never read.
         let (t, warnings) = texture_of(&with_image("../outside.png"));
         assert!(
-            t.is_none() && warnings[0].contains("the skin is baked without it"),
+            t.is_none() && warnings[0].contains("the fur takes the material's baseColorFactor only (the skin keeps the image)"),
             "{warnings:?}"
         );
         // No material, no texture, no warning.

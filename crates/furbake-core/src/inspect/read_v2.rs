@@ -1,0 +1,420 @@
+//! Reading a version-2 file into the merged view of [`BakedFile`]: every triangle primitive
+//! of every mesh the scene shows (with the first node that shows it), skins first, then fur,
+//! in the space the scene puts them (a skinned mesh stays in its bind space, as the skin
+//! expects). A file whose one skin is the fur's base surface (OBJ, the demo) reads with the
+//! numbering of version 1: the skin is "shell 0".
+
+use std::path::Path;
+
+use glam::{Mat3, Mat4, Vec3};
+use gltf::mesh::Semantic;
+
+use super::read::{
+    image_headers, index_list, material_look, mesh_extras, read_float_attr, read_noise, read_rig,
+    BakedFile, DrawPart, FurView, MaterialLook, PartKind,
+};
+use crate::error::{Error, Result};
+use crate::format::{Attribute, FinInfo, FurExtras, FurPrimitive, Primitives};
+
+/// One mesh the scene shows, with the transform it is shown with.
+struct Shown<'a> {
+    mesh: gltf::Mesh<'a>,
+    /// World transform, or identity when the node is skinned.
+    transform: Mat4,
+    records: Vec<FurPrimitive>,
+}
+
+/// Every mesh the default scene (or, without one, every root node) shows, first node first.
+fn shown_meshes(gltf: &gltf::Gltf) -> std::result::Result<Vec<Shown<'_>>, String> {
+    let roots: Vec<gltf::Node> = match gltf.default_scene().or_else(|| gltf.scenes().next()) {
+        Some(scene) => scene.nodes().collect(),
+        None => {
+            let children: std::collections::HashSet<usize> = gltf
+                .nodes()
+                .flat_map(|n| n.children().map(|c| c.index()))
+                .collect();
+            gltf.nodes()
+                .filter(|n| !children.contains(&n.index()))
+                .collect()
+        }
+    };
+    let mut out: Vec<Shown> = Vec::new();
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> =
+        roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    while let Some((node, parent, depth)) = stack.pop() {
+        if depth > 256 {
+            return Err("node hierarchy deeper than 256 levels".into());
+        }
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if let Some(mesh) = node.mesh() {
+            if !out.iter().any(|s| s.mesh.index() == mesh.index()) {
+                let records = match mesh_extras(&mesh)? {
+                    Some(FurExtras {
+                        primitives: Primitives::List(list),
+                        ..
+                    }) => list,
+                    _ => Vec::new(),
+                };
+                out.push(Shown {
+                    transform: if node.skin().is_some() {
+                        Mat4::IDENTITY
+                    } else {
+                        world
+                    },
+                    mesh,
+                    records,
+                });
+            }
+        }
+        for child in node.children().collect::<Vec<_>>().into_iter().rev() {
+            stack.push((child, world, depth + 1));
+        }
+    }
+    Ok(out)
+}
+
+/// The merged arrays, grown part by part.
+#[derive(Default)]
+struct Merged {
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    uvs: Vec<[f32; 2]>,
+    texcoord1: Vec<[f32; 2]>,
+    layers: Vec<f32>,
+    directions: Vec<[f32; 3]>,
+    colors: Vec<[f32; 4]>,
+    masks: Vec<[f32; 2]>,
+    colour_uvs: Vec<[f32; 2]>,
+    joints: Vec<[u16; 4]>,
+    weights: Vec<[f32; 4]>,
+    skinned: bool,
+}
+
+fn transform_points(t: Mat4, v: &mut [[f32; 3]]) {
+    for p in v {
+        *p = t.transform_point3(Vec3::from(*p)).to_array();
+    }
+}
+
+fn transform_normals(t: Mat4, v: &mut [[f32; 3]]) {
+    let m = Mat3::from_mat4(t).inverse().transpose();
+    for n in v {
+        *n = (m * Vec3::from(*n)).normalize_or_zero().to_array();
+    }
+}
+
+/// The texCoord set a material's base colour texture reads, if it has one.
+fn colour_set(p: &gltf::Primitive) -> Option<u32> {
+    p.material()
+        .pbr_metallic_roughness()
+        .base_color_texture()
+        .map(|t| t.tex_coord())
+}
+
+pub fn read(
+    path: &Path,
+    gltf: &gltf::Gltf,
+    buffers: &[Vec<u8>],
+    file_bytes: u64,
+) -> Result<BakedFile> {
+    let bad = |message: String| Error::Gltf {
+        path: path.into(),
+        message,
+    };
+    let base_dir = path.parent().unwrap_or(Path::new("."));
+    let shown = shown_meshes(gltf).map_err(bad)?;
+    let file_extras = gltf
+        .meshes()
+        .find_map(|m| mesh_extras(&m).ok().flatten())
+        .ok_or_else(|| bad("no mesh has extras.furbake".into()))?;
+    let fur_of = |s: &Shown, p: usize| s.records.iter().find(|r| r.fur as usize == p).cloned();
+
+    let mut m = Merged::default();
+    let mut skin_indices = Vec::new();
+    let mut fur_indices = Vec::new();
+    let mut attribute_names: Vec<String> = Vec::new();
+    let mut size_budget: Vec<(String, u64)> = Vec::new();
+    let mut furs: Vec<FurView> = Vec::new();
+    let mut lod_lists: Vec<Vec<u32>> = Vec::new();
+    let mut position_min_max: Option<([f32; 3], [f32; 3])> = None;
+    let mut quantized = false;
+    let mut noise = None;
+    let mut parts: Vec<DrawPart> = Vec::new();
+    let mut materials: Vec<MaterialLook> = Vec::new();
+    let mut material_slots: Vec<(Option<usize>, usize)> = Vec::new();
+    let mut warnings = Vec::new();
+    let mut look = |index: Option<usize>, warnings: &mut Vec<String>| -> usize {
+        if let Some(&(_, slot)) = material_slots.iter().find(|(i, _)| *i == index) {
+            return slot;
+        }
+        let material = match index.and_then(|i| gltf.materials().nth(i)) {
+            Some(m) => material_look(&m, buffers, base_dir, warnings),
+            None => MaterialLook {
+                name: "default".into(),
+                base_colour_factor: [1.0; 4],
+                base_colour_texture: None,
+                double_sided: false,
+                alpha_mode: super::read::AlphaMode::Opaque,
+            },
+        };
+        materials.push(material);
+        material_slots.push((index, materials.len() - 1));
+        materials.len() - 1
+    };
+    let stored = |a: &gltf::Accessor| {
+        a.count() as u64 * a.view().and_then(|v| v.stride()).unwrap_or(a.size()) as u64
+    };
+
+    // Skins first, then fur: a version-1 reader's "shell 0" comes first.
+    for pass_fur in [false, true] {
+        for s in &shown {
+            for p in s.mesh.primitives() {
+                let record = fur_of(s, p.index());
+                if record.is_some() != pass_fur || p.mode() != gltf::mesh::Mode::Triangles {
+                    continue;
+                }
+                let label = format!("mesh {} primitive {}", s.mesh.index(), p.index());
+                let first = m.positions.len();
+                let count;
+                macro_rules! floats {
+                    ($n:literal, $semantic:expr) => {
+                        read_float_attr::<$n>(&p, $semantic, buffers)
+                            .map_err(|e| bad(format!("{label}: {e}")))?
+                    };
+                }
+                let (mut positions, qp) = floats!(3, Semantic::Positions)
+                    .ok_or_else(|| bad(format!("{label} has no POSITION")))?;
+                count = positions.len();
+                let data_bounds = super::read::bounds_of(&positions);
+                let declared_bounds = p.get(&Semantic::Positions).and_then(|a| {
+                    let parse = |v: Option<gltf::json::Value>| -> Option<[f32; 3]> {
+                        serde_json::from_value(v?).ok()
+                    };
+                    Some((parse(a.min())?, parse(a.max())?))
+                });
+                transform_points(s.transform, &mut positions);
+                let normals = floats!(3, Semantic::Normals).map(|(mut n, _)| {
+                    transform_normals(s.transform, &mut n);
+                    n
+                });
+                let joints = p
+                    .reader(|b| buffers.get(b.index()).map(Vec::as_slice))
+                    .read_joints(0)
+                    .map(|j| j.into_u16().collect::<Vec<_>>());
+                let weights = p
+                    .reader(|b| buffers.get(b.index()).map(Vec::as_slice))
+                    .read_weights(0)
+                    .map(|w| w.into_f32().collect::<Vec<_>>());
+                let skinned = s.transform == Mat4::IDENTITY && joints.is_some();
+                let indices = match p.indices() {
+                    Some(a) => index_list(a, buffers, &format!("{label} indices")).map_err(bad)?,
+                    None => (0..count as u32).collect(),
+                };
+                if indices.iter().any(|&i| i as usize >= count) {
+                    return Err(bad(format!("{label}: an index is out of range")));
+                }
+                if let Some(record) = record {
+                    // A fur primitive.
+                    quantized |= qp;
+                    let (uvs, _) = floats!(2, Attribute::Texcoord0.semantic())
+                        .ok_or_else(|| bad(format!("{label} has no TEXCOORD_0")))?;
+                    let (t1, q1) = floats!(2, Attribute::Texcoord1.semantic())
+                        .ok_or_else(|| bad(format!("{label} has no TEXCOORD_1")))?;
+                    quantized |= q1;
+                    let (fur, _) = floats!(4, Attribute::Fur.semantic())
+                        .ok_or_else(|| bad(format!("{label} has no _FUR")))?;
+                    let (factors, _) = floats!(2, Attribute::FurFactors.semantic())
+                        .ok_or_else(|| bad(format!("{label} has no TEXCOORD_2")))?;
+                    let (colors, _) = floats!(4, Attribute::Color0.semantic())
+                        .ok_or_else(|| bad(format!("{label} has no COLOR_0")))?;
+                    let colour_uvs = floats!(2, Attribute::ColourUv.semantic()).map(|c| c.0);
+                    let mut directions: Vec<[f32; 3]> =
+                        fur.iter().map(|f| [f[0], f[1], f[2]]).collect();
+                    transform_normals(s.transform, &mut directions);
+                    m.layers.extend(fur.iter().map(|f| f[3]));
+                    m.directions.extend(directions);
+                    m.uvs.extend(uvs);
+                    m.texcoord1.extend(t1);
+                    m.masks.extend(factors);
+                    m.colors.extend(colors);
+                    m.colour_uvs
+                        .extend(colour_uvs.unwrap_or_else(|| vec![[0.0; 2]; count]));
+                    if position_min_max.is_none() {
+                        position_min_max = declared_bounds;
+                    }
+                    if noise.is_none() {
+                        let (n, png_len) =
+                            read_noise(p.material(), buffers, base_dir).map_err(bad)?;
+                        size_budget.push(("noise image (PNG)".into(), png_len));
+                        noise = Some(n);
+                    }
+                    if attribute_names.is_empty() {
+                        attribute_names = p.attributes().map(|(s, _)| s.to_string()).collect();
+                    }
+                    for (semantic, a) in p.attributes() {
+                        add_budget(&mut size_budget, semantic.to_string(), stored(&a));
+                    }
+                    if let Some(a) = p.indices() {
+                        add_budget(&mut size_budget, "indices (fur)".into(), stored(&a));
+                    }
+                    let start = fur_indices.len();
+                    fur_indices.extend(indices.iter().map(|&i| i + first as u32));
+                    let mut lod_ranges = Vec::new();
+                    for lod in record.lods.iter().filter(|l| l.level > 0) {
+                        let accessor =
+                            gltf.accessors().nth(lod.accessor as usize).ok_or_else(|| {
+                                bad(format!(
+                                    "{label}: LOD {} names accessor {}, which does not exist",
+                                    lod.level, lod.accessor
+                                ))
+                            })?;
+                        add_budget(
+                            &mut size_budget,
+                            format!("indices (LOD {})", lod.level),
+                            stored(&accessor),
+                        );
+                        let list = index_list(accessor, buffers, "LOD indices").map_err(bad)?;
+                        let k = lod.level as usize - 1;
+                        if lod_lists.len() <= k {
+                            lod_lists.resize(k + 1, Vec::new());
+                        }
+                        let begin = lod_lists[k].len();
+                        lod_lists[k].extend(list.iter().map(|&i| i + first as u32));
+                        lod_ranges.push(begin..lod_lists[k].len());
+                    }
+                    parts.push(DrawPart {
+                        kind: PartKind::Fur,
+                        indices: start..fur_indices.len(),
+                        lod_ranges: lod_ranges.clone(),
+                        material: look(record.material.map(|m| m as usize), &mut warnings),
+                    });
+                    // The merged view is in scene units: the file's length.
+                    furs.push(FurView {
+                        record: FurPrimitive {
+                            length: file_extras.length,
+                            ..record
+                        },
+                        first_vertex: first,
+                        indices: start..fur_indices.len(),
+                        lod_ranges,
+                        declared_bounds,
+                        data_bounds,
+                    });
+                } else {
+                    // A skin primitive: layer 0, no fur attributes.
+                    let colour_uvs = colour_set(&p)
+                        .and_then(|set| {
+                            read_float_attr::<2>(&p, Semantic::TexCoords(set), buffers)
+                                .ok()
+                                .flatten()
+                        })
+                        .map(|c| c.0);
+                    m.layers.extend(std::iter::repeat_n(0.0, count));
+                    m.uvs.extend(std::iter::repeat_n([0.0; 2], count));
+                    m.texcoord1.extend(std::iter::repeat_n([0.0; 2], count));
+                    m.masks.extend(std::iter::repeat_n([1.0; 2], count));
+                    m.colors.extend(std::iter::repeat_n([1.0; 4], count));
+                    m.colour_uvs
+                        .extend(colour_uvs.unwrap_or_else(|| vec![[0.0; 2]; count]));
+                    let start = skin_indices.len();
+                    skin_indices.extend(indices.iter().map(|&i| i + first as u32));
+                    parts.push(DrawPart {
+                        kind: PartKind::Skin,
+                        indices: start..skin_indices.len(),
+                        lod_ranges: Vec::new(),
+                        material: look(p.material().index(), &mut warnings),
+                    });
+                    if let Some(a) = p.indices() {
+                        add_budget(&mut size_budget, "indices (skin)".into(), stored(&a));
+                    }
+                }
+                // Normals: as stored, or (a skin without them) computed.
+                let normals = match normals {
+                    Some(n) => n,
+                    None => {
+                        let mesh = crate::mesh::Mesh {
+                            positions: positions.iter().map(|&p| Vec3::from(p)).collect(),
+                            indices: indices.clone(),
+                            ..Default::default()
+                        };
+                        crate::prepare::normals::angle_weighted(&mesh)
+                            .into_iter()
+                            .map(|n| n.to_array())
+                            .collect()
+                    }
+                };
+                if !pass_fur {
+                    m.directions.extend(normals.iter().copied());
+                }
+                m.normals.extend(normals);
+                m.positions.extend(positions);
+                match (joints, weights) {
+                    (Some(j), Some(w)) if skinned => {
+                        m.skinned = true;
+                        m.joints.extend(j);
+                        m.weights.extend(w);
+                    }
+                    _ => {
+                        m.joints.extend(std::iter::repeat_n([0; 4], count));
+                        m.weights.extend(std::iter::repeat_n([0.0; 4], count));
+                    }
+                }
+            }
+        }
+    }
+    if furs.is_empty() {
+        return Err(bad("no fur primitive: the records list none".into()));
+    }
+    // The merged view's record: one fur primitive's counts, or the totals.
+    let mut extras = file_extras.clone();
+    let one = (furs.len() == 1).then(|| furs[0].clone());
+    extras.base_vertex_count = furs.iter().map(|f| f.record.base_vertex_count).sum();
+    extras.vertex_count = m.positions.len() as u32;
+    extras.lods = furs[0].record.lods.clone();
+    if let Some(f) = &one {
+        extras.fins = f.record.fins.clone().map(|fi| FinInfo {
+            first_vertex: fi.first_vertex + f.first_vertex as u32,
+            ..fi
+        });
+        extras.fur_base_triangles = f.record.fur_base_triangles;
+    }
+    let rig = read_rig(gltf, buffers).map_err(bad)?;
+    let fur_colour_override = extras.fur_colour_override;
+    Ok(BakedFile {
+        positions: m.positions,
+        normals: m.normals,
+        uvs: m.uvs,
+        texcoord1: m.texcoord1,
+        layers: m.layers,
+        directions: m.directions,
+        colors: m.colors,
+        joints: m.skinned.then_some(m.joints),
+        weights: m.skinned.then_some(m.weights),
+        skin_indices,
+        fur_indices,
+        lod_indices: lod_lists,
+        position_min_max,
+        extras,
+        noise: noise.expect("a fur primitive read its noise"),
+        attribute_names,
+        file_bytes,
+        quantized,
+        masks: Some(m.masks),
+        size_budget,
+        rig,
+        furs,
+        images: image_headers(gltf, buffers, base_dir),
+        colour_uvs: m.colour_uvs,
+        parts,
+        materials,
+        fur_colour_override,
+    })
+}
+
+/// Add `bytes` to the budget line `name`.
+fn add_budget(budget: &mut Vec<(String, u64)>, name: String, bytes: u64) {
+    match budget.iter_mut().find(|(n, _)| *n == name) {
+        Some((_, b)) => *b += bytes,
+        None => budget.push((name, bytes)),
+    }
+}

@@ -1,0 +1,260 @@
+//! The input document, carried whole (format version 2): its JSON as parsed (every field,
+//! extension and extra, including those the gltf crate does not model), its buffers, and the
+//! bytes of every image that lives outside the buffers (a file or a data URI). The writer
+//! (`write/document.rs`) appends the fur to it and changes nothing else but where the bytes
+//! live.
+
+use std::path::Path;
+
+use super::uri;
+
+/// Extensions an input may require that furbake cannot carry: it cannot decode their
+/// geometry, so it could neither grow fur on it nor keep it valid beside the fur.
+pub const CANNOT_CARRY: &[&str] = &[
+    "KHR_draco_mesh_compression",
+    "EXT_meshopt_compression",
+    "KHR_mesh_quantization",
+];
+
+/// Largest carried image file.
+const MAX_IMAGE_BYTES: u64 = 256 << 20;
+
+/// The input document and its bytes.
+#[derive(Debug, Clone)]
+pub struct Carried {
+    /// The input's glTF JSON.
+    pub json: serde_json::Value,
+    /// Every buffer's bytes, in buffer order (the GLB BIN chunk is buffer 0).
+    pub buffers: Vec<Vec<u8>>,
+    /// Per image (in image order): its bytes when it is a file or a data URI; `None` when it
+    /// is a buffer view (its bytes are in `buffers`).
+    pub images: Vec<Option<CarriedImage>>,
+}
+
+/// An image that lives outside the buffers, carried byte for byte.
+#[derive(Debug, Clone)]
+pub struct CarriedImage {
+    pub bytes: Vec<u8>,
+    /// The declared `mimeType`, or the one its bytes show (`image/png`, `image/jpeg`, …).
+    pub mime_type: String,
+    /// The file's name (for a `.gltf` output's copy); empty for a data URI.
+    pub file_name: String,
+}
+
+/// The JSON of a glTF or GLB file's bytes (already checked by `document::parse`).
+pub fn json_of(bytes: &[u8]) -> Result<serde_json::Value, String> {
+    let json = if bytes.starts_with(b"glTF") {
+        let len = bytes
+            .get(12..16)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+            .ok_or("GLB shorter than its header")?;
+        bytes.get(20..20 + len).ok_or("GLB JSON chunk is cut short")?
+    } else {
+        bytes
+    };
+    let value: serde_json::Value =
+        serde_json::from_slice(json).map_err(|e| format!("glTF JSON: {e}"))?;
+    if !value.is_object() {
+        return Err("glTF JSON is not an object".into());
+    }
+    Ok(value)
+}
+
+/// Refuse an input that requires an extension furbake cannot carry, naming it.
+pub fn refuse_uncarried_extensions(json: &serde_json::Value) -> Result<(), String> {
+    let required = json
+        .get("extensionsRequired")
+        .and_then(|r| r.as_array())
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.as_str());
+    for name in required {
+        if CANNOT_CARRY.contains(&name) {
+            return Err(format!(
+                "the file requires {name}, which furbake cannot decode: decompress or \
+                 dequantize it first (e.g. `gltf-transform copy` with no compression)"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Read every image that is not a buffer view. A file image must stay inside the input's
+/// folder (unless `allow_outside`); an unreadable one is refused, since the output could not
+/// carry it.
+pub fn read_images(
+    json: &serde_json::Value,
+    base_dir: &Path,
+    allow_outside: bool,
+) -> Result<(Vec<Option<CarriedImage>>, Vec<std::path::PathBuf>), String> {
+    let mut out = Vec::new();
+    let mut files = Vec::new();
+    let images = json.get("images").and_then(|i| i.as_array());
+    for (index, image) in images.into_iter().flatten().enumerate() {
+        let Some(u) = image.get("uri").and_then(|u| u.as_str()) else {
+            out.push(None);
+            continue;
+        };
+        let what = format!("image {index}");
+        let resolved = uri::resolve(u, base_dir, allow_outside).map_err(|e| format!("{what}: {e}"))?;
+        let (bytes, file_name) = match resolved {
+            uri::Resolved::Data(d) => (d, String::new()),
+            uri::Resolved::File(p) => {
+                if !allow_outside {
+                    uri::check_confined(&p, base_dir).map_err(|e| format!("{what}: {e}"))?;
+                }
+                let d = super::document::read_external(&p, MAX_IMAGE_BYTES)
+                    .map_err(|e| format!("{what}: {e}"))?;
+                let name = p
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .unwrap_or("image")
+                    .to_string();
+                files.push(p);
+                (d, name)
+            }
+        };
+        let mime_type = image
+            .get("mimeType")
+            .and_then(|m| m.as_str())
+            .map(String::from)
+            .or_else(|| sniff_mime(&bytes).map(String::from))
+            .ok_or_else(|| {
+                format!("{what} ({u}) has no mimeType and is neither PNG, JPEG nor WebP")
+            })?;
+        out.push(Some(CarriedImage {
+            bytes,
+            mime_type,
+            file_name,
+        }));
+    }
+    Ok((out, files))
+}
+
+/// The MIME type an image's first bytes show.
+pub fn sniff_mime(bytes: &[u8]) -> Option<&'static str> {
+    if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+        Some("image/png")
+    } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+        Some("image/jpeg")
+    } else if bytes.len() >= 12 && &bytes[0..4] == b"RIFF" && &bytes[8..12] == b"WEBP" {
+        Some("image/webp")
+    } else {
+        None
+    }
+}
+
+/// The document a mesh that came without one (OBJ, the demo, a mesh in memory) is carried
+/// in: one node, one mesh, one primitive (POSITION, NORMAL, TEXCOORD_0 when it has UVs) and one
+/// material of base colour `colour` (linear). Skinning is not written (a mesh in memory has no
+/// skin to carry).
+pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
+    use serde_json::json;
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut push = |bytes: &[u8], target: u32| {
+        let offset = bin.len();
+        bin.extend_from_slice(bytes);
+        bin.resize(bin.len().div_ceil(4) * 4, 0);
+        views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target}));
+        views.len() - 1
+    };
+    const ARRAY_BUFFER: u32 = 34962;
+    const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+    let (lo, hi) = mesh.bounds();
+    let count = mesh.vertex_count();
+    let mut accessors = vec![json!({
+        "bufferView": push(bytemuck::cast_slice(&mesh.positions), ARRAY_BUFFER),
+        "componentType": 5126, "count": count, "type": "VEC3",
+        "min": lo.to_array(), "max": hi.to_array()
+    })];
+    let mut attributes = serde_json::Map::new();
+    attributes.insert("POSITION".into(), json!(0));
+    if let Some(n) = &mesh.normals {
+        accessors.push(json!({
+            "bufferView": push(bytemuck::cast_slice(n), ARRAY_BUFFER),
+            "componentType": 5126, "count": count, "type": "VEC3"
+        }));
+        attributes.insert("NORMAL".into(), json!(accessors.len() - 1));
+    }
+    if let Some(uv) = &mesh.uvs {
+        accessors.push(json!({
+            "bufferView": push(bytemuck::cast_slice(uv), ARRAY_BUFFER),
+            "componentType": 5126, "count": count, "type": "VEC2"
+        }));
+        attributes.insert("TEXCOORD_0".into(), json!(accessors.len() - 1));
+    }
+    let (indices, component) = if count <= crate::format::MAX_U16_INDEXED_VERTICES {
+        let small: Vec<u16> = mesh.indices.iter().map(|&i| i as u16).collect();
+        (push(bytemuck::cast_slice(&small), ELEMENT_ARRAY_BUFFER), 5123)
+    } else {
+        (push(bytemuck::cast_slice(&mesh.indices), ELEMENT_ARRAY_BUFFER), 5125)
+    };
+    accessors.push(json!({
+        "bufferView": indices, "componentType": component,
+        "count": mesh.indices.len(), "type": "SCALAR"
+    }));
+    let name = if mesh.name.is_empty() { "mesh" } else { mesh.name.as_str() };
+    let json = json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0, "name": name}],
+        "meshes": [{"name": name, "primitives": [{
+            "attributes": attributes, "indices": accessors.len() - 1, "material": 0, "mode": 4
+        }]}],
+        "materials": [{"name": format!("{name}_skin"), "pbrMetallicRoughness": {
+            "baseColorFactor": [colour[0], colour[1], colour[2], 1.0],
+            "metallicFactor": 0.0, "roughnessFactor": 0.6
+        }}],
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"byteLength": bin.len()}],
+    });
+    Carried {
+        json,
+        buffers: vec![bin],
+        images: Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_required_compression_extension_is_refused_by_name() {
+        let json = serde_json::json!({"extensionsRequired": ["KHR_draco_mesh_compression"]});
+        let e = refuse_uncarried_extensions(&json).unwrap_err();
+        assert!(e.contains("KHR_draco_mesh_compression"), "{e}");
+        let json = serde_json::json!({"extensionsRequired": ["KHR_materials_unlit"]});
+        assert!(refuse_uncarried_extensions(&json).is_ok());
+    }
+
+    #[test]
+    fn glb_json_is_the_first_chunk() {
+        let json = br#"{"asset":{"version":"2.0"}}  "#;
+        let mut glb = b"glTF".to_vec();
+        glb.extend(2u32.to_le_bytes());
+        glb.extend(((20 + json.len()) as u32).to_le_bytes());
+        glb.extend((json.len() as u32).to_le_bytes());
+        glb.extend(b"JSON");
+        glb.extend(json);
+        assert_eq!(json_of(&glb).unwrap()["asset"]["version"], "2.0");
+        assert!(json_of(b"[1]").is_err());
+    }
+
+    #[test]
+    fn data_uri_images_are_read_and_their_type_sniffed() {
+        let png = b"\x89PNG\r\n\x1a\nrest";
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::encode(png)
+        );
+        let json = serde_json::json!({"images": [{"uri": uri}, {"bufferView": 0, "mimeType": "image/png"}]});
+        let (images, files) = read_images(&json, Path::new("/nonexistent"), false).unwrap();
+        let first = images[0].as_ref().unwrap();
+        assert_eq!((first.bytes.as_slice(), first.mime_type.as_str()), (&png[..], "image/png"));
+        assert!(images[1].is_none() && files.is_empty());
+    }
+}
