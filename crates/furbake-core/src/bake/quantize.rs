@@ -88,7 +88,12 @@ pub fn quantize(asset: &BakedAsset) -> BakedAsset {
                 | Attribute::ColourUv => {
                     let t: [f32; 2] = bytemuck::pod_read_unaligned(s);
                     for i in 0..2 {
-                        d[2 * i..2 * i + 2].copy_from_slice(&unorm16(t[i]).to_le_bytes());
+                        let mut q = unorm16(t[i]);
+                        // A factor that grows fur keeps growing some: bald stays exactly bald.
+                        if a == Attribute::FurFactors && t[i] > 0.0 {
+                            q = q.max(1);
+                        }
+                        d[2 * i..2 * i + 2].copy_from_slice(&q.to_le_bytes());
                     }
                 }
                 Attribute::Color0 => {
