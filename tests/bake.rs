@@ -25,38 +25,56 @@ fn key(p: [f32; 3]) -> [u32; 3] {
     p.map(f32::to_bits)
 }
 
-/// Distinct positions per shell must equal distinct base positions: a shell that tore apart at
-/// a hard edge would have more.
+/// Shells do not tear: fur vertices whose base positions coincide (their roots, `POSITION -
+/// direction * length * layer * length factor`, within a millionth of the size) stay together
+/// on every shell, no further apart than their roots are. A shell torn at a hard edge or a UV
+/// seam would open a gap of the order of the fur length.
 fn assert_crack_free(f: &BakedFile) {
-    let v = f.extras.base_vertex_count as usize;
     let n = f.extras.shells as usize;
-    let base: HashSet<_> = f.positions[..v].iter().map(|&p| key(p)).collect();
-    for k in 1..=n {
-        let shell: HashSet<_> = f.positions[k * v..(k + 1) * v]
+    let dist = |a: [f32; 3], b: [f32; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    for view in &f.furs {
+        let v = view.record.base_vertex_count as usize;
+        let first = view.first_vertex;
+        let extent = f.positions[first..first + v]
             .iter()
-            .map(|&p| key(p))
-            .collect();
-        assert_eq!(
-            shell.len(),
-            base.len(),
-            "shell {k} has {} distinct positions, base {}",
-            shell.len(),
-            base.len()
+            .flat_map(|p| p.iter().map(|c| c.abs()))
+            .fold(0.0f32, f32::max);
+        let quantum = 1e-6 * extent.max(1e-6);
+        let root = |i: usize| -> [f32; 3] {
+            let m = f.masks.as_ref().map_or(1.0, |m| m[i][0]);
+            std::array::from_fn(|c| {
+                f.positions[i][c] - f.directions[i][c] * view.record.length * f.layers[i] * m
+            })
+        };
+        let mut by_base: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        for i in 0..v {
+            let cell = root(first + i).map(|c| (c / quantum).round() as i64);
+            by_base.entry(cell).or_default().push(i);
+        }
+        assert!(
+            by_base.values().any(|g| g.len() > 1),
+            "no shared base positions to test"
         );
-    }
-    // And the largest gap between shell vertices whose base vertices coincide is exactly zero.
-    let mut by_base: HashMap<[u32; 3], Vec<usize>> = HashMap::new();
-    for i in 0..v {
-        by_base.entry(key(f.positions[i])).or_default().push(i);
-    }
-    for k in 1..=n {
-        for group in by_base.values() {
-            let first = f.positions[k * v + group[0]];
-            for &i in &group[1..] {
-                assert_eq!(
-                    f.positions[k * v + i],
-                    first,
-                    "shell {k}: vertices sharing a base position split"
+        for group in by_base.values().filter(|g| g.len() > 1) {
+            let roots: Vec<_> = group.iter().map(|&i| root(first + i)).collect();
+            let spread = |p: &[[f32; 3]]| {
+                p.iter()
+                    .flat_map(|a| p.iter().map(move |b| (a, b)))
+                    .map(|(a, b)| dist(*a, *b))
+                    .fold(0.0f32, f32::max)
+            };
+            let base_gap = spread(&roots);
+            for k in 1..=n {
+                let at: Vec<_> = group
+                    .iter()
+                    .map(|&i| f.positions[first + (k - 1) * v + i])
+                    .collect();
+                let gap = spread(&at);
+                assert!(
+                    gap <= base_gap + 4.0 * quantum,
+                    "shell {k}: vertices sharing a base position split by {gap} (base {base_gap})"
                 );
             }
         }
@@ -80,7 +98,9 @@ fn demo_bake_meets_the_contract_and_validates() {
     assert_contract(&out);
     let f = inspect::read_baked(&out).unwrap();
     assert_eq!(f.extras.shells, 16);
+    // The demo's skin is its base surface ("shell 0"), then 16 shells.
     assert_eq!(f.positions.len(), f.extras.base_vertex_count as usize * 17);
+    assert_eq!(f.furs[0].first_vertex, f.extras.base_vertex_count as usize);
     assert_valid(&[&out]);
 }
 
@@ -191,7 +211,7 @@ fn accessor_bounds_are_exact_and_the_gltf_reader_round_trips() {
     assert_eq!(images.len(), 1);
     let mesh = doc.meshes().next().unwrap();
     let prims: Vec<_> = mesh.primitives().collect();
-    assert_eq!(prims.len(), 2);
+    assert_eq!(prims.len(), 2, "the skin, then its fur");
     let reader = prims[1].reader(|b| Some(&buffers[b.index()]));
     let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
     let bounds = prims[1].bounding_box();
@@ -211,14 +231,24 @@ fn accessor_bounds_are_exact_and_the_gltf_reader_round_trips() {
         );
     }
     let ours = inspect::read_baked(&out).unwrap();
-    assert_eq!(ours.positions, positions);
-    // Both primitives share the merged vertex accessors.
-    let attr = |p: &gltf::Primitive| {
+    assert_eq!(ours.positions[ours.furs[0].first_vertex..], positions);
+    // The fur has accessors of its own, and exactly one custom attribute.
+    let names = |p: &gltf::Primitive| {
         p.attributes()
-            .map(|(s, a)| (s.to_string(), a.index()))
+            .map(|(s, _)| s.to_string())
             .collect::<Vec<_>>()
     };
-    assert_eq!(attr(&prims[0]), attr(&prims[1]));
+    assert!(names(&prims[0]).iter().all(|n| !n.starts_with('_')));
+    assert_eq!(
+        names(&prims[1])
+            .iter()
+            .filter(|n| n.starts_with('_'))
+            .collect::<Vec<_>>(),
+        ["_FUR"]
+    );
+    assert!(prims[0]
+        .attributes()
+        .all(|(_, a)| prims[1].attributes().all(|(_, b)| a.index() != b.index())));
     assert_eq!(
         prims[0].material().alpha_mode(),
         gltf::material::AlphaMode::Opaque
@@ -252,7 +282,7 @@ fn gltf_output_writes_three_valid_files() {
         "split.gltf",
         &["--shells", "4", "--noise", "strands"],
     );
-    assert!(dir.path().join("split.bin").exists() && dir.path().join("split.png").exists());
+    assert!(dir.path().join("split.bin").exists() && dir.path().join("split_noise.png").exists());
     assert_contract(&out);
     assert_valid(&[&out]);
 }
@@ -268,10 +298,10 @@ fn strands_noise_stock_mask_tracks_the_taper() {
         &["--shells", "10", "--noise", "strands"],
     );
     let f = inspect::read_baked(&out).unwrap();
-    let v = f.extras.base_vertex_count as usize;
+    let (v, first) = (f.extras.base_vertex_count as usize, f.furs[0].first_vertex);
     for k in 1..=10 {
         let l = (k - 1) as f32 / 10.0;
-        let a = f.colors[k * v][3];
+        let a = f.colors[first + (k - 1) * v][3];
         assert!(
             (a - 0.02 / l.max(0.02)).abs() < 1e-4,
             "shell {k}: alpha {a}"
@@ -347,8 +377,8 @@ fn json_summary_and_inspect_agree() {
     let report: serde_json::Value =
         serde_json::from_str(&furbake_ok(&["inspect", "--json", out.to_str().unwrap()])).unwrap();
     assert_eq!(s["shells"], 5);
-    assert_eq!(s["vertices"], report["vertices"]);
-    assert_eq!(s["triangles"], report["triangles"]);
+    assert_eq!(s["vertices"], report["fur_vertices"]);
+    assert_eq!(s["triangles"], report["fur_triangles"]);
     assert_eq!(s["bytes"], report["bytes"]);
     assert_eq!(report["problems"].as_array().unwrap().len(), 0);
 }
@@ -465,13 +495,19 @@ fn fox_keeps_its_skin_and_animations() {
         skinned[0].mesh().is_some(),
         "the fur mesh hangs on the skinned node"
     );
+    // The skin primitive is the input's, untouched; the fur primitive joins its mesh.
+    let (m, s) = (doc.meshes().next().unwrap(), src.meshes().next().unwrap());
+    assert_eq!(m.primitives().count(), s.primitives().count() + 1);
     // Every shell vertex has the joints and weights of its base vertex.
     let f = inspect::read_baked(&out).unwrap();
     let (joints, weights) = (f.joints.unwrap(), f.weights.unwrap());
-    let v = f.extras.base_vertex_count as usize;
-    for i in 0..f.positions.len() {
-        assert_eq!(joints[i], joints[i % v]);
-        assert_eq!(weights[i], weights[i % v]);
+    let view = &f.furs[0];
+    let (first, v) = (view.first_vertex, view.record.base_vertex_count as usize);
+    for i in 0..view.record.vertex_count as usize
+        - 4 * view.record.fins.as_ref().map_or(0, |f| f.edges as usize)
+    {
+        assert_eq!(joints[first + i], joints[first + i % v]);
+        assert_eq!(weights[first + i], weights[first + i % v]);
     }
     assert!(
         joints.iter().any(|j| j.iter().any(|&x| x > 0)),
@@ -541,7 +577,7 @@ fn shells_auto_picks_the_fewest_shells_under_a_pixel_and_says_why() {
 }
 
 #[test]
-fn quantized_output_validates_and_halves_the_vertex_bytes() {
+fn quantized_output_validates_and_shrinks_the_vertex_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let cube = repo_root().join("assets/cube.obj");
     let float = bake_to(
@@ -564,15 +600,16 @@ fn quantized_output_validates_and_halves_the_vertex_bytes() {
         s["bytes_per_vertex"].as_u64().unwrap(),
         s["float_bytes_per_vertex"].as_u64().unwrap(),
     );
-    // 32 bytes, or 36 with FLOAT TEXCOORD_0: the fur's own UVs run past [0, 1] (FORMAT.md).
+    // 52 of 72 bytes: POSITION (the fur shares the skin's node, which cannot dequantise it),
+    // _FUR (exact layer; Blender) and TEXCOORD_0 (the fur's own UVs run past [0, 1]) stay FLOAT.
     assert!(
-        q <= 36 && 16 * q <= 9 * f,
+        q <= 52 && 4 * q <= 3 * f,
         "{q} bytes per vertex quantised, {f} float"
     );
     let quant = dir.path().join("q.glb");
     assert_contract(&quant);
     assert_valid(&[&quant]);
-    // Every attribute the format promises is still there, _LAYER still FLOAT and exact.
+    // Every attribute the format promises is still there, the layer (_FUR.w) still exact.
     let (a, b) = (
         inspect::read_baked(&float).unwrap(),
         inspect::read_baked(&quant).unwrap(),

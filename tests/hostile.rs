@@ -203,13 +203,30 @@ fn every_case_through_the_binary() {
                         String::from_utf8_lossy(&inspect.stdout)
                     ));
                 }
-                // What survives hostile input must still be a valid glTF.
+                // What survives hostile input is a glTF with no error or warning that the input
+                // (whose own data is carried unchanged) did not already have.
+                let input = corpus_dir().join(&case.file);
+                let input_codes: Vec<String> = if case.file.ends_with(".obj") {
+                    Vec::new()
+                } else {
+                    common::validate(&[input.as_path()])
+                        .into_iter()
+                        .flat_map(|r| r.messages)
+                        .filter(|m| m["severity"].as_u64() <= Some(1))
+                        .filter_map(|m| m["code"].as_str().map(String::from))
+                        .collect()
+                };
                 for r in common::validate(&[output.as_path()]) {
-                    if r.errors > 0 || r.warnings > 0 {
-                        problems.push(format!(
-                            "validator: {} errors, {} warnings: {:?}",
-                            r.errors, r.warnings, r.messages
-                        ));
+                    let new: Vec<_> = r
+                        .messages
+                        .iter()
+                        .filter(|m| {
+                            m["severity"].as_u64() <= Some(1)
+                                && !input_codes.iter().any(|c| m["code"].as_str() == Some(c))
+                        })
+                        .collect();
+                    if !new.is_empty() {
+                        problems.push(format!("validator: new errors or warnings: {new:?}"));
                     }
                 }
             }
@@ -404,8 +421,9 @@ fn fifos_and_folders_are_never_read() {
 
 #[test]
 fn never_writes_over_an_input_image() {
-    // The case: a .gltf whose base colour is an external out.png, baked to out.gltf
-    // (whose noise texture would be out.png).
+    // The case: a .gltf whose base colour is an external out.png, baked to out.gltf.
+    // The output's own files are out.bin, out_noise.png and the copy out_0_out.png; the input's
+    // image is never written.
     let dir = tempfile::tempdir().unwrap();
     let input = quad_with_external_buffer(dir.path(), "fox");
     let mut json = gen::quad_json(Some("fox.bin"));
@@ -417,15 +435,34 @@ fn never_writes_over_an_input_image() {
     std::fs::write(&input, serde_json::to_vec(&json).unwrap()).unwrap();
     let img = image::RgbaImage::from_pixel(4, 4, image::Rgba([10, 200, 30, 255]));
     img.save(dir.path().join("out.png")).unwrap();
+    let png = std::fs::read(dir.path().join("out.png")).unwrap();
     let before = snapshot(dir.path());
+    let o = bake(&input, &dir.path().join("copy.gltf"), &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The carried copy is the input's image, byte for byte.
+    assert_eq!(
+        std::fs::read(dir.path().join("copy_0_out.png")).unwrap(),
+        png
+    );
+    // An output whose noise would be the input's image is refused, and nothing is written.
+    std::fs::copy(dir.path().join("out.png"), dir.path().join("out_noise.png")).unwrap();
+    json["images"] = serde_json::json!([{ "uri": "out_noise.png" }]);
+    std::fs::write(&input, serde_json::to_vec(&json).unwrap()).unwrap();
+    let before = {
+        let _ = before;
+        snapshot(dir.path())
+    };
     let o = bake(&input, &dir.path().join("out.gltf"), &[]);
     let e = stderr(&o);
     assert!(
         !o.status.success() && e.contains("furbake never overwrites its input"),
         "{e}"
     );
-    assert!(e.contains("out.png"), "{e}");
-    assert!(snapshot(dir.path()) == before, "an input changed");
+    assert!(e.contains("out_noise.png"), "{e}");
+    assert!(
+        snapshot(dir.path()) == before,
+        "an input changed or a file was written"
+    );
 }
 
 #[test]

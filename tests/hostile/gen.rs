@@ -149,8 +149,31 @@ fn png_header(w: u32, h: u32) -> Vec<u8> {
     ihdr.extend_from_slice(&[8, 6, 0, 0, 0]);
     p.extend_from_slice(&13u32.to_be_bytes());
     p.extend_from_slice(&ihdr);
-    p.extend_from_slice(&[0, 0, 0, 0]); // CRC left wrong on purpose
+    // A correct CRC: the header reads, and declares the size (the pixels never follow).
+    p.extend_from_slice(&crc32(&ihdr).to_be_bytes());
+    // Empty IDAT and IEND chunks after it, so a reader finds where the pixels would start.
+    for chunk in [b"IDAT", b"IEND"] {
+        p.extend_from_slice(&0u32.to_be_bytes());
+        p.extend_from_slice(chunk);
+        p.extend_from_slice(&crc32(chunk).to_be_bytes());
+    }
     p
+}
+
+/// CRC-32 (IEEE), as PNG chunks use it.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
 }
 
 /// A real 2x2 PNG of one colour.
@@ -454,10 +477,19 @@ pub fn files() -> Vec<(&'static str, Vec<u8>)> {
             gltf_edit(|j| {
                 j["images"] = json!([
                     { "uri": "huge_image.png" },
-                    { "uri": "../../../../etc/shadow" },
                     { "uri": data_uri(&png_header(65535, 65535)), "mimeType": "image/png" }
                 ]);
-                j["textures"] = json!([{ "source": 0 }, { "source": 1 }, { "source": 2 }]);
+                j["textures"] = json!([{ "source": 0 }, { "source": 1 }]);
+                j["materials"] = json!([{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }]);
+                j["meshes"][0]["primitives"][0]["material"] = json!(0);
+            }),
+        ),
+        // An image outside the folder: never read, so the bake refuses it (it could not carry it).
+        (
+            "image_outside.gltf",
+            gltf_edit(|j| {
+                j["images"] = json!([{ "uri": "../../../../etc/shadow" }]);
+                j["textures"] = json!([{ "source": 0 }]);
                 j["materials"] = json!([{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }]);
                 j["meshes"][0]["primitives"][0]["material"] = json!(0);
             }),
@@ -515,7 +547,9 @@ pub fn files() -> Vec<(&'static str, Vec<u8>)> {
                 ]);
             }),
         ),
-        // Memory amplification: 256 nodes x 171 primitives share one 4096-vertex accessor.
+        // Memory amplification: 256 nodes x 171 primitives share one 4096-vertex accessor. Each
+        // mesh is read once however many nodes show it, so nothing multiplies; every vertex is
+        // at the origin, which is refused.
         ("amplified_accessor.bin", vec![0u8; 4096 * 12]),
         (
             "amplified_accessor.gltf",

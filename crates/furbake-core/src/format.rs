@@ -522,10 +522,7 @@ mod tests {
             .into_iter()
             .filter(|a| a.is_custom())
             .collect();
-        assert_eq!(
-            custom,
-            [Attribute::Fur]
-        );
+        assert_eq!(custom, [Attribute::Fur]);
         assert_eq!(Attribute::from_name("_layer"), None);
         // The semantic prints as the name in the file.
         for a in Attribute::ALL {

@@ -162,7 +162,14 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             primitive_index: 0,
             material: Some(0),
             transform: glam::Mat4::IDENTITY,
-            label: format!("mesh '{}'", if mesh.name.is_empty() { named } else { &mesh.name }),
+            label: format!(
+                "mesh '{}'",
+                if mesh.name.is_empty() {
+                    named
+                } else {
+                    &mesh.name
+                }
+            ),
             mesh,
         }]
     } else {
@@ -173,7 +180,6 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     // Sizes are in scene units (the bounds of every surface where the scene puts it), and
     // each surface takes them in its own mesh's units.
     let diagonal = scene_diagonal(&surfaces);
-    let length = bake::resolve_length_in(params.length, diagonal)?;
     // One repeat of the noise texture spans `noise_frequency` strands.
     let tile = params
         .strand_width
@@ -197,6 +203,13 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         }
         prepared.push(p);
     }
+    if !diagonal.is_finite() {
+        return Err(crate::error::Error::input(
+            std::path::Path::new(named),
+            "the scene, with its node transforms, is wider than 32-bit floats measure",
+        ));
+    }
+    let length = bake::resolve_length_in(params.length, diagonal)?;
     let (shells, shells_auto) = bake::auto::resolve(params.shells, length);
     let mut notes = Vec::new();
     if let Some(note) = &shells_auto {
@@ -273,8 +286,14 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         length,
         shell_spacing: length / shells as f32,
         shader_defaults: bake::shader_defaults(length, params),
-        base_vertex_count: furs.iter().map(|f| f.asset.layout.base_vertices as u32).sum(),
-        vertex_count: furs.iter().map(|f| f.asset.layout.vertex_count as u32).sum(),
+        base_vertex_count: furs
+            .iter()
+            .map(|f| f.asset.layout.base_vertices as u32)
+            .sum(),
+        vertex_count: furs
+            .iter()
+            .map(|f| f.asset.layout.vertex_count as u32)
+            .sum(),
         fins: None,
         lods: Vec::new(),
         fur_base_triangles: None,
@@ -284,14 +303,28 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             .filter(|_| !spreads.is_empty()),
         ..furs[0].asset.extras.clone()
     };
+    let noise_png = texture.to_png();
+    let scene = BakedScene {
+        carried,
+        furs,
+        noise: texture,
+        noise_png,
+        extras,
+        inputs: files.clone(),
+    };
+    let estimate = scene.estimated_output_bytes();
+    if estimate > params.max_output_bytes {
+        return Err(crate::error::Error::Refused {
+            path: params.output.clone().unwrap_or_else(|| "output".into()),
+            message: format!(
+                "baking {named}: the output would be about {} MiB ({estimate} bytes), over the limit of {} MiB (--max-output)",
+                estimate >> 20,
+                params.max_output_bytes >> 20
+            ),
+        });
+    }
     Ok(Baked {
-        scene: BakedScene {
-            carried,
-            furs,
-            noise: texture,
-            extras,
-            inputs: files.clone(),
-        },
+        scene,
         warnings,
         notes,
         files,

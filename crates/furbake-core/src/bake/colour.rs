@@ -43,8 +43,14 @@ impl Linear {
         let (x0, y0) = (x.floor(), y.floor());
         let (fx, fy) = (x - x0, y - y0);
         let wrap = |i: f32, n: usize| (i as i64).rem_euclid(n as i64) as usize;
-        let at = |i: f32, j: f32| self.texels[wrap(j, self.height) * self.width + wrap(i, self.width)];
-        let (a, b, c, d) = (at(x0, y0), at(x0 + 1.0, y0), at(x0, y0 + 1.0), at(x0 + 1.0, y0 + 1.0));
+        let at =
+            |i: f32, j: f32| self.texels[wrap(j, self.height) * self.width + wrap(i, self.width)];
+        let (a, b, c, d) = (
+            at(x0, y0),
+            at(x0 + 1.0, y0),
+            at(x0, y0 + 1.0),
+            at(x0 + 1.0, y0 + 1.0),
+        );
         std::array::from_fn(|k| {
             let top = a[k] + (b[k] - a[k]) * fx;
             let bottom = c[k] + (d[k] - c[k]) * fx;
@@ -132,7 +138,10 @@ mod tests {
     fn factor_alone_fallback_and_override() {
         let m = mesh(vec![Vec2::ZERO], Some([0.1, 0.2, 0.3, 1.0]), false);
         assert_eq!(fur_colours(&m, None, [0.0; 3]), [[0.1, 0.2, 0.3]]);
-        assert_eq!(fur_colours(&m, Some([1.0, 0.0, 0.0]), [0.0; 3]), [[1.0, 0.0, 0.0]]);
+        assert_eq!(
+            fur_colours(&m, Some([1.0, 0.0, 0.0]), [0.0; 3]),
+            [[1.0, 0.0, 0.0]]
+        );
         let bare = mesh(vec![Vec2::ZERO], None, true);
         assert_eq!(fur_colours(&bare, None, [0.8, 0.5, 0.3]), [[0.8, 0.5, 0.3]]);
     }

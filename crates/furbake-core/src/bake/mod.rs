@@ -20,9 +20,7 @@ use glam::Vec3;
 
 use crate::{
     error::{Error, Result},
-    format::{
-        FinInfo, FurExtras, LodLevel, NoiseKind, Primitives, FIN_INDICES, FORMAT_VERSION,
-    },
+    format::{FinInfo, FurExtras, LodLevel, NoiseKind, Primitives, FIN_INDICES, FORMAT_VERSION},
     mesh::Mesh,
     noise::NoiseTexture,
     params::{check_shells, BakeParams, Length},
@@ -75,7 +73,10 @@ fn fur_morph_targets(base: &Mesh, shells: usize, fins: &[fins::FinEdge]) -> Vec<
             out.extend(values.iter().map(|v| v.to_array()));
         }
         for f in fins {
-            let (a, b) = (values[f.a as usize].to_array(), values[f.b as usize].to_array());
+            let (a, b) = (
+                values[f.a as usize].to_array(),
+                values[f.b as usize].to_array(),
+            );
             out.extend([a, b, b, a]);
         }
         out

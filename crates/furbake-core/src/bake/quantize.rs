@@ -137,8 +137,8 @@ mod tests {
             ..BakeParams::default()
         };
         let mesh = demo::sphere(1.0, 16, 8);
-        let prepared = crate::prepare::prepare_with(mesh, Default::default(), Some(&|_| 1.0), "t")
-            .unwrap();
+        let prepared =
+            crate::prepare::prepare_with(mesh, Default::default(), Some(&|_| 1.0), "t").unwrap();
         let noise = crate::noise::generate(params.noise_kind, 64, 16.0, 1).unwrap();
         let asset = crate::bake::bake_prepared(&prepared, 0.1, 4, &noise, &params).unwrap();
         let q = quantize(&asset);

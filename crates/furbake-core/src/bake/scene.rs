@@ -27,6 +27,8 @@ pub struct BakedScene {
     pub carried: Carried,
     pub furs: Vec<SurfaceFur>,
     pub noise: NoiseTexture,
+    /// The noise texture as the PNG the file embeds (encoded once).
+    pub noise_png: Vec<u8>,
     /// The file's record: lengths in scene units, totals over the fur primitives.
     pub extras: FurExtras,
     /// Every file the bake read (the input, its external buffers and images): the writer never
@@ -46,6 +48,18 @@ impl BakedScene {
     /// Base (one-shell) vertices in all.
     pub fn base_vertex_count(&self) -> usize {
         self.furs.iter().map(|f| f.asset.layout.base_vertices).sum()
+    }
+    /// About how large the output is: the carried bytes, the fur, the noise and the JSON.
+    pub fn estimated_output_bytes(&self) -> u64 {
+        let carried: usize = self.carried.buffers.iter().map(Vec::len).sum::<usize>()
+            + self
+                .carried
+                .images
+                .iter()
+                .flatten()
+                .map(|i| i.bytes.len())
+                .sum::<usize>();
+        (carried + self.fur_bytes() + self.noise_png.len()) as u64 + 64 * 1024
     }
     /// Bytes the fur adds, in all.
     pub fn fur_bytes(&self) -> usize {

@@ -19,6 +19,8 @@ pub struct Report {
     pub base_vertices: usize,
     pub vertices: usize,
     pub triangles: usize,
+    /// Vertices and triangles of the fur primitives alone.
+    pub fur_vertices: usize,
     pub fur_triangles: usize,
     pub bytes: u64,
     pub layer_min: f32,
@@ -286,16 +288,19 @@ fn fur_directions(f: &BakedFile, s: &Shape) -> Vec<String> {
         f.directions[i] != f.directions[s.base + (i - s.base) % s.v]
             || (d.length() - 1.0).abs() > unit_tolerance
     });
-    bad.map(|i| format!("vertex {i}: the fur direction differs from its base vertex or is not unit"))
-        .into_iter()
-        .collect()
+    bad.map(|i| {
+        format!("vertex {i}: the fur direction differs from its base vertex or is not unit")
+    })
+    .into_iter()
+    .collect()
 }
 
 /// "The skin is the input's primitive": no skin index points into a fur primitive.
 fn skin_indices_outside_the_fur(f: &BakedFile) -> Vec<String> {
     let in_fur = |i: u32| {
         f.furs.iter().any(|v| {
-            (v.first_vertex..v.first_vertex + v.record.vertex_count as usize).contains(&(i as usize))
+            (v.first_vertex..v.first_vertex + v.record.vertex_count as usize)
+                .contains(&(i as usize))
         })
     };
     let bad = f
@@ -444,7 +449,8 @@ fn colour(f: &BakedFile, s: &Shape) -> Vec<String> {
     let luminance = |c: [f32; 4]| c[0] + c[1] + c[2];
     let first = s.base;
     let last = s.base + (s.n - 1) * s.v;
-    let darker = (0..s.v).find(|&i| luminance(f.colors[last + i]) + 1e-3 < luminance(f.colors[first + i]));
+    let darker =
+        (0..s.v).find(|&i| luminance(f.colors[last + i]) + 1e-3 < luminance(f.colors[first + i]));
     darker
         .map(|i| format!("base vertex {i}: COLOR_0 is darker at the tips than at the roots"))
         .into_iter()
@@ -483,9 +489,14 @@ pub fn check(path: &Path) -> Result<Report> {
         file: path.display().to_string(),
         format_version: e.format_version,
         shells: e.shells,
-        base_vertices: f.furs.iter().map(|v| v.record.base_vertex_count as usize).sum(),
+        base_vertices: f
+            .furs
+            .iter()
+            .map(|v| v.record.base_vertex_count as usize)
+            .sum(),
         vertices: count,
         triangles: (f.skin_indices.len() + f.fur_indices.len()) / 3,
+        fur_vertices: f.furs.iter().map(|v| v.record.vertex_count as usize).sum(),
         fur_triangles: f.fur_indices.len() / 3,
         bytes: f.file_bytes,
         layer_min,
@@ -563,7 +574,10 @@ mod tests {
 
     /// The first fur vertex and the base vertex count.
     fn first_and_v(f: &BakedFile) -> (usize, usize) {
-        (f.furs[0].first_vertex, f.furs[0].record.base_vertex_count as usize)
+        (
+            f.furs[0].first_vertex,
+            f.furs[0].record.base_vertex_count as usize,
+        )
     }
 
     #[test]
@@ -576,7 +590,9 @@ mod tests {
 
     #[test]
     fn vertex_count() {
-        let e = breaks(super::vertex_count, |f| f.furs[0].record.base_vertex_count += 1);
+        let e = breaks(super::vertex_count, |f| {
+            f.furs[0].record.base_vertex_count += 1
+        });
         assert!(e.contains("expected shells × base + 4 × fins"), "{e}");
     }
 

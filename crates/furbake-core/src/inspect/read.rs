@@ -134,7 +134,9 @@ pub(super) fn material_look(
         double_sided: material.double_sided(),
         alpha_mode: match material.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
-            gltf::material::AlphaMode::Mask => AlphaMode::Mask(material.alpha_cutoff().unwrap_or(0.5)),
+            gltf::material::AlphaMode::Mask => {
+                AlphaMode::Mask(material.alpha_cutoff().unwrap_or(0.5))
+            }
             gltf::material::AlphaMode::Blend => AlphaMode::Blend,
         },
     }
@@ -198,7 +200,10 @@ fn custom(name: &str) -> Semantic {
 }
 
 /// The rig of a parsed baked file: the skin of the node that carries the mesh.
-pub(super) fn read_rig(gltf: &gltf::Gltf, buffers: &[Vec<u8>]) -> std::result::Result<Option<Rig>, String> {
+pub(super) fn read_rig(
+    gltf: &gltf::Gltf,
+    buffers: &[Vec<u8>],
+) -> std::result::Result<Option<Rig>, String> {
     let Some((node, skin)) = gltf
         .nodes()
         .find_map(|n| Some((n.index(), n.skin()?)).filter(|_| n.mesh().is_some()))
@@ -407,8 +412,8 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
             break;
         }
     }
-    let (mesh, extras) = furry
-        .ok_or_else(|| bad("not a furbake file: no mesh has extras.furbake".into()))?;
+    let (mesh, extras) =
+        furry.ok_or_else(|| bad("not a furbake file: no mesh has extras.furbake".into()))?;
     match extras.format_version {
         1 => read_v1(path, &gltf, &buffers, mesh, extras, file_bytes),
         FORMAT_VERSION => super::read_v2::read(path, &gltf, &buffers, file_bytes),
@@ -436,7 +441,7 @@ fn read_v1(
         Primitives::Pair(p) => p.clone(),
         Primitives::List(_) => {
             return Err(bad(
-                "format version 1 with a version-2 primitives list".into(),
+                "format version 1 with a version-2 primitives list".into()
             ))
         }
     };
@@ -651,7 +656,10 @@ pub(super) fn image_header(
         Ok(f @ (image::ImageFormat::Png | image::ImageFormat::Jpeg)) => f,
         _ => return Err("not a PNG or JPEG (unrecognised header)".into()),
     };
-    image::ImageReader::with_format(std::io::Cursor::new(&bytes), format)
+    // Only the header is read: no pixel memory, so no limit applies.
+    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes), format);
+    reader.no_limits();
+    reader
         .into_dimensions()
         .map_err(|e| format!("unreadable header: {e}"))
 }

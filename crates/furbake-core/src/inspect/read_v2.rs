@@ -39,8 +39,11 @@ fn shown_meshes(gltf: &gltf::Gltf) -> std::result::Result<Vec<Shown<'_>>, String
         }
     };
     let mut out: Vec<Shown> = Vec::new();
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> =
-        roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots
+        .into_iter()
+        .rev()
+        .map(|n| (n, Mat4::IDENTITY, 0))
+        .collect();
     while let Some((node, parent, depth)) = stack.pop() {
         if depth > 256 {
             return Err("node hierarchy deeper than 256 levels".into());

@@ -48,7 +48,9 @@ pub fn json_of(bytes: &[u8]) -> Result<serde_json::Value, String> {
             .get(12..16)
             .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
             .ok_or("GLB shorter than its header")?;
-        bytes.get(20..20 + len).ok_or("GLB JSON chunk is cut short")?
+        bytes
+            .get(20..20 + len)
+            .ok_or("GLB JSON chunk is cut short")?
     } else {
         bytes
     };
@@ -96,7 +98,8 @@ pub fn read_images(
             continue;
         };
         let what = format!("image {index}");
-        let resolved = uri::resolve(u, base_dir, allow_outside).map_err(|e| format!("{what}: {e}"))?;
+        let resolved =
+            uri::resolve(u, base_dir, allow_outside).map_err(|e| format!("{what}: {e}"))?;
         let (bytes, file_name) = match resolved {
             uri::Resolved::Data(d) => (d, String::new()),
             uri::Resolved::File(p) => {
@@ -156,7 +159,9 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
         let offset = bin.len();
         bin.extend_from_slice(bytes);
         bin.resize(bin.len().div_ceil(4) * 4, 0);
-        views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target}));
+        views.push(
+            json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target}),
+        );
         views.len() - 1
     };
     const ARRAY_BUFFER: u32 = 34962;
@@ -186,15 +191,25 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
     }
     let (indices, component) = if count <= crate::format::MAX_U16_INDEXED_VERTICES {
         let small: Vec<u16> = mesh.indices.iter().map(|&i| i as u16).collect();
-        (push(bytemuck::cast_slice(&small), ELEMENT_ARRAY_BUFFER), 5123)
+        (
+            push(bytemuck::cast_slice(&small), ELEMENT_ARRAY_BUFFER),
+            5123,
+        )
     } else {
-        (push(bytemuck::cast_slice(&mesh.indices), ELEMENT_ARRAY_BUFFER), 5125)
+        (
+            push(bytemuck::cast_slice(&mesh.indices), ELEMENT_ARRAY_BUFFER),
+            5125,
+        )
     };
     accessors.push(json!({
         "bufferView": indices, "componentType": component,
         "count": mesh.indices.len(), "type": "SCALAR"
     }));
-    let name = if mesh.name.is_empty() { "mesh" } else { mesh.name.as_str() };
+    let name = if mesh.name.is_empty() {
+        "mesh"
+    } else {
+        mesh.name.as_str()
+    };
     let json = json!({
         "asset": {"version": "2.0"},
         "scene": 0,
@@ -254,7 +269,10 @@ mod tests {
         let json = serde_json::json!({"images": [{"uri": uri}, {"bufferView": 0, "mimeType": "image/png"}]});
         let (images, files) = read_images(&json, Path::new("/nonexistent"), false).unwrap();
         let first = images[0].as_ref().unwrap();
-        assert_eq!((first.bytes.as_slice(), first.mime_type.as_str()), (&png[..], "image/png"));
+        assert_eq!(
+            (first.bytes.as_slice(), first.mime_type.as_str()),
+            (&png[..], "image/png")
+        );
         assert!(images[1].is_none() && files.is_empty());
     }
 }

@@ -138,7 +138,10 @@ fn folder_of(path: &Path) -> &Path {
 /// The temporary file, its registration for the signal handler, its permissions, fsync, rename
 /// and cleanup around `write`, which writes the temporary file's contents.
 fn replace_atomically(path: &Path, write: impl FnOnce(&File) -> std::io::Result<()>) -> Result<()> {
-    write_group_atomically(vec![(path.to_path_buf(), Box::new(write) as GroupWrite<'_>)])
+    write_group_atomically(vec![(
+        path.to_path_buf(),
+        Box::new(write) as GroupWrite<'_>,
+    )])
 }
 
 /// How one file of a group is written into its temporary file.

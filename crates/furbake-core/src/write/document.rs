@@ -181,12 +181,13 @@ pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
         view["byteOffset"] = json!(at);
     }
 
-    // Images that were files: a buffer view of a GLB, or a copy beside a .gltf.
+    // Images that were files or data URIs: a buffer view of a GLB (which may not use URIs),
+    // or, beside a .gltf, a copy of each file (data URIs stay as they are).
     let mut side_files = Vec::new();
     for (i, image) in carried.images.iter().enumerate() {
         let Some(image) = image else { continue };
-        if image.file_name.is_empty() {
-            continue; // a data URI: carried as it is
+        if image.file_name.is_empty() && *storage != Storage::Glb {
+            continue;
         }
         match storage {
             Storage::Glb => {
@@ -211,18 +212,22 @@ pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
     }
 
     // The noise texture, its sampler (REPEAT, LINEAR, no mipmaps: FORMAT.md) and texture.
-    let noise_png = scene.noise.to_png();
+    let noise_png = scene.noise_png.clone();
     let noise_image = match storage {
         // Its bytes follow the fur (below), where its view is added.
         Storage::Glb => push(
-                &mut json,
-                "images",
-                json!({"name": NOISE_TEXTURE, "mimeType": "image/png"}),
-            ),
+            &mut json,
+            "images",
+            json!({"name": NOISE_TEXTURE, "mimeType": "image/png"}),
+        ),
         Storage::Gltf { stem } => {
             let name = format!("{stem}_noise.png");
             side_files.push((name.clone(), SideFile::Noise));
-            push(&mut json, "images", json!({"name": NOISE_TEXTURE, "uri": name}))
+            push(
+                &mut json,
+                "images",
+                json!({"name": NOISE_TEXTURE, "uri": name}),
+            )
         }
     };
     let sampler = push(

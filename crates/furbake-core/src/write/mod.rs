@@ -216,7 +216,11 @@ pub fn write_gltf(scene: &BakedScene, path: &Path) -> Result<Vec<PathBuf>> {
     };
     let plan = planned(scene, &storage, path)?;
     let dir = path.parent().unwrap_or(Path::new(""));
-    let bin_path = dir.join(plan.bin_name.as_deref().expect("a .gltf plan names its .bin"));
+    let bin_path = dir.join(
+        plan.bin_name
+            .as_deref()
+            .expect("a .gltf plan names its .bin"),
+    );
     let side: Vec<(PathBuf, &[u8])> = plan
         .side_files
         .iter()

@@ -101,7 +101,10 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
                 let joints = match skins.get(&skin) {
                     Some(&n) => n,
                     None => {
-                        let s = gltf.skins().nth(skin).expect("skin index from the document");
+                        let s = gltf
+                            .skins()
+                            .nth(skin)
+                            .expect("skin index from the document");
                         let rig =
                             super::rig::read(&gltf, &buffers, node, &s, &roots, &mut warnings)
                                 .map_err(bad)?;

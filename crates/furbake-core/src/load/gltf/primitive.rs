@@ -101,7 +101,10 @@ pub fn check_primitive(
         };
     }
     for (t, target) in primitive.morph_targets().enumerate() {
-        for (name, accessor) in [("POSITION", target.positions()), ("NORMAL", target.normals())] {
+        for (name, accessor) in [
+            ("POSITION", target.positions()),
+            ("NORMAL", target.normals()),
+        ] {
             let Some(accessor) = accessor else { continue };
             let what = format!("{label} morph target {t} {name}");
             check_storage(&accessor, &[DataType::F32], Dimensions::Vec3, &what)?;

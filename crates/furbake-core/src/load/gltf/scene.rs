@@ -125,8 +125,10 @@ pub fn select<'a>(
     selection: &crate::load::Selection,
 ) -> std::result::Result<Vec<Job<'a>>, String> {
     let meshes: Vec<String> = dedup(jobs.iter().map(|j| j.mesh_name.clone()));
-    let materials: Vec<String> =
-        dedup(jobs.iter().filter_map(|j| material_name(&j.primitive.material())));
+    let materials: Vec<String> = dedup(
+        jobs.iter()
+            .filter_map(|j| material_name(&j.primitive.material())),
+    );
     let mesh_named = |j: &Job, n: &str| j.mesh_name == n || format!("#{}", j.mesh_index) == n;
     let material_named =
         |j: &Job, n: &str| material_name(&j.primitive.material()).is_some_and(|m| m == n);

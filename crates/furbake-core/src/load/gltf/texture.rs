@@ -75,8 +75,12 @@ pub fn base_colour_texture(
             return None;
         }
     };
-    let size =
-        image::ImageReader::with_format(std::io::Cursor::new(&bytes), format?).into_dimensions();
+    let size = {
+        // Only the header is read: no pixel memory, so no limit applies.
+        let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes), format?);
+        reader.no_limits();
+        reader.into_dimensions()
+    };
     match size {
         Ok((w, h)) if w > 0 && h > 0 && w <= MAX_TEXTURE_SIZE && h <= MAX_TEXTURE_SIZE => {
             Some(Texture {
@@ -157,7 +161,10 @@ mod tests {
         // A file outside the folder is never read.
         let (t, warnings) = texture_of(&with_image("../outside.png"));
         assert!(
-            t.is_none() && warnings[0].contains("the fur takes the material's baseColorFactor only (the skin keeps the image)"),
+            t.is_none()
+                && warnings[0].contains(
+                    "the fur takes the material's baseColorFactor only (the skin keeps the image)"
+                ),
             "{warnings:?}"
         );
         // No material, no texture, no warning.
