@@ -167,7 +167,10 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
             "bytes_per_vertex": bytes_per_vertex(&first.layout),
             "float_bytes_per_vertex": baked.float_bytes_per_vertex,
             "lods": first.extras.lods.len(), "seconds": seconds,
-            "strand_width": scene.extras.strand_width, "fur_uv_spread": spreads,
+            "strand_width": scene.extras.strand_width,
+            "fur_uv_spread": baked.asset_spread.map(|s| s.cv), "fur_uv_spread_per_surface": spreads,
+            "inverted_fraction": baked.inverted_fraction,
+            "mean_length_factor": baked.mean_length_factor,
         });
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else if !args.quiet {

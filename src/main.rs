@@ -76,6 +76,10 @@ struct NoiseArgs {
 #[derive(clap::Args)]
 struct InspectArgs {
     file: PathBuf,
+    /// The glTF/GLB the file was baked from: also check that the file keeps all of it (every
+    /// node, mesh, primitive, material, texture, image and animation, byte for byte).
+    #[arg(long)]
+    input: Option<PathBuf>,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
@@ -124,7 +128,14 @@ fn noise(args: &NoiseArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn inspect(args: &InspectArgs) -> anyhow::Result<ExitCode> {
-    let report = furbake_core::inspect::check(&args.file)?;
+    let mut report = furbake_core::inspect::check(&args.file)?;
+    if let Some(input) = &args.input {
+        let lost = furbake_core::inspect::kept(input, &args.file)?;
+        report.problems.extend(
+            lost.into_iter()
+                .map(|l| format!("not kept from {}: {l}", input.display())),
+        );
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -165,6 +176,9 @@ fn inspect(args: &InspectArgs) -> anyhow::Result<ExitCode> {
         }
         if report.problems.is_empty() {
             println!("  format contract ok");
+            if let Some(input) = &args.input {
+                println!("  keeps everything of {}", input.display());
+            }
         } else {
             for p in &report.problems {
                 println!("  PROBLEM: {p}");

@@ -89,6 +89,12 @@ pub struct Baked {
     pub float_bytes_per_vertex: usize,
     /// Per surface: its label and the spread of its fur texel size (prepare/fur_uv.rs).
     pub spreads: Vec<(String, prepare::fur_uv::Spread)>,
+    /// The spread over the whole asset, in scene units (`None` without fur UVs of its own).
+    pub asset_spread: Option<prepare::fur_uv::Spread>,
+    /// The fraction of the outermost shells' area that is inverted, over the whole asset.
+    pub inverted_fraction: f32,
+    /// The area-weighted mean length factor over the whole asset (1: the length asked for).
+    pub mean_length_factor: f32,
 }
 
 /// The source name recorded in extras and used in messages.
@@ -209,6 +215,20 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             "the scene, with its node transforms, is wider than 32-bit floats measure",
         ));
     }
+    let parts: Vec<prepare::fur_uv::SpreadPart> = surfaces
+        .iter()
+        .zip(&prepared)
+        .filter_map(|(s, p)| {
+            let uvs = p.mesh.fur_uvs.as_deref()?;
+            Some((
+                p.mesh.positions.as_slice(),
+                p.mesh.indices.as_slice(),
+                uvs,
+                s.scale(),
+            ))
+        })
+        .collect();
+    let asset_spread = (!parts.is_empty()).then(|| prepare::fur_uv::spread_of(&parts));
     let length = bake::resolve_length_in(params.length, diagonal)?;
     let (shells, shells_auto) = bake::auto::resolve(params.shells, length);
     let mut notes = Vec::new();
@@ -216,6 +236,20 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         progress.note(note);
         notes.push(note.clone());
     }
+    // How much folds and how long the fur stays, over the whole asset (in scene units).
+    let (mut area, mut inverted, mut factor) = (0.0f64, 0.0f64, 0.0f64);
+    for (s, p) in surfaces.iter().zip(&prepared) {
+        let f = bake::fold_stats(p, length / s.scale(), params)?;
+        let a = f.area as f64 * (s.scale() as f64).powi(2);
+        area += a;
+        inverted += a * f.inverted_fraction as f64;
+        factor += a * f.mean_length_factor as f64;
+    }
+    let (inverted_fraction, mean_length_factor) = if area > 0.0 {
+        ((inverted / area) as f32, (factor / area) as f32)
+    } else {
+        (0.0, 1.0)
+    };
     // Fur longer than a concave radius folds the shells: say where and how much.
     for (s, p) in surfaces.iter().zip(&prepared) {
         if let Some(w) = bake::fold_warning(p, length / s.scale(), shells, params)? {
@@ -331,6 +365,9 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         shells_auto,
         float_bytes_per_vertex,
         spreads,
+        asset_spread,
+        inverted_fraction,
+        mean_length_factor,
     })
 }
 

@@ -193,6 +193,48 @@ pub fn fold_warning(
     Ok(report.warning())
 }
 
+/// How the fur as baked folds and how long it stays: the fraction of the outermost shell's
+/// area that is inverted, the area-weighted mean length factor (1 = the requested length
+/// everywhere), and the base surface's area (in mesh units, to pool surfaces by).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FoldStats {
+    pub inverted_fraction: f32,
+    pub mean_length_factor: f32,
+    pub area: f32,
+}
+
+pub fn fold_stats(prepared: &PreparedMesh, length: f32, params: &BakeParams) -> Result<FoldStats> {
+    let masks = baked_masks(prepared, length, params)?;
+    let factors = masks.as_ref().map(|m| m.length.as_slice());
+    let m = &prepared.mesh;
+    let inverted_fraction = concave::inverted_area(
+        &m.positions,
+        &prepared.directions,
+        &m.indices,
+        factors,
+        length,
+    );
+    let (mut area, mut weighted) = (0.0f64, 0.0f64);
+    for t in m.indices.chunks_exact(3) {
+        let p = [0, 1, 2].map(|k| m.positions[t[k] as usize]);
+        let a = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() as f64;
+        let f = factors.map_or(1.0, |f| {
+            (f[t[0] as usize] + f[t[1] as usize] + f[t[2] as usize]) as f64 / 3.0
+        });
+        area += a;
+        weighted += a * f;
+    }
+    Ok(FoldStats {
+        inverted_fraction,
+        mean_length_factor: if area > 0.0 {
+            (weighted / area) as f32
+        } else {
+            1.0
+        },
+        area: area as f32,
+    })
+}
+
 /// Resolve the fur length in mesh units.
 pub fn resolve_length(length: Length, mesh: &Mesh) -> Result<f32> {
     resolve_length_in(length, mesh.diagonal())

@@ -3,10 +3,12 @@
 //! returns; tests and `furbake inspect` report what [`check()`] finds.
 
 pub mod check;
+pub mod kept;
 pub mod read;
 mod read_v2;
 
 pub use check::{check, check_baked, Report};
+pub use kept::kept;
 pub use read::{
     read_baked, AlphaMode, BakedFile, ColourImage, DrawPart, FurView, MaterialLook, PartKind,
 };

@@ -219,20 +219,31 @@ pub struct Spread {
 
 /// The spread of the texel size of `uvs` over the triangles of `indices`.
 pub fn spread(positions: &[Vec3], indices: &[u32], uvs: &[Vec2]) -> Spread {
+    spread_of(&[(positions, indices, uvs, 1.0)])
+}
+
+/// One surface for [`spread_of`]: positions, indices, UVs and the scale that takes its mesh
+/// units to the scene's.
+pub type SpreadPart<'a> = (&'a [Vec3], &'a [u32], &'a [Vec2], f32);
+
+/// The spread over several surfaces together, each in scene units (an asset's spread).
+pub fn spread_of(parts: &[SpreadPart]) -> Spread {
     let mut total = 0.0f64;
     let mut degenerate = 0.0f64;
-    let mut sizes = Vec::with_capacity(indices.len() / 3);
-    for t in indices.chunks_exact(3) {
-        let p = [0, 1, 2].map(|i| positions[t[i] as usize]);
-        let q = [0, 1, 2].map(|i| uvs[t[i] as usize]);
-        let a = area3(p);
-        if a.is_nan() || a <= 0.0 {
-            continue;
-        }
-        total += a as f64;
-        match texel_size(p, q) {
-            Some(s) => sizes.push((a, s)),
-            None => degenerate += a as f64,
+    let mut sizes = Vec::new();
+    for &(positions, indices, uvs, scale) in parts {
+        for t in indices.chunks_exact(3) {
+            let p = [0, 1, 2].map(|i| positions[t[i] as usize]);
+            let q = [0, 1, 2].map(|i| uvs[t[i] as usize]);
+            let a = area3(p) * scale * scale;
+            if a.is_nan() || a <= 0.0 {
+                continue;
+            }
+            total += a as f64;
+            match texel_size(p, q) {
+                Some(s) => sizes.push((a, s * scale)),
+                None => degenerate += a as f64,
+            }
         }
     }
     Spread {
