@@ -151,3 +151,4 @@ pub fn rmse(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
         .sum();
     (d / (3.0 * a.pixels().len() as f64)).sqrt() / 255.0
 }
+pub mod scene;

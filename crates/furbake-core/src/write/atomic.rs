@@ -197,13 +197,19 @@ pub fn write_group_atomically(files: Vec<(PathBuf, GroupWrite<'_>)>) -> Result<(
     let mut folders = Vec::new();
     let mut result = Ok(());
     let mut registered = Vec::new();
+    // Files this group put where nothing was: removed again if a later rename fails.
+    let mut created = Vec::new();
     for (path, tmp, tmp_path) in temps {
         registered.push(tmp_path);
         if result.is_err() {
             continue; // dropped: deleted
         }
+        let existed = std::fs::symlink_metadata(&path).is_ok();
         match tmp.persist(&path) {
             Ok(_) => {
+                if !existed {
+                    created.push(path.clone());
+                }
                 let dir = folder_of(&path).to_path_buf();
                 if !folders.contains(&dir) {
                     folders.push(dir);
@@ -215,6 +221,11 @@ pub fn write_group_atomically(files: Vec<(PathBuf, GroupWrite<'_>)>) -> Result<(
                     source: e.error,
                 })
             }
+        }
+    }
+    if result.is_err() {
+        for path in &created {
+            let _ = std::fs::remove_file(path);
         }
     }
     drop(registry);
