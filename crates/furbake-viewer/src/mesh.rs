@@ -1,6 +1,7 @@
 //! The viewer's input: the merged shell buffer of one baked mesh, field for field what
 //! `furbake_core::inspect::read_baked` returns, plus synthetic test meshes.
 
+use std::ops::Range;
 use std::path::Path;
 
 use furbake_core::format::{
@@ -12,6 +13,7 @@ use crate::error::{Result, ViewerError};
 use crate::skeleton::Skeleton;
 
 pub use furbake_core::format::NoiseKind;
+pub use furbake_core::inspect::read::{AlphaMode, ColourImage, MaterialLook, PartKind};
 pub use furbake_core::noise::NoiseTexture;
 
 /// One baked mesh as the renderer consumes it. All vertex arrays have the same length.
@@ -45,6 +47,27 @@ pub struct ViewMesh {
     /// Every level of detail, level 0 first (FORMAT.md "Levels of detail"). A file without
     /// `extras.furbake.lods` has level 0 only.
     pub lods: Vec<Lod>,
+    /// The UV each vertex samples its part's base colour texture at ([0, 0] where the part
+    /// has none).
+    pub colour_uvs: Vec<[f32; 2]>,
+    /// What to draw, in draw order: the skin parts, then the fur parts.
+    pub parts: Vec<ViewPart>,
+    /// The materials the parts use.
+    pub materials: Vec<MaterialLook>,
+    /// The fur takes the shader's `base_colour` (`--fur-colour`, and every version-1 file),
+    /// not its material's base colour.
+    pub fur_colour_override: bool,
+}
+
+/// One draw: a range of an index list and the material it binds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewPart {
+    pub kind: PartKind,
+    /// Index into [`ViewMesh::materials`].
+    pub material: usize,
+    /// Skin: one range, into `skin_indices`. Fur: the part's range in each level of detail's
+    /// index list, parallel to [`ViewMesh::lods`].
+    pub ranges: Vec<Range<usize>>,
 }
 
 /// One level of detail: its own index list into the same vertices.
@@ -153,6 +176,7 @@ impl ViewMesh {
         {
             return bad(format!("index {i} out of range for {n} vertices"));
         }
+        self.validate_parts()?;
         let s = self.noise.size as usize;
         if s == 0 || self.noise.rgba.len() != s * s * 4 {
             return bad(format!(
@@ -171,6 +195,69 @@ impl ViewMesh {
                 "unknown noise_kind `{}` (expected classic or strands)",
                 self.extras.noise_kind
             ));
+        }
+        Ok(())
+    }
+
+    /// The parts' ranges lie in their lists, name a material, and cover whole triangles; every
+    /// texture's pixels are there.
+    fn validate_parts(&self) -> Result<()> {
+        let bad = |m: String| Err(ViewerError::BadMesh(m));
+        if self.colour_uvs.len() != self.positions.len() {
+            return bad(format!(
+                "{} colour UVs for {} vertices",
+                self.colour_uvs.len(),
+                self.positions.len()
+            ));
+        }
+        if !self.parts.iter().any(|p| p.kind == PartKind::Fur) {
+            return bad("no fur part to draw".into());
+        }
+        for (i, part) in self.parts.iter().enumerate() {
+            if part.material >= self.materials.len() {
+                return bad(format!(
+                    "part {i} names material {}; there are {}",
+                    part.material,
+                    self.materials.len()
+                ));
+            }
+            let lists: Vec<&[u32]> = match part.kind {
+                PartKind::Skin => vec![&self.skin_indices],
+                PartKind::Fur => self.lods.iter().map(|l| l.indices.as_slice()).collect(),
+            };
+            if part.ranges.len() != lists.len() {
+                return bad(format!(
+                    "part {i} ({:?}) has {} index ranges, expected {}",
+                    part.kind,
+                    part.ranges.len(),
+                    lists.len()
+                ));
+            }
+            for (r, list) in part.ranges.iter().zip(lists) {
+                if r.start > r.end || r.end > list.len() || r.start % 3 != 0 || r.len() % 3 != 0 {
+                    return bad(format!(
+                        "part {i} ({:?}): index range {r:?} of a list of {}",
+                        part.kind,
+                        list.len()
+                    ));
+                }
+            }
+        }
+        for m in &self.materials {
+            if let Some(t) = &m.base_colour_texture {
+                if t.width == 0
+                    || t.height == 0
+                    || t.rgba8.len() != t.width as usize * t.height as usize * 4
+                {
+                    return bad(format!(
+                        "material `{}`: its texture is {} bytes for {}x{} RGBA",
+                        m.name,
+                        t.rgba8.len(),
+                        t.width,
+                        t.height
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -202,6 +289,14 @@ pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
         message,
     };
     let baked = furbake_core::inspect::read_baked(path).map_err(|e| file_err(e.to_string()))?;
+    for (label, status) in &baked.images {
+        if let Err(why) = status {
+            eprintln!(
+                "warning: {}: {label}: {why} (a part using it is drawn without it)",
+                path.display()
+            );
+        }
+    }
     from_baked(baked).map_err(|e| file_err(e.to_string()))
 }
 
@@ -210,25 +305,66 @@ pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
 /// fur primitive; `extras.lods`' other levels pair, in order, with `lod_indices`.
 pub fn from_baked(b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
     let x = &b.extras;
-    let mut lods = vec![Lod {
-        level: 0,
-        shells: x.shells,
-        density: x
-            .lods
-            .iter()
-            .find(|l| l.level == 0)
-            .map_or(x.shader_defaults.density, |l| l.density),
-        indices: b.fur_indices.clone(),
-    }];
-    for (l, indices) in x.lods.iter().filter(|l| l.level > 0).zip(&b.lod_indices) {
-        lods.push(Lod {
-            level: l.level,
-            shells: l.shells,
-            density: l.density,
-            indices: indices.clone(),
-        });
+    // Each level with where its list comes from: None the fur primitive, Some(j) lod_indices[j].
+    let mut lods = vec![(
+        None,
+        Lod {
+            level: 0,
+            shells: x.shells,
+            density: x
+                .lods
+                .iter()
+                .find(|l| l.level == 0)
+                .map_or(x.shader_defaults.density, |l| l.density),
+            indices: b.fur_indices.clone(),
+        },
+    )];
+    for (j, (l, indices)) in x
+        .lods
+        .iter()
+        .filter(|l| l.level > 0)
+        .zip(&b.lod_indices)
+        .enumerate()
+    {
+        lods.push((
+            Some(j),
+            Lod {
+                level: l.level,
+                shells: l.shells,
+                density: l.density,
+                indices: indices.clone(),
+            },
+        ));
     }
-    lods.sort_by_key(|l| l.level);
+    lods.sort_by_key(|(_, l)| l.level);
+    let parts = b
+        .parts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let ranges = match p.kind {
+                PartKind::Skin => vec![p.indices.clone()],
+                PartKind::Fur => lods
+                    .iter()
+                    .map(|(source, l)| match source {
+                        None => Ok(p.indices.clone()),
+                        Some(j) => p.lod_ranges.get(*j).cloned().ok_or_else(|| {
+                            ViewerError::BadMesh(format!(
+                                "fur part {i} has no range in level of detail {}",
+                                l.level
+                            ))
+                        }),
+                    })
+                    .collect::<Result<_>>()?,
+            };
+            Ok(ViewPart {
+                kind: p.kind,
+                material: p.material,
+                ranges,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let lods = lods.into_iter().map(|(_, l)| l).collect();
     let skeleton = b.rig.map(Skeleton::new).transpose()?;
     Ok(ViewMesh {
         positions: b.positions,
@@ -247,6 +383,10 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
         noise: b.noise,
         skeleton,
         lods,
+        colour_uvs: b.colour_uvs,
+        parts,
+        materials: b.materials,
+        fur_colour_override: b.fur_colour_override,
     })
 }
 
@@ -429,6 +569,10 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
         weights: None,
         skeleton: None,
         lods: Vec::new(),
+        colour_uvs: Vec::new(),
+        parts: Vec::new(),
+        materials: Vec::new(),
+        fur_colour_override: true,
     };
     for k in 0..=p.shells {
         let l = k as f32 / p.shells.max(1) as f32;
@@ -450,7 +594,41 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
         density: p.density,
         indices: m.fur_indices.clone(),
     }];
+    m.colour_uvs = vec![[0.0; 2]; m.positions.len()];
+    m.set_single_parts();
     m
+}
+
+impl ViewMesh {
+    /// Makes the mesh draw as a version-1 file does: one skin part (the whole skin list) and
+    /// one fur part (every level whole), both in the shader's `base_colour`, untextured.
+    pub fn set_single_parts(&mut self) {
+        let [r, g, b] = self.extras.shader_defaults.base_colour;
+        let look = |name: &str, alpha_mode| MaterialLook {
+            name: name.into(),
+            base_colour_factor: [r, g, b, 1.0],
+            base_colour_texture: None,
+            double_sided: false,
+            alpha_mode,
+        };
+        self.materials = vec![
+            look("skin", AlphaMode::Opaque),
+            look("fur", AlphaMode::Mask(0.02)),
+        ];
+        self.parts = vec![
+            ViewPart {
+                kind: PartKind::Skin,
+                material: 0,
+                ranges: std::iter::once(0..self.skin_indices.len()).collect(),
+            },
+            ViewPart {
+                kind: PartKind::Fur,
+                material: 1,
+                ranges: self.lods.iter().map(|l| 0..l.indices.len()).collect(),
+            },
+        ];
+        self.fur_colour_override = true;
+    }
 }
 
 #[cfg(test)]

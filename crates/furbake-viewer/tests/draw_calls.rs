@@ -30,11 +30,13 @@ fn fur_is_one_draw_call_after_the_skin() {
                 kind: DrawKind::Skin,
                 indices: 0..skin,
                 instances: 0..1,
+                material: 0,
             },
             EncodedDraw {
                 kind: DrawKind::Fur,
                 indices: skin..skin + fur,
                 instances: 0..1,
+                material: 1,
             },
         ],
         "the skin, then all 24 shells in one draw"
@@ -74,6 +76,7 @@ fn merged_buffer_renders_like_the_instanced_technique() {
             kind: DrawKind::FurInstanced,
             indices: 0..skin,
             instances: 0..16,
+            material: 1,
         },
         "the technique's way: the skin triangles once per shell"
     );

@@ -47,6 +47,61 @@ pub struct BakedFile {
     /// Every image of the file with what its header says: `Ok((width, height))`, or why it
     /// does not read as a PNG or JPEG (e.g. zeros where the bytes should be).
     pub images: Vec<(String, std::result::Result<(u32, u32), String>)>,
+    /// The UV each vertex samples its part's base colour texture at ([0,0] where the part has none).
+    pub colour_uvs: Vec<[f32; 2]>,
+    /// What to draw, in draw order: every skin part first, then every fur part.
+    pub parts: Vec<DrawPart>,
+    /// The materials the parts use.
+    pub materials: Vec<MaterialLook>,
+    /// `--fur-colour` was given: the fur takes `extras.shader_defaults.base_colour`, not its material's.
+    pub fur_colour_override: bool,
+}
+
+/// Whether a part is a surface (drawn opaque, first) or a fur primitive (shells and fins).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PartKind {
+    Skin,
+    Fur,
+}
+
+/// One draw of a baked file: a range of one index list and the material it binds.
+#[derive(Debug, Clone)]
+pub struct DrawPart {
+    pub kind: PartKind,
+    /// Range into `skin_indices` (Skin) or `fur_indices` (Fur).
+    pub indices: std::ops::Range<usize>,
+    /// Fur only: the part's range in each of `lod_indices` (parallel to it).
+    pub lod_ranges: Vec<std::ops::Range<usize>>,
+    /// Index into `materials`.
+    pub material: usize,
+}
+
+/// A material's `alphaMode` (with `alphaCutoff` for MASK).
+#[derive(Debug, Clone)]
+pub enum AlphaMode {
+    Opaque,
+    Mask(f32),
+    Blend,
+}
+
+/// What a viewer needs of a material to draw its base colour.
+#[derive(Debug, Clone)]
+pub struct MaterialLook {
+    pub name: String,
+    /// Linear RGBA.
+    pub base_colour_factor: [f32; 4],
+    /// Decoded RGBA8 (sRGB-encoded) base colour texture, when the material has one.
+    pub base_colour_texture: Option<ColourImage>,
+    pub double_sided: bool,
+    pub alpha_mode: AlphaMode,
+}
+
+/// A decoded image: `width * height` RGBA8 pixels, row by row from the top.
+#[derive(Debug, Clone)]
+pub struct ColourImage {
+    pub width: u32,
+    pub height: u32,
+    pub rgba8: Vec<u8>,
 }
 
 /// The rig of a parsed baked file: the skin of the node that carries the mesh.
@@ -348,7 +403,7 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         size: img.width(),
         rgba: img.into_raw(),
     };
-    let images = gltf
+    let mut images: Vec<_> = gltf
         .images()
         .map(|image| {
             let label = format!(
@@ -359,6 +414,21 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
             (label, image_header(&image, &buffers, base_dir))
         })
         .collect();
+    let looks = read_looks_v1(
+        &V1Parts {
+            skin,
+            fur,
+            vertex_count: positions.len(),
+            skin_indices: &skin_indices,
+            fur_indices: fur_indices.len(),
+            lod_indices: lod_indices.iter().map(Vec::len).collect(),
+        },
+        &extras,
+        &buffers,
+        base_dir,
+    )
+    .map_err(bad)?;
+    mark_undecodable(&mut images, &looks.undecodable);
     Ok(BakedFile {
         positions,
         normals,
@@ -382,6 +452,10 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         size_budget,
         rig,
         images,
+        colour_uvs: looks.colour_uvs,
+        parts: looks.parts,
+        materials: looks.materials,
+        fur_colour_override: looks.fur_colour_override,
     })
 }
 
@@ -413,4 +487,347 @@ fn image_header(
     image::ImageReader::with_format(std::io::Cursor::new(&bytes), format)
         .into_dimensions()
         .map_err(|e| format!("unreadable header: {e}"))
+}
+
+// ---- Draw parts and materials ----
+//
+// What a viewer draws: every part with its own material's base colour. Version 1 (below) has
+// one skin and one fur part; version 2 (read_v2.rs) one pair per furry primitive, plus the
+// primitives carried without fur.
+
+/// The primitives of a version-1 file and the lengths of its index lists.
+struct V1Parts<'a, 'd> {
+    skin: &'a gltf::Primitive<'d>,
+    fur: &'a gltf::Primitive<'d>,
+    vertex_count: usize,
+    skin_indices: &'a [u32],
+    fur_indices: usize,
+    lod_indices: Vec<usize>,
+}
+
+/// A file's draw parts, their materials and the UVs their base colour textures are sampled
+/// at ([`BakedFile`]'s fields of the same names).
+struct Looks {
+    colour_uvs: Vec<[f32; 2]>,
+    parts: Vec<DrawPart>,
+    materials: Vec<MaterialLook>,
+    fur_colour_override: bool,
+    /// Images a material uses whose pixels do not decode: (image index, why). The material
+    /// is read without its texture; [`mark_undecodable`] records why in `images`.
+    undecodable: Vec<(usize, String)>,
+}
+
+/// Version 1 (FORMAT.md "Materials"): one Skin part, the whole skin index list, with
+/// `furbake_skin` (its factor, and its base colour texture at the `texCoord` set the
+/// material names: `TEXCOORD_2` or `TEXCOORD_0`), then one Fur part, the whole fur list and
+/// every LOD list whole, whose colour is `shader_defaults.base_colour` (alpha 1, no
+/// texture). That is the only fur colour a version-1 file has, so `fur_colour_override`
+/// is set: the fur takes the shader's `base_colour` (which a viewer's `--set` may change).
+fn read_looks_v1(
+    p: &V1Parts,
+    extras: &FurExtras,
+    buffers: &[Vec<u8>],
+    base_dir: &Path,
+) -> std::result::Result<Looks, String> {
+    let mut undecodable = Vec::new();
+    let skin = read_material_look(&p.skin.material(), buffers, base_dir);
+    undecodable.extend(skin.undecodable);
+    let mut colour_uvs = vec![[0.0f32; 2]; p.vertex_count];
+    if let (Some(_), Some(set)) = (&skin.look.base_colour_texture, skin.tex_coord) {
+        let (uvs, _) = read_float_attr::<2>(p.skin, Semantic::TexCoords(set), buffers)?
+            .ok_or_else(|| {
+                format!(
+                    "the skin material's base colour texture is sampled at TEXCOORD_{set}, \
+                     which the skin primitive does not have"
+                )
+            })?;
+        if uvs.len() != p.vertex_count {
+            return Err(format!(
+                "TEXCOORD_{set} has {} entries, POSITION has {}",
+                uvs.len(),
+                p.vertex_count
+            ));
+        }
+        for &i in p.skin_indices {
+            if let Some((out, uv)) = colour_uvs.get_mut(i as usize).zip(uvs.get(i as usize)) {
+                *out = *uv;
+            }
+        }
+    }
+    let fur_material = p.fur.material();
+    let [r, g, b] = extras.shader_defaults.base_colour;
+    let fur = MaterialLook {
+        name: fur_material.name().unwrap_or_default().to_string(),
+        base_colour_factor: [r, g, b, 1.0],
+        base_colour_texture: None,
+        double_sided: fur_material.double_sided(),
+        alpha_mode: alpha_mode(&fur_material),
+    };
+    Ok(Looks {
+        colour_uvs,
+        parts: vec![
+            DrawPart {
+                kind: PartKind::Skin,
+                indices: 0..p.skin_indices.len(),
+                lod_ranges: Vec::new(),
+                material: 0,
+            },
+            DrawPart {
+                kind: PartKind::Fur,
+                indices: 0..p.fur_indices,
+                lod_ranges: p.lod_indices.iter().map(|&n| 0..n).collect(),
+                material: 1,
+            },
+        ],
+        materials: vec![skin.look, fur],
+        fur_colour_override: true,
+        undecodable,
+    })
+}
+
+/// A material read by [`read_material_look`].
+pub(crate) struct MaterialRead {
+    pub look: MaterialLook,
+    /// The `texCoord` set of its base colour texture, when it has one.
+    pub tex_coord: Option<u32>,
+    /// Its base colour image, when that image does not decode: (image index, why).
+    pub undecodable: Option<(usize, String)>,
+}
+
+/// A material's base colour look, its texture decoded. A texture whose image does not decode
+/// is left out (the look keeps its factor) and reported in `undecodable`, never a panic.
+pub(crate) fn read_material_look(
+    material: &gltf::Material,
+    buffers: &[Vec<u8>],
+    base_dir: &Path,
+) -> MaterialRead {
+    let pbr = material.pbr_metallic_roughness();
+    let info = pbr.base_color_texture();
+    let mut undecodable = None;
+    let texture = info.as_ref().and_then(|info| {
+        let image = info.texture().source();
+        decode_colour_image(&image, buffers, base_dir)
+            .map_err(|why| undecodable = Some((image.index(), why)))
+            .ok()
+    });
+    MaterialRead {
+        look: MaterialLook {
+            name: material.name().unwrap_or_default().to_string(),
+            base_colour_factor: pbr.base_color_factor(),
+            base_colour_texture: texture,
+            double_sided: material.double_sided(),
+            alpha_mode: alpha_mode(material),
+        },
+        tex_coord: info.map(|i| i.tex_coord()),
+        undecodable,
+    }
+}
+
+fn alpha_mode(material: &gltf::Material) -> AlphaMode {
+    match material.alpha_mode() {
+        gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+        gltf::material::AlphaMode::Mask => AlphaMode::Mask(material.alpha_cutoff().unwrap_or(0.5)),
+        gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+    }
+}
+
+/// An image's pixels as RGBA8 (PNG or JPEG, from a buffer view or a URI).
+pub(crate) fn decode_colour_image(
+    image: &gltf::Image,
+    buffers: &[Vec<u8>],
+    base_dir: &Path,
+) -> std::result::Result<ColourImage, String> {
+    let bytes = match image.source() {
+        gltf::image::Source::View { view, .. } => buffers
+            .get(view.buffer().index())
+            .and_then(|d| d.get(view.offset()..view.offset().checked_add(view.length())?))
+            .ok_or("its buffer view is out of range")?
+            .to_vec(),
+        gltf::image::Source::Uri { uri, .. } => {
+            match crate::load::uri::resolve(uri, base_dir, false)? {
+                crate::load::uri::Resolved::Data(d) => d,
+                crate::load::uri::Resolved::File(p) => {
+                    std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?
+                }
+            }
+        }
+    };
+    let format = match image::guess_format(&bytes) {
+        Ok(f @ (image::ImageFormat::Png | image::ImageFormat::Jpeg)) => f,
+        _ => return Err("not a PNG or JPEG (unrecognised header)".into()),
+    };
+    let decoded = image::load_from_memory_with_format(&bytes, format)
+        .map_err(|e| format!("its pixels do not decode: {e}"))?
+        .to_rgba8();
+    Ok(ColourImage {
+        width: decoded.width(),
+        height: decoded.height(),
+        rgba8: decoded.into_raw(),
+    })
+}
+
+/// An entry of [`BakedFile::images`].
+type ImageStatus = (String, std::result::Result<(u32, u32), String>);
+
+/// Records, in `images`, why a material's image did not decode (where its header read).
+fn mark_undecodable(images: &mut [ImageStatus], undecodable: &[(usize, String)]) {
+    for (index, why) in undecodable {
+        if let Some((_, status @ Ok(_))) = images.get_mut(*index) {
+            *status = Err(why.clone());
+        }
+    }
+}
+
+#[cfg(test)]
+mod look_tests {
+    use super::*;
+    use crate::mesh::Texture;
+    use crate::params::{BakeParams, Shells};
+    use crate::pipeline::{run, Input, Silent};
+
+    /// A `w`×`h` PNG whose left half is red and right half blue.
+    fn two_colour_png(w: u32, h: u32) -> Vec<u8> {
+        let img = image::RgbaImage::from_fn(w, h, |x, _| {
+            if x < w / 2 {
+                image::Rgba([255, 0, 0, 255])
+            } else {
+                image::Rgba([0, 0, 255, 255])
+            }
+        });
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, image::ImageFormat::Png).unwrap();
+        out.into_inner()
+    }
+
+    /// The file read back, and its `TEXCOORD_2` (dequantised) when it has one.
+    fn bake_and_read_with_uvs(
+        mesh: crate::mesh::Mesh,
+        params: &BakeParams,
+    ) -> (BakedFile, Option<Vec<[f32; 2]>>) {
+        let baked = run(Input::Mesh(mesh), params, &mut Silent).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("look.glb");
+        crate::write::write(&path, &baked.asset).unwrap();
+        let (gltf, buffers) = crate::load::read_document(&path).unwrap();
+        let skin = gltf.meshes().next().unwrap().primitives().next().unwrap();
+        let uvs = read_float_attr::<2>(&skin, Semantic::TexCoords(2), &buffers)
+            .unwrap()
+            .map(|(uvs, _)| uvs);
+        (read_baked(&path).unwrap(), uvs)
+    }
+
+    fn bake_and_read(mesh: crate::mesh::Mesh, params: &BakeParams) -> BakedFile {
+        bake_and_read_with_uvs(mesh, params).0
+    }
+
+    fn params() -> BakeParams {
+        BakeParams {
+            shells: Shells::Fixed(8),
+            lods: true,
+            noise_size: 64,
+            noise_frequency: 8.0,
+            ..BakeParams::default()
+        }
+    }
+
+    fn textured_sphere(bytes: Vec<u8>) -> crate::mesh::Mesh {
+        let mut mesh = crate::demo::sphere(1.0, 24, 12);
+        mesh.base_colour_texture = Some(Texture {
+            bytes,
+            mime_type: "image/png".into(),
+            width: 16,
+            height: 8,
+        });
+        mesh
+    }
+
+    #[test]
+    fn an_untextured_version_1_file_has_one_skin_and_one_fur_part() {
+        let f = bake_and_read(crate::demo::sphere(1.0, 24, 12), &params());
+        assert_eq!(f.parts.len(), 2);
+        let (skin, fur) = (&f.parts[0], &f.parts[1]);
+        assert_eq!(
+            (skin.kind, skin.indices.clone()),
+            (PartKind::Skin, 0..f.skin_indices.len())
+        );
+        assert_eq!(
+            (fur.kind, fur.indices.clone()),
+            (PartKind::Fur, 0..f.fur_indices.len())
+        );
+        assert!(!f.lod_indices.is_empty(), "the bake has levels of detail");
+        let whole: Vec<_> = f.lod_indices.iter().map(|l| 0..l.len()).collect();
+        assert_eq!(fur.lod_ranges, whole, "every level whole");
+        let [r, g, b] = f.extras.shader_defaults.base_colour;
+        let (skin_m, fur_m) = (&f.materials[skin.material], &f.materials[fur.material]);
+        assert_eq!(skin_m.name, "furbake_skin");
+        // An untextured skin is tinted the fur's colour (FORMAT.md "Materials").
+        assert_eq!(skin_m.base_colour_factor, [r, g, b, 1.0]);
+        assert!(skin_m.base_colour_texture.is_none());
+        assert!(matches!(skin_m.alpha_mode, AlphaMode::Opaque) && !skin_m.double_sided);
+        assert_eq!(fur_m.name, "furbake_fur");
+        assert_eq!(fur_m.base_colour_factor, [r, g, b, 1.0]);
+        assert!(fur_m.base_colour_texture.is_none());
+        assert!(matches!(fur_m.alpha_mode, AlphaMode::Mask(c) if (c - 0.02).abs() < 1e-6));
+        assert!(
+            f.fur_colour_override,
+            "version 1's fur colour is base_colour"
+        );
+        assert_eq!(f.colour_uvs.len(), f.positions.len());
+        assert!(f.colour_uvs.iter().all(|uv| *uv == [0.0, 0.0]));
+    }
+
+    #[test]
+    fn a_textured_skin_reads_its_texture_and_the_uvs_it_is_sampled_at() {
+        let png = two_colour_png(16, 8);
+        for quantize in [false, true] {
+            let p = BakeParams {
+                quantize,
+                ..params()
+            };
+            let (f, input_uvs) = bake_and_read_with_uvs(textured_sphere(png.clone()), &p);
+            let skin = &f.materials[f.parts[0].material];
+            let t = skin
+                .base_colour_texture
+                .as_ref()
+                .expect("the skin's texture");
+            let expected = image::load_from_memory(&png).unwrap().to_rgba8();
+            assert_eq!((t.width, t.height), (16, 8));
+            assert_eq!(t.rgba8, expected.into_raw(), "decoded pixel for pixel");
+            assert_eq!(
+                skin.base_colour_factor, [1.0; 4],
+                "a textured skin is not tinted"
+            );
+            assert!(f.materials[f.parts[1].material]
+                .base_colour_texture
+                .is_none());
+            // The fur has UVs of its own: the skin samples the input's UVs, TEXCOORD_2.
+            let input_uvs = input_uvs.expect("TEXCOORD_2");
+            let on_skin: std::collections::HashSet<u32> = f.skin_indices.iter().copied().collect();
+            for (i, uv) in f.colour_uvs.iter().enumerate() {
+                if on_skin.contains(&(i as u32)) {
+                    assert_eq!(*uv, input_uvs[i], "vertex {i} (quantize {quantize})");
+                } else {
+                    assert_eq!(*uv, [0.0, 0.0], "vertex {i}: the fur part has no texture");
+                }
+            }
+            // The input's UVs are not the fur's (so the right set was read).
+            assert!(on_skin
+                .iter()
+                .any(|&i| f.uvs[i as usize] != input_uvs[i as usize]));
+        }
+    }
+
+    #[test]
+    fn an_image_that_does_not_decode_leaves_its_part_untextured_and_says_why() {
+        // A PNG header over a cut-off body: the header reads, the pixels do not.
+        let mut png = two_colour_png(16, 8);
+        png.truncate(png.len() / 2);
+        let f = bake_and_read(textured_sphere(png), &params());
+        let skin = &f.materials[f.parts[0].material];
+        assert!(skin.base_colour_texture.is_none());
+        let bad: Vec<_> = f.images.iter().filter(|(_, r)| r.is_err()).collect();
+        assert_eq!(bad.len(), 1, "{:?}", f.images);
+        let why = bad[0].1.as_ref().unwrap_err();
+        assert!(why.contains("do not decode"), "{why}");
+    }
 }

@@ -1,7 +1,8 @@
 //! Recording a frame: the uniforms for these settings, the level of detail, then one render
-//! pass with the skin (opaque) first and the whole fur primitive in one draw call. Every draw
-//! goes through [`Pass::draw`], which records it, so [`FrameStats`] lists the draws that were
-//! actually encoded.
+//! pass with one draw call per part, each binding its material: the skin parts (opaque)
+//! first, then each fur part's shells (its range in the chosen level of detail) in one draw.
+//! Every draw goes through [`Pass::draw`], which records it, so [`FrameStats`] lists the
+//! draws that were actually encoded.
 
 use std::ops::Range;
 
@@ -9,6 +10,7 @@ use glam::Mat4;
 
 use crate::error::{Result, ViewerError};
 use crate::gpu::Gpu;
+use crate::mesh::PartKind;
 use crate::params::FurParams;
 use crate::render::gpu_mesh::GpuMesh;
 use crate::render::lod;
@@ -36,12 +38,14 @@ pub enum DrawKind {
     FurInstanced,
 }
 
-/// One draw call as encoded: its pipeline, index range and instance range.
+/// One draw call as encoded: its pipeline, index range, instance range and the material it
+/// bound (an index into the mesh's materials).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct EncodedDraw {
     pub kind: DrawKind,
     pub indices: Range<u32>,
     pub instances: Range<u32>,
+    pub material: usize,
 }
 
 /// What one frame encoded.
@@ -89,16 +93,22 @@ impl Pass<'_, '_> {
         &mut self,
         pipeline: &wgpu::RenderPipeline,
         kind: DrawKind,
+        (material, bind_group): (usize, &wgpu::BindGroup),
         indices: Range<u32>,
         instances: Range<u32>,
     ) {
+        if indices.is_empty() || instances.is_empty() {
+            return;
+        }
         self.pass.set_pipeline(pipeline);
+        self.pass.set_bind_group(1, bind_group, &[]);
         self.pass
             .draw_indexed(indices.clone(), 0, instances.clone());
         self.draws.push(EncodedDraw {
             kind,
             indices,
             instances,
+            material,
         });
     }
 }
@@ -207,7 +217,8 @@ impl Renderer {
         lod::select_lod(&levels, &mesh.lod_thresholds_px(), s.lod, px, current)
     }
 
-    /// Records the frame: skin (opaque) first, then the fur in one draw call.
+    /// Records the frame: one draw per part, in the mesh's order (skin parts, opaque, first;
+    /// then each fur part in one draw call at level `lod`).
     pub fn encode(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -253,27 +264,53 @@ impl Renderer {
             pass: &mut render_pass,
             draws: Vec::new(),
         };
-        if !mesh.skin_range.is_empty() {
-            pass.draw(&self.skin, DrawKind::Skin, mesh.skin_range.clone(), 0..1);
+        let material = |i: usize| (i, &mesh.materials[i].bind_group);
+        for part in &mesh.parts {
+            let range = mesh.part_range(part, lod);
+            match part.kind {
+                PartKind::Skin => {
+                    let pipeline = if mesh.materials[part.material].double_sided {
+                        &self.skin_double_sided
+                    } else {
+                        &self.skin
+                    };
+                    pass.draw(
+                        pipeline,
+                        DrawKind::Skin,
+                        material(part.material),
+                        range,
+                        0..1,
+                    );
+                }
+                // furbake's point: every shell of the part, inner to outer, in one plain draw
+                // of its range in one level of detail's index list.
+                PartKind::Fur if draw == FurDraw::Merged => pass.draw(
+                    &self.fur,
+                    DrawKind::Fur,
+                    material(part.material),
+                    range,
+                    0..1,
+                ),
+                PartKind::Fur => {}
+            }
         }
-        match draw {
-            // furbake's point: every shell, inner to outer, in one plain draw of one level
-            // of detail's index range (level 0: the whole fur primitive).
-            FurDraw::Merged => {
-                pass.draw(&self.fur, DrawKind::Fur, mesh.lods[lod].range.clone(), 0..1)
-            }
-            FurDraw::Instanced => {
-                // The technique's way: the skin triangles once per shell, layer per instance.
-                pass.pass
-                    .set_vertex_buffer(1, mesh.instance_layers.slice(..));
-                pass.draw(
-                    &self.fur_instanced,
-                    DrawKind::FurInstanced,
-                    mesh.skin_range.clone(),
-                    0..mesh.shells,
-                );
-            }
-            FurDraw::SkinOnly => {}
+        if draw == FurDraw::Instanced {
+            // The technique's way: the skin triangles once per shell, layer per instance, in
+            // the first fur part's material (the benchmark's and the study's one-part meshes).
+            let fur_material = mesh
+                .parts
+                .iter()
+                .find(|p| p.kind == PartKind::Fur)
+                .map_or(0, |p| p.material);
+            pass.pass
+                .set_vertex_buffer(1, mesh.instance_layers.slice(..));
+            pass.draw(
+                &self.fur_instanced,
+                DrawKind::FurInstanced,
+                material(fur_material),
+                mesh.skin_range.clone(),
+                0..mesh.shells,
+            );
         }
         FrameStats {
             draws: pass.draws,

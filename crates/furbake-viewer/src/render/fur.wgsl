@@ -54,6 +54,23 @@ struct Joint {
 @group(0) @binding(3) var noise_sampler: sampler;
 @group(0) @binding(4) var<storage, read> joints: array<Joint>;
 
+// The material of the part being drawn (Rust mirror:
+// furbake_viewer::render::uniforms::MaterialGpu). Its base colour texture is sRGB-encoded
+// and bound with an *Srgb format, so it samples linear; a part without one binds 1x1 white.
+struct Material {
+    base_colour_factor: vec4<f32>,
+    // 1: a fur part's colour is factor × texture; 0: fur.base_colour (--fur-colour).
+    fur_uses_material: u32,
+    // MASK: skin fragments whose base colour alpha is below this are discarded (0: none).
+    alpha_cutoff: f32,
+    _pad0: f32,
+    _pad1: f32,
+}
+
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var colour_tex: texture_2d<f32>;
+@group(1) @binding(2) var colour_sampler: sampler;
+
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world_pos: vec3<f32>,
@@ -65,6 +82,8 @@ struct VsOut {
     @location(5) kind: f32,
     // _FUR_MASK.y: the density mask's factor on `density` (1 without masks).
     @location(6) density_scale: f32,
+    // Where the part's base colour texture is sampled.
+    @location(7) colour_uv: vec2<f32>,
 }
 
 // Outside the clip volume: every vertex of a hidden element goes here, so its triangles have
@@ -88,6 +107,8 @@ struct FurVertex {
     // _FUR_MASK.y and .x: the masks' factors on density and length (1 without masks).
     @location(9) density_scale: f32,
     @location(10) length_scale: f32,
+    // The skin's UV for its base colour texture, the same on every shell.
+    @location(11) colour_uv: vec2<f32>,
 }
 
 fn shell_vertex(v: FurVertex) -> VsOut {
@@ -126,6 +147,7 @@ fn shell_vertex(v: FurVertex) -> VsOut {
     out.tangent = strand_tangent(sk.direction, fur_length, v.layer, tip_offset);
     out.kind = v.kind;
     out.density_scale = v.density_scale;
+    out.colour_uv = v.colour_uv;
     return out;
 }
 
@@ -161,6 +183,7 @@ fn output(linear: vec3<f32>, alpha: f32) -> vec4<f32> {
 fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     // Sampled before any branch: implicit-derivative sampling needs uniform control flow.
     let texel = textureSample(noise_tex, noise_sampler, in.uv);
+    let colour_texel = textureSample(colour_tex, colour_sampler, in.colour_uv);
     var alpha: f32;
     var tint = 1.0;
     let is_fin = in.kind > 0.5;
@@ -208,16 +231,30 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     }
     let n = normalize(in.normal);
     let sh = sh_eval(frame.sh, n);
-    let c = shade_fur(fur, n, v, frame.light_dir, normalize(in.tangent), layer,
+    // The strand's colour is its skin's base colour at the root (FORMAT.md "Colour"); the
+    // technique's shading (root shadow, tint, ...) applies on top of it.
+    var p = fur;
+    if (material.fur_uses_material != 0u) {
+        p.base_colour = material.base_colour_factor.rgb * colour_texel.rgb;
+    }
+    let c = shade_fur(p, n, v, frame.light_dir, normalize(in.tangent), layer,
                       frame.light_colour, sh, tint);
     return output(c, alpha);
 }
 
 @fragment
-fn fs_skin(in: VsOut) -> @location(0) vec4<f32> {
-    let n = normalize(in.normal);
+fn fs_skin(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let albedo = material.base_colour_factor
+        * textureSample(colour_tex, colour_sampler, in.colour_uv);
+    if (albedo.a < material.alpha_cutoff) {
+        discard;
+    }
+    // A double-sided part (drawn without culling) shades its back faces with their own side.
+    let n = normalize(in.normal) * select(-1.0, 1.0, front);
     let v = view_dir(in.world_pos);
     let sh = sh_eval(frame.sh, n);
-    let c = shade_skin(fur, n, v, frame.light_dir, frame.light_colour, sh);
+    var p = fur;
+    p.base_colour = albedo.rgb;
+    let c = shade_skin(p, n, v, frame.light_dir, frame.light_colour, sh);
     return output(c, 1.0);
 }

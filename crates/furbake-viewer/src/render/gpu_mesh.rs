@@ -1,5 +1,6 @@
 //! A mesh on the GPU: the merged vertex buffer, one index buffer (the skin, then every level
-//! of detail's fur indices), the joints, the noise texture and the bind group.
+//! of detail's fur indices), the joints, the noise texture and the bind group, and each
+//! part's index ranges in that buffer with its material.
 
 use std::ops::Range;
 
@@ -8,8 +9,9 @@ use wgpu::util::DeviceExt;
 
 use crate::error::{Result, ViewerError};
 use crate::gpu::Gpu;
-use crate::mesh::ViewMesh;
+use crate::mesh::{PartKind, ViewMesh};
 use crate::render::lod;
+use crate::render::material::GpuMaterial;
 use crate::render::pipelines::Renderer;
 use crate::render::uniforms::JointGpu;
 use crate::render::vertex::FurVertex;
@@ -35,6 +37,19 @@ pub struct GpuMesh {
     pub noise_code: u32,
     pub fur_length: f32,
     pub vertex_count: u32,
+    /// What to draw, in draw order (the mesh's parts).
+    pub(super) parts: Vec<GpuPart>,
+    pub(super) materials: Vec<GpuMaterial>,
+}
+
+/// One part's draws: its ranges in the index buffer and its material.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GpuPart {
+    pub kind: PartKind,
+    /// Index into the mesh's materials.
+    pub material: usize,
+    /// Skin: one range. Fur: one per level of detail (parallel to [`GpuMesh::lods`]).
+    pub ranges: Vec<Range<u32>>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -58,9 +73,23 @@ impl GpuMesh {
         self.joint_count
     }
 
-    /// The skin's index range (drawn first, opaque).
+    /// The skin's index range: every skin part (drawn first, opaque).
     pub fn skin_range(&self) -> Range<u32> {
         self.skin_range.clone()
+    }
+
+    /// The parts, in draw order.
+    pub fn parts(&self) -> &[GpuPart] {
+        &self.parts
+    }
+
+    /// The index range part `part` draws at level of detail position `lod` (a skin part's
+    /// one range whatever the level).
+    pub fn part_range(&self, part: &GpuPart, lod: usize) -> Range<u32> {
+        match part.kind {
+            PartKind::Skin => part.ranges[0].clone(),
+            PartKind::Fur => part.ranges[lod.min(part.ranges.len() - 1)].clone(),
+        }
     }
 
     /// The sphere height (pixels) below which each level is fine ([`lod::thresholds_px`]).
@@ -119,6 +148,32 @@ impl Renderer {
             usage: wgpu::BufferUsages::INDEX,
         });
         let skin_len = mesh.skin_indices.len() as u32;
+        // The parts' ranges, made absolute in the one index buffer.
+        let parts = mesh
+            .parts
+            .iter()
+            .map(|p| GpuPart {
+                kind: p.kind,
+                material: p.material,
+                ranges: p
+                    .ranges
+                    .iter()
+                    .enumerate()
+                    .map(|(k, r)| {
+                        let start = match p.kind {
+                            PartKind::Skin => 0,
+                            PartKind::Fur => lods[k].range.start,
+                        };
+                        start + r.start as u32..start + r.end as u32
+                    })
+                    .collect(),
+            })
+            .collect();
+        let materials = mesh
+            .materials
+            .iter()
+            .map(|look| self.upload_material(gpu, look, !mesh.fur_colour_override))
+            .collect::<Result<Vec<_>>>()?;
         let shells = mesh.extras.shells.max(1);
         let layers: Vec<f32> = (1..=shells).map(|k| k as f32 / shells as f32).collect();
         let instance_layers = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -209,6 +264,8 @@ impl Renderer {
             noise_code: furbake_core::wgsl_prelude::noise_kind_code(mesh.noise_kind()),
             fur_length: mesh.extras.length,
             vertex_count: mesh.positions.len() as u32,
+            parts,
+            materials,
         })
     }
 }

@@ -4,17 +4,19 @@
 //! - [`vertex`]: the merged buffer's `#[repr(C)]` vertex and its attribute table;
 //! - [`uniforms`]: the GPU structs the shader binds, with per-field layout tests;
 //! - [`pipelines`]: the shader module (fur.wgsl, beside it), bind layout and pipelines;
-//! - [`gpu_mesh`]: a mesh uploaded (buffers, noise texture, bind group);
+//! - [`material`]: a part's material uploaded (uniform, base colour texture, bind group);
+//! - [`gpu_mesh`]: a mesh uploaded (buffers, noise texture, bind group, materials);
 //! - [`lod`]: which level of detail to draw;
 //! - [`encode`]: recording a frame's draws;
 //! - [`targets`]: depth and MSAA targets.
 //!
-//! One vertex buffer (the merged shells), the skin drawn opaque first, then the whole fur
-//! primitive in one draw call.
+//! One vertex buffer (the merged shells); one draw call per part, each binding its material:
+//! the skin parts opaque first, then each fur part's shells in one draw call.
 
 pub mod encode;
 pub mod gpu_mesh;
 pub mod lod;
+pub mod material;
 pub mod pipelines;
 pub mod settings;
 pub mod targets;
@@ -24,10 +26,11 @@ pub mod vertex;
 pub(crate) mod wgsl_reflect;
 
 pub use encode::{DrawKind, EncodedDraw, FrameStats, FurDraw};
-pub use gpu_mesh::{GpuLod, GpuMesh};
+pub use gpu_mesh::{GpuLod, GpuMesh, GpuPart};
 pub use lod::projected_sphere_px;
+pub use material::GpuMaterial;
 pub use pipelines::Renderer;
 pub use settings::{BlendMode, FinMode, FrameMotion, ViewSettings};
 pub use targets::{AuxTargets, FrameTargets, DEPTH_FORMAT};
-pub use uniforms::{FrameUniform, FurParamsGpu, JointGpu};
+pub use uniforms::{FrameUniform, FurParamsGpu, JointGpu, MaterialGpu};
 pub use vertex::FurVertex;

@@ -1,4 +1,5 @@
-//! The shader module, its bind group layout and the three pipelines (skin, merged fur,
+//! The shader module, its bind group layouts (group 0: frame, parameters, noise, joints;
+//! group 1: a part's material) and the pipelines (skin culled and double-sided, merged fur,
 //! instanced fur) for one colour format and blend mode.
 
 use crate::error::{Result, ViewerError};
@@ -23,12 +24,17 @@ pub struct Renderer {
     pub color_format: wgpu::TextureFormat,
     pub blend: BlendMode,
     pub(super) bind_layout: wgpu::BindGroupLayout,
+    pub(super) material_layout: wgpu::BindGroupLayout,
     pub(super) skin: wgpu::RenderPipeline,
+    /// The skin of a double-sided material: no culling.
+    pub(super) skin_double_sided: wgpu::RenderPipeline,
     pub(super) fur: wgpu::RenderPipeline,
     pub(super) fur_instanced: wgpu::RenderPipeline,
     pub(super) frame_buf: wgpu::Buffer,
     pub(super) params_buf: wgpu::Buffer,
     pub(super) sampler: wgpu::Sampler,
+    /// Base colour textures: REPEAT, linear, mipmapped.
+    pub(super) colour_sampler: wgpu::Sampler,
     /// The last SH projection, keyed by its environment (projection costs ~20k samples).
     pub(super) sh_cache: Option<(SkyGradient, Sh9)>,
 }
@@ -81,6 +87,41 @@ fn bind_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     })
 }
 
+/// Group 1: a part's material (`Material` uniform, base colour texture, its sampler).
+fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("material bindings"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ],
+    })
+}
+
 impl Renderer {
     pub fn new(gpu: &Gpu, color_format: wgpu::TextureFormat, blend: BlendMode) -> Result<Renderer> {
         if !gpu.supports_samples(color_format, blend.sample_count())
@@ -98,9 +139,10 @@ impl Renderer {
             source: wgpu::ShaderSource::Wgsl(render_source().into()),
         });
         let bind_layout = bind_layout(device);
+        let material_layout = material_layout(device);
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("fur layout"),
-            bind_group_layouts: &[Some(&bind_layout)],
+            bind_group_layouts: &[Some(&bind_layout), Some(&material_layout)],
             immediate_size: 0,
         });
         let merged_layout = [Some(vertex::layout())];
@@ -111,7 +153,8 @@ impl Renderer {
                     vs: &str,
                     buffers: &[Option<wgpu::VertexBufferLayout>],
                     fs: &str,
-                    is_fur: bool| {
+                    is_fur: bool,
+                    cull_mode: Option<wgpu::Face>| {
             let blend_state =
                 (is_fur && blend == BlendMode::Blend).then_some(wgpu::BlendState::ALPHA_BLENDING);
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -126,10 +169,7 @@ impl Renderer {
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
                     front_face: wgpu::FrontFace::Ccw,
-                    // No culling for the fur draw: fins (in the same draw) are seen from
-                    // either side, and the far side's shells show past the silhouette. (The
-                    // file's material is single-sided for stock viewers, FORMAT.md.)
-                    cull_mode: if is_fur { None } else { Some(wgpu::Face::Back) },
+                    cull_mode,
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
@@ -159,14 +199,27 @@ impl Renderer {
                 cache: None,
             })
         };
-        let skin = make("skin", "vs_main", &merged_layout, "fs_skin", false);
-        let fur = make("fur", "vs_main", &merged_layout, "fs_fur", true);
+        let back = Some(wgpu::Face::Back);
+        let skin = make("skin", "vs_main", &merged_layout, "fs_skin", false, back);
+        let skin_double_sided = make(
+            "skin, double-sided",
+            "vs_main",
+            &merged_layout,
+            "fs_skin",
+            false,
+            None,
+        );
+        // No culling for the fur draw: fins (in the same draw) are seen from either side, and
+        // the far side's shells show past the silhouette. (The file's material is
+        // single-sided for stock viewers, FORMAT.md.)
+        let fur = make("fur", "vs_main", &merged_layout, "fs_fur", true, None);
         let fur_instanced = make(
             "fur instanced",
             "vs_instanced",
             &instanced_layout,
             "fs_fur",
             true,
+            None,
         );
         let uniform = |label, size: usize| {
             device.create_buffer(&wgpu::BufferDescriptor {
@@ -187,17 +240,29 @@ impl Renderer {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
+        let colour_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("base colour sampler"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
         gpu.check_errors()?;
         Ok(Renderer {
             color_format,
             blend,
             bind_layout,
+            material_layout,
             skin,
+            skin_double_sided,
             fur,
             fur_instanced,
             frame_buf,
             params_buf,
             sampler,
+            colour_sampler,
             sh_cache: None,
         })
     }

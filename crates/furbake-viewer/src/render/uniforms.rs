@@ -1,7 +1,7 @@
 //! The GPU-side structs the shader binds, together: the per-frame `Frame` (binding 0), the
-//! technique's `FurParams` (binding 1) and the skin's `Joint` array (binding 4). Each is a
-//! byte-for-byte mirror of its WGSL struct; the tests compare every field's offset with the
-//! offsets naga gives the WGSL (not only the total size).
+//! technique's `FurParams` (binding 1), the skin's `Joint` array (binding 4) and each part's
+//! `Material` (group 1). Each is a byte-for-byte mirror of its WGSL struct; the tests compare
+//! every field's offset with the offsets naga gives the WGSL (not only the total size).
 
 use crate::params::FurParams;
 
@@ -72,6 +72,21 @@ impl From<&FurParams> for FurParamsGpu {
             _pad1: 0.0,
         }
     }
+}
+
+/// Mirror of the WGSL `Material` struct (fur.wgsl, group 1): one part's material.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct MaterialGpu {
+    /// `baseColorFactor`, linear RGBA.
+    pub base_colour_factor: [f32; 4],
+    /// 1: a fur part's colour is this material's base colour (factor × texture); 0: the
+    /// shader's `base_colour` (`--fur-colour`, version-1 files).
+    pub fur_uses_material: u32,
+    /// MASK: a skin fragment whose base colour alpha is below this is discarded (0: none).
+    pub alpha_cutoff: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
 }
 
 /// Mirror of the WGSL `Joint` struct (fur.wgsl): the skinning matrix and the spring-filtered
@@ -158,6 +173,16 @@ mod tests {
                 base_colour, movement_scale, sss_distortion, sss_intensity, shadow_range,
                 specular_strength, specular_shift, roughness, _pad0, _pad1),
             size_of::<FurParamsGpu>(),
+        );
+    }
+
+    #[test]
+    fn material_fields_sit_where_the_wgsl_reads_them() {
+        check(
+            "Material",
+            offsets!(MaterialGpu: base_colour_factor, fur_uses_material, alpha_cutoff, _pad0,
+                _pad1),
+            size_of::<MaterialGpu>(),
         );
     }
 

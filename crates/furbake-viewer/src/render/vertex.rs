@@ -30,6 +30,8 @@ pub struct FurVertex {
     pub density_scale: f32,
     /// `_FUR_MASK.x`: the length mask's factor (1 without masks).
     pub length_scale: f32,
+    /// Where the part's base colour texture is sampled (the skin's UV, on every shell).
+    pub colour_uv: [f32; 2],
 }
 
 const fn attr(format: VertexFormat, offset: usize, shader_location: u32) -> VertexAttribute {
@@ -41,7 +43,7 @@ const fn attr(format: VertexFormat, offset: usize, shader_location: u32) -> Vert
 }
 
 /// Every attribute under its field (and WGSL member) name.
-pub const FIELDS: [(&str, VertexAttribute); 10] = [
+pub const FIELDS: [(&str, VertexAttribute); 11] = [
     (
         "position",
         attr(VertexFormat::Float32x3, offset_of!(FurVertex, position), 0),
@@ -90,10 +92,18 @@ pub const FIELDS: [(&str, VertexAttribute); 10] = [
             10,
         ),
     ),
+    (
+        "colour_uv",
+        attr(
+            VertexFormat::Float32x2,
+            offset_of!(FurVertex, colour_uv),
+            11,
+        ),
+    ),
 ];
 
-const fn attributes() -> [VertexAttribute; 10] {
-    let mut out = [FIELDS[0].1; 10];
+const fn attributes() -> [VertexAttribute; FIELDS.len()] {
+    let mut out = [FIELDS[0].1; FIELDS.len()];
     let mut i = 0;
     while i < out.len() {
         out[i] = FIELDS[i].1;
@@ -102,7 +112,7 @@ const fn attributes() -> [VertexAttribute; 10] {
     out
 }
 
-const ATTRIBUTES: [VertexAttribute; 10] = attributes();
+const ATTRIBUTES: [VertexAttribute; FIELDS.len()] = attributes();
 
 /// The instanced draw's per-instance layer (`vs_instanced`'s `instance_layer`).
 pub const INSTANCE_LAYER: VertexAttribute = attr(VertexFormat::Float32, 0, 5);
@@ -154,6 +164,7 @@ impl FurVertex {
                     joints: j.map(u32::from),
                     density_scale: mesh.density_scale.as_ref().map_or(1.0, |d| d[i]),
                     length_scale: mesh.length_scale.as_ref().map_or(1.0, |d| d[i]),
+                    colour_uv: mesh.colour_uvs[i],
                 }
             })
             .collect()
@@ -198,8 +209,8 @@ mod tests {
         assert_eq!(end, size_of::<FurVertex>() as u64);
         assert_eq!(
             size_of::<FurVertex>(),
-            23 * 4,
-            "the buffer keeps its 92-byte stride"
+            25 * 4,
+            "100 bytes a vertex: 23 floats, and the colour UV"
         );
         // The instance layer's location is free in the vertex struct.
         assert!(ATTRIBUTES
