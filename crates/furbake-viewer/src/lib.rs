@@ -2,9 +2,11 @@
 //! (docs/technique.md), headless (`--screenshot`) or in a window. It takes a plain
 //! [`ViewOptions`]; the command line that fills it lives in the binary (src/view_cmd.rs).
 //!
-//! The fur primitive is drawn in one plain draw call after the opaque skin ([`render`]); the
-//! shader (the core's WGSL prelude + fur_functions.wgsl + render/fur.wgsl) reproduces the technique's alpha fit, motion and lighting,
-//! and the tests check it against the CPU reference to 1e-5.
+//! Each part is one plain draw call in its own material ([`render`]): the skin parts opaque
+//! first, in their base colour (factor × texture), then each fur primitive's shells, whose
+//! colour is its material's base colour at the strand's root. The shader (the core's WGSL
+//! prelude + fur_functions.wgsl + render/fur.wgsl) reproduces the technique's alpha fit,
+//! motion and lighting, and the tests check it against the CPU reference to 1e-5.
 
 pub mod camera;
 pub mod error;

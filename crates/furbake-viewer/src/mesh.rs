@@ -262,6 +262,14 @@ impl ViewMesh {
         Ok(())
     }
 
+    /// How many fur parts the mesh has: the fur draw calls of a frame.
+    pub fn fur_part_count(&self) -> usize {
+        self.parts
+            .iter()
+            .filter(|p| p.kind == PartKind::Fur)
+            .count()
+    }
+
     pub fn noise_kind(&self) -> NoiseKind {
         NoiseKind::from_name(&self.extras.noise_kind).unwrap_or(NoiseKind::Classic)
     }

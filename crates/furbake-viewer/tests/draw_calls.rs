@@ -1,4 +1,4 @@
-//! The fur primitive is one draw call; the merged buffer renders what the technique's
+//! Each fur part is one draw call; the merged buffer renders what the technique's
 //! instanced extrusion renders. The draw counts are the draws the renderer encoded
 //! (`FrameStats::draws`, recorded at each `draw_indexed`), checked against the mesh's index
 //! ranges, and every blend mode is compared with a skin-only render of the same view.
@@ -41,6 +41,7 @@ fn fur_is_one_draw_call_after_the_skin() {
         ],
         "the skin, then all 24 shells in one draw"
     );
+    assert_eq!(mesh.fur_part_count(), 1, "a version-1 layout: one fur part");
     assert_eq!((stats.draw_calls_fur(), stats.draw_calls_total()), (1, 2));
     assert_eq!(stats.fur_indices(), fur);
     let (bare, bare_stats) = off
@@ -68,7 +69,11 @@ fn merged_buffer_renders_like_the_instanced_technique() {
     let mut off = furbake_viewer::Offscreen::new(gpu, &mesh, SIZE, SIZE, BlendMode::Blend).unwrap();
     let (a, sa) = off.render(&s, &m, FurDraw::Merged).unwrap();
     let (b, sb) = off.render(&s, &m, FurDraw::Instanced).unwrap();
-    assert_eq!((sa.draw_calls_fur(), sb.draw_calls_fur()), (1, 1));
+    assert_eq!(
+        (sa.draw_calls_fur(), sb.draw_calls_fur()),
+        (mesh.fur_part_count(), 1),
+        "one merged draw per fur part; the instanced way is one instanced draw"
+    );
     let skin = mesh.skin_indices.len() as u32;
     assert_eq!(
         sb.draws[1],
@@ -115,7 +120,7 @@ fn every_blend_mode_renders_fur() {
         let mut off = furbake_viewer::Offscreen::new(gpu, &mesh, SIZE, SIZE, blend).unwrap();
         let m = FrameMotion::default();
         let (img, stats) = off.render(&s, &m, FurDraw::Merged).unwrap();
-        assert_eq!(stats.draw_calls_fur(), 1, "{blend:?}");
+        assert_eq!(stats.draw_calls_fur(), mesh.fur_part_count(), "{blend:?}");
         let (bare, _) = off.render(&s, &m, FurDraw::SkinOnly).unwrap();
         // Fur past the silhouette (covered now, background skin-only), and every pixel the
         // fur changed (over the skin too).

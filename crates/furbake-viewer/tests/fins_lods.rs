@@ -190,7 +190,11 @@ fn each_level_draws_its_shells_and_keeps_the_coverage() {
     let mut coverage = Vec::new();
     for l in &sphere.lods {
         let (fur, stats) = fur_pixels(&mut off, l.level, 1.0);
-        assert_eq!(stats.draw_calls_fur(), 1, "one fur draw at every level");
+        assert_eq!(
+            stats.draw_calls_fur(),
+            sphere.fur_part_count(),
+            "one draw per fur part at every level"
+        );
         let range = &stats.draws[1].indices;
         assert_eq!(
             range.len(),
@@ -234,4 +238,110 @@ fn each_level_draws_its_shells_and_keeps_the_coverage() {
         (unmatched as f32 - c0).abs() <= 0.15 * c0,
         "level 1 at level 0's density: {unmatched} vs level 0's {c0}"
     );
+}
+
+/// Splits a one-part mesh into two skin parts and two fur parts (each list cut at a triangle
+/// near its middle), the second of each in a copy of the first's material.
+fn split_in_two(m: &mut ViewMesh) {
+    use furbake_viewer::mesh::{PartKind, ViewPart};
+    let half = |len: usize| (len / 6) * 3;
+    let (skin, fur) = (m.parts[0].clone(), m.parts[1].clone());
+    assert_eq!((skin.kind, fur.kind), (PartKind::Skin, PartKind::Fur));
+    let copy = |m: &mut ViewMesh, i: usize| {
+        let mut look = m.materials[i].clone();
+        look.name += " (copy)";
+        m.materials.push(look);
+        m.materials.len() - 1
+    };
+    let (skin_copy, fur_copy) = (copy(m, skin.material), copy(m, fur.material));
+    let cut = |r: &std::ops::Range<usize>| {
+        let mid = r.start + half(r.len());
+        (r.start..mid, mid..r.end)
+    };
+    let (s0, s1) = cut(&skin.ranges[0]);
+    let (f0, f1): (Vec<_>, Vec<_>) = fur.ranges.iter().map(cut).unzip();
+    m.parts = vec![
+        ViewPart {
+            ranges: vec![s0],
+            ..skin.clone()
+        },
+        ViewPart {
+            ranges: vec![s1],
+            material: skin_copy,
+            ..skin
+        },
+        ViewPart {
+            ranges: f0,
+            ..fur.clone()
+        },
+        ViewPart {
+            ranges: f1,
+            material: fur_copy,
+            ..fur
+        },
+    ];
+}
+
+#[test]
+fn each_part_is_one_draw_in_its_material_at_every_level() {
+    use furbake_viewer::render::{DrawKind, EncodedDraw};
+    let Some(gpu) = gpu_or_skip("each_part_is_one_draw_in_its_material_at_every_level") else {
+        return;
+    };
+    let whole = bake(&furbake_core::demo::sphere(1.0, 32, 16), 16);
+    assert!(whole.lods.len() >= 2, "{} levels", whole.lods.len());
+    let mut parts = whole.clone();
+    split_in_two(&mut parts);
+    assert_eq!(parts.fur_part_count(), 2);
+    let still = FrameMotion::default();
+    let mut off = Offscreen::new(gpu, &whole, SIZE, SIZE, BlendMode::Blend).unwrap();
+    let mut whole_images = Vec::new();
+    for l in &whole.lods {
+        let mut s = front(&whole, 30.0);
+        s.lod = Some(l.level);
+        whole_images.push(off.render(&s, &still, FurDraw::Merged).unwrap().0);
+    }
+    off.mesh = off.renderer.upload(&off.gpu, &parts).unwrap();
+    for (k, l) in parts.lods.iter().enumerate() {
+        let mut s = front(&parts, 30.0);
+        s.lod = Some(l.level);
+        let (img, stats) = off.render(&s, &still, FurDraw::Merged).unwrap();
+        // The index buffer holds the skin list, then each level's list.
+        let level_start = off.mesh.lods()[k].range.start as usize;
+        let draw = |kind, r: &std::ops::Range<usize>, start: usize, material| EncodedDraw {
+            kind,
+            indices: (start + r.start) as u32..(start + r.end) as u32,
+            instances: 0..1,
+            material,
+        };
+        let p = &parts.parts;
+        assert_eq!(
+            stats.draws,
+            vec![
+                draw(DrawKind::Skin, &p[0].ranges[0], 0, p[0].material),
+                draw(DrawKind::Skin, &p[1].ranges[0], 0, p[1].material),
+                draw(DrawKind::Fur, &p[2].ranges[k], level_start, p[2].material),
+                draw(DrawKind::Fur, &p[3].ranges[k], level_start, p[3].material),
+            ],
+            "level {}: the skin parts, then each fur part's range in this level",
+            l.level
+        );
+        assert_eq!(stats.fur_indices() as usize, l.indices.len());
+        // The same triangles in the same order and the same colours: the same picture.
+        assert!(
+            img == whole_images[k],
+            "level {}: two parts in equal materials draw like one",
+            l.level
+        );
+    }
+    // A different colour on the second fur part shows.
+    let fur_copy = parts.parts[3].material;
+    parts.materials[fur_copy].base_colour_factor = [0.1, 0.2, 0.9, 1.0];
+    parts.fur_colour_override = false;
+    off.mesh = off.renderer.upload(&off.gpu, &parts).unwrap();
+    let (img, _) = off
+        .render(&front(&parts, 30.0), &still, FurDraw::Merged)
+        .unwrap();
+    let changed = diff_pixels(&img, &whole_images[0], 6).len();
+    assert!(changed > 200, "the blue fur part changed {changed} pixels");
 }

@@ -90,7 +90,7 @@ pub fn render_fur(
     runs.iter()
         .map(|(s, m)| {
             let (img, stats) = off.render(s, m, FurDraw::Merged).expect("render");
-            assert_eq!(stats.draw_calls_fur(), 1);
+            assert_eq!(stats.draw_calls_fur(), mesh.fur_part_count());
             let (skin, _) = off.render(s, m, FurDraw::SkinOnly).expect("render");
             let skin: std::collections::HashSet<(u32, u32)> = covered(&skin).into_iter().collect();
             let fur = covered(&img)

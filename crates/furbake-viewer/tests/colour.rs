@@ -1,0 +1,354 @@
+//! Each part in its own material's colour: a textured skin shows its texture, a fur part takes
+//! its material's base colour (factor × texture at the root's UV) unless `--fur-colour`, and
+//! the shared Fox shows its texture on the skin and in the fur.
+
+mod common;
+
+use common::*;
+use furbake_viewer::mesh::{ColourImage, NoiseKind, PartKind};
+use furbake_viewer::{BlendMode, FrameMotion, FurDraw, Offscreen, ViewMesh, ViewSettings};
+
+/// A PNG whose top half is red and bottom half blue.
+fn red_over_blue_png(w: u32, h: u32) -> Vec<u8> {
+    let img = image::RgbaImage::from_fn(w, h, |_, y| {
+        if y < h / 2 {
+            image::Rgba([230, 20, 20, 255])
+        } else {
+            image::Rgba([20, 20, 230, 255])
+        }
+    });
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png).unwrap();
+    out.into_inner()
+}
+
+/// The core's demo sphere with a red-over-blue base colour texture, baked (16 shells,
+/// `strands`) into a file and read back as the viewer reads any file.
+fn textured_sphere() -> ViewMesh {
+    let mut mesh = furbake_core::demo::sphere(1.0, 48, 24);
+    mesh.base_colour_texture = Some(furbake_core::mesh::Texture {
+        bytes: red_over_blue_png(32, 16),
+        mime_type: "image/png".into(),
+        width: 32,
+        height: 16,
+    });
+    let params = furbake_core::BakeParams {
+        shells: furbake_core::Shells::Fixed(16),
+        length: furbake_core::Length::Absolute(0.2),
+        noise_kind: furbake_core::format::NoiseKind::Strands,
+        noise_size: 128,
+        ..Default::default()
+    };
+    let asset = furbake_core::pipeline::run(
+        furbake_core::pipeline::Input::Mesh(mesh),
+        &params,
+        &mut furbake_core::pipeline::Silent,
+    )
+    .unwrap()
+    .asset;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("textured.glb");
+    furbake_core::write::write_glb(&asset, &path).unwrap();
+    furbake_viewer::source::load_source(&path).unwrap()
+}
+
+/// The mesh drawn the way a version-2 file draws it (FORMAT.md "Colour"): the fur part in its
+/// skin's material, every shell vertex sampling the texture at its root's (shell 0's) UV.
+fn fur_in_skin_material(m: &mut ViewMesh) {
+    let skin = m.parts.iter().find(|p| p.kind == PartKind::Skin).unwrap();
+    let material = skin.material;
+    let v = m.extras.base_vertex_count as usize;
+    let shells = (m.extras.shells as usize + 1) * v;
+    for j in v..shells.min(m.colour_uvs.len()) {
+        m.colour_uvs[j] = m.colour_uvs[j % v];
+    }
+    for p in m.parts.iter_mut().filter(|p| p.kind == PartKind::Fur) {
+        p.material = material;
+    }
+    m.fur_colour_override = false;
+}
+
+fn front_view(m: &ViewMesh) -> ViewSettings {
+    let mut s = side_view(m);
+    s.camera.distance = 4.0;
+    s
+}
+
+/// Mean linear-ish (r, g, b) in [0, 1] of some pixels.
+fn mean_rgb(img: &image::RgbaImage, px: &[(u32, u32)]) -> [f32; 3] {
+    let n = px.len().max(1) as f32;
+    let mut sum = [0.0; 3];
+    for &(x, y) in px {
+        let p = img.get_pixel(x, y);
+        for c in 0..3 {
+            sum[c] += p[c] as f32 / 255.0;
+        }
+    }
+    sum.map(|s| s / n)
+}
+
+/// The mesh's expectation: is the top of the sphere (y > 0) where the texture's top half
+/// (red, v < 0.5) lands? From the UVs the skin vertices sample at.
+fn top_samples_red(m: &ViewMesh) -> bool {
+    let v = m.extras.base_vertex_count as usize;
+    let top: Vec<f32> = (0..v)
+        .filter(|&i| m.positions[i][1] > 0.3)
+        .map(|i| m.colour_uvs[i][1].rem_euclid(1.0))
+        .collect();
+    assert!(!top.is_empty());
+    top.iter().filter(|&&t| t < 0.5).count() * 2 > top.len()
+}
+
+/// Pixels of `px` above and below the image row `y`.
+fn split_rows(px: &[(u32, u32)], y: u32) -> (Vec<(u32, u32)>, Vec<(u32, u32)>) {
+    px.iter().partition(|&&(_, py)| py < y)
+}
+
+#[test]
+fn a_textured_skin_shows_its_texture() {
+    let Some(gpu) = gpu_or_skip("a_textured_skin_shows_its_texture") else {
+        return;
+    };
+    let m = textured_sphere();
+    let skin = &m.materials[m.parts[0].material];
+    let t: &ColourImage = skin
+        .base_colour_texture
+        .as_ref()
+        .expect("skin texture read");
+    assert_eq!((t.width, t.height), (32, 16));
+    let top_red = top_samples_red(&m);
+    let mut off = Offscreen::new(gpu, &m, SIZE, SIZE, BlendMode::Blend).unwrap();
+    let (img, stats) = off
+        .render(&front_view(&m), &FrameMotion::default(), FurDraw::SkinOnly)
+        .unwrap();
+    assert_eq!(stats.draws.len(), 1);
+    let px = covered(&img);
+    assert!(px.len() > 2000, "{} skin pixels", px.len());
+    // Leave out a band at the equator, where the halves meet.
+    let (top, _) = split_rows(&px, SIZE / 2 - 6);
+    let (_, bottom) = split_rows(&px, SIZE / 2 + 6);
+    let (t, b) = (mean_rgb(&img, &top), mean_rgb(&img, &bottom));
+    println!("top half of the skin {t:?}, bottom half {b:?} (top samples red: {top_red})");
+    let (red, blue) = if top_red { (t, b) } else { (b, t) };
+    assert!(red[0] > 2.0 * red[2], "the red half is red: {red:?}");
+    assert!(blue[2] > 2.0 * blue[0], "the blue half is blue: {blue:?}");
+}
+
+#[test]
+fn a_fur_part_takes_its_material_factor_unless_the_colour_is_overridden() {
+    let Some(gpu) = gpu_or_skip("a_fur_part_takes_its_material_factor") else {
+        return;
+    };
+    let mut mesh = sphere(NoiseKind::Strands, 16);
+    let s = side_view(&mesh);
+    let still = FrameMotion::default();
+    let fur_material = mesh.parts[1].material;
+    let mut off = Offscreen::new(gpu, &mesh, SIZE, SIZE, BlendMode::Blend).unwrap();
+    let (bare, _) = off.render(&s, &still, FurDraw::SkinOnly).unwrap();
+    let skin: std::collections::HashSet<_> = covered(&bare).into_iter().collect();
+    // (factor, override) -> the render and the mean colour of the fur past the skin.
+    let mut runs = Vec::new();
+    for factor in [[0.9, 0.4, 0.1, 1.0], [0.1, 0.4, 0.9, 1.0]] {
+        mesh.materials[fur_material].base_colour_factor = factor;
+        for over in [false, true] {
+            mesh.fur_colour_override = over;
+            off.mesh = off.renderer.upload(&off.gpu, &mesh).unwrap();
+            let (img, stats) = off.render(&s, &still, FurDraw::Merged).unwrap();
+            assert_eq!(stats.draw_calls_fur(), 1);
+            let fur: Vec<_> = covered(&img)
+                .into_iter()
+                .filter(|p| !skin.contains(p))
+                .collect();
+            assert!(fur.len() > 300, "{} fur pixels", fur.len());
+            let rgb = mean_rgb(&img, &fur);
+            runs.push((factor, over, img, rgb));
+        }
+    }
+    for (factor, over, _, rgb) in &runs {
+        println!("factor {factor:?}, override {over}: mean fur {rgb:?}");
+    }
+    // The fur past the silhouette blends over the grey background, which pulls every mean
+    // towards grey: compare red against blue. (Measured on lavapipe: +0.21 and -0.13.)
+    let (orange, blue) = (runs[0].3, runs[2].3);
+    assert!(
+        orange[0] - orange[2] > 0.1,
+        "an orange factor: orange fur {orange:?}"
+    );
+    assert!(blue[2] - blue[0] > 0.06, "a blue factor: blue fur {blue:?}");
+    // With the override the fur takes the shader's base_colour: the factor changes nothing.
+    assert!(runs[1].2 == runs[3].2, "override: the factor is ignored");
+    assert!(runs[0].2 != runs[2].2, "no override: the factor shows");
+}
+
+/// Pearson correlation of two samples.
+fn correlation(a: &[f32], b: &[f32]) -> f32 {
+    let n = a.len() as f32;
+    let (ma, mb) = (a.iter().sum::<f32>() / n, b.iter().sum::<f32>() / n);
+    let cov: f32 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f32 = a.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f32 = b.iter().map(|y| (y - mb).powi(2)).sum();
+    cov / (va * vb).sqrt().max(1e-12)
+}
+
+/// Per pixel covered in both renders, (r - b) of the fur render against (r - b) of the
+/// skin-only render: how far the fur's colour follows the skin texture under it.
+fn chroma_follows_skin(fur: &image::RgbaImage, skin: &image::RgbaImage) -> f32 {
+    let skin_px: std::collections::HashSet<_> = covered(skin).into_iter().collect();
+    let both: Vec<_> = covered(fur)
+        .into_iter()
+        .filter(|p| skin_px.contains(p))
+        .collect();
+    let chroma = |img: &image::RgbaImage, &(x, y): &(u32, u32)| {
+        let p = img.get_pixel(x, y);
+        p[0] as f32 - p[2] as f32
+    };
+    let a: Vec<f32> = both.iter().map(|p| chroma(fur, p)).collect();
+    let b: Vec<f32> = both.iter().map(|p| chroma(skin, p)).collect();
+    correlation(&a, &b)
+}
+
+#[test]
+fn fur_in_a_textured_material_samples_the_texture_at_its_roots() {
+    let Some(gpu) = gpu_or_skip("fur_in_a_textured_material_samples_the_texture_at_its_roots")
+    else {
+        return;
+    };
+    let flat = textured_sphere();
+    let mut textured = flat.clone();
+    fur_in_skin_material(&mut textured);
+    let top_red = top_samples_red(&flat);
+    let s = front_view(&flat);
+    let still = FrameMotion::default();
+    let mut off = Offscreen::new(gpu, &flat, SIZE, SIZE, BlendMode::Blend).unwrap();
+    let (skin, _) = off.render(&s, &still, FurDraw::SkinOnly).unwrap();
+    let (flat_img, _) = off.render(&s, &still, FurDraw::Merged).unwrap();
+    off.mesh = off.renderer.upload(&off.gpu, &textured).unwrap();
+    let (tex_img, stats) = off.render(&s, &still, FurDraw::Merged).unwrap();
+    assert_eq!(stats.draw_calls_fur(), 1);
+    save_for_review(&tex_img, "textured_sphere_fur.png");
+    // The fur's halves: red where its roots sample red, blue where they sample blue.
+    let px = covered(&tex_img);
+    let (top, _) = split_rows(&px, SIZE / 2 - 6);
+    let (_, bottom) = split_rows(&px, SIZE / 2 + 6);
+    let (t, b) = (mean_rgb(&tex_img, &top), mean_rgb(&tex_img, &bottom));
+    println!("textured fur: top {t:?}, bottom {b:?}");
+    let (red, blue) = if top_red { (t, b) } else { (b, t) };
+    assert!(red[0] > 1.5 * red[2], "the red half's fur is red: {red:?}");
+    assert!(
+        blue[2] > 1.5 * blue[0],
+        "the blue half's fur is blue: {blue:?}"
+    );
+    // Per pixel, the textured fur follows the skin under it; the flat (version-1) fur not.
+    let (follows, flat_follows) = (
+        chroma_follows_skin(&tex_img, &skin),
+        chroma_follows_skin(&flat_img, &skin),
+    );
+    println!("chroma correlation with the skin: textured {follows:.2}, flat {flat_follows:.2}");
+    assert!(follows > 0.8, "{follows}");
+    assert!(follows > flat_follows + 0.3, "{follows} vs {flat_follows}");
+}
+
+#[test]
+fn a_double_sided_skin_is_drawn_from_behind() {
+    let Some(gpu) = gpu_or_skip("a_double_sided_skin_is_drawn_from_behind") else {
+        return;
+    };
+    // From inside the sphere every skin triangle faces away from the camera.
+    let mut mesh = sphere(NoiseKind::Classic, 4);
+    let mut s = side_view(&mesh);
+    s.camera.distance = 0.3;
+    let skin_material = mesh.parts[0].material;
+    let mut off = Offscreen::new(gpu, &mesh, SIZE, SIZE, BlendMode::Blend).unwrap();
+    let mut counts = Vec::new();
+    for double_sided in [false, true] {
+        mesh.materials[skin_material].double_sided = double_sided;
+        off.mesh = off.renderer.upload(&off.gpu, &mesh).unwrap();
+        let (img, _) = off
+            .render(&s, &FrameMotion::default(), FurDraw::SkinOnly)
+            .unwrap();
+        counts.push(covered(&img).len());
+    }
+    println!(
+        "skin pixels seen from inside: single-sided {}, double-sided {}",
+        counts[0], counts[1]
+    );
+    assert!(
+        counts[0] < (SIZE * SIZE / 50) as usize,
+        "culled: {}",
+        counts[0]
+    );
+    assert!(
+        counts[1] > (SIZE * SIZE * 9 / 10) as usize,
+        "drawn: {}",
+        counts[1]
+    );
+}
+
+#[test]
+fn the_fox_shows_its_texture_on_the_skin_and_in_the_fur() {
+    let Some(gpu) = gpu_or_skip("the_fox_shows_its_texture_on_the_skin_and_in_the_fur") else {
+        return;
+    };
+    let Some(fox) = fox_or_skip("the_fox_shows_its_texture_on_the_skin_and_in_the_fur") else {
+        return;
+    };
+    let skin_look = &fox.materials[fox.parts[0].material];
+    let t = skin_look
+        .base_colour_texture
+        .as_ref()
+        .expect("the Fox's texture");
+    assert!(t.width >= 64 && t.height >= 64, "{}x{}", t.width, t.height);
+    let mut textured = fox.clone();
+    fur_in_skin_material(&mut textured);
+    let mut s = ViewSettings::for_mesh(&fox);
+    s.camera.azimuth_deg = 60.0;
+    s.camera.elevation_deg = 10.0;
+    let still = FrameMotion::default();
+    let (w, h) = (256, 192);
+    let mut off = Offscreen::new(gpu, &fox, w, h, BlendMode::Blend).unwrap();
+    let (skin, _) = off.render(&s, &still, FurDraw::SkinOnly).unwrap();
+    let (flat, _) = off.render(&s, &still, FurDraw::Merged).unwrap();
+    off.mesh = off.renderer.upload(&off.gpu, &textured).unwrap();
+    let (fur, _) = off.render(&s, &still, FurDraw::Merged).unwrap();
+    save_for_review(&skin, "fox_skin.png");
+    save_for_review(&fur, "fox_fur_textured.png");
+    // The skin has the texture's spread of colours: its chest is pale, its legs dark, its
+    // body orange. A flat colour would give one hue under the lighting.
+    let px = covered(&skin);
+    let chroma: Vec<f32> = px
+        .iter()
+        .map(|&(x, y)| {
+            let p = skin.get_pixel(x, y);
+            (p[0] as f32 - p[2] as f32) / (p[0] as f32 + p[2] as f32 + 1.0)
+        })
+        .collect();
+    let mean = chroma.iter().sum::<f32>() / chroma.len() as f32;
+    let spread =
+        (chroma.iter().map(|c| (c - mean).powi(2)).sum::<f32>() / chroma.len() as f32).sqrt();
+    println!(
+        "Fox skin: {} pixels, chroma mean {mean:.2}, spread {spread:.3}",
+        px.len()
+    );
+    assert!(
+        spread > 0.1,
+        "the skin shows the texture's colours: {spread}"
+    );
+    let (follows, flat_follows) = (
+        chroma_follows_skin(&fur, &skin),
+        chroma_follows_skin(&flat, &skin),
+    );
+    println!(
+        "Fox fur chroma correlation with the skin: textured {follows:.2}, flat {flat_follows:.2}"
+    );
+    assert!(follows > 0.6, "{follows}");
+    assert!(follows > flat_follows + 0.2, "{follows} vs {flat_follows}");
+}
+
+/// Saves a render under `$FURBAKE_REVIEW_DIR` when set (for looking at, not for the repo).
+fn save_for_review(img: &image::RgbaImage, name: &str) {
+    if let Ok(dir) = std::env::var("FURBAKE_REVIEW_DIR") {
+        let path = std::path::Path::new(&dir).join(name);
+        img.save(&path).unwrap();
+        println!("wrote {}", path.display());
+    }
+}
