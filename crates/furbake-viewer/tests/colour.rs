@@ -1,6 +1,7 @@
 //! Each part in its own material's colour: a textured skin shows its texture, a fur part takes
 //! its material's base colour (factor × texture at the root's UV) unless `--fur-colour`, and
-//! the shared Fox shows its texture on the skin and in the fur.
+//! the shared Fox shows its texture on the skin and in the fur. Fresh bakes are read as the
+//! writer writes them; a version-1 file (a fixture) keeps its version-1 look.
 
 mod common;
 
@@ -52,20 +53,37 @@ fn textured_sphere() -> ViewMesh {
     furbake_viewer::source::load_source(&path).unwrap()
 }
 
-/// The mesh drawn the way a version-2 file draws it (FORMAT.md "Colour"): the fur part in its
-/// skin's material, every shell vertex sampling the texture at its root's (shell 0's) UV.
-fn fur_in_skin_material(m: &mut ViewMesh) {
-    let skin = m.parts.iter().find(|p| p.kind == PartKind::Skin).unwrap();
-    let material = skin.material;
-    let v = m.extras.base_vertex_count as usize;
-    let shells = (m.extras.shells as usize + 1) * v;
-    for j in v..shells.min(m.colour_uvs.len()) {
-        m.colour_uvs[j] = m.colour_uvs[j % v];
+/// The fur in its skin's material, as a version-2 file has it (FORMAT.md "Colour"). A
+/// version-1 file is made to draw that way: the fur part takes the skin's material and every
+/// shell vertex samples the texture at its root's (shell 0's) UV.
+fn textured_fur(mut m: ViewMesh) -> ViewMesh {
+    if m.extras.format_version == 1 {
+        let material = m
+            .parts
+            .iter()
+            .find(|p| p.kind == PartKind::Skin)
+            .unwrap()
+            .material;
+        let v = m.extras.base_vertex_count as usize;
+        let shells = (m.extras.shells as usize + 1) * v;
+        for j in v..shells.min(m.colour_uvs.len()) {
+            m.colour_uvs[j] = m.colour_uvs[j % v];
+        }
+        for p in m.parts.iter_mut().filter(|p| p.kind == PartKind::Fur) {
+            p.material = material;
+        }
+        m.fur_colour_override = false;
     }
-    for p in m.parts.iter_mut().filter(|p| p.kind == PartKind::Fur) {
-        p.material = material;
-    }
-    m.fur_colour_override = false;
+    let fur = m.parts.iter().find(|p| p.kind == PartKind::Fur).unwrap();
+    assert!(!m.fur_colour_override);
+    assert!(m.materials[fur.material].base_colour_texture.is_some());
+    m
+}
+
+/// The fur in one flat colour, the shader's `base_colour` (`--fur-colour`; version 1).
+fn flat_fur(mut m: ViewMesh) -> ViewMesh {
+    m.fur_colour_override = true;
+    m
 }
 
 fn front_view(m: &ViewMesh) -> ViewSettings {
@@ -87,11 +105,13 @@ fn mean_rgb(img: &image::RgbaImage, px: &[(u32, u32)]) -> [f32; 3] {
     sum.map(|s| s / n)
 }
 
-/// The mesh's expectation: is the top of the sphere (y > 0) where the texture's top half
-/// (red, v < 0.5) lands? From the UVs the skin vertices sample at.
+/// The mesh's expectation: is the top of the sphere (y > 0.3) where the texture's top half
+/// (red, v < 0.5) lands? From the UVs its skin vertices sample at.
 fn top_samples_red(m: &ViewMesh) -> bool {
-    let v = m.extras.base_vertex_count as usize;
-    let top: Vec<f32> = (0..v)
+    let top: Vec<f32> = m
+        .skin_indices
+        .iter()
+        .map(|&i| i as usize)
         .filter(|&i| m.positions[i][1] > 0.3)
         .map(|i| m.colour_uvs[i][1].rem_euclid(1.0))
         .collect();
@@ -99,8 +119,10 @@ fn top_samples_red(m: &ViewMesh) -> bool {
     top.iter().filter(|&&t| t < 0.5).count() * 2 > top.len()
 }
 
+type Pixels = Vec<(u32, u32)>;
+
 /// Pixels of `px` above and below the image row `y`.
-fn split_rows(px: &[(u32, u32)], y: u32) -> (Vec<(u32, u32)>, Vec<(u32, u32)>) {
+fn split_rows(px: &[(u32, u32)], y: u32) -> (Pixels, Pixels) {
     px.iter().partition(|&&(_, py)| py < y)
 }
 
@@ -132,6 +154,45 @@ fn a_textured_skin_shows_its_texture() {
     let (red, blue) = if top_red { (t, b) } else { (b, t) };
     assert!(red[0] > 2.0 * red[2], "the red half is red: {red:?}");
     assert!(blue[2] > 2.0 * blue[0], "the blue half is blue: {blue:?}");
+}
+
+#[test]
+fn a_version_1_file_shows_its_texture_on_the_skin_and_its_base_colour_in_the_fur() {
+    let Some(gpu) = gpu_or_skip("a_version_1_file_shows_its_texture_on_the_skin") else {
+        return;
+    };
+    // Written by the version-1 writer (furbake-core's look_tests): a red-over-blue texture.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../furbake-core/tests/data/v1/textured.glb");
+    let m = furbake_viewer::source::load_source(&path).unwrap();
+    assert_eq!(m.extras.format_version, 1);
+    assert!(m.fur_colour_override, "version 1: the fur is base_colour");
+    let top_red = top_samples_red(&m);
+    let mut s = front_view(&m);
+    let mut off = Offscreen::new(gpu, &m, SIZE, SIZE, BlendMode::Blend).unwrap();
+    let (skin, _) = off
+        .render(&s, &FrameMotion::default(), FurDraw::SkinOnly)
+        .unwrap();
+    let px = covered(&skin);
+    let (top, _) = split_rows(&px, SIZE / 2 - 6);
+    let (_, bottom) = split_rows(&px, SIZE / 2 + 6);
+    let (t, b) = (mean_rgb(&skin, &top), mean_rgb(&skin, &bottom));
+    println!("version-1 skin: top {t:?}, bottom {b:?}");
+    let (red, blue) = if top_red { (t, b) } else { (b, t) };
+    assert!(red[0] > 2.0 * red[2], "the red half is red: {red:?}");
+    assert!(blue[2] > 2.0 * blue[0], "the blue half is blue: {blue:?}");
+    // The fur follows `--set base_colour`, as version 1's only fur colour.
+    let (a, _) = off
+        .render(&s, &FrameMotion::default(), FurDraw::Merged)
+        .unwrap();
+    s.params.base_colour = [0.1, 0.9, 0.1];
+    let (green, _) = off
+        .render(&s, &FrameMotion::default(), FurDraw::Merged)
+        .unwrap();
+    let fur: Vec<_> = diff_pixels(&a, &green, 30);
+    assert!(fur.len() > 500, "base_colour changed {} pixels", fur.len());
+    let [r, g, _] = mean_rgb(&green, &fur);
+    assert!(g > r, "green fur where it changed: {r} {g}");
 }
 
 #[test]
@@ -213,10 +274,9 @@ fn fur_in_a_textured_material_samples_the_texture_at_its_roots() {
     else {
         return;
     };
-    let flat = textured_sphere();
-    let mut textured = flat.clone();
-    fur_in_skin_material(&mut textured);
-    let top_red = top_samples_red(&flat);
+    let baked = textured_sphere();
+    let top_red = top_samples_red(&baked);
+    let (flat, textured) = (flat_fur(baked.clone()), textured_fur(baked));
     let s = front_view(&flat);
     let still = FrameMotion::default();
     let mut off = Offscreen::new(gpu, &flat, SIZE, SIZE, BlendMode::Blend).unwrap();
@@ -298,8 +358,8 @@ fn the_fox_shows_its_texture_on_the_skin_and_in_the_fur() {
         .as_ref()
         .expect("the Fox's texture");
     assert!(t.width >= 64 && t.height >= 64, "{}x{}", t.width, t.height);
-    let mut textured = fox.clone();
-    fur_in_skin_material(&mut textured);
+    let textured = textured_fur(fox.clone());
+    let fox = flat_fur(fox);
     let mut s = ViewSettings::for_mesh(&fox);
     s.camera.azimuth_deg = 60.0;
     s.camera.elevation_deg = 10.0;

@@ -657,7 +657,7 @@ pub(crate) fn decode_colour_image(
         _ => return Err("not a PNG or JPEG (unrecognised header)".into()),
     };
     let decoded = image::load_from_memory_with_format(&bytes, format)
-        .map_err(|e| format!("its pixels do not decode: {e}"))?
+        .map_err(|e| format!("the header reads but the pixels do not ({e})"))?
         .to_rgba8();
     Ok(ColourImage {
         width: decoded.width(),
@@ -680,15 +680,27 @@ fn mark_undecodable(images: &mut [ImageStatus], undecodable: &[(usize, String)])
 
 #[cfg(test)]
 mod look_tests {
+    //! Version-1 files are read from fixtures (`tests/data/v1/`, written by the version-1
+    //! writer with [`write_version_1_fixtures`]), so these tests keep reading version 1
+    //! whatever the writer writes now.
+
+    use std::path::PathBuf;
+
     use super::*;
     use crate::mesh::Texture;
     use crate::params::{BakeParams, Shells};
     use crate::pipeline::{run, Input, Silent};
 
-    /// A `w`×`h` PNG whose left half is red and right half blue.
+    fn fixture(name: &str) -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/v1")
+            .join(name)
+    }
+
+    /// A `w`×`h` PNG whose top half is red and bottom half blue.
     fn two_colour_png(w: u32, h: u32) -> Vec<u8> {
-        let img = image::RgbaImage::from_fn(w, h, |x, _| {
-            if x < w / 2 {
+        let img = image::RgbaImage::from_fn(w, h, |_, y| {
+            if y < h / 2 {
                 image::Rgba([255, 0, 0, 255])
             } else {
                 image::Rgba([0, 0, 255, 255])
@@ -699,39 +711,8 @@ mod look_tests {
         out.into_inner()
     }
 
-    /// The file read back, and its `TEXCOORD_2` (dequantised) when it has one.
-    fn bake_and_read_with_uvs(
-        mesh: crate::mesh::Mesh,
-        params: &BakeParams,
-    ) -> (BakedFile, Option<Vec<[f32; 2]>>) {
-        let baked = run(Input::Mesh(mesh), params, &mut Silent).unwrap();
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("look.glb");
-        crate::write::write(&path, &baked.asset).unwrap();
-        let (gltf, buffers) = crate::load::read_document(&path).unwrap();
-        let skin = gltf.meshes().next().unwrap().primitives().next().unwrap();
-        let uvs = read_float_attr::<2>(&skin, Semantic::TexCoords(2), &buffers)
-            .unwrap()
-            .map(|(uvs, _)| uvs);
-        (read_baked(&path).unwrap(), uvs)
-    }
-
-    fn bake_and_read(mesh: crate::mesh::Mesh, params: &BakeParams) -> BakedFile {
-        bake_and_read_with_uvs(mesh, params).0
-    }
-
-    fn params() -> BakeParams {
-        BakeParams {
-            shells: Shells::Fixed(8),
-            lods: true,
-            noise_size: 64,
-            noise_frequency: 8.0,
-            ..BakeParams::default()
-        }
-    }
-
     fn textured_sphere(bytes: Vec<u8>) -> crate::mesh::Mesh {
-        let mut mesh = crate::demo::sphere(1.0, 24, 12);
+        let mut mesh = crate::demo::sphere(1.0, 8, 4);
         mesh.base_colour_texture = Some(Texture {
             bytes,
             mime_type: "image/png".into(),
@@ -741,9 +722,56 @@ mod look_tests {
         mesh
     }
 
+    /// Writes the fixtures with the writer of this build, which must write version 1: run it
+    /// (`cargo test -p furbake-core --lib write_version_1_fixtures -- --ignored`) only at a
+    /// commit whose writer does (e.g. a5a4271).
+    #[test]
+    #[ignore = "writes tests/data/v1 with a version-1 writer"]
+    fn write_version_1_fixtures() {
+        assert_eq!(FORMAT_VERSION, 1, "the fixtures are version-1 files");
+        let params = BakeParams {
+            shells: Shells::Fixed(8),
+            lods: true,
+            noise_size: 64,
+            noise_frequency: 8.0,
+            ..BakeParams::default()
+        };
+        let png = two_colour_png(16, 8);
+        let mut cut = png.clone();
+        cut.truncate(png.len() / 2);
+        let quantized = BakeParams {
+            quantize: true,
+            ..params.clone()
+        };
+        std::fs::create_dir_all(fixture("")).unwrap();
+        for (name, mesh, p) in [
+            ("untextured.glb", crate::demo::sphere(1.0, 8, 4), &params),
+            ("textured.glb", textured_sphere(png.clone()), &params),
+            ("textured_quantized.glb", textured_sphere(png), &quantized),
+            // A PNG header over a cut-off body: the header reads, the pixels do not.
+            ("undecodable_texture.glb", textured_sphere(cut), &params),
+        ] {
+            let baked = run(Input::Mesh(mesh), p, &mut Silent).unwrap();
+            crate::write::write(&fixture(name), &baked.asset).unwrap();
+        }
+    }
+
+    /// A fixture read back, and its `TEXCOORD_2` (dequantised) when it has one.
+    fn read_with_uvs(name: &str) -> (BakedFile, Option<Vec<[f32; 2]>>) {
+        let path = fixture(name);
+        let (gltf, buffers) = crate::load::read_document(&path).unwrap();
+        let skin = gltf.meshes().next().unwrap().primitives().next().unwrap();
+        let uvs = read_float_attr::<2>(&skin, Semantic::TexCoords(2), &buffers)
+            .unwrap()
+            .map(|(uvs, _)| uvs);
+        let f = read_baked(&path).unwrap();
+        assert_eq!(f.extras.format_version, 1, "{name} is a version-1 file");
+        (f, uvs)
+    }
+
     #[test]
     fn an_untextured_version_1_file_has_one_skin_and_one_fur_part() {
-        let f = bake_and_read(crate::demo::sphere(1.0, 24, 12), &params());
+        let (f, _) = read_with_uvs("untextured.glb");
         assert_eq!(f.parts.len(), 2);
         let (skin, fur) = (&f.parts[0], &f.parts[1]);
         assert_eq!(
@@ -778,21 +806,23 @@ mod look_tests {
 
     #[test]
     fn a_textured_skin_reads_its_texture_and_the_uvs_it_is_sampled_at() {
-        let png = two_colour_png(16, 8);
-        for quantize in [false, true] {
-            let p = BakeParams {
-                quantize,
-                ..params()
-            };
-            let (f, input_uvs) = bake_and_read_with_uvs(textured_sphere(png.clone()), &p);
+        let expected = image::load_from_memory(&two_colour_png(16, 8))
+            .unwrap()
+            .to_rgba8();
+        for name in ["textured.glb", "textured_quantized.glb"] {
+            let (f, input_uvs) = read_with_uvs(name);
+            assert_eq!(f.quantized, name.contains("quantized"));
             let skin = &f.materials[f.parts[0].material];
             let t = skin
                 .base_colour_texture
                 .as_ref()
                 .expect("the skin's texture");
-            let expected = image::load_from_memory(&png).unwrap().to_rgba8();
             assert_eq!((t.width, t.height), (16, 8));
-            assert_eq!(t.rgba8, expected.into_raw(), "decoded pixel for pixel");
+            assert_eq!(
+                t.rgba8,
+                expected.as_raw().clone(),
+                "decoded pixel for pixel"
+            );
             assert_eq!(
                 skin.base_colour_factor, [1.0; 4],
                 "a textured skin is not tinted"
@@ -805,7 +835,7 @@ mod look_tests {
             let on_skin: std::collections::HashSet<u32> = f.skin_indices.iter().copied().collect();
             for (i, uv) in f.colour_uvs.iter().enumerate() {
                 if on_skin.contains(&(i as u32)) {
-                    assert_eq!(*uv, input_uvs[i], "vertex {i} (quantize {quantize})");
+                    assert_eq!(*uv, input_uvs[i], "{name}: vertex {i}");
                 } else {
                     assert_eq!(*uv, [0.0, 0.0], "vertex {i}: the fur part has no texture");
                 }
@@ -819,15 +849,12 @@ mod look_tests {
 
     #[test]
     fn an_image_that_does_not_decode_leaves_its_part_untextured_and_says_why() {
-        // A PNG header over a cut-off body: the header reads, the pixels do not.
-        let mut png = two_colour_png(16, 8);
-        png.truncate(png.len() / 2);
-        let f = bake_and_read(textured_sphere(png), &params());
+        let (f, _) = read_with_uvs("undecodable_texture.glb");
         let skin = &f.materials[f.parts[0].material];
         assert!(skin.base_colour_texture.is_none());
         let bad: Vec<_> = f.images.iter().filter(|(_, r)| r.is_err()).collect();
         assert_eq!(bad.len(), 1, "{:?}", f.images);
         let why = bad[0].1.as_ref().unwrap_err();
-        assert!(why.contains("do not decode"), "{why}");
+        assert!(why.contains("the pixels do not"), "{why}");
     }
 }
