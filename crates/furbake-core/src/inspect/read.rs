@@ -724,7 +724,7 @@ mod look_tests {
 
     /// Writes the fixtures with the writer of this build, which must write version 1: run it
     /// (`cargo test -p furbake-core --lib write_version_1_fixtures -- --ignored`) only at a
-    /// commit whose writer does (e.g. a5a4271).
+    /// commit whose writer does (e.g. 3719659).
     #[test]
     #[ignore = "writes tests/data/v1 with a version-1 writer"]
     fn write_version_1_fixtures() {
