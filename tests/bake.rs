@@ -3,7 +3,7 @@
 
 mod common;
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use common::*;
@@ -18,11 +18,6 @@ fn bake_to(dir: &Path, name: &str, args: &[&str]) -> std::path::PathBuf {
     furbake_ok(&all);
     assert_valid(&[&out]);
     out
-}
-
-/// Positions as exact bit patterns, for set arithmetic.
-fn key(p: [f32; 3]) -> [u32; 3] {
-    p.map(f32::to_bits)
 }
 
 /// Shells do not tear: fur vertices whose base positions coincide (their roots, `POSITION -

@@ -159,9 +159,13 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             mesh.weights = None;
         }
         if mesh.base_colour_factor.is_none() {
-            // No material: the skin and the fur take the technique's base colour.
+            // No material: a texture gives the colour; without one the skin and the fur take
+            // the technique's base colour.
             let c = params.shader.base_colour;
-            mesh.base_colour_factor = Some([c[0], c[1], c[2], 1.0]);
+            mesh.base_colour_factor = Some(match mesh.base_colour_texture {
+                Some(_) => [1.0; 4],
+                None => [c[0], c[1], c[2], 1.0],
+            });
         }
         vec![Surface {
             mesh_index: 0,
@@ -305,14 +309,7 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     }
     let carried = match loaded.carried {
         Some(c) => c,
-        None => {
-            let c = prepared[0]
-                .mesh
-                .base_colour_factor
-                .map(|f| [f[0], f[1], f[2]])
-                .unwrap_or(params.shader.base_colour);
-            carry::of_mesh(&prepared[0].mesh, c)
-        }
+        None => carry::of_mesh(&prepared[0].mesh),
     };
     let extras = FurExtras {
         format_version: FORMAT_VERSION,

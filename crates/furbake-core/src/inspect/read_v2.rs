@@ -10,8 +10,8 @@ use glam::{Mat3, Mat4, Vec3};
 use gltf::mesh::Semantic;
 
 use super::read::{
-    image_headers, index_list, material_look, mesh_extras, read_float_attr, read_noise, read_rig,
-    BakedFile, DrawPart, FurView, MaterialLook, PartKind,
+    image_headers, index_list, mark_undecodable, mesh_extras, read_float_attr, read_material_look,
+    read_noise, read_rig, BakedFile, DrawPart, FurView, MaterialLook, PartKind,
 };
 use crate::error::{Error, Result};
 use crate::format::{Attribute, FinInfo, FurExtras, FurPrimitive, Primitives};
@@ -145,13 +145,18 @@ pub fn read(
     let mut parts: Vec<DrawPart> = Vec::new();
     let mut materials: Vec<MaterialLook> = Vec::new();
     let mut material_slots: Vec<(Option<usize>, usize)> = Vec::new();
-    let mut warnings = Vec::new();
-    let mut look = |index: Option<usize>, warnings: &mut Vec<String>| -> usize {
+    // Images a material uses whose pixels do not decode: (image index, why).
+    let mut warnings: Vec<(usize, String)> = Vec::new();
+    let mut look = |index: Option<usize>, warnings: &mut Vec<(usize, String)>| -> usize {
         if let Some(&(_, slot)) = material_slots.iter().find(|(i, _)| *i == index) {
             return slot;
         }
         let material = match index.and_then(|i| gltf.materials().nth(i)) {
-            Some(m) => material_look(&m, buffers, base_dir, warnings),
+            Some(m) => {
+                let read = read_material_look(&m, buffers, base_dir);
+                warnings.extend(read.undecodable);
+                read.look
+            }
             None => MaterialLook {
                 name: "default".into(),
                 base_colour_factor: [1.0; 4],
@@ -406,7 +411,11 @@ pub fn read(
         size_budget,
         rig,
         furs,
-        images: image_headers(gltf, buffers, base_dir),
+        images: {
+            let mut images = image_headers(gltf, buffers, base_dir);
+            mark_undecodable(&mut images, &warnings);
+            images
+        },
         colour_uvs: m.colour_uvs,
         parts,
         materials,

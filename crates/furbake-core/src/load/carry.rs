@@ -149,19 +149,22 @@ pub fn sniff_mime(bytes: &[u8]) -> Option<&'static str> {
 
 /// The document a mesh that came without one (OBJ, the demo, a mesh in memory) is carried
 /// in: one node, one mesh, one primitive (POSITION, NORMAL, TEXCOORD_0 when it has UVs) and one
-/// material of base colour `colour` (linear). Skinning is not written (a mesh in memory has no
-/// skin to carry).
-pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
+/// material: the mesh's base colour factor (white without one) and, with UVs, its base colour
+/// texture as an embedded image. Skinning is not written (a mesh in memory has no skin to
+/// carry).
+pub fn of_mesh(mesh: &crate::mesh::Mesh) -> Carried {
     use serde_json::json;
     let mut bin: Vec<u8> = Vec::new();
     let mut views = Vec::new();
-    let mut push = |bytes: &[u8], target: u32| {
+    let mut push = |bytes: &[u8], target: Option<u32>| {
         let offset = bin.len();
         bin.extend_from_slice(bytes);
         bin.resize(bin.len().div_ceil(4) * 4, 0);
-        views.push(
-            json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target}),
-        );
+        let mut view = json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()});
+        if let Some(t) = target {
+            view["target"] = json!(t);
+        }
+        views.push(view);
         views.len() - 1
     };
     const ARRAY_BUFFER: u32 = 34962;
@@ -169,7 +172,7 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
     let (lo, hi) = mesh.bounds();
     let count = mesh.vertex_count();
     let mut accessors = vec![json!({
-        "bufferView": push(bytemuck::cast_slice(&mesh.positions), ARRAY_BUFFER),
+        "bufferView": push(bytemuck::cast_slice(&mesh.positions), Some(ARRAY_BUFFER)),
         "componentType": 5126, "count": count, "type": "VEC3",
         "min": lo.to_array(), "max": hi.to_array()
     })];
@@ -177,14 +180,14 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
     attributes.insert("POSITION".into(), json!(0));
     if let Some(n) = &mesh.normals {
         accessors.push(json!({
-            "bufferView": push(bytemuck::cast_slice(n), ARRAY_BUFFER),
+            "bufferView": push(bytemuck::cast_slice(n), Some(ARRAY_BUFFER)),
             "componentType": 5126, "count": count, "type": "VEC3"
         }));
         attributes.insert("NORMAL".into(), json!(accessors.len() - 1));
     }
     if let Some(uv) = &mesh.uvs {
         accessors.push(json!({
-            "bufferView": push(bytemuck::cast_slice(uv), ARRAY_BUFFER),
+            "bufferView": push(bytemuck::cast_slice(uv), Some(ARRAY_BUFFER)),
             "componentType": 5126, "count": count, "type": "VEC2"
         }));
         attributes.insert("TEXCOORD_0".into(), json!(accessors.len() - 1));
@@ -192,12 +195,15 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
     let (indices, component) = if count <= crate::format::MAX_U16_INDEXED_VERTICES {
         let small: Vec<u16> = mesh.indices.iter().map(|&i| i as u16).collect();
         (
-            push(bytemuck::cast_slice(&small), ELEMENT_ARRAY_BUFFER),
+            push(bytemuck::cast_slice(&small), Some(ELEMENT_ARRAY_BUFFER)),
             5123,
         )
     } else {
         (
-            push(bytemuck::cast_slice(&mesh.indices), ELEMENT_ARRAY_BUFFER),
+            push(
+                bytemuck::cast_slice(&mesh.indices),
+                Some(ELEMENT_ARRAY_BUFFER),
+            ),
             5125,
         )
     };
@@ -205,6 +211,16 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
         "bufferView": indices, "componentType": component,
         "count": mesh.indices.len(), "type": "SCALAR"
     }));
+    let texture = mesh
+        .base_colour_texture
+        .as_ref()
+        .filter(|_| mesh.uvs.is_some())
+        .map(|t| (push(&t.bytes, None), t.mime_type.clone()));
+    let factor = mesh.base_colour_factor.unwrap_or([1.0; 4]);
+    let mut pbr = json!({"baseColorFactor": factor, "metallicFactor": 0.0, "roughnessFactor": 0.6});
+    if texture.is_some() {
+        pbr["baseColorTexture"] = json!({"index": 0});
+    }
     let name = if mesh.name.is_empty() {
         "mesh"
     } else {
@@ -218,14 +234,18 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
         "meshes": [{"name": name, "primitives": [{
             "attributes": attributes, "indices": accessors.len() - 1, "material": 0, "mode": 4
         }]}],
-        "materials": [{"name": format!("{name}_skin"), "pbrMetallicRoughness": {
-            "baseColorFactor": [colour[0], colour[1], colour[2], 1.0],
-            "metallicFactor": 0.0, "roughnessFactor": 0.6
-        }}],
+        "materials": [{"name": format!("{name}_skin"), "pbrMetallicRoughness": pbr}],
         "accessors": accessors,
         "bufferViews": views,
         "buffers": [{"byteLength": bin.len()}],
     });
+    let mut json = json;
+    if let Some((view, mime)) = texture {
+        json["images"] = json!([{"bufferView": view, "mimeType": mime, "name": "base_colour"}]);
+        json["samplers"] =
+            json!([{"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497}]);
+        json["textures"] = json!([{"source": 0, "sampler": 0}]);
+    }
     Carried {
         json,
         buffers: vec![bin],
