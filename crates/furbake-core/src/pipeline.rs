@@ -7,7 +7,10 @@
 use std::path::PathBuf;
 
 use crate::{
-    bake::{self, BakedScene, SurfaceFur},
+    bake::{
+        self,
+        scene::{BakedScene, SurfaceFur},
+    },
     demo,
     error::Result,
     format::{FurExtras, Primitives, FORMAT_VERSION},

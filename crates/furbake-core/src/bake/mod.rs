@@ -28,7 +28,6 @@ use crate::{
     technique,
 };
 use layout::{Attribute, Layout};
-pub use scene::{BakedScene, SurfaceFur};
 use shells::ShellConstants;
 
 pub use crate::format::{ALPHA_CUTOFF, STOCK_ALPHA_THRESHOLD};

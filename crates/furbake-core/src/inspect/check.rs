@@ -6,7 +6,8 @@ use std::path::Path;
 use glam::Vec3;
 use serde::Serialize;
 
-use super::read::{read_baked, BakedFile, FurView};
+use super::read::{BakedFile, FurView};
+use super::version::read_baked;
 use crate::error::Result;
 use crate::format::{lod_level_shells, Attribute, FIN_INDICES, FIN_VERTICES};
 

@@ -6,9 +6,9 @@ pub mod check;
 pub mod kept;
 pub mod read;
 mod read_v2;
+mod version;
 
 pub use check::{check, check_baked, Report};
 pub use kept::kept;
-pub use read::{
-    read_baked, AlphaMode, BakedFile, ColourImage, DrawPart, FurView, MaterialLook, PartKind,
-};
+pub use read::{AlphaMode, BakedFile, ColourImage, DrawPart, FurView, MaterialLook, PartKind};
+pub use version::read_baked;

@@ -1,6 +1,7 @@
-//! Reading a baked file back: [`read_baked`] decodes it into one merged view (dequantising a
-//! `--quantize` file), with the extras, the noise image and the rig: version 1 here, version 2
-//! in [`super::read_v2`].
+//! Reading a baked file back into one merged view ([`BakedFile`], dequantising a `--quantize`
+//! file), with the extras, the noise image and the rig: the types and the helpers both
+//! versions use, and version 1 ([`read_v1`]). Version 2 is [`super::read_v2`];
+//! [`super::version::read_baked`] picks.
 
 use std::path::Path;
 
@@ -8,7 +9,7 @@ use gltf::mesh::Semantic;
 
 use crate::{
     error::{Error, Result},
-    format::{v1, Attribute, FurExtras, FurPrimitive, Primitives, FORMAT_VERSION},
+    format::{v1, Attribute, FurExtras, FurPrimitive, Primitives},
     load::document::check_accessor,
     noise::NoiseTexture,
     rig::Rig,
@@ -358,39 +359,8 @@ pub(super) fn image_headers(
         .collect()
 }
 
-/// Read a baked file of format version 1 or 2 into one merged view.
-pub fn read_baked(path: &Path) -> Result<BakedFile> {
-    let (gltf, buffers) = crate::load::read_document(path)?;
-    let file_bytes = std::fs::metadata(path)
-        .map_err(|source| Error::Io {
-            path: path.into(),
-            source,
-        })?
-        .len();
-    let bad = |message: String| Error::Gltf {
-        path: path.into(),
-        message,
-    };
-    let mut furry = None;
-    for mesh in gltf.meshes() {
-        if let Some(extras) = mesh_extras(&mesh).map_err(bad)? {
-            furry = Some((mesh, extras));
-            break;
-        }
-    }
-    let (mesh, extras) =
-        furry.ok_or_else(|| bad("not a furbake file: no mesh has extras.furbake".into()))?;
-    match extras.format_version {
-        1 => read_v1(path, &gltf, &buffers, mesh, extras, file_bytes),
-        FORMAT_VERSION => super::read_v2::read(path, &gltf, &buffers, file_bytes),
-        v => Err(bad(format!(
-            "furbake format version {v} (this build reads 1 and {FORMAT_VERSION})"
-        ))),
-    }
-}
-
 /// A version-1 file: one mesh of two primitives sharing the merged buffer.
-fn read_v1(
+pub(super) fn read_v1(
     path: &Path,
     gltf: &gltf::Gltf,
     buffers: &[Vec<u8>],
@@ -861,7 +831,7 @@ mod look_tests {
         let uvs = read_float_attr::<2>(&skin, Semantic::TexCoords(2), &buffers)
             .unwrap()
             .map(|(uvs, _)| uvs);
-        let f = read_baked(&path).unwrap();
+        let f = crate::inspect::read_baked(&path).unwrap();
         assert_eq!(f.extras.format_version, 1, "{name} is a version-1 file");
         (f, uvs)
     }

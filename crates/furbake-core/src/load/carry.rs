@@ -19,27 +19,7 @@ pub const CANNOT_CARRY: &[&str] = &[
 /// Largest carried image file.
 const MAX_IMAGE_BYTES: u64 = 256 << 20;
 
-/// The input document and its bytes.
-#[derive(Debug, Clone)]
-pub struct Carried {
-    /// The input's glTF JSON.
-    pub json: serde_json::Value,
-    /// Every buffer's bytes, in buffer order (the GLB BIN chunk is buffer 0).
-    pub buffers: Vec<Vec<u8>>,
-    /// Per image (in image order): its bytes when it is a file or a data URI; `None` when it
-    /// is a buffer view (its bytes are in `buffers`).
-    pub images: Vec<Option<CarriedImage>>,
-}
-
-/// An image that lives outside the buffers, carried byte for byte.
-#[derive(Debug, Clone)]
-pub struct CarriedImage {
-    pub bytes: Vec<u8>,
-    /// The declared `mimeType`, or the one its bytes show (`image/png`, `image/jpeg`, …).
-    pub mime_type: String,
-    /// The file's name (for a `.gltf` output's copy); empty for a data URI.
-    pub file_name: String,
-}
+pub use super::options::{Carried, CarriedImage};
 
 /// The JSON of a glTF or GLB file's bytes (already checked by `document::parse`).
 pub fn json_of(bytes: &[u8]) -> Result<serde_json::Value, String> {
@@ -106,7 +86,7 @@ pub fn read_images(
                 if !allow_outside {
                     uri::check_confined(&p, base_dir).map_err(|e| format!("{what}: {e}"))?;
                 }
-                let d = super::document::read_external(&p, MAX_IMAGE_BYTES)
+                let d = super::options::read_external(&p, MAX_IMAGE_BYTES)
                     .map_err(|e| format!("{what}: {e}"))?;
                 let name = p
                     .file_name()

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use gltf::accessor::{DataType, Dimensions};
 
-use super::options::mib;
+use super::options::{mib, read_external};
 use super::uri;
 use crate::error::{Error, Result};
 use crate::format::GLB_MAX_BYTES;
@@ -318,26 +318,6 @@ pub fn read_buffers(
         out.push(data);
     }
     Ok((out, files))
-}
-
-/// The first `len` bytes of a regular file (fewer if it is shorter).
-pub fn read_external(path: &Path, len: u64) -> std::result::Result<Vec<u8>, String> {
-    use std::io::Read;
-    let meta =
-        std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    if !meta.is_file() {
-        return Err(format!(
-            "{} is not a regular file (a folder, FIFO or device is never read)",
-            path.display()
-        ));
-    }
-    let file =
-        std::fs::File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let mut data = Vec::with_capacity(len.min(meta.len()) as usize);
-    file.take(len)
-        .read_to_end(&mut data)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    Ok(data)
 }
 
 /// Every buffer of a glTF (used by `inspect`, which reads baked files back).

@@ -10,7 +10,7 @@ pub mod carry;
 pub mod document;
 mod gltf;
 mod obj;
-mod options;
+pub(crate) mod options;
 pub mod rig;
 pub mod uri;
 

@@ -69,14 +69,36 @@ impl Surface {
 pub struct Loaded {
     /// The whole input as one mesh (OBJ), or the first surface's mesh (glTF).
     pub mesh: Mesh,
-    /// glTF: the input document, carried whole.
-    pub carried: Option<super::carry::Carried>,
+    /// glTF: the input document, carried whole (`super::carry`).
+    pub carried: Option<Carried>,
     /// glTF: the primitives that grow fur.
     pub surfaces: Vec<Surface>,
     pub warnings: Vec<String>,
     /// Every file the load read besides the input itself (external buffers), so a caller can
     /// refuse to write over any of them.
     pub external_files: Vec<PathBuf>,
+}
+
+/// The input document and its bytes.
+#[derive(Debug, Clone)]
+pub struct Carried {
+    /// The input's glTF JSON.
+    pub json: serde_json::Value,
+    /// Every buffer's bytes, in buffer order (the GLB BIN chunk is buffer 0).
+    pub buffers: Vec<Vec<u8>>,
+    /// Per image (in image order): its bytes when it is a file or a data URI; `None` when it
+    /// is a buffer view (its bytes are in `buffers`).
+    pub images: Vec<Option<CarriedImage>>,
+}
+
+/// An image that lives outside the buffers, carried byte for byte.
+#[derive(Debug, Clone)]
+pub struct CarriedImage {
+    pub bytes: Vec<u8>,
+    /// The declared `mimeType`, or the one its bytes show (`image/png`, `image/jpeg`, …).
+    pub mime_type: String,
+    /// The file's name (for a `.gltf` output's copy); empty for a data URI.
+    pub file_name: String,
 }
 
 /// MiB, rounded up, for messages.
@@ -134,4 +156,24 @@ pub(crate) fn read_regular_file(path: &Path, max_bytes: u64, what: &str) -> Resu
         ));
     }
     Ok(bytes)
+}
+
+/// The first `len` bytes of a regular file (fewer if it is shorter).
+pub fn read_external(path: &Path, len: u64) -> std::result::Result<Vec<u8>, String> {
+    use std::io::Read;
+    let meta =
+        std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if !meta.is_file() {
+        return Err(format!(
+            "{} is not a regular file (a folder, FIFO or device is never read)",
+            path.display()
+        ));
+    }
+    let file =
+        std::fs::File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut data = Vec::with_capacity(len.min(meta.len()) as usize);
+    file.take(len)
+        .read_to_end(&mut data)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    Ok(data)
 }

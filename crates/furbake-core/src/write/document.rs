@@ -9,7 +9,7 @@
 
 use serde_json::{json, Map, Value};
 
-use crate::bake::{BakedScene, SurfaceFur};
+use crate::bake::scene::{BakedScene, SurfaceFur};
 use crate::format::{
     Attribute, Component, FurPrimitive, LodLevel, Primitives, ALPHA_CUTOFF, EXTRAS_KEY,
     FUR_MATERIAL, KHR_MESH_QUANTIZATION, NOISE_TEXTURE,

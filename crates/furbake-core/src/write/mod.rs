@@ -10,7 +10,7 @@ pub mod document;
 use std::path::{Path, PathBuf};
 
 use crate::{
-    bake::BakedScene,
+    bake::scene::BakedScene,
     error::{Error, Result},
 };
 pub use atomic::{

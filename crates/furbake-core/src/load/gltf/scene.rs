@@ -122,7 +122,7 @@ fn material_name(m: &gltf::Material) -> Option<String> {
 /// matches nothing is refused, listing the names there are.
 pub fn select<'a>(
     jobs: Vec<Job<'a>>,
-    selection: &crate::load::Selection,
+    selection: &crate::params::Selection,
 ) -> std::result::Result<Vec<Job<'a>>, String> {
     let meshes: Vec<String> = dedup(jobs.iter().map(|j| j.mesh_name.clone()));
     let materials: Vec<String> = dedup(
@@ -221,7 +221,7 @@ mod tests {
     fn meshes_are_selected_by_name_or_index_and_an_unknown_name_lists_them() {
         let (gltf, _) = parsed(&triangle_scene(""));
         let pick = |meshes: &[&str], exclude: &[&str]| {
-            let selection = crate::load::Selection {
+            let selection = crate::params::Selection {
                 meshes: meshes.iter().map(|s| s.to_string()).collect(),
                 exclude: exclude.iter().map(|s| s.to_string()).collect(),
                 ..Default::default()

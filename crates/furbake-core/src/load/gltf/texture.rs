@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use crate::format::MAX_TEXTURE_SIZE;
-use crate::load::document::read_external;
+use crate::load::options::read_external;
 use crate::load::uri;
 use crate::mesh::Texture;
 
