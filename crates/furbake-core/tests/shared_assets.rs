@@ -8,8 +8,9 @@ use std::path::{Path, PathBuf};
 use furbake_core::{
     bake::concave,
     load,
-    params::Length,
-    prepare::{fur_uv, normals, optimize, validate, weld},
+    pipeline::{run, Input, Silent},
+    prepare::fur_uv,
+    BakeParams,
 };
 
 const ASSETS: [&str; 4] = [
@@ -36,83 +37,135 @@ fn asset(name: &str) -> Option<PathBuf> {
 }
 
 struct Figures {
+    /// The spread of the input's own UVs over every surface (`None`: it has none).
     input_spread: Option<fur_uv::Spread>,
     fur_spread: fur_uv::Spread,
-    islands: usize,
-    charts: usize,
-    shortening: concave::Shortening,
+    fur_primitives: usize,
+    inverted_full_length: f32,
+    inverted_shortened: f32,
+    mean_length: f32,
+    /// What the output keeps of the input.
+    kept: String,
 }
 
-/// The stages of `prepare`, with fur UVs where the bake will make them (after the normals, so a
-/// split vertex keeps its smooth normal) and without needing input UVs.
+/// Bake with the defaults (and once without shortening); what the bake reports and keeps.
 fn figures(path: &Path) -> Figures {
-    let mut mesh = load::load(path, &load::LoadOptions::default())
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .mesh;
-    validate::drop_degenerate_triangles(&mut mesh);
-    if mesh.normals.is_none() {
-        mesh.normals = Some(normals::angle_weighted(&mesh));
-    }
-    let input_spread = mesh
-        .uvs
-        .as_ref()
-        .map(|uv| fur_uv::spread(&mesh.positions, &mesh.indices, uv));
-    let strand = fur_uv::StrandWidth::default().resolve(mesh.diagonal());
-    let fur = fur_uv::apply(&mut mesh, strand * 128.0);
-    let fur_spread = fur_uv::spread(&mesh.positions, &mesh.indices, &fur.uvs);
-    optimize::optimize(&mut mesh);
-    let directions = weld::fur_directions(&mesh);
-    let length = match Length::default() {
-        Length::Relative(r) => r * mesh.diagonal(),
-        Length::Absolute(l) => l,
+    let loaded = load::load(path, &load::LoadOptions::default())
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let surfaces: Vec<_> = if loaded.surfaces.is_empty() {
+        vec![(loaded.mesh.clone(), 1.0)]
+    } else {
+        loaded
+            .surfaces
+            .iter()
+            .map(|s| (s.mesh.clone(), s.scale()))
+            .collect()
     };
-    let shortening = concave::shorten(&mesh.positions, &directions, &mesh.indices, length, None);
+    let parts: Option<Vec<fur_uv::SpreadPart>> = surfaces
+        .iter()
+        .map(|(m, scale)| {
+            Some((
+                m.positions.as_slice(),
+                m.indices.as_slice(),
+                m.uvs.as_deref()?,
+                *scale,
+            ))
+        })
+        .collect();
+    let input_spread = parts.map(|p| fur_uv::spread_of(&p));
+    let params = BakeParams {
+        noise_kind: furbake_core::NoiseKind::Strands,
+        ..BakeParams::default()
+    };
+    let baked = run(Input::File(path.into()), &params, &mut Silent).unwrap();
+    let full = run(
+        Input::File(path.into()),
+        &BakeParams {
+            concave_shortening: false,
+            ..params.clone()
+        },
+        &mut Silent,
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.glb");
+    furbake_core::write::write(&out, &baked.scene).unwrap();
+    let kept = if loaded.carried.is_none() {
+        let m = &loaded.mesh;
+        format!(
+            "everything: {} vertices, {} triangles{}",
+            m.vertex_count(),
+            m.triangle_count(),
+            if m.uvs.is_none() {
+                " (no UVs, no normals: both made)"
+            } else {
+                ""
+            }
+        )
+    } else {
+        let lost = furbake_core::inspect::kept(path, &out).unwrap();
+        assert!(lost.is_empty(), "{}: lost {lost:?}", path.display());
+        let json = &baked.scene.carried.json;
+        let count = |k: &str| json.get(k).and_then(|v| v.as_array()).map_or(0, Vec::len);
+        let primitives: usize = json["meshes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|m| m["primitives"].as_array().unwrap().len())
+            .sum();
+        format!(
+            "everything: {} nodes, {} meshes, {primitives} primitives, {} materials, {} images, {} skins, {} animations",
+            count("nodes"),
+            count("meshes"),
+            count("materials"),
+            count("images"),
+            count("skins"),
+            count("animations"),
+        )
+    };
     Figures {
         input_spread,
-        fur_spread,
-        islands: fur.islands,
-        charts: fur.charts,
-        shortening,
+        fur_spread: baked.asset_spread.expect("fur UVs of its own"),
+        fur_primitives: baked.scene.furs.len(),
+        inverted_full_length: full.inverted_fraction,
+        inverted_shortened: baked.inverted_fraction,
+        mean_length: baked.mean_length_factor,
+        kept,
     }
 }
 
 #[test]
 fn shared_assets_get_even_strands_and_fur_that_does_not_fold() {
     eprintln!(
-        "| asset | input UV spread | fur UV spread | islands / charts | inverted before | inverted after | mean length |"
+        "| asset | fur primitives | spread, input UVs | spread, fur UVs | inverted, full length | inverted, shortened | mean length | kept |"
     );
-    eprintln!("|---|---|---|---|---|---|---|");
+    eprintln!("|---|---|---|---|---|---|---|---|");
     for name in ASSETS {
         let Some(path) = asset(name) else { continue };
         let f = figures(&path);
-        let input = f.input_spread.map_or("no UVs".to_string(), |s| {
-            format!(
-                "{:.3} ({:.1} % no UV area)",
-                s.cv,
-                100.0 * s.degenerate_area
-            )
-        });
-        let s = &f.shortening;
+        let input = f
+            .input_spread
+            .map_or("no UVs".to_string(), |s| format!("{:.3}", s.cv));
         eprintln!(
-            "| {name} | {input} | {:.3} | {} / {} | {:.2} % | {:.3} % | {:.1} % |",
+            "| {name} | {} | {input} | {:.3} | {:.2} % | {:.3} % | {:.1} % | {} |",
+            f.fur_primitives,
             f.fur_spread.cv,
-            f.islands,
-            f.charts,
-            100.0 * s.inverted_before,
-            100.0 * s.inverted_after,
-            100.0 * s.mean_length
+            100.0 * f.inverted_full_length,
+            100.0 * f.inverted_shortened,
+            100.0 * f.mean_length,
+            f.kept
         );
         assert!(f.fur_spread.cv <= 0.25, "{name}: spread {:?}", f.fur_spread);
         assert_eq!(f.fur_spread.degenerate_area, 0.0, "{name}");
         assert!(
-            s.inverted_after < concave::MAX_INVERTED_AREA,
+            f.inverted_shortened < concave::MAX_INVERTED_AREA,
             "{name}: {} inverted",
-            s.inverted_after
+            f.inverted_shortened
         );
         assert!(
-            s.mean_length >= 0.8,
+            f.mean_length >= 0.8,
             "{name}: mean length {}",
-            s.mean_length
+            f.mean_length
         );
     }
 }
