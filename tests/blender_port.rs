@@ -140,9 +140,40 @@ fn check(script: &str, args: &[&Path]) -> serde_json::Value {
     r
 }
 
-/// Format-version-1 files import on every hash seed through the operator, while Blender 5.0's
-/// own importer fails on some (its custom-attribute set-order bug, which the operator works
-/// around): `_LAYER` lands on k / N and `_FUR_DIRECTION` stays unit length on every seed.
+/// The shared assets, each as `furbake bake` takes it (the input file): the Fox, alien.glb,
+/// speeder/ (a .gltf with an external .bin) and alligator.obj. Missing ones skip, unless
+/// `FURBAKE_REQUIRE_ASSETS=1`.
+fn shared_assets_or_skip() -> Vec<PathBuf> {
+    let dir = root().join("../shared/assets");
+    let mut found = Vec::new();
+    for name in [
+        "Fox.glb",
+        "alien.glb",
+        "speeder/craft_speederD.gltf",
+        "alligator.obj",
+    ] {
+        let path = dir.join(name);
+        if path.is_file() {
+            found.push(path);
+        } else {
+            assert!(
+                !flag("FURBAKE_REQUIRE_ASSETS"),
+                "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
+                path.display()
+            );
+            eprintln!("SKIPPED {}: missing", path.display());
+        }
+    }
+    found
+}
+
+/// Format-version-2 files import on every hash seed, with Blender's own importer and through
+/// the operator: the default bakes of the demo sphere and the shared assets (no flags), each
+/// with its `_FUR` attribute (layers on k / N, unit directions), every fur material rebuilt
+/// with its own skin's colour, and every input object with all its faces per material, and
+/// every input material, present. A control keeps the operator's work-around for Blender
+/// 5.0's custom-attribute bug tested: the sphere with a second `_` attribute on its skin,
+/// which the stock importer fails on some seeds and the operator imports on all.
 #[test]
 fn imports_on_every_hash_seed() {
     let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
@@ -151,37 +182,57 @@ fn imports_on_every_hash_seed() {
     }
     let (dir, _keep) = out_dir("seeds");
     let sphere = dir.join("sphere.glb");
-    bake(&["--noise", "strands"], &sphere);
-    let mut files = vec![sphere];
-    if let Some(fox) = fox_or_skip() {
-        let fox_fur = dir.join("fox_fur.glb");
-        bake(&[fox.to_str().unwrap()], &fox_fur);
-        files.push(fox_fur);
+    bake(&[], &sphere);
+    let control = dir.join("sphere_two_custom_attributes.glb");
+    let made = Command::new(python())
+        .arg(root().join("tests/blender/check_import.py"))
+        .arg("--add-custom-attribute")
+        .args([&sphere, &control])
+        .output()
+        .expect("run check_import.py");
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let mut args = vec![sphere.display().to_string()];
+    for (i, input) in shared_assets_or_skip().iter().enumerate() {
+        let out = dir.join(format!("asset_{i}.glb"));
+        bake(&[input.to_str().unwrap()], &out);
+        args.push(format!("{}={}", out.display(), input.display()));
     }
-    let args: Vec<&Path> = files.iter().map(|p| p.as_path()).collect();
-    let mut stock_failures = 0;
+    let assets = args.len() - 1;
+    args.push(control.display().to_string());
+    let args: Vec<&Path> = args.iter().map(Path::new).collect();
+    let control_name = control.file_name().unwrap().to_str().unwrap();
+    let mut control_stock_failures = 0;
     for seed in 0..10 {
         let s = seed.to_string();
         let r = run_check("check_import.py", &args, &[("PYTHONHASHSEED", &s)])
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        for (name, entry) in r["files"].as_object().unwrap() {
+        let files = r["files"].as_object().unwrap();
+        assert_eq!(files.len(), args.len(), "seed {seed}: {r}");
+        for (name, entry) in files {
             assert_eq!(entry["furbake"], true, "seed {seed}, {name}: {entry}");
-            assert_eq!(entry["layer_min"], 0.0, "seed {seed}, {name}: {entry}");
+            assert_eq!(entry["problems"], serde_json::json!([]), "seed {seed}, {name}: {entry}");
             assert_eq!(entry["layer_max"], 1.0, "seed {seed}, {name}: {entry}");
-            if entry["stock"] == false {
-                stock_failures += 1;
+            assert!(entry["fur_objects"].as_u64().unwrap() >= 1, "seed {seed}, {name}: {entry}");
+            if name == control_name {
+                if entry["stock"] == false {
+                    control_stock_failures += 1;
+                }
+            } else {
+                // One custom attribute: Blender's own importer reads version 2 on every seed.
+                assert_eq!(entry["stock"], true, "seed {seed}, {name}: {entry}");
             }
         }
     }
     eprintln!(
-        "operator: {} of {} imports; Blender's own importer failed {stock_failures}",
-        10 * files.len(),
-        10 * files.len()
+        "operator: {} of {} imports ({assets} shared assets); Blender's own importer: every \
+         version-2 file, and the two-attribute control failed {control_stock_failures} of 10",
+        10 * args.len(),
+        10 * args.len()
     );
     // The pinned bpy (5.0.1) has the bug: without a failing control the work-around is untested.
     assert!(
-        stock_failures > 0,
-        "the stock importer never failed: is the set-order bug fixed in this bpy?"
+        control_stock_failures > 0,
+        "the stock importer never failed on two custom attributes: is the set-order bug fixed in this bpy?"
     );
 }
 

@@ -30,7 +30,9 @@ skin_images = {n.image.name for n in skin.node_tree.nodes if n.bl_idname == "Sha
 facts["fur_colour_image"] = texture.image.name
 assert texture.image.name in skin_images, (texture.image.name, skin_images)
 uv = texture.inputs["Vector"].links[0].from_node
-assert uv.bl_idname == "ShaderNodeUVMap" and uv.uv_map == "UVMap", uv
+# Version 2: at TEXCOORD_3 (UVMap.003), the skin's own UVs carried on each fur vertex.
+assert uv.bl_idname == "ShaderNodeUVMap" and uv.uv_map == "UVMap.003", uv.uv_map
+assert skin.get("furbake_skin_shaded"), skin.name  # the skin is layer 0: root-shadowed
 
 # The Walk plays: the armature deforms skin and fur; the motion modifier comes after it.
 kinds = [m.type for m in obj.modifiers]
@@ -42,31 +44,38 @@ arm.animation_data.action = walk
 for track in arm.animation_data.nla_tracks:
     track.mute = True
 f0, f1 = 0, int(walk.frame_range[1] / 2)
-extras = obj.data.materials[1]["furbake"]
-length, vertex_count = float(extras["length"]), int(extras["vertex_count"])
-shells = int(extras["shells"])
-assert len(obj.data.vertices) == vertex_count, (len(obj.data.vertices), vertex_count)
-base = vertex_count // (shells + 1)
+fur_material = next(s.material for s in obj.material_slots if s.material.get("furbake_material"))
+length = float(fur_material["furbake"]["length"])  # scene units, as the world positions
+record = obj.data["furbake"]["primitives"][0]
+base, fur_count = int(record["base_vertex_count"]), int(record["vertex_count"])
+shells = int(fur_material["furbake"]["shells"])
+# Version 2's layout: the skin's own vertices, then the fur's shells k = 1..N, V apiece.
+_, layer = scene.evaluated_points(obj)
+fur = np.nonzero(layer > 0.0)[0]
+skin_vertices = np.nonzero(layer == 0.0)[0]
+facts["fur_vertices"], facts["skin_vertices"] = int(len(fur)), int(len(skin_vertices))
+assert len(fur) == fur_count == shells * base, (len(fur), fur_count, shells, base)
+assert np.allclose(layer[fur], np.repeat(np.arange(1, shells + 1) / shells, base)), "shell order"
+first, tips = fur[:base], fur[-base:]
 
 
 def strand_lengths():
-    p, layer = scene.evaluated_points(obj)
-    roots = p[np.arange(len(p)) % base]
-    return p, layer, np.linalg.norm(p - roots, axis=1)
+    p, _ = scene.evaluated_points(obj)
+    return p, np.linalg.norm(p[tips] - p[first], axis=1)
 
 
 sc.frame_set(f0)
-p0, layer, d0 = strand_lengths()
+p0, d0 = strand_lengths()
 sc.frame_set(f1)
-p1, _, d1 = strand_lengths()
-tips = layer > 0.999
-moved = np.linalg.norm(p1[:base] - p0[:base], axis=1).max()
+p1, d1 = strand_lengths()
+moved = np.linalg.norm(p1[skin_vertices] - p0[skin_vertices], axis=1).max()
 size = float(np.linalg.norm(p0.max(axis=0) - p0.min(axis=0)))
 facts["walk_root_motion_max_over_size"] = float(moved / size)
-facts["tip_distance_mean_over_length"] = [float(d0[tips].mean() / length), float(d1[tips].mean() / length)]
+facts["tip_distance_mean_over_length"] = [float(d0.mean() / length), float(d1.mean() / length)]
 assert moved > 0.01 * size, facts
-# The fur stays on the skin while walking: every tip within its (bent) length of its root.
-assert d1[tips].max() < 3.0 * length and abs(d1[tips].mean() / d0[tips].mean() - 1.0) < 0.1, facts
+# The fur stays on the skin while walking: every tip within its (bent) length of its first
+# shell, and the mean distance unchanged by the walk.
+assert d1.max() < 3.0 * length and abs(d1.mean() / d0.mean() - 1.0) < 0.1, facts
 
 renders = {}
 for frame in (f0, f1):

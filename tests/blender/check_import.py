@@ -1,51 +1,193 @@
-"""Imports each file given with Blender's stock glTF importer and with the add-on's operator,
-under this process's PYTHONHASHSEED. Reports whether each import finished and what the
-operator found. Exit code 1 when the operator's import fails."""
+"""Imports baked files with Blender's stock glTF importer and with the add-on's operator, under
+this process's PYTHONHASHSEED, and checks what a user gets.
 
+usage: check_import.py BAKED[=INPUT] ...
+       check_import.py --add-custom-attribute BAKED.glb OUT.glb
+
+For each BAKED file: whether Blender's own importer finished (`stock`), and through the
+operator: every fur object has `_FUR` (FORMAT.md v2), its fur vertices' layers lie on k / N up
+to 1 and their directions are unit vectors (the arrays line up), every fur material was rebuilt
+(EEVEE: blended, back faces culled, transparent shadows) with the skin material its extras name.
+With INPUT (the file that was baked: .glb, .gltf or .obj), every input mesh and material is
+there: each input object has the same faces per material (the fur's material slots aside) as
+Blender's import of the input itself. Reports one FURBAKE_RESULT line; exit code 1 when an
+operator import fails a check.
+
+`--add-custom-attribute` writes a copy of a baked GLB whose skin primitives carry one more
+`_`-prefixed attribute (the skin's NORMAL accessor again, as `_SKIN_EXTRA`): two custom
+attributes in one mesh, where Blender 5.0's importer misaligns them on some hash seeds; the
+operator's work-around (import_fix.py) must import it on every seed.
+"""
+
+import collections
+import json
 import os
+import struct
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+
+def gltf_json(path):
+    from furbake_blender import format as fmt
+    return fmt.gltf_document(path)
+
+
+def add_custom_attribute(src, dst):
+    data = open(src, "rb").read()
+    length = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20:20 + length])
+    rest = data[20 + length:]
+    for mesh in doc["meshes"]:
+        for prim in mesh["primitives"]:
+            if "_FUR" not in prim["attributes"] and "NORMAL" in prim["attributes"]:
+                prim["attributes"]["_SKIN_EXTRA"] = prim["attributes"]["NORMAL"]
+    text = json.dumps(doc, separators=(",", ":")).encode()
+    text += b" " * (-len(text) % 4)
+    body = struct.pack("<II", len(text), 0x4E4F534A) + text + rest
+    with open(dst, "wb") as f:
+        f.write(struct.pack("<III", 0x46546C67, 2, 12 + len(body)) + body)
+
+
+if len(sys.argv) == 4 and sys.argv[1] == "--add-custom-attribute":
+    add_custom_attribute(sys.argv[2], sys.argv[3])
+    sys.exit(0)
+
 import scene  # noqa: E402
 from scene import bpy, np  # noqa: E402
+from furbake_blender import format as fmt  # noqa: E402
+
+
+def faces_per_material(obj, skip_fur=True):
+    """{material name (without Blender's .001 suffix): face count} of a mesh object."""
+    mesh = obj.data
+    index = np.empty(len(mesh.polygons), dtype=np.int64)
+    mesh.polygons.foreach_get("material_index", index)
+    out = collections.Counter()
+    for slot, count in zip(*np.unique(index, return_counts=True)):
+        m = obj.material_slots[slot].material if slot < len(obj.material_slots) else None
+        if skip_fur and m is not None and fmt.fur_extras(m) is not None:
+            continue
+        out[fmt.base_name(m.name) if m is not None else ""] += int(count)
+    return dict(out)
+
+
+def input_contents(path):
+    """What Blender's import of the input holds: {object name: faces per material} (an OBJ: its
+    one mesh's triangle count), and the input's material names."""
+    scene.fresh()
+    if path.lower().endswith(".obj"):
+        bpy.ops.wm.obj_import(filepath=path)
+        tris = sum(len(p.vertices) - 2 for o in bpy.context.scene.objects if o.type == "MESH"
+                   for p in o.data.polygons)
+        return {"obj_triangles": tris}, []
+    assert bpy.ops.import_scene.gltf(filepath=path) == {"FINISHED"}, path
+    objects = {o.name: faces_per_material(o, skip_fur=False)
+               for o in bpy.context.scene.objects if o.type == "MESH"}
+    names = sorted(fmt.material_names(gltf_json(path)).values())
+    return objects, names
+
+
+def fur_vertices(obj):
+    """Indices of the vertices of the object's fur faces."""
+    mesh = obj.data
+    fur_slots = [i for i, s in enumerate(obj.material_slots) if s.material is not None
+                 and s.material.get("furbake_material")]
+    index = np.empty(len(mesh.polygons), dtype=np.int64)
+    mesh.polygons.foreach_get("material_index", index)
+    corner_vert = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", corner_vert)
+    loop_start = np.empty(len(mesh.polygons), dtype=np.int64)
+    mesh.polygons.foreach_get("loop_start", loop_start)
+    fur_faces = np.isin(index, fur_slots)
+    corners = (loop_start[fur_faces][:, None] + np.arange(3)[None, :]).ravel()
+    return np.unique(corner_vert[corners])
+
+
+def check(baked, source):
+    entry, problems = {}, []
+    expected, input_materials = input_contents(source) if source else (None, [])
+    scene.fresh()
+    try:
+        entry["stock"] = bpy.ops.import_scene.gltf(filepath=baked) == {"FINISHED"}
+    except RuntimeError as e:
+        entry["stock"], entry["stock_error"] = False, str(e).strip().splitlines()[-1][-200:]
+    scene.fresh()
+    furs = scene.import_fur(baked)
+    entry["furbake"] = True
+    entry["fur_objects"] = len(furs)
+    doc = gltf_json(baked)
+    baked_names = fmt.material_names(doc)
+    layers, lengths = [], []
+    for obj in furs:
+        mesh = obj.data
+        if fmt.FUR not in mesh.attributes:
+            problems.append("%s: no %s attribute" % (obj.name, fmt.FUR))
+            continue
+        attribute = mesh.attributes[fmt.FUR]
+        fur = np.empty(len(mesh.vertices) * 4, dtype=np.float32)
+        attribute.data.foreach_get("color", fur)
+        fur = fur.reshape(-1, 4)[fur_vertices(obj)]
+        shells = obj["furbake_shells"]
+        layers.append(fur[:, 3])
+        lengths.append(np.linalg.norm(fur[:, :3], axis=1))
+        on_grid = float(np.abs(fur[:, 3] * shells - np.round(fur[:, 3] * shells)).max())
+        if on_grid > 1e-3 or fur[:, 3].max() != 1.0 or abs(fur[:, 3].min() - 1.0 / shells) > 1e-6:
+            problems.append("%s: layers off k / N (off grid %g, range %g..%g)" % (
+                obj.name, on_grid, fur[:, 3].min(), fur[:, 3].max()))
+        for slot in obj.material_slots:
+            m = slot.material
+            extras = fmt.fur_extras(m)
+            if extras is None:
+                continue
+            if not m.get("furbake_material"):
+                problems.append("%s: fur material %s not rebuilt" % (obj.name, m.name))
+                continue
+            eevee = (m.surface_render_method, m.use_backface_culling, m.use_transparent_shadow)
+            if eevee != ("BLENDED", True, True):
+                problems.append("%s: EEVEE settings %s" % (m.name, eevee))
+            want = baked_names.get(extras.get("skin_material"))
+            got = fmt.base_name(m.get("furbake_skin", "")) or None
+            if not extras.get("fur_colour_override") and want != got:
+                problems.append("%s takes its colour from %r, its extras name %r" % (m.name, got, want))
+    if layers:
+        layer, length = np.concatenate(layers), np.concatenate(lengths)
+        entry.update(layer_min=float(layer.min()), layer_max=float(layer.max()),
+                     direction_length_min=float(length.min()), direction_length_max=float(length.max()))
+        if abs(length.min() - 1.0) > 1e-3 or abs(length.max() - 1.0) > 1e-3:
+            problems.append("fur directions not unit: %g..%g" % (length.min(), length.max()))
+    # Every input mesh and material is there, with all its faces.
+    if expected is not None:
+        objects = {o.name: o for o in bpy.context.scene.objects if o.type == "MESH"}
+        if "obj_triangles" in expected:
+            skin_faces = sum(sum(faces_per_material(o).values()) for o in objects.values())
+            entry["input_triangles"], entry["skin_faces"] = expected["obj_triangles"], skin_faces
+            if skin_faces != expected["obj_triangles"]:
+                problems.append("skin has %d faces, the OBJ %d triangles" % (skin_faces, expected["obj_triangles"]))
+        else:
+            entry["input_objects"] = len(expected)
+            for name, want in expected.items():
+                got = faces_per_material(objects[name]) if name in objects else None
+                if got != want:
+                    problems.append("input object %s: faces per material %s, in the input %s" % (name, got, want))
+            present = {fmt.base_name(m.name) for m in bpy.data.materials}
+            missing = [n for n in input_materials if n not in present]
+            entry["input_materials"] = len(input_materials)
+            if missing:
+                problems.append("input materials missing: %s" % missing)
+    entry["problems"] = problems
+    return entry, not problems
+
 
 results = {}
 failed = False
-for path in sys.argv[1:]:
-    scene.fresh()
+for arg in sys.argv[1:]:
+    baked, _, source = arg.partition("=")
     try:
-        stock = bpy.ops.import_scene.gltf(filepath=path) == {"FINISHED"}
-    except RuntimeError:
-        stock = False
-    scene.fresh()
-    entry = {"stock": stock}
-    try:
-        furs = scene.import_fur(path)
-        mesh = furs[0].data
-        layer = scene.layer_values(mesh)
-        lengths = np.ones(1)
-        if "_FUR_DIRECTION" in mesh.attributes:
-            direction = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
-            mesh.attributes["_FUR_DIRECTION"].data.foreach_get("vector", direction)
-            lengths = np.linalg.norm(direction.reshape(-1, 3), axis=1)
-        entry.update(furbake=True, fur_objects=len(furs), layer_min=float(layer.min()),
-                     layer_max=float(layer.max()), direction_length_min=float(lengths.min()),
-                     direction_length_max=float(lengths.max()))
-        # The arrays line up: the layer holds k / N, _FUR_DIRECTION (if any) unit vectors.
-        # EEVEE: blended in index order, back faces culled, transparent shadows.
-        fur_materials = [sl.material for sl in furs[0].material_slots if sl.material.get("furbake_material")]
-        entry["eevee"] = [(m.surface_render_method, m.use_backface_culling, m.use_transparent_shadow)
-                          for m in fur_materials]
-        if not fur_materials or any(e != ("BLENDED", True, True) for e in entry["eevee"]):
-            failed = True
-        shells = furs[0]["furbake_shells"]
-        on_grid = np.abs(layer * shells - np.round(layer * shells)).max()
-        entry["layer_off_grid"] = float(on_grid)
-        if on_grid > 1e-3 or abs(lengths.min() - 1.0) > 1e-3 or abs(lengths.max() - 1.0) > 1e-3:
-            failed = True
+        entry, ok = check(baked, source or None)
     except Exception as e:  # noqa: BLE001 (reported, then the exit code fails the test)
-        entry.update(furbake=False, error=str(e)[-300:])
-        failed = True
-    results[os.path.basename(path)] = entry
+        entry, ok = {"furbake": False, "error": str(e)[-300:]}, False
+    failed = failed or not ok
+    results[os.path.basename(baked)] = entry
 scene.report(seed=os.environ.get("PYTHONHASHSEED"), files=results)
 sys.exit(1 if failed else 0)

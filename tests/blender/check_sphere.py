@@ -94,10 +94,10 @@ mid = np.abs(layer - 0.5) < 1e-3
 drop_mid = float(-(p1 - p0)[mid][:, 2].mean())
 facts["mid_layer_drop_over_g"] = drop_mid / g
 assert abs(drop_mid / g - 0.125) < 0.01, drop_mid / g  # l^3 at l = 0.5
-# A file without _LAYER (its copy TEXCOORD_1.x only) droops the same.
+# A file without _FUR (the layer's copy TEXCOORD_1.x only) droops the same.
 without = obj.copy()
 without.data = obj.data.copy()
-without.data.attributes.remove(without.data.attributes["_LAYER"])
+without.data.attributes.remove(without.data.attributes["_FUR"])
 bpy.context.scene.collection.objects.link(without)
 motion.set_input(without, "Gravity", 0.0)
 q0, copy_layer = scene.evaluated_points(without)

@@ -168,7 +168,7 @@ def report(**values):
 
 
 def evaluated_points(obj):
-    """World positions and `_LAYER` of the evaluated (modified) mesh's vertices."""
+    """World positions and layers of the evaluated (modified) mesh's vertices."""
     dg = bpy.context.evaluated_depsgraph_get()
     ev = obj.evaluated_get(dg)
     mesh = ev.to_mesh()
@@ -183,9 +183,14 @@ def evaluated_points(obj):
 
 
 def layer_values(mesh):
-    """Each vertex's layer: `_LAYER`, or TEXCOORD_1.x (UVMap.001, per corner) without it."""
+    """Each vertex's layer: `_FUR.w` (version 2), `_LAYER` (version 1), or TEXCOORD_1.x
+    (UVMap.001, per corner) without either."""
     n = len(mesh.vertices)
     layer = np.empty(n, dtype=np.float32)
+    if "_FUR" in mesh.attributes:
+        fur = np.empty(n * 4, dtype=np.float32)
+        mesh.attributes["_FUR"].data.foreach_get("color", fur)
+        return fur.reshape(n, 4)[:, 3].copy()
     if "_LAYER" in mesh.attributes:
         mesh.attributes["_LAYER"].data.foreach_get("value", layer)
         return layer

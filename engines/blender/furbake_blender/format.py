@@ -1,18 +1,35 @@
 """FORMAT.md's names, as Blender's glTF importer presents them, and the file's extras.
 
-One place for every name the add-on reads from a furbake file. Blender's importer keeps the
-glTF attribute names for `_`-prefixed attributes, names TEXCOORD_n "UVMap", "UVMap.001", ...,
-COLOR_0 "Color", and stores glTF `extras` as custom properties of the mesh and material.
+One place for every name the add-on reads from a furbake file. Blender 5's importer puts every
+primitive of a glTF mesh into one Blender mesh (a material slot per material), keeps the glTF
+attribute names for `_`-prefixed attributes (a VEC4 FLOAT one becomes a FLOAT_COLOR point
+attribute: RGB = xyz, alpha = w, values unclamped; primitives without it read zeros), names
+TEXCOORD_n "UVMap", "UVMap.001", ..., COLOR_0 "Color", and stores glTF `extras` as custom
+properties of the mesh and material.
 """
 
-# FORMAT.md "Vertex attributes".
+import json
+import struct
+
+# FORMAT.md version 2, "Fur vertex attributes": the one custom attribute, xyz = unit fur
+# direction, w = layer k / N (0 on the skin's vertices, which do not have it).
+FUR = "_FUR"
+# Version 1's custom attributes (read for version-1 files).
 LAYER = "_LAYER"
 FUR_DIRECTION = "_FUR_DIRECTION"
 FUR_MASK = "_FUR_MASK"
-# TEXCOORD_0 (the input's UVs) and TEXCOORD_1 (x = layer copy, y = element kind). The importer
-# stores V flipped (1 - v), so TEXCOORD_1.y reads as 1 - Y in Blender; x is unchanged.
+# TEXCOORD_n as the importer names them. It stores V flipped (1 - v): a UV's y reads as 1 - Y
+# in Blender (x unchanged), and a texture sampled at a flipped UV map is sampled right.
+# TEXCOORD_0: version 1 the input's UVs; version 2 the fur UV (noise coordinates).
 UV_MAIN = "UVMap"
+# TEXCOORD_1: x = layer copy, y = element kind (0 shell, 1 fin).
 UV_LAYER_COPY = "UVMap.001"
+# TEXCOORD_2 (version 2): x = length factor, y = density factor.
+UV_FACTORS = "UVMap.002"
+# TEXCOORD_3 (version 2): the skin's UV for its base colour texture.
+UV_SKIN_COLOUR = "UVMap.003"
+# FORMAT.md "Extras": a file without reference_shells reads as 32.
+DEFAULT_REFERENCE_SHELLS = 32
 
 # FORMAT.md "Extras": the key under mesh and `furbake_fur` material extras.
 EXTRAS_KEY = "furbake"
@@ -62,7 +79,13 @@ class FurInfo:
         self.format_version = int(extras.get("format_version", 1))
         self.shells = int(extras.get("shells", 0))
         self.length = float(extras.get("length", 0.0))
+        self.reference_shells = int(extras.get("reference_shells", DEFAULT_REFERENCE_SHELLS))
         self.noise_kind = str(extras.get("noise_kind", NOISE_CLASSIC))
+        # Version 2: the glTF index of the skin material the fur takes its colour from, and
+        # whether --fur-colour replaced that colour (shader_defaults.base_colour).
+        skin = extras.get("skin_material")
+        self.skin_material = int(skin) if skin is not None else None
+        self.fur_colour_override = bool(extras.get("fur_colour_override", False))
         given = extras.get("shader_defaults", {}) or {}
         d = dict(CONSTANT_DEFAULTS)
         d["gravity_force"] = 0.3 * self.length
@@ -73,3 +96,42 @@ class FurInfo:
 
     def __getitem__(self, key):
         return self.defaults[key]
+
+
+def mesh_length(mesh_extras, info):
+    """The fur's length in the mesh's own units. Version 2 records it per primitive (the
+    file-level `length` is in scene units); version 1's `length` is in mesh units."""
+    if mesh_extras is not None and int(mesh_extras.get("format_version", 1)) >= 2:
+        lengths = [float(p["length"]) for p in (mesh_extras.get("primitives") or [])
+                   if isinstance(p, dict) and "length" in p]
+        if lengths:
+            return max(lengths)
+    return info.length
+
+
+def gltf_document(path):
+    """The glTF JSON of a .glb or .gltf file (None when it cannot be read)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(20)
+            if head[:4] == b"glTF":
+                length, kind = struct.unpack_from("<II", head, 12)
+                if kind != 0x4E4F534A:  # "JSON"
+                    return None
+                return json.loads(f.read(length))
+            return json.loads(head + f.read())
+    except (OSError, ValueError, struct.error):
+        return None
+
+
+def material_names(document):
+    """glTF material index -> the name Blender's importer gives it (before any .001 suffix)."""
+    materials = (document or {}).get("materials") or []
+    return {i: (m.get("name") or "Material_%d" % i) for i, m in enumerate(materials)}
+
+
+def base_name(name):
+    """A Blender datablock name without the ".001" suffix Blender adds on a clash."""
+    stem, dot, tail = name.rpartition(".")
+    return stem if dot and len(tail) == 3 and tail.isdigit() else name
+

@@ -23,9 +23,34 @@ def _gltf_importer_ready():
     return hasattr(bpy.ops.import_scene, "gltf")
 
 
-def find_fur(objects):
-    """[(object, [(slot index, fur material, FurInfo)], skin material or None)] for every
-    mesh object whose material slots hold a furbake_fur material (extras.furbake)."""
+FUR_MATERIAL_PREFIX = "furbake_fur_"
+
+
+def _skin_for(obj, fur_material, info, skins, document):
+    """The Blender material of the skin whose colour a fur material takes: version 2 names it
+    (`skin_material`, a glTF index) and the skin primitive is in the same mesh, so it is one
+    of the object's own slots; version 1 has one skin."""
+    if info.format_version >= 2:
+        wanted = []
+        names = fmt.material_names(document)
+        if info.skin_material is not None and info.skin_material in names:
+            wanted.append(names[info.skin_material])
+        # The writer names the fur material after its skin's: furbake_fur_<skin name>.
+        own = fmt.base_name(fur_material.name)
+        if own.startswith(FUR_MATERIAL_PREFIX):
+            wanted.append(own[len(FUR_MATERIAL_PREFIX):])
+        for name in wanted:
+            matches = [m for m in skins if m.name == name] or \
+                      [m for m in skins if fmt.base_name(m.name) == name]
+            if len(matches) == 1:
+                return matches[0]
+    return skins[0] if len(skins) == 1 else None
+
+
+def find_fur(objects, document=None):
+    """[(object, [(slot index, fur material, FurInfo, skin material or None)])] for every mesh
+    object whose material slots hold a furbake_fur material (extras.furbake). `document` is
+    the file's glTF JSON (names the skin materials of version-2 files)."""
     found = []
     for obj in objects:
         if obj.type != "MESH":
@@ -36,19 +61,21 @@ def find_fur(objects):
             extras = fmt.fur_extras(slot.material)
             if extras is not None:
                 furs.append((i, slot.material, fmt.FurInfo(extras)))
-            elif slot.material is not None:
+            elif slot.material is not None and slot.material not in skins:
                 skins.append(slot.material)
         if not furs:
             extras = fmt.fur_extras(mesh)
             if extras is None:
                 continue
-            # Extras on the mesh but not on a material: the fur primitive is named by index.
-            index = int(extras.get("primitives", {}).get("fur", -1))
+            # Version 1 extras on the mesh but not on a material: the fur primitive by index.
+            index = extras.get("primitives", {})
+            index = int(index.get("fur", -1)) if isinstance(index, dict) else -1
             if 0 <= index < len(obj.material_slots) and obj.material_slots[index].material:
                 furs.append((index, obj.material_slots[index].material, fmt.FurInfo(extras)))
                 skins = [s.material for j, s in enumerate(obj.material_slots) if j != index and s.material]
         if furs:
-            found.append((obj, furs, skins[0] if len(skins) == 1 else None))
+            found.append((obj, [(i, m, info, _skin_for(obj, m, info, skins, document))
+                                for i, m, info in furs]))
     return found
 
 
@@ -99,7 +126,7 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
             self.report({"ERROR"}, "furbake: the glTF importer did not import %s" % path)
             return {"CANCELLED"}
         new_objects = [o for o in bpy.data.objects if o not in before]
-        found = find_fur(new_objects)
+        found = find_fur(new_objects, fmt.gltf_document(path))
         if not found:
             self.report({"WARNING"}, "furbake: %s has no furbake fur (no material or mesh with "
                                      "extras.furbake); imported as plain glTF" % os.path.basename(path))
@@ -107,25 +134,34 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
 
         scene = context.scene
         shells = 0
-        for obj, furs, skin in found:
-            for _, fur_material, info in furs:
+        built = set()
+        name = os.path.basename(path)
+        for obj, furs in found:
+            for _, fur_material, info, skin in furs:
+                shells = max(shells, info.shells)
+                # One fur material can serve several objects (one per skin material): build once.
+                if fur_material.name in built:
+                    continue
+                built.add(fur_material.name)
                 if info.format_version not in fmt.FORMAT_VERSIONS:
                     self.report({"WARNING"}, "furbake: %s is format version %d; this add-on knows %s" % (
-                        os.path.basename(path), info.format_version, fmt.FORMAT_VERSIONS))
+                        name, info.format_version, fmt.FORMAT_VERSIONS))
+                if skin is None and info.format_version >= 2 and not info.fur_colour_override:
+                    self.report({"WARNING"}, "furbake: %s: no skin material found for %s; the fur "
+                                             "takes shader_defaults.base_colour" % (name, fur_material.name))
                 try:
                     material.build_fur_material(fur_material, info, obj.data, skin)
                 except ValueError as e:
                     self.report({"WARNING"}, "furbake: %s: %s; the fur keeps the importer's material" % (
-                        os.path.basename(path), e))
-                shells = max(shells, info.shells)
-            if self.shade_skin and skin is not None:
-                material.shade_skin(skin, furs[0][2])
+                        name, e))
+                if self.shade_skin and skin is not None:
+                    material.shade_skin(skin, info)
             info = furs[0][2]
-            obj[render.SHELLS_KEY] = max(i.shells for _, _, i in furs)
+            obj[render.SHELLS_KEY] = max(i.shells for _, _, i, _ in furs)
             obj["furbake_noise_kind"] = info.noise_kind
             obj["furbake_format_version"] = info.format_version
             if self.add_motion:
-                motion.add_modifier(obj, info)
+                motion.add_modifier(obj, info, fmt.mesh_length(fmt.fur_extras(obj.data), info))
                 motion.bake_velocity(scene, obj)
 
         if self.adjust_render_settings:

@@ -3,11 +3,14 @@
 `furbake fur` (a shader node group, shared by every fur material) computes, per shading
 point, the same terms as crates/furbake-viewer/src/fur_functions.wgsl:
 - alpha: `alpha_fit(n, l, d)` for `classic` noise, `strand_alpha(h, dist, l, d)` for `strands`
-  (dist = 1 - A / h); fins weighted by `fin_weight`; back faces are transparent (the viewer
-  culls them);
-- albedo: `root_shadow(base * tint, shadow_colour, l, shadow_range)` times the layer occlusion
-  `lerp(shadow_colour, 1, occlusion(l) * shadow_range)` (weighted by the group's Occlusion
-  input), tint = 0.8 + 0.4 h for strands.
+  (dist = 1 - A / h), which a shell tests at its slab's floor `slab_floor(l, N)`; a shell
+  then has its slab's opacity `slab_alpha(alpha, reference_shells, N)` (FORMAT.md "Shell
+  opacity"); fins keep alpha and l and are weighted by `fin_weight`; back faces are
+  transparent (the viewer culls them);
+- albedo: `root_shadow(base * tint, shadow_colour, l', shadow_range)` times the layer occlusion
+  `lerp(shadow_colour, 1, occlusion(l') * shadow_range)` (weighted by the group's Occlusion
+  input), tint = 0.8 + 0.4 h for strands, l' the slab's centre `slab_centre(l, N)` for
+  strands shells (l otherwise).
 Blender lights the result itself: a Principled BSDF (roughness, specular) plus a Translucent
 BSDF weighted by `sss_intensity` for the back-light, mixed with a Transparent BSDF by alpha.
 """
@@ -27,18 +30,25 @@ FIN_POWER = 4.0
 def technique_group():
     """The shared node group (created once per blend file)."""
     group = bpy.data.node_groups.get(GROUP_NAME)
-    if group is not None and group.bl_idname == "ShaderNodeTree":
+    if (group is not None and group.bl_idname == "ShaderNodeTree"
+            and "Reference Shells" in group.interface.items_tree):
         return group
+    # (A group saved by an older add-on, without the slab inputs, is left to its materials.)
     group = bpy.data.node_groups.new(GROUP_NAME, "ShaderNodeTree")
     f, c = "NodeSocketFloat", "NodeSocketColor"
-    group_socket(group, "Layer", "INPUT", f, 0.0, description="_LAYER: 0 skin, 1 tips")
+    group_socket(group, "Layer", "INPUT", f, 0.0, description="layer k / N (_FUR.w): 0 skin, 1 tips")
     group_socket(group, "Noise", "INPUT", c, (0.0, 0.0, 0.0), description="noise texture RGB (non-colour)")
     group_socket(group, "Noise Alpha", "INPUT", f, 0.0, description="noise texture A")
     group_socket(group, "Strands", "INPUT", f, 0.0, 0.0, 1.0,
                  description="noise_kind: 0 classic (alpha fit), 1 strands")
-    group_socket(group, "Density", "INPUT", f, 1.0, 0.0, description="shader_defaults.density")
+    group_socket(group, "Density", "INPUT", f, 1.0, 0.0,
+                 description="shader_defaults.density x the density factor (TEXCOORD_2.y)")
     group_socket(group, "Fin", "INPUT", f, 0.0, 0.0, 1.0, description="TEXCOORD_1.y: 1 on fin vertices")
     group_socket(group, "Fin Power", "INPUT", f, FIN_POWER, 0.0)
+    group_socket(group, "Shells", "INPUT", f, 32.0, 1.0,
+                 description="the shells drawn (extras.furbake.shells)")
+    group_socket(group, "Reference Shells", "INPUT", f, 32.0, 1.0,
+                 description="extras.furbake.reference_shells: the count the look is authored at")
     group_socket(group, "Base Colour", "INPUT", c, (0.8, 0.5, 0.3))
     group_socket(group, "Shadow Colour", "INPUT", c, (0.2, 0.12, 0.08))
     group_socket(group, "Shadow Range", "INPUT", f, 1.0, 0.0)
@@ -54,6 +64,16 @@ def technique_group():
     d = gi.outputs["Density"]
     n = b.node("ShaderNodeSeparateColor", {0: gi.outputs["Noise"]}).outputs[0]  # R: n or h
     a = gi.outputs["Noise Alpha"]
+    kind = gi.outputs["Strands"]
+    fin = gi.outputs["Fin"]
+    shells = b.maximum(gi.outputs["Shells"], 1e-6)
+
+    # A strands shell stands for its slab ((k-1)/N, k/N]: it tests coverage at the slab's
+    # floor, slab_floor(l, N) = max(l - 1/N, 0) = l - min(l, 1/N), and shades at its centre,
+    # slab_centre(l, N) = l - min(l, 0.5/N). Classic noise and fins keep l.
+    strands_shell = b.mul(kind, b.sub(1.0, fin))
+    test_l = b.sub(l, b.mul(strands_shell, b.minimum(l, b.div(1.0, shells))))
+    shade_l = b.sub(l, b.mul(strands_shell, b.minimum(l, b.div(0.5, shells))))
 
     # classic: saturate((n * 2 - (l * l + l * n * 5)) * d) * n
     inner = b.add(b.mul(l, l), b.mul(b.mul(l, n), 5.0))
@@ -63,29 +83,31 @@ def technique_group():
     # Where h = 0 (between strands) or l >= h this is <= 0, as strand_alpha's early return.
     h = b.maximum(n, 1e-4)
     dist = b.saturate(b.sub(1.0, b.div(a, h)))
-    reach = b.sub(1.0, b.div(l, h))
+    reach = b.sub(1.0, b.div(test_l, h))
     strands = b.saturate(b.div(b.sub(reach, b.div(dist, b.maximum(d, 1e-4))), STRAND_EDGE))
 
-    kind = gi.outputs["Strands"]
-    alpha = b.add(b.mul(classic, b.sub(1.0, kind)), b.mul(strands, kind))
+    alpha = b.saturate(b.add(b.mul(classic, b.sub(1.0, kind)), b.mul(strands, kind)))
+
+    # A shell has its slab's opacity: slab_alpha = 1 - (1 - alpha)^(reference_shells / N)
+    # (exactly alpha at N = reference_shells; an opaque texel stays opaque: 0^x = 0).
+    slab = b.sub(1.0, b.power(b.sub(1.0, alpha), b.div(gi.outputs["Reference Shells"], shells)))
 
     # Fins show only near silhouettes: (1 - |V.N|)^power, on fin vertices only.
     geo = b.node("ShaderNodeNewGeometry")
     facing = b.math("ABSOLUTE", b.vmath("DOT_PRODUCT", geo.outputs["Incoming"], geo.outputs["Normal"]))
     fin_weight = b.power(b.saturate(b.sub(1.0, facing)), gi.outputs["Fin Power"])
-    fin = gi.outputs["Fin"]
-    alpha = b.mul(alpha, b.add(b.sub(1.0, fin), b.mul(fin, fin_weight)))
+    alpha = b.add(b.mul(slab, b.sub(1.0, fin)), b.mul(b.mul(alpha, fin), fin_weight))
     # Single-sided like the viewer: a shell's inside would add a second layer of coverage.
     alpha = b.mul(alpha, b.sub(1.0, geo.outputs["Backfacing"]))
     b.link(alpha, go.inputs["Alpha"])
 
-    # Albedo: per-strand tint, root shadow, layer occlusion.
+    # Albedo: per-strand tint, root shadow, layer occlusion (at the shading layer).
     tint = b.add(b.sub(1.0, kind), b.mul(kind, b.add(0.8, b.mul(0.4, n))))
     base = b.mix_colour(tint, (0.0, 0.0, 0.0), gi.outputs["Base Colour"])
     shadow = gi.outputs["Shadow Colour"]
     rng = gi.outputs["Shadow Range"]
-    root = b.mix_colour(b.mul(l, rng), shadow, (1.0, 1.0, 1.0))
-    occlusion = b.add(b.power(b.maximum(l, 0.0), 2.2), 0.04)
+    root = b.mix_colour(b.mul(shade_l, rng), shadow, (1.0, 1.0, 1.0))
+    occlusion = b.add(b.power(b.maximum(shade_l, 0.0), 2.2), 0.04)
     occluded = b.mix_colour(b.mul(occlusion, rng), shadow, (1.0, 1.0, 1.0))
     occluded = b.mix_colour(gi.outputs["Occlusion"], (1.0, 1.0, 1.0), occluded)
     albedo = b.multiply_colour(b.multiply_colour(base, root), occluded)
@@ -93,10 +115,10 @@ def technique_group():
     return group
 
 
-def base_colour_source(material):
-    """(image or None, linear RGB factor) of a material's base colour, as Blender's glTF
-    importer builds it: a Principled BSDF whose Base Color is a factor, a texture, or the
-    texture multiplied by the factor (a Mix node, MULTIPLY)."""
+def base_colour_texture(material):
+    """(image texture node or None, linear RGB factor) of a material's base colour, as
+    Blender's glTF importer builds it: a Principled BSDF whose Base Color is a factor, a
+    texture, or the texture multiplied by the factor (a Mix node, MULTIPLY)."""
     if material is None or not material.use_nodes:
         return None, (0.8, 0.8, 0.8)
     bsdf = next((n for n in material.node_tree.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled"), None)
@@ -105,15 +127,15 @@ def base_colour_source(material):
     socket = bsdf.inputs["Base Color"]
     if not socket.is_linked:
         return None, tuple(socket.default_value[:3])
-    image, factor = None, (1.0, 1.0, 1.0)
+    texture, factor = None, (1.0, 1.0, 1.0)
     stack, seen = [socket.links[0].from_node], set()
     while stack:
         node = stack.pop()
         if node.name in seen:
             continue
         seen.add(node.name)
-        if node.bl_idname == "ShaderNodeTexImage" and node.image is not None and image is None:
-            image = node.image
+        if node.bl_idname == "ShaderNodeTexImage" and node.image is not None and texture is None:
+            texture = node
             continue
         if node.bl_idname == "ShaderNodeMix" and node.data_type == "RGBA" and node.blend_type == "MULTIPLY":
             for s in (node.inputs[6], node.inputs[7]):
@@ -124,7 +146,21 @@ def base_colour_source(material):
         for s in node.inputs:
             if s.is_linked:
                 stack.append(s.links[0].from_node)
-    return image, factor
+    return texture, factor
+
+
+def base_colour_source(material):
+    """(image or None, linear RGB factor) of a material's base colour."""
+    texture, factor = base_colour_texture(material)
+    return (texture.image if texture is not None else None), factor
+
+
+def _texture_transform(texture):
+    """The Mapping node between a texture and its UV map (KHR_texture_transform), or None."""
+    socket = texture.inputs["Vector"]
+    if socket.is_linked and socket.links[0].from_node.bl_idname == "ShaderNodeMapping":
+        return socket.links[0].from_node
+    return None
 
 
 def shade_skin(material, info):
@@ -162,17 +198,26 @@ def build_fur_material(material, info, mesh, skin_material):
     """Rebuilds an imported `furbake_fur` material's nodes into the technique.
 
     `info` is the file's FurInfo, `skin_material` the material whose base colour the fur
-    takes (the skin's own texture and factor); the noise image stays the material's own."""
+    takes (its texture times its factor; version 2 unless `fur_colour_override`); the noise
+    image stays the material's own. Version 2 reads what FORMAT.md v2 guarantees on every fur
+    vertex (`_FUR`, TEXCOORD_1, TEXCOORD_2), so one material serves every mesh that uses it;
+    version 1 reads what `mesh` has."""
     noise = noise_image(material)
     if noise is None:
         raise ValueError("material %r has no noise texture" % material.name)
     # The noise is data, not colour; RGB and A are separate channels (FORMAT.md).
     noise.colorspace_settings.name = "Non-Color"
     noise.alpha_mode = "CHANNEL_PACKED"
-    # Without one skin to take the colour from, the fur keeps its own material's factor.
-    skin_image, skin_factor = base_colour_source(skin_material if skin_material else None)
-    if skin_material is None:
-        skin_image, skin_factor = None, base_colour_source(material)[1]
+    v2 = info.format_version >= 2
+    if v2 and info.fur_colour_override:
+        skin_texture, skin_factor = None, tuple(info["base_colour"])
+    elif skin_material is not None:
+        skin_texture, skin_factor = base_colour_texture(skin_material)
+    elif v2:
+        skin_texture, skin_factor = None, tuple(info["base_colour"])
+    else:
+        # Version 1 without one skin to take the colour from: the fur material's own factor.
+        skin_texture, skin_factor = None, base_colour_source(material)[1]
 
     tree = material.node_tree
     tree.nodes.clear()
@@ -181,6 +226,7 @@ def build_fur_material(material, info, mesh, skin_material):
     group.label = "furbake fur"
     gin = group.inputs
 
+    # TEXCOORD_0: the noise coordinates (version 2: the fur UV; version 1: the input's UVs).
     uv = b.node("ShaderNodeUVMap", uv_map=fmt.UV_MAIN)
     tex = b.node("ShaderNodeTexImage", image=noise, interpolation="Linear", extension="REPEAT")
     b.link(uv.outputs["UV"], tex.inputs["Vector"])
@@ -188,30 +234,53 @@ def build_fur_material(material, info, mesh, skin_material):
     b.link(tex.outputs["Alpha"], gin["Noise Alpha"])
 
     names = {a.name for a in mesh.attributes}
-    if fmt.LAYER in names:
-        layer = b.node("ShaderNodeAttribute", attribute_type="GEOMETRY", attribute_name=fmt.LAYER)
-        b.link(layer.outputs["Fac"], gin["Layer"])
-    if fmt.UV_LAYER_COPY in mesh.uv_layers:
-        copy = b.node("ShaderNodeUVMap", uv_map=fmt.UV_LAYER_COPY)
-        xyz = b.node("ShaderNodeSeparateXYZ", {0: copy.outputs["UV"]})
-        if fmt.LAYER not in names:
-            b.link(xyz.outputs["X"], gin["Layer"])
+    copy = b.node("ShaderNodeUVMap", uv_map=fmt.UV_LAYER_COPY)
+    xyz = b.node("ShaderNodeSeparateXYZ", {0: copy.outputs["UV"]})
+    if v2 or fmt.UV_LAYER_COPY in mesh.uv_layers:
         # Blender's importer flips V (v -> 1 - v): the fin tag TEXCOORD_1.y is 1 - Y here.
         b.link(b.sub(1.0, xyz.outputs["Y"]), gin["Fin"])
-    if fmt.FUR_MASK in names:
-        mask = b.node("ShaderNodeAttribute", attribute_type="GEOMETRY", attribute_name=fmt.FUR_MASK)
-        mxyz = b.node("ShaderNodeSeparateXYZ", {0: mask.outputs["Vector"]})
-        b.link(b.mul(mxyz.outputs["Y"], info["density"]), gin["Density"])
+    if v2:
+        # _FUR: a FLOAT_COLOR attribute in Blender; its alpha is w, the layer.
+        fur = b.node("ShaderNodeAttribute", attribute_type="GEOMETRY", attribute_name=fmt.FUR)
+        b.link(fur.outputs["Alpha"], gin["Layer"])
+        # TEXCOORD_2.y, the density factor (flipped by the importer: 1 - Y).
+        factors = b.node("ShaderNodeUVMap", uv_map=fmt.UV_FACTORS)
+        fxyz = b.node("ShaderNodeSeparateXYZ", {0: factors.outputs["UV"]})
+        b.link(b.mul(b.sub(1.0, fxyz.outputs["Y"]), info["density"]), gin["Density"])
     else:
-        gin["Density"].default_value = info["density"]
+        if fmt.LAYER in names:
+            layer = b.node("ShaderNodeAttribute", attribute_type="GEOMETRY", attribute_name=fmt.LAYER)
+            b.link(layer.outputs["Fac"], gin["Layer"])
+        else:
+            b.link(xyz.outputs["X"], gin["Layer"])
+        if fmt.FUR_MASK in names:
+            mask = b.node("ShaderNodeAttribute", attribute_type="GEOMETRY", attribute_name=fmt.FUR_MASK)
+            mxyz = b.node("ShaderNodeSeparateXYZ", {0: mask.outputs["Vector"]})
+            b.link(b.mul(mxyz.outputs["Y"], info["density"]), gin["Density"])
+        else:
+            gin["Density"].default_value = info["density"]
     gin["Strands"].default_value = 1.0 if info.noise_kind == fmt.NOISE_STRANDS else 0.0
+    gin["Shells"].default_value = float(max(info.shells, 1))
+    gin["Reference Shells"].default_value = float(max(info.reference_shells, 1))
     gin["Shadow Colour"].default_value = tuple(info["shadow_colour"]) + (1.0,)
     gin["Shadow Range"].default_value = info["shadow_range"]
 
-    # The fur's colour is the skin's: its texture (at the skin's UVs) times its factor.
-    if skin_image is not None:
-        skin_tex = b.node("ShaderNodeTexImage", image=skin_image, interpolation="Linear")
-        b.link(uv.outputs["UV"], skin_tex.inputs["Vector"])
+    # The fur's colour is the skin's: its base colour texture (version 2 at TEXCOORD_3, the
+    # skin's UV carried on each fur vertex; version 1 at TEXCOORD_0) times its factor.
+    if skin_texture is not None:
+        skin_tex = b.node("ShaderNodeTexImage", image=skin_texture.image,
+                          interpolation=skin_texture.interpolation, extension=skin_texture.extension)
+        skin_uv = b.node("ShaderNodeUVMap", uv_map=fmt.UV_SKIN_COLOUR if v2 else fmt.UV_MAIN)
+        vector = skin_uv.outputs["UV"]
+        transform = _texture_transform(skin_texture)
+        if transform is not None:
+            # The skin's KHR_texture_transform, copied.
+            mapping = b.node("ShaderNodeMapping", vector_type=transform.vector_type)
+            for key in ("Location", "Rotation", "Scale"):
+                mapping.inputs[key].default_value = transform.inputs[key].default_value
+            b.link(vector, mapping.inputs["Vector"])
+            vector = mapping.outputs["Vector"]
+        b.link(vector, skin_tex.inputs["Vector"])
         b.link(b.multiply_colour(skin_tex.outputs["Color"], tuple(skin_factor)), gin["Base Colour"])
     else:
         gin["Base Colour"].default_value = tuple(skin_factor) + (1.0,)
@@ -241,4 +310,7 @@ def build_fur_material(material, info, mesh, skin_material):
     material.use_transparency_overlap = True
     material.use_transparent_shadow = True
     material["furbake_material"] = 1
+    # Which skin the colour comes from (none: shader_defaults.base_colour), for the user.
+    material["furbake_skin"] = skin_material.name if skin_material is not None and not (
+        v2 and info.fur_colour_override) else ""
     return material

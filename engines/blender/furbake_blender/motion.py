@@ -58,25 +58,38 @@ def motion_group():
     gi = b.node("NodeGroupInput")
     go = b.node("NodeGroupOutput")
 
-    # The layer: _LAYER, or TEXCOORD_1.x (its copy, FORMAT.md) in a file without it.
-    layer = b.node("GeometryNodeInputNamedAttribute", data_type="FLOAT")
-    layer.inputs["Name"].default_value = fmt.LAYER
-    copy = b.node("GeometryNodeInputNamedAttribute", data_type="FLOAT_VECTOR")
-    copy.inputs["Name"].default_value = fmt.UV_LAYER_COPY
+    # The layer: _FUR.w (version 2; a FLOAT_COLOR attribute, w its alpha), else _LAYER
+    # (version 1), else TEXCOORD_1.x (its copy, FORMAT.md) in a file without either.
+    def named(name, data_type):
+        n = b.node("GeometryNodeInputNamedAttribute", data_type=data_type)
+        n.inputs["Name"].default_value = name
+        return n
+
+    def switch(condition, if_true, if_false):
+        n = b.node("GeometryNodeSwitch", input_type="FLOAT")
+        b.link(condition, n.inputs["Switch"])
+        b.set_input(n.inputs["True"], if_true)
+        b.set_input(n.inputs["False"], if_false)
+        return n.outputs[0]
+
+    fur = named(fmt.FUR, "FLOAT_COLOR")
+    fur_w = b.node("FunctionNodeSeparateColor", {0: fur.outputs["Attribute"]}).outputs["Alpha"]
+    layer = named(fmt.LAYER, "FLOAT")
+    copy = named(fmt.UV_LAYER_COPY, "FLOAT_VECTOR")
     copy_x = b.node("ShaderNodeSeparateXYZ", {0: copy.outputs["Attribute"]}).outputs["X"]
-    pick = b.node("GeometryNodeSwitch", input_type="FLOAT")
-    b.link(layer.outputs["Exists"], pick.inputs["Switch"])
-    b.link(copy_x, pick.inputs["False"])
-    b.link(layer.outputs["Attribute"], pick.inputs["True"])
-    l = pick.outputs[0]
-    mask = b.node("GeometryNodeInputNamedAttribute", data_type="FLOAT_VECTOR")
-    mask.inputs["Name"].default_value = fmt.FUR_MASK
+    l = switch(fur.outputs["Exists"], fur_w,
+               switch(layer.outputs["Exists"], layer.outputs["Attribute"], copy_x))
+    # The length factor: TEXCOORD_2.x (version 2; 0 on the skin, whose layer is 0 anyway),
+    # _FUR_MASK.x (version 1 with masks), else 1.
+    factors = named(fmt.UV_FACTORS, "FLOAT_VECTOR")
+    factors_x = b.node("ShaderNodeSeparateXYZ", {0: factors.outputs["Attribute"]}).outputs["X"]
+    mask = named(fmt.FUR_MASK, "FLOAT_VECTOR")
     mask_x = b.node("ShaderNodeSeparateXYZ", {0: mask.outputs["Attribute"]}).outputs["X"]
-    length_scale = b.node("GeometryNodeSwitch", input_type="FLOAT")
-    b.link(mask.outputs["Exists"], length_scale.inputs["Switch"])
-    length_scale.inputs["False"].default_value = 1.0
-    b.link(mask_x, length_scale.inputs["True"])
-    length_scale = length_scale.outputs[0]
+    has_factors = b.node("FunctionNodeBooleanMath", operation="AND")
+    b.link(fur.outputs["Exists"], has_factors.inputs[0])
+    b.link(factors.outputs["Exists"], has_factors.inputs[1])
+    length_scale = switch(mask.outputs["Exists"], mask_x,
+                          switch(has_factors.outputs[0], factors_x, 1.0))
 
     # World to object space, for directions.
     self_object = b.node("GeometryNodeSelfObject")
@@ -125,19 +138,23 @@ def socket_id(group, name):
     raise KeyError(name)
 
 
-def add_modifier(obj, info):
+def add_modifier(obj, info, length=None):
     """Adds (or finds) the motion modifier, last in the stack (after an Armature), with the
-    file's shader_defaults."""
+    file's shader_defaults. `length` is the fur's length in the mesh's units (version 2
+    records it per primitive; the file's `length` and `gravity_force` are in scene units, so
+    gravity is scaled by the same ratio; velocity is turned into object space by the node)."""
+    length = info.length if length is None else length
+    ratio = length / info.length if info.length > 0.0 else 1.0
     mod = obj.modifiers.get(MODIFIER_NAME)
     if mod is None:
         mod = obj.modifiers.new(MODIFIER_NAME, "NODES")
     group = motion_group()
     mod.node_group = group
     values = {
-        "Gravity": info["gravity_force"],
+        "Gravity": info["gravity_force"] * ratio,
         "Movement Scale": info["movement_scale"],
         "Movement Flip": tuple(info["movement_flip"]),
-        "Fur Length": info.length,
+        "Fur Length": length,
     }
     for name, value in values.items():
         mod[socket_id(group, name)] = value
