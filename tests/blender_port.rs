@@ -190,10 +190,15 @@ fn imports_on_every_hash_seed() {
         .args([&sphere, &control])
         .output()
         .expect("run check_import.py");
-    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
     let mut args = vec![sphere.display().to_string()];
-    for (i, input) in shared_assets_or_skip().iter().enumerate() {
-        let out = dir.join(format!("asset_{i}.glb"));
+    for input in shared_assets_or_skip() {
+        let stem = input.file_stem().unwrap().to_str().unwrap();
+        let out = dir.join(format!("{stem}_fur.glb"));
         bake(&[input.to_str().unwrap()], &out);
         args.push(format!("{}={}", out.display(), input.display()));
     }
@@ -210,9 +215,16 @@ fn imports_on_every_hash_seed() {
         assert_eq!(files.len(), args.len(), "seed {seed}: {r}");
         for (name, entry) in files {
             assert_eq!(entry["furbake"], true, "seed {seed}, {name}: {entry}");
-            assert_eq!(entry["problems"], serde_json::json!([]), "seed {seed}, {name}: {entry}");
+            assert_eq!(
+                entry["problems"],
+                serde_json::json!([]),
+                "seed {seed}, {name}: {entry}"
+            );
             assert_eq!(entry["layer_max"], 1.0, "seed {seed}, {name}: {entry}");
-            assert!(entry["fur_objects"].as_u64().unwrap() >= 1, "seed {seed}, {name}: {entry}");
+            assert!(
+                entry["fur_objects"].as_u64().unwrap() >= 1,
+                "seed {seed}, {name}: {entry}"
+            );
             if name == control_name {
                 if entry["stock"] == false {
                     control_stock_failures += 1;

@@ -132,7 +132,10 @@ def check(baked, source):
         layers.append(fur[:, 3])
         lengths.append(np.linalg.norm(fur[:, :3], axis=1))
         on_grid = float(np.abs(fur[:, 3] * shells - np.round(fur[:, 3] * shells)).max())
-        if on_grid > 1e-3 or fur[:, 3].max() != 1.0 or abs(fur[:, 3].min() - 1.0 / shells) > 1e-6:
+        # Shells are k = 1..N; fins (--fins) stand on the skin, layer 0 at their roots.
+        records = (fmt.fur_extras(mesh) or {}).get("primitives") or []
+        lowest = 0.0 if any(isinstance(p, dict) and p.get("fins") for p in records) else 1.0 / shells
+        if on_grid > 1e-3 or fur[:, 3].max() != 1.0 or abs(fur[:, 3].min() - lowest) > 1e-6:
             problems.append("%s: layers off k / N (off grid %g, range %g..%g)" % (
                 obj.name, on_grid, fur[:, 3].min(), fur[:, 3].max()))
         for slot in obj.material_slots:

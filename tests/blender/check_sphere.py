@@ -73,9 +73,10 @@ if viewer_png:
     facts["viewer_mean_srgb"] = [float(c) for c in viewer[both][:, :3].mean(axis=0)]
     facts["cycles_mean_srgb"] = [float(c) for c in fur[both][:, :3].mean(axis=0)]
     assert facts["viewer_iou"] > 0.9, facts
-    # 0.05: the viewer now draws each shell with its slab's opacity and tests strands at the slab
-    # floor (FORMAT.md, "Shell opacity"), which whitens its tips; the add-on's node group does not
-    # do that yet (engines/blender/README.md), so the viewer is 0.042 less red here than Cycles.
+    # 0.05: both draw each shell with its slab's opacity and test strands at the slab floor
+    # (FORMAT.md, "Shell opacity"; in Cycles that moves the hue by under 0.001). What is left
+    # (0.039 on the red channel) is lighting: the viewer's SH ambient and strand highlight
+    # under ACES whiten its tips, which Blender's lamps and AgX do not (engines/blender/README.md).
     assert np.abs(np.array(facts["viewer_chroma"]) - facts["cycles_chroma"]).max() < 0.05, facts
 
 # 2. Gravity moves the fur down: tips by exactly gravity_force along world -Z, and the picture's

@@ -2,9 +2,10 @@
 
 `io_scene_gltf2.blender.imp.mesh.do_primitives` appends one array per `_`-prefixed attribute
 in the order the primitive lists them, but later walks the attributes through a Python `set`,
-whose order follows the string hash (PYTHONHASHSEED). With two or more custom attributes
-(furbake's `_LAYER` and `_FUR_DIRECTION`) the arrays are paired with the wrong names about
-half the time: shapes clash and the import aborts, or values land in the wrong attribute.
+whose order follows the string hash (PYTHONHASHSEED). With two or more custom attributes in
+one mesh (format version 1's `_LAYER` and `_FUR_DIRECTION`; in version 2, whose fur has the one
+`_FUR`, an input skin with a custom attribute of its own) the arrays are paired with the wrong
+names on some seeds: shapes clash and the import aborts, or values land in the wrong attribute.
 
 The importer creates that set with the name `set` looked up in its module's globals. For the
 duration of one import, `ordered_custom_attributes()` binds that name to a set that iterates

@@ -3,7 +3,8 @@
 `furbake motion` displaces every shell vertex, in the object's own (mesh) space, by the
 technique's offset (fur_functions.wgsl):
     offset = l^3 * (down * gravity_force + m),  m = -velocity * movement_scale * movement_flip
-scaled by the length mask (_FUR_MASK.x) when the file has one, then bounded like the viewer's
+scaled by the length factor (TEXCOORD_2.x; version 1: the length mask _FUR_MASK.x when the
+file has one), then bounded like the viewer's
 `bound_offset`: the point stays 10 % of its height above the root's tangent plane and moves at
 most 2 x its height. `down` is the scene's down (world -Z) brought into the object's space, so
 gravity stays "down" however the object is turned. `velocity` is the object's world velocity
@@ -113,7 +114,7 @@ def motion_group():
 
     # bound_offset: keep MIN_HEIGHT_FRACTION of the height above the root's tangent plane,
     # then cap the length at BEND_CAP * height. The strand's direction is the deformed
-    # surface's normal (it follows an armature; _FUR_DIRECTION does not).
+    # surface's normal (it follows an armature; _FUR.xyz does not).
     direction = b.node("GeometryNodeInputNormal").outputs["Normal"]
     height = b.mul(b.mul(gi.outputs["Fur Length"], l), length_scale)
     along = b.vmath("DOT_PRODUCT", offset, direction)
