@@ -248,6 +248,54 @@ fn imports_on_every_hash_seed() {
     );
 }
 
+/// The options a user bakes with import as well, through the same checks (one hash seed):
+/// `--quantize` (KHR_mesh_quantization; the factors as normalized shorts), `--fur-colour`
+/// (every fur material takes the override instead of its skin's colour) and a `.gltf` output
+/// with its `.bin`, noise and images beside it: on the demo sphere and, where present, the
+/// Fox (quantized), alien.glb (recoloured) and speeder/ (as .gltf).
+#[test]
+fn quantized_recoloured_and_gltf_bakes_import() {
+    let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
+    if !bpy_available() {
+        return;
+    }
+    let (dir, _keep) = out_dir("options");
+    let recolour = ["--fur-colour", "0.2,0.4,0.9"];
+    let mut args = Vec::new();
+    for (name, flags) in [
+        ("sphere_quantized.glb", &["--quantize"][..]),
+        ("sphere_recoloured.gltf", &recolour[..]),
+    ] {
+        let out = dir.join(name);
+        bake(flags, &out);
+        args.push(out.display().to_string());
+    }
+    for input in shared_assets_or_skip() {
+        let file = input.file_name().unwrap().to_str().unwrap();
+        let (name, flags) = match file {
+            "Fox.glb" => ("fox_quantized.glb", &["--quantize"][..]),
+            "alien.glb" => ("alien_recoloured.glb", &recolour[..]),
+            "craft_speederD.gltf" => ("speeder_fur.gltf", &[][..]),
+            _ => continue,
+        };
+        let out = dir.join(name);
+        let mut all = vec![input.to_str().unwrap()];
+        all.extend_from_slice(flags);
+        bake(&all, &out);
+        args.push(format!("{}={}", out.display(), input.display()));
+    }
+    let args: Vec<&Path> = args.iter().map(Path::new).collect();
+    let r = run_check("check_import.py", &args, &[("PYTHONHASHSEED", "0")])
+        .unwrap_or_else(|e| panic!("{e}"));
+    let files = r["files"].as_object().unwrap();
+    assert_eq!(files.len(), args.len(), "{r}");
+    for (name, entry) in files {
+        assert_eq!(entry["problems"], serde_json::json!([]), "{name}: {entry}");
+        assert_eq!(entry["stock"], true, "{name}: {entry}");
+    }
+    eprintln!("check_import.py: {r}");
+}
+
 /// The demo sphere, strands and classic noise: Cycles shows the fur (not black, beyond the
 /// skin's silhouette, in the skin's colour), with our viewer's silhouette (IoU > 0.9 of the
 /// object masks, fur included) and hue (mean chromaticity within 0.04) at the same camera;

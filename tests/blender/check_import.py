@@ -7,7 +7,8 @@ usage: check_import.py BAKED[=INPUT] ...
 For each BAKED file: whether Blender's own importer finished (`stock`), and through the
 operator: every fur object has `_FUR` (FORMAT.md v2), its fur vertices' layers lie on k / N up
 to 1 and their directions are unit vectors (the arrays line up), every fur material was rebuilt
-(EEVEE: blended, back faces culled, transparent shadows) with the skin material its extras name.
+(EEVEE: blended, back faces culled, transparent shadows) with the colour of the skin material its
+extras name (its texture at TEXCOORD_3 times its factor), or --fur-colour's.
 With INPUT (the file that was baked: .glb, .gltf or .obj), every input mesh and material is
 there: each input object has the same faces per material (the fur's material slots aside) as
 Blender's import of the input itself. Reports one FURBAKE_RESULT line; exit code 1 when an
@@ -104,6 +105,32 @@ def fur_vertices(obj):
     return np.unique(corner_vert[corners])
 
 
+def colour_problem(fur_material, extras, skin):
+    """What is wrong with a rebuilt fur material's colour (None: nothing): --fur-colour's
+    shader_defaults.base_colour; else the skin's base colour texture at TEXCOORD_3 (UVMap.003)
+    times its factor, or its factor."""
+    group = next(n for n in fur_material.node_tree.nodes if n.bl_idname == "ShaderNodeGroup")
+    socket = group.inputs["Base Colour"]
+    if extras.get("fur_colour_override") or skin is None:
+        want = tuple(extras["shader_defaults"]["base_colour"])
+    else:
+        texture, want = scene.fur_material.base_colour_texture(skin)
+        if texture is not None:
+            if not socket.is_linked:
+                return "the skin has a texture, the fur a constant colour"
+            images = [n for n in scene.upstream(socket.links[0].from_node) if n.bl_idname == "ShaderNodeTexImage"]
+            uvs = [n.uv_map for n in scene.upstream(socket.links[0].from_node) if n.bl_idname == "ShaderNodeUVMap"]
+            if [n.image for n in images] != [texture.image] or uvs != [fmt.UV_SKIN_COLOUR]:
+                return "base colour from %s at %s, the skin's is %s at %s" % (
+                    [n.image.name for n in images], uvs, texture.image.name, fmt.UV_SKIN_COLOUR)
+            return None
+    if socket.is_linked:
+        return "a texture where the colour is constant %s" % (want,)
+    if not np.allclose(tuple(socket.default_value)[:3], want[:3], atol=1e-5):
+        return "base colour %s, expected %s" % (tuple(socket.default_value)[:3], tuple(want)[:3])
+    return None
+
+
 def check(baked, source):
     entry, problems = {}, []
     expected, input_materials = input_contents(source) if source else (None, [])
@@ -153,6 +180,9 @@ def check(baked, source):
             got = fmt.base_name(m.get("furbake_skin", "")) or None
             if not extras.get("fur_colour_override") and want != got:
                 problems.append("%s takes its colour from %r, its extras name %r" % (m.name, got, want))
+            colour = colour_problem(m, extras, bpy.data.materials.get(m.get("furbake_skin", "")))
+            if colour:
+                problems.append("%s: %s" % (m.name, colour))
     if layers:
         layer, length = np.concatenate(layers), np.concatenate(lengths)
         entry.update(layer_min=float(layer.min()), layer_max=float(layer.max()),

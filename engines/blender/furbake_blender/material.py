@@ -25,6 +25,8 @@ GROUP_NAME = "furbake fur"
 STRAND_EDGE = 0.15
 # fur.wgsl / the viewer's default fin weight exponent.
 FIN_POWER = 4.0
+# The node shade_skin puts in front of a skin's Base Color.
+ROOT_SHADOW_NODE = "furbake root shadow"
 
 
 def technique_group():
@@ -125,6 +127,9 @@ def base_colour_texture(material):
     if bsdf is None:
         return None, (0.8, 0.8, 0.8)
     socket = bsdf.inputs["Base Color"]
+    if socket.is_linked and socket.links[0].from_node.name.startswith(ROOT_SHADOW_NODE):
+        # A skin shade_skin darkened: its own colour is what the root shadow multiplies.
+        socket = socket.links[0].from_node.inputs[6]
     if not socket.is_linked:
         return None, tuple(socket.default_value[:3])
     texture, factor = None, (1.0, 1.0, 1.0)
@@ -180,6 +185,7 @@ def shade_skin(material, info):
     shadow = b.mix_colour(0.0, info["shadow_colour"], (1.0, 1.0, 1.0))
     shaded = b.multiply_colour(source, shadow)
     shaded.node.label = "furbake root shadow (layer 0)"
+    shaded.node.name = ROOT_SHADOW_NODE
     b.link(shaded, socket)
     material["furbake_skin_shaded"] = 1
     return True
