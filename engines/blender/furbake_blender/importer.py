@@ -26,7 +26,7 @@ def _gltf_importer_ready():
 FUR_MATERIAL_PREFIX = "furbake_fur_"
 
 
-def _skin_for(obj, fur_material, info, skins, document):
+def _skin_for(fur_material, info, skins, document):
     """The Blender material of the skin whose colour a fur material takes: version 2 names it
     (`skin_material`, a glTF index) and the skin primitive is in the same mesh, so it is one
     of the object's own slots; version 1 has one skin."""
@@ -74,7 +74,7 @@ def find_fur(objects, document=None):
                 furs.append((index, obj.material_slots[index].material, fmt.FurInfo(extras)))
                 skins = [s.material for j, s in enumerate(obj.material_slots) if j != index and s.material]
         if furs:
-            found.append((obj, [(i, m, info, _skin_for(obj, m, info, skins, document))
+            found.append((obj, [(i, m, info, _skin_for(m, info, skins, document))
                                 for i, m, info in furs]))
     return found
 
