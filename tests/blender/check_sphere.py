@@ -73,9 +73,10 @@ if viewer_png:
     facts["viewer_mean_srgb"] = [float(c) for c in viewer[both][:, :3].mean(axis=0)]
     facts["cycles_mean_srgb"] = [float(c) for c in fur[both][:, :3].mean(axis=0)]
     assert facts["viewer_iou"] > 0.9, facts
-    # 0.05: the viewer now draws each shell with its slab's opacity and tests strands at the slab
-    # floor (FORMAT.md, "Shell opacity"), which whitens its tips; the add-on's node group does not
-    # do that yet (engines/blender/README.md), so the viewer is 0.042 less red here than Cycles.
+    # 0.05: both draw each shell with its slab's opacity and test strands at the slab floor
+    # (FORMAT.md, "Shell opacity"; in Cycles that moves the hue by under 0.001). What is left
+    # (0.039 on the red channel) is lighting: the viewer's SH ambient and strand highlight
+    # under ACES whiten its tips, which Blender's lamps and AgX do not (engines/blender/README.md).
     assert np.abs(np.array(facts["viewer_chroma"]) - facts["cycles_chroma"]).max() < 0.05, facts
 
 # 2. Gravity moves the fur down: tips by exactly gravity_force along world -Z, and the picture's
@@ -94,10 +95,10 @@ mid = np.abs(layer - 0.5) < 1e-3
 drop_mid = float(-(p1 - p0)[mid][:, 2].mean())
 facts["mid_layer_drop_over_g"] = drop_mid / g
 assert abs(drop_mid / g - 0.125) < 0.01, drop_mid / g  # l^3 at l = 0.5
-# A file without _LAYER (its copy TEXCOORD_1.x only) droops the same.
+# A file without _FUR (the layer's copy TEXCOORD_1.x only) droops the same.
 without = obj.copy()
 without.data = obj.data.copy()
-without.data.attributes.remove(without.data.attributes["_LAYER"])
+without.data.attributes.remove(without.data.attributes["_FUR"])
 bpy.context.scene.collection.objects.link(without)
 motion.set_input(without, "Gravity", 0.0)
 q0, copy_layer = scene.evaluated_points(without)
