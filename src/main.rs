@@ -77,7 +77,9 @@ struct NoiseArgs {
 struct InspectArgs {
     file: PathBuf,
     /// The glTF/GLB the file was baked from: also check that the file keeps all of it (every
-    /// node, mesh, primitive, material, texture, image and animation, byte for byte).
+    /// node, mesh, primitive, material, texture, image and animation, byte for byte). Without
+    /// it, the input the file records (`extras.furbake.source`) is checked when it is a glTF
+    /// that exists.
     #[arg(long)]
     input: Option<PathBuf>,
     /// Print the report as JSON.
@@ -129,7 +131,15 @@ fn noise(args: &NoiseArgs) -> anyhow::Result<ExitCode> {
 
 fn inspect(args: &InspectArgs) -> anyhow::Result<ExitCode> {
     let mut report = furbake_core::inspect::check(&args.file)?;
-    if let Some(input) = &args.input {
+    let recorded = || {
+        let source = PathBuf::from(&report.source);
+        let gltf = source
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
+        (gltf && source.is_file()).then_some(source)
+    };
+    let input = args.input.clone().or_else(recorded);
+    if let Some(input) = &input {
         let lost = furbake_core::inspect::kept(input, &args.file)?;
         report.problems.extend(
             lost.into_iter()
@@ -176,7 +186,7 @@ fn inspect(args: &InspectArgs) -> anyhow::Result<ExitCode> {
         }
         if report.problems.is_empty() {
             println!("  format contract ok");
-            if let Some(input) = &args.input {
+            if let Some(input) = &input {
                 println!("  keeps everything of {}", input.display());
             }
         } else {

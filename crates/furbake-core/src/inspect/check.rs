@@ -15,6 +15,8 @@ use crate::format::{lod_level_shells, Attribute, FIN_INDICES, FIN_VERTICES};
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
     pub file: String,
+    /// The input the file records (`extras.furbake.source`).
+    pub source: String,
     pub format_version: u32,
     pub shells: u32,
     pub base_vertices: usize,
@@ -488,6 +490,7 @@ pub fn check(path: &Path) -> Result<Report> {
         });
     Ok(Report {
         file: path.display().to_string(),
+        source: e.source.clone(),
         format_version: e.format_version,
         shells: e.shells,
         base_vertices: f
