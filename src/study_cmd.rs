@@ -35,6 +35,9 @@ pub struct StudyArgs {
     /// Frames averaged per frame-time figure.
     #[arg(long, default_value_t = defaults().frames)]
     pub frames: u32,
+    /// Supersampling per axis of the compared images (renders K times larger, box-filtered).
+    #[arg(long, default_value_t = defaults().supersample)]
+    pub supersample: u32,
     /// Scenes: sphere, fox.
     #[arg(long, value_delimiter = ',', default_values_t = defaults().scenes)]
     pub scenes: Vec<SceneName>,
@@ -55,6 +58,7 @@ impl StudyArgs {
             shells: self.shells.clone(),
             reference_shells: self.reference_shells,
             frames: self.frames,
+            supersample: self.supersample,
             scenes: self.scenes.clone(),
             fox: self.fox.clone(),
             save_renders: self.save_renders,

@@ -518,15 +518,16 @@ fn fins_and_lods_meet_the_contract_and_validate() {
 }
 
 #[test]
-fn shells_auto_picks_the_fewest_shells_under_a_pixel_and_says_why() {
+fn shells_auto_picks_the_fewest_shells_under_the_gap_and_says_why() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("auto.glb");
+    // 31 px of fur at the default 1.5-px gap: 21 shells.
     let o = furbake(&[
         "bake",
         "--shells",
         "auto",
         "--target-px",
-        "20.5",
+        "31",
         "-o",
         out.to_str().unwrap(),
     ]);

@@ -43,8 +43,8 @@ export const PARAMS = {
 
 // Mirrors of the viewer's constants (crates/furbake-viewer/src/renderer.rs, motion.rs,
 // camera.rs, reference.rs); tests/three_port.rs checks the pictures agree.
-/** Largest on-screen gap between shells (px) a level of detail may show (renderer.rs). */
-export const MAX_SHELL_SPACING_PX = 1.0;
+/** Largest on-screen gap between shells (px) a level of detail may show (render/lod.rs: 1/16 px keeps a switch under FLIP 0.05). */
+export const MAX_SHELL_SPACING_PX = 1 / 16;
 /** Relative margin before the level changes (renderer.rs LOD_HYSTERESIS). */
 export const LOD_HYSTERESIS = 0.1;
 const SPRING_HZ = 1.5;

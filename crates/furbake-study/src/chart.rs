@@ -1,6 +1,8 @@
 //! The speed-against-accuracy chart: for each scene, view, shell count (and with/without fins
 //! where the core bakes them), the image error against the reference, the frame time and the
-//! file size.
+//! file size. The reference is the ray-marched volume (`crate::raymarch`) for the demo sphere
+//! and the converged shell render (`ChartConfig::reference_shells`, drawn instanced) for the
+//! Fox; the knee is found on FLIP.
 
 use std::path::Path;
 
@@ -9,6 +11,7 @@ use furbake_viewer::{BlendMode, FrameMotion, FurDraw, Gpu, Offscreen};
 use crate::csv::{Record, Table};
 use crate::metrics::{self, ImageError};
 use crate::plot::{self, Marker, Panel, Series};
+use crate::raymarch;
 use crate::scene::{self, Scene};
 
 /// What one chart run measures.
@@ -19,7 +22,49 @@ pub struct ChartConfig {
     pub size: u32,
     /// Frames averaged per timing.
     pub frames: u32,
+    /// Supersampling of every compared image, per axis: the shells are rendered `k` times
+    /// larger and box-filtered in linear light to `size`, the ray-march takes the same `k x k`
+    /// sample points per pixel. Frame times are of `size`-px frames (what a viewer pays).
+    pub supersample: u32,
     pub fins: Vec<bool>,
+    /// The ray-march of the scenes that are an exact sphere.
+    pub march: raymarch::March,
+    /// Very high shell counts (besides `reference_shells`) drawn instanced and compared with
+    /// the ray-marched volume: what the shells converge to.
+    pub convergence_shells: Vec<u32>,
+    /// Also compare them with the volume without each ray's far half (a second ray-march).
+    pub near_half: bool,
+}
+
+/// What a row's error is measured against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reference {
+    /// The ray-marched continuous volume (`crate::raymarch`): the demo sphere.
+    RayMarch,
+    /// The converged shell render (`ChartConfig::reference_shells` shells, instanced).
+    Shells,
+}
+
+impl Reference {
+    pub fn name(self) -> &'static str {
+        match self {
+            Reference::RayMarch => "raymarch",
+            Reference::Shells => "shells",
+        }
+    }
+}
+
+impl std::str::FromStr for Reference {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Reference, String> {
+        match s {
+            "raymarch" => Ok(Reference::RayMarch),
+            "shells" => Ok(Reference::Shells),
+            o => Err(format!(
+                "unknown reference `{o}` (expected raymarch or shells)"
+            )),
+        }
+    }
 }
 
 /// One measured point.
@@ -29,6 +74,8 @@ pub struct Row {
     pub view: String,
     pub fins: bool,
     pub shells: u32,
+    /// What `error` is against.
+    pub reference: Reference,
     pub error: ImageError,
     pub frame_ms: f64,
     pub file_bytes: usize,
@@ -46,6 +93,8 @@ impl Record for Row {
         "view",
         "fins",
         "shells",
+        "reference",
+        "flip",
         "dssim",
         "rmse",
         "frame_ms",
@@ -61,6 +110,8 @@ impl Record for Row {
             self.view.clone(),
             self.fins.to_string(),
             self.shells.to_string(),
+            self.reference.name().to_string(),
+            format!("{:.6}", self.error.flip),
             format!("{:.6}", self.error.dssim),
             format!("{:.6}", self.error.rmse),
             format!("{:.3}", self.frame_ms),
@@ -84,7 +135,9 @@ impl Row {
                     view: t.get(r, "view")?,
                     fins: t.get(r, "fins")?,
                     shells: t.get(r, "shells")?,
+                    reference: t.get(r, "reference")?,
                     error: ImageError {
+                        flip: t.get(r, "flip")?,
                         dssim: t.get(r, "dssim")?,
                         rmse: t.get(r, "rmse")?,
                         pixels: 0,
@@ -111,9 +164,23 @@ pub struct PathCheck {
     pub error: ImageError,
 }
 
+/// Per view of an exact sphere: the converged shell render (`shells`, instanced) against the
+/// ray-marched volume, i.e. how close the shells' limit is to the independent reference.
+#[derive(Debug, Clone)]
+pub struct ConvergenceCheck {
+    pub scene: String,
+    pub view: String,
+    pub shells: u32,
+    pub error: ImageError,
+    /// Against the volume without the far half of each ray (`March::far_side` off), when
+    /// `ChartConfig::near_half` asked for it.
+    pub near_half: Option<ImageError>,
+}
+
 pub struct ChartResult {
     pub rows: Vec<Row>,
     pub checks: Vec<PathCheck>,
+    pub converged: Vec<ConvergenceCheck>,
     pub reference_ms: Vec<(String, String, f64)>,
     pub reference_shells: u32,
     pub device: String,
@@ -138,49 +205,151 @@ pub fn measure(
     let still = FrameMotion::default();
     let mut rows = Vec::new();
     let mut checks = Vec::new();
+    let mut converged = Vec::new();
     let mut reference_ms = Vec::new();
     // One offscreen target for everything; meshes are swapped in.
     let first = scene::bake_scene(&scenes[0], 1, false)?;
-    let mut off = Offscreen::new(gpu, &first.view, cfg.size, cfg.size, BlendMode::Blend)?;
+    let ss = cfg.supersample.max(1);
+    let big = cfg.size * ss;
+    let mut off = Offscreen::new(gpu, &first.view, big, big, BlendMode::Blend)?;
+    // Frame times at the display size: a second device when the images are supersampled.
+    let mut timer = if ss > 1 {
+        Some(Offscreen::new(
+            Gpu::headless()?,
+            &first.view,
+            cfg.size,
+            cfg.size,
+            BlendMode::Blend,
+        )?)
+    } else {
+        None
+    };
+    let march = raymarch::March {
+        samples_per_axis: ss,
+        ..cfg.march
+    };
     for sc in scenes {
         let largest = *cfg.shells.iter().max().unwrap_or(&1);
         let base = scene::bake_scene(sc, largest, false)?;
         let views = scene::views(&base.view);
-        let reference = scene::reference_mesh(&base.view, cfg.reference_shells);
-        swap_mesh(&mut off, &reference)?;
-        let mut refs = Vec::new();
-        for v in &views {
-            let s = scene::settings(&reference, v.camera);
-            let t = std::time::Instant::now();
-            let (img, _) = off.render(&s, &still, FurDraw::Instanced)?;
-            let ms = t.elapsed().as_secs_f64() * 1e3;
-            reference_ms.push((sc.name.clone(), v.name.to_string(), ms));
-            log(&format!(
-                "{} {}: reference ({} shells, instanced) {:.0} ms",
-                sc.name, v.name, cfg.reference_shells, ms
-            ));
-            if let Some(dir) = images {
-                img.save(dir.join(format!("{}_{}_reference.png", sc.name, v.name)))?;
+        let volume = sc
+            .exact_sphere
+            .map(|(c, r)| raymarch::SphereVolume::of_bake(&base.view, c, r))
+            .transpose()?;
+        let kind = if volume.is_some() {
+            Reference::RayMarch
+        } else {
+            Reference::Shells
+        };
+        // The converged shell render at the reference count; for an exact sphere also at each
+        // of `convergence_shells`, all compared with the volume below.
+        let mut very_high = vec![cfg.reference_shells];
+        if volume.is_some() {
+            for n in &cfg.convergence_shells {
+                if !very_high.contains(n) {
+                    very_high.push(*n);
+                }
             }
-            refs.push(img);
         }
+        let mut shell_refs: Vec<(u32, Vec<image::RgbaImage>)> = Vec::new();
+        for &n in &very_high {
+            let m = scene::reference_mesh(&base.view, n);
+            swap_mesh(&mut off, &m)?;
+            let mut imgs = Vec::new();
+            for v in &views {
+                let s = scene::settings(&m, v.camera);
+                let t = std::time::Instant::now();
+                let img = metrics::downsample(&off.render(&s, &still, FurDraw::Instanced)?.0, ss);
+                let ms = t.elapsed().as_secs_f64() * 1e3;
+                if n == cfg.reference_shells {
+                    reference_ms.push((sc.name.clone(), v.name.to_string(), ms));
+                }
+                log(&format!(
+                    "{} {}: shell render ({n} shells, instanced) {ms:.0} ms",
+                    sc.name, v.name
+                ));
+                if let Some(dir) = images {
+                    img.save(dir.join(format!("{}_{}_shells{n}.png", sc.name, v.name)))?;
+                }
+                imgs.push(img);
+            }
+            shell_refs.push((n, imgs));
+        }
+        let refs: Vec<image::RgbaImage> = match &volume {
+            None => shell_refs.swap_remove(0).1,
+            Some(vol) => {
+                let mut refs = Vec::new();
+                for (vi, v) in views.iter().enumerate() {
+                    let s = scene::settings(&base.view, v.camera);
+                    let bg = metrics::background_srgb(s.clear_colour);
+                    let t = std::time::Instant::now();
+                    let img = raymarch::render(vol, &s, cfg.size, cfg.size, march);
+                    log(&format!(
+                        "{} {}: ray-marched volume ({} steps per fur length) {:.0} ms",
+                        sc.name,
+                        v.name,
+                        march.steps_per_length,
+                        t.elapsed().as_secs_f64() * 1e3
+                    ));
+                    // The volume without the ray's far half (past its closest approach to the
+                    // centre): the shells, drawn unsorted with depth writes, show little of it.
+                    let near = cfg.near_half.then(|| {
+                        raymarch::render(
+                            vol,
+                            &s,
+                            cfg.size,
+                            cfg.size,
+                            raymarch::March {
+                                far_side: false,
+                                ..march
+                            },
+                        )
+                    });
+                    for (n, imgs) in &shell_refs {
+                        converged.push(ConvergenceCheck {
+                            scene: sc.name.clone(),
+                            view: v.name.to_string(),
+                            shells: *n,
+                            error: metrics::compare(&imgs[vi], &img, bg),
+                            near_half: near.as_ref().map(|n| metrics::compare(&imgs[vi], n, bg)),
+                        });
+                    }
+                    if let Some(dir) = images {
+                        img.save(dir.join(format!("{}_{}_raymarch.png", sc.name, v.name)))?;
+                    }
+                    refs.push(img);
+                }
+                refs
+            }
+        };
         // Sanity: the instanced path at the largest count equals the merged bake.
         let same = scene::reference_mesh(&base.view, largest);
         swap_mesh(&mut off, &same)?;
         let mut instanced = Vec::new();
         for v in &views {
             let s = scene::settings(&same, v.camera);
-            instanced.push(off.render(&s, &still, FurDraw::Instanced)?.0);
+            instanced.push(metrics::downsample(
+                &off.render(&s, &still, FurDraw::Instanced)?.0,
+                ss,
+            ));
         }
         for &fins in &cfg.fins {
             for &n in &cfg.shells {
                 let b = scene::bake_scene(sc, n, fins)?;
                 swap_mesh(&mut off, &b.view)?;
+                if let Some(t) = timer.as_mut() {
+                    swap_mesh(t, &b.view)?;
+                }
                 for (vi, v) in views.iter().enumerate() {
                     let s = scene::settings(&b.view, v.camera);
                     let bg = metrics::background_srgb(s.clear_colour);
-                    let (img, _) = off.render(&s, &still, FurDraw::Merged)?;
-                    let frame = off.time_frames(&s, &still, FurDraw::Merged, cfg.frames)?;
+                    let img = metrics::downsample(&off.render(&s, &still, FurDraw::Merged)?.0, ss);
+                    let frame = timer.as_mut().unwrap_or(&mut off).time_frames(
+                        &s,
+                        &still,
+                        FurDraw::Merged,
+                        cfg.frames,
+                    )?;
                     let error = metrics::compare(&img, &refs[vi], bg);
                     if n == largest && !fins {
                         checks.push(PathCheck {
@@ -197,10 +366,12 @@ pub fn measure(
                         }
                     }
                     log(&format!(
-                        "{} {} fins={} N={n}: 1-SSIM {:.4} RMSE {:.4} frame {:.1} ms, {} bytes",
+                        "{} {} fins={} N={n}: FLIP {:.4} 1-SSIM {:.4} RMSE {:.4} frame {:.1} ms, \
+                         {} bytes",
                         sc.name,
                         v.name,
                         fins,
+                        error.flip,
                         error.dssim,
                         error.rmse,
                         frame.as_secs_f64() * 1e3,
@@ -213,6 +384,7 @@ pub fn measure(
                         view: v.name.to_string(),
                         fins,
                         shells: n,
+                        reference: kind,
                         error,
                         frame_ms: frame.as_secs_f64() * 1e3,
                         file_bytes: b.file_bytes,
@@ -228,10 +400,53 @@ pub fn measure(
     Ok(ChartResult {
         rows,
         checks,
+        converged,
         reference_ms,
         reference_shells: cfg.reference_shells,
         device,
     })
+}
+
+/// A step of a FLIP curve that rises by less than this still counts as falling: the curve has
+/// reached its floor (the sphere's 64 -> 128 with fins rises by 0.0002 against the volume, which
+/// the converged shell render itself misses by about 0.14 there: docs/study.md).
+pub const FLAT_FLIP: f32 = 0.001;
+
+/// Whether a curve's FLIP (sorted by N) falls at every step from `from` shells on (rising by
+/// less than [`FLAT_FLIP`] counts as falling).
+pub fn falls_from(curve: &[&Row], from: u32) -> bool {
+    curve
+        .windows(2)
+        .filter(|w| w[0].shells >= from)
+        .all(|w| w[1].error.flip < w[0].error.flip + FLAT_FLIP)
+}
+
+/// The smallest charted N from which every curve (each scene, view and fin setting) falls.
+pub fn falling_from(rows: &[Row]) -> Option<u32> {
+    let mut counts: Vec<u32> = rows.iter().map(|r| r.shells).collect();
+    counts.sort();
+    counts.dedup();
+    let mut keys: Vec<(&str, &str, bool)> = Vec::new();
+    for r in rows {
+        let k = (r.scene.as_str(), r.view.as_str(), r.fins);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let curves: Vec<Vec<&Row>> = keys
+        .iter()
+        .map(|&(sc, v, f)| {
+            let mut c: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.scene == sc && r.view == v && r.fins == f)
+                .collect();
+            c.sort_by_key(|r| r.shells);
+            c
+        })
+        .collect();
+    counts
+        .into_iter()
+        .find(|&n| curves.iter().all(|c| falls_from(c, n)))
 }
 
 /// Kneedle (Satopaa et al. 2011) on a decreasing curve: the point furthest above the chord
@@ -264,7 +479,7 @@ pub fn knee(points: &[(f64, f64)]) -> Option<usize> {
         .map(|i| i + start)
 }
 
-/// The mean error over views per shell count, for one scene without fins.
+/// The mean FLIP over views per shell count, for one scene.
 pub fn mean_curve(rows: &[Row], scene: &str, fins: bool) -> Vec<(u32, f64)> {
     let mut counts: Vec<u32> = rows
         .iter()
@@ -279,7 +494,7 @@ pub fn mean_curve(rows: &[Row], scene: &str, fins: bool) -> Vec<(u32, f64)> {
             let e: Vec<f64> = rows
                 .iter()
                 .filter(|r| r.scene == scene && r.fins == fins && r.shells == n)
-                .map(|r| r.error.dssim as f64)
+                .map(|r| r.error.flip as f64)
                 .collect();
             (n, e.iter().sum::<f64>() / e.len().max(1) as f64)
         })
@@ -291,7 +506,7 @@ pub fn table(result: &ChartResult) -> Table {
     Table::of(&result.rows)
 }
 
-/// The knee of each (scene, view) curve without fins, and `--shells auto` for that view.
+/// The knee of each (scene, view) FLIP curve without fins, and `--shells auto` for that view.
 pub struct Knees {
     /// (scene, view, knee N, auto N)
     pub per_view: Vec<(String, String, u32, u32)>,
@@ -315,7 +530,7 @@ pub fn knees(rows: &[Row]) -> Knees {
             rs.sort_by_key(|r| r.shells);
             let pts: Vec<(f64, f64)> = rs
                 .iter()
-                .map(|r| (r.shells as f64, r.error.dssim as f64))
+                .map(|r| (r.shells as f64, r.error.flip as f64))
                 .collect();
             let k = knee(&pts)?;
             Some((sc, v, rs[k].shells, rs[0].auto_shells))
@@ -359,13 +574,15 @@ pub fn write_outputs(
     for (stem, xlabel, xf) in axes {
         let mut panels = Vec::new();
         for sc in scenes {
+            let against = if sc.exact_sphere.is_some() {
+                "the ray-marched volume".to_string()
+            } else {
+                format!("the {}-shell render", result.reference_shells)
+            };
             let mut p = Panel {
-                title: format!(
-                    "{} (1 − SSIM vs the {}-shell reference)",
-                    sc.name, result.reference_shells
-                ),
+                title: format!("{} (FLIP vs {against})", sc.name),
                 x_label: xlabel.into(),
-                y_label: "1 − SSIM (luminance)".into(),
+                y_label: "FLIP (mean, sRGB)".into(),
                 log_x: true,
                 log_y: true,
                 ..Panel::default()
@@ -376,7 +593,7 @@ pub fn write_outputs(
                         .rows
                         .iter()
                         .filter(|r| r.scene == sc.name && &r.view == v && r.fins == fins)
-                        .map(|r| (xf(r), (r.error.dssim as f64).max(1e-5)))
+                        .map(|r| (xf(r), (r.error.flip as f64).max(1e-5)))
                         .collect();
                     if pts.is_empty() {
                         continue;
@@ -396,7 +613,7 @@ pub fn write_outputs(
                         .rows
                         .iter()
                         .find(|r| r.scene == sc.name && &r.view == v && !r.fins && r.shells == n)?;
-                    Some((xf(r), (r.error.dssim as f64).max(1e-5)))
+                    Some((xf(r), (r.error.flip as f64).max(1e-5)))
                 };
                 if let Some((x, y)) = at(*kn) {
                     p.markers.push(Marker {
@@ -428,8 +645,8 @@ pub fn write_outputs(
                         lerp(x0, x1)
                     };
                     let y = 10f64.powf(lerp(
-                        (w[0].error.dssim as f64).max(1e-5).log10(),
-                        (w[1].error.dssim as f64).max(1e-5).log10(),
+                        (w[0].error.flip as f64).max(1e-5).log10(),
+                        (w[1].error.flip as f64).max(1e-5).log10(),
                     ));
                     p.markers.push(Marker {
                         x,
@@ -441,10 +658,7 @@ pub fn write_outputs(
             }
             panels.push(p);
         }
-        let title = format!(
-            "furbake: shell count against image error — {}",
-            result.device
-        );
+        let title = format!("furbake: shell count against FLIP — {}", result.device);
         written.extend(plot::write_figure(&out.join(stem), &title, &panels, 2)?);
     }
     Ok(written)

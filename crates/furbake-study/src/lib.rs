@@ -8,9 +8,11 @@
 pub mod auto;
 pub mod chart;
 pub mod csv;
+pub mod lod_switch;
 pub mod metrics;
 pub mod plot;
 pub mod quoted;
+pub mod raymarch;
 pub mod scene;
 pub mod stability;
 
@@ -18,6 +20,9 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use anyhow::Context;
+
+/// The shell count of the `--lods` bake whose level switches the study measures.
+pub const LOD_SWITCH_SHELLS: u32 = 32;
 
 /// Which part of the study to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -104,6 +109,8 @@ pub struct StudyOptions {
     pub reference_shells: u32,
     /// Frames averaged per frame-time figure.
     pub frames: u32,
+    /// Supersampling per axis of the compared images (`chart::ChartConfig::supersample`).
+    pub supersample: u32,
     pub scenes: Vec<SceneName>,
     /// The Fox; `None`: `../shared/assets/Fox.glb` beside the current folder.
     pub fox: Option<PathBuf>,
@@ -120,6 +127,7 @@ impl Default for StudyOptions {
             shells: vec![2, 4, 8, 16, 32, 64, 128],
             reference_shells: 1024,
             frames: 3,
+            supersample: 2,
             scenes: vec![SceneName::Sphere, SceneName::Fox],
             fox: None,
             save_renders: false,
@@ -159,7 +167,11 @@ pub fn run(options: &StudyOptions) -> anyhow::Result<()> {
             reference_shells: options.reference_shells,
             size: options.size,
             frames: options.frames,
+            supersample: options.supersample,
             fins: vec![false, true],
+            march: raymarch::March::default(),
+            convergence_shells: vec![256],
+            near_half: true,
         };
         let renders = out.join("renders");
         if options.save_renders {
@@ -175,8 +187,21 @@ pub fn run(options: &StudyOptions) -> anyhow::Result<()> {
         log(&format!("device {}", result.device));
         for c in &result.checks {
             log(&format!(
-                "check {} {}: merged vs instanced at N={}: 1-SSIM {:.5} RMSE {:.5}",
-                c.scene, c.view, c.shells, c.error.dssim, c.error.rmse
+                "check {} {}: merged vs instanced at N={}: FLIP {:.5} 1-SSIM {:.5} RMSE {:.5}",
+                c.scene, c.view, c.shells, c.error.flip, c.error.dssim, c.error.rmse
+            ));
+        }
+        for c in &result.converged {
+            log(&format!(
+                "converged {} {}: N={} shells vs the ray-marched volume: FLIP {:.5} 1-SSIM {:.5} \
+                 RMSE {:.5}; vs its near half: FLIP {}",
+                c.scene,
+                c.view,
+                c.shells,
+                c.error.flip,
+                c.error.dssim,
+                c.error.rmse,
+                c.near_half.map_or("-".into(), |e| format!("{:.5}", e.flip))
             ));
         }
         for (s, v, k, a) in &chart::knees(&result.rows).per_view {
@@ -185,6 +210,29 @@ pub fn run(options: &StudyOptions) -> anyhow::Result<()> {
             ));
         }
         for f in chart::write_outputs(&result, &scenes, out)? {
+            log(&format!("wrote {}", f.display()));
+        }
+        // The viewer's LOD switches, on the demo sphere at the chart's size.
+        let switches = lod_switch::switches(
+            furbake_viewer::Gpu::headless()?,
+            &scene::sphere_scene(),
+            LOD_SWITCH_SHELLS,
+            options.size,
+            options.supersample,
+        )?;
+        for w in &switches {
+            log(&format!(
+                "lod switch {} {} -> {} shells at {:.0} px: FLIP {:.4}",
+                w.direction, w.finer_shells, w.coarser_shells, w.sphere_px, w.error.flip
+            ));
+        }
+        let mut written = Vec::new();
+        csv::write(
+            &out.join("lod_switch.csv"),
+            &csv::Table::of(&switches),
+            &mut written,
+        )?;
+        for f in written {
             log(&format!("wrote {}", f.display()));
         }
     }

@@ -1,5 +1,10 @@
-//! Image error between a render and its reference, on luminance (what a viewer sees most):
-//! `1 - SSIM` (Wang et al. 2004, 11-tap Gaussian window, sigma 1.5) and RMSE, both in [0, 1].
+//! Image error between a render and its reference: NVIDIA's FLIP (Andersson et al. 2020, the
+//! `nv-flip` crate: a perceptual difference of the colour images, the metric the knee is found
+//! on), and on luminance (what a viewer sees most) `1 - SSIM` (Wang et al. 2004, 11-tap
+//! Gaussian window, sigma 1.5) and RMSE, all in [0, 1].
+//!
+//! FLIP is fed what a viewer sees: the 8-bit **sRGB-encoded** RGB of the render (FLIP's LDR
+//! mode linearises sRGB itself), at [`FLIP_PIXELS_PER_DEGREE`].
 //!
 //! Both are taken over the bounding box of the pixels that differ from the background in
 //! either image (grown by the SSIM window), so a small object on a large empty frame does not
@@ -13,9 +18,15 @@ pub fn luma(p: &image::Rgba<u8>) -> f32 {
     (0.2126 * p[0] as f32 + 0.7152 * p[1] as f32 + 0.0722 * p[2] as f32) / 255.0
 }
 
+/// FLIP's observer: pixels per degree of visual angle. The FLIP paper's default (a 0.7 m
+/// distance from a 0.7 m wide, 3840-px monitor).
+pub const FLIP_PIXELS_PER_DEGREE: f32 = nv_flip::DEFAULT_PIXELS_PER_DEGREE;
+
 /// The error of `img` against `reference`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImageError {
+    /// Mean FLIP error over the compared region (0: identical).
+    pub flip: f32,
     /// `1 - mean SSIM` over the compared region.
     pub dssim: f32,
     /// Root mean square luminance difference over the compared region.
@@ -141,7 +152,7 @@ fn plane(img: &RgbaImage, r: Region) -> Vec<f32> {
     v
 }
 
-/// `1 - SSIM` and RMSE of `img` against `reference` over their content region.
+/// FLIP, `1 - SSIM` and RMSE of `img` against `reference` over their content region.
 pub fn compare(img: &RgbaImage, reference: &RgbaImage, background: [u8; 3]) -> ImageError {
     assert_eq!(
         img.dimensions(),
@@ -150,6 +161,7 @@ pub fn compare(img: &RgbaImage, reference: &RgbaImage, background: [u8; 3]) -> I
     );
     let Some(r) = content_region(img, reference, background) else {
         return ImageError {
+            flip: 0.0,
             dssim: 0.0,
             rmse: 0.0,
             pixels: 0,
@@ -158,7 +170,30 @@ pub fn compare(img: &RgbaImage, reference: &RgbaImage, background: [u8; 3]) -> I
     compare_in(img, reference, r)
 }
 
-/// `1 - SSIM` and RMSE over a given region.
+/// The 8-bit sRGB RGB of `img` inside `r`, tightly packed (what FLIP reads).
+fn rgb8(img: &RgbaImage, r: Region) -> Vec<u8> {
+    let mut v = Vec::with_capacity(((r.x1 - r.x0) * (r.y1 - r.y0) * 3) as usize);
+    for y in r.y0..r.y1 {
+        for x in r.x0..r.x1 {
+            v.extend_from_slice(&img.get_pixel(x, y).0[..3]);
+        }
+    }
+    v
+}
+
+/// Mean FLIP of `img` against `reference` over `r`, on their 8-bit sRGB colour.
+pub fn flip_in(img: &RgbaImage, reference: &RgbaImage, r: Region) -> f32 {
+    let (w, h) = (r.x1 - r.x0, r.y1 - r.y0);
+    if w == 0 || h == 0 {
+        return 0.0;
+    }
+    let test = nv_flip::FlipImageRgb8::with_data(w, h, &rgb8(img, r));
+    let refr = nv_flip::FlipImageRgb8::with_data(w, h, &rgb8(reference, r));
+    let map = nv_flip::flip(refr, test, FLIP_PIXELS_PER_DEGREE);
+    nv_flip::FlipPool::from_image(&map).mean()
+}
+
+/// FLIP, `1 - SSIM` and RMSE over a given region.
 pub fn compare_in(img: &RgbaImage, reference: &RgbaImage, r: Region) -> ImageError {
     let (a, b) = (plane(img, r), plane(reference, r));
     let (w, h) = ((r.x1 - r.x0) as usize, (r.y1 - r.y0) as usize);
@@ -170,10 +205,42 @@ pub fn compare_in(img: &RgbaImage, reference: &RgbaImage, r: Region) -> ImageErr
         .sum::<f64>()
         / a.len().max(1) as f64;
     ImageError {
+        flip: flip_in(img, reference, r),
         dssim: (1.0 - s).max(0.0),
         rmse: mse.sqrt() as f32,
         pixels: a.len(),
     }
+}
+
+/// An 8-bit sRGB value in linear light.
+pub fn srgb8_to_linear(v: u8) -> f32 {
+    let s = v as f32 / 255.0;
+    if s <= 0.04045 {
+        s / 12.92
+    } else {
+        ((s + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// `img` box-filtered by `k` in each axis, in linear light (a render `k` times larger seen at
+/// the display size: supersampling). `k = 1` returns a copy.
+pub fn downsample(img: &RgbaImage, k: u32) -> RgbaImage {
+    let k = k.max(1);
+    let (w, h) = (img.width() / k, img.height() / k);
+    RgbaImage::from_fn(w, h, |x, y| {
+        let mut sum = [0f32; 3];
+        for sy in 0..k {
+            for sx in 0..k {
+                let p = img.get_pixel(x * k + sx, y * k + sy);
+                for c in 0..3 {
+                    sum[c] += srgb8_to_linear(p[c]);
+                }
+            }
+        }
+        let n = (k * k) as f32;
+        let enc = |v: f32| crate::raymarch::srgb8(v / n);
+        image::Rgba([enc(sum[0]), enc(sum[1]), enc(sum[2]), 255])
+    })
 }
 
 /// The background colour of a render as 8-bit sRGB, from the clear colour (linear).
@@ -209,5 +276,35 @@ mod tests {
         assert!(s < 0.9, "{s}");
         let flat = vec![0.5; w * h];
         assert!(ssim(&a, &flat, w, h) < 0.2);
+    }
+
+    #[test]
+    fn flip_is_zero_for_identical_images_and_grows_with_the_difference() {
+        let img = RgbaImage::from_fn(48, 48, |x, y| {
+            image::Rgba([(x * 5) as u8, (y * 5) as u8, ((x + y) * 2) as u8, 255])
+        });
+        let r = Region {
+            x0: 0,
+            y0: 0,
+            x1: 48,
+            y1: 48,
+        };
+        assert!(flip_in(&img, &img, r) < 1e-6);
+        let shifted = |d: u8| {
+            RgbaImage::from_fn(48, 48, |x, y| {
+                let p = img.get_pixel(x, y).0;
+                if (x / 4 + y / 4) % 2 == 0 {
+                    image::Rgba([p[0].saturating_add(d), p[1], p[2].saturating_add(d), 255])
+                } else {
+                    image::Rgba(p)
+                }
+            })
+        };
+        let (small, large) = (
+            flip_in(&shifted(10), &img, r),
+            flip_in(&shifted(80), &img, r),
+        );
+        assert!(small > 0.0 && large > small, "{small} {large}");
+        assert!(large <= 1.0);
     }
 }

@@ -33,6 +33,8 @@ pub struct Sources {
     pub bench: Table,
     /// The whole-process bench (`cargo bench --bench cli`).
     pub bench_cli: Table,
+    /// The LOD switches (`lod_switch.csv`).
+    pub lod_switch: Table,
 }
 
 impl Sources {
@@ -50,6 +52,7 @@ impl Sources {
             seams: t("stability_seams.csv")?,
             bench: t("bench_bake.csv")?,
             bench_cli: t("bench_cli.csv")?,
+            lod_switch: t("lod_switch.csv")?,
         })
     }
 }
@@ -59,6 +62,9 @@ pub fn blocks(s: &Sources) -> anyhow::Result<BTreeMap<&'static str, String>> {
     let mut b = BTreeMap::new();
     b.insert("device", device(s)?);
     b.insert("reference-check", reference_check(s)?);
+    b.insert("convergence", convergence(s)?);
+    b.insert("lod-switches", lod_switches(s)?);
+    b.insert("readme-convergence", readme_convergence(s)?);
     b.insert("chart-table", chart_table(s)?);
     b.insert("chart-findings", chart_findings(s)?);
     b.insert("readme-chart", readme_chart(s)?);
@@ -246,9 +252,9 @@ fn device(s: &Sources) -> anyhow::Result<String> {
         })
         .fold(0.0, f64::max);
     Ok(format!(
-        "Device of this run (from `docs/study_run.log`): **{d}**. The run took {seconds:.0} s \
-         (about 100 s on a quiet machine; more means other jobs shared the cores, which inflates \
-         and scatters the frame times)."
+        "Device of this run (from `docs/study_run.log`): **{d}**. The run took {seconds:.0} s of \
+         wall time on the shared machine (other jobs on its cores inflate that and scatter the \
+         frame times)."
     ))
 }
 
@@ -274,6 +280,175 @@ fn reference_check(s: &Sources) -> anyhow::Result<String> {
         "at N = {shells} the merged bake and the instanced path give 1 − SSIM ≤ {dssim:.5} and \
          RMSE ≤ {rmse:.5} in all {} scene/views (`docs/study_run.log`, \"check\" lines).",
         count_word(n)
+    ))
+}
+
+/// One "converged" line of the log: a very high shell count against the ray-marched volume.
+struct Converged {
+    view: String,
+    shells: u32,
+    flip: f64,
+    near_half_flip: f64,
+}
+
+fn converged_lines(log: &str) -> anyhow::Result<Vec<Converged>> {
+    let mut out = Vec::new();
+    for l in log.lines().filter(|l| l.contains("] converged ")) {
+        let after = |key: &str| -> anyhow::Result<&str> {
+            let at = l.find(key).with_context(|| format!("`{key}` in `{l}`"))? + key.len();
+            Ok(l[at..]
+                .split_whitespace()
+                .next()
+                .unwrap_or("")
+                .trim_end_matches([':', ';']))
+        };
+        let num = |key: &str| -> anyhow::Result<f64> {
+            after(key)?
+                .parse()
+                .with_context(|| format!("`{key}` in `{l}`"))
+        };
+        let flips: Vec<f64> = l
+            .match_indices("FLIP ")
+            .map(|(i, _)| {
+                l[i + 5..]
+                    .split_whitespace()
+                    .next()
+                    .unwrap_or("")
+                    .trim_end_matches([':', ';'])
+                    .parse::<f64>()
+            })
+            .collect::<Result<_, _>>()
+            .with_context(|| format!("FLIP in `{l}`"))?;
+        anyhow::ensure!(flips.len() == 2, "two FLIP figures in `{l}`");
+        let view = l
+            .split("] converged ")
+            .nth(1)
+            .and_then(|r| r.split(':').next())
+            .and_then(|r| r.split_whitespace().nth(1))
+            .context("view")?;
+        out.push(Converged {
+            view: view.to_string(),
+            shells: num("N=")? as u32,
+            flip: flips[0],
+            near_half_flip: flips[1],
+        });
+    }
+    anyhow::ensure!(!out.is_empty(), "no `converged` lines in study_run.log");
+    Ok(out)
+}
+
+/// The very high shell counts against the ray-marched volume, and the charted counts' error in
+/// the same views, for comparison.
+fn convergence(s: &Sources) -> anyhow::Result<String> {
+    let lines = converged_lines(&s.log)?;
+    let mut counts: Vec<u32> = lines.iter().map(|c| c.shells).collect();
+    counts.sort();
+    counts.dedup();
+    let mut t = String::from("| sphere view |");
+    for n in &counts {
+        t += &format!(" N = {n} vs volume |");
+    }
+    t += " without the far half |";
+    let largest_charted = counts_of(&s.chart, "sphere").last().copied().unwrap_or(0);
+    t += &format!(" charted N = {largest_charted} |\n|---|");
+    t += &"---|".repeat(counts.len() + 2);
+    t.push('\n');
+    let mut views: Vec<String> = Vec::new();
+    for c in &lines {
+        if !views.contains(&c.view) {
+            views.push(c.view.clone());
+        }
+    }
+    let top = *counts.last().context("no counts")?;
+    for v in &views {
+        t += &format!("| {v} |");
+        for n in &counts {
+            let c = lines.iter().find(|c| &c.view == v && c.shells == *n);
+            t += &format!(" {} |", c.map_or("–".into(), |c| sig2(c.flip)));
+        }
+        let near = lines.iter().find(|c| &c.view == v && c.shells == top);
+        t += &format!(" {} |", near.map_or("–".into(), |c| sig2(c.near_half_flip)));
+        let charted = |n: u32| {
+            curve(&s.chart, "sphere", v, false)
+                .into_iter()
+                .find(|r| r.shells == n)
+                .map_or("–".into(), |r| sig2(r.error.flip as f64))
+        };
+        t += &format!(" {} |\n", charted(largest_charted));
+    }
+    Ok(format!(
+        "FLIP of very high shell counts (drawn instanced) against the ray-marched volume, the \
+         sphere's three views (`docs/study_run.log`, \"converged\" lines; \"without the far half\": \
+         N = {top} against the volume with each ray stopped at its closest approach to the \
+         centre):\n\n{t}"
+    ))
+}
+
+fn counts_of(rows: &[Row], scene: &str) -> Vec<u32> {
+    let mut n: Vec<u32> = rows
+        .iter()
+        .filter(|r| r.scene == scene)
+        .map(|r| r.shells)
+        .collect();
+    n.sort();
+    n.dedup();
+    n
+}
+
+/// README's summary of the reference's convergence and the LOD switches.
+fn readme_convergence(s: &Sources) -> anyhow::Result<String> {
+    let lines = converged_lines(&s.log)?;
+    let top = lines.iter().map(|c| c.shells).max().unwrap_or(0);
+    let flips: Vec<f64> = lines
+        .iter()
+        .filter(|c| c.shells == top)
+        .map(|c| c.flip)
+        .collect();
+    let t = &s.lod_switch;
+    let mut worst = 0.0f64;
+    for r in 0..t.rows.len() {
+        worst = worst.max(t.get(r, "flip")?);
+    }
+    Ok(format!(
+        "Very many shells stop short of the volume: {top} shells are FLIP {} from it in the \
+         sphere's three views, the shell renderer's own floor (flat facets, the unsorted far side \
+         of the silhouette, 8-bit blending; docs/study.md). The viewer's LOD switches are at most \
+         FLIP {} at the distance where they happen (levels are now drawn once the gap between \
+         their shells is under 1/16 px).",
+        range(flips, sig2),
+        sig2(worst)
+    ))
+}
+
+/// The LOD switches (`lod_switch.csv`).
+fn lod_switches(s: &Sources) -> anyhow::Result<String> {
+    let t = &s.lod_switch;
+    anyhow::ensure!(!t.rows.is_empty(), "lod_switch.csv: no rows");
+    let mut table = String::from(
+        "| switch | direction | sphere on screen | fur on screen | FLIP | 1 − SSIM |\n|---|---|---|---|---|---|\n",
+    );
+    let mut worst = 0.0f64;
+    let mut viewport = 0u32;
+    for r in 0..t.rows.len() {
+        let flip: f64 = t.get(r, "flip")?;
+        worst = worst.max(flip);
+        viewport = t.get(r, "viewport_px")?;
+        table += &format!(
+            "| {} → {} shells | {} | {:.0} px | {} px | {} | {} |\n",
+            t.get::<u32>(r, "finer_shells")?,
+            t.get::<u32>(r, "coarser_shells")?,
+            t.get::<String>(r, "direction")?,
+            t.get::<f64>(r, "sphere_px")?,
+            sig2(t.get(r, "fur_px")?),
+            sig2(flip),
+            sig2(t.get(r, "dssim")?)
+        );
+    }
+    Ok(format!(
+        "The demo sphere baked with 32 shells and `--lods`, seen in a {viewport}-px viewport from \
+         the distance where the viewer switches level (`docs/lod_switch.csv`): FLIP between the two \
+         levels' renders there is at most **{}**.\n\n{table}",
+        sig2(worst)
     ))
 }
 
@@ -332,10 +507,7 @@ fn chart_table(s: &Sources) -> anyhow::Result<String> {
         t += &format!("| {sc} {v} |");
         for n in &ns {
             let e = c.iter().find(|r| r.shells == *n);
-            t += &format!(
-                " {} |",
-                e.map_or("–".into(), |r| sig2(r.error.dssim as f64))
-            );
+            t += &format!(" {} |", e.map_or("–".into(), |r| sig2(r.error.flip as f64)));
         }
         let knee = knee_of(&s.chart, &sc, &v).map_or("–".into(), |k| k.to_string());
         t += &format!(" {knee} | {} |\n", c[0].auto_shells);
@@ -343,12 +515,12 @@ fn chart_table(s: &Sources) -> anyhow::Result<String> {
     Ok(t)
 }
 
-/// Least-squares slope of log(error) against log(N) over the rows with N >= from.
+/// Least-squares slope of log(FLIP) against log(N) over the rows with N >= from.
 fn power(c: &[&Row], from: u32) -> f64 {
     let pts: Vec<(f64, f64)> = c
         .iter()
-        .filter(|r| r.shells >= from && r.error.dssim > 0.0)
-        .map(|r| ((r.shells as f64).ln(), (r.error.dssim as f64).ln()))
+        .filter(|r| r.shells >= from && r.error.flip > 0.0)
+        .map(|r| ((r.shells as f64).ln(), (r.error.flip as f64).ln()))
         .collect();
     let n = pts.len() as f64;
     let (mx, my) = (
@@ -360,36 +532,35 @@ fn power(c: &[&Row], from: u32) -> f64 {
     sxy / sxx
 }
 
-/// knee / auto per view, and how auto compares.
+/// knee / auto per view, and how auto compares: within one charted step (the next count up or
+/// down) of the knee, or further.
 struct AutoVsKnee {
     list: String,
     at: usize,
-    within2: usize,
-    above: Vec<String>,
-    below: Vec<String>,
+    within_step: usize,
+    outside: Vec<String>,
 }
 
 fn auto_vs_knee(rows: &[Row]) -> AutoVsKnee {
+    let ns = counts(rows);
     let mut r = AutoVsKnee {
         list: String::new(),
         at: 0,
-        within2: 0,
-        above: Vec::new(),
-        below: Vec::new(),
+        within_step: 0,
+        outside: Vec::new(),
     };
     let mut parts = Vec::new();
     for (sc, v, knee, auto) in chart::knees(rows).per_view {
         parts.push(format!("{sc} {v} {knee} / {auto}"));
-        let ratio = auto as f64 / knee as f64;
+        let i = ns.iter().position(|&n| n == knee).unwrap_or(0);
+        let (lo, hi) = (ns[i.saturating_sub(1)], ns[(i + 1).min(ns.len() - 1)]);
         if auto == knee {
             r.at += 1;
-        } else if (0.5..=2.0).contains(&ratio) {
-            r.within2 += 1;
-        } else if ratio > 2.0 {
-            r.above
-                .push(format!("the {sc} {v} view ({auto} against {knee})"));
+        }
+        if (lo..=hi).contains(&auto) {
+            r.within_step += 1;
         } else {
-            r.below
+            r.outside
                 .push(format!("the {sc} {v} view ({auto} against {knee})"));
         }
     }
@@ -430,55 +601,80 @@ fn chart_findings(s: &Sources) -> anyhow::Result<String> {
     let ns = counts(rows);
     let (first, last) = (ns[0], *ns.last().context("empty chart")?);
     let vs = views(rows);
-    // The smallest N from which every curve falls.
-    let from = ns
-        .iter()
-        .copied()
-        .find(|&n0| {
-            vs.iter().all(|(sc, v)| {
-                let c = curve(rows, sc, v, false);
-                c.windows(2)
-                    .filter(|w| w[0].shells >= n0)
-                    .all(|w| w[1].error.dssim < w[0].error.dssim)
-            })
-        })
-        .unwrap_or(last);
+    let from = chart::falling_from(rows).unwrap_or(last);
     let slopes: Vec<f64> = vs
         .iter()
         .map(|(sc, v)| power(&curve(rows, sc, v, false), from))
         .collect();
     let mut out = String::new();
+    let at_last = |sc: &str, v: &str| {
+        curve(rows, sc, v, false)
+            .last()
+            .map_or(f64::NAN, |r| r.error.flip as f64)
+    };
     let fronts: Vec<String> = vs
         .iter()
         .filter(|(_, v)| v == "front")
-        .map(|(sc, v)| {
-            let c = curve(rows, sc, v, false);
-            format!("{} ({sc})", sig2(c.last().unwrap().error.dssim as f64))
-        })
+        .map(|(sc, v)| format!("{} ({sc})", sig2(at_last(sc, v))))
         .collect();
+    // Steps at the floor: rising by less than FLAT_FLIP.
+    let mut flat = Vec::new();
+    for (sc, v) in &vs {
+        for fins in [false, true] {
+            for w in curve(rows, sc, v, fins).windows(2) {
+                if w[0].shells >= from && w[1].error.flip >= w[0].error.flip {
+                    flat.push(format!(
+                        "{sc} {v}{} {} → {} ({} → {})",
+                        if fins { " with fins" } else { "" },
+                        w[0].shells,
+                        w[1].shells,
+                        sig3(w[0].error.flip as f64),
+                        sig3(w[1].error.flip as f64)
+                    ));
+                }
+            }
+        }
+    }
     out += &format!(
-        "- **The shell renders converge to the reference**: from N = {from} on every curve falls \
-         monotonically, roughly as a power of N (1 − SSIM ∝ N^{} to N^{}, a least-squares fit on \
-         log axes from N = {from}); at N = {last} the front views are within {} of the reference.",
+        "- **Every curve falls with N from {from} shells on**, with and without fins, roughly as a \
+         power of N (FLIP ∝ N^{} to N^{}, a least-squares fit on log axes from N = {from}); at N = \
+         {last} the front views are FLIP {} from their references.",
         sig2(slopes.iter().cloned().fold(f64::MIN, f64::max)),
         sig2(slopes.iter().cloned().fold(f64::MAX, f64::min)),
         fronts.join(" and ")
     );
+    if !flat.is_empty() {
+        out += &format!(
+            " It no longer falls where it has reached the sphere's floor, the distance of the \
+             converged shell render itself from the volume (table above): {}, a rise under {}.",
+            flat.join(", "),
+            chart::FLAT_FLIP
+        );
+    }
     let rising: Vec<String> = vs
         .iter()
-        .filter(|(sc, v)| {
-            curve(rows, sc, v, false)
+        .flat_map(|(sc, v)| [(sc, v, false), (sc, v, true)])
+        .filter_map(|(sc, v, fins)| {
+            let c = curve(rows, sc, v, fins);
+            let w = c
                 .windows(2)
-                .any(|w| w[1].shells <= from && w[1].error.dssim > w[0].error.dssim)
+                .find(|w| w[1].shells <= from && w[1].error.flip > w[0].error.flip)?;
+            Some(format!(
+                "{sc} {v}{} {} → {} shells: {} → {}",
+                if fins { " with fins" } else { "" },
+                w[0].shells,
+                w[1].shells,
+                sig3(w[0].error.flip as f64),
+                sig3(w[1].error.flip as f64)
+            ))
         })
-        .map(|(sc, v)| format!("{sc} {v}"))
         .collect();
     if !rising.is_empty() {
         out += &format!(
-            " Below {from} shells some curves *rise* with N ({}): a few shells are so \
-             transparent that the image is mostly skin, which resembles the reference's \
-             structure more than half-formed sheets do.",
-            rising.join(", ")
+            " Below {from} shells some close-ups *rise* with N ({}): two near-opaque slabs cover \
+             the surface in the fur's colour, while at four the darker, root-shadowed lower slabs \
+             show between the strands' discs; neither looks like fur.",
+            rising.join("; ")
         );
     }
     out.push('\n');
@@ -500,39 +696,18 @@ fn chart_findings(s: &Sources) -> anyhow::Result<String> {
         knee_summary(rows)
     );
     let avk = auto_vs_knee(rows);
-    let floor = furbake_core::bake::auto::MIN_AUTO_SHELLS;
-    let lifted: Vec<String> = vs
-        .iter()
-        .filter_map(|(sc, v)| {
-            let r = curve(rows, sc, v, false)[0];
-            (r.auto_shells == floor && r.fur_px.ceil() < floor as f32)
-                .then(|| format!("{sc} {v} {} px", sig2(r.fur_px as f64)))
-        })
-        .collect();
     out += &format!(
-        "- **`--shells auto` against the knee** (knee / auto): {}. `auto` sits at the knee in \
-         {} views and within a factor of 2 in {}",
+        "- **`--shells auto` against the knee** (knee / auto): {}. `auto` is within one charted \
+         step of the knee in {} of the {} views ({} at it)",
         avk.list,
-        count_word(avk.at),
-        count_word(avk.within2)
+        count_word(avk.within_step),
+        count_word(vs.len()),
+        count_word(avk.at)
     );
-    if !avk.above.is_empty() {
-        out += &format!("; it over-provisions {}", avk.above.join(" and "));
+    if !avk.outside.is_empty() {
+        out += &format!("; further off in {}", avk.outside.join(" and "));
     }
-    if !avk.below.is_empty() {
-        out += &format!("; it under-provisions {}", avk.below.join(" and "));
-    }
-    out += ".";
-    if !lifted.is_empty() {
-        out += &format!(
-            " Where the fur is short on screen ({}), the 1-px gap rule alone would pick fewer \
-             than {floor} shells; `MIN_AUTO_SHELLS = {floor}` lifts it, because each shell's \
-             alpha does not depend on N, so more shells also make the fur more opaque, not only \
-             finer.",
-            lifted.join(", ")
-        );
-    }
-    out.push('\n');
+    out += ".\n";
     let few = ns.iter().copied().find(|&n| n >= 4).unwrap_or(first);
     let with_fins: Vec<String> = vs
         .iter()
@@ -546,8 +721,8 @@ fn chart_findings(s: &Sources) -> anyhow::Result<String> {
                 .find(|r| r.shells == few)?;
             Some(format!(
                 "{sc} {} vs {}",
-                sig2(b.error.dssim as f64),
-                sig2(a.error.dssim as f64)
+                sig2(b.error.flip as f64),
+                sig2(a.error.flip as f64)
             ))
         })
         .collect();
@@ -562,7 +737,7 @@ fn chart_findings(s: &Sources) -> anyhow::Result<String> {
             let extra = b.fur_triangles - a.fur_triangles;
             let per_shell = a.fur_triangles / few as usize;
             out += &format!(
-                "- **Fins** lower the error at few shells in the front views (N = {few}, with \
+                "- **Fins** change the error at few shells in the front views (N = {few}, FLIP with \
                  fins vs without: {}) and at grazing angles (below). They are not free: on the \
                  {sc} they add {} triangles (about {} shells' worth), which at N = {few} takes \
                  the {v} frame from {:.1} to {:.1} ms on this device.\n",
@@ -579,21 +754,21 @@ fn chart_findings(s: &Sources) -> anyhow::Result<String> {
 
 fn readme_chart(s: &Sources) -> anyhow::Result<String> {
     let avk = auto_vs_knee(&s.chart);
+    let from = chart::falling_from(&s.chart).unwrap_or(0);
     let mut t = format!(
-        "The error falls with N; frame time and file size grow with it; the knee is at {}. \
-         `--shells auto` (marked ▲, never below {} shells) sits at the knee in {} of the {} views \
-         and within a factor of 2 in {}",
+        "FLIP falls with N from {from} shells on in every view, down to a floor; frame time \
+         and file size grow with it; the knee is at {}. `--shells auto` (marked ▲; a gap of up to {} px between \
+         shells on screen, never below {} shells) is within one charted step of the knee in {} \
+         of the {} views ({} at it)",
         knee_summary(&s.chart),
+        furbake_core::bake::auto::DEFAULT_MAX_GAP_PX,
         furbake_core::bake::auto::MIN_AUTO_SHELLS,
-        count_word(avk.at),
+        count_word(avk.within_step),
         count_word(views(&s.chart).len()),
-        count_word(avk.within2)
+        count_word(avk.at)
     );
-    if !avk.above.is_empty() {
-        t += &format!(", and over-provisions {}", avk.above.join(" and "));
-    }
-    if !avk.below.is_empty() {
-        t += &format!(", and under-provisions {}", avk.below.join(" and "));
+    if !avk.outside.is_empty() {
+        t += &format!(", further off in {}", avk.outside.join(" and "));
     }
     t += ".";
     Ok(t)

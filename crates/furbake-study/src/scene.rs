@@ -15,7 +15,13 @@ pub struct Scene {
     pub name: String,
     pub mesh: Mesh,
     pub params: BakeParams,
+    /// The exact sphere (centre, radius) the mesh tessellates, when it is one: its reference is
+    /// then the ray-marched volume (`crate::raymarch`), not a shell render.
+    pub exact_sphere: Option<(Vec3, f32)>,
 }
+
+/// The demo sphere's radius (`demo::default_demo`).
+pub const DEMO_RADIUS: f32 = 1.0;
 
 /// The built-in demo sphere with the demo's noise (`furbake demo`: strands, seed 1, length
 /// 3 % of the diagonal).
@@ -30,6 +36,7 @@ pub fn sphere_scene() -> Scene {
             source: demo::DEMO_SOURCE.into(),
             ..BakeParams::default()
         },
+        exact_sphere: Some((Vec3::ZERO, DEMO_RADIUS)),
     }
 }
 
@@ -57,6 +64,7 @@ pub fn fox_scene(path: &Path) -> anyhow::Result<Scene> {
             source: path.display().to_string(),
             ..BakeParams::default()
         },
+        exact_sphere: None,
     })
 }
 

@@ -37,6 +37,7 @@ fn the_committed_study_files_parse_with_every_column() {
             "{r:?}"
         );
         assert!((0.0..=1.0).contains(&r.error.dssim), "{r:?}");
+        assert!(r.error.flip > 0.0 && r.error.flip <= 1.0, "{r:?}");
     }
     // Every scene and view has both fin settings at every count.
     let n = |f: bool| rows.iter().filter(|r| r.fins == f).count();
@@ -188,4 +189,84 @@ fn the_charted_file_sizes_are_the_current_bakes() {
         checked += 1;
     }
     assert!(checked >= 2, "no sphere rows in docs/study_chart.csv");
+}
+
+/// The committed chart (`docs/study_chart.csv`): against its reference (the ray-marched volume
+/// for the sphere, the converged shell render for the Fox) the FLIP error falls with every
+/// charted step of N from 4 shells on, with and without fins, in every view (a step at the
+/// converged floor may rise by less than `chart::FLAT_FLIP`). From 2 to 4 shells some close-ups
+/// get worse; docs/study.md lists them.
+#[test]
+fn the_charted_error_falls_with_every_shell_count() {
+    let t = Table::read(&repo().join("docs/study_chart.csv")).unwrap();
+    let rows = chart::Row::from_table(&t).unwrap();
+    let mut keys: Vec<(String, String, bool)> = Vec::new();
+    for r in &rows {
+        let k = (r.scene.clone(), r.view.clone(), r.fins);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    assert_eq!(keys.len(), 12, "2 scenes x 3 views x 2 fin settings");
+    for (sc, v, fins) in keys {
+        let mut c: Vec<&chart::Row> = rows
+            .iter()
+            .filter(|r| r.scene == sc && r.view == v && r.fins == fins)
+            .collect();
+        c.sort_by_key(|r| r.shells);
+        let e: Vec<(u32, f32)> = c.iter().map(|r| (r.shells, r.error.flip)).collect();
+        assert!(
+            chart::falls_from(&c, 4),
+            "{sc} {v} fins {fins}: FLIP must fall with N from 4 shells: {e:?}"
+        );
+        // Strictly up to 64: only the last step may sit at the floor.
+        assert!(
+            c.windows(2)
+                .filter(|w| w[1].shells <= 64 && w[0].shells >= 4)
+                .all(|w| w[1].error.flip < w[0].error.flip),
+            "{sc} {v} fins {fins}: {e:?}"
+        );
+        let reference = if sc == "sphere" {
+            chart::Reference::RayMarch
+        } else {
+            chart::Reference::Shells
+        };
+        assert!(c.iter().all(|r| r.reference == reference), "{sc}: {c:?}");
+    }
+    assert!(chart::falling_from(&rows).is_some_and(|n| n <= 4));
+}
+
+/// `--shells auto`, as the core picks it now from each view's fur length on screen, is within
+/// one charted step of the FLIP knee in every view of the committed chart, and is what the
+/// chart marks (a change to the rule that the committed study does not reflect fails here).
+#[test]
+fn shells_auto_is_within_one_step_of_the_knee_in_every_view() {
+    use furbake_core::bake::auto::{auto_shells, DEFAULT_MAX_GAP_PX};
+    let t = Table::read(&repo().join("docs/study_chart.csv")).unwrap();
+    let rows = chart::Row::from_table(&t).unwrap();
+    let mut counts: Vec<u32> = rows.iter().map(|r| r.shells).collect();
+    counts.sort();
+    counts.dedup();
+    let knees = chart::knees(&rows).per_view;
+    assert_eq!(knees.len(), 6, "a knee in every view: {knees:?}");
+    for (sc, v, knee, charted_auto) in &knees {
+        let r = rows
+            .iter()
+            .find(|r| &r.scene == sc && &r.view == v && !r.fins)
+            .unwrap();
+        let auto = auto_shells(r.fur_px, DEFAULT_MAX_GAP_PX).shells;
+        assert_eq!(
+            auto, *charted_auto,
+            "{sc} {v}: the core picks {auto} for {} px, the chart says {charted_auto} (re-run \
+             `furbake study`)",
+            r.fur_px
+        );
+        let i = counts.iter().position(|n| n == knee).unwrap();
+        let lo = counts[i.saturating_sub(1)];
+        let hi = counts[(i + 1).min(counts.len() - 1)];
+        assert!(
+            (lo..=hi).contains(&auto),
+            "{sc} {v}: auto {auto} is more than one step ({lo}..{hi}) from the knee {knee}"
+        );
+    }
 }

@@ -6,36 +6,65 @@ use furbake_study::csv::Table;
 use furbake_study::{chart, scene, stability};
 use furbake_viewer::testing::gpu_or_skip;
 
+/// The chart on the demo sphere, small (64 px): against the ray-marched volume the error falls
+/// with every doubling of N from 4 to 128 shells, with and without fins, in every view; the
+/// 1024-shell render converges to the volume (within the stated FLIP, and closer than 8 shells
+/// by a factor); the instanced reference path draws the bake.
 #[test]
-fn shell_renders_converge_to_the_reference_and_the_reference_path_is_the_bake() {
+fn shell_renders_converge_to_the_ray_marched_volume() {
     let Some(gpu) = gpu_or_skip("convergence") else {
         return;
     };
     let scenes = vec![scene::sphere_scene()];
+    let counts = vec![4, 8, 16, 32, 64, 128];
     let cfg = chart::ChartConfig {
-        shells: vec![2, 8, 32],
-        reference_shells: 256,
+        shells: counts.clone(),
+        reference_shells: 1024,
         size: 64,
         frames: 1,
-        fins: vec![false],
+        supersample: 2,
+        fins: vec![false, true],
+        march: furbake_study::raymarch::March {
+            steps_per_length: 512,
+            ..Default::default()
+        },
+        convergence_shells: vec![],
+        near_half: false,
     };
     let r = chart::measure(gpu, &scenes, &cfg, None, &mut |_| {}).unwrap();
-    assert_eq!(r.rows.len(), 9);
-    for view in ["front", "grazing", "silhouette"] {
-        let e: Vec<f32> = [2, 8, 32]
+    assert_eq!(r.rows.len(), 3 * 2 * counts.len());
+    let flip = |view: &str, fins: bool, n: u32| {
+        r.rows
             .iter()
-            .map(|&n| {
-                r.rows
-                    .iter()
-                    .find(|x| x.view == view && x.shells == n)
-                    .unwrap()
-                    .error
-                    .dssim
-            })
-            .collect();
+            .find(|x| x.view == view && x.fins == fins && x.shells == n)
+            .unwrap()
+            .error
+            .flip
+    };
+    for view in ["front", "grazing", "silhouette"] {
+        for fins in [false, true] {
+            let e: Vec<f32> = counts.iter().map(|&n| flip(view, fins, n)).collect();
+            eprintln!("{view} fins={fins}: FLIP {e:?}");
+            assert!(
+                e.windows(2).all(|w| w[1] < w[0]),
+                "{view}, fins {fins}: FLIP against the volume must fall with N: {e:?}"
+            );
+        }
+    }
+    // What very many shells converge to: the volume, up to the mesh's 64 x 32 tessellation, the
+    // far side of the silhouette and the 8-bit blending (docs/study.md, "Reference").
+    assert_eq!(r.converged.len(), 3);
+    for c in &r.converged {
+        eprintln!(
+            "{} 1024 shells vs the volume: FLIP {}",
+            c.view, c.error.flip
+        );
+        let limit = CONVERGED_FLIP;
+        assert!(c.error.flip < limit, "{c:?}: over {limit}");
+        let n8 = flip(&c.view, false, 8);
         assert!(
-            e[0] > e[1] && e[1] > e[2],
-            "{view}: error must fall with N: {e:?}"
+            c.error.flip < 0.6 * n8,
+            "{c:?}: 1024 shells must be much closer to the volume than 8 ({n8})"
         );
     }
     // The instanced reference path draws exactly what the merged bake draws at the same N.
@@ -44,16 +73,18 @@ fn shell_renders_converge_to_the_reference_and_the_reference_path_is_the_bake() 
     }
     // File size grows with N.
     let size = |n: u32| r.rows.iter().find(|x| x.shells == n).unwrap().file_bytes;
-    assert!(size(2) < size(8) && size(8) < size(32));
+    assert!(size(4) < size(8) && size(8) < size(32));
     // The CSV reads back: one row per measurement, every column filled, the same figures.
     let csv = Table::parse(&chart::table(&r).to_csv()).unwrap();
     assert_eq!(csv.rows.len(), r.rows.len());
     let back = chart::Row::from_table(&csv).unwrap();
     for (a, b) in r.rows.iter().zip(&back) {
         assert_eq!(
-            (&a.scene, &a.view, a.fins, a.shells),
-            (&b.scene, &b.view, b.fins, b.shells)
+            (&a.scene, &a.view, a.fins, a.shells, a.reference),
+            (&b.scene, &b.view, b.fins, b.shells, b.reference)
         );
+        assert_eq!(b.reference, chart::Reference::RayMarch);
+        assert!((a.error.flip - b.error.flip).abs() < 1e-6, "{a:?} vs {b:?}");
         assert!(
             (a.error.dssim - b.error.dssim).abs() < 1e-6,
             "{a:?} vs {b:?}"
@@ -67,6 +98,10 @@ fn shell_renders_converge_to_the_reference_and_the_reference_path_is_the_bake() 
         assert!(b.fur_px > 0.0, "{b:?}");
     }
 }
+
+/// The most FLIP (64 px, every view) a 1024-shell render of the demo sphere may have against
+/// the ray-marched volume.
+const CONVERGED_FLIP: f32 = 0.2;
 
 #[test]
 fn knee_of_a_decreasing_curve() {
@@ -202,5 +237,35 @@ fn degenerate_input_is_a_clear_error_or_a_finite_bake() {
                 "clear message: {m}"
             );
         }
+    }
+}
+
+/// The viewer's switch between two adjacent levels of detail (by on-screen size, with its
+/// hysteresis) is invisible at the distance where it happens: FLIP between the two levels'
+/// renders there stays under 0.05, for every switch of a 32-shell `--lods` bake of the demo
+/// sphere, shrinking and growing.
+#[test]
+fn lod_switches_are_invisible_at_the_switch_distance() {
+    let Some(gpu) = gpu_or_skip("lod switches") else {
+        return;
+    };
+    let rows = furbake_study::lod_switch::switches(
+        gpu,
+        &scene::sphere_scene(),
+        furbake_study::LOD_SWITCH_SHELLS,
+        128,
+        2,
+    )
+    .unwrap();
+    assert!(rows.len() >= 4, "32 / 16 / 8 / ... levels: {rows:?}");
+    for r in &rows {
+        eprintln!(
+            "{} {} -> {} shells at {:.0} px (fur {:.1} px): FLIP {:.4}",
+            r.direction, r.finer_shells, r.coarser_shells, r.sphere_px, r.fur_px, r.error.flip
+        );
+    }
+    for r in &rows {
+        assert!(r.error.flip < 0.05, "a visible switch: {r:?}");
+        assert!(r.error.pixels > 0, "the sphere is in view: {r:?}");
     }
 }

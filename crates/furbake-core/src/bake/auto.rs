@@ -1,16 +1,22 @@
-//! `--shells auto`: the smallest shell count whose spacing on screen stays within the visible
-//! limit. Shells separate into visible lines once the gap between neighbouring shells, seen at a
-//! grazing angle, exceeds about a pixel; the fur's on-screen length over that limit is the count.
+//! `--shells auto`: the smallest shell count whose spacing on screen stays within a gap limit.
+//! Shells separate into visible sheets once the gap between neighbouring shells, seen side-on,
+//! grows past a pixel or two; the fur's on-screen length over the limit is the count.
+//!
+//! The limit is calibrated on `furbake study` (docs/study.md): the count lands within one
+//! charted step (a factor of 2) of the knee of FLIP against cost in every view of the study.
 
 use crate::format::MAX_SHELLS;
 use crate::params::{AutoTarget, FurOnScreen, Shells};
 
-/// Gap between neighbouring shells on screen above which they read as separate sheets (px).
-pub const DEFAULT_MAX_GAP_PX: f32 = 1.0;
-/// The fewest shells `auto` picks. Below 16, the technique's blending (each shell's alpha does
-/// not depend on N) leaves the fur visibly thinner than the reference even where the gaps are
-/// invisible: `furbake study` measured the knee of error against cost at 16–32 shells for
-/// whole-object views whose fur spans only 5–7 px (docs/study.md).
+/// Gap between neighbouring shells on screen (px) that `auto` allows by default. With each
+/// shell at its slab's opacity the look no longer changes with N, so `auto` aims at the knee
+/// of FLIP against cost rather than at invisible gaps: in the study's close-up views (fur 32–82
+/// px on screen) the knee is at 32 shells, a gap of 1.0–2.6 px, geometric mean 1.6
+/// (docs/study.md, "`--shells auto`").
+pub const DEFAULT_MAX_GAP_PX: f32 = 1.5;
+/// The fewest shells `auto` picks. Where the fur spans only a few pixels the gap rule alone
+/// would pick a handful, but the strands' taper still needs layers: the study's whole-object
+/// views (fur 5–7 px on screen) have their FLIP knee at 16 and 32 shells.
 pub const MIN_AUTO_SHELLS: u32 = 16;
 
 pub use crate::params::ViewAssumption;
@@ -30,7 +36,7 @@ pub fn auto_shells(fur_px: f32, max_gap_px: f32) -> AutoShells {
     let reason = if wanted > MAX_SHELLS as f32 {
         format!("fur spans {fur_px:.1} px; {wanted} shells would keep gaps under {max_gap_px} px, capped at {MAX_SHELLS}")
     } else if wanted < MIN_AUTO_SHELLS as f32 {
-        format!("fur spans {fur_px:.1} px; {MIN_AUTO_SHELLS} shells is the fewest that keep its opacity (docs/study.md)")
+        format!("fur spans {fur_px:.1} px; {MIN_AUTO_SHELLS} shells is the fewest auto picks: the strands' taper needs them (docs/study.md)")
     } else {
         format!("fur spans {fur_px:.1} px on screen; {shells} shells keep the gap between shells under {max_gap_px} px")
     };

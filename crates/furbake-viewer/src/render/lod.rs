@@ -6,10 +6,13 @@ use glam::Vec3;
 use crate::camera::OrbitCamera;
 
 /// The largest on-screen distance between neighbouring shells (pixels, the fur seen
-/// side-on) automatic LOD selection accepts: the core's `--shells auto` default
-/// (`--max-gap-px 1`), the gap below which the shell stack still reads as strands; wider
-/// spacing shows the layers as lines.
-pub const MAX_SHELL_SPACING_PX: f32 = 1.0;
+/// side-on) automatic LOD selection accepts: 1/16 px. A switch must not be seen: `furbake
+/// study` measures the FLIP between two adjacent levels at the distance where the viewer
+/// switches (`crates/furbake-study/src/lod_switch.rs`, docs/study.md "LOD switches"), and at a
+/// 1-px spacing (the `--shells auto` gap) it was 0.06–0.10; at 1/16 px every switch of the
+/// demo sphere's 32 / 16 / 8 / 4 levels stays under 0.05. So a level with `s` shells is
+/// drawn once its fur spans under `s / 16` px: 16 shells under 1 px, 4 under 0.25 px.
+pub const MAX_SHELL_SPACING_PX: f32 = 1.0 / 16.0;
 
 /// The window's LOD selection holds the current level until the wanted one is this much
 /// (relative) past a threshold, so a level does not flicker at the boundary.
@@ -44,6 +47,26 @@ pub fn projected_sphere_px(
     let s = (radius / d).clamp(0.0, 0.9999);
     let t = s / (1.0 - s * s).sqrt();
     viewport_h as f32 * t / half
+}
+
+/// The camera distance (eye to `centre`) at which a bounding sphere of `radius` projects to
+/// `sphere_px` pixels in a viewport `viewport_h` high: the inverse of [`projected_sphere_px`].
+pub fn distance_for_sphere_px(fov_y_deg: f32, radius: f32, viewport_h: u32, sphere_px: f32) -> f32 {
+    let half = (fov_y_deg.to_radians() * 0.5).tan();
+    let t = sphere_px.max(1e-6) * half / viewport_h.max(1) as f32;
+    let s = t / (1.0 + t * t).sqrt();
+    radius / s
+}
+
+/// The sphere heights at which [`select_level`] switches between a level and the next coarser
+/// one whose threshold is `threshold_px`: `[shrinking, growing]`. Shrinking, the finer level
+/// holds until the sphere is [`LOD_HYSTERESIS`] below the threshold; growing, the coarser one
+/// holds until it is that much above.
+pub fn switch_points_px(threshold_px: f32) -> [f32; 2] {
+    [
+        threshold_px / (1.0 + LOD_HYSTERESIS),
+        threshold_px / (1.0 - LOD_HYSTERESIS),
+    ]
 }
 
 /// The position of the level to draw: of `forced` level `k` (`levels` are the file's level
@@ -97,9 +120,11 @@ mod tests {
 
     #[test]
     fn levels_follow_the_on_screen_size_with_hysteresis() {
-        // 32 / 16 / 8 shells of a fur 1/50 of the sphere's diameter: 1600 / 800 / 400 px.
+        // 32 / 16 / 8 shells of a fur 1/50 of the sphere's diameter (1/16 px spacing): 100 /
+        // 50 / 25 px. The rest of the test scales them to 1600 / 800 / 400.
         let t = thresholds_px([32, 16, 8], 1.0, 0.04);
-        assert_eq!(t, vec![1600.0, 800.0, 400.0]);
+        assert_eq!(t, vec![100.0, 50.0, 25.0]);
+        let t: Vec<f32> = t.iter().map(|x| x * 16.0).collect();
         assert_eq!(
             select_level(&t, 2000.0, None),
             0,
@@ -122,6 +147,36 @@ mod tests {
         );
         assert_eq!(select_level(&t, 900.0, Some(1)), 0, "grew 12 %: switch");
         assert_eq!(select_level(&[1600.0], 10.0, Some(0)), 0, "one level");
+    }
+
+    #[test]
+    fn the_switch_points_are_where_select_level_switches() {
+        let t = thresholds_px([32, 16, 8], 1.0, 0.04);
+        for k in 0..2 {
+            let [shrink, grow] = switch_points_px(t[k + 1]);
+            // Shrinking from level k: still k just above, k + 1 just below.
+            assert_eq!(select_level(&t, shrink * 1.001, Some(k)), k);
+            assert_eq!(select_level(&t, shrink * 0.999, Some(k)), k + 1);
+            // Growing from level k + 1: still k + 1 just below, k just above.
+            assert_eq!(select_level(&t, grow * 0.999, Some(k + 1)), k + 1);
+            assert_eq!(select_level(&t, grow * 1.001, Some(k + 1)), k);
+        }
+    }
+
+    #[test]
+    fn distance_for_sphere_px_inverts_the_projection() {
+        for px in [20.0, 300.0, 2000.0] {
+            let d = distance_for_sphere_px(40.0, 1.5, 256, px);
+            let cam = OrbitCamera {
+                azimuth_deg: 30.0,
+                elevation_deg: 15.0,
+                distance: d,
+                target: Vec3::ONE,
+                fov_y_deg: 40.0,
+            };
+            let back = projected_sphere_px(&cam, Vec3::ONE, 1.5, 256);
+            assert!((back / px - 1.0).abs() < 1e-4, "{px}: {back}");
+        }
     }
 
     #[test]
