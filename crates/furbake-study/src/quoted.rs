@@ -756,8 +756,8 @@ fn readme_chart(s: &Sources) -> anyhow::Result<String> {
     let avk = auto_vs_knee(&s.chart);
     let from = chart::falling_from(&s.chart).unwrap_or(0);
     let mut t = format!(
-        "FLIP falls with N from {from} shells on in every view, down to a floor; frame time \
-         and file size grow with it; the knee is at {}. `--shells auto` (marked ▲; a gap of up to {} px between \
+        "FLIP falls with N from {from} shells on in every view, down to a floor (below {from}, \
+         some close-ups get worse); frame time and file size grow with it; the knee is at {}. `--shells auto` (marked ▲; a gap of up to {} px between \
          shells on screen, never below {} shells) is within one charted step of the knee in {} \
          of the {} views ({} at it)",
         knee_summary(&s.chart),
