@@ -349,7 +349,7 @@ pub fn files() -> Vec<(&'static str, Vec<u8>)> {
             gltf_edit(|j| j["nodes"][0]["scale"] = json!([1e30, 1e30, 1e30])),
         ),
         ("inf_node_scale.gltf", {
-            // 1e39 is no f32: it parses as infinity.
+            // 1e39 is no f32: the parser refuses it as out of range.
             let g = gltf_edit(|j| j["nodes"][0]["scale"] = json!([7.0, 1.0, 1.0]));
             String::from_utf8(g)
                 .unwrap()

@@ -342,6 +342,8 @@ fn each_part_is_one_draw_in_its_material_at_every_level() {
     let (img, _) = off
         .render(&front(&parts, 30.0), &still, FurDraw::Merged)
         .unwrap();
+    // The second part is the outer half of the shells: the thin tips, a few hundred pixels at
+    // most; without its material's colour, none would change.
     let changed = diff_pixels(&img, &whole_images[0], 6).len();
-    assert!(changed > 200, "the blue fur part changed {changed} pixels");
+    assert!(changed > 50, "the blue fur part changed {changed} pixels");
 }

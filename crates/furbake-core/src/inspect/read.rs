@@ -732,6 +732,13 @@ pub(crate) fn read_material_look(
     let mut undecodable = None;
     let texture = info.as_ref().and_then(|info| {
         let image = info.texture().source();
+        // A texture larger than furbake draws is left out, but it is no broken image.
+        let too_large = image_header(&image, buffers, base_dir).is_ok_and(|(w, h)| {
+            w > crate::format::MAX_TEXTURE_SIZE || h > crate::format::MAX_TEXTURE_SIZE
+        });
+        if too_large {
+            return None;
+        }
         decode_colour_image(&image, buffers, base_dir)
             .map_err(|why| undecodable = Some((image.index(), why)))
             .ok()

@@ -138,6 +138,10 @@ pub fn read(
     let mut attribute_names: Vec<String> = Vec::new();
     let mut size_budget: Vec<(String, u64)> = Vec::new();
     let mut furs: Vec<FurView> = Vec::new();
+    // Each skin's place in the merged view, by (mesh, primitive): (first vertex, count); and
+    // each fur's skin, by its index in `furs`.
+    let mut skins_at: Vec<((usize, usize), usize, usize)> = Vec::new();
+    let mut fur_skins: Vec<(usize, usize)> = Vec::new();
     let mut lod_lists: Vec<Vec<u32>> = Vec::new();
     let mut position_min_max: Option<([f32; 3], [f32; 3])> = None;
     let mut quantized = false;
@@ -297,6 +301,7 @@ pub fn read(
                         material: look(record.material.map(|m| m as usize), &mut warnings),
                     });
                     // The merged view is in scene units: the file's length.
+                    fur_skins.push((s.mesh.index(), record.skin as usize));
                     furs.push(FurView {
                         record: FurPrimitive {
                             length: file_extras.length,
@@ -310,6 +315,7 @@ pub fn read(
                     });
                 } else {
                     // A skin primitive: layer 0, no fur attributes.
+                    skins_at.push(((s.mesh.index(), p.index()), first, count));
                     let colour_uvs = colour_set(&p)
                         .and_then(|set| {
                             read_float_attr::<2>(&p, Semantic::TexCoords(set), buffers)
@@ -367,6 +373,34 @@ pub fn read(
                         m.weights.extend(std::iter::repeat_n([0.0; 4], count));
                     }
                 }
+            }
+        }
+    }
+    // A skin that is its fur's base surface (OBJ, the demo: FORMAT.md "Layout") reads as
+    // version 1's shell 0: the fur's UVs, directions and factors at layer 0.
+    for (view, key) in furs.iter().zip(&fur_skins) {
+        let Some(&(_, skin, count)) = skins_at.iter().find(|(k, _, _)| k == key) else {
+            continue;
+        };
+        let v = view.record.base_vertex_count as usize;
+        let base = |i: usize| -> [f32; 3] {
+            let f = view.first_vertex + i;
+            std::array::from_fn(|c| {
+                m.positions[f][c]
+                    - m.directions[f][c] * view.record.length * m.layers[f] * m.masks[f][0]
+            })
+        };
+        let same = count == v
+            && (0..v).all(|i| {
+                let (a, b) = (base(i), m.positions[skin + i]);
+                (0..3).all(|c| (a[c] - b[c]).abs() <= 1e-5 * (1.0 + b[c].abs()))
+            });
+        if same {
+            for i in 0..v {
+                let f = view.first_vertex + i;
+                m.uvs[skin + i] = m.uvs[f];
+                m.directions[skin + i] = m.directions[f];
+                m.masks[skin + i] = m.masks[f];
             }
         }
     }
