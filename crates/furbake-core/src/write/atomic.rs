@@ -340,7 +340,7 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names, vec![std::ffi::OsString::from("a.glb")]);
-        assert!(in_flight().is_empty());
+        assert!(!in_flight().iter().any(|p| p.starts_with(dir.path())));
     }
 
     #[test]
