@@ -1,6 +1,7 @@
 //! Stock-viewer test: a glTF renderer that is not ours (three.js's stock `GLTFLoader` and
 //! `MeshStandardMaterial`, no custom shader, in headless Chromium on SwiftShader) must show
-//! strands, not stacked opaque sheets (FORMAT.md, "Stock-viewer fallback").
+//! strands, not stacked opaque sheets (FORMAT.md, "Stock-viewer fallback"), in each part's own
+//! colour (FORMAT.md v2 "Colour": COLOR_0 carries it; the fur material's factor is white).
 //!
 //! Each case bakes with the binary into a temp dir and renders four images with
 //! `tests/stock/render.mjs` (512 px, orthographic camera, pure blue background, no antialiasing):
@@ -22,6 +23,12 @@
 //! the predicate, so the test can fail. Every tolerance is a named constant below, with its reason;
 //! each test prints its measured statistics (`-- --nocapture`).
 //!
+//! Colour: the demo's fur has its material's hue and turns grey without vertex colours; the
+//! Fox's fur alone (mode `only:fox_material`) shows its texture's pale chest and tail tip, which
+//! a one-colour bake (`--fur-colour`, the control) lacks; the fur of each of the shared alien's
+//! materials, alone, has that material's hue (or stays grey), and the one-colour control turns
+//! the crystal fur orange.
+//!
 //! Needs Chromium and node + three (`bash tests/stock/setup.sh`). Without them each test prints
 //! why and passes (skips), unless `FURBAKE_REQUIRE_STOCK=1`, where it fails. Set
 //! `FURBAKE_STOCK_OUT=DIR` to keep the renders (DIR/<case>/<mode>.png, render.json).
@@ -32,6 +39,10 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
+
+use common::colour::{
+    hue_distance, hue_saturation, linear_to_srgb8, material_factors, pale_and_orange,
+};
 
 /// One Chromium at a time: SwiftShader is CPU-bound and the CI machine has 2 cores.
 static CHROMIUM: Mutex<()> = Mutex::new(());
@@ -47,6 +58,10 @@ const OUTER_SLACK_PX: f64 = 1.5;
 
 /// Colour tolerance (8-bit) of the base-hue test.
 const HUE_TOLERANCE: i32 = 8;
+
+/// A covered pixel is "fur-coloured" unless its blue exceeds both red and green by more than
+/// this (8-bit): the background is pure blue, and no shipped material is blue-dominated.
+const BLUE_MARGIN: i32 = 32;
 
 /// Coverage that still counts as "fur visible here" for the reach statistic.
 const REACH_COVERAGE: f64 = 0.05;
@@ -89,6 +104,18 @@ const FOX: Tolerances = Tolerances {
     monotone_slack: 0.02,
     max_tip: 0.7,
     control_min: 0.85,
+    min_reach: 0.15,
+};
+
+/// The shared alien: boxes, whose shells cannot cover the ring round a corner (the OPAQUE
+/// control covers ~0.7 of the band) and whose fur, without the COLOR_0 fade, still thins toward
+/// the outer shell there: the tip and overall bounds tighter than the Fox's, the control's lower.
+const ALIEN: Tolerances = Tolerances {
+    overall: (0.05, 0.6),
+    min_taper: 0.10,
+    monotone_slack: 0.02,
+    max_tip: 0.25,
+    control_min: 0.6,
     min_reach: 0.15,
 };
 
@@ -184,14 +211,34 @@ const MODES: [&str; 4] = ["stock", "skin", "opaque", "nofade"];
 
 struct Render {
     info: serde_json::Value,
-    /// `MODES`' images, in order.
+    /// The modes rendered and their images, in order.
+    modes: Vec<String>,
     images: Vec<image::RgbaImage>,
 }
 
 impl Render {
     fn image(&self, mode: &str) -> &image::RgbaImage {
-        &self.images[MODES.iter().position(|m| *m == mode).expect("known mode")]
+        &self.images[self
+            .modes
+            .iter()
+            .position(|m| m == mode)
+            .unwrap_or_else(|| panic!("mode {mode} was not rendered"))]
     }
+}
+
+/// The file name `render.mjs` writes a mode's picture to.
+fn mode_file(mode: &str) -> String {
+    let stem: String = mode
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("{stem}.png")
 }
 
 /// Render size in pixels: 512, or `FURBAKE_STOCK_SIZE` (the tolerances are set at 512).
@@ -202,7 +249,16 @@ fn render_size() -> u32 {
         .unwrap_or(512)
 }
 
-fn render(tools: &Tools, glb: &Path, dir: &Path, view: &str, size: u32) -> Render {
+/// Renders `modes` with `tests/stock/render.mjs` (`MODES` for the strands check; `only:NAME`
+/// shows the fur of the parts whose skin material is NAME, alone).
+fn render_modes(
+    tools: &Tools,
+    glb: &Path,
+    dir: &Path,
+    view: &str,
+    size: u32,
+    modes: &[&str],
+) -> Render {
     let _one = CHROMIUM.lock().unwrap_or_else(|e| e.into_inner());
     let o = Command::new(&tools.node)
         .arg(&tools.script)
@@ -212,7 +268,7 @@ fn render(tools: &Tools, glb: &Path, dir: &Path, view: &str, size: u32) -> Rende
             "--size",
             &size.to_string(),
             "--modes",
-            &MODES.join(","),
+            &modes.join(","),
             "--view",
             view,
         ])
@@ -229,15 +285,19 @@ fn render(tools: &Tools, glb: &Path, dir: &Path, view: &str, size: u32) -> Rende
     let info: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("render.json")).expect("render.json"))
             .expect("render.json is JSON");
-    let images = MODES
+    let images = modes
         .iter()
         .map(|m| {
-            image::open(dir.join(format!("{m}.png")))
+            image::open(dir.join(mode_file(m)))
                 .expect("render PNG")
                 .to_rgba8()
         })
         .collect();
-    Render { info, images }
+    Render {
+        info,
+        modes: modes.iter().map(|m| m.to_string()).collect(),
+        images,
+    }
 }
 
 /// Exact squared Euclidean distance transform (Felzenszwalb & Huttenlocher) of `seed` pixels.
@@ -313,12 +373,14 @@ struct Coverage {
     /// Fraction of the pixels farther than `length + 3 px` from the skin that are covered
     /// (must be ~0: nothing outside the outer shell).
     outside: f64,
-    /// Of the covered band pixels, the fraction that is fur-coloured: red above blue (not the
-    /// blue background, not a blue-dominated colour).
+    /// Of the covered band pixels, the fraction that is fur-coloured: not blue-dominated (blue
+    /// at most [`BLUE_MARGIN`] above both red and green), i.e. not the background's hue.
     fur_coloured: f64,
     /// Of the covered band pixels, the fraction with the base colour's hue (`[0.8, 0.5, 0.3]`,
     /// orange-brown): `r >= g >= b` within `HUE_TOLERANCE`.
     base_hue: f64,
+    /// Mean sRGB colour (0..255) of the covered band pixels.
+    mean_rgb: [f64; 3],
 }
 
 #[derive(Debug)]
@@ -397,6 +459,7 @@ fn band_stats(r: &Render) -> BandStats {
             0usize,
             0usize,
         );
+        let mut sum = [0f64; 3];
         for i in 0..w * h {
             if skin[i] || !cov[i] {
                 continue;
@@ -410,8 +473,11 @@ fn band_stats(r: &Render) -> BandStats {
                 c += 1;
                 bins[bin_of(d)] += 1;
                 let (r_, g_, b_) = (px[i * 4] as i32, px[i * 4 + 1] as i32, px[i * 4 + 2] as i32);
-                fur += (r_ > b_) as usize;
+                fur += (b_ <= r_.max(g_) + BLUE_MARGIN) as usize;
                 hue += (r_ + HUE_TOLERANCE >= g_ && g_ + HUE_TOLERANCE >= b_) as usize;
+                for (k, v) in [r_, g_, b_].into_iter().enumerate() {
+                    sum[k] += v as f64;
+                }
             }
         }
         let profile: Vec<f64> = (0..nprof).map(|p| frac(prof[p], prof_n[p])).collect();
@@ -429,6 +495,7 @@ fn band_stats(r: &Render) -> BandStats {
             outside: frac(far, far_n),
             fur_coloured: frac(fur, c),
             base_hue: frac(hue, c),
+            mean_rgb: sum.map(|v| v / c.max(1) as f64),
         }
     };
     BandStats {
@@ -469,13 +536,12 @@ fn shows_strands(c: &Coverage, t: &Tolerances) -> Result<(), String> {
     Ok(())
 }
 
-fn keep(case: &str, dir: &Path) {
+fn keep_modes(case: &str, dir: &Path, modes: &[&str]) {
     if let Some(out) = std::env::var_os("FURBAKE_STOCK_OUT") {
         let dst = PathBuf::from(out).join(case);
         std::fs::create_dir_all(&dst).expect("create FURBAKE_STOCK_OUT");
-        for m in MODES {
-            std::fs::copy(dir.join(format!("{m}.png")), dst.join(format!("{m}.png")))
-                .expect("copy render");
+        for m in modes {
+            std::fs::copy(dir.join(mode_file(m)), dst.join(mode_file(m))).expect("copy render");
         }
         std::fs::copy(dir.join("render.json"), dst.join("render.json")).expect("copy render.json");
     }
@@ -489,6 +555,19 @@ fn check(
     view: &str,
     t: &Tolerances,
 ) -> BandStats {
+    check_with(case, tools, input, bake_args, view, t, &[]).0
+}
+
+/// [`check`], rendering `extra` modes too; returns the render with the statistics.
+fn check_with(
+    case: &str,
+    tools: &Tools,
+    input: Option<&Path>,
+    bake_args: &[&str],
+    view: &str,
+    t: &Tolerances,
+    extra: &[&str],
+) -> (BandStats, Render) {
     let tmp = tempfile::tempdir().expect("temp dir");
     let glb = tmp.path().join(format!("{case}.glb"));
     let mut args: Vec<&str> = Vec::new();
@@ -501,8 +580,9 @@ fn check(
     bake(&glb, &args);
     let dir = tmp.path().join("render");
     let size = render_size();
-    let r = render(tools, &glb, &dir, view, size);
-    keep(case, &dir);
+    let modes: Vec<&str> = MODES.iter().chain(extra).copied().collect();
+    let r = render_modes(tools, &glb, &dir, view, size, &modes);
+    keep_modes(case, &dir, &modes);
 
     // The renderer is stock: the loader's own materials, MASK as alphaTest, COLOR_0 as vertex colours.
     for m in r.info["fur_materials"].as_array().expect("fur_materials") {
@@ -524,6 +604,18 @@ fn check(
             "{case}: fur not alpha-tested (MASK): {m}"
         );
         assert_eq!(m["transparent"], false, "{case}: {m}");
+        // FORMAT.md v2 "Colour": the fur's colour is COLOR_0's; its material factor is white.
+        let colour: Vec<f64> = m["colour"]
+            .as_array()
+            .expect("colour")
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(
+            colour,
+            [1.0, 1.0, 1.0],
+            "{case}: the fur material's base colour factor is not white: {m}"
+        );
     }
     assert_eq!(r.info["gl"]["webgl2"], true, "{case}: {}", r.info["gl"]);
 
@@ -531,8 +623,8 @@ fn check(
     let line = |name: &str, c: &Coverage| {
         println!(
             "stock_viewer {case} {name:>6}: band coverage {:.3}, bins [root, mid, tip] {:.3?}, visible reach {:.2} of \
-             the length, farthest {:.1} px, outside {:.4}, fur-coloured {:.3}, base hue {:.3}",
-            c.overall, c.bins, c.reach, c.farthest_px, c.outside, c.fur_coloured, c.base_hue
+             the length, farthest {:.1} px, outside {:.4}, fur-coloured {:.3}, base hue {:.3}, mean sRGB {:.0?}",
+            c.overall, c.bins, c.reach, c.farthest_px, c.outside, c.fur_coloured, c.base_hue, c.mean_rgb
         );
         println!(
             "stock_viewer {case} {name:>6}: coverage per px from the skin (1, 2, ...) {:.2?}",
@@ -595,7 +687,7 @@ fn check(
         s.stock.fur_coloured > 0.95,
         "{case}: covered band pixels are not fur-coloured: {s:?}"
     );
-    s
+    (s, r)
 }
 
 #[test]
@@ -640,11 +732,49 @@ fn stock_threejs_fox_shows_strands() {
     );
 }
 
+/// Mean sRGB colour and count of every pixel of `img` that is not the background.
+fn mean_covered(r: &Render, mode: &str) -> ([f64; 3], usize) {
+    let bg: Vec<i32> = r.info["background"]
+        .as_array()
+        .expect("background")
+        .iter()
+        .map(|v| v.as_i64().unwrap() as i32)
+        .collect();
+    let (mut sum, mut n) = ([0f64; 3], 0usize);
+    for p in r.image(mode).pixels() {
+        if (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE) {
+            for c in 0..3 {
+                sum[c] += p.0[c] as f64;
+            }
+            n += 1;
+        }
+    }
+    (sum.map(|v| v / n.max(1) as f64), n)
+}
+
+/// Every pixel of `img` that is not the background, sRGB.
+fn covered_pixels(img: &image::RgbaImage, r: &Render) -> Vec<[i32; 3]> {
+    let bg: Vec<i32> = r.info["background"]
+        .as_array()
+        .expect("background")
+        .iter()
+        .map(|v| v.as_i64().unwrap() as i32)
+        .collect();
+    img.pixels()
+        .filter(|p| (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE))
+        .map(|p| [p.0[0] as i32, p.0[1] as i32, p.0[2] as i32])
+        .collect()
+}
+
 /// A stock viewer multiplies the noise texture's RGB into the base colour, so the texture must
 /// be grey (FORMAT.md) or the fur changes hue. This failed while strands noise stored data in RGB.
+/// The demo's material is the default base colour, and with version 2 the fur's colour is
+/// COLOR_0's (its material factor is white): without vertex colours the fur is grey.
 #[test]
 fn stock_threejs_fur_has_the_base_colour_hue() {
     let Some(tools) = tools() else { return };
+    // The demo's skin material: the technique's default base colour (linear 0.8, 0.5, 0.3).
+    let (want_hue, _) = hue_saturation(linear_to_srgb8([0.8, 0.5, 0.3]));
     for (case, kind) in [("hue_classic", "classic"), ("hue_strands", "strands")] {
         let s = check(case, &tools, None, &["--noise", kind], "front", &SPHERE);
         assert!(
@@ -652,7 +782,183 @@ fn stock_threejs_fur_has_the_base_colour_hue() {
             "{case}: only {:.3} of the fur has the base colour's hue",
             s.stock.base_hue
         );
+        let (hue, sat) = hue_saturation(s.stock.mean_rgb);
+        let (_, grey) = hue_saturation(s.nofade.mean_rgb);
+        println!(
+            "{case}: mean fur hue {hue:.0} deg (material {want_hue:.0}), saturation {sat:.2}; without COLOR_0 {grey:.2}"
+        );
+        assert!(
+            hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.25,
+            "{case}: the fur is not the material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2}"
+        );
+        assert!(
+            grey < 0.1,
+            "{case}: without COLOR_0 the fur still has colour (saturation {grey:.2}): the colour is not COLOR_0's"
+        );
     }
+}
+
+/// How far (degrees) the mean hue of a part's stock fur may be from its material's: the root
+/// shadow (a brown tint toward the roots) and the lights shift it.
+const MAX_HUE_ERROR: f64 = 20.0;
+
+/// The Fox's fur takes its texture's colours through COLOR_0: its white chest and tail tip show
+/// as pale fur beside the orange (the fur alone, its skin hidden); a bake with one
+/// `--fur-colour` (the control) has none.
+#[test]
+fn stock_threejs_fox_fur_has_the_texture_colours() {
+    let Some(fox) = common::fox_or_skip("stock_threejs_fox_fur_has_the_texture_colours") else {
+        return;
+    };
+    let Some(tools) = tools() else { return };
+    const FUR_ALONE: &str = "only:fox_material";
+    let (_, r) = check_with(
+        "fox_texture",
+        &tools,
+        Some(&fox),
+        &["--length-rel", "0.02"],
+        "side",
+        &FOX,
+        &[FUR_ALONE],
+    );
+    let (pale, orange) = pale_and_orange(&covered_pixels(r.image(FUR_ALONE), &r));
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let glb = tmp.path().join("fox_one_colour.glb");
+    bake(
+        &glb,
+        &[
+            fox.to_str().unwrap(),
+            "--length-rel",
+            "0.02",
+            "--fur-colour",
+            "0.8,0.5,0.3",
+        ],
+    );
+    let dir = tmp.path().join("render");
+    let c = render_modes(&tools, &glb, &dir, "side", render_size(), &[FUR_ALONE]);
+    keep_modes("fox_one_colour", &dir, &[FUR_ALONE]);
+    let (c_pale, c_orange) = pale_and_orange(&covered_pixels(c.image(FUR_ALONE), &c));
+    println!(
+        "Fox fur alone: pale {pale:.3}, orange {orange:.3}; control (--fur-colour): pale {c_pale:.3}, orange {c_orange:.3}"
+    );
+    assert!(
+        pale > 0.03 && orange > 0.3,
+        "the Fox's fur does not show its texture's colours (pale {pale:.3}, orange {orange:.3})"
+    );
+    assert!(
+        c_pale < pale / 4.0,
+        "the control with one fur colour shows as much pale fur ({c_pale:.3} vs {pale:.3}): the measure cannot fail"
+    );
+}
+
+/// Each of the shared alien's 18 surfaces has its own fur primitive, coloured by COLOR_0 from
+/// its own material: the fur of each material's parts, alone, has that material's hue
+/// (crystal green, metalRed orange) or stays grey (metal, metalDark, dark), and a bake with one
+/// `--fur-colour` (the control) turns the crystal fur orange.
+#[test]
+fn stock_threejs_alien_parts_show_their_materials_colours() {
+    let alien = common::repo_root().join("../shared/assets/alien.glb");
+    if !alien.is_file() {
+        assert!(
+            std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
+            "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
+            alien.display()
+        );
+        skip_note(&format!("SKIPPED alien stock test: no {}", alien.display()));
+        return;
+    }
+    let Some(tools) = tools() else { return };
+    let gltf = gltf::Gltf::open(&alien).expect("alien.glb");
+    let materials = material_factors(&alien);
+    let surfaces: usize = gltf
+        .meshes()
+        .map(|m| {
+            m.primitives()
+                .filter(|p| p.mode() == gltf::mesh::Mode::Triangles)
+                .count()
+        })
+        .sum();
+    let only: Vec<String> = materials.iter().map(|(n, _)| format!("only:{n}")).collect();
+    let only_refs: Vec<&str> = only.iter().map(|s| s.as_str()).collect();
+    let (_, r) = check_with(
+        "alien",
+        &tools,
+        Some(&alien),
+        &[],
+        "front",
+        &ALIEN,
+        &only_refs,
+    );
+    let parts = r.info["fur_parts"].as_array().expect("fur_parts");
+    assert_eq!(
+        parts.len(),
+        surfaces,
+        "one fur primitive per surface: {parts:?}"
+    );
+    let luma = |c: [f64; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    let mut lumas = Vec::new();
+    for (name, factor) in &materials {
+        let (mean, n) = mean_covered(&r, &format!("only:{name}"));
+        lumas.push((name.clone(), luma(mean), luma(*factor)));
+        let want = linear_to_srgb8(*factor);
+        let (want_hue, want_sat) = hue_saturation(want);
+        let (hue, sat) = hue_saturation(mean);
+        println!(
+            "alien {name}: fur alone {n} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0}, saturation {want_sat:.2})"
+        );
+        assert!(n > 200, "{name}: its fur covers only {n} px");
+        if want_sat > 0.3 {
+            assert!(
+                hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.5 * want_sat,
+                "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2} vs {want_sat:.2}"
+            );
+        } else {
+            assert!(
+                sat < want_sat + 0.15,
+                "{name}: a grey material's fur has colour: saturation {sat:.2} vs {want_sat:.2}"
+            );
+        }
+    }
+    // The grey materials' fur keeps their order of lightness (metalDark is lighter than dark).
+    let of = |n: &str| {
+        lumas
+            .iter()
+            .find(|l| l.0 == n)
+            .map(|l| l.1)
+            .expect("material")
+    };
+    assert!(
+        of("metalDark") > of("dark") + 5.0,
+        "metalDark's fur is not lighter than dark's: {lumas:?}"
+    );
+    // Control: one fur colour for every part.
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let glb = tmp.path().join("alien_one_colour.glb");
+    bake(
+        &glb,
+        &[alien.to_str().unwrap(), "--fur-colour", "0.8,0.5,0.3"],
+    );
+    let dir = tmp.path().join("render");
+    let c = render_modes(
+        &tools,
+        &glb,
+        &dir,
+        "front",
+        render_size(),
+        &["stock", "only:crystal"],
+    );
+    let (mean, _) = mean_covered(&c, "only:crystal");
+    let (hue, _) = hue_saturation(mean);
+    let crystal = materials
+        .iter()
+        .find(|(n, _)| n == "crystal")
+        .expect("a crystal material");
+    let (want_hue, _) = hue_saturation(linear_to_srgb8(crystal.1));
+    println!("alien crystal with --fur-colour (control): mean sRGB {mean:.0?}, hue {hue:.0}");
+    assert!(
+        hue_distance(hue, want_hue) > 3.0 * MAX_HUE_ERROR,
+        "the control with one fur colour still has crystal's hue: the measure cannot fail"
+    );
 }
 
 #[test]
@@ -683,6 +989,7 @@ fn strands_predicate_rejects_sheets_and_nothing() {
         outside: 0.0,
         fur_coloured: 1.0,
         base_hue: 1.0,
+        mean_rgb: [0.0; 3],
     };
     assert!(shows_strands(&c(0.4, [0.7, 0.4, 0.1]), &SPHERE).is_ok());
     assert!(

@@ -13,13 +13,20 @@
 //! - **The Fox's Walk** changes the picture, the fur follows the legs (the fringe stays within
 //!   the fur's reach of the posed skin, and the walking frame agrees with `furbake view
 //!   --animation Walk` at the same time).
+//! - **Each part's own colour** (FORMAT.md v2 "Colour"): the Fox's fur follows its texture
+//!   (per-block whiteness of the fur alone correlates with the skin's under it; a one-colour
+//!   bake is the control); each of the shared alien's materials gives its parts' fur its hue
+//!   (mean hue of that fur alone against the material's; a `base_colour` override is the
+//!   control), and the alien's silhouette is `furbake view`'s.
 //! - **One draw call per fur primitive** (`renderer.info.render.calls`, with and without the
-//!   fur), and **no console message** at all (WebGL errors and warnings, shader logs, page
-//!   errors) and `gl.getError() == NO_ERROR` after every frame.
+//!   fur; the alien: 18 skins + 18 fur primitives), and **no console message** at all (WebGL
+//!   errors and warnings, shader logs, page errors) and `gl.getError() == NO_ERROR` after
+//!   every frame.
 //!
 //! Needs node, Chromium, `npm ci` in engines/three and tests/three (`bash tests/three/setup.sh`).
 //! Without them each test prints why and passes, unless `FURBAKE_REQUIRE_STOCK=1` (CI), where it
-//! fails. The Fox tests need `../shared/assets/Fox.glb` (required by `FURBAKE_REQUIRE_ASSETS=1`).
+//! fails. The Fox and alien tests need `../shared/assets/Fox.glb` and `alien.glb` (required by
+//! `FURBAKE_REQUIRE_ASSETS=1`).
 //! `FURBAKE_THREE_OUT=DIR` keeps every picture (DIR/<case>/...). Run:
 //! `FURBAKE_REQUIRE_STOCK=1 cargo test --test three_port -- --nocapture`.
 
@@ -29,6 +36,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 
+use common::colour::{hue_distance, hue_saturation, linear_to_srgb8, material_factors};
 use common::{furbake_ok, render_with, repo_root, shared_fox};
 
 /// One Chromium at a time: SwiftShader is CPU-bound and CI has 2 cores.
@@ -124,14 +132,14 @@ fn fox_or_skip() -> Option<PathBuf> {
 /// One picture of the port: viewer.html's query and a script run in the page before the frame
 /// (`v` is `window.furbakeViewer`).
 struct Shot {
-    name: &'static str,
+    name: String,
     query: Vec<(&'static str, String)>,
     script: String,
 }
 
-fn shot(name: &'static str, query: &[(&'static str, &str)], script: &str) -> Shot {
+fn shot(name: &str, query: &[(&'static str, &str)], script: &str) -> Shot {
     Shot {
-        name,
+        name: name.to_string(),
         query: query.iter().map(|(k, v)| (*k, v.to_string())).collect(),
         script: script.to_string(),
     }
@@ -206,7 +214,7 @@ fn run_port_allowing(
     };
     // No WebGL error or warning, no shader log, no page error, in any shot.
     for s in shots {
-        let r = port.shot(s.name);
+        let r = port.shot(&s.name);
         assert_eq!(r["glError"], 0, "{}: gl.getError() after the frame", s.name);
         let console: Vec<_> = r["console"]
             .as_array()
@@ -466,6 +474,9 @@ fn extras(model: &Path) -> serde_json::Value {
 // ---- the demo sphere ---------------------------------------------------------------------
 
 const SKIN_ONLY: &str = "v.showFur(false);";
+
+/// Hides every skin primitive (the fur alone).
+const FUR_ALONE: &str = "for (const p of v.state.fur.parts) if (p.skin) p.skin.visible = false;";
 
 /// The interactive page (test=0): after a few frames, the names of the panel's controls.
 const PANEL: &str = "await new Promise((r) => setTimeout(r, 1500));
@@ -854,18 +865,27 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     let _keep = KeepOnDrop("fox", dir.to_path_buf());
-    let model = dir.join("fox_fur.glb");
-    furbake_ok(&[
-        "bake",
-        fox.to_str().unwrap(),
-        "--length-rel",
-        "0.02",
-        "--shells",
-        "24",
-        "--quiet",
-        "-o",
-        model.to_str().unwrap(),
-    ]);
+    // Two bakes: the Fox's own colours (its texture, at TEXCOORD_3) and one fur colour for
+    // every part (`--fur-colour`, the technique's default base colour).
+    let bake = |name: &str, extra: &[&str]| -> PathBuf {
+        let out = dir.join(name);
+        let mut args = vec![
+            "bake",
+            fox.to_str().unwrap(),
+            "--length-rel",
+            "0.02",
+            "--shells",
+            "24",
+            "--quiet",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        furbake_ok(&args);
+        out
+    };
+    let textured = bake("fox_fur.glb", &[]);
+    let model = bake("fox_fur_one_colour.glb", &["--fur-colour", "0.8,0.5,0.3"]);
     let cam = "90,10";
     let q = |anim: &'static str, time: &'static str| -> Vec<(&'static str, &'static str)> {
         vec![
@@ -883,12 +903,62 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
         shot("walk_skin", &q("Walk", "0.35"), SKIN_ONLY),
         shot("walk_late", &q("Walk", "0.7"), NO_LAG),
         shot("walk_lag", &q("Walk", "0.35"), ""),
+        shot("fur_alone", &q("none", "0"), FUR_ALONE),
     ];
     shots.push(shot("interactive", &[("test", "0")], PANEL));
     for s in &mut shots {
         s.query.push(("size", size_arg()));
     }
     let port = run_port(&tools, &model, &shots, dir);
+    let mut tshots = vec![
+        shot("rest", &q("none", "0"), ""),
+        shot("walk", &q("Walk", "0.35"), NO_LAG),
+        shot("fur_alone", &q("none", "0"), FUR_ALONE),
+    ];
+    for s in &mut tshots {
+        s.query.push(("size", size_arg()));
+    }
+    let tdir = dir.join("textured");
+    std::fs::create_dir_all(&tdir).unwrap();
+    let tport = run_port(&tools, &textured, &tshots, &tdir);
+    // The Fox's fur takes its texture's colours (FORMAT.md v2 "Colour"): where the skin under
+    // it is white (chest, tail tip) or dark (legs) so is the fur; the one-colour bake (the
+    // control) follows it much less.
+    let d = &tport.shot("rest")["describe"]["meshes"][0];
+    assert_eq!(
+        (d["colour"].as_str(), d["skinMaterial"].as_str()),
+        (Some("material"), Some("fox_material")),
+        "the Fox's fur takes its skin material's colour: {d}"
+    );
+    assert_eq!(
+        port.shot("rest")["describe"]["meshes"][0]["colour"],
+        "base_colour",
+        "--fur-colour: the fur takes base_colour"
+    );
+    // The skin is the input's own primitive and material in both bakes: the same texture.
+    let skin = port.image("rest_skin");
+    let (r, blocks) = whiteness_correlation(&tport.image("fur_alone"), &skin);
+    let (c_r, _) = whiteness_correlation(&port.image("fur_alone"), &skin);
+    println!(
+        "Fox fur alone vs its skin's texture: whiteness correlation {r:.3} over {blocks} blocks; one fur colour (control) {c_r:.3}"
+    );
+    assert!(
+        r >= MIN_TEXTURE_CORRELATION,
+        "the Fox's fur does not follow its texture's colours: r = {r:.3}"
+    );
+    assert!(
+        c_r < MIN_TEXTURE_CORRELATION,
+        "the one-colour control follows the texture as much (r = {c_r:.3}): the measure cannot fail"
+    );
+    // The same geometry whatever the colour: the textured bake covers the one-colour's pixels.
+    for name in ["rest", "walk"] {
+        let iou = mask_iou(&tport.image(name), &port.image(name));
+        println!("Fox {name}: textured vs one colour, mask IoU {iou:.3}");
+        assert!(
+            iou >= MIN_MASK_IOU,
+            "Fox {name}: the colour changed the coverage: IoU {iou:.3}"
+        );
+    }
     assert_panel(&port, &["animation"]);
     let meshes = port.shot("rest")["describe"]["meshes"]
         .as_array()
@@ -1023,102 +1093,338 @@ fn rewrite_glb(src: &Path, dst: &Path, edit: impl FnOnce(&mut serde_json::Value)
     std::fs::write(dst, out).unwrap();
 }
 
-/// A file shaped like the format's planned version 2 (several fur primitives, one per material,
-/// each with its own extras and colour; keys this module does not know): the port draws every
-/// fur primitive with its own parameters, one draw call each, and says the version is newer.
+/// A file that says it is a later format version (with keys this module does not know) is
+/// drawn by version 2's rules, with one note saying so; dispose() gives every primitive its
+/// own material back.
 #[test]
-fn three_port_draws_a_later_format_with_several_fur_primitives() {
+fn three_port_reads_a_later_format_with_a_note() {
     let Some(tools) = tools() else { return };
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
-    let _keep = KeepOnDrop("format_v2", dir.to_path_buf());
-    let v1 = dir.join("v1.glb");
+    let _keep = KeepOnDrop("format_later", dir.to_path_buf());
+    let v2 = dir.join("v2.glb");
     furbake_ok(&[
         "bake",
         "--noise",
         "strands",
         "--quiet",
         "-o",
-        v1.to_str().unwrap(),
+        v2.to_str().unwrap(),
     ]);
-    let v2 = dir.join("v2.glb");
-    rewrite_glb(&v1, &v2, |j| {
-        let fur_material = j["meshes"][0]["primitives"][1]["material"]
-            .as_u64()
-            .unwrap() as usize;
-        let mut second = j["materials"][fur_material].clone();
-        second["name"] = serde_json::json!("furbake_fur_blue");
-        let mut extras = second["extras"]["furbake"].clone();
-        extras["format_version"] = serde_json::json!(2);
-        extras["shader_defaults"]["base_colour"] = serde_json::json!([0.1, 0.2, 0.9]);
-        extras["fur_uv"] = serde_json::json!("TEXCOORD_0");
-        second["extras"]["furbake"] = extras;
-        j["materials"][fur_material]["extras"]["furbake"]["format_version"] = serde_json::json!(2);
-        let materials = j["materials"].as_array_mut().unwrap();
-        materials.push(second);
-        let blue = materials.len() - 1;
-        let mut prim = j["meshes"][0]["primitives"][1].clone();
-        prim["material"] = serde_json::json!(blue);
-        j["meshes"][0]["primitives"]
-            .as_array_mut()
-            .unwrap()
-            .push(prim);
-        let e = &mut j["meshes"][0]["extras"]["furbake"];
-        e["format_version"] = serde_json::json!(2);
-        e["primitives"] = serde_json::json!({ "skin": 0, "fur": [1, 2] });
+    let v3 = dir.join("v3.glb");
+    rewrite_glb(&v2, &v3, |j| {
+        let later = |f: &mut serde_json::Value| {
+            f["format_version"] = serde_json::json!(3);
+            f["a_later_key"] = serde_json::json!({ "unknown": true });
+        };
+        for m in j["meshes"].as_array_mut().unwrap() {
+            later(&mut m["extras"]["furbake"]);
+        }
+        for m in j["materials"].as_array_mut().unwrap() {
+            if m["extras"]["furbake"].is_object() {
+                later(&mut m["extras"]["furbake"]);
+            }
+        }
     });
     let mut shots = vec![
         shot("v2", &[("camera", "30,15"), ("skin", "furbake")], ""),
         shot(
-            "v2_first_only",
+            "disposed",
             &[("camera", "30,15"), ("skin", "furbake")],
-            "v.state.fur.meshes[1].visible = false;",
+            "v.state.fur.dispose();
+             const kinds = [];
+             v.state.root.traverse((o) => { if (o.isMesh) kinds.push([o.material.name, !!o.material.isFurbakeMaterial]); });
+             return kinds;",
         ),
     ];
-    shots.push(shot(
-        "disposed",
-        &[("camera", "30,15"), ("skin", "furbake")],
-        "v.state.fur.dispose();
-         const kinds = [];
-         v.state.root.traverse((o) => { if (o.isMesh) kinds.push([o.material.name, !!o.material.isFurbakeMaterial]); });
-         return kinds;",
-    ));
     for s in &mut shots {
         s.query.push(("size", size_arg()));
     }
-    let port = run_port_allowing(&tools, &v2, &shots, dir, |line| {
-        line["type"] == "info"
+    let v2dir = dir.join("v2");
+    std::fs::create_dir_all(&v2dir).unwrap();
+    let port2 = run_port(&tools, &v2, &shots[..1], &v2dir);
+    let notes = std::sync::atomic::AtomicUsize::new(0);
+    let port = run_port_allowing(&tools, &v3, &shots, dir, |line| {
+        let note = line["type"] == "info"
             && line["text"]
                 .as_str()
                 .unwrap_or("")
-                .contains("format_version 2")
+                .contains("format_version 3 is newer");
+        if note {
+            notes.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+        note
     });
-    let d = &port.shot("v2")["describe"];
-    assert_eq!(d["furPrimitives"], 2, "both fur primitives found: {d}");
     assert_eq!(
-        port.calls("v2"),
-        3,
-        "skin + one draw call per fur primitive"
+        notes.load(std::sync::atomic::Ordering::Relaxed),
+        2,
+        "one note per page that loads the later file"
     );
-    assert_eq!(port.calls("v2_first_only"), 2);
+    assert_eq!(port.calls("v2"), 2, "skin + one fur draw");
+    let same = agreement(&port.image("v2"), &port2.image("v2"));
+    println!(
+        "format_version 3 vs 2: RMSE {:.4} / {:.4}",
+        same.pixel, same.block
+    );
+    assert!(
+        same.pixel < 1e-3,
+        "the later file draws differently: {same:?}"
+    );
     // dispose() gives every primitive its own material back.
     let kinds = &port.shot("disposed")["value"];
     println!("after dispose: {kinds}");
     let kinds = kinds.as_array().unwrap();
-    assert_eq!(kinds.len(), 3, "{kinds:?}");
+    assert_eq!(kinds.len(), 2, "{kinds:?}");
     assert!(
         kinds.iter().all(|k| k[1] == false),
         "a furbake material is left after dispose: {kinds:?}"
     );
-    // The second primitive's own base colour (blue) shows: the picture is bluer than with the
-    // first primitive alone.
-    let blue = |img: &image::RgbaImage| {
-        img.pixels().map(|p| p[2] as f64 - p[0] as f64).sum::<f64>() / img.pixels().len() as f64
+}
+
+// ---- many surfaces: the alien ------------------------------------------------------------
+
+/// Pearson correlation, over 8 × 8 blocks at least half covered in both, of the blocks' mean
+/// whiteness (smallest channel over largest) in `fur` and in `skin`: whether the fur's colour
+/// follows the skin texture under it (white chest, orange back, dark legs). Whiteness hardly
+/// changes with the light's strength, so shading alone correlates little.
+fn whiteness_correlation(fur: &image::RgbaImage, skin: &image::RgbaImage) -> (f64, usize) {
+    let block = |img: &image::RgbaImage, bx: u32, by: u32| -> Option<f64> {
+        let (mut s, mut n) = (0.0, 0);
+        for y in by..by + 8 {
+            for x in bx..bx + 8 {
+                if is_object(img, x, y) {
+                    let p = img.get_pixel(x, y);
+                    let (max, min) = (p[0].max(p[1]).max(p[2]), p[0].min(p[1]).min(p[2]));
+                    s += min as f64 / (max.max(1)) as f64;
+                    n += 1;
+                }
+            }
+        }
+        (n >= 32).then(|| s / n as f64)
     };
-    let (both, first) = (blue(&port.image("v2")), blue(&port.image("v2_first_only")));
-    println!("blue minus red per pixel: both fur primitives {both:.2}, the first alone {first:.2}");
+    let (w, h) = fur.dimensions();
+    let mut pairs = Vec::new();
+    for by in (0..h - 7).step_by(8) {
+        for bx in (0..w - 7).step_by(8) {
+            if let (Some(a), Some(b)) = (block(fur, bx, by), block(skin, bx, by)) {
+                pairs.push((a, b));
+            }
+        }
+    }
+    let n = pairs.len() as f64;
+    let (ma, mb) = (
+        pairs.iter().map(|p| p.0).sum::<f64>() / n,
+        pairs.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let cov: f64 = pairs.iter().map(|p| (p.0 - ma) * (p.1 - mb)).sum();
+    let va: f64 = pairs.iter().map(|p| (p.0 - ma).powi(2)).sum();
+    let vb: f64 = pairs.iter().map(|p| (p.1 - mb).powi(2)).sum();
+    (cov / (va * vb).sqrt().max(1e-12), pairs.len())
+}
+
+/// The fur's whiteness must follow its skin texture's at least this much (Pearson r over
+/// blocks; measured 0.55 for the Fox's texture, 0.21 for one fur colour).
+const MIN_TEXTURE_CORRELATION: f64 = 0.4;
+
+/// Mean sRGB colour and count of the object's pixels.
+fn mean_object(img: &image::RgbaImage) -> ([f64; 3], usize) {
+    let (mut s, mut n) = ([0f64; 3], 0usize);
+    for (x, y, p) in img.enumerate_pixels() {
+        if is_object(img, x, y) {
+            for c in 0..3 {
+                s[c] += p[c] as f64;
+            }
+            n += 1;
+        }
+    }
+    (s.map(|v| v / n.max(1) as f64), n)
+}
+
+/// Intersection over union of two pictures' object masks.
+fn mask_iou(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+    let (ma, mb) = (mask(a), mask(b));
+    let inter = ma.iter().zip(&mb).filter(|(x, y)| **x && **y).count();
+    let union = ma.iter().zip(&mb).filter(|(x, y)| **x || **y).count();
+    inter as f64 / union.max(1) as f64
+}
+
+/// How far (degrees) the mean hue of a part's fur may be from its material's (the root shadow,
+/// the lights and the tone curve shift it).
+const MAX_HUE_ERROR: f64 = 20.0;
+
+/// The silhouettes of the port and `furbake view` overlap at least this much (intersection
+/// over union of the object masks).
+const MIN_MASK_IOU: f64 = 0.9;
+
+/// Shows only the fur of the parts whose skin material is `name` (every skin hidden).
+fn only_fur_of(name: &str) -> String {
+    format!(
+        "for (const p of v.state.fur.parts) {{ if (p.skin) p.skin.visible = false;
+           p.mesh.visible = !!p.skinMaterial && p.skinMaterial.name === {name:?}; }}"
+    )
+}
+
+/// The shared alien (6 meshes, 18 surfaces, 5 materials, node transforms): one fur primitive
+/// per surface found and drawn in one call each; each part's fur in its own material's colour
+/// (the crystal head green, metalRed orange, the metals grey), a `base_colour` override turning
+/// it orange (the control); the picture has furbake view's silhouette.
+#[test]
+fn three_port_alien_draws_every_surface_in_its_own_colour() {
+    let Some(tools) = tools() else { return };
+    let alien = repo_root().join("../shared/assets/alien.glb");
+    if !alien.is_file() {
+        assert!(
+            std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
+            "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
+            alien.display()
+        );
+        note(&format!(
+            "SKIPPED three.js alien test: no {}",
+            alien.display()
+        ));
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let _keep = KeepOnDrop("alien", dir.to_path_buf());
+    let model = dir.join("alien_fur.glb");
+    furbake_ok(&[
+        "bake",
+        alien.to_str().unwrap(),
+        "--quiet",
+        "-o",
+        model.to_str().unwrap(),
+    ]);
+    let gltf = gltf::Gltf::open(&model).expect("the baked alien");
+    let fur_primitives: usize = gltf
+        .meshes()
+        .map(|m| {
+            let raw = m.extras().as_ref().expect("mesh extras");
+            let v: serde_json::Value = serde_json::from_str(raw.get()).unwrap();
+            v["furbake"]["primitives"].as_array().map_or(0, |p| p.len())
+        })
+        .sum();
+    let input = gltf::Gltf::open(&alien).expect("alien.glb");
+    let surfaces: usize = input.meshes().map(|m| m.primitives().count()).sum();
+    assert_eq!(fur_primitives, surfaces, "one fur primitive per surface");
+    let materials = material_factors(&alien);
+
+    let q = [
+        ("camera", "30,15"),
+        ("skin", "furbake"),
+        ("animation", "none"),
+    ];
+    let only: Vec<(String, String)> = materials
+        .iter()
+        .map(|(n, _)| (format!("only_{n}"), only_fur_of(n)))
+        .collect();
+    let mut shots = vec![
+        shot("alien", &q, ""),
+        shot(
+            "alien_keep",
+            &[("camera", "30,15"), ("animation", "none")],
+            "",
+        ),
+        shot("skin_only", &q, SKIN_ONLY),
+        shot(
+            "fur_only",
+            &q,
+            "for (const p of v.state.fur.parts) if (p.skin) p.skin.visible = false;",
+        ),
+        shot(
+            "crystal_override",
+            &q,
+            &format!(
+                "v.setParam('base_colour', [0.8, 0.5, 0.3]); {}",
+                only_fur_of("crystal")
+            ),
+        ),
+    ];
+    for (name, script) in &only {
+        shots.push(shot(name, &q, script));
+    }
+    for s in &mut shots {
+        s.query.push(("size", size_arg()));
+    }
+    let port = run_port(&tools, &model, &shots, dir);
+    let d = &port.shot("alien")["describe"];
+    assert_eq!(
+        d["furPrimitives"].as_u64(),
+        Some(surfaces as u64),
+        "every fur primitive found: {d}"
+    );
+    let colours: Vec<&str> = d["meshes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["colour"].as_str().unwrap_or(""))
+        .collect();
     assert!(
-        both > first + 2.0,
-        "the second fur primitive draws with its own colour"
+        colours.iter().all(|c| *c == "material"),
+        "every part's fur takes its material's colour: {colours:?}"
+    );
+    // One draw call per primitive: every skin and every fur primitive once.
+    let n = surfaces as u64;
+    assert_eq!(
+        port.calls("alien"),
+        2 * n,
+        "each skin + one draw per fur primitive"
+    );
+    assert_eq!(
+        port.calls("alien_keep"),
+        2 * n,
+        "skins kept as loaded: the same draws"
+    );
+    assert_eq!(port.calls("skin_only"), n, "the skins alone");
+    assert_eq!(port.calls("fur_only"), n, "one draw per fur primitive");
+
+    // Each part's fur has its own material's colour.
+    for ((name, factor), (shot_name, _)) in materials.iter().zip(&only) {
+        let (mean, px) = mean_object(&port.image(shot_name));
+        let want = linear_to_srgb8(*factor);
+        let (want_hue, want_sat) = hue_saturation(want);
+        let (hue, sat) = hue_saturation(mean);
+        println!(
+            "alien {name}: fur alone {px} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0}, saturation {want_sat:.2})"
+        );
+        assert!(px > 200, "{name}: its fur covers only {px} px");
+        if want_sat > 0.3 {
+            assert!(
+                hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.5 * want_sat,
+                "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2} vs {want_sat:.2}"
+            );
+        } else {
+            assert!(
+                sat < want_sat + 0.15,
+                "{name}: a grey material's fur has colour: saturation {sat:.2} vs {want_sat:.2}"
+            );
+        }
+    }
+    let crystal = materials
+        .iter()
+        .find(|(n, _)| n == "crystal")
+        .expect("a crystal material");
+    let (want_hue, _) = hue_saturation(linear_to_srgb8(crystal.1));
+    let (mean, _) = mean_object(&port.image("crystal_override"));
+    let (hue, _) = hue_saturation(mean);
+    println!("alien crystal with base_colour set (control): mean sRGB {mean:.0?}, hue {hue:.0}");
+    assert!(
+        hue_distance(hue, want_hue) > 3.0 * MAX_HUE_ERROR,
+        "the control (base_colour set) still has crystal's hue: the measure cannot fail"
+    );
+
+    // Against furbake view: the same silhouette.
+    let Some(v_alien) = view(&model, dir, "alien", &["--camera", "30,15"]) else {
+        return;
+    };
+    let iou = mask_iou(&port.image("alien"), &v_alien);
+    let a = agreement(&port.image("alien"), &v_alien);
+    println!(
+        "alien vs furbake view: mask IoU {iou:.3}; luminance RMSE {:.4} per pixel, {:.4} per block (box {:?})",
+        a.pixel, a.block, a.bbox
+    );
+    assert!(
+        iou >= MIN_MASK_IOU,
+        "the port's alien and furbake view's cover different pixels: IoU {iou:.3}"
     );
 }

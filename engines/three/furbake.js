@@ -11,16 +11,19 @@
 // function for function; the formulas are the technique's (crates/furbake-core/src/
 // technique.rs, docs/technique.md) and every name in the file is FORMAT.md's. A fur
 // primitive is found by its material's extras (`userData.furbake`), never by a mesh or node
-// name, so files with several fur primitives (one per material) work the same way.
+// name. Version 2 (FORMAT.md "Version 2"): one fur primitive per furry surface, appended to the
+// surface's own glTF mesh; its record is that mesh's `extras.furbake.primitives` entry, its
+// colour its skin's material (base colour factor × texture at TEXCOORD_3). Version 1 files
+// (one skin + one fur primitive, the colour `shader_defaults.base_colour`) are still read.
 
 import {
-  DataTexture, FloatType, LightProbe, LinearFilter, MeshStandardMaterial, NoColorSpace,
+  BufferAttribute, BufferGeometry, Color, DataTexture, FloatType, LightProbe, LinearSRGBColorSpace, LinearFilter, MeshStandardMaterial, NoColorSpace,
   NormalBlending, DoubleSide, FrontSide, RepeatWrapping, RGBAFormat, ShaderChunk, CustomToneMapping,
   Matrix4, Vector3,
 } from 'three';
 
 /** The newest FORMAT.md version this module was written against. */
-export const FORMAT_VERSION = 1;
+export const FORMAT_VERSION = 2;
 
 /**
  * Every runtime parameter of the technique under its FORMAT.md `shader_defaults` name, with its
@@ -194,12 +197,20 @@ uniform vec3 fb_down;
 uniform vec3 fb_object_velocity;
 uniform mat4 fb_world_to_local;
 uniform int fb_fin_mode;
+#ifdef FB_V2
+// Version 2: _FUR = (unit fur direction, layer); TEXCOORD_2 = (length, density factor).
+attribute vec4 _fur;
+#ifndef USE_UV2
+attribute vec2 uv2;
+#endif
+#else
 attribute vec3 _fur_direction;
 #ifdef FB_LAYER_ATTRIBUTE
 attribute float _layer;
 #endif
 #ifdef FB_MASK
 attribute vec2 _fur_mask;
+#endif
 #endif
 #ifndef USE_UV1
 attribute vec2 uv1;
@@ -228,19 +239,27 @@ varying vec3 vFbTangent;
 const GLSL_VERTEX_MAIN = /* glsl */`
 bool fbHidden = false;
 {
+  float fbLengthScale = 1.0;
+  float fbDensityScale = 1.0;
+#ifdef FB_V2
+  float fbL = _fur.w;
+  vec3 fbFurDir = _fur.xyz;
+  fbLengthScale = uv2.x;
+  fbDensityScale = uv2.y;
+#else
 #ifdef FB_LAYER_ATTRIBUTE
   float fbL = _layer;
 #else
   float fbL = uv1.x;
 #endif
-  bool fbFin = uv1.y > 0.5;
-  float fbLengthScale = 1.0;
-  float fbDensityScale = 1.0;
 #ifdef FB_MASK
   fbLengthScale = _fur_mask.x;
   fbDensityScale = _fur_mask.y;
 #endif
-  vec3 fbDir = _fur_direction;
+  vec3 fbFurDir = _fur_direction;
+#endif
+  bool fbFin = uv1.y > 0.5;
+  vec3 fbDir = fbFurDir;
   vec3 fbVelocity = fb_object_velocity;
 #ifdef USE_SKINNING
   mat4 fbSkin = bindMatrixInverse * (boneMatX * skinWeight.x + boneMatY * skinWeight.y
@@ -250,7 +269,7 @@ bool fbHidden = false;
   // The strand root's own velocity: the blended, spring-filtered rate of the bone matrices.
   mat4 fbLag = fb_lag_matrix(skinIndex.x) * skinWeight.x + fb_lag_matrix(skinIndex.y) * skinWeight.y
       + fb_lag_matrix(skinIndex.z) * skinWeight.z + fb_lag_matrix(skinIndex.w) * skinWeight.w;
-  vec3 fbRoot = position - _fur_direction * fb_fur_length * fbLengthScale * fbL;
+  vec3 fbRoot = position - fbFurDir * fb_fur_length * fbLengthScale * fbL;
   vec3 fbRootRate = (fbLag * (bindMatrix * vec4(fbRoot, 1.0))).xyz;
   fbVelocity += (modelMatrix * bindMatrixInverse * vec4(fbRootRate, 0.0)).xyz;
 #endif
@@ -288,6 +307,7 @@ uniform float fb_reference_shells;
 uniform float fb_alpha_cutoff;
 uniform float fb_fin_power;
 uniform int fb_fin_mode;
+uniform float fb_use_material_colour;
 varying vec2 vFbUv;
 varying float vFbLayer;
 varying float vFbKind;
@@ -295,7 +315,9 @@ varying float vFbDensity;
 varying vec3 vFbTangent;
 `;
 
-// fs_fur's coverage, before any lighting (in place of three's map/alpha chunks).
+// fs_fur's coverage, before any lighting (after three's map chunk: diffuseColor is the part's
+// material colour, its factor times its base colour map, which for the fur is the skin's map
+// sampled at TEXCOORD_3).
 const GLSL_FRAGMENT_ALPHA = /* glsl */`
 float fbAlpha = 1.0;
 float fbTint = 1.0;
@@ -356,13 +378,20 @@ vec3 geometryClearcoatNormal = vec3( 0.0 );
 // The interpolated normal, not flipped on back faces (the viewer draws the fur unculled and
 // shades the far side's shells with their own normal).
 vec3 geometryNormal = normalize( vNormal );
+#ifdef FB_SKIN
+// A double-sided skin shades its back faces with their own side (the viewer's fs_skin).
+geometryNormal *= faceDirection;
+#endif
 // fbLayer: set by the alpha chunk (a strands shell shades at its slab's centre).
 #ifdef FB_SKIN
 vec3 fbTangent = geometryNormal;
 #else
 vec3 fbTangent = normalize( vFbTangent );
 #endif
-vec3 fbBase = fb_root_shadow( fb_base_colour * fbTint, fb_shadow_colour, fbLayer, fb_shadow_range );
+// The albedo: the material's colour (FORMAT.md v2 "Colour"), or base_colour (version 1 files,
+// fur_colour_override, or base_colour set by the caller).
+vec3 fbAlbedo = fb_use_material_colour > 0.5 ? diffuseColor.rgb : fb_base_colour;
+vec3 fbBase = fb_root_shadow( fbAlbedo * fbTint, fb_shadow_colour, fbLayer, fb_shadow_range );
 vec3 fbDirect = vec3( 0.0 );
 IncidentLight directLight;
 #if ( NUM_DIR_LIGHTS > 0 )
@@ -425,12 +454,18 @@ function patch(source, chunk, replacement) {
 /**
  * The technique's material: a MeshStandardMaterial whose shader is furbake's (onBeforeCompile).
  * `kind` 'fur' for a fur primitive, 'skin' for the technique's skin shading (`skin: 'furbake'`).
+ * `version` the file's FORMAT.md version (2: the `_FUR` / TEXCOORD_2 attributes). The albedo is
+ * `colour` × `colourMap` (three's `color` and `map`: for the fur, the skin material's factor and
+ * base colour texture read at TEXCOORD_3) while `useMaterialColour`, else `base_colour`.
  * Parameters are set by FORMAT.md name with setParam / getParam.
  */
 export class FurbakeMaterial extends MeshStandardMaterial {
-  constructor({ kind = 'fur', furbake = {}, noise = null, strands = false, mask = false, layerAttribute = true,
-    skinned = false, blend = 'blend', preserveLength = false, alphaCutoff = 0.25, fins = 'on', finPower = 4 } = {}) {
+  constructor({ kind = 'fur', version = 1, furbake = {}, noise = null, strands = false, mask = false, layerAttribute = true,
+    skinned = false, blend = 'blend', preserveLength = false, alphaCutoff = 0.25, fins = 'on', finPower = 4,
+    colour = null, colourMap = null, useMaterialColour = false } = {}) {
     super({ roughness: 1, metalness: 0 });
+    if (colour) this.color.copy(colour);
+    this.map = colourMap;
     // type stays MeshStandardMaterial: three picks the shader by it.
     this.name = kind === 'fur' ? 'furbake_fur' : 'furbake_skin';
     this.isFurbakeMaterial = true;
@@ -438,6 +473,7 @@ export class FurbakeMaterial extends MeshStandardMaterial {
     this.userData.furbake = furbake;
     this.defines = this.defines || {};
     if (kind === 'skin') this.defines.FB_SKIN = '';
+    if (version >= 2) this.defines.FB_V2 = '';
     if (strands) this.defines.FB_STRANDS = '';
     if (mask) this.defines.FB_MASK = '';
     if (layerAttribute) this.defines.FB_LAYER_ATTRIBUTE = '';
@@ -480,6 +516,7 @@ export class FurbakeMaterial extends MeshStandardMaterial {
       fb_alpha_cutoff: { value: alphaCutoff },
       fb_fin_mode: { value: FIN_MODES[fins] },
       fb_fin_power: { value: finPower },
+      fb_use_material_colour: { value: useMaterialColour ? 1 : 0 },
     };
     for (const [name, p] of Object.entries(PARAMS)) {
       this.uniforms[`fb_${name}`] = { value: p.type === 'f' ? p.fallback : new Vector3(...p.fallback) };
@@ -506,6 +543,15 @@ export class FurbakeMaterial extends MeshStandardMaterial {
     return this;
   }
 
+  /** Whether the albedo is the material's colour (true) or `base_colour` (false). */
+  get usesMaterialColour() {
+    return this.uniforms.fb_use_material_colour.value > 0.5;
+  }
+
+  set usesMaterialColour(on) {
+    this.uniforms.fb_use_material_colour.value = on ? 1 : 0;
+  }
+
   /** The current value of a parameter: a number, or [x, y, z]. */
   getParam(name) {
     const p = PARAMS[name];
@@ -525,7 +571,7 @@ export class FurbakeMaterial extends MeshStandardMaterial {
     shader.vertexShader = vs;
     let fs = shader.fragmentShader;
     fs = patch(fs, 'common', `#include <common>\n${GLSL_FUNCTIONS}\n${GLSL_FRAGMENT_PARS}`);
-    fs = patch(fs, 'map_fragment', GLSL_FRAGMENT_ALPHA);
+    fs = patch(fs, 'map_fragment', `#include <map_fragment>\n${GLSL_FRAGMENT_ALPHA}`);
     fs = patch(fs, 'lights_fragment_begin', GLSL_LIGHTS);
     fs = patch(fs, 'lights_fragment_end', GLSL_LIGHTS_END);
     fs = patch(fs, 'opaque_fragment', 'gl_FragColor = vec4( fbColour, fbAlpha );');
@@ -533,7 +579,7 @@ export class FurbakeMaterial extends MeshStandardMaterial {
   }
 
   customProgramCacheKey() {
-    return 'furbake-1';
+    return 'furbake-2';
   }
 }
 
@@ -670,29 +716,79 @@ function primitiveIndices(v) {
   return Array.isArray(v) ? v : [v];
 }
 
+function nameOf(mesh) {
+  return mesh.name || mesh.uuid;
+}
+
 /** Whether a three.js mesh is a furbake fur primitive (its material carries `extras.furbake`). */
 export function isFurPrimitive(object, parser = null) {
   if (!object.isMesh || Array.isArray(object.material)) return false;
   const f = furbakeOf(object.material);
   if (!f) return false;
-  // Where the loader tells which primitive this is, it must not be one the extras call skin
-  // (lenient on purpose: a later format may list several fur primitives, one per material).
+  // Version 1: where the loader tells which primitive this is, it must not be the one the
+  // extras call skin.
   const a = parser && parser.associations && parser.associations.get(object);
-  if (a && a.primitives !== undefined && f.primitives && f.primitives.skin !== undefined) {
+  if (a && a.primitives !== undefined && f.primitives && !Array.isArray(f.primitives) && f.primitives.skin !== undefined) {
     return !primitiveIndices(f.primitives.skin).includes(a.primitives);
   }
   return true;
 }
 
-/** The skin primitives that go with a fur primitive: the other primitives of its glTF mesh. */
-function skinPrimitivesOf(furMesh, parser) {
+/** The glTF primitive index of a mesh GLTFLoader made: the parser's association, else its
+ * place among its group's meshes (the loader adds a glTF mesh's primitives in order). */
+function primitiveIndexOf(mesh, parser) {
+  const a = parser && parser.associations ? parser.associations.get(mesh) : null;
+  if (a && a.primitives !== undefined) return a.primitives;
+  if (!mesh.parent) return 0;
+  return mesh.parent.children.filter((o) => o.isMesh).indexOf(mesh);
+}
+
+/** The other primitive `index` of the glTF mesh `mesh` belongs to (its sibling in the group). */
+function siblingPrimitive(mesh, index, parser) {
+  if (!mesh.parent || index === undefined || index === null) return null;
+  const mine = parser && parser.associations ? parser.associations.get(mesh) : null;
+  const meshes = mesh.parent.children.filter((o) => o.isMesh);
+  if (mine && mine.meshes !== undefined) {
+    return meshes.find((o) => {
+      const a = parser.associations.get(o);
+      return a && a.meshes === mine.meshes && a.primitives === index;
+    }) || null;
+  }
+  return meshes[index] || null;
+}
+
+/**
+ * A fur primitive's record: for version 2 its glTF mesh's `extras.furbake` (three puts mesh
+ * extras on every primitive's userData) with its `primitives` entry (skin, length in mesh
+ * units, lods, fins...) over the file's fields; for version 1 its material's `extras.furbake`.
+ */
+function furRecordOf(mesh, parser) {
+  const material = furbakeOf(mesh.material);
+  const file = mesh.userData && mesh.userData.furbake && typeof mesh.userData.furbake === 'object' ? mesh.userData.furbake : null;
+  const version = (file && file.format_version) ?? material.format_version ?? 1;
+  if (version < 2) return { version: 1, record: material, entry: null };
+  if (!file || !Array.isArray(file.primitives)) {
+    throw new Error(`furbake: fur primitive ${nameOf(mesh)} (format_version ${version}) has no extras.furbake.primitives on its mesh: load the file with three's GLTFLoader, which keeps mesh extras in userData`);
+  }
+  const index = primitiveIndexOf(mesh, parser);
+  const entry = file.primitives.find((p) => p.fur === index);
+  if (!entry) throw new Error(`furbake: primitive ${index} of ${nameOf(mesh)} has a fur material but is not a fur primitive of extras.furbake.primitives`);
+  return { version, record: { ...material, ...file, ...entry }, entry };
+}
+
+/** The skin primitives that go with a fur primitive (version 2: its entry's `skin`; version 1:
+ * the other primitives of its glTF mesh, which share its vertex accessors). */
+function skinPrimitivesOf(furMesh, entry, parser) {
+  if (entry) {
+    const skin = siblingPrimitive(furMesh, entry.skin, parser);
+    return skin && !furbakeOf(skin.material) && !skin.material.isFurbakeMaterial ? [skin] : [];
+  }
   const parent = furMesh.parent;
   if (!parent) return [];
   const f = furbakeOf(furMesh.material);
   const skinIds = primitiveIndices(f.primitives && f.primitives.skin);
   const mine = parser && parser.associations ? parser.associations.get(furMesh) : null;
   return parent.children.filter((o) => {
-    // A skin shared by several fur primitives (one per material) is given one skin material.
     if (o === furMesh || !o.isMesh || furbakeOf(o.material) || o.material.isFurbakeMaterial) return false;
     if (!o.userData || !o.userData.furbake) return false;
     if (mine && parser.associations.get(o)) {
@@ -701,6 +797,88 @@ function skinPrimitivesOf(furMesh, parser) {
     }
     return o.geometry.attributes.position === furMesh.geometry.attributes.position;
   });
+}
+
+/**
+ * Where a version-2 fur primitive's colour comes from (FORMAT.md v2 "Colour"): its skin
+ * material's base colour factor and texture, the texture read at the fur's TEXCOORD_3
+ * (three's `uv3`) through the skin texture's own sampler and transform. `skin` is the skin
+ * primitive's material as loaded.
+ */
+function furColourFrom(skinMaterial, furMesh) {
+  const colour = skinMaterial && skinMaterial.color ? skinMaterial.color.clone() : null;
+  const map = skinMaterial && skinMaterial.map;
+  if (!map) return { colour, map: null };
+  if (!furMesh.geometry.attributes.uv3) {
+    console.warn(`furbake: fur primitive ${nameOf(furMesh)} has no TEXCOORD_3: its fur takes its skin material's factor without its base colour texture`);
+    return { colour, map: null };
+  }
+  const t = map.clone();
+  t.channel = 3;
+  return { colour, map: t };
+}
+
+/**
+ * Angle-weighted normals welded by position, for a skin the input gave no NORMAL
+ * (furbake_core::prepare::normals::angle_weighted, which furbake's viewer shades such a skin
+ * with; three would shade it flat). Positions within 1e-5 of the bounding-box diagonal weld.
+ */
+export function weldedNormals(geometry) {
+  const pos = geometry.attributes.position;
+  const n = pos.count;
+  geometry.computeBoundingBox();
+  const diagonal = geometry.boundingBox.getSize(new Vector3()).length();
+  const eps = Math.max(diagonal * 1e-5, Number.MIN_VALUE);
+  const grid = new Map();
+  const reps = [];
+  const group = new Uint32Array(n);
+  const p = new Vector3();
+  for (let i = 0; i < n; i++) {
+    p.fromBufferAttribute(pos, i);
+    const c = [Math.floor(p.x / eps), Math.floor(p.y / eps), Math.floor(p.z / eps)];
+    let found = -1;
+    search: for (let dz = -1; dz <= 1; dz++) for (let dy = -1; dy <= 1; dy++) for (let dx = -1; dx <= 1; dx++) {
+      for (const g of grid.get(`${c[0] + dx},${c[1] + dy},${c[2] + dz}`) || []) {
+        if (reps[g].distanceTo(p) <= eps) { found = g; break search; }
+      }
+    }
+    if (found < 0) {
+      found = reps.length;
+      reps.push(p.clone());
+      const key = `${c[0]},${c[1]},${c[2]}`;
+      if (!grid.has(key)) grid.set(key, []);
+      grid.get(key).push(found);
+    }
+    group[i] = found;
+  }
+  const sum = reps.map(() => new Vector3());
+  const index = geometry.index;
+  const triangles = index ? index.count / 3 : n / 3;
+  const v = [new Vector3(), new Vector3(), new Vector3()];
+  const e1 = new Vector3();
+  const e2 = new Vector3();
+  const face = new Vector3();
+  for (let t = 0; t < triangles; t++) {
+    const ids = [0, 1, 2].map((k) => (index ? index.getX(t * 3 + k) : t * 3 + k));
+    ids.forEach((id, k) => v[k].fromBufferAttribute(pos, id));
+    face.subVectors(v[1], v[0]).cross(e1.subVectors(v[2], v[0]));
+    if (!(face.lengthSq() > 0)) continue;
+    face.normalize();
+    for (let k = 0; k < 3; k++) {
+      e1.subVectors(v[(k + 1) % 3], v[k]);
+      e2.subVectors(v[(k + 2) % 3], v[k]);
+      const angle = e1.angleTo(e2);
+      if (Number.isFinite(angle)) sum[group[ids[k]]].addScaledVector(face, angle);
+    }
+  }
+  const out = new Float32Array(n * 3);
+  for (let i = 0; i < n; i++) {
+    const s = sum[group[i]];
+    const len = s.length();
+    if (len > 0) out.set([s.x / len, s.y / len, s.z / len], i * 3);
+    else out.set([0, 1, 0], i * 3);
+  }
+  return new BufferAttribute(out, 3);
 }
 
 function noiseTextureFor(stock) {
@@ -721,10 +899,14 @@ function noiseTextureFor(stock) {
 // ---- applyFur ------------------------------------------------------------------------------
 
 /**
- * Gives every fur primitive under `root` furbake's material.
+ * Gives every fur primitive under `root` furbake's material (FORMAT.md versions 2 and 1). In
+ * version 2 each furry surface has one fur primitive beside it in its glTF mesh; its colour is
+ * that surface's material (base colour factor × texture at TEXCOORD_3) unless the file was
+ * baked with `--fur-colour` or `base_colour` is set here; the surfaces keep their own materials.
  *
  * options:
- *   params         { name: value } overriding the file's shader_defaults (FORMAT.md names)
+ *   params         { name: value } overriding the file's shader_defaults (FORMAT.md names;
+ *                  base_colour overrides the materials' colour)
  *   gltf           the GLTFLoader result: enables the levels of detail (extras.furbake.lods)
  *   lod            'auto' (by on-screen size, default) or a level number to force
  *   blend          'blend' (the technique's, default), 'alpha-test' or 'a2c'
@@ -737,7 +919,7 @@ function noiseTextureFor(stock) {
  *   down           world down for gravity (Vector3(0, -1, 0))
  *   motion         follow the objects' motion and the skeleton's (true)
  *
- * Returns { materials, meshes, ready, update(dt), dispose(), setParam(name, value) }.
+ * Returns { materials, meshes, parts, levels(), ready, update(dt), dispose(), setParam(name, value) }.
  */
 export function applyFur(root, options = {}) {
   const parser = options.gltf ? options.gltf.parser : options.parser || null;
@@ -750,40 +932,91 @@ export function applyFur(root, options = {}) {
   root.traverse((o) => { if (isFurPrimitive(o, parser)) found.push(o); });
   const entries = [];
   const newer = new Set();
+  // Setting base_colour is choosing the fur's colour: it overrides the material's (as
+  // `furbake bake --fur-colour` does); the skin keeps its own.
+  function setEntryParam(e, name, value) {
+    e.material.setParam(name, value);
+    if (name === 'base_colour') e.material.usesMaterialColour = false;
+    for (const s of e.skins) s.material.setParam(name, value);
+  }
 
   for (const mesh of found) {
     const stock = mesh.material;
-    const furbake = stock.userData.furbake;
-    if ((furbake.format_version ?? 1) > FORMAT_VERSION) newer.add(furbake.format_version);
+    const { version, record: furbake, entry: part } = furRecordOf(mesh, parser);
+    if (version > FORMAT_VERSION) newer.add(version);
+    const v2 = version >= 2;
     const geo = mesh.geometry;
-    for (const a of ['position', 'normal', 'uv']) {
-      if (!geo.attributes[a]) throw new Error(`furbake: fur primitive ${mesh.name || mesh.uuid} has no ${a} attribute`);
+    for (const a of ['position', 'normal', 'uv', 'uv1']) {
+      if (!geo.attributes[a]) throw new Error(`furbake: fur primitive ${nameOf(mesh)} has no ${a === 'uv' ? 'TEXCOORD_0' : a === 'uv1' ? 'TEXCOORD_1' : a.toUpperCase()} attribute`);
     }
-    if (!geo.attributes._fur_direction) throw new Error(`furbake: fur primitive ${mesh.name || mesh.uuid} has no _FUR_DIRECTION`);
-    if (!geo.attributes._layer && !geo.attributes.uv1) throw new Error(`furbake: fur primitive ${mesh.name || mesh.uuid} has neither _LAYER nor TEXCOORD_1`);
+    // three's GLTFLoader names custom attributes lower-case: _FUR is `_fur`.
+    if (v2 && !geo.attributes._fur) throw new Error(`furbake: fur primitive ${nameOf(mesh)} has no _FUR attribute`);
+    if (v2 && !geo.attributes.uv2) throw new Error(`furbake: fur primitive ${nameOf(mesh)} has no TEXCOORD_2 (length, density factors)`);
+    if (!v2 && !geo.attributes._fur_direction) throw new Error(`furbake: fur primitive ${nameOf(mesh)} has no _FUR_DIRECTION`);
     const noise = noiseTextureFor(stock);
-    if (!noise) throw new Error(`furbake: fur material of ${mesh.name || mesh.uuid} has no noise texture (baseColorTexture)`);
+    if (!noise) throw new Error(`furbake: fur material of ${nameOf(mesh)} has no noise texture (baseColorTexture)`);
     const strands = furbake.noise_kind === 'strands';
     if (furbake.noise_kind && !['classic', 'strands'].includes(furbake.noise_kind))
       throw new Error(`furbake: unknown noise_kind \`${furbake.noise_kind}\` (expected classic or strands)`);
     const skinned = !!mesh.isSkinnedMesh;
-    // KHR_mesh_quantization: POSITION is normalised and the node's uniform scale dequantises
-    // it; the file's lengths are in dequantised units.
+    // Version 1 with KHR_mesh_quantization: POSITION is normalised and the node's uniform scale
+    // dequantises it; the file's lengths are in dequantised units (version 2 keeps POSITION FLOAT).
     const quantized = !!geo.attributes.position.normalized;
     const meshUnit = quantized ? 1 / (mesh.scale.x || 1) : 1;
     const common = {
-      furbake, strands, mask: !!geo.attributes._fur_mask, layerAttribute: !!geo.attributes._layer,
+      version, furbake, strands, mask: !!geo.attributes._fur_mask, layerAttribute: !!geo.attributes._layer,
       skinned: skinned && motion, blend: options.blend || 'blend', preserveLength: !!options.preserveLength,
       alphaCutoff: options.alphaCutoff ?? 0.25, fins: options.fins || 'on', finPower: options.finPower ?? 4,
     };
-    const material = new FurbakeMaterial({ kind: 'fur', noise, ...common });
+    // The skin: version 2's own primitive with its own material (left as loaded unless
+    // skin: 'furbake'); the fur's colour is that material's.
+    const skinMeshes = skinPrimitivesOf(mesh, part, parser);
+    let colour = { colour: null, map: null };
+    let colourFrom = 'base_colour';
+    if (v2 && !furbake.fur_colour_override) {
+      if (skinMeshes[0]) {
+        colour = furColourFrom(skinMeshes[0].material, mesh);
+        colourFrom = 'material';
+      } else if (parser && Number.isInteger(furbake.skin_material) && parser.json.materials && parser.json.materials[furbake.skin_material]) {
+        // No skin primitive beside it (not GLTFLoader's scene graph): the factor from the JSON.
+        const f = parser.json.materials[furbake.skin_material].pbrMetallicRoughness?.baseColorFactor || [1, 1, 1, 1];
+        colour = { colour: new Color().setRGB(f[0], f[1], f[2], LinearSRGBColorSpace), map: null };
+        colourFrom = 'material';
+        console.warn(`furbake: fur primitive ${nameOf(mesh)}: its skin primitive is not beside it; its fur takes material ${furbake.skin_material}'s factor without a texture`);
+      } else {
+        console.warn(`furbake: fur primitive ${nameOf(mesh)}: no skin material found; its fur takes shader_defaults.base_colour`);
+      }
+    }
+    const material = new FurbakeMaterial({
+      kind: 'fur', noise, ...common, colour: colour.colour, colourMap: colour.map, useMaterialColour: colourFrom === 'material',
+    });
     material.uniforms.fb_fur_length.value = (furbake.length ?? 0) * meshUnit;
     material.uniforms.fb_down.value.copy(down);
     const skins = [];
     if (skinMode === 'furbake') {
-      for (const s of skinPrimitivesOf(mesh, parser)) {
-        const sm = new FurbakeMaterial({ kind: 'skin', noise, ...common, skinned: false });
-        skins.push({ mesh: s, stock: s.material, material: sm });
+      for (const s of skinMeshes) {
+        if (s.material.isFurbakeMaterial) continue;
+        // The skin keeps its own colour and texture (at its own UVs), sidedness and cutoff.
+        const sm = new FurbakeMaterial({
+          kind: 'skin', noise, ...common, skinned: false, colour: s.material.color, colourMap: s.material.map || null, useMaterialColour: true,
+        });
+        sm.side = s.material.side === DoubleSide ? DoubleSide : FrontSide;
+        sm.alphaTest = s.material.alphaTest || 0;
+        const skin = { mesh: s, stock: s.material, material: sm, geometry: null };
+        if (!s.geometry.attributes.normal) {
+          // Shaded smooth as the viewer does (three alone would shade it flat): a geometry of
+          // the same attributes plus welded normals, the loaded one given back by dispose().
+          skin.geometry = s.geometry;
+          const g = new BufferGeometry();
+          for (const [name, a] of Object.entries(s.geometry.attributes)) g.setAttribute(name, a);
+          g.setIndex(s.geometry.index);
+          g.morphAttributes = s.geometry.morphAttributes;
+          g.morphTargetsRelative = s.geometry.morphTargetsRelative;
+          for (const gr of s.geometry.groups) g.addGroup(gr.start, gr.count, gr.materialIndex);
+          g.setAttribute('normal', weldedNormals(s.geometry));
+          s.geometry = g;
+        }
+        skins.push(skin);
         s.material = sm;
       }
     }
@@ -793,14 +1026,14 @@ export function applyFur(root, options = {}) {
     const radius = box.getSize(new Vector3()).length() * 0.5;
     const lods = [{ level: 0, shells: furbake.shells || 1, density: 1, start: 0, count: geo.index ? geo.index.count : geo.attributes.position.count }];
     const entry = {
-      mesh, stock, material, skins, furbake, centre, radius, lods, levelPos: null, meshUnit,
+      mesh, stock, material, skins, skinMesh: skinMeshes[0] || null, colourFrom, furbake, version, centre, radius, lods, levelPos: null, meshUnit,
       index0: geo.index, drawRange: { ...geo.drawRange },
       lag: skinned && motion && mesh.skeleton ? new SkeletonLag(mesh.skeleton, Math.max(radius / meshUnit, 1e-6)) : null,
       objectSpring: new SpringDamper(3), previousPosition: null, overrides: {},
       previousOnBeforeRender: mesh.onBeforeRender,
     };
     if (entry.lag) material.uniforms.fb_lag_texture.value = entry.lag.texture;
-    for (const [k, v] of Object.entries(options.params || {})) { material.setParam(k, v); for (const s of skins) s.material.setParam(k, v); }
+    for (const [k, v] of Object.entries(options.params || {})) setEntryParam(entry, k, v);
     mesh.material = material;
     mesh.onBeforeRender = (renderer, scene, camera, geometry, mat, group) => {
       beforeRender(entry, renderer, camera);
@@ -899,10 +1132,7 @@ export function applyFur(root, options = {}) {
   }
 
   function setParam(name, value) {
-    for (const e of entries) {
-      e.material.setParam(name, value);
-      for (const s of e.skins) s.material.setParam(name, value);
-    }
+    for (const e of entries) setEntryParam(e, name, value);
   }
 
   function dispose() {
@@ -911,8 +1141,14 @@ export function applyFur(root, options = {}) {
       e.mesh.onBeforeRender = e.previousOnBeforeRender;
       if (e.index0 && e.mesh.geometry.index !== e.index0) e.mesh.geometry.setIndex(e.index0);
       e.mesh.geometry.setDrawRange(e.drawRange.start, e.drawRange.count);
-      for (const s of e.skins) { s.mesh.material = s.stock; s.material.dispose(); }
+      for (const s of e.skins) {
+        s.mesh.material = s.stock;
+        s.material.dispose();
+        if (s.geometry) { s.mesh.geometry.dispose(); s.mesh.geometry = s.geometry; }
+      }
+      e.skins.length = 0;
       e.material.uniforms.fb_noise.value?.dispose();
+      e.material.map?.dispose();
       e.material.dispose();
       e.lag?.dispose();
     }
@@ -922,6 +1158,12 @@ export function applyFur(root, options = {}) {
   return {
     materials: entries.map((e) => e.material),
     meshes: entries.map((e) => e.mesh),
+    /** Per fur primitive: its mesh, its skin primitive (version 2: the input's own), the skin's
+     * material as loaded, and where its colour comes from ('material' or 'base_colour'). */
+    parts: entries.map((e) => ({
+      mesh: e.mesh, skin: e.skinMesh, skinMaterial: e.skins[0] ? e.skins[0].stock : e.skinMesh ? e.skinMesh.material : null,
+      get colour() { return e.material.usesMaterialColour ? 'material' : 'base_colour'; },
+    })),
     /** Which level of detail each fur primitive drew last (its position in its lods list). */
     levels: () => entries.map((e) => (e.lods[e.levelPos ?? 0] || e.lods[0]).level),
     ready,

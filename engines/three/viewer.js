@@ -181,7 +181,10 @@ function render() {
 function describe() {
   return {
     furPrimitives: state.fur.materials.length,
-    meshes: state.fur.meshes.map((m) => ({ name: m.name, skinned: !!m.isSkinnedMesh, vertices: m.geometry.attributes.position.count, indices: m.geometry.index?.count })),
+    meshes: state.fur.parts.map(({ mesh: m, skinMaterial, colour }) => ({
+      name: m.name, skinned: !!m.isSkinnedMesh, vertices: m.geometry.attributes.position.count, indices: m.geometry.index?.count,
+      skinMaterial: skinMaterial ? skinMaterial.name : null, colour,
+    })),
     animations: state.clips.map((c) => c.name),
     levels: state.fur.levels(),
     frame: { centre: state.frame.centre.toArray(), radius: state.frame.radius },
@@ -231,7 +234,14 @@ function buildGui() {
   view.add(o, 'blend', ['blend', 'alpha-test', 'a2c']).onChange(reapply);
   view.add(o, 'fins', ['on', 'off', 'only']).onChange(reapply);
   view.add(o, 'finPower', 0.5, 16).onChange(reapply);
-  view.add(o, 'lod', ['auto', ...((state.gltf.parser.json.meshes || []).flatMap((m) => m.extras?.furbake?.lods?.map((l) => l.level) || [0]))]).onChange(reapply);
+  // Levels: version 2 lists them per fur primitive, version 1 per file.
+  const levels = new Set([0]);
+  for (const m of state.gltf.parser.json.meshes || []) {
+    const f = m.extras?.furbake;
+    const lists = Array.isArray(f?.primitives) ? f.primitives.map((p) => p.lods) : [f?.lods];
+    for (const l of lists) for (const x of l || []) levels.add(x.level);
+  }
+  view.add(o, 'lod', ['auto', ...[...levels].sort((a, b) => a - b)]).onChange(reapply);
   view.add(o, 'preserveLength').onChange(reapply);
   view.add(o, 'skin', ['keep', 'furbake']).onChange(reapply);
   const tone = { exposure: renderer.toneMappingExposure };

@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests: run the binary, validate with Khronos' validator.
 #![allow(dead_code)]
 
+pub mod colour;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

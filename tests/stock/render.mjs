@@ -185,7 +185,7 @@ async function main() {
     delete result.images;
     result.files = {};
     for (const [mode, dataUrl] of Object.entries(images)) {
-      const file = path.join(opt.out, `${mode}.png`);
+      const file = path.join(opt.out, `${mode.replace(/[^\w-]/g, "_")}.png`);
       await fsp.writeFile(file, Buffer.from(dataUrl.slice(dataUrl.indexOf(',') + 1), 'base64'));
       result.files[mode] = file;
     }

@@ -6,6 +6,7 @@
 //   opaque  the fur material forced to alphaMode OPAQUE (every shell a solid sheet: the control)
 //   nofade  control: COLOR_0 ignored (vertexColors off), i.e. a bake without the per-shell alpha fade
 //   nomip   diagnostic, not stock: the fur's noise texture sampled without mipmaps (LINEAR)
+//   only:M  the fur primitives whose skin material is named M, alone (skins and other fur hidden)
 // The camera is orthographic, so distances in pixels are mesh distances times px_per_unit.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
@@ -50,29 +51,37 @@ async function main() {
   scene.add(gltf.scene);
   scene.updateMatrixWorld(true);
 
-  // The fur primitives: material name `furbake_fur` (FORMAT.md, "Materials").
+  // The fur primitives: those whose material carries extras.furbake (FORMAT.md; version 2 names
+  // them furbake_fur_<skin material>, version 1 furbake_fur).
   const fur = [];
   const skin = [];
   gltf.scene.traverse((o) => {
     if (!o.isMesh) return;
-    const name = o.material && o.material.name;
-    if (name === 'furbake_fur') fur.push(o);
+    if (o.material && o.material.userData && o.material.userData.furbake) fur.push(o);
     else skin.push(o);
   });
-  if (fur.length === 0) throw new Error('no mesh with material furbake_fur');
+  if (fur.length === 0) throw new Error('no mesh whose material has extras.furbake');
+  // Version 2: each fur material names its skin's material (extras.furbake.skin_material).
+  const materialDefs = gltf.parser.json.materials || [];
+  const skinMaterialOf = (m) => {
+    const i = m.material.userData.furbake.skin_material;
+    return Number.isInteger(i) && materialDefs[i] ? materialDefs[i].name ?? String(i) : null;
+  };
   const furMaterials = [...new Set(fur.map((m) => m.material))];
   const materialInfo = furMaterials.map((m) => ({
-    type: m.type, alphaTest: m.alphaTest, transparent: m.transparent, side: m.side,
+    name: m.name, colour: m.color.toArray(), type: m.type, alphaTest: m.alphaTest, transparent: m.transparent, side: m.side,
     vertexColors: m.vertexColors, hasMap: !!m.map, isShaderMaterial: !!m.isShaderMaterial,
     mapMinFilter: m.map ? m.map.minFilter : null, mapMipmaps: m.map ? m.map.generateMipmaps : null,
   }));
   const skinInfo = [...new Set(skin.map((m) => m.material))].map((m) => ({ type: m.type, name: m.name }));
 
-  // furbake extras of the first baked mesh (length in mesh units).
+  // furbake extras of the first baked mesh: version 2's `length` is in scene units (each
+  // primitive entry has its own in mesh units), version 1's in mesh units.
   const meshDefs = gltf.parser.json.meshes || [];
   const extras = (meshDefs.find((m) => m.extras && m.extras.furbake) || {}).extras;
   const furbake = extras ? extras.furbake : null;
-  const worldScale = fur[0].matrixWorld.getMaxScaleOnAxis();
+  const version = furbake ? furbake.format_version ?? 1 : null;
+  const worldScale = version >= 2 ? 1 : fur[0].matrixWorld.getMaxScaleOnAxis();
 
   // Orthographic camera along the view direction, framing the whole bake (fur included).
   const box = new THREE.Box3().setFromObject(gltf.scene, true);
@@ -117,7 +126,14 @@ async function main() {
       });
     }
     for (const m of fur) m.visible = true;
+    for (const m of skin) m.visible = true;
     if (mode === 'skin') for (const m of fur) m.visible = false;
+    else if (mode.startsWith('only:')) {
+      const name = mode.slice('only:'.length);
+      for (const m of skin) m.visible = false;
+      for (const m of fur) m.visible = skinMaterialOf(m) === name;
+      if (!fur.some((m) => m.visible)) throw new Error(`${mode}: no fur primitive whose skin material is ${name}`);
+    }
     else if (mode === 'opaque') for (const s of saved) Object.assign(s.m, { alphaTest: 0, transparent: false, needsUpdate: true });
     else if (mode === 'nofade') for (const s of saved) Object.assign(s.m, { vertexColors: false, needsUpdate: true });
     else if (mode === 'nomip') {
@@ -141,6 +157,7 @@ async function main() {
     images[mode] = canvas.toDataURL('image/png');
   }
   apply('stock');
+  const parts = fur.map((m) => ({ name: m.name, material: m.material.name, skin_material: skinMaterialOf(m) }));
 
   return {
     ok: true,
@@ -152,6 +169,7 @@ async function main() {
       right: right.toArray(),
     },
     fur_materials: materialInfo,
+    fur_parts: parts,
     skin_materials: skinInfo,
     furbake,
     world_scale: worldScale,

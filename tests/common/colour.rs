@@ -1,0 +1,81 @@
+//! Colour measures shared by the picture tests (stock viewer, three.js port): hue and
+//! saturation of a mean colour, a material factor as the sRGB bytes a picture shows, and the
+//! fraction of pale (unsaturated) and orange pixels, which tells the Fox's textured fur (white
+//! chest and tail tip) from fur of one colour.
+
+/// Hue (degrees, 0..360) and saturation (HSV, 0..1) of an RGB colour (any scale).
+pub fn hue_saturation(c: [f64; 3]) -> (f64, f64) {
+    let max = c[0].max(c[1]).max(c[2]);
+    let min = c[0].min(c[1]).min(c[2]);
+    let d = max - min;
+    if max <= 0.0 || d <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let h = if max == c[0] {
+        ((c[1] - c[2]) / d).rem_euclid(6.0)
+    } else if max == c[1] {
+        (c[2] - c[0]) / d + 2.0
+    } else {
+        (c[0] - c[1]) / d + 4.0
+    };
+    (h * 60.0, d / max)
+}
+
+/// Angle between two hues (degrees, 0..=180).
+pub fn hue_distance(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(360.0);
+    d.min(360.0 - d)
+}
+
+/// A linear colour in [0, 1] as sRGB bytes (0..255, unrounded).
+pub fn linear_to_srgb8(c: [f64; 3]) -> [f64; 3] {
+    c.map(|x| {
+        let x = x.clamp(0.0, 1.0);
+        255.0
+            * if x <= 0.0031308 {
+                12.92 * x
+            } else {
+                1.055 * x.powf(1.0 / 2.4) - 0.055
+            }
+    })
+}
+
+/// Pale, unsaturated fur (the Fox's white chest and tail tip, darkened toward the roots by the
+/// root shadow): every channel at least this fraction of the largest...
+pub const PALE_BALANCE: f64 = 0.75;
+/// ...and the largest at least this (not the near-black of shadowed roots).
+pub const PALE_MIN: i32 = 60;
+
+/// Fraction of `px` (sRGB bytes) that is pale, and fraction that is orange (red at least 1.4 ×
+/// blue and above green).
+pub fn pale_and_orange(px: &[[i32; 3]]) -> (f64, f64) {
+    let n = px.len().max(1) as f64;
+    let pale = px
+        .iter()
+        .filter(|p| {
+            let (max, min) = (p[0].max(p[1]).max(p[2]), p[0].min(p[1]).min(p[2]));
+            max >= PALE_MIN && min as f64 >= PALE_BALANCE * max as f64
+        })
+        .count() as f64
+        / n;
+    let orange = px
+        .iter()
+        .filter(|p| p[0] as f64 >= 1.4 * p[2] as f64 && p[0] > p[1])
+        .count() as f64
+        / n;
+    (pale, orange)
+}
+
+/// The base colour factors of a glTF file's materials, by name (linear RGB).
+pub fn material_factors(path: &std::path::Path) -> Vec<(String, [f64; 3])> {
+    let gltf = gltf::Gltf::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    gltf.materials()
+        .map(|m| {
+            let f = m.pbr_metallic_roughness().base_color_factor();
+            (
+                m.name().unwrap_or_default().to_string(),
+                [f[0] as f64, f[1] as f64, f[2] as f64],
+            )
+        })
+        .collect()
+}
