@@ -35,14 +35,15 @@
 //! Run: `FURBAKE_REQUIRE_STOCK=1 cargo test --test stock_viewer -- --nocapture`.
 
 mod common;
+// Colour measures shared with the other picture test (not in tests/common: only these use them).
+#[path = "three/colour.rs"]
+mod colour;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 
-use common::colour::{
-    hue_distance, hue_saturation, linear_to_srgb8, material_factors, pale_and_orange,
-};
+use colour::{hue_distance, hue_saturation, linear_to_srgb8, material_factors, pale_and_orange};
 
 /// One Chromium at a time: SwiftShader is CPU-bound and the CI machine has 2 cores.
 static CHROMIUM: Mutex<()> = Mutex::new(());

@@ -31,12 +31,15 @@
 //! `FURBAKE_REQUIRE_STOCK=1 cargo test --test three_port -- --nocapture`.
 
 mod common;
+// Colour measures shared with the other picture test (not in tests/common: only these use them).
+#[path = "three/colour.rs"]
+mod colour;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 
-use common::colour::{hue_distance, hue_saturation, linear_to_srgb8, material_factors};
+use colour::{hue_distance, hue_saturation, linear_to_srgb8, material_factors};
 use common::{furbake_ok, render_with, repo_root, shared_fox};
 
 /// One Chromium at a time: SwiftShader is CPU-bound and CI has 2 cores.

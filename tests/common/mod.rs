@@ -1,8 +1,6 @@
 //! Helpers shared by the integration tests: run the binary, validate with Khronos' validator.
 #![allow(dead_code)]
 
-pub mod colour;
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

@@ -2,6 +2,7 @@
 //! saturation of a mean colour, a material factor as the sRGB bytes a picture shows, and the
 //! fraction of pale (unsaturated) and orange pixels, which tells the Fox's textured fur (white
 //! chest and tail tip) from fur of one colour.
+#![allow(dead_code)] // each picture test uses its own subset
 
 /// Hue (degrees, 0..360) and saturation (HSV, 0..1) of an RGB colour (any scale).
 pub fn hue_saturation(c: [f64; 3]) -> (f64, f64) {
