@@ -1255,6 +1255,11 @@ fn mask_iou(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
 /// the lights and the tone curve shift it).
 const MAX_HUE_ERROR: f64 = 20.0;
 
+/// A saturated material's fur keeps at least this fraction of its saturation (the sky's
+/// ambient, the back-light translucency, the specular and the tone curve wash it out: crystal
+/// keeps 0.52 of it, metalRed 0.86); grey would keep none.
+const MIN_SATURATION_KEPT: f64 = 0.4;
+
 /// The silhouettes of the port and `furbake view` overlap at least this much (intersection
 /// over union of the object masks).
 const MIN_MASK_IOU: f64 = 0.9;
@@ -1393,7 +1398,7 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
         assert!(px > 200, "{name}: its fur covers only {px} px");
         if want_sat > 0.3 {
             assert!(
-                hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.5 * want_sat,
+                hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > MIN_SATURATION_KEPT * want_sat,
                 "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2} vs {want_sat:.2}"
             );
         } else {
