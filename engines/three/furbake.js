@@ -734,27 +734,33 @@ export function isFurPrimitive(object, parser = null) {
   return true;
 }
 
+// What GLTFLoader makes of a primitive: a mesh, lines or points.
+const isPrimitiveObject = (o) => !!(o.isMesh || o.isLine || o.isPoints);
+
 /** The glTF primitive index of a mesh GLTFLoader made: the parser's association, else its
- * place among its group's meshes (the loader adds a glTF mesh's primitives in order). */
+ * place among its group's primitives (the loader adds a glTF mesh's primitives in order). */
 function primitiveIndexOf(mesh, parser) {
   const a = parser && parser.associations ? parser.associations.get(mesh) : null;
   if (a && a.primitives !== undefined) return a.primitives;
   if (!mesh.parent) return 0;
-  return mesh.parent.children.filter((o) => o.isMesh).indexOf(mesh);
+  return mesh.parent.children.filter(isPrimitiveObject).indexOf(mesh);
 }
 
 /** The other primitive `index` of the glTF mesh `mesh` belongs to (its sibling in the group). */
 function siblingPrimitive(mesh, index, parser) {
   if (!mesh.parent || index === undefined || index === null) return null;
   const mine = parser && parser.associations ? parser.associations.get(mesh) : null;
-  const meshes = mesh.parent.children.filter((o) => o.isMesh);
+  const primitives = mesh.parent.children.filter(isPrimitiveObject);
+  let found = null;
   if (mine && mine.meshes !== undefined) {
-    return meshes.find((o) => {
+    found = primitives.find((o) => {
       const a = parser.associations.get(o);
       return a && a.meshes === mine.meshes && a.primitives === index;
     }) || null;
+  } else {
+    found = primitives[index] || null;
   }
-  return meshes[index] || null;
+  return found && found.isMesh ? found : null;
 }
 
 /**
