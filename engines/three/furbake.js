@@ -17,9 +17,9 @@
 // (one skin + one fur primitive, the colour `shader_defaults.base_colour`) are still read.
 
 import {
-  BufferAttribute, BufferGeometry, Color, DataTexture, FloatType, LightProbe, LinearSRGBColorSpace, LinearFilter, MeshStandardMaterial, NoColorSpace,
-  NormalBlending, DoubleSide, FrontSide, RepeatWrapping, RGBAFormat, ShaderChunk, CustomToneMapping,
-  Matrix4, Vector3,
+  BufferAttribute, BufferGeometry, Color, DataTexture, FloatType, LightProbe, LinearFilter, LinearSRGBColorSpace,
+  MeshStandardMaterial, NoColorSpace, NormalBlending, DoubleSide, FrontSide, RepeatWrapping, RGBAFormat, ShaderChunk,
+  CustomToneMapping, Matrix4, Vector3,
 } from 'three';
 
 /** The newest FORMAT.md version this module was written against. */
