@@ -7,7 +7,10 @@
 use std::path::PathBuf;
 
 use crate::{
-    bake::{self, BakedScene, SurfaceFur},
+    bake::{
+        self,
+        scene::{BakedScene, SurfaceFur},
+    },
     demo,
     error::Result,
     format::{FurExtras, Primitives, FORMAT_VERSION},
@@ -89,6 +92,12 @@ pub struct Baked {
     pub float_bytes_per_vertex: usize,
     /// Per surface: its label and the spread of its fur texel size (prepare/fur_uv.rs).
     pub spreads: Vec<(String, prepare::fur_uv::Spread)>,
+    /// The spread over the whole asset, in scene units (`None` without fur UVs of its own).
+    pub asset_spread: Option<prepare::fur_uv::Spread>,
+    /// The fraction of the outermost shells' area that is inverted, over the whole asset.
+    pub inverted_fraction: f32,
+    /// The area-weighted mean length factor over the whole asset (1: the length asked for).
+    pub mean_length_factor: f32,
 }
 
 /// The source name recorded in extras and used in messages.
@@ -153,16 +162,27 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             mesh.weights = None;
         }
         if mesh.base_colour_factor.is_none() {
-            // No material: the skin and the fur take the technique's base colour.
+            // No material: a texture gives the colour; without one the skin and the fur take
+            // the technique's base colour.
             let c = params.shader.base_colour;
-            mesh.base_colour_factor = Some([c[0], c[1], c[2], 1.0]);
+            mesh.base_colour_factor = Some(match mesh.base_colour_texture {
+                Some(_) => [1.0; 4],
+                None => [c[0], c[1], c[2], 1.0],
+            });
         }
         vec![Surface {
             mesh_index: 0,
             primitive_index: 0,
             material: Some(0),
             transform: glam::Mat4::IDENTITY,
-            label: format!("mesh '{}'", if mesh.name.is_empty() { named } else { &mesh.name }),
+            label: format!(
+                "mesh '{}'",
+                if mesh.name.is_empty() {
+                    named
+                } else {
+                    &mesh.name
+                }
+            ),
             mesh,
         }]
     } else {
@@ -173,7 +193,6 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     // Sizes are in scene units (the bounds of every surface where the scene puts it), and
     // each surface takes them in its own mesh's units.
     let diagonal = scene_diagonal(&surfaces);
-    let length = bake::resolve_length_in(params.length, diagonal)?;
     // One repeat of the noise texture spans `noise_frequency` strands.
     let tile = params
         .strand_width
@@ -197,12 +216,47 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         }
         prepared.push(p);
     }
+    if !diagonal.is_finite() {
+        return Err(crate::error::Error::input(
+            std::path::Path::new(named),
+            "the scene, with its node transforms, is wider than 32-bit floats measure",
+        ));
+    }
+    let parts: Vec<prepare::fur_uv::SpreadPart> = surfaces
+        .iter()
+        .zip(&prepared)
+        .filter_map(|(s, p)| {
+            let uvs = p.mesh.fur_uvs.as_deref()?;
+            Some((
+                p.mesh.positions.as_slice(),
+                p.mesh.indices.as_slice(),
+                uvs,
+                s.scale(),
+            ))
+        })
+        .collect();
+    let asset_spread = (!parts.is_empty()).then(|| prepare::fur_uv::spread_of(&parts));
+    let length = bake::resolve_length_in(params.length, diagonal)?;
     let (shells, shells_auto) = bake::auto::resolve(params.shells, length);
     let mut notes = Vec::new();
     if let Some(note) = &shells_auto {
         progress.note(note);
         notes.push(note.clone());
     }
+    // How much folds and how long the fur stays, over the whole asset (in scene units).
+    let (mut area, mut inverted, mut factor) = (0.0f64, 0.0f64, 0.0f64);
+    for (s, p) in surfaces.iter().zip(&prepared) {
+        let f = bake::fold_stats(p, length / s.scale(), params)?;
+        let a = f.area as f64 * (s.scale() as f64).powi(2);
+        area += a;
+        inverted += a * f.inverted_fraction as f64;
+        factor += a * f.mean_length_factor as f64;
+    }
+    let (inverted_fraction, mean_length_factor) = if area > 0.0 {
+        ((inverted / area) as f32, (factor / area) as f32)
+    } else {
+        (0.0, 1.0)
+    };
     // Fur longer than a concave radius folds the shells: say where and how much.
     for (s, p) in surfaces.iter().zip(&prepared) {
         if let Some(w) = bake::fold_warning(p, length / s.scale(), shells, params)? {
@@ -258,14 +312,7 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     }
     let carried = match loaded.carried {
         Some(c) => c,
-        None => {
-            let c = prepared[0]
-                .mesh
-                .base_colour_factor
-                .map(|f| [f[0], f[1], f[2]])
-                .unwrap_or(params.shader.base_colour);
-            carry::of_mesh(&prepared[0].mesh, c)
-        }
+        None => carry::of_mesh(&prepared[0].mesh),
     };
     let extras = FurExtras {
         format_version: FORMAT_VERSION,
@@ -273,8 +320,14 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         length,
         shell_spacing: length / shells as f32,
         shader_defaults: bake::shader_defaults(length, params),
-        base_vertex_count: furs.iter().map(|f| f.asset.layout.base_vertices as u32).sum(),
-        vertex_count: furs.iter().map(|f| f.asset.layout.vertex_count as u32).sum(),
+        base_vertex_count: furs
+            .iter()
+            .map(|f| f.asset.layout.base_vertices as u32)
+            .sum(),
+        vertex_count: furs
+            .iter()
+            .map(|f| f.asset.layout.vertex_count as u32)
+            .sum(),
         fins: None,
         lods: Vec::new(),
         fur_base_triangles: None,
@@ -284,20 +337,37 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             .filter(|_| !spreads.is_empty()),
         ..furs[0].asset.extras.clone()
     };
+    let noise_png = texture.to_png();
+    let scene = BakedScene {
+        carried,
+        furs,
+        noise: texture,
+        noise_png,
+        extras,
+        inputs: files.clone(),
+    };
+    let estimate = scene.estimated_output_bytes();
+    if estimate > params.max_output_bytes {
+        return Err(crate::error::Error::Refused {
+            path: params.output.clone().unwrap_or_else(|| "output".into()),
+            message: format!(
+                "baking {named}: the output would be about {} MiB ({estimate} bytes), over the limit of {} MiB (--max-output)",
+                estimate >> 20,
+                params.max_output_bytes >> 20
+            ),
+        });
+    }
     Ok(Baked {
-        scene: BakedScene {
-            carried,
-            furs,
-            noise: texture,
-            extras,
-            inputs: files.clone(),
-        },
+        scene,
         warnings,
         notes,
         files,
         shells_auto,
         float_bytes_per_vertex,
         spreads,
+        asset_spread,
+        inverted_fraction,
+        mean_length_factor,
     })
 }
 

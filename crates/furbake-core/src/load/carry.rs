@@ -19,27 +19,7 @@ pub const CANNOT_CARRY: &[&str] = &[
 /// Largest carried image file.
 const MAX_IMAGE_BYTES: u64 = 256 << 20;
 
-/// The input document and its bytes.
-#[derive(Debug, Clone)]
-pub struct Carried {
-    /// The input's glTF JSON.
-    pub json: serde_json::Value,
-    /// Every buffer's bytes, in buffer order (the GLB BIN chunk is buffer 0).
-    pub buffers: Vec<Vec<u8>>,
-    /// Per image (in image order): its bytes when it is a file or a data URI; `None` when it
-    /// is a buffer view (its bytes are in `buffers`).
-    pub images: Vec<Option<CarriedImage>>,
-}
-
-/// An image that lives outside the buffers, carried byte for byte.
-#[derive(Debug, Clone)]
-pub struct CarriedImage {
-    pub bytes: Vec<u8>,
-    /// The declared `mimeType`, or the one its bytes show (`image/png`, `image/jpeg`, …).
-    pub mime_type: String,
-    /// The file's name (for a `.gltf` output's copy); empty for a data URI.
-    pub file_name: String,
-}
+pub use super::options::{Carried, CarriedImage};
 
 /// The JSON of a glTF or GLB file's bytes (already checked by `document::parse`).
 pub fn json_of(bytes: &[u8]) -> Result<serde_json::Value, String> {
@@ -48,7 +28,9 @@ pub fn json_of(bytes: &[u8]) -> Result<serde_json::Value, String> {
             .get(12..16)
             .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
             .ok_or("GLB shorter than its header")?;
-        bytes.get(20..20 + len).ok_or("GLB JSON chunk is cut short")?
+        bytes
+            .get(20..20 + len)
+            .ok_or("GLB JSON chunk is cut short")?
     } else {
         bytes
     };
@@ -96,14 +78,15 @@ pub fn read_images(
             continue;
         };
         let what = format!("image {index}");
-        let resolved = uri::resolve(u, base_dir, allow_outside).map_err(|e| format!("{what}: {e}"))?;
+        let resolved =
+            uri::resolve(u, base_dir, allow_outside).map_err(|e| format!("{what}: {e}"))?;
         let (bytes, file_name) = match resolved {
             uri::Resolved::Data(d) => (d, String::new()),
             uri::Resolved::File(p) => {
                 if !allow_outside {
                     uri::check_confined(&p, base_dir).map_err(|e| format!("{what}: {e}"))?;
                 }
-                let d = super::document::read_external(&p, MAX_IMAGE_BYTES)
+                let d = super::options::read_external(&p, MAX_IMAGE_BYTES)
                     .map_err(|e| format!("{what}: {e}"))?;
                 let name = p
                     .file_name()
@@ -146,17 +129,22 @@ pub fn sniff_mime(bytes: &[u8]) -> Option<&'static str> {
 
 /// The document a mesh that came without one (OBJ, the demo, a mesh in memory) is carried
 /// in: one node, one mesh, one primitive (POSITION, NORMAL, TEXCOORD_0 when it has UVs) and one
-/// material of base colour `colour` (linear). Skinning is not written (a mesh in memory has no
-/// skin to carry).
-pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
+/// material: the mesh's base colour factor (white without one) and, with UVs, its base colour
+/// texture as an embedded image. Skinning is not written (a mesh in memory has no skin to
+/// carry).
+pub fn of_mesh(mesh: &crate::mesh::Mesh) -> Carried {
     use serde_json::json;
     let mut bin: Vec<u8> = Vec::new();
     let mut views = Vec::new();
-    let mut push = |bytes: &[u8], target: u32| {
+    let mut push = |bytes: &[u8], target: Option<u32>| {
         let offset = bin.len();
         bin.extend_from_slice(bytes);
         bin.resize(bin.len().div_ceil(4) * 4, 0);
-        views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target}));
+        let mut view = json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()});
+        if let Some(t) = target {
+            view["target"] = json!(t);
+        }
+        views.push(view);
         views.len() - 1
     };
     const ARRAY_BUFFER: u32 = 34962;
@@ -164,7 +152,7 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
     let (lo, hi) = mesh.bounds();
     let count = mesh.vertex_count();
     let mut accessors = vec![json!({
-        "bufferView": push(bytemuck::cast_slice(&mesh.positions), ARRAY_BUFFER),
+        "bufferView": push(bytemuck::cast_slice(&mesh.positions), Some(ARRAY_BUFFER)),
         "componentType": 5126, "count": count, "type": "VEC3",
         "min": lo.to_array(), "max": hi.to_array()
     })];
@@ -172,29 +160,52 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
     attributes.insert("POSITION".into(), json!(0));
     if let Some(n) = &mesh.normals {
         accessors.push(json!({
-            "bufferView": push(bytemuck::cast_slice(n), ARRAY_BUFFER),
+            "bufferView": push(bytemuck::cast_slice(n), Some(ARRAY_BUFFER)),
             "componentType": 5126, "count": count, "type": "VEC3"
         }));
         attributes.insert("NORMAL".into(), json!(accessors.len() - 1));
     }
     if let Some(uv) = &mesh.uvs {
         accessors.push(json!({
-            "bufferView": push(bytemuck::cast_slice(uv), ARRAY_BUFFER),
+            "bufferView": push(bytemuck::cast_slice(uv), Some(ARRAY_BUFFER)),
             "componentType": 5126, "count": count, "type": "VEC2"
         }));
         attributes.insert("TEXCOORD_0".into(), json!(accessors.len() - 1));
     }
     let (indices, component) = if count <= crate::format::MAX_U16_INDEXED_VERTICES {
         let small: Vec<u16> = mesh.indices.iter().map(|&i| i as u16).collect();
-        (push(bytemuck::cast_slice(&small), ELEMENT_ARRAY_BUFFER), 5123)
+        (
+            push(bytemuck::cast_slice(&small), Some(ELEMENT_ARRAY_BUFFER)),
+            5123,
+        )
     } else {
-        (push(bytemuck::cast_slice(&mesh.indices), ELEMENT_ARRAY_BUFFER), 5125)
+        (
+            push(
+                bytemuck::cast_slice(&mesh.indices),
+                Some(ELEMENT_ARRAY_BUFFER),
+            ),
+            5125,
+        )
     };
     accessors.push(json!({
         "bufferView": indices, "componentType": component,
         "count": mesh.indices.len(), "type": "SCALAR"
     }));
-    let name = if mesh.name.is_empty() { "mesh" } else { mesh.name.as_str() };
+    let texture = mesh
+        .base_colour_texture
+        .as_ref()
+        .filter(|_| mesh.uvs.is_some())
+        .map(|t| (push(&t.bytes, None), t.mime_type.clone()));
+    let factor = mesh.base_colour_factor.unwrap_or([1.0; 4]);
+    let mut pbr = json!({"baseColorFactor": factor, "metallicFactor": 0.0, "roughnessFactor": 0.6});
+    if texture.is_some() {
+        pbr["baseColorTexture"] = json!({"index": 0});
+    }
+    let name = if mesh.name.is_empty() {
+        "mesh"
+    } else {
+        mesh.name.as_str()
+    };
     let json = json!({
         "asset": {"version": "2.0"},
         "scene": 0,
@@ -203,14 +214,18 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh, colour: [f32; 3]) -> Carried {
         "meshes": [{"name": name, "primitives": [{
             "attributes": attributes, "indices": accessors.len() - 1, "material": 0, "mode": 4
         }]}],
-        "materials": [{"name": format!("{name}_skin"), "pbrMetallicRoughness": {
-            "baseColorFactor": [colour[0], colour[1], colour[2], 1.0],
-            "metallicFactor": 0.0, "roughnessFactor": 0.6
-        }}],
+        "materials": [{"name": format!("{name}_skin"), "pbrMetallicRoughness": pbr}],
         "accessors": accessors,
         "bufferViews": views,
         "buffers": [{"byteLength": bin.len()}],
     });
+    let mut json = json;
+    if let Some((view, mime)) = texture {
+        json["images"] = json!([{"bufferView": view, "mimeType": mime, "name": "base_colour"}]);
+        json["samplers"] =
+            json!([{"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497}]);
+        json["textures"] = json!([{"source": 0, "sampler": 0}]);
+    }
     Carried {
         json,
         buffers: vec![bin],
@@ -254,7 +269,10 @@ mod tests {
         let json = serde_json::json!({"images": [{"uri": uri}, {"bufferView": 0, "mimeType": "image/png"}]});
         let (images, files) = read_images(&json, Path::new("/nonexistent"), false).unwrap();
         let first = images[0].as_ref().unwrap();
-        assert_eq!((first.bytes.as_slice(), first.mime_type.as_str()), (&png[..], "image/png"));
+        assert_eq!(
+            (first.bytes.as_slice(), first.mime_type.as_str()),
+            (&png[..], "image/png")
+        );
         assert!(images[1].is_none() && files.is_empty());
     }
 }
