@@ -887,8 +887,8 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
         furbake_ok(&args);
         out
     };
-    let textured = bake("fox_fur.glb", &[]);
-    let model = bake("fox_fur_one_colour.glb", &["--fur-colour", "0.8,0.5,0.3"]);
+    let model = bake("fox_fur.glb", &[]);
+    let one_colour = bake("fox_fur_one_colour.glb", &["--fur-colour", "0.8,0.5,0.3"]);
     let cam = "90,10";
     let q = |anim: &'static str, time: &'static str| -> Vec<(&'static str, &'static str)> {
         vec![
@@ -913,35 +913,36 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
         s.query.push(("size", size_arg()));
     }
     let port = run_port(&tools, &model, &shots, dir);
-    let mut tshots = vec![
+    // The control: one fur colour for the whole Fox (`--fur-colour`).
+    let mut cshots = vec![
         shot("rest", &q("none", "0"), ""),
         shot("walk", &q("Walk", "0.35"), NO_LAG),
         shot("fur_alone", &q("none", "0"), FUR_ALONE),
     ];
-    for s in &mut tshots {
+    for s in &mut cshots {
         s.query.push(("size", size_arg()));
     }
-    let tdir = dir.join("textured");
-    std::fs::create_dir_all(&tdir).unwrap();
-    let tport = run_port(&tools, &textured, &tshots, &tdir);
+    let cdir = dir.join("one_colour");
+    std::fs::create_dir_all(&cdir).unwrap();
+    let cport = run_port(&tools, &one_colour, &cshots, &cdir);
     // The Fox's fur takes its texture's colours (FORMAT.md v2 "Colour"): where the skin under
     // it is white (chest, tail tip) or dark (legs) so is the fur; the one-colour bake (the
     // control) follows it much less.
-    let d = &tport.shot("rest")["describe"]["meshes"][0];
+    let d = &port.shot("rest")["describe"]["meshes"][0];
     assert_eq!(
         (d["colour"].as_str(), d["skinMaterial"].as_str()),
         (Some("material"), Some("fox_material")),
         "the Fox's fur takes its skin material's colour: {d}"
     );
     assert_eq!(
-        port.shot("rest")["describe"]["meshes"][0]["colour"],
+        cport.shot("rest")["describe"]["meshes"][0]["colour"],
         "base_colour",
         "--fur-colour: the fur takes base_colour"
     );
     // The skin is the input's own primitive and material in both bakes: the same texture.
     let skin = port.image("rest_skin");
-    let (r, blocks) = whiteness_correlation(&tport.image("fur_alone"), &skin);
-    let (c_r, _) = whiteness_correlation(&port.image("fur_alone"), &skin);
+    let (r, blocks) = whiteness_correlation(&port.image("fur_alone"), &skin);
+    let (c_r, _) = whiteness_correlation(&cport.image("fur_alone"), &skin);
     println!(
         "Fox fur alone vs its skin's texture: whiteness correlation {r:.3} over {blocks} blocks; one fur colour (control) {c_r:.3}"
     );
@@ -955,7 +956,7 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
     );
     // The same geometry whatever the colour: the textured bake covers the one-colour's pixels.
     for name in ["rest", "walk"] {
-        let iou = mask_iou(&tport.image(name), &port.image(name));
+        let iou = mask_iou(&port.image(name), &cport.image(name));
         println!("Fox {name}: textured vs one colour, mask IoU {iou:.3}");
         assert!(
             iou >= MIN_MASK_IOU,
@@ -992,6 +993,25 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
         return;
     };
     assert_agrees("Fox rest pose", &port.image("rest"), &v_rest);
+    // furbake view draws the fur in the Fox's texture colours too: the same mean colour.
+    let colour_gap = mean_colour_gap(&port.image("rest"), &v_rest);
+    println!("Fox rest pose: mean sRGB colour gap to furbake view {colour_gap:.2?}");
+    assert!(
+        colour_gap.iter().all(|d| d.abs() <= MAX_MEAN_COLOUR_GAP),
+        "the port's Fox is not furbake view's colour: {colour_gap:.2?}"
+    );
+    let v_one = view(
+        &one_colour,
+        &cdir,
+        "rest",
+        &["--camera", cam, "--animation", "none"],
+    )
+    .unwrap();
+    assert_agrees(
+        "Fox rest pose, one fur colour (--fur-colour)",
+        &cport.image("rest"),
+        &v_one,
+    );
     let v_walk = view(
         &model,
         dir,
@@ -1229,6 +1249,36 @@ fn whiteness_correlation(fur: &image::RgbaImage, skin: &image::RgbaImage) -> (f6
 /// blocks; measured 0.55 for the Fox's texture, 0.21 for one fur colour).
 const MIN_TEXTURE_CORRELATION: f64 = 0.4;
 
+/// How far (sRGB bytes, per channel) the mean colour of the port's picture may be from furbake
+/// view's over the object's box (measured within 1 on the alien and the Fox: the colours are the
+/// materials', the differences the rasterisers' strand pixels).
+const MAX_MEAN_COLOUR_GAP: f64 = 3.0;
+
+/// Per-pixel limit for pictures whose strands are under a pixel wide (the alien at its default
+/// strand width, 512 × 384): the rasterisers disagree pixel by pixel (measured 0.061) while the
+/// block figure and the mean colour agree; the block limit stays [`MAX_BLOCK_RMSE`].
+const MAX_PIXEL_RMSE_FINE: f64 = 0.07;
+
+/// Mean sRGB colour of `a` minus that of `b`, per channel, over the union of their objects' box.
+fn mean_colour_gap(a: &image::RgbaImage, b: &image::RgbaImage) -> [f64; 3] {
+    let box_ = agreement(a, b).bbox;
+    let mean = |img: &image::RgbaImage| {
+        let mut s = [0f64; 3];
+        for y in box_.1..box_.3 {
+            for x in box_.0..box_.2 {
+                let p = img.get_pixel(x, y);
+                for c in 0..3 {
+                    s[c] += p[c] as f64;
+                }
+            }
+        }
+        let n = ((box_.2 - box_.0) * (box_.3 - box_.1)) as f64;
+        s.map(|v| v / n)
+    };
+    let (ma, mb) = (mean(a), mean(b));
+    [ma[0] - mb[0], ma[1] - mb[1], ma[2] - mb[2]]
+}
+
 /// Mean sRGB colour and count of the object's pixels.
 fn mean_object(img: &image::RgbaImage) -> ([f64; 3], usize) {
     let (mut s, mut n) = ([0f64; 3], 0usize);
@@ -1434,5 +1484,22 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
     assert!(
         iou >= MIN_MASK_IOU,
         "the port's alien and furbake view's cover different pixels: IoU {iou:.3}"
+    );
+    assert!(
+        a.pixel <= MAX_PIXEL_RMSE_FINE && a.block <= MAX_BLOCK_RMSE,
+        "the port's alien and furbake view's differ: {a:?} (max {MAX_PIXEL_RMSE_FINE} / {MAX_BLOCK_RMSE})"
+    );
+    let colour_gap = mean_colour_gap(&port.image("alien"), &v_alien);
+    println!("alien: mean sRGB colour gap to furbake view {colour_gap:.2?}");
+    assert!(
+        colour_gap.iter().all(|d| d.abs() <= MAX_MEAN_COLOUR_GAP),
+        "the port's alien is not furbake view's colour: {colour_gap:.2?}"
+    );
+    // The control: one colour for every part is far from furbake view's.
+    let c = mean_colour_gap(&port.image("crystal_override"), &port.image("only_crystal"));
+    println!("alien crystal fur, base_colour set vs its material (control): mean sRGB gap {c:.2?}");
+    assert!(
+        c.iter().any(|d| d.abs() > 4.0 * MAX_MEAN_COLOUR_GAP),
+        "the colour gap cannot fail: {c:.2?}"
     );
 }
