@@ -478,8 +478,9 @@ fn extras(model: &Path) -> serde_json::Value {
 
 const SKIN_ONLY: &str = "v.showFur(false);";
 
-/// Hides every skin primitive (the fur alone).
-const FUR_ALONE: &str = "for (const p of v.state.fur.parts) if (p.skin) p.skin.visible = false;";
+/// Hides everything but the fur primitives (skins, and lines or points a file carries).
+const FUR_ALONE: &str = "const fur = new Set(v.state.fur.meshes);
+    v.state.root.traverse((o) => { if ((o.isMesh || o.isLine || o.isPoints) && !fur.has(o)) o.visible = false; });";
 
 /// The interactive page (test=0): after a few frames, the names of the panel's controls.
 const PANEL: &str = "await new Promise((r) => setTimeout(r, 1500));
@@ -1314,11 +1315,11 @@ const MIN_SATURATION_KEPT: f64 = 0.4;
 /// over union of the object masks).
 const MIN_MASK_IOU: f64 = 0.9;
 
-/// Shows only the fur of the parts whose skin material is `name` (every skin hidden).
+/// Shows only the fur of the parts whose skin material is `name` (everything else hidden).
 fn only_fur_of(name: &str) -> String {
     format!(
-        "for (const p of v.state.fur.parts) {{ if (p.skin) p.skin.visible = false;
-           p.mesh.visible = !!p.skinMaterial && p.skinMaterial.name === {name:?}; }}"
+        "{FUR_ALONE}
+         for (const p of v.state.fur.parts) p.mesh.visible = !!p.skinMaterial && p.skinMaterial.name === {name:?};"
     )
 }
 
@@ -1384,11 +1385,7 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
             "",
         ),
         shot("skin_only", &q, SKIN_ONLY),
-        shot(
-            "fur_only",
-            &q,
-            "for (const p of v.state.fur.parts) if (p.skin) p.skin.visible = false;",
-        ),
+        shot("fur_only", &q, FUR_ALONE),
         shot(
             "crystal_override",
             &q,
@@ -1501,5 +1498,162 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
     assert!(
         c.iter().any(|d| d.abs() > 4.0 * MAX_MEAN_COLOUR_GAP),
         "the colour gap cannot fail: {c:.2?}"
+    );
+}
+
+// ---- a generated textured, multi-material, morphing scene --------------------------------
+
+/// The topmost row of the object in `img` (pixels from the top).
+fn top_row(img: &image::RgbaImage) -> u32 {
+    let (w, h) = img.dimensions();
+    (0..h)
+        .find(|&y| (0..w).any(|x| is_object(img, x, y)))
+        .expect("an object in the picture")
+}
+
+/// The mean sRGB colour of a generated PNG's texels.
+fn mean_png(png: &[u8]) -> [f64; 3] {
+    let img = image::load_from_memory(png).unwrap().to_rgba8();
+    let mut s = [0f64; 3];
+    for p in img.pixels() {
+        for c in 0..3 {
+            s[c] += p[c] as f64;
+        }
+    }
+    s.map(|v| v / img.pixels().len() as f64)
+}
+
+/// `tests/common/scene.rs`'s scene (three materials: an external red texture, a blue factor, a
+/// green data-URI texture with MASK; a morph target with a weights animation; a lines
+/// primitive, a camera, a light), baked with no flags, as GLB and quantised: every surface's
+/// fur in its own material's colour (texture or factor), one draw per primitive, the fur
+/// following the morph target, and the quantised file drawing as the float one.
+#[test]
+fn three_port_generated_scene_fur_takes_each_material_and_follows_the_morph() {
+    let Some(tools) = tools() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let _keep = KeepOnDrop("scene", dir.to_path_buf());
+    let input = common::scene::write_textured_scene(dir);
+    let model = dir.join("scene_fur.glb");
+    let quantized = dir.join("scene_fur_q.glb");
+    for (out, extra) in [(&model, None), (&quantized, Some("--quantize"))] {
+        let mut args = vec![
+            "bake",
+            input.to_str().unwrap(),
+            "--quiet",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        furbake_ok(&args);
+    }
+    let q = [
+        ("camera", "20,20"),
+        ("skin", "furbake"),
+        ("animation", "none"),
+    ];
+    let grow = |t: &'static str| -> Vec<(&'static str, &'static str)> {
+        vec![
+            ("camera", "20,20"),
+            ("skin", "furbake"),
+            ("animation", "grow"),
+            ("time", t),
+        ]
+    };
+    let mut shots = vec![
+        shot("scene", &q, ""),
+        shot("fur_alone", &q, FUR_ALONE),
+        shot("only_red", &q, &only_fur_of("red")),
+        shot("only_blue", &q, &only_fur_of("blue")),
+        shot("only_green", &q, &only_fur_of("green")),
+        shot("grow0_fur", &grow("0"), &only_fur_of("blue")),
+        shot("grow1_fur", &grow("0.9"), &only_fur_of("blue")),
+        shot(
+            "grow0_skin",
+            &grow("0"),
+            "for (const p of v.state.fur.parts) { p.mesh.visible = false; if (p.skin) p.skin.visible = p.skinMaterial.name === 'blue'; }
+             v.state.root.traverse((o) => { if (o.isLine) o.visible = false; }); for (const p of v.state.fur.parts) if (p.skin && p.skinMaterial.name !== 'blue') p.skin.visible = false;",
+        ),
+        shot(
+            "grow1_skin",
+            &grow("0.9"),
+            "for (const p of v.state.fur.parts) { p.mesh.visible = false; if (p.skin) p.skin.visible = p.skinMaterial.name === 'blue'; }
+             v.state.root.traverse((o) => { if (o.isLine) o.visible = false; });",
+        ),
+    ];
+    for s in &mut shots {
+        s.query.push(("size", size_arg()));
+    }
+    let port = run_port(&tools, &model, &shots, dir);
+    let d = &port.shot("scene")["describe"];
+    assert_eq!(
+        d["furPrimitives"], 3,
+        "three surfaces, three fur primitives: {d}"
+    );
+    // 3 skins + the carried lines + 3 fur primitives; the fur alone: 3.
+    assert_eq!(port.calls("scene"), 7, "one draw per primitive");
+    assert_eq!(port.calls("fur_alone"), 3, "one draw per fur primitive");
+
+    // Each part's fur has its material's colour: red texture (white factor), blue factor,
+    // green texture.
+    let expected = [
+        ("red", mean_png(&common::scene::red_png())),
+        ("blue", {
+            let f = common::scene::BLUE_FACTOR;
+            linear_to_srgb8([f[0] as f64, f[1] as f64, f[2] as f64])
+        }),
+        ("green", mean_png(&common::scene::green_png())),
+    ];
+    for (name, want) in expected {
+        let (mean, px) = mean_object(&port.image(&format!("only_{name}")));
+        let (want_hue, _) = hue_saturation(want);
+        let (hue, sat) = hue_saturation(mean);
+        println!(
+            "scene {name}: fur alone {px} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0})"
+        );
+        assert!(px > 200, "{name}: its fur covers only {px} px");
+        assert!(
+            hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.2,
+            "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2}"
+        );
+    }
+
+    // The morph target lifts the blue box's top (weight 0 -> 0.9; at 1 s the clip loops back
+    // to 0): its fur rises with it.
+    let (s0, s1) = (
+        top_row(&port.image("grow0_skin")),
+        top_row(&port.image("grow1_skin")),
+    );
+    let (f0, f1) = (
+        top_row(&port.image("grow0_fur")),
+        top_row(&port.image("grow1_fur")),
+    );
+    println!("morph weight 0 -> 0.9: the blue skin's top row {s0} -> {s1}, its fur's {f0} -> {f1}");
+    assert!(
+        s1 + 10 <= s0,
+        "the morph target does not lift the skin: {s0} -> {s1}"
+    );
+    assert!(
+        (f0 as i64 - f1 as i64 - (s0 as i64 - s1 as i64)).abs() <= 3,
+        "the fur does not follow the morph target: skin {s0} -> {s1}, fur {f0} -> {f1}"
+    );
+    assert!(
+        f1 < s1,
+        "the fur stands above the morphed skin: fur {f1}, skin {s1}"
+    );
+
+    // KHR_mesh_quantization: the same picture.
+    let qdir = dir.join("quantized");
+    std::fs::create_dir_all(&qdir).unwrap();
+    let qport = run_port(&tools, &quantized, &shots[..1], &qdir);
+    let a = agreement(&qport.image("scene"), &port.image("scene"));
+    println!(
+        "scene quantised vs float: luminance RMSE {:.4} per pixel, {:.4} per block",
+        a.pixel, a.block
+    );
+    assert!(
+        a.pixel <= MAX_PIXEL_RMSE && a.block <= MAX_BLOCK_RMSE,
+        "the quantised scene draws differently: {a:?}"
     );
 }
