@@ -962,6 +962,56 @@ fn stock_threejs_alien_parts_show_their_materials_colours() {
     );
 }
 
+/// The mean sRGB colour of a generated PNG's texels.
+fn mean_png(png: &[u8]) -> [f64; 3] {
+    let img = image::load_from_memory(png).unwrap().to_rgba8();
+    let mut s = [0f64; 3];
+    for p in img.pixels() {
+        for c in 0..3 {
+            s[c] += p[c] as f64;
+        }
+    }
+    s.map(|v| v / img.pixels().len() as f64)
+}
+
+/// `tests/common/scene.rs`'s generated scene (an external red texture, a blue factor, a green
+/// data-URI texture), baked with no flags: in a stock viewer each part's fur, alone, has its
+/// material's colour (COLOR_0 sampled from the texture or the factor).
+#[test]
+fn stock_threejs_generated_scene_fur_takes_each_material() {
+    let Some(tools) = tools() else { return };
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let input = common::scene::write_textured_scene(tmp.path());
+    let glb = tmp.path().join("scene_fur.glb");
+    bake(&glb, &[input.to_str().unwrap()]);
+    let modes = ["only:red", "only:blue", "only:green"];
+    let dir = tmp.path().join("render");
+    let r = render_modes(&tools, &glb, &dir, "front", render_size(), &modes);
+    keep_modes("scene", &dir, &modes);
+    let blue = common::scene::BLUE_FACTOR;
+    let expected = [
+        ("red", mean_png(&common::scene::red_png())),
+        (
+            "blue",
+            linear_to_srgb8([blue[0] as f64, blue[1] as f64, blue[2] as f64]),
+        ),
+        ("green", mean_png(&common::scene::green_png())),
+    ];
+    for (name, want) in expected {
+        let (mean, n) = mean_covered(&r, &format!("only:{name}"));
+        let (want_hue, _) = hue_saturation(want);
+        let (hue, sat) = hue_saturation(mean);
+        println!(
+            "stock scene {name}: fur alone {n} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0})"
+        );
+        assert!(n > 200, "{name}: its fur covers only {n} px");
+        assert!(
+            hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.2,
+            "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2}"
+        );
+    }
+}
+
 #[test]
 fn distance_transform_is_exact() {
     // A single seed: every distance is the Euclidean one.
