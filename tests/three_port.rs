@@ -1255,11 +1255,6 @@ const MIN_TEXTURE_CORRELATION: f64 = 0.4;
 /// materials', the differences the rasterisers' strand pixels).
 const MAX_MEAN_COLOUR_GAP: f64 = 3.0;
 
-/// Per-pixel limit for pictures whose strands are under a pixel wide (the alien at its default
-/// strand width, 512 × 384): the rasterisers disagree pixel by pixel (measured 0.061) while the
-/// block figure and the mean colour agree; the block limit stays [`MAX_BLOCK_RMSE`].
-const MAX_PIXEL_RMSE_FINE: f64 = 0.07;
-
 /// Mean sRGB colour of `a` minus that of `b`, per channel, over the union of their objects' box.
 fn mean_colour_gap(a: &image::RgbaImage, b: &image::RgbaImage) -> [f64; 3] {
     let box_ = agreement(a, b).bbox;
@@ -1326,7 +1321,8 @@ fn only_fur_of(name: &str) -> String {
 /// The shared alien (6 meshes, 18 surfaces, 5 materials, node transforms): one fur primitive
 /// per surface found and drawn in one call each; each part's fur in its own material's colour
 /// (the crystal head green, metalRed orange, the metals grey), a `base_colour` override turning
-/// it orange (the control); the picture has furbake view's silhouette.
+/// it orange (the control); the picture agrees with furbake view's, also under strong gravity
+/// (scene units: the head's node is scaled 0.26).
 #[test]
 fn three_port_alien_draws_every_surface_in_its_own_colour() {
     let Some(tools) = tools() else { return };
@@ -1373,6 +1369,13 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
         ("skin", "furbake"),
         ("animation", "none"),
     ];
+    // Strong gravity, in scene units (FORMAT.md v2): the head's node is scaled 0.26, the arms'
+    // 0.86, and their fur must droop as far as the body's.
+    let length = extras(&model)["length"]
+        .as_f64()
+        .expect("extras.furbake.length");
+    let g = format!("{}", 2.0 * length);
+    let gravity_script = format!("v.setParam('gravity_force', {g});");
     let only: Vec<(String, String)> = materials
         .iter()
         .map(|(n, _)| (format!("only_{n}"), only_fur_of(n)))
@@ -1386,6 +1389,7 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
         ),
         shot("skin_only", &q, SKIN_ONLY),
         shot("fur_only", &q, FUR_ALONE),
+        shot("gravity", &q, &gravity_script),
         shot(
             "crystal_override",
             &q,
@@ -1468,29 +1472,37 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
         "the control (base_colour set) still has crystal's hue: the measure cannot fail"
     );
 
-    // Against furbake view: the same silhouette.
+    // Against furbake view: the same silhouette, picture and colour.
     let Some(v_alien) = view(&model, dir, "alien", &["--camera", "30,15"]) else {
         return;
     };
     let iou = mask_iou(&port.image("alien"), &v_alien);
-    let a = agreement(&port.image("alien"), &v_alien);
-    println!(
-        "alien vs furbake view: mask IoU {iou:.3}; luminance RMSE {:.4} per pixel, {:.4} per block (box {:?})",
-        a.pixel, a.block, a.bbox
-    );
+    println!("alien vs furbake view: mask IoU {iou:.3}");
     assert!(
         iou >= MIN_MASK_IOU,
         "the port's alien and furbake view's cover different pixels: IoU {iou:.3}"
     );
-    assert!(
-        a.pixel <= MAX_PIXEL_RMSE_FINE && a.block <= MAX_BLOCK_RMSE,
-        "the port's alien and furbake view's differ: {a:?} (max {MAX_PIXEL_RMSE_FINE} / {MAX_BLOCK_RMSE})"
-    );
+    assert_agrees("alien, camera 30,15", &port.image("alien"), &v_alien);
     let colour_gap = mean_colour_gap(&port.image("alien"), &v_alien);
     println!("alien: mean sRGB colour gap to furbake view {colour_gap:.2?}");
     assert!(
         colour_gap.iter().all(|d| d.abs() <= MAX_MEAN_COLOUR_GAP),
         "the port's alien is not furbake view's colour: {colour_gap:.2?}"
+    );
+    let set_g = format!("gravity_force={g}");
+    let v_gravity = view(
+        &model,
+        dir,
+        "gravity",
+        &["--camera", "30,15", "--set", &set_g],
+    )
+    .unwrap();
+    // Without the scene-unit gravity (each part's own node scale on it) this measured
+    // 0.100 / 0.033.
+    assert_agrees(
+        "alien, gravity_force 2 x length (scene units)",
+        &port.image("gravity"),
+        &v_gravity,
     );
     // The control: one colour for every part is far from furbake view's.
     let c = mean_colour_gap(&port.image("crystal_override"), &port.image("only_crystal"));

@@ -979,7 +979,8 @@ export function applyFur(root, options = {}) {
     const skinMeshes = skinPrimitivesOf(mesh, part, parser);
     let colour = { colour: null, map: null };
     let colourFrom = 'base_colour';
-    if (v2 && !furbake.fur_colour_override) {
+    // FORMAT.md: a skin without a material (no `material` in its entry) has base_colour fur.
+    if (v2 && !furbake.fur_colour_override && part.material !== undefined && part.material !== null) {
       if (skinMeshes[0]) {
         colour = furColourFrom(skinMeshes[0].material, mesh);
         colourFrom = 'material';
@@ -1055,7 +1056,9 @@ export function applyFur(root, options = {}) {
     const u = e.material.uniforms;
     const m = e.mesh.matrixWorld;
     u.fb_world_to_local.value.copy(m).invert();
-    u.fb_world_scale.value = m.getMaxScaleOnAxis() * e.meshUnit;
+    // gravity_force and movement_scale: version 2 gives them in scene units (the file's root,
+    // here `root`: its scale if the app scales the asset), version 1 in mesh units.
+    u.fb_world_scale.value = e.version >= 2 ? root.matrixWorld.getMaxScaleOnAxis() : m.getMaxScaleOnAxis() * e.meshUnit;
     // Level of detail by on-screen size (renderer.rs choose_lod), drawn as a range of one
     // index buffer: still one draw call.
     if (e.lods.length > 1) {
