@@ -17,7 +17,10 @@
 //!   (per-block whiteness of the fur alone correlates with the skin's under it; a one-colour
 //!   bake is the control); each of the shared alien's materials gives its parts' fur its hue
 //!   (mean hue of that fur alone against the material's; a `base_colour` override is the
-//!   control), and the alien's silhouette is `furbake view`'s.
+//!   control), and the alien's picture and mean colour are `furbake view`'s, also under strong
+//!   gravity (scene units: its parts' nodes are scaled). A generated textured, multi-material,
+//!   morphing scene (`tests/common/scene.rs`): each part's fur in its material's colour, the fur
+//!   following the morph target, the quantised bake drawing as the float one.
 //! - **One draw call per fur primitive** (`renderer.info.render.calls`, with and without the
 //!   fur; the alien: 18 skins + 18 fur primitives), and **no console message** at all (WebGL
 //!   errors and warnings, shader logs, page errors) and `gl.getError() == NO_ERROR` after
