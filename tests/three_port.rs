@@ -521,6 +521,7 @@ fn assert_panel(port: &Port, more: &[&str]) {
         "specular_strength",
         "specular_shift",
         "roughness",
+        "fur colour",
         "blend",
         "fins",
         "lod",
@@ -1401,6 +1402,14 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
                 only_fur_of("crystal")
             ),
         ),
+        shot(
+            "crystal_restored",
+            &q,
+            &format!(
+                "v.setParam('base_colour', [0.8, 0.5, 0.3]); v.state.fur.setColourSource('material'); {}",
+                only_fur_of("crystal")
+            ),
+        ),
     ];
     for (name, script) in &only {
         shots.push(shot(name, &q, script));
@@ -1473,6 +1482,14 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
     assert!(
         hue_distance(hue, want_hue) > 3.0 * MAX_HUE_ERROR,
         "the control (base_colour set) still has crystal's hue: the measure cannot fail"
+    );
+
+    // setColourSource('material') gives the parts their own colours back.
+    let back = mean_colour_gap(&port.image("crystal_restored"), &port.image("only_crystal"));
+    println!("alien crystal fur, material colour restored: mean sRGB gap {back:.2?}");
+    assert!(
+        back.iter().all(|d| d.abs() < 0.5),
+        "setColourSource('material') does not restore the material's colour: {back:.2?}"
     );
 
     // Against furbake view: the same silhouette, picture and colour.

@@ -925,7 +925,8 @@ function noiseTextureFor(stock) {
  *   down           world down for gravity (Vector3(0, -1, 0))
  *   motion         follow the objects' motion and the skeleton's (true)
  *
- * Returns { materials, meshes, parts, levels(), ready, update(dt), dispose(), setParam(name, value) }.
+ * Returns { materials, meshes, parts, levels(), ready, update(dt), dispose(), setParam(name, value),
+ * setColourSource('material' | 'base_colour') }.
  */
 export function applyFur(root, options = {}) {
   const parser = options.gltf ? options.gltf.parser : options.parser || null;
@@ -1144,6 +1145,13 @@ export function applyFur(root, options = {}) {
     for (const e of entries) setEntryParam(e, name, value);
   }
 
+  /** Where the fur's colour comes from: 'material' (each part's own, where the file gives
+   * one: version 2 without --fur-colour) or 'base_colour' (the parameter, for every part). */
+  function setColourSource(source) {
+    if (!['material', 'base_colour'].includes(source)) throw new Error(`furbake: colour source must be 'material' or 'base_colour', not ${source}`);
+    for (const e of entries) e.material.usesMaterialColour = source === 'material' && e.colourFrom === 'material';
+  }
+
   function dispose() {
     for (const e of [...entries].reverse()) {
       e.mesh.material = e.stock;
@@ -1178,6 +1186,7 @@ export function applyFur(root, options = {}) {
     ready,
     update,
     setParam,
+    setColourSource,
     dispose,
   };
 }

@@ -198,6 +198,9 @@ function buildGui() {
   const m0 = state.fur.materials[0];
   const params = gui.addFolder('shader_defaults');
   const values = {};
+  // The fur's colour: each part's material (version 2) or base_colour for all.
+  const colour = { source: state.params.base_colour === undefined && state.fur.parts.some((p) => p.colour === 'material') ? 'material' : 'base_colour' };
+  let sourceControl = null;
   for (const [name, p] of Object.entries(PARAMS)) {
     const v = m0.getParam(name);
     if (p.type === 'f') {
@@ -215,7 +218,10 @@ function buildGui() {
         const c = new THREE.Color(hex);
         state.params[name] = [c.r, c.g, c.b];
         state.fur.setParam(name, state.params[name]);
+        // Choosing base_colour overrides the parts' material colours.
+        if (name === 'base_colour') { colour.source = 'base_colour'; sourceControl?.updateDisplay(); }
       });
+
     } else {
       const folder = params.addFolder(name).close();
       values[name] = { x: v[0], y: v[1], z: v[2] };
@@ -230,6 +236,11 @@ function buildGui() {
   }
   const view = gui.addFolder('view');
   const o = state.options;
+  sourceControl = view.add(colour, 'source', ['material', 'base_colour']).name('fur colour').onChange((s) => {
+    if (s === 'base_colour' && state.params.base_colour === undefined) state.params.base_colour = m0.getParam('base_colour');
+    if (s === 'material') delete state.params.base_colour;
+    state.fur.setColourSource(s);
+  });
   const reapply = () => applyOptions().catch(showError);
   view.add(o, 'blend', ['blend', 'alpha-test', 'a2c']).onChange(reapply);
   view.add(o, 'fins', ['on', 'off', 'only']).onChange(reapply);
