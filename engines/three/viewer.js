@@ -181,7 +181,10 @@ function render() {
 function describe() {
   return {
     furPrimitives: state.fur.materials.length,
-    meshes: state.fur.meshes.map((m) => ({ name: m.name, skinned: !!m.isSkinnedMesh, vertices: m.geometry.attributes.position.count, indices: m.geometry.index?.count })),
+    meshes: state.fur.parts.map(({ mesh: m, skinMaterial, colour }) => ({
+      name: m.name, skinned: !!m.isSkinnedMesh, vertices: m.geometry.attributes.position.count, indices: m.geometry.index?.count,
+      skinMaterial: skinMaterial ? skinMaterial.name : null, colour,
+    })),
     animations: state.clips.map((c) => c.name),
     levels: state.fur.levels(),
     frame: { centre: state.frame.centre.toArray(), radius: state.frame.radius },
@@ -195,6 +198,9 @@ function buildGui() {
   const m0 = state.fur.materials[0];
   const params = gui.addFolder('shader_defaults');
   const values = {};
+  // The fur's colour: each part's material (version 2) or base_colour for all.
+  const colour = { source: state.params.base_colour === undefined && state.fur.parts.some((p) => p.colour === 'material') ? 'material' : 'base_colour' };
+  let sourceControl = null;
   for (const [name, p] of Object.entries(PARAMS)) {
     const v = m0.getParam(name);
     if (p.type === 'f') {
@@ -212,7 +218,10 @@ function buildGui() {
         const c = new THREE.Color(hex);
         state.params[name] = [c.r, c.g, c.b];
         state.fur.setParam(name, state.params[name]);
+        // Choosing base_colour overrides the parts' material colours.
+        if (name === 'base_colour') { colour.source = 'base_colour'; sourceControl?.updateDisplay(); }
       });
+
     } else {
       const folder = params.addFolder(name).close();
       values[name] = { x: v[0], y: v[1], z: v[2] };
@@ -227,11 +236,23 @@ function buildGui() {
   }
   const view = gui.addFolder('view');
   const o = state.options;
+  sourceControl = view.add(colour, 'source', ['material', 'base_colour']).name('fur colour').onChange((s) => {
+    if (s === 'base_colour' && state.params.base_colour === undefined) state.params.base_colour = m0.getParam('base_colour');
+    if (s === 'material') delete state.params.base_colour;
+    state.fur.setColourSource(s);
+  });
   const reapply = () => applyOptions().catch(showError);
   view.add(o, 'blend', ['blend', 'alpha-test', 'a2c']).onChange(reapply);
   view.add(o, 'fins', ['on', 'off', 'only']).onChange(reapply);
   view.add(o, 'finPower', 0.5, 16).onChange(reapply);
-  view.add(o, 'lod', ['auto', ...((state.gltf.parser.json.meshes || []).flatMap((m) => m.extras?.furbake?.lods?.map((l) => l.level) || [0]))]).onChange(reapply);
+  // Levels: version 2 lists them per fur primitive, version 1 per file.
+  const levels = new Set([0]);
+  for (const m of state.gltf.parser.json.meshes || []) {
+    const f = m.extras?.furbake;
+    const lists = Array.isArray(f?.primitives) ? f.primitives.map((p) => p.lods) : [f?.lods];
+    for (const l of lists) for (const x of l || []) levels.add(x.level);
+  }
+  view.add(o, 'lod', ['auto', ...[...levels].sort((a, b) => a - b)]).onChange(reapply);
   view.add(o, 'preserveLength').onChange(reapply);
   view.add(o, 'skin', ['keep', 'furbake']).onChange(reapply);
   const tone = { exposure: renderer.toneMappingExposure };
