@@ -36,6 +36,30 @@ impl Offscreen {
         height: u32,
         blend: BlendMode,
     ) -> Result<Offscreen> {
+        Offscreen::with_upload(gpu, width, height, blend, |r, gpu| r.upload(gpu, mesh))
+    }
+
+    /// [`Offscreen::new`] for a mesh the caller is done with ([`Renderer::upload_owned`]:
+    /// its arrays are freed as they reach the GPU).
+    pub fn with_owned_mesh(
+        gpu: Gpu,
+        mesh: ViewMesh,
+        width: u32,
+        height: u32,
+        blend: BlendMode,
+    ) -> Result<Offscreen> {
+        Offscreen::with_upload(gpu, width, height, blend, |r, gpu| {
+            r.upload_owned(gpu, mesh)
+        })
+    }
+
+    fn with_upload(
+        gpu: Gpu,
+        width: u32,
+        height: u32,
+        blend: BlendMode,
+        upload: impl FnOnce(&Renderer, &Gpu) -> Result<GpuMesh>,
+    ) -> Result<Offscreen> {
         let max = gpu.device.limits().max_texture_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
             return Err(ViewerError::BadValue {
@@ -47,7 +71,7 @@ impl Offscreen {
             });
         }
         let renderer = Renderer::new(&gpu, OFFSCREEN_FORMAT, blend)?;
-        let mesh = renderer.upload(&gpu, mesh)?;
+        let mesh = upload(&renderer, &gpu)?;
         let color = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen colour"),
             size: wgpu::Extent3d {

@@ -74,19 +74,21 @@ pub fn describe_frame(
     line
 }
 
-/// Renders `--screenshot` (and `--turntable`) offscreen. Returns the files written.
+/// Renders `--screenshot` (and `--turntable`) offscreen. Returns the files written. The mesh
+/// is freed as it goes to the GPU ([`Offscreen::with_owned_mesh`]): a large file's arrays are
+/// not held twice, nor through the renders.
 pub fn screenshot(
     opts: &ViewOptions,
-    mesh: &ViewMesh,
+    mesh: ViewMesh,
     out: &std::path::Path,
 ) -> Result<Vec<std::path::PathBuf>> {
-    let settings = opts.settings(mesh)?;
-    let mut motion = opts.motion_state(mesh);
+    let settings = opts.settings(&mesh)?;
+    let mut motion = opts.motion_state(&mesh);
     motion.advance_to(opts.time.max(0.0));
-    let mut skin = opts.skin_motion(mesh)?;
+    let mut skin = opts.skin_motion(&mesh)?;
     let gpu = Gpu::headless()?;
     let (w, h) = opts.size;
-    let mut off = Offscreen::new(gpu, mesh, w, h, opts.blend)?;
+    let mut off = Offscreen::with_owned_mesh(gpu, mesh, w, h, opts.blend)?;
     if let Some(skin) = skin.as_mut() {
         skin.advance_to(opts.time.max(0.0));
         off.set_joints(&skin.joints())?;
@@ -125,7 +127,7 @@ pub fn run(opts: &ViewOptions) -> anyhow::Result<()> {
     let mesh = source::load_source(&opts.file)?;
     match &opts.screenshot {
         Some(out) => {
-            let written = screenshot(opts, &mesh, out)
+            let written = screenshot(opts, mesh, out)
                 .with_context(|| format!("rendering {}", opts.file.display()))?;
             for p in written {
                 println!("wrote {}", p.display());

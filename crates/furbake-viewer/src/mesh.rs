@@ -262,6 +262,34 @@ impl ViewMesh {
         Ok(())
     }
 
+    /// Keeps the first `n` vertices of every per-vertex array and frees the rest (the owned
+    /// upload frees a mesh's tail as it reaches the GPU).
+    pub(crate) fn truncate_vertices(&mut self, n: usize) {
+        fn cut<T>(v: &mut Vec<T>, n: usize) {
+            v.truncate(n);
+            v.shrink_to_fit();
+        }
+        cut(&mut self.positions, n);
+        cut(&mut self.normals, n);
+        cut(&mut self.uvs, n);
+        cut(&mut self.layers, n);
+        cut(&mut self.directions, n);
+        cut(&mut self.kinds, n);
+        cut(&mut self.colour_uvs, n);
+        for v in [&mut self.density_scale, &mut self.length_scale]
+            .into_iter()
+            .flatten()
+        {
+            cut(v, n);
+        }
+        if let Some(v) = &mut self.joints {
+            cut(v, n);
+        }
+        if let Some(v) = &mut self.weights {
+            cut(v, n);
+        }
+    }
+
     /// How many fur parts the mesh has: the fur draw calls of a frame.
     pub fn fur_part_count(&self) -> usize {
         self.parts

@@ -356,16 +356,21 @@ pub fn read(
                 }
                 m.normals.extend(normals);
                 m.positions.extend(positions);
+                // Joints and weights only once a part is skinned (the parts before it get
+                // zeros then): an unskinned file holds no zero rows at all.
                 match (joints, weights) {
                     (Some(j), Some(w)) if skinned => {
                         m.skinned = true;
+                        m.joints.resize(first, [0; 4]);
+                        m.weights.resize(first, [0.0; 4]);
                         m.joints.extend(j);
                         m.weights.extend(w);
                     }
-                    _ => {
+                    _ if m.skinned => {
                         m.joints.extend(std::iter::repeat_n([0; 4], count));
                         m.weights.extend(std::iter::repeat_n([0.0; 4], count));
                     }
+                    _ => {}
                 }
             }
         }

@@ -24,9 +24,13 @@ pub fn read_document(path: &Path) -> Result<(gltf::Gltf, Vec<Vec<u8>>)> {
         path: path.into(),
         message,
     };
-    let document = parse(&bytes, path).map_err(bad)?;
+    let mut document = parse(&bytes, path).map_err(bad)?;
+    // The gltf crate holds its own copy of the BIN chunk: the file's bytes go now, and the
+    // chunk moves into the buffers (one copy of a large file in memory, not three).
+    drop(bytes);
+    let blob = document.blob.take();
     let base = path.parent().unwrap_or(Path::new("."));
-    let buffers = load_buffers(&document, base, false).map_err(bad)?;
+    let (buffers, _) = read_buffers(&document, blob, base, false, GLB_MAX_BYTES).map_err(bad)?;
     Ok((document, buffers))
 }
 

@@ -18,10 +18,14 @@ impl NoiseTexture {
         ]
     }
 
-    /// PNG bytes of the texture.
+    /// PNG bytes of the texture: the fast deflate (fdeflate) with adaptive filters, named
+    /// here rather than left to the image crate's default, which has changed between
+    /// versions. Lossless, and the same bytes for the same pixels.
     pub fn to_png(&self) -> Vec<u8> {
+        use image::codecs::png::{CompressionType, FilterType, PngEncoder};
         let mut out = Vec::new();
-        let encoder = image::codecs::png::PngEncoder::new(&mut out);
+        let encoder =
+            PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Adaptive);
         image::ImageEncoder::write_image(
             encoder,
             &self.rgba,

@@ -105,26 +105,93 @@ impl GpuMesh {
 impl Renderer {
     /// Uploads a mesh (validated first, so bad input is an error, not a GPU panic).
     pub fn upload(&self, gpu: &Gpu, mesh: &ViewMesh) -> Result<GpuMesh> {
-        mesh.validate()?;
+        self.upload_from(gpu, Source::Borrowed(mesh), UPLOAD_CHUNK_BYTES)
+    }
+
+    /// [`Renderer::upload`] of a mesh the caller is done with: its vertex arrays and index
+    /// lists are freed chunk by chunk as they reach the GPU, so a large file is not held twice
+    /// (on a software GPU, whose buffers are host memory, that halves the peak).
+    pub fn upload_owned(&self, gpu: &Gpu, mesh: ViewMesh) -> Result<GpuMesh> {
+        self.upload_from(gpu, Source::Owned(Box::new(mesh)), UPLOAD_CHUNK_BYTES)
+    }
+
+    /// The upload, writing at most `chunk_bytes` at a time.
+    fn upload_from(&self, gpu: &Gpu, mut source: Source, chunk_bytes: usize) -> Result<GpuMesh> {
+        source.mesh().validate()?;
         let device = &gpu.device;
-        let vertex_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("merged shells"),
-            contents: bytemuck::cast_slice(&FurVertex::from_mesh(mesh)),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let mut indices = mesh.skin_indices.clone();
-        let level0 = &mesh.lods[0];
+        let (n, (lo, hi)) = (source.mesh().positions.len(), source.mesh().bounds());
+        let vertex_buf = new_buffer(
+            gpu,
+            "merged shells",
+            n,
+            std::mem::size_of::<FurVertex>(),
+            wgpu::BufferUsages::VERTEX,
+        )?;
+        // One index buffer: the skin, then every level of detail, each written from its own
+        // list (no concatenated copy).
+        let m = source.mesh();
+        let lengths: Vec<usize> = std::iter::once(m.skin_indices.len())
+            .chain(m.lods.iter().map(|l| l.indices.len()))
+            .collect();
+        let index_buf = new_buffer(
+            gpu,
+            "skin + fur indices",
+            lengths.iter().sum(),
+            4,
+            wgpu::BufferUsages::INDEX,
+        )?;
         let mut lods = Vec::new();
-        for l in &mesh.lods {
-            let start = indices.len() as u32;
-            indices.extend_from_slice(&l.indices);
+        let mut at = lengths[0];
+        for l in &m.lods {
+            let start = at as u32;
+            at += l.indices.len();
             lods.push(GpuLod {
                 level: l.level,
                 shells: l.shells,
-                range: start..indices.len() as u32,
-                density_factor: l.density_factor(level0),
+                range: start..at as u32,
+                density_factor: l.density_factor(&m.lods[0]),
             });
         }
+        match &mut source {
+            Source::Borrowed(m) => {
+                write_chunked(gpu, &vertex_buf, 0, n, chunk_bytes, |r| {
+                    FurVertex::from_mesh_range(m, r)
+                })?;
+                let mut at = 0;
+                for (k, len) in lengths.iter().enumerate() {
+                    let list = match k {
+                        0 => &m.skin_indices,
+                        _ => &m.lods[k - 1].indices,
+                    };
+                    write_chunked(gpu, &index_buf, at, *len, chunk_bytes, |r| &list[r])?;
+                    at += len;
+                }
+            }
+            Source::Owned(m) => {
+                // The fur primitive's list is level 0's, uploaded from there.
+                m.fur_indices = Vec::new();
+                write_chunked(gpu, &vertex_buf, 0, n, chunk_bytes, |r| {
+                    let chunk = FurVertex::from_mesh_range(m, r.clone());
+                    m.truncate_vertices(r.start);
+                    chunk
+                })?;
+                let mut at = 0;
+                for (k, len) in lengths.iter().enumerate() {
+                    let list = match k {
+                        0 => &mut m.skin_indices,
+                        _ => &mut m.lods[k - 1].indices,
+                    };
+                    write_chunked(gpu, &index_buf, at, *len, chunk_bytes, |r| {
+                        let chunk = list[r.clone()].to_vec();
+                        list.truncate(r.start);
+                        list.shrink_to_fit();
+                        chunk
+                    })?;
+                    at += len;
+                }
+            }
+        }
+        let mesh = source.mesh();
         // The rest pose until the first set_joints (identity for an unskinned mesh).
         let joints: Vec<JointGpu> = match &mesh.skeleton {
             Some(sk) => sk
@@ -142,12 +209,7 @@ impl Renderer {
             contents: bytemuck::cast_slice(&joints),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         });
-        let index_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("skin + fur indices"),
-            contents: bytemuck::cast_slice(&indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
-        let skin_len = mesh.skin_indices.len() as u32;
+        let skin_len = lengths[0] as u32;
         // The parts' ranges, made absolute in the one index buffer.
         let parts = mesh
             .parts
@@ -247,7 +309,6 @@ impl Renderer {
             ],
         });
         gpu.check_errors()?;
-        let (lo, hi) = mesh.bounds();
         Ok(GpuMesh {
             vertex_buf,
             index_buf,
@@ -263,9 +324,129 @@ impl Renderer {
             bind_group,
             noise_code: furbake_core::wgsl_prelude::noise_kind_code(mesh.noise_kind()),
             fur_length: mesh.extras.length,
-            vertex_count: mesh.positions.len() as u32,
+            vertex_count: n as u32,
             parts,
             materials,
         })
+    }
+}
+
+/// The mesh [`Renderer::upload_from`] reads: borrowed (the caller keeps it), or owned (its
+/// arrays are freed as they are uploaded).
+enum Source<'a> {
+    Borrowed(&'a ViewMesh),
+    Owned(Box<ViewMesh>),
+}
+
+impl Source<'_> {
+    fn mesh(&self) -> &ViewMesh {
+        match self {
+            Source::Borrowed(m) => m,
+            Source::Owned(m) => m,
+        }
+    }
+}
+
+/// The most bytes one upload write stages: the vertex and index buffers are written a chunk at
+/// a time, so the upload holds one chunk besides the buffer, not a second copy of it.
+const UPLOAD_CHUNK_BYTES: usize = 16 << 20;
+
+/// A `COPY_DST` buffer of `count` items of `item_bytes`, or an error naming the device's
+/// limit when it does not fit one buffer (rather than an invalid buffer and a panic).
+fn new_buffer(
+    gpu: &Gpu,
+    label: &str,
+    count: usize,
+    item_bytes: usize,
+    usage: wgpu::BufferUsages,
+) -> Result<wgpu::Buffer> {
+    let size = count as u64 * item_bytes as u64;
+    let max = gpu.device.limits().max_buffer_size;
+    if size > max {
+        return Err(ViewerError::BadMesh(format!(
+            "the {label} buffer is {} MiB, over this GPU's limit of {} MiB for one buffer",
+            size >> 20,
+            max >> 20
+        )));
+    }
+    Ok(gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: usage | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    }))
+}
+
+/// Writes items `0..len` into `buffer` from item `at`, `chunk_bytes` at a time, last
+/// chunk first; each chunk (made by `chunk`) is submitted and waited for, which frees its
+/// staging memory.
+fn write_chunked<T: bytemuck::Pod, C: AsRef<[T]>>(
+    gpu: &Gpu,
+    buffer: &wgpu::Buffer,
+    at: usize,
+    len: usize,
+    chunk_bytes: usize,
+    mut chunk: impl FnMut(Range<usize>) -> C,
+) -> Result<()> {
+    let item = std::mem::size_of::<T>();
+    let per_chunk = (chunk_bytes / item).max(1);
+    // From the last chunk to the first, so an owned source can free its tail as it goes.
+    let mut end = len;
+    while end > 0 {
+        let start = end.saturating_sub(per_chunk);
+        let data = chunk(start..end);
+        gpu.queue.write_buffer(
+            buffer,
+            ((at + start) * item) as u64,
+            bytemuck::cast_slice(data.as_ref()),
+        );
+        gpu.queue.submit(std::iter::empty::<wgpu::CommandBuffer>());
+        gpu.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| ViewerError::Gpu(e.to_string()))?;
+        end = start;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{synthetic_sphere, SyntheticSphere};
+    use crate::render::{BlendMode, FrameMotion, FurDraw, ViewSettings};
+    use crate::Offscreen;
+
+    /// The owned upload, written in many small chunks last first while it frees the mesh,
+    /// draws the very picture of the borrowed upload written in one chunk.
+    #[test]
+    fn a_chunked_owned_upload_draws_what_a_one_chunk_upload_draws() {
+        let Some(gpu) = crate::testing::gpu_or_skip("chunked_upload") else {
+            return;
+        };
+        let mesh = synthetic_sphere(&SyntheticSphere {
+            shells: 6,
+            ..Default::default()
+        });
+        let settings = ViewSettings::for_mesh(&mesh);
+        let mut off = Offscreen::new(gpu, &mesh, 48, 48, BlendMode::Blend).unwrap();
+        let mut picture = |source: Source, chunk_bytes: usize| {
+            off.mesh = off
+                .renderer
+                .upload_from(&off.gpu, source, chunk_bytes)
+                .unwrap();
+            off.render(&settings, &FrameMotion::default(), FurDraw::Merged)
+                .unwrap()
+                .0
+        };
+        let whole = picture(Source::Borrowed(&mesh), usize::MAX);
+        // 4 KiB: 40 vertices or 1024 indices a chunk, so every list takes several.
+        let chunked = picture(Source::Owned(Box::new(mesh.clone())), 4096);
+        assert!(mesh.positions.len() > 40 * 10 && mesh.lods[0].indices.len() > 1024 * 10);
+        assert_eq!(off.mesh.vertex_count as usize, mesh.positions.len());
+        assert!(
+            whole.pixels().any(|p| p.0 != whole.get_pixel(0, 0).0),
+            "a blank picture"
+        );
+        assert!(whole == chunked, "the chunked upload draws another picture");
     }
 }

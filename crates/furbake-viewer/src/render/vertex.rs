@@ -141,7 +141,13 @@ impl FurVertex {
     /// identity) with weight 1; weights are renormalised (glTF wants a sum of 1; exporters
     /// round), an all-zero row too.
     pub fn from_mesh(mesh: &ViewMesh) -> Vec<FurVertex> {
-        (0..mesh.positions.len())
+        FurVertex::from_mesh_range(mesh, 0..mesh.positions.len())
+    }
+
+    /// The vertices `range` of [`FurVertex::from_mesh`] (the upload builds the buffer a
+    /// chunk at a time).
+    pub fn from_mesh_range(mesh: &ViewMesh, range: std::ops::Range<usize>) -> Vec<FurVertex> {
+        range
             .map(|i| {
                 let (w, j) = match (&mesh.weights, &mesh.joints) {
                     (Some(w), Some(j)) => (w[i], j[i]),
