@@ -245,8 +245,14 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     }
     // How much folds and how long the fur stays, over the whole asset (in scene units).
     let (mut area, mut inverted, mut factor) = (0.0f64, 0.0f64, 0.0f64);
-    for (s, p) in surfaces.iter().zip(&prepared) {
-        let f = bake::fold_stats(p, length / s.scale(), params)?;
+    // Each surface's masks and concave shortening, computed once.
+    let masks: Vec<Option<bake::masks::Masks>> = surfaces
+        .iter()
+        .zip(&prepared)
+        .map(|(s, p)| bake::baked_masks(p, length / s.scale(), params))
+        .collect::<Result<_>>()?;
+    for ((s, p), m) in surfaces.iter().zip(&prepared).zip(&masks) {
+        let f = bake::fold_stats_with(p, m.as_ref(), length / s.scale());
         let a = f.area as f64 * (s.scale() as f64).powi(2);
         area += a;
         inverted += a * f.inverted_fraction as f64;
@@ -258,8 +264,9 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         (0.0, 1.0)
     };
     // Fur longer than a concave radius folds the shells: say where and how much.
-    for (s, p) in surfaces.iter().zip(&prepared) {
-        if let Some(w) = bake::fold_warning(p, length / s.scale(), shells, params)? {
+    for ((s, p), m) in surfaces.iter().zip(&prepared).zip(&masks) {
+        if let Some(w) = bake::fold_warning_with(p, m.as_ref(), length / s.scale(), shells, params)
+        {
             let w = if surfaces.len() > 1 {
                 format!("{}: {w}", s.label)
             } else {
@@ -281,13 +288,13 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     progress.stage(Stage::Shells(shells));
     let mut furs = Vec::with_capacity(surfaces.len());
     let mut total_bytes = 0u64;
-    for (s, p) in surfaces.iter().zip(&prepared) {
+    for ((s, p), m) in surfaces.iter().zip(&prepared).zip(masks) {
         let local = BakeParams {
             // The budget is the whole file's.
             max_output_bytes: params.max_output_bytes.saturating_sub(total_bytes),
             ..params.clone()
         };
-        let asset = bake::bake_prepared(p, length / s.scale(), shells, &texture, &local)?;
+        let asset = bake::bake_prepared_with(p, m, length / s.scale(), shells, &texture, &local)?;
         total_bytes += asset.layout.total as u64;
         furs.push(SurfaceFur {
             mesh: s.mesh_index,

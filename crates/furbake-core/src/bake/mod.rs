@@ -140,8 +140,10 @@ impl BakedAsset {
 }
 
 /// The per-vertex masks the bake applies: the user's length and density masks, then the
-/// concave shortening (through the length factor) when it is on.
-fn baked_masks(
+/// concave shortening (through the length factor) when it is on. The pipeline computes them
+/// once per surface and hands them to [`fold_stats_with`], [`fold_warning_with`] and
+/// [`bake_prepared_with`].
+pub fn baked_masks(
     prepared: &PreparedMesh,
     length: f32,
     params: &BakeParams,
@@ -173,7 +175,24 @@ pub fn fold_warning(
     params: &BakeParams,
 ) -> Result<Option<String>> {
     let masks = baked_masks(prepared, length, params)?;
-    let factors = masks.as_ref().map(|m| m.length.as_slice());
+    Ok(fold_warning_with(
+        prepared,
+        masks.as_ref(),
+        length,
+        shells,
+        params,
+    ))
+}
+
+/// [`fold_warning`] with the surface's masks already computed ([`baked_masks`]).
+pub fn fold_warning_with(
+    prepared: &PreparedMesh,
+    masks: Option<&masks::Masks>,
+    length: f32,
+    shells: u32,
+    params: &BakeParams,
+) -> Option<String> {
+    let factors = masks.map(|m| m.length.as_slice());
     let report = concave::fold_report_with(prepared, factors, length, shells);
     // Concave shortening leaves at most a trace of folds: only more is worth a warning.
     let area = concave::inverted_area(
@@ -187,9 +206,9 @@ pub fn fold_warning(
         && area < concave::MAX_INVERTED_AREA
         && report.tip_fraction() < concave::MAX_INVERTED_AREA
     {
-        return Ok(None);
+        return None;
     }
-    Ok(report.warning())
+    report.warning()
 }
 
 /// How the fur as baked folds and how long it stays: the fraction of the outermost shell's
@@ -204,7 +223,16 @@ pub struct FoldStats {
 
 pub fn fold_stats(prepared: &PreparedMesh, length: f32, params: &BakeParams) -> Result<FoldStats> {
     let masks = baked_masks(prepared, length, params)?;
-    let factors = masks.as_ref().map(|m| m.length.as_slice());
+    Ok(fold_stats_with(prepared, masks.as_ref(), length))
+}
+
+/// [`fold_stats`] with the surface's masks already computed ([`baked_masks`]).
+pub fn fold_stats_with(
+    prepared: &PreparedMesh,
+    masks: Option<&masks::Masks>,
+    length: f32,
+) -> FoldStats {
+    let factors = masks.map(|m| m.length.as_slice());
     let m = &prepared.mesh;
     let inverted_fraction = concave::inverted_area(
         &m.positions,
@@ -223,7 +251,7 @@ pub fn fold_stats(prepared: &PreparedMesh, length: f32, params: &BakeParams) -> 
         area += a;
         weighted += a * f;
     }
-    Ok(FoldStats {
+    FoldStats {
         inverted_fraction,
         mean_length_factor: if area > 0.0 {
             (weighted / area) as f32
@@ -231,7 +259,7 @@ pub fn fold_stats(prepared: &PreparedMesh, length: f32, params: &BakeParams) -> 
             1.0
         },
         area: area as f32,
-    })
+    }
 }
 
 /// Resolve the fur length in mesh units.
@@ -276,6 +304,19 @@ pub fn bake_prepared(
     noise: &NoiseTexture,
     params: &BakeParams,
 ) -> Result<BakedAsset> {
+    let masks = baked_masks(prepared, length, params)?;
+    bake_prepared_with(prepared, masks, length, shells, noise, params)
+}
+
+/// [`bake_prepared`] with the surface's masks already computed ([`baked_masks`]).
+pub fn bake_prepared_with(
+    prepared: &PreparedMesh,
+    masks: Option<masks::Masks>,
+    length: f32,
+    shells: u32,
+    noise: &NoiseTexture,
+    params: &BakeParams,
+) -> Result<BakedAsset> {
     params.check()?;
     check_shells(shells)?;
     let shell_count = shells;
@@ -290,7 +331,6 @@ pub fn bake_prepared(
             format!("baking {}: {message}", params.source)
         },
     };
-    let masks = baked_masks(prepared, length, params)?;
     let fur_base = masks::furry_indices(&base.indices, masks.as_ref());
     if fur_base.is_empty() {
         return Err(Error::Param(
