@@ -153,14 +153,7 @@ fn parse_colour(s: &str) -> Result<[f32; 3], String> {
             return Err(bad());
         }
         let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).map_err(|_| bad());
-        let srgb = |c: u8| {
-            let c = c as f32 / 255.0;
-            if c <= 0.04045 {
-                c / 12.92
-            } else {
-                ((c + 0.055) / 1.055).powf(2.4)
-            }
-        };
+        let srgb = |c: u8| furbake_core::technique::srgb_to_linear(c as f32 / 255.0);
         return Ok([srgb(byte(0)?), srgb(byte(2)?), srgb(byte(4)?)]);
     }
     let v: Vec<f32> = s

@@ -8,6 +8,16 @@ fn saturate(x: f32) -> f32 {
 }
 
 /// The technique's alpha fit for `classic` noise: `n` noise, `l` layer, `d` density.
+/// An sRGB-encoded value in [0, 1] in linear light (IEC 61966-2-1): how a base colour texture,
+/// a `#RRGGBB` colour and an 8-bit render are read.
+pub fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 pub fn alpha_fit(n: f32, l: f32, d: f32) -> f32 {
     saturate((n * 2.0 - (l * l + l * n * 5.0)) * d) * n
 }

@@ -214,12 +214,7 @@ pub fn compare_in(img: &RgbaImage, reference: &RgbaImage, r: Region) -> ImageErr
 
 /// An 8-bit sRGB value in linear light.
 pub fn srgb8_to_linear(v: u8) -> f32 {
-    let s = v as f32 / 255.0;
-    if s <= 0.04045 {
-        s / 12.92
-    } else {
-        ((s + 0.055) / 1.055).powf(2.4)
-    }
+    furbake_core::technique::srgb_to_linear(v as f32 / 255.0)
 }
 
 /// `img` box-filtered by `k` in each axis, in linear light (a render `k` times larger seen at

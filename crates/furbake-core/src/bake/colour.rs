@@ -3,16 +3,7 @@
 //! in linear RGB; or `--fur-colour` for every vertex. Stock viewers see it through `COLOR_0`.
 
 use crate::mesh::Mesh;
-
-/// sRGB-encoded 8-bit value to linear.
-fn srgb_to_linear(c: u8) -> f32 {
-    let c = c as f32 / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
+use crate::technique::srgb_to_linear;
 
 /// A decoded base colour texture, linear RGB.
 struct Linear {
@@ -25,7 +16,9 @@ impl Linear {
     fn decode(bytes: &[u8]) -> Option<Linear> {
         let image = image::load_from_memory(bytes).ok()?.to_rgb8();
         let (width, height) = (image.width() as usize, image.height() as usize);
-        let lut: Vec<f32> = (0..=255u8).map(srgb_to_linear).collect();
+        let lut: Vec<f32> = (0..=255u8)
+            .map(|c| srgb_to_linear(c as f32 / 255.0))
+            .collect();
         let texels = image
             .pixels()
             .map(|p| [lut[p[0] as usize], lut[p[1] as usize], lut[p[2] as usize]])
@@ -148,8 +141,8 @@ mod tests {
 
     #[test]
     fn srgb_decoding_is_the_standard_curve() {
-        assert_eq!(srgb_to_linear(0), 0.0);
-        assert!((srgb_to_linear(255) - 1.0).abs() < 1e-6);
-        assert!((srgb_to_linear(188) - 0.5).abs() < 0.005);
+        assert_eq!(srgb_to_linear(0.0), 0.0);
+        assert!((srgb_to_linear(1.0) - 1.0).abs() < 1e-6);
+        assert!((srgb_to_linear(188.0 / 255.0) - 0.5).abs() < 0.005);
     }
 }

@@ -24,54 +24,30 @@ struct Shown<'a> {
     records: Vec<FurPrimitive>,
 }
 
-/// Every mesh the default scene (or, without one, every root node) shows, first node first.
+/// Every mesh the default scene (or, without one, every root node) shows, with the first node
+/// that shows it: the loader's own scene walk, one entry per mesh.
 fn shown_meshes(gltf: &gltf::Gltf) -> std::result::Result<Vec<Shown<'_>>, String> {
-    let roots: Vec<gltf::Node> = match gltf.default_scene().or_else(|| gltf.scenes().next()) {
-        Some(scene) => scene.nodes().collect(),
-        None => {
-            let children: std::collections::HashSet<usize> = gltf
-                .nodes()
-                .flat_map(|n| n.children().map(|c| c.index()))
-                .collect();
-            gltf.nodes()
-                .filter(|n| !children.contains(&n.index()))
-                .collect()
-        }
-    };
     let mut out: Vec<Shown> = Vec::new();
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots
-        .into_iter()
-        .rev()
-        .map(|n| (n, Mat4::IDENTITY, 0))
-        .collect();
-    while let Some((node, parent, depth)) = stack.pop() {
-        if depth > 256 {
-            return Err("node hierarchy deeper than 256 levels".into());
+    for job in crate::load::gltf::scene::walk(gltf)?.jobs {
+        if out.iter().any(|s| s.mesh.index() == job.mesh_index) {
+            continue;
         }
-        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-        if let Some(mesh) = node.mesh() {
-            if !out.iter().any(|s| s.mesh.index() == mesh.index()) {
-                let records = match mesh_extras(&mesh)? {
-                    Some(FurExtras {
-                        primitives: Primitives::List(list),
-                        ..
-                    }) => list,
-                    _ => Vec::new(),
-                };
-                out.push(Shown {
-                    transform: if node.skin().is_some() {
-                        Mat4::IDENTITY
-                    } else {
-                        world
-                    },
-                    mesh,
-                    records,
-                });
-            }
-        }
-        for child in node.children().collect::<Vec<_>>().into_iter().rev() {
-            stack.push((child, world, depth + 1));
-        }
+        let mesh = gltf
+            .meshes()
+            .nth(job.mesh_index)
+            .expect("the walk names meshes of the document");
+        let records = match mesh_extras(&mesh)? {
+            Some(FurExtras {
+                primitives: Primitives::List(list),
+                ..
+            }) => list,
+            _ => Vec::new(),
+        };
+        out.push(Shown {
+            transform: job.transform,
+            mesh,
+            records,
+        });
     }
     Ok(out)
 }

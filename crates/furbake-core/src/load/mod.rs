@@ -8,7 +8,7 @@
 
 pub mod carry;
 pub mod document;
-mod gltf;
+pub(crate) mod gltf;
 mod obj;
 pub(crate) mod options;
 pub mod rig;

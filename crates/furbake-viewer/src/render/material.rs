@@ -33,14 +33,6 @@ pub fn material_uniform(look: &MaterialLook, fur_uses_material: bool) -> Materia
     }
 }
 
-fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 fn linear_to_srgb(c: f32) -> f32 {
     if c <= 0.003_130_8 {
         c * 12.92
@@ -85,7 +77,8 @@ fn half(img: &ColourImage, lut: &[f32; 256]) -> ColourImage {
 /// The mip chain of `img` down to 1×1, starting at the first level whose sides fit in
 /// `max_side` (a texture larger than the GPU allows is drawn from a smaller level).
 pub fn mip_chain(img: &ColourImage, max_side: u32) -> Vec<ColourImage> {
-    let lut: [f32; 256] = std::array::from_fn(|i| srgb_to_linear(i as f32 / 255.0));
+    let lut: [f32; 256] =
+        std::array::from_fn(|i| furbake_core::technique::srgb_to_linear(i as f32 / 255.0));
     let mut chain = vec![img.clone()];
     loop {
         let last = chain.last().expect("non-empty");

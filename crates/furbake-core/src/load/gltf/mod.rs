@@ -5,7 +5,7 @@
 //! ([`texture`]) and, when skinned, its skin checked ([`super::rig`]).
 
 mod primitive;
-mod scene;
+pub(crate) mod scene;
 mod texture;
 
 use std::collections::HashMap;
