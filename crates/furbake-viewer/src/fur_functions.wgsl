@@ -118,16 +118,12 @@ fn bound_offset(offset: vec3<f32>, dir: vec3<f32>, height: f32) -> vec3<f32> {
 fn displace(position: vec3<f32>, dir: vec3<f32>, fur_length: f32, l: f32, offset: vec3<f32>,
             preserve: bool) -> vec3<f32> {
     let height = fur_length * l;
-    if (height <= 0.0) {
-        return position;
-    }
     let o = bound_offset(offset, dir, height);
-    if (!preserve) {
-        return position + o;
-    }
     let root = position - dir * height;
     let s = dir * height + o;
-    return root + normalize(s) * height;
+    let bent = root + normalize(s) * height;
+    let moved = select(position + o, bent, preserve);
+    return select(moved, position, height <= 0.0);
 }
 
 // Strand tangent at layer l: the derivative along the strand of

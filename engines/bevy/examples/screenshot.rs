@@ -26,7 +26,7 @@ use bevy::time::TimeUpdateStrategy;
 use bevy::window::ExitCondition;
 use bevy::winit::WinitPlugin;
 use furbake_bevy::preview::{self, Orbit};
-use furbake_bevy::{FurMotion, FurOverrides, FurPlugin, FurPrimitive};
+use furbake_bevy::{FurMotion, FurOverrides, FurPlugin, FurPrimitive, FurbakePart, NotFur};
 
 #[derive(Debug, Clone, Resource)]
 struct Args {
@@ -173,7 +173,6 @@ fn main() -> AppExit {
     let mut app = App::new();
     app.add_plugins(
         DefaultPlugins
-            .set(furbake_bevy::gltf_plugin())
             .set(AssetPlugin {
                 file_path: dir.to_string_lossy().to_string(),
                 ..default()
@@ -269,8 +268,8 @@ fn drive(
     mut progress: ResMut<Progress>,
     mut graphs: ResMut<Assets<AnimationGraph>>,
     mut players: Query<(Entity, &mut AnimationPlayer)>,
-    fur: Query<(Entity, &FurPrimitive, &Mesh3d)>,
-    unswapped: Query<&bevy::gltf::GltfMaterialName, Without<FurPrimitive>>,
+    fur: Query<(Entity, &FurPrimitive, &Mesh3d, &GlobalTransform)>,
+    unswapped: Query<(), (With<FurbakePart>, Without<FurPrimitive>, Without<NotFur>)>,
     mut cameras: Query<(&mut Transform, &mut Projection, &mut Orbit)>,
     meshes: Res<Assets<Mesh>>,
     ready: Res<PipelinesReady>,
@@ -316,11 +315,8 @@ fn drive(
         progress.scene = Some(root.id());
         return;
     }
-    // Every furbake primitive carries its fur material, and nothing is left to swap.
-    let pending = unswapped
-        .iter()
-        .any(|n| n.0 == furbake_bevy::FUR_MATERIAL || n.0 == furbake_bevy::SKIN_MATERIAL);
-    if fur.is_empty() || pending {
+    // Every primitive of a furbake mesh is either drawn as fur or left as it is.
+    if fur.is_empty() || !unswapped.is_empty() {
         return;
     }
     if !progress.animated {
@@ -377,8 +373,7 @@ fn drive(
     if !progress.framed {
         let Some((centre, radius)) = preview::fur_bounds(
             fur.iter()
-                .filter(|(_, p, ..)| !p.is_skin)
-                .filter_map(|(_, _, mesh)| meshes.get(&mesh.0)),
+                .filter_map(|(_, _, mesh, t)| meshes.get(&mesh.0).map(|m| (m, t))),
         ) else {
             return;
         };
@@ -413,8 +408,7 @@ fn drive(
         let log = draws.0.lock().unwrap().clone();
         let entries: Vec<serde_json::Value> = fur
             .iter()
-            .filter(|(_, p, ..)| !p.is_skin)
-            .map(|(entity, _, mesh)| {
+            .map(|(entity, _, mesh, _)| {
                 let draw_calls = log.iter().filter(|(e, _)| *e == entity).count();
                 let instances: u32 = log
                     .iter()

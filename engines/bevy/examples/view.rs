@@ -58,7 +58,6 @@ fn main() -> AppExit {
     App::new()
         .add_plugins(
             DefaultPlugins
-                .set(furbake_bevy::gltf_plugin())
                 .set(AssetPlugin {
                     file_path: dir,
                     ..default()
@@ -111,7 +110,7 @@ fn load(
     mut viewing: ResMut<Viewing>,
     gltfs: Res<Assets<Gltf>>,
     meshes: Res<Assets<Mesh>>,
-    fur: Query<(&FurPrimitive, &Mesh3d)>,
+    fur: Query<(&FurPrimitive, &Mesh3d, &GlobalTransform)>,
     mut graphs: ResMut<Assets<AnimationGraph>>,
     mut players: Query<(Entity, &mut AnimationPlayer)>,
     mut cameras: Query<&mut Orbit>,
@@ -139,8 +138,7 @@ fn load(
     if !viewing.framed {
         if let Some((centre, radius)) = preview::fur_bounds(
             fur.iter()
-                .filter(|(p, _)| !p.is_skin)
-                .filter_map(|(_, m)| meshes.get(&m.0)),
+                .filter_map(|(_, m, t)| meshes.get(&m.0).map(|m| (m, t))),
         ) {
             for mut o in &mut cameras {
                 *o = Orbit::framing(centre, radius);

@@ -1,20 +1,24 @@
 // furbake's technique on top of Bevy's PBR: the vertex shader (main pass, prepass and shadow
-// passes alike, so shadows follow the displaced shells), the fur/skin fragment shader and the
+// passes alike, so shadows follow the displaced shells), the fur fragment shader and the
 // prepass/shadow fragment shader. The technique's maths come from the viewer's
 // fur_functions.wgsl, imported as the module `furbake::fur_functions` (one source); this file
-// only binds them to Bevy's mesh, skinning, material and light bindings.
-// Rust side: furbake_bevy::material (FurExtension, FurUniform, the vertex layout).
+// only binds them to Bevy's mesh, skinning, morph, material and light bindings. The skin is
+// not drawn here: it keeps its own glTF material (Bevy's StandardMaterial).
+// Rust side: furbake_bevy::material (FurExtension, FurUniform) and the vertex locations in
+// furbake_bevy::attributes.
 
 #import bevy_pbr::{
     mesh_functions,
     skinning,
     view_transformations::position_world_to_clip,
-    pbr_bindings,
 }
+#ifdef MORPH_TARGETS
+#import bevy_pbr::{mesh_bindings::mesh, morph}
+#endif
 #import furbake::fur_functions::{
-    FurParams, alpha_fit, strand_alpha, gravity, movement, movement_offset, displace,
-    strand_tangent, skin_shell, fin_weight, back_sss, root_shadow, occluded_ambient,
-    hair_specular, PI,
+    FurParams, alpha_fit, strand_alpha, slab_alpha, slab_centre, slab_floor, gravity, movement,
+    movement_offset, displace, strand_tangent, skin_shell, fin_weight, back_sss, root_shadow,
+    occluded_ambient, hair_specular, PI, NOISE_CLASSIC, FINS_OFF,
 }
 
 #ifdef PREPASS_PIPELINE
@@ -31,52 +35,65 @@
 }
 #endif
 
-// Per material instance (one per fur or skin entity). Rust mirror: furbake_bevy::FurUniform.
+// Per material instance (one per fur entity). Rust mirror: furbake_bevy::FurUniform.
 struct FurUniform {
     params: FurParams,
+    // The skin material's base colour factor (linear).
+    colour_factor: vec4<f32>,
     // The entity's spring-filtered world-space velocity (units / s).
     velocity: vec3<f32>,
-    // Total fur length in mesh units (extras.furbake.length).
+    // The fur length in this primitive's mesh units (extras.furbake.primitives[i].length).
     fur_length: f32,
     // World-space gravity direction (unit).
     down: vec3<f32>,
-    // 0 classic (alpha fit), 1 strands.
+    // NOISE_CLASSIC (alpha fit) or NOISE_STRANDS.
     noise_kind: u32,
     // Coverage below which a fragment casts no shadow (prepass / shadow passes).
     shadow_cutoff: f32,
     // Exponent of the fin weight (fin_weight).
     fin_power: f32,
-    // 0 hide fins, 1 draw them near silhouettes.
+    // FINS_OFF or FINS_ON.
     fin_mode: u32,
-    // 1 for the skin primitive (opaque, layer 0), 0 for the fur.
-    is_skin: u32,
     // 1: bend strands about their roots (length preserving); 0: add the offset.
     length_preserving: u32,
+    // The file's shells and reference_shells: each shell has its slab's opacity.
+    shells: f32,
+    reference_shells: f32,
+    // 1: the fur's colour is its skin material's; 0: params.base_colour (--fur-colour).
+    fur_uses_material: u32,
     pad_a: u32,
-    pad_b: u32,
-    pad_c: u32,
 }
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(100) var<uniform> fur: FurUniform;
+@group(#{MATERIAL_BIND_GROUP}) @binding(101) var noise_texture: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(102) var noise_sampler: sampler;
+@group(#{MATERIAL_BIND_GROUP}) @binding(103) var colour_texture: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(104) var colour_sampler: sampler;
 
-// The merged buffer's attributes (FORMAT.md "Vertex attributes"); locations are set by
-// FurExtension::specialize.
+// A fur primitive's attributes (FORMAT.md "Fur vertex attributes"); the locations are
+// furbake_bevy::attributes::mapping's.
 struct FurVertex {
     @builtin(instance_index) instance_index: u32,
+#ifdef MORPH_TARGETS
+    @builtin(vertex_index) index: u32,
+#endif
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
+    // TEXCOORD_0: the fur UV (noise coordinates).
     @location(2) uv: vec2<f32>,
     // TEXCOORD_1: x = layer copy, y = element kind (0 shell, 1 fin).
-    @location(3) uv_b: vec2<f32>,
+    @location(3) layer_kind: vec2<f32>,
+    // TEXCOORD_2: (length factor, density factor).
+    @location(4) factors: vec2<f32>,
+    // _FUR: xyz = unit fur direction, w = layer k / N.
+    @location(5) fur: vec4<f32>,
 #ifdef SKINNED
     @location(6) joint_indices: vec4<u32>,
     @location(7) joint_weights: vec4<f32>,
 #endif
-    @location(10) layer: f32,
-    @location(11) direction: vec3<f32>,
-#ifdef FUR_MASK
-    // _FUR_MASK: (length factor, density factor).
-    @location(12) mask: vec2<f32>,
+#ifdef FUR_COLOUR_UV
+    // TEXCOORD_3: the skin's UV for its base colour texture.
+    @location(8) colour_uv: vec2<f32>,
 #endif
 }
 
@@ -90,8 +107,9 @@ struct FurVertexOutput {
     @location(5) kind: f32,
     @location(6) density_scale: f32,
     @location(7) @interpolate(flat) instance_index: u32,
+    @location(8) colour_uv: vec2<f32>,
 #ifdef UNCLIPPED_DEPTH_ORTHO_EMULATION
-    @location(8) unclipped_depth: f32,
+    @location(9) unclipped_depth: f32,
 #endif
 }
 
@@ -101,28 +119,32 @@ const HIDDEN = vec4<f32>(2.0, 2.0, 2.0, 1.0);
 @vertex
 fn vertex(v: FurVertex) -> FurVertexOutput {
     var out: FurVertexOutput;
-    let is_fin = v.uv_b.y > 0.5;
-    if (fur.fin_mode == 0u && is_fin) {
-        out.position = HIDDEN;
-        return out;
+    var position = v.position;
+    var normal = v.normal;
+#ifdef MORPH_TARGETS
+    // Bevy's morph targets, as its mesh.wgsl applies them: the fur carries one target per
+    // skin target (each base vertex's displacement on every shell).
+    let vertex_index = v.index - mesh[v.instance_index].first_vertex_index;
+    let weight_count = morph::layer_count(v.instance_index);
+    for (var i: u32 = 0u; i < weight_count; i = i + 1u) {
+        let weight = morph::weight_at(i, v.instance_index);
+        if (weight != 0.0) {
+            position += weight * morph::morph_position(vertex_index, i, v.instance_index);
+            normal += weight * morph::morph_normal(vertex_index, i, v.instance_index);
+        }
     }
+#endif
 #ifdef SKINNED
     // Bevy's own skinning: the blended joint matrices (joint world * inverse bind).
     let world_from_local = skinning::skin_model(v.joint_indices, v.joint_weights, v.instance_index);
 #else
     let world_from_local = mesh_functions::get_world_from_local(v.instance_index);
 #endif
-#ifdef FUR_MASK
-    let length_scale = v.mask.x;
-    let density_scale = v.mask.y;
-#else
-    let length_scale = 1.0;
-    let density_scale = 1.0;
-#endif
-    let layer = v.layer;
+    let length_scale = v.factors.x;
+    let layer = v.fur.w;
     // The entity's motion drives the lag (fur.velocity); no per-joint lag matrix here.
     let no_lag = mat4x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
-    let sk = skin_shell(v.position, v.normal, v.direction, fur.fur_length * length_scale, layer,
+    let sk = skin_shell(position, normal, v.fur.xyz, fur.fur_length * length_scale, layer,
                         world_from_local, no_lag);
     // A length-masked strand is shorter: it droops and lags in proportion (FORMAT.md "Masks").
     let fur_length = fur.fur_length * sk.stretch * length_scale;
@@ -132,7 +154,10 @@ fn vertex(v: FurVertex) -> FurVertexOutput {
     let p = displace(sk.position, sk.direction, fur_length, layer, offset,
                      fur.length_preserving != 0u);
     out.world_position = vec4<f32>(p, 1.0);
-    out.position = position_world_to_clip(p);
+    // Fins off: a fin's vertices go out of view. Written without an early return, which
+    // lavapipe (Mesa 22.3) crashes on in this shader.
+    let hidden = fur.fin_mode == FINS_OFF && v.layer_kind.y > 0.5;
+    out.position = select(position_world_to_clip(p), HIDDEN, hidden);
 #ifdef UNCLIPPED_DEPTH_ORTHO_EMULATION
     out.unclipped_depth = out.position.z;
     out.position.z = min(out.position.z, 1.0);
@@ -141,9 +166,14 @@ fn vertex(v: FurVertex) -> FurVertexOutput {
     out.uv = v.uv;
     out.tangent = strand_tangent(sk.direction, fur_length, layer, tip_offset);
     out.layer = layer;
-    out.kind = v.uv_b.y;
-    out.density_scale = density_scale;
+    out.kind = v.layer_kind.y;
+    out.density_scale = v.factors.y;
     out.instance_index = v.instance_index;
+#ifdef FUR_COLOUR_UV
+    out.colour_uv = v.colour_uv;
+#else
+    out.colour_uv = vec2<f32>(0.0);
+#endif
     return out;
 }
 
@@ -151,25 +181,39 @@ struct Coverage {
     alpha: f32,
     // Per-strand albedo variation (strands noise), 1 otherwise.
     tint: f32,
+    // The layer the fragment is shaded at (a strands shell: its slab's centre).
+    layer: f32,
 }
 
-// The fur's coverage at this fragment: the alpha fit per noise kind, the density mask, and the
-// fin weight. `view_dir` points from the fragment to the viewer.
+// The fur's coverage at this fragment, as the viewer's fs_fur has it: the alpha per noise
+// kind with the density mask, the slab opacity of a shell, and a fin's weight. `view_dir`
+// points from the fragment to the viewer.
 fn coverage(in: FurVertexOutput, texel: vec4<f32>, view_dir: vec3<f32>) -> Coverage {
     var c: Coverage;
     c.tint = 1.0;
+    c.layer = in.layer;
+    let is_fin = in.kind > 0.5;
     let density = fur.params.density * in.density_scale;
-    if (fur.noise_kind == 0u) {
+    if (fur.noise_kind == NOISE_CLASSIC) {
         c.alpha = alpha_fit(texel.r, in.layer, density);
     } else {
         // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
         let h = texel.r;
         let dist = select(1.0, saturate(1.0 - texel.a / max(h, 1e-4)), h > 0.0);
-        c.alpha = strand_alpha(h, dist, in.layer, density);
+        // A shell shows the strand its slab holds (tested at the slab's floor) and shades
+        // it at the slab's centre.
+        var test_layer = in.layer;
+        if (!is_fin) {
+            test_layer = slab_floor(in.layer, fur.shells);
+            c.layer = slab_centre(in.layer, fur.shells);
+        }
+        c.alpha = strand_alpha(h, dist, test_layer, density);
         c.tint = 0.8 + 0.4 * h;
     }
-    if (in.kind > 0.5) {
+    if (is_fin) {
         c.alpha = c.alpha * fin_weight(view_dir, normalize(in.world_normal), fur.fin_power);
+    } else {
+        c.alpha = slab_alpha(c.alpha, fur.reference_shells, fur.shells);
     }
     return c;
 }
@@ -179,14 +223,11 @@ fn coverage(in: FurVertexOutput, texel: vec4<f32>, view_dir: vec3<f32>) -> Cover
 // Prepass and shadow passes: the shells cast the shadow of their strands, not of whole sheets.
 @fragment
 fn fragment(in: FurVertexOutput) -> FragmentOutput {
-    // Sampled before any branch: implicit-derivative sampling needs uniform control flow.
-    let texel = textureSample(pbr_bindings::base_color_texture, pbr_bindings::base_color_sampler, in.uv);
-    if (fur.is_skin == 0u) {
-        // A shadow map has no viewer: fins count at full weight there.
-        let c = coverage(in, texel, normalize(in.world_normal));
-        if (c.alpha < fur.shadow_cutoff) {
-            discard;
-        }
+    let texel = textureSample(noise_texture, noise_sampler, in.uv);
+    // A shadow map has no viewer: fins count at full weight there.
+    let c = coverage(in, texel, normalize(in.world_normal));
+    if (c.alpha < fur.shadow_cutoff) {
+        discard;
     }
     var out: FragmentOutput;
 #ifdef NORMAL_PREPASS
@@ -233,16 +274,14 @@ fn fur_direct(world_position: vec4<f32>, world_normal: vec3<f32>, n: vec3<f32>, 
 
 @fragment
 fn fragment(in: FurVertexOutput, @builtin(front_facing) is_front: bool) -> FragmentOutput {
-    let texel = textureSample(pbr_bindings::base_color_texture, pbr_bindings::base_color_sampler, in.uv);
+    // Sampled before any branch: implicit-derivative sampling needs uniform control flow.
+    let texel = textureSample(noise_texture, noise_sampler, in.uv);
+    let colour_texel = textureSample(colour_texture, colour_sampler, in.colour_uv);
     let v = normalize(view.world_position.xyz - in.world_position.xyz);
-    let is_skin = fur.is_skin != 0u;
-    var c = Coverage(1.0, 1.0);
-    if (!is_skin) {
-        c = coverage(in, texel, v);
-        // Depth writes are on: an invisible fragment must not occlude the outer shells.
-        if (c.alpha < 1.0 / 255.0) {
-            discard;
-        }
+    let c = coverage(in, texel, v);
+    // Depth writes are on: an invisible fragment must not occlude the outer shells.
+    if (c.alpha < 1.0 / 255.0) {
+        discard;
     }
 
     // Bevy's PBR input from the standard material, then the technique's albedo and occlusion.
@@ -260,7 +299,6 @@ fn fragment(in: FurVertexOutput, @builtin(front_facing) is_front: bool) -> Fragm
     vo.world_tangent = vec4<f32>(in.tangent, 1.0);
 #endif
 #ifdef VERTEX_COLORS
-    // COLOR_0 is the stock-viewer fallback (FORMAT.md); this shader does not use it.
     vo.color = vec4<f32>(1.0);
 #endif
 #ifdef VERTEX_OUTPUT_INSTANCE_INDEX
@@ -272,30 +310,31 @@ fn fragment(in: FurVertexOutput, @builtin(front_facing) is_front: bool) -> Fragm
     pbr_input.world_normal = n;
 
     let p = fur.params;
-    let layer = select(in.layer, 0.0, is_skin);
+    // The strand's colour is its skin's base colour at the root (FORMAT.md "Colour").
+    var colour = p.base_colour;
+    if (fur.fur_uses_material != 0u) {
+        colour = fur.colour_factor.rgb * colour_texel.rgb;
+    }
     // Root shadow on the albedo; the strand specular's weight is taken from the diffuse.
-    let base = root_shadow(p.base_colour * c.tint, p.shadow_colour, layer, p.shadow_range);
-    let diffuse_weight = select(1.0 - p.specular_strength, 1.0, is_skin);
+    let base = root_shadow(colour * c.tint, p.shadow_colour, c.layer, p.shadow_range);
+    let diffuse_weight = 1.0 - p.specular_strength;
     pbr_input.material.base_color = vec4<f32>(base * diffuse_weight, c.alpha);
     pbr_input.material.metallic = 0.0;
     pbr_input.material.perceptual_roughness = p.roughness;
-    // The fur's specular is the strand lobe below, not Bevy's GGX; the skin keeps GGX (F0 0.04).
-    pbr_input.material.reflectance = select(vec3<f32>(0.0), vec3<f32>(0.5), is_skin);
+    // The fur's specular is the strand lobe below, not Bevy's GGX.
+    pbr_input.material.reflectance = vec3<f32>(0.0);
     pbr_input.material.emissive = vec4<f32>(0.0);
     // Layer occlusion of the ambient (lerp(shadow, 1, occlusion(l) * range)); divided by the
     // diffuse weight so the ambient sees the full albedo, as in shade_fur.
-    pbr_input.diffuse_occlusion = occluded_ambient(vec3<f32>(1.0), p.shadow_colour, layer,
+    pbr_input.diffuse_occlusion = occluded_ambient(vec3<f32>(1.0), p.shadow_colour, c.layer,
                                                    p.shadow_range) / diffuse_weight;
 
-    var colour = apply_pbr_lighting(pbr_input);
-    if (!is_skin) {
-        colour = vec4<f32>(colour.rgb + fur_direct(in.world_position, in.world_normal, n, v,
-                                                   normalize(in.tangent), base, pbr_input.flags,
-                                                   in.position.xy), c.alpha);
-    }
-    colour.a = c.alpha;
+    var lit = apply_pbr_lighting(pbr_input);
+    lit = vec4<f32>(lit.rgb + fur_direct(in.world_position, in.world_normal, n, v,
+                                         normalize(in.tangent), base, pbr_input.flags,
+                                         in.position.xy), c.alpha);
     var out: FragmentOutput;
-    out.color = main_pass_post_lighting_processing(pbr_input, colour);
+    out.color = main_pass_post_lighting_processing(pbr_input, lit);
     return out;
 }
 

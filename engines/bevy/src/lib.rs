@@ -1,76 +1,66 @@
-//! furbake for Bevy: draw baked shell fur (FORMAT.md) with the technique's shader on top of
-//! Bevy's PBR lighting.
+//! furbake for Bevy: draw baked shell fur (FORMAT.md version 2) with the technique's shader
+//! on top of Bevy's PBR lighting.
 //!
 //! ```no_run
 //! use bevy::prelude::*;
 //! use furbake_bevy::FurPlugin;
 //!
 //! App::new()
-//!     .add_plugins(DefaultPlugins.set(furbake_bevy::gltf_plugin()))
-//!     .add_plugins(FurPlugin)
+//!     .add_plugins((DefaultPlugins, FurPlugin))
 //!     .add_systems(Startup, |mut commands: Commands, assets: Res<AssetServer>| {
 //!         commands.spawn(WorldAssetRoot(assets.load("fox_fur.glb#Scene0")));
 //!     })
 //!     .run();
 //! ```
 //!
-//! The glTF loader learns the format's attributes from [`gltf_plugin`]; [`FurPlugin`] swaps
-//! the material of every `furbake_fur` and `furbake_skin` primitive for a [`FurMaterial`]
-//! with the file's `shader_defaults`, which [`FurOverrides`] on the entity or any ancestor
-//! can change, and feeds each fur entity's spring-filtered world motion to its shader.
+//! Bevy's glTF loader loads the file as any glTF (skins, materials, textures, skins,
+//! animations); [`FurPlugin`] hooks into it to build each fur primitive's mesh from the
+//! format's attributes (`load.rs`), then gives each fur a [`FurMaterial`] with the file's
+//! `shader_defaults` and its skin material's colour. [`FurOverrides`] on the entity or any
+//! ancestor changes the parameters; each fur entity's spring-filtered world motion drives its
+//! lag.
 
 pub mod attributes;
+pub mod load;
 pub mod material;
 pub mod motion;
 pub mod preview;
 
 use std::sync::Arc;
 
-use bevy::gltf::{GltfMaterialName, GltfMeshExtras, GltfPlugin};
+use bevy::gltf::extensions::GltfExtensionHandlers;
+use bevy::gltf::GltfPlugin;
+use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
+use bevy::render::render_resource::TextureFormat;
 use bevy::shader::Shader;
+use bevy::gltf::GltfMeshExtras;
+use furbake_core::format::Primitives;
 use furbake_core::{FurExtras, ShaderDefaults};
 
-pub use attributes::{ATTRIBUTE_FUR_DIRECTION, ATTRIBUTE_FUR_LAYER, ATTRIBUTE_FUR_MASK};
+pub use load::{FurPrimitive, FurbakePart};
 pub use material::{FurExtension, FurMaterial, FurUniform};
 pub use motion::FurMotion;
 
-/// Material names of the format's two primitives (FORMAT.md "Meshes and primitives").
-pub const SKIN_MATERIAL: &str = "furbake_skin";
-pub const FUR_MATERIAL: &str = "furbake_fur";
-
-/// Registers the format's custom vertex attributes with a glTF plugin.
-pub fn register_attributes(mut plugin: GltfPlugin) -> GltfPlugin {
-    for (name, attribute, _) in attributes::CUSTOM_ATTRIBUTES {
-        // The gltf crate names a custom semantic without its leading underscore; Bevy's loader
-        // looks that name up. Both spellings, so either convention finds it.
-        plugin = plugin.add_custom_vertex_attribute(name, attribute);
-        plugin = plugin.add_custom_vertex_attribute(name.trim_start_matches('_'), attribute);
-    }
-    plugin
-}
-
-/// Bevy's glTF plugin with the format's attributes: `DefaultPlugins.set(gltf_plugin())`.
-pub fn gltf_plugin() -> GltfPlugin {
-    register_attributes(GltfPlugin::default())
-}
-
-/// Draws furbake files: swaps the fur and skin primitives' materials and drives their motion.
+/// Draws furbake files: builds the fur meshes as Bevy loads a glTF, gives each fur its
+/// material and drives its motion. Add it after `DefaultPlugins` (it needs the glTF plugin).
 pub struct FurPlugin;
 
 impl Plugin for FurPlugin {
     fn build(&self, app: &mut App) {
-        let registered = app.get_added_plugins::<GltfPlugin>().iter().any(|p| {
-            attributes::CUSTOM_ATTRIBUTES
-                .iter()
-                .all(|(name, _, _)| p.custom_vertex_attributes.contains_key(*name))
-        });
-        assert!(
-            registered,
-            "furbake_bevy::FurPlugin: the glTF loader does not know furbake's vertex attributes; \
-             add the default plugins as DefaultPlugins.set(furbake_bevy::gltf_plugin()) \
-             (or pass your GltfPlugin through furbake_bevy::register_attributes) before FurPlugin"
-        );
+        let gltf = app.get_added_plugins::<GltfPlugin>();
+        let Some(gltf) = gltf.first() else {
+            panic!(
+                "furbake_bevy::FurPlugin needs Bevy's glTF loader: add DefaultPlugins (or \
+                 GltfPlugin) before FurPlugin"
+            );
+        };
+        let extension = load::FurGltfExtension::new(gltf.convert_coordinates.rotate_meshes);
+        app.world_mut()
+            .resource_mut::<GltfExtensionHandlers>()
+            .0
+            .write_blocking()
+            .push(Box::new(extension));
         let mut shaders = app.world_mut().resource_mut::<Assets<Shader>>();
         let _ = shaders.insert(
             &material::FUNCTIONS_SHADER,
@@ -84,6 +74,7 @@ impl Plugin for FurPlugin {
             Shader::from_wgsl(material::FUR_WGSL, "furbake/fur.wgsl"),
         );
         app.add_plugins(MaterialPlugin::<FurMaterial>::default())
+            .init_resource::<LinearNoise>()
             .add_systems(
                 PostUpdate,
                 (attach_fur, update_fur)
@@ -134,96 +125,103 @@ impl FurOverrides {
     }
 }
 
-/// Marks a primitive the plugin drives: the file's extras and which primitive it is.
-#[derive(Component, Debug, Clone)]
-pub struct FurPrimitive {
-    pub extras: FurExtras,
-    pub is_skin: bool,
-}
-
-/// A primitive with a furbake material name whose extras could not be read (logged once).
+/// A furbake mesh's primitive the plugin leaves as Bevy loaded it (a skin, or a fur it
+/// cannot draw, logged).
 #[derive(Component, Debug, Clone, Copy)]
 pub struct NotFur;
 
-/// Reads the `extras.furbake` object of a glTF mesh's extras.
-pub fn parse_extras(json: &str) -> Result<FurExtras, String> {
-    let value: serde_json::Value =
-        serde_json::from_str(json).map_err(|e| format!("mesh extras are not JSON: {e}"))?;
-    let furbake = value
-        .get("furbake")
-        .ok_or_else(|| "mesh extras have no `furbake` object".to_string())?;
-    serde_json::from_value(furbake.clone())
-        .map_err(|e| format!("extras.furbake does not match FORMAT.md: {e}"))
-}
+/// Each noise texture's linear copy (several furs of a file share one noise).
+#[derive(Resource, Default)]
+struct LinearNoise(HashMap<AssetId<Image>, Handle<Image>>);
 
-fn noise_kind_id(kind: &str) -> u32 {
-    match kind {
-        "strands" => 1,
-        _ => 0,
-    }
-}
-
-type NewPrimitive<'a> = (
+type NewFur<'a> = (
     Entity,
-    &'a GltfMaterialName,
-    Option<&'a GltfMeshExtras>,
+    &'a FurbakePart,
+    &'a GltfMeshExtras,
     &'a MeshMaterial3d<StandardMaterial>,
-    Option<&'a Name>,
+    &'a ChildOf,
 );
 
-/// Swaps the StandardMaterial of each new furbake primitive for a FurMaterial.
+/// Gives each new fur primitive its FurMaterial: the noise from its own glTF material, the
+/// colour from its skin's (the sibling primitive `record.skin` of the same mesh).
 fn attach_fur(
     mut commands: Commands,
-    new: Query<NewPrimitive, (Without<FurPrimitive>, Without<NotFur>)>,
+    new: Query<NewFur, (Without<FurPrimitive>, Without<NotFur>)>,
+    parts: Query<(&FurbakePart, &MeshMaterial3d<StandardMaterial>)>,
+    children: Query<&Children>,
     standard: Res<Assets<StandardMaterial>>,
+    mut images: ResMut<Assets<Image>>,
+    mut linear: ResMut<LinearNoise>,
     mut fur_materials: ResMut<Assets<FurMaterial>>,
 ) {
-    for (entity, material_name, extras, standard_handle, name) in &new {
-        let is_skin = match material_name.0.as_str() {
-            SKIN_MATERIAL => true,
-            FUR_MATERIAL => false,
-            _ => continue,
+    for (entity, part, extras, standard_handle, parent) in &new {
+        let fur = match FurExtras::from_extras_json(&extras.value) {
+            Ok(Some(extras)) => match &extras.primitives {
+                Primitives::List(list) => list
+                    .iter()
+                    .find(|r| r.fur as usize == part.primitive)
+                    .cloned()
+                    .map(|record| FurPrimitive { extras, record }),
+                // Said when the file loaded (load.rs).
+                Primitives::Pair(_) => None,
+            },
+            _ => None,
         };
-        let describe = || {
-            name.map(|n| n.to_string())
-                .unwrap_or_else(|| format!("{entity}"))
+        let Some(fur) = fur else {
+            // A skin, or a primitive furbake did not bake: Bevy draws it as it is.
+            commands.entity(entity).insert(NotFur);
+            continue;
         };
-        let parsed = match extras {
-            Some(extras) => parse_extras(&extras.value),
-            None => Err("its mesh has no extras".to_string()),
-        };
-        let extras = match parsed {
-            Ok(e) => e,
-            Err(message) => {
-                // Said once, then left as glTF made it: the stock-viewer fallback still shows.
-                error!(
-                    "furbake: {} has material `{}` but {message}; drawn with its stock material",
-                    describe(),
-                    material_name.0
-                );
-                commands.entity(entity).insert(NotFur);
-                continue;
-            }
-        };
-        // The glTF's materials load with the scene; retry next frame if this one is not in yet.
+        // The glTF's materials and images load with the scene; retry next frame until in.
         let Some(base) = standard.get(&standard_handle.0) else {
             continue;
         };
-        let uniform = FurUniform::new(
-            &extras.shader_defaults,
-            extras.length,
-            noise_kind_id(&extras.noise_kind),
-            is_skin,
+        let skin = children
+            .get(parent.parent())
+            .into_iter()
+            .flat_map(|c| c.iter())
+            .filter_map(|e| parts.get(e).ok())
+            .find(|(p, _)| p.mesh == part.mesh && p.primitive == fur.record.skin as usize)
+            .and_then(|(_, m)| standard.get(&m.0));
+        let Some(skin) = skin else {
+            continue;
+        };
+        let Some(noise) = base.base_color_texture.as_ref() else {
+            error!("furbake: {entity}: the fur material has no noise texture; drawn as glTF");
+            commands.entity(entity).insert(NotFur);
+            continue;
+        };
+        let noise = match linear.0.get(&noise.id()) {
+            Some(h) => h.clone(),
+            None => {
+                let Some(image) = images.get(noise) else {
+                    continue;
+                };
+                let mut data = image.clone();
+                // The noise is data, not colour: sampled as stored.
+                data.texture_descriptor.format = match data.texture_descriptor.format {
+                    TextureFormat::Rgba8UnormSrgb => TextureFormat::Rgba8Unorm,
+                    other => other.remove_srgb_suffix(),
+                };
+                let id = noise.id();
+                let handle = images.add(data);
+                linear.0.insert(id, handle.clone());
+                handle
+            }
+        };
+        let mut uniform = FurUniform::new(&fur.extras, &fur.extras.shader_defaults, fur.record.length);
+        uniform.colour_factor = Vec4::from_array(skin.base_color.to_linear().to_f32_array());
+        let material = material::fur_material(
+            base.clone(),
+            uniform,
+            noise,
+            skin.base_color_texture.clone(),
         );
-        let handle = fur_materials.add(material::fur_material(base.clone(), uniform));
+        let handle = fur_materials.add(material);
         commands
             .entity(entity)
             .remove::<MeshMaterial3d<StandardMaterial>>()
-            .insert((
-                MeshMaterial3d(handle),
-                FurPrimitive { extras, is_skin },
-                FurMotion::default(),
-            ));
+            .insert((MeshMaterial3d(handle), fur, FurMotion::default()));
     }
 }
 
@@ -269,23 +267,23 @@ fn update_fur(
             &parents,
             &overrides,
         );
-        let mut uniform = FurUniform::new(
-            &s.params,
-            primitive.extras.length,
-            noise_kind_id(&primitive.extras.noise_kind),
-            primitive.is_skin,
-        );
+        let Some(current) = materials.get(&handle.0).map(|m| m.extension.fur) else {
+            continue;
+        };
+        let mut uniform = FurUniform::new(&primitive.extras, &s.params, primitive.record.length);
+        uniform.colour_factor = current.colour_factor;
         uniform.velocity = motion.velocity();
         uniform.down = s.down.normalize_or(Vec3::NEG_Y);
-        uniform.fin_mode = s.fins as u32;
+        uniform.fin_mode = if s.fins {
+            furbake_core::wgsl_prelude::fin_mode::ON
+        } else {
+            furbake_core::wgsl_prelude::fin_mode::OFF
+        };
         uniform.fin_power = s.fin_power;
         uniform.length_preserving = s.length_preserving as u32;
         uniform.shadow_cutoff = s.shadow_cutoff;
         // Only a real change touches the asset (a touched material is re-uploaded).
-        if materials
-            .get(&handle.0)
-            .is_some_and(|m| m.extension.fur != uniform)
-        {
+        if current != uniform {
             if let Some(mut m) = materials.get_mut(&handle.0) {
                 m.extension.fur = uniform;
             }
@@ -360,19 +358,18 @@ mod tests {
         let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
         let doc: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
         let extras = doc["meshes"][0]["extras"].to_string();
-        let e = parse_extras(&extras).unwrap();
+        let e = furbake_core::FurExtras::from_extras_json(&extras)
+            .unwrap()
+            .unwrap();
         assert!(e.shells > 0 && e.length > 0.0);
-        assert!(parse_extras("{}").unwrap_err().contains("no `furbake`"));
-        assert!(parse_extras("{\"furbake\": {\"shells\": 1}}")
-            .unwrap_err()
-            .contains("FORMAT.md"));
+        assert!(matches!(e.primitives, furbake_core::format::Primitives::List(ref l) if !l.is_empty()));
     }
 
     #[test]
     fn wgsl_mirrors_have_the_wgsl_sizes() {
         use bevy::render::render_resource::ShaderType;
-        // fur_functions.wgsl FurParams: 80 bytes; fur.wgsl FurUniform: 80 + 4 rows of 16.
+        // fur_functions.wgsl FurParams: 80 bytes; fur.wgsl FurUniform: 80 + 5 rows of 16.
         assert_eq!(material::FurParamsUniform::min_size().get(), 80);
-        assert_eq!(FurUniform::min_size().get(), 144);
+        assert_eq!(FurUniform::min_size().get(), 160);
     }
 }

@@ -3,7 +3,7 @@
 //! shadow), and lays out the format's vertex attributes for them.
 
 use bevy::asset::{uuid_handle, Handle};
-use bevy::mesh::{Mesh, MeshVertexBufferLayoutRef};
+use bevy::mesh::MeshVertexBufferLayoutRef;
 use bevy::pbr::{
     ExtendedMaterial, MaterialExtension, MaterialExtensionKey, MaterialExtensionPipeline,
     StandardMaterial,
@@ -13,9 +13,11 @@ use bevy::render::render_resource::{
     AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError,
 };
 use bevy::shader::{Shader, ShaderRef};
-use furbake_core::ShaderDefaults;
+use furbake_core::format::Attribute;
+use furbake_core::wgsl_prelude::fin_mode;
+use furbake_core::{FurExtras, ShaderDefaults};
 
-use crate::attributes::{ATTRIBUTE_FUR_MASK, CUSTOM_ATTRIBUTES};
+use crate::attributes::{mapping, Mapping};
 
 /// The material Bevy draws a furbake primitive with.
 pub type FurMaterial = ExtendedMaterial<StandardMaterial, FurExtension>;
@@ -31,14 +33,18 @@ pub const FUNCTIONS_WGSL: &str =
 /// Bevy's bindings and entry points.
 pub const FUR_WGSL: &str = include_str!("fur.wgsl");
 
-/// `fur_functions.wgsl` made an importable module. naga_oil refuses identifiers with a leading
-/// underscore or a trailing digit in a module, so `FurParams`' padding fields `_pad0`, `_pad1`
-/// become `pad_a`, `pad_b` (layout unchanged).
+/// `fur_functions.wgsl` made an importable module, with the constants it needs in front
+/// (`furbake_core::wgsl_prelude`). naga_oil refuses identifiers with a leading underscore or a
+/// trailing digit in a module, so `FurParams`' padding fields `_pad0`, `_pad1` become `pad_a`,
+/// `pad_b` (layout unchanged).
 pub fn functions_module_source() -> String {
     let body = FUNCTIONS_WGSL
         .replace("    _pad0:", "    pad_a:")
         .replace("    _pad1:", "    pad_b:");
-    format!("#define_import_path furbake::fur_functions\n{body}")
+    format!(
+        "#define_import_path furbake::fur_functions\n{}\n{body}",
+        furbake_core::wgsl_prelude::source()
+    )
 }
 
 /// Byte-for-byte mirror of the WGSL `FurParams` (fur_functions.wgsl), from the format's
@@ -82,41 +88,53 @@ impl From<&ShaderDefaults> for FurParamsUniform {
     }
 }
 
-/// Mirror of the WGSL `FurUniform` (fur.wgsl): one per fur or skin entity.
+/// Mirror of the WGSL `FurUniform` (fur.wgsl): one per fur entity.
 #[derive(Debug, Clone, Copy, PartialEq, ShaderType, Reflect)]
 pub struct FurUniform {
     pub params: FurParamsUniform,
+    /// The skin material's base colour factor (linear); the fur's colour is this times the
+    /// skin's base colour texture at TEXCOORD_3 (FORMAT.md "Colour").
+    pub colour_factor: Vec4,
     pub velocity: Vec3,
+    /// The fur length in this primitive's mesh units (`primitives[i].length`).
     pub fur_length: f32,
     pub down: Vec3,
+    /// `furbake_core::wgsl_prelude::noise_kind_code`.
     pub noise_kind: u32,
     pub shadow_cutoff: f32,
     pub fin_power: f32,
+    /// `wgsl_prelude::fin_mode`.
     pub fin_mode: u32,
-    pub is_skin: u32,
     pub length_preserving: u32,
+    /// The file's shells and `reference_shells`: each shell has its slab's opacity.
+    pub shells: f32,
+    pub reference_shells: f32,
+    /// 1: the fur takes its skin material's colour; 0: `base_colour` (`--fur-colour`).
+    pub fur_uses_material: u32,
     pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
 }
 
 impl FurUniform {
     /// Still fur with the file's parameters.
-    pub fn new(params: &ShaderDefaults, fur_length: f32, noise_kind: u32, is_skin: bool) -> Self {
+    pub fn new(extras: &FurExtras, params: &ShaderDefaults, fur_length: f32) -> Self {
         FurUniform {
             params: params.into(),
+            colour_factor: Vec4::ONE,
             velocity: Vec3::ZERO,
             fur_length,
             down: Vec3::NEG_Y,
-            noise_kind,
+            noise_kind: extras
+                .noise()
+                .map(furbake_core::wgsl_prelude::noise_kind_code)
+                .unwrap_or(0),
             shadow_cutoff: 0.25,
             fin_power: 4.0,
-            fin_mode: 1,
-            is_skin: is_skin as u32,
+            fin_mode: fin_mode::ON,
             length_preserving: 0,
+            shells: extras.shells as f32,
+            reference_shells: extras.reference_shells as f32,
+            fur_uses_material: (!extras.fur_colour_override) as u32,
             _pad0: 0,
-            _pad1: 0,
-            _pad2: 0,
         }
     }
 }
@@ -126,6 +144,15 @@ impl FurUniform {
 pub struct FurExtension {
     #[uniform(100)]
     pub fur: FurUniform,
+    /// The noise texture as data (a linear copy of the glTF's, which Bevy loads as sRGB
+    /// because it is a base colour texture).
+    #[texture(101)]
+    #[sampler(102)]
+    pub noise: Handle<Image>,
+    /// The skin material's base colour texture (sRGB, sampled linear); white when it has none.
+    #[texture(103)]
+    #[sampler(104)]
+    pub colour: Option<Handle<Image>>,
 }
 
 impl MaterialExtension for FurExtension {
@@ -148,32 +175,26 @@ impl MaterialExtension for FurExtension {
         layout: &MeshVertexBufferLayoutRef,
         _key: MaterialExtensionKey<Self>,
     ) -> Result<(), SpecializedMeshPipelineError> {
-        // The same vertex layout for every pass: fur.wgsl's FurVertex.
-        let mut attributes = vec![
-            Mesh::ATTRIBUTE_POSITION.at_shader_location(0),
-            Mesh::ATTRIBUTE_NORMAL.at_shader_location(1),
-            Mesh::ATTRIBUTE_UV_0.at_shader_location(2),
-            Mesh::ATTRIBUTE_UV_1.at_shader_location(3),
-        ];
-        if layout.0.contains(Mesh::ATTRIBUTE_JOINT_INDEX)
-            && layout.0.contains(Mesh::ATTRIBUTE_JOINT_WEIGHT)
-        {
-            // Bevy defines SKINNED for exactly this case (mesh.rs `is_skinned`).
-            attributes.push(Mesh::ATTRIBUTE_JOINT_INDEX.at_shader_location(6));
-            attributes.push(Mesh::ATTRIBUTE_JOINT_WEIGHT.at_shader_location(7));
-        }
-        for (_, attribute, location) in CUSTOM_ATTRIBUTES {
-            if attribute.id == ATTRIBUTE_FUR_MASK.id && !layout.0.contains(ATTRIBUTE_FUR_MASK) {
+        // The same vertex layout for every pass: fur.wgsl's FurVertex, from the one table.
+        let mut attributes = Vec::new();
+        let mut defs = Vec::new();
+        for attribute in Attribute::ALL {
+            let Mapping::Vertex(a, location) = mapping(attribute) else {
                 continue;
+            };
+            // A required attribute the mesh lacks fails in get_layout, naming it.
+            if Attribute::REQUIRED.contains(&attribute) || layout.0.contains(a) {
+                attributes.push(a.at_shader_location(location));
             }
-            attributes.push(attribute.at_shader_location(location));
+            if attribute == Attribute::ColourUv && layout.0.contains(a) {
+                defs.push("FUR_COLOUR_UV");
+            }
         }
-        let has_mask = layout.0.contains(ATTRIBUTE_FUR_MASK);
         descriptor.vertex.buffers = vec![layout.0.get_layout(&attributes)?];
-        if has_mask {
-            descriptor.vertex.shader_defs.push("FUR_MASK".into());
+        for def in defs {
+            descriptor.vertex.shader_defs.push(def.into());
             if let Some(fragment) = descriptor.fragment.as_mut() {
-                fragment.shader_defs.push("FUR_MASK".into());
+                fragment.shader_defs.push(def.into());
             }
         }
         // The technique blends with depth writes on (FORMAT.md "Draw order"): the fur
@@ -186,18 +207,22 @@ impl MaterialExtension for FurExtension {
     }
 }
 
-/// The fur material for one primitive: `base` is the glTF's StandardMaterial (its noise
-/// texture is `base_color_texture`).
-pub fn fur_material(mut base: StandardMaterial, fur: FurUniform) -> FurMaterial {
-    base.alpha_mode = if fur.is_skin != 0 {
-        AlphaMode::Opaque
-    } else {
-        AlphaMode::Blend
-    };
+/// The fur material for one primitive: `base` is the glTF's fur StandardMaterial, whose
+/// colour the shader replaces.
+pub fn fur_material(
+    mut base: StandardMaterial,
+    fur: FurUniform,
+    noise: Handle<Image>,
+    colour: Option<Handle<Image>>,
+) -> FurMaterial {
+    base.alpha_mode = AlphaMode::Blend;
     base.cull_mode = Some(bevy::render::render_resource::Face::Back);
     base.double_sided = false;
+    // The noise is bound as data; Bevy's PBR must not sample it as a colour.
+    base.base_color_texture = None;
+    base.base_color = Color::WHITE;
     ExtendedMaterial {
         base,
-        extension: FurExtension { fur },
+        extension: FurExtension { fur, noise, colour },
     }
 }

@@ -89,6 +89,7 @@ pub fn camera_bundle(orbit: Orbit) -> impl Bundle {
         orbit.transform(),
         orbit,
         Msaa::Off,
+        bevy::render::view::NoIndirectDrawing,
         Tonemapping::AcesFitted,
         Exposure {
             ev100: -(ACES_EXPOSURE * 1.2).log2(),
@@ -126,21 +127,28 @@ pub fn clear_colour() -> ClearColor {
     ))
 }
 
-/// Bounds (centre, radius) of the fur meshes' positions in mesh space (every shell of the
-/// merged buffer, bind pose), as the viewer frames a file.
-pub fn fur_bounds<'a>(meshes: impl Iterator<Item = &'a Mesh>) -> Option<(Vec3, f32)> {
+/// Bounds of the fur, in world space, as the viewer frames a file (its positions'
+/// axis-aligned box): (centre, half diagonal). A skinned mesh's positions are drawn through
+/// its joints, not its entity's transform, so they count as they are (the bind pose).
+pub fn fur_bounds<'a>(meshes: impl Iterator<Item = (&'a Mesh, &'a GlobalTransform)>) -> Option<(Vec3, f32)> {
     let mut lo = Vec3::splat(f32::MAX);
     let mut hi = Vec3::splat(f32::MIN);
     let mut any = false;
-    for mesh in meshes {
+    for (mesh, transform) in meshes {
         let Some(bevy::mesh::VertexAttributeValues::Float32x3(positions)) =
             mesh.attribute(Mesh::ATTRIBUTE_POSITION)
         else {
             continue;
         };
+        let skinned = mesh.attribute(Mesh::ATTRIBUTE_JOINT_INDEX).is_some();
         for p in positions {
-            lo = lo.min(Vec3::from(*p));
-            hi = hi.max(Vec3::from(*p));
+            let p = if skinned {
+                Vec3::from(*p)
+            } else {
+                transform.transform_point(Vec3::from(*p))
+            };
+            lo = lo.min(p);
+            hi = hi.max(p);
             any = true;
         }
     }

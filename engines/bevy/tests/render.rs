@@ -246,12 +246,12 @@ fn demo_sphere_matches_the_viewer() {
     }
 }
 
-/// The file's extras.furbake.length (the fur length in mesh units).
+/// The first fur primitive's length in its mesh's units (extras.furbake.primitives[0].length).
 fn fur_length(glb: &Path) -> f64 {
     let doc = glb_json(glb);
-    doc["meshes"][0]["extras"]["furbake"]["length"]
+    doc["meshes"][0]["extras"]["furbake"]["primitives"][0]["length"]
         .as_f64()
-        .expect("extras.furbake.length")
+        .expect("extras.furbake.primitives[0].length")
 }
 
 fn glb_json(glb: &Path) -> serde_json::Value {
@@ -394,13 +394,14 @@ fn fur_index_counts(glb: &Path) -> Vec<u64> {
     let doc = glb_json(glb);
     let mut counts = Vec::new();
     for mesh in doc["meshes"].as_array().unwrap() {
-        let Some(fur) = mesh["extras"]["furbake"]["primitives"]["fur"].as_u64() else {
+        let Some(records) = mesh["extras"]["furbake"]["primitives"].as_array() else {
             continue;
         };
-        let acc = mesh["primitives"][fur as usize]["indices"]
-            .as_u64()
-            .unwrap();
-        counts.push(doc["accessors"][acc as usize]["count"].as_u64().unwrap());
+        for record in records {
+            let fur = record["fur"].as_u64().unwrap() as usize;
+            let acc = mesh["primitives"][fur]["indices"].as_u64().unwrap();
+            counts.push(doc["accessors"][acc as usize]["count"].as_u64().unwrap());
+        }
     }
     counts
 }

@@ -191,7 +191,7 @@ pub(super) fn read_rig(
 
 /// Read a float-valued attribute whatever its storage: FLOAT, or (KHR_mesh_quantization)
 /// normalised or plain 8/16-bit integers, decoded to f32 by the glTF rules.
-pub(super) fn read_float_attr<const N: usize>(
+pub fn read_float_attr<const N: usize>(
     primitive: &gltf::Primitive,
     semantic: Semantic,
     buffers: &[Vec<u8>],
@@ -261,7 +261,7 @@ pub(super) fn read_attr<T: gltf::accessor::Item>(
 }
 
 /// The `extras.furbake` of a mesh, if it has one.
-pub(super) fn mesh_extras(mesh: &gltf::Mesh) -> std::result::Result<Option<FurExtras>, String> {
+pub fn mesh_extras(mesh: &gltf::Mesh) -> std::result::Result<Option<FurExtras>, String> {
     mesh.extras()
         .as_ref()
         .map(|raw| FurExtras::from_extras_json(raw.get()))
@@ -270,7 +270,7 @@ pub(super) fn mesh_extras(mesh: &gltf::Mesh) -> std::result::Result<Option<FurEx
 }
 
 /// An index list, as `u32`.
-pub(super) fn index_list(
+pub fn index_list(
     accessor: gltf::Accessor,
     buffers: &[Vec<u8>],
     what: &str,

@@ -1,0 +1,242 @@
+//! Loading a baked file (FORMAT.md version 2) with Bevy's own glTF loader, through its
+//! extension hooks (`GltfExtensionHandler`): the skins, materials, textures, skins and
+//! animations load as Bevy loads any glTF; only each fur primitive's mesh is built here, from
+//! the attribute table (`attributes.rs`), because Bevy's loader drops TEXCOORD_2 and
+//! TEXCOORD_3. Every primitive of a furbake mesh is tagged with its place in the file, so the
+//! plugin can find each fur's skin (its colour) in the spawned scene.
+
+use bevy::asset::{LoadContext, RenderAssetUsages};
+use bevy::ecs::world::EntityWorldMut;
+use bevy::gltf::extensions::{ErasedGltfExtensionHandler, GltfExtensionHandler};
+use bevy::gltf::{GltfLoaderSettings, PrimitiveMorphAttributesIter};
+use gltf as gltf_types;
+use bevy::mesh::{Indices, Mesh, MeshVertexAttribute, PrimitiveTopology, VertexAttributeValues};
+use bevy::platform::collections::HashMap;
+use bevy::prelude::*;
+use bevy::tasks::ConditionalSendFuture;
+use furbake_core::format::{Attribute, FurPrimitive as FurRecord, Primitives};
+use furbake_core::inspect::read::{index_list, mesh_extras, read_float_attr};
+use furbake_core::FurExtras;
+
+use crate::attributes::{mapping, Mapping};
+
+/// Where a primitive of a furbake mesh sits in its file: glTF mesh and primitive index. Every
+/// primitive of such a mesh has one (the fur finds its skin among its siblings by it). A scene
+/// component, so reflected.
+#[derive(Component, Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[reflect(Component)]
+pub struct FurbakePart {
+    pub mesh: usize,
+    pub primitive: usize,
+}
+
+/// A fur primitive: the file record of its mesh and its own entry in `primitives`. Inserted in
+/// the app's world when the scene spawns (`attach_fur`), from the mesh's extras.
+#[derive(Component, Debug, Clone)]
+pub struct FurPrimitive {
+    pub extras: FurExtras,
+    pub record: FurRecord,
+}
+
+/// The fur record of primitive `primitive` of `mesh`: `Ok(None)` for a primitive that is not a
+/// fur primitive (a skin, or a mesh furbake did not bake). Both hooks decide with this, so a
+/// primitive built as fur is always tagged as fur.
+pub fn fur_record(
+    mesh: &gltf_types::Mesh,
+    primitive: usize,
+) -> Result<Option<(FurExtras, FurRecord)>, String> {
+    let Some(extras) = mesh_extras(mesh)? else {
+        return Ok(None);
+    };
+    let record = match &extras.primitives {
+        Primitives::List(list) => list.iter().find(|r| r.fur as usize == primitive).cloned(),
+        Primitives::Pair(_) => {
+            return Err(format!(
+                "format version {} (this plugin reads version {}): bake the source again",
+                extras.format_version,
+                furbake_core::FORMAT_VERSION
+            ))
+        }
+    };
+    Ok(record.map(|r| (extras, r)))
+}
+
+/// The glTF loader extension. Register it with [`crate::FurPlugin`] (it does so itself).
+#[derive(Debug, Clone)]
+pub struct FurGltfExtension {
+    /// `GltfPlugin::convert_coordinates.rotate_meshes`, the default for each load.
+    pub default_rotate_meshes: bool,
+    rotate_meshes: bool,
+    usages: RenderAssetUsages,
+}
+
+impl FurGltfExtension {
+    pub fn new(default_rotate_meshes: bool) -> Self {
+        FurGltfExtension {
+            default_rotate_meshes,
+            rotate_meshes: default_rotate_meshes,
+            usages: RenderAssetUsages::default(),
+        }
+    }
+}
+
+impl GltfExtensionHandler for FurGltfExtension {
+    fn dyn_clone(&self) -> Box<dyn ErasedGltfExtensionHandler> {
+        Box::new(self.clone())
+    }
+
+    fn on_root(
+        &mut self,
+        _load_context: &mut LoadContext<'_>,
+        _gltf: &gltf_types::Gltf,
+        settings: &GltfLoaderSettings,
+    ) {
+        // Bevy rotates its meshes by these settings; the fur is rotated the same way.
+        self.rotate_meshes = settings
+            .convert_coordinates
+            .map_or(self.default_rotate_meshes, |c| c.rotate_meshes);
+        self.usages = settings.load_meshes;
+    }
+
+    fn on_gltf_primitive(
+        &mut self,
+        load_context: &mut LoadContext<'_>,
+        _gltf_document: &gltf_types::Gltf,
+        gltf_mesh: &gltf_types::Mesh,
+        gltf_primitive: &gltf_types::Primitive,
+        buffer_data: &[Vec<u8>],
+        _custom_vertex_attributes: &HashMap<Box<str>, MeshVertexAttribute>,
+        gltf_mesh_on_skinned_nodes: bool,
+        _gltf_mesh_on_non_skinned_nodes: bool,
+        user_mesh: &mut Option<Mesh>,
+    ) -> impl ConditionalSendFuture<Output = ()> {
+        let label = format!(
+            "{}: mesh {} primitive {}",
+            load_context.path(),
+            gltf_mesh.index(),
+            gltf_primitive.index()
+        );
+        match fur_record(gltf_mesh, gltf_primitive.index()) {
+            Ok(Some(_)) => {
+                match fur_mesh(
+                    gltf_primitive,
+                    buffer_data,
+                    gltf_mesh_on_skinned_nodes,
+                    self.rotate_meshes,
+                    self.usages,
+                ) {
+                    Ok(mesh) => *user_mesh = Some(mesh),
+                    // Bevy then builds the mesh its own way: the stock look (COLOR_0) shows.
+                    Err(e) => error!("furbake: {label}: {e}; drawn as a plain glTF primitive"),
+                }
+            }
+            Ok(None) => {}
+            Err(e) => error!("furbake: {label}: {e}"),
+        }
+        async {}
+    }
+
+    fn on_spawn_mesh_and_material(
+        &mut self,
+        _load_context: &mut LoadContext<'_>,
+        primitive: &gltf_types::Primitive,
+        mesh: &gltf_types::Mesh,
+        _material: &gltf_types::Material,
+        entity: &mut EntityWorldMut,
+        _material_label: &str,
+    ) {
+        // Errors were said when the mesh was built.
+        if let Ok(Some(_)) = mesh_extras(mesh) {
+            entity.insert(FurbakePart {
+                mesh: mesh.index(),
+                primitive: primitive.index(),
+            });
+        }
+    }
+}
+
+/// glTF's frame to Bevy's when the loader rotates meshes: a half turn about +Y.
+fn rotate([x, y, z]: [f32; 3]) -> [f32; 3] {
+    [-x, y, -z]
+}
+
+/// A fur primitive as a Bevy mesh: the table's attributes (any storage, quantised included,
+/// decoded to float), the indices, and the morph targets.
+pub fn fur_mesh(
+    primitive: &gltf_types::Primitive,
+    buffers: &[Vec<u8>],
+    skinned: bool,
+    rotate_meshes: bool,
+    usages: RenderAssetUsages,
+) -> Result<Mesh, String> {
+    if primitive.mode() != gltf_types::mesh::Mode::Triangles {
+        return Err(format!("a fur primitive is TRIANGLES, not {:?}", primitive.mode()));
+    }
+    let mut mesh = Mesh::new(PrimitiveTopology::TriangleList, usages);
+    for attribute in Attribute::ALL {
+        let Mapping::Vertex(bevy_attribute, _) = mapping(attribute) else {
+            continue;
+        };
+        if matches!(attribute, Attribute::Joints0 | Attribute::Weights0) && !skinned {
+            // As Bevy's loader does: joints on an unskinned node do nothing.
+            continue;
+        }
+        let name = attribute.name();
+        let semantic = attribute.semantic();
+        let values = match attribute {
+            Attribute::Joints0 => primitive
+                .reader(|b| buffers.get(b.index()).map(Vec::as_slice))
+                .read_joints(0)
+                .map(|j| VertexAttributeValues::Uint16x4(j.into_u16().collect())),
+            Attribute::Position | Attribute::Normal => read_float_attr::<3>(primitive, semantic, buffers)
+                .map_err(|e| format!("{name}: {e}"))?
+                .map(|(mut v, _)| {
+                    if rotate_meshes {
+                        v.iter_mut().for_each(|p| *p = rotate(*p));
+                    }
+                    VertexAttributeValues::Float32x3(v)
+                }),
+            Attribute::Fur | Attribute::Weights0 => read_float_attr::<4>(primitive, semantic, buffers)
+                .map_err(|e| format!("{name}: {e}"))?
+                .map(|(mut v, _)| {
+                    if rotate_meshes && attribute == Attribute::Fur {
+                        v.iter_mut().for_each(|f| {
+                            let [x, y, z] = rotate([f[0], f[1], f[2]]);
+                            *f = [x, y, z, f[3]];
+                        });
+                    }
+                    VertexAttributeValues::Float32x4(v)
+                }),
+            _ => read_float_attr::<2>(primitive, semantic, buffers)
+                .map_err(|e| format!("{name}: {e}"))?
+                .map(|(v, _)| VertexAttributeValues::Float32x2(v)),
+        };
+        match values {
+            Some(v) => mesh.insert_attribute(bevy_attribute, v),
+            None if Attribute::REQUIRED.contains(&attribute) => {
+                return Err(format!("no {name} (FORMAT.md requires it on every fur primitive)"))
+            }
+            None => {}
+        }
+    }
+    let indices = match primitive.indices() {
+        Some(a) => index_list(a, buffers, "fur indices")?,
+        None => (0..mesh.count_vertices() as u32).collect(),
+    };
+    mesh.insert_indices(Indices::U32(indices));
+    let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+    let targets = reader.read_morph_targets();
+    if targets.len() != 0 {
+        mesh.set_morph_targets(
+            targets
+                .flat_map(|(positions, normals, tangents)| PrimitiveMorphAttributesIter {
+                    convert_coordinates: rotate_meshes,
+                    positions,
+                    normals,
+                    tangents,
+                })
+                .collect(),
+        );
+    }
+    Ok(mesh)
+}
