@@ -60,6 +60,11 @@ pub struct ViewArgs {
     #[arg(long, default_value_t = 1.0)]
     pub exposure: f32,
 
+    /// A uniform sky of this linear radiance r,g,b instead of the default gradient (the
+    /// ambient every direction sees; an engine's constant ambient light, for comparisons).
+    #[arg(long, value_name = "R,G,B", value_parser = parse_vec3)]
+    pub sky: Option<[f32; 3]>,
+
     /// With --screenshot: write K numbered PNGs (NAME_000.png ...) around the model.
     #[arg(long, value_name = "K")]
     pub turntable: Option<u32>,
@@ -107,6 +112,7 @@ impl From<ViewArgs> for ViewOptions {
             blend: a.blend,
             preserve_length: a.preserve_length,
             exposure: a.exposure,
+            sky: a.sky.map(Into::into),
             turntable: a.turntable,
             animation: a.animation,
             lod: a.lod,

@@ -37,6 +37,8 @@ pub struct ViewOptions {
     pub preserve_length: bool,
     /// Exposure multiplier before tone mapping.
     pub exposure: f32,
+    /// A uniform sky of this linear radiance instead of the default gradient.
+    pub sky: Option<Vec3>,
     /// With `screenshot`: write this many numbered PNGs around the model.
     pub turntable: Option<u32>,
     /// Animation of a skinned file, by name or index; `none` for the rest pose; `None` for
@@ -70,6 +72,7 @@ impl ViewOptions {
             blend: BlendMode::Blend,
             preserve_length: false,
             exposure: 1.0,
+            sky: None,
             turntable: None,
             animation: None,
             lod: None,
@@ -111,6 +114,15 @@ impl ViewOptions {
         }
         s.length_preserving = self.preserve_length;
         s.exposure = self.exposure;
+        if let Some(c) = self.sky {
+            if !(c.is_finite() && c.min_element() >= 0.0) {
+                return Err(ViewerError::BadValue {
+                    name: "sky".into(),
+                    message: format!("{c} must be three numbers >= 0"),
+                });
+            }
+            s.sky = crate::reference::SkyGradient::uniform(c);
+        }
         s.lod = self.lod;
         s.fins = self.fins;
         if !(self.fin_power.is_finite() && self.fin_power > 0.0) {

@@ -160,6 +160,15 @@ impl Default for SkyGradient {
 }
 
 impl SkyGradient {
+    /// The same radiance from every direction.
+    pub fn uniform(radiance: Vec3) -> Self {
+        SkyGradient {
+            zenith: radiance,
+            horizon: radiance,
+            ground: radiance,
+        }
+    }
+
     /// Radiance arriving from world direction `w` (unit).
     pub fn radiance(&self, w: Vec3) -> Vec3 {
         if w.y >= 0.0 {

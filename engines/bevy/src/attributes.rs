@@ -13,11 +13,17 @@ use furbake_core::format::Attribute;
 pub const ATTRIBUTE_FUR: MeshVertexAttribute =
     MeshVertexAttribute::new("_FUR", 0x6675_7262_616b_0011, VertexFormat::Float32x4);
 /// `TEXCOORD_2`: (length factor, density factor).
-pub const ATTRIBUTE_FUR_FACTORS: MeshVertexAttribute =
-    MeshVertexAttribute::new("FUR_FACTORS", 0x6675_7262_616b_0012, VertexFormat::Float32x2);
+pub const ATTRIBUTE_FUR_FACTORS: MeshVertexAttribute = MeshVertexAttribute::new(
+    "FUR_FACTORS",
+    0x6675_7262_616b_0012,
+    VertexFormat::Float32x2,
+);
 /// `TEXCOORD_3`: the skin's UV for its base colour texture.
-pub const ATTRIBUTE_COLOUR_UV: MeshVertexAttribute =
-    MeshVertexAttribute::new("FUR_COLOUR_UV", 0x6675_7262_616b_0013, VertexFormat::Float32x2);
+pub const ATTRIBUTE_COLOUR_UV: MeshVertexAttribute = MeshVertexAttribute::new(
+    "FUR_COLOUR_UV",
+    0x6675_7262_616b_0013,
+    VertexFormat::Float32x2,
+);
 
 /// How a fur attribute reaches Bevy: the Bevy attribute and the shader location, or why the
 /// plugin leaves it out.
@@ -56,7 +62,10 @@ mod tests {
         let mut locations = Vec::new();
         for a in Attribute::ALL {
             if let Mapping::Vertex(bevy_attribute, location) = mapping(a) {
-                assert!(!locations.contains(&location), "{a:?}: location {location} twice");
+                assert!(
+                    !locations.contains(&location),
+                    "{a:?}: location {location} twice"
+                );
                 locations.push(location);
                 let (_, count, _) = a.storage();
                 let components = match bevy_attribute.format {
@@ -70,7 +79,10 @@ mod tests {
         }
         for location in locations {
             let wgsl = include_str!("fur.wgsl");
-            assert!(wgsl.contains(&format!("@location({location})")), "location {location}");
+            assert!(
+                wgsl.contains(&format!("@location({location})")),
+                "location {location}"
+            );
         }
     }
 }

@@ -29,17 +29,17 @@ pub mod preview;
 use std::sync::Arc;
 
 use bevy::gltf::extensions::GltfExtensionHandlers;
+use bevy::gltf::GltfMeshExtras;
 use bevy::gltf::GltfPlugin;
 use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
 use bevy::render::render_resource::TextureFormat;
 use bevy::shader::Shader;
-use bevy::gltf::GltfMeshExtras;
 use furbake_core::format::Primitives;
 use furbake_core::{FurExtras, ShaderDefaults};
 
 pub use load::{FurPrimitive, FurbakePart};
-pub use material::{FurExtension, FurMaterial, FurUniform};
+pub use material::{FurExtension, FurMaterial, FurUniform, SkinExtension, SkinMaterial};
 pub use motion::FurMotion;
 
 /// Draws furbake files: builds the fur meshes as Bevy loads a glTF, gives each fur its
@@ -73,7 +73,12 @@ impl Plugin for FurPlugin {
             &material::FUR_SHADER,
             Shader::from_wgsl(material::FUR_WGSL, "furbake/fur.wgsl"),
         );
+        let _ = shaders.insert(
+            &material::SKIN_SHADER,
+            Shader::from_wgsl(material::SKIN_WGSL, "furbake/skin.wgsl"),
+        );
         app.add_plugins(MaterialPlugin::<FurMaterial>::default())
+            .add_plugins(MaterialPlugin::<SkinMaterial>::default())
             .init_resource::<LinearNoise>()
             .add_systems(
                 PostUpdate,
@@ -130,6 +135,12 @@ impl FurOverrides {
 #[derive(Component, Debug, Clone, Copy)]
 pub struct NotFur;
 
+/// On a fur entity: the skin it grows on (whose material follows the fur's settings).
+#[derive(Component, Debug, Clone, Copy)]
+pub struct FurOf {
+    pub skin: Entity,
+}
+
 /// Each noise texture's linear copy (several furs of a file share one noise).
 #[derive(Resource, Default)]
 struct LinearNoise(HashMap<AssetId<Image>, Handle<Image>>);
@@ -153,6 +164,7 @@ fn attach_fur(
     mut images: ResMut<Assets<Image>>,
     mut linear: ResMut<LinearNoise>,
     mut fur_materials: ResMut<Assets<FurMaterial>>,
+    mut skin_materials: ResMut<Assets<SkinMaterial>>,
 ) {
     for (entity, part, extras, standard_handle, parent) in &new {
         let fur = match FurExtras::from_extras_json(&extras.value) {
@@ -180,10 +192,10 @@ fn attach_fur(
             .get(parent.parent())
             .into_iter()
             .flat_map(|c| c.iter())
-            .filter_map(|e| parts.get(e).ok())
-            .find(|(p, _)| p.mesh == part.mesh && p.primitive == fur.record.skin as usize)
-            .and_then(|(_, m)| standard.get(&m.0));
-        let Some(skin) = skin else {
+            .filter_map(|e| parts.get(e).ok().map(|(p, m)| (e, p, m)))
+            .find(|(_, p, _)| p.mesh == part.mesh && p.primitive == fur.record.skin as usize)
+            .and_then(|(e, _, m)| standard.get(&m.0).map(|m| (e, m)));
+        let Some((skin_entity, skin)) = skin else {
             continue;
         };
         let Some(noise) = base.base_color_texture.as_ref() else {
@@ -209,7 +221,8 @@ fn attach_fur(
                 handle
             }
         };
-        let mut uniform = FurUniform::new(&fur.extras, &fur.extras.shader_defaults, fur.record.length);
+        let mut uniform =
+            FurUniform::new(&fur.extras, &fur.extras.shader_defaults, fur.record.length);
         uniform.colour_factor = Vec4::from_array(skin.base_color.to_linear().to_f32_array());
         let material = material::fur_material(
             base.clone(),
@@ -218,10 +231,25 @@ fn attach_fur(
             skin.base_color_texture.clone(),
         );
         let handle = fur_materials.add(material);
+        let skin_material = skin_materials.add(SkinMaterial {
+            base: skin.clone(),
+            extension: SkinExtension {
+                skin: (&fur.extras.shader_defaults).into(),
+            },
+        });
+        commands
+            .entity(skin_entity)
+            .remove::<MeshMaterial3d<StandardMaterial>>()
+            .insert(MeshMaterial3d(skin_material));
         commands
             .entity(entity)
             .remove::<MeshMaterial3d<StandardMaterial>>()
-            .insert((MeshMaterial3d(handle), fur, FurMotion::default()));
+            .insert((
+                MeshMaterial3d(handle),
+                FurOf { skin: skin_entity },
+                fur,
+                FurMotion::default(),
+            ));
     }
 }
 
@@ -253,13 +281,16 @@ fn update_fur(
         &mut FurMotion,
         &GlobalTransform,
         &MeshMaterial3d<FurMaterial>,
+        &FurOf,
     )>,
     parents: Query<&ChildOf>,
     overrides: Query<&FurOverrides>,
+    skins: Query<&MeshMaterial3d<SkinMaterial>>,
     mut materials: ResMut<Assets<FurMaterial>>,
+    mut skin_materials: ResMut<Assets<SkinMaterial>>,
 ) {
     let dt = time.delta_secs();
-    for (entity, primitive, mut motion, transform, handle) in &mut fur {
+    for (entity, primitive, mut motion, transform, handle, of) in &mut fur {
         motion.advance(transform.translation(), dt);
         let s = settings_for(
             entity,
@@ -286,6 +317,17 @@ fn update_fur(
         if current != uniform {
             if let Some(mut m) = materials.get_mut(&handle.0) {
                 m.extension.fur = uniform;
+            }
+        }
+        let skin_uniform = material::SkinUniform::from(&s.params);
+        if let Ok(skin) = skins.get(of.skin) {
+            if skin_materials
+                .get(&skin.0)
+                .is_some_and(|m| m.extension.skin != skin_uniform)
+            {
+                if let Some(mut m) = skin_materials.get_mut(&skin.0) {
+                    m.extension.skin = skin_uniform;
+                }
             }
         }
     }
@@ -362,7 +404,9 @@ mod tests {
             .unwrap()
             .unwrap();
         assert!(e.shells > 0 && e.length > 0.0);
-        assert!(matches!(e.primitives, furbake_core::format::Primitives::List(ref l) if !l.is_empty()));
+        assert!(
+            matches!(e.primitives, furbake_core::format::Primitives::List(ref l) if !l.is_empty())
+        );
     }
 
     #[test]

@@ -9,7 +9,6 @@ use bevy::asset::{LoadContext, RenderAssetUsages};
 use bevy::ecs::world::EntityWorldMut;
 use bevy::gltf::extensions::{ErasedGltfExtensionHandler, GltfExtensionHandler};
 use bevy::gltf::{GltfLoaderSettings, PrimitiveMorphAttributesIter};
-use gltf as gltf_types;
 use bevy::mesh::{Indices, Mesh, MeshVertexAttribute, PrimitiveTopology, VertexAttributeValues};
 use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
@@ -17,6 +16,7 @@ use bevy::tasks::ConditionalSendFuture;
 use furbake_core::format::{Attribute, FurPrimitive as FurRecord, Primitives};
 use furbake_core::inspect::read::{index_list, mesh_extras, read_float_attr};
 use furbake_core::FurExtras;
+use gltf as gltf_types;
 
 use crate::attributes::{mapping, Mapping};
 
@@ -170,7 +170,10 @@ pub fn fur_mesh(
     usages: RenderAssetUsages,
 ) -> Result<Mesh, String> {
     if primitive.mode() != gltf_types::mesh::Mode::Triangles {
-        return Err(format!("a fur primitive is TRIANGLES, not {:?}", primitive.mode()));
+        return Err(format!(
+            "a fur primitive is TRIANGLES, not {:?}",
+            primitive.mode()
+        ));
     }
     let mut mesh = Mesh::new(PrimitiveTopology::TriangleList, usages);
     for attribute in Attribute::ALL {
@@ -188,25 +191,29 @@ pub fn fur_mesh(
                 .reader(|b| buffers.get(b.index()).map(Vec::as_slice))
                 .read_joints(0)
                 .map(|j| VertexAttributeValues::Uint16x4(j.into_u16().collect())),
-            Attribute::Position | Attribute::Normal => read_float_attr::<3>(primitive, semantic, buffers)
-                .map_err(|e| format!("{name}: {e}"))?
-                .map(|(mut v, _)| {
-                    if rotate_meshes {
-                        v.iter_mut().for_each(|p| *p = rotate(*p));
-                    }
-                    VertexAttributeValues::Float32x3(v)
-                }),
-            Attribute::Fur | Attribute::Weights0 => read_float_attr::<4>(primitive, semantic, buffers)
-                .map_err(|e| format!("{name}: {e}"))?
-                .map(|(mut v, _)| {
-                    if rotate_meshes && attribute == Attribute::Fur {
-                        v.iter_mut().for_each(|f| {
-                            let [x, y, z] = rotate([f[0], f[1], f[2]]);
-                            *f = [x, y, z, f[3]];
-                        });
-                    }
-                    VertexAttributeValues::Float32x4(v)
-                }),
+            Attribute::Position | Attribute::Normal => {
+                read_float_attr::<3>(primitive, semantic, buffers)
+                    .map_err(|e| format!("{name}: {e}"))?
+                    .map(|(mut v, _)| {
+                        if rotate_meshes {
+                            v.iter_mut().for_each(|p| *p = rotate(*p));
+                        }
+                        VertexAttributeValues::Float32x3(v)
+                    })
+            }
+            Attribute::Fur | Attribute::Weights0 => {
+                read_float_attr::<4>(primitive, semantic, buffers)
+                    .map_err(|e| format!("{name}: {e}"))?
+                    .map(|(mut v, _)| {
+                        if rotate_meshes && attribute == Attribute::Fur {
+                            v.iter_mut().for_each(|f| {
+                                let [x, y, z] = rotate([f[0], f[1], f[2]]);
+                                *f = [x, y, z, f[3]];
+                            });
+                        }
+                        VertexAttributeValues::Float32x4(v)
+                    })
+            }
             _ => read_float_attr::<2>(primitive, semantic, buffers)
                 .map_err(|e| format!("{name}: {e}"))?
                 .map(|(v, _)| VertexAttributeValues::Float32x2(v)),
@@ -214,7 +221,9 @@ pub fn fur_mesh(
         match values {
             Some(v) => mesh.insert_attribute(bevy_attribute, v),
             None if Attribute::REQUIRED.contains(&attribute) => {
-                return Err(format!("no {name} (FORMAT.md requires it on every fur primitive)"))
+                return Err(format!(
+                    "no {name} (FORMAT.md requires it on every fur primitive)"
+                ))
             }
             None => {}
         }
@@ -229,12 +238,14 @@ pub fn fur_mesh(
     if targets.len() != 0 {
         mesh.set_morph_targets(
             targets
-                .flat_map(|(positions, normals, tangents)| PrimitiveMorphAttributesIter {
-                    convert_coordinates: rotate_meshes,
-                    positions,
-                    normals,
-                    tangents,
-                })
+                .flat_map(
+                    |(positions, normals, tangents)| PrimitiveMorphAttributesIter {
+                        convert_coordinates: rotate_meshes,
+                        positions,
+                        normals,
+                        tangents,
+                    },
+                )
                 .collect(),
         );
     }

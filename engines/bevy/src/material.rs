@@ -27,11 +27,15 @@ pub const FUR_SHADER: Handle<Shader> = uuid_handle!("5d0a3f4e-9a31-4a55-8d0c-6f7
 /// The viewer's `fur_functions.wgsl` as the module `furbake::fur_functions`.
 pub const FUNCTIONS_SHADER: Handle<Shader> = uuid_handle!("5d0a3f4e-9a31-4a55-8d0c-6f75726b6532");
 
+/// `skin.wgsl`: the skin under the fur.
+pub const SKIN_SHADER: Handle<Shader> = uuid_handle!("5d0a3f4e-9a31-4a55-8d0c-6f75726b6533");
+
 /// The technique's pure WGSL functions: the viewer's file itself (one source).
 pub const FUNCTIONS_WGSL: &str =
     include_str!("../../../crates/furbake-viewer/src/fur_functions.wgsl");
 /// Bevy's bindings and entry points.
 pub const FUR_WGSL: &str = include_str!("fur.wgsl");
+pub const SKIN_WGSL: &str = include_str!("skin.wgsl");
 
 /// `fur_functions.wgsl` made an importable module, with the constants it needs in front
 /// (`furbake_core::wgsl_prelude`). naga_oil refuses identifiers with a leading underscore or a
@@ -224,5 +228,37 @@ pub fn fur_material(
     ExtendedMaterial {
         base,
         extension: FurExtension { fur, noise, colour },
+    }
+}
+
+/// The material of a skin that grows fur: its own glTF material, root-shadowed.
+pub type SkinMaterial = ExtendedMaterial<StandardMaterial, SkinExtension>;
+
+/// Mirror of the WGSL `SkinUniform` (skin.wgsl).
+#[derive(Debug, Clone, Copy, PartialEq, ShaderType, Reflect)]
+pub struct SkinUniform {
+    pub shadow_colour: Vec3,
+    pub shadow_range: f32,
+}
+
+impl From<&ShaderDefaults> for SkinUniform {
+    fn from(d: &ShaderDefaults) -> Self {
+        SkinUniform {
+            shadow_colour: Vec3::from(d.shadow_colour),
+            shadow_range: d.shadow_range,
+        }
+    }
+}
+
+/// The extension of the skin's StandardMaterial: the fragment shader only.
+#[derive(Asset, AsBindGroup, Reflect, Debug, Clone)]
+pub struct SkinExtension {
+    #[uniform(100)]
+    pub skin: SkinUniform,
+}
+
+impl MaterialExtension for SkinExtension {
+    fn fragment_shader() -> ShaderRef {
+        SKIN_SHADER.into()
     }
 }

@@ -78,8 +78,13 @@ pub const CLEAR_COLOUR: Vec3 = Vec3::new(0.02, 0.02, 0.025);
 /// (Narkowicz's fit) at exposure 1 over [0.02, 1]: Narkowicz(x) ~ Hill(2.2 x).
 pub const ACES_EXPOSURE: f32 = 2.2;
 /// The mean radiance of the viewer's sky gradient over the sphere (its SH constant term): Bevy's ambient
-/// light is one colour, the viewer's varies with the normal between about 0.6x and 1.3x this.
+/// light is one colour, the viewer's varies with the normal between about 0.6x and 1.3x this
+/// (the tests give the viewer a uniform sky of this colour, `furbake view --sky`).
 pub const AMBIENT: Vec3 = Vec3::new(0.239, 0.264, 0.321);
+/// Bevy's diffuse ambient is `EnvBRDFApprox(albedo, F_AB(1, N.V))` (pbr_ambient.wgsl), about
+/// 0.452 × albedo (Karis's fit at roughness 1); the technique's is albedo × sky. The preview's
+/// ambient brightness is its inverse, so an [`AMBIENT`] sky lights both alike.
+pub const BEVY_AMBIENT_DIFFUSE: f32 = 0.452;
 
 /// A camera like the viewer's: no MSAA, ACES tone mapping, the matching exposure.
 pub fn camera_bundle(orbit: Orbit) -> impl Bundle {
@@ -96,7 +101,7 @@ pub fn camera_bundle(orbit: Orbit) -> impl Bundle {
         },
         AmbientLight {
             color: Color::linear_rgb(AMBIENT.x, AMBIENT.y, AMBIENT.z),
-            brightness: 1.0,
+            brightness: 1.0 / BEVY_AMBIENT_DIFFUSE,
             ..default()
         },
     )
@@ -130,7 +135,9 @@ pub fn clear_colour() -> ClearColor {
 /// Bounds of the fur, in world space, as the viewer frames a file (its positions'
 /// axis-aligned box): (centre, half diagonal). A skinned mesh's positions are drawn through
 /// its joints, not its entity's transform, so they count as they are (the bind pose).
-pub fn fur_bounds<'a>(meshes: impl Iterator<Item = (&'a Mesh, &'a GlobalTransform)>) -> Option<(Vec3, f32)> {
+pub fn fur_bounds<'a>(
+    meshes: impl Iterator<Item = (&'a Mesh, &'a GlobalTransform)>,
+) -> Option<(Vec3, f32)> {
     let mut lo = Vec3::splat(f32::MAX);
     let mut hi = Vec3::splat(f32::MIN);
     let mut any = false;

@@ -106,13 +106,18 @@ fn bevy(glb: &Path, png: &Path, extra: &[&str]) -> Option<RgbaImage> {
     render("furbake-bevy screenshot", c, png)
 }
 
+/// The viewer under a uniform sky of Bevy's ambient light (the preview's `AMBIENT`): both
+/// renderers then light the fur with the same constant ambient and the same sun, and the
+/// pictures differ only by the port.
 fn viewer(glb: &Path, png: &Path, extra: &[&str]) -> Option<RgbaImage> {
+    let a = furbake_bevy::preview::AMBIENT;
     let mut c = Command::new(furbake_bin());
     c.arg("view")
         .arg(glb)
         .arg("--screenshot")
         .arg(png)
         .args(["--size", SIZE])
+        .args(["--sky", &format!("{},{},{}", a.x, a.y, a.z)])
         .args(extra);
     render("furbake view --screenshot", c, png)
 }
@@ -192,36 +197,61 @@ impl Agreement {
         }
     }
 
-    /// Largest difference of the object's mean colour, per channel, relative to the viewer's.
-    fn mean_colour_error(&self) -> f64 {
-        (0..3)
-            .map(|c| (self.bevy_mean[c] - self.viewer_mean[c]).abs() / self.viewer_mean[c].max(1.0))
-            .fold(0.0, f64::max)
+    /// CIE 1976 ΔE between the two objects' mean colours (sRGB bytes, D65): a per-channel
+    /// ratio overstates a difference in a dark channel (the Fox's blue), ΔE weighs it as seen.
+    fn mean_colour_delta_e(&self) -> f64 {
+        let (a, b) = (lab(self.bevy_mean), lab(self.viewer_mean));
+        (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
     }
 
-    /// The stated thresholds: silhouettes (IoU >= 0.9), colour (mean within 25 %, RMSE over
-    /// the shared pixels <= 0.12).
+    /// The stated thresholds: silhouettes (IoU >= 0.95), the objects' mean colours (ΔE76 <= 6:
+    /// "the same colour at a glance"), and RGB RMSE over the shared pixels <= 0.10.
     fn assert_agrees(&self, case: &str) {
         eprintln!(
-            "{case}: {self:?}, mean colour error {:.3}",
-            self.mean_colour_error()
+            "{case}: {self:?}, mean colour ΔE {:.2}",
+            self.mean_colour_delta_e()
         );
         assert!(
-            self.iou >= 0.9,
-            "{case}: silhouettes differ: IoU {:.3} < 0.9 ({self:?})",
+            self.iou >= 0.95,
+            "{case}: silhouettes differ: IoU {:.3} < 0.95 ({self:?})",
             self.iou
         );
         assert!(
-            self.mean_colour_error() <= 0.25,
-            "{case}: mean colours differ by {:.3} > 0.25 ({self:?})",
-            self.mean_colour_error()
+            self.mean_colour_delta_e() <= 6.0,
+            "{case}: mean colours differ by ΔE {:.2} > 6 ({self:?})",
+            self.mean_colour_delta_e()
         );
         assert!(
-            self.overlap_rmse <= 0.12,
-            "{case}: colours differ: RMSE {:.3} > 0.12 ({self:?})",
+            self.overlap_rmse <= 0.10,
+            "{case}: colours differ: RMSE {:.3} > 0.10 ({self:?})",
             self.overlap_rmse
         );
     }
+}
+
+/// CIELAB (D65) of an sRGB byte colour.
+fn lab(c: [f64; 3]) -> [f64; 3] {
+    let lin = |u: f64| {
+        let u = u / 255.0;
+        if u <= 0.04045 {
+            u / 12.92
+        } else {
+            ((u + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let [r, g, b] = c.map(lin);
+    let x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047;
+    let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
+    let z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883;
+    let f = |t: f64| {
+        if t > 216.0 / 24389.0 {
+            t.cbrt()
+        } else {
+            (24389.0 / 27.0 * t + 16.0) / 116.0
+        }
+    };
+    let (fx, fy, fz) = (f(x), f(y), f(z));
+    [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
 }
 
 fn demo_sphere() -> PathBuf {
@@ -282,11 +312,34 @@ fn gravity_moves_the_fur_down() {
     let w = still.width() as usize;
     let (m0, m1) = (mask(&still), mask(&heavy));
     let (c0, c1) = (centroid_row(&m0, w), centroid_row(&m1, w));
-    // Rows grow downwards: the fur's mass moves down by more than half a pixel on a
-    // ~130 px sphere whose fur is ~6 px long.
+    // The viewer with the same two settings: how far its fur's mass moves.
+    let v_still = viewer(
+        &glb,
+        &dir.join("viewer_g0.png"),
+        &[&camera[..], &["--set", "gravity_force=0"]].concat(),
+    )
+    .unwrap();
+    let v = viewer(
+        &glb,
+        &dir.join("viewer_g.png"),
+        &[&camera[..], &["--set", &g]].concat(),
+    )
+    .unwrap();
+    let viewer_shift = centroid_row(&mask(&v), w) - centroid_row(&mask(&v_still), w);
+    eprintln!(
+        "gravity: centroid row moves {:.2} px in Bevy, {viewer_shift:.2} px in the viewer",
+        c1 - c0
+    );
+    // Rows grow downwards: the fur's mass moves down (the sphere's fur is ~6 px long), and as
+    // far as in the viewer, within a third.
     assert!(
-        c1 > c0 + 0.5,
+        c1 > c0 + 0.2,
         "gravity did not move the fur down: centroid row {c0:.2} -> {c1:.2}"
+    );
+    assert!(
+        ((c1 - c0) - viewer_shift).abs() <= viewer_shift / 3.0,
+        "gravity moved the fur {:.2} px in Bevy, {viewer_shift:.2} px in the viewer",
+        c1 - c0
     );
     // The top of the silhouette recedes, the bottom extends.
     let rows = |m: &[bool]| {
@@ -304,13 +357,7 @@ fn gravity_moves_the_fur_down() {
         "top {top0} -> {top1}, bottom {bottom0} -> {bottom1}"
     );
     assert!(top1 > top0 || bottom1 > bottom0, "silhouette unchanged");
-    // And the viewer, with the same gravity, agrees with this picture.
-    let v = viewer(
-        &glb,
-        &dir.join("viewer_g.png"),
-        &[&camera[..], &["--set", &g]].concat(),
-    )
-    .unwrap();
+    // And the viewer's picture with the same gravity agrees with this one.
     Agreement::of(&heavy, &v).assert_agrees("gravity");
 }
 
