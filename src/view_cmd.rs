@@ -238,8 +238,11 @@ mod tests {
             "1",
             "--fins",
             "only",
+            "--sky",
+            "0.2,0.3,0.4",
         ]);
         assert_eq!(v.size, (256, 128));
+        assert_eq!(v.sky.map(|c| c.to_array()), Some([0.2, 0.3, 0.4]));
         assert_eq!(v.camera, Some((-30.0, 10.0, Some(4.0))));
         assert_eq!(v.set.len(), 2);
         assert_eq!(v.motion, MotionMode::Demo);

@@ -361,40 +361,85 @@ fn gravity_moves_the_fur_down() {
     Agreement::of(&heavy, &v).assert_agrees("gravity");
 }
 
-/// The shared Fox baked with furbake (once per test run), or None (skip) without the asset.
-fn baked_fox() -> Option<PathBuf> {
-    let fox = repo_root().join("../shared/assets/Fox.glb");
-    if !fox.is_file() {
+/// A shared asset (../shared/assets/NAME) baked with furbake and `args`, once per test run
+/// (into target/test-renders/OUT), or None (skip) without the asset.
+fn baked_shared(name: &str, out: &str, args: &[&str]) -> Option<PathBuf> {
+    let input = repo_root().join("../shared/assets").join(name);
+    if !input.is_file() {
         assert!(
             !required("FURBAKE_REQUIRE_ASSETS"),
             "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
-            fox.display()
+            input.display()
         );
-        eprintln!("SKIPPED a Fox test: no {}", fox.display());
+        eprintln!("SKIPPED a test: no {}", input.display());
         return None;
     }
-    let dir = out_dir("fox");
-    let out = dir.join("fox_fur.glb");
-    static BAKE: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _guard = BAKE.lock().unwrap();
-    if !out.is_file() {
-        let tmp = dir.join("fox_fur.tmp.glb");
+    static BAKED: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+    let mut baked = BAKED.lock().unwrap();
+    let out = out_dir("baked").join(out);
+    if !baked.contains(&out.display().to_string()) {
         let o = Command::new(furbake_bin())
             .arg("bake")
-            .arg(&fox)
+            .arg(&input)
             .arg("-o")
-            .arg(&tmp)
-            .args(["--length-rel", "0.02", "--quiet"])
+            .arg(&out)
+            .args(args)
+            .arg("--quiet")
             .output()
             .unwrap();
         assert!(
             o.status.success(),
-            "baking the Fox failed: {}",
+            "baking {name} failed: {}",
             String::from_utf8_lossy(&o.stderr)
         );
-        std::fs::rename(&tmp, &out).unwrap();
+        baked.push(out.display().to_string());
     }
     Some(out)
+}
+
+/// The shared Fox, with fur 2 % of its size.
+fn baked_fox() -> Option<PathBuf> {
+    baked_shared("Fox.glb", "fox_fur.glb", &["--length-rel", "0.02"])
+}
+
+/// The shared alien (6 meshes, 18 primitives, 5 materials), baked with no flags.
+fn baked_alien() -> Option<PathBuf> {
+    baked_shared("alien.glb", "alien_fur.glb", &[])
+}
+
+#[test]
+fn alien_furs_take_their_materials_colours_as_in_the_viewer() {
+    let Some(alien) = baked_alien() else { return };
+    let Some((.., a)) = compare("alien", &alien, &["--camera", "30,15"]) else {
+        return;
+    };
+    a.assert_agrees("alien");
+}
+
+/// The demo sphere baked with `--fur-colour`: the fur takes that colour, not the material's.
+#[test]
+fn fur_colour_override_changes_the_fur_colour() {
+    let dir = out_dir("fur_colour");
+    let blue = dir.join("blue.glb");
+    let o = Command::new(furbake_bin())
+        .args(["bake", "-o"])
+        .arg(&blue)
+        .args(["--fur-colour", "#3060ff", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let Some(b) = bevy(&blue, &dir.join("bevy.png"), &["--camera", "30,15"]) else {
+        return;
+    };
+    let v = viewer(&blue, &dir.join("viewer.png"), &["--camera", "30,15"]).unwrap();
+    let a = Agreement::of(&b, &v);
+    let [r, _, bl] = a.bevy_mean;
+    assert!(
+        bl > r + 20.0,
+        "the fur is not blue: mean colour {:?}",
+        a.bevy_mean
+    );
+    a.assert_agrees("fur colour override");
 }
 
 #[test]
@@ -483,6 +528,9 @@ fn assert_one_draw_per_fur_primitive(case: &str, glb: &Path, extra: &[&str]) {
 #[test]
 fn one_draw_call_per_fur_primitive() {
     assert_one_draw_per_fur_primitive("draws_sphere", &demo_sphere(), &[]);
+    if let Some(alien) = baked_alien() {
+        assert_one_draw_per_fur_primitive("draws_alien", &alien, &[]);
+    }
     if let Some(fox) = baked_fox() {
         assert_one_draw_per_fur_primitive(
             "draws_fox",
