@@ -64,6 +64,7 @@ const GLSL_FUNCTIONS = /* glsl */`
 #define FB_MIN_HEIGHT_FRACTION 0.1
 #define FB_BEND_CAP 2.0
 #define FB_STRAND_EDGE 0.15
+#define FB_MAX_SLAB_SAMPLES 32
 uniform float fb_density;
 uniform float fb_gravity_force;
 uniform float fb_movement_scale;
@@ -96,6 +97,37 @@ float fb_strand_alpha(float h, float dist, float l, float d) {
   if (h <= 0.0 || l >= h) return 0.0;
   float reach = 1.0 - l / h;
   return saturate((reach - dist / max(d, 1e-4)) / FB_STRAND_EDGE);
+}
+// The sub-slabs a shell integrates its slab in, ceil(reference_shells / shells) in
+// 1..=MAX_SLAB_SAMPLES (technique::slab_samples).
+int fb_slab_samples(float referenceShells, float shells) {
+  return int(clamp(ceil(referenceShells / max(shells, 1e-6) - 1e-3), 1.0, float(FB_MAX_SLAB_SAMPLES)));
+}
+// A shell integrates its slab's column top down in sub-slabs, each a shell of the finer stack;
+// x: the column's opacity, y: its opacity-weighted mean layer, z: the largest sub-slab opacity,
+// what an alpha test compares with its cutoff (technique::shell_slab).
+// strands: value = strand height; classic: value = noise value (dist unused).
+vec3 fb_shell_slab(bool strands, float value, float dist, float layer, float d, float referenceShells, float shells) {
+  // A classic shell is the sheet of its own layer: one sample.
+  int m = strands ? fb_slab_samples(referenceShells, shells) : 1;
+  float fine = shells * float(m);
+  float through = 1.0;
+  float alpha = 0.0;
+  float weighted = 0.0;
+  float peak = 0.0;
+  for (int j = 0; j < FB_MAX_SLAB_SAMPLES; j++) {
+    if (j >= m) break;
+    float top = max(layer - float(j) / fine, 0.0);
+    float a = strands ? fb_strand_alpha(value, dist, fb_slab_floor(top, fine), d) : fb_alpha_fit(value, top, d);
+    float at = strands ? fb_slab_centre(top, fine) : top;
+    a = fb_slab_alpha(a, referenceShells, fine);
+    peak = max(peak, a);
+    a *= through;
+    alpha += a;
+    weighted += a * at;
+    through -= a;
+  }
+  return vec3(alpha, alpha > 0.0 ? weighted / alpha : layer, peak);
 }
 vec3 fb_gravity(float l, vec3 down, float g) { return l * l * l * down * g; }
 vec3 fb_movement(float l, vec3 m) { return l * l * l * m; }
@@ -331,21 +363,35 @@ float fbLayer = vFbLayer;
   // Sampled before any branch (implicit derivatives need uniform control flow).
   vec4 fbTexel = texture2D(fb_noise, vFbUv);
   float fbD = fb_density * fb_lod_density * vFbDensity;
+  bool fbShell = vFbKind <= 0.5;
+  // What the alpha test compares: a shell passes where one of the authored stack's shells in
+  // its slab would (fb_shell_slab's z).
+  float fbTestAlpha = 0.0;
 #ifdef FB_STRANDS
   // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
   float fbH = fbTexel.r;
   float fbDist = fbH > 0.0 ? saturate(1.0 - fbTexel.a / max(fbH, 1e-4)) : 1.0;
-  // A shell stands for its slab: tested at the slab's floor, shaded at its centre.
-  bool fbShell = vFbKind <= 0.5;
-  fbLayer = fbShell ? fb_slab_centre(vFbLayer, fb_shells) : vFbLayer;
-  fbAlpha = fb_strand_alpha(fbH, fbDist, fbShell ? fb_slab_floor(vFbLayer, fb_shells) : vFbLayer, fbD);
   fbTint = 0.8 + 0.4 * fbH;
+  bool fbStrands = true;
 #else
-  fbAlpha = fb_alpha_fit(fbTexel.r, vFbLayer, fbD);
+  float fbH = fbTexel.r;
+  float fbDist = 1.0;
+  bool fbStrands = false;
 #endif
-  if (vFbKind <= 0.5) fbAlpha = fb_slab_alpha(fbAlpha, fb_reference_shells, fb_shells);
+  if (fbShell) {
+    // A shell stands for its slab: the column's opacity, shaded at its mean layer.
+    vec3 fbSlab = fb_shell_slab(fbStrands, fbH, fbDist, vFbLayer, fbD, fb_reference_shells, fb_shells);
+    fbAlpha = fbSlab.x;
+    fbLayer = fbSlab.y;
+    fbTestAlpha = fbSlab.z;
+  } else {
+    fbAlpha = fbStrands ? fb_strand_alpha(fbH, fbDist, vFbLayer, fbD) : fb_alpha_fit(fbH, vFbLayer, fbD);
+  }
   vec3 fbV = isOrthographic ? vec3(0.0, 0.0, 1.0) : normalize(vViewPosition);
-  if (vFbKind > 0.5) fbAlpha *= fb_fin_weight(fbV, normalize(vNormal), fb_fin_power);
+  if (vFbKind > 0.5) {
+    fbAlpha *= fb_fin_weight(fbV, normalize(vNormal), fb_fin_power);
+    fbTestAlpha = fbAlpha;
+  }
   if (fb_fin_mode == 2 && fbAlpha >= 1.0 / 255.0) {
 #ifdef FB_ALPHA_TEST
     gl_FragColor = vec4(1.0, 0.0, 1.0, 1.0);
@@ -355,7 +401,7 @@ float fbLayer = vFbLayer;
     return;
   }
 #ifdef FB_ALPHA_TEST
-  if (fbAlpha < fb_alpha_cutoff) discard;
+  if (fbTestAlpha < fb_alpha_cutoff) discard;
   fbAlpha = 1.0;
 #else
   // Depth writes are on: an invisible fragment must not occlude the outer shells.

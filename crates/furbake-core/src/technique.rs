@@ -3,6 +3,9 @@
 
 use glam::Vec3;
 
+use crate::format::NoiseKind;
+use crate::wgsl_prelude::{MAX_SLAB_SAMPLES, STRAND_EDGE};
+
 fn saturate(x: f32) -> f32 {
     x.clamp(0.0, 1.0)
 }
@@ -46,6 +49,100 @@ pub fn slab_centre(layer: f32, shells: f32) -> f32 {
 /// is no longer below its tip.
 pub fn slab_floor(layer: f32, shells: f32) -> f32 {
     (layer - 1.0 / shells.max(1e-6)).max(0.0)
+}
+
+/// Soft coverage of a `strands` texel (height `h`, distance `dist` to the strand centre in
+/// strand radii) at layer `l`, density `d` (which scales the strand radius): positive exactly
+/// where [`strand_covers`]`(h, dist / d, l)`, reaching 1 within [`STRAND_EDGE`] radii inside
+/// the edge (anti-aliasing the round strands).
+pub fn strand_alpha(h: f32, dist: f32, l: f32, d: f32) -> f32 {
+    if h <= 0.0 || l >= h {
+        return 0.0;
+    }
+    let reach = 1.0 - l / h;
+    saturate((reach - dist / d.max(1e-4)) / STRAND_EDGE)
+}
+
+/// What one shell shows of its slab at one texel ([`shell_slab`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Slab {
+    /// The opacity of the slab's column.
+    pub alpha: f32,
+    /// Its opacity-weighted mean layer: where the shell is shaded.
+    pub layer: f32,
+    /// The largest opacity of one sub-slab (a shell of the finer stack): what an alpha test
+    /// compares with its cutoff, so a shell passes where one of the finer stack's shells in its
+    /// slab would, and alpha-tested coverage does not grow as the shells get fewer and thicker.
+    pub peak: f32,
+}
+
+/// How many sub-slabs a `strands` shell of a stack of `shells` integrates its slab in
+/// ([`shell_slab`]): the authored stack's resolution, `ceil(reference_shells / shells)`, in `1..=MAX_SLAB_SAMPLES`.
+pub fn slab_samples(reference_shells: f32, shells: f32) -> u32 {
+    let m = (reference_shells / shells.max(1e-6) - 1e-3).ceil();
+    m.clamp(1.0, MAX_SLAB_SAMPLES as f32) as u32
+}
+
+/// What shell `layer` of a stack of `shells` shows at one texel of a look authored at
+/// `reference_shells` (FORMAT.md "Shell opacity").
+///
+/// A `strands` shell stands for its slab `(layer - 1/shells, layer]`: it already shows every
+/// strand the slab holds (tested at the slab's floor, where a tapering strand is widest), so it
+/// also takes the slab's opacity and colour. It integrates the slab's column, top down, in
+/// [`slab_samples`] sub-slabs, each a shell of the finer stack of `shells * m` (tested at its
+/// floor, with that stack's slab opacity, [`slab_alpha`]), composited over the ones below: its
+/// opacity is the column's, and it is shaded at the column's opacity-weighted mean layer (the
+/// sub-slabs' centres), which for the root shadow, linear in the layer, is the column's mean
+/// colour. Below `N_ref` it so shows, per texel, what the authored stack's shells in its slab
+/// show together (exactly when `N` divides `N_ref`), instead of the slab centre's colour over
+/// the whole slab (the root shadow of its middle on a strand whose surface in the slab is near
+/// its floor or its top). From `N_ref` up, one sample: tested at the floor, shaded at the
+/// centre.
+///
+/// A `classic` shell is the sheet of its own layer: the fit's alpha at `layer`, with its slab's
+/// opacity, shaded there. (Integrating its slab too would draw the alpha the fit puts low in the
+/// slab at the slab's top: at a silhouette, fewer shells would then reach further out.)
+///
+/// `value` is the texel's noise value (`classic`) or strand height (`strands`), `dist` its
+/// distance to the strand centre in strand radii (`strands`), `d` the density.
+pub fn shell_slab(
+    kind: NoiseKind,
+    value: f32,
+    dist: f32,
+    layer: f32,
+    d: f32,
+    reference_shells: f32,
+    shells: f32,
+) -> Slab {
+    // A `classic` shell is the sheet of its own layer (see above): one sample.
+    let m = match kind {
+        NoiseKind::Classic => 1,
+        NoiseKind::Strands => slab_samples(reference_shells, shells),
+    };
+    let fine = shells * m as f32;
+    let mut through = 1.0f32;
+    let (mut alpha, mut weighted, mut peak) = (0.0f32, 0.0f32, 0.0f32);
+    for j in 0..m {
+        let top = (layer - j as f32 / fine).max(0.0);
+        let (a, at) = match kind {
+            NoiseKind::Classic => (alpha_fit(value, top, d), top),
+            NoiseKind::Strands => (
+                strand_alpha(value, dist, slab_floor(top, fine), d),
+                slab_centre(top, fine),
+            ),
+        };
+        let a = slab_alpha(a, reference_shells, fine);
+        peak = peak.max(a);
+        let a = a * through;
+        alpha += a;
+        weighted += a * at;
+        through -= a;
+    }
+    Slab {
+        alpha,
+        layer: if alpha > 0.0 { weighted / alpha } else { layer },
+        peak,
+    }
 }
 
 /// The technique alpha a stock viewer's mask must reach on one of `shells` shells, so that the
@@ -155,6 +252,85 @@ mod tests {
         }
         assert_eq!(slab_centre(1.0, 4.0), 0.875);
         assert_eq!(slab_floor(1.0, 4.0), 0.75);
+    }
+
+    /// A column of `shells` shells at one texel, composited top down: (opacity, mean layer).
+    fn column(kind: NoiseKind, value: f32, dist: f32, shells: u32) -> (f32, f32) {
+        let (mut through, mut sum) = (1.0f32, 0.0f32);
+        for k in (1..=shells).rev() {
+            let s = shell_slab(kind, value, dist, k as f32 / shells as f32, 1.3, 32.0, shells as f32);
+            sum += through * s.alpha * s.layer;
+            through *= 1.0 - s.alpha;
+        }
+        (1.0 - through, sum / (1.0 - through).max(1e-9))
+    }
+
+    #[test]
+    fn a_shell_below_the_reference_count_shows_the_authored_stack_in_its_slab() {
+        assert_eq!(slab_samples(32.0, 2.0), 16);
+        assert_eq!(slab_samples(32.0, 24.0), 2);
+        assert_eq!(slab_samples(32.0, 32.0), 1);
+        assert_eq!(slab_samples(32.0, 128.0), 1);
+        assert_eq!(slab_samples(1024.0, 1.0), MAX_SLAB_SAMPLES);
+        let texels = [(0.9, 0.0), (0.7, 0.3), (0.55, 0.8), (0.3, 0.5), (1.0, 0.95)];
+        for kind in NoiseKind::ALL {
+            for &(value, dist) in &texels {
+                // From N_ref up: one sample, the shell's own alpha and layer as before.
+                for n in [32.0f32, 64.0] {
+                    let l = 20.0 / 32.0;
+                    let s = shell_slab(kind, value, dist, l, 1.3, 32.0, n);
+                    let (a, at) = match kind {
+                        NoiseKind::Classic => (alpha_fit(value, l, 1.3), l),
+                        NoiseKind::Strands => (
+                            strand_alpha(value, dist, slab_floor(l, n), 1.3),
+                            slab_centre(l, n),
+                        ),
+                    };
+                    assert_eq!(s.alpha, slab_alpha(a, 32.0, n), "{kind:?} {value} {dist} {n}");
+                    assert_eq!(s.peak, s.alpha);
+                    if a > 0.0 {
+                        assert!((s.layer - at).abs() < 1e-6);
+                    }
+                }
+                if kind == NoiseKind::Classic {
+                    // Below N_ref too: one sample, the fit at the shell's layer.
+                    for n in [2.0f32, 8.0] {
+                        let s = shell_slab(kind, value, dist, 0.25, 1.3, 32.0, n);
+                        assert_eq!(s.alpha, slab_alpha(alpha_fit(value, 0.25, 1.3), 32.0, n));
+                        assert_eq!(s.peak, s.alpha);
+                    }
+                    continue;
+                }
+                // Below it, N strands shells show per texel what the 32 authored shells show:
+                // the same opacity and the same opacity-weighted mean layer.
+                let authored = column(kind, value, dist, 32);
+                for n in [1, 2, 4, 8, 16] {
+                    // An alpha test passes a shell where one of the 32 in its slab passes.
+                    for k in 1..=n {
+                        let l = k as f32 / n as f32;
+                        let s = shell_slab(kind, value, dist, l, 1.3, 32.0, n as f32);
+                        let per = 32 / n;
+                        let most = (0..per)
+                            .map(|j| {
+                                let top = l - j as f32 / 32.0;
+                                shell_slab(kind, value, dist, top, 1.3, 32.0, 32.0).alpha
+                            })
+                            .fold(0.0f32, f32::max);
+                        assert!((s.peak - most).abs() < 1e-6, "{kind:?} {n} {k}");
+                    }
+                    let c = column(kind, value, dist, n);
+                    assert!((c.0 - authored.0).abs() < 1e-5, "{kind:?} {value} {dist} {n}");
+                    if authored.0 > 1e-3 {
+                        assert!(
+                            (c.1 - authored.1).abs() < 1e-4,
+                            "{kind:?} {value} {dist} N={n}: layer {} vs {}",
+                            c.1,
+                            authored.1
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -13,6 +13,9 @@ pub const BEND_CAP: f32 = 2.0;
 /// Soft edge of a `strands` cross-section, in strand radii (anti-aliases the round strands).
 pub const STRAND_EDGE: f32 = 0.15;
 
+/// The most sub-slabs a shell integrates its slab in (`technique::slab_samples`).
+pub const MAX_SLAB_SAMPLES: u32 = 32;
+
 use crate::format::NoiseKind;
 
 /// The shader's `noise_kind` code of a kind: its position in [`NoiseKind::ALL`]. The WGSL
@@ -54,7 +57,8 @@ pub const F32_CONSTS: [(&str, f32); 3] = [
 
 /// Every `u32` mode code under its WGSL name (the noise kinds' come from
 /// [`noise_kind_code`]).
-pub const U32_CONSTS: [(&str, u32); 6] = [
+pub const U32_CONSTS: [(&str, u32); 7] = [
+    ("MAX_SLAB_SAMPLES", MAX_SLAB_SAMPLES),
     ("ALPHA_BLEND", alpha_mode::BLEND),
     ("ALPHA_TEST", alpha_mode::TEST),
     ("ALPHA_TO_COVERAGE", alpha_mode::TO_COVERAGE),

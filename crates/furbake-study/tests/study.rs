@@ -7,7 +7,7 @@ use furbake_study::{chart, scene, stability};
 use furbake_viewer::testing::gpu_or_skip;
 
 /// The chart on the demo sphere, small (64 px): against the ray-marched volume the error falls
-/// with every doubling of N from 4 to 128 shells, with and without fins, in every view; the
+/// with every doubling of N from 2 to 128 shells, with and without fins, in every view; the
 /// 1024-shell render converges to the volume (within the stated FLIP, and closer than 8 shells
 /// by a factor); the instanced reference path draws the bake.
 #[test]
@@ -16,7 +16,7 @@ fn shell_renders_converge_to_the_ray_marched_volume() {
         return;
     };
     let scenes = vec![scene::sphere_scene()];
-    let counts = vec![4, 8, 16, 32, 64, 128];
+    let counts = vec![2, 4, 8, 16, 32, 64, 128];
     let cfg = chart::ChartConfig {
         shells: counts.clone(),
         reference_shells: 1024,

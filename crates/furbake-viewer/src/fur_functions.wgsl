@@ -38,8 +38,8 @@ fn alpha_fit(n: f32, l: f32, d: f32) -> f32 {
 
 // Coverage of a `strands` texel (h strand height, dist distance to the strand centre in strand
 // radii) at layer l. The cross-section radius shrinks as 1 - l/h (round, tapering strands,
-// FORMAT.md); density scales the strand radius. Positive exactly where
-// furbake_core::technique::strand_covers(h, dist / d, l) holds.
+// FORMAT.md); density scales the strand radius (furbake_core::technique::strand_alpha).
+// Positive exactly where furbake_core::technique::strand_covers(h, dist / d, l) holds.
 fn strand_alpha(h: f32, dist: f32, l: f32, d: f32) -> f32 {
     if (h <= 0.0 || l >= h) {
         return 0.0;
@@ -73,6 +73,66 @@ fn slab_centre(layer: f32, shells: f32) -> f32 {
 // (furbake_core::technique::slab_floor).
 fn slab_floor(layer: f32, shells: f32) -> f32 {
     return max(layer - 1.0 / max(shells, 1e-6), 0.0);
+}
+
+// A shell's slab of the fur volume at one texel: its opacity and the layer it is seen at.
+struct Slab {
+    alpha: f32,
+    layer: f32,
+    // The largest opacity of one sub-slab: what an alpha test compares with its cutoff.
+    peak: f32,
+}
+
+// How many sub-slabs a strands shell of `shells` integrates its slab in: the authored stack's
+// resolution, ceil(reference_shells / shells), at least 1, at most MAX_SLAB_SAMPLES
+// (furbake_core::technique::slab_samples).
+fn slab_samples(reference_shells: f32, shells: f32) -> u32 {
+    let m = ceil(reference_shells / max(shells, 1e-6) - 1e-3);
+    return u32(clamp(m, 1.0, f32(MAX_SLAB_SAMPLES)));
+}
+
+// What shell `layer` of `shells` shows at one texel (furbake_core::technique::shell_slab). A
+// strands shell stands for its slab ((layer - 1/shells, layer]): it integrates the slab's
+// column, top down, in slab_samples sub-slabs, each a shell of the finer stack (tested at its
+// floor, with its slab's opacity) composited over the ones below. A classic shell is the sheet
+// of its own layer: one sample. It returns the column's opacity, its opacity-weighted mean
+// layer, where the shell is shaded, and the largest sub-slab opacity. `value`: the texel's
+// noise value (classic) or strand height (strands); `dist`: its distance to the strand centre
+// in strand radii (strands).
+fn shell_slab(kind: u32, value: f32, dist: f32, layer: f32, d: f32, reference_shells: f32,
+              shells: f32) -> Slab {
+    // A classic shell is the sheet of its own layer: one sample.
+    let m = select(slab_samples(reference_shells, shells), 1u, kind == NOISE_CLASSIC);
+    let fine = shells * f32(m);
+    var through = 1.0;
+    var out: Slab;
+    out.alpha = 0.0;
+    out.layer = 0.0;
+    out.peak = 0.0;
+    for (var j = 0u; j < m; j++) {
+        let top = max(layer - f32(j) / fine, 0.0);
+        var a: f32;
+        var at: f32;
+        if (kind == NOISE_CLASSIC) {
+            a = alpha_fit(value, top, d);
+            at = top;
+        } else {
+            a = strand_alpha(value, dist, slab_floor(top, fine), d);
+            at = slab_centre(top, fine);
+        }
+        a = slab_alpha(a, reference_shells, fine);
+        out.peak = max(out.peak, a);
+        a = a * through;
+        out.alpha += a;
+        out.layer += a * at;
+        through -= a;
+    }
+    if (out.alpha > 0.0) {
+        out.layer = out.layer / out.alpha;
+    } else {
+        out.layer = layer;
+    }
+    return out;
 }
 
 // ---- motion ------------------------------------------------------------------------------

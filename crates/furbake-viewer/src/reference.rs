@@ -15,15 +15,8 @@ fn saturate(x: f32) -> f32 {
     x.clamp(0.0, 1.0)
 }
 
-/// Soft coverage of a `strands` texel; positive exactly where
-/// `technique::strand_covers(h, dist / d, l)`.
-pub fn strand_alpha(h: f32, dist: f32, l: f32, d: f32) -> f32 {
-    if h <= 0.0 || l >= h {
-        return 0.0;
-    }
-    let reach = 1.0 - l / h;
-    saturate((reach - dist / d.max(1e-4)) / STRAND_EDGE)
-}
+/// Soft coverage of a `strands` texel: the technique's own formula.
+pub use furbake_core::technique::strand_alpha;
 
 /// `-velocity * scale * flip`.
 pub fn movement_offset(velocity: Vec3, scale: f32, flip: Vec3) -> Vec3 {

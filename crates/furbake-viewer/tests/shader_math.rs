@@ -12,7 +12,7 @@
 
 mod common;
 
-use furbake_core::technique;
+use furbake_core::{technique, NoiseKind};
 use furbake_viewer::params::FurParams;
 use furbake_viewer::reference::{self, SkyGradient};
 use glam::{Vec3, Vec4};
@@ -58,12 +58,19 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     outs[o + 1u] = vec4<f32>(gravity(l, down, g), slab_alpha(n_noise, 32.0, shells));
     outs[o + 2u] = vec4<f32>(movement(l, offset), slab_centre(l, shells));
     outs[o + 3u] = vec4<f32>(movement_offset(vel, scale, flip), slab_floor(l, shells));
-    outs[o + 4u] = vec4<f32>(displace(pos, dir, fur_length, l, offset, false), 0.0);
-    outs[o + 5u] = vec4<f32>(displace(pos, dir, fur_length, l, offset, true), 0.0);
-    outs[o + 6u] = vec4<f32>(strand_tangent(dir, fur_length, l, offset), 0.0);
-    outs[o + 7u] = vec4<f32>(root_shadow(colour, shadow, l, range), 0.0);
-    outs[o + 8u] = vec4<f32>(occluded_ambient(colour, shadow, l, range), 0.0);
-    outs[o + 9u] = vec4<f32>(ibl_diffuse(colour, light_colour - vec3<f32>(0.5)), 0.0);
+    // Shell `layer` of `shells` (1..=128, so every sub-slab count from 32 down to 1 occurs).
+    // Its layer is compared weighted by its opacity, as it reaches the picture (alone it is
+    // ill-conditioned where the opacity is near 0).
+    let classic = shell_slab(NOISE_CLASSIC, n_noise, dist, l, d, 32.0, shells);
+    let strands = shell_slab(NOISE_STRANDS, h, dist, l, d, 32.0, shells);
+    outs[o + 4u] = vec4<f32>(displace(pos, dir, fur_length, l, offset, false), classic.alpha);
+    outs[o + 5u] = vec4<f32>(displace(pos, dir, fur_length, l, offset, true),
+                              classic.alpha * classic.layer);
+    outs[o + 6u] = vec4<f32>(strand_tangent(dir, fur_length, l, offset), strands.alpha);
+    outs[o + 7u] = vec4<f32>(root_shadow(colour, shadow, l, range),
+                              strands.alpha * strands.layer);
+    outs[o + 8u] = vec4<f32>(occluded_ambient(colour, shadow, l, range), classic.peak);
+    outs[o + 9u] = vec4<f32>(ibl_diffuse(colour, light_colour - vec3<f32>(0.5)), strands.peak);
     outs[o + 10u] = vec4<f32>(sh_eval(shb.c, nrm), 0.0);
     outs[o + 11u] = vec4<f32>(hair_specular(t, nrm, v, ldir, shift, rough),
                               ggx_specular(nrm, v, ldir, rough, 0.04), spec_exponent(rough), 0.0);
@@ -188,6 +195,9 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
     let ambient = sh.eval(nrm);
     let shells = 1.0 + (dist * 127.0).floor();
     let e = |v: Vec3| v.extend(0.0);
+    let classic =
+        technique::shell_slab(NoiseKind::Classic, n_noise, dist, l, d, 32.0, shells);
+    let strands = technique::shell_slab(NoiseKind::Strands, h, dist, l, d, 32.0, shells);
     [
         Vec4::new(
             technique::alpha_fit(n_noise, l, d),
@@ -198,15 +208,12 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
         technique::gravity(l, down, g).extend(technique::slab_alpha(n_noise, 32.0, shells)),
         technique::movement(l, offset).extend(technique::slab_centre(l, shells)),
         reference::movement_offset(vel, scale, flip).extend(technique::slab_floor(l, shells)),
-        e(reference::displace(pos, dir, fur_length, l, offset, false)),
-        e(reference::displace(pos, dir, fur_length, l, offset, true)),
-        e(reference::strand_tangent(dir, fur_length, l, offset)),
-        e(technique::root_shadow(colour, shadow, l, range)),
-        e(technique::occluded_ambient(colour, shadow, l, range)),
-        e(technique::ibl_diffuse(
-            colour,
-            light_colour - Vec3::splat(0.5),
-        )),
+        reference::displace(pos, dir, fur_length, l, offset, false).extend(classic.alpha),
+        reference::displace(pos, dir, fur_length, l, offset, true).extend(classic.alpha * classic.layer),
+        reference::strand_tangent(dir, fur_length, l, offset).extend(strands.alpha),
+        technique::root_shadow(colour, shadow, l, range).extend(strands.alpha * strands.layer),
+        technique::occluded_ambient(colour, shadow, l, range).extend(classic.peak),
+        technique::ibl_diffuse(colour, light_colour - Vec3::splat(0.5)).extend(strands.peak),
         e(ambient),
         Vec4::new(
             reference::hair_specular(t, nrm, v, ldir, shift, rough),
@@ -243,12 +250,12 @@ const NAMES: [&str; OUTS] = [
     "gravity | slab_alpha",
     "movement | slab_centre",
     "movement_offset | slab_floor",
-    "displace (stretch)",
-    "displace (length preserving)",
-    "strand_tangent",
-    "root_shadow",
-    "occluded_ambient",
-    "ibl_diffuse",
+    "displace (stretch) | shell_slab classic alpha",
+    "displace (length preserving) | shell_slab classic alpha * layer",
+    "strand_tangent | shell_slab strands alpha",
+    "root_shadow | shell_slab strands alpha * layer",
+    "occluded_ambient | shell_slab classic peak",
+    "ibl_diffuse | shell_slab strands peak",
     "sh_eval",
     "hair_specular | ggx_specular | spec_exponent",
     "tonemap_aces",

@@ -1,6 +1,6 @@
 //! Levels of detail without other vertices: level `k` draws every `2^k`-th shell through its own
-//! index list (FORMAT.md, "Levels of detail"). Each shell's opacity is its slab's
-//! ([`technique::slab_alpha`] with the level's own shell count), which already keeps the look;
+//! index list (FORMAT.md, "Levels of detail"). Each shell shows its slab
+//! ([`technique::shell_slab`] with the level's own shell count), which already keeps the look;
 //! the coverage model here measures what sampling error is left and trims the density by it.
 
 use crate::{format::NoiseKind, noise::NoiseTexture, technique};
@@ -28,8 +28,8 @@ fn samples(noise: &NoiseTexture) -> Vec<(f32, f32, f32)> {
 }
 
 /// Average coverage of a pixel looking down through the given layers (a stack of
-/// `layers.len()` shells, each with its slab's opacity of a look authored at
-/// `reference_shells`, as the viewer draws them): 1 - Π(1 - α).
+/// `layers.len()` shells, each showing its slab of a look authored at `reference_shells`, as
+/// the viewer draws them, [`technique::shell_slab`]): 1 - Π(1 - α).
 fn coverage(
     kind: NoiseKind,
     samples: &[(f32, f32, f32)],
@@ -44,15 +44,13 @@ fn coverage(
             let through: f64 = layers
                 .iter()
                 .map(|&l| {
-                    let a = match kind {
-                        NoiseKind::Classic => technique::alpha_fit(n, l, density),
-                        NoiseKind::Strands => {
-                            let l = technique::slab_floor(l, count);
-                            technique::strand_covers(h, dist / density, l) as u8 as f32
-                        }
+                    let value = match kind {
+                        NoiseKind::Classic => n,
+                        NoiseKind::Strands => h,
                     };
-                    let a = technique::slab_alpha(a, reference_shells, count);
-                    1.0 - a as f64
+                    let slab =
+                        technique::shell_slab(kind, value, dist, l, density, reference_shells, count);
+                    1.0 - slab.alpha as f64
                 })
                 .product();
             1.0 - through

@@ -33,7 +33,7 @@ struct Frame {
     // Exponent of the fin weight (fin_weight).
     fin_power: f32,
     // The shells of the level being drawn, and extras.furbake.reference_shells: each shell
-    // has its slab's opacity (slab_alpha), and strands shade at the slab's centre.
+    // stands for its slab of the volume authored at reference_shells (shell_slab).
     shells: f32,
     reference_shells: f32,
     _pad0: f32,
@@ -185,35 +185,42 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     let texel = textureSample(noise_tex, noise_sampler, in.uv);
     let colour_texel = textureSample(colour_tex, colour_sampler, in.colour_uv);
     var alpha: f32;
+    // What ALPHA_TEST compares with its cutoff: a shell passes where one of the authored stack's
+    // shells in its slab would (Slab::peak), so its coverage does not grow with thicker slabs.
+    var test_alpha: f32;
     var tint = 1.0;
     let is_fin = in.kind > 0.5;
-    // A shell stands for its slab of the fur volume; a fin for the strands on its edge.
+    // A shell stands for its slab of the fur volume (shell_slab: the opacity of the slab's
+    // column at this texel, shaded at its opacity-weighted mean layer); a fin for the strands
+    // on its edge, at its own layer.
     var layer = in.layer;
-    if (frame.noise_kind == NOISE_CLASSIC) {
-        alpha = alpha_fit(texel.r, layer, fur.density * in.density_scale);
-    } else {
-        // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
-        let h = texel.r;
-        let dist = select(1.0, saturate(1.0 - texel.a / max(h, 1e-4)), h > 0.0);
-        // A shell shows the strand its slab holds (tested at the slab's floor, where the
-        // tapering strand is widest) and shades it at the slab's centre.
-        var test_layer = layer;
-        if (!is_fin) {
-            test_layer = slab_floor(layer, frame.shells);
-            layer = slab_centre(layer, frame.shells);
+    let d = fur.density * in.density_scale;
+    // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
+    let h = texel.r;
+    let dist = select(1.0, saturate(1.0 - texel.a / max(h, 1e-4)), h > 0.0);
+    if (is_fin) {
+        if (frame.noise_kind == NOISE_CLASSIC) {
+            alpha = alpha_fit(texel.r, layer, d);
+        } else {
+            alpha = strand_alpha(h, dist, layer, d);
         }
-        alpha = strand_alpha(h, dist, test_layer, fur.density * in.density_scale);
+    } else {
+        let slab = shell_slab(frame.noise_kind, texel.r, dist, layer, d, frame.reference_shells,
+                              frame.shells);
+        alpha = slab.alpha;
+        layer = slab.layer;
+        test_alpha = slab.peak;
+    }
+    if (frame.noise_kind != NOISE_CLASSIC) {
         // Per-strand albedo variation: taller strands catch more light.
         tint = 0.8 + 0.4 * h;
-    }
-    if (!is_fin) {
-        alpha = slab_alpha(alpha, frame.reference_shells, frame.shells);
     }
     let v = view_dir(in.world_pos);
     if (is_fin) {
         // A fin: the strands standing on its edge (the noise at its edge UV, the layer as
         // the height), shown only near silhouettes, where the shells thin out to lines.
         alpha = alpha * fin_weight(v, normalize(in.normal), frame.fin_power);
+        test_alpha = alpha;
     }
     if (frame.fin_mode == FINS_ONLY && alpha >= 1.0 / 255.0) {
         // The fins-only debug view: flat magenta, weighted like the real thing, so fins
@@ -221,7 +228,7 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
         return vec4<f32>(1.0, 0.0, 1.0, select(alpha, 1.0, frame.alpha_mode == ALPHA_TEST));
     }
     if (frame.alpha_mode == ALPHA_TEST) {
-        if (alpha < frame.alpha_cutoff) {
+        if (test_alpha < frame.alpha_cutoff) {
             discard;
         }
         alpha = 1.0;
