@@ -552,13 +552,13 @@ fn fins_and_lods_meet_the_contract_and_validate() {
 fn shells_auto_picks_the_fewest_shells_under_the_gap_and_says_why() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("auto.glb");
-    // 31 px of fur at the default 1.5-px gap: 21 shells.
+    // 41 px of fur at the default 2-px gap: 21 shells.
     let o = furbake(&[
         "bake",
         "--shells",
         "auto",
         "--target-px",
-        "31",
+        "41",
         "-o",
         out.to_str().unwrap(),
     ]);

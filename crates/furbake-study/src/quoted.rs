@@ -755,11 +755,17 @@ fn chart_findings(s: &Sources) -> anyhow::Result<String> {
 fn readme_chart(s: &Sources) -> anyhow::Result<String> {
     let avk = auto_vs_knee(&s.chart);
     let from = chart::falling_from(&s.chart).unwrap_or(0);
+    let fewest = counts(&s.chart).first().copied().unwrap_or(0);
+    let below = if from > fewest {
+        format!(" (below {from}, some close-ups get worse)")
+    } else {
+        String::new()
+    };
     let mut t = format!(
-        "FLIP falls with N from {from} shells on in every view, down to a floor (below {from}, \
-         some close-ups get worse); frame time and file size grow with it; the knee is at {}. `--shells auto` (marked ▲; a gap of up to {} px between \
-         shells on screen, never below {} shells) is within one charted step of the knee in {} \
-         of the {} views ({} at it)",
+        "FLIP falls with N from {from} shells on in every view, down to a floor{below}; frame \
+         time and file size grow with it; the knee is at {}. `--shells auto` (marked ▲; a gap of \
+         up to {} px between shells on screen, never below {} shells) is within one charted step \
+         of the knee in {} of the {} views ({} at it)",
         knee_summary(&s.chart),
         furbake_core::bake::auto::DEFAULT_MAX_GAP_PX,
         furbake_core::bake::auto::MIN_AUTO_SHELLS,

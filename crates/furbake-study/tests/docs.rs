@@ -193,9 +193,8 @@ fn the_charted_file_sizes_are_the_current_bakes() {
 
 /// The committed chart (`docs/study_chart.csv`): against its reference (the ray-marched volume
 /// for the sphere, the converged shell render for the Fox) the FLIP error falls with every
-/// charted step of N from 4 shells on, with and without fins, in every view (a step at the
-/// converged floor may rise by less than `chart::FLAT_FLIP`). From 2 to 4 shells some close-ups
-/// get worse; docs/study.md lists them.
+/// charted step of N from the fewest, 2 shells, on, with and without fins, in every view (a step
+/// at the converged floor may rise by less than `chart::FLAT_FLIP`).
 #[test]
 fn the_charted_error_falls_with_every_shell_count() {
     let t = Table::read(&repo().join("docs/study_chart.csv")).unwrap();
@@ -216,13 +215,13 @@ fn the_charted_error_falls_with_every_shell_count() {
         c.sort_by_key(|r| r.shells);
         let e: Vec<(u32, f32)> = c.iter().map(|r| (r.shells, r.error.flip)).collect();
         assert!(
-            chart::falls_from(&c, 4),
-            "{sc} {v} fins {fins}: FLIP must fall with N from 4 shells: {e:?}"
+            c.first().is_some_and(|r| r.shells == 2) && chart::falls_from(&c, 2),
+            "{sc} {v} fins {fins}: FLIP must fall with N from 2 shells: {e:?}"
         );
         // Strictly up to 64: only the last step may sit at the floor.
         assert!(
             c.windows(2)
-                .filter(|w| w[1].shells <= 64 && w[0].shells >= 4)
+                .filter(|w| w[1].shells <= 64)
                 .all(|w| w[1].error.flip < w[0].error.flip),
             "{sc} {v} fins {fins}: {e:?}"
         );
@@ -233,7 +232,7 @@ fn the_charted_error_falls_with_every_shell_count() {
         };
         assert!(c.iter().all(|r| r.reference == reference), "{sc}: {c:?}");
     }
-    assert!(chart::falling_from(&rows).is_some_and(|n| n <= 4));
+    assert_eq!(chart::falling_from(&rows), Some(2));
 }
 
 /// `--shells auto`, as the core picks it now from each view's fur length on screen, is within

@@ -11,9 +11,9 @@ use crate::params::{AutoTarget, FurOnScreen, Shells};
 /// Gap between neighbouring shells on screen (px) that `auto` allows by default. With each
 /// shell at its slab's opacity the look no longer changes with N, so `auto` aims at the knee
 /// of FLIP against cost rather than at invisible gaps: in the study's close-up views (fur 32–82
-/// px on screen) the knee is at 32 shells, a gap of 1.0–2.6 px, geometric mean 1.6
+/// px on screen) the knee is at 16 or 32 shells, a gap of 1.4–3.4 px, geometric mean 2.2
 /// (docs/study.md, "`--shells auto`").
-pub const DEFAULT_MAX_GAP_PX: f32 = 1.5;
+pub const DEFAULT_MAX_GAP_PX: f32 = 2.0;
 /// The fewest shells `auto` picks. Where the fur spans only a few pixels the gap rule alone
 /// would pick a handful, but the strands' taper still needs layers: the study's whole-object
 /// views (fur 5–7 px on screen) have their FLIP knee at 16 and 32 shells.
