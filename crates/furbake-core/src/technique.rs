@@ -258,7 +258,15 @@ mod tests {
     fn column(kind: NoiseKind, value: f32, dist: f32, shells: u32) -> (f32, f32) {
         let (mut through, mut sum) = (1.0f32, 0.0f32);
         for k in (1..=shells).rev() {
-            let s = shell_slab(kind, value, dist, k as f32 / shells as f32, 1.3, 32.0, shells as f32);
+            let s = shell_slab(
+                kind,
+                value,
+                dist,
+                k as f32 / shells as f32,
+                1.3,
+                32.0,
+                shells as f32,
+            );
             sum += through * s.alpha * s.layer;
             through *= 1.0 - s.alpha;
         }
@@ -286,7 +294,11 @@ mod tests {
                             slab_centre(l, n),
                         ),
                     };
-                    assert_eq!(s.alpha, slab_alpha(a, 32.0, n), "{kind:?} {value} {dist} {n}");
+                    assert_eq!(
+                        s.alpha,
+                        slab_alpha(a, 32.0, n),
+                        "{kind:?} {value} {dist} {n}"
+                    );
                     assert_eq!(s.peak, s.alpha);
                     if a > 0.0 {
                         assert!((s.layer - at).abs() < 1e-6);
@@ -319,7 +331,10 @@ mod tests {
                         assert!((s.peak - most).abs() < 1e-6, "{kind:?} {n} {k}");
                     }
                     let c = column(kind, value, dist, n);
-                    assert!((c.0 - authored.0).abs() < 1e-5, "{kind:?} {value} {dist} {n}");
+                    assert!(
+                        (c.0 - authored.0).abs() < 1e-5,
+                        "{kind:?} {value} {dist} {n}"
+                    );
                     if authored.0 > 1e-3 {
                         assert!(
                             (c.1 - authored.1).abs() < 1e-4,

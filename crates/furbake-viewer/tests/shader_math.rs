@@ -195,8 +195,7 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
     let ambient = sh.eval(nrm);
     let shells = 1.0 + (dist * 127.0).floor();
     let e = |v: Vec3| v.extend(0.0);
-    let classic =
-        technique::shell_slab(NoiseKind::Classic, n_noise, dist, l, d, 32.0, shells);
+    let classic = technique::shell_slab(NoiseKind::Classic, n_noise, dist, l, d, 32.0, shells);
     let strands = technique::shell_slab(NoiseKind::Strands, h, dist, l, d, 32.0, shells);
     [
         Vec4::new(
@@ -209,7 +208,8 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
         technique::movement(l, offset).extend(technique::slab_centre(l, shells)),
         reference::movement_offset(vel, scale, flip).extend(technique::slab_floor(l, shells)),
         reference::displace(pos, dir, fur_length, l, offset, false).extend(classic.alpha),
-        reference::displace(pos, dir, fur_length, l, offset, true).extend(classic.alpha * classic.layer),
+        reference::displace(pos, dir, fur_length, l, offset, true)
+            .extend(classic.alpha * classic.layer),
         reference::strand_tangent(dir, fur_length, l, offset).extend(strands.alpha),
         technique::root_shadow(colour, shadow, l, range).extend(strands.alpha * strands.layer),
         technique::occluded_ambient(colour, shadow, l, range).extend(classic.peak),

@@ -48,8 +48,15 @@ fn coverage(
                         NoiseKind::Classic => n,
                         NoiseKind::Strands => h,
                     };
-                    let slab =
-                        technique::shell_slab(kind, value, dist, l, density, reference_shells, count);
+                    let slab = technique::shell_slab(
+                        kind,
+                        value,
+                        dist,
+                        l,
+                        density,
+                        reference_shells,
+                        count,
+                    );
                     1.0 - slab.alpha as f64
                 })
                 .product();
