@@ -135,6 +135,54 @@ fn shell_slab(kind: u32, value: f32, dist: f32, layer: f32, d: f32, reference_sh
     return out;
 }
 
+// What a fur fragment shows: the one account of coverage that the viewer's fs_fur and the
+// engine ports' fragment shaders call.
+struct Coverage {
+    // The opacity to blend with.
+    alpha: f32,
+    // What an alpha test compares with its cutoff: a shell passes where one of the authored
+    // stack's shells in its slab would (Slab::peak), so its coverage does not grow with
+    // thicker slabs.
+    test_alpha: f32,
+    // The layer the fragment is shaded at.
+    layer: f32,
+    // Per-strand albedo variation (strands: taller strands catch more light), 1 otherwise.
+    tint: f32,
+}
+
+// A shell stands for its slab of the fur volume (shell_slab: the opacity of the slab's column
+// at this texel, shaded at its opacity-weighted mean layer); a fin for the strands on its
+// edge, at its own layer, weighted towards the silhouette. `texel`: the noise texture (FORMAT.md:
+// R = noise value or strand height h, A = h * (1 - dist)); `d`: density times the density
+// factor; `v`: to the viewer; `edge_normal`: the fin's (the surface normal).
+fn fur_coverage(kind: u32, texel: vec4<f32>, is_fin: bool, layer: f32, d: f32,
+                reference_shells: f32, shells: f32, v: vec3<f32>, edge_normal: vec3<f32>,
+                fin_power: f32) -> Coverage {
+    var c: Coverage;
+    let h = texel.r;
+    let dist = select(1.0, saturate(1.0 - texel.a / max(h, 1e-4)), h > 0.0);
+    c.layer = layer;
+    c.tint = 1.0;
+    if (is_fin) {
+        if (kind == NOISE_CLASSIC) {
+            c.alpha = alpha_fit(texel.r, layer, d);
+        } else {
+            c.alpha = strand_alpha(h, dist, layer, d);
+        }
+        c.alpha = c.alpha * fin_weight(v, edge_normal, fin_power);
+        c.test_alpha = c.alpha;
+    } else {
+        let slab = shell_slab(kind, texel.r, dist, layer, d, reference_shells, shells);
+        c.alpha = slab.alpha;
+        c.layer = slab.layer;
+        c.test_alpha = slab.peak;
+    }
+    if (kind != NOISE_CLASSIC) {
+        c.tint = 0.8 + 0.4 * h;
+    }
+    return c;
+}
+
 // ---- motion ------------------------------------------------------------------------------
 
 // gravity(l) = l^3 * down * g

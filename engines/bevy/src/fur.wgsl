@@ -16,9 +16,9 @@
 #import bevy_pbr::{mesh_bindings::mesh, morph}
 #endif
 #import furbake::fur_functions::{
-    FurParams, alpha_fit, strand_alpha, slab_alpha, slab_centre, slab_floor, gravity, movement,
-    movement_offset, displace, strand_tangent, skin_shell, fin_weight, back_sss, root_shadow,
-    occluded_ambient, hair_specular, PI, NOISE_CLASSIC, FINS_OFF,
+    FurParams, Coverage, fur_coverage, gravity, movement, movement_offset, displace,
+    strand_tangent, skin_shell, back_sss, root_shadow, occluded_ambient, hair_specular, PI,
+    FINS_OFF,
 }
 
 #ifdef PREPASS_PIPELINE
@@ -177,45 +177,12 @@ fn vertex(v: FurVertex) -> FurVertexOutput {
     return out;
 }
 
-struct Coverage {
-    alpha: f32,
-    // Per-strand albedo variation (strands noise), 1 otherwise.
-    tint: f32,
-    // The layer the fragment is shaded at (a strands shell: its slab's centre).
-    layer: f32,
-}
-
-// The fur's coverage at this fragment, as the viewer's fs_fur has it: the alpha per noise
-// kind with the density mask, the slab opacity of a shell, and a fin's weight. `view_dir`
-// points from the fragment to the viewer.
+// The fur's coverage at this fragment (fur_functions' fur_coverage, the viewer's own).
+// `view_dir` points from the fragment to the viewer.
 fn coverage(in: FurVertexOutput, texel: vec4<f32>, view_dir: vec3<f32>) -> Coverage {
-    var c: Coverage;
-    c.tint = 1.0;
-    c.layer = in.layer;
-    let is_fin = in.kind > 0.5;
-    let density = fur.params.density * in.density_scale;
-    if (fur.noise_kind == NOISE_CLASSIC) {
-        c.alpha = alpha_fit(texel.r, in.layer, density);
-    } else {
-        // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
-        let h = texel.r;
-        let dist = select(1.0, saturate(1.0 - texel.a / max(h, 1e-4)), h > 0.0);
-        // A shell shows the strand its slab holds (tested at the slab's floor) and shades
-        // it at the slab's centre.
-        var test_layer = in.layer;
-        if (!is_fin) {
-            test_layer = slab_floor(in.layer, fur.shells);
-            c.layer = slab_centre(in.layer, fur.shells);
-        }
-        c.alpha = strand_alpha(h, dist, test_layer, density);
-        c.tint = 0.8 + 0.4 * h;
-    }
-    if (is_fin) {
-        c.alpha = c.alpha * fin_weight(view_dir, normalize(in.world_normal), fur.fin_power);
-    } else {
-        c.alpha = slab_alpha(c.alpha, fur.reference_shells, fur.shells);
-    }
-    return c;
+    return fur_coverage(fur.noise_kind, texel, in.kind > 0.5, in.layer,
+                        fur.params.density * in.density_scale, fur.reference_shells, fur.shells,
+                        view_dir, normalize(in.world_normal), fur.fin_power);
 }
 
 #ifdef PREPASS_PIPELINE
@@ -226,7 +193,7 @@ fn fragment(in: FurVertexOutput) -> FragmentOutput {
     let texel = textureSample(noise_texture, noise_sampler, in.uv);
     // A shadow map has no viewer: fins count at full weight there.
     let c = coverage(in, texel, normalize(in.world_normal));
-    if (c.alpha < fur.shadow_cutoff) {
+    if (c.test_alpha < fur.shadow_cutoff) {
         discard;
     }
     var out: FragmentOutput;

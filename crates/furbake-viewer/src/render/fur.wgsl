@@ -184,51 +184,19 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     // Sampled before any branch: implicit-derivative sampling needs uniform control flow.
     let texel = textureSample(noise_tex, noise_sampler, in.uv);
     let colour_texel = textureSample(colour_tex, colour_sampler, in.colour_uv);
-    var alpha: f32;
-    // What ALPHA_TEST compares with its cutoff: a shell passes where one of the authored stack's
-    // shells in its slab would (Slab::peak), so its coverage does not grow with thicker slabs.
-    var test_alpha: f32;
-    var tint = 1.0;
     let is_fin = in.kind > 0.5;
-    // A shell stands for its slab of the fur volume (shell_slab: the opacity of the slab's
-    // column at this texel, shaded at its opacity-weighted mean layer); a fin for the strands
-    // on its edge, at its own layer.
-    var layer = in.layer;
-    let d = fur.density * in.density_scale;
-    // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
-    let h = texel.r;
-    let dist = select(1.0, saturate(1.0 - texel.a / max(h, 1e-4)), h > 0.0);
-    if (is_fin) {
-        if (frame.noise_kind == NOISE_CLASSIC) {
-            alpha = alpha_fit(texel.r, layer, d);
-        } else {
-            alpha = strand_alpha(h, dist, layer, d);
-        }
-    } else {
-        let slab = shell_slab(frame.noise_kind, texel.r, dist, layer, d, frame.reference_shells,
-                              frame.shells);
-        alpha = slab.alpha;
-        layer = slab.layer;
-        test_alpha = slab.peak;
-    }
-    if (frame.noise_kind != NOISE_CLASSIC) {
-        // Per-strand albedo variation: taller strands catch more light.
-        tint = 0.8 + 0.4 * h;
-    }
     let v = view_dir(in.world_pos);
-    if (is_fin) {
-        // A fin: the strands standing on its edge (the noise at its edge UV, the layer as
-        // the height), shown only near silhouettes, where the shells thin out to lines.
-        alpha = alpha * fin_weight(v, normalize(in.normal), frame.fin_power);
-        test_alpha = alpha;
-    }
+    let cov = fur_coverage(frame.noise_kind, texel, is_fin, in.layer,
+                           fur.density * in.density_scale, frame.reference_shells, frame.shells,
+                           v, normalize(in.normal), frame.fin_power);
+    var alpha = cov.alpha;
     if (frame.fin_mode == FINS_ONLY && alpha >= 1.0 / 255.0) {
         // The fins-only debug view: flat magenta, weighted like the real thing, so fins
         // stand out against any skin (and tests can count them).
         return vec4<f32>(1.0, 0.0, 1.0, select(alpha, 1.0, frame.alpha_mode == ALPHA_TEST));
     }
     if (frame.alpha_mode == ALPHA_TEST) {
-        if (test_alpha < frame.alpha_cutoff) {
+        if (cov.test_alpha < frame.alpha_cutoff) {
             discard;
         }
         alpha = 1.0;
@@ -244,8 +212,8 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     if (material.fur_uses_material != 0u) {
         p.base_colour = material.base_colour_factor.rgb * colour_texel.rgb;
     }
-    let c = shade_fur(p, n, v, frame.light_dir, normalize(in.tangent), layer,
-                      frame.light_colour, sh, tint);
+    let c = shade_fur(p, n, v, frame.light_dir, normalize(in.tangent), cov.layer,
+                      frame.light_colour, sh, cov.tint);
     return output(c, alpha);
 }
 
