@@ -57,14 +57,16 @@ pub fn fin_edges(prepared: &PreparedMesh) -> Vec<FinEdge> {
 /// The fur-primitive indices of the fins: both windings (the fur material is single-sided and a
 /// fin must show from either side), 12 indices per fin. `first_vertex` is the first fin vertex.
 pub fn fin_indices(fin_count: usize, first_vertex: u32) -> Vec<u32> {
-    let mut out = Vec::with_capacity(fin_count * 12);
-    for f in 0..fin_count as u32 {
-        // Vertices per fin: root a, root b, tip b, tip a.
-        let [ra, rb, tb, ta] = [0, 1, 2, 3].map(|i| first_vertex + 4 * f + i);
-        out.extend([ra, rb, tb, ra, tb, ta]);
-        out.extend([ra, tb, rb, ra, ta, tb]);
-    }
-    out
+    (0..fin_count as u32)
+        .flat_map(|f| fin_indices_of(f, first_vertex))
+        .collect()
+}
+
+/// The 12 indices of fin `f` (see [`fin_indices`]).
+pub fn fin_indices_of(f: u32, first_vertex: u32) -> [u32; 12] {
+    // Vertices per fin: root a, root b, tip b, tip a.
+    let [ra, rb, tb, ta] = [0, 1, 2, 3].map(|i| first_vertex + 4 * f + i);
+    [ra, rb, tb, ra, tb, ta, ra, tb, rb, ra, ta, tb]
 }
 
 #[cfg(test)]

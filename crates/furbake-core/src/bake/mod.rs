@@ -34,8 +34,8 @@ pub use crate::format::{ALPHA_CUTOFF, STOCK_ALPHA_THRESHOLD};
 
 /// One baked fur primitive: its data's layout and everything the writer needs to describe it.
 ///
-/// The data is filled once, where it lives: the writer fills it straight into the output
-/// file ([`BakedAsset::write_bin`]); [`BakedAsset::bin`] fills it in memory on first use, for
+/// The data is filled once, where it lives: the writer fills it piece by piece into the output
+/// file ([`BakedAsset::segments`]); [`BakedAsset::bin`] fills it in memory on first use, for
 /// callers that want the bytes themselves.
 #[derive(Debug, Clone)]
 pub struct BakedAsset {
@@ -111,7 +111,9 @@ impl BakedAsset {
     pub fn bin(&self) -> &[u8] {
         let words = self.words.get_or_init(|| {
             let mut words = vec![0u32; self.layout.total.div_ceil(4)];
-            self.fill_plan(bytemuck::cast_slice_mut(&mut words));
+            let bytes = &mut bytemuck::cast_slice_mut(&mut words)[..self.layout.total];
+            let segments = shells::segments(&self.layout, self.fill_plan(), 0);
+            crate::write::segments::fill_all(&segments, bytes);
             words
         });
         &bytemuck::cast_slice(words)[..self.layout.total]
@@ -121,18 +123,22 @@ impl BakedAsset {
     /// fresh file or allocation): the padding between ranges is not written.
     pub fn write_bin(&self, out: &mut [u8]) {
         assert_eq!(out.len(), self.layout.total, "write_bin: wrong length");
+        crate::write::segments::fill_all(&self.segments(0), out);
+    }
+
+    /// The data as segments at `at` (its offset in the file), for the writer to fill where it
+    /// lives (write/segments.rs).
+    pub fn segments(&self, at: usize) -> Vec<crate::write::segments::Segment<'_>> {
         match self.words.get() {
-            Some(_) => out.copy_from_slice(self.bin()),
-            None => self.fill_plan(out),
+            Some(_) => vec![crate::write::segments::Segment::bytes(at, self.bin())],
+            None => shells::segments(&self.layout, self.fill_plan(), at),
         }
     }
 
-    fn fill_plan(&self, out: &mut [u8]) {
-        let plan = self
-            .plan
+    fn fill_plan(&self) -> &shells::Fill {
+        self.plan
             .as_ref()
-            .expect("an asset without a fill plan is built filled");
-        shells::fill(&self.layout, out, plan);
+            .expect("an asset without a fill plan is built filled")
     }
     pub fn triangle_count(&self) -> usize {
         self.layout.fur_index_count / 3

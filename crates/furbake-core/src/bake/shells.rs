@@ -3,17 +3,16 @@
 //! attribute; the index lists (the fur's, each level of detail's) repeat the base triangle
 //! order per shell.
 //!
-//! The fill is a [`Fill`] plan kept by the asset and run once, straight into the bytes where
-//! the buffer will live (the output file's mapping, write/mod.rs), so the position bounds the
+//! The fill is a [`Fill`] plan kept by the asset and run once, as [`segments`] the writer fills
+//! piece by piece into the output file (write/segments.rs), so the position bounds the
 //! glTF JSON needs are computed before it, without filling ([`position_bounds`]).
 
-use glam::Vec3;
-use rayon::prelude::*;
-
-use super::fins::FinEdge;
-use super::layout::{Attribute, Component, Layout};
+use super::fins::{fin_indices_of, FinEdge};
+use super::layout::{Attribute, Component, Layout, FIN_INDICES};
 use super::masks::Masks;
 use crate::prepare::PreparedMesh;
+use crate::write::segments::{Segment, BATCH_BYTES};
+use glam::Vec3;
 
 /// What one shell's vertices share: the layer and the stock-viewer root shadow and fade.
 #[derive(Debug, Clone, Copy)]
@@ -82,138 +81,132 @@ pub fn position_bounds(f: &Fill) -> (Vec3, Vec3) {
     (lo, hi)
 }
 
-/// Split `bytes` into the given ascending, non-overlapping ranges.
-fn carve<'b>(mut bytes: &'b mut [u8], ranges: &[(usize, usize)]) -> Vec<&'b mut [u8]> {
-    let mut consumed = 0;
-    let mut out = Vec::with_capacity(ranges.len());
-    for &(offset, len) in ranges {
-        let (_, rest) = bytes.split_at_mut(offset - consumed);
-        let (piece, rest) = rest.split_at_mut(len);
-        out.push(piece);
-        bytes = rest;
-        consumed = offset + len;
+/// The fur primitive's data as segments at `at` (the data's offset in the file): every shell
+/// of every attribute, then its fins, then each index list shell by shell and its fins, each
+/// cut into pieces of at most about [`BATCH_BYTES`] so the writer's buffers stay small. Every
+/// piece writes all of its bytes; the padding between ranges is left to the writer (zero).
+pub fn segments<'a>(layout: &'a Layout, f: &'a Fill, at: usize) -> Vec<Segment<'a>> {
+    let mut out = Vec::new();
+    let v = layout.base_vertices;
+    let shell_vertices = v * layout.shells;
+    // Pieces of `count` elements of `size` bytes from `offset`: (first element, count, offset).
+    let pieces = |offset: usize, count: usize, size: usize| {
+        let step = (BATCH_BYTES / size.max(1)).max(1);
+        (0..count)
+            .step_by(step)
+            .map(move |first| (first, step.min(count - first), offset + first * size))
+    };
+    for &(attribute, range) in &layout.attributes {
+        let e = attribute.element_size();
+        for j in 0..layout.shells {
+            for (first, n, offset) in pieces(range.offset + j * v * e, v, e) {
+                out.push(Segment::filled(at + offset, n * e, move |chunk| {
+                    fill_attribute(attribute, j, first, chunk, f)
+                }));
+            }
+        }
+        for (first, n, offset) in pieces(range.offset + shell_vertices * e, f.fins.len(), 4 * e) {
+            out.push(Segment::filled(at + offset, n * 4 * e, move |chunk| {
+                fill_fins(attribute, first, chunk, f)
+            }));
+        }
+    }
+    let mut lists = vec![layout.fur_indices];
+    lists.extend(layout.lod_indices.iter().map(|(_, _, r)| *r));
+    let size = layout.index_component.size();
+    let u16_indices = layout.index_component == Component::U16;
+    let base = f.fur_base.as_slice();
+    for (range, shells) in lists.into_iter().zip(&f.index_lists) {
+        for (s, &k) in shells.iter().enumerate() {
+            let offset = ((k - 1) * v) as u32;
+            let from = range.offset + s * base.len() * size;
+            for (first, n, o) in pieces(from, base.len(), size) {
+                let part = &base[first..first + n];
+                out.push(Segment::filled(at + o, n * size, move |chunk| {
+                    let values = part.iter().map(|&i| i + offset);
+                    write_indices(chunk, u16_indices, values);
+                }));
+            }
+        }
+        let fins_from = range.offset + shells.len() * base.len() * size;
+        for (first, n, o) in pieces(fins_from, f.fins.len(), FIN_INDICES * size) {
+            out.push(Segment::filled(
+                at + o,
+                n * FIN_INDICES * size,
+                move |chunk| {
+                    let values = (first..first + n)
+                        .flat_map(|fin| fin_indices_of(fin as u32, shell_vertices as u32));
+                    write_indices(chunk, u16_indices, values);
+                },
+            ));
+        }
     }
     out
 }
 
-/// Write every attribute and every index list into `bytes` (which holds at least every vertex
-/// and index range of `layout`; the padding between ranges is left as it is, zero).
-pub fn fill(layout: &Layout, bytes: &mut [u8], f: &Fill) {
-    let mut ranges: Vec<(usize, usize)> = layout
-        .attributes
-        .iter()
-        .map(|(_, r)| (r.offset, r.len))
-        .collect();
-    ranges.push((layout.fur_indices.offset, layout.fur_indices.len));
-    ranges.extend(layout.lod_indices.iter().map(|(_, _, r)| (r.offset, r.len)));
-    let mut pieces = carve(bytes, &ranges).into_iter();
-    let attribute_pieces: Vec<_> = pieces.by_ref().take(layout.attributes.len()).collect();
-    let index_pieces: Vec<_> = pieces.collect();
-
-    let v = layout.base_vertices;
-    let shell_vertices = v * layout.shells;
-    for ((attribute, _), piece) in layout.attributes.iter().zip(attribute_pieces) {
-        let element = attribute.element_size();
-        let (shell_part, fin_part) = piece.split_at_mut(shell_vertices * element);
-        shell_part
-            .par_chunks_mut((element * v).max(1))
-            .enumerate()
-            .for_each(|(j, chunk)| fill_attribute(*attribute, j, chunk, f));
-        fill_fins(*attribute, fin_part, f);
-    }
-
-    let fur_base = f.fur_base.as_slice();
-    let fin_indices = super::fins::fin_indices(f.fins.len(), shell_vertices as u32);
-    // The fur and every level add the fins after their shells.
-    for (piece, shells) in index_pieces.into_iter().zip(&f.index_lists) {
-        match layout.index_component {
-            Component::U16 => write_list::<u16>(
-                bytemuck::cast_slice_mut(piece),
-                fur_base,
-                v,
-                shells,
-                &fin_indices,
-                |i| i as u16,
-            ),
-            _ => write_list::<u32>(
-                bytemuck::cast_slice_mut(piece),
-                fur_base,
-                v,
-                shells,
-                &fin_indices,
-                |i| i,
-            ),
+/// Indices as u16 or u32 into `out`, which they fill.
+fn write_indices(out: &mut [u8], u16_indices: bool, values: impl Iterator<Item = u32>) {
+    if u16_indices {
+        let out: &mut [u16] = bytemuck::cast_slice_mut(out);
+        for (o, i) in out.iter_mut().zip(values) {
+            *o = i as u16;
+        }
+    } else {
+        let out: &mut [u32] = bytemuck::cast_slice_mut(out);
+        for (o, i) in out.iter_mut().zip(values) {
+            *o = i;
         }
     }
 }
 
-/// One index list: the base triangles once per listed shell (1-based), then the fins.
-fn write_list<T: Send>(
-    out: &mut [T],
-    base: &[u32],
-    v: usize,
-    shells: &[usize],
-    fins: &[u32],
-    convert: impl Fn(u32) -> T + Sync,
-) {
-    let (shell_part, fin_part) = out.split_at_mut(base.len() * shells.len());
-    shell_part
-        .par_chunks_mut(base.len().max(1))
-        .zip(shells)
-        .for_each(|(chunk, &k)| {
-            let offset = ((k - 1) * v) as u32;
-            for (o, &i) in chunk.iter_mut().zip(base) {
-                *o = convert(i + offset);
-            }
-        });
-    for (o, &i) in fin_part.iter_mut().zip(fins) {
-        *o = convert(i);
-    }
-}
-
-/// Fill shell `j + 1` of one attribute.
-fn fill_attribute(attribute: Attribute, j: usize, chunk: &mut [u8], f: &Fill) {
+/// Fill vertices `first..` of shell `j + 1` of one attribute (as many as `chunk` holds).
+fn fill_attribute(attribute: Attribute, j: usize, first: usize, chunk: &mut [u8], f: &Fill) {
     let mesh = &f.base.mesh;
     let shell = f.shells[j];
+    let n = chunk.len() / attribute.element_size();
+    let part = first..first + n;
     match attribute {
         Attribute::Position => {
             let out: &mut [[f32; 3]] = bytemuck::cast_slice_mut(chunk);
-            for (i, o) in out.iter_mut().enumerate() {
+            for (i, o) in part.zip(out.iter_mut()) {
                 *o = f.position(i, shell.layer).to_array();
             }
         }
         Attribute::Normal => copy(
             chunk,
-            mesh.normals.as_deref().expect("prepared mesh has normals"),
+            &mesh.normals.as_deref().expect("prepared mesh has normals")[part],
         ),
-        Attribute::Texcoord0 => copy(chunk, fur_uvs(mesh)),
-        Attribute::ColourUv => copy(chunk, mesh.uvs.as_deref().expect("TEXCOORD_3 needs UVs")),
+        Attribute::Texcoord0 => copy(chunk, &fur_uvs(mesh)[part]),
+        Attribute::ColourUv => copy(
+            chunk,
+            &mesh.uvs.as_deref().expect("TEXCOORD_3 needs UVs")[part],
+        ),
         Attribute::Fur => {
             let out: &mut [[f32; 4]] = bytemuck::cast_slice_mut(chunk);
-            for (o, d) in out.iter_mut().zip(&f.base.directions) {
+            for (o, d) in out.iter_mut().zip(&f.base.directions[part]) {
                 *o = [d.x, d.y, d.z, shell.layer];
             }
         }
         Attribute::Joints0 => copy(
             chunk,
-            mesh.joints.as_deref().expect("skinned mesh has joints"),
+            &mesh.joints.as_deref().expect("skinned mesh has joints")[part],
         ),
         Attribute::Weights0 => copy(
             chunk,
-            mesh.weights.as_deref().expect("skinned mesh has weights"),
+            &mesh.weights.as_deref().expect("skinned mesh has weights")[part],
         ),
         Attribute::Texcoord1 => {
             bytemuck::cast_slice_mut::<u8, [f32; 2]>(chunk).fill([shell.layer, 0.0])
         }
         Attribute::Color0 => {
             let out: &mut [[u16; 4]] = bytemuck::cast_slice_mut(chunk);
-            for (o, c) in out.iter_mut().zip(&f.colours) {
+            for (o, c) in out.iter_mut().zip(&f.colours[part]) {
                 *o = stock_colour(*c, shell.shade);
             }
         }
         Attribute::FurFactors => {
             let out: &mut [[f32; 2]] = bytemuck::cast_slice_mut(chunk);
-            for (i, o) in out.iter_mut().enumerate() {
+            for (i, o) in part.zip(out.iter_mut()) {
                 *o = factors(f.masks.as_ref(), i);
             }
         }
@@ -248,12 +241,16 @@ fn length_factor(masks: Option<&Masks>, i: usize) -> f32 {
     masks.map_or(1.0, |m| m.length[i])
 }
 
-/// Fin vertices of one attribute: per fin root a, root b, tip b, tip a (FORMAT.md).
-fn fill_fins(attribute: Attribute, chunk: &mut [u8], f: &Fill) {
+/// Fin vertices of one attribute for fins `first..` (as many as `chunk` holds): per fin root a,
+/// root b, tip b, tip a (FORMAT.md).
+fn fill_fins(attribute: Attribute, first: usize, chunk: &mut [u8], f: &Fill) {
     const CORNERS: [(bool, f32); 4] = [(false, 0.0), (true, 0.0), (true, 1.0), (false, 1.0)];
     let mesh = &f.base.mesh;
     let element = attribute.element_size();
-    for (fin, out) in f.fins.iter().zip(chunk.chunks_exact_mut(element * 4)) {
+    for (fin, out) in f.fins[first..]
+        .iter()
+        .zip(chunk.chunks_exact_mut(element * 4))
+    {
         for ((is_b, layer), o) in CORNERS.iter().zip(out.chunks_exact_mut(element)) {
             let i = if *is_b { fin.b } else { fin.a } as usize;
             let d = f.base.directions[i];

@@ -1,6 +1,6 @@
 //! Atomic file replacement: temporary file in the destination's folder, fsync, rename.
-//! [`write_atomically_filled`] fills the temporary file in place through a mapping, so a large
-//! output's bytes are written once, into the page cache, with no buffer of their own.
+//! [`write_atomically_segmented`] fills the temporary file piece by piece (write/segments.rs),
+//! so a large output's bytes are written once, into the page cache, with no buffer of their own.
 //!
 //! Nothing is lost and nothing is left behind:
 //! - a reader never sees half a file: the destination changes only by `rename`;
@@ -19,6 +19,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, SystemTime};
 
+use super::segments::Segment;
 use crate::error::{Error, Result};
 
 /// Temporary files being written now.
@@ -46,57 +47,11 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     replace_atomically(path, |mut file| file.write_all(bytes))
 }
 
-/// Write a file of `len` bytes that `fill` writes in place, then replace `path` with it like
-/// [`write_atomically`]. `fill` gets the file's bytes, 4-aligned and zero. The temporary file is
-/// sized and its blocks reserved first, so a full disk is an error here, never a SIGBUS in the
-/// middle of the fill; where blocks cannot be reserved, `fill` runs on a buffer in memory that
-/// is then written.
-pub fn write_atomically_filled(
-    path: &Path,
-    len: usize,
-    fill: impl FnOnce(&mut [u8]),
-) -> Result<()> {
-    replace_atomically(path, |file| fill_in_place(file, len, fill))
-}
-
-fn fill_in_place(file: &File, len: usize, fill: impl FnOnce(&mut [u8])) -> std::io::Result<()> {
-    if len == 0 {
-        return Ok(());
-    }
-    file.set_len(len as u64)?;
-    if !reserve_blocks(file, len)? {
-        let mut words = vec![0u32; len.div_ceil(4)];
-        let bytes = &mut bytemuck::cast_slice_mut(&mut words)[..len];
-        fill(bytes);
-        let mut file = file;
-        return file.write_all(bytes);
-    }
-    // SAFETY: the file is our own temporary file, just created under a random name and sized
-    // to `len`; nothing else truncates it while it is mapped (the one way to make an access to
-    // the mapping fault).
-    let mut map = unsafe { memmap2::MmapOptions::new().len(len).map_mut(file)? };
-    fill(&mut map);
-    map.flush()
-}
-
-/// Reserve the file's blocks. `Ok(false)` where the platform or filesystem cannot.
-fn reserve_blocks(file: &File, len: usize) -> std::io::Result<bool> {
-    #[cfg(target_os = "linux")]
-    {
-        use std::os::fd::AsRawFd;
-        // SAFETY: a plain system call on an open file descriptor.
-        let rc = unsafe { libc::posix_fallocate(file.as_raw_fd(), 0, len as libc::off_t) };
-        match rc {
-            0 => Ok(true),
-            libc::EOPNOTSUPP | libc::EINVAL => Ok(false),
-            e => Err(std::io::Error::from_raw_os_error(e)),
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    {
-        let _ = (file, len);
-        Ok(false)
-    }
+/// Write a file of `len` bytes made of `segments` (write/segments.rs: filled piece by piece,
+/// in parallel, each byte written once), then replace `path` with it like
+/// [`write_atomically`]. A full disk is an error of the write, never a signal.
+pub fn write_atomically_segmented(path: &Path, len: usize, segments: &[Segment<'_>]) -> Result<()> {
+    replace_atomically(path, |file| super::segments::write_all(file, len, segments))
 }
 
 /// A new temporary file beside `path`, registered for the signal handler.
@@ -147,10 +102,10 @@ fn replace_atomically(path: &Path, write: impl FnOnce(&File) -> std::io::Result<
 /// How one file of a group is written into its temporary file.
 pub type GroupWrite<'a> = Box<dyn FnOnce(&File) -> std::io::Result<()> + 'a>;
 
-/// Write a file of `len` bytes that `fill` fills in place (see [`write_atomically_filled`]),
-/// as one file of a group.
-pub fn filled<'a>(len: usize, fill: impl FnOnce(&mut [u8]) + 'a) -> GroupWrite<'a> {
-    Box::new(move |file| fill_in_place(file, len, fill))
+/// A file of `len` bytes made of `segments` (see [`write_atomically_segmented`]), as one file
+/// of a group.
+pub fn segmented<'a>(len: usize, segments: Vec<Segment<'a>>) -> GroupWrite<'a> {
+    Box::new(move |file| super::segments::write_all(file, len, &segments))
 }
 
 /// Bytes as one file of a group.
@@ -349,14 +304,18 @@ mod tests {
         let out = dir.path().join("a.glb");
         write_atomically(&out, b"an older file").unwrap();
         let len = (1 << 20) + 12;
-        write_atomically_filled(&out, len, |bytes| {
-            assert!(bytes.iter().all(|&b| b == 0), "a fill starts from zero");
-            assert_eq!(bytes.as_ptr() as usize % 4, 0);
-            for (i, b) in bytes.iter_mut().enumerate() {
-                *b = (i % 251) as u8;
+        let pattern = |offset: usize| {
+            move |bytes: &mut [u8]| {
+                for (i, b) in bytes.iter_mut().enumerate() {
+                    *b = ((offset + i) % 251) as u8;
+                }
             }
-        })
-        .unwrap();
+        };
+        let segments = [
+            Segment::filled(0, 1 << 19, pattern(0)),
+            Segment::filled(1 << 19, len - (1 << 19), pattern(1 << 19)),
+        ];
+        write_atomically_segmented(&out, len, &segments).unwrap();
         let back = std::fs::read(&out).unwrap();
         assert_eq!(back.len(), len);
         assert!(back.iter().enumerate().all(|(i, &b)| b == (i % 251) as u8));

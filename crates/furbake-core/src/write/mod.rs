@@ -6,6 +6,7 @@
 
 mod atomic;
 pub mod document;
+pub mod segments;
 
 use std::path::{Path, PathBuf};
 
@@ -14,10 +15,11 @@ use crate::{
     error::{Error, Result},
 };
 pub use atomic::{
-    cleanup_and_exit, remove_stale_temp_files, write_atomically, write_atomically_filled,
+    cleanup_and_exit, remove_stale_temp_files, write_atomically, write_atomically_segmented,
     write_group_atomically,
 };
 use document::{Piece, Plan, SideFile, Storage};
+use segments::Segment;
 
 /// A GLB's bytes before the buffer (header, JSON chunk, BIN chunk header), and the GLB's
 /// length; the buffer follows, zero-padded to that length.
@@ -39,36 +41,36 @@ fn glb_prefix(plan: &Plan) -> (Vec<u8>, usize) {
     (out, total)
 }
 
-/// Fill the buffer of `plan` into `out` (zero, `plan.buffer_len` bytes): every piece where the
-/// plan puts it, the fur filled in place.
-fn fill(plan: &Plan, scene: &BakedScene, out: &mut [u8]) {
-    for &(at, piece) in &plan.pieces {
-        let copy = |out: &mut [u8], bytes: &[u8]| out[at..at + bytes.len()].copy_from_slice(bytes);
+/// The buffer of `plan` as segments, `at` bytes into the file: every piece where the plan puts
+/// it, the fur filled where it lives (the bytes between pieces are zero).
+fn segments<'a>(plan: &'a Plan, scene: &'a BakedScene, at: usize) -> Vec<Segment<'a>> {
+    let mut out = Vec::new();
+    for &(offset, piece) in &plan.pieces {
+        let at = at + offset;
         match piece {
-            Piece::Buffer(i) => copy(out, &scene.carried.buffers[i]),
-            Piece::Image(i) => copy(
-                out,
+            Piece::Buffer(i) => out.push(Segment::bytes(at, &scene.carried.buffers[i])),
+            Piece::Image(i) => out.push(Segment::bytes(
+                at,
                 &scene.carried.images[i]
                     .as_ref()
                     .expect("the plan places only carried images")
                     .bytes,
-            ),
-            Piece::Fur(i) => {
-                let asset = &scene.furs[i].asset;
-                asset.write_bin(&mut out[at..at + asset.layout.total]);
-            }
+            )),
+            Piece::Fur(i) => out.extend(scene.furs[i].asset.segments(at)),
             Piece::Morph(i, t) => {
                 let target = &scene.furs[i].asset.morph_targets[t];
                 let p: &[u8] = bytemuck::cast_slice(&target.positions);
-                copy(out, p);
+                out.push(Segment::bytes(at, p));
                 if let Some(n) = &target.normals {
-                    let n: &[u8] = bytemuck::cast_slice(n);
-                    out[at + p.len()..at + p.len() + n.len()].copy_from_slice(n);
+                    out.push(Segment::bytes(at + p.len(), bytemuck::cast_slice(n)));
                 }
             }
-            Piece::Noise => copy(out, &plan.noise_png),
+            Piece::Noise => out.push(Segment::bytes(at, &plan.noise_png)),
         }
     }
+    // The plan's pieces are in buffer order; empty ones are no segment.
+    out.retain(|s| s.len > 0);
+    out
 }
 
 fn planned(scene: &BakedScene, storage: &Storage, path: &Path) -> Result<Plan> {
@@ -85,7 +87,7 @@ pub fn glb_bytes(scene: &BakedScene) -> Vec<u8> {
     let (mut out, total) = glb_prefix(&plan);
     let head = out.len();
     out.resize(total, 0);
-    fill(&plan, scene, &mut out[head..head + plan.buffer_len]);
+    segments::fill_all(&segments(&plan, scene, head), &mut out);
     out
 }
 
@@ -200,12 +202,10 @@ pub fn write_glb(scene: &BakedScene, path: &Path) -> Result<()> {
             ),
         });
     }
-    // The buffer is filled straight into the output file, behind the prefix.
-    write_atomically_filled(path, total, |bytes| {
-        let (head, bin) = bytes.split_at_mut(prefix.len());
-        head.copy_from_slice(&prefix);
-        fill(&plan, scene, &mut bin[..plan.buffer_len]);
-    })
+    // The buffer is filled piece by piece into the output file, behind the prefix.
+    let mut all = vec![Segment::bytes(0, &prefix)];
+    all.extend(segments(&plan, scene, prefix.len()));
+    write_atomically_segmented(path, total, &all)
 }
 
 /// `.gltf` with `STEM.bin`, `STEM_noise.png` and the input's image files beside it, written as
@@ -244,7 +244,7 @@ pub fn write_gltf(scene: &BakedScene, path: &Path) -> Result<Vec<PathBuf>> {
     let json = serde_json::to_vec_pretty(&plan.json).expect("glTF JSON serialises");
     let mut group: Vec<(PathBuf, atomic::GroupWrite<'_>)> = vec![(
         bin_path,
-        atomic::filled(plan.buffer_len, |bytes| fill(&plan, scene, bytes)),
+        atomic::segmented(plan.buffer_len, segments(&plan, scene, 0)),
     )];
     for (p, bytes) in &side {
         group.push((p.clone(), atomic::bytes(bytes)));
