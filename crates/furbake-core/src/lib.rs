@@ -19,6 +19,7 @@ pub mod params;
 pub mod pipeline;
 pub mod prepare;
 pub mod rig;
+pub mod segments;
 pub mod technique;
 pub mod wgsl_prelude;
 pub mod write;

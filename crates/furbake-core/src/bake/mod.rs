@@ -113,7 +113,7 @@ impl BakedAsset {
             let mut words = vec![0u32; self.layout.total.div_ceil(4)];
             let bytes = &mut bytemuck::cast_slice_mut(&mut words)[..self.layout.total];
             let segments = shells::segments(&self.layout, self.fill_plan(), 0);
-            crate::write::segments::fill_all(&segments, bytes);
+            crate::segments::fill_all(&segments, bytes);
             words
         });
         &bytemuck::cast_slice(words)[..self.layout.total]
@@ -123,14 +123,14 @@ impl BakedAsset {
     /// fresh file or allocation): the padding between ranges is not written.
     pub fn write_bin(&self, out: &mut [u8]) {
         assert_eq!(out.len(), self.layout.total, "write_bin: wrong length");
-        crate::write::segments::fill_all(&self.segments(0), out);
+        crate::segments::fill_all(&self.segments(0), out);
     }
 
     /// The data as segments at `at` (its offset in the file), for the writer to fill where it
-    /// lives (write/segments.rs).
-    pub fn segments(&self, at: usize) -> Vec<crate::write::segments::Segment<'_>> {
+    /// lives (segments.rs).
+    pub fn segments(&self, at: usize) -> Vec<crate::segments::Segment<'_>> {
         match self.words.get() {
-            Some(_) => vec![crate::write::segments::Segment::bytes(at, self.bin())],
+            Some(_) => vec![crate::segments::Segment::bytes(at, self.bin())],
             None => shells::segments(&self.layout, self.fill_plan(), at),
         }
     }

@@ -4,14 +4,14 @@
 //! order per shell.
 //!
 //! The fill is a [`Fill`] plan kept by the asset and run once, as [`segments`] the writer fills
-//! piece by piece into the output file (write/segments.rs), so the position bounds the
+//! piece by piece into the output file (segments.rs), so the position bounds the
 //! glTF JSON needs are computed before it, without filling ([`position_bounds`]).
 
 use super::fins::{fin_indices_of, FinEdge};
 use super::layout::{Attribute, Component, Layout, FIN_INDICES};
 use super::masks::Masks;
 use crate::prepare::PreparedMesh;
-use crate::write::segments::{Segment, BATCH_BYTES};
+use crate::segments::{Segment, BATCH_BYTES};
 use glam::Vec3;
 
 /// What one shell's vertices share: the layer and the stock-viewer root shadow and fade.

@@ -1,5 +1,5 @@
 //! Atomic file replacement: temporary file in the destination's folder, fsync, rename.
-//! [`write_atomically_segmented`] fills the temporary file piece by piece (write/segments.rs),
+//! [`write_atomically_segmented`] fills the temporary file piece by piece (segments.rs),
 //! so a large output's bytes are written once, into the page cache, with no buffer of their own.
 //!
 //! Nothing is lost and nothing is left behind:
@@ -19,8 +19,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, SystemTime};
 
-use super::segments::Segment;
 use crate::error::{Error, Result};
+use crate::segments::Segment;
 
 /// Temporary files being written now.
 static IN_FLIGHT: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
@@ -47,11 +47,11 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     replace_atomically(path, |mut file| file.write_all(bytes))
 }
 
-/// Write a file of `len` bytes made of `segments` (write/segments.rs: filled piece by piece,
+/// Write a file of `len` bytes made of `segments` (segments.rs: filled piece by piece,
 /// in parallel, each byte written once), then replace `path` with it like
 /// [`write_atomically`]. A full disk is an error of the write, never a signal.
 pub fn write_atomically_segmented(path: &Path, len: usize, segments: &[Segment<'_>]) -> Result<()> {
-    replace_atomically(path, |file| super::segments::write_all(file, len, segments))
+    replace_atomically(path, |file| crate::segments::write_all(file, len, segments))
 }
 
 /// A new temporary file beside `path`, registered for the signal handler.
@@ -105,7 +105,7 @@ pub type GroupWrite<'a> = Box<dyn FnOnce(&File) -> std::io::Result<()> + 'a>;
 /// A file of `len` bytes made of `segments` (see [`write_atomically_segmented`]), as one file
 /// of a group.
 pub fn segmented<'a>(len: usize, segments: Vec<Segment<'a>>) -> GroupWrite<'a> {
-    Box::new(move |file| super::segments::write_all(file, len, &segments))
+    Box::new(move |file| crate::segments::write_all(file, len, &segments))
 }
 
 /// Bytes as one file of a group.

@@ -6,10 +6,10 @@
 
 mod atomic;
 pub mod document;
-pub mod segments;
 
 use std::path::{Path, PathBuf};
 
+use crate::segments::{self, Segment};
 use crate::{
     bake::scene::BakedScene,
     error::{Error, Result},
@@ -19,7 +19,6 @@ pub use atomic::{
     write_group_atomically,
 };
 use document::{Piece, Plan, SideFile, Storage};
-use segments::Segment;
 
 /// A GLB's bytes before the buffer (header, JSON chunk, BIN chunk header), and the GLB's
 /// length; the buffer follows, zero-padded to that length.
@@ -43,7 +42,7 @@ fn glb_prefix(plan: &Plan) -> (Vec<u8>, usize) {
 
 /// The buffer of `plan` as segments, `at` bytes into the file: every piece where the plan puts
 /// it, the fur filled where it lives (the bytes between pieces are zero).
-fn segments<'a>(plan: &'a Plan, scene: &'a BakedScene, at: usize) -> Vec<Segment<'a>> {
+fn buffer_segments<'a>(plan: &'a Plan, scene: &'a BakedScene, at: usize) -> Vec<Segment<'a>> {
     let mut out = Vec::new();
     for &(offset, piece) in &plan.pieces {
         let at = at + offset;
@@ -87,7 +86,7 @@ pub fn glb_bytes(scene: &BakedScene) -> Vec<u8> {
     let (mut out, total) = glb_prefix(&plan);
     let head = out.len();
     out.resize(total, 0);
-    segments::fill_all(&segments(&plan, scene, head), &mut out);
+    segments::fill_all(&buffer_segments(&plan, scene, head), &mut out);
     out
 }
 
@@ -204,7 +203,7 @@ pub fn write_glb(scene: &BakedScene, path: &Path) -> Result<()> {
     }
     // The buffer is filled piece by piece into the output file, behind the prefix.
     let mut all = vec![Segment::bytes(0, &prefix)];
-    all.extend(segments(&plan, scene, prefix.len()));
+    all.extend(buffer_segments(&plan, scene, prefix.len()));
     write_atomically_segmented(path, total, &all)
 }
 
@@ -244,7 +243,7 @@ pub fn write_gltf(scene: &BakedScene, path: &Path) -> Result<Vec<PathBuf>> {
     let json = serde_json::to_vec_pretty(&plan.json).expect("glTF JSON serialises");
     let mut group: Vec<(PathBuf, atomic::GroupWrite<'_>)> = vec![(
         bin_path,
-        atomic::segmented(plan.buffer_len, segments(&plan, scene, 0)),
+        atomic::segmented(plan.buffer_len, buffer_segments(&plan, scene, 0)),
     )];
     for (p, bytes) in &side {
         group.push((p.clone(), atomic::bytes(bytes)));
