@@ -113,21 +113,40 @@ pub fn shorten(
     length: f32,
     input: Option<&[f32]>,
 ) -> Shortening {
-    let n = positions.len();
-    let ones = vec![1.0f32; n];
-    let input = input.unwrap_or(&ones);
     let diagonal = {
         let (lo, hi) = positions.iter().fold(
             (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
             |(lo, hi), &p| (lo.min(p), hi.max(p)),
         );
-        if n == 0 {
+        if positions.is_empty() {
             0.0
         } else {
             (hi - lo).length()
         }
     };
     let (groups, count) = weld::position_groups(positions, diagonal);
+    shorten_welded(
+        positions,
+        directions,
+        indices,
+        (&groups, count),
+        length,
+        input,
+    )
+}
+
+/// [`shorten`] with the positions' [`weld::position_groups`] already computed.
+pub fn shorten_welded(
+    positions: &[Vec3],
+    directions: &[Vec3],
+    indices: &[u32],
+    (groups, count): (&[u32], usize),
+    length: f32,
+    input: Option<&[f32]>,
+) -> Shortening {
+    let n = positions.len();
+    let ones = vec![1.0f32; n];
+    let input = input.unwrap_or(&ones);
     // Work per welded position: the smallest input factor of the group.
     let mut f = vec![1.0f32; count];
     let mut cap = vec![1.0f32; count];
@@ -192,10 +211,11 @@ pub fn apply(
     masks: Option<Masks>,
 ) -> (Option<Masks>, Shortening) {
     let mesh = &prepared.mesh;
-    let s = shorten(
+    let s = shorten_welded(
         &mesh.positions,
         &prepared.directions,
         &mesh.indices,
+        (&prepared.groups, prepared.group_count),
         length,
         masks.as_ref().map(|m| m.length.as_slice()),
     );

@@ -6,7 +6,9 @@ use std::collections::HashMap;
 
 use glam::Vec3;
 
-use crate::prepare::{weld, PreparedMesh};
+use foldhash::fast::FixedState;
+
+use crate::prepare::PreparedMesh;
 
 /// One fin: the edge's two base vertices (in the first triangle's winding) and its normal.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -17,13 +19,15 @@ pub struct FinEdge {
     pub normal: Vec3,
 }
 
-/// Every distinct edge, in order of first appearance (deterministic).
-pub fn fin_edges(prepared: &PreparedMesh) -> Vec<FinEdge> {
+/// Every distinct edge of the triangles `indices` (over the prepared mesh's vertices), in order
+/// of first appearance (deterministic).
+pub fn fin_edges(prepared: &PreparedMesh, indices: &[u32]) -> Vec<FinEdge> {
     let mesh = &prepared.mesh;
-    let (groups, _) = weld::position_groups(&mesh.positions, mesh.diagonal());
-    let mut index: HashMap<(u32, u32), usize> = HashMap::new();
+    let groups = &prepared.groups;
+    // A fast hash: the map is only looked up, never iterated, so it cannot change a result.
+    let mut index: HashMap<(u32, u32), usize, FixedState> = HashMap::default();
     let mut edges: Vec<(u32, u32, Vec3)> = Vec::new();
-    for t in mesh.indices.chunks_exact(3) {
+    for t in indices.chunks_exact(3) {
         let p = [0, 1, 2].map(|i| mesh.positions[t[i] as usize]);
         let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
         for i in 0..3 {
@@ -77,7 +81,7 @@ mod tests {
     #[test]
     fn a_cube_has_twelve_fins_with_diagonal_normals() {
         let prepared = prepare::prepare(demo::cube(0.5), UvMode::Input, "cube").unwrap();
-        let edges = fin_edges(&prepared);
+        let edges = fin_edges(&prepared, &prepared.mesh.indices);
         // 12 cube edges + 6 face diagonals (each face is two triangles).
         assert_eq!(edges.len(), 18);
         let cube_edges: Vec<_> = edges

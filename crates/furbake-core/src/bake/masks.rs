@@ -5,7 +5,7 @@
 
 use crate::{
     error::{Error, Result},
-    prepare::{weld, PreparedMesh},
+    prepare::PreparedMesh,
 };
 
 pub use crate::params::{MaskSource, MAX_MASK_SIZE};
@@ -75,7 +75,7 @@ fn factors(
         }
     };
     // Equal on every vertex that shares a position.
-    let (groups, count) = weld::position_groups(&mesh.positions, mesh.diagonal());
+    let (groups, count) = (&prepared.groups, prepared.group_count);
     let mut sum = vec![(0.0f32, 0u32); count];
     for (&g, &m) in groups.iter().zip(&raw) {
         sum[g as usize].0 += m;

@@ -345,14 +345,7 @@ pub fn bake_prepared_with(
     }
     let fins = if params.fins {
         // Fins only along edges of triangles that grow fur.
-        let furry = PreparedMesh {
-            mesh: crate::mesh::Mesh {
-                indices: fur_base.clone(),
-                ..base.clone()
-            },
-            directions: prepared.directions.clone(),
-        };
-        let mut edges = fins::fin_edges(&furry);
+        let mut edges = fins::fin_edges(prepared, &fur_base);
         // A fin between two bald corners would have no height.
         if let Some(m) = &masks {
             edges.retain(|e| m.length[e.a as usize] > 0.0 || m.length[e.b as usize] > 0.0);

@@ -19,6 +19,7 @@
 
 use std::collections::HashMap;
 
+use foldhash::fast::FixedState;
 use glam::{Vec2, Vec3};
 
 use super::weld;
@@ -49,6 +50,18 @@ pub struct FurUvs {
 /// The fur UVs of a triangle mesh. `tile` is the size in mesh units of one repeat of the noise
 /// texture: `strand width × noise frequency` (strands across the texture).
 pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile: f32) -> FurUvs {
+    let (groups, _) = weld::position_groups(positions, diagonal(positions));
+    generate_welded(positions, indices, uvs, tile, &groups)
+}
+
+/// [`generate`] with the positions' [`weld::position_groups`] already computed.
+pub fn generate_welded(
+    positions: &[Vec3],
+    indices: &[u32],
+    uvs: Option<&[Vec2]>,
+    tile: f32,
+    groups: &[u32],
+) -> FurUvs {
     let tile = if tile.is_finite() && tile > 0.0 {
         tile
     } else {
@@ -56,8 +69,6 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
     };
     let tris = indices.len() / 3;
     let corner = |t: usize, i: usize| indices[3 * t + i] as usize;
-    let diagonal = diagonal(positions);
-    let (groups, _) = weld::position_groups(positions, diagonal);
     let mut corner_uvs = vec![Vec2::ZERO; tris * 3];
     let mut needs_chart = vec![uvs.is_none(); tris];
     let mut island_count = 0;
@@ -65,11 +76,13 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
     if let Some(uvs) = uvs {
         // Islands: union triangles that share a corner with the same position and UV.
         let mut sets = DisjointSets::new(tris);
-        let mut first: HashMap<(u32, [u32; 2]), usize> = HashMap::new();
+        // A fast hash: the maps are only looked up, never iterated, so it cannot change a result.
+        let mut first: HashMap<(u32, u32, u32), usize, FixedState> =
+            HashMap::with_capacity_and_hasher(tris * 3 / 2, FixedState::default());
         for t in 0..tris {
             for i in 0..3 {
                 let v = corner(t, i);
-                let key = (groups[v], uvs[v].to_array().map(f32::to_bits));
+                let key = (groups[v], uvs[v].x.to_bits(), uvs[v].y.to_bits());
                 match first.get(&key) {
                     Some(&o) => sets.union(o, t),
                     None => {
@@ -78,14 +91,11 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
                 }
             }
         }
-        let mut members: HashMap<usize, Vec<usize>> = HashMap::new();
-        for t in 0..tris {
-            members.entry(sets.find(t)).or_default().push(t);
-        }
-        let mut roots: Vec<usize> = members.keys().copied().collect();
-        roots.sort_unstable(); // deterministic
-        for root in roots {
-            let island = &members[&root];
+        // The islands by their root, ascending (deterministic), each in triangle order.
+        let roots: Vec<usize> = (0..tris).map(|t| sets.find(t)).collect();
+        let mut order: Vec<usize> = (0..tris).collect();
+        order.sort_by_key(|&t| roots[t]); // stable: triangle order within an island
+        for island in order.chunk_by(|&a, &b| roots[a] == roots[b]) {
             let sizes: Vec<(f32, Option<f32>)> = island
                 .iter()
                 .map(|&t| {
@@ -119,7 +129,7 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
         }
     }
 
-    let charts = charts(positions, indices, &groups, &needs_chart);
+    let charts = charts(positions, indices, groups, &needs_chart);
     for (chart, members) in charts.iter().enumerate() {
         // Project onto the plane of the chart's area-weighted normal.
         let normal = members
@@ -141,14 +151,15 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
     }
 
     // Split vertices whose corners need different fur UVs.
-    let mut split: HashMap<(u32, [u32; 2]), u32> = HashMap::new();
+    let mut split: HashMap<(u32, u32, u32), u32, FixedState> =
+        HashMap::with_capacity_and_hasher(positions.len() * 2, FixedState::default());
     let mut origin = Vec::new();
     let mut out_uvs = Vec::new();
     let mut out_indices = Vec::with_capacity(tris * 3);
     for (c, &uv) in corner_uvs.iter().enumerate() {
         let v = indices[c];
         let id = *split
-            .entry((v, uv.to_array().map(f32::to_bits)))
+            .entry((v, uv.x.to_bits(), uv.y.to_bits()))
             .or_insert_with(|| {
                 origin.push(v);
                 out_uvs.push(uv);
@@ -187,7 +198,19 @@ fn recentre(corner_uvs: &mut [Vec2], triangles: &[usize]) {
 /// Generate fur UVs for `mesh`, splitting its vertices where they need it (every per-vertex
 /// attribute is copied). Returns the fur UV of every vertex of the updated mesh.
 pub fn apply(mesh: &mut Mesh, tile: f32) -> FurUvs {
-    let fur = generate(&mesh.positions, &mesh.indices, mesh.uvs.as_deref(), tile);
+    let (groups, _) = weld::position_groups(&mesh.positions, mesh.diagonal());
+    apply_welded(mesh, tile, &groups)
+}
+
+/// [`apply`] with the mesh's [`weld::position_groups`] already computed.
+pub fn apply_welded(mesh: &mut Mesh, tile: f32, groups: &[u32]) -> FurUvs {
+    let fur = generate_welded(
+        &mesh.positions,
+        &mesh.indices,
+        mesh.uvs.as_deref(),
+        tile,
+        groups,
+    );
     fn gather<T: Copy>(values: &[T], origin: &[u32]) -> Vec<T> {
         origin.iter().map(|&o| values[o as usize]).collect()
     }
@@ -324,16 +347,34 @@ fn hash(a: u32, b: u32) -> f32 {
 fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) -> Vec<Vec<usize>> {
     let tris = indices.len() / 3;
     let tri_group = |t: usize, i: usize| groups[indices[3 * t + i] as usize];
-    // Edge → triangles, by welded position.
-    let mut edges: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    // Edge → triangles, by welded position: the (edge, triangle) pairs sorted by edge (stably,
+    // so each edge lists its triangles in triangle order), and each edge's run of them.
+    let mut pairs: Vec<((u32, u32), u32)> = Vec::new();
     for t in (0..tris).filter(|&t| want[t]) {
         for i in 0..3 {
             let (a, b) = (tri_group(t, i), tri_group(t, (i + 1) % 3));
             if a != b {
-                edges.entry((a.min(b), a.max(b))).or_default().push(t);
+                pairs.push(((a.min(b), a.max(b)), t as u32));
             }
         }
     }
+    pairs.sort_by_key(|&(e, _)| e);
+    let mut runs: HashMap<(u32, u32), (u32, u32), FixedState> =
+        HashMap::with_capacity_and_hasher(pairs.len() / 2 + 1, FixedState::default());
+    for (run, start) in pairs.chunk_by(|x, y| x.0 == y.0).scan(0usize, |at, run| {
+        let start = *at;
+        *at += run.len();
+        Some((run, start))
+    }) {
+        runs.insert(run[0].0, (start as u32, (start + run.len()) as u32));
+    }
+    let neighbours = |a: u32, b: u32| {
+        let key = (a.min(b), a.max(b));
+        let (from, to) = runs.get(&key).copied().unwrap_or((0, 0));
+        pairs[from as usize..to as usize]
+            .iter()
+            .map(|&(_, t)| t as usize)
+    };
     let normals: Vec<Vec3> = (0..tris)
         .map(|t| {
             face_normal([0, 1, 2].map(|i| positions[indices[3 * t + i] as usize]))
@@ -358,10 +399,7 @@ fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) ->
         while let Some(t) = queue.pop_front() {
             for i in 0..3 {
                 let (a, b) = (tri_group(t, i), tri_group(t, (i + 1) % 3));
-                let Some(next) = edges.get(&(a.min(b), a.max(b))) else {
-                    continue;
-                };
-                for &n in next {
+                for n in neighbours(a, b) {
                     if chart_of[n] != usize::MAX {
                         continue;
                     }

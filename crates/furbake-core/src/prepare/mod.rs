@@ -20,6 +20,11 @@ pub struct PreparedMesh {
     pub mesh: Mesh,
     /// Unit extrusion direction per vertex, equal for vertices that share a position.
     pub directions: Vec<Vec3>,
+    /// The welded position of every vertex ([`weld::position_groups`], computed once here for
+    /// every stage after: fur directions, masks, concave shortening, fins).
+    pub groups: Vec<u32>,
+    /// How many welded positions there are (`groups` holds `0..group_count`).
+    pub group_count: usize,
 }
 
 /// Run every preparation stage. `source` names the input in error messages. The fur uses the
@@ -43,8 +48,17 @@ pub fn prepare_with(
     if !(fur_tile.is_some() && uv == UvMode::Input && mesh.uvs.is_none()) {
         uv::ensure_uvs(&mut mesh, uv, source)?;
     }
+    // The welded positions before the fur UVs split vertices, for the normals and the fur UVs
+    // (computed once, when either needs them).
+    let mut welded: Option<(Vec<u32>, usize)> = None;
+    let mut weld_once = |mesh: &Mesh| {
+        welded
+            .get_or_insert_with(|| weld::position_groups(&mesh.positions, mesh.diagonal()))
+            .clone()
+    };
     if mesh.normals.is_none() {
-        mesh.normals = Some(normals::angle_weighted(&mesh));
+        let (groups, count) = weld_once(&mesh);
+        mesh.normals = Some(normals::angle_weighted_welded(&mesh, &groups, count));
     } else if mesh
         .normals
         .as_ref()
@@ -52,7 +66,8 @@ pub fn prepare_with(
     {
         // NORMAL must be unit length: zero or non-finite authored normals take the computed
         // angle-weighted normal; the others stay as authored.
-        let computed = normals::angle_weighted(&mesh);
+        let (groups, count) = weld_once(&mesh);
+        let computed = normals::angle_weighted_welded(&mesh, &groups, count);
         for (v, c) in mesh
             .normals
             .as_mut()
@@ -68,9 +83,16 @@ pub fn prepare_with(
     if let Some(tile) = fur_tile {
         // After the normals (a split vertex keeps its smooth normal), before meshopt.
         let tile = tile(mesh.diagonal());
-        fur_uv::apply(&mut mesh, tile);
+        let (groups, _) = weld_once(&mesh);
+        fur_uv::apply_welded(&mut mesh, tile, &groups);
     }
     optimize::optimize(&mut mesh);
-    let directions = weld::fur_directions(&mesh);
-    Ok(PreparedMesh { mesh, directions })
+    let (groups, group_count) = weld::position_groups(&mesh.positions, mesh.diagonal());
+    let directions = weld::fur_directions(&mesh, &groups, group_count);
+    Ok(PreparedMesh {
+        mesh,
+        directions,
+        groups,
+        group_count,
+    })
 }

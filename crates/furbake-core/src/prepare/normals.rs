@@ -8,7 +8,12 @@ use crate::mesh::Mesh;
 
 pub fn angle_weighted(mesh: &Mesh) -> Vec<Vec3> {
     let (groups, count) = weld::position_groups(&mesh.positions, mesh.diagonal());
-    let sums = weld::group_face_normals(mesh, &groups, count);
+    angle_weighted_welded(mesh, &groups, count)
+}
+
+/// [`angle_weighted`] with the mesh's [`weld::position_groups`] already computed.
+pub fn angle_weighted_welded(mesh: &Mesh, groups: &[u32], count: usize) -> Vec<Vec3> {
+    let sums = weld::group_face_normals(mesh, groups, count);
     let unit: Vec<Vec3> = sums
         .iter()
         .map(|s| s.try_normalize().unwrap_or(Vec3::Y))

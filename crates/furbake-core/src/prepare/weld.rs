@@ -87,9 +87,9 @@ pub fn group_face_normals(mesh: &Mesh, groups: &[u32], group_count: usize) -> Ve
 
 /// The unit extrusion direction of every vertex: the shading normals of all vertices that
 /// share its position, averaged. Where they cancel (a two-sided sheet), the angle-weighted face
-/// normal of the group; where that vanishes too, +Y, so no direction is ever NaN.
-pub fn fur_directions(mesh: &Mesh) -> Vec<Vec3> {
-    let (groups, count) = position_groups(&mesh.positions, mesh.diagonal());
+/// normal of the group; where that vanishes too, +Y, so no direction is ever NaN. `groups`,
+/// `count`: the mesh's [`position_groups`].
+pub fn fur_directions(mesh: &Mesh, groups: &[u32], count: usize) -> Vec<Vec3> {
     let mut sum = vec![Vec3::ZERO; count];
     if let Some(normals) = &mesh.normals {
         for (&g, &n) in groups.iter().zip(normals) {
@@ -98,7 +98,7 @@ pub fn fur_directions(mesh: &Mesh) -> Vec<Vec3> {
             }
         }
     }
-    let faces = group_face_normals(mesh, &groups, count);
+    let faces = group_face_normals(mesh, groups, count);
     let unit: Vec<Vec3> = sum
         .iter()
         .zip(&faces)
