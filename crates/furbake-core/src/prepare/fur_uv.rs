@@ -76,18 +76,27 @@ pub fn generate_welded(
     if let Some(uvs) = uvs {
         // Islands: union triangles that share a corner with the same position and UV.
         let mut sets = DisjointSets::new(tris);
-        // A fast hash: the maps are only looked up, never iterated, so it cannot change a result.
-        let mut first: HashMap<(u32, u32, u32), usize, FixedState> =
-            HashMap::with_capacity_and_hasher(tris * 3 / 2, FixedState::default());
+        // The (welded position, UV) class of every vertex: looked up once per vertex, not per
+        // corner. A fast hash: the map is only looked up, never iterated.
+        let mut classes: HashMap<(u32, u32, u32), u32, FixedState> =
+            HashMap::with_capacity_and_hasher(positions.len(), FixedState::default());
+        let class: Vec<u32> = (0..positions.len().min(uvs.len()))
+            .map(|v| {
+                let next = classes.len() as u32;
+                *classes
+                    .entry((groups[v], uvs[v].x.to_bits(), uvs[v].y.to_bits()))
+                    .or_insert(next)
+            })
+            .collect();
+        drop(classes);
+        // The first triangle with a corner of each class.
+        let mut first = vec![usize::MAX; class.len()];
         for t in 0..tris {
             for i in 0..3 {
-                let v = corner(t, i);
-                let key = (groups[v], uvs[v].x.to_bits(), uvs[v].y.to_bits());
-                match first.get(&key) {
-                    Some(&o) => sets.union(o, t),
-                    None => {
-                        first.insert(key, t);
-                    }
+                let c = class[corner(t, i)] as usize;
+                match first[c] {
+                    usize::MAX => first[c] = t,
+                    o => sets.union(o, t),
                 }
             }
         }
@@ -150,21 +159,31 @@ pub fn generate_welded(
         recentre(&mut corner_uvs, members);
     }
 
-    // Split vertices whose corners need different fur UVs.
-    let mut split: HashMap<(u32, u32, u32), u32, FixedState> =
-        HashMap::with_capacity_and_hasher(positions.len() * 2, FixedState::default());
+    // Split vertices whose corners need different fur UVs: an output vertex per distinct
+    // (vertex, fur UV), numbered in corner order. Each vertex's first fur UV is kept beside it;
+    // only the further ones of a split vertex go through a map (a fast hash: only looked up).
+    let mut first: Vec<(u32, [u32; 2])> = vec![(u32::MAX, [0; 2]); positions.len()];
+    let mut split: HashMap<(u32, [u32; 2]), u32, FixedState> = HashMap::default();
     let mut origin = Vec::new();
     let mut out_uvs = Vec::new();
     let mut out_indices = Vec::with_capacity(tris * 3);
     for (c, &uv) in corner_uvs.iter().enumerate() {
         let v = indices[c];
-        let id = *split
-            .entry((v, uv.x.to_bits(), uv.y.to_bits()))
-            .or_insert_with(|| {
-                origin.push(v);
-                out_uvs.push(uv);
-                (out_uvs.len() - 1) as u32
-            });
+        let bits = uv.to_array().map(f32::to_bits);
+        let mut new_vertex = || {
+            origin.push(v);
+            out_uvs.push(uv);
+            (out_uvs.len() - 1) as u32
+        };
+        let id = match first[v as usize] {
+            (u32::MAX, _) => {
+                let id = new_vertex();
+                first[v as usize] = (id, bits);
+                id
+            }
+            (id, b) if b == bits => id,
+            _ => *split.entry((v, bits)).or_insert_with(new_vertex),
+        };
         out_indices.push(id);
     }
     FurUvs {
@@ -347,33 +366,40 @@ fn hash(a: u32, b: u32) -> f32 {
 fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) -> Vec<Vec<usize>> {
     let tris = indices.len() / 3;
     let tri_group = |t: usize, i: usize| groups[indices[3 * t + i] as usize];
-    // Edge → triangles, by welded position: the (edge, triangle) pairs sorted by edge (stably,
-    // so each edge lists its triangles in triangle order), and each edge's run of them.
-    let mut pairs: Vec<((u32, u32), u32)> = Vec::new();
+    // Edge → triangles, by welded position: the (edge, corner) pairs sorted by edge (stably, so
+    // each edge lists its triangles in triangle order), each edge one run of them, and the run
+    // of every corner's edge (corner `3t + i`: the edge from corner i to i + 1).
+    const NONE: u32 = u32::MAX;
+    let mut pairs: Vec<(u64, u32)> = Vec::new();
     for t in (0..tris).filter(|&t| want[t]) {
         for i in 0..3 {
             let (a, b) = (tri_group(t, i), tri_group(t, (i + 1) % 3));
             if a != b {
-                pairs.push(((a.min(b), a.max(b)), t as u32));
+                let key = (a.min(b) as u64) << 32 | a.max(b) as u64;
+                pairs.push((key, (3 * t + i) as u32));
             }
         }
     }
     pairs.sort_by_key(|&(e, _)| e);
-    let mut runs: HashMap<(u32, u32), (u32, u32), FixedState> =
-        HashMap::with_capacity_and_hasher(pairs.len() / 2 + 1, FixedState::default());
-    for (run, start) in pairs.chunk_by(|x, y| x.0 == y.0).scan(0usize, |at, run| {
-        let start = *at;
-        *at += run.len();
-        Some((run, start))
-    }) {
-        runs.insert(run[0].0, (start as u32, (start + run.len()) as u32));
+    let mut run_of = vec![NONE; 3 * tris];
+    let mut run_start: Vec<u32> = Vec::new();
+    for (k, &(e, c)) in pairs.iter().enumerate() {
+        if k == 0 || pairs[k - 1].0 != e {
+            run_start.push(k as u32);
+        }
+        run_of[c as usize] = (run_start.len() - 1) as u32;
     }
-    let neighbours = |a: u32, b: u32| {
-        let key = (a.min(b), a.max(b));
-        let (from, to) = runs.get(&key).copied().unwrap_or((0, 0));
+    run_start.push(pairs.len() as u32);
+    // The triangles on the edge from corner i to i + 1 of triangle t (t itself included).
+    let neighbours = |t: usize, i: usize| {
+        let run = run_of[3 * t + i];
+        let (from, to) = match run {
+            NONE => (0, 0),
+            r => (run_start[r as usize], run_start[r as usize + 1]),
+        };
         pairs[from as usize..to as usize]
             .iter()
-            .map(|&(_, t)| t as usize)
+            .map(|&(_, c)| c as usize / 3)
     };
     let normals: Vec<Vec3> = (0..tris)
         .map(|t| {
@@ -398,8 +424,7 @@ fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) ->
         let mut queue = std::collections::VecDeque::from([seed]);
         while let Some(t) = queue.pop_front() {
             for i in 0..3 {
-                let (a, b) = (tri_group(t, i), tri_group(t, (i + 1) % 3));
-                for n in neighbours(a, b) {
+                for n in neighbours(t, i) {
                     if chart_of[n] != usize::MAX {
                         continue;
                     }
