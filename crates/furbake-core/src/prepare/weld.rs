@@ -15,49 +15,74 @@ pub const WELD_TOLERANCE: f32 = 1e-5;
 
 /// A group id per vertex: vertices with the same id share a position. Ids are dense,
 /// `0..group_count`, numbered in order of first appearance (so the result is deterministic).
+///
+/// The rule: each position is given a cell of the grid of side `eps` (the tolerance), and
+/// joins the first group, in the order of the 27 cells around its own (z, then y, then x, from
+/// -1 to +1) and within a cell in order of creation, whose first position is within `eps`;
+/// with none, it makes a new group.
+///
+/// The search runs on a grid twice as coarse (cells of 2 × 2 × 2 fine cells): the 27 fine
+/// cells around any fine cell lie in 8 coarse ones, 8 lookups instead of 27, and the groups
+/// found there are ranked by the rule's order (cell offset, then creation), so the result is
+/// the rule's exactly.
 pub fn position_groups(positions: &[Vec3], diagonal: f32) -> (Vec<u32>, usize) {
     const END: u32 = u32::MAX;
     let eps = (diagonal * WELD_TOLERANCE).max(f32::MIN_POSITIVE);
     let cell = |p: Vec3| -> [i64; 3] { (p / eps).floor().to_array().map(|c| c as i64) };
-    // Each grid cell holds its groups as a list threaded through `next` (first and last
-    // group), in order of creation: no allocation per cell, and the same search order as a
-    // list per cell. The hasher only speeds the lookups; it cannot change the result.
-    let mut grid: HashMap<[i64; 3], (u32, u32), FixedState> =
+    // Each coarse cell holds its groups as a list threaded through `next` (first and last
+    // group), in order of creation: no allocation per cell. The hasher only speeds the
+    // lookups; it cannot change the result.
+    let mut grid: HashMap<(i64, i64, i64), (u32, u32), FixedState> =
         HashMap::with_capacity_and_hasher(positions.len() / 2, FixedState::default());
     let mut next: Vec<u32> = Vec::new();
-    let mut representative: Vec<Vec3> = Vec::new();
+    // Per group: its first position and that position's fine cell.
+    let mut representative: Vec<(Vec3, [i64; 3])> = Vec::new();
     let mut groups = Vec::with_capacity(positions.len());
     for &p in positions {
         let c = cell(p);
-        let mut found = None;
-        'search: for dz in -1..=1 {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if let Some(&(first, _)) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
-                        let mut g = first;
-                        while g != END {
-                            if representative[g as usize].distance(p) <= eps {
-                                found = Some(g);
-                                break 'search;
+        // The two coarse cells per axis that hold fine cells c - 1 ..= c + 1.
+        let lo = c.map(|c| c.saturating_sub(1).div_euclid(2));
+        // (rank in the rule's order, group)
+        let mut best: Option<(u32, u32)> = None;
+        for z in [lo[2], lo[2].saturating_add(1)] {
+            for y in [lo[1], lo[1].saturating_add(1)] {
+                for x in [lo[0], lo[0].saturating_add(1)] {
+                    let Some(&(first, _)) = grid.get(&(x, y, z)) else {
+                        continue;
+                    };
+                    let mut g = first;
+                    while g != END {
+                        let (q, qc) = representative[g as usize];
+                        let near = (0..3).all(|k| qc[k].abs_diff(c[k]) <= 1);
+                        if near && q.distance(p) <= eps {
+                            // 0..=2 per axis: the offset -1..=1 of the rule's loops.
+                            let d = [0, 1, 2].map(|k| (qc[k].wrapping_sub(c[k]) + 1) as u32);
+                            let rank = d[2] * 9 + d[1] * 3 + d[0];
+                            if best.is_none_or(|b| (rank, g) < b) {
+                                best = Some((rank, g));
                             }
-                            g = next[g as usize];
                         }
+                        g = next[g as usize];
                     }
                 }
             }
         }
-        let g = found.unwrap_or_else(|| {
-            let g = representative.len() as u32;
-            representative.push(p);
-            next.push(END);
-            grid.entry(c)
-                .and_modify(|(_, last)| {
-                    next[*last as usize] = g;
-                    *last = g;
-                })
-                .or_insert((g, g));
-            g
-        });
+        let g = match best {
+            Some((_, g)) => g,
+            None => {
+                let g = representative.len() as u32;
+                representative.push((p, c));
+                next.push(END);
+                let coarse = c.map(|c| c.div_euclid(2));
+                grid.entry((coarse[0], coarse[1], coarse[2]))
+                    .and_modify(|(_, last)| {
+                        next[*last as usize] = g;
+                        *last = g;
+                    })
+                    .or_insert((g, g));
+                g
+            }
+        };
         groups.push(g);
     }
     (groups, representative.len())
@@ -109,4 +134,74 @@ pub fn fur_directions(mesh: &Mesh, groups: &[u32], count: usize) -> Vec<Vec3> {
         })
         .collect();
     groups.iter().map(|&g| unit[g as usize]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rule of [`position_groups`] as it reads: 27 fine cells, first match wins.
+    fn by_the_rule(positions: &[Vec3], diagonal: f32) -> Vec<u32> {
+        let eps = (diagonal * WELD_TOLERANCE).max(f32::MIN_POSITIVE);
+        let cell = |p: Vec3| -> [i64; 3] { (p / eps).floor().to_array().map(|c| c as i64) };
+        let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+        let mut reps: Vec<Vec3> = Vec::new();
+        let mut out = Vec::new();
+        for &p in positions {
+            let c = cell(p);
+            let mut found = None;
+            'search: for dz in -1..=1 {
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        for &g in grid
+                            .get(&[c[0] + dx, c[1] + dy, c[2] + dz])
+                            .into_iter()
+                            .flatten()
+                        {
+                            if reps[g as usize].distance(p) <= eps {
+                                found = Some(g);
+                                break 'search;
+                            }
+                        }
+                    }
+                }
+            }
+            let g = found.unwrap_or_else(|| {
+                reps.push(p);
+                grid.entry(c).or_default().push(reps.len() as u32 - 1);
+                reps.len() as u32 - 1
+            });
+            out.push(g);
+        }
+        out
+    }
+
+    #[test]
+    fn the_coarse_search_gives_the_rule_exactly() {
+        // Clusters of points around and across the tolerance, where the first match depends
+        // on the order of the cells: the ambiguous cases.
+        let diagonal = 1.0;
+        let eps = diagonal * WELD_TOLERANCE;
+        let mut state = 0x2545_f491_u32;
+        let mut rand = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32
+        };
+        let mut positions = Vec::new();
+        for cluster in 0..400 {
+            let centre = Vec3::new(rand(), rand(), rand()) * 0.5 - 0.25;
+            for _ in 0..(2 + cluster % 7) {
+                let jitter = Vec3::new(rand(), rand(), rand()) * 2.0 - 1.0;
+                positions.push(centre + jitter * eps * 1.6);
+            }
+            // Exact repeats too.
+            positions.push(centre);
+            positions.push(centre);
+        }
+        let (groups, count) = position_groups(&positions, diagonal);
+        assert_eq!(groups, by_the_rule(&positions, diagonal));
+        assert!(count < positions.len() && count > 400, "{count} groups");
+    }
 }
