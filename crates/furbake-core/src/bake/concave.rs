@@ -13,9 +13,10 @@
 //! like the fur direction, so the shells stay crack-free.
 
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::BinaryHeap;
 
 use glam::{DVec3, Vec3};
+use rayon::prelude::*;
 
 use super::curvature::{fold_report_raw, triangle_flip, FoldReport};
 use super::masks::Masks;
@@ -55,19 +56,31 @@ pub fn inverted_area(
     length: f32,
 ) -> f32 {
     let f = |i: usize| factors.map_or(1.0, |f| f[i]) as f64;
+    // Each triangle's (area, inverted) in parallel; summed in triangle order, so the result
+    // is the sequential sum's.
+    let terms: Vec<(f64, bool)> = indices
+        .par_chunks_exact(3)
+        .map(|t| {
+            let i = [t[0] as usize, t[1] as usize, t[2] as usize];
+            let p = i.map(|i| positions[i].as_dvec3());
+            let n0 = (p[1] - p[0]).cross(p[2] - p[0]);
+            let area = 0.5 * n0.length();
+            if !(area > 0.0 && area.is_finite()) {
+                return (0.0, false);
+            }
+            let q =
+                [0, 1, 2].map(|k| p[k] + directions[i[k]].as_dvec3() * (length as f64 * f(i[k])));
+            let n = (q[1] - q[0]).cross(q[2] - q[0]);
+            (area, n.dot(n0) <= 0.0)
+        })
+        .collect();
     let (mut total, mut inverted) = (0.0f64, 0.0f64);
-    for t in indices.chunks_exact(3) {
-        let i = [t[0] as usize, t[1] as usize, t[2] as usize];
-        let p = i.map(|i| positions[i].as_dvec3());
-        let n0 = (p[1] - p[0]).cross(p[2] - p[0]);
-        let area = 0.5 * n0.length();
-        if !(area > 0.0 && area.is_finite()) {
+    for (area, flipped) in terms {
+        if area == 0.0 {
             continue;
         }
         total += area;
-        let q = [0, 1, 2].map(|k| p[k] + directions[i[k]].as_dvec3() * (length as f64 * f(i[k])));
-        let n = (q[1] - q[0]).cross(q[2] - q[0]);
-        if n.dot(n0) <= 0.0 {
+        if flipped {
             inverted += area;
         }
     }
@@ -158,21 +171,32 @@ pub fn shorten_welded(
         .chunks_exact(3)
         .map(|t| [0, 1, 2].map(|k| groups[t[k] as usize] as usize))
         .collect();
-    let edges = group_edges(positions, &groups, count, indices);
+    // Only a round that shortens something needs the edges.
+    let mut edges: Option<Vec<Vec<(usize, f32)>>> = None;
     let before = inverted_area(positions, directions, indices, Some(input), length);
     let len = length as f64;
 
     for _ in 0..MAX_ROUNDS {
         let mut next = f.clone();
         let mut changed = false;
-        for (t, g) in indices.chunks_exact(3).zip(&tri_groups) {
-            let i = [t[0] as usize, t[1] as usize, t[2] as usize];
-            let p = i.map(|i| positions[i].as_dvec3());
-            let d: [DVec3; 3] = [0, 1, 2].map(|k| directions[i[k]].as_dvec3() * f[g[k]] as f64);
-            let Some(Some((lo, _))) = triangle_flip(p, d, len) else {
+        // Each triangle's scale in parallel (a function of this round's `f`), applied in order.
+        let scales: Vec<Option<f32>> = indices
+            .par_chunks_exact(3)
+            .zip(&tri_groups)
+            .map(|(t, g)| {
+                let i = [t[0] as usize, t[1] as usize, t[2] as usize];
+                let p = i.map(|i| positions[i].as_dvec3());
+                let d: [DVec3; 3] = [0, 1, 2].map(|k| directions[i[k]].as_dvec3() * f[g[k]] as f64);
+                let Some(Some((lo, _))) = triangle_flip(p, d, len) else {
+                    return None;
+                };
+                Some((MARGIN * lo / len).clamp(0.0, 1.0) as f32)
+            })
+            .collect();
+        for (s, g) in scales.into_iter().zip(&tri_groups) {
+            let Some(s) = s else {
                 continue;
             };
-            let s = (MARGIN * lo / len).clamp(0.0, 1.0) as f32;
             for &g in g {
                 let scaled = f[g] * s;
                 if scaled < next[g] {
@@ -184,7 +208,8 @@ pub fn shorten_welded(
         if !changed {
             break;
         }
-        limit_slope(&mut next, &edges, length);
+        let edges = edges.get_or_insert_with(|| group_edges(positions, groups, count, indices));
+        limit_slope(&mut next, edges, length);
         f = next;
     }
     let factors: Vec<f32> = groups.iter().map(|&g| f[g as usize]).collect();
@@ -265,19 +290,22 @@ fn group_edges(
     count: usize,
     indices: &[u32],
 ) -> Vec<Vec<(usize, f32)>> {
-    let mut seen: HashMap<(u32, u32), f32> = HashMap::new();
+    // Every edge between two welded positions with its length, the first triangle's that has
+    // it, in the order of the edges' keys.
+    let mut all: Vec<((u32, u32), u32, f32)> = Vec::new();
     for t in indices.chunks_exact(3) {
         for k in 0..3 {
             let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
             let (ga, gb) = (groups[a], groups[b]);
             if ga != gb {
                 let d = positions[a].distance(positions[b]);
-                seen.entry((ga.min(gb), ga.max(gb))).or_insert(d);
+                all.push(((ga.min(gb), ga.max(gb)), all.len() as u32, d));
             }
         }
     }
-    let mut keys: Vec<_> = seen.into_iter().collect();
-    keys.sort_unstable_by_key(|&((a, b), _)| (a, b)); // deterministic
+    all.sort_unstable_by_key(|&(key, order, _)| (key, order));
+    all.dedup_by_key(|&mut (key, _, _)| key);
+    let keys = all.into_iter().map(|(key, _, d)| (key, d));
     let mut edges = vec![Vec::new(); count];
     for ((a, b), d) in keys {
         edges[a as usize].push((b as usize, d));
