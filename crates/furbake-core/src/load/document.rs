@@ -24,10 +24,8 @@ pub fn read_document(path: &Path) -> Result<(gltf::Gltf, Vec<Vec<u8>>)> {
         path: path.into(),
         message,
     };
-    let mut document = parse(&bytes, path).map_err(bad)?;
-    // The gltf crate holds its own copy of the BIN chunk: the file's bytes go now, and the
-    // chunk moves into the buffers (one copy of a large file in memory, not three).
-    drop(bytes);
+    // A GLB's BIN chunk becomes the blob in place (one copy of a large file in memory).
+    let mut document = parse_owned(bytes, path).map_err(bad)?;
     let blob = document.blob.take();
     let base = path.parent().unwrap_or(Path::new("."));
     let (buffers, _) = read_buffers(&document, blob, base, false, GLB_MAX_BYTES).map_err(bad)?;
@@ -41,7 +39,47 @@ pub fn parse(bytes: &[u8], path: &Path) -> std::result::Result<gltf::Gltf, Strin
     if is_glb {
         check_glb_header(bytes)?;
     }
-    let describe = |e: gltf::Error| match e {
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| describe(e, is_glb, path))?;
+    Ok(gltf::Gltf {
+        document: checked(document, is_glb, path)?,
+        blob,
+    })
+}
+
+/// [`parse`] of bytes it may keep: a GLB's BIN chunk becomes the blob where it lies in
+/// `bytes` (the bytes before it moved out), where the gltf crate would copy it.
+fn parse_owned(mut bytes: Vec<u8>, path: &Path) -> std::result::Result<gltf::Gltf, String> {
+    if !bytes.starts_with(b"glTF") {
+        return parse(&bytes, path);
+    }
+    check_glb_header(&bytes)?;
+    // What gltf::Gltf::from_slice_without_validation does with a GLB, less the copy.
+    let (root, bin) = {
+        let glb = gltf::binary::Glb::from_slice(&bytes).map_err(|e| describe(e, true, path))?;
+        let root: gltf::json::Root = gltf::json::deserialize::from_slice(&glb.json)
+            .map_err(|e| describe(e.into(), true, path))?;
+        let bin = glb
+            .bin
+            .as_deref()
+            .map(|b| (b.as_ptr() as usize - bytes.as_ptr() as usize, b.len()));
+        (root, bin)
+    };
+    let document = gltf::Document::from_json_without_validation(root);
+    let blob = bin.map(|(start, len)| {
+        bytes.truncate(start + len);
+        bytes.drain(..start);
+        bytes
+    });
+    Ok(gltf::Gltf {
+        document: checked(document, true, path)?,
+        blob,
+    })
+}
+
+/// The gltf crate's error as furbake words it.
+fn describe(e: gltf::Error, is_glb: bool, path: &Path) -> String {
+    match e {
         gltf::Error::Binary(e) => format!("broken GLB container: {e}"),
         _ if !is_glb
             && path
@@ -53,9 +91,15 @@ pub fn parse(bytes: &[u8], path: &Path) -> std::result::Result<gltf::Gltf, Strin
             )
         }
         e => e.to_string(),
-    };
-    let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice_without_validation(bytes).map_err(describe)?;
+    }
+}
+
+/// The guards before the gltf crate's validation, then the validation.
+fn checked(
+    document: gltf::Document,
+    is_glb: bool,
+    path: &Path,
+) -> std::result::Result<gltf::Document, String> {
     let mut root = document.into_json();
     check_position_indices(&root)?;
     check_images_and_cameras(&root)?;
@@ -63,8 +107,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> std::result::Result<gltf::Gltf, Strin
     // KHR_mesh_quantization itself (inspect.rs; the loader's type checks name what it refuses).
     root.extensions_required
         .retain(|e| e != "KHR_mesh_quantization");
-    let document = gltf::Document::from_json(root).map_err(describe)?;
-    Ok(gltf::Gltf { document, blob })
+    gltf::Document::from_json(root).map_err(|e| describe(e, is_glb, path))
 }
 
 /// furbake reads glTF 2.x.
