@@ -203,6 +203,8 @@ pub fn write_all(file: &File, len: usize, segments: &[Segment<'_>]) -> std::io::
                 buf[at..].fill(0);
                 write_at(file, buf, batch.start)
             };
+            // Start writing the batch back to disk now, so the final sync waits for less.
+            let result = result.and_then(|()| start_writeback(file, batch.start, batch.end));
             if let Err(e) = result {
                 if let Ok(mut f) = failed.lock() {
                     f.get_or_insert(e);
@@ -215,6 +217,37 @@ pub fn write_all(file: &File, len: usize, segments: &[Segment<'_>]) -> std::io::
         Ok(Some(e)) => Err(e),
         _ => Ok(()),
     }
+}
+
+/// Ask the kernel to start writing `start..end` of `file` to disk, without waiting (Linux);
+/// nothing elsewhere. A hint: the caller still syncs the file.
+fn start_writeback(file: &File, start: usize, end: usize) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: a plain system call on an open file descriptor.
+        let rc = unsafe {
+            libc::sync_file_range(
+                file.as_raw_fd(),
+                start as libc::off64_t,
+                (end - start) as libc::off64_t,
+                libc::SYNC_FILE_RANGE_WRITE,
+            )
+        };
+        if rc != 0 {
+            let e = std::io::Error::last_os_error();
+            // Not every filesystem takes the hint.
+            if !matches!(
+                e.raw_os_error(),
+                Some(libc::ENOSYS | libc::EINVAL | libc::ESPIPE)
+            ) {
+                return Err(e);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = (file, start, end);
+    Ok(())
 }
 
 #[cfg(unix)]
