@@ -201,32 +201,72 @@ pub fn read(
                 if indices.iter().any(|&i| i as usize >= count) {
                     return Err(bad(format!("{label}: an index is out of range")));
                 }
+                // Each array merged as soon as it is read, and freed: one copy at a time.
+                // Normals: as stored, or (a skin without them) computed.
+                let normals = match normals {
+                    Some(n) => n,
+                    None => {
+                        let mesh = crate::mesh::Mesh {
+                            positions: positions.iter().map(|&p| Vec3::from(p)).collect(),
+                            indices: indices.clone(),
+                            ..Default::default()
+                        };
+                        crate::prepare::normals::angle_weighted(&mesh)
+                            .into_iter()
+                            .map(|n| n.to_array())
+                            .collect()
+                    }
+                };
+                if !pass_fur {
+                    m.directions.extend(normals.iter().copied());
+                }
+                append(&mut m.normals, normals);
+                append(&mut m.positions, positions);
+                // Joints and weights only once a part is skinned (the parts before it get
+                // zeros then): an unskinned file holds no zero rows at all.
+                match (joints, weights) {
+                    (Some(j), Some(w)) if skinned => {
+                        m.skinned = true;
+                        m.joints.resize(first, [0; 4]);
+                        m.weights.resize(first, [0.0; 4]);
+                        m.joints.extend(j);
+                        m.weights.extend(w);
+                    }
+                    _ if m.skinned => {
+                        m.joints.extend(std::iter::repeat_n([0; 4], count));
+                        m.weights.extend(std::iter::repeat_n([0.0; 4], count));
+                    }
+                    _ => {}
+                }
                 if let Some(record) = record {
                     // A fur primitive.
                     quantized |= qp;
                     let (uvs, _) = floats!(2, Attribute::Texcoord0.semantic())
                         .ok_or_else(|| bad(format!("{label} has no TEXCOORD_0")))?;
+                    append(&mut m.uvs, uvs);
                     let (t1, q1) = floats!(2, Attribute::Texcoord1.semantic())
                         .ok_or_else(|| bad(format!("{label} has no TEXCOORD_1")))?;
                     quantized |= q1;
+                    append(&mut m.texcoord1, t1);
                     let (fur, _) = floats!(4, Attribute::Fur.semantic())
                         .ok_or_else(|| bad(format!("{label} has no _FUR")))?;
-                    let (factors, _) = floats!(2, Attribute::FurFactors.semantic())
-                        .ok_or_else(|| bad(format!("{label} has no TEXCOORD_2")))?;
-                    let (colors, _) = floats!(4, Attribute::Color0.semantic())
-                        .ok_or_else(|| bad(format!("{label} has no COLOR_0")))?;
-                    let colour_uvs = floats!(2, Attribute::ColourUv.semantic()).map(|c| c.0);
+                    m.layers.extend(fur.iter().map(|f| f[3]));
                     let mut directions: Vec<[f32; 3]> =
                         fur.iter().map(|f| [f[0], f[1], f[2]]).collect();
+                    drop(fur);
                     transform_normals(s.transform, &mut directions);
-                    m.layers.extend(fur.iter().map(|f| f[3]));
-                    m.directions.extend(directions);
-                    m.uvs.extend(uvs);
-                    m.texcoord1.extend(t1);
-                    m.masks.extend(factors);
-                    m.colors.extend(colors);
-                    m.colour_uvs
-                        .extend(colour_uvs.unwrap_or_else(|| vec![[0.0; 2]; count]));
+                    append(&mut m.directions, directions);
+                    let (factors, _) = floats!(2, Attribute::FurFactors.semantic())
+                        .ok_or_else(|| bad(format!("{label} has no TEXCOORD_2")))?;
+                    append(&mut m.masks, factors);
+                    let (colors, _) = floats!(4, Attribute::Color0.semantic())
+                        .ok_or_else(|| bad(format!("{label} has no COLOR_0")))?;
+                    append(&mut m.colors, colors);
+                    let colour_uvs = floats!(2, Attribute::ColourUv.semantic()).map(|c| c.0);
+                    append(
+                        &mut m.colour_uvs,
+                        colour_uvs.unwrap_or_else(|| vec![[0.0; 2]; count]),
+                    );
                     if position_min_max.is_none() {
                         position_min_max = declared_bounds;
                     }
@@ -246,7 +286,7 @@ pub fn read(
                         add_budget(&mut size_budget, "indices (fur)".into(), stored(&a));
                     }
                     let start = fur_indices.len();
-                    fur_indices.extend(indices.iter().map(|&i| i + first as u32));
+                    append_offset(&mut fur_indices, indices, first as u32);
                     let mut lod_ranges = Vec::new();
                     for lod in record.lods.iter().filter(|l| l.level > 0) {
                         let accessor =
@@ -267,7 +307,7 @@ pub fn read(
                             lod_lists.resize(k + 1, Vec::new());
                         }
                         let begin = lod_lists[k].len();
-                        lod_lists[k].extend(list.iter().map(|&i| i + first as u32));
+                        append_offset(&mut lod_lists[k], list, first as u32);
                         lod_ranges.push(begin..lod_lists[k].len());
                     }
                     parts.push(DrawPart {
@@ -307,7 +347,7 @@ pub fn read(
                     m.colour_uvs
                         .extend(colour_uvs.unwrap_or_else(|| vec![[0.0; 2]; count]));
                     let start = skin_indices.len();
-                    skin_indices.extend(indices.iter().map(|&i| i + first as u32));
+                    append_offset(&mut skin_indices, indices, first as u32);
                     parts.push(DrawPart {
                         kind: PartKind::Skin,
                         indices: start..skin_indices.len(),
@@ -317,42 +357,6 @@ pub fn read(
                     if let Some(a) = p.indices() {
                         add_budget(&mut size_budget, "indices (skin)".into(), stored(&a));
                     }
-                }
-                // Normals: as stored, or (a skin without them) computed.
-                let normals = match normals {
-                    Some(n) => n,
-                    None => {
-                        let mesh = crate::mesh::Mesh {
-                            positions: positions.iter().map(|&p| Vec3::from(p)).collect(),
-                            indices: indices.clone(),
-                            ..Default::default()
-                        };
-                        crate::prepare::normals::angle_weighted(&mesh)
-                            .into_iter()
-                            .map(|n| n.to_array())
-                            .collect()
-                    }
-                };
-                if !pass_fur {
-                    m.directions.extend(normals.iter().copied());
-                }
-                m.normals.extend(normals);
-                m.positions.extend(positions);
-                // Joints and weights only once a part is skinned (the parts before it get
-                // zeros then): an unskinned file holds no zero rows at all.
-                match (joints, weights) {
-                    (Some(j), Some(w)) if skinned => {
-                        m.skinned = true;
-                        m.joints.resize(first, [0; 4]);
-                        m.weights.resize(first, [0.0; 4]);
-                        m.joints.extend(j);
-                        m.weights.extend(w);
-                    }
-                    _ if m.skinned => {
-                        m.joints.extend(std::iter::repeat_n([0; 4], count));
-                        m.weights.extend(std::iter::repeat_n([0.0; 4], count));
-                    }
-                    _ => {}
                 }
             }
         }
@@ -439,6 +443,25 @@ pub fn read(
 }
 
 /// Add `bytes` to the budget line `name`.
+/// `src` at the end of `dst` (moved, where `dst` is empty).
+fn append<T>(dst: &mut Vec<T>, src: Vec<T>) {
+    if dst.is_empty() {
+        *dst = src;
+    } else {
+        dst.extend(src);
+    }
+}
+
+/// [`append`] of indices, each raised by `by` (the first vertex of their primitive).
+fn append_offset(dst: &mut Vec<u32>, mut src: Vec<u32>, by: u32) {
+    if by != 0 {
+        for i in &mut src {
+            *i += by;
+        }
+    }
+    append(dst, src);
+}
+
 fn add_budget(budget: &mut Vec<(String, u64)>, name: String, bytes: u64) {
     match budget.iter_mut().find(|(n, _)| *n == name) {
         Some((_, b)) => *b += bytes,
