@@ -1242,7 +1242,8 @@ fn bench_cli_findings(s: &Sources) -> anyhow::Result<String> {
         );
         if t.column("baseline_ms").is_ok() {
             text += &format!(
-                "; the build before the in-place fill: {:.2} s ({:.2} ×), peak RSS {:.2} ×",
+                "; the baseline build in the same runs (`FURBAKE_BENCH_BASELINE`): {:.2} s ({:.2} \
+                 ×), peak RSS {:.2} ×",
                 f(r, "baseline_ms")? / 1e3,
                 f(r, "baseline_ratio")?,
                 f(r, "baseline_rss_over_output")?
