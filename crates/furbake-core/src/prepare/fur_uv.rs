@@ -19,6 +19,7 @@
 
 use std::collections::HashMap;
 
+use foldhash::fast::FixedState;
 use glam::{Vec2, Vec3};
 
 use super::weld;
@@ -49,6 +50,18 @@ pub struct FurUvs {
 /// The fur UVs of a triangle mesh. `tile` is the size in mesh units of one repeat of the noise
 /// texture: `strand width × noise frequency` (strands across the texture).
 pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile: f32) -> FurUvs {
+    let (groups, _) = weld::position_groups(positions, diagonal(positions));
+    generate_welded(positions, indices, uvs, tile, &groups)
+}
+
+/// [`generate`] with the positions' [`weld::position_groups`] already computed.
+pub fn generate_welded(
+    positions: &[Vec3],
+    indices: &[u32],
+    uvs: Option<&[Vec2]>,
+    tile: f32,
+    groups: &[u32],
+) -> FurUvs {
     let tile = if tile.is_finite() && tile > 0.0 {
         tile
     } else {
@@ -56,8 +69,6 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
     };
     let tris = indices.len() / 3;
     let corner = |t: usize, i: usize| indices[3 * t + i] as usize;
-    let diagonal = diagonal(positions);
-    let (groups, _) = weld::position_groups(positions, diagonal);
     let mut corner_uvs = vec![Vec2::ZERO; tris * 3];
     let mut needs_chart = vec![uvs.is_none(); tris];
     let mut island_count = 0;
@@ -65,27 +76,35 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
     if let Some(uvs) = uvs {
         // Islands: union triangles that share a corner with the same position and UV.
         let mut sets = DisjointSets::new(tris);
-        let mut first: HashMap<(u32, [u32; 2]), usize> = HashMap::new();
+        // The (welded position, UV) class of every vertex: looked up once per vertex, not per
+        // corner. A fast hash: the map is only looked up, never iterated.
+        let mut classes: HashMap<(u32, u32, u32), u32, FixedState> =
+            HashMap::with_capacity_and_hasher(positions.len(), FixedState::default());
+        let class: Vec<u32> = (0..positions.len().min(uvs.len()))
+            .map(|v| {
+                let next = classes.len() as u32;
+                *classes
+                    .entry((groups[v], uvs[v].x.to_bits(), uvs[v].y.to_bits()))
+                    .or_insert(next)
+            })
+            .collect();
+        drop(classes);
+        // The first triangle with a corner of each class.
+        let mut first = vec![usize::MAX; class.len()];
         for t in 0..tris {
             for i in 0..3 {
-                let v = corner(t, i);
-                let key = (groups[v], uvs[v].to_array().map(f32::to_bits));
-                match first.get(&key) {
-                    Some(&o) => sets.union(o, t),
-                    None => {
-                        first.insert(key, t);
-                    }
+                let c = class[corner(t, i)] as usize;
+                match first[c] {
+                    usize::MAX => first[c] = t,
+                    o => sets.union(o, t),
                 }
             }
         }
-        let mut members: HashMap<usize, Vec<usize>> = HashMap::new();
-        for t in 0..tris {
-            members.entry(sets.find(t)).or_default().push(t);
-        }
-        let mut roots: Vec<usize> = members.keys().copied().collect();
-        roots.sort_unstable(); // deterministic
-        for root in roots {
-            let island = &members[&root];
+        // The islands by their root, ascending (deterministic), each in triangle order.
+        let roots: Vec<usize> = (0..tris).map(|t| sets.find(t)).collect();
+        let mut order: Vec<usize> = (0..tris).collect();
+        order.sort_by_key(|&t| roots[t]); // stable: triangle order within an island
+        for island in order.chunk_by(|&a, &b| roots[a] == roots[b]) {
             let sizes: Vec<(f32, Option<f32>)> = island
                 .iter()
                 .map(|&t| {
@@ -119,7 +138,7 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
         }
     }
 
-    let charts = charts(positions, indices, &groups, &needs_chart);
+    let charts = charts(positions, indices, groups, &needs_chart);
     for (chart, members) in charts.iter().enumerate() {
         // Project onto the plane of the chart's area-weighted normal.
         let normal = members
@@ -140,20 +159,31 @@ pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile:
         recentre(&mut corner_uvs, members);
     }
 
-    // Split vertices whose corners need different fur UVs.
-    let mut split: HashMap<(u32, [u32; 2]), u32> = HashMap::new();
+    // Split vertices whose corners need different fur UVs: an output vertex per distinct
+    // (vertex, fur UV), numbered in corner order. Each vertex's first fur UV is kept beside it;
+    // only the further ones of a split vertex go through a map (a fast hash: only looked up).
+    let mut first: Vec<(u32, [u32; 2])> = vec![(u32::MAX, [0; 2]); positions.len()];
+    let mut split: HashMap<(u32, [u32; 2]), u32, FixedState> = HashMap::default();
     let mut origin = Vec::new();
     let mut out_uvs = Vec::new();
     let mut out_indices = Vec::with_capacity(tris * 3);
     for (c, &uv) in corner_uvs.iter().enumerate() {
         let v = indices[c];
-        let id = *split
-            .entry((v, uv.to_array().map(f32::to_bits)))
-            .or_insert_with(|| {
-                origin.push(v);
-                out_uvs.push(uv);
-                (out_uvs.len() - 1) as u32
-            });
+        let bits = uv.to_array().map(f32::to_bits);
+        let mut new_vertex = || {
+            origin.push(v);
+            out_uvs.push(uv);
+            (out_uvs.len() - 1) as u32
+        };
+        let id = match first[v as usize] {
+            (u32::MAX, _) => {
+                let id = new_vertex();
+                first[v as usize] = (id, bits);
+                id
+            }
+            (id, b) if b == bits => id,
+            _ => *split.entry((v, bits)).or_insert_with(new_vertex),
+        };
         out_indices.push(id);
     }
     FurUvs {
@@ -187,7 +217,19 @@ fn recentre(corner_uvs: &mut [Vec2], triangles: &[usize]) {
 /// Generate fur UVs for `mesh`, splitting its vertices where they need it (every per-vertex
 /// attribute is copied). Returns the fur UV of every vertex of the updated mesh.
 pub fn apply(mesh: &mut Mesh, tile: f32) -> FurUvs {
-    let fur = generate(&mesh.positions, &mesh.indices, mesh.uvs.as_deref(), tile);
+    let (groups, _) = weld::position_groups(&mesh.positions, mesh.diagonal());
+    apply_welded(mesh, tile, &groups)
+}
+
+/// [`apply`] with the mesh's [`weld::position_groups`] already computed.
+pub fn apply_welded(mesh: &mut Mesh, tile: f32, groups: &[u32]) -> FurUvs {
+    let fur = generate_welded(
+        &mesh.positions,
+        &mesh.indices,
+        mesh.uvs.as_deref(),
+        tile,
+        groups,
+    );
     fn gather<T: Copy>(values: &[T], origin: &[u32]) -> Vec<T> {
         origin.iter().map(|&o| values[o as usize]).collect()
     }
@@ -324,16 +366,41 @@ fn hash(a: u32, b: u32) -> f32 {
 fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) -> Vec<Vec<usize>> {
     let tris = indices.len() / 3;
     let tri_group = |t: usize, i: usize| groups[indices[3 * t + i] as usize];
-    // Edge → triangles, by welded position.
-    let mut edges: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    // Edge → triangles, by welded position: the (edge, corner) pairs sorted by edge (stably, so
+    // each edge lists its triangles in triangle order), each edge one run of them, and the run
+    // of every corner's edge (corner `3t + i`: the edge from corner i to i + 1).
+    const NONE: u32 = u32::MAX;
+    let mut pairs: Vec<(u64, u32)> = Vec::new();
     for t in (0..tris).filter(|&t| want[t]) {
         for i in 0..3 {
             let (a, b) = (tri_group(t, i), tri_group(t, (i + 1) % 3));
             if a != b {
-                edges.entry((a.min(b), a.max(b))).or_default().push(t);
+                let key = (a.min(b) as u64) << 32 | a.max(b) as u64;
+                pairs.push((key, (3 * t + i) as u32));
             }
         }
     }
+    pairs.sort_by_key(|&(e, _)| e);
+    let mut run_of = vec![NONE; 3 * tris];
+    let mut run_start: Vec<u32> = Vec::new();
+    for (k, &(e, c)) in pairs.iter().enumerate() {
+        if k == 0 || pairs[k - 1].0 != e {
+            run_start.push(k as u32);
+        }
+        run_of[c as usize] = (run_start.len() - 1) as u32;
+    }
+    run_start.push(pairs.len() as u32);
+    // The triangles on the edge from corner i to i + 1 of triangle t (t itself included).
+    let neighbours = |t: usize, i: usize| {
+        let run = run_of[3 * t + i];
+        let (from, to) = match run {
+            NONE => (0, 0),
+            r => (run_start[r as usize], run_start[r as usize + 1]),
+        };
+        pairs[from as usize..to as usize]
+            .iter()
+            .map(|&(_, c)| c as usize / 3)
+    };
     let normals: Vec<Vec3> = (0..tris)
         .map(|t| {
             face_normal([0, 1, 2].map(|i| positions[indices[3 * t + i] as usize]))
@@ -357,11 +424,7 @@ fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) ->
         let mut queue = std::collections::VecDeque::from([seed]);
         while let Some(t) = queue.pop_front() {
             for i in 0..3 {
-                let (a, b) = (tri_group(t, i), tri_group(t, (i + 1) % 3));
-                let Some(next) = edges.get(&(a.min(b), a.max(b))) else {
-                    continue;
-                };
-                for &n in next {
+                for n in neighbours(t, i) {
                     if chart_of[n] != usize::MAX {
                         continue;
                     }
