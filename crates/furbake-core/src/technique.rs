@@ -10,7 +10,6 @@ fn saturate(x: f32) -> f32 {
     x.clamp(0.0, 1.0)
 }
 
-/// The technique's alpha fit for `classic` noise: `n` noise, `l` layer, `d` density.
 /// An sRGB-encoded value in [0, 1] in linear light (IEC 61966-2-1): how a base colour texture,
 /// a `#RRGGBB` colour and an 8-bit render are read.
 pub fn srgb_to_linear(c: f32) -> f32 {
@@ -21,6 +20,17 @@ pub fn srgb_to_linear(c: f32) -> f32 {
     }
 }
 
+/// A linear value in [0, 1] sRGB-encoded (IEC 61966-2-1), the inverse of [`srgb_to_linear`]:
+/// how a colour is written to an 8-bit image or an sRGB texture.
+pub fn linear_to_srgb(c: f32) -> f32 {
+    if c <= 0.003_130_8 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// The technique's alpha fit for `classic` noise: `n` noise, `l` layer, `d` density.
 pub fn alpha_fit(n: f32, l: f32, d: f32) -> f32 {
     saturate((n * 2.0 - (l * l + l * n * 5.0)) * d) * n
 }

@@ -233,22 +233,19 @@ pub fn downsample(img: &RgbaImage, k: u32) -> RgbaImage {
             }
         }
         let n = (k * k) as f32;
-        let enc = |v: f32| crate::raymarch::srgb8(v / n);
+        let enc = |v: f32| srgb8(v / n);
         image::Rgba([enc(sum[0]), enc(sum[1]), enc(sum[2]), 255])
     })
 }
 
+/// A linear value (clamped to [0, 1]) as an 8-bit sRGB value.
+pub fn srgb8(c: f32) -> u8 {
+    (furbake_core::technique::linear_to_srgb(c.clamp(0.0, 1.0)) * 255.0).round() as u8
+}
+
 /// The background colour of a render as 8-bit sRGB, from the clear colour (linear).
 pub fn background_srgb(clear: [f64; 3]) -> [u8; 3] {
-    clear.map(|c| {
-        let c = c.clamp(0.0, 1.0);
-        let s = if c <= 0.0031308 {
-            12.92 * c
-        } else {
-            1.055 * c.powf(1.0 / 2.4) - 0.055
-        };
-        (s * 255.0).round() as u8
-    })
+    clear.map(|c| srgb8(c as f32))
 }
 
 #[cfg(test)]

@@ -465,6 +465,26 @@ fn views(rows: &[Row]) -> Vec<(String, String)> {
 }
 
 /// One curve without fins, sorted by N.
+/// One step of a curve as text: ("N → M", "FLIP → FLIP").
+fn step(w: &[&Row]) -> (String, String) {
+    (
+        format!("{} → {}", w[0].shells, w[1].shells),
+        format!(
+            "{} → {}",
+            sig3(w[0].error.flip as f64),
+            sig3(w[1].error.flip as f64)
+        ),
+    )
+}
+
+fn fins_label(fins: bool) -> &'static str {
+    if fins {
+        " with fins"
+    } else {
+        ""
+    }
+}
+
 fn curve<'a>(rows: &'a [Row], scene: &str, view: &str, fins: bool) -> Vec<&'a Row> {
     let mut c: Vec<&Row> = rows
         .iter()
@@ -623,14 +643,8 @@ fn chart_findings(s: &Sources) -> anyhow::Result<String> {
         for fins in [false, true] {
             for w in curve(rows, sc, v, fins).windows(2) {
                 if w[0].shells >= from && w[1].error.flip >= w[0].error.flip {
-                    flat.push(format!(
-                        "{sc} {v}{} {} → {} ({} → {})",
-                        if fins { " with fins" } else { "" },
-                        w[0].shells,
-                        w[1].shells,
-                        sig3(w[0].error.flip as f64),
-                        sig3(w[1].error.flip as f64)
-                    ));
+                    let (n, flip) = step(w);
+                    flat.push(format!("{sc} {v}{} {n} ({flip})", fins_label(fins)));
                 }
             }
         }
@@ -659,14 +673,8 @@ fn chart_findings(s: &Sources) -> anyhow::Result<String> {
             let w = c
                 .windows(2)
                 .find(|w| w[1].shells <= from && w[1].error.flip > w[0].error.flip)?;
-            Some(format!(
-                "{sc} {v}{} {} → {} shells: {} → {}",
-                if fins { " with fins" } else { "" },
-                w[0].shells,
-                w[1].shells,
-                sig3(w[0].error.flip as f64),
-                sig3(w[1].error.flip as f64)
-            ))
+            let (n, flip) = step(w);
+            Some(format!("{sc} {v}{} {n} shells: {flip}", fins_label(fins)))
         })
         .collect();
     if !rising.is_empty() {

@@ -29,6 +29,8 @@ use furbake_core::technique;
 use furbake_core::NoiseKind;
 use furbake_viewer::reference::{self, Sh9};
 use furbake_viewer::{ViewMesh, ViewSettings};
+
+use crate::metrics::{srgb8, srgb8_to_linear};
 use glam::{Mat4, Vec3, Vec4};
 use image::RgbaImage;
 use rayon::prelude::*;
@@ -169,17 +171,6 @@ fn sphere_hit(o: Vec3, d: Vec3, c: Vec3, r: f32) -> Option<(f32, f32)> {
     Some((-b - q, -b + q))
 }
 
-/// Linear [0, 1] to 8-bit sRGB.
-pub fn srgb8(c: f32) -> u8 {
-    let c = c.clamp(0.0, 1.0);
-    let s = if c <= 0.003_130_8 {
-        12.92 * c
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0).round() as u8
-}
-
 /// Renders the volume as the viewer would show it with `settings` (camera, light, sky, fur
 /// parameters, clear colour) in a `width` x `height` image.
 pub fn render(
@@ -223,9 +214,9 @@ pub fn render(
                     // The 8-bit target holds each sample before the filter averages them.
                     let c = trace(vol, p, &frame, frame.eye, d, march);
                     sum += Vec3::new(
-                        crate::metrics::srgb8_to_linear(srgb8(c.x)),
-                        crate::metrics::srgb8_to_linear(srgb8(c.y)),
-                        crate::metrics::srgb8_to_linear(srgb8(c.z)),
+                        srgb8_to_linear(srgb8(c.x)),
+                        srgb8_to_linear(srgb8(c.y)),
+                        srgb8_to_linear(srgb8(c.z)),
                     );
                 }
             }

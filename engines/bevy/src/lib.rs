@@ -35,7 +35,6 @@ use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
 use bevy::render::render_resource::TextureFormat;
 use bevy::shader::Shader;
-use furbake_core::format::Primitives;
 use furbake_core::{FurExtras, ShaderDefaults};
 
 pub use load::{FurPrimitive, FurbakePart};
@@ -167,18 +166,11 @@ fn attach_fur(
     mut skin_materials: ResMut<Assets<SkinMaterial>>,
 ) {
     for (entity, part, extras, standard_handle, parent) in &new {
-        let fur = match FurExtras::from_extras_json(&extras.value) {
-            Ok(Some(extras)) => match &extras.primitives {
-                Primitives::List(list) => list
-                    .iter()
-                    .find(|r| r.fur as usize == part.primitive)
-                    .cloned()
-                    .map(|record| FurPrimitive { extras, record }),
-                // Said when the file loaded (load.rs).
-                Primitives::Pair(_) => None,
-            },
-            _ => None,
-        };
+        // Errors were said when the file loaded (load.rs).
+        let fur = FurExtras::from_extras_json(&extras.value)
+            .ok()
+            .flatten()
+            .and_then(|e| load::record_in(e, part.primitive).ok().flatten());
         let Some(fur) = fur else {
             // A skin, or a primitive furbake did not bake: Bevy draws it as it is.
             commands.entity(entity).insert(NotFur);

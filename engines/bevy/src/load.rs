@@ -39,15 +39,21 @@ pub struct FurPrimitive {
 }
 
 /// The fur record of primitive `primitive` of `mesh`: `Ok(None)` for a primitive that is not a
-/// fur primitive (a skin, or a mesh furbake did not bake). Both hooks decide with this, so a
-/// primitive built as fur is always tagged as fur.
+/// fur primitive (a skin, or a mesh furbake did not bake). The loader hook and the plugin's
+/// `attach_fur` decide with [`record_in`], so a primitive built as fur is always drawn as fur.
 pub fn fur_record(
     mesh: &gltf_types::Mesh,
     primitive: usize,
-) -> Result<Option<(FurExtras, FurRecord)>, String> {
-    let Some(extras) = mesh_extras(mesh)? else {
-        return Ok(None);
-    };
+) -> Result<Option<FurPrimitive>, String> {
+    match mesh_extras(mesh)? {
+        Some(extras) => record_in(extras, primitive),
+        None => Ok(None),
+    }
+}
+
+/// The entry of a mesh's file record for its primitive `primitive`, if it is a fur primitive;
+/// a version-1 record is an error.
+pub fn record_in(extras: FurExtras, primitive: usize) -> Result<Option<FurPrimitive>, String> {
     let record = match &extras.primitives {
         Primitives::List(list) => list.iter().find(|r| r.fur as usize == primitive).cloned(),
         Primitives::Pair(_) => {
@@ -58,7 +64,7 @@ pub fn fur_record(
             ))
         }
     };
-    Ok(record.map(|r| (extras, r)))
+    Ok(record.map(|record| FurPrimitive { extras, record }))
 }
 
 /// The glTF loader extension. Register it with [`crate::FurPlugin`] (it does so itself).

@@ -33,14 +33,6 @@ pub fn material_uniform(look: &MaterialLook, fur_uses_material: bool) -> Materia
     }
 }
 
-fn linear_to_srgb(c: f32) -> f32 {
-    if c <= 0.003_130_8 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    }
-}
-
 /// Half the size (at least 1 px a side): each pixel the mean of its 2×2 (or fewer, at an odd
 /// edge) source pixels, colour averaged in linear light, alpha as it is.
 fn half(img: &ColourImage, lut: &[f32; 256]) -> ColourImage {
@@ -62,7 +54,11 @@ fn half(img: &ColourImage, lut: &[f32; 256]) -> ColourImage {
                 }
             }
             for (c, s) in sum.iter().enumerate() {
-                let v = if c < 3 { linear_to_srgb(s / n) } else { s / n };
+                let v = if c < 3 {
+                    furbake_core::technique::linear_to_srgb(s / n)
+                } else {
+                    s / n
+                };
                 rgba8.push((v * 255.0).round().clamp(0.0, 255.0) as u8);
             }
         }
