@@ -389,7 +389,7 @@ pub fn measure(
                         frame_ms: frame.as_secs_f64() * 1e3,
                         file_bytes: b.file_bytes,
                         vertices: b.view.positions.len(),
-                        fur_triangles: b.view.fur_indices.len() / 3,
+                        fur_triangles: b.view.fur_indices().len() / 3,
                         auto_shells: auto.shells,
                         fur_px: auto.fur_px,
                     });

@@ -37,8 +37,6 @@ pub struct ViewMesh {
     pub joints: Option<Vec<[u16; 4]>>,
     pub weights: Option<Vec<[f32; 4]>>,
     pub skin_indices: Vec<u32>,
-    /// Level 0's fur indices (the fur primitive's own accessor).
-    pub fur_indices: Vec<u32>,
     pub extras: FurExtras,
     /// The square RGBA8 noise texture (FORMAT.md channel layout by `noise_kind`).
     pub noise: NoiseTexture,
@@ -157,21 +155,22 @@ impl ViewMesh {
         }
         if let Some(f) = &self.extras.fins {
             if f.first_vertex as usize + 4 * f.edges as usize > n
-                || f.first_index as usize > self.fur_indices.len()
+                || f.first_index as usize > self.fur_indices().len()
             {
                 return bad(format!("extras.furbake.fins {f:?} exceeds the buffers"));
             }
         }
-        if !self.skin_indices.len().is_multiple_of(3) || !self.fur_indices.len().is_multiple_of(3) {
+        if !self.skin_indices.len().is_multiple_of(3) || !self.fur_indices().len().is_multiple_of(3)
+        {
             return bad("index count is not a multiple of 3".into());
         }
-        if self.fur_indices.is_empty() {
+        if self.fur_indices().is_empty() {
             return bad("the fur primitive has no triangles".into());
         }
         if let Some(&i) = self
             .skin_indices
             .iter()
-            .chain(&self.fur_indices)
+            .chain(self.fur_indices())
             .find(|&&i| i as usize >= n)
         {
             return bad(format!("index {i} out of range for {n} vertices"));
@@ -282,12 +281,26 @@ impl ViewMesh {
         {
             cut(v, n);
         }
+        self.truncate_skinning(n);
+    }
+
+    /// [`ViewMesh::truncate_vertices`] of the joints and weights alone (uploaded on their own).
+    pub(crate) fn truncate_skinning(&mut self, n: usize) {
+        fn cut<T>(v: &mut Vec<T>, n: usize) {
+            v.truncate(n);
+            v.shrink_to_fit();
+        }
         if let Some(v) = &mut self.joints {
             cut(v, n);
         }
         if let Some(v) = &mut self.weights {
             cut(v, n);
         }
+    }
+
+    /// Level 0's fur indices (the fur primitive's own accessor).
+    pub fn fur_indices(&self) -> &[u32] {
+        self.lods.first().map_or(&[], |l| &l.indices)
     }
 
     /// How many fur parts the mesh has: the fur draw calls of a frame.
@@ -339,7 +352,9 @@ pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
 /// The core's reader output (field for field) as the renderer's input, with the rig made a
 /// [`Skeleton`] (an error when its hierarchy is malformed). Levels of detail: level 0 is the
 /// fur primitive; `extras.lods`' other levels pair, in order, with `lod_indices`.
-pub fn from_baked(b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
+pub fn from_baked(mut b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
+    // Index lists are moved, not copied: they are the largest arrays after the vertices.
+    let lod_indices = std::mem::take(&mut b.lod_indices);
     let x = &b.extras;
     // Each level with where its list comes from: None the fur primitive, Some(j) lod_indices[j].
     let mut lods = vec![(
@@ -352,14 +367,14 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
                 .iter()
                 .find(|l| l.level == 0)
                 .map_or(x.shader_defaults.density, |l| l.density),
-            indices: b.fur_indices.clone(),
+            indices: b.fur_indices,
         },
     )];
     for (j, (l, indices)) in x
         .lods
         .iter()
         .filter(|l| l.level > 0)
-        .zip(&b.lod_indices)
+        .zip(lod_indices)
         .enumerate()
     {
         lods.push((
@@ -368,7 +383,7 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
                 level: l.level,
                 shells: l.shells,
                 density: l.density,
-                indices: indices.clone(),
+                indices,
             },
         ));
     }
@@ -414,7 +429,6 @@ pub fn from_baked(b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
         joints: b.joints,
         weights: b.weights,
         skin_indices: b.skin_indices,
-        fur_indices: b.fur_indices,
         extras: b.extras,
         noise: b.noise,
         skeleton,
@@ -570,7 +584,6 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
         layers: Vec::new(),
         directions: Vec::new(),
         skin_indices: base_idx.clone(),
-        fur_indices: Vec::new(),
         extras: FurExtras {
             format_version: FORMAT_VERSION,
             primitives: Primitives::Pair(PrimitiveIndices { skin: 0, fur: 1 }),
@@ -611,6 +624,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
         materials: Vec::new(),
         fur_colour_override: true,
     };
+    let mut fur_indices = Vec::new();
     for k in 0..=p.shells {
         let l = k as f32 / p.shells.max(1) as f32;
         for (i, n) in base_pos.iter().enumerate() {
@@ -622,14 +636,14 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
             m.kinds.push(0.0);
         }
         if k > 0 {
-            m.fur_indices.extend(base_idx.iter().map(|i| i + k * v));
+            fur_indices.extend(base_idx.iter().map(|i| i + k * v));
         }
     }
     m.lods = vec![Lod {
         level: 0,
         shells: p.shells,
         density: p.density,
-        indices: m.fur_indices.clone(),
+        indices: fur_indices,
     }];
     m.colour_uvs = vec![[0.0; 2]; m.positions.len()];
     m.set_single_parts();
@@ -682,10 +696,10 @@ mod tests {
         let v = m.extras.base_vertex_count as usize;
         assert_eq!(m.positions.len(), 5 * v);
         assert!(m.skin_indices.iter().all(|&i| (i as usize) < v));
-        assert!(m.fur_indices.iter().all(|&i| (i as usize) >= v));
+        assert!(m.fur_indices().iter().all(|&i| (i as usize) >= v));
         // Inner shells first.
-        let first = m.fur_indices[0] as usize / v;
-        let last = *m.fur_indices.last().unwrap() as usize / v;
+        let first = m.fur_indices()[0] as usize / v;
+        let last = *m.fur_indices().last().unwrap() as usize / v;
         assert!(first == 1 && last == 4);
     }
 
@@ -695,8 +709,8 @@ mod tests {
             shells: 2,
             ..Default::default()
         });
-        m.fur_indices.push(u32::MAX);
-        m.fur_indices.extend([0, 0]);
+        m.lods[0].indices.push(u32::MAX);
+        m.lods[0].indices.extend([0, 0]);
         assert!(m
             .validate()
             .unwrap_err()

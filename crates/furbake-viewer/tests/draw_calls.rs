@@ -22,7 +22,7 @@ fn fur_is_one_draw_call_after_the_skin() {
         .render(&s, &FrameMotion::default(), FurDraw::Merged)
         .unwrap();
     let skin = mesh.skin_indices.len() as u32;
-    let fur = mesh.fur_indices.len() as u32;
+    let fur = mesh.fur_indices().len() as u32;
     assert_eq!(
         stats.draws,
         vec![

@@ -10,7 +10,7 @@ use gltf::mesh::Semantic;
 use crate::{
     error::{Error, Result},
     format::{v1, Attribute, FurExtras, FurPrimitive, Primitives},
-    load::document::check_accessor,
+    load::{buffers::Buffers, document::check_accessor},
     noise::NoiseTexture,
     rig::Rig,
 };
@@ -194,13 +194,13 @@ pub(super) fn read_rig(
 pub fn read_float_attr<const N: usize>(
     primitive: &gltf::Primitive,
     semantic: Semantic,
-    buffers: &[Vec<u8>],
+    buffers: &Buffers,
 ) -> std::result::Result<Option<(Vec<[f32; N]>, bool)>, String> {
     use gltf::accessor::DataType;
     let Some(accessor) = primitive.get(&semantic) else {
         return Ok(None);
     };
-    check_accessor(&accessor, buffers, "fur primitive")?;
+    check_accessor(&accessor, buffers.slices(), "fur primitive")?;
     if accessor.dimensions().multiplicity() != N {
         return Err(format!(
             "{semantic:?}: {:?} elements, expected {N} components",
@@ -210,7 +210,7 @@ pub fn read_float_attr<const N: usize>(
     let view = accessor
         .view()
         .ok_or_else(|| format!("{semantic:?} has no buffer view"))?;
-    let data = &buffers[view.buffer().index()][view.offset()..view.offset() + view.length()];
+    let data = buffers.view(&view)?;
     let size = accessor.data_type().size();
     let stride = view.stride().unwrap_or(accessor.size());
     let normalized = accessor.normalized();
@@ -237,27 +237,24 @@ pub fn read_float_attr<const N: usize>(
     Ok(Some((out, accessor.data_type() != DataType::F32)))
 }
 
-pub(super) fn read_attr<T: gltf::accessor::Item>(
+/// `JOINTS_0`, stored as unsigned bytes or shorts (glTF allows no other).
+pub fn read_joints(
     primitive: &gltf::Primitive,
-    semantic: Semantic,
-    buffers: &[Vec<u8>],
-) -> std::result::Result<Option<Vec<T>>, String> {
-    let Some(accessor) = primitive.get(&semantic) else {
-        return Ok(None);
-    };
-    check_accessor(&accessor, buffers, "fur primitive")?;
-    // The reader slices elements by T's size: another size would make it panic.
-    if accessor.size() != std::mem::size_of::<T>() {
-        return Err(format!(
-            "{semantic:?}: {}-byte elements, expected {}",
-            accessor.size(),
-            std::mem::size_of::<T>()
-        ));
+    buffers: &Buffers,
+) -> std::result::Result<Option<Vec<[u16; 4]>>, String> {
+    use gltf::accessor::DataType;
+    let semantic = Attribute::Joints0.semantic();
+    if let Some(a) = primitive.get(&semantic) {
+        if a.normalized() || !matches!(a.data_type(), DataType::U8 | DataType::U16) {
+            return Err(format!(
+                "{}: joints stored as {:?}, not unsigned bytes or shorts",
+                Attribute::Joints0.name(),
+                a.data_type()
+            ));
+        }
     }
-    let iter =
-        gltf::accessor::Iter::<T>::new(accessor, |b| buffers.get(b.index()).map(Vec::as_slice))
-            .ok_or_else(|| format!("cannot read {semantic:?}"))?;
-    Ok(Some(iter.collect()))
+    Ok(read_float_attr::<4>(primitive, semantic, buffers)?
+        .map(|(j, _)| j.into_iter().map(|j| j.map(|c| c as u16)).collect()))
 }
 
 /// The `extras.furbake` of a mesh, if it has one.
@@ -272,25 +269,39 @@ pub fn mesh_extras(mesh: &gltf::Mesh) -> std::result::Result<Option<FurExtras>, 
 /// An index list, as `u32`.
 pub fn index_list(
     accessor: gltf::Accessor,
-    buffers: &[Vec<u8>],
+    buffers: &Buffers,
     what: &str,
 ) -> std::result::Result<Vec<u32>, String> {
-    check_accessor(&accessor, buffers, what)?;
-    let get = |b: gltf::Buffer| buffers.get(b.index()).map(Vec::as_slice);
-    let cannot = || format!("cannot read {what}");
-    Ok(match accessor.data_type() {
-        gltf::accessor::DataType::U8 => gltf::accessor::Iter::<u8>::new(accessor, get)
-            .ok_or_else(cannot)?
-            .map(u32::from)
+    use gltf::accessor::DataType;
+    check_accessor(&accessor, buffers.slices(), what)?;
+    let data_type = accessor.data_type();
+    if !matches!(data_type, DataType::U8 | DataType::U16 | DataType::U32) {
+        return Err(format!("{what} are {data_type:?}, not unsigned integers"));
+    }
+    if accessor.dimensions() != gltf::accessor::Dimensions::Scalar {
+        return Err(format!(
+            "{what} are {:?}, not scalars",
+            accessor.dimensions()
+        ));
+    }
+    let view = accessor
+        .view()
+        .ok_or_else(|| format!("{what} have no buffer view"))?;
+    let data = buffers.view(&view)?;
+    let stride = view.stride().unwrap_or(data_type.size());
+    let at = |i: usize| accessor.offset() + i * stride;
+    let count = accessor.count();
+    Ok(match data_type {
+        DataType::U8 => (0..count).map(|i| data[at(i)] as u32).collect(),
+        DataType::U16 => (0..count)
+            .map(|i| u16::from_le_bytes([data[at(i)], data[at(i) + 1]]) as u32)
             .collect(),
-        gltf::accessor::DataType::U16 => gltf::accessor::Iter::<u16>::new(accessor, get)
-            .ok_or_else(cannot)?
-            .map(u32::from)
+        _ => (0..count)
+            .map(|i| {
+                let b = &data[at(i)..at(i) + 4];
+                u32::from_le_bytes([b[0], b[1], b[2], b[3]])
+            })
             .collect(),
-        gltf::accessor::DataType::U32 => gltf::accessor::Iter::<u32>::new(accessor, get)
-            .ok_or_else(cannot)?
-            .collect(),
-        other => return Err(format!("{what} are {other:?}, not unsigned integers")),
     })
 }
 
@@ -363,7 +374,7 @@ pub(super) fn image_headers(
 pub(super) fn read_v1(
     path: &Path,
     gltf: &gltf::Gltf,
-    buffers: &[Vec<u8>],
+    buffers: &Buffers,
     mesh: gltf::Mesh,
     extras: FurExtras,
     file_bytes: u64,
@@ -440,24 +451,16 @@ pub(super) fn read_v1(
             *p = dequantise.transform_point3(glam::Vec3::from(*p)).to_array();
         }
     }
-    let joints =
-        read_attr::<[u16; 4]>(fur, Attribute::Joints0.semantic(), &buffers).map_err(bad)?;
-    let weights =
-        read_attr::<[f32; 4]>(fur, Attribute::Weights0.semantic(), &buffers).map_err(bad)?;
-    let rig = read_rig(gltf, buffers).map_err(bad)?;
+    let joints = read_joints(fur, buffers).map_err(bad)?;
+    let weights = read_float_attr::<4>(fur, Attribute::Weights0.semantic(), buffers)
+        .map_err(bad)?
+        .map(|(w, _)| w);
+    let rig = read_rig(gltf, buffers.slices()).map_err(bad)?;
     let indices = |p: &gltf::Primitive, what: &str| -> std::result::Result<Vec<u32>, String> {
         let accessor = p
             .indices()
             .ok_or(format!("{what} primitive has no indices"))?;
-        check_accessor(&accessor, &buffers, what)?;
-        use gltf::accessor::DataType;
-        if !matches!(
-            accessor.data_type(),
-            DataType::U8 | DataType::U16 | DataType::U32
-        ) {
-            return Err(format!("{what} indices are not unsigned integers"));
-        }
-        index_list(accessor, buffers, what)
+        index_list(accessor, buffers, &format!("{what} indices"))
     };
     let skin_indices = indices(skin, "skin").map_err(bad)?;
     let fur_indices = indices(fur, "fur").map_err(bad)?;
@@ -469,21 +472,8 @@ pub(super) fn read_v1(
                 lod.level, lod.accessor
             ))
         })?;
-        check_accessor(&accessor, &buffers, "LOD").map_err(bad)?;
-        let list: Vec<u32> = match accessor.data_type() {
-            gltf::accessor::DataType::U16 => gltf::accessor::Iter::<u16>::new(accessor, |b| {
-                buffers.get(b.index()).map(Vec::as_slice)
-            })
-            .ok_or_else(|| bad("cannot read a LOD index list".into()))?
-            .map(u32::from)
-            .collect(),
-            gltf::accessor::DataType::U32 => gltf::accessor::Iter::<u32>::new(accessor, |b| {
-                buffers.get(b.index()).map(Vec::as_slice)
-            })
-            .ok_or_else(|| bad("cannot read a LOD index list".into()))?
-            .collect(),
-            other => return Err(bad(format!("LOD {} indices are {other:?}", lod.level))),
-        };
+        let list =
+            index_list(accessor, buffers, &format!("LOD {} indices", lod.level)).map_err(bad)?;
         lod_indices.push(list);
     }
     let position_min_max = fur.get(&Semantic::Positions).and_then(|a| {
@@ -523,10 +513,10 @@ pub(super) fn read_v1(
         }
     }
 
-    let (noise, png_len) = read_noise(fur.material(), &buffers, base_dir).map_err(bad)?;
+    let (noise, png_len) = read_noise(fur.material(), buffers.slices(), base_dir).map_err(bad)?;
     let mut size_budget = size_budget;
     size_budget.push(("noise image (PNG)".to_string(), png_len));
-    let mut images = image_headers(gltf, buffers, base_dir);
+    let mut images = image_headers(gltf, buffers.slices(), base_dir);
     let looks = read_looks_v1(
         &V1Parts {
             skin,
@@ -652,11 +642,11 @@ struct Looks {
 fn read_looks_v1(
     p: &V1Parts,
     extras: &FurExtras,
-    buffers: &[Vec<u8>],
+    buffers: &Buffers,
     base_dir: &Path,
 ) -> std::result::Result<Looks, String> {
     let mut undecodable = Vec::new();
-    let skin = read_material_look(&p.skin.material(), buffers, base_dir);
+    let skin = read_material_look(&p.skin.material(), buffers.slices(), base_dir);
     undecodable.extend(skin.undecodable);
     let mut colour_uvs = vec![[0.0f32; 2]; p.vertex_count];
     if let (Some(_), Some(set)) = (&skin.look.base_colour_texture, skin.tex_coord) {
@@ -834,6 +824,7 @@ mod look_tests {
     fn read_with_uvs(name: &str) -> (BakedFile, Option<Vec<[f32; 2]>>) {
         let path = fixture(name);
         let (gltf, buffers) = crate::load::read_document(&path).unwrap();
+        let buffers = Buffers::in_memory(buffers);
         let skin = gltf.meshes().next().unwrap().primitives().next().unwrap();
         let uvs = read_float_attr::<2>(&skin, Semantic::TexCoords(2), &buffers)
             .unwrap()

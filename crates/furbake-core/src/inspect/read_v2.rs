@@ -10,11 +10,12 @@ use glam::{Mat3, Mat4, Vec3};
 use gltf::mesh::Semantic;
 
 use super::read::{
-    image_headers, index_list, mark_undecodable, mesh_extras, read_float_attr, read_material_look,
-    read_noise, read_rig, BakedFile, DrawPart, FurView, MaterialLook, PartKind,
+    image_headers, index_list, mark_undecodable, mesh_extras, read_float_attr, read_joints,
+    read_material_look, read_noise, read_rig, BakedFile, DrawPart, FurView, MaterialLook, PartKind,
 };
 use crate::error::{Error, Result};
 use crate::format::{Attribute, FinInfo, FurExtras, FurPrimitive, Primitives};
+use crate::load::buffers::Buffers;
 
 /// One mesh the scene shows, with the transform it is shown with.
 struct Shown<'a> {
@@ -93,7 +94,7 @@ fn colour_set(p: &gltf::Primitive) -> Option<u32> {
 pub fn read(
     path: &Path,
     gltf: &gltf::Gltf,
-    buffers: &[Vec<u8>],
+    buffers: &Buffers,
     file_bytes: u64,
 ) -> Result<BakedFile> {
     let bad = |message: String| Error::Gltf {
@@ -133,7 +134,7 @@ pub fn read(
         }
         let material = match index.and_then(|i| gltf.materials().nth(i)) {
             Some(m) => {
-                let read = read_material_look(&m, buffers, base_dir);
+                let read = read_material_look(&m, buffers.slices(), base_dir);
                 warnings.extend(read.undecodable);
                 read.look
             }
@@ -185,14 +186,8 @@ pub fn read(
                     transform_normals(s.transform, &mut n);
                     n
                 });
-                let joints = p
-                    .reader(|b| buffers.get(b.index()).map(Vec::as_slice))
-                    .read_joints(0)
-                    .map(|j| j.into_u16().collect::<Vec<_>>());
-                let weights = p
-                    .reader(|b| buffers.get(b.index()).map(Vec::as_slice))
-                    .read_weights(0)
-                    .map(|w| w.into_f32().collect::<Vec<_>>());
+                let joints = read_joints(&p, buffers).map_err(|e| bad(format!("{label}: {e}")))?;
+                let weights = floats!(4, Attribute::Weights0.semantic()).map(|(w, _)| w);
                 let skinned = s.transform == Mat4::IDENTITY && joints.is_some();
                 let indices = match p.indices() {
                     Some(a) => index_list(a, buffers, &format!("{label} indices")).map_err(bad)?,
@@ -272,7 +267,7 @@ pub fn read(
                     }
                     if noise.is_none() {
                         let (n, png_len) =
-                            read_noise(p.material(), buffers, base_dir).map_err(bad)?;
+                            read_noise(p.material(), buffers.slices(), base_dir).map_err(bad)?;
                         size_budget.push(("noise image (PNG)".into(), png_len));
                         noise = Some(n);
                     }
@@ -405,7 +400,7 @@ pub fn read(
         });
         extras.fur_base_triangles = f.record.fur_base_triangles;
     }
-    let rig = read_rig(gltf, buffers).map_err(bad)?;
+    let rig = read_rig(gltf, buffers.slices()).map_err(bad)?;
     let fur_colour_override = extras.fur_colour_override;
     Ok(BakedFile {
         positions: m.positions,
@@ -431,7 +426,7 @@ pub fn read(
         rig,
         furs,
         images: {
-            let mut images = image_headers(gltf, buffers, base_dir);
+            let mut images = image_headers(gltf, buffers.slices(), base_dir);
             mark_undecodable(&mut images, &warnings);
             images
         },

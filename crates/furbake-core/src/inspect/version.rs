@@ -4,11 +4,12 @@ use std::path::Path;
 
 use super::read::{mesh_extras, read_v1, BakedFile};
 use crate::error::{Error, Result};
-use crate::format::FORMAT_VERSION;
+use crate::format::{Primitives, FORMAT_VERSION};
 
-/// Read a baked file of format version 1 or 2 into one merged view.
+/// Read a baked file of format version 1 or 2 into one merged view. A version-2 file's vertex
+/// and index views are read from disk one at a time ([`streamed_views`]).
 pub fn read_baked(path: &Path) -> Result<BakedFile> {
-    let (gltf, buffers) = crate::load::read_document(path)?;
+    let (gltf, buffers) = crate::load::buffers::read_streamed(path, streamed_views)?;
     let file_bytes = std::fs::metadata(path)
         .map_err(|source| Error::Io {
             path: path.into(),
@@ -35,4 +36,51 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
             "furbake format version {v} (this build reads 1 and {FORMAT_VERSION})"
         ))),
     }
+}
+
+/// The views [`super::read_v2`] reads through `Buffers::view`: every triangle primitive's
+/// attributes and indices, and the levels of detail's index lists. A view that a skin, an
+/// animation or an image also reads stays in memory, for their readers. A version-1 file
+/// streams nothing (its reader is the old one).
+fn streamed_views(gltf: &gltf::Gltf) -> Vec<usize> {
+    let version = gltf
+        .meshes()
+        .find_map(|m| mesh_extras(&m).ok().flatten())
+        .map(|x| x.format_version);
+    if version != Some(FORMAT_VERSION) {
+        return Vec::new();
+    }
+    let view_of = |a: Option<gltf::Accessor>| a.and_then(|a| a.view()).map(|v| v.index());
+    let mut streamed = Vec::new();
+    for mesh in gltf.meshes() {
+        for p in mesh.primitives() {
+            streamed.extend(p.attributes().filter_map(|(_, a)| view_of(Some(a))));
+            streamed.extend(view_of(p.indices()));
+        }
+        if let Ok(Some(extras)) = mesh_extras(&mesh) {
+            if let Primitives::List(records) = extras.primitives {
+                for lod in records.iter().flat_map(|r| &r.lods) {
+                    streamed.extend(view_of(gltf.accessors().nth(lod.accessor as usize)));
+                }
+            }
+        }
+    }
+    let mut kept = Vec::new();
+    for skin in gltf.skins() {
+        kept.extend(view_of(skin.inverse_bind_matrices()));
+    }
+    for animation in gltf.animations() {
+        for sampler in animation.samplers() {
+            kept.extend(view_of(Some(sampler.input())));
+            kept.extend(view_of(Some(sampler.output())));
+        }
+    }
+    kept.extend(gltf.images().filter_map(|i| match i.source() {
+        gltf::image::Source::View { view, .. } => Some(view.index()),
+        _ => None,
+    }));
+    streamed.sort_unstable();
+    streamed.dedup();
+    streamed.retain(|v| !kept.contains(v));
+    streamed
 }

@@ -95,7 +95,7 @@ fn describe(e: gltf::Error, is_glb: bool, path: &Path) -> String {
 }
 
 /// The guards before the gltf crate's validation, then the validation.
-fn checked(
+pub(super) fn checked(
     document: gltf::Document,
     is_glb: bool,
     path: &Path,

@@ -6,6 +6,7 @@
 //! and refused over [`LoadOptions::max_bytes`], and external URIs stay inside the input's folder
 //! (see [`uri`]).
 
+pub mod buffers;
 pub mod carry;
 pub mod document;
 pub(crate) mod gltf;

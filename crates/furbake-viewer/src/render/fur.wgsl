@@ -54,6 +54,16 @@ struct Joint {
 @group(0) @binding(3) var noise_sampler: sampler;
 @group(0) @binding(4) var<storage, read> joints: array<Joint>;
 
+// One vertex's skinning (Rust mirror: furbake_viewer::render::vertex::SkinWeights). Not a
+// vertex attribute, so an unskinned mesh's vertex is 32 bytes smaller: it binds one entry
+// (joint 0, weight 1) that every vertex reads.
+struct SkinWeights {
+    joints: vec4<u32>,
+    weights: vec4<f32>,
+}
+
+@group(0) @binding(5) var<storage, read> skin_weights: array<SkinWeights>;
+
 // The material of the part being drawn (Rust mirror:
 // furbake_viewer::render::uniforms::MaterialGpu). Its base colour texture is sRGB-encoded
 // and bound with an *Srgb format, so it samples linear; a part without one binds 1x1 white.
@@ -102,8 +112,6 @@ struct FurVertex {
     @location(4) direction: vec3<f32>,
     // TEXCOORD_1.y: 0 shell, 1 fin.
     @location(6) kind: f32,
-    @location(7) weights: vec4<f32>,
-    @location(8) joints: vec4<u32>,
     // _FUR_MASK.y and .x: the masks' factors on density and length (1 without masks).
     @location(9) density_scale: f32,
     @location(10) length_scale: f32,
@@ -111,7 +119,7 @@ struct FurVertex {
     @location(11) colour_uv: vec2<f32>,
 }
 
-fn shell_vertex(v: FurVertex) -> VsOut {
+fn shell_vertex(v: FurVertex, vertex_index: u32) -> VsOut {
     var out: VsOut;
     let is_fin = v.kind > 0.5;
     // Fins off: hide fins. Fins only: hide the shells (layer > 0; the skin stays).
@@ -119,12 +127,14 @@ fn shell_vertex(v: FurVertex) -> VsOut {
         out.clip = HIDDEN;
         return out;
     }
-    let j0 = joints[v.joints.x];
-    let j1 = joints[v.joints.y];
-    let j2 = joints[v.joints.z];
-    let j3 = joints[v.joints.w];
-    let skin = blend_joints(j0.skin, j1.skin, j2.skin, j3.skin, v.weights);
-    let lag = blend_joints(j0.lag, j1.lag, j2.lag, j3.lag, v.weights);
+    // A skinned mesh has an entry per vertex; an unskinned one has one entry for all.
+    let sw = skin_weights[min(vertex_index, arrayLength(&skin_weights) - 1u)];
+    let j0 = joints[sw.joints.x];
+    let j1 = joints[sw.joints.y];
+    let j2 = joints[sw.joints.z];
+    let j3 = joints[sw.joints.w];
+    let skin = blend_joints(j0.skin, j1.skin, j2.skin, j3.skin, sw.weights);
+    let lag = blend_joints(j0.lag, j1.lag, j2.lag, j3.lag, sw.weights);
     let sk = skin_shell(v.position, v.normal, v.direction, frame.fur_length * v.length_scale,
                          v.layer, skin, lag);
     // A length-masked strand is shorter: it droops and lags in proportion (FORMAT.md "Masks").
@@ -153,21 +163,22 @@ fn shell_vertex(v: FurVertex) -> VsOut {
 
 // The merged buffer: every vertex carries its layer (furbake's way, one plain draw).
 @vertex
-fn vs_main(v: FurVertex) -> VsOut {
-    return shell_vertex(v);
+fn vs_main(v: FurVertex, @builtin(vertex_index) vertex_index: u32) -> VsOut {
+    return shell_vertex(v, vertex_index);
 }
 
 // The technique's original way, kept for the benchmark: the skin vertices drawn once per
 // shell with the layer as a per-instance attribute, extruded here (no fins, no masks).
 @vertex
-fn vs_instanced(base: FurVertex, @location(5) instance_layer: f32) -> VsOut {
+fn vs_instanced(base: FurVertex, @location(5) instance_layer: f32,
+                @builtin(vertex_index) vertex_index: u32) -> VsOut {
     var v = base;
     v.position = base.position + base.direction * frame.fur_length * instance_layer;
     v.layer = instance_layer;
     v.kind = 0.0;
     v.density_scale = 1.0;
     v.length_scale = 1.0;
-    return shell_vertex(v);
+    return shell_vertex(v, vertex_index);
 }
 
 fn view_dir(world_pos: vec3<f32>) -> vec3<f32> {

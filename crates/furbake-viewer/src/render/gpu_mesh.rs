@@ -14,7 +14,7 @@ use crate::render::lod;
 use crate::render::material::GpuMaterial;
 use crate::render::pipelines::Renderer;
 use crate::render::uniforms::JointGpu;
-use crate::render::vertex::FurVertex;
+use crate::render::vertex::{FurVertex, SkinWeights};
 
 /// A mesh on the GPU.
 pub struct GpuMesh {
@@ -152,11 +152,34 @@ impl Renderer {
                 density_factor: l.density_factor(&m.lods[0]),
             });
         }
+        let skinned = m.joints.is_some() && m.weights.is_some();
+        let skin_weights_buf = new_buffer(
+            gpu,
+            "skin weights",
+            if skinned { n } else { 1 },
+            std::mem::size_of::<SkinWeights>(),
+            wgpu::BufferUsages::STORAGE,
+        )?;
+        let max_binding = device.limits().max_storage_buffer_binding_size;
+        if skin_weights_buf.size() > max_binding {
+            return Err(ViewerError::BadMesh(format!(
+                "the skin weights are {} MiB, over this GPU's limit of {} MiB for one storage \
+                 binding",
+                skin_weights_buf.size() >> 20,
+                max_binding >> 20
+            )));
+        }
+        if !skinned {
+            gpu.queue.write_buffer(
+                &skin_weights_buf,
+                0,
+                bytemuck::bytes_of(&SkinWeights::UNSKINNED),
+            );
+        }
+        // Indices first, then vertices: an owned mesh's index lists are gone before the vertex
+        // buffer fills, so the two copies of the big arrays never coexist.
         match &mut source {
             Source::Borrowed(m) => {
-                write_chunked(gpu, &vertex_buf, 0, n, chunk_bytes, |r| {
-                    FurVertex::from_mesh_range(m, r)
-                })?;
                 let mut at = 0;
                 for (k, len) in lengths.iter().enumerate() {
                     let list = match k {
@@ -166,15 +189,16 @@ impl Renderer {
                     write_chunked(gpu, &index_buf, at, *len, chunk_bytes, |r| &list[r])?;
                     at += len;
                 }
+                if skinned {
+                    write_chunked(gpu, &skin_weights_buf, 0, n, chunk_bytes, |r| {
+                        SkinWeights::from_mesh_range(m, r).unwrap_or_default()
+                    })?;
+                }
+                write_chunked(gpu, &vertex_buf, 0, n, chunk_bytes, |r| {
+                    FurVertex::from_mesh_range(m, r)
+                })?;
             }
             Source::Owned(m) => {
-                // The fur primitive's list is level 0's, uploaded from there.
-                m.fur_indices = Vec::new();
-                write_chunked(gpu, &vertex_buf, 0, n, chunk_bytes, |r| {
-                    let chunk = FurVertex::from_mesh_range(m, r.clone());
-                    m.truncate_vertices(r.start);
-                    chunk
-                })?;
                 let mut at = 0;
                 for (k, len) in lengths.iter().enumerate() {
                     let list = match k {
@@ -189,6 +213,18 @@ impl Renderer {
                     })?;
                     at += len;
                 }
+                if skinned {
+                    write_chunked(gpu, &skin_weights_buf, 0, n, chunk_bytes, |r| {
+                        let chunk = SkinWeights::from_mesh_range(m, r.clone()).unwrap_or_default();
+                        m.truncate_skinning(r.start);
+                        chunk
+                    })?;
+                }
+                write_chunked(gpu, &vertex_buf, 0, n, chunk_bytes, |r| {
+                    let chunk = FurVertex::from_mesh_range(m, r.clone());
+                    m.truncate_vertices(r.start);
+                    chunk
+                })?;
             }
         }
         let mesh = source.mesh();
@@ -305,6 +341,10 @@ impl Renderer {
                 wgpu::BindGroupEntry {
                     binding: 4,
                     resource: joint_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: skin_weights_buf.as_entire_binding(),
                 },
             ],
         });

@@ -50,6 +50,16 @@ fn bind_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         },
         count: None,
     };
+    let storage_entry = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("fur bindings"),
         entries: &[
@@ -73,16 +83,9 @@ fn bind_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
             },
             // The joints: a storage buffer, so a rig of any size fits (a uniform array
             // would cap it at 16 KiB / 128 B = 128 joints on downlevel limits).
-            wgpu::BindGroupLayoutEntry {
-                binding: 4,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: true },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            },
+            storage_entry(4),
+            // Each vertex's joints and weights (fur.wgsl `skin_weights`).
+            storage_entry(5),
         ],
     })
 }

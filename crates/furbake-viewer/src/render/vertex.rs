@@ -2,6 +2,11 @@
 //! the WGSL `FurVertex` members (fur.wgsl), and the attribute table below is built from the
 //! struct's own field offsets, so nothing is hand-counted. The tests check every attribute
 //! against the WGSL struct (location and type) through naga.
+//!
+//! Skinning (`JOINTS_0`, `WEIGHTS_0`) is not in the vertex: it is [`SkinWeights`], a storage
+//! buffer indexed by vertex, with one entry (the identity joint) for an unskinned mesh. Most
+//! baked files are unskinned, and their 68-byte vertex is what a large file costs in GPU
+//! memory (on a software GPU, in host memory).
 
 use std::mem::{offset_of, size_of};
 
@@ -22,10 +27,6 @@ pub struct FurVertex {
     pub direction: [f32; 3],
     /// `TEXCOORD_1.y`: 0 shell, 1 fin.
     pub kind: f32,
-    /// `WEIGHTS_0`, renormalised; `[1, 0, 0, 0]` on an unskinned mesh.
-    pub weights: [f32; 4],
-    /// `JOINTS_0`; joint 0 (the identity) on an unskinned mesh.
-    pub joints: [u32; 4],
     /// `_FUR_MASK.y`: the density mask's factor (1 without masks).
     pub density_scale: f32,
     /// `_FUR_MASK.x`: the length mask's factor (1 without masks).
@@ -43,7 +44,7 @@ const fn attr(format: VertexFormat, offset: usize, shader_location: u32) -> Vert
 }
 
 /// Every attribute under its field (and WGSL member) name.
-pub const FIELDS: [(&str, VertexAttribute); 11] = [
+pub const FIELDS: [(&str, VertexAttribute); 9] = [
     (
         "position",
         attr(VertexFormat::Float32x3, offset_of!(FurVertex, position), 0),
@@ -67,14 +68,6 @@ pub const FIELDS: [(&str, VertexAttribute); 11] = [
     (
         "kind",
         attr(VertexFormat::Float32, offset_of!(FurVertex, kind), 6),
-    ),
-    (
-        "weights",
-        attr(VertexFormat::Float32x4, offset_of!(FurVertex, weights), 7),
-    ),
-    (
-        "joints",
-        attr(VertexFormat::Uint32x4, offset_of!(FurVertex, joints), 8),
     ),
     (
         "density_scale",
@@ -137,9 +130,7 @@ pub fn instance_layout() -> VertexBufferLayout<'static> {
 }
 
 impl FurVertex {
-    /// The mesh's vertices in buffer order. An unskinned mesh is skinned by joint 0 (the
-    /// identity) with weight 1; weights are renormalised (glTF wants a sum of 1; exporters
-    /// round), an all-zero row too.
+    /// The mesh's vertices in buffer order.
     pub fn from_mesh(mesh: &ViewMesh) -> Vec<FurVertex> {
         FurVertex::from_mesh_range(mesh, 0..mesh.positions.len())
     }
@@ -148,32 +139,64 @@ impl FurVertex {
     /// chunk at a time).
     pub fn from_mesh_range(mesh: &ViewMesh, range: std::ops::Range<usize>) -> Vec<FurVertex> {
         range
-            .map(|i| {
-                let (w, j) = match (&mesh.weights, &mesh.joints) {
-                    (Some(w), Some(j)) => (w[i], j[i]),
-                    _ => ([1.0, 0.0, 0.0, 0.0], [0; 4]),
-                };
-                let sum: f32 = w.iter().sum();
-                let weights = if sum > 1e-6 {
-                    w.map(|x| x / sum)
-                } else {
-                    [1.0, 0.0, 0.0, 0.0]
-                };
-                FurVertex {
-                    position: mesh.positions[i],
-                    normal: mesh.normals[i],
-                    uv: mesh.uvs[i],
-                    layer: mesh.layers[i],
-                    direction: mesh.directions[i],
-                    kind: mesh.kinds[i],
-                    weights,
-                    joints: j.map(u32::from),
-                    density_scale: mesh.density_scale.as_ref().map_or(1.0, |d| d[i]),
-                    length_scale: mesh.length_scale.as_ref().map_or(1.0, |d| d[i]),
-                    colour_uv: mesh.colour_uvs[i],
-                }
+            .map(|i| FurVertex {
+                position: mesh.positions[i],
+                normal: mesh.normals[i],
+                uv: mesh.uvs[i],
+                layer: mesh.layers[i],
+                direction: mesh.directions[i],
+                kind: mesh.kinds[i],
+                density_scale: mesh.density_scale.as_ref().map_or(1.0, |d| d[i]),
+                length_scale: mesh.length_scale.as_ref().map_or(1.0, |d| d[i]),
+                colour_uv: mesh.colour_uvs[i],
             })
             .collect()
+    }
+}
+
+/// One vertex's skinning, field for field the WGSL `SkinWeights` (fur.wgsl's storage buffer
+/// `skin_weights`, indexed by vertex; an unskinned mesh binds the one entry
+/// [`SkinWeights::UNSKINNED`], which every vertex reads).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SkinWeights {
+    /// `JOINTS_0`.
+    pub joints: [u32; 4],
+    /// `WEIGHTS_0`, renormalised.
+    pub weights: [f32; 4],
+}
+
+impl SkinWeights {
+    /// Joint 0 (the identity an unskinned mesh's joint buffer holds) with weight 1.
+    pub const UNSKINNED: SkinWeights = SkinWeights {
+        joints: [0; 4],
+        weights: [1.0, 0.0, 0.0, 0.0],
+    };
+
+    /// The skinning of vertices `range`, or `None` for an unskinned mesh. Weights are
+    /// renormalised (glTF wants a sum of 1; exporters round), an all-zero row too.
+    pub fn from_mesh_range(
+        mesh: &ViewMesh,
+        range: std::ops::Range<usize>,
+    ) -> Option<Vec<SkinWeights>> {
+        let (Some(w), Some(j)) = (&mesh.weights, &mesh.joints) else {
+            return None;
+        };
+        Some(
+            range
+                .map(|i| {
+                    let sum: f32 = w[i].iter().sum();
+                    SkinWeights {
+                        joints: j[i].map(u32::from),
+                        weights: if sum > 1e-6 {
+                            w[i].map(|x| x / sum)
+                        } else {
+                            SkinWeights::UNSKINNED.weights
+                        },
+                    }
+                })
+                .collect(),
+        )
     }
 }
 
@@ -198,7 +221,6 @@ mod tests {
                 Ty::F32(2) => VertexFormat::Float32x2,
                 Ty::F32(3) => VertexFormat::Float32x3,
                 Ty::F32(4) => VertexFormat::Float32x4,
-                Ty::U32(4) => VertexFormat::Uint32x4,
                 other => panic!("{name}: no vertex format for {other:?}"),
             };
             assert_eq!(a.format, format, "{name}");
@@ -215,8 +237,8 @@ mod tests {
         assert_eq!(end, size_of::<FurVertex>() as u64);
         assert_eq!(
             size_of::<FurVertex>(),
-            25 * 4,
-            "100 bytes a vertex: 23 floats, and the colour UV"
+            17 * 4,
+            "68 bytes a vertex: 17 floats (skinning is in its own buffer)"
         );
         // The instance layer's location is free in the vertex struct.
         assert!(ATTRIBUTES
@@ -225,22 +247,43 @@ mod tests {
     }
 
     #[test]
-    fn an_unskinned_mesh_gets_the_identity_joint_and_renormalised_weights() {
+    fn an_unskinned_mesh_has_no_skin_weights_and_a_skinned_one_renormalised_weights() {
         let mut m = crate::mesh::synthetic_sphere(&crate::mesh::SyntheticSphere {
             shells: 2,
             ..Default::default()
         });
         let v = FurVertex::from_mesh(&m);
         assert_eq!(v.len(), m.positions.len());
-        assert_eq!((v[5].weights, v[5].joints), ([1.0, 0.0, 0.0, 0.0], [0; 4]));
         assert_eq!((v[5].position, v[5].layer), (m.positions[5], m.layers[5]));
         let n = m.positions.len();
+        assert_eq!(SkinWeights::from_mesh_range(&m, 0..n), None);
         m.weights = Some(vec![[2.0, 2.0, 0.0, 0.0]; n]);
         m.joints = Some(vec![[0, 1, 0, 0]; n]);
-        let v = FurVertex::from_mesh(&m);
+        m.weights.as_mut().unwrap()[1] = [0.0; 4];
+        let s = SkinWeights::from_mesh_range(&m, 0..n).unwrap();
+        assert_eq!(s.len(), n);
         assert_eq!(
-            (v[0].weights, v[0].joints),
+            (s[0].weights, s[0].joints),
             ([0.5, 0.5, 0.0, 0.0], [0, 1, 0, 0])
         );
+        assert_eq!(s[1].weights, SkinWeights::UNSKINNED.weights);
+    }
+
+    #[test]
+    fn skin_weights_match_the_wgsl_struct() {
+        let module = wgsl_reflect::render_module();
+        let (members, size) = wgsl_reflect::struct_layout(&module, "SkinWeights");
+        assert_eq!(size as usize, size_of::<SkinWeights>());
+        assert_eq!(
+            members,
+            vec![
+                ("joints".to_string(), offset_of!(SkinWeights, joints) as u32),
+                (
+                    "weights".to_string(),
+                    offset_of!(SkinWeights, weights) as u32
+                ),
+            ]
+        );
+        assert_eq!(size_of::<SkinWeights>(), 32);
     }
 }
