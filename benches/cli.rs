@@ -17,7 +17,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use furbake_core::{demo, mesh::Mesh};
+use furbake_core::demo;
+
+mod support;
+use support::{median, run_timed, write_glb};
 
 struct Case {
     label: &'static str,
@@ -53,84 +56,6 @@ const CASES: [Case; 4] = [
     },
 ];
 
-/// A plain GLB of `mesh`: POSITION, NORMAL, TEXCOORD_0, u32 indices.
-fn write_glb(mesh: &Mesh, path: &Path) {
-    let mut bin: Vec<u8> = Vec::new();
-    let mut views = Vec::new();
-    let mut push = |bytes: &[u8], target: u32| {
-        views.push(format!(
-            r#"{{"buffer":0,"byteOffset":{},"byteLength":{},"target":{target}}}"#,
-            bin.len(),
-            bytes.len()
-        ));
-        bin.extend_from_slice(bytes);
-        while bin.len() % 4 != 0 {
-            bin.push(0);
-        }
-    };
-    let n = mesh.positions.len();
-    let normals = mesh.normals.as_ref().expect("demo meshes have normals");
-    let uvs = mesh.uvs.as_ref().expect("demo meshes have UVs");
-    push(bytemuck::cast_slice(&mesh.positions), 34962);
-    push(bytemuck::cast_slice(normals), 34962);
-    push(bytemuck::cast_slice(uvs), 34962);
-    push(bytemuck::cast_slice(&mesh.indices), 34963);
-    let (lo, hi) = mesh.positions.iter().fold(
-        ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
-        |(lo, hi), p| {
-            (
-                [lo[0].min(p.x), lo[1].min(p.y), lo[2].min(p.z)],
-                [hi[0].max(p.x), hi[1].max(p.y), hi[2].max(p.z)],
-            )
-        },
-    );
-    let json = format!(
-        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
-"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2}},"indices":3}}]}}],
-"accessors":[{{"bufferView":0,"componentType":5126,"count":{n},"type":"VEC3","min":{lo:?},"max":{hi:?}}},
-{{"bufferView":1,"componentType":5126,"count":{n},"type":"VEC3"}},
-{{"bufferView":2,"componentType":5126,"count":{n},"type":"VEC2"}},
-{{"bufferView":3,"componentType":5125,"count":{},"type":"SCALAR"}}],
-"bufferViews":[{}],"buffers":[{{"byteLength":{}}}]}}"#,
-        mesh.indices.len(),
-        views.join(","),
-        bin.len()
-    );
-    let mut json = json.into_bytes();
-    while json.len() % 4 != 0 {
-        json.push(b' ');
-    }
-    let total = 12 + 8 + json.len() + 8 + bin.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    std::fs::write(path, out).unwrap();
-}
-
-/// Wall time and peak RSS (bytes) of a child process, from `wait4`.
-fn run_timed(cmd: &mut Command) -> (Duration, u64) {
-    let t = Instant::now();
-    let child = cmd.spawn().expect("furbake starts");
-    let mut status = 0;
-    // SAFETY: zeroed rusage is a valid out-parameter; the pid is our child's.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
-    let elapsed = t.elapsed();
-    assert_eq!(pid, child.id() as i32, "wait4");
-    assert!(
-        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
-        "the bake failed: {cmd:?}"
-    );
-    (elapsed, usage.ru_maxrss as u64 * 1024)
-}
-
 /// A user-space copy (1 MiB reads and writes) and fsync: the cost of writing the bytes once.
 fn copy_synced(from: &Path, to: &Path) -> Duration {
     let t = Instant::now();
@@ -146,11 +71,6 @@ fn copy_synced(from: &Path, to: &Path) -> Duration {
     }
     dst.sync_all().unwrap();
     t.elapsed()
-}
-
-fn median<T: PartialOrd + Copy>(mut v: Vec<T>) -> T {
-    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    v[v.len() / 2]
 }
 
 fn bake_command(exe: &Path, input: &Path, output: &Path, shells: u32) -> Command {

@@ -33,6 +33,8 @@ pub struct Sources {
     pub bench: Table,
     /// The whole-process bench (`cargo bench --bench cli`).
     pub bench_cli: Table,
+    /// The whole-process preview bench (`cargo bench --bench view`).
+    pub bench_view: Table,
     /// The LOD switches (`lod_switch.csv`).
     pub lod_switch: Table,
 }
@@ -52,6 +54,7 @@ impl Sources {
             seams: t("stability_seams.csv")?,
             bench: t("bench_bake.csv")?,
             bench_cli: t("bench_cli.csv")?,
+            bench_view: t("bench_view.csv")?,
             lod_switch: t("lod_switch.csv")?,
         })
     }
@@ -79,6 +82,7 @@ pub fn blocks(s: &Sources) -> anyhow::Result<BTreeMap<&'static str, String>> {
     b.insert("bench-findings", bench_findings(s, false)?);
     b.insert("readme-bench", bench_findings(s, true)?);
     b.insert("readme-bench-cli", bench_cli_findings(s)?);
+    b.insert("readme-bench-view", bench_view_findings(s)?);
     Ok(b.into_iter().map(|(k, v)| (k, wrap(&v, 100))).collect())
 }
 
@@ -1264,6 +1268,55 @@ fn bench_cli_findings(s: &Sources) -> anyhow::Result<String> {
             );
         }
         text += ".";
+    }
+    Ok(text)
+}
+
+fn bench_view_findings(s: &Sources) -> anyhow::Result<String> {
+    let t = &s.bench_view;
+    anyhow::ensure!(!t.rows.is_empty(), "bench_view.csv has no rows");
+    let f = |r: usize, c: &str| t.get::<f64>(r, c);
+    let rows = 0..t.rows.len();
+    // The process's own memory, whatever the file: the smallest file's peak.
+    let smallest = rows
+        .clone()
+        .min_by(|&a, &b| {
+            f(a, "file_bytes")
+                .unwrap_or(0.0)
+                .total_cmp(&f(b, "file_bytes").unwrap_or(0.0))
+        })
+        .expect("rows");
+    let largest = rows
+        .clone()
+        .max_by(|&a, &b| {
+            f(a, "file_bytes")
+                .unwrap_or(0.0)
+                .total_cmp(&f(b, "file_bytes").unwrap_or(0.0))
+        })
+        .expect("rows");
+    let fixed = f(smallest, "peak_rss_bytes")?;
+    let mut text = format!(
+        "Previewing (`cargo bench --bench view`, `docs/bench_view.csv`: the whole `furbake view FILE \
+         --screenshot` process at 64 × 64 on lavapipe, medians of {:.0} runs): the {} file of \
+         {} vertices × {:.0} shells peaks at {:.2} × its size ({}) in {:.2} s. On lavapipe the \
+         GPU's buffers are host memory and count in that; the process alone peaks at {} (on the \
+         {} file).",
+        f(largest, "runs")?,
+        mb(f(largest, "file_bytes")?),
+        thousands(f(largest, "input_vertices")? as u64),
+        f(largest, "shells")?,
+        f(largest, "rss_over_file")?,
+        mb(f(largest, "peak_rss_bytes")?),
+        f(largest, "view_ms")? / 1e3,
+        mb(fixed),
+        mb(f(smallest, "file_bytes")?),
+    );
+    if t.column("baseline_ms").is_ok() {
+        text += &format!(
+            " The baseline build in the same runs: {:.2} × in {:.2} s.",
+            f(largest, "baseline_rss_over_file")?,
+            f(largest, "baseline_ms")? / 1e3
+        );
     }
     Ok(text)
 }
