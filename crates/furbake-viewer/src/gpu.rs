@@ -78,10 +78,12 @@ impl Gpu {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("furbake-viewer"),
             required_features: wgpu::Features::empty(),
-            // The merged vertex buffer of a large bake is over the default 256 MiB: ask for
-            // the adapter's own buffer limits.
+            // The merged vertex buffer of a large bake is over the default 256 MiB, and a large
+            // skinned bake's skin weights (32 bytes a vertex) over the default 128 MiB storage
+            // binding: ask for the adapter's own limits.
             required_limits: wgpu::Limits {
                 max_buffer_size: adapter.limits().max_buffer_size,
+                max_storage_buffer_binding_size: adapter.limits().max_storage_buffer_binding_size,
                 ..wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits())
             },
             ..Default::default()
