@@ -213,9 +213,9 @@ pub fn read_float_attr<const N: usize>(
     let data = buffers.view(&view)?;
     let size = accessor.data_type().size();
     let stride = view.stride().unwrap_or(accessor.size());
-    let normalized = accessor.normalized();
+    let (data_type, normalized) = (accessor.data_type(), accessor.normalized());
     let decode = |b: &[u8]| -> f32 {
-        match (accessor.data_type(), normalized) {
+        match (data_type, normalized) {
             (DataType::F32, _) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
             (DataType::I8, true) => (b[0] as i8 as f32 / 127.0).max(-1.0),
             (DataType::U8, true) => b[0] as f32 / 255.0,
@@ -228,13 +228,26 @@ pub fn read_float_attr<const N: usize>(
             (DataType::U32, _) => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
         }
     };
-    let out = (0..accessor.count())
-        .map(|i| {
-            let e = accessor.offset() + i * stride;
-            std::array::from_fn(|c| decode(&data[e + c * size..e + (c + 1) * size]))
-        })
-        .collect();
-    Ok(Some((out, accessor.data_type() != DataType::F32)))
+    let (first, count) = (accessor.offset(), accessor.count());
+    let out = if data_type == DataType::F32 && stride == 4 * N {
+        // Tightly packed floats, the common case: element by element without the dispatch.
+        data[first..first + count * stride]
+            .chunks_exact(stride)
+            .map(|e| {
+                std::array::from_fn(|c| {
+                    f32::from_le_bytes([e[4 * c], e[4 * c + 1], e[4 * c + 2], e[4 * c + 3]])
+                })
+            })
+            .collect()
+    } else {
+        (0..count)
+            .map(|i| {
+                let e = first + i * stride;
+                std::array::from_fn(|c| decode(&data[e + c * size..e + (c + 1) * size]))
+            })
+            .collect()
+    };
+    Ok(Some((out, data_type != DataType::F32)))
 }
 
 /// `JOINTS_0`, stored as unsigned bytes or shorts (glTF allows no other).
