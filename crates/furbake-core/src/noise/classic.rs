@@ -5,6 +5,7 @@
 use std::f64::consts::TAU;
 
 use noise::{NoiseFn, Value};
+use rayon::prelude::*;
 
 use super::texture::NoiseTexture;
 
@@ -13,7 +14,9 @@ pub fn generate(size: u32, frequency: f32, seed: u32) -> NoiseTexture {
     // A circle of circumference `frequency` lattice units per axis: one noise cell per
     // `size / frequency` texels, and the texture wraps exactly.
     let radius = frequency as f64 / TAU;
+    // Texels are independent: sampled in parallel, in order.
     let mut values: Vec<(f64, u32)> = (0..size * size)
+        .into_par_iter()
         .map(|i| {
             let (x, y) = (i % size, i / size);
             let (u, v) = (x as f64 / size as f64 * TAU, y as f64 / size as f64 * TAU);
@@ -27,7 +30,7 @@ pub fn generate(size: u32, frequency: f32, seed: u32) -> NoiseTexture {
         })
         .collect();
     // Equalise by rank; ties broken by texel index so the result is deterministic.
-    values.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    values.par_sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut rgba = vec![0u8; (size * size * 4) as usize];
     let last = (values.len() - 1).max(1) as f64;
     for (rank, &(_, texel)) in values.iter().enumerate() {

@@ -5,6 +5,7 @@
 use std::f64::consts::TAU;
 
 use noise::{NoiseFn, Perlin};
+use rayon::prelude::*;
 
 use super::texture::NoiseTexture;
 
@@ -30,7 +31,9 @@ pub fn generate(size: u32, frequency: f32, seed: u32) -> NoiseTexture {
     let cells = (frequency.round() as u32).clamp(1, size);
     let clumps = Perlin::new(seed ^ 0x5EED);
     let clump_radius = 4.0 / TAU; // four clumps across the texture
+                                  // Strands and texels are each independent of the others: computed in parallel, in order.
     let strands: Vec<Strand> = (0..cells * cells)
+        .into_par_iter()
         .map(|c| {
             let (cx, cy) = (c % cells, c / cells);
             // Anywhere in its cell: strands may crowd or leave gaps, as real fur does; each
@@ -54,38 +57,42 @@ pub fn generate(size: u32, frequency: f32, seed: u32) -> NoiseTexture {
 
     let scale = cells as f32 / size as f32;
     let mut rgba = vec![0u8; (size * size * 4) as usize];
-    for y in 0..size {
-        for x in 0..size {
-            // Texel centre in cell units.
-            let p = ((x as f32 + 0.5) * scale, (y as f32 + 0.5) * scale);
-            let (cx, cy) = (p.0.floor() as i64, p.1.floor() as i64);
-            let mut best: Option<(f32, &Strand)> = None;
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let (nx, ny) = (cx + dx, cy + dy);
-                    let wrapped = (nx.rem_euclid(cells as i64), ny.rem_euclid(cells as i64));
-                    let s = &strands[(wrapped.1 * cells as i64 + wrapped.0) as usize];
-                    // The neighbour's centre, unwrapped next to this cell.
-                    let centre = (
-                        s.centre.0 + (nx - wrapped.0) as f32,
-                        s.centre.1 + (ny - wrapped.1) as f32,
-                    );
-                    let d = ((p.0 - centre.0).powi(2) + (p.1 - centre.1).powi(2)).sqrt();
-                    if best.is_none_or(|(bd, _)| d < bd) {
-                        best = Some((d, s));
+    let row_bytes = size as usize * 4;
+    rgba.par_chunks_mut(row_bytes)
+        .enumerate()
+        .for_each(|(y, row)| {
+            let y = y as u32;
+            for x in 0..size {
+                // Texel centre in cell units.
+                let p = ((x as f32 + 0.5) * scale, (y as f32 + 0.5) * scale);
+                let (cx, cy) = (p.0.floor() as i64, p.1.floor() as i64);
+                let mut best: Option<(f32, &Strand)> = None;
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let (nx, ny) = (cx + dx, cy + dy);
+                        let wrapped = (nx.rem_euclid(cells as i64), ny.rem_euclid(cells as i64));
+                        let s = &strands[(wrapped.1 * cells as i64 + wrapped.0) as usize];
+                        // The neighbour's centre, unwrapped next to this cell.
+                        let centre = (
+                            s.centre.0 + (nx - wrapped.0) as f32,
+                            s.centre.1 + (ny - wrapped.1) as f32,
+                        );
+                        let d = ((p.0 - centre.0).powi(2) + (p.1 - centre.1).powi(2)).sqrt();
+                        if best.is_none_or(|(bd, _)| d < bd) {
+                            best = Some((d, s));
+                        }
                     }
                 }
+                let (d, s) = best.expect("3x3 neighbourhood is never empty");
+                let dist = (d / STRAND_RADIUS).min(1.0);
+                let h = if dist < 1.0 { s.height } else { 0.0 };
+                let mask = h * (1.0 - dist);
+                let i = x as usize * 4;
+                // Grey RGB (the height) so a stock viewer's base colour is only shaded, not tinted.
+                let h8 = unorm(h);
+                row[i..i + 4].copy_from_slice(&[h8, h8, h8, unorm(mask)]);
             }
-            let (d, s) = best.expect("3x3 neighbourhood is never empty");
-            let dist = (d / STRAND_RADIUS).min(1.0);
-            let h = if dist < 1.0 { s.height } else { 0.0 };
-            let mask = h * (1.0 - dist);
-            let i = ((y * size + x) * 4) as usize;
-            // Grey RGB (the height) so a stock viewer's base colour is only shaded, not tinted.
-            let h8 = unorm(h);
-            rgba[i..i + 4].copy_from_slice(&[h8, h8, h8, unorm(mask)]);
-        }
-    }
+        });
     NoiseTexture { size, rgba }
 }
 
