@@ -14,7 +14,8 @@ use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
 use bevy::tasks::ConditionalSendFuture;
 use furbake_core::format::{Attribute, FurPrimitive as FurRecord, Primitives};
-use furbake_core::inspect::read::{index_list, mesh_extras, read_float_attr};
+use furbake_core::inspect::read::{index_list, mesh_extras, read_float_attr, read_joints};
+use furbake_core::load::buffers::Buffers;
 use furbake_core::FurExtras;
 use gltf as gltf_types;
 
@@ -182,6 +183,8 @@ pub fn fur_mesh(
         ));
     }
     let mut mesh = Mesh::new(PrimitiveTopology::TriangleList, usages);
+    let raw = buffers;
+    let buffers = &Buffers::borrowed(raw);
     for attribute in Attribute::ALL {
         let Mapping::Vertex(bevy_attribute, _) = mapping(attribute) else {
             continue;
@@ -193,10 +196,9 @@ pub fn fur_mesh(
         let name = attribute.name();
         let semantic = attribute.semantic();
         let values = match attribute {
-            Attribute::Joints0 => primitive
-                .reader(|b| buffers.get(b.index()).map(Vec::as_slice))
-                .read_joints(0)
-                .map(|j| VertexAttributeValues::Uint16x4(j.into_u16().collect())),
+            Attribute::Joints0 => read_joints(primitive, buffers)
+                .map_err(|e| format!("{name}: {e}"))?
+                .map(VertexAttributeValues::Uint16x4),
             Attribute::Position | Attribute::Normal => {
                 read_float_attr::<3>(primitive, semantic, buffers)
                     .map_err(|e| format!("{name}: {e}"))?
@@ -239,7 +241,7 @@ pub fn fur_mesh(
         None => (0..mesh.count_vertices() as u32).collect(),
     };
     mesh.insert_indices(Indices::U32(indices));
-    let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+    let reader = primitive.reader(|b| raw.get(b.index()).map(Vec::as_slice));
     let targets = reader.read_morph_targets();
     if targets.len() != 0 {
         mesh.set_morph_targets(

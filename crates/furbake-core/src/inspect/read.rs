@@ -194,7 +194,7 @@ pub(super) fn read_rig(
 pub fn read_float_attr<const N: usize>(
     primitive: &gltf::Primitive,
     semantic: Semantic,
-    buffers: &Buffers,
+    buffers: &Buffers<'_>,
 ) -> std::result::Result<Option<(Vec<[f32; N]>, bool)>, String> {
     use gltf::accessor::DataType;
     let Some(accessor) = primitive.get(&semantic) else {
@@ -253,7 +253,7 @@ pub fn read_float_attr<const N: usize>(
 /// `JOINTS_0`, stored as unsigned bytes or shorts (glTF allows no other).
 pub fn read_joints(
     primitive: &gltf::Primitive,
-    buffers: &Buffers,
+    buffers: &Buffers<'_>,
 ) -> std::result::Result<Option<Vec<[u16; 4]>>, String> {
     use gltf::accessor::DataType;
     let semantic = Attribute::Joints0.semantic();
@@ -282,7 +282,7 @@ pub fn mesh_extras(mesh: &gltf::Mesh) -> std::result::Result<Option<FurExtras>, 
 /// An index list, as `u32`.
 pub fn index_list(
     accessor: gltf::Accessor,
-    buffers: &Buffers,
+    buffers: &Buffers<'_>,
     what: &str,
 ) -> std::result::Result<Vec<u32>, String> {
     use gltf::accessor::DataType;
@@ -387,7 +387,7 @@ pub(super) fn image_headers(
 pub(super) fn read_v1(
     path: &Path,
     gltf: &gltf::Gltf,
-    buffers: &Buffers,
+    buffers: &Buffers<'_>,
     mesh: gltf::Mesh,
     extras: FurExtras,
     file_bytes: u64,
@@ -655,7 +655,7 @@ struct Looks {
 fn read_looks_v1(
     p: &V1Parts,
     extras: &FurExtras,
-    buffers: &Buffers,
+    buffers: &Buffers<'_>,
     base_dir: &Path,
 ) -> std::result::Result<Looks, String> {
     let mut undecodable = Vec::new();

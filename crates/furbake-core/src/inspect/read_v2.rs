@@ -94,7 +94,7 @@ fn colour_set(p: &gltf::Primitive) -> Option<u32> {
 pub fn read(
     path: &Path,
     gltf: &gltf::Gltf,
-    buffers: &Buffers,
+    buffers: &Buffers<'_>,
     file_bytes: u64,
 ) -> Result<BakedFile> {
     let bad = |message: String| Error::Gltf {

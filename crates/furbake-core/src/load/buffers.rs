@@ -22,8 +22,8 @@ use crate::format::GLB_MAX_BYTES;
 /// Every buffer of a document at its declared length. The bytes of each view outside the
 /// streamed set are in memory; a streamed view's bytes are read from disk by [`Buffers::view`]
 /// (in [`Buffers::slices`] they are zero, unless another view shares them).
-pub struct Buffers {
-    data: Vec<Vec<u8>>,
+pub struct Buffers<'a> {
+    data: Cow<'a, [Vec<u8>]>,
     /// By view index: where a streamed view lies in its file.
     on_disk: Vec<Option<DiskRange>>,
 }
@@ -43,11 +43,21 @@ enum Source {
     Disk(DiskRange),
 }
 
-impl Buffers {
+impl Buffers<'static> {
     /// Buffers already read whole.
-    pub fn in_memory(data: Vec<Vec<u8>>) -> Buffers {
+    pub fn in_memory(data: Vec<Vec<u8>>) -> Buffers<'static> {
         Buffers {
-            data,
+            data: Cow::Owned(data),
+            on_disk: Vec::new(),
+        }
+    }
+}
+
+impl<'a> Buffers<'a> {
+    /// Buffers another loader read whole (Bevy's glTF loader hands its own).
+    pub fn borrowed(data: &'a [Vec<u8>]) -> Buffers<'a> {
+        Buffers {
+            data: Cow::Borrowed(data),
             on_disk: Vec::new(),
         }
     }
@@ -88,7 +98,7 @@ impl Buffers {
 pub fn read_streamed(
     path: &Path,
     streamed: impl FnOnce(&gltf::Gltf) -> Vec<usize>,
-) -> Result<(gltf::Gltf, Buffers)> {
+) -> Result<(gltf::Gltf, Buffers<'static>)> {
     let bad = |message: String| Error::Gltf {
         path: path.into(),
         message,
@@ -251,7 +261,7 @@ fn load(
     gltf: &gltf::Gltf,
     sources: Vec<Source>,
     streamed: &[usize],
-) -> std::result::Result<Buffers, String> {
+) -> std::result::Result<Buffers<'static>, String> {
     let mut on_disk = vec![None; gltf.views().len()];
     let mut data = Vec::with_capacity(sources.len());
     for (index, source) in sources.into_iter().enumerate() {
@@ -295,7 +305,10 @@ fn load(
         }
         data.push(bytes);
     }
-    Ok(Buffers { data, on_disk })
+    Ok(Buffers {
+        data: Cow::Owned(data),
+        on_disk,
+    })
 }
 
 #[cfg(unix)]
