@@ -201,6 +201,16 @@ pub fn read_float_attr<const N: usize>(
         return Ok(None);
     };
     check_accessor(&accessor, buffers.slices(), "fur primitive")?;
+    // glTF: every attribute of a primitive has the same count (the merged arrays line up).
+    if let Some(positions) = primitive.get(&Semantic::Positions) {
+        if positions.count() != accessor.count() {
+            return Err(format!(
+                "{semantic:?} has {} elements, POSITION has {}",
+                accessor.count(),
+                positions.count()
+            ));
+        }
+    }
     if accessor.dimensions().multiplicity() != N {
         return Err(format!(
             "{semantic:?}: {:?} elements, expected {N} components",

@@ -84,3 +84,30 @@ fn streamed_views(gltf: &gltf::Gltf) -> Vec<usize> {
     streamed.retain(|v| !kept.contains(v));
     streamed
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+
+    /// What the `baked` fuzz target found (`tests/data/fuzz/`), with the message each must now
+    /// give.
+    const FINDINGS: [(&str, &str); 1] = [
+        // A _FUR accessor shorter than POSITION: the merged arrays did not line up, and the
+        // format rules indexed past the end.
+        ("attribute_count.glb", "has 24 elements, POSITION has 48"),
+    ];
+
+    #[test]
+    fn fuzz_findings_are_clear_errors_not_panics() {
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz");
+        for (name, fragment) in FINDINGS {
+            let path = dir.join(name);
+            let message = match super::read_baked(&path) {
+                Ok(f) => panic!("{name} reads, with {:?}", crate::inspect::check_baked(&f)),
+                Err(e) => e.to_string(),
+            };
+            assert!(message.contains(fragment), "{name}: {message}");
+            assert!(message.contains(name), "{name}: {message}");
+        }
+    }
+}
