@@ -10,7 +10,8 @@
 //! in the same runs. 1 M × 128 shells (~11 GiB, twice on disk with its copy) runs only with
 //! `FURBAKE_BENCH_HUGE=1`. `FURBAKE_BENCH_DIR` picks the folder (default `target/bench-cli`;
 //! it must be on a real disk, like a user's output). `FURBAKE_BENCH_ONLY=VERTS,SHELLS` runs one
-//! case, `FURBAKE_BENCH_RUNS=N` sets the repeats.
+//! case, `FURBAKE_BENCH_RUNS=N` sets the repeats. `FURBAKE_BENCH_KEEP=1` leaves the input GLBs
+//! (`sphere_<label>.glb`) in that folder, to profile a bake by hand.
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -168,6 +169,7 @@ fn main() {
     let exe = PathBuf::from(env!("CARGO_BIN_EXE_furbake"));
     let baseline = std::env::var_os("FURBAKE_BENCH_BASELINE").map(PathBuf::from);
     let huge = std::env::var_os("FURBAKE_BENCH_HUGE").is_some();
+    let keep_inputs = std::env::var_os("FURBAKE_BENCH_KEEP").is_some();
     let only: Option<(String, u32)> = std::env::var("FURBAKE_BENCH_ONLY").ok().and_then(|s| {
         let (v, n) = s.split_once(',')?;
         Some((v.to_string(), n.parse().ok()?))
@@ -307,7 +309,9 @@ fn main() {
                 over(r)
             );
         }
-        let _ = std::fs::remove_file(&input);
+        if !keep_inputs {
+            let _ = std::fs::remove_file(&input);
+        }
     }
     if let Some(path) = std::env::var_os("FURBAKE_BENCH_CSV") {
         std::fs::write(&path, csv).unwrap();

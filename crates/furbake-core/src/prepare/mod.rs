@@ -50,15 +50,19 @@ pub fn prepare_with(
     }
     // The welded positions before the fur UVs split vertices, for the normals and the fur UVs
     // (computed once, when either needs them).
-    let mut welded: Option<(Vec<u32>, usize)> = None;
-    let mut weld_once = |mesh: &Mesh| {
-        welded
-            .get_or_insert_with(|| weld::position_groups(&mesh.positions, mesh.diagonal()))
-            .clone()
-    };
+    let mut welded: Option<weld::Weld> = None;
+    let needs_weld = mesh.normals.is_none()
+        || fur_tile.is_some()
+        || mesh
+            .normals
+            .as_ref()
+            .is_some_and(|n| n.iter().any(|v| v.try_normalize().is_none()));
+    if needs_weld {
+        welded = Some(weld::weld(&mesh.positions, mesh.diagonal()));
+    }
     if mesh.normals.is_none() {
-        let (groups, count) = weld_once(&mesh);
-        mesh.normals = Some(normals::angle_weighted_welded(&mesh, &groups, count));
+        let w = welded.as_ref().expect("welded when a stage needs it");
+        mesh.normals = Some(normals::angle_weighted_welded(&mesh, &w.groups, w.count));
     } else if mesh
         .normals
         .as_ref()
@@ -66,8 +70,8 @@ pub fn prepare_with(
     {
         // NORMAL must be unit length: zero or non-finite authored normals take the computed
         // angle-weighted normal; the others stay as authored.
-        let (groups, count) = weld_once(&mesh);
-        let computed = normals::angle_weighted_welded(&mesh, &groups, count);
+        let w = welded.as_ref().expect("welded when a stage needs it");
+        let computed = normals::angle_weighted_welded(&mesh, &w.groups, w.count);
         for (v, c) in mesh
             .normals
             .as_mut()
@@ -80,14 +84,25 @@ pub fn prepare_with(
             }
         }
     }
+    // For every vertex from here on, the welded vertex it copies (None: itself).
+    let mut origin: Option<Vec<u32>> = None;
     if let Some(tile) = fur_tile {
         // After the normals (a split vertex keeps its smooth normal), before meshopt.
         let tile = tile(mesh.diagonal());
-        let (groups, _) = weld_once(&mesh);
-        fur_uv::apply_welded(&mut mesh, tile, &groups);
+        let w = welded.as_ref().expect("welded when a stage needs it");
+        origin = Some(fur_uv::apply_welded(&mut mesh, tile, &w.groups).origin);
     }
-    optimize::optimize(&mut mesh);
-    let (groups, group_count) = weld::position_groups(&mesh.positions, mesh.diagonal());
+    let kept = optimize::optimize(&mut mesh);
+    let origin: Vec<u32> = match origin {
+        Some(o) => kept.iter().map(|&k| o[k as usize]).collect(),
+        None => kept,
+    };
+    // The final weld: carried over from the first when that one's order never mattered (the
+    // same groups, found without a second search), searched again otherwise.
+    let (groups, group_count) = match &welded {
+        Some(w) => w.carried(&mesh.positions, &origin, mesh.diagonal()),
+        None => weld::position_groups(&mesh.positions, mesh.diagonal()),
+    };
     let directions = weld::fur_directions(&mesh, &groups, group_count);
     Ok(PreparedMesh {
         mesh,

@@ -6,7 +6,8 @@ use crate::mesh::Mesh;
 /// How much vertex-cache efficiency the overdraw pass may give up (meshopt's usual 1.05).
 const OVERDRAW_THRESHOLD: f32 = 1.05;
 
-pub fn optimize(mesh: &mut Mesh) {
+/// Returns, for every vertex of the optimised mesh, the vertex of the input it is.
+pub fn optimize(mesh: &mut Mesh) -> Vec<u32> {
     let vertex_count = mesh.positions.len();
     let mut indices = meshopt::optimize_vertex_cache(&mesh.indices, vertex_count);
     let positions: &[u8] = bytemuck::cast_slice(&mesh.positions);
@@ -49,6 +50,13 @@ pub fn optimize(mesh: &mut Mesh) {
             apply(v, &remap, used);
         }
     }
+    let mut kept = vec![0u32; used];
+    for (old, &new) in remap.iter().enumerate() {
+        if new != u32::MAX {
+            kept[new as usize] = old as u32;
+        }
+    }
+    kept
 }
 
 /// Vertex fetch order: vertices renumbered in order of first use, unused ones dropped

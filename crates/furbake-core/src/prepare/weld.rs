@@ -26,66 +26,173 @@ pub const WELD_TOLERANCE: f32 = 1e-5;
 /// found there are ranked by the rule's order (cell offset, then creation), so the result is
 /// the rule's exactly.
 pub fn position_groups(positions: &[Vec3], diagonal: f32) -> (Vec<u32>, usize) {
+    let w = weld(positions, diagonal);
+    (w.groups, w.count)
+}
+
+/// [`position_groups`] with what it found about the positions: which groups could come out
+/// differently with the positions in another order.
+#[derive(Debug, Clone)]
+pub struct Weld {
+    pub groups: Vec<u32>,
+    pub count: usize,
+    /// The tolerance it welded with.
+    eps: f32,
+    /// Per group: it is one exact position (bit for bit) with no other position in the cells
+    /// around it. Such a group is the same group whatever the order of the positions, and the
+    /// positions of the other groups never see it ([`Weld::carried`]).
+    alone: Vec<bool>,
+}
+
+/// The tolerance of a weld over a bounding box of this diagonal.
+fn tolerance(diagonal: f32) -> f32 {
+    (diagonal * WELD_TOLERANCE).max(f32::MIN_POSITIVE)
+}
+
+/// [`position_groups`], with [`Weld`]'s record of the groups that are alone.
+pub fn weld(positions: &[Vec3], diagonal: f32) -> Weld {
+    weld_with(positions, tolerance(diagonal))
+}
+
+/// One listed position of a coarse cell: a group's first position, or another position of a
+/// group (listed once per exact value, to tell which groups are alone).
+#[derive(Clone, Copy)]
+struct Listed {
+    position: Vec3,
+    cell: [i64; 3],
+    group: u32,
+    first: bool,
+    next: u32,
+}
+
+fn weld_with(positions: &[Vec3], eps: f32) -> Weld {
     const END: u32 = u32::MAX;
-    let eps = (diagonal * WELD_TOLERANCE).max(f32::MIN_POSITIVE);
     let cell = |p: Vec3| -> [i64; 3] { (p / eps).floor().to_array().map(|c| c as i64) };
-    // Each coarse cell holds its groups as a list threaded through `next` (first and last
-    // group), in order of creation: no allocation per cell. The hasher only speeds the
-    // lookups; it cannot change the result.
+    let bits = |p: Vec3| p.to_array().map(f32::to_bits);
+    // Each coarse cell holds its listed positions as a list threaded through `next` (first and
+    // last), in order of listing: no allocation per cell. The hasher only speeds the lookups;
+    // it cannot change the result.
     let mut grid: HashMap<(i64, i64, i64), (u32, u32), FixedState> =
         HashMap::with_capacity_and_hasher(positions.len() / 2, FixedState::default());
-    let mut next: Vec<u32> = Vec::new();
-    // Per group: its first position and that position's fine cell.
-    let mut representative: Vec<(Vec3, [i64; 3])> = Vec::new();
+    let mut listed: Vec<Listed> = Vec::new();
+    let mut alone: Vec<bool> = Vec::new();
     let mut groups = Vec::with_capacity(positions.len());
     for &p in positions {
         let c = cell(p);
+        let b = bits(p);
         // The two coarse cells per axis that hold fine cells c - 1 ..= c + 1.
         let lo = c.map(|c| c.saturating_sub(1).div_euclid(2));
         // (rank in the rule's order, group)
         let mut best: Option<(u32, u32)> = None;
+        let mut seen = false;
+        let mut neighbour = !p.is_finite();
         for z in [lo[2], lo[2].saturating_add(1)] {
             for y in [lo[1], lo[1].saturating_add(1)] {
                 for x in [lo[0], lo[0].saturating_add(1)] {
-                    let Some(&(first, _)) = grid.get(&(x, y, z)) else {
+                    let Some(&(head, _)) = grid.get(&(x, y, z)) else {
                         continue;
                     };
-                    let mut g = first;
-                    while g != END {
-                        let (q, qc) = representative[g as usize];
-                        let near = (0..3).all(|k| qc[k].abs_diff(c[k]) <= 1);
-                        if near && q.distance(p) <= eps {
+                    let mut e = head;
+                    while e != END {
+                        let l = listed[e as usize];
+                        e = l.next;
+                        let near = (0..3).all(|k| l.cell[k].abs_diff(c[k]) <= 1);
+                        if !near {
+                            continue;
+                        }
+                        if bits(l.position) == b {
+                            seen = true;
+                        } else {
+                            neighbour = true;
+                            alone[l.group as usize] = false;
+                        }
+                        if l.first && l.position.distance(p) <= eps {
                             // 0..=2 per axis: the offset -1..=1 of the rule's loops.
-                            let d = [0, 1, 2].map(|k| (qc[k].wrapping_sub(c[k]) + 1) as u32);
+                            let d = [0, 1, 2].map(|k| (l.cell[k].wrapping_sub(c[k]) + 1) as u32);
                             let rank = d[2] * 9 + d[1] * 3 + d[0];
-                            if best.is_none_or(|b| (rank, g) < b) {
-                                best = Some((rank, g));
+                            if best.is_none_or(|b| (rank, l.group) < b) {
+                                best = Some((rank, l.group));
                             }
                         }
-                        g = next[g as usize];
                     }
                 }
             }
         }
-        let g = match best {
-            Some((_, g)) => g,
+        let (g, first) = match best {
+            Some((_, g)) => (g, false),
             None => {
-                let g = representative.len() as u32;
-                representative.push((p, c));
-                next.push(END);
-                let coarse = c.map(|c| c.div_euclid(2));
-                grid.entry((coarse[0], coarse[1], coarse[2]))
-                    .and_modify(|(_, last)| {
-                        next[*last as usize] = g;
-                        *last = g;
-                    })
-                    .or_insert((g, g));
-                g
+                alone.push(true);
+                ((alone.len() - 1) as u32, true)
             }
         };
+        if neighbour {
+            alone[g as usize] = false;
+        }
+        if first || !seen {
+            let e = listed.len() as u32;
+            listed.push(Listed {
+                position: p,
+                cell: c,
+                group: g,
+                first,
+                next: END,
+            });
+            let coarse = c.map(|c| c.div_euclid(2));
+            grid.entry((coarse[0], coarse[1], coarse[2]))
+                .and_modify(|(_, last)| {
+                    listed[*last as usize].next = e;
+                    *last = e;
+                })
+                .or_insert((e, e));
+        }
         groups.push(g);
     }
-    (groups, representative.len())
+    Weld {
+        groups,
+        count: alone.len(),
+        eps,
+        alone,
+    }
+}
+
+impl Weld {
+    /// [`position_groups`] of `positions`, copies of the welded ones (`origin[v]`: the welded
+    /// vertex that vertex `v` copies, bit for bit) whose bounding box has `diagonal`, with
+    /// little searching: a copy of a group that is alone is that group again, and only the
+    /// copies of the other groups are welded anew, among themselves (they never see the
+    /// groups that are alone). The groups are numbered by first appearance, as
+    /// [`position_groups`] numbers them, so the result is its result exactly.
+    pub fn carried(&self, positions: &[Vec3], origin: &[u32], diagonal: f32) -> (Vec<u32>, usize) {
+        if tolerance(diagonal).to_bits() != self.eps.to_bits() {
+            return position_groups(positions, diagonal);
+        }
+        // A class per vertex: its group, when alone; else its group in the new weld of the
+        // others, after the welded groups.
+        let old = |v: usize| self.groups[origin[v] as usize] as usize;
+        let others: Vec<usize> = (0..positions.len())
+            .filter(|&v| !self.alone[old(v)])
+            .collect();
+        let gathered: Vec<Vec3> = others.iter().map(|&v| positions[v]).collect();
+        let rewelded = weld_with(&gathered, self.eps);
+        let mut class: Vec<usize> = (0..positions.len()).map(old).collect();
+        for (&v, &g) in others.iter().zip(&rewelded.groups) {
+            class[v] = self.count + g as usize;
+        }
+        let mut renumbered = vec![u32::MAX; self.count + rewelded.count];
+        let mut count = 0u32;
+        let groups = class
+            .iter()
+            .map(|&c| {
+                let r = &mut renumbered[c];
+                if *r == u32::MAX {
+                    *r = count;
+                    count += 1;
+                }
+                *r
+            })
+            .collect();
+        (groups, count as usize)
+    }
 }
 
 /// Angle-weighted face normals summed per position group (unnormalised). Zero-area triangles
@@ -203,5 +310,61 @@ mod tests {
         let (groups, count) = position_groups(&positions, diagonal);
         assert_eq!(groups, by_the_rule(&positions, diagonal));
         assert!(count < positions.len() && count > 400, "{count} groups");
+    }
+
+    #[test]
+    fn a_carried_weld_is_the_weld_of_the_copies() {
+        // Clusters (groups that are not alone), isolated points, exact repeats and signed
+        // zeros; then the positions copied in another order, some twice, some dropped, as the
+        // fur UVs and meshopt do.
+        let diagonal = 1.0;
+        let eps = diagonal * WELD_TOLERANCE;
+        let mut state = 0x9e37_79b9_u32;
+        let mut rand = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        let unit = |r: u32| r as f32 / u32::MAX as f32;
+        let mut positions = Vec::new();
+        for i in 0..3000 {
+            let centre = Vec3::new(unit(rand()), unit(rand()), unit(rand())) * 0.5 - 0.25;
+            positions.push(centre);
+            match i % 5 {
+                0 => {
+                    for _ in 0..(1 + i % 4) {
+                        let j = Vec3::new(unit(rand()), unit(rand()), unit(rand())) * 2.0 - 1.0;
+                        positions.push(centre + j * eps * 1.6);
+                    }
+                }
+                1 => positions.push(centre),
+                2 => positions.push(Vec3::new(-0.0, 0.0, centre.z)),
+                _ => {}
+            }
+        }
+        let w = weld(&positions, diagonal);
+        assert!(w.alone.iter().any(|&a| a) && w.alone.iter().any(|&a| !a));
+        for round in 0..4 {
+            let mut origin: Vec<u32> = Vec::new();
+            for v in 0..positions.len() as u32 {
+                match rand() % 10 {
+                    0 => {}
+                    1..=3 => origin.extend([v, v]),
+                    _ => origin.push(v),
+                }
+            }
+            for i in (1..origin.len()).rev() {
+                if round > 0 {
+                    origin.swap(i, rand() as usize % (i + 1));
+                }
+            }
+            let copies: Vec<Vec3> = origin.iter().map(|&o| positions[o as usize]).collect();
+            assert_eq!(
+                w.carried(&copies, &origin, diagonal),
+                position_groups(&copies, diagonal),
+                "round {round}"
+            );
+        }
     }
 }
