@@ -21,6 +21,7 @@ use std::collections::HashMap;
 
 use foldhash::fast::FixedState;
 use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 
 use super::weld;
 use crate::mesh::Mesh;
@@ -105,21 +106,20 @@ pub fn generate_welded(
         let mut order: Vec<usize> = (0..tris).collect();
         order.sort_by_key(|&t| roots[t]); // stable: triangle order within an island
         for island in order.chunk_by(|&a, &b| roots[a] == roots[b]) {
-            let sizes: Vec<(f32, Option<f32>)> = island
-                .iter()
+            // Per triangle (3D area, UV area, texel size), in parallel; summed in order.
+            let sizes: Vec<(f32, f32, Option<f32>)> = island
+                .par_iter()
                 .map(|&t| {
                     let p = [0, 1, 2].map(|i| positions[corner(t, i)]);
                     let q = [0, 1, 2].map(|i| uvs[corner(t, i)]);
-                    (area3(p), texel_size(p, q))
+                    (area3(p), area2(q), texel_size(p, q))
                 })
                 .collect();
-            let usable = sizes.iter().all(|&(a, s)| a <= 0.0 || s.is_some());
-            let (a3, auv) = island.iter().fold((0.0f64, 0.0f64), |(a, b), &t| {
-                let p = [0, 1, 2].map(|i| positions[corner(t, i)]);
-                let q = [0, 1, 2].map(|i| uvs[corner(t, i)]);
-                (a + area3(p) as f64, b + area2(q) as f64)
+            let usable = sizes.iter().all(|&(a, _, s)| a <= 0.0 || s.is_some());
+            let (a3, auv) = sizes.iter().fold((0.0f64, 0.0f64), |(a, b), &(a3, a2, _)| {
+                (a + a3 as f64, b + a2 as f64)
             });
-            let spread = weighted_cv(sizes.iter().filter_map(|&(a, s)| Some((a, s?))));
+            let spread = weighted_cv(sizes.iter().filter_map(|&(a, _, s)| Some((a, s?))));
             if !(usable && auv > 0.0 && a3 > 0.0) || spread > ISLAND_MAX_SPREAD {
                 for &t in island {
                     needs_chart[t] = true;
@@ -139,24 +139,42 @@ pub fn generate_welded(
     }
 
     let charts = charts(positions, indices, groups, &needs_chart);
-    for (chart, members) in charts.iter().enumerate() {
-        // Project onto the plane of the chart's area-weighted normal.
-        let normal = members
-            .iter()
-            .map(|&t| face_normal([0, 1, 2].map(|i| positions[corner(t, i)])))
-            .sum::<Vec3>()
-            .try_normalize()
-            .unwrap_or(Vec3::Z);
-        let (u_axis, v_axis) = normal.any_orthonormal_pair();
-        // A per-chart offset, so neighbouring charts do not start the noise at the same place.
-        let offset = Vec2::new(hash(chart as u32, 1), hash(chart as u32, 2));
-        for &t in members {
-            for i in 0..3 {
-                let p = positions[corner(t, i)];
-                corner_uvs[3 * t + i] = Vec2::new(p.dot(u_axis), p.dot(v_axis)) / tile + offset;
+    // Each chart's corner UVs in parallel (charts share no triangle), then put in place.
+    let chart_uvs: Vec<Vec<[Vec2; 3]>> = charts
+        .par_iter()
+        .enumerate()
+        .map(|(chart, members)| {
+            // Project onto the plane of the chart's area-weighted normal.
+            let normal = members
+                .iter()
+                .map(|&t| face_normal([0, 1, 2].map(|i| positions[corner(t, i)])))
+                .sum::<Vec3>()
+                .try_normalize()
+                .unwrap_or(Vec3::Z);
+            let (u_axis, v_axis) = normal.any_orthonormal_pair();
+            // A per-chart offset, so neighbouring charts do not start the noise at the same
+            // place.
+            let offset = Vec2::new(hash(chart as u32, 1), hash(chart as u32, 2));
+            let mut uvs: Vec<[Vec2; 3]> = members
+                .iter()
+                .map(|&t| {
+                    [0, 1, 2].map(|i| {
+                        let p = positions[corner(t, i)];
+                        Vec2::new(p.dot(u_axis), p.dot(v_axis)) / tile + offset
+                    })
+                })
+                .collect();
+            let flat: &mut [Vec2] = bytemuck::cast_slice_mut(&mut uvs);
+            if let Some(shift) = recentring(flat.iter().copied()) {
+                flat.iter_mut().for_each(|uv| *uv -= shift);
             }
+            uvs
+        })
+        .collect();
+    for (members, uvs) in charts.iter().zip(chart_uvs) {
+        for (&t, uv) in members.iter().zip(uvs) {
+            corner_uvs[3 * t..3 * t + 3].copy_from_slice(&uv);
         }
-        recentre(&mut corner_uvs, members);
     }
 
     // Split vertices whose corners need different fur UVs: an output vertex per distinct
@@ -199,19 +217,24 @@ pub fn generate_welded(
 /// so its UVs start in [0, 1): small numbers keep their precision in a float, and a file's UVs
 /// stay near the origin.
 fn recentre(corner_uvs: &mut [Vec2], triangles: &[usize]) {
-    let lo = triangles
+    let corners = |t: usize| 3 * t..3 * t + 3;
+    let uvs = triangles
         .iter()
-        .flat_map(|&t| &corner_uvs[3 * t..3 * t + 3])
-        .fold(Vec2::splat(f32::INFINITY), |lo, &uv| lo.min(uv));
-    if !lo.is_finite() {
+        .flat_map(|&t| corner_uvs[corners(t)].iter().copied());
+    let Some(shift) = recentring(uvs) else {
         return;
-    }
-    let shift = lo.floor();
+    };
     for &t in triangles {
-        for uv in &mut corner_uvs[3 * t..3 * t + 3] {
+        for uv in &mut corner_uvs[corners(t)] {
             *uv -= shift;
         }
     }
+}
+
+/// The whole tiles [`recentre`] moves these UVs by; `None` when they are not finite.
+fn recentring(uvs: impl Iterator<Item = Vec2>) -> Option<Vec2> {
+    let lo = uvs.fold(Vec2::splat(f32::INFINITY), |lo, uv| lo.min(uv));
+    lo.is_finite().then(|| lo.floor())
 }
 
 /// Generate fur UVs for `mesh`, splitting its vertices where they need it (every per-vertex
@@ -380,7 +403,7 @@ fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) ->
             }
         }
     }
-    pairs.sort_by_key(|&(e, _)| e);
+    let pairs = sort_pairs(pairs);
     let mut run_of = vec![NONE; 3 * tris];
     let mut run_start: Vec<u32> = Vec::new();
     for (k, &(e, c)) in pairs.iter().enumerate() {
@@ -402,6 +425,7 @@ fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) ->
             .map(|&(_, c)| c as usize / 3)
     };
     let normals: Vec<Vec3> = (0..tris)
+        .into_par_iter()
         .map(|t| {
             face_normal([0, 1, 2].map(|i| positions[indices[3 * t + i] as usize]))
                 .try_normalize()
@@ -419,6 +443,8 @@ fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) ->
         let mut members = vec![seed];
         chart_of[seed] = id;
         let mut sum = normals[seed];
+        // The chart's mean normal, `sum` normalised (recomputed only when `sum` changes).
+        let mut mean_of_sum = sum.try_normalize();
         // The first triangle with a normal: the chart never turns further than the limit from it.
         let mut anchor = normals[seed];
         let mut queue = std::collections::VecDeque::from([seed]);
@@ -428,7 +454,7 @@ fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) ->
                     if chart_of[n] != usize::MAX {
                         continue;
                     }
-                    let mean = sum.try_normalize().unwrap_or(normals[n]);
+                    let mean = mean_of_sum.unwrap_or(normals[n]);
                     let fits = normals[n] == Vec3::ZERO
                         || anchor == Vec3::ZERO
                         || (normals[n].dot(mean) >= cos_max && normals[n].dot(anchor) >= cos_max);
@@ -438,6 +464,7 @@ fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) ->
                         }
                         chart_of[n] = id;
                         sum += normals[n];
+                        mean_of_sum = sum.try_normalize();
                         members.push(n);
                         queue.push_back(n);
                     }
@@ -447,6 +474,31 @@ fn charts(positions: &[Vec3], indices: &[u32], groups: &[u32], want: &[bool]) ->
         charts.push(members);
     }
     charts
+}
+
+/// The (edge, corner) pairs sorted by edge, then corner: a counting sort by the edge's lower
+/// position (the key's high half), then each such run (a few pairs) sorted whole.
+fn sort_pairs(pairs: Vec<(u64, u32)>) -> Vec<(u64, u32)> {
+    let low = |key: u64| (key >> 32) as usize;
+    let buckets = pairs.iter().map(|&(e, _)| low(e) + 1).max().unwrap_or(0);
+    let mut start = vec![0u32; buckets + 1];
+    for &(e, _) in &pairs {
+        start[low(e) + 1] += 1;
+    }
+    for b in 1..start.len() {
+        start[b] += start[b - 1];
+    }
+    let mut sorted = vec![(0u64, 0u32); pairs.len()];
+    let mut at = start.clone();
+    for &(e, c) in &pairs {
+        let slot = &mut at[low(e)];
+        sorted[*slot as usize] = (e, c);
+        *slot += 1;
+    }
+    for b in 0..buckets {
+        sorted[start[b] as usize..start[b + 1] as usize].sort_unstable();
+    }
+    sorted
 }
 
 /// Union-find over triangle ids.

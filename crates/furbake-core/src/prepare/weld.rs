@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use foldhash::fast::FixedState;
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 use crate::mesh::Mesh;
 
@@ -198,19 +199,30 @@ impl Weld {
 /// Angle-weighted face normals summed per position group (unnormalised). Zero-area triangles
 /// contribute nothing.
 pub fn group_face_normals(mesh: &Mesh, groups: &[u32], group_count: usize) -> Vec<Vec3> {
+    // Each corner's weighted normal in parallel (`None`: no area, or no angle), summed per
+    // group in triangle order, so the sums are the sequential ones.
+    let weighted: Vec<[Option<Vec3>; 3]> = mesh
+        .indices
+        .par_chunks_exact(3)
+        .map(|t| {
+            let p = [0, 1, 2].map(|i| mesh.positions[t[i] as usize]);
+            let face = (p[1] - p[0]).cross(p[2] - p[0]);
+            if !(face.length_squared() > 0.0) {
+                return [None; 3];
+            }
+            let face = face.normalize();
+            [0, 1, 2].map(|i| {
+                let (e1, e2) = (p[(i + 1) % 3] - p[i], p[(i + 2) % 3] - p[i]);
+                let angle = e1.angle_between(e2);
+                angle.is_finite().then(|| face * angle)
+            })
+        })
+        .collect();
     let mut sum = vec![Vec3::ZERO; group_count];
-    for t in mesh.indices.chunks_exact(3) {
-        let p = [0, 1, 2].map(|i| mesh.positions[t[i] as usize]);
-        let face = (p[1] - p[0]).cross(p[2] - p[0]);
-        if !(face.length_squared() > 0.0) {
-            continue;
-        }
-        let face = face.normalize();
+    for (t, w) in mesh.indices.chunks_exact(3).zip(&weighted) {
         for i in 0..3 {
-            let (e1, e2) = (p[(i + 1) % 3] - p[i], p[(i + 2) % 3] - p[i]);
-            let angle = e1.angle_between(e2);
-            if angle.is_finite() {
-                sum[groups[t[i] as usize] as usize] += face * angle;
+            if let Some(n) = w[i] {
+                sum[groups[t[i] as usize] as usize] += n;
             }
         }
     }
@@ -230,17 +242,21 @@ pub fn fur_directions(mesh: &Mesh, groups: &[u32], count: usize) -> Vec<Vec3> {
             }
         }
     }
-    let faces = group_face_normals(mesh, groups, count);
-    let unit: Vec<Vec3> = sum
-        .iter()
-        .zip(&faces)
-        .map(|(&s, &f)| {
-            s.try_normalize()
-                .or_else(|| f.try_normalize())
-                .unwrap_or(Vec3::Y)
-        })
-        .collect();
-    groups.iter().map(|&g| unit[g as usize]).collect()
+    let mut unit: Vec<Option<Vec3>> = sum.iter().map(|s| s.try_normalize()).collect();
+    // The face normals only where the shading normals cancel (rare: they cost a pass over the
+    // triangles).
+    if unit.iter().any(Option::is_none) {
+        let faces = group_face_normals(mesh, groups, count);
+        for (u, f) in unit.iter_mut().zip(&faces) {
+            if u.is_none() {
+                *u = Some(f.try_normalize().unwrap_or(Vec3::Y));
+            }
+        }
+    }
+    groups
+        .par_iter()
+        .map(|&g| unit[g as usize].expect("every group has a direction"))
+        .collect()
 }
 
 #[cfg(test)]
