@@ -235,7 +235,12 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             ))
         })
         .collect();
-    let asset_spread = (!parts.is_empty()).then(|| prepare::fur_uv::spread_of(&parts));
+    let asset_spread = match (parts.as_slice(), spreads.as_slice()) {
+        ([], _) => None,
+        // One surface in its own units: the asset's spread is the surface's.
+        ([(.., scale)], [(_, spread)]) if *scale == 1.0 => Some(*spread),
+        _ => Some(prepare::fur_uv::spread_of(&parts)),
+    };
     let length = bake::resolve_length_in(params.length, diagonal)?;
     let (shells, shells_auto) = bake::auto::resolve(params.shells, length);
     let mut notes = Vec::new();
@@ -251,8 +256,10 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         .zip(&prepared)
         .map(|(s, p)| bake::baked_masks(p, length / s.scale(), params))
         .collect::<Result<_>>()?;
+    let mut stats = Vec::with_capacity(surfaces.len());
     for ((s, p), m) in surfaces.iter().zip(&prepared).zip(&masks) {
         let f = bake::fold_stats_with(p, m.as_ref(), length / s.scale());
+        stats.push(f);
         let a = f.area as f64 * (s.scale() as f64).powi(2);
         area += a;
         inverted += a * f.inverted_fraction as f64;
@@ -264,8 +271,9 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         (0.0, 1.0)
     };
     // Fur longer than a concave radius folds the shells: say where and how much.
-    for ((s, p), m) in surfaces.iter().zip(&prepared).zip(&masks) {
-        if let Some(w) = bake::fold_warning_with(p, m.as_ref(), length / s.scale(), shells, params)
+    for (((s, p), m), f) in surfaces.iter().zip(&prepared).zip(&masks).zip(&stats) {
+        if let Some(w) =
+            bake::fold_warning_with(p, m.as_ref(), f, length / s.scale(), shells, params)
         {
             let w = if surfaces.len() > 1 {
                 format!("{}: {w}", s.label)

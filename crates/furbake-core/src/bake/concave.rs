@@ -94,19 +94,26 @@ pub fn inverted_area(
 /// Area-weighted mean of the corner factors over the triangles that grow fur (a corner with a
 /// non-zero `input` factor), relative to the input factors.
 fn mean_length(positions: &[Vec3], indices: &[u32], factors: &[f32], input: &[f32]) -> f32 {
+    // Each triangle's (area, got, requested) in parallel, summed in triangle order.
+    let terms: Vec<Option<(f64, f64, f64)>> = indices
+        .par_chunks_exact(3)
+        .map(|t| {
+            let i = [t[0] as usize, t[1] as usize, t[2] as usize];
+            let requested: f64 = i.iter().map(|&i| input[i] as f64).sum();
+            if requested <= 0.0 {
+                return None;
+            }
+            let p = i.map(|i| positions[i]);
+            let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() as f64;
+            if !(area > 0.0 && area.is_finite()) {
+                return None;
+            }
+            let got: f64 = i.iter().map(|&i| factors[i] as f64).sum();
+            Some((area, got, requested))
+        })
+        .collect();
     let (mut w, mut s) = (0.0f64, 0.0f64);
-    for t in indices.chunks_exact(3) {
-        let i = [t[0] as usize, t[1] as usize, t[2] as usize];
-        let requested: f64 = i.iter().map(|&i| input[i] as f64).sum();
-        if requested <= 0.0 {
-            continue;
-        }
-        let p = i.map(|i| positions[i]);
-        let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() as f64;
-        if !(area > 0.0 && area.is_finite()) {
-            continue;
-        }
-        let got: f64 = i.iter().map(|&i| factors[i] as f64).sum();
+    for (area, got, requested) in terms.into_iter().flatten() {
         w += area;
         s += area * got / requested;
     }
@@ -168,7 +175,7 @@ pub fn shorten_welded(
     }
     f.copy_from_slice(&cap);
     let tri_groups: Vec<[usize; 3]> = indices
-        .chunks_exact(3)
+        .par_chunks_exact(3)
         .map(|t| [0, 1, 2].map(|k| groups[t[k] as usize] as usize))
         .collect();
     // Only a round that shortens something needs the edges.
@@ -218,9 +225,18 @@ pub fn shorten_welded(
         .zip(input)
         .filter(|(a, b)| **a < **b - 1e-6)
         .count();
+    // Factors equal to the input's (nothing shortened) fold as the input does.
+    let unchanged = factors
+        .iter()
+        .zip(input)
+        .all(|(a, b)| a.to_bits() == b.to_bits());
     Shortening {
         inverted_before: before,
-        inverted_after: inverted_area(positions, directions, indices, Some(&factors), length),
+        inverted_after: if unchanged {
+            before
+        } else {
+            inverted_area(positions, directions, indices, Some(&factors), length)
+        },
         mean_length: mean_length(positions, indices, &factors, input),
         shortened_vertices,
         factors,
@@ -265,14 +281,15 @@ pub fn fold_report_with(
     length: f32,
     shells: u32,
 ) -> FoldReport {
-    let scaled: Vec<Vec3> = match factors {
+    let scaled: std::borrow::Cow<[Vec3]> = match factors {
         Some(f) => prepared
             .directions
-            .iter()
+            .par_iter()
             .zip(f)
             .map(|(d, f)| *d * *f)
-            .collect(),
-        None => prepared.directions.clone(),
+            .collect::<Vec<_>>()
+            .into(),
+        None => prepared.directions.as_slice().into(),
     };
     fold_report_raw(
         &prepared.mesh.positions,

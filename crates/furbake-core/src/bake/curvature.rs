@@ -11,6 +11,7 @@
 //! the mesh first inverts: a measure of the tightest concave radius the fur runs into.
 
 use glam::{DVec3, Vec3};
+use rayon::prelude::*;
 
 use crate::prepare::PreparedMesh;
 
@@ -177,18 +178,26 @@ pub fn fold_report_raw(
     let mut total_area = 0.0f64;
     let mut worst: Option<FoldSite> = None;
     let len = length as f64;
-    for (ti, t) in indices.chunks_exact(3).enumerate() {
-        let [i0, i1, i2] = [t[0] as usize, t[1] as usize, t[2] as usize];
-        let p = [i0, i1, i2].map(|i| positions[i].as_dvec3());
-        let d = [i0, i1, i2].map(|i| directions[i].as_dvec3());
-        if !(p.iter().all(|v| v.is_finite()) && d.iter().all(|v| v.is_finite())) {
-            continue;
-        }
-        let Some(flip) = triangle_flip(p, d, len) else {
+    // Each triangle's (flip, area) in parallel (`None`: not counted); tallied in triangle
+    // order, so the sums and the worst site are the sequential ones.
+    let flips: Vec<Option<(Option<(f64, f64)>, f64)>> = indices
+        .par_chunks_exact(3)
+        .map(|t| {
+            let [i0, i1, i2] = [t[0] as usize, t[1] as usize, t[2] as usize];
+            let p = [i0, i1, i2].map(|i| positions[i].as_dvec3());
+            let d = [i0, i1, i2].map(|i| directions[i].as_dvec3());
+            if !(p.iter().all(|v| v.is_finite()) && d.iter().all(|v| v.is_finite())) {
+                return None;
+            }
+            let flip = triangle_flip(p, d, len)?;
+            Some((flip, 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()))
+        })
+        .collect();
+    for (ti, (t, flip)) in indices.chunks_exact(3).zip(flips).enumerate() {
+        let Some((flip, area)) = flip else {
             continue;
         };
         triangles += 1;
-        let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
         total_area += area;
         let Some((lo, hi)) = flip else {
             continue;
@@ -203,6 +212,7 @@ pub fn fold_report_raw(
         diff[k0 as usize] += 1;
         diff[k1 as usize + 1] -= 1;
         if worst.is_none_or(|w| lo < w.inversion_length as f64) {
+            let p = [0, 1, 2].map(|k| positions[t[k] as usize].as_dvec3());
             worst = Some(FoldSite {
                 triangle: ti,
                 position: ((p[0] + p[1] + p[2]) / 3.0).as_vec3(),

@@ -17,6 +17,7 @@ mod shells;
 use std::sync::{Arc, OnceLock};
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 use crate::{
     error::{Error, Result},
@@ -181,19 +182,22 @@ pub fn fold_warning(
     params: &BakeParams,
 ) -> Result<Option<String>> {
     let masks = baked_masks(prepared, length, params)?;
+    let stats = fold_stats_with(prepared, masks.as_ref(), length);
     Ok(fold_warning_with(
         prepared,
         masks.as_ref(),
+        &stats,
         length,
         shells,
         params,
     ))
 }
 
-/// [`fold_warning`] with the surface's masks already computed ([`baked_masks`]).
+/// [`fold_warning`] with the surface's masks and its [`fold_stats_with`] already computed.
 pub fn fold_warning_with(
     prepared: &PreparedMesh,
     masks: Option<&masks::Masks>,
+    stats: &FoldStats,
     length: f32,
     shells: u32,
     params: &BakeParams,
@@ -201,13 +205,7 @@ pub fn fold_warning_with(
     let factors = masks.map(|m| m.length.as_slice());
     let report = concave::fold_report_with(prepared, factors, length, shells);
     // Concave shortening leaves at most a trace of folds: only more is worth a warning.
-    let area = concave::inverted_area(
-        &prepared.mesh.positions,
-        &prepared.directions,
-        &prepared.mesh.indices,
-        factors,
-        length,
-    );
+    let area = stats.inverted_fraction;
     if params.concave_shortening
         && area < concave::MAX_INVERTED_AREA
         && report.tip_fraction() < concave::MAX_INVERTED_AREA
@@ -247,13 +245,21 @@ pub fn fold_stats_with(
         factors,
         length,
     );
+    // Each triangle's (area, mean factor) in parallel, summed in triangle order.
+    let terms: Vec<(f64, f64)> = m
+        .indices
+        .par_chunks_exact(3)
+        .map(|t| {
+            let p = [0, 1, 2].map(|k| m.positions[t[k] as usize]);
+            let a = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() as f64;
+            let f = factors.map_or(1.0, |f| {
+                (f[t[0] as usize] + f[t[1] as usize] + f[t[2] as usize]) as f64 / 3.0
+            });
+            (a, f)
+        })
+        .collect();
     let (mut area, mut weighted) = (0.0f64, 0.0f64);
-    for t in m.indices.chunks_exact(3) {
-        let p = [0, 1, 2].map(|k| m.positions[t[k] as usize]);
-        let a = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() as f64;
-        let f = factors.map_or(1.0, |f| {
-            (f[t[0] as usize] + f[t[1] as usize] + f[t[2] as usize]) as f64 / 3.0
-        });
+    for (a, f) in terms {
         area += a;
         weighted += a * f;
     }
@@ -390,6 +396,7 @@ pub fn bake_prepared_with(
         )));
     }
 
+    let fur_base_triangles = masks.as_ref().map(|_| (fur_base.len() / 3) as u32);
     let constants: Vec<ShellConstants> = (1..=shells)
         .map(|k| shell_constants(k, shells, params))
         .collect();
@@ -399,8 +406,8 @@ pub fn bake_prepared_with(
         length,
         shells: constants,
         fins: fins.clone(),
-        fur_base: fur_base.clone(),
-        masks: masks.clone(),
+        fur_base,
+        masks,
         fin_shades: [fur_shade(0.0, None, params), fur_shade(1.0, None, params)],
         colours: colour::fur_colours(base, params.fur_colour, params.shader.base_colour),
         index_lists: std::iter::once((1..=shells).collect())
@@ -455,7 +462,7 @@ pub fn bake_prepared_with(
             first_index: (layout.fur_index_count - fins.len() * FIN_INDICES) as u32,
         }),
         lods,
-        fur_base_triangles: masks.as_ref().map(|_| (fur_base.len() / 3) as u32),
+        fur_base_triangles,
         strand_width: None,
         fur_colour_override: params.fur_colour.is_some(),
     };

@@ -13,6 +13,7 @@ use super::masks::Masks;
 use crate::prepare::PreparedMesh;
 use crate::segments::{Segment, BATCH_BYTES};
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// What one shell's vertices share: the layer and the stock-viewer root shadow and fade.
 #[derive(Debug, Clone, Copy)]
@@ -58,17 +59,24 @@ impl Fill {
 pub fn position_bounds(f: &Fill) -> (Vec3, Vec3) {
     let last = f.shells.last().map_or(0.0, |s| s.layer);
     let first = f.shells.first().map_or(0.0, |s| s.layer);
-    let mut lo = Vec3::splat(f32::INFINITY);
-    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    // Minimum and maximum do not depend on the order: the vertices in parallel.
+    let (mut lo, mut hi) = (0..f.base.mesh.positions.len())
+        .into_par_iter()
+        .fold(
+            || (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), i| {
+                let (a, b) = (f.position(i, first), f.position(i, last));
+                (lo.min(a).min(b), hi.max(a).max(b))
+            },
+        )
+        .reduce(
+            || (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(l0, h0), (l1, h1)| (l0.min(l1), h0.max(h1)),
+        );
     let mut add = |q: Vec3| {
         lo = lo.min(q);
         hi = hi.max(q);
     };
-    for layer in [first, last] {
-        for i in 0..f.base.mesh.positions.len() {
-            add(f.position(i, layer));
-        }
-    }
     for fin in &f.fins {
         for i in [fin.a, fin.b] {
             add(f.position(i as usize, 0.0));

@@ -297,15 +297,21 @@ pub fn spread_of(parts: &[SpreadPart]) -> Spread {
     let mut degenerate = 0.0f64;
     let mut sizes = Vec::new();
     for &(positions, indices, uvs, scale) in parts {
-        for t in indices.chunks_exact(3) {
-            let p = [0, 1, 2].map(|i| positions[t[i] as usize]);
-            let q = [0, 1, 2].map(|i| uvs[t[i] as usize]);
-            let a = area3(p) * scale * scale;
+        // Each triangle's (area, texel size) in parallel, summed in triangle order.
+        let terms: Vec<(f32, Option<f32>)> = indices
+            .par_chunks_exact(3)
+            .map(|t| {
+                let p = [0, 1, 2].map(|i| positions[t[i] as usize]);
+                let q = [0, 1, 2].map(|i| uvs[t[i] as usize]);
+                (area3(p) * scale * scale, texel_size(p, q))
+            })
+            .collect();
+        for (a, size) in terms {
             if a.is_nan() || a <= 0.0 {
                 continue;
             }
             total += a as f64;
-            match texel_size(p, q) {
+            match size {
                 Some(s) => sizes.push((a, s * scale)),
                 None => degenerate += a as f64,
             }

@@ -1,6 +1,8 @@
 //! meshopt on the base mesh, once, before replication: vertex cache, then overdraw, then vertex
 //! fetch order. Every shell reuses the result, so the optimisation never mixes shells.
 
+use rayon::prelude::*;
+
 use crate::mesh::Mesh;
 
 /// How much vertex-cache efficiency the overdraw pass may give up (meshopt's usual 1.05).
@@ -15,8 +17,8 @@ pub fn optimize(mesh: &mut Mesh) -> Vec<u32> {
         .expect("a Vec3 slice is a whole number of 12-byte vertices");
     meshopt::optimize_overdraw_in_place(&mut indices, &adapter, OVERDRAW_THRESHOLD);
     let (remap, used) = vertex_fetch_remap(&indices, vertex_count);
-    mesh.indices = indices.iter().map(|&i| remap[i as usize]).collect();
-    fn apply<T: Copy + Default>(values: &mut Vec<T>, remap: &[u32], used: usize) {
+    mesh.indices = indices.par_iter().map(|&i| remap[i as usize]).collect();
+    fn apply<T: Copy + Default + Send>(values: &mut Vec<T>, remap: &[u32], used: usize) {
         let mut out = vec![T::default(); used];
         for (old, &new) in remap.iter().enumerate() {
             if new != u32::MAX {
@@ -25,31 +27,35 @@ pub fn optimize(mesh: &mut Mesh) -> Vec<u32> {
         }
         *values = out;
     }
-    apply(&mut mesh.positions, &remap, used);
-    if let Some(v) = &mut mesh.normals {
-        apply(v, &remap, used);
-    }
-    if let Some(v) = &mut mesh.uvs {
-        apply(v, &remap, used);
-    }
-    if let Some(v) = &mut mesh.fur_uvs {
-        apply(v, &remap, used);
-    }
-    if let Some(v) = &mut mesh.joints {
-        apply(v, &remap, used);
-    }
-    if let Some(v) = &mut mesh.weights {
-        apply(v, &remap, used);
-    }
-    if let Some(v) = &mut mesh.colors {
-        apply(v, &remap, used);
-    }
-    for t in &mut mesh.morph_targets {
-        apply(&mut t.positions, &remap, used);
-        if let Some(v) = &mut t.normals {
-            apply(v, &remap, used);
+    // Every attribute at once (each is its own array).
+    let remap = &remap;
+    rayon::scope(|s| {
+        s.spawn(|_| apply(&mut mesh.positions, remap, used));
+        if let Some(v) = &mut mesh.normals {
+            s.spawn(|_| apply(v, remap, used));
         }
-    }
+        if let Some(v) = &mut mesh.uvs {
+            s.spawn(|_| apply(v, remap, used));
+        }
+        if let Some(v) = &mut mesh.fur_uvs {
+            s.spawn(|_| apply(v, remap, used));
+        }
+        if let Some(v) = &mut mesh.joints {
+            s.spawn(|_| apply(v, remap, used));
+        }
+        if let Some(v) = &mut mesh.weights {
+            s.spawn(|_| apply(v, remap, used));
+        }
+        if let Some(v) = &mut mesh.colors {
+            s.spawn(|_| apply(v, remap, used));
+        }
+        for t in &mut mesh.morph_targets {
+            s.spawn(|_| apply(&mut t.positions, remap, used));
+            if let Some(v) = &mut t.normals {
+                s.spawn(|_| apply(v, remap, used));
+            }
+        }
+    });
     let mut kept = vec![0u32; used];
     for (old, &new) in remap.iter().enumerate() {
         if new != u32::MAX {
