@@ -20,7 +20,7 @@ use rayon::prelude::*;
 
 use super::curvature::{fold_report_raw, triangle_flip, FoldReport};
 use super::masks::Masks;
-use crate::prepare::{weld, PreparedMesh};
+use crate::prepare::{in_order, weld, PreparedMesh};
 
 /// The bound: at most this fraction of the outermost shell's area inverted by default.
 pub const MAX_INVERTED_AREA: f32 = 0.005;
@@ -58,9 +58,11 @@ pub fn inverted_area(
     let f = |i: usize| factors.map_or(1.0, |f| f[i]) as f64;
     // Each triangle's (area, inverted) in parallel; summed in triangle order, so the result
     // is the sequential sum's.
-    let terms: Vec<(f64, bool)> = indices
-        .par_chunks_exact(3)
-        .map(|t| {
+    let (mut total, mut inverted) = (0.0f64, 0.0f64);
+    in_order::for_each(
+        indices,
+        3,
+        |t| {
             let i = [t[0] as usize, t[1] as usize, t[2] as usize];
             let p = i.map(|i| positions[i].as_dvec3());
             let n0 = (p[1] - p[0]).cross(p[2] - p[0]);
@@ -72,18 +74,17 @@ pub fn inverted_area(
                 [0, 1, 2].map(|k| p[k] + directions[i[k]].as_dvec3() * (length as f64 * f(i[k])));
             let n = (q[1] - q[0]).cross(q[2] - q[0]);
             (area, n.dot(n0) <= 0.0)
-        })
-        .collect();
-    let (mut total, mut inverted) = (0.0f64, 0.0f64);
-    for (area, flipped) in terms {
-        if area == 0.0 {
-            continue;
-        }
-        total += area;
-        if flipped {
-            inverted += area;
-        }
-    }
+        },
+        |(area, flipped)| {
+            if area == 0.0 {
+                return;
+            }
+            total += area;
+            if flipped {
+                inverted += area;
+            }
+        },
+    );
     if total > 0.0 {
         (inverted / total) as f32
     } else {
@@ -95,9 +96,11 @@ pub fn inverted_area(
 /// non-zero `input` factor), relative to the input factors.
 fn mean_length(positions: &[Vec3], indices: &[u32], factors: &[f32], input: &[f32]) -> f32 {
     // Each triangle's (area, got, requested) in parallel, summed in triangle order.
-    let terms: Vec<Option<(f64, f64, f64)>> = indices
-        .par_chunks_exact(3)
-        .map(|t| {
+    let (mut w, mut s) = (0.0f64, 0.0f64);
+    in_order::for_each(
+        indices,
+        3,
+        |t| {
             let i = [t[0] as usize, t[1] as usize, t[2] as usize];
             let requested: f64 = i.iter().map(|&i| input[i] as f64).sum();
             if requested <= 0.0 {
@@ -110,13 +113,14 @@ fn mean_length(positions: &[Vec3], indices: &[u32], factors: &[f32], input: &[f3
             }
             let got: f64 = i.iter().map(|&i| factors[i] as f64).sum();
             Some((area, got, requested))
-        })
-        .collect();
-    let (mut w, mut s) = (0.0f64, 0.0f64);
-    for (area, got, requested) in terms.into_iter().flatten() {
-        w += area;
-        s += area * got / requested;
-    }
+        },
+        |term| {
+            if let Some((area, got, requested)) = term {
+                w += area;
+                s += area * got / requested;
+            }
+        },
+    );
     if w > 0.0 {
         (s / w) as f32
     } else {

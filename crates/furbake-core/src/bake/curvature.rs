@@ -10,8 +10,8 @@
 //! loop), whatever `N`. The smallest positive root over all triangles is the fur length at which
 //! the mesh first inverts: a measure of the tightest concave radius the fur runs into.
 
+use crate::prepare::in_order;
 use glam::{DVec3, Vec3};
-use rayon::prelude::*;
 
 use crate::prepare::PreparedMesh;
 
@@ -180,9 +180,11 @@ pub fn fold_report_raw(
     let len = length as f64;
     // Each triangle's (flip, area) in parallel (`None`: not counted); tallied in triangle
     // order, so the sums and the worst site are the sequential ones.
-    let flips: Vec<Option<(Option<(f64, f64)>, f64)>> = indices
-        .par_chunks_exact(3)
-        .map(|t| {
+    let mut ti = 0;
+    in_order::for_each(
+        indices,
+        3,
+        |t| {
             let [i0, i1, i2] = [t[0] as usize, t[1] as usize, t[2] as usize];
             let p = [i0, i1, i2].map(|i| positions[i].as_dvec3());
             let d = [i0, i1, i2].map(|i| directions[i].as_dvec3());
@@ -190,37 +192,40 @@ pub fn fold_report_raw(
                 return None;
             }
             let flip = triangle_flip(p, d, len)?;
-            Some((flip, 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()))
-        })
-        .collect();
-    for (ti, (t, flip)) in indices.chunks_exact(3).zip(flips).enumerate() {
-        let Some((flip, area)) = flip else {
-            continue;
-        };
-        triangles += 1;
-        total_area += area;
-        let Some((lo, hi)) = flip else {
-            continue;
-        };
-        starts.push((lo, area));
-        // Shells k with lo <= len * k / n <= hi.
-        let k0 = ((lo / len * n as f64).ceil() as i64).max(1);
-        let k1 = ((hi / len * n as f64 + 1e-9).floor() as i64).min(n as i64);
-        if k0 > k1 {
-            continue;
-        }
-        diff[k0 as usize] += 1;
-        diff[k1 as usize + 1] -= 1;
-        if worst.is_none_or(|w| lo < w.inversion_length as f64) {
-            let p = [0, 1, 2].map(|k| positions[t[k] as usize].as_dvec3());
-            worst = Some(FoldSite {
-                triangle: ti,
-                position: ((p[0] + p[1] + p[2]) / 3.0).as_vec3(),
-                inversion_length: lo as f32,
-                first_shell: k0 as u32,
-            });
-        }
-    }
+            let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
+            Some((flip, area, [t[0], t[1], t[2]]))
+        },
+        |counted| {
+            let t = ti;
+            ti += 1;
+            let Some((flip, area, corners)) = counted else {
+                return;
+            };
+            triangles += 1;
+            total_area += area;
+            let Some((lo, hi)) = flip else {
+                return;
+            };
+            starts.push((lo, area));
+            // Shells k with lo <= len * k / n <= hi.
+            let k0 = ((lo / len * n as f64).ceil() as i64).max(1);
+            let k1 = ((hi / len * n as f64 + 1e-9).floor() as i64).min(n as i64);
+            if k0 > k1 {
+                return;
+            }
+            diff[k0 as usize] += 1;
+            diff[k1 as usize + 1] -= 1;
+            if worst.is_none_or(|w| lo < w.inversion_length as f64) {
+                let p = [0, 1, 2].map(|k| positions[corners[k] as usize].as_dvec3());
+                worst = Some(FoldSite {
+                    triangle: t,
+                    position: ((p[0] + p[1] + p[2]) / 3.0).as_vec3(),
+                    inversion_length: lo as f32,
+                    first_shell: k0 as u32,
+                });
+            }
+        },
+    );
     let mut flipped = vec![0u32; n + 1];
     let mut run = 0i64;
     for (k, f) in flipped.iter_mut().enumerate().skip(1) {

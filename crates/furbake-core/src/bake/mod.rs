@@ -17,7 +17,6 @@ mod shells;
 use std::sync::{Arc, OnceLock};
 
 use glam::Vec3;
-use rayon::prelude::*;
 
 use crate::{
     error::{Error, Result},
@@ -246,23 +245,23 @@ pub fn fold_stats_with(
         length,
     );
     // Each triangle's (area, mean factor) in parallel, summed in triangle order.
-    let terms: Vec<(f64, f64)> = m
-        .indices
-        .par_chunks_exact(3)
-        .map(|t| {
+    let (mut area, mut weighted) = (0.0f64, 0.0f64);
+    crate::prepare::in_order::for_each(
+        &m.indices,
+        3,
+        |t| {
             let p = [0, 1, 2].map(|k| m.positions[t[k] as usize]);
             let a = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() as f64;
             let f = factors.map_or(1.0, |f| {
                 (f[t[0] as usize] + f[t[1] as usize] + f[t[2] as usize]) as f64 / 3.0
             });
             (a, f)
-        })
-        .collect();
-    let (mut area, mut weighted) = (0.0f64, 0.0f64);
-    for (a, f) in terms {
-        area += a;
-        weighted += a * f;
-    }
+        },
+        |(a, f)| {
+            area += a;
+            weighted += a * f;
+        },
+    );
     FoldStats {
         inverted_fraction,
         mean_length_factor: if area > 0.0 {

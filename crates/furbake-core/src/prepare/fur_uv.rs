@@ -77,19 +77,32 @@ pub fn generate_welded(
     if let Some(uvs) = uvs {
         // Islands: union triangles that share a corner with the same position and UV.
         let mut sets = DisjointSets::new(tris);
-        // The (welded position, UV) class of every vertex: looked up once per vertex, not per
-        // corner. A fast hash: the map is only looked up, never iterated.
-        let mut classes: HashMap<(u32, u32, u32), u32, FixedState> =
-            HashMap::with_capacity_and_hasher(positions.len(), FixedState::default());
+        // The (welded position, UV) class of every vertex, numbered in order of first
+        // appearance: looked up once per vertex, not per corner. Each position's first UV is
+        // kept beside it; only its further UVs go through a map (a fast hash: only looked up).
+        let group_count = groups.iter().map(|&g| g as usize + 1).max().unwrap_or(0);
+        let mut first_uv: Vec<(u32, [u32; 2])> = vec![(u32::MAX, [0; 2]); group_count];
+        let mut further: HashMap<(u32, [u32; 2]), u32, FixedState> = HashMap::default();
+        let mut next = 0u32;
         let class: Vec<u32> = (0..positions.len().min(uvs.len()))
             .map(|v| {
-                let next = classes.len() as u32;
-                *classes
-                    .entry((groups[v], uvs[v].x.to_bits(), uvs[v].y.to_bits()))
-                    .or_insert(next)
+                let (g, bits) = (groups[v], uvs[v].to_array().map(f32::to_bits));
+                let mut new_class = || {
+                    next += 1;
+                    next - 1
+                };
+                match first_uv[g as usize] {
+                    (u32::MAX, _) => {
+                        let c = new_class();
+                        first_uv[g as usize] = (c, bits);
+                        c
+                    }
+                    (c, b) if b == bits => c,
+                    _ => *further.entry((g, bits)).or_insert_with(new_class),
+                }
             })
             .collect();
-        drop(classes);
+        drop(further);
         // The first triangle with a corner of each class.
         let mut first = vec![usize::MAX; class.len()];
         for t in 0..tris {
@@ -297,21 +310,15 @@ pub fn spread_of(parts: &[SpreadPart]) -> Spread {
     let mut degenerate = 0.0f64;
     let mut sizes = Vec::new();
     for &(positions, indices, uvs, scale) in parts {
-        // Each triangle's (area, texel size) in parallel, summed in triangle order.
-        let terms: Vec<(f32, Option<f32>)> = indices
-            .par_chunks_exact(3)
-            .map(|t| {
-                let p = [0, 1, 2].map(|i| positions[t[i] as usize]);
-                let q = [0, 1, 2].map(|i| uvs[t[i] as usize]);
-                (area3(p) * scale * scale, texel_size(p, q))
-            })
-            .collect();
-        for (a, size) in terms {
+        for t in indices.chunks_exact(3) {
+            let p = [0, 1, 2].map(|i| positions[t[i] as usize]);
+            let q = [0, 1, 2].map(|i| uvs[t[i] as usize]);
+            let a = area3(p) * scale * scale;
             if a.is_nan() || a <= 0.0 {
                 continue;
             }
             total += a as f64;
-            match size {
+            match texel_size(p, q) {
                 Some(s) => sizes.push((a, s * scale)),
                 None => degenerate += a as f64,
             }
@@ -502,7 +509,21 @@ fn sort_pairs(pairs: Vec<(u64, u32)>) -> Vec<(u64, u32)> {
         *slot += 1;
     }
     for b in 0..buckets {
-        sorted[start[b] as usize..start[b + 1] as usize].sort_unstable();
+        let run = &mut sorted[start[b] as usize..start[b + 1] as usize];
+        if run.len() > 16 {
+            run.sort_unstable();
+            continue;
+        }
+        // A few pairs, in corner order: an insertion sort by edge keeps that order.
+        for i in 1..run.len() {
+            let x = run[i];
+            let mut j = i;
+            while j > 0 && run[j - 1].0 > x.0 {
+                run[j] = run[j - 1];
+                j -= 1;
+            }
+            run[j] = x;
+        }
     }
     sorted
 }

@@ -4,6 +4,7 @@
 //! [`weld`] positions to get one fur direction per shared position.
 
 pub mod fur_uv;
+pub mod in_order;
 pub mod normals;
 pub mod optimize;
 pub mod uv;

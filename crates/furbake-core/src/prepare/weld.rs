@@ -201,31 +201,33 @@ impl Weld {
 pub fn group_face_normals(mesh: &Mesh, groups: &[u32], group_count: usize) -> Vec<Vec3> {
     // Each corner's weighted normal in parallel (`None`: no area, or no angle), summed per
     // group in triangle order, so the sums are the sequential ones.
-    let weighted: Vec<[Option<Vec3>; 3]> = mesh
-        .indices
-        .par_chunks_exact(3)
-        .map(|t| {
+    let mut sum = vec![Vec3::ZERO; group_count];
+    super::in_order::for_each(
+        &mesh.indices,
+        3,
+        |t| {
             let p = [0, 1, 2].map(|i| mesh.positions[t[i] as usize]);
             let face = (p[1] - p[0]).cross(p[2] - p[0]);
+            let corners = [t[0], t[1], t[2]];
             if !(face.length_squared() > 0.0) {
-                return [None; 3];
+                return (corners, [None; 3]);
             }
             let face = face.normalize();
-            [0, 1, 2].map(|i| {
+            let weighted = [0, 1, 2].map(|i| {
                 let (e1, e2) = (p[(i + 1) % 3] - p[i], p[(i + 2) % 3] - p[i]);
                 let angle = e1.angle_between(e2);
                 angle.is_finite().then(|| face * angle)
-            })
-        })
-        .collect();
-    let mut sum = vec![Vec3::ZERO; group_count];
-    for (t, w) in mesh.indices.chunks_exact(3).zip(&weighted) {
-        for i in 0..3 {
-            if let Some(n) = w[i] {
-                sum[groups[t[i] as usize] as usize] += n;
+            });
+            (corners, weighted)
+        },
+        |(t, weighted)| {
+            for i in 0..3 {
+                if let Some(n) = weighted[i] {
+                    sum[groups[t[i] as usize] as usize] += n;
+                }
             }
-        }
-    }
+        },
+    );
     sum
 }
 
