@@ -127,6 +127,21 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     // Messages name the input; an unnamed in-memory mesh is "input".
     let named = if source.is_empty() { "input" } else { &source };
 
+    // The noise depends on the parameters alone: it is made (and encoded) beside the load and
+    // the preparation, and waited for at its stage. At small sizes it is most of a bake's work.
+    let (kind, size, frequency, seed) = (
+        params.noise_kind,
+        params.noise_size,
+        params.noise_frequency,
+        params.seed,
+    );
+    let noise_job = std::thread::spawn(move || {
+        noise::generate(kind, size, frequency, seed).map(|t| {
+            let png = t.to_png();
+            (t, png)
+        })
+    });
+
     progress.stage(Stage::Load);
     let options = load::LoadOptions {
         mesh_name: params.mesh_name.clone(),
@@ -286,12 +301,10 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     }
 
     progress.stage(Stage::Noise);
-    let texture = noise::generate(
-        params.noise_kind,
-        params.noise_size,
-        params.noise_frequency,
-        params.seed,
-    )?;
+    let (texture, noise_png) = match noise_job.join() {
+        Ok(made) => made?,
+        Err(panic) => std::panic::resume_unwind(panic),
+    };
 
     progress.stage(Stage::Shells(shells));
     let mut furs = Vec::with_capacity(surfaces.len());
@@ -352,7 +365,6 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             .filter(|_| !spreads.is_empty()),
         ..furs[0].asset.extras.clone()
     };
-    let noise_png = texture.to_png();
     let scene = BakedScene {
         carried,
         furs,
