@@ -127,6 +127,21 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     // Messages name the input; an unnamed in-memory mesh is "input".
     let named = if source.is_empty() { "input" } else { &source };
 
+    // The noise depends on the parameters alone: it is made (and encoded) beside the load and
+    // the preparation, and waited for at its stage. At small sizes it is most of a bake's work.
+    let (kind, size, frequency, seed) = (
+        params.noise_kind,
+        params.noise_size,
+        params.noise_frequency,
+        params.seed,
+    );
+    let noise_job = std::thread::spawn(move || {
+        noise::generate(kind, size, frequency, seed).map(|t| {
+            let png = t.to_png();
+            (t, png)
+        })
+    });
+
     progress.stage(Stage::Load);
     let options = load::LoadOptions {
         mesh_name: params.mesh_name.clone(),
@@ -235,7 +250,12 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             ))
         })
         .collect();
-    let asset_spread = (!parts.is_empty()).then(|| prepare::fur_uv::spread_of(&parts));
+    let asset_spread = match (parts.as_slice(), spreads.as_slice()) {
+        ([], _) => None,
+        // One surface in its own units: the asset's spread is the surface's.
+        ([(.., scale)], [(_, spread)]) if *scale == 1.0 => Some(*spread),
+        _ => Some(prepare::fur_uv::spread_of(&parts)),
+    };
     let length = bake::resolve_length_in(params.length, diagonal)?;
     let (shells, shells_auto) = bake::auto::resolve(params.shells, length);
     let mut notes = Vec::new();
@@ -251,8 +271,10 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         .zip(&prepared)
         .map(|(s, p)| bake::baked_masks(p, length / s.scale(), params))
         .collect::<Result<_>>()?;
+    let mut stats = Vec::with_capacity(surfaces.len());
     for ((s, p), m) in surfaces.iter().zip(&prepared).zip(&masks) {
         let f = bake::fold_stats_with(p, m.as_ref(), length / s.scale());
+        stats.push(f);
         let a = f.area as f64 * (s.scale() as f64).powi(2);
         area += a;
         inverted += a * f.inverted_fraction as f64;
@@ -264,8 +286,9 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         (0.0, 1.0)
     };
     // Fur longer than a concave radius folds the shells: say where and how much.
-    for ((s, p), m) in surfaces.iter().zip(&prepared).zip(&masks) {
-        if let Some(w) = bake::fold_warning_with(p, m.as_ref(), length / s.scale(), shells, params)
+    for (((s, p), m), f) in surfaces.iter().zip(&prepared).zip(&masks).zip(&stats) {
+        if let Some(w) =
+            bake::fold_warning_with(p, m.as_ref(), f, length / s.scale(), shells, params)
         {
             let w = if surfaces.len() > 1 {
                 format!("{}: {w}", s.label)
@@ -278,12 +301,10 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     }
 
     progress.stage(Stage::Noise);
-    let texture = noise::generate(
-        params.noise_kind,
-        params.noise_size,
-        params.noise_frequency,
-        params.seed,
-    )?;
+    let (texture, noise_png) = match noise_job.join() {
+        Ok(made) => made?,
+        Err(panic) => std::panic::resume_unwind(panic),
+    };
 
     progress.stage(Stage::Shells(shells));
     let mut furs = Vec::with_capacity(surfaces.len());
@@ -344,7 +365,6 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             .filter(|_| !spreads.is_empty()),
         ..furs[0].asset.extras.clone()
     };
-    let noise_png = texture.to_png();
     let scene = BakedScene {
         carried,
         furs,

@@ -20,7 +20,7 @@ use rayon::prelude::*;
 
 use super::curvature::{fold_report_raw, triangle_flip, FoldReport};
 use super::masks::Masks;
-use crate::prepare::{weld, PreparedMesh};
+use crate::prepare::{in_order, weld, PreparedMesh};
 
 /// The bound: at most this fraction of the outermost shell's area inverted by default.
 pub const MAX_INVERTED_AREA: f32 = 0.005;
@@ -58,9 +58,11 @@ pub fn inverted_area(
     let f = |i: usize| factors.map_or(1.0, |f| f[i]) as f64;
     // Each triangle's (area, inverted) in parallel; summed in triangle order, so the result
     // is the sequential sum's.
-    let terms: Vec<(f64, bool)> = indices
-        .par_chunks_exact(3)
-        .map(|t| {
+    let (mut total, mut inverted) = (0.0f64, 0.0f64);
+    in_order::for_each(
+        indices,
+        3,
+        |t| {
             let i = [t[0] as usize, t[1] as usize, t[2] as usize];
             let p = i.map(|i| positions[i].as_dvec3());
             let n0 = (p[1] - p[0]).cross(p[2] - p[0]);
@@ -72,18 +74,17 @@ pub fn inverted_area(
                 [0, 1, 2].map(|k| p[k] + directions[i[k]].as_dvec3() * (length as f64 * f(i[k])));
             let n = (q[1] - q[0]).cross(q[2] - q[0]);
             (area, n.dot(n0) <= 0.0)
-        })
-        .collect();
-    let (mut total, mut inverted) = (0.0f64, 0.0f64);
-    for (area, flipped) in terms {
-        if area == 0.0 {
-            continue;
-        }
-        total += area;
-        if flipped {
-            inverted += area;
-        }
-    }
+        },
+        |(area, flipped)| {
+            if area == 0.0 {
+                return;
+            }
+            total += area;
+            if flipped {
+                inverted += area;
+            }
+        },
+    );
     if total > 0.0 {
         (inverted / total) as f32
     } else {
@@ -94,22 +95,32 @@ pub fn inverted_area(
 /// Area-weighted mean of the corner factors over the triangles that grow fur (a corner with a
 /// non-zero `input` factor), relative to the input factors.
 fn mean_length(positions: &[Vec3], indices: &[u32], factors: &[f32], input: &[f32]) -> f32 {
+    // Each triangle's (area, got, requested) in parallel, summed in triangle order.
     let (mut w, mut s) = (0.0f64, 0.0f64);
-    for t in indices.chunks_exact(3) {
-        let i = [t[0] as usize, t[1] as usize, t[2] as usize];
-        let requested: f64 = i.iter().map(|&i| input[i] as f64).sum();
-        if requested <= 0.0 {
-            continue;
-        }
-        let p = i.map(|i| positions[i]);
-        let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() as f64;
-        if !(area > 0.0 && area.is_finite()) {
-            continue;
-        }
-        let got: f64 = i.iter().map(|&i| factors[i] as f64).sum();
-        w += area;
-        s += area * got / requested;
-    }
+    in_order::for_each(
+        indices,
+        3,
+        |t| {
+            let i = [t[0] as usize, t[1] as usize, t[2] as usize];
+            let requested: f64 = i.iter().map(|&i| input[i] as f64).sum();
+            if requested <= 0.0 {
+                return None;
+            }
+            let p = i.map(|i| positions[i]);
+            let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() as f64;
+            if !(area > 0.0 && area.is_finite()) {
+                return None;
+            }
+            let got: f64 = i.iter().map(|&i| factors[i] as f64).sum();
+            Some((area, got, requested))
+        },
+        |term| {
+            if let Some((area, got, requested)) = term {
+                w += area;
+                s += area * got / requested;
+            }
+        },
+    );
     if w > 0.0 {
         (s / w) as f32
     } else {
@@ -168,7 +179,7 @@ pub fn shorten_welded(
     }
     f.copy_from_slice(&cap);
     let tri_groups: Vec<[usize; 3]> = indices
-        .chunks_exact(3)
+        .par_chunks_exact(3)
         .map(|t| [0, 1, 2].map(|k| groups[t[k] as usize] as usize))
         .collect();
     // Only a round that shortens something needs the edges.
@@ -218,9 +229,18 @@ pub fn shorten_welded(
         .zip(input)
         .filter(|(a, b)| **a < **b - 1e-6)
         .count();
+    // Factors equal to the input's (nothing shortened) fold as the input does.
+    let unchanged = factors
+        .iter()
+        .zip(input)
+        .all(|(a, b)| a.to_bits() == b.to_bits());
     Shortening {
         inverted_before: before,
-        inverted_after: inverted_area(positions, directions, indices, Some(&factors), length),
+        inverted_after: if unchanged {
+            before
+        } else {
+            inverted_area(positions, directions, indices, Some(&factors), length)
+        },
         mean_length: mean_length(positions, indices, &factors, input),
         shortened_vertices,
         factors,
@@ -265,14 +285,15 @@ pub fn fold_report_with(
     length: f32,
     shells: u32,
 ) -> FoldReport {
-    let scaled: Vec<Vec3> = match factors {
+    let scaled: std::borrow::Cow<[Vec3]> = match factors {
         Some(f) => prepared
             .directions
-            .iter()
+            .par_iter()
             .zip(f)
             .map(|(d, f)| *d * *f)
-            .collect(),
-        None => prepared.directions.clone(),
+            .collect::<Vec<_>>()
+            .into(),
+        None => prepared.directions.as_slice().into(),
     };
     fold_report_raw(
         &prepared.mesh.positions,

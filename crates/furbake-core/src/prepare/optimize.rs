@@ -1,12 +1,15 @@
 //! meshopt on the base mesh, once, before replication: vertex cache, then overdraw, then vertex
 //! fetch order. Every shell reuses the result, so the optimisation never mixes shells.
 
+use rayon::prelude::*;
+
 use crate::mesh::Mesh;
 
 /// How much vertex-cache efficiency the overdraw pass may give up (meshopt's usual 1.05).
 const OVERDRAW_THRESHOLD: f32 = 1.05;
 
-pub fn optimize(mesh: &mut Mesh) {
+/// Returns, for every vertex of the optimised mesh, the vertex of the input it is.
+pub fn optimize(mesh: &mut Mesh) -> Vec<u32> {
     let vertex_count = mesh.positions.len();
     let mut indices = meshopt::optimize_vertex_cache(&mesh.indices, vertex_count);
     let positions: &[u8] = bytemuck::cast_slice(&mesh.positions);
@@ -14,8 +17,8 @@ pub fn optimize(mesh: &mut Mesh) {
         .expect("a Vec3 slice is a whole number of 12-byte vertices");
     meshopt::optimize_overdraw_in_place(&mut indices, &adapter, OVERDRAW_THRESHOLD);
     let (remap, used) = vertex_fetch_remap(&indices, vertex_count);
-    mesh.indices = indices.iter().map(|&i| remap[i as usize]).collect();
-    fn apply<T: Copy + Default>(values: &mut Vec<T>, remap: &[u32], used: usize) {
+    mesh.indices = indices.par_iter().map(|&i| remap[i as usize]).collect();
+    fn apply<T: Copy + Default + Send>(values: &mut Vec<T>, remap: &[u32], used: usize) {
         let mut out = vec![T::default(); used];
         for (old, &new) in remap.iter().enumerate() {
             if new != u32::MAX {
@@ -24,31 +27,42 @@ pub fn optimize(mesh: &mut Mesh) {
         }
         *values = out;
     }
-    apply(&mut mesh.positions, &remap, used);
-    if let Some(v) = &mut mesh.normals {
-        apply(v, &remap, used);
-    }
-    if let Some(v) = &mut mesh.uvs {
-        apply(v, &remap, used);
-    }
-    if let Some(v) = &mut mesh.fur_uvs {
-        apply(v, &remap, used);
-    }
-    if let Some(v) = &mut mesh.joints {
-        apply(v, &remap, used);
-    }
-    if let Some(v) = &mut mesh.weights {
-        apply(v, &remap, used);
-    }
-    if let Some(v) = &mut mesh.colors {
-        apply(v, &remap, used);
-    }
-    for t in &mut mesh.morph_targets {
-        apply(&mut t.positions, &remap, used);
-        if let Some(v) = &mut t.normals {
-            apply(v, &remap, used);
+    // Every attribute at once (each is its own array).
+    let remap = &remap;
+    rayon::scope(|s| {
+        s.spawn(|_| apply(&mut mesh.positions, remap, used));
+        if let Some(v) = &mut mesh.normals {
+            s.spawn(|_| apply(v, remap, used));
+        }
+        if let Some(v) = &mut mesh.uvs {
+            s.spawn(|_| apply(v, remap, used));
+        }
+        if let Some(v) = &mut mesh.fur_uvs {
+            s.spawn(|_| apply(v, remap, used));
+        }
+        if let Some(v) = &mut mesh.joints {
+            s.spawn(|_| apply(v, remap, used));
+        }
+        if let Some(v) = &mut mesh.weights {
+            s.spawn(|_| apply(v, remap, used));
+        }
+        if let Some(v) = &mut mesh.colors {
+            s.spawn(|_| apply(v, remap, used));
+        }
+        for t in &mut mesh.morph_targets {
+            s.spawn(|_| apply(&mut t.positions, remap, used));
+            if let Some(v) = &mut t.normals {
+                s.spawn(|_| apply(v, remap, used));
+            }
+        }
+    });
+    let mut kept = vec![0u32; used];
+    for (old, &new) in remap.iter().enumerate() {
+        if new != u32::MAX {
+            kept[new as usize] = old as u32;
         }
     }
+    kept
 }
 
 /// Vertex fetch order: vertices renumbered in order of first use, unused ones dropped
