@@ -2,16 +2,17 @@
 //! in-memory fill ([`fill_all`]) and the file writer ([`write_all`]) run the same segments, so
 //! both give the same bytes.
 //!
-//! The writer fills consecutive segments into one small buffer per thread (a few MiB, so it
-//! stays in cache) and writes it with one positioned write, in parallel: every byte of the
+//! The writer fills consecutive segments into small buffers (a few MiB, so they stay in
+//! cache) on every core but one, and one thread writes each with one positioned write: every byte of the
 //! output is written once into the page cache, as a plain copy of a file does, and no buffer the
 //! size of the output exists. (A mapping of the file costs more here: every page is zeroed by
 //! the kernel before the fill writes it.) Large input bytes are written straight from where
 //! they are.
 
+use std::collections::BTreeMap;
 use std::fs::File;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{mpsc, Mutex};
 
 use rayon::prelude::*;
 
@@ -167,56 +168,120 @@ fn batches(segments: &[Segment<'_>], len: usize) -> Vec<Batch> {
 }
 
 /// Write a file of `len` bytes made of `segments` (ascending, not overlapping; the bytes
-/// between them zero) into `file` (empty), in parallel, each byte once.
+/// between them zero) into `file` (empty), each byte once. The batches are filled in parallel
+/// and written by this thread alone, in file order: a filesystem lets one buffered writer into a
+/// file at a time (ext4's and XFS's inode lock), so a second writer would only wait, spinning,
+/// where it could be filling.
 pub fn write_all(file: &File, len: usize, segments: &[Segment<'_>]) -> std::io::Result<()> {
     let batches = batches(segments, len);
+    if batches.is_empty() {
+        return Ok(());
+    }
+    let fillers = rayon::current_num_threads()
+        .saturating_sub(1)
+        .clamp(1, batches.len());
+    // Buffers in flight: each filler holds one while it fills, the writer one while it writes,
+    // and a few wait in between. A filler takes its buffer before its batch, so the lowest
+    // batch not yet written always has one and the writer never waits for ever.
+    let (pool_tx, pool_rx) = mpsc::sync_channel::<Vec<u32>>(2 * fillers + 2);
+    for _ in 0..2 * fillers + 2 {
+        pool_tx.send(Vec::new()).expect("the pool is open");
+    }
+    let pool_rx = Mutex::new(pool_rx);
+    let (filled_tx, filled_rx) = mpsc::channel::<(usize, Vec<u32>)>();
     let next = AtomicUsize::new(0);
-    let failed: Mutex<Option<std::io::Error>> = Mutex::new(None);
-    let workers = rayon::current_num_threads().min(batches.len()).max(1);
-    (0..workers).into_par_iter().for_each(|_| {
-        // As u32, so the buffer is 4-aligned like the file offsets the fills expect.
-        let mut words: Vec<u32> = Vec::new();
-        loop {
-            let b = next.fetch_add(1, Ordering::Relaxed);
-            if b >= batches.len() || failed.lock().map_or(true, |f| f.is_some()) {
-                return;
-            }
-            let batch = &batches[b];
-            let result = if batch.direct {
-                match &segments[batch.first].source {
-                    Source::Bytes(bytes) => write_at(file, bytes, batch.start),
-                    Source::Fill(_) => unreachable!("only byte segments are written directly"),
+    let stop = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        for _ in 0..fillers {
+            let filled_tx = filled_tx.clone();
+            let (pool_rx, next, stop, batches) = (&pool_rx, &next, &stop, &batches);
+            scope.spawn(move || loop {
+                let Some(mut words) = pool_rx.lock().ok().and_then(|rx| rx.recv().ok()) else {
+                    return;
+                };
+                let b = next.fetch_add(1, Ordering::Relaxed);
+                if b >= batches.len() || stop.load(Ordering::Relaxed) {
+                    return;
                 }
-            } else {
-                let n = batch.end - batch.start;
-                if words.len() * 4 < n {
-                    words.resize(n.div_ceil(4), 0);
+                let batch = &batches[b];
+                // A fill that panics stops the write and still hands its batch on, so the
+                // writer is not left waiting for it; the scope then re-raises the panic.
+                let filled = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    if !batch.direct {
+                        fill_batch(batch, segments, &mut words);
+                    }
+                }));
+                if filled.is_err() {
+                    stop.store(true, Ordering::Relaxed);
                 }
-                let buf = &mut bytemuck::cast_slice_mut::<u32, u8>(&mut words)[..n];
-                let mut at = 0;
-                for s in &segments[batch.first..batch.last] {
-                    let from = s.offset - batch.start;
-                    buf[at..from].fill(0);
-                    s.produce(&mut buf[from..from + s.len]);
-                    at = from + s.len;
+                let sent = filled_tx.send((b, words));
+                if let Err(panic) = filled {
+                    std::panic::resume_unwind(panic);
                 }
-                buf[at..].fill(0);
-                write_at(file, buf, batch.start)
-            };
-            // Start writing the batch back to disk now, so the final sync waits for less.
-            let result = result.and_then(|()| start_writeback(file, batch.start, batch.end));
-            if let Err(e) = result {
-                if let Ok(mut f) = failed.lock() {
-                    f.get_or_insert(e);
+                if sent.is_err() {
+                    return;
                 }
-                return;
+            });
+        }
+        drop(filled_tx);
+        // The writer: batches as they come, written in order.
+        let mut waiting: BTreeMap<usize, Vec<u32>> = BTreeMap::new();
+        let mut to_write = 0;
+        let mut result = Ok(());
+        for (b, words) in filled_rx {
+            waiting.insert(b, words);
+            while let Some(words) = waiting.remove(&to_write) {
+                let batch = &batches[to_write];
+                if result.is_ok() && !stop.load(Ordering::Relaxed) {
+                    result = if batch.direct {
+                        match &segments[batch.first].source {
+                            Source::Bytes(bytes) => write_at(file, bytes, batch.start),
+                            Source::Fill(_) => {
+                                unreachable!("only byte segments are written directly")
+                            }
+                        }
+                    } else {
+                        let n = batch.end - batch.start;
+                        write_at(
+                            file,
+                            &bytemuck::cast_slice::<u32, u8>(&words)[..n],
+                            batch.start,
+                        )
+                    }
+                    // Start writing the batch back to disk now, so the final sync waits for less.
+                    .and_then(|()| start_writeback(file, batch.start, batch.end));
+                    if result.is_err() {
+                        stop.store(true, Ordering::Relaxed);
+                    }
+                }
+                // Back to the pool (a filler that has stopped no longer takes it: ignore that).
+                let _ = pool_tx.send(words);
+                to_write += 1;
             }
         }
-    });
-    match failed.into_inner() {
-        Ok(Some(e)) => Err(e),
-        _ => Ok(()),
+        // Every filler has stopped: free a filler blocked on an empty pool.
+        drop(pool_tx);
+        result
+    })
+}
+
+/// Fill `batch` (not a direct one) into `words`, grown to fit: its segments, and zeros
+/// between them.
+fn fill_batch(batch: &Batch, segments: &[Segment<'_>], words: &mut Vec<u32>) {
+    // As u32, so the buffer is 4-aligned like the file offsets the fills expect.
+    let n = batch.end - batch.start;
+    if words.len() * 4 < n {
+        words.resize(n.div_ceil(4), 0);
     }
+    let buf = &mut bytemuck::cast_slice_mut::<u32, u8>(words)[..n];
+    let mut at = 0;
+    for s in &segments[batch.first..batch.last] {
+        let from = s.offset - batch.start;
+        buf[at..from].fill(0);
+        s.produce(&mut buf[from..from + s.len]);
+        at = from + s.len;
+    }
+    buf[at..].fill(0);
 }
 
 /// Ask the kernel to start writing `start..end` of `file` to disk, without waiting (Linux);
@@ -328,5 +393,23 @@ mod tests {
         }
         assert!(b.iter().any(|b| b.direct));
         assert!(batches(&[], 10).len() == 1 && batches(&[], 0).is_empty());
+    }
+
+    #[test]
+    fn a_fill_that_panics_stops_the_write_and_panics_rather_than_hangs() {
+        let segments: Vec<Segment> = (0..12)
+            .map(|i| {
+                Segment::filled(i * BATCH_BYTES, BATCH_BYTES, move |out: &mut [u8]| {
+                    assert!(i != 5, "fill {i} fails");
+                    out.fill(1);
+                })
+            })
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        let file = File::create(dir.path().join("f")).unwrap();
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            write_all(&file, 12 * BATCH_BYTES, &segments)
+        }));
+        assert!(result.is_err(), "the panic reaches the caller");
     }
 }
