@@ -127,21 +127,6 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     // Messages name the input; an unnamed in-memory mesh is "input".
     let named = if source.is_empty() { "input" } else { &source };
 
-    // The noise depends on the parameters alone: it is made (and encoded) beside the load and
-    // the preparation, and waited for at its stage. At small sizes it is most of a bake's work.
-    let (kind, size, frequency, seed) = (
-        params.noise_kind,
-        params.noise_size,
-        params.noise_frequency,
-        params.seed,
-    );
-    let noise_job = std::thread::spawn(move || {
-        noise::generate(kind, size, frequency, seed).map(|t| {
-            let png = t.to_png();
-            (t, png)
-        })
-    });
-
     progress.stage(Stage::Load);
     let options = load::LoadOptions {
         mesh_name: params.mesh_name.clone(),
@@ -161,6 +146,9 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         Input::Bytes { path, bytes } => load::load_bytes(&path, &bytes, &options)?,
     };
     files.extend(loaded.external_files.iter().cloned());
+    // The noise depends on the parameters alone: it is made (and encoded) beside the
+    // preparation, once the input has loaded (a bad input's error does not wait for it).
+    let noise_job = NoiseJob::start(params);
     if let Some(output) = &params.output {
         crate::write::refuse_overwriting_inputs(&files, output)?;
     }
@@ -301,10 +289,7 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     }
 
     progress.stage(Stage::Noise);
-    let (texture, noise_png) = match noise_job.join() {
-        Ok(made) => made?,
-        Err(panic) => std::panic::resume_unwind(panic),
-    };
+    let (texture, noise_png) = noise_job.wait()?;
 
     progress.stage(Stage::Shells(shells));
     let mut furs = Vec::with_capacity(surfaces.len());
@@ -399,6 +384,43 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
 }
 
 /// A mesh in memory, loaded: no document, no warnings.
+/// The noise texture and its PNG, made on a thread of their own. Joined on every way out of
+/// [`run`], an error's too: a bake leaves no work running behind it (a detached thread outliving
+/// its caller is work for nothing, and a process that exits under it can crash).
+struct NoiseJob(Option<std::thread::JoinHandle<Result<(noise::NoiseTexture, Vec<u8>)>>>);
+
+impl NoiseJob {
+    fn start(params: &BakeParams) -> NoiseJob {
+        let (kind, size, frequency, seed) = (
+            params.noise_kind,
+            params.noise_size,
+            params.noise_frequency,
+            params.seed,
+        );
+        NoiseJob(Some(std::thread::spawn(move || {
+            noise::generate(kind, size, frequency, seed).map(|t| {
+                let png = t.to_png();
+                (t, png)
+            })
+        })))
+    }
+
+    fn wait(mut self) -> Result<(noise::NoiseTexture, Vec<u8>)> {
+        match self.0.take().expect("waited for once").join() {
+            Ok(made) => made,
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+    }
+}
+
+impl Drop for NoiseJob {
+    fn drop(&mut self) {
+        if let Some(job) = self.0.take() {
+            let _ = job.join();
+        }
+    }
+}
+
 fn in_memory(mesh: Mesh) -> load::Loaded {
     load::Loaded {
         mesh,
