@@ -1277,30 +1277,20 @@ fn bench_view_findings(s: &Sources) -> anyhow::Result<String> {
     anyhow::ensure!(!t.rows.is_empty(), "bench_view.csv has no rows");
     let f = |r: usize, c: &str| t.get::<f64>(r, c);
     let rows = 0..t.rows.len();
-    // The process's own memory, whatever the file: the smallest file's peak.
-    let smallest = rows
-        .clone()
-        .min_by(|&a, &b| {
-            f(a, "file_bytes")
-                .unwrap_or(0.0)
-                .total_cmp(&f(b, "file_bytes").unwrap_or(0.0))
-        })
-        .expect("rows");
-    let largest = rows
-        .clone()
-        .max_by(|&a, &b| {
-            f(a, "file_bytes")
-                .unwrap_or(0.0)
-                .total_cmp(&f(b, "file_bytes").unwrap_or(0.0))
-        })
-        .expect("rows");
+    // The smallest file's peak is mostly the process's own memory.
+    let mut by_size: Vec<usize> = rows.collect();
+    by_size.sort_by(|&a, &b| {
+        let size = |r| f(r, "file_bytes").unwrap_or(0.0);
+        size(a).total_cmp(&size(b))
+    });
+    let (smallest, largest) = (by_size[0], by_size[by_size.len() - 1]);
     let fixed = f(smallest, "peak_rss_bytes")?;
     let mut text = format!(
         "Previewing (`cargo bench --bench view`, `docs/bench_view.csv`: the whole `furbake view FILE \
          --screenshot` process at 64 × 64 on lavapipe, medians of {:.0} runs): the {} file of \
          {} vertices × {:.0} shells peaks at {:.2} × its size ({}) in {:.2} s. On lavapipe the \
-         GPU's buffers are host memory and count in that; the process alone peaks at {} (on the \
-         {} file).",
+         GPU's buffers are host memory and count in that; the {small} file peaks at {fixed}, most of \
+         it the process's own.",
         f(largest, "runs")?,
         mb(f(largest, "file_bytes")?),
         thousands(f(largest, "input_vertices")? as u64),
@@ -1308,8 +1298,8 @@ fn bench_view_findings(s: &Sources) -> anyhow::Result<String> {
         f(largest, "rss_over_file")?,
         mb(f(largest, "peak_rss_bytes")?),
         f(largest, "view_ms")? / 1e3,
-        mb(fixed),
-        mb(f(smallest, "file_bytes")?),
+        small = mb(f(smallest, "file_bytes")?),
+        fixed = mb(fixed),
     );
     if t.column("baseline_ms").is_ok() {
         text += &format!(

@@ -217,12 +217,8 @@ pub fn read_float_attr<const N: usize>(
             accessor.dimensions()
         ));
     }
-    let view = accessor
-        .view()
-        .ok_or_else(|| format!("{semantic:?} has no buffer view"))?;
-    let data = buffers.view(&view)?;
+    let (data, stride) = accessor_bytes(&accessor, buffers)?;
     let size = accessor.data_type().size();
-    let stride = view.stride().unwrap_or(accessor.size());
     let (data_type, normalized) = (accessor.data_type(), accessor.normalized());
     let decode = |b: &[u8]| -> f32 {
         match (data_type, normalized) {
@@ -289,6 +285,21 @@ pub fn mesh_extras(mesh: &gltf::Mesh) -> std::result::Result<Option<FurExtras>, 
         .map(Option::flatten)
 }
 
+/// An accessor's buffer view (read from disk when it is streamed) and its element stride,
+/// once [`check_accessor`] has passed it.
+fn accessor_bytes<'b>(
+    accessor: &gltf::Accessor,
+    buffers: &'b Buffers<'_>,
+) -> std::result::Result<(std::borrow::Cow<'b, [u8]>, usize), String> {
+    let view = accessor
+        .view()
+        .ok_or_else(|| format!("accessor {} has no buffer view", accessor.index()))?;
+    Ok((
+        buffers.view(&view)?,
+        view.stride().unwrap_or(accessor.size()),
+    ))
+}
+
 /// An index list, as `u32`.
 pub fn index_list(
     accessor: gltf::Accessor,
@@ -307,11 +318,7 @@ pub fn index_list(
             accessor.dimensions()
         ));
     }
-    let view = accessor
-        .view()
-        .ok_or_else(|| format!("{what} have no buffer view"))?;
-    let data = buffers.view(&view)?;
-    let stride = view.stride().unwrap_or(data_type.size());
+    let (data, stride) = accessor_bytes(&accessor, buffers)?;
     let at = |i: usize| accessor.offset() + i * stride;
     let count = accessor.count();
     Ok(match data_type {
