@@ -33,6 +33,11 @@ pub const GLB_MAX_BYTES: u64 = u32::MAX as u64;
 pub const MAX_TEXTURE_SIZE: u32 = 8192;
 /// The extension a `--quantize` file lists in `extensionsUsed` and `extensionsRequired`.
 pub const KHR_MESH_QUANTIZATION: &str = "KHR_mesh_quantization";
+/// Draco-compressed primitives: read (decoded for the bake), carried as they came.
+pub const KHR_DRACO_MESH_COMPRESSION: &str = "KHR_draco_mesh_compression";
+/// WebP and KTX2 (Basis Universal) images: carried; WebP is sampled for the fur's colour.
+pub const EXT_TEXTURE_WEBP: &str = "EXT_texture_webp";
+pub const KHR_TEXTURE_BASISU: &str = "KHR_texture_basisu";
 
 /// Version 1: which of the mesh's two primitives draws the skin and which the fur.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

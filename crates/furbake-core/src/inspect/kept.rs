@@ -8,11 +8,13 @@ use std::path::Path;
 use serde_json::Value;
 
 use crate::error::{Error, Result};
-use crate::load::carry;
+use crate::load::{carry, plain};
 
-/// A document's JSON and every buffer's bytes.
+/// A document's JSON, its plain twin's (`load::plain`: compressed and sparse data decoded, so
+/// accessors compare by their decoded elements) and every buffer's bytes (the twin's).
 struct Side {
     json: Value,
+    plain: Value,
     buffers: Vec<Vec<u8>>,
     base: std::path::PathBuf,
 }
@@ -27,9 +29,17 @@ fn side(path: &Path) -> Result<Side> {
         message,
     };
     let json = carry::json_of(&bytes).map_err(bad)?;
-    let (_, buffers) = crate::load::read_document(path)?;
+    let (_, mut buffers) = crate::load::read_document(path)?;
+    let plain = if plain::needed(&json) {
+        // The same twin the reader made, made again to have its JSON.
+        buffers.truncate(list(&json, "buffers").len());
+        plain::twin(&json, &mut buffers).map_err(bad)?
+    } else {
+        json.clone()
+    };
     Ok(Side {
         json,
+        plain,
         buffers,
         base: path.parent().unwrap_or(Path::new(".")).to_path_buf(),
     })
@@ -43,14 +53,17 @@ fn list<'a>(json: &'a Value, key: &str) -> &'a [Value] {
 
 /// The bytes of accessor `i`'s elements (stride removed), or why they cannot be read.
 fn accessor_bytes(s: &Side, i: usize) -> std::result::Result<Vec<u8>, String> {
-    let a = &list(&s.json, "accessors")[i];
+    let a = &list(&s.plain, "accessors")[i];
     let Some(view) = a.get("bufferView").and_then(Value::as_u64) else {
-        return Ok(Vec::new()); // all zeros (or sparse): the JSON comparison covers it
+        return Ok(Vec::new()); // all zeros: the JSON comparison covers it
     };
-    let v = list(&s.json, "bufferViews")
+    let v = list(&s.plain, "bufferViews")
         .get(view as usize)
         .ok_or("missing buffer view")?;
-    let buffer = &s.buffers[v["buffer"].as_u64().unwrap_or(0) as usize];
+    let buffer = s
+        .buffers
+        .get(v["buffer"].as_u64().unwrap_or(0) as usize)
+        .ok_or("missing buffer")?;
     let components = match a["type"].as_str().unwrap_or("") {
         "SCALAR" => 1,
         "VEC2" => 2,
@@ -120,6 +133,17 @@ fn without(v: &Value, keys: &[&str]) -> Value {
     }
 }
 
+/// A buffer view without where its bytes, or its compressed bytes, live.
+fn view_shape(view: &Value) -> Value {
+    let mut shape = without(view, &["buffer", "byteOffset"]);
+    for name in plain::meshopt::EXTENSIONS {
+        if let Some(ext) = shape.get_mut("extensions").and_then(|e| e.get_mut(name)) {
+            *ext = without(ext, &["buffer", "byteOffset"]);
+        }
+    }
+    shape
+}
+
 /// What `output` lost or changed of `input`; empty when it keeps everything.
 pub fn kept(input: &Path, output: &Path) -> Result<Vec<String>> {
     let (a, b) = (side(input)?, side(output)?);
@@ -185,12 +209,11 @@ pub fn kept(input: &Path, output: &Path) -> Result<Vec<String>> {
             (_, Err(e)) | (Err(e), _) => lost.push(format!("accessors[{i}]: {e}")),
         }
     }
-    // Buffer views: the same shape (where they live may change).
+    // Buffer views: the same shape (where they live may change, and where a meshopt view's
+    // compressed data lives).
     let (x, y) = (list(&a.json, "bufferViews"), list(&b.json, "bufferViews"));
     for i in 0..x.len() {
-        let same = y.get(i).is_some_and(|q| {
-            without(&x[i], &["buffer", "byteOffset"]) == without(q, &["buffer", "byteOffset"])
-        });
+        let same = y.get(i).is_some_and(|q| view_shape(&x[i]) == view_shape(q));
         if !same {
             lost.push(format!("bufferViews[{i}] lost or changed"));
         }

@@ -218,42 +218,8 @@ pub fn read_float_attr<const N: usize>(
         ));
     }
     let (data, stride) = accessor_bytes(&accessor, buffers)?;
-    let size = accessor.data_type().size();
-    let (data_type, normalized) = (accessor.data_type(), accessor.normalized());
-    let decode = |b: &[u8]| -> f32 {
-        match (data_type, normalized) {
-            (DataType::F32, _) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-            (DataType::I8, true) => (b[0] as i8 as f32 / 127.0).max(-1.0),
-            (DataType::U8, true) => b[0] as f32 / 255.0,
-            (DataType::I16, true) => (i16::from_le_bytes([b[0], b[1]]) as f32 / 32767.0).max(-1.0),
-            (DataType::U16, true) => u16::from_le_bytes([b[0], b[1]]) as f32 / 65535.0,
-            (DataType::I8, false) => b[0] as i8 as f32,
-            (DataType::U8, false) => b[0] as f32,
-            (DataType::I16, false) => i16::from_le_bytes([b[0], b[1]]) as f32,
-            (DataType::U16, false) => u16::from_le_bytes([b[0], b[1]]) as f32,
-            (DataType::U32, _) => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
-        }
-    };
-    let (first, count) = (accessor.offset(), accessor.count());
-    let out = if data_type == DataType::F32 && stride == 4 * N {
-        // Tightly packed floats, the common case: element by element without the dispatch.
-        data[first..first + count * stride]
-            .chunks_exact(stride)
-            .map(|e| {
-                std::array::from_fn(|c| {
-                    f32::from_le_bytes([e[4 * c], e[4 * c + 1], e[4 * c + 2], e[4 * c + 3]])
-                })
-            })
-            .collect()
-    } else {
-        (0..count)
-            .map(|i| {
-                let e = first + i * stride;
-                std::array::from_fn(|c| decode(&data[e + c * size..e + (c + 1) * size]))
-            })
-            .collect()
-    };
-    Ok(Some((out, data_type != DataType::F32)))
+    let out = crate::load::document::read_floats(&accessor, &data, stride);
+    Ok(Some((out, accessor.data_type() != DataType::F32)))
 }
 
 /// `JOINTS_0`, stored as unsigned bytes or shorts (glTF allows no other).

@@ -119,6 +119,9 @@ pub fn read_streamed(
         };
         let mut json = vec![0; container.json.len()];
         read_at(&file, &mut json, container.json.start as u64).map_err(io)?;
+        if needs_twin(&json) {
+            return whole(path);
+        }
         let root: gltf::json::Root = gltf::json::deserialize::from_slice(&json)
             .map_err(|e| bad(gltf::Error::from(e).to_string()))?;
         let document = gltf::Document::from_json_without_validation(root);
@@ -138,6 +141,9 @@ pub fn read_streamed(
         // A .gltf: its JSON is small and read whole; its buffer files are what is large.
         drop(file);
         let bytes = std::fs::read(path).map_err(io)?;
+        if needs_twin(&bytes) {
+            return whole(path);
+        }
         (parse(&bytes, path).map_err(bad)?, None)
     };
     let base = path.parent().unwrap_or(Path::new("."));
@@ -145,6 +151,18 @@ pub fn read_streamed(
     let streamed = streamed(&gltf);
     let buffers = load(&gltf, sources, &streamed).map_err(bad)?;
     Ok((gltf, buffers))
+}
+
+/// Whether a document's JSON has compressed or sparse data, which only the plain twin reads
+/// (`super::plain`): such a file is read whole by [`read_document`]. Shipped files are small;
+/// a baked file's own fur is never compressed this way.
+fn needs_twin(json: &[u8]) -> bool {
+    serde_json::from_slice::<serde_json::Value>(json).is_ok_and(|j| super::plain::needed(&j))
+}
+
+fn whole(path: &Path) -> Result<(gltf::Gltf, Buffers<'static>)> {
+    let (gltf, buffers) = read_document(path)?;
+    Ok((gltf, Buffers::in_memory(buffers)))
 }
 
 /// A GLB's JSON and BIN chunks as byte ranges of the file, when its header and chunk headers

@@ -8,14 +8,6 @@ use std::path::Path;
 
 use super::uri;
 
-/// Extensions an input may require that furbake cannot carry: it cannot decode their
-/// geometry, so it could neither grow fur on it nor keep it valid beside the fur.
-pub const CANNOT_CARRY: &[&str] = &[
-    "KHR_draco_mesh_compression",
-    "EXT_meshopt_compression",
-    "KHR_mesh_quantization",
-];
-
 /// Largest carried image file.
 const MAX_IMAGE_BYTES: u64 = 256 << 20;
 
@@ -40,25 +32,6 @@ pub fn json_of(bytes: &[u8]) -> Result<serde_json::Value, String> {
         return Err("glTF JSON is not an object".into());
     }
     Ok(value)
-}
-
-/// Refuse an input that requires an extension furbake cannot carry, naming it.
-pub fn refuse_uncarried_extensions(json: &serde_json::Value) -> Result<(), String> {
-    let required = json
-        .get("extensionsRequired")
-        .and_then(|r| r.as_array())
-        .into_iter()
-        .flatten()
-        .filter_map(|e| e.as_str());
-    for name in required {
-        if CANNOT_CARRY.contains(&name) {
-            return Err(format!(
-                "the file requires {name}, which furbake cannot decode: decompress or \
-                 dequantize it first (e.g. `gltf-transform copy` with no compression)"
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// Read every image that is not a buffer view. A file image must stay inside the input's
@@ -236,15 +209,6 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh) -> Carried {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_required_compression_extension_is_refused_by_name() {
-        let json = serde_json::json!({"extensionsRequired": ["KHR_draco_mesh_compression"]});
-        let e = refuse_uncarried_extensions(&json).unwrap_err();
-        assert!(e.contains("KHR_draco_mesh_compression"), "{e}");
-        let json = serde_json::json!({"extensionsRequired": ["KHR_materials_unlit"]});
-        assert!(refuse_uncarried_extensions(&json).is_ok());
-    }
 
     #[test]
     fn glb_json_is_the_first_chunk() {

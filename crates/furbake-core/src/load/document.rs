@@ -24,10 +24,15 @@ pub fn read_document(path: &Path) -> Result<(gltf::Gltf, Vec<Vec<u8>>)> {
         path: path.into(),
         message,
     };
+    let base = path.parent().unwrap_or(Path::new("."));
+    if super::carry::json_of(&bytes).is_ok_and(|j| super::plain::needed(&j)) {
+        let (gltf, buffers, _) =
+            read_gltf(&bytes, path, base, false, GLB_MAX_BYTES).map_err(bad)?;
+        return Ok((gltf, buffers));
+    }
     // A GLB's BIN chunk becomes the blob in place (one copy of a large file in memory).
     let mut document = parse_owned(bytes, path).map_err(bad)?;
     let blob = document.blob.take();
-    let base = path.parent().unwrap_or(Path::new("."));
     let (buffers, _) = read_buffers(&document, blob, base, false, GLB_MAX_BYTES).map_err(bad)?;
     Ok((document, buffers))
 }
@@ -103,11 +108,97 @@ pub(super) fn checked(
     let mut root = document.into_json();
     check_position_indices(&root)?;
     check_images_and_cameras(&root)?;
-    // The gltf crate refuses required extensions it does not know. furbake decodes
-    // KHR_mesh_quantization itself (inspect.rs; the loader's type checks name what it refuses).
+    // The gltf crate refuses required extensions it does not know. furbake reads these itself:
+    // quantized accessors where they are read (`read_floats`), compressed geometry through the
+    // plain twin (`super::plain`, which has already decoded it when these reach here), and the
+    // textures where they are sampled (`gltf/texture.rs`); the output carries them all.
     root.extensions_required
-        .retain(|e| e != "KHR_mesh_quantization");
+        .retain(|e| !READ_BY_FURBAKE.contains(&e.as_str()));
     gltf::Document::from_json(root).map_err(|e| describe(e, is_glb, path))
+}
+
+/// Required extensions furbake reads itself (so the gltf crate need not).
+const READ_BY_FURBAKE: [&str; 7] = [
+    crate::format::KHR_MESH_QUANTIZATION,
+    super::plain::DECODED[0],
+    super::plain::DECODED[1],
+    super::plain::DECODED[2],
+    crate::format::EXT_TEXTURE_WEBP,
+    crate::format::KHR_TEXTURE_BASISU,
+    "KHR_texture_transform",
+];
+
+/// A glTF component type's value as f32 by the glTF rules: floats as they are, normalized
+/// integers to [0, 1] or [-1, 1] (KHR_mesh_quantization; colours, UVs and weights in core
+/// glTF), plain integers as their value. `b` holds one component.
+pub fn component_f32(data_type: DataType, normalized: bool, b: &[u8]) -> f32 {
+    match (data_type, normalized) {
+        (DataType::F32, _) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+        (DataType::I8, true) => (b[0] as i8 as f32 / 127.0).max(-1.0),
+        (DataType::U8, true) => b[0] as f32 / 255.0,
+        (DataType::I16, true) => (i16::from_le_bytes([b[0], b[1]]) as f32 / 32767.0).max(-1.0),
+        (DataType::U16, true) => u16::from_le_bytes([b[0], b[1]]) as f32 / 65535.0,
+        (DataType::I8, false) => b[0] as i8 as f32,
+        (DataType::U8, false) => b[0] as f32,
+        (DataType::I16, false) => i16::from_le_bytes([b[0], b[1]]) as f32,
+        (DataType::U16, false) => u16::from_le_bytes([b[0], b[1]]) as f32,
+        (DataType::U32, _) => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
+    }
+}
+
+/// An accessor's elements as f32 components, whatever its storage ([`component_f32`]), from its
+/// view's bytes `data` (already checked by [`check_accessor`]) and the view's stride.
+pub fn read_floats<const N: usize>(
+    accessor: &gltf::Accessor,
+    data: &[u8],
+    stride: usize,
+) -> Vec<[f32; N]> {
+    let size = accessor.data_type().size();
+    let (data_type, normalized) = (accessor.data_type(), accessor.normalized());
+    let (first, count) = (accessor.offset(), accessor.count());
+    if data_type == DataType::F32 && stride == 4 * N {
+        // Tightly packed floats, the common case: element by element without the dispatch.
+        data[first..first + count * stride]
+            .chunks_exact(stride)
+            .map(|e| {
+                std::array::from_fn(|c| {
+                    f32::from_le_bytes([e[4 * c], e[4 * c + 1], e[4 * c + 2], e[4 * c + 3]])
+                })
+            })
+            .collect()
+    } else {
+        (0..count)
+            .map(|i| {
+                let e = first + i * stride;
+                std::array::from_fn(|c| {
+                    component_f32(
+                        data_type,
+                        normalized,
+                        &data[e + c * size..e + (c + 1) * size],
+                    )
+                })
+            })
+            .collect()
+    }
+}
+
+/// [`read_floats`] of an accessor in whole buffers.
+pub fn read_floats_in<const N: usize>(
+    accessor: &gltf::Accessor,
+    buffers: &[Vec<u8>],
+) -> std::result::Result<Vec<[f32; N]>, String> {
+    let view = accessor
+        .view()
+        .ok_or_else(|| format!("accessor {} has no buffer view", accessor.index()))?;
+    let buffer = buffers
+        .get(view.buffer().index())
+        .ok_or_else(|| format!("accessor {}: its buffer is missing", accessor.index()))?;
+    let data = &buffer[view.offset()..view.offset() + view.length()];
+    Ok(read_floats(
+        accessor,
+        data,
+        view.stride().unwrap_or(accessor.size()),
+    ))
 }
 
 /// furbake reads glTF 2.x.
@@ -305,6 +396,32 @@ pub fn check_accessor(
 /// each checked against its declared length. Returns the buffers and the external files read.
 pub fn read_buffers(
     gltf: &gltf::Gltf,
+    blob: Option<Vec<u8>>,
+    base_dir: &Path,
+    allow_outside: bool,
+    max_bytes: u64,
+) -> std::result::Result<(Vec<Vec<u8>>, Vec<PathBuf>), String> {
+    let sources = gltf.buffers().map(|buffer| BufferSource {
+        uri: match buffer.source() {
+            gltf::buffer::Source::Bin => None,
+            gltf::buffer::Source::Uri(u) => Some(u.to_string()),
+        },
+        declared: buffer.length() as u64,
+        fallback: false,
+    });
+    resolve_buffers(sources, blob, base_dir, allow_outside, max_bytes)
+}
+
+/// What a buffer says of where its bytes are.
+struct BufferSource {
+    uri: Option<String>,
+    declared: u64,
+    /// A meshopt fallback buffer (`super::plain::is_fallback`): it has no bytes.
+    fallback: bool,
+}
+
+fn resolve_buffers(
+    sources: impl Iterator<Item = BufferSource>,
     mut blob: Option<Vec<u8>>,
     base_dir: &Path,
     allow_outside: bool,
@@ -313,8 +430,13 @@ pub fn read_buffers(
     let mut out = Vec::new();
     let mut files = Vec::new();
     let mut total = 0u64;
-    for buffer in gltf.buffers() {
-        let declared = buffer.length() as u64;
+    for (index, buffer) in sources.enumerate() {
+        let declared = buffer.declared;
+        if buffer.fallback && buffer.uri.is_none() {
+            // Its views are decoded from the compressed data (super::plain); nothing to read.
+            out.push(Vec::new());
+            continue;
+        }
         total = total.saturating_add(declared);
         if total > max_bytes {
             return Err(format!(
@@ -323,32 +445,28 @@ pub fn read_buffers(
                 max_bytes >> 20
             ));
         }
-        let data = match buffer.source() {
-            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
-                if buffer.index() == 0 {
-                    format!(
-                        "buffer {} refers to the GLB BIN chunk, which is missing",
-                        buffer.index()
-                    )
+        let data = match &buffer.uri {
+            None => blob.take().ok_or_else(|| {
+                if index == 0 {
+                    format!("buffer {index} refers to the GLB BIN chunk, which is missing")
                 } else {
                     format!(
-                        "buffer {} refers to the GLB BIN chunk, which only buffer 0 may use",
-                        buffer.index()
+                        "buffer {index} refers to the GLB BIN chunk, which only buffer 0 may use"
                     )
                 }
             })?,
-            gltf::buffer::Source::Uri(u) => match uri::resolve(u, base_dir, allow_outside)
-                .map_err(|e| format!("buffer {}: {e}", buffer.index()))?
+            Some(u) => match uri::resolve(u, base_dir, allow_outside)
+                .map_err(|e| format!("buffer {index}: {e}"))?
             {
                 uri::Resolved::Data(d) => d,
                 uri::Resolved::File(p) => {
                     if !allow_outside {
                         uri::check_confined(&p, base_dir)
-                            .map_err(|e| format!("buffer {}: {e}", buffer.index()))?;
+                            .map_err(|e| format!("buffer {index}: {e}"))?;
                     }
                     // Only the declared bytes are needed; a longer file is read no further.
-                    let data = read_external(&p, declared)
-                        .map_err(|e| format!("buffer {}: {e}", buffer.index()))?;
+                    let data =
+                        read_external(&p, declared).map_err(|e| format!("buffer {index}: {e}"))?;
                     files.push(p);
                     data
                 }
@@ -356,15 +474,75 @@ pub fn read_buffers(
         };
         if (data.len() as u64) < declared {
             return Err(format!(
-                "buffer {} declares {} bytes but holds {}",
-                buffer.index(),
-                buffer.length(),
+                "buffer {index} declares {declared} bytes but holds {}",
                 data.len()
             ));
         }
         out.push(data);
     }
     Ok((out, files))
+}
+
+/// A glTF or GLB and its buffers, the guarded way, for every reader (the loader, `inspect`):
+/// a shipped file's compressed or sparse geometry is decoded into its plain twin
+/// (`super::plain`), whose document this returns, with the input's buffers in order (a meshopt
+/// fallback buffer empty) and then the decoded one. Also returns the external files read.
+pub fn read_gltf(
+    bytes: &[u8],
+    path: &Path,
+    base_dir: &Path,
+    allow_outside: bool,
+    max_bytes: u64,
+) -> std::result::Result<(gltf::Gltf, Vec<Vec<u8>>, Vec<PathBuf>), String> {
+    let is_glb = bytes.starts_with(b"glTF");
+    if is_glb {
+        check_glb_header(bytes)?;
+    }
+    let json = match super::carry::json_of(bytes) {
+        Ok(json) if super::plain::needed(&json) => json,
+        // A plain document, or one the parser describes better.
+        _ => {
+            let mut gltf = parse(bytes, path)?;
+            let blob = gltf.blob.take();
+            let (buffers, files) = read_buffers(&gltf, blob, base_dir, allow_outside, max_bytes)?;
+            return Ok((gltf, buffers, files));
+        }
+    };
+    let blob = if is_glb {
+        gltf::binary::Glb::from_slice(bytes)
+            .map_err(|e| describe(e, true, path))?
+            .bin
+            .map(|b| b.into_owned())
+    } else {
+        None
+    };
+    let sources = json
+        .get("buffers")
+        .and_then(serde_json::Value::as_array)
+        .into_iter()
+        .flatten()
+        .map(|b| BufferSource {
+            uri: b.get("uri").and_then(|u| u.as_str()).map(String::from),
+            declared: b.get("byteLength").and_then(|l| l.as_u64()).unwrap_or(0),
+            fallback: super::plain::is_fallback(b),
+        });
+    let (mut buffers, files) = resolve_buffers(sources, blob, base_dir, allow_outside, max_bytes)?;
+    let twin = super::plain::twin(&json, &mut buffers)?;
+    let root: gltf::json::Root = serde_json::from_value(twin)
+        .map_err(|e| describe(gltf::Error::Deserialize(e), is_glb, path))?;
+    let document = checked(
+        gltf::Document::from_json_without_validation(root),
+        is_glb,
+        path,
+    )?;
+    Ok((
+        gltf::Gltf {
+            document,
+            blob: None,
+        },
+        buffers,
+        files,
+    ))
 }
 
 /// Every buffer of a glTF (used by `inspect`, which reads baked files back).

@@ -12,6 +12,7 @@ pub mod document;
 pub(crate) mod gltf;
 mod obj;
 pub(crate) mod options;
+pub mod plain;
 pub mod rig;
 pub mod uri;
 

@@ -14,6 +14,7 @@ use crate::format::{
     Attribute, Component, FurPrimitive, LodLevel, Primitives, ALPHA_CUTOFF, EXTRAS_KEY,
     FUR_MATERIAL, KHR_MESH_QUANTIZATION, NOISE_TEXTURE,
 };
+use crate::load::plain;
 
 const ARRAY_BUFFER: u32 = 34962;
 const ELEMENT_ARRAY_BUFFER: u32 = 34963;
@@ -66,6 +67,15 @@ pub struct Plan {
     /// `.gltf`: the buffer's file name.
     pub bin_name: Option<String>,
     pub noise_png: Vec<u8>,
+}
+
+/// Where an input buffer goes in the output.
+#[derive(Clone, Copy)]
+enum Place {
+    /// Into buffer 0, from this offset.
+    Merged(usize),
+    /// Meshopt fallback buffer, now buffer `i` (no bytes).
+    Fallback(usize),
 }
 
 fn align8(n: usize) -> usize {
@@ -167,18 +177,62 @@ pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
         at
     };
 
-    // The input's buffers, merged into buffer 0; every view moves with its buffer.
-    let bases: Vec<usize> = (0..carried.buffers.len())
-        .map(|i| take(carried.buffers[i].len(), Piece::Buffer(i), &mut pieces))
+    // The input's buffers, merged into buffer 0; every view moves with its buffer. A meshopt
+    // fallback buffer holds no bytes (its views are decoded from compressed data in another
+    // buffer): it stays a buffer of its own, after buffer 0, so compressed views keep their
+    // form, and the compressed data they name moves with its buffer.
+    let input_buffers: Vec<Value> = array(&mut json, "buffers").clone();
+    let fallbacks: Vec<Value> = input_buffers
+        .iter()
+        .filter(|b| plain::is_fallback(b))
+        .cloned()
         .collect();
+    let mut next_fallback = 0;
+    let places: Vec<Place> = (0..carried.buffers.len())
+        .map(|i| {
+            if input_buffers.get(i).is_some_and(plain::is_fallback) {
+                next_fallback += 1;
+                Place::Fallback(next_fallback)
+            } else {
+                Place::Merged(take(
+                    carried.buffers[i].len(),
+                    Piece::Buffer(i),
+                    &mut pieces,
+                ))
+            }
+        })
+        .collect();
+    let place = |buffer: usize| {
+        places
+            .get(buffer)
+            .copied()
+            .ok_or_else(|| format!("a buffer view names buffer {buffer}, which does not exist"))
+    };
     for view in array(&mut json, "bufferViews").iter_mut() {
         let buffer = view["buffer"].as_u64().unwrap_or(0) as usize;
-        let base = *bases
-            .get(buffer)
-            .ok_or_else(|| format!("a buffer view names buffer {buffer}, which does not exist"))?;
-        let at = view["byteOffset"].as_u64().unwrap_or(0) as usize + base;
-        view["buffer"] = json!(0);
+        let offset = view["byteOffset"].as_u64().unwrap_or(0) as usize;
+        let (buffer, at) = match place(buffer)? {
+            Place::Merged(base) => (0, offset + base),
+            Place::Fallback(index) => (index, offset),
+        };
+        view["buffer"] = json!(buffer);
         view["byteOffset"] = json!(at);
+        for name in plain::meshopt::EXTENSIONS {
+            let Some(ext) = view
+                .get_mut("extensions")
+                .and_then(|e| e.get_mut(name))
+                .filter(|e| e.is_object())
+            else {
+                continue;
+            };
+            let source = ext["buffer"].as_u64().unwrap_or(0) as usize;
+            let Place::Merged(base) = place(source)? else {
+                return Err(format!("{name} data lies in fallback buffer {source}"));
+            };
+            let offset = ext["byteOffset"].as_u64().unwrap_or(0) as usize;
+            ext["buffer"] = json!(0);
+            ext["byteOffset"] = json!(offset + base);
+        }
     }
 
     // Images that were files or data URIs: a buffer view of a GLB (which may not use URIs),
@@ -379,6 +433,7 @@ pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
         Storage::Glb => {
             array(&mut json, "buffers").clear();
             push(&mut json, "buffers", json!({"byteLength": buffer_len}));
+            array(&mut json, "buffers").extend(fallbacks);
             None
         }
         Storage::Gltf { stem } => {
@@ -389,6 +444,7 @@ pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
                 "buffers",
                 json!({"byteLength": buffer_len, "uri": name}),
             );
+            array(&mut json, "buffers").extend(fallbacks);
             Some(name)
         }
     };

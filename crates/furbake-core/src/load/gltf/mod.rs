@@ -12,7 +12,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use super::carry;
-use super::document::{check_version, parse, read_buffers};
+use super::document::{check_version, read_gltf};
 use super::options::{mib, LoadOptions, Loaded, Surface};
 use crate::error::{Error, Result};
 
@@ -21,20 +21,23 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         path: path.into(),
         message,
     };
-    let mut gltf = parse(bytes, path).map_err(bad)?;
-    check_version(&gltf).map_err(bad)?;
-    let json = carry::json_of(bytes).map_err(bad)?;
-    carry::refuse_uncarried_extensions(&json).map_err(bad)?;
     let base_dir = path.parent().unwrap_or(Path::new("."));
-    let blob = gltf.blob.take();
-    let (buffers, mut external_files) = read_buffers(
-        &gltf,
-        blob,
+    // The document read is the plain twin of a compressed file (load/plain): the input's
+    // buffers, then the decoded one, which the output does not carry.
+    let (gltf, mut buffers, mut external_files) = read_gltf(
+        bytes,
+        path,
         base_dir,
         options.allow_outside,
         options.max_bytes,
     )
     .map_err(bad)?;
+    check_version(&gltf).map_err(bad)?;
+    let json = carry::json_of(bytes).map_err(bad)?;
+    let carried_buffers = json
+        .get("buffers")
+        .and_then(serde_json::Value::as_array)
+        .map_or(0, Vec::len);
     let (images, image_files) =
         carry::read_images(&json, base_dir, options.allow_outside).map_err(bad)?;
     external_files.extend(image_files);
@@ -148,6 +151,7 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
             "the selection (--mesh, --material, --exclude) leaves no triangle primitive to grow fur on".into()
         }));
     }
+    buffers.truncate(carried_buffers);
     Ok(Loaded {
         mesh: surfaces[0].mesh.clone(),
         carried: Some(carry::Carried {
@@ -195,6 +199,145 @@ mod tests {
         .to_string();
         assert!(
             e.starts_with("/x/old.gltf: not a valid glTF/GLB file: glTF version 1.0"),
+            "{e}"
+        );
+    }
+
+    /// A one-triangle document around `bin` (a data-URI buffer) and the JSON arrays given.
+    fn shipped(bin: &[u8], more_buffers: &str, views: &str, accessors: &str, ext: &str) -> String {
+        format!(
+            r#"{{"asset": {{"version": "2.0"}}, {ext}
+            "scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+            "meshes": [{{"name": "tri", "primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+            "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{b64}"}} {more_buffers}],
+            "bufferViews": [{views}], "accessors": [{accessors}]}}"#,
+            len = bin.len(),
+            b64 = base64::encode(bin)
+        )
+    }
+
+    fn load_json(json: &str) -> Loaded {
+        load_bytes(
+            Path::new("/nonexistent/t.gltf"),
+            json.as_bytes(),
+            &LoadOptions::default(),
+        )
+        .unwrap()
+    }
+
+    fn floats(values: &[f32]) -> Vec<u8> {
+        values.iter().flat_map(|f| f.to_le_bytes()).collect()
+    }
+
+    const INDICES: &str =
+        r#"{"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}"#;
+
+    #[test]
+    fn a_sparse_position_accessor_is_read_dense() {
+        // Base positions, indices (padded to 4), one sparse index (u8, padded), one value.
+        let mut bin = floats(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+        bin.extend([0, 0, 1, 0, 2, 0, 0, 0]);
+        bin.extend([2, 0, 0, 0]);
+        bin.extend(floats(&[0.0, 2.0, 0.0]));
+        let views = r#"{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6},
+            {"buffer": 0, "byteOffset": 44, "byteLength": 1}, {"buffer": 0, "byteOffset": 48, "byteLength": 12}"#;
+        let sparse = r#""sparse": {"count": 1, "indices": {"bufferView": 2, "componentType": 5121}, "values": {"bufferView": 3}}"#;
+        for base in [r#""bufferView": 0,"#, ""] {
+            let accessors = format!(
+                r#"{{{base} "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,2,0], {sparse}}}, {INDICES}"#
+            );
+            let l = load_json(&shipped(&bin, "", views, &accessors, ""));
+            let p = &l.mesh.positions;
+            let first = if base.is_empty() {
+                [0.0; 3]
+            } else {
+                [1.0, 0.0, 0.0]
+            };
+            assert_eq!(p[1].to_array(), first, "{base:?}");
+            assert_eq!(p[2].to_array(), [0.0, 2.0, 0.0], "{base:?}");
+            // The carried document is the input's: still sparse.
+            let carried = l.carried.unwrap();
+            assert!(carried.json["accessors"][0].get("sparse").is_some());
+            assert_eq!(carried.buffers.len(), 1);
+        }
+    }
+
+    #[test]
+    fn quantized_positions_and_normals_are_decoded() {
+        // KHR_mesh_quantization: positions as normalized shorts, normals as normalized bytes.
+        let mut bin = Vec::new();
+        for p in [[0i16, 0, 0], [32767, 0, 0], [0, 32767, 0]] {
+            for c in p {
+                bin.extend(c.to_le_bytes());
+            }
+            bin.extend([0, 0]); // 4-byte aligned elements (stride 8)
+        }
+        bin.extend([0, 0, 1, 0, 2, 0, 0, 0]);
+        for _ in 0..3 {
+            bin.extend([0u8, 0, 127, 0]);
+        }
+        let views = r#"{"buffer": 0, "byteLength": 24, "byteStride": 8}, {"buffer": 0, "byteOffset": 24, "byteLength": 6},
+            {"buffer": 0, "byteOffset": 32, "byteLength": 12, "byteStride": 4}"#;
+        let accessors = format!(
+            r#"{{"bufferView": 0, "componentType": 5122, "normalized": true, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [32767,32767,0]}},
+            {INDICES}, {{"bufferView": 2, "componentType": 5120, "normalized": true, "count": 3, "type": "VEC3"}}"#
+        );
+        let json = shipped(
+            &bin,
+            "",
+            views,
+            &accessors,
+            r#""extensionsUsed": ["KHR_mesh_quantization"], "extensionsRequired": ["KHR_mesh_quantization"],"#,
+        )
+        .replace(r#""POSITION": 0}"#, r#""POSITION": 0, "NORMAL": 2}"#);
+        let l = load_json(&json);
+        assert_eq!(l.mesh.positions[1].to_array(), [1.0, 0.0, 0.0]);
+        assert_eq!(
+            l.mesh.normals.as_ref().unwrap()[0].to_array(),
+            [0.0, 0.0, 1.0]
+        );
+    }
+
+    #[test]
+    fn meshopt_compressed_views_are_decoded_and_carried_compressed() {
+        let positions: Vec<[f32; 3]> = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let mut bin = ::meshopt::encode_vertex_buffer(&positions).unwrap();
+        let len = bin.len();
+        bin.resize(len.div_ceil(4) * 4, 0);
+        let at = bin.len();
+        bin.extend([0, 0, 1, 0, 2, 0, 0, 0]);
+        let views = format!(
+            r#"{{"buffer": 1, "byteLength": 36, "byteStride": 12, "extensions": {{"EXT_meshopt_compression":
+                {{"buffer": 0, "byteLength": {len}, "byteStride": 12, "count": 3, "mode": "ATTRIBUTES"}}}}}},
+            {{"buffer": 0, "byteOffset": {at}, "byteLength": 6}}"#
+        );
+        let accessors = format!(
+            r#"{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}}, {INDICES}"#
+        );
+        let fallback = r#", {"byteLength": 36, "extensions": {"EXT_meshopt_compression": {"fallback": true}}}"#;
+        let ext = r#""extensionsUsed": ["EXT_meshopt_compression"], "extensionsRequired": ["EXT_meshopt_compression"],"#;
+        let l = load_json(&shipped(&bin, fallback, &views, &accessors, ext));
+        let p: Vec<[f32; 3]> = l.mesh.positions.iter().map(|p| p.to_array()).collect();
+        assert_eq!(p, positions);
+        // Carried as it came: the compressed bytes and an empty fallback buffer, no decoded one.
+        let carried = l.carried.unwrap();
+        assert_eq!(carried.buffers.len(), 2);
+        assert_eq!(carried.buffers[0].len(), bin.len());
+        assert!(carried.buffers[1].is_empty());
+        // A broken stream is an error naming the view and the extension.
+        bin[1] ^= 0xff;
+        bin[2] ^= 0xff;
+        let e = load_bytes(
+            Path::new("/x/t.gltf"),
+            shipped(&bin[..4], fallback, &views, &accessors, ext).as_bytes(),
+            &LoadOptions::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("/x/t.gltf")
+                && e.contains("bufferViews[0]")
+                && e.contains("EXT_meshopt_compression"),
             "{e}"
         );
     }

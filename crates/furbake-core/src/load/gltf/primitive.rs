@@ -6,7 +6,7 @@ use glam::{Mat3, Mat4, Vec2, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::{Mode, Semantic};
 
-use crate::load::document::{check_accessor, check_storage};
+use crate::load::document::{check_accessor, check_storage, read_floats_in};
 use crate::mesh::{Mesh, MorphTarget};
 
 /// One primitive's data, before merging.
@@ -51,12 +51,15 @@ pub fn is_triangles(mode: Mode) -> bool {
     )
 }
 
-/// The attributes furbake reads, and the storage each may have (glTF 2.0, 3.7.2.1).
+/// The attributes furbake reads, and the storage each may have (glTF 2.0, 3.7.2.1, with
+/// KHR_mesh_quantization's: positions and UVs of any 8/16-bit integer, normalized or not;
+/// normals of normalized signed bytes or shorts; each decoded by `read_floats`).
 fn allowed_storage(semantic: &Semantic) -> Option<(&'static [DataType], Dimensions)> {
     use DataType::*;
     match semantic {
-        Semantic::Positions | Semantic::Normals => Some((&[F32], Dimensions::Vec3)),
-        Semantic::TexCoords(0) => Some((&[F32, U8, U16], Dimensions::Vec2)),
+        Semantic::Positions => Some((&[F32, I8, U8, I16, U16], Dimensions::Vec3)),
+        Semantic::Normals => Some((&[F32, I8, I16], Dimensions::Vec3)),
+        Semantic::TexCoords(0) => Some((&[F32, I8, U8, I16, U16], Dimensions::Vec2)),
         Semantic::Joints(0) => Some((&[U8, U16], Dimensions::Vec4)),
         Semantic::Weights(0) => Some((&[F32, U8, U16], Dimensions::Vec4)),
         // VEC3 colours are allowed too (see the caller).
@@ -64,6 +67,9 @@ fn allowed_storage(semantic: &Semantic) -> Option<(&'static [DataType], Dimensio
         _ => None,
     }
 }
+
+/// A morph target's displacements: floats, or KHR_mesh_quantization's signed bytes or shorts.
+const QUANTIZED_DISPLACEMENT: &[DataType] = &[DataType::F32, DataType::I8, DataType::I16];
 
 /// Check every accessor of a triangle primitive that [`read_primitive`] reads; return what
 /// reading it will take.
@@ -107,7 +113,7 @@ pub fn check_primitive(
         ] {
             let Some(accessor) = accessor else { continue };
             let what = format!("{label} morph target {t} {name}");
-            check_storage(&accessor, &[DataType::F32], Dimensions::Vec3, &what)?;
+            check_storage(&accessor, QUANTIZED_DISPLACEMENT, Dimensions::Vec3, &what)?;
             check_accessor(&accessor, buffers, &what)?;
             if accessor.count() as u64 != count {
                 return Err(format!(
@@ -166,23 +172,25 @@ pub fn read_primitive(
     // here is a bug, reported rather than panicked on.
     let cannot = |what: &str| format!("{label}: cannot read {what}");
     let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
-    let positions: Vec<Vec3> = reader
-        .read_positions()
+    // Floats, or quantized integers decoded by the glTF rules (read_floats).
+    let floats3 = |semantic: Semantic| -> std::result::Result<Option<Vec<[f32; 3]>>, String> {
+        primitive
+            .get(&semantic)
+            .map(|a| read_floats_in::<3>(&a, buffers))
+            .transpose()
+    };
+    let positions: Vec<Vec3> = floats3(Semantic::Positions)?
         .ok_or_else(|| cannot("POSITION"))?
+        .into_iter()
         .map(|p| transform.transform_point3(Vec3::from(p)))
         .collect();
     let count = positions.len();
     let normal_matrix = Mat3::from_mat4(transform).inverse().transpose();
-    let mut normals: Option<Vec<Vec3>> = primitive
-        .get(&Semantic::Normals)
-        .map(|_| {
-            reader.read_normals().map(|it| {
-                it.map(|n| (normal_matrix * Vec3::from(n)).normalize_or_zero())
-                    .collect()
-            })
-        })
-        .map(|n| n.ok_or_else(|| cannot("NORMAL")))
-        .transpose()?;
+    let mut normals: Option<Vec<Vec3>> = floats3(Semantic::Normals)?.map(|n| {
+        n.into_iter()
+            .map(|n| (normal_matrix * Vec3::from(n)).normalize_or_zero())
+            .collect()
+    });
     if let Some(n) = &normals {
         let broken = n.iter().filter(|v| *v == &Vec3::ZERO).count();
         if broken > 0 {
@@ -193,9 +201,11 @@ pub fn read_primitive(
             normals = None;
         }
     }
-    let uvs: Option<Vec<Vec2>> = reader
-        .read_tex_coords(0)
-        .map(|it| it.into_f32().map(Vec2::from).collect());
+    let uvs: Option<Vec<Vec2>> = primitive
+        .get(&Semantic::TexCoords(0))
+        .map(|a| read_floats_in::<2>(&a, buffers))
+        .transpose()?
+        .map(|uv| uv.into_iter().map(Vec2::from).collect());
     let joints: Option<Vec<[u16; 4]>> = reader.read_joints(0).map(|it| it.into_u16().collect());
     let weights: Option<Vec<[f32; 4]>> = reader.read_weights(0).map(|it| it.into_f32().collect());
     let colors: Option<Vec<[f32; 4]>> =
@@ -217,16 +227,23 @@ pub fn read_primitive(
     }
     // Displacements are vectors: the linear part of the transform, no translation.
     let linear = Mat3::from_mat4(transform);
-    let targets: Vec<MorphTarget> = reader
-        .read_morph_targets()
-        .map(|(p, n, _)| MorphTarget {
+    let mut targets = Vec::new();
+    for target in primitive.morph_targets() {
+        let read =
+            |a: Option<gltf::Accessor>| a.map(|a| read_floats_in::<3>(&a, buffers)).transpose();
+        let (p, n) = (read(target.positions())?, read(target.normals())?);
+        targets.push(MorphTarget {
             positions: match p {
-                Some(p) => p.map(|d| linear * Vec3::from(d)).collect(),
+                Some(p) => p.into_iter().map(|d| linear * Vec3::from(d)).collect(),
                 None => vec![Vec3::ZERO; count],
             },
-            normals: n.map(|n| n.map(|d| normal_matrix * Vec3::from(d)).collect()),
-        })
-        .collect();
+            normals: n.map(|n| {
+                n.into_iter()
+                    .map(|d| normal_matrix * Vec3::from(d))
+                    .collect()
+            }),
+        });
+    }
     let raw: Vec<u32> = match primitive.indices() {
         Some(_) => reader
             .read_indices()

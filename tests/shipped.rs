@@ -1,0 +1,254 @@
+//! Shipped glTF in (issue 21): the shared assets as users ship them, made here by the tools that
+//! make them (`gltf-transform quantize | meshopt | draco | webp`, `gltfpack -c | -cc -ce khr`,
+//! installed by `tests/shipped/setup.sh`), bake with no flags; every output passes `inspect`,
+//! keeps its input whole (decoded elements equal: `inspect::kept`), passes the validator with
+//! nothing new, and keeps the input's compression as it came: the same compressed views, the
+//! same compressed bytes, the same Draco primitives, the same required extensions.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::*;
+use furbake_core::inspect;
+use serde_json::Value;
+
+fn shared(name: &str) -> Option<PathBuf> {
+    let p = repo_root().join("../shared/assets").join(name);
+    if p.exists() {
+        return Some(p);
+    }
+    assert!(
+        std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
+        "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
+        p.display()
+    );
+    eprintln!("SKIPPED: no {}", p.display());
+    None
+}
+
+/// Run one of the shipping tools from `tests/shipped/node_modules/.bin`.
+fn tool(name: &str, args: &[&str]) {
+    let bin = repo_root().join("tests/shipped/node_modules/.bin").join(name);
+    assert!(
+        bin.exists(),
+        "{name} is not installed: run `bash tests/setup.sh` (npm ci in tests/shipped)"
+    );
+    let out = Command::new(&bin).args(args).output().expect("run node");
+    assert!(
+        out.status.success(),
+        "{name} {args:?} failed:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// `gltf-transform COMMAND input output [args]`, into `dir`.
+fn gltf_transform(input: &Path, dir: &Path, command: &str, args: &[&str]) -> PathBuf {
+    let stem = input.file_stem().unwrap().to_str().unwrap();
+    let out = dir.join(format!("{stem}_{command}.glb"));
+    let mut all = vec![command, input.to_str().unwrap(), out.to_str().unwrap()];
+    all.extend_from_slice(args);
+    tool("gltf-transform", &all);
+    out
+}
+
+/// `gltfpack -i input -o output FLAGS`, into `dir`, keeping nodes and materials (as a user who
+/// ships a whole asset does).
+fn gltfpack(input: &Path, dir: &Path, tag: &str, flags: &[&str]) -> PathBuf {
+    let stem = input.file_stem().unwrap().to_str().unwrap();
+    let out = dir.join(format!("{stem}_gltfpack_{tag}.glb"));
+    let mut all = vec!["-i", input.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    all.extend_from_slice(flags);
+    tool("gltfpack", &all);
+    out
+}
+
+fn json_of(path: &Path) -> Value {
+    furbake_core::load::carry::json_of(&std::fs::read(path).unwrap()).unwrap()
+}
+
+fn list<'a>(json: &'a Value, key: &str) -> &'a [Value] {
+    json.get(key)
+        .and_then(Value::as_array)
+        .map_or(&[], Vec::as_slice)
+}
+
+/// Validator codes of errors and warnings.
+fn problem_codes(file: &Path) -> Vec<String> {
+    validate(&[file])
+        .into_iter()
+        .flat_map(|r| r.messages)
+        .filter(|m| m["severity"].as_u64() <= Some(1))
+        .filter_map(|m| m["code"].as_str().map(String::from))
+        .collect()
+}
+
+/// The compression an input shipped with: per meshopt view its mode, filter and compressed
+/// length; per Draco primitive its mesh, primitive and data length; the required extensions.
+#[derive(Debug, PartialEq)]
+struct Compression {
+    meshopt: Vec<(usize, String, String, u64)>,
+    draco: Vec<(usize, usize, u64)>,
+    required: Vec<String>,
+}
+
+fn compression(path: &Path) -> Compression {
+    let json = json_of(path);
+    let views = list(&json, "bufferViews");
+    let meshopt = views
+        .iter()
+        .enumerate()
+        .filter_map(|(i, v)| {
+            let e = v.get("extensions")?;
+            let e = e
+                .get("EXT_meshopt_compression")
+                .or_else(|| e.get("KHR_meshopt_compression"))?;
+            Some((
+                i,
+                e["mode"].as_str()?.to_string(),
+                e["filter"].as_str().unwrap_or("NONE").to_string(),
+                e["byteLength"].as_u64()?,
+            ))
+        })
+        .collect();
+    let draco = list(&json, "meshes")
+        .iter()
+        .enumerate()
+        .flat_map(|(m, mesh)| {
+            list(mesh, "primitives")
+                .iter()
+                .enumerate()
+                .filter_map(move |(p, prim)| {
+                    let d = prim.get("extensions")?.get("KHR_draco_mesh_compression")?;
+                    let view = d["bufferView"].as_u64()? as usize;
+                    Some((m, p, view))
+                })
+        })
+        .map(|(m, p, view)| (m, p, views[view]["byteLength"].as_u64().unwrap()))
+        .collect();
+    let mut required: Vec<String> = list(&json, "extensionsRequired")
+        .iter()
+        .filter_map(|e| e.as_str().map(String::from))
+        .collect();
+    required.sort();
+    Compression {
+        meshopt,
+        draco,
+        required,
+    }
+}
+
+/// Bake `input` with no flags; check the output as a user needs it; return it.
+fn bake_shipped(input: &Path, dir: &Path) -> PathBuf {
+    let name = input.file_stem().unwrap().to_str().unwrap();
+    let out = dir.join(format!("{name}_fur.glb"));
+    let summary: Value = serde_json::from_str(&furbake_ok(&[
+        "bake",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    assert!(
+        summary["fur_primitives"].as_u64().unwrap() > 0,
+        "{name}: no fur"
+    );
+    let report = inspect::check(&out).unwrap();
+    assert!(report.problems.is_empty(), "{name}: {:?}", report.problems);
+    let lost = inspect::kept(input, &out).unwrap();
+    assert!(lost.is_empty(), "{name} lost: {lost:?}");
+    let before = problem_codes(input);
+    let new: Vec<_> = problem_codes(&out)
+        .into_iter()
+        .filter(|c| !before.contains(c))
+        .collect();
+    assert!(new.is_empty(), "{name}: new validator problems {new:?}");
+    // The input's compression, as it came; the fur adds only its own extension (quantization).
+    let (a, mut b) = (compression(input), compression(&out));
+    b.required
+        .retain(|e| a.required.contains(e) || e != "KHR_mesh_quantization");
+    assert_eq!(a, b, "{name}: the compression changed");
+    out
+}
+
+#[test]
+fn quantized_inputs_bake_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    for file in ["Fox.glb", "alien.glb", "speeder/craft_speederD.gltf"] {
+        let Some(input) = shared(file) else { continue };
+        let q = gltf_transform(&input, dir.path(), "quantize", &[]);
+        assert!(compression(&q)
+            .required
+            .contains(&"KHR_mesh_quantization".to_string()));
+        bake_shipped(&q, dir.path());
+    }
+}
+
+#[test]
+fn meshopt_inputs_bake_whole_and_stay_compressed() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(fox) = shared("Fox.glb") else { return };
+    let inputs = [
+        gltf_transform(&fox, dir.path(), "meshopt", &[]),
+        gltfpack(&fox, dir.path(), "c", &["-c", "-kn", "-km"]),
+        // Filters (octahedral, quaternion, exponential) and the KHR extension's version 1 codec.
+        gltfpack(&fox, dir.path(), "cc_khr", &["-cc", "-ce", "khr", "-kn", "-km"]),
+    ];
+    for input in inputs {
+        let c = compression(&input);
+        assert!(!c.meshopt.is_empty(), "{}: not compressed", input.display());
+        let out = bake_shipped(&input, dir.path());
+        // The skin stays compressed: its inverse bind matrices are still a compressed view.
+        let json = json_of(&out);
+        let ibm = json["skins"][0]["inverseBindMatrices"].as_u64().unwrap() as usize;
+        let view = json["accessors"][ibm]["bufferView"].as_u64().unwrap() as usize;
+        assert!(
+            c.meshopt.iter().any(|(v, ..)| *v == view),
+            "{}: the skin's matrices were decompressed",
+            input.display()
+        );
+    }
+    // Every shared asset, meshopt-compressed.
+    for file in ["alien.glb", "speeder/craft_speederD.gltf"] {
+        let Some(input) = shared(file) else { continue };
+        bake_shipped(
+            &gltf_transform(&input, dir.path(), "meshopt", &[]),
+            dir.path(),
+        );
+    }
+}
+
+#[test]
+fn draco_inputs_bake_whole_and_stay_compressed() {
+    let dir = tempfile::tempdir().unwrap();
+    for file in ["Fox.glb", "alien.glb", "speeder/craft_speederD.gltf"] {
+        let Some(input) = shared(file) else { continue };
+        let d = gltf_transform(&input, dir.path(), "draco", &[]);
+        assert!(!compression(&d).draco.is_empty());
+        let out = bake_shipped(&d, dir.path());
+        if file == "Fox.glb" {
+            // The skinned primitive's joints and weights are still in the Draco data.
+            let json = json_of(&out);
+            let primitive = &json["meshes"][0]["primitives"][0];
+            let joints = primitive["attributes"]["JOINTS_0"].as_u64().unwrap() as usize;
+            assert!(json["accessors"][joints].get("bufferView").is_none());
+            assert!(primitive["extensions"]["KHR_draco_mesh_compression"]["attributes"]
+                .get("JOINTS_0")
+                .is_some());
+        }
+    }
+}
+
+#[test]
+fn webp_textures_bake_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(fox) = shared("Fox.glb") else { return };
+    let w = gltf_transform(&fox, dir.path(), "webp", &[]);
+    assert!(compression(&w)
+        .required
+        .contains(&"EXT_texture_webp".to_string()));
+    bake_shipped(&w, dir.path());
+}
