@@ -36,7 +36,7 @@ export const PARAMS = {
   movement_flip: { type: 'v', fallback: [1, 1, 1], range: [-1, 1] },
   sss_distortion: { type: 'f', fallback: 0.5, range: [0, 2] },
   sss_intensity: { type: 'f', fallback: 0.6, range: [0, 2] },
-  shadow_colour: { type: 'c', fallback: [0.2, 0.12, 0.08] },
+  shadow_colour: { type: 'c', fallback: [0.13, 0.13, 0.13] },
   shadow_range: { type: 'f', fallback: 1.0, range: [0, 2] },
   base_colour: { type: 'c', fallback: [0.8, 0.5, 0.3] },
   specular_strength: { type: 'f', fallback: 0.3, range: [0, 1] },

@@ -27,6 +27,22 @@ pub struct Mesh {
     pub base_colour_factor: Option<[f32; 4]>,
     /// The skin's morph targets (displacements per vertex), which the fur follows.
     pub morph_targets: Vec<MorphTarget>,
+    /// Where the base colour texture is sampled: its `texCoord` set with its
+    /// `KHR_texture_transform` applied; `None`: at `uvs`.
+    pub colour_uvs: Option<Vec<Vec2>>,
+    /// The skin material's alpha mode, which governs where and how densely fur grows.
+    pub alpha_mode: AlphaMode,
+}
+
+/// A material's `alphaMode` (glTF 2.0, 3.9.4).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub enum AlphaMode {
+    #[default]
+    Opaque,
+    /// `MASK` with its `alphaCutoff` (default 0.5): no fur where the surface alpha is under it.
+    Mask(f32),
+    /// `BLEND`: the fur's density follows the surface alpha.
+    Blend,
 }
 
 /// One morph target of a primitive: per-vertex displacements.
@@ -36,11 +52,12 @@ pub struct MorphTarget {
     pub normals: Option<Vec<Vec3>>,
 }
 
-/// An encoded image (PNG or JPEG) carried from the input unchanged.
+/// An encoded image (PNG, JPEG, WebP or KTX2, `crate::colour_image`) carried from the input
+/// unchanged.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Texture {
     pub bytes: Vec<u8>,
-    /// `image/png` or `image/jpeg`.
+    /// `image/png`, `image/jpeg`, `image/webp` or `image/ktx2`.
     pub mime_type: String,
     pub width: u32,
     pub height: u32,
@@ -60,6 +77,10 @@ impl Mesh {
             return (Vec3::ZERO, Vec3::ZERO);
         };
         it.fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+    }
+    /// Where the base colour texture is sampled, per vertex (`colour_uvs`, else `uvs`).
+    pub fn colour_uvs(&self) -> Option<&[Vec2]> {
+        self.colour_uvs.as_deref().or(self.uvs.as_deref())
     }
     pub fn diagonal(&self) -> f32 {
         let (lo, hi) = self.bounds();

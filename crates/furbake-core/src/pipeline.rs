@@ -300,6 +300,22 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             max_output_bytes: params.max_output_bytes.saturating_sub(total_bytes),
             ..params.clone()
         };
+        // A surface its material's alpha cuts out everywhere grows no fur; the others do.
+        let cut_out = m.as_ref().is_some_and(|m| {
+            params.length_mask.is_none()
+                && params.fur_colour.is_none()
+                && matches!(p.mesh.alpha_mode, crate::mesh::AlphaMode::Mask(_))
+                && bake::masks::furry_indices(&p.mesh.indices, Some(m)).is_empty()
+        });
+        if cut_out {
+            let w = format!(
+                "{}: its material's alpha is under the MASK cutoff everywhere: it grows no fur",
+                s.label
+            );
+            progress.warning(&w);
+            warnings.push(w);
+            continue;
+        }
         let asset = bake::bake_prepared_with(p, m, length / s.scale(), shells, &texture, &local)?;
         total_bytes += asset.layout.total as u64;
         furs.push(SurfaceFur {
@@ -309,6 +325,12 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
             label: s.label.clone(),
             asset,
         });
+    }
+    if furs.is_empty() {
+        return Err(crate::error::Error::Param(
+            "every surface's material alpha is under its MASK cutoff: there is no fur to bake"
+                .into(),
+        ));
     }
     let float_bytes_per_vertex = bake::quantize::bytes_per_vertex(&furs[0].asset.layout);
     if params.quantize {

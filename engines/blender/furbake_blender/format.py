@@ -45,7 +45,7 @@ CONSTANT_DEFAULTS = {
     "movement_flip": (1.0, 1.0, 1.0),
     "sss_distortion": 0.5,
     "sss_intensity": 0.6,
-    "shadow_colour": (0.2, 0.12, 0.08),
+    "shadow_colour": (0.13, 0.13, 0.13),
     "shadow_range": 1.0,
     "base_colour": (0.8, 0.5, 0.3),
     "specular_strength": 0.3,

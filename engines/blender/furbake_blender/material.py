@@ -52,7 +52,7 @@ def technique_group():
     group_socket(group, "Reference Shells", "INPUT", f, 32.0, 1.0,
                  description="extras.furbake.reference_shells: the count the look is authored at")
     group_socket(group, "Base Colour", "INPUT", c, (0.8, 0.5, 0.3))
-    group_socket(group, "Shadow Colour", "INPUT", c, (0.2, 0.12, 0.08))
+    group_socket(group, "Shadow Colour", "INPUT", c, (0.13, 0.13, 0.13))
     group_socket(group, "Shadow Range", "INPUT", f, 1.0, 0.0)
     group_socket(group, "Occlusion", "INPUT", f, 1.0, 0.0, 1.0,
                  description="weight of the technique's layer occlusion on the albedo")

@@ -75,19 +75,7 @@ fn factors(
         }
     };
     // Equal on every vertex that shares a position.
-    let (groups, count) = (&prepared.groups, prepared.group_count);
-    let mut sum = vec![(0.0f32, 0u32); count];
-    for (&g, &m) in groups.iter().zip(&raw) {
-        sum[g as usize].0 += m;
-        sum[g as usize].1 += 1;
-    }
-    Ok(groups
-        .iter()
-        .map(|&g| {
-            let (s, n) = sum[g as usize];
-            s / n as f32
-        })
-        .collect())
+    Ok(weld(prepared, &raw))
 }
 
 pub fn vertex_masks(
@@ -109,6 +97,48 @@ pub fn vertex_masks(
         None => vec![1.0; n],
     };
     Ok(Some(Masks { length, density }))
+}
+
+/// `masks` (or none) with the surface's per-vertex `alpha` factors ([`super::colour::surface_alpha`])
+/// multiplied in, welded like every mask: under MASK into the length (a cut-out grows no fur),
+/// under BLEND into the density.
+pub fn with_alpha(
+    prepared: &PreparedMesh,
+    masks: Option<Masks>,
+    alpha: &[f32],
+    mode: crate::mesh::AlphaMode,
+) -> Masks {
+    let n = prepared.mesh.vertex_count();
+    let mut m = masks.unwrap_or_else(|| Masks {
+        length: vec![1.0; n],
+        density: vec![1.0; n],
+    });
+    let welded = weld(prepared, alpha);
+    let target = match mode {
+        crate::mesh::AlphaMode::Mask(_) => &mut m.length,
+        _ => &mut m.density,
+    };
+    for (t, a) in target.iter_mut().zip(welded) {
+        *t *= a;
+    }
+    m
+}
+
+/// Per-vertex values averaged over the vertices that share a position.
+fn weld(prepared: &PreparedMesh, raw: &[f32]) -> Vec<f32> {
+    let (groups, count) = (&prepared.groups, prepared.group_count);
+    let mut sum = vec![(0.0f32, 0u32); count];
+    for (&g, &m) in groups.iter().zip(raw) {
+        sum[g as usize].0 += m;
+        sum[g as usize].1 += 1;
+    }
+    groups
+        .iter()
+        .map(|&g| {
+            let (s, n) = sum[g as usize];
+            s / n as f32
+        })
+        .collect()
 }
 
 /// The base triangles that grow fur: at least one corner with a non-zero length.

@@ -145,8 +145,8 @@ impl BakedAsset {
     }
 }
 
-/// The per-vertex masks the bake applies: the user's length and density masks, then the
-/// concave shortening (through the length factor) when it is on. The pipeline computes them
+/// The per-vertex masks the bake applies: the user's length and density masks, the surface's
+/// alpha (MASK: length, BLEND: density; not with `--fur-colour`), then the concave shortening (through the length factor) when it is on. The pipeline computes them
 /// once per surface and hands them to [`fold_stats_with`], [`fold_warning_with`] and
 /// [`bake_prepared_with`].
 pub fn baked_masks(
@@ -159,12 +159,23 @@ pub fn baked_masks(
     } else {
         params.source.as_str()
     };
-    let masks = masks::vertex_masks(
+    let mut masks = masks::vertex_masks(
         prepared,
         params.length_mask.as_ref(),
         params.density_mask.as_ref(),
         source,
     )?;
+    // The surface's alpha (FORMAT.md "Colour"): MASK cuts the length, BLEND the density.
+    if params.fur_colour.is_none() {
+        if let Some(alpha) = colour::surface_alpha(&prepared.mesh) {
+            masks = Some(masks::with_alpha(
+                prepared,
+                masks,
+                &alpha,
+                prepared.mesh.alpha_mode,
+            ));
+        }
+    }
     Ok(if params.concave_shortening {
         concave::apply(prepared, length, masks).0
     } else {
@@ -300,7 +311,7 @@ pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
         a.extend([Attribute::Joints0, Attribute::Weights0]);
     }
     // The skin's base colour texture is sampled at the skin's own UVs.
-    if mesh.uvs.is_some() && mesh.base_colour_texture.is_some() {
+    if mesh.colour_uvs().is_some() && mesh.base_colour_texture.is_some() {
         a.push(Attribute::ColourUv);
     }
     a
@@ -409,6 +420,11 @@ pub fn bake_prepared_with(
         masks,
         fin_shades: [fur_shade(0.0, None, params), fur_shade(1.0, None, params)],
         colours: colour::fur_colours(base, params.fur_colour, params.shader.base_colour),
+        fades: params
+            .fur_colour
+            .is_none()
+            .then(|| colour::surface_alpha(base))
+            .flatten(),
         index_lists: std::iter::once((1..=shells).collect())
             .chain(lod_levels.iter().cloned())
             .collect(),

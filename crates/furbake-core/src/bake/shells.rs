@@ -38,6 +38,9 @@ pub struct Fill {
     pub fin_shades: [[f32; 4]; 2],
     /// The fur colour per base vertex (linear RGB): the skin material's, or `--fur-colour`.
     pub colours: Vec<[f32; 3]>,
+    /// Per base vertex, what the surface's alpha leaves of the stock-viewer fade (MASK: 0 or
+    /// 1, BLEND: the alpha); `None`: all 1.
+    pub fades: Option<Vec<f32>>,
     /// The fur primitive's and each level's shells (1-based), innermost first.
     pub index_lists: Vec<Vec<usize>>,
 }
@@ -187,7 +190,7 @@ fn fill_attribute(attribute: Attribute, j: usize, first: usize, chunk: &mut [u8]
         Attribute::Texcoord0 => copy(chunk, &fur_uvs(mesh)[part]),
         Attribute::ColourUv => copy(
             chunk,
-            &mesh.uvs.as_deref().expect("TEXCOORD_3 needs UVs")[part],
+            &mesh.colour_uvs().expect("TEXCOORD_3 needs UVs")[part],
         ),
         Attribute::Fur => {
             let out: &mut [[f32; 4]] = bytemuck::cast_slice_mut(chunk);
@@ -208,8 +211,8 @@ fn fill_attribute(attribute: Attribute, j: usize, first: usize, chunk: &mut [u8]
         }
         Attribute::Color0 => {
             let out: &mut [[u16; 4]] = bytemuck::cast_slice_mut(chunk);
-            for (o, c) in out.iter_mut().zip(&f.colours[part]) {
-                *o = stock_colour(*c, shell.shade);
+            for ((o, c), i) in out.iter_mut().zip(&f.colours[part.clone()]).zip(part) {
+                *o = stock_colour(*c, shell.shade, fade(f, i));
             }
         }
         Attribute::FurFactors => {
@@ -221,14 +224,20 @@ fn fill_attribute(attribute: Attribute, j: usize, first: usize, chunk: &mut [u8]
     }
 }
 
-/// COLOR_0 of a vertex of fur colour `colour` (linear) under a shell's shade.
-fn stock_colour(colour: [f32; 3], shade: [f32; 4]) -> [u16; 4] {
+/// The stock-viewer fade's factor at base vertex `i`.
+fn fade(f: &Fill, i: usize) -> f32 {
+    f.fades.as_ref().map_or(1.0, |a| a[i])
+}
+
+/// COLOR_0 of a vertex of fur colour `colour` (linear) under a shell's shade, its fade
+/// scaled by `fade`.
+fn stock_colour(colour: [f32; 3], shade: [f32; 4], fade: f32) -> [u16; 4] {
     let unorm = |v: f32| (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
     [
         unorm(colour[0] * shade[0]),
         unorm(colour[1] * shade[1]),
         unorm(colour[2] * shade[2]),
-        unorm(shade[3]),
+        unorm(shade[3] * fade),
     ]
 }
 
@@ -272,13 +281,14 @@ fn fill_fins(attribute: Attribute, first: usize, chunk: &mut [u8], f: &Fill) {
                 Attribute::Normal => o.copy_from_slice(bytemuck::bytes_of(&fin.normal.to_array())),
                 Attribute::Texcoord0 => o.copy_from_slice(bytemuck::bytes_of(&fur_uvs(mesh)[i])),
                 Attribute::ColourUv => {
-                    o.copy_from_slice(bytemuck::bytes_of(&mesh.uvs.as_ref().expect("UVs")[i]))
+                    o.copy_from_slice(bytemuck::bytes_of(&mesh.colour_uvs().expect("UVs")[i]))
                 }
                 Attribute::Texcoord1 => o.copy_from_slice(bytemuck::bytes_of(&[*layer, 1.0f32])),
                 Attribute::Fur => o.copy_from_slice(bytemuck::bytes_of(&[d.x, d.y, d.z, *layer])),
                 Attribute::Color0 => o.copy_from_slice(bytemuck::bytes_of(&stock_colour(
                     f.colours[i],
                     f.fin_shades[(*layer > 0.5) as usize],
+                    fade(f, i),
                 ))),
                 Attribute::Joints0 => o.copy_from_slice(bytemuck::bytes_of(
                     &mesh.joints.as_ref().expect("joints")[i],

@@ -345,7 +345,11 @@ pub(super) fn read_noise(
         .pbr_metallic_roughness()
         .base_color_texture()
         .ok_or("fur material has no baseColorTexture (the noise)")?;
-    let png: Vec<u8> = match texture.texture().source().source() {
+    let image = texture
+        .texture()
+        .source()
+        .ok_or("fur material's noise texture has no image")?;
+    let png: Vec<u8> = match image.source() {
         gltf::image::Source::View { view, .. } => {
             let data = buffers
                 .get(view.buffer().index())
@@ -622,17 +626,7 @@ pub(super) fn image_header(
     buffers: &[Vec<u8>],
     base_dir: &Path,
 ) -> std::result::Result<(u32, u32), String> {
-    let bytes = image_bytes(image, buffers, base_dir)?;
-    let format = match image::guess_format(&bytes) {
-        Ok(f @ (image::ImageFormat::Png | image::ImageFormat::Jpeg)) => f,
-        _ => return Err("not a PNG or JPEG (unrecognised header)".into()),
-    };
-    // Only the header is read: no pixel memory, so no limit applies.
-    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes), format);
-    reader.no_limits();
-    reader
-        .into_dimensions()
-        .map_err(|e| format!("unreadable header: {e}"))
+    crate::colour_image::dimensions(&image_bytes(image, buffers, base_dir)?)
 }
 
 // ---- Draw parts and materials ----
@@ -751,7 +745,9 @@ pub(crate) fn read_material_look(
     let info = pbr.base_color_texture();
     let mut undecodable = None;
     let texture = info.as_ref().and_then(|info| {
-        let image = info.texture().source();
+        // A texture with only an image extension's source (EXT_texture_webp,
+        // KHR_texture_basisu) is drawn with its factor.
+        let image = info.texture().source()?;
         // A texture larger than furbake draws is left out, but it is no broken image.
         let too_large = image_header(&image, buffers, base_dir).is_ok_and(|(w, h)| {
             w > crate::format::MAX_TEXTURE_SIZE || h > crate::format::MAX_TEXTURE_SIZE
@@ -784,24 +780,18 @@ fn alpha_mode(material: &gltf::Material) -> AlphaMode {
     }
 }
 
-/// An image's pixels as RGBA8 (PNG or JPEG, from a buffer view or a URI).
+/// An image's pixels as RGBA8 (`crate::colour_image`, from a buffer view or a URI).
 pub(crate) fn decode_colour_image(
     image: &gltf::Image,
     buffers: &[Vec<u8>],
     base_dir: &Path,
 ) -> std::result::Result<ColourImage, String> {
     let bytes = image_bytes(image, buffers, base_dir)?;
-    let format = match image::guess_format(&bytes) {
-        Ok(f @ (image::ImageFormat::Png | image::ImageFormat::Jpeg)) => f,
-        _ => return Err("not a PNG or JPEG (unrecognised header)".into()),
-    };
-    let decoded = image::load_from_memory_with_format(&bytes, format)
-        .map_err(|e| format!("the header reads but the pixels do not ({e})"))?
-        .to_rgba8();
+    let (width, height, rgba8) = crate::colour_image::decode_rgba8(&bytes)?;
     Ok(ColourImage {
-        width: decoded.width(),
-        height: decoded.height(),
-        rgba8: decoded.into_raw(),
+        width,
+        height,
+        rgba8,
     })
 }
 

@@ -276,6 +276,7 @@ pub fn apply_welded(mesh: &mut Mesh, tile: f32, groups: &[u32]) -> FurUvs {
     mesh.joints = mesh.joints.as_deref().map(|v| gather(v, o));
     mesh.weights = mesh.weights.as_deref().map(|v| gather(v, o));
     mesh.colors = mesh.colors.as_deref().map(|v| gather(v, o));
+    mesh.colour_uvs = mesh.colour_uvs.as_deref().map(|v| gather(v, o));
     for t in &mut mesh.morph_targets {
         t.positions = gather(&t.positions, o);
         t.normals = t.normals.as_deref().map(|v| gather(v, o));

@@ -67,6 +67,7 @@ fn project(mesh: &mut Mesh, corner_uvs: fn([Vec3; 3], &Frame) -> [Vec2; 3]) {
     mesh.joints = mesh.joints.as_deref().map(|v| gather(v, &origin));
     mesh.weights = mesh.weights.as_deref().map(|v| gather(v, &origin));
     mesh.colors = mesh.colors.as_deref().map(|v| gather(v, &origin));
+    mesh.colour_uvs = mesh.colour_uvs.as_deref().map(|v| gather(v, &origin));
     mesh.fur_uvs = mesh.fur_uvs.as_deref().map(|v| gather(v, &origin));
     mesh.uvs = Some(uvs);
     mesh.indices = indices;

@@ -55,6 +55,10 @@ pub fn validate(mesh: &Mesh, source: &str) -> Result<()> {
         ("JOINTS_0", mesh.joints.as_ref().map(Vec::len)),
         ("WEIGHTS_0", mesh.weights.as_ref().map(Vec::len)),
         ("COLOR_0", mesh.colors.as_ref().map(Vec::len)),
+        (
+            "the base colour texture's UVs",
+            mesh.colour_uvs.as_ref().map(Vec::len),
+        ),
     ];
     for (name, len) in lengths {
         if let Some(len) = len.filter(|&len| len != v) {

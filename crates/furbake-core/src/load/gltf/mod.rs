@@ -84,18 +84,51 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
         else {
             continue;
         };
-        let mut mesh = part.into_mesh(job.mesh_name.clone());
-        let material = job.primitive.material();
-        if material.index().is_some() {
-            mesh.base_colour_factor = Some(material.pbr_metallic_roughness().base_color_factor());
-        }
-        mesh.base_colour_texture = texture::base_colour_texture(
+        let texture = texture::base_colour_texture(
             &job.primitive,
+            &gltf,
+            &json,
             &buffers,
             base_dir,
             options.allow_outside,
             &mut warnings,
         );
+        // Where the texture is sampled: its set, transformed (None: TEXCOORD_0 as it is).
+        let mut colour_uvs = None;
+        let texture = texture.and_then(|(t, sampling)| {
+            if sampling.tex_coord == 0 && sampling.is_identity() {
+                return Some(t);
+            }
+            match part.tex_coords(sampling.tex_coord) {
+                Some(uvs) => {
+                    colour_uvs = Some(uvs.iter().map(|&uv| sampling.apply(uv)).collect());
+                    Some(t)
+                }
+                None => {
+                    warnings.push(format!(
+                        "{}: its base colour texture is read at TEXCOORD_{}, which it does not \
+                         have (furbake reads sets 0 and 1); the fur takes the material's \
+                         baseColorFactor only (the skin keeps the texture)",
+                        job.label, sampling.tex_coord
+                    ));
+                    None
+                }
+            }
+        });
+        let mut mesh = part.into_mesh(job.mesh_name.clone());
+        mesh.colour_uvs = colour_uvs;
+        mesh.base_colour_texture = texture;
+        let material = job.primitive.material();
+        if material.index().is_some() {
+            mesh.base_colour_factor = Some(material.pbr_metallic_roughness().base_color_factor());
+            mesh.alpha_mode = match material.alpha_mode() {
+                gltf::material::AlphaMode::Opaque => crate::mesh::AlphaMode::Opaque,
+                gltf::material::AlphaMode::Mask => {
+                    crate::mesh::AlphaMode::Mask(material.alpha_cutoff().unwrap_or(0.5))
+                }
+                gltf::material::AlphaMode::Blend => crate::mesh::AlphaMode::Blend,
+            };
+        }
         match job.skin {
             Some((node, skin)) if mesh.joints.is_some() && mesh.weights.is_some() => {
                 let joints = match skins.get(&skin) {

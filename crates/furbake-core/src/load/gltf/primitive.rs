@@ -15,6 +15,8 @@ pub struct Part {
     positions: Vec<Vec3>,
     normals: Option<Vec<Vec3>>,
     uvs: Option<Vec<Vec2>>,
+    /// TEXCOORD_1, read for a base colour texture that names it (its `texCoord`).
+    uvs1: Option<Vec<Vec2>>,
     joints: Option<Vec<[u16; 4]>>,
     weights: Option<Vec<[f32; 4]>>,
     targets: Vec<MorphTarget>,
@@ -56,7 +58,9 @@ fn allowed_storage(semantic: &Semantic) -> Option<(&'static [DataType], Dimensio
     use DataType::*;
     match semantic {
         Semantic::Positions | Semantic::Normals => Some((&[F32], Dimensions::Vec3)),
-        Semantic::TexCoords(0) => Some((&[F32, U8, U16], Dimensions::Vec2)),
+        Semantic::TexCoords(0) | Semantic::TexCoords(1) => {
+            Some((&[F32, U8, U16], Dimensions::Vec2))
+        }
         Semantic::Joints(0) => Some((&[U8, U16], Dimensions::Vec4)),
         Semantic::Weights(0) => Some((&[F32, U8, U16], Dimensions::Vec4)),
         // VEC3 colours are allowed too (see the caller).
@@ -196,6 +200,9 @@ pub fn read_primitive(
     let uvs: Option<Vec<Vec2>> = reader
         .read_tex_coords(0)
         .map(|it| it.into_f32().map(Vec2::from).collect());
+    let uvs1: Option<Vec<Vec2>> = reader
+        .read_tex_coords(1)
+        .map(|it| it.into_f32().map(Vec2::from).collect());
     let joints: Option<Vec<[u16; 4]>> = reader.read_joints(0).map(|it| it.into_u16().collect());
     let weights: Option<Vec<[f32; 4]>> = reader.read_weights(0).map(|it| it.into_f32().collect());
     let colors: Option<Vec<[f32; 4]>> =
@@ -203,6 +210,7 @@ pub fn read_primitive(
     for (semantic, len) in [
         (Semantic::Colors(0), colors.as_ref().map(Vec::len)),
         (Semantic::TexCoords(0), uvs.as_ref().map(Vec::len)),
+        (Semantic::TexCoords(1), uvs1.as_ref().map(Vec::len)),
         (Semantic::Joints(0), joints.as_ref().map(Vec::len)),
         (Semantic::Weights(0), weights.as_ref().map(Vec::len)),
     ] {
@@ -252,6 +260,7 @@ pub fn read_primitive(
         positions,
         normals,
         uvs,
+        uvs1,
         joints,
         weights,
         targets,
@@ -260,6 +269,14 @@ pub fn read_primitive(
 }
 
 impl Part {
+    /// TEXCOORD_`set`, where read (sets 0 and 1).
+    pub fn tex_coords(&self, set: u32) -> Option<&[Vec2]> {
+        match set {
+            0 => self.uvs.as_deref(),
+            1 => self.uvs1.as_deref(),
+            _ => None,
+        }
+    }
     /// This primitive alone as a mesh.
     pub fn into_mesh(self, name: String) -> Mesh {
         Mesh {

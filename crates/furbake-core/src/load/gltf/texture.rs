@@ -1,5 +1,6 @@
 //! The skin material's base colour texture, which the fur's colour is sampled from (the image
-//! itself is carried with the document).
+//! itself is carried with the document), and where it is sampled (`texCoord`,
+//! `KHR_texture_transform`).
 
 use std::path::Path;
 
@@ -11,96 +12,164 @@ use crate::mesh::Texture;
 /// Largest carried texture file.
 const MAX_TEXTURE_BYTES: u64 = 256 << 20;
 
-/// A primitive's base colour texture (PNG or JPEG), for the fur's colour. Only the header is
-/// read here, to check the declared size. Anything odd is a warning, not an error: the fur
-/// then takes the factor alone.
+/// Where a base colour texture is sampled: its `texCoord` set (the `KHR_texture_transform`'s
+/// own where it names one) and the transform, `uv' = offset + R(rotation) * (scale * uv)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampling {
+    pub tex_coord: u32,
+    /// `[[a, b, c], [d, e, f]]`: `u' = a u + b v + c`, `v' = d u + e v + f`.
+    pub transform: [[f32; 3]; 2],
+}
+
+impl Sampling {
+    pub fn apply(&self, uv: glam::Vec2) -> glam::Vec2 {
+        let [a, b] = self.transform;
+        glam::Vec2::new(
+            a[0] * uv.x + a[1] * uv.y + a[2],
+            b[0] * uv.x + b[1] * uv.y + b[2],
+        )
+    }
+    pub fn is_identity(&self) -> bool {
+        self.transform == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    }
+}
+
+/// The sampling of a texture reference (KHR_texture_transform: `T * R * S`, the rotation
+/// counter-clockwise in UV space).
+fn sampling(info: &gltf::texture::Info) -> Sampling {
+    let Some(t) = info.texture_transform() else {
+        return Sampling {
+            tex_coord: info.tex_coord(),
+            transform: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        };
+    };
+    let ([ox, oy], r, [sx, sy]) = (t.offset(), t.rotation(), t.scale());
+    let (sin, cos) = r.sin_cos();
+    Sampling {
+        tex_coord: t.tex_coord().unwrap_or(info.tex_coord()),
+        transform: [[cos * sx, sin * sy, ox], [-sin * sx, cos * sy, oy]],
+    }
+}
+
+/// A texture's candidate images, in the order they are tried: its `source` (the PNG or JPEG a
+/// file with an image extension keeps as fallback), then `EXT_texture_webp`'s, then
+/// `KHR_texture_basisu`'s (from the document's JSON: the gltf crate does not read them).
+fn candidates(texture: &gltf::Texture, json: &serde_json::Value) -> Vec<usize> {
+    let mut out: Vec<usize> = texture.source().map(|i| i.index()).into_iter().collect();
+    let ext = &json["textures"][texture.index()]["extensions"];
+    for name in ["EXT_texture_webp", "KHR_texture_basisu"] {
+        if let Some(i) = ext[name]["source"].as_u64() {
+            out.push(i as usize);
+        }
+    }
+    out.dedup();
+    out
+}
+
+/// `images[3] (name.ktx2)`: an image as the warnings name it.
+fn image_label(image: &gltf::Image) -> String {
+    let name = image.name().map(str::to_string).or(match image.source() {
+        gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
+            Some(uri.rsplit('/').next().unwrap_or(uri).to_string())
+        }
+        gltf::image::Source::View { mime_type, .. } => Some(mime_type.to_string()),
+        gltf::image::Source::Uri { mime_type, .. } => mime_type.map(str::to_string),
+    });
+    match name {
+        Some(n) => format!("images[{}] ({n})", image.index()),
+        None => format!("images[{}]", image.index()),
+    }
+}
+
+/// An image's bytes, or why they cannot be read.
+fn image_bytes(
+    image: &gltf::Image,
+    buffers: &[Vec<u8>],
+    base_dir: &Path,
+    allow_outside: bool,
+) -> Result<Vec<u8>, String> {
+    match image.source() {
+        gltf::image::Source::View { view, .. } => buffers
+            .get(view.buffer().index())
+            .and_then(|data| data.get(view.offset()..view.offset().checked_add(view.length())?))
+            .map(<[u8]>::to_vec)
+            .ok_or_else(|| "its buffer view is out of range".to_string()),
+        gltf::image::Source::Uri { uri, .. } => {
+            match uri::resolve(uri, base_dir, allow_outside)? {
+                uri::Resolved::Data(d) => Ok(d),
+                uri::Resolved::File(p) => {
+                    if !allow_outside {
+                        uri::check_confined(&p, base_dir)?;
+                    }
+                    read_external(&p, MAX_TEXTURE_BYTES).map_err(|e| e.to_string())
+                }
+            }
+        }
+    }
+}
+
+/// A primitive's base colour texture (PNG, JPEG, WebP or uncompressed KTX2:
+/// `crate::colour_image`), for the fur's colour, with where it is sampled. Only the header is
+/// read here, to check the declared size. Anything odd is a warning naming the image, never an
+/// error: the fur then takes the factor alone (the skin keeps its texture).
 pub fn base_colour_texture(
     primitive: &gltf::Primitive,
+    document: &gltf::Document,
+    json: &serde_json::Value,
     buffers: &[Vec<u8>],
     base_dir: &Path,
     allow_outside: bool,
     warnings: &mut Vec<String>,
-) -> Option<Texture> {
+) -> Option<(Texture, Sampling)> {
     let info = primitive
         .material()
         .pbr_metallic_roughness()
         .base_color_texture()?;
-    let image = info.texture().source();
-    let label = format!("base colour image {}", image.index());
-    if info.tex_coord() != 0 {
+    let texture = info.texture();
+    let images: Vec<gltf::Image> = candidates(&texture, json)
+        .into_iter()
+        .filter_map(|i| document.images().nth(i))
+        .collect();
+    let fallback = "the fur takes the material's baseColorFactor only (the skin keeps the image)";
+    if images.is_empty() {
         warnings.push(format!(
-            "{label} is read at TEXCOORD_{}: the fur takes the material's baseColorFactor only \
-             (the skin keeps the texture)",
-            info.tex_coord()
+            "base colour texture {} has no image furbake reads; {fallback}",
+            texture.index()
         ));
         return None;
     }
-    let bytes = match image.source() {
-        gltf::image::Source::View { view, .. } => {
-            let data = buffers.get(view.buffer().index())?;
-            data.get(view.offset()..view.offset().checked_add(view.length())?)?
-                .to_vec()
-        }
-        gltf::image::Source::Uri { uri, .. } => match uri::resolve(uri, base_dir, allow_outside) {
-            Ok(uri::Resolved::Data(d)) => d,
-            Ok(uri::Resolved::File(p)) => {
-                let read = if allow_outside {
-                    Ok(())
-                } else {
-                    uri::check_confined(&p, base_dir)
-                }
-                .and_then(|()| read_external(&p, MAX_TEXTURE_BYTES));
-                match read {
-                    Ok(d) => d,
-                    Err(e) => {
-                        warnings.push(format!("{label}: {e}; the fur takes the material's baseColorFactor only (the skin keeps the image)"));
-                        return None;
-                    }
-                }
+    let mut why = Vec::new();
+    for image in &images {
+        let label = image_label(image);
+        let checked = image_bytes(image, buffers, base_dir, allow_outside).and_then(|bytes| {
+            let encoding = crate::colour_image::Encoding::of(&bytes)
+                .ok_or_else(|| format!("is not {}", crate::colour_image::ACCEPTED))?;
+            let (w, h) = crate::colour_image::decodable_dimensions(&bytes)?;
+            if w == 0 || h == 0 || w > MAX_TEXTURE_SIZE || h > MAX_TEXTURE_SIZE {
+                return Err(format!("is {w}x{h}, over {MAX_TEXTURE_SIZE} px a side"));
             }
-            Err(e) => {
-                warnings.push(format!("{label}: {e}; the fur takes the material's baseColorFactor only (the skin keeps the image)"));
-                return None;
-            }
-        },
-    };
-    let format = image::guess_format(&bytes).ok();
-    let mime_type = match format {
-        Some(image::ImageFormat::Png) => "image/png",
-        Some(image::ImageFormat::Jpeg) => "image/jpeg",
-        _ => {
-            warnings.push(format!(
-                "{label} is not a PNG or JPEG; the fur takes the material's baseColorFactor only (the skin keeps the image)"
-            ));
-            return None;
-        }
-    };
-    let size = {
-        // Only the header is read: no pixel memory, so no limit applies.
-        let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes), format?);
-        reader.no_limits();
-        reader.into_dimensions()
-    };
-    match size {
-        Ok((w, h)) if w > 0 && h > 0 && w <= MAX_TEXTURE_SIZE && h <= MAX_TEXTURE_SIZE => {
-            Some(Texture {
+            Ok(Texture {
                 bytes,
-                mime_type: mime_type.into(),
+                mime_type: encoding.mime_type().into(),
                 width: w,
                 height: h,
             })
-        }
-        Ok((w, h)) => {
-            warnings.push(format!("{label} is {w}x{h}, over {MAX_TEXTURE_SIZE} px a side; the fur takes the material's baseColorFactor only (the skin keeps the image)"));
-            None
-        }
-        Err(e) => {
-            warnings.push(format!(
-                "{label}: unreadable header ({e}); the fur takes the material's baseColorFactor only (the skin keeps the image)"
-            ));
-            None
+        });
+        match checked {
+            Ok(t) => {
+                // A fallback image was used: say which one could not be.
+                for w in why {
+                    warnings.push(format!("{w}; the fur is coloured from {label} instead"));
+                }
+                return Some((t, sampling(&info)));
+            }
+            Err(e) => why.push(format!("base colour image {label}: {e}")),
         }
     }
+    for w in why {
+        warnings.push(format!("{w}; {fallback}"));
+    }
+    None
 }
 
 #[cfg(test)]
@@ -125,14 +194,17 @@ mod tests {
         let (gltf, buffers) = parsed(json);
         let p = gltf.meshes().next().unwrap().primitives().next().unwrap();
         let mut warnings = Vec::new();
+        let json: serde_json::Value = serde_json::from_str(json).unwrap();
         let t = base_colour_texture(
             &p,
+            &gltf,
+            &json,
             &buffers,
             Path::new("/nonexistent"),
             false,
             &mut warnings,
         );
-        (t, warnings)
+        (t.map(|(t, _)| t), warnings)
     }
 
     #[test]
@@ -157,7 +229,10 @@ mod tests {
         let uri = format!("data:image/png;base64,{}", base64::encode(b"not an image"));
         let (t, warnings) = texture_of(&with_image(&uri));
         assert!(t.is_none());
-        assert!(warnings[0].contains("is not a PNG or JPEG"), "{warnings:?}");
+        assert!(
+            warnings[0].contains("images[0]") && warnings[0].contains("is not a PNG, JPEG"),
+            "{warnings:?}"
+        );
         // A file outside the folder is never read.
         let (t, warnings) = texture_of(&with_image("../outside.png"));
         assert!(
