@@ -1060,3 +1060,201 @@ fn strands_predicate_rejects_sheets_and_nothing() {
         "not monotone"
     );
 }
+
+/// Issue 21: "the fur's colour is what the surface shows". Each of `common::scene`'s four
+/// surfaces is baked (no flags) and rendered bare (`skin`) and with its fur (`stock`); the fur's
+/// pixels are those the fur changes (by more than [`COVER_TOLERANCE`]).
+struct FurOverSkin {
+    /// (fur render, bare render) sRGB of every pixel the fur changes where the bare surface
+    /// shows (is not the background), and of the fur pixels over the background.
+    over_skin: Vec<([i32; 3], [i32; 3], (u32, u32))>,
+    over_background: Vec<[i32; 3]>,
+    skin: image::RgbaImage,
+    fur: image::RgbaImage,
+}
+
+fn fur_over_skin(surface: common::scene::Surface) -> Option<FurOverSkin> {
+    let tools = tools()?;
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let input = common::scene::write_surface(tmp.path(), surface);
+    let glb = tmp.path().join("fur.glb");
+    bake(&glb, &[input.to_str().unwrap()]);
+    let modes = ["skin", "stock"];
+    let dir = tmp.path().join("render");
+    let r = render_modes(&tools, &glb, &dir, "front", 256, &modes);
+    keep_modes(&format!("{surface:?}"), &dir, &modes);
+    let (skin, fur) = (r.image("skin"), r.image("stock"));
+    let rgb = |p: &image::Rgba<u8>| [p[0] as i32, p[1] as i32, p[2] as i32];
+    let differs = |a: [i32; 3], b: [i32; 3]| (0..3).any(|c| (a[c] - b[c]).abs() > COVER_TOLERANCE);
+    let background = [0, 0, 255];
+    let mut out = FurOverSkin {
+        over_skin: Vec::new(),
+        over_background: Vec::new(),
+        skin: skin.clone(),
+        fur: fur.clone(),
+    };
+    for (x, y, f) in fur.enumerate_pixels() {
+        let (f, s) = (rgb(f), rgb(skin.get_pixel(x, y)));
+        if !differs(f, s) {
+            continue;
+        }
+        if differs(s, background) {
+            out.over_skin.push((f, s, (x, y)));
+        } else {
+            out.over_background.push(f);
+        }
+    }
+    Some(out)
+}
+
+/// Chromaticity (r, g) / (r + g + b) of an sRGB colour.
+fn chromaticity(c: [i32; 3]) -> [f64; 2] {
+    let sum = (c[0] + c[1] + c[2]).max(1) as f64;
+    [c[0] as f64 / sum, c[1] as f64 / sum]
+}
+
+/// Mean distance in chromaticity between the fur and the bare surface under it, per pixel.
+fn mean_chromaticity_error(px: &[([i32; 3], [i32; 3], (u32, u32))]) -> f64 {
+    let d: f64 = px
+        .iter()
+        .map(|(f, s, _)| {
+            let (a, b) = (chromaticity(*f), chromaticity(*s));
+            (a[0] - b[0]).hypot(a[1] - b[1])
+        })
+        .sum();
+    d / px.len().max(1) as f64
+}
+
+/// Fur over a surface whose colour differs by part is, per pixel, the colour of the part under
+/// it. Measured on SwiftShader: see the printed errors. The tolerance: a uniform fur colour
+/// over these surfaces is off by 0.2 and more.
+const MAX_CHROMATICITY_ERROR: f64 = 0.08;
+
+#[test]
+fn stock_threejs_colour_0_box_fur_has_each_face_colour() {
+    let Some(r) = fur_over_skin(common::scene::Surface::ColourBox) else {
+        return;
+    };
+    let e = mean_chromaticity_error(&r.over_skin);
+    println!(
+        "COLOR_0 box: {} fur px over the skin, chromaticity error {e:.3}",
+        r.over_skin.len()
+    );
+    assert!(r.over_skin.len() > 2000, "{} fur px", r.over_skin.len());
+    assert!(
+        e < MAX_CHROMATICITY_ERROR,
+        "the fur is not its face's colour: {e:.3}"
+    );
+}
+
+#[test]
+fn stock_threejs_texture_transformed_quad_fur_follows_the_transform() {
+    let Some(r) = fur_over_skin(common::scene::Surface::TransformedQuad) else {
+        return;
+    };
+    let e = mean_chromaticity_error(&r.over_skin);
+    // The bare quad shows blue on its left (the transform) and red on its right.
+    let left: Vec<_> = r.over_skin.iter().filter(|p| p.2 .0 < 128).collect();
+    let blue_left = left.iter().filter(|(_, s, _)| s[2] > s[0]).count();
+    println!(
+        "transformed quad: {} fur px over the skin, chromaticity error {e:.3}; bare left half blue: {blue_left} of {}",
+        r.over_skin.len(),
+        left.len()
+    );
+    assert!(
+        blue_left * 10 > left.len() * 9,
+        "the bare quad is not transformed"
+    );
+    assert!(r.over_skin.len() > 2000, "{} fur px", r.over_skin.len());
+    assert!(
+        e < MAX_CHROMATICITY_ERROR,
+        "the fur ignores the transform: {e:.3}"
+    );
+}
+
+#[test]
+fn stock_threejs_cut_out_plane_grows_no_fur_in_its_hole() {
+    let Some(r) = fur_over_skin(common::scene::Surface::CutOutPlane) else {
+        return;
+    };
+    // The hole is where the bare plane shows the background inside its square; the fur over
+    // the background elsewhere is its edge. Count fur over the background well inside the
+    // hole: the plane spans the frame's middle (orthographic, framed on the fur's bounds).
+    let skin_px: Vec<(u32, u32)> = r.over_skin.iter().map(|p| p.2).collect();
+    assert!(
+        skin_px.len() > 1000,
+        "{} fur px over the plane",
+        skin_px.len()
+    );
+    let (skin, fur) = (&r.skin, &r.fur);
+    let is_bg = |p: &image::Rgba<u8>| p[0] < 24 && p[1] < 24 && p[2] > 231;
+    // The bare plane's square, in pixels, and the hole's centre and radius in pixels.
+    let covered: Vec<(u32, u32)> = skin
+        .enumerate_pixels()
+        .filter(|(_, _, p)| !is_bg(p))
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    let (x0, x1) = (
+        covered.iter().map(|p| p.0).min().unwrap() as f32,
+        covered.iter().map(|p| p.0).max().unwrap() as f32,
+    );
+    let (y0, y1) = (
+        covered.iter().map(|p| p.1).min().unwrap() as f32,
+        covered.iter().map(|p| p.1).max().unwrap() as f32,
+    );
+    let centre = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    // Well inside the hole: 70 % of its radius.
+    let radius = 0.7 * common::scene::HOLE_RADIUS * (x1 - x0);
+    let inside: Vec<(u32, u32)> = skin
+        .enumerate_pixels()
+        .map(|(x, y, _)| (x, y))
+        .filter(|&(x, y)| (x as f32 - centre.0).hypot(y as f32 - centre.1) < radius)
+        .collect();
+    let hole_bare = inside
+        .iter()
+        .filter(|&&(x, y)| is_bg(skin.get_pixel(x, y)))
+        .count();
+    let hole_fur = inside
+        .iter()
+        .filter(|&&(x, y)| !is_bg(fur.get_pixel(x, y)))
+        .count();
+    println!(
+        "cut-out plane: {} px well inside the hole, {hole_bare} bare background, {hole_fur} covered with fur",
+        inside.len()
+    );
+    assert!(
+        hole_bare * 10 > inside.len() * 9,
+        "the bare plane has no hole there"
+    );
+    assert!(
+        hole_fur * 50 < inside.len(),
+        "fur grows over the cut-out: {hole_fur} of {} px",
+        inside.len()
+    );
+}
+
+#[test]
+fn stock_threejs_white_sphere_has_neutral_fur() {
+    let Some(r) = fur_over_skin(common::scene::Surface::WhiteSphere) else {
+        return;
+    };
+    let px: Vec<[i32; 3]> = r
+        .over_skin
+        .iter()
+        .map(|p| p.0)
+        .chain(r.over_background)
+        .collect();
+    let n = px.len().max(1) as f64;
+    let mean = [0, 1, 2].map(|c| px.iter().map(|p| p[c] as f64).sum::<f64>() / n / 255.0);
+    let chroma =
+        mean.iter().cloned().fold(0.0, f64::max) - mean.iter().cloned().fold(1.0, f64::min);
+    println!(
+        "white sphere: {} fur px, mean sRGB {mean:.3?}, chroma {chroma:.3}",
+        px.len()
+    );
+    assert!(px.len() > 2000, "{} fur px", px.len());
+    assert!(
+        chroma < 0.03,
+        "a white material's fur is tinted: chroma {chroma:.3}"
+    );
+}

@@ -214,3 +214,175 @@ pub fn write_textured_scene(dir: &Path) -> PathBuf {
     std::fs::write(&path, serde_json::to_vec_pretty(&json).unwrap()).unwrap();
     path
 }
+
+/// The four surfaces of "the fur's colour is what the surface shows" (issue 21): each a glTF
+/// whose surface colour comes from somewhere else.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Surface {
+    /// A white-material box coloured by `COLOR_0`, one colour per face, turned so three
+    /// faces face the front camera.
+    ColourBox,
+    /// A quad whose texture (left half red, right half blue) is shifted half a repeat by
+    /// `KHR_texture_transform`: it shows blue on the left, red on the right.
+    TransformedQuad,
+    /// A quad (MASK, cutoff 0.5) whose texture's alpha is 0 in a central disc of radius
+    /// `HOLE_RADIUS`: a hole.
+    CutOutPlane,
+    /// A white sphere.
+    WhiteSphere,
+}
+
+/// The cut-out plane's hole radius (the plane is 1 × 1, centred on the origin, facing +Z).
+pub const HOLE_RADIUS: f32 = 0.25;
+
+/// The per-face colours of the box (linear), in face order (-X, +X, -Y, +Y, -Z, +Z).
+pub const BOX_COLOURS: [[f32; 4]; 6] = [
+    [0.8, 0.05, 0.05, 1.0],
+    [0.05, 0.6, 0.05, 1.0],
+    [0.05, 0.05, 0.8, 1.0],
+    [0.7, 0.6, 0.02, 1.0],
+    [0.02, 0.5, 0.6, 1.0],
+    [0.6, 0.05, 0.6, 1.0],
+];
+
+/// An n × n grid quad of size 1 in the XY plane facing +Z: positions, normals, UVs, indices.
+fn grid(n: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
+    let (mut p, mut nor, mut t, mut i) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for y in 0..=n {
+        for x in 0..=n {
+            let (u, v) = (x as f32 / n as f32, y as f32 / n as f32);
+            p.push([u - 0.5, 0.5 - v, 0.0]);
+            nor.push([0.0, 0.0, 1.0]);
+            t.push([u, v]);
+        }
+    }
+    let w = n + 1;
+    for y in 0..n {
+        for x in 0..n {
+            let a = y * w + x;
+            i.extend([a, a + w, a + 1, a + 1, a + w, a + w + 1]);
+        }
+    }
+    (p, nor, t, i)
+}
+
+/// A UV sphere of radius 0.5.
+fn sphere(seg: u16, rings: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
+    let (mut p, mut n, mut t, mut i) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for r in 0..=rings {
+        let theta = std::f32::consts::PI * r as f32 / rings as f32;
+        for s in 0..=seg {
+            let phi = 2.0 * std::f32::consts::PI * s as f32 / seg as f32;
+            let d = [
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            ];
+            p.push(d.map(|c| 0.5 * c));
+            n.push(d);
+            t.push([s as f32 / seg as f32, r as f32 / rings as f32]);
+        }
+    }
+    let w = seg + 1;
+    for r in 0..rings {
+        for s in 0..seg {
+            let a = r * w + s;
+            i.extend([a, a + w, a + 1, a + 1, a + w, a + w + 1]);
+        }
+    }
+    (p, n, t, i)
+}
+
+/// Writes `surface` as `DIR/<name>.glb`-free `.gltf` with an embedded buffer; returns its path.
+pub fn write_surface(dir: &Path, surface: Surface) -> PathBuf {
+    let mut b = Builder {
+        bin: Vec::new(),
+        views: Vec::new(),
+        accessors: Vec::new(),
+    };
+    let (p, n, t, i) = match surface {
+        Surface::ColourBox => boxed(0.5),
+        Surface::TransformedQuad | Surface::CutOutPlane => grid(24),
+        Surface::WhiteSphere => sphere(32, 16),
+    };
+    let mut attributes = json!({
+        "POSITION": b.vec3(&p, true), "NORMAL": b.vec3(&n, false), "TEXCOORD_0": b.vec2(&t)
+    });
+    let idx = b.indices(&i);
+    let mut json = json!({
+        "asset": {"version": "2.0", "generator": "furbake tests"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"name": "surface", "mesh": 0}],
+        "meshes": [{"name": "surface", "primitives": [{"indices": idx, "material": 0}]}],
+        "materials": [{"name": "surface", "pbrMetallicRoughness": {
+            "baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.8}}],
+    });
+    let texture = |json: &mut Value, png: Vec<u8>| {
+        let uri = format!("data:image/png;base64,{}", base64::encode(png));
+        json["images"] = json!([{"uri": uri, "name": "surface.png"}]);
+        json["samplers"] = json!([{"magFilter": 9728, "minFilter": 9728}]);
+        json["textures"] = json!([{"source": 0, "sampler": 0}]);
+    };
+    match surface {
+        Surface::ColourBox => {
+            // 4 vertices per face, faces in BOX_COLOURS order.
+            let colours: Vec<u8> = (0..p.len())
+                .flat_map(|v| BOX_COLOURS[v / 4])
+                .flat_map(|c| c.to_le_bytes())
+                .collect();
+            let view = b.push(&colours, Some(34962));
+            b.accessors.push(
+                json!({"bufferView": view, "componentType": 5126, "count": p.len(), "type": "VEC4"}),
+            );
+            attributes["COLOR_0"] = json!(b.accessors.len() - 1);
+            json["nodes"][0]["rotation"] = json!([0.239118, 0.369644, -0.099046, 0.892399]);
+        }
+        Surface::TransformedQuad => {
+            texture(
+                &mut json,
+                png(16, 16, |x, _| {
+                    if x < 8 {
+                        [230, 20, 20, 255]
+                    } else {
+                        [20, 20, 230, 255]
+                    }
+                }),
+            );
+            json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = json!({
+                "index": 0,
+                "extensions": {"KHR_texture_transform": {"offset": [0.5, 0.0]}}
+            });
+            json["extensionsUsed"] = json!(["KHR_texture_transform"]);
+        }
+        Surface::CutOutPlane => {
+            let size = 64u32;
+            texture(
+                &mut json,
+                png(size, size, |x, y| {
+                    let (u, v) = (
+                        (x as f32 + 0.5) / size as f32,
+                        (y as f32 + 0.5) / size as f32,
+                    );
+                    let inside = (u - 0.5).hypot(v - 0.5) < HOLE_RADIUS;
+                    [200, 200, 200, if inside { 0 } else { 255 }]
+                }),
+            );
+            json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = json!({"index": 0});
+            json["materials"][0]["alphaMode"] = json!("MASK");
+            json["materials"][0]["alphaCutoff"] = json!(0.5);
+            json["materials"][0]["doubleSided"] = json!(true);
+        }
+        Surface::WhiteSphere => {}
+    }
+    json["meshes"][0]["primitives"][0]["attributes"] = attributes;
+    json["accessors"] = json!(b.accessors);
+    json["bufferViews"] = json!(b.views);
+    json["buffers"] = json!([{
+        "uri": format!("data:application/octet-stream;base64,{}", base64::encode(&b.bin)),
+        "byteLength": b.bin.len()
+    }]);
+    let path = dir.join(format!("{surface:?}.gltf"));
+    std::fs::write(&path, serde_json::to_vec_pretty(&json).unwrap()).unwrap();
+    path
+}

@@ -149,7 +149,11 @@ fn decode_ktx2(bytes: &[u8]) -> Result<(u32, u32, Vec<u8>), String> {
         .collect();
     let mut rgba8 = Vec::with_capacity(w * ht * 4);
     for px in level.data[..need].chunks_exact(channels) {
-        rgba8.extend([lut[px[0] as usize], lut[px[1] as usize], lut[px[2] as usize]]);
+        rgba8.extend([
+            lut[px[0] as usize],
+            lut[px[1] as usize],
+            lut[px[2] as usize],
+        ]);
         rgba8.push(if channels == 4 { px[3] } else { 255 });
     }
     Ok((w as u32, ht as u32, rgba8))
@@ -189,7 +193,7 @@ fn basic_dfd_rgba8(srgb: bool) -> Vec<u8> {
     let block_size: u32 = 24 + 16 * 4;
     block.extend(0u32.to_le_bytes()); // vendor 0, descriptor type 0
     block.extend((2u32 | (block_size << 16)).to_le_bytes()); // version 2, size
-    // model RGBSDA (1), primaries BT709 (1), transfer sRGB (2) or linear (1), flags 0
+                                                             // model RGBSDA (1), primaries BT709 (1), transfer sRGB (2) or linear (1), flags 0
     block.extend([1, 1, if srgb { 2 } else { 1 }, 0]);
     block.extend([0, 0, 0, 0]); // texel block dimensions 1x1x1x1
     block.extend([4, 0, 0, 0, 0, 0, 0, 0]); // bytes plane 0 = 4
@@ -213,8 +217,11 @@ mod tests {
     fn webp(w: u32, h: u32, rgba: [u8; 4]) -> Vec<u8> {
         let img = image::RgbaImage::from_pixel(w, h, image::Rgba(rgba));
         let mut out = Vec::new();
-        img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::WebP)
-            .unwrap();
+        img.write_to(
+            &mut std::io::Cursor::new(&mut out),
+            image::ImageFormat::WebP,
+        )
+        .unwrap();
         out
     }
 
@@ -230,13 +237,17 @@ mod tests {
 
     #[test]
     fn an_uncompressed_ktx2_decodes_and_a_basis_one_is_named() {
-        let px: Vec<u8> = (0..2 * 2).flat_map(|i| [10 * i as u8, 20, 30, 255]).collect();
+        let px: Vec<u8> = (0..2 * 2)
+            .flat_map(|i| [10 * i as u8, 20, 30, 255])
+            .collect();
         let bytes = ktx2_rgba8_for_tests(2, 2, &px, 43);
         assert_eq!(Encoding::of(&bytes), Some(Encoding::Ktx2));
         assert_eq!(dimensions(&bytes).unwrap(), (2, 2));
         assert_eq!(decode_rgba8(&bytes).unwrap(), (2, 2, px.clone()));
         // UNORM is linear: re-encoded as sRGB.
-        let unorm = decode_rgba8(&ktx2_rgba8_for_tests(2, 2, &px, 37)).unwrap().2;
+        let unorm = decode_rgba8(&ktx2_rgba8_for_tests(2, 2, &px, 37))
+            .unwrap()
+            .2;
         assert!(unorm[1] > 20 && unorm[3] == 255, "{unorm:?}");
         // Format 0 (VK_FORMAT_UNDEFINED) is how Basis Universal UASTC/ETC1S is stored.
         let basis = ktx2_rgba8_for_tests(2, 2, &px, 0);

@@ -193,9 +193,11 @@ mod tests {
         assert_eq!(surface_alpha(&m), Some(vec![1.0, 0.0, 1.0]));
         m.alpha_mode = AlphaMode::Blend;
         let a = surface_alpha(&m).unwrap();
-        assert!((a[0] - 0.8).abs() < 1e-6 && (a[1] - 0.4).abs() < 1e-6, "{a:?}");
+        assert!(
+            (a[0] - 0.8).abs() < 1e-6 && (a[1] - 0.4).abs() < 1e-6,
+            "{a:?}"
+        );
     }
-
 
     #[test]
     fn factor_alone_fallback_and_override() {

@@ -94,17 +94,15 @@ fn image_bytes(
             .and_then(|data| data.get(view.offset()..view.offset().checked_add(view.length())?))
             .map(<[u8]>::to_vec)
             .ok_or_else(|| "its buffer view is out of range".to_string()),
-        gltf::image::Source::Uri { uri, .. } => {
-            match uri::resolve(uri, base_dir, allow_outside)? {
-                uri::Resolved::Data(d) => Ok(d),
-                uri::Resolved::File(p) => {
-                    if !allow_outside {
-                        uri::check_confined(&p, base_dir)?;
-                    }
-                    read_external(&p, MAX_TEXTURE_BYTES).map_err(|e| e.to_string())
+        gltf::image::Source::Uri { uri, .. } => match uri::resolve(uri, base_dir, allow_outside)? {
+            uri::Resolved::Data(d) => Ok(d),
+            uri::Resolved::File(p) => {
+                if !allow_outside {
+                    uri::check_confined(&p, base_dir)?;
                 }
+                read_external(&p, MAX_TEXTURE_BYTES).map_err(|e| e.to_string())
             }
-        }
+        },
     }
 }
 
