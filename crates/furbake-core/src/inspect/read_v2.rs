@@ -84,11 +84,12 @@ fn transform_normals(t: Mat4, v: &mut [[f32; 3]]) {
 }
 
 /// The texCoord set a material's base colour texture reads, if it has one.
-fn colour_set(p: &gltf::Primitive) -> Option<u32> {
+/// Where a skin samples its base colour texture: its set and `KHR_texture_transform`.
+fn colour_set(p: &gltf::Primitive) -> Option<crate::load::gltf::texture::Sampling> {
     p.material()
         .pbr_metallic_roughness()
         .base_color_texture()
-        .map(|t| t.tex_coord())
+        .map(|t| crate::load::gltf::texture::sampling(&t))
 }
 
 pub fn read(
@@ -327,13 +328,17 @@ pub fn read(
                 } else {
                     // A skin primitive: layer 0, no fur attributes.
                     skins_at.push(((s.mesh.index(), p.index()), first, count));
-                    let colour_uvs = colour_set(&p)
-                        .and_then(|set| {
-                            read_float_attr::<2>(&p, Semantic::TexCoords(set), buffers)
+                    let colour_uvs = colour_set(&p).and_then(|s| {
+                        let (uvs, _) =
+                            read_float_attr::<2>(&p, Semantic::TexCoords(s.tex_coord), buffers)
                                 .ok()
-                                .flatten()
-                        })
-                        .map(|c| c.0);
+                                .flatten()?;
+                        Some(
+                            uvs.into_iter()
+                                .map(|uv| s.apply(glam::Vec2::from(uv)).to_array())
+                                .collect::<Vec<_>>(),
+                        )
+                    });
                     m.layers.extend(std::iter::repeat_n(0.0, count));
                     m.uvs.extend(std::iter::repeat_n([0.0; 2], count));
                     m.texcoord1.extend(std::iter::repeat_n([0.0; 2], count));

@@ -6,7 +6,7 @@
 
 mod primitive;
 pub(crate) mod scene;
-mod texture;
+pub(crate) mod texture;
 
 use std::collections::HashMap;
 use std::path::Path;

@@ -36,7 +36,7 @@ impl Sampling {
 
 /// The sampling of a texture reference (KHR_texture_transform: `T * R * S`, the rotation
 /// counter-clockwise in UV space).
-fn sampling(info: &gltf::texture::Info) -> Sampling {
+pub(crate) fn sampling(info: &gltf::texture::Info) -> Sampling {
     let Some(t) = info.texture_transform() else {
         return Sampling {
             tex_coord: info.tex_coord(),
@@ -243,5 +243,89 @@ mod tests {
         // No material, no texture, no warning.
         let (t, warnings) = texture_of(&triangle_scene(""));
         assert!(t.is_none() && warnings.is_empty());
+    }
+
+    /// The triangle whose texture's only image is `uri`, through the image extension `ext`.
+    fn with_extension_image(ext: &str, uri: &str, name: &str) -> String {
+        triangle_scene("")
+            .replace("\"indices\": 1", "\"indices\": 1, \"material\": 0")
+            .replace(
+                "\"scene\": 0,",
+                &format!(
+                    r#""scene": 0, "extensionsUsed": ["{ext}"], "extensionsRequired": ["{ext}"],
+                    "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0,
+                        "extensions": {{"KHR_texture_transform": {{"offset": [0.5, 0.25],
+                        "rotation": 1.5707964, "scale": [2.0, 3.0], "texCoord": 1}}}}}}}}}}],
+                    "textures": [{{"extensions": {{"{ext}": {{"source": 0}}}}}}],
+                    "images": [{{"uri": "{uri}", "name": "{name}"}}],"#
+                ),
+            )
+    }
+
+    fn sampled_texture(json: &str) -> (Option<(Texture, Sampling)>, Vec<String>) {
+        let (gltf, buffers) = parsed(json);
+        let p = gltf.meshes().next().unwrap().primitives().next().unwrap();
+        let json: serde_json::Value = serde_json::from_str(json).unwrap();
+        let mut warnings = Vec::new();
+        let t = base_colour_texture(
+            &p,
+            &gltf,
+            &json,
+            &buffers,
+            Path::new("/nonexistent"),
+            false,
+            &mut warnings,
+        );
+        (t, warnings)
+    }
+
+    #[test]
+    fn a_webp_only_texture_is_read_with_its_transform() {
+        let img = image::RgbaImage::from_pixel(4, 2, image::Rgba([10, 200, 30, 255]));
+        let mut webp = Vec::new();
+        img.write_to(
+            &mut std::io::Cursor::new(&mut webp),
+            image::ImageFormat::WebP,
+        )
+        .unwrap();
+        let uri = format!("data:image/webp;base64,{}", base64::encode(&webp));
+        let (t, warnings) = sampled_texture(&with_extension_image("EXT_texture_webp", &uri, "w"));
+        let (t, s) = t.expect("the WebP is read");
+        assert!(warnings.is_empty(), "{warnings:?}");
+        assert_eq!(
+            (t.mime_type.as_str(), t.width, t.height),
+            ("image/webp", 4, 2)
+        );
+        // The extension's texCoord wins; T * R(90°) * S maps (1, 0) to (0.5, 0.25 - 2).
+        assert_eq!(s.tex_coord, 1);
+        let uv = s.apply(glam::Vec2::new(1.0, 0.0));
+        assert!((uv - glam::Vec2::new(0.5, -1.75)).length() < 1e-5, "{uv}");
+        let uv = s.apply(glam::Vec2::new(0.0, 1.0));
+        assert!((uv - glam::Vec2::new(3.5, 0.25)).length() < 1e-5, "{uv}");
+    }
+
+    #[test]
+    fn a_basis_ktx2_is_named_in_a_warning_and_the_file_still_loads() {
+        let px = [128u8; 16];
+        // Format 0: how Basis Universal UASTC is stored; not transcoded.
+        let ktx2 = crate::colour_image::ktx2_rgba8_for_tests(2, 2, &px, 0);
+        let uri = format!("data:image/ktx2;base64,{}", base64::encode(&ktx2));
+        let json = with_extension_image("KHR_texture_basisu", &uri, "skin.ktx2");
+        let (t, warnings) = sampled_texture(&json);
+        assert!(t.is_none());
+        assert!(
+            warnings.len() == 1
+                && warnings[0].contains("images[0] (skin.ktx2)")
+                && warnings[0].contains("Basis Universal")
+                && warnings[0].contains("baseColorFactor only"),
+            "{warnings:?}"
+        );
+        // An uncompressed KTX2 is read.
+        let ktx2 = crate::colour_image::ktx2_rgba8_for_tests(2, 2, &px, 43);
+        let uri = format!("data:image/ktx2;base64,{}", base64::encode(&ktx2));
+        let (t, warnings) =
+            sampled_texture(&with_extension_image("KHR_texture_basisu", &uri, "a.ktx2"));
+        assert_eq!(t.expect("read").0.mime_type, "image/ktx2");
+        assert!(warnings.is_empty(), "{warnings:?}");
     }
 }
