@@ -15,6 +15,8 @@ pub struct Part {
     positions: Vec<Vec3>,
     normals: Option<Vec<Vec3>>,
     uvs: Option<Vec<Vec2>>,
+    /// TEXCOORD_1, read for a base colour texture that names it (its `texCoord`).
+    uvs1: Option<Vec<Vec2>>,
     joints: Option<Vec<[u16; 4]>>,
     weights: Option<Vec<[f32; 4]>>,
     targets: Vec<MorphTarget>,
@@ -59,7 +61,9 @@ fn allowed_storage(semantic: &Semantic) -> Option<(&'static [DataType], Dimensio
     match semantic {
         Semantic::Positions => Some((&[F32, I8, U8, I16, U16], Dimensions::Vec3)),
         Semantic::Normals => Some((&[F32, I8, I16], Dimensions::Vec3)),
-        Semantic::TexCoords(0) => Some((&[F32, I8, U8, I16, U16], Dimensions::Vec2)),
+        Semantic::TexCoords(0) | Semantic::TexCoords(1) => {
+            Some((&[F32, I8, U8, I16, U16], Dimensions::Vec2))
+        }
         Semantic::Joints(0) => Some((&[U8, U16], Dimensions::Vec4)),
         Semantic::Weights(0) => Some((&[F32, U8, U16], Dimensions::Vec4)),
         // VEC3 colours are allowed too (see the caller).
@@ -201,11 +205,14 @@ pub fn read_primitive(
             normals = None;
         }
     }
-    let uvs: Option<Vec<Vec2>> = primitive
-        .get(&Semantic::TexCoords(0))
-        .map(|a| read_floats_in::<2>(&a, buffers))
-        .transpose()?
-        .map(|uv| uv.into_iter().map(Vec2::from).collect());
+    let read_uvs = |set: u32| -> std::result::Result<Option<Vec<Vec2>>, String> {
+        Ok(primitive
+            .get(&Semantic::TexCoords(set))
+            .map(|a| read_floats_in::<2>(&a, buffers))
+            .transpose()?
+            .map(|uv| uv.into_iter().map(Vec2::from).collect()))
+    };
+    let (uvs, uvs1) = (read_uvs(0)?, read_uvs(1)?);
     let joints: Option<Vec<[u16; 4]>> = reader.read_joints(0).map(|it| it.into_u16().collect());
     let weights: Option<Vec<[f32; 4]>> = reader.read_weights(0).map(|it| it.into_f32().collect());
     let colors: Option<Vec<[f32; 4]>> =
@@ -213,6 +220,7 @@ pub fn read_primitive(
     for (semantic, len) in [
         (Semantic::Colors(0), colors.as_ref().map(Vec::len)),
         (Semantic::TexCoords(0), uvs.as_ref().map(Vec::len)),
+        (Semantic::TexCoords(1), uvs1.as_ref().map(Vec::len)),
         (Semantic::Joints(0), joints.as_ref().map(Vec::len)),
         (Semantic::Weights(0), weights.as_ref().map(Vec::len)),
     ] {
@@ -269,6 +277,7 @@ pub fn read_primitive(
         positions,
         normals,
         uvs,
+        uvs1,
         joints,
         weights,
         targets,
@@ -277,6 +286,14 @@ pub fn read_primitive(
 }
 
 impl Part {
+    /// TEXCOORD_`set`, where read (sets 0 and 1).
+    pub fn tex_coords(&self, set: u32) -> Option<&[Vec2]> {
+        match set {
+            0 => self.uvs.as_deref(),
+            1 => self.uvs1.as_deref(),
+            _ => None,
+        }
+    }
     /// This primitive alone as a mesh.
     pub fn into_mesh(self, name: String) -> Mesh {
         Mesh {

@@ -45,10 +45,11 @@ pub fn needed(json: &Value) -> bool {
             .any(|p| ext(p, &[crate::format::KHR_DRACO_MESH_COMPRESSION]))
 }
 
-/// Whether buffer `b` is a meshopt fallback buffer: no bytes of its own, only the size the
-/// decoded views would take.
+/// Whether buffer `b` is a meshopt fallback buffer with no bytes of its own, only the size the
+/// decoded views would take. (A fallback buffer with a URI holds the uncompressed data for
+/// loaders without meshopt: it is read and carried like any buffer.)
 pub fn is_fallback(buffer: &Value) -> bool {
-    meshopt::EXTENSIONS.iter().any(|n| {
+    buffer.get("uri").is_none() && meshopt::EXTENSIONS.iter().any(|n| {
         buffer
             .get("extensions")
             .and_then(|e| e.get(*n))
