@@ -76,6 +76,28 @@ fn transform_points(t: Mat4, v: &mut [[f32; 3]]) {
     }
 }
 
+/// The fur's extrusions (`_FUR.xyz` and the length factor) where transform `t` puts them.
+/// `_FUR.xyz` is the mesh-space direction POSITION moves along (FORMAT.md: `POSITION = base +
+/// _FUR.xyz * length * layer * length_factor`, in mesh units), so a renderer's node matrix
+/// carries it as it carries POSITION: as a vector, not as a normal. The two agree only for a
+/// rotation, mirror or uniform scale; under a non-uniform scale (a quad stretched into a floor,
+/// a cube squashed into a slab) the normal's transform leaves every shell off its extrusion line
+/// (issue 21). The vector's stretch times `ratio` (the record's mesh-unit length over the file's
+/// scene-unit one) goes into the length factor, so `direction * length * layer * factor` with the
+/// file's scene-unit length is exactly the transformed extrusion.
+fn transform_extrusions(t: Mat4, d: &mut [[f32; 3]], factors: &mut [[f32; 2]], ratio: f32) {
+    if t == Mat4::IDENTITY {
+        return;
+    }
+    let m = Mat3::from_mat4(t);
+    for (d, f) in d.iter_mut().zip(factors) {
+        let v = m * Vec3::from(*d);
+        let stretch = v.length();
+        *d = v.normalize_or_zero().to_array();
+        f[0] *= stretch * ratio;
+    }
+}
+
 fn transform_normals(t: Mat4, v: &mut [[f32; 3]]) {
     let m = Mat3::from_mat4(t).inverse().transpose();
     for n in v {
@@ -249,10 +271,14 @@ pub fn read(
                     let mut directions: Vec<[f32; 3]> =
                         fur.iter().map(|f| [f[0], f[1], f[2]]).collect();
                     drop(fur);
-                    transform_normals(s.transform, &mut directions);
-                    append(&mut m.directions, directions);
-                    let (factors, _) = floats!(2, Attribute::FurFactors.semantic())
+                    let (mut factors, _) = floats!(2, Attribute::FurFactors.semantic())
                         .ok_or_else(|| bad(format!("{label} has no TEXCOORD_2")))?;
+                    // Mesh-unit length per scene unit along each direction, into the length
+                    // factor: the merged view has the file's one length (scene units).
+                    let ratio = record.length / file_extras.length;
+                    let ratio = if ratio.is_finite() { ratio } else { 1.0 };
+                    transform_extrusions(s.transform, &mut directions, &mut factors, ratio);
+                    append(&mut m.directions, directions);
                     append(&mut m.masks, factors);
                     let (colors, _) = floats!(4, Attribute::Color0.semantic())
                         .ok_or_else(|| bad(format!("{label} has no COLOR_0")))?;
