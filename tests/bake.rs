@@ -810,3 +810,113 @@ fn an_all_black_length_mask_is_refused() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("no fur to bake"));
     assert!(!out.exists());
 }
+
+/// Issue 21: flat and slab surfaces that their nodes stretch unevenly (a 4-vertex quad without
+/// NORMAL stretched into a floor, a double-sided unit cube squashed into a 1 × 1 × 0.01 slab),
+/// in one file: every fur vertex stays on its extrusion line as the renderer places it, float
+/// and quantised, and the output validates.
+#[test]
+fn unevenly_scaled_flat_and_slab_surfaces_meet_the_contract() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut push = |bytes: &[u8], target: u32| {
+        views.push(serde_json::json!({"buffer": 0, "byteOffset": bin.len(),
+            "byteLength": bytes.len(), "target": target}));
+        bin.extend_from_slice(bytes);
+        bin.resize(bin.len().div_ceil(4) * 4, 0);
+        views.len() - 1
+    };
+    let floats =
+        |v: &[[f32; 3]]| -> Vec<u8> { v.iter().flatten().flat_map(|f| f.to_le_bytes()).collect() };
+    let shorts = |v: &[u16]| -> Vec<u8> { v.iter().flat_map(|i| i.to_le_bytes()).collect() };
+    let quad = [
+        [-0.5, 0.0, -0.5],
+        [0.5, 0.0, -0.5],
+        [0.5, 0.0, 0.5],
+        [-0.5, 0.0, 0.5],
+    ];
+    let (mut cube, mut normals, mut cube_indices) = (Vec::new(), Vec::new(), Vec::new());
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let base = cube.len() as u16;
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                let (mut q, mut n) = ([0.0f32; 3], [0.0f32; 3]);
+                q[axis] = sign * 0.5;
+                q[u] = a * 0.5;
+                q[v] = b * 0.5 * sign;
+                n[axis] = sign;
+                cube.push(q);
+                normals.push(n);
+            }
+            cube_indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+        }
+    }
+    let views_of = [
+        push(&floats(&quad), 34962),
+        push(&shorts(&[0, 2, 1, 0, 3, 2]), 34963),
+        push(&floats(&cube), 34962),
+        push(&floats(&normals), 34962),
+        push(&shorts(&cube_indices), 34963),
+    ];
+    let vec3 = |view: usize, n: usize, bounds: bool| {
+        let mut a = serde_json::json!({"bufferView": view, "componentType": 5126, "count": n,
+            "type": "VEC3"});
+        if bounds {
+            a["min"] = serde_json::json!([-0.5, if n == 4 { 0.0 } else { -0.5 }, -0.5]);
+            a["max"] = serde_json::json!([0.5, if n == 4 { 0.0 } else { 0.5 }, 0.5]);
+        }
+        a
+    };
+    let scalars = |view: usize, n: usize| serde_json::json!({"bufferView": view, "componentType": 5123, "count": n, "type": "SCALAR"});
+    let input = dir.path().join("flat.gltf");
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1]}],
+        "nodes": [
+            {"name": "floor", "mesh": 0, "scale": [3.0, 1.0, 1.0]},
+            {"name": "slab", "mesh": 1, "translation": [0.0, 1.0, 0.0], "scale": [1.0, 1.0, 0.01]}
+        ],
+        "meshes": [
+            {"name": "quad", "primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]},
+            {"name": "cube", "primitives": [{"attributes": {"POSITION": 2, "NORMAL": 3},
+                "indices": 4, "material": 0}]}
+        ],
+        "materials": [{"name": "card", "doubleSided": true}],
+        "accessors": [
+            vec3(views_of[0], 4, true),
+            scalars(views_of[1], 6),
+            vec3(views_of[2], 24, true),
+            vec3(views_of[3], 24, false),
+            scalars(views_of[4], 36)
+        ],
+        "bufferViews": views,
+        "buffers": [{"byteLength": bin.len(), "uri": format!(
+            "data:application/octet-stream;base64,{}", base64::encode(&bin))}]
+    });
+    std::fs::write(&input, serde_json::to_vec(&doc).unwrap()).unwrap();
+    assert_valid(&[&input]);
+    let input = input.to_str().unwrap();
+    for (name, extra) in [("float.glb", None), ("quantized.glb", Some("--quantize"))] {
+        let mut args = vec![input, "--shells", "8"];
+        args.extend(extra);
+        let out = bake_to(dir.path(), name, &args);
+        let report = inspect::check(&out).unwrap();
+        assert_eq!(report.problems, Vec::<String>::new(), "{name}");
+        assert_eq!(report.quantized, extra.is_some(), "{name}");
+        // Both surfaces grew fur that stands off them (the rule has lines to check).
+        let f = inspect::read_baked(&out).unwrap();
+        assert_eq!(f.furs.len(), 2, "{name}");
+        for view in &f.furs {
+            let v = view.record.base_vertex_count as usize;
+            let tip = view.first_vertex + (f.extras.shells as usize - 1) * v;
+            let (a, b) = (f.positions[view.first_vertex], f.positions[tip]);
+            assert!((0..3).any(|c| a[c] != b[c]), "{name}: a flat fur primitive");
+        }
+        // And `furbake inspect` itself says so, given the input.
+        let printed = furbake_ok(&["inspect", out.to_str().unwrap(), "--input", input]);
+        assert!(printed.contains("format contract ok"), "{name}: {printed}");
+    }
+}

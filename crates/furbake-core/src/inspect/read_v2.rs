@@ -489,3 +489,142 @@ fn add_budget(budget: &mut Vec<(String, u64)>, name: String, bytes: u64) {
         None => budget.push((name, bytes)),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    use crate::inspect::{check_baked, read_baked};
+    use crate::params::{BakeParams, Shells};
+    use crate::pipeline::{run, Input, Silent};
+
+    /// A one-primitive glTF (double-sided material, buffer as a data URI): `positions`,
+    /// `normals` when given, `indices`, on a node with `scale`.
+    fn gltf(
+        positions: &[[f32; 3]],
+        normals: Option<&[[f32; 3]]>,
+        indices: &[u16],
+        scale: [f32; 3],
+    ) -> Vec<u8> {
+        let mut bin: Vec<u8> = bytemuck::cast_slice(positions).to_vec();
+        let mut attributes = json!({"POSITION": 0});
+        let (lo, hi) = positions
+            .iter()
+            .fold(([f32::MAX; 3], [f32::MIN; 3]), |(l, h), p| {
+                (
+                    std::array::from_fn(|c| l[c].min(p[c])),
+                    std::array::from_fn(|c| h[c].max(p[c])),
+                )
+            });
+        let mut views = vec![json!({"buffer": 0, "byteOffset": 0, "byteLength": bin.len()})];
+        let mut accessors = vec![json!({"bufferView": 0, "componentType": 5126,
+            "count": positions.len(), "type": "VEC3", "min": lo, "max": hi})];
+        if let Some(n) = normals {
+            views.push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": n.len() * 12}));
+            bin.extend_from_slice(bytemuck::cast_slice(n));
+            accessors.push(json!({"bufferView": 1, "componentType": 5126,
+                "count": n.len(), "type": "VEC3"}));
+            attributes["NORMAL"] = json!(1);
+        }
+        let at = bin.len();
+        bin.extend_from_slice(bytemuck::cast_slice(indices));
+        views.push(json!({"buffer": 0, "byteOffset": at, "byteLength": indices.len() * 2}));
+        accessors.push(json!({"bufferView": views.len() - 1, "componentType": 5123,
+            "count": indices.len(), "type": "SCALAR"}));
+        bin.resize(bin.len().div_ceil(4) * 4, 0);
+        let doc = json!({
+            "asset": {"version": "2.0"},
+            "scene": 0,
+            "scenes": [{"nodes": [0]}],
+            "nodes": [{"mesh": 0, "scale": scale}],
+            "meshes": [{"primitives": [{"attributes": attributes,
+                "indices": accessors.len() - 1, "material": 0}]}],
+            "materials": [{"doubleSided": true}],
+            "buffers": [{"byteLength": bin.len(), "uri": format!(
+                "data:application/octet-stream;base64,{}", base64::encode(&bin))}],
+            "bufferViews": views,
+            "accessors": accessors,
+        });
+        serde_json::to_vec(&doc).unwrap()
+    }
+
+    /// The 4-vertex quad without NORMAL, in the XZ plane, facing +Y.
+    pub(crate) fn quad() -> Vec<u8> {
+        let p = [
+            [-0.5, 0.0, -0.5],
+            [0.5, 0.0, -0.5],
+            [0.5, 0.0, 0.5],
+            [-0.5, 0.0, 0.5],
+        ];
+        // Stretched into a floor along X.
+        gltf(&p, None, &[0, 2, 1, 0, 3, 2], [3.0, 1.0, 1.0])
+    }
+
+    /// A unit cube (24 vertices, normals per face) squashed by its node into a 1 × 1 × 0.01
+    /// slab.
+    pub(crate) fn slab() -> Vec<u8> {
+        let (mut p, mut n, mut i) = (Vec::new(), Vec::new(), Vec::new());
+        for axis in 0..3 {
+            for sign in [-1.0f32, 1.0] {
+                let base = p.len() as u16;
+                let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+                for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                    let mut q = [0.0f32; 3];
+                    q[axis] = sign * 0.5;
+                    q[u] = a * 0.5;
+                    q[v] = b * 0.5 * sign;
+                    let mut normal = [0.0f32; 3];
+                    normal[axis] = sign;
+                    p.push(q);
+                    n.push(normal);
+                }
+                i.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+            }
+        }
+        gltf(&p, Some(&n), &i, [1.0, 1.0, 0.01])
+    }
+
+    /// The problems `inspect` finds in the bake of `input`, float and quantised.
+    fn problems(input: Vec<u8>) -> Vec<String> {
+        let dir = tempfile::tempdir().unwrap();
+        let mut found = Vec::new();
+        for quantize in [false, true] {
+            let params = BakeParams {
+                shells: Shells::Fixed(8),
+                noise_size: 64,
+                noise_frequency: 8.0,
+                quantize,
+                ..BakeParams::default()
+            };
+            let bytes = Input::Bytes {
+                path: dir.path().join("in.gltf"),
+                bytes: input.clone(),
+            };
+            let baked = run(bytes, &params, &mut Silent).unwrap();
+            let path = dir.path().join(format!("out{quantize}.glb"));
+            crate::write::write(&path, &baked.scene).unwrap();
+            let f = read_baked(&path).unwrap();
+            // The shells do stand off the surface (not a fur of zero length).
+            let (first, v) = (f.furs[0].first_vertex, f.furs[0].record.base_vertex_count);
+            let tip = first + (f.extras.shells as usize - 1) * v as usize;
+            let p = |i: usize| glam::Vec3::from(f.positions[i]);
+            assert!(p(tip).distance(p(first)) > 0.0);
+            found.extend(
+                check_baked(&f)
+                    .into_iter()
+                    .map(|e| format!("{quantize}: {e}")),
+            );
+        }
+        found
+    }
+
+    #[test]
+    fn a_stretched_quad_without_normals_keeps_its_extrusion_line() {
+        assert_eq!(problems(quad()), Vec::<String>::new());
+    }
+
+    #[test]
+    fn a_squashed_double_sided_slab_keeps_its_extrusion_line() {
+        assert_eq!(problems(slab()), Vec::<String>::new());
+    }
+}
