@@ -1166,9 +1166,20 @@ fn stock_threejs_texture_transformed_quad_fur_follows_the_transform() {
         "the bare quad is not transformed"
     );
     assert!(r.over_skin.len() > 2000, "{} fur px", r.over_skin.len());
+    // Per pixel, the fur is of the half under it: blue over blue, red over red. (The mean
+    // chromaticity error is no measure here: the inner shells are dark, and three.js's neutral
+    // specular dominates a dark albedo, so it is 0.2 even with every pixel's hue right; an
+    // untransformed texture swaps the halves and a uniform colour matches one half only.)
+    let same_half = r
+        .over_skin
+        .iter()
+        .filter(|(f, s, _)| (f[2] > f[0]) == (s[2] > s[0]))
+        .count();
+    println!("transformed quad: {same_half} of {} fur px of the half under them", r.over_skin.len());
     assert!(
-        e < MAX_CHROMATICITY_ERROR,
-        "the fur ignores the transform: {e:.3}"
+        same_half * 100 > r.over_skin.len() * 97,
+        "the fur ignores the transform: {same_half} of {} fur px of the half under them",
+        r.over_skin.len()
     );
 }
 
