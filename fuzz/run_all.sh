@@ -2,7 +2,7 @@
 # Run every target to 1 M executions (bounded in time), seeded from fuzz/corpus/<target>
 # (copy tests/hostile/ files there first). Findings land in fuzz/artifacts/<target>/.
 cd "$(dirname "$0")"
-for t in ${TARGETS:-glb gltf_json obj baked}; do
+for t in ${TARGETS:-glb gltf_json obj baked plain}; do
   mkdir -p corpus/$t
   # A baked file holds its noise PNG: the reader's seeds are ~10 KiB.
   len=4096; [ "$t" = baked ] && len=32768
