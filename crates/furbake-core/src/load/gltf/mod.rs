@@ -53,10 +53,11 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
     // Check every accessor that will be read, and what reading them all will cost, before
     // reading anything: one small accessor shared by many primitives multiplies.
     let mut estimate = primitive::Estimate::default();
+    let quantized = primitive::uses_quantization(&gltf);
     for job in &jobs {
         if primitive::is_triangles(job.primitive.mode()) {
-            let cost =
-                primitive::check_primitive(&job.primitive, &buffers, &job.label).map_err(bad)?;
+            let cost = primitive::check_primitive(&job.primitive, &buffers, quantized, &job.label)
+                .map_err(bad)?;
             estimate.add(cost).map_err(bad)?;
         }
     }

@@ -53,33 +53,45 @@ pub fn is_triangles(mode: Mode) -> bool {
     )
 }
 
-/// The attributes furbake reads, and the storage each may have (glTF 2.0, 3.7.2.1, with
-/// KHR_mesh_quantization's: positions and UVs of any 8/16-bit integer, normalized or not;
-/// normals of normalized signed bytes or shorts; each decoded by `read_floats`).
-fn allowed_storage(semantic: &Semantic) -> Option<(&'static [DataType], Dimensions)> {
+/// The attributes furbake reads, and the storage each may have (glTF 2.0, 3.7.2.1); with
+/// `quantized` (the file uses KHR_mesh_quantization), also that extension's: positions and UVs
+/// of any 8/16-bit integer, normalized or not, normals of normalized signed bytes or shorts,
+/// each decoded by `read_floats`.
+fn allowed_storage(
+    semantic: &Semantic,
+    quantized: bool,
+) -> Option<(&'static [DataType], Dimensions)> {
     use DataType::*;
-    match semantic {
-        Semantic::Positions => Some((&[F32, I8, U8, I16, U16], Dimensions::Vec3)),
-        Semantic::Normals => Some((&[F32, I8, I16], Dimensions::Vec3)),
-        Semantic::TexCoords(0) | Semantic::TexCoords(1) => {
-            Some((&[F32, I8, U8, I16, U16], Dimensions::Vec2))
-        }
-        Semantic::Joints(0) => Some((&[U8, U16], Dimensions::Vec4)),
-        Semantic::Weights(0) => Some((&[F32, U8, U16], Dimensions::Vec4)),
+    Some(match (semantic, quantized) {
+        (Semantic::Positions, false) | (Semantic::Normals, false) => (&[F32], Dimensions::Vec3),
+        (Semantic::Positions, true) => (&[F32, I8, U8, I16, U16], Dimensions::Vec3),
+        (Semantic::Normals, true) => (&[F32, I8, I16], Dimensions::Vec3),
+        (Semantic::TexCoords(0 | 1), false) => (&[F32, U8, U16], Dimensions::Vec2),
+        (Semantic::TexCoords(0 | 1), true) => (&[F32, I8, U8, I16, U16], Dimensions::Vec2),
+        (Semantic::Joints(0), _) => (&[U8, U16], Dimensions::Vec4),
+        (Semantic::Weights(0), _) => (&[F32, U8, U16], Dimensions::Vec4),
         // VEC3 colours are allowed too (see the caller).
-        Semantic::Colors(0) => Some((&[F32, U8, U16], Dimensions::Vec4)),
-        _ => None,
-    }
+        (Semantic::Colors(0), _) => (&[F32, U8, U16], Dimensions::Vec4),
+        _ => return None,
+    })
 }
 
 /// A morph target's displacements: floats, or KHR_mesh_quantization's signed bytes or shorts.
 const QUANTIZED_DISPLACEMENT: &[DataType] = &[DataType::F32, DataType::I8, DataType::I16];
+
+/// Whether a document uses KHR_mesh_quantization, which lets integers store what core glTF
+/// stores as floats.
+pub fn uses_quantization(gltf: &gltf::Gltf) -> bool {
+    gltf.extensions_used()
+        .any(|e| e == crate::format::KHR_MESH_QUANTIZATION)
+}
 
 /// Check every accessor of a triangle primitive that [`read_primitive`] reads; return what
 /// reading it will take.
 pub fn check_primitive(
     primitive: &gltf::Primitive,
     buffers: &[Vec<u8>],
+    quantized: bool,
     label: &str,
 ) -> std::result::Result<Estimate, String> {
     let Some(position) = primitive.get(&Semantic::Positions) else {
@@ -88,14 +100,20 @@ pub fn check_primitive(
     let count = position.count() as u64;
     let mut vertex_bytes = 0u64;
     for (semantic, accessor) in primitive.attributes() {
-        let Some((types, mut dims)) = allowed_storage(&semantic) else {
+        let Some((types, mut dims)) = allowed_storage(&semantic, quantized) else {
             continue;
         };
         if semantic == Semantic::Colors(0) && accessor.dimensions() == Dimensions::Vec3 {
             dims = Dimensions::Vec3;
         }
         let what = format!("{label} {}", semantic.to_string());
-        check_storage(&accessor, types, dims, &what)?;
+        check_storage(&accessor, types, dims, &what).map_err(|e| {
+            if !quantized && allowed_storage(&semantic, true).is_some_and(|(t, _)| t.contains(&accessor.data_type())) {
+                format!("{e} (integers here need KHR_mesh_quantization, which the file does not list in extensionsUsed)")
+            } else {
+                e
+            }
+        })?;
         check_accessor(&accessor, buffers, &what)?;
         if accessor.count() as u64 != count {
             return Err(format!(
@@ -117,7 +135,12 @@ pub fn check_primitive(
         ] {
             let Some(accessor) = accessor else { continue };
             let what = format!("{label} morph target {t} {name}");
-            check_storage(&accessor, QUANTIZED_DISPLACEMENT, Dimensions::Vec3, &what)?;
+            let types = if quantized {
+                QUANTIZED_DISPLACEMENT
+            } else {
+                &[DataType::F32]
+            };
+            check_storage(&accessor, types, Dimensions::Vec3, &what)?;
             check_accessor(&accessor, buffers, &what)?;
             if accessor.count() as u64 != count {
                 return Err(format!(
@@ -357,7 +380,7 @@ mod tests {
     fn a_mirroring_transform_flips_the_winding_back() {
         let (gltf, buffers) = parsed(&triangle_scene(""));
         let p = first_primitive(&gltf);
-        let est = check_primitive(&p, &buffers, "tri").unwrap();
+        let est = check_primitive(&p, &buffers, false, "tri").unwrap();
         assert_eq!((est.vertices, est.indices), (3, 3));
         let mut warnings = Vec::new();
         let mirror = Mat4::from_scale(glam::Vec3::new(-1.0, 1.0, 1.0));
