@@ -140,8 +140,9 @@ fn compression(path: &Path) -> Compression {
     }
 }
 
-/// Bake `input` with no flags; check the output as a user needs it; return it.
-fn bake_shipped(input: &Path, dir: &Path) -> PathBuf {
+/// Bake `input` with no flags; check the output as a user needs it; return it and the bake's
+/// `--json` summary.
+fn bake_shipped(input: &Path, dir: &Path) -> (PathBuf, Value) {
     let name = input.file_stem().unwrap().to_str().unwrap();
     let out = dir.join(format!("{name}_fur.glb"));
     let summary: Value = serde_json::from_str(&furbake_ok(&[
@@ -171,7 +172,7 @@ fn bake_shipped(input: &Path, dir: &Path) -> PathBuf {
     b.required
         .retain(|e| a.required.contains(e) || e != "KHR_mesh_quantization");
     assert_eq!(a, b, "{name}: the compression changed");
-    out
+    (out, summary)
 }
 
 #[test]
@@ -200,7 +201,7 @@ fn meshopt_inputs_bake_whole_and_stay_compressed() {
     for input in inputs {
         let c = compression(&input);
         assert!(!c.meshopt.is_empty(), "{}: not compressed", input.display());
-        let out = bake_shipped(&input, dir.path());
+        let (out, _) = bake_shipped(&input, dir.path());
         // The skin stays compressed: its inverse bind matrices are still a compressed view.
         let json = json_of(&out);
         let ibm = json["skins"][0]["inverseBindMatrices"].as_u64().unwrap() as usize;
@@ -228,7 +229,7 @@ fn draco_inputs_bake_whole_and_stay_compressed() {
         let Some(input) = shared(file) else { continue };
         let d = gltf_transform(&input, dir.path(), "draco", &[]);
         assert!(!compression(&d).draco.is_empty());
-        let out = bake_shipped(&d, dir.path());
+        let (out, _) = bake_shipped(&d, dir.path());
         if file == "Fox.glb" {
             // The skinned primitive's joints and weights are still in the Draco data.
             let json = json_of(&out);
@@ -250,5 +251,32 @@ fn webp_textures_bake_whole() {
     assert!(compression(&w)
         .required
         .contains(&"EXT_texture_webp".to_string()));
-    bake_shipped(&w, dir.path());
+    let (_, summary) = bake_shipped(&w, dir.path());
+    assert_eq!(summary["warnings"].as_array().unwrap().len(), 0, "{summary}");
+}
+
+#[test]
+fn ktx2_textures_bake_whole_and_the_bake_names_what_it_could_not_sample() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(fox) = shared("Fox.glb") else { return };
+    // Basis Universal (UASTC) KTX2, made by basis_universal's encoder (tests/shipped/ktx2.mjs).
+    let k = dir.path().join("Fox_ktx2.glb");
+    let script = repo_root().join("tests/shipped/ktx2.mjs");
+    let o = Command::new("node")
+        .arg(&script)
+        .arg(&fox)
+        .arg(&k)
+        .output()
+        .expect("run node");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(compression(&k)
+        .required
+        .contains(&"KHR_texture_basisu".to_string()));
+    let (_, summary) = bake_shipped(&k, dir.path());
+    // The texture never fails the file; the fur takes the factor and the bake says which image.
+    let warnings = summary["warnings"].to_string();
+    assert!(
+        warnings.contains("images[0]") && warnings.contains("baseColorFactor"),
+        "{warnings}"
+    );
 }
