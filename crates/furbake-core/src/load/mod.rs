@@ -9,6 +9,7 @@
 pub mod buffers;
 pub mod carry;
 pub mod document;
+pub(crate) mod draco;
 pub(crate) mod gltf;
 mod obj;
 pub(crate) mod options;
@@ -20,6 +21,9 @@ use std::path::Path;
 use crate::error::{Error, Result};
 
 pub use document::read_document;
+/// For the `draco` fuzz target only: the loader calls it itself.
+#[doc(hidden)]
+pub use draco::{decode as decode_draco, Wanted as DracoWanted};
 use options::read_regular_file;
 pub use options::{LoadOptions, Loaded, Selection, Surface};
 
