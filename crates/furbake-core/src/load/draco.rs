@@ -310,8 +310,12 @@ mod tests {
         (json, glb[bin + 8..bin + 8 + u32_at(bin)].to_vec())
     }
 
-    /// The extension's bufferView bytes and its map, with each semantic's accessor.
-    fn draco_primitive(name: &str) -> (Vec<u8>, Vec<(String, u32, usize, C, bool)>) {
+    /// One entry of the extension's map with its accessor: semantic, Draco id, components,
+    /// componentType, normalized.
+    type Entry = (String, u32, usize, C, bool);
+
+    /// The extension's bufferView bytes and its map.
+    fn draco_primitive(name: &str) -> (Vec<u8>, Vec<Entry>) {
         let (json, bin) = fixture(name);
         let primitive = &json["meshes"][0]["primitives"][0];
         let ext = &primitive["extensions"]["KHR_draco_mesh_compression"];
@@ -351,7 +355,7 @@ mod tests {
         (bytes, wanted)
     }
 
-    fn wanted(list: &[(String, u32, usize, C, bool)]) -> Vec<Wanted<'_>> {
+    fn wanted(list: &[Entry]) -> Vec<Wanted<'_>> {
         list.iter()
             .map(
                 |(semantic, id, components, component_type, normalized)| Wanted {
