@@ -33,7 +33,7 @@ fn side(path: &Path) -> Result<Side> {
     let plain = if plain::needed(&json) {
         // The same twin the reader made, made again to have its JSON.
         buffers.truncate(list(&json, "buffers").len());
-        plain::twin(&json, &mut buffers).map_err(bad)?
+        plain::twin(&json, &mut buffers, crate::format::GLB_MAX_BYTES).map_err(bad)?
     } else {
         json.clone()
     };

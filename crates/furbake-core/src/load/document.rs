@@ -527,7 +527,7 @@ pub fn read_gltf(
             fallback: super::plain::is_fallback(b),
         });
     let (mut buffers, files) = resolve_buffers(sources, blob, base_dir, allow_outside, max_bytes)?;
-    let twin = super::plain::twin(&json, &mut buffers)?;
+    let twin = super::plain::twin(&json, &mut buffers, max_bytes)?;
     let root: gltf::json::Root = serde_json::from_value(twin)
         .map_err(|e| describe(gltf::Error::Deserialize(e), is_glb, path))?;
     let document = checked(

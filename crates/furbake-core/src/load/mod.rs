@@ -23,6 +23,9 @@ use crate::error::{Error, Result};
 pub use document::read_document;
 use options::read_regular_file;
 pub use options::{LoadOptions, Loaded, Selection, Surface};
+/// For the `draco` fuzz target only: the loader calls it itself.
+#[doc(hidden)]
+pub use plain::draco::{decode as decode_draco, Wanted as DracoWanted};
 
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     let kind = Kind::of(path)?;

@@ -3,7 +3,7 @@
 //! Files that went through gltfpack or gltf-transform hold geometry the gltf crate's readers
 //! cannot read as it is: meshopt-compressed buffer views (`EXT_meshopt_compression`,
 //! `KHR_meshopt_compression`), Draco-compressed primitives (`KHR_draco_mesh_compression`) and
-//! sparse accessors. The twin is the same document with each of those decoded into one buffer
+//! sparse accessors (one file each: `meshopt.rs`, `draco.rs`, `sparse.rs`). The twin is the same document with each of those decoded into one buffer
 //! appended after the input's, and pointed at, so every reader after it (the loader, the rig,
 //! `inspect`) reads plain accessors by their usual indices.
 //!
@@ -12,9 +12,11 @@
 //! `KHR_mesh_quantization` needs no twin: its integer accessors are decoded where they are read
 //! (`document::read_floats`).
 
+pub mod draco;
 pub mod meshopt;
 pub mod sparse;
 
+use gltf::json::accessor::ComponentType;
 use serde_json::{json, Value};
 
 /// The extensions whose data the twin decodes, so the twin no longer uses them.
@@ -110,9 +112,136 @@ impl Builder<'_> {
     }
 }
 
+/// Decode primitive `p` of mesh `m` if Draco compresses it: its accessors point at the decoded
+/// values (floats as glTF reads them, joints as u16, indices as u32), the extension is gone.
+fn decode_draco(b: &mut Builder<'_>, m: usize, p: usize, max_bytes: u64) -> Result<(), String> {
+    use crate::format::KHR_DRACO_MESH_COMPRESSION as DRACO;
+    let what = format!("meshes[{m}].primitives[{p}]");
+    let primitive = &b.json["meshes"][m]["primitives"][p];
+    let Some(ext) = primitive.get("extensions").and_then(|e| e.get(DRACO)) else {
+        return Ok(());
+    };
+    let view = ext["bufferView"]
+        .as_u64()
+        .ok_or_else(|| format!("{what}: {DRACO} has no bufferView"))? as usize;
+    // Each attribute the extension names, with the accessor glTF reads it through.
+    let mut wanted = Vec::new();
+    let names = ext["attributes"].as_object().cloned().unwrap_or_default();
+    for (semantic, id) in &names {
+        let accessor = primitive["attributes"][semantic].as_u64().ok_or_else(|| {
+            format!("{what}: {DRACO} names {semantic}, which the primitive does not have")
+        })? as usize;
+        let a = &b.json["accessors"][accessor];
+        let component_type = match a["componentType"].as_u64() {
+            Some(5120) => ComponentType::I8,
+            Some(5121) => ComponentType::U8,
+            Some(5122) => ComponentType::I16,
+            Some(5123) => ComponentType::U16,
+            Some(5125) => ComponentType::U32,
+            Some(5126) => ComponentType::F32,
+            other => {
+                return Err(format!(
+                    "{what}: accessors[{accessor}] has componentType {other:?}"
+                ))
+            }
+        };
+        let components = a["type"]
+            .as_str()
+            .and_then(sparse::components)
+            .filter(|&n| n <= 4)
+            .ok_or_else(|| {
+                format!("{what}: accessors[{accessor}] is not a vector of 1 to 4 components")
+            })?;
+        let id = id
+            .as_u64()
+            .and_then(|i| u32::try_from(i).ok())
+            .ok_or_else(|| format!("{what}: {DRACO} {semantic} has no attribute id"))?;
+        wanted.push((
+            semantic.clone(),
+            accessor,
+            id,
+            components,
+            component_type,
+            a["normalized"].as_bool() == Some(true),
+        ));
+    }
+    let indices = primitive["indices"].as_u64().map(|i| i as usize);
+    let request: Vec<draco::Wanted> = wanted
+        .iter()
+        .map(
+            |(semantic, _, id, components, component_type, normalized)| draco::Wanted {
+                semantic,
+                id: *id,
+                components: *components,
+                component_type: *component_type,
+                normalized: *normalized,
+            },
+        )
+        .collect();
+    let bytes = b.view(view)?.to_vec();
+    let decoded =
+        draco::decode(&bytes, &request, max_bytes).map_err(|e| format!("{what} ({DRACO}): {e}"))?;
+    for ((semantic, accessor, ..), attribute) in wanted.iter().zip(&decoded.attributes) {
+        let count = attribute.values.len() / attribute.components.max(1);
+        let (data, component_type): (Vec<u8>, u64) = if semantic.starts_with("JOINTS_") {
+            // Joints are exact integers below 2^16 (glTF stores them as u8 or u16).
+            let joints: Option<Vec<u8>> = attribute
+                .values
+                .iter()
+                .map(|&v| {
+                    (0.0..=65535.0)
+                        .contains(&v)
+                        .then(|| (v as u16).to_le_bytes())
+                })
+                .collect::<Option<Vec<_>>>()
+                .map(|v| v.concat());
+            let joints = joints.ok_or_else(|| format!("{what}: {semantic} decodes past 65535"))?;
+            (joints, 5123)
+        } else {
+            (bytemuck::cast_slice(&attribute.values).to_vec(), 5126)
+        };
+        let new_view = b.new_view(&data);
+        let a = b.json["accessors"][*accessor]
+            .as_object_mut()
+            .ok_or_else(|| format!("{what}: accessors[{accessor}] is not an object"))?;
+        a.insert("bufferView".into(), json!(new_view));
+        a.insert("byteOffset".into(), json!(0));
+        a.insert("componentType".into(), json!(component_type));
+        a.insert("normalized".into(), json!(false));
+        a.insert("count".into(), json!(count));
+        if semantic == "POSITION" {
+            // The bounds of the decoded positions (an integer accessor's were in its units).
+            let mut lo = [f32::INFINITY; 3];
+            let mut hi = [f32::NEG_INFINITY; 3];
+            for v in attribute.values.chunks_exact(3) {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(v[k]);
+                    hi[k] = hi[k].max(v[k]);
+                }
+            }
+            a.insert("min".into(), json!(lo));
+            a.insert("max".into(), json!(hi));
+        }
+    }
+    let indices = indices.ok_or_else(|| format!("{what}: a {DRACO} primitive without indices"))?;
+    let new_view = b.new_view(bytemuck::cast_slice(&decoded.indices));
+    let a = b.json["accessors"][indices]
+        .as_object_mut()
+        .ok_or_else(|| format!("{what}: its indices accessor is not an object"))?;
+    a.insert("bufferView".into(), json!(new_view));
+    a.insert("byteOffset".into(), json!(0));
+    a.insert("componentType".into(), json!(5125));
+    a.insert("count".into(), json!(decoded.indices.len()));
+    if let Some(e) = b.json["meshes"][m]["primitives"][p]["extensions"].as_object_mut() {
+        e.remove(DRACO);
+    }
+    Ok(())
+}
+
 /// The plain twin of `json`, whose buffers are `buffers` (the input's, a fallback buffer empty):
-/// returns the twin's JSON and appends the decoded buffer to `buffers`.
-pub fn twin(json: &Value, buffers: &mut Vec<Vec<u8>>) -> Result<Value, String> {
+/// returns the twin's JSON and appends the decoded buffer to `buffers`. `max_bytes` bounds what
+/// one Draco primitive may decode to (a small stream can declare gigabytes).
+pub fn twin(json: &Value, buffers: &mut Vec<Vec<u8>>, max_bytes: u64) -> Result<Value, String> {
     let mut twin = json.clone();
     if !twin["bufferViews"].is_array() {
         twin["bufferViews"] = json!([]);
@@ -157,6 +286,17 @@ pub fn twin(json: &Value, buffers: &mut Vec<Vec<u8>>) -> Result<Value, String> {
         view["byteOffset"] = json!(at);
         if let Some(e) = view.get_mut("extensions").and_then(Value::as_object_mut) {
             e.remove(c.extension);
+        }
+    }
+
+    // Draco primitives: every accessor the extension names gets a view of its decoded values.
+    let mesh_count = b.json["meshes"].as_array().map_or(0, Vec::len);
+    for m in 0..mesh_count {
+        let primitive_count = b.json["meshes"][m]["primitives"]
+            .as_array()
+            .map_or(0, Vec::len);
+        for p in 0..primitive_count {
+            decode_draco(&mut b, m, p, max_bytes)?;
         }
     }
 
