@@ -197,6 +197,17 @@ fn decode_draco(b: &mut Builder<'_>, m: usize, p: usize, max_bytes: u64) -> Resu
                 .map(|v| v.concat());
             let joints = joints.ok_or_else(|| format!("{what}: {semantic} decodes past 65535"))?;
             (joints, 5123)
+        } else if semantic.starts_with("WEIGHTS_") {
+            // Draco quantizes each weight alone, so a vertex's sum drifts from 1; glTF requires
+            // 1, and the fur copies these weights: renormalize (a vertex of zeros stays zero).
+            let mut w = attribute.values.clone();
+            for v in w.chunks_mut(attribute.components.max(1)) {
+                let sum: f32 = v.iter().sum();
+                if sum > 0.0 {
+                    v.iter_mut().for_each(|x| *x /= sum);
+                }
+            }
+            (bytemuck::cast_slice(&w).to_vec(), 5126)
         } else {
             (bytemuck::cast_slice(&attribute.values).to_vec(), 5126)
         };
