@@ -89,11 +89,13 @@ pub struct BakeArgs {
     #[arg(long, value_parser = PossibleValuesParser::new(NoiseKind::names())
         .map(|s| NoiseKind::from_name(&s).expect("a possible value")))]
     pub noise: Option<NoiseKind>,
-    /// Noise texture size in pixels (64..=4096).
-    #[arg(long, default_value_t = 512)]
-    pub noise_size: u32,
-    /// Noise features across the texture (more: thinner strands).
-    #[arg(long, default_value_t = 128.0)]
+    /// Noise texture size in pixels (64..=4096). Default: the smallest power of two that
+    /// gives each strand 4 texels (512 at the default frequency), at most 1024.
+    #[arg(long)]
+    pub noise_size: Option<u32>,
+    /// Noise features (strands) across the texture: one texture repeat is this many strand
+    /// widths wide.
+    #[arg(long, default_value_t = furbake_core::format::DEFAULT_NOISE_FREQUENCY)]
     pub noise_frequency: f32,
     /// Generate UVs when the input has none (or replace them): box or sphere projection.
     #[arg(long, value_parser = PossibleValuesParser::new(["box", "sphere"])

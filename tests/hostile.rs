@@ -258,7 +258,7 @@ fn every_case_through_the_library() {
         let result = std::panic::catch_unwind(|| -> Result<(), String> {
             let params = BakeParams {
                 shells: Shells::Fixed(2),
-                noise_size: 64,
+                noise_size: Some(64),
                 noise_frequency: 8.0,
                 uv: UvMode::InputOrBox,
                 ..BakeParams::default()

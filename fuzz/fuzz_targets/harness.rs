@@ -21,7 +21,7 @@ pub fn run(name: &str, data: &[u8]) {
     let path = Path::new(BASE).join(name);
     let params = BakeParams {
         shells: Shells::Fixed(2),
-        noise_size: 64,
+        noise_size: Some(64),
         noise_frequency: 8.0,
         uv: UvMode::InputOrBox,
         max_output_bytes: LIMIT,

@@ -164,7 +164,7 @@ fn main() {
         };
         let texture = noise::generate(
             base.noise_kind,
-            base.noise_size,
+            base.noise_size(),
             base.noise_frequency,
             base.seed,
         )

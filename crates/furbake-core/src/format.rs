@@ -352,6 +352,14 @@ pub const BASE_COLOUR_TEXTURE: &str = "base_colour";
 /// Smallest and largest noise texture side.
 pub const NOISE_MIN_SIZE: u32 = 64;
 pub const NOISE_MAX_SIZE: u32 = 4096;
+/// Texels across one noise feature (a strand's cell) that the default size gives at least:
+/// fewer lose the strands' tapering tips under bilinear sampling (FORMAT.md, "The noise
+/// texture"). `--noise-size` overrides the default.
+pub const NOISE_TEXELS_PER_STRAND: u32 = 4;
+/// The largest side the default size picks (`--noise-size` may go up to [`NOISE_MAX_SIZE`]).
+pub const NOISE_DEFAULT_MAX_SIZE: u32 = 1024;
+/// Default noise features (strands) across the texture (`--noise-frequency`).
+pub const DEFAULT_NOISE_FREQUENCY: f32 = 128.0;
 
 /// The noise kinds: `extras.furbake.noise_kind` holds [`NoiseKind::name`]. Adding one means
 /// `noise/<kind>.rs`, its entry in `technique.rs` and one WGSL branch (ARCHITECTURE.md).

@@ -158,7 +158,9 @@ pub struct BakeParams {
     pub reference_shells: u32,
     pub seed: u32,
     pub noise_kind: NoiseKind,
-    pub noise_size: u32,
+    /// Noise texture side in px; `None`: [`crate::noise::default_size`] of the frequency
+    /// (see [`BakeParams::noise_size`]).
+    pub noise_size: Option<u32>,
     /// Noise features (strands, or noise cells) across the texture: more means thinner strands.
     pub noise_frequency: f32,
     pub uv: UvMode,
@@ -242,8 +244,8 @@ impl Default for BakeParams {
             reference_shells: crate::format::DEFAULT_REFERENCE_SHELLS,
             seed: 1,
             noise_kind: NoiseKind::Classic,
-            noise_size: 512,
-            noise_frequency: 128.0,
+            noise_size: None,
+            noise_frequency: crate::format::DEFAULT_NOISE_FREQUENCY,
             uv: UvMode::Input,
             shader: ShaderDefaults::default(),
             gravity_force: None,
@@ -342,7 +344,13 @@ impl BakeParams {
                 ));
             }
         }
-        check_noise(self.noise_size, self.noise_frequency)
+        check_noise(self.noise_size(), self.noise_frequency)
+    }
+
+    /// The noise texture side: `--noise-size`, or the default that follows from the frequency.
+    pub fn noise_size(&self) -> u32 {
+        self.noise_size
+            .unwrap_or_else(|| crate::noise::default_size(self.noise_frequency))
     }
 }
 
@@ -365,7 +373,7 @@ pub fn check_noise(size: u32, frequency: f32) -> Result<()> {
     }
     if !(frequency.is_finite() && frequency >= 1.0 && frequency <= size as f32) {
         return Err(Error::Param(format!(
-            "noise frequency {frequency} must be between 1 and the texture size ({size})"
+            "noise frequency {frequency} must be between 1 and the texture size ({size} px; --noise-size sets it)"
         )));
     }
     Ok(())
@@ -407,7 +415,7 @@ mod tests {
         );
         bad(
             BakeParams {
-                noise_size: 32,
+                noise_size: Some(32),
                 ..BakeParams::default()
             },
             "noise size",

@@ -251,6 +251,11 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         progress.note(note);
         notes.push(note.clone());
     }
+    if params.noise_size.is_none() {
+        let note = noise::default_size_note(params.noise_frequency);
+        progress.note(&note);
+        notes.push(note);
+    }
     // How much folds and how long the fur stays, over the whole asset (in scene units).
     let (mut area, mut inverted, mut factor) = (0.0f64, 0.0f64, 0.0f64);
     // Each surface's masks and concave shortening, computed once.
@@ -393,7 +398,7 @@ impl NoiseJob {
     fn start(params: &BakeParams) -> NoiseJob {
         let (kind, size, frequency, seed) = (
             params.noise_kind,
-            params.noise_size,
+            params.noise_size(),
             params.noise_frequency,
             params.seed,
         );
@@ -473,7 +478,7 @@ mod tests {
     fn small() -> BakeParams {
         BakeParams {
             shells: Shells::Fixed(4),
-            noise_size: 64,
+            noise_size: Some(64),
             noise_frequency: 8.0,
             ..BakeParams::default()
         }

@@ -92,7 +92,7 @@ pub fn params_from_extras(x: &FurExtras) -> BakeParams {
         density: x.noise_density,
         seed: x.seed,
         noise_kind: NoiseKind::from_name(&x.noise_kind).unwrap_or(NoiseKind::Classic),
-        noise_size: x.noise_size,
+        noise_size: Some(x.noise_size),
         noise_frequency: x.noise_frequency,
         shader: x.shader_defaults.clone(),
         source: x.source.clone(),

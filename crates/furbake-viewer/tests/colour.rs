@@ -37,7 +37,7 @@ fn textured_sphere() -> ViewMesh {
         shells: furbake_core::Shells::Fixed(16),
         length: furbake_core::Length::Absolute(0.2),
         noise_kind: furbake_core::format::NoiseKind::Strands,
-        noise_size: 128,
+        noise_size: Some(128),
         ..Default::default()
     };
     let asset = furbake_core::pipeline::run(

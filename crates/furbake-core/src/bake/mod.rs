@@ -447,7 +447,8 @@ pub fn bake_prepared_with(
         length,
         shell_spacing: length / shell_count as f32,
         noise_kind: params.noise_kind.name().to_string(),
-        noise_size: params.noise_size,
+        // The texture the file carries (the default size resolved).
+        noise_size: noise.size,
         noise_frequency: params.noise_frequency,
         noise_density: params.density,
         seed: params.seed,

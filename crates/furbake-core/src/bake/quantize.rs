@@ -131,7 +131,7 @@ mod tests {
     fn index_lists_keep_their_bytes_and_attributes_shrink() {
         let params = BakeParams {
             shells: crate::params::Shells::Fixed(4),
-            noise_size: 64,
+            noise_size: Some(64),
             noise_frequency: 16.0,
             lods: true,
             ..BakeParams::default()

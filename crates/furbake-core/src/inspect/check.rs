@@ -545,7 +545,7 @@ mod tests {
                 shells: Shells::Fixed(8),
                 fins: true,
                 lods: true,
-                noise_size: 64,
+                noise_size: Some(64),
                 noise_frequency: 8.0,
                 length_mask: Some(MaskSource::VertexColor),
                 ..BakeParams::default()

@@ -10,6 +10,43 @@ pub use crate::format::NoiseKind;
 pub use crate::format::{NOISE_MAX_SIZE as MAX_SIZE, NOISE_MIN_SIZE as MIN_SIZE};
 pub use texture::NoiseTexture;
 
+use crate::format::{NOISE_DEFAULT_MAX_SIZE, NOISE_TEXELS_PER_STRAND};
+
+/// The texture side when `--noise-size` is not given: the smallest power of two that gives
+/// each of the `frequency` features across the texture [`NOISE_TEXELS_PER_STRAND`] texels, in
+/// [`MIN_SIZE`]..=[`NOISE_DEFAULT_MAX_SIZE`]. The fur UVs make one texture repeat
+/// `strand width × frequency` wide whatever the size, so the size sets only how finely each
+/// strand is drawn: the strands keep their width on screen.
+pub fn default_size(frequency: f32) -> u32 {
+    let texels = (frequency.max(1.0) * NOISE_TEXELS_PER_STRAND as f32).ceil();
+    let texels = if texels.is_finite() && texels < u32::MAX as f32 {
+        texels as u32
+    } else {
+        u32::MAX
+    };
+    texels
+        .checked_next_power_of_two()
+        .unwrap_or(u32::MAX)
+        .clamp(MIN_SIZE, NOISE_DEFAULT_MAX_SIZE)
+}
+
+/// What [`default_size`] chose and why, for the bake's notes (as `--shells auto` says its
+/// count).
+pub fn default_size_note(frequency: f32) -> String {
+    let size = default_size(frequency);
+    let per = size as f32 / frequency;
+    let why = if per + 1e-3 < NOISE_TEXELS_PER_STRAND as f32 {
+        format!(
+            "the largest default; {per:.1} texels per strand, fewer than {NOISE_TEXELS_PER_STRAND}"
+        )
+    } else {
+        format!(
+            "the smallest power of two in {MIN_SIZE}..={NOISE_DEFAULT_MAX_SIZE} giving each strand at least {NOISE_TEXELS_PER_STRAND} texels: {per:.1}"
+        )
+    };
+    format!("noise texture {size} px: {frequency} strands across ({why}); --noise-size sets it")
+}
+
 /// Generate the noise texture. `frequency` is the number of noise features (strands for
 /// `strands`, noise cells for `classic`) across the texture.
 pub fn generate(kind: NoiseKind, size: u32, frequency: f32, seed: u32) -> Result<NoiseTexture> {
@@ -126,6 +163,36 @@ mod tests {
             centre > 0 && outer > centre,
             "centres {centre}, outer halves {outer}"
         );
+    }
+
+    #[test]
+    fn the_default_size_gives_each_strand_enough_texels() {
+        use crate::format::DEFAULT_NOISE_FREQUENCY;
+        // Today's default: 128 strands across, 4 texels each.
+        assert_eq!(default_size(DEFAULT_NOISE_FREQUENCY), 512);
+        for f in [1.0, 8.0, 16.0, 17.0, 33.0, 64.0, 100.0, 200.0, 256.0] {
+            let s = default_size(f);
+            assert!(s.is_power_of_two(), "{f}: {s}");
+            assert!(s as f32 >= f * NOISE_TEXELS_PER_STRAND as f32, "{f}: {s}");
+            // The smallest such power of two, within the bounds.
+            let half = s / 2;
+            assert!(
+                s == MIN_SIZE || (half as f32) < f * NOISE_TEXELS_PER_STRAND as f32,
+                "{f}: {s} is not the smallest"
+            );
+        }
+        assert_eq!(default_size(16.0), 64);
+        assert_eq!(default_size(64.0), 256);
+        assert_eq!(default_size(65.0), 512);
+        // Capped: more strands get fewer texels, and the note says so.
+        assert_eq!(default_size(300.0), NOISE_DEFAULT_MAX_SIZE);
+        assert!(default_size_note(300.0).contains("fewer than 4"));
+        assert!(default_size_note(128.0).contains("512 px"));
+        // Nonsense never panics here (the parameter check refuses it).
+        for f in [f32::NAN, f32::INFINITY, -3.0, 1e30] {
+            let s = default_size(f);
+            assert!((MIN_SIZE..=NOISE_DEFAULT_MAX_SIZE).contains(&s));
+        }
     }
 
     #[test]
