@@ -810,3 +810,59 @@ fn an_all_black_length_mask_is_refused() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("no fur to bake"));
     assert!(!out.exists());
 }
+
+/// Issue 22: a tiny model (tests/data/box.glb, 2 KB: 24 vertices, a 4x4 texture) must not ship
+/// a texture that dwarfs it. The noise PNG is grey + alpha, optimised (it was 687,565 bytes of
+/// fast-deflated RGBA at 512 px, 2.6 bytes a texel); its default size follows from the strands
+/// across it (512 px at 128, 256 px at 64), and at 64 strands across the whole box at 32
+/// shells is under 150 KB.
+#[test]
+fn a_tiny_box_carries_a_compact_noise_texture() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = repo_root().join("tests/data/box.glb");
+    assert!(std::fs::metadata(&input).unwrap().len() < 2200, "the box is tiny");
+    let noise_png = |report: &furbake_core::inspect::Report| {
+        report
+            .size_budget
+            .iter()
+            .find(|(name, _)| name.starts_with("noise image"))
+            .map(|&(_, b)| b)
+            .expect("the size budget lists the noise image")
+    };
+    let mut sizes = Vec::new();
+    for (frequency, size) in [("128", 512u32), ("64", 256)] {
+        let name = format!("box_{frequency}.glb");
+        let out = dir.path().join(&name);
+        let stderr = furbake(&[
+            "bake",
+            input.to_str().unwrap(),
+            "--shells",
+            "32",
+            "--noise-frequency",
+            frequency,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(stderr.status.success());
+        // The bake says what it chose and why.
+        let said = String::from_utf8_lossy(&stderr.stderr);
+        assert!(
+            said.contains(&format!("noise texture {size} px: {frequency} strands across")),
+            "{said}"
+        );
+        assert_valid(&[&out]);
+        let report = furbake_core::inspect::check(&out).unwrap();
+        assert_eq!(report.noise_size, size);
+        let png = noise_png(&report);
+        // Under 1.25 bytes a texel: half of the fast RGBA encoding's.
+        assert!(
+            (png as f64) < 1.25 * (size * size) as f64,
+            "{frequency}: {png} bytes of noise for {size}^2 texels"
+        );
+        sizes.push((report.bytes, png));
+    }
+    // The geometry is the same; only the noise differs (and the padding after it).
+    let (big, small) = (sizes[0], sizes[1]);
+    assert!((big.0 - big.1).abs_diff(small.0 - small.1) < 8, "{sizes:?}");
+    assert!(small.0 < 150_000, "the box at 64 strands across: {} bytes", small.0);
+}
