@@ -820,7 +820,10 @@ fn an_all_black_length_mask_is_refused() {
 fn a_tiny_box_carries_a_compact_noise_texture() {
     let dir = tempfile::tempdir().unwrap();
     let input = repo_root().join("tests/data/box.glb");
-    assert!(std::fs::metadata(&input).unwrap().len() < 2200, "the box is tiny");
+    assert!(
+        std::fs::metadata(&input).unwrap().len() < 2200,
+        "the box is tiny"
+    );
     let noise_png = |report: &furbake_core::inspect::Report| {
         report
             .size_budget
@@ -847,7 +850,9 @@ fn a_tiny_box_carries_a_compact_noise_texture() {
         // The bake says what it chose and why.
         let said = String::from_utf8_lossy(&stderr.stderr);
         assert!(
-            said.contains(&format!("noise texture {size} px: {frequency} strands across")),
+            said.contains(&format!(
+                "noise texture {size} px: {frequency} strands across"
+            )),
             "{said}"
         );
         assert_valid(&[&out]);
@@ -864,5 +869,9 @@ fn a_tiny_box_carries_a_compact_noise_texture() {
     // The geometry is the same; only the noise differs (and the padding after it).
     let (big, small) = (sizes[0], sizes[1]);
     assert!((big.0 - big.1).abs_diff(small.0 - small.1) < 8, "{sizes:?}");
-    assert!(small.0 < 150_000, "the box at 64 strands across: {} bytes", small.0);
+    assert!(
+        small.0 < 150_000,
+        "the box at 64 strands across: {} bytes",
+        small.0
+    );
 }
