@@ -375,3 +375,43 @@ fn addon_zip_installs_as_an_extension() {
     let r = check("check_install.py", &[&zip, &user]);
     assert_eq!(r["enabled"], true, "{r}");
 }
+
+/// The generated placements scene (`furbake_core::demo::placements_scene`): the add-on gives
+/// every node and every `EXT_mesh_gpu_instancing` instance its fur (Blender's importer makes
+/// an object of each, sharing the mesh): a fur object at each placement, its fur material
+/// rebuilt and its motion modifier added, the mirrored one mirrored.
+#[test]
+fn every_node_and_instance_gets_its_fur() {
+    let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
+    if !bpy_available() {
+        return;
+    }
+    let (dir, _keep) = out_dir("placements");
+    let input = dir.join("placements.glb");
+    std::fs::write(&input, furbake_core::demo::placements_scene()).unwrap();
+    let baked = dir.join("placements_fur.glb");
+    bake(&[input.to_str().unwrap()], &baked);
+    let r = check("check_placements.py", &[&baked]);
+    let objects = r["objects"].as_array().expect("objects");
+    let centres = furbake_core::demo::PLACED_CENTRES;
+    assert_eq!(
+        objects.len(),
+        centres.len(),
+        "one fur object per placement: {r}"
+    );
+    for (k, c) in centres.iter().enumerate() {
+        let at: Vec<&serde_json::Value> = objects
+            .iter()
+            .filter(|o| {
+                let p = o["centre"].as_array().unwrap();
+                (0..3).all(|i| (p[i].as_f64().unwrap() - c[i] as f64).abs() < 0.05)
+            })
+            .collect();
+        assert_eq!(at.len(), 1, "placement {c:?}: fur objects there: {at:?}");
+        let o = at[0];
+        assert_eq!(o["fur_rebuilt"], true, "{o}");
+        assert_eq!(o["motion"], true, "{o}");
+        // The second placement is the mirrored node.
+        assert_eq!(o["mirrored"], k == 1, "{o}");
+    }
+}

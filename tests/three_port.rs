@@ -1689,3 +1689,111 @@ fn three_port_generated_scene_fur_takes_each_material_and_follows_the_morph() {
         "the quantised scene draws differently: {a:?}"
     );
 }
+
+/// The connected groups (4-neighbour) of `mask`'s pixels, largest first, as pixel lists.
+fn blobs(mask: &[bool], w: u32) -> Vec<Vec<(u32, u32)>> {
+    let mut seen = vec![false; mask.len()];
+    let mut out = Vec::new();
+    for start in 0..mask.len() {
+        if !mask[start] || seen[start] {
+            continue;
+        }
+        let (mut stack, mut blob) = (vec![start], Vec::new());
+        seen[start] = true;
+        while let Some(i) = stack.pop() {
+            let (x, y) = ((i as u32) % w, (i as u32) / w);
+            blob.push((x, y));
+            let mut visit = |j: usize| {
+                if mask[j] && !seen[j] {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            };
+            if x > 0 {
+                visit(i - 1);
+            }
+            if x + 1 < w {
+                visit(i + 1);
+            }
+            if i >= w as usize {
+                visit(i - w as usize);
+            }
+            if i + (w as usize) < mask.len() {
+                visit(i + w as usize);
+            }
+        }
+        out.push(blob);
+    }
+    out.sort_by_key(|b| std::cmp::Reverse(b.len()));
+    out
+}
+
+/// The placements of `picture` (its five largest separate objects) with the pixels of each
+/// that `skin_only` does not cover (its fur): panics naming `who` unless all five are there
+/// with fur.
+fn assert_five_furry_placements(
+    who: &str,
+    picture: &image::RgbaImage,
+    skin_only: &image::RgbaImage,
+) {
+    let w = picture.width();
+    let (all, skin) = (mask(picture), mask(skin_only));
+    let found = blobs(&all, w);
+    let sizes: Vec<usize> = found.iter().map(Vec::len).take(8).collect();
+    let fur: Vec<usize> = found
+        .iter()
+        .take(furbake_core::demo::PLACED_CENTRES.len())
+        .map(|b| {
+            b.iter()
+                .filter(|&&(x, y)| !skin[(y * w + x) as usize])
+                .count()
+        })
+        .collect();
+    println!("{who}: objects of {sizes:?} px; fur outside the skin in the five largest: {fur:?}");
+    assert!(
+        found.len() >= 5 && found[4].len() > 200,
+        "{who}: not five placements drawn: objects of {sizes:?} px"
+    );
+    assert!(
+        fur.iter().all(|&f| f > 50),
+        "{who}: a placement without fur: {fur:?} px of fur"
+    );
+}
+
+#[test]
+fn three_port_draws_every_node_and_instance_with_its_fur() {
+    let Some(tools) = tools() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let _keep = KeepOnDrop("placements", dir.to_path_buf());
+    let input = dir.join("placements.glb");
+    std::fs::write(&input, furbake_core::demo::placements_scene()).unwrap();
+    let model = dir.join("placements_fur.glb");
+    furbake_ok(&[
+        "bake",
+        input.to_str().unwrap(),
+        "--quiet",
+        "-o",
+        model.to_str().unwrap(),
+    ]);
+    let size = size_arg();
+    let q = [("camera", "0,0"), ("size", size.as_str())];
+    let shots = [shot("scene", &q, ""), shot("skin", &q, SKIN_ONLY)];
+    let port = run_port(&tools, &model, &shots, dir);
+    assert_five_furry_placements("three.js", &port.image("scene"), &port.image("skin"));
+    // The mesh of two nodes is two fur draws; the instanced one is one (an InstancedMesh).
+    let fur_draws = port.calls("scene") - port.calls("skin");
+    assert_eq!(fur_draws, 3, "one fur draw per node");
+    // furbake's own viewer, at the same camera: the same five placements with fur.
+    if let (Some(fur), Some(skin)) = (
+        view(&model, dir, "placements", &["--camera", "0,0"]),
+        view(
+            &model,
+            dir,
+            "placements_skin",
+            &["--camera", "0,0", "--set", "density=0"],
+        ),
+    ) {
+        assert_five_furry_placements("furbake view", &fur, &skin);
+    }
+}

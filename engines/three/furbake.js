@@ -306,8 +306,16 @@ bool fbHidden = false;
   fbVelocity += (modelMatrix * bindMatrixInverse * vec4(fbRootRate, 0.0)).xyz;
 #endif
 #endif
-  vec4 fbWorld = modelMatrix * vec4(transformed, 1.0);
-  vec3 fbWorldDir = mat3(modelMatrix) * fbDir;
+  // An InstancedMesh (GLTFLoader's EXT_mesh_gpu_instancing): the instance's matrix places the
+  // mesh before the node's, so the strand is displaced where this instance stands and
+  // brought back into the mesh's space, where three's project_vertex applies it again.
+#ifdef USE_INSTANCING
+  mat4 fbModel = modelMatrix * instanceMatrix;
+#else
+  mat4 fbModel = modelMatrix;
+#endif
+  vec4 fbWorld = fbModel * vec4(transformed, 1.0);
+  vec3 fbWorldDir = mat3(fbModel) * fbDir;
   float fbStretch = length(fbWorldDir);
   fbWorldDir = fbWorldDir / max(fbStretch, 1e-20);
   float fbLength = fb_fur_length * fbStretch * fbLengthScale;
@@ -320,7 +328,11 @@ bool fbHidden = false;
 #else
   vec3 fbP = fb_displace(fbWorld.xyz, fbWorldDir, fbLength, fbL, fbOffset, false);
 #endif
+#ifdef USE_INSTANCING
+  transformed = (inverse(instanceMatrix) * (fb_world_to_local * vec4(fbP, 1.0))).xyz;
+#else
   transformed = (fb_world_to_local * vec4(fbP, 1.0)).xyz;
+#endif
   vFbTangent = normalize((viewMatrix * vec4(fb_strand_tangent(fbWorldDir, fbLength, fbL, fbTipOffset), 0.0)).xyz);
   vFbUv = uv;
   vFbLayer = fbL;

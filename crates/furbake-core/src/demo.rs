@@ -132,6 +132,163 @@ pub fn default_demo() -> Mesh {
     m
 }
 
+/// Where [`placements_scene`] shows its spheres (world centres, radius
+/// [`PLACED_RADIUS`]): mesh `shared` at its node and, mirrored in x, at a second node; mesh
+/// `instanced` at each of its node's three `EXT_mesh_gpu_instancing` instances.
+pub const PLACED_CENTRES: [[f32; 3]; 5] = [
+    [-2.0, 1.25, 0.0],
+    [2.0, 1.25, 0.0],
+    [-2.0, -1.25, 0.0],
+    [0.0, -1.25, 0.0],
+    [2.0, -1.25, 0.0],
+];
+/// The radius of [`placements_scene`]'s spheres.
+pub const PLACED_RADIUS: f32 = 0.5;
+
+/// A test input (GLB bytes) whose meshes the scene shows several times: mesh `shared` used by
+/// two nodes (the second mirrors it, scale x = -1) and mesh `instanced` on one node with
+/// `EXT_mesh_gpu_instancing` (TRANSLATION, ROTATION, SCALE; three instances, the second
+/// turned). Every viewer and engine port must draw fur at each of [`PLACED_CENTRES`].
+pub fn placements_scene() -> Vec<u8> {
+    use crate::format::{
+        EXT_MESH_GPU_INSTANCING, INSTANCE_ROTATION, INSTANCE_SCALE, INSTANCE_TRANSLATION,
+    };
+    let ball = sphere(PLACED_RADIUS, 24, 12);
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut accessors = Vec::new();
+    // One view and accessor per array: (bytes, count, type, component type).
+    let mut push = |bytes: &[u8], count: usize, kind: &str, component: u32, target: Option<u32>| {
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+        let mut view =
+            serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()});
+        if let Some(t) = target {
+            view["target"] = t.into();
+        }
+        views.push(view);
+        bin.extend_from_slice(bytes);
+        accessors.push(serde_json::json!({
+            "bufferView": views.len() - 1, "componentType": component, "count": count, "type": kind
+        }));
+        accessors.len() - 1
+    };
+    let floats = |v: &[f32]| bytemuck::cast_slice::<f32, u8>(v).to_vec();
+    let (lo, hi) = ball.positions.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let primitive = |push: &mut dyn FnMut(&[u8], usize, &str, u32, Option<u32>) -> usize,
+                     material: usize| {
+        let n = ball.positions.len();
+        let pos: Vec<f32> = ball.positions.iter().flat_map(|p| p.to_array()).collect();
+        let nrm: Vec<f32> = ball
+            .normals
+            .iter()
+            .flatten()
+            .flat_map(|p| p.to_array())
+            .collect();
+        let uv: Vec<f32> = ball
+            .uvs
+            .iter()
+            .flatten()
+            .flat_map(|p| p.to_array())
+            .collect();
+        let p = push(&floats(&pos), n, "VEC3", 5126, Some(34962));
+        let nn = push(&floats(&nrm), n, "VEC3", 5126, Some(34962));
+        let t = push(&floats(&uv), n, "VEC2", 5126, Some(34962));
+        let i = push(
+            bytemuck::cast_slice(&ball.indices),
+            ball.indices.len(),
+            "SCALAR",
+            5125,
+            Some(34963),
+        );
+        (
+            p,
+            serde_json::json!({
+                "attributes": {"POSITION": p, "NORMAL": nn, "TEXCOORD_0": t},
+                "indices": i, "material": material
+            }),
+        )
+    };
+    let (p0, shared) = primitive(&mut push, 0);
+    let (p1, instanced) = primitive(&mut push, 1);
+    // The instanced node sits at the second row's height; its instances spread along x.
+    let row = [0.0, PLACED_CENTRES[2][1], 0.0];
+    let [a, b, c] = [2, 3, 4].map(|k| {
+        let [x, y, z] = PLACED_CENTRES[k];
+        [x - row[0], y - row[1], z - row[2]]
+    });
+    let translation = push(&floats(&[a, b, c].concat()), 3, "VEC3", 5126, None);
+    let turn = glam::Quat::from_rotation_y(PI / 2.0).to_array();
+    let identity = glam::Quat::IDENTITY.to_array();
+    let rotation = push(
+        &floats(&[identity, turn, identity].concat()),
+        3,
+        "VEC4",
+        5126,
+        None,
+    );
+    let scale = push(&floats(&[1.0f32; 9]), 3, "VEC3", 5126, None);
+    for p in [p0, p1] {
+        accessors[p]["min"] = serde_json::json!(lo.to_array());
+        accessors[p]["max"] = serde_json::json!(hi.to_array());
+    }
+    let [l, r, ..] = PLACED_CENTRES;
+    let json = serde_json::json!({
+        "asset": {"version": "2.0", "generator": "furbake demo::placements_scene"},
+        "extensionsUsed": [EXT_MESH_GPU_INSTANCING],
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1, 2]}],
+        "nodes": [
+            {"name": "shared", "mesh": 0, "translation": l},
+            {"name": "shared mirrored", "mesh": 0, "translation": r, "scale": [-1.0, 1.0, 1.0]},
+            {"name": "instanced", "mesh": 1, "translation": row,
+             "extensions": {EXT_MESH_GPU_INSTANCING: {"attributes": {
+                INSTANCE_TRANSLATION: translation, INSTANCE_ROTATION: rotation,
+                INSTANCE_SCALE: scale}}}},
+        ],
+        "meshes": [{"name": "shared", "primitives": [shared]},
+                   {"name": "instanced", "primitives": [instanced]}],
+        "materials": [
+            {"name": "shared", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.5, 0.3, 1.0]}},
+            {"name": "instanced", "pbrMetallicRoughness": {"baseColorFactor": [0.4, 0.6, 0.8, 1.0]}},
+        ],
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"byteLength": bin.len()}],
+    });
+    glb(
+        &serde_json::to_vec(&json).expect("JSON of plain values"),
+        bin,
+    )
+}
+
+/// A GLB of a JSON chunk and a binary chunk, each padded to 4 bytes.
+fn glb(json: &[u8], mut bin: Vec<u8>) -> Vec<u8> {
+    let mut json = json.to_vec();
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -33,6 +33,14 @@ pub const GLB_MAX_BYTES: u64 = u32::MAX as u64;
 pub const MAX_TEXTURE_SIZE: u32 = 8192;
 /// The extension a `--quantize` file lists in `extensionsUsed` and `extensionsRequired`.
 pub const KHR_MESH_QUANTIZATION: &str = "KHR_mesh_quantization";
+/// A node extension that draws its mesh once per instance (carried as the input had it; the
+/// fur primitive, in the same mesh, is instanced with its skin).
+pub const EXT_MESH_GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
+/// Its per-instance attributes, each optional: translation (VEC3), rotation (VEC4 unit
+/// quaternion, float or normalised integers), scale (VEC3).
+pub const INSTANCE_TRANSLATION: &str = "TRANSLATION";
+pub const INSTANCE_ROTATION: &str = "ROTATION";
+pub const INSTANCE_SCALE: &str = "SCALE";
 
 /// Version 1: which of the mesh's two primitives draws the skin and which the fur.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -7,7 +7,7 @@ use std::path::Path;
 use furbake_core::format::{
     Attribute, FurExtras, PrimitiveIndices, Primitives, ShaderDefaults, FORMAT_VERSION,
 };
-use glam::Vec3;
+use glam::{Mat4, Vec3};
 
 use crate::error::{Result, ViewerError};
 use crate::skeleton::Skeleton;
@@ -55,6 +55,10 @@ pub struct ViewMesh {
     /// The fur takes the shader's `base_colour` (`--fur-colour`, and every version-1 file),
     /// not its material's base colour.
     pub fur_colour_override: bool,
+    /// Where the scene shows the data (`BakedFile::instances`): each part is drawn at its
+    /// range of these, the ones that keep the handedness first. One identity for a mesh
+    /// shown once.
+    pub instances: Vec<Mat4>,
 }
 
 /// One draw: a range of an index list and the material it binds.
@@ -66,6 +70,8 @@ pub struct ViewPart {
     /// Skin: one range, into `skin_indices`. Fur: the part's range in each level of detail's
     /// index list, parallel to [`ViewMesh::lods`].
     pub ranges: Vec<Range<usize>>,
+    /// Its range of [`ViewMesh::instances`]: where it is drawn.
+    pub instances: Range<u32>,
 }
 
 /// One level of detail: its own index list into the same vertices.
@@ -212,6 +218,9 @@ impl ViewMesh {
         if !self.parts.iter().any(|p| p.kind == PartKind::Fur) {
             return bad("no fur part to draw".into());
         }
+        if let Some(i) = self.instances.iter().position(|m| !m.is_finite()) {
+            return bad(format!("instance {i} has a non-finite transform"));
+        }
         for (i, part) in self.parts.iter().enumerate() {
             if part.material >= self.materials.len() {
                 return bad(format!(
@@ -230,6 +239,14 @@ impl ViewMesh {
                     part.kind,
                     part.ranges.len(),
                     lists.len()
+                ));
+            }
+            let r = &part.instances;
+            if r.is_empty() || r.end as usize > self.instances.len() {
+                return bad(format!(
+                    "part {i} ({:?}): instances {r:?} of {}",
+                    part.kind,
+                    self.instances.len()
                 ));
             }
             for (r, list) in part.ranges.iter().zip(lists) {
@@ -321,12 +338,82 @@ impl ViewMesh {
         (hi - lo).length() * 0.5
     }
 
-    /// Axis-aligned bounds of the positions.
+    /// World bounds of the scene in its rest pose (a skinned mesh in its authored node pose,
+    /// as the renderer draws it before any animation): [`ViewMesh::posed_bounds`].
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.positions.iter().fold(
-            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-            |(lo, hi), p| (lo.min(Vec3::from(*p)), hi.max(Vec3::from(*p))),
-        )
+        let rest = self.skeleton.as_ref().map(|s| s.skin_matrices(None, 0.0));
+        self.posed_bounds(rest.as_deref())
+    }
+
+    /// World bounds of what is drawn: every part's vertices at every one of its instances,
+    /// skinned by `skin` (one matrix per joint, bind space to world) when given and the mesh
+    /// is skinned. A part's instances take its bounds' corners (a box that holds it).
+    pub fn posed_bounds(&self, skin: Option<&[Mat4]>) -> (Vec3, Vec3) {
+        let empty = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        let posed = |i: usize| -> Vec3 {
+            let p = Vec3::from(self.positions[i]);
+            match (skin, &self.joints, &self.weights) {
+                (Some(skin), Some(j), Some(w)) => {
+                    let (j, w) = (j[i], w[i]);
+                    let mut m = Mat4::ZERO;
+                    for k in 0..4 {
+                        if let Some(s) = skin.get(j[k] as usize) {
+                            m += *s * w[k];
+                        }
+                    }
+                    if m == Mat4::ZERO {
+                        p
+                    } else {
+                        m.transform_point3(p)
+                    }
+                }
+                _ => p,
+            }
+        };
+        let mut world = empty;
+        for part in &self.parts {
+            let list: &[u32] = match part.kind {
+                PartKind::Skin => &self.skin_indices,
+                PartKind::Fur => self.fur_indices(),
+            };
+            let Some(range) = part.ranges.first() else {
+                continue;
+            };
+            let (lo, hi) = list
+                .get(range.clone())
+                .unwrap_or_default()
+                .iter()
+                .filter(|&&i| (i as usize) < self.positions.len())
+                .fold(empty, |(lo, hi), &i| {
+                    let p = posed(i as usize);
+                    (lo.min(p), hi.max(p))
+                });
+            if lo.x > hi.x {
+                continue;
+            }
+            let instances = self
+                .instances
+                .get(part.instances.start as usize..part.instances.end as usize)
+                .unwrap_or_default();
+            for m in instances {
+                for c in 0..8 {
+                    let corner = Vec3::new(
+                        if c & 1 == 0 { lo.x } else { hi.x },
+                        if c & 2 == 0 { lo.y } else { hi.y },
+                        if c & 4 == 0 { lo.z } else { hi.z },
+                    );
+                    let q = m.transform_point3(corner);
+                    world = (world.0.min(q), world.1.max(q));
+                }
+            }
+        }
+        if world.0.x > world.1.x {
+            // Nothing drawn reads a vertex: the positions' own bounds.
+            return self.positions.iter().fold(empty, |(lo, hi), p| {
+                (lo.min(Vec3::from(*p)), hi.max(Vec3::from(*p)))
+            });
+        }
+        world
     }
 }
 
@@ -345,6 +432,9 @@ pub fn load_view_mesh(path: &Path) -> Result<ViewMesh> {
                 path.display()
             );
         }
+    }
+    for note in &baked.notes {
+        eprintln!("note: {}: {note}", path.display());
     }
     from_baked(baked).map_err(|e| file_err(e.to_string()))
 }
@@ -408,10 +498,14 @@ pub fn from_baked(mut b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
                     })
                     .collect::<Result<_>>()?,
             };
+            let instances = u32::try_from(p.instances.start)
+                .and_then(|s| Ok(s..u32::try_from(p.instances.end)?))
+                .map_err(|_| ViewerError::BadMesh(format!("part {i}: too many instances")))?;
             Ok(ViewPart {
                 kind: p.kind,
                 material: p.material,
                 ranges,
+                instances,
             })
         })
         .collect::<Result<Vec<_>>>()?;
@@ -437,6 +531,11 @@ pub fn from_baked(mut b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
         parts,
         materials: b.materials,
         fur_colour_override: b.fur_colour_override,
+        instances: b
+            .instances
+            .iter()
+            .map(|m| Mat4::from_cols_array_2d(m))
+            .collect(),
     })
 }
 
@@ -623,6 +722,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
         parts: Vec::new(),
         materials: Vec::new(),
         fur_colour_override: true,
+        instances: vec![Mat4::IDENTITY],
     };
     let mut fur_indices = Vec::new();
     for k in 0..=p.shells {
@@ -662,6 +762,10 @@ impl ViewMesh {
             double_sided: false,
             alpha_mode,
         };
+        if self.instances.is_empty() {
+            self.instances.push(Mat4::IDENTITY);
+        }
+        let instances = 0..self.instances.len() as u32;
         self.materials = vec![
             look("skin", AlphaMode::Opaque),
             look("fur", AlphaMode::Mask(0.02)),
@@ -671,11 +775,13 @@ impl ViewMesh {
                 kind: PartKind::Skin,
                 material: 0,
                 ranges: std::iter::once(0..self.skin_indices.len()).collect(),
+                instances: instances.clone(),
             },
             ViewPart {
                 kind: PartKind::Fur,
                 material: 1,
                 ranges: self.lods.iter().map(|l| 0..l.indices.len()).collect(),
+                instances,
             },
         ];
         self.fur_colour_override = true;

@@ -3,6 +3,7 @@
 //! returns; tests and `furbake inspect` report what [`check()`] finds.
 
 pub mod check;
+mod instances;
 pub mod kept;
 pub mod read;
 mod read_v2;

@@ -60,6 +60,14 @@ pub struct BakedFile {
     pub materials: Vec<MaterialLook>,
     /// `--fur-colour` was given: the fur takes `extras.shader_defaults.base_colour`, not its material's.
     pub fur_colour_override: bool,
+    /// Where the scene shows the merged view's data: column-major transforms from where the
+    /// data is (a mesh's first placement) to each node and `EXT_mesh_gpu_instancing`
+    /// instance that shows it, those that mirror last; each part takes a range,
+    /// [`DrawPart::instances`]. A mesh shown once has one identity.
+    pub instances: Vec<[[f32; 4]; 4]>,
+    /// What the scene shows that the merged view does not (points and lines, the other
+    /// placements of a skinned mesh), one line each, for a viewer to say once.
+    pub notes: Vec<String>,
 }
 
 /// Whether a part is a surface (drawn opaque, first) or a fur primitive (shells and fins).
@@ -79,6 +87,8 @@ pub struct DrawPart {
     pub lod_ranges: Vec<std::ops::Range<usize>>,
     /// Index into `materials`.
     pub material: usize,
+    /// Its range of [`BakedFile::instances`]: the part is drawn once per instance.
+    pub instances: std::ops::Range<usize>,
 }
 
 /// A material's `alphaMode` (with `alphaCutoff` for MASK).
@@ -196,7 +206,6 @@ pub fn read_float_attr<const N: usize>(
     semantic: Semantic,
     buffers: &Buffers<'_>,
 ) -> std::result::Result<Option<(Vec<[f32; N]>, bool)>, String> {
-    use gltf::accessor::DataType;
     let Some(accessor) = primitive.get(&semantic) else {
         return Ok(None);
     };
@@ -211,13 +220,27 @@ pub fn read_float_attr<const N: usize>(
             ));
         }
     }
+    read_float_accessor::<N>(&accessor, buffers, &format!("{semantic:?}"))
+        .map(|(v, quantized)| Some((v, quantized)))
+}
+
+/// An accessor of `N` components whatever its storage (FLOAT, or normalised or plain 8/16-bit
+/// integers, decoded by the glTF rules), checked first; `what` names it in errors. The
+/// returned flag says whether it was stored as integers.
+pub fn read_float_accessor<const N: usize>(
+    accessor: &gltf::Accessor,
+    buffers: &Buffers<'_>,
+    what: &str,
+) -> std::result::Result<(Vec<[f32; N]>, bool), String> {
+    use gltf::accessor::DataType;
+    check_accessor(accessor, buffers.slices(), what)?;
     if accessor.dimensions().multiplicity() != N {
         return Err(format!(
-            "{semantic:?}: {:?} elements, expected {N} components",
+            "{what}: {:?} elements, expected {N} components",
             accessor.dimensions()
         ));
     }
-    let (data, stride) = accessor_bytes(&accessor, buffers)?;
+    let (data, stride) = accessor_bytes(accessor, buffers)?;
     let size = accessor.data_type().size();
     let (data_type, normalized) = (accessor.data_type(), accessor.normalized());
     let decode = |b: &[u8]| -> f32 {
@@ -253,7 +276,7 @@ pub fn read_float_attr<const N: usize>(
             })
             .collect()
     };
-    Ok(Some((out, data_type != DataType::F32)))
+    Ok((out, data_type != DataType::F32))
 }
 
 /// `JOINTS_0`, stored as unsigned bytes or shorts (glTF allows no other).
@@ -613,6 +636,9 @@ pub(super) fn read_v1(
         parts: looks.parts,
         materials: looks.materials,
         fur_colour_override: looks.fur_colour_override,
+        // Version 1 is read as its one mesh's first node shows it.
+        instances: vec![glam::Mat4::IDENTITY.to_cols_array_2d()],
+        notes: Vec::new(),
     })
 }
 
@@ -717,12 +743,14 @@ fn read_looks_v1(
                 indices: 0..p.skin_indices.len(),
                 lod_ranges: Vec::new(),
                 material: 0,
+                instances: 0..1,
             },
             DrawPart {
                 kind: PartKind::Fur,
                 indices: 0..p.fur_indices,
                 lod_ranges: p.lod_indices.iter().map(|&n| 0..n).collect(),
                 material: 1,
+                instances: 0..1,
             },
         ],
         materials: vec![skin.look, fur],

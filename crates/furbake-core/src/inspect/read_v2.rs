@@ -1,7 +1,8 @@
 //! Reading a version-2 file into the merged view of [`BakedFile`]: every triangle primitive
-//! of every mesh the scene shows (with the first node that shows it), skins first, then fur,
-//! in the space the scene puts them (a skinned mesh stays in its bind space, as the skin
-//! expects). A file whose one skin is the fur's base surface (OBJ, the demo) reads with the
+//! of every mesh the scene shows, once, skins first, then fur, where the first node that shows
+//! it puts it (a skinned mesh stays in its bind space, as the skin expects), with the
+//! transforms to every other place it is shown (other nodes, `EXT_mesh_gpu_instancing`
+//! instances) as [`BakedFile::instances`]. A file whose one skin is the fur's base surface (OBJ, the demo) reads with the
 //! numbering of version 1: the skin is "shell 0".
 
 use std::path::Path;
@@ -17,19 +18,32 @@ use crate::error::{Error, Result};
 use crate::format::{Attribute, FinInfo, FurExtras, FurPrimitive, Primitives};
 use crate::load::buffers::Buffers;
 
-/// One mesh the scene shows, with the transform it is shown with.
+/// One mesh the scene shows, with the transform its merged-view data is read with and the
+/// instance transforms that place that data in the scene.
 struct Shown<'a> {
     mesh: gltf::Mesh<'a>,
-    /// World transform, or identity when the node is skinned.
+    /// What the data is read with: a world transform of the mesh (its first placement's that
+    /// can be undone), or identity when the node is skinned (the skin places it).
     transform: Mat4,
+    /// Where each placement shows the data read with `transform` (`placement * transform⁻¹`;
+    /// `[IDENTITY]` for a mesh shown once): those that keep its handedness first, then the
+    /// mirroring ones.
+    instances: Vec<Mat4>,
     records: Vec<FurPrimitive>,
 }
 
-/// Every mesh the default scene (or, without one, every root node) shows, with the first node
-/// that shows it: the loader's own scene walk, one entry per mesh.
-fn shown_meshes(gltf: &gltf::Gltf) -> std::result::Result<Vec<Shown<'_>>, String> {
+/// Every mesh the default scene (or, without one, every root node) shows, in the loader's
+/// walk order, one entry per mesh with all its placements ([`super::instances`]), and notes on
+/// what of them the merged view cannot show.
+fn shown_meshes<'a>(
+    gltf: &'a gltf::Gltf,
+    buffers: &Buffers<'_>,
+    notes: &mut Vec<String>,
+) -> std::result::Result<Vec<Shown<'a>>, String> {
+    let walk = crate::load::gltf::scene::walk(gltf)?;
+    let placements = super::instances::placements(gltf, &walk.roots, buffers)?;
     let mut out: Vec<Shown> = Vec::new();
-    for job in crate::load::gltf::scene::walk(gltf)?.jobs {
+    for job in walk.jobs {
         if out.iter().any(|s| s.mesh.index() == job.mesh_index) {
             continue;
         }
@@ -44,8 +58,47 @@ fn shown_meshes(gltf: &gltf::Gltf) -> std::result::Result<Vec<Shown<'_>>, String
             }) => list,
             _ => Vec::new(),
         };
+        let placed = &placements[job.mesh_index];
+        let (transform, instances) = match placed.as_slice() {
+            [] => (job.transform, vec![Mat4::IDENTITY]),
+            [first, ..] if first.skinned => {
+                if placed.len() > 1 {
+                    notes.push(format!(
+                        "mesh '{}' is shown {} times; it is skinned, so it is drawn once, \
+                         posed by the skin of node {}",
+                        job.mesh_name,
+                        placed.len(),
+                        first.node
+                    ));
+                }
+                (Mat4::IDENTITY, vec![Mat4::IDENTITY])
+            }
+            [one] => (one.world, vec![Mat4::IDENTITY]),
+            several => {
+                // The data is read where the first placement that can be undone (not scaled
+                // to nothing) puts it, in the scene's units as every other mesh; each
+                // placement is that reading moved to its own place.
+                let reference = several
+                    .iter()
+                    .map(|p| p.world)
+                    .find(|w| w.determinant().abs() > f32::MIN_POSITIVE)
+                    .unwrap_or(several[0].world);
+                let undo = reference.inverse();
+                let (mut kept, mirrored): (Vec<Mat4>, Vec<Mat4>) = several
+                    .iter()
+                    .map(|p| p.world * undo)
+                    .filter(|m| m.is_finite())
+                    .partition(|m| m.determinant() >= 0.0);
+                kept.extend(mirrored);
+                if kept.is_empty() {
+                    kept.push(Mat4::IDENTITY);
+                }
+                (reference, kept)
+            }
+        };
         out.push(Shown {
-            transform: job.transform,
+            transform,
+            instances,
             mesh,
             records,
         });
@@ -102,7 +155,18 @@ pub fn read(
         message,
     };
     let base_dir = path.parent().unwrap_or(Path::new("."));
-    let shown = shown_meshes(gltf).map_err(bad)?;
+    let mut notes = Vec::new();
+    let shown = shown_meshes(gltf, buffers, &mut notes).map_err(bad)?;
+    // Each shown mesh's instances, once, in one list the parts take ranges of.
+    let mut instances: Vec<[[f32; 4]; 4]> = Vec::new();
+    let instance_ranges: Vec<std::ops::Range<usize>> = shown
+        .iter()
+        .map(|s| {
+            let start = instances.len();
+            instances.extend(s.instances.iter().map(|m| m.to_cols_array_2d()));
+            start..instances.len()
+        })
+        .collect();
     let file_extras = gltf
         .meshes()
         .find_map(|m| mesh_extras(&m).ok().flatten())
@@ -156,10 +220,24 @@ pub fn read(
 
     // Skins first, then fur: a version-1 reader's "shell 0" comes first.
     for pass_fur in [false, true] {
-        for s in &shown {
+        for (s, instance_range) in shown.iter().zip(&instance_ranges) {
             for p in s.mesh.primitives() {
                 let record = fur_of(s, p.index());
-                if record.is_some() != pass_fur || p.mode() != gltf::mesh::Mode::Triangles {
+                if record.is_some() != pass_fur {
+                    continue;
+                }
+                if p.mode() != gltf::mesh::Mode::Triangles {
+                    if !pass_fur {
+                        notes.push(format!(
+                            "mesh '{}' primitive {} ({:?}) is not drawn: the viewer draws \
+                             triangle lists",
+                            s.mesh
+                                .name()
+                                .map_or_else(|| format!("#{}", s.mesh.index()), String::from),
+                            p.index(),
+                            p.mode()
+                        ));
+                    }
                     continue;
                 }
                 let label = format!("mesh {} primitive {}", s.mesh.index(), p.index());
@@ -309,6 +387,7 @@ pub fn read(
                         kind: PartKind::Fur,
                         indices: start..fur_indices.len(),
                         lod_ranges: lod_ranges.clone(),
+                        instances: instance_range.clone(),
                         material: look(record.material.map(|m| m as usize), &mut warnings),
                     });
                     // The merged view is in scene units: the file's length.
@@ -342,11 +421,19 @@ pub fn read(
                     m.colour_uvs
                         .extend(colour_uvs.unwrap_or_else(|| vec![[0.0; 2]; count]));
                     let start = skin_indices.len();
+                    let mut indices = indices;
+                    if s.transform.determinant() < 0.0 {
+                        // Read with a mirroring transform: keep its fronts counter-clockwise.
+                        for t in indices.chunks_exact_mut(3) {
+                            t.swap(1, 2);
+                        }
+                    }
                     append_offset(&mut skin_indices, indices, first as u32);
                     parts.push(DrawPart {
                         kind: PartKind::Skin,
                         indices: start..skin_indices.len(),
                         lod_ranges: Vec::new(),
+                        instances: instance_range.clone(),
                         material: look(p.material().index(), &mut warnings),
                     });
                     if let Some(a) = p.indices() {
@@ -434,6 +521,8 @@ pub fn read(
         parts,
         materials,
         fur_colour_override,
+        instances,
+        notes,
     })
 }
 

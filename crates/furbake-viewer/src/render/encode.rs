@@ -1,6 +1,8 @@
 //! Recording a frame: the uniforms for these settings, the level of detail, then one render
 //! pass with one draw call per part, each binding its material: the skin parts (opaque)
 //! first, then each fur part's shells (its range in the chosen level of detail) in one draw.
+//! A draw's instance range is the part's placements (GPU instancing); a culled skin part
+//! shown mirrored somewhere takes a second draw for those placements.
 //! Every draw goes through [`Pass::draw`], which records it, so [`FrameStats`] lists the
 //! draws that were actually encoded.
 
@@ -268,28 +270,32 @@ impl Renderer {
         for part in &mesh.parts {
             let range = mesh.part_range(part, lod);
             match part.kind {
+                PartKind::Skin if mesh.materials[part.material].double_sided => pass.draw(
+                    &self.skin_double_sided,
+                    DrawKind::Skin,
+                    material(part.material),
+                    range,
+                    part.instances.clone(),
+                ),
+                // Culled: the placements that mirror it wind the other way, in a second draw.
                 PartKind::Skin => {
-                    let pipeline = if mesh.materials[part.material].double_sided {
-                        &self.skin_double_sided
-                    } else {
-                        &self.skin
-                    };
-                    pass.draw(
-                        pipeline,
-                        DrawKind::Skin,
-                        material(part.material),
-                        range,
-                        0..1,
+                    let (kept, mirrored) = (
+                        part.instances.start..part.mirrored_from,
+                        part.mirrored_from..part.instances.end,
                     );
+                    let m = material(part.material);
+                    pass.draw(&self.skin, DrawKind::Skin, m, range.clone(), kept);
+                    pass.draw(&self.skin_mirrored, DrawKind::Skin, m, range, mirrored);
                 }
                 // furbake's point: every shell of the part, inner to outer, in one plain draw
-                // of its range in one level of detail's index list.
+                // of its range in one level of detail's index list, at every placement
+                // (GPU instancing; no culling, so mirroring ones need no draw of their own).
                 PartKind::Fur if draw == FurDraw::Merged => pass.draw(
                     &self.fur,
                     DrawKind::Fur,
                     material(part.material),
                     range,
-                    0..1,
+                    part.instances.clone(),
                 ),
                 PartKind::Fur => {}
             }

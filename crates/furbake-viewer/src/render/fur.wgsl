@@ -5,8 +5,8 @@
 // furbake_viewer::render::uniforms::FrameUniform.
 struct Frame {
     view_proj: mat4x4<f32>,
-    // Mesh to world. Translation only (the object's motion), so mesh-space directions are
-    // world-space directions: gravity's `down` and the movement offset need no transform.
+    // The object's motion: a translation applied after the instance's placement, so world
+    // directions stay world directions.
     model: mat4x4<f32>,
     camera_pos: vec3<f32>,
     time: f32,
@@ -64,6 +64,18 @@ struct SkinWeights {
 
 @group(0) @binding(5) var<storage, read> skin_weights: array<SkinWeights>;
 
+// One placement of the part being drawn (Rust mirror:
+// furbake_viewer::render::uniforms::InstanceGpu): the merged data to where this node or
+// EXT_mesh_gpu_instancing instance shows it, and the inverse transpose of its linear part
+// (mat4 for the layout). A mesh shown once has one identity. Drawn with GPU instancing: the
+// draw's instance range is the part's range of this array.
+struct Instance {
+    model: mat4x4<f32>,
+    normal: mat4x4<f32>,
+}
+
+@group(0) @binding(6) var<storage, read> instances: array<Instance>;
+
 // The material of the part being drawn (Rust mirror:
 // furbake_viewer::render::uniforms::MaterialGpu). Its base colour texture is sRGB-encoded
 // and bound with an *Srgb format, so it samples linear; a part without one binds 1x1 white.
@@ -119,7 +131,7 @@ struct FurVertex {
     @location(11) colour_uv: vec2<f32>,
 }
 
-fn shell_vertex(v: FurVertex, vertex_index: u32) -> VsOut {
+fn shell_vertex(v: FurVertex, vertex_index: u32, instance: Instance) -> VsOut {
     var out: VsOut;
     let is_fin = v.kind > 0.5;
     // Fins off: hide fins. Fins only: hide the shells (layer > 0; the skin stays).
@@ -139,22 +151,29 @@ fn shell_vertex(v: FurVertex, vertex_index: u32) -> VsOut {
                          v.layer, skin, lag);
     // A length-masked strand is shorter: it droops and lags in proportion (FORMAT.md "Masks").
     let fur_length = frame.fur_length * sk.stretch * v.length_scale;
+    // The strand is displaced in the data's space, so the world's gravity and motion are
+    // taken there (the inverse of the instance's linear part: transpose of its `normal`);
+    // placed, they are the world's again.
+    let linear = mat3x3<f32>(instance.model[0].xyz, instance.model[1].xyz, instance.model[2].xyz);
+    let to_data = transpose(mat3x3<f32>(instance.normal[0].xyz, instance.normal[1].xyz,
+                                        instance.normal[2].xyz));
+    let down = to_data * frame.down;
     // The object's spring-filtered velocity plus this vertex's own (skinned) lagging one.
-    let m = movement_offset(frame.velocity + sk.velocity, fur.movement_scale,
+    let m = movement_offset(to_data * (frame.velocity + sk.velocity), fur.movement_scale,
                             fur.movement_flip);
-    let offset = (gravity(v.layer, frame.down, fur.gravity_force) + movement(v.layer, m))
+    let offset = (gravity(v.layer, down, fur.gravity_force) + movement(v.layer, m))
         * v.length_scale;
-    let tip_offset = (gravity(1.0, frame.down, fur.gravity_force) + movement(1.0, m))
+    let tip_offset = (gravity(1.0, down, fur.gravity_force) + movement(1.0, m))
         * v.length_scale;
     let p = displace(sk.position, sk.direction, fur_length, v.layer, offset,
                      frame.length_preserving != 0u);
-    let world = frame.model * vec4<f32>(p, 1.0);
+    let world = frame.model * (instance.model * vec4<f32>(p, 1.0));
     out.clip = frame.view_proj * world;
     out.world_pos = world.xyz;
-    out.normal = sk.normal;
+    out.normal = transpose(to_data) * sk.normal;
     out.uv = v.uv;
     out.layer = v.layer;
-    out.tangent = strand_tangent(sk.direction, fur_length, v.layer, tip_offset);
+    out.tangent = linear * strand_tangent(sk.direction, fur_length, v.layer, tip_offset);
     out.kind = v.kind;
     out.density_scale = v.density_scale;
     out.colour_uv = v.colour_uv;
@@ -163,12 +182,14 @@ fn shell_vertex(v: FurVertex, vertex_index: u32) -> VsOut {
 
 // The merged buffer: every vertex carries its layer (furbake's way, one plain draw).
 @vertex
-fn vs_main(v: FurVertex, @builtin(vertex_index) vertex_index: u32) -> VsOut {
-    return shell_vertex(v, vertex_index);
+fn vs_main(v: FurVertex, @builtin(vertex_index) vertex_index: u32,
+           @builtin(instance_index) instance_index: u32) -> VsOut {
+    return shell_vertex(v, vertex_index, instances[instance_index]);
 }
 
 // The technique's original way, kept for the benchmark: the skin vertices drawn once per
-// shell with the layer as a per-instance attribute, extruded here (no fins, no masks).
+// shell with the layer as a per-instance attribute, extruded here (no fins, no masks), at the
+// first placement only (its instances are the shells).
 @vertex
 fn vs_instanced(base: FurVertex, @location(5) instance_layer: f32,
                 @builtin(vertex_index) vertex_index: u32) -> VsOut {
@@ -178,7 +199,7 @@ fn vs_instanced(base: FurVertex, @location(5) instance_layer: f32,
     v.kind = 0.0;
     v.density_scale = 1.0;
     v.length_scale = 1.0;
-    return shell_vertex(v, vertex_index);
+    return shell_vertex(v, vertex_index, instances[0]);
 }
 
 fn view_dir(world_pos: vec3<f32>) -> vec3<f32> {

@@ -13,7 +13,7 @@ use crate::mesh::{PartKind, ViewMesh};
 use crate::render::lod;
 use crate::render::material::GpuMaterial;
 use crate::render::pipelines::Renderer;
-use crate::render::uniforms::JointGpu;
+use crate::render::uniforms::{InstanceGpu, JointGpu};
 use crate::render::vertex::{FurVertex, SkinWeights};
 
 /// A mesh on the GPU.
@@ -29,7 +29,7 @@ pub struct GpuMesh {
     pub(super) shells: u32,
     /// `extras.furbake.reference_shells`, as the shader's `Frame.reference_shells`.
     pub(super) reference_shells: f32,
-    /// Bounding sphere of the rest pose (mesh units), for LOD selection.
+    /// Bounding sphere of the rest pose (world, every instance), for LOD selection.
     pub centre: Vec3,
     pub radius: f32,
     pub(super) bind_group: wgpu::BindGroup,
@@ -50,6 +50,10 @@ pub struct GpuPart {
     pub material: usize,
     /// Skin: one range. Fur: one per level of detail (parallel to [`GpuMesh::lods`]).
     pub ranges: Vec<Range<u32>>,
+    /// Its placements, as the draw's instance range: those that keep the handedness, then
+    /// (from `mirrored_from`) those that mirror it.
+    pub instances: Range<u32>,
+    pub mirrored_from: u32,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -246,6 +250,16 @@ impl Renderer {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         });
         let skin_len = lengths[0] as u32;
+        let instances: Vec<InstanceGpu> = mesh
+            .instances
+            .iter()
+            .map(|&m| InstanceGpu::new(m))
+            .collect();
+        let instance_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("instances"),
+            contents: bytemuck::cast_slice(&instances),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
         // The parts' ranges, made absolute in the one index buffer.
         let parts = mesh
             .parts
@@ -253,6 +267,13 @@ impl Renderer {
             .map(|p| GpuPart {
                 kind: p.kind,
                 material: p.material,
+                instances: p.instances.clone(),
+                // The reader lists a part's mirroring placements last.
+                mirrored_from: p
+                    .instances
+                    .clone()
+                    .find(|&i| mesh.instances[i as usize].determinant() < 0.0)
+                    .unwrap_or(p.instances.end),
                 ranges: p
                     .ranges
                     .iter()
@@ -345,6 +366,10 @@ impl Renderer {
                 wgpu::BindGroupEntry {
                     binding: 5,
                     resource: skin_weights_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 6,
+                    resource: instance_buf.as_entire_binding(),
                 },
             ],
         });

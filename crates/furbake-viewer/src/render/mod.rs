@@ -11,7 +11,9 @@
 //! - [`targets`]: depth and MSAA targets.
 //!
 //! One vertex buffer (the merged shells); one draw call per part, each binding its material:
-//! the skin parts opaque first, then each fur part's shells in one draw call.
+//! the skin parts opaque first, then each fur part's shells in one draw call. A mesh the scene
+//! shows several times (several nodes, `EXT_mesh_gpu_instancing`) is GPU-instanced: each draw
+//! covers all its placements (a culled skin part takes a second draw for its mirroring ones).
 
 pub mod encode;
 pub mod gpu_mesh;
@@ -32,5 +34,5 @@ pub use material::GpuMaterial;
 pub use pipelines::Renderer;
 pub use settings::{BlendMode, FinMode, FrameMotion, ViewSettings};
 pub use targets::{AuxTargets, FrameTargets, DEPTH_FORMAT};
-pub use uniforms::{FrameUniform, FurParamsGpu, JointGpu, MaterialGpu};
+pub use uniforms::{FrameUniform, FurParamsGpu, InstanceGpu, JointGpu, MaterialGpu};
 pub use vertex::FurVertex;

@@ -1,6 +1,7 @@
-//! The shader module, its bind group layouts (group 0: frame, parameters, noise, joints;
-//! group 1: a part's material) and the pipelines (skin culled and double-sided, merged fur,
-//! instanced fur) for one colour format and blend mode.
+//! The shader module, its bind group layouts (group 0: frame, parameters, noise, joints,
+//! placements; group 1: a part's material) and the pipelines (skin culled, culled for
+//! mirroring placements, and double-sided; merged fur; instanced fur) for one colour format
+//! and blend mode.
 
 use crate::error::{Result, ViewerError};
 use crate::gpu::Gpu;
@@ -28,6 +29,8 @@ pub struct Renderer {
     pub(super) skin: wgpu::RenderPipeline,
     /// The skin of a double-sided material: no culling.
     pub(super) skin_double_sided: wgpu::RenderPipeline,
+    /// The skin at placements that mirror it: its fronts wind clockwise there.
+    pub(super) skin_mirrored: wgpu::RenderPipeline,
     pub(super) fur: wgpu::RenderPipeline,
     pub(super) fur_instanced: wgpu::RenderPipeline,
     pub(super) frame_buf: wgpu::Buffer,
@@ -86,6 +89,8 @@ fn bind_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
             storage_entry(4),
             // Each vertex's joints and weights (fur.wgsl `skin_weights`).
             storage_entry(5),
+            // Where each placement shows the data (fur.wgsl `instances`).
+            storage_entry(6),
         ],
     })
 }
@@ -157,7 +162,8 @@ impl Renderer {
                     buffers: &[Option<wgpu::VertexBufferLayout>],
                     fs: &str,
                     is_fur: bool,
-                    cull_mode: Option<wgpu::Face>| {
+                    cull_mode: Option<wgpu::Face>,
+                    front_face: wgpu::FrontFace| {
             let blend_state =
                 (is_fur && blend == BlendMode::Blend).then_some(wgpu::BlendState::ALPHA_BLENDING);
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -171,7 +177,7 @@ impl Renderer {
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
-                    front_face: wgpu::FrontFace::Ccw,
+                    front_face,
                     cull_mode,
                     ..Default::default()
                 },
@@ -202,8 +208,25 @@ impl Renderer {
                 cache: None,
             })
         };
-        let back = Some(wgpu::Face::Back);
-        let skin = make("skin", "vs_main", &merged_layout, "fs_skin", false, back);
+        let (back, ccw) = (Some(wgpu::Face::Back), wgpu::FrontFace::Ccw);
+        let skin = make(
+            "skin",
+            "vs_main",
+            &merged_layout,
+            "fs_skin",
+            false,
+            back,
+            ccw,
+        );
+        let skin_mirrored = make(
+            "skin, mirrored",
+            "vs_main",
+            &merged_layout,
+            "fs_skin",
+            false,
+            back,
+            wgpu::FrontFace::Cw,
+        );
         let skin_double_sided = make(
             "skin, double-sided",
             "vs_main",
@@ -211,11 +234,12 @@ impl Renderer {
             "fs_skin",
             false,
             None,
+            ccw,
         );
         // No culling for the fur draw: fins (in the same draw) are seen from either side, and
         // the far side's shells show past the silhouette. (The file's material is
         // single-sided for stock viewers, FORMAT.md.)
-        let fur = make("fur", "vs_main", &merged_layout, "fs_fur", true, None);
+        let fur = make("fur", "vs_main", &merged_layout, "fs_fur", true, None, ccw);
         let fur_instanced = make(
             "fur instanced",
             "vs_instanced",
@@ -223,6 +247,7 @@ impl Renderer {
             "fs_fur",
             true,
             None,
+            ccw,
         );
         let uniform = |label, size: usize| {
             device.create_buffer(&wgpu::BufferDescriptor {
@@ -260,6 +285,7 @@ impl Renderer {
             material_layout,
             skin,
             skin_double_sided,
+            skin_mirrored,
             fur,
             fur_instanced,
             frame_buf,

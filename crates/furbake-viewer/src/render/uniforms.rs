@@ -1,5 +1,6 @@
 //! The GPU-side structs the shader binds, together: the per-frame `Frame` (binding 0), the
-//! technique's `FurParams` (binding 1), the skin's `Joint` array (binding 4) and each part's
+//! technique's `FurParams` (binding 1), the skin's `Joint` array (binding 4), the placements'
+//! `Instance` array (binding 6) and each part's
 //! `Material` (group 1). Each is a byte-for-byte mirror of its WGSL struct; the tests compare
 //! every field's offset with the offsets naga gives the WGSL (not only the total size).
 
@@ -120,6 +121,27 @@ impl From<&crate::skeleton::JointPose> for JointGpu {
     }
 }
 
+/// Mirror of the WGSL `Instance` struct (fur.wgsl, binding 6): where one placement of a mesh
+/// shows the merged view's data (`model`) and the inverse transpose of its linear part
+/// (`normal`, in a mat4 for the layout; its fourth row and column unused), which carries
+/// normals there and, transposed, the world's gravity and motion back into the data's space.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct InstanceGpu {
+    pub model: [[f32; 4]; 4],
+    pub normal: [[f32; 4]; 4],
+}
+
+impl InstanceGpu {
+    pub fn new(model: glam::Mat4) -> InstanceGpu {
+        let normal = glam::Mat3::from_mat4(model).inverse().transpose();
+        InstanceGpu {
+            model: model.to_cols_array_2d(),
+            normal: glam::Mat4::from_mat3(normal).to_cols_array_2d(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -193,6 +215,19 @@ mod tests {
             offsets!(JointGpu: skin, lag),
             size_of::<JointGpu>(),
         );
+    }
+
+    #[test]
+    fn instance_fields_sit_where_the_wgsl_reads_them() {
+        check(
+            "Instance",
+            offsets!(InstanceGpu: model, normal),
+            size_of::<InstanceGpu>(),
+        );
+        // The identity stays exact: a mesh shown once draws as it did before instances.
+        let i = InstanceGpu::new(glam::Mat4::IDENTITY);
+        assert_eq!(i.model, i.normal);
+        assert_eq!(i.model, glam::Mat4::IDENTITY.to_cols_array_2d());
     }
 
     #[test]
