@@ -159,7 +159,7 @@ pub fn placements_scene() -> Vec<u8> {
     let mut accessors = Vec::new();
     // One view and accessor per array: (bytes, count, type, component type).
     let mut push = |bytes: &[u8], count: usize, kind: &str, component: u32, target: Option<u32>| {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let mut view =
@@ -179,8 +179,7 @@ pub fn placements_scene() -> Vec<u8> {
         (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
     );
-    let primitive = |push: &mut dyn FnMut(&[u8], usize, &str, u32, Option<u32>) -> usize,
-                     material: usize| {
+    let primitive = |push: &mut Push, material: usize| {
         let n = ball.positions.len();
         let pos: Vec<f32> = ball.positions.iter().flat_map(|p| p.to_array()).collect();
         let nrm: Vec<f32> = ball
@@ -266,13 +265,17 @@ pub fn placements_scene() -> Vec<u8> {
     )
 }
 
+/// Adds one array to [`placements_scene`]'s buffer (bytes, count, type, component type,
+/// target): its accessor's index.
+type Push<'a> = dyn FnMut(&[u8], usize, &str, u32, Option<u32>) -> usize + 'a;
+
 /// A GLB of a JSON chunk and a binary chunk, each padded to 4 bytes.
 fn glb(json: &[u8], mut bin: Vec<u8>) -> Vec<u8> {
     let mut json = json.to_vec();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + json.len() + 8 + bin.len();

@@ -531,11 +531,7 @@ pub fn from_baked(mut b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
         parts,
         materials: b.materials,
         fur_colour_override: b.fur_colour_override,
-        instances: b
-            .instances
-            .iter()
-            .map(|m| Mat4::from_cols_array_2d(m))
-            .collect(),
+        instances: b.instances.iter().map(Mat4::from_cols_array_2d).collect(),
     })
 }
 
