@@ -38,6 +38,14 @@ pub const KHR_DRACO_MESH_COMPRESSION: &str = "KHR_draco_mesh_compression";
 /// WebP and KTX2 (Basis Universal) images: carried; WebP is sampled for the fur's colour.
 pub const EXT_TEXTURE_WEBP: &str = "EXT_texture_webp";
 pub const KHR_TEXTURE_BASISU: &str = "KHR_texture_basisu";
+/// A node extension that draws its mesh once per instance (carried as the input had it; the
+/// fur primitive, in the same mesh, is instanced with its skin).
+pub const EXT_MESH_GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
+/// Its per-instance attributes, each optional: translation (VEC3), rotation (VEC4 unit
+/// quaternion, float or normalised integers), scale (VEC3).
+pub const INSTANCE_TRANSLATION: &str = "TRANSLATION";
+pub const INSTANCE_ROTATION: &str = "ROTATION";
+pub const INSTANCE_SCALE: &str = "SCALE";
 
 /// Version 1: which of the mesh's two primitives draws the skin and which the fur.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
