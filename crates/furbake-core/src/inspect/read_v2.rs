@@ -685,7 +685,7 @@ mod tests {
         for quantize in [false, true] {
             let params = BakeParams {
                 shells: Shells::Fixed(8),
-                noise_size: 64,
+                noise_size: Some(64),
                 noise_frequency: 8.0,
                 quantize,
                 ..BakeParams::default()
