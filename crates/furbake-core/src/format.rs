@@ -213,11 +213,13 @@ pub enum Attribute {
     Weights0,
     /// The skin's UV for its base colour texture.
     ColourUv,
+    /// The skin's vertex colour (its `COLOR_0`) at the base vertex.
+    SkinColour,
 }
 
 impl Attribute {
     /// Every attribute, in buffer order.
-    pub const ALL: [Attribute; 10] = [
+    pub const ALL: [Attribute; 11] = [
         Attribute::Position,
         Attribute::Normal,
         Attribute::Texcoord0,
@@ -228,6 +230,7 @@ impl Attribute {
         Attribute::Joints0,
         Attribute::Weights0,
         Attribute::ColourUv,
+        Attribute::SkinColour,
     ];
     /// The attributes every fur primitive has: the first seven.
     pub const REQUIRED: &'static [Attribute] = Attribute::ALL.split_at(7).0;
@@ -243,6 +246,7 @@ impl Attribute {
             Attribute::ColourUv => "TEXCOORD_3",
             Attribute::Fur => "_FUR",
             Attribute::Color0 => "COLOR_0",
+            Attribute::SkinColour => "COLOR_1",
             Attribute::Joints0 => "JOINTS_0",
             Attribute::Weights0 => "WEIGHTS_0",
         }
@@ -261,6 +265,7 @@ impl Attribute {
             Attribute::FurFactors => Semantic::TexCoords(2),
             Attribute::ColourUv => Semantic::TexCoords(3),
             Attribute::Color0 => Semantic::Colors(0),
+            Attribute::SkinColour => Semantic::Colors(1),
             Attribute::Joints0 => Semantic::Joints(0),
             Attribute::Weights0 => Semantic::Weights(0),
             Attribute::Fur => Semantic::Extras(self.name().trim_start_matches('_').to_string()),
@@ -279,7 +284,7 @@ impl Attribute {
             | Attribute::FurFactors
             | Attribute::ColourUv => (Component::F32, 2, false),
             Attribute::Fur => (Component::F32, 4, false),
-            Attribute::Color0 => (Component::U16, 4, true),
+            Attribute::Color0 | Attribute::SkinColour => (Component::U16, 4, true),
             Attribute::Joints0 => (Component::U16, 4, false),
             Attribute::Weights0 => (Component::F32, 4, false),
         }
@@ -320,6 +325,7 @@ impl Attribute {
             Attribute::ColourUv => "the skin's UV for its base colour texture",
             Attribute::Fur => "xyz = unit fur direction (welded), w = layer k / N",
             Attribute::Color0 => "stock viewers: fur colour × root shadow in RGB, the fade in A",
+            Attribute::SkinColour => "the skin's COLOR_0 at the base vertex, when it has one",
             Attribute::Joints0 => "the skin's joints, on every shell vertex",
             Attribute::Weights0 => "the skin's weights, on every shell vertex",
         }
@@ -539,8 +545,9 @@ mod tests {
     fn attribute_types_match_format_md() {
         let format_md = include_str!("../../../FORMAT.md");
         for a in Attribute::REQUIRED
-            .into_iter()
+            .iter()
             .filter(|a| **a != Attribute::Color0)
+            .chain([&Attribute::SkinColour])
         {
             let row = format!("| `{}` | {} |", a.name(), a.type_name());
             assert!(format_md.contains(&row), "FORMAT.md lacks the row {row}");

@@ -314,6 +314,10 @@ pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
     if mesh.colour_uvs().is_some() && mesh.base_colour_texture.is_some() {
         a.push(Attribute::ColourUv);
     }
+    // The skin's vertex colour, which a renderer multiplies into what it samples per pixel.
+    if mesh.colors.is_some() {
+        a.push(Attribute::SkinColour);
+    }
     a
 }
 

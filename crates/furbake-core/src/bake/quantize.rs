@@ -1,8 +1,8 @@
 //! `--quantize`: KHR_mesh_quantization. A second pass over a fur primitive's float data that
 //! stores normals as normalised bytes, the layer copy, the fur factors and (when in [0, 1]) the
-//! UVs as normalised 16-bit, the stock-viewer colour as bytes. POSITION stays FLOAT: the fur
-//! shares its node with the skin, whose transform cannot also dequantise it; `_FUR` stays FLOAT
-//! (Blender, and an exact layer).
+//! UVs as normalised 16-bit, the stock-viewer colour and the skin's vertex colour as bytes.
+//! POSITION stays FLOAT: the fur shares its node with the skin, whose transform cannot also
+//! dequantise it; `_FUR` stays FLOAT (Blender, and an exact layer).
 
 use rayon::prelude::*;
 
@@ -17,7 +17,7 @@ fn quantized_format(a: Attribute, unit: &dyn Fn(Attribute) -> bool) -> Format {
         Attribute::Texcoord0 | Attribute::ColourUv if unit(a) => {
             Format::new(Component::U16, 2, true)
         }
-        Attribute::Color0 => Format::new(Component::U8, 4, true),
+        Attribute::Color0 | Attribute::SkinColour => Format::new(Component::U8, 4, true),
         _ => a.format(),
     }
 }
@@ -96,7 +96,7 @@ pub fn quantize(asset: &BakedAsset) -> BakedAsset {
                         d[2 * i..2 * i + 2].copy_from_slice(&q.to_le_bytes());
                     }
                 }
-                Attribute::Color0 => {
+                Attribute::Color0 | Attribute::SkinColour => {
                     let c: [u16; 4] = bytemuck::pod_read_unaligned(s);
                     for i in 0..4 {
                         d[i] = ((c[i] as u32 * 255 + 32767) / 65535) as u8;

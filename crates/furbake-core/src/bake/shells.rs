@@ -192,6 +192,12 @@ fn fill_attribute(attribute: Attribute, j: usize, first: usize, chunk: &mut [u8]
             chunk,
             &mesh.colour_uvs().expect("TEXCOORD_3 needs UVs")[part],
         ),
+        Attribute::SkinColour => {
+            let out: &mut [[u16; 4]] = bytemuck::cast_slice_mut(chunk);
+            for (o, c) in out.iter_mut().zip(&skin_colours(mesh)[part]) {
+                *o = c.map(unorm16);
+            }
+        }
         Attribute::Fur => {
             let out: &mut [[f32; 4]] = bytemuck::cast_slice_mut(chunk);
             for (o, d) in out.iter_mut().zip(&f.base.directions[part]) {
@@ -232,13 +238,24 @@ fn fade(f: &Fill, i: usize) -> f32 {
 /// COLOR_0 of a vertex of fur colour `colour` (linear) under a shell's shade, its fade
 /// scaled by `fade`.
 fn stock_colour(colour: [f32; 3], shade: [f32; 4], fade: f32) -> [u16; 4] {
-    let unorm = |v: f32| (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
     [
-        unorm(colour[0] * shade[0]),
-        unorm(colour[1] * shade[1]),
-        unorm(colour[2] * shade[2]),
-        unorm(shade[3] * fade),
+        unorm16(colour[0] * shade[0]),
+        unorm16(colour[1] * shade[1]),
+        unorm16(colour[2] * shade[2]),
+        unorm16(shade[3] * fade),
     ]
+}
+
+/// A colour channel as `UNSIGNED_SHORT` normalized.
+fn unorm16(v: f32) -> u16 {
+    (v.clamp(0.0, 1.0) * 65535.0).round() as u16
+}
+
+/// `COLOR_1`: the skin's `COLOR_0`, as loaded (linear RGBA).
+fn skin_colours(mesh: &crate::mesh::Mesh) -> &[[f32; 4]] {
+    mesh.colors
+        .as_deref()
+        .expect("COLOR_1 needs the skin's COLOR_0")
 }
 
 /// `TEXCOORD_2`: (length factor, density factor), `(1, 1)` without masks.
@@ -282,6 +299,9 @@ fn fill_fins(attribute: Attribute, first: usize, chunk: &mut [u8], f: &Fill) {
                 Attribute::Texcoord0 => o.copy_from_slice(bytemuck::bytes_of(&fur_uvs(mesh)[i])),
                 Attribute::ColourUv => {
                     o.copy_from_slice(bytemuck::bytes_of(&mesh.colour_uvs().expect("UVs")[i]))
+                }
+                Attribute::SkinColour => {
+                    o.copy_from_slice(bytemuck::bytes_of(&skin_colours(mesh)[i].map(unorm16)))
                 }
                 Attribute::Texcoord1 => o.copy_from_slice(bytemuck::bytes_of(&[*layer, 1.0f32])),
                 Attribute::Fur => o.copy_from_slice(bytemuck::bytes_of(&[d.x, d.y, d.z, *layer])),

@@ -54,6 +54,10 @@ pub struct BakedFile {
     pub images: Vec<(String, std::result::Result<(u32, u32), String>)>,
     /// The UV each vertex samples its part's base colour texture at ([0,0] where the part has none).
     pub colour_uvs: Vec<[f32; 2]>,
+    /// Each vertex's colour from its vertex-colour attribute (linear RGBA; white where its part
+    /// has none): a skin's `COLOR_0`, a fur primitive's `COLOR_1` (the skin's, carried).
+    /// `None` when no part has one.
+    pub vertex_colours: Option<Vec<[f32; 4]>>,
     /// What to draw, in draw order: every skin part first, then every fur part.
     pub parts: Vec<DrawPart>,
     /// The materials the parts use.
@@ -220,6 +224,20 @@ pub fn read_float_attr<const N: usize>(
     let (data, stride) = accessor_bytes(&accessor, buffers)?;
     let out = crate::load::document::read_floats(&accessor, &data, stride);
     Ok(Some((out, accessor.data_type() != DataType::F32)))
+}
+
+/// A `COLOR_n` attribute, VEC3 (alpha 1) or VEC4, as linear RGBA.
+pub fn read_colour(
+    primitive: &gltf::Primitive,
+    semantic: Semantic,
+    buffers: &Buffers<'_>,
+) -> std::result::Result<Option<Vec<[f32; 4]>>, String> {
+    use gltf::accessor::Dimensions;
+    match primitive.get(&semantic).map(|a| a.dimensions()) {
+        Some(Dimensions::Vec3) => Ok(read_float_attr::<3>(primitive, semantic, buffers)?
+            .map(|(c, _)| c.into_iter().map(|[r, g, b]| [r, g, b, 1.0]).collect())),
+        _ => Ok(read_float_attr::<4>(primitive, semantic, buffers)?.map(|(c, _)| c)),
+    }
 }
 
 /// `JOINTS_0`, stored as unsigned bytes or shorts (glTF allows no other).
@@ -580,6 +598,8 @@ pub(super) fn read_v1(
         furs,
         images,
         colour_uvs: looks.colour_uvs,
+        // Version 1 carries no vertex colour of the skin's (its COLOR_0 is the stock colour).
+        vertex_colours: None,
         parts: looks.parts,
         materials: looks.materials,
         fur_colour_override: looks.fur_colour_override,

@@ -10,8 +10,9 @@ use glam::{Mat3, Mat4, Vec3};
 use gltf::mesh::Semantic;
 
 use super::read::{
-    image_headers, index_list, mark_undecodable, mesh_extras, read_float_attr, read_joints,
-    read_material_look, read_noise, read_rig, BakedFile, DrawPart, FurView, MaterialLook, PartKind,
+    image_headers, index_list, mark_undecodable, mesh_extras, read_colour, read_float_attr,
+    read_joints, read_material_look, read_noise, read_rig, BakedFile, DrawPart, FurView,
+    MaterialLook, PartKind,
 };
 use crate::error::{Error, Result};
 use crate::format::{Attribute, FinInfo, FurExtras, FurPrimitive, Primitives};
@@ -65,9 +66,27 @@ struct Merged {
     colors: Vec<[f32; 4]>,
     masks: Vec<[f32; 2]>,
     colour_uvs: Vec<[f32; 2]>,
+    /// White where a part has no vertex colour; `any_vertex_colour` once one has.
+    vertex_colours: Vec<[f32; 4]>,
+    any_vertex_colour: bool,
     joints: Vec<[u16; 4]>,
     weights: Vec<[f32; 4]>,
     skinned: bool,
+}
+
+impl Merged {
+    /// A part's vertex colours, or white for its `count` vertices.
+    fn add_vertex_colours(&mut self, colours: Option<Vec<[f32; 4]>>, count: usize) {
+        match colours {
+            Some(c) => {
+                self.any_vertex_colour = true;
+                append(&mut self.vertex_colours, c);
+            }
+            None => self
+                .vertex_colours
+                .extend(std::iter::repeat_n([1.0; 4], count)),
+        }
+    }
 }
 
 fn transform_points(t: Mat4, v: &mut [[f32; 3]]) {
@@ -194,6 +213,12 @@ pub fn read(
                             .map_err(|e| bad(format!("{label}: {e}")))?
                     };
                 }
+                macro_rules! floats_colour {
+                    ($semantic:expr) => {
+                        read_colour(&p, $semantic, buffers)
+                            .map_err(|e| bad(format!("{label}: {e}")))?
+                    };
+                }
                 let (mut positions, qp) = floats!(3, Semantic::Positions)
                     .ok_or_else(|| bad(format!("{label} has no POSITION")))?;
                 count = positions.len();
@@ -284,6 +309,7 @@ pub fn read(
                     let (colors, _) = floats!(4, Attribute::Color0.semantic())
                         .ok_or_else(|| bad(format!("{label} has no COLOR_0")))?;
                     append(&mut m.colors, colors);
+                    m.add_vertex_colours(floats_colour!(Attribute::SkinColour.semantic()), count);
                     let colour_uvs = floats!(2, Attribute::ColourUv.semantic()).map(|c| c.0);
                     append(
                         &mut m.colour_uvs,
@@ -370,6 +396,7 @@ pub fn read(
                     m.texcoord1.extend(std::iter::repeat_n([0.0; 2], count));
                     m.masks.extend(std::iter::repeat_n([1.0; 2], count));
                     m.colors.extend(std::iter::repeat_n([1.0; 4], count));
+                    m.add_vertex_colours(floats_colour!(Semantic::Colors(0)), count);
                     m.colour_uvs
                         .extend(colour_uvs.unwrap_or_else(|| vec![[0.0; 2]; count]));
                     let start = skin_indices.len();
@@ -462,6 +489,7 @@ pub fn read(
             images
         },
         colour_uvs: m.colour_uvs,
+        vertex_colours: m.any_vertex_colour.then_some(m.vertex_colours),
         parts,
         materials,
         fur_colour_override,
@@ -511,6 +539,17 @@ mod tests {
         indices: &[u16],
         scale: [f32; 3],
     ) -> Vec<u8> {
+        gltf_coloured(positions, normals, None, indices, scale)
+    }
+
+    /// [`gltf`] with a VEC3 FLOAT `COLOR_0` when given.
+    fn gltf_coloured(
+        positions: &[[f32; 3]],
+        normals: Option<&[[f32; 3]]>,
+        colours: Option<&[[f32; 3]]>,
+        indices: &[u16],
+        scale: [f32; 3],
+    ) -> Vec<u8> {
         let mut bin: Vec<u8> = bytemuck::cast_slice(positions).to_vec();
         let mut attributes = json!({"POSITION": 0});
         let (lo, hi) = positions
@@ -530,6 +569,13 @@ mod tests {
             accessors.push(json!({"bufferView": 1, "componentType": 5126,
                 "count": n.len(), "type": "VEC3"}));
             attributes["NORMAL"] = json!(1);
+        }
+        if let Some(c) = colours {
+            views.push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": c.len() * 12}));
+            bin.extend_from_slice(bytemuck::cast_slice(c));
+            accessors.push(json!({"bufferView": views.len() - 1, "componentType": 5126,
+                "count": c.len(), "type": "VEC3"}));
+            attributes["COLOR_0"] = json!(accessors.len() - 1);
         }
         let at = bin.len();
         bin.extend_from_slice(bytemuck::cast_slice(indices));
@@ -568,6 +614,25 @@ mod tests {
     /// A unit cube (24 vertices, normals per face) squashed by its node into a 1 × 1 × 0.01
     /// slab.
     pub(crate) fn slab() -> Vec<u8> {
+        let (p, n, _, i) = cube();
+        gltf(&p, Some(&n), &i, [1.0, 1.0, 0.01])
+    }
+
+    /// Each face's colour in a [`cube`]: +X red, -X cyan, +Y green, -Y magenta, +Z blue,
+    /// -Z yellow.
+    fn face_colour(normal: [f32; 3]) -> [f32; 3] {
+        let axis = (0..3).find(|&a| normal[a].abs() > 0.5).unwrap();
+        let mut c = [0.0; 3];
+        c[axis] = 1.0;
+        if normal[axis] < 0.0 {
+            c = c.map(|v| 1.0 - v);
+        }
+        c
+    }
+
+    /// A unit cube: positions, normals per face, [`face_colour`] per face, indices.
+    #[allow(clippy::type_complexity)]
+    fn cube() -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u16>) {
         let (mut p, mut n, mut i) = (Vec::new(), Vec::new(), Vec::new());
         for axis in 0..3 {
             for sign in [-1.0f32, 1.0] {
@@ -586,11 +651,24 @@ mod tests {
                 i.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
             }
         }
-        gltf(&p, Some(&n), &i, [1.0, 1.0, 0.01])
+        let c = n.iter().map(|&n| face_colour(n)).collect();
+        (p, n, c, i)
     }
 
     /// The problems `inspect` finds in the bake of `input`, float and quantised.
     fn problems(input: Vec<u8>) -> Vec<String> {
+        baked_both(input)
+            .into_iter()
+            .flat_map(|(quantize, f)| {
+                check_baked(&f)
+                    .into_iter()
+                    .map(move |e| format!("{quantize}: {e}"))
+            })
+            .collect()
+    }
+
+    /// The bake of `input`, float and quantised, read back.
+    fn baked_both(input: Vec<u8>) -> Vec<(bool, crate::inspect::BakedFile)> {
         let dir = tempfile::tempdir().unwrap();
         let mut found = Vec::new();
         for quantize in [false, true] {
@@ -614,13 +692,42 @@ mod tests {
             let tip = first + (f.extras.shells as usize - 1) * v as usize;
             let p = |i: usize| glam::Vec3::from(f.positions[i]);
             assert!(p(tip).distance(p(first)) > 0.0);
-            found.extend(
-                check_baked(&f)
-                    .into_iter()
-                    .map(|e| format!("{quantize}: {e}")),
-            );
+            found.push((quantize, f));
         }
         found
+    }
+
+    #[test]
+    fn a_vertex_coloured_cube_carries_its_skin_colour_on_every_fur_vertex() {
+        let (p, n, c, i) = cube();
+        let input = gltf_coloured(&p, Some(&n), Some(&c), &i, [1.0; 3]);
+        for (quantize, f) in baked_both(input) {
+            assert_eq!(check_baked(&f), Vec::<String>::new(), "{quantize}");
+            assert!(f.attribute_names.iter().any(|a| a == "COLOR_1"));
+            let colours = f.vertex_colours.as_ref().expect("vertex colours");
+            assert_eq!(colours.len(), f.positions.len());
+            // Skin (the input's COLOR_0, kept) and fur shells (COLOR_1) alike: each vertex has
+            // the colour of the face its normal names, alpha 1 (a fin's normal is its own).
+            let tolerance = if quantize { 1.0 / 255.0 } else { 1e-4 };
+            let shells = f.texcoord1.iter().map(|t| t[1] < 0.5);
+            for (k, ((c, n), _)) in colours
+                .iter()
+                .zip(&f.normals)
+                .zip(shells)
+                .enumerate()
+                .filter(|(_, (_, shell))| *shell)
+            {
+                let want = face_colour(*n);
+                assert!(
+                    (0..3).all(|j| (c[j] - want[j]).abs() <= tolerance) && c[3] == 1.0,
+                    "{quantize}: vertex {k} normal {n:?} has colour {c:?}, want {want:?}"
+                );
+            }
+        }
+        // A file without vertex colour reads none.
+        assert!(baked_both(quad())
+            .iter()
+            .all(|(_, f)| f.vertex_colours.is_none()));
     }
 
     #[test]
