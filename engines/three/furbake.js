@@ -13,7 +13,7 @@
 // primitive is found by its material's extras (`userData.furbake`), never by a mesh or node
 // name. Version 2 (FORMAT.md "Version 2"): one fur primitive per furry surface, appended to the
 // surface's own glTF mesh; its record is that mesh's `extras.furbake.primitives` entry, its
-// colour its skin's material (base colour factor × texture at TEXCOORD_3). Version 1 files
+// colour its skin's material (base colour factor × COLOR_1 × texture at TEXCOORD_3). Version 1 files
 // (one skin + one fur primitive, the colour `shader_defaults.base_colour`) are still read.
 
 import {
@@ -247,6 +247,11 @@ attribute vec2 _fur_mask;
 #ifndef USE_UV1
 attribute vec2 uv1;
 #endif
+#ifdef FB_SKIN_COLOUR
+// COLOR_1: the skin's COLOR_0 at the root (three's GLTFLoader names it color_1).
+attribute vec4 color_1;
+varying vec3 vFbSkinColour;
+#endif
 #if defined(USE_SKINNING) && defined(FB_LAG)
 uniform highp sampler2D fb_lag_texture;
 mat4 fb_lag_matrix(const in float i) {
@@ -270,6 +275,9 @@ varying vec3 vFbTangent;
 // brought back, so everything after (projection, shadows, fog) is three's own.
 const GLSL_VERTEX_MAIN = /* glsl */`
 bool fbHidden = false;
+#ifdef FB_SKIN_COLOUR
+vFbSkinColour = color_1.rgb;
+#endif
 {
   float fbLengthScale = 1.0;
   float fbDensityScale = 1.0;
@@ -345,12 +353,19 @@ varying float vFbLayer;
 varying float vFbKind;
 varying float vFbDensity;
 varying vec3 vFbTangent;
+#ifdef FB_SKIN_COLOUR
+varying vec3 vFbSkinColour;
+#endif
 `;
 
 // fs_fur's coverage, before any lighting (after three's map chunk: diffuseColor is the part's
 // material colour, its factor times its base colour map, which for the fur is the skin's map
 // sampled at TEXCOORD_3).
 const GLSL_FRAGMENT_ALPHA = /* glsl */`
+#ifdef FB_SKIN_COLOUR
+// The skin's vertex colour, a factor of what its surface shows (FORMAT.md "Colour").
+diffuseColor.rgb *= vFbSkinColour;
+#endif
 float fbAlpha = 1.0;
 float fbTint = 1.0;
 #ifdef FB_SKIN
@@ -502,13 +517,14 @@ function patch(source, chunk, replacement) {
  * `kind` 'fur' for a fur primitive, 'skin' for the technique's skin shading (`skin: 'furbake'`).
  * `version` the file's FORMAT.md version (2: the `_FUR` / TEXCOORD_2 attributes). The albedo is
  * `colour` × `colourMap` (three's `color` and `map`: for the fur, the skin material's factor and
- * base colour texture read at TEXCOORD_3) while `useMaterialColour`, else `base_colour`.
+ * base colour texture read at TEXCOORD_3; × COLOR_1, the skin's vertex colour, with `skinColour`)
+ * while `useMaterialColour`, else `base_colour`.
  * Parameters are set by FORMAT.md name with setParam / getParam.
  */
 export class FurbakeMaterial extends MeshStandardMaterial {
   constructor({ kind = 'fur', version = 1, furbake = {}, noise = null, strands = false, mask = false, layerAttribute = true,
     skinned = false, blend = 'blend', preserveLength = false, alphaCutoff = 0.25, fins = 'on', finPower = 4,
-    colour = null, colourMap = null, useMaterialColour = false } = {}) {
+    colour = null, colourMap = null, useMaterialColour = false, skinColour = false } = {}) {
     super({ roughness: 1, metalness: 0 });
     if (colour) this.color.copy(colour);
     this.map = colourMap;
@@ -525,6 +541,7 @@ export class FurbakeMaterial extends MeshStandardMaterial {
     if (layerAttribute) this.defines.FB_LAYER_ATTRIBUTE = '';
     if (skinned) this.defines.FB_LAG = '';
     if (preserveLength) this.defines.FB_PRESERVE_LENGTH = '';
+    if (skinColour) this.defines.FB_SKIN_COLOUR = '';
     if (!BLEND_MODES.includes(blend)) throw new Error(`furbake: blend must be one of ${BLEND_MODES.join(', ')}, not ${blend}`);
     if (!(fins in FIN_MODES)) throw new Error(`furbake: fins must be one of ${Object.keys(FIN_MODES).join(', ')}, not ${fins}`);
     if (kind === 'fur') {
@@ -1043,6 +1060,8 @@ export function applyFur(root, options = {}) {
     }
     const material = new FurbakeMaterial({
       kind: 'fur', noise, ...common, colour: colour.colour, colourMap: colour.map, useMaterialColour: colourFrom === 'material',
+      // COLOR_1 (the skin's COLOR_0): a factor of the material colour, with it.
+      skinColour: colourFrom === 'material' && !!geo.attributes.color_1,
     });
     material.uniforms.fb_fur_length.value = (furbake.length ?? 0) * meshUnit;
     material.uniforms.fb_down.value.copy(down);
@@ -1055,6 +1074,8 @@ export function applyFur(root, options = {}) {
           kind: 'skin', noise, ...common, skinned: false, colour: s.material.color, colourMap: s.material.map || null, useMaterialColour: true,
         });
         sm.side = s.material.side === DoubleSide ? DoubleSide : FrontSide;
+        // Its COLOR_0 (three's `color`), as the stock material multiplies it.
+        sm.vertexColors = !!s.material.vertexColors;
         sm.alphaTest = s.material.alphaTest || 0;
         const skin = { mesh: s, stock: s.material, material: sm, geometry: null };
         if (!s.geometry.attributes.normal) {

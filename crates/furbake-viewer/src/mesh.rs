@@ -48,6 +48,9 @@ pub struct ViewMesh {
     /// The UV each vertex samples its part's base colour texture at ([0, 0] where the part
     /// has none).
     pub colour_uvs: Vec<[f32; 2]>,
+    /// Each vertex's colour (linear RGBA as unorm8, what the GPU reads): a skin's `COLOR_0`, a
+    /// fur primitive's `COLOR_1`, multiplied into its part's base colour. `None`: white.
+    pub vertex_colours: Option<Vec<[u8; 4]>>,
     /// What to draw, in draw order: the skin parts, then the fur parts.
     pub parts: Vec<ViewPart>,
     /// The materials the parts use.
@@ -107,6 +110,10 @@ impl ViewMesh {
             (
                 Attribute::FurFactors,
                 self.length_scale.as_ref().map_or(n, Vec::len),
+            ),
+            (
+                Attribute::SkinColour,
+                self.vertex_colours.as_ref().map_or(n, Vec::len),
             ),
         ] {
             if len != n {
@@ -281,6 +288,9 @@ impl ViewMesh {
         {
             cut(v, n);
         }
+        if let Some(v) = &mut self.vertex_colours {
+            cut(v, n);
+        }
         self.truncate_skinning(n);
     }
 
@@ -434,6 +444,11 @@ pub fn from_baked(mut b: furbake_core::inspect::BakedFile) -> Result<ViewMesh> {
         skeleton,
         lods,
         colour_uvs: b.colour_uvs,
+        vertex_colours: b.vertex_colours.map(|c| {
+            c.iter()
+                .map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8))
+                .collect()
+        }),
         parts,
         materials: b.materials,
         fur_colour_override: b.fur_colour_override,
@@ -620,6 +635,7 @@ pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
         skeleton: None,
         lods: Vec::new(),
         colour_uvs: Vec::new(),
+        vertex_colours: None,
         parts: Vec::new(),
         materials: Vec::new(),
         fur_colour_override: true,

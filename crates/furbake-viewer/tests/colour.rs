@@ -412,3 +412,153 @@ fn save_for_review(img: &image::RgbaImage, name: &str) {
         println!("wrote {}", path.display());
     }
 }
+
+/// The per-face colours (linear) of [`colour_box`]: +X red, +Y green, +Z blue, and the hidden
+/// faces in between hues.
+const FACE_COLOURS: [(usize, f32, [f32; 3]); 6] = [
+    (0, 1.0, [0.8, 0.04, 0.04]),
+    (1, 1.0, [0.04, 0.7, 0.04]),
+    (2, 1.0, [0.04, 0.04, 0.8]),
+    (0, -1.0, [0.6, 0.6, 0.04]),
+    (1, -1.0, [0.04, 0.6, 0.6]),
+    (2, -1.0, [0.6, 0.04, 0.6]),
+];
+
+/// A unit box whose colour is its `COLOR_0` alone (VEC3 FLOAT, one colour per face; white
+/// material, no texture), written as a glTF with its buffer beside it and baked (16 shells,
+/// `strands`), read back as the viewer reads any file.
+fn colour_box(dir: &std::path::Path) -> ViewMesh {
+    let (mut p, mut n, mut c, mut idx) = (vec![], vec![], vec![], vec![]);
+    for (axis, sign, colour) in FACE_COLOURS {
+        let base = p.len() as u16;
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let mut q = [0.0f32; 3];
+            q[axis] = sign * 0.5;
+            q[u] = a * 0.5;
+            q[v] = b * 0.5 * sign;
+            let mut normal = [0.0f32; 3];
+            normal[axis] = sign;
+            p.push(q);
+            n.push(normal);
+            c.push(colour);
+        }
+        idx.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    for bytes in [
+        bytemuck::cast_slice::<_, u8>(&p),
+        bytemuck::cast_slice(&n),
+        bytemuck::cast_slice(&c),
+        bytemuck::cast_slice(&idx),
+    ] {
+        views.push(serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()}));
+        bin.extend_from_slice(bytes);
+    }
+    bin.resize(bin.len().div_ceil(4) * 4, 0);
+    let vec3 = |view: usize| serde_json::json!({"bufferView": view, "componentType": 5126, "count": 24, "type": "VEC3"});
+    let mut positions = vec3(0);
+    positions["min"] = serde_json::json!([-0.5, -0.5, -0.5]);
+    positions["max"] = serde_json::json!([0.5, 0.5, 0.5]);
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "COLOR_0": 2},
+            "indices": 3, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0]}}],
+        "buffers": [{"byteLength": bin.len(), "uri": "box.bin"}],
+        "bufferViews": views,
+        "accessors": [positions, vec3(1), vec3(2),
+            {"bufferView": 3, "componentType": 5123, "count": 36, "type": "SCALAR"}],
+    });
+    std::fs::write(dir.join("box.bin"), &bin).unwrap();
+    let input = dir.join("box.gltf");
+    std::fs::write(&input, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let params = furbake_core::BakeParams {
+        shells: furbake_core::Shells::Fixed(16),
+        length: furbake_core::Length::Absolute(0.15),
+        noise_kind: furbake_core::format::NoiseKind::Strands,
+        noise_size: 128,
+        ..Default::default()
+    };
+    let asset = furbake_core::pipeline::run(
+        furbake_core::pipeline::Input::File(input),
+        &params,
+        &mut furbake_core::pipeline::Silent,
+    )
+    .unwrap()
+    .scene;
+    let path = dir.join("box.glb");
+    furbake_core::write::write_glb(&asset, &path).unwrap();
+    furbake_viewer::source::load_source(&path).unwrap()
+}
+
+/// Which of red, green, blue dominates a pixel, when one does by a clear margin.
+fn dominant(p: &image::Rgba<u8>) -> Option<usize> {
+    let c = [p[0] as i32, p[1] as i32, p[2] as i32];
+    let k = (0..3).max_by_key(|&k| c[k]).unwrap();
+    let second = (0..3).filter(|&j| j != k).map(|j| c[j]).max().unwrap();
+    (c[k] > second + 24).then_some(k)
+}
+
+#[test]
+fn a_colour_0_box_shows_each_face_colour_on_the_skin_and_in_the_fur() {
+    let Some(gpu) = gpu_or_skip("a_colour_0_box_shows_each_face_colour") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let m = colour_box(dir.path());
+    assert!(m.vertex_colours.is_some(), "the skin's COLOR_0 and the fur's COLOR_1 read");
+    // Seen from (+X, +Y, +Z): the red, green and blue faces.
+    let mut s = ViewSettings::for_mesh(&m);
+    s.camera.azimuth_deg = 45.0;
+    s.camera.elevation_deg = 35.0;
+    s.params.gravity_force = 0.0;
+    let still = FrameMotion::default();
+    let mut off = Offscreen::new(gpu, &m, SIZE, SIZE, BlendMode::Blend).unwrap();
+    let (skin, _) = off.render(&s, &still, FurDraw::SkinOnly).unwrap();
+    let (fur, _) = off.render(&s, &still, FurDraw::Merged).unwrap();
+    save_for_review(&skin, "colour_box_skin.png");
+    save_for_review(&fur, "colour_box_fur.png");
+    // The skin: every covered pixel is one of the three faces' hues, and each shows.
+    let skin_px = covered(&skin);
+    assert!(skin_px.len() > 1500, "{} skin pixels", skin_px.len());
+    let mut faces = [0usize; 3];
+    let mut unclear = 0;
+    for &(x, y) in &skin_px {
+        match dominant(skin.get_pixel(x, y)) {
+            Some(k) => faces[k] += 1,
+            None => unclear += 1,
+        }
+    }
+    println!("skin pixels by dominant channel {faces:?}, no clear hue {unclear}");
+    assert!(
+        faces.iter().all(|&f| f * 8 > skin_px.len()),
+        "each face shows its colour: {faces:?} of {}",
+        skin_px.len()
+    );
+    assert!(unclear * 10 < skin_px.len(), "{unclear} grey skin pixels");
+    // The fur over each face has that face's hue, per pixel: the fur render's dominant
+    // channel is the skin's under it (pixels where the fur changed the picture).
+    let over: Vec<_> = diff_pixels(&skin, &fur, 30)
+        .into_iter()
+        .filter(|&(x, y)| dominant(skin.get_pixel(x, y)).is_some())
+        .collect();
+    assert!(over.len() > 500, "{} fur pixels over the faces", over.len());
+    let same = over
+        .iter()
+        .filter(|&&(x, y)| dominant(fur.get_pixel(x, y)) == dominant(skin.get_pixel(x, y)))
+        .count();
+    println!(
+        "fur pixels over a face with the face's hue: {same} of {}",
+        over.len()
+    );
+    assert!(
+        same * 10 > over.len() * 9,
+        "the fur takes its face's colour: {same} of {}",
+        over.len()
+    );
+}

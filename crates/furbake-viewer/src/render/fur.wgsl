@@ -69,7 +69,8 @@ struct SkinWeights {
 // and bound with an *Srgb format, so it samples linear; a part without one binds 1x1 white.
 struct Material {
     base_colour_factor: vec4<f32>,
-    // 1: a fur part's colour is factor × texture; 0: fur.base_colour (--fur-colour).
+    // 1: a fur part's colour is factor × vertex colour × texture; 0: fur.base_colour
+    // (--fur-colour).
     fur_uses_material: u32,
     // MASK: skin fragments whose base colour alpha is below this are discarded (0: none).
     alpha_cutoff: f32,
@@ -94,6 +95,8 @@ struct VsOut {
     @location(6) density_scale: f32,
     // Where the part's base colour texture is sampled.
     @location(7) colour_uv: vec2<f32>,
+    // The vertex colour (skin COLOR_0, fur COLOR_1; white without), times the base colour.
+    @location(8) colour: vec4<f32>,
 }
 
 // Outside the clip volume: every vertex of a hidden element goes here, so its triangles have
@@ -117,6 +120,8 @@ struct FurVertex {
     @location(10) length_scale: f32,
     // The skin's UV for its base colour texture, the same on every shell.
     @location(11) colour_uv: vec2<f32>,
+    // The vertex colour: the skin's COLOR_0 (on the fur, its COLOR_1 carries it), unorm8x4.
+    @location(12) colour: vec4<f32>,
 }
 
 fn shell_vertex(v: FurVertex, vertex_index: u32) -> VsOut {
@@ -158,6 +163,7 @@ fn shell_vertex(v: FurVertex, vertex_index: u32) -> VsOut {
     out.kind = v.kind;
     out.density_scale = v.density_scale;
     out.colour_uv = v.colour_uv;
+    out.colour = v.colour;
     return out;
 }
 
@@ -221,7 +227,7 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     // technique's shading (root shadow, tint, ...) applies on top of it.
     var p = fur;
     if (material.fur_uses_material != 0u) {
-        p.base_colour = material.base_colour_factor.rgb * colour_texel.rgb;
+        p.base_colour = material.base_colour_factor.rgb * in.colour.rgb * colour_texel.rgb;
     }
     let c = shade_fur(p, n, v, frame.light_dir, normalize(in.tangent), cov.layer,
                       frame.light_colour, sh, cov.tint);
@@ -230,7 +236,7 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
 
 @fragment
 fn fs_skin(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let albedo = material.base_colour_factor
+    let albedo = material.base_colour_factor * in.colour
         * textureSample(colour_tex, colour_sampler, in.colour_uv);
     if (albedo.a < material.alpha_cutoff) {
         discard;

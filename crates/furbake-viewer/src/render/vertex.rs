@@ -5,8 +5,8 @@
 //!
 //! Skinning (`JOINTS_0`, `WEIGHTS_0`) is not in the vertex: it is [`SkinWeights`], a storage
 //! buffer indexed by vertex, with one entry (the identity joint) for an unskinned mesh. Most
-//! baked files are unskinned, and their 68-byte vertex is what a large file costs in GPU
-//! memory (on a software GPU, in host memory).
+//! baked files are unskinned, and their 72-byte vertex is what a large file costs in GPU
+//! memory (on a software GPU, in host memory); the vertex colour is 4 bytes of it.
 
 use std::mem::{offset_of, size_of};
 
@@ -33,6 +33,8 @@ pub struct FurVertex {
     pub length_scale: f32,
     /// Where the part's base colour texture is sampled (the skin's UV, on every shell).
     pub colour_uv: [f32; 2],
+    /// The vertex colour (skin `COLOR_0`, fur `COLOR_1`), unorm8 linear RGBA; white without.
+    pub colour: [u8; 4],
 }
 
 const fn attr(format: VertexFormat, offset: usize, shader_location: u32) -> VertexAttribute {
@@ -44,7 +46,7 @@ const fn attr(format: VertexFormat, offset: usize, shader_location: u32) -> Vert
 }
 
 /// Every attribute under its field (and WGSL member) name.
-pub const FIELDS: [(&str, VertexAttribute); 9] = [
+pub const FIELDS: [(&str, VertexAttribute); 10] = [
     (
         "position",
         attr(VertexFormat::Float32x3, offset_of!(FurVertex, position), 0),
@@ -92,6 +94,10 @@ pub const FIELDS: [(&str, VertexAttribute); 9] = [
             offset_of!(FurVertex, colour_uv),
             11,
         ),
+    ),
+    (
+        "colour",
+        attr(VertexFormat::Unorm8x4, offset_of!(FurVertex, colour), 12),
     ),
 ];
 
@@ -149,6 +155,7 @@ impl FurVertex {
                 density_scale: mesh.density_scale.as_ref().map_or(1.0, |d| d[i]),
                 length_scale: mesh.length_scale.as_ref().map_or(1.0, |d| d[i]),
                 colour_uv: mesh.colour_uvs[i],
+                colour: mesh.vertex_colours.as_ref().map_or([255; 4], |c| c[i]),
             })
             .collect()
     }
@@ -220,6 +227,8 @@ mod tests {
                 Ty::F32(1) => VertexFormat::Float32,
                 Ty::F32(2) => VertexFormat::Float32x2,
                 Ty::F32(3) => VertexFormat::Float32x3,
+                // Colours are unorm8x4 in the buffer, vec4<f32> in the shader.
+                Ty::F32(4) if a.format == VertexFormat::Unorm8x4 => VertexFormat::Unorm8x4,
                 Ty::F32(4) => VertexFormat::Float32x4,
                 other => panic!("{name}: no vertex format for {other:?}"),
             };
@@ -237,8 +246,8 @@ mod tests {
         assert_eq!(end, size_of::<FurVertex>() as u64);
         assert_eq!(
             size_of::<FurVertex>(),
-            17 * 4,
-            "68 bytes a vertex: 17 floats (skinning is in its own buffer)"
+            18 * 4,
+            "72 bytes a vertex: 17 floats and 4 colour bytes (skinning is in its own buffer)"
         );
         // The instance layer's location is free in the vertex struct.
         assert!(ATTRIBUTES
