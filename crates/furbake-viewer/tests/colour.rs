@@ -453,7 +453,9 @@ fn colour_box(dir: &std::path::Path) -> ViewMesh {
         bytemuck::cast_slice(&c),
         bytemuck::cast_slice(&idx),
     ] {
-        views.push(serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()}));
+        views.push(
+            serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()}),
+        );
         bin.extend_from_slice(bytes);
     }
     bin.resize(bin.len().div_ceil(4) * 4, 0);
@@ -511,7 +513,10 @@ fn a_colour_0_box_shows_each_face_colour_on_the_skin_and_in_the_fur() {
     };
     let dir = tempfile::tempdir().unwrap();
     let m = colour_box(dir.path());
-    assert!(m.vertex_colours.is_some(), "the skin's COLOR_0 and the fur's COLOR_1 read");
+    assert!(
+        m.vertex_colours.is_some(),
+        "the skin's COLOR_0 and the fur's COLOR_1 read"
+    );
     // Seen from (+X, +Y, +Z): the red, green and blue faces.
     let mut s = ViewSettings::for_mesh(&m);
     s.camera.azimuth_deg = 45.0;
@@ -548,17 +553,30 @@ fn a_colour_0_box_shows_each_face_colour_on_the_skin_and_in_the_fur() {
         .filter(|&(x, y)| dominant(skin.get_pixel(x, y)).is_some())
         .collect();
     assert!(over.len() > 500, "{} fur pixels over the faces", over.len());
-    let same = over
+    // Tips catch the highlight (white): count the fur pixels with a clear hue, which fur of a
+    // uniform colour (white here) would not have.
+    let hued: Vec<_> = over
         .iter()
-        .filter(|&&(x, y)| dominant(fur.get_pixel(x, y)) == dominant(skin.get_pixel(x, y)))
+        .filter(|&&(x, y)| dominant(fur.get_pixel(x, y)).is_some())
+        .collect();
+    let same = hued
+        .iter()
+        .filter(|&&&(x, y)| dominant(fur.get_pixel(x, y)) == dominant(skin.get_pixel(x, y)))
         .count();
     println!(
-        "fur pixels over a face with the face's hue: {same} of {}",
+        "fur pixels over the faces: {}, of a clear hue {}, of the face's hue {same}",
+        over.len(),
+        hued.len()
+    );
+    assert!(
+        hued.len() * 2 > over.len(),
+        "the fur has its faces' hues: {} of {} fur pixels have a clear hue",
+        hued.len(),
         over.len()
     );
     assert!(
-        same * 10 > over.len() * 9,
+        same * 100 > hued.len() * 95,
         "the fur takes its face's colour: {same} of {}",
-        over.len()
+        hued.len()
     );
 }

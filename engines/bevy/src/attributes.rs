@@ -50,6 +50,10 @@ pub fn mapping(attribute: Attribute) -> Mapping {
         Attribute::Color0 => Unused(
             "COLOR_0 is the stock viewers' colour; the shader takes the skin material's colour",
         ),
+        Attribute::SkinColour => Unused(
+            "COLOR_1 (the skin's vertex colour) is not multiplied in yet: a COLOR_0-coloured \
+             skin's fur takes its material's factor × texture only",
+        ),
     }
 }
 
