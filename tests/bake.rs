@@ -919,6 +919,7 @@ fn unevenly_scaled_flat_and_slab_surfaces_meet_the_contract() {
         let printed = furbake_ok(&["inspect", out.to_str().unwrap(), "--input", input]);
         assert!(printed.contains("format contract ok"), "{name}: {printed}");
     }
+}
 
 /// Issue 22: a tiny model (tests/data/box.glb, 2 KB: 24 vertices, a 4x4 texture) must not ship
 /// a texture that dwarfs it. The noise PNG is grey + alpha, optimised (it was 687,565 bytes of

@@ -483,7 +483,7 @@ fn colour_box(dir: &std::path::Path) -> ViewMesh {
         shells: furbake_core::Shells::Fixed(16),
         length: furbake_core::Length::Absolute(0.15),
         noise_kind: furbake_core::format::NoiseKind::Strands,
-        noise_size: 128,
+        noise_size: Some(128),
         ..Default::default()
     };
     let asset = furbake_core::pipeline::run(
