@@ -13,30 +13,6 @@ use common::scene::{write_textured_scene, BLUE_FACTOR};
 use common::*;
 use furbake_core::inspect;
 
-fn shared(name: &str) -> Option<PathBuf> {
-    let p = repo_root().join("../shared/assets").join(name);
-    if p.exists() {
-        return Some(p);
-    }
-    assert!(
-        std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
-        "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
-        p.display()
-    );
-    eprintln!("SKIPPED: no {}", p.display());
-    None
-}
-
-/// Validator codes of errors and warnings.
-fn problem_codes(file: &Path) -> Vec<String> {
-    validate(&[file])
-        .into_iter()
-        .flat_map(|r| r.messages)
-        .filter(|m| m["severity"].as_u64() <= Some(1))
-        .filter_map(|m| m["code"].as_str().map(String::from))
-        .collect()
-}
-
 /// Triangle primitives of a glTF input (the surfaces that grow fur by default).
 fn triangle_primitives(input: &Path) -> usize {
     let (doc, _, _) = gltf::import(input).unwrap();
@@ -59,18 +35,9 @@ fn bake_whole(input: &Path, dir: &Path, name: &str, extra: &[&str]) -> serde_jso
     ];
     args.extend_from_slice(extra);
     let summary: serde_json::Value = serde_json::from_str(&furbake_ok(&args)).unwrap();
-    let report = inspect::check(&out).unwrap();
-    assert!(report.problems.is_empty(), "{name}: {:?}", report.problems);
     let gltf_input = input.extension().is_some_and(|e| e != "obj");
     if gltf_input {
-        let lost = inspect::kept(input, &out).unwrap();
-        assert!(lost.is_empty(), "{name} lost: {lost:?}");
-        let before = problem_codes(input);
-        let new: Vec<_> = problem_codes(&out)
-            .into_iter()
-            .filter(|c| !before.contains(c))
-            .collect();
-        assert!(new.is_empty(), "{name}: new validator problems {new:?}");
+        assert_whole(input, &out, name);
         let selected = extra
             .iter()
             .any(|a| ["--mesh", "--material", "--exclude"].contains(a));
@@ -81,6 +48,8 @@ fn bake_whole(input: &Path, dir: &Path, name: &str, extra: &[&str]) -> serde_jso
             "{name}: one fur primitive per surface"
         );
     } else {
+        let report = inspect::check(&out).unwrap();
+        assert!(report.problems.is_empty(), "{name}: {:?}", report.problems);
         assert_valid(&[&out]);
     }
     summary
@@ -264,19 +233,21 @@ fn mesh_material_and_exclude_pick_the_parts_that_grow_fur() {
 }
 
 #[test]
-fn an_extension_that_cannot_be_carried_is_refused_by_name() {
+fn a_required_extension_furbake_does_not_know_is_refused_by_name() {
+    // (Compressed and quantized geometry is read: tests/shipped.rs. What furbake cannot know,
+    // it cannot promise to keep valid.)
     let dir = tempfile::tempdir().unwrap();
     let input = write_textured_scene(dir.path());
     let mut json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&input).unwrap()).unwrap();
-    json["extensionsUsed"] = serde_json::json!(["KHR_draco_mesh_compression"]);
-    json["extensionsRequired"] = serde_json::json!(["KHR_draco_mesh_compression"]);
+    json["extensionsUsed"] = serde_json::json!(["ACME_geometry"]);
+    json["extensionsRequired"] = serde_json::json!(["ACME_geometry"]);
     std::fs::write(&input, serde_json::to_vec(&json).unwrap()).unwrap();
     let out = dir.path().join("never.glb");
     let o = furbake(&["bake", input.to_str().unwrap(), "-o", out.to_str().unwrap()]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(
-        !o.status.success() && e.contains("KHR_draco_mesh_compression"),
+        !o.status.success() && e.contains("ACME_geometry") && e.contains("Unsupported extension"),
         "{e}"
     );
     assert!(e.contains("scene.gltf"), "{e}");

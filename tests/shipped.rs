@@ -11,26 +11,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::*;
-use furbake_core::inspect;
 use serde_json::Value;
-
-fn shared(name: &str) -> Option<PathBuf> {
-    let p = repo_root().join("../shared/assets").join(name);
-    if p.exists() {
-        return Some(p);
-    }
-    assert!(
-        std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
-        "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
-        p.display()
-    );
-    eprintln!("SKIPPED: no {}", p.display());
-    None
-}
 
 /// Run one of the shipping tools from `tests/shipped/node_modules/.bin`.
 fn tool(name: &str, args: &[&str]) {
-    let bin = repo_root().join("tests/shipped/node_modules/.bin").join(name);
+    let bin = repo_root()
+        .join("tests/shipped/node_modules/.bin")
+        .join(name);
     assert!(
         bin.exists(),
         "{name} is not installed: run `bash tests/setup.sh` (npm ci in tests/shipped)"
@@ -73,16 +60,6 @@ fn list<'a>(json: &'a Value, key: &str) -> &'a [Value] {
     json.get(key)
         .and_then(Value::as_array)
         .map_or(&[], Vec::as_slice)
-}
-
-/// Validator codes of errors and warnings.
-fn problem_codes(file: &Path) -> Vec<String> {
-    validate(&[file])
-        .into_iter()
-        .flat_map(|r| r.messages)
-        .filter(|m| m["severity"].as_u64() <= Some(1))
-        .filter_map(|m| m["code"].as_str().map(String::from))
-        .collect()
 }
 
 /// The compression an input shipped with: per meshopt view its mode, filter and compressed
@@ -157,16 +134,7 @@ fn bake_shipped(input: &Path, dir: &Path) -> (PathBuf, Value) {
         summary["fur_primitives"].as_u64().unwrap() > 0,
         "{name}: no fur"
     );
-    let report = inspect::check(&out).unwrap();
-    assert!(report.problems.is_empty(), "{name}: {:?}", report.problems);
-    let lost = inspect::kept(input, &out).unwrap();
-    assert!(lost.is_empty(), "{name} lost: {lost:?}");
-    let before = problem_codes(input);
-    let new: Vec<_> = problem_codes(&out)
-        .into_iter()
-        .filter(|c| !before.contains(c))
-        .collect();
-    assert!(new.is_empty(), "{name}: new validator problems {new:?}");
+    assert_whole(input, &out, name);
     // The input's compression, as it came; the fur adds only its own extension (quantization).
     let (a, mut b) = (compression(input), compression(&out));
     b.required
@@ -196,7 +164,12 @@ fn meshopt_inputs_bake_whole_and_stay_compressed() {
         gltf_transform(&fox, dir.path(), "meshopt", &[]),
         gltfpack(&fox, dir.path(), "c", &["-c", "-kn", "-km"]),
         // Filters (octahedral, quaternion, exponential) and the KHR extension's version 1 codec.
-        gltfpack(&fox, dir.path(), "cc_khr", &["-cc", "-ce", "khr", "-kn", "-km"]),
+        gltfpack(
+            &fox,
+            dir.path(),
+            "cc_khr",
+            &["-cc", "-ce", "khr", "-kn", "-km"],
+        ),
     ];
     for input in inputs {
         let c = compression(&input);
@@ -236,9 +209,11 @@ fn draco_inputs_bake_whole_and_stay_compressed() {
             let primitive = &json["meshes"][0]["primitives"][0];
             let joints = primitive["attributes"]["JOINTS_0"].as_u64().unwrap() as usize;
             assert!(json["accessors"][joints].get("bufferView").is_none());
-            assert!(primitive["extensions"]["KHR_draco_mesh_compression"]["attributes"]
-                .get("JOINTS_0")
-                .is_some());
+            assert!(
+                primitive["extensions"]["KHR_draco_mesh_compression"]["attributes"]
+                    .get("JOINTS_0")
+                    .is_some()
+            );
         }
     }
 }
@@ -252,7 +227,11 @@ fn webp_textures_bake_whole() {
         .required
         .contains(&"EXT_texture_webp".to_string()));
     let (_, summary) = bake_shipped(&w, dir.path());
-    assert_eq!(summary["warnings"].as_array().unwrap().len(), 0, "{summary}");
+    assert_eq!(
+        summary["warnings"].as_array().unwrap().len(),
+        0,
+        "{summary}"
+    );
 }
 
 #[test]

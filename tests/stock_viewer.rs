@@ -1175,7 +1175,10 @@ fn stock_threejs_texture_transformed_quad_fur_follows_the_transform() {
         .iter()
         .filter(|(f, s, _)| (f[2] > f[0]) == (s[2] > s[0]))
         .count();
-    println!("transformed quad: {same_half} of {} fur px of the half under them", r.over_skin.len());
+    println!(
+        "transformed quad: {same_half} of {} fur px of the half under them",
+        r.over_skin.len()
+    );
     assert!(
         same_half * 100 > r.over_skin.len() * 97,
         "the fur ignores the transform: {same_half} of {} fur px of the half under them",

@@ -12,25 +12,6 @@ const MODES: [&str; 4] = ["ATTRIBUTES", "TRIANGLES", "INDICES", "SPIRAL"];
 const FILTERS: [&str; 6] = ["NONE", "OCTAHEDRAL", "QUATERNION", "EXPONENTIAL", "COLOR", "X"];
 const EXTENSIONS: [&str; 2] = ["EXT_meshopt_compression", "KHR_meshopt_compression"];
 
-fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
-    let mut json = json.as_bytes().to_vec();
-    json.resize(json.len().div_ceil(4) * 4, b' ');
-    let mut bin = bin.to_vec();
-    bin.resize(bin.len().div_ceil(4) * 4, 0);
-    let total = 12 + 8 + json.len() + 8 + bin.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    out
-}
-
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     if data.len() < 8 {
         return;
@@ -72,7 +53,7 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
         ilen = 2 * sparse,
         vlen = 12 * sparse,
     );
-    let bytes = glb(&json, payload);
+    let bytes = furbake_core::format::glb_container(json.as_bytes(), payload.to_vec());
     let _ = furbake_core::load::load_bytes(
         Path::new("fuzz.glb"),
         &bytes,

@@ -151,4 +151,45 @@ pub fn rmse(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
         .sum();
     (d / (3.0 * a.pixels().len() as f64)).sqrt() / 255.0
 }
+/// A shared asset (`../shared/assets/NAME`), or `None` (with a note) when it is missing; a
+/// missing one fails the test when `FURBAKE_REQUIRE_ASSETS=1` (CI sets it).
+pub fn shared(name: &str) -> Option<PathBuf> {
+    let p = repo_root().join("../shared/assets").join(name);
+    if p.exists() {
+        return Some(p);
+    }
+    assert!(
+        std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
+        "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
+        p.display()
+    );
+    eprintln!("SKIPPED: no {}", p.display());
+    None
+}
+
+/// Validator codes of errors and warnings.
+pub fn problem_codes(file: &Path) -> Vec<String> {
+    validate(&[file])
+        .into_iter()
+        .flat_map(|r| r.messages)
+        .filter(|m| m["severity"].as_u64() <= Some(1))
+        .filter_map(|m| m["code"].as_str().map(String::from))
+        .collect()
+}
+
+/// The output of a glTF input, checked as a user needs it: the format rules hold, nothing of
+/// the input is lost (`inspect::kept`), and the validator finds nothing the input did not have.
+pub fn assert_whole(input: &Path, out: &Path, name: &str) {
+    let report = furbake_core::inspect::check(out).unwrap();
+    assert!(report.problems.is_empty(), "{name}: {:?}", report.problems);
+    let lost = furbake_core::inspect::kept(input, out).unwrap();
+    assert!(lost.is_empty(), "{name} lost: {lost:?}");
+    let before = problem_codes(input);
+    let new: Vec<_> = problem_codes(out)
+        .into_iter()
+        .filter(|c| !before.contains(c))
+        .collect();
+    assert!(new.is_empty(), "{name}: new validator problems {new:?}");
+}
+
 pub mod scene;

@@ -259,7 +259,7 @@ pub fn placements_scene() -> Vec<u8> {
         "bufferViews": views,
         "buffers": [{"byteLength": bin.len()}],
     });
-    glb(
+    crate::format::glb_container(
         &serde_json::to_vec(&json).expect("JSON of plain values"),
         bin,
     )
@@ -268,29 +268,6 @@ pub fn placements_scene() -> Vec<u8> {
 /// Adds one array to [`placements_scene`]'s buffer (bytes, count, type, component type,
 /// target): its accessor's index.
 type Push<'a> = dyn FnMut(&[u8], usize, &str, u32, Option<u32>) -> usize + 'a;
-
-/// A GLB of a JSON chunk and a binary chunk, each padded to 4 bytes.
-fn glb(json: &[u8], mut bin: Vec<u8>) -> Vec<u8> {
-    let mut json = json.to_vec();
-    while !json.len().is_multiple_of(4) {
-        json.push(b' ');
-    }
-    while !bin.len().is_multiple_of(4) {
-        bin.push(0);
-    }
-    let total = 12 + 8 + json.len() + 8 + bin.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    out
-}
 
 #[cfg(test)]
 mod tests {

@@ -189,19 +189,7 @@ mod tests {
     }
 
     fn texture_of(json: &str) -> (Option<Texture>, Vec<String>) {
-        let (gltf, buffers) = parsed(json);
-        let p = gltf.meshes().next().unwrap().primitives().next().unwrap();
-        let mut warnings = Vec::new();
-        let json: serde_json::Value = serde_json::from_str(json).unwrap();
-        let t = base_colour_texture(
-            &p,
-            &gltf,
-            &json,
-            &buffers,
-            Path::new("/nonexistent"),
-            false,
-            &mut warnings,
-        );
+        let (t, warnings) = sampled_texture(json);
         (t.map(|(t, _)| t), warnings)
     }
 
