@@ -7,7 +7,7 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use common::scene::{write_textured_scene, BLUE_FACTOR};
 use common::*;

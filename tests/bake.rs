@@ -985,3 +985,114 @@ fn a_tiny_box_carries_a_compact_noise_texture() {
         small.0
     );
 }
+
+/// Issue 21, in our viewer (stock three.js: `tests/stock_viewer.rs`): the fur has the colour the
+/// surface shows. Each surface is baked with no flags and rendered twice by `furbake view`: with
+/// fur, and bare (`--set density=0`: the alpha fit is zero everywhere, so only the skin draws).
+/// Fur pixels are those that differ.
+#[test]
+fn our_viewer_shows_fur_of_the_colour_the_surface_shows() {
+    use common::scene::{write_surface, Surface, HOLE_RADIUS};
+    let dir = tempfile::tempdir().unwrap();
+    let keep = std::env::var_os("FURBAKE_SURFACES_OUT").map(PathBuf::from);
+    for surface in [
+        Surface::TransformedQuad,
+        Surface::CutOutPlane,
+        Surface::WhiteSphere,
+    ] {
+        let name = format!("{surface:?}");
+        let input = write_surface(dir.path(), surface);
+        let out = dir.path().join(format!("{name}.glb"));
+        furbake_ok(&[
+            "bake",
+            input.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        let png = |tag: &str| dir.path().join(format!("{name}_{tag}.png"));
+        let view = ["--camera", "0,0"];
+        let Some(fur) = render_with(&out, &png("fur"), "128x128", &view) else {
+            return;
+        };
+        let bare = render_with(
+            &out,
+            &png("bare"),
+            "128x128",
+            &[&view[..], &["--set", "density=0"]].concat(),
+        )
+        .unwrap();
+        if let Some(k) = &keep {
+            std::fs::create_dir_all(k).unwrap();
+            for tag in ["fur", "bare"] {
+                std::fs::copy(png(tag), k.join(format!("{name}_{tag}.png"))).unwrap();
+            }
+        }
+        let rgb = |p: &image::Rgba<u8>| [p[0] as i32, p[1] as i32, p[2] as i32];
+        let background = rgb(bare.get_pixel(0, 0));
+        let differs =
+            |a: [i32; 3], b: [i32; 3]| (0..3).map(|c| (a[c] - b[c]).abs()).sum::<i32>() > 24;
+        // (fur, bare, x, y) where the fur shows over the skin.
+        let mut over_skin = Vec::new();
+        let (mut lo, mut hi) = ([u32::MAX; 2], [0u32; 2]);
+        for (x, y, b) in bare.enumerate_pixels() {
+            let (f, b) = (rgb(fur.get_pixel(x, y)), rgb(b));
+            if differs(b, background) {
+                lo = [lo[0].min(x), lo[1].min(y)];
+                hi = [hi[0].max(x), hi[1].max(y)];
+                if differs(f, b) {
+                    over_skin.push((f, b, x, y));
+                }
+            }
+        }
+        assert!(over_skin.len() > 1000, "{name}: {} fur px", over_skin.len());
+        match surface {
+            Surface::TransformedQuad => {
+                // Blue over blue, red over red (the transform shifts the halves).
+                let same = over_skin
+                    .iter()
+                    .filter(|(f, b, ..)| (f[2] > f[0]) == (b[2] > b[0]))
+                    .count();
+                println!(
+                    "{name}: {same} of {} fur px of the half under them",
+                    over_skin.len()
+                );
+                assert!(
+                    same * 100 > over_skin.len() * 97,
+                    "{name}: {same} of {}",
+                    over_skin.len()
+                );
+            }
+            Surface::CutOutPlane => {
+                // No fur in the hole: well inside its disc (the plane spans the skin's bounds).
+                let centre = [(lo[0] + hi[0]) as f32 / 2.0, (lo[1] + hi[1]) as f32 / 2.0];
+                let radius = 0.8 * HOLE_RADIUS * (hi[0] - lo[0]) as f32;
+                let inside =
+                    |x: u32, y: u32| (x as f32 - centre[0]).hypot(y as f32 - centre[1]) < radius;
+                let in_hole = fur
+                    .enumerate_pixels()
+                    .filter(|(x, y, p)| {
+                        inside(*x, *y) && differs(rgb(p), rgb(bare.get_pixel(*x, *y)))
+                    })
+                    .count();
+                println!(
+                    "{name}: {in_hole} fur px in the hole, {} over the skin",
+                    over_skin.len()
+                );
+                assert!(in_hole < 10, "{name}: {in_hole} fur px in the hole");
+            }
+            _ => {
+                // A white material's fur is neutral: the root shadow darkens without a hue.
+                let chroma = over_skin
+                    .iter()
+                    .map(|(f, ..)| {
+                        (f.iter().max().unwrap() - f.iter().min().unwrap()) as f64 / 255.0
+                    })
+                    .sum::<f64>()
+                    / over_skin.len() as f64;
+                println!("{name}: mean fur chroma {chroma:.4}");
+                assert!(chroma < 0.03, "{name}: fur chroma {chroma}");
+            }
+        }
+    }
+}
