@@ -158,7 +158,7 @@ pub struct BakeParams {
     pub reference_shells: u32,
     pub seed: u32,
     pub noise_kind: NoiseKind,
-    /// Noise texture side in px; `None`: [`crate::noise::default_size`] of the frequency
+    /// Noise texture side in px; `None`: [`default_noise_size`] of the frequency
     /// (see [`BakeParams::noise_size`]).
     pub noise_size: Option<u32>,
     /// Noise features (strands, or noise cells) across the texture: more means thinner strands.
@@ -350,7 +350,7 @@ impl BakeParams {
     /// The noise texture side: `--noise-size`, or the default that follows from the frequency.
     pub fn noise_size(&self) -> u32 {
         self.noise_size
-            .unwrap_or_else(|| crate::noise::default_size(self.noise_frequency))
+            .unwrap_or_else(|| default_noise_size(self.noise_frequency))
     }
 }
 
@@ -377,6 +377,24 @@ pub fn check_noise(size: u32, frequency: f32) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+/// The texture side when `--noise-size` is not given: the smallest power of two that gives
+/// each of the `frequency` features across the texture [`crate::format::NOISE_TEXELS_PER_STRAND`] texels, in
+/// [`NOISE_MIN_SIZE`]..=[`crate::format::NOISE_DEFAULT_MAX_SIZE`]. The fur UVs make one texture repeat
+/// `strand width × frequency` wide whatever the size, so the size sets only how finely each
+/// strand is drawn: the strands keep their width on screen.
+pub fn default_noise_size(frequency: f32) -> u32 {
+    let texels = (frequency.max(1.0) * crate::format::NOISE_TEXELS_PER_STRAND as f32).ceil();
+    let texels = if texels.is_finite() && texels < u32::MAX as f32 {
+        texels as u32
+    } else {
+        u32::MAX
+    };
+    texels
+        .checked_next_power_of_two()
+        .unwrap_or(u32::MAX)
+        .clamp(NOISE_MIN_SIZE, crate::format::NOISE_DEFAULT_MAX_SIZE)
 }
 
 #[cfg(test)]

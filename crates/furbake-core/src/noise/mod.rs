@@ -12,23 +12,8 @@ pub use texture::NoiseTexture;
 
 use crate::format::{NOISE_DEFAULT_MAX_SIZE, NOISE_TEXELS_PER_STRAND};
 
-/// The texture side when `--noise-size` is not given: the smallest power of two that gives
-/// each of the `frequency` features across the texture [`NOISE_TEXELS_PER_STRAND`] texels, in
-/// [`MIN_SIZE`]..=[`NOISE_DEFAULT_MAX_SIZE`]. The fur UVs make one texture repeat
-/// `strand width × frequency` wide whatever the size, so the size sets only how finely each
-/// strand is drawn: the strands keep their width on screen.
-pub fn default_size(frequency: f32) -> u32 {
-    let texels = (frequency.max(1.0) * NOISE_TEXELS_PER_STRAND as f32).ceil();
-    let texels = if texels.is_finite() && texels < u32::MAX as f32 {
-        texels as u32
-    } else {
-        u32::MAX
-    };
-    texels
-        .checked_next_power_of_two()
-        .unwrap_or(u32::MAX)
-        .clamp(MIN_SIZE, NOISE_DEFAULT_MAX_SIZE)
-}
+/// The texture side when `--noise-size` is not given (the rule lives with the parameters).
+pub use crate::params::default_noise_size as default_size;
 
 /// What [`default_size`] chose and why, for the bake's notes (as `--shells auto` says its
 /// count).
