@@ -269,3 +269,46 @@ fn shells_auto_is_within_one_step_of_the_knee_in_every_view() {
         );
     }
 }
+
+/// Rewrites `docs/study_chart.csv`'s file sizes with what the current baker writes, leaving
+/// every other figure as the study measured it: for a change to the bake's bytes alone (the
+/// noise PNG's encoding, issue 22) that changes no picture; any other change re-runs
+/// `furbake study`. Run with
+/// `cargo test -p furbake-study --test docs -- --ignored rewrite_the_charted_file_sizes`, then
+/// `FURBAKE_UPDATE_QUOTED=1 cargo test -p furbake-study --test docs quoted` for the quotes.
+#[test]
+#[ignore = "rewrites docs/study_chart.csv"]
+fn rewrite_the_charted_file_sizes() {
+    let path = repo().join("docs/study_chart.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let column = |name: &str| header.split(',').position(|c| c == name).unwrap();
+    let (scene, fins, shells, bytes) = (
+        column("scene"),
+        column("fins"),
+        column("shells"),
+        column("file_bytes"),
+    );
+    let sphere = furbake_study::scene::sphere_scene();
+    let fox = furbake_study::scene::fox_scene(&repo().join("../shared/assets/Fox.glb")).unwrap();
+    let mut sizes = std::collections::HashMap::new();
+    let mut out = vec![header.to_string()];
+    for line in lines {
+        let mut fields: Vec<String> = line.split(',').map(String::from).collect();
+        let key = (
+            fields[scene].clone(),
+            fields[shells].parse::<u32>().unwrap(),
+            fields[fins] == "true",
+        );
+        let size = *sizes.entry(key.clone()).or_insert_with(|| {
+            let s = if key.0 == "sphere" { &sphere } else { &fox };
+            furbake_study::scene::bake_scene(s, key.1, key.2)
+                .unwrap()
+                .file_bytes
+        });
+        fields[bytes] = size.to_string();
+        out.push(fields.join(","));
+    }
+    std::fs::write(&path, out.join("\n") + "\n").unwrap();
+}
