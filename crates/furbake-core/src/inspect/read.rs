@@ -352,10 +352,7 @@ pub(super) fn read_noise(
         .pbr_metallic_roughness()
         .base_color_texture()
         .ok_or("fur material has no baseColorTexture (the noise)")?;
-    let image = texture
-        .texture()
-        .source()
-        .ok_or("fur material's noise texture has no image")?;
+    let image = texture.texture().source();
     let png: Vec<u8> = match image.source() {
         gltf::image::Source::View { view, .. } => {
             let data = buffers
@@ -760,8 +757,8 @@ pub(crate) fn read_material_look(
     let mut undecodable = None;
     let texture = info.as_ref().and_then(|info| {
         // A texture with only an image extension's source (EXT_texture_webp,
-        // KHR_texture_basisu) is drawn with its factor.
-        let image = info.texture().source()?;
+        // KHR_texture_basisu) has it as its source in the plain twin (load/plain).
+        let image = info.texture().source();
         // A texture larger than furbake draws is left out, but it is no broken image.
         let too_large = image_header(&image, buffers, base_dir).is_ok_and(|(w, h)| {
             w > crate::format::MAX_TEXTURE_SIZE || h > crate::format::MAX_TEXTURE_SIZE
@@ -770,7 +767,13 @@ pub(crate) fn read_material_look(
             return None;
         }
         decode_colour_image(&image, buffers, base_dir)
-            .map_err(|why| undecodable = Some((image.index(), why)))
+            .map_err(|why| {
+                // A Basis Universal KTX2 is not transcoded: drawn with its factor, as the bake
+                // warned; no broken image either.
+                if !is_ktx2(&image) {
+                    undecodable = Some((image.index(), why))
+                }
+            })
             .ok()
     });
     MaterialRead {
@@ -783,6 +786,16 @@ pub(crate) fn read_material_look(
         },
         tex_coord: info.map(|i| i.tex_coord()),
         undecodable,
+    }
+}
+
+/// Whether an image is KTX2 (`KHR_texture_basisu`'s container), by its MIME type or name.
+fn is_ktx2(image: &gltf::Image) -> bool {
+    match image.source() {
+        gltf::image::Source::View { mime_type, .. } => mime_type == "image/ktx2",
+        gltf::image::Source::Uri { uri, mime_type } => {
+            mime_type == Some("image/ktx2") || uri.to_ascii_lowercase().ends_with(".ktx2")
+        }
     }
 }
 

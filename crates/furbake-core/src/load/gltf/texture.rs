@@ -52,10 +52,11 @@ pub(crate) fn sampling(info: &gltf::texture::Info) -> Sampling {
 }
 
 /// A texture's candidate images, in the order they are tried: its `source` (the PNG or JPEG a
-/// file with an image extension keeps as fallback), then `EXT_texture_webp`'s, then
+/// file with an image extension keeps as fallback; for a texture with only an extension's
+/// image, the plain twin gave it that one, `load/plain`), then `EXT_texture_webp`'s, then
 /// `KHR_texture_basisu`'s (from the document's JSON: the gltf crate does not read them).
 fn candidates(texture: &gltf::Texture, json: &serde_json::Value) -> Vec<usize> {
-    let mut out: Vec<usize> = texture.source().map(|i| i.index()).into_iter().collect();
+    let mut out: Vec<usize> = vec![texture.source().index()];
     let ext = &json["textures"][texture.index()]["extensions"];
     for name in ["EXT_texture_webp", "KHR_texture_basisu"] {
         if let Some(i) = ext[name]["source"].as_u64() {
@@ -173,7 +174,7 @@ pub fn base_colour_texture(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::load::document::tests::{parsed, triangle_scene};
+    use crate::load::document::tests::triangle_scene;
 
     /// The triangle with a material whose base colour image is the data URI `uri`.
     fn with_image(uri: &str) -> String {
@@ -251,7 +252,15 @@ mod tests {
     }
 
     fn sampled_texture(json: &str) -> (Option<(Texture, Sampling)>, Vec<String>) {
-        let (gltf, buffers) = parsed(json);
+        // Read as the loader reads (the plain twin gives an extension-only texture its image).
+        let (gltf, buffers, _) = crate::load::document::read_gltf(
+            json.as_bytes(),
+            Path::new("t.gltf"),
+            Path::new("/nonexistent"),
+            false,
+            1 << 20,
+        )
+        .unwrap();
         let p = gltf.meshes().next().unwrap().primitives().next().unwrap();
         let json: serde_json::Value = serde_json::from_str(json).unwrap();
         let mut warnings = Vec::new();

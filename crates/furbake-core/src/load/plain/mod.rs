@@ -41,10 +41,23 @@ pub fn needed(json: &Value) -> bool {
             .is_some_and(|e| names.iter().any(|n| e.contains_key(*n)))
     };
     list(json, "bufferViews").any(|v| ext(v, &meshopt::EXTENSIONS))
+        || list(json, "textures")
+            .any(|t| t.get("source").is_none() && image_extension_source(t).is_some())
         || list(json, "accessors").any(|a| a.get("sparse").is_some())
         || list(json, "meshes")
             .flat_map(|m| list(m, "primitives"))
             .any(|p| ext(p, &[crate::format::KHR_DRACO_MESH_COMPRESSION]))
+}
+
+/// The image an image extension gives a texture (`EXT_texture_webp`, `KHR_texture_basisu`).
+fn image_extension_source(texture: &Value) -> Option<u64> {
+    let ext = texture.get("extensions")?;
+    [
+        crate::format::EXT_TEXTURE_WEBP,
+        crate::format::KHR_TEXTURE_BASISU,
+    ]
+    .iter()
+    .find_map(|n| ext.get(*n)?.get("source")?.as_u64())
 }
 
 /// Whether buffer `b` is a meshopt fallback buffer with no bytes of its own, only the size the
@@ -331,6 +344,18 @@ pub fn twin(json: &Value, buffers: &mut Vec<Vec<u8>>, max_bytes: u64) -> Result<
         object.remove("sparse");
         object.insert("bufferView".into(), json!(view));
         object.insert("byteOffset".into(), json!(0));
+    }
+
+    // A texture whose only image is an extension's (a WebP or KTX2 file with no PNG fallback)
+    // reads that image as its source: glTF's readers need one.
+    if let Some(textures) = b.json.get_mut("textures").and_then(Value::as_array_mut) {
+        for t in textures.iter_mut() {
+            if t.get("source").is_none() {
+                if let Some(source) = image_extension_source(t) {
+                    t["source"] = json!(source);
+                }
+            }
+        }
     }
 
     // The decoded buffer, and the extensions the twin no longer uses.
