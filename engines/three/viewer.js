@@ -93,7 +93,7 @@ function objectPosition(mode, t, scale) {
 // camera.rs OrbitCamera: framing (azimuth 30, elevation 15, 2.8 radii, fov 40), the camera
 // following the object. Placed from state.camera unless the user has orbited.
 function placeCamera() {
-  const { centre, radius } = cameraFrame();
+  const { centre, radius } = state.frame;
   const d = state.camera.distance ?? 2.8 * Math.max(radius, 1e-3);
   const target = centre.clone().add(objectPosition(state.motion, state.time, radius));
   camera.up.set(0, Math.abs(state.camera.elevation) > 89 ? 0 : 1, Math.abs(state.camera.elevation) > 89 ? 1 : 0);
@@ -105,25 +105,6 @@ function placeCamera() {
   controls.target.copy(target);
   sun.position.copy(target).addScaledVector(directionFromAngles(...lightAngles), d);
   sun.target.position.copy(target);
-}
-
-// furbake view frames a skinned file in the pose shown (its options.rs): the skinned fur's
-// bounds in the current pose. An unskinned file keeps the load's frame. (state.frame stays
-// the rest pose's: it also scales the motion path, as in furbake view.)
-function cameraFrame() {
-  const skinned = state.fur.meshes.filter((m) => m.isSkinnedMesh);
-  if (skinned.length === 0) return state.frame;
-  const box = new THREE.Box3();
-  for (const m of state.fur.meshes) {
-    if (m.isSkinnedMesh) {
-      m.skeleton.update();
-      m.computeBoundingBox();
-      box.union(m.boundingBox.clone().applyMatrix4(m.matrixWorld));
-    } else {
-      box.union(m.geometry.boundingBox.clone().applyMatrix4(m.matrixWorld));
-    }
-  }
-  return { centre: box.getCenter(new THREE.Vector3()), radius: box.getSize(new THREE.Vector3()).length() * 0.5 };
 }
 
 function applyOptions() {

@@ -98,13 +98,6 @@ impl ViewOptions {
     /// Settings for a mesh from the options: file defaults, then `--set`, camera, light.
     pub fn settings(&self, mesh: &ViewMesh) -> Result<ViewSettings> {
         let mut s = ViewSettings::for_mesh(mesh);
-        // A skinned file is framed in the pose shown: its animation at `--time`.
-        if let (Some(skeleton), Some(skin)) = (&mesh.skeleton, self.skin_motion(mesh)?) {
-            let pose = skeleton.skin_matrices(skin.animation.map(|a| a.index), self.time.max(0.0));
-            let (lo, hi) = mesh.posed_bounds(Some(&pose));
-            s.camera =
-                crate::camera::OrbitCamera::framing((lo + hi) * 0.5, (hi - lo).length() * 0.5);
-        }
         for a in &self.set {
             s.params.apply_assignment(a)?;
         }
