@@ -82,6 +82,24 @@ pub(super) fn placements(
 }
 
 /// A node's `EXT_mesh_gpu_instancing` transforms (`T * R * S` per instance, in the node's
+/// space, column-major), or `None` when it is not instanced: for a loader that walks the
+/// scene itself (an engine port's), so every port places instances as the viewer does.
+pub fn node_instances(
+    gltf: &gltf::Gltf,
+    node: &gltf::Node,
+    buffers: &Buffers<'_>,
+) -> Result<Option<Vec<[[f32; 4]; 4]>>, String> {
+    let list = instance_transforms(gltf, node, buffers)?;
+    if let Some(m) = list.iter().flatten().find(|m| !m.is_finite()) {
+        return Err(format!(
+            "node {}: an instance's transform is not finite ({m})",
+            node.index()
+        ));
+    }
+    Ok(list.map(|l| l.iter().map(Mat4::to_cols_array_2d).collect()))
+}
+
+/// A node's `EXT_mesh_gpu_instancing` transforms (`T * R * S` per instance, in the node's
 /// space), or `None` when it is not instanced.
 fn instance_transforms(
     gltf: &gltf::Gltf,

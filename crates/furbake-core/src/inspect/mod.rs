@@ -10,6 +10,7 @@ mod read_v2;
 mod version;
 
 pub use check::{check, check_baked, Report};
+pub use instances::node_instances;
 pub use kept::kept;
 pub use read::{AlphaMode, BakedFile, ColourImage, DrawPart, FurView, MaterialLook, PartKind};
 pub use version::read_baked;

@@ -352,9 +352,7 @@ pub(super) fn read_noise(
         .pbr_metallic_roughness()
         .base_color_texture()
         .ok_or("fur material has no baseColorTexture (the noise)")?;
-    let image = texture
-        .texture()
-        .source()
+    let image = crate::load::gltf::texture::texture_image(&texture.texture())
         .ok_or("fur material's noise texture has no image")?;
     let png: Vec<u8> = match image.source() {
         gltf::image::Source::View { view, .. } => {
@@ -761,7 +759,7 @@ pub(crate) fn read_material_look(
     let texture = info.as_ref().and_then(|info| {
         // A texture with only an image extension's source (EXT_texture_webp,
         // KHR_texture_basisu) is drawn with its factor.
-        let image = info.texture().source()?;
+        let image = crate::load::gltf::texture::texture_image(&info.texture())?;
         // A texture larger than furbake draws is left out, but it is no broken image.
         let too_large = image_header(&image, buffers, base_dir).is_ok_and(|(w, h)| {
             w > crate::format::MAX_TEXTURE_SIZE || h > crate::format::MAX_TEXTURE_SIZE

@@ -51,11 +51,27 @@ pub(crate) fn sampling(info: &gltf::texture::Info) -> Sampling {
     }
 }
 
+/// A texture's `source` image, `None` when only an image extension names one. Without the
+/// `empty-textures` feature gltf refuses such a texture as it parses, so every one has it.
+pub(crate) fn texture_image<'a>(texture: &gltf::Texture<'a>) -> Option<gltf::Image<'a>> {
+    #[cfg(feature = "empty-textures")]
+    {
+        texture.source()
+    }
+    #[cfg(not(feature = "empty-textures"))]
+    {
+        Some(texture.source())
+    }
+}
+
 /// A texture's candidate images, in the order they are tried: its `source` (the PNG or JPEG a
 /// file with an image extension keeps as fallback), then `EXT_texture_webp`'s, then
 /// `KHR_texture_basisu`'s (from the document's JSON: the gltf crate does not read them).
 fn candidates(texture: &gltf::Texture, json: &serde_json::Value) -> Vec<usize> {
-    let mut out: Vec<usize> = texture.source().map(|i| i.index()).into_iter().collect();
+    let mut out: Vec<usize> = texture_image(texture)
+        .map(|i| i.index())
+        .into_iter()
+        .collect();
     let ext = &json["textures"][texture.index()]["extensions"];
     for name in ["EXT_texture_webp", "KHR_texture_basisu"] {
         if let Some(i) = ext[name]["source"].as_u64() {
