@@ -17,6 +17,7 @@ use bevy::asset::AssetPlugin;
 use bevy::camera::RenderTarget;
 use bevy::core_pipeline::core_3d::Transparent3d;
 use bevy::gltf::Gltf;
+use bevy::mesh::skinning::{SkinnedMesh, SkinnedMeshInverseBindposes};
 use bevy::prelude::*;
 use bevy::render::render_phase::{PhaseItem, ViewSortedRenderPhases};
 use bevy::render::render_resource::{PipelineCache, TextureFormat, TextureUsages};
@@ -268,7 +269,15 @@ fn drive(
     mut progress: ResMut<Progress>,
     mut graphs: ResMut<Assets<AnimationGraph>>,
     mut players: Query<(Entity, &mut AnimationPlayer)>,
-    fur: Query<(Entity, &FurPrimitive, &Mesh3d, &GlobalTransform)>,
+    fur: Query<(
+        Entity,
+        &FurPrimitive,
+        &Mesh3d,
+        &GlobalTransform,
+        Option<&SkinnedMesh>,
+    )>,
+    joints: Query<&GlobalTransform>,
+    bindposes: Res<Assets<SkinnedMeshInverseBindposes>>,
     unswapped: Query<(), (With<FurbakePart>, Without<FurPrimitive>, Without<NotFur>)>,
     mut cameras: Query<(&mut Transform, &mut Projection, &mut Orbit)>,
     meshes: Res<Assets<Mesh>>,
@@ -371,10 +380,13 @@ fn drive(
         return;
     }
     if !progress.framed {
-        let Some((centre, radius)) = preview::fur_bounds(
-            fur.iter()
-                .filter_map(|(_, _, mesh, t)| meshes.get(&mesh.0).map(|m| (m, t))),
-        ) else {
+        // Framed in the pose shown (the animation at --time), as the viewer frames.
+        let Some((centre, radius)) =
+            preview::fur_bounds(fur.iter().filter_map(|(_, _, mesh, t, skin)| {
+                let skin = skin.and_then(|s| preview::skin_matrices(s, &joints, &bindposes));
+                meshes.get(&mesh.0).map(|m| (m, t, skin))
+            }))
+        else {
             return;
         };
         let mut orbit = Orbit::framing(centre, radius);
@@ -408,7 +420,7 @@ fn drive(
         let log = draws.0.lock().unwrap().clone();
         let entries: Vec<serde_json::Value> = fur
             .iter()
-            .map(|(entity, _, mesh, _)| {
+            .map(|(entity, _, mesh, ..)| {
                 let draw_calls = log.iter().filter(|(e, _)| *e == entity).count();
                 let instances: u32 = log
                     .iter()

@@ -138,7 +138,7 @@ fn load(
     if !viewing.framed {
         if let Some((centre, radius)) = preview::fur_bounds(
             fur.iter()
-                .filter_map(|(_, m, t)| meshes.get(&m.0).map(|m| (m, t))),
+                .filter_map(|(_, m, t)| meshes.get(&m.0).map(|m| (m, t, None))),
         ) {
             for mut o in &mut cameras {
                 *o = Orbit::framing(centre, radius);

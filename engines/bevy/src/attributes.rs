@@ -3,7 +3,7 @@
 //! attribute to Bevy attribute and to the location `fur.wgsl`'s `FurVertex` reads it at.
 //!
 //! Bevy's glTF loader knows POSITION, NORMAL, TEXCOORD_0/1, COLOR_0, JOINTS_0 and WEIGHTS_0,
-//! and `_`-named attributes registered with it, but drops TEXCOORD_2 and TEXCOORD_3. So the
+//! and `_`-named attributes registered with it, but drops TEXCOORD_2, TEXCOORD_3 and COLOR_1. So the
 //! plugin builds each fur primitive's mesh itself from this table (`load.rs`).
 
 use bevy::mesh::{Mesh, MeshVertexAttribute, VertexFormat};
@@ -23,6 +23,13 @@ pub const ATTRIBUTE_COLOUR_UV: MeshVertexAttribute = MeshVertexAttribute::new(
     "FUR_COLOUR_UV",
     0x6675_7262_616b_0013,
     VertexFormat::Float32x2,
+);
+
+/// `COLOR_1`: the skin's vertex colour (its `COLOR_0`, linear rgba) at the base vertex.
+pub const ATTRIBUTE_SKIN_COLOUR: MeshVertexAttribute = MeshVertexAttribute::new(
+    "FUR_SKIN_COLOUR",
+    0x6675_7262_616b_0014,
+    VertexFormat::Float32x4,
 );
 
 /// How a fur attribute reaches Bevy: the Bevy attribute and the shader location, or why the
@@ -50,10 +57,7 @@ pub fn mapping(attribute: Attribute) -> Mapping {
         Attribute::Color0 => Unused(
             "COLOR_0 is the stock viewers' colour; the shader takes the skin material's colour",
         ),
-        Attribute::SkinColour => Unused(
-            "COLOR_1 (the skin's vertex colour) is not multiplied in yet: a COLOR_0-coloured \
-             skin's fur takes its material's factor × texture only",
-        ),
+        Attribute::SkinColour => Vertex(ATTRIBUTE_SKIN_COLOUR, 9),
     }
 }
 

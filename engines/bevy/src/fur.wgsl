@@ -95,6 +95,10 @@ struct FurVertex {
     // TEXCOORD_3: the skin's UV for its base colour texture.
     @location(8) colour_uv: vec2<f32>,
 #endif
+#ifdef FUR_SKIN_COLOUR
+    // COLOR_1: the skin's vertex colour (its COLOR_0) at the base vertex.
+    @location(9) skin_colour: vec4<f32>,
+#endif
 }
 
 struct FurVertexOutput {
@@ -111,6 +115,8 @@ struct FurVertexOutput {
 #ifdef UNCLIPPED_DEPTH_ORTHO_EMULATION
     @location(9) unclipped_depth: f32,
 #endif
+    // The skin's vertex colour (white without COLOR_1).
+    @location(10) skin_colour: vec3<f32>,
 }
 
 // Outside the clip volume: every vertex of a hidden element goes here (no area, no fragments).
@@ -173,6 +179,11 @@ fn vertex(v: FurVertex) -> FurVertexOutput {
     out.colour_uv = v.colour_uv;
 #else
     out.colour_uv = vec2<f32>(0.0);
+#endif
+#ifdef FUR_SKIN_COLOUR
+    out.skin_colour = v.skin_colour.rgb;
+#else
+    out.skin_colour = vec3<f32>(1.0);
 #endif
     return out;
 }
@@ -277,10 +288,11 @@ fn fragment(in: FurVertexOutput, @builtin(front_facing) is_front: bool) -> Fragm
     pbr_input.world_normal = n;
 
     let p = fur.params;
-    // The strand's colour is its skin's base colour at the root (FORMAT.md "Colour").
+    // The strand's colour is its skin's base colour at the root (FORMAT.md "Colour"):
+    // factor x vertex colour (COLOR_1) x texture, as the viewer's fur.wgsl.
     var colour = p.base_colour;
     if (fur.fur_uses_material != 0u) {
-        colour = fur.colour_factor.rgb * colour_texel.rgb;
+        colour = fur.colour_factor.rgb * in.skin_colour * colour_texel.rgb;
     }
     // Root shadow on the albedo; the strand specular's weight is taken from the diffuse.
     let base = root_shadow(colour * c.tint, p.shadow_colour, c.layer, p.shadow_range);

@@ -37,7 +37,7 @@ use bevy::render::render_resource::TextureFormat;
 use bevy::shader::Shader;
 use furbake_core::{FurExtras, ShaderDefaults};
 
-pub use load::{FurPrimitive, FurbakePart};
+pub use load::{FurPrimitive, FurbakeInstance, FurbakePart};
 pub use material::{FurExtension, FurMaterial, FurUniform, SkinExtension, SkinMaterial};
 pub use motion::FurMotion;
 

@@ -1,8 +1,8 @@
 //! Loading a baked file (FORMAT.md version 2) with Bevy's own glTF loader, through its
 //! extension hooks (`GltfExtensionHandler`): the skins, materials, textures, skins and
 //! animations load as Bevy loads any glTF; only each fur primitive's mesh is built here, from
-//! the attribute table (`attributes.rs`), because Bevy's loader drops TEXCOORD_2 and
-//! TEXCOORD_3. Every primitive of a furbake mesh is tagged with its place in the file, so the
+//! the attribute table (`attributes.rs`), because Bevy's loader drops TEXCOORD_2,
+//! TEXCOORD_3 and COLOR_1. Every primitive of a furbake mesh is tagged with its place in the file, so the
 //! plugin can find each fur's skin (its colour) in the spawned scene.
 
 use bevy::asset::{LoadContext, RenderAssetUsages};
@@ -13,7 +13,10 @@ use bevy::mesh::{Indices, Mesh, MeshVertexAttribute, PrimitiveTopology, VertexAt
 use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
 use bevy::tasks::ConditionalSendFuture;
-use furbake_core::format::{Attribute, FurPrimitive as FurRecord, Primitives};
+use furbake_core::format::{
+    Attribute, FurPrimitive as FurRecord, Primitives, EXT_MESH_GPU_INSTANCING,
+};
+use furbake_core::inspect::node_instances;
 use furbake_core::inspect::read::{index_list, mesh_extras, read_float_attr, read_joints};
 use furbake_core::load::buffers::Buffers;
 use furbake_core::FurExtras;
@@ -75,6 +78,10 @@ pub struct FurGltfExtension {
     pub default_rotate_meshes: bool,
     rotate_meshes: bool,
     usages: RenderAssetUsages,
+    /// Each `EXT_mesh_gpu_instancing` node's instance transforms (node index to its list, or
+    /// why it cannot be read), read from the buffers with the first primitive: Bevy's loader
+    /// ignores the extension, so [`FurGltfExtension::on_gltf_node`] places the copies.
+    instances: Option<HashMap<usize, Result<Vec<Mat4>, String>>>,
 }
 
 impl FurGltfExtension {
@@ -83,8 +90,36 @@ impl FurGltfExtension {
             default_rotate_meshes,
             rotate_meshes: default_rotate_meshes,
             usages: RenderAssetUsages::default(),
+            instances: None,
         }
     }
+}
+
+/// Every instanced node's transforms, from the document and its buffers.
+fn read_instances(
+    gltf: &gltf_types::Gltf,
+    buffers: &Buffers<'_>,
+) -> HashMap<usize, Result<Vec<Mat4>, String>> {
+    gltf.nodes()
+        .filter_map(|node| {
+            let list = match node_instances(gltf, &node, buffers) {
+                Ok(None) => return None,
+                Ok(Some(list)) => Ok(list.iter().map(Mat4::from_cols_array_2d).collect()),
+                Err(e) => Err(e),
+            };
+            Some((node.index(), list))
+        })
+        .collect()
+}
+
+/// An instance of an `EXT_mesh_gpu_instancing` node: the entity that holds one copy of the
+/// node's mesh primitives, placed by the instance's transform in the node's space. A scene
+/// component, so reflected.
+#[derive(Component, Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[reflect(Component)]
+pub struct FurbakeInstance {
+    pub node: usize,
+    pub instance: usize,
 }
 
 impl GltfExtensionHandler for FurGltfExtension {
@@ -108,7 +143,7 @@ impl GltfExtensionHandler for FurGltfExtension {
     fn on_gltf_primitive(
         &mut self,
         load_context: &mut LoadContext<'_>,
-        _gltf_document: &gltf_types::Gltf,
+        gltf_document: &gltf_types::Gltf,
         gltf_mesh: &gltf_types::Mesh,
         gltf_primitive: &gltf_types::Primitive,
         buffer_data: &[Vec<u8>],
@@ -117,6 +152,12 @@ impl GltfExtensionHandler for FurGltfExtension {
         _gltf_mesh_on_non_skinned_nodes: bool,
         user_mesh: &mut Option<Mesh>,
     ) -> impl ConditionalSendFuture<Output = ()> {
+        if self.instances.is_none() {
+            self.instances = Some(read_instances(
+                gltf_document,
+                &Buffers::borrowed(buffer_data),
+            ));
+        }
         let label = format!(
             "{}: mesh {} primitive {}",
             load_context.path(),
@@ -159,6 +200,86 @@ impl GltfExtensionHandler for FurGltfExtension {
                 primitive: primitive.index(),
             });
         }
+    }
+
+    /// An `EXT_mesh_gpu_instancing` node: its mesh primitives (children with a `Mesh3d`,
+    /// spawned by now) go under one child per instance, placed by the instance's transform,
+    /// so the node shows every copy (skins and fur alike) as the file does. A skinned node is
+    /// placed by its joints, not its transform: drawn once, said.
+    fn on_gltf_node(
+        &mut self,
+        load_context: &mut LoadContext<'_>,
+        gltf_node: &gltf_types::Node,
+        entity: &mut EntityWorldMut,
+    ) {
+        let Some(list) = self
+            .instances
+            .as_ref()
+            .and_then(|m| m.get(&gltf_node.index()))
+        else {
+            return;
+        };
+        let label = format!(
+            "{}: node {} {EXT_MESH_GPU_INSTANCING}",
+            load_context.path(),
+            gltf_node.index()
+        );
+        let list = match list {
+            Ok(l) => l.clone(),
+            Err(e) => {
+                error!("furbake: {label}: {e}; the mesh is drawn once, at the node");
+                return;
+            }
+        };
+        if gltf_node.skin().is_some() {
+            warn!(
+                "furbake: {label}: the node is skinned (its joints place the mesh): drawn \
+                 once, not at its {} instances",
+                list.len()
+            );
+            return;
+        }
+        if list.iter().any(|m| m.determinant() < 0.0) {
+            warn!(
+                "furbake: {label}: an instance mirrors the mesh; Bevy culls its faces as the \
+                 node's, so its back faces may show"
+            );
+        }
+        let node = entity.id();
+        entity.world_scope(|world| {
+            let parts: Vec<Entity> = world
+                .get::<Children>(node)
+                .into_iter()
+                .flat_map(|c| c.iter())
+                .filter(|&e| world.get::<Mesh3d>(e).is_some())
+                .collect();
+            for (i, m) in list.iter().enumerate() {
+                let holder = world
+                    .spawn((
+                        Transform::from_matrix(*m),
+                        Visibility::default(),
+                        Name::new(format!(
+                            "{} instance {i}",
+                            gltf_node.name().unwrap_or("node")
+                        )),
+                        FurbakeInstance {
+                            node: gltf_node.index(),
+                            instance: i,
+                        },
+                        ChildOf(node),
+                    ))
+                    .id();
+                for &part in &parts {
+                    // The first instance takes the loader's own entities; the others clones.
+                    let placed = if i == 0 {
+                        part
+                    } else {
+                        world.entity_mut(part).clone_and_spawn()
+                    };
+                    world.entity_mut(placed).insert(ChildOf(holder));
+                }
+            }
+        });
     }
 }
 
@@ -209,7 +330,7 @@ pub fn fur_mesh(
                         VertexAttributeValues::Float32x3(v)
                     })
             }
-            Attribute::Fur | Attribute::Weights0 => {
+            Attribute::Fur | Attribute::Weights0 | Attribute::SkinColour => {
                 read_float_attr::<4>(primitive, semantic, buffers)
                     .map_err(|e| format!("{name}: {e}"))?
                     .map(|(mut v, _)| {

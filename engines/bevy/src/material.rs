@@ -193,6 +193,9 @@ impl MaterialExtension for FurExtension {
             if attribute == Attribute::ColourUv && layout.0.contains(a) {
                 defs.push("FUR_COLOUR_UV");
             }
+            if attribute == Attribute::SkinColour && layout.0.contains(a) {
+                defs.push("FUR_SKIN_COLOUR");
+            }
         }
         descriptor.vertex.buffers = vec![layout.0.get_layout(&attributes)?];
         for def in defs {
@@ -220,7 +223,13 @@ pub fn fur_material(
     colour: Option<Handle<Image>>,
 ) -> FurMaterial {
     base.alpha_mode = AlphaMode::Blend;
-    base.cull_mode = Some(bevy::render::render_resource::Face::Back);
+    // Outer faces only; a mirrored node's copy (Bevy's loader gives it front culling, as its
+    // triangles wind the other way) keeps its inversion.
+    use bevy::render::render_resource::Face;
+    base.cull_mode = Some(match base.cull_mode {
+        Some(Face::Front) => Face::Front,
+        _ => Face::Back,
+    });
     base.double_sided = false;
     // The noise is bound as data; Bevy's PBR must not sample it as a colour.
     base.base_color_texture = None;

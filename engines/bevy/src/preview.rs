@@ -4,6 +4,7 @@
 
 use bevy::camera::{Exposure, PerspectiveProjection, Projection};
 use bevy::core_pipeline::tonemapping::Tonemapping;
+use bevy::mesh::skinning::{SkinnedMesh, SkinnedMeshInverseBindposes};
 use bevy::prelude::*;
 
 /// Unit direction for azimuth / elevation in degrees (azimuth 0 looks from +Z, 90 from +X;
@@ -132,27 +133,64 @@ pub fn clear_colour() -> ClearColor {
     ))
 }
 
+/// A skinned mesh's skinning matrices in the pose shown (joint world × inverse bind, per
+/// joint, as Bevy's `skin_model` blends them); `None` until its joints and bind poses are in.
+pub fn skin_matrices(
+    skin: &SkinnedMesh,
+    joints: &Query<&GlobalTransform>,
+    bindposes: &Assets<SkinnedMeshInverseBindposes>,
+) -> Option<Vec<Mat4>> {
+    let inverse = bindposes.get(&skin.inverse_bindposes)?;
+    skin.joints
+        .iter()
+        .zip(inverse.iter())
+        .map(|(j, ib)| joints.get(*j).ok().map(|g| g.to_matrix() * *ib))
+        .collect()
+}
+
 /// Bounds of the fur, in world space, as the viewer frames a file (its positions'
-/// axis-aligned box): (centre, half diagonal). A skinned mesh's positions are drawn through
-/// its joints, not its entity's transform, so they count as they are (the bind pose).
+/// axis-aligned box, a skinned file in the pose shown): (centre, half diagonal). Each mesh
+/// comes with its entity's transform and, when skinned, its [`skin_matrices`]: a skinned
+/// mesh's positions are drawn through its joints, not its entity's transform (without the
+/// matrices, they count as they are: the bind pose).
 pub fn fur_bounds<'a>(
-    meshes: impl Iterator<Item = (&'a Mesh, &'a GlobalTransform)>,
+    meshes: impl Iterator<Item = (&'a Mesh, &'a GlobalTransform, Option<Vec<Mat4>>)>,
 ) -> Option<(Vec3, f32)> {
+    use bevy::mesh::VertexAttributeValues as V;
     let mut lo = Vec3::splat(f32::MAX);
     let mut hi = Vec3::splat(f32::MIN);
     let mut any = false;
-    for (mesh, transform) in meshes {
-        let Some(bevy::mesh::VertexAttributeValues::Float32x3(positions)) =
-            mesh.attribute(Mesh::ATTRIBUTE_POSITION)
-        else {
+    for (mesh, transform, skin) in meshes {
+        let Some(V::Float32x3(positions)) = mesh.attribute(Mesh::ATTRIBUTE_POSITION) else {
             continue;
         };
-        let skinned = mesh.attribute(Mesh::ATTRIBUTE_JOINT_INDEX).is_some();
-        for p in positions {
-            let p = if skinned {
-                Vec3::from(*p)
-            } else {
-                transform.transform_point(Vec3::from(*p))
+        let joints = match mesh.attribute(Mesh::ATTRIBUTE_JOINT_INDEX) {
+            Some(V::Uint16x4(j)) => Some(j),
+            _ => None,
+        };
+        let weights = match mesh.attribute(Mesh::ATTRIBUTE_JOINT_WEIGHT) {
+            Some(V::Float32x4(w)) => Some(w),
+            _ => None,
+        };
+        for (i, p) in positions.iter().enumerate() {
+            let p = Vec3::from(*p);
+            let p = match (joints, weights, &skin) {
+                (Some(j), Some(w), Some(skin)) => {
+                    // The viewer's posed_bounds: the weighted blend of the joint matrices.
+                    let mut m = Mat4::ZERO;
+                    for k in 0..4 {
+                        if let Some(s) = skin.get(j[i][k] as usize) {
+                            m += *s * w[i][k];
+                        }
+                    }
+                    if m == Mat4::ZERO {
+                        p
+                    } else {
+                        m.transform_point3(p)
+                    }
+                }
+                (Some(_), ..) => p,
+                _ => transform.transform_point(p),
             };
             lo = lo.min(p);
             hi = hi.max(p);

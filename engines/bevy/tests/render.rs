@@ -568,3 +568,205 @@ fn screenshot_refuses_bad_input_clearly() {
     assert!(e.contains(".png"), "{e}");
     assert!(!Path::new(png).exists(), "nothing written on bad input");
 }
+
+/// The core's generated scene (`demo::placements_scene`: mesh `shared` on two nodes, the
+/// second mirrored; mesh `instanced` on one node with three `EXT_mesh_gpu_instancing`
+/// instances), baked: Bevy shows each of the five spheres with its fur, as the viewer does
+/// (crates/furbake-viewer/tests/placements.rs). Bevy's own loader ignores the extension and
+/// would draw the instanced mesh once, at its node (the middle of the lower row).
+#[test]
+fn every_node_and_instance_is_drawn_with_its_fur() {
+    use furbake_core::demo::{placements_scene, PLACED_CENTRES, PLACED_RADIUS};
+    let dir = out_dir("placements");
+    let input = dir.join("placements.glb");
+    std::fs::write(&input, placements_scene()).unwrap();
+    let glb = dir.join("placements_fur.glb");
+    let o = Command::new(furbake_bin())
+        .arg("bake")
+        .arg(&input)
+        .arg("-o")
+        .arg(&glb)
+        .args(["--length-rel", "0.05", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // From +Z at a fixed distance, aimed at the scene's centre (the origin: the spheres lie
+    // symmetric about it), no gravity: each sphere's fur rings it evenly.
+    let distance = 8.0f32;
+    let args = [
+        "--camera",
+        &format!("0,0,{distance}"),
+        "--set",
+        "gravity_force=0",
+    ];
+    let report = dir.join("report.json");
+    let _ = std::fs::remove_file(&report);
+    let with_report = [&args[..], &["--report", report.to_str().unwrap()]].concat();
+    let Some(b) = bevy(&glb, &dir.join("bevy.png"), &with_report) else {
+        return;
+    };
+    let v = viewer(&glb, &dir.join("viewer.png"), &args).unwrap();
+    let (w, h) = (b.width() as f32, b.height() as f32);
+    // The preview's camera (the viewer's convention): world point to pixel.
+    let fov = furbake_bevy::preview::Orbit::framing(Default::default(), 1.0)
+        .fov_y_deg
+        .to_radians();
+    let focal = h * 0.5 / (fov * 0.5).tan();
+    let px_per_unit = focal / distance;
+    let to_px = |c: [f32; 3]| {
+        let s = focal / (distance - c[2]);
+        (w * 0.5 + c[0] * s, h * 0.5 - c[1] * s)
+    };
+    let fur_length = fur_length(&glb) as f32;
+    // Per sphere: the share of object pixels inside half its radius (its skin), and within
+    // the ring from 1.1 radii to the fur's mid-length (only fur reaches there).
+    let shares = |img: &RgbaImage| -> Vec<(f64, f64)> {
+        let m = mask(img);
+        PLACED_CENTRES
+            .iter()
+            .map(|&c| {
+                let (cx, cy) = to_px(c);
+                let (mut core, mut core_in, mut ring, mut ring_in) = (0, 0, 0, 0);
+                for (i, &inside) in m.iter().enumerate() {
+                    let (x, y) = ((i % w as usize) as f32 + 0.5, (i / w as usize) as f32 + 0.5);
+                    let d = ((x - cx).powi(2) + (y - cy).powi(2)).sqrt() / px_per_unit;
+                    if d < 0.5 * PLACED_RADIUS {
+                        core += 1;
+                        core_in += inside as usize;
+                    } else if d > 1.1 * PLACED_RADIUS && d < PLACED_RADIUS + 0.5 * fur_length {
+                        ring += 1;
+                        ring_in += inside as usize;
+                    }
+                }
+                assert!(core > 20 && ring > 20, "{c:?}: too few pixels to judge");
+                (core_in as f64 / core as f64, ring_in as f64 / ring as f64)
+            })
+            .collect()
+    };
+    let (bs, vs) = (shares(&b), shares(&v));
+    eprintln!(
+        "(skin, fur ring) coverage at each placement: Bevy {bs:.2?}, viewer {vs:.2?} \
+         (fur length {fur_length:.3}, {px_per_unit:.1} px per unit)"
+    );
+    for ((c, (skin, fur)), (_, v_fur)) in PLACED_CENTRES.iter().zip(&bs).zip(&vs) {
+        assert!(
+            *skin > 0.95,
+            "{c:?}: no sphere drawn: skin coverage {skin:.2}"
+        );
+        assert!(
+            *fur > 0.15 && *fur > 0.5 * v_fur,
+            "{c:?}: no fur drawn: {fur:.2} of the ring covered (the viewer: {v_fur:.2})"
+        );
+    }
+    // And one fur entity per placement (two nodes of `shared`, three instances).
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let furs = r["fur_primitives"].as_array().unwrap();
+    assert_eq!(furs.len(), PLACED_CENTRES.len(), "{r}");
+    let silhouettes = iou(&mask(&b), &mask(&v));
+    eprintln!("placements: silhouette IoU with the viewer {silhouettes:.3}");
+    assert!(
+        silhouettes >= 0.9,
+        "silhouettes differ from the viewer's: IoU {silhouettes:.3}"
+    );
+}
+
+/// A white-material sphere coloured by `COLOR_0` (green above the equator, blue below), as a
+/// GLB: its fur carries the colour as `COLOR_1` (FORMAT.md), which the fur shader multiplies
+/// into the fur colour as the viewer's does.
+fn vertex_coloured_sphere() -> Vec<u8> {
+    let ball = furbake_core::demo::sphere(1.0, 48, 24);
+    let n = ball.positions.len();
+    let floats = |v: Vec<f32>| -> Vec<u8> { v.iter().flat_map(|x| x.to_le_bytes()).collect() };
+    let colours: Vec<f32> = ball
+        .positions
+        .iter()
+        .flat_map(|p| {
+            if p.y >= 0.0 {
+                [0.1, 0.6, 0.1]
+            } else {
+                [0.1, 0.2, 0.7]
+            }
+        })
+        .collect();
+    let arrays = [
+        floats(ball.positions.iter().flat_map(|p| p.to_array()).collect()),
+        floats(
+            ball.normals
+                .as_ref()
+                .unwrap()
+                .iter()
+                .flat_map(|p| p.to_array())
+                .collect(),
+        ),
+        floats(colours),
+        ball.indices.iter().flat_map(|i| i.to_le_bytes()).collect(),
+    ];
+    let mut bin = Vec::new();
+    let mut views = Vec::new();
+    for a in &arrays {
+        views
+            .push(serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": a.len()}));
+        bin.extend_from_slice(a);
+    }
+    let vec3 = |view: usize| serde_json::json!({"bufferView": view, "componentType": 5126, "count": n, "type": "VEC3"});
+    let mut positions = vec3(0);
+    positions["min"] = serde_json::json!([-1.0, -1.0, -1.0]);
+    positions["max"] = serde_json::json!([1.0, 1.0, 1.0]);
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "COLOR_0": 2},
+            "indices": 3, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0]}}],
+        "buffers": [{"byteLength": bin.len()}],
+        "bufferViews": views,
+        "accessors": [positions, vec3(1), vec3(2),
+            {"bufferView": 3, "componentType": 5125, "count": ball.indices.len(), "type": "SCALAR"}],
+    });
+    furbake_core::format::glb_container(&serde_json::to_vec(&json).unwrap(), bin)
+}
+
+#[test]
+fn a_vertex_coloured_skin_grows_fur_of_its_colours_as_in_the_viewer() {
+    let dir = out_dir("vertex_colour");
+    let input = dir.join("sphere.glb");
+    std::fs::write(&input, vertex_coloured_sphere()).unwrap();
+    let glb = dir.join("sphere_fur.glb");
+    let o = Command::new(furbake_bin())
+        .arg("bake")
+        .arg(&input)
+        .arg("-o")
+        .arg(&glb)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let Some((b, _, a)) = compare("vertex_colour", &glb, &["--camera", "30,0"]) else {
+        return;
+    };
+    // Above the middle row the fur is green, below it blue (white fur, which a shader that
+    // ignores COLOR_1 draws on a white material, is neither).
+    let m = mask(&b);
+    let w = b.width() as usize;
+    let half = |top: bool| {
+        let rows: Vec<bool> = m
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| x && ((i / w) < b.height() as usize / 2) == top)
+            .collect();
+        mean_colour(&b, &rows)
+    };
+    let (above, below) = (half(true), half(false));
+    eprintln!("vertex colours: mean above {above:.0?}, below {below:.0?}");
+    assert!(
+        above[1] > above[0] + 20.0 && above[1] > above[2] + 20.0,
+        "the upper fur is not green: {above:.0?}"
+    );
+    assert!(
+        below[2] > below[0] + 20.0 && below[2] > below[1] + 10.0,
+        "the lower fur is not blue: {below:.0?}"
+    );
+    a.assert_agrees("vertex colours");
+}
