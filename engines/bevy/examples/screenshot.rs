@@ -230,6 +230,9 @@ struct Progress {
     scene: Option<Entity>,
     animated: bool,
     framed: bool,
+    /// Frames since the animation was set to --time: the joints' transforms reach the pose
+    /// (animation, then transform propagation) a frame or two later.
+    posed_frames: u32,
     settled_frames: u32,
     requested: bool,
     frames: u32,
@@ -377,6 +380,10 @@ fn drive(
                 });
             }
         }
+        return;
+    }
+    if !progress.framed && progress.posed_frames < 3 {
+        progress.posed_frames += 1;
         return;
     }
     if !progress.framed {
