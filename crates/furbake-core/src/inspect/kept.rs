@@ -29,11 +29,10 @@ fn side(path: &Path) -> Result<Side> {
         message,
     };
     let json = carry::json_of(&bytes).map_err(bad)?;
-    let (_, mut buffers) = crate::load::read_document(path)?;
+    let (gltf, buffers) = crate::load::read_document(path)?;
     let plain = if plain::needed(&json) {
-        // The same twin the reader made, made again to have its JSON.
-        buffers.truncate(list(&json, "buffers").len());
-        plain::twin(&json, &mut buffers, crate::format::GLB_MAX_BYTES).map_err(bad)?
+        // The twin the reader made: its document's JSON (accessors and views decoded).
+        serde_json::to_value(gltf.document.as_json()).map_err(|e| bad(e.to_string()))?
     } else {
         json.clone()
     };
