@@ -380,72 +380,58 @@ pub const NOISE_DEFAULT_MAX_SIZE: u32 = 1024;
 /// Default noise features (strands) across the texture (`--noise-frequency`).
 pub const DEFAULT_NOISE_FREQUENCY: f32 = 128.0;
 
-/// The noise kinds: `extras.furbake.noise_kind` holds [`NoiseKind::name`]. Adding one means
-/// `noise/<kind>.rs`, its entry in `technique.rs` and one WGSL branch (ARCHITECTURE.md).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum NoiseKind {
-    /// The technique's per-texel noise map: RGBA = n.
-    #[default]
-    Classic,
-    /// Cellular, round tapering strands: RGB = strand height h, A = h * (1 - dist).
-    Strands,
-}
-
-impl NoiseKind {
-    pub const ALL: [NoiseKind; 2] = [NoiseKind::Classic, NoiseKind::Strands];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            NoiseKind::Classic => "classic",
-            NoiseKind::Strands => "strands",
-        }
-    }
-    pub fn from_name(name: &str) -> Option<Self> {
-        NoiseKind::ALL.into_iter().find(|k| k.name() == name)
-    }
-    /// Every name, for help texts and argument parsers.
-    pub fn names() -> [&'static str; 2] {
-        NoiseKind::ALL.map(NoiseKind::name)
-    }
-}
+/// The noise kinds: `extras.furbake.noise_kind` holds [`NoiseKind::name`] (the enum is the
+/// technique crate's, which shades each kind).
+pub use furbake_technique::NoiseKind;
 
 // ---- Extras ----
 
 /// Every runtime parameter of the technique, under its uniform name (FORMAT.md,
-/// `shader_defaults`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ShaderDefaults {
-    pub density: f32,
-    pub gravity_force: f32,
-    pub movement_scale: f32,
-    pub movement_flip: [f32; 3],
-    pub sss_distortion: f32,
-    pub sss_intensity: f32,
-    pub shadow_colour: [f32; 3],
-    pub shadow_range: f32,
-    pub base_colour: [f32; 3],
-    pub specular_strength: f32,
-    pub specular_shift: f32,
-    pub roughness: f32,
-}
+/// `shader_defaults`): the technique crate's struct, whose names, types and defaults are its
+/// one table (`furbake_technique::params::PARAMS`). Read and written through that table
+/// ([`shader_defaults_serde`]).
+pub use furbake_technique::ShaderDefaults;
 
-impl Default for ShaderDefaults {
-    fn default() -> Self {
-        ShaderDefaults {
-            density: 1.0,
-            gravity_force: 0.0,
-            movement_scale: 0.0,
-            movement_flip: [1.0, 1.0, 1.0],
-            sss_distortion: 0.5,
-            sss_intensity: 0.6,
-            shadow_colour: [0.13, 0.13, 0.13],
-            shadow_range: 1.0,
-            base_colour: [0.8, 0.5, 0.3],
-            specular_strength: 0.3,
-            specular_shift: 0.1,
-            roughness: 0.6,
+/// `shader_defaults` as JSON through the technique's table: one key per row, in the table's
+/// order; every key is required on reading, unknown keys are ignored.
+pub mod shader_defaults_serde {
+    use furbake_technique::params::{ParamValue, PARAMS};
+    use serde::de::Error as _;
+    use serde::ser::SerializeMap;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    use super::ShaderDefaults;
+
+    pub fn serialize<S: Serializer>(d: &ShaderDefaults, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(PARAMS.len()))?;
+        for p in &PARAMS {
+            match d.get(p.name).expect("every row names a field") {
+                ParamValue::Scalar(x) => map.serialize_entry(p.name, &x)?,
+                ParamValue::Vec3(v) => map.serialize_entry(p.name, &v)?,
+            }
         }
+        map.end()
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(de: D) -> Result<ShaderDefaults, D::Error> {
+        let map = serde_json::Map::<String, serde_json::Value>::deserialize(de)?;
+        let mut d = ShaderDefaults::default();
+        for p in &PARAMS {
+            let v = map
+                .get(p.name)
+                .ok_or_else(|| D::Error::missing_field(p.name))?;
+            let value = if p.ty.is_vec3() {
+                ParamValue::Vec3(<[f32; 3]>::deserialize(v).map_err(|e| {
+                    D::Error::custom(format!("shader_defaults.{}: {e}", p.name))
+                })?)
+            } else {
+                ParamValue::Scalar(f32::deserialize(v).map_err(|e| {
+                    D::Error::custom(format!("shader_defaults.{}: {e}", p.name))
+                })?)
+            };
+            d.set(p.name, value).map_err(D::Error::custom)?;
+        }
+        Ok(d)
     }
 }
 
@@ -478,6 +464,7 @@ pub struct FurExtras {
     #[serde(default)]
     pub vertex_count: u32,
     pub source: String,
+    #[serde(with = "shader_defaults_serde")]
     pub shader_defaults: ShaderDefaults,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fins: Option<FinInfo>,
@@ -581,9 +568,61 @@ mod tests {
         }
     }
 
+    /// FORMAT.md, the contract this module mirrors.
+    fn format_md() -> String {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../FORMAT.md");
+        std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"))
+    }
+
+    #[test]
+    fn shader_defaults_rows_match_the_technique_table() {
+        use furbake_technique::params::{ParamValue, PARAMS};
+        let format_md = format_md();
+        for p in &PARAMS {
+            let default = match (p.per_length, p.default) {
+                (Some(k), _) => format!("`{k:?} * length`"),
+                // The file records the bake's `--density` (the noise's density).
+                _ if p.name == "density" => "`--density`".to_string(),
+                (None, ParamValue::Scalar(x)) => format!("`{x:?}`"),
+                (None, ParamValue::Vec3([x, y, z])) => format!("`[{x}, {y}, {z}]`"),
+            };
+            let row = format!(
+                "| `{}` | {} | {} | {default} |",
+                p.name,
+                p.ty.format_name(),
+                p.meaning
+            );
+            assert!(format_md.contains(&row), "FORMAT.md lacks the row {row}");
+        }
+    }
+
+    #[test]
+    fn shader_defaults_are_written_in_the_table_order_and_read_back() {
+        use furbake_technique::params::PARAMS;
+        let mut d = ShaderDefaults::default();
+        d.gravity_force = 0.25;
+        d.base_colour = [0.1, 0.2, 0.3];
+        let mut buf = Vec::new();
+        shader_defaults_serde::serialize(&d, &mut serde_json::Serializer::new(&mut buf)).unwrap();
+        let json = String::from_utf8(buf).unwrap();
+        let keys: Vec<_> = PARAMS.iter().map(|p| format!("\"{}\":", p.name)).collect();
+        let mut at = 0;
+        for k in &keys {
+            at += json[at..].find(k.as_str()).unwrap_or_else(|| panic!("{k} in order: {json}"));
+        }
+        assert!(json.contains("\"base_colour\":[0.1,0.2,0.3]"), "{json}");
+        let mut de = serde_json::Deserializer::from_str(&json);
+        assert_eq!(shader_defaults_serde::deserialize(&mut de).unwrap(), d);
+        // A missing key is an error naming it, as the derived reader's was.
+        let short = json.replace("\"roughness\":0.6", "\"other\":1");
+        let mut de = serde_json::Deserializer::from_str(&short);
+        let e = shader_defaults_serde::deserialize(&mut de).unwrap_err();
+        assert!(e.to_string().contains("roughness"), "{e}");
+    }
+
     #[test]
     fn attribute_types_match_format_md() {
-        let format_md = include_str!("../../../FORMAT.md");
+        let format_md = format_md();
         for a in Attribute::REQUIRED
             .iter()
             .filter(|a| **a != Attribute::Color0)
@@ -601,13 +640,9 @@ mod tests {
     }
 
     #[test]
-    fn noise_kind_names_round_trip_and_serialise_as_their_names() {
+    fn noise_kind_names_round_trip() {
         for k in NoiseKind::ALL {
             assert_eq!(NoiseKind::from_name(k.name()), Some(k));
-            assert_eq!(
-                serde_json::to_string(&k).unwrap(),
-                format!("\"{}\"", k.name())
-            );
         }
         assert_eq!(NoiseKind::from_name("perlin"), None);
     }

@@ -5,7 +5,8 @@
 //! fur noise texture) → [`bake`] (the merged shell buffer, then `--quantize`); [`write::write`]
 //! writes the result (glTF/GLB, atomically). [`inspect`] reads a baked file back and checks it
 //! against FORMAT.md, whose names, records and limits live in [`format`]. [`params`] holds what
-//! a bake is asked to do; [`technique`] is the CPU reference of the technique's formulas.
+//! a bake is asked to do; [`technique`] is the CPU reference of the technique's formulas
+//! (`furbake_technique::reference`, the runtime technique's crate, below this one).
 
 pub mod bake;
 pub mod colour_image;
@@ -21,9 +22,11 @@ pub mod pipeline;
 pub mod prepare;
 pub mod rig;
 pub mod segments;
-pub mod technique;
-pub mod wgsl_prelude;
 pub mod write;
+
+/// The technique's CPU reference, from its own crate (the bake uses its alpha fit, slab
+/// opacity and stock-viewer thresholds).
+pub use furbake_technique::reference as technique;
 
 pub use bake::BakedAsset;
 pub use error::{Error, Result};

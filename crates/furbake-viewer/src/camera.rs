@@ -1,12 +1,10 @@
 //! Orbit camera and the directional light, both placed by azimuth / elevation in degrees
 //! (azimuth 0 looks from +Z, 90 from +X; elevation 90 from straight above).
 
+use furbake_technique::scene;
 use glam::{Mat4, Vec3};
 
-pub fn direction_from_angles(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
-    let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
-    Vec3::new(el.cos() * az.sin(), el.sin(), el.cos() * az.cos())
-}
+pub use furbake_technique::scene::direction_from_angles;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OrbitCamera {
@@ -22,11 +20,11 @@ impl OrbitCamera {
     /// A camera that frames a bounding sphere.
     pub fn framing(centre: Vec3, radius: f32) -> Self {
         OrbitCamera {
-            azimuth_deg: 30.0,
-            elevation_deg: 15.0,
-            distance: 2.8 * radius.max(1e-3),
+            azimuth_deg: scene::CAMERA_AZIMUTH_DEG,
+            elevation_deg: scene::CAMERA_ELEVATION_DEG,
+            distance: scene::CAMERA_DISTANCE_RADII * radius.max(1e-3),
             target: centre,
-            fov_y_deg: 40.0,
+            fov_y_deg: scene::CAMERA_FOV_Y_DEG,
         }
     }
 
@@ -50,8 +48,9 @@ impl OrbitCamera {
 
     /// Drag to orbit: degrees per pixel.
     pub fn orbit(&mut self, dx: f32, dy: f32) {
-        self.azimuth_deg -= dx * 0.4;
-        self.elevation_deg = (self.elevation_deg + dy * 0.4).clamp(-89.5, 89.5);
+        self.azimuth_deg -= dx * scene::ORBIT_DEG_PER_PX;
+        self.elevation_deg =
+            (self.elevation_deg + dy * scene::ORBIT_DEG_PER_PX).clamp(-89.5, 89.5);
     }
 
     /// Wheel to zoom: multiplicative.
@@ -71,9 +70,9 @@ pub struct Light {
 impl Default for Light {
     fn default() -> Self {
         Light {
-            azimuth_deg: 40.0,
-            elevation_deg: 35.0,
-            colour: Vec3::new(2.6, 2.5, 2.3),
+            azimuth_deg: scene::SUN_AZIMUTH_DEG,
+            elevation_deg: scene::SUN_ELEVATION_DEG,
+            colour: Vec3::from(scene::SUN_RADIANCE),
         }
     }
 }

@@ -16,7 +16,8 @@ pub mod mesh;
 pub mod motion;
 pub mod options;
 pub mod params;
-pub mod reference;
+/// The CPU reference of every shader function: the technique crate's.
+pub use furbake_technique::reference;
 pub mod render;
 pub mod shader;
 pub mod skeleton;

@@ -3,7 +3,7 @@
 //! The shader turns a velocity into the technique's movement offset
 //! (`m = -velocity * movement_scale * movement_flip`). Feeding it the raw velocity would make
 //! the fur snap with every change of motion; instead the velocity the shader sees follows the
-//! object's velocity through a spring-damper, so the fur overshoots and settles.
+//! object's velocity through the technique's spring-damper, so the fur overshoots and settles.
 
 use glam::Vec3;
 
@@ -42,7 +42,7 @@ pub fn object_state(mode: MotionMode, t: f32, scale: f32) -> (Vec3, Vec3) {
         MotionMode::None => (Vec3::ZERO, Vec3::ZERO),
         MotionMode::Demo => {
             // The integral of demo_velocity from 0: -(1/pi) cos(pi t / 2) + 1/pi per axis.
-            let v = furbake_core::technique::demo_velocity(t) * scale;
+            let v = furbake_technique::reference::demo_velocity(t) * scale;
             let s = (1.0 - (0.5 * PI * t).cos()) / PI * scale;
             (Vec3::new(s, s, 0.0), v)
         }
@@ -58,65 +58,9 @@ pub fn object_state(mode: MotionMode, t: f32, scale: f32) -> (Vec3, Vec3) {
     }
 }
 
-/// A damped spring that makes `value` follow a moving target. Each step is a backward-Euler
-/// update, which is unconditionally stable: a long frame converges towards the target instead
-/// of overshooting without bound. Steps are split into sub-steps of at most
-/// [`SpringDamper::MAX_SUBSTEP`] so normal frame rates get accurate dynamics.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SpringDamper {
-    /// Spring stiffness (1/s^2).
-    pub stiffness: f32,
-    /// Damping (1/s).
-    pub damping: f32,
-    pub value: Vec3,
-    pub rate: Vec3,
-}
-
-impl Default for SpringDamper {
-    fn default() -> Self {
-        // 1.5 Hz natural frequency, damping ratio 0.35: a visible overshoot that settles in
-        // about a second.
-        let w = 2.0 * std::f32::consts::PI * 1.5;
-        SpringDamper {
-            stiffness: w * w,
-            damping: 2.0 * 0.35 * w,
-            value: Vec3::ZERO,
-            rate: Vec3::ZERO,
-        }
-    }
-}
-
-impl SpringDamper {
-    pub const MAX_SUBSTEP: f32 = 1.0 / 240.0;
-    /// Beyond this many sub-steps the remainder is taken as one (still stable) implicit step,
-    /// so a huge frame time costs bounded work.
-    pub const MAX_SUBSTEPS: u32 = 480;
-
-    fn implicit_step(&mut self, target: Vec3, h: f32) {
-        // Backward Euler on x'' = k (target - x) - c x':
-        // v1 (1 + h c + h^2 k) = v0 + h k (target - x0); x1 = x0 + h v1.
-        let k = self.stiffness;
-        let c = self.damping;
-        self.rate = (self.rate + h * k * (target - self.value)) / (1.0 + h * c + h * h * k);
-        self.value += h * self.rate;
-    }
-
-    /// Advances by `dt` seconds towards `target`. Non-finite or negative `dt` is ignored.
-    pub fn step(&mut self, target: Vec3, dt: f32) {
-        if !(dt.is_finite() && dt > 0.0 && target.is_finite()) {
-            return;
-        }
-        let n = ((dt / Self::MAX_SUBSTEP).ceil() as u32).clamp(1, Self::MAX_SUBSTEPS);
-        let h = (dt / n as f32).min(Self::MAX_SUBSTEP);
-        for _ in 0..n {
-            self.implicit_step(target, h);
-        }
-        let rest = dt - h * n as f32;
-        if rest > 0.0 {
-            self.implicit_step(target, rest);
-        }
-    }
-}
+/// The spring-damper the fur's velocity follows: the technique crate's, shared with the Bevy
+/// plugin.
+pub use furbake_technique::spring::SpringDamper;
 
 /// The motion the renderer needs each frame: where the object is and the lagged velocity.
 #[derive(Debug, Clone)]
@@ -189,36 +133,6 @@ impl MotionState {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn spring_converges_and_survives_a_ten_second_frame() {
-        let target = Vec3::new(1.0, -2.0, 0.5);
-        for dt in [1e-4, 1.0 / 60.0, 0.5, 10.0, 1e6] {
-            let mut s = SpringDamper::default();
-            let mut t = 0.0;
-            while t < 20.0 {
-                s.step(target, dt);
-                t += dt;
-                assert!(
-                    s.value.is_finite() && s.value.length() < 10.0,
-                    "dt {dt}: {}",
-                    s.value
-                );
-            }
-            assert!((s.value - target).length() < 1e-2, "dt {dt}: {}", s.value);
-        }
-    }
-
-    #[test]
-    fn spring_overshoots_at_normal_frame_rate() {
-        let mut s = SpringDamper::default();
-        let mut peak: f32 = 0.0;
-        for _ in 0..120 {
-            s.step(Vec3::X, 1.0 / 60.0);
-            peak = peak.max(s.value.x);
-        }
-        assert!(peak > 1.05, "underdamped spring overshoots: {peak}");
-    }
 
     #[test]
     fn demo_path_position_is_the_integral_of_the_velocity() {

@@ -55,7 +55,7 @@ pub struct ViewOptions {
 
 impl ViewOptions {
     pub const DEFAULT_SIZE: (u32, u32) = (1024, 768);
-    pub const DEFAULT_FIN_POWER: f32 = 4.0;
+    pub const DEFAULT_FIN_POWER: f32 = furbake_technique::constants::DEFAULT_FIN_POWER;
 
     /// `furbake view FILE` with every other option at its default.
     pub fn new(file: impl Into<PathBuf>) -> ViewOptions {

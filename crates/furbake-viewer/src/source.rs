@@ -94,7 +94,12 @@ pub fn params_from_extras(x: &FurExtras) -> BakeParams {
         noise_kind: NoiseKind::from_name(&x.noise_kind).unwrap_or(NoiseKind::Classic),
         noise_size: Some(x.noise_size),
         noise_frequency: x.noise_frequency,
-        shader: x.shader_defaults.clone(),
+        shader: x.shader_defaults,
+        // The file's own gravity and movement, not the length-scaled defaults: a re-bake keeps
+        // what the file records, a custom `--gravity` included.
+        gravity_force: Some(x.shader_defaults.gravity_force),
+        movement_scale: Some(x.shader_defaults.movement_scale),
+        fur_colour: x.fur_colour_override.then_some(x.shader_defaults.base_colour),
         source: x.source.clone(),
         ..BakeParams::default()
     }
@@ -109,4 +114,46 @@ pub fn reload(opened: &Path, current: &ViewMesh) -> Result<ViewMesh> {
         return bake_source(src, &params_from_extras(&current.extras));
     }
     load_source(opened)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_re_bake_keeps_the_files_gravity_movement_and_colour() {
+        let mut x = FurExtras {
+            format_version: furbake_core::FORMAT_VERSION,
+            primitives: Default::default(),
+            shells: 8,
+            reference_shells: 32,
+            length: 0.2,
+            shell_spacing: 0.025,
+            noise_kind: "classic".into(),
+            noise_size: 64,
+            noise_frequency: 8.0,
+            noise_density: 1.5,
+            seed: 3,
+            base_vertex_count: 0,
+            vertex_count: 0,
+            source: "demo:sphere".into(),
+            shader_defaults: Default::default(),
+            fins: None,
+            lods: Vec::new(),
+            fur_base_triangles: None,
+            strand_width: None,
+            fur_colour_override: false,
+        };
+        x.shader_defaults.density = 1.5;
+        x.shader_defaults.gravity_force = 0.123;
+        x.shader_defaults.movement_scale = -0.5;
+        x.shader_defaults.base_colour = [0.1, 0.2, 0.3];
+        x.fur_colour_override = true;
+        let p = params_from_extras(&x);
+        let again = furbake_core::bake::shader_defaults(x.length, &p);
+        assert_eq!(again.gravity_force, 0.123, "not 0.3 x length");
+        assert_eq!(again.movement_scale, -0.5);
+        assert_eq!(again.base_colour, [0.1, 0.2, 0.3]);
+        assert_eq!(again, x.shader_defaults);
+    }
 }

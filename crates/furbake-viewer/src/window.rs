@@ -33,7 +33,8 @@ use crate::headless::frame_motion;
 use crate::mesh::ViewMesh;
 use crate::motion::{MotionMode, MotionState};
 use crate::options::ViewOptions;
-use crate::params::{ParamValue, PARAM_NAMES};
+use crate::params::ParamValue;
+use furbake_technique::params::PARAMS;
 use crate::render::{
     AuxTargets, BlendMode, FinMode, FurDraw, GpuMesh, JointGpu, Renderer, ViewSettings,
 };
@@ -74,23 +75,17 @@ struct App {
     error: Option<ViewerError>,
 }
 
-const SCALARS: [&str; 9] = [
-    "density",
-    "gravity_force",
-    "movement_scale",
-    "sss_distortion",
-    "sss_intensity",
-    "shadow_range",
-    "specular_strength",
-    "specular_shift",
-    "roughness",
-];
+/// The parameters the keys nudge: every scalar of the technique's table, in its order.
+fn scalars() -> Vec<&'static str> {
+    PARAMS
+        .iter()
+        .filter(|p| !p.ty.is_vec3())
+        .map(|p| p.name)
+        .collect()
+}
 
 /// Opens the window and runs until it is closed (or `--quit-after` elapses).
 pub fn run_window(opts: &ViewOptions, mesh: ViewMesh) -> Result<()> {
-    debug_assert!(SCALARS
-        .iter()
-        .all(|s| PARAM_NAMES.iter().any(|(n, v)| n == s && !v)));
     let settings = opts.settings(&mesh)?;
     let motion = opts.motion_state(&mesh);
     let mut skin = opts.skin_motion(&mesh)?;
@@ -198,7 +193,7 @@ impl App {
     }
 
     fn title(&self) -> String {
-        let name = SCALARS[self.selected];
+        let name = scalars()[self.selected];
         let value = self
             .settings
             .params
@@ -242,7 +237,7 @@ impl App {
     }
 
     fn nudge(&mut self, sign: f32) {
-        let name = SCALARS[self.selected];
+        let name = scalars()[self.selected];
         let default = crate::params::FurParams::from(&self.mesh.extras.shader_defaults);
         let scale = match (self.settings.params.get(name), default.get(name)) {
             (Ok(ParamValue::Scalar(v)), Ok(ParamValue::Scalar(d))) => {
@@ -306,7 +301,7 @@ impl App {
             Key::Named(NamedKey::Escape) => event_loop.exit(),
             Key::Named(NamedKey::Space) => self.paused = !self.paused,
             Key::Named(NamedKey::Tab) => {
-                let n = SCALARS.len();
+                let n = scalars().len();
                 self.selected = if self.modifiers.shift_key() {
                     (self.selected + n - 1) % n
                 } else {

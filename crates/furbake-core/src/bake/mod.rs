@@ -506,8 +506,9 @@ pub fn bake_prepared_with(
 pub fn shader_defaults(length: f32, params: &BakeParams) -> crate::format::ShaderDefaults {
     let mut shader = params.shader.clone();
     shader.density = params.density;
-    shader.gravity_force = params.gravity_force.unwrap_or(0.3 * length);
-    shader.movement_scale = params.movement_scale.unwrap_or(0.5 * length);
+    use furbake_technique::params::{GRAVITY_PER_LENGTH, MOVEMENT_PER_LENGTH};
+    shader.gravity_force = params.gravity_force.unwrap_or(GRAVITY_PER_LENGTH * length);
+    shader.movement_scale = params.movement_scale.unwrap_or(MOVEMENT_PER_LENGTH * length);
     if let Some(c) = params.fur_colour {
         shader.base_colour = c;
     }

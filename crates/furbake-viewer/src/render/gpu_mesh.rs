@@ -33,7 +33,7 @@ pub struct GpuMesh {
     pub centre: Vec3,
     pub radius: f32,
     pub(super) bind_group: wgpu::BindGroup,
-    /// The shader's `noise_kind` code (furbake_core::wgsl_prelude).
+    /// The shader's `noise_kind` code (furbake_technique::constants).
     pub noise_code: u32,
     pub fur_length: f32,
     pub vertex_count: u32,
@@ -387,7 +387,7 @@ impl Renderer {
             centre: (lo + hi) * 0.5,
             radius: (hi - lo).length() * 0.5,
             bind_group,
-            noise_code: furbake_core::wgsl_prelude::noise_kind_code(mesh.noise_kind()),
+            noise_code: furbake_technique::constants::noise_kind_code(mesh.noise_kind()),
             fur_length: mesh.extras.length,
             vertex_count: n as u32,
             parts,

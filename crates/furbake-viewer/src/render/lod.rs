@@ -5,18 +5,8 @@ use glam::Vec3;
 
 use crate::camera::OrbitCamera;
 
-/// The largest on-screen distance between neighbouring shells (pixels, the fur seen
-/// side-on) automatic LOD selection accepts: 1/16 px. A switch must not be seen: `furbake
-/// study` measures the FLIP between two adjacent levels at the distance where the viewer
-/// switches (`crates/furbake-study/src/lod_switch.rs`, docs/study.md "LOD switches"), and at a
-/// 1-px spacing (the `--shells auto` gap) it was 0.06–0.10; at 1/16 px every switch of the
-/// demo sphere's 32 / 16 / 8 / 4 levels stays under 0.05. So a level with `s` shells is
-/// drawn once its fur spans under `s / 16` px: 16 shells under 1 px, 4 under 0.25 px.
-pub const MAX_SHELL_SPACING_PX: f32 = 1.0 / 16.0;
-
-/// The window's LOD selection holds the current level until the wanted one is this much
-/// (relative) past a threshold, so a level does not flicker at the boundary.
-pub const LOD_HYSTERESIS: f32 = 0.1;
+/// The level thresholds: the technique crate's (the three.js port reads the same values).
+pub use furbake_technique::constants::{LOD_HYSTERESIS, MAX_SHELL_SPACING_PX};
 
 /// The sphere height (pixels) below which each level (by its shell count) is fine, by
 /// [`MAX_SHELL_SPACING_PX`]: level `k` needs `fur_px / shells_k <= MAX_SHELL_SPACING_PX`

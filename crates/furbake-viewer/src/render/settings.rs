@@ -1,7 +1,7 @@
 //! Everything about a frame that is not the mesh: camera, light, parameters, blend and fin
 //! modes, and the per-frame motion inputs.
 
-use furbake_core::wgsl_prelude::{alpha_mode, fin_mode};
+use furbake_technique::constants::{alpha_mode, fin_mode};
 use glam::Vec3;
 
 use crate::camera::{Light, OrbitCamera};
@@ -46,7 +46,7 @@ impl BlendMode {
         }
     }
 
-    /// The shader's `alpha_mode` code (furbake_core::wgsl_prelude).
+    /// The shader's `alpha_mode` code (furbake_technique::constants).
     pub fn shader_code(self) -> u32 {
         match self {
             BlendMode::Blend => alpha_mode::BLEND,
@@ -82,7 +82,7 @@ impl FinMode {
         ),
     ];
 
-    /// The shader's `fin_mode` code (furbake_core::wgsl_prelude).
+    /// The shader's `fin_mode` code (furbake_technique::constants).
     pub fn shader_code(self) -> u32 {
         match self {
             FinMode::Off => fin_mode::OFF,
@@ -130,7 +130,7 @@ impl ViewSettings {
             clear_colour: [0.02, 0.02, 0.025],
             lod: None,
             fins: FinMode::On,
-            fin_power: 4.0,
+            fin_power: furbake_technique::constants::DEFAULT_FIN_POWER,
         }
     }
 }

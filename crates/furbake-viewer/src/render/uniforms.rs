@@ -234,9 +234,9 @@ mod tests {
     fn every_parameter_reaches_its_gpu_field() {
         // Distinct values per parameter, so a swapped pair of fields shows.
         let mut p = FurParams::default();
-        for (i, (name, is_vec3)) in crate::params::PARAM_NAMES.iter().enumerate() {
-            let x = i as f32 + 1.0;
-            let text = if *is_vec3 {
+        for (i, row) in furbake_technique::params::PARAMS.iter().enumerate() {
+            let (name, x) = (row.name, i as f32 + 1.0);
+            let text = if row.ty.is_vec3() {
                 format!("{x},{},{}", x + 0.25, x + 0.5)
             } else {
                 format!("{x}")

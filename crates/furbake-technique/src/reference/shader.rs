@@ -1,22 +1,16 @@
-//! CPU reference of the viewer's shader functions that the core does not define (motion
-//! bounds, strands coverage, SH, specular, tone mapping, the composed fur/skin colour). The
-//! technique's own formulas come from [`furbake_core::technique`]; the GPU tests evaluate
-//! fur_functions.wgsl and compare against both to 1e-5. Each function here mirrors the WGSL
-//! function of the same name, line for line.
+//! The shader's functions beyond the technique's formulas (motion bounds, SH, specular, tone
+//! mapping, the composed fur and skin colour), each mirroring the WGSL function of the same
+//! name in `fur_functions.wgsl`, line for line.
 
-use furbake_core::technique;
 use glam::Vec3;
 
-use crate::params::FurParams;
+use crate::params::ShaderDefaults;
 
-pub use furbake_core::wgsl_prelude::{BEND_CAP, MIN_HEIGHT_FRACTION, STRAND_EDGE};
+pub use crate::constants::{BEND_CAP, MIN_HEIGHT_FRACTION};
 
 fn saturate(x: f32) -> f32 {
     x.clamp(0.0, 1.0)
 }
-
-/// Soft coverage of a `strands` texel: the technique's own formula.
-pub use furbake_core::technique::strand_alpha;
 
 /// `-velocity * scale * flip`.
 pub fn movement_offset(velocity: Vec3, scale: f32, flip: Vec3) -> Vec3 {
@@ -263,7 +257,7 @@ pub fn tonemap_aces(x: Vec3) -> Vec3 {
 /// See fur_functions.wgsl `shade_fur`.
 #[allow(clippy::too_many_arguments)]
 pub fn shade_fur(
-    p: &FurParams,
+    p: &ShaderDefaults,
     n: Vec3,
     v: Vec3,
     l: Vec3,
@@ -274,24 +268,24 @@ pub fn shade_fur(
     tint: f32,
 ) -> Vec3 {
     let shadow = Vec3::from(p.shadow_colour);
-    let base = technique::root_shadow(
+    let base = super::root_shadow(
         Vec3::from(p.base_colour) * tint,
         shadow,
         layer,
         p.shadow_range,
     );
     let ndl = saturate(n.dot(l));
-    let sss = technique::back_sss(n, l, v, p.sss_distortion, p.sss_intensity);
+    let sss = super::back_sss(n, l, v, p.sss_distortion, p.sss_intensity);
     let spec = p.specular_strength * hair_specular(t, n, v, l, p.specular_shift, p.roughness);
     let direct = base * (1.0 - p.specular_strength) + base * sss + Vec3::splat(spec);
-    let sh_result = technique::occluded_ambient(ambient_sh, shadow, layer, p.shadow_range);
-    let ambient = technique::ibl_diffuse(base, sh_result) * base;
+    let sh_result = super::occluded_ambient(ambient_sh, shadow, layer, p.shadow_range);
+    let ambient = super::ibl_diffuse(base, sh_result) * base;
     direct * light_colour * ndl + ambient
 }
 
 /// See fur_functions.wgsl `shade_skin`.
 pub fn shade_skin(
-    p: &FurParams,
+    p: &ShaderDefaults,
     n: Vec3,
     v: Vec3,
     l: Vec3,
@@ -299,17 +293,18 @@ pub fn shade_skin(
     ambient_sh: Vec3,
 ) -> Vec3 {
     let shadow = Vec3::from(p.shadow_colour);
-    let base = technique::root_shadow(Vec3::from(p.base_colour), shadow, 0.0, p.shadow_range);
+    let base = super::root_shadow(Vec3::from(p.base_colour), shadow, 0.0, p.shadow_range);
     let ndl = saturate(n.dot(l));
     let spec = ggx_specular(n, v, l, p.roughness, 0.04);
-    let sh_result = technique::occluded_ambient(ambient_sh, shadow, 0.0, p.shadow_range);
-    let ambient = technique::ibl_diffuse(base, sh_result) * base;
+    let sh_result = super::occluded_ambient(ambient_sh, shadow, 0.0, p.shadow_range);
+    let ambient = super::ibl_diffuse(base, sh_result) * base;
     (base * 0.96 + Vec3::splat(spec)) * light_colour * ndl + ambient
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reference::{strand_alpha, strand_covers};
 
     #[test]
     fn constant_environment_gives_its_colour_for_every_normal() {
@@ -338,7 +333,7 @@ mod tests {
     }
 
     #[test]
-    fn strand_alpha_agrees_with_core_coverage() {
+    fn strand_alpha_agrees_with_coverage() {
         for hi in 0..=10 {
             for di in 0..=10 {
                 for li in 0..=10 {
@@ -346,7 +341,7 @@ mod tests {
                     for d in [0.5, 1.0, 2.0] {
                         assert_eq!(
                             strand_alpha(h, dist, l, d) > 0.0,
-                            technique::strand_covers(h, dist / d, l),
+                            strand_covers(h, dist / d, l),
                             "h={h} dist={dist} l={l} d={d}"
                         );
                     }

@@ -1,10 +1,17 @@
-//! CPU reference of the technique's formulas (docs/technique.md). The viewer's WGSL
-//! must agree with these to 1e-5; the baker uses [`alpha_fit`] for the stock-viewer fallback.
+//! The CPU reference of the whole runtime technique: its formulas (docs/technique.md), here,
+//! and the shader's other functions ([`shader`]: motion bounds, SH, specular, tone mapping,
+//! the composed fur and skin colour), one Rust function per WGSL function of the same name.
+//! `fur_functions.wgsl` must agree with them to 1e-5 (the viewer's `tests/shader_math.rs`);
+//! the baker uses [`alpha_fit`] and [`shell_slab`] for the stock-viewer fallback and the LOD
+//! density match.
 
 use glam::Vec3;
 
-use crate::format::NoiseKind;
-use crate::wgsl_prelude::{MAX_SLAB_SAMPLES, STRAND_EDGE};
+use crate::constants::{MAX_SLAB_SAMPLES, STRAND_EDGE};
+use crate::NoiseKind;
+
+mod shader;
+pub use shader::*;
 
 fn saturate(x: f32) -> f32 {
     x.clamp(0.0, 1.0)

@@ -1,0 +1,76 @@
+//! The checked-in JS and Python modules are what the table and constants generate now: a
+//! default or constant changed in the Rust only, or in a port's module only (by hand), fails
+//! here. `FURBAKE_UPDATE_PORTS=1 cargo test -p furbake-technique --test ports` rewrites them.
+
+use std::path::{Path, PathBuf};
+
+use furbake_technique::ports;
+
+fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Whether the file holds exactly `generated`; the error names the first differing line.
+fn compare(file: &Path, generated: &str) -> Result<(), String> {
+    let committed =
+        std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    if committed == generated {
+        return Ok(());
+    }
+    let (a, b): (Vec<_>, Vec<_>) = (committed.lines().collect(), generated.lines().collect());
+    let line = (0..a.len().max(b.len()))
+        .find(|&i| a.get(i) != b.get(i))
+        .unwrap_or(0);
+    Err(format!(
+        "{} is stale or was edited by hand (line {}):\n  file:      {}\n  generated: {}\n\
+         Change the Rust in crates/furbake-technique, then run \
+         FURBAKE_UPDATE_PORTS=1 cargo test -p furbake-technique --test ports",
+        file.display(),
+        line + 1,
+        a.get(line).unwrap_or(&"<end>"),
+        b.get(line).unwrap_or(&"<end>"),
+    ))
+}
+
+/// Compares (or, with the switch, rewrites) one checked-in module.
+fn check(path: &str, generated: &str) {
+    let file = repo_root().join(path);
+    if std::env::var("FURBAKE_UPDATE_PORTS").as_deref() == Ok("1") {
+        std::fs::write(&file, generated).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        return;
+    }
+    if let Err(e) = compare(&file, generated) {
+        panic!("{e}");
+    }
+}
+
+#[test]
+fn the_javascript_module_is_current() {
+    check(ports::JS_PATH, &ports::javascript());
+}
+
+#[test]
+fn the_python_module_is_current() {
+    check(ports::PYTHON_PATH, &ports::python());
+}
+
+/// The control: the checked-in JS module with one default edited by hand (sss_intensity's),
+/// and the Python one with a spring constant edited, both fail the comparison, naming the line.
+#[test]
+fn a_default_edited_by_hand_in_one_module_is_caught() {
+    let dir = std::env::temp_dir().join(format!("furbake-ports-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (path, generated, from, to) in [
+        (ports::JS_PATH, ports::javascript(), "fallback: 0.6,", "fallback: 0.7,"),
+        (ports::PYTHON_PATH, ports::python(), "SPRING_HZ = 1.5", "SPRING_HZ = 2.0"),
+    ] {
+        let committed = std::fs::read_to_string(repo_root().join(path)).unwrap();
+        let edited = committed.replacen(from, to, 1);
+        assert_ne!(edited, committed, "{path} has `{from}` to edit");
+        let file = dir.join(Path::new(path).file_name().unwrap());
+        std::fs::write(&file, &edited).unwrap();
+        let e = compare(&file, &generated).expect_err("a hand edit must fail");
+        assert!(e.contains(to), "{e}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
