@@ -7,9 +7,9 @@
 //   const fur = applyFur(gltf.scene, { gltf });      // every fur primitive under the root
 //   // each frame: mixer.update(dt); fur.update(dt); renderer.render(scene, camera);
 //
-// It ports furbake's viewer shader (crates/furbake-viewer/src/fur_functions.wgsl and render/fur.wgsl)
-// function for function; the formulas are the technique's (crates/furbake-core/src/
-// technique.rs, docs/technique.md) and every name in the file is FORMAT.md's. A fur
+// It ports furbake's shader (crates/furbake-technique/src/fur_functions.wgsl and the viewer's render/fur.wgsl)
+// function for function; the formulas are the technique's (crates/furbake-technique/src/
+// reference/, docs/technique.md) and every name in the file is FORMAT.md's. A fur
 // primitive is found by its material's extras (`userData.furbake`), never by a mesh or node
 // name. Version 2 (FORMAT.md "Version 2"): one fur primitive per furry surface, appended to the
 // surface's own glTF mesh; its record is that mesh's `extras.furbake.primitives` entry, its
@@ -25,64 +25,33 @@ import {
 /** The newest FORMAT.md version this module was written against. */
 export const FORMAT_VERSION = 2;
 
+// Every parameter name and default, and every constant the port shares with the viewer, come
+// from technique.js, generated from crates/furbake-technique (its parameter table and
+// constants) and checked by that crate's tests: nothing here types them again.
+import {
+  PARAMS, MAX_SHELL_SPACING_PX, LOD_HYSTERESIS, SPRING_HZ, SPRING_DAMPING_RATIO, SPRING_MAX_SUBSTEP,
+  SPRING_MAX_SUBSTEPS, FIN_MODES, BLEND_MODES, GLSL_DEFINES, DEFAULT_FIN_POWER, SUN_AZIMUTH_DEG,
+  SUN_ELEVATION_DEG, SUN_RADIANCE,
+} from './technique.js';
+
 /**
  * Every runtime parameter of the technique under its FORMAT.md `shader_defaults` name, with its
- * type, the value used when a file lacks it, and the range the viewer's panel offers.
+ * type, the value used when a file lacks it, and the range the viewer's panel offers
+ * (technique.js).
  */
-export const PARAMS = {
-  density: { type: 'f', fallback: 1.0, range: [0.05, 4] },
-  gravity_force: { type: 'f', fallback: 0.0, range: [-0.2, 0.2], scale: 'length' },
-  movement_scale: { type: 'f', fallback: 0.0, range: [0, 0.5], scale: 'length' },
-  movement_flip: { type: 'v', fallback: [1, 1, 1], range: [-1, 1] },
-  sss_distortion: { type: 'f', fallback: 0.5, range: [0, 2] },
-  sss_intensity: { type: 'f', fallback: 0.6, range: [0, 2] },
-  shadow_colour: { type: 'c', fallback: [0.13, 0.13, 0.13] },
-  shadow_range: { type: 'f', fallback: 1.0, range: [0, 2] },
-  base_colour: { type: 'c', fallback: [0.8, 0.5, 0.3] },
-  specular_strength: { type: 'f', fallback: 0.3, range: [0, 1] },
-  specular_shift: { type: 'f', fallback: 0.1, range: [-1, 1] },
-  roughness: { type: 'f', fallback: 0.6, range: [0.05, 1] },
-};
-
-// Mirrors of the viewer's constants (crates/furbake-viewer/src/renderer.rs, motion.rs,
-// camera.rs, reference.rs); tests/three_port.rs checks the pictures agree.
-/** Largest on-screen gap between shells (px) a level of detail may show (render/lod.rs: 1/16 px keeps a switch under FLIP 0.05). */
-export const MAX_SHELL_SPACING_PX = 1 / 16;
-/** Relative margin before the level changes (renderer.rs LOD_HYSTERESIS). */
-export const LOD_HYSTERESIS = 0.1;
-const SPRING_HZ = 1.5;
-const SPRING_DAMPING_RATIO = 0.35;
-const SPRING_MAX_SUBSTEP = 1 / 240;
-const SPRING_MAX_SUBSTEPS = 480;
-
-const FIN_MODES = { off: 0, on: 1, only: 2 };
-const BLEND_MODES = ['blend', 'alpha-test', 'a2c'];
+export { PARAMS, MAX_SHELL_SPACING_PX, LOD_HYSTERESIS };
+export * as technique from './technique.js';
 
 // ---- GLSL: fur_functions.wgsl, function for function ---------------------------------------
 
 const GLSL_FUNCTIONS = /* glsl */`
-#define FB_MIN_HEIGHT_FRACTION 0.1
-#define FB_BEND_CAP 2.0
-#define FB_STRAND_EDGE 0.15
-#define FB_MAX_SLAB_SAMPLES 32
-uniform float fb_density;
-uniform float fb_gravity_force;
-uniform float fb_movement_scale;
-uniform vec3 fb_movement_flip;
-uniform float fb_sss_distortion;
-uniform float fb_sss_intensity;
-uniform vec3 fb_shadow_colour;
-uniform float fb_shadow_range;
-uniform vec3 fb_base_colour;
-uniform float fb_specular_strength;
-uniform float fb_specular_shift;
-uniform float fb_roughness;
+${GLSL_DEFINES}${Object.entries(PARAMS).map(([name, p]) => `uniform ${p.type === 'f' ? 'float' : 'vec3'} fb_${name};`).join('\n')}
 
 float fb_alpha_fit(float n, float l, float d) {
   return saturate((n * 2.0 - (l * l + l * n * 5.0)) * d) * n;
 }
 // A shell's opacity as its slab of the fur volume authored at reference_shells (FORMAT.md
-// reference_shells; furbake_core::technique::slab_alpha).
+// reference_shells; furbake_technique::reference::slab_alpha).
 float fb_slab_alpha(float alpha, float referenceShells, float shells) {
   if (referenceShells == shells) return alpha;
   float through = 1.0 - saturate(alpha);
@@ -535,7 +504,7 @@ function patch(source, chunk, replacement) {
  */
 export class FurbakeMaterial extends MeshStandardMaterial {
   constructor({ kind = 'fur', version = 1, furbake = {}, noise = null, strands = false, mask = false, layerAttribute = true,
-    skinned = false, blend = 'blend', preserveLength = false, alphaCutoff = 0.25, fins = 'on', finPower = 4,
+    skinned = false, blend = 'blend', preserveLength = false, alphaCutoff = 0.25, fins = 'on', finPower = DEFAULT_FIN_POWER,
     colour = null, colourMap = null, useMaterialColour = false, skinColour = false } = {}) {
     super({ roughness: 1, metalness: 0 });
     if (colour) this.color.copy(colour);
@@ -554,7 +523,7 @@ export class FurbakeMaterial extends MeshStandardMaterial {
     if (skinned) this.defines.FB_LAG = '';
     if (preserveLength) this.defines.FB_PRESERVE_LENGTH = '';
     if (skinColour) this.defines.FB_SKIN_COLOUR = '';
-    if (!BLEND_MODES.includes(blend)) throw new Error(`furbake: blend must be one of ${BLEND_MODES.join(', ')}, not ${blend}`);
+    if (!(blend in BLEND_MODES)) throw new Error(`furbake: blend must be one of ${Object.keys(BLEND_MODES).join(', ')}, not ${blend}`);
     if (!(fins in FIN_MODES)) throw new Error(`furbake: fins must be one of ${Object.keys(FIN_MODES).join(', ')}, not ${fins}`);
     if (kind === 'fur') {
       // FORMAT.md "Draw order": after the opaque skin, SrcAlpha / OneMinusSrcAlpha, depth test
@@ -661,7 +630,7 @@ export class FurbakeMaterial extends MeshStandardMaterial {
 // ---- motion --------------------------------------------------------------------------------
 
 /**
- * The viewer's spring-damper (crates/furbake-viewer/src/motion.rs): backward-Euler steps of at
+ * The viewer's spring-damper (crates/furbake-technique/src/spring.rs, its constants from technique.js): backward-Euler steps of at
  * most 1/240 s, stable at any frame time. One spring per value in `value` (a Float32Array).
  */
 export class SpringDamper {
@@ -1273,7 +1242,7 @@ export function applyFur(root, options = {}) {
 // ---- the viewer's environment --------------------------------------------------------------
 
 /**
- * furbake's viewer sky (crates/furbake-viewer/src/reference.rs SkyGradient) as a three.js
+ * furbake's viewer sky (crates/furbake-technique/src/reference/shader.rs SkyGradient) as a three.js
  * LightProbe: the radiance projected on order-2 SH by the same midpoint quadrature. three's
  * probe evaluation applies the cosine convolution itself.
  */
@@ -1304,8 +1273,8 @@ export function skyGradientProbe({ zenith = [0.25, 0.35, 0.55], horizon = [0.45,
   return probe;
 }
 
-/** furbake's viewer light (camera.rs Light::default): radiance (2.6, 2.5, 2.3), 40° / 35°. */
-export const VIEWER_LIGHT = { azimuth: 40, elevation: 35, colour: [2.6, 2.5, 2.3] };
+/** furbake's viewer light (camera.rs Light::default, from technique.js: furbake-technique's scene.rs). */
+export const VIEWER_LIGHT = { azimuth: SUN_AZIMUTH_DEG, elevation: SUN_ELEVATION_DEG, colour: SUN_RADIANCE };
 
 /** Unit direction from azimuth / elevation in degrees (camera.rs direction_from_angles). */
 export function directionFromAngles(azimuthDeg, elevationDeg) {

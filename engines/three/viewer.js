@@ -12,7 +12,7 @@ import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import GUI from 'lil-gui';
 import {
-  applyFur, PARAMS, skyGradientProbe, useFurbakeToneMapping, directionFromAngles, VIEWER_LIGHT,
+  applyFur, PARAMS, skyGradientProbe, useFurbakeToneMapping, directionFromAngles, VIEWER_LIGHT, technique,
 } from 'furbake-three';
 
 const q = new URLSearchParams(location.search);
@@ -41,7 +41,7 @@ const sun = new THREE.DirectionalLight(new THREE.Color().setRGB(...VIEWER_LIGHT.
 scene.add(sun, sun.target);
 const lightAngles = q.get('light') ? floats(q.get('light'), 'light', 2, 2) : [VIEWER_LIGHT.azimuth, VIEWER_LIGHT.elevation];
 
-const camera = new THREE.PerspectiveCamera(40, 1, 0.01, 100);
+const camera = new THREE.PerspectiveCamera(technique.CAMERA_FOV_Y_DEG, 1, 0.01, 100);
 const controls = new OrbitControls(camera, renderer.domElement);
 controls.enabled = !TEST;
 
@@ -53,7 +53,7 @@ const state = {
     lod: q.get('lod') && q.get('lod') !== 'auto' ? Number(q.get('lod')) : 'auto',
     preserveLength: q.get('preserve_length') === '1', finPower: 4,
   },
-  camera: { azimuth: 30, elevation: 15, distance: null },
+  camera: { azimuth: technique.CAMERA_AZIMUTH_DEG, elevation: technique.CAMERA_ELEVATION_DEG, distance: null },
 };
 for (const s of q.getAll('set')) {
   const i = s.indexOf('=');
@@ -90,11 +90,11 @@ function objectPosition(mode, t, scale) {
   return new THREE.Vector3();
 }
 
-// camera.rs OrbitCamera: framing (azimuth 30, elevation 15, 2.8 radii, fov 40), the camera
+// camera.rs OrbitCamera: framing (technique.js's CAMERA_*: furbake-technique's scene.rs), the camera
 // following the object. Placed from state.camera unless the user has orbited.
 function placeCamera() {
   const { centre, radius } = state.frame;
-  const d = state.camera.distance ?? 2.8 * Math.max(radius, 1e-3);
+  const d = state.camera.distance ?? technique.CAMERA_DISTANCE_RADII * Math.max(radius, 1e-3);
   const target = centre.clone().add(objectPosition(state.motion, state.time, radius));
   camera.up.set(0, Math.abs(state.camera.elevation) > 89 ? 0 : 1, Math.abs(state.camera.elevation) > 89 ? 1 : 0);
   camera.position.copy(target).addScaledVector(directionFromAngles(state.camera.azimuth, state.camera.elevation), d);

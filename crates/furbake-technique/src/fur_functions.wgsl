@@ -1,10 +1,10 @@
 // furbake's fur shader, part 1 of 2: the pure functions of the technique
 // (docs/technique.md). Nothing in this file touches a binding, so the same text is
 // prepended both to the render shader (fur.wgsl) and to the compute shader the tests use to
-// compare every function here against the CPU reference (furbake_core::technique and
-// furbake_viewer::reference) to 1e-5.
+// compare every function here against the CPU reference (furbake_technique::reference) to
+// 1e-5. The Bevy port imports the same text (furbake_technique::wgsl::library).
 
-// Needs furbake_core::wgsl_prelude::source() in front: MIN_HEIGHT_FRACTION, BEND_CAP and
+// Needs furbake_technique::wgsl::prelude() in front: MIN_HEIGHT_FRACTION, BEND_CAP and
 // STRAND_EDGE (and the mode codes) are written once, in Rust, and come from there.
 
 const PI: f32 = 3.14159265358979;
@@ -38,8 +38,8 @@ fn alpha_fit(n: f32, l: f32, d: f32) -> f32 {
 
 // Coverage of a `strands` texel (h strand height, dist distance to the strand centre in strand
 // radii) at layer l. The cross-section radius shrinks as 1 - l/h (round, tapering strands,
-// FORMAT.md); density scales the strand radius (furbake_core::technique::strand_alpha).
-// Positive exactly where furbake_core::technique::strand_covers(h, dist / d, l) holds.
+// FORMAT.md); density scales the strand radius (furbake_technique::reference::strand_alpha).
+// Positive exactly where furbake_technique::reference::strand_covers(h, dist / d, l) holds.
 fn strand_alpha(h: f32, dist: f32, l: f32, d: f32) -> f32 {
     if (h <= 0.0 || l >= h) {
         return 0.0;
@@ -50,7 +50,7 @@ fn strand_alpha(h: f32, dist: f32, l: f32, d: f32) -> f32 {
 
 // A shell's opacity as its slab of the continuous fur volume whose look is authored at
 // reference_shells: 1 - (1 - alpha)^(reference_shells / shells). Exactly alpha at
-// shells == reference_shells (furbake_core::technique::slab_alpha).
+// shells == reference_shells (furbake_technique::reference::slab_alpha).
 fn slab_alpha(alpha: f32, reference_shells: f32, shells: f32) -> f32 {
     if (reference_shells == shells) {
         return alpha;
@@ -64,13 +64,13 @@ fn slab_alpha(alpha: f32, reference_shells: f32, shells: f32) -> f32 {
 }
 
 // The centre of a shell's slab in a stack of `shells`: layer - 0.5 / shells
-// (furbake_core::technique::slab_centre).
+// (furbake_technique::reference::slab_centre).
 fn slab_centre(layer: f32, shells: f32) -> f32 {
     return max(layer - 0.5 / max(shells, 1e-6), 0.0);
 }
 
 // The bottom of a shell's slab, where a `strands` shell tests coverage: layer - 1 / shells
-// (furbake_core::technique::slab_floor).
+// (furbake_technique::reference::slab_floor).
 fn slab_floor(layer: f32, shells: f32) -> f32 {
     return max(layer - 1.0 / max(shells, 1e-6), 0.0);
 }
@@ -85,13 +85,13 @@ struct Slab {
 
 // How many sub-slabs a strands shell of `shells` integrates its slab in: the authored stack's
 // resolution, ceil(reference_shells / shells), at least 1, at most MAX_SLAB_SAMPLES
-// (furbake_core::technique::slab_samples).
+// (furbake_technique::reference::slab_samples).
 fn slab_samples(reference_shells: f32, shells: f32) -> u32 {
     let m = ceil(reference_shells / max(shells, 1e-6) - 1e-3);
     return u32(clamp(m, 1.0, f32(MAX_SLAB_SAMPLES)));
 }
 
-// What shell `layer` of `shells` shows at one texel (furbake_core::technique::shell_slab). A
+// What shell `layer` of `shells` shows at one texel (furbake_technique::reference::shell_slab). A
 // strands shell stands for its slab ((layer - 1/shells, layer]): it integrates the slab's
 // column, top down, in slab_samples sub-slabs, each a shell of the finer stack (tested at its
 // floor, with its slab's opacity) composited over the ones below. A classic shell is the sheet

@@ -3,7 +3,8 @@
 //! copy, used by the viewer and the Bevy plugin; the JS and Python ports read its constants
 //! from their generated modules ([`crate::ports`]).
 
-use glam::Vec3;
+/// The vector type the spring works on (this crate's glam), for a caller on another glam.
+pub use glam::Vec3;
 
 /// The spring's natural frequency (Hz).
 pub const SPRING_HZ: f32 = 1.5;

@@ -108,9 +108,9 @@ pub struct FurSettings {
 impl FurSettings {
     pub fn from_file(params: &ShaderDefaults) -> Self {
         FurSettings {
-            params: params.clone(),
+            params: *params,
             fins: true,
-            fin_power: 4.0,
+            fin_power: furbake_technique::constants::DEFAULT_FIN_POWER,
             length_preserving: false,
             shadow_cutoff: 0.25,
             down: Vec3::NEG_Y,
@@ -298,9 +298,9 @@ fn update_fur(
         uniform.velocity = motion.velocity();
         uniform.down = s.down.normalize_or(Vec3::NEG_Y);
         uniform.fin_mode = if s.fins {
-            furbake_core::wgsl_prelude::fin_mode::ON
+            furbake_technique::constants::fin_mode::ON
         } else {
-            furbake_core::wgsl_prelude::fin_mode::OFF
+            furbake_technique::constants::fin_mode::OFF
         };
         uniform.fin_power = s.fin_power;
         uniform.length_preserving = s.length_preserving as u32;
@@ -326,40 +326,13 @@ fn update_fur(
 }
 
 /// Sets one technique parameter by its FORMAT.md `shader_defaults` name from text (`0.5`, or
-/// `x,y,z` for a vec3): the names are ShaderDefaults' own fields, so there is no second list.
+/// `x,y,z` for a vec3): the names are the technique's table, so there is no second list.
 pub fn set_param(params: &mut ShaderDefaults, name: &str, value: &str) -> Result<(), String> {
-    let mut json = serde_json::to_value(&*params).map_err(|e| e.to_string())?;
-    let fields = json
-        .as_object_mut()
-        .expect("ShaderDefaults serialises to an object");
-    let known = || fields_list(params);
-    let Some(slot) = fields.get_mut(name) else {
-        return Err(format!(
-            "unknown shader parameter `{name}` (known: {})",
-            known()
-        ));
-    };
-    let numbers: Result<Vec<f64>, _> = value.split(',').map(|s| s.trim().parse::<f64>()).collect();
-    let numbers =
-        numbers.map_err(|_| format!("`{value}` for `{name}` is not a number (vec3 as x,y,z)"))?;
-    if numbers.iter().any(|x| !x.is_finite()) {
-        return Err(format!("`{value}` for `{name}` is not finite"));
-    }
-    *slot = match (slot.is_array(), numbers.as_slice()) {
-        (false, [x]) => serde_json::json!(x),
-        (true, [x, y, z]) => serde_json::json!([x, y, z]),
-        (true, _) => return Err(format!("`{name}` is a vec3: write it as x,y,z")),
-        (false, _) => return Err(format!("`{name}` is a number, not `{value}`")),
-    };
-    *params = serde_json::from_value(json).map_err(|e| e.to_string())?;
-    Ok(())
-}
-
-fn fields_list(params: &ShaderDefaults) -> String {
-    match serde_json::to_value(params) {
-        Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect::<Vec<_>>().join(", "),
-        _ => String::new(),
-    }
+    use furbake_technique::params::{names, SetError};
+    params.set_str(name, value).map_err(|e| match e {
+        SetError::Unknown => format!("unknown shader parameter `{name}` (known: {})", names()),
+        SetError::Bad(m) => format!("`{name}`: {m}"),
+    })
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ use bevy::render::render_resource::{
 };
 use bevy::shader::{Shader, ShaderRef};
 use furbake_core::format::Attribute;
-use furbake_core::wgsl_prelude::fin_mode;
+use furbake_technique::constants::fin_mode;
 use furbake_core::{FurExtras, ShaderDefaults};
 
 use crate::attributes::{mapping, Mapping};
@@ -24,21 +24,20 @@ pub type FurMaterial = ExtendedMaterial<StandardMaterial, FurExtension>;
 
 /// `fur.wgsl`: Bevy's entry points of the technique.
 pub const FUR_SHADER: Handle<Shader> = uuid_handle!("5d0a3f4e-9a31-4a55-8d0c-6f75726b6531");
-/// The viewer's `fur_functions.wgsl` as the module `furbake::fur_functions`.
+/// The technique's `fur_functions.wgsl` as the module `furbake::fur_functions`.
 pub const FUNCTIONS_SHADER: Handle<Shader> = uuid_handle!("5d0a3f4e-9a31-4a55-8d0c-6f75726b6532");
 
 /// `skin.wgsl`: the skin under the fur.
 pub const SKIN_SHADER: Handle<Shader> = uuid_handle!("5d0a3f4e-9a31-4a55-8d0c-6f75726b6533");
 
-/// The technique's pure WGSL functions: the viewer's file itself (one source).
-pub const FUNCTIONS_WGSL: &str =
-    include_str!("../../../crates/furbake-viewer/src/fur_functions.wgsl");
+/// The technique's pure WGSL functions: the technique crate's library itself (one source).
+pub const FUNCTIONS_WGSL: &str = furbake_technique::wgsl::FUNCTIONS;
 /// Bevy's bindings and entry points.
 pub const FUR_WGSL: &str = include_str!("fur.wgsl");
 pub const SKIN_WGSL: &str = include_str!("skin.wgsl");
 
 /// `fur_functions.wgsl` made an importable module, with the constants it needs in front
-/// (`furbake_core::wgsl_prelude`). naga_oil refuses identifiers with a leading underscore or a
+/// (`furbake_technique::wgsl::prelude`). naga_oil refuses identifiers with a leading underscore or a
 /// trailing digit in a module, so `FurParams`' padding fields `_pad0`, `_pad1` become `pad_a`,
 /// `pad_b` (layout unchanged).
 pub fn functions_module_source() -> String {
@@ -47,7 +46,7 @@ pub fn functions_module_source() -> String {
         .replace("    _pad1:", "    pad_b:");
     format!(
         "#define_import_path furbake::fur_functions\n{}\n{body}",
-        furbake_core::wgsl_prelude::source()
+        furbake_technique::wgsl::prelude()
     )
 }
 
@@ -103,11 +102,11 @@ pub struct FurUniform {
     /// The fur length in this primitive's mesh units (`primitives[i].length`).
     pub fur_length: f32,
     pub down: Vec3,
-    /// `furbake_core::wgsl_prelude::noise_kind_code`.
+    /// `furbake_technique::constants::noise_kind_code`.
     pub noise_kind: u32,
     pub shadow_cutoff: f32,
     pub fin_power: f32,
-    /// `wgsl_prelude::fin_mode`.
+    /// `furbake_technique::constants::fin_mode`.
     pub fin_mode: u32,
     pub length_preserving: u32,
     /// The file's shells and `reference_shells`: each shell has its slab's opacity.
@@ -129,7 +128,7 @@ impl FurUniform {
             down: Vec3::NEG_Y,
             noise_kind: extras
                 .noise()
-                .map(furbake_core::wgsl_prelude::noise_kind_code)
+                .map(furbake_technique::constants::noise_kind_code)
                 .unwrap_or(0),
             shadow_cutoff: 0.25,
             fin_power: 4.0,

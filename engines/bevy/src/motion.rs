@@ -1,59 +1,16 @@
 //! The fur's lag: each fur entity's world-space velocity, followed through a damped spring so
-//! the fur overshoots and settles instead of snapping (the viewer's `motion::SpringDamper`:
-//! same constants, same backward-Euler step).
+//! the fur overshoots and settles instead of snapping (`furbake_technique::spring`, the
+//! viewer's own spring-damper).
 
 use bevy::prelude::*;
 
-/// A damped spring that makes `value` follow a moving target (backward Euler, sub-stepped,
-/// unconditionally stable).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Spring {
-    /// Stiffness (1/s^2).
-    pub stiffness: f32,
-    /// Damping (1/s).
-    pub damping: f32,
-    pub value: Vec3,
-    pub rate: Vec3,
-}
+/// The technique's spring-damper (one copy, the viewer's too). It works on the technique's
+/// glam, not Bevy's: [`FurMotion`] converts through arrays.
+pub use furbake_technique::spring::SpringDamper as Spring;
 
-impl Default for Spring {
-    fn default() -> Self {
-        // 1.5 Hz natural frequency, damping ratio 0.35 (the viewer's).
-        let w = 2.0 * std::f32::consts::PI * 1.5;
-        Spring {
-            stiffness: w * w,
-            damping: 2.0 * 0.35 * w,
-            value: Vec3::ZERO,
-            rate: Vec3::ZERO,
-        }
-    }
-}
-
-impl Spring {
-    pub const MAX_SUBSTEP: f32 = 1.0 / 240.0;
-    pub const MAX_SUBSTEPS: u32 = 480;
-
-    fn implicit_step(&mut self, target: Vec3, h: f32) {
-        let (k, c) = (self.stiffness, self.damping);
-        self.rate = (self.rate + h * k * (target - self.value)) / (1.0 + h * c + h * h * k);
-        self.value += h * self.rate;
-    }
-
-    /// Advances by `dt` seconds towards `target`; a non-finite or non-positive `dt` is ignored.
-    pub fn step(&mut self, target: Vec3, dt: f32) {
-        if !(dt.is_finite() && dt > 0.0 && target.is_finite()) {
-            return;
-        }
-        let n = ((dt / Self::MAX_SUBSTEP).ceil() as u32).clamp(1, Self::MAX_SUBSTEPS);
-        let h = (dt / n as f32).min(Self::MAX_SUBSTEP);
-        for _ in 0..n {
-            self.implicit_step(target, h);
-        }
-        let rest = dt - h * n as f32;
-        if rest > 0.0 {
-            self.implicit_step(target, rest);
-        }
-    }
+/// A Bevy vector as the technique's.
+fn to_technique(v: Vec3) -> furbake_technique::spring::Vec3 {
+    furbake_technique::spring::Vec3::from_array(v.to_array())
 }
 
 /// Motion state of one fur entity: where it was last frame and the spring-filtered velocity
@@ -69,18 +26,18 @@ pub struct FurMotion {
 impl FurMotion {
     /// The velocity the shader sees.
     pub fn velocity(&self) -> Vec3 {
-        self.spring.value
+        Vec3::from_array(self.spring.value.to_array())
     }
 
     /// One frame: measures the entity's velocity from its world position and steps the spring.
     pub fn advance(&mut self, position: Vec3, dt: f32) {
-        let measured = match (self.fixed_velocity, self.last_position) {
+        let measured = to_technique(match (self.fixed_velocity, self.last_position) {
             (Some(v), _) => v,
             (None, Some(last)) if dt > 0.0 => (position - last) / dt,
             _ => Vec3::ZERO,
-        };
+        });
         self.last_position = Some(position);
-        if self.fixed_velocity.is_some() && self.spring.value == Vec3::ZERO {
+        if self.fixed_velocity.is_some() && self.spring.value.to_array() == [0.0; 3] {
             // A preset velocity holds from the first frame (a still, not a start-up).
             self.spring.value = measured;
         }
@@ -91,21 +48,6 @@ impl FurMotion {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn spring_converges_and_survives_long_frames() {
-        let target = Vec3::new(1.0, -2.0, 0.5);
-        for dt in [1e-4, 1.0 / 60.0, 0.5, 10.0] {
-            let mut s = Spring::default();
-            let mut t = 0.0;
-            while t < 20.0 {
-                s.step(target, dt);
-                t += dt;
-                assert!(s.value.is_finite() && s.value.length() < 10.0, "dt {dt}");
-            }
-            assert!((s.value - target).length() < 1e-2, "dt {dt}: {}", s.value);
-        }
-    }
 
     #[test]
     fn moving_entity_lags_then_settles() {

@@ -7,11 +7,11 @@ use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::prelude::*;
 
 /// Unit direction for azimuth / elevation in degrees (azimuth 0 looks from +Z, 90 from +X;
-/// elevation 90 from straight above): the viewer's `direction_from_angles`.
+/// elevation 90 from straight above): the technique's, as the viewer places its camera and sun.
 pub fn direction_from_angles(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
-    let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
-    Vec3::new(el.cos() * az.sin(), el.sin(), el.cos() * az.cos())
+    Vec3::from_array(scene::direction_from_angles(azimuth_deg, elevation_deg).to_array())
 }
+use furbake_technique::scene;
 
 /// The viewer's orbit camera.
 #[derive(Component, Debug, Clone, Copy, PartialEq)]
@@ -27,11 +27,11 @@ impl Orbit {
     /// Frames a bounding sphere as the viewer does (`OrbitCamera::framing`).
     pub fn framing(centre: Vec3, radius: f32) -> Self {
         Orbit {
-            azimuth_deg: 30.0,
-            elevation_deg: 15.0,
-            distance: 2.8 * radius.max(1e-3),
+            azimuth_deg: scene::CAMERA_AZIMUTH_DEG,
+            elevation_deg: scene::CAMERA_ELEVATION_DEG,
+            distance: scene::CAMERA_DISTANCE_RADII * radius.max(1e-3),
             target: centre,
-            fov_y_deg: 40.0,
+            fov_y_deg: scene::CAMERA_FOV_Y_DEG,
         }
     }
 
@@ -59,8 +59,9 @@ impl Orbit {
 
     /// Drag to orbit (degrees per pixel, as the viewer).
     pub fn orbit(&mut self, dx: f32, dy: f32) {
-        self.azimuth_deg -= dx * 0.4;
-        self.elevation_deg = (self.elevation_deg + dy * 0.4).clamp(-89.5, 89.5);
+        self.azimuth_deg -= dx * scene::ORBIT_DEG_PER_PX;
+        self.elevation_deg =
+            (self.elevation_deg + dy * scene::ORBIT_DEG_PER_PX).clamp(-89.5, 89.5);
     }
 
     pub fn zoom(&mut self, steps: f32) {
@@ -68,10 +69,10 @@ impl Orbit {
     }
 }
 
-/// The viewer's sun: azimuth 40, elevation 35, radiance scale (2.6, 2.5, 2.3).
-pub const SUN_AZIMUTH_DEG: f32 = 40.0;
-pub const SUN_ELEVATION_DEG: f32 = 35.0;
-pub const SUN_RADIANCE: Vec3 = Vec3::new(2.6, 2.5, 2.3);
+/// The viewer's sun (the technique's scene defaults).
+pub use furbake_technique::scene::{SUN_AZIMUTH_DEG, SUN_ELEVATION_DEG};
+/// The sun's linear radiance scale.
+pub const SUN_RADIANCE: Vec3 = Vec3::from_array(scene::SUN_RADIANCE);
 /// The viewer's background (linear).
 pub const CLEAR_COLOUR: Vec3 = Vec3::new(0.02, 0.02, 0.025);
 /// Bevy's ACES (Hill's fit) at this exposure is within a few percent of the viewer's ACES

@@ -11,6 +11,8 @@ properties of the mesh and material.
 import json
 import struct
 
+from . import technique
+
 # FORMAT.md version 2, "Fur vertex attributes": the one custom attribute, xyz = unit fur
 # direction, w = layer k / N (0 on the skin's vertices, which do not have it).
 FUR = "_FUR"
@@ -38,20 +40,9 @@ FORMAT_VERSIONS = (1, 2)
 NOISE_CLASSIC = "classic"
 NOISE_STRANDS = "strands"
 
-# FORMAT.md "shader_defaults": the fallback when a file lacks a key (the table's defaults for
-# the constants; the length-relative ones are computed from `length`).
-CONSTANT_DEFAULTS = {
-    "density": 1.0,
-    "movement_flip": (1.0, 1.0, 1.0),
-    "sss_distortion": 0.5,
-    "sss_intensity": 0.6,
-    "shadow_colour": (0.13, 0.13, 0.13),
-    "shadow_range": 1.0,
-    "base_colour": (0.8, 0.5, 0.3),
-    "specular_strength": 0.3,
-    "specular_shift": 0.1,
-    "roughness": 0.6,
-}
+# FORMAT.md "shader_defaults": the fallback when a file lacks a key is the technique's table
+# (technique.DEFAULTS, generated from crates/furbake-technique), the length-relative ones
+# computed from `length` (technique.PER_LENGTH).
 
 
 def _plain(value):
@@ -87,9 +78,9 @@ class FurInfo:
         self.skin_material = int(skin) if skin is not None else None
         self.fur_colour_override = bool(extras.get("fur_colour_override", False))
         given = extras.get("shader_defaults", {}) or {}
-        d = dict(CONSTANT_DEFAULTS)
-        d["gravity_force"] = 0.3 * self.length
-        d["movement_scale"] = 0.5 * self.length
+        d = dict(technique.DEFAULTS)
+        for key, per_length in technique.PER_LENGTH.items():
+            d[key] = per_length * self.length
         for key, value in given.items():
             d[key] = tuple(value) if isinstance(value, (list, tuple)) else float(value)
         self.defaults = d

@@ -1,7 +1,7 @@
 """The fur's node material: FORMAT.md's technique in Cycles and EEVEE.
 
 `furbake fur` (a shader node group, shared by every fur material) computes, per shading
-point, the same terms as crates/furbake-viewer/src/fur_functions.wgsl:
+point, the same terms as crates/furbake-technique/src/fur_functions.wgsl:
 - alpha: `alpha_fit(n, l, d)` for `classic` noise, `strand_alpha(h, dist, l, d)` for `strands`
   (dist = 1 - A / h), which a shell tests at its slab's floor `slab_floor(l, N)`; a shell
   then has its slab's opacity `slab_alpha(alpha, reference_shells, N)` (FORMAT.md "Shell
@@ -18,13 +18,14 @@ BSDF weighted by `sss_intensity` for the back-light, mixed with a Transparent BS
 import bpy
 
 from . import format as fmt
+from . import technique
 from .nodes import NodeBuilder, group_socket
 
 GROUP_NAME = "furbake fur"
-# fur_functions.wgsl: soft edge of a strand's cross-section, in strand radii.
-STRAND_EDGE = 0.15
-# fur.wgsl / the viewer's default fin weight exponent.
-FIN_POWER = 4.0
+# fur_functions.wgsl's soft edge of a strand's cross-section (strand radii) and the viewer's
+# default fin weight exponent: the technique's constants (technique.py, generated).
+STRAND_EDGE = technique.STRAND_EDGE
+FIN_POWER = technique.DEFAULT_FIN_POWER
 # The node shade_skin puts in front of a skin's Base Color.
 ROOT_SHADOW_NODE = "furbake root shadow"
 
@@ -43,7 +44,7 @@ def technique_group():
     group_socket(group, "Noise Alpha", "INPUT", f, 0.0, description="noise texture A")
     group_socket(group, "Strands", "INPUT", f, 0.0, 0.0, 1.0,
                  description="noise_kind: 0 classic (alpha fit), 1 strands")
-    group_socket(group, "Density", "INPUT", f, 1.0, 0.0,
+    group_socket(group, "Density", "INPUT", f, technique.DEFAULTS["density"], 0.0,
                  description="shader_defaults.density x the density factor (TEXCOORD_2.y)")
     group_socket(group, "Fin", "INPUT", f, 0.0, 0.0, 1.0, description="TEXCOORD_1.y: 1 on fin vertices")
     group_socket(group, "Fin Power", "INPUT", f, FIN_POWER, 0.0)
@@ -51,9 +52,9 @@ def technique_group():
                  description="the shells drawn (extras.furbake.shells)")
     group_socket(group, "Reference Shells", "INPUT", f, 32.0, 1.0,
                  description="extras.furbake.reference_shells: the count the look is authored at")
-    group_socket(group, "Base Colour", "INPUT", c, (0.8, 0.5, 0.3))
-    group_socket(group, "Shadow Colour", "INPUT", c, (0.13, 0.13, 0.13))
-    group_socket(group, "Shadow Range", "INPUT", f, 1.0, 0.0)
+    group_socket(group, "Base Colour", "INPUT", c, technique.DEFAULTS["base_colour"])
+    group_socket(group, "Shadow Colour", "INPUT", c, technique.DEFAULTS["shadow_colour"])
+    group_socket(group, "Shadow Range", "INPUT", f, technique.DEFAULTS["shadow_range"], 0.0)
     group_socket(group, "Occlusion", "INPUT", f, 1.0, 0.0, 1.0,
                  description="weight of the technique's layer occlusion on the albedo")
     group_socket(group, "Alpha", "OUTPUT", f)

@@ -18,18 +18,15 @@ import bpy
 from mathutils import Vector
 
 from . import format as fmt
+from . import technique
 from .nodes import NodeBuilder, group_socket
 
 GROUP_NAME = "furbake motion"
 MODIFIER_NAME = "furbake motion"
-# fur_functions.wgsl: MIN_HEIGHT_FRACTION and BEND_CAP.
-MIN_HEIGHT_FRACTION = 0.1
-BEND_CAP = 2.0
-# crates/furbake-viewer/src/motion.rs, SpringDamper::default(): 1.5 Hz, damping ratio 0.35,
-# backward-Euler sub-steps of at most 1/240 s.
-SPRING_HZ = 1.5
-SPRING_DAMPING_RATIO = 0.35
-SPRING_MAX_SUBSTEP = 1.0 / 240.0
+# fur_functions.wgsl's MIN_HEIGHT_FRACTION and BEND_CAP, and the spring-damper's constants
+# (crates/furbake-technique/src/spring.rs): technique.py, generated from the Rust.
+MIN_HEIGHT_FRACTION = technique.MIN_HEIGHT_FRACTION
+BEND_CAP = technique.BEND_CAP
 
 # Modifier panel inputs: (name, socket type, description).
 INPUTS = (
@@ -174,21 +171,27 @@ def get_input(obj, name):
 
 
 class Spring:
-    """crates/furbake-viewer/src/motion.rs SpringDamper: value follows a target velocity."""
+    """crates/furbake-technique/src/spring.rs SpringDamper: value follows a target velocity."""
 
     def __init__(self, value):
-        w = 2.0 * math.pi * SPRING_HZ
+        w = 2.0 * math.pi * technique.SPRING_HZ
         self.k = w * w
-        self.c = 2.0 * SPRING_DAMPING_RATIO * w
+        self.c = 2.0 * technique.SPRING_DAMPING_RATIO * w
         self.value = Vector(value)
         self.rate = Vector((0.0, 0.0, 0.0))
 
     def step(self, target, dt):
-        n = max(1, math.ceil(dt / SPRING_MAX_SUBSTEP))
-        h = dt / n
+        n = min(max(1, math.ceil(dt / technique.SPRING_MAX_SUBSTEP)), technique.SPRING_MAX_SUBSTEPS)
+        h = min(dt / n, technique.SPRING_MAX_SUBSTEP)
         for _ in range(n):
-            self.rate = (self.rate + h * self.k * (target - self.value)) / (1.0 + h * self.c + h * h * self.k)
-            self.value = self.value + h * self.rate
+            self._implicit_step(target, h)
+        rest = dt - h * n
+        if rest > 0.0:
+            self._implicit_step(target, rest)
+
+    def _implicit_step(self, target, h):
+        self.rate = (self.rate + h * self.k * (target - self.value)) / (1.0 + h * self.c + h * h * self.k)
+        self.value = self.value + h * self.rate
 
 
 def bake_velocity(scene, obj):
