@@ -244,7 +244,7 @@ impl Attribute {
     pub const REQUIRED: &'static [Attribute] = Attribute::ALL.split_at(7).0;
 
     /// The glTF attribute name.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             Attribute::Position => "POSITION",
             Attribute::Normal => "NORMAL",
