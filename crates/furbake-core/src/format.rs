@@ -420,15 +420,16 @@ pub mod shader_defaults_serde {
             let v = map
                 .get(p.name)
                 .ok_or_else(|| D::Error::missing_field(p.name))?;
-            let value = if p.ty.is_vec3() {
-                ParamValue::Vec3(<[f32; 3]>::deserialize(v).map_err(|e| {
-                    D::Error::custom(format!("shader_defaults.{}: {e}", p.name))
-                })?)
-            } else {
-                ParamValue::Scalar(f32::deserialize(v).map_err(|e| {
-                    D::Error::custom(format!("shader_defaults.{}: {e}", p.name))
-                })?)
-            };
+            let value =
+                if p.ty.is_vec3() {
+                    ParamValue::Vec3(<[f32; 3]>::deserialize(v).map_err(|e| {
+                        D::Error::custom(format!("shader_defaults.{}: {e}", p.name))
+                    })?)
+                } else {
+                    ParamValue::Scalar(f32::deserialize(v).map_err(|e| {
+                        D::Error::custom(format!("shader_defaults.{}: {e}", p.name))
+                    })?)
+                };
             d.set(p.name, value).map_err(D::Error::custom)?;
         }
         Ok(d)
@@ -608,7 +609,9 @@ mod tests {
         let keys: Vec<_> = PARAMS.iter().map(|p| format!("\"{}\":", p.name)).collect();
         let mut at = 0;
         for k in &keys {
-            at += json[at..].find(k.as_str()).unwrap_or_else(|| panic!("{k} in order: {json}"));
+            at += json[at..]
+                .find(k.as_str())
+                .unwrap_or_else(|| panic!("{k} in order: {json}"));
         }
         assert!(json.contains("\"base_colour\":[0.1,0.2,0.3]"), "{json}");
         let mut de = serde_json::Deserializer::from_str(&json);

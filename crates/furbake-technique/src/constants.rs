@@ -64,7 +64,6 @@ pub const U32_CONSTS: [(&str, u32); 7] = [
     ("FINS_ONLY", fin_mode::ONLY),
 ];
 
-
 /// Every `u32` constant of the WGSL prelude: `NOISE_<NAME>` per noise kind, then
 /// [`U32_CONSTS`].
 pub fn u32_consts() -> Vec<(String, u32)> {

@@ -108,7 +108,13 @@ pub const MOVEMENT_PER_LENGTH: f32 = 0.5;
 
 /// Every runtime parameter, in FORMAT.md's order (the order `shader_defaults` is written in).
 pub const PARAMS: [Param; 12] = [
-    scalar("density", 1.0, (0.05, 4.0), "", "fur density `d` in the alpha fit"),
+    scalar(
+        "density",
+        1.0,
+        (0.05, 4.0),
+        "",
+        "fur density `d` in the alpha fit",
+    ),
     Param {
         per_length: Some(GRAVITY_PER_LENGTH),
         ..scalar(
@@ -153,7 +159,13 @@ pub const PARAMS: [Param; 12] = [
         (0.0, 1.0),
         "base colour (linear): the fur of skins without a material, or `--fur-colour`",
     ),
-    scalar("specular_strength", 0.3, (0.0, 1.0), "", "hair specular weight"),
+    scalar(
+        "specular_strength",
+        0.3,
+        (0.0, 1.0),
+        "",
+        "hair specular weight",
+    ),
     scalar(
         "specular_shift",
         0.1,

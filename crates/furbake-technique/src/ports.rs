@@ -134,7 +134,10 @@ pub fn javascript() -> String {
             .join(", ")
     };
     s += &format!("/** `--blend` names and their `alpha_mode` codes. */\nexport const BLEND_MODES = {{ {} }};\n", modes(&BLEND_NAMES));
-    s += &format!("/** `--fins` names and their `fin_mode` codes. */\nexport const FIN_MODES = {{ {} }};\n", modes(&FIN_NAMES));
+    s += &format!(
+        "/** `--fins` names and their `fin_mode` codes. */\nexport const FIN_MODES = {{ {} }};\n",
+        modes(&FIN_NAMES)
+    );
     s += "\n/** The constants the GLSL needs, as `#define FB_<NAME>` lines. */\nexport const GLSL_DEFINES = `\n";
     for (name, v) in F32_CONSTS {
         s += &format!("#define FB_{name} {}\n", num(v));

@@ -49,8 +49,7 @@ impl OrbitCamera {
     /// Drag to orbit: degrees per pixel.
     pub fn orbit(&mut self, dx: f32, dy: f32) {
         self.azimuth_deg -= dx * scene::ORBIT_DEG_PER_PX;
-        self.elevation_deg =
-            (self.elevation_deg + dy * scene::ORBIT_DEG_PER_PX).clamp(-89.5, 89.5);
+        self.elevation_deg = (self.elevation_deg + dy * scene::ORBIT_DEG_PER_PX).clamp(-89.5, 89.5);
     }
 
     /// Wheel to zoom: multiplicative.

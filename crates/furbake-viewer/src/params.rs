@@ -3,8 +3,8 @@
 //! (`--set name=value`, the window's key bindings).
 
 use furbake_core::ShaderDefaults;
-use furbake_technique::params::{self, SetError, Slot};
 pub use furbake_technique::params::ParamValue;
+use furbake_technique::params::{self, SetError, Slot};
 
 use crate::error::{Result, ViewerError};
 

@@ -99,7 +99,9 @@ pub fn params_from_extras(x: &FurExtras) -> BakeParams {
         // what the file records, a custom `--gravity` included.
         gravity_force: Some(x.shader_defaults.gravity_force),
         movement_scale: Some(x.shader_defaults.movement_scale),
-        fur_colour: x.fur_colour_override.then_some(x.shader_defaults.base_colour),
+        fur_colour: x
+            .fur_colour_override
+            .then_some(x.shader_defaults.base_colour),
         source: x.source.clone(),
         ..BakeParams::default()
     }

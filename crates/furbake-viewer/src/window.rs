@@ -34,11 +34,11 @@ use crate::mesh::ViewMesh;
 use crate::motion::{MotionMode, MotionState};
 use crate::options::ViewOptions;
 use crate::params::ParamValue;
-use furbake_technique::params::PARAMS;
 use crate::render::{
     AuxTargets, BlendMode, FinMode, FurDraw, GpuMesh, JointGpu, Renderer, ViewSettings,
 };
 use crate::skeleton::SkinMotion;
+use furbake_technique::params::PARAMS;
 
 struct Live {
     window: Arc<Window>,

@@ -14,8 +14,8 @@ use bevy::render::render_resource::{
 };
 use bevy::shader::{Shader, ShaderRef};
 use furbake_core::format::Attribute;
-use furbake_technique::constants::fin_mode;
 use furbake_core::{FurExtras, ShaderDefaults};
+use furbake_technique::constants::fin_mode;
 
 use crate::attributes::{mapping, Mapping};
 

@@ -60,8 +60,7 @@ impl Orbit {
     /// Drag to orbit (degrees per pixel, as the viewer).
     pub fn orbit(&mut self, dx: f32, dy: f32) {
         self.azimuth_deg -= dx * scene::ORBIT_DEG_PER_PX;
-        self.elevation_deg =
-            (self.elevation_deg + dy * scene::ORBIT_DEG_PER_PX).clamp(-89.5, 89.5);
+        self.elevation_deg = (self.elevation_deg + dy * scene::ORBIT_DEG_PER_PX).clamp(-89.5, 89.5);
     }
 
     pub fn zoom(&mut self, steps: f32) {

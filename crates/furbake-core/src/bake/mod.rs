@@ -508,7 +508,9 @@ pub fn shader_defaults(length: f32, params: &BakeParams) -> crate::format::Shade
     shader.density = params.density;
     use furbake_technique::params::{GRAVITY_PER_LENGTH, MOVEMENT_PER_LENGTH};
     shader.gravity_force = params.gravity_force.unwrap_or(GRAVITY_PER_LENGTH * length);
-    shader.movement_scale = params.movement_scale.unwrap_or(MOVEMENT_PER_LENGTH * length);
+    shader.movement_scale = params
+        .movement_scale
+        .unwrap_or(MOVEMENT_PER_LENGTH * length);
     if let Some(c) = params.fur_colour {
         shader.base_colour = c;
     }
