@@ -56,18 +56,10 @@ export const BLEND_MODES = { 'blend': 0, 'alpha-test': 1, 'a2c': 2 };
 /** `--fins` names and their `fin_mode` codes. */
 export const FIN_MODES = { 'off': 0, 'on': 1, 'only': 2 };
 
-/** The constants the GLSL needs, as `#define FB_<NAME>` lines. */
+/** The constants the GLSL functions need, as `#define FB_<NAME>` lines. */
 export const GLSL_DEFINES = `
 #define FB_MIN_HEIGHT_FRACTION 0.1
 #define FB_BEND_CAP 2.0
 #define FB_STRAND_EDGE 0.15
-#define FB_NOISE_CLASSIC 0
-#define FB_NOISE_STRANDS 1
 #define FB_MAX_SLAB_SAMPLES 32
-#define FB_ALPHA_BLEND 0
-#define FB_ALPHA_TEST 1
-#define FB_ALPHA_TO_COVERAGE 2
-#define FB_FINS_OFF 0
-#define FB_FINS_ON 1
-#define FB_FINS_ONLY 2
 `;

@@ -7,7 +7,7 @@
 
 use crate::constants::{
     alpha_mode, fin_mode, u32_consts, DEFAULT_FIN_POWER, F32_CONSTS, LOD_HYSTERESIS,
-    MAX_SHELL_SPACING_PX,
+    MAX_SHELL_SPACING_PX, MAX_SLAB_SAMPLES,
 };
 use crate::params::{ParamType, ParamValue, PARAMS};
 use crate::scene::{
@@ -138,14 +138,13 @@ pub fn javascript() -> String {
         "/** `--fins` names and their `fin_mode` codes. */\nexport const FIN_MODES = {{ {} }};\n",
         modes(&FIN_NAMES)
     );
-    s += "\n/** The constants the GLSL needs, as `#define FB_<NAME>` lines. */\nexport const GLSL_DEFINES = `\n";
+    // Only the functions' constants: the mode codes stay JS values (the port's own `FB_*`
+    // switches, such as `FB_ALPHA_TEST`, are material defines and must not be redefined).
+    s += "\n/** The constants the GLSL functions need, as `#define FB_<NAME>` lines. */\nexport const GLSL_DEFINES = `\n";
     for (name, v) in F32_CONSTS {
         s += &format!("#define FB_{name} {}\n", num(v));
     }
-    for (name, v) in u32_consts() {
-        s += &format!("#define FB_{name} {v}\n");
-    }
-    s += "`;\n";
+    s += &format!("#define FB_MAX_SLAB_SAMPLES {MAX_SLAB_SAMPLES}\n`;\n");
     s
 }
 
