@@ -600,9 +600,11 @@ mod tests {
     #[test]
     fn shader_defaults_are_written_in_the_table_order_and_read_back() {
         use furbake_technique::params::PARAMS;
-        let mut d = ShaderDefaults::default();
-        d.gravity_force = 0.25;
-        d.base_colour = [0.1, 0.2, 0.3];
+        let d = ShaderDefaults {
+            gravity_force: 0.25,
+            base_colour: [0.1, 0.2, 0.3],
+            ..ShaderDefaults::default()
+        };
         let mut buf = Vec::new();
         shader_defaults_serde::serialize(&d, &mut serde_json::Serializer::new(&mut buf)).unwrap();
         let json = String::from_utf8(buf).unwrap();

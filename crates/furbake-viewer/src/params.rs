@@ -30,7 +30,7 @@ impl std::ops::DerefMut for FurParams {
 
 impl From<&ShaderDefaults> for FurParams {
     fn from(d: &ShaderDefaults) -> Self {
-        FurParams(d.clone())
+        FurParams(*d)
     }
 }
 

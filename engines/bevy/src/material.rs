@@ -30,24 +30,19 @@ pub const FUNCTIONS_SHADER: Handle<Shader> = uuid_handle!("5d0a3f4e-9a31-4a55-8d
 /// `skin.wgsl`: the skin under the fur.
 pub const SKIN_SHADER: Handle<Shader> = uuid_handle!("5d0a3f4e-9a31-4a55-8d0c-6f75726b6533");
 
-/// The technique's pure WGSL functions: the technique crate's library itself (one source).
-pub const FUNCTIONS_WGSL: &str = furbake_technique::wgsl::FUNCTIONS;
 /// Bevy's bindings and entry points.
 pub const FUR_WGSL: &str = include_str!("fur.wgsl");
 pub const SKIN_WGSL: &str = include_str!("skin.wgsl");
 
-/// `fur_functions.wgsl` made an importable module, with the constants it needs in front
-/// (`furbake_technique::wgsl::prelude`). naga_oil refuses identifiers with a leading underscore or a
-/// trailing digit in a module, so `FurParams`' padding fields `_pad0`, `_pad1` become `pad_a`,
-/// `pad_b` (layout unchanged).
+/// The technique's WGSL library (`furbake_technique::wgsl::library`: the constants prelude,
+/// then `fur_functions.wgsl`, one source) made an importable module. naga_oil refuses
+/// identifiers with a leading underscore or a trailing digit in a module, so `FurParams`'
+/// padding fields `_pad0`, `_pad1` become `pad_a`, `pad_b` (layout unchanged).
 pub fn functions_module_source() -> String {
-    let body = FUNCTIONS_WGSL
+    let library = furbake_technique::wgsl::library()
         .replace("    _pad0:", "    pad_a:")
         .replace("    _pad1:", "    pad_b:");
-    format!(
-        "#define_import_path furbake::fur_functions\n{}\n{body}",
-        furbake_technique::wgsl::prelude()
-    )
+    format!("#define_import_path furbake::fur_functions\n{library}")
 }
 
 /// Byte-for-byte mirror of the WGSL `FurParams` (fur_functions.wgsl), from the format's

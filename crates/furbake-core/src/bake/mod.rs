@@ -504,7 +504,7 @@ pub fn bake_prepared_with(
 
 /// The runtime parameters a file records for fur of `length` (scene units).
 pub fn shader_defaults(length: f32, params: &BakeParams) -> crate::format::ShaderDefaults {
-    let mut shader = params.shader.clone();
+    let mut shader = params.shader;
     shader.density = params.density;
     use furbake_technique::params::{GRAVITY_PER_LENGTH, MOVEMENT_PER_LENGTH};
     shader.gravity_force = params.gravity_force.unwrap_or(GRAVITY_PER_LENGTH * length);
