@@ -259,3 +259,68 @@ fn ktx2_textures_bake_whole_and_the_bake_names_what_it_could_not_sample() {
         "{warnings}"
     );
 }
+
+/// The mean colour of what differs from the background (the top-left pixel), and how many
+/// pixels that is.
+fn subject_colour(image: &image::RgbaImage) -> ([f64; 3], usize) {
+    let bg = *image.get_pixel(0, 0);
+    let (mut sum, mut n) = ([0.0f64; 3], 0);
+    for p in image.pixels() {
+        let d: i32 = (0..3).map(|c| (p[c] as i32 - bg[c] as i32).abs()).sum();
+        if d > 30 {
+            (0..3).for_each(|c| sum[c] += p[c] as f64);
+            n += 1;
+        }
+    }
+    (sum.map(|s| s / n.max(1) as f64), n)
+}
+
+/// gltfpack stores a skinned mesh in quantized units and folds their scale into the inverse
+/// bind matrices (the mesh node's transform is ignored for a skinned mesh). The fur must be sized
+/// by where the skin puts the mesh: the same length, gravity and look as the Fox it came from.
+/// (Sized in mesh units, the gravity was 106 times too strong and washed the fur white.)
+#[test]
+fn a_quantized_skinned_mesh_is_sized_and_drawn_as_the_scene_shows_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(fox) = shared("Fox.glb") else { return };
+    let packed = gltfpack(&fox, dir.path(), "cc", &["-cc", "-kn", "-km"]);
+    let (plain_out, plain) = bake_shipped(&fox, dir.path());
+    let (packed_out, summary) = bake_shipped(&packed, dir.path());
+    let (a, b) = (
+        plain["length"].as_f64().unwrap(),
+        summary["length"].as_f64().unwrap(),
+    );
+    assert!(
+        (a - b).abs() < 1e-3 * a,
+        "fur length {b} for the packed Fox, {a} for the Fox"
+    );
+    let gravity = |p: &Path| {
+        json_of(p)["meshes"][0]["extras"]["furbake"]["shader_defaults"]["gravity_force"]
+            .as_f64()
+            .unwrap()
+    };
+    let (ga, gb) = (gravity(&plain_out), gravity(&packed_out));
+    assert!(
+        (ga - gb).abs() < 1e-3 * ga,
+        "gravity {gb} for the packed Fox, {ga} for the Fox"
+    );
+    let render = |glb: &Path, name: &str| {
+        render_or_skip(glb, &dir.path().join(name), "160x120").map(|i| subject_colour(&i))
+    };
+    let (Some((ca, na)), Some((cb, nb))) = (
+        render(&plain_out, "plain.png"),
+        render(&packed_out, "packed.png"),
+    ) else {
+        return;
+    };
+    assert!(
+        na > 500 && (na as f64 - nb as f64).abs() < 0.05 * na as f64,
+        "{na} vs {nb} pixels"
+    );
+    for c in 0..3 {
+        assert!(
+            (ca[c] - cb[c]).abs() < 8.0,
+            "the packed Fox's fur is {cb:?} on average, the Fox's {ca:?}"
+        );
+    }
+}

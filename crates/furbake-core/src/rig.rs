@@ -75,3 +75,48 @@ impl Rig {
         out
     }
 }
+
+impl Rig {
+    /// Where the skin puts its mesh with every node at rest: the first joint's world transform
+    /// (from the nodes' own transforms) times its inverse bind matrix. A skinned mesh ignores
+    /// its node's transform (glTF 2.0 § 3.7.3), so this is what sizes it in the scene. For a
+    /// file whose rest pose is its bind pose every joint gives the same matrix; quantizers such
+    /// as gltfpack fold their dequantization into the inverse bind matrices, so the mesh's own
+    /// units can be far from the scene's.
+    pub fn rest_transform(&self) -> glam::Mat4 {
+        let (Some(&joint), Some(ibm)) = (self.joints.first(), self.inverse_bind_matrices.first())
+        else {
+            return glam::Mat4::IDENTITY;
+        };
+        let mut parent = vec![None; self.nodes.len()];
+        for (i, n) in self.nodes.iter().enumerate() {
+            for &c in &n.children {
+                if let Some(p) = parent.get_mut(c as usize) {
+                    *p = Some(i);
+                }
+            }
+        }
+        let local = |i: usize| {
+            let n = &self.nodes[i];
+            glam::Mat4::from_scale_rotation_translation(
+                n.scale.into(),
+                glam::Quat::from_array(n.rotation),
+                n.translation.into(),
+            )
+        };
+        let mut world = glam::Mat4::IDENTITY;
+        let mut at = Some(joint as usize).filter(|&i| i < self.nodes.len());
+        // The loader refused cycles; the bound only guards a rig built elsewhere.
+        for _ in 0..self.nodes.len() {
+            let Some(i) = at else { break };
+            world = local(i) * world;
+            at = parent[i];
+        }
+        let m = world * glam::Mat4::from_cols_array(ibm);
+        if m.is_finite() && m.determinant() != 0.0 {
+            m
+        } else {
+            glam::Mat4::IDENTITY
+        }
+    }
+}

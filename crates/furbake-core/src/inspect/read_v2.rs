@@ -1,6 +1,6 @@
 //! Reading a version-2 file into the merged view of [`BakedFile`]: every triangle primitive
 //! of every mesh the scene shows, once, skins first, then fur, where the first node that shows
-//! it puts it (a skinned mesh stays in its bind space, as the skin expects), with the
+//! it puts it (a skinned mesh where its skin puts it at rest, the rig adjusted to match), with the
 //! transforms to every other place it is shown (other nodes, `EXT_mesh_gpu_instancing`
 //! instances) as [`BakedFile::instances`]. A file whose one skin is the fur's base surface (OBJ, the demo) reads with the
 //! numbering of version 1: the skin is "shell 0".
@@ -24,8 +24,12 @@ use crate::load::buffers::Buffers;
 struct Shown<'a> {
     mesh: gltf::Mesh<'a>,
     /// What the data is read with: a world transform of the mesh (its first placement's that
-    /// can be undone), or identity when the node is skinned (the skin places it).
+    /// can be undone), or, when the node is skinned, where its skin puts it at rest
+    /// ([`crate::rig::Rig::rest_transform`]; the file's rig takes that back out of its inverse
+    /// bind matrices, so the skin still places it).
     transform: Mat4,
+    /// The node is skinned: its joints, not `instances`, place the data.
+    skinned: bool,
     /// Where each placement shows the data read with `transform` (`placement * transform⁻¹`;
     /// `[IDENTITY]` for a mesh shown once): those that keep its handedness first, then the
     /// mirroring ones.
@@ -39,6 +43,7 @@ struct Shown<'a> {
 fn shown_meshes<'a>(
     gltf: &'a gltf::Gltf,
     buffers: &Buffers<'_>,
+    rest: Option<(usize, Mat4)>,
     notes: &mut Vec<String>,
 ) -> std::result::Result<Vec<Shown<'a>>, String> {
     let walk = crate::load::gltf::scene::walk(gltf)?;
@@ -60,6 +65,7 @@ fn shown_meshes<'a>(
             _ => Vec::new(),
         };
         let placed = &placements[job.mesh_index];
+        let skinned = placed.first().is_some_and(|p| p.skinned);
         let (transform, instances) = match placed.as_slice() {
             [] => (job.transform, vec![Mat4::IDENTITY]),
             [first, ..] if first.skinned => {
@@ -72,7 +78,14 @@ fn shown_meshes<'a>(
                         first.node
                     ));
                 }
-                (Mat4::IDENTITY, vec![Mat4::IDENTITY])
+                // Sized as the scene sizes it: the skin's rest transform, when it is the rig's.
+                let skin = gltf
+                    .nodes()
+                    .nth(first.node)
+                    .and_then(|n| n.skin())
+                    .map(|s| s.index());
+                let at_rest = rest.filter(|(r, _)| Some(*r) == skin).map(|(_, m)| m);
+                (at_rest.unwrap_or(Mat4::IDENTITY), vec![Mat4::IDENTITY])
             }
             [one] => (one.world, vec![Mat4::IDENTITY]),
             several => {
@@ -99,6 +112,7 @@ fn shown_meshes<'a>(
         };
         out.push(Shown {
             transform,
+            skinned,
             instances,
             mesh,
             records,
@@ -198,7 +212,23 @@ pub fn read(
     };
     let base_dir = path.parent().unwrap_or(Path::new("."));
     let mut notes = Vec::new();
-    let shown = shown_meshes(gltf, buffers, &mut notes).map_err(bad)?;
+    let mut rig = read_rig(gltf, buffers.slices()).map_err(bad)?;
+    // The rig's skinned mesh is read where its skin puts it at rest, in the scene's units as
+    // every other mesh (a quantizer's mesh units can be 100× the scene's), and its inverse bind
+    // matrices take that transform back out: `skin × rest⁻¹ × (rest × p)` is the file's pose.
+    let rest = rig.as_mut().and_then(|r| {
+        let skin = gltf
+            .nodes()
+            .find_map(|n| n.skin().filter(|_| n.mesh().is_some()))?
+            .index();
+        let rest = r.rest_transform();
+        let undo = rest.inverse();
+        for m in &mut r.inverse_bind_matrices {
+            *m = (Mat4::from_cols_array(m) * undo).to_cols_array();
+        }
+        Some((skin, rest))
+    });
+    let shown = shown_meshes(gltf, buffers, rest, &mut notes).map_err(bad)?;
     // Each shown mesh's instances, once, in one list the parts take ranges of.
     let mut instances: Vec<[[f32; 4]; 4]> = Vec::new();
     let instance_ranges: Vec<std::ops::Range<usize>> = shown
@@ -314,7 +344,7 @@ pub fn read(
                 });
                 let joints = read_joints(&p, buffers).map_err(|e| bad(format!("{label}: {e}")))?;
                 let weights = floats!(4, Attribute::Weights0.semantic()).map(|(w, _)| w);
-                let skinned = s.transform == Mat4::IDENTITY && joints.is_some();
+                let skinned = s.skinned && joints.is_some();
                 let indices = match p.indices() {
                     Some(a) => index_list(a, buffers, &format!("{label} indices")).map_err(bad)?,
                     None => (0..count as u32).collect(),
@@ -480,7 +510,7 @@ pub fn read(
                         .extend(colour_uvs.unwrap_or_else(|| vec![[0.0; 2]; count]));
                     let start = skin_indices.len();
                     let mut indices = indices;
-                    if s.transform.determinant() < 0.0 {
+                    if !s.skinned && s.transform.determinant() < 0.0 {
                         // Read with a mirroring transform: keep its fronts counter-clockwise.
                         for t in indices.chunks_exact_mut(3) {
                             t.swap(1, 2);
@@ -545,7 +575,6 @@ pub fn read(
         });
         extras.fur_base_triangles = f.record.fur_base_triangles;
     }
-    let rig = read_rig(gltf, buffers.slices()).map_err(bad)?;
     let fur_colour_override = extras.fur_colour_override;
     Ok(BakedFile {
         positions: m.positions,

@@ -40,8 +40,9 @@ pub struct Surface {
     pub primitive_index: usize,
     /// The skin's material (glTF index).
     pub material: Option<usize>,
-    /// The world transform of the first node that shows the mesh (identity when skinned):
-    /// scene-unit lengths become this mesh's units through its scale.
+    /// The world transform of the first node that shows the mesh, or, when skinned, where the
+    /// skin puts it at rest ([`crate::rig::Rig::rest_transform`]): scene-unit lengths become
+    /// this mesh's units through its scale.
     pub transform: glam::Mat4,
     /// "mesh 'NAME' primitive K", for messages.
     pub label: String,

@@ -73,7 +73,8 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
     }
 
     // Each skin's joint count, checked once.
-    let mut skins: HashMap<usize, usize> = HashMap::new();
+    // Each skin read once: its joint count and where it puts its mesh at rest.
+    let mut skins: HashMap<usize, (usize, glam::Mat4)> = HashMap::new();
     let mut surfaces = Vec::new();
     for job in &jobs {
         // Read in the mesh's own space: the fur primitive joins the same mesh.
@@ -133,9 +134,10 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
                 gltf::material::AlphaMode::Blend => crate::mesh::AlphaMode::Blend,
             };
         }
+        let mut transform = job.transform;
         match job.skin {
             Some((node, skin)) if mesh.joints.is_some() && mesh.weights.is_some() => {
-                let joints = match skins.get(&skin) {
+                let (joints, rest) = match skins.get(&skin) {
                     Some(&n) => n,
                     None => {
                         let s = gltf
@@ -145,11 +147,12 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
                         let rig =
                             super::rig::read(&gltf, &buffers, node, &s, &roots, &mut warnings)
                                 .map_err(bad)?;
-                        skins.insert(skin, rig.joints.len());
+                        skins.insert(skin, (rig.joints.len(), rig.rest_transform()));
                         mesh.rig = Some(rig);
                         skins[&skin]
                     }
                 };
+                transform = rest;
                 let out_of_range = mesh
                     .joints
                     .iter()
@@ -173,7 +176,7 @@ pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Lo
             mesh_index: job.mesh_index,
             primitive_index: job.primitive.index(),
             material: material.index(),
-            transform: job.transform,
+            transform,
             label: job.label.clone(),
             mesh,
         });
