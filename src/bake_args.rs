@@ -57,6 +57,11 @@ pub struct BakeArgs {
     /// KHR_mesh_quantization: 16/8-bit positions, normals, UVs (about half the bytes per vertex).
     #[arg(long)]
     pub quantize: bool,
+    /// EXT_meshopt_compression: the fur's vertex and index data compressed (lossless; a few
+    /// times smaller, more with --quantize). Readers need a meshopt decoder (three.js:
+    /// MeshoptDecoder).
+    #[arg(long)]
+    pub compress: bool,
     /// Strand width in mesh units: the fur gets UVs of its own so a strand is this wide
     /// everywhere, whatever the input's UV layout (default 0.003 of the bounding-box diagonal).
     #[arg(long, conflicts_with_all = ["strand_width_rel", "input_uvs_for_fur"])]

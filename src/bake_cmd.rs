@@ -37,6 +37,7 @@ impl BakeArgs {
             fins: self.fins,
             lods: self.lods,
             quantize: self.quantize,
+            compress: self.compress,
             concave_shortening: !self.no_shortening,
             strand_width: match (
                 self.input_uvs_for_fur,
@@ -124,7 +125,7 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     let bar = if args.quiet || args.json {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(Stage::COUNT + 1 - u64::from(!args.quantize)) // the stages and the write
+        ProgressBar::new(Stage::COUNT + 1 - u64::from(!args.quantize) - u64::from(!args.compress)) // the stages and the write
     };
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{pos}/{len}] {msg} ({elapsed})")

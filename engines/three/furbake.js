@@ -3,6 +3,8 @@
 //
 //   import { applyFur } from 'furbake-three';
 //   const gltf = await new GLTFLoader().loadAsync('fox_fur.glb');
+//   (a `--compress` bake needs `.setMeshoptDecoder(MeshoptDecoder)` on the loader, from
+//   three/addons/libs/meshopt_decoder.module.js)
 //   scene.add(gltf.scene);
 //   const fur = applyFur(gltf.scene, { gltf });      // every fur primitive under the root
 //   // each frame: mixer.update(dt); fur.update(dt); renderer.render(scene, camera);

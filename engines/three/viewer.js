@@ -9,6 +9,8 @@
 // (tests/three_port.rs through tests/three/run.mjs).
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+// EXT_meshopt_compression (`furbake bake --compress`) decodes with three.js's own decoder.
+import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import GUI from 'lil-gui';
 import {
@@ -119,7 +121,7 @@ async function load(url) {
     scene.remove(state.root);
     state.fur?.dispose();
   }
-  const gltf = await new GLTFLoader().loadAsync(url);
+  const gltf = await new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).loadAsync(url);
   state.gltf = gltf;
   state.root = gltf.scene;
   state.base = gltf.scene.position.clone();

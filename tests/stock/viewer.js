@@ -10,6 +10,9 @@
 // The camera is orthographic, so distances in pixels are mesh distances times px_per_unit.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+// three.js's own decoder for EXT_meshopt_compression (`furbake bake --compress`), registered as
+// a three.js user registers it.
+import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';
 
 // Background: pure blue, far from every fur / skin colour, so coverage is "pixel != background".
 const BACKGROUND = [0, 0, 255];
@@ -46,7 +49,7 @@ async function main() {
     version: gl.getParameter(gl.VERSION),
   };
 
-  const gltf = await new GLTFLoader().loadAsync(file);
+  const gltf = await new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).loadAsync(file);
   const scene = new THREE.Scene();
   scene.add(gltf.scene);
   scene.updateMatrixWorld(true);

@@ -33,6 +33,9 @@ pub const GLB_MAX_BYTES: u64 = u32::MAX as u64;
 pub const MAX_TEXTURE_SIZE: u32 = 8192;
 /// The extension a `--quantize` file lists in `extensionsUsed` and `extensionsRequired`.
 pub const KHR_MESH_QUANTIZATION: &str = "KHR_mesh_quantization";
+/// `--compress`: the fur primitives' vertex and index data as meshopt-compressed buffer views
+/// (listed in `extensionsUsed` and `extensionsRequired`; bake/compress.rs).
+pub const EXT_MESHOPT_COMPRESSION: &str = "EXT_meshopt_compression";
 /// Draco-compressed primitives: read (decoded for the bake), carried as they came.
 pub const KHR_DRACO_MESH_COMPRESSION: &str = "KHR_draco_mesh_compression";
 /// WebP and KTX2 (Basis Universal) images: carried; WebP is sampled for the fur's colour.
@@ -73,6 +76,9 @@ pub struct FurPrimitive {
     pub base_vertex_count: u32,
     /// Every vertex of the fur primitive: `shells * base_vertex_count` plus 4 per fin.
     pub vertex_count: u32,
+    /// How its shell vertices are numbered; absent: shell after shell.
+    #[serde(default, skip_serializing_if = "VertexOrder::is_by_shell")]
+    pub vertex_order: VertexOrder,
     /// The fur length in this mesh's units (the file's `length` is in scene units).
     pub length: f32,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -81,6 +87,51 @@ pub struct FurPrimitive {
     pub lods: Vec<LodLevel>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fur_base_triangles: Option<u32>,
+}
+
+/// How a fur primitive numbers its shell vertices (FORMAT.md "Layout"); the fins follow the
+/// shells in both. The triangles are listed shell by shell, innermost first, in both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VertexOrder {
+    /// Shell `k`'s copy of base vertex `v` at `(k - 1) * V + v`: shell after shell.
+    #[default]
+    ByShell,
+    /// At `v * N + (k - 1)`: each base vertex's `N` shells side by side, so consecutive
+    /// vertices differ by one extrusion step (`--compress`: meshopt's vertex codec stores the
+    /// differences between consecutive vertices).
+    ByVertex,
+}
+
+impl VertexOrder {
+    pub fn is_by_shell(&self) -> bool {
+        *self == VertexOrder::ByShell
+    }
+    /// Where shell `k` (1-based) of base vertex `v` lies, of `base` vertices and `shells`.
+    pub fn vertex(self, v: usize, k: usize, base: usize, shells: usize) -> usize {
+        match self {
+            VertexOrder::ByShell => (k - 1) * base + v,
+            VertexOrder::ByVertex => v * shells + (k - 1),
+        }
+    }
+    /// The number in this order of vertex `i` of a by-shell numbering (a fin vertex, at or past
+    /// `base * shells`, keeps its number).
+    pub fn from_by_shell(self, i: usize, base: usize, shells: usize) -> usize {
+        if i >= base * shells || base == 0 {
+            return i;
+        }
+        self.vertex(i % base, i / base + 1, base, shells)
+    }
+    /// The by-shell number of vertex `i` of this order (the inverse of [`Self::from_by_shell`]).
+    pub fn to_by_shell(self, i: usize, base: usize, shells: usize) -> usize {
+        if i >= base * shells || shells == 0 {
+            return i;
+        }
+        match self {
+            VertexOrder::ByShell => i,
+            VertexOrder::ByVertex => (i % shells) * base + i / shells,
+        }
+    }
 }
 
 /// `extras.furbake.primitives`: version 1's pair, or version 2's list.

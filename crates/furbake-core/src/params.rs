@@ -193,6 +193,9 @@ pub struct BakeParams {
     pub strand_width: Option<StrandWidth>,
     /// KHR_mesh_quantization: 16/8-bit positions, normals, UVs (bake/quantize.rs).
     pub quantize: bool,
+    /// EXT_meshopt_compression: the fur's vertex and index data compressed, its vertices
+    /// numbered base vertex by base vertex (bake/compress.rs).
+    pub compress: bool,
     /// OBJ: bake only the object with this name.
     pub mesh_name: Option<String>,
     /// glTF: which primitives grow fur (`--mesh`, `--material`, `--exclude`); the others
@@ -260,6 +263,7 @@ impl Default for BakeParams {
             concave_shortening: true,
             strand_width: Some(StrandWidth::default()),
             quantize: false,
+            compress: false,
             mesh_name: None,
             selection: Default::default(),
             fur_colour: None,

@@ -44,11 +44,12 @@ pub enum Stage {
     /// The shell stage, with the resolved shell count.
     Shells(u32),
     Quantize,
+    Compress,
 }
 
 impl Stage {
     /// How many stages [`run`] announces at most (for a progress bar's length).
-    pub const COUNT: u64 = 5;
+    pub const COUNT: u64 = 6;
 
     pub fn describe(self) -> String {
         match self {
@@ -57,6 +58,7 @@ impl Stage {
             Stage::Noise => "generating the noise texture".into(),
             Stage::Shells(n) => format!("baking {n} shells"),
             Stage::Quantize => "quantizing (KHR_mesh_quantization)".into(),
+            Stage::Compress => "compressing (EXT_meshopt_compression)".into(),
         }
     }
 }
@@ -346,6 +348,22 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
         let note = format!(
             "quantized: {} bytes per fur vertex (float: {float_bytes_per_vertex})",
             bake::quantize::bytes_per_vertex(&furs[0].asset.layout)
+        );
+        progress.note(&note);
+        notes.push(note);
+    }
+    if params.compress {
+        progress.stage(Stage::Compress);
+        let (mut raw, mut packed) = (0usize, 0usize);
+        for f in &mut furs {
+            f.asset = bake::compress::compress(&f.asset).map_err(crate::error::Error::Param)?;
+            raw += f.asset.layout.total;
+            packed += f.asset.compressed_len();
+        }
+        let note = format!(
+            "compressed: the fur's {} MiB to {:.2} MiB (EXT_meshopt_compression)",
+            raw >> 20,
+            packed as f64 / (1 << 20) as f64
         );
         progress.note(&note);
         notes.push(note);

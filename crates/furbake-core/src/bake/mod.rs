@@ -4,6 +4,7 @@
 
 pub mod auto;
 pub mod colour;
+pub mod compress;
 pub mod concave;
 pub mod curvature;
 pub mod fins;
@@ -51,6 +52,9 @@ pub struct BakedAsset {
     pub extras: FurExtras,
     /// Set by `--quantize` (bake/quantize.rs).
     pub quantization: Option<crate::format::Quantization>,
+    /// Set by `--compress` (bake/compress.rs): the data is then numbered base vertex by base
+    /// vertex, and these are its encoded streams.
+    pub compression: Option<Arc<compress::Compression>>,
     /// One per morph target of the skin: the displacement of every fur vertex (its base
     /// vertex's, on every shell and fin), so the fur follows the blend shapes.
     pub morph_targets: Vec<FurMorphTarget>,
@@ -104,8 +108,22 @@ impl BakedAsset {
             position_bounds: template.position_bounds,
             extras: template.extras.clone(),
             quantization: Some(quantization),
+            compression: None,
             morph_targets: template.morph_targets.clone(),
         }
+    }
+    /// How the data numbers its shell vertices.
+    pub fn vertex_order(&self) -> crate::format::VertexOrder {
+        match self.compression {
+            Some(_) => crate::format::VertexOrder::ByVertex,
+            None => crate::format::VertexOrder::ByShell,
+        }
+    }
+    /// The bytes the data takes in the file: compressed, or `layout.total`.
+    pub fn compressed_len(&self) -> usize {
+        self.compression
+            .as_ref()
+            .map_or(self.layout.total, |c| c.bytes.len())
     }
     /// The fur primitive's data, `layout.total` bytes (filled in memory on the first call).
     pub fn bin(&self) -> &[u8] {
@@ -498,6 +516,7 @@ pub fn bake_prepared_with(
         position_bounds,
         extras,
         quantization: None,
+        compression: None,
         morph_targets: fur_morph_targets(base, shells, &fins),
     })
 }

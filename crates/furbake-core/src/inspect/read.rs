@@ -579,6 +579,7 @@ pub(super) fn read_v1(
             material: None,
             base_vertex_count: extras.base_vertex_count,
             vertex_count: extras.vertex_count.saturating_sub(extras.base_vertex_count),
+            vertex_order: Default::default(),
             length: extras.length,
             fins: extras.fins.clone().map(|f| crate::format::FinInfo {
                 first_vertex: f.first_vertex.saturating_sub(v as u32),

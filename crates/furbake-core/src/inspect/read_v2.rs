@@ -16,7 +16,7 @@ use super::read::{
     MaterialLook, PartKind,
 };
 use crate::error::{Error, Result};
-use crate::format::{Attribute, FinInfo, FurExtras, FurPrimitive, Primitives};
+use crate::format::{Attribute, FinInfo, FurExtras, FurPrimitive, Primitives, VertexOrder};
 use crate::load::buffers::Buffers;
 
 /// One mesh the scene shows, with the transform its merged-view data is read with and the
@@ -128,6 +128,34 @@ struct Merged {
 }
 
 impl Merged {
+    /// Renumber the `base * shells` shell vertices of a fur primitive numbered by vertex
+    /// (`--compress`) from `first` by shell, the order the merged view and its checks use.
+    fn renumber_by_shell(&mut self, first: usize, base: usize, shells: usize) {
+        fn by_shell<T: Copy>(a: &mut [T], first: usize, base: usize, shells: usize) {
+            // An array this part did not fill (joints of an unskinned file) is shorter.
+            let Some(part) = a.get_mut(first..first + base * shells) else {
+                return;
+            };
+            let old = part.to_vec();
+            for (i, x) in old.into_iter().enumerate() {
+                part[VertexOrder::ByVertex.to_by_shell(i, base, shells)] = x;
+            }
+        }
+        let (f, v, n) = (first, base, shells);
+        by_shell(&mut self.positions, f, v, n);
+        by_shell(&mut self.normals, f, v, n);
+        by_shell(&mut self.uvs, f, v, n);
+        by_shell(&mut self.texcoord1, f, v, n);
+        by_shell(&mut self.layers, f, v, n);
+        by_shell(&mut self.directions, f, v, n);
+        by_shell(&mut self.colors, f, v, n);
+        by_shell(&mut self.masks, f, v, n);
+        by_shell(&mut self.colour_uvs, f, v, n);
+        by_shell(&mut self.vertex_colours, f, v, n);
+        by_shell(&mut self.joints, f, v, n);
+        by_shell(&mut self.weights, f, v, n);
+    }
+
     /// A part's vertex colours, or white for its `count` vertices.
     fn add_vertex_colours(&mut self, colours: Option<Vec<[f32; 4]>>, count: usize) {
         match colours {
@@ -435,6 +463,33 @@ pub fn read(
                         let begin = lod_lists[k].len();
                         append_offset(&mut lod_lists[k], list, first as u32);
                         lod_ranges.push(begin..lod_lists[k].len());
+                    }
+                    // Numbered by vertex (`--compress`): read by shell, indices with it.
+                    let (v, n) = (
+                        record.base_vertex_count as usize,
+                        file_extras.shells as usize,
+                    );
+                    if record.vertex_order == VertexOrder::ByVertex && v * n <= count {
+                        m.renumber_by_shell(first, v, n);
+                        let renumber = |list: &mut [u32]| {
+                            for i in list {
+                                let local = (*i as usize).wrapping_sub(first);
+                                if local < count {
+                                    *i = (first + VertexOrder::ByVertex.to_by_shell(local, v, n))
+                                        as u32;
+                                }
+                            }
+                        };
+                        renumber(&mut fur_indices[start..]);
+                        for (k, r) in record
+                            .lods
+                            .iter()
+                            .filter(|l| l.level > 0)
+                            .map(|l| l.level as usize - 1)
+                            .zip(&lod_ranges)
+                        {
+                            renumber(&mut lod_lists[k][r.clone()]);
+                        }
                     }
                     parts.push(DrawPart {
                         kind: PartKind::Fur,

@@ -12,7 +12,7 @@ use serde_json::{json, Map, Value};
 use crate::bake::scene::{BakedScene, SurfaceFur};
 use crate::format::{
     Attribute, Component, FurPrimitive, LodLevel, Primitives, ALPHA_CUTOFF, EXTRAS_KEY,
-    FUR_MATERIAL, KHR_MESH_QUANTIZATION, NOISE_TEXTURE,
+    EXT_MESHOPT_COMPRESSION, FUR_MATERIAL, KHR_MESH_QUANTIZATION, NOISE_TEXTURE,
 };
 use crate::load::plain;
 
@@ -38,7 +38,8 @@ pub enum Piece {
     Buffer(usize),
     /// Carried image `i` (a file of the input, embedded in a GLB).
     Image(usize),
-    /// The data of fur primitive `i` (`scene.furs[i]`).
+    /// The data of fur primitive `i` (`scene.furs[i]`): compressed (`--compress`), or as
+    /// it is.
     Fur(usize),
     /// Morph target `t` of fur primitive `i`: POSITION, then NORMAL when present.
     Morph(usize, usize),
@@ -331,8 +332,24 @@ pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
     // Each fur primitive: its data, its accessors, its primitive and its record.
     let mut records: Vec<(usize, FurPrimitive)> = Vec::new();
     let mut quantized = false;
+    // `--compress`: the decoded views live in a fallback buffer of their own, after the
+    // input's (it holds no bytes: FORMAT.md "Compressed files").
+    let fallback_buffer = 1 + fallbacks.len();
+    let mut fallback_len = 0usize;
     for (i, fur) in scene.furs.iter().enumerate() {
-        let base = take(fur.asset.layout.total, Piece::Fur(i), &mut pieces);
+        let at = take(fur.asset.compressed_len(), Piece::Fur(i), &mut pieces);
+        let base = match &fur.asset.compression {
+            None => FurPlace::Plain(at),
+            Some(c) => {
+                let fallback = fallback_len;
+                fallback_len = align8(fallback_len + fur.asset.layout.total);
+                FurPlace::Compressed {
+                    at,
+                    fallback: (fallback_buffer, fallback),
+                    streams: c,
+                }
+            }
+        };
         let material = fur_materials
             .iter()
             .find(|(m, _)| *m == fur.material)
@@ -426,6 +443,14 @@ pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
     if quantized {
         use_extension(&mut json, KHR_MESH_QUANTIZATION, true);
     }
+    let compressed = scene.furs.iter().any(|f| f.asset.compression.is_some());
+    if compressed {
+        use_extension(&mut json, EXT_MESHOPT_COMPRESSION, true);
+    }
+    let fur_fallback = compressed.then(|| {
+        json!({"byteLength": fallback_len,
+               "extensions": {EXT_MESHOPT_COMPRESSION: {"fallback": true}}})
+    });
     json["asset"]["generator"] = json!(format!("furbake {}", env!("CARGO_PKG_VERSION")));
 
     let buffer_len = offset.div_ceil(4) * 4;
@@ -434,6 +459,7 @@ pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
             array(&mut json, "buffers").clear();
             push(&mut json, "buffers", json!({"byteLength": buffer_len}));
             array(&mut json, "buffers").extend(fallbacks);
+            array(&mut json, "buffers").extend(fur_fallback);
             None
         }
         Storage::Gltf { stem } => {
@@ -445,6 +471,7 @@ pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
                 json!({"byteLength": buffer_len, "uri": name}),
             );
             array(&mut json, "buffers").extend(fallbacks);
+            array(&mut json, "buffers").extend(fur_fallback);
             Some(name)
         }
     };
@@ -473,21 +500,70 @@ fn bounds(values: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
     (lo, hi)
 }
 
-/// The accessors and primitive of one fur primitive whose data starts at `base`, and its
+/// Where a fur primitive's data lies in buffer 0.
+enum FurPlace<'a> {
+    /// As it is, from this offset.
+    Plain(usize),
+    /// Its encoded streams from `at`; the views they decode to in buffer `fallback.0` (which
+    /// holds no bytes), from `fallback.1`.
+    Compressed {
+        at: usize,
+        fallback: (usize, usize),
+        streams: &'a crate::bake::compress::Compression,
+    },
+}
+
+impl FurPlace<'_> {
+    /// A buffer view of `range` of the data (uncompressed), whose stream (when compressed)
+    /// is `stream`, of `count` elements of `stride` bytes in meshopt's `mode`.
+    fn view(
+        &self,
+        range: crate::bake::layout::Range,
+        stream: impl FnOnce(&crate::bake::compress::Compression) -> crate::bake::layout::Range,
+        (count, stride, mode): (usize, usize, &str),
+    ) -> Value {
+        match self {
+            FurPlace::Plain(base) => {
+                json!({"buffer": 0, "byteOffset": base + range.offset, "byteLength": range.len})
+            }
+            FurPlace::Compressed {
+                at,
+                fallback: (buffer, base),
+                streams,
+            } => {
+                let s = stream(streams);
+                json!({"buffer": buffer, "byteOffset": base + range.offset, "byteLength": range.len,
+                       "extensions": {EXT_MESHOPT_COMPRESSION: {
+                           "buffer": 0, "byteOffset": at + s.offset, "byteLength": s.len,
+                           "byteStride": stride, "count": count, "mode": mode}}})
+            }
+        }
+    }
+}
+
+/// The accessors and primitive of one fur primitive whose data lies at `base`, and its
 /// record (its `fur` index is the caller's to fill in).
 fn fur_primitive(
     json: &mut Value,
     fur: &SurfaceFur,
-    base: usize,
+    base: FurPlace,
     material: usize,
 ) -> (Value, FurPrimitive) {
     let asset = &fur.asset;
     let layout = &asset.layout;
+    let compressed = matches!(base, FurPlace::Compressed { .. });
     let mut attributes = Map::new();
-    for (&(attribute, range), format) in layout.attributes.iter().zip(&layout.formats) {
-        let mut view = json!({"buffer": 0, "byteOffset": base + range.offset,
-                              "byteLength": range.len, "target": ARRAY_BUFFER});
-        if format.padded() {
+    for (a, (&(attribute, range), format)) in
+        layout.attributes.iter().zip(&layout.formats).enumerate()
+    {
+        let mut view = base.view(
+            range,
+            |c| c.attributes[a],
+            (layout.vertex_count, format.stride, "ATTRIBUTES"),
+        );
+        view["target"] = json!(ARRAY_BUFFER);
+        // A compressed view states its stride (meshopt decodes whole elements).
+        if format.padded() || compressed {
             view["byteStride"] = json!(format.stride);
         }
         let view = push(json, "bufferViews", view);
@@ -504,13 +580,17 @@ fn fur_primitive(
         let accessor = push(json, "accessors", accessor);
         attributes.insert(attribute.name().into(), json!(accessor));
     }
-    let mut index_accessor = |range: crate::bake::layout::Range, count: usize, name: &str| {
-        let view = push(
-            json,
-            "bufferViews",
-            json!({"buffer": 0, "byteOffset": base + range.offset, "byteLength": range.len,
-                   "target": ELEMENT_ARRAY_BUFFER, "name": name}),
-        );
+    let index_size = layout.index_component.size();
+    let mut index_accessor = |range: crate::bake::layout::Range,
+                              stream: &dyn Fn(
+        &crate::bake::compress::Compression,
+    ) -> crate::bake::layout::Range,
+                              count: usize,
+                              name: &str| {
+        let mut view = base.view(range, stream, (count, index_size, "TRIANGLES"));
+        view["target"] = json!(ELEMENT_ARRAY_BUFFER);
+        view["name"] = json!(name);
+        let view = push(json, "bufferViews", view);
         push(
             json,
             "accessors",
@@ -518,7 +598,12 @@ fn fur_primitive(
                    "count": count, "type": "SCALAR"}),
         )
     };
-    let indices = index_accessor(layout.fur_indices, layout.fur_index_count, "fur");
+    let indices = index_accessor(
+        layout.fur_indices,
+        &|c| c.fur_indices,
+        layout.fur_index_count,
+        "fur",
+    );
     let lods: Vec<LodLevel> = asset
         .extras
         .lods
@@ -527,8 +612,14 @@ fn fur_primitive(
             let accessor = if l.level == 0 {
                 indices
             } else {
-                let (_, count, range) = layout.lod_indices[l.level as usize - 1];
-                index_accessor(range, count, &format!("fur_lod{}", l.level))
+                let k = l.level as usize - 1;
+                let (_, count, range) = layout.lod_indices[k];
+                index_accessor(
+                    range,
+                    &|c| c.lod_indices[k],
+                    count,
+                    &format!("fur_lod{}", l.level),
+                )
             };
             LodLevel {
                 accessor: accessor as u32,
@@ -544,6 +635,7 @@ fn fur_primitive(
         material: fur.material.map(|m| m as u32),
         base_vertex_count: layout.base_vertices as u32,
         vertex_count: layout.vertex_count as u32,
+        vertex_order: asset.vertex_order(),
         length: asset.extras.length,
         fins: asset.extras.fins.clone(),
         lods,

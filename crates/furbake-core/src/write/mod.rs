@@ -55,7 +55,10 @@ fn buffer_segments<'a>(plan: &'a Plan, scene: &'a BakedScene, at: usize) -> Vec<
                     .expect("the plan places only carried images")
                     .bytes,
             )),
-            Piece::Fur(i) => out.extend(scene.furs[i].asset.segments(at)),
+            Piece::Fur(i) => match &scene.furs[i].asset.compression {
+                Some(c) => out.push(Segment::bytes(at, &c.bytes)),
+                None => out.extend(scene.furs[i].asset.segments(at)),
+            },
             Piece::Morph(i, t) => {
                 let target = &scene.furs[i].asset.morph_targets[t];
                 let p: &[u8] = bytemuck::cast_slice(&target.positions);

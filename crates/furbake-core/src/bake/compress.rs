@@ -1,0 +1,269 @@
+//! `--compress`: EXT_meshopt_compression. A last pass over a fur primitive's data (float or
+//! `--quantize`d) that renumbers its shell vertices base vertex by base vertex
+//! ([`VertexOrder::ByVertex`]: consecutive vertices then differ by one extrusion step, and
+//! every attribute but POSITION, `_FUR.w` and the layer copy repeats exactly), and encodes
+//! each vertex attribute with meshopt's vertex codec (mode ATTRIBUTES, codec version 0, the one
+//! EXT_meshopt_compression allows) and each index list with its index codec (TRIANGLES). No
+//! filter: every stream is lossless, so a decoder gives back the uncompressed bytes of this
+//! order exactly (FORMAT.md "Compressed files"). Morph targets are renumbered too, and stay
+//! uncompressed.
+
+use rayon::prelude::*;
+
+use super::layout::{Component, Layout, Range};
+use super::{BakedAsset, FurMorphTarget};
+use crate::format::VertexOrder;
+
+/// The encoded streams of one fur primitive, back to back in `bytes` (each 4-aligned).
+#[derive(Debug)]
+pub struct Compression {
+    pub bytes: Vec<u8>,
+    /// Each vertex attribute's stream, parallel to `layout.attributes`.
+    pub attributes: Vec<Range>,
+    pub fur_indices: Range,
+    /// Each level of detail's index list, parallel to `layout.lod_indices`.
+    pub lod_indices: Vec<Range>,
+}
+
+/// meshopt's vertex codec version that EXT_meshopt_compression allows (KHR_ allows 1 too).
+const VERTEX_CODEC_VERSION: i32 = 0;
+
+/// Shell-part elements of `size` bytes renumbered from by-shell to by-vertex; the fins (from
+/// `base * shells`) keep their places.
+fn renumber<T: Copy + Send + Sync>(src: &[T], size: usize, base: usize, shells: usize) -> Vec<T> {
+    let shell_part = base * shells * size;
+    let mut out = src.to_vec();
+    out[..shell_part]
+        .par_chunks_mut(shells * size)
+        .enumerate()
+        .for_each(|(v, dst)| {
+            for (k, d) in dst.chunks_mut(size).enumerate() {
+                let from = (k * base + v) * size;
+                d.copy_from_slice(&src[from..from + size]);
+            }
+        });
+    out
+}
+
+fn encode_vertices(data: &[u8], stride: usize) -> Result<Vec<u8>, String> {
+    macro_rules! by_stride {
+        ($($n:literal)*) => {
+            match stride {
+                $($n => meshopt::encode_vertex_buffer_level(
+                    bytemuck::cast_slice::<u8, [u8; $n]>(data), 2, Some(VERTEX_CODEC_VERSION)),)*
+                _ => return Err(format!("a vertex stride of {stride} bytes is not a multiple of 4 up to 32")),
+            }
+        };
+    }
+    by_stride!(4 8 12 16 20 24 28 32).map_err(|e| format!("meshopt could not encode a vertex stream: {e:?}"))
+}
+
+fn read_indices(bin: &[u8], range: Range, component: Component) -> Vec<u32> {
+    let bytes = &bin[range.offset..range.offset + range.len];
+    match component {
+        Component::U16 => bytemuck::cast_slice::<u8, u16>(bytes)
+            .iter()
+            .map(|&i| u32::from(i))
+            .collect(),
+        _ => bytemuck::cast_slice::<u8, u32>(bytes).to_vec(),
+    }
+}
+
+fn write_indices(indices: &[u32], dst: &mut [u8], component: Component) {
+    match component {
+        Component::U16 => {
+            for (d, &i) in dst.chunks_exact_mut(2).zip(indices) {
+                d.copy_from_slice(&(i as u16).to_le_bytes());
+            }
+        }
+        _ => dst.copy_from_slice(bytemuck::cast_slice(indices)),
+    }
+}
+
+/// The compressed form of `asset` (which must be numbered by shell): its data renumbered by
+/// vertex (what a decoder gives back, [`BakedAsset::bin`]) and its encoded streams.
+pub fn compress(asset: &BakedAsset) -> Result<BakedAsset, String> {
+    let layout: &Layout = &asset.layout;
+    let (base, shells) = (layout.base_vertices, layout.shells);
+    let bin = asset.bin();
+    let mut words = vec![0u32; layout.total / 4];
+    let out: &mut [u8] = bytemuck::cast_slice_mut(&mut words);
+
+    // The vertex attributes, renumbered, then encoded (one stream each, in parallel).
+    for (&(_, range), format) in layout.attributes.iter().zip(&layout.formats) {
+        let src = &bin[range.offset..range.offset + range.len];
+        out[range.offset..range.offset + range.len]
+            .copy_from_slice(&renumber(src, format.stride, base, shells));
+    }
+    let out: &[u8] = bytemuck::cast_slice(&words);
+    let mut streams: Vec<Vec<u8>> = layout
+        .attributes
+        .par_iter()
+        .zip(&layout.formats)
+        .map(|(&(_, r), f)| encode_vertices(&out[r.offset..r.offset + r.len], f.stride))
+        .collect::<Result<_, _>>()?;
+
+    // The index lists, renumbered (their triangle order unchanged), then encoded.
+    let lists: Vec<Range> = std::iter::once(layout.fur_indices)
+        .chain(layout.lod_indices.iter().map(|l| l.2))
+        .collect();
+    let renumbered: Vec<Vec<u32>> = lists
+        .par_iter()
+        .map(|&r| {
+            let mut list = read_indices(bin, r, layout.index_component);
+            for i in &mut list {
+                *i = VertexOrder::ByVertex.from_by_shell(*i as usize, base, shells) as u32;
+            }
+            list
+        })
+        .collect();
+    for (list, r) in renumbered.iter().zip(&lists) {
+        if list.len() % 3 != 0 {
+            return Err(format!("an index list of {} indices is not triangles", list.len()));
+        }
+        let out: &mut [u8] = bytemuck::cast_slice_mut(&mut words);
+        write_indices(list, &mut out[r.offset..r.offset + r.len], layout.index_component);
+    }
+    let encoded: Vec<Vec<u8>> = renumbered
+        .par_iter()
+        .map(|list| {
+            meshopt::encode_index_buffer(list, layout.vertex_count)
+                .map_err(|e| format!("meshopt could not encode an index list: {e:?}"))
+        })
+        .collect::<Result<_, _>>()?;
+    streams.extend(encoded);
+
+    // The streams back to back.
+    let mut bytes = Vec::with_capacity(streams.iter().map(|s| s.len() + 3).sum());
+    let ranges: Vec<Range> = streams
+        .iter()
+        .map(|s| {
+            let r = Range {
+                offset: bytes.len(),
+                len: s.len(),
+            };
+            bytes.extend_from_slice(s);
+            bytes.resize(bytes.len().div_ceil(4) * 4, 0);
+            r
+        })
+        .collect();
+    let n = layout.attributes.len();
+    let compression = Compression {
+        bytes,
+        attributes: ranges[..n].to_vec(),
+        fur_indices: ranges[n],
+        lod_indices: ranges[n + 1..].to_vec(),
+    };
+    let morph_targets = asset
+        .morph_targets
+        .iter()
+        .map(|t| FurMorphTarget {
+            positions: renumber(&t.positions, 1, base, shells),
+            normals: t.normals.as_ref().map(|n| renumber(n, 1, base, shells)),
+        })
+        .collect();
+    Ok(BakedAsset {
+        name: asset.name.clone(),
+        layout: layout.clone(),
+        plan: None,
+        words: std::sync::OnceLock::from(words),
+        position_bounds: asset.position_bounds,
+        extras: asset.extras.clone(),
+        quantization: asset.quantization.clone(),
+        compression: Some(std::sync::Arc::new(compression)),
+        morph_targets,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{demo, params::BakeParams};
+
+    fn baked(shells: u32) -> BakedAsset {
+        let params = BakeParams {
+            shells: crate::params::Shells::Fixed(shells),
+            noise_size: Some(64),
+            noise_frequency: 16.0,
+            lods: true,
+            ..BakeParams::default()
+        };
+        let mesh = demo::sphere(1.0, 16, 8);
+        let prepared =
+            crate::prepare::prepare_with(mesh, Default::default(), Some(&|_| 1.0), "t").unwrap();
+        let noise = crate::noise::generate(params.noise_kind, 64, 16.0, 1).unwrap();
+        crate::bake::bake_prepared(&prepared, 0.1, shells as usize, &noise, &params).unwrap()
+    }
+
+    #[test]
+    fn the_streams_decode_to_the_renumbered_data_and_are_smaller() {
+        for plain in [baked(8), super::super::quantize::quantize(&baked(8))] {
+            let c = compress(&plain).unwrap();
+            let (layout, streams) = (&c.layout, c.compression.as_ref().unwrap());
+            let (v, n) = (layout.base_vertices, layout.shells);
+            for ((&(a, r), f), s) in layout
+                .attributes
+                .iter()
+                .zip(&layout.formats)
+                .zip(&streams.attributes)
+            {
+                let mut decoded = vec![0u8; r.len];
+                let code = decode_stream(&streams.bytes[s.offset..s.offset + s.len], f.stride, &mut decoded);
+                assert_eq!(code, 0, "{a:?}");
+                assert_eq!(decoded, c.bin()[r.offset..r.offset + r.len], "{a:?}");
+                // Shell k of base vertex i is where the by-vertex order puts it.
+                let old = &plain.bin()[r.offset..r.offset + r.len];
+                for (i, k) in [(0, 1), (v - 1, n), (v / 2, n / 2)] {
+                    let (from, to) = ((k - 1) * v + i, VertexOrder::ByVertex.vertex(i, k, v, n));
+                    assert_eq!(
+                        old[from * f.stride..(from + 1) * f.stride],
+                        decoded[to * f.stride..(to + 1) * f.stride]
+                    );
+                }
+            }
+            let fur: Vec<u32> = meshopt::decode_index_buffer(
+                &streams.bytes[streams.fur_indices.offset..][..streams.fur_indices.len],
+                layout.fur_index_count,
+            )
+            .unwrap();
+            let old = read_indices(plain.bin(), layout.fur_indices, layout.index_component);
+            assert_eq!(
+                fur,
+                old.iter()
+                    .map(|&i| VertexOrder::ByVertex.from_by_shell(i as usize, v, n) as u32)
+                    .collect::<Vec<_>>()
+            );
+            assert_eq!(streams.lod_indices.len(), layout.lod_indices.len());
+            assert!(c.compressed_len() * 3 < layout.total, "{} of {}", c.compressed_len(), layout.total);
+        }
+    }
+
+    fn decode_stream(encoded: &[u8], stride: usize, out: &mut [u8]) -> i32 {
+        macro_rules! by_stride {
+            ($($n:literal)*) => {
+                match stride {
+                    $($n => match meshopt::decode_vertex_buffer::<[u8; $n]>(encoded, out.len() / $n) {
+                        Ok(v) => { out.copy_from_slice(bytemuck::cast_slice(&v)); 0 }
+                        Err(_) => 1,
+                    },)*
+                    _ => 2,
+                }
+            };
+        }
+        by_stride!(4 8 12 16 20 24 28 32)
+    }
+
+    #[test]
+    fn orders_are_inverse() {
+        let (v, n) = (7, 5);
+        for o in [VertexOrder::ByShell, VertexOrder::ByVertex] {
+            let mut seen = vec![false; v * n + 8];
+            for i in 0..v * n + 8 {
+                let j = o.from_by_shell(i, v, n);
+                assert_eq!(o.to_by_shell(j, v, n), i);
+                seen[j] = true;
+            }
+            assert!(seen.iter().all(|&s| s));
+        }
+    }
+}

@@ -1,0 +1,170 @@
+//! `furbake bake --compress` (issue 22): the fur's vertex and index data as
+//! EXT_meshopt_compression views. Decoded (by furbake's own reader, which renumbers the
+//! by-vertex order by shell), a compressed bake is the plain bake of the same input and flags,
+//! exactly; it passes `inspect` and keeps its input whole, passes the Khronos validator with
+//! nothing new, gltf-transform reads it, it is much smaller, and `furbake view` draws it as the
+//! plain file.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::*;
+use furbake_core::format::VertexOrder;
+use furbake_core::inspect::{read_baked, BakedFile};
+
+fn bake(input: &Path, dir: &Path, name: &str, flags: &[&str]) -> PathBuf {
+    let out = dir.join(name);
+    let mut args = vec![
+        "bake",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "-q",
+    ];
+    args.extend_from_slice(flags);
+    furbake_ok(&args);
+    out
+}
+
+/// Every decoded array and record of `a` equals `b`'s, but the fur's vertex order.
+fn assert_same_arrays(a: &BakedFile, b: &BakedFile, what: &str) {
+    macro_rules! same {
+        ($($field:ident)*) => {$(
+            assert!(a.$field == b.$field, "{what}: {} differs", stringify!($field));
+        )*};
+    }
+    same!(positions normals uvs texcoord1 layers directions colors joints weights masks
+          colour_uvs vertex_colours skin_indices fur_indices lod_indices instances);
+    // The file's record, but the primitives' vertex order (compared below).
+    let (mut x, mut y) = (a.extras.clone(), b.extras.clone());
+    x.primitives = Default::default();
+    y.primitives = Default::default();
+    assert_eq!(x, y, "{what}: the record differs");
+    assert_eq!(a.furs.len(), b.furs.len());
+    for (x, y) in a.furs.iter().zip(&b.furs) {
+        let mut x = x.record.clone();
+        x.vertex_order = y.record.vertex_order;
+        assert_eq!(x, y.record, "{what}: a fur record differs");
+    }
+}
+
+fn json_of(path: &Path) -> serde_json::Value {
+    furbake_core::load::carry::json_of(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// The Fox (skinned) at 8 shells with LODs and fins, float and quantized, GLB and `.gltf`.
+#[test]
+fn compressed_fox_decodes_to_the_plain_bake() {
+    let Some(fox) = fox_or_skip("compressed_fox_decodes_to_the_plain_bake") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let common = ["--shells", "8", "--lods", "--fins"];
+    for (tag, extra, ratio) in [("float", &[][..], 0.35), ("quantized", &["--quantize"][..], 0.45)] {
+        let flags: Vec<&str> = common.iter().chain(extra).copied().collect();
+        let plain = bake(&fox, dir.path(), &format!("{tag}.glb"), &flags);
+        let mut with = flags.clone();
+        with.push("--compress");
+        for name in [format!("{tag}_c.glb"), format!("{tag}_c.gltf")] {
+            let packed = bake(&fox, dir.path(), &name, &with);
+            let (a, b) = (read_baked(&packed).unwrap(), read_baked(&plain).unwrap());
+            assert_same_arrays(&a, &b, &name);
+            assert!(a.furs.iter().all(|f| f.record.vertex_order == VertexOrder::ByVertex));
+            // Every fur view is compressed and the file requires the extension.
+            let json = json_of(&packed);
+            let required = json["extensionsRequired"].as_array().unwrap();
+            assert!(required.iter().any(|e| e == "EXT_meshopt_compression"), "{name}");
+            let views = json["bufferViews"].as_array().unwrap();
+            let compressed = views
+                .iter()
+                .filter(|v| v["extensions"]["EXT_meshopt_compression"].is_object())
+                .count();
+            let fur = &json["meshes"][0]["primitives"][1];
+            let lods = b.furs[0].record.lods.iter().filter(|l| l.level > 0).count();
+            assert_eq!(
+                compressed,
+                fur["attributes"].as_object().unwrap().len() + 1 + lods,
+                "{name}: every fur attribute and index list is compressed"
+            );
+            assert_whole(&fox, &packed, &name);
+        }
+        // The fur's share of the GLB: the compressed file is much smaller than the plain one.
+        let size = |p: &Path| std::fs::metadata(p).unwrap().len() as f64;
+        let packed = dir.path().join(format!("{tag}_c.glb"));
+        let fur_plain = size(&plain) - size(&fox);
+        let fur_packed = size(&packed) - size(&fox);
+        assert!(
+            fur_packed < ratio * fur_plain,
+            "{tag}: the fur takes {fur_packed} bytes compressed, {fur_plain} plain"
+        );
+        // Khronos' validator: nothing at all.
+        assert_valid(&[&packed]);
+    }
+}
+
+/// gltf-transform (its own meshopt decoder) reads a compressed bake: `inspect` names the fur
+/// primitive's vertex count.
+#[test]
+fn gltf_transform_reads_a_compressed_bake() {
+    let Some(fox) = fox_or_skip("gltf_transform_reads_a_compressed_bake") else {
+        return;
+    };
+    let bin = repo_root().join("tests/shipped/node_modules/.bin/gltf-transform");
+    assert!(
+        bin.exists(),
+        "gltf-transform is not installed: run `bash tests/setup.sh` (npm ci in tests/shipped)"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let packed = bake(
+        &fox,
+        dir.path(),
+        "c.glb",
+        &["--shells", "4", "--quantize", "--compress"],
+    );
+    let copy = dir.path().join("copy.glb");
+    let out = Command::new(&bin)
+        .args(["copy", packed.to_str().unwrap(), copy.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "gltf-transform copy failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // What it wrote back holds the same fur (gltf-transform re-encodes or decodes it).
+    let (a, b) = (read_baked(&copy).unwrap(), read_baked(&packed).unwrap());
+    assert_eq!(a.positions.len(), b.positions.len());
+    let out = Command::new(&bin)
+        .args(["inspect", packed.to_str().unwrap(), "--format", "csv"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "gltf-transform inspect failed: {text}");
+    let count = b.furs[0].record.vertex_count.to_string();
+    assert!(text.contains(&count), "gltf-transform inspect does not list {count} vertices:\n{text}");
+}
+
+/// `furbake view` draws a compressed bake as the plain one.
+#[test]
+fn view_draws_a_compressed_bake_as_the_plain_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let flags = ["--shells", "6", "--quantize"];
+    let demo = |name: &str, compress: bool| {
+        let out = dir.path().join(name);
+        let mut args = vec!["bake", "-o", out.to_str().unwrap(), "-q"];
+        args.extend_from_slice(&flags);
+        if compress {
+            args.push("--compress");
+        }
+        furbake_ok(&args);
+        out
+    };
+    let (plain, packed) = (demo("plain.glb", false), demo("packed.glb", true));
+    let Some(a) = render_or_skip(&plain, &dir.path().join("plain.png"), "96x96") else {
+        return;
+    };
+    let b = render_or_skip(&packed, &dir.path().join("packed.png"), "96x96").unwrap();
+    assert!(rmse(&a, &b) < 1e-3, "rmse {}", rmse(&a, &b));
+}
