@@ -36,7 +36,14 @@ fn assert_same_arrays(a: &BakedFile, b: &BakedFile, what: &str) {
         )*};
     }
     same!(positions normals uvs texcoord1 layers directions colors joints weights masks
-          colour_uvs vertex_colours skin_indices fur_indices lod_indices instances);
+          colour_uvs vertex_colours skin_indices instances);
+    // The same triangles in the same order (meshopt's index codec may start one at another
+    // corner: FORMAT.md "Compressed files").
+    assert_eq!(triangles(&a.fur_indices), triangles(&b.fur_indices), "{what}: fur triangles");
+    assert_eq!(a.lod_indices.len(), b.lod_indices.len());
+    for (x, y) in a.lod_indices.iter().zip(&b.lod_indices) {
+        assert_eq!(triangles(x), triangles(y), "{what}: LOD triangles");
+    }
     // The file's record, but the primitives' vertex order (compared below).
     let (mut x, mut y) = (a.extras.clone(), b.extras.clone());
     x.primitives = Default::default();
@@ -48,6 +55,16 @@ fn assert_same_arrays(a: &BakedFile, b: &BakedFile, what: &str) {
         x.vertex_order = y.record.vertex_order;
         assert_eq!(x, y.record, "{what}: a fur record differs");
     }
+}
+
+/// Each triangle from its smallest corner (winding kept).
+fn triangles(list: &[u32]) -> Vec<[u32; 3]> {
+    list.chunks(3)
+        .map(|t| {
+            let m = (0..3).min_by_key(|&i| t[i]).unwrap();
+            [t[m], t[(m + 1) % 3], t[(m + 2) % 3]]
+        })
+        .collect()
 }
 
 fn json_of(path: &Path) -> serde_json::Value {

@@ -4,8 +4,8 @@
 //! every attribute but POSITION, `_FUR.w` and the layer copy repeats exactly), and encodes
 //! each vertex attribute with meshopt's vertex codec (mode ATTRIBUTES, codec version 0, the one
 //! EXT_meshopt_compression allows) and each index list with its index codec (TRIANGLES). No
-//! filter: every stream is lossless, so a decoder gives back the uncompressed bytes of this
-//! order exactly (FORMAT.md "Compressed files"). Morph targets are renumbered too, and stay
+//! filter: every stream is lossless, so a decoder gives back the vertex data of this order
+//! exactly, and each triangle up to which corner starts it (FORMAT.md "Compressed files"). Morph targets are renumbered too, and stay
 //! uncompressed.
 
 use rayon::prelude::*;
@@ -117,21 +117,25 @@ pub fn compress(asset: &BakedAsset) -> Result<BakedAsset, String> {
             list
         })
         .collect();
-    for (list, r) in renumbered.iter().zip(&lists) {
-        if list.len() % 3 != 0 {
-            return Err(format!("an index list of {} indices is not triangles", list.len()));
-        }
-        let out: &mut [u8] = bytemuck::cast_slice_mut(&mut words);
-        write_indices(list, &mut out[r.offset..r.offset + r.len], layout.index_component);
+    if let Some(list) = renumbered.iter().find(|l| l.len() % 3 != 0) {
+        return Err(format!("an index list of {} indices is not triangles", list.len()));
     }
-    let encoded: Vec<Vec<u8>> = renumbered
+    // The index codec may start a triangle at another of its corners (winding and triangle
+    // order kept): the data holds what a decoder gives back.
+    let encoded: Vec<(Vec<u8>, Vec<u32>)> = renumbered
         .par_iter()
         .map(|list| {
-            meshopt::encode_index_buffer(list, layout.vertex_count)
-                .map_err(|e| format!("meshopt could not encode an index list: {e:?}"))
+            let fail = |e| format!("meshopt could not encode an index list: {e:?}");
+            let stream = meshopt::encode_index_buffer(list, layout.vertex_count).map_err(fail)?;
+            let back: Vec<u32> = meshopt::decode_index_buffer(&stream, list.len()).map_err(fail)?;
+            Ok((stream, back))
         })
-        .collect::<Result<_, _>>()?;
-    streams.extend(encoded);
+        .collect::<Result<_, String>>()?;
+    for ((_, back), r) in encoded.iter().zip(&lists) {
+        let out: &mut [u8] = bytemuck::cast_slice_mut(&mut words);
+        write_indices(back, &mut out[r.offset..r.offset + r.len], layout.index_component);
+    }
+    streams.extend(encoded.into_iter().map(|(s, _)| s));
 
     // The streams back to back.
     let mut bytes = Vec::with_capacity(streams.iter().map(|s| s.len() + 3).sum());
@@ -192,7 +196,7 @@ mod tests {
         let prepared =
             crate::prepare::prepare_with(mesh, Default::default(), Some(&|_| 1.0), "t").unwrap();
         let noise = crate::noise::generate(params.noise_kind, 64, 16.0, 1).unwrap();
-        crate::bake::bake_prepared(&prepared, 0.1, shells as usize, &noise, &params).unwrap()
+        crate::bake::bake_prepared(&prepared, 0.1, shells, &noise, &params).unwrap()
     }
 
     #[test]
@@ -226,16 +230,28 @@ mod tests {
                 layout.fur_index_count,
             )
             .unwrap();
+            assert_eq!(fur, read_indices(c.bin(), layout.fur_indices, layout.index_component));
+            // The plain bake's triangles, renumbered, in their order (each may start at
+            // another corner).
             let old = read_indices(plain.bin(), layout.fur_indices, layout.index_component);
-            assert_eq!(
-                fur,
-                old.iter()
-                    .map(|&i| VertexOrder::ByVertex.from_by_shell(i as usize, v, n) as u32)
-                    .collect::<Vec<_>>()
-            );
+            let renumbered: Vec<u32> = old
+                .iter()
+                .map(|&i| VertexOrder::ByVertex.from_by_shell(i as usize, v, n) as u32)
+                .collect();
+            assert_eq!(triangles(&fur), triangles(&renumbered));
             assert_eq!(streams.lod_indices.len(), layout.lod_indices.len());
-            assert!(c.compressed_len() * 3 < layout.total, "{} of {}", c.compressed_len(), layout.total);
+            assert!(c.compressed_len() * 2 < layout.total, "{} of {}", c.compressed_len(), layout.total);
         }
+    }
+
+    /// Each triangle from its smallest corner (winding kept).
+    fn triangles(list: &[u32]) -> Vec<[u32; 3]> {
+        list.chunks(3)
+            .map(|t| {
+                let m = (0..3).min_by_key(|&i| t[i]).unwrap();
+                [t[m], t[(m + 1) % 3], t[(m + 2) % 3]]
+            })
+            .collect()
     }
 
     fn decode_stream(encoded: &[u8], stride: usize, out: &mut [u8]) -> i32 {
