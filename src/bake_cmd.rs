@@ -125,7 +125,8 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     let bar = if args.quiet || args.json {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(Stage::COUNT + 1 - u64::from(!args.quantize) - u64::from(!args.compress)) // the stages and the write
+        ProgressBar::new(Stage::COUNT + 1 - u64::from(!args.quantize) - u64::from(!args.compress))
+        // the stages and the write
     };
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{pos}/{len}] {msg} ({elapsed})")

@@ -39,7 +39,11 @@ fn assert_same_arrays(a: &BakedFile, b: &BakedFile, what: &str) {
           colour_uvs vertex_colours skin_indices instances);
     // The same triangles in the same order (meshopt's index codec may start one at another
     // corner: FORMAT.md "Compressed files").
-    assert_eq!(triangles(&a.fur_indices), triangles(&b.fur_indices), "{what}: fur triangles");
+    assert_eq!(
+        triangles(&a.fur_indices),
+        triangles(&b.fur_indices),
+        "{what}: fur triangles"
+    );
     assert_eq!(a.lod_indices.len(), b.lod_indices.len());
     for (x, y) in a.lod_indices.iter().zip(&b.lod_indices) {
         assert_eq!(triangles(x), triangles(y), "{what}: LOD triangles");
@@ -92,7 +96,11 @@ fn fur_bytes(path: &Path) -> f64 {
                 .as_u64()
                 .unwrap() as usize];
             let ext = &view["extensions"]["EXT_meshopt_compression"];
-            let bytes = if ext.is_object() { &ext["byteLength"] } else { &view["byteLength"] };
+            let bytes = if ext.is_object() {
+                &ext["byteLength"]
+            } else {
+                &view["byteLength"]
+            };
             bytes.as_u64().unwrap() as f64
         })
         .sum()
@@ -110,7 +118,10 @@ fn compressed_fox_decodes_to_the_plain_bake() {
     };
     let dir = tempfile::tempdir().unwrap();
     let common = ["--shells", "8", "--lods", "--fins"];
-    for (tag, extra, ratio) in [("float", &[][..], 0.5), ("quantized", &["--quantize"][..], 0.5)] {
+    for (tag, extra, ratio) in [
+        ("float", &[][..], 0.5),
+        ("quantized", &["--quantize"][..], 0.5),
+    ] {
         let flags: Vec<&str> = common.iter().chain(extra).copied().collect();
         let plain = bake(&fox, dir.path(), &format!("{tag}.glb"), &flags);
         let mut with = flags.clone();
@@ -119,11 +130,17 @@ fn compressed_fox_decodes_to_the_plain_bake() {
             let packed = bake(&fox, dir.path(), &name, &with);
             let (a, b) = (read_baked(&packed).unwrap(), read_baked(&plain).unwrap());
             assert_same_arrays(&a, &b, &name);
-            assert!(a.furs.iter().all(|f| f.record.vertex_order == VertexOrder::ByVertex));
+            assert!(a
+                .furs
+                .iter()
+                .all(|f| f.record.vertex_order == VertexOrder::ByVertex));
             // Every fur view is compressed and the file requires the extension.
             let json = json_of(&packed);
             let required = json["extensionsRequired"].as_array().unwrap();
-            assert!(required.iter().any(|e| e == "EXT_meshopt_compression"), "{name}");
+            assert!(
+                required.iter().any(|e| e == "EXT_meshopt_compression"),
+                "{name}"
+            );
             let views = json["bufferViews"].as_array().unwrap();
             let compressed = views
                 .iter()
@@ -187,10 +204,16 @@ fn gltf_transform_reads_a_compressed_bake() {
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "gltf-transform inspect failed: {text}");
+    assert!(
+        out.status.success(),
+        "gltf-transform inspect failed: {text}"
+    );
     // Its mesh table lists the mesh's vertices: the skin's and the fur's.
     let count = format!(",{},", b.positions.len());
-    assert!(text.contains(&count), "gltf-transform inspect does not list {count} vertices:\n{text}");
+    assert!(
+        text.contains(&count),
+        "gltf-transform inspect does not list {count} vertices:\n{text}"
+    );
 }
 
 /// `furbake view` draws a compressed bake as the plain one.

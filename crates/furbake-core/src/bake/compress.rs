@@ -55,7 +55,8 @@ fn encode_vertices(data: &[u8], stride: usize) -> Result<Vec<u8>, String> {
             }
         };
     }
-    by_stride!(4 8 12 16 20 24 28 32).map_err(|e| format!("meshopt could not encode a vertex stream: {e:?}"))
+    by_stride!(4 8 12 16 20 24 28 32)
+        .map_err(|e| format!("meshopt could not encode a vertex stream: {e:?}"))
 }
 
 fn read_indices(bin: &[u8], range: Range, component: Component) -> Vec<u32> {
@@ -92,8 +93,12 @@ pub fn compress(asset: &BakedAsset) -> Result<BakedAsset, String> {
     // The vertex attributes, renumbered, then encoded (one stream each, in parallel).
     for (&(_, range), format) in layout.attributes.iter().zip(&layout.formats) {
         let src = &bin[range.offset..range.offset + range.len];
-        out[range.offset..range.offset + range.len]
-            .copy_from_slice(&renumber(src, format.stride, base, shells));
+        out[range.offset..range.offset + range.len].copy_from_slice(&renumber(
+            src,
+            format.stride,
+            base,
+            shells,
+        ));
     }
     let out: &[u8] = bytemuck::cast_slice(&words);
     let mut streams: Vec<Vec<u8>> = layout
@@ -118,7 +123,10 @@ pub fn compress(asset: &BakedAsset) -> Result<BakedAsset, String> {
         })
         .collect();
     if let Some(list) = renumbered.iter().find(|l| l.len() % 3 != 0) {
-        return Err(format!("an index list of {} indices is not triangles", list.len()));
+        return Err(format!(
+            "an index list of {} indices is not triangles",
+            list.len()
+        ));
     }
     // The index codec may start a triangle at another of its corners (winding and triangle
     // order kept): the data holds what a decoder gives back.
@@ -133,7 +141,11 @@ pub fn compress(asset: &BakedAsset) -> Result<BakedAsset, String> {
         .collect::<Result<_, String>>()?;
     for ((_, back), r) in encoded.iter().zip(&lists) {
         let out: &mut [u8] = bytemuck::cast_slice_mut(&mut words);
-        write_indices(back, &mut out[r.offset..r.offset + r.len], layout.index_component);
+        write_indices(
+            back,
+            &mut out[r.offset..r.offset + r.len],
+            layout.index_component,
+        );
     }
     streams.extend(encoded.into_iter().map(|(s, _)| s));
 
@@ -212,7 +224,11 @@ mod tests {
                 .zip(&streams.attributes)
             {
                 let mut decoded = vec![0u8; r.len];
-                let code = decode_stream(&streams.bytes[s.offset..s.offset + s.len], f.stride, &mut decoded);
+                let code = decode_stream(
+                    &streams.bytes[s.offset..s.offset + s.len],
+                    f.stride,
+                    &mut decoded,
+                );
                 assert_eq!(code, 0, "{a:?}");
                 assert_eq!(decoded, c.bin()[r.offset..r.offset + r.len], "{a:?}");
                 // Shell k of base vertex i is where the by-vertex order puts it.
@@ -230,7 +246,10 @@ mod tests {
                 layout.fur_index_count,
             )
             .unwrap();
-            assert_eq!(fur, read_indices(c.bin(), layout.fur_indices, layout.index_component));
+            assert_eq!(
+                fur,
+                read_indices(c.bin(), layout.fur_indices, layout.index_component)
+            );
             // The plain bake's triangles, renumbered, in their order (each may start at
             // another corner).
             let old = read_indices(plain.bin(), layout.fur_indices, layout.index_component);
@@ -240,7 +259,12 @@ mod tests {
                 .collect();
             assert_eq!(triangles(&fur), triangles(&renumbered));
             assert_eq!(streams.lod_indices.len(), layout.lod_indices.len());
-            assert!(c.compressed_len() * 2 < layout.total, "{} of {}", c.compressed_len(), layout.total);
+            assert!(
+                c.compressed_len() * 2 < layout.total,
+                "{} of {}",
+                c.compressed_len(),
+                layout.total
+            );
         }
     }
 

@@ -581,23 +581,22 @@ fn fur_primitive(
         attributes.insert(attribute.name().into(), json!(accessor));
     }
     let index_size = layout.index_component.size();
-    let mut index_accessor = |range: crate::bake::layout::Range,
-                              stream: &dyn Fn(
-        &crate::bake::compress::Compression,
-    ) -> crate::bake::layout::Range,
-                              count: usize,
-                              name: &str| {
-        let mut view = base.view(range, stream, (count, index_size, "TRIANGLES"));
-        view["target"] = json!(ELEMENT_ARRAY_BUFFER);
-        view["name"] = json!(name);
-        let view = push(json, "bufferViews", view);
-        push(
-            json,
-            "accessors",
-            json!({"bufferView": view, "componentType": component(layout.index_component),
+    let mut index_accessor =
+        |range: crate::bake::layout::Range,
+         stream: &dyn Fn(&crate::bake::compress::Compression) -> crate::bake::layout::Range,
+         count: usize,
+         name: &str| {
+            let mut view = base.view(range, stream, (count, index_size, "TRIANGLES"));
+            view["target"] = json!(ELEMENT_ARRAY_BUFFER);
+            view["name"] = json!(name);
+            let view = push(json, "bufferViews", view);
+            push(
+                json,
+                "accessors",
+                json!({"bufferView": view, "componentType": component(layout.index_component),
                    "count": count, "type": "SCALAR"}),
-        )
-    };
+            )
+        };
     let indices = index_accessor(
         layout.fur_indices,
         &|c| c.fur_indices,
