@@ -37,6 +37,8 @@ pub struct Sources {
     pub bench_view: Table,
     /// The LOD switches (`lod_switch.csv`).
     pub lod_switch: Table,
+    /// What a baked file costs to ship (`cargo bench --bench lean`).
+    pub bench_lean: Table,
 }
 
 impl Sources {
@@ -56,6 +58,7 @@ impl Sources {
             bench_cli: t("bench_cli.csv")?,
             bench_view: t("bench_view.csv")?,
             lod_switch: t("lod_switch.csv")?,
+            bench_lean: t("bench_lean.csv")?,
         })
     }
 }
@@ -83,6 +86,7 @@ pub fn blocks(s: &Sources) -> anyhow::Result<BTreeMap<&'static str, String>> {
     b.insert("readme-bench", bench_findings(s, true)?);
     b.insert("readme-bench-cli", bench_cli_findings(s)?);
     b.insert("readme-bench-view", bench_view_findings(s)?);
+    b.insert("readme-bench-lean", bench_lean_findings(s)?);
     Ok(b.into_iter().map(|(k, v)| (k, wrap(&v, 100))).collect())
 }
 
@@ -1208,6 +1212,77 @@ fn bench_rows(t: &Table) -> anyhow::Result<Vec<Bench>> {
 }
 
 /// The whole `furbake bake` process against a synced copy of its output (benches/cli.rs).
+/// The lean-files bench: a table of output over input and bytes per fur vertex per flag set, and
+/// the medians over the shared assets (every input but the generated sphere).
+fn bench_lean_findings(s: &Sources) -> anyhow::Result<String> {
+    let t = &s.bench_lean;
+    anyhow::ensure!(!t.rows.is_empty(), "bench_lean.csv has no rows");
+    let f = |r: usize, c: &str| t.get::<f64>(r, c);
+    let name = |r: usize, c: &str| t.get::<String>(r, c);
+    let mut flags: Vec<String> = Vec::new();
+    let mut inputs: Vec<String> = Vec::new();
+    for r in 0..t.rows.len() {
+        let (i, fl) = (name(r, "input")?, name(r, "flags")?);
+        if !flags.contains(&fl) {
+            flags.push(fl);
+        }
+        if !inputs.contains(&i) {
+            inputs.push(i);
+        }
+    }
+    let row = |i: &str, fl: &str| {
+        (0..t.rows.len()).find(|&r| {
+            name(r, "input").is_ok_and(|x| x == i) && name(r, "flags").is_ok_and(|x| x == fl)
+        })
+    };
+    let mut text = String::from(
+        "What a baked file costs to ship (`cargo bench --bench lean`, `docs/bench_lean.csv`, 32 \
+         shells, release build): the output over the input's bytes, and the bytes the bake adds per \
+         fur vertex (fur, indices, noise texture and JSON); the whole bake's time over the plain \
+         bake's in the same run.\n\n",
+    );
+    text += &format!("| input | {} |\n|---|{}\n", flags.join(" | "), "---|".repeat(flags.len()));
+    for i in &inputs {
+        let mut cells = Vec::new();
+        for fl in &flags {
+            cells.push(match row(i, fl) {
+                Some(r) => format!(
+                    "{:.1}×, {:.0} B/v, {:.2}× time",
+                    f(r, "output_over_input")?,
+                    f(r, "added_bytes_per_fur_vertex")?,
+                    f(r, "time_over_plain")?
+                ),
+                None => "–".into(),
+            });
+        }
+        text += &format!("| {i} | {} |\n", cells.join(" | "));
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(|a, b| a.total_cmp(b));
+        let n = v.len();
+        if n == 0 {
+            f64::NAN
+        } else if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            (v[n / 2 - 1] + v[n / 2]) / 2.0
+        }
+    };
+    let shared: Vec<&String> = inputs.iter().filter(|i| !i.starts_with("sphere")).collect();
+    text += "\nMedian output over input, over the shared assets:";
+    for fl in &flags {
+        let v: Vec<f64> = shared
+            .iter()
+            .filter_map(|i| row(i, fl))
+            .map(|r| f(r, "output_over_input"))
+            .collect::<anyhow::Result<_>>()?;
+        text += &format!(" {fl} {:.1}×;", median(v));
+    }
+    text.pop();
+    text += ".";
+    Ok(text)
+}
+
 fn bench_cli_findings(s: &Sources) -> anyhow::Result<String> {
     let t = &s.bench_cli;
     anyhow::ensure!(!t.rows.is_empty(), "bench_cli.csv has no rows");
