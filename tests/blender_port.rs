@@ -416,3 +416,41 @@ fn every_node_and_instance_gets_its_fur() {
         assert_eq!(o["mirrored"], k == 1, "{o}");
     }
 }
+
+/// `--compress` (EXT_meshopt_compression, required; FORMAT.md "Compressed files"): Blender 5's
+/// glTF importer cannot decode it, so the add-on refuses such a file before importing, naming
+/// the file and the extension and saying to bake without `--compress`, and imports nothing;
+/// the same sphere baked without it imports with its fur (the refusal is the extension's).
+#[test]
+fn compressed_bake_is_refused_with_a_way_out() {
+    let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
+    if !bpy_available() {
+        return;
+    }
+    let (dir, _keep) = out_dir("compressed");
+    let compressed = dir.join("sphere_compressed.glb");
+    let plain = dir.join("sphere_plain.glb");
+    bake(&["--compress"], &compressed);
+    bake(&[], &plain);
+    let r = check("check_compressed.py", &[&compressed, &plain]);
+    let refused = r["refused"]
+        .as_str()
+        .unwrap_or_else(|| panic!("the operator imported a --compress file: {r}"));
+    for part in [
+        furbake_core::format::EXT_MESHOPT_COMPRESSION,
+        "without --compress",
+        compressed.file_name().unwrap().to_str().unwrap(),
+    ] {
+        assert!(refused.contains(part), "the refusal does not say {part:?}: {refused}");
+    }
+    assert_eq!(r["objects_after_refusal"], 0, "{r}");
+    // Blender's own importer: if it ever decodes the extension, the add-on should import it.
+    assert!(
+        r["stock_error"]
+            .as_str()
+            .is_some_and(|e| e.contains(furbake_core::format::EXT_MESHOPT_COMPRESSION)),
+        "Blender's glTF importer no longer refuses EXT_meshopt_compression: import --compress \
+         files instead of refusing them: {r}"
+    );
+    assert!(r["plain_fur_objects"].as_u64().unwrap() >= 1, "{r}");
+}

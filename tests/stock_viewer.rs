@@ -1272,3 +1272,85 @@ fn stock_threejs_white_sphere_has_neutral_fur() {
         "a white material's fur is tinted: chroma {chroma:.3}"
     );
 }
+
+/// The glTF JSON of a GLB file.
+fn glb_json(path: &Path) -> serde_json::Value {
+    let bytes = std::fs::read(path).expect("read GLB");
+    assert_eq!(&bytes[..4], b"glTF", "{} is not a GLB", path.display());
+    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    serde_json::from_slice(&bytes[20..20 + len]).expect("GLB JSON chunk")
+}
+
+/// Pixels where a channel of `a` and `b` differs by more than [`COVER_TOLERANCE`].
+fn differing_pixels(a: &image::RgbaImage, b: &image::RgbaImage) -> usize {
+    assert_eq!(a.dimensions(), b.dimensions());
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| (0..3).any(|c| (p[c] as i32 - q[c] as i32).abs() > COVER_TOLERANCE))
+        .count()
+}
+
+/// A compressed bake's pixels may differ from the plain bake's on at most this fraction of
+/// the fur's pixels (those its render covers beyond the skin-only one). Decoding gives back the
+/// plain bake's vertices and triangles, renumbered and a triangle's corners maybe rotated
+/// (FORMAT.md "Compressed files"), so only a rasteriser's tie-breaks can differ (measured: 0).
+const MAX_COMPRESSED_DIFF: f64 = 0.01;
+
+/// `bake --compress` (EXT_meshopt_compression, required) in stock three.js with its own
+/// MeshoptDecoder registered (tests/stock/viewer.js), as a three.js app reads it: the demo
+/// sphere with fins draws as the plain bake does, pixel for pixel within
+/// [`MAX_COMPRESSED_DIFF`] of the fur's pixels. Control: another noise seed, plain, differs on
+/// many times that, so the comparison can fail. (Without the decoder GLTFLoader refuses the
+/// file and render.mjs fails.) Small: 256 px, 16 shells, the stock and skin modes.
+#[test]
+fn stock_threejs_draws_a_compressed_bake_as_the_plain_one() {
+    let Some(tools) = tools() else { return };
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let common = ["--shells", "16", "--fins"];
+    let cases: [(&str, &[&str]); 3] = [
+        ("plain", &[]),
+        ("compressed", &["--compress"]),
+        ("other_seed", &["--seed", "7"]),
+    ];
+    let modes = ["stock", "skin"];
+    let mut renders = Vec::new();
+    for (name, extra) in cases {
+        let glb = tmp.path().join(format!("{name}.glb"));
+        let args: Vec<&str> = common.iter().chain(extra).copied().collect();
+        bake(&glb, &args);
+        let json = glb_json(&glb);
+        let required = json["extensionsRequired"].as_array().cloned().unwrap_or_default();
+        assert_eq!(
+            required.iter().any(|e| e == furbake_core::format::EXT_MESHOPT_COMPRESSION),
+            name == "compressed",
+            "{name}: extensionsRequired {required:?}"
+        );
+        let dir = tmp.path().join(name);
+        let r = render_modes(&tools, &glb, &dir, "front", 256, &modes);
+        keep_modes(&format!("compress_{name}"), &dir, &modes);
+        renders.push(r);
+    }
+    let (plain, compressed, other) = (&renders[0], &renders[1], &renders[2]);
+    let fur_px = differing_pixels(plain.image("stock"), plain.image("skin"));
+    let compressed_fur_px = differing_pixels(compressed.image("stock"), compressed.image("skin"));
+    let diff = differing_pixels(plain.image("stock"), compressed.image("stock"));
+    let control = differing_pixels(plain.image("stock"), other.image("stock"));
+    println!(
+        "stock_viewer compress: fur {fur_px} px (compressed {compressed_fur_px}); compressed vs plain \
+         {diff} px differ, other seed vs plain {control} px"
+    );
+    assert!(fur_px > 1000, "the plain bake shows little fur: {fur_px} px");
+    assert_eq!(
+        plain.info["camera"], compressed.info["camera"],
+        "the compressed bake frames differently (its bounds differ)"
+    );
+    let limit = (MAX_COMPRESSED_DIFF * fur_px as f64).ceil() as usize;
+    assert!(
+        diff <= limit,
+        "the compressed bake draws differently: {diff} px differ (at most {limit} of {fur_px} fur px)"
+    );
+    assert!(
+        control > 10 * limit.max(1),
+        "the control (another seed) differs on only {control} px: the comparison cannot fail"
+    );
+}

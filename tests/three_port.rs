@@ -137,6 +137,7 @@ fn fox_or_skip() -> Option<PathBuf> {
 
 /// One picture of the port: viewer.html's query and a script run in the page before the frame
 /// (`v` is `window.furbakeViewer`).
+#[derive(Clone)]
 struct Shot {
     name: String,
     query: Vec<(&'static str, String)>,
@@ -1796,4 +1797,82 @@ fn three_port_draws_every_node_and_instance_with_its_fur() {
     ) {
         assert_five_furry_placements("furbake view", &fur, &skin);
     }
+}
+
+/// `bake --compress` (EXT_meshopt_compression, required; FORMAT.md "Compressed files") in the
+/// port as viewer.js loads it (GLTFLoader with three's MeshoptDecoder): the demo sphere with
+/// fins and levels of detail, whose vertices are numbered by vertex, draws as the plain bake
+/// does, at level 0 and at a coarser level (its index list a compressed accessor the port
+/// fetches itself), with the same draw calls; control: the plain bake at half the density
+/// differs beyond the thresholds. Small: 256 × 192, 16 shells.
+#[test]
+fn three_port_draws_a_compressed_bake_as_the_plain_one() {
+    let Some(tools) = tools() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let _keep = KeepOnDrop("compressed", dir.to_path_buf());
+    let plain = dir.join("plain.glb");
+    let compressed = dir.join("compressed.glb");
+    for (out, extra) in [(&plain, None), (&compressed, Some("--compress"))] {
+        let mut args = vec![
+            "bake", "--fins", "--lods", "--shells", "16", "--quiet", "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        furbake_ok(&args);
+    }
+    let lods = extras(&compressed)["lods"].clone();
+    let coarse = lods
+        .as_array()
+        .and_then(|l| l.iter().filter_map(|l| l["level"].as_u64()).max())
+        .filter(|&l| l > 0)
+        .unwrap_or_else(|| panic!("no coarser level of detail in {lods}"))
+        .to_string();
+    let q = |lod: &str| -> Vec<(&'static str, String)> {
+        vec![
+            ("camera", "30,15".into()),
+            ("skin", "furbake".into()),
+            ("animation", "none".into()),
+            ("size", "256x192".into()),
+            ("lod", lod.to_string()),
+        ]
+    };
+    let make = |name: &str, lod: &str, script: &str| Shot {
+        name: name.into(),
+        query: q(lod),
+        script: script.into(),
+    };
+    let shots = vec![make("level0", "0", ""), make("coarse", &coarse, "")];
+    let pdir = dir.join("plain");
+    let cdir = dir.join("compressed");
+    std::fs::create_dir_all(&pdir).unwrap();
+    std::fs::create_dir_all(&cdir).unwrap();
+    let mut pshots = shots.clone();
+    pshots.push(make("control_density", "0", "v.setParam('density', 0.5);"));
+    let p = run_port(&tools, &plain, &pshots, &pdir);
+    let c = run_port(&tools, &compressed, &shots, &cdir);
+    for s in &shots {
+        let a = agreement(&c.image(&s.name), &p.image(&s.name));
+        println!(
+            "compressed vs plain, {}: luminance RMSE {:.4} per pixel, {:.4} per block",
+            s.name, a.pixel, a.block
+        );
+        assert!(
+            a.pixel <= MAX_PIXEL_RMSE && a.block <= MAX_BLOCK_RMSE,
+            "{}: the compressed bake draws differently: {a:?}",
+            s.name
+        );
+        assert_eq!(c.calls(&s.name), p.calls(&s.name), "{}: draw calls", s.name);
+    }
+    // The coarse level is drawn (fewer shells: another picture), from the compressed accessor.
+    assert_differs(
+        "compressed level 0 vs its coarse level",
+        &c.image("level0"),
+        &c.image("coarse"),
+    );
+    assert_differs(
+        "plain at half density",
+        &p.image("control_density"),
+        &p.image("level0"),
+    );
 }

@@ -34,6 +34,9 @@ DEFAULT_REFERENCE_SHELLS = 32
 # FORMAT.md "Extras": the key under mesh and `furbake_fur` material extras.
 EXTRAS_KEY = "furbake"
 FORMAT_VERSIONS = (1, 2)
+# FORMAT.md "Compressed files" (furbake_core::format::EXT_MESHOPT_COMPRESSION): `bake
+# --compress` lists it in extensionsRequired; Blender 5's glTF importer cannot decode it.
+EXT_MESHOPT_COMPRESSION = "EXT_meshopt_compression"
 
 NOISE_CLASSIC = "classic"
 NOISE_STRANDS = "strands"
@@ -122,6 +125,13 @@ def gltf_document(path):
             return json.loads(head + f.read())
     except (OSError, ValueError, struct.error):
         return None
+
+
+def unreadable_extensions(document):
+    """The extensions the file requires that Blender's glTF importer cannot decode, of those
+    a furbake bake may require (`--compress`: EXT_meshopt_compression)."""
+    required = (document or {}).get("extensionsRequired") or []
+    return [e for e in required if e == EXT_MESHOPT_COMPRESSION]
 
 
 def material_names(document):

@@ -115,6 +115,15 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
         if not _gltf_importer_ready():
             self.report({"ERROR"}, "furbake: Blender's glTF importer (io_scene_gltf2) is not available")
             return {"CANCELLED"}
+        # Refused before the import: Blender's importer would fail on it with a message that
+        # does not say what to do (FORMAT.md "Compressed files").
+        document = fmt.gltf_document(path)
+        unreadable = fmt.unreadable_extensions(document)
+        if unreadable:
+            self.report({"ERROR"}, "furbake: %s requires %s (a `furbake bake --compress` file), which "
+                                   "Blender's glTF importer cannot decode: bake it again without "
+                                   "--compress" % (path, ", ".join(unreadable)))
+            return {"CANCELLED"}
         before = set(bpy.data.objects)
         with import_fix.ordered_custom_attributes():
             try:
@@ -126,7 +135,7 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
             self.report({"ERROR"}, "furbake: the glTF importer did not import %s" % path)
             return {"CANCELLED"}
         new_objects = [o for o in bpy.data.objects if o not in before]
-        found = find_fur(new_objects, fmt.gltf_document(path))
+        found = find_fur(new_objects, document)
         if not found:
             self.report({"WARNING"}, "furbake: %s has no furbake fur (no material or mesh with "
                                      "extras.furbake); imported as plain glTF" % os.path.basename(path))
