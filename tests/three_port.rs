@@ -1821,7 +1821,8 @@ fn three_port_draws_a_compressed_bake_as_the_plain_one() {
         args.extend(extra);
         furbake_ok(&args);
     }
-    let lods = extras(&compressed)["lods"].clone();
+    // The plain file's extras (the same: `gltf` refuses a file that requires meshopt).
+    let lods = extras(&plain)["primitives"][0]["lods"].clone();
     let coarse = lods
         .as_array()
         .and_then(|l| l.iter().filter_map(|l| l["level"].as_u64()).max())
