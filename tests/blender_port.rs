@@ -441,7 +441,10 @@ fn compressed_bake_is_refused_with_a_way_out() {
         "without --compress",
         compressed.file_name().unwrap().to_str().unwrap(),
     ] {
-        assert!(refused.contains(part), "the refusal does not say {part:?}: {refused}");
+        assert!(
+            refused.contains(part),
+            "the refusal does not say {part:?}: {refused}"
+        );
     }
     assert_eq!(r["objects_after_refusal"], 0, "{r}");
     // Blender's own importer: if it ever decodes the extension, the add-on should import it.

@@ -29,6 +29,9 @@
 //! materials, alone, has that material's hue (or stays grey), and the one-colour control turns
 //! the crystal fur orange.
 //!
+//! `--compress` (EXT_meshopt_compression): with three's MeshoptDecoder registered, as a three.js
+//! app registers it, the compressed sphere draws as the plain bake, pixel for pixel.
+//!
 //! Needs Chromium and node + three (`bash tests/stock/setup.sh`). Without them each test prints
 //! why and passes (skips), unless `FURBAKE_REQUIRE_STOCK=1`, where it fails. Set
 //! `FURBAKE_STOCK_OUT=DIR` to keep the renders (DIR/<case>/<mode>.png, render.json).
@@ -1319,9 +1322,14 @@ fn stock_threejs_draws_a_compressed_bake_as_the_plain_one() {
         let args: Vec<&str> = common.iter().chain(extra).copied().collect();
         bake(&glb, &args);
         let json = glb_json(&glb);
-        let required = json["extensionsRequired"].as_array().cloned().unwrap_or_default();
+        let required = json["extensionsRequired"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default();
         assert_eq!(
-            required.iter().any(|e| e == furbake_core::format::EXT_MESHOPT_COMPRESSION),
+            required
+                .iter()
+                .any(|e| e == furbake_core::format::EXT_MESHOPT_COMPRESSION),
             name == "compressed",
             "{name}: extensionsRequired {required:?}"
         );
@@ -1339,7 +1347,10 @@ fn stock_threejs_draws_a_compressed_bake_as_the_plain_one() {
         "stock_viewer compress: fur {fur_px} px (compressed {compressed_fur_px}); compressed vs plain \
          {diff} px differ, other seed vs plain {control} px"
     );
-    assert!(fur_px > 1000, "the plain bake shows little fur: {fur_px} px");
+    assert!(
+        fur_px > 1000,
+        "the plain bake shows little fur: {fur_px} px"
+    );
     assert_eq!(
         plain.info["camera"], compressed.info["camera"],
         "the compressed bake frames differently (its bounds differ)"

@@ -21,6 +21,8 @@
 //!   gravity (scene units: its parts' nodes are scaled). A generated textured, multi-material,
 //!   morphing scene (`tests/common/scene.rs`): each part's fur in its material's colour, the fur
 //!   following the morph target, the quantised bake drawing as the float one.
+//! - **`--compress`** (EXT_meshopt_compression, vertices numbered by vertex): the sphere draws as
+//!   its plain bake, at level 0 and at a coarse level of detail.
 //! - **One draw call per fur primitive** (`renderer.info.render.calls`, with and without the
 //!   fur; the alien: 18 skins + 18 fur primitives), and **no console message** at all (WebGL
 //!   errors and warnings, shader logs, page errors) and `gl.getError() == NO_ERROR` after
@@ -1815,7 +1817,13 @@ fn three_port_draws_a_compressed_bake_as_the_plain_one() {
     let compressed = dir.join("compressed.glb");
     for (out, extra) in [(&plain, None), (&compressed, Some("--compress"))] {
         let mut args = vec![
-            "bake", "--fins", "--lods", "--shells", "16", "--quiet", "-o",
+            "bake",
+            "--fins",
+            "--lods",
+            "--shells",
+            "16",
+            "--quiet",
+            "-o",
             out.to_str().unwrap(),
         ];
         args.extend(extra);
