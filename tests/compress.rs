@@ -28,14 +28,38 @@ fn bake(input: &Path, dir: &Path, name: &str, flags: &[&str]) -> PathBuf {
     out
 }
 
-/// Every decoded array and record of `a` equals `b`'s, but the fur's vertex order.
-fn assert_same_arrays(a: &BakedFile, b: &BakedFile, what: &str) {
+/// Every decoded array and record of `a` equals `b`'s, but the fur's vertex order; with
+/// `filtered` (a quantized bake: FORMAT.md "Compressed files"), each position within 1/32768 of
+/// its component's largest magnitude.
+fn assert_same_arrays(a: &BakedFile, b: &BakedFile, what: &str, filtered: bool) {
     macro_rules! same {
         ($($field:ident)*) => {$(
             assert!(a.$field == b.$field, "{what}: {} differs", stringify!($field));
         )*};
     }
-    same!(positions normals uvs texcoord1 layers directions colors joints weights masks
+    if filtered {
+        assert_eq!(a.positions.len(), b.positions.len());
+        for c in 0..3 {
+            let largest = b
+                .positions
+                .iter()
+                .map(|p| p[c].abs())
+                .fold(0.0f32, f32::max);
+            let worst = a
+                .positions
+                .iter()
+                .zip(&b.positions)
+                .map(|(p, q)| (p[c] - q[c]).abs())
+                .fold(0.0f32, f32::max);
+            assert!(
+                worst <= largest / 32768.0,
+                "{what}: a position moved by {worst} (largest {largest})"
+            );
+        }
+    } else {
+        same!(positions);
+    }
+    same!(normals uvs texcoord1 layers directions colors joints weights masks
           colour_uvs vertex_colours skin_indices instances);
     // The same triangles in the same order (meshopt's index codec may start one at another
     // corner: FORMAT.md "Compressed files").
@@ -129,7 +153,24 @@ fn compressed_fox_decodes_to_the_plain_bake() {
         for name in [format!("{tag}_c.glb"), format!("{tag}_c.gltf")] {
             let packed = bake(&fox, dir.path(), &name, &with);
             let (a, b) = (read_baked(&packed).unwrap(), read_baked(&plain).unwrap());
-            assert_same_arrays(&a, &b, &name);
+            let quantized = !extra.is_empty();
+            assert_same_arrays(&a, &b, &name, quantized);
+            // POSITION is filtered (EXPONENTIAL) exactly when the bake is quantized.
+            let filter = |json: &serde_json::Value| {
+                let fur = &json["meshes"][0]["primitives"][1];
+                let view = json["accessors"]
+                    [fur["attributes"]["POSITION"].as_u64().unwrap() as usize]["bufferView"]
+                    .as_u64()
+                    .unwrap() as usize;
+                json["bufferViews"][view]["extensions"]["EXT_meshopt_compression"]["filter"]
+                    .as_str()
+                    .map(String::from)
+            };
+            assert_eq!(
+                filter(&json_of(&packed)).as_deref(),
+                quantized.then_some("EXPONENTIAL"),
+                "{name}"
+            );
             assert!(a
                 .furs
                 .iter()
@@ -216,25 +257,32 @@ fn gltf_transform_reads_a_compressed_bake() {
     );
 }
 
-/// `furbake view` draws a compressed bake as the plain one.
+/// `furbake view` draws a compressed bake as the plain one (quantized: its positions filtered,
+/// within a pixel's fraction), and a bake with other strands (another seed) does not.
 #[test]
 fn view_draws_a_compressed_bake_as_the_plain_one() {
     let dir = tempfile::tempdir().unwrap();
     let flags = ["--shells", "6", "--quantize"];
-    let demo = |name: &str, compress: bool| {
+    let demo = |name: &str, extra: &[&str]| {
         let out = dir.path().join(name);
         let mut args = vec!["bake", "-o", out.to_str().unwrap(), "-q"];
         args.extend_from_slice(&flags);
-        if compress {
-            args.push("--compress");
-        }
+        args.extend_from_slice(extra);
         furbake_ok(&args);
         out
     };
-    let (plain, packed) = (demo("plain.glb", false), demo("packed.glb", true));
+    let plain = demo("plain.glb", &[]);
     let Some(a) = render_or_skip(&plain, &dir.path().join("plain.png"), "96x96") else {
         return;
     };
-    let b = render_or_skip(&packed, &dir.path().join("packed.png"), "96x96").unwrap();
-    assert!(rmse(&a, &b) < 1e-3, "rmse {}", rmse(&a, &b));
+    let render =
+        |glb: PathBuf, png: &str| render_or_skip(&glb, &dir.path().join(png), "96x96").unwrap();
+    let packed = render(demo("packed.glb", &["--compress"]), "packed.png");
+    let other = render(demo("other.glb", &["--seed", "2"]), "other.png");
+    let (same, control) = (rmse(&a, &packed), rmse(&a, &other));
+    assert!(same < 0.01, "rmse {same}");
+    assert!(
+        control > 3.0 * 0.01,
+        "the control differs by only {control}"
+    );
 }

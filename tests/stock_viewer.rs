@@ -1301,7 +1301,8 @@ const MAX_COMPRESSED_DIFF: f64 = 0.01;
 
 /// `bake --compress` (EXT_meshopt_compression, required) in stock three.js with its own
 /// MeshoptDecoder registered (tests/stock/viewer.js), as a three.js app reads it: the demo
-/// sphere with fins draws as the plain bake does, pixel for pixel within
+/// sphere with fins, quantized (so the positions go through the EXPONENTIAL filter too), draws
+/// as the plain quantized bake does, pixel for pixel within
 /// [`MAX_COMPRESSED_DIFF`] of the fur's pixels. Control: another noise seed, plain, differs on
 /// many times that, so the comparison can fail. (Without the decoder GLTFLoader refuses the
 /// file and render.mjs fails.) Small: 256 px, 16 shells, the stock and skin modes.
@@ -1309,7 +1310,7 @@ const MAX_COMPRESSED_DIFF: f64 = 0.01;
 fn stock_threejs_draws_a_compressed_bake_as_the_plain_one() {
     let Some(tools) = tools() else { return };
     let tmp = tempfile::tempdir().expect("temp dir");
-    let common = ["--shells", "16", "--fins"];
+    let common = ["--shells", "16", "--fins", "--quantize"];
     let cases: [(&str, &[&str]); 3] = [
         ("plain", &[]),
         ("compressed", &["--compress"]),
@@ -1351,9 +1352,25 @@ fn stock_threejs_draws_a_compressed_bake_as_the_plain_one() {
         fur_px > 1000,
         "the plain bake shows little fur: {fur_px} px"
     );
-    assert_eq!(
-        plain.info["camera"], compressed.info["camera"],
-        "the compressed bake frames differently (its bounds differ)"
+    // The same framing: the filtered positions (quantized, FORMAT.md "Compressed files") move
+    // the bounds by at most 1/32768 of the extent.
+    let (x, y) = (&plain.info["camera"], &compressed.info["camera"]);
+    let close = |a: &serde_json::Value, b: &serde_json::Value| {
+        (a.as_f64().unwrap() - b.as_f64().unwrap()).abs()
+            <= 1e-4 * a.as_f64().unwrap().abs().max(1.0)
+    };
+    assert!(
+        x["type"] == y["type"]
+            && close(&x["half_extent"], &y["half_extent"])
+            && close(&x["px_per_unit"], &y["px_per_unit"])
+            && ["center", "dir", "up", "right"].iter().all(|k| {
+                x[k].as_array()
+                    .unwrap()
+                    .iter()
+                    .zip(y[k].as_array().unwrap())
+                    .all(|(a, b)| close(a, b))
+            }),
+        "the compressed bake frames differently (its bounds differ): {x} vs {y}"
     );
     let limit = (MAX_COMPRESSED_DIFF * fur_px as f64).ceil() as usize;
     assert!(

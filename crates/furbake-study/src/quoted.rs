@@ -1241,7 +1241,11 @@ fn bench_lean_findings(s: &Sources) -> anyhow::Result<String> {
          fur vertex (fur, indices, noise texture and JSON); the whole bake's time over the plain \
          bake's in the same run.\n\n",
     );
-    text += &format!("| input | {} |\n|---|{}\n", flags.join(" | "), "---|".repeat(flags.len()));
+    text += &format!(
+        "| input | {} |\n|---|{}\n",
+        flags.join(" | "),
+        "---|".repeat(flags.len())
+    );
     for i in &inputs {
         let mut cells = Vec::new();
         for fl in &flags {

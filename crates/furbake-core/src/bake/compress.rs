@@ -3,10 +3,12 @@
 //! ([`VertexOrder::ByVertex`]: consecutive vertices then differ by one extrusion step, and
 //! every attribute but POSITION, `_FUR.w` and the layer copy repeats exactly), and encodes
 //! each vertex attribute with meshopt's vertex codec (mode ATTRIBUTES, codec version 0, the one
-//! EXT_meshopt_compression allows) and each index list with its index codec (TRIANGLES). No
-//! filter: every stream is lossless, so a decoder gives back the vertex data of this order
-//! exactly, and each triangle up to which corner starts it (FORMAT.md "Compressed files"). Morph targets are renumbered too, and stay
-//! uncompressed.
+//! EXT_meshopt_compression allows) and each index list with its index codec (TRIANGLES).
+//! Alone, every stream is lossless: a decoder gives back the vertex data of this order exactly,
+//! and each triangle up to which corner starts it (FORMAT.md "Compressed files"). With
+//! `--quantize` (already lossy) the float `POSITION` goes through meshopt's EXPONENTIAL filter
+//! too ([`POSITION_FILTER_BITS`]): the shells' steps along a line become integer steps the codec
+//! sees, for half the position bytes. Morph targets are renumbered too, and stay uncompressed.
 
 use rayon::prelude::*;
 
@@ -23,7 +25,16 @@ pub struct Compression {
     pub fur_indices: Range,
     /// Each level of detail's index list, parallel to `layout.lod_indices`.
     pub lod_indices: Vec<Range>,
+    /// Each vertex attribute's meshopt filter (the extension's `filter`), parallel to
+    /// `layout.attributes`: `None` for NONE.
+    pub filters: Vec<Option<&'static str>>,
 }
+
+/// Mantissa bits of the EXPONENTIAL filter on a quantized bake's `POSITION`, one exponent per
+/// component over the primitive: each coordinate lands within 1/32768 of that component's
+/// largest magnitude (the precision of `--quantize`'s 16-bit attributes, and inside
+/// `inspect`'s tolerance for quantised files).
+pub const POSITION_FILTER_BITS: i32 = 16;
 
 /// meshopt's vertex codec version that EXT_meshopt_compression allows (KHR_ allows 1 too).
 const VERTEX_CODEC_VERSION: i32 = 0;
@@ -100,12 +111,52 @@ pub fn compress(asset: &BakedAsset) -> Result<BakedAsset, String> {
             shells,
         ));
     }
+    // A quantized bake's float positions, filtered; the data holds what the filter decodes to.
+    let mut filters = vec![None; layout.attributes.len()];
+    let mut filtered: Vec<Option<Vec<u8>>> = vec![None; layout.attributes.len()];
+    let mut position_bounds = asset.position_bounds;
+    if asset.quantization.is_some() {
+        for (a, (&(attribute, r), format)) in
+            layout.attributes.iter().zip(&layout.formats).enumerate()
+        {
+            if attribute != super::layout::Attribute::Position
+                || format.component != Component::F32
+                || format.stride != 12
+            {
+                continue;
+            }
+            let out: &mut [u8] = bytemuck::cast_slice_mut(&mut words);
+            let positions: &mut [[f32; 3]] =
+                bytemuck::cast_slice_mut(&mut out[r.offset..r.offset + r.len]);
+            let encoded = meshopt::encode_filter_exp(
+                positions,
+                POSITION_FILTER_BITS,
+                meshopt::EncodeExpMode::SharedComponent,
+            );
+            let mut decoded = encoded.clone();
+            meshopt::decode_filter_exp(&mut decoded);
+            let decoded: &[[f32; 3]] = bytemuck::cast_slice(&decoded);
+            positions.copy_from_slice(decoded);
+            position_bounds = decoded.iter().fold(
+                (glam::Vec3::INFINITY, glam::Vec3::NEG_INFINITY),
+                |(lo, hi), &p| (lo.min(p.into()), hi.max(p.into())),
+            );
+            filtered[a] = Some(bytemuck::cast_slice(&encoded).to_vec());
+            filters[a] = Some("EXPONENTIAL");
+        }
+    }
     let out: &[u8] = bytemuck::cast_slice(&words);
     let mut streams: Vec<Vec<u8>> = layout
         .attributes
         .par_iter()
         .zip(&layout.formats)
-        .map(|(&(_, r), f)| encode_vertices(&out[r.offset..r.offset + r.len], f.stride))
+        .zip(&filtered)
+        .map(|((&(_, r), f), pre)| {
+            encode_vertices(
+                pre.as_deref().unwrap_or(&out[r.offset..r.offset + r.len]),
+                f.stride,
+            )
+        })
         .collect::<Result<_, _>>()?;
 
     // The index lists, renumbered (their triangle order unchanged), then encoded.
@@ -169,6 +220,7 @@ pub fn compress(asset: &BakedAsset) -> Result<BakedAsset, String> {
         attributes: ranges[..n].to_vec(),
         fur_indices: ranges[n],
         lod_indices: ranges[n + 1..].to_vec(),
+        filters,
     };
     let morph_targets = asset
         .morph_targets
@@ -183,7 +235,7 @@ pub fn compress(asset: &BakedAsset) -> Result<BakedAsset, String> {
         layout: layout.clone(),
         plan: None,
         words: std::sync::OnceLock::from(words),
-        position_bounds: asset.position_bounds,
+        position_bounds,
         extras: asset.extras.clone(),
         quantization: asset.quantization.clone(),
         compression: Some(std::sync::Arc::new(compression)),
@@ -217,11 +269,13 @@ mod tests {
             let c = compress(&plain).unwrap();
             let (layout, streams) = (&c.layout, c.compression.as_ref().unwrap());
             let (v, n) = (layout.base_vertices, layout.shells);
-            for ((&(a, r), f), s) in layout
+            let quantized = plain.quantization.is_some();
+            for (((&(a, r), f), s), filter) in layout
                 .attributes
                 .iter()
                 .zip(&layout.formats)
                 .zip(&streams.attributes)
+                .zip(&streams.filters)
             {
                 let mut decoded = vec![0u8; r.len];
                 let code = decode_stream(
@@ -230,15 +284,39 @@ mod tests {
                     &mut decoded,
                 );
                 assert_eq!(code, 0, "{a:?}");
+                // Only a quantized bake's positions are filtered.
+                let position = a == super::super::layout::Attribute::Position;
+                assert_eq!(filter.is_some(), quantized && position, "{a:?}");
+                if filter.is_some() {
+                    let words: &mut [[u32; 3]] = bytemuck::cast_slice_mut(&mut decoded);
+                    meshopt::decode_filter_exp(words);
+                }
                 assert_eq!(decoded, c.bin()[r.offset..r.offset + r.len], "{a:?}");
-                // Shell k of base vertex i is where the by-vertex order puts it.
+                // Shell k of base vertex i is where the by-vertex order puts it (a filtered
+                // position within the filter's precision).
                 let old = &plain.bin()[r.offset..r.offset + r.len];
+                let largest = if filter.is_some() {
+                    bytemuck::cast_slice::<u8, f32>(old)
+                        .iter()
+                        .fold(0.0f32, |m, x| m.max(x.abs()))
+                } else {
+                    0.0
+                };
                 for (i, k) in [(0, 1), (v - 1, n), (v / 2, n / 2)] {
                     let (from, to) = ((k - 1) * v + i, VertexOrder::ByVertex.vertex(i, k, v, n));
-                    assert_eq!(
-                        old[from * f.stride..(from + 1) * f.stride],
-                        decoded[to * f.stride..(to + 1) * f.stride]
+                    let (x, y) = (
+                        &old[from * f.stride..(from + 1) * f.stride],
+                        &decoded[to * f.stride..(to + 1) * f.stride],
                     );
+                    if filter.is_some() {
+                        let (x, y): (&[f32], &[f32]) =
+                            (bytemuck::cast_slice(x), bytemuck::cast_slice(y));
+                        for (p, q) in x.iter().zip(y) {
+                            assert!((p - q).abs() <= largest / 32768.0, "{p} became {q}");
+                        }
+                    } else {
+                        assert_eq!(x, y);
+                    }
                 }
             }
             let fur: Vec<u32> = meshopt::decode_index_buffer(

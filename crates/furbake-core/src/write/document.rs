@@ -562,6 +562,11 @@ fn fur_primitive(
             (layout.vertex_count, format.stride, "ATTRIBUTES"),
         );
         view["target"] = json!(ARRAY_BUFFER);
+        if let FurPlace::Compressed { streams, .. } = &base {
+            if let Some(filter) = streams.filters[a] {
+                view["extensions"][EXT_MESHOPT_COMPRESSION]["filter"] = json!(filter);
+            }
+        }
         // A compressed view states its stride (meshopt decodes whole elements).
         if format.padded() || compressed {
             view["byteStride"] = json!(format.stride);
