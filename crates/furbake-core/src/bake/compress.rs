@@ -12,23 +12,10 @@
 
 use rayon::prelude::*;
 
+pub use super::layout::Compression;
 use super::layout::{Component, Layout, Range};
 use super::{BakedAsset, FurMorphTarget};
 use crate::format::VertexOrder;
-
-/// The encoded streams of one fur primitive, back to back in `bytes` (each 4-aligned).
-#[derive(Debug)]
-pub struct Compression {
-    pub bytes: Vec<u8>,
-    /// Each vertex attribute's stream, parallel to `layout.attributes`.
-    pub attributes: Vec<Range>,
-    pub fur_indices: Range,
-    /// Each level of detail's index list, parallel to `layout.lod_indices`.
-    pub lod_indices: Vec<Range>,
-    /// Each vertex attribute's meshopt filter (the extension's `filter`), parallel to
-    /// `layout.attributes`: `None` for NONE.
-    pub filters: Vec<Option<&'static str>>,
-}
 
 /// Mantissa bits of the EXPONENTIAL filter on a quantized bake's `POSITION`, one exponent per
 /// component over the primitive: each coordinate lands within 1/32768 of that component's

@@ -1,6 +1,6 @@
 //! The byte layout of one fur primitive's data: one tightly packed buffer view per vertex
-//! attribute (each holding shell 1, shell 2, … shell N back to back, then the fins), then the
-//! index views (the fur's, then each level of detail's). Computed before anything is
+//! attribute (each holding shell 1, shell 2, … shell N back to back, then the fins; `--compress`
+//! renumbers them by vertex, `compress.rs`), then the index views (the fur's, then each level of detail's). Computed before anything is
 //! allocated, so the size is known (and refused) up front.
 
 pub use crate::format::{Attribute, Component, Format, FIN_INDICES};
@@ -11,6 +11,21 @@ use crate::format::{FIN_VERTICES, MAX_U16_INDEXED_VERTICES, MAX_VERTICES};
 pub struct Range {
     pub offset: usize,
     pub len: usize,
+}
+
+/// The encoded streams of one fur primitive (`--compress`, `compress.rs`), back to back in
+/// `bytes` (each 4-aligned).
+#[derive(Debug)]
+pub struct Compression {
+    pub bytes: Vec<u8>,
+    /// Each vertex attribute's stream, parallel to `layout.attributes`.
+    pub attributes: Vec<Range>,
+    pub fur_indices: Range,
+    /// Each level of detail's index list, parallel to `layout.lod_indices`.
+    pub lod_indices: Vec<Range>,
+    /// Each vertex attribute's meshopt filter (the extension's `filter`), parallel to
+    /// `layout.attributes`: `None` for NONE.
+    pub filters: Vec<Option<&'static str>>,
 }
 
 /// The counts a layout is computed from.

@@ -54,7 +54,7 @@ pub struct BakedAsset {
     pub quantization: Option<crate::format::Quantization>,
     /// Set by `--compress` (bake/compress.rs): the data is then numbered base vertex by base
     /// vertex, and these are its encoded streams.
-    pub compression: Option<Arc<compress::Compression>>,
+    pub compression: Option<Arc<layout::Compression>>,
     /// One per morph target of the skin: the displacement of every fur vertex (its base
     /// vertex's, on every shell and fin), so the fur follows the blend shapes.
     pub morph_targets: Vec<FurMorphTarget>,
