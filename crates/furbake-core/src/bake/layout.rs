@@ -1,7 +1,8 @@
 //! The byte layout of one fur primitive's data: one tightly packed buffer view per vertex
-//! attribute (each holding shell 1, shell 2, … shell N back to back, then the fins; `--compress`
-//! renumbers them by vertex, `compress.rs`), then the index views (the fur's, then each level of detail's). Computed before anything is
-//! allocated, so the size is known (and refused) up front.
+//! attribute (each holding shell 1, shell 2, … shell N back to back, then the fins;
+//! `--compress` renumbers them by vertex, `compress.rs`), then the index views (the fur's,
+//! then each level of detail's). Computed before anything is allocated, so the size is known
+//! (and refused) up front.
 
 pub use crate::format::{Attribute, Component, Format, FIN_INDICES};
 use crate::format::{FIN_VERTICES, MAX_U16_INDEXED_VERTICES, MAX_VERTICES};
