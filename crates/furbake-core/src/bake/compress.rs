@@ -233,21 +233,9 @@ pub fn compress(asset: &BakedAsset) -> Result<BakedAsset, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{demo, params::BakeParams};
 
     fn baked(shells: u32) -> BakedAsset {
-        let params = BakeParams {
-            shells: crate::params::Shells::Fixed(shells),
-            noise_size: Some(64),
-            noise_frequency: 16.0,
-            lods: true,
-            ..BakeParams::default()
-        };
-        let mesh = demo::sphere(1.0, 16, 8);
-        let prepared =
-            crate::prepare::prepare_with(mesh, Default::default(), Some(&|_| 1.0), "t").unwrap();
-        let noise = crate::noise::generate(params.noise_kind, 64, 16.0, 1).unwrap();
-        crate::bake::bake_prepared(&prepared, 0.1, shells, &noise, &params).unwrap()
+        crate::bake::small_sphere_asset(shells)
     }
 
     #[test]

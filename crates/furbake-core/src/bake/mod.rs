@@ -571,6 +571,24 @@ fn fur_shade(layer: f32, shells: Option<usize>, params: &BakeParams) -> [f32; 4]
     [rgb[0], rgb[1], rgb[2], alpha]
 }
 
+/// A small demo sphere baked with LODs (64 px noise): the unit tests' asset for the passes
+/// over a bake (`quantize.rs`, `compress.rs`).
+#[cfg(test)]
+pub(crate) fn small_sphere_asset(shells: u32) -> BakedAsset {
+    let params = crate::params::BakeParams {
+        shells: crate::params::Shells::Fixed(shells),
+        noise_size: Some(64),
+        noise_frequency: 16.0,
+        lods: true,
+        ..Default::default()
+    };
+    let mesh = crate::demo::sphere(1.0, 16, 8);
+    let prepared =
+        crate::prepare::prepare_with(mesh, Default::default(), Some(&|_| 1.0), "t").unwrap();
+    let noise = crate::noise::generate(params.noise_kind, 64, 16.0, 1).unwrap();
+    bake_prepared(&prepared, 0.1, shells, &noise, &params).unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -125,22 +125,10 @@ pub fn bytes_per_vertex(layout: &Layout) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{demo, params::BakeParams};
 
     #[test]
     fn index_lists_keep_their_bytes_and_attributes_shrink() {
-        let params = BakeParams {
-            shells: crate::params::Shells::Fixed(4),
-            noise_size: Some(64),
-            noise_frequency: 16.0,
-            lods: true,
-            ..BakeParams::default()
-        };
-        let mesh = demo::sphere(1.0, 16, 8);
-        let prepared =
-            crate::prepare::prepare_with(mesh, Default::default(), Some(&|_| 1.0), "t").unwrap();
-        let noise = crate::noise::generate(params.noise_kind, 64, 16.0, 1).unwrap();
-        let asset = crate::bake::bake_prepared(&prepared, 0.1, 4, &noise, &params).unwrap();
+        let asset = crate::bake::small_sphere_asset(4);
         let q = quantize(&asset);
         let range = |a: &BakedAsset, r: Range| a.bin()[r.offset..r.offset + r.len].to_vec();
         assert_eq!(
