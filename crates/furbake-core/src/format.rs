@@ -19,6 +19,8 @@ pub const EXTRAS_KEY: &str = "furbake";
 
 /// Most fur shells above the skin.
 pub const MAX_SHELLS: u32 = 256;
+/// The shell count a bake takes unless told (`--shells`).
+pub const DEFAULT_SHELLS: u32 = 32;
 /// Default `extras.furbake.reference_shells`: the shell count the fur's look is authored at
 /// (each shell's opacity is its slab's of that look, technique::slab_alpha).
 pub const DEFAULT_REFERENCE_SHELLS: u32 = 32;

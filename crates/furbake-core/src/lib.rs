@@ -8,6 +8,7 @@
 //! a bake is asked to do; [`technique`] is the CPU reference of the technique's formulas.
 
 pub mod bake;
+pub mod byte_size;
 pub mod colour_image;
 pub mod demo;
 pub mod error;

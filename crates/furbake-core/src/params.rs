@@ -46,7 +46,7 @@ pub enum Shells {
 
 impl Default for Shells {
     fn default() -> Self {
-        Shells::Fixed(32)
+        Shells::Fixed(crate::format::DEFAULT_SHELLS)
     }
 }
 

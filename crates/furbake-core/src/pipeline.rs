@@ -1,7 +1,9 @@
-//! The whole bake, in one function: [`run`] checks the parameters, then loads, prepares each
-//! surface that grows fur, generates the noise, bakes each surface's shells and (with
-//! `quantize`) quantises them. Every caller (the CLI, the viewer's re-bake, the study, the
-//! benches, the fuzz targets) goes through it; none chains the stages itself. Writing is
+//! The whole bake: [`run`] checks the parameters, then loads, prepares each surface that grows
+//! fur, generates the noise, bakes each surface's shells and (with `quantize`, `compress`)
+//! encodes them. Every caller (the CLI, the viewer's re-bake, the study, the benches, the fuzz
+//! targets) goes through it; none chains the stages itself. [`run`] is [`prepare`] (what does
+//! not depend on the shell count) then [`Prepared::bake`] (what does), so `--budget`
+//! (bake/budget.rs) can bake a few counts from one preparation. Writing is
 //! [`crate::write::write`].
 
 use std::path::PathBuf;
@@ -116,6 +118,52 @@ fn source_name(input: &Input, params: &BakeParams) -> String {
 
 /// Bake `input` with `params`: the one way to bake.
 pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Result<Baked> {
+    let prepared = prepare(input, params, progress)?;
+    let shells = prepared.shells;
+    prepared.bake(shells, progress)
+}
+
+/// Everything of a bake that does not depend on the shell count: the loaded input, its
+/// prepared surfaces with their masks and fold statistics, and the noise. [`Prepared::bake`]
+/// bakes it at any count, as often as asked.
+pub struct Prepared {
+    /// The parameters, with the source name filled in.
+    params: BakeParams,
+    /// The input's name in messages.
+    named: String,
+    files: Vec<PathBuf>,
+    /// The load's warnings (already told to the progress).
+    warnings: Vec<String>,
+    /// The notes that do not depend on the shell count (already told).
+    notes: Vec<String>,
+    /// The count `params.shells` resolves to (`--shells auto`'s choice), and its note.
+    pub shells: u32,
+    shells_auto: Option<String>,
+    surfaces: Vec<Surface>,
+    prepared: Vec<prepare::PreparedMesh>,
+    masks: Vec<Option<bake::masks::Masks>>,
+    stats: Vec<bake::FoldStats>,
+    texture: noise::NoiseTexture,
+    noise_png: Vec<u8>,
+    carried: carry::Carried,
+    diagonal: f32,
+    length: f32,
+    spreads: Vec<(String, prepare::fur_uv::Spread)>,
+    asset_spread: Option<prepare::fur_uv::Spread>,
+    inverted_fraction: f32,
+    mean_length_factor: f32,
+}
+
+impl Prepared {
+    /// The parameters the bake runs with.
+    pub fn params(&self) -> &BakeParams {
+        &self.params
+    }
+}
+
+/// Load and prepare `input`: every stage before the shells ([`Stage::Load`], [`Stage::Prepare`],
+/// [`Stage::Noise`]).
+pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Result<Prepared> {
     params.check()?;
     if let (Input::File(path), Some(output)) = (&input, &params.output) {
         // Before the load: a bake that could never be written is refused at once.
@@ -154,7 +202,7 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     if let Some(output) = &params.output {
         crate::write::refuse_overwriting_inputs(&files, output)?;
     }
-    let mut warnings = loaded.warnings.clone();
+    let warnings = loaded.warnings.clone();
     for w in &warnings {
         progress.warning(w);
     }
@@ -280,132 +328,179 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
     } else {
         (0.0, 1.0)
     };
-    // Fur longer than a concave radius folds the shells: say where and how much.
-    for (((s, p), m), f) in surfaces.iter().zip(&prepared).zip(&masks).zip(&stats) {
-        if let Some(w) =
-            bake::fold_warning_with(p, m.as_ref(), f, length / s.scale(), shells, params)
-        {
-            let w = if surfaces.len() > 1 {
-                format!("{}: {w}", s.label)
-            } else {
-                w
-            };
-            progress.warning(&w);
-            warnings.push(w);
-        }
-    }
-
     progress.stage(Stage::Noise);
     let (texture, noise_png) = noise_job.wait()?;
-
-    progress.stage(Stage::Shells(shells));
-    let mut furs = Vec::with_capacity(surfaces.len());
-    let mut total_bytes = 0u64;
-    for ((s, p), m) in surfaces.iter().zip(&prepared).zip(masks) {
-        let local = BakeParams {
-            // The budget is the whole file's.
-            max_output_bytes: params.max_output_bytes.saturating_sub(total_bytes),
-            ..params.clone()
-        };
-        // A surface its material's alpha cuts out everywhere grows no fur; the others do.
-        let cut_out = m.as_ref().is_some_and(|m| {
-            params.length_mask.is_none()
-                && params.fur_colour.is_none()
-                && matches!(p.mesh.alpha_mode, crate::mesh::AlphaMode::Mask(_))
-                && bake::masks::furry_indices(&p.mesh.indices, Some(m)).is_empty()
-        });
-        if cut_out {
-            let w = format!(
-                "{}: its material's alpha is under the MASK cutoff everywhere: it grows no fur",
-                s.label
-            );
-            progress.warning(&w);
-            warnings.push(w);
-            continue;
-        }
-        let asset = bake::bake_prepared_with(p, m, length / s.scale(), shells, &texture, &local)?;
-        total_bytes += asset.layout.total as u64;
-        furs.push(SurfaceFur {
-            mesh: s.mesh_index,
-            skin_primitive: s.primitive_index,
-            material: s.material,
-            label: s.label.clone(),
-            asset,
-        });
-    }
-    if furs.is_empty() {
-        return Err(crate::error::Error::Param(
-            "every surface's material alpha is under its MASK cutoff: there is no fur to bake"
-                .into(),
-        ));
-    }
-    let float_bytes_per_vertex = bake::quantize::bytes_per_vertex(&furs[0].asset.layout);
-    if params.quantize {
-        progress.stage(Stage::Quantize);
-        for f in &mut furs {
-            f.asset = bake::quantize::quantize(&f.asset);
-        }
-        let note = format!(
-            "quantized: {} bytes per fur vertex (float: {float_bytes_per_vertex})",
-            bake::quantize::bytes_per_vertex(&furs[0].asset.layout)
-        );
-        progress.note(&note);
-        notes.push(note);
-    }
-    if params.compress {
-        progress.stage(Stage::Compress);
-        let (mut raw, mut packed) = (0usize, 0usize);
-        for f in &mut furs {
-            f.asset = bake::compress::compress(&f.asset).map_err(crate::error::Error::Param)?;
-            raw += f.asset.layout.total;
-            packed += f.asset.compressed_len();
-        }
-        let note = format!(
-            "compressed: the fur's {} MiB to {:.2} MiB (EXT_meshopt_compression)",
-            raw >> 20,
-            packed as f64 / (1 << 20) as f64
-        );
-        progress.note(&note);
-        notes.push(note);
-    }
     let carried = match loaded.carried {
         Some(c) => c,
         None => carry::of_mesh(&prepared[0].mesh),
     };
-    let extras = FurExtras {
-        format_version: FORMAT_VERSION,
-        primitives: Primitives::default(),
-        length,
-        shell_spacing: length / shells as f32,
-        shader_defaults: bake::shader_defaults(length, params),
-        base_vertex_count: furs
-            .iter()
-            .map(|f| f.asset.layout.base_vertices as u32)
-            .sum(),
-        vertex_count: furs
-            .iter()
-            .map(|f| f.asset.layout.vertex_count as u32)
-            .sum(),
-        fins: None,
-        lods: Vec::new(),
-        fur_base_triangles: None,
-        strand_width: params
-            .strand_width
-            .map(|w| w.resolve(diagonal))
-            .filter(|_| !spreads.is_empty()),
-        ..furs[0].asset.extras.clone()
-    };
-    let scene = BakedScene {
-        carried,
-        furs,
-        noise: texture,
+    Ok(Prepared {
+        params: params.clone(),
+        named: named.to_string(),
+        files,
+        warnings,
+        notes,
+        shells,
+        shells_auto,
+        surfaces,
+        prepared,
+        masks,
+        stats,
+        texture,
         noise_png,
-        extras,
-        inputs: files.clone(),
-    };
-    let estimate = scene.estimated_output_bytes();
-    if estimate > params.max_output_bytes {
-        return Err(crate::error::Error::Refused {
+        carried,
+        diagonal,
+        length,
+        spreads,
+        asset_spread,
+        inverted_fraction,
+        mean_length_factor,
+    })
+}
+
+impl Prepared {
+    /// Bake the shell stage and what follows it ([`Stage::Shells`], [`Stage::Quantize`],
+    /// [`Stage::Compress`]) at `shells` (1..=256).
+    pub fn bake(&self, shells: u32, progress: &mut dyn Progress) -> Result<Baked> {
+        let Prepared {
+            params,
+            named,
+            surfaces,
+            prepared,
+            masks,
+            stats,
+            ..
+        } = self;
+        let (named, length, diagonal) = (named.as_str(), self.length, self.diagonal);
+        crate::params::check_shells(shells)?;
+        let mut warnings = self.warnings.clone();
+        let mut notes = self.notes.clone();
+        // Fur longer than a concave radius folds the shells: say where and how much.
+        for (((s, p), m), f) in surfaces.iter().zip(prepared).zip(masks).zip(stats) {
+            if let Some(w) =
+                bake::fold_warning_with(p, m.as_ref(), f, length / s.scale(), shells, params)
+            {
+                let w = if surfaces.len() > 1 {
+                    format!("{}: {w}", s.label)
+                } else {
+                    w
+                };
+                progress.warning(&w);
+                warnings.push(w);
+            }
+        }
+
+        progress.stage(Stage::Shells(shells));
+        let mut furs = Vec::with_capacity(surfaces.len());
+        let mut total_bytes = 0u64;
+        for ((s, p), m) in surfaces.iter().zip(prepared).zip(masks) {
+            let local = BakeParams {
+                // The budget is the whole file's.
+                max_output_bytes: params.max_output_bytes.saturating_sub(total_bytes),
+                ..params.clone()
+            };
+            // A surface its material's alpha cuts out everywhere grows no fur; the others do.
+            let cut_out = m.as_ref().is_some_and(|m| {
+                params.length_mask.is_none()
+                    && params.fur_colour.is_none()
+                    && matches!(p.mesh.alpha_mode, crate::mesh::AlphaMode::Mask(_))
+                    && bake::masks::furry_indices(&p.mesh.indices, Some(m)).is_empty()
+            });
+            if cut_out {
+                let w = format!(
+                    "{}: its material's alpha is under the MASK cutoff everywhere: it grows no fur",
+                    s.label
+                );
+                progress.warning(&w);
+                warnings.push(w);
+                continue;
+            }
+            let asset = bake::bake_prepared_with(
+                p,
+                m.clone(),
+                length / s.scale(),
+                shells,
+                &self.texture,
+                &local,
+            )?;
+            total_bytes += asset.layout.total as u64;
+            furs.push(SurfaceFur {
+                mesh: s.mesh_index,
+                skin_primitive: s.primitive_index,
+                material: s.material,
+                label: s.label.clone(),
+                asset,
+            });
+        }
+        if furs.is_empty() {
+            return Err(crate::error::Error::Param(
+                "every surface's material alpha is under its MASK cutoff: there is no fur to bake"
+                    .into(),
+            ));
+        }
+        let float_bytes_per_vertex = bake::quantize::bytes_per_vertex(&furs[0].asset.layout);
+        if params.quantize {
+            progress.stage(Stage::Quantize);
+            for f in &mut furs {
+                f.asset = bake::quantize::quantize(&f.asset);
+            }
+            let note = format!(
+                "quantized: {} bytes per fur vertex (float: {float_bytes_per_vertex})",
+                bake::quantize::bytes_per_vertex(&furs[0].asset.layout)
+            );
+            progress.note(&note);
+            notes.push(note);
+        }
+        if params.compress {
+            progress.stage(Stage::Compress);
+            let (mut raw, mut packed) = (0usize, 0usize);
+            for f in &mut furs {
+                f.asset = bake::compress::compress(&f.asset).map_err(crate::error::Error::Param)?;
+                raw += f.asset.layout.total;
+                packed += f.asset.compressed_len();
+            }
+            let note = format!(
+                "compressed: the fur's {} MiB to {:.2} MiB (EXT_meshopt_compression)",
+                raw >> 20,
+                packed as f64 / (1 << 20) as f64
+            );
+            progress.note(&note);
+            notes.push(note);
+        }
+        let extras = FurExtras {
+            format_version: FORMAT_VERSION,
+            primitives: Primitives::default(),
+            length,
+            shell_spacing: length / shells as f32,
+            shader_defaults: bake::shader_defaults(length, params),
+            base_vertex_count: furs
+                .iter()
+                .map(|f| f.asset.layout.base_vertices as u32)
+                .sum(),
+            vertex_count: furs
+                .iter()
+                .map(|f| f.asset.layout.vertex_count as u32)
+                .sum(),
+            fins: None,
+            lods: Vec::new(),
+            fur_base_triangles: None,
+            strand_width: params
+                .strand_width
+                .map(|w| w.resolve(diagonal))
+                .filter(|_| !self.spreads.is_empty()),
+            ..furs[0].asset.extras.clone()
+        };
+        let scene = BakedScene {
+            carried: self.carried.clone(),
+            furs,
+            noise: self.texture.clone(),
+            noise_png: self.noise_png.clone(),
+            extras,
+            inputs: self.files.clone(),
+        };
+        let estimate = scene.estimated_output_bytes();
+        if estimate > params.max_output_bytes {
+            return Err(crate::error::Error::Refused {
             path: params.output.clone().unwrap_or_else(|| "output".into()),
             message: format!(
                 "baking {named}: the output would be about {} MiB ({estimate} bytes), over the limit of {} MiB (--max-output)",
@@ -413,19 +508,20 @@ pub fn run(input: Input, params: &BakeParams, progress: &mut dyn Progress) -> Re
                 params.max_output_bytes >> 20
             ),
         });
+        }
+        Ok(Baked {
+            scene,
+            warnings,
+            notes,
+            files: self.files.clone(),
+            shells_auto: self.shells_auto.clone().filter(|_| shells == self.shells),
+            float_bytes_per_vertex,
+            spreads: self.spreads.clone(),
+            asset_spread: self.asset_spread,
+            inverted_fraction: self.inverted_fraction,
+            mean_length_factor: self.mean_length_factor,
+        })
     }
-    Ok(Baked {
-        scene,
-        warnings,
-        notes,
-        files,
-        shells_auto,
-        float_bytes_per_vertex,
-        spreads,
-        asset_spread,
-        inverted_fraction,
-        mean_length_factor,
-    })
 }
 
 /// A mesh in memory, loaded: no document, no warnings.

@@ -3,11 +3,13 @@
 //! preparation and the noise.
 
 pub mod auto;
+pub mod budget;
 pub mod colour;
 pub mod compress;
 pub mod concave;
 pub mod curvature;
 pub mod fins;
+pub mod flip_chart;
 pub mod layout;
 pub mod lod;
 pub mod masks;

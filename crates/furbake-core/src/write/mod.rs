@@ -210,6 +210,49 @@ pub fn write_glb(scene: &BakedScene, path: &Path) -> Result<()> {
     write_atomically_segmented(path, total, &all)
 }
 
+/// A `.gltf` side file's bytes.
+fn side_bytes<'a>(plan: &'a Plan, scene: &'a BakedScene, what: &SideFile) -> &'a [u8] {
+    match what {
+        SideFile::Noise => &plan.noise_png,
+        SideFile::Image(i) => {
+            &scene.carried.images[*i]
+                .as_ref()
+                .expect("the plan copies only carried images")
+                .bytes
+        }
+    }
+}
+
+/// The bytes [`write`] would write for `scene` at `path`, in all, without writing anything:
+/// the GLB, or a `.gltf`'s JSON, `.bin`, noise PNG and image copies (`--budget` sizes its
+/// bakes by it). Refuses what [`write`] would refuse for its size or layout.
+pub fn output_bytes(path: &Path, scene: &BakedScene) -> Result<u64> {
+    match OutputKind::of(path)? {
+        OutputKind::Glb => {
+            let plan = planned(scene, &Storage::Glb, path)?;
+            Ok(glb_prefix(&plan).1 as u64)
+        }
+        OutputKind::Gltf => {
+            let storage = Storage::Gltf {
+                stem: stem_of(path)?,
+            };
+            let plan = planned(scene, &storage, path)?;
+            let side: usize = plan
+                .side_files
+                .iter()
+                .map(|(_, what)| side_bytes(&plan, scene, what).len())
+                .sum();
+            let json = gltf_json(&plan).len();
+            Ok((json + plan.buffer_len + side) as u64)
+        }
+    }
+}
+
+/// A `.gltf`'s JSON text.
+fn gltf_json(plan: &Plan) -> Vec<u8> {
+    serde_json::to_vec_pretty(&plan.json).expect("glTF JSON serialises")
+}
+
 /// `.gltf` with `STEM.bin`, `STEM_noise.png` and the input's image files beside it, written as
 /// one group. Returns the paths written.
 pub fn write_gltf(scene: &BakedScene, path: &Path) -> Result<Vec<PathBuf>> {
@@ -226,24 +269,13 @@ pub fn write_gltf(scene: &BakedScene, path: &Path) -> Result<Vec<PathBuf>> {
     let side: Vec<(PathBuf, &[u8])> = plan
         .side_files
         .iter()
-        .map(|(name, what)| {
-            let bytes: &[u8] = match what {
-                SideFile::Noise => &plan.noise_png,
-                SideFile::Image(i) => {
-                    &scene.carried.images[*i]
-                        .as_ref()
-                        .expect("the plan copies only carried images")
-                        .bytes
-                }
-            };
-            (dir.join(name), bytes)
-        })
+        .map(|(name, what)| (dir.join(name), side_bytes(&plan, scene, what)))
         .collect();
     let mut written = vec![path.to_path_buf(), bin_path.clone()];
     written.extend(side.iter().map(|(p, _)| p.clone()));
     // Now that every name is known: none may be a file the bake read.
     refuse_overwriting(&scene.inputs, &written)?;
-    let json = serde_json::to_vec_pretty(&plan.json).expect("glTF JSON serialises");
+    let json = gltf_json(&plan);
     let mut group: Vec<(PathBuf, atomic::GroupWrite<'_>)> = vec![(
         bin_path,
         atomic::segmented(plan.buffer_len, buffer_segments(&plan, scene, 0)),
