@@ -11,7 +11,8 @@ use furbake_core::NoiseKind;
 #[command(after_help = "Examples:\n  \
     furbake bake                                 demo sphere into baked/demo_sphere.glb (as furbake demo)\n  \
     furbake bake fox.glb -o fox_fur.glb --length-rel 0.02 --shells 24\n  \
-    furbake bake cube.obj --uv box -o cube_fur.gltf  (.gltf + .bin + .png)\n\n\
+    furbake bake cube.obj --uv box -o cube_fur.gltf  (.gltf + .bin + .png)\n  \
+    furbake bake fox.glb --budget 500K           the most shells under 500 000 bytes\n\n\
     An existing output file is replaced (atomically); the input (and any buffer file it uses)\n\
     is never written. An interrupted bake (Ctrl-C, SIGTERM, SIGHUP) leaves no partial or\n\
     temporary file; after a SIGKILL, a later bake into that folder removes the orphaned\n\
@@ -54,6 +55,9 @@ pub struct BakeArgs {
     /// Fur density mask: an image sampled at the UVs, or `color` for COLOR_0 (in `_FUR_MASK`).
     #[arg(long)]
     pub density_mask: Option<String>,
+    #[arg(long, value_name = "SIZE", value_parser = furbake_core::byte_size::parse,
+        conflicts_with_all = ["shells", "target_px", "view"], help = budget_help())]
+    pub budget: Option<u64>,
     /// KHR_mesh_quantization: 16/8-bit positions, normals, UVs (about half the bytes per vertex).
     #[arg(long)]
     pub quantize: bool,
@@ -134,6 +138,17 @@ pub struct BakeArgs {
     /// Print a machine-readable summary as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `--budget`'s help, with the sizes it takes from their one source.
+fn budget_help() -> String {
+    format!(
+        "Bake the most shells (1..=256) whose output fits SIZE, with the leanest encoding \
+         (--quantize --compress, implied): the whole GLB, or a .gltf and the files beside it. \
+         SIZE: {}. Reports the count chosen and the FLIP the study charts for it. Not with \
+         --shells (the budget chooses the count); refused when even 1 shell is over SIZE.",
+        furbake_core::byte_size::SYNTAX
+    )
 }
 
 /// `--shells`: a count, or `auto`.

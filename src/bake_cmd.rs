@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use furbake_core::bake::quantize::bytes_per_vertex;
+use furbake_core::bake::{budget, flip_chart};
 use furbake_core::params::StrandWidth;
 use furbake_core::params::{AutoTarget, FurOnScreen, MaskSource, Shells, UvMode};
 use furbake_core::pipeline::{self, Input, Progress, Stage};
@@ -36,8 +37,9 @@ impl BakeArgs {
             noise_kind: self.noise.unwrap_or(default_noise),
             fins: self.fins,
             lods: self.lods,
-            quantize: self.quantize,
-            compress: self.compress,
+            // A budget bakes the leanest encoding.
+            quantize: self.quantize || self.budget.is_some(),
+            compress: self.compress || self.budget.is_some(),
             concave_shortening: !self.no_shortening,
             strand_width: match (
                 self.input_uvs_for_fur,
@@ -102,6 +104,10 @@ struct Bar {
 impl Progress for Bar {
     fn stage(&mut self, stage: Stage) {
         if stage != Stage::Load {
+            // --budget bakes a few times: the bar grows, keeping a step for the write.
+            if self.bar.position() + 2 > self.bar.length().unwrap_or(0) {
+                self.bar.inc_length(1);
+            }
             self.bar.inc(1)
         }
         self.bar.set_message(stage.describe());
@@ -125,7 +131,9 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     let bar = if args.quiet || args.json {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(Stage::COUNT + 1 - u64::from(!args.quantize) - u64::from(!args.compress))
+        ProgressBar::new(
+            Stage::COUNT + 1 - u64::from(!params.quantize) - u64::from(!params.compress),
+        )
         // the stages and the write
     };
     bar.set_style(
@@ -137,7 +145,19 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
     let source = source.unwrap_or(demo::DEMO_SOURCE.into());
     let quiet = args.quiet;
     let mut progress = Bar { bar, source, quiet };
-    let baked = pipeline::run(input, &params, &mut progress)?;
+    let (baked, choice) = match args.budget {
+        None => (pipeline::run(input, &params, &mut progress)?, None),
+        Some(limit) => {
+            let prepared = pipeline::prepare(input, &params, &mut progress)?;
+            let c = budget::fit(&prepared, limit, &output, &mut progress)?;
+            let report = c.describe(limit);
+            let json = serde_json::json!({
+                "limit": limit, "shells": c.shells, "encoding": budget::encoding(&params),
+                "bytes": c.bytes, "measured": c.measured, "flip": flip_json(c.shells, params.fins),
+            });
+            (c.baked, Some((report, json)))
+        }
+    };
     progress.bar.inc(1);
     progress
         .bar
@@ -173,9 +193,13 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
             "fur_uv_spread": baked.asset_spread.map(|s| s.cv), "fur_uv_spread_per_surface": spreads,
             "inverted_fraction": baked.inverted_fraction,
             "mean_length_factor": baked.mean_length_factor,
+            "budget": choice.as_ref().map(|c| &c.1),
         });
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else if !args.quiet {
+        if let Some((report, _)) = &choice {
+            eprintln!("{report}");
+        }
         eprintln!(
             "baked {shells} shells on {} surface{} × {} vertices = {} fur vertices, {} fur triangles, {bytes} bytes → {} ({seconds:.2} s)",
             scene.furs.len(), if scene.furs.len() == 1 { "" } else { "s" },
@@ -183,4 +207,22 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--json`'s figure for what `shells` cost: the study's FLIP at it and at the default count.
+fn flip_json(shells: u32, fins: bool) -> serde_json::Value {
+    let default = furbake_core::format::DEFAULT_SHELLS;
+    let [front, grazing] = flip_chart::flips(shells, fins);
+    let [front_d, grazing_d] = flip_chart::flips(default, fins);
+    let charted = match front.place {
+        flip_chart::Place::Within => "within",
+        flip_chart::Place::Below(_) => "below the chart's fewest shells (the fewest's figure)",
+        flip_chart::Place::Above(_) => "above the chart's most shells (the most's figure)",
+    };
+    serde_json::json!({
+        "scene": flip_chart::SCENE, "fins": fins, "source": "docs/study_chart.csv",
+        flip_chart::VIEWS[0]: front.value, flip_chart::VIEWS[1]: grazing.value,
+        "charted": charted, "default_shells": default,
+        "at_default": { flip_chart::VIEWS[0]: front_d.value, flip_chart::VIEWS[1]: grazing_d.value },
+    })
 }

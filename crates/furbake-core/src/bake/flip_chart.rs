@@ -139,9 +139,9 @@ pub fn describe(shells: u32, fins: bool) -> String {
     let [front, grazing] = flips(shells, fins);
     let [front_d, grazing_d] = flips(default, fins);
     let qualifier = match front.place {
-        Place::Within => "",
-        Place::Below(n) => &format!(", worse than the chart's fewest, {n}:"),
-        Place::Above(n) => &format!(", no worse than the chart's most, {n}:"),
+        Place::Within => String::new(),
+        Place::Below(n) => format!(" (worse than the chart's fewest, {n})"),
+        Place::Above(n) => format!(" (no worse than the chart's most, {n})"),
     };
     let at = if shells == default {
         String::new()
@@ -153,7 +153,7 @@ pub fn describe(shells: u32, fins: bool) -> String {
         )
     };
     format!(
-        "the study's {SCENE} at {shells} shell{}{qualifier} FLIP {} {} ({} {}){at} (docs/study_chart.csv, {} fins)",
+        "the study's {SCENE} at {shells} shell{}{qualifier}: FLIP {} {} ({} {}){at} (docs/study_chart.csv, {} fins)",
         if shells == 1 { "" } else { "s" },
         sig(front.value),
         VIEWS[0],
