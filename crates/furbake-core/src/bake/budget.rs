@@ -22,9 +22,9 @@ const SECANT_BAKES: usize = 5;
 
 /// A power of two is tried above the count found when the trend through the other counts puts
 /// it under this many budgets. With `--compress`, a power of two is much smaller than its
-/// neighbours (its layer heights are exact binary fractions, which delta-encode well): on the
-/// demo at `--quantize --compress`, 32 shells write 1.39 MB where 31 write 1.63 MB and the
-/// trend puts 32 at 1.66 MB; 256 write 5.96 MB, 29 % under the trend.
+/// neighbours (presumably as its layer heights are exact binary fractions, which delta-encode
+/// well): on the demo at `--quantize --compress` with a 64 px noise, 32 shells write 1.39 MB
+/// where 31 write 1.63 MB (the trend puts 32 at 1.66 MB), and 256 write 5.96 MB, 192 6.59 MB.
 const POWER_OF_TWO_REACH: f64 = 1.25;
 
 /// What [`fit`] chose.
