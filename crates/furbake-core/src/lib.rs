@@ -9,6 +9,7 @@
 //! (`furbake_technique::reference`, the runtime technique's crate, below this one).
 
 pub mod bake;
+pub mod budget;
 pub mod byte_size;
 pub mod colour_image;
 pub mod demo;

@@ -3,7 +3,7 @@
 //! encodes them. Every caller (the CLI, the viewer's re-bake, the study, the benches, the fuzz
 //! targets) goes through it; none chains the stages itself. [`run`] is [`prepare`] (what does
 //! not depend on the shell count) then [`Prepared::bake`] (what does), so `--budget`
-//! (bake/budget.rs) can bake a few counts from one preparation. Writing is
+//! (budget.rs) can bake a few counts from one preparation. Writing is
 //! [`crate::write::write`].
 
 use std::path::PathBuf;

@@ -3,7 +3,6 @@
 //! preparation and the noise.
 
 pub mod auto;
-pub mod budget;
 pub mod colour;
 pub mod compress;
 pub mod concave;

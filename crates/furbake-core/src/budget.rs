@@ -206,7 +206,7 @@ impl Choice {
             byte_size::show(self.bytes),
             self.bytes,
             self.measured.len(),
-            super::flip_chart::describe(self.shells, fins),
+            crate::bake::flip_chart::describe(self.shells, fins),
         )
     }
 }
