@@ -193,6 +193,11 @@ vec3 fb_ambient(vec3 base, vec3 ambient_sh, float layer) {
 }
 `;
 
+/** The GLSL library above as the material compiles it, after three's `common` chunk (which
+ * gives it PI and saturate): what tests/three/conformance.mjs evaluates against the technique's
+ * CPU reference. */
+export { GLSL_FUNCTIONS };
+
 const GLSL_VERTEX_PARS = /* glsl */`
 uniform float fb_fur_length;
 uniform float fb_world_scale;
