@@ -150,12 +150,15 @@ async function spring(plan) {
 }
 
 async function main() {
-  const [mode, planFile, outFile, ...rest] = process.argv.slice(2);
+  const args = process.argv.slice(2);
   let chromium = process.env.FURBAKE_CHROMIUM || '/usr/bin/chromium';
-  for (let i = 0; i < rest.length; i++) {
-    if (rest[i] === '--chromium' && i + 1 < rest.length) chromium = rest[++i];
-    else throw new Error(`unknown argument ${rest[i]}`);
+  const positional = [];
+  for (let i = 0; i < args.length; i++) {
+    if (args[i] === '--chromium' && i + 1 < args.length) chromium = args[++i];
+    else if (args[i].startsWith('--')) throw new Error(`unknown option ${args[i]}`);
+    else positional.push(args[i]);
   }
+  const [mode, planFile, outFile] = positional;
   if (!planFile || !outFile) throw new Error('usage: conformance.mjs glsl|spring PLAN.json OUT.json');
   const plan = JSON.parse(await fs.readFile(planFile, 'utf8'));
   let result;

@@ -181,6 +181,9 @@ class Spring:
         self.rate = Vector((0.0, 0.0, 0.0))
 
     def step(self, target, dt):
+        # As spring.rs: a non-finite or non-positive dt, or a non-finite target, is ignored.
+        if not (math.isfinite(dt) and dt > 0.0) or not all(math.isfinite(x) for x in target):
+            return
         n = min(max(1, math.ceil(dt / technique.SPRING_MAX_SUBSTEP)), technique.SPRING_MAX_SUBSTEPS)
         h = min(dt / n, technique.SPRING_MAX_SUBSTEP)
         for _ in range(n):

@@ -1,0 +1,881 @@
+//! A conformance test per port: each port's copy of the technique's maths, evaluated on sample
+//! inputs by the port's own code, equals the CPU reference ([`furbake_technique::reference`],
+//! [`furbake_technique::spring`]) within a tolerance, as the viewer's `shader_math.rs` holds the
+//! WGSL to it. Picture tests check composition; these check the maths, function by function.
+//!
+//! - **three.js GLSL** (`tests/three/conformance.mjs glsl`): `furbake.js`'s `GLSL_FUNCTIONS`
+//!   (with `technique.js`'s defines, after three's `common` chunk, as the material compiles it)
+//!   in headless Chromium's WebGL 2, one RGBA32F texel per (sample, output). Both the fur and
+//!   the `FB_SKIN` build of `fb_direct` / `fb_ambient`.
+//! - **three.js spring** (`conformance.mjs spring`): `furbake.js`'s `SpringDamper` in node.
+//! - **Blender** (`tests/blender/conformance.py`, pip's `bpy`): `motion.py`'s `Spring` (what
+//!   `bake_velocity` keyframes), and the "furbake motion" Geometry Nodes group (gravity,
+//!   movement, `bound_offset`) evaluated by Blender's depsgraph.
+//!
+//! Every harness also runs controls: the same port with one constant or formula changed (a
+//! text replacement in the GLSL, a module constant in Python, a constructor argument in JS),
+//! which the same comparison must reject, naming the function it breaks.
+//!
+//! Needs node + Chromium + `npm ci` in engines/three and tests/three (`bash tests/three/setup.sh`),
+//! and python3 with `bpy` (`bash tests/blender/setup.sh`). Without them a test says why and
+//! passes, unless `FURBAKE_REQUIRE_STOCK=1` (three.js) / `FURBAKE_REQUIRE_BLENDER=1` (CI).
+//! Not compared: `fin_weight` (no CPU reference), `sh_eval` (the port uses three's LightProbe),
+//! `tonemap_aces` (three's tone-mapping chunk), and the Blender shader node trees (see
+//! ARCHITECTURE.md).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use furbake_technique::constants::{BEND_CAP, MAX_SLAB_SAMPLES};
+use furbake_technique::params::{ParamValue, PARAMS};
+use furbake_technique::reference::{self, Slab};
+use furbake_technique::spring::{SpringDamper, SPRING_DAMPING_RATIO, SPRING_HZ};
+use furbake_technique::{NoiseKind, ShaderDefaults};
+use glam::Vec3;
+use serde_json::{json, Value};
+
+fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn flag(name: &str) -> bool {
+    std::env::var(name).as_deref() == Ok("1")
+}
+
+/// `None` (the test passes, saying why) unless `require` is set, where it fails.
+fn unavailable<T>(what: &str, why: &str, require: &str, setup: &str) -> Option<T> {
+    if flag(require) {
+        panic!("{what} conformance test cannot run: {why} ({require}=1; run `bash {setup}`)");
+    }
+    eprintln!("SKIPPED {what} conformance test: {why} (run `bash {setup}`; {require}=1 makes this a failure)");
+    None
+}
+
+/// node, with three.js and puppeteer-core installed (and Chromium when `browser`).
+fn node(browser: bool) -> Option<PathBuf> {
+    let missing = |why: String| {
+        unavailable(
+            "three.js",
+            &why,
+            "FURBAKE_REQUIRE_STOCK",
+            "tests/three/setup.sh",
+        )
+    };
+    let node = std::env::var_os("FURBAKE_NODE")
+        .map(PathBuf::from)
+        .or_else(|| {
+            std::env::split_paths(&std::env::var_os("PATH")?)
+                .map(|d| d.join("node"))
+                .find(|p| p.is_file())
+        });
+    let Some(node) = node else {
+        return missing("no node on PATH".into());
+    };
+    let mut need = vec!["engines/three/node_modules/three/build/three.module.js"];
+    if browser {
+        need.push("tests/three/node_modules/puppeteer-core/package.json");
+        if !chromium().is_file() {
+            return missing(format!("no Chromium at {}", chromium().display()));
+        }
+    }
+    if let Some(p) = need.iter().find(|p| !repo_root().join(p).is_file()) {
+        return missing(format!("{p} is not installed"));
+    }
+    Some(node)
+}
+
+fn chromium() -> PathBuf {
+    std::env::var_os("FURBAKE_CHROMIUM")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"))
+}
+
+fn python() -> String {
+    std::env::var("FURBAKE_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// Writes `plan`, runs `program args.. PLAN OUT`, and returns OUT's JSON.
+fn run_harness(program: &Path, args: &[&str], plan: &Value) -> Value {
+    let dir = tempfile_dir();
+    let (plan_file, out_file) = (dir.join("plan.json"), dir.join("out.json"));
+    std::fs::write(&plan_file, serde_json::to_vec(plan).unwrap()).unwrap();
+    let out = Command::new(program)
+        .args(args)
+        .arg(&plan_file)
+        .arg(&out_file)
+        .current_dir(repo_root())
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {}: {e}", program.display()));
+    assert!(
+        out.status.success(),
+        "{} {args:?} failed ({}):\n{}{}",
+        program.display(),
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let result = serde_json::from_slice(&std::fs::read(&out_file).unwrap()).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    result
+}
+
+fn tempfile_dir() -> PathBuf {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let dir = std::env::temp_dir().join(format!(
+        "furbake-conformance-{}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+// ---- sample inputs -----------------------------------------------------------------------
+
+/// SplitMix64: deterministic samples, so a failure reproduces.
+struct Samples(u64);
+impl Samples {
+    fn next(&mut self) -> f32 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn between(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.next()
+    }
+    fn vec(&mut self, lo: f32, hi: f32) -> Vec3 {
+        Vec3::new(
+            self.between(lo, hi),
+            self.between(lo, hi),
+            self.between(lo, hi),
+        )
+    }
+    fn direction(&mut self) -> Vec3 {
+        loop {
+            let v = self.vec(-1.0, 1.0);
+            if (0.1..1.0).contains(&v.length()) {
+                return v.normalize();
+            }
+        }
+    }
+    fn sign(&mut self) -> f32 {
+        if self.next() < 0.5 {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+    /// A layer, with the exact skin (0) and tip (1) among them.
+    fn layer(&mut self, i: usize) -> f32 {
+        match i % 8 {
+            0 => 0.0,
+            1 => 1.0,
+            _ => self.next(),
+        }
+    }
+}
+
+/// One sample of every function's inputs.
+struct Case {
+    noise: f32,
+    l: f32,
+    d: f32,
+    h: f32,
+    dist: f32,
+    g: f32,
+    scale: f32,
+    shift: f32,
+    n: Vec3,
+    rough: f32,
+    ldir: Vec3,
+    distortion: f32,
+    v: Vec3,
+    intensity: f32,
+    t: Vec3,
+    fur_length: f32,
+    offset: Vec3,
+    range: f32,
+    vel: Vec3,
+    tint: f32,
+    colour: Vec3,
+    shadow: Vec3,
+    shells: f32,
+    dir: Vec3,
+    ref_shells: f32,
+    pos: Vec3,
+    flip: Vec3,
+    down: Vec3,
+    light: Vec3,
+    sh: Vec3,
+}
+
+const SAMPLES: usize = 256;
+const SLOTS: usize = 16;
+const OUTS: usize = 13;
+
+fn cases() -> Vec<Case> {
+    let mut r = Samples(0x00C0_FFEE);
+    (0..SAMPLES)
+        .map(|i| Case {
+            noise: r.next(),
+            l: r.layer(i),
+            d: r.between(0.3, 3.0),
+            h: r.next(),
+            dist: r.next(),
+            g: r.between(-0.3, 0.3),
+            scale: r.between(0.0, 0.5),
+            shift: r.between(-0.3, 0.3),
+            n: r.direction(),
+            rough: r.between(0.05, 1.0),
+            ldir: r.direction(),
+            distortion: r.between(0.0, 2.0),
+            v: r.direction(),
+            intensity: r.between(0.0, 2.0),
+            t: r.direction(),
+            fur_length: r.between(0.01, 0.3),
+            offset: r.vec(-0.3, 0.3),
+            range: r.between(0.0, 2.0),
+            vel: r.vec(-2.0, 2.0),
+            tint: r.between(0.5, 1.5),
+            colour: r.vec(0.0, 1.0),
+            shadow: r.vec(0.0, 1.0),
+            shells: (1.0 + r.next() * 127.0).floor(),
+            dir: r.direction(),
+            ref_shells: [16.0, 32.0, 64.0][i % 3],
+            pos: r.vec(-1.0, 1.0),
+            flip: Vec3::new(r.sign(), r.sign(), r.sign()),
+            down: r.direction(),
+            light: r.vec(0.0, 3.0),
+            sh: r.vec(0.0, 1.0),
+        })
+        .collect()
+}
+
+fn v4(v: Vec3, w: f32) -> [f32; 4] {
+    [v.x, v.y, v.z, w]
+}
+
+impl Case {
+    /// The GLSL entry's input slots ([`ENTRY`] reads them in this order).
+    fn slots(&self) -> [[f32; 4]; SLOTS] {
+        [
+            [self.noise, self.l, self.d, self.h],
+            [self.dist, self.g, self.scale, self.shift],
+            v4(self.n, self.rough),
+            v4(self.ldir, self.distortion),
+            v4(self.v, self.intensity),
+            v4(self.t, self.fur_length),
+            v4(self.offset, self.range),
+            v4(self.vel, self.tint),
+            v4(self.colour, 0.0),
+            v4(self.shadow, self.shells),
+            v4(self.dir, self.ref_shells),
+            v4(self.pos, 0.0),
+            v4(self.flip, 0.0),
+            v4(self.down, 0.0),
+            v4(self.light, 0.0),
+            v4(self.sh, 0.0),
+        ]
+    }
+
+    /// The reference's value of every output of [`ENTRY`] (`skin`: the `FB_SKIN` build).
+    fn expected(&self, p: &ShaderDefaults, skin: bool) -> [[f32; 4]; OUTS] {
+        let slab = |kind, value| {
+            reference::shell_slab(
+                kind,
+                value,
+                self.dist,
+                self.l,
+                self.d,
+                self.ref_shells,
+                self.shells,
+            )
+        };
+        let classic: Slab = slab(NoiseKind::Classic, self.noise);
+        let strands: Slab = slab(NoiseKind::Strands, self.h);
+        let shade = if skin {
+            reference::shade_skin(p, self.n, self.v, self.ldir, self.light, self.sh)
+        } else {
+            reference::shade_fur(
+                p, self.n, self.v, self.ldir, self.t, self.l, self.light, self.sh, self.tint,
+            )
+        };
+        [
+            [
+                reference::alpha_fit(self.noise, self.l, self.d),
+                reference::strand_alpha(self.h, self.dist, self.l, self.d),
+                reference::occlusion(self.l),
+                reference::back_sss(self.n, self.ldir, self.v, self.distortion, self.intensity),
+            ],
+            v4(
+                reference::gravity(self.l, self.down, self.g),
+                reference::slab_alpha(self.noise, self.ref_shells, self.shells),
+            ),
+            v4(
+                reference::movement(self.l, self.offset),
+                reference::slab_centre(self.l, self.shells),
+            ),
+            v4(
+                reference::movement_offset(self.vel, self.scale, self.flip),
+                reference::slab_floor(self.l, self.shells),
+            ),
+            v4(
+                reference::displace(
+                    self.pos,
+                    self.dir,
+                    self.fur_length,
+                    self.l,
+                    self.offset,
+                    false,
+                ),
+                classic.alpha,
+            ),
+            v4(
+                reference::displace(
+                    self.pos,
+                    self.dir,
+                    self.fur_length,
+                    self.l,
+                    self.offset,
+                    true,
+                ),
+                classic.alpha * classic.layer,
+            ),
+            v4(
+                reference::strand_tangent(self.dir, self.fur_length, self.l, self.offset),
+                strands.alpha,
+            ),
+            v4(
+                reference::root_shadow(self.colour, self.shadow, self.l, self.range),
+                strands.alpha * strands.layer,
+            ),
+            v4(
+                reference::occluded_ambient(self.colour, self.shadow, self.l, self.range),
+                classic.peak,
+            ),
+            v4(
+                reference::ibl_diffuse(self.colour, self.sh - Vec3::splat(0.5)),
+                strands.peak,
+            ),
+            [
+                reference::hair_specular(self.t, self.n, self.v, self.ldir, self.shift, self.rough),
+                reference::ggx_specular(self.n, self.v, self.ldir, self.rough, 0.04),
+                reference::spec_exponent(self.rough),
+                0.0,
+            ],
+            v4(
+                reference::bound_offset(self.offset, self.dir, self.fur_length * self.l),
+                reference::slab_samples(self.ref_shells, self.shells) as f32,
+            ),
+            v4(shade, 0.0),
+        ]
+    }
+}
+
+/// What each output texel holds, per component (for the messages, and the controls).
+const OUT_NAMES: [[&str; 4]; OUTS] = [
+    ["alpha_fit", "strand_alpha", "occlusion", "back_sss"],
+    ["gravity", "gravity", "gravity", "slab_alpha"],
+    ["movement", "movement", "movement", "slab_centre"],
+    [
+        "movement_offset",
+        "movement_offset",
+        "movement_offset",
+        "slab_floor",
+    ],
+    [
+        "displace",
+        "displace",
+        "displace",
+        "shell_slab classic alpha",
+    ],
+    [
+        "displace preserve",
+        "displace preserve",
+        "displace preserve",
+        "shell_slab classic layer",
+    ],
+    [
+        "strand_tangent",
+        "strand_tangent",
+        "strand_tangent",
+        "shell_slab strands alpha",
+    ],
+    [
+        "root_shadow",
+        "root_shadow",
+        "root_shadow",
+        "shell_slab strands layer",
+    ],
+    [
+        "occluded_ambient",
+        "occluded_ambient",
+        "occluded_ambient",
+        "shell_slab classic peak",
+    ],
+    [
+        "ibl_diffuse",
+        "ibl_diffuse",
+        "ibl_diffuse",
+        "shell_slab strands peak",
+    ],
+    ["hair_specular", "ggx_specular", "spec_exponent", "-"],
+    [
+        "bound_offset",
+        "bound_offset",
+        "bound_offset",
+        "slab_samples",
+    ],
+    ["shade", "shade", "shade", "-"],
+];
+
+/// The port's functions on the slots, output `k` of a sample (the layout of [`Case::slots`]
+/// and [`Case::expected`]). `fb_direct` + `fb_ambient` compose as the port's fragment shader
+/// does: the root-shadowed albedo (tinted for the fur), layer 0 for the skin.
+const ENTRY: &str = r#"
+vec4 fb_eval(int k) {
+  vec4 s0 = fb_slot(0), s1 = fb_slot(1), s2 = fb_slot(2), s3 = fb_slot(3), s4 = fb_slot(4);
+  vec4 s5 = fb_slot(5), s6 = fb_slot(6), s7 = fb_slot(7), s8 = fb_slot(8), s9 = fb_slot(9);
+  vec4 s10 = fb_slot(10), s11 = fb_slot(11);
+  float noise = s0.x, l = s0.y, d = s0.z, h = s0.w;
+  float dist = s1.x, g = s1.y, scale = s1.z, shift = s1.w;
+  vec3 n = s2.xyz; float rough = s2.w;
+  vec3 ldir = s3.xyz; float distortion = s3.w;
+  vec3 v = s4.xyz; float intensity = s4.w;
+  vec3 t = s5.xyz; float fur_length = s5.w;
+  vec3 offset = s6.xyz; float range = s6.w;
+  vec3 vel = s7.xyz; float tint = s7.w;
+  vec3 colour = s8.xyz;
+  vec3 shadow = s9.xyz; float shells = s9.w;
+  vec3 dir = s10.xyz; float ref_shells = s10.w;
+  vec3 pos = s11.xyz;
+  vec3 flip = fb_slot(12).xyz, down = fb_slot(13).xyz, light = fb_slot(14).xyz, sh = fb_slot(15).xyz;
+  if (k == 0) return vec4(fb_alpha_fit(noise, l, d), fb_strand_alpha(h, dist, l, d), fb_occlusion(l),
+                          fb_back_sss(n, ldir, v, distortion, intensity));
+  if (k == 1) return vec4(fb_gravity(l, down, g), fb_slab_alpha(noise, ref_shells, shells));
+  if (k == 2) return vec4(fb_movement(l, offset), fb_slab_centre(l, shells));
+  if (k == 3) return vec4(fb_movement_offset(vel, scale, flip), fb_slab_floor(l, shells));
+  vec3 classic = fb_shell_slab(false, noise, dist, l, d, ref_shells, shells);
+  vec3 strands = fb_shell_slab(true, h, dist, l, d, ref_shells, shells);
+  if (k == 4) return vec4(fb_displace(pos, dir, fur_length, l, offset, false), classic.x);
+  if (k == 5) return vec4(fb_displace(pos, dir, fur_length, l, offset, true), classic.x * classic.y);
+  if (k == 6) return vec4(fb_strand_tangent(dir, fur_length, l, offset), strands.x);
+  if (k == 7) return vec4(fb_root_shadow(colour, shadow, l, range), strands.x * strands.y);
+  if (k == 8) return vec4(fb_occluded_ambient(colour, shadow, l, range), classic.z);
+  if (k == 9) return vec4(fb_ibl_diffuse(colour, sh - vec3(0.5)), strands.z);
+  if (k == 10) return vec4(fb_hair_specular(t, n, v, ldir, shift, rough), fb_ggx_specular(n, v, ldir, rough, 0.04),
+                           fb_spec_exponent(rough), 0.0);
+  if (k == 11) return vec4(fb_bound_offset(offset, dir, fur_length * l), float(fb_slab_samples(ref_shells, shells)));
+#ifdef FB_SKIN
+  vec3 base = fb_root_shadow(fb_base_colour, fb_shadow_colour, 0.0, fb_shadow_range);
+  return vec4(fb_direct(base, n, v, ldir, t, light) + fb_ambient(base, sh, 0.0), 0.0);
+#else
+  vec3 base = fb_root_shadow(fb_base_colour * tint, fb_shadow_colour, l, fb_shadow_range);
+  return vec4(fb_direct(base, n, v, ldir, t, light) + fb_ambient(base, sh, l), 0.0);
+#endif
+}
+"#;
+
+/// The parameters the lighting outputs are evaluated with: every row of the table at a value
+/// of its range other than its default (so a default typed into a port would show).
+fn params() -> (ShaderDefaults, Value) {
+    let mut r = Samples(0x5EED);
+    let mut p = ShaderDefaults::default();
+    let mut uniforms = serde_json::Map::new();
+    for row in &PARAMS {
+        let (lo, hi) = row.range;
+        let value = match row.default {
+            ParamValue::Scalar(_) => ParamValue::Scalar(r.between(lo, hi)),
+            ParamValue::Vec3(_) => {
+                let v = r.vec(lo, hi);
+                ParamValue::Vec3([v.x, v.y, v.z])
+            }
+        };
+        p.set(row.name, value).unwrap();
+        let json = match value {
+            ParamValue::Scalar(x) => json!(x),
+            ParamValue::Vec3(v) => json!(v),
+        };
+        uniforms.insert(format!("fb_{}", row.name), json);
+    }
+    (p, Value::Object(uniforms))
+}
+
+/// |port - reference| <= TOLERANCE * max(1, |reference|): SwiftShader's float32 against glam's,
+/// as `shader_math.rs` holds the WGSL (measured worst: see the test's output, `--nocapture`).
+const TOLERANCE: f32 = 1e-5;
+
+/// The tolerance of one output. The strand lobe is sin^p with p up to ~200 at low roughness:
+/// pow amplifies a 1-ulp difference in its argument p-fold, so it (and the fur's shading, which
+/// adds it, at the parameters' roughness) is held to max(TOLERANCE, 2e-7 * p), as in
+/// shader_math.rs.
+fn tolerance(name: &str, case: &Case, p: &ShaderDefaults) -> f32 {
+    match name {
+        "hair_specular" => TOLERANCE.max(2e-7 * reference::spec_exponent(case.rough)),
+        "shade" => TOLERANCE.max(2e-7 * reference::spec_exponent(p.roughness)),
+        _ => TOLERANCE,
+    }
+}
+
+/// One variant's outputs against the reference: the mismatches (function, sample, port,
+/// reference), and the worst error of each function in units of its tolerance.
+fn mismatches(
+    got: &Value,
+    expected: &[[[f32; 4]; OUTS]],
+    cases: &[Case],
+    p: &ShaderDefaults,
+) -> (
+    Vec<(&'static str, usize, f32, f32)>,
+    Vec<(&'static str, f32)>,
+) {
+    let got: Vec<f32> = got
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect();
+    assert_eq!(got.len(), SAMPLES * OUTS * 4);
+    let mut bad = Vec::new();
+    let mut worst: Vec<(&'static str, f32)> = Vec::new();
+    for (i, (want, case)) in expected.iter().zip(cases).enumerate() {
+        for (k, texel) in want.iter().enumerate() {
+            for (c, &cpu) in texel.iter().enumerate() {
+                let name = OUT_NAMES[k][c];
+                let gpu = got[(i * OUTS + k) * 4 + c];
+                let err = (gpu - cpu).abs() / (tolerance(name, case, p) * cpu.abs().max(1.0));
+                // NaN counts as a mismatch.
+                if !(err <= 1.0) {
+                    bad.push((name, i, gpu, cpu));
+                }
+                match worst.iter_mut().find(|(n, _)| *n == name) {
+                    Some(w) => w.1 = w.1.max(err),
+                    None => worst.push((name, err)),
+                }
+            }
+        }
+    }
+    (bad, worst)
+}
+
+fn report(bad: &[(&str, usize, f32, f32)]) -> String {
+    bad.iter()
+        .take(12)
+        .map(|(f, i, gpu, cpu)| format!("  {f} sample {i}: port {gpu}, reference {cpu}\n"))
+        .collect()
+}
+
+#[test]
+fn three_glsl_functions_match_the_reference() {
+    let Some(node) = node(true) else { return };
+    let cases = cases();
+    let (p, uniforms) = params();
+    let inputs: Vec<f32> = cases.iter().flat_map(|c| c.slots()).flatten().collect();
+    // Controls: the port with one constant (from the generated defines, written as the Rust
+    // constant) or one formula changed. Each must be caught, at the function it changes.
+    let controls = [
+        (
+            "bend_cap",
+            vec![(
+                format!("#define FB_BEND_CAP {BEND_CAP:?}"),
+                format!("#define FB_BEND_CAP {:?}", BEND_CAP * 0.9),
+            )],
+            "bound_offset",
+        ),
+        (
+            "occlusion",
+            vec![(
+                "return pow(l, 2.2) + 0.04;".to_string(),
+                "return pow(l, 2.2) + 0.05;".to_string(),
+            )],
+            "occlusion",
+        ),
+        (
+            "ggx",
+            vec![(
+                "(roughness + 1.0) / 8.0".to_string(),
+                "(roughness + 1.0) / 7.0".to_string(),
+            )],
+            "ggx_specular",
+        ),
+        (
+            "slab_samples",
+            vec![(
+                format!("#define FB_MAX_SLAB_SAMPLES {MAX_SLAB_SAMPLES}"),
+                "#define FB_MAX_SLAB_SAMPLES 8".to_string(),
+            )],
+            "slab_samples",
+        ),
+    ];
+    let mut variants = vec![
+        json!({ "name": "fur" }),
+        json!({ "name": "skin", "defines": ["FB_SKIN"] }),
+    ];
+    for (name, replace, _) in &controls {
+        variants.push(json!({ "name": name, "replace": replace }));
+    }
+    let plan = json!({
+        "slots": SLOTS, "outs": OUTS, "entry": ENTRY, "inputs": inputs, "uniforms": uniforms,
+        "variants": variants,
+    });
+    let script = repo_root().join("tests/three/conformance.mjs");
+    let out = run_harness(
+        &node,
+        &[
+            script.to_str().unwrap(),
+            "glsl",
+            "--chromium",
+            chromium().to_str().unwrap(),
+        ],
+        &plan,
+    );
+    let variants = &out["variants"];
+    let fur: Vec<_> = cases.iter().map(|c| c.expected(&p, false)).collect();
+    let skin: Vec<_> = cases.iter().map(|c| c.expected(&p, true)).collect();
+    for (name, expected) in [("fur", &fur), ("skin", &skin)] {
+        let (bad, worst) = mismatches(&variants[name], expected, &cases, &p);
+        for (f, err) in worst.into_iter().filter(|(f, _)| *f != "-") {
+            println!("{name:<5} {f:<26} worst error {err:.2} x its tolerance");
+        }
+        assert!(
+            bad.is_empty(),
+            "the three.js port's GLSL ({name} build, {}) differs from the reference in {} values:\n{}",
+            out["chromium"],
+            bad.len(),
+            report(&bad)
+        );
+    }
+    for (name, _, breaks) in &controls {
+        let (bad, _) = mismatches(&variants[*name], &fur, &cases, &p);
+        assert!(
+            bad.iter().any(|(f, ..)| f == breaks),
+            "control `{name}` (the port with one change) was not caught at {breaks}: {} mismatches\n{}",
+            bad.len(),
+            report(&bad)
+        );
+    }
+}
+
+// ---- springs -------------------------------------------------------------------------------
+
+/// A step sequence: several frame rates, long frames split into sub-steps, one past
+/// SPRING_MAX_SUBSTEPS, and steps the spring must ignore (0, negative).
+fn spring_steps() -> Vec<[f32; 4]> {
+    let mut r = Samples(0x5E1F);
+    let dts = [
+        1.0 / 60.0,
+        1.0 / 240.0,
+        1.0 / 30.0,
+        1e-3,
+        0.25,
+        3.0,
+        0.0,
+        -0.5,
+        1.0 / 144.0,
+    ];
+    (0..60)
+        .map(|i| {
+            let t = r.vec(-2.0, 2.0);
+            [t.x, t.y, t.z, dts[i % dts.len()]]
+        })
+        .collect()
+}
+
+/// The Rust spring from `initial` through the steps: [value, rate] after each.
+fn spring_reference(initial: Vec3, steps: &[[f32; 4]]) -> Vec<[f32; 6]> {
+    let mut s = SpringDamper {
+        value: initial,
+        ..SpringDamper::default()
+    };
+    steps
+        .iter()
+        .map(|&[x, y, z, dt]| {
+            s.step(Vec3::new(x, y, z), dt);
+            [
+                s.value.x, s.value.y, s.value.z, s.rate.x, s.rate.y, s.rate.z,
+            ]
+        })
+        .collect()
+}
+
+/// Relative tolerance of a spring trajectory (the JS port steps in float64, Blender's Vector
+/// in float32, both against the Rust's float32 over hundreds of sub-steps).
+const SPRING_TOLERANCE: f64 = 1e-4;
+
+/// The first step where the port's trajectory leaves the reference's, if any.
+fn spring_mismatch(got: &Value, want: &[[f32; 6]]) -> Option<String> {
+    let got = got.as_array().unwrap();
+    assert_eq!(got.len(), want.len());
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        for (c, &w) in w.iter().enumerate() {
+            let g = g[c].as_f64().unwrap();
+            if !((g - w as f64).abs() <= SPRING_TOLERANCE * (w as f64).abs().max(1.0)) {
+                return Some(format!("step {i} component {c}: port {g}, reference {w}"));
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn three_spring_matches_the_reference() {
+    let Some(node) = node(false) else { return };
+    let steps = spring_steps();
+    let plan = json!({
+        "steps": steps,
+        "variants": [
+            { "name": "port" },
+            // Control: the same spring 5 % stiffer in frequency, through the port's own API.
+            { "name": "control", "hz": SPRING_HZ * 1.05, "ratio": SPRING_DAMPING_RATIO },
+        ],
+    });
+    let script = repo_root().join("tests/three/conformance.mjs");
+    let out = run_harness(&node, &[script.to_str().unwrap(), "spring"], &plan);
+    let want = spring_reference(Vec3::ZERO, &steps);
+    if let Some(m) = spring_mismatch(&out["variants"]["port"], &want) {
+        panic!("furbake.js SpringDamper differs from furbake_technique::spring: {m}");
+    }
+    assert!(
+        spring_mismatch(&out["variants"]["control"], &want).is_some(),
+        "control (SPRING_HZ * 1.05) was not caught"
+    );
+}
+
+// ---- Blender ---------------------------------------------------------------------------------
+
+fn bpy() -> bool {
+    let out = Command::new(python()).args(["-c", "import bpy"]).output();
+    let why = match out {
+        Ok(o) if o.status.success() => return true,
+        Ok(o) => format!(
+            "{} has no bpy: {}",
+            python(),
+            String::from_utf8_lossy(&o.stderr).trim()
+        ),
+        Err(e) => format!("cannot run {}: {e}", python()),
+    };
+    unavailable::<()>(
+        "Blender",
+        &why,
+        "FURBAKE_REQUIRE_BLENDER",
+        "tests/blender/setup.sh",
+    );
+    false
+}
+
+/// One object of the motion group's samples: its modifier inputs and its points.
+struct MotionObject {
+    gravity: f32,
+    down: Vec3,
+    scale: f32,
+    flip: Vec3,
+    velocity: Vec3,
+    fur_length: f32,
+    points: Vec<(Vec3, Vec3, f32)>,
+}
+
+fn motion_objects() -> Vec<MotionObject> {
+    let mut r = Samples(0xB1E4);
+    (0..12)
+        .map(|_| MotionObject {
+            gravity: r.between(-0.3, 0.3),
+            down: r.direction(),
+            scale: r.between(0.0, 0.5),
+            flip: Vec3::new(r.sign(), r.sign(), r.sign()),
+            velocity: r.vec(-3.0, 3.0),
+            fur_length: r.between(0.02, 0.3),
+            points: (0..16)
+                .map(|i| (r.vec(-1.0, 1.0), r.direction(), r.layer(i)))
+                .collect(),
+        })
+        .collect()
+}
+
+impl MotionObject {
+    fn json(&self) -> Value {
+        let points: Vec<Value> = self
+            .points
+            .iter()
+            .map(|(pos, dir, l)| json!({ "pos": pos.to_array(), "dir": dir.to_array(), "l": l }))
+            .collect();
+        json!({
+            "gravity": self.gravity, "down": self.down.to_array(), "movement_scale": self.scale,
+            "flip": self.flip.to_array(), "velocity": self.velocity.to_array(),
+            "fur_length": self.fur_length, "points": points,
+        })
+    }
+
+    /// The reference's displaced points: gravity + movement, bounded (`displace`, length not
+    /// preserved, as the Blender group does).
+    fn expected(&self) -> Vec<Vec3> {
+        let m = reference::movement_offset(self.velocity, self.scale, self.flip);
+        self.points
+            .iter()
+            .map(|&(pos, dir, l)| {
+                let offset =
+                    reference::gravity(l, self.down, self.gravity) + reference::movement(l, m);
+                reference::displace(pos, dir, self.fur_length, l, offset, false)
+            })
+            .collect()
+    }
+}
+
+/// Tolerance of the motion group (Blender's float32 nodes against glam's float32).
+const MOTION_TOLERANCE: f32 = 1e-5;
+
+fn motion_mismatch(got: &Value, want: &[Vec3]) -> Option<String> {
+    let got = got.as_array().unwrap();
+    assert_eq!(got.len(), want.len());
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        let g = Vec3::new(
+            g[0].as_f64().unwrap() as f32,
+            g[1].as_f64().unwrap() as f32,
+            g[2].as_f64().unwrap() as f32,
+        );
+        if !((g - *w).abs().max_element() <= MOTION_TOLERANCE * w.abs().max_element().max(1.0)) {
+            return Some(format!("point {i}: port {g}, reference {w}"));
+        }
+    }
+    None
+}
+
+#[test]
+fn blender_spring_and_motion_nodes_match_the_reference() {
+    if !bpy() {
+        return;
+    }
+    let steps = spring_steps();
+    let initial = Vec3::new(0.3, -0.2, 0.1);
+    let objects = motion_objects();
+    let plan = json!({
+        "spring": { "initial": initial.to_array(), "steps": steps },
+        "motion": { "objects": objects.iter().map(MotionObject::json).collect::<Vec<_>>() },
+        "variants": [
+            { "name": "port" },
+            // Controls: one of the generated constants changed in the add-on's modules.
+            { "name": "spring_hz", "set": [["technique", "SPRING_HZ", SPRING_HZ * 1.05]] },
+            { "name": "bend_cap", "set": [["motion", "BEND_CAP", BEND_CAP * 0.9]] },
+        ],
+    });
+    let script = repo_root().join("tests/blender/conformance.py");
+    let out = run_harness(Path::new(&python()), &[script.to_str().unwrap()], &plan);
+    let v = &out["variants"];
+    let spring = spring_reference(initial, &steps);
+    let motion: Vec<Vec3> = objects.iter().flat_map(MotionObject::expected).collect();
+    if let Some(m) = spring_mismatch(&v["port"]["spring"], &spring) {
+        panic!("motion.py Spring differs from furbake_technique::spring: {m}");
+    }
+    if let Some(m) = motion_mismatch(&v["port"]["motion"], &motion) {
+        panic!("the \"furbake motion\" node group differs from reference::displace: {m}");
+    }
+    assert!(
+        spring_mismatch(&v["spring_hz"]["spring"], &spring).is_some(),
+        "control (technique.SPRING_HZ * 1.05) was not caught"
+    );
+    assert!(
+        motion_mismatch(&v["bend_cap"]["motion"], &motion).is_some(),
+        "control (motion.BEND_CAP * 0.9) was not caught"
+    );
+}
