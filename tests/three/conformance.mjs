@@ -3,7 +3,7 @@
 // conformance.rs, which compares the results with the technique's CPU reference.
 //
 //   node tests/three/conformance.mjs glsl PLAN.json OUT.json [--chromium PATH]
-//   node tests/three/conformance.mjs spring PLAN.json OUT.json
+//   node tests/three/conformance.mjs js PLAN.json OUT.json
 //
 // glsl: the port's GLSL library (furbake.js GLSL_FUNCTIONS, with technique.js's defines and
 // uniforms, after three's own `common` chunk, exactly as FurbakeMaterial compiles it) plus the
@@ -17,10 +17,12 @@
 // to the port's GLSL text (a control: the port with one constant or formula changed), and
 // must occur in it. OUT: { chromium, variants: { name: [f32; samples * outs * 4] } }.
 //
-// spring: the port's SpringDamper (furbake.js) stepped through the plan's sequence.
-// PLAN: { steps: [[tx, ty, tz, dt], ..], variants: [ { name, hz?, ratio? } ] } (hz / ratio:
-// the constructor's, a control; the port's own constants when absent).
-// OUT: { variants: { name: [[vx, vy, vz, rx, ry, rz] per step] } }.
+// js: the port's plain-JS maths in node. Its SpringDamper stepped through the plan's sequence,
+// and skyGradientProbe's SH coefficients (the viewer sky projected for three's LightProbe).
+// PLAN: { steps: [[tx, ty, tz, dt], ..], spring: [ { name, hz?, ratio? } ], sky: [ { name,
+// args? } ] } (hz / ratio: the spring constructor's, args: skyGradientProbe's, for a control;
+// the port's own constants and defaults when absent).
+// OUT: { spring: { name: [[vx, vy, vz, rx, ry, rz] per step] }, sky: { name: [27 floats] } }.
 import fs from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
@@ -136,17 +138,22 @@ void main() { vec2 p = vec2(float((gl_VertexID & 1) << 2), float((gl_VertexID & 
   }
 }
 
-async function spring(plan) {
-  const { SpringDamper } = await import(pathToFileURL(path.join(engine, 'furbake.js')).href);
-  const variants = {};
-  for (const v of plan.variants) {
+async function js(plan) {
+  const { SpringDamper, skyGradientProbe } = await import(pathToFileURL(path.join(engine, 'furbake.js')).href);
+  const spring = {};
+  for (const v of plan.spring) {
     const s = new SpringDamper(3, ...(v.hz !== undefined ? [v.hz, v.ratio] : []));
-    variants[v.name] = plan.steps.map(([x, y, z, dt]) => {
+    spring[v.name] = plan.steps.map(([x, y, z, dt]) => {
       s.step([x, y, z], dt);
       return [...s.value, ...s.rate];
     });
   }
-  return { variants };
+  const sky = {};
+  for (const v of plan.sky) {
+    const probe = v.args ? skyGradientProbe(v.args) : skyGradientProbe();
+    sky[v.name] = probe.sh.coefficients.flatMap((c) => [c.x, c.y, c.z]);
+  }
+  return { spring, sky };
 }
 
 async function main() {
@@ -159,12 +166,12 @@ async function main() {
     else positional.push(args[i]);
   }
   const [mode, planFile, outFile] = positional;
-  if (!planFile || !outFile) throw new Error('usage: conformance.mjs glsl|spring PLAN.json OUT.json');
+  if (!planFile || !outFile) throw new Error('usage: conformance.mjs glsl|js PLAN.json OUT.json');
   const plan = JSON.parse(await fs.readFile(planFile, 'utf8'));
   let result;
   if (mode === 'glsl') result = await glsl(plan, chromium);
-  else if (mode === 'spring') result = await spring(plan);
-  else throw new Error(`unknown mode ${mode} (glsl or spring)`);
+  else if (mode === 'js') result = await js(plan);
+  else throw new Error(`unknown mode ${mode} (glsl or js)`);
   await fs.writeFile(outFile, JSON.stringify(result));
 }
 

@@ -7,7 +7,8 @@
 //!   (with `technique.js`'s defines, after three's `common` chunk, as the material compiles it)
 //!   in headless Chromium's WebGL 2, one RGBA32F texel per (sample, output). Both the fur and
 //!   the `FB_SKIN` build of `fb_direct` / `fb_ambient`.
-//! - **three.js spring** (`conformance.mjs spring`): `furbake.js`'s `SpringDamper` in node.
+//! - **three.js JS** (`conformance.mjs js`, in node): `furbake.js`'s `SpringDamper`, and
+//!   `skyGradientProbe` (its defaults: the viewer sky's) against `SkyGradient::project_sh9`.
 //! - **Blender** (`tests/blender/conformance.py`, pip's `bpy`): `motion.py`'s `Spring` (what
 //!   `bake_velocity` keyframes), and the "furbake motion" Geometry Nodes group (gravity,
 //!   movement, `bound_offset`) evaluated by Blender's depsgraph.
@@ -19,7 +20,7 @@
 //! Needs node + Chromium + `npm ci` in engines/three and tests/three (`bash tests/three/setup.sh`),
 //! and python3 with `bpy` (`bash tests/blender/setup.sh`). Without them a test says why and
 //! passes, unless `FURBAKE_REQUIRE_STOCK=1` (three.js) / `FURBAKE_REQUIRE_BLENDER=1` (CI).
-//! Not compared: `fin_weight` (no CPU reference), `sh_eval` (the port uses three's LightProbe),
+//! Not compared: `fin_weight` (no CPU reference), `sh_eval` (the port evaluates three's LightProbe; its projection is compared),
 //! `tonemap_aces` (three's tone-mapping chunk), and the Blender shader node trees (see
 //! ARCHITECTURE.md).
 
@@ -28,7 +29,7 @@ use std::process::Command;
 
 use furbake_technique::constants::{BEND_CAP, MAX_SLAB_SAMPLES};
 use furbake_technique::params::{ParamValue, PARAMS};
-use furbake_technique::reference::{self, Slab};
+use furbake_technique::reference::{self, SkyGradient, Slab};
 use furbake_technique::spring::{SpringDamper, SPRING_DAMPING_RATIO, SPRING_HZ};
 use furbake_technique::{NoiseKind, ShaderDefaults};
 use glam::Vec3;
@@ -68,8 +69,8 @@ fn node(browser: bool) -> Option<PathBuf> {
                 .map(|d| d.join("node"))
                 .find(|p| p.is_file())
         });
-    let Some(node) = node else {
-        return missing("no node on PATH".into());
+    let Some(node) = node.filter(|p| p.is_file()) else {
+        return missing("no node (FURBAKE_NODE or on PATH)".into());
     };
     let mut need = vec!["engines/three/node_modules/three/build/three.module.js"];
     if browser {
@@ -719,27 +720,88 @@ fn spring_mismatch(got: &Value, want: &[[f32; 6]]) -> Option<String> {
     None
 }
 
+/// The SH of `skyGradientProbe` (before three's cosine convolution) against
+/// `SkyGradient::project_sh9` (after it: divided back by its band factors, 1, 2/3, 1/4), in
+/// units of the largest coefficient (float64 sums in JS, float32 in Rust, over 18,432 terms).
+const SKY_TOLERANCE: f32 = 1e-4;
+
+fn sky_mismatch(got: &Value, sky: &SkyGradient) -> Option<String> {
+    let want: Vec<f32> = sky
+        .project_sh9()
+        .0
+        .iter()
+        .enumerate()
+        .flat_map(|(k, c)| {
+            let band = match k {
+                0 => 1.0,
+                1..=3 => 2.0 / 3.0,
+                _ => 0.25,
+            };
+            (*c / band).to_array()
+        })
+        .collect();
+    let got: Vec<f32> = got
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect();
+    assert_eq!(got.len(), want.len());
+    let scale = want.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+    (0..want.len())
+        .find(|&i| !((got[i] - want[i]).abs() <= SKY_TOLERANCE * scale))
+        .map(|i| {
+            format!(
+                "coefficient {} channel {}: port {}, reference {}",
+                i / 3,
+                i % 3,
+                got[i],
+                want[i]
+            )
+        })
+}
+
 #[test]
-fn three_spring_matches_the_reference() {
+fn three_js_spring_and_sky_match_the_reference() {
     let Some(node) = node(false) else { return };
     let steps = spring_steps();
+    let sky = SkyGradient::default();
+    // Control for the sky: the port's projection of a zenith 2 % brighter.
+    let brighter = SkyGradient {
+        zenith: sky.zenith * 1.02,
+        ..sky
+    };
     let plan = json!({
         "steps": steps,
-        "variants": [
+        "spring": [
             { "name": "port" },
             // Control: the same spring 5 % stiffer in frequency, through the port's own API.
             { "name": "control", "hz": SPRING_HZ * 1.05, "ratio": SPRING_DAMPING_RATIO },
         ],
+        "sky": [
+            { "name": "port" },
+            { "name": "control", "args": { "zenith": brighter.zenith.to_array(),
+              "horizon": sky.horizon.to_array(), "ground": sky.ground.to_array() } },
+        ],
     });
     let script = repo_root().join("tests/three/conformance.mjs");
-    let out = run_harness(&node, &[script.to_str().unwrap(), "spring"], &plan);
+    let out = run_harness(&node, &[script.to_str().unwrap(), "js"], &plan);
     let want = spring_reference(Vec3::ZERO, &steps);
-    if let Some(m) = spring_mismatch(&out["variants"]["port"], &want) {
+    if let Some(m) = spring_mismatch(&out["spring"]["port"], &want) {
         panic!("furbake.js SpringDamper differs from furbake_technique::spring: {m}");
     }
     assert!(
-        spring_mismatch(&out["variants"]["control"], &want).is_some(),
+        spring_mismatch(&out["spring"]["control"], &want).is_some(),
         "control (SPRING_HZ * 1.05) was not caught"
+    );
+    if let Some(m) = sky_mismatch(&out["sky"]["port"], &sky) {
+        panic!(
+            "furbake.js skyGradientProbe() differs from SkyGradient::default().project_sh9(): {m}"
+        );
+    }
+    assert!(
+        sky_mismatch(&out["sky"]["control"], &sky).is_some(),
+        "control (skyGradientProbe with a zenith 2 % brighter) was not caught"
     );
 }
 
