@@ -24,6 +24,9 @@
 //! `tonemap_aces` (three's tone-mapping chunk), and the Blender shader node trees (see
 //! ARCHITECTURE.md).
 
+// `!(error <= tolerance)`: a NaN from a port counts as a mismatch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -521,17 +524,17 @@ fn tolerance(name: &str, case: &Case, p: &ShaderDefaults) -> f32 {
     }
 }
 
-/// One variant's outputs against the reference: the mismatches (function, sample, port,
-/// reference), and the worst error of each function in units of its tolerance.
+/// A mismatch: (function, sample, port, reference).
+type Mismatch = (&'static str, usize, f32, f32);
+
+/// One variant's outputs against the reference: the mismatches, and the worst error of each
+/// function in units of its tolerance.
 fn mismatches(
     got: &Value,
     expected: &[[[f32; 4]; OUTS]],
     cases: &[Case],
     p: &ShaderDefaults,
-) -> (
-    Vec<(&'static str, usize, f32, f32)>,
-    Vec<(&'static str, f32)>,
-) {
+) -> (Vec<Mismatch>, Vec<(&'static str, f32)>) {
     let got: Vec<f32> = got
         .as_array()
         .unwrap()
