@@ -1,8 +1,7 @@
 #!/usr/bin/env node
 // Render a GLB with three.js's stock GLTFLoader in headless Chromium (WebGL on SwiftShader) and
-// write one PNG per mode. No puppeteer: Chromium is driven over the DevTools protocol on a pipe
-// (--remote-debugging-pipe, fds 3/4), and the page, three.js and the model are served by a tiny
-// static server on 127.0.0.1 only.
+// write one PNG per mode. Chromium is driven by puppeteer-core (as tests/three/run.mjs drives it),
+// and the page, three.js and the model are served by a tiny static server on 127.0.0.1 only.
 //
 //   node tests/stock/render.mjs MODEL.glb --out DIR [--size 512] [--modes stock,skin,opaque]
 //        [--view front|back|side|left|top] [--chromium PATH] [--timeout SECONDS] [--verbose]
@@ -15,8 +14,8 @@ import fs from 'node:fs';
 import fsp from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
-import { spawn } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
+import puppeteer from 'puppeteer-core';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 
@@ -72,41 +71,6 @@ function startServer(modelPath) {
   });
 }
 
-// Minimal DevTools-protocol client over --remote-debugging-pipe (NUL-terminated JSON messages).
-class Cdp {
-  constructor(writable, readable, log) {
-    this.w = writable; this.nextId = 1; this.pending = new Map(); this.listeners = []; this.log = log;
-    let buf = Buffer.alloc(0);
-    readable.on('data', (chunk) => {
-      buf = Buffer.concat([buf, chunk]);
-      let z;
-      while ((z = buf.indexOf(0)) >= 0) {
-        const msg = JSON.parse(buf.subarray(0, z).toString('utf8'));
-        buf = buf.subarray(z + 1);
-        if (msg.id !== undefined && this.pending.has(msg.id)) {
-          const { resolve, reject } = this.pending.get(msg.id);
-          this.pending.delete(msg.id);
-          if (msg.error) reject(new Error(`${msg.error.message} (${msg.error.code})`));
-          else resolve(msg.result);
-        } else if (msg.method) {
-          for (const l of this.listeners) l(msg);
-        }
-      }
-    });
-  }
-  send(method, params = {}, sessionId = undefined) {
-    const id = this.nextId++;
-    const msg = { id, method, params };
-    if (sessionId) msg.sessionId = sessionId;
-    return new Promise((resolve, reject) => {
-      this.pending.set(id, { resolve, reject });
-      this.w.write(JSON.stringify(msg) + '\0');
-    });
-  }
-  on(fn) { this.listeners.push(fn); }
-  failAll(err) { for (const { reject } of this.pending.values()) reject(err); this.pending.clear(); }
-}
-
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 async function main() {
@@ -121,63 +85,45 @@ async function main() {
   const server = await startServer(model);
   const port = server.address().port;
   const profile = await fsp.mkdtemp(path.join(os.tmpdir(), 'furbake-chromium-'));
-  const args = [
-    '--headless', '--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-gpu-sandbox',
-    '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic',
-    '--disable-dev-shm-usage', '--disable-extensions', '--disable-default-apps', '--no-default-browser-check',
-    '--mute-audio', '--hide-scrollbars', '--disable-features=Translate,MediaRouter,OptimizationHints',
-    // Every host name but 127.0.0.1 resolves to nothing: the page can reach nothing else.
-    '--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1',
-    `--user-data-dir=${profile}`, `--window-size=${opt.size},${opt.size}`,
-    '--remote-debugging-pipe', 'about:blank',
-  ];
-  const chrome = spawn(opt.chromium, args, { stdio: ['ignore', 'pipe', 'pipe', 'pipe', 'pipe'], detached: false });
-  let chromeLog = '';
-  const keepLog = (d) => { chromeLog += d.toString(); if (chromeLog.length > 20000) chromeLog = chromeLog.slice(-20000); if (opt.verbose) process.stderr.write(d); };
-  chrome.stdout.on('data', keepLog);
-  chrome.stderr.on('data', keepLog);
-  const cdp = new Cdp(chrome.stdio[3], chrome.stdio[4]);
-  let exited = false;
-  chrome.on('exit', (code, sig) => { exited = true; cdp.failAll(new Error(`chromium exited (${code ?? sig})`)); });
-  chrome.stdio[3].on('error', () => {});
-
   const consoleLines = [];
-  cdp.on((msg) => {
-    if (msg.method === 'Runtime.consoleAPICalled') {
-      const line = `[console.${msg.params.type}] ` + msg.params.args.map((a) => a.value ?? a.description ?? '').join(' ');
-      consoleLines.push(line);
-      if (opt.verbose) process.stderr.write(line + '\n');
-    } else if (msg.method === 'Runtime.exceptionThrown') {
-      const d = msg.params.exceptionDetails;
-      const line = `[exception] ${d.exception?.description ?? d.text}`;
-      consoleLines.push(line);
-      if (opt.verbose) process.stderr.write(line + '\n');
-    }
-  });
-
   const started = Date.now();
   let status = 0;
+  let browser = null;
   let timer;
   const deadline = new Promise((_, reject) => { timer = setTimeout(() => reject(Object.assign(new Error(`timed out after ${opt.timeout} s`), { timeout: true })), opt.timeout * 1000); });
   try {
+    browser = await puppeteer.launch({
+      executablePath: opt.chromium,
+      headless: true,
+      userDataDir: profile,
+      dumpio: opt.verbose,
+      defaultViewport: { width: opt.size, height: opt.size },
+      args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-gpu-sandbox',
+        '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic',
+        '--disable-dev-shm-usage', '--disable-extensions', '--disable-default-apps', '--no-default-browser-check',
+        '--mute-audio', '--hide-scrollbars', '--disable-features=Translate,MediaRouter,OptimizationHints',
+        // Every host name but 127.0.0.1 resolves to nothing: the page can reach nothing else.
+        '--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1',
+        `--window-size=${opt.size},${opt.size}`],
+    });
+    const page = await browser.newPage();
+    page.on('console', (m) => {
+      const line = `[console.${m.type()}] ${m.text()}`;
+      consoleLines.push(line);
+      if (opt.verbose) process.stderr.write(line + '\n');
+    });
+    page.on('pageerror', (e) => {
+      const line = `[exception] ${e && e.message ? e.message : e}`;
+      consoleLines.push(line);
+      if (opt.verbose) process.stderr.write(line + '\n');
+    });
     const result = await Promise.race([deadline, (async () => {
       const url = `http://127.0.0.1:${port}/?file=/model.glb&size=${opt.size}&modes=${encodeURIComponent(opt.modes)}&view=${encodeURIComponent(opt.view)}`;
-      const { targetId } = await cdp.send('Target.createTarget', { url: 'about:blank' });
-      const { sessionId } = await cdp.send('Target.attachToTarget', { targetId, flatten: true });
-      await cdp.send('Runtime.enable', {}, sessionId);
-      await cdp.send('Page.navigate', { url }, sessionId);
+      await page.goto(url);
       for (;;) {
+        const r = await page.evaluate('window.__furbake ? JSON.stringify(window.__furbake) : ""').catch(() => '');
+        if (r) return JSON.parse(r);
         await sleep(250);
-        let r;
-        try {
-          r = await cdp.send('Runtime.evaluate', {
-            expression: 'window.__furbake ? JSON.stringify(window.__furbake) : ""', returnByValue: true,
-          }, sessionId);
-        } catch (e) {
-          if (exited) throw e;
-          continue; // navigation in progress: no context yet
-        }
-        if (r.result && r.result.value) return JSON.parse(r.result.value);
       }
     })()]);
     if (!result.ok) throw new Error(`page error: ${result.error}`);
@@ -191,7 +137,7 @@ async function main() {
     }
     result.model = model;
     result.wall_ms = Date.now() - started;
-    result.chromium_version = (await cdp.send('Browser.getVersion').catch(() => ({}))).product || null;
+    result.chromium_version = await browser.version().catch(() => null);
     result.console = consoleLines;
     const json = path.join(opt.out, 'render.json');
     await fsp.writeFile(json, JSON.stringify(result, null, 2) + '\n');
@@ -200,15 +146,9 @@ async function main() {
     status = e.timeout ? 2 : 1;
     process.stderr.write(`render.mjs: ${e.message}\n`);
     if (consoleLines.length) process.stderr.write(consoleLines.join('\n') + '\n');
-    if (!opt.verbose && chromeLog) process.stderr.write(`--- chromium log (tail) ---\n${chromeLog.slice(-4000)}\n`);
   } finally {
     clearTimeout(timer);
-    if (!exited) {
-      cdp.send('Browser.close').catch(() => {});
-      const killer = setTimeout(() => { if (!exited) chrome.kill('SIGKILL'); }, 5000);
-      await new Promise((r) => { if (exited) r(); else chrome.once('exit', r); });
-      clearTimeout(killer);
-    }
+    if (browser) await browser.close().catch(() => {});
     server.close();
     server.closeAllConnections?.();
     await fsp.rm(profile, { recursive: true, force: true }).catch(() => {});

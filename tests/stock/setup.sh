@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what tests/stock_viewer.rs needs on a fresh Debian machine: Debian's Chromium (WebGL on
-# SwiftShader) and three.js (`npm ci` in tests/stock; node and npm from Debian when missing).
+# SwiftShader), three.js and puppeteer-core (`npm ci` in tests/stock; node and npm from Debian when missing).
 # Idempotent and quiet: does nothing when everything is there. CI: `bash tests/stock/setup.sh`,
 # then `FURBAKE_REQUIRE_STOCK=1 cargo test --test stock_viewer`.
 set -euo pipefail
@@ -19,9 +19,11 @@ if [ ${#pkgs[@]} -gt 0 ]; then
 fi
 
 # npm ci only when node_modules is missing or older than the lock file.
-if [ ! -f "$here/node_modules/three/build/three.module.js" ] ||
+if [ ! -f "$here/node_modules/three/build/three.module.js" ] || [ ! -d "$here/node_modules/puppeteer-core" ] || [ ! -d "$here/node_modules/puppeteer-core" ] ||
    [ "$here/package-lock.json" -nt "$here/node_modules/.package-lock.json" ]; then
   (cd "$here" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
 fi
 
 [ -f "$here/node_modules/three/build/three.module.js" ] || { echo "setup.sh: three.js missing after npm ci" >&2; exit 1; }
+[ -d "$here/node_modules/puppeteer-core" ] || { echo "setup.sh: puppeteer-core missing after npm ci" >&2; exit 1; }
+[ -d "$here/node_modules/puppeteer-core" ] || { echo "setup.sh: puppeteer-core missing after npm ci" >&2; exit 1; }
