@@ -274,7 +274,7 @@ fn check_images_and_cameras(root: &gltf::json::Root) -> std::result::Result<(), 
 
 /// What the gltf crate's GLB reader assumes without checking: a declared length below the
 /// 12-byte header underflows its arithmetic (a panic in debug builds; found by fuzzing).
-fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
+pub(crate) fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
     let Some(length) = bytes.get(8..12) else {
         return Err(format!(
             "broken GLB container: {} bytes, shorter than the 12-byte header",
@@ -413,14 +413,14 @@ pub fn read_buffers(
 }
 
 /// What a buffer says of where its bytes are.
-struct BufferSource {
-    uri: Option<String>,
-    declared: u64,
+pub(crate) struct BufferSource {
+    pub(crate) uri: Option<String>,
+    pub(crate) declared: u64,
     /// A meshopt fallback buffer (`super::plain::is_fallback`): it has no bytes.
-    fallback: bool,
+    pub(crate) fallback: bool,
 }
 
-fn resolve_buffers(
+pub(crate) fn resolve_buffers(
     sources: impl Iterator<Item = BufferSource>,
     mut blob: Option<Vec<u8>>,
     base_dir: &Path,

@@ -12,6 +12,7 @@
 //! `KHR_mesh_quantization` needs no twin: its integer accessors are decoded where they are read
 //! (`document::read_floats`).
 
+pub mod decompress;
 pub mod draco;
 pub mod meshopt;
 pub mod sparse;
@@ -262,22 +263,9 @@ fn decode_draco(b: &mut Builder<'_>, m: usize, p: usize, max_bytes: u64) -> Resu
     Ok(())
 }
 
-/// The plain twin of `json`, whose buffers are `buffers` (the input's, a fallback buffer empty):
-/// returns the twin's JSON and appends the decoded buffer to `buffers`. `max_bytes` bounds what
-/// one Draco primitive may decode to (a small stream can declare gigabytes).
-pub fn twin(json: &Value, buffers: &mut Vec<Vec<u8>>, max_bytes: u64) -> Result<Value, String> {
-    let mut twin = json.clone();
-    if !twin["bufferViews"].is_array() {
-        twin["bufferViews"] = json!([]);
-    }
-    let mut b = Builder {
-        json: twin,
-        input: buffers,
-        decoded: Vec::new(),
-        index: buffers.len(),
-    };
-
-    // Compressed views first: sparse accessors and Draco data may lie in them.
+/// Decode every meshopt view of the twin into the decoded buffer, pointing the view at it and
+/// dropping its extension (the twin and [`decompress`] share this: one decoder).
+fn decode_meshopt(b: &mut Builder<'_>) -> Result<(), String> {
     let view_count = b.json["bufferViews"].as_array().map_or(0, Vec::len);
     for v in 0..view_count {
         let what = format!("bufferViews[{v}]");
@@ -312,6 +300,26 @@ pub fn twin(json: &Value, buffers: &mut Vec<Vec<u8>>, max_bytes: u64) -> Result<
             e.remove(c.extension);
         }
     }
+    Ok(())
+}
+
+/// The plain twin of `json`, whose buffers are `buffers` (the input's, a fallback buffer empty):
+/// returns the twin's JSON and appends the decoded buffer to `buffers`. `max_bytes` bounds what
+/// one Draco primitive may decode to (a small stream can declare gigabytes).
+pub fn twin(json: &Value, buffers: &mut Vec<Vec<u8>>, max_bytes: u64) -> Result<Value, String> {
+    let mut twin = json.clone();
+    if !twin["bufferViews"].is_array() {
+        twin["bufferViews"] = json!([]);
+    }
+    let mut b = Builder {
+        json: twin,
+        input: buffers,
+        decoded: Vec::new(),
+        index: buffers.len(),
+    };
+
+    // Compressed views first: sparse accessors and Draco data may lie in them.
+    decode_meshopt(&mut b)?;
 
     // Draco primitives: every accessor the extension names gets a view of its decoded values.
     let mesh_count = b.json["meshes"].as_array().map_or(0, Vec::len);
