@@ -2,6 +2,7 @@
 
 mod bake_args;
 mod bake_cmd;
+mod decompress_cmd;
 mod study_cmd;
 mod view_cmd;
 
@@ -41,6 +42,8 @@ enum Command {
     Demo(DemoArgs),
     /// Shell count against image error, frame time and file size; the sweeps where shells fail.
     Study(study_cmd::StudyArgs),
+    /// Decode a --compress file's meshopt views into a plain GLB (for Blender's importer).
+    Decompress(decompress_cmd::DecompressArgs),
 }
 
 #[derive(clap::Args)]
@@ -100,6 +103,7 @@ fn main() -> ExitCode {
         Command::View(args) => view_cmd::run(&args),
         Command::Demo(args) => demo(&args),
         Command::Study(args) => study_cmd::run(&args),
+        Command::Decompress(args) => decompress_cmd::run(&args),
     };
     match result {
         Ok(code) => code,
