@@ -22,6 +22,7 @@
 
 pub mod attributes;
 pub mod load;
+pub mod loader;
 pub mod material;
 pub mod motion;
 pub mod preview;
@@ -85,6 +86,33 @@ impl Plugin for FurPlugin {
                     .chain()
                     .after(TransformSystems::Propagate),
             );
+    }
+
+    /// After `GltfPlugin::finish` (plugins finish in the order they were added): the plugin's
+    /// loader (`loader.rs`) wraps a `GltfLoader` built as Bevy builds its own, and, registered
+    /// after it, is the one Bevy picks for `.glb` and `.gltf`.
+    fn finish(&self, app: &mut App) {
+        use bevy::gltf::{DefaultGltfImageSampler, GltfLoader};
+        use bevy::image::{CompressedImageFormatSupport, CompressedImageFormats};
+        let gltf = app.get_added_plugins::<GltfPlugin>();
+        let Some(gltf) = gltf.first() else {
+            return; // build() said it.
+        };
+        let world = app.world();
+        let loader = GltfLoader {
+            supported_compressed_formats: world
+                .get_resource::<CompressedImageFormatSupport>()
+                .map_or(CompressedImageFormats::NONE, |r| r.0),
+            custom_vertex_attributes: gltf.custom_vertex_attributes.clone(),
+            default_sampler: match world.get_resource::<DefaultGltfImageSampler>() {
+                Some(s) => s.get_internal(),
+                None => DefaultGltfImageSampler::new(&gltf.default_sampler).get_internal(),
+            },
+            default_convert_coordinates: gltf.convert_coordinates,
+            extensions: world.resource::<GltfExtensionHandlers>().0.clone(),
+            default_skinned_mesh_bounds_policy: gltf.skinned_mesh_bounds_policy,
+        };
+        app.register_asset_loader(loader::FurGltfLoader { gltf: loader });
     }
 }
 

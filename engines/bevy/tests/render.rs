@@ -770,3 +770,71 @@ fn a_vertex_coloured_skin_grows_fur_of_its_colours_as_in_the_viewer() {
     );
     a.assert_agrees("vertex colours");
 }
+
+/// RGB RMSE (0..1) over every pixel of two pictures of one size.
+fn image_rmse(a: &RgbaImage, b: &RgbaImage) -> f64 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let sum: f64 = a
+        .pixels()
+        .zip(b.pixels())
+        .flat_map(|(p, q)| (0..3).map(move |c| ((p[c] as f64 - q[c] as f64) / 255.0).powi(2)))
+        .sum();
+    (sum / (a.width() * a.height() * 3) as f64).sqrt()
+}
+
+/// The demo sphere baked (8 shells) with `args`, in the case's folder.
+fn baked_demo(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
+    let out = dir.join(name);
+    let o = Command::new(furbake_bin())
+        .args(["bake", "--shells", "8", "--quiet", "-o"])
+        .arg(&out)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
+/// `--compress` files (EXT_meshopt_compression, required; Bevy's glTF crate refuses them)
+/// load through the plugin's loader (`src/loader.rs`) and draw as the plain bake does: alone
+/// (lossless) like the plain bake, with `--quantize` like the `--quantize` bake. The control,
+/// another noise seed, must differ by more than either.
+#[test]
+fn compressed_files_draw_like_the_plain_bake() {
+    let dir = out_dir("compressed");
+    let shot = |glb: &Path, name: &str| bevy(glb, &dir.join(name), &["--camera", "30,15"]);
+    let plain = baked_demo(&dir, "plain.glb", &[]);
+    let Some(plain_png) = shot(&plain, "plain.png") else {
+        return;
+    };
+    let compressed = shot(&baked_demo(&dir, "c.glb", &["--compress"]), "c.png").unwrap();
+    let quantized = shot(&baked_demo(&dir, "q.glb", &["--quantize"]), "q.png").unwrap();
+    let both = baked_demo(&dir, "qc.glb", &["--quantize", "--compress"]);
+    let both = shot(&both, "qc.png").unwrap();
+    let control = shot(&baked_demo(&dir, "seed.glb", &["--seed", "7"]), "seed.png").unwrap();
+    let (c, q, qc, other) = (
+        image_rmse(&plain_png, &compressed),
+        image_rmse(&plain_png, &quantized),
+        image_rmse(&quantized, &both),
+        image_rmse(&plain_png, &control),
+    );
+    eprintln!("RMSE: compressed {c:.4}, quantized {q:.4}, quantized+compressed {qc:.4}, control {other:.4}");
+    let fur = mask(&plain_png).iter().filter(|&&m| m).count();
+    assert!(fur > 1000, "the sphere covers only {fur} pixels");
+    assert!(
+        c <= 0.005,
+        "--compress draws unlike the plain bake: RMSE {c:.4}"
+    );
+    assert!(
+        qc <= 0.015,
+        "--quantize --compress draws unlike --quantize: RMSE {qc:.4}"
+    );
+    assert!(
+        q <= 0.02,
+        "--quantize draws unlike the plain bake: RMSE {q:.4}"
+    );
+    assert!(
+        other > 2.0 * c.max(qc).max(q) && other > 0.01,
+        "the control (another seed) differs too little to tell: RMSE {other:.4}"
+    );
+}

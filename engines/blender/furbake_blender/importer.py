@@ -122,7 +122,8 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
         if unreadable:
             self.report({"ERROR"}, "furbake: %s requires %s (a `furbake bake --compress` file), which "
                                    "Blender's glTF importer cannot decode: bake it again without "
-                                   "--compress" % (path, ", ".join(unreadable)))
+                                   "--compress, or run `furbake decompress FILE -o PLAIN.glb`"
+                                   % (path, ", ".join(unreadable)))
             return {"CANCELLED"}
         before = set(bpy.data.objects)
         with import_fix.ordered_custom_attributes():
