@@ -20,7 +20,7 @@ pub struct StudyArgs {
     /// Folder for the CSVs and figures.
     #[arg(long, default_value_os_t = defaults().out)]
     pub out: PathBuf,
-    /// What to run: all, chart or stability.
+    /// What to run: all, chart, encodings or stability.
     #[arg(long, default_value_t = defaults().part)]
     pub part: Part,
     /// Render size (square), pixels.

@@ -192,6 +192,49 @@ pub fn swap_mesh(off: &mut Offscreen, m: &furbake_viewer::ViewMesh) -> anyhow::R
     Ok(())
 }
 
+/// The images a scene's rows are compared with, one per view, made as [`measure`] makes them
+/// (without its convergence checks): the ray-marched volume of `base` for an exact sphere, else
+/// `base` drawn instanced with `cfg.reference_shells` shells. `off` renders at `cfg.size *
+/// cfg.supersample` and holds another mesh afterwards.
+pub fn reference_images(
+    off: &mut Offscreen,
+    sc: &Scene,
+    base: &furbake_viewer::ViewMesh,
+    views: &[scene::View],
+    cfg: &ChartConfig,
+) -> anyhow::Result<(Reference, Vec<image::RgbaImage>)> {
+    let ss = cfg.supersample.max(1);
+    match sc.exact_sphere {
+        Some((c, r)) => {
+            let vol = raymarch::SphereVolume::of_bake(base, c, r)?;
+            let march = raymarch::March {
+                samples_per_axis: ss,
+                ..cfg.march
+            };
+            let imgs = views
+                .iter()
+                .map(|v| {
+                    let s = scene::settings(base, v.camera);
+                    raymarch::render(&vol, &s, cfg.size, cfg.size, march)
+                })
+                .collect();
+            Ok((Reference::RayMarch, imgs))
+        }
+        None => {
+            let m = scene::reference_mesh(base, cfg.reference_shells);
+            swap_mesh(off, &m)?;
+            let still = FrameMotion::default();
+            let mut imgs = Vec::new();
+            for v in views {
+                let s = scene::settings(&m, v.camera);
+                let img = off.render(&s, &still, FurDraw::Instanced)?.0;
+                imgs.push(metrics::downsample(&img, ss));
+            }
+            Ok((Reference::Shells, imgs))
+        }
+    }
+}
+
 /// Renders every scene at every count and compares with the reference. `images`: where to
 /// save the renders (a few, for the write-up), or `None`.
 pub fn measure(

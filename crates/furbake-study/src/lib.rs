@@ -8,6 +8,7 @@
 pub mod auto;
 pub mod chart;
 pub mod csv;
+pub mod encodings;
 pub mod lod_switch;
 pub mod metrics;
 pub mod plot;
@@ -29,12 +30,18 @@ pub const LOD_SWITCH_SHELLS: u32 = 32;
 pub enum Part {
     All,
     Chart,
+    /// Bytes against FLIP per encoding (`encodings`).
+    Encodings,
     Stability,
 }
 
 impl Part {
     fn chart(self) -> bool {
         matches!(self, Part::All | Part::Chart)
+    }
+
+    fn encodings(self) -> bool {
+        matches!(self, Part::All | Part::Encodings)
     }
 
     fn stability(self) -> bool {
@@ -47,6 +54,7 @@ impl std::fmt::Display for Part {
         f.write_str(match self {
             Part::All => "all",
             Part::Chart => "chart",
+            Part::Encodings => "encodings",
             Part::Stability => "stability",
         })
     }
@@ -58,9 +66,10 @@ impl FromStr for Part {
         match s {
             "all" => Ok(Part::All),
             "chart" => Ok(Part::Chart),
+            "encodings" => Ok(Part::Encodings),
             "stability" => Ok(Part::Stability),
             other => Err(format!(
-                "unknown part `{other}` (expected all, chart or stability)"
+                "unknown part `{other}` (expected all, chart, encodings or stability)"
             )),
         }
     }
@@ -159,20 +168,20 @@ pub fn run(options: &StudyOptions) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let started = std::time::Instant::now();
     let mut log = |m: &str| eprintln!("[{:6.1} s] {m}", started.elapsed().as_secs_f64());
+    let cfg = chart::ChartConfig {
+        shells: options.shells.clone(),
+        reference_shells: options.reference_shells,
+        size: options.size,
+        frames: options.frames,
+        supersample: options.supersample,
+        fins: vec![false, true],
+        march: raymarch::March::default(),
+        convergence_shells: vec![256],
+        near_half: true,
+    };
     if options.part.chart() {
         let scenes = load_scenes(&options.scenes, &options.fox_path())?;
         let gpu = furbake_viewer::Gpu::headless()?;
-        let cfg = chart::ChartConfig {
-            shells: options.shells.clone(),
-            reference_shells: options.reference_shells,
-            size: options.size,
-            frames: options.frames,
-            supersample: options.supersample,
-            fins: vec![false, true],
-            march: raymarch::March::default(),
-            convergence_shells: vec![256],
-            near_half: true,
-        };
         let renders = out.join("renders");
         if options.save_renders {
             std::fs::create_dir_all(&renders)?;
@@ -233,6 +242,15 @@ pub fn run(options: &StudyOptions) -> anyhow::Result<()> {
             &mut written,
         )?;
         for f in written {
+            log(&format!("wrote {}", f.display()));
+        }
+    }
+    if options.part.encodings() {
+        let scenes = load_scenes(&options.scenes, &options.fox_path())?;
+        let gpu = furbake_viewer::Gpu::headless()?;
+        let device = gpu.describe();
+        let rows = encodings::measure(gpu, &scenes, &cfg, &mut log)?;
+        for f in encodings::write_outputs(&rows, &device, out)? {
             log(&format!("wrote {}", f.display()));
         }
     }

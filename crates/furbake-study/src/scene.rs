@@ -73,6 +73,10 @@ pub struct Baked {
     pub view: ViewMesh,
     /// GLB size in bytes.
     pub file_bytes: usize,
+    /// The fur's vertex and index bytes as a renderer uploads them (decoded: the baked
+    /// layout's total, whatever the file's encoding).
+    pub fur_gpu_bytes: usize,
+    pub fur_vertices: usize,
     pub bake_seconds: f64,
 }
 
@@ -223,6 +227,8 @@ pub fn bake_mesh(mesh: &Mesh, params: &BakeParams, name: &str) -> anyhow::Result
     let t = std::time::Instant::now();
     let baked = pipeline::run(Input::Mesh(mesh.clone()), params, &mut pipeline::Silent)?;
     let bake_seconds = t.elapsed().as_secs_f64();
+    let fur_gpu_bytes = baked.scene.fur_bytes();
+    let fur_vertices = baked.scene.fur_vertex_count();
     // A fresh folder per bake: tests bake the same scene at the same count in parallel.
     let dir = tempfile::tempdir()?;
     let path = dir.path().join(format!("{name}_{}.glb", params.shells));
@@ -232,6 +238,8 @@ pub fn bake_mesh(mesh: &Mesh, params: &BakeParams, name: &str) -> anyhow::Result
     Ok(Baked {
         view: furbake_viewer::mesh::from_baked(file)?,
         file_bytes,
+        fur_gpu_bytes,
+        fur_vertices,
         bake_seconds,
     })
 }
