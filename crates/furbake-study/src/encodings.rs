@@ -15,6 +15,9 @@ use crate::metrics::{self, ImageError};
 use crate::plot::{self, Marker, Panel, Series};
 use crate::scene::{self, Scene};
 
+/// The count the write-ups quote (the lean bench's, `docs/bench_lean.csv`).
+pub const QUOTED_SHELLS: u32 = 32;
+
 /// How a bake's buffers are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Encoding {
@@ -272,7 +275,8 @@ pub fn scenes(rows: &[Row]) -> Vec<String> {
 
 /// Writes `study_encodings.csv` and `bytes_vs_flip.{svg,png}` under `out`: one panel per scene,
 /// FLIP (mean over the views) across, bytes up (log), one colour per encoding, the file's bytes
-/// solid and the fur's GPU bytes dashed.
+/// solid and the fur's GPU bytes dashed (float's and quantized's only: compression does not
+/// change them).
 pub fn write_outputs(rows: &[Row], device: &str, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     crate::csv::write(
@@ -297,18 +301,31 @@ pub fn write_outputs(rows: &[Row], device: &str, out: &Path) -> anyhow::Result<V
         let mib = |b: usize| b as f64 / (1 << 20) as f64;
         for (ci, e) in Encoding::ALL.into_iter().enumerate() {
             let c = curve(rows, &sc, e);
-            for gpu in [false, true] {
+            p.series.push(Series {
+                label: format!("{} file", e.name()),
+                points: c
+                    .iter()
+                    .map(|q| (q.flip.max(1e-5), mib(q.file_bytes)))
+                    .collect(),
+                colour: ci,
+                dashed: false,
+            });
+            // Compression leaves the decoded bytes as they are: one GPU curve per vertex
+            // format, or the compressed one would hide under the uncompressed one.
+            let gpu_label = match e {
+                Encoding::Float => Some("float GPU (= compressed)"),
+                Encoding::Quantized => Some("quantized GPU (= quantized+compressed)"),
+                _ => None,
+            };
+            if let Some(label) = gpu_label {
                 p.series.push(Series {
-                    label: format!("{} {}", e.name(), if gpu { "GPU" } else { "file" }),
+                    label: label.into(),
                     points: c
                         .iter()
-                        .map(|q| {
-                            let b = if gpu { q.gpu_bytes } else { q.file_bytes };
-                            (q.flip.max(1e-5), mib(b))
-                        })
+                        .map(|q| (q.flip.max(1e-5), mib(q.gpu_bytes)))
                         .collect(),
                     colour: ci,
-                    dashed: gpu,
+                    dashed: true,
                 });
             }
             // The shell counts, once per panel, on the leanest file curve.

@@ -20,6 +20,7 @@ use anyhow::Context;
 
 use crate::chart::{self, Row};
 use crate::csv::Table;
+use crate::encodings::{self, Encoding};
 use crate::stability::grazing;
 
 /// Everything the quoted figures come from.
@@ -39,6 +40,8 @@ pub struct Sources {
     pub lod_switch: Table,
     /// What a baked file costs to ship (`cargo bench --bench lean`).
     pub bench_lean: Table,
+    /// Bytes against FLIP per encoding (`study_encodings.csv`).
+    pub encodings: Vec<encodings::Row>,
 }
 
 impl Sources {
@@ -59,6 +62,8 @@ impl Sources {
             bench_view: t("bench_view.csv")?,
             lod_switch: t("lod_switch.csv")?,
             bench_lean: t("bench_lean.csv")?,
+            encodings: encodings::Row::from_table(&t("study_encodings.csv")?)
+                .context("study_encodings.csv")?,
         })
     }
 }
@@ -87,6 +92,8 @@ pub fn blocks(s: &Sources) -> anyhow::Result<BTreeMap<&'static str, String>> {
     b.insert("readme-bench-cli", bench_cli_findings(s)?);
     b.insert("readme-bench-view", bench_view_findings(s)?);
     b.insert("readme-bench-lean", bench_lean_findings(s)?);
+    b.insert("encodings", encodings_text(s, false)?);
+    b.insert("readme-encodings", encodings_text(s, true)?);
     Ok(b.into_iter().map(|(k, v)| (k, wrap(&v, 100))).collect())
 }
 
@@ -1485,4 +1492,106 @@ fn bench_findings(s: &Sources, readme: bool) -> anyhow::Result<String> {
         range(rows.iter().map(|b| b.png_ms), |x| format!("{x:.1}")),
         small.peak
     ))
+}
+
+/// The bytes and FLIP of every encoding at [`encodings::QUOTED_SHELLS`] shells, per scene (a
+/// table for docs/study.md, a sentence per scene for README.md), and how far any encoding's FLIP
+/// is from float's over the whole CSV.
+fn encodings_text(s: &Sources, readme: bool) -> anyhow::Result<String> {
+    let rows = &s.encodings;
+    anyhow::ensure!(!rows.is_empty(), "study_encodings.csv has no rows");
+    let n = encodings::QUOTED_SHELLS;
+    let mib = |b: usize| b as f64 / (1 << 20) as f64;
+    let mut text = String::new();
+    if !readme {
+        text += &format!(
+            "At N = {n} (`docs/study_encodings.csv`; FLIP the mean of the three views; GPU: the \
+             fur's decoded vertex and index bytes):\n\n\
+             | scene | encoding | file MiB | file × float | GPU MiB | GPU B per fur vertex | \
+             file / GPU | FLIP | FLIP − float |\n|---|---|---|---|---|---|---|---|---|\n"
+        );
+    }
+    for sc in encodings::scenes(rows) {
+        let at = |e: Encoding| -> anyhow::Result<(encodings::Point, usize)> {
+            let p = encodings::curve(rows, &sc, e)
+                .into_iter()
+                .find(|p| p.shells == n)
+                .ok_or_else(|| anyhow::anyhow!("{sc}: no {} row at N = {n}", e.name()))?;
+            let v = rows
+                .iter()
+                .find(|r| r.scene == sc && r.encoding == e && r.shells == n)
+                .map_or(0, |r| r.fur_vertices);
+            Ok((p, v))
+        };
+        let (float, _) = at(Encoding::Float)?;
+        if readme {
+            let (qc, _) = at(Encoding::QuantizedCompressed)?;
+            let (q, _) = at(Encoding::Quantized)?;
+            let (c, _) = at(Encoding::Compressed)?;
+            text += &format!(
+                "- {sc}, N = {n}: file {:.2} MiB float, {:.2} quantized, {:.2} compressed, **{:.2} \
+                 both** ({:.2}× float); on the GPU {:.2} MiB float, {:.2} quantized, so the leanest \
+                 file is {:.2}× its GPU bytes; FLIP {:.4} float, {:.4} both.\n",
+                mib(float.file_bytes),
+                mib(q.file_bytes),
+                mib(c.file_bytes),
+                mib(qc.file_bytes),
+                qc.file_bytes as f64 / float.file_bytes as f64,
+                mib(float.gpu_bytes),
+                mib(q.gpu_bytes),
+                qc.file_bytes as f64 / qc.gpu_bytes as f64,
+                float.flip,
+                qc.flip,
+            );
+            continue;
+        }
+        for e in Encoding::ALL {
+            let (p, v) = at(e)?;
+            text += &format!(
+                "| {sc} | {} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} | {:.4} | {:+.4} |\n",
+                e.name(),
+                mib(p.file_bytes),
+                p.file_bytes as f64 / float.file_bytes as f64,
+                mib(p.gpu_bytes),
+                p.gpu_bytes as f64 / v.max(1) as f64,
+                p.file_bytes as f64 / p.gpu_bytes as f64,
+                p.flip,
+                p.flip - float.flip,
+            );
+        }
+    }
+    // Over every scene, view and count: how far each encoding's FLIP is from float's.
+    let mut worst = Vec::new();
+    for e in &Encoding::ALL[1..] {
+        let d = rows
+            .iter()
+            .filter(|r| r.encoding == *e)
+            .filter_map(|r| {
+                rows.iter()
+                    .find(|f| {
+                        f.encoding == Encoding::Float
+                            && f.scene == r.scene
+                            && f.view == r.view
+                            && f.shells == r.shells
+                    })
+                    .map(|f| (r.error.flip - f.error.flip).abs())
+            })
+            .fold(0f32, f32::max);
+        worst.push(format!("{} {d:.4}", e.name()));
+    }
+    let counts: Vec<u32> = {
+        let mut c: Vec<u32> = rows.iter().map(|r| r.shells).collect();
+        c.sort();
+        c.dedup();
+        c
+    };
+    text += &format!(
+        "{}At every count from {} to {} shells and in every view, each encoding's FLIP is within \
+         this of float's: {}.",
+        if readme { "" } else { "\n" },
+        counts.first().copied().unwrap_or(0),
+        counts.last().copied().unwrap_or(0),
+        worst.join(", ")
+    );
+    Ok(text)
 }
