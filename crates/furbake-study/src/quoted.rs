@@ -1563,7 +1563,7 @@ fn encodings_text(s: &Sources, readme: bool) -> anyhow::Result<String> {
     // Over every scene, view and count: how far each encoding's FLIP is from float's.
     let mut worst = Vec::new();
     for e in &Encoding::ALL[1..] {
-        let d = rows
+        let worst_row = rows
             .iter()
             .filter(|r| r.encoding == *e)
             .filter_map(|r| {
@@ -1574,10 +1574,18 @@ fn encodings_text(s: &Sources, readme: bool) -> anyhow::Result<String> {
                             && f.view == r.view
                             && f.shells == r.shells
                     })
-                    .map(|f| (r.error.flip - f.error.flip).abs())
+                    .map(|f| (r, (r.error.flip - f.error.flip).abs()))
             })
-            .fold(0f32, f32::max);
-        worst.push(format!("{} {d:.4}", e.name()));
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((r, d)) = worst_row {
+            worst.push(format!(
+                "{} {d:.4} (worst: {} {} at N = {})",
+                e.name(),
+                r.scene,
+                r.view,
+                r.shells
+            ));
+        }
     }
     let counts: Vec<u32> = {
         let mut c: Vec<u32> = rows.iter().map(|r| r.shells).collect();
