@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::*;
+use furbake_core::bake::compress::triangles_from_smallest_corner;
 use furbake_core::format::VertexOrder;
 use furbake_core::inspect::{read_baked, BakedFile};
 
@@ -64,13 +65,17 @@ fn assert_same_arrays(a: &BakedFile, b: &BakedFile, what: &str, filtered: bool) 
     // The same triangles in the same order (meshopt's index codec may start one at another
     // corner: FORMAT.md "Compressed files").
     assert_eq!(
-        triangles(&a.fur_indices),
-        triangles(&b.fur_indices),
+        triangles_from_smallest_corner(&a.fur_indices),
+        triangles_from_smallest_corner(&b.fur_indices),
         "{what}: fur triangles"
     );
     assert_eq!(a.lod_indices.len(), b.lod_indices.len());
     for (x, y) in a.lod_indices.iter().zip(&b.lod_indices) {
-        assert_eq!(triangles(x), triangles(y), "{what}: LOD triangles");
+        assert_eq!(
+            triangles_from_smallest_corner(x),
+            triangles_from_smallest_corner(y),
+            "{what}: LOD triangles"
+        );
     }
     // The file's record, but the primitives' vertex order (compared below).
     let (mut x, mut y) = (a.extras.clone(), b.extras.clone());
@@ -83,16 +88,6 @@ fn assert_same_arrays(a: &BakedFile, b: &BakedFile, what: &str, filtered: bool) 
         x.vertex_order = y.record.vertex_order;
         assert_eq!(x, y.record, "{what}: a fur record differs");
     }
-}
-
-/// Each triangle from its smallest corner (winding kept).
-fn triangles(list: &[u32]) -> Vec<[u32; 3]> {
-    list.chunks(3)
-        .map(|t| {
-            let m = (0..3).min_by_key(|&i| t[i]).unwrap();
-            [t[m], t[(m + 1) % 3], t[(m + 2) % 3]]
-        })
-        .collect()
 }
 
 /// The bytes the fur primitive's vertex and index views (LODs included) take in the file: their

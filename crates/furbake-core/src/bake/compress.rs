@@ -230,6 +230,18 @@ pub fn compress(asset: &BakedAsset) -> Result<BakedAsset, String> {
     })
 }
 
+/// A triangle list with each triangle started at its smallest corner (winding and order kept):
+/// what survives the index codec, which may start a triangle at another corner, so two lists
+/// compare equal as these when they draw the same triangles in the same order.
+pub fn triangles_from_smallest_corner(list: &[u32]) -> Vec<[u32; 3]> {
+    list.chunks_exact(3)
+        .map(|t| {
+            let m = (0..3).min_by_key(|&i| t[i]).unwrap_or(0);
+            [t[m], t[(m + 1) % 3], t[(m + 2) % 3]]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -310,7 +322,10 @@ mod tests {
                 .iter()
                 .map(|&i| VertexOrder::ByVertex.from_by_shell(i as usize, v, n) as u32)
                 .collect();
-            assert_eq!(triangles(&fur), triangles(&renumbered));
+            assert_eq!(
+                triangles_from_smallest_corner(&fur),
+                triangles_from_smallest_corner(&renumbered)
+            );
             assert_eq!(streams.lod_indices.len(), layout.lod_indices.len());
             assert!(
                 c.compressed_len() * 2 < layout.total,
@@ -319,16 +334,6 @@ mod tests {
                 layout.total
             );
         }
-    }
-
-    /// Each triangle from its smallest corner (winding kept).
-    fn triangles(list: &[u32]) -> Vec<[u32; 3]> {
-        list.chunks(3)
-            .map(|t| {
-                let m = (0..3).min_by_key(|&i| t[i]).unwrap();
-                [t[m], t[(m + 1) % 3], t[(m + 2) % 3]]
-            })
-            .collect()
     }
 
     fn decode_stream(encoded: &[u8], stride: usize, out: &mut [u8]) -> i32 {
