@@ -1,10 +1,10 @@
 #![no_main]
 //! Fuzz target: the shipped-file decoders (`load::plain`: meshopt-compressed buffer views and
-//! sparse accessors) through the loader. The target builds a one-primitive GLB whose POSITION
-//! is a meshopt view (mode, filter, stride, count and extension from the first bytes) over the
-//! fuzzed bytes, with a sparse substitution whose indices and values are fuzzed too. Random
-//! bytes alone would almost never reach these decoders. Any panic, abort or timeout is a
-//! finding; an error is not.
+//! sparse accessors) through the loader and through `decompress` (the plain GLB they encode).
+//! The target builds a one-primitive GLB whose POSITION is a meshopt view (mode, filter,
+//! stride, count and extension from the first bytes) over the fuzzed bytes, with a sparse
+//! substitution whose indices and values are fuzzed too. Random bytes alone would almost never
+//! reach these decoders. Any panic, abort or timeout is a finding; an error is not.
 
 use std::path::Path;
 
@@ -58,5 +58,12 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
         Path::new("fuzz.glb"),
         &bytes,
         &furbake_core::load::LoadOptions::default(),
+    );
+    // The same file through `furbake decompress` (and the Bevy plugin's loader).
+    let _ = furbake_core::load::plain::decompress::decompress(
+        &bytes,
+        Path::new("fuzz.glb"),
+        None,
+        1 << 26,
     );
 });
