@@ -129,11 +129,14 @@ async function load(url) {
   gltf.scene.updateMatrixWorld(true);
   await applyOptions();
   if (state.fur.materials.length === 0) throw new Error(`${url}: no furbake fur primitive (no material with extras.furbake)`);
-  // The viewer frames the fur primitive's vertices (every shell) in mesh space.
+  // The viewer frames the fur primitive's vertices (every shell) where the scene puts them: a
+  // skinned one posed by its skeleton at rest (three's skinned bounding box), so a file whose
+  // mesh units differ from the scene's (gltfpack's quantized skins) is framed as it is drawn.
   const box = new THREE.Box3();
   for (const m of state.fur.meshes) {
     m.geometry.computeBoundingBox();
-    box.union(m.geometry.boundingBox.clone().applyMatrix4(m.isSkinnedMesh ? new THREE.Matrix4() : m.matrixWorld));
+    if (m.isSkinnedMesh) m.computeBoundingBox();
+    box.union((m.isSkinnedMesh ? m.boundingBox : m.geometry.boundingBox).clone().applyMatrix4(m.matrixWorld));
   }
   state.frame = { centre: box.getCenter(new THREE.Vector3()), radius: box.getSize(new THREE.Vector3()).length() * 0.5 };
   state.clips = gltf.animations;
