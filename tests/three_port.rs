@@ -1125,11 +1125,12 @@ fn rewrite_glb(src: &Path, dst: &Path, edit: impl FnOnce(&mut serde_json::Value)
 }
 
 /// A file that says it is a later format version (with keys this module does not know) is
-/// drawn by version 2's rules, with one note saying so; dispose() gives every primitive its
+/// drawn by this version's rules, with one note saying so; dispose() gives every primitive its
 /// own material back.
 #[test]
 fn three_port_reads_a_later_format_with_a_note() {
     let Some(tools) = tools() else { return };
+    const LATER: u32 = furbake_core::FORMAT_VERSION + 1;
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     let _keep = KeepOnDrop("format_later", dir.to_path_buf());
@@ -1145,7 +1146,7 @@ fn three_port_reads_a_later_format_with_a_note() {
     let v3 = dir.join("v3.glb");
     rewrite_glb(&v2, &v3, |j| {
         let later = |f: &mut serde_json::Value| {
-            f["format_version"] = serde_json::json!(3);
+            f["format_version"] = serde_json::json!(LATER);
             f["a_later_key"] = serde_json::json!({ "unknown": true });
         };
         for m in j["meshes"].as_array_mut().unwrap() {
@@ -1180,7 +1181,7 @@ fn three_port_reads_a_later_format_with_a_note() {
             && line["text"]
                 .as_str()
                 .unwrap_or("")
-                .contains("format_version 3 is newer");
+                .contains(&format!("format_version {LATER} is newer"));
         if note {
             notes.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
@@ -1194,7 +1195,8 @@ fn three_port_reads_a_later_format_with_a_note() {
     assert_eq!(port.calls("v2"), 2, "skin + one fur draw");
     let same = agreement(&port.image("v2"), &port2.image("v2"));
     println!(
-        "format_version 3 vs 2: RMSE {:.4} / {:.4}",
+        "format_version {LATER} vs {}: RMSE {:.4} / {:.4}",
+        furbake_core::FORMAT_VERSION,
         same.pixel, same.block
     );
     assert!(

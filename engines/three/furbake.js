@@ -25,7 +25,7 @@ import {
 } from 'three';
 
 /** The newest FORMAT.md version this module was written against. */
-export const FORMAT_VERSION = 2;
+export const FORMAT_VERSION = 3;
 
 // Every parameter name and default, and every constant the port shares with the viewer, come
 // from technique.js, generated from crates/furbake-technique (its parameter table and
@@ -206,8 +206,9 @@ uniform vec3 fb_object_velocity;
 uniform mat4 fb_world_to_local;
 uniform int fb_fin_mode;
 #ifdef FB_V2
-// Version 2: _FUR = (unit fur direction, layer); TEXCOORD_2 = (length, density factor).
-attribute vec4 _fur;
+// Versions 2 and 3: _FUR = the unit fur direction (version 2's VEC4 also holds a copy of the
+// layer in w, unread); the layer is TEXCOORD_1.x; TEXCOORD_2 = (length, density factor).
+attribute vec3 _fur;
 #ifndef USE_UV2
 attribute vec2 uv2;
 #endif
@@ -258,8 +259,8 @@ vFbSkinColour = color_1.rgb;
   float fbLengthScale = 1.0;
   float fbDensityScale = 1.0;
 #ifdef FB_V2
-  float fbL = _fur.w;
-  vec3 fbFurDir = _fur.xyz;
+  float fbL = uv1.x;
+  vec3 fbFurDir = _fur;
   fbLengthScale = uv2.x;
   fbDensityScale = uv2.y;
 #else

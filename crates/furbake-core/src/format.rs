@@ -8,8 +8,12 @@
 
 use serde::{Deserialize, Serialize};
 
-/// `extras.furbake.format_version` of files this build writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+/// `extras.furbake.format_version` of files this build writes and reads. Version 3 stores the
+/// layer once, in `TEXCOORD_1.x`: `_FUR` is the direction alone (version 2's `_FUR.w` was a
+/// second copy of the layer). Readers take the layer from `TEXCOORD_1.x` in both.
+pub const FORMAT_VERSION: u32 = 3;
+/// The version whose `_FUR` is `VEC4` (xyz direction, w a copy of the layer); readers accept it.
+pub const FUR_VEC4_FORMAT_VERSION: u32 = 2;
 /// The oldest `format_version` readers accept.
 pub const OLDEST_FORMAT_VERSION: u32 = 1;
 /// The key under `extras` that holds a [`FurExtras`].
@@ -253,7 +257,7 @@ impl Format {
     }
 }
 
-/// One vertex attribute of a fur primitive (format version 2). The table of FORMAT.md, "Fur
+/// One vertex attribute of a fur primitive (format version 3). The table of FORMAT.md, "Fur
 /// vertex attributes", is [`Attribute::ALL`] with [`Attribute::name`], [`Attribute::storage`] and
 /// [`Attribute::meaning`]. Version 1's custom attributes, which readers still accept, are in
 /// [`v1`].
@@ -263,12 +267,12 @@ pub enum Attribute {
     Normal,
     /// The fur UV (noise coordinates).
     Texcoord0,
-    /// (layer copy, element kind).
+    /// (layer, element kind): the layer's one copy, where every reader finds it.
     Texcoord1,
     /// (length factor, density factor): masks times the concave shortening.
     FurFactors,
     Color0,
-    /// The one custom attribute: unit fur direction in xyz, layer in w.
+    /// The one custom attribute: the unit fur direction.
     Fur,
     Joints0,
     Weights0,
@@ -344,7 +348,7 @@ impl Attribute {
             | Attribute::Texcoord1
             | Attribute::FurFactors
             | Attribute::ColourUv => (Component::F32, 2, false),
-            Attribute::Fur => (Component::F32, 4, false),
+            Attribute::Fur => (Component::F32, 3, false),
             Attribute::Color0 | Attribute::SkinColour => (Component::U16, 4, true),
             Attribute::Joints0 => (Component::U16, 4, false),
             Attribute::Weights0 => (Component::F32, 4, false),
@@ -381,10 +385,10 @@ impl Attribute {
             Attribute::Texcoord0 => {
                 "fur UVs: generated, one strand width everywhere (--strand-width)"
             }
-            Attribute::Texcoord1 => "x = layer (copy of _FUR.w); y = 0 shell vertex, 1 fin vertex",
+            Attribute::Texcoord1 => "x = layer k / N (1 = tips); y = 0 shell vertex, 1 fin vertex",
             Attribute::FurFactors => "(length factor, density factor): masks × concave shortening",
             Attribute::ColourUv => "the skin's UV for its base colour texture",
-            Attribute::Fur => "xyz = unit fur direction (welded), w = layer k / N",
+            Attribute::Fur => "unit fur direction (welded), the same on every shell",
             Attribute::Color0 => "stock viewers: fur colour × root shadow in RGB, the fade in A",
             Attribute::SkinColour => "the skin's COLOR_0 at the base vertex, when it has one",
             Attribute::Joints0 => "the skin's joints, on every shell vertex",
@@ -693,7 +697,7 @@ mod tests {
             Attribute::Color0.type_name(),
             "VEC4 UNSIGNED_SHORT normalized"
         );
-        assert_eq!(Attribute::Fur.format().stride, 16);
+        assert_eq!(Attribute::Fur.format().stride, 12);
         assert!(Format::new(Component::I16, 3, true).padded());
     }
 
@@ -739,7 +743,7 @@ mod tests {
             fur_colour_override: false,
         };
         let json = x.to_extras_json();
-        assert!(json.starts_with("{\"furbake\":{\"format_version\":2,"));
+        assert!(json.starts_with(&format!("{{\"furbake\":{{\"format_version\":{FORMAT_VERSION},")));
         assert_eq!(FurExtras::from_extras_json(&json).unwrap(), Some(x.clone()));
         assert_eq!(x.noise(), Some(NoiseKind::Strands));
         assert_eq!(FurExtras::from_extras_json("{\"other\":1}").unwrap(), None);

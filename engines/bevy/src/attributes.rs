@@ -9,11 +9,12 @@
 use bevy::mesh::{Mesh, MeshVertexAttribute, VertexFormat};
 use furbake_core::format::Attribute;
 
-/// `_FUR`: xyz = unit fur direction, w = layer k / N (its name from the format mirror).
+/// `_FUR`: the unit fur direction (its name from the format mirror). The layer is
+/// `TEXCOORD_1.x` (Bevy's UV_1).
 pub const ATTRIBUTE_FUR: MeshVertexAttribute = MeshVertexAttribute::new(
     Attribute::Fur.name(),
     0x6675_7262_616b_0011,
-    VertexFormat::Float32x4,
+    VertexFormat::Float32x3,
 );
 /// `TEXCOORD_2`: (length factor, density factor).
 pub const ATTRIBUTE_FUR_FACTORS: MeshVertexAttribute = MeshVertexAttribute::new(

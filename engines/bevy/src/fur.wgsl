@@ -81,12 +81,12 @@ struct FurVertex {
     @location(1) normal: vec3<f32>,
     // TEXCOORD_0: the fur UV (noise coordinates).
     @location(2) uv: vec2<f32>,
-    // TEXCOORD_1: x = layer copy, y = element kind (0 shell, 1 fin).
+    // TEXCOORD_1: x = layer k / N, y = element kind (0 shell, 1 fin).
     @location(3) layer_kind: vec2<f32>,
     // TEXCOORD_2: (length factor, density factor).
     @location(4) factors: vec2<f32>,
-    // _FUR: xyz = unit fur direction, w = layer k / N.
-    @location(5) fur: vec4<f32>,
+    // _FUR: the unit fur direction.
+    @location(5) fur: vec3<f32>,
 #ifdef SKINNED
     @location(6) joint_indices: vec4<u32>,
     @location(7) joint_weights: vec4<f32>,
@@ -147,10 +147,10 @@ fn vertex(v: FurVertex) -> FurVertexOutput {
     let world_from_local = mesh_functions::get_world_from_local(v.instance_index);
 #endif
     let length_scale = v.factors.x;
-    let layer = v.fur.w;
+    let layer = v.layer_kind.x;
     // The entity's motion drives the lag (fur.velocity); no per-joint lag matrix here.
     let no_lag = mat4x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
-    let sk = skin_shell(position, normal, v.fur.xyz, fur.fur_length * length_scale, layer,
+    let sk = skin_shell(position, normal, v.fur, fur.fur_length * length_scale, layer,
                         world_from_local, no_lag);
     // A length-masked strand is shorter: it droops and lags in proportion (FORMAT.md "Masks").
     let fur_length = fur.fur_length * sk.stretch * length_scale;

@@ -17,7 +17,9 @@ use furbake_core::format::{
     Attribute, FurPrimitive as FurRecord, Primitives, EXT_MESH_GPU_INSTANCING,
 };
 use furbake_core::inspect::node_instances;
-use furbake_core::inspect::read::{index_list, mesh_extras, read_float_attr, read_joints};
+use furbake_core::inspect::read::{
+    index_list, mesh_extras, read_float_attr, read_fur_directions, read_joints,
+};
 use furbake_core::load::buffers::Buffers;
 use furbake_core::FurExtras;
 use gltf as gltf_types;
@@ -330,18 +332,19 @@ pub fn fur_mesh(
                         VertexAttributeValues::Float32x3(v)
                     })
             }
-            Attribute::Fur | Attribute::Weights0 | Attribute::SkinColour => {
+            // Version 2's VEC4 or version 3's VEC3: the direction either way.
+            Attribute::Fur => read_fur_directions(primitive, buffers)
+                .map_err(|e| format!("{name}: {e}"))?
+                .map(|(mut v, _)| {
+                    if rotate_meshes {
+                        v.iter_mut().for_each(|d| *d = rotate(*d));
+                    }
+                    VertexAttributeValues::Float32x3(v)
+                }),
+            Attribute::Weights0 | Attribute::SkinColour => {
                 read_float_attr::<4>(primitive, semantic, buffers)
                     .map_err(|e| format!("{name}: {e}"))?
-                    .map(|(mut v, _)| {
-                        if rotate_meshes && attribute == Attribute::Fur {
-                            v.iter_mut().for_each(|f| {
-                                let [x, y, z] = rotate([f[0], f[1], f[2]]);
-                                *f = [x, y, z, f[3]];
-                            });
-                        }
-                        VertexAttributeValues::Float32x4(v)
-                    })
+                    .map(|(v, _)| VertexAttributeValues::Float32x4(v))
             }
             _ => read_float_attr::<2>(primitive, semantic, buffers)
                 .map_err(|e| format!("{name}: {e}"))?

@@ -4,7 +4,7 @@
 //! - `EXT_meshopt_compression` / `KHR_meshopt_compression` (`furbake bake --compress`): decoded
 //!   by the core (`furbake_core::load::plain::decompress`) into the plain GLB it encodes. The
 //!   fur keeps its by-vertex numbering; the plugin needs no order (the shader reads each
-//!   vertex's layer from `_FUR.w`, the index list draws the shells inner to outer, LODs are not
+//!   vertex's layer from `TEXCOORD_1.x`, the index list draws the shells inner to outer, LODs are not
 //!   switched and the fins are in the index list).
 //! - `KHR_mesh_quantization` (`--quantize`): the loader hook reads the fur's quantised
 //!   accessors itself (`load::fur_mesh`) and furbake keeps the skins as they came, so the

@@ -13,8 +13,9 @@ import struct
 
 from . import technique
 
-# FORMAT.md version 2, "Fur vertex attributes": the one custom attribute, xyz = unit fur
-# direction, w = layer k / N (0 on the skin's vertices, which do not have it).
+# FORMAT.md version 3, "Fur vertex attributes": the one custom attribute, the unit fur
+# direction (0 on the skin's vertices, which do not have it). Version 2's was a VEC4 whose w
+# copied the layer; both versions' layer is TEXCOORD_1.x.
 FUR = "_FUR"
 # Version 1's custom attributes (read for version-1 files).
 LAYER = "_LAYER"
@@ -24,7 +25,7 @@ FUR_MASK = "_FUR_MASK"
 # in Blender (x unchanged), and a texture sampled at a flipped UV map is sampled right.
 # TEXCOORD_0: version 1 the input's UVs; version 2 the fur UV (noise coordinates).
 UV_MAIN = "UVMap"
-# TEXCOORD_1: x = layer copy, y = element kind (0 shell, 1 fin).
+# TEXCOORD_1: x = layer k / N, y = element kind (0 shell, 1 fin).
 UV_LAYER_COPY = "UVMap.001"
 # TEXCOORD_2 (version 2): x = length factor, y = density factor.
 UV_FACTORS = "UVMap.002"
@@ -35,7 +36,7 @@ DEFAULT_REFERENCE_SHELLS = 32
 
 # FORMAT.md "Extras": the key under mesh and `furbake_fur` material extras.
 EXTRAS_KEY = "furbake"
-FORMAT_VERSIONS = (1, 2)
+FORMAT_VERSIONS = (1, 2, 3)
 # FORMAT.md "Compressed files" (furbake_core::format::EXT_MESHOPT_COMPRESSION): `bake
 # --compress` lists it in extensionsRequired; Blender 5's glTF importer cannot decode it.
 EXT_MESHOPT_COMPRESSION = "EXT_meshopt_compression"

@@ -39,7 +39,7 @@ def technique_group():
     # (A group saved by an older add-on, without the slab inputs, is left to its materials.)
     group = bpy.data.node_groups.new(GROUP_NAME, "ShaderNodeTree")
     f, c = "NodeSocketFloat", "NodeSocketColor"
-    group_socket(group, "Layer", "INPUT", f, 0.0, description="layer k / N (_FUR.w): 0 skin, 1 tips")
+    group_socket(group, "Layer", "INPUT", f, 0.0, description="layer k / N (TEXCOORD_1.x): 0 skin, 1 tips")
     group_socket(group, "Noise", "INPUT", c, (0.0, 0.0, 0.0), description="noise texture RGB (non-colour)")
     group_socket(group, "Noise Alpha", "INPUT", f, 0.0, description="noise texture A")
     group_socket(group, "Strands", "INPUT", f, 0.0, 0.0, 1.0,
@@ -247,9 +247,8 @@ def build_fur_material(material, info, mesh, skin_material):
         # Blender's importer flips V (v -> 1 - v): the fin tag TEXCOORD_1.y is 1 - Y here.
         b.link(b.sub(1.0, xyz.outputs["Y"]), gin["Fin"])
     if v2:
-        # _FUR: a FLOAT_COLOR attribute in Blender; its alpha is w, the layer.
-        fur = b.node("ShaderNodeAttribute", attribute_type="GEOMETRY", attribute_name=fmt.FUR)
-        b.link(fur.outputs["Alpha"], gin["Layer"])
+        # The layer: TEXCOORD_1.x (versions 2 and 3; the importer leaves x unflipped).
+        b.link(xyz.outputs["X"], gin["Layer"])
         # TEXCOORD_2.y, the density factor (flipped by the importer: 1 - Y).
         factors = b.node("ShaderNodeUVMap", uv_map=fmt.UV_FACTORS)
         fxyz = b.node("ShaderNodeSeparateXYZ", {0: factors.outputs["UV"]})

@@ -56,8 +56,10 @@ def motion_group():
     gi = b.node("NodeGroupInput")
     go = b.node("NodeGroupOutput")
 
-    # The layer: _FUR.w (version 2; a FLOAT_COLOR attribute, w its alpha), else _LAYER
-    # (version 1), else TEXCOORD_1.x (its copy, FORMAT.md) in a file without either.
+    # The layer: TEXCOORD_1.x on the fur's vertices (versions 2 and 3), those whose _FUR (the
+    # unit direction; Blender gives 0 where a vertex has none) is set, so a skin merged into the
+    # same mesh with a TEXCOORD_1 of its own stays put; else _LAYER (version 1), else
+    # TEXCOORD_1.x in a file without either.
     def named(name, data_type):
         n = b.node("GeometryNodeInputNamedAttribute", data_type=data_type)
         n.inputs["Name"].default_value = name
@@ -70,12 +72,15 @@ def motion_group():
         b.set_input(n.inputs["False"], if_false)
         return n.outputs[0]
 
-    fur = named(fmt.FUR, "FLOAT_COLOR")
-    fur_w = b.node("FunctionNodeSeparateColor", {0: fur.outputs["Attribute"]}).outputs["Alpha"]
+    fur = named(fmt.FUR, "FLOAT_VECTOR")
+    on_fur = b.node("FunctionNodeCompare", data_type="FLOAT", operation="GREATER_THAN")
+    b.link(b.vmath("LENGTH", fur.outputs["Attribute"]), on_fur.inputs["A"])
+    on_fur.inputs["B"].default_value = 0.5
     layer = named(fmt.LAYER, "FLOAT")
     copy = named(fmt.UV_LAYER_COPY, "FLOAT_VECTOR")
     copy_x = b.node("ShaderNodeSeparateXYZ", {0: copy.outputs["Attribute"]}).outputs["X"]
-    l = switch(fur.outputs["Exists"], fur_w,
+    fur_layer = switch(on_fur.outputs["Result"], copy_x, 0.0)
+    l = switch(fur.outputs["Exists"], fur_layer,
                switch(layer.outputs["Exists"], layer.outputs["Attribute"], copy_x))
     # The length factor: TEXCOORD_2.x (version 2; 0 on the skin, whose layer is 0 anyway),
     # _FUR_MASK.x (version 1 with masks), else 1.

@@ -1,7 +1,7 @@
 //! `--compress`: EXT_meshopt_compression. A last pass over a fur primitive's data (float or
 //! `--quantize`d) that renumbers its shell vertices base vertex by base vertex
 //! ([`VertexOrder::ByVertex`]: consecutive vertices then differ by one extrusion step, and
-//! every attribute but POSITION, `_FUR.w` and the layer copy repeats exactly), and encodes
+//! every attribute but POSITION and the layer repeats exactly), and encodes
 //! each vertex attribute with meshopt's vertex codec (mode ATTRIBUTES, codec version 0, the one
 //! EXT_meshopt_compression allows) and each index list with its index codec (TRIANGLES).
 //! Alone, every stream is lossless: a decoder gives back the vertex data of this order exactly,

@@ -1,8 +1,11 @@
 //! `--quantize`: KHR_mesh_quantization. A second pass over a fur primitive's float data that
-//! stores normals as normalised bytes, the layer copy, the fur factors and (when in [0, 1]) the
-//! UVs as normalised 16-bit, the stock-viewer colour and the skin's vertex colour as bytes.
+//! stores normals as normalised bytes; the layer, the fur factors and (when in [0, 1]) the UVs as normalised 16-bit; the stock-viewer colour and
+//! the skin's vertex colour as bytes; joints as bytes when every index fits; weights as
+//! normalised 16-bit summing to exactly 1.
 //! POSITION stays FLOAT: the fur shares its node with the skin, whose transform cannot also
-//! dequantise it; `_FUR` stays FLOAT (Blender, and an exact layer).
+//! dequantise it. `_FUR` stays FLOAT: Blender 5's importer keeps only FLOAT custom attributes
+//! (it drops any other, silently). TEXCOORD_0 outside [0, 1] (the fur UV, which repeats) stays FLOAT: only a
+//! texture transform could dequantise it, and every renderer would have to apply it.
 
 use rayon::prelude::*;
 
@@ -10,9 +13,15 @@ use super::layout::{Attribute, Component, Format, Layout, Range};
 use super::BakedAsset;
 use crate::format::Quantization;
 
-fn quantized_format(a: Attribute, unit: &dyn Fn(Attribute) -> bool) -> Format {
+fn quantized_format(
+    a: Attribute,
+    unit: &dyn Fn(Attribute) -> bool,
+    byte_joints: &dyn Fn() -> bool,
+) -> Format {
     match a {
         Attribute::Normal => Format::new(Component::I8, 3, true),
+        Attribute::Joints0 if byte_joints() => Format::new(Component::U8, 4, false),
+        Attribute::Weights0 => Format::new(Component::U16, 4, true),
         Attribute::Texcoord1 | Attribute::FurFactors => Format::new(Component::U16, 2, true),
         Attribute::Texcoord0 | Attribute::ColourUv if unit(a) => {
             Format::new(Component::U16, 2, true)
@@ -24,6 +33,18 @@ fn quantized_format(a: Attribute, unit: &dyn Fn(Attribute) -> bool) -> Format {
 
 fn snorm8(v: f32) -> i8 {
     (v.clamp(-1.0, 1.0) * 127.0).round() as i8
+}
+/// Weights as normalised 16-bit that sum to exactly 65535 (glTF: the weights sum to 1): each
+/// rounded, and what rounding lost or added given to the largest.
+fn unorm16_weights(w: [f32; 4]) -> [u16; 4] {
+    let total: f32 = w.iter().sum();
+    let scale = if total > 0.0 { 65535.0 / total } else { 0.0 };
+    let mut q = w.map(|x| (x.max(0.0) * scale).round() as i32);
+    let largest = (0..4).max_by_key(|&i| q[i]).unwrap_or(0);
+    if total > 0.0 {
+        q[largest] += 65535 - q.iter().sum::<i32>();
+    }
+    q.map(|x| x.clamp(0, 65535) as u16)
 }
 fn unorm16(v: f32) -> u16 {
     (v.clamp(0.0, 1.0) * 65535.0).round() as u16
@@ -37,10 +58,16 @@ pub fn quantize(asset: &BakedAsset) -> BakedAsset {
         bytemuck::cast_slice(&bin[r.offset..r.offset + r.len])
     };
     let unit = |a: Attribute| floats(a).iter().all(|&u| (0.0..=1.0).contains(&u));
+    let byte_joints = || {
+        let r = old.range(Attribute::Joints0).expect("attribute present");
+        bytemuck::cast_slice::<u8, u16>(&bin[r.offset..r.offset + r.len])
+            .iter()
+            .all(|&j| j <= u8::MAX as u16)
+    };
     let formats: Vec<Format> = old
         .attributes
         .iter()
-        .map(|&(a, _)| quantized_format(a, &unit))
+        .map(|&(a, _)| quantized_format(a, &unit, &byte_joints))
         .collect();
 
     // New offsets: attributes at their new sizes, then the index lists unchanged, in order.
@@ -102,6 +129,17 @@ pub fn quantize(asset: &BakedAsset) -> BakedAsset {
                         d[i] = ((c[i] as u32 * 255 + 32767) / 65535) as u8;
                     }
                 }
+                Attribute::Joints0 => {
+                    let j: [u16; 4] = bytemuck::pod_read_unaligned(s);
+                    for i in 0..4 {
+                        d[i] = j[i] as u8;
+                    }
+                }
+                Attribute::Weights0 => {
+                    let w: [f32; 4] = bytemuck::pod_read_unaligned(s);
+                    let q = unorm16_weights(w);
+                    d.copy_from_slice(bytemuck::bytes_of(&q));
+                }
                 _ => unreachable!("only the attributes above change format"),
             });
     }
@@ -125,6 +163,24 @@ pub fn bytes_per_vertex(layout: &Layout) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quantized_weights_sum_to_exactly_one() {
+        for w in [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.5, 0.25, 0.25, 0.0],
+            [0.3333, 0.3333, 0.3334, 0.0],
+            [0.1, 0.2, 0.3, 0.4],
+            [0.49999, 0.49999, 0.00001, 0.00001],
+        ] {
+            let q = unorm16_weights(w);
+            assert_eq!(q.iter().map(|&x| x as u32).sum::<u32>(), 65535, "{w:?}");
+            for i in 0..4 {
+                assert!((q[i] as f32 / 65535.0 - w[i]).abs() <= 2.0 / 65535.0, "{w:?} {q:?}");
+            }
+        }
+        assert_eq!(unorm16_weights([0.0; 4]), [0; 4]);
+    }
 
     #[test]
     fn index_lists_keep_their_bytes_and_attributes_shrink() {

@@ -198,12 +198,7 @@ fn fill_attribute(attribute: Attribute, j: usize, first: usize, chunk: &mut [u8]
                 *o = c.map(unorm16);
             }
         }
-        Attribute::Fur => {
-            let out: &mut [[f32; 4]] = bytemuck::cast_slice_mut(chunk);
-            for (o, d) in out.iter_mut().zip(&f.base.directions[part]) {
-                *o = [d.x, d.y, d.z, shell.layer];
-            }
-        }
+        Attribute::Fur => copy(chunk, &f.base.directions[part]),
         Attribute::Joints0 => copy(
             chunk,
             &mesh.joints.as_deref().expect("skinned mesh has joints")[part],
@@ -304,7 +299,7 @@ fn fill_fins(attribute: Attribute, first: usize, chunk: &mut [u8], f: &Fill) {
                     o.copy_from_slice(bytemuck::bytes_of(&skin_colours(mesh)[i].map(unorm16)))
                 }
                 Attribute::Texcoord1 => o.copy_from_slice(bytemuck::bytes_of(&[*layer, 1.0f32])),
-                Attribute::Fur => o.copy_from_slice(bytemuck::bytes_of(&[d.x, d.y, d.z, *layer])),
+                Attribute::Fur => o.copy_from_slice(bytemuck::bytes_of(&d)),
                 Attribute::Color0 => o.copy_from_slice(bytemuck::bytes_of(&stock_colour(
                     f.colours[i],
                     f.fin_shades[(*layer > 0.5) as usize],

@@ -185,7 +185,7 @@ fn required_attributes(f: &BakedFile) -> Vec<String> {
         .collect()
 }
 
-/// "A version-2 file has exactly one attribute whose name starts with `_`" (Blender).
+/// "A version-2 or -3 file has exactly one attribute whose name starts with `_`" (Blender).
 fn one_custom_attribute(f: &BakedFile) -> Vec<String> {
     if f.extras.format_version == 1 {
         return Vec::new();
@@ -222,21 +222,23 @@ fn fin_vertices(f: &BakedFile, s: &Shape) -> Vec<String> {
     Vec::new()
 }
 
-/// "layer = k / N", with its copy in `TEXCOORD_1.x` (within 1/65535 when quantised) and
-/// `TEXCOORD_1.y = 0` on shell vertices.
+/// "layer = k / N" in `TEXCOORD_1.x` (the nearest 16-bit step when quantised; version 2: also
+/// in `_FUR.w`, exact) and `TEXCOORD_1.y = 0` on shell vertices.
 fn shell_layers(f: &BakedFile, s: &Shape) -> Vec<String> {
     if !s.numbered(f) {
         return Vec::new();
     }
+    // Half a 16-bit step, and a float's rounding of the decoded value.
+    let step = 0.5 / 65535.0 + 1e-7;
     for i in s.shell_range() {
         let (l, t1) = (f.layers[i], f.texcoord1[i]);
         let expected = ((i - s.base) / s.v + 1) as f32 / s.n as f32;
-        let copy_ok = if f.quantized {
-            (t1[0] - l).abs() <= 1.0 / 65535.0
+        let (layer_ok, copy_ok) = if f.quantized {
+            ((l - expected).abs() <= step, (t1[0] - expected).abs() <= step)
         } else {
-            t1[0] == l
+            (l == expected, t1[0] == l)
         };
-        if l != expected || !copy_ok || t1[1] != 0.0 {
+        if !layer_ok || !copy_ok || t1[1] != 0.0 {
             return vec![format!(
                 "vertex {i}: layer {l} / TEXCOORD_1.x {}, expected {expected}",
                 t1[0]

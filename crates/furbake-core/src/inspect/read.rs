@@ -249,6 +249,22 @@ pub fn read_float_accessor<const N: usize>(
     Ok((out, accessor.data_type() != DataType::F32))
 }
 
+/// `_FUR`, the unit fur directions: version 3's VEC3, or version 2's VEC4, whose `w` (a copy
+/// of the layer in `TEXCOORD_1.x`) is dropped. The flag says whether it was stored as integers.
+pub fn read_fur_directions(
+    primitive: &gltf::Primitive,
+    buffers: &Buffers<'_>,
+) -> std::result::Result<Option<(Vec<[f32; 3]>, bool)>, String> {
+    let semantic = Attribute::Fur.semantic();
+    match primitive.get(&semantic).map(|a| a.dimensions()) {
+        Some(gltf::accessor::Dimensions::Vec4) => Ok(read_float_attr::<4>(
+            primitive, semantic, buffers,
+        )?
+        .map(|(f, q)| (f.into_iter().map(|[x, y, z, _]| [x, y, z]).collect(), q))),
+        _ => read_float_attr::<3>(primitive, semantic, buffers),
+    }
+}
+
 /// A `COLOR_n` attribute, VEC3 (alpha 1) or VEC4, as linear RGBA.
 pub fn read_colour(
     primitive: &gltf::Primitive,

@@ -4,10 +4,11 @@ use std::path::Path;
 
 use super::read::{mesh_extras, read_v1, BakedFile};
 use crate::error::{Error, Result};
-use crate::format::{Primitives, FORMAT_VERSION};
+use crate::format::{Primitives, FORMAT_VERSION, FUR_VEC4_FORMAT_VERSION};
 
-/// Read a baked file of format version 1 or 2 into one merged view. A version-2 file's vertex
-/// and index views are read from disk one at a time ([`streamed_views`]).
+/// Read a baked file of format version 1, 2 or 3 into one merged view. A version-2 or -3 file's
+/// vertex and index views are read from disk one at a time ([`streamed_views`]); the two differ
+/// only in `_FUR`'s width (the reader takes either).
 pub fn read_baked(path: &Path) -> Result<BakedFile> {
     let (gltf, buffers) = crate::load::buffers::read_streamed(path, streamed_views)?;
     let file_bytes = std::fs::metadata(path)
@@ -31,9 +32,11 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
         furry.ok_or_else(|| bad("not a furbake file: no mesh has extras.furbake".into()))?;
     match extras.format_version {
         1 => read_v1(path, &gltf, &buffers, mesh, extras, file_bytes),
-        FORMAT_VERSION => super::read_v2::read(path, &gltf, &buffers, file_bytes),
+        FUR_VEC4_FORMAT_VERSION | FORMAT_VERSION => {
+            super::read_v2::read(path, &gltf, &buffers, file_bytes)
+        }
         v => Err(bad(format!(
-            "furbake format version {v} (this build reads 1 and {FORMAT_VERSION})"
+            "furbake format version {v} (this build reads 1 to {FORMAT_VERSION})"
         ))),
     }
 }
@@ -47,7 +50,7 @@ fn streamed_views(gltf: &gltf::Gltf) -> Vec<usize> {
         .meshes()
         .find_map(|m| mesh_extras(&m).ok().flatten())
         .map(|x| x.format_version);
-    if version != Some(FORMAT_VERSION) {
+    if !matches!(version, Some(FUR_VEC4_FORMAT_VERSION | FORMAT_VERSION)) {
         return Vec::new();
     }
     let view_of = |a: Option<gltf::Accessor>| a.and_then(|a| a.view()).map(|v| v.index());
