@@ -596,22 +596,27 @@ fn quantized_output_validates_and_shrinks_the_vertex_bytes() {
         s["bytes_per_vertex"].as_u64().unwrap(),
         s["float_bytes_per_vertex"].as_u64().unwrap(),
     );
-    // 52 of 72 bytes: POSITION (the fur shares the skin's node, which cannot dequantise it),
-    // _FUR (exact layer; Blender) and TEXCOORD_0 (the fur's own UVs run past [0, 1]) stay FLOAT.
+    // 48 of 68 bytes: POSITION (the fur shares the skin's node, which cannot dequantise it),
+    // _FUR (Blender imports only FLOAT custom attributes) and TEXCOORD_0 (the fur's own UVs
+    // run past [0, 1]) stay FLOAT.
     assert!(
-        q <= 52 && 4 * q <= 3 * f,
+        q <= 48 && 4 * q <= 3 * f,
         "{q} bytes per vertex quantised, {f} float"
     );
     let quant = dir.path().join("q.glb");
     assert_contract(&quant);
     assert_valid(&[&quant]);
-    // Every attribute the format promises is still there, the layer (_FUR.w) still exact.
+    // Every attribute the format promises is still there, the layer (TEXCOORD_1.x) the
+    // nearest 16-bit step to the float file's k / N.
     let (a, b) = (
         inspect::read_baked(&float).unwrap(),
         inspect::read_baked(&quant).unwrap(),
     );
     assert_eq!(a.attribute_names, b.attribute_names);
-    assert_eq!(a.layers, b.layers);
+    assert_eq!(a.layers.len(), b.layers.len());
+    for (x, y) in a.layers.iter().zip(&b.layers) {
+        assert!((x - y).abs() <= 0.5 / 65535.0 + 1e-7, "layer {x} quantised to {y}");
+    }
     for (p, r) in a.positions.iter().zip(&b.positions) {
         let err = (0..3).map(|i| (p[i] - r[i]).abs()).fold(0.0, f32::max);
         assert!(err < 1e-4, "quantisation error {err}");

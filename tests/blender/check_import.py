@@ -5,7 +5,7 @@ usage: check_import.py BAKED[=INPUT] ...
        check_import.py --add-custom-attribute BAKED.glb OUT.glb
 
 For each BAKED file: whether Blender's own importer finished (`stock`), and through the
-operator: every fur object has `_FUR` (FORMAT.md v2), its fur vertices' layers lie on k / N up
+operator: every fur object has `_FUR` (FORMAT.md v3), its fur vertices' layers lie on k / N up
 to 1 and their directions are unit vectors (the arrays line up), every fur material was rebuilt
 (EEVEE: blended, back faces culled, transparent shadows) with the colour of the skin material its
 extras name (its texture at TEXCOORD_3 times its factor), or --fur-colour's.
@@ -15,7 +15,7 @@ Blender's import of the input itself. Reports one FURBAKE_RESULT line; exit code
 operator import fails a check.
 
 `--add-custom-attribute` writes a copy of a baked GLB whose skin primitives carry one more
-`_`-prefixed attribute (the skin's NORMAL accessor again, as `_SKIN_EXTRA`): two custom
+`_`-prefixed attribute (the skin's TEXCOORD_0 accessor again, as `_SKIN_EXTRA`): two custom
 attributes in one mesh, where Blender 5.0's importer misaligns them on some hash seeds; the
 operator's work-around (import_fix.py) must import it on every seed.
 """
@@ -41,8 +41,10 @@ def add_custom_attribute(src, dst):
     rest = data[20 + length:]
     for mesh in doc["meshes"]:
         for prim in mesh["primitives"]:
-            if "_FUR" not in prim["attributes"] and "NORMAL" in prim["attributes"]:
-                prim["attributes"]["_SKIN_EXTRA"] = prim["attributes"]["NORMAL"]
+            # A VEC2, unlike _FUR's VEC3: paired with the wrong name, the shapes clash and the
+            # stock import aborts (a VEC3 would land in the wrong attribute without a word).
+            if "_FUR" not in prim["attributes"] and "TEXCOORD_0" in prim["attributes"]:
+                prim["attributes"]["_SKIN_EXTRA"] = prim["attributes"]["TEXCOORD_0"]
     text = json.dumps(doc, separators=(",", ":")).encode()
     text += b" " * (-len(text) % 4)
     body = struct.pack("<II", len(text), 0x4E4F534A) + text + rest
@@ -151,20 +153,20 @@ def check(baked, source):
         if fmt.FUR not in mesh.attributes:
             problems.append("%s: no %s attribute" % (obj.name, fmt.FUR))
             continue
-        attribute = mesh.attributes[fmt.FUR]
-        fur = np.empty(len(mesh.vertices) * 4, dtype=np.float32)
-        attribute.data.foreach_get("color", fur)
-        fur = fur.reshape(-1, 4)[fur_vertices(obj)]
+        on = fur_vertices(obj)
+        direction = scene.fur_directions(mesh)[on]
+        layer = scene.layer_values(mesh)[on]
         shells = obj["furbake_shells"]
-        layers.append(fur[:, 3])
-        lengths.append(np.linalg.norm(fur[:, :3], axis=1))
-        on_grid = float(np.abs(fur[:, 3] * shells - np.round(fur[:, 3] * shells)).max())
-        # Shells are k = 1..N; fins (--fins) stand on the skin, layer 0 at their roots.
+        layers.append(layer)
+        lengths.append(np.linalg.norm(direction, axis=1))
+        on_grid = float(np.abs(layer * shells - np.round(layer * shells)).max())
+        # Shells are k = 1..N; fins (--fins) stand on the skin, layer 0 at their roots. A
+        # quantised layer is the nearest 16-bit step to k / N.
         records = (fmt.fur_extras(mesh) or {}).get("primitives") or []
         lowest = 0.0 if any(isinstance(p, dict) and p.get("fins") for p in records) else 1.0 / shells
-        if on_grid > 1e-3 or fur[:, 3].max() != 1.0 or abs(fur[:, 3].min() - lowest) > 1e-6:
+        if on_grid > 1e-3 or abs(layer.max() - 1.0) > 1e-6 or abs(layer.min() - lowest) > 1e-5:
             problems.append("%s: layers off k / N (off grid %g, range %g..%g)" % (
-                obj.name, on_grid, fur[:, 3].min(), fur[:, 3].max()))
+                obj.name, on_grid, layer.min(), layer.max()))
         for slot in obj.material_slots:
             m = slot.material
             extras = fmt.fur_extras(m)

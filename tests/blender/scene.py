@@ -182,15 +182,25 @@ def evaluated_points(obj):
     return co, layer
 
 
-def layer_values(mesh):
-    """Each vertex's layer: `_FUR.w` (version 2), `_LAYER` (version 1), or TEXCOORD_1.x
-    (UVMap.001, per corner) without either."""
+def fur_directions(mesh):
+    """`_FUR` per vertex, (n, 3): version 3's FLOAT_VECTOR, or version 2's FLOAT_COLOR without
+    its w; zero on vertices that have none (the skin's)."""
     n = len(mesh.vertices)
-    layer = np.empty(n, dtype=np.float32)
-    if "_FUR" in mesh.attributes:
+    attribute = mesh.attributes["_FUR"]
+    if attribute.data_type == "FLOAT_COLOR":
         fur = np.empty(n * 4, dtype=np.float32)
-        mesh.attributes["_FUR"].data.foreach_get("color", fur)
-        return fur.reshape(n, 4)[:, 3].copy()
+        attribute.data.foreach_get("color", fur)
+        return fur.reshape(n, 4)[:, :3].copy()
+    fur = np.empty(n * 3, dtype=np.float32)
+    attribute.data.foreach_get("vector", fur)
+    return fur.reshape(n, 3)
+
+
+def layer_values(mesh):
+    """Each vertex's layer: TEXCOORD_1.x (UVMap.001, per corner; versions 2 and 3: on the
+    vertices with a `_FUR`, 0 elsewhere), or `_LAYER` (version 1)."""
+    n = len(mesh.vertices)
+    layer = np.zeros(n, dtype=np.float32)
     if "_LAYER" in mesh.attributes:
         mesh.attributes["_LAYER"].data.foreach_get("value", layer)
         return layer
@@ -199,6 +209,8 @@ def layer_values(mesh):
     corner_vert = np.empty(len(mesh.loops), dtype=np.int64)
     mesh.loops.foreach_get("vertex_index", corner_vert)
     layer[corner_vert] = uv.reshape(-1, 2)[:, 0]
+    if "_FUR" in mesh.attributes:
+        layer[np.linalg.norm(fur_directions(mesh), axis=1) < 0.5] = 0.0
     return layer
 
 

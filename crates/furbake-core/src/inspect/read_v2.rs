@@ -192,9 +192,9 @@ fn transform_points(t: Mat4, v: &mut [[f32; 3]]) {
     }
 }
 
-/// The fur's extrusions (`_FUR.xyz` and the length factor) where transform `t` puts them.
-/// `_FUR.xyz` is the mesh-space direction POSITION moves along (FORMAT.md: `POSITION = base +
-/// _FUR.xyz * length * layer * length_factor`, in mesh units), so a renderer's node matrix
+/// The fur's extrusions (`_FUR` and the length factor) where transform `t` puts them.
+/// `_FUR` is the mesh-space direction POSITION moves along (FORMAT.md: `POSITION = base +
+/// _FUR * length * layer * length_factor`, in mesh units), so a renderer's node matrix
 /// carries it as it carries POSITION: as a vector, not as a normal. The two agree only for a
 /// rotation, mirror or uniform scale; under a non-uniform scale (a quad stretched into a floor,
 /// a cube squashed into a slab) the normal's transform leaves every shell off its extrusion line
