@@ -549,8 +549,13 @@ pub(super) fn read_v1(
     });
     let attribute_names = fur.attributes().map(|(s, _)| s.to_string()).collect();
     // The size budget: bytes each attribute, index list and the image take in the buffer.
+    // What an accessor takes in the file: a compressed view's encoded bytes, else its elements.
     let stored = |a: &gltf::Accessor| {
-        a.count() as u64 * a.view().and_then(|v| v.stride()).unwrap_or(a.size()) as u64
+        a.view()
+            .and_then(|v| crate::load::plain::encoded_bytes(&v))
+            .unwrap_or_else(|| {
+                a.count() as u64 * a.view().and_then(|v| v.stride()).unwrap_or(a.size()) as u64
+            })
     };
     let mut size_budget: Vec<(String, u64)> = fur
         .attributes()

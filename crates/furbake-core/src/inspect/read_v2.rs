@@ -316,8 +316,13 @@ pub fn read(
         material_slots.push((index, materials.len() - 1));
         materials.len() - 1
     };
+    // What an accessor takes in the file: a compressed view's encoded bytes, else its elements.
     let stored = |a: &gltf::Accessor| {
-        a.count() as u64 * a.view().and_then(|v| v.stride()).unwrap_or(a.size()) as u64
+        a.view()
+            .and_then(|v| crate::load::plain::encoded_bytes(&v))
+            .unwrap_or_else(|| {
+                a.count() as u64 * a.view().and_then(|v| v.stride()).unwrap_or(a.size()) as u64
+            })
     };
 
     // Skins first, then fur: a version-1 reader's "shell 0" comes first.

@@ -264,8 +264,10 @@ fn decode_draco(b: &mut Builder<'_>, m: usize, p: usize, max_bytes: u64) -> Resu
 }
 
 /// Decode every meshopt view of the twin into the decoded buffer, pointing the view at it and
-/// dropping its extension (the twin and [`decompress`] share this: one decoder).
-fn decode_meshopt(b: &mut Builder<'_>) -> Result<(), String> {
+/// dropping its extension (the twin and [`decompress`] share this: one decoder). Returns each
+/// decoded view with the bytes its compressed data took in the file.
+fn decode_meshopt(b: &mut Builder<'_>) -> Result<Vec<(usize, usize)>, String> {
+    let mut decoded = Vec::new();
     let view_count = b.json["bufferViews"].as_array().map_or(0, Vec::len);
     for v in 0..view_count {
         let what = format!("bufferViews[{v}]");
@@ -299,8 +301,21 @@ fn decode_meshopt(b: &mut Builder<'_>) -> Result<(), String> {
         if let Some(e) = view.get_mut("extensions").and_then(Value::as_object_mut) {
             e.remove(c.extension);
         }
+        decoded.push((v, c.byte_length));
     }
-    Ok(())
+    Ok(decoded)
+}
+
+/// The twin's record, in a decoded view's `extras`, of the bytes its compressed data took in
+/// the file ([`encoded_bytes`] reads it back): a reader that reports what a file's bytes are
+/// spent on counts those, not the decoded size. Only the twin has it; no file is written with it.
+const ENCODED_BYTES_KEY: &str = "furbake_encoded_bytes";
+
+/// The bytes a twin's view took in its file, compressed, if it was a meshopt view.
+pub fn encoded_bytes(view: &gltf::buffer::View) -> Option<u64> {
+    let extras = view.extras().as_ref()?;
+    let value: Value = serde_json::from_str(extras.get()).ok()?;
+    value.get(ENCODED_BYTES_KEY)?.as_u64()
 }
 
 /// The plain twin of `json`, whose buffers are `buffers` (the input's, a fallback buffer empty):
@@ -319,7 +334,17 @@ pub fn twin(json: &Value, buffers: &mut Vec<Vec<u8>>, max_bytes: u64) -> Result<
     };
 
     // Compressed views first: sparse accessors and Draco data may lie in them.
-    decode_meshopt(&mut b)?;
+    for (v, encoded) in decode_meshopt(&mut b)? {
+        let view = &mut b.json["bufferViews"][v];
+        match view.get_mut("extras") {
+            None => view["extras"] = json!({ ENCODED_BYTES_KEY: encoded }),
+            Some(Value::Object(extras)) => {
+                extras.insert(ENCODED_BYTES_KEY.into(), json!(encoded));
+            }
+            // Extras that are not an object stay as they are: the size is then the decoded one.
+            Some(_) => {}
+        }
+    }
 
     // Draco primitives: every accessor the extension names gets a view of its decoded values.
     let mesh_count = b.json["meshes"].as_array().map_or(0, Vec::len);
