@@ -66,20 +66,98 @@ struct Listed {
     next: u32,
 }
 
+/// The fine cell (of side `eps`) that holds `p`.
+fn cell(p: Vec3, eps: f32) -> [i64; 3] {
+    (p / eps).floor().to_array().map(|c| c as i64)
+}
+
 fn weld_with(positions: &[Vec3], eps: f32) -> Weld {
+    // The coarse cells as one u64 (21 bits an axis, from a corner one cell below the lowest):
+    // half the map's bytes and a cheaper hash than three i64s. Only where every coarse cell
+    // looked up (one beyond the positions' on each side) fits, so no two cells share a key;
+    // elsewhere (a mesh far wider than the tolerance, non-finite positions) the i64 cells.
+    let (mut lo, mut hi) = ([i64::MAX; 3], [i64::MIN; 3]);
+    for &p in positions {
+        let c = cell(p, eps).map(|c| c.div_euclid(2));
+        for k in 0..3 {
+            lo[k] = lo[k].min(c[k]);
+            hi[k] = hi[k].max(c[k]);
+        }
+    }
+    const AXIS_BITS: u32 = 21;
+    // (Cells far from zero are left to the i64 keys: a position over the tolerance beyond
+    // 2^62 saturates its cell.)
+    let packable = positions.iter().all(|p| p.is_finite())
+        && (0..3).all(|k| {
+            lo[k] > i64::MIN / 4 && hi[k] < i64::MAX / 4 && hi[k] - lo[k] < (1 << AXIS_BITS) - 3
+        });
+    if packable {
+        let base = lo.map(|l| l - 1);
+        weld_keyed::<u64, BlockState>(positions, eps, |c: [i64; 3]| {
+            (0..3).fold(0u64, |key, k| {
+                key << AXIS_BITS | c[k].wrapping_sub(base[k]) as u64
+            })
+        })
+    } else {
+        weld_keyed::<_, FixedState>(positions, eps, |c: [i64; 3]| (c[0], c[1], c[2]))
+    }
+}
+
+/// The hash of a packed coarse cell ([`weld_with`]): its block of 2 × 2 × 2 cells mixed
+/// (splitmix64's finaliser), the cell's place in the block in the lowest 3 bits. A block's
+/// cells take neighbouring slots of the map, so the 8 cells around a position are a few cache
+/// lines, not 8 random ones; the blocks still spread over the whole map.
+#[derive(Default, Clone, Copy)]
+struct BlockState;
+
+struct BlockHasher(u64);
+
+impl std::hash::BuildHasher for BlockState {
+    type Hasher = BlockHasher;
+    fn build_hasher(&self) -> BlockHasher {
+        BlockHasher(0)
+    }
+}
+
+impl std::hash::Hasher for BlockHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, _: &[u8]) {
+        unreachable!("only u64 keys are hashed")
+    }
+    fn write_u64(&mut self, key: u64) {
+        // The lowest bit of each 21-bit axis: the place in the block.
+        const LOW: u64 = 1 << 42 | 1 << 21 | 1;
+        let place = (key >> 40 & 4) | (key >> 20 & 2) | (key & 1);
+        let mut b = key & !LOW;
+        b = (b ^ (b >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        b = (b ^ (b >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        b ^= b >> 31;
+        self.0 = b << 3 | place;
+    }
+}
+
+/// [`weld_with`], each coarse cell looked up by `key`: any key that tells the cells looked up
+/// apart gives the same groups.
+fn weld_keyed<K: std::hash::Hash + Eq + Copy, S: std::hash::BuildHasher + Default>(
+    positions: &[Vec3],
+    eps: f32,
+    key: impl Fn([i64; 3]) -> K,
+) -> Weld {
     const END: u32 = u32::MAX;
-    let cell = |p: Vec3| -> [i64; 3] { (p / eps).floor().to_array().map(|c| c as i64) };
     let bits = |p: Vec3| p.to_array().map(f32::to_bits);
     // Each coarse cell holds its listed positions as a list threaded through `next` (first and
     // last), in order of listing: no allocation per cell. The hasher only speeds the lookups;
-    // it cannot change the result.
-    let mut grid: HashMap<(i64, i64, i64), (u32, u32), FixedState> =
-        HashMap::with_capacity_and_hasher(positions.len() / 2, FixedState::default());
+    // it cannot change the result. Sized for a cell per position (the usual mesh, whose
+    // vertices lie further apart than the tolerance), so it never grows.
+    let mut grid: HashMap<K, (u32, u32), S> =
+        HashMap::with_capacity_and_hasher(positions.len(), S::default());
     let mut listed: Vec<Listed> = Vec::new();
     let mut alone: Vec<bool> = Vec::new();
     let mut groups = Vec::with_capacity(positions.len());
     for &p in positions {
-        let c = cell(p);
+        let c = cell(p, eps);
         let b = bits(p);
         // The two coarse cells per axis that hold fine cells c - 1 ..= c + 1.
         let lo = c.map(|c| c.saturating_sub(1).div_euclid(2));
@@ -90,7 +168,7 @@ fn weld_with(positions: &[Vec3], eps: f32) -> Weld {
         for z in [lo[2], lo[2].saturating_add(1)] {
             for y in [lo[1], lo[1].saturating_add(1)] {
                 for x in [lo[0], lo[0].saturating_add(1)] {
-                    let Some(&(head, _)) = grid.get(&(x, y, z)) else {
+                    let Some(&(head, _)) = grid.get(&key([x, y, z])) else {
                         continue;
                     };
                     let mut e = head;
@@ -139,7 +217,7 @@ fn weld_with(positions: &[Vec3], eps: f32) -> Weld {
                 next: END,
             });
             let coarse = c.map(|c| c.div_euclid(2));
-            grid.entry((coarse[0], coarse[1], coarse[2]))
+            grid.entry(key(coarse))
                 .and_modify(|(_, last)| {
                     listed[*last as usize].next = e;
                     *last = e;
@@ -328,6 +406,17 @@ mod tests {
         let (groups, count) = position_groups(&positions, diagonal);
         assert_eq!(groups, by_the_rule(&positions, diagonal));
         assert!(count < positions.len() && count > 400, "{count} groups");
+        // The cells as one u64 and as three i64s (what a mesh far wider than its tolerance
+        // gets) find the same groups.
+        let packed = weld_with(&positions, eps);
+        let wide = weld_keyed::<_, FixedState>(&positions, eps, |c| (c[0], c[1], c[2]));
+        assert_eq!((&packed.groups, &packed.alone), (&wide.groups, &wide.alone));
+        // A tolerance the u64 cannot span: the i64 cells, still the rule.
+        let mut far = positions.clone();
+        far.push(Vec3::splat(1e3));
+        far.extend_from_slice(&positions[..50]);
+        let tiny = 1e-3;
+        assert_eq!(position_groups(&far, tiny).0, by_the_rule(&far, tiny));
     }
 
     #[test]
