@@ -86,8 +86,9 @@ fn weld_with(positions: &[Vec3], eps: f32) -> Weld {
     }
     const AXIS_BITS: u32 = 21;
     // (Cells far from zero are left to the i64 keys: a position over the tolerance beyond
-    // 2^62 saturates its cell.)
-    let packable = positions.iter().all(|p| p.is_finite())
+    // 2^62 saturates its cell. No positions: no span.)
+    let packable = !positions.is_empty()
+        && positions.iter().all(|p| p.is_finite())
         && (0..3).all(|k| {
             lo[k] > i64::MIN / 4 && hi[k] < i64::MAX / 4 && hi[k] - lo[k] < (1 << AXIS_BITS) - 3
         });
@@ -417,6 +418,14 @@ mod tests {
         far.extend_from_slice(&positions[..50]);
         let tiny = 1e-3;
         assert_eq!(position_groups(&far, tiny).0, by_the_rule(&far, tiny));
+        // Non-finite positions (the i64 cells), and none at all.
+        let mut odd = positions[..40].to_vec();
+        odd.extend([Vec3::NAN, Vec3::new(0.1, f32::NAN, 0.2), Vec3::NAN]);
+        assert_eq!(
+            position_groups(&odd, diagonal).0,
+            by_the_rule(&odd, diagonal)
+        );
+        assert_eq!(position_groups(&[], diagonal), (Vec::new(), 0));
     }
 
     #[test]
