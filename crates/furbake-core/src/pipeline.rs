@@ -309,14 +309,17 @@ pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -
     // How much folds and how long the fur stays, over the whole asset (in scene units).
     let (mut area, mut inverted, mut factor) = (0.0f64, 0.0f64, 0.0f64);
     // Each surface's masks and concave shortening, computed once.
-    let masks: Vec<Option<bake::masks::Masks>> = surfaces
+    // (With the inverted fraction the concave shortening measured on them, when it did.)
+    let (masks, measured): (Vec<Option<bake::masks::Masks>>, Vec<Option<f32>>) = surfaces
         .iter()
         .zip(&prepared)
-        .map(|(s, p)| bake::baked_masks(p, length / s.scale(), params))
-        .collect::<Result<_>>()?;
+        .map(|(s, p)| bake::baked_masks_measured(p, length / s.scale(), params))
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .unzip();
     let mut stats = Vec::with_capacity(surfaces.len());
-    for ((s, p), m) in surfaces.iter().zip(&prepared).zip(&masks) {
-        let f = bake::fold_stats_with(p, m.as_ref(), length / s.scale());
+    for (((s, p), m), measured) in surfaces.iter().zip(&prepared).zip(&masks).zip(measured) {
+        let f = bake::fold_stats_measured(p, m.as_ref(), length / s.scale(), measured);
         stats.push(f);
         let a = f.area as f64 * (s.scale() as f64).powi(2);
         area += a;

@@ -173,6 +173,17 @@ pub fn baked_masks(
     length: f32,
     params: &BakeParams,
 ) -> Result<Option<masks::Masks>> {
+    Ok(baked_masks_measured(prepared, length, params)?.0)
+}
+
+/// [`baked_masks`], and the inverted fraction of the fur they bake when the concave shortening
+/// measured it (its last measure is of these factors): [`fold_stats_measured`] takes it
+/// instead of a pass over the triangles of its own.
+pub fn baked_masks_measured(
+    prepared: &PreparedMesh,
+    length: f32,
+    params: &BakeParams,
+) -> Result<(Option<masks::Masks>, Option<f32>)> {
     let source = if params.source.is_empty() {
         "input"
     } else {
@@ -196,9 +207,10 @@ pub fn baked_masks(
         }
     }
     Ok(if params.concave_shortening {
-        concave::apply(prepared, length, masks).0
+        let (masks, s) = concave::apply(prepared, length, masks);
+        (masks, Some(s.inverted_after))
     } else {
-        masks
+        (masks, None)
     })
 }
 
@@ -265,15 +277,28 @@ pub fn fold_stats_with(
     masks: Option<&masks::Masks>,
     length: f32,
 ) -> FoldStats {
+    fold_stats_measured(prepared, masks, length, None)
+}
+
+/// [`fold_stats_with`], with the inverted fraction [`baked_masks_measured`] gave with the
+/// masks, when it gave one (`None`: measured here).
+pub fn fold_stats_measured(
+    prepared: &PreparedMesh,
+    masks: Option<&masks::Masks>,
+    length: f32,
+    inverted: Option<f32>,
+) -> FoldStats {
     let factors = masks.map(|m| m.length.as_slice());
     let m = &prepared.mesh;
-    let inverted_fraction = concave::inverted_area(
-        &m.positions,
-        &prepared.directions,
-        &m.indices,
-        factors,
-        length,
-    );
+    let inverted_fraction = inverted.unwrap_or_else(|| {
+        concave::inverted_area(
+            &m.positions,
+            &prepared.directions,
+            &m.indices,
+            factors,
+            length,
+        )
+    });
     // Each triangle's (area, mean factor) in parallel, summed in triangle order.
     let (mut area, mut weighted) = (0.0f64, 0.0f64);
     crate::prepare::in_order::for_each(
@@ -653,6 +678,28 @@ mod tests {
             assert!(in_place == write::glb_bytes(&scene), "{label}");
             write::write_glb(&scene, &path).unwrap();
             assert!(in_place == std::fs::read(&path).unwrap(), "{label}");
+        }
+    }
+
+    #[test]
+    fn the_shortening_measures_the_inverted_fraction_the_fold_stats_would() {
+        // Convex (nothing shortened), concave (the torus's hole shortened), and masked.
+        let long = BakeParams {
+            length: crate::params::Length::Absolute(0.9),
+            ..BakeParams::default()
+        };
+        let mut with_cases = cases();
+        with_cases.push(("long torus", demo::torus(1.0, 0.3, 24, 12), long));
+        for (label, mesh, params) in with_cases {
+            let p = crate::prepare::prepare(mesh, params.uv, label).unwrap();
+            let length = resolve_length(params.length, &p.mesh).unwrap();
+            let (masks, inverted) = baked_masks_measured(&p, length, &params).unwrap();
+            assert!(inverted.is_some(), "{label}");
+            assert_eq!(
+                fold_stats_measured(&p, masks.as_ref(), length, inverted),
+                fold_stats_with(&p, masks.as_ref(), length),
+                "{label}"
+            );
         }
     }
 
