@@ -1,5 +1,7 @@
 //! What a user waits for: the whole `furbake bake` process (this build's binary), beside a copy
-//! of the same output file with fsync, timed in the same run, with the bake's peak RSS.
+//! of the same output file with fsync (what the bake does: it syncs its file before the
+//! rename) and one without (the page cache's speed, the floor of issue 22), timed in the same
+//! run, with the bake's peak RSS.
 //!
 //! Inputs are the core's demo sphere at ~10 k, ~100 k, ~250 k and ~1 M vertices, written as GLB
 //! first; each is baked into 8, 32 and 128 shells (250 k into 32 only: the issue-14 case).
@@ -59,6 +61,18 @@ const CASES: [Case; 4] = [
 
 /// A user-space copy (1 MiB reads and writes) and fsync: the cost of writing the bytes once.
 fn copy_synced(from: &Path, to: &Path) -> Duration {
+    copy(from, to, true)
+}
+
+/// The copy into the page cache alone (no fsync); the copy is removed at once, so its dirty
+/// pages are dropped rather than written back while the next run is timed.
+fn copy_unsynced(from: &Path, to: &Path) -> Duration {
+    let t = copy(from, to, false);
+    let _ = std::fs::remove_file(to);
+    t
+}
+
+fn copy(from: &Path, to: &Path, sync: bool) -> Duration {
     let t = Instant::now();
     let mut src = std::fs::File::open(from).unwrap();
     let mut dst = std::fs::File::create(to).unwrap();
@@ -70,7 +84,9 @@ fn copy_synced(from: &Path, to: &Path) -> Duration {
         }
         dst.write_all(&buf[..n]).unwrap();
     }
-    dst.sync_all().unwrap();
+    if sync {
+        dst.sync_all().unwrap();
+    }
     t.elapsed()
 }
 
@@ -103,14 +119,16 @@ fn main() {
     std::fs::create_dir_all(&dir).unwrap();
 
     let mut csv = String::from(
-        "input_vertices,shells,output_bytes,runs,bake_ms,copy_ms,ratio,bake_gb_s,copy_gb_s,peak_rss_bytes,rss_over_output",
+        "input_vertices,shells,output_bytes,runs,bake_ms,copy_ms,ratio,bake_gb_s,copy_gb_s,peak_rss_bytes,rss_over_output,copy_nosync_ms,ratio_nosync",
     );
     if baseline.is_some() {
-        csv.push_str(",baseline_ms,baseline_ratio,baseline_rss_bytes,baseline_rss_over_output");
+        csv.push_str(
+            ",baseline_ms,baseline_ratio,baseline_rss_bytes,baseline_rss_over_output,baseline_ratio_nosync",
+        );
     }
     csv.push('\n');
     println!(
-        "{:>9} {:>6} {:>12} {:>4} {:>9} {:>9} {:>6} {:>9} {:>8} {}",
+        "{:>9} {:>6} {:>12} {:>4} {:>9} {:>9} {:>6} {:>9} {:>8} {:>9} {:>6} {}",
         "vertices",
         "shells",
         "out bytes",
@@ -120,8 +138,10 @@ fn main() {
         "ratio",
         "bake GB/s",
         "rss/out",
+        "nosync ms",
+        "ratio",
         if baseline.is_some() {
-            "| baseline ms, ratio, rss/out"
+            "| baseline ms, ratio, rss/out, nosync ratio"
         } else {
             ""
         }
@@ -171,6 +191,7 @@ fn main() {
                 9
             });
             let (mut bake_t, mut copy_t, mut rss) = (Vec::new(), Vec::new(), Vec::new());
+            let mut plain_t = Vec::new();
             let (mut old_t, mut old_rss) = (Vec::new(), Vec::new());
             for _ in 0..runs {
                 clean();
@@ -178,8 +199,9 @@ fn main() {
                 bake_t.push(t.as_secs_f64());
                 rss.push(r);
                 copy_t.push(copy_synced(&out, &copy).as_secs_f64());
+                let _ = std::fs::remove_file(&copy);
+                plain_t.push(copy_unsynced(&out, &copy).as_secs_f64());
                 if let Some(b) = &baseline {
-                    let _ = std::fs::remove_file(&copy);
                     let (t, r) = run_timed(&mut bake_command(b, &input, &old, shells));
                     old_t.push(t.as_secs_f64());
                     old_rss.push(r);
@@ -187,9 +209,10 @@ fn main() {
             }
             clean();
             let (b, c, r) = (median(bake_t), median(copy_t), median(rss));
+            let plain = median(plain_t);
             let over = |r: u64| r as f64 / bytes as f64;
             let mut line = format!(
-                "{},{},{},{},{:.1},{:.1},{:.3},{:.3},{:.3},{},{:.3}",
+                "{},{},{},{},{:.1},{:.1},{:.3},{:.3},{:.3},{},{:.3},{:.1},{:.3}",
                 mesh.positions.len(),
                 shells,
                 bytes,
@@ -200,24 +223,33 @@ fn main() {
                 bytes as f64 / b / 1e9,
                 bytes as f64 / c / 1e9,
                 r,
-                over(r)
+                over(r),
+                plain * 1e3,
+                b / plain
             );
             let mut extra = String::new();
             if baseline.is_some() {
                 let (ob, or) = (median(old_t), median(old_rss));
                 line.push_str(&format!(
-                    ",{:.1},{:.3},{},{:.3}",
+                    ",{:.1},{:.3},{},{:.3},{:.3}",
                     ob * 1e3,
                     ob / c,
                     or,
-                    over(or)
+                    over(or),
+                    ob / plain
                 ));
-                extra = format!("| {:>9.1} {:>6.2} {:>6.2}", ob * 1e3, ob / c, over(or));
+                extra = format!(
+                    "| {:>9.1} {:>6.2} {:>6.2} {:>6.2}",
+                    ob * 1e3,
+                    ob / c,
+                    over(or),
+                    ob / plain
+                );
             }
             csv.push_str(&line);
             csv.push('\n');
             println!(
-                "{:>9} {:>6} {:>12} {:>4} {:>9.1} {:>9.1} {:>6.2} {:>9.2} {:>8.2} {extra}",
+                "{:>9} {:>6} {:>12} {:>4} {:>9.1} {:>9.1} {:>6.2} {:>9.2} {:>8.2} {:>9.1} {:>6.2} {extra}",
                 mesh.positions.len(),
                 shells,
                 bytes,
@@ -226,7 +258,9 @@ fn main() {
                 c * 1e3,
                 b / c,
                 bytes as f64 / b / 1e9,
-                over(r)
+                over(r),
+                plain * 1e3,
+                b / plain
             );
         }
         if !keep_inputs {
