@@ -39,8 +39,6 @@ pub struct Shortening {
     /// Inverted fraction of the outermost shell's area, before and after.
     pub inverted_before: f32,
     pub inverted_after: f32,
-    /// Area-weighted mean length factor over the surface that grows fur (1 = as requested).
-    pub mean_length: f32,
     /// Vertices shortened below their input factor.
     pub shortened_vertices: usize,
 }
@@ -93,8 +91,9 @@ pub fn inverted_area(
 }
 
 /// Area-weighted mean of the corner factors over the triangles that grow fur (a corner with a
-/// non-zero `input` factor), relative to the input factors.
-fn mean_length(positions: &[Vec3], indices: &[u32], factors: &[f32], input: &[f32]) -> f32 {
+/// non-zero `input` factor), relative to the input factors (1 = as requested). Apart from
+/// [`Shortening`]: the bake never reads it, and it is a pass over every triangle.
+pub fn mean_length(positions: &[Vec3], indices: &[u32], factors: &[f32], input: &[f32]) -> f32 {
     // Each triangle's (area, got, requested) in parallel, summed in triangle order.
     let (mut w, mut s) = (0.0f64, 0.0f64);
     in_order::for_each(
@@ -241,7 +240,6 @@ pub fn shorten_welded(
         } else {
             inverted_area(positions, directions, indices, Some(&factors), length)
         },
-        mean_length: mean_length(positions, indices, &factors, input),
         shortened_vertices,
         factors,
     }
@@ -377,8 +375,13 @@ mod tests {
         let s = shorten(&p.mesh.positions, &p.directions, &p.mesh.indices, 0.5, None);
         assert_eq!(s.shortened_vertices, 0);
         assert!(s.factors.iter().all(|&f| f == 1.0));
+        let ones = vec![1.0; p.mesh.vertex_count()];
         assert_eq!(
-            (s.inverted_before, s.inverted_after, s.mean_length),
+            (
+                s.inverted_before,
+                s.inverted_after,
+                mean_length(&p.mesh.positions, &p.mesh.indices, &s.factors, &ones)
+            ),
             (0.0, 0.0, 1.0)
         );
     }
@@ -391,7 +394,13 @@ mod tests {
         let s = shorten(&m.positions, &p.directions, &m.indices, 0.9, None);
         assert!(s.inverted_before > 0.05, "{s:?}");
         assert!(s.inverted_after < MAX_INVERTED_AREA, "{}", s.inverted_after);
-        assert!(s.mean_length >= 0.8, "mean {}", s.mean_length);
+        let mean = mean_length(
+            &m.positions,
+            &m.indices,
+            &s.factors,
+            &vec![1.0; m.vertex_count()],
+        );
+        assert!(mean >= 0.8, "mean {mean}");
         // The outer equator (convex) keeps the full length; the inner one is shortened.
         for (pos, &f) in m.positions.iter().zip(&s.factors) {
             let radial = (pos.x * pos.x + pos.z * pos.z).sqrt();
