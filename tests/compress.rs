@@ -198,6 +198,18 @@ fn compressed_fox_decodes_to_the_plain_bake() {
             fur_packed < ratio * fur_plain,
             "{tag}: the fur takes {fur_packed} bytes compressed, {fur_plain} plain"
         );
+        // `inspect`'s size budget counts what the fur takes in the file, compressed: every fur
+        // attribute and index list, as the JSON says.
+        for (path, bytes) in [(&plain, fur_plain), (&packed, fur_packed)] {
+            let budget: u64 = read_baked(path)
+                .unwrap()
+                .size_budget
+                .iter()
+                .filter(|(name, _)| !name.starts_with("noise"))
+                .map(|(_, b)| b)
+                .sum();
+            assert_eq!(budget as f64, bytes, "{tag}: {}", path.display());
+        }
         // Khronos' validator: nothing at all.
         assert_valid(&[&packed]);
     }
