@@ -1,5 +1,6 @@
 //! `furbake bake --budget SIZE` through the binary: the file fits, one more shell would not, a
-//! budget under one shell is refused with nothing written, and `--shells` is refused beside it.
+//! budget under one shell is refused with nothing written (naming the noise texture where it is
+//! most of the file), and `--shells` is refused beside it.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -82,4 +83,25 @@ fn budget_and_shells_together_are_refused() {
         stderr(&o)
     );
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+/// A tiny input (the 24-vertex cube) whose noise texture alone is over the budget: the refusal
+/// says so and names the flags that shrink it, and with a smaller texture the same budget fits.
+#[test]
+fn a_budget_the_noise_texture_alone_breaks_says_so_and_a_smaller_texture_fits() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/cube.obj");
+    let cube = cube.to_str().unwrap();
+    let o = furbake(dir.path(), &["bake", cube, "--budget", "150K", "-o", "a.glb"]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("its noise texture alone is") && e.contains("--noise-size"),
+        "{e}"
+    );
+    let args = ["bake", cube, "--budget", "150K", "--noise-size", "256"];
+    let o = furbake(dir.path(), &[&args[..], &["-o", "b.glb"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::metadata(dir.path().join("b.glb")).unwrap().len();
+    assert!(bytes <= 150_000, "{bytes} bytes");
 }

@@ -80,7 +80,9 @@ pub fn fit(
     let mut measured: Vec<(u32, u64)> = Vec::new();
     // The best count known to fit, its bake and what it told.
     let mut best: Option<(Baked, Vec<String>, Vec<String>)> = None;
-    let bake = |n: u32,
+    // The noise texture's bytes: the same at every shell count.
+    let mut noise_bytes = 0u64;
+    let mut bake = |n: u32,
                 measured: &mut Vec<(u32, u64)>,
                 best: &mut Option<(Baked, Vec<String>, Vec<String>)>,
                 progress: &mut dyn Progress|
@@ -92,6 +94,7 @@ pub fn fit(
         };
         let baked = prepared.bake(n, &mut trial)?;
         let bytes = write::output_bytes(output, &baked.scene)?;
+        noise_bytes = baked.scene.noise_png.len() as u64;
         measured.push((n, bytes));
         if bytes <= budget && best.as_ref().is_none_or(|b| b.0.scene.extras.shells < n) {
             *best = Some((baked, trial.warnings, trial.notes));
@@ -101,10 +104,21 @@ pub fn fit(
 
     let one = bake(1, &mut measured, &mut best, progress)?;
     if one > budget {
+        // On a small input the noise texture is most of the file: say so, and what shrinks it.
+        let noise = if 2 * noise_bytes > one {
+            format!(
+                "; its noise texture alone is {}: a smaller one (--noise-size, fewer texels per \
+                 strand; or --noise-frequency, fewer strands before the texture repeats) leaves \
+                 room for the fur",
+                byte_size::show(noise_bytes)
+            )
+        } else {
+            String::new()
+        };
         return Err(Error::Refused {
             path: output.into(),
             message: format!(
-                "--budget {} ({budget} bytes) is under the smallest output possible: 1 shell, {}, is {} ({one} bytes)",
+                "--budget {} ({budget} bytes) is under the smallest output possible: 1 shell, {}, is {} ({one} bytes){noise}",
                 byte_size::show(budget),
                 encoding(prepared.params()),
                 byte_size::show(one),
