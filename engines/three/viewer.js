@@ -7,6 +7,14 @@
 //        blend=blend|alpha-test|a2c  fins=on|off|only  lod=auto|N  preserve_length=1  test=1
 // With test=1 nothing animates by itself: window.furbakeViewer is driven by the caller
 // (tests/three_port.rs through tests/three/run.mjs).
+//
+// The first picture of ?file= (benches/three.rs) is timed with performance marks, each from the
+// navigation's start: furbake:modules (this module runs: three.js and the addons fetched and
+// compiled), furbake:gltf (GLTFLoader has the file: fetched, parsed, meshopt-decoded),
+// furbake:loaded (the fur applied, its levels of detail assembled, the view framed),
+// furbake:first-frame-submitted (the animation loop's first render() after that returned:
+// shader compiles, buffer uploads and the draw calls issued) and furbake:first-frame (that
+// frame finished: one pixel read back). state.firstFrame keeps that render's calls and triangles.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 // EXT_meshopt_compression (`furbake bake --compress`) decodes with three.js's own decoder.
@@ -17,6 +25,7 @@ import {
   applyFur, PARAMS, skyGradientProbe, useFurbakeToneMapping, directionFromAngles, VIEWER_LIGHT, technique,
 } from 'furbake-three';
 
+performance.mark('furbake:modules');
 const q = new URLSearchParams(location.search);
 const TEST = q.get('test') === '1';
 const errorBox = document.getElementById('error');
@@ -122,6 +131,7 @@ async function load(url) {
     state.fur?.dispose();
   }
   const gltf = await new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).loadAsync(url);
+  performance.mark('furbake:gltf');
   state.gltf = gltf;
   state.root = gltf.scene;
   state.base = gltf.scene.position.clone();
@@ -303,6 +313,10 @@ const loaded = file ? load(file) : Promise.resolve(null);
 loaded.then(() => {
   if (file && q.get('time')) advanceTo(Number(q.get('time')));
   if (file) placeCamera();
+  if (file) {
+    performance.mark('furbake:loaded');
+    state.firstFrame = 'pending';
+  }
   window.furbakeReady = true;
 }).catch((e) => { showError(e); window.furbakeReady = `error: ${e.message}`; });
 
@@ -322,6 +336,13 @@ if (!TEST) {
       controls.target.add(moved);
     }
     controls.update();
-    render();
+    const frame = render();
+    if (state.firstFrame === 'pending') {
+      performance.mark('furbake:first-frame-submitted');
+      const gl = renderer.getContext();
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
+      performance.mark('furbake:first-frame');
+      state.firstFrame = frame;
+    }
   });
 }
