@@ -11,8 +11,9 @@
 // cross a socket. The times are the viewer's performance marks (viewer.js) and the file's
 // resource timing, all in ms from the navigation's start; the launch is not timed.
 // Rounds: every file once per round, the order rotated by one each round. RESULT.json: per file,
-// per run, the marks, the file's fetch (start, response end, bytes) and the first frame's draw
-// calls and triangles. Exit 0 when every load drew its first frame with a clean console.
+// per run, the marks, the file's fetch (start, response end, bytes), the first frame's draw
+// calls and triangles, and a later frame's time (render() and one pixel read back, the GPU
+// queue drained first: the frame with nothing left to compile or upload). Exit 0 when every load drew its first frame with a clean console.
 import http from 'node:http';
 import fs from 'node:fs';
 import fsp from 'node:fs/promises';
@@ -104,7 +105,17 @@ async function once(opt, port, index, name) {
       for (const m of marks) at[m] = performance.getEntriesByName(m)[0]?.startTime ?? null;
       const fetch = performance.getEntriesByType('resource').find((e) => new URL(e.name).pathname === model);
       const v = window.furbakeViewer;
+      // A later frame, once the queue is drained: its render and raster alone, with nothing
+      // left to compile or upload.
+      const gl = v.renderer.getContext();
+      const pixel = new Uint8Array(4);
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+      const t0 = performance.now();
+      v.render();
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+      const steadyFrame = performance.now() - t0;
       return {
+        steadyFrame,
         ready: window.furbakeReady ?? null,
         marks: at,
         fetch: fetch ? { start: fetch.fetchStart, responseEnd: fetch.responseEnd, bytes: fetch.encodedBodySize } : null,
