@@ -40,6 +40,8 @@ pub struct Sources {
     pub lod_switch: Table,
     /// What a baked file costs to ship (`cargo bench --bench lean`).
     pub bench_lean: Table,
+    /// The time until the three.js port shows a baked file (`cargo bench --bench three`).
+    pub bench_three: Table,
     /// Bytes against FLIP per encoding (`study_encodings.csv`).
     pub encodings: Vec<encodings::Row>,
 }
@@ -62,6 +64,7 @@ impl Sources {
             bench_view: t("bench_view.csv")?,
             lod_switch: t("lod_switch.csv")?,
             bench_lean: t("bench_lean.csv")?,
+            bench_three: t("bench_three.csv")?,
             encodings: encodings::Row::from_table(&t("study_encodings.csv")?)
                 .context("study_encodings.csv")?,
         })
@@ -92,6 +95,7 @@ pub fn blocks(s: &Sources) -> anyhow::Result<BTreeMap<&'static str, String>> {
     b.insert("readme-bench-cli", bench_cli_findings(s)?);
     b.insert("readme-bench-view", bench_view_findings(s)?);
     b.insert("readme-bench-lean", bench_lean_findings(s)?);
+    b.insert("readme-bench-three", bench_three_findings(s)?);
     b.insert("encodings", encodings_text(s, false)?);
     b.insert("readme-encodings", encodings_text(s, true)?);
     Ok(b.into_iter().map(|(k, v)| (k, wrap(&v, 100))).collect())
@@ -1291,6 +1295,87 @@ fn bench_lean_findings(s: &Sources) -> anyhow::Result<String> {
     }
     text.pop();
     text += ".";
+    Ok(text)
+}
+
+fn bench_three_findings(s: &Sources) -> anyhow::Result<String> {
+    let t = &s.bench_three;
+    anyhow::ensure!(!t.rows.is_empty(), "bench_three.csv has no rows");
+    let f = |r: usize, c: &str| t.get::<f64>(r, c);
+    let name = |r: usize, c: &str| t.get::<String>(r, c);
+    let mut flags: Vec<String> = Vec::new();
+    let mut inputs: Vec<String> = Vec::new();
+    for r in 0..t.rows.len() {
+        let (i, fl) = (name(r, "input")?, name(r, "flags")?);
+        if !flags.contains(&fl) {
+            flags.push(fl);
+        }
+        if !inputs.contains(&i) {
+            inputs.push(i);
+        }
+    }
+    let row = |i: &str, fl: &str| {
+        (0..t.rows.len()).find(|&r| {
+            name(r, "input").is_ok_and(|x| x == i) && name(r, "flags").is_ok_and(|x| x == fl)
+        })
+    };
+    let mut text = String::from(
+        "The time until the three.js port shows a baked file (`cargo bench --bench three`, \
+         `docs/bench_three.csv`, 32 shells, release build): `engines/three/viewer.html?file=` in \
+         headless Chromium on SwiftShader at 800 × 600, a fresh browser and profile per load, the \
+         file served over a local socket; from the navigation's start to the end of the first \
+         frame that draws the fur (the viewer's performance marks), medians of the loads, which \
+         alternate between the files. Each cell: the file's bytes, the time, and both over the \
+         plain file's in the same run.\n\n",
+    );
+    text += &format!(
+        "| input | {} |\n|---|{}\n",
+        flags.join(" | "),
+        "---|".repeat(flags.len())
+    );
+    for i in &inputs {
+        let mut cells = Vec::new();
+        for fl in &flags {
+            cells.push(match row(i, fl) {
+                Some(r) => format!(
+                    "{:.1} MB ({:.2}×), {:.1} s ({:.2}×)",
+                    f(r, "file_bytes")? / 1e6,
+                    f(r, "bytes_over_plain")?,
+                    f(r, "first_frame_ms")? / 1e3,
+                    f(r, "time_over_plain")?
+                ),
+                None => "–".into(),
+            });
+        }
+        text += &format!("| {i} | {} |\n", cells.join(" | "));
+    }
+    // Each phase's median over the total's, over every file.
+    let rows = 0..t.rows.len();
+    let share = |c: &str| -> anyhow::Result<String> {
+        let v: Vec<f64> = rows
+            .clone()
+            .map(|r| Ok(f(r, c)? / f(r, "first_frame_ms")?))
+            .collect::<anyhow::Result<_>>()?;
+        Ok(range(v, |x| format!("{:.0}", 100.0 * x)))
+    };
+    let compressed: Vec<f64> = rows
+        .clone()
+        .filter(|&r| name(r, "flags").is_ok_and(|x| x.contains("compress")))
+        .map(|r| f(r, "time_over_plain"))
+        .collect::<anyhow::Result<_>>()?;
+    text += &format!(
+        "\nWhat the time goes to (each phase's median over the total's, over every file): \
+         rasterising a frame on SwiftShader (a later frame alone) {} %; the page, three.js and \
+         the WebGL context before the file's fetch {} %; the download over the local socket {} %; \
+         parsing and decoding {} %. The compressed files show in {}× the plain file's time: \
+         here the bytes saved are a local socket's, and the frame drawn is the same; over a \
+         network, the download of the bytes above at its bandwidth comes on top.",
+        share("steady_frame_ms")?,
+        share("page_ms")?,
+        share("download_ms")?,
+        share("decode_ms")?,
+        range(compressed, |x| format!("{x:.2}"))
+    );
     Ok(text)
 }
 
