@@ -1363,14 +1363,25 @@ fn bench_three_findings(s: &Sources) -> anyhow::Result<String> {
         .filter(|&r| name(r, "flags").is_ok_and(|x| x.contains("compress")))
         .map(|r| f(r, "time_over_plain"))
         .collect::<anyhow::Result<_>>()?;
+    let over = rows
+        .clone()
+        .map(|r| Ok(f(r, "steady_frame_ms")? > f(r, "first_frame_ms")?))
+        .collect::<anyhow::Result<Vec<bool>>>()?
+        .contains(&true);
     text += &format!(
         "\nWhat the time goes to (each phase's median over the total's, over every file): \
-         rasterising a frame on SwiftShader (a later frame alone) {} %; the page, three.js and \
-         the WebGL context before the file's fetch {} %; the download over the local socket {} %; \
-         parsing and decoding {} %. The compressed files show in {}× the plain file's time: \
-         here the bytes saved are a local socket's, and the frame drawn is the same; over a \
-         network, the download of the bytes above at its bandwidth comes on top.",
+         rasterising one frame on SwiftShader (a later frame alone, timed in the same loads) {} %{}; \
+         the page, three.js and the WebGL context before the file's fetch {} %; the download over \
+         the local socket {} %; parsing and decoding {} %. The compressed files show in {}× the \
+         plain file's time: here the bytes saved are a local socket's, and every variant draws \
+         the same triangles; over a network, the download takes the bytes above at its bandwidth \
+         instead.",
         share("steady_frame_ms")?,
+        if over {
+            " (over 100 %: the loads' noise on shared cores)"
+        } else {
+            ""
+        },
         share("page_ms")?,
         share("download_ms")?,
         share("decode_ms")?,
