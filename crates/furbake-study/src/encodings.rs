@@ -148,7 +148,7 @@ pub fn bake(sc: &Scene, shells: u32, encoding: Encoding) -> anyhow::Result<scene
         compress,
         ..sc.params.clone()
     };
-    scene::bake_mesh(&sc.mesh, &params, &sc.name)
+    scene::bake_mesh(&sc.mesh, &params)
 }
 
 /// Every scene at every count of `cfg.shells` in every encoding, from the chart's views, against

@@ -72,7 +72,7 @@ pub fn switches(
         lods: true,
         ..sc.params.clone()
     };
-    let baked = scene::bake_mesh(&sc.mesh, &params, &sc.name)?;
+    let baked = scene::bake_mesh(&sc.mesh, &params)?;
     let m = &baked.view;
     anyhow::ensure!(
         m.lods.len() > 1,

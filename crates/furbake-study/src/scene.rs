@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use furbake_core::pipeline::{self, Input};
-use furbake_core::{demo, load, mesh::Mesh, write, BakeParams, Length, NoiseKind};
+use furbake_core::{demo, load, mesh::Mesh, BakeParams, Length, NoiseKind};
 use furbake_viewer::{camera::OrbitCamera, ViewMesh, ViewSettings};
 use glam::Vec3;
 
@@ -87,7 +87,7 @@ pub fn bake_scene(scene: &Scene, shells: u32, fins: bool) -> anyhow::Result<Bake
         fins,
         ..scene.params.clone()
     };
-    bake_mesh(&scene.mesh, &params, &scene.name)
+    bake_mesh(&scene.mesh, &params)
 }
 
 /// The reference: the same bake drawn with `shells` shells through the viewer's instanced path
@@ -220,26 +220,18 @@ pub fn settings(m: &ViewMesh, camera: OrbitCamera) -> ViewSettings {
     s
 }
 
-/// Bakes `mesh` through the core's one pipeline (`pipeline::run`, as `furbake bake` does),
-/// writes the GLB with the core's writer to a temporary folder and reads it back through the
-/// core's reader, as the viewer does.
-pub fn bake_mesh(mesh: &Mesh, params: &BakeParams, name: &str) -> anyhow::Result<Baked> {
+/// Bakes `mesh` through the core's one pipeline (`pipeline::run`, as `furbake bake` does) and
+/// reads it back as its file, as the viewer does (`furbake_viewer::source::read_back`).
+pub fn bake_mesh(mesh: &Mesh, params: &BakeParams) -> anyhow::Result<Baked> {
     let t = std::time::Instant::now();
     let baked = pipeline::run(Input::Mesh(mesh.clone()), params, &mut pipeline::Silent)?;
     let bake_seconds = t.elapsed().as_secs_f64();
-    let fur_gpu_bytes = baked.scene.fur_bytes();
-    let fur_vertices = baked.scene.fur_vertex_count();
-    // A fresh folder per bake: tests bake the same scene at the same count in parallel.
-    let dir = tempfile::tempdir()?;
-    let path = dir.path().join(format!("{name}_{}.glb", params.shells));
-    write::write(&path, &baked.scene)?;
-    let file_bytes = std::fs::metadata(&path)?.len() as usize;
-    let file = furbake_core::inspect::read_baked(&path)?;
+    let (view, file_bytes) = furbake_viewer::source::read_back(&baked.scene)?;
     Ok(Baked {
-        view: furbake_viewer::mesh::from_baked(file)?,
-        file_bytes,
-        fur_gpu_bytes,
-        fur_vertices,
+        view,
+        file_bytes: file_bytes as usize,
+        fur_gpu_bytes: baked.scene.fur_bytes(),
+        fur_vertices: baked.scene.fur_vertex_count(),
         bake_seconds,
     })
 }

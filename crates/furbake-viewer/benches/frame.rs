@@ -9,7 +9,7 @@
 
 use std::time::Duration;
 
-use furbake_viewer::mesh::{synthetic_sphere, NoiseKind, SyntheticSphere};
+use furbake_core::{pipeline::Input, BakeParams, Length, NoiseKind, Shells};
 use furbake_viewer::{BlendMode, FrameMotion, FurDraw, Gpu, Offscreen, ViewSettings};
 
 fn env_u32(name: &str, default: u32) -> u32 {
@@ -47,16 +47,15 @@ fn main() {
     );
     let mut merged_by_shells = Vec::new();
     for shells in [8u32, 16, 32, 64, 128] {
-        let mesh = synthetic_sphere(&SyntheticSphere {
-            rings: 32,
-            segments: 64,
-            shells,
-            length: 0.25,
+        // The demo sphere (64 segments, 32 rings) as the core bakes it.
+        let params = BakeParams {
+            shells: Shells::Fixed(shells),
+            length: Length::Absolute(0.25),
             noise_kind: NoiseKind::Classic,
-            noise_size: 512,
-            cells: 128,
-            ..Default::default()
-        });
+            noise_size: Some(512),
+            ..BakeParams::default()
+        };
+        let mesh = furbake_viewer::source::bake(Input::Demo, &params).expect("the demo bakes");
         let mut s = ViewSettings::for_mesh(&mesh);
         s.params.gravity_force = 0.05;
         let gpu = Gpu::headless().expect("adapter found above");

@@ -1,12 +1,10 @@
 //! The viewer's input: the merged shell buffer of one baked mesh, field for field what
-//! `furbake_core::inspect::read_baked` returns, plus synthetic test meshes.
+//! `furbake_core::inspect::read_baked` returns.
 
 use std::ops::Range;
 use std::path::Path;
 
-use furbake_core::format::{
-    Attribute, FurExtras, PrimitiveIndices, Primitives, ShaderDefaults, FORMAT_VERSION,
-};
+use furbake_core::format::{Attribute, FurExtras};
 use glam::{Mat4, Vec3};
 
 use crate::error::{Result, ViewerError};
@@ -558,275 +556,31 @@ impl Lod {
     }
 }
 
-/// Parameters of [`synthetic_sphere`].
-#[derive(Debug, Clone)]
-pub struct SyntheticSphere {
-    pub radius: f32,
-    pub rings: u32,
-    pub segments: u32,
-    pub shells: u32,
-    pub length: f32,
-    pub noise_kind: NoiseKind,
-    pub noise_size: u32,
-    /// Strand cells across the texture.
-    pub cells: u32,
-    pub seed: u32,
-    pub density: f32,
-}
-
-impl Default for SyntheticSphere {
-    fn default() -> Self {
-        SyntheticSphere {
-            radius: 1.0,
-            rings: 24,
-            segments: 48,
-            shells: 16,
-            length: 0.25,
-            noise_kind: NoiseKind::Classic,
-            noise_size: 256,
-            cells: 64,
-            seed: 1,
-            density: 1.0,
-        }
-    }
-}
-
-fn hash(mut x: u32) -> u32 {
-    // lowbias32 (Chris Wellons): a cheap well-mixed integer hash for reproducible noise.
-    x ^= x >> 16;
-    x = x.wrapping_mul(0x7feb352d);
-    x ^= x >> 15;
-    x = x.wrapping_mul(0x846ca68b);
-    x ^= x >> 16;
-    x
-}
-
-fn rand01(a: u32, b: u32, seed: u32, salt: u32) -> f32 {
-    let h = hash(
-        a.wrapping_mul(73856093) ^ b.wrapping_mul(19349663) ^ seed.wrapping_mul(83492791) ^ salt,
-    );
-    (h >> 8) as f32 / (1u32 << 24) as f32
-}
-
-/// A tileable noise image in FORMAT.md's layout. `classic`: one random value per cell
-/// (nearest, so each cell is a strand). `strands`: one round strand per cell, jittered, with
-/// its own height. Test input only; real files carry the core's noise.
-pub fn synthetic_noise(kind: NoiseKind, size: u32, cells: u32, seed: u32) -> NoiseTexture {
-    let cells = cells.clamp(1, size);
-    let cell_px = size as f32 / cells as f32;
-    let mut rgba = vec![0u8; (size * size * 4) as usize];
-    for y in 0..size {
-        for x in 0..size {
-            let (fx, fy) = ((x as f32 + 0.5) / cell_px, (y as f32 + 0.5) / cell_px);
-            let (cx, cy) = (fx.floor() as u32 % cells, fy.floor() as u32 % cells);
-            let px = match kind {
-                NoiseKind::Classic => {
-                    let n = (rand01(cx, cy, seed, 1) * 255.0) as u8;
-                    [n, n, n, n]
-                }
-                NoiseKind::Strands => {
-                    // Centre jittered inside the cell, radius <= 0.45 cell so strands never
-                    // cross cell borders (keeps the texture tileable).
-                    let jx = 0.5 + (rand01(cx, cy, seed, 2) - 0.5) * 0.2;
-                    let jy = 0.5 + (rand01(cx, cy, seed, 3) - 0.5) * 0.2;
-                    let radius = 0.3 + 0.1 * rand01(cx, cy, seed, 4);
-                    let d = ((fx.fract() - jx).powi(2) + (fy.fract() - jy).powi(2)).sqrt() / radius;
-                    let h = 0.5 + 0.5 * rand01(cx, cy, seed, 5);
-                    let r = rand01(cx, cy, seed, 6);
-                    if d < 1.0 {
-                        let a = h * (1.0 - d);
-                        [
-                            (h * 255.0) as u8,
-                            (d * 255.0) as u8,
-                            (r * 255.0) as u8,
-                            (a * 255.0) as u8,
-                        ]
-                    } else {
-                        [0, 255, (r * 255.0) as u8, 0]
-                    }
-                }
-            };
-            let i = ((y * size + x) * 4) as usize;
-            rgba[i..i + 4].copy_from_slice(&px);
-        }
-    }
-    NoiseTexture { size, rgba }
-}
-
-/// A UV sphere baked the furbake way (FORMAT.md): `shells + 1` copies of the base mesh, skin
-/// indices into shell 0, fur indices shell by shell inner to outer. Lets the renderer and its
-/// tests run without the core's baker.
-pub fn synthetic_sphere(p: &SyntheticSphere) -> ViewMesh {
-    let (rings, segs) = (p.rings.max(3), p.segments.max(3));
-    let mut base_pos = Vec::new();
-    let mut base_uv = Vec::new();
-    for r in 0..=rings {
-        let v = r as f32 / rings as f32;
-        let theta = v * std::f32::consts::PI;
-        for s in 0..=segs {
-            let u = s as f32 / segs as f32;
-            let phi = u * 2.0 * std::f32::consts::PI;
-            let n = Vec3::new(
-                theta.sin() * phi.cos(),
-                theta.cos(),
-                theta.sin() * phi.sin(),
-            );
-            base_pos.push(n);
-            // UVs repeat the noise 4x around so the strands are not stretched.
-            base_uv.push([u * 4.0, v * 2.0]);
-        }
-    }
-    let row = segs + 1;
-    let mut base_idx = Vec::new();
-    for r in 0..rings {
-        for s in 0..segs {
-            let a = r * row + s;
-            let b = a + row;
-            // Counter-clockwise seen from outside.
-            base_idx.extend_from_slice(&[a, a + 1, b, a + 1, b + 1, b]);
-        }
-    }
-    let v = base_pos.len() as u32;
-    let mut m = ViewMesh {
-        positions: Vec::new(),
-        normals: Vec::new(),
-        uvs: Vec::new(),
-        layers: Vec::new(),
-        directions: Vec::new(),
-        skin_indices: base_idx.clone(),
-        extras: FurExtras {
-            format_version: FORMAT_VERSION,
-            primitives: Primitives::Pair(PrimitiveIndices { skin: 0, fur: 1 }),
-            shells: p.shells,
-            reference_shells: furbake_core::format::DEFAULT_REFERENCE_SHELLS,
-            length: p.length,
-            shell_spacing: p.length / p.shells.max(1) as f32,
-            noise_kind: p.noise_kind.name().into(),
-            noise_size: p.noise_size,
-            noise_frequency: p.cells as f32,
-            noise_density: p.density,
-            seed: p.seed,
-            base_vertex_count: v,
-            vertex_count: v * (p.shells + 1),
-            source: "synthetic:sphere".into(),
-            fins: None,
-            lods: Vec::new(),
-            fur_base_triangles: None,
-            strand_width: None,
-            fur_colour_override: false,
-            shader_defaults: ShaderDefaults {
-                density: p.density,
-                gravity_force: 0.3 * p.length,
-                movement_scale: 0.5 * p.length,
-                ..ShaderDefaults::default()
-            },
-        },
-        noise: synthetic_noise(p.noise_kind, p.noise_size, p.cells, p.seed),
-        kinds: Vec::new(),
-        density_scale: None,
-        length_scale: None,
-        joints: None,
-        weights: None,
-        skeleton: None,
-        lods: Vec::new(),
-        colour_uvs: Vec::new(),
-        vertex_colours: None,
-        parts: Vec::new(),
-        materials: Vec::new(),
-        fur_colour_override: true,
-        instances: vec![Mat4::IDENTITY],
-    };
-    let mut fur_indices = Vec::new();
-    for k in 0..=p.shells {
-        let l = k as f32 / p.shells.max(1) as f32;
-        for (i, n) in base_pos.iter().enumerate() {
-            m.positions.push((*n * p.radius + *n * p.length * l).into());
-            m.normals.push((*n).into());
-            m.directions.push((*n).into());
-            m.uvs.push(base_uv[i]);
-            m.layers.push(l);
-            m.kinds.push(0.0);
-        }
-        if k > 0 {
-            fur_indices.extend(base_idx.iter().map(|i| i + k * v));
-        }
-    }
-    m.lods = vec![Lod {
-        level: 0,
-        shells: p.shells,
-        density: p.density,
-        indices: fur_indices,
-    }];
-    m.colour_uvs = vec![[0.0; 2]; m.positions.len()];
-    m.set_single_parts();
-    m
-}
-
-impl ViewMesh {
-    /// Makes the mesh draw as a version-1 file does: one skin part (the whole skin list) and
-    /// one fur part (every level whole), both in the shader's `base_colour`, untextured.
-    pub fn set_single_parts(&mut self) {
-        let [r, g, b] = self.extras.shader_defaults.base_colour;
-        let look = |name: &str, alpha_mode| MaterialLook {
-            name: name.into(),
-            base_colour_factor: [r, g, b, 1.0],
-            base_colour_texture: None,
-            double_sided: false,
-            alpha_mode,
-        };
-        if self.instances.is_empty() {
-            self.instances.push(Mat4::IDENTITY);
-        }
-        let instances = 0..self.instances.len() as u32;
-        self.materials = vec![
-            look("skin", AlphaMode::Opaque),
-            look("fur", AlphaMode::Mask(0.02)),
-        ];
-        self.parts = vec![
-            ViewPart {
-                kind: PartKind::Skin,
-                material: 0,
-                ranges: std::iter::once(0..self.skin_indices.len()).collect(),
-                instances: instances.clone(),
-            },
-            ViewPart {
-                kind: PartKind::Fur,
-                material: 1,
-                ranges: self.lods.iter().map(|l| 0..l.indices.len()).collect(),
-                instances,
-            },
-        ];
-        self.fur_colour_override = true;
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::small_sphere;
 
+    /// What the renderer relies on in a baked file as the viewer reads it: `shells + 1` copies
+    /// of the base vertices, the skin's indices into shell 0, the fur's into the shells above,
+    /// inner shells first.
     #[test]
-    fn synthetic_sphere_follows_the_format_layout() {
-        let m = synthetic_sphere(&SyntheticSphere {
-            shells: 4,
-            ..Default::default()
-        });
+    fn a_baked_sphere_has_the_layout_the_renderer_relies_on() {
+        let m = small_sphere(NoiseKind::Classic, 4);
         m.validate().unwrap();
         let v = m.extras.base_vertex_count as usize;
         assert_eq!(m.positions.len(), 5 * v);
         assert!(m.skin_indices.iter().all(|&i| (i as usize) < v));
         assert!(m.fur_indices().iter().all(|&i| (i as usize) >= v));
-        // Inner shells first.
         let first = m.fur_indices()[0] as usize / v;
         let last = *m.fur_indices().last().unwrap() as usize / v;
-        assert!(first == 1 && last == 4);
+        assert!(first == 1 && last == 4, "shells {first} to {last}");
     }
 
     #[test]
     fn malformed_meshes_are_errors() {
-        let mut m = synthetic_sphere(&SyntheticSphere {
-            shells: 2,
-            ..Default::default()
-        });
+        let good = small_sphere(NoiseKind::Classic, 2);
+        let mut m = good.clone();
         m.lods[0].indices.push(u32::MAX);
         m.lods[0].indices.extend([0, 0]);
         assert!(m
@@ -834,10 +588,7 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("out of range"));
-        let mut m = synthetic_sphere(&SyntheticSphere {
-            shells: 2,
-            ..Default::default()
-        });
+        let mut m = good;
         m.layers.pop();
         assert!(m
             .validate()

@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use furbake_core::bake::scene::BakedScene;
 use furbake_core::format::NoiseKind;
 use furbake_core::pipeline::{self, Input};
 use furbake_core::{demo, params::UvMode, BakeParams, FurExtras, Length};
@@ -44,8 +45,7 @@ fn file_err(source: &str, message: impl std::fmt::Display) -> ViewerError {
 }
 
 /// Bakes the source (a `demo:` spec or a mesh file) with `params` through the core's one
-/// pipeline, in memory: the asset is written to a temporary GLB and read back through the
-/// core's reader, so the viewer sees exactly what a baked file holds.
+/// pipeline ([`bake`]).
 pub fn bake_source(source: &str, params: &BakeParams) -> Result<ViewMesh> {
     let input = match source {
         "demo:sphere" => Input::Demo,
@@ -65,23 +65,37 @@ pub fn bake_source(source: &str, params: &BakeParams) -> Result<ViewMesh> {
     if params.uv == UvMode::Input {
         params.uv = UvMode::InputOrBox;
     }
-    let asset = pipeline::run(input, &params, &mut pipeline::Silent)
-        .map_err(|e| file_err(source, e))?
+    bake(input, &params).map_err(|e| file_err(source, e))
+}
+
+/// Bakes `input` with `params` through the core's one pipeline and reads the result back as
+/// its file ([`read_back`]), checked ([`ViewMesh::validate`]). The viewer's re-bake, its tests
+/// and its benches draw what the baker writes, so none can drift from the format.
+pub fn bake(input: Input, params: &BakeParams) -> Result<ViewMesh> {
+    let named = match &input {
+        Input::File(p) | Input::Bytes { path: p, .. } => p.display().to_string(),
+        Input::Demo | Input::Mesh(_) => params.source.clone(),
+    };
+    let asset = pipeline::run(input, params, &mut pipeline::Silent)
+        .map_err(|e| file_err(&named, e))?
         .scene;
-    let tmp = std::env::temp_dir().join(format!(
-        "furbake-view-{}-{}.glb",
-        std::process::id(),
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_nanos())
-            .unwrap_or(0)
-    ));
-    furbake_core::write::write_glb(&asset, &tmp).map_err(|e| file_err(source, e))?;
-    let read = mesh::load_view_mesh(&tmp);
-    let _ = std::fs::remove_file(&tmp);
-    let m = read?;
-    m.validate().map_err(|e| file_err(source, e))?;
+    let (m, _) = read_back(&asset)?;
+    m.validate().map_err(|e| file_err(&named, e))?;
     Ok(m)
+}
+
+/// A baked scene as the viewer sees its file: written as a GLB by the core's writer into a
+/// fresh temporary folder (callers bake in parallel) and read back through the core's reader
+/// ([`mesh::load_view_mesh`]). Returns the mesh and the file's size in bytes.
+pub fn read_back(asset: &BakedScene) -> Result<(ViewMesh, u64)> {
+    let dir = tempfile::tempdir().map_err(|e| file_err("temporary folder", e))?;
+    let path = dir.path().join("baked.glb");
+    furbake_core::write::write_glb(asset, &path)
+        .map_err(|e| file_err(&path.display().to_string(), e))?;
+    let bytes = std::fs::metadata(&path)
+        .map_err(|e| file_err(&path.display().to_string(), e))?
+        .len();
+    Ok((mesh::load_view_mesh(&path)?, bytes))
 }
 
 /// The bake parameters a file was made with, from its extras (for re-baking).

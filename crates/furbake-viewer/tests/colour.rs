@@ -40,17 +40,7 @@ fn textured_sphere() -> ViewMesh {
         noise_size: Some(128),
         ..Default::default()
     };
-    let asset = furbake_core::pipeline::run(
-        furbake_core::pipeline::Input::Mesh(mesh),
-        &params,
-        &mut furbake_core::pipeline::Silent,
-    )
-    .unwrap()
-    .scene;
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("textured.glb");
-    furbake_core::write::write_glb(&asset, &path).unwrap();
-    furbake_viewer::source::load_source(&path).unwrap()
+    furbake_viewer::source::bake(furbake_core::pipeline::Input::Mesh(mesh), &params).unwrap()
 }
 
 /// The fur in its skin's material, as a version-2 file has it (FORMAT.md "Colour"). A

@@ -8,8 +8,6 @@ use common::*;
 use furbake_viewer::{BlendMode, FinMode, FrameMotion, FurDraw, Offscreen, ViewMesh, ViewSettings};
 
 fn bake(mesh: &furbake_core::mesh::Mesh, shells: u32) -> ViewMesh {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("fur.glb");
     let params = furbake_core::BakeParams {
         shells: furbake_core::Shells::Fixed(shells),
         fins: true,
@@ -18,9 +16,8 @@ fn bake(mesh: &furbake_core::mesh::Mesh, shells: u32) -> ViewMesh {
         source: "test".into(),
         ..Default::default()
     };
-    let asset = furbake_core::bake(mesh, &params).unwrap();
-    furbake_core::write::write_glb(&asset, &path).unwrap();
-    furbake_viewer::source::load_source(&path).unwrap()
+    let input = furbake_core::pipeline::Input::Mesh(mesh.clone());
+    furbake_viewer::source::bake(input, &params).unwrap()
 }
 
 /// Camera on +Z looking at the origin.

@@ -106,7 +106,7 @@ pub fn degenerate_cases() -> Vec<DegenerateRow> {
                 shells: furbake_core::Shells::Fixed(shells),
                 ..BakeParams::default()
             };
-            match scene::bake_mesh(&mesh, &params, "degenerate").map(|b| b.view) {
+            match scene::bake_mesh(&mesh, &params).map(|b| b.view) {
                 Err(e) => DegenerateRow {
                     case,
                     outcome: Err(format!("{e:#}")),

@@ -80,7 +80,7 @@ pub fn seam_sweep(meshes: &[(String, Mesh)], shells: u32) -> anyhow::Result<Vec<
             max_output_bytes: u64::MAX,
             ..BakeParams::default()
         };
-        let b = scene::bake_mesh(mesh, &params, name)?.view;
+        let b = scene::bake_mesh(mesh, &params)?.view;
         let v = b.extras.base_vertex_count as usize;
         let len = b.extras.length;
         // Skin vertices that share a position, up to 1e-5 of the diagonal (seams of

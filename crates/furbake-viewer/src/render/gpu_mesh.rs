@@ -477,7 +477,7 @@ fn write_chunked<T: bytemuck::Pod, C: AsRef<[T]>>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::{synthetic_sphere, SyntheticSphere};
+    use crate::mesh::NoiseKind;
     use crate::render::{BlendMode, FrameMotion, FurDraw, ViewSettings};
     use crate::Offscreen;
 
@@ -488,10 +488,7 @@ mod tests {
         let Some(gpu) = crate::testing::gpu_or_skip("chunked_upload") else {
             return;
         };
-        let mesh = synthetic_sphere(&SyntheticSphere {
-            shells: 6,
-            ..Default::default()
-        });
+        let mesh = crate::testing::small_sphere(NoiseKind::Classic, 6);
         let settings = ViewSettings::for_mesh(&mesh);
         let mut off = Offscreen::new(gpu, &mesh, 48, 48, BlendMode::Blend).unwrap();
         let mut picture = |source: Source, chunk_bytes: usize| {

@@ -257,10 +257,7 @@ mod tests {
 
     #[test]
     fn an_unskinned_mesh_has_no_skin_weights_and_a_skinned_one_renormalised_weights() {
-        let mut m = crate::mesh::synthetic_sphere(&crate::mesh::SyntheticSphere {
-            shells: 2,
-            ..Default::default()
-        });
+        let mut m = crate::testing::small_sphere(crate::mesh::NoiseKind::Classic, 2);
         let v = FurVertex::from_mesh(&m);
         assert_eq!(v.len(), m.positions.len());
         assert_eq!((v[5].position, v[5].layer), (m.positions[5], m.layers[5]));

@@ -1,29 +1,16 @@
 //! Shared helpers of the GPU tests: adapter-or-skip, image statistics, a compute runner.
 #![allow(dead_code)]
 
-use furbake_viewer::mesh::{synthetic_sphere, NoiseKind, SyntheticSphere};
 use furbake_viewer::{
     BlendMode, FrameMotion, FrameStats, FurDraw, Gpu, Offscreen, ViewMesh, ViewSettings,
 };
 
 pub use furbake_viewer::testing::gpu_or_skip;
+/// The tests' sphere, as the core bakes it (not every test file draws it).
+#[allow(unused_imports)]
+pub use furbake_viewer::testing::small_sphere as sphere;
 
 pub const SIZE: u32 = 128;
-
-/// A small furry sphere; `strands` gives long visible strands (their layers reach up to the
-/// strand height), `classic` the technique's alpha fit (visible only below layer 0.4).
-pub fn sphere(kind: NoiseKind, shells: u32) -> ViewMesh {
-    synthetic_sphere(&SyntheticSphere {
-        rings: 16,
-        segments: 32,
-        shells,
-        length: 0.3,
-        noise_kind: kind,
-        noise_size: 128,
-        cells: 32,
-        ..Default::default()
-    })
-}
 
 /// Side view from +Z (image x = world x, image y = world -y), light from the camera side.
 pub fn side_view(mesh: &ViewMesh) -> ViewSettings {
