@@ -193,7 +193,12 @@ fn a_fur_part_takes_its_material_factor_unless_the_colour_is_overridden() {
     let mut mesh = sphere(NoiseKind::Strands, 16);
     let s = side_view(&mesh);
     let still = FrameMotion::default();
-    let fur_material = mesh.parts[1].material;
+    // The bake gives the skin and its fur one material: the fur takes a copy of its own, so
+    // its factor changes the fur alone.
+    let fur_material = mesh.materials.len();
+    mesh.materials
+        .push(mesh.materials[mesh.parts[1].material].clone());
+    mesh.parts[1].material = fur_material;
     let mut off = Offscreen::new(gpu, &mesh, SIZE, SIZE, BlendMode::Blend).unwrap();
     let (bare, _) = off.render(&s, &still, FurDraw::SkinOnly).unwrap();
     let skin: std::collections::HashSet<_> = covered(&bare).into_iter().collect();
@@ -476,16 +481,7 @@ fn colour_box(dir: &std::path::Path) -> ViewMesh {
         noise_size: Some(128),
         ..Default::default()
     };
-    let asset = furbake_core::pipeline::run(
-        furbake_core::pipeline::Input::File(input),
-        &params,
-        &mut furbake_core::pipeline::Silent,
-    )
-    .unwrap()
-    .scene;
-    let path = dir.join("box.glb");
-    furbake_core::write::write_glb(&asset, &path).unwrap();
-    furbake_viewer::source::load_source(&path).unwrap()
+    furbake_viewer::source::bake(furbake_core::pipeline::Input::File(input), &params).unwrap()
 }
 
 /// Which of red, green, blue dominates a pixel, when one does by a clear margin.

@@ -23,6 +23,8 @@ fn fur_is_one_draw_call_after_the_skin() {
         .unwrap();
     let skin = mesh.skin_indices.len() as u32;
     let fur = mesh.fur_indices().len() as u32;
+    // Each draw binds its part's material (the bake gives the skin and its fur one).
+    let (skin_material, fur_material) = (mesh.parts[0].material, mesh.parts[1].material);
     assert_eq!(
         stats.draws,
         vec![
@@ -30,18 +32,18 @@ fn fur_is_one_draw_call_after_the_skin() {
                 kind: DrawKind::Skin,
                 indices: 0..skin,
                 instances: 0..1,
-                material: 0,
+                material: skin_material,
             },
             EncodedDraw {
                 kind: DrawKind::Fur,
                 indices: skin..skin + fur,
                 instances: 0..1,
-                material: 1,
+                material: fur_material,
             },
         ],
         "the skin, then all 24 shells in one draw"
     );
-    assert_eq!(mesh.fur_part_count(), 1, "a version-1 layout: one fur part");
+    assert_eq!(mesh.fur_part_count(), 1, "one material: one fur part");
     assert_eq!((stats.draw_calls_fur(), stats.draw_calls_total()), (1, 2));
     assert_eq!(stats.fur_indices(), fur);
     let (bare, bare_stats) = off
@@ -81,7 +83,7 @@ fn merged_buffer_renders_like_the_instanced_technique() {
             kind: DrawKind::FurInstanced,
             indices: 0..skin,
             instances: 0..16,
-            material: 1,
+            material: mesh.parts[1].material,
         },
         "the technique's way: the skin triangles once per shell"
     );
