@@ -33,14 +33,20 @@ fn textured_sphere() -> ViewMesh {
         width: 32,
         height: 16,
     });
+    bake_strands(furbake_core::pipeline::Input::Mesh(mesh), 0.2)
+}
+
+/// Bakes `input` as this file's fresh bakes are: 16 shells of `strands` fur `length` long, a
+/// 128-texel noise, read back as the viewer reads any file.
+fn bake_strands(input: furbake_core::pipeline::Input, length: f32) -> ViewMesh {
     let params = furbake_core::BakeParams {
         shells: furbake_core::Shells::Fixed(16),
-        length: furbake_core::Length::Absolute(0.2),
+        length: furbake_core::Length::Absolute(length),
         noise_kind: furbake_core::format::NoiseKind::Strands,
         noise_size: Some(128),
         ..Default::default()
     };
-    furbake_viewer::source::bake(furbake_core::pipeline::Input::Mesh(mesh), &params).unwrap()
+    furbake_viewer::source::bake(input, &params).unwrap()
 }
 
 /// The fur in its skin's material, as a version-2 file has it (FORMAT.md "Colour"). A
@@ -474,14 +480,7 @@ fn colour_box(dir: &std::path::Path) -> ViewMesh {
     std::fs::write(dir.join("box.bin"), &bin).unwrap();
     let input = dir.join("box.gltf");
     std::fs::write(&input, serde_json::to_vec(&doc).unwrap()).unwrap();
-    let params = furbake_core::BakeParams {
-        shells: furbake_core::Shells::Fixed(16),
-        length: furbake_core::Length::Absolute(0.15),
-        noise_kind: furbake_core::format::NoiseKind::Strands,
-        noise_size: Some(128),
-        ..Default::default()
-    };
-    furbake_viewer::source::bake(furbake_core::pipeline::Input::File(input), &params).unwrap()
+    bake_strands(furbake_core::pipeline::Input::File(input), 0.15)
 }
 
 /// Which of red, green, blue dominates a pixel, when one does by a clear margin.
