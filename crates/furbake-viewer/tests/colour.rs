@@ -33,24 +33,20 @@ fn textured_sphere() -> ViewMesh {
         width: 32,
         height: 16,
     });
+    bake_strands(furbake_core::pipeline::Input::Mesh(mesh), 0.2)
+}
+
+/// Bakes `input` as this file's fresh bakes are: 16 shells of `strands` fur `length` long, a
+/// 128-texel noise, read back as the viewer reads any file.
+fn bake_strands(input: furbake_core::pipeline::Input, length: f32) -> ViewMesh {
     let params = furbake_core::BakeParams {
         shells: furbake_core::Shells::Fixed(16),
-        length: furbake_core::Length::Absolute(0.2),
+        length: furbake_core::Length::Absolute(length),
         noise_kind: furbake_core::format::NoiseKind::Strands,
         noise_size: Some(128),
         ..Default::default()
     };
-    let asset = furbake_core::pipeline::run(
-        furbake_core::pipeline::Input::Mesh(mesh),
-        &params,
-        &mut furbake_core::pipeline::Silent,
-    )
-    .unwrap()
-    .scene;
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("textured.glb");
-    furbake_core::write::write_glb(&asset, &path).unwrap();
-    furbake_viewer::source::load_source(&path).unwrap()
+    furbake_viewer::source::bake(input, &params).unwrap()
 }
 
 /// The fur in its skin's material, as a version-2 file has it (FORMAT.md "Colour"). A
@@ -203,7 +199,12 @@ fn a_fur_part_takes_its_material_factor_unless_the_colour_is_overridden() {
     let mut mesh = sphere(NoiseKind::Strands, 16);
     let s = side_view(&mesh);
     let still = FrameMotion::default();
-    let fur_material = mesh.parts[1].material;
+    // The bake gives the skin and its fur one material: the fur takes a copy of its own, so
+    // its factor changes the fur alone.
+    let fur_material = mesh.materials.len();
+    mesh.materials
+        .push(mesh.materials[mesh.parts[1].material].clone());
+    mesh.parts[1].material = fur_material;
     let mut off = Offscreen::new(gpu, &mesh, SIZE, SIZE, BlendMode::Blend).unwrap();
     let (bare, _) = off.render(&s, &still, FurDraw::SkinOnly).unwrap();
     let skin: std::collections::HashSet<_> = covered(&bare).into_iter().collect();
@@ -479,23 +480,7 @@ fn colour_box(dir: &std::path::Path) -> ViewMesh {
     std::fs::write(dir.join("box.bin"), &bin).unwrap();
     let input = dir.join("box.gltf");
     std::fs::write(&input, serde_json::to_vec(&doc).unwrap()).unwrap();
-    let params = furbake_core::BakeParams {
-        shells: furbake_core::Shells::Fixed(16),
-        length: furbake_core::Length::Absolute(0.15),
-        noise_kind: furbake_core::format::NoiseKind::Strands,
-        noise_size: Some(128),
-        ..Default::default()
-    };
-    let asset = furbake_core::pipeline::run(
-        furbake_core::pipeline::Input::File(input),
-        &params,
-        &mut furbake_core::pipeline::Silent,
-    )
-    .unwrap()
-    .scene;
-    let path = dir.join("box.glb");
-    furbake_core::write::write_glb(&asset, &path).unwrap();
-    furbake_viewer::source::load_source(&path).unwrap()
+    bake_strands(furbake_core::pipeline::Input::File(input), 0.15)
 }
 
 /// Which of red, green, blue dominates a pixel, when one does by a clear margin.
