@@ -29,9 +29,21 @@ const VERTEX_CODEC_VERSION: i32 = 0;
 /// Shell-part elements of `size` bytes renumbered from by-shell to by-vertex; the fins (from
 /// `base * shells`) keep their places.
 fn renumber<T: Copy + Send + Sync>(src: &[T], size: usize, base: usize, shells: usize) -> Vec<T> {
-    let shell_part = base * shells * size;
     let mut out = src.to_vec();
-    out[..shell_part]
+    renumber_into(src, &mut out, size, base, shells);
+    out
+}
+
+/// [`renumber`] into `dst` (as long as `src`): no copy of its own, for the big vertex streams.
+fn renumber_into<T: Copy + Send + Sync>(
+    src: &[T],
+    dst: &mut [T],
+    size: usize,
+    base: usize,
+    shells: usize,
+) {
+    let shell_part = base * shells * size;
+    dst[..shell_part]
         .par_chunks_mut(shells * size)
         .enumerate()
         .for_each(|(v, dst)| {
@@ -40,7 +52,7 @@ fn renumber<T: Copy + Send + Sync>(src: &[T], size: usize, base: usize, shells: 
                 d.copy_from_slice(&src[from..from + size]);
             }
         });
-    out
+    dst[shell_part..].copy_from_slice(&src[shell_part..]);
 }
 
 fn encode_vertices(data: &[u8], stride: usize) -> Result<Vec<u8>, String> {
@@ -91,12 +103,13 @@ pub fn compress(asset: &BakedAsset) -> Result<BakedAsset, String> {
     // The vertex attributes, renumbered, then encoded (one stream each, in parallel).
     for (&(_, range), format) in layout.attributes.iter().zip(&layout.formats) {
         let src = &bin[range.offset..range.offset + range.len];
-        out[range.offset..range.offset + range.len].copy_from_slice(&renumber(
+        renumber_into(
             src,
+            &mut out[range.offset..range.offset + range.len],
             format.stride,
             base,
             shells,
-        ));
+        );
     }
     // A quantized bake's float positions, filtered; the data holds what the filter decodes to.
     let mut filters = vec![None; layout.attributes.len()];
