@@ -615,7 +615,10 @@ fn quantized_output_validates_and_shrinks_the_vertex_bytes() {
     assert_eq!(a.attribute_names, b.attribute_names);
     assert_eq!(a.layers.len(), b.layers.len());
     for (x, y) in a.layers.iter().zip(&b.layers) {
-        assert!((x - y).abs() <= 0.5 / 65535.0 + 1e-7, "layer {x} quantised to {y}");
+        assert!(
+            (x - y).abs() <= 0.5 / 65535.0 + 1e-7,
+            "layer {x} quantised to {y}"
+        );
     }
     for (p, r) in a.positions.iter().zip(&b.positions) {
         let err = (0..3).map(|i| (p[i] - r[i]).abs()).fold(0.0, f32::max);

@@ -92,7 +92,10 @@ fn a_budget_the_noise_texture_alone_breaks_says_so_and_a_smaller_texture_fits() 
     let dir = tempfile::tempdir().unwrap();
     let cube = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/cube.obj");
     let cube = cube.to_str().unwrap();
-    let o = furbake(dir.path(), &["bake", cube, "--budget", "150K", "-o", "a.glb"]);
+    let o = furbake(
+        dir.path(),
+        &["bake", cube, "--budget", "150K", "-o", "a.glb"],
+    );
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(

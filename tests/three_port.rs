@@ -1197,7 +1197,8 @@ fn three_port_reads_a_later_format_with_a_note() {
     println!(
         "format_version {LATER} vs {}: RMSE {:.4} / {:.4}",
         furbake_core::FORMAT_VERSION,
-        same.pixel, same.block
+        same.pixel,
+        same.block
     );
     assert!(
         same.pixel < 1e-3,

@@ -83,9 +83,9 @@ pub fn fit(
     // The noise texture's bytes: the same at every shell count.
     let mut noise_bytes = 0u64;
     let mut bake = |n: u32,
-                measured: &mut Vec<(u32, u64)>,
-                best: &mut Option<(Baked, Vec<String>, Vec<String>)>,
-                progress: &mut dyn Progress|
+                    measured: &mut Vec<(u32, u64)>,
+                    best: &mut Option<(Baked, Vec<String>, Vec<String>)>,
+                    progress: &mut dyn Progress|
      -> Result<u64> {
         let mut trial = Trial {
             outer: progress,

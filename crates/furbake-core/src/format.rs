@@ -743,7 +743,9 @@ mod tests {
             fur_colour_override: false,
         };
         let json = x.to_extras_json();
-        assert!(json.starts_with(&format!("{{\"furbake\":{{\"format_version\":{FORMAT_VERSION},")));
+        assert!(json.starts_with(&format!(
+            "{{\"furbake\":{{\"format_version\":{FORMAT_VERSION},"
+        )));
         assert_eq!(FurExtras::from_extras_json(&json).unwrap(), Some(x.clone()));
         assert_eq!(x.noise(), Some(NoiseKind::Strands));
         assert_eq!(FurExtras::from_extras_json("{\"other\":1}").unwrap(), None);

@@ -176,7 +176,10 @@ mod tests {
             let q = unorm16_weights(w);
             assert_eq!(q.iter().map(|&x| x as u32).sum::<u32>(), 65535, "{w:?}");
             for i in 0..4 {
-                assert!((q[i] as f32 / 65535.0 - w[i]).abs() <= 2.0 / 65535.0, "{w:?} {q:?}");
+                assert!(
+                    (q[i] as f32 / 65535.0 - w[i]).abs() <= 2.0 / 65535.0,
+                    "{w:?} {q:?}"
+                );
             }
         }
         assert_eq!(unorm16_weights([0.0; 4]), [0; 4]);

@@ -234,7 +234,10 @@ fn shell_layers(f: &BakedFile, s: &Shape) -> Vec<String> {
         let (l, t1) = (f.layers[i], f.texcoord1[i]);
         let expected = ((i - s.base) / s.v + 1) as f32 / s.n as f32;
         let (layer_ok, copy_ok) = if f.quantized {
-            ((l - expected).abs() <= step, (t1[0] - expected).abs() <= step)
+            (
+                (l - expected).abs() <= step,
+                (t1[0] - expected).abs() <= step,
+            )
         } else {
             (l == expected, t1[0] == l)
         };

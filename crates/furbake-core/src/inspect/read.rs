@@ -257,10 +257,10 @@ pub fn read_fur_directions(
 ) -> std::result::Result<Option<(Vec<[f32; 3]>, bool)>, String> {
     let semantic = Attribute::Fur.semantic();
     match primitive.get(&semantic).map(|a| a.dimensions()) {
-        Some(gltf::accessor::Dimensions::Vec4) => Ok(read_float_attr::<4>(
-            primitive, semantic, buffers,
-        )?
-        .map(|(f, q)| (f.into_iter().map(|[x, y, z, _]| [x, y, z]).collect(), q))),
+        Some(gltf::accessor::Dimensions::Vec4) => {
+            Ok(read_float_attr::<4>(primitive, semantic, buffers)?
+                .map(|(f, q)| (f.into_iter().map(|[x, y, z, _]| [x, y, z]).collect(), q)))
+        }
         _ => read_float_attr::<3>(primitive, semantic, buffers),
     }
 }

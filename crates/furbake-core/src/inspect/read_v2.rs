@@ -436,17 +436,18 @@ pub fn read(
                     let no_fur = || bad(format!("{label} has no _FUR"));
                     // Version 2's _FUR is VEC4, its w a copy of the layer; version 3's is the
                     // direction alone, the layer in TEXCOORD_1.x only.
-                    let mut directions: Vec<[f32; 3]> =
-                        if file_extras.format_version == FUR_VEC4_FORMAT_VERSION {
-                            let (fur, _) = floats!(4, Attribute::Fur.semantic()).ok_or_else(no_fur)?;
-                            m.layers.extend(fur.iter().map(|f| f[3]));
-                            fur.iter().map(|f| [f[0], f[1], f[2]]).collect()
-                        } else {
-                            m.layers.extend(t1.iter().map(|t| t[0]));
-                            let (fur, qf) = floats!(3, Attribute::Fur.semantic()).ok_or_else(no_fur)?;
-                            quantized |= qf;
-                            fur
-                        };
+                    let mut directions: Vec<[f32; 3]> = if file_extras.format_version
+                        == FUR_VEC4_FORMAT_VERSION
+                    {
+                        let (fur, _) = floats!(4, Attribute::Fur.semantic()).ok_or_else(no_fur)?;
+                        m.layers.extend(fur.iter().map(|f| f[3]));
+                        fur.iter().map(|f| [f[0], f[1], f[2]]).collect()
+                    } else {
+                        m.layers.extend(t1.iter().map(|t| t[0]));
+                        let (fur, qf) = floats!(3, Attribute::Fur.semantic()).ok_or_else(no_fur)?;
+                        quantized |= qf;
+                        fur
+                    };
                     append(&mut m.texcoord1, t1);
                     let (mut factors, _) = floats!(2, Attribute::FurFactors.semantic())
                         .ok_or_else(|| bad(format!("{label} has no TEXCOORD_2")))?;
