@@ -113,10 +113,7 @@ fn main() {
     let runs_override: Option<usize> = std::env::var("FURBAKE_BENCH_RUNS")
         .ok()
         .and_then(|s| s.parse().ok());
-    let dir = std::env::var_os("FURBAKE_BENCH_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-cli"));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = support::bench_dir("bench-cli");
 
     let mut csv = String::from(
         "input_vertices,shells,output_bytes,runs,bake_ms,copy_ms,ratio,bake_gb_s,copy_gb_s,peak_rss_bytes,rss_over_output,copy_nosync_ms,ratio_nosync",

@@ -18,17 +18,7 @@ use std::process::Command;
 use furbake_core::demo;
 
 mod support;
-use support::{median, run_timed, write_glb};
-
-const SHELLS: u32 = 32;
-
-/// The flag sets compared, plain first (the baseline of every ratio).
-const FLAGS: [(&str, &[&str]); 4] = [
-    ("plain", &[]),
-    ("quantize", &["--quantize"]),
-    ("compress", &["--compress"]),
-    ("quantize+compress", &["--quantize", "--compress"]),
-];
+use support::{median, run_timed, write_glb, FLAGS, SHELLS};
 
 /// The bytes a user ships for `input`: the file, or every file of a `.gltf`'s folder.
 fn input_bytes(input: &Path) -> u64 {
@@ -57,14 +47,8 @@ fn bake(exe: &Path, input: &Path, output: &Path, flags: &[&str], json: bool) -> 
 fn main() {
     let exe = PathBuf::from(env!("CARGO_BIN_EXE_furbake"));
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let runs: usize = std::env::var("FURBAKE_BENCH_RUNS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(3);
-    let dir = std::env::var_os("FURBAKE_BENCH_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("target/bench-lean"));
-    std::fs::create_dir_all(&dir).unwrap();
+    let runs = support::runs(3);
+    let dir = support::bench_dir("bench-lean");
 
     let mut inputs: Vec<(String, PathBuf)> = Vec::new();
     for name in [

@@ -33,17 +33,7 @@ use furbake_core::demo;
 // run_timed is the other benches'.
 #[allow(dead_code)]
 mod support;
-use support::{median, write_glb};
-
-const SHELLS: u32 = 32;
-
-/// The flag sets compared, plain first (the baseline of every ratio).
-const FLAGS: [(&str, &[&str]); 4] = [
-    ("plain", &[]),
-    ("quantize", &["--quantize"]),
-    ("compress", &["--compress"]),
-    ("quantize+compress", &["--quantize", "--compress"]),
-];
+use support::{median, write_glb, FLAGS, SHELLS};
 
 /// The phases of a load, in order (the module comment says where each starts and ends).
 const PHASES: [&str; 6] = ["page", "download", "decode", "fur", "submit", "finish"];
@@ -86,14 +76,8 @@ fn phases(run: &serde_json::Value) -> ([f64; 6], f64) {
 fn main() {
     let exe = PathBuf::from(env!("CARGO_BIN_EXE_furbake"));
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let runs: usize = std::env::var("FURBAKE_BENCH_RUNS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(3);
-    let dir = std::env::var_os("FURBAKE_BENCH_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("target/bench-three"));
-    std::fs::create_dir_all(&dir).unwrap();
+    let runs = support::runs(3);
+    let dir = support::bench_dir("bench-three");
     for p in [
         "engines/three/node_modules/three/build/three.module.js",
         "tests/three/node_modules/puppeteer-core/package.json",

@@ -14,13 +14,13 @@
 // per run, the marks, the file's fetch (start, response end, bytes), the first frame's draw
 // calls and triangles, and a later frame's time (render() and one pixel read back, the GPU
 // queue drained first: the frame with nothing left to compile or upload). Exit 0 when every load drew its first frame with a clean console.
-import http from 'node:http';
 import fs from 'node:fs';
 import fsp from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
 import { createRequire } from 'node:module';
 import { fileURLToPath, pathToFileURL } from 'node:url';
+import { serve } from '../tests/three/serve.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '..');
@@ -44,37 +44,6 @@ function parseArgs(argv) {
   }
   if (!o.plan || !o.out) throw new Error('usage: three_first_picture.mjs PLAN.json --out RESULT.json');
   return o;
-}
-
-const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.glb': 'model/gltf-binary' };
-
-// Serves engines/three (the page, furbake.js, its node_modules) and the plan's files only.
-function serve(models) {
-  const server = http.createServer((req, res) => {
-    const url = new URL(req.url, 'http://127.0.0.1');
-    let file = null;
-    const m = url.pathname.match(/^\/models\/(\d+)\.glb$/);
-    if (m) file = models[Number(m[1])];
-    else {
-      const p = path.resolve(engine, '.' + decodeURIComponent(url.pathname));
-      if (p.startsWith(engine + path.sep)) file = p;
-    }
-    if (!file || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
-      res.writeHead(404, { 'content-type': 'text/plain' });
-      res.end('not found');
-      return;
-    }
-    res.writeHead(200, {
-      'content-type': TYPES[path.extname(file)] || 'application/octet-stream',
-      'content-length': fs.statSync(file).size,
-      'cache-control': 'no-store',
-    });
-    fs.createReadStream(file).pipe(res);
-  });
-  return new Promise((resolve, reject) => {
-    server.once('error', reject);
-    server.listen(0, '127.0.0.1', () => resolve(server));
-  });
 }
 
 async function once(opt, port, index, name) {

@@ -38,14 +38,8 @@ fn view_command(exe: &Path, file: &Path, png: &Path) -> Command {
 fn main() {
     let exe = PathBuf::from(env!("CARGO_BIN_EXE_furbake"));
     let baseline = std::env::var_os("FURBAKE_BENCH_BASELINE").map(PathBuf::from);
-    let runs: usize = std::env::var("FURBAKE_BENCH_RUNS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(3);
-    let dir = std::env::var_os("FURBAKE_BENCH_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-view"));
-    std::fs::create_dir_all(&dir).unwrap();
+    let runs = support::runs(3);
+    let dir = support::bench_dir("bench-view");
     let mut csv =
         String::from("input_vertices,shells,file_bytes,runs,view_ms,peak_rss_bytes,rss_over_file");
     if baseline.is_some() {

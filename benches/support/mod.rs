@@ -1,6 +1,7 @@
-//! What the CLI benches share: their input GLB, and a child process's wall time and peak RSS.
+//! What the CLI benches share: their settings, their input GLB, and a child process's wall time
+//! and peak RSS.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -74,3 +75,40 @@ pub fn median<T: PartialOrd + Copy>(mut v: Vec<T>) -> T {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     v[v.len() / 2]
 }
+
+/// `FURBAKE_BENCH_RUNS`: how many times each case runs, `default` unless set (cli.rs picks
+/// per case).
+#[allow(dead_code)]
+pub fn runs(default: usize) -> usize {
+    std::env::var("FURBAKE_BENCH_RUNS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
+/// `FURBAKE_BENCH_DIR`, or `target/<name>` in the repository, created.
+pub fn bench_dir(name: &str) -> PathBuf {
+    let dir = std::env::var_os("FURBAKE_BENCH_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("target")
+                .join(name)
+        });
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The shell count the lean and three.js benches bake at.
+#[allow(dead_code)]
+pub const SHELLS: u32 = 32;
+
+/// The flag sets the lean and three.js benches compare, plain first (the baseline of every
+/// ratio).
+#[allow(dead_code)]
+pub const FLAGS: [(&str, &[&str]); 4] = [
+    ("plain", &[]),
+    ("quantize", &["--quantize"]),
+    ("compress", &["--compress"]),
+    ("quantize+compress", &["--quantize", "--compress"]),
+];

@@ -10,13 +10,13 @@
 // function body; `v` is window.furbakeViewer; its return value is kept), renders and writes
 // DIR/<name>.png. DIR/result.json holds per shot: the script's value, the draw calls of the
 // frame, gl.getError() after it, and every console message and page error. Exit 0 when all ran.
-import http from 'node:http';
 import fs from 'node:fs';
 import fsp from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import puppeteer from 'puppeteer-core';
+import { serve } from './serve.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const engine = path.resolve(here, '..', '..', 'engines', 'three');
@@ -34,33 +34,6 @@ function parseArgs(argv) {
   }
   if (!o.plan || !o.out) throw new Error('usage: run.mjs PLAN.json --out DIR');
   return o;
-}
-
-const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.glb': 'model/gltf-binary', '.css': 'text/css' };
-
-// Serves engines/three (the page, furbake.js, its node_modules) and the plan's models only.
-function serve(models) {
-  const server = http.createServer((req, res) => {
-    const url = new URL(req.url, 'http://127.0.0.1');
-    let file = null;
-    const m = url.pathname.match(/^\/models\/(\d+)\.glb$/);
-    if (m) file = models[Number(m[1])];
-    else {
-      const p = path.resolve(engine, '.' + decodeURIComponent(url.pathname));
-      if (p.startsWith(engine + path.sep)) file = p;
-    }
-    if (!file || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
-      res.writeHead(404, { 'content-type': 'text/plain' });
-      res.end('not found');
-      return;
-    }
-    res.writeHead(200, { 'content-type': TYPES[path.extname(file)] || 'application/octet-stream', 'cache-control': 'no-store' });
-    fs.createReadStream(file).pipe(res);
-  });
-  return new Promise((resolve, reject) => {
-    server.once('error', reject);
-    server.listen(0, '127.0.0.1', () => resolve(server));
-  });
 }
 
 async function main() {

@@ -1222,18 +1222,11 @@ fn bench_rows(t: &Table) -> anyhow::Result<Vec<Bench>> {
         .collect()
 }
 
-/// The whole `furbake bake` process against a synced copy of its output (benches/cli.rs).
-/// The lean-files bench: a table of output over input and bytes per fur vertex per flag set, and
-/// the medians over the shared assets (every input but the generated sphere).
-fn bench_lean_findings(s: &Sources) -> anyhow::Result<String> {
-    let t = &s.bench_lean;
-    anyhow::ensure!(!t.rows.is_empty(), "bench_lean.csv has no rows");
-    let f = |r: usize, c: &str| t.get::<f64>(r, c);
-    let name = |r: usize, c: &str| t.get::<String>(r, c);
-    let mut flags: Vec<String> = Vec::new();
-    let mut inputs: Vec<String> = Vec::new();
+/// A bench table's inputs and flag sets (columns `input` and `flags`), each once, in order.
+fn inputs_and_flags(t: &Table) -> anyhow::Result<(Vec<String>, Vec<String>)> {
+    let (mut inputs, mut flags): (Vec<String>, Vec<String>) = (Vec::new(), Vec::new());
     for r in 0..t.rows.len() {
-        let (i, fl) = (name(r, "input")?, name(r, "flags")?);
+        let (i, fl) = (t.get::<String>(r, "input")?, t.get::<String>(r, "flags")?);
         if !flags.contains(&fl) {
             flags.push(fl);
         }
@@ -1241,11 +1234,25 @@ fn bench_lean_findings(s: &Sources) -> anyhow::Result<String> {
             inputs.push(i);
         }
     }
-    let row = |i: &str, fl: &str| {
-        (0..t.rows.len()).find(|&r| {
-            name(r, "input").is_ok_and(|x| x == i) && name(r, "flags").is_ok_and(|x| x == fl)
-        })
-    };
+    Ok((inputs, flags))
+}
+
+/// The row of a bench table for `input` baked with `flags`.
+fn row_of(t: &Table, input: &str, flags: &str) -> Option<usize> {
+    (0..t.rows.len()).find(|&r| {
+        t.get::<String>(r, "input").is_ok_and(|x| x == input)
+            && t.get::<String>(r, "flags").is_ok_and(|x| x == flags)
+    })
+}
+
+/// The lean-files bench: a table of output over input and bytes per fur vertex per flag set, and
+/// the medians over the shared assets (every input but the generated sphere).
+fn bench_lean_findings(s: &Sources) -> anyhow::Result<String> {
+    let t = &s.bench_lean;
+    anyhow::ensure!(!t.rows.is_empty(), "bench_lean.csv has no rows");
+    let f = |r: usize, c: &str| t.get::<f64>(r, c);
+    let (inputs, flags) = inputs_and_flags(t)?;
+    let row = |i: &str, fl: &str| row_of(t, i, fl);
     let mut text = String::from(
         "What a baked file costs to ship (`cargo bench --bench lean`, `docs/bench_lean.csv`, 32 \
          shells, release build): the output over the input's bytes, and the bytes the bake adds per \
@@ -1302,23 +1309,8 @@ fn bench_three_findings(s: &Sources) -> anyhow::Result<String> {
     let t = &s.bench_three;
     anyhow::ensure!(!t.rows.is_empty(), "bench_three.csv has no rows");
     let f = |r: usize, c: &str| t.get::<f64>(r, c);
-    let name = |r: usize, c: &str| t.get::<String>(r, c);
-    let mut flags: Vec<String> = Vec::new();
-    let mut inputs: Vec<String> = Vec::new();
-    for r in 0..t.rows.len() {
-        let (i, fl) = (name(r, "input")?, name(r, "flags")?);
-        if !flags.contains(&fl) {
-            flags.push(fl);
-        }
-        if !inputs.contains(&i) {
-            inputs.push(i);
-        }
-    }
-    let row = |i: &str, fl: &str| {
-        (0..t.rows.len()).find(|&r| {
-            name(r, "input").is_ok_and(|x| x == i) && name(r, "flags").is_ok_and(|x| x == fl)
-        })
-    };
+    let (inputs, flags) = inputs_and_flags(t)?;
+    let row = |i: &str, fl: &str| row_of(t, i, fl);
     let mut text = String::from(
         "The time until the three.js port shows a baked file (`cargo bench --bench three`, \
          `docs/bench_three.csv`, 32 shells, release build): `engines/three/viewer.html?file=` in \
@@ -1360,7 +1352,10 @@ fn bench_three_findings(s: &Sources) -> anyhow::Result<String> {
     };
     let compressed: Vec<f64> = rows
         .clone()
-        .filter(|&r| name(r, "flags").is_ok_and(|x| x.contains("compress")))
+        .filter(|&r| {
+            t.get::<String>(r, "flags")
+                .is_ok_and(|x| x.contains("compress"))
+        })
         .map(|r| f(r, "time_over_plain"))
         .collect::<anyhow::Result<_>>()?;
     let over = rows
