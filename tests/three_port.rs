@@ -1888,3 +1888,53 @@ fn three_port_draws_a_compressed_bake_as_the_plain_one() {
         &p.image("level0"),
     );
 }
+
+/// The interactive page on a narrow (800 px) page: the panel starts closed and the model sits in
+/// the page's centre; opened, the panel covers the right edge and the model moves to the centre
+/// of the part it leaves free; closed again, it moves back.
+#[test]
+fn three_port_panel_starts_closed_on_a_narrow_page_and_frames_the_model_beside_it() {
+    let Some(tools) = tools() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let _keep = KeepOnDrop("panel", dir.to_path_buf());
+    let model = dir.join("demo.glb");
+    furbake_ok(&["bake", "--quiet", "-o", model.to_str().unwrap()]);
+    const SCRIPT: &str = "await new Promise((r) => setTimeout(r, 500));
+        const g = v.state.gui;
+        const x = () => {
+          v.placeCamera();
+          v.camera.updateMatrixWorld();
+          const c = v.state.frame.centre.clone().project(v.camera);
+          return (c.x + 1) / 2 * window.innerWidth;
+        };
+        const closed = { closed: g._closed, x: x() };
+        g.open();
+        const panel = g.domElement.getBoundingClientRect();
+        const open = { x: x(), panelLeft: panel.left };
+        g.close();
+        return { width: window.innerWidth, closed, open, again: x() };";
+    let port = run_port(
+        &tools,
+        &model,
+        &[shot("panel", &[("test", "0")], SCRIPT)],
+        dir,
+    );
+    let v = &port.shot("panel")["value"];
+    println!("panel: {v}");
+    let f = |x: &serde_json::Value| x.as_f64().unwrap();
+    let width = f(&v["width"]);
+    assert!(width < 1000.0, "the page is not narrow: {v}");
+    assert_eq!(v["closed"]["closed"], true, "the panel starts open: {v}");
+    assert!((f(&v["closed"]["x"]) - width / 2.0).abs() < 2.0, "{v}");
+    let free = f(&v["open"]["panelLeft"]);
+    assert!(
+        free < width - 100.0,
+        "the open panel is not on the page: {v}"
+    );
+    assert!(
+        (f(&v["open"]["x"]) - free / 2.0).abs() < 2.0,
+        "the model is not centred beside the open panel: {v}"
+    );
+    assert!((f(&v["again"]) - width / 2.0).abs() < 2.0, "{v}");
+}

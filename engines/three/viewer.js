@@ -78,10 +78,25 @@ if (q.get('camera')) {
   Object.assign(state.camera, { azimuth: az, elevation: el, distance: d ?? null });
 }
 
+// Below this page width the panel starts closed: open, it would cover a third of the page.
+const NARROW_PAGE_PX = 1000;
+
 function resize() {
   const [w, h] = fixedSize || [window.innerWidth, window.innerHeight];
   renderer.setSize(w, h, !fixedSize);
   camera.aspect = w / h;
+  frameBesidePanel();
+}
+
+// The open panel sits over the page's right edge: the view is shifted by half its width so the
+// model is framed in the part of the page the panel leaves free (the picture keeps its size and
+// field of view; only its centre moves).
+function frameBesidePanel() {
+  const [w, h] = fixedSize || [window.innerWidth, window.innerHeight];
+  // What the panel covers: from its left edge to the page's right (it keeps a margin there).
+  const panel = state.gui && !state.gui._closed ? w - state.gui.domElement.getBoundingClientRect().left : 0;
+  if (panel > 0 && panel < w) camera.setViewOffset(w, h, panel / 2, 0, w, h);
+  else camera.clearViewOffset();
   camera.updateProjectionMatrix();
 }
 window.addEventListener('resize', resize);
@@ -157,6 +172,7 @@ async function load(url) {
   state.time = 0;
   placeCamera();
   if (!TEST) buildGui();
+  frameBesidePanel();
   return describe();
 }
 
@@ -210,6 +226,8 @@ function buildGui() {
   state.gui?.destroy();
   const gui = new GUI({ title: 'furbake' });
   state.gui = gui;
+  if (window.innerWidth < NARROW_PAGE_PX) gui.close();
+  gui.onOpenClose((changed) => { if (changed === gui) frameBesidePanel(); });
   const m0 = state.fur.materials[0];
   const params = gui.addFolder('shader_defaults');
   const values = {};
