@@ -1938,3 +1938,60 @@ fn three_port_panel_starts_closed_on_a_narrow_page_and_frames_the_model_beside_i
     );
     assert!((f(&v["again"]) - width / 2.0).abs() < 2.0, "{v}");
 }
+
+/// A skin texture shifted half a repeat by `KHR_texture_transform` (left half red, right half
+/// blue, shown blue on the left): the port's fur is, pixel by pixel, of the half under it.
+/// TEXCOORD_3 holds the skin's UV with the transform already applied (FORMAT.md), so the port
+/// must not apply the texture's transform again: applied twice, the shift is a whole repeat and
+/// the fur shows the halves swapped.
+#[test]
+fn three_port_fur_over_a_transformed_texture_is_the_colour_under_it() {
+    let Some(tools) = tools() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let _keep = KeepOnDrop("transformed_texture", dir.to_path_buf());
+    let input = common::scene::write_surface(dir, common::scene::Surface::TransformedQuad);
+    let model = dir.join("quad_fur.glb");
+    furbake_ok(&[
+        "bake",
+        input.to_str().unwrap(),
+        "--quiet",
+        "-o",
+        model.to_str().unwrap(),
+    ]);
+    let q = [("camera", "0,0"), ("size", "256x256")];
+    let port = run_port(
+        &tools,
+        &model,
+        &[shot("fur", &q, ""), shot("skin", &q, SKIN_ONLY)],
+        dir,
+    );
+    let (fur, skin) = (port.image("fur"), port.image("skin"));
+    let rgb = |p: &image::Rgba<u8>| [p[0] as i32, p[1] as i32, p[2] as i32];
+    let coloured = |c: [i32; 3]| (c[0] - c[2]).abs() > 40;
+    let (mut over, mut same, mut left, mut blue_left) = (0usize, 0usize, 0usize, 0usize);
+    for (x, y, f) in fur.enumerate_pixels() {
+        let (f, s) = (rgb(f), rgb(skin.get_pixel(x, y)));
+        if !coloured(s) || !coloured(f) || f == s {
+            continue;
+        }
+        over += 1;
+        if (f[2] > f[0]) == (s[2] > s[0]) {
+            same += 1;
+        }
+        if x < fur.width() / 2 {
+            left += 1;
+            blue_left += (s[2] > s[0]) as usize;
+        }
+    }
+    println!("transformed texture: {same} of {over} fur px of the half under them; bare left half blue: {blue_left} of {left}");
+    assert!(over > 2000, "{over} fur px over the quad");
+    assert!(
+        blue_left * 10 > left * 9,
+        "the bare quad is not transformed"
+    );
+    assert!(
+        same * 100 > over * 97,
+        "the fur is not the colour under it: {same} of {over} px"
+    );
+}

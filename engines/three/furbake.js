@@ -860,7 +860,7 @@ function skinPrimitivesOf(furMesh, entry, parser) {
 /**
  * Where a version-2 fur primitive's colour comes from (FORMAT.md v2 "Colour"): its skin
  * material's base colour factor and texture, the texture read at the fur's TEXCOORD_3
- * (three's `uv3`) through the skin texture's own sampler and transform. `skin` is the skin
+ * (three's `uv3`, already transformed) through the skin texture's own sampler. `skin` is the skin
  * primitive's material as loaded.
  */
 function furColourFrom(skinMaterial, furMesh) {
@@ -873,6 +873,15 @@ function furColourFrom(skinMaterial, furMesh) {
   }
   const t = map.clone();
   t.channel = 3;
+  // TEXCOORD_3 holds the skin's UV with its KHR_texture_transform already applied (FORMAT.md
+  // "Colour"); three's loader put that transform on the texture: applied again, it would shift
+  // the colour (gltfpack writes one for every quantised UV).
+  t.offset.set(0, 0);
+  t.repeat.set(1, 1);
+  t.rotation = 0;
+  t.center.set(0, 0);
+  t.matrixAutoUpdate = true;
+  t.updateMatrix();
   return { colour, map: t };
 }
 
