@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 
+mod common;
+
 /// Blender runs one check at a time: each one uses every core for Cycles.
 static BLENDER: Mutex<()> = Mutex::new(());
 
@@ -252,7 +254,8 @@ fn imports_on_every_hash_seed() {
 /// `--quantize` (KHR_mesh_quantization; the factors as normalized shorts), `--fur-colour`
 /// (every fur material takes the override instead of its skin's colour) and a `.gltf` output
 /// with its `.bin`, noise and images beside it: on the demo sphere and, where present, the
-/// Fox (quantized), alien.glb (recoloured) and speeder/ (as .gltf).
+/// Fox (quantized), alien.glb (recoloured) and speeder/ (as .gltf); and a quad whose texture
+/// has a `KHR_texture_transform`, which the fur must not apply again at TEXCOORD_3.
 #[test]
 fn quantized_recoloured_and_gltf_bakes_import() {
     let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
@@ -270,6 +273,10 @@ fn quantized_recoloured_and_gltf_bakes_import() {
         bake(flags, &out);
         args.push(out.display().to_string());
     }
+    let quad = common::scene::write_surface(&dir, common::scene::Surface::TransformedQuad);
+    let quad_fur = dir.join("transformed_quad_fur.glb");
+    bake(&[quad.to_str().unwrap()], &quad_fur);
+    args.push(format!("{}={}", quad_fur.display(), quad.display()));
     for input in shared_assets_or_skip() {
         let file = input.file_name().unwrap().to_str().unwrap();
         let (name, flags) = match file {

@@ -125,6 +125,11 @@ def colour_problem(fur_material, extras, skin):
             if [n.image for n in images] != [texture.image] or uvs != [fmt.UV_SKIN_COLOUR]:
                 return "base colour from %s at %s, the skin's is %s at %s" % (
                     [n.image.name for n in images], uvs, texture.image.name, fmt.UV_SKIN_COLOUR)
+            # TEXCOORD_3 holds the skin's UV with its KHR_texture_transform applied: a
+            # transform between it and the texture would apply it twice.
+            mappings = [n for n in scene.upstream(socket.links[0].from_node) if n.bl_idname == "ShaderNodeMapping"]
+            if mappings:
+                return "the skin texture's transform applied again to TEXCOORD_3, which has it"
             return None
     if socket.is_linked:
         return "a texture where the colour is constant %s" % (want,)

@@ -278,9 +278,10 @@ def build_fur_material(material, info, mesh, skin_material):
                           interpolation=skin_texture.interpolation, extension=skin_texture.extension)
         skin_uv = b.node("ShaderNodeUVMap", uv_map=fmt.UV_SKIN_COLOUR if v2 else fmt.UV_MAIN)
         vector = skin_uv.outputs["UV"]
-        transform = _texture_transform(skin_texture)
+        # Version 1 reads the input's own UVs: the skin's KHR_texture_transform is copied.
+        # TEXCOORD_3 (version 2 on) has it applied already (FORMAT.md "Colour").
+        transform = None if v2 else _texture_transform(skin_texture)
         if transform is not None:
-            # The skin's KHR_texture_transform, copied.
             mapping = b.node("ShaderNodeMapping", vector_type=transform.vector_type)
             for key in ("Location", "Rotation", "Scale"):
                 mapping.inputs[key].default_value = transform.inputs[key].default_value

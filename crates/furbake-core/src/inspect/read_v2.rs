@@ -221,7 +221,6 @@ fn transform_normals(t: Mat4, v: &mut [[f32; 3]]) {
     }
 }
 
-/// The texCoord set a material's base colour texture reads, if it has one.
 /// Where a skin samples its base colour texture: its set and `KHR_texture_transform`.
 fn colour_set(p: &gltf::Primitive) -> Option<crate::load::gltf::texture::Sampling> {
     p.material()
