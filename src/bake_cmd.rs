@@ -221,7 +221,7 @@ fn flip_json(shells: u32, fins: bool) -> serde_json::Value {
         flip_chart::Place::Above(_) => "above the chart's most shells (the most's figure)",
     };
     serde_json::json!({
-        "scene": flip_chart::SCENE, "fins": fins, "source": "docs/study_chart.csv",
+        "scene": flip_chart::SCENE, "fins": fins, "source": flip_chart::SOURCE,
         flip_chart::VIEWS[0]: front.value, flip_chart::VIEWS[1]: grazing.value,
         "charted": charted, "default_shells": default,
         "at_default": { flip_chart::VIEWS[0]: front_d.value, flip_chart::VIEWS[1]: grazing_d.value },

@@ -167,6 +167,30 @@ fn nothing_cites_the_shared_docs_folder() {
     assert!(hits.is_empty(), "these files cite {needle}: {hits:?}");
 }
 
+/// `--budget`'s calibration, compiled into the core (`bake/flip_chart.csv`), is the committed
+/// chart's: a study run that moves the chart fails here until the copy is rewritten
+/// (`FURBAKE_UPDATE_QUOTED=1`, with the quoted figures).
+#[test]
+fn the_cores_flip_calibration_is_the_committed_chart() {
+    use furbake_core::bake::flip_chart;
+    let chart = std::fs::read_to_string(repo().join(flip_chart::SOURCE)).unwrap();
+    let fresh = flip_chart::calibration_csv(&flip_chart::parse(&chart).unwrap());
+    let copy = repo().join("crates/furbake-core/src/bake/flip_chart.csv");
+    if std::env::var("FURBAKE_UPDATE_QUOTED").as_deref() == Ok("1") && fresh != flip_chart::CHART {
+        std::fs::write(&copy, &fresh).unwrap();
+        return;
+    }
+    assert_eq!(
+        flip_chart::CHART,
+        fresh,
+        "{} differs from {}'s calibration rows (rewrite it with FURBAKE_UPDATE_QUOTED=1 cargo \
+         test -p furbake-study --test docs)",
+        copy.display(),
+        flip_chart::SOURCE
+    );
+    assert!(flip_chart::rows().len() >= 2 * 2 * 4);
+}
+
 /// The chart's file sizes are what the current baker writes for the sphere scene: a change to
 /// the bake that the committed study does not reflect fails here (re-run `furbake study`).
 #[test]

@@ -10,6 +10,7 @@
 //! it; it depends on no other furbake crate.
 
 pub mod constants;
+pub mod gpu;
 pub mod noise;
 pub mod params;
 pub mod ports;

@@ -406,7 +406,10 @@ mod tests {
     fn wgsl_mirrors_have_the_wgsl_sizes() {
         use bevy::render::render_resource::ShaderType;
         // fur_functions.wgsl FurParams: 80 bytes; fur.wgsl FurUniform: 80 + 5 rows of 16.
-        assert_eq!(material::FurParamsUniform::min_size().get(), 80);
+        assert_eq!(
+            std::mem::size_of::<furbake_technique::gpu::FurParamsGpu>(),
+            80
+        );
         assert_eq!(FurUniform::min_size().get(), 160);
     }
 }

@@ -16,6 +16,7 @@ use bevy::shader::{Shader, ShaderRef};
 use furbake_core::format::Attribute;
 use furbake_core::{FurExtras, ShaderDefaults};
 use furbake_technique::constants::fin_mode;
+use furbake_technique::gpu::{FurParamsGpu, FUR_PARAMS_ROWS};
 
 use crate::attributes::{mapping, Mapping};
 
@@ -45,51 +46,12 @@ pub fn functions_module_source() -> String {
     format!("#define_import_path furbake::fur_functions\n{library}")
 }
 
-/// Byte-for-byte mirror of the WGSL `FurParams` (fur_functions.wgsl), from the format's
-/// `shader_defaults`.
-#[derive(Debug, Clone, Copy, PartialEq, ShaderType, Reflect)]
-pub struct FurParamsUniform {
-    pub movement_flip: Vec3,
-    pub density: f32,
-    pub shadow_colour: Vec3,
-    pub gravity_force: f32,
-    pub base_colour: Vec3,
-    pub movement_scale: f32,
-    pub sss_distortion: f32,
-    pub sss_intensity: f32,
-    pub shadow_range: f32,
-    pub specular_strength: f32,
-    pub specular_shift: f32,
-    pub roughness: f32,
-    pub _pad0: f32,
-    pub _pad1: f32,
-}
-
-impl From<&ShaderDefaults> for FurParamsUniform {
-    fn from(d: &ShaderDefaults) -> Self {
-        FurParamsUniform {
-            movement_flip: Vec3::from(d.movement_flip),
-            density: d.density,
-            shadow_colour: Vec3::from(d.shadow_colour),
-            gravity_force: d.gravity_force,
-            base_colour: Vec3::from(d.base_colour),
-            movement_scale: d.movement_scale,
-            sss_distortion: d.sss_distortion,
-            sss_intensity: d.sss_intensity,
-            shadow_range: d.shadow_range,
-            specular_strength: d.specular_strength,
-            specular_shift: d.specular_shift,
-            roughness: d.roughness,
-            _pad0: 0.0,
-            _pad1: 0.0,
-        }
-    }
-}
-
 /// Mirror of the WGSL `FurUniform` (fur.wgsl): one per fur entity.
 #[derive(Debug, Clone, Copy, PartialEq, ShaderType, Reflect)]
 pub struct FurUniform {
-    pub params: FurParamsUniform,
+    /// The WGSL `FurParams`, as the technique's one mirror lays it out
+    /// (`furbake_technique::gpu::FurParamsGpu::rows`: the same bytes as `vec4` rows).
+    pub params: [Vec4; FUR_PARAMS_ROWS],
     /// The skin material's base colour factor (linear); the fur's colour is this times the
     /// skin's base colour texture at TEXCOORD_3 (FORMAT.md "Colour").
     pub colour_factor: Vec4,
@@ -116,7 +78,7 @@ impl FurUniform {
     /// Still fur with the file's parameters.
     pub fn new(extras: &FurExtras, params: &ShaderDefaults, fur_length: f32) -> Self {
         FurUniform {
-            params: params.into(),
+            params: FurParamsGpu::from(params).rows().map(Vec4::from_array),
             colour_factor: Vec4::ONE,
             velocity: Vec3::ZERO,
             fur_length,

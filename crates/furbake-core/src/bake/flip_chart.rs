@@ -1,12 +1,16 @@
 //! The study's calibration of error against shell count, for `--budget` to say what its choice
-//! costs. The one source is the study's own chart, `docs/study_chart.csv`, included as text
-//! (core cannot depend on the study crate) and read here by its column names.
+//! costs. The one source is the study's own chart, `docs/study_chart.csv`; this crate carries
+//! its calibration rows as `flip_chart.csv` beside this file ([`calibration_csv`] of the chart,
+//! so the crate builds on its own), and the study's `tests/docs.rs` fails when the two differ
+//! (`FURBAKE_UPDATE_QUOTED=1` rewrites the copy, as it does the quoted figures).
 //!
 //! The figure quoted is the sphere's: its reference is the ray-marched volume (the Fox's is
 //! its own 1024-shell render, so it measures convergence, not error against the truth).
 
-/// The study's chart, as committed.
-const CHART: &str = include_str!("../../../../docs/study_chart.csv");
+/// The chart's calibration rows, as committed ([`calibration_csv`] of `docs/study_chart.csv`).
+pub const CHART: &str = include_str!("flip_chart.csv");
+/// Where [`CHART`]'s rows come from.
+pub const SOURCE: &str = "docs/study_chart.csv";
 
 /// The scene whose rows calibrate the figure.
 pub const SCENE: &str = "sphere";
@@ -60,7 +64,20 @@ pub fn parse(csv: &str) -> Result<Vec<Row>, String> {
 
 /// The committed chart's rows.
 pub fn rows() -> Vec<Row> {
-    parse(CHART).expect("docs/study_chart.csv parses (tested)")
+    parse(CHART).expect("flip_chart.csv parses (tested)")
+}
+
+/// The rows of a chart this module reads (the calibration scene's [`VIEWS`]), as a CSV of the
+/// columns [`parse`] needs: what `flip_chart.csv` holds of the study's chart.
+pub fn calibration_csv(rows: &[Row]) -> String {
+    let mut out = String::from("scene,view,fins,shells,flip\n");
+    for r in rows
+        .iter()
+        .filter(|r| r.scene == SCENE && VIEWS.contains(&r.view.as_str()))
+    {
+        out += &format!("{},{},{},{},{}\n", r.scene, r.view, r.fins, r.shells, r.flip);
+    }
+    out
 }
 
 /// The chart's FLIP at one shell count.
@@ -153,7 +170,7 @@ pub fn describe(shells: u32, fins: bool) -> String {
         )
     };
     format!(
-        "the study's {SCENE} at {shells} shell{}{qualifier}: FLIP {} {} ({} {}){at} (docs/study_chart.csv, {} fins)",
+        "the study's {SCENE} at {shells} shell{}{qualifier}: FLIP {} {} ({} {}){at} ({SOURCE}, {} fins)",
         if shells == 1 { "" } else { "s" },
         sig(front.value),
         VIEWS[0],
@@ -176,15 +193,14 @@ fn sig(v: f64) -> String {
 mod tests {
     use super::*;
 
-    /// The chart as the study wrote it, read from the file (not the copy compiled in).
-    fn on_disk() -> Vec<Row> {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/study_chart.csv");
-        parse(&std::fs::read_to_string(path).unwrap()).unwrap()
+    /// The calibration rows compiled in.
+    fn committed() -> Vec<Row> {
+        parse(CHART).unwrap()
     }
 
     #[test]
     fn the_lookup_gives_the_charts_rows_at_charted_counts() {
-        let disk = on_disk();
+        let disk = committed();
         let mut checked = 0;
         for r in disk.iter().filter(|r| r.scene == SCENE) {
             let f = flips(r.shells, r.fins);
@@ -206,7 +222,7 @@ mod tests {
 
     #[test]
     fn between_counts_the_lookup_interpolates_in_log2() {
-        let rows = on_disk();
+        let rows = committed();
         let at = |n| flip_in(&rows, SCENE, "front", false, n).unwrap();
         // 8 and 16 are charted; 12 lies log2(12) - 3 = 0.585 of the way between them.
         let (f8, f16, f12) = (at(8).value, at(16).value, at(12).value);

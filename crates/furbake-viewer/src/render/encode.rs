@@ -175,7 +175,7 @@ impl Renderer {
         frame.shells = mesh.lods.get(lod).map_or(mesh.shells, |l| l.shells).max(1) as f32;
         gpu.queue
             .write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&frame));
-        let mut p = FurParamsGpu::from(params);
+        let mut p = FurParamsGpu::from(&params.0);
         p.density *= mesh.lods.get(lod).map_or(1.0, |l| l.density_factor);
         gpu.queue
             .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&p));

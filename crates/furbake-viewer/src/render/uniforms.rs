@@ -4,8 +4,6 @@
 //! `Material` (group 1). Each is a byte-for-byte mirror of its WGSL struct; the tests compare
 //! every field's offset with the offsets naga gives the WGSL (not only the total size).
 
-use crate::params::FurParams;
-
 /// Mirror of the WGSL `Frame` struct (fur.wgsl).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -33,47 +31,8 @@ pub struct FrameUniform {
     pub _pad1: f32,
 }
 
-/// Mirror of the WGSL `FurParams` struct (fur_functions.wgsl): the file's
-/// `shader_defaults`, ordered so every vec3 is followed by an f32 (no hidden padding).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct FurParamsGpu {
-    pub movement_flip: [f32; 3],
-    pub density: f32,
-    pub shadow_colour: [f32; 3],
-    pub gravity_force: f32,
-    pub base_colour: [f32; 3],
-    pub movement_scale: f32,
-    pub sss_distortion: f32,
-    pub sss_intensity: f32,
-    pub shadow_range: f32,
-    pub specular_strength: f32,
-    pub specular_shift: f32,
-    pub roughness: f32,
-    pub _pad0: f32,
-    pub _pad1: f32,
-}
-
-impl From<&FurParams> for FurParamsGpu {
-    fn from(p: &FurParams) -> Self {
-        FurParamsGpu {
-            movement_flip: p.movement_flip,
-            density: p.density,
-            shadow_colour: p.shadow_colour,
-            gravity_force: p.gravity_force,
-            base_colour: p.base_colour,
-            movement_scale: p.movement_scale,
-            sss_distortion: p.sss_distortion,
-            sss_intensity: p.sss_intensity,
-            shadow_range: p.shadow_range,
-            specular_strength: p.specular_strength,
-            specular_shift: p.specular_shift,
-            roughness: p.roughness,
-            _pad0: 0.0,
-            _pad1: 0.0,
-        }
-    }
-}
+/// The WGSL `FurParams` mirror is the technique's, one for every renderer.
+pub use furbake_technique::gpu::FurParamsGpu;
 
 /// Mirror of the WGSL `Material` struct (fur.wgsl, group 1): one part's material.
 #[repr(C)]
@@ -228,33 +187,5 @@ mod tests {
         let i = InstanceGpu::new(glam::Mat4::IDENTITY);
         assert_eq!(i.model, i.normal);
         assert_eq!(i.model, glam::Mat4::IDENTITY.to_cols_array_2d());
-    }
-
-    #[test]
-    fn every_parameter_reaches_its_gpu_field() {
-        // Distinct values per parameter, so a swapped pair of fields shows.
-        let mut p = FurParams::default();
-        for (i, row) in furbake_technique::params::PARAMS.iter().enumerate() {
-            let (name, x) = (row.name, i as f32 + 1.0);
-            let text = if row.ty.is_vec3() {
-                format!("{x},{},{}", x + 0.25, x + 0.5)
-            } else {
-                format!("{x}")
-            };
-            p.set_str(name, &text).unwrap();
-        }
-        let g = FurParamsGpu::from(&p);
-        assert_eq!(g.density, p.density);
-        assert_eq!(g.gravity_force, p.gravity_force);
-        assert_eq!(g.movement_scale, p.movement_scale);
-        assert_eq!(g.movement_flip, p.movement_flip);
-        assert_eq!(g.sss_distortion, p.sss_distortion);
-        assert_eq!(g.sss_intensity, p.sss_intensity);
-        assert_eq!(g.shadow_colour, p.shadow_colour);
-        assert_eq!(g.shadow_range, p.shadow_range);
-        assert_eq!(g.base_colour, p.base_colour);
-        assert_eq!(g.specular_strength, p.specular_strength);
-        assert_eq!(g.specular_shift, p.specular_shift);
-        assert_eq!(g.roughness, p.roughness);
     }
 }
