@@ -1,13 +1,13 @@
 //! `furbake decompress`: a `--compress` file (or any meshopt-compressed glTF) as the plain GLB
 //! it encodes, for readers without a meshopt decoder (Blender's glTF importer). The core's
-//! `load::plain::decompress` does the work; the fur keeps its by-vertex numbering, which its
+//! `load` does the work; the fur keeps its by-vertex numbering, which its
 //! record states.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{bail, Context};
-use furbake_core::load::plain::decompress::decompress;
+use furbake_core::load::decompress;
 
 #[derive(clap::Args)]
 #[command(after_help = "Example:\n  furbake decompress fox_fur.glb -o fox_fur_plain.glb")]

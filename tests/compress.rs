@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::*;
-use furbake_core::bake::compress::triangles_from_smallest_corner;
+use furbake_core::bake::triangles_from_smallest_corner;
 use furbake_core::format::VertexOrder;
 use furbake_core::inspect::{read_baked, BakedFile};
 
@@ -126,7 +126,7 @@ fn fur_bytes(path: &Path) -> f64 {
 }
 
 fn json_of(path: &Path) -> serde_json::Value {
-    furbake_core::load::carry::json_of(&std::fs::read(path).unwrap()).unwrap()
+    furbake_core::load::json_of(&std::fs::read(path).unwrap()).unwrap()
 }
 
 /// The Fox (skinned) at 8 shells with LODs and fins, float and quantized, GLB and `.gltf`.

@@ -25,7 +25,7 @@ fn decompress_writes_the_plain_file_a_compressed_bake_encodes() {
     furbake_ok(&["decompress", &compressed, "-o", &plain]);
 
     let bytes = std::fs::read(&plain).unwrap();
-    let json = furbake_core::load::carry::json_of(&bytes).unwrap();
+    let json = furbake_core::load::json_of(&bytes).unwrap();
     assert!(!json.to_string().contains("meshopt"), "{json}");
     assert_eq!(json["buffers"].as_array().unwrap().len(), 1);
     let (c, p) = (

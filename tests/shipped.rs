@@ -53,7 +53,7 @@ fn gltfpack(input: &Path, dir: &Path, tag: &str, flags: &[&str]) -> PathBuf {
 }
 
 fn json_of(path: &Path) -> Value {
-    furbake_core::load::carry::json_of(&std::fs::read(path).unwrap()).unwrap()
+    furbake_core::load::json_of(&std::fs::read(path).unwrap()).unwrap()
 }
 
 fn list<'a>(json: &'a Value, key: &str) -> &'a [Value] {

@@ -60,7 +60,7 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
         &furbake_core::load::LoadOptions::default(),
     );
     // The same file through `furbake decompress` (and the Bevy plugin's loader).
-    let _ = furbake_core::load::plain::decompress::decompress(
+    let _ = furbake_core::load::decompress(
         &bytes,
         Path::new("fuzz.glb"),
         None,

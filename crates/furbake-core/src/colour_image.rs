@@ -161,7 +161,7 @@ fn decode_ktx2(bytes: &[u8]) -> Result<(u32, u32, Vec<u8>), String> {
 
 /// An uncompressed `R8G8B8A8_SRGB` KTX2 (one level, no supercompression) for tests: the
 /// container path without a Basis encoder.
-#[doc(hidden)]
+#[cfg(test)]
 pub fn ktx2_rgba8_for_tests(width: u32, height: u32, rgba8: &[u8], format: u32) -> Vec<u8> {
     assert_eq!(rgba8.len(), (width * height * 4) as usize);
     // Header (80 bytes) + index (sgd fields 0) + one level index entry (24) = 104; DFD after.
@@ -188,6 +188,7 @@ pub fn ktx2_rgba8_for_tests(width: u32, height: u32, rgba8: &[u8], format: u32) 
 }
 
 /// The Khronos basic data format descriptor of 8-bit RGBA (KDF 1.3, 5.6).
+#[cfg(test)]
 fn basic_dfd_rgba8(srgb: bool) -> Vec<u8> {
     let mut block = Vec::new();
     let block_size: u32 = 24 + 16 * 4;

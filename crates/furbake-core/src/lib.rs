@@ -11,7 +11,7 @@
 pub mod bake;
 pub mod budget;
 pub mod byte_size;
-pub mod colour_image;
+pub(crate) mod colour_image;
 pub mod demo;
 pub mod error;
 pub mod format;
@@ -23,7 +23,7 @@ pub mod params;
 pub mod pipeline;
 pub mod prepare;
 pub mod rig;
-pub mod segments;
+pub(crate) mod segments;
 pub mod write;
 
 /// The technique's CPU reference, from its own crate (the bake uses its alpha fit, slab

@@ -255,7 +255,7 @@ pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -
     for s in surfaces.iter_mut() {
         let scale = s.scale();
         let local_tile = tile.map(|t| move |_: f32| t / scale);
-        let p = prepare::prepare_with(
+        let p = prepare::prepare(
             std::mem::take(&mut s.mesh),
             params.uv,
             local_tile.as_ref().map(|t| t as &dyn Fn(f32) -> f32),
@@ -381,7 +381,7 @@ impl Prepared {
         // Fur longer than a concave radius folds the shells: say where and how much.
         for (((s, p), m), f) in surfaces.iter().zip(prepared).zip(masks).zip(stats) {
             if let Some(w) =
-                bake::fold_warning_with(p, m.as_ref(), f, length / s.scale(), shells, params)
+                bake::fold_warning(p, m.as_ref(), f, length / s.scale(), shells, params)
             {
                 let w = if surfaces.len() > 1 {
                     format!("{}: {w}", s.label)
@@ -418,7 +418,7 @@ impl Prepared {
                 warnings.push(w);
                 continue;
             }
-            let asset = bake::bake_prepared_with(
+            let asset = bake::bake_prepared(
                 p,
                 m.clone(),
                 length / s.scale(),

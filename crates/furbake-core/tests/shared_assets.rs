@@ -6,10 +6,10 @@
 use std::path::{Path, PathBuf};
 
 use furbake_core::{
-    bake::concave,
+    bake::MAX_INVERTED_AREA,
     load,
     pipeline::{run, Input, Silent},
-    prepare::fur_uv,
+    prepare::{spread_of, Spread, SpreadPart},
     BakeParams,
 };
 
@@ -38,8 +38,8 @@ fn asset(name: &str) -> Option<PathBuf> {
 
 struct Figures {
     /// The spread of the input's own UVs over every surface (`None`: it has none).
-    input_spread: Option<fur_uv::Spread>,
-    fur_spread: fur_uv::Spread,
+    input_spread: Option<Spread>,
+    fur_spread: Spread,
     fur_primitives: usize,
     inverted_full_length: f32,
     inverted_shortened: f32,
@@ -61,7 +61,7 @@ fn figures(path: &Path) -> Figures {
             .map(|s| (s.mesh.clone(), s.scale()))
             .collect()
     };
-    let parts: Option<Vec<fur_uv::SpreadPart>> = surfaces
+    let parts: Option<Vec<SpreadPart>> = surfaces
         .iter()
         .map(|(m, scale)| {
             Some((
@@ -72,7 +72,7 @@ fn figures(path: &Path) -> Figures {
             ))
         })
         .collect();
-    let input_spread = parts.map(|p| fur_uv::spread_of(&p));
+    let input_spread = parts.map(|p| spread_of(&p));
     let params = BakeParams {
         noise_kind: furbake_core::NoiseKind::Strands,
         ..BakeParams::default()
@@ -158,7 +158,7 @@ fn shared_assets_get_even_strands_and_fur_that_does_not_fold() {
         assert!(f.fur_spread.cv <= 0.25, "{name}: spread {:?}", f.fur_spread);
         assert_eq!(f.fur_spread.degenerate_area, 0.0, "{name}");
         assert!(
-            f.inverted_shortened < concave::MAX_INVERTED_AREA,
+            f.inverted_shortened < MAX_INVERTED_AREA,
             "{name}: {} inverted",
             f.inverted_shortened
         );

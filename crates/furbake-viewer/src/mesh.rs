@@ -11,7 +11,7 @@ use crate::error::{Result, ViewerError};
 use crate::skeleton::Skeleton;
 
 pub use furbake_core::format::NoiseKind;
-pub use furbake_core::inspect::read::{AlphaMode, ColourImage, MaterialLook, PartKind};
+pub use furbake_core::inspect::{AlphaMode, ColourImage, MaterialLook, PartKind};
 pub use furbake_core::noise::NoiseTexture;
 
 /// One baked mesh as the renderer consumes it. All vertex arrays have the same length.

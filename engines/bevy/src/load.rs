@@ -16,11 +16,10 @@ use bevy::tasks::ConditionalSendFuture;
 use furbake_core::format::{
     Attribute, FurPrimitive as FurRecord, Primitives, EXT_MESH_GPU_INSTANCING,
 };
-use furbake_core::inspect::node_instances;
-use furbake_core::inspect::read::{
-    index_list, mesh_extras, read_float_attr, read_fur_directions, read_joints,
+use furbake_core::inspect::{
+    index_list, mesh_extras, node_instances, read_float_attr, read_fur_directions, read_joints,
 };
-use furbake_core::load::buffers::Buffers;
+use furbake_core::load::Buffers;
 use furbake_core::FurExtras;
 use gltf as gltf_types;
 

@@ -2,7 +2,7 @@
 //! that Bevy's glTF crate refuses but the plugin can read.
 //!
 //! - `EXT_meshopt_compression` / `KHR_meshopt_compression` (`furbake bake --compress`): decoded
-//!   by the core (`furbake_core::load::plain::decompress`) into the plain GLB it encodes. The
+//!   by the core (`furbake_core::load`) into the plain GLB it encodes. The
 //!   fur keeps its by-vertex numbering; the plugin needs no order (the shader reads each
 //!   vertex's layer from `TEXCOORD_1.x`, the index list draws the shells inner to outer, LODs are not
 //!   switched and the fins are in the index list).
@@ -19,8 +19,8 @@ use bevy::asset::{AssetLoader, LoadContext};
 use bevy::gltf::{Gltf, GltfLoader, GltfLoaderSettings};
 use bevy::prelude::*;
 use furbake_core::format::{glb_container, GLB_MAX_BYTES, KHR_MESH_QUANTIZATION};
-use furbake_core::load::carry::json_of;
-use furbake_core::load::plain::decompress::{decompress, is_compressed};
+use furbake_core::load::json_of;
+use furbake_core::load::{decompress, is_compressed};
 use std::borrow::Cow;
 
 /// Bevy's glTF loader behind the plugin's decoding (see the module).

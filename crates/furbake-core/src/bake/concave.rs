@@ -20,7 +20,9 @@ use rayon::prelude::*;
 
 use super::curvature::{fold_report_raw, triangle_flip, FoldReport};
 use super::masks::Masks;
-use crate::prepare::{in_order, weld, PreparedMesh};
+#[cfg(test)]
+use crate::prepare::weld;
+use crate::prepare::{in_order, PreparedMesh};
 
 /// The bound: at most this fraction of the outermost shell's area inverted by default.
 pub const MAX_INVERTED_AREA: f32 = 0.005;
@@ -93,6 +95,7 @@ pub fn inverted_area(
 /// Area-weighted mean of the corner factors over the triangles that grow fur (a corner with a
 /// non-zero `input` factor), relative to the input factors (1 = as requested). Apart from
 /// [`Shortening`]: the bake never reads it, and it is a pass over every triangle.
+#[cfg(test)]
 pub fn mean_length(positions: &[Vec3], indices: &[u32], factors: &[f32], input: &[f32]) -> f32 {
     // Each triangle's (area, got, requested) in parallel, summed in triangle order.
     let (mut w, mut s) = (0.0f64, 0.0f64);
@@ -127,7 +130,9 @@ pub fn mean_length(positions: &[Vec3], indices: &[u32], factors: &[f32], input: 
     }
 }
 
-/// Per-vertex length factors that keep the shells of fur `length` long from folding.
+/// Per-vertex length factors that keep the shells of fur `length` long from folding (the
+/// tests' form of [`apply`]).
+#[cfg(test)]
 /// `input`: the length mask's factors, when there is one (the result never exceeds them).
 pub fn shorten(
     positions: &[Vec3],
@@ -277,7 +282,7 @@ pub fn apply(
 }
 
 /// The fold report of the fur as it will be baked: directions scaled by the length factors.
-pub fn fold_report_with(
+pub fn fold_report_of_baked(
     prepared: &PreparedMesh,
     factors: Option<&[f32]>,
     length: f32,
@@ -366,12 +371,12 @@ mod tests {
     use crate::{demo, params::UvMode, prepare};
 
     fn torus() -> prepare::PreparedMesh {
-        prepare::prepare(demo::torus(1.0, 0.3, 96, 32), UvMode::Input, "t").unwrap()
+        prepare::prepare(demo::torus(1.0, 0.3, 96, 32), UvMode::Input, None, "t").unwrap()
     }
 
     #[test]
     fn a_convex_sphere_keeps_its_full_length() {
-        let p = prepare::prepare(demo::sphere(1.0, 32, 16), UvMode::Input, "s").unwrap();
+        let p = prepare::prepare(demo::sphere(1.0, 32, 16), UvMode::Input, None, "s").unwrap();
         let s = shorten(&p.mesh.positions, &p.directions, &p.mesh.indices, 0.5, None);
         assert_eq!(s.shortened_vertices, 0);
         assert!(s.factors.iter().all(|&f| f == 1.0));
@@ -468,14 +473,14 @@ mod tests {
         let p = torus();
         let params = crate::BakeParams::default();
         assert_eq!(
-            crate::bake::fold_warning(&p, 0.9, 16, &params).unwrap(),
+            crate::bake::fold_warning_with_masks(&p, 0.9, 16, &params).unwrap(),
             None
         );
         let off = crate::BakeParams {
             concave_shortening: false,
             ..params.clone()
         };
-        let w = crate::bake::fold_warning(&p, 0.9, 16, &off)
+        let w = crate::bake::fold_warning_with_masks(&p, 0.9, 16, &off)
             .unwrap()
             .expect("folds");
         assert!(w.contains("shorten the fur to"), "{w}");
@@ -488,15 +493,15 @@ mod tests {
                 .unwrap();
             bytemuck::cast_slice(&a.bin()[r.offset..r.offset + r.len]).to_vec()
         };
-        let on = crate::bake::bake_prepared(&p, 0.9, 16, &noise, &params).unwrap();
+        let on = crate::bake::bake_with_masks(&p, 0.9, 16, &noise, &params).unwrap();
         assert!(factors(&on).iter().any(|f| f[0] < 1.0));
-        let plain = crate::bake::bake_prepared(&p, 0.9, 16, &noise, &off).unwrap();
+        let plain = crate::bake::bake_with_masks(&p, 0.9, 16, &noise, &off).unwrap();
         assert!(factors(&plain).iter().all(|f| *f == [1.0, 1.0]));
         // A convex sphere is baked exactly as without shortening.
-        let s = prepare::prepare(demo::sphere(1.0, 16, 8), UvMode::Input, "s").unwrap();
+        let s = prepare::prepare(demo::sphere(1.0, 16, 8), UvMode::Input, None, "s").unwrap();
         let noise = crate::noise::generate(crate::noise::NoiseKind::Strands, 64, 16.0, 1).unwrap();
-        let a = crate::bake::bake_prepared(&s, 0.3, 16, &noise, &params).unwrap();
-        let b = crate::bake::bake_prepared(&s, 0.3, 16, &noise, &off).unwrap();
+        let a = crate::bake::bake_with_masks(&s, 0.3, 16, &noise, &params).unwrap();
+        let b = crate::bake::bake_with_masks(&s, 0.3, 16, &noise, &off).unwrap();
         assert_eq!(a.bin(), b.bin());
     }
 

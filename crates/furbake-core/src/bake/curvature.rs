@@ -279,13 +279,13 @@ mod tests {
 
     fn torus_report(length_over_gap: f32, shells: u32) -> FoldReport {
         // Inner equator: concave around the Y axis with radius major - minor = 0.7.
-        let p = prepare::prepare(demo::torus(1.0, 0.3, 64, 24), UvMode::Input, "t").unwrap();
+        let p = prepare::prepare(demo::torus(1.0, 0.3, 64, 24), UvMode::Input, None, "t").unwrap();
         fold_report(&p, 0.7 * length_over_gap, shells)
     }
 
     #[test]
     fn convex_sphere_never_folds() {
-        let p = prepare::prepare(demo::sphere(1.0, 32, 16), UvMode::Input, "s").unwrap();
+        let p = prepare::prepare(demo::sphere(1.0, 32, 16), UvMode::Input, None, "s").unwrap();
         let r = fold_report(&p, 5.0, 64);
         assert!(!r.any(), "{r:?}");
         assert!(r.flipped.iter().all(|&f| f == 0));
@@ -314,7 +314,7 @@ mod tests {
         // Just under the inner radius, and a usable fraction of the request.
         assert!(usable > 0.6 && usable < 0.7 * 1.5, "{usable}");
         assert!(r.warning().unwrap().contains(&format!("{usable:.4}")));
-        let p = prepare::prepare(demo::torus(1.0, 0.3, 64, 24), UvMode::Input, "t").unwrap();
+        let p = prepare::prepare(demo::torus(1.0, 0.3, 64, 24), UvMode::Input, None, "t").unwrap();
         let m = &p.mesh;
         let folded = super::super::concave::inverted_area(
             &m.positions,
@@ -354,7 +354,7 @@ mod tests {
 
     #[test]
     fn per_shell_counts_match_direct_evaluation() {
-        let p = prepare::prepare(demo::torus(1.0, 0.3, 32, 12), UvMode::Input, "t").unwrap();
+        let p = prepare::prepare(demo::torus(1.0, 0.3, 32, 12), UvMode::Input, None, "t").unwrap();
         let (len, n) = (1.2f32, 16u32);
         let r = fold_report(&p, len, n);
         for k in 1..=n {

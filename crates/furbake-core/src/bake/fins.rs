@@ -58,15 +58,8 @@ pub fn fin_edges(prepared: &PreparedMesh, indices: &[u32]) -> Vec<FinEdge> {
         .collect()
 }
 
-/// The fur-primitive indices of the fins: both windings (the fur material is single-sided and a
-/// fin must show from either side), 12 indices per fin. `first_vertex` is the first fin vertex.
-pub fn fin_indices(fin_count: usize, first_vertex: u32) -> Vec<u32> {
-    (0..fin_count as u32)
-        .flat_map(|f| fin_indices_of(f, first_vertex))
-        .collect()
-}
-
-/// The 12 indices of fin `f` (see [`fin_indices`]).
+/// The 12 indices of fin `f`: both windings (the fur material is single-sided and a fin must
+/// show from either side). `first_vertex` is the first fin vertex.
 pub fn fin_indices_of(f: u32, first_vertex: u32) -> [u32; 12] {
     // Vertices per fin: root a, root b, tip b, tip a.
     let [ra, rb, tb, ta] = [0, 1, 2, 3].map(|i| first_vertex + 4 * f + i);
@@ -80,7 +73,7 @@ mod tests {
 
     #[test]
     fn a_cube_has_twelve_fins_with_diagonal_normals() {
-        let prepared = prepare::prepare(demo::cube(0.5), UvMode::Input, "cube").unwrap();
+        let prepared = prepare::prepare(demo::cube(0.5), UvMode::Input, None, "cube").unwrap();
         let edges = fin_edges(&prepared, &prepared.mesh.indices);
         // 12 cube edges + 6 face diagonals (each face is two triangles).
         assert_eq!(edges.len(), 18);

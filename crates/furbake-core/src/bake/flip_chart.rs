@@ -75,7 +75,10 @@ pub fn calibration_csv(rows: &[Row]) -> String {
         .iter()
         .filter(|r| r.scene == SCENE && VIEWS.contains(&r.view.as_str()))
     {
-        out += &format!("{},{},{},{},{}\n", r.scene, r.view, r.fins, r.shells, r.flip);
+        out += &format!(
+            "{},{},{},{},{}\n",
+            r.scene, r.view, r.fins, r.shells, r.flip
+        );
     }
     out
 }

@@ -5,8 +5,8 @@
 
 use crate::{format::NoiseKind, noise::NoiseTexture, technique};
 
-/// Which shells each level draws is the format's rule (FORMAT.md, "Levels of detail").
-pub use crate::format::{lod_level_count as level_count, lod_level_shells as level_shells};
+// Which shells each level draws is the format's rule (FORMAT.md, "Levels of detail":
+// `format::lod_level_shells`).
 
 /// Noise samples the coverage model averages over: (value, strand height, distance).
 fn samples(noise: &NoiseTexture) -> Vec<(f32, f32, f32)> {
@@ -100,6 +100,7 @@ pub fn matched_density(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::format::{lod_level_count as level_count, lod_level_shells as level_shells};
     use crate::noise;
 
     #[test]

@@ -8,7 +8,7 @@ use crate::{
     prepare::PreparedMesh,
 };
 
-pub use crate::params::{MaskSource, MAX_MASK_SIZE};
+pub use crate::params::MaskSource;
 
 /// Per-vertex mask factors.
 #[derive(Debug, Clone, PartialEq)]

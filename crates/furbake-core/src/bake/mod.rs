@@ -3,16 +3,16 @@
 //! preparation and the noise.
 
 pub mod auto;
-pub mod colour;
-pub mod compress;
-pub mod concave;
+pub(crate) mod colour;
+pub(crate) mod compress;
+pub(crate) mod concave;
 pub mod curvature;
-pub mod fins;
+pub(crate) mod fins;
 pub mod flip_chart;
-pub mod layout;
-pub mod lod;
-pub mod masks;
-pub mod quantize;
+pub(crate) mod layout;
+pub(crate) mod lod;
+pub(crate) mod masks;
+pub(crate) mod quantize;
 pub mod scene;
 mod shells;
 
@@ -33,6 +33,9 @@ use layout::{Attribute, Layout};
 use shells::ShellConstants;
 
 pub use crate::format::{ALPHA_CUTOFF, STOCK_ALPHA_THRESHOLD};
+pub use compress::triangles_from_smallest_corner;
+pub use concave::MAX_INVERTED_AREA;
+pub use quantize::bytes_per_vertex;
 
 /// One baked fur primitive: its data's layout and everything the writer needs to describe it.
 ///
@@ -166,8 +169,8 @@ impl BakedAsset {
 
 /// The per-vertex masks the bake applies: the user's length and density masks, the surface's
 /// alpha (MASK: length, BLEND: density; not with `--fur-colour`), then the concave shortening (through the length factor) when it is on. The pipeline computes them
-/// once per surface and hands them to [`fold_stats_with`], [`fold_warning_with`] and
-/// [`bake_prepared_with`].
+/// once per surface and hands them to [`fold_stats`], [`fold_warning`] and
+/// [`bake_prepared`].
 pub fn baked_masks(
     prepared: &PreparedMesh,
     length: f32,
@@ -214,28 +217,10 @@ pub fn baked_masks_measured(
     })
 }
 
-/// The fold warning for the fur as [`bake_prepared`] will bake it (with the masks and the
-/// concave shortening), or `None` when nothing folds.
+/// The fold warning for the fur as [`bake_prepared`] bakes it, given the surface's masks
+/// ([`baked_masks`]) and its [`fold_stats`], or `None` when nothing folds (or, with the concave
+/// shortening, only a trace does).
 pub fn fold_warning(
-    prepared: &PreparedMesh,
-    length: f32,
-    shells: u32,
-    params: &BakeParams,
-) -> Result<Option<String>> {
-    let masks = baked_masks(prepared, length, params)?;
-    let stats = fold_stats_with(prepared, masks.as_ref(), length);
-    Ok(fold_warning_with(
-        prepared,
-        masks.as_ref(),
-        &stats,
-        length,
-        shells,
-        params,
-    ))
-}
-
-/// [`fold_warning`] with the surface's masks and its [`fold_stats_with`] already computed.
-pub fn fold_warning_with(
     prepared: &PreparedMesh,
     masks: Option<&masks::Masks>,
     stats: &FoldStats,
@@ -244,7 +229,7 @@ pub fn fold_warning_with(
     params: &BakeParams,
 ) -> Option<String> {
     let factors = masks.map(|m| m.length.as_slice());
-    let report = concave::fold_report_with(prepared, factors, length, shells);
+    let report = concave::fold_report_of_baked(prepared, factors, length, shells);
     // Concave shortening leaves at most a trace of folds: only more is worth a warning.
     let area = stats.inverted_fraction;
     if params.concave_shortening
@@ -266,21 +251,12 @@ pub struct FoldStats {
     pub area: f32,
 }
 
-pub fn fold_stats(prepared: &PreparedMesh, length: f32, params: &BakeParams) -> Result<FoldStats> {
-    let masks = baked_masks(prepared, length, params)?;
-    Ok(fold_stats_with(prepared, masks.as_ref(), length))
-}
-
-/// [`fold_stats`] with the surface's masks already computed ([`baked_masks`]).
-pub fn fold_stats_with(
-    prepared: &PreparedMesh,
-    masks: Option<&masks::Masks>,
-    length: f32,
-) -> FoldStats {
+/// How the fur folds and how long it stays, with the surface's masks ([`baked_masks`]).
+pub fn fold_stats(prepared: &PreparedMesh, masks: Option<&masks::Masks>, length: f32) -> FoldStats {
     fold_stats_measured(prepared, masks, length, None)
 }
 
-/// [`fold_stats_with`], with the inverted fraction [`baked_masks_measured`] gave with the
+/// [`fold_stats`], with the inverted fraction [`baked_masks_measured`] gave with the
 /// masks, when it gave one (`None`: measured here).
 pub fn fold_stats_measured(
     prepared: &PreparedMesh,
@@ -365,21 +341,10 @@ pub fn attributes_for(mesh: &Mesh) -> Vec<Attribute> {
     a
 }
 
-/// The bake once the base mesh is prepared, the fur `length` and the number of `shells`
-/// resolved and the noise generated (the pipeline's shell stage, `crate::pipeline::run`).
+/// The bake once the base mesh is prepared, its masks computed ([`baked_masks`]), the fur
+/// `length` and the number of `shells` resolved and the noise generated (the pipeline's shell
+/// stage, `crate::pipeline::run`).
 pub fn bake_prepared(
-    prepared: &PreparedMesh,
-    length: f32,
-    shells: u32,
-    noise: &NoiseTexture,
-    params: &BakeParams,
-) -> Result<BakedAsset> {
-    let masks = baked_masks(prepared, length, params)?;
-    bake_prepared_with(prepared, masks, length, shells, noise, params)
-}
-
-/// [`bake_prepared`] with the surface's masks already computed ([`baked_masks`]).
-pub fn bake_prepared_with(
     prepared: &PreparedMesh,
     masks: Option<masks::Masks>,
     length: f32,
@@ -609,10 +574,42 @@ pub(crate) fn small_sphere_asset(shells: u32) -> BakedAsset {
         ..Default::default()
     };
     let mesh = crate::demo::sphere(1.0, 16, 8);
-    let prepared =
-        crate::prepare::prepare_with(mesh, Default::default(), Some(&|_| 1.0), "t").unwrap();
+    let prepared = crate::prepare::prepare(mesh, Default::default(), Some(&|_| 1.0), "t").unwrap();
     let noise = crate::noise::generate(params.noise_kind, 64, 16.0, 1).unwrap();
-    bake_prepared(&prepared, 0.1, shells, &noise, &params).unwrap()
+    bake_with_masks(&prepared, 0.1, shells, &noise, &params).unwrap()
+}
+
+/// [`bake_prepared`] with the masks the parameters give (the tests' one call).
+#[cfg(test)]
+pub(crate) fn bake_with_masks(
+    prepared: &PreparedMesh,
+    length: f32,
+    shells: u32,
+    noise: &NoiseTexture,
+    params: &BakeParams,
+) -> Result<BakedAsset> {
+    let masks = baked_masks(prepared, length, params)?;
+    bake_prepared(prepared, masks, length, shells, noise, params)
+}
+
+/// [`fold_warning`] with the masks and stats the parameters give (the tests' one call).
+#[cfg(test)]
+pub(crate) fn fold_warning_with_masks(
+    prepared: &PreparedMesh,
+    length: f32,
+    shells: u32,
+    params: &BakeParams,
+) -> Result<Option<String>> {
+    let masks = baked_masks(prepared, length, params)?;
+    let stats = fold_stats(prepared, masks.as_ref(), length);
+    Ok(fold_warning(
+        prepared,
+        masks.as_ref(),
+        &stats,
+        length,
+        shells,
+        params,
+    ))
 }
 
 #[cfg(test)]
@@ -691,13 +688,13 @@ mod tests {
         let mut with_cases = cases();
         with_cases.push(("long torus", demo::torus(1.0, 0.3, 24, 12), long));
         for (label, mesh, params) in with_cases {
-            let p = crate::prepare::prepare(mesh, params.uv, label).unwrap();
+            let p = crate::prepare::prepare(mesh, params.uv, None, label).unwrap();
             let length = resolve_length(params.length, &p.mesh).unwrap();
             let (masks, inverted) = baked_masks_measured(&p, length, &params).unwrap();
             assert!(inverted.is_some(), "{label}");
             assert_eq!(
                 fold_stats_measured(&p, masks.as_ref(), length, inverted),
-                fold_stats_with(&p, masks.as_ref(), length),
+                fold_stats(&p, masks.as_ref(), length),
                 "{label}"
             );
         }

@@ -2,15 +2,18 @@
 //! FORMAT.md ([`check`], one function per rule). The viewer renders what [`read_baked`]
 //! returns; tests and `furbake inspect` report what [`check()`] finds.
 
-pub mod check;
+pub(crate) mod check;
 mod instances;
-pub mod kept;
-pub mod read;
+pub(crate) mod kept;
+pub(crate) mod read;
 mod read_v2;
 mod version;
 
 pub use check::{check, check_baked, Report};
 pub use instances::node_instances;
 pub use kept::kept;
-pub use read::{AlphaMode, BakedFile, ColourImage, DrawPart, FurView, MaterialLook, PartKind};
+pub use read::{
+    read_fur_directions, AlphaMode, BakedFile, ColourImage, DrawPart, FurView, MaterialLook,
+    PartKind,
+};
 pub use version::read_baked;

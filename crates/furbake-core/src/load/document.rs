@@ -545,22 +545,6 @@ pub fn read_gltf(
     ))
 }
 
-/// Every buffer of a glTF (used by `inspect`, which reads baked files back).
-pub fn load_buffers(
-    gltf: &gltf::Gltf,
-    base_dir: &Path,
-    allow_outside: bool,
-) -> std::result::Result<Vec<Vec<u8>>, String> {
-    read_buffers(
-        gltf,
-        gltf.blob.clone(),
-        base_dir,
-        allow_outside,
-        GLB_MAX_BYTES,
-    )
-    .map(|(buffers, _)| buffers)
-}
-
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;

@@ -6,23 +6,26 @@
 //! and refused over [`LoadOptions::max_bytes`], and external URIs stay inside the input's folder
 //! (see [`uri`]).
 
-pub mod buffers;
-pub mod carry;
-pub mod document;
+pub(crate) mod buffers;
+pub(crate) mod carry;
+pub(crate) mod document;
 pub(crate) mod gltf;
 mod obj;
 pub(crate) mod options;
-pub mod plain;
-pub mod rig;
-pub mod uri;
+pub(crate) mod plain;
+pub(crate) mod rig;
+pub(crate) mod uri;
 
 use std::path::Path;
 
 use crate::error::{Error, Result};
 
+pub use buffers::Buffers;
+pub use carry::json_of;
 pub use document::read_document;
 use options::read_regular_file;
 pub use options::{LoadOptions, Loaded, Selection, Surface};
+pub use plain::decompress::{decompress, is_compressed, DecompressError};
 /// For the `draco` fuzz target only: the loader calls it itself.
 #[doc(hidden)]
 pub use plain::draco::{decode as decode_draco, Wanted as DracoWanted};

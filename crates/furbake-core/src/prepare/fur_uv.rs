@@ -23,6 +23,7 @@ use foldhash::fast::FixedState;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+#[cfg(test)]
 use super::weld;
 use crate::mesh::Mesh;
 
@@ -30,8 +31,6 @@ use crate::mesh::Mesh;
 pub const ISLAND_MAX_SPREAD: f32 = 0.15;
 /// Largest angle between a chart triangle's normal and the chart's mean normal.
 pub const CHART_MAX_ANGLE_DEG: f32 = 35.0;
-
-pub use crate::params::{StrandWidth, DEFAULT_STRAND_WIDTH};
 
 /// Generated fur UVs, with the vertex split they need.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,6 +49,7 @@ pub struct FurUvs {
 
 /// The fur UVs of a triangle mesh. `tile` is the size in mesh units of one repeat of the noise
 /// texture: `strand width × noise frequency` (strands across the texture).
+#[cfg(test)]
 pub fn generate(positions: &[Vec3], indices: &[u32], uvs: Option<&[Vec2]>, tile: f32) -> FurUvs {
     let (groups, _) = weld::position_groups(positions, diagonal(positions));
     generate_welded(positions, indices, uvs, tile, &groups)
@@ -252,6 +252,7 @@ fn recentring(uvs: impl Iterator<Item = Vec2>) -> Option<Vec2> {
 
 /// Generate fur UVs for `mesh`, splitting its vertices where they need it (every per-vertex
 /// attribute is copied). Returns the fur UV of every vertex of the updated mesh.
+#[cfg(test)]
 pub fn apply(mesh: &mut Mesh, tile: f32) -> FurUvs {
     let (groups, _) = weld::position_groups(&mesh.positions, mesh.diagonal());
     apply_welded(mesh, tile, &groups)
@@ -376,6 +377,7 @@ fn texel_size(p: [Vec3; 3], q: [Vec2; 3]) -> Option<f32> {
     (b > scale * scale * 1e-10 && a > 0.0).then(|| (a / b).sqrt())
 }
 
+#[cfg(test)]
 fn diagonal(positions: &[Vec3]) -> f32 {
     let mut it = positions.iter();
     let Some(&first) = it.next() else {
@@ -560,6 +562,7 @@ impl DisjointSets {
 mod tests {
     use super::*;
     use crate::demo;
+    use crate::params::{StrandWidth, DEFAULT_STRAND_WIDTH};
 
     fn fur_spread(m: &Mesh, fur: &FurUvs) -> Spread {
         let positions: Vec<Vec3> = fur

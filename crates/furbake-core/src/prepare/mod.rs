@@ -3,13 +3,15 @@
 //! generate [`uv`]s when asked, compute missing [`normals`], [`optimize`] with meshopt, and
 //! [`weld`] positions to get one fur direction per shared position.
 
-pub mod fur_uv;
-pub mod in_order;
-pub mod normals;
-pub mod optimize;
-pub mod uv;
-pub mod validate;
-pub mod weld;
+pub(crate) mod fur_uv;
+pub(crate) mod in_order;
+pub(crate) mod normals;
+pub(crate) mod optimize;
+pub(crate) mod uv;
+pub(crate) mod validate;
+pub(crate) mod weld;
+
+pub use fur_uv::{spread_of, Spread, SpreadPart};
 
 use glam::Vec3;
 
@@ -28,17 +30,12 @@ pub struct PreparedMesh {
     pub group_count: usize,
 }
 
-/// Run every preparation stage. `source` names the input in error messages. The fur uses the
-/// mesh's UVs (format version 1's layout); see [`prepare_with`] for fur UVs of its own.
-pub fn prepare(mesh: Mesh, uv: UvMode, source: &str) -> Result<PreparedMesh> {
-    prepare_with(mesh, uv, None, source)
-}
-
-/// [`prepare`], and with `fur_tile` (the size in mesh units of one repeat of the noise texture:
-/// strand width × noise frequency, or a function of the bounding-box diagonal giving it) the
-/// fur's own UVs ([`fur_uv`]), so strands have one width everywhere and a mesh without UVs
-/// needs none.
-pub fn prepare_with(
+/// Run every preparation stage. `source` names the input in error messages. With `fur_tile`
+/// (the size in mesh units of one repeat of the noise texture: strand width × noise frequency,
+/// as a function of the bounding-box diagonal) the fur gets UVs of its own ([`fur_uv`]), so
+/// strands have one width everywhere and a mesh without UVs needs none; with `None` the fur
+/// uses the mesh's UVs (format version 1's layout).
+pub fn prepare(
     mut mesh: Mesh,
     uv: UvMode,
     fur_tile: Option<&dyn Fn(f32) -> f32>,

@@ -5,7 +5,7 @@
 //! which picks the kind by extension and never writes over a file the bake read.
 
 mod atomic;
-pub mod document;
+pub(crate) mod document;
 
 use std::path::{Path, PathBuf};
 

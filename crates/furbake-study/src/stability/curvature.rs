@@ -61,15 +61,19 @@ impl Record for CurvatureRow {
 /// another mesh, over a sweep of fur lengths.
 pub fn curvature_sweep(extra: Option<&Scene>, shells: u32) -> anyhow::Result<Vec<CurvatureRow>> {
     let mut rows = Vec::new();
-    let torus =
-        furbake_core::prepare::prepare(demo::torus(1.0, 0.3, 96, 32), Default::default(), "torus")?;
+    let torus = furbake_core::prepare::prepare(
+        demo::torus(1.0, 0.3, 96, 32),
+        Default::default(),
+        None,
+        "torus",
+    )?;
     for ratio in TORUS_RATIOS {
         let length = TORUS_CONCAVE_RADIUS * ratio;
         let r = bake::curvature::fold_report(&torus, length, shells);
         rows.push(row("torus", ratio, length, shells, &r));
     }
     if let Some(sc) = extra {
-        let p = furbake_core::prepare::prepare(sc.mesh.clone(), sc.params.uv, &sc.name)?;
+        let p = furbake_core::prepare::prepare(sc.mesh.clone(), sc.params.uv, None, &sc.name)?;
         let diag = p.mesh.diagonal();
         for ratio in MESH_RATIOS {
             let r = bake::curvature::fold_report(&p, diag * ratio, shells);

@@ -12,10 +12,10 @@
 //! `KHR_mesh_quantization` needs no twin: its integer accessors are decoded where they are read
 //! (`document::read_floats`).
 
-pub mod decompress;
-pub mod draco;
-pub mod meshopt;
-pub mod sparse;
+pub(crate) mod decompress;
+pub(crate) mod draco;
+pub(crate) mod meshopt;
+pub(crate) mod sparse;
 
 use gltf::json::accessor::ComponentType;
 use serde_json::{json, Value};
