@@ -5,8 +5,8 @@ use std::path::Path;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use furbake_core::bake::bytes_per_vertex;
 use furbake_core::bake::flip_chart;
+use furbake_core::bake::quantize::bytes_per_vertex;
 use furbake_core::budget;
 use furbake_core::params::StrandWidth;
 use furbake_core::params::{AutoTarget, FurOnScreen, MaskSource, Shells, UvMode};

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::*;
-use furbake_core::bake::triangles_from_smallest_corner;
+use furbake_core::bake::compress::triangles_from_smallest_corner;
 use furbake_core::format::VertexOrder;
 use furbake_core::inspect::{read_baked, BakedFile};
 

@@ -95,9 +95,9 @@ pub struct Baked {
     /// Bytes per fur vertex before quantisation (equal to the scene's without it).
     pub float_bytes_per_vertex: usize,
     /// Per surface: its label and the spread of its fur texel size (prepare/fur_uv.rs).
-    pub spreads: Vec<(String, prepare::fur_uv::Spread)>,
+    pub spreads: Vec<(String, prepare::Spread)>,
     /// The spread over the whole asset, in scene units (`None` without fur UVs of its own).
-    pub asset_spread: Option<prepare::fur_uv::Spread>,
+    pub asset_spread: Option<prepare::Spread>,
     /// The fraction of the outermost shells' area that is inverted, over the whole asset.
     pub inverted_fraction: f32,
     /// The area-weighted mean length factor over the whole asset (1: the length asked for).
@@ -148,8 +148,8 @@ pub struct Prepared {
     carried: carry::Carried,
     diagonal: f32,
     length: f32,
-    spreads: Vec<(String, prepare::fur_uv::Spread)>,
-    asset_spread: Option<prepare::fur_uv::Spread>,
+    spreads: Vec<SurfaceSpread>,
+    asset_spread: Option<prepare::Spread>,
     inverted_fraction: f32,
     mean_length_factor: f32,
 }
@@ -178,6 +178,80 @@ pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -
     let named = if source.is_empty() { "input" } else { &source };
 
     progress.stage(Stage::Load);
+    let (loaded, files) = load_input(input, params)?;
+    // The noise depends on the parameters alone: it is made (and encoded) beside the
+    // preparation, once the input has loaded (a bad input's error does not wait for it).
+    let noise_job = NoiseJob::start(params);
+    if let Some(output) = &params.output {
+        crate::write::refuse_overwriting_inputs(&files, output)?;
+    }
+    let warnings = loaded.warnings.clone();
+    for w in &warnings {
+        progress.warning(w);
+    }
+    let carried = loaded.carried;
+    let mut surfaces = if carried.is_none() {
+        vec![surface_of_mesh(loaded.mesh, params, named)]
+    } else {
+        loaded.surfaces
+    };
+
+    progress.stage(Stage::Prepare);
+    // Sizes are in scene units (the bounds of every surface where the scene puts it), and
+    // each surface takes them in its own mesh's units.
+    let diagonal = scene_diagonal(&surfaces);
+    let (prepared, spreads) = prepare_surfaces(&mut surfaces, params, named, diagonal)?;
+    if !diagonal.is_finite() {
+        return Err(crate::error::Error::input(
+            std::path::Path::new(named),
+            "the scene, with its node transforms, is wider than 32-bit floats measure",
+        ));
+    }
+    let asset_spread = asset_spread(&surfaces, &prepared, &spreads);
+    let length = bake::resolve_length_in(params.length, diagonal)?;
+    let (shells, shells_auto) = bake::auto::resolve(params.shells, length);
+    let mut notes = Vec::new();
+    if let Some(note) = &shells_auto {
+        progress.note(note);
+        notes.push(note.clone());
+    }
+    if params.noise_size.is_none() {
+        let note = noise::default_size_note(params.noise_frequency);
+        progress.note(&note);
+        notes.push(note);
+    }
+    let folds = measure_folds(&surfaces, &prepared, length, params)?;
+
+    progress.stage(Stage::Noise);
+    let (texture, noise_png) = noise_job.wait()?;
+    // A mesh without a document is carried in one of its own, made from its prepared form.
+    let carried = carried.unwrap_or_else(|| carry::of_mesh(&prepared[0].mesh));
+    Ok(Prepared {
+        params: params.clone(),
+        named: named.to_string(),
+        files,
+        warnings,
+        notes,
+        shells,
+        shells_auto,
+        surfaces,
+        prepared,
+        masks: folds.masks,
+        stats: folds.stats,
+        texture,
+        noise_png,
+        carried,
+        diagonal,
+        length,
+        spreads,
+        asset_spread,
+        inverted_fraction: folds.inverted_fraction,
+        mean_length_factor: folds.mean_length_factor,
+    })
+}
+
+/// [`Stage::Load`]: the input, and every file it read (the input's own path first).
+fn load_input(input: Input, params: &BakeParams) -> Result<(load::Loaded, Vec<PathBuf>)> {
     let options = load::LoadOptions {
         mesh_name: params.mesh_name.clone(),
         selection: params.selection.clone(),
@@ -196,56 +270,51 @@ pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -
         Input::Bytes { path, bytes } => load::load_bytes(&path, &bytes, &options)?,
     };
     files.extend(loaded.external_files.iter().cloned());
-    // The noise depends on the parameters alone: it is made (and encoded) beside the
-    // preparation, once the input has loaded (a bad input's error does not wait for it).
-    let noise_job = NoiseJob::start(params);
-    if let Some(output) = &params.output {
-        crate::write::refuse_overwriting_inputs(&files, output)?;
-    }
-    let warnings = loaded.warnings.clone();
-    for w in &warnings {
-        progress.warning(w);
-    }
-    // A mesh without a document is carried in one of its own, made from its prepared form.
-    let synthesized = loaded.carried.is_none();
-    let mut surfaces = if synthesized {
-        let mut mesh = loaded.mesh;
-        if mesh.joints.is_some() && mesh.rig.is_none() {
-            mesh.joints = None;
-            mesh.weights = None;
-        }
-        if mesh.base_colour_factor.is_none() {
-            // No material: a texture gives the colour; without one the skin and the fur take
-            // the technique's base colour.
-            let c = params.shader.base_colour;
-            mesh.base_colour_factor = Some(match mesh.base_colour_texture {
-                Some(_) => [1.0; 4],
-                None => [c[0], c[1], c[2], 1.0],
-            });
-        }
-        vec![Surface {
-            mesh_index: 0,
-            primitive_index: 0,
-            material: Some(0),
-            transform: glam::Mat4::IDENTITY,
-            label: format!(
-                "mesh '{}'",
-                if mesh.name.is_empty() {
-                    named
-                } else {
-                    &mesh.name
-                }
-            ),
-            mesh,
-        }]
-    } else {
-        loaded.surfaces
-    };
+    Ok((loaded, files))
+}
 
-    progress.stage(Stage::Prepare);
-    // Sizes are in scene units (the bounds of every surface where the scene puts it), and
-    // each surface takes them in its own mesh's units.
-    let diagonal = scene_diagonal(&surfaces);
+/// The one surface of a mesh that came without a document: its joints only with a rig, and a
+/// material colour (a texture's white, or the technique's base colour).
+fn surface_of_mesh(mut mesh: Mesh, params: &BakeParams, named: &str) -> Surface {
+    if mesh.joints.is_some() && mesh.rig.is_none() {
+        mesh.joints = None;
+        mesh.weights = None;
+    }
+    if mesh.base_colour_factor.is_none() {
+        // No material: a texture gives the colour; without one the skin and the fur take
+        // the technique's base colour.
+        let c = params.shader.base_colour;
+        mesh.base_colour_factor = Some(match mesh.base_colour_texture {
+            Some(_) => [1.0; 4],
+            None => [c[0], c[1], c[2], 1.0],
+        });
+    }
+    let name = if mesh.name.is_empty() {
+        named
+    } else {
+        &mesh.name
+    };
+    Surface {
+        mesh_index: 0,
+        primitive_index: 0,
+        material: Some(0),
+        transform: glam::Mat4::IDENTITY,
+        label: format!("mesh '{name}'"),
+        mesh,
+    }
+}
+
+/// A surface's label and the spread of its fur texel size.
+type SurfaceSpread = (String, prepare::Spread);
+
+/// [`Stage::Prepare`]: each surface's mesh, prepared (taken out of its surface), with the fur
+/// UVs' spread of each surface that has them.
+fn prepare_surfaces(
+    surfaces: &mut [Surface],
+    params: &BakeParams,
+    named: &str,
+    diagonal: f32,
+) -> Result<(Vec<prepare::PreparedMesh>, Vec<SurfaceSpread>)> {
     // One repeat of the noise texture spans `noise_frequency` strands.
     let tile = params
         .strand_width
@@ -269,15 +338,18 @@ pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -
         }
         prepared.push(p);
     }
-    if !diagonal.is_finite() {
-        return Err(crate::error::Error::input(
-            std::path::Path::new(named),
-            "the scene, with its node transforms, is wider than 32-bit floats measure",
-        ));
-    }
-    let parts: Vec<prepare::fur_uv::SpreadPart> = surfaces
+    Ok((prepared, spreads))
+}
+
+/// The fur texel size's spread over the whole asset, in scene units (`None` without fur UVs).
+fn asset_spread(
+    surfaces: &[Surface],
+    prepared: &[prepare::PreparedMesh],
+    spreads: &[SurfaceSpread],
+) -> Option<prepare::Spread> {
+    let parts: Vec<prepare::SpreadPart> = surfaces
         .iter()
-        .zip(&prepared)
+        .zip(prepared)
         .filter_map(|(s, p)| {
             let uvs = p.mesh.fur_uvs.as_deref()?;
             Some((
@@ -288,37 +360,40 @@ pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -
             ))
         })
         .collect();
-    let asset_spread = match (parts.as_slice(), spreads.as_slice()) {
+    match (parts.as_slice(), spreads) {
         ([], _) => None,
         // One surface in its own units: the asset's spread is the surface's.
         ([(.., scale)], [(_, spread)]) if *scale == 1.0 => Some(*spread),
-        _ => Some(prepare::fur_uv::spread_of(&parts)),
-    };
-    let length = bake::resolve_length_in(params.length, diagonal)?;
-    let (shells, shells_auto) = bake::auto::resolve(params.shells, length);
-    let mut notes = Vec::new();
-    if let Some(note) = &shells_auto {
-        progress.note(note);
-        notes.push(note.clone());
+        _ => Some(prepare::spread_of(&parts)),
     }
-    if params.noise_size.is_none() {
-        let note = noise::default_size_note(params.noise_frequency);
-        progress.note(&note);
-        notes.push(note);
-    }
-    // How much folds and how long the fur stays, over the whole asset (in scene units).
-    let (mut area, mut inverted, mut factor) = (0.0f64, 0.0f64, 0.0f64);
-    // Each surface's masks and concave shortening, computed once.
-    // (With the inverted fraction the concave shortening measured on them, when it did.)
+}
+
+/// Each surface's masks and fold statistics, computed once, and how much folds and how long
+/// the fur stays over the whole asset (area-weighted in scene units).
+struct Folds {
+    masks: Vec<Option<bake::masks::Masks>>,
+    stats: Vec<bake::FoldStats>,
+    inverted_fraction: f32,
+    mean_length_factor: f32,
+}
+
+fn measure_folds(
+    surfaces: &[Surface],
+    prepared: &[prepare::PreparedMesh],
+    length: f32,
+    params: &BakeParams,
+) -> Result<Folds> {
+    // With the inverted fraction the concave shortening measured on the masks, when it did.
     let (masks, measured): (Vec<Option<bake::masks::Masks>>, Vec<Option<f32>>) = surfaces
         .iter()
-        .zip(&prepared)
+        .zip(prepared)
         .map(|(s, p)| bake::baked_masks_measured(p, length / s.scale(), params))
         .collect::<Result<Vec<_>>>()?
         .into_iter()
         .unzip();
+    let (mut area, mut inverted, mut factor) = (0.0f64, 0.0f64, 0.0f64);
     let mut stats = Vec::with_capacity(surfaces.len());
-    for (((s, p), m), measured) in surfaces.iter().zip(&prepared).zip(&masks).zip(measured) {
+    for (((s, p), m), measured) in surfaces.iter().zip(prepared).zip(&masks).zip(measured) {
         let f = bake::fold_stats_measured(p, m.as_ref(), length / s.scale(), measured);
         stats.push(f);
         let a = f.area as f64 * (s.scale() as f64).powi(2);
@@ -331,31 +406,9 @@ pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -
     } else {
         (0.0, 1.0)
     };
-    progress.stage(Stage::Noise);
-    let (texture, noise_png) = noise_job.wait()?;
-    let carried = match loaded.carried {
-        Some(c) => c,
-        None => carry::of_mesh(&prepared[0].mesh),
-    };
-    Ok(Prepared {
-        params: params.clone(),
-        named: named.to_string(),
-        files,
-        warnings,
-        notes,
-        shells,
-        shells_auto,
-        surfaces,
-        prepared,
+    Ok(Folds {
         masks,
         stats,
-        texture,
-        noise_png,
-        carried,
-        diagonal,
-        length,
-        spreads,
-        asset_spread,
         inverted_fraction,
         mean_length_factor,
     })
@@ -365,44 +418,86 @@ impl Prepared {
     /// Bake the shell stage and what follows it ([`Stage::Shells`], [`Stage::Quantize`],
     /// [`Stage::Compress`]) at `shells` (1..=256).
     pub fn bake(&self, shells: u32, progress: &mut dyn Progress) -> Result<Baked> {
-        let Prepared {
-            params,
-            named,
-            surfaces,
-            prepared,
-            masks,
-            stats,
-            ..
-        } = self;
-        let (named, length, diagonal) = (named.as_str(), self.length, self.diagonal);
         crate::params::check_shells(shells)?;
         let mut warnings = self.warnings.clone();
         let mut notes = self.notes.clone();
-        // Fur longer than a concave radius folds the shells: say where and how much.
-        for (((s, p), m), f) in surfaces.iter().zip(prepared).zip(masks).zip(stats) {
-            if let Some(w) =
-                bake::fold_warning(p, m.as_ref(), f, length / s.scale(), shells, params)
-            {
-                let w = if surfaces.len() > 1 {
-                    format!("{}: {w}", s.label)
-                } else {
-                    w
-                };
-                progress.warning(&w);
-                warnings.push(w);
-            }
+        for w in self.fold_warnings(shells) {
+            progress.warning(&w);
+            warnings.push(w);
         }
 
         progress.stage(Stage::Shells(shells));
-        let mut furs = Vec::with_capacity(surfaces.len());
+        let mut furs = self.bake_surfaces(shells, progress, &mut warnings)?;
+        let float_bytes_per_vertex = bake::quantize::bytes_per_vertex(&furs[0].asset.layout);
+        if self.params.quantize {
+            progress.stage(Stage::Quantize);
+            notes.push(quantize(&mut furs, float_bytes_per_vertex));
+            progress.note(notes.last().unwrap());
+        }
+        if self.params.compress {
+            progress.stage(Stage::Compress);
+            notes.push(compress(&mut furs)?);
+            progress.note(notes.last().unwrap());
+        }
+        let scene = BakedScene {
+            carried: self.carried.clone(),
+            extras: self.scene_extras(&furs, shells),
+            furs,
+            noise: self.texture.clone(),
+            noise_png: self.noise_png.clone(),
+            inputs: self.files.clone(),
+        };
+        self.refuse_oversized(&scene)?;
+        Ok(Baked {
+            scene,
+            warnings,
+            notes,
+            files: self.files.clone(),
+            shells_auto: self.shells_auto.clone().filter(|_| shells == self.shells),
+            float_bytes_per_vertex,
+            spreads: self.spreads.clone(),
+            asset_spread: self.asset_spread,
+            inverted_fraction: self.inverted_fraction,
+            mean_length_factor: self.mean_length_factor,
+        })
+    }
+
+    /// Where fur longer than a concave radius folds the shells, and how much, per surface.
+    fn fold_warnings(&self, shells: u32) -> Vec<String> {
+        let surfaces = self.surfaces.iter().zip(&self.prepared);
+        surfaces
+            .zip(&self.masks)
+            .zip(&self.stats)
+            .filter_map(|(((s, p), m), f)| {
+                let length = self.length / s.scale();
+                let w = bake::fold_warning(p, m.as_ref(), f, length, shells, &self.params)?;
+                Some(if self.surfaces.len() > 1 {
+                    format!("{}: {w}", s.label)
+                } else {
+                    w
+                })
+            })
+            .collect()
+    }
+
+    /// [`Stage::Shells`]: each surface's fur, under the whole file's byte budget. A surface its
+    /// material's alpha cuts out everywhere grows none (a warning says so); at least one must.
+    fn bake_surfaces(
+        &self,
+        shells: u32,
+        progress: &mut dyn Progress,
+        warnings: &mut Vec<String>,
+    ) -> Result<Vec<SurfaceFur>> {
+        let params = &self.params;
+        let mut furs = Vec::with_capacity(self.surfaces.len());
         let mut total_bytes = 0u64;
-        for ((s, p), m) in surfaces.iter().zip(prepared).zip(masks) {
+        let surfaces = self.surfaces.iter().zip(&self.prepared);
+        for ((s, p), m) in surfaces.zip(&self.masks) {
             let local = BakeParams {
                 // The budget is the whole file's.
                 max_output_bytes: params.max_output_bytes.saturating_sub(total_bytes),
                 ..params.clone()
             };
-            // A surface its material's alpha cuts out everywhere grows no fur; the others do.
             let cut_out = m.as_ref().is_some_and(|m| {
                 params.length_mask.is_none()
                     && params.fur_colour.is_none()
@@ -418,14 +513,8 @@ impl Prepared {
                 warnings.push(w);
                 continue;
             }
-            let asset = bake::bake_prepared(
-                p,
-                m.clone(),
-                length / s.scale(),
-                shells,
-                &self.texture,
-                &local,
-            )?;
+            let length = self.length / s.scale();
+            let asset = bake::bake_prepared(p, m.clone(), length, shells, &self.texture, &local)?;
             total_bytes += asset.layout.total as u64;
             furs.push(SurfaceFur {
                 mesh: s.mesh_index,
@@ -441,36 +530,14 @@ impl Prepared {
                     .into(),
             ));
         }
-        let float_bytes_per_vertex = bake::quantize::bytes_per_vertex(&furs[0].asset.layout);
-        if params.quantize {
-            progress.stage(Stage::Quantize);
-            for f in &mut furs {
-                f.asset = bake::quantize::quantize(&f.asset);
-            }
-            let note = format!(
-                "quantized: {} bytes per fur vertex (float: {float_bytes_per_vertex})",
-                bake::quantize::bytes_per_vertex(&furs[0].asset.layout)
-            );
-            progress.note(&note);
-            notes.push(note);
-        }
-        if params.compress {
-            progress.stage(Stage::Compress);
-            let (mut raw, mut packed) = (0usize, 0usize);
-            for f in &mut furs {
-                f.asset = bake::compress::compress(&f.asset).map_err(crate::error::Error::Param)?;
-                raw += f.asset.layout.total;
-                packed += f.asset.compressed_len();
-            }
-            let note = format!(
-                "compressed: the fur's {} MiB to {:.2} MiB (EXT_meshopt_compression)",
-                raw >> 20,
-                packed as f64 / (1 << 20) as f64
-            );
-            progress.note(&note);
-            notes.push(note);
-        }
-        let extras = FurExtras {
+        Ok(furs)
+    }
+
+    /// The mesh-level `extras.furbake` of the bake at `shells` (each fur primitive's record is
+    /// its own; the writer lists them).
+    fn scene_extras(&self, furs: &[SurfaceFur], shells: u32) -> FurExtras {
+        let (params, length) = (&self.params, self.length);
+        FurExtras {
             format_version: FORMAT_VERSION,
             primitives: Primitives::default(),
             length,
@@ -489,42 +556,54 @@ impl Prepared {
             fur_base_triangles: None,
             strand_width: params
                 .strand_width
-                .map(|w| w.resolve(diagonal))
+                .map(|w| w.resolve(self.diagonal))
                 .filter(|_| !self.spreads.is_empty()),
             ..furs[0].asset.extras.clone()
-        };
-        let scene = BakedScene {
-            carried: self.carried.clone(),
-            furs,
-            noise: self.texture.clone(),
-            noise_png: self.noise_png.clone(),
-            extras,
-            inputs: self.files.clone(),
-        };
-        let estimate = scene.estimated_output_bytes();
-        if estimate > params.max_output_bytes {
-            return Err(crate::error::Error::Refused {
-            path: params.output.clone().unwrap_or_else(|| "output".into()),
-            message: format!(
-                "baking {named}: the output would be about {} MiB ({estimate} bytes), over the limit of {} MiB (--max-output)",
-                estimate >> 20,
-                params.max_output_bytes >> 20
-            ),
-        });
         }
-        Ok(Baked {
-            scene,
-            warnings,
-            notes,
-            files: self.files.clone(),
-            shells_auto: self.shells_auto.clone().filter(|_| shells == self.shells),
-            float_bytes_per_vertex,
-            spreads: self.spreads.clone(),
-            asset_spread: self.asset_spread,
-            inverted_fraction: self.inverted_fraction,
-            mean_length_factor: self.mean_length_factor,
+    }
+
+    /// `--max-output`, on the whole scene as it would be written.
+    fn refuse_oversized(&self, scene: &BakedScene) -> Result<()> {
+        let (estimate, limit) = (scene.estimated_output_bytes(), self.params.max_output_bytes);
+        if estimate <= limit {
+            return Ok(());
+        }
+        Err(crate::error::Error::Refused {
+            path: self.params.output.clone().unwrap_or_else(|| "output".into()),
+            message: format!(
+                "baking {}: the output would be about {} MiB ({estimate} bytes), over the limit of {} MiB (--max-output)",
+                self.named,
+                estimate >> 20,
+                limit >> 20
+            ),
         })
     }
+}
+
+/// [`Stage::Quantize`]: every fur primitive quantized; the note says the bytes per vertex.
+fn quantize(furs: &mut [SurfaceFur], float_bytes_per_vertex: usize) -> String {
+    for f in furs.iter_mut() {
+        f.asset = bake::quantize::quantize(&f.asset);
+    }
+    format!(
+        "quantized: {} bytes per fur vertex (float: {float_bytes_per_vertex})",
+        bake::quantize::bytes_per_vertex(&furs[0].asset.layout)
+    )
+}
+
+/// [`Stage::Compress`]: every fur primitive meshopt-encoded; the note says by how much.
+fn compress(furs: &mut [SurfaceFur]) -> Result<String> {
+    let (mut raw, mut packed) = (0usize, 0usize);
+    for f in furs.iter_mut() {
+        f.asset = bake::compress::compress(&f.asset).map_err(crate::error::Error::Param)?;
+        raw += f.asset.layout.total;
+        packed += f.asset.compressed_len();
+    }
+    Ok(format!(
+        "compressed: the fur's {} MiB to {:.2} MiB (EXT_meshopt_compression)",
+        raw >> 20,
+        packed as f64 / (1 << 20) as f64
+    ))
 }
 
 /// A mesh in memory, loaded: no document, no warnings.

@@ -4,7 +4,7 @@
 
 pub mod auto;
 pub(crate) mod colour;
-pub(crate) mod compress;
+pub mod compress;
 pub(crate) mod concave;
 pub mod curvature;
 pub(crate) mod fins;
@@ -12,7 +12,7 @@ pub mod flip_chart;
 pub(crate) mod layout;
 pub(crate) mod lod;
 pub(crate) mod masks;
-pub(crate) mod quantize;
+pub mod quantize;
 pub mod scene;
 mod shells;
 
@@ -33,9 +33,7 @@ use layout::{Attribute, Layout};
 use shells::ShellConstants;
 
 pub use crate::format::{ALPHA_CUTOFF, STOCK_ALPHA_THRESHOLD};
-pub use compress::triangles_from_smallest_corner;
 pub use concave::MAX_INVERTED_AREA;
-pub use quantize::bytes_per_vertex;
 
 /// One baked fur primitive: its data's layout and everything the writer needs to describe it.
 ///
