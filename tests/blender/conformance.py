@@ -11,9 +11,20 @@ conformance.rs, which compares the results with the technique's CPU reference.
   each point a lone triangle whose vertex 0 is at `pos`, whose normal (the strand direction
   the group reads) is `dir`, and whose _LAYER is `l`: the displaced vertex 0 of every point.
 
-Each of `variants` runs both with the add-on's module constants set as it says
-(`set`: [[module, NAME, value], ..], e.g. a control with technique.SPRING_HZ changed), the
-constants restored after. OUT: {"variants": {name: {"spring": [..], "motion": [..]}}}.
+- shader: the add-on's shader node groups (material.py: `technique_group`, which builds the
+  "furbake fur" group and one group per technique function, material.FUNCTIONS), each
+  evaluation {"name", "group" (a FUNCTIONS name, or "fur"), "output", "samples": [{input
+  socket: number or [r, g, b]}, ..]} baked by Cycles: one quad per sample, each input a face
+  attribute read by an Attribute node, the output into an Emission shader, baked (EMIT) into a
+  float image, a texel per quad. Per evaluation [[r, g, b] per sample] (a float output in all
+  three).
+
+Each of `variants` runs every part the plan has, with the add-on's module constants set as it
+says (`set`: [[module, NAME, value], ..], e.g. a control with technique.SPRING_HZ changed), the
+constants restored after, and with the shader groups edited after the add-on builds them
+(`edit`: [{"group", "operation", "input", "value", "set_operation" | "set_value"}, ..]: every
+Math node of that operation whose unlinked input `input` holds `value` gets the new operation
+or value; none matching is an error). OUT: {"variants": {name: {"spring": [..], ..}}}.
 """
 
 import json
@@ -30,6 +41,7 @@ import furbake_blender  # noqa: E402,F401
 from furbake_blender import format as fmt  # noqa: E402
 from furbake_blender import technique  # noqa: E402
 from furbake_blender import motion  # noqa: E402
+from furbake_blender import material  # noqa: E402
 
 
 def run_spring(plan):
@@ -95,6 +107,109 @@ def run_motion(plan):
     return out
 
 
+def shader_groups(edits):
+    """The add-on's shader groups, built afresh by its own code, then edited."""
+    for g in list(bpy.data.node_groups):
+        if g.bl_idname == "ShaderNodeTree" and g.name.startswith("furbake "):
+            bpy.data.node_groups.remove(g)
+    material.technique_group()
+    for e in edits:
+        group = bpy.data.node_groups[material.function_group_name(e["group"])]
+        hits = [n for n in group.nodes if n.bl_idname == "ShaderNodeMath" and n.operation == e["operation"]
+                and (e.get("input") is None or (not n.inputs[e["input"]].is_linked
+                                                and abs(n.inputs[e["input"]].default_value - e["value"]) < 1e-6))]
+        if not hits:
+            raise KeyError("no node in %s matches %r" % (group.name, e))
+        for n in hits:
+            if "set_operation" in e:
+                n.operation = e["set_operation"]
+            if "set_value" in e:
+                n.inputs[e["input"]].default_value = e["set_value"]
+
+
+def bake(evaluation):
+    """One evaluation's output on its samples (see the module's doc)."""
+    samples = evaluation["samples"]
+    count = len(samples)
+    w = 16
+    h = (count + w - 1) // w
+    verts, faces, uvs = [], [], []
+    for i in range(count):
+        x, y = i % w, i // w
+        base = len(verts)
+        corners = [(x, y), (x + 1, y), (x + 1, y + 1), (x, y + 1)]
+        verts += [(cx, cy, 0.0) for cx, cy in corners]
+        faces.append(tuple(range(base, base + 4)))
+        uvs += [(cx / w, cy / h) for cx, cy in corners]
+    mesh = bpy.data.meshes.new("shader conformance")
+    mesh.from_pydata(verts, [], faces)
+    uv = mesh.uv_layers.new(name="UV")
+    uv.data.foreach_set("uv", [c for loop in mesh.loops for c in uvs[loop.vertex_index]])
+    obj = bpy.data.objects.new("shader conformance", mesh)
+    bpy.context.scene.collection.objects.link(obj)
+
+    mat = bpy.data.materials.new("shader conformance")
+    mat.use_nodes = True
+    tree = mat.node_tree
+    tree.nodes.clear()
+    group = bpy.data.node_groups[material.GROUP_NAME if evaluation["group"] == "fur"
+                                 else material.function_group_name(evaluation["group"])]
+    node = tree.nodes.new("ShaderNodeGroup")
+    node.node_tree = group
+    # Each input a face attribute: constant over its quad, not interpolated.
+    for k, socket in enumerate(sorted(samples[0])):
+        vector = isinstance(samples[0][socket], list)
+        attr = mesh.attributes.new("in%d" % k, "FLOAT_VECTOR" if vector else "FLOAT", "FACE")
+        if vector:
+            attr.data.foreach_set("vector", [c for s in samples for c in s[socket]])
+        else:
+            attr.data.foreach_set("value", [s[socket] for s in samples])
+        read = tree.nodes.new("ShaderNodeAttribute")
+        read.attribute_type = "GEOMETRY"
+        read.attribute_name = attr.name
+        tree.links.new(read.outputs["Vector" if vector else "Fac"], node.inputs[socket])
+    emission = tree.nodes.new("ShaderNodeEmission")
+    emission.inputs["Strength"].default_value = 1.0
+    tree.links.new(node.outputs[evaluation["output"]], emission.inputs["Color"])
+    out = tree.nodes.new("ShaderNodeOutputMaterial")
+    tree.links.new(emission.outputs[0], out.inputs["Surface"])
+    image = bpy.data.images.new("shader conformance", w, h, float_buffer=True, alpha=True)
+    image.colorspace_settings.name = "Non-Color"
+    texture = tree.nodes.new("ShaderNodeTexImage")
+    texture.image = image
+    tree.nodes.active = texture
+    mesh.materials.append(mat)
+
+    for o in bpy.context.scene.objects:
+        o.select_set(o == obj)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.bake(type="EMIT", margin=0, use_clear=True)
+    pixels = list(image.pixels)
+    result = [pixels[4 * i:4 * i + 3] for i in range(count)]
+    bpy.data.objects.remove(obj)
+    bpy.data.meshes.remove(mesh)
+    bpy.data.materials.remove(mat)
+    bpy.data.images.remove(image)
+    return result
+
+
+def run_shader(plan, edits):
+    scene = bpy.context.scene
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    # Each quad's value is constant: one sample per texel is exact.
+    scene.cycles.samples = 1
+    shader_groups(edits)
+    return {e["name"]: bake(e) for e in plan["evaluations"]}
+
+
+PARTS = {
+    "spring": lambda plan, v: run_spring(plan),
+    "motion": lambda plan, v: run_motion(plan),
+    "shader": lambda plan, v: run_shader(plan, v.get("edit", [])),
+}
+
+
 def main():
     plan_file, out_file = sys.argv[1:3]
     with open(plan_file) as f:
@@ -111,7 +226,7 @@ def main():
             saved.append((m, name, getattr(m, name)))
             setattr(m, name, value)
         try:
-            result[v["name"]] = {"spring": run_spring(plan["spring"]), "motion": run_motion(plan["motion"])}
+            result[v["name"]] = {part: run(plan[part], v) for part, run in PARTS.items() if part in plan}
         finally:
             for m, name, value in reversed(saved):
                 setattr(m, name, value)

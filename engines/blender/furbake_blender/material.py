@@ -30,6 +30,95 @@ FIN_POWER = technique.DEFAULT_FIN_POWER
 ROOT_SHADOW_NODE = "furbake root shadow"
 
 
+F, C = "NodeSocketFloat", "NodeSocketColor"
+
+
+def _alpha_fit(b, n, l, d):
+    # saturate((n * 2 - (l * l + l * n * 5)) * d) * n
+    inner = b.add(b.mul(l, l), b.mul(b.mul(l, n), 5.0))
+    return b.mul(b.saturate(b.mul(b.sub(b.mul(n, 2.0), inner), d)), n)
+
+
+def _strand_alpha(b, h, dist, l, d):
+    # saturate((1 - l / h - dist / d) / STRAND_EDGE). Where l >= h this is <= 0, as
+    # strand_alpha's early return.
+    reach = b.sub(1.0, b.div(l, b.maximum(h, 1e-4)))
+    return b.saturate(b.div(b.sub(reach, b.div(dist, b.maximum(d, 1e-4))), STRAND_EDGE))
+
+
+def _slab_alpha(b, alpha, reference_shells, shells):
+    # 1 - (1 - alpha)^(reference_shells / N): exactly alpha at N = reference_shells; an opaque
+    # texel stays opaque (0^x = 0).
+    return b.sub(1.0, b.power(b.sub(1.0, alpha), b.div(reference_shells, b.maximum(shells, 1e-6))))
+
+
+def _slab_floor(b, l, shells):
+    # max(l - 1/N, 0) = l - min(l, 1/N)
+    return b.sub(l, b.minimum(l, b.div(1.0, b.maximum(shells, 1e-6))))
+
+
+def _slab_centre(b, l, shells):
+    # max(l - 0.5/N, 0) = l - min(l, 0.5/N)
+    return b.sub(l, b.minimum(l, b.div(0.5, b.maximum(shells, 1e-6))))
+
+
+def _root_shadow(b, base, shadow, l, rng):
+    # lerp(shadow * base, base, l * range) = base * lerp(shadow, 1, l * range)
+    return b.multiply_colour(base, b.mix_colour(b.mul(l, rng), shadow, (1.0, 1.0, 1.0)))
+
+
+def _occlusion(b, l):
+    # l^2.2 + 0.04
+    return b.add(b.power(b.maximum(l, 0.0), 2.2), 0.04)
+
+
+def _occluded_ambient(b, sh, shadow, l, rng):
+    # lerp(shadow * sh, sh, occlusion(l) * range)
+    occlusion = b.call(function_group("occlusion"), l)
+    return b.multiply_colour(sh, b.mix_colour(b.mul(occlusion, rng), shadow, (1.0, 1.0, 1.0)))
+
+
+# The technique's functions that `furbake fur` uses, each its own node group named after the
+# CPU reference function it ports (furbake_technique::reference, same arguments), so that
+# tests/blender/conformance.py can evaluate each one: name: (inputs, output, build).
+FUNCTIONS = {
+    "alpha_fit": ((("Noise", F), ("Layer", F), ("Density", F)), ("Alpha", F), _alpha_fit),
+    "strand_alpha": ((("Height", F), ("Dist", F), ("Layer", F), ("Density", F)), ("Alpha", F),
+                     _strand_alpha),
+    "slab_alpha": ((("Alpha", F), ("Reference Shells", F), ("Shells", F)), ("Alpha", F),
+                   _slab_alpha),
+    "slab_floor": ((("Layer", F), ("Shells", F)), ("Layer", F), _slab_floor),
+    "slab_centre": ((("Layer", F), ("Shells", F)), ("Layer", F), _slab_centre),
+    "root_shadow": ((("Base", C), ("Shadow", C), ("Layer", F), ("Range", F)), ("Colour", C),
+                    _root_shadow),
+    "occlusion": ((("Layer", F),), ("Occlusion", F), _occlusion),
+    "occluded_ambient": ((("SH", C), ("Shadow", C), ("Layer", F), ("Range", F)), ("Colour", C),
+                         _occluded_ambient),
+}
+
+
+def function_group_name(name):
+    return "furbake " + name
+
+
+def function_group(name):
+    """The node group of one of FUNCTIONS (created once per blend file)."""
+    inputs, (out_name, out_type), build = FUNCTIONS[name]
+    group = bpy.data.node_groups.get(function_group_name(name))
+    if group is not None and group.bl_idname == "ShaderNodeTree" and [
+            s.name for s in group.interface.items_tree] == [s for s, _ in inputs] + [out_name]:
+        return group
+    group = bpy.data.node_groups.new(function_group_name(name), "ShaderNodeTree")
+    for socket, kind in inputs:
+        group_socket(group, socket, "INPUT", kind)
+    group_socket(group, out_name, "OUTPUT", out_type)
+    b = NodeBuilder(group)
+    gi = b.node("NodeGroupInput")
+    go = b.node("NodeGroupOutput")
+    b.link(build(b, *(gi.outputs[s] for s, _ in inputs)), go.inputs[out_name])
+    return group
+
+
 def technique_group():
     """The shared node group (created once per blend file)."""
     group = bpy.data.node_groups.get(GROUP_NAME)
@@ -38,7 +127,7 @@ def technique_group():
         return group
     # (A group saved by an older add-on, without the slab inputs, is left to its materials.)
     group = bpy.data.node_groups.new(GROUP_NAME, "ShaderNodeTree")
-    f, c = "NodeSocketFloat", "NodeSocketColor"
+    f, c = F, C
     group_socket(group, "Layer", "INPUT", f, 0.0, description="layer k / N (TEXCOORD_1.x): 0 skin, 1 tips")
     group_socket(group, "Noise", "INPUT", c, (0.0, 0.0, 0.0), description="noise texture RGB (non-colour)")
     group_socket(group, "Noise Alpha", "INPUT", f, 0.0, description="noise texture A")
@@ -69,31 +158,25 @@ def technique_group():
     a = gi.outputs["Noise Alpha"]
     kind = gi.outputs["Strands"]
     fin = gi.outputs["Fin"]
-    shells = b.maximum(gi.outputs["Shells"], 1e-6)
+    shells = gi.outputs["Shells"]
+
+    def fn(name, *args):
+        return b.call(function_group(name), *args)
 
     # A strands shell stands for its slab ((k-1)/N, k/N]: it tests coverage at the slab's
-    # floor, slab_floor(l, N) = max(l - 1/N, 0) = l - min(l, 1/N), and shades at its centre,
-    # slab_centre(l, N) = l - min(l, 0.5/N). Classic noise and fins keep l.
+    # floor and shades at its centre. Classic noise and fins keep l.
     strands_shell = b.mul(kind, b.sub(1.0, fin))
-    test_l = b.sub(l, b.mul(strands_shell, b.minimum(l, b.div(1.0, shells))))
-    shade_l = b.sub(l, b.mul(strands_shell, b.minimum(l, b.div(0.5, shells))))
+    test_l = b.add(l, b.mul(strands_shell, b.sub(fn("slab_floor", l, shells), l)))
+    shade_l = b.add(l, b.mul(strands_shell, b.sub(fn("slab_centre", l, shells), l)))
 
-    # classic: saturate((n * 2 - (l * l + l * n * 5)) * d) * n
-    inner = b.add(b.mul(l, l), b.mul(b.mul(l, n), 5.0))
-    classic = b.mul(b.saturate(b.mul(b.sub(b.mul(n, 2.0), inner), d)), n)
-
-    # strands: dist = saturate(1 - A / h); saturate((1 - l / h - dist / d) / STRAND_EDGE).
-    # Where h = 0 (between strands) or l >= h this is <= 0, as strand_alpha's early return.
-    h = b.maximum(n, 1e-4)
-    dist = b.saturate(b.sub(1.0, b.div(a, h)))
-    reach = b.sub(1.0, b.div(test_l, h))
-    strands = b.saturate(b.div(b.sub(reach, b.div(dist, b.maximum(d, 1e-4))), STRAND_EDGE))
-
+    classic = fn("alpha_fit", n, l, d)
+    # strands: dist = saturate(1 - A / h) (1 between strands, where h = A = 0).
+    dist = b.saturate(b.sub(1.0, b.div(a, b.maximum(n, 1e-4))))
+    strands = fn("strand_alpha", n, dist, test_l, d)
     alpha = b.saturate(b.add(b.mul(classic, b.sub(1.0, kind)), b.mul(strands, kind)))
 
-    # A shell has its slab's opacity: slab_alpha = 1 - (1 - alpha)^(reference_shells / N)
-    # (exactly alpha at N = reference_shells; an opaque texel stays opaque: 0^x = 0).
-    slab = b.sub(1.0, b.power(b.sub(1.0, alpha), b.div(gi.outputs["Reference Shells"], shells)))
+    # A shell has its slab's opacity (FORMAT.md "Shell opacity").
+    slab = fn("slab_alpha", alpha, gi.outputs["Reference Shells"], shells)
 
     # Fins show only near silhouettes: (1 - |V.N|)^power, on fin vertices only.
     geo = b.node("ShaderNodeNewGeometry")
@@ -109,11 +192,10 @@ def technique_group():
     base = b.mix_colour(tint, (0.0, 0.0, 0.0), gi.outputs["Base Colour"])
     shadow = gi.outputs["Shadow Colour"]
     rng = gi.outputs["Shadow Range"]
-    root = b.mix_colour(b.mul(shade_l, rng), shadow, (1.0, 1.0, 1.0))
-    occlusion = b.add(b.power(b.maximum(shade_l, 0.0), 2.2), 0.04)
-    occluded = b.mix_colour(b.mul(occlusion, rng), shadow, (1.0, 1.0, 1.0))
+    root = fn("root_shadow", base, shadow, shade_l, rng)
+    occluded = fn("occluded_ambient", (1.0, 1.0, 1.0), shadow, shade_l, rng)
     occluded = b.mix_colour(gi.outputs["Occlusion"], (1.0, 1.0, 1.0), occluded)
-    albedo = b.multiply_colour(b.multiply_colour(base, root), occluded)
+    albedo = b.multiply_colour(root, occluded)
     b.link(albedo, go.inputs["Albedo"])
     return group
 

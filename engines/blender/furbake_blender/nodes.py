@@ -87,6 +87,14 @@ class NodeBuilder:
     def multiply_colour(self, a, b):
         return self.mix_colour(1.0, a, b, blend="MULTIPLY", clamp_factor=True)
 
+    def call(self, group, *inputs):
+        """A node of `group` (a node group) with its inputs in order: its first output, or all
+        of them when it has several."""
+        n = self.node("ShaderNodeGroup", node_tree=group)
+        for i, v in enumerate(inputs):
+            self.set_input(n.inputs[i], v)
+        return n.outputs[0] if len(n.outputs) == 1 else n.outputs
+
 
 def group_socket(tree, name, in_out, socket_type, default=None, minimum=None, maximum=None,
                  description=""):
