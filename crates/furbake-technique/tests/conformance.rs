@@ -30,7 +30,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use furbake_technique::constants::{BEND_CAP, MAX_SLAB_SAMPLES};
+use furbake_technique::constants::{BEND_CAP, MAX_SLAB_SAMPLES, STRAND_EDGE};
 use furbake_technique::params::{ParamValue, PARAMS};
 use furbake_technique::reference::{self, SkyGradient, Slab};
 use furbake_technique::spring::{SpringDamper, SPRING_DAMPING_RATIO, SPRING_HZ};
@@ -300,6 +300,16 @@ impl Case {
         };
         let classic: Slab = slab(NoiseKind::Classic, self.noise);
         let strands: Slab = slab(NoiseKind::Strands, self.h);
+        let displace = |preserve| {
+            reference::displace(
+                self.pos,
+                self.dir,
+                self.fur_length,
+                self.l,
+                self.offset,
+                preserve,
+            )
+        };
         let shade = if skin {
             reference::shade_skin(p, self.n, self.v, self.ldir, self.light, self.sh)
         } else {
@@ -326,28 +336,8 @@ impl Case {
                 reference::movement_offset(self.vel, self.scale, self.flip),
                 reference::slab_floor(self.l, self.shells),
             ),
-            v4(
-                reference::displace(
-                    self.pos,
-                    self.dir,
-                    self.fur_length,
-                    self.l,
-                    self.offset,
-                    false,
-                ),
-                classic.alpha,
-            ),
-            v4(
-                reference::displace(
-                    self.pos,
-                    self.dir,
-                    self.fur_length,
-                    self.l,
-                    self.offset,
-                    true,
-                ),
-                classic.alpha * classic.layer,
-            ),
+            v4(displace(false), classic.alpha),
+            v4(displace(true), classic.alpha * classic.layer),
             v4(
                 reference::strand_tangent(self.dir, self.fur_length, self.l, self.offset),
                 strands.alpha,
@@ -943,4 +933,294 @@ fn blender_spring_and_motion_nodes_match_the_reference() {
         motion_mismatch(&v["bend_cap"]["motion"], &motion).is_some(),
         "control (motion.BEND_CAP * 0.9) was not caught"
     );
+}
+
+// ---- Blender shader node groups --------------------------------------------------------------
+
+/// One evaluation of the add-on's shader node groups: a group (a `material.FUNCTIONS` name, or
+/// `fur`, the "furbake fur" group), the output read, and per sample the group's inputs (by
+/// socket name) and the reference's value of that output (a scalar in all three channels).
+struct Evaluation {
+    name: &'static str,
+    group: &'static str,
+    output: &'static str,
+    samples: Vec<Value>,
+    expected: Vec<Vec3>,
+}
+
+fn evaluation(
+    name: &'static str,
+    group: &'static str,
+    output: &'static str,
+    cases: &[Case],
+    sample: impl Fn(usize, &Case) -> (Value, Vec3),
+) -> Evaluation {
+    let (samples, expected) = cases.iter().enumerate().map(|(i, c)| sample(i, c)).unzip();
+    Evaluation {
+        name,
+        group,
+        output,
+        samples,
+        expected,
+    }
+}
+
+/// Every function of the add-on's shader that has a reference, and the "furbake fur" group
+/// composing them, on the shared samples. A strand height of 0 (between strands: `dist` 1) on 3
+/// samples in 16, at layer 0, 1 and another; the strands fur with `shells >= reference_shells`,
+/// where [`reference::shell_slab`] takes one sample as the add-on does.
+fn shader_evaluations(cases: &[Case]) -> Vec<Evaluation> {
+    let one = Vec3::ONE;
+    let h = |i: usize, c: &Case| if i % 16 < 3 { 0.0 } else { c.h };
+    let fur = |c: &Case, strands: bool, value: f32, shells: f32| {
+        json!({
+            "Layer": c.l, "Noise": [value, value, value], "Noise Alpha": value * (1.0 - c.dist),
+            "Strands": if strands { 1.0 } else { 0.0 }, "Density": c.d, "Fin": 0.0,
+            "Shells": shells, "Reference Shells": c.ref_shells, "Base Colour": c.colour.to_array(),
+            "Shadow Colour": c.shadow.to_array(), "Shadow Range": c.range,
+        })
+    };
+    // Blender lights the albedo itself: the root shadow and the layer occlusion (the group's
+    // Occlusion weight at its default, 1) both darken it.
+    let albedo = |c: &Case, base: Vec3, l: f32| {
+        reference::root_shadow(base, c.shadow, l, c.range)
+            * reference::occluded_ambient(one, c.shadow, l, c.range)
+    };
+    let strands_shells = |c: &Case| c.shells.max(c.ref_shells);
+    vec![
+        evaluation("alpha_fit", "alpha_fit", "Alpha", cases, |_, c| {
+            (
+                json!({ "Noise": c.noise, "Layer": c.l, "Density": c.d }),
+                Vec3::splat(reference::alpha_fit(c.noise, c.l, c.d)),
+            )
+        }),
+        evaluation("strand_alpha", "strand_alpha", "Alpha", cases, |i, c| {
+            (
+                json!({ "Height": h(i, c), "Dist": c.dist, "Layer": c.l, "Density": c.d }),
+                Vec3::splat(reference::strand_alpha(h(i, c), c.dist, c.l, c.d)),
+            )
+        }),
+        evaluation("slab_alpha", "slab_alpha", "Alpha", cases, |_, c| {
+            (
+                json!({ "Alpha": c.noise, "Reference Shells": c.ref_shells, "Shells": c.shells }),
+                Vec3::splat(reference::slab_alpha(c.noise, c.ref_shells, c.shells)),
+            )
+        }),
+        evaluation("slab_floor", "slab_floor", "Layer", cases, |_, c| {
+            (
+                json!({ "Layer": c.l, "Shells": c.shells }),
+                Vec3::splat(reference::slab_floor(c.l, c.shells)),
+            )
+        }),
+        evaluation("slab_centre", "slab_centre", "Layer", cases, |_, c| {
+            (
+                json!({ "Layer": c.l, "Shells": c.shells }),
+                Vec3::splat(reference::slab_centre(c.l, c.shells)),
+            )
+        }),
+        evaluation("root_shadow", "root_shadow", "Colour", cases, |_, c| {
+            (
+                json!({ "Base": c.colour.to_array(), "Shadow": c.shadow.to_array(),
+                        "Layer": c.l, "Range": c.range }),
+                reference::root_shadow(c.colour, c.shadow, c.l, c.range),
+            )
+        }),
+        evaluation("occlusion", "occlusion", "Occlusion", cases, |_, c| {
+            (
+                json!({ "Layer": c.l }),
+                Vec3::splat(reference::occlusion(c.l)),
+            )
+        }),
+        evaluation(
+            "occluded_ambient",
+            "occluded_ambient",
+            "Colour",
+            cases,
+            |_, c| {
+                (
+                    json!({ "SH": c.sh.to_array(), "Shadow": c.shadow.to_array(),
+                        "Layer": c.l, "Range": c.range }),
+                    reference::occluded_ambient(c.sh, c.shadow, c.l, c.range),
+                )
+            },
+        ),
+        evaluation("fur classic alpha", "fur", "Alpha", cases, |_, c| {
+            let slab = reference::shell_slab(
+                NoiseKind::Classic,
+                c.noise,
+                c.dist,
+                c.l,
+                c.d,
+                c.ref_shells,
+                c.shells,
+            );
+            (fur(c, false, c.noise, c.shells), Vec3::splat(slab.alpha))
+        }),
+        evaluation("fur classic albedo", "fur", "Albedo", cases, |_, c| {
+            (fur(c, false, c.noise, c.shells), albedo(c, c.colour, c.l))
+        }),
+        evaluation("fur strands alpha", "fur", "Alpha", cases, |i, c| {
+            let shells = strands_shells(c);
+            let slab = reference::shell_slab(
+                NoiseKind::Strands,
+                h(i, c),
+                c.dist,
+                c.l,
+                c.d,
+                c.ref_shells,
+                shells,
+            );
+            (fur(c, true, h(i, c), shells), Vec3::splat(slab.alpha))
+        }),
+        evaluation("fur strands albedo", "fur", "Albedo", cases, |i, c| {
+            let shells = strands_shells(c);
+            let tint = 0.8 + 0.4 * h(i, c);
+            let l = reference::slab_centre(c.l, shells);
+            (fur(c, true, h(i, c), shells), albedo(c, c.colour * tint, l))
+        }),
+    ]
+}
+
+/// Tolerance of the shader groups, relative above 1 (Cycles' float32 node maths against
+/// glam's float32).
+const SHADER_TOLERANCE: f32 = 1e-5;
+
+/// One variant's bakes against the reference: the mismatches, and the worst error of each
+/// evaluation in units of the tolerance.
+fn shader_mismatches(
+    got: &Value,
+    evaluations: &[Evaluation],
+) -> (Vec<Mismatch>, Vec<(&'static str, f32)>) {
+    let mut bad = Vec::new();
+    let mut worst = Vec::new();
+    for e in evaluations {
+        let got = got[e.name].as_array().unwrap();
+        assert_eq!(got.len(), e.expected.len(), "{}", e.name);
+        let mut w = 0.0f32;
+        for (i, (g, want)) in got.iter().zip(&e.expected).enumerate() {
+            for (c, want) in want.to_array().into_iter().enumerate() {
+                let g = g[c].as_f64().unwrap() as f32;
+                let err = (g - want).abs() / (SHADER_TOLERANCE * want.abs().max(1.0));
+                w = w.max(err);
+                // One line per sample.
+                if !(err <= 1.0) && bad.last().map(|b: &Mismatch| (b.0, b.1)) != Some((e.name, i)) {
+                    bad.push((e.name, i, g, want));
+                }
+            }
+        }
+        worst.push((e.name, w));
+    }
+    (bad, worst)
+}
+
+#[test]
+fn blender_shader_node_groups_match_the_reference() {
+    if !bpy() {
+        return;
+    }
+    let cases = cases();
+    let evaluations = shader_evaluations(&cases);
+    // Controls: one Math node of a group the add-on built, edited (a constant or an operation).
+    let edit = |group: &str, operation: &str, input: Option<usize>, value: f32, to: Value| {
+        let mut e =
+            json!({ "group": group, "operation": operation, "input": input, "value": value });
+        let key = if to.is_string() {
+            "set_operation"
+        } else {
+            "set_value"
+        };
+        e[key] = to;
+        e
+    };
+    let controls = [
+        (
+            "alpha_fit 5 -> 5.5",
+            edit("alpha_fit", "MULTIPLY", Some(1), 5.0, json!(5.5)),
+            "alpha_fit",
+        ),
+        (
+            "STRAND_EDGE x 1.2",
+            edit(
+                "strand_alpha",
+                "DIVIDE",
+                Some(1),
+                STRAND_EDGE,
+                json!(STRAND_EDGE * 1.2),
+            ),
+            "strand_alpha",
+        ),
+        (
+            "slab_alpha 1 - x -> 0.99 - x",
+            edit("slab_alpha", "SUBTRACT", Some(0), 1.0, json!(0.99)),
+            "slab_alpha",
+        ),
+        (
+            "slab_floor 1/N -> 0.9/N",
+            edit("slab_floor", "DIVIDE", Some(0), 1.0, json!(0.9)),
+            "slab_floor",
+        ),
+        (
+            "slab_centre 0.5/N -> 0.55/N",
+            edit("slab_centre", "DIVIDE", Some(0), 0.5, json!(0.55)),
+            "slab_centre",
+        ),
+        (
+            "root_shadow l * range -> l + range",
+            edit("root_shadow", "MULTIPLY", None, 0.0, json!("ADD")),
+            "root_shadow",
+        ),
+        (
+            "occlusion + 0.04 -> + 0.05",
+            edit("occlusion", "ADD", Some(1), 0.04, json!(0.05)),
+            "occlusion",
+        ),
+        (
+            "occlusion l^2.2 -> l^2",
+            edit("occlusion", "POWER", Some(1), 2.2, json!(2.0)),
+            "occlusion",
+        ),
+        (
+            "occluded_ambient occlusion * range -> + range",
+            edit("occluded_ambient", "MULTIPLY", None, 0.0, json!("ADD")),
+            "occluded_ambient",
+        ),
+    ];
+    let mut variants = vec![json!({ "name": "port" })];
+    for (name, edit, _) in &controls {
+        variants.push(json!({ "name": name, "edit": [edit] }));
+    }
+    let plan = json!({
+        "shader": { "evaluations": evaluations.iter().map(|e| json!({
+            "name": e.name, "group": e.group, "output": e.output, "samples": e.samples,
+        })).collect::<Vec<_>>() },
+        "variants": variants,
+    });
+    let script = repo_root().join("tests/blender/conformance.py");
+    let out = run_harness(Path::new(&python()), &[script.to_str().unwrap()], &plan);
+    let v = &out["variants"];
+    let (bad, worst) = shader_mismatches(&v["port"]["shader"], &evaluations);
+    for (name, err) in worst {
+        println!("{name:<20} worst error {err:.1e} x its tolerance");
+    }
+    assert!(
+        bad.is_empty(),
+        "the Blender add-on's shader node groups differ from the reference in {} values:\n{}",
+        bad.len(),
+        report(&bad)
+    );
+    for (name, _, breaks) in &controls {
+        let (bad, _) = shader_mismatches(&v[*name]["shader"], &evaluations);
+        let mut caught: Vec<&str> = bad.iter().map(|b| b.0).collect();
+        caught.dedup();
+        println!(
+            "control `{name}`: {} samples caught, at {caught:?}",
+            bad.len()
+        );
+        assert!(
+            bad.iter().any(|(f, ..)| f == breaks),
+            "control `{name}` (a node group with one change) was not caught at {breaks}: {} mismatches\n{}",
+            bad.len(),
+            report(&bad)
+        );
+    }
 }

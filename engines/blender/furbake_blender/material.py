@@ -40,10 +40,12 @@ def _alpha_fit(b, n, l, d):
 
 
 def _strand_alpha(b, h, dist, l, d):
-    # saturate((1 - l / h - dist / d) / STRAND_EDGE). Where l >= h this is <= 0, as
-    # strand_alpha's early return.
+    # saturate((1 - l / h - dist / d) / STRAND_EDGE), 0 where h <= 0 (between strands: at the
+    # slab floor 0 of a stack's first shell, dist = 1 alone would leave 1 - 1/d > 0 for d > 1).
+    # Where l >= h it is <= 0, as strand_alpha's early return.
     reach = b.sub(1.0, b.div(l, b.maximum(h, 1e-4)))
-    return b.saturate(b.div(b.sub(reach, b.div(dist, b.maximum(d, 1e-4))), STRAND_EDGE))
+    alpha = b.saturate(b.div(b.sub(reach, b.div(dist, b.maximum(d, 1e-4))), STRAND_EDGE))
+    return b.mul(alpha, b.math("GREATER_THAN", h, 0.0))
 
 
 def _slab_alpha(b, alpha, reference_shells, shells):
