@@ -11,18 +11,28 @@
 //!   `skyGradientProbe` (its defaults: the viewer sky's) against `SkyGradient::project_sh9`.
 //! - **Blender** (`tests/blender/conformance.py`, pip's `bpy`): `motion.py`'s `Spring` (what
 //!   `bake_velocity` keyframes), and the "furbake motion" Geometry Nodes group (gravity,
-//!   movement, `bound_offset`) evaluated by Blender's depsgraph.
+//!   movement, `bound_offset`) evaluated by Blender's depsgraph. And the fur's shader node
+//!   groups, as `material.py` builds them: one group per technique function (`alpha_fit`,
+//!   `strand_alpha`, `slab_alpha`, `slab_floor`, `slab_centre`, `root_shadow`, `occlusion`,
+//!   `occluded_ambient`) and the "furbake fur" group composing them (its Alpha: classic, and
+//!   strands with `shells >= reference_shells`; its Albedo: tint, root shadow and occlusion at
+//!   the shading layer), each baked by Cycles into a float image, one texel per sample. Not
+//!   compared there: the lighting (a Principled BSDF, a Translucent BSDF for the back light:
+//!   Blender's own closures, no port of `hair_specular`, `ggx_specular` or `back_sss`), the fin
+//!   weight and back-face cut (geometry; `fin_weight` has no reference), `shell_slab`'s
+//!   sub-slabs below `reference_shells` (the add-on takes one sample, its README says so), and
+//!   the skin's root shadow (a Mix node in the skin's own material, picture test only).
 //!
 //! Every harness also runs controls: the same port with one constant or formula changed (a
-//! text replacement in the GLSL, a module constant in Python, a constructor argument in JS),
-//! which the same comparison must reject, naming the function it breaks.
+//! text replacement in the GLSL, a module constant in Python, a constructor argument in JS,
+//! or a Math node of a Blender shader group edited after the add-on builds it), which the same
+//! comparison must reject, naming the function it breaks.
 //!
 //! Needs node + Chromium + `npm ci` in engines/three and tests/three (`bash tests/three/setup.sh`),
 //! and python3 with `bpy` (`bash tests/blender/setup.sh`). Without them a test says why and
 //! passes, unless `FURBAKE_REQUIRE_STOCK=1` (three.js) / `FURBAKE_REQUIRE_BLENDER=1` (CI).
 //! Not compared: `fin_weight` (no CPU reference), `sh_eval` (the port evaluates three's LightProbe; its projection is compared),
-//! `tonemap_aces` (three's tone-mapping chunk), and the Blender shader node trees (see
-//! ARCHITECTURE.md).
+//! and `tonemap_aces` (three's tone-mapping chunk).
 
 // `!(error <= tolerance)`: a NaN from a port counts as a mismatch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -1082,7 +1092,10 @@ fn shader_evaluations(cases: &[Case]) -> Vec<Evaluation> {
 }
 
 /// Tolerance of the shader groups, relative above 1 (Cycles' float32 node maths against
-/// glam's float32).
+/// glam's float32; the bake writes the emission unchanged, one sample of a constant). Measured:
+/// 0 for the scalar functions (the same float32 operations), 1.8e-7 for the colours (a Mix
+/// node's `a (1 - t) + b t` against glam's `a + (b - a) t`); every control moves some sample
+/// by more than 1e-2.
 const SHADER_TOLERANCE: f32 = 1e-5;
 
 /// One variant's bakes against the reference: the mismatches, and the worst error of each
@@ -1209,11 +1222,12 @@ fn blender_shader_node_groups_match_the_reference() {
         report(&bad)
     );
     for (name, _, breaks) in &controls {
-        let (bad, _) = shader_mismatches(&v[*name]["shader"], &evaluations);
+        let (bad, worst) = shader_mismatches(&v[*name]["shader"], &evaluations);
         let mut caught: Vec<&str> = bad.iter().map(|b| b.0).collect();
         caught.dedup();
+        let moved = worst.iter().fold(0.0f32, |m, w| m.max(w.1)) * SHADER_TOLERANCE;
         println!(
-            "control `{name}`: {} samples caught, at {caught:?}",
+            "control `{name}`: {} samples caught (largest error {moved:.1e}), at {caught:?}",
             bad.len()
         );
         assert!(

@@ -11,6 +11,8 @@ point, the same terms as crates/furbake-technique/src/fur_functions.wgsl:
   `lerp(shadow_colour, 1, occlusion(l') * shadow_range)` (weighted by the group's Occlusion
   input), tint = 0.8 + 0.4 h for strands, l' the slab's centre `slab_centre(l, N)` for
   strands shells (l otherwise).
+Each function with a CPU reference (furbake_technique::reference) is its own node group
+(FUNCTIONS), which crates/furbake-technique/tests/conformance.rs evaluates against it.
 Blender lights the result itself: a Principled BSDF (roughness, specular) plus a Translucent
 BSDF weighted by `sss_intensity` for the back-light, mixed with a Transparent BSDF by alpha.
 """
