@@ -115,9 +115,14 @@ def shader_groups(edits):
     material.technique_group()
     for e in edits:
         group = bpy.data.node_groups[material.function_group_name(e["group"])]
-        hits = [n for n in group.nodes if n.bl_idname == "ShaderNodeMath" and n.operation == e["operation"]
-                and (e.get("input") is None or (not n.inputs[e["input"]].is_linked
-                                                and abs(n.inputs[e["input"]].default_value - e["value"]) < 1e-6))]
+        def matches(n):
+            if n.bl_idname != "ShaderNodeMath" or n.operation != e["operation"]:
+                return False
+            if e.get("input") is None:
+                return True
+            socket = n.inputs[e["input"]]
+            return not socket.is_linked and abs(socket.default_value - e["value"]) < 1e-6
+        hits = [n for n in group.nodes if matches(n)]
         if not hits:
             raise KeyError("no node in %s matches %r" % (group.name, e))
         for n in hits:
