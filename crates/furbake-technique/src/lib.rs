@@ -19,5 +19,7 @@ pub mod scene;
 pub mod spring;
 pub mod wgsl;
 
+/// The glam the technique speaks, for callers on another glam version (Bevy) to convert to.
+pub use glam;
 pub use noise::NoiseKind;
 pub use params::ShaderDefaults;

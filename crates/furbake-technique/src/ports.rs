@@ -89,17 +89,22 @@ const HEADER: [&str; 3] = [
     "FURBAKE_UPDATE_PORTS=1 cargo test -p furbake-technique --test ports",
 ];
 
+/// A parameter type as both modules spell it: "f" scalar, "v" vec3, "c" linear colour.
+fn type_code(ty: ParamType) -> &'static str {
+    match ty {
+        ParamType::Scalar => "f",
+        ParamType::Vec3 => "v",
+        ParamType::Colour => "c",
+    }
+}
+
 /// `engines/three/technique.js`.
 pub fn javascript() -> String {
     let mut s: String = HEADER.iter().map(|l| format!("// {l}\n")).collect();
     s += "\n";
     s += "/**\n * Every runtime parameter of the technique under its FORMAT.md `shader_defaults` name: its\n * type ('f' scalar, 'v' vec3, 'c' linear colour), the value used when a file lacks it\n * (`fallback`), the range an editor offers, `scale: 'length'` (with `perLength`) where the\n * bake records `perLength * length`, its unit and meaning.\n */\nexport const PARAMS = {\n";
     for p in &PARAMS {
-        let ty = match p.ty {
-            ParamType::Scalar => "f",
-            ParamType::Vec3 => "v",
-            ParamType::Colour => "c",
-        };
+        let ty = type_code(p.ty);
         s += &format!(
             "  {}: {{ type: '{ty}', fallback: {}, range: [{}, {}]",
             p.name,
@@ -153,11 +158,7 @@ pub fn python() -> String {
     let mut s = format!("\"\"\"{}\n\"\"\"\n\n", HEADER.join("\n"));
     s += "# Every runtime parameter under its FORMAT.md `shader_defaults` name: (type, default, range,\n# per_length, unit, meaning). type: \"f\" scalar, \"v\" vec3, \"c\" linear colour; per_length: the\n# bake records per_length * length when it is not None.\nPARAMS = {\n";
     for p in &PARAMS {
-        let ty = match p.ty {
-            ParamType::Scalar => "f",
-            ParamType::Vec3 => "v",
-            ParamType::Colour => "c",
-        };
+        let ty = type_code(p.ty);
         s += &format!(
             "    \"{}\": (\"{ty}\", {}, ({}, {}), {}, {}, {}),\n",
             p.name,

@@ -13,58 +13,36 @@ pub fn direction_from_angles(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
 }
 use furbake_technique::scene;
 
-/// The viewer's orbit camera.
-#[derive(Component, Debug, Clone, Copy, PartialEq)]
-pub struct Orbit {
-    pub azimuth_deg: f32,
-    pub elevation_deg: f32,
-    pub distance: f32,
-    pub target: Vec3,
-    pub fov_y_deg: f32,
-}
+/// The viewer's orbit camera (`furbake_technique::scene::Orbit`, the one the viewer draws with)
+/// as a component; its fields and its drag and wheel response are the technique's.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Deref, DerefMut)]
+pub struct Orbit(pub scene::Orbit);
 
 impl Orbit {
-    /// Frames a bounding sphere as the viewer does (`OrbitCamera::framing`).
+    /// Frames a bounding sphere as the viewer does.
     pub fn framing(centre: Vec3, radius: f32) -> Self {
-        Orbit {
-            azimuth_deg: scene::CAMERA_AZIMUTH_DEG,
-            elevation_deg: scene::CAMERA_ELEVATION_DEG,
-            distance: scene::CAMERA_DISTANCE_RADII * radius.max(1e-3),
-            target: centre,
-            fov_y_deg: scene::CAMERA_FOV_Y_DEG,
-        }
+        let centre = furbake_technique::glam::Vec3::from_array(centre.to_array());
+        Orbit(scene::Orbit::framing(centre, radius))
     }
 
     pub fn eye(&self) -> Vec3 {
-        self.target + direction_from_angles(self.azimuth_deg, self.elevation_deg) * self.distance
+        Vec3::from_array(self.0.eye().to_array())
     }
 
     pub fn transform(&self) -> Transform {
-        let up = if self.elevation_deg.abs() > 89.0 {
-            Vec3::Z
-        } else {
-            Vec3::Y
-        };
-        Transform::from_translation(self.eye()).looking_at(self.target, up)
+        let target = Vec3::from_array(self.0.target.to_array());
+        let up = Vec3::from_array(self.0.up().to_array());
+        Transform::from_translation(self.eye()).looking_at(target, up)
     }
 
     pub fn projection(&self) -> Projection {
+        let (near, far) = self.0.clip();
         Projection::Perspective(PerspectiveProjection {
             fov: self.fov_y_deg.to_radians(),
-            near: (self.distance * 0.01).max(1e-4),
-            far: self.distance * 10.0 + 1.0,
+            near,
+            far,
             ..default()
         })
-    }
-
-    /// Drag to orbit (degrees per pixel, as the viewer).
-    pub fn orbit(&mut self, dx: f32, dy: f32) {
-        self.azimuth_deg -= dx * scene::ORBIT_DEG_PER_PX;
-        self.elevation_deg = (self.elevation_deg + dy * scene::ORBIT_DEG_PER_PX).clamp(-89.5, 89.5);
-    }
-
-    pub fn zoom(&mut self, steps: f32) {
-        self.distance = (self.distance * 0.9f32.powf(steps)).max(1e-3);
     }
 }
 

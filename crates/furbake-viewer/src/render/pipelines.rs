@@ -42,90 +42,96 @@ pub struct Renderer {
     pub(super) sh_cache: Option<(SkyGradient, Sh9)>,
 }
 
+/// A buffer binding: uniform or read-only storage, seen by `visibility`.
+fn buffer_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    ty: wgpu::BufferBindingType,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// A filterable 2D texture and its filtering sampler, at `binding` and `binding + 1`, read by
+/// the fragment stage.
+fn texture_and_sampler(binding: u32) -> [wgpu::BindGroupLayoutEntry; 2] {
+    [
+        wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        },
+        wgpu::BindGroupLayoutEntry {
+            binding: binding + 1,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            count: None,
+        },
+    ]
+}
+
+/// Group 0: the frame and the technique's parameters (uniforms), the noise texture and its
+/// sampler, the joints, the skin weights and the placements.
 fn bind_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let uniform_entry = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
+    let uniform = |binding| {
+        buffer_entry(
+            binding,
+            wgpu::ShaderStages::VERTEX_FRAGMENT,
+            wgpu::BufferBindingType::Uniform,
+        )
     };
-    let storage_entry = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::VERTEX,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: true },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
+    let storage = |binding| {
+        buffer_entry(
+            binding,
+            wgpu::ShaderStages::VERTEX,
+            wgpu::BufferBindingType::Storage { read_only: true },
+        )
     };
+    let [noise, noise_sampler] = texture_and_sampler(2);
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("fur bindings"),
         entries: &[
-            uniform_entry(0),
-            uniform_entry(1),
-            wgpu::BindGroupLayoutEntry {
-                binding: 2,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 3,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
+            uniform(0),
+            uniform(1),
+            noise,
+            noise_sampler,
             // The joints: a storage buffer, so a rig of any size fits (a uniform array
             // would cap it at 16 KiB / 128 B = 128 joints on downlevel limits).
-            storage_entry(4),
+            storage(4),
             // Each vertex's joints and weights (fur.wgsl `skin_weights`).
-            storage_entry(5),
+            storage(5),
             // Where each placement shows the data (fur.wgsl `instances`).
-            storage_entry(6),
+            storage(6),
         ],
     })
 }
 
 /// Group 1: a part's material (`Material` uniform, base colour texture, its sampler).
 fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let [colour, colour_sampler] = texture_and_sampler(1);
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("material bindings"),
         entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 2,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
+            buffer_entry(
+                0,
+                wgpu::ShaderStages::FRAGMENT,
+                wgpu::BufferBindingType::Uniform,
+            ),
+            colour,
+            colour_sampler,
         ],
     })
 }
