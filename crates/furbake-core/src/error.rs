@@ -1,6 +1,6 @@
 //! One error type for the whole core. Every variant that concerns a file names it.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -31,6 +31,22 @@ pub enum Error {
 }
 
 impl Error {
+    /// [`Error::Gltf`] about `path`, as a function of its message (for `map_err`).
+    pub fn gltf_in(path: &Path) -> impl Fn(String) -> Error + Copy + '_ {
+        move |message| Error::Gltf {
+            path: path.into(),
+            message,
+        }
+    }
+
+    /// [`Error::Io`] reading `path` (for `map_err`).
+    pub fn io_in(path: &Path) -> impl Fn(std::io::Error) -> Error + Copy + '_ {
+        move |source| Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
     pub fn input(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
         Error::Input {
             path: path.into(),

@@ -20,14 +20,8 @@ struct Side {
 }
 
 fn side(path: &Path) -> Result<Side> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.into(),
-        source,
-    })?;
-    let bad = |message: String| Error::Gltf {
-        path: path.into(),
-        message,
-    };
+    let bytes = std::fs::read(path).map_err(Error::io_in(path))?;
+    let bad = Error::gltf_in(path);
     let json = carry::json_of(&bytes).map_err(bad)?;
     let (gltf, buffers) = crate::load::read_document(path)?;
     let plain = if plain::needed(&json) {

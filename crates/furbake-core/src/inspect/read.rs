@@ -433,10 +433,7 @@ pub(super) fn read_v1(
     extras: FurExtras,
     file_bytes: u64,
 ) -> Result<BakedFile> {
-    let bad = |message: String| Error::Gltf {
-        path: path.into(),
-        message,
-    };
+    let bad = Error::gltf_in(path);
     let base_dir = path.parent().unwrap_or(Path::new("."));
     let pair = match &extras.primitives {
         Primitives::Pair(p) => p.clone(),

@@ -235,10 +235,7 @@ pub fn read(
     buffers: &Buffers<'_>,
     file_bytes: u64,
 ) -> Result<BakedFile> {
-    let bad = |message: String| Error::Gltf {
-        path: path.into(),
-        message,
-    };
+    let bad = Error::gltf_in(path);
     let base_dir = path.parent().unwrap_or(Path::new("."));
     let mut notes = Vec::new();
     let mut rig = read_rig(gltf, buffers.slices()).map_err(bad)?;

@@ -17,10 +17,7 @@ pub fn read_baked(path: &Path) -> Result<BakedFile> {
             source,
         })?
         .len();
-    let bad = |message: String| Error::Gltf {
-        path: path.into(),
-        message,
-    };
+    let bad = Error::gltf_in(path);
     let mut furry = None;
     for mesh in gltf.meshes() {
         if let Some(extras) = mesh_extras(&mesh).map_err(bad)? {

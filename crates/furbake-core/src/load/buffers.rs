@@ -99,10 +99,7 @@ pub fn read_streamed(
     path: &Path,
     streamed: impl FnOnce(&gltf::Gltf) -> Vec<usize>,
 ) -> Result<(gltf::Gltf, Buffers<'static>)> {
-    let bad = |message: String| Error::Gltf {
-        path: path.into(),
-        message,
-    };
+    let bad = Error::gltf_in(path);
     let io = |source| Error::Io {
         path: path.into(),
         source,

@@ -16,14 +16,8 @@ use crate::format::GLB_MAX_BYTES;
 /// Parse a glTF/GLB and its buffers the guarded way the loader does (fuzzed parser, URIs
 /// confined to the file's folder), for readers of baked files.
 pub fn read_document(path: &Path) -> Result<(gltf::Gltf, Vec<Vec<u8>>)> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.into(),
-        source,
-    })?;
-    let bad = |message: String| Error::Gltf {
-        path: path.into(),
-        message,
-    };
+    let bytes = std::fs::read(path).map_err(Error::io_in(path))?;
+    let bad = Error::gltf_in(path);
     let base = path.parent().unwrap_or(Path::new("."));
     if super::carry::json_of(&bytes).is_ok_and(|j| super::plain::needed(&j)) {
         let (gltf, buffers, _) =

@@ -17,10 +17,7 @@ use super::options::{mib, LoadOptions, Loaded, Surface};
 use crate::error::{Error, Result};
 
 pub fn load_bytes(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Loaded> {
-    let bad = |message: String| Error::Gltf {
-        path: path.into(),
-        message,
-    };
+    let bad = Error::gltf_in(path);
     let base_dir = path.parent().unwrap_or(Path::new("."));
     // The document read is the plain twin of a compressed file (load/plain): the input's
     // buffers, then the decoded one, which the output does not carry.

@@ -50,19 +50,6 @@ pub fn is_compressed(bytes: &[u8]) -> bool {
     json_of(bytes).is_ok_and(|j| uses_meshopt(&j))
 }
 
-/// Whether buffer `b` is a meshopt fallback buffer, with bytes or without: the decoded views
-/// replace what it stands for, so it is dropped.
-fn is_any_fallback(buffer: &Value) -> bool {
-    meshopt::EXTENSIONS.iter().any(|n| {
-        buffer
-            .get("extensions")
-            .and_then(|e| e.get(*n))
-            .and_then(|e| e.get("fallback"))
-            .and_then(Value::as_bool)
-            == Some(true)
-    })
-}
-
 /// The plain GLB that the glTF or GLB `bytes` encode: every `EXT_`/`KHR_meshopt_compression`
 /// view decoded. A file without meshopt comes back as it is (borrowed). `path` names the file in
 /// errors; `base_dir` is where its external buffers lie (`None`: a file with one is refused, as
@@ -95,9 +82,10 @@ pub fn decompress<'a>(
     // The bound, from what the buffers and views declare (8 bytes of alignment each).
     let buffer_json: Vec<Value> = list(&json, "buffers").cloned().collect();
     let declared = |v: &Value| v.get("byteLength").and_then(Value::as_u64).unwrap_or(0);
+    // A fallback buffer is dropped: the decoded views replace what it stands for.
     let kept: u64 = buffer_json
         .iter()
-        .filter(|b| !is_any_fallback(b))
+        .filter(|b| !super::marked_fallback(b))
         .map(|b| declared(b).saturating_add(8))
         .sum();
     let decoded: u64 = list(&json, "bufferViews")
@@ -115,7 +103,7 @@ pub fn decompress<'a>(
     if base_dir.is_none() {
         for (i, b) in buffer_json.iter().enumerate() {
             match b.get("uri").and_then(Value::as_str) {
-                Some(u) if !is_any_fallback(b) && !u.starts_with("data:") => {
+                Some(u) if !super::marked_fallback(b) && !u.starts_with("data:") => {
                     return Err(invalid(format!(
                         "buffer {i} is an external file ({u}), which this reader cannot open: \
                          bake to .glb"
@@ -134,7 +122,7 @@ pub fn decompress<'a>(
         None
     };
     let sources = buffer_json.iter().map(|b| {
-        let fallback = is_any_fallback(b);
+        let fallback = super::marked_fallback(b);
         BufferSource {
             uri: (!fallback)
                 .then(|| b.get("uri").and_then(Value::as_str).map(String::from))
@@ -175,7 +163,7 @@ pub fn decompress<'a>(
     let mut bin = Vec::new();
     let mut base: Vec<Option<usize>> = Vec::new();
     for (i, data) in buffers.iter().enumerate() {
-        if is_any_fallback(&buffer_json[i]) {
+        if super::marked_fallback(&buffer_json[i]) {
             base.push(None);
             continue;
         }
@@ -220,7 +208,7 @@ pub fn decompress<'a>(
     // The first kept buffer becomes the BIN chunk (its name and extras with it).
     let mut buffer = buffer_json
         .iter()
-        .find(|b| !is_any_fallback(b))
+        .find(|b| !super::marked_fallback(b))
         .cloned()
         .unwrap_or_else(|| json!({}));
     if let Some(object) = buffer.as_object_mut() {

@@ -65,15 +65,20 @@ fn image_extension_source(texture: &Value) -> Option<u64> {
 /// decoded views would take. (A fallback buffer with a URI holds the uncompressed data for
 /// loaders without meshopt: it is read and carried like any buffer.)
 pub fn is_fallback(buffer: &Value) -> bool {
-    buffer.get("uri").is_none()
-        && meshopt::EXTENSIONS.iter().any(|n| {
-            buffer
-                .get("extensions")
-                .and_then(|e| e.get(*n))
-                .and_then(|e| e.get("fallback"))
-                .and_then(Value::as_bool)
-                == Some(true)
-        })
+    buffer.get("uri").is_none() && marked_fallback(buffer)
+}
+
+/// Whether buffer `b` is marked a meshopt fallback buffer (`"fallback": true`), with bytes or
+/// without.
+pub(crate) fn marked_fallback(buffer: &Value) -> bool {
+    meshopt::EXTENSIONS.iter().any(|n| {
+        buffer
+            .get("extensions")
+            .and_then(|e| e.get(*n))
+            .and_then(|e| e.get("fallback"))
+            .and_then(Value::as_bool)
+            == Some(true)
+    })
 }
 
 /// The twin being built: its JSON and the decoded buffer, which becomes buffer `index`.
