@@ -17,10 +17,15 @@ def _draw(layout, context, obj):
             col.operator("object.furbake_bake_motion", icon="ANIM")
 
 
-class OBJECT_PT_furbake(bpy.types.Panel):
+class _FurbakePanel:
+    """Where the add-on's panels sit: the Properties editor, under one label."""
+
     bl_label = "furbake fur"
     bl_space_type = "PROPERTIES"
     bl_region_type = "WINDOW"
+
+
+class OBJECT_PT_furbake(_FurbakePanel, bpy.types.Panel):
     bl_context = "object"
 
     @classmethod
@@ -31,10 +36,7 @@ class OBJECT_PT_furbake(bpy.types.Panel):
         _draw(self.layout, context, context.object)
 
 
-class RENDER_PT_furbake(bpy.types.Panel):
-    bl_label = "furbake fur"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
+class RENDER_PT_furbake(_FurbakePanel, bpy.types.Panel):
     bl_context = "render"
 
     @classmethod

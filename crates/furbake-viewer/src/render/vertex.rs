@@ -37,68 +37,32 @@ pub struct FurVertex {
     pub colour: [u8; 4],
 }
 
-const fn attr(format: VertexFormat, offset: usize, shader_location: u32) -> VertexAttribute {
-    VertexAttribute {
-        format,
-        offset: offset as u64,
-        shader_location,
-    }
+/// One row of [`FIELDS`]: a `FurVertex` field's name, and its attribute at the field's offset.
+macro_rules! field {
+    ($name:ident, $format:ident, $location:expr) => {
+        (
+            stringify!($name),
+            VertexAttribute {
+                format: VertexFormat::$format,
+                offset: offset_of!(FurVertex, $name) as u64,
+                shader_location: $location,
+            },
+        )
+    };
 }
 
 /// Every attribute under its field (and WGSL member) name.
 pub const FIELDS: [(&str, VertexAttribute); 10] = [
-    (
-        "position",
-        attr(VertexFormat::Float32x3, offset_of!(FurVertex, position), 0),
-    ),
-    (
-        "normal",
-        attr(VertexFormat::Float32x3, offset_of!(FurVertex, normal), 1),
-    ),
-    (
-        "uv",
-        attr(VertexFormat::Float32x2, offset_of!(FurVertex, uv), 2),
-    ),
-    (
-        "layer",
-        attr(VertexFormat::Float32, offset_of!(FurVertex, layer), 3),
-    ),
-    (
-        "direction",
-        attr(VertexFormat::Float32x3, offset_of!(FurVertex, direction), 4),
-    ),
-    (
-        "kind",
-        attr(VertexFormat::Float32, offset_of!(FurVertex, kind), 6),
-    ),
-    (
-        "density_scale",
-        attr(
-            VertexFormat::Float32,
-            offset_of!(FurVertex, density_scale),
-            9,
-        ),
-    ),
-    (
-        "length_scale",
-        attr(
-            VertexFormat::Float32,
-            offset_of!(FurVertex, length_scale),
-            10,
-        ),
-    ),
-    (
-        "colour_uv",
-        attr(
-            VertexFormat::Float32x2,
-            offset_of!(FurVertex, colour_uv),
-            11,
-        ),
-    ),
-    (
-        "colour",
-        attr(VertexFormat::Unorm8x4, offset_of!(FurVertex, colour), 12),
-    ),
+    field!(position, Float32x3, 0),
+    field!(normal, Float32x3, 1),
+    field!(uv, Float32x2, 2),
+    field!(layer, Float32, 3),
+    field!(direction, Float32x3, 4),
+    field!(kind, Float32, 6),
+    field!(density_scale, Float32, 9),
+    field!(length_scale, Float32, 10),
+    field!(colour_uv, Float32x2, 11),
+    field!(colour, Unorm8x4, 12),
 ];
 
 const fn attributes() -> [VertexAttribute; FIELDS.len()] {
@@ -114,7 +78,11 @@ const fn attributes() -> [VertexAttribute; FIELDS.len()] {
 const ATTRIBUTES: [VertexAttribute; FIELDS.len()] = attributes();
 
 /// The instanced draw's per-instance layer (`vs_instanced`'s `instance_layer`).
-pub const INSTANCE_LAYER: VertexAttribute = attr(VertexFormat::Float32, 0, 5);
+pub const INSTANCE_LAYER: VertexAttribute = VertexAttribute {
+    format: VertexFormat::Float32,
+    offset: 0,
+    shader_location: 5,
+};
 const INSTANCE_ATTRIBUTES: [VertexAttribute; 1] = [INSTANCE_LAYER];
 
 /// The merged buffer's layout (buffer 0 of every pipeline).
