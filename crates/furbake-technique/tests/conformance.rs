@@ -1133,73 +1133,30 @@ fn blender_shader_node_groups_match_the_reference() {
     }
     let cases = cases();
     let evaluations = shader_evaluations(&cases);
-    // Controls: one Math node of a group the add-on built, edited (a constant or an operation).
-    let edit = |group: &str, operation: &str, input: Option<usize>, value: f32, to: Value| {
-        let mut e =
+    // Controls: one Math node of a group the add-on built, edited (a constant or an operation),
+    // each to be caught at that group: (name, group, operation, input, its value, the edit).
+    #[rustfmt::skip]
+    let controls: [(&str, &str, &str, Option<usize>, f32, Value); 9] = [
+        ("alpha_fit 5 -> 5.5", "alpha_fit", "MULTIPLY", Some(1), 5.0, json!(5.5)),
+        ("STRAND_EDGE x 1.2", "strand_alpha", "DIVIDE", Some(1), STRAND_EDGE, json!(STRAND_EDGE * 1.2)),
+        ("slab_alpha 1 - x -> 0.99 - x", "slab_alpha", "SUBTRACT", Some(0), 1.0, json!(0.99)),
+        ("slab_floor 1/N -> 0.9/N", "slab_floor", "DIVIDE", Some(0), 1.0, json!(0.9)),
+        ("slab_centre 0.5/N -> 0.55/N", "slab_centre", "DIVIDE", Some(0), 0.5, json!(0.55)),
+        ("root_shadow l * range -> l + range", "root_shadow", "MULTIPLY", None, 0.0, json!("ADD")),
+        ("occlusion + 0.04 -> + 0.05", "occlusion", "ADD", Some(1), 0.04, json!(0.05)),
+        ("occlusion l^2.2 -> l^2", "occlusion", "POWER", Some(1), 2.2, json!(2.0)),
+        ("occluded_ambient occlusion * range -> + range", "occluded_ambient", "MULTIPLY", None, 0.0, json!("ADD")),
+    ];
+    let mut variants = vec![json!({ "name": "port" })];
+    for (name, group, operation, input, value, to) in &controls {
+        let mut edit =
             json!({ "group": group, "operation": operation, "input": input, "value": value });
         let key = if to.is_string() {
             "set_operation"
         } else {
             "set_value"
         };
-        e[key] = to;
-        e
-    };
-    let controls = [
-        (
-            "alpha_fit 5 -> 5.5",
-            edit("alpha_fit", "MULTIPLY", Some(1), 5.0, json!(5.5)),
-            "alpha_fit",
-        ),
-        (
-            "STRAND_EDGE x 1.2",
-            edit(
-                "strand_alpha",
-                "DIVIDE",
-                Some(1),
-                STRAND_EDGE,
-                json!(STRAND_EDGE * 1.2),
-            ),
-            "strand_alpha",
-        ),
-        (
-            "slab_alpha 1 - x -> 0.99 - x",
-            edit("slab_alpha", "SUBTRACT", Some(0), 1.0, json!(0.99)),
-            "slab_alpha",
-        ),
-        (
-            "slab_floor 1/N -> 0.9/N",
-            edit("slab_floor", "DIVIDE", Some(0), 1.0, json!(0.9)),
-            "slab_floor",
-        ),
-        (
-            "slab_centre 0.5/N -> 0.55/N",
-            edit("slab_centre", "DIVIDE", Some(0), 0.5, json!(0.55)),
-            "slab_centre",
-        ),
-        (
-            "root_shadow l * range -> l + range",
-            edit("root_shadow", "MULTIPLY", None, 0.0, json!("ADD")),
-            "root_shadow",
-        ),
-        (
-            "occlusion + 0.04 -> + 0.05",
-            edit("occlusion", "ADD", Some(1), 0.04, json!(0.05)),
-            "occlusion",
-        ),
-        (
-            "occlusion l^2.2 -> l^2",
-            edit("occlusion", "POWER", Some(1), 2.2, json!(2.0)),
-            "occlusion",
-        ),
-        (
-            "occluded_ambient occlusion * range -> + range",
-            edit("occluded_ambient", "MULTIPLY", None, 0.0, json!("ADD")),
-            "occluded_ambient",
-        ),
-    ];
-    let mut variants = vec![json!({ "name": "port" })];
-    for (name, edit, _) in &controls {
+        edit[key] = to.clone();
         variants.push(json!({ "name": name, "edit": [edit] }));
     }
     let plan = json!({
@@ -1221,7 +1178,7 @@ fn blender_shader_node_groups_match_the_reference() {
         bad.len(),
         report(&bad)
     );
-    for (name, _, breaks) in &controls {
+    for (name, breaks, ..) in &controls {
         let (bad, worst) = shader_mismatches(&v[*name]["shader"], &evaluations);
         let mut caught: Vec<&str> = bad.iter().map(|b| b.0).collect();
         caught.dedup();
