@@ -11,6 +11,7 @@
 
 pub mod constants;
 pub mod gpu;
+pub mod lod;
 pub mod noise;
 pub mod params;
 pub mod ports;

@@ -6,7 +6,7 @@
 //! - [`pipelines`]: the shader module (fur.wgsl, beside it), bind layout and pipelines;
 //! - [`material`]: a part's material uploaded (uniform, base colour texture, bind group);
 //! - [`gpu_mesh`]: a mesh uploaded (buffers, noise texture, bind group, materials);
-//! - [`lod`]: which level of detail to draw;
+//! - [`lod`]: which level of detail to draw (the technique's rule, `furbake_technique::lod`);
 //! - [`encode`]: recording a frame's draws;
 //! - [`targets`]: depth and MSAA targets.
 //!
@@ -17,7 +17,8 @@
 
 pub mod encode;
 pub mod gpu_mesh;
-pub mod lod;
+/// The level-of-detail rule, the technique's (shared with the Bevy plugin).
+pub use furbake_technique::lod;
 pub mod material;
 pub mod pipelines;
 pub mod settings;

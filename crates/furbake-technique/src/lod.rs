@@ -1,12 +1,13 @@
 //! Level-of-detail selection: which level's index range to draw, from the bounding sphere's
-//! size on screen (FORMAT.md "Levels of detail").
+//! size on screen (FORMAT.md "Levels of detail"). The one rule: the viewer and the Bevy plugin
+//! call it, and the three.js port reads the same constants from its generated module.
 
 use glam::Vec3;
 
-use crate::camera::OrbitCamera;
+use crate::scene::Orbit;
 
-/// The level thresholds: the technique crate's (the three.js port reads the same values).
-pub use furbake_technique::constants::{LOD_HYSTERESIS, MAX_SHELL_SPACING_PX};
+/// The level thresholds (constants.rs).
+pub use crate::constants::{LOD_HYSTERESIS, MAX_SHELL_SPACING_PX};
 
 /// The sphere height (pixels) below which each level (by its shell count) is fine, by
 /// [`MAX_SHELL_SPACING_PX`]: level `k` needs `fur_px / shells_k <= MAX_SHELL_SPACING_PX`
@@ -25,7 +26,7 @@ pub fn thresholds_px(
 /// Height in pixels of a bounding sphere (`centre`, `radius`, world) seen by `camera` in a
 /// viewport `viewport_h` pixels high.
 pub fn projected_sphere_px(
-    camera: &OrbitCamera,
+    camera: &Orbit,
     centre: Vec3,
     radius: f32,
     viewport_h: u32,
@@ -157,7 +158,7 @@ mod tests {
     fn distance_for_sphere_px_inverts_the_projection() {
         for px in [20.0, 300.0, 2000.0] {
             let d = distance_for_sphere_px(40.0, 1.5, 256, px);
-            let cam = OrbitCamera {
+            let cam = Orbit {
                 azimuth_deg: 30.0,
                 elevation_deg: 15.0,
                 distance: d,
@@ -185,7 +186,7 @@ mod tests {
 
     #[test]
     fn a_sphere_filling_the_view_projects_to_the_viewport_height() {
-        let cam = OrbitCamera {
+        let cam = Orbit {
             azimuth_deg: 0.0,
             elevation_deg: 0.0,
             distance: 10.0,
@@ -197,7 +198,7 @@ mod tests {
         let px = projected_sphere_px(&cam, Vec3::ZERO, r, 600);
         assert!((px - 600.0).abs() < 0.5, "{px}");
         // Twice as far: about half the height.
-        let far = OrbitCamera {
+        let far = Orbit {
             distance: 20.0,
             ..cam
         };
