@@ -31,8 +31,19 @@ pub fn projected_sphere_px(
     radius: f32,
     viewport_h: u32,
 ) -> f32 {
-    let d = camera.eye().distance(centre).max(radius * 1.0001).max(1e-6);
-    let half = (camera.fov_y_deg.to_radians() * 0.5).tan();
+    sphere_px(
+        camera.eye().distance(centre),
+        radius,
+        camera.fov_y_deg,
+        viewport_h,
+    )
+}
+
+/// Height in pixels of a bounding sphere of `radius` whose centre is `distance` from the eye,
+/// seen through a vertical field of view `fov_y_deg` in a viewport `viewport_h` pixels high.
+pub fn sphere_px(distance: f32, radius: f32, fov_y_deg: f32, viewport_h: u32) -> f32 {
+    let d = distance.max(radius * 1.0001).max(1e-6);
+    let half = (fov_y_deg.to_radians() * 0.5).tan();
     // The sphere's angular radius is asin(r / d); its half height on the image plane is
     // tan(asin(r/d)) / tan(fov/2) of the half viewport.
     let s = (radius / d).clamp(0.0, 0.9999);
@@ -103,6 +114,12 @@ pub fn select_level(thresholds: &[f32], sphere_px: f32, current: Option<usize>) 
         }
         _ => wanted,
     }
+}
+
+/// What a level multiplies the shader's `density` by: its recorded `density` over level 0's
+/// (FORMAT.md: the level's density replaces the file's, so a user's own density scales alike).
+pub fn density_factor(level_density: f32, level0_density: f32) -> f32 {
+    level_density / level0_density.max(1e-6)
 }
 
 #[cfg(test)]

@@ -552,7 +552,7 @@ impl Lod {
     /// The factor on the shader's `density` at this level: `density / level 0's density`,
     /// so a `--set density=...` override keeps the file's per-level ratio.
     pub fn density_factor(&self, level0: &Lod) -> f32 {
-        self.density / level0.density.max(1e-6)
+        furbake_technique::lod::density_factor(self.density, level0.density)
     }
 }
 

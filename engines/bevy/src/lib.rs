@@ -23,6 +23,7 @@
 pub mod attributes;
 pub mod load;
 pub mod loader;
+pub mod lod;
 pub mod material;
 pub mod motion;
 pub mod preview;
@@ -39,6 +40,7 @@ use bevy::shader::Shader;
 use furbake_core::{FurExtras, ShaderDefaults};
 
 pub use load::{FurPrimitive, FurbakeInstance, FurbakePart};
+pub use lod::{FurLevels, FurbakeLods};
 pub use material::{FurExtension, FurMaterial, FurUniform, SkinExtension, SkinMaterial};
 pub use motion::FurMotion;
 
@@ -82,7 +84,7 @@ impl Plugin for FurPlugin {
             .init_resource::<LinearNoise>()
             .add_systems(
                 PostUpdate,
-                (attach_fur, update_fur)
+                (attach_fur, lod::choose_levels, update_fur)
                     .chain()
                     .after(TransformSystems::Propagate),
             );
@@ -178,10 +180,13 @@ type NewFur<'a> = (
     &'a GltfMeshExtras,
     &'a MeshMaterial3d<StandardMaterial>,
     &'a ChildOf,
+    (&'a Mesh3d, Option<&'a FurbakeLods>),
 );
 
 /// Gives each new fur primitive its FurMaterial: the noise from its own glTF material, the
-/// colour from its skin's (the sibling primitive `record.skin` of the same mesh).
+/// colour from its skin's (the sibling primitive `record.skin` of the same mesh), and its
+/// levels of detail their meshes.
+#[allow(clippy::too_many_arguments)] // a Bevy system: one parameter per resource it uses
 fn attach_fur(
     mut commands: Commands,
     new: Query<NewFur, (Without<FurPrimitive>, Without<NotFur>)>,
@@ -192,8 +197,9 @@ fn attach_fur(
     mut linear: ResMut<LinearNoise>,
     mut fur_materials: ResMut<Assets<FurMaterial>>,
     mut skin_materials: ResMut<Assets<SkinMaterial>>,
+    mut meshes: ResMut<Assets<Mesh>>,
 ) {
-    for (entity, part, extras, standard_handle, parent) in &new {
+    for (entity, part, extras, standard_handle, parent, (mesh, lods)) in &new {
         // Errors were said when the file loaded (load.rs).
         let fur = FurExtras::from_extras_json(&extras.value)
             .ok()
@@ -267,9 +273,16 @@ fn attach_fur(
             .insert((
                 MeshMaterial3d(handle),
                 FurOf { skin: skin_entity },
-                fur,
                 FurMotion::default(),
             ));
+        match lods.map(|l| lod::levels_of(&mesh.0, &fur, l, &mut meshes)) {
+            Some(Ok(Some(levels))) => {
+                commands.entity(entity).insert(levels);
+            }
+            Some(Err(e)) => error!("furbake: {entity}: {e}; drawn at level 0 only"),
+            _ => {}
+        }
+        commands.entity(entity).insert(fur);
     }
 }
 
@@ -292,17 +305,22 @@ fn settings_for(
     settings
 }
 
-/// Each frame: the entity's motion into its spring, and settings + velocity into its uniform.
+/// A fur entity as `update_fur` reads it.
+type FurEntity<'a> = (
+    Entity,
+    &'a FurPrimitive,
+    &'a mut FurMotion,
+    &'a GlobalTransform,
+    &'a MeshMaterial3d<FurMaterial>,
+    &'a FurOf,
+    Option<&'a FurLevels>,
+);
+
+/// Each frame: the entity's motion into its spring, and settings + velocity (and the level
+/// drawn) into its uniform.
 fn update_fur(
     time: Res<Time>,
-    mut fur: Query<(
-        Entity,
-        &FurPrimitive,
-        &mut FurMotion,
-        &GlobalTransform,
-        &MeshMaterial3d<FurMaterial>,
-        &FurOf,
-    )>,
+    mut fur: Query<FurEntity>,
     parents: Query<&ChildOf>,
     overrides: Query<&FurOverrides>,
     skins: Query<&MeshMaterial3d<SkinMaterial>>,
@@ -310,7 +328,7 @@ fn update_fur(
     mut skin_materials: ResMut<Assets<SkinMaterial>>,
 ) {
     let dt = time.delta_secs();
-    for (entity, primitive, mut motion, transform, handle, of) in &mut fur {
+    for (entity, primitive, mut motion, transform, handle, of, levels) in &mut fur {
         motion.advance(transform.translation(), dt);
         let s = settings_for(
             entity,
@@ -321,7 +339,13 @@ fn update_fur(
         let Some(current) = materials.get(&handle.0).map(|m| m.extension.fur) else {
             continue;
         };
-        let mut uniform = FurUniform::new(&primitive.extras, &s.params, primitive.record.length);
+        // The level drawn: its shells (each has its slab's opacity) and density.
+        let (shells, density_factor) =
+            levels.map_or((primitive.extras.shells, 1.0), FurLevels::drawn);
+        let mut params = s.params;
+        params.density *= density_factor;
+        let mut uniform = FurUniform::new(&primitive.extras, &params, primitive.record.length);
+        uniform.shells = shells as f32;
         uniform.colour_factor = current.colour_factor;
         uniform.velocity = motion.velocity();
         uniform.down = s.down.normalize_or(Vec3::NEG_Y);

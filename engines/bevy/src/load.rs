@@ -5,6 +5,7 @@
 //! TEXCOORD_3 and COLOR_1. Every primitive of a furbake mesh is tagged with its place in the file, so the
 //! plugin can find each fur's skin (its colour) in the spawned scene.
 
+use crate::lod::{FurbakeLodIndices, FurbakeLods};
 use bevy::asset::{LoadContext, RenderAssetUsages};
 use bevy::ecs::world::EntityWorldMut;
 use bevy::gltf::extensions::{ErasedGltfExtensionHandler, GltfExtensionHandler};
@@ -83,6 +84,9 @@ pub struct FurGltfExtension {
     /// why it cannot be read), read from the buffers with the first primitive: Bevy's loader
     /// ignores the extension, so [`FurGltfExtension::on_gltf_node`] places the copies.
     instances: Option<HashMap<usize, Result<Vec<Mat4>, String>>>,
+    /// Each fur primitive's level index lists (glTF mesh and primitive index to them), read
+    /// with its mesh and given to its entity when it spawns.
+    lods: HashMap<(usize, usize), FurbakeLods>,
 }
 
 impl FurGltfExtension {
@@ -92,6 +96,7 @@ impl FurGltfExtension {
             rotate_meshes: default_rotate_meshes,
             usages: RenderAssetUsages::default(),
             instances: None,
+            lods: HashMap::new(),
         }
     }
 }
@@ -166,7 +171,15 @@ impl GltfExtensionHandler for FurGltfExtension {
             gltf_primitive.index()
         );
         match fur_record(gltf_mesh, gltf_primitive.index()) {
-            Ok(Some(_)) => {
+            Ok(Some(fur)) => {
+                match lod_indices(gltf_document, &fur, buffer_data) {
+                    Ok(lods) if !lods.0.is_empty() => {
+                        self.lods
+                            .insert((gltf_mesh.index(), gltf_primitive.index()), lods);
+                    }
+                    Ok(_) => {}
+                    Err(e) => error!("furbake: {label}: {e}; drawn at level 0 only"),
+                }
                 match fur_mesh(
                     gltf_primitive,
                     buffer_data,
@@ -200,6 +213,9 @@ impl GltfExtensionHandler for FurGltfExtension {
                 mesh: mesh.index(),
                 primitive: primitive.index(),
             });
+            if let Some(lods) = self.lods.get(&(mesh.index(), primitive.index())) {
+                entity.insert(lods.clone());
+            }
         }
     }
 
@@ -282,6 +298,31 @@ impl GltfExtensionHandler for FurGltfExtension {
             }
         });
     }
+}
+
+/// The index list of each level past 0 of a fur primitive's record (`lods`), from the level's
+/// index accessor.
+fn lod_indices(
+    gltf: &gltf_types::Gltf,
+    fur: &FurPrimitive,
+    buffer_data: &[Vec<u8>],
+) -> Result<FurbakeLods, String> {
+    let buffers = &Buffers::borrowed(buffer_data);
+    let mut out = Vec::new();
+    for l in fur.record.lods.iter().filter(|l| l.level > 0) {
+        let accessor = gltf.accessors().nth(l.accessor as usize).ok_or_else(|| {
+            format!(
+                "level {}'s index accessor {} is missing",
+                l.level, l.accessor
+            )
+        })?;
+        let indices = index_list(accessor, buffers, &format!("level {} indices", l.level))?;
+        out.push(FurbakeLodIndices {
+            level: l.level,
+            indices,
+        });
+    }
+    Ok(FurbakeLods(out))
 }
 
 /// glTF's frame to Bevy's when the loader rotates meshes: a half turn about +Y.

@@ -838,3 +838,99 @@ fn compressed_files_draw_like_the_plain_bake() {
         "the control (another seed) differs too little to tell: RMSE {other:.4}"
     );
 }
+
+/// The drawn index count of each fur entity, from the screenshot example's `--report`.
+fn drawn_indices(case: &str, glb: &Path, extra: &[&str]) -> Option<Vec<u64>> {
+    let dir = out_dir(case);
+    let report = dir.join("report.json");
+    let _ = std::fs::remove_file(&report);
+    let args = [extra, &["--report", report.to_str().unwrap()]].concat();
+    bevy(glb, &dir.join("bevy.png"), &args)?;
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    Some(
+        r["fur_primitives"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["indices"].as_u64().unwrap())
+            .collect(),
+    )
+}
+
+/// A sphere baked with `--lods` draws the level of detail the technique's rule
+/// (`furbake_technique::lod`, the viewer's) picks for its size on screen: level 0 framed as
+/// the viewer frames it, and the coarsest level (its own, shorter index list) from a camera
+/// at which the sphere is half the coarsest level's threshold high. The expected levels come
+/// from the rule on the file's own numbers; that they differ is part of the test.
+#[test]
+fn levels_of_detail_switch_with_the_on_screen_size() {
+    use furbake_technique::{lod, scene};
+    let glb = out_dir("baked").join("sphere_lods.glb");
+    let o = Command::new(furbake_bin())
+        .args(["bake", "--lods", "--quiet", "-o"])
+        .arg(&glb)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc = glb_json(&glb);
+    let mesh = &doc["meshes"][0];
+    let record = &mesh["extras"]["furbake"]["primitives"][0];
+    let fur = &mesh["primitives"][record["fur"].as_u64().unwrap() as usize];
+    let position = &doc["accessors"][fur["attributes"]["POSITION"].as_u64().unwrap() as usize];
+    let corner = |k: &str| -> Vec<f64> {
+        position[k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (lo, hi) = (corner("min"), corner("max"));
+    let radius = (0..3).map(|i| (hi[i] - lo[i]).powi(2)).sum::<f64>().sqrt() as f32 * 0.5;
+    let length = record["length"].as_f64().unwrap() as f32;
+    let lods = record["lods"].as_array().unwrap();
+    assert!(lods.len() >= 3, "--lods gives several levels: {record}");
+    let shells: Vec<u32> = lods
+        .iter()
+        .map(|l| l["shells"].as_u64().unwrap() as u32)
+        .collect();
+    let counts: Vec<u64> = lods
+        .iter()
+        .map(|l| {
+            doc["accessors"][l["accessor"].as_u64().unwrap() as usize]["count"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    let thresholds = lod::thresholds_px(shells.iter().copied(), radius, length);
+    let height = 768; // the screenshot example's default size is 1024 x 768
+    let framed = scene::CAMERA_DISTANCE_RADII * radius;
+    let far_px = thresholds.last().unwrap() * 0.5;
+    let far = lod::distance_for_sphere_px(scene::CAMERA_FOV_Y_DEG, radius, height, far_px);
+    let expect = |distance: f32| {
+        let px = lod::sphere_px(distance, radius, scene::CAMERA_FOV_Y_DEG, height);
+        lod::select_level(&thresholds, px, None)
+    };
+    let (near_level, far_level) = (expect(framed), expect(far));
+    assert_eq!(
+        (near_level, far_level),
+        (0, lods.len() - 1),
+        "{thresholds:?}"
+    );
+    let at = |case: &str, d: f32| drawn_indices(case, &glb, &["--camera", &format!("30,15,{d}")]);
+    let Some(near_drawn) = at("lod_near", framed) else {
+        return;
+    };
+    let far_drawn = at("lod_far", far).unwrap();
+    assert_eq!(
+        near_drawn,
+        vec![counts[near_level]],
+        "framed: level {near_level}"
+    );
+    assert_eq!(
+        far_drawn,
+        vec![counts[far_level]],
+        "{far:.1} away ({far_px:.1} px): level {far_level} of {counts:?}"
+    );
+    assert!(counts[far_level] < counts[0] / 4);
+}
