@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use furbake_core::format::Attribute;
 use furbake_core::mesh::Mesh;
 
 /// A plain GLB of `mesh`: POSITION, NORMAL, TEXCOORD_0, u32 indices.
@@ -40,7 +41,7 @@ pub fn write_glb(mesh: &Mesh, path: &Path) {
     );
     let json = format!(
         r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
-"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2}},"indices":3}}]}}],
+"meshes":[{{"primitives":[{{"attributes":{{"{position}":0,"{normal}":1,"{uv}":2}},"indices":3}}]}}],
 "accessors":[{{"bufferView":0,"componentType":5126,"count":{n},"type":"VEC3","min":{lo:?},"max":{hi:?}}},
 {{"bufferView":1,"componentType":5126,"count":{n},"type":"VEC3"}},
 {{"bufferView":2,"componentType":5126,"count":{n},"type":"VEC2"}},
@@ -48,7 +49,10 @@ pub fn write_glb(mesh: &Mesh, path: &Path) {
 "bufferViews":[{}],"buffers":[{{"byteLength":{}}}]}}"#,
         mesh.indices.len(),
         views.join(","),
-        bin.len()
+        bin.len(),
+        position = Attribute::Position.name(),
+        normal = Attribute::Normal.name(),
+        uv = Attribute::Texcoord0.name(),
     );
     let out = furbake_core::format::glb_container(json.as_bytes(), bin);
     std::fs::write(path, out).unwrap();

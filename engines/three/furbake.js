@@ -44,6 +44,37 @@ import {
 export { PARAMS, MAX_SHELL_SPACING_PX, LOD_HYSTERESIS };
 export * as technique from './technique.js';
 
+// Every name of the file (attributes, extras key, materials, noise kinds) comes from format.js,
+// generated from furbake_core::format (the FORMAT.md mirror) and checked by that crate's tests.
+import {
+  ATTRIBUTES, V1_ATTRIBUTES, EXTRAS_KEY, SKIN_MATERIAL, FUR_MATERIAL, NOISE_KINDS,
+} from './format.js';
+
+export * as format from './format.js';
+
+/**
+ * The name three's GLTFLoader gives a glTF attribute: TEXCOORD_0 'uv', TEXCOORD_n 'uv<n>',
+ * COLOR_0 'color', JOINTS_0 'skinIndex', WEIGHTS_0 'skinWeight', any other (POSITION, COLOR_1,
+ * custom `_FUR`) lower-case ('position', 'color_1', '_fur').
+ */
+export function threeAttributeName(gltfName) {
+  if (gltfName.startsWith('TEXCOORD_')) {
+    const n = gltfName.slice('TEXCOORD_'.length);
+    return n === '0' ? 'uv' : `uv${n}`;
+  }
+  if (gltfName === ATTRIBUTES.COLOR_0) return 'color';
+  if (gltfName === ATTRIBUTES.JOINTS_0) return 'skinIndex';
+  if (gltfName === ATTRIBUTES.WEIGHTS_0) return 'skinWeight';
+  return gltfName.toLowerCase();
+}
+
+const threeNames = (names) => Object.fromEntries(Object.entries(names).map(([k, n]) => [k, threeAttributeName(n)]));
+/** format.js's ATTRIBUTES and V1_ATTRIBUTES under the names three gives them (`uv1`, `_fur`). */
+export const THREE_ATTRIBUTES = threeNames(ATTRIBUTES);
+export const THREE_V1_ATTRIBUTES = threeNames(V1_ATTRIBUTES);
+const A = THREE_ATTRIBUTES;
+const A1 = THREE_V1_ATTRIBUTES;
+
 // ---- GLSL: fur_functions.wgsl, function for function ---------------------------------------
 
 const GLSL_FUNCTIONS = /* glsl */`
@@ -208,25 +239,25 @@ uniform int fb_fin_mode;
 #ifdef FB_V2
 // Versions 2 and 3: _FUR = the unit fur direction (version 2's VEC4 also holds a copy of the
 // layer in w, unread); the layer is TEXCOORD_1.x; TEXCOORD_2 = (length, density factor).
-attribute vec3 _fur;
+attribute vec3 ${A.FUR};
 #ifndef USE_UV2
-attribute vec2 uv2;
+attribute vec2 ${A.FUR_FACTORS};
 #endif
 #else
-attribute vec3 _fur_direction;
+attribute vec3 ${A1.FUR_DIRECTION};
 #ifdef FB_LAYER_ATTRIBUTE
-attribute float _layer;
+attribute float ${A1.LAYER};
 #endif
 #ifdef FB_MASK
-attribute vec2 _fur_mask;
+attribute vec2 ${A1.FUR_MASK};
 #endif
 #endif
 #ifndef USE_UV1
-attribute vec2 uv1;
+attribute vec2 ${A.TEXCOORD_1};
 #endif
 #ifdef FB_SKIN_COLOUR
-// COLOR_1: the skin's COLOR_0 at the root (three's GLTFLoader names it color_1).
-attribute vec4 color_1;
+// COLOR_1: the skin's COLOR_0 at the root.
+attribute vec4 ${A.SKIN_COLOUR};
 varying vec3 vFbSkinColour;
 #endif
 #if defined(USE_SKINNING) && defined(FB_LAG)
@@ -253,29 +284,29 @@ varying vec3 vFbTangent;
 const GLSL_VERTEX_MAIN = /* glsl */`
 bool fbHidden = false;
 #ifdef FB_SKIN_COLOUR
-vFbSkinColour = color_1.rgb;
+vFbSkinColour = ${A.SKIN_COLOUR}.rgb;
 #endif
 {
   float fbLengthScale = 1.0;
   float fbDensityScale = 1.0;
 #ifdef FB_V2
-  float fbL = uv1.x;
-  vec3 fbFurDir = _fur;
-  fbLengthScale = uv2.x;
-  fbDensityScale = uv2.y;
+  float fbL = ${A.TEXCOORD_1}.x;
+  vec3 fbFurDir = ${A.FUR};
+  fbLengthScale = ${A.FUR_FACTORS}.x;
+  fbDensityScale = ${A.FUR_FACTORS}.y;
 #else
 #ifdef FB_LAYER_ATTRIBUTE
-  float fbL = _layer;
+  float fbL = ${A1.LAYER};
 #else
-  float fbL = uv1.x;
+  float fbL = ${A.TEXCOORD_1}.x;
 #endif
 #ifdef FB_MASK
-  fbLengthScale = _fur_mask.x;
-  fbDensityScale = _fur_mask.y;
+  fbLengthScale = ${A1.FUR_MASK}.x;
+  fbDensityScale = ${A1.FUR_MASK}.y;
 #endif
-  vec3 fbFurDir = _fur_direction;
+  vec3 fbFurDir = ${A1.FUR_DIRECTION};
 #endif
-  bool fbFin = uv1.y > 0.5;
+  bool fbFin = ${A.TEXCOORD_1}.y > 0.5;
   vec3 fbDir = fbFurDir;
   vec3 fbVelocity = fb_object_velocity;
 #ifdef USE_SKINNING
@@ -319,9 +350,9 @@ vFbSkinColour = color_1.rgb;
   transformed = (fb_world_to_local * vec4(fbP, 1.0)).xyz;
 #endif
   vFbTangent = normalize((viewMatrix * vec4(fb_strand_tangent(fbWorldDir, fbLength, fbL, fbTipOffset), 0.0)).xyz);
-  vFbUv = uv;
+  vFbUv = ${A.TEXCOORD_0};
   vFbLayer = fbL;
-  vFbKind = uv1.y;
+  vFbKind = ${A.TEXCOORD_1}.y;
   vFbDensity = fbDensityScale;
   // Fins off: hide the fins. Fins only: hide the shells (the skin, layer 0, stays).
   fbHidden = (fb_fin_mode == 0 && fbFin) || (fb_fin_mode == 2 && !fbFin && fbL > 0.0);
@@ -518,10 +549,10 @@ export class FurbakeMaterial extends MeshStandardMaterial {
     if (colour) this.color.copy(colour);
     this.map = colourMap;
     // type stays MeshStandardMaterial: three picks the shader by it.
-    this.name = kind === 'fur' ? 'furbake_fur' : 'furbake_skin';
+    this.name = kind === 'fur' ? FUR_MATERIAL : SKIN_MATERIAL;
     this.isFurbakeMaterial = true;
     this.furbakeKind = kind;
-    this.userData.furbake = furbake;
+    this.userData[EXTRAS_KEY] = furbake;
     this.defines = this.defines || {};
     if (kind === 'skin') this.defines.FB_SKIN = '';
     if (version >= 2) this.defines.FB_V2 = '';
@@ -759,7 +790,7 @@ export function projectedSpherePx(camera, centre, radius, viewportHeight) {
 // ---- finding the fur -----------------------------------------------------------------------
 
 function furbakeOf(material) {
-  const f = material && material.userData && material.userData.furbake;
+  const f = material && material.userData && material.userData[EXTRAS_KEY];
   return f && typeof f === 'object' ? f : null;
 }
 
@@ -822,7 +853,8 @@ function siblingPrimitive(mesh, index, parser) {
  */
 function furRecordOf(mesh, parser) {
   const material = furbakeOf(mesh.material);
-  const file = mesh.userData && mesh.userData.furbake && typeof mesh.userData.furbake === 'object' ? mesh.userData.furbake : null;
+  const own = mesh.userData && mesh.userData[EXTRAS_KEY];
+  const file = own && typeof own === 'object' ? own : null;
   const version = (file && file.format_version) ?? material.format_version ?? 1;
   if (version < 2) return { version: 1, record: material, entry: null };
   if (!file || !Array.isArray(file.primitives)) {
@@ -848,12 +880,12 @@ function skinPrimitivesOf(furMesh, entry, parser) {
   const mine = parser && parser.associations ? parser.associations.get(furMesh) : null;
   return parent.children.filter((o) => {
     if (o === furMesh || !o.isMesh || furbakeOf(o.material) || o.material.isFurbakeMaterial) return false;
-    if (!o.userData || !o.userData.furbake) return false;
+    if (!o.userData || !o.userData[EXTRAS_KEY]) return false;
     if (mine && parser.associations.get(o)) {
       const a = parser.associations.get(o);
       return a.meshes === mine.meshes && (skinIds.length === 0 || skinIds.includes(a.primitives));
     }
-    return o.geometry.attributes.position === furMesh.geometry.attributes.position;
+    return o.geometry.attributes[A.POSITION] === furMesh.geometry.attributes[A.POSITION];
   });
 }
 
@@ -867,8 +899,8 @@ function furColourFrom(skinMaterial, furMesh) {
   const colour = skinMaterial && skinMaterial.color ? skinMaterial.color.clone() : null;
   const map = skinMaterial && skinMaterial.map;
   if (!map) return { colour, map: null };
-  if (!furMesh.geometry.attributes.uv3) {
-    console.warn(`furbake: fur primitive ${nameOf(furMesh)} has no TEXCOORD_3: its fur takes its skin material's factor without its base colour texture`);
+  if (!furMesh.geometry.attributes[A.COLOUR_UV]) {
+    console.warn(`furbake: fur primitive ${nameOf(furMesh)} has no ${ATTRIBUTES.COLOUR_UV}: its fur takes its skin material's factor without its base colour texture`);
     return { colour, map: null };
   }
   const t = map.clone();
@@ -891,7 +923,7 @@ function furColourFrom(skinMaterial, furMesh) {
  * with; three would shade it flat). Positions within 1e-5 of the bounding-box diagonal weld.
  */
 export function weldedNormals(geometry) {
-  const pos = geometry.attributes.position;
+  const pos = geometry.attributes[A.POSITION];
   const n = pos.count;
   geometry.computeBoundingBox();
   const diagonal = geometry.boundingBox.getSize(new Vector3()).length();
@@ -1014,25 +1046,23 @@ export function applyFur(root, options = {}) {
     if (version > FORMAT_VERSION) newer.add(version);
     const v2 = version >= 2;
     const geo = mesh.geometry;
-    for (const a of ['position', 'normal', 'uv', 'uv1']) {
-      if (!geo.attributes[a]) throw new Error(`furbake: fur primitive ${nameOf(mesh)} has no ${a === 'uv' ? 'TEXCOORD_0' : a === 'uv1' ? 'TEXCOORD_1' : a.toUpperCase()} attribute`);
+    const needed = [ATTRIBUTES.POSITION, ATTRIBUTES.NORMAL, ATTRIBUTES.TEXCOORD_0, ATTRIBUTES.TEXCOORD_1,
+      ...(v2 ? [ATTRIBUTES.FUR, ATTRIBUTES.FUR_FACTORS] : [V1_ATTRIBUTES.FUR_DIRECTION])];
+    for (const name of needed) {
+      if (!geo.attributes[threeAttributeName(name)]) throw new Error(`furbake: fur primitive ${nameOf(mesh)} has no ${name} attribute`);
     }
-    // three's GLTFLoader names custom attributes lower-case: _FUR is `_fur`.
-    if (v2 && !geo.attributes._fur) throw new Error(`furbake: fur primitive ${nameOf(mesh)} has no _FUR attribute`);
-    if (v2 && !geo.attributes.uv2) throw new Error(`furbake: fur primitive ${nameOf(mesh)} has no TEXCOORD_2 (length, density factors)`);
-    if (!v2 && !geo.attributes._fur_direction) throw new Error(`furbake: fur primitive ${nameOf(mesh)} has no _FUR_DIRECTION`);
     const noise = noiseTextureFor(stock);
     if (!noise) throw new Error(`furbake: fur material of ${nameOf(mesh)} has no noise texture (baseColorTexture)`);
-    const strands = furbake.noise_kind === 'strands';
-    if (furbake.noise_kind && !['classic', 'strands'].includes(furbake.noise_kind))
-      throw new Error(`furbake: unknown noise_kind \`${furbake.noise_kind}\` (expected classic or strands)`);
+    const strands = furbake.noise_kind === NOISE_KINDS.STRANDS;
+    if (furbake.noise_kind && !Object.values(NOISE_KINDS).includes(furbake.noise_kind))
+      throw new Error(`furbake: unknown noise_kind \`${furbake.noise_kind}\` (expected ${Object.values(NOISE_KINDS).join(' or ')})`);
     const skinned = !!mesh.isSkinnedMesh;
     // Version 1 with KHR_mesh_quantization: POSITION is normalised and the node's uniform scale
     // dequantises it; the file's lengths are in dequantised units (version 2 keeps POSITION FLOAT).
-    const quantized = !!geo.attributes.position.normalized;
+    const quantized = !!geo.attributes[A.POSITION].normalized;
     const meshUnit = quantized ? 1 / (mesh.scale.x || 1) : 1;
     const common = {
-      version, furbake, strands, mask: !!geo.attributes._fur_mask, layerAttribute: !!geo.attributes._layer,
+      version, furbake, strands, mask: !!geo.attributes[A1.FUR_MASK], layerAttribute: !!geo.attributes[A1.LAYER],
       skinned: skinned && motion, blend: options.blend || 'blend', preserveLength: !!options.preserveLength,
       alphaCutoff: options.alphaCutoff ?? 0.25, fins: options.fins || 'on', finPower: options.finPower ?? 4,
     };
@@ -1059,7 +1089,7 @@ export function applyFur(root, options = {}) {
     const material = new FurbakeMaterial({
       kind: 'fur', noise, ...common, colour: colour.colour, colourMap: colour.map, useMaterialColour: colourFrom === 'material',
       // COLOR_1 (the skin's COLOR_0): a factor of the material colour, with it.
-      skinColour: colourFrom === 'material' && !!geo.attributes.color_1,
+      skinColour: colourFrom === 'material' && !!geo.attributes[A.SKIN_COLOUR],
     });
     material.uniforms.fb_fur_length.value = (furbake.length ?? 0) * meshUnit;
     material.uniforms.fb_down.value.copy(down);
@@ -1076,7 +1106,7 @@ export function applyFur(root, options = {}) {
         sm.vertexColors = !!s.material.vertexColors;
         sm.alphaTest = s.material.alphaTest || 0;
         const skin = { mesh: s, stock: s.material, material: sm, geometry: null };
-        if (!s.geometry.attributes.normal) {
+        if (!s.geometry.attributes[A.NORMAL]) {
           // Shaded smooth as the viewer does (three alone would shade it flat): a geometry of
           // the same attributes plus welded normals, the loaded one given back by dispose().
           skin.geometry = s.geometry;
@@ -1086,7 +1116,7 @@ export function applyFur(root, options = {}) {
           g.morphAttributes = s.geometry.morphAttributes;
           g.morphTargetsRelative = s.geometry.morphTargetsRelative;
           for (const gr of s.geometry.groups) g.addGroup(gr.start, gr.count, gr.materialIndex);
-          g.setAttribute('normal', weldedNormals(s.geometry));
+          g.setAttribute(A.NORMAL, weldedNormals(s.geometry));
           s.geometry = g;
         }
         skins.push(skin);
@@ -1097,7 +1127,7 @@ export function applyFur(root, options = {}) {
     const box = geo.boundingBox.clone();
     const centre = box.getCenter(new Vector3());
     const radius = box.getSize(new Vector3()).length() * 0.5;
-    const lods = [{ level: 0, shells: furbake.shells || 1, density: 1, start: 0, count: geo.index ? geo.index.count : geo.attributes.position.count }];
+    const lods = [{ level: 0, shells: furbake.shells || 1, density: 1, start: 0, count: geo.index ? geo.index.count : geo.attributes[A.POSITION].count }];
     const entry = {
       mesh, stock, material, skins, skinMesh: skinMeshes[0] || null, colourFrom, furbake, version, centre, radius, lods, levelPos: null, meshUnit,
       index0: geo.index, drawRange: { ...geo.drawRange },
@@ -1165,7 +1195,7 @@ export function applyFur(root, options = {}) {
         parts.push({ level: l.level, shells: l.shells, density: (l.density || 1) / (level0.density || 1), array: acc.array });
       }
       const total = parts.reduce((n, p) => n + p.array.length, 0);
-      const vertexCount = e.mesh.geometry.attributes.position.count;
+      const vertexCount = e.mesh.geometry.attributes[A.POSITION].count;
       const Type = vertexCount > 65535 ? Uint32Array : Uint16Array;
       const all = new Type(total);
       const lods = [];

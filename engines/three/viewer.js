@@ -22,7 +22,7 @@ import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import GUI from 'lil-gui';
 import {
-  applyFur, PARAMS, skyGradientProbe, useFurbakeToneMapping, directionFromAngles, VIEWER_LIGHT, technique,
+  applyFur, PARAMS, skyGradientProbe, useFurbakeToneMapping, directionFromAngles, VIEWER_LIGHT, technique, THREE_ATTRIBUTES,
 } from 'furbake-three';
 
 performance.mark('furbake:modules');
@@ -213,7 +213,7 @@ function describe() {
   return {
     furPrimitives: state.fur.materials.length,
     meshes: state.fur.parts.map(({ mesh: m, skinMaterial, colour }) => ({
-      name: m.name, skinned: !!m.isSkinnedMesh, vertices: m.geometry.attributes.position.count, indices: m.geometry.index?.count,
+      name: m.name, skinned: !!m.isSkinnedMesh, vertices: m.geometry.attributes[THREE_ATTRIBUTES.POSITION].count, indices: m.geometry.index?.count,
       skinMaterial: skinMaterial ? skinMaterial.name : null, colour,
     })),
     animations: state.clips.map((c) => c.name),

@@ -5,6 +5,7 @@ use std::f32::consts::{PI, TAU};
 
 use glam::{Vec2, Vec3};
 
+use crate::format::Attribute;
 use crate::mesh::Mesh;
 
 /// A UV sphere of the given radius. The seam column and the pole rings are duplicated
@@ -207,7 +208,11 @@ pub fn placements_scene() -> Vec<u8> {
         (
             p,
             serde_json::json!({
-                "attributes": {"POSITION": p, "NORMAL": nn, "TEXCOORD_0": t},
+                "attributes": {
+                    Attribute::Position.name(): p,
+                    Attribute::Normal.name(): nn,
+                    Attribute::Texcoord0.name(): t,
+                },
                 "indices": i, "material": material
             }),
         )

@@ -1,12 +1,16 @@
 //! The furbake format (FORMAT.md) in code: the one place its names, types, records and limits
 //! are written. The writer, `inspect`, the viewer and the study read them from here; nothing
 //! else types `"_LAYER"` or `0.02`. This module imports nothing from the rest of the crate.
+//! The ports that cannot read Rust (three.js, Blender) read its names from modules [`ports`]
+//! generates (`tests/one_format_mirror.rs` checks that no crate or port types them again).
 //!
 //! Sections follow FORMAT.md: [meshes and primitives](PrimitiveIndices), [fins](FinInfo),
 //! [levels of detail](LodLevel), [vertex attributes](Attribute), [materials](SKIN_MATERIAL),
 //! [the noise texture](NoiseKind), [extras](FurExtras) and [shader defaults](ShaderDefaults).
 
 use serde::{Deserialize, Serialize};
+
+pub mod ports;
 
 /// `extras.furbake.format_version` of files this build writes and reads. Version 3 stores the
 /// layer once, in `TEXCOORD_1.x`: `_FUR` is the direction alone (version 2's `_FUR.w` was a

@@ -1,6 +1,8 @@
 """FORMAT.md's names, as Blender's glTF importer presents them, and the file's extras.
 
-One place for every name the add-on reads from a furbake file. Blender 5's importer puts every
+One place for every name the add-on reads from a furbake file: the glTF names are
+format_names' (generated from furbake_core::format), spelled as the importer gives them by one
+rule (`blender_attribute`). Blender 5's importer puts every
 primitive of a glTF mesh into one Blender mesh (a material slot per material), keeps the glTF
 attribute names for `_`-prefixed attributes (a VEC4 FLOAT one becomes a FLOAT_COLOR point
 attribute: RGB = xyz, alpha = w, values unclamped; primitives without it read zeros), names
@@ -11,38 +13,62 @@ properties of the mesh and material.
 import json
 import struct
 
+from . import format_names as names
 from . import technique
+
+# Every glTF name comes from format_names, generated from furbake_core::format (the FORMAT.md
+# mirror) and checked by that crate's tests; the names below are derived from it.
+ATTRIBUTES = names.ATTRIBUTES
+V1_ATTRIBUTES = names.V1_ATTRIBUTES
+
+
+def blender_attribute(gltf_name):
+    """The name Blender's glTF importer gives a glTF attribute: TEXCOORD_n the UV map
+    "UVMap" (n = 0) or "UVMap.00n", COLOR_0 the colour attribute "Color", any other (the
+    custom `_`-prefixed ones) its glTF name."""
+    if gltf_name.startswith("TEXCOORD_"):
+        n = int(gltf_name[len("TEXCOORD_"):])
+        base = "UVMap"
+        return base if n == 0 else "%s.%03d" % (base, n)
+    if gltf_name == ATTRIBUTES["COLOR_0"]:
+        return "Color"
+    return gltf_name
+
 
 # FORMAT.md version 3, "Fur vertex attributes": the one custom attribute, the unit fur
 # direction (0 on the skin's vertices, which do not have it). Version 2's was a VEC4 whose w
 # copied the layer; both versions' layer is TEXCOORD_1.x.
-FUR = "_FUR"
+FUR = blender_attribute(ATTRIBUTES["FUR"])
 # Version 1's custom attributes (read for version-1 files).
-LAYER = "_LAYER"
-FUR_DIRECTION = "_FUR_DIRECTION"
-FUR_MASK = "_FUR_MASK"
+LAYER = blender_attribute(V1_ATTRIBUTES["LAYER"])
+FUR_DIRECTION = blender_attribute(V1_ATTRIBUTES["FUR_DIRECTION"])
+FUR_MASK = blender_attribute(V1_ATTRIBUTES["FUR_MASK"])
 # TEXCOORD_n as the importer names them. It stores V flipped (1 - v): a UV's y reads as 1 - Y
 # in Blender (x unchanged), and a texture sampled at a flipped UV map is sampled right.
 # TEXCOORD_0: version 1 the input's UVs; version 2 the fur UV (noise coordinates).
-UV_MAIN = "UVMap"
+UV_MAIN = blender_attribute(ATTRIBUTES["TEXCOORD_0"])
 # TEXCOORD_1: x = layer k / N, y = element kind (0 shell, 1 fin).
-UV_LAYER_COPY = "UVMap.001"
+UV_LAYER_COPY = blender_attribute(ATTRIBUTES["TEXCOORD_1"])
 # TEXCOORD_2 (version 2): x = length factor, y = density factor.
-UV_FACTORS = "UVMap.002"
+UV_FACTORS = blender_attribute(ATTRIBUTES["FUR_FACTORS"])
 # TEXCOORD_3 (version 2): the skin's UV for its base colour texture.
-UV_SKIN_COLOUR = "UVMap.003"
+UV_SKIN_COLOUR = blender_attribute(ATTRIBUTES["COLOUR_UV"])
 # FORMAT.md "Extras": a file without reference_shells reads as 32.
-DEFAULT_REFERENCE_SHELLS = 32
+DEFAULT_REFERENCE_SHELLS = names.DEFAULT_REFERENCE_SHELLS
 
 # FORMAT.md "Extras": the key under mesh and `furbake_fur` material extras.
-EXTRAS_KEY = "furbake"
-FORMAT_VERSIONS = (1, 2, 3)
-# FORMAT.md "Compressed files" (furbake_core::format::EXT_MESHOPT_COMPRESSION): `bake
-# --compress` lists it in extensionsRequired; Blender 5's glTF importer cannot decode it.
-EXT_MESHOPT_COMPRESSION = "EXT_meshopt_compression"
+EXTRAS_KEY = names.EXTRAS_KEY
+# The newest format version this add-on was written against (tests/format_ports.rs checks it
+# is the format's newest: a new version needs the add-on's review); it reads every one from the
+# oldest on.
+WRITTEN_FOR_VERSION = 3
+FORMAT_VERSIONS = tuple(range(names.OLDEST_FORMAT_VERSION, WRITTEN_FOR_VERSION + 1))
+# FORMAT.md "Compressed files": `bake --compress` lists it in extensionsRequired; Blender 5's
+# glTF importer cannot decode it.
+EXT_MESHOPT_COMPRESSION = names.EXT_MESHOPT_COMPRESSION
 
-NOISE_CLASSIC = "classic"
-NOISE_STRANDS = "strands"
+NOISE_CLASSIC = names.NOISE_KINDS["CLASSIC"]
+NOISE_STRANDS = names.NOISE_KINDS["STRANDS"]
 
 # FORMAT.md "shader_defaults": the fallback when a file lacks a key is the technique's table
 # (technique.DEFAULTS, generated from crates/furbake-technique), the length-relative ones

@@ -165,13 +165,13 @@ fn vertex_count(f: &BakedFile, s: &Shape) -> Vec<String> {
 /// its own list).
 fn required_attributes(f: &BakedFile) -> Vec<String> {
     let v1 = [
-        "POSITION",
-        "NORMAL",
-        "TEXCOORD_0",
-        "TEXCOORD_1",
+        Attribute::Position.name(),
+        Attribute::Normal.name(),
+        Attribute::Texcoord0.name(),
+        Attribute::Texcoord1.name(),
         crate::format::v1::LAYER,
         crate::format::v1::FUR_DIRECTION,
-        "COLOR_0",
+        Attribute::Color0.name(),
     ];
     let required: Vec<&str> = if f.extras.format_version == 1 {
         v1.to_vec()

@@ -7,6 +7,7 @@
 use std::path::Path;
 
 use super::uri;
+use crate::format::Attribute;
 
 /// Largest carried image file.
 const MAX_IMAGE_BYTES: u64 = 256 << 20;
@@ -130,20 +131,23 @@ pub fn of_mesh(mesh: &crate::mesh::Mesh) -> Carried {
         "min": lo.to_array(), "max": hi.to_array()
     })];
     let mut attributes = serde_json::Map::new();
-    attributes.insert("POSITION".into(), json!(0));
+    attributes.insert(Attribute::Position.name().into(), json!(0));
     if let Some(n) = &mesh.normals {
         accessors.push(json!({
             "bufferView": push(bytemuck::cast_slice(n), Some(ARRAY_BUFFER)),
             "componentType": 5126, "count": count, "type": "VEC3"
         }));
-        attributes.insert("NORMAL".into(), json!(accessors.len() - 1));
+        attributes.insert(Attribute::Normal.name().into(), json!(accessors.len() - 1));
     }
     if let Some(uv) = &mesh.uvs {
         accessors.push(json!({
             "bufferView": push(bytemuck::cast_slice(uv), Some(ARRAY_BUFFER)),
             "componentType": 5126, "count": count, "type": "VEC2"
         }));
-        attributes.insert("TEXCOORD_0".into(), json!(accessors.len() - 1));
+        attributes.insert(
+            Attribute::Texcoord0.name().into(),
+            json!(accessors.len() - 1),
+        );
     }
     let (indices, component) = if count <= crate::format::MAX_U16_INDEXED_VERTICES {
         let small: Vec<u16> = mesh.indices.iter().map(|&i| i as u16).collect();

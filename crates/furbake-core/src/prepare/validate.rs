@@ -1,6 +1,6 @@
 //! Input checks that every loader's output must pass before anything is derived from it.
 
-use crate::{error::Error, error::Result, mesh::Mesh};
+use crate::{error::Error, error::Result, format::Attribute, mesh::Mesh};
 
 pub fn validate(mesh: &Mesh, source: &str) -> Result<()> {
     let v = mesh.positions.len();
@@ -50,11 +50,20 @@ pub fn validate(mesh: &Mesh, source: &str) -> Result<()> {
         ));
     }
     let lengths = [
-        ("NORMAL", mesh.normals.as_ref().map(Vec::len)),
-        ("TEXCOORD_0", mesh.uvs.as_ref().map(Vec::len)),
-        ("JOINTS_0", mesh.joints.as_ref().map(Vec::len)),
-        ("WEIGHTS_0", mesh.weights.as_ref().map(Vec::len)),
-        ("COLOR_0", mesh.colors.as_ref().map(Vec::len)),
+        (
+            Attribute::Normal.name(),
+            mesh.normals.as_ref().map(Vec::len),
+        ),
+        (Attribute::Texcoord0.name(), mesh.uvs.as_ref().map(Vec::len)),
+        (
+            Attribute::Joints0.name(),
+            mesh.joints.as_ref().map(Vec::len),
+        ),
+        (
+            Attribute::Weights0.name(),
+            mesh.weights.as_ref().map(Vec::len),
+        ),
+        (Attribute::Color0.name(), mesh.colors.as_ref().map(Vec::len)),
         (
             "the base colour texture's UVs",
             mesh.colour_uvs.as_ref().map(Vec::len),

@@ -375,7 +375,7 @@ pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
                 json!({"bufferView": view, "componentType": 5126, "count": target.positions.len(),
                        "type": "VEC3", "min": lo, "max": hi}),
             );
-            entry.insert("POSITION".into(), json!(accessor));
+            entry.insert(Attribute::Position.name().into(), json!(accessor));
             if let Some(n) = &target.normals {
                 let view = push(
                     &mut json,
@@ -388,7 +388,7 @@ pub fn plan(scene: &BakedScene, storage: &Storage) -> Result<Plan, String> {
                     "accessors",
                     json!({"bufferView": view, "componentType": 5126, "count": n.len(), "type": "VEC3"}),
                 );
-                entry.insert("NORMAL".into(), json!(accessor));
+                entry.insert(Attribute::Normal.name().into(), json!(accessor));
             }
             targets.push(Value::Object(entry));
         }

@@ -6,6 +6,7 @@ use glam::{Mat3, Mat4, Vec2, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::{Mode, Semantic};
 
+use crate::format::Attribute;
 use crate::load::document::{check_accessor, check_storage, read_floats_in};
 use crate::mesh::{Mesh, MorphTarget};
 
@@ -130,8 +131,8 @@ pub fn check_primitive(
     }
     for (t, target) in primitive.morph_targets().enumerate() {
         for (name, accessor) in [
-            ("POSITION", target.positions()),
-            ("NORMAL", target.normals()),
+            (Attribute::Position.name(), target.positions()),
+            (Attribute::Normal.name(), target.normals()),
         ] {
             let Some(accessor) = accessor else { continue };
             let what = format!("{label} morph target {t} {name}");
@@ -207,7 +208,7 @@ pub fn read_primitive(
             .transpose()
     };
     let positions: Vec<Vec3> = floats3(Semantic::Positions)?
-        .ok_or_else(|| cannot("POSITION"))?
+        .ok_or_else(|| cannot(Attribute::Position.name()))?
         .into_iter()
         .map(|p| transform.transform_point3(Vec3::from(p)))
         .collect();

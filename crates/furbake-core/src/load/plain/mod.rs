@@ -20,6 +20,8 @@ pub mod sparse;
 use gltf::json::accessor::ComponentType;
 use serde_json::{json, Value};
 
+use crate::format::Attribute;
+
 /// The extensions whose data the twin decodes, so the twin no longer uses them.
 pub const DECODED: [&str; 3] = [
     meshopt::EXTENSIONS[0],
@@ -234,7 +236,7 @@ fn decode_draco(b: &mut Builder<'_>, m: usize, p: usize, max_bytes: u64) -> Resu
         a.insert("componentType".into(), json!(component_type));
         a.insert("normalized".into(), json!(false));
         a.insert("count".into(), json!(count));
-        if semantic == "POSITION" {
+        if semantic == Attribute::Position.name() {
             // The bounds of the decoded positions (an integer accessor's were in its units).
             let mut lo = [f32::INFINITY; 3];
             let mut hi = [f32::NEG_INFINITY; 3];

@@ -1,0 +1,123 @@
+//! The checked-in JS and Python name modules are what `furbake_core::format` generates now: a
+//! name changed in format.rs only, or in a port's module only (by hand), fails here.
+//! `FURBAKE_UPDATE_PORTS=1 cargo test -p furbake-core --test format_ports` rewrites them (the
+//! switch furbake-technique's `tests/ports.rs` uses for the technique's modules).
+
+use std::path::{Path, PathBuf};
+
+use furbake_core::format::ports;
+
+fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Whether the file holds exactly `generated`; the error names the first differing line.
+fn compare(file: &Path, generated: &str) -> Result<(), String> {
+    let committed =
+        std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    if committed == generated {
+        return Ok(());
+    }
+    let (a, b): (Vec<_>, Vec<_>) = (committed.lines().collect(), generated.lines().collect());
+    let line = (0..a.len().max(b.len()))
+        .find(|&i| a.get(i) != b.get(i))
+        .unwrap_or(0);
+    Err(format!(
+        "{} is stale or was edited by hand (line {}):\n  file:      {}\n  generated: {}\n\
+         Change crates/furbake-core/src/format.rs, then run \
+         FURBAKE_UPDATE_PORTS=1 cargo test -p furbake-core --test format_ports",
+        file.display(),
+        line + 1,
+        a.get(line).unwrap_or(&"<end>"),
+        b.get(line).unwrap_or(&"<end>"),
+    ))
+}
+
+/// Compares (or, with the switch, rewrites) one checked-in module.
+fn check(path: &str, generated: &str) {
+    let file = repo_root().join(path);
+    if std::env::var("FURBAKE_UPDATE_PORTS").as_deref() == Ok("1") {
+        std::fs::write(&file, generated).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        return;
+    }
+    if let Err(e) = compare(&file, generated) {
+        panic!("{e}");
+    }
+}
+
+#[test]
+fn the_javascript_name_module_is_current() {
+    check(ports::JS_PATH, &ports::javascript());
+}
+
+#[test]
+fn the_python_name_module_is_current() {
+    check(ports::PYTHON_PATH, &ports::python());
+}
+
+/// The control: each checked-in module with one attribute name edited by hand fails the
+/// comparison, naming the edited line.
+#[test]
+fn a_name_edited_by_hand_in_one_module_is_caught() {
+    let dir = std::env::temp_dir().join(format!("furbake-format-ports-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (path, generated, from, to) in [
+        (
+            ports::JS_PATH,
+            ports::javascript(),
+            "FUR: '_FUR',",
+            "FUR: '_FUR_DIR',",
+        ),
+        (
+            ports::PYTHON_PATH,
+            ports::python(),
+            "\"COLOUR_UV\": \"TEXCOORD_3\",",
+            "\"COLOUR_UV\": \"TEXCOORD_4\",",
+        ),
+    ] {
+        let committed = std::fs::read_to_string(repo_root().join(path)).unwrap();
+        let edited = committed.replacen(from, to, 1);
+        assert_ne!(edited, committed, "{path} has `{from}` to edit");
+        let file = dir.join(Path::new(path).file_name().unwrap());
+        std::fs::write(&file, &edited).unwrap();
+        let e = compare(&file, &generated).expect_err("a hand edit must fail");
+        assert!(e.contains(to), "{e}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Each port states the newest format version it was written against (it reads the names of
+/// every version from its generated module): a new version, `format::FORMAT_VERSION` raised,
+/// fails here until each port has been reviewed for it and its number raised.
+#[test]
+fn each_port_was_written_against_the_newest_format_version() {
+    for (path, prefix, end) in [
+        (
+            "engines/three/furbake.js",
+            "export const FORMAT_VERSION = ",
+            ";",
+        ),
+        (
+            "engines/blender/furbake_blender/format.py",
+            "WRITTEN_FOR_VERSION = ",
+            "",
+        ),
+    ] {
+        let text = std::fs::read_to_string(repo_root().join(path)).unwrap();
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(prefix))
+            .unwrap_or_else(|| panic!("{path} states `{prefix}N`"));
+        let version: u32 = line[prefix.len()..]
+            .trim_end_matches(end)
+            .trim()
+            .parse()
+            .unwrap_or_else(|e| panic!("{path}: `{line}`: {e}"));
+        assert_eq!(
+            version,
+            furbake_core::format::FORMAT_VERSION,
+            "{path} was written against format version {version}: review it for the new \
+             version, then raise its number"
+        );
+    }
+}
