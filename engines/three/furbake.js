@@ -858,11 +858,11 @@ function furRecordOf(mesh, parser) {
   const version = (file && file.format_version) ?? material.format_version ?? 1;
   if (version < 2) return { version: 1, record: material, entry: null };
   if (!file || !Array.isArray(file.primitives)) {
-    throw new Error(`furbake: fur primitive ${nameOf(mesh)} (format_version ${version}) has no extras.furbake.primitives on its mesh: load the file with three's GLTFLoader, which keeps mesh extras in userData`);
+    throw new Error(`furbake: fur primitive ${nameOf(mesh)} (format_version ${version}) has no extras.${EXTRAS_KEY}.primitives on its mesh: load the file with three's GLTFLoader, which keeps mesh extras in userData`);
   }
   const index = primitiveIndexOf(mesh, parser);
   const entry = file.primitives.find((p) => p.fur === index);
-  if (!entry) throw new Error(`furbake: primitive ${index} of ${nameOf(mesh)} has a fur material but is not a fur primitive of extras.furbake.primitives`);
+  if (!entry) throw new Error(`furbake: primitive ${index} of ${nameOf(mesh)} has a fur material but is not a fur primitive of extras.${EXTRAS_KEY}.primitives`);
   return { version, record: { ...material, ...file, ...entry }, entry };
 }
 

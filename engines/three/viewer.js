@@ -22,7 +22,7 @@ import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import GUI from 'lil-gui';
 import {
-  applyFur, PARAMS, skyGradientProbe, useFurbakeToneMapping, directionFromAngles, VIEWER_LIGHT, technique, THREE_ATTRIBUTES,
+  applyFur, PARAMS, skyGradientProbe, useFurbakeToneMapping, directionFromAngles, VIEWER_LIGHT, technique, THREE_ATTRIBUTES, format,
 } from 'furbake-three';
 
 performance.mark('furbake:modules');
@@ -153,7 +153,7 @@ async function load(url) {
   scene.add(gltf.scene);
   gltf.scene.updateMatrixWorld(true);
   await applyOptions();
-  if (state.fur.materials.length === 0) throw new Error(`${url}: no furbake fur primitive (no material with extras.furbake)`);
+  if (state.fur.materials.length === 0) throw new Error(`${url}: no furbake fur primitive (no material with extras.${format.EXTRAS_KEY})`);
   // The viewer frames the fur primitive's vertices (every shell) where the scene puts them: a
   // skinned one posed by its skeleton at rest (three's skinned bounding box), so a file whose
   // mesh units differ from the scene's (gltfpack's quantized skins) is framed as it is drawn.

@@ -139,7 +139,8 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
         found = find_fur(new_objects, document)
         if not found:
             self.report({"WARNING"}, "furbake: %s has no furbake fur (no material or mesh with "
-                                     "extras.furbake); imported as plain glTF" % os.path.basename(path))
+                                     "extras.%s); imported as plain glTF"
+                        % (os.path.basename(path), fmt.EXTRAS_KEY))
             return {"FINISHED"}
 
         scene = context.scene
