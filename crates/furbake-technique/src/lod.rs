@@ -25,12 +25,7 @@ pub fn thresholds_px(
 
 /// Height in pixels of a bounding sphere (`centre`, `radius`, world) seen by `camera` in a
 /// viewport `viewport_h` pixels high.
-pub fn projected_sphere_px(
-    camera: &Orbit,
-    centre: Vec3,
-    radius: f32,
-    viewport_h: u32,
-) -> f32 {
+pub fn projected_sphere_px(camera: &Orbit, centre: Vec3, radius: f32, viewport_h: u32) -> f32 {
     sphere_px(
         camera.eye().distance(centre),
         radius,
