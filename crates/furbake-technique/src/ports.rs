@@ -212,3 +212,44 @@ mod tests {
         }
     }
 }
+
+/// The switch that makes [`check_or_update`] rewrite a checked-in module instead of comparing.
+pub const UPDATE_SWITCH: &str = "FURBAKE_UPDATE_PORTS";
+
+/// The generated-module check of this crate's and the core's port tests: `file` must hold
+/// exactly `generated` (the error names the first differing line and says `regenerate`, the
+/// command that rewrites it); with `FURBAKE_UPDATE_PORTS=1` the file is rewritten instead.
+pub fn check_or_update(
+    file: &std::path::Path,
+    generated: &str,
+    regenerate: &str,
+) -> Result<(), String> {
+    if std::env::var(UPDATE_SWITCH).as_deref() == Ok("1") {
+        return std::fs::write(file, generated).map_err(|e| format!("{}: {e}", file.display()));
+    }
+    compare_generated(file, generated, regenerate)
+}
+
+/// Whether `file` holds exactly `generated`; the error names the first differing line.
+pub fn compare_generated(
+    file: &std::path::Path,
+    generated: &str,
+    regenerate: &str,
+) -> Result<(), String> {
+    let committed =
+        std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    if committed == generated {
+        return Ok(());
+    }
+    let (a, b): (Vec<_>, Vec<_>) = (committed.lines().collect(), generated.lines().collect());
+    let line = (0..a.len().max(b.len()))
+        .find(|&i| a.get(i) != b.get(i))
+        .unwrap_or(0);
+    Err(format!(
+        "{} is stale or was edited by hand (line {}):\n  file:      {}\n  generated: {}\n{regenerate}",
+        file.display(),
+        line + 1,
+        a.get(line).unwrap_or(&"<end>"),
+        b.get(line).unwrap_or(&"<end>"),
+    ))
+}

@@ -10,36 +10,12 @@ fn repo_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// Whether the file holds exactly `generated`; the error names the first differing line.
-fn compare(file: &Path, generated: &str) -> Result<(), String> {
-    let committed =
-        std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
-    if committed == generated {
-        return Ok(());
-    }
-    let (a, b): (Vec<_>, Vec<_>) = (committed.lines().collect(), generated.lines().collect());
-    let line = (0..a.len().max(b.len()))
-        .find(|&i| a.get(i) != b.get(i))
-        .unwrap_or(0);
-    Err(format!(
-        "{} is stale or was edited by hand (line {}):\n  file:      {}\n  generated: {}\n\
-         Change the Rust in crates/furbake-technique, then run \
-         FURBAKE_UPDATE_PORTS=1 cargo test -p furbake-technique --test ports",
-        file.display(),
-        line + 1,
-        a.get(line).unwrap_or(&"<end>"),
-        b.get(line).unwrap_or(&"<end>"),
-    ))
-}
+/// What the error says to do.
+const REGENERATE: &str = "Change the Rust in crates/furbake-technique, then run FURBAKE_UPDATE_PORTS=1 cargo test -p furbake-technique --test ports";
 
 /// Compares (or, with the switch, rewrites) one checked-in module.
 fn check(path: &str, generated: &str) {
-    let file = repo_root().join(path);
-    if std::env::var("FURBAKE_UPDATE_PORTS").as_deref() == Ok("1") {
-        std::fs::write(&file, generated).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
-        return;
-    }
-    if let Err(e) = compare(&file, generated) {
+    if let Err(e) = ports::check_or_update(&repo_root().join(path), generated, REGENERATE) {
         panic!("{e}");
     }
 }
@@ -79,7 +55,8 @@ fn a_default_edited_by_hand_in_one_module_is_caught() {
         assert_ne!(edited, committed, "{path} has `{from}` to edit");
         let file = dir.join(Path::new(path).file_name().unwrap());
         std::fs::write(&file, &edited).unwrap();
-        let e = compare(&file, &generated).expect_err("a hand edit must fail");
+        let e = furbake_technique::ports::compare_generated(&file, &generated, REGENERATE)
+            .expect_err("a hand edit must fail");
         assert!(e.contains(to), "{e}");
     }
     let _ = std::fs::remove_dir_all(&dir);
