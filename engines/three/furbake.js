@@ -446,6 +446,24 @@ float fbLayer = vFbLayer;
 #endif
 `;
 
+/**
+ * The GLSL loop over three's direct lights of one kind (`NUM_${kind}_LIGHTS`), as three's own
+ * lights_fragment_begin writes it: each light's `info` call fills `directLight`, and the
+ * technique's `fb_direct` adds its term.
+ */
+function directLights(kind, type, one, list, info) {
+  return `#if ( NUM_${kind}_LIGHTS > 0 )
+	${type} ${one};
+	#pragma unroll_loop_start
+	for ( int i = 0; i < NUM_${kind}_LIGHTS; i ++ ) {
+		${one} = ${list}[ i ];
+		${info};
+		fbDirect += fb_direct( fbBase, geometryNormal, geometryViewDir, directLight.direction, fbTangent, directLight.color * RECIPROCAL_PI );
+	}
+	#pragma unroll_loop_end
+#endif`;
+}
+
 // In place of lights_fragment_begin: the technique's terms for every direct light three has,
 // and three's ambient (ambient light, light probe, hemisphere lights; lights_fragment_maps adds
 // the environment map). Lights are in view space, like the normal and the tangent: every term
@@ -475,36 +493,9 @@ vec3 fbAlbedo = fb_use_material_colour > 0.5 ? diffuseColor.rgb : fb_base_colour
 vec3 fbBase = fb_root_shadow( fbAlbedo * fbTint, fb_shadow_colour, fbLayer, fb_shadow_range );
 vec3 fbDirect = vec3( 0.0 );
 IncidentLight directLight;
-#if ( NUM_DIR_LIGHTS > 0 )
-	DirectionalLight directionalLight;
-	#pragma unroll_loop_start
-	for ( int i = 0; i < NUM_DIR_LIGHTS; i ++ ) {
-		directionalLight = directionalLights[ i ];
-		getDirectionalLightInfo( directionalLight, directLight );
-		fbDirect += fb_direct( fbBase, geometryNormal, geometryViewDir, directLight.direction, fbTangent, directLight.color * RECIPROCAL_PI );
-	}
-	#pragma unroll_loop_end
-#endif
-#if ( NUM_POINT_LIGHTS > 0 )
-	PointLight pointLight;
-	#pragma unroll_loop_start
-	for ( int i = 0; i < NUM_POINT_LIGHTS; i ++ ) {
-		pointLight = pointLights[ i ];
-		getPointLightInfo( pointLight, geometryPosition, directLight );
-		fbDirect += fb_direct( fbBase, geometryNormal, geometryViewDir, directLight.direction, fbTangent, directLight.color * RECIPROCAL_PI );
-	}
-	#pragma unroll_loop_end
-#endif
-#if ( NUM_SPOT_LIGHTS > 0 )
-	SpotLight spotLight;
-	#pragma unroll_loop_start
-	for ( int i = 0; i < NUM_SPOT_LIGHTS; i ++ ) {
-		spotLight = spotLights[ i ];
-		getSpotLightInfo( spotLight, geometryPosition, directLight );
-		fbDirect += fb_direct( fbBase, geometryNormal, geometryViewDir, directLight.direction, fbTangent, directLight.color * RECIPROCAL_PI );
-	}
-	#pragma unroll_loop_end
-#endif
+${directLights('DIR', 'DirectionalLight', 'directionalLight', 'directionalLights', 'getDirectionalLightInfo( directionalLight, directLight )')}
+${directLights('POINT', 'PointLight', 'pointLight', 'pointLights', 'getPointLightInfo( pointLight, geometryPosition, directLight )')}
+${directLights('SPOT', 'SpotLight', 'spotLight', 'spotLights', 'getSpotLightInfo( spotLight, geometryPosition, directLight )')}
 vec3 iblIrradiance = vec3( 0.0 );
 vec3 irradiance = getAmbientLightIrradiance( ambientLightColor );
 #if defined( USE_LIGHT_PROBES )

@@ -527,6 +527,15 @@ fn tolerance(name: &str, case: &Case, p: &ShaderDefaults) -> f32 {
 /// A mismatch: (function, sample, port, reference).
 type Mismatch = (&'static str, usize, f32, f32);
 
+/// A harness's JSON array of numbers.
+fn floats(v: &Value) -> Vec<f32> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect()
+}
+
 /// One variant's outputs against the reference: the mismatches, and the worst error of each
 /// function in units of its tolerance.
 fn mismatches(
@@ -535,12 +544,7 @@ fn mismatches(
     cases: &[Case],
     p: &ShaderDefaults,
 ) -> (Vec<Mismatch>, Vec<(&'static str, f32)>) {
-    let got: Vec<f32> = got
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap() as f32)
-        .collect();
+    let got = floats(got);
     assert_eq!(got.len(), SAMPLES * OUTS * 4);
     let mut bad = Vec::new();
     let mut worst: Vec<(&'static str, f32)> = Vec::new();
@@ -743,12 +747,7 @@ fn sky_mismatch(got: &Value, sky: &SkyGradient) -> Option<String> {
             (*c / band).to_array()
         })
         .collect();
-    let got: Vec<f32> = got
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap() as f32)
-        .collect();
+    let got = floats(got);
     assert_eq!(got.len(), want.len());
     let scale = want.iter().fold(0.0f32, |m, x| m.max(x.abs()));
     (0..want.len())
