@@ -204,28 +204,34 @@ impl Agreement {
         (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
     }
 
-    /// The stated thresholds: silhouettes (IoU >= 0.95), the objects' mean colours (ΔE76 <= 6:
-    /// "the same colour at a glance"), and RGB RMSE over the shared pixels <= 0.10.
+    /// The stated thresholds that this pair fails: silhouettes (IoU >= 0.95), the objects' mean
+    /// colours (ΔE76 <= 6: "the same colour at a glance"), and RGB RMSE over the shared pixels
+    /// <= 0.10. `demo_sphere_agreement_catches_a_wrong_render` shows each can fail.
+    fn failures(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if !(self.iou >= 0.95) {
+            out.push(format!("silhouettes differ: IoU {:.3} < 0.95", self.iou));
+        }
+        let de = self.mean_colour_delta_e();
+        if !(de <= 6.0) {
+            out.push(format!("mean colours differ by ΔE {de:.2} > 6"));
+        }
+        if !(self.overlap_rmse <= 0.10) {
+            out.push(format!(
+                "colours differ: RMSE {:.3} > 0.10",
+                self.overlap_rmse
+            ));
+        }
+        out
+    }
+
     fn assert_agrees(&self, case: &str) {
         eprintln!(
             "{case}: {self:?}, mean colour ΔE {:.2}",
             self.mean_colour_delta_e()
         );
-        assert!(
-            self.iou >= 0.95,
-            "{case}: silhouettes differ: IoU {:.3} < 0.95 ({self:?})",
-            self.iou
-        );
-        assert!(
-            self.mean_colour_delta_e() <= 6.0,
-            "{case}: mean colours differ by ΔE {:.2} > 6 ({self:?})",
-            self.mean_colour_delta_e()
-        );
-        assert!(
-            self.overlap_rmse <= 0.10,
-            "{case}: colours differ: RMSE {:.3} > 0.10 ({self:?})",
-            self.overlap_rmse
-        );
+        let failures = self.failures();
+        assert!(failures.is_empty(), "{case}: {failures:?} ({self:?})");
     }
 }
 
@@ -273,6 +279,46 @@ fn demo_sphere_matches_the_viewer() {
             return;
         };
         a.assert_agrees(case);
+    }
+}
+
+/// The controls of the agreement limits: Bevy renders that a user would call wrong, each
+/// compared with the viewer's right one, fail the limits (which, and by how much, is printed:
+/// the limits are justified by these as much as by the passing cases). Half the density and no
+/// fur at all (the skin unchanged) against the demo sphere; a blue `--fur-colour` bake against
+/// the file's own colour.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+#[test]
+fn demo_sphere_agreement_catches_a_wrong_render() {
+    let dir = out_dir("controls");
+    let camera = ["--camera", "30,15"];
+    let Some(right) = viewer(&demo_sphere(), &dir.join("viewer.png"), &camera) else {
+        return;
+    };
+    let blue = dir.join("blue.glb");
+    let o = Command::new(furbake_bin())
+        .args(["bake", "--fur-colour", "#3060ff", "--quiet", "-o"])
+        .arg(&blue)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for (case, glb, set, must_fail) in [
+        ("half density", demo_sphere(), "density=0.5", "RMSE"),
+        ("the skin unchanged", demo_sphere(), "density=0", "IoU"),
+        ("another fur colour", blue, "density=1", "ΔE"),
+    ] {
+        let png = dir.join(format!("{}.png", case.replace(' ', "_")));
+        let wrong = bevy(&glb, &png, &[&camera[..], &["--set", set]].concat()).unwrap();
+        let a = Agreement::of(&wrong, &right);
+        let failures = a.failures();
+        eprintln!(
+            "control {case}: {failures:?} ({a:?}, ΔE {:.2})",
+            a.mean_colour_delta_e()
+        );
+        assert!(
+            failures.iter().any(|f| f.contains(must_fail)),
+            "control {case}: a wrong render passes the {must_fail} limit: {failures:?} ({a:?})"
+        );
     }
 }
 
