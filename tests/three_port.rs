@@ -1995,3 +1995,126 @@ fn three_port_fur_over_a_transformed_texture_is_the_colour_under_it() {
         "the fur is not the colour under it: {same} of {over} px"
     );
 }
+
+/// The scene of the shadow test: a white ground under the model, the viewer's sun casting a
+/// shadow map onto it, the camera above; `cast` says which meshes cast (`'all'`, `'skin'`,
+/// `'none'`) and `stock` drops the port's shadow materials (three's own depth materials cast the
+/// fur's shells as they are in the file: undisplaced, opaque).
+fn shadow_scene(cast: &str, stock: bool, then: &str) -> String {
+    format!(
+        "const T = v.THREE, r = v.state.frame.radius, c = v.state.frame.centre;
+    v.renderer.shadowMap.enabled = true;
+    const sun = v.scene.children.find((o) => o.isDirectionalLight);
+    sun.castShadow = true;
+    Object.assign(sun.shadow.camera, {{ left: -2 * r, right: 2 * r, top: 2 * r, bottom: -2 * r, near: 0.01, far: 16 * r }});
+    sun.shadow.camera.updateProjectionMatrix();
+    sun.shadow.mapSize.set(1024, 1024);
+    const ground = new T.Mesh(new T.PlaneGeometry(12 * r, 12 * r), new T.MeshStandardMaterial({{ color: 0xffffff, roughness: 1 }}));
+    ground.rotation.x = -Math.PI / 2;
+    ground.position.set(c.x, c.y - 0.6 * r, c.z);
+    ground.receiveShadow = true;
+    v.scene.add(ground);
+    const fur = new Set(v.state.fur.meshes);
+    v.state.root.traverse((o) => {{ if (o.isMesh) {{ o.castShadow = '{cast}' === 'all' || ('{cast}' === 'skin' && !fur.has(o)); o.receiveShadow = false; }} }});
+    if ({stock}) for (const m of fur) {{ m.customDepthMaterial = undefined; m.customDistanceMaterial = undefined; }}
+    v.setCamera(0, 70, 5 * r);
+    {then}"
+    )
+}
+
+/// The pixels a shadow darkens on the ground the model covers in none of the `lit` frames (the
+/// same frames without any shadow): a tenth darker than the first. The shadow is lit by the sky
+/// alone: measured 0.75 of the sunlit ground.
+fn shadow_mask(img: &image::RgbaImage, lit: &[image::RgbaImage]) -> Vec<bool> {
+    img.enumerate_pixels()
+        .map(|(x, y, s)| {
+            let ground = lit.iter().all(|l| luma(l.get_pixel(x, y)) > 0.85);
+            ground && luma(s) < 0.9 * luma(lit[0].get_pixel(x, y))
+        })
+        .collect()
+}
+
+/// How many pixels are in one mask and not the other.
+fn mask_changes(a: &[bool], b: &[bool]) -> usize {
+    a.iter().zip(b).filter(|(x, y)| x != y).count()
+}
+
+fn count(mask: &[bool]) -> usize {
+    mask.iter().filter(|&&b| b).count()
+}
+
+/// The fur casts its own shadow, displaced and covered as it is drawn (issue 24): three's shadow
+/// map gets the port's depth material, with the fur's motion and coverage. Against three's own
+/// depth material (the control, which casts the file's shells undisplaced and opaque):
+/// - with the density at 0 (no fur drawn) the port's shadow is the bare skin's, the stock one
+///   is still the fur's outline;
+/// - strong gravity moves the port's shadow, not the stock one;
+/// - the fur's shadow reaches past the skin's.
+///
+/// Measured (SwiftShader, 384 px): shadow pixels skin 7056, fur 7511, fur at density 0 7073
+/// (stock 8671); gravity at 8 fur lengths changes 161 of the port's shadow pixels and none of
+/// the stock one's.
+#[test]
+fn three_port_fur_casts_its_displaced_shadow() {
+    let Some(tools) = tools() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let _keep = KeepOnDrop("fur_shadow", dir.to_path_buf());
+    let model = dir.join("demo.glb");
+    furbake_ok(&["bake", "--quiet", "-o", model.to_str().unwrap()]);
+    let length = extras(&model)["length"].as_f64().unwrap();
+    let q = [
+        ("light", "180,50"),
+        ("skin", "furbake"),
+        ("animation", "none"),
+        ("size", "384x384"),
+    ];
+    let gravity = format!("v.setParam('gravity_force', {});", 8.0 * length);
+    let bare = "v.setParam('density', 0);";
+    let plan = [
+        ("lit", shadow_scene("none", false, "")),
+        ("lit_gravity", shadow_scene("none", false, &gravity)),
+        ("skin", shadow_scene("skin", false, "")),
+        ("fur", shadow_scene("all", false, "")),
+        ("fur_bare", shadow_scene("all", false, bare)),
+        ("fur_gravity", shadow_scene("all", false, &gravity)),
+        ("stock", shadow_scene("all", true, "")),
+        ("stock_bare", shadow_scene("all", true, bare)),
+        ("stock_gravity", shadow_scene("all", true, &gravity)),
+    ];
+    let shots: Vec<Shot> = plan.iter().map(|(n, s)| shot(n, &q, s)).collect();
+    let port = run_port(&tools, &model, &shots, dir);
+    let lit = [port.image("lit"), port.image("lit_gravity")];
+    let m = |name: &str| shadow_mask(&port.image(name), &lit);
+    let (skin, fur, fur_bare, fur_gravity) = (m("skin"), m("fur"), m("fur_bare"), m("fur_gravity"));
+    let (stock, stock_bare, stock_gravity) = (m("stock"), m("stock_bare"), m("stock_gravity"));
+    let n = |x: &[bool]| count(x) as f64;
+    println!(
+        "shadow px: skin {}, fur {}, fur bare {}, stock {}, stock bare {}; changed by gravity: port {}, stock {}",
+        n(&skin), n(&fur), n(&fur_bare), n(&stock), n(&stock_bare),
+        mask_changes(&fur, &fur_gravity), mask_changes(&stock, &stock_gravity)
+    );
+    assert!(n(&skin) > 2000.0, "the skin casts a shadow on the ground");
+    assert!(
+        n(&fur) > n(&skin) * 1.03,
+        "the fur's shadow reaches past the skin's"
+    );
+    assert!(
+        (n(&fur_bare) - n(&skin)).abs() < n(&skin) * 0.01,
+        "no fur drawn, no fur shadow: {} against the skin's {}",
+        n(&fur_bare),
+        n(&skin)
+    );
+    assert!(
+        n(&stock_bare) > n(&skin) * 1.03,
+        "control: three's own depth material casts the invisible fur's shells"
+    );
+    assert!(
+        mask_changes(&fur, &fur_gravity) as f64 > 0.01 * n(&fur),
+        "strong gravity moves the fur's shadow"
+    );
+    assert!(
+        (mask_changes(&stock, &stock_gravity) as f64) < 0.002 * n(&stock),
+        "control: the stock shadow does not follow the displacement"
+    );
+}

@@ -20,7 +20,7 @@
 
 import {
   BufferAttribute, BufferGeometry, Color, DataTexture, FloatType, LightProbe, LinearFilter, LinearSRGBColorSpace,
-  MeshStandardMaterial, NoColorSpace, NormalBlending, DoubleSide, FrontSide, RepeatWrapping, RGBAFormat, ShaderChunk,
+  MeshDepthMaterial, MeshDistanceMaterial, MeshStandardMaterial, NoColorSpace, NormalBlending, DoubleSide, FrontSide, RepeatWrapping, RGBAFormat, ShaderChunk,
   CustomToneMapping, Matrix4, Vector3,
 } from 'three';
 
@@ -32,7 +32,7 @@ export const FORMAT_VERSION = 3;
 // constants) and checked by that crate's tests: nothing here types them again.
 import {
   PARAMS, MAX_SHELL_SPACING_PX, LOD_HYSTERESIS, SPRING_HZ, SPRING_DAMPING_RATIO, SPRING_MAX_SUBSTEP,
-  SPRING_MAX_SUBSTEPS, FIN_MODES, BLEND_MODES, GLSL_DEFINES, DEFAULT_FIN_POWER, SUN_AZIMUTH_DEG,
+  SPRING_MAX_SUBSTEPS, FIN_MODES, BLEND_MODES, GLSL_DEFINES, DEFAULT_FIN_POWER, SHADOW_COVERAGE_CUTOFF, SUN_AZIMUTH_DEG,
   SUN_ELEVATION_DEG, SUN_RADIANCE,
 } from './technique.js';
 
@@ -368,6 +368,7 @@ uniform float fb_alpha_cutoff;
 uniform float fb_fin_power;
 uniform int fb_fin_mode;
 uniform float fb_use_material_colour;
+uniform float fb_shadow_cutoff;
 varying vec2 vFbUv;
 varying float vFbLayer;
 varying float vFbKind;
@@ -422,6 +423,10 @@ float fbLayer = vFbLayer;
   } else {
     fbAlpha = fbStrands ? fb_strand_alpha(fbH, fbDist, vFbLayer, fbD) : fb_alpha_fit(fbH, vFbLayer, fbD);
   }
+#ifdef FB_SHADOW
+  // A shadow map has no viewer: a fin counts at full weight.
+  if (vFbKind > 0.5) fbTestAlpha = fbAlpha;
+#else
   vec3 fbV = isOrthographic ? vec3(0.0, 0.0, 1.0) : normalize(vViewPosition);
   if (vFbKind > 0.5) {
     fbAlpha *= fb_fin_weight(fbV, normalize(vNormal), fb_fin_power);
@@ -435,7 +440,11 @@ float fbLayer = vFbLayer;
 #endif
     return;
   }
-#ifdef FB_ALPHA_TEST
+#endif
+#if defined(FB_SHADOW)
+  // A shadow map stores no partial coverage: a fragment casts where a strand covers it.
+  if (fbTestAlpha < fb_shadow_cutoff) discard;
+#elif defined(FB_ALPHA_TEST)
   if (fbTestAlpha < fb_alpha_cutoff) discard;
   fbAlpha = 1.0;
 #else
@@ -524,6 +533,45 @@ function patch(source, chunk, replacement) {
 }
 
 /**
+ * The technique's displacement and coverage in a three.js shader (the fur's own and its
+ * shadow's): its uniforms, the functions, the fur vertex's motion (for the fur) and the
+ * coverage after three's map chunk.
+ */
+function patchCoverage(shader, uniforms, fur) {
+  Object.assign(shader.uniforms, uniforms);
+  let vs = patch(shader.vertexShader, 'common', `#include <common>\n${GLSL_FUNCTIONS}\n${GLSL_VERTEX_PARS}`);
+  if (fur) {
+    vs = patch(vs, 'skinning_vertex', `#include <skinning_vertex>\n${GLSL_VERTEX_MAIN}`);
+    vs = patch(vs, 'project_vertex', `#include <project_vertex>\nif (fbHidden) gl_Position = vec4(2.0, 2.0, 2.0, 1.0);`);
+  }
+  shader.vertexShader = vs;
+  let fs = patch(shader.fragmentShader, 'common', `#include <common>\n${GLSL_FUNCTIONS}\n${GLSL_FRAGMENT_PARS}`);
+  shader.fragmentShader = patch(fs, 'map_fragment', `#include <map_fragment>\n${GLSL_FRAGMENT_ALPHA}`);
+}
+
+/**
+ * The fur's shadow caster: three's depth material (directional and spot lights) or distance
+ * material (point lights) with the fur material's displacement and coverage, its uniforms
+ * shared, so the shadow falls where the displaced fur is (gravity, lag, masks, level of detail)
+ * and shows its strands. A shadow map has no viewer: fins count at full weight, and a fragment
+ * casts where its coverage is at least SHADOW_COVERAGE_CUTOFF (`fb_shadow_cutoff`), as in the
+ * Bevy plugin. applyFur gives every fur mesh both (`customDepthMaterial`,
+ * `customDistanceMaterial`); whether it casts is three's `castShadow`, the app's choice.
+ */
+export function furShadowMaterial(fur, { distance = false } = {}) {
+  const m = distance ? new MeshDistanceMaterial() : new MeshDepthMaterial();
+  m.name = `${fur.name} shadow`;
+  m.isFurbakeShadowMaterial = true;
+  m.side = DoubleSide;
+  m.defines = { ...fur.defines, FB_SHADOW: '' };
+  delete m.defines.FB_ALPHA_TEST;
+  m.uniforms = fur.uniforms;
+  m.onBeforeCompile = (shader) => patchCoverage(shader, m.uniforms, true);
+  m.customProgramCacheKey = () => `furbake-shadow-${distance ? 'distance' : 'depth'}`;
+  return m;
+}
+
+/**
  * The technique's material: a MeshStandardMaterial whose shader is furbake's (onBeforeCompile).
  * `kind` 'fur' for a fur primitive, 'skin' for the technique's skin shading (`skin: 'furbake'`).
  * `version` the file's FORMAT.md version (2: the `_FUR` / TEXCOORD_2 attributes). The albedo is
@@ -591,6 +639,7 @@ export class FurbakeMaterial extends MeshStandardMaterial {
       fb_fin_mode: { value: FIN_MODES[fins] },
       fb_fin_power: { value: finPower },
       fb_use_material_colour: { value: useMaterialColour ? 1 : 0 },
+      fb_shadow_cutoff: { value: SHADOW_COVERAGE_CUTOFF },
     };
     for (const [name, p] of Object.entries(PARAMS)) {
       this.uniforms[`fb_${name}`] = { value: p.type === 'f' ? p.fallback : new Vector3(...p.fallback) };
@@ -635,17 +684,8 @@ export class FurbakeMaterial extends MeshStandardMaterial {
   }
 
   onBeforeCompile(shader) {
-    Object.assign(shader.uniforms, this.uniforms);
-    let vs = shader.vertexShader;
-    vs = patch(vs, 'common', `#include <common>\n${GLSL_FUNCTIONS}\n${GLSL_VERTEX_PARS}`);
-    if (this.furbakeKind === 'fur') {
-      vs = patch(vs, 'skinning_vertex', `#include <skinning_vertex>\n${GLSL_VERTEX_MAIN}`);
-      vs = patch(vs, 'project_vertex', `#include <project_vertex>\nif (fbHidden) gl_Position = vec4(2.0, 2.0, 2.0, 1.0);`);
-    }
-    shader.vertexShader = vs;
+    patchCoverage(shader, this.uniforms, this.furbakeKind === 'fur');
     let fs = shader.fragmentShader;
-    fs = patch(fs, 'common', `#include <common>\n${GLSL_FUNCTIONS}\n${GLSL_FRAGMENT_PARS}`);
-    fs = patch(fs, 'map_fragment', `#include <map_fragment>\n${GLSL_FRAGMENT_ALPHA}`);
     fs = patch(fs, 'lights_fragment_begin', GLSL_LIGHTS);
     fs = patch(fs, 'lights_fragment_end', GLSL_LIGHTS_END);
     fs = patch(fs, 'opaque_fragment', 'gl_FragColor = vec4( fbColour, fbAlpha );');
@@ -1129,9 +1169,19 @@ export function applyFur(root, options = {}) {
     if (entry.lag) material.uniforms.fb_lag_texture.value = entry.lag.texture;
     for (const [k, v] of Object.entries(options.params || {})) setEntryParam(entry, k, v);
     mesh.material = material;
+    entry.previousShadowMaterials = [mesh.customDepthMaterial, mesh.customDistanceMaterial];
+    entry.shadowMaterials = [furShadowMaterial(material), furShadowMaterial(material, { distance: true })];
+    [mesh.customDepthMaterial, mesh.customDistanceMaterial] = entry.shadowMaterials;
     mesh.onBeforeRender = (renderer, scene, camera, geometry, mat, group) => {
       beforeRender(entry, renderer, camera);
       if (entry.previousOnBeforeRender) entry.previousOnBeforeRender.call(mesh, renderer, scene, camera, geometry, mat, group);
+    };
+    // Shadows are drawn before the frame: the fur's placement is brought up to date for them
+    // too (its level of detail stays the one the camera chose).
+    entry.previousOnBeforeShadow = mesh.onBeforeShadow;
+    mesh.onBeforeShadow = (renderer, object, camera, shadowCamera, geometry, mat, group) => {
+      placeFur(entry);
+      if (entry.previousOnBeforeShadow) entry.previousOnBeforeShadow.call(mesh, renderer, object, camera, shadowCamera, geometry, mat, group);
     };
     entries.push(entry);
   }
@@ -1139,13 +1189,20 @@ export function applyFur(root, options = {}) {
     console.info(`furbake: format_version ${v} is newer than this module's ${FORMAT_VERSION}; using version ${FORMAT_VERSION}'s rules for what it knows`);
   }
 
-  function beforeRender(e, renderer, camera) {
+  /** The fur's world placement in its uniforms (the mesh's and the file root's transforms). */
+  function placeFur(e) {
     const u = e.material.uniforms;
     const m = e.mesh.matrixWorld;
     u.fb_world_to_local.value.copy(m).invert();
     // gravity_force and movement_scale: version 2 gives them in scene units (the file's root,
     // here `root`: its scale if the app scales the asset), version 1 in mesh units.
     u.fb_world_scale.value = e.version >= 2 ? root.matrixWorld.getMaxScaleOnAxis() : m.getMaxScaleOnAxis() * e.meshUnit;
+  }
+
+  function beforeRender(e, renderer, camera) {
+    placeFur(e);
+    const u = e.material.uniforms;
+    const m = e.mesh.matrixWorld;
     // Level of detail by on-screen size (renderer.rs choose_lod), drawn as a range of one
     // index buffer: still one draw call.
     if (e.lods.length > 1) {
@@ -1242,6 +1299,9 @@ export function applyFur(root, options = {}) {
     for (const e of [...entries].reverse()) {
       e.mesh.material = e.stock;
       e.mesh.onBeforeRender = e.previousOnBeforeRender;
+      e.mesh.onBeforeShadow = e.previousOnBeforeShadow;
+      [e.mesh.customDepthMaterial, e.mesh.customDistanceMaterial] = e.previousShadowMaterials;
+      for (const m of e.shadowMaterials) m.dispose();
       if (e.index0 && e.mesh.geometry.index !== e.index0) e.mesh.geometry.setIndex(e.index0);
       e.mesh.geometry.setDrawRange(e.drawRange.start, e.drawRange.count);
       for (const s of e.skins) {

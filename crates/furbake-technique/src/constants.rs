@@ -81,6 +81,11 @@ pub fn u32_consts() -> Vec<(String, u32)> {
 /// The viewer's default fin weight exponent (`--fin-power`).
 pub const DEFAULT_FIN_POWER: f32 = 4.0;
 
+/// The coverage below which a fur fragment casts no shadow, in the ports that draw shadow maps
+/// (Bevy, three.js): a shadow map stores no partial coverage, so a fragment either casts or
+/// not, and the sparse tips (coverage under a quarter) do not.
+pub const SHADOW_COVERAGE_CUTOFF: f32 = 0.25;
+
 /// The largest on-screen distance between neighbouring shells (pixels, the fur seen
 /// side-on) automatic LOD selection accepts: 1/16 px. A switch must not be seen: `furbake
 /// study` measures the FLIP between two adjacent levels at the distance where the viewer

@@ -7,7 +7,7 @@
 
 use crate::constants::{
     alpha_mode, fin_mode, u32_consts, DEFAULT_FIN_POWER, F32_CONSTS, LOD_HYSTERESIS,
-    MAX_SHELL_SPACING_PX, MAX_SLAB_SAMPLES,
+    MAX_SHELL_SPACING_PX, MAX_SLAB_SAMPLES, SHADOW_COVERAGE_CUTOFF,
 };
 use crate::params::{ParamType, ParamValue, PARAMS};
 use crate::scene::{
@@ -29,6 +29,7 @@ fn f32_constants() -> Vec<(&'static str, f32)> {
         ("SPRING_DAMPING_RATIO", SPRING_DAMPING_RATIO),
         ("SPRING_MAX_SUBSTEP", SPRING_MAX_SUBSTEP),
         ("DEFAULT_FIN_POWER", DEFAULT_FIN_POWER),
+        ("SHADOW_COVERAGE_CUTOFF", SHADOW_COVERAGE_CUTOFF),
         ("MAX_SHELL_SPACING_PX", MAX_SHELL_SPACING_PX),
         ("LOD_HYSTERESIS", LOD_HYSTERESIS),
         ("CAMERA_AZIMUTH_DEG", CAMERA_AZIMUTH_DEG),

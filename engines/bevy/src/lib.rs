@@ -142,7 +142,7 @@ impl FurSettings {
             fins: true,
             fin_power: furbake_technique::constants::DEFAULT_FIN_POWER,
             length_preserving: false,
-            shadow_cutoff: 0.25,
+            shadow_cutoff: furbake_technique::constants::SHADOW_COVERAGE_CUTOFF,
             down: Vec3::NEG_Y,
         }
     }

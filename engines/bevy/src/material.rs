@@ -87,7 +87,7 @@ impl FurUniform {
                 .noise()
                 .map(furbake_technique::constants::noise_kind_code)
                 .unwrap_or(0),
-            shadow_cutoff: 0.25,
+            shadow_cutoff: furbake_technique::constants::SHADOW_COVERAGE_CUTOFF,
             fin_power: 4.0,
             fin_mode: fin_mode::ON,
             length_preserving: 0,
