@@ -21,6 +21,11 @@ export const PARAMS = {
   specular_strength: { type: 'f', fallback: 0.3, range: [0.0, 1.0], unit: '', meaning: 'hair specular weight' },
   specular_shift: { type: 'f', fallback: 0.1, range: [-1.0, 1.0], unit: '', meaning: 'hair specular shift along the tangent' },
   roughness: { type: 'f', fallback: 0.6, range: [0.05, 1.0], unit: '', meaning: 'skin / hair roughness' },
+  wind_direction: { type: 'v', fallback: [1.0, 0.0, 0.0], range: [-1.0, 1.0], unit: '', meaning: 'world direction the wind blows towards (its length scales the strength)' },
+  wind_strength: { type: 'f', fallback: 0.0, range: [0.0, 0.2], unit: 'scene units', meaning: 'wind `w` (scene units at the tips in a full gust)' },
+  wind_gust_hz: { type: 'f', fallback: 0.5, range: [0.0, 4.0], unit: 'Hz', meaning: 'gust frequency: how fast the wind and its turbulence change (0: steady)' },
+  wind_turbulence_scale: { type: 'f', fallback: 0.0, range: [0.0, 2.0], unit: 'scene units', meaning: 'size of the turbulence eddies (0: the same wind everywhere)' },
+  growth: { type: 'f', fallback: 1.0, range: [0.0, 1.0], unit: '', meaning: 'visible fraction of the fur length (0: bare skin, 1: full length)' },
 };
 
 // The technique's constants (crates/furbake-technique: constants.rs, spring.rs, scene.rs).

@@ -450,7 +450,9 @@ pub use furbake_technique::NoiseKind;
 pub use furbake_technique::ShaderDefaults;
 
 /// `shader_defaults` as JSON through the technique's table: one key per row, in the table's
-/// order; every key is required on reading, unknown keys are ignored.
+/// order; on reading, every key is required but an optional row's (`Param::optional`: a file
+/// baked before the row reads as its default, FORMAT.md "Reading files without the newer
+/// parameters"), and unknown keys are ignored.
 pub mod shader_defaults_serde {
     use furbake_technique::params::{ParamValue, PARAMS};
     use serde::de::Error as _;
@@ -474,9 +476,12 @@ pub mod shader_defaults_serde {
         let map = serde_json::Map::<String, serde_json::Value>::deserialize(de)?;
         let mut d = ShaderDefaults::default();
         for p in &PARAMS {
-            let v = map
-                .get(p.name)
-                .ok_or_else(|| D::Error::missing_field(p.name))?;
+            let Some(v) = map.get(p.name) else {
+                if p.optional {
+                    continue;
+                }
+                return Err(D::Error::missing_field(p.name));
+            };
             let value =
                 if p.ty.is_vec3() {
                     ParamValue::Vec3(<[f32; 3]>::deserialize(v).map_err(|e| {
@@ -680,6 +685,36 @@ mod tests {
         let mut de = serde_json::Deserializer::from_str(&short);
         let e = shader_defaults_serde::deserialize(&mut de).unwrap_err();
         assert!(e.to_string().contains("roughness"), "{e}");
+    }
+
+    #[test]
+    fn files_without_the_newer_parameters_read_them_as_the_defaults() {
+        use furbake_technique::params::PARAMS;
+        // What a file baked before the wind and growth rows holds: the required keys only.
+        let d = ShaderDefaults {
+            gravity_force: 0.25,
+            ..ShaderDefaults::default()
+        };
+        let map: serde_json::Map<String, serde_json::Value> = PARAMS
+            .iter()
+            .filter(|p| !p.optional)
+            .map(|p| {
+                let v = match d.get(p.name).unwrap() {
+                    furbake_technique::params::ParamValue::Scalar(x) => serde_json::json!(x),
+                    furbake_technique::params::ParamValue::Vec3(v) => serde_json::json!(v),
+                };
+                (p.name.to_string(), v)
+            })
+            .collect();
+        assert!(map.len() < PARAMS.len(), "some rows are optional");
+        let old = serde_json::Value::Object(map);
+        let read = shader_defaults_serde::deserialize(old).unwrap();
+        assert_eq!(read, d, "the optional rows read as the table's defaults");
+        assert_eq!(
+            (read.wind_strength, read.growth),
+            (0.0, 1.0),
+            "still, full length"
+        );
     }
 
     #[test]

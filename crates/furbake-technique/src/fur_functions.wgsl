@@ -11,7 +11,7 @@ const PI: f32 = 3.14159265358979;
 
 // Every runtime parameter of the technique, under its FORMAT.md `shader_defaults` name.
 // Field order is chosen so every vec3 is followed by an f32 (no hidden padding); the Rust
-// mirror is `furbake_viewer::render::uniforms::FurParamsGpu`.
+// mirror is `furbake_technique::gpu::FurParamsGpu`.
 struct FurParams {
     movement_flip: vec3<f32>,
     density: f32,
@@ -19,14 +19,20 @@ struct FurParams {
     gravity_force: f32,
     base_colour: vec3<f32>,
     movement_scale: f32,
+    wind_direction: vec3<f32>,
+    wind_strength: f32,
     sss_distortion: f32,
     sss_intensity: f32,
     shadow_range: f32,
     specular_strength: f32,
     specular_shift: f32,
     roughness: f32,
+    wind_gust_hz: f32,
+    wind_turbulence_scale: f32,
+    growth: f32,
     _pad0: f32,
     _pad1: f32,
+    _pad2: f32,
 }
 
 // ---- alpha -------------------------------------------------------------------------------
@@ -193,6 +199,38 @@ fn gravity(l: f32, down: vec3<f32>, g: f32) -> vec3<f32> {
 // movement(l) = l^3 * m
 fn movement(l: f32, m: vec3<f32>) -> vec3<f32> {
     return l * l * l * m;
+}
+
+// The wind's gust factor at phase 2 pi gust_hz t: two incommensurate sines, in [0.4, 1].
+fn wind_gust(phase: f32) -> f32 {
+    return 0.7 + 0.3 * (0.6 * sin(phase) + 0.4 * sin(2.3 * phase + 1.3));
+}
+
+// The wind's turbulence at object-space point p: a product of two travelling sines over eddies
+// of size `scale`, in [-0.3, 0.3]; none when scale <= 0.
+fn wind_turbulence(p: vec3<f32>, phase: f32, scale: f32) -> f32 {
+    if (scale <= 0.0) {
+        return 0.0;
+    }
+    let q = p / scale;
+    return 0.3 * sin(dot(q, vec3<f32>(1.0, 0.6, 1.7)) + phase)
+        * sin(dot(q, vec3<f32>(-0.8, 1.3, 0.5)) - 1.3 * phase + 2.1);
+}
+
+// wind(l) = l^3 * dir * strength * (gust + turbulence): deterministic in the time t (s), the
+// same for every shell of the strand rooted at p, and bounded (|factor| <= 1.3), so it adds to
+// gravity and movement before bound_offset.
+fn wind(l: f32, p: vec3<f32>, t: f32, dir: vec3<f32>, strength: f32, gust_hz: f32,
+        turbulence_scale: f32) -> vec3<f32> {
+    let phase = 2.0 * PI * gust_hz * t;
+    let f = wind_gust(phase) + wind_turbulence(p, phase, turbulence_scale);
+    return l * l * l * dir * (strength * f);
+}
+
+// The baked shell vertex at growth g: the strand shown at g times its length, the same layers
+// spread over the shorter height (g outside [0, 1] is clamped below at 0).
+fn grow(position: vec3<f32>, dir: vec3<f32>, fur_length: f32, l: f32, growth: f32) -> vec3<f32> {
+    return position - dir * (fur_length * l * (1.0 - max(growth, 0.0)));
 }
 
 // The movement offset m from the (spring-filtered) object velocity: opposite to the motion,

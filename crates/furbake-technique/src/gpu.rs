@@ -16,14 +16,20 @@ pub struct FurParamsGpu {
     pub gravity_force: f32,
     pub base_colour: [f32; 3],
     pub movement_scale: f32,
+    pub wind_direction: [f32; 3],
+    pub wind_strength: f32,
     pub sss_distortion: f32,
     pub sss_intensity: f32,
     pub shadow_range: f32,
     pub specular_strength: f32,
     pub specular_shift: f32,
     pub roughness: f32,
+    pub wind_gust_hz: f32,
+    pub wind_turbulence_scale: f32,
+    pub growth: f32,
     pub _pad0: f32,
     pub _pad1: f32,
+    pub _pad2: f32,
 }
 
 /// How many 16-byte rows [`FurParamsGpu`] fills.
@@ -46,14 +52,20 @@ impl From<&ShaderDefaults> for FurParamsGpu {
             gravity_force: p.gravity_force,
             base_colour: p.base_colour,
             movement_scale: p.movement_scale,
+            wind_direction: p.wind_direction,
+            wind_strength: p.wind_strength,
             sss_distortion: p.sss_distortion,
             sss_intensity: p.sss_intensity,
             shadow_range: p.shadow_range,
             specular_strength: p.specular_strength,
             specular_shift: p.specular_shift,
             roughness: p.roughness,
+            wind_gust_hz: p.wind_gust_hz,
+            wind_turbulence_scale: p.wind_turbulence_scale,
+            growth: p.growth,
             _pad0: 0.0,
             _pad1: 0.0,
+            _pad2: 0.0,
         }
     }
 }
@@ -66,7 +78,7 @@ mod tests {
     #[test]
     fn fills_whole_rows() {
         assert_eq!(std::mem::size_of::<FurParamsGpu>() % 16, 0);
-        assert_eq!(FUR_PARAMS_ROWS, 5);
+        assert_eq!(FUR_PARAMS_ROWS, 7);
     }
 
     #[test]

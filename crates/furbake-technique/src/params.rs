@@ -63,6 +63,10 @@ pub struct Param {
     pub unit: &'static str,
     /// What it does, in one line (FORMAT.md's "technique parameter" column).
     pub meaning: &'static str,
+    /// The row came after files were baked without it: a reader takes [`Param::default`]
+    /// when a file lacks the key (FORMAT.md "Reading files without the newer parameters").
+    /// A row without it is required.
+    pub optional: bool,
 }
 
 const fn scalar(
@@ -80,6 +84,7 @@ const fn scalar(
         range,
         unit,
         meaning,
+        optional: false,
     }
 }
 
@@ -98,6 +103,7 @@ const fn vec3(
         range,
         unit: "",
         meaning,
+        optional: false,
     }
 }
 
@@ -107,7 +113,7 @@ pub const GRAVITY_PER_LENGTH: f32 = 0.3;
 pub const MOVEMENT_PER_LENGTH: f32 = 0.5;
 
 /// Every runtime parameter, in FORMAT.md's order (the order `shader_defaults` is written in).
-pub const PARAMS: [Param; 12] = [
+pub const PARAMS: [Param; 17] = [
     scalar(
         "density",
         1.0,
@@ -174,6 +180,58 @@ pub const PARAMS: [Param; 12] = [
         "hair specular shift along the tangent",
     ),
     scalar("roughness", 0.6, (0.05, 1.0), "", "skin / hair roughness"),
+    // Wind and growth (docs/technique.md "Wind" and "Growth"): the defaults leave the fur
+    // still and at full length, as files from before these rows show it.
+    Param {
+        optional: true,
+        ..vec3(
+            "wind_direction",
+            ParamType::Vec3,
+            [1.0, 0.0, 0.0],
+            (-1.0, 1.0),
+            "world direction the wind blows towards (its length scales the strength)",
+        )
+    },
+    Param {
+        optional: true,
+        ..scalar(
+            "wind_strength",
+            0.0,
+            (0.0, 0.2),
+            "scene units",
+            "wind `w` (scene units at the tips in a full gust)",
+        )
+    },
+    Param {
+        optional: true,
+        ..scalar(
+            "wind_gust_hz",
+            0.5,
+            (0.0, 4.0),
+            "Hz",
+            "gust frequency: how fast the wind and its turbulence change (0: steady)",
+        )
+    },
+    Param {
+        optional: true,
+        ..scalar(
+            "wind_turbulence_scale",
+            0.0,
+            (0.0, 2.0),
+            "scene units",
+            "size of the turbulence eddies (0: the same wind everywhere)",
+        )
+    },
+    Param {
+        optional: true,
+        ..scalar(
+            "growth",
+            1.0,
+            (0.0, 1.0),
+            "",
+            "visible fraction of the fur length (0: bare skin, 1: full length)",
+        )
+    },
 ];
 
 /// The row of a name, or `None` when no parameter has it.
@@ -202,6 +260,11 @@ pub struct ShaderDefaults {
     pub specular_strength: f32,
     pub specular_shift: f32,
     pub roughness: f32,
+    pub wind_direction: [f32; 3],
+    pub wind_strength: f32,
+    pub wind_gust_hz: f32,
+    pub wind_turbulence_scale: f32,
+    pub growth: f32,
 }
 
 /// A field of [`ShaderDefaults`], found by name.
@@ -225,6 +288,11 @@ impl Default for ShaderDefaults {
             specular_strength: 0.0,
             specular_shift: 0.0,
             roughness: 0.0,
+            wind_direction: [0.0; 3],
+            wind_strength: 0.0,
+            wind_gust_hz: 0.0,
+            wind_turbulence_scale: 0.0,
+            growth: 0.0,
         };
         for p in &PARAMS {
             d.set(p.name, p.default).expect("every row names a field");
@@ -249,6 +317,11 @@ impl ShaderDefaults {
             "specular_strength" => Slot::Scalar(&mut self.specular_strength),
             "specular_shift" => Slot::Scalar(&mut self.specular_shift),
             "roughness" => Slot::Scalar(&mut self.roughness),
+            "wind_direction" => Slot::Vec3(&mut self.wind_direction),
+            "wind_strength" => Slot::Scalar(&mut self.wind_strength),
+            "wind_gust_hz" => Slot::Scalar(&mut self.wind_gust_hz),
+            "wind_turbulence_scale" => Slot::Scalar(&mut self.wind_turbulence_scale),
+            "growth" => Slot::Scalar(&mut self.growth),
             _ => return None,
         })
     }

@@ -14,6 +14,8 @@
 //! | N | cycle fins on → off → only |
 //! | L | cycle level of detail auto → 0 → 1 → … |
 //! | A | cycle the animation (skinned files): each clip, then the rest pose |
+//! | W | toggle the wind (`wind_strength` 0 / 0.3 × the fur length) and select its strength |
+//! | G | select `growth` (Up / Down grow or shrink the fur by 0.1) |
 //! | R | re-bake / reload (extras.source or the file) |
 //! | Esc, Q | quit |
 
@@ -83,6 +85,10 @@ fn scalars() -> Vec<&'static str> {
         .map(|p| p.name)
         .collect()
 }
+
+/// The wind strength W turns on, per unit of fur length: as strong as the bake's default
+/// gravity (`furbake_technique::params::GRAVITY_PER_LENGTH`), so a gust visibly sways the tips.
+const WIND_KEY_PER_LENGTH: f32 = furbake_technique::params::GRAVITY_PER_LENGTH;
 
 /// Opens the window and runs until it is closed (or `--quit-after` elapses).
 pub fn run_window(opts: &ViewOptions, mesh: ViewMesh) -> Result<()> {
@@ -224,7 +230,7 @@ impl App {
             None => String::new(),
         };
         format!(
-            "furbake view {} | [Tab] {name}={value} [Up/Down] | [Space] {} | [M] motion {:?} | [B] {:?} | [P] {} | [F] fur | [N] fins {:?} | [L] {lod}{anim} | [R] rebake | {:.0} fps{}",
+            "furbake view {} | [Tab] {name}={value} [Up/Down] | [Space] {} | [M] motion {:?} | [B] {:?} | [P] {} | [F] fur | [N] fins {:?} | [L] {lod}{anim} | [W] wind [G] growth | [R] rebake | {:.0} fps{}",
             self.file.display(),
             if self.paused { "paused" } else { "playing" },
             self.motion.mode,
@@ -234,6 +240,13 @@ impl App {
             self.fps,
             if self.status.is_empty() { String::new() } else { format!(" | {}", self.status) },
         )
+    }
+
+    /// Makes a scalar parameter the one Up / Down edit.
+    fn select(&mut self, name: &str) {
+        if let Some(i) = scalars().iter().position(|n| *n == name) {
+            self.selected = i;
+        }
     }
 
     fn nudge(&mut self, sign: f32) {
@@ -365,6 +378,16 @@ impl App {
                         ));
                     }
                 }
+                "w" => {
+                    let w = &mut self.settings.params.wind_strength;
+                    *w = if *w == 0.0 {
+                        WIND_KEY_PER_LENGTH * self.mesh.extras.length
+                    } else {
+                        0.0
+                    };
+                    self.select("wind_strength");
+                }
+                "g" => self.select("growth"),
                 "r" => self.reload(),
                 _ => {}
             },

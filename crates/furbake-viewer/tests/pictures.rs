@@ -260,3 +260,142 @@ fn length_preserving_bend_keeps_strands_from_stretching() {
         lowest(0)
     );
 }
+
+#[test]
+fn steady_wind_displaces_the_tips_as_the_reference_says() {
+    let Some(gpu) = gpu_or_skip("steady_wind_displaces_the_tips_as_the_reference_says") else {
+        return;
+    };
+    let mesh = sphere(NoiseKind::Strands, 24);
+    let off = side_view(&mesh);
+    // A steady wind blowing down: no gusts (phase 0) and no turbulence, so by the CPU
+    // reference its offset is gravity's with g = strength * wind_gust(0).
+    let mut wind = off.clone();
+    wind.params.wind_direction = [0.0, -1.0, 0.0];
+    wind.params.wind_strength = 0.4;
+    wind.params.wind_gust_hz = 0.0;
+    let mut gravity = off.clone();
+    gravity.params.gravity_force = 0.4 * furbake_viewer::reference::wind_gust(0.0);
+    let at = |t: f32| FrameMotion {
+        time: t,
+        ..Default::default()
+    };
+    let out = render(
+        gpu,
+        &mesh,
+        BlendMode::AlphaTest,
+        &[
+            (off, at(0.0)),
+            (wind.clone(), at(0.0)),
+            (wind, at(1.7)),
+            (gravity, at(0.0)),
+        ],
+        furbake_viewer::FurDraw::Merged,
+    );
+    let moved = diff_pixels(&out[0].0, &out[1].0, 6).len();
+    let vs_reference = diff_pixels(&out[1].0, &out[3].0, 6).len();
+    let steady = diff_pixels(&out[1].0, &out[2].0, 0).len();
+    println!("wind vs none: {moved} px; wind vs the reference's gravity: {vs_reference} px");
+    // The wind moves the fur (4488 pixels measured), exactly as far as the reference's gravity
+    // (the same offset, up to float rounding: at most 2 pixels), and a steady wind is the same
+    // at every time.
+    assert!(moved > 50, "{moved}");
+    assert!(vs_reference <= 2, "{vs_reference}");
+    assert_eq!(steady, 0);
+}
+
+#[test]
+fn gusts_change_the_picture_with_time_and_nothing_else_does() {
+    let Some(gpu) = gpu_or_skip("gusts_change_the_picture_with_time_and_nothing_else_does") else {
+        return;
+    };
+    let mesh = sphere(NoiseKind::Strands, 24);
+    let calm = side_view(&mesh);
+    let mut windy = calm.clone();
+    windy.params.wind_direction = [1.0, 0.0, 0.0];
+    windy.params.wind_strength = 0.3;
+    windy.params.wind_gust_hz = 0.5;
+    windy.params.wind_turbulence_scale = 0.5;
+    // The time of the largest gust change from t = 0 by the reference, within 2 s.
+    let gust = |t: f32| furbake_viewer::reference::wind_gust(2.0 * std::f32::consts::PI * 0.5 * t);
+    let t1 = (1..=40)
+        .map(|i| i as f32 * 0.05)
+        .max_by(|a, b| {
+            (gust(*a) - gust(0.0))
+                .abs()
+                .total_cmp(&(gust(*b) - gust(0.0)).abs())
+        })
+        .unwrap();
+    let at = |t: f32| FrameMotion {
+        time: t,
+        ..Default::default()
+    };
+    let out = render(
+        gpu,
+        &mesh,
+        BlendMode::AlphaTest,
+        &[
+            (calm.clone(), at(0.0)),
+            (calm, at(t1)),
+            (windy.clone(), at(0.0)),
+            (windy.clone(), at(t1)),
+            (windy, at(0.0)),
+        ],
+        furbake_viewer::FurDraw::Merged,
+    );
+    let changed = diff_pixels(&out[2].0, &out[3].0, 6).len();
+    println!(
+        "gust factor {:.3} at 0 s, {:.3} at {t1} s: {changed} px change",
+        gust(0.0),
+        gust(t1)
+    );
+    // Without wind the time changes nothing; with it the tips sway (tens of pixels at a
+    // gust change of >= 0.3) and the same time gives the same picture.
+    assert_eq!(diff_pixels(&out[0].0, &out[1].0, 0).len(), 0, "calm");
+    assert!(changed > 20, "{changed}");
+    assert_eq!(
+        diff_pixels(&out[2].0, &out[4].0, 0).len(),
+        0,
+        "deterministic"
+    );
+}
+
+#[test]
+fn growth_zero_is_the_bare_skin_and_growth_shortens_the_fur() {
+    let Some(gpu) = gpu_or_skip("growth_zero_is_the_bare_skin_and_growth_shortens_the_fur") else {
+        return;
+    };
+    let mesh = sphere(NoiseKind::Strands, 24);
+    let full = mask_view(&side_view(&mesh));
+    assert_eq!(
+        full.params.growth, 1.0,
+        "the default is today's full-length fur"
+    );
+    let grown = |g: f32| {
+        let mut s = full.clone();
+        s.params.growth = g;
+        (s, still())
+    };
+    let mut off = furbake_viewer::Offscreen::new(gpu, &mesh, SIZE, SIZE, BlendMode::AlphaTest)
+        .expect("offscreen target");
+    let mut draw = |(s, m): (ViewSettings, FrameMotion), draw| off.render(&s, &m, draw).unwrap().0;
+    let skin = draw((full.clone(), still()), furbake_viewer::FurDraw::SkinOnly);
+    let out: Vec<_> = [grown(1.0), grown(0.5), grown(0.0)]
+        .into_iter()
+        .map(|run| {
+            let img = draw(run, furbake_viewer::FurDraw::Merged);
+            let fur = diff_pixels(&img, &skin, 6);
+            (img, fur)
+        })
+        .collect();
+    let fur_px: Vec<usize> = out.iter().map(|(_, fur)| fur.len()).collect();
+    println!("pixels the fur changes at growth 1 / 0.5 / 0: {fur_px:?}");
+    assert_eq!(
+        diff_pixels(&out[2].0, &skin, 0).len(),
+        0,
+        "growth 0: bare skin"
+    );
+    // Half-grown fur reaches half as far past the silhouette: it changes fewer pixels than
+    // full-length fur (past the silhouette, a ring of about half the area), but some.
+    assert!(fur_px[1] > 0 && fur_px[1] < fur_px[0], "{fur_px:?}");
+}

@@ -19,7 +19,7 @@ use glam::{Vec3, Vec4};
 use wgpu::util::DeviceExt;
 
 const SLOTS: usize = 16;
-const OUTS: usize = 16;
+const OUTS: usize = 18;
 
 const ENTRY: &str = r#"
 struct Case { v: array<vec4<f32>, 16> }
@@ -42,15 +42,16 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let offset = c[6].xyz; let range = c[6].w;
     let vel = c[7].xyz; let tint = c[7].w;
     let colour = c[8].xyz; let spec_strength = c[8].w;
-    let shadow = c[9].xyz;
+    let shadow = c[9].xyz; let growth = c[9].w;
     let dir = c[10].xyz;
     let pos = c[11].xyz;
     let flip = c[12].xyz;
     let down = c[13].xyz;
     let light_colour = c[14].xyz;
-    let p = FurParams(flip, d, shadow, g, colour, scale, distortion, intensity, range,
-                      spec_strength, shift, rough, 0.0, 0.0);
-    let o = i * 16u;
+    let time = c[15].x; let strength = c[15].y; let gust_hz = c[15].z; let eddy = c[15].w;
+    let p = FurParams(flip, d, shadow, g, colour, scale, down, strength, distortion, intensity,
+                      range, spec_strength, shift, rough, gust_hz, eddy, growth, 0.0, 0.0, 0.0);
+    let o = i * 18u;
     outs[o + 0u] = vec4<f32>(alpha_fit(n_noise, l, d), strand_alpha(h, dist, l, d), occlusion(l),
                              back_sss(nrm, ldir, v, distortion, intensity));
     // A shell count in 1..=128 from an input both sides see (the reference count is 32).
@@ -79,6 +80,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     outs[o + 13u] = vec4<f32>(shade_fur(p, nrm, v, ldir, t, l, light_colour, sh, tint), 0.0);
     outs[o + 14u] = vec4<f32>(shade_skin(p, nrm, v, ldir, light_colour, sh), 0.0);
     outs[o + 15u] = vec4<f32>(bound_offset(offset, dir, fur_length * l), 0.0);
+    let phase = 2.0 * PI * gust_hz * time;
+    outs[o + 16u] = vec4<f32>(wind(l, pos, time, down, strength, gust_hz, eddy),
+                              wind_turbulence(pos, phase, eddy));
+    outs[o + 17u] = vec4<f32>(grow(pos, dir, fur_length, l, growth), wind_gust(phase));
 }
 "#;
 
@@ -113,6 +118,9 @@ impl Rng {
 
 fn make_cases(count: usize) -> Vec<[Vec4; SLOTS]> {
     let mut r = Rng(0x9E3779B97F4A7C15);
+    // The wind and growth inputs come from their own stream, so the other cases stay those
+    // whose worst errors the module comment describes.
+    let mut w = Rng(0xD1B54A32D192ED03);
     (0..count)
         .map(|i| {
             // Include the exact ends of the layer range: skin and tips.
@@ -150,12 +158,21 @@ fn make_cases(count: usize) -> Vec<[Vec4; SLOTS]> {
             c[6] = r.v3(-0.6, 0.6).extend(r.range(0.0, 1.5));
             c[7] = r.v3(-3.0, 3.0).extend(r.range(0.8, 1.2));
             c[8] = r.v3(0.0, 1.0).extend(r.range(0.0, 0.6));
-            c[9] = r.v3(0.0, 1.0).extend(0.0);
+            // Growth past both ends of [0, 1] (clamped below at 0).
+            c[9] = r.v3(0.0, 1.0).extend(w.range(-0.2, 1.2));
             c[10] = dir.extend(0.0);
             c[11] = r.v3(-2.0, 2.0).extend(0.0);
             c[12] = flip.extend(0.0);
             c[13] = if i % 2 == 0 { Vec3::NEG_Y } else { r.unit() }.extend(0.0);
             c[14] = r.v3(0.0, 3.0).extend(0.0);
+            // Time, wind strength, gust frequency, eddy size (0 in a third: no turbulence).
+            let eddy = if i % 3 == 0 { 0.0 } else { w.range(0.05, 2.0) };
+            c[15] = Vec4::new(
+                w.range(0.0, 4.0),
+                w.range(0.0, 0.5),
+                w.range(0.0, 2.0),
+                eddy,
+            );
             c
         })
         .collect()
@@ -172,12 +189,13 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
     let (offset, range) = (c[6].truncate(), c[6].w);
     let (vel, tint) = (c[7].truncate(), c[7].w);
     let (colour, spec_strength) = (c[8].truncate(), c[8].w);
-    let shadow = c[9].truncate();
+    let (shadow, growth) = (c[9].truncate(), c[9].w);
     let dir = c[10].truncate();
     let pos = c[11].truncate();
     let flip = c[12].truncate();
     let down = c[13].truncate();
     let light_colour = c[14].truncate();
+    let (time, strength, gust_hz, eddy) = (c[15].x, c[15].y, c[15].z, c[15].w);
     let p = FurParams(furbake_core::ShaderDefaults {
         density: d,
         gravity_force: g,
@@ -191,10 +209,16 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
         specular_strength: spec_strength,
         specular_shift: shift,
         roughness: rough,
+        wind_direction: down.into(),
+        wind_strength: strength,
+        wind_gust_hz: gust_hz,
+        wind_turbulence_scale: eddy,
+        growth,
     });
     let ambient = sh.eval(nrm);
     let shells = 1.0 + (dist * 127.0).floor();
     let e = |v: Vec3| v.extend(0.0);
+    let phase = 2.0 * std::f32::consts::PI * gust_hz * time;
     let classic = technique::shell_slab(NoiseKind::Classic, n_noise, dist, l, d, 32.0, shells);
     let strands = technique::shell_slab(NoiseKind::Strands, h, dist, l, d, 32.0, shells);
     [
@@ -242,6 +266,9 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
             ambient,
         )),
         e(reference::bound_offset(offset, dir, fur_length * l)),
+        technique::wind(l, pos, time, down, strength, gust_hz, eddy)
+            .extend(technique::wind_turbulence(pos, phase, eddy)),
+        technique::grow(pos, dir, fur_length, l, growth).extend(technique::wind_gust(phase)),
     ]
 }
 
@@ -262,6 +289,8 @@ const NAMES: [&str; OUTS] = [
     "shade_fur",
     "shade_skin",
     "bound_offset",
+    "wind | wind_turbulence",
+    "grow | wind_gust",
 ];
 
 #[test]

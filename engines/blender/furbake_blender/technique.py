@@ -19,6 +19,11 @@ PARAMS = {
     "specular_strength": ("f", 0.3, (0.0, 1.0), None, '', 'hair specular weight'),
     "specular_shift": ("f", 0.1, (-1.0, 1.0), None, '', 'hair specular shift along the tangent'),
     "roughness": ("f", 0.6, (0.05, 1.0), None, '', 'skin / hair roughness'),
+    "wind_direction": ("v", (1.0, 0.0, 0.0), (-1.0, 1.0), None, '', 'world direction the wind blows towards (its length scales the strength)'),
+    "wind_strength": ("f", 0.0, (0.0, 0.2), None, 'scene units', 'wind `w` (scene units at the tips in a full gust)'),
+    "wind_gust_hz": ("f", 0.5, (0.0, 4.0), None, 'Hz', 'gust frequency: how fast the wind and its turbulence change (0: steady)'),
+    "wind_turbulence_scale": ("f", 0.0, (0.0, 2.0), None, 'scene units', 'size of the turbulence eddies (0: the same wind everywhere)'),
+    "growth": ("f", 1.0, (0.0, 1.0), None, '', 'visible fraction of the fur length (0: bare skin, 1: full length)'),
 }
 
 # The value a reader uses when a file lacks a parameter.

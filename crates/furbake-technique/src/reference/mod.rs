@@ -184,6 +184,43 @@ pub fn movement(l: f32, m: Vec3) -> Vec3 {
     l * l * l * m
 }
 
+/// The wind's gust factor at phase `2 pi gust_hz t`, in [0.4, 1] (docs/technique.md "Wind").
+pub fn wind_gust(phase: f32) -> f32 {
+    0.7 + 0.3 * (0.6 * phase.sin() + 0.4 * (2.3 * phase + 1.3).sin())
+}
+
+/// The wind's turbulence at object-space point `p`, in [-0.3, 0.3]; 0 when `scale <= 0`.
+pub fn wind_turbulence(p: Vec3, phase: f32, scale: f32) -> f32 {
+    if scale <= 0.0 {
+        return 0.0;
+    }
+    let q = p / scale;
+    0.3 * (q.dot(Vec3::new(1.0, 0.6, 1.7)) + phase).sin()
+        * (q.dot(Vec3::new(-0.8, 1.3, 0.5)) - 1.3 * phase + 2.1).sin()
+}
+
+/// `wind(l) = l^3 * dir * strength * (gust + turbulence)` at time `t` (s) for the strand rooted
+/// at `p` (object space).
+pub fn wind(
+    l: f32,
+    p: Vec3,
+    t: f32,
+    dir: Vec3,
+    strength: f32,
+    gust_hz: f32,
+    turbulence_scale: f32,
+) -> Vec3 {
+    let phase = 2.0 * std::f32::consts::PI * gust_hz * t;
+    let f = wind_gust(phase) + wind_turbulence(p, phase, turbulence_scale);
+    l * l * l * dir * (strength * f)
+}
+
+/// The baked shell vertex at `growth`: the strand at `growth` times its length
+/// (docs/technique.md "Growth").
+pub fn grow(position: Vec3, dir: Vec3, fur_length: f32, l: f32, growth: f32) -> Vec3 {
+    position - dir * (fur_length * l * (1.0 - growth.max(0.0)))
+}
+
 /// The technique's demo path velocity.
 pub fn demo_velocity(t: f32) -> Vec3 {
     let s = 0.5 * (0.5 * std::f32::consts::PI * t).sin();
@@ -372,5 +409,50 @@ mod tests {
         assert!(alpha_fit(n, l, 1.0) >= 0.25);
         assert!(alpha_fit(n - 1e-3, l, 1.0) < 0.25);
         assert!(min_visible_noise(0.5, 1.0, 0.25).is_none());
+    }
+
+    #[test]
+    fn wind_is_bounded_deterministic_and_still_without_strength_or_gusts() {
+        let dir = Vec3::new(0.0, 0.0, 1.0);
+        let mut seen = (f32::MAX, f32::MIN);
+        for i in 0..2000 {
+            let t = i as f32 * 0.037;
+            let p = Vec3::new((i as f32 * 0.71).sin(), (i as f32 * 0.13).cos(), 0.3) * 2.0;
+            let w = wind(1.0, p, t, dir, 0.1, 1.3, 0.25);
+            // Along the direction only, the factor in [0.1, 1.3].
+            assert_eq!((w.x, w.y), (0.0, 0.0));
+            seen = (seen.0.min(w.z), seen.1.max(w.z));
+            assert_eq!(w, wind(1.0, p, t, dir, 0.1, 1.3, 0.25), "deterministic");
+            assert_eq!(wind(1.0, p, t, dir, 0.0, 1.3, 0.25), Vec3::ZERO);
+            // No gusts and no turbulence: the same at every time.
+            assert_eq!(
+                wind(1.0, p, t, dir, 0.1, 0.0, 0.0),
+                wind(1.0, p, 0.0, dir, 0.1, 0.0, 0.0)
+            );
+            // Grows with the layer like gravity.
+            assert!((wind(0.5, p, t, dir, 0.1, 1.3, 0.25) - w * 0.125).length() < 1e-7);
+        }
+        assert!(
+            seen.0 >= 0.1 * 0.1 - 1e-6 && seen.1 <= 0.1 * 1.3 + 1e-6,
+            "{seen:?}"
+        );
+        // It changes with time: gusts span most of their range.
+        assert!(seen.1 - seen.0 > 0.05, "{seen:?}");
+        // Turbulence varies it over space at one time.
+        let a = wind(1.0, Vec3::ZERO, 0.0, dir, 0.1, 1.0, 0.25);
+        let b = wind(1.0, Vec3::new(0.3, 0.0, 0.0), 0.0, dir, 0.1, 1.0, 0.25);
+        assert!((a - b).length() > 1e-3);
+    }
+
+    #[test]
+    fn growth_one_keeps_the_baked_vertex_and_zero_puts_it_on_the_root() {
+        let (root, dir) = (Vec3::new(0.5, 1.0, -0.2), Vec3::new(0.0, 0.6, 0.8));
+        for l in [0.0, 0.25, 1.0] {
+            let p = root + dir * 0.3 * l;
+            assert_eq!(grow(p, dir, 0.3, l, 1.0), p);
+            assert!((grow(p, dir, 0.3, l, 0.0) - root).length() < 1e-6);
+            let half = root + dir * 0.15 * l;
+            assert!((grow(p, dir, 0.3, l, 0.5) - half).length() < 1e-6);
+        }
     }
 }

@@ -139,8 +139,11 @@ struct FurVertex {
 fn shell_vertex(v: FurVertex, vertex_index: u32, instance: Instance) -> VsOut {
     var out: VsOut;
     let is_fin = v.kind > 0.5;
-    // Fins off: hide fins. Fins only: hide the shells (layer > 0; the skin stays).
-    if ((frame.fin_mode == FINS_OFF && is_fin) || (frame.fin_mode == FINS_ONLY && !is_fin && v.layer > 0.0)) {
+    // Fins off: hide fins. Fins only: hide the shells (layer > 0; the skin stays). Growth 0:
+    // hide all fur (its shells would lie on the skin), the bare skin stays.
+    let ungrown = fur.growth <= 0.0 && (is_fin || v.layer > 0.0);
+    if ((frame.fin_mode == FINS_OFF && is_fin) || (frame.fin_mode == FINS_ONLY && !is_fin && v.layer > 0.0)
+        || ungrown) {
         out.clip = HIDDEN;
         return out;
     }
@@ -154,8 +157,13 @@ fn shell_vertex(v: FurVertex, vertex_index: u32, instance: Instance) -> VsOut {
     let lag = blend_joints(j0.lag, j1.lag, j2.lag, j3.lag, sw.weights);
     let sk = skin_shell(v.position, v.normal, v.direction, frame.fur_length * v.length_scale,
                          v.layer, skin, lag);
-    // A length-masked strand is shorter: it droops and lags in proportion (FORMAT.md "Masks").
-    let fur_length = frame.fur_length * sk.stretch * v.length_scale;
+    // A length-masked or growing strand is shorter: it droops, lags and blows in proportion
+    // (FORMAT.md "Masks", docs/technique.md "Growth").
+    let growth = max(fur.growth, 0.0);
+    let length_scale = v.length_scale * growth;
+    let full_length = frame.fur_length * sk.stretch * v.length_scale;
+    let fur_length = full_length * growth;
+    let position = grow(sk.position, sk.direction, full_length, v.layer, growth);
     // The strand is displaced in the data's space, so the world's gravity and motion are
     // taken there (the inverse of the instance's linear part: transpose of its `normal`);
     // placed, they are the world's again.
@@ -166,11 +174,16 @@ fn shell_vertex(v: FurVertex, vertex_index: u32, instance: Instance) -> VsOut {
     // The object's spring-filtered velocity plus this vertex's own (skinned) lagging one.
     let m = movement_offset(to_data * (frame.velocity + sk.velocity), fur.movement_scale,
                             fur.movement_flip);
-    let offset = (gravity(v.layer, down, fur.gravity_force) + movement(v.layer, m))
-        * v.length_scale;
-    let tip_offset = (gravity(1.0, down, fur.gravity_force) + movement(1.0, m))
-        * v.length_scale;
-    let p = displace(sk.position, sk.direction, fur_length, v.layer, offset,
+    // The wind varies over the strands' roots in the data's (bind) space.
+    let root = v.position - v.direction * (frame.fur_length * v.length_scale * v.layer);
+    let wind_dir = to_data * fur.wind_direction;
+    let offset = (gravity(v.layer, down, fur.gravity_force) + movement(v.layer, m)
+        + wind(v.layer, root, frame.time, wind_dir, fur.wind_strength, fur.wind_gust_hz,
+               fur.wind_turbulence_scale)) * length_scale;
+    let tip_offset = (gravity(1.0, down, fur.gravity_force) + movement(1.0, m)
+        + wind(1.0, root, frame.time, wind_dir, fur.wind_strength, fur.wind_gust_hz,
+               fur.wind_turbulence_scale)) * length_scale;
+    let p = displace(position, sk.direction, fur_length, v.layer, offset,
                      frame.length_preserving != 0u);
     let world = frame.model * (instance.model * vec4<f32>(p, 1.0));
     out.clip = frame.view_proj * world;

@@ -151,8 +151,9 @@ mod tests {
         check(
             "FurParams",
             offsets!(FurParamsGpu: movement_flip, density, shadow_colour, gravity_force,
-                base_colour, movement_scale, sss_distortion, sss_intensity, shadow_range,
-                specular_strength, specular_shift, roughness, _pad0, _pad1),
+                base_colour, movement_scale, wind_direction, wind_strength, sss_distortion,
+                sss_intensity, shadow_range, specular_strength, specular_shift, roughness,
+                wind_gust_hz, wind_turbulence_scale, growth, _pad0, _pad1, _pad2),
             size_of::<FurParamsGpu>(),
         );
     }
