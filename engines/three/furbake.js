@@ -103,6 +103,22 @@ vec3 fb_shell_slab(bool strands, float value, float dist, float layer, float d, 
 vec3 fb_gravity(float l, vec3 down, float g) { return l * l * l * down * g; }
 vec3 fb_movement(float l, vec3 m) { return l * l * l * m; }
 vec3 fb_movement_offset(vec3 velocity, float scale, vec3 flip) { return -velocity * scale * flip; }
+// Wind (technique::wind_gust, wind_turbulence, wind; docs/technique.md "Wind").
+float fb_wind_gust(float phase) { return 0.7 + 0.3 * (0.6 * sin(phase) + 0.4 * sin(2.3 * phase + 1.3)); }
+float fb_wind_turbulence(vec3 p, float phase, float scale) {
+  if (scale <= 0.0) return 0.0;
+  vec3 q = p / scale;
+  return 0.3 * sin(dot(q, vec3(1.0, 0.6, 1.7)) + phase) * sin(dot(q, vec3(-0.8, 1.3, 0.5)) - 1.3 * phase + 2.1);
+}
+vec3 fb_wind(float l, vec3 p, float t, vec3 dir, float strength, float gust_hz, float turbulence_scale) {
+  float phase = 2.0 * PI * gust_hz * t;
+  float f = fb_wind_gust(phase) + fb_wind_turbulence(p, phase, turbulence_scale);
+  return l * l * l * dir * (strength * f);
+}
+// The baked shell vertex at a growth (technique::grow; docs/technique.md "Growth").
+vec3 fb_grow(vec3 position, vec3 dir, float fur_length, float l, float growth) {
+  return position - dir * (fur_length * l * (1.0 - max(growth, 0.0)));
+}
 vec3 fb_bound_offset(vec3 offset, vec3 dir, float height) {
   vec3 o = offset;
   float along = dot(o, dir);
@@ -203,6 +219,8 @@ uniform float fb_fur_length;
 uniform float fb_world_scale;
 uniform vec3 fb_down;
 uniform vec3 fb_object_velocity;
+// The wind's clock (s): applyFur's update(dt) advances it, setTime(t) sets it.
+uniform float fb_time;
 uniform mat4 fb_world_to_local;
 uniform int fb_fin_mode;
 #ifdef FB_V2
@@ -303,15 +321,23 @@ vFbSkinColour = color_1.rgb;
   vec3 fbWorldDir = mat3(fbModel) * fbDir;
   float fbStretch = length(fbWorldDir);
   fbWorldDir = fbWorldDir / max(fbStretch, 1e-20);
-  float fbLength = fb_fur_length * fbStretch * fbLengthScale;
+  // Growth shortens the strand; it then droops, lags and blows in proportion, as a length mask.
+  float fbGrowth = max(fb_growth, 0.0);
+  float fbFullLength = fb_fur_length * fbStretch * fbLengthScale;
+  float fbLength = fbFullLength * fbGrowth;
+  vec3 fbGrown = fb_grow(fbWorld.xyz, fbWorldDir, fbFullLength, fbL, fbGrowth);
   vec3 fbM = fb_movement_offset(fbVelocity, fb_movement_scale, fb_movement_flip);
-  float fbUnits = fbLengthScale * fb_world_scale;
-  vec3 fbOffset = (fb_gravity(fbL, fb_down, fb_gravity_force) + fb_movement(fbL, fbM)) * fbUnits;
-  vec3 fbTipOffset = (fb_gravity(1.0, fb_down, fb_gravity_force) + fb_movement(1.0, fbM)) * fbUnits;
+  float fbUnits = fbLengthScale * fbGrowth * fb_world_scale;
+  // The wind varies over the strands' roots in the mesh's own space.
+  vec3 fbStrandRoot = position - fbFurDir * fb_fur_length * fbLengthScale * fbL;
+  vec3 fbWindL = fb_wind(fbL, fbStrandRoot, fb_time, fb_wind_direction, fb_wind_strength, fb_wind_gust_hz, fb_wind_turbulence_scale);
+  vec3 fbWindTip = fb_wind(1.0, fbStrandRoot, fb_time, fb_wind_direction, fb_wind_strength, fb_wind_gust_hz, fb_wind_turbulence_scale);
+  vec3 fbOffset = (fb_gravity(fbL, fb_down, fb_gravity_force) + fb_movement(fbL, fbM) + fbWindL) * fbUnits;
+  vec3 fbTipOffset = (fb_gravity(1.0, fb_down, fb_gravity_force) + fb_movement(1.0, fbM) + fbWindTip) * fbUnits;
 #ifdef FB_PRESERVE_LENGTH
-  vec3 fbP = fb_displace(fbWorld.xyz, fbWorldDir, fbLength, fbL, fbOffset, true);
+  vec3 fbP = fb_displace(fbGrown, fbWorldDir, fbLength, fbL, fbOffset, true);
 #else
-  vec3 fbP = fb_displace(fbWorld.xyz, fbWorldDir, fbLength, fbL, fbOffset, false);
+  vec3 fbP = fb_displace(fbGrown, fbWorldDir, fbLength, fbL, fbOffset, false);
 #endif
 #ifdef USE_INSTANCING
   transformed = (inverse(instanceMatrix) * (fb_world_to_local * vec4(fbP, 1.0))).xyz;
@@ -323,8 +349,10 @@ vFbSkinColour = color_1.rgb;
   vFbLayer = fbL;
   vFbKind = uv1.y;
   vFbDensity = fbDensityScale;
-  // Fins off: hide the fins. Fins only: hide the shells (the skin, layer 0, stays).
-  fbHidden = (fb_fin_mode == 0 && fbFin) || (fb_fin_mode == 2 && !fbFin && fbL > 0.0);
+  // Fins off: hide the fins. Fins only: hide the shells (the skin, layer 0, stays). Growth 0:
+  // hide the fur (its shells would lie on the skin).
+  fbHidden = (fb_fin_mode == 0 && fbFin) || (fb_fin_mode == 2 && !fbFin && fbL > 0.0)
+      || (fb_growth <= 0.0 && (fbFin || fbL > 0.0));
 }
 `;
 
@@ -560,6 +588,7 @@ export class FurbakeMaterial extends MeshStandardMaterial {
       fb_world_scale: { value: 1 },
       fb_down: { value: new Vector3(0, -1, 0) },
       fb_object_velocity: { value: new Vector3() },
+      fb_time: { value: 0 },
       fb_world_to_local: { value: new Matrix4() },
       fb_lag_texture: { value: null },
       fb_lod_density: { value: 1 },
@@ -986,8 +1015,9 @@ function noiseTextureFor(stock) {
  *   down           world down for gravity (Vector3(0, -1, 0))
  *   motion         follow the objects' motion and the skeleton's (true)
  *
- * Returns { materials, meshes, parts, levels(), ready, update(dt), dispose(), setParam(name, value),
- * setColourSource('material' | 'base_colour') }.
+ * Returns { materials, meshes, parts, levels(), ready, update(dt), setTime(t), dispose(),
+ * setParam(name, value), setColourSource('material' | 'base_colour') }. update(dt) advances the
+ * motion and the wind's clock; setTime(t) sets the clock (seconds) for a reproducible frame.
  */
 export function applyFur(root, options = {}) {
   const parser = options.gltf ? options.gltf.parser : options.parser || null;
@@ -1180,9 +1210,19 @@ export function applyFur(root, options = {}) {
     }
   })();
 
+  // The wind's clock (s), the same for every part: deterministic, so a time gives one picture.
+  let time = 0;
+  function setTime(t) {
+    time = Number(t);
+    if (!Number.isFinite(time)) throw new Error(`furbake: time ${t} is not a finite number`);
+    for (const e of entries) e.material.uniforms.fb_time.value = time;
+  }
+
   const tmp = new Vector3();
   function update(dt) {
-    if (!motion || !(Number.isFinite(dt) && dt > 0)) return;
+    if (!(Number.isFinite(dt) && dt > 0)) return;
+    setTime(time + dt);
+    if (!motion) return;
     root.updateWorldMatrix(true, true);
     for (const e of entries) {
       if (e.lag) {
@@ -1250,6 +1290,7 @@ export function applyFur(root, options = {}) {
     levels: () => entries.map((e) => (e.lods[e.levelPos ?? 0] || e.lods[0]).level),
     ready,
     update,
+    setTime,
     setParam,
     setColourSource,
     dispose,

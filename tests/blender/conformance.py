@@ -6,8 +6,10 @@ conformance.rs, which compares the results with the technique's CPU reference.
 - spring: motion.py's Spring (what `bake_velocity` keyframes) from `initial`, stepped through
   `steps` ([tx, ty, tz, dt] each): [value xyz, rate xyz] after every step.
 - motion: the "furbake motion" Geometry Nodes group (motion.py motion_group, gravity +
-  movement + bound_offset) evaluated by Blender's depsgraph on one object per entry of
-  `objects` (its modifier inputs: gravity, down, movement_scale, flip, velocity, fur_length),
+  movement + wind + growth + bound_offset) evaluated by Blender's depsgraph at scene frame
+  `frame` of `fps` on one object per entry of `objects` (its modifier inputs: gravity, down,
+  movement_scale, flip, velocity, fur_length, wind_direction, wind_strength, wind_gust_hz,
+  wind_turbulence_scale, growth),
   each point a lone triangle whose vertex 0 is at `pos`, whose normal (the strand direction
   the group reads) is `dir`, and whose _LAYER is `l`: the displaced vertex 0 of every point.
 
@@ -86,11 +88,17 @@ def run_motion(plan):
         values = {
             "Gravity": o["gravity"], "Down": tuple(o["down"]), "Movement Scale": o["movement_scale"],
             "Movement Flip": tuple(o["flip"]), "Velocity": tuple(o["velocity"]),
-            "Fur Length": o["fur_length"],
+            "Fur Length": o["fur_length"], "Wind Direction": tuple(o["wind_direction"]),
+            "Wind Strength": o["wind_strength"], "Wind Gust Hz": o["wind_gust_hz"],
+            "Wind Turbulence Scale": o["wind_turbulence_scale"], "Growth": o["growth"],
         }
         for name, value in values.items():
             mod[motion.socket_id(group, name)] = value
         made.append((obj, len(o["points"])))
+    # The wind's clock: the scene's time, frame / fps seconds.
+    scene = bpy.context.scene
+    scene.render.fps, scene.render.fps_base = plan["fps"], 1.0
+    scene.frame_set(plan["frame"])
     depsgraph = bpy.context.evaluated_depsgraph_get()
     out = []
     for obj, count in made:

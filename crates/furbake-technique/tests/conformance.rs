@@ -11,7 +11,8 @@
 //!   `skyGradientProbe` (its defaults: the viewer sky's) against `SkyGradient::project_sh9`.
 //! - **Blender** (`tests/blender/conformance.py`, pip's `bpy`): `motion.py`'s `Spring` (what
 //!   `bake_velocity` keyframes), and the "furbake motion" Geometry Nodes group (gravity,
-//!   movement, `bound_offset`) evaluated by Blender's depsgraph. And the fur's shader node
+//!   movement, wind at the scene's time, growth, `bound_offset`) evaluated by Blender's
+//!   depsgraph (growth 0, which deletes the fur, is not: the points must stay). And the fur's shader node
 //!   groups, as `material.py` builds them: one group per technique function (`alpha_fit`,
 //!   `strand_alpha`, `slab_alpha`, `slab_floor`, `slab_centre`, `root_shadow`, `occlusion`,
 //!   `occluded_ambient`) and the "furbake fur" group composing them (its Alpha: classic, and
@@ -224,14 +225,22 @@ struct Case {
     down: Vec3,
     light: Vec3,
     sh: Vec3,
+    // Wind and growth: the time (s), strength, gust frequency, eddy size and growth.
+    time: f32,
+    strength: f32,
+    gust_hz: f32,
+    eddy: f32,
+    growth: f32,
 }
 
 const SAMPLES: usize = 256;
 const SLOTS: usize = 16;
-const OUTS: usize = 13;
+const OUTS: usize = 15;
 
 fn cases() -> Vec<Case> {
     let mut r = Samples(0x00C0_FFEE);
+    // The wind and growth inputs come from their own stream, so the other samples stay.
+    let mut w = Samples(0x0057_0A11);
     (0..SAMPLES)
         .map(|i| Case {
             noise: r.next(),
@@ -264,6 +273,12 @@ fn cases() -> Vec<Case> {
             down: r.direction(),
             light: r.vec(0.0, 3.0),
             sh: r.vec(0.0, 1.0),
+            time: w.between(0.0, 4.0),
+            strength: w.between(0.0, 0.5),
+            gust_hz: w.between(0.0, 2.0),
+            // No turbulence in a third of the samples.
+            eddy: if i % 3 == 0 { 0.0 } else { w.between(0.05, 2.0) },
+            growth: w.between(-0.2, 1.2),
         })
         .collect()
 }
@@ -284,14 +299,14 @@ impl Case {
             v4(self.t, self.fur_length),
             v4(self.offset, self.range),
             v4(self.vel, self.tint),
-            v4(self.colour, 0.0),
+            v4(self.colour, self.growth),
             v4(self.shadow, self.shells),
             v4(self.dir, self.ref_shells),
             v4(self.pos, 0.0),
-            v4(self.flip, 0.0),
-            v4(self.down, 0.0),
-            v4(self.light, 0.0),
-            v4(self.sh, 0.0),
+            v4(self.flip, self.time),
+            v4(self.down, self.strength),
+            v4(self.light, self.gust_hz),
+            v4(self.sh, self.eddy),
         ]
     }
 
@@ -374,8 +389,29 @@ impl Case {
                 reference::bound_offset(self.offset, self.dir, self.fur_length * self.l),
                 reference::slab_samples(self.ref_shells, self.shells) as f32,
             ),
+            v4(
+                reference::wind(
+                    self.l,
+                    self.pos,
+                    self.time,
+                    self.down,
+                    self.strength,
+                    self.gust_hz,
+                    self.eddy,
+                ),
+                reference::wind_turbulence(self.pos, self.phase(), self.eddy),
+            ),
+            v4(
+                reference::grow(self.pos, self.dir, self.fur_length, self.l, self.growth),
+                reference::wind_gust(self.phase()),
+            ),
             v4(shade, 0.0),
         ]
+    }
+
+    /// The wind's phase, `2 pi gust_hz t`.
+    fn phase(&self) -> f32 {
+        2.0 * std::f32::consts::PI * self.gust_hz * self.time
     }
 }
 
@@ -433,6 +469,8 @@ const OUT_NAMES: [[&str; 4]; OUTS] = [
         "bound_offset",
         "slab_samples",
     ],
+    ["wind", "wind", "wind", "wind_turbulence"],
+    ["grow", "grow", "grow", "wind_gust"],
     ["shade", "shade", "shade", "-"],
 ];
 
@@ -452,11 +490,13 @@ vec4 fb_eval(int k) {
   vec3 t = s5.xyz; float fur_length = s5.w;
   vec3 offset = s6.xyz; float range = s6.w;
   vec3 vel = s7.xyz; float tint = s7.w;
-  vec3 colour = s8.xyz;
+  vec3 colour = s8.xyz; float growth = s8.w;
   vec3 shadow = s9.xyz; float shells = s9.w;
   vec3 dir = s10.xyz; float ref_shells = s10.w;
   vec3 pos = s11.xyz;
-  vec3 flip = fb_slot(12).xyz, down = fb_slot(13).xyz, light = fb_slot(14).xyz, sh = fb_slot(15).xyz;
+  vec4 s12 = fb_slot(12), s13 = fb_slot(13), s14 = fb_slot(14), s15 = fb_slot(15);
+  vec3 flip = s12.xyz, down = s13.xyz, light = s14.xyz, sh = s15.xyz;
+  float time = s12.w, strength = s13.w, gust_hz = s14.w, eddy = s15.w;
   if (k == 0) return vec4(fb_alpha_fit(noise, l, d), fb_strand_alpha(h, dist, l, d), fb_occlusion(l),
                           fb_back_sss(n, ldir, v, distortion, intensity));
   if (k == 1) return vec4(fb_gravity(l, down, g), fb_slab_alpha(noise, ref_shells, shells));
@@ -473,6 +513,9 @@ vec4 fb_eval(int k) {
   if (k == 10) return vec4(fb_hair_specular(t, n, v, ldir, shift, rough), fb_ggx_specular(n, v, ldir, rough, 0.04),
                            fb_spec_exponent(rough), 0.0);
   if (k == 11) return vec4(fb_bound_offset(offset, dir, fur_length * l), float(fb_slab_samples(ref_shells, shells)));
+  float phase = 2.0 * PI * gust_hz * time;
+  if (k == 12) return vec4(fb_wind(l, pos, time, down, strength, gust_hz, eddy), fb_wind_turbulence(pos, phase, eddy));
+  if (k == 13) return vec4(fb_grow(pos, dir, fur_length, l, growth), fb_wind_gust(phase));
 #ifdef FB_SKIN
   vec3 base = fb_root_shadow(fb_base_colour, fb_shadow_colour, 0.0, fb_shadow_range);
   return vec4(fb_direct(base, n, v, ldir, t, light) + fb_ambient(base, sh, 0.0), 0.0);
@@ -611,6 +654,22 @@ fn three_glsl_functions_match_the_reference() {
                 "#define FB_MAX_SLAB_SAMPLES 8".to_string(),
             )],
             "slab_samples",
+        ),
+        (
+            "wind_gust",
+            vec![(
+                "0.7 + 0.3 * (0.6 * sin(phase)".to_string(),
+                "0.7 + 0.3 * (0.5 * sin(phase)".to_string(),
+            )],
+            "wind_gust",
+        ),
+        (
+            "grow",
+            vec![(
+                "fur_length * l * (1.0 - max(growth, 0.0))".to_string(),
+                "fur_length * l * (1.0 - growth)".to_string(),
+            )],
+            "grow",
         ),
     ];
     let mut variants = vec![
@@ -838,19 +897,38 @@ struct MotionObject {
     flip: Vec3,
     velocity: Vec3,
     fur_length: f32,
+    wind_direction: Vec3,
+    wind_strength: f32,
+    gust_hz: f32,
+    eddy: f32,
+    growth: f32,
     points: Vec<(Vec3, Vec3, f32)>,
 }
 
+/// The scene frame and frame rate the motion group is evaluated at: its wind's time is
+/// `frame / fps` seconds.
+const MOTION_FRAME: i32 = 37;
+const MOTION_FPS: i32 = 24;
+
 fn motion_objects() -> Vec<MotionObject> {
     let mut r = Samples(0xB1E4);
+    // The wind and growth inputs come from their own stream, so the other samples stay.
+    let mut w = Samples(0x3157_0A11);
     (0..12)
-        .map(|_| MotionObject {
+        .map(|k| MotionObject {
             gravity: r.between(-0.3, 0.3),
             down: r.direction(),
             scale: r.between(0.0, 0.5),
             flip: Vec3::new(r.sign(), r.sign(), r.sign()),
             velocity: r.vec(-3.0, 3.0),
             fur_length: r.between(0.02, 0.3),
+            wind_direction: w.direction(),
+            wind_strength: w.between(0.0, 0.3),
+            gust_hz: w.between(0.0, 2.0),
+            // No turbulence on a third of the objects; growth 0 (which deletes the fur) is
+            // left to the picture tests: here every point stays.
+            eddy: if k % 3 == 0 { 0.0 } else { w.between(0.05, 2.0) },
+            growth: w.between(0.05, 1.2),
             points: (0..16)
                 .map(|i| (r.vec(-1.0, 1.0), r.direction(), r.layer(i)))
                 .collect(),
@@ -868,20 +946,44 @@ impl MotionObject {
         json!({
             "gravity": self.gravity, "down": self.down.to_array(), "movement_scale": self.scale,
             "flip": self.flip.to_array(), "velocity": self.velocity.to_array(),
-            "fur_length": self.fur_length, "points": points,
+            "fur_length": self.fur_length, "wind_direction": self.wind_direction.to_array(),
+            "wind_strength": self.wind_strength, "wind_gust_hz": self.gust_hz,
+            "wind_turbulence_scale": self.eddy, "growth": self.growth, "points": points,
         })
     }
 
-    /// The reference's displaced points: gravity + movement, bounded (`displace`, length not
-    /// preserved, as the Blender group does).
+    /// The reference's displaced points: gravity + movement + wind at `growth`, bounded
+    /// (`displace`, length not preserved, as the Blender group does). The wind's point is the
+    /// root in glTF's axes (Blender's (x, y, z) is glTF's (x, -z, y)).
     fn expected(&self) -> Vec<Vec3> {
         let m = reference::movement_offset(self.velocity, self.scale, self.flip);
+        let time = MOTION_FRAME as f32 / MOTION_FPS as f32;
+        let growth = self.growth.max(0.0);
         self.points
             .iter()
             .map(|&(pos, dir, l)| {
-                let offset =
-                    reference::gravity(l, self.down, self.gravity) + reference::movement(l, m);
-                reference::displace(pos, dir, self.fur_length, l, offset, false)
+                let root = pos - dir * self.fur_length * l;
+                let wind = reference::wind(
+                    l,
+                    Vec3::new(root.x, root.z, -root.y),
+                    time,
+                    self.wind_direction,
+                    self.wind_strength,
+                    self.gust_hz,
+                    self.eddy,
+                );
+                let offset = reference::gravity(l, self.down, self.gravity)
+                    + reference::movement(l, m)
+                    + wind;
+                let grown = reference::grow(pos, dir, self.fur_length, l, self.growth);
+                reference::displace(
+                    grown,
+                    dir,
+                    self.fur_length * growth,
+                    l,
+                    offset * growth,
+                    false,
+                )
             })
             .collect()
     }
@@ -916,7 +1018,10 @@ fn blender_spring_and_motion_nodes_match_the_reference() {
     let objects = motion_objects();
     let plan = json!({
         "spring": { "initial": initial.to_array(), "steps": steps },
-        "motion": { "objects": objects.iter().map(MotionObject::json).collect::<Vec<_>>() },
+        "motion": {
+            "objects": objects.iter().map(MotionObject::json).collect::<Vec<_>>(),
+            "frame": MOTION_FRAME, "fps": MOTION_FPS,
+        },
         "variants": [
             { "name": "port" },
             // Controls: one of the generated constants changed in the add-on's modules.

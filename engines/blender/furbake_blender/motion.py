@@ -2,9 +2,12 @@
 
 `furbake motion` displaces every shell vertex, in the object's own (mesh) space, by the
 technique's offset (fur_functions.wgsl):
-    offset = l^3 * (down * gravity_force + m),  m = -velocity * movement_scale * movement_flip
-scaled by the length factor (TEXCOORD_2.x; version 1: the length mask _FUR_MASK.x when the
-file has one), then bounded like the viewer's
+    offset = l^3 * (down * gravity_force + m) + wind(l),  m = -velocity * movement_scale * movement_flip
+(wind: docs/technique.md "Wind", at the scene's time in seconds, over the strands' roots in
+glTF's axes) scaled by the length factor (TEXCOORD_2.x; version 1: the length mask _FUR_MASK.x
+when the file has one) and by `growth`, which also moves each shell down its strand to that
+fraction of the length (`grow`) and, at 0, deletes the fur (the skin stays); then bounded like
+the viewer's
 `bound_offset`: the point stays 10 % of its height above the root's tangent plane and moves at
 most 2 x its height. `down` is the scene's down (world -Z) brought into the object's space, so
 gravity stays "down" however the object is turned. `velocity` is the object's world velocity
@@ -37,7 +40,18 @@ INPUTS = (
     ("Velocity", "NodeSocketVector", "object velocity (world units / s); keyframed by "
                                      "'Update fur lag from animation'"),
     ("Fur Length", "NodeSocketFloat", "total fur length in mesh units (bounds the bend)"),
+    ("Wind Direction", "NodeSocketVector", "wind_direction: where the wind blows (world space)"),
+    ("Wind Strength", "NodeSocketFloat", "wind_strength: sway at the tips in a full gust, in mesh units"),
+    ("Wind Gust Hz", "NodeSocketFloat", "wind_gust_hz: how fast the gusts change (0: steady)"),
+    ("Wind Turbulence Scale", "NodeSocketFloat",
+     "wind_turbulence_scale: size of the turbulence eddies, in mesh units (0: none)"),
+    ("Growth", "NodeSocketFloat", "growth: visible fraction of the fur length (0: bare skin)"),
 )
+
+
+def blender_axes(v):
+    """A glTF (Y-up) vector in Blender's axes (Z-up), as the importer converts the file."""
+    return (v[0], -v[2], v[1])
 
 
 def motion_group():
@@ -48,7 +62,14 @@ def motion_group():
     group.is_modifier = True
     group_socket(group, "Geometry", "INPUT", "NodeSocketGeometry")
     group_socket(group, "Geometry", "OUTPUT", "NodeSocketGeometry")
-    defaults = {"Down": (0.0, 0.0, -1.0), "Movement Flip": (1.0, 1.0, 1.0)}
+    defaults = {
+        "Down": (0.0, 0.0, -1.0), "Movement Flip": (1.0, 1.0, 1.0),
+        "Wind Direction": blender_axes(technique.DEFAULTS["wind_direction"]),
+        "Wind Strength": technique.DEFAULTS["wind_strength"],
+        "Wind Gust Hz": technique.DEFAULTS["wind_gust_hz"],
+        "Wind Turbulence Scale": technique.DEFAULTS["wind_turbulence_scale"],
+        "Growth": technique.DEFAULTS["growth"],
+    }
     for name, kind, description in INPUTS:
         group_socket(group, name, "INPUT", kind, defaults.get(name), description=description)
 
@@ -111,14 +132,45 @@ def motion_group():
     m = b.vmath("MULTIPLY", b.scale(velocity, b.mul(gi.outputs["Movement Scale"], -1.0)),
                 gi.outputs["Movement Flip"])
     l3 = b.mul(b.mul(l, l), l)
-    offset = b.vmath("ADD", b.scale(down, gi.outputs["Gravity"]), m)
-    offset = b.scale(offset, b.mul(l3, length_scale))
+    # The strand's direction is the deformed surface's normal (it follows an armature;
+    # _FUR.xyz does not); its root is that far below the vertex.
+    direction = b.node("GeometryNodeInputNormal").outputs["Normal"]
+    full_height = b.mul(b.mul(gi.outputs["Fur Length"], l), length_scale)
+    position = b.node("GeometryNodeInputPosition").outputs["Position"]
+    root = b.vmath("SUBTRACT", position, b.scale(direction, full_height))
+
+    # wind: wind_gust(phase) + wind_turbulence(p, phase, scale), phase = 2 pi gust_hz t, with p
+    # the root in glTF's axes (the file's mesh space, where the other renderers take it).
+    seconds = b.node("GeometryNodeInputSceneTime").outputs["Seconds"]
+    phase = b.mul(b.mul(seconds, gi.outputs["Wind Gust Hz"]), 2.0 * math.pi)
+    gust = b.add(0.7, b.mul(0.3, b.add(b.mul(0.6, b.math("SINE", phase)),
+                                       b.mul(0.4, b.math("SINE", b.add(b.mul(phase, 2.3), 1.3))))))
+    xyz = b.node("ShaderNodeSeparateXYZ", {0: root})
+    p_gltf = b.node("ShaderNodeCombineXYZ")
+    b.link(xyz.outputs["X"], p_gltf.inputs["X"])
+    b.link(xyz.outputs["Z"], p_gltf.inputs["Y"])
+    b.link(b.mul(xyz.outputs["Y"], -1.0), p_gltf.inputs["Z"])
+    eddy = gi.outputs["Wind Turbulence Scale"]
+    q = b.scale(p_gltf.outputs[0], b.div(1.0, b.maximum(eddy, 1e-20)))
+    wave_a = b.math("SINE", b.add(b.vmath("DOT_PRODUCT", q, (1.0, 0.6, 1.7)), phase))
+    wave_b = b.math("SINE", b.add(b.sub(b.vmath("DOT_PRODUCT", q, (-0.8, 1.3, 0.5)),
+                                        b.mul(phase, 1.3)), 2.1))
+    has_eddies = b.node("FunctionNodeCompare", data_type="FLOAT", operation="GREATER_THAN")
+    b.link(eddy, has_eddies.inputs["A"])
+    has_eddies.inputs["B"].default_value = 0.0
+    turbulence = switch(has_eddies.outputs["Result"], b.mul(0.3, b.mul(wave_a, wave_b)), 0.0)
+    wind = b.scale(to_object(gi.outputs["Wind Direction"]),
+                   b.mul(gi.outputs["Wind Strength"], b.add(gust, turbulence)))
+
+    # growth: the strand at that fraction of its length (grow), its offsets in proportion.
+    growth = b.maximum(gi.outputs["Growth"], 0.0)
+    offset = b.vmath("ADD", b.vmath("ADD", b.scale(down, gi.outputs["Gravity"]), m), wind)
+    offset = b.scale(offset, b.mul(b.mul(l3, length_scale), growth))
+    grown = b.scale(direction, b.mul(full_height, b.sub(growth, 1.0)))
 
     # bound_offset: keep MIN_HEIGHT_FRACTION of the height above the root's tangent plane,
-    # then cap the length at BEND_CAP * height. The strand's direction is the deformed
-    # surface's normal (it follows an armature; _FUR.xyz does not).
-    direction = b.node("GeometryNodeInputNormal").outputs["Normal"]
-    height = b.mul(b.mul(gi.outputs["Fur Length"], l), length_scale)
+    # then cap the length at BEND_CAP * height.
+    height = b.mul(full_height, growth)
     along = b.vmath("DOT_PRODUCT", offset, direction)
     min_along = b.mul(height, -(1.0 - MIN_HEIGHT_FRACTION))
     push = b.maximum(b.sub(min_along, along), 0.0)
@@ -129,8 +181,17 @@ def motion_group():
 
     setpos = b.node("GeometryNodeSetPosition")
     b.link(gi.outputs["Geometry"], setpos.inputs["Geometry"])
-    b.link(offset, setpos.inputs["Offset"])
-    b.link(setpos.outputs[0], go.inputs["Geometry"])
+    b.link(b.vmath("ADD", grown, offset), setpos.inputs["Offset"])
+    # Growth 0: the shells would lie on the skin; delete every fur vertex above it.
+    ungrown = b.node("FunctionNodeBooleanMath", operation="AND")
+    b.link(b.node("FunctionNodeCompare", {"A": gi.outputs["Growth"], "B": 0.0}, data_type="FLOAT",
+                  operation="LESS_EQUAL").outputs["Result"], ungrown.inputs[0])
+    b.link(b.node("FunctionNodeCompare", {"A": l, "B": 0.0}, data_type="FLOAT",
+                  operation="GREATER_THAN").outputs["Result"], ungrown.inputs[1])
+    delete = b.node("GeometryNodeDeleteGeometry", domain="POINT")
+    b.link(setpos.outputs[0], delete.inputs["Geometry"])
+    b.link(ungrown.outputs[0], delete.inputs["Selection"])
+    b.link(delete.outputs[0], go.inputs["Geometry"])
     return group
 
 
@@ -158,6 +219,11 @@ def add_modifier(obj, info, length=None):
         "Movement Scale": info["movement_scale"],
         "Movement Flip": tuple(info["movement_flip"]),
         "Fur Length": length,
+        "Wind Direction": blender_axes(info["wind_direction"]),
+        "Wind Strength": info["wind_strength"] * ratio,
+        "Wind Gust Hz": info["wind_gust_hz"],
+        "Wind Turbulence Scale": info["wind_turbulence_scale"],
+        "Growth": info["growth"],
     }
     for name, value in values.items():
         mod[socket_id(group, name)] = value
