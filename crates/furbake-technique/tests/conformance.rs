@@ -277,7 +277,11 @@ fn cases() -> Vec<Case> {
             strength: w.between(0.0, 0.5),
             gust_hz: w.between(0.0, 2.0),
             // No turbulence in a third of the samples.
-            eddy: if i % 3 == 0 { 0.0 } else { w.between(0.05, 2.0) },
+            eddy: if i % 3 == 0 {
+                0.0
+            } else {
+                w.between(0.05, 2.0)
+            },
             growth: w.between(-0.2, 1.2),
         })
         .collect()
@@ -412,6 +416,19 @@ impl Case {
     /// The wind's phase, `2 pi gust_hz t`.
     fn phase(&self) -> f32 {
         2.0 * std::f32::consts::PI * self.gust_hz * self.time
+    }
+
+    /// The largest |argument| of the wind's sines (docs/technique.md "Wind"), at least 1.
+    fn largest_sine_argument(&self) -> f32 {
+        let phase = self.phase();
+        let mut largest = (2.3 * phase + 1.3).abs().max(phase.abs()).max(1.0);
+        if self.eddy > 0.0 {
+            let q = self.pos / self.eddy;
+            largest = largest
+                .max((q.dot(Vec3::new(1.0, 0.6, 1.7)) + phase).abs())
+                .max((q.dot(Vec3::new(-0.8, 1.3, 0.5)) - 1.3 * phase + 2.1).abs());
+        }
+        largest
     }
 }
 
@@ -558,14 +575,25 @@ const TOLERANCE: f32 = 1e-5;
 /// The tolerance of one output. The strand lobe is sin^p with p up to ~200 at low roughness:
 /// pow amplifies a 1-ulp difference in its argument p-fold, so it (and the fur's shading, which
 /// adds it, at the parameters' roughness) is held to max(TOLERANCE, 2e-7 * p), as in
-/// shader_math.rs.
+/// shader_math.rs. The wind is made of sines, and a GPU's sin is only as precise as the APIs
+/// ask: SIN_ERROR absolute (SwiftShader's stays under 0.4 of the bounds below), so the wind's
+/// outputs are held to that error times the sines' weights in them (docs/technique.md "Wind":
+/// 0.3 in the gust factor, 2 x 0.3 in the turbulence's product, their sum times
+/// `l^3 * strength` in the wind).
 fn tolerance(name: &str, case: &Case, p: &ShaderDefaults) -> f32 {
+    let wind_weight = case.l.powi(3) * case.strength * case.down.length();
     match name {
         "hair_specular" => TOLERANCE.max(2e-7 * reference::spec_exponent(case.rough)),
         "shade" => TOLERANCE.max(2e-7 * reference::spec_exponent(p.roughness)),
+        "wind_gust" => TOLERANCE.max(0.3 * SIN_ERROR),
+        "wind_turbulence" => TOLERANCE.max(0.6 * SIN_ERROR),
+        "wind" => TOLERANCE.max(0.9 * SIN_ERROR * wind_weight),
         _ => TOLERANCE,
     }
 }
+
+/// The absolute error Vulkan and OpenGL allow a GPU's sin (2^-11, on [-pi, pi]).
+const SIN_ERROR: f32 = 1.0 / 2048.0;
 
 /// A mismatch: (function, sample, port, reference).
 type Mismatch = (&'static str, usize, f32, f32);
@@ -927,7 +955,11 @@ fn motion_objects() -> Vec<MotionObject> {
             gust_hz: w.between(0.0, 2.0),
             // No turbulence on a third of the objects; growth 0 (which deletes the fur) is
             // left to the picture tests: here every point stays.
-            eddy: if k % 3 == 0 { 0.0 } else { w.between(0.05, 2.0) },
+            eddy: if k % 3 == 0 {
+                0.0
+            } else {
+                w.between(0.05, 2.0)
+            },
             growth: w.between(0.05, 1.2),
             points: (0..16)
                 .map(|i| (r.vec(-1.0, 1.0), r.direction(), r.layer(i)))
