@@ -1995,3 +1995,110 @@ fn three_port_fur_over_a_transformed_texture_is_the_colour_under_it() {
         "the fur is not the colour under it: {same} of {over} px"
     );
 }
+
+/// Pixels whose RGB differs by more than `threshold` (summed over the channels).
+fn differing(a: &image::RgbaImage, b: &image::RgbaImage, threshold: i32) -> usize {
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| {
+            (0..3)
+                .map(|c| (p[c] as i32 - q[c] as i32).abs())
+                .sum::<i32>()
+                > threshold
+        })
+        .count()
+}
+
+#[test]
+fn three_port_wind_sways_with_time_as_the_reference_and_growth_zero_is_the_bare_skin() {
+    let Some(tools) = tools() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let _keep = KeepOnDrop("wind_growth", dir.to_path_buf());
+    let model = dir.join("demo_strands.glb");
+    furbake_ok(&[
+        "bake",
+        "--noise",
+        "strands",
+        "--quiet",
+        "-o",
+        model.to_str().unwrap(),
+    ]);
+    let length = extras(&model)["length"]
+        .as_f64()
+        .expect("extras.furbake.length");
+    // A steady wind blowing down (no gusts: phase 0) is gravity's offset with
+    // g = strength * wind_gust(0), by the CPU reference.
+    let strength = 1.5 * length;
+    let g = strength * furbake_core::technique::wind_gust(0.0) as f64;
+    let still = "v.setParam('gravity_force', 0);";
+    let steady = format!(
+        "{still} v.setParam('wind_direction', [0, -1, 0]); v.setParam('wind_strength', {strength}); \
+         v.setParam('wind_gust_hz', 0); v.state.fur.setTime(1.7);"
+    );
+    let gusty = |t: f32| {
+        format!(
+            "{still} v.setParam('wind_direction', [1, 0, 0]); v.setParam('wind_strength', {strength}); \
+             v.setParam('wind_gust_hz', 0.5); v.setParam('wind_turbulence_scale', 0.5); \
+             v.state.fur.setTime({t});"
+        )
+    };
+    let base: Vec<(&'static str, &str)> = vec![
+        ("camera", "0,0"),
+        ("skin", "furbake"),
+        ("animation", "none"),
+    ];
+    let mut shots = vec![
+        shot("calm", &base, still),
+        shot(
+            "calm_later",
+            &base,
+            &format!("{still} v.state.fur.setTime(1.4);"),
+        ),
+        shot("steady", &base, &steady),
+        shot(
+            "gravity",
+            &base,
+            &format!("v.setParam('gravity_force', {g});"),
+        ),
+        // 1.4 s: the gust factor 0.816 at 0 s falls to 0.419 (the viewer's picture test).
+        shot("gust_0", &base, &gusty(0.0)),
+        shot("gust_later", &base, &gusty(1.4)),
+        shot("gust_0_again", &base, &gusty(0.0)),
+        shot(
+            "grown_0",
+            &base,
+            &format!("{still} v.setParam('growth', 0);"),
+        ),
+        shot("skin_only", &base, SKIN_ONLY),
+    ];
+    for s in &mut shots {
+        s.query.push(("size", size_arg()));
+    }
+    let port = run_port(&tools, &model, &shots, dir);
+    let img = |n: &str| port.image(n);
+    let moved = differing(&img("calm"), &img("steady"), 6);
+    let vs_reference = differing(&img("steady"), &img("gravity"), 6);
+    let swayed = differing(&img("gust_0"), &img("gust_later"), 6);
+    println!(
+        "wind vs none: {moved} px; vs the reference's gravity: {vs_reference} px; gust 0 s vs 1.4 s: {swayed} px"
+    );
+    // The wind moves the fur as far as the reference's gravity: the pictures differ only
+    // where a pixel's coverage sits on an edge, since a GPU's sin may be off by 2^-11
+    // (measured: 12 px, against 28602 px moved; held to under 0.5 % of the moved pixels).
+    // And it changes with time only when it blows.
+    assert!(moved > 100, "{moved}");
+    assert!(vs_reference * 200 < moved, "{vs_reference} of {moved}");
+    assert!(swayed > 50, "{swayed}");
+    assert_eq!(differing(&img("calm"), &img("calm_later"), 0), 0, "calm");
+    assert_eq!(
+        differing(&img("gust_0"), &img("gust_0_again"), 0),
+        0,
+        "deterministic"
+    );
+    assert_eq!(
+        differing(&img("grown_0"), &img("skin_only"), 0),
+        0,
+        "growth 0: bare skin"
+    );
+}

@@ -303,15 +303,15 @@ fn drive(
             return;
         };
         // Validated in parse_args; applied on top of each file's own defaults.
-        let set = args.set.clone();
+        // --time is also the wind's clock, as the viewer's --time.
+        let (set, time) = (args.set.clone(), args.time);
         let mut root = commands.spawn(WorldAssetRoot(scene));
-        if !set.is_empty() {
-            root.insert(FurOverrides::new(move |s| {
-                for (n, x) in &set {
-                    furbake_bevy::set_param(&mut s.params, n, x).expect("checked in parse_args");
-                }
-            }));
-        }
+        root.insert(FurOverrides::new(move |s| {
+            for (n, x) in &set {
+                furbake_bevy::set_param(&mut s.params, n, x).expect("checked in parse_args");
+            }
+            s.time = Some(time);
+        }));
         progress.scene = Some(root.id());
         return;
     }

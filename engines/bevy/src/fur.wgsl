@@ -16,7 +16,7 @@
 #import bevy_pbr::{mesh_bindings::mesh, morph}
 #endif
 #import furbake::fur_functions::{
-    FurParams, Coverage, fur_coverage, gravity, movement, movement_offset, displace,
+    FurParams, Coverage, fur_coverage, gravity, movement, movement_offset, wind, grow, displace,
     strand_tangent, skin_shell, back_sss, root_shadow, occluded_ambient, hair_specular, PI,
     FINS_OFF,
 }
@@ -61,7 +61,8 @@ struct FurUniform {
     reference_shells: f32,
     // 1: the fur's colour is its skin material's; 0: params.base_colour (--fur-colour).
     fur_uses_material: u32,
-    pad_a: u32,
+    // The wind's clock (s): Bevy's elapsed time, or FurSettings::time.
+    time: f32,
 }
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(100) var<uniform> fur: FurUniform;
@@ -152,17 +153,32 @@ fn vertex(v: FurVertex) -> FurVertexOutput {
     let no_lag = mat4x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
     let sk = skin_shell(position, normal, v.fur, fur.fur_length * length_scale, layer,
                         world_from_local, no_lag);
-    // A length-masked strand is shorter: it droops and lags in proportion (FORMAT.md "Masks").
-    let fur_length = fur.fur_length * sk.stretch * length_scale;
+    // A length-masked or growing strand is shorter: it droops, lags and blows in proportion
+    // (FORMAT.md "Masks", docs/technique.md "Growth").
+    let growth = max(fur.params.growth, 0.0);
+    let full_length = fur.fur_length * sk.stretch * length_scale;
+    let fur_length = full_length * growth;
+    let grown = grow(sk.position, sk.direction, full_length, layer, growth);
     let m = movement_offset(fur.velocity, fur.params.movement_scale, fur.params.movement_flip);
-    let offset = (gravity(layer, fur.down, fur.params.gravity_force) + movement(layer, m)) * length_scale;
-    let tip_offset = (gravity(1.0, fur.down, fur.params.gravity_force) + movement(1.0, m)) * length_scale;
-    let p = displace(sk.position, sk.direction, fur_length, layer, offset,
+    // The wind varies over the strands' roots in the mesh's own space.
+    let root = position - v.fur * (fur.fur_length * length_scale * layer);
+    let w = fur.params;
+    let wind_l = wind(layer, root, fur.time, w.wind_direction, w.wind_strength, w.wind_gust_hz,
+                      w.wind_turbulence_scale);
+    let wind_tip = wind(1.0, root, fur.time, w.wind_direction, w.wind_strength, w.wind_gust_hz,
+                        w.wind_turbulence_scale);
+    let offset = (gravity(layer, fur.down, fur.params.gravity_force) + movement(layer, m) + wind_l)
+        * length_scale * growth;
+    let tip_offset = (gravity(1.0, fur.down, fur.params.gravity_force) + movement(1.0, m)
+        + wind_tip) * length_scale * growth;
+    let p = displace(grown, sk.direction, fur_length, layer, offset,
                      fur.length_preserving != 0u);
     out.world_position = vec4<f32>(p, 1.0);
     // Fins off: a fin's vertices go out of view. Written without an early return, which
     // lavapipe (Mesa 22.3) crashes on in this shader.
-    let hidden = fur.fin_mode == FINS_OFF && v.layer_kind.y > 0.5;
+    // Growth 0: the fur is hidden (its shells would lie on the skin, which Bevy draws).
+    let hidden = (fur.fin_mode == FINS_OFF && v.layer_kind.y > 0.5)
+        || (fur.params.growth <= 0.0 && (v.layer_kind.y > 0.5 || layer > 0.0));
     out.position = select(position_world_to_clip(p), HIDDEN, hidden);
 #ifdef UNCLIPPED_DEPTH_ORTHO_EMULATION
     out.unclipped_depth = out.position.z;

@@ -131,6 +131,8 @@ pub struct FurSettings {
     pub shadow_cutoff: f32,
     /// World-space gravity direction.
     pub down: Vec3,
+    /// A fixed wind clock (s) instead of the app's elapsed time (stills, tests).
+    pub time: Option<f32>,
 }
 
 impl FurSettings {
@@ -142,6 +144,7 @@ impl FurSettings {
             length_preserving: false,
             shadow_cutoff: 0.25,
             down: Vec3::NEG_Y,
+            time: None,
         }
     }
 }
@@ -333,6 +336,11 @@ fn update_fur(
         uniform.fin_power = s.fin_power;
         uniform.length_preserving = s.length_preserving as u32;
         uniform.shadow_cutoff = s.shadow_cutoff;
+        uniform.time = match s.time {
+            Some(t) => t,
+            None if s.params.wind_strength != 0.0 => time.elapsed_secs(),
+            None => 0.0,
+        };
         // Only a real change touches the asset (a touched material is re-uploaded).
         if current != uniform {
             if let Some(mut m) = materials.get_mut(&handle.0) {
@@ -405,11 +413,11 @@ mod tests {
     #[test]
     fn wgsl_mirrors_have_the_wgsl_sizes() {
         use bevy::render::render_resource::ShaderType;
-        // fur_functions.wgsl FurParams: 80 bytes; fur.wgsl FurUniform: 80 + 5 rows of 16.
+        // fur_functions.wgsl FurParams: 112 bytes; fur.wgsl FurUniform: 112 + 5 rows of 16.
         assert_eq!(
             std::mem::size_of::<furbake_technique::gpu::FurParamsGpu>(),
-            80
+            112
         );
-        assert_eq!(FurUniform::min_size().get(), 160);
+        assert_eq!(FurUniform::min_size().get(), 192);
     }
 }

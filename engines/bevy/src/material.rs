@@ -38,11 +38,13 @@ pub const SKIN_WGSL: &str = include_str!("skin.wgsl");
 /// The technique's WGSL library (`furbake_technique::wgsl::library`: the constants prelude,
 /// then `fur_functions.wgsl`, one source) made an importable module. naga_oil refuses
 /// identifiers with a leading underscore or a trailing digit in a module, so `FurParams`'
-/// padding fields `_pad0`, `_pad1` become `pad_a`, `pad_b` (layout unchanged).
+/// padding fields `_pad0`, `_pad1`, `_pad2` become `pad_a`, `pad_b`, `pad_c` (layout
+/// unchanged).
 pub fn functions_module_source() -> String {
     let library = furbake_technique::wgsl::library()
         .replace("    _pad0:", "    pad_a:")
-        .replace("    _pad1:", "    pad_b:");
+        .replace("    _pad1:", "    pad_b:")
+        .replace("    _pad2:", "    pad_c:");
     format!("#define_import_path furbake::fur_functions\n{library}")
 }
 
@@ -71,7 +73,9 @@ pub struct FurUniform {
     pub reference_shells: f32,
     /// 1: the fur takes its skin material's colour; 0: `base_colour` (`--fur-colour`).
     pub fur_uses_material: u32,
-    pub _pad0: u32,
+    /// The wind's clock (s): [`crate::FurSettings::time`], or the app's elapsed time while
+    /// the wind blows (0 while it does not, so a still uniform is not re-uploaded).
+    pub time: f32,
 }
 
 impl FurUniform {
@@ -94,7 +98,7 @@ impl FurUniform {
             shells: extras.shells as f32,
             reference_shells: extras.reference_shells as f32,
             fur_uses_material: (!extras.fur_colour_override) as u32,
-            _pad0: 0,
+            time: 0.0,
         }
     }
 }

@@ -838,3 +838,107 @@ fn compressed_files_draw_like_the_plain_bake() {
         "the control (another seed) differs too little to tell: RMSE {other:.4}"
     );
 }
+
+/// Pixels whose RGB differs by more than 6 (summed over the channels).
+fn differing(a: &RgbaImage, b: &RgbaImage) -> usize {
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| {
+            (0..3)
+                .map(|c| (p[c] as i32 - q[c] as i32).abs())
+                .sum::<i32>()
+                > 6
+        })
+        .count()
+}
+
+#[test]
+fn wind_sways_with_time_as_the_reference_and_growth_zero_hides_the_fur() {
+    // The committed demo sphere predates the wind and growth rows: it reads their defaults.
+    let glb = demo_sphere();
+    let strength = 1.5 * fur_length(&glb);
+    // A steady wind blowing down (no gusts: phase 0) is gravity's offset with
+    // g = strength * wind_gust(0), by the CPU reference.
+    let g = strength * furbake_technique::reference::wind_gust(0.0) as f64;
+    let dir = out_dir("wind");
+    let calm = ["--camera", "0,0", "--set", "gravity_force=0"];
+    let s = format!("wind_strength={strength}");
+    let steady = [
+        &calm[..],
+        &[
+            "--set",
+            "wind_direction=0,-1,0",
+            "--set",
+            &s,
+            "--set",
+            "wind_gust_hz=0",
+        ],
+    ]
+    .concat();
+    let gusty = [
+        &calm[..],
+        &[
+            "--set",
+            "wind_direction=1,0,0",
+            "--set",
+            &s,
+            "--set",
+            "wind_gust_hz=0.5",
+        ],
+        &["--set", "wind_turbulence_scale=0.5"],
+    ]
+    .concat();
+    let shot = |name: &str, args: &[&str], time: &str| {
+        bevy(
+            &glb,
+            &dir.join(format!("{name}.png")),
+            &[args, &["--time", time]].concat(),
+        )
+    };
+    let Some(still) = shot("calm", &calm, "0") else {
+        return;
+    };
+    let still_later = shot("calm_later", &calm, "1.4").unwrap();
+    let blown = shot("steady", &steady, "1.7").unwrap();
+    let gravity = format!("gravity_force={g}");
+    let equivalent = shot("gravity", &["--camera", "0,0", "--set", &gravity], "0").unwrap();
+    let gust_0 = shot("gust_0", &gusty, "0").unwrap();
+    // 1.4 s: the gust factor 0.816 at 0 s falls to 0.419 (the viewer's picture test).
+    let gust_later = shot("gust_later", &gusty, "1.4").unwrap();
+    let bare = shot(
+        "grown_0",
+        &[&calm[..], &["--set", "growth=0"]].concat(),
+        "0",
+    )
+    .unwrap();
+    let viewer_bare = viewer(
+        &glb,
+        &dir.join("viewer_grown_0.png"),
+        &[&calm[..], &["--set", "growth=0"]].concat(),
+    )
+    .unwrap();
+    let (moved, vs_reference, swayed) = (
+        differing(&still, &blown),
+        differing(&blown, &equivalent),
+        differing(&gust_0, &gust_later),
+    );
+    eprintln!(
+        "wind: {moved} px moved, {vs_reference} px off the reference's gravity, {swayed} px swayed"
+    );
+    // The wind moves the fur as far as the reference's gravity (up to pixels on an edge: under
+    // 1 % of those it moves), and changes the picture with time only when it blows.
+    assert!(moved > 20, "{moved}");
+    assert!(vs_reference * 100 < moved, "{vs_reference} of {moved}");
+    assert!(swayed > 10, "{swayed}");
+    assert_eq!(
+        differing(&still, &still_later),
+        0,
+        "calm fur is the same at every time"
+    );
+    // Growth 0: no fur at all (the mask of the fur's pixels shrinks to the skin's), as in
+    // the viewer.
+    assert!(
+        mask(&bare).iter().filter(|m| **m).count() < mask(&still).iter().filter(|m| **m).count()
+    );
+    Agreement::of(&bare, &viewer_bare).assert_agrees("growth 0");
+}

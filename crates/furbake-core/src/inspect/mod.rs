@@ -13,7 +13,7 @@ pub use check::{check, check_baked, Report};
 pub use instances::node_instances;
 pub use kept::kept;
 pub use read::{
-    read_fur_directions, AlphaMode, BakedFile, ColourImage, DrawPart, FurView, MaterialLook,
-    PartKind,
+    index_list, mesh_extras, read_float_attr, read_fur_directions, read_joints, AlphaMode,
+    BakedFile, ColourImage, DrawPart, FurView, MaterialLook, PartKind,
 };
 pub use version::read_baked;
