@@ -524,6 +524,11 @@ fn assert_panel(port: &Port, more: &[&str]) {
         "specular_strength",
         "specular_shift",
         "roughness",
+        // The wind and growth sliders (wind_direction is a folder of x / y / z).
+        "wind_strength",
+        "wind_gust_hz",
+        "wind_turbulence_scale",
+        "growth",
         "fur colour",
         "blend",
         "fins",

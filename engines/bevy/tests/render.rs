@@ -935,10 +935,11 @@ fn wind_sways_with_time_as_the_reference_and_growth_zero_hides_the_fur() {
         0,
         "calm fur is the same at every time"
     );
-    // Growth 0: no fur at all (the mask of the fur's pixels shrinks to the skin's), as in
-    // the viewer.
-    assert!(
-        mask(&bare).iter().filter(|m| **m).count() < mask(&still).iter().filter(|m| **m).count()
-    );
-    Agreement::of(&bare, &viewer_bare).assert_agrees("growth 0");
+    // Growth 0: no fur at all, the silhouette of the viewer's bare skin (the skins' colours
+    // are their own: Bevy's StandardMaterial, the viewer's root-shadowed skin).
+    let count = |m: &[bool]| m.iter().filter(|x| **x).count();
+    let bare_iou = iou(&mask(&bare), &mask(&viewer_bare));
+    eprintln!("growth 0: IoU with the viewer's bare skin {bare_iou:.4}");
+    assert!(count(&mask(&bare)) < count(&mask(&still)));
+    assert!(bare_iou >= 0.99, "{bare_iou}");
 }
