@@ -57,8 +57,15 @@ def blender_axes(v):
 def motion_group():
     group = bpy.data.node_groups.get(GROUP_NAME)
     if group is not None and group.bl_idname == "GeometryNodeTree":
-        return group
-    group = bpy.data.node_groups.new(GROUP_NAME, "GeometryNodeTree")
+        have = {i.name for i in group.interface.items_tree if i.item_type == "SOCKET"}
+        if all(name in have for name, _, _ in INPUTS):
+            return group
+        # A group from an older add-on (without the wind and growth inputs): rebuilt in place,
+        # so the modifiers that use it keep it.
+        group.nodes.clear()
+        group.interface.clear()
+    else:
+        group = bpy.data.node_groups.new(GROUP_NAME, "GeometryNodeTree")
     group.is_modifier = True
     group_socket(group, "Geometry", "INPUT", "NodeSocketGeometry")
     group_socket(group, "Geometry", "OUTPUT", "NodeSocketGeometry")
