@@ -417,19 +417,6 @@ impl Case {
     fn phase(&self) -> f32 {
         2.0 * std::f32::consts::PI * self.gust_hz * self.time
     }
-
-    /// The largest |argument| of the wind's sines (docs/technique.md "Wind"), at least 1.
-    fn largest_sine_argument(&self) -> f32 {
-        let phase = self.phase();
-        let mut largest = (2.3 * phase + 1.3).abs().max(phase.abs()).max(1.0);
-        if self.eddy > 0.0 {
-            let q = self.pos / self.eddy;
-            largest = largest
-                .max((q.dot(Vec3::new(1.0, 0.6, 1.7)) + phase).abs())
-                .max((q.dot(Vec3::new(-0.8, 1.3, 0.5)) - 1.3 * phase + 2.1).abs());
-        }
-        largest
-    }
 }
 
 /// What each output texel holds, per component (for the messages, and the controls).
