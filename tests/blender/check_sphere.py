@@ -107,6 +107,41 @@ q1, _ = scene.evaluated_points(without)
 assert np.abs(copy_layer - layer).max() < 1e-4
 assert np.allclose(q1 - q0, p1 - p0, atol=1e-3 * g), np.abs((q1 - q0) - (p1 - p0)).max()
 bpy.data.objects.remove(without)
+
+# 2b. Wind (its formula is held to the reference by conformance.rs): a steady wind blows the tips
+# along its direction, the same at every frame; a gusting one moves them between frames. Growth
+# 0 deletes the fur above the skin; growth 1 is the default picture.
+sc = bpy.context.scene
+motion.set_input(obj, "Gravity", 0.0)
+still, _ = scene.evaluated_points(obj)
+motion.set_input(obj, "Wind Direction", (1.0, 0.0, 0.0))
+motion.set_input(obj, "Wind Strength", g)
+motion.set_input(obj, "Wind Gust Hz", 0.0)
+sc.frame_set(1)
+w1, _ = scene.evaluated_points(obj)
+sc.frame_set(30)
+w2, _ = scene.evaluated_points(obj)
+facts["steady_wind_tip_push_over_strength"] = float((w1 - still)[tips][:, 0].mean() / g)
+assert np.abs(w1 - w2).max() == 0.0, "a steady wind changed with the frame"
+assert facts["steady_wind_tip_push_over_strength"] > 0.3, facts
+motion.set_input(obj, "Wind Gust Hz", 0.5)
+sc.frame_set(1)
+v1, _ = scene.evaluated_points(obj)
+sc.frame_set(35)
+v2, _ = scene.evaluated_points(obj)
+facts["gust_tip_change_over_strength"] = float(np.abs(v1 - v2)[tips].max() / g)
+assert facts["gust_tip_change_over_strength"] > 0.1, facts
+sc.frame_set(1)
+motion.set_input(obj, "Wind Strength", 0.0)
+motion.set_input(obj, "Growth", 0.0)
+bare, bare_layer = scene.evaluated_points(obj)
+facts["growth_0_vertices"] = [len(bare), len(still)]
+assert len(bare) < len(still) and (len(bare) == 0 or bare_layer.max() == 0.0), facts
+motion.set_input(obj, "Growth", 1.0)
+full, _ = scene.evaluated_points(obj)
+assert np.abs(full - still).max() == 0.0, "growth 1 moved the fur"
+motion.set_input(obj, "Gravity", g)
+
 heavy = 20.0 * g
 motion.set_input(obj, "Gravity", heavy)
 hanging = scene.render(png("sphere_gravity.png"))
