@@ -55,6 +55,16 @@ pub struct BakeArgs {
     /// Fur density mask: an image sampled at the UVs, or `color` for COLOR_0 (in `_FUR_MASK`).
     #[arg(long)]
     pub density_mask: Option<String>,
+    /// Comb the fur (bake time; `_FUR` and the shells carry it, so stock viewers show it):
+    /// `down`, `up` or X,Y,Z (a direction in the scene's space), `color` (a tangent-space flow
+    /// map in COLOR_0's RG), or a flow map image (tangent-space RG at the mesh UVs: R towards
+    /// +U, G towards the top of the image, 0.5 neutral).
+    #[arg(long, value_name = "SOURCE")]
+    pub comb: Option<String>,
+    /// How flat the combed fur lies: 0 upright, 1 the most the shells allow (75° from
+    /// upright; never closer than 10° to the skin).
+    #[arg(long, requires = "comb", default_value_t = furbake_core::params::DEFAULT_COMB_STRENGTH)]
+    pub comb_strength: f32,
     #[arg(long, value_name = "SIZE", value_parser = furbake_core::byte_size::parse,
         conflicts_with_all = ["shells", "target_px", "view"], help = budget_help())]
     pub budget: Option<u64>,

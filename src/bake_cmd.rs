@@ -90,6 +90,14 @@ impl BakeArgs {
         };
         params.length_mask = mask(&self.length_mask)?;
         params.density_mask = mask(&self.density_mask)?;
+        if let Some(source) = &self.comb {
+            params.comb = Some(furbake_core::params::Comb {
+                source: furbake_core::params::CombSource::parse(source)?,
+                strength: self.comb_strength,
+                label: source.clone(),
+            });
+            params.check()?;
+        }
         Ok(params)
     }
 }

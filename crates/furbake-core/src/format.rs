@@ -538,6 +538,9 @@ pub struct FurExtras {
     /// material's colour.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub fur_colour_override: bool,
+    /// `--comb`: the fur's direction was bent at bake time ("Combing" below).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub comb: Option<CombRecord>,
 }
 
 impl FurExtras {
@@ -579,6 +582,28 @@ pub struct ExtrasRoot {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Quantization {
     pub positions: bool,
+}
+
+// ---- Combing ----
+
+/// The most a comb leans the fur away from its upright direction, at `--comb-strength 1`:
+/// fur lying flat (90°) would put every shell on the skin, and the shells of neighbouring
+/// vertices would cross at once; 75° keeps each strand at least 15° above the surface.
+pub const COMB_MAX_LEAN_DEG: f32 = 75.0;
+/// The least angle between a combed direction and any triangle around its vertex: the lean
+/// stops there, so a shell never goes under the skin, even at a sharp edge.
+pub const COMB_MIN_ELEVATION_DEG: f32 = 10.0;
+/// A flow map channel this close to 0.5 (one 8-bit step) is neutral: 127 and 128 both read as
+/// "no comb", as painters write it.
+pub const COMB_NEUTRAL_BAND: f32 = 1.0 / 255.0;
+
+/// The comb a file was baked with (`extras.furbake.comb`): its source as named on the command
+/// line (`down`, `0,-1,0.3`, `color`, an image's path) and its strength. `_FUR` holds the combed
+/// direction, the same on every shell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CombRecord {
+    pub source: String,
+    pub strength: f32,
 }
 
 /// A GLB (glTF 2.0, 4.4) of a JSON chunk and a binary chunk, each padded to 4 bytes: for the
@@ -741,6 +766,10 @@ mod tests {
             fur_base_triangles: None,
             strand_width: None,
             fur_colour_override: false,
+            comb: Some(CombRecord {
+                source: "0,-1,0.3".into(),
+                strength: 0.5,
+            }),
         };
         let json = x.to_extras_json();
         assert!(json.starts_with(&format!(

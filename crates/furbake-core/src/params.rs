@@ -112,32 +112,120 @@ pub const MAX_MASK_SIZE: u32 = MAX_TEXTURE_SIZE;
 impl MaskSource {
     /// Read a PNG (or any format the image crate reads) as a greyscale mask.
     pub fn from_image(path: &Path) -> Result<MaskSource> {
-        let bad = |m: String| Error::input(path, m);
-        let io = |source| Error::Io {
-            path: path.into(),
-            source,
-        };
-        let reader = image::ImageReader::open(path)
-            .map_err(io)?
-            .with_guessed_format()
-            .map_err(io)?;
-        let (w, h) = reader
-            .into_dimensions()
-            .map_err(|e| bad(format!("not a readable image: {e}")))?;
-        if w == 0 || h == 0 || w > MAX_MASK_SIZE || h > MAX_MASK_SIZE {
-            return Err(bad(format!(
-                "mask is {w}x{h}; masks must be 1..={MAX_MASK_SIZE} px per side"
-            )));
-        }
-        let img = image::open(path)
-            .map_err(|e| bad(format!("not a readable image: {e}")))?
-            .to_luma32f();
+        let (width, height, values) = read_image(path, "mask", |i| i.to_luma32f().into_raw())?;
         Ok(MaskSource::Texture {
-            width: w,
-            height: h,
-            values: img.into_raw(),
+            width,
+            height,
+            values,
         })
     }
+}
+
+/// `--comb`: bends the fur's direction at bake time (bake/comb.rs, FORMAT.md "Combing").
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comb {
+    pub source: CombSource,
+    /// How far the fur leans towards the comb: 0 upright, 1 the most the shells allow
+    /// ([`crate::format::COMB_MAX_LEAN_DEG`] from the fur direction).
+    pub strength: f32,
+    /// The source as the user named it (`down`, `0,-1,0.3`, `color`, an image's path): the
+    /// file's record.
+    pub label: String,
+}
+
+/// Default `--comb-strength`.
+pub const DEFAULT_COMB_STRENGTH: f32 = 0.5;
+
+/// Where the comb's direction comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CombSource {
+    /// One direction in the scene's space (a unit vector), as `down` or `0,-1,0.3`.
+    Direction([f32; 3]),
+    /// A flow map: tangent-space RG (0.5 neutral), sampled bilinearly at the mesh's UVs;
+    /// R and G as two planes of `width * height` values in [0, 1].
+    Texture {
+        width: u32,
+        height: u32,
+        red: Vec<f32>,
+        green: Vec<f32>,
+    },
+    /// A flow map in the input's COLOR_0: tangent-space RG, like the image.
+    VertexColor,
+}
+
+impl CombSource {
+    /// `--comb`'s SOURCE: `up`, `down`, `X,Y,Z` (scene space), `color` (COLOR_0), or an
+    /// image's path.
+    pub fn parse(s: &str) -> Result<CombSource> {
+        let bad = |m: String| Error::Param(format!("--comb {s}: {m}"));
+        let direction = match s {
+            "up" => Some([0.0, 1.0, 0.0]),
+            "down" => Some([0.0, -1.0, 0.0]),
+            "color" => return Ok(CombSource::VertexColor),
+            _ if s.contains(',') => {
+                let v: Vec<f32> = s
+                    .split(',')
+                    .map(|p| p.trim().parse::<f32>())
+                    .collect::<std::result::Result<_, _>>()
+                    .map_err(|_| bad("a direction is three numbers X,Y,Z".into()))?;
+                match v[..] {
+                    [x, y, z] => Some([x, y, z]),
+                    _ => return Err(bad("a direction is three numbers X,Y,Z".into())),
+                }
+            }
+            _ => None,
+        };
+        match direction {
+            Some(d) => {
+                let v = glam::Vec3::from(d);
+                match v.try_normalize() {
+                    Some(u) if v.is_finite() => Ok(CombSource::Direction(u.to_array())),
+                    _ => Err(bad("the direction has no length".into())),
+                }
+            }
+            None => CombSource::from_image(Path::new(s)),
+        }
+    }
+
+    /// Read a flow map image: its red and green channels.
+    pub fn from_image(path: &Path) -> Result<CombSource> {
+        let (width, height, rgb) = read_image(path, "flow map", |i| i.to_rgb32f().into_raw())?;
+        let (red, green) = rgb.chunks_exact(3).map(|c| (c[0], c[1])).unzip();
+        Ok(CombSource::Texture {
+            width,
+            height,
+            red,
+            green,
+        })
+    }
+}
+
+/// An image of at most [`MAX_MASK_SIZE`] px a side, checked before decoding, as `decode` makes
+/// it: masks and flow maps alike.
+fn read_image(
+    path: &Path,
+    what: &str,
+    decode: impl FnOnce(image::DynamicImage) -> Vec<f32>,
+) -> Result<(u32, u32, Vec<f32>)> {
+    let bad = |m: String| Error::input(path, m);
+    let io = |source| Error::Io {
+        path: path.into(),
+        source,
+    };
+    let reader = image::ImageReader::open(path)
+        .map_err(io)?
+        .with_guessed_format()
+        .map_err(io)?;
+    let (w, h) = reader
+        .into_dimensions()
+        .map_err(|e| bad(format!("not a readable image: {e}")))?;
+    if w == 0 || h == 0 || w > MAX_MASK_SIZE || h > MAX_MASK_SIZE {
+        return Err(bad(format!(
+            "{what} is {w}x{h}; a {what} must be 1..={MAX_MASK_SIZE} px per side"
+        )));
+    }
+    let img = image::open(path).map_err(|e| bad(format!("not a readable image: {e}")))?;
+    Ok((w, h, decode(img)))
 }
 
 /// Which primitives grow fur (`--mesh`, `--material`, `--exclude`, each by name or
@@ -206,6 +294,8 @@ pub struct BakeParams {
     pub fur_colour: Option<[f32; 3]>,
     /// Let external buffer and image URIs point outside the input's folder.
     pub allow_outside: bool,
+    /// `--comb`: the fur's direction bent at bake time (bake/comb.rs).
+    pub comb: Option<Comb>,
 }
 
 // ---- Fur UVs (prepare/fur_uv.rs) ----
@@ -268,6 +358,7 @@ impl Default for BakeParams {
             selection: Default::default(),
             fur_colour: None,
             allow_outside: false,
+            comb: None,
         }
     }
 }
@@ -345,6 +436,14 @@ impl BakeParams {
             if !c.iter().all(|v| (0.0..=1.0).contains(v)) {
                 return param(format!(
                     "--fur-colour must be three values in [0, 1], got {c:?}"
+                ));
+            }
+        }
+        if let Some(c) = &self.comb {
+            if !(0.0..=1.0).contains(&c.strength) {
+                return param(format!(
+                    "--comb-strength must be in [0, 1], got {}",
+                    c.strength
                 ));
             }
         }

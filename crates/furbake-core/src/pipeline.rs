@@ -185,7 +185,7 @@ pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -
     if let Some(output) = &params.output {
         crate::write::refuse_overwriting_inputs(&files, output)?;
     }
-    let warnings = loaded.warnings.clone();
+    let mut warnings = loaded.warnings.clone();
     for w in &warnings {
         progress.warning(w);
     }
@@ -200,7 +200,21 @@ pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -
     // Sizes are in scene units (the bounds of every surface where the scene puts it), and
     // each surface takes them in its own mesh's units.
     let diagonal = scene_diagonal(&surfaces);
-    let (prepared, spreads) = prepare_surfaces(&mut surfaces, params, named, diagonal)?;
+    let (mut prepared, spreads) = prepare_surfaces(&mut surfaces, params, named, diagonal)?;
+    // Combed before anything measures the directions (the folds, the shortening, the fill).
+    let bent = comb_surfaces(
+        &surfaces,
+        &mut prepared,
+        params,
+        named,
+        progress,
+        &mut warnings,
+    )?;
+    // A comb that bent nothing is not recorded: the file is the uncombed bake's.
+    let params = &BakeParams {
+        comb: params.comb.clone().filter(|_| bent),
+        ..params.clone()
+    };
     if !diagonal.is_finite() {
         return Err(crate::error::Error::input(
             std::path::Path::new(named),
@@ -339,6 +353,53 @@ fn prepare_surfaces(
         prepared.push(p);
     }
     Ok((prepared, spreads))
+}
+
+/// `--comb` on each surface's fur directions (bake/comb.rs), its direction carried into each
+/// surface's mesh space; what it could not do is told as warnings, how far it held back as a
+/// note. Whether it bent any direction.
+fn comb_surfaces(
+    surfaces: &[Surface],
+    prepared: &mut [prepare::PreparedMesh],
+    params: &BakeParams,
+    named: &str,
+    progress: &mut dyn Progress,
+    warnings: &mut Vec<String>,
+) -> Result<bool> {
+    let Some(comb) = &params.comb else {
+        return Ok(false);
+    };
+    let mut warn = |w: String| {
+        progress.warning(&w);
+        warnings.push(w);
+    };
+    let (mut bent, mut limited) = (0usize, 0usize);
+    for (s, p) in surfaces.iter().zip(prepared.iter_mut()) {
+        let to_local = glam::Mat3::from_mat4(s.transform).inverse();
+        let label = format!("{named}: {}", s.label);
+        let c = bake::comb::apply(p, comb, to_local, &label)?;
+        if c.without_frame > 0 {
+            warn(format!(
+                "--comb {}: {} vertices of {} have a flow but no tangent frame (their UVs are degenerate), so their fur is not combed",
+                comb.label, c.without_frame, s.label
+            ));
+        }
+        bent += c.bent;
+        limited += c.limited;
+    }
+    if bent == 0 {
+        warn(format!(
+            "--comb {} bent no fur direction (a neutral flow map, or a direction along the fur everywhere): the file is baked, and recorded, without a comb",
+            comb.label
+        ));
+    } else if limited > 0 {
+        progress.note(&format!(
+            "--comb {}: the lean stopped {}° above the skin at {limited} of the {bent} combed positions",
+            comb.label,
+            crate::format::COMB_MIN_ELEVATION_DEG
+        ));
+    }
+    Ok(bent > 0)
 }
 
 /// The fur texel size's spread over the whole asset, in scene units (`None` without fur UVs).

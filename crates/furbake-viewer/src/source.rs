@@ -159,6 +159,7 @@ mod tests {
             fur_base_triangles: None,
             strand_width: None,
             fur_colour_override: false,
+            comb: None,
         };
         x.shader_defaults.density = 1.5;
         x.shader_defaults.gravity_force = 0.123;

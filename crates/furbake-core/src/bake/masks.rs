@@ -17,7 +17,7 @@ pub struct Masks {
     pub density: Vec<f32>,
 }
 
-fn sample(width: u32, height: u32, values: &[f32], uv: [f32; 2]) -> f32 {
+pub(crate) fn sample(width: u32, height: u32, values: &[f32], uv: [f32; 2]) -> f32 {
     let (w, h) = (width as i64, height as i64);
     let x = uv[0] * width as f32 - 0.5;
     let y = uv[1] * height as f32 - 0.5;

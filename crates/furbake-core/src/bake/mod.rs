@@ -4,6 +4,7 @@
 
 pub mod auto;
 pub(crate) mod colour;
+pub(crate) mod comb;
 pub mod compress;
 pub(crate) mod concave;
 pub mod curvature;
@@ -492,6 +493,10 @@ pub fn bake_prepared(
         fur_base_triangles,
         strand_width: None,
         fur_colour_override: params.fur_colour.is_some(),
+        comb: params.comb.as_ref().map(|c| crate::format::CombRecord {
+            source: c.label.clone(),
+            strength: c.strength,
+        }),
     };
     Ok(BakedAsset {
         name: if base.name.is_empty() {

@@ -7,6 +7,7 @@ pub(crate) mod fur_uv;
 pub(crate) mod in_order;
 pub(crate) mod normals;
 pub(crate) mod optimize;
+pub(crate) mod tangents;
 pub(crate) mod uv;
 pub(crate) mod validate;
 pub(crate) mod weld;
