@@ -58,6 +58,16 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
             report.layer_min, report.layer_max
         );
         println!("  attributes      {}", report.attributes.join(", "));
+        match &report.comb {
+            Some(c) => println!(
+                "  comb            {}, strength {} (the fur leans {:.1}° from the normal on average)",
+                c.source, c.strength, report.mean_lean_deg
+            ),
+            None => println!(
+                "  comb            none (the fur leans {:.1}° from the normal on average)",
+                report.mean_lean_deg
+            ),
+        }
         println!(
             "  size budget     {:.1} bytes per vertex{}",
             report.bytes_per_vertex,

@@ -36,6 +36,11 @@ pub struct Report {
     pub size_budget: Vec<(String, u64)>,
     pub bytes_per_vertex: f64,
     pub quantized: bool,
+    /// The comb the file was baked with (`extras.furbake.comb`).
+    pub comb: Option<crate::format::CombRecord>,
+    /// The mean angle between `_FUR` and `NORMAL` over the fur vertices, in degrees: how far
+    /// the fur leans from upright (combed, or at creases the weld averages).
+    pub mean_lean_deg: f32,
     /// Breaches of the format contract; empty for a good file.
     pub problems: Vec<String>,
 }
@@ -487,6 +492,7 @@ pub fn check(path: &Path) -> Result<Report> {
     let problems = check_baked(&f);
     let e = &f.extras;
     let count = f.positions.len();
+    let lean = mean_lean_deg(&f);
     let (layer_min, layer_max) = f
         .layers
         .iter()
@@ -522,9 +528,35 @@ pub fn check(path: &Path) -> Result<Report> {
             / count.max(1) as f64,
         size_budget: f.size_budget,
         quantized: f.quantized,
+        comb: e.comb.clone(),
+        mean_lean_deg: lean,
         attributes: f.attribute_names,
         problems,
     })
+}
+
+/// The mean angle between `_FUR` and `NORMAL` over the fur primitives' vertices, in degrees.
+fn mean_lean_deg(f: &BakedFile) -> f32 {
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for v in &f.furs {
+        let range = v.first_vertex..v.first_vertex + v.record.vertex_count as usize;
+        for i in range {
+            let (d, normal) = (
+                glam::Vec3::from(f.directions[i]),
+                glam::Vec3::from(f.normals[i]),
+            );
+            let a = d.angle_between(normal);
+            if a.is_finite() {
+                sum += a.to_degrees() as f64;
+                n += 1;
+            }
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        (sum / n as f64) as f32
+    }
 }
 
 #[cfg(test)]

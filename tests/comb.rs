@@ -1,0 +1,172 @@
+//! Combing at bake time (`--comb`, issue 25): combed fur leans the way the flow map says, a flat
+//! map bakes the uncombed file byte for byte, and every combed bake of the shared assets passes
+//! the validator and the inspected format rules, keeps what the input had and does not fold.
+
+mod common;
+
+use std::path::Path;
+
+use common::scene::{write_surface, Surface};
+use common::*;
+use furbake_core::format::COMB_MAX_LEAN_DEG;
+use furbake_core::inspect;
+
+/// A flow map of `size` px, each quadrant one flow (R, G as painted: 128 neutral).
+fn write_flow_map(path: &Path, size: u32, quadrants: [[u8; 2]; 4]) {
+    let img = image::RgbImage::from_fn(size, size, |x, y| {
+        let q = (x >= size / 2) as usize + 2 * (y >= size / 2) as usize;
+        image::Rgb([quadrants[q][0], quadrants[q][1], 128])
+    });
+    img.save(path).unwrap();
+}
+
+fn bake(input: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "bake",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+        "--shells",
+        "8",
+    ];
+    args.extend_from_slice(extra);
+    serde_json::from_str(&furbake_ok(&args)).unwrap()
+}
+
+#[test]
+fn combed_fur_leans_the_way_the_map_says() {
+    let dir = tempfile::tempdir().unwrap();
+    // The 1 x 1 grid in the XY plane facing +Z: U runs along +X, V along -Y, so a flow's R
+    // (towards +U) is +X and its G (towards the top of the image, -V) is +Y.
+    let input = write_surface(dir.path(), Surface::TransformedQuad);
+    let map = dir.path().join("flow.png");
+    // Top left: +U; top right: up the image; bottom left: down and left, at 0.7 each;
+    // bottom right: neutral.
+    let painted: [[f32; 2]; 4] = [[1.0, 0.0], [0.0, 1.0], [-0.7, -0.7], [0.0, 0.0]];
+    write_flow_map(&map, 64, [[255, 128], [128, 255], [38, 38], [128, 128]]);
+    let out = dir.path().join("combed.glb");
+    let strength = 0.8;
+    let summary = bake(
+        &input,
+        &out,
+        &[
+            "--comb",
+            map.to_str().unwrap(),
+            "--comb-strength",
+            &strength.to_string(),
+        ],
+    );
+    assert_whole(&input, &out, "combed quad");
+    assert!(summary["inverted_fraction"].as_f64().unwrap() < 0.005);
+    let f = inspect::read_baked(&out).unwrap();
+    let record = f.extras.comb.as_ref().expect("the file records its comb");
+    assert_eq!(record.source, map.to_str().unwrap());
+    assert_eq!(record.strength, strength);
+    let length = f.extras.length;
+    let mut checked = [0usize; 4];
+    for i in (0..f.positions.len()).filter(|&i| f.layers[i] == 1.0) {
+        let d = glam::Vec3::from(f.directions[i]);
+        let factor = f.masks.as_ref().map_or(1.0, |m| m[i][0]);
+        let root = glam::Vec3::from(f.positions[i]) - d * length * factor;
+        let (u, v) = (root.x + 0.5, 0.5 - root.y);
+        // Marked texels: well inside a quadrant (the sampling blends across its edges).
+        let inside = |c: f32| (0.1..0.4).contains(&c) || (0.6..0.9).contains(&c);
+        if !(inside(u) && inside(v)) {
+            continue;
+        }
+        let q = (u >= 0.5) as usize + 2 * (v >= 0.5) as usize;
+        checked[q] += 1;
+        let [x, y] = painted[q];
+        let magnitude = x.hypot(y).min(1.0);
+        let lean = d.angle_between(glam::Vec3::Z).to_degrees();
+        if magnitude == 0.0 {
+            assert!(lean < 1e-3, "neutral texel at ({u}, {v}) leans {lean}°");
+            continue;
+        }
+        // The shell's direction across the surface, against the painted one.
+        let across = glam::Vec2::new(d.x, d.y);
+        let off = across
+            .angle_to(glam::Vec2::new(x, y))
+            .to_degrees()
+            .abs();
+        assert!(off <= 10.0, "({u}, {v}): {off}° from the painted direction");
+        let asked = strength * magnitude * COMB_MAX_LEAN_DEG;
+        assert!(
+            (lean - asked).abs() < 2.0,
+            "({u}, {v}): leans {lean}°, asked {asked}°"
+        );
+    }
+    assert!(checked.iter().all(|&n| n >= 4), "texels checked: {checked:?}");
+}
+
+#[test]
+fn a_flat_map_bakes_the_file_without_a_comb_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_surface(dir.path(), Surface::WhiteSphere);
+    let map = dir.path().join("flat.png");
+    // 128 and 127 are both the neutral 0.5 of an 8-bit map.
+    write_flow_map(&map, 16, [[128, 128], [127, 128], [128, 127], [127, 127]]);
+    let plain = dir.path().join("plain.glb");
+    let combed = dir.path().join("combed.glb");
+    bake(&input, &plain, &[]);
+    let summary = bake(
+        &input,
+        &combed,
+        &["--comb", map.to_str().unwrap(), "--comb-strength", "1"],
+    );
+    assert!(
+        std::fs::read(&plain).unwrap() == std::fs::read(&combed).unwrap(),
+        "a flat map changed the bake"
+    );
+    // The user is told the comb did nothing.
+    let warnings = summary["warnings"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("bent no fur direction")),
+        "{warnings:?}"
+    );
+}
+
+#[test]
+fn combed_shared_assets_are_valid_and_do_not_fold() {
+    let dir = tempfile::tempdir().unwrap();
+    let flow = dir.path().join("flow.png");
+    write_flow_map(&flow, 64, [[255, 128], [128, 255], [38, 38], [200, 60]]);
+    let combs: [(&str, &[&str]); 3] = [
+        ("down", &["--comb", "down", "--comb-strength", "1"]),
+        ("vector", &["--comb", "0.3,-1,0.5", "--comb-strength", "0.6"]),
+        ("flow", &["--comb", flow.to_str().unwrap()]),
+    ];
+    for file in [
+        "Fox.glb",
+        "alien.glb",
+        "speeder/craft_speederD.gltf",
+        "alligator.obj",
+    ] {
+        let Some(input) = shared(file) else { continue };
+        for (name, args) in combs {
+            let obj = file.ends_with(".obj");
+            // The OBJ has no UVs of its own: a flow map needs them.
+            let mut args = args.to_vec();
+            if obj && name == "flow" {
+                args.extend(["--uv", "box"]);
+            }
+            let out = dir.path().join(format!("{name}.glb"));
+            let s = bake(&input, &out, &args);
+            let label = format!("{file} --comb {name}");
+            if obj {
+                let report = inspect::check(&out).unwrap();
+                assert!(report.problems.is_empty(), "{label}: {:?}", report.problems);
+                assert_valid(&[&out]);
+            } else {
+                assert_whole(&input, &out, &label);
+            }
+            let inverted = s["inverted_fraction"].as_f64().unwrap();
+            assert!(inverted < 0.005, "{label}: {inverted} of the outer shell inverted");
+            let f = inspect::read_baked(&out).unwrap();
+            assert!(f.extras.comb.is_some(), "{label}: no comb recorded");
+        }
+    }
+}
