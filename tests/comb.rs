@@ -86,10 +86,7 @@ fn combed_fur_leans_the_way_the_map_says() {
         }
         // The shell's direction across the surface, against the painted one.
         let across = glam::Vec2::new(d.x, d.y);
-        let off = across
-            .angle_to(glam::Vec2::new(x, y))
-            .to_degrees()
-            .abs();
+        let off = across.angle_to(glam::Vec2::new(x, y)).to_degrees().abs();
         assert!(off <= 10.0, "({u}, {v}): {off}° from the painted direction");
         let asked = strength * magnitude * COMB_MAX_LEAN_DEG;
         assert!(
@@ -97,7 +94,10 @@ fn combed_fur_leans_the_way_the_map_says() {
             "({u}, {v}): leans {lean}°, asked {asked}°"
         );
     }
-    assert!(checked.iter().all(|&n| n >= 4), "texels checked: {checked:?}");
+    assert!(
+        checked.iter().all(|&n| n >= 4),
+        "texels checked: {checked:?}"
+    );
 }
 
 #[test]
@@ -136,7 +136,10 @@ fn combed_shared_assets_are_valid_and_do_not_fold() {
     write_flow_map(&flow, 64, [[255, 128], [128, 255], [38, 38], [200, 60]]);
     let combs: [(&str, &[&str]); 3] = [
         ("down", &["--comb", "down", "--comb-strength", "1"]),
-        ("vector", &["--comb", "0.3,-1,0.5", "--comb-strength", "0.6"]),
+        (
+            "vector",
+            &["--comb", "0.3,-1,0.5", "--comb-strength", "0.6"],
+        ),
         ("flow", &["--comb", flow.to_str().unwrap()]),
     ];
     for file in [
@@ -164,7 +167,10 @@ fn combed_shared_assets_are_valid_and_do_not_fold() {
                 assert_whole(&input, &out, &label);
             }
             let inverted = s["inverted_fraction"].as_f64().unwrap();
-            assert!(inverted < 0.005, "{label}: {inverted} of the outer shell inverted");
+            assert!(
+                inverted < 0.005,
+                "{label}: {inverted} of the outer shell inverted"
+            );
             let f = inspect::read_baked(&out).unwrap();
             assert!(f.extras.comb.is_some(), "{label}: no comb recorded");
         }

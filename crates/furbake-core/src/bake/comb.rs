@@ -326,4 +326,61 @@ mod tests {
         .unwrap_err();
         assert!(e.to_string().contains("in.glb"), "{e}");
     }
+
+    /// An `n` × `n` grid of the unit square in the XY plane facing +Z, U along +X, V along -Y
+    /// (so the top of the image is +Y).
+    fn grid(n: u32) -> crate::mesh::Mesh {
+        let mut mesh = crate::mesh::Mesh::default();
+        let mut uvs = Vec::new();
+        for y in 0..=n {
+            for x in 0..=n {
+                let (u, v) = (x as f32 / n as f32, y as f32 / n as f32);
+                mesh.positions.push(Vec3::new(u - 0.5, 0.5 - v, 0.0));
+                uvs.push(glam::Vec2::new(u, v));
+            }
+        }
+        let w = n + 1;
+        for y in 0..n {
+            for x in 0..n {
+                let a = y * w + x;
+                mesh.indices
+                    .extend([a, a + w, a + 1, a + 1, a + w, a + w + 1]);
+            }
+        }
+        mesh.normals = Some(vec![Vec3::Z; mesh.positions.len()]);
+        mesh.uvs = Some(uvs);
+        mesh
+    }
+
+    #[test]
+    fn a_vertex_colour_flow_map_combs_in_tangent_space() {
+        // Left half: R = 1 (towards +U, +X); right half: G = 0 (towards the bottom of the
+        // image, -Y).
+        let mut mesh = grid(8);
+        mesh.colors = Some(
+            mesh.positions
+                .iter()
+                .map(|p| match p.x < 0.0 {
+                    true => [1.0, 0.5, 0.2, 1.0],
+                    false => [0.5, 0.0, 0.9, 1.0],
+                })
+                .collect(),
+        );
+        let mut p = prepared(mesh);
+        apply(
+            &mut p,
+            &comb(CombSource::VertexColor, 0.6),
+            Mat3::IDENTITY,
+            "t",
+        )
+        .unwrap();
+        let lean = (0.6 * COMB_MAX_LEAN_DEG).to_radians();
+        for (q, d) in p.mesh.positions.iter().zip(&p.directions) {
+            let expected = match q.x < 0.0 {
+                true => Vec3::new(lean.sin(), 0.0, lean.cos()),
+                false => Vec3::new(0.0, -lean.sin(), lean.cos()),
+            };
+            assert!(d.distance(expected) < 1e-4, "at {q}: {d}, not {expected}");
+        }
+    }
 }
