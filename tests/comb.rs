@@ -100,6 +100,62 @@ fn combed_fur_leans_the_way_the_map_says() {
     );
 }
 
+/// Give the glTF surface at `path` a `TANGENT` of `tangent` on every vertex.
+fn add_tangents(path: &Path, tangent: [f32; 4]) {
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    let uri = json["buffers"][0]["uri"].as_str().unwrap().to_string();
+    let (_, data) = uri.split_once("base64,").unwrap();
+    let mut bin = base64::decode(data).unwrap();
+    let count = json["accessors"][0]["count"].as_u64().unwrap() as usize;
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let offset = bin.len();
+    for _ in 0..count {
+        bin.extend(tangent.iter().flat_map(|c| c.to_le_bytes()));
+    }
+    let views = json["bufferViews"].as_array_mut().unwrap();
+    views.push(serde_json::json!({"buffer": 0, "byteOffset": offset, "byteLength": count * 16, "target": 34962}));
+    let view = views.len() - 1;
+    let accessors = json["accessors"].as_array_mut().unwrap();
+    accessors.push(serde_json::json!({"bufferView": view, "componentType": 5126, "count": count, "type": "VEC4"}));
+    let accessor = accessors.len() - 1;
+    json["meshes"][0]["primitives"][0]["attributes"]["TANGENT"] = serde_json::json!(accessor);
+    json["buffers"][0]["byteLength"] = serde_json::json!(bin.len());
+    json["buffers"][0]["uri"] = serde_json::json!(format!(
+        "data:application/octet-stream;base64,{}",
+        base64::encode(&bin)
+    ));
+    std::fs::write(path, serde_json::to_vec(&json).unwrap()).unwrap();
+}
+
+#[test]
+fn a_flow_map_follows_the_input_s_tangents() {
+    let dir = tempfile::tempdir().unwrap();
+    // The quad's UVs put +U along +X; its TANGENT says +U is +Y (bitangent cross(Z, Y) = -X
+    // up the image): a flow towards +U combs along the tangent, not the UVs.
+    let input = write_surface(dir.path(), Surface::TransformedQuad);
+    add_tangents(&input, [0.0, 1.0, 0.0, 1.0]);
+    let map = dir.path().join("flow.png");
+    write_flow_map(&map, 8, [[255, 128]; 4]);
+    let out = dir.path().join("combed.glb");
+    bake(&input, &out, &["--comb", map.to_str().unwrap()]);
+    assert_whole(&input, &out, "combed quad with tangents");
+    let f = inspect::read_baked(&out).unwrap();
+    let mut checked = 0;
+    for i in (0..f.positions.len()).filter(|&i| f.layers[i] == 1.0) {
+        let d = glam::Vec3::from(f.directions[i]);
+        let off = glam::Vec2::new(d.x, d.y)
+            .angle_to(glam::Vec2::Y)
+            .to_degrees()
+            .abs();
+        assert!(off <= 10.0, "vertex {i}: {off}° from the tangent");
+        checked += 1;
+    }
+    assert!(checked > 0);
+}
+
 #[test]
 fn a_flat_map_bakes_the_file_without_a_comb_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();

@@ -10,6 +10,9 @@ pub struct Mesh {
     /// Shading normals as authored; `None` when the input has none.
     pub normals: Option<Vec<Vec3>>,
     pub uvs: Option<Vec<Vec2>>,
+    /// The input's `TANGENT` (xyz unit, w the bitangent's sign) for `uvs`, read for a comb's
+    /// tangent-space flow map; `None` when it has none, or when `uvs` were generated.
+    pub tangents: Option<Vec<glam::Vec4>>,
     /// The fur's own UVs (noise coordinates, prepare/fur_uv.rs); `None`: the fur uses `uvs`.
     pub fur_uvs: Option<Vec<Vec2>>,
     /// Skinning data, carried to every shell vertex when present.

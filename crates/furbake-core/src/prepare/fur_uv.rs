@@ -274,6 +274,7 @@ pub fn apply_welded(mesh: &mut Mesh, tile: f32, groups: &[u32]) -> FurUvs {
     mesh.positions = gather(&mesh.positions, o);
     mesh.normals = mesh.normals.as_deref().map(|v| gather(v, o));
     mesh.uvs = mesh.uvs.as_deref().map(|v| gather(v, o));
+    mesh.tangents = mesh.tangents.as_deref().map(|v| gather(v, o));
     mesh.joints = mesh.joints.as_deref().map(|v| gather(v, o));
     mesh.weights = mesh.weights.as_deref().map(|v| gather(v, o));
     mesh.colors = mesh.colors.as_deref().map(|v| gather(v, o));

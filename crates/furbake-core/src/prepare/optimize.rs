@@ -52,6 +52,9 @@ pub fn optimize(mesh: &mut Mesh) -> Vec<u32> {
         if let Some(v) = &mut mesh.colour_uvs {
             s.spawn(|_| apply(v, remap, used));
         }
+        if let Some(v) = &mut mesh.tangents {
+            s.spawn(|_| apply(v, remap, used));
+        }
         for t in &mut mesh.morph_targets {
             s.spawn(|_| apply(&mut t.positions, remap, used));
             if let Some(v) = &mut t.normals {

@@ -61,13 +61,26 @@ impl bevy_mikktspace::Geometry for Geometry<'_> {
     }
 }
 
-/// Each vertex's frame from its UVs and normals; `None` where it has none (every corner of the
-/// vertex degenerate in UV). A vertex whose corners MikkTSpace splits gets their mean.
+/// Each vertex's frame: from the input's `TANGENT` when it has one, else MikkTSpace's from its
+/// UVs and normals; `None` where it has none (a zero tangent; every corner of the vertex
+/// degenerate in UV). A vertex whose corners MikkTSpace splits gets their mean.
 pub fn frames(mesh: &Mesh, uvs: &[Vec2]) -> Vec<Option<Frame>> {
     let normals = mesh
         .normals
         .as_deref()
         .expect("a prepared mesh has normals");
+    if let Some(tangents) = &mesh.tangents {
+        // glTF's bitangent, cross(normal, tangent) * w, points up the image: against V.
+        return tangents
+            .iter()
+            .zip(normals)
+            .map(|(t, n)| {
+                let u = t.truncate().try_normalize()?;
+                let up = (n.cross(u) * t.w).try_normalize()?;
+                Some(Frame { u, v: -up })
+            })
+            .collect();
+    }
     let mut g = Geometry {
         positions: &mesh.positions,
         normals,
@@ -119,5 +132,27 @@ mod tests {
             assert!(f.u.distance(Vec3::X) < 1e-5, "{f:?}");
             assert!(f.v.distance(-Vec3::Z) < 1e-5, "{f:?}");
         }
+        // The input's TANGENT, as glTF defines it (its bitangent up the image, so w = -1 on
+        // this quad, as three.js's `computeMikkTSpaceTangents` negates MikkTSpace's sign for
+        // glTF), gives the same frame; with w = +1 (mirrored) V flips; another tangent is
+        // followed, not the UVs.
+        let with = |t: glam::Vec4| Mesh {
+            tangents: Some(vec![t; 4]),
+            ..mesh.clone()
+        };
+        for (t, u, v) in [
+            (glam::Vec4::new(1.0, 0.0, 0.0, -1.0), Vec3::X, -Vec3::Z),
+            (glam::Vec4::new(1.0, 0.0, 0.0, 1.0), Vec3::X, Vec3::Z),
+            (glam::Vec4::new(0.0, 0.0, -1.0, 1.0), -Vec3::Z, Vec3::X),
+        ] {
+            for f in frames(&with(t), &uvs) {
+                let f = f.expect("a frame");
+                assert!(
+                    f.u.distance(u) < 1e-6 && f.v.distance(v) < 1e-6,
+                    "{t}: {f:?}"
+                );
+            }
+        }
+        assert_eq!(frames(&with(glam::Vec4::ZERO), &uvs), vec![None; 4]);
     }
 }

@@ -70,6 +70,8 @@ fn project(mesh: &mut Mesh, corner_uvs: fn([Vec3; 3], &Frame) -> [Vec2; 3]) {
     mesh.colour_uvs = mesh.colour_uvs.as_deref().map(|v| gather(v, &origin));
     mesh.fur_uvs = mesh.fur_uvs.as_deref().map(|v| gather(v, &origin));
     mesh.uvs = Some(uvs);
+    // The input's tangents belong to the UVs they replace.
+    mesh.tangents = None;
     mesh.indices = indices;
 }
 

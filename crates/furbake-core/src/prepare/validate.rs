@@ -52,6 +52,7 @@ pub fn validate(mesh: &Mesh, source: &str) -> Result<()> {
     let lengths = [
         ("NORMAL", mesh.normals.as_ref().map(Vec::len)),
         ("TEXCOORD_0", mesh.uvs.as_ref().map(Vec::len)),
+        ("TANGENT", mesh.tangents.as_ref().map(Vec::len)),
         ("JOINTS_0", mesh.joints.as_ref().map(Vec::len)),
         ("WEIGHTS_0", mesh.weights.as_ref().map(Vec::len)),
         ("COLOR_0", mesh.colors.as_ref().map(Vec::len)),

@@ -15,6 +15,7 @@ pub struct Part {
     positions: Vec<Vec3>,
     normals: Option<Vec<Vec3>>,
     uvs: Option<Vec<Vec2>>,
+    tangents: Option<Vec<glam::Vec4>>,
     /// TEXCOORD_1, read for a base colour texture that names it (its `texCoord`).
     uvs1: Option<Vec<Vec2>>,
     joints: Option<Vec<[u16; 4]>>,
@@ -66,6 +67,8 @@ fn allowed_storage(
         (Semantic::Positions, false) | (Semantic::Normals, false) => (&[F32], Dimensions::Vec3),
         (Semantic::Positions, true) => (&[F32, I8, U8, I16, U16], Dimensions::Vec3),
         (Semantic::Normals, true) => (&[F32, I8, I16], Dimensions::Vec3),
+        (Semantic::Tangents, false) => (&[F32], Dimensions::Vec4),
+        (Semantic::Tangents, true) => (&[F32, I8, I16], Dimensions::Vec4),
         (Semantic::TexCoords(0 | 1), false) => (&[F32, U8, U16], Dimensions::Vec2),
         (Semantic::TexCoords(0 | 1), true) => (&[F32, I8, U8, I16, U16], Dimensions::Vec2),
         (Semantic::Joints(0), _) => (&[U8, U16], Dimensions::Vec4),
@@ -236,6 +239,22 @@ pub fn read_primitive(
             .map(|uv| uv.into_iter().map(Vec2::from).collect()))
     };
     let (uvs, uvs1) = (read_uvs(0)?, read_uvs(1)?);
+    // Tangents are surface vectors, carried by the linear part; a mirroring transform flips
+    // the bitangent's handedness (glTF 2.0, 3.7.2.1: bitangent = cross(normal, tangent) * w).
+    let handedness = Mat3::from_mat4(transform).determinant().signum();
+    let tangents: Option<Vec<glam::Vec4>> = primitive
+        .get(&Semantic::Tangents)
+        .map(|a| read_floats_in::<4>(&a, buffers))
+        .transpose()?
+        .map(|t| {
+            t.into_iter()
+                .map(|t| {
+                    let xyz = (Mat3::from_mat4(transform) * Vec3::new(t[0], t[1], t[2]))
+                        .normalize_or_zero();
+                    xyz.extend(t[3].signum() * handedness)
+                })
+                .collect()
+        });
     let joints: Option<Vec<[u16; 4]>> = reader.read_joints(0).map(|it| it.into_u16().collect());
     let weights: Option<Vec<[f32; 4]>> = reader.read_weights(0).map(|it| it.into_f32().collect());
     let colors: Option<Vec<[f32; 4]>> =
@@ -243,6 +262,7 @@ pub fn read_primitive(
     for (semantic, len) in [
         (Semantic::Colors(0), colors.as_ref().map(Vec::len)),
         (Semantic::TexCoords(0), uvs.as_ref().map(Vec::len)),
+        (Semantic::Tangents, tangents.as_ref().map(Vec::len)),
         (Semantic::TexCoords(1), uvs1.as_ref().map(Vec::len)),
         (Semantic::Joints(0), joints.as_ref().map(Vec::len)),
         (Semantic::Weights(0), weights.as_ref().map(Vec::len)),
@@ -300,6 +320,7 @@ pub fn read_primitive(
         positions,
         normals,
         uvs,
+        tangents,
         uvs1,
         joints,
         weights,
@@ -324,6 +345,7 @@ impl Part {
             positions: self.positions,
             normals: self.normals,
             uvs: self.uvs,
+            tangents: self.tangents,
             joints: self.joints,
             weights: self.weights,
             colors: self.colors,
