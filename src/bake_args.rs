@@ -59,7 +59,7 @@ pub struct BakeArgs {
     /// `down`, `up` or X,Y,Z (a direction in the scene's space), `color` (a tangent-space flow
     /// map in COLOR_0's RG), or a flow map image (tangent-space RG at the mesh UVs: R towards
     /// +U, G towards the top of the image, 0.5 neutral).
-    #[arg(long, value_name = "SOURCE")]
+    #[arg(long, value_name = "SOURCE", allow_hyphen_values = true)]
     pub comb: Option<String>,
     /// How flat the combed fur lies: 0 upright, 1 the most the shells allow (75° from
     /// upright; never closer than 10° to the skin).

@@ -202,7 +202,7 @@ pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -
     let diagonal = scene_diagonal(&surfaces);
     let (mut prepared, spreads) = prepare_surfaces(&mut surfaces, params, named, diagonal)?;
     // Combed before anything measures the directions (the folds, the shortening, the fill).
-    let bent = comb_surfaces(
+    let (bent, comb_note) = comb_surfaces(
         &surfaces,
         &mut prepared,
         params,
@@ -224,7 +224,7 @@ pub fn prepare(input: Input, params: &BakeParams, progress: &mut dyn Progress) -
     let asset_spread = asset_spread(&surfaces, &prepared, &spreads);
     let length = bake::resolve_length_in(params.length, diagonal)?;
     let (shells, shells_auto) = bake::auto::resolve(params.shells, length);
-    let mut notes = Vec::new();
+    let mut notes: Vec<String> = comb_note.into_iter().collect();
     if let Some(note) = &shells_auto {
         progress.note(note);
         notes.push(note.clone());
@@ -357,7 +357,7 @@ fn prepare_surfaces(
 
 /// `--comb` on each surface's fur directions (bake/comb.rs), its direction carried into each
 /// surface's mesh space; what it could not do is told as warnings, how far it held back as a
-/// note. Whether it bent any direction.
+/// note (told, and returned). Whether it bent any direction.
 fn comb_surfaces(
     surfaces: &[Surface],
     prepared: &mut [prepare::PreparedMesh],
@@ -365,9 +365,9 @@ fn comb_surfaces(
     named: &str,
     progress: &mut dyn Progress,
     warnings: &mut Vec<String>,
-) -> Result<bool> {
+) -> Result<(bool, Option<String>)> {
     let Some(comb) = &params.comb else {
-        return Ok(false);
+        return Ok((false, None));
     };
     let mut warn = |w: String| {
         progress.warning(&w);
@@ -387,19 +387,22 @@ fn comb_surfaces(
         bent += c.bent;
         limited += c.limited;
     }
+    let mut note = None;
     if bent == 0 {
         warn(format!(
             "--comb {} bent no fur direction (a neutral flow map, or a direction along the fur everywhere): the file is baked, and recorded, without a comb",
             comb.label
         ));
     } else if limited > 0 {
-        progress.note(&format!(
+        let n = format!(
             "--comb {}: the lean stopped {}° above the skin at {limited} of the {bent} combed positions",
             comb.label,
             crate::format::COMB_MIN_ELEVATION_DEG
-        ));
+        );
+        progress.note(&n);
+        note = Some(n);
     }
-    Ok(bent > 0)
+    Ok((bent > 0, note))
 }
 
 /// The fur texel size's spread over the whole asset, in scene units (`None` without fur UVs).

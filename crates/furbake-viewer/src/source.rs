@@ -117,6 +117,15 @@ pub fn params_from_extras(x: &FurExtras) -> BakeParams {
             .fur_colour_override
             .then_some(x.shader_defaults.base_colour),
         source: x.source.clone(),
+        // The comb as recorded (a flow map image read again from its path; `None` when it
+        // no longer reads: see `reload`).
+        comb: x.comb.as_ref().and_then(|c| {
+            Some(furbake_core::params::Comb {
+                source: furbake_core::params::CombSource::parse(&c.source).ok()?,
+                strength: c.strength,
+                label: c.source.clone(),
+            })
+        }),
         ..BakeParams::default()
     }
 }
@@ -126,8 +135,11 @@ pub fn params_from_extras(x: &FurExtras) -> BakeParams {
 /// viewer was opened with (which picks up a bake done outside the viewer).
 pub fn reload(opened: &Path, current: &ViewMesh) -> Result<ViewMesh> {
     let src = current.extras.source.as_str();
-    if src.starts_with("demo:") || (!src.is_empty() && Path::new(src).is_file()) {
-        return bake_source(src, &params_from_extras(&current.extras));
+    let params = params_from_extras(&current.extras);
+    // A comb whose flow map no longer reads cannot be re-baked: the file is re-read instead.
+    let combable = current.extras.comb.is_none() || params.comb.is_some();
+    if combable && (src.starts_with("demo:") || (!src.is_empty() && Path::new(src).is_file())) {
+        return bake_source(src, &params);
     }
     load_source(opened)
 }
@@ -136,9 +148,9 @@ pub fn reload(opened: &Path, current: &ViewMesh) -> Result<ViewMesh> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_re_bake_keeps_the_files_gravity_movement_and_colour() {
-        let mut x = FurExtras {
+    /// A record as a bake writes it.
+    fn extras() -> FurExtras {
+        FurExtras {
             format_version: furbake_core::FORMAT_VERSION,
             primitives: Default::default(),
             shells: 8,
@@ -160,7 +172,12 @@ mod tests {
             strand_width: None,
             fur_colour_override: false,
             comb: None,
-        };
+        }
+    }
+
+    #[test]
+    fn a_re_bake_keeps_the_files_gravity_movement_and_colour() {
+        let mut x = extras();
         x.shader_defaults.density = 1.5;
         x.shader_defaults.gravity_force = 0.123;
         x.shader_defaults.movement_scale = -0.5;
@@ -172,5 +189,24 @@ mod tests {
         assert_eq!(again.movement_scale, -0.5);
         assert_eq!(again.base_colour, [0.1, 0.2, 0.3]);
         assert_eq!(again, x.shader_defaults);
+        assert_eq!(p.comb, None);
+    }
+
+    #[test]
+    fn a_re_bake_keeps_the_files_comb() {
+        let mut x = extras();
+        x.comb = Some(furbake_core::format::CombRecord {
+            source: "down".into(),
+            strength: 0.7,
+        });
+        let c = params_from_extras(&x).comb.expect("the comb is re-baked");
+        assert_eq!(
+            c.source,
+            furbake_core::params::CombSource::Direction([0.0, -1.0, 0.0])
+        );
+        assert_eq!((c.strength, c.label.as_str()), (0.7, "down"));
+        // A flow map that no longer reads is no comb to re-bake (reload re-reads the file).
+        x.comb.as_mut().unwrap().source = "/nonexistent/flow.png".into();
+        assert_eq!(params_from_extras(&x).comb, None);
     }
 }

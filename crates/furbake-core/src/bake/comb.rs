@@ -15,7 +15,7 @@
 //! Sources: one direction in the scene's space (carried into each surface's mesh space by its
 //! transform), or a tangent-space flow map, R towards +U and G towards the top of the image
 //! (−V in glTF's UVs), 0.5 neutral: an image sampled at the mesh's UVs, or COLOR_0. Its frame is
-//! MikkTSpace's (prepare/tangents.rs).
+//! the input's TANGENT, or MikkTSpace's (prepare/tangents.rs).
 
 use glam::{Mat3, Vec3};
 use rayon::prelude::*;
