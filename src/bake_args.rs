@@ -57,8 +57,9 @@ pub struct BakeArgs {
     pub density_mask: Option<String>,
     /// Comb the fur (bake time; `_FUR` and the shells carry it, so stock viewers show it):
     /// `down`, `up` or X,Y,Z (a direction in the scene's space), `color` (a tangent-space flow
-    /// map in COLOR_0's RG), or a flow map image (tangent-space RG at the mesh UVs: R towards
-    /// +U, G towards the top of the image, 0.5 neutral).
+    /// map in COLOR_0's RG), `morph:K` (morph target K's displacements point where the fur
+    /// should: blend-shape styling), or a flow map image (tangent-space RG at the mesh UVs: R
+    /// towards +U, G towards the top of the image, 0.5 neutral).
     #[arg(long, value_name = "SOURCE", allow_hyphen_values = true)]
     pub comb: Option<String>,
     /// How flat the combed fur lies: 0 upright, 1 the most the shells allow (75° from

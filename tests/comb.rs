@@ -6,7 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use common::scene::{write_surface, Surface};
+use common::scene::{write_surface, write_textured_scene, Surface};
 use common::*;
 use furbake_core::format::COMB_MAX_LEAN_DEG;
 use furbake_core::inspect;
@@ -154,6 +154,52 @@ fn a_flow_map_follows_the_input_s_tangents() {
         checked += 1;
     }
     assert!(checked > 0);
+}
+
+#[test]
+fn a_morph_target_styles_the_fur_of_its_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    // The blue box's morph target lifts its top vertices (+Y); the red box has none.
+    let input = write_textured_scene(dir.path());
+    let (plain, combed) = (dir.path().join("plain.glb"), dir.path().join("morph.glb"));
+    bake(&input, &plain, &[]);
+    let s = bake(
+        &input,
+        &combed,
+        &["--comb", "morph:0", "--comb-strength", "1"],
+    );
+    assert_whole(&input, &combed, "morph-combed scene");
+    let warnings: Vec<&str> = s["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("red_box") && w.contains("no morph target 0")),
+        "{warnings:?}"
+    );
+    let (a, b) = (
+        inspect::read_baked(&plain).unwrap(),
+        inspect::read_baked(&combed).unwrap(),
+    );
+    assert_eq!(a.positions.len(), b.positions.len());
+    let (mut lifted, mut upright) = (0, 0);
+    for (v, (p, c)) in a.directions.iter().zip(&b.directions).enumerate() {
+        if p == c {
+            upright += 1;
+            continue;
+        }
+        // Every bent direction turned towards the lift.
+        assert!(c[1] > p[1] + 0.1, "vertex {v}: {p:?} -> {c:?}");
+        lifted += 1;
+    }
+    assert!(
+        lifted > 0 && upright > 0,
+        "{lifted} lifted, {upright} upright"
+    );
 }
 
 #[test]

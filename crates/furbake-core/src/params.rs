@@ -151,13 +151,24 @@ pub enum CombSource {
     },
     /// A flow map in the input's COLOR_0: tangent-space RG, like the image.
     VertexColor,
+    /// A morph target of the skin (its index) whose displacements point where the fur should
+    /// (blend-shape styling, as ShellFurGodot's): the fur turns towards each vertex's
+    /// displacement, all the way at strength 1.
+    MorphTarget(usize),
 }
 
 impl CombSource {
-    /// `--comb`'s SOURCE: `up`, `down`, `X,Y,Z` (scene space), `color` (COLOR_0), or an
-    /// image's path.
+    /// `--comb`'s SOURCE: `up`, `down`, `X,Y,Z` (scene space), `color` (COLOR_0),
+    /// `morph:K` (morph target K, from 0), or an image's path.
     pub fn parse(s: &str) -> Result<CombSource> {
         let bad = |m: String| Error::Param(format!("--comb {s}: {m}"));
+        if let Some(k) = s.strip_prefix("morph:") {
+            return k
+                .trim()
+                .parse()
+                .map(CombSource::MorphTarget)
+                .map_err(|_| bad("morph:K names a morph target by its index K (0, 1, …)".into()));
+        }
         let direction = match s {
             "up" => Some([0.0, 1.0, 0.0]),
             "down" => Some([0.0, -1.0, 0.0]),

@@ -375,6 +375,15 @@ fn comb_surfaces(
     };
     let (mut bent, mut limited) = (0usize, 0usize);
     for (s, p) in surfaces.iter().zip(prepared.iter_mut()) {
+        if let crate::params::CombSource::MorphTarget(k) = comb.source {
+            if k >= p.mesh.morph_targets.len() {
+                warn(format!(
+                    "--comb {}: {} has no morph target {k}, so its fur is not combed",
+                    comb.label, s.label
+                ));
+                continue;
+            }
+        }
         let to_local = glam::Mat3::from_mat4(s.transform).inverse();
         let label = format!("{named}: {}", s.label);
         let c = bake::comb::apply(p, comb, to_local, &label)?;

@@ -13,7 +13,9 @@
 //! on the combed directions.
 //!
 //! Sources: one direction in the scene's space (carried into each surface's mesh space by its
-//! transform), or a tangent-space flow map, R towards +U and G towards the top of the image
+//! transform); a morph target whose displacements point where the fur should (blend-shape
+//! styling, as ShellFurGodot's: strength 1 turns the fur onto them, within the bounds); or a
+//! tangent-space flow map, R towards +U and G towards the top of the image
 //! (−V in glTF's UVs), 0.5 neutral: an image sampled at the mesh's UVs, or COLOR_0. Its frame is
 //! the input's TANGENT, or MikkTSpace's (prepare/tangents.rs).
 
@@ -67,6 +69,32 @@ pub fn apply(
                 )
             })?;
             vec![local; mesh.vertex_count()]
+        }
+        CombSource::MorphTarget(k) => {
+            let target = mesh.morph_targets.get(*k).ok_or_else(|| {
+                Error::input(
+                    input,
+                    format!(
+                        "--comb morph:{k}: mesh '{}' has {} morph targets",
+                        mesh.name,
+                        mesh.morph_targets.len()
+                    ),
+                )
+            })?;
+            // Across the upright direction, as long as the share of the largest lean that
+            // turns the fur onto the displacement: strength 1 points it there.
+            target
+                .positions
+                .iter()
+                .zip(&prepared.directions)
+                .map(|(&displacement, &n)| {
+                    let Some(d) = displacement.try_normalize() else {
+                        return Vec3::ZERO;
+                    };
+                    let across = (d - n * d.dot(n)).normalize_or_zero();
+                    across * (d.angle_between(n) / COMB_MAX_LEAN_DEG.to_radians()).min(1.0)
+                })
+                .collect()
         }
         flow => {
             let uvs = mesh.uvs.as_deref().ok_or_else(|| {
@@ -381,6 +409,66 @@ mod tests {
                 false => Vec3::new(0.0, -lean.sin(), lean.cos()),
             };
             assert!(d.distance(expected) < 1e-4, "at {q}: {d}, not {expected}");
+        }
+    }
+
+    #[test]
+    fn a_morph_target_styles_the_fur_onto_its_displacements() {
+        // Displaced 45° from the normal towards +X on the left half, not at all on the right.
+        let mut mesh = grid(8);
+        mesh.morph_targets = vec![crate::mesh::MorphTarget {
+            positions: mesh
+                .positions
+                .iter()
+                .map(|p| match p.x < 0.0 {
+                    true => Vec3::new(0.2, 0.0, 0.2),
+                    false => Vec3::ZERO,
+                })
+                .collect(),
+            normals: None,
+        }];
+        let upright = prepared(mesh);
+        for strength in [1.0f32, 0.5] {
+            let mut p = upright.clone();
+            let c = comb(CombSource::MorphTarget(0), strength);
+            apply(&mut p, &c, Mat3::IDENTITY, "t").unwrap();
+            let lean = (strength * 45.0f32).to_radians();
+            for (q, d) in p.mesh.positions.iter().zip(&p.directions) {
+                let expected = match q.x < 0.0 {
+                    true => Vec3::new(lean.sin(), 0.0, lean.cos()),
+                    false => Vec3::Z,
+                };
+                assert!(d.distance(expected) < 1e-4, "at {q}: {d}, not {expected}");
+            }
+        }
+        let e = apply(
+            &mut upright.clone(),
+            &comb(CombSource::MorphTarget(1), 1.0),
+            Mat3::IDENTITY,
+            "in.glb",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("1 morph targets"), "{e}");
+    }
+
+    #[test]
+    fn comb_sources_parse_as_the_command_line_names_them() {
+        assert_eq!(
+            CombSource::parse("down").unwrap(),
+            CombSource::Direction([0.0, -1.0, 0.0])
+        );
+        let CombSource::Direction(d) = CombSource::parse("0, -2, 0").unwrap() else {
+            panic!("a direction");
+        };
+        assert_eq!(d, [0.0, -1.0, 0.0]);
+        assert_eq!(CombSource::parse("color").unwrap(), CombSource::VertexColor);
+        assert_eq!(
+            CombSource::parse("morph:2").unwrap(),
+            CombSource::MorphTarget(2)
+        );
+        for bad in ["morph:x", "1,2", "0,0,0", "1,nan,0", "no/such/flow.png"] {
+            let e = CombSource::parse(bad).unwrap_err().to_string();
+            assert!(e.contains(bad.split(',').next().unwrap()), "{bad}: {e}");
         }
     }
 }
