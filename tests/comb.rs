@@ -200,6 +200,21 @@ fn a_morph_target_styles_the_fur_of_its_mesh() {
         lifted > 0 && upright > 0,
         "{lifted} lifted, {upright} upright"
     );
+    // A target no surface has is refused, naming the input.
+    let out = furbake(&[
+        "bake",
+        input.to_str().unwrap(),
+        "-o",
+        dir.path().join("none.glb").to_str().unwrap(),
+        "--comb",
+        "morph:1",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("no surface has a morph target 1") && err.contains("scene.gltf"),
+        "{err}"
+    );
 }
 
 #[test]

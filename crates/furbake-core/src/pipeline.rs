@@ -373,6 +373,18 @@ fn comb_surfaces(
         progress.warning(&w);
         warnings.push(w);
     };
+    if let crate::params::CombSource::MorphTarget(k) = comb.source {
+        let most = prepared.iter().map(|p| p.mesh.morph_targets.len()).max();
+        if most.is_none_or(|m| k >= m) {
+            return Err(crate::error::Error::input(
+                std::path::Path::new(named),
+                format!(
+                    "--comb morph:{k}: no surface has a morph target {k} (the most any has is {})",
+                    most.unwrap_or(0)
+                ),
+            ));
+        }
+    }
     let (mut bent, mut limited) = (0usize, 0usize);
     for (s, p) in surfaces.iter().zip(prepared.iter_mut()) {
         if let crate::params::CombSource::MorphTarget(k) = comb.source {
