@@ -63,13 +63,23 @@ fn combed_fur_leans_the_way_the_map_says() {
     let record = f.extras.comb.as_ref().expect("the file records its comb");
     assert_eq!(record.source, map.to_str().unwrap());
     assert_eq!(record.strength, strength);
-    let length = f.extras.length;
+    // The shells as a stock viewer draws them: each base vertex's POSITION on the innermost
+    // and the outermost shell (FORMAT.md "Layout": shell k at first_vertex + (k - 1) * V).
+    let (view, shells) = (&f.furs[0], f.extras.shells as usize);
+    let base = view.record.base_vertex_count as usize;
+    let at =
+        |k: usize, j: usize| glam::Vec3::from(f.positions[view.first_vertex + (k - 1) * base + j]);
     let mut checked = [0usize; 4];
-    for i in (0..f.positions.len()).filter(|&i| f.layers[i] == 1.0) {
-        let d = glam::Vec3::from(f.directions[i]);
-        let factor = f.masks.as_ref().map_or(1.0, |m| m[i][0]);
-        let root = glam::Vec3::from(f.positions[i]) - d * length * factor;
-        let (u, v) = (root.x + 0.5, 0.5 - root.y);
+    for j in 0..base {
+        let (inner, outer) = (at(1, j), at(shells, j));
+        let d = (outer - inner).normalize();
+        // What the renderers extrude along is what the shells show.
+        let fur = glam::Vec3::from(f.directions[view.first_vertex + j]);
+        assert!(
+            fur.distance(d) < 1e-3,
+            "base vertex {j}: _FUR {fur} but the shells run {d}"
+        );
+        let (u, v) = (inner.x + 0.5, 0.5 - inner.y);
         // Marked texels: well inside a quadrant (the sampling blends across its edges).
         let inside = |c: f32| (0.1..0.4).contains(&c) || (0.6..0.9).contains(&c);
         if !(inside(u) && inside(v)) {
@@ -81,10 +91,10 @@ fn combed_fur_leans_the_way_the_map_says() {
         let magnitude = x.hypot(y).min(1.0);
         let lean = d.angle_between(glam::Vec3::Z).to_degrees();
         if magnitude == 0.0 {
-            assert!(lean < 1e-3, "neutral texel at ({u}, {v}) leans {lean}°");
+            assert!(lean < 1e-2, "neutral texel at ({u}, {v}) leans {lean}°");
             continue;
         }
-        // The shell's direction across the surface, against the painted one.
+        // The shells' direction across the surface, against the painted one.
         let across = glam::Vec2::new(d.x, d.y);
         let off = across.angle_to(glam::Vec2::new(x, y)).to_degrees().abs();
         assert!(off <= 10.0, "({u}, {v}): {off}° from the painted direction");
@@ -251,8 +261,12 @@ fn combed_shared_assets_are_valid_and_do_not_fold() {
     let dir = tempfile::tempdir().unwrap();
     let flow = dir.path().join("flow.png");
     write_flow_map(&flow, 64, [[255, 128], [128, 255], [38, 38], [200, 60]]);
-    let combs: [(&str, &[&str]); 3] = [
+    let combs: [(&str, &[&str]); 4] = [
         ("down", &["--comb", "down", "--comb-strength", "1"]),
+        (
+            "down_quantized",
+            &["--comb", "down", "--comb-strength", "1", "--quantize"],
+        ),
         (
             "vector",
             &["--comb", "0.3,-1,0.5", "--comb-strength", "0.6"],
