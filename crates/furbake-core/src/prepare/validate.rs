@@ -55,6 +55,8 @@ pub fn validate(mesh: &Mesh, source: &str) -> Result<()> {
             mesh.normals.as_ref().map(Vec::len),
         ),
         (Attribute::Texcoord0.name(), mesh.uvs.as_ref().map(Vec::len)),
+        // An input's tangents (the comb's flow maps read them); not a fur attribute.
+        ("TANGENT", mesh.tangents.as_ref().map(Vec::len)),
         (
             Attribute::Joints0.name(),
             mesh.joints.as_ref().map(Vec::len),
