@@ -454,7 +454,7 @@ pub use furbake_technique::NoiseKind;
 pub use furbake_technique::ShaderDefaults;
 
 /// `shader_defaults` as JSON through the technique's table: one key per row, in the table's
-/// order; on reading, every key is required but an optional row's (`Param::optional`: a file
+/// order (an optional row's only where it is not its default); on reading, every key is required but an optional row's (`Param::optional`: a file
 /// baked before the row reads as its default, FORMAT.md "Reading files without the newer
 /// parameters"), and unknown keys are ignored.
 pub mod shader_defaults_serde {
@@ -465,10 +465,16 @@ pub mod shader_defaults_serde {
 
     use super::ShaderDefaults;
 
+    /// Every required row; an optional row (one added without a version change) only where it
+    /// differs from its default, so a bake that sets none writes what it wrote before the row.
     pub fn serialize<S: Serializer>(d: &ShaderDefaults, s: S) -> Result<S::Ok, S::Error> {
-        let mut map = s.serialize_map(Some(PARAMS.len()))?;
+        let mut map = s.serialize_map(None)?;
         for p in &PARAMS {
-            match d.get(p.name).expect("every row names a field") {
+            let value = d.get(p.name).expect("every row names a field");
+            if p.optional && value == p.default {
+                continue;
+            }
+            match value {
                 ParamValue::Scalar(x) => map.serialize_entry(p.name, &x)?,
                 ParamValue::Vec3(v) => map.serialize_entry(p.name, &v)?,
             }
@@ -691,9 +697,15 @@ mod tests {
     #[test]
     fn shader_defaults_are_written_in_the_table_order_and_read_back() {
         use furbake_technique::params::PARAMS;
+        // Every row set away from its default, so the optional ones are written too.
         let d = ShaderDefaults {
             gravity_force: 0.25,
             base_colour: [0.1, 0.2, 0.3],
+            wind_direction: [0.0, 0.0, 1.0],
+            wind_strength: 0.5,
+            wind_gust_hz: 2.0,
+            wind_turbulence_scale: 0.25,
+            growth: 0.5,
             ..ShaderDefaults::default()
         };
         let mut buf = Vec::new();
@@ -744,6 +756,31 @@ mod tests {
             (0.0, 1.0),
             "still, full length"
         );
+    }
+
+    /// A bake that sets none of the optional rows writes none (its file is what it was before
+    /// the rows existed); one it sets is written and read back.
+    #[test]
+    fn optional_rows_are_written_only_when_set() {
+        use furbake_technique::params::PARAMS;
+        let json = |d: &ShaderDefaults| {
+            let mut out = Vec::new();
+            shader_defaults_serde::serialize(d, &mut serde_json::Serializer::new(&mut out))
+                .unwrap();
+            serde_json::from_slice::<serde_json::Map<String, serde_json::Value>>(&out).unwrap()
+        };
+        let plain = json(&ShaderDefaults::default());
+        let required = PARAMS.iter().filter(|p| !p.optional).count();
+        assert_eq!(plain.len(), required, "{plain:?}");
+        let windy = ShaderDefaults {
+            wind_strength: 0.2,
+            ..ShaderDefaults::default()
+        };
+        let written = json(&windy);
+        assert_eq!(written.len(), required + 1);
+        assert_eq!(written["wind_strength"].as_f64(), Some(0.2));
+        let read = shader_defaults_serde::deserialize(serde_json::Value::Object(written)).unwrap();
+        assert_eq!(read, windy);
     }
 
     #[test]
