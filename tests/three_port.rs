@@ -45,7 +45,7 @@ use std::process::Command;
 use std::sync::Mutex;
 
 use colour::{hue_distance, hue_saturation, linear_to_srgb8, material_factors};
-use common::{furbake_ok, render_with, repo_root, shared_fox};
+use common::{furbake_ok, render_with, repo_root, shared};
 
 /// One Chromium at a time: SwiftShader is CPU-bound and CI has 2 cores.
 static CHROMIUM: Mutex<()> = Mutex::new(());
@@ -119,20 +119,6 @@ fn tools() -> Option<Tools> {
         }
     }
     Some(Tools { node, chromium })
-}
-
-fn fox_or_skip() -> Option<PathBuf> {
-    let fox = shared_fox();
-    if fox.is_file() {
-        return Some(fox);
-    }
-    assert!(
-        std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
-        "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
-        fox.display()
-    );
-    note(&format!("SKIPPED three.js Fox test: no {}", fox.display()));
-    None
 }
 
 // ---- running the port --------------------------------------------------------------------
@@ -240,13 +226,41 @@ fn run_port_allowing(
     port
 }
 
-/// Copies a case's pictures to `FURBAKE_THREE_OUT` when dropped, passed or failed.
-struct KeepOnDrop(&'static str, PathBuf);
+/// A test's working folder; its pictures are copied to `FURBAKE_THREE_OUT` when it ends,
+/// passed or failed.
+struct Case {
+    name: &'static str,
+    tmp: tempfile::TempDir,
+}
 
-impl Drop for KeepOnDrop {
-    fn drop(&mut self) {
-        keep(self.0, &self.1);
+impl Case {
+    fn dir(&self) -> &Path {
+        self.tmp.path()
     }
+}
+
+impl Drop for Case {
+    fn drop(&mut self) {
+        keep(self.name, self.tmp.path());
+    }
+}
+
+/// The tools and a fresh folder for the case `name`, or `None` (the test skips) without the
+/// tools.
+fn start(name: &'static str) -> Option<(Tools, Case)> {
+    let tools = tools()?;
+    let tmp = tempfile::tempdir().unwrap();
+    Some((tools, Case { name, tmp }))
+}
+
+/// `furbake bake ARGS --quiet -o DIR/NAME`; the baked file.
+fn bake(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
+    let out = dir.join(name);
+    let mut all = vec!["bake"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--quiet", "-o", out.to_str().unwrap()]);
+    furbake_ok(&all);
+    out
 }
 
 fn keep(case: &str, dir: &Path) {
@@ -401,6 +415,21 @@ fn assert_agrees(case: &str, port: &image::RgbaImage, view: &image::RgbaImage) -
     a
 }
 
+/// The port's picture `name` against `furbake view` of `model` with `args` (kept beside it as
+/// `view_NAME.png`), held to the agreement thresholds; the viewer's picture.
+fn assert_matches_view(
+    case: &str,
+    port: &Port,
+    name: &str,
+    model: &Path,
+    args: &[&str],
+) -> image::RgbaImage {
+    let v = view(model, &port.dir, name, args)
+        .expect("furbake view renders (it did for the first view)");
+    assert_agrees(case, &port.image(name), &v);
+    v
+}
+
 fn assert_differs(case: &str, port: &image::RgbaImage, view: &image::RgbaImage) {
     let a = agreement(port, view);
     println!(
@@ -541,23 +570,16 @@ fn assert_panel(port: &Port, more: &[&str]) {
 
 #[test]
 fn three_port_demo_sphere_matches_the_viewer_and_moves() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("demo_sphere", dir.to_path_buf());
-    let model = dir.join("demo_strands.glb");
-    furbake_ok(&[
-        "bake",
-        "--noise",
-        "strands",
-        "--fins",
-        "--lods",
-        "--quiet",
-        "-o",
-        model.to_str().unwrap(),
-    ]);
-    let classic = dir.join("demo_classic.glb");
-    furbake_ok(&["bake", "--quiet", "-o", classic.to_str().unwrap()]);
+    let Some((tools, case)) = start("demo_sphere") else {
+        return;
+    };
+    let dir = case.dir();
+    let model = bake(
+        dir,
+        "demo_strands.glb",
+        &["--noise", "strands", "--fins", "--lods"],
+    );
+    let classic = bake(dir, "demo_classic.glb", &[]);
     let length = extras(&model)["length"]
         .as_f64()
         .expect("extras.furbake.length");
@@ -661,20 +683,20 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         "--frequency",
         "4",
     ]);
-    let masked = dir.join("demo_masked_quantized.glb");
-    furbake_ok(&[
-        "bake",
-        "--noise",
-        "strands",
-        "--quantize",
-        "--length-mask",
-        mask.to_str().unwrap(),
-        "--density-mask",
-        mask.to_str().unwrap(),
-        "--quiet",
-        "-o",
-        masked.to_str().unwrap(),
-    ]);
+    let mask = mask.to_str().unwrap();
+    let masked = bake(
+        dir,
+        "demo_masked_quantized.glb",
+        &[
+            "--noise",
+            "strands",
+            "--quantize",
+            "--length-mask",
+            mask,
+            "--density-mask",
+            mask,
+        ],
+    );
     let mut mshots = vec![shot("masked", &base("30,15"), "")];
     mshots[0].query.push(("size", size_arg()));
     let mdir = dir.join("masked");
@@ -735,29 +757,26 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         &port.image("control_density"),
         &v_match,
     );
-    let v_classic = view(&classic, dir, "classic", &["--camera", "30,15"]).unwrap();
-    assert_agrees(
+    assert_matches_view(
         "demo classic, camera 30,15",
-        &cport.image("classic"),
-        &v_classic,
+        &cport,
+        "classic",
+        &classic,
+        &["--camera", "30,15"],
     );
-    let v_masked = view(&masked, dir, "masked", &["--camera", "30,15"]).unwrap();
-    assert_agrees(
+    assert_matches_view(
         "demo strands, masks, quantised",
-        &mport.image("masked"),
-        &v_masked,
+        &mport,
+        "masked",
+        &masked,
+        &["--camera", "30,15"],
     );
-    let v_test = view(
-        &model,
-        dir,
-        "alpha_test",
-        &["--camera", "30,15", "--blend", "alpha-test"],
-    )
-    .unwrap();
-    assert_agrees(
+    assert_matches_view(
         "demo strands, alpha test",
-        &port.image("alpha_test"),
-        &v_test,
+        &port,
+        "alpha_test",
+        &model,
+        &["--camera", "30,15", "--blend", "alpha-test"],
     );
     // Alpha to coverage draws (one call) but is not held to the thresholds: Chromium's
     // multisampled canvas resolves in sRGB bytes, the viewer's target in linear light
@@ -769,14 +788,13 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         "demo strands, alpha to coverage (not asserted): {:.4} / {:.4}",
         a2c.pixel, a2c.block
     );
-    let v_fins = view(
-        &model,
-        dir,
+    let v_fins = assert_matches_view(
+        "demo strands, fins only",
+        &port,
         "fins_only",
+        &model,
         &["--camera", "30,15", "--fins", "only"],
-    )
-    .unwrap();
-    assert_agrees("demo strands, fins only", &port.image("fins_only"), &v_fins);
+    );
     // The fins stand at the silhouette: most magenta is in the outer ring, in both.
     let ring = |img: &image::RgbaImage| {
         let (w, h) = img.dimensions();
@@ -804,36 +822,41 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         (po as f64 - vo as f64).abs() < 0.45 * vo as f64,
         "as many silhouette fins as the viewer: {po} vs {vo}"
     );
-    let v_lod0 = view(&model, dir, "lod0", &["--camera", "30,15", "--lod", "0"]).unwrap();
-    assert_agrees("demo strands, level 0", &port.image("lod0"), &v_lod0);
-    let v_lod2 = view(&model, dir, "lod2", &["--camera", "30,15", "--lod", "2"]).unwrap();
-    assert_agrees("demo strands, level 2", &port.image("lod2"), &v_lod2);
-    let v_front = view(&model, dir, "front", &["--camera", "0,0"]).unwrap();
-    assert_agrees("demo strands, camera 0,0", &port.image("front"), &v_front);
-    let set_g = format!("gravity_force={g}");
-    let v_gravity = view(
+    assert_matches_view(
+        "demo strands, level 0",
+        &port,
+        "lod0",
         &model,
-        dir,
-        "gravity",
-        &["--camera", "0,0", "--set", &set_g],
-    )
-    .unwrap();
-    assert_agrees(
-        "demo strands, gravity_force 2 x length",
-        &port.image("gravity"),
-        &v_gravity,
+        &["--camera", "30,15", "--lod", "0"],
     );
-    let v_moving = view(
+    assert_matches_view(
+        "demo strands, level 2",
+        &port,
+        "lod2",
         &model,
-        dir,
-        "moving",
-        &["--camera", "0,0", "--motion", "demo", "--time", "1"],
-    )
-    .unwrap();
-    assert_agrees(
+        &["--camera", "30,15", "--lod", "2"],
+    );
+    assert_matches_view(
+        "demo strands, camera 0,0",
+        &port,
+        "front",
+        &model,
+        &["--camera", "0,0"],
+    );
+    let set_g = format!("gravity_force={g}");
+    assert_matches_view(
+        "demo strands, gravity_force 2 x length",
+        &port,
+        "gravity",
+        &model,
+        &["--camera", "0,0", "--set", &set_g],
+    );
+    assert_matches_view(
         "demo strands, demo motion at 1 s",
-        &port.image("moving"),
-        &v_moving,
+        &port,
+        "moving",
+        &model,
+        &["--camera", "0,0", "--motion", "demo", "--time", "1"],
     );
 
     // Gravity moves the fur down (screen y grows downwards).
@@ -871,32 +894,26 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
 
 #[test]
 fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
-    let Some(tools) = tools() else { return };
-    let Some(fox) = fox_or_skip() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("fox", dir.to_path_buf());
+    let Some((tools, case)) = start("fox") else {
+        return;
+    };
+    let Some(fox) = shared("Fox.glb") else { return };
+    let dir = case.dir();
     // Two bakes: the Fox's own colours (its texture, at TEXCOORD_3) and one fur colour for
     // every part (`--fur-colour`, the technique's default base colour).
-    let bake = |name: &str, extra: &[&str]| -> PathBuf {
-        let out = dir.join(name);
-        let mut args = vec![
-            "bake",
-            fox.to_str().unwrap(),
-            "--length-rel",
-            "0.02",
-            "--shells",
-            "24",
-            "--quiet",
-            "-o",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        furbake_ok(&args);
-        out
-    };
-    let model = bake("fox_fur.glb", &[]);
-    let one_colour = bake("fox_fur_one_colour.glb", &["--fur-colour", "0.8,0.5,0.3"]);
+    let fox_args = [
+        fox.to_str().unwrap(),
+        "--length-rel",
+        "0.02",
+        "--shells",
+        "24",
+    ];
+    let model = bake(dir, "fox_fur.glb", &fox_args);
+    let one_colour = bake(
+        dir,
+        "fox_fur_one_colour.glb",
+        &[&fox_args[..], &["--fur-colour", "0.8,0.5,0.3"]].concat(),
+    );
     let cam = "90,10";
     let q = |anim: &'static str, time: &'static str| -> Vec<(&'static str, &'static str)> {
         vec![
@@ -1008,22 +1025,18 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
         colour_gap.iter().all(|d| d.abs() <= MAX_MEAN_COLOUR_GAP),
         "the port's Fox is not furbake view's colour: {colour_gap:.2?}"
     );
-    let v_one = view(
-        &one_colour,
-        &cdir,
-        "rest",
-        &["--camera", cam, "--animation", "none"],
-    )
-    .unwrap();
-    assert_agrees(
+    assert_matches_view(
         "Fox rest pose, one fur colour (--fur-colour)",
-        &cport.image("rest"),
-        &v_one,
+        &cport,
+        "rest",
+        &one_colour,
+        &["--camera", cam, "--animation", "none"],
     );
-    let v_walk = view(
-        &model,
-        dir,
+    let v_walk = assert_matches_view(
+        "Fox Walk at 0.35 s (no lag)",
+        &port,
         "walk",
+        &model,
         &[
             "--camera",
             cam,
@@ -1034,20 +1047,13 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
             "--set",
             "movement_scale=0",
         ],
-    )
-    .unwrap();
-    assert_agrees("Fox Walk at 0.35 s (no lag)", &port.image("walk"), &v_walk);
-    let v_lag = view(
-        &model,
-        dir,
-        "walk_lag",
-        &["--camera", cam, "--animation", "Walk", "--time", "0.35"],
-    )
-    .unwrap();
-    assert_agrees(
+    );
+    let v_lag = assert_matches_view(
         "Fox Walk at 0.35 s with the joints' lag",
-        &port.image("walk_lag"),
-        &v_lag,
+        &port,
+        "walk_lag",
+        &model,
+        &["--camera", cam, "--animation", "Walk", "--time", "0.35"],
     );
 
     // The joints' lag bends the walking fur, in the port as in the viewer.
@@ -1129,20 +1135,12 @@ fn rewrite_glb(src: &Path, dst: &Path, edit: impl FnOnce(&mut serde_json::Value)
 /// own material back.
 #[test]
 fn three_port_reads_a_later_format_with_a_note() {
-    let Some(tools) = tools() else { return };
+    let Some((tools, case)) = start("format_later") else {
+        return;
+    };
     const LATER: u32 = furbake_core::FORMAT_VERSION + 1;
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("format_later", dir.to_path_buf());
-    let v2 = dir.join("v2.glb");
-    furbake_ok(&[
-        "bake",
-        "--noise",
-        "strands",
-        "--quiet",
-        "-o",
-        v2.to_str().unwrap(),
-    ]);
+    let dir = case.dir();
+    let v2 = bake(dir, "v2.glb", &["--noise", "strands"]);
     let v3 = dir.join("v3.glb");
     rewrite_glb(&v2, &v3, |j| {
         let later = |f: &mut serde_json::Value| {
@@ -1335,31 +1333,14 @@ fn only_fur_of(name: &str) -> String {
 /// (scene units: the head's node is scaled 0.26).
 #[test]
 fn three_port_alien_draws_every_surface_in_its_own_colour() {
-    let Some(tools) = tools() else { return };
-    let alien = repo_root().join("../shared/assets/alien.glb");
-    if !alien.is_file() {
-        assert!(
-            std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
-            "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
-            alien.display()
-        );
-        note(&format!(
-            "SKIPPED three.js alien test: no {}",
-            alien.display()
-        ));
+    let Some((tools, case)) = start("alien") else {
         return;
-    }
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("alien", dir.to_path_buf());
-    let model = dir.join("alien_fur.glb");
-    furbake_ok(&[
-        "bake",
-        alien.to_str().unwrap(),
-        "--quiet",
-        "-o",
-        model.to_str().unwrap(),
-    ]);
+    };
+    let Some(alien) = shared("alien.glb") else {
+        return;
+    };
+    let dir = case.dir();
+    let model = bake(dir, "alien_fur.glb", &[alien.to_str().unwrap()]);
     let gltf = gltf::Gltf::open(&model).expect("the baked alien");
     let fur_primitives: usize = gltf
         .meshes()
@@ -1516,19 +1497,14 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
         "the port's alien is not furbake view's colour: {colour_gap:.2?}"
     );
     let set_g = format!("gravity_force={g}");
-    let v_gravity = view(
-        &model,
-        dir,
-        "gravity",
-        &["--camera", "30,15", "--set", &set_g],
-    )
-    .unwrap();
     // Without the scene-unit gravity (each part's own node scale on it) this measured
     // 0.100 / 0.033.
-    assert_agrees(
+    assert_matches_view(
         "alien, gravity_force 2 x length (scene units)",
-        &port.image("gravity"),
-        &v_gravity,
+        &port,
+        "gravity",
+        &model,
+        &["--camera", "30,15", "--set", &set_g],
     );
     // The control: one colour for every part is far from furbake view's.
     let c = mean_colour_gap(&port.image("crystal_override"), &port.image("only_crystal"));
@@ -1568,24 +1544,14 @@ fn mean_png(png: &[u8]) -> [f64; 3] {
 /// following the morph target, and the quantised file drawing as the float one.
 #[test]
 fn three_port_generated_scene_fur_takes_each_material_and_follows_the_morph() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("scene", dir.to_path_buf());
+    let Some((tools, case)) = start("scene") else {
+        return;
+    };
+    let dir = case.dir();
     let input = common::scene::write_textured_scene(dir);
-    let model = dir.join("scene_fur.glb");
-    let quantized = dir.join("scene_fur_q.glb");
-    for (out, extra) in [(&model, None), (&quantized, Some("--quantize"))] {
-        let mut args = vec![
-            "bake",
-            input.to_str().unwrap(),
-            "--quiet",
-            "-o",
-            out.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        furbake_ok(&args);
-    }
+    let input = input.to_str().unwrap();
+    let model = bake(dir, "scene_fur.glb", &[input]);
+    let quantized = bake(dir, "scene_fur_q.glb", &[input, "--quantize"]);
     let q = [
         ("camera", "20,20"),
         ("skin", "furbake"),
@@ -1768,20 +1734,13 @@ fn assert_five_furry_placements(
 
 #[test]
 fn three_port_draws_every_node_and_instance_with_its_fur() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("placements", dir.to_path_buf());
+    let Some((tools, case)) = start("placements") else {
+        return;
+    };
+    let dir = case.dir();
     let input = dir.join("placements.glb");
     std::fs::write(&input, furbake_core::demo::placements_scene()).unwrap();
-    let model = dir.join("placements_fur.glb");
-    furbake_ok(&[
-        "bake",
-        input.to_str().unwrap(),
-        "--quiet",
-        "-o",
-        model.to_str().unwrap(),
-    ]);
+    let model = bake(dir, "placements_fur.glb", &[input.to_str().unwrap()]);
     let size = size_arg();
     let q = [("camera", "0,0"), ("size", size.as_str())];
     let shots = [shot("scene", &q, ""), shot("skin", &q, SKIN_ONLY)];
@@ -1812,26 +1771,17 @@ fn three_port_draws_every_node_and_instance_with_its_fur() {
 /// differs beyond the thresholds. Small: 256 × 192, 16 shells.
 #[test]
 fn three_port_draws_a_compressed_bake_as_the_plain_one() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("compressed", dir.to_path_buf());
-    let plain = dir.join("plain.glb");
-    let compressed = dir.join("compressed.glb");
-    for (out, extra) in [(&plain, None), (&compressed, Some("--compress"))] {
-        let mut args = vec![
-            "bake",
-            "--fins",
-            "--lods",
-            "--shells",
-            "16",
-            "--quiet",
-            "-o",
-            out.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        furbake_ok(&args);
-    }
+    let Some((tools, case)) = start("compressed") else {
+        return;
+    };
+    let dir = case.dir();
+    let args = ["--fins", "--lods", "--shells", "16"];
+    let plain = bake(dir, "plain.glb", &args);
+    let compressed = bake(
+        dir,
+        "compressed.glb",
+        &[&args[..], &["--compress"]].concat(),
+    );
     // The plain file's extras (the same: `gltf` refuses a file that requires meshopt).
     let lods = extras(&plain)["primitives"][0]["lods"].clone();
     let coarse = lods
@@ -1894,12 +1844,11 @@ fn three_port_draws_a_compressed_bake_as_the_plain_one() {
 /// of the part it leaves free; closed again, it moves back.
 #[test]
 fn three_port_panel_starts_closed_on_a_narrow_page_and_frames_the_model_beside_it() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("panel", dir.to_path_buf());
-    let model = dir.join("demo.glb");
-    furbake_ok(&["bake", "--quiet", "-o", model.to_str().unwrap()]);
+    let Some((tools, case)) = start("panel") else {
+        return;
+    };
+    let dir = case.dir();
+    let model = bake(dir, "demo.glb", &[]);
     const SCRIPT: &str = "await new Promise((r) => setTimeout(r, 500));
         const g = v.state.gui;
         const x = () => {
@@ -1946,19 +1895,12 @@ fn three_port_panel_starts_closed_on_a_narrow_page_and_frames_the_model_beside_i
 /// the fur shows the halves swapped.
 #[test]
 fn three_port_fur_over_a_transformed_texture_is_the_colour_under_it() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("transformed_texture", dir.to_path_buf());
+    let Some((tools, case)) = start("transformed_texture") else {
+        return;
+    };
+    let dir = case.dir();
     let input = common::scene::write_surface(dir, common::scene::Surface::TransformedQuad);
-    let model = dir.join("quad_fur.glb");
-    furbake_ok(&[
-        "bake",
-        input.to_str().unwrap(),
-        "--quiet",
-        "-o",
-        model.to_str().unwrap(),
-    ]);
+    let model = bake(dir, "quad_fur.glb", &[input.to_str().unwrap()]);
     let q = [("camera", "0,0"), ("size", "256x256")];
     let port = run_port(
         &tools,
