@@ -103,12 +103,11 @@ const SPHERE: Tolerances = Tolerances {
 /// The Fox: thin legs, ears and tail, concave regions whose band is partly covered by nearby fur,
 /// and shells that do not cover the whole ring at sharp features: looser bounds.
 const FOX: Tolerances = Tolerances {
-    overall: (0.05, 0.85),
     min_taper: 0.10,
     monotone_slack: 0.02,
     max_tip: 0.7,
     control_min: 0.85,
-    min_reach: 0.15,
+    ..SPHERE
 };
 
 /// The shared alien: boxes, whose shells cannot cover the ring round a corner (the OPAQUE
@@ -116,11 +115,9 @@ const FOX: Tolerances = Tolerances {
 /// the outer shell there: the tip and overall bounds tighter than the Fox's, the control's lower.
 const ALIEN: Tolerances = Tolerances {
     overall: (0.05, 0.6),
-    min_taper: 0.10,
-    monotone_slack: 0.02,
     max_tip: 0.25,
     control_min: 0.6,
-    min_reach: 0.15,
+    ..FOX
 };
 
 fn repo_root() -> PathBuf {
@@ -215,6 +212,8 @@ const MODES: [&str; 4] = ["stock", "skin", "opaque", "nofade"];
 
 struct Render {
     info: serde_json::Value,
+    /// The clear colour (render.json `background`), sRGB.
+    background: [i32; 3],
     /// The modes rendered and their images, in order.
     modes: Vec<String>,
     images: Vec<image::RgbaImage>,
@@ -227,6 +226,12 @@ impl Render {
             .iter()
             .position(|m| m == mode)
             .unwrap_or_else(|| panic!("mode {mode} was not rendered"))]
+    }
+
+    /// Whether `p` shows something: a channel is off the background by more than
+    /// [`COVER_TOLERANCE`].
+    fn covers(&self, p: &image::Rgba<u8>) -> bool {
+        (0..3).any(|c| (p.0[c] as i32 - self.background[c]).abs() > COVER_TOLERANCE)
     }
 }
 
@@ -297,8 +302,13 @@ fn render_modes(
                 .to_rgba8()
         })
         .collect();
+    let bg = info["background"]
+        .as_array()
+        .expect("render.json background");
+    let background = [0, 1, 2].map(|c| bg[c].as_i64().expect("a background byte") as i32);
     Render {
         info,
+        background,
         modes: modes.iter().map(|m| m.to_string()).collect(),
         images,
     }
@@ -405,19 +415,10 @@ fn band_stats(r: &Render) -> BandStats {
     let length_px = r.info["fur_length_px"]
         .as_f64()
         .expect("render.json fur_length_px");
-    let bg: Vec<i32> = r.info["background"]
-        .as_array()
-        .expect("background")
-        .iter()
-        .map(|v| v.as_i64().unwrap() as i32)
-        .collect();
     let skin_img = r.image("skin");
     let (w, h) = (skin_img.width() as usize, skin_img.height() as usize);
-    let covered = |img: &image::RgbaImage| -> Vec<bool> {
-        img.pixels()
-            .map(|p| (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE))
-            .collect()
-    };
+    let covered =
+        |img: &image::RgbaImage| -> Vec<bool> { img.pixels().map(|p| r.covers(p)).collect() };
     let skin = covered(skin_img);
     assert!(skin.iter().any(|&s| s), "the skin render is empty");
     assert!(
@@ -551,19 +552,9 @@ fn keep_modes(case: &str, dir: &Path, modes: &[&str]) {
     }
 }
 
+/// Bakes, renders (the `extra` modes too) and checks a case against `t`; the statistics and
+/// the render.
 fn check(
-    case: &str,
-    tools: &Tools,
-    input: Option<&Path>,
-    bake_args: &[&str],
-    view: &str,
-    t: &Tolerances,
-) -> BandStats {
-    check_with(case, tools, input, bake_args, view, t, &[]).0
-}
-
-/// [`check`], rendering `extra` modes too; returns the render with the statistics.
-fn check_with(
     case: &str,
     tools: &Tools,
     input: Option<&Path>,
@@ -704,6 +695,7 @@ fn stock_threejs_demo_sphere_classic_shows_strands() {
         &["--noise", "classic"],
         "front",
         &SPHERE,
+        &[],
     );
 }
 
@@ -717,6 +709,7 @@ fn stock_threejs_demo_sphere_strands_shows_strands() {
         &["--noise", "strands"],
         "front",
         &SPHERE,
+        &[],
     );
 }
 
@@ -733,20 +726,15 @@ fn stock_threejs_fox_shows_strands() {
         &["--length-rel", "0.02"],
         "side",
         &FOX,
+        &[],
     );
 }
 
 /// Mean sRGB colour and count of every pixel of `img` that is not the background.
 fn mean_covered(r: &Render, mode: &str) -> ([f64; 3], usize) {
-    let bg: Vec<i32> = r.info["background"]
-        .as_array()
-        .expect("background")
-        .iter()
-        .map(|v| v.as_i64().unwrap() as i32)
-        .collect();
     let (mut sum, mut n) = ([0f64; 3], 0usize);
     for p in r.image(mode).pixels() {
-        if (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE) {
+        if r.covers(p) {
             for c in 0..3 {
                 sum[c] += p.0[c] as f64;
             }
@@ -758,14 +746,8 @@ fn mean_covered(r: &Render, mode: &str) -> ([f64; 3], usize) {
 
 /// Every pixel of `img` that is not the background, sRGB.
 fn covered_pixels(img: &image::RgbaImage, r: &Render) -> Vec<[i32; 3]> {
-    let bg: Vec<i32> = r.info["background"]
-        .as_array()
-        .expect("background")
-        .iter()
-        .map(|v| v.as_i64().unwrap() as i32)
-        .collect();
     img.pixels()
-        .filter(|p| (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE))
+        .filter(|p| r.covers(p))
         .map(|p| [p.0[0] as i32, p.0[1] as i32, p.0[2] as i32])
         .collect()
 }
@@ -780,7 +762,15 @@ fn stock_threejs_fur_has_the_base_colour_hue() {
     // The demo's skin material: the technique's default base colour (linear 0.8, 0.5, 0.3).
     let (want_hue, _) = hue_saturation(linear_to_srgb8([0.8, 0.5, 0.3]));
     for (case, kind) in [("hue_classic", "classic"), ("hue_strands", "strands")] {
-        let s = check(case, &tools, None, &["--noise", kind], "front", &SPHERE);
+        let (s, _) = check(
+            case,
+            &tools,
+            None,
+            &["--noise", kind],
+            "front",
+            &SPHERE,
+            &[],
+        );
         assert!(
             s.stock.base_hue > 0.95,
             "{case}: only {:.3} of the fur has the base colour's hue",
@@ -816,7 +806,7 @@ fn stock_threejs_fox_fur_has_the_texture_colours() {
     };
     let Some(tools) = tools() else { return };
     const FUR_ALONE: &str = "only:fox_material";
-    let (_, r) = check_with(
+    let (_, r) = check(
         "fox_texture",
         &tools,
         Some(&fox),
@@ -884,7 +874,7 @@ fn stock_threejs_alien_parts_show_their_materials_colours() {
         .sum();
     let only: Vec<String> = materials.iter().map(|(n, _)| format!("only:{n}")).collect();
     let only_refs: Vec<&str> = only.iter().map(|s| s.as_str()).collect();
-    let (_, r) = check_with(
+    let (_, r) = check(
         "alien",
         &tools,
         Some(&alien),
@@ -1046,22 +1036,14 @@ fn strands_predicate_rejects_sheets_and_nothing() {
         mean_rgb: [0.0; 3],
     };
     assert!(shows_strands(&c(0.4, [0.7, 0.4, 0.1]), &SPHERE).is_ok());
-    assert!(
-        shows_strands(&c(1.0, [1.0, 1.0, 1.0]), &SPHERE).is_err(),
-        "solid sheets"
-    );
-    assert!(
-        shows_strands(&c(0.0, [0.0, 0.0, 0.0]), &SPHERE).is_err(),
-        "no fur"
-    );
-    assert!(
-        shows_strands(&c(0.4, [0.4, 0.4, 0.4]), &SPHERE).is_err(),
-        "no taper"
-    );
-    assert!(
-        shows_strands(&c(0.4, [0.3, 0.4, 0.1]), &SPHERE).is_err(),
-        "not monotone"
-    );
+    for (overall, bins, why) in [
+        (1.0, [1.0, 1.0, 1.0], "solid sheets"),
+        (0.0, [0.0, 0.0, 0.0], "no fur"),
+        (0.4, [0.4, 0.4, 0.4], "no taper"),
+        (0.4, [0.3, 0.4, 0.1], "not monotone"),
+    ] {
+        assert!(shows_strands(&c(overall, bins), &SPHERE).is_err(), "{why}");
+    }
 }
 
 /// Issue 21: "the fur's colour is what the surface shows". Each of `common::scene`'s four
