@@ -38,15 +38,15 @@
 //! Run: `FURBAKE_REQUIRE_STOCK=1 cargo test --test stock_viewer -- --nocapture`.
 
 mod common;
-// Colour measures shared with the other picture test (not in tests/common: only these use them).
-#[path = "three/colour.rs"]
-mod colour;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 
-use colour::{hue_distance, hue_saturation, linear_to_srgb8, material_factors, pale_and_orange};
+use common::colour::{
+    assert_fur_colour, hue_distance, hue_saturation, linear_to_srgb8, material_factors,
+    pale_and_orange, MAX_HUE_ERROR,
+};
 
 /// One Chromium at a time: SwiftShader is CPU-bound and the CI machine has 2 cores.
 static CHROMIUM: Mutex<()> = Mutex::new(());
@@ -792,10 +792,6 @@ fn stock_threejs_fur_has_the_base_colour_hue() {
     }
 }
 
-/// How far (degrees) the mean hue of a part's stock fur may be from its material's: the root
-/// shadow (a brown tint toward the roots) and the lights shift it.
-const MAX_HUE_ERROR: f64 = 20.0;
-
 /// The Fox's fur takes its texture's colours through COLOR_0: its white chest and tail tip show
 /// as pale fur beside the orange (the fur alone, its skin hidden); a bake with one
 /// `--fur-colour` (the control) has none.
@@ -892,26 +888,10 @@ fn stock_threejs_alien_parts_show_their_materials_colours() {
     let luma = |c: [f64; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
     let mut lumas = Vec::new();
     for (name, factor) in &materials {
-        let (mean, n) = mean_covered(&r, &format!("only:{name}"));
-        lumas.push((name.clone(), luma(mean), luma(*factor)));
+        let fur = mean_covered(&r, &format!("only:{name}"));
+        lumas.push((name.clone(), luma(fur.0), luma(*factor)));
         let want = linear_to_srgb8(*factor);
-        let (want_hue, want_sat) = hue_saturation(want);
-        let (hue, sat) = hue_saturation(mean);
-        println!(
-            "alien {name}: fur alone {n} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0}, saturation {want_sat:.2})"
-        );
-        assert!(n > 200, "{name}: its fur covers only {n} px");
-        if want_sat > 0.3 {
-            assert!(
-                hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.5 * want_sat,
-                "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2} vs {want_sat:.2}"
-            );
-        } else {
-            assert!(
-                sat < want_sat + 0.15,
-                "{name}: a grey material's fur has colour: saturation {sat:.2} vs {want_sat:.2}"
-            );
-        }
+        assert_fur_colour(&format!("alien {name}"), fur, want, |s| 0.5 * s);
     }
     // The grey materials' fur keeps their order of lightness (metalDark is lighter than dark).
     let of = |n: &str| {
@@ -955,18 +935,6 @@ fn stock_threejs_alien_parts_show_their_materials_colours() {
     );
 }
 
-/// The mean sRGB colour of a generated PNG's texels.
-fn mean_png(png: &[u8]) -> [f64; 3] {
-    let img = image::load_from_memory(png).unwrap().to_rgba8();
-    let mut s = [0f64; 3];
-    for p in img.pixels() {
-        for c in 0..3 {
-            s[c] += p[c] as f64;
-        }
-    }
-    s.map(|v| v / img.pixels().len() as f64)
-}
-
 /// `tests/common/scene.rs`'s generated scene (an external red texture, a blue factor, a green
 /// data-URI texture), baked with no flags: in a stock viewer each part's fur, alone, has its
 /// material's colour (COLOR_0 sampled from the texture or the factor).
@@ -981,27 +949,9 @@ fn stock_threejs_generated_scene_fur_takes_each_material() {
     let dir = tmp.path().join("render");
     let r = render_modes(&tools, &glb, &dir, "front", render_size(), &modes);
     keep_modes("scene", &dir, &modes);
-    let blue = common::scene::BLUE_FACTOR;
-    let expected = [
-        ("red", mean_png(&common::scene::red_png())),
-        (
-            "blue",
-            linear_to_srgb8([blue[0] as f64, blue[1] as f64, blue[2] as f64]),
-        ),
-        ("green", mean_png(&common::scene::green_png())),
-    ];
-    for (name, want) in expected {
-        let (mean, n) = mean_covered(&r, &format!("only:{name}"));
-        let (want_hue, _) = hue_saturation(want);
-        let (hue, sat) = hue_saturation(mean);
-        println!(
-            "stock scene {name}: fur alone {n} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0})"
-        );
-        assert!(n > 200, "{name}: its fur covers only {n} px");
-        assert!(
-            hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.2,
-            "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2}"
-        );
+    for (name, want) in common::scene::material_srgb() {
+        let fur = mean_covered(&r, &format!("only:{name}"));
+        assert_fur_colour(&format!("stock scene {name}"), fur, want, |_| 0.2);
     }
 }
 

@@ -36,15 +36,15 @@
 //! `FURBAKE_REQUIRE_STOCK=1 cargo test --test three_port -- --nocapture`.
 
 mod common;
-// Colour measures shared with the other picture test (not in tests/common: only these use them).
-#[path = "three/colour.rs"]
-mod colour;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 
-use colour::{hue_distance, hue_saturation, linear_to_srgb8, material_factors};
+use common::colour::{
+    assert_fur_colour, hue_distance, hue_saturation, linear_to_srgb8, material_factors,
+    MAX_HUE_ERROR,
+};
 use common::{furbake_ok, render_with, repo_root, shared};
 
 /// One Chromium at a time: SwiftShader is CPU-bound and CI has 2 cores.
@@ -1305,10 +1305,6 @@ fn mask_iou(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
     inter as f64 / union.max(1) as f64
 }
 
-/// How far (degrees) the mean hue of a part's fur may be from its material's (the root shadow,
-/// the lights and the tone curve shift it).
-const MAX_HUE_ERROR: f64 = 20.0;
-
 /// A saturated material's fur keeps at least this fraction of its saturation (the sky's
 /// ambient, the back-light translucency, the specular and the tone curve wash it out: crystal
 /// keeps 0.52 of it, metalRed 0.86); grey would keep none.
@@ -1438,25 +1434,11 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
 
     // Each part's fur has its own material's colour.
     for ((name, factor), (shot_name, _)) in materials.iter().zip(&only) {
-        let (mean, px) = mean_object(&port.image(shot_name));
+        let fur = mean_object(&port.image(shot_name));
         let want = linear_to_srgb8(*factor);
-        let (want_hue, want_sat) = hue_saturation(want);
-        let (hue, sat) = hue_saturation(mean);
-        println!(
-            "alien {name}: fur alone {px} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0}, saturation {want_sat:.2})"
-        );
-        assert!(px > 200, "{name}: its fur covers only {px} px");
-        if want_sat > 0.3 {
-            assert!(
-                hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > MIN_SATURATION_KEPT * want_sat,
-                "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2} vs {want_sat:.2}"
-            );
-        } else {
-            assert!(
-                sat < want_sat + 0.15,
-                "{name}: a grey material's fur has colour: saturation {sat:.2} vs {want_sat:.2}"
-            );
-        }
+        assert_fur_colour(&format!("alien {name}"), fur, want, |s| {
+            MIN_SATURATION_KEPT * s
+        });
     }
     let crystal = materials
         .iter()
@@ -1525,18 +1507,6 @@ fn top_row(img: &image::RgbaImage) -> u32 {
         .expect("an object in the picture")
 }
 
-/// The mean sRGB colour of a generated PNG's texels.
-fn mean_png(png: &[u8]) -> [f64; 3] {
-    let img = image::load_from_memory(png).unwrap().to_rgba8();
-    let mut s = [0f64; 3];
-    for p in img.pixels() {
-        for c in 0..3 {
-            s[c] += p[c] as f64;
-        }
-    }
-    s.map(|v| v / img.pixels().len() as f64)
-}
-
 /// `tests/common/scene.rs`'s scene (three materials: an external red texture, a blue factor, a
 /// green data-URI texture with MASK; a morph target with a weights animation; a lines
 /// primitive, a camera, a light), baked with no flags, as GLB and quantised: every surface's
@@ -1601,26 +1571,9 @@ fn three_port_generated_scene_fur_takes_each_material_and_follows_the_morph() {
 
     // Each part's fur has its material's colour: red texture (white factor), blue factor,
     // green texture.
-    let expected = [
-        ("red", mean_png(&common::scene::red_png())),
-        ("blue", {
-            let f = common::scene::BLUE_FACTOR;
-            linear_to_srgb8([f[0] as f64, f[1] as f64, f[2] as f64])
-        }),
-        ("green", mean_png(&common::scene::green_png())),
-    ];
-    for (name, want) in expected {
-        let (mean, px) = mean_object(&port.image(&format!("only_{name}")));
-        let (want_hue, _) = hue_saturation(want);
-        let (hue, sat) = hue_saturation(mean);
-        println!(
-            "scene {name}: fur alone {px} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0})"
-        );
-        assert!(px > 200, "{name}: its fur covers only {px} px");
-        assert!(
-            hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.2,
-            "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2}"
-        );
+    for (name, want) in common::scene::material_srgb() {
+        let fur = mean_object(&port.image(&format!("only_{name}")));
+        assert_fur_colour(&format!("scene {name}"), fur, want, |_| 0.2);
     }
 
     // The morph target lifts the blue box's top (weight 0 -> 0.9; at 1 s the clip loops back

@@ -192,4 +192,5 @@ pub fn assert_whole(input: &Path, out: &Path, name: &str) {
     assert!(new.is_empty(), "{name}: new validator problems {new:?}");
 }
 
+pub mod colour;
 pub mod scene;

@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
+use super::colour::{linear_to_srgb8, mean_png};
+
 /// The scene's material colours (linear): what the fur of each should take.
 pub const RED_FACTOR: [f32; 4] = [1.0, 1.0, 1.0, 1.0];
 pub const BLUE_FACTOR: [f32; 4] = [0.1, 0.2, 0.9, 1.0];
@@ -58,6 +60,17 @@ pub fn red_png() -> Vec<u8> {
 /// The green image, embedded as a data URI.
 pub fn green_png() -> Vec<u8> {
     png(8, 8, |_, _| [20, 200, 40, 255])
+}
+
+/// Each material's colour as a picture shows its fur (sRGB bytes), by material name: the mean
+/// of its texture, or its factor.
+pub fn material_srgb() -> [(&'static str, [f64; 3]); 3] {
+    let blue = BLUE_FACTOR.map(f64::from);
+    [
+        ("red", mean_png(&red_png())),
+        ("blue", linear_to_srgb8([blue[0], blue[1], blue[2]])),
+        ("green", mean_png(&green_png())),
+    ]
 }
 
 /// Appends byte arrays to one buffer, each 4-aligned, as buffer views and accessors.

@@ -1,8 +1,8 @@
 //! Colour measures shared by the picture tests (stock viewer, three.js port): hue and
-//! saturation of a mean colour, a material factor as the sRGB bytes a picture shows, and the
+//! saturation of a mean colour, a material factor as the sRGB bytes a picture shows, the
 //! fraction of pale (unsaturated) and orange pixels, which tells the Fox's textured fur (white
-//! chest and tail tip) from fur of one colour.
-#![allow(dead_code)] // each picture test uses its own subset
+//! chest and tail tip) from fur of one colour, and the check that a part's fur has its
+//! material's colour.
 
 /// Hue (degrees, 0..360) and saturation (HSV, 0..1) of an RGB colour (any scale).
 pub fn hue_saturation(c: [f64; 3]) -> (f64, f64) {
@@ -79,4 +79,52 @@ pub fn material_factors(path: &std::path::Path) -> Vec<(String, [f64; 3])> {
             )
         })
         .collect()
+}
+
+/// The mean sRGB colour of a PNG's texels.
+pub fn mean_png(png: &[u8]) -> [f64; 3] {
+    let img = image::load_from_memory(png).unwrap().to_rgba8();
+    let mut s = [0f64; 3];
+    for p in img.pixels() {
+        for c in 0..3 {
+            s[c] += p[c] as f64;
+        }
+    }
+    s.map(|v| v / img.pixels().len() as f64)
+}
+
+/// How far (degrees) the mean hue of a part's fur may be from its material's: the root shadow
+/// (a brown tint toward the roots) and the lights shift it.
+pub const MAX_HUE_ERROR: f64 = 20.0;
+/// A material at most this saturated is grey: its hue means nothing.
+const GREY_SATURATION: f64 = 0.3;
+
+/// Asserts that a part's fur, `n` px of mean sRGB colour `mean`, has its material's colour
+/// `want` (sRGB bytes): it covers over 200 px, and its hue is within [`MAX_HUE_ERROR`] of
+/// `want`'s with a saturation over `min_saturation(want's)`; fur of a grey material need only
+/// be no more than 0.15 more saturated than it.
+pub fn assert_fur_colour(
+    who: &str,
+    (mean, n): ([f64; 3], usize),
+    want: [f64; 3],
+    min_saturation: impl Fn(f64) -> f64,
+) {
+    let (want_hue, want_sat) = hue_saturation(want);
+    let (hue, sat) = hue_saturation(mean);
+    println!(
+        "{who}: fur alone {n} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0}, saturation {want_sat:.2})"
+    );
+    assert!(n > 200, "{who}: its fur covers only {n} px");
+    if want_sat > GREY_SATURATION {
+        let least = min_saturation(want_sat);
+        assert!(
+            hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > least,
+            "{who}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2} (at least {least:.2})"
+        );
+    } else {
+        assert!(
+            sat < want_sat + 0.15,
+            "{who}: a grey material's fur has colour: saturation {sat:.2} vs {want_sat:.2}"
+        );
+    }
 }
