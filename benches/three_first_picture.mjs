@@ -20,7 +20,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { createRequire } from 'node:module';
 import { fileURLToPath, pathToFileURL } from 'node:url';
-import { serve } from '../tests/three/serve.mjs';
+import { planArgs, serve } from '../tests/three/serve.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '..');
@@ -30,21 +30,6 @@ const require = createRequire(path.join(root, 'tests', 'three', 'package.json'))
 const puppeteer = (await import(pathToFileURL(require.resolve('puppeteer-core')).href)).default;
 
 const MARKS = ['furbake:modules', 'furbake:gltf', 'furbake:loaded', 'furbake:first-frame-submitted', 'furbake:first-frame'];
-
-function parseArgs(argv) {
-  const o = { plan: null, out: null, timeout: 600, chromium: process.env.FURBAKE_CHROMIUM || '/usr/bin/chromium' };
-  for (let i = 0; i < argv.length; i++) {
-    const a = argv[i];
-    const next = () => { if (i + 1 >= argv.length) throw new Error(`${a} needs a value`); return argv[++i]; };
-    if (a === '--out') o.out = next();
-    else if (a === '--chromium') o.chromium = next();
-    else if (a === '--timeout') o.timeout = Number(next());
-    else if (a.startsWith('--')) throw new Error(`unknown option ${a}`);
-    else o.plan = a;
-  }
-  if (!o.plan || !o.out) throw new Error('usage: three_first_picture.mjs PLAN.json --out RESULT.json');
-  return o;
-}
 
 async function once(opt, port, index, name) {
   const profile = await fsp.mkdtemp(path.join(os.tmpdir(), 'furbake-bench-three-'));
@@ -104,7 +89,7 @@ async function once(opt, port, index, name) {
 }
 
 async function main() {
-  const opt = parseArgs(process.argv.slice(2));
+  const opt = planArgs(process.argv.slice(2), 600, 'three_first_picture.mjs PLAN.json --out RESULT.json');
   const plan = JSON.parse(await fsp.readFile(opt.plan, 'utf8'));
   if (!fs.existsSync(path.join(engine, 'node_modules', 'three', 'build', 'three.module.js')))
     throw new Error(`three.js not installed for ${engine}: run \`bash tests/three/setup.sh\``);

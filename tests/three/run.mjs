@@ -16,28 +16,13 @@ import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import puppeteer from 'puppeteer-core';
-import { serve } from './serve.mjs';
+import { planArgs, serve } from './serve.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const engine = path.resolve(here, '..', '..', 'engines', 'three');
 
-function parseArgs(argv) {
-  const o = { plan: null, out: null, timeout: 300, chromium: process.env.FURBAKE_CHROMIUM || '/usr/bin/chromium' };
-  for (let i = 0; i < argv.length; i++) {
-    const a = argv[i];
-    const next = () => { if (i + 1 >= argv.length) throw new Error(`${a} needs a value`); return argv[++i]; };
-    if (a === '--out') o.out = next();
-    else if (a === '--chromium') o.chromium = next();
-    else if (a === '--timeout') o.timeout = Number(next());
-    else if (a.startsWith('--')) throw new Error(`unknown option ${a}`);
-    else o.plan = a;
-  }
-  if (!o.plan || !o.out) throw new Error('usage: run.mjs PLAN.json --out DIR');
-  return o;
-}
-
 async function main() {
-  const opt = parseArgs(process.argv.slice(2));
+  const opt = planArgs(process.argv.slice(2), 300, 'run.mjs PLAN.json --out DIR');
   const plan = JSON.parse(await fsp.readFile(opt.plan, 'utf8'));
   if (!fs.existsSync(path.join(engine, 'node_modules', 'three', 'build', 'three.module.js')))
     throw new Error(`three.js not installed for ${engine}: run \`npm ci\` there (tests/three/setup.sh)`);
