@@ -8,7 +8,7 @@ use std::path::Path;
 
 use furbake_viewer::{BlendMode, FrameMotion, FurDraw, Gpu, Offscreen};
 
-use crate::csv::{Record, Table};
+use crate::csv::{rows_of, Record, Table};
 use crate::metrics::{self, ImageError};
 use crate::plot::{self, Marker, Panel, Series};
 use crate::raymarch;
@@ -128,29 +128,25 @@ impl Row {
     /// The rows of a chart CSV (as [`table`] writes it), read back. The compared region's
     /// size is not in the file (`error.pixels` is 0).
     pub fn from_table(t: &Table) -> anyhow::Result<Vec<Row>> {
-        (0..t.rows.len())
-            .map(|r| {
-                Ok(Row {
-                    scene: t.get(r, "scene")?,
-                    view: t.get(r, "view")?,
-                    fins: t.get(r, "fins")?,
-                    shells: t.get(r, "shells")?,
-                    reference: t.get(r, "reference")?,
-                    error: ImageError {
-                        flip: t.get(r, "flip")?,
-                        dssim: t.get(r, "dssim")?,
-                        rmse: t.get(r, "rmse")?,
-                        pixels: 0,
-                    },
-                    frame_ms: t.get(r, "frame_ms")?,
-                    file_bytes: t.get(r, "file_bytes")?,
-                    vertices: t.get(r, "vertices")?,
-                    fur_triangles: t.get(r, "fur_triangles")?,
-                    auto_shells: t.get(r, "auto_shells")?,
-                    fur_px: t.get(r, "fur_px")?,
-                })
-            })
-            .collect()
+        rows_of!(
+            t,
+            Row {
+                scene,
+                view,
+                fins,
+                shells,
+                reference,
+                frame_ms,
+                file_bytes,
+                vertices,
+                fur_triangles,
+                auto_shells,
+                fur_px,
+            };
+            |r| {
+                error: ImageError::from_row(t, r)?
+            }
+        )
     }
 }
 

@@ -13,6 +13,31 @@ pub trait Record {
     fn fields(&self) -> Vec<String>;
 }
 
+/// Each row of table `$t` as a `$ty`, every listed field parsed ([`Table::get`]) from the
+/// column of its name, or of the name after `:`; the fields after `;` are expressions of the
+/// row index `r`. One way of reading a table back, for every row type.
+macro_rules! rows_of {
+    ($t:expr, $ty:ident { $($field:ident $(: $col:literal)?),* $(,)? } $(; |$r:ident| { $($more:tt)* })?) => {{
+        let t: &$crate::csv::Table = $t;
+        (0..t.rows.len())
+            .map(|r| {
+                $(let $r = r;)?
+                Ok($ty {
+                    $($field: t.get(r, $crate::csv::rows_of!(@column $field $($col)?))?,)*
+                    $($($more)*)?
+                })
+            })
+            .collect::<anyhow::Result<Vec<$ty>>>()
+    }};
+    (@column $field:ident $col:literal) => {
+        $col
+    };
+    (@column $field:ident) => {
+        stringify!($field)
+    };
+}
+pub(crate) use rows_of;
+
 /// A parsed (or to-be-written) CSV: a header and rows of the header's width.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {

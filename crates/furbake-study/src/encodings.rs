@@ -10,7 +10,7 @@ use furbake_core::{BakeParams, Shells};
 use furbake_viewer::{BlendMode, FrameMotion, FurDraw, Gpu, Offscreen};
 
 use crate::chart::{self, ChartConfig, Reference};
-use crate::csv::{Record, Table};
+use crate::csv::{rows_of, Record, Table};
 use crate::metrics::{self, ImageError};
 use crate::plot::{self, Marker, Panel, Series};
 use crate::scene::{self, Scene};
@@ -116,26 +116,22 @@ impl Record for Row {
 impl Row {
     /// The rows of `study_encodings.csv`, read back (`error.pixels` is 0: not in the file).
     pub fn from_table(t: &Table) -> anyhow::Result<Vec<Row>> {
-        (0..t.rows.len())
-            .map(|r| {
-                Ok(Row {
-                    scene: t.get(r, "scene")?,
-                    view: t.get(r, "view")?,
-                    encoding: t.get(r, "encoding")?,
-                    shells: t.get(r, "shells")?,
-                    reference: t.get(r, "reference")?,
-                    error: ImageError {
-                        flip: t.get(r, "flip")?,
-                        dssim: t.get(r, "dssim")?,
-                        rmse: t.get(r, "rmse")?,
-                        pixels: 0,
-                    },
-                    file_bytes: t.get(r, "file_bytes")?,
-                    gpu_bytes: t.get(r, "gpu_bytes")?,
-                    fur_vertices: t.get(r, "fur_vertices")?,
-                })
-            })
-            .collect()
+        rows_of!(
+            t,
+            Row {
+                scene,
+                view,
+                encoding,
+                shells,
+                reference,
+                file_bytes,
+                gpu_bytes,
+                fur_vertices,
+            };
+            |r| {
+                error: ImageError::from_row(t, r)?
+            }
+        )
     }
 }
 

@@ -35,6 +35,19 @@ pub struct ImageError {
     pub pixels: usize,
 }
 
+impl ImageError {
+    /// The `flip`, `dssim` and `rmse` columns of row `r` of a study table (`pixels` is 0: the
+    /// compared region's size is not in the tables).
+    pub fn from_row(t: &crate::csv::Table, r: usize) -> anyhow::Result<ImageError> {
+        Ok(ImageError {
+            flip: t.get(r, "flip")?,
+            dssim: t.get(r, "dssim")?,
+            rmse: t.get(r, "rmse")?,
+            pixels: 0,
+        })
+    }
+}
+
 /// A rectangle `x0..x1, y0..y1`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Region {

@@ -19,7 +19,7 @@ use std::path::Path;
 use anyhow::Context;
 
 use crate::chart::{self, Row};
-use crate::csv::Table;
+use crate::csv::{rows_of, Table};
 use crate::encodings::{self, Encoding};
 use crate::stability::grazing;
 
@@ -819,17 +819,16 @@ struct GrazingPoint {
 }
 
 fn grazing_points(t: &Table) -> anyhow::Result<Vec<GrazingPoint>> {
-    (0..t.rows.len())
-        .map(|r| {
-            Ok(GrazingPoint {
-                angle: t.get(r, "angle_deg")?,
-                shells: t.get(r, "shells")?,
-                fins: t.get(r, "fins")?,
-                dssim: t.get(r, "dssim")?,
-                rmse: t.get(r, "rmse")?,
-            })
-        })
-        .collect()
+    rows_of!(
+        t,
+        GrazingPoint {
+            angle: "angle_deg",
+            shells,
+            fins,
+            dssim,
+            rmse,
+        }
+    )
 }
 
 fn grazing_text(s: &Sources, readme: bool) -> anyhow::Result<String> {
@@ -1024,18 +1023,17 @@ fn motion_text(s: &Sources, readme: bool) -> anyhow::Result<String> {
         stretch: f64,
         finite: bool,
     }
-    let rows: Vec<M> = (0..t.rows.len())
-        .map(|r| {
-            Ok(M {
-                gravity: t.get(r, "gravity_over_length")?,
-                dt: t.get(r, "frame_dt")?,
-                preserve: t.get(r, "preserve_length")?,
-                height: t.get(r, "min_height_fraction")?,
-                stretch: t.get(r, "max_stretch")?,
-                finite: t.get(r, "all_finite")?,
-            })
-        })
-        .collect::<anyhow::Result<_>>()?;
+    let rows: Vec<M> = rows_of!(
+        t,
+        M {
+            gravity: "gravity_over_length",
+            dt: "frame_dt",
+            preserve: "preserve_length",
+            height: "min_height_fraction",
+            stretch: "max_stretch",
+            finite: "all_finite",
+        }
+    )?;
     let floor = furbake_viewer::reference::MIN_HEIGHT_FRACTION as f64;
     let min_h = |preserve: bool| {
         rows.iter()
@@ -1205,21 +1203,20 @@ struct Bench {
 }
 
 fn bench_rows(t: &Table) -> anyhow::Result<Vec<Bench>> {
-    (0..t.rows.len())
-        .map(|r| {
-            Ok(Bench {
-                vertices: t.get(r, "input_vertices")?,
-                shells: t.get(r, "shells")?,
-                bytes: t.get(r, "output_bytes")?,
-                bake_ms: t.get(r, "bake_ms")?,
-                memcpy_ms: t.get(r, "memcpy_ms")?,
-                ratio: t.get(r, "ratio")?,
-                gb_s: t.get(r, "bake_gb_s")?,
-                peak: t.get(r, "peak_over_output")?,
-                png_ms: t.get(r, "png_ms")?,
-            })
-        })
-        .collect()
+    rows_of!(
+        t,
+        Bench {
+            vertices: "input_vertices",
+            shells,
+            bytes: "output_bytes",
+            bake_ms,
+            memcpy_ms,
+            ratio,
+            gb_s: "bake_gb_s",
+            peak: "peak_over_output",
+            png_ms,
+        }
+    )
 }
 
 /// A bench table's inputs and flag sets (columns `input` and `flags`), each once, in order.
