@@ -208,56 +208,32 @@ fn main() {
             let (b, c, r) = (median(bake_t), median(copy_t), median(rss));
             let plain = median(plain_t);
             let over = |r: u64| r as f64 / bytes as f64;
+            // Each figure once, for the CSV line and the printed row.
+            let v = mesh.positions.len();
+            let (bake_ms, copy_ms, plain_ms) = (b * 1e3, c * 1e3, plain * 1e3);
+            let (vs_copy, vs_plain, over_r) = (b / c, b / plain, over(r));
+            let (gb_s, copy_gb_s) = (bytes as f64 / b / 1e9, bytes as f64 / c / 1e9);
             let mut line = format!(
-                "{},{},{},{},{:.1},{:.1},{:.3},{:.3},{:.3},{},{:.3},{:.1},{:.3}",
-                mesh.positions.len(),
-                shells,
-                bytes,
-                runs,
-                b * 1e3,
-                c * 1e3,
-                b / c,
-                bytes as f64 / b / 1e9,
-                bytes as f64 / c / 1e9,
-                r,
-                over(r),
-                plain * 1e3,
-                b / plain
+                "{v},{shells},{bytes},{runs},{bake_ms:.1},{copy_ms:.1},{vs_copy:.3},{gb_s:.3},\
+                 {copy_gb_s:.3},{r},{over_r:.3},{plain_ms:.1},{vs_plain:.3}"
             );
             let mut extra = String::new();
             if baseline.is_some() {
                 let (ob, or) = (median(old_t), median(old_rss));
+                let (old_ms, old_vs_copy, old_over, old_vs_plain) =
+                    (ob * 1e3, ob / c, over(or), ob / plain);
                 line.push_str(&format!(
-                    ",{:.1},{:.3},{},{:.3},{:.3}",
-                    ob * 1e3,
-                    ob / c,
-                    or,
-                    over(or),
-                    ob / plain
+                    ",{old_ms:.1},{old_vs_copy:.3},{or},{old_over:.3},{old_vs_plain:.3}"
                 ));
                 extra = format!(
-                    "| {:>9.1} {:>6.2} {:>6.2} {:>6.2}",
-                    ob * 1e3,
-                    ob / c,
-                    over(or),
-                    ob / plain
+                    "| {old_ms:>9.1} {old_vs_copy:>6.2} {old_over:>6.2} {old_vs_plain:>6.2}"
                 );
             }
             csv.push_str(&line);
             csv.push('\n');
             println!(
-                "{:>9} {:>6} {:>12} {:>4} {:>9.1} {:>9.1} {:>6.2} {:>9.2} {:>8.2} {:>9.1} {:>6.2} {extra}",
-                mesh.positions.len(),
-                shells,
-                bytes,
-                runs,
-                b * 1e3,
-                c * 1e3,
-                b / c,
-                bytes as f64 / b / 1e9,
-                over(r),
-                plain * 1e3,
-                b / plain
+                "{v:>9} {shells:>6} {bytes:>12} {runs:>4} {bake_ms:>9.1} {copy_ms:>9.1} \
+                 {vs_copy:>6.2} {gb_s:>9.2} {over_r:>8.2} {plain_ms:>9.1} {vs_plain:>6.2} {extra}"
             );
         }
         if !keep_inputs {

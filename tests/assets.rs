@@ -26,15 +26,8 @@ fn triangle_primitives(input: &Path) -> usize {
 /// would need it; return the `--json` summary.
 fn bake_whole(input: &Path, dir: &Path, name: &str, extra: &[&str]) -> serde_json::Value {
     let out = dir.join(name);
-    let mut args = vec![
-        "bake",
-        input.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--json",
-    ];
-    args.extend_from_slice(extra);
-    let summary: serde_json::Value = serde_json::from_str(&furbake_ok(&args)).unwrap();
+    let json = bake_file(input, &out, &[&["--json"], extra].concat());
+    let summary: serde_json::Value = serde_json::from_str(&json).unwrap();
     let gltf_input = input.extension().is_some_and(|e| e != "obj");
     if gltf_input {
         assert_whole(input, &out, name);

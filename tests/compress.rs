@@ -17,15 +17,7 @@ use furbake_core::inspect::{read_baked, BakedFile};
 
 fn bake(input: &Path, dir: &Path, name: &str, flags: &[&str]) -> PathBuf {
     let out = dir.join(name);
-    let mut args = vec![
-        "bake",
-        input.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "-q",
-    ];
-    args.extend_from_slice(flags);
-    furbake_ok(&args);
+    bake_file(input, &out, &[&["-q"], flags].concat());
     out
 }
 

@@ -47,6 +47,13 @@ pub fn furbake_ok(args: &[&str]) -> String {
     String::from_utf8(out.stdout).expect("utf-8 stdout")
 }
 
+/// `furbake bake INPUT -o OUT FLAGS…`, required to succeed; returns stdout.
+pub fn bake_file(input: &Path, out: &Path, flags: &[&str]) -> String {
+    let mut args = vec!["bake", input.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    args.extend_from_slice(flags);
+    furbake_ok(&args)
+}
+
 #[derive(Debug, serde::Deserialize)]
 pub struct ValidatorReport {
     pub file: String,

@@ -219,36 +219,18 @@ fn main() {
             let (b, c) = (median(bake_t).as_secs_f64(), median(copy_t).as_secs_f64());
             let total = median(total_t).as_secs_f64();
             let gbs = |s: f64| bytes as f64 / s / 1e9;
+            // Each figure once, for the printed row and the CSV line.
+            let (bake_ms, copy_ms, total_ms) = (b * 1e3, c * 1e3, total * 1e3);
+            let (vs_copy, gb_s, copy_gb_s) = (b / c, gbs(b), gbs(c));
+            let peak_over = peak as f64 / bytes as f64;
             println!(
-                "{:>9} {:>6} {:>12} {:>9.2} {:>9.2} {:>6.2} {:>8.2} {:>8.2} {:>12} {:>6.2} {:>7.2} {:>9.2}",
-                base_vertices,
-                shells,
-                bytes,
-                b * 1e3,
-                c * 1e3,
-                b / c,
-                gbs(b),
-                gbs(c),
-                peak,
-                peak as f64 / bytes as f64,
-                png_ms,
-                total * 1e3
+                "{base_vertices:>9} {shells:>6} {bytes:>12} {bake_ms:>9.2} {copy_ms:>9.2} \
+                 {vs_copy:>6.2} {gb_s:>8.2} {copy_gb_s:>8.2} {peak:>12} {peak_over:>6.2} \
+                 {png_ms:>7.2} {total_ms:>9.2}"
             );
             csv.push_str(&format!(
-                "{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.3},{:.3},{},{:.3}\n",
-                base_vertices,
-                shells,
-                bytes,
-                b * 1e3,
-                c * 1e3,
-                b / c,
-                gbs(b),
-                gbs(c),
-                peak,
-                peak as f64 / bytes as f64,
-                png_ms,
-                threads,
-                total * 1e3
+                "{base_vertices},{shells},{bytes},{bake_ms:.3},{copy_ms:.3},{vs_copy:.3},{gb_s:.3},\
+                 {copy_gb_s:.3},{peak},{peak_over:.3},{png_ms:.3},{threads},{total_ms:.3}\n"
             ));
         }
     }
