@@ -47,6 +47,7 @@ use common::colour::{
     assert_fur_colour, hue_distance, hue_saturation, linear_to_srgb8, material_factors,
     pale_and_orange, MAX_HUE_ERROR,
 };
+use common::{repo_root, Browser};
 
 /// One Chromium at a time: SwiftShader is CPU-bound and the CI machine has 2 cores.
 static CHROMIUM: Mutex<()> = Mutex::new(());
@@ -120,34 +121,6 @@ const ALIEN: Tolerances = Tolerances {
     ..FOX
 };
 
-fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Skip (print and return `None`) or, with `FURBAKE_REQUIRE_STOCK=1`, fail.
-fn unavailable(why: &str) -> Option<Tools> {
-    if std::env::var("FURBAKE_REQUIRE_STOCK").as_deref() == Ok("1") {
-        panic!("stock-viewer test cannot run: {why} (FURBAKE_REQUIRE_STOCK=1; run `bash tests/stock/setup.sh`)");
-    }
-    skip_note(&format!(
-        "SKIPPED stock-viewer test: {why} (run `bash tests/stock/setup.sh`; FURBAKE_REQUIRE_STOCK=1 makes this a failure)"
-    ));
-    None
-}
-
-/// Print past the test harness's output capture (a direct write to stderr is not captured), so a
-/// skip shows in a plain `cargo test`.
-fn skip_note(msg: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{msg}");
-}
-
-fn on_path(name: &str) -> Option<PathBuf> {
-    std::env::split_paths(&std::env::var_os("PATH")?)
-        .map(|d| d.join(name))
-        .find(|p| p.is_file())
-}
-
 struct Tools {
     node: PathBuf,
     chromium: PathBuf,
@@ -155,34 +128,16 @@ struct Tools {
 }
 
 fn tools() -> Option<Tools> {
-    let chromium = match std::env::var_os("FURBAKE_CHROMIUM") {
-        Some(p) => PathBuf::from(p),
-        None => match ["/usr/bin/chromium"]
-            .iter()
-            .map(PathBuf::from)
-            .find(|p| p.is_file())
-            .or_else(|| on_path("chromium"))
-        {
-            Some(p) => p,
-            None => return unavailable("Chromium is not installed (apt-get install chromium)"),
-        },
-    };
-    if !chromium.is_file() {
-        return unavailable(&format!("no Chromium at {}", chromium.display()));
-    }
-    let node = match std::env::var_os("FURBAKE_NODE")
-        .map(PathBuf::from)
-        .or_else(|| on_path("node"))
-    {
-        Some(p) => p,
-        None => return unavailable("node is not installed"),
-    };
+    const WHAT: &str = "stock-viewer";
+    const SETUP: &str = "tests/stock/setup.sh";
+    let Browser { node, chromium } = common::browser(WHAT, SETUP)?;
     let stock = repo_root().join("tests/stock");
     if !stock
         .join("node_modules/three/build/three.module.js")
         .is_file()
     {
-        return unavailable("three.js is not installed in tests/stock (npm ci there)");
+        let why = "three.js is not installed in tests/stock (npm ci there)";
+        return common::browser_unavailable(WHAT, why, SETUP);
     }
     Some(Tools {
         node,
@@ -847,16 +802,9 @@ fn stock_threejs_fox_fur_has_the_texture_colours() {
 /// `--fur-colour` (the control) turns the crystal fur orange.
 #[test]
 fn stock_threejs_alien_parts_show_their_materials_colours() {
-    let alien = common::repo_root().join("../shared/assets/alien.glb");
-    if !alien.is_file() {
-        assert!(
-            std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
-            "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
-            alien.display()
-        );
-        skip_note(&format!("SKIPPED alien stock test: no {}", alien.display()));
+    let Some(alien) = common::shared("alien.glb") else {
         return;
-    }
+    };
     let Some(tools) = tools() else { return };
     let gltf = gltf::Gltf::open(&alien).expect("alien.glb");
     let materials = material_factors(&alien);

@@ -45,7 +45,7 @@ use common::colour::{
     assert_fur_colour, hue_distance, hue_saturation, linear_to_srgb8, material_factors,
     MAX_HUE_ERROR,
 };
-use common::{furbake_ok, render_with, repo_root, shared};
+use common::{furbake_ok, render_with, repo_root, shared, Browser};
 
 /// One Chromium at a time: SwiftShader is CPU-bound and CI has 2 cores.
 static CHROMIUM: Mutex<()> = Mutex::new(());
@@ -65,40 +65,13 @@ const SIZE: (u32, u32) = (512, 384);
 
 // ---- tools -------------------------------------------------------------------------------
 
-struct Tools {
-    node: PathBuf,
-    chromium: PathBuf,
-}
-
-fn note(msg: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{msg}");
-}
+/// What the port's tests run on: node and Chromium.
+type Tools = Browser;
 
 fn tools() -> Option<Tools> {
-    let missing = |why: String| -> Option<Tools> {
-        if std::env::var("FURBAKE_REQUIRE_STOCK").as_deref() == Ok("1") {
-            panic!("three.js port test cannot run: {why} (FURBAKE_REQUIRE_STOCK=1; run `bash tests/three/setup.sh`)");
-        }
-        note(&format!("SKIPPED three.js port test: {why} (run `bash tests/three/setup.sh`; FURBAKE_REQUIRE_STOCK=1 makes this a failure)"));
-        None
-    };
-    let chromium = std::env::var_os("FURBAKE_CHROMIUM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
-    if !chromium.is_file() {
-        return missing(format!("no Chromium at {}", chromium.display()));
-    }
-    let node = std::env::var_os("FURBAKE_NODE")
-        .map(PathBuf::from)
-        .or_else(|| {
-            std::env::split_paths(&std::env::var_os("PATH")?)
-                .map(|d| d.join("node"))
-                .find(|p| p.is_file())
-        });
-    let Some(node) = node else {
-        return missing("no node on PATH".into());
-    };
+    const WHAT: &str = "three.js port";
+    const SETUP: &str = "tests/three/setup.sh";
+    let browser = common::browser(WHAT, SETUP)?;
     let root = repo_root();
     for (what, p) in [
         (
@@ -115,10 +88,11 @@ fn tools() -> Option<Tools> {
         ),
     ] {
         if !root.join(p).is_file() {
-            return missing(format!("{what} is not installed ({p})"));
+            let why = format!("{what} is not installed ({p})");
+            return common::browser_unavailable(WHAT, &why, SETUP);
         }
     }
-    Some(Tools { node, chromium })
+    Some(browser)
 }
 
 // ---- running the port --------------------------------------------------------------------

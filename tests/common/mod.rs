@@ -29,6 +29,57 @@ pub fn fox_or_skip(test: &str) -> Option<PathBuf> {
     None
 }
 
+/// Prints past the test harness's output capture (a direct write to stderr is not captured),
+/// so a skip shows in a plain `cargo test`.
+pub fn note(msg: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{msg}");
+}
+
+/// `None`, with a note that the `what` test cannot run for `why` (`bash SETUP` installs what it
+/// needs); a panic instead where `FURBAKE_REQUIRE_STOCK=1` (CI) forbids the skip.
+pub fn browser_unavailable<T>(what: &str, why: &str, setup: &str) -> Option<T> {
+    if std::env::var("FURBAKE_REQUIRE_STOCK").as_deref() == Ok("1") {
+        panic!("{what} test cannot run: {why} (FURBAKE_REQUIRE_STOCK=1; run `bash {setup}`)");
+    }
+    note(&format!(
+        "SKIPPED {what} test: {why} (run `bash {setup}`; FURBAKE_REQUIRE_STOCK=1 makes this a failure)"
+    ));
+    None
+}
+
+/// The first `name` on PATH.
+pub fn on_path(name: &str) -> Option<PathBuf> {
+    std::env::split_paths(&std::env::var_os("PATH")?)
+        .map(|d| d.join(name))
+        .find(|p| p.is_file())
+}
+
+/// What the browser tests (the three.js port, the stock viewer) run on.
+pub struct Browser {
+    pub node: PathBuf,
+    pub chromium: PathBuf,
+}
+
+/// Node (`FURBAKE_NODE`, else on PATH) and Chromium (`FURBAKE_CHROMIUM`, else Debian's, else
+/// on PATH), or [`browser_unavailable`] for the `what` test.
+pub fn browser(what: &str, setup: &str) -> Option<Browser> {
+    let chromium = std::env::var_os("FURBAKE_CHROMIUM")
+        .map(PathBuf::from)
+        .or_else(|| Some(PathBuf::from("/usr/bin/chromium")).filter(|p| p.is_file()))
+        .or_else(|| on_path("chromium"));
+    let Some(chromium) = chromium.filter(|p| p.is_file()) else {
+        return browser_unavailable(what, "no Chromium (apt-get install chromium)", setup);
+    };
+    let node = std::env::var_os("FURBAKE_NODE")
+        .map(PathBuf::from)
+        .or_else(|| on_path("node"));
+    let Some(node) = node else {
+        return browser_unavailable(what, "no node on PATH", setup);
+    };
+    Some(Browser { node, chromium })
+}
+
 pub fn furbake(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_furbake"))
         .args(args)

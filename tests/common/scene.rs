@@ -260,7 +260,7 @@ pub const BOX_COLOURS: [[f32; 4]; 6] = [
 
 /// An n × n grid quad of size 1 in the XY plane facing +Z: positions, normals, UVs, indices.
 fn grid(n: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
-    let (mut p, mut nor, mut t, mut i) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut p, mut nor, mut t) = (Vec::new(), Vec::new(), Vec::new());
     for y in 0..=n {
         for x in 0..=n {
             let (u, v) = (x as f32 / n as f32, y as f32 / n as f32);
@@ -269,19 +269,26 @@ fn grid(n: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
             t.push([u, v]);
         }
     }
-    let w = n + 1;
-    for y in 0..n {
-        for x in 0..n {
+    (p, nor, t, grid_triangles(n, n))
+}
+
+/// The triangles of a grid of `cols` × `rows` quads whose `(cols + 1) × (rows + 1)` vertices
+/// go row by row.
+fn grid_triangles(cols: u16, rows: u16) -> Vec<u16> {
+    let w = cols + 1;
+    let mut i = Vec::new();
+    for y in 0..rows {
+        for x in 0..cols {
             let a = y * w + x;
             i.extend([a, a + w, a + 1, a + 1, a + w, a + w + 1]);
         }
     }
-    (p, nor, t, i)
+    i
 }
 
 /// A UV sphere of radius 0.5.
 fn sphere(seg: u16, rings: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
-    let (mut p, mut n, mut t, mut i) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut p, mut n, mut t) = (Vec::new(), Vec::new(), Vec::new());
     for r in 0..=rings {
         let theta = std::f32::consts::PI * r as f32 / rings as f32;
         for s in 0..=seg {
@@ -296,14 +303,7 @@ fn sphere(seg: u16, rings: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>,
             t.push([s as f32 / seg as f32, r as f32 / rings as f32]);
         }
     }
-    let w = seg + 1;
-    for r in 0..rings {
-        for s in 0..seg {
-            let a = r * w + s;
-            i.extend([a, a + w, a + 1, a + 1, a + w, a + w + 1]);
-        }
-    }
-    (p, n, t, i)
+    (p, n, t, grid_triangles(seg, rings))
 }
 
 /// Writes `surface` as `DIR/<name>.glb`-free `.gltf` with an embedded buffer; returns its path.

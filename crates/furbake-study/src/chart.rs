@@ -460,11 +460,17 @@ pub fn falls_from(curve: &[&Row], from: u32) -> bool {
         .all(|w| w[1].error.flip < w[0].error.flip + FLAT_FLIP)
 }
 
-/// The smallest charted N from which every curve (each scene, view and fin setting) falls.
-pub fn falling_from(rows: &[Row]) -> Option<u32> {
-    let mut counts: Vec<u32> = rows.iter().map(|r| r.shells).collect();
+/// Each shell count of `shells` once, smallest first.
+pub fn shell_counts(shells: impl Iterator<Item = u32>) -> Vec<u32> {
+    let mut counts: Vec<u32> = shells.collect();
     counts.sort();
     counts.dedup();
+    counts
+}
+
+/// The smallest charted N from which every curve (each scene, view and fin setting) falls.
+pub fn falling_from(rows: &[Row]) -> Option<u32> {
+    let counts = shell_counts(rows.iter().map(|r| r.shells));
     let mut keys: Vec<(&str, &str, bool)> = Vec::new();
     for r in rows {
         let k = (r.scene.as_str(), r.view.as_str(), r.fins);
@@ -520,14 +526,8 @@ pub fn knee(points: &[(f64, f64)]) -> Option<usize> {
 
 /// The mean FLIP over views per shell count, for one scene.
 pub fn mean_curve(rows: &[Row], scene: &str, fins: bool) -> Vec<(u32, f64)> {
-    let mut counts: Vec<u32> = rows
-        .iter()
-        .filter(|r| r.scene == scene && r.fins == fins)
-        .map(|r| r.shells)
-        .collect();
-    counts.sort();
-    counts.dedup();
-    counts
+    let ours = rows.iter().filter(|r| r.scene == scene && r.fins == fins);
+    shell_counts(ours.map(|r| r.shells))
         .into_iter()
         .map(|n| {
             let e: Vec<f64> = rows

@@ -234,14 +234,10 @@ pub struct Point {
 
 /// `scene`'s curve in `encoding`, by shell count.
 pub fn curve(rows: &[Row], scene: &str, encoding: Encoding) -> Vec<Point> {
-    let mut counts: Vec<u32> = rows
+    let ours = rows
         .iter()
-        .filter(|r| r.scene == scene && r.encoding == encoding)
-        .map(|r| r.shells)
-        .collect();
-    counts.sort();
-    counts.dedup();
-    counts
+        .filter(|r| r.scene == scene && r.encoding == encoding);
+    chart::shell_counts(ours.map(|r| r.shells))
         .into_iter()
         .map(|n| {
             let at: Vec<&Row> = rows

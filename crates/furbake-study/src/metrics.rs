@@ -101,25 +101,24 @@ pub fn content_region(a: &RgbaImage, b: &RgbaImage, background: [u8; 3]) -> Opti
 }
 
 fn gaussian_blur(src: &[f32], w: usize, h: usize, kernel: &[f32]) -> Vec<f32> {
-    let r = RADIUS;
-    let mut tmp = vec![0.0f32; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            let mut s = 0.0;
-            for (k, &g) in kernel.iter().enumerate() {
-                let xx = (x as i32 + k as i32 - r).clamp(0, w as i32 - 1) as usize;
-                s += g * src[y * w + xx];
-            }
-            tmp[y * w + x] = s;
-        }
-    }
+    let rows = blur_pass(src, w, h, kernel, true);
+    blur_pass(&rows, w, h, kernel, false)
+}
+
+/// One pass of the separable blur, along x or along y, the edges clamped.
+fn blur_pass(src: &[f32], w: usize, h: usize, kernel: &[f32], along_x: bool) -> Vec<f32> {
     let mut out = vec![0.0f32; w * h];
     for y in 0..h {
         for x in 0..w {
             let mut s = 0.0;
             for (k, &g) in kernel.iter().enumerate() {
-                let yy = (y as i32 + k as i32 - r).clamp(0, h as i32 - 1) as usize;
-                s += g * tmp[yy * w + x];
+                let d = k as i32 - RADIUS;
+                let i = if along_x {
+                    y * w + (x as i32 + d).clamp(0, w as i32 - 1) as usize
+                } else {
+                    (y as i32 + d).clamp(0, h as i32 - 1) as usize * w + x
+                };
+                s += g * src[i];
             }
             out[y * w + x] = s;
         }

@@ -360,9 +360,7 @@ fn converged_lines(log: &str) -> anyhow::Result<Vec<Converged>> {
 /// the same views, for comparison.
 fn convergence(s: &Sources) -> anyhow::Result<String> {
     let lines = converged_lines(&s.log)?;
-    let mut counts: Vec<u32> = lines.iter().map(|c| c.shells).collect();
-    counts.sort();
-    counts.dedup();
+    let counts = chart::shell_counts(lines.iter().map(|c| c.shells));
     let mut t = String::from("| sphere view |");
     for n in &counts {
         t += &format!(" N = {n} vs volume |");
@@ -1242,6 +1240,37 @@ fn row_of(t: &Table, input: &str, flags: &str) -> Option<usize> {
     })
 }
 
+/// A bench table as Markdown: a line per input, a column per flag set, each cell `cell(row)`
+/// ("–" where that input was not baked with those flags).
+fn input_flag_table(
+    t: &Table,
+    cell: impl Fn(usize) -> anyhow::Result<String>,
+) -> anyhow::Result<String> {
+    let (inputs, flags) = inputs_and_flags(t)?;
+    let mut text = format!(
+        "| input | {} |\n|---|{}\n",
+        flags.join(" | "),
+        "---|".repeat(flags.len())
+    );
+    for i in &inputs {
+        let cells = flags
+            .iter()
+            .map(|fl| row_of(t, i, fl).map_or(Ok("–".into()), &cell))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        text += &format!("| {i} | {} |\n", cells.join(" | "));
+    }
+    Ok(text)
+}
+
+/// Column `column` of `rows` of a table, as numbers.
+fn values(
+    t: &Table,
+    rows: impl IntoIterator<Item = usize>,
+    column: &str,
+) -> anyhow::Result<Vec<f64>> {
+    rows.into_iter().map(|r| t.get(r, column)).collect()
+}
+
 /// The lean-files bench: a table of output over input and bytes per fur vertex per flag set, and
 /// the medians over the shared assets (every input but the generated sphere).
 fn bench_lean_findings(s: &Sources) -> anyhow::Result<String> {
@@ -1249,33 +1278,20 @@ fn bench_lean_findings(s: &Sources) -> anyhow::Result<String> {
     anyhow::ensure!(!t.rows.is_empty(), "bench_lean.csv has no rows");
     let f = |r: usize, c: &str| t.get::<f64>(r, c);
     let (inputs, flags) = inputs_and_flags(t)?;
-    let row = |i: &str, fl: &str| row_of(t, i, fl);
     let mut text = String::from(
         "What a baked file costs to ship (`cargo bench --bench lean`, `docs/bench_lean.csv`, 32 \
          shells, release build): the output over the input's bytes, and the bytes the bake adds per \
          fur vertex (fur, indices, noise texture and JSON); the whole bake's time over the plain \
          bake's in the same run.\n\n",
     );
-    text += &format!(
-        "| input | {} |\n|---|{}\n",
-        flags.join(" | "),
-        "---|".repeat(flags.len())
-    );
-    for i in &inputs {
-        let mut cells = Vec::new();
-        for fl in &flags {
-            cells.push(match row(i, fl) {
-                Some(r) => format!(
-                    "{:.1}×, {:.0} B/v, {:.2}× time",
-                    f(r, "output_over_input")?,
-                    f(r, "added_bytes_per_fur_vertex")?,
-                    f(r, "time_over_plain")?
-                ),
-                None => "–".into(),
-            });
-        }
-        text += &format!("| {i} | {} |\n", cells.join(" | "));
-    }
+    text += &input_flag_table(t, |r| {
+        Ok(format!(
+            "{:.1}×, {:.0} B/v, {:.2}× time",
+            f(r, "output_over_input")?,
+            f(r, "added_bytes_per_fur_vertex")?,
+            f(r, "time_over_plain")?
+        ))
+    })?;
     let median = |mut v: Vec<f64>| {
         v.sort_by(|a, b| a.total_cmp(b));
         let n = v.len();
@@ -1290,12 +1306,11 @@ fn bench_lean_findings(s: &Sources) -> anyhow::Result<String> {
     let shared: Vec<&String> = inputs.iter().filter(|i| !i.starts_with("sphere")).collect();
     text += "\nMedian output over input, over the shared assets:";
     for fl in &flags {
-        let v: Vec<f64> = shared
-            .iter()
-            .filter_map(|i| row(i, fl))
-            .map(|r| f(r, "output_over_input"))
-            .collect::<anyhow::Result<_>>()?;
-        text += &format!(" {fl} {:.1}×;", median(v));
+        let runs = shared.iter().filter_map(|i| row_of(t, i, fl));
+        text += &format!(
+            " {fl} {:.1}×;",
+            median(values(t, runs, "output_over_input")?)
+        );
     }
     text.pop();
     text += ".";
@@ -1306,8 +1321,6 @@ fn bench_three_findings(s: &Sources) -> anyhow::Result<String> {
     let t = &s.bench_three;
     anyhow::ensure!(!t.rows.is_empty(), "bench_three.csv has no rows");
     let f = |r: usize, c: &str| t.get::<f64>(r, c);
-    let (inputs, flags) = inputs_and_flags(t)?;
-    let row = |i: &str, fl: &str| row_of(t, i, fl);
     let mut text = String::from(
         "The time until the three.js port shows a baked file (`cargo bench --bench three`, \
          `docs/bench_three.csv`, 32 shells, release build): `engines/three/viewer.html?file=` in \
@@ -1317,27 +1330,15 @@ fn bench_three_findings(s: &Sources) -> anyhow::Result<String> {
          alternate between the files. Each cell: the file's bytes, the time, and both over the \
          plain file's in the same run.\n\n",
     );
-    text += &format!(
-        "| input | {} |\n|---|{}\n",
-        flags.join(" | "),
-        "---|".repeat(flags.len())
-    );
-    for i in &inputs {
-        let mut cells = Vec::new();
-        for fl in &flags {
-            cells.push(match row(i, fl) {
-                Some(r) => format!(
-                    "{:.1} MB ({:.2}×), {:.1} s ({:.2}×)",
-                    f(r, "file_bytes")? / 1e6,
-                    f(r, "bytes_over_plain")?,
-                    f(r, "first_frame_ms")? / 1e3,
-                    f(r, "time_over_plain")?
-                ),
-                None => "–".into(),
-            });
-        }
-        text += &format!("| {i} | {} |\n", cells.join(" | "));
-    }
+    text += &input_flag_table(t, |r| {
+        Ok(format!(
+            "{:.1} MB ({:.2}×), {:.1} s ({:.2}×)",
+            f(r, "file_bytes")? / 1e6,
+            f(r, "bytes_over_plain")?,
+            f(r, "first_frame_ms")? / 1e3,
+            f(r, "time_over_plain")?
+        ))
+    })?;
     // Each phase's median over the total's, over every file.
     let rows = 0..t.rows.len();
     let share = |c: &str| -> anyhow::Result<String> {
@@ -1347,14 +1348,11 @@ fn bench_three_findings(s: &Sources) -> anyhow::Result<String> {
             .collect::<anyhow::Result<_>>()?;
         Ok(range(v, |x| format!("{:.0}", 100.0 * x)))
     };
-    let compressed: Vec<f64> = rows
-        .clone()
-        .filter(|&r| {
-            t.get::<String>(r, "flags")
-                .is_ok_and(|x| x.contains("compress"))
-        })
-        .map(|r| f(r, "time_over_plain"))
-        .collect::<anyhow::Result<_>>()?;
+    let compressed = rows.clone().filter(|&r| {
+        t.get::<String>(r, "flags")
+            .is_ok_and(|x| x.contains("compress"))
+    });
+    let compressed = values(t, compressed, "time_over_plain")?;
     let over = rows
         .clone()
         .map(|r| Ok(f(r, "steady_frame_ms")? > f(r, "first_frame_ms")?))
@@ -1387,30 +1385,15 @@ fn bench_cli_findings(s: &Sources) -> anyhow::Result<String> {
     anyhow::ensure!(!t.rows.is_empty(), "bench_cli.csv has no rows");
     let f = |r: usize, c: &str| t.get::<f64>(r, c);
     let rows = 0..t.rows.len();
-    let ratio = range(
-        rows.clone()
-            .map(|r| f(r, "ratio"))
-            .collect::<anyhow::Result<Vec<_>>>()?,
-        |x| format!("{x:.2}"),
-    );
+    let ratio = range(values(t, rows.clone(), "ratio")?, |x| format!("{x:.2}"));
     // Peak RSS over the output, past the fixed cost of a process (the binary, the allocator).
     let big: Vec<usize> = rows
         .clone()
         .filter(|&r| f(r, "output_bytes").is_ok_and(|b| b >= 50e6))
         .collect();
     anyhow::ensure!(!big.is_empty(), "bench_cli.csv has no output over 50 MB");
-    let rss = range(
-        big.iter()
-            .map(|&r| f(r, "rss_over_output"))
-            .collect::<anyhow::Result<Vec<_>>>()?,
-        |x| format!("{x:.2}"),
-    );
-    let runs = range(
-        rows.clone()
-            .map(|r| f(r, "runs"))
-            .collect::<anyhow::Result<Vec<_>>>()?,
-        |x| format!("{x:.0}"),
-    );
+    let rss = range(values(t, big, "rss_over_output")?, |x| format!("{x:.2}"));
+    let runs = range(values(t, rows.clone(), "runs")?, |x| format!("{x:.0}"));
     let mut text = format!(
         "The whole `furbake bake` process (`cargo bench --bench cli`, `docs/bench_cli.csv`, release \
          build, medians of {runs} runs on 2 shared, noisy cores) takes {ratio} × the time of a copy \

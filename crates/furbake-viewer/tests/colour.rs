@@ -425,27 +425,24 @@ const FACE_COLOURS: [(usize, f32, [f32; 3]); 6] = [
     (2, -1.0, [0.6, 0.04, 0.6]),
 ];
 
-/// A unit box whose colour is its `COLOR_0` alone (VEC3 FLOAT, one colour per face; white
-/// material, no texture), written as a glTF with its buffer beside it and baked (16 shells,
-/// `strands`), read back as the viewer reads any file.
+/// A unit box (the core's demo cube) whose colour is its `COLOR_0` alone (VEC3 FLOAT, one
+/// colour per face; white material, no texture), written as a glTF with its buffer beside it
+/// and baked (16 shells, `strands`), read back as the viewer reads any file.
 fn colour_box(dir: &std::path::Path) -> ViewMesh {
-    let (mut p, mut n, mut c, mut idx) = (vec![], vec![], vec![], vec![]);
-    for (axis, sign, colour) in FACE_COLOURS {
-        let base = p.len() as u16;
-        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-        for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-            let mut q = [0.0f32; 3];
-            q[axis] = sign * 0.5;
-            q[u] = a * 0.5;
-            q[v] = b * 0.5 * sign;
-            let mut normal = [0.0f32; 3];
-            normal[axis] = sign;
-            p.push(q);
-            n.push(normal);
-            c.push(colour);
-        }
-        idx.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
-    }
+    let cube = furbake_core::demo::cube(0.5);
+    let normals = cube.normals.expect("the cube's face normals");
+    let p: Vec<[f32; 3]> = cube.positions.iter().map(|v| v.to_array()).collect();
+    let n: Vec<[f32; 3]> = normals.iter().map(|v| v.to_array()).collect();
+    let c: Vec<[f32; 3]> = n
+        .iter()
+        .map(|normal| {
+            let face = FACE_COLOURS
+                .into_iter()
+                .find(|&(axis, sign, _)| normal[axis] == sign);
+            face.expect("a colour for every face").2
+        })
+        .collect();
+    let idx: Vec<u16> = cube.indices.iter().map(|&i| i as u16).collect();
     let mut bin: Vec<u8> = Vec::new();
     let mut views = Vec::new();
     for bytes in [

@@ -153,24 +153,21 @@ pub fn figure(rows: &[SeamRow]) -> Figure {
     }
     for (i, name) in names.iter().enumerate() {
         let sel: Vec<&SeamRow> = rows.iter().filter(|r| r.mesh == *name).collect();
-        p.series.push(Series {
-            label: format!("{name}: along NORMAL (naive)"),
-            points: sel
-                .iter()
-                .map(|r| (r.layer as f64, r.gap_naive as f64))
-                .collect(),
-            colour: i,
-            dashed: true,
-        });
-        p.series.push(Series {
-            label: format!("{name}: furbake (_FUR_DIRECTION)"),
-            points: sel
-                .iter()
-                .map(|r| (r.layer as f64, r.gap_furbake as f64))
-                .collect(),
-            colour: i,
-            dashed: false,
-        });
+        let curves: [(&str, fn(&SeamRow) -> f32, bool); 2] = [
+            ("along NORMAL (naive)", |r| r.gap_naive, true),
+            ("furbake (_FUR_DIRECTION)", |r| r.gap_furbake, false),
+        ];
+        for (what, gap, dashed) in curves {
+            p.series.push(Series {
+                label: format!("{name}: {what}"),
+                points: sel
+                    .iter()
+                    .map(|r| (r.layer as f64, gap(r) as f64))
+                    .collect(),
+                colour: i,
+                dashed,
+            });
+        }
     }
     Figure {
         title: format!(
