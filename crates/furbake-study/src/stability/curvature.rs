@@ -1,5 +1,5 @@
 //! 2. Fur longer than the curvature radius: flipped shell triangles as the fur outgrows a
-//! concave radius (`furbake_core::bake::curvature`).
+//!    concave radius (`furbake_core::bake::curvature`).
 
 use furbake_core::{bake, demo};
 

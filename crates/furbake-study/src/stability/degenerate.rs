@@ -1,5 +1,5 @@
 //! 5. Degenerate input: each case bakes to a finite, sound file or is refused with a clear
-//! error. A table rather than a figure.
+//!    error. A table rather than a figure.
 
 use furbake_core::{demo, mesh::Mesh, BakeParams};
 use glam::Vec3;

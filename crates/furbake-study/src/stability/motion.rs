@@ -1,5 +1,5 @@
 //! 3. Extreme motion: tip penetration and strand stretch under huge velocity, gravity and frame
-//! times (the viewer's bounded offset and spring-damper), and a GPU render of the bound.
+//!    times (the viewer's bounded offset and spring-damper), and a GPU render of the bound.
 
 use furbake_core::demo;
 use furbake_viewer::{

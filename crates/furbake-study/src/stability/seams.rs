@@ -1,5 +1,5 @@
 //! 4. Hard edges, UV seams and soups: the largest gap between shell vertices that share a
-//! skin position, for furbake's bake and for the naive extrusion along `NORMAL`.
+//!    skin position, for furbake's bake and for the naive extrusion along `NORMAL`.
 
 use furbake_core::{demo, mesh::Mesh, params::Length, BakeParams};
 use glam::Vec3;
@@ -153,11 +153,12 @@ pub fn figure(rows: &[SeamRow]) -> Figure {
     }
     for (i, name) in names.iter().enumerate() {
         let sel: Vec<&SeamRow> = rows.iter().filter(|r| r.mesh == *name).collect();
-        let curves: [(&str, fn(&SeamRow) -> f32, bool); 2] = [
-            ("along NORMAL (naive)", |r| r.gap_naive, true),
-            ("furbake (_FUR_DIRECTION)", |r| r.gap_furbake, false),
-        ];
-        for (what, gap, dashed) in curves {
+        // The naive extrusion dashed, furbake's solid.
+        for (what, naive) in [
+            ("along NORMAL (naive)", true),
+            ("furbake (_FUR_DIRECTION)", false),
+        ] {
+            let gap = |r: &SeamRow| if naive { r.gap_naive } else { r.gap_furbake };
             p.series.push(Series {
                 label: format!("{name}: {what}"),
                 points: sel
@@ -165,7 +166,7 @@ pub fn figure(rows: &[SeamRow]) -> Figure {
                     .map(|r| (r.layer as f64, gap(r) as f64))
                     .collect(),
                 colour: i,
-                dashed,
+                dashed: naive,
             });
         }
     }
