@@ -690,8 +690,8 @@ fn mean_covered(r: &Render, mode: &str) -> ([f64; 3], usize) {
     let (mut sum, mut n) = ([0f64; 3], 0usize);
     for p in r.image(mode).pixels() {
         if r.covers(p) {
-            for c in 0..3 {
-                sum[c] += p.0[c] as f64;
+            for (s, &v) in sum.iter_mut().zip(&p.0[..3]) {
+                *s += v as f64;
             }
             n += 1;
         }
@@ -947,10 +947,13 @@ fn strands_predicate_rejects_sheets_and_nothing() {
 /// Issue 21: "the fur's colour is what the surface shows". Each of `common::scene`'s four
 /// surfaces is baked (no flags) and rendered bare (`skin`) and with its fur (`stock`); the fur's
 /// pixels are those the fur changes (by more than [`COVER_TOLERANCE`]).
+/// A fur pixel over the bare surface: the fur render's and the bare render's sRGB, and where.
+type OverSkin = ([i32; 3], [i32; 3], (u32, u32));
+
 struct FurOverSkin {
     /// (fur render, bare render) sRGB of every pixel the fur changes where the bare surface
     /// shows (is not the background), and of the fur pixels over the background.
-    over_skin: Vec<([i32; 3], [i32; 3], (u32, u32))>,
+    over_skin: Vec<OverSkin>,
     over_background: Vec<[i32; 3]>,
     skin: image::RgbaImage,
     fur: image::RgbaImage,
@@ -997,7 +1000,7 @@ fn chromaticity(c: [i32; 3]) -> [f64; 2] {
 }
 
 /// Mean distance in chromaticity between the fur and the bare surface under it, per pixel.
-fn mean_chromaticity_error(px: &[([i32; 3], [i32; 3], (u32, u32))]) -> f64 {
+fn mean_chromaticity_error(px: &[OverSkin]) -> f64 {
     let d: f64 = px
         .iter()
         .map(|(f, s, _)| {

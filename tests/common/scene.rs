@@ -15,8 +15,11 @@ use super::colour::{linear_to_srgb8, mean_png};
 pub const RED_FACTOR: [f32; 4] = [1.0, 1.0, 1.0, 1.0];
 pub const BLUE_FACTOR: [f32; 4] = [0.1, 0.2, 0.9, 1.0];
 
+/// Positions, normals, UVs and triangle indices of a generated surface.
+type Geometry = (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>);
+
 /// An axis-aligned box of half size `h`: 24 vertices (split per face) with normals and UVs.
-fn boxed(h: f32) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
+fn boxed(h: f32) -> Geometry {
     let (mut p, mut n, mut t, mut i) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for axis in 0..3 {
         for sign in [-1.0f32, 1.0] {
@@ -259,7 +262,7 @@ pub const BOX_COLOURS: [[f32; 4]; 6] = [
 ];
 
 /// An n × n grid quad of size 1 in the XY plane facing +Z: positions, normals, UVs, indices.
-fn grid(n: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
+fn grid(n: u16) -> Geometry {
     let (mut p, mut nor, mut t) = (Vec::new(), Vec::new(), Vec::new());
     for y in 0..=n {
         for x in 0..=n {
@@ -287,7 +290,7 @@ fn grid_triangles(cols: u16, rows: u16) -> Vec<u16> {
 }
 
 /// A UV sphere of radius 0.5.
-fn sphere(seg: u16, rings: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
+fn sphere(seg: u16, rings: u16) -> Geometry {
     let (mut p, mut n, mut t) = (Vec::new(), Vec::new(), Vec::new());
     for r in 0..=rings {
         let theta = std::f32::consts::PI * r as f32 / rings as f32;
