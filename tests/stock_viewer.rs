@@ -38,15 +38,16 @@
 //! Run: `FURBAKE_REQUIRE_STOCK=1 cargo test --test stock_viewer -- --nocapture`.
 
 mod common;
-// Colour measures shared with the other picture test (not in tests/common: only these use them).
-#[path = "three/colour.rs"]
-mod colour;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 
-use colour::{hue_distance, hue_saturation, linear_to_srgb8, material_factors, pale_and_orange};
+use common::colour::{
+    assert_fur_colour, hue_distance, hue_saturation, linear_to_srgb8, material_factors,
+    pale_and_orange, MAX_HUE_ERROR,
+};
+use common::{repo_root, Browser};
 
 /// One Chromium at a time: SwiftShader is CPU-bound and the CI machine has 2 cores.
 static CHROMIUM: Mutex<()> = Mutex::new(());
@@ -103,12 +104,11 @@ const SPHERE: Tolerances = Tolerances {
 /// The Fox: thin legs, ears and tail, concave regions whose band is partly covered by nearby fur,
 /// and shells that do not cover the whole ring at sharp features: looser bounds.
 const FOX: Tolerances = Tolerances {
-    overall: (0.05, 0.85),
     min_taper: 0.10,
     monotone_slack: 0.02,
     max_tip: 0.7,
     control_min: 0.85,
-    min_reach: 0.15,
+    ..SPHERE
 };
 
 /// The shared alien: boxes, whose shells cannot cover the ring round a corner (the OPAQUE
@@ -116,40 +116,10 @@ const FOX: Tolerances = Tolerances {
 /// the outer shell there: the tip and overall bounds tighter than the Fox's, the control's lower.
 const ALIEN: Tolerances = Tolerances {
     overall: (0.05, 0.6),
-    min_taper: 0.10,
-    monotone_slack: 0.02,
     max_tip: 0.25,
     control_min: 0.6,
-    min_reach: 0.15,
+    ..FOX
 };
-
-fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Skip (print and return `None`) or, with `FURBAKE_REQUIRE_STOCK=1`, fail.
-fn unavailable(why: &str) -> Option<Tools> {
-    if std::env::var("FURBAKE_REQUIRE_STOCK").as_deref() == Ok("1") {
-        panic!("stock-viewer test cannot run: {why} (FURBAKE_REQUIRE_STOCK=1; run `bash tests/stock/setup.sh`)");
-    }
-    skip_note(&format!(
-        "SKIPPED stock-viewer test: {why} (run `bash tests/stock/setup.sh`; FURBAKE_REQUIRE_STOCK=1 makes this a failure)"
-    ));
-    None
-}
-
-/// Print past the test harness's output capture (a direct write to stderr is not captured), so a
-/// skip shows in a plain `cargo test`.
-fn skip_note(msg: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{msg}");
-}
-
-fn on_path(name: &str) -> Option<PathBuf> {
-    std::env::split_paths(&std::env::var_os("PATH")?)
-        .map(|d| d.join(name))
-        .find(|p| p.is_file())
-}
 
 struct Tools {
     node: PathBuf,
@@ -158,34 +128,16 @@ struct Tools {
 }
 
 fn tools() -> Option<Tools> {
-    let chromium = match std::env::var_os("FURBAKE_CHROMIUM") {
-        Some(p) => PathBuf::from(p),
-        None => match ["/usr/bin/chromium"]
-            .iter()
-            .map(PathBuf::from)
-            .find(|p| p.is_file())
-            .or_else(|| on_path("chromium"))
-        {
-            Some(p) => p,
-            None => return unavailable("Chromium is not installed (apt-get install chromium)"),
-        },
-    };
-    if !chromium.is_file() {
-        return unavailable(&format!("no Chromium at {}", chromium.display()));
-    }
-    let node = match std::env::var_os("FURBAKE_NODE")
-        .map(PathBuf::from)
-        .or_else(|| on_path("node"))
-    {
-        Some(p) => p,
-        None => return unavailable("node is not installed"),
-    };
+    const WHAT: &str = "stock-viewer";
+    const SETUP: &str = "tests/stock/setup.sh";
+    let Browser { node, chromium } = common::browser(WHAT, SETUP)?;
     let stock = repo_root().join("tests/stock");
     if !stock
         .join("node_modules/three/build/three.module.js")
         .is_file()
     {
-        return unavailable("three.js is not installed in tests/stock (npm ci there)");
+        let why = "three.js is not installed in tests/stock (npm ci there)";
+        return common::browser_unavailable(WHAT, why, SETUP);
     }
     Some(Tools {
         node,
@@ -215,6 +167,8 @@ const MODES: [&str; 4] = ["stock", "skin", "opaque", "nofade"];
 
 struct Render {
     info: serde_json::Value,
+    /// The clear colour (render.json `background`), sRGB.
+    background: [i32; 3],
     /// The modes rendered and their images, in order.
     modes: Vec<String>,
     images: Vec<image::RgbaImage>,
@@ -227,6 +181,12 @@ impl Render {
             .iter()
             .position(|m| m == mode)
             .unwrap_or_else(|| panic!("mode {mode} was not rendered"))]
+    }
+
+    /// Whether `p` shows something: a channel is off the background by more than
+    /// [`COVER_TOLERANCE`].
+    fn covers(&self, p: &image::Rgba<u8>) -> bool {
+        (0..3).any(|c| (p.0[c] as i32 - self.background[c]).abs() > COVER_TOLERANCE)
     }
 }
 
@@ -297,8 +257,13 @@ fn render_modes(
                 .to_rgba8()
         })
         .collect();
+    let bg = info["background"]
+        .as_array()
+        .expect("render.json background");
+    let background = [0, 1, 2].map(|c| bg[c].as_i64().expect("a background byte") as i32);
     Render {
         info,
+        background,
         modes: modes.iter().map(|m| m.to_string()).collect(),
         images,
     }
@@ -405,19 +370,10 @@ fn band_stats(r: &Render) -> BandStats {
     let length_px = r.info["fur_length_px"]
         .as_f64()
         .expect("render.json fur_length_px");
-    let bg: Vec<i32> = r.info["background"]
-        .as_array()
-        .expect("background")
-        .iter()
-        .map(|v| v.as_i64().unwrap() as i32)
-        .collect();
     let skin_img = r.image("skin");
     let (w, h) = (skin_img.width() as usize, skin_img.height() as usize);
-    let covered = |img: &image::RgbaImage| -> Vec<bool> {
-        img.pixels()
-            .map(|p| (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE))
-            .collect()
-    };
+    let covered =
+        |img: &image::RgbaImage| -> Vec<bool> { img.pixels().map(|p| r.covers(p)).collect() };
     let skin = covered(skin_img);
     assert!(skin.iter().any(|&s| s), "the skin render is empty");
     assert!(
@@ -551,19 +507,9 @@ fn keep_modes(case: &str, dir: &Path, modes: &[&str]) {
     }
 }
 
+/// Bakes, renders (the `extra` modes too) and checks a case against `t`; the statistics and
+/// the render.
 fn check(
-    case: &str,
-    tools: &Tools,
-    input: Option<&Path>,
-    bake_args: &[&str],
-    view: &str,
-    t: &Tolerances,
-) -> BandStats {
-    check_with(case, tools, input, bake_args, view, t, &[]).0
-}
-
-/// [`check`], rendering `extra` modes too; returns the render with the statistics.
-fn check_with(
     case: &str,
     tools: &Tools,
     input: Option<&Path>,
@@ -704,6 +650,7 @@ fn stock_threejs_demo_sphere_classic_shows_strands() {
         &["--noise", "classic"],
         "front",
         &SPHERE,
+        &[],
     );
 }
 
@@ -717,6 +664,7 @@ fn stock_threejs_demo_sphere_strands_shows_strands() {
         &["--noise", "strands"],
         "front",
         &SPHERE,
+        &[],
     );
 }
 
@@ -733,22 +681,17 @@ fn stock_threejs_fox_shows_strands() {
         &["--length-rel", "0.02"],
         "side",
         &FOX,
+        &[],
     );
 }
 
 /// Mean sRGB colour and count of every pixel of `img` that is not the background.
 fn mean_covered(r: &Render, mode: &str) -> ([f64; 3], usize) {
-    let bg: Vec<i32> = r.info["background"]
-        .as_array()
-        .expect("background")
-        .iter()
-        .map(|v| v.as_i64().unwrap() as i32)
-        .collect();
     let (mut sum, mut n) = ([0f64; 3], 0usize);
     for p in r.image(mode).pixels() {
-        if (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE) {
-            for c in 0..3 {
-                sum[c] += p.0[c] as f64;
+        if r.covers(p) {
+            for (s, &v) in sum.iter_mut().zip(&p.0[..3]) {
+                *s += v as f64;
             }
             n += 1;
         }
@@ -758,14 +701,8 @@ fn mean_covered(r: &Render, mode: &str) -> ([f64; 3], usize) {
 
 /// Every pixel of `img` that is not the background, sRGB.
 fn covered_pixels(img: &image::RgbaImage, r: &Render) -> Vec<[i32; 3]> {
-    let bg: Vec<i32> = r.info["background"]
-        .as_array()
-        .expect("background")
-        .iter()
-        .map(|v| v.as_i64().unwrap() as i32)
-        .collect();
     img.pixels()
-        .filter(|p| (0..3).any(|c| (p.0[c] as i32 - bg[c]).abs() > COVER_TOLERANCE))
+        .filter(|p| r.covers(p))
         .map(|p| [p.0[0] as i32, p.0[1] as i32, p.0[2] as i32])
         .collect()
 }
@@ -780,7 +717,15 @@ fn stock_threejs_fur_has_the_base_colour_hue() {
     // The demo's skin material: the technique's default base colour (linear 0.8, 0.5, 0.3).
     let (want_hue, _) = hue_saturation(linear_to_srgb8([0.8, 0.5, 0.3]));
     for (case, kind) in [("hue_classic", "classic"), ("hue_strands", "strands")] {
-        let s = check(case, &tools, None, &["--noise", kind], "front", &SPHERE);
+        let (s, _) = check(
+            case,
+            &tools,
+            None,
+            &["--noise", kind],
+            "front",
+            &SPHERE,
+            &[],
+        );
         assert!(
             s.stock.base_hue > 0.95,
             "{case}: only {:.3} of the fur has the base colour's hue",
@@ -802,10 +747,6 @@ fn stock_threejs_fur_has_the_base_colour_hue() {
     }
 }
 
-/// How far (degrees) the mean hue of a part's stock fur may be from its material's: the root
-/// shadow (a brown tint toward the roots) and the lights shift it.
-const MAX_HUE_ERROR: f64 = 20.0;
-
 /// The Fox's fur takes its texture's colours through COLOR_0: its white chest and tail tip show
 /// as pale fur beside the orange (the fur alone, its skin hidden); a bake with one
 /// `--fur-colour` (the control) has none.
@@ -816,7 +757,7 @@ fn stock_threejs_fox_fur_has_the_texture_colours() {
     };
     let Some(tools) = tools() else { return };
     const FUR_ALONE: &str = "only:fox_material";
-    let (_, r) = check_with(
+    let (_, r) = check(
         "fox_texture",
         &tools,
         Some(&fox),
@@ -861,16 +802,9 @@ fn stock_threejs_fox_fur_has_the_texture_colours() {
 /// `--fur-colour` (the control) turns the crystal fur orange.
 #[test]
 fn stock_threejs_alien_parts_show_their_materials_colours() {
-    let alien = common::repo_root().join("../shared/assets/alien.glb");
-    if !alien.is_file() {
-        assert!(
-            std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
-            "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
-            alien.display()
-        );
-        skip_note(&format!("SKIPPED alien stock test: no {}", alien.display()));
+    let Some(alien) = common::shared("alien.glb") else {
         return;
-    }
+    };
     let Some(tools) = tools() else { return };
     let gltf = gltf::Gltf::open(&alien).expect("alien.glb");
     let materials = material_factors(&alien);
@@ -884,7 +818,7 @@ fn stock_threejs_alien_parts_show_their_materials_colours() {
         .sum();
     let only: Vec<String> = materials.iter().map(|(n, _)| format!("only:{n}")).collect();
     let only_refs: Vec<&str> = only.iter().map(|s| s.as_str()).collect();
-    let (_, r) = check_with(
+    let (_, r) = check(
         "alien",
         &tools,
         Some(&alien),
@@ -902,26 +836,10 @@ fn stock_threejs_alien_parts_show_their_materials_colours() {
     let luma = |c: [f64; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
     let mut lumas = Vec::new();
     for (name, factor) in &materials {
-        let (mean, n) = mean_covered(&r, &format!("only:{name}"));
-        lumas.push((name.clone(), luma(mean), luma(*factor)));
+        let fur = mean_covered(&r, &format!("only:{name}"));
+        lumas.push((name.clone(), luma(fur.0), luma(*factor)));
         let want = linear_to_srgb8(*factor);
-        let (want_hue, want_sat) = hue_saturation(want);
-        let (hue, sat) = hue_saturation(mean);
-        println!(
-            "alien {name}: fur alone {n} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0}, saturation {want_sat:.2})"
-        );
-        assert!(n > 200, "{name}: its fur covers only {n} px");
-        if want_sat > 0.3 {
-            assert!(
-                hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.5 * want_sat,
-                "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2} vs {want_sat:.2}"
-            );
-        } else {
-            assert!(
-                sat < want_sat + 0.15,
-                "{name}: a grey material's fur has colour: saturation {sat:.2} vs {want_sat:.2}"
-            );
-        }
+        assert_fur_colour(&format!("alien {name}"), fur, want, |s| 0.5 * s);
     }
     // The grey materials' fur keeps their order of lightness (metalDark is lighter than dark).
     let of = |n: &str| {
@@ -965,18 +883,6 @@ fn stock_threejs_alien_parts_show_their_materials_colours() {
     );
 }
 
-/// The mean sRGB colour of a generated PNG's texels.
-fn mean_png(png: &[u8]) -> [f64; 3] {
-    let img = image::load_from_memory(png).unwrap().to_rgba8();
-    let mut s = [0f64; 3];
-    for p in img.pixels() {
-        for c in 0..3 {
-            s[c] += p[c] as f64;
-        }
-    }
-    s.map(|v| v / img.pixels().len() as f64)
-}
-
 /// `tests/common/scene.rs`'s generated scene (an external red texture, a blue factor, a green
 /// data-URI texture), baked with no flags: in a stock viewer each part's fur, alone, has its
 /// material's colour (COLOR_0 sampled from the texture or the factor).
@@ -991,27 +897,9 @@ fn stock_threejs_generated_scene_fur_takes_each_material() {
     let dir = tmp.path().join("render");
     let r = render_modes(&tools, &glb, &dir, "front", render_size(), &modes);
     keep_modes("scene", &dir, &modes);
-    let blue = common::scene::BLUE_FACTOR;
-    let expected = [
-        ("red", mean_png(&common::scene::red_png())),
-        (
-            "blue",
-            linear_to_srgb8([blue[0] as f64, blue[1] as f64, blue[2] as f64]),
-        ),
-        ("green", mean_png(&common::scene::green_png())),
-    ];
-    for (name, want) in expected {
-        let (mean, n) = mean_covered(&r, &format!("only:{name}"));
-        let (want_hue, _) = hue_saturation(want);
-        let (hue, sat) = hue_saturation(mean);
-        println!(
-            "stock scene {name}: fur alone {n} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0})"
-        );
-        assert!(n > 200, "{name}: its fur covers only {n} px");
-        assert!(
-            hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.2,
-            "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2}"
-        );
+    for (name, want) in common::scene::material_srgb() {
+        let fur = mean_covered(&r, &format!("only:{name}"));
+        assert_fur_colour(&format!("stock scene {name}"), fur, want, |_| 0.2);
     }
 }
 
@@ -1046,31 +934,26 @@ fn strands_predicate_rejects_sheets_and_nothing() {
         mean_rgb: [0.0; 3],
     };
     assert!(shows_strands(&c(0.4, [0.7, 0.4, 0.1]), &SPHERE).is_ok());
-    assert!(
-        shows_strands(&c(1.0, [1.0, 1.0, 1.0]), &SPHERE).is_err(),
-        "solid sheets"
-    );
-    assert!(
-        shows_strands(&c(0.0, [0.0, 0.0, 0.0]), &SPHERE).is_err(),
-        "no fur"
-    );
-    assert!(
-        shows_strands(&c(0.4, [0.4, 0.4, 0.4]), &SPHERE).is_err(),
-        "no taper"
-    );
-    assert!(
-        shows_strands(&c(0.4, [0.3, 0.4, 0.1]), &SPHERE).is_err(),
-        "not monotone"
-    );
+    for (overall, bins, why) in [
+        (1.0, [1.0, 1.0, 1.0], "solid sheets"),
+        (0.0, [0.0, 0.0, 0.0], "no fur"),
+        (0.4, [0.4, 0.4, 0.4], "no taper"),
+        (0.4, [0.3, 0.4, 0.1], "not monotone"),
+    ] {
+        assert!(shows_strands(&c(overall, bins), &SPHERE).is_err(), "{why}");
+    }
 }
 
 /// Issue 21: "the fur's colour is what the surface shows". Each of `common::scene`'s four
 /// surfaces is baked (no flags) and rendered bare (`skin`) and with its fur (`stock`); the fur's
 /// pixels are those the fur changes (by more than [`COVER_TOLERANCE`]).
+/// A fur pixel over the bare surface: the fur render's and the bare render's sRGB, and where.
+type OverSkin = ([i32; 3], [i32; 3], (u32, u32));
+
 struct FurOverSkin {
     /// (fur render, bare render) sRGB of every pixel the fur changes where the bare surface
     /// shows (is not the background), and of the fur pixels over the background.
-    over_skin: Vec<([i32; 3], [i32; 3], (u32, u32))>,
+    over_skin: Vec<OverSkin>,
     over_background: Vec<[i32; 3]>,
     skin: image::RgbaImage,
     fur: image::RgbaImage,
@@ -1117,7 +1000,7 @@ fn chromaticity(c: [i32; 3]) -> [f64; 2] {
 }
 
 /// Mean distance in chromaticity between the fur and the bare surface under it, per pixel.
-fn mean_chromaticity_error(px: &[([i32; 3], [i32; 3], (u32, u32))]) -> f64 {
+fn mean_chromaticity_error(px: &[OverSkin]) -> f64 {
     let d: f64 = px
         .iter()
         .map(|(f, s, _)| {

@@ -36,16 +36,16 @@
 //! `FURBAKE_REQUIRE_STOCK=1 cargo test --test three_port -- --nocapture`.
 
 mod common;
-// Colour measures shared with the other picture test (not in tests/common: only these use them).
-#[path = "three/colour.rs"]
-mod colour;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 
-use colour::{hue_distance, hue_saturation, linear_to_srgb8, material_factors};
-use common::{furbake_ok, render_with, repo_root, shared_fox};
+use common::colour::{
+    assert_fur_colour, hue_distance, hue_saturation, linear_to_srgb8, material_factors,
+    MAX_HUE_ERROR,
+};
+use common::{furbake_ok, render_with, repo_root, shared, Browser};
 
 /// One Chromium at a time: SwiftShader is CPU-bound and CI has 2 cores.
 static CHROMIUM: Mutex<()> = Mutex::new(());
@@ -65,40 +65,13 @@ const SIZE: (u32, u32) = (512, 384);
 
 // ---- tools -------------------------------------------------------------------------------
 
-struct Tools {
-    node: PathBuf,
-    chromium: PathBuf,
-}
-
-fn note(msg: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{msg}");
-}
+/// What the port's tests run on: node and Chromium.
+type Tools = Browser;
 
 fn tools() -> Option<Tools> {
-    let missing = |why: String| -> Option<Tools> {
-        if std::env::var("FURBAKE_REQUIRE_STOCK").as_deref() == Ok("1") {
-            panic!("three.js port test cannot run: {why} (FURBAKE_REQUIRE_STOCK=1; run `bash tests/three/setup.sh`)");
-        }
-        note(&format!("SKIPPED three.js port test: {why} (run `bash tests/three/setup.sh`; FURBAKE_REQUIRE_STOCK=1 makes this a failure)"));
-        None
-    };
-    let chromium = std::env::var_os("FURBAKE_CHROMIUM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
-    if !chromium.is_file() {
-        return missing(format!("no Chromium at {}", chromium.display()));
-    }
-    let node = std::env::var_os("FURBAKE_NODE")
-        .map(PathBuf::from)
-        .or_else(|| {
-            std::env::split_paths(&std::env::var_os("PATH")?)
-                .map(|d| d.join("node"))
-                .find(|p| p.is_file())
-        });
-    let Some(node) = node else {
-        return missing("no node on PATH".into());
-    };
+    const WHAT: &str = "three.js port";
+    const SETUP: &str = "tests/three/setup.sh";
+    let browser = common::browser(WHAT, SETUP)?;
     let root = repo_root();
     for (what, p) in [
         (
@@ -115,24 +88,11 @@ fn tools() -> Option<Tools> {
         ),
     ] {
         if !root.join(p).is_file() {
-            return missing(format!("{what} is not installed ({p})"));
+            let why = format!("{what} is not installed ({p})");
+            return common::browser_unavailable(WHAT, &why, SETUP);
         }
     }
-    Some(Tools { node, chromium })
-}
-
-fn fox_or_skip() -> Option<PathBuf> {
-    let fox = shared_fox();
-    if fox.is_file() {
-        return Some(fox);
-    }
-    assert!(
-        std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
-        "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
-        fox.display()
-    );
-    note(&format!("SKIPPED three.js Fox test: no {}", fox.display()));
-    None
+    Some(browser)
 }
 
 // ---- running the port --------------------------------------------------------------------
@@ -240,13 +200,41 @@ fn run_port_allowing(
     port
 }
 
-/// Copies a case's pictures to `FURBAKE_THREE_OUT` when dropped, passed or failed.
-struct KeepOnDrop(&'static str, PathBuf);
+/// A test's working folder; its pictures are copied to `FURBAKE_THREE_OUT` when it ends,
+/// passed or failed.
+struct Case {
+    name: &'static str,
+    tmp: tempfile::TempDir,
+}
 
-impl Drop for KeepOnDrop {
-    fn drop(&mut self) {
-        keep(self.0, &self.1);
+impl Case {
+    fn dir(&self) -> &Path {
+        self.tmp.path()
     }
+}
+
+impl Drop for Case {
+    fn drop(&mut self) {
+        keep(self.name, self.tmp.path());
+    }
+}
+
+/// The tools and a fresh folder for the case `name`, or `None` (the test skips) without the
+/// tools.
+fn start(name: &'static str) -> Option<(Tools, Case)> {
+    let tools = tools()?;
+    let tmp = tempfile::tempdir().unwrap();
+    Some((tools, Case { name, tmp }))
+}
+
+/// `furbake bake ARGS --quiet -o DIR/NAME`; the baked file.
+fn bake(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
+    let out = dir.join(name);
+    let mut all = vec!["bake"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--quiet", "-o", out.to_str().unwrap()]);
+    furbake_ok(&all);
+    out
 }
 
 fn keep(case: &str, dir: &Path) {
@@ -401,6 +389,21 @@ fn assert_agrees(case: &str, port: &image::RgbaImage, view: &image::RgbaImage) -
     a
 }
 
+/// The port's picture `name` against `furbake view` of `model` with `args` (kept beside it as
+/// `view_NAME.png`), held to the agreement thresholds; the viewer's picture.
+fn assert_matches_view(
+    case: &str,
+    port: &Port,
+    name: &str,
+    model: &Path,
+    args: &[&str],
+) -> image::RgbaImage {
+    let v = view(model, &port.dir, name, args)
+        .expect("furbake view renders (it did for the first view)");
+    assert_agrees(case, &port.image(name), &v);
+    v
+}
+
 fn assert_differs(case: &str, port: &image::RgbaImage, view: &image::RgbaImage) {
     let a = agreement(port, view);
     println!(
@@ -546,23 +549,16 @@ fn assert_panel(port: &Port, more: &[&str]) {
 
 #[test]
 fn three_port_demo_sphere_matches_the_viewer_and_moves() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("demo_sphere", dir.to_path_buf());
-    let model = dir.join("demo_strands.glb");
-    furbake_ok(&[
-        "bake",
-        "--noise",
-        "strands",
-        "--fins",
-        "--lods",
-        "--quiet",
-        "-o",
-        model.to_str().unwrap(),
-    ]);
-    let classic = dir.join("demo_classic.glb");
-    furbake_ok(&["bake", "--quiet", "-o", classic.to_str().unwrap()]);
+    let Some((tools, case)) = start("demo_sphere") else {
+        return;
+    };
+    let dir = case.dir();
+    let model = bake(
+        dir,
+        "demo_strands.glb",
+        &["--noise", "strands", "--fins", "--lods"],
+    );
+    let classic = bake(dir, "demo_classic.glb", &[]);
     let length = extras(&model)["length"]
         .as_f64()
         .expect("extras.furbake.length");
@@ -666,20 +662,20 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         "--frequency",
         "4",
     ]);
-    let masked = dir.join("demo_masked_quantized.glb");
-    furbake_ok(&[
-        "bake",
-        "--noise",
-        "strands",
-        "--quantize",
-        "--length-mask",
-        mask.to_str().unwrap(),
-        "--density-mask",
-        mask.to_str().unwrap(),
-        "--quiet",
-        "-o",
-        masked.to_str().unwrap(),
-    ]);
+    let mask = mask.to_str().unwrap();
+    let masked = bake(
+        dir,
+        "demo_masked_quantized.glb",
+        &[
+            "--noise",
+            "strands",
+            "--quantize",
+            "--length-mask",
+            mask,
+            "--density-mask",
+            mask,
+        ],
+    );
     let mut mshots = vec![shot("masked", &base("30,15"), "")];
     mshots[0].query.push(("size", size_arg()));
     let mdir = dir.join("masked");
@@ -740,29 +736,26 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         &port.image("control_density"),
         &v_match,
     );
-    let v_classic = view(&classic, dir, "classic", &["--camera", "30,15"]).unwrap();
-    assert_agrees(
+    assert_matches_view(
         "demo classic, camera 30,15",
-        &cport.image("classic"),
-        &v_classic,
+        &cport,
+        "classic",
+        &classic,
+        &["--camera", "30,15"],
     );
-    let v_masked = view(&masked, dir, "masked", &["--camera", "30,15"]).unwrap();
-    assert_agrees(
+    assert_matches_view(
         "demo strands, masks, quantised",
-        &mport.image("masked"),
-        &v_masked,
+        &mport,
+        "masked",
+        &masked,
+        &["--camera", "30,15"],
     );
-    let v_test = view(
-        &model,
-        dir,
-        "alpha_test",
-        &["--camera", "30,15", "--blend", "alpha-test"],
-    )
-    .unwrap();
-    assert_agrees(
+    assert_matches_view(
         "demo strands, alpha test",
-        &port.image("alpha_test"),
-        &v_test,
+        &port,
+        "alpha_test",
+        &model,
+        &["--camera", "30,15", "--blend", "alpha-test"],
     );
     // Alpha to coverage draws (one call) but is not held to the thresholds: Chromium's
     // multisampled canvas resolves in sRGB bytes, the viewer's target in linear light
@@ -774,14 +767,13 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         "demo strands, alpha to coverage (not asserted): {:.4} / {:.4}",
         a2c.pixel, a2c.block
     );
-    let v_fins = view(
-        &model,
-        dir,
+    let v_fins = assert_matches_view(
+        "demo strands, fins only",
+        &port,
         "fins_only",
+        &model,
         &["--camera", "30,15", "--fins", "only"],
-    )
-    .unwrap();
-    assert_agrees("demo strands, fins only", &port.image("fins_only"), &v_fins);
+    );
     // The fins stand at the silhouette: most magenta is in the outer ring, in both.
     let ring = |img: &image::RgbaImage| {
         let (w, h) = img.dimensions();
@@ -809,36 +801,41 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         (po as f64 - vo as f64).abs() < 0.45 * vo as f64,
         "as many silhouette fins as the viewer: {po} vs {vo}"
     );
-    let v_lod0 = view(&model, dir, "lod0", &["--camera", "30,15", "--lod", "0"]).unwrap();
-    assert_agrees("demo strands, level 0", &port.image("lod0"), &v_lod0);
-    let v_lod2 = view(&model, dir, "lod2", &["--camera", "30,15", "--lod", "2"]).unwrap();
-    assert_agrees("demo strands, level 2", &port.image("lod2"), &v_lod2);
-    let v_front = view(&model, dir, "front", &["--camera", "0,0"]).unwrap();
-    assert_agrees("demo strands, camera 0,0", &port.image("front"), &v_front);
-    let set_g = format!("gravity_force={g}");
-    let v_gravity = view(
+    assert_matches_view(
+        "demo strands, level 0",
+        &port,
+        "lod0",
         &model,
-        dir,
-        "gravity",
-        &["--camera", "0,0", "--set", &set_g],
-    )
-    .unwrap();
-    assert_agrees(
-        "demo strands, gravity_force 2 x length",
-        &port.image("gravity"),
-        &v_gravity,
+        &["--camera", "30,15", "--lod", "0"],
     );
-    let v_moving = view(
+    assert_matches_view(
+        "demo strands, level 2",
+        &port,
+        "lod2",
         &model,
-        dir,
-        "moving",
-        &["--camera", "0,0", "--motion", "demo", "--time", "1"],
-    )
-    .unwrap();
-    assert_agrees(
+        &["--camera", "30,15", "--lod", "2"],
+    );
+    assert_matches_view(
+        "demo strands, camera 0,0",
+        &port,
+        "front",
+        &model,
+        &["--camera", "0,0"],
+    );
+    let set_g = format!("gravity_force={g}");
+    assert_matches_view(
+        "demo strands, gravity_force 2 x length",
+        &port,
+        "gravity",
+        &model,
+        &["--camera", "0,0", "--set", &set_g],
+    );
+    assert_matches_view(
         "demo strands, demo motion at 1 s",
-        &port.image("moving"),
-        &v_moving,
+        &port,
+        "moving",
+        &model,
+        &["--camera", "0,0", "--motion", "demo", "--time", "1"],
     );
 
     // Gravity moves the fur down (screen y grows downwards).
@@ -876,32 +873,26 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
 
 #[test]
 fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
-    let Some(tools) = tools() else { return };
-    let Some(fox) = fox_or_skip() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("fox", dir.to_path_buf());
+    let Some((tools, case)) = start("fox") else {
+        return;
+    };
+    let Some(fox) = shared("Fox.glb") else { return };
+    let dir = case.dir();
     // Two bakes: the Fox's own colours (its texture, at TEXCOORD_3) and one fur colour for
     // every part (`--fur-colour`, the technique's default base colour).
-    let bake = |name: &str, extra: &[&str]| -> PathBuf {
-        let out = dir.join(name);
-        let mut args = vec![
-            "bake",
-            fox.to_str().unwrap(),
-            "--length-rel",
-            "0.02",
-            "--shells",
-            "24",
-            "--quiet",
-            "-o",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        furbake_ok(&args);
-        out
-    };
-    let model = bake("fox_fur.glb", &[]);
-    let one_colour = bake("fox_fur_one_colour.glb", &["--fur-colour", "0.8,0.5,0.3"]);
+    let fox_args = [
+        fox.to_str().unwrap(),
+        "--length-rel",
+        "0.02",
+        "--shells",
+        "24",
+    ];
+    let model = bake(dir, "fox_fur.glb", &fox_args);
+    let one_colour = bake(
+        dir,
+        "fox_fur_one_colour.glb",
+        &[&fox_args[..], &["--fur-colour", "0.8,0.5,0.3"]].concat(),
+    );
     let cam = "90,10";
     let q = |anim: &'static str, time: &'static str| -> Vec<(&'static str, &'static str)> {
         vec![
@@ -1013,22 +1004,18 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
         colour_gap.iter().all(|d| d.abs() <= MAX_MEAN_COLOUR_GAP),
         "the port's Fox is not furbake view's colour: {colour_gap:.2?}"
     );
-    let v_one = view(
-        &one_colour,
-        &cdir,
-        "rest",
-        &["--camera", cam, "--animation", "none"],
-    )
-    .unwrap();
-    assert_agrees(
+    assert_matches_view(
         "Fox rest pose, one fur colour (--fur-colour)",
-        &cport.image("rest"),
-        &v_one,
+        &cport,
+        "rest",
+        &one_colour,
+        &["--camera", cam, "--animation", "none"],
     );
-    let v_walk = view(
-        &model,
-        dir,
+    let v_walk = assert_matches_view(
+        "Fox Walk at 0.35 s (no lag)",
+        &port,
         "walk",
+        &model,
         &[
             "--camera",
             cam,
@@ -1039,20 +1026,13 @@ fn three_port_fox_walks_with_its_fur_and_matches_the_viewer() {
             "--set",
             "movement_scale=0",
         ],
-    )
-    .unwrap();
-    assert_agrees("Fox Walk at 0.35 s (no lag)", &port.image("walk"), &v_walk);
-    let v_lag = view(
-        &model,
-        dir,
-        "walk_lag",
-        &["--camera", cam, "--animation", "Walk", "--time", "0.35"],
-    )
-    .unwrap();
-    assert_agrees(
+    );
+    let v_lag = assert_matches_view(
         "Fox Walk at 0.35 s with the joints' lag",
-        &port.image("walk_lag"),
-        &v_lag,
+        &port,
+        "walk_lag",
+        &model,
+        &["--camera", cam, "--animation", "Walk", "--time", "0.35"],
     );
 
     // The joints' lag bends the walking fur, in the port as in the viewer.
@@ -1113,7 +1093,7 @@ fn rewrite_glb(src: &Path, dst: &Path, edit: impl FnOnce(&mut serde_json::Value)
     let mut json: serde_json::Value = serde_json::from_slice(&b[20..20 + json_len]).unwrap();
     edit(&mut json);
     let mut text = serde_json::to_vec(&json).unwrap();
-    while text.len() % 4 != 0 {
+    while !text.len().is_multiple_of(4) {
         text.push(b' ');
     }
     let bin = &b[20 + json_len..];
@@ -1134,20 +1114,12 @@ fn rewrite_glb(src: &Path, dst: &Path, edit: impl FnOnce(&mut serde_json::Value)
 /// own material back.
 #[test]
 fn three_port_reads_a_later_format_with_a_note() {
-    let Some(tools) = tools() else { return };
+    let Some((tools, case)) = start("format_later") else {
+        return;
+    };
     const LATER: u32 = furbake_core::FORMAT_VERSION + 1;
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("format_later", dir.to_path_buf());
-    let v2 = dir.join("v2.glb");
-    furbake_ok(&[
-        "bake",
-        "--noise",
-        "strands",
-        "--quiet",
-        "-o",
-        v2.to_str().unwrap(),
-    ]);
+    let dir = case.dir();
+    let v2 = bake(dir, "v2.glb", &["--noise", "strands"]);
     let v3 = dir.join("v3.glb");
     rewrite_glb(&v2, &v3, |j| {
         let later = |f: &mut serde_json::Value| {
@@ -1312,10 +1284,6 @@ fn mask_iou(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
     inter as f64 / union.max(1) as f64
 }
 
-/// How far (degrees) the mean hue of a part's fur may be from its material's (the root shadow,
-/// the lights and the tone curve shift it).
-const MAX_HUE_ERROR: f64 = 20.0;
-
 /// A saturated material's fur keeps at least this fraction of its saturation (the sky's
 /// ambient, the back-light translucency, the specular and the tone curve wash it out: crystal
 /// keeps 0.52 of it, metalRed 0.86); grey would keep none.
@@ -1340,31 +1308,14 @@ fn only_fur_of(name: &str) -> String {
 /// (scene units: the head's node is scaled 0.26).
 #[test]
 fn three_port_alien_draws_every_surface_in_its_own_colour() {
-    let Some(tools) = tools() else { return };
-    let alien = repo_root().join("../shared/assets/alien.glb");
-    if !alien.is_file() {
-        assert!(
-            std::env::var("FURBAKE_REQUIRE_ASSETS").as_deref() != Ok("1"),
-            "FURBAKE_REQUIRE_ASSETS=1 but {} is missing",
-            alien.display()
-        );
-        note(&format!(
-            "SKIPPED three.js alien test: no {}",
-            alien.display()
-        ));
+    let Some((tools, case)) = start("alien") else {
         return;
-    }
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("alien", dir.to_path_buf());
-    let model = dir.join("alien_fur.glb");
-    furbake_ok(&[
-        "bake",
-        alien.to_str().unwrap(),
-        "--quiet",
-        "-o",
-        model.to_str().unwrap(),
-    ]);
+    };
+    let Some(alien) = shared("alien.glb") else {
+        return;
+    };
+    let dir = case.dir();
+    let model = bake(dir, "alien_fur.glb", &[alien.to_str().unwrap()]);
     let gltf = gltf::Gltf::open(&model).expect("the baked alien");
     let fur_primitives: usize = gltf
         .meshes()
@@ -1462,25 +1413,11 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
 
     // Each part's fur has its own material's colour.
     for ((name, factor), (shot_name, _)) in materials.iter().zip(&only) {
-        let (mean, px) = mean_object(&port.image(shot_name));
+        let fur = mean_object(&port.image(shot_name));
         let want = linear_to_srgb8(*factor);
-        let (want_hue, want_sat) = hue_saturation(want);
-        let (hue, sat) = hue_saturation(mean);
-        println!(
-            "alien {name}: fur alone {px} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0}, saturation {want_sat:.2})"
-        );
-        assert!(px > 200, "{name}: its fur covers only {px} px");
-        if want_sat > 0.3 {
-            assert!(
-                hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > MIN_SATURATION_KEPT * want_sat,
-                "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2} vs {want_sat:.2}"
-            );
-        } else {
-            assert!(
-                sat < want_sat + 0.15,
-                "{name}: a grey material's fur has colour: saturation {sat:.2} vs {want_sat:.2}"
-            );
-        }
+        assert_fur_colour(&format!("alien {name}"), fur, want, |s| {
+            MIN_SATURATION_KEPT * s
+        });
     }
     let crystal = materials
         .iter()
@@ -1521,19 +1458,14 @@ fn three_port_alien_draws_every_surface_in_its_own_colour() {
         "the port's alien is not furbake view's colour: {colour_gap:.2?}"
     );
     let set_g = format!("gravity_force={g}");
-    let v_gravity = view(
-        &model,
-        dir,
-        "gravity",
-        &["--camera", "30,15", "--set", &set_g],
-    )
-    .unwrap();
     // Without the scene-unit gravity (each part's own node scale on it) this measured
     // 0.100 / 0.033.
-    assert_agrees(
+    assert_matches_view(
         "alien, gravity_force 2 x length (scene units)",
-        &port.image("gravity"),
-        &v_gravity,
+        &port,
+        "gravity",
+        &model,
+        &["--camera", "30,15", "--set", &set_g],
     );
     // The control: one colour for every part is far from furbake view's.
     let c = mean_colour_gap(&port.image("crystal_override"), &port.image("only_crystal"));
@@ -1554,18 +1486,6 @@ fn top_row(img: &image::RgbaImage) -> u32 {
         .expect("an object in the picture")
 }
 
-/// The mean sRGB colour of a generated PNG's texels.
-fn mean_png(png: &[u8]) -> [f64; 3] {
-    let img = image::load_from_memory(png).unwrap().to_rgba8();
-    let mut s = [0f64; 3];
-    for p in img.pixels() {
-        for c in 0..3 {
-            s[c] += p[c] as f64;
-        }
-    }
-    s.map(|v| v / img.pixels().len() as f64)
-}
-
 /// `tests/common/scene.rs`'s scene (three materials: an external red texture, a blue factor, a
 /// green data-URI texture with MASK; a morph target with a weights animation; a lines
 /// primitive, a camera, a light), baked with no flags, as GLB and quantised: every surface's
@@ -1573,24 +1493,14 @@ fn mean_png(png: &[u8]) -> [f64; 3] {
 /// following the morph target, and the quantised file drawing as the float one.
 #[test]
 fn three_port_generated_scene_fur_takes_each_material_and_follows_the_morph() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("scene", dir.to_path_buf());
+    let Some((tools, case)) = start("scene") else {
+        return;
+    };
+    let dir = case.dir();
     let input = common::scene::write_textured_scene(dir);
-    let model = dir.join("scene_fur.glb");
-    let quantized = dir.join("scene_fur_q.glb");
-    for (out, extra) in [(&model, None), (&quantized, Some("--quantize"))] {
-        let mut args = vec![
-            "bake",
-            input.to_str().unwrap(),
-            "--quiet",
-            "-o",
-            out.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        furbake_ok(&args);
-    }
+    let input = input.to_str().unwrap();
+    let model = bake(dir, "scene_fur.glb", &[input]);
+    let quantized = bake(dir, "scene_fur_q.glb", &[input, "--quantize"]);
     let q = [
         ("camera", "20,20"),
         ("skin", "furbake"),
@@ -1640,26 +1550,9 @@ fn three_port_generated_scene_fur_takes_each_material_and_follows_the_morph() {
 
     // Each part's fur has its material's colour: red texture (white factor), blue factor,
     // green texture.
-    let expected = [
-        ("red", mean_png(&common::scene::red_png())),
-        ("blue", {
-            let f = common::scene::BLUE_FACTOR;
-            linear_to_srgb8([f[0] as f64, f[1] as f64, f[2] as f64])
-        }),
-        ("green", mean_png(&common::scene::green_png())),
-    ];
-    for (name, want) in expected {
-        let (mean, px) = mean_object(&port.image(&format!("only_{name}")));
-        let (want_hue, _) = hue_saturation(want);
-        let (hue, sat) = hue_saturation(mean);
-        println!(
-            "scene {name}: fur alone {px} px, mean sRGB {mean:.0?} (hue {hue:.0}, saturation {sat:.2}); material {want:.0?} (hue {want_hue:.0})"
-        );
-        assert!(px > 200, "{name}: its fur covers only {px} px");
-        assert!(
-            hue_distance(hue, want_hue) < MAX_HUE_ERROR && sat > 0.2,
-            "{name}: its fur is not its material's colour: hue {hue:.0} vs {want_hue:.0}, saturation {sat:.2}"
-        );
+    for (name, want) in common::scene::material_srgb() {
+        let fur = mean_object(&port.image(&format!("only_{name}")));
+        assert_fur_colour(&format!("scene {name}"), fur, want, |_| 0.2);
     }
 
     // The morph target lifts the blue box's top (weight 0 -> 0.9; at 1 s the clip loops back
@@ -1773,20 +1666,13 @@ fn assert_five_furry_placements(
 
 #[test]
 fn three_port_draws_every_node_and_instance_with_its_fur() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("placements", dir.to_path_buf());
+    let Some((tools, case)) = start("placements") else {
+        return;
+    };
+    let dir = case.dir();
     let input = dir.join("placements.glb");
     std::fs::write(&input, furbake_core::demo::placements_scene()).unwrap();
-    let model = dir.join("placements_fur.glb");
-    furbake_ok(&[
-        "bake",
-        input.to_str().unwrap(),
-        "--quiet",
-        "-o",
-        model.to_str().unwrap(),
-    ]);
+    let model = bake(dir, "placements_fur.glb", &[input.to_str().unwrap()]);
     let size = size_arg();
     let q = [("camera", "0,0"), ("size", size.as_str())];
     let shots = [shot("scene", &q, ""), shot("skin", &q, SKIN_ONLY)];
@@ -1817,26 +1703,17 @@ fn three_port_draws_every_node_and_instance_with_its_fur() {
 /// differs beyond the thresholds. Small: 256 × 192, 16 shells.
 #[test]
 fn three_port_draws_a_compressed_bake_as_the_plain_one() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("compressed", dir.to_path_buf());
-    let plain = dir.join("plain.glb");
-    let compressed = dir.join("compressed.glb");
-    for (out, extra) in [(&plain, None), (&compressed, Some("--compress"))] {
-        let mut args = vec![
-            "bake",
-            "--fins",
-            "--lods",
-            "--shells",
-            "16",
-            "--quiet",
-            "-o",
-            out.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        furbake_ok(&args);
-    }
+    let Some((tools, case)) = start("compressed") else {
+        return;
+    };
+    let dir = case.dir();
+    let args = ["--fins", "--lods", "--shells", "16"];
+    let plain = bake(dir, "plain.glb", &args);
+    let compressed = bake(
+        dir,
+        "compressed.glb",
+        &[&args[..], &["--compress"]].concat(),
+    );
     // The plain file's extras (the same: `gltf` refuses a file that requires meshopt).
     let lods = extras(&plain)["primitives"][0]["lods"].clone();
     let coarse = lods
@@ -1899,12 +1776,11 @@ fn three_port_draws_a_compressed_bake_as_the_plain_one() {
 /// of the part it leaves free; closed again, it moves back.
 #[test]
 fn three_port_panel_starts_closed_on_a_narrow_page_and_frames_the_model_beside_it() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("panel", dir.to_path_buf());
-    let model = dir.join("demo.glb");
-    furbake_ok(&["bake", "--quiet", "-o", model.to_str().unwrap()]);
+    let Some((tools, case)) = start("panel") else {
+        return;
+    };
+    let dir = case.dir();
+    let model = bake(dir, "demo.glb", &[]);
     const SCRIPT: &str = "await new Promise((r) => setTimeout(r, 500));
         const g = v.state.gui;
         const x = () => {
@@ -1951,19 +1827,12 @@ fn three_port_panel_starts_closed_on_a_narrow_page_and_frames_the_model_beside_i
 /// the fur shows the halves swapped.
 #[test]
 fn three_port_fur_over_a_transformed_texture_is_the_colour_under_it() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("transformed_texture", dir.to_path_buf());
+    let Some((tools, case)) = start("transformed_texture") else {
+        return;
+    };
+    let dir = case.dir();
     let input = common::scene::write_surface(dir, common::scene::Surface::TransformedQuad);
-    let model = dir.join("quad_fur.glb");
-    furbake_ok(&[
-        "bake",
-        input.to_str().unwrap(),
-        "--quiet",
-        "-o",
-        model.to_str().unwrap(),
-    ]);
+    let model = bake(dir, "quad_fur.glb", &[input.to_str().unwrap()]);
     let q = [("camera", "0,0"), ("size", "256x256")];
     let port = run_port(
         &tools,

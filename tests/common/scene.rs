@@ -9,12 +9,17 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
+use super::colour::{linear_to_srgb8, mean_png};
+
 /// The scene's material colours (linear): what the fur of each should take.
 pub const RED_FACTOR: [f32; 4] = [1.0, 1.0, 1.0, 1.0];
 pub const BLUE_FACTOR: [f32; 4] = [0.1, 0.2, 0.9, 1.0];
 
+/// Positions, normals, UVs and triangle indices of a generated surface.
+type Geometry = (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>);
+
 /// An axis-aligned box of half size `h`: 24 vertices (split per face) with normals and UVs.
-fn boxed(h: f32) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
+fn boxed(h: f32) -> Geometry {
     let (mut p, mut n, mut t, mut i) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for axis in 0..3 {
         for sign in [-1.0f32, 1.0] {
@@ -58,6 +63,17 @@ pub fn red_png() -> Vec<u8> {
 /// The green image, embedded as a data URI.
 pub fn green_png() -> Vec<u8> {
     png(8, 8, |_, _| [20, 200, 40, 255])
+}
+
+/// Each material's colour as a picture shows its fur (sRGB bytes), by material name: the mean
+/// of its texture, or its factor.
+pub fn material_srgb() -> [(&'static str, [f64; 3]); 3] {
+    let blue = BLUE_FACTOR.map(f64::from);
+    [
+        ("red", mean_png(&red_png())),
+        ("blue", linear_to_srgb8([blue[0], blue[1], blue[2]])),
+        ("green", mean_png(&green_png())),
+    ]
 }
 
 /// Appends byte arrays to one buffer, each 4-aligned, as buffer views and accessors.
@@ -246,8 +262,8 @@ pub const BOX_COLOURS: [[f32; 4]; 6] = [
 ];
 
 /// An n × n grid quad of size 1 in the XY plane facing +Z: positions, normals, UVs, indices.
-fn grid(n: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
-    let (mut p, mut nor, mut t, mut i) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+fn grid(n: u16) -> Geometry {
+    let (mut p, mut nor, mut t) = (Vec::new(), Vec::new(), Vec::new());
     for y in 0..=n {
         for x in 0..=n {
             let (u, v) = (x as f32 / n as f32, y as f32 / n as f32);
@@ -256,19 +272,26 @@ fn grid(n: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
             t.push([u, v]);
         }
     }
-    let w = n + 1;
-    for y in 0..n {
-        for x in 0..n {
+    (p, nor, t, grid_triangles(n, n))
+}
+
+/// The triangles of a grid of `cols` × `rows` quads whose `(cols + 1) × (rows + 1)` vertices
+/// go row by row.
+fn grid_triangles(cols: u16, rows: u16) -> Vec<u16> {
+    let w = cols + 1;
+    let mut i = Vec::new();
+    for y in 0..rows {
+        for x in 0..cols {
             let a = y * w + x;
             i.extend([a, a + w, a + 1, a + 1, a + w, a + w + 1]);
         }
     }
-    (p, nor, t, i)
+    i
 }
 
 /// A UV sphere of radius 0.5.
-fn sphere(seg: u16, rings: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u16>) {
-    let (mut p, mut n, mut t, mut i) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+fn sphere(seg: u16, rings: u16) -> Geometry {
+    let (mut p, mut n, mut t) = (Vec::new(), Vec::new(), Vec::new());
     for r in 0..=rings {
         let theta = std::f32::consts::PI * r as f32 / rings as f32;
         for s in 0..=seg {
@@ -283,14 +306,7 @@ fn sphere(seg: u16, rings: u16) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>,
             t.push([s as f32 / seg as f32, r as f32 / rings as f32]);
         }
     }
-    let w = seg + 1;
-    for r in 0..rings {
-        for s in 0..seg {
-            let a = r * w + s;
-            i.extend([a, a + w, a + 1, a + 1, a + w, a + w + 1]);
-        }
-    }
-    (p, n, t, i)
+    (p, n, t, grid_triangles(seg, rings))
 }
 
 /// Writes `surface` as `DIR/<name>.glb`-free `.gltf` with an embedded buffer; returns its path.

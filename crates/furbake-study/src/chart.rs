@@ -8,7 +8,7 @@ use std::path::Path;
 
 use furbake_viewer::{BlendMode, FrameMotion, FurDraw, Gpu, Offscreen};
 
-use crate::csv::{Record, Table};
+use crate::csv::{rows_of, Record, Table};
 use crate::metrics::{self, ImageError};
 use crate::plot::{self, Marker, Panel, Series};
 use crate::raymarch;
@@ -128,29 +128,25 @@ impl Row {
     /// The rows of a chart CSV (as [`table`] writes it), read back. The compared region's
     /// size is not in the file (`error.pixels` is 0).
     pub fn from_table(t: &Table) -> anyhow::Result<Vec<Row>> {
-        (0..t.rows.len())
-            .map(|r| {
-                Ok(Row {
-                    scene: t.get(r, "scene")?,
-                    view: t.get(r, "view")?,
-                    fins: t.get(r, "fins")?,
-                    shells: t.get(r, "shells")?,
-                    reference: t.get(r, "reference")?,
-                    error: ImageError {
-                        flip: t.get(r, "flip")?,
-                        dssim: t.get(r, "dssim")?,
-                        rmse: t.get(r, "rmse")?,
-                        pixels: 0,
-                    },
-                    frame_ms: t.get(r, "frame_ms")?,
-                    file_bytes: t.get(r, "file_bytes")?,
-                    vertices: t.get(r, "vertices")?,
-                    fur_triangles: t.get(r, "fur_triangles")?,
-                    auto_shells: t.get(r, "auto_shells")?,
-                    fur_px: t.get(r, "fur_px")?,
-                })
-            })
-            .collect()
+        rows_of!(
+            t,
+            Row {
+                scene,
+                view,
+                fins,
+                shells,
+                reference,
+                frame_ms,
+                file_bytes,
+                vertices,
+                fur_triangles,
+                auto_shells,
+                fur_px,
+            };
+            |r| {
+                error: ImageError::from_row(t, r)?
+            }
+        )
     }
 }
 
@@ -464,11 +460,17 @@ pub fn falls_from(curve: &[&Row], from: u32) -> bool {
         .all(|w| w[1].error.flip < w[0].error.flip + FLAT_FLIP)
 }
 
-/// The smallest charted N from which every curve (each scene, view and fin setting) falls.
-pub fn falling_from(rows: &[Row]) -> Option<u32> {
-    let mut counts: Vec<u32> = rows.iter().map(|r| r.shells).collect();
+/// Each shell count of `shells` once, smallest first.
+pub fn shell_counts(shells: impl Iterator<Item = u32>) -> Vec<u32> {
+    let mut counts: Vec<u32> = shells.collect();
     counts.sort();
     counts.dedup();
+    counts
+}
+
+/// The smallest charted N from which every curve (each scene, view and fin setting) falls.
+pub fn falling_from(rows: &[Row]) -> Option<u32> {
+    let counts = shell_counts(rows.iter().map(|r| r.shells));
     let mut keys: Vec<(&str, &str, bool)> = Vec::new();
     for r in rows {
         let k = (r.scene.as_str(), r.view.as_str(), r.fins);
@@ -524,14 +526,8 @@ pub fn knee(points: &[(f64, f64)]) -> Option<usize> {
 
 /// The mean FLIP over views per shell count, for one scene.
 pub fn mean_curve(rows: &[Row], scene: &str, fins: bool) -> Vec<(u32, f64)> {
-    let mut counts: Vec<u32> = rows
-        .iter()
-        .filter(|r| r.scene == scene && r.fins == fins)
-        .map(|r| r.shells)
-        .collect();
-    counts.sort();
-    counts.dedup();
-    counts
+    let ours = rows.iter().filter(|r| r.scene == scene && r.fins == fins);
+    shell_counts(ours.map(|r| r.shells))
         .into_iter()
         .map(|n| {
             let e: Vec<f64> = rows
