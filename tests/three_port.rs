@@ -1930,10 +1930,10 @@ fn count(mask: &[bool]) -> usize {
 /// the stock one's.
 #[test]
 fn three_port_fur_casts_its_displaced_shadow() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("fur_shadow", dir.to_path_buf());
+    let Some((tools, case)) = start("fur_shadow") else {
+        return;
+    };
+    let dir = case.dir();
     let model = dir.join("demo.glb");
     furbake_ok(&["bake", "--quiet", "-o", model.to_str().unwrap()]);
     let length = extras(&model)["length"].as_f64().unwrap();
@@ -2008,10 +2008,10 @@ fn differing(a: &image::RgbaImage, b: &image::RgbaImage, threshold: i32) -> usiz
 
 #[test]
 fn three_port_wind_sways_with_time_as_the_reference_and_growth_zero_is_the_bare_skin() {
-    let Some(tools) = tools() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
-    let _keep = KeepOnDrop("wind_growth", dir.to_path_buf());
+    let Some((tools, case)) = start("wind_growth") else {
+        return;
+    };
+    let dir = case.dir();
     let model = dir.join("demo_strands.glb");
     furbake_ok(&[
         "bake",
