@@ -3,7 +3,7 @@
 //! `FURBAKE_UPDATE_PORTS=1 cargo test -p furbake-core --test format_ports` rewrites them (the
 //! switch furbake-technique's `tests/ports.rs` uses for the technique's modules).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use furbake_core::format::ports;
 
@@ -36,8 +36,6 @@ fn the_python_name_module_is_current() {
 /// comparison, naming the edited line.
 #[test]
 fn a_name_edited_by_hand_in_one_module_is_caught() {
-    let dir = std::env::temp_dir().join(format!("furbake-format-ports-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
     for (path, generated, from, to) in [
         (
             ports::JS_PATH,
@@ -52,16 +50,10 @@ fn a_name_edited_by_hand_in_one_module_is_caught() {
             "\"COLOUR_UV\": \"TEXCOORD_4\",",
         ),
     ] {
-        let committed = std::fs::read_to_string(repo_root().join(path)).unwrap();
-        let edited = committed.replacen(from, to, 1);
-        assert_ne!(edited, committed, "{path} has `{from}` to edit");
-        let file = dir.join(Path::new(path).file_name().unwrap());
-        std::fs::write(&file, &edited).unwrap();
-        let e = furbake_technique::ports::compare_generated(&file, &generated, REGENERATE)
-            .expect_err("a hand edit must fail");
-        assert!(e.contains(to), "{e}");
+        let file = repo_root().join(path);
+        let caught = furbake_technique::ports::hand_edit_is_caught(&file, &generated, from, to);
+        caught.unwrap_or_else(|e| panic!("{e}"));
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Each port states the newest format version it was written against (it reads the names of

@@ -254,3 +254,33 @@ pub fn compare_generated(
         b.get(line).unwrap_or(&"<end>"),
     ))
 }
+
+/// The control of the generated-module checks: the checked-in `file` with its first `from`
+/// replaced by `to` (a hand edit) must fail [`compare_generated`], naming the edited text.
+/// Returns that failure's message; an `Err` when the file has no `from` or the edit passes.
+pub fn hand_edit_is_caught(
+    file: &std::path::Path,
+    generated: &str,
+    from: &str,
+    to: &str,
+) -> Result<String, String> {
+    let committed =
+        std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let edited = committed.replacen(from, to, 1);
+    if edited == committed {
+        return Err(format!("{} has no `{from}` to edit", file.display()));
+    }
+    let name = file.file_name().unwrap_or_default().to_string_lossy();
+    let copy = std::env::temp_dir().join(format!("furbake-edited-{}-{name}", std::process::id()));
+    std::fs::write(&copy, &edited).map_err(|e| format!("{}: {e}", copy.display()))?;
+    let result = compare_generated(&copy, generated, "");
+    let _ = std::fs::remove_file(&copy);
+    match result {
+        Err(e) if e.contains(to) => Ok(e),
+        Err(e) => Err(format!("the edit was caught without naming `{to}`: {e}")),
+        Ok(()) => Err(format!(
+            "{}: a hand edit `{from}` -> `{to}` passed",
+            file.display()
+        )),
+    }
+}

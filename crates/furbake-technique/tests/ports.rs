@@ -2,7 +2,7 @@
 //! default or constant changed in the Rust only, or in a port's module only (by hand), fails
 //! here. `FURBAKE_UPDATE_PORTS=1 cargo test -p furbake-technique --test ports` rewrites them.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use furbake_technique::ports;
 
@@ -34,8 +34,6 @@ fn the_python_module_is_current() {
 /// and the Python one with a spring constant edited, both fail the comparison, naming the line.
 #[test]
 fn a_default_edited_by_hand_in_one_module_is_caught() {
-    let dir = std::env::temp_dir().join(format!("furbake-ports-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
     for (path, generated, from, to) in [
         (
             ports::JS_PATH,
@@ -50,16 +48,10 @@ fn a_default_edited_by_hand_in_one_module_is_caught() {
             "SPRING_HZ = 2.0",
         ),
     ] {
-        let committed = std::fs::read_to_string(repo_root().join(path)).unwrap();
-        let edited = committed.replacen(from, to, 1);
-        assert_ne!(edited, committed, "{path} has `{from}` to edit");
-        let file = dir.join(Path::new(path).file_name().unwrap());
-        std::fs::write(&file, &edited).unwrap();
-        let e = furbake_technique::ports::compare_generated(&file, &generated, REGENERATE)
-            .expect_err("a hand edit must fail");
-        assert!(e.contains(to), "{e}");
+        let file = repo_root().join(path);
+        let caught = furbake_technique::ports::hand_edit_is_caught(&file, &generated, from, to);
+        caught.unwrap_or_else(|e| panic!("{e}"));
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The ports' own sources (not the generated modules) under `engines/`.
