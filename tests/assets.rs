@@ -70,12 +70,7 @@ fn assert_defaults_look_like_fur(name: &str, s: &serde_json::Value) {
 #[test]
 fn shared_assets_come_back_whole_in_every_output_form() {
     let dir = tempfile::tempdir().unwrap();
-    for file in [
-        "Fox.glb",
-        "alien.glb",
-        "speeder/craft_speederD.gltf",
-        "alligator.obj",
-    ] {
+    for file in common::SHARED_ASSETS {
         let Some(input) = shared(file) else { continue };
         let stem = Path::new(file)
             .file_stem()

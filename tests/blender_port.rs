@@ -148,12 +148,7 @@ fn check(script: &str, args: &[&Path]) -> serde_json::Value {
 fn shared_assets_or_skip() -> Vec<PathBuf> {
     let dir = root().join("../shared/assets");
     let mut found = Vec::new();
-    for name in [
-        "Fox.glb",
-        "alien.glb",
-        "speeder/craft_speederD.gltf",
-        "alligator.obj",
-    ] {
+    for name in common::SHARED_ASSETS {
         let path = dir.join(name);
         if path.is_file() {
             found.push(path);

@@ -273,12 +273,7 @@ fn combed_shared_assets_are_valid_and_do_not_fold() {
         ),
         ("flow", &["--comb", flow.to_str().unwrap()]),
     ];
-    for file in [
-        "Fox.glb",
-        "alien.glb",
-        "speeder/craft_speederD.gltf",
-        "alligator.obj",
-    ] {
+    for file in common::SHARED_ASSETS {
         let Some(input) = shared(file) else { continue };
         for (name, args) in combs {
             let obj = file.ends_with(".obj");

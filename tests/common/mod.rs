@@ -209,6 +209,17 @@ pub fn rmse(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
         .sum();
     (d / (3.0 * a.pixels().len() as f64)).sqrt() / 255.0
 }
+/// The shared assets (`../shared/assets/`): the Fox (skinned, animated, textured), the alien
+/// (6 meshes, 18 primitives, 5 materials), the speeder (a `.gltf` with an external `.bin`) and the
+/// alligator (an OBJ scan without UVs or normals).
+#[allow(dead_code)]
+pub const SHARED_ASSETS: [&str; 4] = [
+    "Fox.glb",
+    "alien.glb",
+    "speeder/craft_speederD.gltf",
+    "alligator.obj",
+];
+
 /// A shared asset (`../shared/assets/NAME`), or `None` (with a note) when it is missing; a
 /// missing one fails the test when `FURBAKE_REQUIRE_ASSETS=1` (CI sets it).
 pub fn shared(name: &str) -> Option<PathBuf> {

@@ -237,6 +237,15 @@ const SAMPLES: usize = 256;
 const SLOTS: usize = 16;
 const OUTS: usize = 15;
 
+/// A sample's turbulence scale: none in a third of the samples (the `k`-th of every three).
+fn eddy(w: &mut Samples, k: usize) -> f32 {
+    if k % 3 == 0 {
+        0.0
+    } else {
+        w.between(0.05, 2.0)
+    }
+}
+
 fn cases() -> Vec<Case> {
     let mut r = Samples(0x00C0_FFEE);
     // The wind and growth inputs come from their own stream, so the other samples stay.
@@ -277,11 +286,7 @@ fn cases() -> Vec<Case> {
             strength: w.between(0.0, 0.5),
             gust_hz: w.between(0.0, 2.0),
             // No turbulence in a third of the samples.
-            eddy: if i % 3 == 0 {
-                0.0
-            } else {
-                w.between(0.05, 2.0)
-            },
+            eddy: eddy(&mut w, i),
             growth: w.between(-0.2, 1.2),
         })
         .collect()
@@ -941,11 +946,7 @@ fn motion_objects() -> Vec<MotionObject> {
             gust_hz: w.between(0.0, 2.0),
             // No turbulence on a third of the objects; growth 0 (which deletes the fur) is
             // left to the picture tests: here every point stays.
-            eddy: if k % 3 == 0 {
-                0.0
-            } else {
-                w.between(0.05, 2.0)
-            },
+            eddy: eddy(&mut w, k),
             growth: w.between(0.05, 1.2),
             points: (0..16)
                 .map(|i| (r.vec(-1.0, 1.0), r.direction(), r.layer(i)))
