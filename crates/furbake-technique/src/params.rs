@@ -112,126 +112,46 @@ pub const GRAVITY_PER_LENGTH: f32 = 0.3;
 /// The bake's default `movement_scale`: this times the fur length (FORMAT.md `0.5 * length`).
 pub const MOVEMENT_PER_LENGTH: f32 = 0.5;
 
-/// Every runtime parameter, in FORMAT.md's order (the order `shader_defaults` is written in).
+/// A row the bake records as `k × length` (its `default` is then the fallback without a length).
+const fn per_length(k: f32, p: Param) -> Param {
+    Param {
+        per_length: Some(k),
+        ..p
+    }
+}
+
+/// A row added without a format version change: a file without it reads its default, and the
+/// writer leaves it out at its default (FORMAT.md "Reading files without the newer parameters").
+const fn optional(p: Param) -> Param {
+    Param {
+        optional: true,
+        ..p
+    }
+}
+
+/// Every runtime parameter, in FORMAT.md's order (the order `shader_defaults` is written in):
+/// (name, default, range, unit, meaning), one row each.
+#[rustfmt::skip]
 pub const PARAMS: [Param; 17] = [
-    scalar(
-        "density",
-        1.0,
-        (0.05, 4.0),
-        "",
-        "fur density `d` in the alpha fit",
-    ),
-    Param {
-        per_length: Some(GRAVITY_PER_LENGTH),
-        ..scalar(
-            "gravity_force",
-            0.0,
-            (-0.2, 0.2),
-            "scene units",
-            "gravity `g` (scene units at the tips)",
-        )
-    },
-    Param {
-        per_length: Some(MOVEMENT_PER_LENGTH),
-        ..scalar(
-            "movement_scale",
-            0.0,
-            (0.0, 0.5),
-            "scene units per (unit/s)",
-            "scales the velocity into the movement offset `m`",
-        )
-    },
-    vec3(
-        "movement_flip",
-        ParamType::Vec3,
-        [1.0, 1.0, 1.0],
-        (-1.0, 1.0),
-        "flip x / y / z (each ±1)",
-    ),
+    scalar("density", 1.0, (0.05, 4.0), "", "fur density `d` in the alpha fit"),
+    per_length(GRAVITY_PER_LENGTH, scalar("gravity_force", 0.0, (-0.2, 0.2), "scene units", "gravity `g` (scene units at the tips)")),
+    per_length(MOVEMENT_PER_LENGTH, scalar("movement_scale", 0.0, (0.0, 0.5), "scene units per (unit/s)", "scales the velocity into the movement offset `m`")),
+    vec3("movement_flip", ParamType::Vec3, [1.0, 1.0, 1.0], (-1.0, 1.0), "flip x / y / z (each ±1)"),
     scalar("sss_distortion", 0.5, (0.0, 2.0), "", "back SSS distortion"),
     scalar("sss_intensity", 0.6, (0.0, 2.0), "", "SSS intensity"),
-    vec3(
-        "shadow_colour",
-        ParamType::Colour,
-        [0.13, 0.13, 0.13],
-        (0.0, 1.0),
-        "shadow colour: grey, so the root shadow darkens without changing hue",
-    ),
+    vec3("shadow_colour", ParamType::Colour, [0.13, 0.13, 0.13], (0.0, 1.0), "shadow colour: grey, so the root shadow darkens without changing hue"),
     scalar("shadow_range", 1.0, (0.0, 2.0), "", "shadow range"),
-    vec3(
-        "base_colour",
-        ParamType::Colour,
-        [0.8, 0.5, 0.3],
-        (0.0, 1.0),
-        "base colour (linear): the fur of skins without a material, or `--fur-colour`",
-    ),
-    scalar(
-        "specular_strength",
-        0.3,
-        (0.0, 1.0),
-        "",
-        "hair specular weight",
-    ),
-    scalar(
-        "specular_shift",
-        0.1,
-        (-1.0, 1.0),
-        "",
-        "hair specular shift along the tangent",
-    ),
+    vec3("base_colour", ParamType::Colour, [0.8, 0.5, 0.3], (0.0, 1.0), "base colour (linear): the fur of skins without a material, or `--fur-colour`"),
+    scalar("specular_strength", 0.3, (0.0, 1.0), "", "hair specular weight"),
+    scalar("specular_shift", 0.1, (-1.0, 1.0), "", "hair specular shift along the tangent"),
     scalar("roughness", 0.6, (0.05, 1.0), "", "skin / hair roughness"),
     // Wind and growth (docs/technique.md "Wind" and "Growth"): the defaults leave the fur
     // still and at full length, as files from before these rows show it.
-    Param {
-        optional: true,
-        ..vec3(
-            "wind_direction",
-            ParamType::Vec3,
-            [1.0, 0.0, 0.0],
-            (-1.0, 1.0),
-            "world direction the wind blows towards (its length scales the strength)",
-        )
-    },
-    Param {
-        optional: true,
-        ..scalar(
-            "wind_strength",
-            0.0,
-            (0.0, 0.2),
-            "scene units",
-            "wind `w` (scene units at the tips in a full gust)",
-        )
-    },
-    Param {
-        optional: true,
-        ..scalar(
-            "wind_gust_hz",
-            0.5,
-            (0.0, 4.0),
-            "Hz",
-            "gust frequency: how fast the wind and its turbulence change (0: steady)",
-        )
-    },
-    Param {
-        optional: true,
-        ..scalar(
-            "wind_turbulence_scale",
-            0.0,
-            (0.0, 2.0),
-            "scene units",
-            "size of the turbulence eddies (0: the same wind everywhere)",
-        )
-    },
-    Param {
-        optional: true,
-        ..scalar(
-            "growth",
-            1.0,
-            (0.0, 1.0),
-            "",
-            "visible fraction of the fur length (0: bare skin, 1: full length)",
-        )
-    },
+    optional(vec3("wind_direction", ParamType::Vec3, [1.0, 0.0, 0.0], (-1.0, 1.0), "world direction the wind blows towards (its length scales the strength)")),
+    optional(scalar("wind_strength", 0.0, (0.0, 0.2), "scene units", "wind `w` (scene units at the tips in a full gust)")),
+    optional(scalar("wind_gust_hz", 0.5, (0.0, 4.0), "Hz", "gust frequency: how fast the wind and its turbulence change (0: steady)")),
+    optional(scalar("wind_turbulence_scale", 0.0, (0.0, 2.0), "scene units", "size of the turbulence eddies (0: the same wind everywhere)")),
+    optional(scalar("growth", 1.0, (0.0, 1.0), "", "visible fraction of the fur length (0: bare skin, 1: full length)")),
 ];
 
 /// The row of a name, or `None` when no parameter has it.
