@@ -270,6 +270,56 @@ pub fn placements_scene() -> Vec<u8> {
     )
 }
 
+/// A GLB of `mesh` whose colour is its vertex colour alone: POSITION, NORMAL (the mesh's, which
+/// it must have) and `colours` as `COLOR_0` (VEC3 FLOAT, one per vertex) over a white material,
+/// no texture. The input of the ports' vertex-colour tests (viewer and Bevy).
+pub fn vertex_coloured_glb(mesh: &Mesh, colours: &[[f32; 3]]) -> Vec<u8> {
+    use crate::format::Attribute;
+    assert_eq!(colours.len(), mesh.positions.len(), "one colour a vertex");
+    let normals = mesh.normals.as_ref().expect("a mesh with normals");
+    let vec3s = |v: &[Vec3]| v.iter().flat_map(|p| p.to_array()).collect::<Vec<f32>>();
+    let (lo, hi) = mesh.positions.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let arrays: [Vec<u8>; 4] = [
+        bytemuck::cast_slice(&vec3s(&mesh.positions)).to_vec(),
+        bytemuck::cast_slice(&vec3s(normals)).to_vec(),
+        bytemuck::cast_slice(colours).to_vec(),
+        bytemuck::cast_slice(&mesh.indices).to_vec(),
+    ];
+    let mut bin = Vec::new();
+    let mut views = Vec::new();
+    for a in &arrays {
+        views
+            .push(serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": a.len()}));
+        bin.extend_from_slice(a);
+    }
+    let n = mesh.positions.len();
+    let vec3 = |view: usize| serde_json::json!({"bufferView": view, "componentType": 5126, "count": n, "type": "VEC3"});
+    let mut positions = vec3(0);
+    positions["min"] = serde_json::json!(lo.to_array());
+    positions["max"] = serde_json::json!(hi.to_array());
+    let json = serde_json::json!({
+        "asset": {"version": "2.0", "generator": "furbake demo::vertex_coloured_glb"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {
+            Attribute::Position.name(): 0, Attribute::Normal.name(): 1, Attribute::Color0.name(): 2},
+            "indices": 3, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0]}}],
+        "buffers": [{"byteLength": bin.len()}],
+        "bufferViews": views,
+        "accessors": [positions, vec3(1), vec3(2),
+            {"bufferView": 3, "componentType": 5125, "count": mesh.indices.len(), "type": "SCALAR"}],
+    });
+    crate::format::glb_container(
+        &serde_json::to_vec(&json).expect("JSON of plain values"),
+        bin,
+    )
+}
+
 /// Adds one array to [`placements_scene`]'s buffer (bytes, count, type, component type,
 /// target): its accessor's index.
 type Push<'a> = dyn FnMut(&[u8], usize, &str, u32, Option<u32>) -> usize + 'a;

@@ -426,12 +426,11 @@ const FACE_COLOURS: [(usize, f32, [f32; 3]); 6] = [
 ];
 
 /// A unit box (the core's demo cube) whose colour is its `COLOR_0` alone (VEC3 FLOAT, one
-/// colour per face; white material, no texture), written as a glTF with its buffer beside it
-/// and baked (16 shells, `strands`), read back as the viewer reads any file.
+/// colour per face; white material, no texture: `demo::vertex_coloured_glb`), baked (16
+/// shells, `strands`) and read back as the viewer reads any file.
 fn colour_box(dir: &std::path::Path) -> ViewMesh {
     let cube = furbake_core::demo::cube(0.5);
-    let normals = cube.normals.expect("the cube's face normals");
-    let p: Vec<[f32; 3]> = cube.positions.iter().map(|v| v.to_array()).collect();
+    let normals = cube.normals.clone().expect("the cube's face normals");
     let n: Vec<[f32; 3]> = normals.iter().map(|v| v.to_array()).collect();
     let c: Vec<[f32; 3]> = n
         .iter()
@@ -442,41 +441,8 @@ fn colour_box(dir: &std::path::Path) -> ViewMesh {
             face.expect("a colour for every face").2
         })
         .collect();
-    let idx: Vec<u16> = cube.indices.iter().map(|&i| i as u16).collect();
-    let mut bin: Vec<u8> = Vec::new();
-    let mut views = Vec::new();
-    for bytes in [
-        bytemuck::cast_slice::<_, u8>(&p),
-        bytemuck::cast_slice(&n),
-        bytemuck::cast_slice(&c),
-        bytemuck::cast_slice(&idx),
-    ] {
-        views.push(
-            serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()}),
-        );
-        bin.extend_from_slice(bytes);
-    }
-    bin.resize(bin.len().div_ceil(4) * 4, 0);
-    let vec3 = |view: usize| serde_json::json!({"bufferView": view, "componentType": 5126, "count": 24, "type": "VEC3"});
-    let mut positions = vec3(0);
-    positions["min"] = serde_json::json!([-0.5, -0.5, -0.5]);
-    positions["max"] = serde_json::json!([0.5, 0.5, 0.5]);
-    let doc = serde_json::json!({
-        "asset": {"version": "2.0"},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "COLOR_0": 2},
-            "indices": 3, "material": 0}]}],
-        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0]}}],
-        "buffers": [{"byteLength": bin.len(), "uri": "box.bin"}],
-        "bufferViews": views,
-        "accessors": [positions, vec3(1), vec3(2),
-            {"bufferView": 3, "componentType": 5123, "count": 36, "type": "SCALAR"}],
-    });
-    std::fs::write(dir.join("box.bin"), &bin).unwrap();
-    let input = dir.join("box.gltf");
-    std::fs::write(&input, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let input = dir.join("box.glb");
+    std::fs::write(&input, furbake_core::demo::vertex_coloured_glb(&cube, &c)).unwrap();
     bake_strands(furbake_core::pipeline::Input::File(input), 0.15)
 }
 

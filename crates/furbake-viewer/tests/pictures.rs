@@ -16,6 +16,32 @@ fn still() -> FrameMotion {
     FrameMotion::default()
 }
 
+/// Still, at time `t` (s): what the wind's clock reads.
+fn at(t: f32) -> FrameMotion {
+    FrameMotion {
+        time: t,
+        ..Default::default()
+    }
+}
+
+/// The wind tests' renders: alpha-tested, fur and skin in one draw.
+fn render_tested(
+    gpu: furbake_viewer::Gpu,
+    mesh: &furbake_viewer::ViewMesh,
+    runs: &[(ViewSettings, FrameMotion)],
+) -> Vec<image::RgbaImage> {
+    render(
+        gpu,
+        mesh,
+        BlendMode::AlphaTest,
+        runs,
+        furbake_viewer::FurDraw::Merged,
+    )
+    .into_iter()
+    .map(|(img, _)| img)
+    .collect()
+}
+
 /// For coverage measurements: an exposure so high that every fur pixel, lit or not, tone
 /// maps to near white, so a mask does not depend on where the fur is lit (the clear colour
 /// is not exposed).
@@ -276,25 +302,19 @@ fn steady_wind_displaces_the_tips_as_the_reference_says() {
     wind.params.wind_gust_hz = 0.0;
     let mut gravity = off.clone();
     gravity.params.gravity_force = 0.4 * furbake_viewer::reference::wind_gust(0.0);
-    let at = |t: f32| FrameMotion {
-        time: t,
-        ..Default::default()
-    };
-    let out = render(
+    let out = render_tested(
         gpu,
         &mesh,
-        BlendMode::AlphaTest,
         &[
             (off, at(0.0)),
             (wind.clone(), at(0.0)),
             (wind, at(1.7)),
             (gravity, at(0.0)),
         ],
-        furbake_viewer::FurDraw::Merged,
     );
-    let moved = diff_pixels(&out[0].0, &out[1].0, 6).len();
-    let vs_reference = diff_pixels(&out[1].0, &out[3].0, 6).len();
-    let steady = diff_pixels(&out[1].0, &out[2].0, 0).len();
+    let moved = diff_pixels(&out[0], &out[1], 6).len();
+    let vs_reference = diff_pixels(&out[1], &out[3], 6).len();
+    let steady = diff_pixels(&out[1], &out[2], 0).len();
     println!("wind vs none: {moved} px; wind vs the reference's gravity: {vs_reference} px");
     // The wind moves the fur (4488 pixels measured), exactly as far as the reference's gravity
     // (the same offset, up to float rounding: at most 2 pixels), and a steady wind is the same
@@ -326,14 +346,9 @@ fn gusts_change_the_picture_with_time_and_nothing_else_does() {
                 .total_cmp(&(gust(*b) - gust(0.0)).abs())
         })
         .unwrap();
-    let at = |t: f32| FrameMotion {
-        time: t,
-        ..Default::default()
-    };
-    let out = render(
+    let out = render_tested(
         gpu,
         &mesh,
-        BlendMode::AlphaTest,
         &[
             (calm.clone(), at(0.0)),
             (calm, at(t1)),
@@ -341,9 +356,8 @@ fn gusts_change_the_picture_with_time_and_nothing_else_does() {
             (windy.clone(), at(t1)),
             (windy, at(0.0)),
         ],
-        furbake_viewer::FurDraw::Merged,
     );
-    let changed = diff_pixels(&out[2].0, &out[3].0, 6).len();
+    let changed = diff_pixels(&out[2], &out[3], 6).len();
     println!(
         "gust factor {:.3} at 0 s, {:.3} at {t1} s: {changed} px change",
         gust(0.0),
@@ -351,13 +365,9 @@ fn gusts_change_the_picture_with_time_and_nothing_else_does() {
     );
     // Without wind the time changes nothing; with it the tips sway (tens of pixels at a
     // gust change of >= 0.3) and the same time gives the same picture.
-    assert_eq!(diff_pixels(&out[0].0, &out[1].0, 0).len(), 0, "calm");
+    assert_eq!(diff_pixels(&out[0], &out[1], 0).len(), 0, "calm");
     assert!(changed > 20, "{changed}");
-    assert_eq!(
-        diff_pixels(&out[2].0, &out[4].0, 0).len(),
-        0,
-        "deterministic"
-    );
+    assert_eq!(diff_pixels(&out[2], &out[4], 0).len(), 0, "deterministic");
 }
 
 #[test]

@@ -721,12 +721,10 @@ fn every_node_and_instance_is_drawn_with_its_fur() {
 /// into the fur colour as the viewer's does.
 fn vertex_coloured_sphere() -> Vec<u8> {
     let ball = furbake_core::demo::sphere(1.0, 48, 24);
-    let n = ball.positions.len();
-    let floats = |v: Vec<f32>| -> Vec<u8> { v.iter().flat_map(|x| x.to_le_bytes()).collect() };
-    let colours: Vec<f32> = ball
+    let colours: Vec<[f32; 3]> = ball
         .positions
         .iter()
-        .flat_map(|p| {
+        .map(|p| {
             if p.y >= 0.0 {
                 [0.1, 0.6, 0.1]
             } else {
@@ -734,44 +732,7 @@ fn vertex_coloured_sphere() -> Vec<u8> {
             }
         })
         .collect();
-    let arrays = [
-        floats(ball.positions.iter().flat_map(|p| p.to_array()).collect()),
-        floats(
-            ball.normals
-                .as_ref()
-                .unwrap()
-                .iter()
-                .flat_map(|p| p.to_array())
-                .collect(),
-        ),
-        floats(colours),
-        ball.indices.iter().flat_map(|i| i.to_le_bytes()).collect(),
-    ];
-    let mut bin = Vec::new();
-    let mut views = Vec::new();
-    for a in &arrays {
-        views
-            .push(serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": a.len()}));
-        bin.extend_from_slice(a);
-    }
-    let vec3 = |view: usize| serde_json::json!({"bufferView": view, "componentType": 5126, "count": n, "type": "VEC3"});
-    let mut positions = vec3(0);
-    positions["min"] = serde_json::json!([-1.0, -1.0, -1.0]);
-    positions["max"] = serde_json::json!([1.0, 1.0, 1.0]);
-    let json = serde_json::json!({
-        "asset": {"version": "2.0"},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "COLOR_0": 2},
-            "indices": 3, "material": 0}]}],
-        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0]}}],
-        "buffers": [{"byteLength": bin.len()}],
-        "bufferViews": views,
-        "accessors": [positions, vec3(1), vec3(2),
-            {"bufferView": 3, "componentType": 5125, "count": ball.indices.len(), "type": "SCALAR"}],
-    });
-    furbake_core::format::glb_container(&serde_json::to_vec(&json).unwrap(), bin)
+    furbake_core::demo::vertex_coloured_glb(&ball, &colours)
 }
 
 #[test]
