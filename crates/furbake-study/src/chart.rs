@@ -128,25 +128,10 @@ impl Row {
     /// The rows of a chart CSV (as [`table`] writes it), read back. The compared region's
     /// size is not in the file (`error.pixels` is 0).
     pub fn from_table(t: &Table) -> anyhow::Result<Vec<Row>> {
-        rows_of!(
-            t,
-            Row {
-                scene,
-                view,
-                fins,
-                shells,
-                reference,
-                frame_ms,
-                file_bytes,
-                vertices,
-                fur_triangles,
-                auto_shells,
-                fur_px,
-            };
-            |r| {
-                error: ImageError::from_row(t, r)?
-            }
-        )
+        // The columns read as they are named, then the image error's.
+        #[rustfmt::skip]
+        let rows = rows_of!(t, Row { scene, view, fins, shells, reference, frame_ms, file_bytes, vertices, fur_triangles, auto_shells, fur_px }; |r| { error: ImageError::from_row(t, r)? });
+        rows
     }
 }
 

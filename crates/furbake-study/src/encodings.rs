@@ -116,22 +116,10 @@ impl Record for Row {
 impl Row {
     /// The rows of `study_encodings.csv`, read back (`error.pixels` is 0: not in the file).
     pub fn from_table(t: &Table) -> anyhow::Result<Vec<Row>> {
-        rows_of!(
-            t,
-            Row {
-                scene,
-                view,
-                encoding,
-                shells,
-                reference,
-                file_bytes,
-                gpu_bytes,
-                fur_vertices,
-            };
-            |r| {
-                error: ImageError::from_row(t, r)?
-            }
-        )
+        // The columns read as they are named, then the image error's.
+        #[rustfmt::skip]
+        let rows = rows_of!(t, Row { scene, view, encoding, shells, reference, file_bytes, gpu_bytes, fur_vertices }; |r| { error: ImageError::from_row(t, r)? });
+        rows
     }
 }
 
