@@ -62,6 +62,7 @@ impl BakeArgs {
             seed: self.seed,
             noise_size: self.noise_size,
             noise_frequency: self.noise_frequency,
+            clump: self.clump,
             uv: self.uv.unwrap_or(UvMode::Input),
             // OBJ: one object, by name.
             mesh_name: match self.mesh.as_slice() {

@@ -22,6 +22,9 @@ pub struct NoiseArgs {
     /// Noise features (strands or cells) across the texture.
     #[arg(long, default_value_t = furbake_core::format::DEFAULT_NOISE_FREQUENCY)]
     frequency: f32,
+    /// Draw the strands together into clumps (`strands` only): 0 none, 1 the most.
+    #[arg(long, value_name = "AMOUNT", default_value_t = 0.0)]
+    clump: f32,
 }
 
 pub fn run(args: &NoiseArgs) -> anyhow::Result<ExitCode> {
@@ -29,7 +32,13 @@ pub fn run(args: &NoiseArgs) -> anyhow::Result<ExitCode> {
     let size = args
         .size
         .unwrap_or_else(|| furbake_core::noise::default_size(args.frequency));
-    let texture = furbake_core::noise::generate(kind, size, args.frequency, args.seed)?;
+    let texture = furbake_core::noise::generate_clumped(
+        kind,
+        size,
+        args.frequency,
+        args.seed,
+        args.clump,
+    )?;
     furbake_core::write::write_atomically(&args.output, &texture.to_png())?;
     Ok(ExitCode::SUCCESS)
 }

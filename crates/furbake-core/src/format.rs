@@ -556,6 +556,14 @@ pub struct FurExtras {
     /// `--comb`: the fur's direction was bent at bake time ("Combing" below).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub comb: Option<CombRecord>,
+    /// `--clump`: the strands noise was drawn into clumps by this amount, in (0, 1] ("Extras"
+    /// below). Written only when non-zero: an unclumped file is as it was before the field.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub clump: f32,
+}
+
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
 }
 
 impl FurExtras {
@@ -846,8 +854,13 @@ mod tests {
                 source: "0,-1,0.3".into(),
                 strength: 0.5,
             }),
+            clump: 0.0,
         };
+        // An unclumped record does not name the clump (files are as before the field).
+        assert!(!x.to_extras_json().contains("clump"));
+        let x = FurExtras { clump: 0.8, ..x };
         let json = x.to_extras_json();
+        assert!(json.contains("\"clump\":0.8"), "{json}");
         assert!(json.starts_with(&format!(
             "{{\"furbake\":{{\"format_version\":{FORMAT_VERSION},"
         )));

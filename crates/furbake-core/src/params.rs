@@ -307,6 +307,9 @@ pub struct BakeParams {
     pub allow_outside: bool,
     /// `--comb`: the fur's direction bent at bake time (bake/comb.rs).
     pub comb: Option<Comb>,
+    /// `--clump`: how far strands are drawn towards their clump's centre, in [0, 1]
+    /// (noise/strands.rs); `strands` noise only. 0: no clumps.
+    pub clump: f32,
 }
 
 // ---- Fur UVs (prepare/fur_uv.rs) ----
@@ -370,6 +373,7 @@ impl Default for BakeParams {
             fur_colour: None,
             allow_outside: false,
             comb: None,
+            clump: 0.0,
         }
     }
 }
@@ -458,6 +462,7 @@ impl BakeParams {
                 ));
             }
         }
+        check_clump(self.noise_kind, self.clump)?;
         check_noise(self.noise_size(), self.noise_frequency)
     }
 
@@ -473,6 +478,22 @@ pub fn check_shells(n: u32) -> Result<()> {
     if !(1..=MAX_SHELLS).contains(&n) {
         return Err(Error::Param(format!(
             "--shells must be in 1..={MAX_SHELLS}, got {n}"
+        )));
+    }
+    Ok(())
+}
+
+/// `--clump AMOUNT` is in [0, 1], and only with the noise that has strands to clump.
+pub fn check_clump(kind: NoiseKind, amount: f32) -> Result<()> {
+    if !(0.0..=1.0).contains(&amount) {
+        return Err(Error::Param(format!(
+            "--clump must be in [0, 1], got {amount}"
+        )));
+    }
+    if amount > 0.0 && kind != NoiseKind::Strands {
+        return Err(Error::Param(format!(
+            "--clump draws strands together and `{}` noise has none: use --noise strands",
+            kind.name()
         )));
     }
     Ok(())

@@ -699,14 +699,15 @@ struct NoiseJob(Option<std::thread::JoinHandle<Result<(noise::NoiseTexture, Vec<
 
 impl NoiseJob {
     fn start(params: &BakeParams) -> NoiseJob {
-        let (kind, size, frequency, seed) = (
+        let (kind, size, frequency, seed, clump) = (
             params.noise_kind,
             params.noise_size(),
             params.noise_frequency,
             params.seed,
+            params.clump,
         );
         NoiseJob(Some(std::thread::spawn(move || {
-            noise::generate(kind, size, frequency, seed).map(|t| {
+            noise::generate_clumped(kind, size, frequency, seed, clump).map(|t| {
                 let png = t.to_png();
                 (t, png)
             })

@@ -126,6 +126,7 @@ pub fn params_from_extras(x: &FurExtras) -> BakeParams {
                 label: c.source.clone(),
             })
         }),
+        clump: x.clump,
         ..BakeParams::default()
     }
 }
@@ -172,6 +173,7 @@ mod tests {
             strand_width: None,
             fur_colour_override: false,
             comb: None,
+            clump: 0.0,
         }
     }
 
@@ -208,5 +210,16 @@ mod tests {
         // A flow map that no longer reads is no comb to re-bake (reload re-reads the file).
         x.comb.as_mut().unwrap().source = "/nonexistent/flow.png".into();
         assert_eq!(params_from_extras(&x).comb, None);
+    }
+
+    #[test]
+    fn a_re_bake_keeps_the_files_clump() {
+        let mut x = extras();
+        assert_eq!(params_from_extras(&x).clump, 0.0);
+        x.noise_kind = "strands".into();
+        x.clump = 0.8;
+        let p = params_from_extras(&x);
+        assert_eq!(p.clump, 0.8);
+        p.check().expect("a clumped strands bake is a valid re-bake");
     }
 }

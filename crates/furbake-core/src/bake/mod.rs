@@ -497,6 +497,7 @@ pub fn bake_prepared(
             source: c.label.clone(),
             strength: c.strength,
         }),
+        clump: params.clump,
     };
     Ok(BakedAsset {
         name: if base.name.is_empty() {

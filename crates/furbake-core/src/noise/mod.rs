@@ -35,10 +35,22 @@ pub fn default_size_note(frequency: f32) -> String {
 /// Generate the noise texture. `frequency` is the number of noise features (strands for
 /// `strands`, noise cells for `classic`) across the texture.
 pub fn generate(kind: NoiseKind, size: u32, frequency: f32, seed: u32) -> Result<NoiseTexture> {
+    generate_clumped(kind, size, frequency, seed, 0.0)
+}
+
+/// [`generate`] with `--clump AMOUNT` (strands only; 0: exactly [`generate`]'s texture).
+pub fn generate_clumped(
+    kind: NoiseKind,
+    size: u32,
+    frequency: f32,
+    seed: u32,
+    clump: f32,
+) -> Result<NoiseTexture> {
     crate::params::check_noise(size, frequency)?;
+    crate::params::check_clump(kind, clump)?;
     Ok(match kind {
         NoiseKind::Classic => classic::generate(size, frequency, seed),
-        NoiseKind::Strands => strands::generate(size, frequency, seed),
+        NoiseKind::Strands => strands::generate(size, frequency, seed, clump),
     })
 }
 
