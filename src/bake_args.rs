@@ -68,7 +68,12 @@ pub struct BakeArgs {
     pub comb_strength: f32,
     /// Draw the strands together into clumps (strands noise): 0 none, 1 the most; the fur
     /// reads as wet or coarse.
-    #[arg(long, value_name = "AMOUNT", default_value_t = 0.0)]
+    #[arg(
+        long,
+        value_name = "AMOUNT",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     pub clump: f32,
     #[arg(long, value_name = "SIZE", value_parser = furbake_core::byte_size::parse,
         conflicts_with_all = ["shells", "target_px", "view"], help = budget_help())]

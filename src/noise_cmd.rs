@@ -23,7 +23,12 @@ pub struct NoiseArgs {
     #[arg(long, default_value_t = furbake_core::format::DEFAULT_NOISE_FREQUENCY)]
     frequency: f32,
     /// Draw the strands together into clumps (`strands` only): 0 none, 1 the most.
-    #[arg(long, value_name = "AMOUNT", default_value_t = 0.0)]
+    #[arg(
+        long,
+        value_name = "AMOUNT",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     clump: f32,
 }
 
@@ -32,13 +37,8 @@ pub fn run(args: &NoiseArgs) -> anyhow::Result<ExitCode> {
     let size = args
         .size
         .unwrap_or_else(|| furbake_core::noise::default_size(args.frequency));
-    let texture = furbake_core::noise::generate_clumped(
-        kind,
-        size,
-        args.frequency,
-        args.seed,
-        args.clump,
-    )?;
+    let texture =
+        furbake_core::noise::generate_clumped(kind, size, args.frequency, args.seed, args.clump)?;
     furbake_core::write::write_atomically(&args.output, &texture.to_png())?;
     Ok(ExitCode::SUCCESS)
 }

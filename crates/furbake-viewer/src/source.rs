@@ -220,6 +220,7 @@ mod tests {
         x.clump = 0.8;
         let p = params_from_extras(&x);
         assert_eq!(p.clump, 0.8);
-        p.check().expect("a clumped strands bake is a valid re-bake");
+        p.check()
+            .expect("a clumped strands bake is a valid re-bake");
     }
 }
