@@ -492,7 +492,7 @@ pub fn check_clump(kind: NoiseKind, amount: f32) -> Result<()> {
     }
     if amount > 0.0 && kind != NoiseKind::Strands {
         return Err(Error::Param(format!(
-            "--clump draws strands together and `{}` noise has none: use --noise strands",
+            "--clump draws strands together and `{}` noise has none: it needs the strands noise",
             kind.name()
         )));
     }
