@@ -40,8 +40,13 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
     } else {
         println!("{}", report.file);
         println!("  format version  {}", report.format_version);
+        let clump = if report.clump > 0.0 {
+            format!(", clump {}", report.clump)
+        } else {
+            String::new()
+        };
         println!(
-            "  shells          {} (length {}, noise {} {} px)",
+            "  shells          {} (length {}, noise {} {} px{clump})",
             report.shells, report.length, report.noise_kind, report.noise_size
         );
         println!(

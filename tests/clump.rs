@@ -38,6 +38,14 @@ fn a_clumped_bake_carries_its_clumps_and_validates() {
         inspect::read_baked(&plain).unwrap(),
     );
     assert_eq!(c.extras.clump, 0.8, "the file records its clump");
+    assert_eq!(report.clump, 0.8);
+    let text = furbake_ok(&["inspect", clumped.to_str().unwrap()]);
+    assert!(text.contains("clump 0.8"), "inspect says the clump: {text}");
+    let text = furbake_ok(&["inspect", plain.to_str().unwrap()]);
+    assert!(
+        !text.contains("clump"),
+        "and only when there is one: {text}"
+    );
     assert_eq!(p.extras.clump, 0.0);
     // The texture the file carries is the clumped strands noise of its own parameters, and
     // not the unclumped one.

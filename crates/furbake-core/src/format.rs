@@ -562,7 +562,7 @@ pub struct FurExtras {
     pub clump: f32,
 }
 
-fn is_zero(v: &f32) -> bool {
+pub(crate) fn is_zero(v: &f32) -> bool {
     *v == 0.0
 }
 

@@ -31,6 +31,9 @@ pub struct Report {
     pub length: f32,
     pub noise_kind: String,
     pub noise_size: u32,
+    /// `extras.furbake.clump`: how far the strands were drawn into clumps (0: none).
+    #[serde(default, skip_serializing_if = "crate::format::is_zero")]
+    pub clump: f32,
     pub attributes: Vec<String>,
     /// Bytes per attribute and index list, and bytes per vertex over all attributes.
     pub size_budget: Vec<(String, u64)>,
@@ -519,6 +522,7 @@ pub fn check(path: &Path) -> Result<Report> {
         length: e.length,
         noise_kind: e.noise_kind.clone(),
         noise_size: e.noise_size,
+        clump: e.clump,
         bytes_per_vertex: f
             .size_budget
             .iter()
