@@ -166,7 +166,7 @@ fn gather_into_clumps(strands: &mut [Strand], cells: u32, seed: u32, amount: f32
         }
         (best.1, best.2)
     };
-    let owners: Vec<(usize, (f32, f32))> = strands.iter().map(|s| nearest(s.centre)).collect();
+    let owners: Vec<(usize, (f32, f32))> = strands.par_iter().map(|s| nearest(s.centre)).collect();
     let mut sums = vec![(0.0f32, 0u32); centres.len()];
     for (s, &(k, _)) in strands.iter().zip(&owners) {
         sums[k] = (sums[k].0 + s.height, sums[k].1 + 1);
