@@ -37,8 +37,7 @@ pub fn run(args: &NoiseArgs) -> anyhow::Result<ExitCode> {
     let size = args
         .size
         .unwrap_or_else(|| furbake_core::noise::default_size(args.frequency));
-    let texture =
-        furbake_core::noise::generate_clumped(kind, size, args.frequency, args.seed, args.clump)?;
+    let texture = furbake_core::noise::generate(kind, size, args.frequency, args.seed, args.clump)?;
     furbake_core::write::write_atomically(&args.output, &texture.to_png())?;
     Ok(ExitCode::SUCCESS)
 }

@@ -50,7 +50,7 @@ fn a_clumped_bake_carries_its_clumps_and_validates() {
     // The texture the file carries is the clumped strands noise of its own parameters, and
     // not the unclumped one.
     let x = &c.extras;
-    let expected = noise::generate_clumped(
+    let expected = noise::generate(
         NoiseKind::Strands,
         x.noise_size,
         x.noise_frequency,
@@ -101,6 +101,6 @@ fn clumps_out_of_range_or_without_strands_are_refused() {
         "0.8",
     ]);
     let written = image::open(png).unwrap().to_rgba8();
-    let expected = noise::generate_clumped(NoiseKind::Strands, 128, 32.0, 1, 0.8).unwrap();
+    let expected = noise::generate(NoiseKind::Strands, 128, 32.0, 1, 0.8).unwrap();
     assert_eq!(written.as_raw(), &expected.rgba);
 }

@@ -167,6 +167,7 @@ fn main() {
             base.noise_size(),
             base.noise_frequency,
             base.seed,
+            base.clump,
         )
         .unwrap();
         let t = Instant::now();

@@ -707,7 +707,7 @@ impl NoiseJob {
             params.clump,
         );
         NoiseJob(Some(std::thread::spawn(move || {
-            noise::generate_clumped(kind, size, frequency, seed, clump).map(|t| {
+            noise::generate(kind, size, frequency, seed, clump).map(|t| {
                 let png = t.to_png();
                 (t, png)
             })

@@ -485,7 +485,8 @@ mod tests {
             .expect("folds");
         assert!(w.contains("shorten the fur to"), "{w}");
         // The shortening goes through the length factor (TEXCOORD_2.x).
-        let noise = crate::noise::generate(crate::noise::NoiseKind::Strands, 64, 16.0, 1).unwrap();
+        let noise =
+            crate::noise::generate(crate::noise::NoiseKind::Strands, 64, 16.0, 1, 0.0).unwrap();
         let factors = |a: &crate::bake::BakedAsset| -> Vec<[f32; 2]> {
             let r = a
                 .layout
@@ -499,7 +500,8 @@ mod tests {
         assert!(factors(&plain).iter().all(|f| *f == [1.0, 1.0]));
         // A convex sphere is baked exactly as without shortening.
         let s = prepare::prepare(demo::sphere(1.0, 16, 8), UvMode::Input, None, "s").unwrap();
-        let noise = crate::noise::generate(crate::noise::NoiseKind::Strands, 64, 16.0, 1).unwrap();
+        let noise =
+            crate::noise::generate(crate::noise::NoiseKind::Strands, 64, 16.0, 1, 0.0).unwrap();
         let a = crate::bake::bake_with_masks(&s, 0.3, 16, &noise, &params).unwrap();
         let b = crate::bake::bake_with_masks(&s, 0.3, 16, &noise, &off).unwrap();
         assert_eq!(a.bin(), b.bin());

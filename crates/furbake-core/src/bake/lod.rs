@@ -114,7 +114,7 @@ mod tests {
     #[test]
     fn slab_opacity_leaves_only_a_small_density_trim() {
         for kind in NoiseKind::ALL {
-            let t = noise::generate(kind, 64, 32.0, 1).unwrap();
+            let t = noise::generate(kind, 64, 32.0, 1, 0.0).unwrap();
             let s = samples(&t);
             let all: Vec<f32> = (1..=32).map(|k| k as f32 / 32.0).collect();
             let half: Vec<f32> = level_shells(32, 1)

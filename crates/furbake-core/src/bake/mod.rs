@@ -579,7 +579,7 @@ pub(crate) fn small_sphere_asset(shells: u32) -> BakedAsset {
     };
     let mesh = crate::demo::sphere(1.0, 16, 8);
     let prepared = crate::prepare::prepare(mesh, Default::default(), Some(&|_| 1.0), "t").unwrap();
-    let noise = crate::noise::generate(params.noise_kind, 64, 16.0, 1).unwrap();
+    let noise = crate::noise::generate(params.noise_kind, 64, 16.0, 1, 0.0).unwrap();
     bake_with_masks(&prepared, 0.1, shells, &noise, &params).unwrap()
 }
 

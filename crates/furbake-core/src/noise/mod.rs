@@ -33,13 +33,9 @@ pub fn default_size_note(frequency: f32) -> String {
 }
 
 /// Generate the noise texture. `frequency` is the number of noise features (strands for
-/// `strands`, noise cells for `classic`) across the texture.
-pub fn generate(kind: NoiseKind, size: u32, frequency: f32, seed: u32) -> Result<NoiseTexture> {
-    generate_clumped(kind, size, frequency, seed, 0.0)
-}
-
-/// [`generate`] with `--clump AMOUNT` (strands only; 0: exactly [`generate`]'s texture).
-pub fn generate_clumped(
+/// `strands`, noise cells for `classic`) across the texture; `clump` is `--clump AMOUNT`
+/// (strands only; 0: no clumps).
+pub fn generate(
     kind: NoiseKind,
     size: u32,
     frequency: f32,
@@ -97,13 +93,13 @@ mod tests {
     #[test]
     fn both_kinds_tile_across_the_border() {
         assert_tiles(
-            &generate(NoiseKind::Classic, 128, 16.0, 3).unwrap(),
+            &generate(NoiseKind::Classic, 128, 16.0, 3, 0.0).unwrap(),
             0,
             true,
         );
         // Strand heights jump between neighbouring strands anyway; the mask falls off smoothly
         // inside strands, so it also tells a wrap from an unrelated column.
-        let strands = generate(NoiseKind::Strands, 128, 16.0, 3).unwrap();
+        let strands = generate(NoiseKind::Strands, 128, 16.0, 3, 0.0).unwrap();
         for c in [0, 3] {
             assert_tiles(&strands, c, c == 3);
         }
@@ -112,15 +108,15 @@ mod tests {
     #[test]
     fn deterministic_per_seed() {
         for kind in [NoiseKind::Classic, NoiseKind::Strands] {
-            let a = generate(kind, 64, 16.0, 5).unwrap();
-            assert_eq!(a, generate(kind, 64, 16.0, 5).unwrap());
-            assert_ne!(a, generate(kind, 64, 16.0, 6).unwrap());
+            let a = generate(kind, 64, 16.0, 5, 0.0).unwrap();
+            assert_eq!(a, generate(kind, 64, 16.0, 5, 0.0).unwrap());
+            assert_ne!(a, generate(kind, 64, 16.0, 6, 0.0).unwrap());
         }
     }
 
     #[test]
     fn classic_noise_is_uniform() {
-        let t = generate(NoiseKind::Classic, 128, 32.0, 1).unwrap();
+        let t = generate(NoiseKind::Classic, 128, 32.0, 1, 0.0).unwrap();
         let above = t.rgba.chunks(4).filter(|p| p[0] >= 192).count() as f64 / (128.0 * 128.0);
         assert!(
             (above - 0.25).abs() < 0.01,
@@ -130,7 +126,7 @@ mod tests {
 
     #[test]
     fn strands_are_round_and_tapered() {
-        let t = generate(NoiseKind::Strands, 256, 16.0, 2).unwrap();
+        let t = generate(NoiseKind::Strands, 256, 16.0, 2, 0.0).unwrap();
         // 16x16 strands of radius 0.45 cells, jittered, overlapping where they crowd: a bit
         // under pi * 0.45^2 = 64% of texels lie in a strand.
         let inside = t.rgba.chunks(4).filter(|p| p[0] > 0).count() as f64 / (256.0 * 256.0);
@@ -194,8 +190,8 @@ mod tests {
 
     #[test]
     fn sizes_outside_the_range_are_refused() {
-        assert!(generate(NoiseKind::Classic, 32, 8.0, 1).is_err());
-        assert!(generate(NoiseKind::Classic, 8192, 8.0, 1).is_err());
-        assert!(generate(NoiseKind::Strands, 64, f32::NAN, 1).is_err());
+        assert!(generate(NoiseKind::Classic, 32, 8.0, 1, 0.0).is_err());
+        assert!(generate(NoiseKind::Classic, 8192, 8.0, 1, 0.0).is_err());
+        assert!(generate(NoiseKind::Strands, 64, f32::NAN, 1, 0.0).is_err());
     }
 }

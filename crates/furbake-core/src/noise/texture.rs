@@ -69,7 +69,7 @@ mod tests {
     fn the_png_gives_back_the_texels_and_is_compact() {
         use crate::noise::{generate, NoiseKind};
         for kind in [NoiseKind::Classic, NoiseKind::Strands] {
-            let t = generate(kind, 128, 32.0, 4).unwrap();
+            let t = generate(kind, 128, 32.0, 4, 0.0).unwrap();
             let png = t.to_png();
             assert_eq!(decoded(&png), t, "{kind:?}");
             // Same texels, same bytes.
@@ -78,7 +78,7 @@ mod tests {
             assert!(png.len() < 128 * 128 * 2, "{kind:?}: {} bytes", png.len());
         }
         // A texture that is not grey keeps its colours.
-        let mut t = generate(NoiseKind::Strands, 64, 16.0, 4).unwrap();
+        let mut t = generate(NoiseKind::Strands, 64, 16.0, 4, 0.0).unwrap();
         t.rgba[0] = t.rgba[0].wrapping_add(7);
         t.rgba[6] = 200;
         assert!(!t.is_grey());
