@@ -230,7 +230,7 @@ vec3 fb_direct(vec3 base, vec3 n, vec3 v, vec3 l, vec3 t, vec3 light_colour) {
 #else
   float sss = fb_back_sss(n, l, v, fb_sss_distortion, fb_sss_intensity);
   float spec = fb_specular_strength * fb_hair_specular(t, n, v, l, fb_specular_shift, fb_roughness);
-  vec3 direct = base * (1.0 - fb_specular_strength) + base * sss + vec3(spec);
+  vec3 direct = base * (1.0 - fb_specular_strength + sss + spec);
   return direct * light_colour * ndl;
 #endif
 }

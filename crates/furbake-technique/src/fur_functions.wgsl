@@ -437,8 +437,9 @@ fn shade_fur(p: FurParams, n: vec3<f32>, v: vec3<f32>, l: vec3<f32>, t: vec3<f32
     let ndl = saturate(dot(n, l));
     let sss = back_sss(n, l, v, p.sss_distortion, p.sss_intensity);
     let spec = p.specular_strength * hair_specular(t, n, v, l, p.specular_shift, p.roughness);
-    // The specular weight is taken from the diffuse so reflectance stays <= 1.
-    let direct = base * (1.0 - p.specular_strength) + base * sss + vec3<f32>(spec);
+    // The specular weight is taken from the diffuse so reflectance stays <= 1. The highlight
+    // is the fibre's colour (docs/technique.md "Strand specular").
+    let direct = base * (1.0 - p.specular_strength + sss + spec);
     let sh_result = occluded_ambient(ambient_sh, p.shadow_colour, layer, p.shadow_range);
     let ambient = ibl_diffuse(base, sh_result) * base;
     return direct * light_colour * ndl + ambient;

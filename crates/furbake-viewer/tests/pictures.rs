@@ -190,36 +190,49 @@ fn shadow_darkens_the_roots_more_than_the_tips() {
         return;
     };
     let mesh = sphere(NoiseKind::Strands, 24);
-    let mut plain = side_view(&mesh);
-    plain.params.shadow_colour = [1.0, 1.0, 1.0];
-    let shadowed = side_view(&mesh); // default shadow colour, shadow_range 1
-    let mut short = side_view(&mesh);
-    short.params.shadow_range = 0.3;
-    let runs: Vec<(ViewSettings, FrameMotion)> =
-        vec![(plain, still()), (shadowed, still()), (short, still())];
+    // The centre of the skin's disk, lit from near the camera, seen through sparse fur (the
+    // view reaches the roots between strands) and through dense fur (it stops near the tips):
+    // the same light and normal, so the ratio shadowed / plain differs only by the layers seen.
+    let view = |density: f32, shadow_colour: Option<[f32; 3]>, range: f32| {
+        let mut s = side_view(&mesh);
+        s.params.density = density;
+        s.params.shadow_colour = shadow_colour.unwrap_or(s.params.shadow_colour);
+        s.params.shadow_range = range;
+        (s, still())
+    };
+    let plain = Some([1.0, 1.0, 1.0]);
+    let runs = vec![
+        view(0.4, plain, 1.0),
+        view(0.4, None, 1.0),
+        view(3.0, plain, 1.0),
+        view(3.0, None, 1.0),
+        view(0.4, None, 0.3),
+    ];
     let out = render_fur(gpu, &mesh, BlendMode::AlphaTest, &runs);
-    // Inside the skin's disk the view sees down to the roots; past its silhouette only the
-    // outer part of the strands (layer > ~0.3) shows.
-    let tips = out[0].1.clone();
-    let roots: Vec<(u32, u32)> = (50..78)
+    let centre: Vec<(u32, u32)> = (50..78)
         .flat_map(|y| (50..78).map(move |x| (x, y)))
         .collect();
+    let rim = out[0].1.clone();
     let l = |i: usize, px: &[(u32, u32)]| mean_luma(&out[i].0, px);
-    let (ri, ro) = (l(1, &roots) / l(0, &roots), l(1, &tips) / l(0, &tips));
+    let (roots, tips) = (l(1, &centre) / l(0, &centre), l(3, &centre) / l(2, &centre));
     println!(
-        "shadowed / plain: roots {ri}, tips {ro}; tips at range 1 {} vs 0.3 {}",
-        l(1, &tips),
-        l(2, &tips)
+        "shadowed / plain at the centre: sparse fur (roots) {roots}, dense fur (tips) {tips}; \
+         rim at range 1 {} vs 0.3 {}",
+        l(1, &rim),
+        l(4, &rim)
     );
     // Tolerances: 10 % darkening of the roots, 0.1 separation, 10 % for the range.
-    assert!(ri < 0.9, "roots darken: ratio {ri}");
-    assert!(ri < ro - 0.1, "roots darken more than tips: {ri} vs {ro}");
+    assert!(roots < 0.9, "roots darken: ratio {roots}");
+    assert!(
+        roots < tips - 0.1,
+        "roots darken more than tips: {roots} vs {tips}"
+    );
     // A shorter shadow range keeps the darkening further up the strands.
     assert!(
-        l(2, &tips) < l(1, &tips) * 0.9,
-        "range 0.3 tips {} vs range 1 {}",
-        l(2, &tips),
-        l(1, &tips)
+        l(4, &rim) < l(1, &rim) * 0.9,
+        "range 0.3 rim {} vs range 1 {}",
+        l(4, &rim),
+        l(1, &rim)
     );
 }
 

@@ -261,7 +261,7 @@ fn fur_direct(world_position: vec4<f32>, world_normal: vec3<f32>, n: vec3<f32>, 
         let spec = fur.params.specular_strength
             * hair_specular(t, n, v, l, fur.params.specular_shift, fur.params.roughness);
         let radiance = light.color.rgb * view.exposure / PI;
-        sum += (base * sss + vec3<f32>(spec)) * radiance * ndl * shadow;
+        sum += base * (sss + spec) * radiance * ndl * shadow;
     }
     return sum;
 }

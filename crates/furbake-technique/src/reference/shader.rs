@@ -277,7 +277,7 @@ pub fn shade_fur(
     let ndl = saturate(n.dot(l));
     let sss = super::back_sss(n, l, v, p.sss_distortion, p.sss_intensity);
     let spec = p.specular_strength * hair_specular(t, n, v, l, p.specular_shift, p.roughness);
-    let direct = base * (1.0 - p.specular_strength) + base * sss + Vec3::splat(spec);
+    let direct = base * (1.0 - p.specular_strength + sss + spec);
     let sh_result = super::occluded_ambient(ambient_sh, shadow, layer, p.shadow_range);
     let ambient = super::ibl_diffuse(base, sh_result) * base;
     direct * light_colour * ndl + ambient
@@ -375,6 +375,33 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn combed_fur_keeps_its_colour_under_the_highlight() {
+        // A strand lying along the surface (T ⟂ n) lit and seen from above sits at the lobe's
+        // peak. Its highlight must keep the fibre's hue: a white lobe there washed a combed
+        // Fox out to white, dark legs included.
+        let p = ShaderDefaults {
+            base_colour: [0.12, 0.05, 0.02],
+            ..ShaderDefaults::default()
+        };
+        let (n, t) = (Vec3::Y, Vec3::X);
+        let (v, l) = (
+            Vec3::new(0.0, 1.0, 0.3).normalize(),
+            Vec3::new(0.0, 1.0, -0.3).normalize(),
+        );
+        assert!(
+            hair_specular(t, n, v, l, p.specular_shift, p.roughness) > 1.0,
+            "at the peak"
+        );
+        let lit = shade_fur(&p, n, v, l, t, 1.0, Vec3::ONE, Vec3::ZERO, 1.0);
+        let chroma = |c: Vec3| c / (c.x + c.y + c.z);
+        let (got, want) = (chroma(lit), chroma(Vec3::from(p.base_colour)));
+        assert!(
+            (got - want).abs().max_element() < 0.005,
+            "hue {got} against the fur's {want}"
+        );
     }
 
     #[test]
