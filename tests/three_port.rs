@@ -2099,3 +2099,69 @@ fn three_port_wind_sways_with_time_as_the_reference_and_growth_zero_is_the_bare_
         "growth 0: bare skin"
     );
 }
+
+#[test]
+fn three_port_combed_windy_half_grown_fur_matches_the_viewer() {
+    let Some((tools, case)) = start("groomed") else {
+        return;
+    };
+    let dir = case.dir();
+    // Combed sideways at bake time (the file's `_FUR` and `POSITION`), then a steady wind down
+    // and half the length at run time (shader parameters), so every part of the groom shows
+    // in a front view.
+    let combed = bake(
+        dir,
+        "combed.glb",
+        &[
+            "--noise",
+            "strands",
+            "--comb",
+            "1,0,0",
+            "--comb-strength",
+            "0.8",
+        ],
+    );
+    let upright = bake(dir, "upright.glb", &["--noise", "strands"]);
+    let length = extras(&combed)["length"]
+        .as_f64()
+        .expect("extras.furbake.length");
+    let strength = length;
+    let script = format!(
+        "v.setParam('wind_direction', [0, -1, 0]); v.setParam('wind_strength', {strength}); \
+         v.setParam('wind_gust_hz', 0); v.setParam('growth', 0.5);"
+    );
+    let size = size_arg();
+    let base: Vec<(&'static str, &str)> = vec![
+        ("camera", "0,0"),
+        ("skin", "furbake"),
+        ("animation", "none"),
+        ("size", &size),
+    ];
+    let shots = [shot("groomed", &base, &script), shot("calm", &base, "")];
+    let port = run_port(&tools, &combed, &shots, dir);
+    let (wind, half) = (format!("wind_strength={strength}"), "growth=0.5");
+    let args = [
+        "--camera",
+        "0,0",
+        "--set",
+        "wind_direction=0,-1,0",
+        "--set",
+        &wind,
+        "--set",
+        "wind_gust_hz=0",
+        "--set",
+        half,
+    ];
+    let v = assert_matches_view(
+        "combed, steady wind, growth 0.5",
+        &port,
+        "groomed",
+        &combed,
+        &args,
+    );
+    // Controls, each outside the thresholds: the port's combed file calm and at full length,
+    // and the same run-time groom on the uncombed file.
+    assert_differs("combed, calm, full length", &port.image("calm"), &v);
+    let upright_view = view(&upright, dir, "upright", &args).expect("furbake view renders");
+    assert_differs("uncombed", &upright_view, &v);
+}

@@ -10,6 +10,7 @@ pub mod chart;
 pub mod csv;
 pub mod encodings;
 pub mod lod_switch;
+pub mod look;
 pub mod metrics;
 pub mod plot;
 pub mod quoted;
