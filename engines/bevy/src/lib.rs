@@ -25,6 +25,7 @@ pub mod load;
 pub mod loader;
 pub mod lod;
 pub mod material;
+mod morph;
 pub mod motion;
 pub mod preview;
 
@@ -36,6 +37,7 @@ use bevy::gltf::GltfPlugin;
 use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
 use bevy::render::render_resource::TextureFormat;
+use bevy::render::{Render, RenderApp, RenderSystems};
 use bevy::shader::Shader;
 use furbake_core::{FurExtras, ShaderDefaults};
 
@@ -88,6 +90,14 @@ impl Plugin for FurPlugin {
                     .chain()
                     .after(TransformSystems::Propagate),
             );
+        if let Some(render_app) = app.get_sub_app_mut(RenderApp) {
+            render_app.add_systems(
+                Render,
+                morph::reextract_morphed_instances
+                    .in_set(RenderSystems::PrepareMeshes)
+                    .after(bevy::pbr::collect_meshes_for_gpu_building),
+            );
+        }
     }
 
     /// After `GltfPlugin::finish` (plugins finish in the order they were added): the plugin's
