@@ -3,10 +3,12 @@
 //!
 //! screenshot FILE.glb OUT.png [--size WxH] [--camera AZ,EL[,DIST]] [--time T]
 //!            [--animation NAME|none] [--set NAME=VALUE]... [--velocity X,Y,Z] [--shadows]
-//!            [--report REPORT.json]
+//!            [--report REPORT.json] [--convert-coordinates scene|meshes|both]
 //!
 //! `--report` writes what was drawn: per fur primitive, its draw calls in the transparent
 //! pass and its index count (the tests check "one draw call per fur primitive").
+//! `--convert-coordinates` loads the file with Bevy's glTF coordinate conversion
+//! (`GltfConvertCoordinates`: `scene` turns the scene entity, `meshes` the mesh data, `both`).
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -16,7 +18,8 @@ use bevy::app::{AppExit, ScheduleRunnerPlugin};
 use bevy::asset::AssetPlugin;
 use bevy::camera::RenderTarget;
 use bevy::core_pipeline::core_3d::Transparent3d;
-use bevy::gltf::Gltf;
+use bevy::gltf::convert_coordinates::GltfConvertCoordinates;
+use bevy::gltf::{Gltf, GltfLoaderSettings};
 use bevy::prelude::*;
 use bevy::render::render_phase::{PhaseItem, ViewSortedRenderPhases};
 use bevy::render::render_resource::{PipelineCache, TextureFormat, TextureUsages};
@@ -40,11 +43,13 @@ struct Args {
     velocity: Option<Vec3>,
     shadows: bool,
     report: Option<PathBuf>,
+    convert: Option<GltfConvertCoordinates>,
 }
 
 fn usage() -> &'static str {
     "usage: screenshot FILE.glb OUT.png [--size WxH] [--camera AZ,EL[,DIST]] [--time T] \
-     [--animation NAME|none] [--set NAME=VALUE]... [--velocity X,Y,Z] [--shadows] [--report FILE.json]"
+     [--animation NAME|none] [--set NAME=VALUE]... [--velocity X,Y,Z] [--shadows] [--report FILE.json] \
+     [--convert-coordinates scene|meshes|both]"
 }
 
 fn numbers(s: &str, what: &str) -> Result<Vec<f32>, String> {
@@ -73,6 +78,7 @@ fn parse_args() -> Result<Args, String> {
         velocity: None,
         shadows: false,
         report: None,
+        convert: None,
     };
     while let Some(arg) = it.next() {
         let mut value = |name: &str| {
@@ -125,6 +131,23 @@ fn parse_args() -> Result<Args, String> {
             }
             "--shadows" => a.shadows = true,
             "--report" => a.report = Some(PathBuf::from(value("--report")?)),
+            "--convert-coordinates" => {
+                let v = value("--convert-coordinates")?;
+                let (scene, meshes) = match v.as_str() {
+                    "scene" => (true, false),
+                    "meshes" => (false, true),
+                    "both" => (true, true),
+                    _ => {
+                        return Err(format!(
+                            "--convert-coordinates: `{v}` is not scene, meshes or both"
+                        ))
+                    }
+                };
+                a.convert = Some(GltfConvertCoordinates {
+                    rotate_scene_entity: scene,
+                    rotate_meshes: meshes,
+                });
+            }
             "-h" | "--help" => return Err(usage().into()),
             s if s.starts_with("--") => return Err(format!("unknown option {s}\n{}", usage())),
             _ => positional.push(PathBuf::from(arg)),
@@ -246,7 +269,15 @@ fn setup(
     let mut image = Image::new_target_texture(w, h, TextureFormat::Rgba8UnormSrgb, None);
     image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
     progress.target = images.add(image);
-    progress.gltf = assets.load(file.0.clone());
+    progress.gltf = match args.convert {
+        // The file's own loader settings, with the conversion on (the plugin's loader and
+        // its glTF hook read them as Bevy's loader does).
+        Some(convert) => assets
+            .load_builder()
+            .with_settings(move |s: &mut GltfLoaderSettings| s.convert_coordinates = Some(convert))
+            .load(file.0.clone()),
+        None => assets.load(file.0.clone()),
+    };
     let orbit = Orbit::framing(Vec3::ZERO, 1.0);
     progress.camera = Some(
         commands
@@ -268,7 +299,8 @@ fn drive(
     mut progress: ResMut<Progress>,
     mut graphs: ResMut<Assets<AnimationGraph>>,
     mut players: Query<(Entity, &mut AnimationPlayer)>,
-    fur: Query<(Entity, &FurPrimitive, &Mesh3d, &GlobalTransform)>,
+    fur: Query<(Entity, &FurPrimitive, &Mesh3d, &GlobalTransform, &Transform), Without<Orbit>>,
+    scene_entity: Query<(&Children, Option<&GlobalTransform>)>,
     unswapped: Query<(), (With<FurbakePart>, Without<FurPrimitive>, Without<NotFur>)>,
     mut cameras: Query<(&mut Transform, &mut Projection, &mut Orbit)>,
     meshes: Res<Assets<Mesh>>,
@@ -371,10 +403,19 @@ fn drive(
         return;
     }
     if !progress.framed {
-        let Some((centre, radius)) = preview::fur_bounds(
-            fur.iter()
-                .filter_map(|(_, _, mesh, t)| meshes.get(&mesh.0).map(|m| (m, t))),
-        ) else {
+        // The glTF scene entity: the root's child (turned by `--convert-coordinates scene`).
+        let scene = progress
+            .scene
+            .and_then(|root| scene_entity.get(root).ok())
+            .and_then(|(children, _)| children.first().copied())
+            .and_then(|e| scene_entity.get(e).ok().and_then(|(_, t)| t.copied()))
+            .unwrap_or_default();
+        let Some((centre, radius)) =
+            preview::fur_bounds(fur.iter().filter_map(|(_, _, mesh, world, local)| {
+                let bind_pose = preview::bind_pose_placement(&scene, local);
+                meshes.get(&mesh.0).map(|m| (m, *world, bind_pose))
+            }))
+        else {
             return;
         };
         let mut orbit = Orbit::framing(centre, radius);
@@ -408,7 +449,7 @@ fn drive(
         let log = draws.0.lock().unwrap().clone();
         let entries: Vec<serde_json::Value> = fur
             .iter()
-            .map(|(entity, _, mesh, _)| {
+            .map(|(entity, _, mesh, ..)| {
                 let draw_calls = log.iter().filter(|(e, _)| *e == entity).count();
                 let instances: u32 = log
                     .iter()

@@ -138,7 +138,11 @@ fn load(
     if !viewing.framed {
         if let Some((centre, radius)) = preview::fur_bounds(
             fur.iter()
-                .filter_map(|(_, m, t)| meshes.get(&m.0).map(|m| (m, t))),
+                // Loaded without coordinate conversion, the root at the origin: a skinned
+                // mesh's bind pose is where it is stored.
+                .filter_map(|(_, m, t)| {
+                    meshes.get(&m.0).map(|m| (m, *t, GlobalTransform::IDENTITY))
+                }),
         ) {
             for mut o in &mut cameras {
                 *o = Orbit::framing(centre, radius);

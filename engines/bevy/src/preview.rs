@@ -111,31 +111,39 @@ pub fn clear_colour() -> ClearColor {
 }
 
 /// Bounds of the fur, in world space, as the viewer frames a file (its positions'
-/// axis-aligned box): (centre, half diagonal). A skinned mesh's positions are drawn through
-/// its joints, not its entity's transform, so they count as they are (the bind pose).
+/// axis-aligned box): (centre, half diagonal). Each item is a mesh, its entity's world
+/// transform, and where its bind pose sits ([`bind_pose_placement`]): a skinned mesh's
+/// positions are drawn through its joints, not its entity's transform, so they count as the
+/// bind pose.
 pub fn fur_bounds<'a>(
-    meshes: impl Iterator<Item = (&'a Mesh, &'a GlobalTransform)>,
+    meshes: impl Iterator<Item = (&'a Mesh, GlobalTransform, GlobalTransform)>,
 ) -> Option<(Vec3, f32)> {
     let mut lo = Vec3::splat(f32::MAX);
     let mut hi = Vec3::splat(f32::MIN);
     let mut any = false;
-    for (mesh, transform) in meshes {
+    for (mesh, world, bind_pose) in meshes {
         let Some(bevy::mesh::VertexAttributeValues::Float32x3(positions)) =
             mesh.attribute(Mesh::ATTRIBUTE_POSITION)
         else {
             continue;
         };
         let skinned = mesh.attribute(Mesh::ATTRIBUTE_JOINT_INDEX).is_some();
+        let placement = if skinned { bind_pose } else { world };
         for p in positions {
-            let p = if skinned {
-                Vec3::from(*p)
-            } else {
-                transform.transform_point(Vec3::from(*p))
-            };
+            let p = placement.transform_point(Vec3::from(*p));
             lo = lo.min(p);
             hi = hi.max(p);
             any = true;
         }
     }
     any.then(|| ((lo + hi) * 0.5, (hi - lo).length() * 0.5))
+}
+
+/// Where a skinned mesh's stored positions (its bind pose) sit in the world, as the viewer
+/// counts them: in the glTF scene's frame. `scene` is the scene entity's world transform (the
+/// spawned root's child, which Bevy's `rotate_scene_entity` turns); `mesh_local` the mesh
+/// entity's own transform, which undoes `rotate_meshes`' turn of the stored positions
+/// (identity without conversion).
+pub fn bind_pose_placement(scene: &GlobalTransform, mesh_local: &Transform) -> GlobalTransform {
+    *scene * *mesh_local
 }
