@@ -610,6 +610,11 @@ fn screenshot_refuses_bad_input_clearly() {
     );
     let e = run(&[glb, png, "--size", "0x10"]);
     assert!(e.contains("--size"), "{e}");
+    let e = run(&[glb, png, "--convert-coordinates", "sideways"]);
+    assert!(
+        e.contains("--convert-coordinates") && e.contains("sideways"),
+        "{e}"
+    );
     let e = run(&[glb, &dir.join("x.jpg").to_string_lossy()]);
     assert!(e.contains(".png"), "{e}");
     assert!(!Path::new(png).exists(), "nothing written on bad input");
@@ -1045,4 +1050,258 @@ fn wind_sways_with_time_as_the_reference_and_growth_zero_hides_the_fur() {
     eprintln!("growth 0: IoU with the viewer's bare skin {bare_iou:.4}");
     assert!(count(&mask(&bare)) < count(&mask(&still)));
     assert!(bare_iou >= 0.99, "{bare_iou}");
+}
+
+/// The viewer's sphere (radius 1, from `furbake_core::demo`) as a GLB. `grow` is how far its
+/// surface moves out, as a fraction of the radius: with `morph`, as a morph target (each
+/// position's displacement `grow` × itself, so the normals stay) with the weights animation
+/// `grow` (weight 0 at 0 s, 1 at 1 s, 0 at 2 s, linear); without, baked into the positions.
+/// `furbake view` does not apply morph targets: the second is its picture of the first at
+/// weight `grow / GROW`.
+fn growing_sphere(grow: f32, morph: bool) -> Vec<u8> {
+    use furbake_core::format::Attribute;
+    let ball = furbake_core::demo::sphere(1.0, 48, 24);
+    let n = ball.positions.len();
+    let scale = if morph { 1.0 } else { 1.0 + grow };
+    let positions: Vec<[f32; 3]> = ball
+        .positions
+        .iter()
+        .map(|p| p.to_array().map(|c| c * scale))
+        .collect();
+    let normals: Vec<[f32; 3]> = ball
+        .normals
+        .as_ref()
+        .unwrap()
+        .iter()
+        .map(|v| v.to_array())
+        .collect();
+    let uvs: Vec<[f32; 2]> = ball
+        .uvs
+        .as_ref()
+        .unwrap()
+        .iter()
+        .map(|v| v.to_array())
+        .collect();
+    let displacement: Vec<[f32; 3]> = ball
+        .positions
+        .iter()
+        .map(|p| p.to_array().map(|c| c * grow))
+        .collect();
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut push = |floats: Vec<f32>| {
+        views.push(serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": 4 * floats.len()}));
+        bin.extend(floats.iter().flat_map(|f| f.to_le_bytes()));
+        views.len() - 1
+    };
+    let flat3 = |v: &[[f32; 3]]| v.iter().flatten().copied().collect::<Vec<f32>>();
+    let p = push(flat3(&positions));
+    let nn = push(flat3(&normals));
+    let t = push(uvs.iter().flatten().copied().collect());
+    let d = push(flat3(&displacement));
+    let times = push(vec![0.0, 1.0, 2.0]);
+    let weights = push(vec![0.0, 1.0, 0.0]);
+    let indices_view = views.len();
+    views.push(serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": 4 * ball.indices.len()}));
+    bin.extend(ball.indices.iter().flat_map(|i| i.to_le_bytes()));
+    let bound = |v: &[[f32; 3]], max: bool| {
+        (0..3)
+            .map(|c| {
+                let it = v.iter().map(|p| p[c]);
+                if max {
+                    it.fold(f32::MIN, f32::max)
+                } else {
+                    it.fold(f32::MAX, f32::min)
+                }
+            })
+            .collect::<Vec<f32>>()
+    };
+    let vec3 = |view: usize, v: &[[f32; 3]]| {
+        serde_json::json!({"bufferView": view, "componentType": 5126, "count": n, "type": "VEC3",
+                           "min": bound(v, false), "max": bound(v, true)})
+    };
+    let scalars = |view: usize, v: [f32; 3]| {
+        let (lo, hi) = (
+            v.iter().copied().fold(f32::MAX, f32::min),
+            v.iter().copied().fold(f32::MIN, f32::max),
+        );
+        serde_json::json!({"bufferView": view, "componentType": 5126, "count": 3, "type": "SCALAR",
+                           "min": [lo], "max": [hi]})
+    };
+    let accessors = serde_json::json!([
+        vec3(p, &positions),
+        {"bufferView": nn, "componentType": 5126, "count": n, "type": "VEC3"},
+        {"bufferView": t, "componentType": 5126, "count": n, "type": "VEC2"},
+        vec3(d, &displacement),
+        scalars(times, [0.0, 1.0, 2.0]),
+        scalars(weights, [0.0, 1.0, 0.0]),
+        {"bufferView": indices_view, "componentType": 5125, "count": ball.indices.len(), "type": "SCALAR"},
+    ]);
+    let mut primitive = serde_json::json!({"attributes": {
+        Attribute::Position.name(): 0, Attribute::Normal.name(): 1, Attribute::Texcoord0.name(): 2},
+        "indices": 6, "material": 0});
+    let mut mesh = serde_json::json!({"name": "ball", "primitives": []});
+    let mut json = serde_json::json!({
+        "asset": {"version": "2.0", "generator": "furbake-bevy tests"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"name": "ball", "mesh": 0}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.5, 0.3, 1.0]}}],
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"byteLength": bin.len()}],
+    });
+    if morph {
+        primitive["targets"] = serde_json::json!([{Attribute::Position.name(): 3}]);
+        mesh["weights"] = serde_json::json!([0.0]);
+        json["animations"] = serde_json::json!([{"name": "grow",
+            "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
+            "samplers": [{"input": 4, "output": 5, "interpolation": "LINEAR"}]}]);
+    }
+    mesh["primitives"] = serde_json::json!([primitive]);
+    json["meshes"] = serde_json::json!([mesh]);
+    furbake_core::format::glb_container(&serde_json::to_vec(&json).unwrap(), bin)
+}
+
+/// Bakes `glb` (bytes) as `name` in `dir`, with an absolute fur length (the same on the
+/// morphing and the grown sphere).
+fn baked_bytes(dir: &Path, name: &str, glb: &[u8]) -> PathBuf {
+    let input = dir.join(format!("{name}.in.glb"));
+    std::fs::write(&input, glb).unwrap();
+    let out = dir.join(format!("{name}.glb"));
+    let o = Command::new(furbake_bin())
+        .arg("bake")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .args(["--length", "0.08", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
+/// A baked file with a morph target and a weights clip (the baker keeps both; the fur
+/// carries the skin's target): the `screenshot` example plays the clip at `--time`, and the
+/// skin and its fur take the morphed shape there. `furbake view` does not apply morph
+/// targets, so its reference is the same sphere with the morph baked into its positions
+/// (`growing_sphere`), from the same camera (an explicit distance: both frame the origin).
+/// The controls, against the viewer's weight-1 picture: the weight-0 and weight-½ pictures
+/// fail the silhouette limit; the morphed skin without its fur (what fur left on the
+/// unmorphed skin, inside the morphed one, would show) fails the colour limits.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+#[test]
+fn a_morph_weights_clip_moves_the_fur_with_the_skin() {
+    const GROW: f32 = 0.3;
+    let dir = out_dir("morph");
+    let morphing = baked_bytes(&dir, "morphing", &growing_sphere(GROW, true));
+    let camera = ["--camera", "30,15,5", "--set", "gravity_force=0"];
+    let at = |t: &str, extra: &[&str]| {
+        let png = dir.join(format!("bevy_{t}{}.png", extra.len()));
+        let args = [&camera[..], &["--animation", "grow", "--time", t], extra].concat();
+        bevy(&morphing, &png, &args)
+    };
+    let Some(half) = at("0.5", &[]) else {
+        return;
+    };
+    let full = at("1", &[]).unwrap();
+    let rest = at("0", &[]).unwrap();
+    let bare = at("1", &["--set", "growth=0"]).unwrap();
+    let reference = |weight: f32| {
+        let glb = baked_bytes(
+            &dir,
+            &format!("grown_{weight}"),
+            &growing_sphere(weight * GROW, false),
+        );
+        viewer(&glb, &dir.join(format!("viewer_{weight}.png")), &camera).unwrap()
+    };
+    let (v_half, v_full) = (reference(0.5), reference(1.0));
+    Agreement::of(&half, &v_half).assert_agrees("morph weight 0.5 (0.5 s)");
+    Agreement::of(&full, &v_full).assert_agrees("morph weight 1 (1 s)");
+    for (case, wrong, must_fail) in [
+        ("weight 0 (0 s)", &rest, "IoU"),
+        ("weight 0.5 (0.5 s)", &half, "IoU"),
+        ("weight 1 without its fur", &bare, "ΔE"),
+    ] {
+        let a = Agreement::of(wrong, &v_full);
+        let failures = a.failures();
+        eprintln!(
+            "control {case} against the viewer's weight 1: {failures:?} ({a:?}, ΔE {:.2})",
+            a.mean_colour_delta_e()
+        );
+        assert!(
+            failures.iter().any(|f| f.contains(must_fail)),
+            "control {case}: passes the {must_fail} limit against weight 1: {a:?}"
+        );
+    }
+}
+
+/// Bevy's glTF coordinate conversion (`GltfConvertCoordinates`, the `screenshot` example's
+/// `--convert-coordinates`): `meshes` turns the mesh data (the skins', skinned bind poses
+/// included, and the fur's positions, normals and `_FUR` directions by the plugin) and turns
+/// each mesh entity back, so the picture is unchanged; `scene` and `both` turn the whole
+/// scene half a turn about +Y, so the shared Fox (skinned, walking) looks from azimuth A as
+/// the viewer's unconverted Fox from A + 180° with the sun turned as much. The fur stays on
+/// the turned skin (silhouettes, colours) and droops down with the file's gravity (a world
+/// direction; a half turn about +Y keeps it). The control: the unconverted Fox against that
+/// turned view fails.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+#[test]
+fn convert_coordinates_keeps_the_fur_on_the_turned_skin() {
+    use furbake_bevy::preview::{SUN_AZIMUTH_DEG, SUN_ELEVATION_DEG};
+    let Some(fox) = baked_fox() else { return };
+    let dir = out_dir("convert_coordinates");
+    let pose = ["--animation", "Walk", "--time", "0.35"];
+    let shot = |mode: Option<&str>| {
+        let name = mode.unwrap_or("none");
+        let mut args = [&["--camera", "60,10"][..], &pose[..]].concat();
+        if let Some(m) = mode {
+            args.extend(["--convert-coordinates", m]);
+        }
+        bevy(&fox, &dir.join(format!("bevy_{name}.png")), &args)
+    };
+    let Some(plain) = shot(None) else {
+        return;
+    };
+    let (meshes, scene, both) = (
+        shot(Some("meshes")).unwrap(),
+        shot(Some("scene")).unwrap(),
+        shot(Some("both")).unwrap(),
+    );
+    let light = format!("{},{SUN_ELEVATION_DEG}", SUN_AZIMUTH_DEG + 180.0);
+    let turned = viewer(
+        &fox,
+        &dir.join("viewer_turned.png"),
+        &[&["--camera", "240,10", "--light", &light][..], &pose[..]].concat(),
+    )
+    .unwrap();
+    let (same, scene_as_both, moved) = (
+        image_rmse(&plain, &meshes),
+        image_rmse(&scene, &both),
+        image_rmse(&plain, &both),
+    );
+    eprintln!(
+        "convert_coordinates RMSE: meshes vs none {same:.4}, scene vs both {scene_as_both:.4}, \
+         both vs none {moved:.4}"
+    );
+    assert!(
+        same <= 0.005,
+        "rotate_meshes changed the picture: RMSE {same:.4}"
+    );
+    assert!(
+        scene_as_both <= 0.005,
+        "scene and both differ: RMSE {scene_as_both:.4}"
+    );
+    assert!(
+        moved > 0.05,
+        "the turned scene looks unturned: RMSE {moved:.4}"
+    );
+    Agreement::of(&both, &turned).assert_agrees("converted Fox against the viewer's turned view");
+    let control = Agreement::of(&plain, &turned);
+    let failures = control.failures();
+    eprintln!("control unconverted against the turned view: {failures:?} ({control:?})");
+    assert!(
+        failures.iter().any(|f| f.contains("IoU")),
+        "the unconverted Fox passes against the turned view: {control:?}"
+    );
 }
