@@ -2099,3 +2099,88 @@ fn three_port_wind_sways_with_time_as_the_reference_and_growth_zero_is_the_bare_
         "growth 0: bare skin"
     );
 }
+
+/// Linear light of a byte (sRGB decode).
+fn srgb_to_linear(b: u8) -> f64 {
+    let x = b as f64 / 255.0;
+    if x <= 0.04045 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The light the fins add outside the skin: the sum, over pixels farther than 2 px from the
+/// skin-only render's silhouette, of each pixel's linear luminance above the clear colour's.
+fn light_outside(img: &image::RgbaImage, skin: &image::RgbaImage) -> f64 {
+    let (w, h) = img.dimensions();
+    let m = mask(skin);
+    let at = |x: i32, y: i32| {
+        x >= 0 && y >= 0 && x < w as i32 && y < h as i32 && m[(y * w as i32 + x) as usize]
+    };
+    let near =
+        |x: u32, y: u32| (-2..=2).any(|dy| (-2..=2).any(|dx| at(x as i32 + dx, y as i32 + dy)));
+    let lum = |p: &image::Rgba<u8>| {
+        0.2126 * srgb_to_linear(p[0]) + 0.7152 * srgb_to_linear(p[1]) + 0.0722 * srgb_to_linear(p[2])
+    };
+    let bg = lum(img.get_pixel(0, 0));
+    img.enumerate_pixels()
+        .filter(|(x, y, _)| !near(*x, *y))
+        .map(|(_, _, p)| (lum(p) - bg).max(0.0))
+        .sum()
+}
+
+/// Fins blend in linear light, as in `furbake view`: the light the fins-only view adds outside
+/// the skin is the viewer's within 10 %. The control is three.js's default canvas
+/// (`blending=srgb`), which blends the shader's sRGB bytes: a faint fin fragment of alpha a
+/// shows about a^2.2 of its light, and the fins come out far fainter.
+#[test]
+fn three_port_fins_blend_in_linear_light_as_in_the_viewer() {
+    let Some((tools, case)) = start("fins_linear") else {
+        return;
+    };
+    let dir = case.dir();
+    let model = bake(dir, "fins.glb", &["--noise", "strands", "--fins"]);
+    let q = |extra: &[(&'static str, &'static str)]| {
+        let mut v = vec![
+            ("camera", "30,15"),
+            ("skin", "furbake"),
+            ("fins", "only"),
+            ("size", "512x384"),
+        ];
+        v.extend_from_slice(extra);
+        v
+    };
+    let shots = [
+        shot("fins", &q(&[]), ""),
+        shot("fins_srgb", &q(&[("blending", "srgb")]), ""),
+        shot("skin", &q(&[]), SKIN_ONLY),
+    ];
+    let port = run_port(&tools, &model, &shots, dir);
+    assert_eq!(
+        port.shot("fins")["describe"]["linearBlending"],
+        true,
+        "Chromium gives the page an sRGB drawing buffer"
+    );
+    assert_eq!(port.shot("fins_srgb")["describe"]["linearBlending"], false);
+    let Some(v) = view(&model, dir, "fins", &["--camera", "30,15", "--fins", "only"]) else {
+        return;
+    };
+    let skin = port.image("skin");
+    let viewer = light_outside(&v, &skin);
+    let linear = light_outside(&port.image("fins"), &skin) / viewer;
+    let srgb = light_outside(&port.image("fins_srgb"), &skin) / viewer;
+    println!(
+        "fins' light outside the skin against furbake view's ({viewer:.1}): linear blending {linear:.3}, sRGB bytes (control) {srgb:.3}"
+    );
+    assert!(viewer > 20.0, "the viewer's fins show: {viewer}");
+    assert!(
+        (linear - 1.0).abs() < 0.1,
+        "the port's fins carry the viewer's light: {linear:.3} of it"
+    );
+    assert!(
+        (srgb - 1.0).abs() >= 0.1,
+        "control: blending sRGB bytes passes the fin check ({srgb:.3}): the check cannot fail"
+    );
+    assert_agrees("fins only, linear blending", &port.image("fins"), &v);
+}

@@ -1440,3 +1440,20 @@ export function useFurbakeToneMapping(renderer, exposure = 1) {
   renderer.toneMapping = CustomToneMapping;
   renderer.toneMappingExposure = exposure;
 }
+
+/**
+ * Blends in linear light, as the viewer does: the canvas's drawing buffer becomes SRGB8_ALPHA8
+ * (WebGL 2's `drawingBufferStorage`), so the GPU decodes, blends and re-encodes each fragment,
+ * and the renderer writes linear (tone-mapped) colour. three.js's default canvas blends the
+ * shader's sRGB bytes instead, which dims every partly covering fragment: the fins, the strands'
+ * edges (a faint fin fragment of alpha a shows about a^2.2 of its light, not a). The format
+ * outlives `setSize`. Returns false, and changes nothing, where the browser lacks it.
+ */
+export function useLinearBlending(renderer) {
+  const gl = renderer.getContext();
+  if (typeof gl.drawingBufferStorage !== 'function' || gl.SRGB8_ALPHA8 === undefined) return false;
+  gl.drawingBufferStorage(gl.SRGB8_ALPHA8, gl.drawingBufferWidth, gl.drawingBufferHeight);
+  if (gl.getError() !== gl.NO_ERROR || gl.drawingBufferFormat !== gl.SRGB8_ALPHA8) return false;
+  renderer.outputColorSpace = LinearSRGBColorSpace;
+  return true;
+}

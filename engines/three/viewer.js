@@ -5,6 +5,7 @@
 // Query: ?file=URL  size=WxH  camera=AZ,EL[,DIST]  light=AZ,EL  set=NAME=VALUE (repeatable)
 //        motion=none|demo|orbit  animation=NAME|none  time=SECONDS  exposure=X  skin=keep|furbake
 //        blend=blend|alpha-test|a2c  fins=on|off|only  lod=auto|N  preserve_length=1  test=1
+//        blending=linear|srgb (srgb: three.js's default canvas, blending the sRGB bytes)
 // With test=1 nothing animates by itself: window.furbakeViewer is driven by the caller
 // (tests/three_port.rs through tests/three/run.mjs).
 //
@@ -22,7 +23,7 @@ import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import GUI from 'lil-gui';
 import {
-  applyFur, PARAMS, skyGradientProbe, useFurbakeToneMapping, directionFromAngles, VIEWER_LIGHT, technique, THREE_ATTRIBUTES, format,
+  applyFur, PARAMS, skyGradientProbe, useFurbakeToneMapping, useLinearBlending, directionFromAngles, VIEWER_LIGHT, technique, THREE_ATTRIBUTES, format,
 } from 'furbake-three';
 
 performance.mark('furbake:modules');
@@ -45,6 +46,8 @@ document.body.appendChild(renderer.domElement);
 // furbake view: clear colour (0.02, 0.02, 0.025) linear, Narkowicz ACES, exposure 1.
 renderer.setClearColor(new THREE.Color().setRGB(0.02, 0.02, 0.025, THREE.LinearSRGBColorSpace), 1);
 useFurbakeToneMapping(renderer, q.get('exposure') ? Number(q.get('exposure')) : 1);
+// furbake view blends in linear light (an sRGB target): so does the page, where the browser can.
+const linearBlending = q.get('blending') !== 'srgb' && useLinearBlending(renderer);
 
 const scene = new THREE.Scene();
 scene.add(skyGradientProbe());
@@ -212,6 +215,7 @@ function render() {
 function describe() {
   return {
     furPrimitives: state.fur.materials.length,
+    linearBlending,
     meshes: state.fur.parts.map(({ mesh: m, skinMaterial, colour }) => ({
       name: m.name, skinned: !!m.isSkinnedMesh, vertices: m.geometry.attributes[THREE_ATTRIBUTES.POSITION].count, indices: m.geometry.index?.count,
       skinMaterial: skinMaterial ? skinMaterial.name : null, colour,
