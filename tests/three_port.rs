@@ -104,6 +104,8 @@ struct Shot {
     name: String,
     query: Vec<(&'static str, String)>,
     script: String,
+    /// The page's size in CSS px (puppeteer's default: 800 × 600).
+    viewport: Option<(u32, u32)>,
 }
 
 fn shot(name: &str, query: &[(&'static str, &str)], script: &str) -> Shot {
@@ -111,6 +113,7 @@ fn shot(name: &str, query: &[(&'static str, &str)], script: &str) -> Shot {
         name: name.to_string(),
         query: query.iter().map(|(k, v)| (*k, v.to_string())).collect(),
         script: script.to_string(),
+        viewport: None,
     }
 }
 
@@ -154,7 +157,8 @@ fn run_port_allowing(
                 let e = q.entry(k.to_string()).or_insert_with(|| serde_json::json!([]));
                 e.as_array_mut().unwrap().push(serde_json::json!(v));
             }
-            serde_json::json!({ "name": s.name, "model": model, "query": q, "script": s.script })
+            let viewport = s.viewport.map(|(width, height)| serde_json::json!({ "width": width, "height": height }));
+            serde_json::json!({ "name": s.name, "model": model, "query": q, "script": s.script, "viewport": viewport })
         }).collect::<Vec<_>>()
     });
     let plan_path = dir.join("plan.json");
@@ -795,10 +799,10 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         pa > 500 && po as f64 > 0.7 * pa as f64,
         "the port's fins show at the silhouette: {po} / {pa}"
     );
-    // three.js blends in the canvas's sRGB bytes, the viewer in linear light (an sRGB target),
-    // so faint fin edges come out dimmer and fewer pass the magenta test (measured: 34 % fewer).
+    // Both blend in linear light (the page's sRGB drawing buffer): measured 4510 against 4544;
+    // blending the canvas's sRGB bytes, 34 % fewer faint fin pixels passed the magenta test.
     assert!(
-        (po as f64 - vo as f64).abs() < 0.45 * vo as f64,
+        (po as f64 - vo as f64).abs() < 0.1 * vo as f64,
         "as many silhouette fins as the viewer: {po} vs {vo}"
     );
     assert_matches_view(
@@ -1735,6 +1739,7 @@ fn three_port_draws_a_compressed_bake_as_the_plain_one() {
         name: name.into(),
         query: q(lod),
         script: script.into(),
+        viewport: None,
     };
     let shots = vec![make("level0", "0", ""), make("coarse", &coarse, "")];
     let pdir = dir.join("plain");
@@ -1771,9 +1776,12 @@ fn three_port_draws_a_compressed_bake_as_the_plain_one() {
     );
 }
 
-/// The interactive page on a narrow (800 px) page: the panel starts closed and the model sits in
-/// the page's centre; opened, the panel covers the right edge and the model moves to the centre
-/// of the part it leaves free; closed again, it moves back.
+/// The interactive page: the panel starts closed on a narrow page (600 and 800 px) and open on a
+/// wide one (1400 px); open, it covers the page's right edge and the model is framed in the part
+/// it leaves free: centred there, and no pixel of it under the panel, also on a tall 800 px page
+/// (800 × 1100), where the model framed for the page's height is wider than that part: the
+/// control, that view shifted but not zoomed out, has the model under the panel; closed again,
+/// the model is back in the centre.
 #[test]
 fn three_port_panel_starts_closed_on_a_narrow_page_and_frames_the_model_beside_it() {
     let Some((tools, case)) = start("panel") else {
@@ -1781,43 +1789,109 @@ fn three_port_panel_starts_closed_on_a_narrow_page_and_frames_the_model_beside_i
     };
     let dir = case.dir();
     let model = bake(dir, "demo.glb", &[]);
-    const SCRIPT: &str = "await new Promise((r) => setTimeout(r, 500));
-        const g = v.state.gui;
-        const x = () => {
-          v.placeCamera();
-          v.camera.updateMatrixWorld();
-          const c = v.state.frame.centre.clone().project(v.camera);
-          return (c.x + 1) / 2 * window.innerWidth;
-        };
-        const closed = { closed: g._closed, x: x() };
-        g.open();
-        const panel = g.domElement.getBoundingClientRect();
-        const open = { x: x(), panelLeft: panel.left };
-        g.close();
-        return { width: window.innerWidth, closed, open, again: x() };";
-    let port = run_port(
-        &tools,
-        &model,
-        &[shot("panel", &[("test", "0")], SCRIPT)],
-        dir,
-    );
-    let v = &port.shot("panel")["value"];
-    println!("panel: {v}");
+    // Opens the panel (unless `keep` says to leave it as it started) and reports where the
+    // model's centre and the panel are; the frame is captured with the panel as left.
+    let script = |keep: bool, control: &str| {
+        format!(
+            "await new Promise((r) => setTimeout(r, 500));
+            const g = v.state.gui;
+            const x = () => {{
+              v.camera.updateMatrixWorld();
+              const c = v.state.frame.centre.clone().project(v.camera);
+              return (c.x + 1) / 2 * window.innerWidth;
+            }};
+            const started = {{ closed: g._closed, x: x() }};
+            if (!{keep}) {{ g.close(); g.open(); }}
+            {control}
+            return {{ width: window.innerWidth, started, closed: g._closed, x: x(),
+                      panelLeft: g.domElement.getBoundingClientRect().left }};"
+        )
+    };
+    // The control: shifted beside the panel but not zoomed out (the page before it fitted the
+    // model to the free part).
+    let unframed = "v.camera.zoom = 1; v.camera.updateProjectionMatrix();";
+    let page = |name: &str, size: (u32, u32), script: &str| Shot {
+        viewport: Some(size),
+        ..shot(name, &[("test", "0")], script)
+    };
+    let again = "await new Promise((r) => setTimeout(r, 500));
+        const g = v.state.gui; g.open(); g.close();
+        v.camera.updateMatrixWorld();
+        const c = v.state.frame.centre.clone().project(v.camera);
+        return { width: window.innerWidth, closed: g._closed, x: (c.x + 1) / 2 * window.innerWidth };";
+    let shots = [
+        page("w800", (800, 600), &script(false, "")),
+        page("w800_tall", (800, 1100), &script(false, "")),
+        page("w800_control", (800, 1100), &script(false, unframed)),
+        page("w800_again", (800, 600), again),
+        page("w600", (600, 500), &script(true, "")),
+        page("w1400", (1400, 900), &script(true, "")),
+    ];
+    let port = run_port(&tools, &model, &shots, dir);
     let f = |x: &serde_json::Value| x.as_f64().unwrap();
-    let width = f(&v["width"]);
-    assert!(width < 1000.0, "the page is not narrow: {v}");
-    assert_eq!(v["closed"]["closed"], true, "the panel starts open: {v}");
-    assert!((f(&v["closed"]["x"]) - width / 2.0).abs() < 2.0, "{v}");
-    let free = f(&v["open"]["panelLeft"]);
-    assert!(
-        free < width - 100.0,
-        "the open panel is not on the page: {v}"
+    // Object pixels left of and under the panel.
+    let split = |name: &str| {
+        let v = &port.shot(name)["value"];
+        let img = port.image(name);
+        let left = f(&v["panelLeft"]) as u32;
+        let (mut free, mut under) = (0usize, 0usize);
+        for (x, y, _) in img.enumerate_pixels() {
+            if is_object(&img, x, y) {
+                if x < left {
+                    free += 1;
+                } else {
+                    under += 1;
+                }
+            }
+        }
+        println!("panel {name}: {v}; model pixels beside the panel {free}, under it {under}");
+        (v.clone(), free, under)
+    };
+    for name in ["w800", "w800_tall", "w1400"] {
+        let (v, free, under) = split(name);
+        assert_eq!(v["closed"], false, "{name}: the panel is open: {v}");
+        let (width, left) = (f(&v["width"]), f(&v["panelLeft"]));
+        assert!(
+            left < width - 100.0,
+            "{name}: the open panel is not on the page: {v}"
+        );
+        assert!(
+            (f(&v["x"]) - left / 2.0).abs() < 2.0,
+            "{name}: the model is not centred beside the open panel: {v}"
+        );
+        assert!(free > 20_000, "{name}: the model shows: {free} px");
+        assert_eq!(under, 0, "{name}: the model lies under the panel: {v}");
+    }
+    let (v800, _, _) = split("w800");
+    assert_eq!(
+        v800["started"]["closed"], true,
+        "800 px: the panel starts open: {v800}"
     );
     assert!(
-        (f(&v["open"]["x"]) - free / 2.0).abs() < 2.0,
-        "the model is not centred beside the open panel: {v}"
+        (f(&v800["started"]["x"]) - 400.0).abs() < 2.0,
+        "800 px, closed: the model is in the page's centre: {v800}"
     );
-    assert!((f(&v["again"]) - width / 2.0).abs() < 2.0, "{v}");
+    let (_, _, control) = split("w800_control");
+    assert!(
+        control > 500,
+        "control: the model framed for the whole page does not reach under the panel ({control} px): the check cannot fail"
+    );
+    let again = &port.shot("w800_again")["value"];
+    assert_eq!(again["closed"], true, "{again}");
+    assert!(
+        (f(&again["x"]) - 400.0).abs() < 2.0,
+        "closed again, centred: {again}"
+    );
+    let w600 = &port.shot("w600")["value"];
+    assert_eq!(
+        w600["started"]["closed"], true,
+        "600 px: the panel starts open: {w600}"
+    );
+    let (w1400, _, _) = split("w1400");
+    assert_eq!(
+        w1400["started"]["closed"], false,
+        "1400 px: the panel starts closed: {w1400}"
+    );
 }
 
 /// A skin texture shifted half a repeat by `KHR_texture_transform` (left half red, right half
@@ -2121,7 +2195,9 @@ fn light_outside(img: &image::RgbaImage, skin: &image::RgbaImage) -> f64 {
     let near =
         |x: u32, y: u32| (-2..=2).any(|dy| (-2..=2).any(|dx| at(x as i32 + dx, y as i32 + dy)));
     let lum = |p: &image::Rgba<u8>| {
-        0.2126 * srgb_to_linear(p[0]) + 0.7152 * srgb_to_linear(p[1]) + 0.0722 * srgb_to_linear(p[2])
+        0.2126 * srgb_to_linear(p[0])
+            + 0.7152 * srgb_to_linear(p[1])
+            + 0.0722 * srgb_to_linear(p[2])
     };
     let bg = lum(img.get_pixel(0, 0));
     img.enumerate_pixels()
@@ -2163,7 +2239,12 @@ fn three_port_fins_blend_in_linear_light_as_in_the_viewer() {
         "Chromium gives the page an sRGB drawing buffer"
     );
     assert_eq!(port.shot("fins_srgb")["describe"]["linearBlending"], false);
-    let Some(v) = view(&model, dir, "fins", &["--camera", "30,15", "--fins", "only"]) else {
+    let Some(v) = view(
+        &model,
+        dir,
+        "fins",
+        &["--camera", "30,15", "--fins", "only"],
+    ) else {
         return;
     };
     let skin = port.image("skin");

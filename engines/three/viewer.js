@@ -47,7 +47,9 @@ document.body.appendChild(renderer.domElement);
 renderer.setClearColor(new THREE.Color().setRGB(0.02, 0.02, 0.025, THREE.LinearSRGBColorSpace), 1);
 useFurbakeToneMapping(renderer, q.get('exposure') ? Number(q.get('exposure')) : 1);
 // furbake view blends in linear light (an sRGB target): so does the page, where the browser can.
-const linearBlending = q.get('blending') !== 'srgb' && useLinearBlending(renderer);
+// Not for alpha to coverage, which does not blend: Chromium's multisampled sRGB buffer resolved
+// further from the viewer's picture (luminance RMSE 0.111 / 0.071 against 0.089 / 0.048).
+const linearBlending = q.get('blending') !== 'srgb' && q.get('blend') !== 'a2c' && useLinearBlending(renderer);
 
 const scene = new THREE.Scene();
 scene.add(skyGradientProbe());
@@ -92,15 +94,49 @@ function resize() {
 }
 
 // The open panel sits over the page's right edge: the view is shifted by half its width so the
-// model is framed in the part of the page the panel leaves free (the picture keeps its size and
-// field of view; only its centre moves).
+// model is centred in the part of the page the panel leaves free, and zoomed out (never in)
+// where the model, as the page frames it, is wider than that part (a narrow, tall page). The
+// field of view stays; the picture keeps its size. Closed, the view is furbake view's.
 function frameBesidePanel() {
   const [w, h] = fixedSize || [window.innerWidth, window.innerHeight];
   // What the panel covers: from its left edge to the page's right (it keeps a margin there).
   const panel = state.gui && !state.gui._closed ? w - state.gui.domElement.getBoundingClientRect().left : 0;
+  camera.zoom = 1;
   if (panel > 0 && panel < w) camera.setViewOffset(w, h, panel / 2, 0, w, h);
   else camera.clearViewOffset();
   camera.updateProjectionMatrix();
+  if (!(panel > 0 && panel < w) || !state.fur) return;
+  // Zoom scales the picture about its centre, now at free / 2: fit the model's horizontal
+  // extent on screen (its fur's vertices, a sample, as posed now) with a margin.
+  const free = w - panel;
+  const centre = free / 2;
+  const margin = 8;
+  const [lo, hi] = screenExtentX(w);
+  let zoom = 1;
+  if (hi > centre) zoom = Math.min(zoom, (free - margin - centre) / (hi - centre));
+  if (lo < centre) zoom = Math.min(zoom, (centre - margin) / (centre - lo));
+  camera.zoom = Math.max(zoom, 0.05);
+  camera.updateProjectionMatrix();
+}
+
+// The leftmost and rightmost screen x (px) of the fur meshes' vertices, at most 4096 a mesh.
+function screenExtentX(w) {
+  camera.updateMatrixWorld();
+  const v = new THREE.Vector3();
+  let lo = Infinity;
+  let hi = -Infinity;
+  for (const m of state.fur.meshes) {
+    const n = m.geometry.attributes[THREE_ATTRIBUTES.POSITION].count;
+    const step = Math.max(1, Math.floor(n / 4096));
+    for (let i = 0; i < n; i += step) {
+      m.getVertexPosition(i, v).applyMatrix4(m.matrixWorld).project(camera);
+      if (v.z > 1) continue; // behind the camera
+      const x = ((v.x + 1) / 2) * w;
+      lo = Math.min(lo, x);
+      hi = Math.max(hi, x);
+    }
+  }
+  return [lo, hi];
 }
 window.addEventListener('resize', resize);
 resize();

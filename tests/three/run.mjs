@@ -5,7 +5,8 @@
 //   node tests/three/run.mjs PLAN.json --out DIR [--chromium PATH] [--timeout SECONDS]
 //
 // PLAN.json: { "shots": [ { "name": "demo", "model": "/abs/file.glb", "query": { "size": "512x384",
-//   "camera": "30,15", "set": ["density=1"], ... }, "script": "JS run in the page after load" } ] }
+//   "camera": "30,15", "set": ["density=1"], ... }, "script": "JS run in the page after load",
+//   "viewport": { "width": 800, "height": 600 } (optional; puppeteer's default is 800 x 600) } ] }
 // Every shot loads viewer.html?test=1&file=<model>&<query> afresh, runs its script (an async
 // function body; `v` is window.furbakeViewer; its return value is kept), renders and writes
 // DIR/<name>.png. DIR/result.json holds per shot: the script's value, the draw calls of the
@@ -48,6 +49,7 @@ async function main() {
     for (const shot of plan.shots) {
       const started = Date.now();
       const page = await browser.newPage();
+      if (shot.viewport) await page.setViewport(shot.viewport);
       const consoleLines = [];
       page.on('console', (m) => consoleLines.push({ type: m.type(), text: m.text() }));
       page.on('pageerror', (e) => consoleLines.push({ type: 'pageerror', text: String(e && e.message ? e.message : e) }));
