@@ -128,3 +128,36 @@ pub fn assert_fur_colour(
         );
     }
 }
+
+/// An sRGB byte as linear light in [0, 1].
+pub fn srgb8_to_linear(b: f64) -> f64 {
+    let x = (b / 255.0).clamp(0.0, 1.0);
+    if x <= 0.04045 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// CIE L*a*b* (D65) of a linear sRGB colour.
+pub fn linear_to_lab(c: [f64; 3]) -> [f64; 3] {
+    let [r, g, b] = c;
+    let x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047;
+    let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
+    let z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883;
+    let f = |t: f64| {
+        if t > 216.0 / 24389.0 {
+            t.cbrt()
+        } else {
+            (24389.0 / 27.0 * t + 16.0) / 116.0
+        }
+    };
+    let (fx, fy, fz) = (f(x), f(y), f(z));
+    [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
+}
+
+/// CIE76 colour difference of two linear sRGB colours (1 is about the smallest visible step).
+pub fn delta_e(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let (p, q) = (linear_to_lab(a), linear_to_lab(b));
+    (0..3).map(|i| (p[i] - q[i]).powi(2)).sum::<f64>().sqrt()
+}

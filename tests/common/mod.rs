@@ -263,3 +263,24 @@ pub fn assert_whole(input: &Path, out: &Path, name: &str) {
 
 pub mod colour;
 pub mod scene;
+
+/// A picture's object: the pixels where a channel differs from the top-left corner's (the
+/// clear colour) by more than `tolerance` (sRGB bytes).
+pub fn object_mask(img: &image::RgbaImage, tolerance: i32) -> Vec<bool> {
+    let bg = *img.get_pixel(0, 0);
+    img.pixels()
+        .map(|p| (0..3).any(|c| (p[c] as i32 - bg[c] as i32).abs() > tolerance))
+        .collect()
+}
+
+/// Intersection over union of two masks (1 when both are empty).
+pub fn iou(a: &[bool], b: &[bool]) -> f64 {
+    assert_eq!(a.len(), b.len(), "same size");
+    let both = a.iter().zip(b).filter(|(x, y)| **x && **y).count();
+    let either = a.iter().zip(b).filter(|(x, y)| **x || **y).count();
+    if either == 0 {
+        1.0
+    } else {
+        both as f64 / either as f64
+    }
+}
