@@ -5,7 +5,7 @@
 # one sun and one size, into docs/images/parity/CASE_PORT.png; then the figures of each port
 # against the viewer (tests/parity.rs) are written into README.md's table.
 #
-#   bash tests/parity/make.sh        (from anywhere; ~5 min on 2 cores, most of it Cycles)
+#   bash tests/parity/make.sh        (from anywhere; under 3 min on 2 cores, most of it Cycles)
 #
 # Needs target/release/furbake (cargo build --release; $FURBAKE overrides), tests/setup.sh's
 # three.js and Chromium, pip's bpy for python3, and the Bevy example
