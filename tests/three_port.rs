@@ -1781,116 +1781,119 @@ fn three_port_draws_a_compressed_bake_as_the_plain_one() {
 /// it leaves free: centred there, and no pixel of it under the panel, also on a tall 800 px page
 /// (800 × 1100), where the model framed for the page's height is wider than that part: the
 /// control, that view shifted but not zoomed out, has the model under the panel; closed again,
-/// the model is back in the centre.
+/// the model is back in the centre. Pixels are counted in the page (the interactive page draws
+/// every frame: one picture each, 8 shells, keeps it cheap on SwiftShader).
 #[test]
 fn three_port_panel_starts_closed_on_a_narrow_page_and_frames_the_model_beside_it() {
     let Some((tools, case)) = start("panel") else {
         return;
     };
     let dir = case.dir();
-    let model = bake(dir, "demo.glb", &[]);
-    // Opens the panel (unless `keep` says to leave it as it started) and reports where the
-    // model's centre and the panel are; the frame is captured with the panel as left.
-    let script = |keep: bool, control: &str| {
-        format!(
-            "await new Promise((r) => setTimeout(r, 500));
-            const g = v.state.gui;
-            const x = () => {{
-              v.camera.updateMatrixWorld();
-              const c = v.state.frame.centre.clone().project(v.camera);
-              return (c.x + 1) / 2 * window.innerWidth;
-            }};
-            const started = {{ closed: g._closed, x: x() }};
-            if (!{keep}) {{ g.close(); g.open(); }}
-            {control}
-            return {{ width: window.innerWidth, started, closed: g._closed, x: x(),
-                      panelLeft: g.domElement.getBoundingClientRect().left }};"
-        )
-    };
-    // The control: shifted beside the panel but not zoomed out (the page before it fitted the
-    // model to the free part).
-    let unframed = "v.camera.zoom = 1; v.camera.updateProjectionMatrix();";
+    let model = bake(dir, "demo.glb", &["--shells", "8"]);
+    // `x()`: the model centre's page x; `pixels()`: the model's pixels (a channel off the
+    // clear colour by more than 6) left of and under the panel, in a fresh frame.
+    const HELPERS: &str = "await new Promise((r) => setTimeout(r, 300));
+        const g = v.state.gui;
+        const x = () => {
+          v.camera.updateMatrixWorld();
+          const c = v.state.frame.centre.clone().project(v.camera);
+          return (c.x + 1) / 2 * window.innerWidth;
+        };
+        const left = () => g.domElement.getBoundingClientRect().left;
+        const pixels = () => {
+          v.render();
+          const gl = v.renderer.getContext();
+          const [w, h] = [gl.drawingBufferWidth, gl.drawingBufferHeight];
+          const px = new Uint8Array(w * h * 4);
+          gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, px);
+          const edge = left() * w / window.innerWidth;
+          let [free, under] = [0, 0];
+          for (let i = 0; i < w * h; i++) {
+            let object = false;
+            for (let c = 0; c < 3; c++) if (Math.abs(px[i * 4 + c] - px[c]) > 6) object = true;
+            if (object) { if (i % w < edge) free++; else under++; }
+          }
+          return { free, under };
+        };
+        const started = { closed: g._closed, x: x() };";
+    let open = format!(
+        "{HELPERS}
+        g.open();
+        const open = {{ x: x(), left: left(), ...pixels() }};
+        v.camera.zoom = 1; v.camera.updateProjectionMatrix();
+        const control = pixels();
+        g.close();
+        return {{ width: window.innerWidth, started, open, control, again: x() }};"
+    );
+    let stay = format!(
+        "{HELPERS}
+        return {{ width: window.innerWidth, started, open: {{ x: x(), left: left(), ...pixels() }} }};"
+    );
     let page = |name: &str, size: (u32, u32), script: &str| Shot {
         viewport: Some(size),
         ..shot(name, &[("test", "0")], script)
     };
-    let again = "await new Promise((r) => setTimeout(r, 500));
-        const g = v.state.gui; g.open(); g.close();
-        v.camera.updateMatrixWorld();
-        const c = v.state.frame.centre.clone().project(v.camera);
-        return { width: window.innerWidth, closed: g._closed, x: (c.x + 1) / 2 * window.innerWidth };";
     let shots = [
-        page("w800", (800, 600), &script(false, "")),
-        page("w800_tall", (800, 1100), &script(false, "")),
-        page("w800_control", (800, 1100), &script(false, unframed)),
-        page("w800_again", (800, 600), again),
-        page("w600", (600, 500), &script(true, "")),
-        page("w1400", (1400, 900), &script(true, "")),
+        page("w600", (600, 500), &stay),
+        page("w800", (800, 600), &open),
+        page("w800_tall", (800, 1100), &open),
+        page("w1400", (1400, 900), &stay),
     ];
     let port = run_port(&tools, &model, &shots, dir);
     let f = |x: &serde_json::Value| x.as_f64().unwrap();
-    // Object pixels left of and under the panel.
-    let split = |name: &str| {
-        let v = &port.shot(name)["value"];
-        let img = port.image(name);
-        let left = f(&v["panelLeft"]) as u32;
-        let (mut free, mut under) = (0usize, 0usize);
-        for (x, y, _) in img.enumerate_pixels() {
-            if is_object(&img, x, y) {
-                if x < left {
-                    free += 1;
-                } else {
-                    under += 1;
-                }
-            }
-        }
-        println!("panel {name}: {v}; model pixels beside the panel {free}, under it {under}");
-        (v.clone(), free, under)
+    let value = |name: &str| {
+        let v = port.shot(name)["value"].clone();
+        println!("panel {name}: {v}");
+        v
     };
-    for name in ["w800", "w800_tall", "w1400"] {
-        let (v, free, under) = split(name);
-        assert_eq!(v["closed"], false, "{name}: the panel is open: {v}");
-        let (width, left) = (f(&v["width"]), f(&v["panelLeft"]));
+    for (name, closed) in [
+        ("w600", true),
+        ("w800", true),
+        ("w800_tall", true),
+        ("w1400", false),
+    ] {
+        let v = value(name);
+        assert_eq!(
+            v["started"]["closed"], closed,
+            "{name}: the panel starts closed: {closed}: {v}"
+        );
+        let width = f(&v["width"]);
+        if closed {
+            assert!(
+                (f(&v["started"]["x"]) - width / 2.0).abs() < 2.0,
+                "{name}: closed, the model is in the page's centre: {v}"
+            );
+        }
+        if name == "w600" {
+            continue;
+        }
+        let o = &v["open"];
+        let left = f(&o["left"]);
         assert!(
             left < width - 100.0,
             "{name}: the open panel is not on the page: {v}"
         );
         assert!(
-            (f(&v["x"]) - left / 2.0).abs() < 2.0,
+            (f(&o["x"]) - left / 2.0).abs() < 2.0,
             "{name}: the model is not centred beside the open panel: {v}"
         );
-        assert!(free > 20_000, "{name}: the model shows: {free} px");
-        assert_eq!(under, 0, "{name}: the model lies under the panel: {v}");
+        assert!(f(&o["free"]) > 20_000.0, "{name}: the model shows: {v}");
+        assert_eq!(
+            f(&o["under"]),
+            0.0,
+            "{name}: the model lies under the panel: {v}"
+        );
+        if closed {
+            assert!(
+                (f(&v["again"]) - width / 2.0).abs() < 2.0,
+                "{name}: closed again, the model is back in the centre: {v}"
+            );
+        }
     }
-    let (v800, _, _) = split("w800");
-    assert_eq!(
-        v800["started"]["closed"], true,
-        "800 px: the panel starts open: {v800}"
-    );
+    let tall = value("w800_tall");
     assert!(
-        (f(&v800["started"]["x"]) - 400.0).abs() < 2.0,
-        "800 px, closed: the model is in the page's centre: {v800}"
-    );
-    let (_, _, control) = split("w800_control");
-    assert!(
-        control > 500,
-        "control: the model framed for the whole page does not reach under the panel ({control} px): the check cannot fail"
-    );
-    let again = &port.shot("w800_again")["value"];
-    assert_eq!(again["closed"], true, "{again}");
-    assert!(
-        (f(&again["x"]) - 400.0).abs() < 2.0,
-        "closed again, centred: {again}"
-    );
-    let w600 = &port.shot("w600")["value"];
-    assert_eq!(
-        w600["started"]["closed"], true,
-        "600 px: the panel starts open: {w600}"
-    );
-    let (w1400, _, _) = split("w1400");
-    assert_eq!(
-        w1400["started"]["closed"], false,
-        "1400 px: the panel starts closed: {w1400}"
+        f(&tall["control"]["under"]) > 500.0,
+        "control: shifted but not zoomed out, the model does not reach under the panel: {tall}: the check cannot fail"
     );
 }
 
