@@ -37,6 +37,7 @@ for obj in furs:
 bpy.context.view_layer.update()
 points = np.concatenate([scene.evaluated_points(obj)[0] for obj in furs])
 bounds = (Vector(points.min(axis=0)), Vector(points.max(axis=0)))
+# scene.py frames by the objects' bounding boxes (posed); these bounds replace them here only.
 scene.world_bounds = lambda objects: bounds
 scene.viewer_camera_and_light(furs, azimuth=azimuth, elevation=elevation)
 if animation:
