@@ -104,6 +104,8 @@ struct Shot {
     name: String,
     query: Vec<(&'static str, String)>,
     script: String,
+    /// The page's size in CSS px (puppeteer's default: 800 × 600).
+    viewport: Option<(u32, u32)>,
 }
 
 fn shot(name: &str, query: &[(&'static str, &str)], script: &str) -> Shot {
@@ -111,6 +113,7 @@ fn shot(name: &str, query: &[(&'static str, &str)], script: &str) -> Shot {
         name: name.to_string(),
         query: query.iter().map(|(k, v)| (*k, v.to_string())).collect(),
         script: script.to_string(),
+        viewport: None,
     }
 }
 
@@ -154,7 +157,8 @@ fn run_port_allowing(
                 let e = q.entry(k.to_string()).or_insert_with(|| serde_json::json!([]));
                 e.as_array_mut().unwrap().push(serde_json::json!(v));
             }
-            serde_json::json!({ "name": s.name, "model": model, "query": q, "script": s.script })
+            let viewport = s.viewport.map(|(width, height)| serde_json::json!({ "width": width, "height": height }));
+            serde_json::json!({ "name": s.name, "model": model, "query": q, "script": s.script, "viewport": viewport })
         }).collect::<Vec<_>>()
     });
     let plan_path = dir.join("plan.json");
@@ -795,10 +799,10 @@ fn three_port_demo_sphere_matches_the_viewer_and_moves() {
         pa > 500 && po as f64 > 0.7 * pa as f64,
         "the port's fins show at the silhouette: {po} / {pa}"
     );
-    // three.js blends in the canvas's sRGB bytes, the viewer in linear light (an sRGB target),
-    // so faint fin edges come out dimmer and fewer pass the magenta test (measured: 34 % fewer).
+    // Both blend in linear light (the page's sRGB drawing buffer): measured 4510 against 4544;
+    // blending the canvas's sRGB bytes, 34 % fewer faint fin pixels passed the magenta test.
     assert!(
-        (po as f64 - vo as f64).abs() < 0.45 * vo as f64,
+        (po as f64 - vo as f64).abs() < 0.1 * vo as f64,
         "as many silhouette fins as the viewer: {po} vs {vo}"
     );
     assert_matches_view(
@@ -1735,6 +1739,7 @@ fn three_port_draws_a_compressed_bake_as_the_plain_one() {
         name: name.into(),
         query: q(lod),
         script: script.into(),
+        viewport: None,
     };
     let shots = vec![make("level0", "0", ""), make("coarse", &coarse, "")];
     let pdir = dir.join("plain");
@@ -1771,53 +1776,125 @@ fn three_port_draws_a_compressed_bake_as_the_plain_one() {
     );
 }
 
-/// The interactive page on a narrow (800 px) page: the panel starts closed and the model sits in
-/// the page's centre; opened, the panel covers the right edge and the model moves to the centre
-/// of the part it leaves free; closed again, it moves back.
+/// The interactive page: the panel starts closed on a narrow page (600 and 800 px) and open on a
+/// wide one (1400 px); open, it covers the page's right edge and the model is framed in the part
+/// it leaves free: centred there, and no pixel of it under the panel, also on a tall 800 px page
+/// (800 × 1100), where the model framed for the page's height is wider than that part: the
+/// control, that view shifted but not zoomed out, has the model under the panel; closed again,
+/// the model is back in the centre. Pixels are counted in the page (the interactive page draws
+/// every frame: one picture each, 8 shells, keeps it cheap on SwiftShader).
 #[test]
 fn three_port_panel_starts_closed_on_a_narrow_page_and_frames_the_model_beside_it() {
     let Some((tools, case)) = start("panel") else {
         return;
     };
     let dir = case.dir();
-    let model = bake(dir, "demo.glb", &[]);
-    const SCRIPT: &str = "await new Promise((r) => setTimeout(r, 500));
+    let model = bake(dir, "demo.glb", &["--shells", "8"]);
+    // `x()`: the model centre's page x; `pixels()`: the model's pixels (a channel off the
+    // clear colour by more than 6) left of and under the panel, in a fresh frame.
+    const HELPERS: &str = "await new Promise((r) => setTimeout(r, 300));
         const g = v.state.gui;
         const x = () => {
-          v.placeCamera();
           v.camera.updateMatrixWorld();
           const c = v.state.frame.centre.clone().project(v.camera);
           return (c.x + 1) / 2 * window.innerWidth;
         };
-        const closed = { closed: g._closed, x: x() };
+        const left = () => g.domElement.getBoundingClientRect().left;
+        const pixels = () => {
+          v.render();
+          const gl = v.renderer.getContext();
+          const [w, h] = [gl.drawingBufferWidth, gl.drawingBufferHeight];
+          const px = new Uint8Array(w * h * 4);
+          gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, px);
+          const edge = left() * w / window.innerWidth;
+          let [free, under] = [0, 0];
+          for (let i = 0; i < w * h; i++) {
+            let object = false;
+            for (let c = 0; c < 3; c++) if (Math.abs(px[i * 4 + c] - px[c]) > 6) object = true;
+            if (object) { if (i % w < edge) free++; else under++; }
+          }
+          return { free, under };
+        };
+        const started = { closed: g._closed, x: x() };";
+    let open = format!(
+        "{HELPERS}
         g.open();
-        const panel = g.domElement.getBoundingClientRect();
-        const open = { x: x(), panelLeft: panel.left };
+        const open = {{ x: x(), left: left(), ...pixels() }};
+        v.camera.zoom = 1; v.camera.updateProjectionMatrix();
+        const control = pixels();
         g.close();
-        return { width: window.innerWidth, closed, open, again: x() };";
-    let port = run_port(
-        &tools,
-        &model,
-        &[shot("panel", &[("test", "0")], SCRIPT)],
-        dir,
+        return {{ width: window.innerWidth, started, open, control, again: x() }};"
     );
-    let v = &port.shot("panel")["value"];
-    println!("panel: {v}");
+    let stay = format!(
+        "{HELPERS}
+        return {{ width: window.innerWidth, started, open: {{ x: x(), left: left(), ...pixels() }} }};"
+    );
+    let page = |name: &str, size: (u32, u32), script: &str| Shot {
+        viewport: Some(size),
+        ..shot(name, &[("test", "0")], script)
+    };
+    let shots = [
+        page("w600", (600, 500), &stay),
+        page("w800", (800, 600), &open),
+        page("w800_tall", (800, 1100), &open),
+        page("w1400", (1400, 900), &stay),
+    ];
+    let port = run_port(&tools, &model, &shots, dir);
     let f = |x: &serde_json::Value| x.as_f64().unwrap();
-    let width = f(&v["width"]);
-    assert!(width < 1000.0, "the page is not narrow: {v}");
-    assert_eq!(v["closed"]["closed"], true, "the panel starts open: {v}");
-    assert!((f(&v["closed"]["x"]) - width / 2.0).abs() < 2.0, "{v}");
-    let free = f(&v["open"]["panelLeft"]);
+    let value = |name: &str| {
+        let v = port.shot(name)["value"].clone();
+        println!("panel {name}: {v}");
+        v
+    };
+    for (name, closed) in [
+        ("w600", true),
+        ("w800", true),
+        ("w800_tall", true),
+        ("w1400", false),
+    ] {
+        let v = value(name);
+        assert_eq!(
+            v["started"]["closed"], closed,
+            "{name}: the panel starts closed: {closed}: {v}"
+        );
+        let width = f(&v["width"]);
+        if closed {
+            assert!(
+                (f(&v["started"]["x"]) - width / 2.0).abs() < 2.0,
+                "{name}: closed, the model is in the page's centre: {v}"
+            );
+        }
+        if name == "w600" {
+            continue;
+        }
+        let o = &v["open"];
+        let left = f(&o["left"]);
+        assert!(
+            left < width - 100.0,
+            "{name}: the open panel is not on the page: {v}"
+        );
+        assert!(
+            (f(&o["x"]) - left / 2.0).abs() < 2.0,
+            "{name}: the model is not centred beside the open panel: {v}"
+        );
+        assert!(f(&o["free"]) > 20_000.0, "{name}: the model shows: {v}");
+        assert_eq!(
+            f(&o["under"]),
+            0.0,
+            "{name}: the model lies under the panel: {v}"
+        );
+        if closed {
+            assert!(
+                (f(&v["again"]) - width / 2.0).abs() < 2.0,
+                "{name}: closed again, the model is back in the centre: {v}"
+            );
+        }
+    }
+    let tall = value("w800_tall");
     assert!(
-        free < width - 100.0,
-        "the open panel is not on the page: {v}"
+        f(&tall["control"]["under"]) > 500.0,
+        "control: shifted but not zoomed out, the model does not reach under the panel: {tall}: the check cannot fail"
     );
-    assert!(
-        (f(&v["open"]["x"]) - free / 2.0).abs() < 2.0,
-        "the model is not centred beside the open panel: {v}"
-    );
-    assert!((f(&v["again"]) - width / 2.0).abs() < 2.0, "{v}");
 }
 
 /// A skin texture shifted half a repeat by `KHR_texture_transform` (left half red, right half
@@ -2164,4 +2241,96 @@ fn three_port_combed_windy_half_grown_fur_matches_the_viewer() {
     assert_differs("combed, calm, full length", &port.image("calm"), &v);
     let upright_view = view(&upright, dir, "upright", &args).expect("furbake view renders");
     assert_differs("uncombed", &upright_view, &v);
+}
+
+/// Linear light of a byte (sRGB decode).
+fn srgb_to_linear(b: u8) -> f64 {
+    let x = b as f64 / 255.0;
+    if x <= 0.04045 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The light the fins add outside the skin: the sum, over pixels farther than 2 px from the
+/// skin-only render's silhouette, of each pixel's linear luminance above the clear colour's.
+fn light_outside(img: &image::RgbaImage, skin: &image::RgbaImage) -> f64 {
+    let (w, h) = img.dimensions();
+    let m = mask(skin);
+    let at = |x: i32, y: i32| {
+        x >= 0 && y >= 0 && x < w as i32 && y < h as i32 && m[(y * w as i32 + x) as usize]
+    };
+    let near =
+        |x: u32, y: u32| (-2..=2).any(|dy| (-2..=2).any(|dx| at(x as i32 + dx, y as i32 + dy)));
+    let lum = |p: &image::Rgba<u8>| {
+        0.2126 * srgb_to_linear(p[0])
+            + 0.7152 * srgb_to_linear(p[1])
+            + 0.0722 * srgb_to_linear(p[2])
+    };
+    let bg = lum(img.get_pixel(0, 0));
+    img.enumerate_pixels()
+        .filter(|(x, y, _)| !near(*x, *y))
+        .map(|(_, _, p)| (lum(p) - bg).max(0.0))
+        .sum()
+}
+
+/// Fins blend in linear light, as in `furbake view`: the light the fins-only view adds outside
+/// the skin is the viewer's within 10 %. The control is three.js's default canvas
+/// (`blending=srgb`), which blends the shader's sRGB bytes: a faint fin fragment of alpha a
+/// shows about a^2.2 of its light, and the fins come out far fainter.
+#[test]
+fn three_port_fins_blend_in_linear_light_as_in_the_viewer() {
+    let Some((tools, case)) = start("fins_linear") else {
+        return;
+    };
+    let dir = case.dir();
+    let model = bake(dir, "fins.glb", &["--noise", "strands", "--fins"]);
+    let q = |extra: &[(&'static str, &'static str)]| {
+        let mut v = vec![
+            ("camera", "30,15"),
+            ("skin", "furbake"),
+            ("fins", "only"),
+            ("size", "512x384"),
+        ];
+        v.extend_from_slice(extra);
+        v
+    };
+    let shots = [
+        shot("fins", &q(&[]), ""),
+        shot("fins_srgb", &q(&[("blending", "srgb")]), ""),
+        shot("skin", &q(&[]), SKIN_ONLY),
+    ];
+    let port = run_port(&tools, &model, &shots, dir);
+    assert_eq!(
+        port.shot("fins")["describe"]["linearBlending"],
+        true,
+        "Chromium gives the page an sRGB drawing buffer"
+    );
+    assert_eq!(port.shot("fins_srgb")["describe"]["linearBlending"], false);
+    let Some(v) = view(
+        &model,
+        dir,
+        "fins",
+        &["--camera", "30,15", "--fins", "only"],
+    ) else {
+        return;
+    };
+    let skin = port.image("skin");
+    let viewer = light_outside(&v, &skin);
+    let linear = light_outside(&port.image("fins"), &skin) / viewer;
+    let srgb = light_outside(&port.image("fins_srgb"), &skin) / viewer;
+    println!(
+        "fins' light outside the skin against furbake view's ({viewer:.1}): linear blending {linear:.3}, sRGB bytes (control) {srgb:.3}"
+    );
+    assert!(viewer > 20.0, "the viewer's fins show: {viewer}");
+    assert!(
+        (linear - 1.0).abs() < 0.1,
+        "the port's fins carry the viewer's light: {linear:.3} of it"
+    );
+    assert!(
+        (srgb - 1.0).abs() >= 0.1,
+        "control: blending sRGB bytes passes the fin check ({srgb:.3}): the check cannot fail"
+    );
+    assert_agrees("fins only, linear blending", &port.image("fins"), &v);
 }

@@ -5,6 +5,7 @@
 // Query: ?file=URL  size=WxH  camera=AZ,EL[,DIST]  light=AZ,EL  set=NAME=VALUE (repeatable)
 //        motion=none|demo|orbit  animation=NAME|none  time=SECONDS  exposure=X  skin=keep|furbake
 //        blend=blend|alpha-test|a2c  fins=on|off|only  lod=auto|N  preserve_length=1  test=1
+//        blending=linear|srgb (srgb: three.js's default canvas, blending the sRGB bytes)
 // With test=1 nothing animates by itself: window.furbakeViewer is driven by the caller
 // (tests/three_port.rs through tests/three/run.mjs).
 //
@@ -22,7 +23,7 @@ import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import GUI from 'lil-gui';
 import {
-  applyFur, PARAMS, skyGradientProbe, useFurbakeToneMapping, directionFromAngles, VIEWER_LIGHT, technique, THREE_ATTRIBUTES, format,
+  applyFur, PARAMS, skyGradientProbe, useFurbakeToneMapping, useLinearBlending, directionFromAngles, VIEWER_LIGHT, technique, THREE_ATTRIBUTES, format,
 } from 'furbake-three';
 
 performance.mark('furbake:modules');
@@ -45,6 +46,10 @@ document.body.appendChild(renderer.domElement);
 // furbake view: clear colour (0.02, 0.02, 0.025) linear, Narkowicz ACES, exposure 1.
 renderer.setClearColor(new THREE.Color().setRGB(0.02, 0.02, 0.025, THREE.LinearSRGBColorSpace), 1);
 useFurbakeToneMapping(renderer, q.get('exposure') ? Number(q.get('exposure')) : 1);
+// furbake view blends in linear light (an sRGB target): so does the page, where the browser can.
+// Not for alpha to coverage, which does not blend: Chromium's multisampled sRGB buffer resolved
+// further from the viewer's picture (luminance RMSE 0.111 / 0.071 against 0.089 / 0.048).
+const linearBlending = q.get('blending') !== 'srgb' && q.get('blend') !== 'a2c' && useLinearBlending(renderer);
 
 const scene = new THREE.Scene();
 scene.add(skyGradientProbe());
@@ -89,15 +94,49 @@ function resize() {
 }
 
 // The open panel sits over the page's right edge: the view is shifted by half its width so the
-// model is framed in the part of the page the panel leaves free (the picture keeps its size and
-// field of view; only its centre moves).
+// model is centred in the part of the page the panel leaves free, and zoomed out (never in)
+// where the model, as the page frames it, is wider than that part (a narrow, tall page). The
+// field of view stays; the picture keeps its size. Closed, the view is furbake view's.
 function frameBesidePanel() {
   const [w, h] = fixedSize || [window.innerWidth, window.innerHeight];
   // What the panel covers: from its left edge to the page's right (it keeps a margin there).
   const panel = state.gui && !state.gui._closed ? w - state.gui.domElement.getBoundingClientRect().left : 0;
+  camera.zoom = 1;
   if (panel > 0 && panel < w) camera.setViewOffset(w, h, panel / 2, 0, w, h);
   else camera.clearViewOffset();
   camera.updateProjectionMatrix();
+  if (!(panel > 0 && panel < w) || !state.fur) return;
+  // Zoom scales the picture about its centre, now at free / 2: fit the model's horizontal
+  // extent on screen (its fur's vertices, a sample, as posed now) with a margin.
+  const free = w - panel;
+  const centre = free / 2;
+  const margin = 8;
+  const [lo, hi] = screenExtentX(w);
+  let zoom = 1;
+  if (hi > centre) zoom = Math.min(zoom, (free - margin - centre) / (hi - centre));
+  if (lo < centre) zoom = Math.min(zoom, (centre - margin) / (centre - lo));
+  camera.zoom = Math.max(zoom, 0.05);
+  camera.updateProjectionMatrix();
+}
+
+// The leftmost and rightmost screen x (px) of the fur meshes' vertices, at most 4096 a mesh.
+function screenExtentX(w) {
+  camera.updateMatrixWorld();
+  const v = new THREE.Vector3();
+  let lo = Infinity;
+  let hi = -Infinity;
+  for (const m of state.fur.meshes) {
+    const n = m.geometry.attributes[THREE_ATTRIBUTES.POSITION].count;
+    const step = Math.max(1, Math.floor(n / 4096));
+    for (let i = 0; i < n; i += step) {
+      m.getVertexPosition(i, v).applyMatrix4(m.matrixWorld).project(camera);
+      if (v.z > 1) continue; // behind the camera
+      const x = ((v.x + 1) / 2) * w;
+      lo = Math.min(lo, x);
+      hi = Math.max(hi, x);
+    }
+  }
+  return [lo, hi];
 }
 window.addEventListener('resize', resize);
 resize();
@@ -212,6 +251,7 @@ function render() {
 function describe() {
   return {
     furPrimitives: state.fur.materials.length,
+    linearBlending,
     meshes: state.fur.parts.map(({ mesh: m, skinMaterial, colour }) => ({
       name: m.name, skinned: !!m.isSkinnedMesh, vertices: m.geometry.attributes[THREE_ATTRIBUTES.POSITION].count, indices: m.geometry.index?.count,
       skinMaterial: skinMaterial ? skinMaterial.name : null, colour,
