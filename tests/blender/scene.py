@@ -3,7 +3,6 @@ light, a small Cycles render, and pixel statistics. Run by tests/blender_port.rs
 python3 that has pip's `bpy`."""
 
 import json
-import math
 import os
 import sys
 
@@ -12,22 +11,12 @@ sys.path.insert(0, os.path.join(ROOT, "engines", "blender"))
 
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
-from mathutils import Vector  # noqa: E402
 
 import furbake_blender  # noqa: E402
 from furbake_blender import material as fur_material  # noqa: E402
 from furbake_blender import motion  # noqa: E402
-
-# crates/furbake-viewer: OrbitCamera::framing (azimuth 30, elevation 15, 2.8 x the bounding
-# radius, 40 degree vertical field of view) and Light::default (azimuth 40, elevation 35,
-# radiance (2.6, 2.5, 2.3)); clear colour (0.02, 0.02, 0.025); sky ~ its SkyGradient.
-CAMERA_AZIMUTH, CAMERA_ELEVATION, CAMERA_DISTANCE, CAMERA_FOV_Y = 30.0, 15.0, 2.8, 40.0
-LIGHT_AZIMUTH, LIGHT_ELEVATION = 40.0, 35.0
-LIGHT_RADIANCE = (2.6, 2.5, 2.3)
-CLEAR = (0.02, 0.02, 0.025)
-SKY = (0.33, 0.36, 0.42)
-# Blender 5's default view transform (the user's default scene).
-VIEW_TRANSFORM = "AgX"
+from furbake_blender import preview  # noqa: E402
+from furbake_blender import technique  # noqa: E402
 
 
 def fresh():
@@ -46,66 +35,11 @@ def import_fur(path, **options):
     return furs
 
 
-def gltf_to_blender(v):
-    """glTF's Y-up axes to Blender's Z-up (as the glTF importer converts)."""
-    return Vector((v[0], -v[2], v[1]))
-
-
-def viewer_direction(azimuth_deg, elevation_deg):
-    az, el = math.radians(azimuth_deg), math.radians(elevation_deg)
-    return gltf_to_blender((math.cos(el) * math.sin(az), math.sin(el), math.cos(el) * math.cos(az)))
-
-
-def world_bounds(objects):
-    points = [o.matrix_world @ Vector(c) for o in objects for c in o.bound_box]
-    lo = Vector([min(p[i] for p in points) for i in range(3)])
-    hi = Vector([max(p[i] for p in points) for i in range(3)])
-    return lo, hi
-
-
-def viewer_camera_and_light(objects, azimuth=CAMERA_AZIMUTH, elevation=CAMERA_ELEVATION, distance=None):
-    """A camera and sun placed as `furbake view` places its own for these objects
-    (`--camera AZ,EL[,DIST]`: DIST in mesh units, default 2.8 x the bounding radius)."""
-    scene = bpy.context.scene
-    lo, hi = world_bounds(objects)
-    centre, radius = (lo + hi) * 0.5, (hi - lo).length * 0.5
-    distance = distance if distance is not None else CAMERA_DISTANCE * radius
-    cam_data = bpy.data.cameras.new("viewer camera")
-    cam_data.sensor_fit = "VERTICAL"
-    cam_data.angle_y = math.radians(CAMERA_FOV_Y)
-    cam_data.clip_start = distance * 0.01
-    cam_data.clip_end = radius * 40.0
-    cam = bpy.data.objects.new("viewer camera", cam_data)
-    scene.collection.objects.link(cam)
-    cam.location = centre + viewer_direction(azimuth, elevation) * distance
-    cam.rotation_euler = (centre - cam.location).to_track_quat("-Z", "Y").to_euler()
-    scene.camera = cam
-    sun_data = bpy.data.lights.new("viewer sun", "SUN")
-    top = max(LIGHT_RADIANCE)
-    sun_data.color = tuple(c / top for c in LIGHT_RADIANCE)
-    # The viewer's direct term is albedo * radiance * N.L; a Blender sun of strength E gives
-    # albedo * E / pi * N.L.
-    sun_data.energy = top * math.pi
-    sun_data.angle = math.radians(0.5)
-    sun = bpy.data.objects.new("viewer sun", sun_data)
-    scene.collection.objects.link(sun)
-    sun.rotation_euler = viewer_direction(LIGHT_AZIMUTH, LIGHT_ELEVATION).to_track_quat("Z", "Y").to_euler()
-    world = bpy.data.worlds.new("viewer sky")
-    scene.world = world
-    world.use_nodes = True
-    nt = world.node_tree
-    bg = nt.nodes["Background"]
-    bg.inputs["Color"].default_value = SKY + (1.0,)
-    clear = nt.nodes.new("ShaderNodeBackground")
-    clear.inputs["Color"].default_value = CLEAR + (1.0,)
-    path = nt.nodes.new("ShaderNodeLightPath")
-    mix = nt.nodes.new("ShaderNodeMixShader")
-    out = nt.nodes["World Output"]
-    nt.links.new(path.outputs["Is Camera Ray"], mix.inputs["Fac"])
-    nt.links.new(bg.outputs[0], mix.inputs[1])
-    nt.links.new(clear.outputs[0], mix.inputs[2])
-    nt.links.new(mix.outputs[0], out.inputs["Surface"])
-    return cam, sun
+def viewer_camera_and_light(objects, azimuth=technique.CAMERA_AZIMUTH_DEG,
+                            elevation=technique.CAMERA_ELEVATION_DEG, distance=None):
+    """The add-on's preview rig: a camera, sun, sky and tone curve as `furbake view` has for
+    these objects (`--camera AZ,EL[,DIST]`)."""
+    return preview.rig(bpy.context.scene, objects, azimuth, elevation, distance)
 
 
 def cycles(size=200, samples=16, transparent=True):
@@ -120,10 +54,6 @@ def cycles(size=200, samples=16, transparent=True):
     scene.render.film_transparent = transparent
     scene.render.image_settings.file_format = "PNG"
     scene.render.image_settings.color_mode = "RGBA"
-    try:
-        scene.view_settings.view_transform = VIEW_TRANSFORM
-    except TypeError:
-        pass
 
 
 def render(path):

@@ -12,7 +12,8 @@ use crate::constants::{
 use crate::params::{ParamType, ParamValue, PARAMS};
 use crate::scene::{
     CAMERA_AZIMUTH_DEG, CAMERA_DISTANCE_RADII, CAMERA_ELEVATION_DEG, CAMERA_FOV_Y_DEG,
-    ORBIT_DEG_PER_PX, SUN_AZIMUTH_DEG, SUN_ELEVATION_DEG, SUN_RADIANCE,
+    CLEAR_COLOUR, ORBIT_DEG_PER_PX, SKY_GROUND, SKY_HORIZON, SKY_ZENITH, SUN_AZIMUTH_DEG,
+    SUN_ELEVATION_DEG, SUN_RADIANCE,
 };
 use crate::spring::{SPRING_DAMPING_RATIO, SPRING_HZ, SPRING_MAX_SUBSTEP, SPRING_MAX_SUBSTEPS};
 
@@ -180,7 +181,15 @@ pub fn python() -> String {
     for (name, v) in u32_constants() {
         s += &format!("{name} = {v}\n");
     }
-    s += &format!("SUN_RADIANCE = {}\n", triple(SUN_RADIANCE, "(", ")"));
+    for (name, v) in [
+        ("SUN_RADIANCE", SUN_RADIANCE),
+        ("SKY_ZENITH", SKY_ZENITH),
+        ("SKY_HORIZON", SKY_HORIZON),
+        ("SKY_GROUND", SKY_GROUND),
+        ("CLEAR_COLOUR", CLEAR_COLOUR),
+    ] {
+        s += &format!("{name} = {}\n", triple(v, "(", ")"));
+    }
     s
 }
 

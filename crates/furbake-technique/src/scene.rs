@@ -30,6 +30,14 @@ pub const SUN_ELEVATION_DEG: f32 = 35.0;
 /// The sun's linear radiance scale.
 pub const SUN_RADIANCE: [f32; 3] = [2.6, 2.5, 2.3];
 
+/// The default sky's linear radiance straight up, at the horizon and below it
+/// ([`crate::reference::SkyGradient`]): the ambient the viewer's SH projects.
+pub const SKY_ZENITH: [f32; 3] = [0.25, 0.35, 0.55];
+pub const SKY_HORIZON: [f32; 3] = [0.45, 0.45, 0.45];
+pub const SKY_GROUND: [f32; 3] = [0.12, 0.10, 0.08];
+/// The viewer's background (linear): what camera rays that miss the model see.
+pub const CLEAR_COLOUR: [f32; 3] = [0.02, 0.02, 0.025];
+
 /// The viewer's orbit camera, placed by azimuth / elevation in degrees around a target (as
 /// [`direction_from_angles`]), with its drag and wheel response. The viewer draws with it and
 /// the Bevy preview wraps it, so both frame a model alike.

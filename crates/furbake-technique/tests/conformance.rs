@@ -1114,11 +1114,16 @@ fn shader_evaluations(cases: &[Case]) -> Vec<Evaluation> {
             "Shadow Colour": c.shadow.to_array(), "Shadow Range": c.range,
         })
     };
-    // Blender lights the albedo itself: the root shadow and the layer occlusion (the group's
-    // Occlusion weight at its default, 1) both darken it.
-    let albedo = |c: &Case, base: Vec3, l: f32| {
-        reference::root_shadow(base, c.shadow, l, c.range)
-            * reference::occluded_ambient(one, c.shadow, l, c.range)
+    // Blender lights the albedo itself: the root shadow darkens it, as `shade_fur`'s `base`. The
+    // layer occlusion is the viewer's on the ambient only: on the albedo (the group's Occlusion
+    // weight 1; 0 by default) it darkens it too.
+    let albedo = |c: &Case, base: Vec3, l: f32| reference::root_shadow(base, c.shadow, l, c.range);
+    let occluded = |c: &Case, base: Vec3, l: f32| {
+        albedo(c, base, l) * reference::occluded_ambient(one, c.shadow, l, c.range)
+    };
+    let with_occlusion = |mut v: Value| {
+        v["Occlusion"] = json!(1.0);
+        v
     };
     let strands_shells = |c: &Case| c.shells.max(c.ref_shells);
     vec![
@@ -1193,6 +1198,16 @@ fn shader_evaluations(cases: &[Case]) -> Vec<Evaluation> {
         evaluation("fur classic albedo", "fur", "Albedo", cases, |_, c| {
             (fur(c, false, c.noise, c.shells), albedo(c, c.colour, c.l))
         }),
+        evaluation(
+            "fur classic albedo occluded",
+            "fur",
+            "Albedo",
+            cases,
+            |_, c| {
+                let inputs = with_occlusion(fur(c, false, c.noise, c.shells));
+                (inputs, occluded(c, c.colour, c.l))
+            },
+        ),
         evaluation("fur strands alpha", "fur", "Alpha", cases, |i, c| {
             let shells = strands_shells(c);
             let slab = reference::shell_slab(

@@ -18,17 +18,18 @@ bl_info = {
 if "bpy" in locals():
     import importlib
 
-    for _m in (technique, format_names, format, import_fix, nodes, material, motion, render, importer, ui):  # noqa: F821
+    for _m in (technique, format_names, format, import_fix, nodes, material, motion, render, preview, importer, ui):  # noqa: F821
         importlib.reload(_m)
 
 import bpy
 
-from . import technique, format_names, format, import_fix, nodes, material, motion, render, importer, ui  # noqa: E402
+from . import technique, format_names, format, import_fix, nodes, material, motion, render, preview, importer, ui  # noqa: E402
 
 CLASSES = (
     importer.IMPORT_SCENE_OT_furbake,
     importer.OBJECT_OT_furbake_bake_motion,
     render.SCENE_OT_furbake_render_settings,
+    preview.SCENE_OT_furbake_preview_rig,
     ui.OBJECT_PT_furbake,
     ui.RENDER_PT_furbake,
 )

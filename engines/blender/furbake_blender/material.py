@@ -7,14 +7,19 @@ point, the same terms as crates/furbake-technique/src/fur_functions.wgsl:
   then has its slab's opacity `slab_alpha(alpha, reference_shells, N)` (FORMAT.md "Shell
   opacity"); fins keep alpha and l and are weighted by `fin_weight`; back faces are
   transparent (the viewer culls them);
-- albedo: `root_shadow(base * tint, shadow_colour, l', shadow_range)` times the layer occlusion
-  `lerp(shadow_colour, 1, occlusion(l') * shadow_range)` (weighted by the group's Occlusion
-  input), tint = 0.8 + 0.4 h for strands, l' the slab's centre `slab_centre(l, N)` for
-  strands shells (l otherwise).
+- albedo: `root_shadow(base * tint, shadow_colour, l', shadow_range)`, tint = 0.8 + 0.4 h for
+  strands, l' the slab's centre `slab_centre(l, N)` for strands shells (l otherwise). The
+  layer occlusion `lerp(shadow_colour, 1, occlusion(l') * shadow_range)` is the viewer's
+  factor on the *ambient* only (`shade_fur`); a Cycles BSDF cannot tell the sun from the world,
+  so on the albedo it would darken the sun's light too (to 0.35 at mid layers: the add-on's
+  fur rendered at 0.4x the viewer's luminance). The group's Occlusion input weights it, 0 by
+  default.
 Each function with a CPU reference (furbake_technique::reference) is its own node group
 (FUNCTIONS), which crates/furbake-technique/tests/conformance.rs evaluates against it.
-Blender lights the result itself: a Principled BSDF (roughness, specular) plus a Translucent
-BSDF weighted by `sss_intensity` for the back-light, mixed with a Transparent BSDF by alpha.
+Blender lights the result itself: a Principled BSDF (roughness, specular) whose diffuse
+albedo is `albedo * (1 - specular_strength)` as the viewer's (`shade_fur` takes the specular
+weight from the diffuse), plus a Translucent BSDF weighted by `sss_intensity` for the
+back-light, mixed with a Transparent BSDF by alpha.
 """
 
 import bpy
@@ -127,9 +132,11 @@ def technique_group():
     """The shared node group (created once per blend file)."""
     group = bpy.data.node_groups.get(GROUP_NAME)
     if (group is not None and group.bl_idname == "ShaderNodeTree"
-            and "Reference Shells" in group.interface.items_tree):
+            and "Reference Shells" in group.interface.items_tree
+            and group.interface.items_tree["Occlusion"].default_value == 0.0):
         return group
-    # (A group saved by an older add-on, without the slab inputs, is left to its materials.)
+    # (A group saved by an older add-on, without the slab inputs or with the occlusion on by
+    # default, is left to its materials.)
     group = bpy.data.node_groups.new(GROUP_NAME, "ShaderNodeTree")
     f, c = F, C
     group_socket(group, "Layer", "INPUT", f, 0.0, description="layer k / N (TEXCOORD_1.x): 0 skin, 1 tips")
@@ -148,8 +155,9 @@ def technique_group():
     group_socket(group, "Base Colour", "INPUT", c, technique.DEFAULTS["base_colour"])
     group_socket(group, "Shadow Colour", "INPUT", c, technique.DEFAULTS["shadow_colour"])
     group_socket(group, "Shadow Range", "INPUT", f, technique.DEFAULTS["shadow_range"], 0.0)
-    group_socket(group, "Occlusion", "INPUT", f, 1.0, 0.0, 1.0,
-                 description="weight of the technique's layer occlusion on the albedo")
+    group_socket(group, "Occlusion", "INPUT", f, 0.0, 0.0, 1.0,
+                 description="weight of the technique's layer occlusion on the albedo (0: as the "
+                 "viewer, which occludes the ambient only; 1 darkens the sun's light too)")
     group_socket(group, "Alpha", "OUTPUT", f)
     group_socket(group, "Albedo", "OUTPUT", c)
 
@@ -378,8 +386,12 @@ def build_fur_material(material, info, mesh, skin_material):
     else:
         gin["Base Colour"].default_value = tuple(skin_factor) + (1.0,)
 
+    gin["Occlusion"].default_value = 0.0
     bsdf = b.node("ShaderNodeBsdfPrincipled")
-    b.link(group.outputs["Albedo"], bsdf.inputs["Base Color"])
+    # The viewer's direct diffuse is albedo * (1 - specular_strength): the specular's weight
+    # comes out of the diffuse (Principled's own layering takes only its Fresnel's ~2 %).
+    diffuse = b.multiply_colour(group.outputs["Albedo"], (1.0 - info["specular_strength"],) * 3)
+    b.link(diffuse, bsdf.inputs["Base Color"])
     bsdf.inputs["Roughness"].default_value = info["roughness"]
     bsdf.inputs["Specular IOR Level"].default_value = info["specular_strength"]
     translucent = b.node("ShaderNodeBsdfTranslucent")

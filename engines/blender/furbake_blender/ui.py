@@ -48,3 +48,4 @@ class RENDER_PT_furbake(_FurbakePanel, bpy.types.Panel):
             self.layout.label(text="Transparent bounces: %d (fur needs %d)" % (
                 context.scene.cycles.transparent_max_bounces, render.scene_needs(context.scene)),
                 icon="CHECKMARK")
+        self.layout.operator("scene.furbake_preview_rig", icon="LIGHT_SUN")

@@ -139,9 +139,9 @@ pub struct SkyGradient {
 impl Default for SkyGradient {
     fn default() -> Self {
         SkyGradient {
-            zenith: Vec3::new(0.25, 0.35, 0.55),
-            horizon: Vec3::new(0.45, 0.45, 0.45),
-            ground: Vec3::new(0.12, 0.10, 0.08),
+            zenith: Vec3::from(crate::scene::SKY_ZENITH),
+            horizon: Vec3::from(crate::scene::SKY_HORIZON),
+            ground: Vec3::from(crate::scene::SKY_GROUND),
         }
     }
 }

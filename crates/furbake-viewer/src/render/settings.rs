@@ -127,7 +127,7 @@ impl ViewSettings {
             exposure: 1.0,
             length_preserving: false,
             alpha_cutoff: 0.25,
-            clear_colour: [0.02, 0.02, 0.025],
+            clear_colour: furbake_technique::scene::CLEAR_COLOUR.map(f64::from),
             lod: None,
             fins: FinMode::On,
             fin_power: furbake_technique::constants::DEFAULT_FIN_POWER,
