@@ -60,24 +60,23 @@ facts["fur_base_colour"] = [round(c, 4) for c in base]
 assert np.allclose(base, (0.8, 0.5, 0.3), atol=1e-4), base
 assert mean_rgb[0] > mean_rgb[1] > mean_rgb[2], mean_rgb
 
-# 1b. Against our viewer at the same camera: the same silhouette (fur included) and hue.
+# 1b. Against our viewer at the same camera, under its light rig (the add-on's preview rig:
+# sun, sky, tone curve): the same silhouette (fur included) and the same look (luminance,
+# colour, hue; scene.look_matches). The control, the technique's layer occlusion on the
+# albedo (the add-on's old darkening: 0.67x the viewer's luminance), must fail the look.
 if viewer_png:
     viewer = scene.load_rgba(viewer_png)
-    v_mask = np.abs(viewer[..., :3] - viewer[0:1, 0:1, :3]).max(axis=2) > 0.05
-    c_mask = scene.coverage(fur)
-    facts["viewer_iou"] = float((v_mask & c_mask).sum() / (v_mask | c_mask).sum())
-    both = v_mask & c_mask
-    chroma = lambda rgb: rgb.mean(axis=0) / rgb.mean(axis=0).sum()  # noqa: E731
-    facts["viewer_chroma"] = [float(c) for c in chroma(viewer[both][:, :3])]
-    facts["cycles_chroma"] = [float(c) for c in chroma(fur[both][:, :3])]
-    facts["viewer_mean_srgb"] = [float(c) for c in viewer[both][:, :3].mean(axis=0)]
-    facts["cycles_mean_srgb"] = [float(c) for c in fur[both][:, :3].mean(axis=0)]
-    assert facts["viewer_iou"] > 0.9, facts
-    # 0.05: both draw each shell with its slab's opacity and test strands at the slab floor
-    # (FORMAT.md, "Shell opacity"; in Cycles that moves the hue by under 0.001). What is left
-    # (0.039 on the red channel) is lighting: the viewer's SH ambient and strand highlight
-    # under ACES whiten its tips, which Blender's lamps and AgX do not (engines/blender/README.md).
-    assert np.abs(np.array(facts["viewer_chroma"]) - facts["cycles_chroma"]).max() < 0.05, facts
+    bpy.context.scene.render.film_transparent = False
+    look = scene.look_against(scene.render(png("sphere_fur_opaque.png")), viewer)
+    facts["viewer_look"] = look
+    assert look["iou"] > 0.9, facts
+    assert scene.look_matches(look), look
+    scene.set_occlusion(obj, 1.0)
+    darkened = scene.look_against(scene.render(png("sphere_fur_occluded.png")), viewer)
+    scene.set_occlusion(obj, 0.0)
+    bpy.context.scene.render.film_transparent = True
+    facts["viewer_look_control_occluded"] = darkened
+    assert not scene.look_matches(darkened), darkened
 
 # 2. Gravity moves the fur down: tips by exactly gravity_force along world -Z, and the picture's
 # lowest fur row drops.

@@ -153,6 +153,65 @@ def luminance(rgb):
     return rgb[..., 0] * 0.2126 + rgb[..., 1] * 0.7152 + rgb[..., 2] * 0.0722
 
 
+def srgb_to_lab(srgb):
+    """CIE L*a*b* (D65) of display sRGB values in [0, 1], (..., 3)."""
+    c = np.asarray(srgb, dtype=np.float64)
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    m = np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]])
+    xyz = linear @ m.T / np.array([0.95047, 1.0, 1.08883])
+    f = np.where(xyz > (6 / 29) ** 3, np.cbrt(xyz), xyz / (3 * (6 / 29) ** 2) + 4 / 29)
+    return np.stack([116 * f[..., 1] - 16, 500 * (f[..., 0] - f[..., 1]),
+                     200 * (f[..., 1] - f[..., 2])], axis=-1)
+
+
+def viewer_mask(rgba):
+    """The pixels of a picture on an opaque background (a `furbake view --screenshot`, or a
+    render with the preview rig's clear colour) that differ from its corner."""
+    return np.abs(rgba[..., :3] - rgba[0:1, 0:1, :3]).max(axis=2) > 0.05
+
+
+def look_against(render_rgba, viewer_rgba):
+    """How a render (opaque film: the fur's edges over the background, as the viewer blends
+    them) looks beside the viewer's screenshot of it, over the pixels both cover: IoU of the
+    masks, mean luminance (display values, 0..255) and its ratio, ΔE76 of the mean colours, and
+    the largest chromaticity difference (hue)."""
+    v_mask = viewer_mask(viewer_rgba)
+    c_mask = viewer_mask(render_rgba)
+    both = v_mask & c_mask
+    v, c = viewer_rgba[both][:, :3], render_rgba[both][:, :3]
+    v_mean, c_mean = v.mean(axis=0), c.mean(axis=0)
+    v_lum, c_lum = 255 * float(luminance(v).mean()), 255 * float(luminance(c).mean())
+    return {
+        "iou": float(both.sum() / (v_mask | c_mask).sum()),
+        "luminance": [c_lum, v_lum],
+        "luminance_ratio": c_lum / v_lum,
+        "delta_e76": float(np.linalg.norm(srgb_to_lab(c_mean) - srgb_to_lab(v_mean))),
+        "hue": float(np.abs(c_mean / c_mean.sum() - v_mean / v_mean.sum()).max()),
+        "mean_srgb": [[float(x) for x in c_mean], [float(x) for x in v_mean]],
+    }
+
+
+# What "looks like the viewer" means (issue 24): the fur's luminance within 15 %, its mean colour
+# within ΔE76 6, its chromaticity within 0.03.
+LOOK_LUMINANCE_RATIO = 0.15
+LOOK_DELTA_E = 6.0
+LOOK_HUE = 0.03
+
+
+def look_matches(look):
+    return (abs(look["luminance_ratio"] - 1.0) <= LOOK_LUMINANCE_RATIO
+            and look["delta_e76"] <= LOOK_DELTA_E and look["hue"] <= LOOK_HUE)
+
+
+def set_occlusion(obj, weight):
+    """The `furbake fur` group's Occlusion weight in the object's fur materials."""
+    for slot in obj.material_slots:
+        m = slot.material
+        if m is not None and m.get("furbake_material"):
+            next(n for n in m.node_tree.nodes if n.bl_idname == "ShaderNodeGroup").inputs[
+                "Occlusion"].default_value = weight
+
+
 def alpha_outside_rows(rgba, skin_rgba):
     """(alpha summed below the skin's lowest row, above its highest row)."""
     rows = np.nonzero(coverage(skin_rgba).any(axis=1))[0]

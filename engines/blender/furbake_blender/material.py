@@ -18,7 +18,8 @@ Each function with a CPU reference (furbake_technique::reference) is its own nod
 (FUNCTIONS), which crates/furbake-technique/tests/conformance.rs evaluates against it.
 Blender lights the result itself: a Principled BSDF (roughness, specular) whose diffuse
 albedo is `albedo * (1 - specular_strength)` as the viewer's (`shade_fur` takes the specular
-weight from the diffuse), plus a Translucent BSDF weighted by `sss_intensity` for the
+weight from the diffuse) and whose specular is tinted by the albedo (the viewer's highlight is
+the fibre's colour), plus a Translucent BSDF weighted by `sss_intensity` for the
 back-light, mixed with a Transparent BSDF by alpha.
 """
 
@@ -392,6 +393,8 @@ def build_fur_material(material, info, mesh, skin_material):
     # comes out of the diffuse (Principled's own layering takes only its Fresnel's ~2 %).
     diffuse = b.multiply_colour(group.outputs["Albedo"], (1.0 - info["specular_strength"],) * 3)
     b.link(diffuse, bsdf.inputs["Base Color"])
+    # The viewer's strand highlight is the fibre's colour (docs/technique.md "Strand specular").
+    b.link(group.outputs["Albedo"], bsdf.inputs["Specular Tint"])
     bsdf.inputs["Roughness"].default_value = info["roughness"]
     bsdf.inputs["Specular IOR Level"].default_value = info["specular_strength"]
     translucent = b.node("ShaderNodeBsdfTranslucent")

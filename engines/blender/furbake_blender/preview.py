@@ -38,14 +38,24 @@ def viewer_direction(azimuth_deg, elevation_deg):
 
 
 def world_bounds(objects):
-    """World bounds of the objects' meshes as baked (before modifiers: the viewer frames the
-    undisplaced shells, a skinned mesh in its rest pose)."""
+    """World bounds of the objects as the viewer frames them: their shells undisplaced (the
+    motion modifier off), a skinned mesh in the pose its armature shows."""
+    from .motion import MODIFIER_NAME
     lo, hi = Vector((math.inf,) * 3), Vector((-math.inf,) * 3)
-    for obj in objects:
-        for c in obj.bound_box:
-            p = obj.matrix_world @ Vector(c)
-            lo = Vector(map(min, lo, p))
-            hi = Vector(map(max, hi, p))
+    off = [m for o in objects for m in o.modifiers if m.name == MODIFIER_NAME and m.show_viewport]
+    for m in off:
+        m.show_viewport = False
+    try:
+        dg = bpy.context.evaluated_depsgraph_get()
+        for obj in objects:
+            ev = obj.evaluated_get(dg)
+            for c in ev.bound_box:
+                p = ev.matrix_world @ Vector(c)
+                lo = Vector(map(min, lo, p))
+                hi = Vector(map(max, hi, p))
+    finally:
+        for m in off:
+            m.show_viewport = True
     return lo, hi
 
 
