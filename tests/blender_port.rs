@@ -300,7 +300,8 @@ fn quantized_recoloured_and_gltf_bakes_import() {
 
 /// The demo sphere, strands and classic noise: Cycles shows the fur (not black, beyond the
 /// skin's silhouette, in the skin's colour), with our viewer's silhouette (IoU > 0.9 of the
-/// object masks, fur included) and hue (mean chromaticity within 0.04) at the same camera;
+/// object masks, fur included) and look under the add-on's preview rig (luminance within 15 %,
+/// mean colour within ΔE76 6, chromaticity within 0.03; the old darkening fails them);
 /// gravity pulls it down, the lag trails the motion, and Cycles' default 8 transparent bounces
 /// (kept on request) render it black, with a warning.
 #[test]
@@ -338,7 +339,8 @@ fn demo_sphere_renders_in_cycles() {
 }
 
 /// The shared Fox: the fur takes the skin's texture, the Walk deforms skin and fur together,
-/// and the Cycles render shows fur in the Fox's colours at two times of the Walk.
+/// the Cycles render shows fur in the Fox's colours at two times of the Walk, and its rest
+/// pose looks as our viewer's (the sphere's limits and control).
 #[test]
 fn fox_walks_with_fur_in_cycles() {
     let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
@@ -349,7 +351,27 @@ fn fox_walks_with_fur_in_cycles() {
     let (dir, _keep) = out_dir("fox");
     let fox_fur = dir.join("fox_fur.glb");
     bake(&[fox.to_str().unwrap()], &fox_fur);
-    check("check_fox.py", &[&fox_fur, &dir]);
+    // Our viewer's picture of the rest pose, for the look under the same rig.
+    let viewer = dir.join("fox_viewer.png");
+    let shot = Command::new(env!("CARGO_BIN_EXE_furbake"))
+        .arg("view")
+        .arg(&fox_fur)
+        .arg("--screenshot")
+        .arg(&viewer)
+        .args(["--size", "200x200", "--camera", "30,15", "--animation", "none"])
+        .output()
+        .expect("run furbake view");
+    if shot.status.success() {
+        check("check_fox.py", &[&fox_fur, &dir, &viewer]);
+    } else {
+        let err = String::from_utf8_lossy(&shot.stderr);
+        assert!(
+            !flag("FURBAKE_REQUIRE_GPU"),
+            "no viewer screenshot with FURBAKE_REQUIRE_GPU=1: {err}"
+        );
+        eprintln!("SKIPPED the comparison with our viewer (no GPU adapter): {err}");
+        check("check_fox.py", &[&fox_fur, &dir]);
+    }
 }
 
 /// The zip that engines/blender/build_zip.py writes installs as a Blender extension and

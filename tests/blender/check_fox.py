@@ -1,6 +1,8 @@
 """The shared Fox (baked by the test) through the add-on: its colours, its Walk with the fur on.
 
-usage: check_fox.py FOX_FUR_GLB OUT_DIR. Renders stay outside the repository."""
+usage: check_fox.py FOX_FUR_GLB OUT_DIR [VIEWER_PNG]. VIEWER_PNG: our viewer's screenshot of the
+rest pose (`furbake view --screenshot --size 200x200 --camera 30,15 --animation none`), for the
+look. Renders stay outside the repository."""
 
 import os
 import sys
@@ -11,6 +13,7 @@ import scene  # noqa: E402
 from scene import bpy, np  # noqa: E402
 
 glb, out = sys.argv[1], sys.argv[2]
+viewer_png = sys.argv[3] if len(sys.argv) > 3 else None
 SIZE, SAMPLES = 200, 8
 facts = {}
 started = time.time()
@@ -103,5 +106,25 @@ skin_chroma = chroma(skin_only[scene.coverage(skin_only)][:, :3])
 facts["chroma_fur_only"] = [float(c) for c in fur_chroma]
 facts["chroma_skin"] = [float(c) for c in skin_chroma]
 assert np.abs(fur_chroma - skin_chroma).max() < 0.08, facts
+
+# Against our viewer, in the rest pose, under the add-on's preview rig: the same look
+# (scene.look_matches). The control, the layer occlusion on the albedo (the old darkening),
+# must fail it.
+if viewer_png:
+    scene.fresh()
+    obj = scene.import_fur(glb)[0]
+    for armature in bpy.data.armatures:
+        armature.pose_position = "REST"
+    scene.viewer_camera_and_light([obj])
+    scene.cycles(SIZE, SAMPLES, transparent=False)
+    viewer = scene.load_rgba(viewer_png)
+    look = scene.look_against(scene.render(os.path.join(out, "fox_rest.png")), viewer)
+    facts["viewer_look"] = look
+    assert look["iou"] > 0.85, look
+    assert scene.look_matches(look), look
+    scene.set_occlusion(obj, 1.0)
+    darkened = scene.look_against(scene.render(os.path.join(out, "fox_rest_occluded.png")), viewer)
+    facts["viewer_look_control_occluded"] = darkened
+    assert not scene.look_matches(darkened), darkened
 facts["seconds"] = time.time() - started
 scene.report(**facts)
