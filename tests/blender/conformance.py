@@ -115,12 +115,27 @@ def run_motion(plan):
     return out
 
 
-def shader_groups(edits):
-    """The add-on's shader groups, built afresh by its own code, then edited."""
+def fur_group_samples(name):
+    """The sub-slab count of an evaluation's `fur` or `fur@M` group."""
+    return int(name.split("@")[1]) if name.startswith("fur@") else 1
+
+
+def shader_groups(evaluations, edits, fur_samples=None):
+    """The add-on's shader groups, built afresh by its own code, then edited. `fur_samples`
+    (a control) builds every `fur@M` group with that many sub-slabs instead of M."""
     for g in list(bpy.data.node_groups):
         if g.bl_idname == "ShaderNodeTree" and g.name.startswith("furbake "):
             bpy.data.node_groups.remove(g)
     material.technique_group()
+    for m in sorted({fur_group_samples(e["group"]) for e in evaluations if e["group"].startswith("fur")}):
+        if m > 1 and fur_samples is None:
+            material.technique_group(m)
+        elif m > 1:
+            # A second group of fur_samples sub-slabs under the name of M's.
+            keep = bpy.data.node_groups[material.technique_group_name(fur_samples)]
+            keep.name = "furbake kept"
+            material.technique_group(fur_samples).name = material.technique_group_name(m)
+            keep.name = material.technique_group_name(fur_samples)
     for e in edits:
         group = bpy.data.node_groups[material.function_group_name(e["group"])]
         def matches(n):
@@ -165,8 +180,10 @@ def bake(evaluation):
     mat.use_nodes = True
     tree = mat.node_tree
     tree.nodes.clear()
-    group = bpy.data.node_groups[material.GROUP_NAME if evaluation["group"] == "fur"
-                                 else material.function_group_name(evaluation["group"])]
+    name = evaluation["group"]
+    group = bpy.data.node_groups[material.technique_group_name(fur_group_samples(name))
+                                 if name == "fur" or name.startswith("fur@")
+                                 else material.function_group_name(name)]
     node = tree.nodes.new("ShaderNodeGroup")
     node.node_tree = group
     # Each input a face attribute: constant over its quad, not interpolated.
@@ -206,20 +223,20 @@ def bake(evaluation):
     return result
 
 
-def run_shader(plan, edits):
+def run_shader(plan, edits, fur_samples=None):
     scene = bpy.context.scene
     scene.render.engine = "CYCLES"
     scene.cycles.device = "CPU"
     # Each quad's value is constant: one sample per texel is exact.
     scene.cycles.samples = 1
-    shader_groups(edits)
+    shader_groups(plan["evaluations"], edits, fur_samples)
     return {e["name"]: bake(e) for e in plan["evaluations"]}
 
 
 PARTS = {
     "spring": lambda plan, v: run_spring(plan),
     "motion": lambda plan, v: run_motion(plan),
-    "shader": lambda plan, v: run_shader(plan, v.get("edit", [])),
+    "shader": lambda plan, v: run_shader(plan, v.get("edit", []), v.get("fur_samples")),
 }
 
 

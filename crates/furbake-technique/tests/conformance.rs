@@ -1126,7 +1126,11 @@ fn shader_evaluations(cases: &[Case]) -> Vec<Evaluation> {
         v
     };
     let strands_shells = |c: &Case| c.shells.max(c.ref_shells);
-    vec![
+    let strands_slab = move |i: usize, c: &Case, ref_shells: f32, shells: f32| {
+        let hi = h(i, c);
+        reference::shell_slab(NoiseKind::Strands, hi, c.dist, c.l, c.d, ref_shells, shells)
+    };
+    let mut evaluations = vec![
         evaluation("alpha_fit", "alpha_fit", "Alpha", cases, |_, c| {
             (
                 json!({ "Noise": c.noise, "Layer": c.l, "Density": c.d }),
@@ -1224,11 +1228,51 @@ fn shader_evaluations(cases: &[Case]) -> Vec<Evaluation> {
         evaluation("fur strands albedo", "fur", "Albedo", cases, |i, c| {
             let shells = strands_shells(c);
             let tint = 0.8 + 0.4 * h(i, c);
-            let l = reference::slab_centre(c.l, shells);
-            (fur(c, true, h(i, c), shells), albedo(c, c.colour * tint, l))
+            let slab = strands_slab(i, c, c.ref_shells, shells);
+            (
+                fur(c, true, h(i, c), shells),
+                albedo(c, c.colour * tint, slab.layer),
+            )
         }),
-    ]
+    ];
+    // Below the reference count a strands shell integrates its slab in sub-slabs: the add-on
+    // unrolls the loop for the file's count (a group per count). Each case's reference count,
+    // its shells the nearest giving SUB_SLABS sub-slabs.
+    for samples in SUB_SLABS {
+        let group: &'static str = Box::leak(format!("fur@{samples}").into_boxed_str());
+        let shells = |c: &Case| (c.ref_shells / samples as f32).floor().max(1.0);
+        let name = |what: &str| -> &'static str {
+            Box::leak(format!("fur strands {what}, {samples} sub-slabs").into_boxed_str())
+        };
+        evaluations.push(evaluation(
+            name("alpha"),
+            group,
+            "Alpha",
+            cases,
+            move |i, c| {
+                let slab = strands_slab(i, c, c.ref_shells, shells(c));
+                (fur(c, true, h(i, c), shells(c)), Vec3::splat(slab.alpha))
+            },
+        ));
+        evaluations.push(evaluation(
+            name("albedo"),
+            group,
+            "Albedo",
+            cases,
+            move |i, c| {
+                let slab = strands_slab(i, c, c.ref_shells, shells(c));
+                let tint = 0.8 + 0.4 * h(i, c);
+                let want = albedo(c, c.colour * tint, slab.layer);
+                (fur(c, true, h(i, c), shells(c)), want)
+            },
+        ));
+    }
+    evaluations
 }
+
+/// The sub-slab counts the conformance test builds the add-on's `furbake fur` group with
+/// (reference_shells / shells = 2, 4 and 8 for every case's reference count).
+const SUB_SLABS: [u32; 3] = [2, 4, 8];
 
 /// Tolerance of the shader groups, relative above 1 (Cycles' float32 node maths against
 /// glam's float32; the bake writes the emission unchanged, one sample of a constant). Measured:
@@ -1298,6 +1342,16 @@ fn blender_shader_node_groups_match_the_reference() {
         edit[key] = to.clone();
         variants.push(json!({ "name": name, "edit": [edit] }));
     }
+    // The last control: the sub-slab groups built with one sample (the add-on before it
+    // unrolled the loop: a strands shell below the reference count tested once per slab).
+    const NOT_UNROLLED: &str = "sub-slabs not unrolled";
+    variants.push(json!({ "name": NOT_UNROLLED, "fur_samples": 1 }));
+    for c in &cases {
+        for samples in SUB_SLABS {
+            let shells = (c.ref_shells / samples as f32).floor().max(1.0);
+            assert_eq!(reference::slab_samples(c.ref_shells, shells), samples);
+        }
+    }
     let plan = json!({
         "shader": { "evaluations": evaluations.iter().map(|e| json!({
             "name": e.name, "group": e.group, "output": e.output, "samples": e.samples,
@@ -1329,6 +1383,21 @@ fn blender_shader_node_groups_match_the_reference() {
         assert!(
             bad.iter().any(|(f, ..)| f == breaks),
             "control `{name}` (a node group with one change) was not caught at {breaks}: {} mismatches\n{}",
+            bad.len(),
+            report(&bad)
+        );
+    }
+    let (bad, worst) = shader_mismatches(&v[NOT_UNROLLED]["shader"], &evaluations);
+    let moved = worst.iter().fold(0.0f32, |m, w| m.max(w.1)) * SHADER_TOLERANCE;
+    println!(
+        "control `{NOT_UNROLLED}`: {} samples caught (largest error {moved:.1e})",
+        bad.len()
+    );
+    for samples in SUB_SLABS {
+        let at = format!("{samples} sub-slabs");
+        assert!(
+            bad.iter().any(|(f, ..)| f.ends_with(&at)),
+            "control `{NOT_UNROLLED}` was not caught at {at}: {} mismatches\n{}",
             bad.len(),
             report(&bad)
         );

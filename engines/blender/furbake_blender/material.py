@@ -23,6 +23,8 @@ the fibre's colour), plus a Translucent BSDF weighted by `sss_intensity` for the
 back-light, mixed with a Transparent BSDF by alpha.
 """
 
+import math
+
 import bpy
 
 from . import format as fmt
@@ -115,9 +117,12 @@ def function_group(name):
     """The node group of one of FUNCTIONS (created once per blend file)."""
     inputs, (out_name, out_type), build = FUNCTIONS[name]
     group = bpy.data.node_groups.get(function_group_name(name))
-    if group is not None and group.bl_idname == "ShaderNodeTree" and [
-            s.name for s in group.interface.items_tree] == [s for s, _ in inputs] + [out_name]:
-        return group
+    if group is not None and group.bl_idname == "ShaderNodeTree":
+        # (Blender lists a group's outputs before its inputs.)
+        sockets = [s for s in group.interface.items_tree if s.item_type == "SOCKET"]
+        if ([s.name for s in sockets if s.in_out == "INPUT"] == [s for s, _ in inputs]
+                and [s.name for s in sockets if s.in_out == "OUTPUT"] == [out_name]):
+            return group
     group = bpy.data.node_groups.new(function_group_name(name), "ShaderNodeTree")
     for socket, kind in inputs:
         group_socket(group, socket, "INPUT", kind)
@@ -129,16 +134,29 @@ def function_group(name):
     return group
 
 
-def technique_group():
-    """The shared node group (created once per blend file)."""
-    group = bpy.data.node_groups.get(GROUP_NAME)
+def slab_samples(reference_shells, shells):
+    """How many sub-slabs a strands shell integrates its slab in: ceil(reference_shells /
+    shells), 1..MAX_SLAB_SAMPLES (furbake_technique::reference::slab_samples)."""
+    m = math.ceil(reference_shells / max(shells, 1e-6) - 1e-3)
+    return int(min(max(m, 1), technique.MAX_SLAB_SAMPLES))
+
+
+def technique_group_name(samples=1):
+    return GROUP_NAME if samples <= 1 else "%s (%d sub-slabs)" % (GROUP_NAME, samples)
+
+
+def technique_group(samples=1):
+    """The shared node group for strands shells of `samples` sub-slabs (slab_samples; created
+    once per blend file and count): the viewer's loop over them, unrolled."""
+    name = technique_group_name(samples)
+    group = bpy.data.node_groups.get(name)
     if (group is not None and group.bl_idname == "ShaderNodeTree"
             and "Reference Shells" in group.interface.items_tree
             and group.interface.items_tree["Occlusion"].default_value == 0.0):
         return group
     # (A group saved by an older add-on, without the slab inputs or with the occlusion on by
     # default, is left to its materials.)
-    group = bpy.data.node_groups.new(GROUP_NAME, "ShaderNodeTree")
+    group = bpy.data.node_groups.new(name, "ShaderNodeTree")
     f, c = F, C
     group_socket(group, "Layer", "INPUT", f, 0.0, description="layer k / N (TEXCOORD_1.x): 0 skin, 1 tips")
     group_socket(group, "Noise", "INPUT", c, (0.0, 0.0, 0.0), description="noise texture RGB (non-colour)")
@@ -176,20 +194,36 @@ def technique_group():
     def fn(name, *args):
         return b.call(function_group(name), *args)
 
-    # A strands shell stands for its slab ((k-1)/N, k/N]: it tests coverage at the slab's
-    # floor and shades at its centre. Classic noise and fins keep l.
-    strands_shell = b.mul(kind, b.sub(1.0, fin))
-    test_l = b.add(l, b.mul(strands_shell, b.sub(fn("slab_floor", l, shells), l)))
-    shade_l = b.add(l, b.mul(strands_shell, b.sub(fn("slab_centre", l, shells), l)))
-
-    classic = fn("alpha_fit", n, l, d)
+    # A strands shell stands for its slab ((k-1)/N, k/N]: shell_slab integrates the slab's
+    # column top down in `samples` sub-slabs, each a shell of the finer stack N * samples
+    # (tested at its floor, with its slab's opacity) over the ones below, and shades at their
+    # opacity-weighted mean layer. Classic noise is the sheet of its own layer; fins keep l.
+    ref = gi.outputs["Reference Shells"]
+    fine = b.mul(shells, float(samples))
     # strands: dist = saturate(1 - A / h) (1 between strands, where h = A = 0).
     dist = b.saturate(b.sub(1.0, b.div(a, b.maximum(n, 1e-4))))
-    strands = fn("strand_alpha", n, dist, test_l, d)
-    alpha = b.saturate(b.add(b.mul(classic, b.sub(1.0, kind)), b.mul(strands, kind)))
+    through, column, weighted = 1.0, None, None
+    for j in range(samples):
+        top = b.maximum(b.sub(l, b.div(float(j), fine)), 0.0) if j else l
+        sub = fn("slab_alpha", fn("strand_alpha", n, dist, fn("slab_floor", top, fine), d), ref, fine)
+        sub = b.mul(sub, through) if j else sub
+        at = b.mul(sub, fn("slab_centre", top, fine))
+        column = b.add(column, sub) if j else sub
+        weighted = b.add(weighted, at) if j else at
+        if j + 1 < samples:
+            through = b.sub(through, sub)
+    # The mean layer; l where the column is empty (nothing of it shows).
+    shows = b.math("GREATER_THAN", column, 0.0)
+    column_l = b.add(l, b.mul(shows, b.sub(b.div(weighted, b.maximum(column, 1e-20)), l)))
+    strands_shell = b.mul(kind, b.sub(1.0, fin))
+    shade_l = b.add(l, b.mul(strands_shell, b.sub(column_l, l)))
 
+    classic = fn("alpha_fit", n, l, d)
     # A shell has its slab's opacity (FORMAT.md "Shell opacity").
-    slab = fn("slab_alpha", alpha, gi.outputs["Reference Shells"], shells)
+    slab = b.add(b.mul(fn("slab_alpha", classic, ref, shells), b.sub(1.0, kind)), b.mul(column, kind))
+    # A fin: the texel's own coverage at l.
+    alpha = b.saturate(b.add(b.mul(classic, b.sub(1.0, kind)),
+                             b.mul(fn("strand_alpha", n, dist, l, d), kind)))
 
     # Fins show only near silhouettes: (1 - |V.N|)^power, on fin vertices only.
     geo = b.node("ShaderNodeNewGeometry")
@@ -324,7 +358,8 @@ def build_fur_material(material, info, mesh, skin_material):
     tree = material.node_tree
     tree.nodes.clear()
     b = NodeBuilder(tree)
-    group = b.node("ShaderNodeGroup", node_tree=technique_group())
+    samples = slab_samples(info.reference_shells, info.shells) if info.noise_kind == fmt.NOISE_STRANDS else 1
+    group = b.node("ShaderNodeGroup", node_tree=technique_group(samples))
     group.label = "furbake fur"
     gin = group.inputs
 
