@@ -338,6 +338,39 @@ fn demo_sphere_renders_in_cycles() {
     }
 }
 
+/// EEVEE renders the demo sphere headless (pip's `bpy` on Mesa's llvmpipe through EGL, shadows
+/// off): fur beyond the skin's silhouette, not black, with our viewer's silhouette (IoU > 0.9).
+#[test]
+fn demo_sphere_renders_in_eevee() {
+    let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
+    if !bpy_available() {
+        return;
+    }
+    let (dir, _keep) = out_dir("eevee");
+    let sphere = dir.join("sphere.glb");
+    bake(&[], &sphere);
+    let viewer = dir.join("viewer.png");
+    let shot = Command::new(env!("CARGO_BIN_EXE_furbake"))
+        .arg("view")
+        .arg(&sphere)
+        .arg("--screenshot")
+        .arg(&viewer)
+        .args(["--size", "200x200", "--camera", "30,15"])
+        .output()
+        .expect("run furbake view");
+    if shot.status.success() {
+        check("check_eevee.py", &[&sphere, &dir, &viewer]);
+    } else {
+        let err = String::from_utf8_lossy(&shot.stderr);
+        assert!(
+            !flag("FURBAKE_REQUIRE_GPU"),
+            "no viewer screenshot with FURBAKE_REQUIRE_GPU=1: {err}"
+        );
+        eprintln!("SKIPPED the comparison with our viewer (no GPU adapter): {err}");
+        check("check_eevee.py", &[&sphere, &dir]);
+    }
+}
+
 /// The shared Fox: the fur takes the skin's texture, the Walk deforms skin and fur together,
 /// the Cycles render shows fur in the Fox's colours at two times of the Walk, and its rest
 /// pose looks as our viewer's (the sphere's limits and control).
