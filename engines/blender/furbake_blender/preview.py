@@ -132,7 +132,9 @@ def _sky(scene):
     sky = nt.nodes.new("ShaderNodeBackground")
     nt.links.new(lerp(math_node("GREATER_THAN", y, 0.0), lower, upper), sky.inputs["Color"])
     clear = nt.nodes.new("ShaderNodeBackground")
-    clear.inputs["Color"].default_value = technique.CLEAR_COLOUR + (1.0,)
+    # The viewer clears to CLEAR_COLOUR without its tone curve: camera rays see what the tone
+    # curve maps to it.
+    clear.inputs["Color"].default_value = tuple(untonemapped(c) for c in technique.CLEAR_COLOUR) + (1.0,)
     path = nt.nodes.new("ShaderNodeLightPath")
     mix = nt.nodes.new("ShaderNodeMixShader")
     nt.links.new(path.outputs["Is Camera Ray"], mix.inputs["Fac"])
@@ -141,6 +143,14 @@ def _sky(scene):
     out = nt.nodes.new("ShaderNodeOutputWorld")
     nt.links.new(mix.outputs[0], out.inputs["Surface"])
     return world
+
+
+def untonemapped(y):
+    """The linear x that tonemap_aces maps to y in [0, 1): the root of
+    (C y - A) x^2 + (D y - B) x + E y = 0 in x >= 0."""
+    a, b, c, d, e = ACES
+    qa, qb, qc = c * y - a, d * y - b, e * y
+    return (-qb - math.sqrt(qb * qb - 4 * qa * qc)) / (2 * qa)
 
 
 def tone_curve(scene):
