@@ -152,7 +152,7 @@ def technique_group(samples=1):
     group = bpy.data.node_groups.get(name)
     if (group is not None and group.bl_idname == "ShaderNodeTree"
             and "Reference Shells" in group.interface.items_tree
-            and group.interface.items_tree["Occlusion"].default_value == 0.0):
+            and getattr(group.interface.items_tree.get("Occlusion"), "default_value", 1.0) == 0.0):
         return group
     # (A group saved by an older add-on, without the slab inputs or with the occlusion on by
     # default, is left to its materials.)
