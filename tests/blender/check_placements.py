@@ -15,7 +15,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import scene  # noqa: E402
-from scene import Vector  # noqa: E402
+from mathutils import Vector  # noqa: E402
 from furbake_blender import format as fmt  # noqa: E402
 from furbake_blender import motion  # noqa: E402
 
