@@ -3,7 +3,6 @@ light, a small Cycles render, and pixel statistics. Run by tests/blender_port.rs
 python3 that has pip's `bpy`."""
 
 import json
-import math
 import os
 import sys
 
@@ -12,22 +11,12 @@ sys.path.insert(0, os.path.join(ROOT, "engines", "blender"))
 
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
-from mathutils import Vector  # noqa: E402
 
 import furbake_blender  # noqa: E402
 from furbake_blender import material as fur_material  # noqa: E402
 from furbake_blender import motion  # noqa: E402
-
-# crates/furbake-viewer: OrbitCamera::framing (azimuth 30, elevation 15, 2.8 x the bounding
-# radius, 40 degree vertical field of view) and Light::default (azimuth 40, elevation 35,
-# radiance (2.6, 2.5, 2.3)); clear colour (0.02, 0.02, 0.025); sky ~ its SkyGradient.
-CAMERA_AZIMUTH, CAMERA_ELEVATION, CAMERA_DISTANCE, CAMERA_FOV_Y = 30.0, 15.0, 2.8, 40.0
-LIGHT_AZIMUTH, LIGHT_ELEVATION = 40.0, 35.0
-LIGHT_RADIANCE = (2.6, 2.5, 2.3)
-CLEAR = (0.02, 0.02, 0.025)
-SKY = (0.33, 0.36, 0.42)
-# Blender 5's default view transform (the user's default scene).
-VIEW_TRANSFORM = "AgX"
+from furbake_blender import preview  # noqa: E402
+from furbake_blender import technique  # noqa: E402
 
 
 def fresh():
@@ -46,66 +35,11 @@ def import_fur(path, **options):
     return furs
 
 
-def gltf_to_blender(v):
-    """glTF's Y-up axes to Blender's Z-up (as the glTF importer converts)."""
-    return Vector((v[0], -v[2], v[1]))
-
-
-def viewer_direction(azimuth_deg, elevation_deg):
-    az, el = math.radians(azimuth_deg), math.radians(elevation_deg)
-    return gltf_to_blender((math.cos(el) * math.sin(az), math.sin(el), math.cos(el) * math.cos(az)))
-
-
-def world_bounds(objects):
-    points = [o.matrix_world @ Vector(c) for o in objects for c in o.bound_box]
-    lo = Vector([min(p[i] for p in points) for i in range(3)])
-    hi = Vector([max(p[i] for p in points) for i in range(3)])
-    return lo, hi
-
-
-def viewer_camera_and_light(objects, azimuth=CAMERA_AZIMUTH, elevation=CAMERA_ELEVATION, distance=None):
-    """A camera and sun placed as `furbake view` places its own for these objects
-    (`--camera AZ,EL[,DIST]`: DIST in mesh units, default 2.8 x the bounding radius)."""
-    scene = bpy.context.scene
-    lo, hi = world_bounds(objects)
-    centre, radius = (lo + hi) * 0.5, (hi - lo).length * 0.5
-    distance = distance if distance is not None else CAMERA_DISTANCE * radius
-    cam_data = bpy.data.cameras.new("viewer camera")
-    cam_data.sensor_fit = "VERTICAL"
-    cam_data.angle_y = math.radians(CAMERA_FOV_Y)
-    cam_data.clip_start = distance * 0.01
-    cam_data.clip_end = radius * 40.0
-    cam = bpy.data.objects.new("viewer camera", cam_data)
-    scene.collection.objects.link(cam)
-    cam.location = centre + viewer_direction(azimuth, elevation) * distance
-    cam.rotation_euler = (centre - cam.location).to_track_quat("-Z", "Y").to_euler()
-    scene.camera = cam
-    sun_data = bpy.data.lights.new("viewer sun", "SUN")
-    top = max(LIGHT_RADIANCE)
-    sun_data.color = tuple(c / top for c in LIGHT_RADIANCE)
-    # The viewer's direct term is albedo * radiance * N.L; a Blender sun of strength E gives
-    # albedo * E / pi * N.L.
-    sun_data.energy = top * math.pi
-    sun_data.angle = math.radians(0.5)
-    sun = bpy.data.objects.new("viewer sun", sun_data)
-    scene.collection.objects.link(sun)
-    sun.rotation_euler = viewer_direction(LIGHT_AZIMUTH, LIGHT_ELEVATION).to_track_quat("Z", "Y").to_euler()
-    world = bpy.data.worlds.new("viewer sky")
-    scene.world = world
-    world.use_nodes = True
-    nt = world.node_tree
-    bg = nt.nodes["Background"]
-    bg.inputs["Color"].default_value = SKY + (1.0,)
-    clear = nt.nodes.new("ShaderNodeBackground")
-    clear.inputs["Color"].default_value = CLEAR + (1.0,)
-    path = nt.nodes.new("ShaderNodeLightPath")
-    mix = nt.nodes.new("ShaderNodeMixShader")
-    out = nt.nodes["World Output"]
-    nt.links.new(path.outputs["Is Camera Ray"], mix.inputs["Fac"])
-    nt.links.new(bg.outputs[0], mix.inputs[1])
-    nt.links.new(clear.outputs[0], mix.inputs[2])
-    nt.links.new(mix.outputs[0], out.inputs["Surface"])
-    return cam, sun
+def viewer_camera_and_light(objects, azimuth=technique.CAMERA_AZIMUTH_DEG,
+                            elevation=technique.CAMERA_ELEVATION_DEG, distance=None):
+    """The add-on's preview rig: a camera, sun, sky and tone curve as `furbake view` has for
+    these objects (`--camera AZ,EL[,DIST]`)."""
+    return preview.rig(bpy.context.scene, objects, azimuth, elevation, distance)
 
 
 def cycles(size=200, samples=16, transparent=True):
@@ -120,10 +54,6 @@ def cycles(size=200, samples=16, transparent=True):
     scene.render.film_transparent = transparent
     scene.render.image_settings.file_format = "PNG"
     scene.render.image_settings.color_mode = "RGBA"
-    try:
-        scene.view_settings.view_transform = VIEW_TRANSFORM
-    except TypeError:
-        pass
 
 
 def render(path):
@@ -221,6 +151,65 @@ def fur_only(fur_rgba, skin_rgba, threshold=0.5):
 
 def luminance(rgb):
     return rgb[..., 0] * 0.2126 + rgb[..., 1] * 0.7152 + rgb[..., 2] * 0.0722
+
+
+def srgb_to_lab(srgb):
+    """CIE L*a*b* (D65) of display sRGB values in [0, 1], (..., 3)."""
+    c = np.asarray(srgb, dtype=np.float64)
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    m = np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]])
+    xyz = linear @ m.T / np.array([0.95047, 1.0, 1.08883])
+    f = np.where(xyz > (6 / 29) ** 3, np.cbrt(xyz), xyz / (3 * (6 / 29) ** 2) + 4 / 29)
+    return np.stack([116 * f[..., 1] - 16, 500 * (f[..., 0] - f[..., 1]),
+                     200 * (f[..., 1] - f[..., 2])], axis=-1)
+
+
+def viewer_mask(rgba):
+    """The pixels of a picture on an opaque background (a `furbake view --screenshot`, or a
+    render with the preview rig's clear colour) that differ from its corner."""
+    return np.abs(rgba[..., :3] - rgba[0:1, 0:1, :3]).max(axis=2) > 0.05
+
+
+def look_against(render_rgba, viewer_rgba):
+    """How a render (opaque film: the fur's edges over the background, as the viewer blends
+    them) looks beside the viewer's screenshot of it, over the pixels both cover: IoU of the
+    masks, mean luminance (display values, 0..255) and its ratio, ΔE76 of the mean colours, and
+    the largest chromaticity difference (hue)."""
+    v_mask = viewer_mask(viewer_rgba)
+    c_mask = viewer_mask(render_rgba)
+    both = v_mask & c_mask
+    v, c = viewer_rgba[both][:, :3], render_rgba[both][:, :3]
+    v_mean, c_mean = v.mean(axis=0), c.mean(axis=0)
+    v_lum, c_lum = 255 * float(luminance(v).mean()), 255 * float(luminance(c).mean())
+    return {
+        "iou": float(both.sum() / (v_mask | c_mask).sum()),
+        "luminance": [c_lum, v_lum],
+        "luminance_ratio": c_lum / v_lum,
+        "delta_e76": float(np.linalg.norm(srgb_to_lab(c_mean) - srgb_to_lab(v_mean))),
+        "hue": float(np.abs(c_mean / c_mean.sum() - v_mean / v_mean.sum()).max()),
+        "mean_srgb": [[float(x) for x in c_mean], [float(x) for x in v_mean]],
+    }
+
+
+# What "looks like the viewer" means (issue 24): the fur's luminance within 15 %, its mean colour
+# within ΔE76 6, its chromaticity within 0.03.
+LOOK_LUMINANCE_RATIO = 0.15
+LOOK_DELTA_E = 6.0
+LOOK_HUE = 0.03
+
+
+def look_matches(look):
+    return (abs(look["luminance_ratio"] - 1.0) <= LOOK_LUMINANCE_RATIO
+            and look["delta_e76"] <= LOOK_DELTA_E and look["hue"] <= LOOK_HUE)
+
+
+def set_occlusion(obj, weight):
+    """The `furbake fur` group's Occlusion weight in the object's fur materials."""
+    for slot in obj.material_slots:
+        m = slot.material
+        if m is not None and m.get("furbake_material"):
+            next(n for n in m.node_tree.nodes if n.bl_idname == "ShaderNodeGroup").inputs[
+                "Occlusion"].default_value = weight
 
 
 def alpha_outside_rows(rgba, skin_rgba):

@@ -7,15 +7,23 @@ point, the same terms as crates/furbake-technique/src/fur_functions.wgsl:
   then has its slab's opacity `slab_alpha(alpha, reference_shells, N)` (FORMAT.md "Shell
   opacity"); fins keep alpha and l and are weighted by `fin_weight`; back faces are
   transparent (the viewer culls them);
-- albedo: `root_shadow(base * tint, shadow_colour, l', shadow_range)` times the layer occlusion
-  `lerp(shadow_colour, 1, occlusion(l') * shadow_range)` (weighted by the group's Occlusion
-  input), tint = 0.8 + 0.4 h for strands, l' the slab's centre `slab_centre(l, N)` for
-  strands shells (l otherwise).
+- albedo: `root_shadow(base * tint, shadow_colour, l', shadow_range)`, tint = 0.8 + 0.4 h for
+  strands, l' the slab's centre `slab_centre(l, N)` for strands shells (l otherwise). The
+  layer occlusion `lerp(shadow_colour, 1, occlusion(l') * shadow_range)` is the viewer's
+  factor on the *ambient* only (`shade_fur`); a Cycles BSDF cannot tell the sun from the world,
+  so on the albedo it would darken the sun's light too (to 0.35 at mid layers: the add-on's
+  fur rendered at 0.4x the viewer's luminance). The group's Occlusion input weights it, 0 by
+  default.
 Each function with a CPU reference (furbake_technique::reference) is its own node group
 (FUNCTIONS), which crates/furbake-technique/tests/conformance.rs evaluates against it.
-Blender lights the result itself: a Principled BSDF (roughness, specular) plus a Translucent
-BSDF weighted by `sss_intensity` for the back-light, mixed with a Transparent BSDF by alpha.
+Blender lights the result itself: a Principled BSDF (roughness, specular) whose diffuse
+albedo is `albedo * (1 - specular_strength)` as the viewer's (`shade_fur` takes the specular
+weight from the diffuse) and whose specular is tinted by the albedo (the viewer's highlight is
+the fibre's colour), plus a Translucent BSDF weighted by `sss_intensity` for the
+back-light, mixed with a Transparent BSDF by alpha.
 """
+
+import math
 
 import bpy
 
@@ -109,9 +117,12 @@ def function_group(name):
     """The node group of one of FUNCTIONS (created once per blend file)."""
     inputs, (out_name, out_type), build = FUNCTIONS[name]
     group = bpy.data.node_groups.get(function_group_name(name))
-    if group is not None and group.bl_idname == "ShaderNodeTree" and [
-            s.name for s in group.interface.items_tree] == [s for s, _ in inputs] + [out_name]:
-        return group
+    if group is not None and group.bl_idname == "ShaderNodeTree":
+        # (Blender lists a group's outputs before its inputs.)
+        sockets = [s for s in group.interface.items_tree if s.item_type == "SOCKET"]
+        if ([s.name for s in sockets if s.in_out == "INPUT"] == [s for s, _ in inputs]
+                and [s.name for s in sockets if s.in_out == "OUTPUT"] == [out_name]):
+            return group
     group = bpy.data.node_groups.new(function_group_name(name), "ShaderNodeTree")
     for socket, kind in inputs:
         group_socket(group, socket, "INPUT", kind)
@@ -123,14 +134,29 @@ def function_group(name):
     return group
 
 
-def technique_group():
-    """The shared node group (created once per blend file)."""
-    group = bpy.data.node_groups.get(GROUP_NAME)
+def slab_samples(reference_shells, shells):
+    """How many sub-slabs a strands shell integrates its slab in: ceil(reference_shells /
+    shells), 1..MAX_SLAB_SAMPLES (furbake_technique::reference::slab_samples)."""
+    m = math.ceil(reference_shells / max(shells, 1e-6) - 1e-3)
+    return int(min(max(m, 1), technique.MAX_SLAB_SAMPLES))
+
+
+def technique_group_name(samples=1):
+    return GROUP_NAME if samples <= 1 else "%s (%d sub-slabs)" % (GROUP_NAME, samples)
+
+
+def technique_group(samples=1):
+    """The shared node group for strands shells of `samples` sub-slabs (slab_samples; created
+    once per blend file and count): the viewer's loop over them, unrolled."""
+    name = technique_group_name(samples)
+    group = bpy.data.node_groups.get(name)
     if (group is not None and group.bl_idname == "ShaderNodeTree"
-            and "Reference Shells" in group.interface.items_tree):
+            and "Reference Shells" in group.interface.items_tree
+            and getattr(group.interface.items_tree.get("Occlusion"), "default_value", 1.0) == 0.0):
         return group
-    # (A group saved by an older add-on, without the slab inputs, is left to its materials.)
-    group = bpy.data.node_groups.new(GROUP_NAME, "ShaderNodeTree")
+    # (A group saved by an older add-on, without the slab inputs or with the occlusion on by
+    # default, is left to its materials.)
+    group = bpy.data.node_groups.new(name, "ShaderNodeTree")
     f, c = F, C
     group_socket(group, "Layer", "INPUT", f, 0.0, description="layer k / N (TEXCOORD_1.x): 0 skin, 1 tips")
     group_socket(group, "Noise", "INPUT", c, (0.0, 0.0, 0.0), description="noise texture RGB (non-colour)")
@@ -148,8 +174,9 @@ def technique_group():
     group_socket(group, "Base Colour", "INPUT", c, technique.DEFAULTS["base_colour"])
     group_socket(group, "Shadow Colour", "INPUT", c, technique.DEFAULTS["shadow_colour"])
     group_socket(group, "Shadow Range", "INPUT", f, technique.DEFAULTS["shadow_range"], 0.0)
-    group_socket(group, "Occlusion", "INPUT", f, 1.0, 0.0, 1.0,
-                 description="weight of the technique's layer occlusion on the albedo")
+    group_socket(group, "Occlusion", "INPUT", f, 0.0, 0.0, 1.0,
+                 description="weight of the technique's layer occlusion on the albedo (0: as the "
+                 "viewer, which occludes the ambient only; 1 darkens the sun's light too)")
     group_socket(group, "Alpha", "OUTPUT", f)
     group_socket(group, "Albedo", "OUTPUT", c)
 
@@ -167,20 +194,36 @@ def technique_group():
     def fn(name, *args):
         return b.call(function_group(name), *args)
 
-    # A strands shell stands for its slab ((k-1)/N, k/N]: it tests coverage at the slab's
-    # floor and shades at its centre. Classic noise and fins keep l.
-    strands_shell = b.mul(kind, b.sub(1.0, fin))
-    test_l = b.add(l, b.mul(strands_shell, b.sub(fn("slab_floor", l, shells), l)))
-    shade_l = b.add(l, b.mul(strands_shell, b.sub(fn("slab_centre", l, shells), l)))
-
-    classic = fn("alpha_fit", n, l, d)
+    # A strands shell stands for its slab ((k-1)/N, k/N]: shell_slab integrates the slab's
+    # column top down in `samples` sub-slabs, each a shell of the finer stack N * samples
+    # (tested at its floor, with its slab's opacity) over the ones below, and shades at their
+    # opacity-weighted mean layer. Classic noise is the sheet of its own layer; fins keep l.
+    ref = gi.outputs["Reference Shells"]
+    fine = b.mul(shells, float(samples))
     # strands: dist = saturate(1 - A / h) (1 between strands, where h = A = 0).
     dist = b.saturate(b.sub(1.0, b.div(a, b.maximum(n, 1e-4))))
-    strands = fn("strand_alpha", n, dist, test_l, d)
-    alpha = b.saturate(b.add(b.mul(classic, b.sub(1.0, kind)), b.mul(strands, kind)))
+    through, column, weighted = 1.0, None, None
+    for j in range(samples):
+        top = b.maximum(b.sub(l, b.div(float(j), fine)), 0.0) if j else l
+        sub = fn("slab_alpha", fn("strand_alpha", n, dist, fn("slab_floor", top, fine), d), ref, fine)
+        sub = b.mul(sub, through) if j else sub
+        at = b.mul(sub, fn("slab_centre", top, fine))
+        column = b.add(column, sub) if j else sub
+        weighted = b.add(weighted, at) if j else at
+        if j + 1 < samples:
+            through = b.sub(through, sub)
+    # The mean layer; l where the column is empty (nothing of it shows).
+    shows = b.math("GREATER_THAN", column, 0.0)
+    column_l = b.add(l, b.mul(shows, b.sub(b.div(weighted, b.maximum(column, 1e-20)), l)))
+    strands_shell = b.mul(kind, b.sub(1.0, fin))
+    shade_l = b.add(l, b.mul(strands_shell, b.sub(column_l, l)))
 
+    classic = fn("alpha_fit", n, l, d)
     # A shell has its slab's opacity (FORMAT.md "Shell opacity").
-    slab = fn("slab_alpha", alpha, gi.outputs["Reference Shells"], shells)
+    slab = b.add(b.mul(fn("slab_alpha", classic, ref, shells), b.sub(1.0, kind)), b.mul(column, kind))
+    # A fin: the texel's own coverage at l.
+    alpha = b.saturate(b.add(b.mul(classic, b.sub(1.0, kind)),
+                             b.mul(fn("strand_alpha", n, dist, l, d), kind)))
 
     # Fins show only near silhouettes: (1 - |V.N|)^power, on fin vertices only.
     geo = b.node("ShaderNodeNewGeometry")
@@ -315,7 +358,8 @@ def build_fur_material(material, info, mesh, skin_material):
     tree = material.node_tree
     tree.nodes.clear()
     b = NodeBuilder(tree)
-    group = b.node("ShaderNodeGroup", node_tree=technique_group())
+    samples = slab_samples(info.reference_shells, info.shells) if info.noise_kind == fmt.NOISE_STRANDS else 1
+    group = b.node("ShaderNodeGroup", node_tree=technique_group(samples))
     group.label = "furbake fur"
     gin = group.inputs
 
@@ -378,8 +422,14 @@ def build_fur_material(material, info, mesh, skin_material):
     else:
         gin["Base Colour"].default_value = tuple(skin_factor) + (1.0,)
 
+    gin["Occlusion"].default_value = 0.0
     bsdf = b.node("ShaderNodeBsdfPrincipled")
-    b.link(group.outputs["Albedo"], bsdf.inputs["Base Color"])
+    # The viewer's direct diffuse is albedo * (1 - specular_strength): the specular's weight
+    # comes out of the diffuse (Principled's own layering takes only its Fresnel's ~2 %).
+    diffuse = b.multiply_colour(group.outputs["Albedo"], (1.0 - info["specular_strength"],) * 3)
+    b.link(diffuse, bsdf.inputs["Base Color"])
+    # The viewer's strand highlight is the fibre's colour (docs/technique.md "Strand specular").
+    b.link(group.outputs["Albedo"], bsdf.inputs["Specular Tint"])
     bsdf.inputs["Roughness"].default_value = info["roughness"]
     bsdf.inputs["Specular IOR Level"].default_value = info["specular_strength"]
     translucent = b.node("ShaderNodeBsdfTranslucent")
