@@ -391,7 +391,14 @@ fn fox_walks_with_fur_in_cycles() {
         .arg(&fox_fur)
         .arg("--screenshot")
         .arg(&viewer)
-        .args(["--size", "200x200", "--camera", "30,15", "--animation", "none"])
+        .args([
+            "--size",
+            "200x200",
+            "--camera",
+            "30,15",
+            "--animation",
+            "none",
+        ])
         .output()
         .expect("run furbake view");
     if shot.status.success() {
@@ -513,4 +520,75 @@ fn compressed_bake_is_refused_with_a_way_out() {
          files instead of refusing them: {r}"
     );
     assert!(r["plain_fur_objects"].as_u64().unwrap() >= 1, "{r}");
+}
+
+/// Groomed fur in Cycles: combed sideways at bake time, then a steady wind down and half the
+/// length through the motion modifier, looks as our viewer draws it with the same parameters
+/// (the sphere's look limits), and its fringe beyond the bare skin is the viewer's. The
+/// control, the same file calm and at full length, has another fringe.
+#[test]
+fn groomed_fur_in_cycles_matches_the_viewer() {
+    let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
+    if !bpy_available() {
+        return;
+    }
+    let (dir, _keep) = out_dir("groomed");
+    let combed = dir.join("combed.glb");
+    bake(
+        &[
+            "--noise",
+            "strands",
+            "--comb",
+            "1,0,0",
+            "--comb-strength",
+            "0.8",
+        ],
+        &combed,
+    );
+    let bytes = std::fs::read(&combed).unwrap();
+    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let doc: serde_json::Value = serde_json::from_slice(&bytes[20..20 + len]).unwrap();
+    let length = doc["meshes"][0]["extras"]["furbake"]["length"]
+        .as_f64()
+        .expect("meshes[0].extras.furbake.length");
+    let wind = format!("wind_strength={length}");
+    let view = |png: &Path, set: &[&str]| {
+        let mut args = vec!["--size", "200x200", "--camera", "30,15"];
+        for s in set {
+            args.extend(["--set", s]);
+        }
+        Command::new(env!("CARGO_BIN_EXE_furbake"))
+            .arg("view")
+            .arg(&combed)
+            .arg("--screenshot")
+            .arg(png)
+            .args(&args)
+            .output()
+            .expect("run furbake view")
+    };
+    let (groomed, skin) = (dir.join("viewer_groomed.png"), dir.join("viewer_skin.png"));
+    let shot = view(
+        &groomed,
+        &[
+            "wind_direction=0,-1,0",
+            &wind,
+            "wind_gust_hz=0",
+            "growth=0.5",
+        ],
+    );
+    if !shot.status.success() {
+        let err = String::from_utf8_lossy(&shot.stderr);
+        assert!(
+            !flag("FURBAKE_REQUIRE_GPU"),
+            "no viewer screenshot with FURBAKE_REQUIRE_GPU=1: {err}"
+        );
+        eprintln!("SKIPPED groomed_fur_in_cycles_matches_the_viewer (no GPU adapter): {err}");
+        return;
+    }
+    assert!(view(&skin, &["growth=0"]).status.success());
+    let strength = format!("{length}");
+    check(
+        "check_groomed.py",
+        &[&combed, Path::new(&strength), &groomed, &skin, &dir],
+    );
 }
