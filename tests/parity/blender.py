@@ -8,7 +8,7 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "blender"))
 import scene  # noqa: E402
-from scene import Vector, bpy, motion, np  # noqa: E402
+from scene import bpy, motion  # noqa: E402
 
 args = sys.argv[1:]
 gravity_scale = 1.0
@@ -23,8 +23,9 @@ animation, seconds = (args[5], float(args[6])) if len(args) > 6 else (None, 0.0)
 scene.fresh()
 furs = scene.import_fur(glb)
 sc = bpy.context.scene
-# Framed as the viewer frames its fur: every vertex (all shells), skinned ones at the skeleton's
-# rest (no action, every pose bone at identity), before the animation is set.
+# Framed as the viewer frames its fur: the shells undisplaced (the add-on's preview rig), skinned
+# ones at the skeleton's rest (no action, every pose bone at identity), before the animation is
+# set.
 for obj in furs:
     arm = obj.parent
     if arm is not None and arm.type == "ARMATURE":
@@ -35,10 +36,6 @@ for obj in furs:
         for bone in arm.pose.bones:
             bone.matrix_basis.identity()
 bpy.context.view_layer.update()
-points = np.concatenate([scene.evaluated_points(obj)[0] for obj in furs])
-bounds = (Vector(points.min(axis=0)), Vector(points.max(axis=0)))
-# scene.py frames by the objects' bounding boxes (posed); these bounds replace them here only.
-scene.world_bounds = lambda objects: bounds
 scene.viewer_camera_and_light(furs, azimuth=azimuth, elevation=elevation)
 if animation:
     action = bpy.data.actions[animation]
