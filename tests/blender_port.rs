@@ -142,6 +142,39 @@ fn check(script: &str, args: &[&Path]) -> serde_json::Value {
     r
 }
 
+/// Our viewer's screenshot of `glb` at 200 px and the camera 30,15 (plus `extra`), for a look
+/// beside Cycles: `None` without a GPU adapter (which `FURBAKE_REQUIRE_GPU=1` refuses).
+fn viewer_shot(glb: &Path, png: &Path, extra: &[&str]) -> Option<PathBuf> {
+    let shot = Command::new(env!("CARGO_BIN_EXE_furbake"))
+        .arg("view")
+        .arg(glb)
+        .arg("--screenshot")
+        .arg(png)
+        .args(["--size", "200x200", "--camera", "30,15"])
+        .args(extra)
+        .output()
+        .expect("run furbake view");
+    if shot.status.success() {
+        return Some(png.to_path_buf());
+    }
+    let err = String::from_utf8_lossy(&shot.stderr);
+    assert!(
+        !flag("FURBAKE_REQUIRE_GPU"),
+        "no viewer screenshot with FURBAKE_REQUIRE_GPU=1: {err}"
+    );
+    eprintln!("SKIPPED the comparison with our viewer (no GPU adapter): {err}");
+    None
+}
+
+/// Runs `script` with `args`, then our viewer's picture when there is one.
+fn check_against_viewer(script: &str, args: &[&Path], viewer: Option<PathBuf>) {
+    let mut all = args.to_vec();
+    if let Some(v) = &viewer {
+        all.push(v);
+    }
+    check(script, &all);
+}
+
 /// The shared assets, each as `furbake bake` takes it (the input file): the Fox, alien.glb,
 /// speeder/ (a .gltf with an external .bin) and alligator.obj. Missing ones skip, unless
 /// `FURBAKE_REQUIRE_ASSETS=1`.
@@ -316,26 +349,8 @@ fn demo_sphere_renders_in_cycles() {
     bake(&["--noise", "strands"], &strands);
     bake(&["--noise", "classic"], &classic);
     // Our viewer's picture at the same size and camera, for the side-by-side comparison.
-    let viewer = dir.join("viewer.png");
-    let shot = Command::new(env!("CARGO_BIN_EXE_furbake"))
-        .arg("view")
-        .arg(&strands)
-        .arg("--screenshot")
-        .arg(&viewer)
-        .args(["--size", "200x200", "--camera", "30,15"])
-        .output()
-        .expect("run furbake view");
-    if shot.status.success() {
-        check("check_sphere.py", &[&strands, &classic, &dir, &viewer]);
-    } else {
-        let err = String::from_utf8_lossy(&shot.stderr);
-        assert!(
-            !flag("FURBAKE_REQUIRE_GPU"),
-            "no viewer screenshot with FURBAKE_REQUIRE_GPU=1: {err}"
-        );
-        eprintln!("SKIPPED the comparison with our viewer (no GPU adapter): {err}");
-        check("check_sphere.py", &[&strands, &classic, &dir]);
-    }
+    let viewer = viewer_shot(&strands, &dir.join("viewer.png"), &[]);
+    check_against_viewer("check_sphere.py", &[&strands, &classic, &dir], viewer);
 }
 
 /// EEVEE renders the demo sphere headless (pip's `bpy` on Mesa's llvmpipe through EGL, shadows
@@ -349,26 +364,8 @@ fn demo_sphere_renders_in_eevee() {
     let (dir, _keep) = out_dir("eevee");
     let sphere = dir.join("sphere.glb");
     bake(&[], &sphere);
-    let viewer = dir.join("viewer.png");
-    let shot = Command::new(env!("CARGO_BIN_EXE_furbake"))
-        .arg("view")
-        .arg(&sphere)
-        .arg("--screenshot")
-        .arg(&viewer)
-        .args(["--size", "200x200", "--camera", "30,15"])
-        .output()
-        .expect("run furbake view");
-    if shot.status.success() {
-        check("check_eevee.py", &[&sphere, &dir, &viewer]);
-    } else {
-        let err = String::from_utf8_lossy(&shot.stderr);
-        assert!(
-            !flag("FURBAKE_REQUIRE_GPU"),
-            "no viewer screenshot with FURBAKE_REQUIRE_GPU=1: {err}"
-        );
-        eprintln!("SKIPPED the comparison with our viewer (no GPU adapter): {err}");
-        check("check_eevee.py", &[&sphere, &dir]);
-    }
+    let viewer = viewer_shot(&sphere, &dir.join("viewer.png"), &[]);
+    check_against_viewer("check_eevee.py", &[&sphere, &dir], viewer);
 }
 
 /// The shared Fox: the fur takes the skin's texture, the Walk deforms skin and fur together,
@@ -385,33 +382,12 @@ fn fox_walks_with_fur_in_cycles() {
     let fox_fur = dir.join("fox_fur.glb");
     bake(&[fox.to_str().unwrap()], &fox_fur);
     // Our viewer's picture of the rest pose, for the look under the same rig.
-    let viewer = dir.join("fox_viewer.png");
-    let shot = Command::new(env!("CARGO_BIN_EXE_furbake"))
-        .arg("view")
-        .arg(&fox_fur)
-        .arg("--screenshot")
-        .arg(&viewer)
-        .args([
-            "--size",
-            "200x200",
-            "--camera",
-            "30,15",
-            "--animation",
-            "none",
-        ])
-        .output()
-        .expect("run furbake view");
-    if shot.status.success() {
-        check("check_fox.py", &[&fox_fur, &dir, &viewer]);
-    } else {
-        let err = String::from_utf8_lossy(&shot.stderr);
-        assert!(
-            !flag("FURBAKE_REQUIRE_GPU"),
-            "no viewer screenshot with FURBAKE_REQUIRE_GPU=1: {err}"
-        );
-        eprintln!("SKIPPED the comparison with our viewer (no GPU adapter): {err}");
-        check("check_fox.py", &[&fox_fur, &dir]);
-    }
+    let viewer = viewer_shot(
+        &fox_fur,
+        &dir.join("fox_viewer.png"),
+        &["--animation", "none"],
+    );
+    check_against_viewer("check_fox.py", &[&fox_fur, &dir], viewer);
 }
 
 /// The zip that engines/blender/build_zip.py writes installs as a Blender extension and
@@ -534,58 +510,26 @@ fn groomed_fur_in_cycles_matches_the_viewer() {
     }
     let (dir, _keep) = out_dir("groomed");
     let combed = dir.join("combed.glb");
-    bake(
-        &[
-            "--noise",
-            "strands",
-            "--comb",
-            "1,0,0",
-            "--comb-strength",
-            "0.8",
-        ],
-        &combed,
-    );
+    bake(&common::COMBED_SIDEWAYS, &combed);
     let bytes = std::fs::read(&combed).unwrap();
     let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
     let doc: serde_json::Value = serde_json::from_slice(&bytes[20..20 + len]).unwrap();
     let length = doc["meshes"][0]["extras"]["furbake"]["length"]
         .as_f64()
         .expect("meshes[0].extras.furbake.length");
-    let wind = format!("wind_strength={length}");
-    let view = |png: &Path, set: &[&str]| {
-        let mut args = vec!["--size", "200x200", "--camera", "30,15"];
-        for s in set {
-            args.extend(["--set", s]);
-        }
-        Command::new(env!("CARGO_BIN_EXE_furbake"))
-            .arg("view")
-            .arg(&combed)
-            .arg("--screenshot")
-            .arg(png)
-            .args(&args)
-            .output()
-            .expect("run furbake view")
-    };
-    let (groomed, skin) = (dir.join("viewer_groomed.png"), dir.join("viewer_skin.png"));
-    let shot = view(
-        &groomed,
-        &[
-            "wind_direction=0,-1,0",
-            &wind,
-            "wind_gust_hz=0",
-            "growth=0.5",
-        ],
-    );
-    if !shot.status.success() {
-        let err = String::from_utf8_lossy(&shot.stderr);
-        assert!(
-            !flag("FURBAKE_REQUIRE_GPU"),
-            "no viewer screenshot with FURBAKE_REQUIRE_GPU=1: {err}"
-        );
-        eprintln!("SKIPPED groomed_fur_in_cycles_matches_the_viewer (no GPU adapter): {err}");
-        return;
+    let groom = common::groom_settings(length);
+    fn set(values: &[String]) -> Vec<&str> {
+        values.iter().flat_map(|v| ["--set", v.as_str()]).collect()
     }
-    assert!(view(&skin, &["growth=0"]).status.success());
+    let Some(groomed) = viewer_shot(&combed, &dir.join("viewer_groomed.png"), &set(&groom)) else {
+        return;
+    };
+    let skin = viewer_shot(
+        &combed,
+        &dir.join("viewer_skin.png"),
+        &set(&["growth=0".to_string()]),
+    )
+    .expect("furbake view renders (it did for the groomed view)");
     let strength = format!("{length}");
     check(
         "check_groomed.py",

@@ -45,7 +45,9 @@ use common::colour::{
     assert_fur_colour, hue_distance, hue_saturation, linear_to_srgb8, material_factors,
     MAX_HUE_ERROR,
 };
-use common::{furbake_ok, render_with, repo_root, shared, Browser};
+use common::{
+    furbake_ok, groom_settings, render_with, repo_root, shared, Browser, COMBED_SIDEWAYS,
+};
 use furbake_study::look;
 
 /// One Chromium at a time: SwiftShader is CPU-bound and CI has 2 cores.
@@ -2187,18 +2189,7 @@ fn three_port_combed_windy_half_grown_fur_matches_the_viewer() {
     // Combed sideways at bake time (the file's `_FUR` and `POSITION`), then a steady wind down
     // and half the length at run time (shader parameters), so every part of the groom shows
     // in a front view.
-    let combed = bake(
-        dir,
-        "combed.glb",
-        &[
-            "--noise",
-            "strands",
-            "--comb",
-            "1,0,0",
-            "--comb-strength",
-            "0.8",
-        ],
-    );
+    let combed = bake(dir, "combed.glb", &COMBED_SIDEWAYS);
     let upright = bake(dir, "upright.glb", &["--noise", "strands"]);
     let length = extras(&combed)["length"]
         .as_f64()
@@ -2217,19 +2208,11 @@ fn three_port_combed_windy_half_grown_fur_matches_the_viewer() {
     ];
     let shots = [shot("groomed", &base, &script), shot("calm", &base, "")];
     let port = run_port(&tools, &combed, &shots, dir);
-    let (wind, half) = (format!("wind_strength={strength}"), "growth=0.5");
-    let args = [
-        "--camera",
-        "0,0",
-        "--set",
-        "wind_direction=0,-1,0",
-        "--set",
-        &wind,
-        "--set",
-        "wind_gust_hz=0",
-        "--set",
-        half,
-    ];
+    let groom = groom_settings(strength);
+    let mut args = vec!["--camera", "0,0"];
+    for s in &groom {
+        args.extend(["--set", s.as_str()]);
+    }
     let v = assert_matches_view(
         "combed, steady wind, growth 0.5",
         &port,

@@ -284,3 +284,25 @@ pub fn iou(a: &[bool], b: &[bool]) -> f64 {
         both as f64 / either as f64
     }
 }
+
+/// The groomed case of the ports' comparisons (`furbake bake` flags): the strands fur combed
+/// sideways, along +X, at strength 0.8.
+pub const COMBED_SIDEWAYS: [&str; 6] = [
+    "--noise",
+    "strands",
+    "--comb",
+    "1,0,0",
+    "--comb-strength",
+    "0.8",
+];
+
+/// The groomed case's run-time part, as `furbake view --set` values: a steady wind down (glTF
+/// −Y) of `strength` scene units at the tips, and half the length.
+pub fn groom_settings(strength: f64) -> [String; 4] {
+    [
+        "wind_direction=0,-1,0".to_string(),
+        format!("wind_strength={strength}"),
+        "wind_gust_hz=0".to_string(),
+        "growth=0.5".to_string(),
+    ]
+}
