@@ -1305,3 +1305,57 @@ fn convert_coordinates_keeps_the_fur_on_the_turned_skin() {
         "the unconverted Fox passes against the turned view: {control:?}"
     );
 }
+
+/// Groomed fur: combed sideways at bake time (`_FUR` and `POSITION`), then a steady wind down
+/// and half the length at run time, agrees with the viewer. Controls: Bevy's picture of the
+/// combed file calm and at full length, and of the uncombed file with the same run-time groom,
+/// each fail the limits against the viewer's groomed picture.
+#[test]
+fn combed_windy_half_grown_fur_matches_the_viewer() {
+    let dir = out_dir("groomed");
+    let comb = [
+        "--noise",
+        "strands",
+        "--comb",
+        "1,0,0",
+        "--comb-strength",
+        "0.8",
+    ];
+    let combed = baked_demo(&dir, "combed.glb", &comb);
+    let wind = format!("wind_strength={}", fur_length(&combed));
+    let groom = [
+        "--camera",
+        "0,0",
+        "--set",
+        "wind_direction=0,-1,0",
+        "--set",
+        &wind,
+        "--set",
+        "wind_gust_hz=0",
+        "--set",
+        "growth=0.5",
+    ];
+    let Some((_, right, a)) = compare("groomed", &combed, &groom) else {
+        return;
+    };
+    a.assert_agrees("combed, steady wind, growth 0.5");
+    let upright = baked_demo(&dir, "upright.glb", &["--noise", "strands"]);
+    for (case, glb, args) in [
+        (
+            "combed, calm, full length",
+            &combed,
+            &["--camera", "0,0"][..],
+        ),
+        ("uncombed, the same run-time groom", &upright, &groom[..]),
+    ] {
+        let png = dir.join(format!("{}.png", case.replace([' ', ','], "_")));
+        let wrong = bevy(glb, &png, args).unwrap();
+        let a = Agreement::of(&wrong, &right);
+        let failures = a.failures();
+        eprintln!("control {case}: {failures:?} ({a:?})");
+        assert!(
+            !failures.is_empty(),
+            "control {case}: a wrong render passes the limits ({a:?})"
+        );
+    }
+}
