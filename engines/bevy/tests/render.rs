@@ -1321,7 +1321,19 @@ fn combed_windy_half_grown_fur_matches_the_viewer() {
         "--comb-strength",
         "0.8",
     ];
-    let combed = baked_demo(&dir, "combed.glb", &comb);
+    // At the default 32 shells (baked_demo's 8 would test the sub-slabs, not the groom).
+    let bake32 = |name: &str, args: &[&str]| {
+        let out = dir.join(name);
+        let o = Command::new(furbake_bin())
+            .args(["bake", "--quiet", "-o"])
+            .arg(&out)
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let combed = bake32("combed.glb", &comb);
     let wind = format!("wind_strength={}", fur_length(&combed));
     let groom = [
         "--camera",
@@ -1339,7 +1351,7 @@ fn combed_windy_half_grown_fur_matches_the_viewer() {
         return;
     };
     a.assert_agrees("combed, steady wind, growth 0.5");
-    let upright = baked_demo(&dir, "upright.glb", &["--noise", "strands"]);
+    let upright = bake32("upright.glb", &["--noise", "strands"]);
     for (case, glb, args) in [
         (
             "combed, calm, full length",
