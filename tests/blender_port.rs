@@ -511,12 +511,9 @@ fn groomed_fur_in_cycles_matches_the_viewer() {
     let (dir, _keep) = out_dir("groomed");
     let combed = dir.join("combed.glb");
     bake(&common::COMBED_SIDEWAYS, &combed);
-    let bytes = std::fs::read(&combed).unwrap();
-    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    let doc: serde_json::Value = serde_json::from_slice(&bytes[20..20 + len]).unwrap();
-    let length = doc["meshes"][0]["extras"]["furbake"]["length"]
+    let length = common::fur_extras(&combed)["length"]
         .as_f64()
-        .expect("meshes[0].extras.furbake.length");
+        .expect("extras.furbake.length");
     let groom = common::groom_settings(length);
     fn set(values: &[String]) -> Vec<&str> {
         values.iter().flat_map(|v| ["--set", v.as_str()]).collect()

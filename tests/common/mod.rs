@@ -306,3 +306,12 @@ pub fn groom_settings(strength: f64) -> [String; 4] {
         "growth=0.5".to_string(),
     ]
 }
+
+/// `extras.furbake` of the file's first mesh.
+pub fn fur_extras(model: &Path) -> serde_json::Value {
+    let gltf = gltf::Gltf::open(model).expect("a baked glTF");
+    let mesh = gltf.meshes().next().expect("a mesh");
+    let raw = mesh.extras().as_ref().expect("mesh extras");
+    let v: serde_json::Value = serde_json::from_str(raw.get()).expect("extras JSON");
+    v["furbake"].clone()
+}
