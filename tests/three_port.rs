@@ -46,7 +46,8 @@ use common::colour::{
     MAX_HUE_ERROR,
 };
 use common::{
-    furbake_ok, groom_settings, render_with, repo_root, shared, Browser, COMBED_SIDEWAYS,
+    fur_extras as extras, furbake_ok, groom_settings, render_with, repo_root, shared, Browser,
+    COMBED_SIDEWAYS,
 };
 
 /// One Chromium at a time: SwiftShader is CPU-bound and CI has 2 cores.
@@ -478,15 +479,6 @@ fn fringe_within(fur: &image::RgbaImage, skin: &image::RgbaImage, reach: i32) ->
         }
     }
     inside as f64 / all.max(1) as f64
-}
-
-/// `extras.furbake` of the file's first mesh.
-fn extras(model: &Path) -> serde_json::Value {
-    let gltf = gltf::Gltf::open(model).expect("a baked glTF");
-    let mesh = gltf.meshes().next().expect("a mesh");
-    let raw = mesh.extras().as_ref().expect("mesh extras");
-    let v: serde_json::Value = serde_json::from_str(raw.get()).expect("extras JSON");
-    v["furbake"].clone()
 }
 
 // ---- the demo sphere ---------------------------------------------------------------------
@@ -1284,10 +1276,7 @@ fn mean_object(img: &image::RgbaImage) -> ([f64; 3], usize) {
 
 /// Intersection over union of two pictures' object masks.
 fn mask_iou(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
-    let (ma, mb) = (mask(a), mask(b));
-    let inter = ma.iter().zip(&mb).filter(|(x, y)| **x && **y).count();
-    let union = ma.iter().zip(&mb).filter(|(x, y)| **x || **y).count();
-    inter as f64 / union.max(1) as f64
+    common::iou(&mask(a), &mask(b))
 }
 
 /// A saturated material's fur keeps at least this fraction of its saturation (the sky's
