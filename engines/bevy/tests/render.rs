@@ -796,9 +796,15 @@ fn image_rmse(a: &RgbaImage, b: &RgbaImage) -> f64 {
 
 /// The demo sphere baked (8 shells) with `args`, in the case's folder.
 fn baked_demo(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
+    baked_demo_at(dir, name, &[&["--shells", "8"], args].concat())
+}
+
+/// `furbake bake ARGS` of the demo sphere into `dir/name`, at the shell count ARGS give (the
+/// default 32 without one).
+fn baked_demo_at(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
     let out = dir.join(name);
     let o = Command::new(furbake_bin())
-        .args(["bake", "--shells", "8", "--quiet", "-o"])
+        .args(["bake", "--quiet", "-o"])
         .arg(&out)
         .args(args)
         .output()
@@ -1322,18 +1328,7 @@ fn combed_windy_half_grown_fur_matches_the_viewer() {
         "0.8",
     ];
     // At the default 32 shells (baked_demo's 8 would test the sub-slabs, not the groom).
-    let bake32 = |name: &str, args: &[&str]| {
-        let out = dir.join(name);
-        let o = Command::new(furbake_bin())
-            .args(["bake", "--quiet", "-o"])
-            .arg(&out)
-            .args(args)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        out
-    };
-    let combed = bake32("combed.glb", &comb);
+    let combed = baked_demo_at(&dir, "combed.glb", &comb);
     let wind = format!("wind_strength={}", fur_length(&combed));
     let groom = [
         "--camera",
@@ -1351,7 +1346,7 @@ fn combed_windy_half_grown_fur_matches_the_viewer() {
         return;
     };
     a.assert_agrees("combed, steady wind, growth 0.5");
-    let upright = bake32("upright.glb", &["--noise", "strands"]);
+    let upright = baked_demo_at(&dir, "upright.glb", &["--noise", "strands"]);
     for (case, glb, args) in [
         (
             "combed, calm, full length",
