@@ -49,6 +49,7 @@ use common::{
     fur_extras as extras, furbake_ok, groom_settings, render_with, repo_root, shared, Browser,
     COMBED_SIDEWAYS,
 };
+use furbake_study::look;
 
 /// One Chromium at a time: SwiftShader is CPU-bound and CI has 2 cores.
 static CHROMIUM: Mutex<()> = Mutex::new(());
@@ -2305,4 +2306,98 @@ fn three_port_fins_blend_in_linear_light_as_in_the_viewer() {
         "control: blending sRGB bytes passes the fin check ({srgb:.3}): the check cannot fail"
     );
     assert_agrees("fins only, linear blending", &port.image("fins"), &v);
+}
+
+#[test]
+fn three_port_looks_at_16_shells_as_the_viewer_does() {
+    // README "The look does not change with the shell count", in the port: a whole-object
+    // front view of the demo sphere at 16 and 128 shells, both noise kinds, the fur's coverage
+    // and mean colour measured as the viewer's study test does (`furbake_study::look`), in the
+    // port and in `furbake view` (its skin alone: growth 0).
+    let Some((tools, case)) = start("shell_count_look") else {
+        return;
+    };
+    let dir = case.dir();
+    let size = "128x128";
+    let q: Vec<(&'static str, &str)> = vec![
+        ("camera", "0,0"),
+        ("skin", "furbake"),
+        ("animation", "none"),
+        ("size", size),
+    ];
+    let looks_of = |renders: &[(image::RgbaImage, image::RgbaImage)]| {
+        let (densest, skin) = &renders[1];
+        let bg = skin.get_pixel(0, 0);
+        let mask = look::object_mask(skin, densest, [bg[0], bg[1], bg[2]]);
+        let looks: Vec<look::Look> = renders
+            .iter()
+            .map(|(f, s)| look::look(f, s, &mask))
+            .collect();
+        assert!(looks[1].coverage > 0.2, "the fur covers the sphere");
+        looks
+    };
+    for kind in ["classic", "strands"] {
+        let (mut port, mut viewer) = (Vec::new(), Vec::new());
+        // The last is the control: 16 shells authored as a 16-shell look, each shell at the
+        // full alpha of the fit, as before the slab opacity.
+        for (name, n, reference) in [
+            ("16", "16", "32"),
+            ("128", "128", "32"),
+            ("control", "16", "16"),
+        ] {
+            let args = [
+                "--noise",
+                kind,
+                "--shells",
+                n,
+                "--reference-shells",
+                reference,
+            ];
+            let model = bake(dir, &format!("{kind}_{name}.glb"), &args);
+            let shots = [shot("fur", &q, ""), shot("skin", &q, SKIN_ONLY)];
+            let sub = dir.join(format!("{kind}_{name}"));
+            std::fs::create_dir_all(&sub).unwrap();
+            let p = run_port(&tools, &model, &shots, &sub);
+            port.push((p.image("fur"), p.image("skin")));
+            let v = |what: &str, extra: &[&str]| {
+                let png = sub.join(format!("view_{what}.png"));
+                render_with(&model, &png, size, &[&["--camera", "0,0"], extra].concat())
+                    .expect("furbake view renders")
+            };
+            viewer.push((v("fur", &[]), v("skin", &["--set", "growth=0"])));
+        }
+        let (port, viewer) = (looks_of(&port), looks_of(&viewer));
+        let change = |l: &[look::Look], i: usize| {
+            let (dc, dm) = l[i].against(&l[1]);
+            (dc * (l[i].coverage - l[1].coverage).signum(), dm)
+        };
+        let ((pc, pm), (vc, vm)) = (change(&port, 0), change(&viewer, 0));
+        println!(
+            "{kind}, 16 shells against 128: the port's coverage {:+.1} %, mean colour {:.1} % off; \
+             the viewer's {:+.1} %, {:.1} %",
+            100.0 * pc, 100.0 * pm, 100.0 * vc, 100.0 * vm
+        );
+        // The port changes with the shell count as the viewer does (to 2.5 points: two
+        // rasterisers' strand edges), and the classic look holds to the study's tolerance.
+        assert!(
+            (pc - vc).abs() < 0.025 && (pm - vm).abs() < 0.025,
+            "{kind}: port and viewer differ"
+        );
+        if kind == "classic" {
+            assert!(
+                pc.abs() <= look::TOLERANCE && pm <= look::TOLERANCE,
+                "{kind}: the look changes"
+            );
+        }
+        let (cc, cm) = change(&port, 2);
+        println!(
+            "{kind} control: coverage {:+.1} %, mean colour {:.1} % off",
+            100.0 * cc,
+            100.0 * cm
+        );
+        assert!(
+            cc.abs() > look::TOLERANCE || cm > look::TOLERANCE,
+            "{kind}: the control is within the tolerance: the measure cannot fail"
+        );
+    }
 }

@@ -107,9 +107,9 @@ int fb_slab_samples(float referenceShells, float shells) {
 }
 // A shell integrates its slab's column top down in sub-slabs, each a shell of the finer stack;
 // x: the column's opacity, y: its opacity-weighted mean layer, z: the largest sub-slab opacity,
-// what an alpha test compares with its cutoff (technique::shell_slab).
-// strands: value = strand height; classic: value = noise value (dist unused).
-vec3 fb_shell_slab(bool strands, float value, float dist, float layer, float d, float referenceShells, float shells) {
+// what an alpha test compares with its cutoff (technique::shell_slab_column). column[j]: sub-slab
+// j's (value, dist): strands: value = strand height; classic: value = noise value (dist unused).
+vec3 fb_shell_slab_column(bool strands, vec2 column[FB_MAX_SLAB_SAMPLES], float layer, float d, float referenceShells, float shells) {
   // A classic shell is the sheet of its own layer: one sample.
   int m = strands ? fb_slab_samples(referenceShells, shells) : 1;
   float fine = shells * float(m);
@@ -120,7 +120,8 @@ vec3 fb_shell_slab(bool strands, float value, float dist, float layer, float d, 
   for (int j = 0; j < FB_MAX_SLAB_SAMPLES; j++) {
     if (j >= m) break;
     float top = max(layer - float(j) / fine, 0.0);
-    float a = strands ? fb_strand_alpha(value, dist, fb_slab_floor(top, fine), d) : fb_alpha_fit(value, top, d);
+    float value = column[j].x;
+    float a = strands ? fb_strand_alpha(value, column[j].y, fb_slab_floor(top, fine), d) : fb_alpha_fit(value, top, d);
     float at = strands ? fb_slab_centre(top, fine) : top;
     a = fb_slab_alpha(a, referenceShells, fine);
     peak = max(peak, a);
@@ -130,6 +131,29 @@ vec3 fb_shell_slab(bool strands, float value, float dist, float layer, float d, 
     through -= a;
   }
   return vec3(alpha, alpha > 0.0 ? weighted / alpha : layer, peak);
+}
+// Every sub-slab at one texel (technique::shell_slab).
+vec3 fb_shell_slab(bool strands, float value, float dist, float layer, float d, float referenceShells, float shells) {
+  vec2 column[FB_MAX_SLAB_SAMPLES];
+  for (int j = 0; j < FB_MAX_SLAB_SAMPLES; j++) column[j] = vec2(value, dist);
+  return fb_shell_slab_column(strands, column, layer, d, referenceShells, shells);
+}
+// How far, in the fur's UV, the view ray moves across the surface per unit of layer it descends
+// below a shell fragment (technique::slab_drift), from the screen-space derivatives.
+vec2 fb_slab_drift(vec3 v, vec3 n, vec3 strand, vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy) {
+  vec3 dp_dy_perp = cross(dp_dy, n);
+  vec3 dp_dx_perp = cross(n, dp_dx);
+  float det = dot(dp_dx, dp_dy_perp);
+  if (abs(det) < 1e-20) return vec2(0.0);
+  vec3 grad_u = (dp_dy_perp * duv_dx.x + dp_dx_perp * duv_dy.x) / det;
+  vec3 grad_v = (dp_dy_perp * duv_dx.y + dp_dx_perp * duv_dy.y) / det;
+  vec3 w = strand - v * (dot(strand, n) / max(dot(v, n), FB_MIN_DRIFT_COS));
+  return vec2(dot(grad_u, w), dot(grad_v, w));
+}
+// A strands texel's distance to its strand's centre in strand radii (FORMAT.md: R = strand
+// height h, A = h * (1 - dist)); 1 where no strand is (fur_functions.wgsl strand_dist).
+float fb_strand_dist(vec4 texel) {
+  return texel.r > 0.0 ? saturate(1.0 - texel.a / max(texel.r, 1e-4)) : 1.0;
 }
 vec3 fb_gravity(float l, vec3 down, float g) { return l * l * l * down * g; }
 vec3 fb_movement(float l, vec3 m) { return l * l * l * m; }
@@ -294,6 +318,7 @@ varying float vFbLayer;
 varying float vFbKind;
 varying float vFbDensity;
 varying vec3 vFbTangent;
+varying vec3 vFbStrand;
 `;
 
 // After three's skinning: `transformed` is the skinned shell vertex in the mesh's space. The
@@ -376,6 +401,8 @@ vFbSkinColour = ${A.SKIN_COLOUR}.rgb;
   transformed = (fb_world_to_local * vec4(fbP, 1.0)).xyz;
 #endif
   vFbTangent = normalize((viewMatrix * vec4(fb_strand_tangent(fbWorldDir, fbLength, fbL, fbTipOffset), 0.0)).xyz);
+  // The strand over its whole (grown) length, in view space: the shells' offset per layer.
+  vFbStrand = (viewMatrix * vec4(fbWorldDir * fbLength, 0.0)).xyz;
   vFbUv = ${A.TEXCOORD_0};
   vFbLayer = fbL;
   vFbKind = ${A.TEXCOORD_1}.y;
@@ -402,6 +429,7 @@ varying float vFbLayer;
 varying float vFbKind;
 varying float vFbDensity;
 varying vec3 vFbTangent;
+varying vec3 vFbStrand;
 #ifdef FB_SKIN_COLOUR
 varying vec3 vFbSkinColour;
 #endif
@@ -426,6 +454,15 @@ float fbLayer = vFbLayer;
 {
   // Sampled before any branch (implicit derivatives need uniform control flow).
   vec4 fbTexel = texture2D(fb_noise, vFbUv);
+  vec2 fbDuvDx = dFdx(vFbUv);
+  vec2 fbDuvDy = dFdy(vFbUv);
+#ifdef FB_SHADOW
+  // A shadow map has no viewer: the column straight below.
+  vec2 fbDrift = vec2(0.0);
+#else
+  vec2 fbDrift = fb_slab_drift(isOrthographic ? vec3(0.0, 0.0, 1.0) : normalize(vViewPosition),
+      normalize(vNormal), vFbStrand, dFdx(-vViewPosition), dFdy(-vViewPosition), fbDuvDx, fbDuvDy);
+#endif
   float fbD = fb_density * fb_lod_density * vFbDensity;
   bool fbShell = vFbKind <= 0.5;
   // What the alpha test compares: a shell passes where one of the authored stack's shells in
@@ -434,7 +471,7 @@ float fbLayer = vFbLayer;
 #ifdef FB_STRANDS
   // FORMAT.md: R = strand height h, A = h * (1 - dist), so dist = 1 - A / h.
   float fbH = fbTexel.r;
-  float fbDist = fbH > 0.0 ? saturate(1.0 - fbTexel.a / max(fbH, 1e-4)) : 1.0;
+  float fbDist = fb_strand_dist(fbTexel);
   fbTint = 0.8 + 0.4 * fbH;
   bool fbStrands = true;
 #else
@@ -444,7 +481,18 @@ float fbLayer = vFbLayer;
 #endif
   if (fbShell) {
     // A shell stands for its slab: the column's opacity, shaded at its mean layer.
-    vec3 fbSlab = fb_shell_slab(fbStrands, fbH, fbDist, vFbLayer, fbD, fb_reference_shells, fb_shells);
+    // Sub-slab j is read where the view ray crosses the finer stack's shell j below
+    // (fur_functions.wgsl slab_column).
+    vec2 fbColumn[FB_MAX_SLAB_SAMPLES];
+    fbColumn[0] = vec2(fbH, fbDist);
+    int fbM = fbStrands ? fb_slab_samples(fb_reference_shells, fb_shells) : 1;
+    float fbFine = fb_shells * float(fbM);
+    for (int j = 1; j < FB_MAX_SLAB_SAMPLES; j++) {
+      if (j >= fbM) break;
+      vec4 fbT = textureGrad(fb_noise, vFbUv + fbDrift * (float(j) / fbFine), fbDuvDx, fbDuvDy);
+      fbColumn[j] = vec2(fbT.r, fb_strand_dist(fbT));
+    }
+    vec3 fbSlab = fb_shell_slab_column(fbStrands, fbColumn, vFbLayer, fbD, fb_reference_shells, fb_shells);
     fbAlpha = fbSlab.x;
     fbLayer = fbSlab.y;
     fbTestAlpha = fbSlab.z;

@@ -32,6 +32,7 @@ export const PARAMS = {
 export const MIN_HEIGHT_FRACTION = 0.1;
 export const BEND_CAP = 2.0;
 export const STRAND_EDGE = 0.15;
+export const MIN_DRIFT_COS = 0.25;
 export const SPRING_HZ = 1.5;
 export const SPRING_DAMPING_RATIO = 0.35;
 export const SPRING_MAX_SUBSTEP = 0.004166667;
@@ -67,5 +68,6 @@ export const GLSL_DEFINES = `
 #define FB_MIN_HEIGHT_FRACTION 0.1
 #define FB_BEND_CAP 2.0
 #define FB_STRAND_EDGE 0.15
+#define FB_MIN_DRIFT_COS 0.25
 #define FB_MAX_SLAB_SAMPLES 32
 `;

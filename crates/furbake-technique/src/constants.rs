@@ -12,6 +12,10 @@ pub const STRAND_EDGE: f32 = 0.15;
 
 /// The most sub-slabs a shell integrates its slab in ([`crate::formulas::slab_samples`]).
 pub const MAX_SLAB_SAMPLES: u32 = 32;
+/// The least cosine of the view to the surface that [`crate::reference::slab_drift`] follows
+/// the view ray at (75.5°): nearer grazing, the ray's drift across a slab is taken as at this
+/// angle, so the column's samples stay near the fragment.
+pub const MIN_DRIFT_COS: f32 = 0.25;
 
 use crate::NoiseKind;
 
@@ -46,10 +50,11 @@ pub mod fin_mode {
 }
 
 /// Every `f32` constant under its WGSL name.
-pub const F32_CONSTS: [(&str, f32); 3] = [
+pub const F32_CONSTS: [(&str, f32); 4] = [
     ("MIN_HEIGHT_FRACTION", MIN_HEIGHT_FRACTION),
     ("BEND_CAP", BEND_CAP),
     ("STRAND_EDGE", STRAND_EDGE),
+    ("MIN_DRIFT_COS", MIN_DRIFT_COS),
 ];
 
 /// Every `u32` mode code under its WGSL name (the noise kinds' come from

@@ -104,9 +104,21 @@ fn slab_samples(reference_shells: f32, shells: f32) -> u32 {
 // of its own layer: one sample. It returns the column's opacity, its opacity-weighted mean
 // layer, where the shell is shaded, and the largest sub-slab opacity. `value`: the texel's
 // noise value (classic) or strand height (strands); `dist`: its distance to the strand centre
-// in strand radii (strands).
+// in strand radii (strands). Every sub-slab reads that texel.
 fn shell_slab(kind: u32, value: f32, dist: f32, layer: f32, d: f32, reference_shells: f32,
               shells: f32) -> Slab {
+    var column: array<vec2<f32>, MAX_SLAB_SAMPLES>;
+    for (var j = 0u; j < MAX_SLAB_SAMPLES; j++) {
+        column[j] = vec2<f32>(value, dist);
+    }
+    return shell_slab_column(kind, column, layer, d, reference_shells, shells);
+}
+
+// shell_slab with sub-slab j's (value, dist) in column[j] (furbake_technique::reference::
+// shell_slab_column): the renderers read it where the view ray crosses the finer stack's
+// shell j below this one (slab_column).
+fn shell_slab_column(kind: u32, column: array<vec2<f32>, MAX_SLAB_SAMPLES>, layer: f32, d: f32,
+                     reference_shells: f32, shells: f32) -> Slab {
     // A classic shell is the sheet of its own layer: one sample.
     let m = select(slab_samples(reference_shells, shells), 1u, kind == NOISE_CLASSIC);
     let fine = shells * f32(m);
@@ -117,13 +129,14 @@ fn shell_slab(kind: u32, value: f32, dist: f32, layer: f32, d: f32, reference_sh
     out.peak = 0.0;
     for (var j = 0u; j < m; j++) {
         let top = max(layer - f32(j) / fine, 0.0);
+        let value = column[j].x;
         var a: f32;
         var at: f32;
         if (kind == NOISE_CLASSIC) {
             a = alpha_fit(value, top, d);
             at = top;
         } else {
-            a = strand_alpha(value, dist, slab_floor(top, fine), d);
+            a = strand_alpha(value, column[j].y, slab_floor(top, fine), d);
             at = slab_centre(top, fine);
         }
         a = slab_alpha(a, reference_shells, fine);
@@ -139,6 +152,53 @@ fn shell_slab(kind: u32, value: f32, dist: f32, layer: f32, d: f32, reference_sh
         out.layer = layer;
     }
     return out;
+}
+
+// How far, in the fur's UV, the view ray moves across the surface per unit of layer it
+// descends below a shell fragment (furbake_technique::reference::slab_drift): the UV's
+// gradient in the surface from the screen-space derivatives (Schüler 2006) applied to
+// strand - v (strand.n) / (v.n), with v.n at least MIN_DRIFT_COS.
+fn slab_drift(v: vec3<f32>, n: vec3<f32>, strand: vec3<f32>, dp_dx: vec3<f32>, dp_dy: vec3<f32>,
+              duv_dx: vec2<f32>, duv_dy: vec2<f32>) -> vec2<f32> {
+    let dp_dy_perp = cross(dp_dy, n);
+    let dp_dx_perp = cross(n, dp_dx);
+    let det = dot(dp_dx, dp_dy_perp);
+    if (abs(det) < 1e-20) {
+        return vec2<f32>(0.0);
+    }
+    let grad_u = (dp_dy_perp * duv_dx.x + dp_dx_perp * duv_dy.x) / det;
+    let grad_v = (dp_dy_perp * duv_dx.y + dp_dx_perp * duv_dy.y) / det;
+    let w = strand - v * (dot(strand, n) / max(dot(v, n), MIN_DRIFT_COS));
+    return vec2<f32>(dot(grad_u, w), dot(grad_v, w));
+}
+
+// A strands texel's distance to its strand's centre, in strand radii (FORMAT.md: R = strand
+// height h, A = h * (1 - dist)); 1 (outside) where no strand is.
+fn strand_dist(texel: vec4<f32>) -> f32 {
+    let h = texel.r;
+    return select(1.0, saturate(1.0 - texel.a / max(h, 1e-4)), h > 0.0);
+}
+
+// The column a shell fragment integrates (shell_slab_column): sub-slab j's texel read at
+// uv + drift * j / (shells * m), where the view ray crosses the finer stack's shell j below;
+// `texel` is the fragment's own (sub-slab 0). Explicit gradients (the fragment's own UV's):
+// the reads may sit in non-uniform control flow.
+fn slab_column(noise: texture_2d<f32>, noise_sampler: sampler, uv: vec2<f32>, drift: vec2<f32>,
+               duv_dx: vec2<f32>, duv_dy: vec2<f32>, texel: vec4<f32>, kind: u32,
+               reference_shells: f32, shells: f32) -> array<vec2<f32>, MAX_SLAB_SAMPLES> {
+    var column: array<vec2<f32>, MAX_SLAB_SAMPLES>;
+    column[0] = vec2<f32>(texel.r, strand_dist(texel));
+    if (kind == NOISE_CLASSIC) {
+        return column;
+    }
+    let m = slab_samples(reference_shells, shells);
+    let fine = shells * f32(m);
+    for (var j = 1u; j < m; j++) {
+        let t = textureSampleGrad(noise, noise_sampler, uv + drift * (f32(j) / fine), duv_dx,
+                                  duv_dy);
+        column[j] = vec2<f32>(t.r, strand_dist(t));
+    }
+    return column;
 }
 
 // What a fur fragment shows: the one account of coverage that the viewer's fs_fur and the
@@ -161,12 +221,12 @@ struct Coverage {
 // edge, at its own layer, weighted towards the silhouette. `texel`: the noise texture (FORMAT.md:
 // R = noise value or strand height h, A = h * (1 - dist)); `d`: density times the density
 // factor; `v`: to the viewer; `edge_normal`: the fin's (the surface normal).
-fn fur_coverage(kind: u32, texel: vec4<f32>, is_fin: bool, layer: f32, d: f32,
-                reference_shells: f32, shells: f32, v: vec3<f32>, edge_normal: vec3<f32>,
-                fin_power: f32) -> Coverage {
+fn fur_coverage(kind: u32, texel: vec4<f32>, column: array<vec2<f32>, MAX_SLAB_SAMPLES>,
+                is_fin: bool, layer: f32, d: f32, reference_shells: f32, shells: f32,
+                v: vec3<f32>, edge_normal: vec3<f32>, fin_power: f32) -> Coverage {
     var c: Coverage;
     let h = texel.r;
-    let dist = select(1.0, saturate(1.0 - texel.a / max(h, 1e-4)), h > 0.0);
+    let dist = strand_dist(texel);
     c.layer = layer;
     c.tint = 1.0;
     if (is_fin) {
@@ -178,7 +238,7 @@ fn fur_coverage(kind: u32, texel: vec4<f32>, is_fin: bool, layer: f32, d: f32,
         c.alpha = c.alpha * fin_weight(v, edge_normal, fin_power);
         c.test_alpha = c.alpha;
     } else {
-        let slab = shell_slab(kind, texel.r, dist, layer, d, reference_shells, shells);
+        let slab = shell_slab_column(kind, column, layer, d, reference_shells, shells);
         c.alpha = slab.alpha;
         c.layer = slab.layer;
         c.test_alpha = slab.peak;

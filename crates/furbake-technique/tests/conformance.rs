@@ -235,7 +235,7 @@ struct Case {
 
 const SAMPLES: usize = 256;
 const SLOTS: usize = 16;
-const OUTS: usize = 15;
+const OUTS: usize = 16;
 
 /// A sample's turbulence scale: none in a third of the samples (the `k`-th of every three).
 fn eddy(w: &mut Samples, k: usize) -> f32 {
@@ -414,6 +414,37 @@ impl Case {
                 reference::grow(self.pos, self.dir, self.fur_length, self.l, self.growth),
                 reference::wind_gust(self.phase()),
             ),
+            {
+                // The derivatives of a fragment: two independent directions in the surface; a
+                // column whose sub-slabs all differ (as ENTRY builds them).
+                let dp_dx = self.n.cross(self.t).normalize() * 0.01;
+                let dp_dy = self.n.cross(dp_dx) + 0.3 * dp_dx;
+                let (duv_dx, duv_dy) = (self.vel.truncate() * 0.02, self.pos.truncate() * 0.02);
+                let strand = self.dir * self.fur_length;
+                let drift =
+                    reference::slab_drift(self.v, self.n, strand, dp_dx, dp_dy, duv_dx, duv_dy);
+                let fract = |x: f32| x - x.floor();
+                let column = |j: u32| {
+                    (
+                        fract(self.h + 0.37 * j as f32),
+                        fract(self.dist + 0.61 * j as f32),
+                    )
+                };
+                let oblique = reference::shell_slab_column(
+                    NoiseKind::Strands,
+                    column,
+                    self.l,
+                    self.d,
+                    self.ref_shells,
+                    self.shells,
+                );
+                [
+                    drift.x,
+                    drift.y,
+                    oblique.alpha,
+                    oblique.alpha * oblique.layer,
+                ]
+            },
             v4(shade, 0.0),
         ]
     }
@@ -480,6 +511,12 @@ const OUT_NAMES: [[&str; 4]; OUTS] = [
     ],
     ["wind", "wind", "wind", "wind_turbulence"],
     ["grow", "grow", "grow", "wind_gust"],
+    [
+        "slab_drift",
+        "slab_drift",
+        "shell_slab_column strands alpha",
+        "shell_slab_column strands layer",
+    ],
     ["shade", "shade", "shade", "-"],
 ];
 
@@ -525,6 +562,16 @@ vec4 fb_eval(int k) {
   float phase = 2.0 * PI * gust_hz * time;
   if (k == 12) return vec4(fb_wind(l, pos, time, down, strength, gust_hz, eddy), fb_wind_turbulence(pos, phase, eddy));
   if (k == 13) return vec4(fb_grow(pos, dir, fur_length, l, growth), fb_wind_gust(phase));
+  if (k == 14) {
+    vec3 dp_dx = normalize(cross(n, t)) * 0.01;
+    vec3 dp_dy = cross(n, dp_dx) + 0.3 * dp_dx;
+    vec2 drift = fb_slab_drift(v, n, dir * fur_length, dp_dx, dp_dy, vel.xy * 0.02, pos.xy * 0.02);
+    vec2 column[FB_MAX_SLAB_SAMPLES];
+    for (int j = 0; j < FB_MAX_SLAB_SAMPLES; j++)
+      column[j] = vec2(fract(h + 0.37 * float(j)), fract(dist + 0.61 * float(j)));
+    vec3 oblique = fb_shell_slab_column(true, column, l, d, ref_shells, shells);
+    return vec4(drift, oblique.x, oblique.x * oblique.y);
+  }
 #ifdef FB_SKIN
   vec3 base = fb_root_shadow(fb_base_colour, fb_shadow_colour, 0.0, fb_shadow_range);
   return vec4(fb_direct(base, n, v, ldir, t, light) + fb_ambient(base, sh, 0.0), 0.0);

@@ -19,7 +19,7 @@ use glam::{Vec3, Vec4};
 use wgpu::util::DeviceExt;
 
 const SLOTS: usize = 16;
-const OUTS: usize = 18;
+const OUTS: usize = 19;
 
 const ENTRY: &str = r#"
 struct Case { v: array<vec4<f32>, 16> }
@@ -51,7 +51,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let time = c[15].x; let strength = c[15].y; let gust_hz = c[15].z; let eddy = c[15].w;
     let p = FurParams(flip, d, shadow, g, colour, scale, down, strength, distortion, intensity,
                       range, spec_strength, shift, rough, gust_hz, eddy, growth, 0.0, 0.0, 0.0);
-    let o = i * 18u;
+    let o = i * 19u;
     outs[o + 0u] = vec4<f32>(alpha_fit(n_noise, l, d), strand_alpha(h, dist, l, d), occlusion(l),
                              back_sss(nrm, ldir, v, distortion, intensity));
     // A shell count in 1..=128 from an input both sides see (the reference count is 32).
@@ -84,6 +84,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     outs[o + 16u] = vec4<f32>(wind(l, pos, time, down, strength, gust_hz, eddy),
                               wind_turbulence(pos, phase, eddy));
     outs[o + 17u] = vec4<f32>(grow(pos, dir, fur_length, l, growth), wind_gust(phase));
+    // A fragment's derivatives: two independent directions in the surface, so the UV's
+    // gradient is well conditioned; and a column whose sub-slabs all differ.
+    let dp_dx = normalize(cross(nrm, t)) * 0.01;
+    let dp_dy = cross(nrm, dp_dx) + 0.3 * dp_dx;
+    let drift = slab_drift(v, nrm, dir * fur_length, dp_dx, dp_dy, vel.xy * 0.02, pos.xy * 0.02);
+    var column: array<vec2<f32>, MAX_SLAB_SAMPLES>;
+    for (var j = 0u; j < MAX_SLAB_SAMPLES; j++) {
+        column[j] = vec2<f32>(fract(h + 0.37 * f32(j)), fract(dist + 0.61 * f32(j)));
+    }
+    let oblique = shell_slab_column(NOISE_STRANDS, column, l, d, 32.0, shells);
+    outs[o + 18u] = vec4<f32>(drift, oblique.alpha, oblique.alpha * oblique.layer);
 }
 "#;
 
@@ -269,6 +280,23 @@ fn expected(c: &[Vec4; SLOTS], sh: &reference::Sh9) -> [Vec4; OUTS] {
         technique::wind(l, pos, time, down, strength, gust_hz, eddy)
             .extend(technique::wind_turbulence(pos, phase, eddy)),
         technique::grow(pos, dir, fur_length, l, growth).extend(technique::wind_gust(phase)),
+        {
+            let dp_dx = nrm.cross(t).normalize() * 0.01;
+            let dp_dy = nrm.cross(dp_dx) + 0.3 * dp_dx;
+            let (duv_dx, duv_dy) = (vel.truncate() * 0.02, pos.truncate() * 0.02);
+            let drift =
+                technique::slab_drift(v, nrm, dir * fur_length, dp_dx, dp_dy, duv_dx, duv_dy);
+            let fract = |x: f32| x - x.floor();
+            let column = |j: u32| (fract(h + 0.37 * j as f32), fract(dist + 0.61 * j as f32));
+            let oblique =
+                technique::shell_slab_column(NoiseKind::Strands, column, l, d, 32.0, shells);
+            Vec4::new(
+                drift.x,
+                drift.y,
+                oblique.alpha,
+                oblique.alpha * oblique.layer,
+            )
+        },
     ]
 }
 
@@ -291,6 +319,7 @@ const NAMES: [&str; OUTS] = [
     "bound_offset",
     "wind | wind_turbulence",
     "grow | wind_gust",
+    "slab_drift | shell_slab_column strands alpha, alpha * layer",
 ];
 
 #[test]

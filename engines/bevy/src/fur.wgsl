@@ -16,7 +16,7 @@
 #import bevy_pbr::{mesh_bindings::mesh, morph}
 #endif
 #import furbake::fur_functions::{
-    FurParams, Coverage, fur_coverage, gravity, movement, movement_offset, wind, grow, displace,
+    FurParams, Coverage, fur_coverage, slab_drift, slab_column, gravity, movement, movement_offset, wind, grow, displace,
     strand_tangent, skin_shell, back_sss, root_shadow, occluded_ambient, hair_specular, PI,
     FINS_OFF,
 }
@@ -118,6 +118,9 @@ struct FurVertexOutput {
 #endif
     // The skin's vertex colour (white without COLOR_1).
     @location(10) skin_colour: vec3<f32>,
+    // The strand over its whole (grown) length, in the world: the shells' offset per layer
+    // (fur_functions' slab_drift).
+    @location(11) strand: vec3<f32>,
 }
 
 // Outside the clip volume: every vertex of a hidden element goes here (no area, no fragments).
@@ -187,6 +190,7 @@ fn vertex(v: FurVertex) -> FurVertexOutput {
     out.world_normal = sk.normal;
     out.uv = v.uv;
     out.tangent = strand_tangent(sk.direction, fur_length, layer, tip_offset);
+    out.strand = sk.direction * fur_length;
     out.layer = layer;
     out.kind = v.layer_kind.y;
     out.density_scale = v.factors.y;
@@ -206,8 +210,16 @@ fn vertex(v: FurVertex) -> FurVertexOutput {
 
 // The fur's coverage at this fragment (fur_functions' fur_coverage, the viewer's own).
 // `view_dir` points from the fragment to the viewer.
+// Called in uniform control flow (the derivatives need it).
 fn coverage(in: FurVertexOutput, texel: vec4<f32>, view_dir: vec3<f32>) -> Coverage {
-    return fur_coverage(fur.noise_kind, texel, in.kind > 0.5, in.layer,
+    let duv_dx = dpdx(in.uv);
+    let duv_dy = dpdy(in.uv);
+    let drift = slab_drift(view_dir, normalize(in.world_normal), in.strand,
+                           dpdx(in.world_position.xyz), dpdy(in.world_position.xyz), duv_dx,
+                           duv_dy);
+    let column = slab_column(noise_texture, noise_sampler, in.uv, drift, duv_dx, duv_dy, texel,
+                             fur.noise_kind, fur.reference_shells, fur.shells);
+    return fur_coverage(fur.noise_kind, texel, column, in.kind > 0.5, in.layer,
                         fur.params.density * in.density_scale, fur.reference_shells, fur.shells,
                         view_dir, normalize(in.world_normal), fur.fin_power);
 }

@@ -5,9 +5,9 @@
 //! the baker uses [`alpha_fit`] and [`shell_slab`] for the stock-viewer fallback and the LOD
 //! density match.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
-use crate::constants::{MAX_SLAB_SAMPLES, STRAND_EDGE};
+use crate::constants::{MAX_SLAB_SAMPLES, MIN_DRIFT_COS, STRAND_EDGE};
 use crate::NoiseKind;
 
 mod shader;
@@ -121,11 +121,30 @@ pub fn slab_samples(reference_shells: f32, shells: f32) -> u32 {
 /// slab at the slab's top: at a silhouette, fewer shells would then reach further out.)
 ///
 /// `value` is the texel's noise value (`classic`) or strand height (`strands`), `dist` its
-/// distance to the strand centre in strand radii (`strands`), `d` the density.
+/// distance to the strand centre in strand radii (`strands`), `d` the density. Every sub-slab
+/// reads the same texel: the column straight below the fragment ([`shell_slab_column`] follows
+/// the view ray instead).
 pub fn shell_slab(
     kind: NoiseKind,
     value: f32,
     dist: f32,
+    layer: f32,
+    d: f32,
+    reference_shells: f32,
+    shells: f32,
+) -> Slab {
+    shell_slab_column(kind, |_| (value, dist), layer, d, reference_shells, shells)
+}
+
+/// [`shell_slab`], with sub-slab `j`'s texel given by `column(j)` as (value, dist). The
+/// renderers read sub-slab `j` where the view ray crosses the finer stack's shell `j` below
+/// this one, `uv + drift * j / (shells * m)` ([`slab_drift`]): a ray that crosses a thick slab
+/// obliquely passes the strands of a strip of the surface, not of one point, as the finer
+/// stack's shells would show it. Sub-slab 0 is the fragment's own texel, so from `N_ref` shells
+/// up nothing changes.
+pub fn shell_slab_column(
+    kind: NoiseKind,
+    column: impl Fn(u32) -> (f32, f32),
     layer: f32,
     d: f32,
     reference_shells: f32,
@@ -141,6 +160,7 @@ pub fn shell_slab(
     let (mut alpha, mut weighted, mut peak) = (0.0f32, 0.0f32, 0.0f32);
     for j in 0..m {
         let top = (layer - j as f32 / fine).max(0.0);
+        let (value, dist) = column(j);
         let (a, at) = match kind {
             NoiseKind::Classic => (alpha_fit(value, top, d), top),
             NoiseKind::Strands => (
@@ -160,6 +180,36 @@ pub fn shell_slab(
         layer: if alpha > 0.0 { weighted / alpha } else { layer },
         peak,
     }
+}
+
+/// How far, in the fur's UV, the view ray moves across the surface per unit of layer it
+/// descends below a shell fragment ([`shell_slab_column`]). `v`: to the viewer; `n`: the
+/// surface normal; `strand`: the strand's vector over its whole length (the shells are offset
+/// copies along it); `dp_dx`, `dp_dy`, `duv_dx`, `duv_dy`: the screen-space derivatives of the
+/// fragment's position and fur UV, whose ratio gives the UV's gradient in the surface
+/// (C. Schüler, *Normal mapping without precomputed tangents*, ShaderX5, 2006). A ray descending
+/// one layer meets the shell below at `-v · (strand·n)/(v·n)`, which that shell shows at the UV of
+/// its point `strand` lower down; the difference, `strand - v (strand·n)/(v·n)`, lies in the
+/// surface. `v·n` is taken as at least [`MIN_DRIFT_COS`].
+pub fn slab_drift(
+    v: Vec3,
+    n: Vec3,
+    strand: Vec3,
+    dp_dx: Vec3,
+    dp_dy: Vec3,
+    duv_dx: Vec2,
+    duv_dy: Vec2,
+) -> Vec2 {
+    let dp_dy_perp = dp_dy.cross(n);
+    let dp_dx_perp = n.cross(dp_dx);
+    let det = dp_dx.dot(dp_dy_perp);
+    if det.abs() < 1e-20 {
+        return Vec2::ZERO;
+    }
+    let grad_u = (dp_dy_perp * duv_dx.x + dp_dx_perp * duv_dy.x) / det;
+    let grad_v = (dp_dy_perp * duv_dx.y + dp_dx_perp * duv_dy.y) / det;
+    let w = strand - v * (strand.dot(n) / v.dot(n).max(MIN_DRIFT_COS));
+    Vec2::new(grad_u.dot(w), grad_v.dot(w))
 }
 
 /// The technique alpha a stock viewer's mask must reach on one of `shells` shells, so that the
@@ -409,6 +459,68 @@ mod tests {
         assert!(alpha_fit(n, l, 1.0) >= 0.25);
         assert!(alpha_fit(n - 1e-3, l, 1.0) < 0.25);
         assert!(min_visible_noise(0.5, 1.0, 0.25).is_none());
+    }
+
+    #[test]
+    fn slab_drift_follows_the_view_ray_whatever_the_screen_mapping() {
+        // A flat skin z = 0 with fur UV = xy / 0.5, strands of length 0.2 straight up, seen
+        // 40° off the normal in the xz plane: one layer down, the ray has moved
+        // -0.2 tan(40°) in x, which is twice that in U; nothing in V. The answer must not
+        // depend on how the screen's pixels map onto the surface.
+        let (theta, length) = (40f32.to_radians(), 0.2);
+        let v = Vec3::new(theta.sin(), 0.0, theta.cos());
+        let want = Vec2::new(-2.0 * length * theta.tan(), 0.0);
+        for (dp_dx, dp_dy) in [
+            (Vec3::X * 0.01, Vec3::Y * 0.01),
+            (Vec3::new(0.01, 0.003, 0.0), Vec3::new(-0.002, 0.008, 0.0)),
+            (Vec3::new(0.0, -0.01, 0.0), Vec3::new(0.02, 0.0, 0.0)),
+        ] {
+            let uv = |p: Vec3| Vec2::new(p.x, p.y) / 0.5;
+            let got = slab_drift(
+                v,
+                Vec3::Z,
+                Vec3::Z * length,
+                dp_dx,
+                dp_dy,
+                uv(dp_dx),
+                uv(dp_dy),
+            );
+            assert!((got - want).length() < 1e-5, "{got} against {want}");
+        }
+        // Seen along the strands: no drift. Combed strands seen from above: the shells below
+        // show the UV that the strand's lean moves there.
+        let (dx, dy) = (Vec3::X * 0.01, Vec3::Y * 0.01);
+        let (ux, uy) = (Vec2::X * 0.02, Vec2::Y * 0.02);
+        assert_eq!(
+            slab_drift(Vec3::Z, Vec3::Z, Vec3::Z * length, dx, dy, ux, uy),
+            Vec2::ZERO
+        );
+        let combed = Vec3::new(0.1, 0.0, 0.1);
+        let got = slab_drift(Vec3::Z, Vec3::Z, combed, dx, dy, ux, uy);
+        assert!((got - Vec2::new(0.2, 0.0)).length() < 1e-6, "{got}");
+    }
+
+    #[test]
+    fn an_oblique_column_sees_the_strand_beside_the_fragment() {
+        // 8 shells of a 32-shell look: 4 sub-slabs. Over a gap between strands, the straight
+        // column is empty; a column whose lower sub-slabs reach a strand beside it is not.
+        let kind = NoiseKind::Strands;
+        let straight = shell_slab(kind, 0.0, 1.0, 0.5, 1.0, 32.0, 8.0);
+        assert_eq!(
+            straight,
+            shell_slab_column(kind, |_| (0.0, 1.0), 0.5, 1.0, 32.0, 8.0)
+        );
+        assert_eq!(straight.alpha, 0.0);
+        let beside = |j: u32| if j >= 2 { (0.9, 0.2) } else { (0.0, 1.0) };
+        let oblique = shell_slab_column(kind, beside, 0.5, 1.0, 32.0, 8.0);
+        assert!(oblique.alpha > 0.3, "{oblique:?}");
+        assert!(
+            oblique.layer < 0.5 - 2.0 / 32.0,
+            "seen at the lower sub-slabs: {oblique:?}"
+        );
+        // From N_ref shells up a shell is one sample: its own texel.
+        let fine = shell_slab_column(kind, beside, 0.5, 1.0, 32.0, 32.0);
+        assert_eq!(fine.alpha, 0.0);
     }
 
     #[test]

@@ -109,6 +109,9 @@ struct VsOut {
     @location(7) colour_uv: vec2<f32>,
     // The vertex colour (skin COLOR_0, fur COLOR_1; white without), times the base colour.
     @location(8) colour: vec4<f32>,
+    // The strand over its whole (grown) length, in the world: the shells' offset per layer
+    // (slab_drift).
+    @location(9) strand: vec3<f32>,
 }
 
 // Outside the clip volume: every vertex of a hidden element goes here, so its triangles have
@@ -192,6 +195,8 @@ fn shell_vertex(v: FurVertex, vertex_index: u32, instance: Instance) -> VsOut {
     out.uv = v.uv;
     out.layer = v.layer;
     out.tangent = linear * strand_tangent(sk.direction, fur_length, v.layer, tip_offset);
+    out.strand = mat3x3<f32>(frame.model[0].xyz, frame.model[1].xyz, frame.model[2].xyz)
+        * (linear * (sk.direction * fur_length));
     out.kind = v.kind;
     out.density_scale = v.density_scale;
     out.colour_uv = v.colour_uv;
@@ -235,9 +240,16 @@ fn fs_fur(in: VsOut) -> @location(0) vec4<f32> {
     // Sampled before any branch: implicit-derivative sampling needs uniform control flow.
     let texel = textureSample(noise_tex, noise_sampler, in.uv);
     let colour_texel = textureSample(colour_tex, colour_sampler, in.colour_uv);
+    let duv_dx = dpdx(in.uv);
+    let duv_dy = dpdy(in.uv);
+    let dp_dx = dpdx(in.world_pos);
+    let dp_dy = dpdy(in.world_pos);
     let is_fin = in.kind > 0.5;
     let v = view_dir(in.world_pos);
-    let cov = fur_coverage(frame.noise_kind, texel, is_fin, in.layer,
+    let drift = slab_drift(v, normalize(in.normal), in.strand, dp_dx, dp_dy, duv_dx, duv_dy);
+    let column = slab_column(noise_tex, noise_sampler, in.uv, drift, duv_dx, duv_dy, texel,
+                             frame.noise_kind, frame.reference_shells, frame.shells);
+    let cov = fur_coverage(frame.noise_kind, texel, column, is_fin, in.layer,
                            fur.density * in.density_scale, frame.reference_shells, frame.shells,
                            v, normalize(in.normal), frame.fin_power);
     var alpha = cov.alpha;
