@@ -1366,3 +1366,96 @@ fn combed_windy_half_grown_fur_matches_the_viewer() {
         );
     }
 }
+
+/// README "The look does not change with the shell count", in Bevy: the demo sphere at 16 and
+/// 128 shells, both noise kinds, front view, its fur's coverage (the share of the object's
+/// pixels where the fur changes the bare skin's picture, by more than 12 summed over RGB) and
+/// its mean colour (relative distance) within 5 %, measured as `furbake_study::look` does for
+/// the viewer and the three.js port (this workspace does not depend on the study). The
+/// control, 16 shells authored as a 16-shell look, is outside.
+#[test]
+fn looks_the_same_at_16_shells_as_at_128() {
+    let dir = out_dir("shell_count_look");
+    let changed = |a: &image::Rgba<u8>, b: &image::Rgba<u8>| {
+        (0..3)
+            .map(|c| (a[c] as i32 - b[c] as i32).abs())
+            .sum::<i32>()
+            > 12
+    };
+    // The bare skin (growth 0) is the same picture for every file: drawn once.
+    let mut skin: Option<RgbaImage> = None;
+    for kind in ["classic", "strands"] {
+        let mut renders = Vec::new();
+        for (name, shells, reference) in [
+            ("16", "16", "32"),
+            ("128", "128", "32"),
+            ("control", "16", "16"),
+        ] {
+            let glb = dir.join(format!("{kind}_{name}.glb"));
+            let o = Command::new(furbake_bin())
+                .args([
+                    "bake",
+                    "--noise",
+                    kind,
+                    "--shells",
+                    shells,
+                    "--reference-shells",
+                    reference,
+                ])
+                .args(["--quiet", "-o"])
+                .arg(&glb)
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let png = |what: &str| dir.join(format!("{kind}_{name}_{what}.png"));
+            let Some(fur) = bevy(&glb, &png("fur"), &["--camera", "0,0"]) else {
+                return;
+            };
+            if skin.is_none() {
+                skin = bevy(
+                    &glb,
+                    &png("skin"),
+                    &["--camera", "0,0", "--set", "growth=0"],
+                );
+            }
+            renders.push(fur);
+        }
+        let skin = skin.as_ref().expect("the bare skin's picture");
+        let object: Vec<bool> = mask(skin)
+            .iter()
+            .zip(mask(&renders[1]))
+            .map(|(a, b)| *a || b)
+            .collect();
+        let look = |fur: &RgbaImage| {
+            let covered = fur
+                .pixels()
+                .zip(skin.pixels())
+                .zip(&object)
+                .filter(|((f, s), &o)| o && changed(f, s))
+                .count();
+            let n = object.iter().filter(|&&o| o).count().max(1);
+            (covered as f64 / n as f64, mean_colour(fur, &object))
+        };
+        let looks: Vec<(f64, [f64; 3])> = renders.iter().map(look).collect();
+        let against = |i: usize| {
+            let ((c, m), (c0, m0)) = (looks[i], looks[1]);
+            let d = (0..3).map(|k| (m[k] - m0[k]).powi(2)).sum::<f64>().sqrt();
+            let n = m0.iter().map(|v| v * v).sum::<f64>().sqrt();
+            ((c - c0) / c0, d / n)
+        };
+        let ((dc, dm), (cc, cm)) = (against(0), against(2));
+        eprintln!(
+            "{kind}, 16 shells against 128: coverage {:+.1} %, mean colour {:.1} % off; control {:+.1} %, {:.1} %",
+            100.0 * dc, 100.0 * dm, 100.0 * cc, 100.0 * cm
+        );
+        assert!(looks[1].0 > 0.2, "{kind}: the fur covers the sphere");
+        assert!(
+            dc.abs() <= 0.05 && dm <= 0.05,
+            "{kind}: the look changes with the shell count"
+        );
+        assert!(
+            cc.abs() > 0.05 || cm > 0.05,
+            "{kind}: the control passes: the measure cannot fail"
+        );
+    }
+}
