@@ -6,10 +6,20 @@ use furbake_study::csv::Table;
 use furbake_study::{chart, scene, stability};
 use furbake_viewer::testing::gpu_or_skip;
 
-/// The chart on the demo sphere, small (64 px): against the ray-marched volume the error falls
-/// with every doubling of N from 2 to 128 shells, with and without fins, in every view; the
-/// 1024-shell render converges to the volume (within the stated FLIP, and closer than 8 shells
-/// by a factor); the instanced reference path draws the bake.
+/// The shell count the demo is authored at (`--reference-shells`' default).
+const REFERENCE_SHELLS: u32 = furbake_core::format::DEFAULT_REFERENCE_SHELLS;
+/// How far above the reference count's FLIP a count below it may be. Measured at 64 px: at
+/// most 1.50x (grazing, 2 shells, fins); with each slab's column read at one texel, as before
+/// the view-ray column, 2.1-2.9x.
+const BELOW_REFERENCE_FLIP: f32 = 1.7;
+
+/// The chart on the demo sphere, small (64 px): against the ray-marched volume, with and
+/// without fins, in every view, the error falls with every doubling of N from the reference
+/// count (32) up, and below it stays within [`BELOW_REFERENCE_FLIP`] of the reference count's
+/// (a strands shell integrates its slab along the view ray: docs/technique.md "A shell stands
+/// for its slab"), and 128 shells are the closest; the 1024-shell render converges to the
+/// volume (within the stated FLIP, and closer than 32 shells by a factor); the instanced
+/// reference path draws the bake.
 #[test]
 fn shell_renders_converge_to_the_ray_marched_volume() {
     let Some(gpu) = gpu_or_skip("convergence") else {
@@ -45,9 +55,25 @@ fn shell_renders_converge_to_the_ray_marched_volume() {
         for fins in [false, true] {
             let e: Vec<f32> = counts.iter().map(|&n| flip(view, fins, n)).collect();
             eprintln!("{view} fins={fins}: FLIP {e:?}");
+            let at = |n: u32| e[counts.iter().position(|&c| c == n).unwrap()];
+            let reference = at(REFERENCE_SHELLS);
+            let (below, above): (Vec<_>, Vec<_>) =
+                counts.iter().partition(|&&n| n < REFERENCE_SHELLS);
+            let above: Vec<f32> = above.iter().map(|&&n| at(n)).collect();
             assert!(
-                e.windows(2).all(|w| w[1] < w[0]),
-                "{view}, fins {fins}: FLIP against the volume must fall with N: {e:?}"
+                above.windows(2).all(|w| w[1] < w[0]),
+                "{view}, fins {fins}: FLIP against the volume must fall with N from {REFERENCE_SHELLS} up: {e:?}"
+            );
+            for &&n in &below {
+                assert!(
+                    at(n) <= BELOW_REFERENCE_FLIP * reference,
+                    "{view}, fins {fins}: {n} shells are {:.2} x the error of {REFERENCE_SHELLS}: {e:?}",
+                    at(n) / reference
+                );
+            }
+            assert!(
+                e[..e.len() - 1].iter().all(|&x| x > *e.last().unwrap()),
+                "{view}, fins {fins}: 128 shells must be the closest: {e:?}"
             );
         }
     }
@@ -61,10 +87,10 @@ fn shell_renders_converge_to_the_ray_marched_volume() {
         );
         let limit = CONVERGED_FLIP;
         assert!(c.error.flip < limit, "{c:?}: over {limit}");
-        let n8 = flip(&c.view, false, 8);
+        let n32 = flip(&c.view, false, REFERENCE_SHELLS);
         assert!(
-            c.error.flip < 0.6 * n8,
-            "{c:?}: 1024 shells must be much closer to the volume than 8 ({n8})"
+            c.error.flip < 0.85 * n32,
+            "{c:?}: 1024 shells must be closer to the volume than {REFERENCE_SHELLS} ({n32})"
         );
     }
     // The instanced reference path draws exactly what the merged bake draws at the same N.
