@@ -563,6 +563,65 @@ pub fn knees(rows: &[Row]) -> Knees {
     Knees { per_view }
 }
 
+/// The shell count each charted bake is authored at (`--reference-shells`' default, N_ref):
+/// below it a strands shell integrates its slab along the view ray, so the look is the
+/// authored one at any N, and above it the shells sample the volume finer than authored.
+pub const AUTHORED_SHELLS: u32 = furbake_core::format::DEFAULT_REFERENCE_SHELLS;
+
+/// How far above the authored count's FLIP a view's `--shells auto` may sit: `auto` reaches the
+/// authored look when its error is within this factor of [`AUTHORED_SHELLS`]' in that view.
+/// Half the authored count in the whole-object views, where `auto` rests on its minimum, is at
+/// most 1.13x (docs/study.md); a quarter of it is 1.24x to 1.44x, which this limit refuses.
+pub const AUTO_FLIP_OVER_AUTHORED: f64 = 1.15;
+
+/// A curve's FLIP at `n` shells (sorted by N), interpolated linearly in log N between the
+/// charted counts (`auto` picks counts the chart does not draw); `None` outside the chart.
+pub fn flip_at(curve: &[&Row], n: u32) -> Option<f64> {
+    let x = (n as f64).ln();
+    curve.windows(2).find_map(|w| {
+        let (a, b) = (w[0].shells, w[1].shells);
+        if n < a || n > b {
+            return None;
+        }
+        let (xa, xb) = ((a as f64).ln(), (b as f64).ln());
+        let t = if xb > xa { (x - xa) / (xb - xa) } else { 0.0 };
+        Some(w[0].error.flip as f64 + t * (w[1].error.flip as f64 - w[0].error.flip as f64))
+    })
+}
+
+/// `--shells auto` against the authored count, per (scene, view) without fins.
+pub struct AutoLook {
+    /// (scene, view, auto N, FLIP at auto / FLIP at [`AUTHORED_SHELLS`])
+    pub per_view: Vec<(String, String, u32, f64)>,
+}
+
+/// How close each view's `--shells auto` comes to the authored look (FLIP against the chart's
+/// reference, as a ratio to [`AUTHORED_SHELLS`]'), or, with `fixed`, a fixed count in every view
+/// (the control that shows the limit can fail).
+pub fn auto_look(rows: &[Row], fixed: Option<u32>) -> AutoLook {
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for r in rows {
+        let k = (r.scene.clone(), r.view.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let per_view = keys
+        .into_iter()
+        .filter_map(|(sc, v)| {
+            let mut rs: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.scene == sc && r.view == v && !r.fins)
+                .collect();
+            rs.sort_by_key(|r| r.shells);
+            let n = fixed.unwrap_or(rs.first()?.auto_shells);
+            let ratio = flip_at(&rs, n)? / flip_at(&rs, AUTHORED_SHELLS)?;
+            Some((sc, v, n, ratio))
+        })
+        .collect();
+    AutoLook { per_view }
+}
+
 /// Writes the CSV and the three figures under `out`.
 pub fn write_outputs(
     result: &ChartResult,

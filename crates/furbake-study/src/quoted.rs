@@ -569,40 +569,31 @@ fn power(c: &[&Row], from: u32) -> f64 {
     sxy / sxx
 }
 
-/// knee / auto per view, and how auto compares: within one charted step (the next count up or
-/// down) of the knee, or further.
-struct AutoVsKnee {
+/// `--shells auto` against the authored look per view (`chart::auto_look`): the list, how many
+/// views reach it (FLIP within `chart::AUTO_FLIP_OVER_AUTHORED` of the authored count's), and
+/// how many a fixed quarter of the authored count reaches (the control).
+struct AutoVsAuthored {
     list: String,
-    at: usize,
-    within_step: usize,
-    outside: Vec<String>,
+    reached: usize,
+    quarter: u32,
+    quarter_reached: usize,
 }
 
-fn auto_vs_knee(rows: &[Row]) -> AutoVsKnee {
-    let ns = counts(rows);
-    let mut r = AutoVsKnee {
-        list: String::new(),
-        at: 0,
-        within_step: 0,
-        outside: Vec::new(),
-    };
-    let mut parts = Vec::new();
-    for (sc, v, knee, auto) in chart::knees(rows).per_view {
-        parts.push(format!("{sc} {v} {knee} / {auto}"));
-        let i = ns.iter().position(|&n| n == knee).unwrap_or(0);
-        let (lo, hi) = (ns[i.saturating_sub(1)], ns[(i + 1).min(ns.len() - 1)]);
-        if auto == knee {
-            r.at += 1;
-        }
-        if (lo..=hi).contains(&auto) {
-            r.within_step += 1;
-        } else {
-            r.outside
-                .push(format!("the {sc} {v} view ({auto} against {knee})"));
-        }
+fn auto_vs_authored(rows: &[Row]) -> AutoVsAuthored {
+    let limit = chart::AUTO_FLIP_OVER_AUTHORED;
+    let looks = chart::auto_look(rows, None).per_view;
+    let quarter = chart::AUTHORED_SHELLS / 4;
+    let control = chart::auto_look(rows, Some(quarter)).per_view;
+    AutoVsAuthored {
+        list: looks
+            .iter()
+            .map(|(sc, v, n, r)| format!("{sc} {v} {n} ({r:.2}×)"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        reached: looks.iter().filter(|l| l.3 <= limit).count(),
+        quarter,
+        quarter_reached: control.iter().filter(|l| l.3 <= limit).count(),
     }
-    r.list = parts.join(", ");
-    r
 }
 
 fn knee_summary(rows: &[Row]) -> String {
@@ -696,10 +687,11 @@ fn chart_findings(s: &Sources) -> anyhow::Result<String> {
         .collect();
     if !rising.is_empty() {
         out += &format!(
-            " Below {from} shells some close-ups *rise* with N ({}): two near-opaque slabs cover \
-             the surface in the fur's colour, while at four the darker, root-shadowed lower slabs \
-             show between the strands' discs; neither looks like fur.",
-            rising.join("; ")
+            " Below {from} shells some views *rise* with N ({}): under the authored {} shells \
+             every strands shell integrates its slab's authored layers along the view ray, so \
+             there the count changes little but how those layers are sampled.",
+            rising.join("; "),
+            chart::AUTHORED_SHELLS
         );
     }
     out.push('\n');
@@ -720,19 +712,19 @@ fn chart_findings(s: &Sources) -> anyhow::Result<String> {
         "- **The knee** (diminishing returns per unit of cost) is at {}.\n",
         knee_summary(rows)
     );
-    let avk = auto_vs_knee(rows);
+    let ava = auto_vs_authored(rows);
     out += &format!(
-        "- **`--shells auto` against the knee** (knee / auto): {}. `auto` is within one charted \
-         step of the knee in {} of the {} views ({} at it)",
-        avk.list,
-        count_word(avk.within_step),
+        "- **`--shells auto` against the authored look** (auto, and its FLIP over the authored \
+         {} shells'): {}. `auto` is within {}× of the authored count's error in {} of the {} \
+         views; a fixed {} shells is in {}.\n",
+        chart::AUTHORED_SHELLS,
+        ava.list,
+        chart::AUTO_FLIP_OVER_AUTHORED,
+        count_word(ava.reached),
         count_word(vs.len()),
-        count_word(avk.at)
+        ava.quarter,
+        count_word(ava.quarter_reached)
     );
-    if !avk.outside.is_empty() {
-        out += &format!("; further off in {}", avk.outside.join(" and "));
-    }
-    out += ".\n";
     let few = ns.iter().copied().find(|&n| n >= 4).unwrap_or(first);
     let with_fins: Vec<String> = vs
         .iter()
@@ -778,29 +770,29 @@ fn chart_findings(s: &Sources) -> anyhow::Result<String> {
 }
 
 fn readme_chart(s: &Sources) -> anyhow::Result<String> {
-    let avk = auto_vs_knee(&s.chart);
+    let ava = auto_vs_authored(&s.chart);
     let from = chart::falling_from(&s.chart).unwrap_or(0);
     let fewest = counts(&s.chart).first().copied().unwrap_or(0);
     let below = if from > fewest {
-        format!(" (below {from}, some close-ups get worse)")
+        format!(" (below {from}, some views get slightly worse)")
     } else {
         String::new()
     };
     let mut t = format!(
         "FLIP falls with N from {from} shells on in every view, down to a floor{below}; frame \
          time and file size grow with it; the knee is at {}. `--shells auto` (marked ▲; a gap of \
-         up to {} px between shells on screen, never below {} shells) is within one charted step \
-         of the knee in {} of the {} views ({} at it)",
+         up to {} px between shells on screen, never below {} shells) is within {}× of the \
+         authored {} shells' error in {} of the {} views (a fixed {} shells: {})",
         knee_summary(&s.chart),
         furbake_core::bake::auto::DEFAULT_MAX_GAP_PX,
         furbake_core::bake::auto::MIN_AUTO_SHELLS,
-        count_word(avk.within_step),
+        chart::AUTO_FLIP_OVER_AUTHORED,
+        chart::AUTHORED_SHELLS,
+        count_word(ava.reached),
         count_word(views(&s.chart).len()),
-        count_word(avk.at)
+        ava.quarter,
+        count_word(ava.quarter_reached)
     );
-    if !avk.outside.is_empty() {
-        t += &format!(", further off in {}", avk.outside.join(" and "));
-    }
     t += ".";
     Ok(t)
 }

@@ -217,10 +217,12 @@ fn the_charted_file_sizes_are_the_current_bakes() {
 
 /// The committed chart (`docs/study_chart.csv`): against its reference (the ray-marched volume
 /// for the sphere, the converged shell render for the Fox) the FLIP error falls with every
-/// charted step of N from the fewest, 2 shells, on, with and without fins, in every view (a step
-/// at the converged floor may rise by less than `chart::FLAT_FLIP`).
+/// charted step of N from the authored count (32) on, with and without fins, in every view (a
+/// step at the converged floor may rise by less than `chart::FLAT_FLIP`), and no count below
+/// it comes closer: a strands shell integrates its slab along the view ray, so fewer shells
+/// keep the authored look rather than beat it (docs/technique.md "A shell stands for its slab").
 #[test]
-fn the_charted_error_falls_with_every_shell_count() {
+fn the_charted_error_falls_with_every_shell_count_from_the_authored_one() {
     let t = Table::read(&repo().join("docs/study_chart.csv")).unwrap();
     let rows = chart::Row::from_table(&t).unwrap();
     let mut keys: Vec<(String, String, bool)> = Vec::new();
@@ -231,6 +233,7 @@ fn the_charted_error_falls_with_every_shell_count() {
         }
     }
     assert_eq!(keys.len(), 12, "2 scenes x 3 views x 2 fin settings");
+    let authored = chart::AUTHORED_SHELLS;
     for (sc, v, fins) in keys {
         let mut c: Vec<&chart::Row> = rows
             .iter()
@@ -239,15 +242,22 @@ fn the_charted_error_falls_with_every_shell_count() {
         c.sort_by_key(|r| r.shells);
         let e: Vec<(u32, f32)> = c.iter().map(|r| (r.shells, r.error.flip)).collect();
         assert!(
-            c.first().is_some_and(|r| r.shells == 2) && chart::falls_from(&c, 2),
-            "{sc} {v} fins {fins}: FLIP must fall with N from 2 shells: {e:?}"
+            c.first().is_some_and(|r| r.shells == 2) && chart::falls_from(&c, authored),
+            "{sc} {v} fins {fins}: FLIP must fall with N from {authored} shells: {e:?}"
         );
         // Strictly up to 64: only the last step may sit at the floor.
         assert!(
             c.windows(2)
-                .filter(|w| w[1].shells <= 64)
+                .filter(|w| w[0].shells >= authored && w[1].shells <= 64)
                 .all(|w| w[1].error.flip < w[0].error.flip),
             "{sc} {v} fins {fins}: {e:?}"
+        );
+        let at_authored = c.iter().find(|r| r.shells == authored).unwrap().error.flip;
+        assert!(
+            c.iter()
+                .filter(|r| r.shells < authored)
+                .all(|r| r.error.flip > at_authored),
+            "{sc} {v} fins {fins}: a count below {authored} is closer than {authored}: {e:?}"
         );
         let reference = if sc == "sphere" {
             chart::Reference::RayMarch
@@ -256,23 +266,22 @@ fn the_charted_error_falls_with_every_shell_count() {
         };
         assert!(c.iter().all(|r| r.reference == reference), "{sc}: {c:?}");
     }
-    assert_eq!(chart::falling_from(&rows), Some(2));
+    assert!(chart::falling_from(&rows).is_some_and(|n| n <= authored));
 }
 
-/// `--shells auto`, as the core picks it now from each view's fur length on screen, is within
-/// one charted step of the FLIP knee in every view of the committed chart, and is what the
-/// chart marks (a change to the rule that the committed study does not reflect fails here).
+/// `--shells auto`, as the core picks it now from each view's fur length on screen, reaches the
+/// authored look in every view of the committed chart: its FLIP is within
+/// `chart::AUTO_FLIP_OVER_AUTHORED` of the authored count's. A fixed quarter of the authored
+/// count (8 shells) misses it somewhere, so the limit can fail. `auto` is also what the chart
+/// marks (a change to the rule that the committed study does not reflect fails here).
 #[test]
-fn shells_auto_is_within_one_step_of_the_knee_in_every_view() {
+fn shells_auto_reaches_the_authored_look_in_every_view() {
     use furbake_core::bake::auto::{auto_shells, DEFAULT_MAX_GAP_PX};
     let t = Table::read(&repo().join("docs/study_chart.csv")).unwrap();
     let rows = chart::Row::from_table(&t).unwrap();
-    let mut counts: Vec<u32> = rows.iter().map(|r| r.shells).collect();
-    counts.sort();
-    counts.dedup();
-    let knees = chart::knees(&rows).per_view;
-    assert_eq!(knees.len(), 6, "a knee in every view: {knees:?}");
-    for (sc, v, knee, charted_auto) in &knees {
+    let looks = chart::auto_look(&rows, None).per_view;
+    assert_eq!(looks.len(), 6, "every view: {looks:?}");
+    for (sc, v, charted_auto, ratio) in &looks {
         let r = rows
             .iter()
             .find(|r| &r.scene == sc && &r.view == v && !r.fins)
@@ -284,14 +293,19 @@ fn shells_auto_is_within_one_step_of_the_knee_in_every_view() {
              `furbake study`)",
             r.fur_px
         );
-        let i = counts.iter().position(|n| n == knee).unwrap();
-        let lo = counts[i.saturating_sub(1)];
-        let hi = counts[(i + 1).min(counts.len() - 1)];
         assert!(
-            (lo..=hi).contains(&auto),
-            "{sc} {v}: auto {auto} is more than one step ({lo}..{hi}) from the knee {knee}"
+            *ratio <= chart::AUTO_FLIP_OVER_AUTHORED,
+            "{sc} {v}: auto's {auto} shells err {ratio:.3} x the authored count's"
         );
     }
+    let quarter = chart::AUTHORED_SHELLS / 4;
+    let control = chart::auto_look(&rows, Some(quarter)).per_view;
+    assert!(
+        control
+            .iter()
+            .any(|(_, _, _, ratio)| *ratio > chart::AUTO_FLIP_OVER_AUTHORED),
+        "{quarter} shells in every view would pass too: {control:?}"
+    );
 }
 
 /// Rewrites `docs/study_chart.csv`'s file sizes with what the current baker writes, leaving

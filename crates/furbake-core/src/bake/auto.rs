@@ -2,21 +2,23 @@
 //! Shells separate into visible sheets once the gap between neighbouring shells, seen side-on,
 //! grows past a pixel or two; the fur's on-screen length over the limit is the count.
 //!
-//! The limit is calibrated on `furbake study` (docs/study.md): the count lands within one
-//! charted step (a factor of 2) of the knee of FLIP against cost in every view of the study.
+//! The limit is calibrated on `furbake study` (docs/study.md): in every view of the study the
+//! count reaches the authored look, its FLIP within 1.15x of the authored (reference) shell
+//! count's.
 
 use crate::format::MAX_SHELLS;
 use crate::params::{AutoTarget, FurOnScreen, Shells};
 
 /// Gap between neighbouring shells on screen (px) that `auto` allows by default. With each
-/// shell at its slab's opacity the look no longer changes with N, so `auto` aims at the knee
-/// of FLIP against cost rather than at invisible gaps: in the study's close-up views (fur 32–82
-/// px on screen) the knee is at 16 or 32 shells, a gap of 1.4–3.4 px, geometric mean 2.2
-/// (docs/study.md, "`--shells auto`").
+/// shell at its slab's opacity, and a strands shell integrating its slab along the view ray,
+/// the look no longer changes much with N; what a close-up still shows is the sheets'
+/// spacing. In the study's close-up views (fur 32–82 px on screen) a 2-px gap keeps FLIP
+/// within 1.15x of the authored 32 shells' (docs/study.md, "`--shells auto`").
 pub const DEFAULT_MAX_GAP_PX: f32 = 2.0;
 /// The fewest shells `auto` picks. Where the fur spans only a few pixels the gap rule alone
-/// would pick a handful, but the strands' taper still needs layers: the study's whole-object
-/// views (fur 5–7 px on screen) have their FLIP knee at 16 and 32 shells.
+/// would pick a handful, but the strands' taper still needs layers: in the study's
+/// whole-object views (fur 5–7 px on screen) 16 shells err at most 1.13x the authored 32
+/// shells' and 8 shells 1.24–1.44x.
 pub const MIN_AUTO_SHELLS: u32 = 16;
 
 pub use crate::params::ViewAssumption;
