@@ -390,6 +390,57 @@ fn fox_walks_with_fur_in_cycles() {
     check_against_viewer("check_fox.py", &[&fox_fur, &dir], viewer);
 }
 
+/// The Fox's Walk at 0.35 s (`check_joint_lag.py`): the add-on's per-joint lag displaces the
+/// fur as our viewer's maths do (`SkinMotion`: each joint's spring-filtered skinning-matrix
+/// rate, blended by the vertex's weights and applied to its root), on the legs and on the body;
+/// a leg's fur lags against that leg's own motion, the legs' fur differently from the body's,
+/// which no object-level lag (one offset for every vertex) does. Controls: the joint lag off,
+/// and the best single offset for all vertices, must both miss the viewer on the legs.
+#[test]
+fn fox_fur_lags_per_joint_as_the_viewer() {
+    let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
+    if !bpy_available() {
+        return;
+    }
+    let Some(fox) = fox_or_skip() else { return };
+    const TIME: f32 = 0.35;
+    let (dir, _keep) = out_dir("fox_joint_lag");
+    let fox_fur = dir.join("fox_fur.glb");
+    bake(&[fox.to_str().unwrap()], &fox_fur);
+    // The viewer's CPU side: what its shader's joint buffer holds at TIME into the Walk.
+    let mesh = furbake_viewer::mesh::load_view_mesh(&fox_fur).expect("the viewer reads the bake");
+    let skeleton = mesh.skeleton.clone().expect("the baked Fox keeps its skin");
+    let walk = skeleton.find_animation("Walk").expect("the Fox has a Walk");
+    let mut motion = furbake_viewer::SkinMotion::with_lag_unit(
+        skeleton.clone(),
+        Some(walk.clone()),
+        mesh.bounding_radius(),
+    );
+    motion.advance_to(TIME);
+    let joints: Vec<serde_json::Value> = motion
+        .joints()
+        .iter()
+        .zip(&skeleton.rig.joints)
+        .map(|(pose, &node)| {
+            serde_json::json!({
+                "name": skeleton.rig.nodes[node as usize].name,
+                "lag": pose.lag.to_cols_array(),
+                "skin": pose.skin.to_cols_array(),
+            })
+        })
+        .collect();
+    let viewer = dir.join("viewer_joint_lag.json");
+    let facts = serde_json::json!({
+        "time": TIME,
+        "animation": walk.name,
+        "duration": walk.duration,
+        "lag_unit": motion.lag_unit,
+        "joints": joints,
+    });
+    std::fs::write(&viewer, facts.to_string()).unwrap();
+    check("check_joint_lag.py", &[&fox_fur, &viewer]);
+}
+
 /// The zip that engines/blender/build_zip.py writes installs as a Blender extension and
 /// registers the operator.
 #[test]

@@ -36,6 +36,7 @@ export const MIN_DRIFT_COS = 0.25;
 export const SPRING_HZ = 1.5;
 export const SPRING_DAMPING_RATIO = 0.35;
 export const SPRING_MAX_SUBSTEP = 0.004166667;
+export const SPRING_FRAME = 0.016666668;
 export const DEFAULT_FIN_POWER = 4.0;
 export const SHADOW_COVERAGE_CUTOFF = 0.25;
 export const MAX_SHELL_SPACING_PX = 0.0625;

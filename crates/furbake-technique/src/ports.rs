@@ -15,7 +15,9 @@ use crate::scene::{
     CLEAR_COLOUR, ORBIT_DEG_PER_PX, SKY_GROUND, SKY_HORIZON, SKY_ZENITH, SUN_AZIMUTH_DEG,
     SUN_ELEVATION_DEG, SUN_RADIANCE,
 };
-use crate::spring::{SPRING_DAMPING_RATIO, SPRING_HZ, SPRING_MAX_SUBSTEP, SPRING_MAX_SUBSTEPS};
+use crate::spring::{
+    SPRING_DAMPING_RATIO, SPRING_FRAME, SPRING_HZ, SPRING_MAX_SUBSTEP, SPRING_MAX_SUBSTEPS,
+};
 
 /// The checked-in JS module's path, from the repository root.
 pub const JS_PATH: &str = "engines/three/technique.js";
@@ -29,6 +31,7 @@ fn f32_constants() -> Vec<(&'static str, f32)> {
         ("SPRING_HZ", SPRING_HZ),
         ("SPRING_DAMPING_RATIO", SPRING_DAMPING_RATIO),
         ("SPRING_MAX_SUBSTEP", SPRING_MAX_SUBSTEP),
+        ("SPRING_FRAME", SPRING_FRAME),
         ("DEFAULT_FIN_POWER", DEFAULT_FIN_POWER),
         ("SHADOW_COVERAGE_CUTOFF", SHADOW_COVERAGE_CUTOFF),
         ("MAX_SHELL_SPACING_PX", MAX_SHELL_SPACING_PX),

@@ -15,6 +15,11 @@ pub const SPRING_MAX_SUBSTEP: f32 = 1.0 / 240.0;
 /// Beyond this many sub-steps the remainder is taken as one (still stable) implicit step, so a
 /// huge frame time costs bounded work.
 pub const SPRING_MAX_SUBSTEPS: u32 = 480;
+/// The step of a deterministic advance (s): one 60 Hz frame. The viewer steps its springs by
+/// it to reach `--time T` the same way however it gets there, and takes a skinned joint's rate
+/// of change as the difference of poses this far apart; the Blender add-on bakes its joint lag
+/// at the same step, so both filter the same samples.
+pub const SPRING_FRAME: f32 = 1.0 / 60.0;
 
 /// A damped spring that makes `value` follow a moving target. Each step is a backward-Euler
 /// update, which is unconditionally stable: a long frame converges towards the target instead

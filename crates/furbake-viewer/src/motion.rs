@@ -95,7 +95,7 @@ impl MotionState {
     /// Advances the spring to absolute time `t`, deterministically in steps of 1/60 s (so a
     /// screenshot at `--time T` is the same however it is reached).
     pub fn advance_to(&mut self, t: f32) {
-        const FRAME: f32 = 1.0 / 60.0;
+        use furbake_technique::spring::SPRING_FRAME as FRAME;
         while self.time + FRAME <= t {
             self.time += FRAME;
             let target = self.target_velocity(self.time);

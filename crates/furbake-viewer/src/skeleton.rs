@@ -285,7 +285,7 @@ pub struct SkinMotion {
 }
 
 /// The step of the deterministic advance (and of the finite difference): one 60 Hz frame.
-pub const FRAME: f32 = 1.0 / 60.0;
+pub const FRAME: f32 = furbake_technique::spring::SPRING_FRAME;
 
 fn columns(m: &Mat4) -> [Vec3; 4] {
     [

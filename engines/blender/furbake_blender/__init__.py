@@ -18,12 +18,12 @@ bl_info = {
 if "bpy" in locals():
     import importlib
 
-    for _m in (technique, format_names, format, import_fix, nodes, material, motion, render, preview, importer, ui):  # noqa: F821
+    for _m in (technique, format_names, format, import_fix, nodes, material, motion, joint_lag, render, preview, importer, ui):  # noqa: F821
         importlib.reload(_m)
 
 import bpy
 
-from . import technique, format_names, format, import_fix, nodes, material, motion, render, preview, importer, ui  # noqa: E402
+from . import technique, format_names, format, import_fix, nodes, material, motion, joint_lag, render, preview, importer, ui  # noqa: E402
 
 CLASSES = (
     importer.IMPORT_SCENE_OT_furbake,

@@ -7,7 +7,7 @@ from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
 from . import format as fmt
-from . import import_fix, material, motion, render
+from . import import_fix, joint_lag, material, motion, render
 
 
 def _gltf_importer_ready():
@@ -144,6 +144,8 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
             return {"FINISHED"}
 
         scene = context.scene
+        # The joint lag's unit: the file's bounding radius, as the viewer's (its whole rest pose).
+        unit = joint_lag.lag_unit(new_objects)
         shells = 0
         built = set()
         name = os.path.basename(path)
@@ -174,6 +176,9 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
             if self.add_motion:
                 motion.add_modifier(obj, info, fmt.mesh_length(fmt.fur_extras(obj.data), info))
                 motion.bake_velocity(scene, obj)
+                # A skinned object's fur also lags each joint, keyed from the pose now.
+                if joint_lag.add_modifier(obj, unit) is not None:
+                    joint_lag.bake(scene, obj)
 
         if self.adjust_render_settings:
             render.apply(scene)
@@ -186,7 +191,8 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
 
 
 class OBJECT_OT_furbake_bake_motion(bpy.types.Operator):
-    """Keyframe the fur's lag from this object's animated motion over the scene's frame range"""
+    """Keyframe the fur's lag from this object's animated motion, and from each of its bones'
+    when an armature deforms it, over the scene's frame range"""
 
     bl_idname = "object.furbake_bake_motion"
     bl_label = "Update fur lag from animation"
@@ -198,6 +204,16 @@ class OBJECT_OT_furbake_bake_motion(bpy.types.Operator):
         return obj is not None and motion.MODIFIER_NAME in obj.modifiers
 
     def execute(self, context):
-        top = motion.bake_velocity(context.scene, context.object)
-        self.report({"INFO"}, "furbake: lag keyed, top speed %.3g units/s" % top)
+        obj = context.object
+        top = motion.bake_velocity(context.scene, obj)
+        message = "furbake: lag keyed, top speed %.3g units/s" % top
+        mod = obj.modifiers.get(motion.JOINT_MODIFIER_NAME)
+        # An object skinned since the import gets the joint lag, with its own radius as the unit.
+        unit = mod[motion.socket_id(mod.node_group, "Lag Unit")] if mod and mod.node_group \
+            else joint_lag.lag_unit([obj])
+        if joint_lag.add_modifier(obj, unit) is not None:
+            joints, keys = joint_lag.bake(context.scene, obj)
+            message += "; %d joints, %d keys each" % (joints, keys) if keys else \
+                "; %d joints, none moves" % joints
+        self.report({"INFO"}, message)
         return {"FINISHED"}

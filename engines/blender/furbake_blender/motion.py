@@ -13,12 +13,21 @@ most 2 x its height. `down` is the scene's down (world -Z) brought into the obje
 gravity stays "down" however the object is turned. `velocity` is the object's world velocity
 (per second), keyframed by `bake_velocity` from the object's animated motion frame to frame and
 filtered by the viewer's spring-damper, so the fur overshoots and settles as in the viewer.
+
+A skinned object's fur also lags each joint's own motion, as the viewer's (skeleton.rs
+`SkinMotion`): the `furbake joint lag` modifier (between the Armature modifier and this one)
+blends, per vertex, its joints' spring-filtered rates of change of their deformation matrices
+(`bake_joint_lag` keys them, in the object's space, per bounding radius in scene units) into
+four point attributes, the columns of the blended rate; this group applies them to the root's
+rest position (Blender's `rest_position`) and adds that velocity to `velocity`. Skinning is
+linear in the matrices and the spring is a linear filter, so this is the spring-filtered
+velocity of each vertex: legs and tail lag on their own.
 """
 
 import math
 
 import bpy
-from mathutils import Vector
+import numpy as np
 
 from . import format as fmt
 from . import technique
@@ -26,6 +35,18 @@ from .nodes import NodeBuilder, group_socket
 
 GROUP_NAME = "furbake motion"
 MODIFIER_NAME = "furbake motion"
+# What the group's nodes do; a group built by an older add-on (a lower number) is rebuilt.
+GROUP_VERSION = 2
+JOINT_MODIFIER_NAME = "furbake joint lag"
+# One group per object (its joints are its own): this prefix and the object's name.
+JOINT_GROUP_PREFIX = "furbake joint lag: "
+# The point attributes the joint-lag modifier writes for the motion group: the blended rate's
+# four columns (the derivatives of the x, y, z axes and of the translation), per bounding
+# radius; and Blender's own attribute holding the positions before the modifiers.
+LAG_COLUMNS = ("furbake_lag_x", "furbake_lag_y", "furbake_lag_z", "furbake_lag_t")
+REST_POSITION = "rest_position"
+# The joint-lag modifier's inputs per joint: one 3-vector per column of the rate.
+COLUMN_INPUTS = ("X rate", "Y rate", "Z rate", "T rate")
 # fur_functions.wgsl's MIN_HEIGHT_FRACTION and BEND_CAP, and the spring-damper's constants
 # (crates/furbake-technique/src/spring.rs): technique.py, generated from the Rust.
 MIN_HEIGHT_FRACTION = technique.MIN_HEIGHT_FRACTION
@@ -58,15 +79,16 @@ def motion_group():
     group = bpy.data.node_groups.get(GROUP_NAME)
     if group is not None and group.bl_idname == "GeometryNodeTree":
         have = {i.name for i in group.interface.items_tree if i.item_type == "SOCKET"}
-        if all(name in have for name, _, _ in INPUTS):
+        if all(name in have for name, _, _ in INPUTS) and group.get("furbake_version", 1) >= GROUP_VERSION:
             return group
-        # A group from an older add-on (without the wind and growth inputs): rebuilt in place,
-        # so the modifiers that use it keep it.
+        # A group from an older add-on (without the wind, growth or joint lag): rebuilt in
+        # place, so the modifiers that use it keep it.
         group.nodes.clear()
         group.interface.clear()
     else:
         group = bpy.data.node_groups.new(GROUP_NAME, "GeometryNodeTree")
     group.is_modifier = True
+    group["furbake_version"] = GROUP_VERSION
     group_socket(group, "Geometry", "INPUT", "NodeSocketGeometry")
     group_socket(group, "Geometry", "OUTPUT", "NodeSocketGeometry")
     defaults = {
@@ -135,9 +157,6 @@ def motion_group():
         return n.outputs[0]
 
     down = b.vmath("NORMALIZE", to_object(gi.outputs["Down"]))
-    velocity = to_object(gi.outputs["Velocity"])
-    m = b.vmath("MULTIPLY", b.scale(velocity, b.mul(gi.outputs["Movement Scale"], -1.0)),
-                gi.outputs["Movement Flip"])
     l3 = b.mul(b.mul(l, l), l)
     # The strand's direction is the deformed surface's normal (it follows an armature;
     # _FUR.xyz does not); its root is that far below the vertex.
@@ -145,6 +164,27 @@ def motion_group():
     full_height = b.mul(b.mul(gi.outputs["Fur Length"], l), length_scale)
     position = b.node("GeometryNodeInputPosition").outputs["Position"]
     root = b.vmath("SUBTRACT", position, b.scale(direction, full_height))
+
+    # The joint lag (skin_shell's `lag * vec4(root, 1)`): the blended rate's columns, which
+    # the joint-lag modifier wrote (0 without one), applied to the root's rest position, that
+    # is the rest position less the strand in its rest direction (_FUR, in glTF's axes).
+    rest = named(REST_POSITION, "FLOAT_VECTOR").outputs["Attribute"]
+    fur_xyz = b.node("ShaderNodeSeparateXYZ", {0: fur.outputs["Attribute"]})
+    fur_blender = b.node("ShaderNodeCombineXYZ")
+    b.link(fur_xyz.outputs["X"], fur_blender.inputs["X"])
+    b.link(b.mul(fur_xyz.outputs["Z"], -1.0), fur_blender.inputs["Y"])
+    b.link(fur_xyz.outputs["Y"], fur_blender.inputs["Z"])
+    rest_root = b.vmath("SUBTRACT", rest, b.scale(b.vmath("NORMALIZE", fur_blender.outputs[0]),
+                                                  full_height))
+    rest_xyz = b.node("ShaderNodeSeparateXYZ", {0: rest_root})
+    joint_velocity = named(LAG_COLUMNS[3], "FLOAT_VECTOR").outputs["Attribute"]
+    for column, axis in zip(LAG_COLUMNS[:3], "XYZ"):
+        rate = named(column, "FLOAT_VECTOR").outputs["Attribute"]
+        joint_velocity = b.vmath("ADD", joint_velocity, b.scale(rate, rest_xyz.outputs[axis]))
+
+    velocity = b.vmath("ADD", to_object(gi.outputs["Velocity"]), joint_velocity)
+    m = b.vmath("MULTIPLY", b.scale(velocity, b.mul(gi.outputs["Movement Scale"], -1.0)),
+                gi.outputs["Movement Flip"])
 
     # wind: wind_gust(phase) + wind_turbulence(p, phase, scale), phase = 2 pi gust_hz t, with p
     # the root in glTF's axes (the file's mesh space, where the other renderers take it).
@@ -249,18 +289,21 @@ def get_input(obj, name):
 
 
 class Spring:
-    """crates/furbake-technique/src/spring.rs SpringDamper: value follows a target velocity."""
+    """crates/furbake-technique/src/spring.rs SpringDamper: value follows a target velocity.
+    The value is an array of any shape (a velocity; every joint's rate columns at once), each
+    number its own spring."""
 
     def __init__(self, value):
         w = 2.0 * math.pi * technique.SPRING_HZ
         self.k = w * w
         self.c = 2.0 * technique.SPRING_DAMPING_RATIO * w
-        self.value = Vector(value)
-        self.rate = Vector((0.0, 0.0, 0.0))
+        self.value = np.array(value, dtype=np.float64)
+        self.rate = np.zeros_like(self.value)
 
     def step(self, target, dt):
         # As spring.rs: a non-finite or non-positive dt, or a non-finite target, is ignored.
-        if not (math.isfinite(dt) and dt > 0.0) or not all(math.isfinite(x) for x in target):
+        target = np.asarray(target, dtype=np.float64)
+        if not (math.isfinite(dt) and dt > 0.0) or not np.all(np.isfinite(target)):
             return
         n = min(max(1, math.ceil(dt / technique.SPRING_MAX_SUBSTEP)), technique.SPRING_MAX_SUBSTEPS)
         h = min(dt / n, technique.SPRING_MAX_SUBSTEP)
@@ -298,7 +341,7 @@ def bake_velocity(scene, obj):
     scene.frame_set(keep)
     raw = [(positions[i + 1] - positions[i]) * fps for i in range(len(positions) - 1)]
     _remove_fcurves(obj, path)
-    top = max((v.length for v in raw), default=0.0)
+    top = max((float(np.linalg.norm(v)) for v in raw), default=0.0)
     if top == 0.0:
         mod[ident] = (0.0, 0.0, 0.0)
         return 0.0
@@ -306,7 +349,7 @@ def bake_velocity(scene, obj):
     for i, v in enumerate(raw):
         if i > 0:
             spring.step(v, dt)
-        mod[ident] = tuple(spring.value)
+        mod[ident] = [float(x) for x in spring.value]
         obj.keyframe_insert(data_path=path, frame=start + i)
     for fcurve in _fcurves(obj, path):
         for k in fcurve.keyframe_points:

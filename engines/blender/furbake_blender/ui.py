@@ -14,6 +14,8 @@ def _draw(layout, context, obj):
             obj[render.SHELLS_KEY], obj.get("furbake_noise_kind", "?"), obj.get("furbake_format_version", 1)))
         if motion.MODIFIER_NAME in obj.modifiers:
             col.label(text="Gravity and lag: modifier '%s'" % motion.MODIFIER_NAME)
+            if motion.JOINT_MODIFIER_NAME in obj.modifiers:
+                col.label(text="Lag per joint: modifier '%s'" % motion.JOINT_MODIFIER_NAME)
             col.operator("object.furbake_bake_motion", icon="ANIM")
 
 
