@@ -255,6 +255,13 @@ fn imports_on_every_hash_seed() {
                 entry["fur_objects"].as_u64().unwrap() >= 1,
                 "seed {seed}, {name}: {entry}"
             );
+            // The joint lag on the skinned Fox's fur object, the object's lag alone elsewhere.
+            let skinned = name.starts_with("Fox_fur");
+            let joint_lag = entry["joint_lag"].as_array().unwrap();
+            assert!(
+                joint_lag.iter().all(|j| j.as_bool() == Some(skinned)),
+                "seed {seed}, {name}: {entry}"
+            );
             if name == control_name {
                 if entry["stock"] == false {
                     control_stock_failures += 1;

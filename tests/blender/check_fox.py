@@ -41,11 +41,9 @@ assert skin.get("furbake_skin_shaded"), skin.name  # the skin is layer 0: root-s
 kinds = [m.type for m in obj.modifiers]
 facts["modifiers"] = kinds
 assert kinds.index("NODES") > kinds.index("ARMATURE"), kinds
-arm = obj.parent
+# The Walk from its start, its fur's lag per joint keyed again for it.
 walk = bpy.data.actions["Walk"]
-arm.animation_data.action = walk
-for track in arm.animation_data.nla_tracks:
-    track.mute = True
+arm = scene.play(obj, walk)
 f0, f1 = 0, int(walk.frame_range[1] / 2)
 fur_material = next(s.material for s in obj.material_slots if s.material.get("furbake_material"))
 length = float(fur_material["furbake"]["length"])  # scene units, as the world positions

@@ -57,7 +57,7 @@ if len(sys.argv) == 4 and sys.argv[1] == "--add-custom-attribute":
     sys.exit(0)
 
 import scene  # noqa: E402
-from scene import bpy, np  # noqa: E402
+from scene import bpy, motion, np  # noqa: E402
 from furbake_blender import format as fmt  # noqa: E402
 
 
@@ -172,6 +172,12 @@ def check(baked, source):
         if on_grid > 1e-3 or abs(layer.max() - 1.0) > 1e-6 or abs(layer.min() - lowest) > 1e-5:
             problems.append("%s: layers off k / N (off grid %g, range %g..%g)" % (
                 obj.name, on_grid, layer.min(), layer.max()))
+        # Lag per joint on exactly the objects an armature deforms (the others: the object's).
+        skinned = any(m.type == "ARMATURE" and m.object is not None for m in obj.modifiers)
+        has_joint_lag = motion.JOINT_MODIFIER_NAME in obj.modifiers
+        entry.setdefault("joint_lag", []).append(has_joint_lag)
+        if skinned != has_joint_lag:
+            problems.append("%s: skinned %s but joint-lag modifier %s" % (obj.name, skinned, has_joint_lag))
         for slot in obj.material_slots:
             m = slot.material
             extras = fmt.fur_extras(m)

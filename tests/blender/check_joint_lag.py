@@ -43,18 +43,10 @@ assert len(imported_keys) == 3 * 4 * len(viewer["joints"]), facts
 
 # The viewer plays the clip from its start with the springs at rest: here the same clip as the
 # scene's range, from its first frame, and the operator keys the lag again.
-arm = obj.parent
-clip = bpy.data.actions[viewer["animation"]]
-arm.animation_data.action = clip
-for track in arm.animation_data.nla_tracks:
-    track.mute = True
+arm = scene.play(obj, bpy.data.actions[viewer["animation"]])
 fps = sc.render.fps / sc.render.fps_base
-sc.frame_start, sc.frame_end = int(clip.frame_range[0]), int(clip.frame_range[1])
 facts["clip_frames"] = [sc.frame_start, sc.frame_end]
 assert abs((sc.frame_end - sc.frame_start) / fps - viewer["duration"]) < 1e-3, (facts, viewer["duration"])
-bpy.context.view_layer.objects.active = obj
-with bpy.context.temp_override(object=obj, active_object=obj):
-    assert bpy.ops.object.furbake_bake_motion() == {"FINISHED"}
 unit = joint_mod[motion.socket_id(joint_mod.node_group, "Lag Unit")]
 facts["lag_unit"] = [float(unit), viewer["lag_unit"]]
 assert abs(unit / viewer["lag_unit"] - 1.0) < 1e-4, facts
@@ -67,7 +59,8 @@ sc.frame_set(int(frame), subframe=frame - int(frame))
 # glTF's axes to Blender's (x, -z, y), as the importer converts the file (no object transform:
 # the Fox's mesh and armature objects are at the identity).
 C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
-assert np.allclose(np.array(obj.matrix_world), np.eye(4)) and np.allclose(np.array(arm.matrix_world), np.eye(4))
+for placed in (obj, arm):
+    assert np.allclose(np.array(placed.matrix_world), np.eye(4)), placed.name
 
 
 def to_blender(m):

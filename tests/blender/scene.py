@@ -253,3 +253,19 @@ def upstream(node):
         out.append(n)
         stack.extend(s.links[0].from_node for s in n.inputs if s.is_linked)
     return out
+
+
+def play(obj, action):
+    """Plays `action` alone on the armature that deforms `obj` (its NLA tracks muted), over the
+    scene's range set to the action's, and keys the fur's lag again through the add-on's
+    operator (the import keyed it from what played then): the viewer's clip from its start."""
+    arm = obj.parent
+    arm.animation_data.action = action
+    for track in arm.animation_data.nla_tracks:
+        track.mute = True
+    sc = bpy.context.scene
+    sc.frame_start, sc.frame_end = int(action.frame_range[0]), int(action.frame_range[1])
+    bpy.context.view_layer.objects.active = obj
+    with bpy.context.temp_override(object=obj, active_object=obj):
+        assert bpy.ops.object.furbake_bake_motion() == {"FINISHED"}
+    return arm

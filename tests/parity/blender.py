@@ -38,13 +38,12 @@ for obj in furs:
 bpy.context.view_layer.update()
 scene.viewer_camera_and_light(furs, azimuth=azimuth, elevation=elevation)
 if animation:
+    # The clip from its start, as the viewer plays it, with the fur's lag per joint keyed for it.
     action = bpy.data.actions[animation]
     for obj in furs:
         arm = obj.parent
         if arm is not None and arm.animation_data is not None:
-            arm.animation_data.action = action
-            for track in arm.animation_data.nla_tracks:
-                track.mute = True
+            scene.play(obj, action)
 # The import's own gravity (the file's shader_defaults, scene units) scaled, on every fur object.
 if gravity_scale != 1.0:
     for obj in furs:
