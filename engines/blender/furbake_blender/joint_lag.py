@@ -186,7 +186,7 @@ def sample_rates(scene, obj, arm, joints):
     fps = scene.render.fps / scene.render.fps_base
     h = technique.SPRING_FRAME
     start = scene.frame_start
-    count = int(math.floor((scene.frame_end - start) / fps / h + 1e-6)) + 1
+    count = max(int(math.floor((scene.frame_end - start) / fps / h + 1e-6)) + 1, 1)
     frames = [start + k * h * fps for k in range(max(count, 2))]
     keep = (scene.frame_current, scene.frame_subframe)
     shown = [(m, m.show_viewport) for m in obj.modifiers]
@@ -211,7 +211,8 @@ def sample_rates(scene, obj, arm, joints):
 
 def bake(scene, obj):
     """Keys the joint-lag modifier's rate columns over the scene's frame range, spring-filtered
-    from rest at its first frame, one key per SPRING_FRAME. Returns (joints, keys; 0 keys when
+    from rest at its first frame, one key per SPRING_FRAME (a column that does not change is set,
+    not keyed). Returns (joints, keys; 0 keys when
     no bone moves), or None when the object has no joint-lag modifier."""
     mod = obj.modifiers.get(motion.JOINT_MODIFIER_NAME)
     skin = skin_of(obj)
@@ -245,6 +246,8 @@ def bake(scene, obj):
         for c in range(4):
             path = '%s["%s"]' % (prefix, ids[(joint, c)])
             for axis in range(3):
+                if np.all(values[:, j, c, axis] == values[0, j, c, axis]):
+                    continue  # constant (a bone that does not move): the value set above
                 fc = ad.action.fcurve_ensure_for_datablock(obj, path, index=axis,
                                                            group_name=motion.JOINT_MODIFIER_NAME)
                 co[:, 1] = values[:, j, c, axis]
