@@ -167,6 +167,18 @@ def add_modifier(obj, unit):
     return mod
 
 
+def pose_may_move(arm, obj):
+    """Whether anything can change the deformation over time: the armature's animation (an
+    action, NLA strips or drivers), a bone constraint, or a moving transform of the armature or
+    the object (which the deformation in the object's space depends on)."""
+    ad = arm.animation_data
+    if ad is not None and (ad.action is not None or len(ad.nla_tracks) or len(ad.drivers)):
+        return True
+    if any(len(pb.constraints) for pb in arm.pose.bones):
+        return True
+    return motion.transform_may_move(arm) or motion.transform_may_move(obj)
+
+
 def _deformations(arm, obj, joints):
     """Every joint's deformation matrix now, in the object's space (as the Armature modifier:
     armature space conjugated by the object-to-armature transform): shape (joints, 4, 4)."""
@@ -224,6 +236,12 @@ def bake(scene, obj):
     ids = column_ids(group)
     prefix = 'modifiers["%s"]' % mod.name
     _remove_fcurves_under(obj, prefix)
+    if not pose_may_move(arm, obj):
+        # Nothing animates the bones: no lag, and no (slow) walk over every frame.
+        for key in ids.values():
+            mod[key] = [0.0, 0.0, 0.0]
+        obj.update_tag()
+        return len(joints), 0
     frames, rates = sample_rates(scene, obj, arm, joints)
     spring = motion.Spring(rates[0])
     values = [spring.value.copy()]

@@ -17,9 +17,9 @@ filtered by the viewer's spring-damper, so the fur overshoots and settles as in 
 A skinned object's fur also lags each joint's own motion, as the viewer's (skeleton.rs
 `SkinMotion`): the `furbake joint lag` modifier (between the Armature modifier and this one)
 blends, per vertex, its joints' spring-filtered rates of change of their deformation matrices
-(`bake_joint_lag` keys them, in the object's space, per bounding radius in scene units) into
-four point attributes, the columns of the blended rate; this group applies them to the root's
-rest position (Blender's `rest_position`) and adds that velocity to `velocity`. Skinning is
+(keyed by `joint_lag.bake`, in the object's space) into four point attributes, the columns of
+the blended rate per bounding radius (the viewer's lag unit); this group applies them to the
+root's rest position (Blender's `rest_position`) and adds that velocity to `velocity`. Skinning is
 linear in the matrices and the spring is a linear filter, so this is the spring-filtered
 velocity of each vertex: legs and tail lag on their own.
 """
