@@ -198,5 +198,23 @@ a, b = (np.array(per_leg[s]["mean_offset"]) for s in ("Left", "Right"))
 facts["hind_legs_offset_cos"] = float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
 assert facts["hind_legs_offset_cos"] < 0.0, facts
 
+# The rig placed elsewhere in the world (the armature object turned and moved): the lag, keyed
+# again, turns with it (each bone's deformation is taken in the mesh object's space).
+from mathutils import Matrix  # noqa: E402
+
+turn = Matrix.Translation((30.0, -20.0, 5.0)) @ Matrix.Rotation(np.radians(70.0), 4, (0.3, 0.2, 1.0))
+arm.matrix_world = turn
+bpy.context.view_layer.update()
+with bpy.context.temp_override(object=obj, active_object=obj):
+    assert bpy.ops.object.furbake_bake_motion() == {"FINISHED"}
+sc.frame_set(int(frame), subframe=frame - int(frame))
+turned_with = displaced()
+joint_mod.show_viewport = False
+turned = turned_with - displaced()
+joint_mod.show_viewport = True
+rotation = np.array(turn)[:3, :3]
+facts["turned_rig_miss"] = miss(turned @ rotation, free & (legs | body))
+assert facts["turned_rig_miss"] < TOLERANCE, facts
+
 facts["seconds"] = time.time() - started
 scene.report(**facts)
