@@ -146,6 +146,7 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
         scene = context.scene
         # The joint lag's unit: the file's bounding radius, as the viewer's (its whole rest pose).
         unit = joint_lag.lag_unit(new_objects)
+        jointed = 0
         shells = 0
         built = set()
         name = os.path.basename(path)
@@ -179,6 +180,7 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
                 # A skinned object's fur also lags each joint, keyed from the pose now.
                 if joint_lag.add_modifier(obj, unit) is not None:
                     joint_lag.bake(scene, obj)
+                    jointed += 1
 
         if self.adjust_render_settings:
             render.apply(scene)
@@ -186,7 +188,8 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
         if gap is not None:
             self.report({"WARNING"}, "furbake: Cycles keeps %d transparent bounces; the fur needs %d "
                                      "or renders black (Render properties > furbake fur)" % (gap[1], gap[0]))
-        self.report({"INFO"}, "furbake: %d fur object(s), up to %d shells" % (len(found), shells))
+        self.report({"INFO"}, "furbake: %d fur object(s), up to %d shells%s" % (
+            len(found), shells, ", %d lagging per joint" % jointed if jointed else ""))
         return {"FINISHED"}
 
 

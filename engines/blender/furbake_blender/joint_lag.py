@@ -1,8 +1,8 @@
 """The fur's lag per joint, as the viewer's (crates/furbake-viewer/src/skeleton.rs `SkinMotion`).
 
 A skinned vertex's velocity is `sum_i w_i * dD_i/dt * p`: `D_i` a bone's deformation matrix
-(what the Armature modifier applies, in the mesh object's space), `p` the vertex's rest
-position, `w_i` its vertex-group weights. Skinning is linear in the matrices and the
+(what the Armature modifier applies, in the mesh object's space), `p` the strand root's rest
+position, `w_i` the vertex's vertex-group weights. Skinning is linear in the matrices and the
 spring-damper is a linear filter, so `bake` filters each bone's `dD_i/dt` (12 numbers: the xyz
 of its four columns; the difference of poses one `SPRING_FRAME` apart, sampled at that step from
 the scene's first frame, where the springs start at rest) and keys the filtered columns into
@@ -224,8 +224,8 @@ def sample_rates(scene, obj, arm, joints):
 def bake(scene, obj):
     """Keys the joint-lag modifier's rate columns over the scene's frame range, spring-filtered
     from rest at its first frame, one key per SPRING_FRAME (a column that does not change is set,
-    not keyed). Returns (joints, keys; 0 keys when
-    no bone moves), or None when the object has no joint-lag modifier."""
+    not keyed). Returns (joints, keys), 0 keys when no bone moves, or None when the object has
+    no joint-lag modifier."""
     mod = obj.modifiers.get(motion.JOINT_MODIFIER_NAME)
     skin = skin_of(obj)
     if mod is None or skin is None:
