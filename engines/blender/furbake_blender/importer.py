@@ -209,14 +209,14 @@ class OBJECT_OT_furbake_bake_motion(bpy.types.Operator):
     def execute(self, context):
         obj = context.object
         top = motion.bake_velocity(context.scene, obj)
-        message = "furbake: lag keyed, top speed %.3g units/s" % top
+        message = "furbake: lag keyed, the object's top speed %.3g units/s" % top
         mod = obj.modifiers.get(motion.JOINT_MODIFIER_NAME)
         # An object skinned since the import gets the joint lag, with its own radius as the unit.
         unit = mod[motion.socket_id(mod.node_group, "Lag Unit")] if mod and mod.node_group \
             else joint_lag.lag_unit([obj])
         if joint_lag.add_modifier(obj, unit) is not None:
             joints, keys = joint_lag.bake(context.scene, obj)
-            message += "; %d joints, %d keys each" % (joints, keys) if keys else \
-                "; %d joints, none moves" % joints
+            message += "; per joint: %d joints, %d keys each" % (joints, keys) if keys else \
+                "; per joint: %d joints, none moves" % joints
         self.report({"INFO"}, message)
         return {"FINISHED"}
