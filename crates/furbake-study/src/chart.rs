@@ -432,9 +432,10 @@ pub fn measure(
 }
 
 /// A step of a FLIP curve that rises by less than this still counts as falling: the curve has
-/// reached its floor (the sphere's 64 -> 128 with fins rises by 0.0002 against the volume, which
-/// the converged shell render itself misses by about 0.14 there: docs/study.md).
-pub const FLAT_FLIP: f32 = 0.001;
+/// reached its floor (the sphere's silhouette view with fins rises by 0.002 from 64 to 128
+/// shells against the volume, which the converged 1024-shell render itself misses by 0.10
+/// there: docs/study.md).
+pub const FLAT_FLIP: f32 = 0.0025;
 
 /// Whether a curve's FLIP (sorted by N) falls at every step from `from` shells on (rising by
 /// less than [`FLAT_FLIP`] counts as falling).
@@ -570,8 +571,9 @@ pub const AUTHORED_SHELLS: u32 = furbake_core::format::DEFAULT_REFERENCE_SHELLS;
 
 /// How far above the authored count's FLIP a view's `--shells auto` may sit: `auto` reaches the
 /// authored look when its error is within this factor of [`AUTHORED_SHELLS`]' in that view.
-/// Half the authored count in the whole-object views, where `auto` rests on its minimum, is at
-/// most 1.13x (docs/study.md); a quarter of it is 1.24x to 1.44x, which this limit refuses.
+/// Where `auto` rests on its minimum of half the authored count the study measures up to 1.13x
+/// (the Fox's silhouette close-up; docs/study.md); a quarter of it is 1.24x to 1.44x, which this
+/// limit refuses in every view.
 pub const AUTO_FLIP_OVER_AUTHORED: f64 = 1.15;
 
 /// A curve's FLIP at `n` shells (sorted by N), interpolated linearly in log N between the

@@ -17,8 +17,8 @@ use crate::params::{AutoTarget, FurOnScreen, Shells};
 pub const DEFAULT_MAX_GAP_PX: f32 = 2.0;
 /// The fewest shells `auto` picks. Where the fur spans only a few pixels the gap rule alone
 /// would pick a handful, but the strands' taper still needs layers: in the study's
-/// whole-object views (fur 5–7 px on screen) 16 shells err at most 1.13x the authored 32
-/// shells' and 8 shells 1.24–1.44x.
+/// whole-object views (fur 5–7 px on screen) 16 shells err at most 1.05x the authored 32
+/// shells' and 8 shells 1.24–1.29x.
 pub const MIN_AUTO_SHELLS: u32 = 16;
 
 pub use crate::params::ViewAssumption;
