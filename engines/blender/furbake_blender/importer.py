@@ -148,6 +148,9 @@ class IMPORT_SCENE_OT_furbake(bpy.types.Operator, ImportHelper):
         built = set()
         name = os.path.basename(path)
         for obj, furs in found:
+            # What a strands shell's view-ray column reads from the mesh (material.py).
+            material.add_drift_attributes(obj.data, furs[0][2],
+                                          fmt.mesh_length(fmt.fur_extras(obj.data), furs[0][2]))
             for _, fur_material, info, skin in furs:
                 shells = max(shells, info.shells)
                 # One fur material can serve several objects (one per skin material): build once.

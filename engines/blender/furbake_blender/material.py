@@ -14,6 +14,13 @@ point, the same terms as crates/furbake-technique/src/fur_functions.wgsl:
   so on the albedo it would darken the sun's light too (to 0.35 at mid layers: the add-on's
   fur rendered at 0.4x the viewer's luminance). The group's Occlusion input weights it, 0 by
   default.
+- the column: below `reference_shells` a strands shell integrates its slab in sub-slabs, and
+  sub-slab j reads the noise at `uv + drift * j / (m N)`, where the view ray crosses the finer
+  stack's shell j (`slab_drift`; docs/technique.md "A shell stands for its slab"). A node tree
+  has no screen-space derivatives, so the UV's frame in the surface comes from the mesh: the
+  importer stores each triangle's dP/du, dP/dv and the strand vector as corner attributes
+  (`add_drift_attributes`), which `slab_drift` takes in place of the screen's (the same
+  formula, with the UV for the screen: dUV/dx = (1, 0), dUV/dy = (0, 1)).
 Each function with a CPU reference (furbake_technique::reference) is its own node group
 (FUNCTIONS), which crates/furbake-technique/tests/conformance.rs evaluates against it.
 Blender lights the result itself: a Principled BSDF (roughness, specular) whose diffuse
@@ -26,6 +33,7 @@ back-light, mixed with a Transparent BSDF by alpha.
 import math
 
 import bpy
+import numpy as np
 
 from . import format as fmt
 from . import technique
@@ -40,7 +48,14 @@ FIN_POWER = technique.DEFAULT_FIN_POWER
 ROOT_SHADOW_NODE = "furbake root shadow"
 
 
-F, C = "NodeSocketFloat", "NodeSocketColor"
+F, C, V = "NodeSocketFloat", "NodeSocketColor", "NodeSocketVector"
+
+# The corner attributes `add_drift_attributes` stores and the fur material reads (object space):
+# the triangle's dP/du and dP/dv in the fur UV (Blender's UV map, V flipped as the texture reads
+# it), and the strand over its whole length (`_FUR * length * TEXCOORD_2.x`, FORMAT.md).
+DP_DU = "furbake_dp_du"
+DP_DV = "furbake_dp_dv"
+STRAND = "furbake_strand"
 
 
 def _alpha_fit(b, n, l, d):
@@ -90,6 +105,30 @@ def _occluded_ambient(b, sh, shadow, l, rng):
     return b.multiply_colour(sh, b.mix_colour(b.mul(occlusion, rng), shadow, (1.0, 1.0, 1.0)))
 
 
+def _slab_drift(b, v, n, strand, dp_dx, dp_dy, duv_dx, duv_dy):
+    # The UV's gradients in the surface from two directions in it and the UV's change along
+    # them (Schüler 2006), applied to w = strand - v (strand.n) / max(v.n, MIN_DRIFT_COS).
+    dp_dy_perp = b.vmath("CROSS_PRODUCT", dp_dy, n)
+    dp_dx_perp = b.vmath("CROSS_PRODUCT", n, dp_dx)
+    det = b.vmath("DOT_PRODUCT", dp_dx, dp_dy_perp)
+    # 1 / det, 0 where |det| < 1e-20 (no frame: no drift).
+    inv = b.mul(b.div(1.0, det), b.sub(1.0, b.math("LESS_THAN", b.math("ABSOLUTE", det), 1e-20)))
+    dx = b.node("ShaderNodeSeparateXYZ", {0: duv_dx}).outputs
+    dy = b.node("ShaderNodeSeparateXYZ", {0: duv_dy}).outputs
+
+    def grad(axis):
+        g = b.vmath("ADD", b.scale(dp_dy_perp, dx[axis]), b.scale(dp_dx_perp, dy[axis]))
+        return b.scale(g, inv)
+
+    along = b.div(b.vmath("DOT_PRODUCT", strand, n),
+                  b.maximum(b.vmath("DOT_PRODUCT", v, n), technique.MIN_DRIFT_COS))
+    w = b.vmath("SUBTRACT", strand, b.scale(v, along))
+    drift = b.node("ShaderNodeCombineXYZ")
+    b.link(b.vmath("DOT_PRODUCT", grad("X"), w), drift.inputs["X"])
+    b.link(b.vmath("DOT_PRODUCT", grad("Y"), w), drift.inputs["Y"])
+    return drift.outputs[0]
+
+
 # The technique's functions that `furbake fur` uses, each its own node group named after the
 # CPU reference function it ports (furbake_technique::reference, same arguments), so that
 # tests/blender/conformance.py can evaluate each one: name: (inputs, output, build).
@@ -106,6 +145,8 @@ FUNCTIONS = {
     "occlusion": ((("Layer", F),), ("Occlusion", F), _occlusion),
     "occluded_ambient": ((("SH", C), ("Shadow", C), ("Layer", F), ("Range", F)), ("Colour", C),
                          _occluded_ambient),
+    "slab_drift": ((("V", V), ("N", V), ("Strand", V), ("dP dx", V), ("dP dy", V), ("dUV dx", V),
+                    ("dUV dy", V)), ("Drift", V), _slab_drift),
 }
 
 
@@ -141,21 +182,29 @@ def slab_samples(reference_shells, shells):
     return int(min(max(m, 1), technique.MAX_SLAB_SAMPLES))
 
 
+def sub_slab_inputs(j):
+    """The `furbake fur` group's inputs for sub-slab j's texel: (colour, alpha) socket names."""
+    return "Noise %d" % j, "Noise Alpha %d" % j
+
+
 def technique_group_name(samples=1):
     return GROUP_NAME if samples <= 1 else "%s (%d sub-slabs)" % (GROUP_NAME, samples)
 
 
 def technique_group(samples=1):
     """The shared node group for strands shells of `samples` sub-slabs (slab_samples; created
-    once per blend file and count): the viewer's loop over them, unrolled."""
+    once per blend file and count): the viewer's loop over them, unrolled. Sub-slab j >= 1
+    reads its texel from the inputs "Noise j" and "Noise Alpha j" (the material samples them
+    along the view ray: `build_fur_material`)."""
     name = technique_group_name(samples)
     group = bpy.data.node_groups.get(name)
     if (group is not None and group.bl_idname == "ShaderNodeTree"
             and "Reference Shells" in group.interface.items_tree
-            and getattr(group.interface.items_tree.get("Occlusion"), "default_value", 1.0) == 0.0):
+            and getattr(group.interface.items_tree.get("Occlusion"), "default_value", 1.0) == 0.0
+            and all(sub_slab_inputs(j)[0] in group.interface.items_tree for j in range(1, samples))):
         return group
-    # (A group saved by an older add-on, without the slab inputs or with the occlusion on by
-    # default, is left to its materials.)
+    # (A group saved by an older add-on, without the slab inputs, with the occlusion on by
+    # default or with one texel for every sub-slab, is left to its materials.)
     group = bpy.data.node_groups.new(name, "ShaderNodeTree")
     f, c = F, C
     group_socket(group, "Layer", "INPUT", f, 0.0, description="layer k / N (TEXCOORD_1.x): 0 skin, 1 tips")
@@ -177,6 +226,12 @@ def technique_group(samples=1):
     group_socket(group, "Occlusion", "INPUT", f, 0.0, 0.0, 1.0,
                  description="weight of the technique's layer occlusion on the albedo (0: as the "
                  "viewer, which occludes the ambient only; 1 darkens the sun's light too)")
+    for j in range(1, samples):
+        noise_j, alpha_j = sub_slab_inputs(j)
+        group_socket(group, noise_j, "INPUT", c, (0.0, 0.0, 0.0),
+                     description="noise texture RGB where the view ray crosses sub-slab %d" % j)
+        group_socket(group, alpha_j, "INPUT", f, 0.0,
+                     description="noise texture A where the view ray crosses sub-slab %d" % j)
     group_socket(group, "Alpha", "OUTPUT", f)
     group_socket(group, "Albedo", "OUTPUT", c)
 
@@ -200,12 +255,22 @@ def technique_group(samples=1):
     # opacity-weighted mean layer. Classic noise is the sheet of its own layer; fins keep l.
     ref = gi.outputs["Reference Shells"]
     fine = b.mul(shells, float(samples))
-    # strands: dist = saturate(1 - A / h) (1 between strands, where h = A = 0).
-    dist = b.saturate(b.sub(1.0, b.div(a, b.maximum(n, 1e-4))))
+    def strand_dist(h, alpha):
+        # strands: dist = saturate(1 - A / h) (1 between strands, where h = A = 0).
+        return b.saturate(b.sub(1.0, b.div(alpha, b.maximum(h, 1e-4))))
+
+    dist = strand_dist(n, a)
     through, column, weighted = 1.0, None, None
     for j in range(samples):
         top = b.maximum(b.sub(l, b.div(float(j), fine)), 0.0) if j else l
-        sub = fn("slab_alpha", fn("strand_alpha", n, dist, fn("slab_floor", top, fine), d), ref, fine)
+        # Sub-slab j's texel (shell_slab_column): the fragment's own for j = 0.
+        if j:
+            noise_j, alpha_j = sub_slab_inputs(j)
+            n_j = b.node("ShaderNodeSeparateColor", {0: gi.outputs[noise_j]}).outputs[0]
+            dist_j = strand_dist(n_j, gi.outputs[alpha_j])
+        else:
+            n_j, dist_j = n, dist
+        sub = fn("slab_alpha", fn("strand_alpha", n_j, dist_j, fn("slab_floor", top, fine), d), ref, fine)
         sub = b.mul(sub, through) if j else sub
         at = b.mul(sub, fn("slab_centre", top, fine))
         column = b.add(column, sub) if j else sub
@@ -330,6 +395,99 @@ def noise_image(material):
     return image
 
 
+def _sub_slab_texels(b, uv, tex, gin, mesh, shells, samples):
+    """Links sub-slab j's texel into the group: the noise at `uv + drift * j / (samples *
+    shells)`, where the view ray crosses the finer stack's shell j (`slab_drift`, from the
+    corner attributes of `add_drift_attributes`, carried into the world). A mesh without them
+    (version 1) reads every sub-slab at the fragment's own texel `tex`."""
+    if not {DP_DU, DP_DV, STRAND} <= {a.name for a in mesh.attributes}:
+        for j in range(1, samples):
+            noise_j, alpha_j = sub_slab_inputs(j)
+            b.link(tex.outputs["Color"], gin[noise_j])
+            b.link(tex.outputs["Alpha"], gin[alpha_j])
+        return
+
+    def world(name):
+        read = b.node("ShaderNodeAttribute", attribute_type="GEOMETRY", attribute_name=name)
+        to_world = b.node("ShaderNodeVectorTransform", vector_type="VECTOR",
+                          convert_from="OBJECT", convert_to="WORLD")
+        b.link(read.outputs["Vector"], to_world.inputs["Vector"])
+        return to_world.outputs["Vector"]
+
+    geo = b.node("ShaderNodeNewGeometry")
+    # The UV's frame in the surface is the mesh's: dP/du and dP/dv with dUV (1, 0) and (0, 1).
+    drift = b.call(function_group("slab_drift"), geo.outputs["Incoming"], geo.outputs["Normal"],
+                   world(STRAND), world(DP_DU), world(DP_DV), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+    fine = float(samples * max(shells, 1))
+    for j in range(1, samples):
+        at = b.vmath("ADD", uv.outputs["UV"], b.scale(drift, j / fine))
+        read = b.node("ShaderNodeTexImage", image=tex.image, interpolation=tex.interpolation,
+                      extension=tex.extension)
+        b.link(at, read.inputs["Vector"])
+        noise_j, alpha_j = sub_slab_inputs(j)
+        b.link(read.outputs["Color"], gin[noise_j])
+        b.link(read.outputs["Alpha"], gin[alpha_j])
+
+
+def add_drift_attributes(mesh, info, length):
+    """Stores what a strands shell's view-ray column reads (`_sub_slab_texels`) on a fur mesh
+    as corner attributes, in object space: DP_DU and DP_DV, each triangle's derivatives of
+    position in the fur UV (TEXCOORD_0 as Blender's UV map has it), and STRAND, the strand over
+    its whole length `_FUR * length * TEXCOORD_2.x` (FORMAT.md; `length` in the mesh's units).
+    Only where the look needs it: strands noise below its reference shell count, a file with
+    `_FUR` (version 2 on). Returns whether it stored them."""
+    if (info.noise_kind != fmt.NOISE_STRANDS or slab_samples(info.reference_shells, info.shells) <= 1
+            or fmt.FUR not in mesh.attributes or fmt.UV_MAIN not in mesh.uv_layers
+            or fmt.UV_FACTORS not in mesh.uv_layers):
+        return False
+    corners = len(mesh.loops)
+    co = np.empty(len(mesh.vertices) * 3, dtype=np.float64)
+    mesh.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    corner_vertex = np.empty(corners, dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", corner_vertex)
+    uv = np.empty(corners * 2, dtype=np.float64)
+    mesh.uv_layers[fmt.UV_MAIN].data.foreach_get("uv", uv)
+    uv = uv.reshape(-1, 2)
+    mesh.calc_loop_triangles()
+    tris = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int64)
+    mesh.loop_triangles.foreach_get("loops", tris)
+    tris = tris.reshape(-1, 3)
+    # P(u, v) is linear over a triangle: e1 = dP/du du1 + dP/dv dv1, e2 likewise; solved.
+    p = co[corner_vertex[tris]]
+    t = uv[tris]
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    (du1, dv1), (du2, dv2) = (t[:, 1] - t[:, 0]).T, (t[:, 2] - t[:, 0]).T
+    det = du1 * dv2 - du2 * dv1
+    # A triangle without UV area has no frame: no drift there.
+    inv = np.divide(1.0, det, out=np.zeros_like(det), where=np.abs(det) > 1e-12)[:, None]
+    dp_du = (e1 * dv2[:, None] - e2 * dv1[:, None]) * inv
+    dp_dv = (e2 * du1[:, None] - e1 * du2[:, None]) * inv
+    fur = mesh.attributes[fmt.FUR]
+    if fur.data_type == "FLOAT_COLOR":  # version 2: a VEC4 (xyz the direction)
+        d = np.empty(len(mesh.vertices) * 4, dtype=np.float64)
+        fur.data.foreach_get("color", d)
+        d = d.reshape(-1, 4)[:, :3]
+    else:
+        d = np.empty(len(mesh.vertices) * 3, dtype=np.float64)
+        fur.data.foreach_get("vector", d)
+        d = d.reshape(-1, 3)
+    factors = np.empty(corners * 2, dtype=np.float64)
+    mesh.uv_layers[fmt.UV_FACTORS].data.foreach_get("uv", factors)
+    strand = d[corner_vertex] * (length * factors.reshape(-1, 2)[:, 0])[:, None]
+    for name, per_triangle in ((DP_DU, dp_du), (DP_DV, dp_dv), (STRAND, None)):
+        if per_triangle is not None:
+            values = np.zeros((corners, 3))
+            values[tris.reshape(-1)] = np.repeat(per_triangle, 3, axis=0)
+        else:
+            values = strand
+        if name in mesh.attributes:
+            mesh.attributes.remove(mesh.attributes[name])
+        mesh.attributes.new(name, "FLOAT_VECTOR", "CORNER").data.foreach_set(
+            "vector", values.astype(np.float32).reshape(-1))
+    return True
+
+
 def build_fur_material(material, info, mesh, skin_material):
     """Rebuilds an imported `furbake_fur` material's nodes into the technique.
 
@@ -369,6 +527,8 @@ def build_fur_material(material, info, mesh, skin_material):
     b.link(uv.outputs["UV"], tex.inputs["Vector"])
     b.link(tex.outputs["Color"], gin["Noise"])
     b.link(tex.outputs["Alpha"], gin["Noise Alpha"])
+    if samples > 1:
+        _sub_slab_texels(b, uv, tex, gin, mesh, info.shells, samples)
 
     names = {a.name for a in mesh.attributes}
     copy = b.node("ShaderNodeUVMap", uv_map=fmt.UV_LAYER_COPY)

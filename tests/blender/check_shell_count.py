@@ -1,0 +1,66 @@
+"""The look at two shell counts in Cycles (tests/blender_port.rs
+`cycles_looks_at_16_shells_as_at_128`): each file imported through the add-on and rendered whole,
+front view (the preview rig at azimuth 0, elevation 0, its opaque clear colour), with its fur and
+with its skin alone (growth 0); a strands file whose shells integrate sub-slabs also with every
+sub-slab read at the fragment's own texel (the control: the add-on before its column followed the
+view ray). The Rust test measures the looks from the pictures.
+
+usage: check_shell_count.py SIZE SAMPLES OUT_DIR GLB...
+Writes OUT_DIR/<stem>_fur.png, <stem>_skin.png (and <stem>_one_texel.png); reports per stem
+whether the material reads its sub-slabs along the view ray."""
+
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scene  # noqa: E402
+from scene import bpy, fur_material, motion  # noqa: E402
+
+size, samples, out = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+started = time.time()
+facts = {}
+
+
+def group_node(obj):
+    for slot in obj.material_slots:
+        m = slot.material
+        if m is not None and m.get("furbake_material"):
+            return m.node_tree, next(n for n in m.node_tree.nodes if n.bl_idname == "ShaderNodeGroup")
+    raise AssertionError("no furbake fur material on %s" % obj.name)
+
+
+for glb in sys.argv[4:]:
+    stem = os.path.splitext(os.path.basename(glb))[0]
+    scene.fresh()
+    furs = scene.import_fur(glb)
+    scene.viewer_camera_and_light(furs, azimuth=0.0, elevation=0.0)
+    scene.cycles(size, samples, transparent=False)
+    tree, group = group_node(furs[0])
+    sub_slabs = [s for s in group.inputs if s.name.startswith("Noise ") and s.name[6:].isdigit()]
+    own = group.inputs["Noise"].links[0].from_node
+    # Along the view ray: every sub-slab's texel from its own texture read, at a moved UV.
+    ray = bool(sub_slabs) and all(
+        s.is_linked and s.links[0].from_node != own
+        and s.links[0].from_node.inputs["Vector"].is_linked for s in sub_slabs)
+    names = {a.name for a in furs[0].data.attributes}
+    facts[stem] = {
+        "sub_slabs": len(sub_slabs) + 1,
+        "view_ray": ray,
+        "drift_attributes": all(n in names for n in (fur_material.DP_DU, fur_material.DP_DV,
+                                                      fur_material.STRAND)),
+    }
+    scene.render(os.path.join(out, stem + "_fur.png"))
+    if sub_slabs:
+        # The control: every sub-slab at the fragment's texel.
+        for s in sub_slabs:
+            alpha = group.inputs["Noise Alpha " + s.name[6:]]
+            tree.links.new(own.outputs["Color"], s)
+            tree.links.new(own.outputs["Alpha"], alpha)
+        scene.render(os.path.join(out, stem + "_one_texel.png"))
+    for obj in furs:
+        motion.set_input(obj, "Growth", 0.0)
+    scene.render(os.path.join(out, stem + "_skin.png"))
+
+facts["seconds"] = time.time() - started
+scene.report(**facts)
