@@ -533,3 +533,88 @@ fn groomed_fur_in_cycles_matches_the_viewer() {
         &[&combed, Path::new(&strength), &groomed, &skin, &dir],
     );
 }
+
+/// README "The look does not change with the shell count", in Cycles: the demo sphere whole,
+/// front view, 128 px, at 16 and 128 shells for both noise kinds, its coverage and mean colour
+/// measured as the viewer's study test and the three.js port's test measure them
+/// (`furbake_study::look`, against the skin alone: growth 0). At 16 shells both stay within
+/// `look::TOLERANCE` of 128 shells'. A strands shell at 16 integrates 2 sub-slabs, the second
+/// read where the view ray crosses it; the control reads it at the fragment's own texel (the
+/// add-on before, as a node tree has no screen-space derivatives): it loses strands towards
+/// the rim, past the tolerance and measurably worse than the ray.
+#[test]
+fn cycles_looks_at_16_shells_as_at_128() {
+    use furbake_study::look;
+    let _one = BLENDER.lock().unwrap_or_else(|e| e.into_inner());
+    if !bpy_available() {
+        return;
+    }
+    let (dir, _keep) = out_dir("shell_count");
+    let mut files = Vec::new();
+    for kind in ["classic", "strands"] {
+        for n in ["16", "128"] {
+            let glb = dir.join(format!("{kind}_{n}.glb"));
+            bake(&["--noise", kind, "--shells", n], &glb);
+            files.push(glb);
+        }
+    }
+    // Cycles on the CPU: small, and 16 samples (a mean over the object's ~10k pixels).
+    let (size, samples) = (Path::new("128"), Path::new("16"));
+    let mut args = vec![size, samples, dir.as_path()];
+    args.extend(files.iter().map(PathBuf::as_path));
+    let r = check("check_shell_count.py", &args);
+    let strands_16 = &r["strands_16"];
+    assert_eq!(strands_16["sub_slabs"], 2, "{r}");
+    assert_eq!(strands_16["view_ray"], true, "{r}");
+    assert_eq!(strands_16["drift_attributes"], true, "{r}");
+    let png = |name: &str| {
+        let path = dir.join(format!("{name}.png"));
+        image::open(&path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+            .to_rgba8()
+    };
+    for kind in ["classic", "strands"] {
+        let skin = png(&format!("{kind}_128_skin"));
+        let densest = png(&format!("{kind}_128_fur"));
+        let bg = skin.get_pixel(0, 0);
+        let mask = look::object_mask(&skin, &densest, [bg[0], bg[1], bg[2]]);
+        let reference = look::look(&densest, &skin, &mask);
+        assert!(
+            reference.coverage > 0.2,
+            "{kind}: the fur covers the sphere"
+        );
+        // (relative coverage change, signed; relative mean-colour distance) against 128 shells.
+        let change = |name: &str| {
+            let l = look::look(&png(name), &png(&format!("{kind}_16_skin")), &mask);
+            let (dc, dm) = l.against(&reference);
+            (dc * (l.coverage - reference.coverage).signum(), dm)
+        };
+        let (c, m) = change(&format!("{kind}_16_fur"));
+        eprintln!(
+            "Cycles, {kind}, 16 shells against 128: coverage {:+.1} %, mean colour {:.1} % off",
+            100.0 * c,
+            100.0 * m
+        );
+        assert!(
+            c.abs() <= look::TOLERANCE && m <= look::TOLERANCE,
+            "{kind}: the look at 16 shells is not the look at 128 (coverage {c:+.3}, mean {m:.3})"
+        );
+        if kind == "strands" {
+            let (cc, cm) = change("strands_16_one_texel");
+            eprintln!(
+                "Cycles, strands control (every sub-slab at one texel): coverage {:+.1} %, mean \
+                 colour {:.1} % off",
+                100.0 * cc,
+                100.0 * cm
+            );
+            assert!(
+                cc.abs() > look::TOLERANCE || cm > look::TOLERANCE,
+                "the one-texel control is within the tolerance: the measure cannot fail"
+            );
+            assert!(
+                cm > m + 0.01,
+                "reading along the view ray is not measurably better than one texel"
+            );
+        }
+    }
+}

@@ -19,7 +19,7 @@ conformance.rs, which compares the results with the technique's CPU reference.
   socket: number or [r, g, b]}, ..]} baked by Cycles: one quad per sample, each input a face
   attribute read by an Attribute node, the output into an Emission shader, baked (EMIT) into a
   float image, a texel per quad. Per evaluation [[r, g, b] per sample] (a float output in all
-  three).
+  three; a vector output's x, y, z).
 
 Each of `variants` runs every part the plan has, with the add-on's module constants set as it
 says (`set`: [[module, NAME, value], ..], e.g. a control with technique.SPRING_HZ changed), the
@@ -155,8 +155,10 @@ def shader_groups(evaluations, edits, fur_samples=None):
                 n.inputs[e["input"]].default_value = e["set_value"]
 
 
-def bake(evaluation):
-    """One evaluation's output on its samples (see the module's doc)."""
+def bake(evaluation, missing_ok=False):
+    """One evaluation's output on its samples (see the module's doc). `missing_ok`: inputs the
+    group lacks are left out (a control's group of fewer sub-slabs has no "Noise j" for the
+    later ones); otherwise they are an error."""
     samples = evaluation["samples"]
     count = len(samples)
     w = 16
@@ -188,6 +190,8 @@ def bake(evaluation):
     node.node_tree = group
     # Each input a face attribute: constant over its quad, not interpolated.
     for k, socket in enumerate(sorted(samples[0])):
+        if missing_ok and socket not in node.inputs:
+            continue
         vector = isinstance(samples[0][socket], list)
         attr = mesh.attributes.new("in%d" % k, "FLOAT_VECTOR" if vector else "FLOAT", "FACE")
         if vector:
@@ -230,7 +234,7 @@ def run_shader(plan, edits, fur_samples=None):
     # Each quad's value is constant: one sample per texel is exact.
     scene.cycles.samples = 1
     shader_groups(plan["evaluations"], edits, fur_samples)
-    return {e["name"]: bake(e) for e in plan["evaluations"]}
+    return {e["name"]: bake(e, missing_ok=fur_samples is not None) for e in plan["evaluations"]}
 
 
 PARTS = {

@@ -41,12 +41,12 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use furbake_technique::constants::{BEND_CAP, MAX_SLAB_SAMPLES, STRAND_EDGE};
+use furbake_technique::constants::{BEND_CAP, MAX_SLAB_SAMPLES, MIN_DRIFT_COS, STRAND_EDGE};
 use furbake_technique::params::{ParamValue, PARAMS};
 use furbake_technique::reference::{self, SkyGradient, Slab};
 use furbake_technique::spring::{SpringDamper, SPRING_DAMPING_RATIO, SPRING_HZ};
 use furbake_technique::{NoiseKind, ShaderDefaults};
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use serde_json::{json, Value};
 
 fn repo_root() -> PathBuf {
@@ -415,24 +415,10 @@ impl Case {
                 reference::wind_gust(self.phase()),
             ),
             {
-                // The derivatives of a fragment: two independent directions in the surface; a
-                // column whose sub-slabs all differ (as ENTRY builds them).
-                let dp_dx = self.n.cross(self.t).normalize() * 0.01;
-                let dp_dy = self.n.cross(dp_dx) + 0.3 * dp_dx;
-                let (duv_dx, duv_dy) = (self.vel.truncate() * 0.02, self.pos.truncate() * 0.02);
-                let strand = self.dir * self.fur_length;
-                let drift =
-                    reference::slab_drift(self.v, self.n, strand, dp_dx, dp_dy, duv_dx, duv_dy);
-                let fract = |x: f32| x - x.floor();
-                let column = |j: u32| {
-                    (
-                        fract(self.h + 0.37 * j as f32),
-                        fract(self.dist + 0.61 * j as f32),
-                    )
-                };
+                let drift = self.drift();
                 let oblique = reference::shell_slab_column(
                     NoiseKind::Strands,
-                    column,
+                    |j| self.column(j),
                     self.l,
                     self.d,
                     self.ref_shells,
@@ -447,6 +433,29 @@ impl Case {
             },
             v4(shade, 0.0),
         ]
+    }
+
+    /// [`reference::slab_drift`]'s inputs: the derivatives of a fragment, two independent
+    /// directions in the surface (as ENTRY builds them): (strand, dp_dx, dp_dy, duv_dx, duv_dy).
+    fn drift_inputs(&self) -> (Vec3, Vec3, Vec3, Vec2, Vec2) {
+        let dp_dx = self.n.cross(self.t).normalize() * 0.01;
+        let dp_dy = self.n.cross(dp_dx) + 0.3 * dp_dx;
+        let (duv_dx, duv_dy) = (self.vel.truncate() * 0.02, self.pos.truncate() * 0.02);
+        (self.dir * self.fur_length, dp_dx, dp_dy, duv_dx, duv_dy)
+    }
+
+    fn drift(&self) -> Vec2 {
+        let (strand, dp_dx, dp_dy, duv_dx, duv_dy) = self.drift_inputs();
+        reference::slab_drift(self.v, self.n, strand, dp_dx, dp_dy, duv_dx, duv_dy)
+    }
+
+    /// Sub-slab `j`'s (value, dist) in a column whose sub-slabs all differ (as ENTRY builds it).
+    fn column(&self, j: u32) -> (f32, f32) {
+        let fract = |x: f32| x - x.floor();
+        (
+            fract(self.h + 0.37 * j as f32),
+            fract(self.dist + 0.61 * j as f32),
+        )
     }
 
     /// The wind's phase, `2 pi gust_hz t`.
@@ -1234,6 +1243,16 @@ fn shader_evaluations(cases: &[Case]) -> Vec<Evaluation> {
                 )
             },
         ),
+        evaluation("slab_drift", "slab_drift", "Drift", cases, |_, c| {
+            let (strand, dp_dx, dp_dy, duv_dx, duv_dy) = c.drift_inputs();
+            (
+                json!({ "V": c.v.to_array(), "N": c.n.to_array(), "Strand": strand.to_array(),
+                        "dP dx": dp_dx.to_array(), "dP dy": dp_dy.to_array(),
+                        "dUV dx": duv_dx.extend(0.0).to_array(),
+                        "dUV dy": duv_dy.extend(0.0).to_array() }),
+                c.drift().extend(0.0),
+            )
+        }),
         evaluation("fur classic alpha", "fur", "Alpha", cases, |_, c| {
             let slab = reference::shell_slab(
                 NoiseKind::Classic,
@@ -1283,23 +1302,48 @@ fn shader_evaluations(cases: &[Case]) -> Vec<Evaluation> {
         }),
     ];
     // Below the reference count a strands shell integrates its slab in sub-slabs: the add-on
-    // unrolls the loop for the file's count (a group per count). Each case's reference count,
-    // its shells the nearest giving SUB_SLABS sub-slabs.
+    // unrolls the loop for the file's count (a group per count), sub-slab j >= 1 reading its
+    // texel from the group's "Noise j" inputs (where the material samples the view ray). Each
+    // case's reference count, its shells the nearest giving SUB_SLABS sub-slabs; a column whose
+    // sub-slabs all differ ([`Case::column`]), the fragment's own texel first.
     for samples in SUB_SLABS {
         let group: &'static str = Box::leak(format!("fur@{samples}").into_boxed_str());
         let shells = |c: &Case| (c.ref_shells / samples as f32).floor().max(1.0);
         let name = |what: &str| -> &'static str {
             Box::leak(format!("fur strands {what}, {samples} sub-slabs").into_boxed_str())
         };
+        let inputs = move |i: usize, c: &Case| {
+            let mut v = fur(c, true, h(i, c), shells(c));
+            for j in 1..samples {
+                let (value, dist) = c.column(j);
+                v[format!("Noise {j}")] = json!([value, value, value]);
+                v[format!("Noise Alpha {j}")] = json!(value * (1.0 - dist));
+            }
+            v
+        };
+        let slab = move |i: usize, c: &Case| {
+            let column = |j: u32| {
+                if j == 0 {
+                    (h(i, c), c.dist)
+                } else {
+                    c.column(j)
+                }
+            };
+            reference::shell_slab_column(
+                NoiseKind::Strands,
+                column,
+                c.l,
+                c.d,
+                c.ref_shells,
+                shells(c),
+            )
+        };
         evaluations.push(evaluation(
             name("alpha"),
             group,
             "Alpha",
             cases,
-            move |i, c| {
-                let slab = strands_slab(i, c, c.ref_shells, shells(c));
-                (fur(c, true, h(i, c), shells(c)), Vec3::splat(slab.alpha))
-            },
+            move |i, c| (inputs(i, c), Vec3::splat(slab(i, c).alpha)),
         ));
         evaluations.push(evaluation(
             name("albedo"),
@@ -1307,10 +1351,9 @@ fn shader_evaluations(cases: &[Case]) -> Vec<Evaluation> {
             "Albedo",
             cases,
             move |i, c| {
-                let slab = strands_slab(i, c, c.ref_shells, shells(c));
                 let tint = 0.8 + 0.4 * h(i, c);
-                let want = albedo(c, c.colour * tint, slab.layer);
-                (fur(c, true, h(i, c), shells(c)), want)
+                let want = albedo(c, c.colour * tint, slab(i, c).layer);
+                (inputs(i, c), want)
             },
         ));
     }
@@ -1366,7 +1409,7 @@ fn blender_shader_node_groups_match_the_reference() {
     // Controls: one Math node of a group the add-on built, edited (a constant or an operation),
     // each to be caught at that group: (name, group, operation, input, its value, the edit).
     #[rustfmt::skip]
-    let controls: [(&str, &str, &str, Option<usize>, f32, Value); 9] = [
+    let controls: [(&str, &str, &str, Option<usize>, f32, Value); 10] = [
         ("alpha_fit 5 -> 5.5", "alpha_fit", "MULTIPLY", Some(1), 5.0, json!(5.5)),
         ("STRAND_EDGE x 1.2", "strand_alpha", "DIVIDE", Some(1), STRAND_EDGE, json!(STRAND_EDGE * 1.2)),
         ("slab_alpha 1 - x -> 0.99 - x", "slab_alpha", "SUBTRACT", Some(0), 1.0, json!(0.99)),
@@ -1376,6 +1419,7 @@ fn blender_shader_node_groups_match_the_reference() {
         ("occlusion + 0.04 -> + 0.05", "occlusion", "ADD", Some(1), 0.04, json!(0.05)),
         ("occlusion l^2.2 -> l^2", "occlusion", "POWER", Some(1), 2.2, json!(2.0)),
         ("occluded_ambient occlusion * range -> + range", "occluded_ambient", "MULTIPLY", None, 0.0, json!("ADD")),
+        ("slab_drift MIN_DRIFT_COS x 2", "slab_drift", "MAXIMUM", Some(1), MIN_DRIFT_COS, json!(2.0 * MIN_DRIFT_COS)),
     ];
     let mut variants = vec![json!({ "name": "port" })];
     for (name, group, operation, input, value, to) in &controls {
