@@ -127,6 +127,9 @@ def shader_groups(evaluations, edits, fur_samples=None):
         if g.bl_idname == "ShaderNodeTree" and g.name.startswith("furbake "):
             bpy.data.node_groups.remove(g)
     material.technique_group()
+    # The functions the fur material calls outside the group (slab_drift).
+    for name in material.FUNCTIONS:
+        material.function_group(name)
     for m in sorted({fur_group_samples(e["group"]) for e in evaluations if e["group"].startswith("fur")}):
         if m > 1 and fur_samples is None:
             material.technique_group(m)
