@@ -567,6 +567,19 @@ fn cycles_looks_at_16_shells_as_at_128() {
     assert_eq!(strands_16["sub_slabs"], 2, "{r}");
     assert_eq!(strands_16["view_ray"], true, "{r}");
     assert_eq!(strands_16["drift_attributes"], true, "{r}");
+    // The strands stand along the sphere's normal, as long as the fur.
+    let length = common::fur_extras(&files[2])["length"].as_f64().unwrap();
+    assert!(
+        strands_16["strand_cos_normal"].as_f64().unwrap() > 0.99,
+        "the strand attribute is not along the normal: {r}"
+    );
+    for end in strands_16["strand_length"].as_array().unwrap() {
+        let l = end.as_f64().unwrap();
+        assert!(
+            (l - length).abs() < 0.02 * length,
+            "strand length {l} against {length}: {r}"
+        );
+    }
     let png = |name: &str| {
         let path = dir.join(format!("{name}.png"));
         image::open(&path)

@@ -15,7 +15,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import scene  # noqa: E402
-from scene import bpy, fur_material, motion  # noqa: E402
+from scene import fur_material, motion, np  # noqa: E402
 
 size, samples, out = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 started = time.time()
@@ -50,6 +50,23 @@ for glb in sys.argv[4:]:
         "drift_attributes": all(n in names for n in (fur_material.DP_DU, fur_material.DP_DV,
                                                       fur_material.STRAND)),
     }
+    if facts[stem]["drift_attributes"]:
+        # The demo sphere's strands stand along its normal, the fur's length long (a strand in
+        # the file's glTF axes, not Blender's, would not).
+        mesh = furs[0].data
+        strand = np.empty(len(mesh.loops) * 3)
+        mesh.attributes[fur_material.STRAND].data.foreach_get("vector", strand)
+        strand = strand.reshape(-1, 3)
+        corner_vertex = np.empty(len(mesh.loops), dtype=np.int64)
+        mesh.loops.foreach_get("vertex_index", corner_vertex)
+        normal = np.empty(len(mesh.vertices) * 3)
+        mesh.vertices.foreach_get("normal", normal)
+        normal = normal.reshape(-1, 3)[corner_vertex]
+        length = np.linalg.norm(strand, axis=1)
+        on = length > 0.0
+        facts[stem]["strand_cos_normal"] = float(
+            ((strand[on] / length[on, None]) * normal[on]).sum(axis=1).min())
+        facts[stem]["strand_length"] = [float(length[on].min()), float(length[on].max())]
     scene.render(os.path.join(out, stem + "_fur.png"))
     if sub_slabs:
         # The control: every sub-slab at the fragment's texel.

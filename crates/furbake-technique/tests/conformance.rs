@@ -1399,6 +1399,17 @@ fn shader_mismatches(
     (bad, worst)
 }
 
+/// A control of the shader groups: (name, the group it must be caught at, the Math node's
+/// operation, its input, that input's value, the edit: a value or an operation).
+type ShaderControl = (
+    &'static str,
+    &'static str,
+    &'static str,
+    Option<usize>,
+    f32,
+    Value,
+);
+
 #[test]
 fn blender_shader_node_groups_match_the_reference() {
     if !bpy() {
@@ -1409,7 +1420,7 @@ fn blender_shader_node_groups_match_the_reference() {
     // Controls: one Math node of a group the add-on built, edited (a constant or an operation),
     // each to be caught at that group: (name, group, operation, input, its value, the edit).
     #[rustfmt::skip]
-    let controls: [(&str, &str, &str, Option<usize>, f32, Value); 10] = [
+    let controls: [ShaderControl; 10] = [
         ("alpha_fit 5 -> 5.5", "alpha_fit", "MULTIPLY", Some(1), 5.0, json!(5.5)),
         ("STRAND_EDGE x 1.2", "strand_alpha", "DIVIDE", Some(1), STRAND_EDGE, json!(STRAND_EDGE * 1.2)),
         ("slab_alpha 1 - x -> 0.99 - x", "slab_alpha", "SUBTRACT", Some(0), 1.0, json!(0.99)),

@@ -36,7 +36,7 @@ import bpy
 import numpy as np
 
 from . import format as fmt
-from . import technique
+from . import motion, technique
 from .nodes import NodeBuilder, group_socket
 
 GROUP_NAME = "furbake fur"
@@ -472,6 +472,9 @@ def add_drift_attributes(mesh, info, length):
         d = np.empty(len(mesh.vertices) * 3, dtype=np.float64)
         fur.data.foreach_get("vector", d)
         d = d.reshape(-1, 3)
+    # The importer turns POSITION and NORMAL into Blender's axes but copies `_FUR` as the file
+    # has it, in glTF's.
+    d = np.stack(motion.blender_axes(d.T), axis=1)
     factors = np.empty(corners * 2, dtype=np.float64)
     mesh.uv_layers[fmt.UV_FACTORS].data.foreach_get("uv", factors)
     strand = d[corner_vertex] * (length * factors.reshape(-1, 2)[:, 0])[:, None]
