@@ -573,6 +573,16 @@ fn cycles_looks_at_16_shells_as_at_128() {
         strands_16["strand_cos_normal"].as_f64().unwrap() > 0.99,
         "the strand attribute is not along the normal: {r}"
     );
+    // The UV frame grows as Blender's own tangents say u and v do (MikkTSpace).
+    for name in [
+        "furbake_dp_du_cos_mikktspace",
+        "furbake_dp_dv_cos_mikktspace",
+    ] {
+        assert!(
+            strands_16[name].as_f64().unwrap() > 0.95,
+            "the UV frame is not the UV map's: {name}: {r}"
+        );
+    }
     for end in strands_16["strand_length"].as_array().unwrap() {
         let l = end.as_f64().unwrap();
         assert!(

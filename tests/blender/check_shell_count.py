@@ -16,6 +16,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import scene  # noqa: E402
 from scene import fur_material, motion, np  # noqa: E402
+from furbake_blender import format as fmt  # noqa: E402
 
 size, samples, out = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 started = time.time()
@@ -67,6 +68,21 @@ for glb in sys.argv[4:]:
         facts[stem]["strand_cos_normal"] = float(
             ((strand[on] / length[on, None]) * normal[on]).sum(axis=1).min())
         facts[stem]["strand_length"] = [float(length[on].min()), float(length[on].max())]
+        # The UV frame points where Blender's own tangents (MikkTSpace, averaged over each
+        # vertex's triangles) say u and v grow: the 5th percentile of the cosines.
+        mesh.calc_tangents(uvmap=fmt.UV_MAIN)
+        tangent = np.empty(len(mesh.loops) * 3)
+        bitangent = np.empty(len(mesh.loops) * 3)
+        mesh.loops.foreach_get("tangent", tangent)
+        mesh.loops.foreach_get("bitangent", bitangent)
+        for name, want in ((fur_material.DP_DU, tangent), (fur_material.DP_DV, bitangent)):
+            got = np.empty(len(mesh.loops) * 3)
+            mesh.attributes[name].data.foreach_get("vector", got)
+            got, want = got.reshape(-1, 3)[on], want.reshape(-1, 3)[on]
+            cos = (got * want).sum(axis=1) / np.maximum(
+                np.linalg.norm(got, axis=1) * np.linalg.norm(want, axis=1), 1e-20)
+            facts[stem][name + "_cos_mikktspace"] = float(np.percentile(cos, 5))
+        mesh.free_tangents()
     scene.render(os.path.join(out, stem + "_fur.png"))
     if sub_slabs:
         # The control: every sub-slab at the fragment's texel.
