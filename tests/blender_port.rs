@@ -567,6 +567,8 @@ fn cycles_looks_at_16_shells_as_at_128() {
     assert_eq!(strands_16["sub_slabs"], 2, "{r}");
     assert_eq!(strands_16["view_ray"], true, "{r}");
     assert_eq!(strands_16["drift_attributes"], true, "{r}");
+    // The column's strand is as grown: the material reads the object's own Growth.
+    assert_eq!(r["strands_16_growth_read"], 0.75, "{r}");
     // The strands stand along the sphere's normal, as long as the fur.
     let length = common::fur_extras(&files[2])["length"].as_f64().unwrap();
     assert!(

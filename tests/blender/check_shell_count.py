@@ -45,6 +45,13 @@ for glb in sys.argv[4:]:
         s.is_linked and s.links[0].from_node != own
         and s.links[0].from_node.inputs["Vector"].is_linked for s in sub_slabs)
     names = {a.name for a in furs[0].data.attributes}
+    # The column's strand is as grown: the drift reads the object's own Growth.
+    growth = [n for n in tree.nodes if n.bl_idname == "ShaderNodeAttribute"
+              and n.attribute_type == "OBJECT" and n.attribute_name == fur_material.growth_path()]
+    if growth:
+        motion.set_input(furs[0], "Growth", 0.75)
+        facts[stem + "_growth_read"] = furs[0].path_resolve(growth[0].attribute_name)
+        motion.set_input(furs[0], "Growth", 1.0)
     facts[stem] = {
         "sub_slabs": len(sub_slabs) + 1,
         "view_ray": ray,

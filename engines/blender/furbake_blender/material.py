@@ -414,10 +414,16 @@ def _sub_slab_texels(b, uv, tex, gin, mesh, shells, samples):
         b.link(read.outputs["Vector"], to_world.inputs["Vector"])
         return to_world.outputs["Vector"]
 
+    # The strand as grown: times the object's own motion modifier's Growth (read by its RNA
+    # path), 1 without the modifier (the path reads 0 then; at Growth 0 no shell is left).
+    growth = b.node("ShaderNodeAttribute", attribute_type="OBJECT",
+                    attribute_name=growth_path()).outputs["Fac"]
+    growth = b.add(growth, b.math("LESS_THAN", growth, 1e-6))
     geo = b.node("ShaderNodeNewGeometry")
     # The UV's frame in the surface is the mesh's: dP/du and dP/dv with dUV (1, 0) and (0, 1).
     drift = b.call(function_group("slab_drift"), geo.outputs["Incoming"], geo.outputs["Normal"],
-                   world(STRAND), world(DP_DU), world(DP_DV), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+                   b.scale(world(STRAND), growth), world(DP_DU), world(DP_DV),
+                   (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
     fine = float(samples * max(shells, 1))
     for j in range(1, samples):
         at = b.vmath("ADD", uv.outputs["UV"], b.scale(drift, j / fine))
@@ -427,6 +433,12 @@ def _sub_slab_texels(b, uv, tex, gin, mesh, shells, samples):
         noise_j, alpha_j = sub_slab_inputs(j)
         b.link(read.outputs["Color"], gin[noise_j])
         b.link(read.outputs["Alpha"], gin[alpha_j])
+
+
+def growth_path():
+    """The RNA path, from an object, of its motion modifier's Growth input."""
+    return 'modifiers["%s"]["%s"]' % (motion.MODIFIER_NAME,
+                                       motion.socket_id(motion.motion_group(), "Growth"))
 
 
 def add_drift_attributes(mesh, info, length):
