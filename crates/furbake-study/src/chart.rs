@@ -537,7 +537,9 @@ pub struct Knees {
     pub per_view: Vec<(String, String, u32, u32)>,
 }
 
-pub fn knees(rows: &[Row]) -> Knees {
+/// Each (scene, view) of the chart once, in the chart's order, with its rows without fins,
+/// fewest shells first.
+fn curves_without_fins(rows: &[Row]) -> Vec<(String, String, Vec<&Row>)> {
     let mut keys: Vec<(String, String)> = Vec::new();
     for r in rows {
         let k = (r.scene.clone(), r.view.clone());
@@ -545,14 +547,22 @@ pub fn knees(rows: &[Row]) -> Knees {
             keys.push(k);
         }
     }
-    let per_view = keys
-        .into_iter()
-        .filter_map(|(sc, v)| {
+    keys.into_iter()
+        .map(|(sc, v)| {
             let mut rs: Vec<&Row> = rows
                 .iter()
                 .filter(|r| r.scene == sc && r.view == v && !r.fins)
                 .collect();
             rs.sort_by_key(|r| r.shells);
+            (sc, v, rs)
+        })
+        .collect()
+}
+
+pub fn knees(rows: &[Row]) -> Knees {
+    let per_view = curves_without_fins(rows)
+        .into_iter()
+        .filter_map(|(sc, v, rs)| {
             let pts: Vec<(f64, f64)> = rs
                 .iter()
                 .map(|r| (r.shells as f64, r.error.flip as f64))
@@ -601,21 +611,9 @@ pub struct AutoLook {
 /// reference, as a ratio to [`AUTHORED_SHELLS`]'), or, with `fixed`, a fixed count in every view
 /// (the control that shows the limit can fail).
 pub fn auto_look(rows: &[Row], fixed: Option<u32>) -> AutoLook {
-    let mut keys: Vec<(String, String)> = Vec::new();
-    for r in rows {
-        let k = (r.scene.clone(), r.view.clone());
-        if !keys.contains(&k) {
-            keys.push(k);
-        }
-    }
-    let per_view = keys
+    let per_view = curves_without_fins(rows)
         .into_iter()
-        .filter_map(|(sc, v)| {
-            let mut rs: Vec<&Row> = rows
-                .iter()
-                .filter(|r| r.scene == sc && r.view == v && !r.fins)
-                .collect();
-            rs.sort_by_key(|r| r.shells);
+        .filter_map(|(sc, v, rs)| {
             let n = fixed.unwrap_or(rs.first()?.auto_shells);
             let ratio = flip_at(&rs, n)? / flip_at(&rs, AUTHORED_SHELLS)?;
             Some((sc, v, n, ratio))

@@ -19,7 +19,7 @@ import bpy
 import numpy as np
 
 from . import motion, technique
-from .nodes import NodeBuilder, group_socket
+from .nodes import NodeBuilder, group_socket, modifier_group
 
 # Bumped when the group's nodes change: an older group is rebuilt.
 GROUP_VERSION = 1
@@ -68,23 +68,15 @@ def _group_name(obj):
 def joint_group(obj, joints):
     """The object's joint-lag group: a panel of four rate columns per joint, blended by the
     joints' vertex groups into the `motion.LAG_COLUMNS` attributes."""
-    name = _group_name(obj)
     key = "\n".join(joints)
-    group = bpy.data.node_groups.get(name)
-    if group is not None and group.bl_idname == "GeometryNodeTree":
-        if group.get("furbake_joints") == key and group.get("furbake_version", 0) >= GROUP_VERSION:
-            return group
-        # Other joints (the vertex groups changed) or an older add-on: rebuilt in place, so the
-        # modifier keeps it.
-        group.nodes.clear()
-        group.interface.clear()
-    else:
-        group = bpy.data.node_groups.new(name, "GeometryNodeTree")
-    group.is_modifier = True
+    # Other joints (the vertex groups changed) or an older add-on: rebuilt.
+    group, build = modifier_group(
+        _group_name(obj),
+        lambda g: g.get("furbake_joints") == key and g.get("furbake_version", 0) >= GROUP_VERSION)
+    if not build:
+        return group
     group["furbake_joints"] = key
     group["furbake_version"] = GROUP_VERSION
-    group_socket(group, "Geometry", "INPUT", "NodeSocketGeometry")
-    group_socket(group, "Geometry", "OUTPUT", "NodeSocketGeometry")
     unit = group_socket(group, "Lag Unit", "INPUT", "NodeSocketFloat", 1.0,
                         description="the file's bounding radius in scene units: the joint lag's "
                                     "velocity is in radii per second, as the viewer's")

@@ -31,7 +31,7 @@ import numpy as np
 
 from . import format as fmt
 from . import technique
-from .nodes import NodeBuilder, group_socket
+from .nodes import NodeBuilder, group_socket, modifier_group
 
 GROUP_NAME = "furbake motion"
 MODIFIER_NAME = "furbake motion"
@@ -76,21 +76,16 @@ def blender_axes(v):
 
 
 def motion_group():
-    group = bpy.data.node_groups.get(GROUP_NAME)
-    if group is not None and group.bl_idname == "GeometryNodeTree":
+    def current(group):
         have = {i.name for i in group.interface.items_tree if i.item_type == "SOCKET"}
-        if all(name in have for name, _, _ in INPUTS) and group.get("furbake_version", 1) >= GROUP_VERSION:
-            return group
-        # A group from an older add-on (without the wind, growth or joint lag): rebuilt in
-        # place, so the modifiers that use it keep it.
-        group.nodes.clear()
-        group.interface.clear()
-    else:
-        group = bpy.data.node_groups.new(GROUP_NAME, "GeometryNodeTree")
-    group.is_modifier = True
+        return (all(name in have for name, _, _ in INPUTS)
+                and group.get("furbake_version", 1) >= GROUP_VERSION)
+
+    # A group from an older add-on (without the wind, growth or joint lag) is rebuilt.
+    group, build = modifier_group(GROUP_NAME, current)
+    if not build:
+        return group
     group["furbake_version"] = GROUP_VERSION
-    group_socket(group, "Geometry", "INPUT", "NodeSocketGeometry")
-    group_socket(group, "Geometry", "OUTPUT", "NodeSocketGeometry")
     defaults = {
         "Down": (0.0, 0.0, -1.0), "Movement Flip": (1.0, 1.0, 1.0),
         "Wind Direction": blender_axes(technique.DEFAULTS["wind_direction"]),

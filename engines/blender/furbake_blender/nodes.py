@@ -3,6 +3,8 @@
 Each helper takes sockets or plain values; a plain value is set as the input's default.
 """
 
+import bpy
+
 
 class NodeBuilder:
     def __init__(self, tree):
@@ -111,3 +113,21 @@ def group_socket(tree, name, in_out, socket_type, default=None, minimum=None, ma
     if maximum is not None and hasattr(s, "max_value"):
         s.max_value = maximum
     return s
+
+
+def modifier_group(name, is_current):
+    """The Geometry Nodes modifier group `name` and whether it still needs building: the existing
+    group when `is_current(group)` holds; otherwise that group emptied in place (so the
+    modifiers that use it keep it) or a new one, with its Geometry input and output."""
+    group = bpy.data.node_groups.get(name)
+    if group is not None and group.bl_idname == "GeometryNodeTree":
+        if is_current(group):
+            return group, False
+        group.nodes.clear()
+        group.interface.clear()
+    else:
+        group = bpy.data.node_groups.new(name, "GeometryNodeTree")
+    group.is_modifier = True
+    group_socket(group, "Geometry", "INPUT", "NodeSocketGeometry")
+    group_socket(group, "Geometry", "OUTPUT", "NodeSocketGeometry")
+    return group, True
