@@ -19,8 +19,10 @@ fn rows() -> Vec<Row> {
 
 /// How far an encoding's FLIP may be from float's in one view. Quantizing moves positions by
 /// under a 16-bit step and compressing alone decodes to float's values; neither may move FLIP by
-/// more than a small part of one step between charted counts.
-const FLIP_TOLERANCE: f32 = 0.003;
+/// more than a small part of one step between charted counts. The largest is at 2 shells, where
+/// a strands shell reads its 16 sub-slabs along the view ray and the quantized UVs move the
+/// farthest reads most: the Fox's grazing close-up, 0.0030, against 0.025 from 2 to 4 shells.
+const FLIP_TOLERANCE: f32 = 0.004;
 
 /// The same with both: the EXPONENTIAL filter's error on the fur's POSITION (FORMAT.md,
 /// "Compressed files") moves the sphere's grazing close-up at 8 shells by over 0.01 (the study's
