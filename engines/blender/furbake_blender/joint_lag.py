@@ -227,7 +227,7 @@ def bake(scene, obj):
     mod.node_group = group
     ids = column_ids(group)
     prefix = 'modifiers["%s"]' % mod.name
-    _remove_fcurves_under(obj, prefix)
+    motion.remove_fcurves(obj, lambda p: p.startswith(prefix))
     if not pose_may_move(arm, obj):
         # Nothing animates the bones: no lag, and no (slow) walk over every frame.
         for key in ids.values():
@@ -268,12 +268,3 @@ def bake(scene, obj):
     obj.update_tag()
     return len(joints), len(frames)
 
-
-def _remove_fcurves_under(obj, prefix):
-    if obj.animation_data is None or obj.animation_data.action is None:
-        return
-    for layer in getattr(obj.animation_data.action, "layers", []):
-        for strip in layer.strips:
-            for bag in strip.channelbags:
-                for fc in [fc for fc in bag.fcurves if fc.data_path.startswith(prefix)]:
-                    bag.fcurves.remove(fc)

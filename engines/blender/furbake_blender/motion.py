@@ -322,7 +322,7 @@ def bake_velocity(scene, obj):
     path = 'modifiers["%s"]["%s"]' % (mod.name, ident)
     if not transform_may_move(obj):
         # Nothing moves the object: skip the (slow) walk over every frame.
-        _remove_fcurves(obj, path)
+        remove_fcurves(obj, lambda p: p == path)
         mod[ident] = (0.0, 0.0, 0.0)
         return 0.0
     fps = scene.render.fps / scene.render.fps_base
@@ -335,7 +335,7 @@ def bake_velocity(scene, obj):
         positions.append(obj.matrix_world.translation.copy())
     scene.frame_set(keep)
     raw = [(positions[i + 1] - positions[i]) * fps for i in range(len(positions) - 1)]
-    _remove_fcurves(obj, path)
+    remove_fcurves(obj, lambda p: p == path)
     top = max((float(np.linalg.norm(v)) for v in raw), default=0.0)
     if top == 0.0:
         mod[ident] = (0.0, 0.0, 0.0)
@@ -368,38 +368,33 @@ def transform_may_move(obj):
             if any(d.data_path.startswith(TRANSFORM_PATHS) for d in ad.drivers):
                 return True
             actions = [ad.action] + [s.action for t in ad.nla_tracks for s in t.strips]
-            for action in actions:
-                if action is None:
-                    continue
-                for layer in getattr(action, "layers", []):
-                    for strip in layer.strips:
-                        for bag in strip.channelbags:
-                            if any(fc.data_path.startswith(TRANSFORM_PATHS) for fc in bag.fcurves):
-                                return True
+            if any(fc.data_path.startswith(TRANSFORM_PATHS)
+                   for action in actions for bag in _channelbags(action) for fc in bag.fcurves):
+                return True
         obj = obj.parent
     return False
 
 
-def _fcurves(obj, path):
-    ad = obj.animation_data
-    if ad is None or ad.action is None:
-        return []
-    action = ad.action
-    curves = []
-    # Blender 5 keeps F-curves in the action's channelbags (layered actions).
-    for layer in getattr(action, "layers", []):
-        for strip in layer.strips:
-            for bag in strip.channelbags:
-                curves.extend(fc for fc in bag.fcurves if fc.data_path == path)
-    return curves
-
-
-def _remove_fcurves(obj, path):
-    if obj.animation_data is None or obj.animation_data.action is None:
+def _channelbags(action):
+    """The action's F-curve containers: Blender 5 keeps F-curves in channelbags (layered
+    actions); none for no action."""
+    if action is None:
         return
-    action = obj.animation_data.action
     for layer in getattr(action, "layers", []):
         for strip in layer.strips:
-            for bag in strip.channelbags:
-                for fc in [fc for fc in bag.fcurves if fc.data_path == path]:
-                    bag.fcurves.remove(fc)
+            yield from strip.channelbags
+
+
+def _action(obj):
+    return obj.animation_data.action if obj.animation_data is not None else None
+
+
+def _fcurves(obj, path):
+    return [fc for bag in _channelbags(_action(obj)) for fc in bag.fcurves if fc.data_path == path]
+
+
+def remove_fcurves(obj, matches):
+    """Removes the object's F-curves whose data path `matches` (a predicate)."""
+    for bag in _channelbags(_action(obj)):
+        for fc in [fc for fc in bag.fcurves if matches(fc.data_path)]:
+            bag.fcurves.remove(fc)
